@@ -1,0 +1,80 @@
+# Makefile: builds hypoload, its tests and its benchmarks.
+#
+#   make deps    install the Debian packages listed in deps.txt (nothing if present)
+#   make         build build/rel/hypoload (B=DIR puts every output under DIR instead)
+#   make run     set up and run the main job on the bundled default study
+#   make test    set up, build with ASan+UBSan and run every test
+#   make bench-* benchmarks (see docs/PERFORMANCE.md)
+#
+# Every lang/*.c and src/*.c is part of the program; src/main.c holds main().
+# A unit test is tests/unit/test_<name>.c (cmocka); it links every object but main.o.
+# A test suite is an executable tests/suites/<name>.sh run by tests/run.sh.
+
+CC      ?= cc
+B       ?= build
+CSTD    := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
+WARN    := -Wall -Wextra -Werror -Wno-unused-parameter
+CPPFLAGS += -Iinclude -Ilang -Isrc -I/usr/include/coin -I/usr/include/suitesparse \
+            $(shell pkg-config --cflags libxml-2.0 2>/dev/null)
+LDLIBS  := -lipopt -lnlopt -lsundials_cvodes -lsundials_nvecserial \
+           -lsundials_sunlinsoldense -lsundials_sunmatrixdense \
+           -lcholmod -lxml2 -ldl -lpthread -lm
+
+REL_CFLAGS  := $(CSTD) $(WARN) -O2 -g
+ASAN_CFLAGS := $(CSTD) $(WARN) -O1 -g -fno-omit-frame-pointer \
+               -fsanitize=address,undefined -fno-sanitize-recover=undefined
+
+SRCS      := $(sort $(wildcard lang/*.c src/*.c))
+LIB_SRCS  := $(filter-out src/main.c,$(SRCS))
+TEST_SRCS := $(sort $(wildcard tests/unit/test_*.c))
+HEADERS   := $(wildcard include/hypoload/*.h lang/*.h src/*.h)
+
+REL_OBJS  := $(LIB_SRCS:%.c=$(B)/rel/%.o)
+ASAN_OBJS := $(LIB_SRCS:%.c=$(B)/asan/%.o)
+TESTS     := $(TEST_SRCS:tests/unit/%.c=$(B)/asan/tests/%)
+
+.PHONY: all deps run test check-deps bench clean
+all: $(B)/rel/hypoload
+
+# ---- dependencies (package list: deps.txt) --------------------------------------------------
+PACKAGES := $(shell sed -e 's/\#.*//' deps.txt)
+deps:
+	@missing=""; for p in $(PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q $$missing; \
+	fi
+
+# ---- program --------------------------------------------------------------------------------
+$(B)/rel/%.o: %.c $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(REL_CFLAGS) $(CPPFLAGS) -c $< -o $@
+
+$(B)/asan/%.o: %.c $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) -c $< -o $@
+
+$(B)/rel/hypoload: $(B)/rel/src/main.o $(REL_OBJS)
+	$(CC) $(REL_CFLAGS) $^ -o $@ $(LDLIBS)
+
+$(B)/asan/hypoload: $(B)/asan/src/main.o $(ASAN_OBJS)
+	$(CC) $(ASAN_CFLAGS) $^ -o $@ $(LDLIBS)
+
+$(B)/asan/tests/%: tests/unit/%.c $(ASAN_OBJS) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
+
+run: deps $(B)/rel/hypoload
+	$(B)/rel/hypoload check studies/hopping_hypogravity.study
+
+test: deps $(B)/asan/hypoload $(TESTS)
+	@HYPOLOAD=$(B)/asan/hypoload TEST_LOGS=$(B)/test-logs sh tests/run.sh $(TESTS)
+
+# Benchmark and fuzzing targets live in their own fragments, one per module.
+-include $(sort $(wildcard mk/*.mk))
+
+clean:
+	rm -rf build
