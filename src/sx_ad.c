@@ -84,23 +84,48 @@ static uint32_t nz(const SxGraph *g, uint32_t id) {
   return id;
 }
 
+/* Tangent and adjoint arithmetic with SX_NONE as structural zero. Terms of the form
+ * IFZ(c, u) (from an if_else branch) keep the IFZ outermost: p * IFZ(c, u) = IFZ(c, p * u) and
+ * IFZ(c, u) + IFZ(c, v) = IFZ(c, u + v). Then a partial that is NaN or inf inside the branch not
+ * taken (sqrt'(x) for x < 0, say) is masked instead of giving 0 * NaN = NaN in a gradient. */
+static int is_ifz(const SxGraph *g, uint32_t id) { return id != SX_NONE && g->node[id].op == SX_OP_IFZ; }
+static uint32_t ifz_t(SxGraph *g, uint32_t c, uint32_t t) {
+  if (t == SX_NONE) return SX_NONE;
+  return nz(g, sx_node(g, SX_OP_IFZ, c, t).id);
+}
 static uint32_t add_t(SxGraph *g, uint32_t x, uint32_t y) {
   if (x == SX_NONE) return y;
   if (y == SX_NONE) return x;
+  if (is_ifz(g, x) && is_ifz(g, y) && g->node[x].a == g->node[y].a) {
+    uint32_t c = g->node[x].a, u = g->node[x].b, v = g->node[y].b;
+    return ifz_t(g, c, add_t(g, u, v));
+  }
   return nz(g, sx_node(g, SX_OP_ADD, x, y).id);
+}
+static uint32_t neg_t(SxGraph *g, uint32_t x) {
+  if (x == SX_NONE) return SX_NONE;
+  if (is_ifz(g, x)) {
+    uint32_t c = g->node[x].a, u = g->node[x].b;
+    return ifz_t(g, c, neg_t(g, u));
+  }
+  return nz(g, sx_node(g, SX_OP_NEG, x, x).id);
 }
 static uint32_t sub_t(SxGraph *g, uint32_t x, uint32_t y) {
   if (y == SX_NONE) return x;
-  if (x == SX_NONE) return nz(g, sx_node(g, SX_OP_NEG, y, y).id);
+  if (x == SX_NONE) return neg_t(g, y);
+  if (is_ifz(g, x) && is_ifz(g, y) && g->node[x].a == g->node[y].a) {
+    uint32_t c = g->node[x].a, u = g->node[x].b, v = g->node[y].b;
+    return ifz_t(g, c, sub_t(g, u, v));
+  }
   return nz(g, sx_node(g, SX_OP_SUB, x, y).id);
 }
 static uint32_t mul_t(SxGraph *g, uint32_t p, uint32_t t) {
   if (p == SX_NONE || t == SX_NONE) return SX_NONE;
+  if (is_ifz(g, t)) {
+    uint32_t c = g->node[t].a, u = g->node[t].b;
+    return ifz_t(g, c, mul_t(g, p, u));
+  }
   return nz(g, sx_node(g, SX_OP_MUL, p, t).id);
-}
-static uint32_t ifz_t(SxGraph *g, uint32_t c, uint32_t t) {
-  if (t == SX_NONE) return SX_NONE;
-  return nz(g, sx_node(g, SX_OP_IFZ, c, t).id);
 }
 
 int sx_ad_forward(SxAd *ad, uint32_t nseed, const uint32_t *seed_node, const uint32_t *seed_t) {
