@@ -292,7 +292,54 @@ uint64_t sx_func_hash(const SxFunc *f) { return f->hash; }
 /* nw slots, then room for the per-point pointer arrays of batch evaluation */
 size_t sx_func_work(const SxFunc *f) { return (size_t)f->nw + (size_t)f->n_in + (size_t)f->n_out + 1; }
 
-/* ---- the tape VM: one loop, one switch ------------------------------------------------------ */
+/* ---- the tape VM: one loop, one switch ------------------------------------------------------
+ * With GCC or Clang the same loop dispatches through a table of label addresses instead of the
+ * switch: each handler then ends in its own indirect jump, which the branch predictor learns per
+ * op, 10-25% faster on the chain benchmark (docs/PERFORMANCE.md). Both are generated from
+ * SX_OP_LIST, so they cannot disagree; -DSX_VM_SWITCH selects the portable switch. */
+#if defined(__GNUC__) && !defined(SX_VM_SWITCH)
+void sx_func_eval_vm(const SxFunc *f, const double *const *in, double *const *out, double *w) {
+  static const void *const lab[SX_OP_NTAPE] = {
+      [SX_OP_CONST] = &&L_CONST, [SX_OP_SYM] = &&L_END, [SX_OP_INPUT] = &&L_INPUT, [SX_OP_OUTPUT] = &&L_OUTPUT,
+#define SX_VM_LAB(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) [SX_OP_##nm] = &&L_##nm,
+      SX_OP_LIST(SX_VM_LAB)
+#undef SX_VM_LAB
+  };
+  const SxInstr *I = f->tape, *end = f->tape + f->ntape;
+#define NEXT                 \
+  do {                       \
+    if (++I == end) return;  \
+    goto *lab[I->op];        \
+  } while (0)
+  if (I == end) return;
+  goto *lab[I->op];
+L_CONST:
+  w[I->res] = I->u.c;
+  NEXT;
+L_INPUT : {
+  const double *p = in ? in[I->u.i.a] : NULL;
+  w[I->res] = p ? p[I->u.i.b] : 0.0;
+  NEXT;
+}
+L_OUTPUT : {
+  double *p = out ? out[I->res] : NULL;
+  if (p) p[I->u.i.b] = w[I->u.i.a];
+  NEXT;
+}
+#define SX_VM_G(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) \
+  L_##nm : {                                                  \
+    double a = w[I->u.i.a], b = w[I->u.i.b];                  \
+    (void)b;                                                  \
+    w[I->res] = ex;                                           \
+    NEXT;                                                     \
+  }
+  SX_OP_LIST(SX_VM_G)
+#undef SX_VM_G
+#undef NEXT
+L_END:
+  return;
+}
+#else
 void sx_func_eval_vm(const SxFunc *f, const double *const *in, double *const *out, double *w) {
   const SxInstr *I = f->tape, *end = f->tape + f->ntape;
   for (; I != end; I++) {
@@ -324,6 +371,8 @@ void sx_func_eval_vm(const SxFunc *f, const double *const *in, double *const *ou
     }
   }
 }
+
+#endif
 
 void sx_func_eval(const SxFunc *f, const double *const *in, double *const *out, double *w) {
   if (f->gen)
