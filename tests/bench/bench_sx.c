@@ -138,7 +138,79 @@ static int bench_chain(int n, const SxCodegenOpts *co) {
   return 0;
 }
 
-static SxFunc *random_func(uint32_t nodes, uint64_t seed, size_t *graph_bytes, double *build_ns) {
+/* ---- instruction counts (make bench-sx-callgrind): one named function per kernel, so that
+ * callgrind_annotate --inclusive=yes gives noise-free instructions per call ------------------ */
+enum { CG_CALLS = 100 };
+static volatile int cg_tag;
+#define CG_KERNEL(name)                                                           \
+  __attribute__((noinline)) static void cg_##name(Kernel k, void *ctx) {         \
+    cg_tag = __COUNTER__; /* distinct bodies: keeps the linker from folding them */ \
+    for (int i = 0; i < CG_CALLS; i++) k(ctx);                                   \
+  }
+CG_KERNEL(hand)
+CG_KERNEL(f_vm)
+CG_KERNEL(f_gen)
+CG_KERNEL(jac_vm)
+CG_KERNEL(jac_gen)
+CG_KERNEL(hess_vm)
+CG_KERNEL(hess_gen)
+
+static int callgrind_chain(int n, const SxCodegenOpts *co) {
+  SxErr err = {0};
+  SxFunc *F[2] = {chain_func(n, &err), chain_func(n, &err)};
+  SxFunc *J[2] = {sx_func_jacobian(F[0], 0, 0, &err), sx_func_jacobian(F[0], 0, 0, &err)};
+  SxFunc *H[2] = {sx_func_hessian(F[0], 0, 0, &err), sx_func_hessian(F[0], 0, 0, &err)};
+  if (!H[0] || !H[1]) return 1;
+  if (sx_func_compile(F[1], co, &err) || sx_func_compile(J[1], co, &err) || sx_func_compile(H[1], co, &err))
+    fprintf(stderr, "bench_sx: codegen: %s\n", err.msg);
+  double x[3 * CHAIN_MAXN], lam[CHAIN_MAXN], tau[CHAIN_MAXN], *o = malloc(20000 * sizeof *o);
+  double *w = malloc(200000 * sizeof *w);
+  chain_point(n, x);
+  for (int i = 0; i < n; i++) lam[i] = 1;
+  HandCtx hc = {n, x, tau};
+  cg_hand(k_hand, &hc);
+  EvalCtx c = {F[0], 1, {x, lam}, {o}, w};
+  cg_f_vm(k_eval, &c);
+  c.f = F[1], c.vm = 0;
+  cg_f_gen(k_eval, &c);
+  c.f = J[0], c.vm = 1;
+  cg_jac_vm(k_eval, &c);
+  c.f = J[1], c.vm = 0;
+  cg_jac_gen(k_eval, &c);
+  c.f = H[0], c.vm = 1;
+  cg_hess_vm(k_eval, &c);
+  c.f = H[1], c.vm = 0;
+  cg_hess_gen(k_eval, &c);
+  for (int k = 0; k < 2; k++) {
+    sx_func_free(F[k]);
+    sx_func_free(J[k]);
+    sx_func_free(H[k]);
+  }
+  free(o);
+  free(w);
+  return 0;
+}
+
+/* arithmetic only (+ - * / fmax), values kept bounded: measures dispatch, not libm */
+static void arith_dag(SxGraph *g, Rng *r, const Sx *x, uint32_t nodes, Sx *out, Sx *pool, uint32_t cap) {
+  uint32_t np = 0;
+  for (int k = 0; k < 16; k++) pool[np++] = x[k];
+  while (sx_graph_size(g) < nodes && np < cap) {
+    uint32_t w = np < 64 ? np : 64;
+    Sx a = pool[np - 1 - rng_u32(r) % w], b = pool[np - 1 - rng_u32(r) % w], y;
+    switch (rng_u32(r) % 5) {
+    case 0: y = sx_mulc(sx_add(a, b), 0.5); break;
+    case 1: y = sx_mul(a, b); break;
+    case 2: y = sx_sub(a, b); break;
+    case 3: y = sx_div(a, sx_addc(sx_sq(b), 1.0)); break;
+    default: y = sx_fmax(a, sx_neg(b)); break;
+    }
+    pool[np++] = y;
+  }
+  for (int k = 0; k < 8; k++) out[k] = pool[np - 1 - (uint32_t)k];
+}
+
+static SxFunc *random_func_kind(uint32_t nodes, uint64_t seed, int arith, size_t *graph_bytes, double *build_ns) {
   SxGraph *g = sx_graph_new();
   Rng r = {seed};
   Sx x[16], out[8];
@@ -146,7 +218,10 @@ static SxFunc *random_func(uint32_t nodes, uint64_t seed, size_t *graph_bytes, d
   Sx *pool = malloc(cap * sizeof *pool);
   sx_sym_vec(g, "x", 16, x);
   double t0 = now_ns();
-  random_dag(g, &r, 16, x, nodes, 64, 8, out, pool, cap);
+  if (arith)
+    arith_dag(g, &r, x, nodes, out, pool, cap);
+  else
+    random_dag(g, &r, 16, x, nodes, 64, 8, out, pool, cap);
   *build_ns = now_ns() - t0;
   *graph_bytes = sx_graph_bytes(g);
   SxFunc *f = sx_func_new("rand", 1, &(SxVec){"x", 16, x}, 1, &(SxVec){"y", 8, out}, NULL);
@@ -154,9 +229,13 @@ static SxFunc *random_func(uint32_t nodes, uint64_t seed, size_t *graph_bytes, d
   sx_graph_free(g);
   return f;
 }
+static SxFunc *random_func(uint32_t nodes, uint64_t seed, size_t *graph_bytes, double *build_ns) {
+  return random_func_kind(nodes, seed, 0, graph_bytes, build_ns);
+}
 
 int main(int argc, char **argv) {
   SxCodegenOpts co = {argc > 1 ? argv[1] : NULL, NULL, NULL};
+  if (argc > 3 && !strcmp(argv[2], "--callgrind")) return callgrind_chain(atoi(argv[3]), &co);
   printf("# bench_sx: load average at start %.2f (2-core VM shared with other jobs)\n", loadavg());
   if (bench_chain(10, &co) || bench_chain(37, &co)) return 1;
   /* VM throughput on a random 10,000-node graph */
@@ -169,11 +248,20 @@ int main(int argc, char **argv) {
   printf("vm random nodes=10000 instr=%u ns_per_instr=%.2f eval_ns=%.0f work_doubles=%zu\n", sx_func_n_instr(f),
          t / sx_func_n_instr(f), t, sx_func_work(f));
   sx_func_free(f);
-  /* memory and construction time, 10^4 .. 10^6 nodes */
+  f = random_func_kind(10000, 7, 1, &gb, &bns);
+  t = time_func(f, 1, x, NULL);
+  printf("vm arith nodes=10000 instr=%u ns_per_instr=%.2f eval_ns=%.0f work_doubles=%zu\n", sx_func_n_instr(f),
+         t / sx_func_n_instr(f), t, sx_func_work(f));
+  sx_func_free(f);
+  /* memory and construction time, 10^4 .. 10^6 nodes; built twice, the second time into memory
+   * the allocator already has (the first build pays the kernel's page faults) */
   for (uint32_t n = 10000; n <= 1000000; n *= 10) {
+    double bns2;
     f = random_func(n, 11, &gb, &bns);
-    printf("graph nodes=%u build_ms=%.1f ns_per_node=%.1f graph_bytes=%zu bytes_per_node=%.1f tape_instr=%u\n", n,
-           bns / 1e6, bns / n, gb, (double)gb / n, sx_func_n_instr(f));
+    sx_func_free(f);
+    f = random_func(n, 11, &gb, &bns2);
+    printf("graph nodes=%u build_ms=%.1f ns_per_node=%.1f (warm %.1f) graph_bytes=%zu bytes_per_node=%.1f tape_instr=%u\n",
+           n, bns / 1e6, bns / n, bns2 / n, gb, (double)gb / n, sx_func_n_instr(f));
     sx_func_free(f);
   }
   printf("# load average at end %.2f\n", loadavg());
