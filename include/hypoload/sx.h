@@ -7,7 +7,7 @@
  * give exact sparse Jacobians and Lagrangian Hessians (lower triangle, CSC) for IPOPT.
  *
  * API CHANGE LOG (the API is stable once committed; it is only extended):
- *   v1 (first commit) — everything below.
+ *   v1 (first commit) — everything below. No change since.
  *
  * ---- Model ---------------------------------------------------------------------------------
  * SxGraph   owns the nodes of one expression DAG. Nodes are {op, a, b} referred to by uint32
@@ -30,9 +30,8 @@
  * ---- Threads -------------------------------------------------------------------------------
  * One SxGraph must be built from one thread at a time. SxFunc evaluation is reentrant.
  *
- * Implementation status at the time of the first commit: the whole API is declared; the lead
- * and the sibling helpers can code against it. Items that landed later are noted in the change
- * log above if their behaviour differs from what is documented here. */
+ * Implementation status: everything declared here is implemented and tested
+ * (tests/unit/test_sx*.c); docs/NUMERIC_CORE.md explains the design with a worked example. */
 #ifndef HYPOLOAD_SX_H
 #define HYPOLOAD_SX_H
 
