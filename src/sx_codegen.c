@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "sx_impl.h"
@@ -226,7 +227,7 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
   const char *cc = o && o->cc ? o->cc : getenv("HYPOLOAD_CC");
   if (!cc || !*cc) cc = "cc";
   const char *cflags = o && o->cflags ? o->cflags : "-O2 -ffp-contract=off -fno-math-errno";
-  char dir[900], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
+  char dir[800], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
   if (cache_dir(o, dir, sizeof dir) || mkdir_p(dir)) {
     sx_err_set(err, SX_ERR_IO, "code cache directory '%s': cannot create it", dir);
     return SX_ERR_IO;
@@ -236,11 +237,16 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
   snprintf(so, sizeof so, "%s/%s_%08x.so", dir, sym, str_hash(cfg));
   int rc = load(f, so, sym, err);
   if (rc <= 0) return rc;
-  static unsigned counter; /* only makes temp names unique within a process; races are harmless */
-  unsigned tag = __atomic_fetch_add(&counter, 1, __ATOMIC_RELAXED);
-  snprintf(src, sizeof src, "%s/tmp_%s_%ld_%u.c", dir, sym, (long)getpid(), tag);
-  snprintf(tmpso, sizeof tmpso, "%s/tmp_%s_%ld_%u.so", dir, sym, (long)getpid(), tag);
-  snprintf(log, sizeof log, "%s/tmp_%s_%ld_%u.log", dir, sym, (long)getpid(), tag);
+  /* temp names unique per process (pid), per function object (its address) and per attempt
+   * (the clock), so concurrent compiles never share a file; no global counter needed */
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  char tag[96];
+  snprintf(tag, sizeof tag, "%ld_%lx_%lx", (long)getpid(), (unsigned long)(uintptr_t)f,
+           (unsigned long)(ts.tv_sec * 1000000000L + ts.tv_nsec));
+  snprintf(src, sizeof src, "%s/tmp_%s_%s.c", dir, sym, tag);
+  snprintf(tmpso, sizeof tmpso, "%s/tmp_%s_%s.so", dir, sym, tag);
+  snprintf(log, sizeof log, "%s/tmp_%s_%s.log", dir, sym, tag);
   if (sx_func_write_c(f, sym, src, err)) return SX_ERR_IO;
   int st = run_cc(cc, cflags, tmpso, src, log);
   unlink(src);

@@ -55,7 +55,6 @@ SxFunc *sx_func_free(SxFunc *f) {
   if (!f) return NULL;
   for (int i = 0; i < f->n_out; i++)
     if (f->out_sp) sx_csc_free(f->out_sp[i]);
-  extern void sx_codegen_unload(SxFunc * f);
   sx_codegen_unload(f);
   arena_free(&f->arena);
   hl_free(f);

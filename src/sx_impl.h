@@ -136,7 +136,9 @@ struct SxFunc {
   SxGenFn gen;
 };
 
-/* Build a function from graph g's inputs and outputs; same as sx_func_new. */
+/* Close the shared object of generated code, if any (sx_codegen.c). */
+void sx_codegen_unload(SxFunc *f);
+
 void sx_err_set(SxErr *err, int code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 

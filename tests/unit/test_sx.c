@@ -280,6 +280,52 @@ static void test_sx_every_allocation_failure_is_clean(void **state) {
   assert_true(completed);
 }
 
+/* degenerate shapes: empty inputs and outputs, constant and identity outputs, linear functions */
+static void test_sx_degenerate_functions(void **state) {
+  (void)state;
+  SxErr err = {0};
+  SxFunc *e = sx_func_new(NULL, 0, NULL, 0, NULL, &err);
+  assert_non_null(e);
+  double w[16];
+  sx_func_eval(e, NULL, NULL, w);
+  sx_func_free(e);
+  SxGraph *g = sx_graph_new();
+  Sx x[3], p = sx_sym(g, "p");
+  sx_sym_vec(g, "x", 3, x);
+  Sx o[4] = {sx_num(g, 2.0), x[1], sx_mulc(x[0], 3.0), sx_mul(x[2], p)};
+  SxVec in[3] = {{"x", 3, x}, {"empty", 0, NULL}, {"p", 1, &p}};
+  SxVec out[2] = {{"o", 4, o}, {"none", 0, NULL}};
+  SxFunc *f = sx_func_new("deg", 3, in, 2, out, &err);
+  assert_non_null(f);
+  SxFunc *J = sx_func_jacobian(f, 0, 0, &err), *Jp = sx_func_jacobian(f, 0, 2, &err);
+  SxFunc *Je = sx_func_jacobian(f, 1, 0, &err), *Jz = sx_func_jacobian(f, 0, 1, &err);
+  SxFunc *H = sx_func_hessian(f, 0, 0, &err), *He = sx_func_hessian(f, 1, 0, &err);
+  assert_true(J && Jp && Je && Jz && H && He);
+  assert_int_equal(sx_func_out_sparsity(J, 0)->nnz, 3);
+  assert_int_equal(sx_func_out_sparsity(Jp, 0)->nnz, 1);
+  assert_int_equal(sx_func_out_sparsity(Je, 0)->nnz, 0);
+  assert_int_equal(sx_func_out_sparsity(Jz, 0)->nnz, 0);
+  assert_int_equal(sx_func_out_sparsity(He, 0)->nnz, 0);
+  /* x2 * p is linear in x: no Hessian entry w.r.t. x */
+  assert_int_equal(sx_func_out_sparsity(H, 0)->nnz, 0);
+  SxFunc *Hp = sx_func_hessian(f, 0, 2, &err);
+  assert_non_null(Hp);
+  assert_int_equal(sx_func_out_sparsity(Hp, 0)->nnz, 0);
+  double xv[3] = {1, 2, 3}, pv = 4, ov[4], jv[3];
+  const double *iv[3] = {xv, NULL, &pv};
+  double *ovp[2] = {ov, NULL}, *jvp[1] = {jv};
+  sx_func_eval(f, iv, ovp, w);
+  assert_true(ov[0] == 2 && ov[1] == 2 && ov[2] == 3 && ov[3] == 12);
+  sx_func_eval(J, iv, jvp, w);
+  assert_true(jv[0] == 3 && jv[1] == 1 && jv[2] == 4); /* CSC: (2,0) (1,1) (3,2) */
+  SxFunc *all[] = {f, J, Jp, Je, Jz, H, He, Hp};
+  for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) sx_func_free(all[k]);
+  assert_null(sx_func_gradient(f = sx_func_new("v", 1, &(SxVec){"x", 3, x}, 1, &(SxVec){"x", 3, x}, &err), 0, 0, &err));
+  assert_non_null(strstr(err.msg, "has 3 elements, expected a scalar"));
+  sx_func_free(f);
+  sx_graph_free(g);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sx_hash_consing_shares_equal_nodes),
@@ -292,6 +338,7 @@ int main(void) {
       cmocka_unit_test(test_sx_batch_matches_pointwise_with_strides_and_threads),
       cmocka_unit_test(test_sx_vector_helpers),
       cmocka_unit_test(test_sx_every_allocation_failure_is_clean),
+      cmocka_unit_test(test_sx_degenerate_functions),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
