@@ -62,31 +62,41 @@ SxCsc *sx_csc_transpose(const SxCsc *s) {
   return t;
 }
 
-/* Build a CSC from a dense row-major bit matrix bits[i * words + j/64] (nrow x ncol). */
-static SxCsc *csc_from_bits(uint32_t nrow, uint32_t ncol, const uint64_t *bits, size_t words) {
-  uint32_t nnz = 0;
-  for (uint32_t i = 0; i < nrow; i++)
-    for (size_t w = 0; w < words; w++) nnz += (uint32_t)__builtin_popcountll(bits[i * words + w]);
-  SxCsc *s = sx_csc_new(nrow, ncol, nnz);
-  if (!s) return NULL;
-  for (uint32_t i = 0; i < nrow; i++)
-    for (uint32_t j = 0; j < ncol; j++)
-      if (bits[i * words + j / 64] >> (j % 64) & 1) s->colptr[j + 1]++;
-  for (uint32_t j = 0; j < ncol; j++) s->colptr[j + 1] += s->colptr[j];
-  uint32_t *next = hl_malloc(((size_t)ncol + 1) * sizeof *next);
-  if (!next) return sx_csc_free(s);
-  memcpy(next, s->colptr, (size_t)ncol * sizeof *next);
-  for (uint32_t i = 0; i < nrow; i++)
-    for (size_t w = 0; w < words; w++) {
-      uint64_t m = bits[i * words + w];
-      while (m) {
-        uint32_t j = (uint32_t)(w * 64 + (size_t)__builtin_ctzll(m));
-        m &= m - 1;
-        s->row[next[j]++] = i;
-      }
-    }
-  hl_free(next);
-  return s;
+/* Builds a CSC one block of 64 columns at a time from one bit word per row, so a pattern costs
+ * O(nnz + nrow) memory, never nrow x ncol bits. Rows come out sorted within each column. */
+typedef struct {
+  SxCsc *s;      /* colptr filled as blocks arrive; row grown as needed */
+  uint32_t cap;  /* capacity of s->row */
+} Collector;
+
+static int collect_block(Collector *c, uint32_t base, const uint64_t *rowbits) {
+  SxCsc *s = c->s;
+  uint32_t cnt[65] = {0}, nb = s->ncol - base < 64 ? s->ncol - base : 64;
+  for (uint32_t i = 0; i < s->nrow; i++)
+    for (uint64_t m = rowbits[i]; m; m &= m - 1) cnt[__builtin_ctzll(m) + 1]++;
+  for (uint32_t k = 0; k < 64; k++) cnt[k + 1] += cnt[k];
+  uint32_t add = cnt[64];
+  if ((uint64_t)s->nnz + add > UINT32_MAX) return -1;
+  if (s->nnz + add > c->cap) {
+    uint32_t cap = c->cap;
+    while (cap < s->nnz + add) cap = cap > UINT32_MAX / 2 ? UINT32_MAX : 2 * cap;
+    uint32_t *r = hl_realloc(s->row, (size_t)cap * sizeof *r);
+    if (!r) return -1;
+    s->row = r;
+    c->cap = cap;
+  }
+  uint32_t *dst = s->row + s->nnz;
+  for (uint32_t k = 0; k < nb; k++) s->colptr[base + k + 1] = s->nnz + cnt[k + 1];
+  for (uint32_t i = 0; i < s->nrow; i++) /* rows in order: sorted within each column */
+    for (uint64_t m = rowbits[i]; m; m &= m - 1) dst[cnt[__builtin_ctzll(m)]++] = i;
+  s->nnz += add;
+  return 0;
+}
+
+static int collector_init(Collector *c, uint32_t nrow, uint32_t ncol) {
+  c->s = sx_csc_new(nrow, ncol, 0);
+  c->cap = 1;
+  return c->s ? 0 : -1;
 }
 
 /* ---- Jacobian pattern: forward sweep of dependency bits ----------------------------------- */
@@ -97,12 +107,14 @@ SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
   }
   uint32_t m = f->out_size[out], n = f->in_size[in];
   size_t words = ((size_t)n + 63) / 64;
-  uint64_t *bits = hl_calloc((size_t)m * words + 1, sizeof *bits);
+  uint64_t *bits = hl_calloc((size_t)m + 1, sizeof *bits); /* one word per row, per block */
   uint64_t *w = hl_calloc((size_t)f->nw + 1, sizeof *w);
   SxCsc *s = NULL;
-  if (!bits || !w) goto done;
+  Collector col = {NULL, 0};
+  if (!bits || !w || collector_init(&col, m, n)) goto done;
   for (size_t blk = 0; blk < words; blk++) {
     uint32_t base = (uint32_t)(blk * 64);
+    memset(bits, 0, ((size_t)m + 1) * sizeof *bits);
     for (uint32_t k = 0; k < f->ntape; k++) {
       const SxInstr *I = &f->tape[k];
       switch (I->op) {
@@ -113,7 +125,7 @@ SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
                         : 0;
         break;
       case SX_OP_OUTPUT:
-        if ((int)I->res == out) bits[(size_t)I->u.i.b * words + blk] |= w[I->u.i.a];
+        if ((int)I->res == out) bits[I->u.i.b] |= w[I->u.i.a];
         break;
       default: {
         const SxOpInfo *oi = &sx_op_info[I->op];
@@ -121,9 +133,12 @@ SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
       }
       }
     }
+    if (collect_block(&col, base, bits)) goto done;
   }
-  s = csc_from_bits(m, n, bits, words);
+  s = col.s;
+  col.s = NULL;
 done:
+  sx_csc_free(col.s);
   if (!s) sx_err_set(err, SX_ERR_NOMEM, "%s: out of memory computing a Jacobian pattern", f->name);
   hl_free(bits);
   hl_free(w);
@@ -138,13 +153,14 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
   }
   uint32_t n = f->in_size[in], nt = f->ntape;
   size_t words = ((size_t)n + 63) / 64;
-  uint64_t *bits = hl_calloc((size_t)n * words + 1, sizeof *bits);
+  uint64_t *bits = hl_calloc((size_t)n + 1, sizeof *bits); /* one word per row, per block */
   uint64_t *w = hl_calloc((size_t)f->nw + 1, sizeof *w);
+  Collector col = {NULL, 0};
   uint64_t *da = hl_malloc(((size_t)nt + 1) * sizeof *da), *db = hl_malloc(((size_t)nt + 1) * sizeof *db);
   uint8_t *live = hl_calloc((size_t)nt + 1, 1); /* result of instruction k has a nonzero adjoint */
   uint8_t *lw = hl_calloc((size_t)f->nw + 1, 1);
   SxCsc *s = NULL;
-  if (!bits || !w || !da || !db || !live || !lw) goto done;
+  if (!bits || !w || !da || !db || !live || !lw || collector_init(&col, n, n)) goto done;
   /* which values carry an adjoint to the chosen output (independent of the input block) */
   for (uint32_t k = nt; k-- > 0;) {
     const SxInstr *I = &f->tape[k];
@@ -161,6 +177,7 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
   }
   for (size_t blk = 0; blk < words; blk++) {
     uint32_t base = (uint32_t)(blk * 64);
+    memset(bits, 0, ((size_t)n + 1) * sizeof *bits);
     for (uint32_t k = 0; k < nt; k++) {
       const SxInstr *I = &f->tape[k];
       switch (I->op) {
@@ -187,7 +204,7 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
       w[I->res] = 0;
       if (!live[k]) continue;
       if (I->op == SX_OP_INPUT) {
-        if ((int)I->u.i.a == in) bits[(size_t)I->u.i.b * words + blk] |= h;
+        if ((int)I->u.i.a == in) bits[I->u.i.b] |= h;
         continue;
       }
       if (I->op == SX_OP_CONST) continue;
@@ -204,19 +221,14 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
       w[I->u.i.a] |= ha;
       if (oi->arity == 2) w[I->u.i.b] |= hb;
     }
+    if (collect_block(&col, base, bits)) goto done;
   }
-  /* symmetrise (the sweep is exact up to structure, this only guards the invariant) */
-  for (uint32_t i = 0; i < n; i++)
-    for (uint32_t j = 0; j < i; j++) {
-      uint64_t a = bits[(size_t)i * words + j / 64] >> (j % 64) & 1;
-      uint64_t b = bits[(size_t)j * words + i / 64] >> (i % 64) & 1;
-      if (a != b) {
-        bits[(size_t)i * words + j / 64] |= 1ULL << (j % 64);
-        bits[(size_t)j * words + i / 64] |= 1ULL << (i % 64);
-      }
-    }
-  s = csc_from_bits(n, n, bits, words);
+  /* symmetric by construction: an interaction of operands a and b at a node adds
+   * dep(a) x dep(b) and dep(b) x dep(a) (the random-DAG tests check it against dense Hessians) */
+  s = col.s;
+  col.s = NULL;
 done:
+  sx_csc_free(col.s);
   if (!s) sx_err_set(err, SX_ERR_NOMEM, "%s: out of memory computing a Hessian pattern", f->name);
   hl_free(bits);
   hl_free(w);

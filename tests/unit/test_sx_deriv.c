@@ -300,6 +300,59 @@ static void test_sx_derivative_functions_differentiate_again(void **state) {
   sx_graph_free(g);
 }
 
+/* more than 64 inputs: the bitset sweeps take several blocks; check columns of the second one */
+static void test_sx_patterns_across_bitset_blocks(void **state) {
+  (void)state;
+  enum { N = 30, NXC = 3 * N };
+  SxErr err = {0};
+  SxFunc *f = chain_func(N, &err), *J = sx_func_jacobian(f, 0, 0, &err), *H = sx_func_hessian(f, 0, 0, &err);
+  assert_non_null(J);
+  assert_non_null(H);
+  const SxCsc *pj = sx_func_out_sparsity(J, 0), *ph = sx_func_out_sparsity(H, 0);
+  assert_int_equal(pj->nnz, N * NXC); /* every torque depends on every q, qd, qdd */
+  /* lam . tau is linear in qdd and in no product qd x qdd: those blocks are structurally zero */
+  for (uint32_t j = N; j < NXC; j++)
+    for (uint32_t p = ph->colptr[j]; p < ph->colptr[j + 1]; p++) assert_true(j < 2 * N && ph->row[p] < 2 * N);
+  double x[NXC], lam[N], *jv = malloc(pj->nnz * sizeof *jv), *hv = malloc((ph->nnz + 1) * sizeof *hv);
+  chain_point(N, x);
+  for (int i = 0; i < N; i++) lam[i] = 1.0 + 0.1 * i;
+  eval(J, x, lam, jv);
+  eval(H, x, lam, hv);
+  SxGraph *g = sx_graph_new();
+  Sx xs[NXC], tau[N], ls[N], gl[NXC];
+  sx_sym_vec(g, "x", NXC, xs);
+  sx_sym_vec(g, "lam", N, ls);
+  chain_sx(g, N, xs, tau);
+  sx_reverse(N, tau, ls, NXC, xs, gl);
+  SxFunc *gr = sx_func_new("g", 2, (SxVec[]){{"x", NXC, xs}, {"lam", N, ls}}, 1, &(SxVec){"g", NXC, gl}, &err);
+  const uint32_t cols[3] = {70, 75, 89}; /* qd and qdd columns in the second 64-block */
+  for (int c = 0; c < 3; c++) {
+    uint32_t j = cols[c];
+    double h = 1e-5, xp[NXC], xm[NXC], tp[N], tm[N], gp[NXC], gm[NXC];
+    memcpy(xp, x, sizeof xp);
+    memcpy(xm, x, sizeof xm);
+    xp[j] += h;
+    xm[j] -= h;
+    eval(f, xp, lam, tp);
+    eval(f, xm, lam, tm);
+    eval(gr, xp, lam, gp);
+    eval(gr, xm, lam, gm);
+    for (uint32_t i = 0; i < N; i++)
+      assert_true(relerr(jv[sx_csc_find(pj, i, j)], (tp[i] - tm[i]) / (2 * h)) < 1e-6);
+    for (uint32_t i = 0; i < NXC; i++) {
+      long p = sx_csc_find(ph, i > j ? i : j, i > j ? j : i);
+      assert_true(relerr(p < 0 ? 0 : hv[p], (gp[i] - gm[i]) / (2 * h)) < 1e-6);
+    }
+  }
+  free(jv);
+  free(hv);
+  sx_func_free(gr);
+  sx_func_free(f);
+  sx_func_free(J);
+  sx_func_free(H);
+  sx_graph_free(g);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sx_random_dags_sparse_equals_dense),
@@ -307,6 +360,7 @@ int main(void) {
       cmocka_unit_test(test_sx_pendulum_planar_case_matches_the_chain),
       cmocka_unit_test(test_sx_pendulum_hessian_against_fd_of_gradient),
       cmocka_unit_test(test_sx_derivative_functions_differentiate_again),
+      cmocka_unit_test(test_sx_patterns_across_bitset_blocks),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
