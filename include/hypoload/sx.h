@@ -101,7 +101,7 @@ int sx_is_sym(Sx x);                  /* 1 if x is a symbol */
 const char *sx_sym_name(Sx x);        /* name of a symbol, NULL otherwise */
 int sx_equal(Sx x, Sx y);             /* same node (structural equality thanks to hash-consing) */
 /* Printed infix form for messages and debugging, truncated to n-1 chars; returns the full
- * length (as snprintf). Deep graphs print with shared subexpressions as @id. */
+ * length (as snprintf). Parts nested deeper than 24 levels print as @<node id>. */
 size_t sx_print(Sx x, char *buf, size_t n);
 
 /* Arithmetic. Operands must come from the same graph. */
@@ -309,13 +309,14 @@ int sx_func_call(const SxFunc *f, SxGraph *g, const Sx *const *in, Sx *const *ou
 /* Sparse Jacobian of output `out` w.r.t. input `in`. Inputs: the same as f. One output "jac"
  * with the nonzeros of the (out_size x in_size) Jacobian in CSC order; the pattern is
  * sx_func_out_sparsity(J, 0), exact (no structural zeros kept beyond dependency analysis).
- * Built by symbolic forward or reverse sweeps over a column or row colouring, whichever
- * needs fewer colours. */
+ * Built by symbolic forward sweeps over a column colouring or reverse sweeps over a row
+ * colouring, whichever builds the smaller graph. */
 SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, SxErr *err);
 /* Lower triangle of the Hessian of the Lagrangian L = sum_k lam_k f_out,k w.r.t. input `in`.
  * Inputs: f's inputs followed by "lam" (size out_size(out)). One output "hess" with the
  * nonzeros of the lower triangle (row >= col) in CSC order, pattern as sx_func_out_sparsity.
- * Forward-over-reverse with a symmetric (star) colouring of the Hessian pattern. */
+ * Star colouring of the Hessian pattern; forward-over-reverse or reverse-over-reverse sweeps,
+ * whichever builds the smaller graph. */
 SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, SxErr *err);
 /* Gradient of a scalar output w.r.t. input `in`: inputs as f, one dense output "grad". */
 SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, SxErr *err);
