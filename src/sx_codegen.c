@@ -25,7 +25,8 @@ static const char *const prelude =
 #define SX_GEN_OP(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) "#define op_" #nm "(a, b) (" #ex ")\n"
     SX_OP_LIST(SX_GEN_OP)
 #undef SX_GEN_OP
-    ;
+    "#define op_MULADD(a, b, c) (a * b + c)\n#define op_MULSUB(a, b, c) (a * b - c)\n"
+    "#define op_SUBMUL(a, b, c) (c - a * b)\n";
 
 static void put_const(FILE *fp, double c) {
   if (isnan(c))
@@ -58,6 +59,17 @@ static void emit_instr(FILE *fp, const SxInstr *I, int mem) {
     snprintf(a, sizeof a, mem ? "w[%u]" : "w%u", I->u.i.a);
     fprintf(fp, "  if (o%u) o%u[%u] = %s;\n", I->res, I->res, I->u.i.b, a);
     break;
+  case SX_OP_MULADD:
+  case SX_OP_MULSUB:
+  case SX_OP_SUBMUL: {
+    char c[24];
+    snprintf(a, sizeof a, mem ? "w[%u]" : "w%u", I->u.i.a);
+    snprintf(b, sizeof b, mem ? "w[%u]" : "w%u", I->u.i.b);
+    snprintf(c, sizeof c, mem ? "w[%u]" : "w%u", (unsigned)I->c);
+    fprintf(fp, "  %s = op_%s(%s, %s, %s);\n", r,
+            I->op == SX_OP_MULADD ? "MULADD" : I->op == SX_OP_MULSUB ? "MULSUB" : "SUBMUL", a, b, c);
+    break;
+  }
   default:
     snprintf(a, sizeof a, mem ? "w[%u]" : "w%u", I->u.i.a);
     snprintf(b, sizeof b, mem ? "w[%u]" : "w%u", I->u.i.b);

@@ -23,7 +23,7 @@ static void hash_tape(SxFunc *f) {
   h = fnv(h, f->out_size, (size_t)f->n_out * sizeof *f->out_size);
   for (uint32_t k = 0; k < f->ntape; k++) {
     const SxInstr *I = &f->tape[k];
-    uint32_t v[4] = {I->op, I->res, I->u.i.a, I->u.i.b};
+    uint32_t v[4] = {I->op | (uint32_t)I->c << 8, I->res, I->u.i.a, I->u.i.b};
     h = fnv(h, v, sizeof v);
     h2 = (h2 ^ (((uint64_t)v[0] << 48) ^ ((uint64_t)v[1] << 24) ^ v[2] ^ ((uint64_t)v[3] << 36))) *
          0x9e3779b97f4a7c15ULL;
@@ -131,12 +131,13 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   uint32_t *uses = hl_calloc(nn, sizeof *uses);
   uint32_t *slot = hl_malloc((size_t)nn * sizeof *slot);
   uint32_t *ohead = hl_malloc((size_t)nn * sizeof *ohead);
+  uint32_t *user = hl_malloc((size_t)nn * sizeof *user); /* last user; fusion target */
   uint32_t *onext = hl_malloc(((size_t)nout_tot + 1) * sizeof *onext);
   uint32_t *oflat = hl_malloc(((size_t)nout_tot + 1) * 2 * sizeof *oflat); /* (output, element) */
   uint32_t *roots = hl_malloc(((size_t)nout_tot + 1) * sizeof *roots);
   uint32_t *freest = NULL, *order = NULL;
   long norder = -1;
-  if (!inpos || !uses || !slot || !ohead || !onext || !oflat || !roots) goto oom2;
+  if (!inpos || !uses || !slot || !ohead || !onext || !oflat || !roots || !user) goto oom2;
   memset(inpos, 0xff, (size_t)nn * sizeof *inpos);
   memset(ohead, 0xff, (size_t)nn * sizeof *ohead);
   uint32_t flat = 0;
@@ -195,8 +196,28 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
     }
     if (nd->op == SX_OP_CONST || nd->op == SX_OP_SYM) continue;
     uses[nd->a]++;
-    if (sx_op_info[nd->op].arity == 2) uses[nd->b]++;
+    user[nd->a] = v;
+    if (sx_op_info[nd->op].arity == 2) {
+      uses[nd->b]++;
+      user[nd->b] = v;
+    }
   }
+  /* Fusion: a MUL used once, by an ADD or SUB, becomes part of that instruction. slot[] marks
+   * it: SX_NONE - 1 = "fused into its user" (it gets no slot of its own); one operand per user.
+   * The 24-bit c field bounds the slots, hence the size check. */
+  const uint32_t FUSED = SX_NONE - 1;
+  memset(slot, 0xff, (size_t)nn * sizeof *slot);
+  if (norder < (1L << 24) - 1)
+    for (long t = 0; t < norder; t++) {
+      uint32_t m = order[t];
+      if (g->node[m].op != SX_OP_MUL || uses[m] != 1 || ohead[m] != SX_NONE) continue;
+      uint32_t v = user[m], uop = g->node[v].op;
+      if (uop != SX_OP_ADD && uop != SX_OP_SUB) continue;
+      if (g->node[v].a == g->node[v].b) continue;
+      uint32_t other = g->node[v].a == m ? g->node[v].b : g->node[v].a;
+      if (slot[other] == FUSED) continue; /* the user already fuses its other operand */
+      slot[m] = FUSED;
+    }
   f->ntape = (uint32_t)norder + nout_tot;
   f->tape = arena_alloc(&f->arena, ((size_t)f->ntape + 1) * sizeof *f->tape);
   freest = hl_malloc(((size_t)norder + 1) * sizeof *freest);
@@ -205,9 +226,24 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   for (long t = 0; t < norder; t++) {
     uint32_t v = order[t];
     const SxNode *nd = &g->node[v];
+    if (slot[v] == FUSED) continue; /* emitted with its user */
     SxInstr *I = &f->tape[pc++];
     I->op = nd->op;
-    if (nd->op == SX_OP_CONST) {
+    I->c = 0;
+    int fa = nd->op == SX_OP_ADD || nd->op == SX_OP_SUB ? (slot[nd->a] == FUSED ? 1 : slot[nd->b] == FUSED ? 2 : 0) : 0;
+    if (fa) {
+      /* a*b + o, a*b - o or o - a*b from the fused MUL m and the other operand o */
+      uint32_t m = fa == 1 ? nd->a : nd->b, o = fa == 1 ? nd->b : nd->a;
+      const SxNode *mn = &g->node[m];
+      I->op = nd->op == SX_OP_ADD ? SX_OP_MULADD : fa == 1 ? SX_OP_MULSUB : SX_OP_SUBMUL;
+      I->u.i.a = slot[mn->a];
+      I->u.i.b = slot[mn->b];
+      I->c = slot[o];
+      if (--uses[mn->a] == 0) freest[nfree++] = slot[mn->a];
+      if (--uses[mn->b] == 0) freest[nfree++] = slot[mn->b];
+      if (--uses[o] == 0) freest[nfree++] = slot[o];
+      nops++;
+    } else if (nd->op == SX_OP_CONST) {
       I->u.c = sx_node_const(nd);
     } else if (nd->op == SX_OP_SYM) {
       I->op = SX_OP_INPUT;
@@ -246,10 +282,12 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   hl_free(roots);
   hl_free(freest);
   hl_free(order);
+  hl_free(user);
   return f;
 oom2:
   sx_err_set(err, SX_ERR_NOMEM, "sx_func_new '%s': out of memory compiling the tape", f->name);
 fail:
+  hl_free(user);
   hl_free(inpos);
   hl_free(uses);
   hl_free(slot);
@@ -300,6 +338,7 @@ size_t sx_func_work(const SxFunc *f) { return (size_t)f->nw + (size_t)f->n_in + 
 void sx_func_eval_vm(const SxFunc *f, const double *const *in, double *const *out, double *w) {
   static const void *const lab[SX_OP_NTAPE] = {
       [SX_OP_CONST] = &&L_CONST, [SX_OP_SYM] = &&L_END, [SX_OP_INPUT] = &&L_INPUT, [SX_OP_OUTPUT] = &&L_OUTPUT,
+      [SX_OP_MULADD] = &&L_MULADD, [SX_OP_MULSUB] = &&L_MULSUB, [SX_OP_SUBMUL] = &&L_SUBMUL,
 #define SX_VM_LAB(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) [SX_OP_##nm] = &&L_##nm,
       SX_OP_LIST(SX_VM_LAB)
 #undef SX_VM_LAB
@@ -325,6 +364,15 @@ L_OUTPUT : {
   if (p) p[I->u.i.b] = w[I->u.i.a];
   NEXT;
 }
+L_MULADD:
+  w[I->res] = w[I->u.i.a] * w[I->u.i.b] + w[I->c];
+  NEXT;
+L_MULSUB:
+  w[I->res] = w[I->u.i.a] * w[I->u.i.b] - w[I->c];
+  NEXT;
+L_SUBMUL:
+  w[I->res] = w[I->c] - w[I->u.i.a] * w[I->u.i.b];
+  NEXT;
 #define SX_VM_G(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) \
   L_##nm : {                                                  \
     double a = w[I->u.i.a], b = w[I->u.i.b];                  \
@@ -358,6 +406,15 @@ void sx_func_eval_vm(const SxFunc *f, const double *const *in, double *const *ou
       if (p) p[I->u.i.b] = w[I->u.i.a];
       break;
     }
+    case SX_OP_MULADD:
+      w[I->res] = w[I->u.i.a] * w[I->u.i.b] + w[I->c];
+      break;
+    case SX_OP_MULSUB:
+      w[I->res] = w[I->u.i.a] * w[I->u.i.b] - w[I->c];
+      break;
+    case SX_OP_SUBMUL:
+      w[I->res] = w[I->c] - w[I->u.i.a] * w[I->u.i.b];
+      break;
 #define SX_VM_CASE(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) \
   case SX_OP_##nm: {                                            \
     double a = w[I->u.i.a], b = w[I->u.i.b];                    \
@@ -476,6 +533,15 @@ int sx_func_call(const SxFunc *f, SxGraph *g, const Sx *const *in, Sx *const *ou
     case SX_OP_OUTPUT:
       if (out && out[I->res]) out[I->res][I->u.i.b] = sx_mk(g, s[I->u.i.a]);
       break;
+    case SX_OP_MULADD:
+    case SX_OP_MULSUB:
+    case SX_OP_SUBMUL: {
+      uint32_t m = sx_node(g, SX_OP_MUL, s[I->u.i.a], s[I->u.i.b]).id, c = s[I->c];
+      s[I->res] = I->op == SX_OP_MULADD   ? sx_node(g, SX_OP_ADD, m, c).id
+                  : I->op == SX_OP_MULSUB ? sx_node(g, SX_OP_SUB, m, c).id
+                                          : sx_node(g, SX_OP_SUB, c, m).id;
+      break;
+    }
     default:
       s[I->res] = sx_node(g, I->op, s[I->u.i.a], s[I->u.i.b]).id;
       break;

@@ -59,6 +59,12 @@ enum {
   /* tape-only instructions */
   SX_OP_INPUT = SX_OP_COUNT, /* w[res] = in[a][b] */
   SX_OP_OUTPUT,              /* out[res][b] = w[a] */
+  /* fused multiply-add (two roundings, exactly the MUL then the ADD/SUB it replaces): a MUL
+   * whose only use is an ADD or SUB is folded into it when the tape is compiled. The third
+   * operand is the instruction's c field. */
+  SX_OP_MULADD, /* w[res] = w[a]*w[b] + w[c] */
+  SX_OP_MULSUB, /* w[res] = w[a]*w[b] - w[c] */
+  SX_OP_SUBMUL, /* w[res] = w[c] - w[a]*w[b] */
   SX_OP_NTAPE
 };
 
@@ -109,7 +115,8 @@ long sx_topo(const SxGraph *g, uint32_t nroots, const uint32_t *roots, uint32_t 
 
 /* ---- tape ------------------------------------------------------------------------------------ */
 typedef struct {
-  uint32_t op;
+  uint32_t op : 8;  /* SX_OP_ */
+  uint32_t c : 24;  /* third operand of the fused ops */
   uint32_t res;
   union {
     struct {
@@ -135,6 +142,8 @@ struct SxFunc {
   void *dl;
   SxGenFn gen;
 };
+
+static inline int sx_op_fused(uint32_t op) { return op >= SX_OP_MULADD && op <= SX_OP_SUBMUL; }
 
 /* Close the shared object of generated code, if any (sx_codegen.c). */
 void sx_codegen_unload(SxFunc *f);

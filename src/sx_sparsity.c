@@ -127,6 +127,11 @@ SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
       case SX_OP_OUTPUT:
         if ((int)I->res == out) bits[I->u.i.b] |= w[I->u.i.a];
         break;
+      case SX_OP_MULADD:
+      case SX_OP_MULSUB:
+      case SX_OP_SUBMUL:
+        w[I->res] = w[I->u.i.a] | w[I->u.i.b] | w[I->c];
+        break;
       default: {
         const SxOpInfo *oi = &sx_op_info[I->op];
         w[I->res] = (oi->d1a ? w[I->u.i.a] : 0) | (oi->d1b ? w[I->u.i.b] : 0);
@@ -171,6 +176,10 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
     live[k] = lw[I->res];
     lw[I->res] = 0;
     if (!live[k] || I->op == SX_OP_CONST || I->op == SX_OP_INPUT) continue;
+    if (sx_op_fused(I->op)) {
+      lw[I->u.i.a] = lw[I->u.i.b] = lw[I->c] = 1;
+      continue;
+    }
     const SxOpInfo *oi = &sx_op_info[I->op];
     if (oi->d1a) lw[I->u.i.a] = 1;
     if (oi->d1b) lw[I->u.i.b] = 1;
@@ -188,6 +197,13 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
                         : 0;
         break;
       case SX_OP_OUTPUT: break;
+      case SX_OP_MULADD:
+      case SX_OP_MULSUB:
+      case SX_OP_SUBMUL:
+        da[k] = w[I->u.i.a];
+        db[k] = w[I->u.i.b];
+        w[I->res] = da[k] | db[k] | w[I->c];
+        break;
       default: {
         const SxOpInfo *oi = &sx_op_info[I->op];
         da[k] = w[I->u.i.a];
@@ -208,6 +224,12 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
         continue;
       }
       if (I->op == SX_OP_CONST) continue;
+      if (sx_op_fused(I->op)) { /* a*b (+/-) c: the product's cross term, c linear */
+        w[I->u.i.a] |= h | db[k];
+        w[I->u.i.b] |= h | da[k];
+        w[I->c] |= h;
+        continue;
+      }
       const SxOpInfo *oi = &sx_op_info[I->op];
       uint64_t ha = 0, hb = 0;
       if (oi->d1a) ha |= h;

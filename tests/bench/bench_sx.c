@@ -238,6 +238,32 @@ int main(int argc, char **argv) {
   if (argc > 3 && !strcmp(argv[2], "--callgrind")) return callgrind_chain(atoi(argv[3]), &co);
   printf("# bench_sx: load average at start %.2f (2-core VM shared with other jobs)\n", loadavg());
   if (bench_chain(10, &co) || bench_chain(37, &co)) return 1;
+  /* batch: the chain (n = 10, VM) at 2,000 points, in one thread and split over two */
+  {
+    enum { NP = 2000 };
+    SxFunc *fb = chain_func(10, NULL);
+    double *X = malloc(NP * 30 * sizeof *X), *T = malloc(NP * 10 * sizeof *T);
+    double *w = malloc(2 * sx_func_work(fb) * sizeof *w);
+    for (int p = 0; p < NP; p++) chain_point(10, X + 30 * p), X[30 * p] += 1e-4 * p;
+    const double *bi[1] = {X};
+    double *bo[1] = {T}, tb[2];
+    for (int th = 1; th <= 2; th++) {
+      double best = 1e30;
+      for (int rep = 0; rep < 15; rep++) {
+        double t0 = now_ns();
+        sx_func_eval_batch(fb, NP, bi, NULL, bo, NULL, th, w);
+        double t1 = now_ns() - t0;
+        if (t1 < best) best = t1;
+      }
+      tb[th - 1] = best;
+    }
+    printf("batch chain n=10 points=%d threads1_ns_per_point=%.1f threads2_ns_per_point=%.1f speedup=%.2f\n", NP,
+           tb[0] / NP, tb[1] / NP, tb[0] / tb[1]);
+    free(X);
+    free(T);
+    free(w);
+    sx_func_free(fb);
+  }
   /* VM throughput on a random 10,000-node graph */
   size_t gb;
   double bns;
