@@ -450,8 +450,9 @@ static int parse_storage(Reader *R) {
   while (next_line(&R->L, &b, &e)) {
     if (blank(b, e)) continue;
     const char *p = skip_ws(b, e);
+    if (p < e && *p == '"') p++;
     if ((size_t)(e - p) >= 4 && strncasecmp(p, "time", 4) == 0 &&
-        (e - p == 4 || p[4] == '\t' || p[4] == ' ' || p[4] == ',')) {
+        (e - p == 4 || p[4] == '\t' || p[4] == ' ' || p[4] == ',' || p[4] == '"')) {
       R->L.p = save_p;
       R->L.line = 0;
       t->header = DATA_HDR_NONE;

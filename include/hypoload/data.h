@@ -236,13 +236,18 @@ typedef struct {
  * the caller may then change cutoff/order. */
 int data_pipeline_named(const char *name, DataPipeline *p);
 
+/* What a table holds; OpenSim's ID tool treats them differently (it filters only kinematics). */
+typedef enum { DATA_ROLE_KINEMATICS, DATA_ROLE_FORCES, DATA_ROLE_MOMENTS } DataRole;
+
 /* Smooth trajectories: one spline per column, in SI (or BW) units, valid on [t0, t1]. */
 typedef struct DataReference {
   Arena arena;
   size_t ncols;
   const char **names, **units;
   DataSpline **splines; /* size ncols */
-  double t0, t1;
+  double t0, t1;        /* the span to use (the crop window after data_trial_load) */
+  size_t ngrid;         /* the pipeline's own sample times inside the data span: the */
+  double *grid;         /* original times, or OpenSim's resampled grid (its output rows) */
 } DataReference;
 DataReference *data_reference_free(DataReference *r);
 long data_reference_find(const DataReference *r, const char *name);
@@ -251,8 +256,8 @@ void data_reference_eval(const DataReference *r, size_t c, double t, int nd, dou
 /* Applies pipeline p to the columns cols (NULL = all) of table tab over its whole time span.
  * body_weight (N) is used when p->normalise_forces; force columns (unit N) become BW. */
 int data_reference_build(const DataTable *tab, const char *const *cols, size_t ncols,
-                         const DataPipeline *p, double body_weight, DataReference **out,
-                         DataError *err);
+                         DataRole role, const DataPipeline *p, double body_weight,
+                         DataReference **out, DataError *err);
 /* The reference sampled at n times: value/first/second derivative tables (any may be NULL). */
 int data_reference_sample(const DataReference *r, const double *t, size_t n, DataTable **q,
                           DataTable **qd, DataTable **qdd);

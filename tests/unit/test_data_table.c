@@ -1,0 +1,265 @@
+#define _XOPEN_SOURCE 700 /* nftw */
+/* test_data_table.c: reading OpenSim .mot/.sto (both header dialects), .trc and CSV; every
+ * oracle file; error messages with file, line and column. */
+#include <ftw.h>
+#include <sys/stat.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "hypoload/data.h"
+
+#define ORACLE "../shared/oracle"
+
+static DataTable *parse(const char *name, const char *text, DataError *err) {
+  DataTable *t = NULL;
+  int st = data_table_parse(name, text, strlen(text), NULL, &t, err);
+  if (st) assert_null(t);
+  return t;
+}
+
+static void expect_error(const char *name, const char *text, const char *msg) {
+  DataError err = {0};
+  DataTable *t = parse(name, text, &err);
+  if (t) fail_msg("expected an error for %s", name);
+  if (!strstr(err.msg, msg)) fail_msg("message '%s' lacks '%s'", err.msg, msg);
+  assert_true(err.status < 0);
+}
+
+static size_t oracle_files;
+static int visit(const char *path, const struct stat *sb, int type, struct FTW *ftw) {
+  (void)sb;
+  (void)ftw;
+  if (type != FTW_F) return 0;
+  const char *dot = strrchr(path, '.');
+  if (!dot || (strcmp(dot, ".mot") && strcmp(dot, ".sto") && strcmp(dot, ".trc"))) return 0;
+  DataTable *t = NULL;
+  DataError err = {0};
+  if (data_table_read(path, NULL, &t, &err)) fail_msg("%s", err.msg);
+  assert_true(t->nrows > 0 && t->ncols > 0);
+  for (size_t r = 1; r < t->nrows; r++) assert_true(t->time[r] > t->time[r - 1]);
+  for (size_t i = 0; i < t->nrows * t->ncols; i++) assert_true(isfinite(t->data[i]));
+  data_table_free(t);
+  oracle_files++;
+  return 0;
+}
+
+static void test_every_oracle_table_reads(void **state) {
+  (void)state;
+  assert_int_equal(nftw(ORACLE, visit, 16, FTW_PHYS), 0);
+  print_message("read %zu oracle tables\n", oracle_files);
+  assert_true(oracle_files >= 28);
+}
+
+static void test_case01_ik_and_grf_contents(void **state) {
+  (void)state;
+  DataTable *t;
+  DataError err;
+  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot", NULL, &t, &err), 0);
+  assert_int_equal(t->nrows, 151);
+  assert_int_equal(t->ncols, 10);
+  assert_int_equal(t->header, DATA_HDR_STORAGE);
+  assert_int_equal(t->in_degrees, 1);
+  long c = data_table_find(t, "knee_angle_r");
+  assert_true(c >= 0);
+  assert_string_equal(t->units[c], "rad");
+  /* first row: knee_angle_r = -5.12860733 deg */
+  assert_true(fabs(data_table_col(t, (size_t)c)[0] - (-5.12860733 * M_PI / 180)) < 1e-15);
+  long tx = data_table_find(t, "pelvis_tx");
+  assert_string_equal(t->units[tx], "m");
+  assert_true(fabs(data_table_col(t, (size_t)tx)[0] - 0.61213494) < 1e-15); /* not converted */
+  assert_true(fabs(t->time[1] - 0.01666667) < 1e-17);
+  data_table_free(t);
+  /* GRF: header lines end in tabs; inDegrees=yes does not touch forces */
+  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk_grf.mot", NULL, &t, &err), 0);
+  assert_int_equal(t->nrows, 1501);
+  assert_int_equal(t->ncols, 18);
+  c = data_table_find(t, "ground_force_vy");
+  assert_string_equal(t->units[c], "N");
+  assert_true(fabs(data_table_col(t, (size_t)c)[0] - 745.4661142) < 1e-12);
+  assert_string_equal(t->units[data_table_find(t, "ground_torque_y")], "N*m");
+  assert_string_equal(t->units[data_table_find(t, "1_ground_force_px")], "m");
+  data_table_free(t);
+  /* SIMM dialect, space-padded labels */
+  assert_int_equal(data_table_read(ORACLE "/03_joint_reaction_gait2392/input/subject01_walk1_grf.mot", NULL, &t, &err), 0);
+  assert_int_equal(t->header, DATA_HDR_SIMM);
+  assert_int_equal(t->nrows, 9009);
+  assert_true(data_table_find(t, "right_foot_force_vy") == 1);
+  data_table_free(t);
+  /* .trc in mm, converted to m */
+  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc", NULL, &t, &err), 0);
+  assert_int_equal(t->header, DATA_HDR_TRC);
+  assert_int_equal(t->ncols, 41 * 3);
+  c = data_table_find(t, "R.ASIS_x");
+  assert_true(c == 0);
+  assert_true(fabs(data_table_col(t, 0)[0] - 0.61724762) < 1e-15);
+  data_table_free(t);
+}
+
+static void test_crlf_tabs_spaces_and_headerless(void **state) {
+  (void)state;
+  DataError err;
+  DataTable *t = parse("a.mot",
+                       "Coordinates\r\nversion=1\r\nnRows=2\r\nnColumns=3\r\ninDegrees=yes\r\nendheader\r\n"
+                       "time\tknee_angle_r\tpelvis_ty\r\n0.0   90 \t 1.0\r\n0.01\t180\t1.5\r\n",
+                       &err);
+  assert_non_null(t);
+  assert_int_equal(t->nrows, 2);
+  assert_true(fabs(data_table_col(t, 0)[1] - M_PI) < 1e-15);
+  assert_true(fabs(data_table_col(t, 1)[1] - 1.5) < 1e-15);
+  int crlf = 0;
+  for (size_t i = 0; i < t->nnotes; i++) crlf |= strstr(t->notes[i], "CRLF") != NULL;
+  assert_true(crlf);
+  data_table_free(t);
+  /* no header at all, space separated, trailing spaces */
+  t = parse("b.sto", "time a b   \n0 1 2\n1 3 4  \n\n", &err);
+  assert_non_null(t);
+  assert_int_equal(t->header, DATA_HDR_NONE);
+  assert_int_equal(t->ncols, 2);
+  data_table_free(t);
+  /* CSV with quoted labels */
+  t = parse("c.csv", "\"time\",\"x\",\"y\"\n0,1.5,2\n0.5,-1e-3,4E2\n", &err);
+  assert_non_null(t);
+  assert_string_equal(t->names[1], "y");
+  assert_true(fabs(data_table_col(t, 1)[1] - 400) < 1e-12);
+  data_table_free(t);
+  /* keep_degrees */
+  DataReadOptions o = {DATA_FMT_AUTO, 1};
+  const char *s = "x\nendheader\ntime\thip\n0\t45\n";
+  assert_int_equal(data_table_parse("d.mot", s, strlen(s), &o, &t, &err), 0);
+  data_table_free(t);
+}
+
+static void test_trc_gaps_and_missing_trailing_columns(void **state) {
+  (void)state;
+  DataError err;
+  DataTable *t = parse("m.trc",
+                       "PathFileType\t4\t(X/Y/Z)\tm.trc\n"
+                       "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
+                       "100\t100\t3\t2\tmm\n"
+                       "Frame#\tTime\tA\t\t\tB\t\t\n"
+                       "\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n"
+                       "\n"
+                       "1\t0\t1\t2\t3\t4\t5\t6\n"
+                       "2\t0.01\t1\t\t3\t4\t5\t6\n"
+                       "3\t0.02\t1\t2\t3\t4\n",
+                       &err);
+  assert_non_null(t);
+  assert_int_equal(t->ncols, 6);
+  assert_string_equal(t->names[4], "B_y");
+  assert_true(isnan(data_table_col(t, 1)[1]));
+  assert_true(isnan(data_table_col(t, 5)[2]));
+  assert_true(fabs(data_table_col(t, 5)[0] - 0.006) < 1e-15);
+  assert_int_equal(t->ngaps, 3);
+  data_table_free(t);
+}
+
+static void test_errors_name_file_line_column(void **state) {
+  (void)state;
+  expect_error("bad.mot", "T\nendheader\ntime\ta\tb\n0\t1\t2\n0.1\t1.x\t2\n", "bad.mot:5:5: malformed number '1.x' in column 'a'");
+  expect_error("rag.mot", "T\nendheader\ntime\ta\tb\n0\t1\t2\n0.1\t1\n", "rag.mot:5:6: ragged row: 2 values, expected 3");
+  expect_error("long.mot", "T\nendheader\ntime a b\n0 1 2 3\n", "long.mot:4:7: ragged row: more values");
+  expect_error("dup.mot", "T\nendheader\ntime\ta\ta\n0\t1\t2\n", "dup.mot:3:8: duplicate column label 'a'");
+  expect_error("noend.mot", "T\nversion=1\nx\n", "missing 'endheader'");
+  expect_error("nolab.mot", "T\nendheader\n\n", "missing column labels");
+  expect_error("notime.mot", "T\nendheader\nframe\ta\n0\t1\n", "notime.mot:3:1: expected 'time' as the first column label");
+  expect_error("back.mot", "T\nendheader\ntime\ta\n0\t1\n0.2\t1\n0.1\t1\n", "back.mot:6:1: time 0.1 does not increase");
+  expect_error("same.mot", "T\nendheader\ntime\ta\n0\t1\n0\t1\n", "same.mot:5:1: time 0 does not increase");
+  expect_error("nan.mot", "T\nendheader\ntime\ta\n0\tNaN\n", "nan.mot:4:3: non-finite value 'NaN' in column 'a'");
+  expect_error("inf.mot", "T\nendheader\ntime\ta\n0\t-inf\n", "non-finite value '-inf'");
+  expect_error("empty.mot", "T\nendheader\ntime\ta\n", "no data rows");
+  expect_error("u.trc", "PathFileType\t4\nUnits\nfurlong\n", "unknown marker Units 'furlong'");
+  DataTable *t;
+  DataError err;
+  assert_int_equal(data_table_read("/nonexistent/x.mot", NULL, &t, &err), DATA_ERR_IO);
+  assert_non_null(strstr(err.msg, "/nonexistent/x.mot: cannot open"));
+}
+
+static void test_numbers_parse_exactly(void **state) {
+  (void)state;
+  const char *vals[] = {"0.00833313", "-118.06064245", "1e-300", "123456789012345678901234",
+                        "0.58892929000000004969", "2.5E+3", "+7", ".5", "-0.000000001"};
+  char buf[512];
+  for (size_t i = 0; i < sizeof vals / sizeof *vals; i++) {
+    snprintf(buf, sizeof buf, "T\nendheader\ntime\tx\n0\t%s\n", vals[i]);
+    DataError err;
+    DataTable *t = parse("n.sto", buf, &err);
+    if (!t) fail_msg("%s", err.msg);
+    assert_true(data_table_col(t, 0)[0] == strtod(vals[i], NULL)); /* correctly rounded */
+    data_table_free(t);
+  }
+}
+
+static void test_write_then_read_roundtrip(void **state) {
+  (void)state;
+  const char *names[] = {"hip_flexion_r", "ground_force_vy"};
+  const char *units[] = {"rad", "N"};
+  DataTable *t = data_table_new(3, 2, names, units);
+  assert_non_null(t);
+  for (int i = 0; i < 3; i++) {
+    t->time[i] = 0.1 * i;
+    t->data[i] = 0.3 * i - 0.123456789012345;
+    t->data[3 + i] = 700 + i;
+  }
+  char path[] = "/tmp/hl_data_rtXXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  char sto[64];
+  snprintf(sto, sizeof sto, "%s.sto", path);
+  DataError err;
+  for (int deg = 0; deg <= 1; deg++) {
+    assert_int_equal(data_table_write(t, sto, deg, &err), 0);
+    DataTable *r;
+    assert_int_equal(data_table_read(sto, NULL, &r, &err), 0);
+    assert_int_equal(r->nrows, 3);
+    for (int i = 0; i < 3; i++) {
+      assert_true(fabs(r->data[i] - t->data[i]) < 1e-15);
+      assert_true(r->data[3 + i] == t->data[3 + i]);
+    }
+    data_table_free(r);
+  }
+  unlink(sto);
+  unlink(path);
+  data_table_free(t);
+}
+
+static void test_allocation_failures_are_clean(void **state) {
+  (void)state;
+  const char *s = "T\nversion=1\ninDegrees=yes\nendheader\ntime\ta\tb\n0\t1\t2\n0.1\t1\t2\n";
+  for (long k = 1; k < 60; k++) {
+    DataTable *t = NULL;
+    DataError err;
+    hl_alloc_fail_at(k);
+    int st = data_table_parse("f.mot", s, strlen(s), NULL, &t, &err);
+    hl_alloc_fail_at(0);
+    if (st == 0) {
+      data_table_free(t);
+      break;
+    }
+    assert_int_equal(st, DATA_ERR_NOMEM);
+    assert_null(t);
+  }
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_every_oracle_table_reads),
+      cmocka_unit_test(test_case01_ik_and_grf_contents),
+      cmocka_unit_test(test_crlf_tabs_spaces_and_headerless),
+      cmocka_unit_test(test_trc_gaps_and_missing_trailing_columns),
+      cmocka_unit_test(test_errors_name_file_line_column),
+      cmocka_unit_test(test_numbers_parse_exactly),
+      cmocka_unit_test(test_write_then_read_roundtrip),
+      cmocka_unit_test(test_allocation_failures_are_clean),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
