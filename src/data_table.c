@@ -8,6 +8,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "data_impl.h"
 
@@ -258,7 +262,8 @@ typedef struct {
   DataError *err;
   DataReadOptions opt;
   /* growable row-major values: time then ncols values per row */
-  double *rows;
+  double *rows;         /* .trc rows, row-major */
+  double *cols;         /* .mot/.sto/.csv: column-major with stride nrows, in the table's arena */
   size_t nrows, cap;
   Field *fields;
   size_t maxfields;
@@ -363,80 +368,99 @@ static int push_row(Reader *R, const double *vals) {
   return 0;
 }
 
-/* Data rows of a .mot/.sto/CSV file: whitespace (or comma) separated numbers. */
+/* Data rows of a .mot/.sto/CSV file: whitespace (or comma) separated numbers, parsed in one
+ * pass straight into column-major storage (column c of row r at cols[c*cap + r]; time is
+ * column 0). The capacity is estimated from the first row's length and grown if needed. */
 static int read_numeric_rows(Reader *R, char sep) {
   DataTable *t = R->t;
   size_t w = t->ncols + 1;
-  const char *b, *e;
-  double *vals = hl_malloc(w * sizeof(double));
-  if (!vals) return oom(R);
-  int st = 0;
+  const char *p = R->L.p, *end = R->L.end;
+  const char *nl = memchr(p, '\n', (size_t)(end - p));
+  size_t first = nl ? (size_t)(nl - p) + 1 : (size_t)(end - p) + 1;
+  size_t cap = (size_t)(end - p) / (first > 8 ? first : 8) * 21 / 20 + 16;
+  if (cap > SIZE_MAX / sizeof(double) / w) return oom(R);
+  double *cols = arena_alloc(&t->arena, cap * w * sizeof(double));
+  if (!cols) return oom(R);
+  size_t n = 0;
   double tprev = 0;
-  while (next_line(&R->L, &b, &e)) {
-    e = rtrim(b, e);
-    if (blank(b, e)) {
+  while (p < end) {
+    const char *ls = p; /* line start */
+    R->L.line++;
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
+    if (p >= end) break;
+    if (*p == '\n') {
       R->nblank++;
+      p++;
       continue;
     }
-    const char *p = b;
+    if (n == cap) {
+      size_t nc = cap + cap / 2 + 1024;
+      if (nc > SIZE_MAX / sizeof(double) / w) return oom(R);
+      double *g = arena_alloc(&t->arena, nc * w * sizeof(double));
+      if (!g) return oom(R);
+      for (size_t c = 0; c < w; c++) memcpy(g + c * nc, cols + c * cap, n * sizeof(double));
+      cols = g;
+      cap = nc;
+    }
     size_t k = 0;
     for (;;) {
-      p = skip_ws(p, e);
-      if (p >= e) break;
-      if (sep && k > 0) {
-        if (*p != sep) {
-          st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - b) + 1,
-                         "expected ',' between values");
-          goto out;
-        }
-        p = skip_ws(p + 1, e);
-      }
-      if (k >= w) {
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - b) + 1,
-                       "ragged row: more values than the %zu column labels", w);
-        goto out;
-      }
+      if (k >= w)
+        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+                         "ragged row: more values than the %zu column labels", w);
       const char *q;
       double v = 0;
-      int r = scan_number(p, e, &q, &v);
+      int r = scan_number(p, end, &q, &v);
       if (r != NUM_OK) {
         const char *qe = q;
-        while (qe < e && *qe != ' ' && *qe != '\t' && *qe != ',') qe++;
+        while (qe < end && *qe != ' ' && *qe != '\t' && *qe != ',' && *qe != '\n' && *qe != '\r') qe++;
         const char *what = k == 0 ? "time" : t->names[k - 1];
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - b) + 1,
-                       r == NUM_NONFINITE ? "non-finite value '%.*s' in column '%s'"
-                                          : "malformed number '%.*s' in column '%s'; expected a decimal number",
-                       (int)(qe - p > 40 ? 40 : qe - p), p, what);
-        goto out;
+        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+                         r == NUM_NONFINITE ? "non-finite value '%.*s' in column '%s'"
+                                            : "malformed number '%.*s' in column '%s'; expected a decimal number",
+                         (int)(qe - p > 40 ? 40 : qe - p), p, what);
       }
-      vals[k++] = v;
+      cols[k * cap + n] = v;
+      k++;
       p = q;
+      while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
+      if (p >= end || *p == '\n') break;
+      if (sep) {
+        if (*p != sep)
+          return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+                           "expected ',' between values");
+        p++;
+        while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
+      }
     }
     if (k < w) {
-      st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(e - b) + 1,
-                     "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')",
-                     k, w, t->ncols, t->names[k - (k > 0)]);
-      goto out;
+      const char *le = p;
+      while (le > ls && (le[-1] == ' ' || le[-1] == '\t' || le[-1] == '\r')) le--;
+      return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(le - ls) + 1,
+                       "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')", k, w,
+                       t->ncols, t->names[k - (k > 0)]);
     }
-    if (R->nrows > 0) {
-      double dt = vals[0] - tprev;
+    double tv = cols[n];
+    if (n > 0) {
+      double dt = tv - tprev;
       if (!(dt > 0)) {
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(skip_ws(b, e) - b) + 1,
-                       "time %.10g does not increase (previous row %.10g)", vals[0], tprev);
-        goto out;
+        const char *f = ls;
+        while (*f == ' ' || *f == '\t') f++;
+        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(f - ls) + 1,
+                         "time %.10g does not increase (previous row %.10g)", tv, tprev);
       }
       if (dt < R->dtmin) R->dtmin = dt;
       if (dt > R->dtmax) R->dtmax = dt;
     }
-    tprev = vals[0];
-    if (push_row(R, vals)) {
-      st = oom(R);
-      goto out;
-    }
+    tprev = tv;
+    n++;
+    if (p < end) p++; /* the '\n' */
   }
-out:
-  hl_free(vals);
-  return st;
+  R->L.p = end;
+  /* compact to stride n; moving columns in increasing order never overwrites a later source */
+  for (size_t c = 1; c < w; c++) memmove(cols + c * n, cols + c * cap, n * sizeof(double));
+  R->cols = cols;
+  R->nrows = n;
+  return 0;
 }
 
 static int parse_storage(Reader *R) {
@@ -787,35 +811,38 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
     st = oom(&R);
     goto fail;
   }
-  /* transpose to column-major with unit conversion */
+  /* column-major storage (transposed from .trc rows) with unit conversion */
   size_t n = R.nrows, w = t->ncols + 1;
   t->nrows = n;
-  t->time = arena_alloc(&t->arena, n * sizeof(double));
-  t->data = arena_alloc(&t->arena, (n * t->ncols > 0 ? n * t->ncols : 1) * sizeof(double));
-  if (!t->time || !t->data) {
-    st = oom(&R);
-    goto fail;
+  if (R.cols) {
+    t->time = R.cols;
+    t->data = R.cols + n;
+  } else {
+    t->time = arena_alloc(&t->arena, n * sizeof(double));
+    t->data = arena_alloc(&t->arena, (n * t->ncols > 0 ? n * t->ncols : 1) * sizeof(double));
+    if (!t->time || !t->data) {
+      st = oom(&R);
+      goto fail;
+    }
+    for (size_t r = 0; r < n; r++) t->time[r] = R.rows[r * w];
+    for (size_t c = 0; c < t->ncols; c++) {
+      double *col = t->data + c * n;
+      const double *src = R.rows + c + 1;
+      for (size_t r = 0; r < n; r++) col[r] = src[r * w];
+    }
   }
-  for (size_t r = 0; r < n; r++) t->time[r] = R.rows[r * w];
   size_t nconv = 0;
   for (size_t c = 0; c < t->ncols; c++) {
-    double scale = 1.0;
-    if (t->format != DATA_FMT_TRC) {
-      int ang = 0;
-      t->units[c] = data_guess_unit(t->names[c], t->in_degrees, &ang);
-      if (ang && !R.opt.keep_degrees) {
-        scale = M_PI / 180.0;
-        nconv++;
-      } else if (ang) {
-        t->units[c] = strcmp(t->units[c], "rad") == 0 ? "deg" : strcmp(t->units[c], "rad/s") == 0 ? "deg/s" : "deg/s^2";
-      }
+    if (t->format == DATA_FMT_TRC) continue;
+    int ang = 0;
+    t->units[c] = data_guess_unit(t->names[c], t->in_degrees, &ang);
+    if (ang && !R.opt.keep_degrees) {
+      double *col = t->data + c * n, scale = M_PI / 180.0;
+      for (size_t r = 0; r < n; r++) col[r] *= scale;
+      nconv++;
+    } else if (ang) {
+      t->units[c] = strcmp(t->units[c], "rad") == 0 ? "deg" : strcmp(t->units[c], "rad/s") == 0 ? "deg/s" : "deg/s^2";
     }
-    double *col = t->data + c * n;
-    const double *src = R.rows + c + 1;
-    if (scale == 1.0)
-      for (size_t r = 0; r < n; r++) col[r] = src[r * w];
-    else
-      for (size_t r = 0; r < n; r++) col[r] = src[r * w] * scale;
   }
   if (nconv && add_note(t, "%zu angle columns converted from degrees to radians", nconv)) {
     st = oom(&R);
@@ -835,47 +862,48 @@ fail:
 int data_table_read(const char *path, const DataReadOptions *opt, DataTable **out,
                     DataError *err) {
   *out = NULL;
-  FILE *f = fopen(path, "rb");
-  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+  int fd = open(path, O_RDONLY);
+  if (fd < 0) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+  struct stat sb;
+  if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0) {
+    /* map the file: no copy, and the page cache supplies the bytes */
+    void *m = mmap(NULL, (size_t)sb.st_size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    if (m != MAP_FAILED) {
+      close(fd);
+      int st = data_table_parse(path, m, (size_t)sb.st_size, opt, out, err);
+      munmap(m, (size_t)sb.st_size);
+      return st;
+    }
+  }
+  /* not a regular file (or mmap refused): read it in pieces */
   size_t cap = 1 << 16, len = 0;
   char *buf = hl_malloc(cap);
   if (!buf) {
-    fclose(f);
+    close(fd);
     return data_fail(err, DATA_ERR_NOMEM, path, 0, 0, "out of memory");
   }
-  if (fseek(f, 0, SEEK_END) == 0) {
-    long sz = ftell(f);
-    if (sz > 0 && (size_t)sz + 1 > cap) {
-      char *nb = hl_realloc(buf, (size_t)sz + 1);
-      if (nb) {
-        buf = nb;
-        cap = (size_t)sz + 1;
-      }
-    }
-    rewind(f);
-  }
   for (;;) {
-    if (len + 1 >= cap) {
+    if (len == cap) {
       char *nb = hl_realloc(buf, cap * 2);
       if (!nb) {
         hl_free(buf);
-        fclose(f);
+        close(fd);
         return data_fail(err, DATA_ERR_NOMEM, path, 0, 0, "out of memory");
       }
       buf = nb;
       cap *= 2;
     }
-    size_t k = fread(buf + len, 1, cap - 1 - len, f);
-    len += k;
+    ssize_t k = read(fd, buf + len, cap - len);
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) {
+      hl_free(buf);
+      close(fd);
+      return data_fail(err, DATA_ERR_IO, path, 0, 0, "read error: %s", strerror(errno));
+    }
     if (k == 0) break;
+    len += (size_t)k;
   }
-  int bad = ferror(f);
-  fclose(f);
-  if (bad) {
-    hl_free(buf);
-    return data_fail(err, DATA_ERR_IO, path, 0, 0, "read error");
-  }
-  buf[len] = 0;
+  close(fd);
   int st = data_table_parse(path, buf, len, opt, out, err);
   hl_free(buf);
   return st;
