@@ -204,8 +204,9 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
                        "column '%s' has a missing value at t = %.6g s; fill gaps before processing", col, t[i]);
   if (p->kind == DATA_PIPE_NONE || (p->kind != DATA_PIPE_OPENSIM && !(p->cutoff > 0)) ||
       (p->kind == DATA_PIPE_OPENSIM && (role != DATA_ROLE_KINEMATICS || !(p->cutoff > 0)))) {
-    if (p->kind == DATA_PIPE_OPENSIM) /* ExternalForce: cubic GCV spline, interpolating */
-      st = data_gcvspl(t, x, NULL, n, 2, DATA_GCV_INTERP, 0, out, NULL);
+    if (p->kind == DATA_PIPE_OPENSIM) /* ID without a filter: GCVSplineSet(5) of the raw q;
+                                         ExternalForce: cubic GCV spline; both interpolating */
+      st = data_gcvspl(t, x, NULL, n, role == DATA_ROLE_KINEMATICS ? 3 : 2, DATA_GCV_INTERP, 0, out, NULL);
     else
       st = data_bspline_interp(t, x, n, out);
     if (st) return data_fail(err, st, file, 0, 0, "column '%s': spline failed (%s)", col, data_status_message(st));
@@ -345,10 +346,6 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
   r->t0 = tab->time[0];
   r->t1 = tab->time[tab->nrows - 1];
   int norm = p->normalise_forces && p->kind != DATA_PIPE_OPENSIM;
-  if (norm && !(body_weight > 0)) {
-    data_reference_free(r);
-    return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0, "forces are to be normalised to body weight but no body mass was given");
-  }
   double *tmp = hl_malloc(tab->nrows * sizeof(double));
   if (!tmp) {
     data_reference_free(r);
@@ -362,7 +359,14 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
       return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0, "no column named '%s'", cols[k]);
     }
     const char *unit = tab->units[c];
-    double scale = norm && strcmp(unit, "N") == 0 ? 1.0 / body_weight : 1.0;
+    int is_force = norm && strcmp(unit, "N") == 0;
+    if (is_force && !(body_weight > 0)) {
+      hl_free(tmp);
+      data_reference_free(r);
+      return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0,
+                       "column '%s' is to be normalised to body weight but no body mass was given", tab->names[c]);
+    }
+    double scale = is_force ? 1.0 / body_weight : 1.0;
     const double *x = data_table_col(tab, (size_t)c);
     for (size_t i = 0; i < tab->nrows; i++) tmp[i] = x[i] * scale;
     r->names[k] = tab->names[c];
