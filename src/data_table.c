@@ -556,6 +556,17 @@ static int parse_storage(Reader *R) {
   return read_numeric_rows(R, R->opt.format == DATA_FMT_CSV ? ',' : 0);
 }
 
+/* A non-negative integer field, -1 if it is not one (bounded: fields are not NUL-terminated). */
+static long field_long(const Field *f) {
+  long v = 0;
+  if (f->b == f->e) return -1;
+  for (const char *p = f->b; p < f->e; p++) {
+    if (*p < '0' || *p > '9' || v > 100000000) return -1;
+    v = v * 10 + (*p - '0');
+  }
+  return v;
+}
+
 static int parse_trc(Reader *R) {
   DataTable *t = R->t;
   t->header = DATA_HDR_TRC;
@@ -586,8 +597,8 @@ static int parse_trc(Reader *R) {
         return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 3, vf[i].col,
                          "unknown marker Units '%.*s'; expected mm, cm or m", (int)vl, vf[i].b);
     }
-    if (kl == 10 && strncasecmp(kf[i].b, "NumMarkers", 10) == 0) nmarkers = strtol(vf[i].b, NULL, 10);
-    if (kl == 9 && strncasecmp(kf[i].b, "NumFrames", 9) == 0) nframes = strtol(vf[i].b, NULL, 10);
+    if (kl == 10 && strncasecmp(kf[i].b, "NumMarkers", 10) == 0) nmarkers = field_long(&vf[i]);
+    if (kl == 9 && strncasecmp(kf[i].b, "NumFrames", 9) == 0) nframes = field_long(&vf[i]);
   }
   if (!next_line(&R->L, &b, &e))
     return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
@@ -597,7 +608,7 @@ static int parse_trc(Reader *R) {
   size_t nf = split_fields(b, e, '\t', NULL, 0);
   if (ensure_fields(R, nf + 1)) return oom(R);
   nf = split_fields(b, e, '\t', R->fields, R->maxfields);
-  if (nf < 2 || strncasecmp(R->fields[1].b, "time", 4) != 0)
+  if (nf < 2 || R->fields[1].e - R->fields[1].b != 4 || strncasecmp(R->fields[1].b, "time", 4) != 0)
     return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 1,
                      "expected 'Frame#<TAB>Time' followed by marker names");
   /* marker names: the non-empty fields after Frame#, Time */

@@ -250,6 +250,45 @@ static void test_allocation_failures_are_clean(void **state) {
   }
 }
 
+/* Truncated and corrupted copies of real files, each in an allocation of exactly its length
+ * (ASan reports any read past it): parse or fail cleanly, never crash. */
+static void test_truncated_and_corrupted_files_fail_cleanly(void **state) {
+  (void)state;
+  const char *files[] = {ORACLE "/05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
+                         ORACLE "/05_arm26_elbow_flex/input/arm26_elbow_flex.trc",
+                         ORACLE "/01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto"};
+  uint64_t r = 99;
+  for (size_t f = 0; f < 3; f++) {
+    FILE *fp = fopen(files[f], "rb");
+    assert_non_null(fp);
+    static char text[40000];
+    size_t len = fread(text, 1, sizeof text, fp);
+    fclose(fp);
+    for (int k = 0; k < 300; k++) {
+      r = r * 6364136223846793005ull + 1442695040888963407ull;
+      size_t cut = (size_t)(r >> 33) % (len + 1);
+      char *copy = hl_malloc(cut ? cut : 1);
+      memcpy(copy, text, cut);
+      if (k % 2) /* corrupt a few bytes too */
+        for (int j = 0; j < 3 && cut; j++) {
+          r = r * 6364136223846793005ull + 1442695040888963407ull;
+          copy[(r >> 20) % cut] = "\t\n\r .-e,x9\"NaN"[(r >> 40) % 14];
+        }
+      DataTable *t = NULL;
+      DataError err = {0};
+      int st = data_table_parse(files[f], copy, cut, NULL, &t, &err);
+      if (st) {
+        assert_null(t);
+        assert_non_null(strstr(err.msg, files[f]));
+      } else {
+        assert_true(t->nrows > 0);
+        data_table_free(t);
+      }
+      hl_free(copy);
+    }
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_oracle_table_reads),
@@ -260,6 +299,7 @@ int main(void) {
       cmocka_unit_test(test_numbers_parse_exactly),
       cmocka_unit_test(test_write_then_read_roundtrip),
       cmocka_unit_test(test_allocation_failures_are_clean),
+      cmocka_unit_test(test_truncated_and_corrupted_files_fail_cleanly),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
