@@ -82,10 +82,12 @@ static void check_filtfilt_sine(int order, double fsig, double fs, double fc) {
   assert_true(data_filtfilt_work(&f, n) <= 3 * N_MAX);
   for (size_t i = 0; i < n; i++) x[i] = sin(2 * M_PI * fsig * (double)i / fs);
   assert_int_equal(data_filtfilt(&f, x, n, y, work), 0);
-  double amp, ph, mag;
+  double amp, ph;
   fit_sine(y, 500, 1500, fs, fsig, &amp, &ph);
-  data_butter_response(&f, fsig, &mag, NULL);
-  double want = mag * mag; /* forward-backward: |H|^2, zero phase */
+  /* forward-backward: |H|^2 = 1 / (1 + (tan(pi f/fs) / tan(pi fc/fs))^(2n)), zero phase */
+  double want = 1.0 / (1.0 + pow(tan(M_PI * fsig / fs) / tan(M_PI * fc / fs), 2.0 * order));
+  print_message("filtfilt order %d, fc %g Hz, fs %g Hz: %g Hz sine gain %.6g (|H|^2 = %.6g), phase %.1e rad\n",
+                order, fc, fs, fsig, amp, want, ph);
   assert_true(fabs(amp - want) < 1e-6 + 1e-4 * want);
   if (want > 1e-3) assert_true(fabs(ph) < 1e-4);
 }
@@ -131,6 +133,7 @@ static void test_opensim_iir_gain_and_copied_start(void **state) {
     double amp, ph;
     fit_sine(y, 600, 1800, fs, fsig, &amp, &ph);
     double r = tan(M_PI * fsig / fs) / tan(M_PI * 6.0 / fs), want = 1.0 / (1.0 + pow(r, 6.0));
+    print_message("OpenSim IIR (3rd order, 6 Hz, 120 Hz): %g Hz gain %.6g, analytic %.6g\n", fsig, amp, want);
     assert_true(fabs(amp - want) < 1e-6 + 1e-4 * want);
   }
   /* the backward pass copies its first three inputs: the last three outputs equal the
