@@ -217,14 +217,19 @@ int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, doubl
 /* Pipelines, references and trials                                                          */
 /* ---------------------------------------------------------------------------------------- */
 
-/* "cowburn2024" (the paper): zero-lag Butterworth (order 2, 6 Hz, filtfilt above) on every
- *   signal, cubic B-spline interpolation of the filtered samples, velocities/accelerations
- *   from the spline, forces divided by body weight.
- * "opensim" (OpenSim's ID tool): pad n/2 rows by odd reflection, resample at the smallest
- *   step with a quintic interpolating spline if not uniform, OpenSim's 3rd-order IIR forwards
- *   and backwards (data_lowpass_opensim), quintic natural interpolating GCV spline for q, q',
- *   q''; GRF columns by cubic natural interpolating GCV splines (no filter); forces in N.
- * "none": cubic B-spline interpolation of the raw samples (no filter, forces in N). */
+/* "cowburn2024" (the paper, spec section 6.1): every signal (kinematics, GRF, support force,
+ *   moments) low-passed by the zero-lag Butterworth (order 2, 6 Hz, data_filtfilt), after a
+ *   cubic B-spline resampling onto a uniform grid when the file's times are not uniform;
+ *   the filtered samples are interpolated by a cubic not-a-knot B-spline, whose derivatives
+ *   give velocities and accelerations; force columns (unit N) are divided by body weight.
+ * "opensim" (OpenSim's InverseDynamicsTool, reproduced to 5e-9 N*m on case 05): kinematics are
+ *   padded by n/2 rows of odd reflection, resampled at the smallest time step with a quintic
+ *   interpolating spline when not uniform, filtered by OpenSim's 3rd-order IIR forwards and
+ *   backwards (data_lowpass_opensim), and interpolated by the quintic natural GCV spline
+ *   (cut-off <= 0: the quintic spline of the raw samples, as the tool does unfiltered);
+ *   forces and moments are interpolated by cubic natural GCV splines (ExternalForce), not
+ *   filtered, and stay in N.
+ * "none": cubic not-a-knot B-spline interpolation of the raw samples. */
 typedef enum { DATA_PIPE_COWBURN2024, DATA_PIPE_OPENSIM, DATA_PIPE_NONE } DataPipelineKind;
 typedef struct {
   DataPipelineKind kind;
