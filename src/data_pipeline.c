@@ -202,8 +202,10 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
     if (!isfinite(x[i]))
       return data_fail(err, DATA_ERR_ARG, file, 0, 0,
                        "column '%s' has a missing value at t = %.6g s; fill gaps before processing", col, t[i]);
-  if (p->kind == DATA_PIPE_NONE || (p->kind != DATA_PIPE_OPENSIM && !(p->cutoff > 0)) ||
-      (p->kind == DATA_PIPE_OPENSIM && (role != DATA_ROLE_KINEMATICS || !(p->cutoff > 0)))) {
+  /* Unfiltered: "none"; no cut-off; the paper's moments (inverse dynamics of the filtered
+   * data, spec 6.1: only IK, GRF and support force are filtered); OpenSim's forces/moments. */
+  if (p->kind == DATA_PIPE_NONE || !(p->cutoff > 0) || role == DATA_ROLE_MOMENTS ||
+      (p->kind == DATA_PIPE_OPENSIM && role != DATA_ROLE_KINEMATICS)) {
     if (p->kind == DATA_PIPE_OPENSIM) /* ID without a filter: GCVSplineSet(5) of the raw q;
                                          ExternalForce: cubic GCV spline; both interpolating */
       st = data_gcvspl(t, x, NULL, n, role == DATA_ROLE_KINEMATICS ? 3 : 2, DATA_GCV_INTERP, 0, out, NULL);

@@ -267,6 +267,7 @@ typedef struct {
   size_t nrows, cap;
   Field *fields;
   size_t maxfields;
+  int vec3; /* DataType=Vec3: each label has three comma-separated values */
   size_t nblank;
   double dtmin, dtmax;
 } Reader;
@@ -381,12 +382,14 @@ static int read_numeric_rows(Reader *R, char sep) {
   if (cap > SIZE_MAX / sizeof(double) / w) return oom(R);
   double *cols = arena_alloc(&t->arena, cap * w * sizeof(double));
   if (!cols) return oom(R);
-  size_t n = 0;
+  size_t n = 0, wr = w; /* values per row: w, or fewer when trailing columns are missing */
   double tprev = 0;
+  const int comma = R->vec3; /* Vec3 tables: "x,y,z" inside a tab-separated field */
+#define IS_SPACE(ch) ((ch) == ' ' || (ch) == '\t' || (ch) == '\r' || (comma && (ch) == ','))
   while (p < end) {
     const char *ls = p; /* line start */
     R->L.line++;
-    while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
+    while (p < end && IS_SPACE(*p)) p++;
     if (p >= end) break;
     if (*p == '\n') {
       R->nblank++;
@@ -404,9 +407,11 @@ static int read_numeric_rows(Reader *R, char sep) {
     }
     size_t k = 0;
     for (;;) {
-      if (k >= w)
+      if (k >= wr)
         return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
-                         "ragged row: more values than the %zu column labels", w);
+                         wr == w ? "ragged row: more values than the %zu column labels"
+                                 : "ragged row: more values than the %zu of the first row",
+                         wr);
       const char *q;
       double v = 0;
       int r = scan_number(p, end, &q, &v);
@@ -422,7 +427,7 @@ static int read_numeric_rows(Reader *R, char sep) {
       cols[k * cap + n] = v;
       k++;
       p = q;
-      while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
+      while (p < end && IS_SPACE(*p)) p++;
       if (p >= end || *p == '\n') break;
       if (sep) {
         if (*p != sep)
@@ -432,12 +437,15 @@ static int read_numeric_rows(Reader *R, char sep) {
         while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
       }
     }
-    if (k < w) {
+    if (k < wr && n == 0 && k >= 2) {
+      /* the first row lacks trailing columns: accept it if every row does (checked below) */
+      wr = k;
+    } else if (k < wr) {
       const char *le = p;
       while (le > ls && (le[-1] == ' ' || le[-1] == '\t' || le[-1] == '\r')) le--;
       return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(le - ls) + 1,
-                       "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')", k, w,
-                       t->ncols, t->names[k - (k > 0)]);
+                       "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')", k, wr,
+                       wr - 1, t->names[k - (k > 0)]);
     }
     double tv = cols[n];
     if (n > 0) {
@@ -455,9 +463,16 @@ static int read_numeric_rows(Reader *R, char sep) {
     n++;
     if (p < end) p++; /* the '\n' */
   }
+#undef IS_SPACE
   R->L.p = end;
+  if (wr < w) {
+    if (add_note(t, "columns '%s'..'%s' have no values in any row (missing trailing columns); dropped",
+                 t->names[wr - 1], t->names[w - 2]))
+      return oom(R);
+    t->ncols = wr - 1;
+  }
   /* compact to stride n; moving columns in increasing order never overwrites a later source */
-  for (size_t c = 1; c < w; c++) memmove(cols + c * n, cols + c * cap, n * sizeof(double));
+  for (size_t c = 1; c < wr; c++) memmove(cols + c * n, cols + c * cap, n * sizeof(double));
   R->cols = cols;
   R->nrows = n;
   return 0;
@@ -553,6 +568,26 @@ static int parse_storage(Reader *R) {
   }
   int st = set_labels(R, R->fields, nf, 0, 1, label_line);
   if (st) return st;
+  const char *dtype = key_value(t, "DataType");
+  if (dtype && strcasecmp(dtype, "Vec3") == 0 && R->opt.format != DATA_FMT_CSV) {
+    /* OpenSim 4 Vec3 tables (markers, forces): label L holds "x,y,z"; columns L_x, L_y, L_z */
+    size_t nc = t->ncols * 3;
+    const char **names = arena_calloc(&t->arena, nc + 1, sizeof *names);
+    const char **units = arena_calloc(&t->arena, nc + 1, sizeof *units);
+    if (!names || !units) return oom(R);
+    for (size_t c = 0; c < nc; c++) {
+      char buf[300];
+      snprintf(buf, sizeof buf, "%.280s_%c", t->names[c / 3], "xyz"[c % 3]);
+      if (!(names[c] = arena_strdup(&t->arena, buf))) return oom(R);
+    }
+    t->names = names;
+    t->units = units;
+    t->ncols = nc;
+    R->vec3 = 1;
+  } else if (dtype && strcasecmp(dtype, "double") != 0) {
+    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 0, 0,
+                     "DataType=%s is not supported; expected double or Vec3", dtype);
+  }
   return read_numeric_rows(R, R->opt.format == DATA_FMT_CSV ? ',' : 0);
 }
 

@@ -217,8 +217,9 @@ int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, doubl
 /* Pipelines, references and trials                                                          */
 /* ---------------------------------------------------------------------------------------- */
 
-/* "cowburn2024" (the paper, spec section 6.1): every signal (kinematics, GRF, support force,
- *   moments) low-passed by the zero-lag Butterworth (order 2, 6 Hz, data_filtfilt), after a
+/* "cowburn2024" (the paper, spec section 6.1): kinematics, GRF and support force low-passed
+ *   by the zero-lag Butterworth (order 2, 6 Hz, data_filtfilt; moments, which come from inverse
+ *   dynamics of filtered data, are only interpolated), after a
  *   cubic B-spline resampling onto a uniform grid when the file's times are not uniform;
  *   the filtered samples are interpolated by a cubic not-a-knot B-spline, whose derivatives
  *   give velocities and accelerations; force columns (unit N) are divided by body weight.

@@ -108,6 +108,76 @@ static void test_trial_without_events_is_an_error_naming_it(void **state) {
   rmdir(dir);
 }
 
+/* A synthetic hopping trial at 0.5 g: kinematics, GRF, support-system force, ID moments. */
+static void test_hopping_trial_with_support_and_moments(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hl_data_hopXXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char kin[256], grf[256], sup[256], mom[256];
+  snprintf(kin, sizeof kin, "%s/hop_01.mot", dir);
+  snprintf(grf, sizeof grf, "%s/hop_01_grf.mot", dir);
+  snprintf(sup, sizeof sup, "%s/hop_01_bwss.sto", dir);
+  snprintf(mom, sizeof mom, "%s/hop_01_ID.sto", dir);
+  FILE *fk = fopen(kin, "w"), *fg = fopen(grf, "w"), *fs = fopen(sup, "w"), *fm = fopen(mom, "w");
+  fprintf(fk, "Coordinates\nversion=1\ninDegrees=yes\nendheader\ntime\tknee_angle_r\tpelvis_ty\n");
+  fprintf(fg, "grf\nendheader\ntime\tground_force_vx\tground_force_vy\n");
+  fprintf(fs, "bwss\nendheader\ntime\tsupport_force_vy\n");
+  fprintf(fm, "Inverse Dynamics\nversion=1\ninDegrees=no\nendheader\ntime\tknee_angle_r_moment\n");
+  for (int i = 0; i <= 1500; i++) { /* 1.5 s at 1000 Hz; contacts of 0.3 s every 0.5 s from 0.2 s */
+    double t = i * 1e-3, ph = fmod(t - 0.2, 0.5);
+    double f = t >= 0.2 && ph < 0.3 ? 700 * sin(M_PI * ph / 0.3) : 0;
+    fprintf(fk, "%.4f\t%.8f\t%.8f\n", t, -30 + 20 * cos(2 * M_PI * 2 * t), 1.0 + 0.05 * sin(2 * M_PI * 2 * t));
+    fprintf(fg, "%.4f\t%.8f\t%.8f\n", t, 0.05 * f, f);
+    fprintf(fs, "%.4f\t%.8f\n", t, 343.35);
+    fprintf(fm, "%.4f\t%.8f\n", t, 50 * sin(2 * M_PI * 2 * t) + (i % 2 ? 1 : -1)); /* jagged on purpose */
+  }
+  fclose(fk);
+  fclose(fg);
+  fclose(fs);
+  fclose(fm);
+  DataTrialSpec s;
+  data_trial_spec_defaults(&s);
+  s.kinematics = kin;
+  s.grf = grf;
+  s.support = sup;
+  s.moments = mom;
+  s.body_mass = 70;
+  DataTrial *T;
+  DataError err;
+  if (data_trial_load(&s, &T, &err)) fail_msg("%s", err.msg);
+  char line[512];
+  data_trial_summary_format(T, line, sizeof line);
+  print_message("%s\n", line);
+  assert_string_equal(T->name, "hop_01");
+  assert_int_equal(T->summary.ntouchdowns, 3);
+  double d = asin(20.0 / 700.0) * 0.3 / M_PI;
+  assert_true(fabs(T->summary.contact_time - (0.3 - 2 * d)) < 2e-3);
+  assert_true(fabs(T->summary.hop_frequency - 2.0) < 1e-3);
+  /* first usable cycle: TD at 0.2 s has 0.15 s before it */
+  assert_true(fabs(T->summary.analysis0 - (0.2 + d)) < 1e-3 && fabs(T->summary.analysis1 - (0.7 + d)) < 1e-3);
+  /* support force in body weights: 343.35 N / (70 kg * 9.81) = 0.5 BW */
+  assert_non_null(T->support);
+  assert_string_equal(T->support->names[0], "support_force");
+  assert_string_equal(T->support->units[0], "BW");
+  double v[3];
+  data_reference_eval(T->support, 0, 0.5, 1, v);
+  assert_true(fabs(v[0] - 0.5) < 1e-9 && fabs(v[1]) < 1e-6);
+  /* moments come from ID of filtered data: interpolated, not filtered again */
+  assert_non_null(T->moments);
+  data_reference_eval(T->moments, 0, 0.501, 0, v);
+  assert_true(fabs(v[0] - (50 * sin(2 * M_PI * 2 * 0.501) + 1)) < 1e-6);
+  data_trial_free(T);
+  /* body mass is needed to normalise forces */
+  s.body_mass = 0;
+  assert_int_equal(data_trial_load(&s, &T, &err), DATA_ERR_ARG);
+  assert_non_null(strstr(err.msg, "no body mass"));
+  unlink(kin);
+  unlink(grf);
+  unlink(sup);
+  unlink(mom);
+  rmdir(dir);
+}
+
 static DataTrial *load_case01(const char *pipeline, int crop) {
   DataTrialSpec s;
   data_trial_spec_defaults(&s);
@@ -354,6 +424,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_events_half_sines_with_hysteresis),
       cmocka_unit_test(test_trial_without_events_is_an_error_naming_it),
+      cmocka_unit_test(test_hopping_trial_with_support_and_moments),
       cmocka_unit_test(test_case01_unfiltered_reference_interpolates_samples),
       cmocka_unit_test(test_case01_paper_pipeline_filters_gently),
       cmocka_unit_test(test_case01_events_match_the_grf_record),

@@ -138,6 +138,40 @@ static void test_crlf_tabs_spaces_and_headerless(void **state) {
   data_table_free(t);
 }
 
+static void test_opensim4_headers_and_missing_trailing_columns(void **state) {
+  (void)state;
+  DataError err;
+  /* OpenSim 4 STOFileAdapter header with a Vec3 table */
+  DataTable *t = parse("markers.sto",
+                       "DataRate=100.000000\nDataType=Vec3\nversion=3\nOpenSimVersion=4.1\nendheader\n"
+                       "time\tASIS\tKNEE\n0\t1,2,3\t4,5,6\n0.01\t1.5,2.5,3.5\t4,5,6.5\n",
+                       &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_int_equal(t->ncols, 6);
+  assert_string_equal(t->names[2], "ASIS_z");
+  assert_string_equal(t->names[3], "KNEE_x");
+  assert_true(data_table_col(t, 5)[1] == 6.5);
+  data_table_free(t);
+  /* version=2 style keys are kept as metadata */
+  t = parse("v2.sto", "Results\nversion=2\nnRows=1\nnColumns=2\ninDegrees=no\nendheader\ntime\tx\n0\t1\n", &err);
+  assert_non_null(t);
+  assert_string_equal(t->keys[0], "version");
+  assert_string_equal(t->values[0], "2");
+  data_table_free(t);
+  /* every row lacks the last label's values: the column is dropped with a note */
+  t = parse("short.mot", "T\nendheader\ntime\ta\tb\tc\n0\t1\t2\n0.1\t1\t2\n", &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_int_equal(t->ncols, 2);
+  int noted = 0;
+  for (size_t i = 0; i < t->nnotes; i++) noted |= strstr(t->notes[i], "missing trailing columns") != NULL;
+  assert_true(noted);
+  data_table_free(t);
+  /* ...but rows of different lengths are ragged */
+  expect_error("rag2.mot", "T\nendheader\ntime\ta\tb\tc\n0\t1\t2\n0.1\t1\t2\t3\n",
+               "rag2.mot:5:9: ragged row: more values than the 3 of the first row");
+  expect_error("dt.sto", "DataType=Mat33\nendheader\ntime\tR\n0\t1\n", "DataType=Mat33 is not supported");
+}
+
 static void test_trc_gaps_and_missing_trailing_columns(void **state) {
   (void)state;
   DataError err;
@@ -294,6 +328,7 @@ int main(void) {
       cmocka_unit_test(test_every_oracle_table_reads),
       cmocka_unit_test(test_case01_ik_and_grf_contents),
       cmocka_unit_test(test_crlf_tabs_spaces_and_headerless),
+      cmocka_unit_test(test_opensim4_headers_and_missing_trailing_columns),
       cmocka_unit_test(test_trc_gaps_and_missing_trailing_columns),
       cmocka_unit_test(test_errors_name_file_line_column),
       cmocka_unit_test(test_numbers_parse_exactly),
