@@ -69,6 +69,20 @@ int cli_table(int argc, char **argv) {
   printf(")\n");
   printf("degrees:  %s\n", t->in_degrees < 0 ? "not stated" : t->in_degrees ? "inDegrees=yes" : "inDegrees=no");
   for (size_t i = 0; i < t->nnotes; i++) printf("note:     %s\n", t->notes[i]);
+  /* gait events, where the table has vertical ground reaction forces */
+  for (size_t c = 0; c < t->ncols; c++) {
+    size_t l = strlen(t->names[c]);
+    if (l < 8 || strcmp(t->names[c] + l - 8, "force_vy") != 0) continue;
+    Arena a;
+    arena_init(&a);
+    DataEvents ev;
+    if (data_events_detect(t->time, data_table_col(t, c), t->nrows, NULL, &a, &ev) == 0) {
+      printf("events:   %s: %zu touchdowns", t->names[c], ev.ntd);
+      for (size_t k = 0; k < ev.ntd && k < 8; k++) printf("%s%.4g", k ? ", " : " at ", ev.td[k]);
+      printf("%s; %zu take-offs (20 N threshold)\n", ev.ntd > 8 ? ", ..." : "", ev.nto);
+    }
+    arena_free(&a);
+  }
   if (summary) {
     printf("%-36s %-8s %14s %14s %6s\n", "column", "unit", "min", "max", "gaps");
     for (size_t c = 0; c < t->ncols; c++) {

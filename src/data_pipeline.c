@@ -266,6 +266,8 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
   double *tr = tp, *xr = xp, *rbuf = NULL;
   size_t nr = m;
   if (!uniform(tp, m, &dtmin)) {
+    /* Storage::resample caps the grid at 100000 intervals (MAX_RESAMPLE_SIZE) */
+    if ((tp[m - 1] - tp[0]) / dtmin > 100000.0) dtmin = (tp[m - 1] - tp[0]) / 100000.0;
     DataSpline *s;
     if ((st = data_gcvspl(tp, xp, NULL, m, 3, DATA_GCV_INTERP, 0, &s, NULL))) goto fail;
     nr = (size_t)floor((tp[m - 1] - tp[0]) / dtmin + 1e-9) + 1;

@@ -14,6 +14,9 @@ echo "$out" | grep -q '^rows:     151$' && ok "151 rows" || bad "row count"
 echo "$out" | grep -q 'knee_angle_r  *rad' && ok "knee in rad" || bad "knee unit"
 echo "$out" | grep -q 'angle columns converted from degrees' && ok "degree note" || bad "degree note"
 
+out=$("$HYPOLOAD" table "$O/01_gait10dof18musc_walk/input/subject01_walk_grf.mot" 2>&1)
+echo "$out" | grep -q 'events:   ground_force_vy: 2 touchdowns at 0.6182, 1.852' && ok "GRF events listed" || bad "GRF events: $out"
+
 out=$("$HYPOLOAD" table "$O/03_joint_reaction_gait2392/input/subject01_walk1_grf.mot" 2>&1)
 echo "$out" | grep -q 'SIMM-style' && ok "SIMM dialect named" || bad "SIMM dialect"
 
