@@ -80,6 +80,11 @@ const char *data_guess_unit(const char *name, int in_degrees, int *is_angle) {
   const char *lin[] = {"m", "m/s", "m/s^2"}, *ang[] = {"rad", "rad/s", "rad/s^2"};
   if (ends_with(low, m, "_tx") || ends_with(low, m, "_ty") || ends_with(low, m, "_tz"))
     return lin[rate];
+  /* muscle and energy quantities are never angles, whatever inDegrees says */
+  static const char *not_angles[] = {"activation", "excitation", "length", "fiber", "tendon",
+                                     "power", "energy", "metabolic", "control", "state_"};
+  for (size_t i = 0; i < sizeof not_angles / sizeof *not_angles; i++)
+    if (strstr(low, not_angles[i])) return "";
   if (in_degrees == 1) {
     if (is_angle) *is_angle = 1;
     return ang[rate];

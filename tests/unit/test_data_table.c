@@ -217,6 +217,24 @@ static void test_errors_name_file_line_column(void **state) {
   assert_non_null(strstr(err.msg, "/nonexistent/x.mot: cannot open"));
 }
 
+static void test_unit_guesses(void **state) {
+  (void)state;
+  struct { const char *name; int deg; const char *unit; int angle; } cases[] = {
+      {"knee_angle_r", 1, "rad", 1},        {"knee_angle_r", 0, "", 0},
+      {"pelvis_tx", 1, "m", 0},             {"pelvis_ty_u", 1, "m/s", 0},
+      {"q1_u", 1, "rad/s", 1},              {"ground_force_vy", 1, "N", 0},
+      {"1_ground_force_px", 1, "m", 0},     {"ground_torque_z", 1, "N*m", 0},
+      {"knee_angle_r_moment", 0, "N*m", 0}, {"pelvis_tx_force", 0, "N", 0},
+      {"soleus_r/activation", 1, "", 0},    {"/jointset/hip_r/hip_flexion_r/speed", 1, "rad/s", 1},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+    int ang = -1;
+    const char *u = data_guess_unit(cases[i].name, cases[i].deg, &ang);
+    if (strcmp(u, cases[i].unit) || ang != cases[i].angle)
+      fail_msg("%s (inDegrees %d): got '%s' angle %d", cases[i].name, cases[i].deg, u, ang);
+  }
+}
+
 static void test_numbers_parse_exactly(void **state) {
   (void)state;
   const char *vals[] = {"0.00833313", "-118.06064245", "1e-300", "123456789012345678901234",
@@ -331,6 +349,7 @@ int main(void) {
       cmocka_unit_test(test_opensim4_headers_and_missing_trailing_columns),
       cmocka_unit_test(test_trc_gaps_and_missing_trailing_columns),
       cmocka_unit_test(test_errors_name_file_line_column),
+      cmocka_unit_test(test_unit_guesses),
       cmocka_unit_test(test_numbers_parse_exactly),
       cmocka_unit_test(test_write_then_read_roundtrip),
       cmocka_unit_test(test_allocation_failures_are_clean),
