@@ -426,6 +426,36 @@ static void test_gcv_smooths_noise_and_differentiates(void **state) {
   data_spline_free(s);
 }
 
+/* Woltring's scaling of p: on dense uniform samples (interval T) the smoothing spline acts as
+ * the filter H(w) = 1 / (1 + p T w^(2m)), i.e. cut-off w0 = (p T)^(-1/(2m)) where H = 1/2. */
+static void test_gcv_given_p_matches_woltring_transfer_function(void **state) {
+  (void)state;
+  enum { n = 1001 };
+  static double t[n], y[n];
+  double T = 0.01, w0 = 2 * M_PI * 5.0;
+  for (int m = 2; m <= 3; m++) {
+    double p = 1.0 / (T * pow(w0, 2.0 * m));
+    for (double f = 2.0; f <= 8.0; f += 3.0) {
+      double w = 2 * M_PI * f;
+      for (int i = 0; i < n; i++) {
+        t[i] = i * T;
+        y[i] = sin(w * t[i]);
+      }
+      DataSpline *s;
+      DataGcvInfo info;
+      assert_int_equal(data_gcvspl(t, y, NULL, n, m, DATA_GCV_GIVEN_P, p, &s, &info), 0);
+      static double z[n];
+      for (int i = 0; i < n; i++) data_spline_eval(s, t[i], 0, &z[i]);
+      double amp, ph;
+      fit_sine(z, 300, 700, 1.0 / T, f, &amp, &ph);
+      double want = 1.0 / (1.0 + pow(w / w0, 2.0 * m));
+      print_message("m=%d p=%.3g: %g Hz gain %.4f, Woltring's H = %.4f\n", m, p, f, amp, want);
+      assert_true(fabs(amp - want) < 2e-3);
+      data_spline_free(s);
+    }
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_butter_magnitude_matches_transfer_function),
@@ -440,6 +470,7 @@ int main(void) {
       cmocka_unit_test(test_gcv_reproduces_low_polynomials),
       cmocka_unit_test(test_gcv_trace_matches_brute_force),
       cmocka_unit_test(test_gcv_smooths_noise_and_differentiates),
+      cmocka_unit_test(test_gcv_given_p_matches_woltring_transfer_function),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
