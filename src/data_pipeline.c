@@ -695,3 +695,68 @@ int data_trial_summary_format(const DataTrial *t, char *buf, size_t size) {
                    s->hop_frequency, s->window0, s->window1, s->analysis0, s->analysis1);
   return k < 0 ? DATA_ERR_ARG : 0;
 }
+
+int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *err) {
+  if (!(dt > 0)) return data_fail(err, DATA_ERR_ARG, dir, 0, 0, "sampling step must be positive");
+  const DataReference *refs[4] = {t->angles, t->grf, t->support, t->moments};
+  const char *group[4] = {"angles.", "grf.", "support.", "moments."};
+  double t0 = t->summary.window0, t1 = t->summary.window1;
+  size_t n = (size_t)floor((t1 - t0) / dt + 1e-9) + 1, nc = 0;
+  for (int g = 0; g < 4; g++) nc += refs[g] ? refs[g]->ncols : 0;
+  Arena a;
+  arena_init(&a);
+  const char **names = arena_calloc(&a, nc + 1, sizeof *names), **units = arena_calloc(&a, nc + 1, sizeof *units);
+  int st = 0;
+  if (!names || !units) {
+    arena_free(&a);
+    return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+  }
+  size_t k = 0;
+  for (int g = 0; g < 4; g++)
+    for (size_t c = 0; refs[g] && c < refs[g]->ncols; c++, k++) {
+      size_t len = strlen(group[g]) + strlen(refs[g]->names[c]) + 1;
+      char *s = arena_alloc(&a, len);
+      if (!s) {
+        arena_free(&a);
+        return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+      }
+      snprintf(s, len, "%s%s", group[g], refs[g]->names[c]);
+      names[k] = s;
+      units[k] = refs[g]->units[c];
+    }
+  DataTable *tab = data_table_new(n, nc, names, units);
+  if (!tab) {
+    arena_free(&a);
+    return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+  }
+  tab->title = t->name;
+  for (size_t i = 0; i < n; i++) tab->time[i] = i + 1 == n && t0 + (double)i * dt > t1 ? t1 : t0 + (double)i * dt;
+  k = 0;
+  for (int g = 0; g < 4; g++)
+    for (size_t c = 0; refs[g] && c < refs[g]->ncols; c++, k++)
+      for (size_t i = 0; i < n; i++) {
+        double d[3];
+        data_spline_eval(refs[g]->splines[c], tab->time[i], 0, d);
+        tab->data[k * n + i] = d[0];
+      }
+  char path[4096];
+  if (snprintf(path, sizeof path, "%s/%s_references.sto", dir, t->name) >= (int)sizeof path)
+    st = data_fail(err, DATA_ERR_ARG, dir, 0, 0, "path too long");
+  else
+    st = data_table_write(tab, path, 1, err);
+  data_table_free(tab);
+  arena_free(&a);
+  if (st) return st;
+  snprintf(path, sizeof path, "%s/%s_summary.txt", dir, t->name);
+  FILE *f = fopen(path, "w");
+  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create");
+  char line[1024];
+  data_trial_summary_format(t, line, sizeof line);
+  fprintf(f, "%s\ntouchdowns:", line);
+  for (size_t i = 0; i < t->events.ntd; i++) fprintf(f, " %.6f", t->events.td[i]);
+  fprintf(f, "\ntake-offs:");
+  for (size_t i = 0; i < t->events.nto; i++) fprintf(f, " %.6f", t->events.to[i]);
+  fprintf(f, "\n");
+  if (fclose(f) != 0) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  return 0;
+}

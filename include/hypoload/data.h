@@ -321,5 +321,10 @@ DataTrial *data_trial_free(DataTrial *t);
 int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err);
 /* One line: "name: 1.23 s, 3 touchdowns, 2 take-offs, contact 0.61 s, 0.93 Hz, window ...". */
 int data_trial_summary_format(const DataTrial *t, char *buf, size_t size);
+/* Writes the run outputs of a trial into dir: <name>_references.sto (every reference column,
+ * prefixed by its group: angles., grf., support., moments.; sampled every dt seconds over the
+ * window; angles in degrees as OpenSim expects) and <name>_summary.txt (the summary line and
+ * the event times). */
+int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *err);
 
 #endif

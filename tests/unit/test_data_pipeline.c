@@ -166,6 +166,28 @@ static void test_hopping_trial_with_support_and_moments(void **state) {
   assert_non_null(T->moments);
   data_reference_eval(T->moments, 0, 0.501, 0, v);
   assert_true(fabs(v[0] - (50 * sin(2 * M_PI * 2 * 0.501) + 1)) < 1e-6);
+  /* run outputs: references sampled over the window, summary with events */
+  assert_int_equal(data_trial_write(T, dir, 0.01, &err), 0);
+  char out[300];
+  snprintf(out, sizeof out, "%s/hop_01_references.sto", dir);
+  DataTable *ref;
+  if (data_table_read(out, NULL, &ref, &err)) fail_msg("%s", err.msg);
+  assert_int_equal(ref->ncols, 2 + 2 + 1 + 1);
+  long kc = data_table_find(ref, "angles.knee_angle_r");
+  assert_true(kc >= 0 && data_table_find(ref, "support.support_force") >= 0);
+  assert_true(fabs(ref->time[0] - T->summary.window0) < 1e-12);
+  data_reference_eval(T->angles, 0, ref->time[3], 0, v);
+  assert_true(fabs(data_table_col(ref, (size_t)kc)[3] - v[0]) < 1e-12); /* written in degrees, read back in rad */
+  data_table_free(ref);
+  unlink(out);
+  snprintf(out, sizeof out, "%s/hop_01_summary.txt", dir);
+  FILE *fs2 = fopen(out, "r");
+  assert_non_null(fs2);
+  char buf[600] = "";
+  size_t got = fread(buf, 1, sizeof buf - 1, fs2);
+  fclose(fs2);
+  assert_true(got > 0 && strstr(buf, "hop_01: 1.500 s, 3 touchdowns") && strstr(buf, "touchdowns: 0.20"));
+  unlink(out);
   data_trial_free(T);
   /* body mass is needed to normalise forces */
   s.body_mass = 0;
