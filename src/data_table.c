@@ -331,6 +331,33 @@ static int ensure_fields(Reader *R, size_t n) {
   return 0;
 }
 
+/* Sorts (name, index) pairs to find a repeated label in O(n log n): returns 1 with *later and
+ * *earlier the indices of the first repeat in file order, 0 if none, -1 on no memory. */
+typedef struct {
+  const char *name;
+  size_t ix;
+} NameIx;
+static int cmp_name_ix(const void *a, const void *b) {
+  const NameIx *x = a, *y = b;
+  int r = strcmp(x->name, y->name);
+  return r ? r : (x->ix > y->ix) - (x->ix < y->ix);
+}
+static int find_duplicate(Arena *a, const char **names, size_t n, size_t *later, size_t *earlier) {
+  if (n < 2) return 0;
+  NameIx *v = arena_alloc(a, n * sizeof *v);
+  if (!v) return -1;
+  for (size_t i = 0; i < n; i++) v[i] = (NameIx){names[i], i};
+  qsort(v, n, sizeof *v, cmp_name_ix);
+  int found = 0;
+  for (size_t i = 1; i < n; i++)
+    if (strcmp(v[i].name, v[i - 1].name) == 0 && (!found || v[i].ix < *later)) {
+      *later = v[i].ix;
+      *earlier = v[i - 1].ix;
+      found = 1;
+    }
+  return found;
+}
+
 /* Labels: stores names (time excluded) and checks them. fields[ti] is the time label. */
 static int set_labels(Reader *R, Field *f, size_t nf, size_t ti, size_t first, size_t line) {
   DataTable *t = R->t;
@@ -349,13 +376,12 @@ static int set_labels(Reader *R, Field *f, size_t nf, size_t ti, size_t first, s
     if (!s) return oom(R);
     t->names[c] = s;
   }
-  /* duplicates: quadratic is fine below a few hundred columns; hash above */
-  for (size_t c = 0; c < nc; c++)
-    for (size_t d = 0; d < c; d++)
-      if (strcmp(t->names[c], t->names[d]) == 0)
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, line, f[first + c].col,
-                         "duplicate column label '%s' (also column %zu)", t->names[c],
-                         first + d + 1);
+  size_t c, d;
+  int dup = find_duplicate(&t->arena, t->names, nc, &c, &d);
+  if (dup < 0) return oom(R);
+  if (dup)
+    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, line, f[first + c].col,
+                     "duplicate column label '%s' (also column %zu)", t->names[c], first + d + 1);
   return 0;
 }
 
@@ -675,11 +701,12 @@ static int parse_trc(Reader *R) {
       c++;
     }
   }
-  for (size_t i = 0; i < t->ncols; i++)
-    for (size_t j = 0; j < i; j++)
-      if (strcmp(t->names[i], t->names[j]) == 0)
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 0,
-                         "duplicate marker name '%s'", t->names[i]);
+  size_t di, dj;
+  int dup = find_duplicate(&t->arena, t->names, t->ncols, &di, &dj);
+  if (dup < 0) return oom(R);
+  if (dup)
+    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 0, "duplicate marker name '%.*s'",
+                     (int)strlen(t->names[di]) - 2, t->names[di]);
   if (!next_line(&R->L, &b, &e)) /* X1 Y1 Z1 line */
     return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
                      "missing coordinate-label line (X1 Y1 Z1 ...)");

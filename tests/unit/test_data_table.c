@@ -211,6 +211,20 @@ static void test_errors_name_file_line_column(void **state) {
   expect_error("inf.mot", "T\nendheader\ntime\ta\n0\t-inf\n", "non-finite value '-inf'");
   expect_error("empty.mot", "T\nendheader\ntime\ta\n", "no data rows");
   expect_error("u.trc", "PathFileType\t4\nUnits\nfurlong\n", "unknown marker Units 'furlong'");
+  expect_error("dupm.trc", "PathFileType\t4\nUnits\nmm\nFrame#\tTime\tA\t\t\tA\t\t\n\t\tX1\n1\t0\t1\t2\t3\t4\t5\t6\n",
+               "duplicate marker name 'A'");
+  /* 20,000 labels: the duplicate check is O(n log n); the repeat is reported where it occurs */
+  enum { NC = 20000 };
+  static char big[NC * 12 + 200];
+  size_t k = (size_t)sprintf(big, "T\nendheader\ntime");
+  for (int c = 0; c < NC; c++) k += (size_t)sprintf(big + k, "\tc%d", c == NC - 1 ? 17 : c);
+  k += (size_t)sprintf(big + k, "\n0");
+  for (int c = 0; c < NC; c++) k += (size_t)sprintf(big + k, "\t1");
+  sprintf(big + k, "\n");
+  DataError e2;
+  DataTable *tb = parse("wide.mot", big, &e2);
+  assert_null(tb);
+  assert_non_null(strstr(e2.msg, "duplicate column label 'c17' (also column 19)"));
   DataTable *t;
   DataError err;
   assert_int_equal(data_table_read("/nonexistent/x.mot", NULL, &t, &err), DATA_ERR_IO);
