@@ -1015,7 +1015,45 @@ long data_table_find(const DataTable *t, const char *name) {
   return -1;
 }
 
+/* .trc: columns must come in <marker>_x, _y, _z triples (in m); written in mm. */
+static int write_trc(const DataTable *t, const char *path, DataError *err) {
+  if (t->ncols % 3)
+    return data_fail(err, DATA_ERR_ARG, path, 0, 0, "a .trc needs columns in x, y, z triples (%zu columns)", t->ncols);
+  for (size_t c = 0; c < t->ncols; c++) {
+    size_t l = strlen(t->names[c]);
+    if (l < 3 || t->names[c][l - 2] != '_' || t->names[c][l - 1] != "xyz"[c % 3] ||
+        strncmp(t->names[c], t->names[c - c % 3], l - 2) != 0)
+      return data_fail(err, DATA_ERR_ARG, path, 0, 0, "column '%s': expected <marker>_%c", t->names[c], "xyz"[c % 3]);
+  }
+  FILE *f = fopen(path, "w");
+  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));
+  const char *base = strrchr(path, '/');
+  double rate = t->nrows > 1 ? (double)(t->nrows - 1) / (t->time[t->nrows - 1] - t->time[0]) : 0;
+  size_t nm = t->ncols / 3;
+  fprintf(f, "PathFileType\t4\t(X/Y/Z)\t%s\n", base ? base + 1 : path);
+  fprintf(f, "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n");
+  fprintf(f, "%.10g\t%.10g\t%zu\t%zu\tmm\t%.10g\t1\t%zu\n", rate, rate, t->nrows, nm, rate, t->nrows);
+  fprintf(f, "Frame#\tTime");
+  for (size_t m = 0; m < nm; m++) fprintf(f, "\t%.*s\t\t", (int)strlen(t->names[3 * m]) - 2, t->names[3 * m]);
+  fprintf(f, "\n\t");
+  for (size_t m = 0; m < nm; m++) fprintf(f, "\tX%zu\tY%zu\tZ%zu", m + 1, m + 1, m + 1);
+  fprintf(f, "\n\n");
+  for (size_t r = 0; r < t->nrows; r++) {
+    fprintf(f, "%zu\t%.17g", r + 1, t->time[r]);
+    for (size_t c = 0; c < t->ncols; c++) {
+      double v = t->data[c * t->nrows + r];
+      if (isnan(v)) fputc('\t', f); /* a gap */
+      else fprintf(f, "\t%.17g", v * 1000.0);
+    }
+    fputc('\n', f);
+  }
+  int bad = ferror(f);
+  if (fclose(f) != 0 || bad) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  return 0;
+}
+
 int data_table_write(const DataTable *t, const char *path, int in_degrees, DataError *err) {
+  if (format_from_name(path) == DATA_FMT_TRC) return write_trc(t, path, err);
   int csv = format_from_name(path) == DATA_FMT_CSV;
   FILE *f = fopen(path, "w");
   if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));

@@ -92,8 +92,9 @@ DataTable *data_table_new(size_t nrows, size_t ncols, const char *const *names,
 /* Index of the column with this exact name, or -1. */
 long data_table_find(const DataTable *t, const char *name);
 static inline double *data_table_col(const DataTable *t, size_t c) { return t->data + c * t->nrows; }
-/* Writes OpenSim Storage (.sto/.mot, version=1) or CSV (by extension). in_degrees = 1 writes
- * "rad" columns in degrees and says inDegrees=yes. */
+/* Writes OpenSim Storage (.sto/.mot, version=1), CSV or .trc (by extension). in_degrees = 1
+ * writes "rad" columns in degrees and says inDegrees=yes. A .trc needs <marker>_x/_y/_z column
+ * triples in m (written in mm; NaN becomes an empty field, a gap). */
 int data_table_write(const DataTable *t, const char *path, int in_degrees, DataError *err);
 /* SI unit guessed from an OpenSim column name, given whether the header says degrees:
  * ..._tx/_ty/_tz (coordinate translations) and ..._px/py/pz m; names with "force" N;

@@ -294,6 +294,37 @@ static void test_write_then_read_roundtrip(void **state) {
     data_table_free(r);
   }
   unlink(sto);
+  /* .trc round trip, with a gap; then the oracle markers through write and read */
+  const char *mn[] = {"A_x", "A_y", "A_z"};
+  DataTable *m = data_table_new(2, 3, mn, NULL);
+  m->time[1] = 0.01;
+  m->data[0] = 0.5;
+  m->data[1] = NAN;
+  m->data[2] = -0.25;
+  char trc[64];
+  snprintf(trc, sizeof trc, "%s.trc", path);
+  assert_int_equal(data_table_write(m, trc, 0, &err), 0);
+  DataTable *r;
+  if (data_table_read(trc, NULL, &r, &err)) fail_msg("%s", err.msg);
+  assert_int_equal(r->ncols, 3);
+  assert_true(r->data[0] == 0.5 && isnan(r->data[1]) && r->data[2] == -0.25);
+  data_table_free(r);
+  data_table_free(m);
+  DataTable *o;
+  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc", NULL, &o, &err), 0);
+  assert_int_equal(data_table_write(o, trc, 0, &err), 0);
+  assert_int_equal(data_table_read(trc, NULL, &r, &err), 0);
+  assert_int_equal(r->nrows, o->nrows);
+  assert_string_equal(r->names[122], o->names[122]);
+  for (size_t i = 0; i < o->nrows * o->ncols; i++) assert_true(fabs(r->data[i] - o->data[i]) < 1e-15);
+  data_table_free(r);
+  data_table_free(o);
+  const char *bad[] = {"A_x", "B_y", "A_z"};
+  m = data_table_new(1, 3, bad, NULL);
+  assert_int_equal(data_table_write(m, trc, 0, &err), DATA_ERR_ARG);
+  assert_non_null(strstr(err.msg, "column 'B_y': expected <marker>_y"));
+  data_table_free(m);
+  unlink(trc);
   unlink(path);
   data_table_free(t);
 }
