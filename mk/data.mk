@@ -3,7 +3,8 @@
 #   make bench-data   generate a ~50 MB OpenSim .mot (118,000 rows x 25 columns, written like
 #                     OpenSim's %16.8f tab-separated Storage files) under $(B)/bench/, then time
 #                     `hypoload table FILE --summary` on it (best of 3). The file is generated at
-#                     bench time and never committed.
+#                     bench time and never committed. Then one timed run of each named
+#                     pipeline over all 24 columns (`hypoload table FILE --pipeline NAME`).
 
 DATA_BENCH_DIR := $(B)/bench/data
 DATA_BENCH_MOT = $(DATA_BENCH_DIR)/big_$(DATA_BENCH_ROWS).mot
@@ -27,3 +28,6 @@ bench-data: $(B)/rel/hypoload
 	  d=$$(echo "$$e - $$s" | bc -l); echo "run $$k: $$d s"; \
 	  best=$$(echo "if ($$d < $$best) $$d else $$best" | bc -l); done; \
 	echo "bench-data: read $(DATA_BENCH_ROWS) rows in $$best s (best of 3)"
+	@for p in cowburn2024 opensim; do \
+	  s=$$(date +%s.%N); $(B)/rel/hypoload table $(DATA_BENCH_MOT) --pipeline $$p > /dev/null || exit 1; e=$$(date +%s.%N); \
+	  echo "bench-data: read + pipeline $$p on 24 columns: $$(echo "$$e - $$s" | bc -l) s"; done

@@ -1,6 +1,7 @@
 /* data_cli.c: `hypoload table FILE [--summary]` — what hypoload reads from a data file. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -31,14 +32,73 @@ static void column_stats(const DataTable *t, size_t c, double *mn, double *mx, s
   }
 }
 
+#define TABLE_USAGE "usage: hypoload table FILE [--summary] [--degrees] [--pipeline NAME [--cutoff HZ] [--mass KG]]\n"
+
+/* --pipeline: apply a named pipeline to every column; report how far it moves each signal. */
+static int show_pipeline(const DataTable *t, const char *name, double cutoff, double mass) {
+  DataPipeline p;
+  if (data_pipeline_named(name, &p)) {
+    fprintf(stderr, "hypoload table: unknown pipeline '%s'; expected cowburn2024, opensim or none\n", name);
+    return CLI_USER_ERROR;
+  }
+  if (cutoff >= 0) p.cutoff = cutoff;
+  if (!(mass > 0)) p.normalise_forces = 0;
+  DataRole role = DATA_ROLE_KINEMATICS;
+  for (size_t c = 0; c < t->ncols; c++)
+    if (strcmp(t->units[c], "N") == 0) role = DATA_ROLE_FORCES;
+  DataReference *r;
+  DataError err = {0};
+  int st = data_reference_build(t, NULL, 0, role, &p, mass * 9.81, &r, &err);
+  if (st) {
+    fprintf(stderr, "%s\n", err.msg);
+    return st == DATA_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  }
+  printf("pipeline: %s, cut-off %.4g Hz%s, %s; %zu output rows from %.8g s\n", name, p.cutoff,
+         p.normalise_forces ? ", forces in BW" : "", role == DATA_ROLE_FORCES ? "forces" : "kinematics",
+         r->ngrid, r->ngrid ? r->grid[0] : 0.0);
+  printf("%-36s %-6s %14s %14s %14s\n", "column", "unit", "rms change", "max change", "max |d/dt|");
+  for (size_t c = 0; c < t->ncols; c++) {
+    const double *x = data_table_col(t, c);
+    double scale = strcmp(r->units[c], "BW") == 0 ? 1.0 / (mass * 9.81) : 1.0, se = 0, mx = 0, dmax = 0;
+    for (size_t i = 0; i < t->nrows; i++) {
+      double d[3];
+      data_reference_eval(r, c, t->time[i], 1, d);
+      double e = d[0] - x[i] * scale;
+      se += e * e;
+      if (fabs(e) > mx) mx = fabs(e);
+      if (fabs(d[1]) > dmax) dmax = fabs(d[1]);
+    }
+    printf("%-36s %-6s %14.6g %14.6g %14.6g\n", r->names[c], *r->units[c] ? r->units[c] : "-",
+           sqrt(se / (double)t->nrows), mx, dmax);
+  }
+  data_reference_free(r);
+  return CLI_OK;
+}
+
 int cli_table(int argc, char **argv) {
-  const char *path = NULL;
+  const char *path = NULL, *pipeline = NULL;
   int summary = 0, degrees = 0;
+  double cutoff = -1, mass = 0;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--summary") == 0) summary = 1;
     else if (strcmp(argv[i], "--degrees") == 0) degrees = 1;
-    else if (argv[i][0] == '-' && argv[i][1]) {
-      fprintf(stderr, "hypoload table: unknown option '%s'\nusage: hypoload table FILE [--summary] [--degrees]\n", argv[i]);
+    else if ((strcmp(argv[i], "--pipeline") == 0 || strcmp(argv[i], "--cutoff") == 0 ||
+              strcmp(argv[i], "--mass") == 0) && i + 1 < argc) {
+      const char *opt = argv[i++];
+      char *end;
+      if (opt[2] == 'p') {
+        pipeline = argv[i];
+        continue;
+      }
+      double v = strtod(argv[i], &end);
+      if (*end || !(v >= 0)) {
+        fprintf(stderr, "hypoload table: %s expects a non-negative number, got '%s'\n", opt, argv[i]);
+        return CLI_USER_ERROR;
+      }
+      if (opt[2] == 'c') cutoff = v;
+      else mass = v;
+    } else if (argv[i][0] == '-' && argv[i][1]) {
+      fprintf(stderr, "hypoload table: unknown option '%s'\n" TABLE_USAGE, argv[i]);
       return CLI_USER_ERROR;
     } else if (!path) path = argv[i];
     else {
@@ -47,7 +107,7 @@ int cli_table(int argc, char **argv) {
     }
   }
   if (!path) {
-    fprintf(stderr, "usage: hypoload table FILE [--summary] [--degrees]\n");
+    fprintf(stderr, TABLE_USAGE);
     return CLI_USER_ERROR;
   }
   DataTable *t = NULL;
@@ -97,6 +157,7 @@ int cli_table(int argc, char **argv) {
              *t->units[c] ? t->units[c] : "-");
     printf("\n");
   }
+  int rc = pipeline ? show_pipeline(t, pipeline, cutoff, mass) : CLI_OK;
   data_table_free(t);
-  return CLI_OK;
+  return rc;
 }

@@ -201,7 +201,9 @@ static int natural_interp(const double *t, const double *v, size_t n, int m, Dat
     U[nc + (size_t)j] = t[n - 1];
   }
   for (size_t i = 1; i + 1 < n; i++) U[(size_t)K + i] = t[i];
-  int kl = 2 * m, ku = 2 * m;
+  /* rows are ordered so every nonzero lies within m-1 of the diagonal (interior rows span
+   * cols i..i+2m-2 at row m-1+i; end-condition rows likewise); m leaves a margin */
+  int kl = m, ku = m;
   size_t ldab = (size_t)(2 * kl + ku + 1);
   double *ab = hl_calloc(ldab * nc, sizeof(double));
   if (!ab) {
@@ -221,7 +223,7 @@ static int natural_interp(const double *t, const double *v, size_t n, int m, Dat
     s->coef[row++] = 0.0;
   }
   for (size_t i = 1; i + 1 < n; i++) {
-    size_t mi = data_find_span(U, K, nc, t[i]);
+    size_t mi = (size_t)K + i; /* t_i is knot K+i and t_i < t_{i+1}: its span, no search */
     data_basis_ders(U, K, mi, t[i], 0, ders);
     for (int r = 0; r <= K; r++) *data_band_at(ab, kl, ku, row, mi - (size_t)K + (size_t)r) = ders[r];
     s->coef[row++] = v[i];

@@ -193,7 +193,8 @@ int data_bspline_interp(const double *t, const double *y, size_t n, DataSpline *
   }
   double ders[(KMAX + 1) * (KMAX + 1)];
   for (size_t i = 0; i < n; i++) {
-    size_t mu = data_find_span(U, k, n, t[i]);
+    /* not-a-knot: t_i (2 <= i <= n-3) is knot i+2, so its span needs no search */
+    size_t mu = k == 3 && i >= 2 && i + 3 <= n ? i + 2 : data_find_span(U, k, n, t[i]);
     data_basis_ders(U, k, mu, t[i], 0, ders);
     for (int r = 0; r <= k; r++) *data_band_at(ab, kl, ku, i, mu - (size_t)k + (size_t)r) = ders[r];
   }

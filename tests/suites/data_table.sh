@@ -23,6 +23,11 @@ echo "$out" | grep -q 'SIMM-style' && ok "SIMM dialect named" || bad "SIMM diale
 out=$("$HYPOLOAD" table "$O/01_gait10dof18musc_walk/input/subject01_walk.trc" 2>&1)
 echo "$out" | grep -q 'columns:  123' && ok "trc: 41 markers x 3" || bad "trc columns"
 
+out=$("$HYPOLOAD" table "$O/05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot" --pipeline opensim 2>&1)
+echo "$out" | grep -q 'pipeline: opensim, cut-off 6 Hz, kinematics; 121 output rows from -2.0000001e-07 s' && ok "opensim pipeline grid" || bad "pipeline: $out"
+"$HYPOLOAD" table "$O/05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot" --pipeline bogus >/dev/null 2>&1
+[ $? -eq 1 ] && ok "unknown pipeline exit 1" || bad "unknown pipeline"
+
 printf 'T\r\nendheader\r\ntime\ta\r\n0\t1\r\n0.1\t1.2.3\r\n' > "$tmp/bad.mot"
 err=$("$HYPOLOAD" table "$tmp/bad.mot" 2>&1)
 rc=$?
