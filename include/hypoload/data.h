@@ -148,7 +148,7 @@ typedef struct DataSpline {
 } DataSpline;
 
 DataSpline *data_spline_free(DataSpline *s);
-/* Value and derivatives 0..nd (nd <= degree, at most 5) at x; outside the knot range the end
+/* Value and derivatives 0..nd (nd <= 7; above the degree they are 0) at x; outside the knot range the end
  * polynomial pieces are extended. */
 void data_spline_eval(const DataSpline *s, double x, int nd, double *d);
 /* Cubic interpolating B-spline with not-a-knot ends (reproduces cubics exactly; error

@@ -432,6 +432,48 @@ static void test_glob_pairs_by_wildcard_parts(void **state) {
   rmdir(dir);
 }
 
+/* Allocation k = 1, 2, ... fails: every pipeline returns DATA_ERR_NOMEM cleanly (ASan checks
+ * for leaks), until the run needs no more allocations and succeeds. */
+static void test_allocation_failures_in_pipelines(void **state) {
+  (void)state;
+  char grf[] = "/tmp/hl_data_allocXXXXXX";
+  int fd = mkstemp(grf);
+  assert_true(fd >= 0);
+  FILE *f = fdopen(fd, "w");
+  fprintf(f, "grf\nendheader\ntime\tground_force_vx\tground_force_vy\n");
+  for (int i = 0; i <= 200; i++) { /* contacts 0.2-0.45 s and 0.6-0.85 s */
+    double t = i * 0.005, fy = (t > 0.2 && t < 0.45) || (t > 0.6 && t < 0.85) ? 600 : 0;
+    fprintf(f, "%.4f\t%g\t%g\n", t, 0.1 * fy, fy);
+  }
+  fclose(f);
+  const char *names[3] = {"cowburn2024", "opensim", "none"};
+  for (int pi = 0; pi < 3; pi++) {
+    DataTrialSpec s;
+    data_trial_spec_defaults(&s);
+    data_pipeline_named(names[pi], &s.pipeline);
+    s.kinematics = CASE05 "/reference/IK/arm26_InverseKinematics.mot";
+    s.grf = grf;
+    s.name = "alloc";
+    s.body_mass = 72.6;
+    long k;
+    for (k = 1; k < 100000; k++) {
+      DataTrial *T = NULL;
+      DataError err;
+      hl_alloc_fail_at(k);
+      int st = data_trial_load(&s, &T, &err);
+      hl_alloc_fail_at(0);
+      if (st == 0) {
+        data_trial_free(T);
+        break;
+      }
+      if (st != DATA_ERR_NOMEM) fail_msg("allocation %ld: status %d (%s)", k, st, err.msg);
+      assert_null(T);
+    }
+    print_message("%s: clean failure at each of the %ld allocations\n", names[pi], k - 1);
+  }
+  unlink(grf);
+}
+
 static void test_pipeline_names(void **state) {
   (void)state;
   DataPipeline p;
@@ -452,6 +494,7 @@ int main(void) {
       cmocka_unit_test(test_case01_events_match_the_grf_record),
       cmocka_unit_test(test_opensim_path_reproduces_id_time_grid),
       cmocka_unit_test(test_glob_pairs_by_wildcard_parts),
+      cmocka_unit_test(test_allocation_failures_in_pipelines),
       cmocka_unit_test(test_pipeline_names),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
