@@ -572,6 +572,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
   DataTable *kin = NULL, *grf = NULL, *mom = NULL, *sup = NULL;
   int st = 0;
   double bw = spec->body_mass * GRAVITY_BW;
+  T->body_weight = bw;
   if (!T->name) {
     st = data_fail(err, DATA_ERR_NOMEM, spec->kinematics, 0, 0, "out of memory");
     goto fail;

@@ -148,8 +148,8 @@ typedef struct DataSpline {
 } DataSpline;
 
 DataSpline *data_spline_free(DataSpline *s);
-/* Value and derivatives 0..nd (nd <= 7; above the degree they are 0) at x; outside the knot range the end
- * polynomial pieces are extended. */
+/* Value and derivatives 0..nd (nd <= 7; those above the degree are 0) at x; outside the knot
+ * range the end polynomial pieces are extended. */
 void data_spline_eval(const DataSpline *s, double x, int nd, double *d);
 /* Cubic interpolating B-spline with not-a-knot ends (reproduces cubics exactly; error
  * O(h^4)). t strictly increasing, n >= 2 (n = 2, 3 give a line or parabola). */
@@ -309,6 +309,7 @@ typedef struct {
 typedef struct DataTrial {
   Arena arena;
   const char *name;
+  double body_weight;      /* N (body_mass * 9.81): multiply a "BW" column by it to get N */
   DataReference *angles;   /* coordinates (rad, m) */
   DataReference *grf;      /* all GRF columns (BW or N, m, N*m); NULL without GRF */
   DataReference *support;  /* one column "support_force" (BW or N); NULL without */
