@@ -543,6 +543,24 @@ DataTrial *data_trial_free(DataTrial *t) {
   return NULL;
 }
 
+long data_find_vertical_force(const DataTable *g, const char *foot) {
+  int left = foot && (strcasecmp(foot, "left") == 0 || strcasecmp(foot, "l") == 0);
+  long cand[2] = {-1, -1}, named = -1;
+  size_t k = 0;
+  for (size_t c = 0; c < g->ncols; c++) {
+    const char *nm = g->names[c];
+    size_t l = strlen(nm);
+    if (l < 8 || strcasecmp(nm + l - 8, "force_vy") != 0) continue;
+    if (k < 2) cand[k] = (long)c;
+    k++;
+    int is_left = strstr(nm, "left") || strstr(nm, "Left") || strncasecmp(nm, "l_", 2) == 0;
+    int is_right = strstr(nm, "right") || strstr(nm, "Right") || strncasecmp(nm, "r_", 2) == 0;
+    if (named < 0 && (left ? is_left : is_right)) named = (long)c;
+  }
+  if (named >= 0) return named;
+  return left ? cand[1] : cand[0];
+}
+
 static const char *stem(Arena *a, const char *path) {
   const char *b = strrchr(path, '/');
   b = b ? b + 1 : path;
@@ -594,13 +612,11 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
         goto fail;
       }
     } else {
-      for (size_t c = 0; c < grf->ncols && ec < 0; c++) {
-        size_t l = strlen(grf->names[c]);
-        if (l >= 8 && strcmp(grf->names[c] + l - 8, "force_vy") == 0) ec = (long)c;
-      }
+      ec = data_find_vertical_force(grf, spec->foot);
       if (ec < 0) {
         st = data_fail(err, DATA_ERR_ARG, spec->grf, 0, 0,
-                       "trial '%s': no vertical force column (…force_vy); name one as the event column", T->name);
+                       "trial '%s': no vertical force column (…force_vy) for the %s foot; name one as the event column",
+                       T->name, spec->foot ? spec->foot : "right");
         goto fail;
       }
     }

@@ -288,13 +288,20 @@ typedef struct {
   const char *moments;     /* ID .sto, may be NULL */
   const char *support;     /* support-system load cell file, may be NULL */
   const char *support_column; /* its force column (NULL: first column with unit N) */
-  const char *event_column;/* vertical GRF column for events (NULL: first *force_vy) */
+  const char *event_column;/* vertical GRF column for events (NULL: data_find_vertical_force) */
+  const char *foot;        /* "right" (default when NULL) or "left": the foot whose touchdowns crop */
   DataPipeline pipeline;
   DataCrop crop;
   DataEventOptions events;
   double body_mass;        /* kg; body weight = body_mass * 9.81 N (spec: BW at 1 g) */
 } DataTrialSpec;
 void data_trial_spec_defaults(DataTrialSpec *s);
+/* The vertical GRF column of a foot ("right"/"left"; NULL = right) among the columns ending in
+ * "force_vy": one naming the side ("right"/"left", or starting "r_"/"l_") first; else OpenSim's
+ * numbering (the unprefixed "ground_force_vy" is the first force, "1_ground_force_vy" the
+ * second: right, then left, as in the example ExternalLoads files); else the first or second
+ * such column. -1 when there is none. */
+long data_find_vertical_force(const DataTable *grf, const char *foot);
 
 typedef struct {
   double duration;       /* s, whole recording */

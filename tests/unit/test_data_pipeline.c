@@ -474,6 +474,33 @@ static void test_allocation_failures_in_pipelines(void **state) {
   unlink(grf);
 }
 
+static void test_vertical_force_column_per_foot(void **state) {
+  (void)state;
+  DataTable *g;
+  DataError err;
+  assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
+  assert_string_equal(g->names[data_find_vertical_force(g, NULL)], "ground_force_vy");
+  assert_string_equal(g->names[data_find_vertical_force(g, "left")], "1_ground_force_vy");
+  data_table_free(g);
+  assert_int_equal(data_table_read("../shared/oracle/03_joint_reaction_gait2392/input/subject01_walk1_grf.mot", NULL, &g, &err), 0);
+  assert_string_equal(g->names[data_find_vertical_force(g, "right")], "right_foot_force_vy");
+  assert_string_equal(g->names[data_find_vertical_force(g, "left")], "left_foot_force_vy");
+  data_table_free(g);
+  /* a left-foot crop of case 01 starts at a left heel-strike */
+  DataTrialSpec s;
+  data_trial_spec_defaults(&s);
+  s.kinematics = CASE01 "/reference/IK/subject01_walk_IK.mot";
+  s.grf = CASE01 "/input/subject01_walk_grf.mot";
+  s.body_mass = 72.6;
+  s.foot = "left";
+  s.crop.after = 0.0; /* the second left strike is 0.04 s before the end of the recording */
+  DataTrial *T;
+  if (data_trial_load(&s, &T, &err)) fail_msg("%s", err.msg);
+  print_message("left foot: analysis %.4f..%.4f s\n", T->summary.analysis0, T->summary.analysis1);
+  assert_true(fabs(T->summary.analysis0 - 1.245) < 0.002);
+  data_trial_free(T);
+}
+
 static void test_pipeline_names(void **state) {
   (void)state;
   DataPipeline p;
@@ -495,6 +522,7 @@ int main(void) {
       cmocka_unit_test(test_opensim_path_reproduces_id_time_grid),
       cmocka_unit_test(test_glob_pairs_by_wildcard_parts),
       cmocka_unit_test(test_allocation_failures_in_pipelines),
+      cmocka_unit_test(test_vertical_force_column_per_foot),
       cmocka_unit_test(test_pipeline_names),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
