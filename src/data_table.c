@@ -832,6 +832,25 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
                      DataTable **out, DataError *err) {
   *out = NULL;
   if (!name) name = "<memory>";
+  /* a UTF-8 byte-order mark (spreadsheet CSV exports) is not part of the first label */
+  if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB &&
+      (unsigned char)text[2] == 0xBF) {
+    text += 3;
+    len -= 3;
+  }
+  /* classic Mac line endings (CR only): parse a copy with LF */
+  if (len && !memchr(text, '\n', len) && memchr(text, '\r', len)) {
+    char *copy = hl_malloc(len);
+    if (!copy) return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+    for (size_t i = 0; i < len; i++) copy[i] = text[i] == '\r' ? '\n' : text[i];
+    int st = data_table_parse(name, copy, len, opt, out, err);
+    hl_free(copy);
+    if (!st && add_note(*out, "CR-only (classic Mac) line endings")) {
+      *out = data_table_free(*out);
+      return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+    }
+    return st;
+  }
   Reader R;
   memset(&R, 0, sizeof R);
   R.L.name = name;

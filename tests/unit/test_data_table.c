@@ -131,6 +131,15 @@ static void test_crlf_tabs_spaces_and_headerless(void **state) {
   assert_string_equal(t->names[1], "y");
   assert_true(fabs(data_table_col(t, 1)[1] - 400) < 1e-12);
   data_table_free(t);
+  /* byte-order mark and CR-only line endings */
+  t = parse("bom.csv", "\xEF\xBB\xBFtime,x\n0,1\n1,2\n", &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_string_equal(t->names[0], "x");
+  data_table_free(t);
+  t = parse("mac.mot", "T\rendheader\rtime\tx\r0\t1\r1\t2\r", &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_int_equal(t->nrows, 2);
+  data_table_free(t);
   /* keep_degrees */
   DataReadOptions o = {DATA_FMT_AUTO, 1};
   const char *s = "x\nendheader\ntime\thip\n0\t45\n";
