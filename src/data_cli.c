@@ -120,7 +120,9 @@ int cli_table(int argc, char **argv) {
   }
   double t0 = t->time[0], t1 = t->time[t->nrows - 1];
   printf("file:     %s\n", t->path);
-  printf("format:   %s%s%s\n", format_name(t), *t->title ? ", title: " : "", t->title);
+  printf("format:   %s%s", format_name(t), *t->title ? ", title: " : "");
+  for (const char *c = t->title; *c; c++) putchar(*c == '\t' ? ' ' : *c);
+  putchar('\n');
   printf("rows:     %zu\n", t->nrows);
   printf("columns:  %zu (+ time)\n", t->ncols);
   printf("time:     %.6g .. %.6g s (%.6g s", t0, t1, t1 - t0);

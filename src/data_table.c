@@ -514,7 +514,6 @@ static int parse_storage(Reader *R) {
   const char *b, *e;
   int have_end = 0, first = 1;
   t->header = DATA_HDR_STORAGE;
-  size_t start_line = 0;
   const char *save_p = R->L.p;
   /* Headerless: the first non-blank line starts with "time". */
   while (next_line(&R->L, &b, &e)) {
@@ -567,7 +566,6 @@ static int parse_storage(Reader *R) {
       }
       /* other lines are free text */
       first = 0;
-      if (start_line == 0) start_line = R->L.line;
     }
     if (!have_end)
       return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line ? R->L.line : 1, 0,
