@@ -20,6 +20,13 @@ LDLIBS  := -lipopt -lnlopt -lsundials_cvodes -lsundials_nvecserial \
            -lsundials_sunlinsoldense -lsundials_sunmatrixdense \
            -lcholmod -lxml2 -ldl -lpthread -lm
 
+# V=1 shows the full compiler command lines.
+V ?= 0
+ifeq ($(V),0)
+Q = @
+say = printf '  %-6s %s\n' $(1) $(2);
+endif
+
 REL_CFLAGS  := $(CSTD) $(WARN) -O2 -g
 ASAN_CFLAGS := $(CSTD) $(WARN) -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=undefined
@@ -51,21 +58,21 @@ deps:
 # ---- program --------------------------------------------------------------------------------
 $(B)/rel/%.o: %.c $(HEADERS)
 	@mkdir -p $(dir $@)
-	$(CC) $(REL_CFLAGS) $(CPPFLAGS) -c $< -o $@
+	$(Q)$(call say,CC,$<)$(CC) $(REL_CFLAGS) $(CPPFLAGS) -c $< -o $@
 
 $(B)/asan/%.o: %.c $(HEADERS)
 	@mkdir -p $(dir $@)
-	$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) -c $< -o $@
+	$(Q)$(call say,CC-SAN,$<)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) -c $< -o $@
 
 $(B)/rel/hypoload: $(B)/rel/src/main.o $(REL_OBJS)
-	$(CC) $(REL_CFLAGS) $^ -o $@ $(LDLIBS)
+	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $^ -o $@ $(LDLIBS)
 
 $(B)/asan/hypoload: $(B)/asan/src/main.o $(ASAN_OBJS)
-	$(CC) $(ASAN_CFLAGS) $^ -o $@ $(LDLIBS)
+	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $^ -o $@ $(LDLIBS)
 
 $(B)/asan/tests/%: tests/unit/%.c $(ASAN_OBJS) $(HEADERS)
 	@mkdir -p $(dir $@)
-	$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
+	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
 
 run: deps $(B)/rel/hypoload
 	$(B)/rel/hypoload check studies/hopping_hypogravity.study
