@@ -1,0 +1,26 @@
+/* adapt_impl.h: helpers shared by the files of the adaptation module (not public). */
+#ifndef HYPOLOAD_ADAPT_IMPL_H
+#define HYPOLOAD_ADAPT_IMPL_H
+
+#include <stddef.h>
+
+#include "hypoload/adapt.h"
+
+#define ADAPT_SECONDS_PER_DAY 86400.0
+
+/* snprintf into msg (if any); returns status so callers can `return adapt_fail(...)`. */
+int adapt_fail(int status, char *msg, size_t msg_size, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+/* The laws of the registry (ORDER ADAPT_LAWS in adapt_law.c). */
+extern const AdaptLaw adapt_law_wisdom2015;
+extern const AdaptLaw adapt_law_wisdom2015_disuse;
+
+/* Eq. 5's growth rate, shared by both laws: (1/tau) u^delta (f - F0) for f > F0, with
+ * u = (c_max - c)/(c_max - 1) clamped to [0, inf): growth stops at c_max. */
+double adapt_wisdom_rate(const AdaptParams *p, double c, double f);
+
+/* Whether a law keeps the prescription a pure function of the total stimulus (no rest term). */
+int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);
+
+#endif
