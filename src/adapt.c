@@ -132,6 +132,23 @@ double adapt_curve_peak(const AdaptCurve *c) {
   return m;
 }
 
+AdaptCurve adapt_synthetic_hop(double *t, double *f, size_t n, double peak, double contact, double cycle) {
+  /* uniform grid over the cycle, with the sample nearest to the end of contact moved onto it
+   * so the kink of the half sine is a sample */
+  size_t kc = (size_t)floor(contact / cycle * (double)(n - 1) + 0.5);
+  if (kc < 1) kc = 1;
+  if (kc > n - 2) kc = n - 2;
+  for (size_t i = 0; i < n; i++) {
+    if (i <= kc)
+      t[i] = contact * (double)i / (double)kc;
+    else
+      t[i] = contact + (cycle - contact) * (double)(i - kc) / (double)(n - 1 - kc);
+    f[i] = i <= kc ? peak * sin(3.14159265358979323846 * t[i] / contact) : 0;
+  }
+  f[kc] = 0;
+  return (AdaptCurve){t, f, n};
+}
+
 /* ---- closed forms (FORMULATION 8.3) ------------------------------------------------------- */
 double adapt_wisdom_c(double tau, double delta, double c_max, double sigma) {
   double w = tau * (c_max - 1); /* stimulus scale of the saturation */

@@ -14,8 +14,7 @@
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "adapt_impl.h"
 #include "hypoload/arena.h"
@@ -44,8 +43,7 @@ typedef struct {
   SUNContext sun;
   void *mem;
   N_Vector y;
-  SUNMatrix A;
-  SUNLinearSolver ls;
+  SUNNonlinearSolver nls;
   Ctx ctx;
   long steps, nrhs; /* counters of the runs before the last restart */
   double *cross;    /* size n_cross: local times where the curve crosses the threshold */
@@ -112,8 +110,7 @@ static void err_handler(int code, const char *module, const char *fn, char *text
 static void integrator_free(Integrator *it) {
   hl_free(it->cross);
   if (it->mem) CVodeFree(&it->mem);
-  if (it->ls) SUNLinSolFree(it->ls);
-  if (it->A) SUNMatDestroy(it->A);
+  if (it->nls) SUNNonlinSolFree(it->nls);
   if (it->y) N_VDestroy(it->y);
   if (it->sun) SUNContext_Free(&it->sun);
 }
@@ -130,9 +127,10 @@ static int integrator_init(Integrator *it, int roots, char *msg, size_t msg_size
   if (CVodeSStolerances(it->mem, ADAPT_RTOL, ADAPT_ATOL) != CV_SUCCESS) goto fail;
   if (CVodeSetUserData(it->mem, &it->ctx) != CV_SUCCESS) goto fail;
   if (CVodeSetMaxNumSteps(it->mem, ADAPT_MAX_STEPS) != CV_SUCCESS) goto fail;
-  it->A = SUNDenseMatrix(2, 2, it->sun);
-  it->ls = it->A ? SUNLinSol_Dense(it->y, it->A, it->sun) : NULL;
-  if (!it->ls || CVodeSetLinearSolver(it->mem, it->ls, it->A) != CV_SUCCESS) goto fail;
+  /* The law is not stiff (rates ~1e-3/s against steps of ms): Adams with fixed-point
+   * iteration needs no Jacobian and no linear solve. */
+  it->nls = SUNNonlinSol_FixedPoint(it->y, 0, it->sun);
+  if (!it->nls || CVodeSetNonlinearSolver(it->mem, it->nls) != CV_SUCCESS) goto fail;
   if (roots && CVodeRootInit(it->mem, 1, root_fn) != CV_SUCCESS) goto fail;
   return ADAPT_OK;
 fail:

@@ -81,6 +81,12 @@ double adapt_curve_stimulus(const AdaptCurve *c, double threshold);
 double adapt_curve_duration(const AdaptCurve *c);
 double adapt_curve_peak(const AdaptCurve *c);
 
+/* The synthetic hop of FORMULATION 8.6, generalised: F = peak sin(pi t / contact) for
+ * 0 <= t <= contact, 0 until cycle; n >= 3 samples on a uniform grid (plus the end of contact
+ * as a sample). Writes t[n], f[n]; returns the curve over them. The reference 1 g hop is
+ * peak 0.7, contact 0.3 s, cycle 0.5 s (stimulus 0.0791849575 s at F0 = 0.2). */
+AdaptCurve adapt_synthetic_hop(double *t, double *f, size_t n, double peak, double contact, double cycle);
+
 /* ---- adaptation laws (registry) -----------------------------------------------------------
  * A law is a const AdaptLaw in its own file src/adapt_law_<name>.c, listed once in ADAPT_LAWS
  * (src/adapt_law.c). Interface:
