@@ -123,6 +123,20 @@ double adapt_curve_stimulus(const AdaptCurve *c, double threshold) {
   return s;
 }
 
+double adapt_curve_stimulus_until(const AdaptCurve *c, double threshold, double tl) {
+  double s = 0, end = c->t[0] + tl;
+  for (size_t i = 1; i < c->n && c->t[i - 1] < end; i++) {
+    double a = c->f[i - 1] - threshold, b = c->f[i] - threshold, h = c->t[i] - c->t[i - 1];
+    if (c->t[i] > end) { /* partial last segment: cut it at end */
+      double w = (end - c->t[i - 1]) / h;
+      b = a + w * (b - a);
+      h = end - c->t[i - 1];
+    }
+    s += segment_excess(a, b, h);
+  }
+  return s;
+}
+
 double adapt_curve_duration(const AdaptCurve *c) { return c->t[c->n - 1] - c->t[0]; }
 
 double adapt_curve_peak(const AdaptCurve *c) {
@@ -168,9 +182,10 @@ double adapt_wisdom_sigma(double tau, double delta, double c_max, double target)
 }
 
 /* ---- prescription ------------------------------------------------------------------------- */
-/* ceil with a tolerance: a count that is an integer up to the integrator's accuracy (~3e-6
- * relative) must not round up to the next set (252 reps / 36 is 7 sets, not 8). */
-static long ceil_tol(double x) { return (long)ceil(x * (1 - 1e-5)); }
+/* ceil with a tolerance: a count that is an integer up to the integrator's accuracy (< 1e-5
+ * relative, docs/VALIDATION.md) must not round up to the next set (252 reps / 36 is 7 sets,
+ * not 8); 5e-5 of a set is far below anything a prescription can resolve. */
+static long ceil_tol(double x) { return (long)ceil(x * (1 - 5e-5)); }
 
 /* Simulates `sets` sets per session over the horizon for every hop; mean of c at the end. */
 static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops, long sets,

@@ -4,7 +4,9 @@
  *
  * Forward model: each session of the study is a unit stimulus (a constant force F0 + 1 held
  * for 1 s), sessions every session_interval, integrated by adapt_simulate (CVODES) with the
- * law itself, rest terms included. With sigma_s = 1 s the fitted tau is tau/sigma_s
+ * law itself, rest terms included; for a law with a closed form c(stimulus) and no active rest
+ * term that closed form is used instead (same answer, 10^3 times cheaper; use_ode forces the
+ * ODE, and the tests check that both agree). With sigma_s = 1 s the fitted tau is tau/sigma_s
  * (FORMULATION 8.4: tau = 30.3146 sigma_s); the stimulus assumption then fixes sigma_s. */
 #include <math.h>
 #include <nlopt.h>
@@ -72,8 +74,15 @@ static void unpack(const Fit *fit, const double *x, AdaptParams *p) {
   if (fit->setup->fit_c_max) p->c_max = x[2];
 }
 
-/* Gains of the model after each fact's session. */
+/* Gains of the model after each fact's session: the law's closed form when it has one and no
+ * rest term is active (the stimulus then says everything), else CVODES over the sessions. */
 static int model_gains(Fit *fit, const AdaptParams *p, double *gain) {
+  const AdaptLaw *law = adapt_law_find(p->law);
+  if (!fit->setup->use_ode && law->c_of_stimulus && !adapt_rest_is_active(law, p)) {
+    for (size_t k = 0; k < fit->setup->n_facts; k++)
+      gain[k] = law->c_of_stimulus(p, fit->setup->facts[k].sessions) - 1; /* 1 s per session */
+    return ADAPT_OK;
+  }
   AdaptSchedule s = {.reps_per_session = 1,
                      .max_sessions = fit->n_sessions,
                      .session_interval = fit->setup->session_interval,
@@ -200,6 +209,7 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
       fbest = f;
       memcpy(best, x, sizeof best);
     }
+    if (fbest < 1e-20) break; /* an exact fit (as many facts as unknowns): no better start */
   }
   if (fit->status < 0 && !(fbest < HUGE_VAL)) {
     st = adapt_fail(fit->status, msg, msg_size, "calibration: %s", fit->msg);

@@ -1,12 +1,13 @@
 /* adapt_cvodes.c: integrates an adaptation law over repetitions, sets and sessions with CVODES.
  * All SUNDIALS calls of the module are in this file (so they can move to a shared ODE wrapper).
  *
- * State y = (g, s): g = c - 1, the gain of c = CSA/CSA_0 (integrating the gain rather than c
- * makes the relative tolerance apply to the few-percent change), and s = stimulus integral(F - F0)+ dt since the start of the
- * current repetition (it gives the fractional repetition at the target). Each repetition is
- * integrated on its own, from local time 0 to its duration with a stop time, after CVodeReInit:
- * the force curve restarts (and may jump) at every repetition, and a fresh start keeps the
- * multistep history from straddling that jump. The target c = 1 + target is a CVODES root. */
+ * State y = g = c - 1, the gain of c = CSA/CSA_0 (integrating the gain rather than c makes
+ * the relative tolerance apply to the few-percent change). Repetitions follow one another on
+ * one time axis with a stop time at each repetition's end and at each threshold crossing; the
+ * integrator restarts (CVodeReInit) where the forcing restarts: at the start of every
+ * supra-threshold pulse, after a rest, and at each repetition when the curve jumps from its
+ * last sample back to its first. The target c = 1 + target is a CVODES root; the fractional
+ * repetition there is the share of that repetition's stimulus spent before the root. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -20,7 +21,7 @@
 #include "hypoload/arena.h"
 
 /* Tolerances: the gain g reaches a few percent over 10^2..10^4 repetitions. rtol 1e-9 on g
- * gives repetition counts within ~3e-6 (relative) of the closed form for curves of 30 to 3000
+ * gives repetition counts within 1e-5 (relative) of the closed form for curves of 30 to 3000
  * samples (docs/VALIDATION.md); the kinks of a piecewise-linear curve, not the tolerance, limit
  * it, and tighter tolerances cost 4x the steps for little gain. */
 #define ADAPT_RTOL 1e-9
@@ -82,11 +83,9 @@ static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud) {
   double c = 1 + Y[0];
   if (x->resting) {
     D[0] = x->law->rest_rate ? x->law->rest_rate(x->p, c) : 0;
-    D[1] = 0;
   } else {
     double f = force_at(x, t);
     D[0] = x->law->rate(x->p, c, f);
-    D[1] = f > x->p->threshold ? f - x->p->threshold : 0;
   }
   if (!isfinite(D[0])) {
     x->bad_value = 1;
@@ -117,7 +116,7 @@ static void integrator_free(Integrator *it) {
 
 static int integrator_init(Integrator *it, int roots, char *msg, size_t msg_size) {
   if (SUNContext_Create(NULL, &it->sun) != 0) goto fail;
-  it->y = N_VNew_Serial(2, it->sun);
+  it->y = N_VNew_Serial(1, it->sun);
   if (!it->y) goto fail;
   N_VConst(0, it->y);
   it->mem = CVodeCreate(CV_ADAMS, it->sun);
@@ -267,12 +266,12 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
   for (long k = 0; k < max_sessions && st == ADAPT_OK && !out->reached; k++) {
     for (double r = 0; r < max_reps; r++) {
       int hit = 0;
-      double t0 = t, s0 = Y[1];
+      double t0 = t;
       st = run_phase(&it, &t, dur, 0, restart || (jumps && r > 0), &hit, msg, msg_size);
       if (st < 0) break;
       restart = 0;
       if (hit) {
-        double frac = S > 0 ? (Y[1] - s0) / S : 1;
+        double frac = S > 0 ? adapt_curve_stimulus_until(rep, p->threshold, t - t0) / S : 1;
         out->reached = 1;
         out->reps += frac;
         out->t_final += t - t0;

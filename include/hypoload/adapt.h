@@ -78,6 +78,8 @@ int adapt_curve_check(const AdaptCurve *c, char *msg, size_t msg_size);
 /* Exact integral of (F - F0)+ over the piecewise-linear curve (threshold crossings located
  * inside segments): the stimulus S of one repetition, s. */
 double adapt_curve_stimulus(const AdaptCurve *c, double threshold);
+/* The same integral from the first sample to local time tl (s after the first sample). */
+double adapt_curve_stimulus_until(const AdaptCurve *c, double threshold, double tl);
 double adapt_curve_duration(const AdaptCurve *c);
 double adapt_curve_peak(const AdaptCurve *c);
 
@@ -186,6 +188,7 @@ typedef struct {
   size_t n_facts;
   double session_interval;  /* s between sessions (7/3 days for 3 a week) */
   int fit_c_max;            /* 0: c_max fixed at p->c_max (default, as the spec) */
+  int use_ode;              /* 1: CVODES forward model even where the law has a closed form */
   /* stimulus assumption for one training session (FORMULATION 8.4, OPEN 9) */
   enum { ADAPT_STIM_ANCHORED, ADAPT_STIM_PROTOCOL } stimulus;
   /* anchored: the mean repetitions of these hops (the paper's 1 g hops) equal anchor_reps */

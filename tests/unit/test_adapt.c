@@ -11,7 +11,7 @@
 #include "hypoload/adapt.h"
 #include "hypoload/arena.h"
 
-#define REL(a, b) (fabs((a) - (b)) / fabs(b))
+#define REL(a, b) (fabs((a) - (b)) / fabs((double)(b)))
 
 static double ct[4001], cf[4001];
 
