@@ -182,10 +182,10 @@ double adapt_wisdom_sigma(double tau, double delta, double c_max, double target)
 }
 
 /* ---- prescription ------------------------------------------------------------------------- */
-/* ceil with a tolerance: a count that is an integer up to the integrator's accuracy (< 1e-5
+/* ceil with a tolerance: a count that is an integer up to the integrator's accuracy (< 5e-5
  * relative, docs/VALIDATION.md) must not round up to the next set (252 reps / 36 is 7 sets,
- * not 8); 5e-5 of a set is far below anything a prescription can resolve. */
-static long ceil_tol(double x) { return (long)ceil(x * (1 - 5e-5)); }
+ * not 8); 1e-4 of a set is far below anything a prescription can resolve. */
+static long ceil_tol(double x) { return (long)ceil(x * (1 - 1e-4)); }
 
 /* Simulates `sets` sets per session over the horizon for every hop; mean of c at the end. */
 static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops, long sets,

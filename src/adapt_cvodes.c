@@ -21,9 +21,10 @@
 #include "hypoload/arena.h"
 
 /* Tolerances: the gain g reaches a few percent over 10^2..10^4 repetitions. rtol 1e-9 on g
- * gives repetition counts within 1e-5 (relative) of the closed form for curves of 30 to 3000
- * samples (docs/VALIDATION.md); the kinks of a piecewise-linear curve, not the tolerance, limit
- * it, and tighter tolerances cost 4x the steps for little gain. */
+ * gives repetition counts within 5e-5 (relative; typically 1e-6) of the closed form for curves
+ * of 30 to 4000 samples (docs/VALIDATION.md). The kinks of a piecewise-linear curve, not the
+ * tolerance, limit it: restarting at every sample inside a pulse gives 3e-8 but costs 1.5 to
+ * 4 times the steps, and tighter tolerances cost 4x the steps for little gain. */
 #define ADAPT_RTOL 1e-9
 #define ADAPT_ATOL 1e-14
 #define ADAPT_MAX_STEPS 200000L
