@@ -58,8 +58,8 @@ static void print_calibration(FILE *out, const AdaptCalibSetup *s, const AdaptCa
           r->tau_per_session, r->delta, r->c_max, r->baseline_csa);
   for (size_t k = 0; k < s->n_facts; k++) {
     const AdaptFact *a = &s->facts[k];
-    fprintf(out, "  residual       after %2.0f sessions: gain %+.4f %% (model %.4f %%, fact %.4f %%)", a->sessions,
-            100 * r->residual[k], 100 * (a->gain + r->residual[k]), 100 * a->gain);
+    fprintf(out, "  residual       after %2.0f sessions: gain %+.2e (model %.4f %%, fact %.4f %%)", a->sessions,
+            r->residual[k], 100 * (a->gain + r->residual[k]), 100 * a->gain);
     if (a->gain_abs > 0)
       fprintf(out, "; %+.3f cm^2 (fact %.1f cm^2)", r->residual_abs[k], a->gain_abs);
     fputc('\n', out);
@@ -84,9 +84,7 @@ static void print_params(FILE *out, const AdaptParams *p) {
   fputc('\n', out);
 }
 
-static void print_sensitivity(FILE *out, const AdaptParams *p, const AdaptCliRequest *rq, const AdaptSensRow *rows,
-                              size_t nrows) {
-  (void)p;
+static void print_sensitivity(FILE *out, const AdaptSensRow *rows, size_t nrows) {
   fprintf(out, "\nsensitivity      (each assumption x0.8 and x1.2; recalibrated; this condition)\n");
   fprintf(out, "  %-26s %10s %6s %14s %6s\n", "assumption", "value", "factor", "repetitions", "sets");
   for (size_t i = 0; i < nrows; i++) {
@@ -100,7 +98,22 @@ static void print_sensitivity(FILE *out, const AdaptParams *p, const AdaptCliReq
     else
       fprintf(out, " %14s %6s\n", "none", "-");
   }
-  (void)rq;
+}
+
+void adapt_write_prescriptions(FILE *out, const AdaptParams *p, const char *const *names,
+                               const AdaptPrescription *rx, size_t n) {
+  fprintf(out, "| condition | repetitions (mean +- SD) | sets of %d per session | weekly volume | feasibility |\n",
+          p->reps_per_set);
+  fprintf(out, "|---|---|---|---|---|\n");
+  for (size_t i = 0; i < n; i++) {
+    char line[400];
+    adapt_feasibility_line(p, &rx[i], line, sizeof line);
+    if (isfinite(rx[i].reps_mean) && rx[i].sets_per_session > 0)
+      fprintf(out, "| %s | %.0f +- %.0f | %ld | %ld sets = %ld reps | %s |\n", names[i], rx[i].reps_mean,
+              rx[i].reps_sd, rx[i].sets_per_session, rx[i].weekly_sets, rx[i].weekly_reps, line);
+    else
+      fprintf(out, "| %s | none | - | - | %s |\n", names[i], line);
+  }
 }
 
 int adapt_cli_run(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *out, FILE *err) {
@@ -203,7 +216,7 @@ int adapt_cli_run(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *out, F
       hl_free(rows);
       return exit_code(st);
     }
-    print_sensitivity(out, p0, rq, rows, nrows);
+    print_sensitivity(out, rows, nrows);
     hl_free(rows);
   } else if (rq->sensitivity) {
     fprintf(err, "hypoload adapt: --sensitivity needs the calibration (drop --tau/--delta)\n");

@@ -258,4 +258,9 @@ typedef struct {
 
 int adapt_cli_run(const AdaptParams *p, const AdaptCliRequest *rq, FILE *out, FILE *err);
 
+/* The per-condition prescription table of a study report (Markdown): condition, repetitions
+ * mean +- SD, sets per session, weekly volume, feasibility line. names[i] labels rx[i]. */
+void adapt_write_prescriptions(FILE *out, const AdaptParams *p, const char *const *names,
+                               const AdaptPrescription *rx, size_t n);
+
 #endif

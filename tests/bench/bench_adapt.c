@@ -92,6 +92,41 @@ static void timing(size_t n, double peak) {
          1e3 * (t1 - t0) / reps_runs, fabs(run.reps - exact) / exact);
 }
 
+/* +-20 % table for the five conditions of family A, under one stimulus assumption. */
+static void sensitivity_table(const char *stim) {
+  AdaptParams p;
+  adapt_params_default(&p);
+  AdaptCurve hops[5];
+  const AdaptCurve *conds[5];
+  size_t nh[5];
+  for (int i = 0; i < 5; i++) {
+    hops[i] = adapt_synthetic_hop(bt[i], bf[i], 1001, peak_linear(i), contact[i], 1 / freq[i]);
+    conds[i] = &hops[i];
+    nh[i] = 1;
+  }
+  AdaptCalibSetup s;
+  adapt_calib_default(&s);
+  s.anchor_hops = &hops[4];
+  s.n_anchor_hops = 1;
+  if (!strcmp(stim, "protocol")) s.stimulus = ADAPT_STIM_PROTOCOL;
+  AdaptSensRow rows[1 + 2 * 8];
+  char msg[256];
+  double t0 = now();
+  if (adapt_sensitivity(&p, &s, conds, nh, 5, rows, msg, sizeof msg) < 0) {
+    printf("sensitivity failed: %s\n", msg);
+    return;
+  }
+  double dt = now() - t0;
+  printf("\nSensitivity, family A, %s stimulus: repetitions (sets per session) [%.1f s]\n", stim, dt);
+  printf("| assumption | value | 0.17 g | 0.25 g | 0.37 g | 0.50 g | 1 g |\n|---|---|---|---|---|---|---|\n");
+  for (size_t r = 0; r < 1 + 2 * adapt_sensitivity_rows(&s); r++) {
+    if (r == 0) printf("| baseline | |");
+    else printf("| %s x%.1f | %.4g |", rows[r].name, rows[r].factor, rows[r].base * rows[r].factor);
+    for (int c = 0; c < 5; c++) printf(" %.0f (%ld) |", rows[r].reps_mean[c], rows[r].sets[c]);
+    printf("\n");
+  }
+}
+
 int main(void) {
   printf("Repetitions to +3.37 %% for the synthetic hop (one unbroken series, paper tau):\n");
   printf("| samples | peak | reps | CVODES steps/rep | ms per count | rel. error vs closed form |\n");
@@ -123,5 +158,7 @@ int main(void) {
   gravity_table("B. peak proportional to the vertical GRF peak (0.7 at 1 g)", peak_grf, "anchored");
   gravity_table("C. peak matched to the paper's implied S_g/S_1g", peak_paper_ratio, "anchored");
   gravity_table("A. peak = 0.30 + 0.40 g", peak_linear, "protocol");
+  sensitivity_table("anchored");
+  sensitivity_table("protocol");
   return 0;
 }

@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -265,6 +266,30 @@ static void test_adapt_disuse_law(void **state) {
   assert_true(d.c_end >= 1.0337);
 }
 
+static void test_adapt_prescription_table(void **state) {
+  (void)state;
+  AdaptParams p;
+  adapt_params_default(&p);
+  static double t[2][1001], f[2][1001];
+  AdaptCurve a = adapt_synthetic_hop(t[0], f[0], 1001, 0.45, 0.3, 0.5);
+  AdaptCurve b = adapt_synthetic_hop(t[1], f[1], 1001, 0.19, 0.3, 0.5);
+  AdaptPrescription rx[2];
+  char msg[256] = "";
+  assert_int_equal(adapt_prescribe(&p, &a, 1, &rx[0], NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &b, 1, &rx[1], NULL, msg, sizeof msg), ADAPT_NO_STIMULUS);
+  FILE *fp = tmpfile();
+  assert_non_null(fp);
+  const char *names[2] = {"0.50 g", "0.17 g"};
+  adapt_write_prescriptions(fp, &p, names, rx, 2);
+  rewind(fp);
+  char buf[2000];
+  size_t n = fread(buf, 1, sizeof buf - 1, fp);
+  buf[n] = '\0';
+  fclose(fp);
+  assert_non_null(strstr(buf, "| 0.50 g | 577 +- 0 | 17 | 51 sets = 612 reps | Feasible"));
+  assert_non_null(strstr(buf, "| 0.17 g | none | - | - | Not feasible"));
+}
+
 static void test_adapt_law_registry(void **state) {
   (void)state;
   assert_true(adapt_law_count() >= 2);
@@ -357,6 +382,7 @@ int main(void) {
       cmocka_unit_test(test_adapt_condition_mean_and_sd),
       cmocka_unit_test(test_adapt_repetitions_decrease_with_gravity),
       cmocka_unit_test(test_adapt_disuse_law),
+      cmocka_unit_test(test_adapt_prescription_table),
       cmocka_unit_test(test_adapt_law_registry),
       cmocka_unit_test(test_adapt_rejects_bad_input),
       cmocka_unit_test(test_adapt_allocation_failures_are_clean),
