@@ -55,7 +55,7 @@ void adapt_params_default(AdaptParams *p) {
   p->weeks = 1.0;
   p->set_rest = 60.0;       /* assumption: feasibility line only */
   p->session_budget = 3600.0;
-  p->max_reps = 1e6;
+  p->max_reps = 1e5;       /* ~2,800 sets a session: far past any prescription */
 }
 
 static int finite_pos(double x) { return isfinite(x) && x > 0; }
@@ -192,9 +192,12 @@ static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_
                          long sessions, double *c_end, char *msg, size_t msg_size) {
   double sum = 0;
   for (size_t i = 0; i < n_hops; i++) {
+    /* sessions longer than their spacing are run back to back (the line says it is infeasible) */
+    double interval = 7 * ADAPT_SECONDS_PER_DAY / p->sessions_per_week;
+    double len = (double)(sets * p->reps_per_set) * adapt_curve_duration(&hops[i]);
     AdaptSchedule s = {.reps_per_session = sets * p->reps_per_set,
                        .max_sessions = sessions,
-                       .session_interval = 7 * ADAPT_SECONDS_PER_DAY / p->sessions_per_week,
+                       .session_interval = len > interval ? len : interval,
                        .stop_at_target = 0};
     AdaptRun run;
     int st = adapt_simulate(p, &hops[i], &s, &run, msg, msg_size);
@@ -244,6 +247,7 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
     out->reps_mean = INFINITY;
     out->reps_sd = INFINITY;
     out->c_end = 1.0;
+    out->status = worst;
     return worst;
   }
 
@@ -260,6 +264,7 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
     while (out->c_end < 1 + p->target) {
       if (++sets > limit) {
         out->sets_per_session = -1;
+        out->status = ADAPT_NOT_REACHED;
         return adapt_fail(ADAPT_NOT_REACHED, msg, msg_size,
                           "even %ld sets per session do not reach the target against disuse", limit);
       }
@@ -277,6 +282,13 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
 
 void adapt_feasibility_line(const AdaptParams *p, const AdaptPrescription *rx, char *buf, size_t size) {
   if (!size) return;
+  if (rx->status == ADAPT_NOT_REACHED) {
+    snprintf(buf, size,
+             "Not feasible: more than %.0f repetitions of this exercise would be needed to reach "
+             "+%.2f %% CSA.",
+             p->max_reps, 100 * p->target);
+    return;
+  }
   if (rx->sets_per_session < 0 || !isfinite(rx->reps_mean)) {
     snprintf(buf, size,
              "Not feasible: the force does not exceed the %.0f %% 1RM threshold often enough to "

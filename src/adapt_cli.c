@@ -28,8 +28,9 @@ static const char usage_text[] =
     "  --fmax FA,FB,...      divide the sum by FA+FB+... (one per column; default: already normalised)\n"
     "  --from T --to T       use only this time window of each file (s)\n"
     "calibration (default: DeFreitas 2011 facts, paper-anchored stimulus):\n"
-    "  --anchor FILE         a 1 g hop the calibration is anchored to (repeatable; default: the\n"
-    "                        reference hop of FORMULATION 8.6, 0.7 sin over 0.3 s of a 0.5 s cycle)\n"
+    "  --anchor FILE         a 1 g hop the calibration is anchored to, read with the same --column,\n"
+    "                        --fmax and window (repeatable; default: the reference hop of\n"
+    "                        FORMULATION 8.6, 0.7 sin over 0.3 s of a 0.5 s cycle)\n"
     "  --anchor-reps N       mean repetitions of the anchor hops (252)\n"
     "  --stimulus protocol   instead: one session = 6 sets x 12 reps x (0.8 - F0) x 2 s\n"
     "  --tau S --delta D     use these instead of calibrating\n"
@@ -38,7 +39,7 @@ static const char usage_text[] =
     "  --law NAME            wisdom2015 (default) or wisdom2015_disuse\n"
     "  --cmax C --threshold F0 --target PCT --disuse-rate PER_DAY --disuse-floor C\n"
     "  --reps-per-set N (12) --sessions-per-week N (3) --weeks W (1)\n"
-    "  --set-rest S (60) --session-budget MIN (60) --baseline-csa CM2\n"
+    "  --set-rest S (60) --session-budget MIN (60) --baseline-csa CM2 --max-reps N (1e5)\n"
     "  --program SETS        simulate SETS sets per session over --weeks, session by session\n"
     "  --study S             take the parameters from a study's adaptation block (needs the\n"
     "                        study interpreter; not in this build yet)\n";
@@ -407,6 +408,7 @@ int cli_adapt(int argc, char **argv) {
     NUM("--session-budget", budget_min)
     NUM("--baseline-csa", p.baseline_csa)
     NUM("--anchor-reps", rq.calib.anchor_reps)
+    NUM("--max-reps", p.max_reps)
     NUM("--from", cs.from)
     NUM("--to", cs.to)
 #undef NUM

@@ -246,6 +246,13 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
                       adapt_curve_peak(rep), p->threshold);
   }
   int rest = adapt_rest_is_active(law, p);
+  if (series && s->stop_at_target && law->c_of_stimulus && /* a series has no rest */
+      law->c_of_stimulus(p, floor(p->max_reps) * S) < 1 + p->target) {
+    /* the closed form says max_reps repetitions fall short: do not integrate them to find out */
+    out->reps = INFINITY;
+    return adapt_fail(ADAPT_NOT_REACHED, msg, msg_size,
+                      "more than %.0f repetitions would be needed (stimulus %.3g s per repetition)", p->max_reps, S);
+  }
 
   Integrator it;
   memset(&it, 0, sizeof it);

@@ -62,7 +62,7 @@ typedef struct {
 /* The paper's defaults (wisdom2015.study): tau from the paper-anchored calibration of the
  * reference hop of FORMULATION 8.6 (316.3175 s), delta 33.5798916775, c_max 2, F0 0.2,
  * target 3.37 %, no disuse, 144.6 cm^2, 12 reps, 3 sessions/week, 1 week, 60 s set rest,
- * 3600 s budget, 1e6 max reps. */
+ * 3600 s budget, 1e5 max reps. */
 void adapt_params_default(AdaptParams *p);
 /* Checks ranges and the law's own conditions; writes a message naming the bad field. */
 int adapt_params_check(const AdaptParams *p, char *msg, size_t msg_size);
@@ -97,8 +97,10 @@ AdaptCurve adapt_synthetic_hop(double *t, double *f, size_t n, double peak, doub
  *   rest_rate(p, c)    dc/dt between sessions (1/s), or NULL if the law has no rest term.
  *   rest_active(p)     whether rest_rate is non-zero for these parameters (NULL: never).
  *   check(p, msg, n)   law-specific parameter checks (NULL: none); ADAPT_OK or < 0.
- *   c_of_stimulus(p,s) optional closed form c after stimulus s from c = 1 (NULL if none): used
- *                      by tests to check the integrator, never by the prescription.
+ *   c_of_stimulus(p,s) optional closed form: c after stimulus s delivered from c = 1 without
+ *                      rest (NULL if none). Used to skip hopeless integrations (more than
+ *                      max_reps needed), by the calibration when no rest term is active, and
+ *                      by tests; never to count repetitions.
  * rate must be 1/tau-homogeneous (rate(tau) = rate(1)/tau): the paper-anchored calibration
  * scales tau. */
 typedef struct AdaptLaw {
@@ -166,6 +168,7 @@ typedef struct {
   double session_time;        /* s: sets * reps * rep_duration + (sets - 1) * set_rest */
   int feasible;               /* session_time <= session_budget and target reachable */
   double c_end;               /* c after the prescribed program (simulated) */
+  int status;                 /* what adapt_prescribe returned (ADAPT_OK, NO_STIMULUS, NOT_REACHED) */
 } AdaptPrescription;
 
 /* reps_out (optional, size n_hops) receives each hop's repetitions. */

@@ -34,6 +34,13 @@ echo "$out" | grep -q 'target reached' && ok "--program reaches the target" || b
 out=$("$HYPOLOAD" adapt --force "$T/hop.sto" --column rf --fmax 4000 2>&1); rc=$?
 [ $rc -eq 0 ] && echo "$out" | grep -q 'never exceeds the threshold' && ok "sub-threshold hop" || bad "sub-threshold: $rc $out"
 
+# barely above the threshold: more than max_reps needed, answered at once
+awk 'BEGIN { n = 1001; pi = atan2(0, -1); printf "time\tq\n"
+  for (i = 0; i < n; i++) { t = 0.5 * i / (n - 1); f = (t <= 0.3) ? 0.2001 * sin(pi * t / 0.3) : 0
+    printf "%.9f\t%.10f\n", t, f } }' > "$T/tiny.sto"
+out=$("$HYPOLOAD" adapt --force "$T/tiny.sto" --column q 2>&1); rc=$?
+[ $rc -eq 0 ] && echo "$out" | grep -q 'more than 100000 repetitions' && ok "hopeless hop" || bad "hopeless: $rc $out"
+
 # errors: exit 1 with the file, line and what was expected
 printf 'time\tquadriceps\n0\t0.5\n0.1\tabc\n' > "$T/badnum.sto"
 out=$("$HYPOLOAD" adapt --force "$T/badnum.sto" --column quadriceps 2>&1); rc=$?
