@@ -27,12 +27,14 @@ static const char usage_text[] =
     "  --column A,B,...      columns summed into the force (required)\n"
     "  --fmax FA,FB,...      divide the sum by FA+FB+... (one per column; default: already normalised)\n"
     "  --from T --to T       use only this time window of each file (s)\n"
+    "  --touchdowns T0,T1,.. split each file into repetitions T0-T1, T1-T2, ... (one hop each)\n"
     "calibration (default: DeFreitas 2011 facts, paper-anchored stimulus):\n"
     "  --anchor FILE         a 1 g hop the calibration is anchored to, read with the same --column,\n"
     "                        --fmax and window (repeatable; default: the reference hop of\n"
     "                        FORMULATION 8.6, 0.7 sin over 0.3 s of a 0.5 s cycle)\n"
     "  --anchor-reps N       mean repetitions of the anchor hops (252)\n"
     "  --stimulus protocol   instead: one session = 6 sets x 12 reps x (0.8 - F0) x 2 s\n"
+    "  --fit-cmax            fit c_max too (needs 3 or more facts to be determined; default fixed)\n"
     "  --tau S --delta D     use these instead of calibrating\n"
     "  --sensitivity         print how the prescription moves when each assumption moves +-20 %%\n"
     "model and prescription:\n"
@@ -341,7 +343,7 @@ int cli_adapt(int argc, char **argv) {
   CurveSpec cs = {.from = -INFINITY, .to = INFINITY};
   const char *force[MAX_HOPS], *anchor[MAX_HOPS];
   size_t n_force = 0, n_anchor = 0;
-  char *col_arg = NULL, *fmax_arg = NULL;
+  char *col_arg = NULL, *fmax_arg = NULL, *td_arg = NULL;
   int bad = 0, given_tau = 0, given_delta = 0;
   double target_pct = NAN, budget_min = NAN; /* flags in percent and minutes */
 
@@ -375,9 +377,10 @@ int cli_adapt(int argc, char **argv) {
       continue;
     }
     if (!strcmp(a, "--column") || !strcmp(a, "--fmax") || !strcmp(a, "--law") || !strcmp(a, "--stimulus") ||
-        !strcmp(a, "--study")) {
+        !strcmp(a, "--study") || !strcmp(a, "--touchdowns")) {
       if (!v) { fprintf(err, "hypoload adapt: %s expects a value\n", a); bad = 1; break; }
       if (!strcmp(a, "--column")) col_arg = argv[i + 1];
+      else if (!strcmp(a, "--touchdowns")) td_arg = argv[i + 1];
       else if (!strcmp(a, "--fmax")) fmax_arg = argv[i + 1];
       else if (!strcmp(a, "--law")) p.law = v;
       else if (!strcmp(a, "--stimulus")) {
@@ -394,6 +397,7 @@ int cli_adapt(int argc, char **argv) {
       continue;
     }
     if (!strcmp(a, "--sensitivity")) { rq.sensitivity = 1; continue; }
+    if (!strcmp(a, "--fit-cmax")) { rq.calib.fit_c_max = 1; continue; }
     if (!strcmp(a, "--tau")) { given_tau = 1; }
     if (!strcmp(a, "--delta")) { given_delta = 1; }
     NUM("--tau", p.tau)
@@ -447,10 +451,34 @@ int cli_adapt(int argc, char **argv) {
   int rc = CLI_OK;
   char msg[512];
   char *cols = arena_strdup(&arena, col_arg), *fm = fmax_arg ? arena_strdup(&arena, fmax_arg) : NULL;
-  AdaptCurve *hops = arena_calloc(&arena, n_force, sizeof *hops);
+  /* --touchdowns: each file gives n_td - 1 repetitions */
+  double td[MAX_HOPS + 1];
+  size_t n_td = 0;
+  if (td_arg) {
+    char *tds = arena_strdup(&arena, td_arg);
+    const char *parts[MAX_HOPS + 1];
+    n_td = tds ? split_list(tds, parts, MAX_HOPS + 1) : 0;
+    int ok = n_td >= 2 && n_td <= MAX_HOPS + 1;
+    for (size_t k = 0; ok && k < n_td; k++)
+      ok = parse_num("--touchdowns", parts[k], &td[k], err) && (k == 0 || td[k] > td[k - 1]);
+    if (!ok) {
+      fprintf(err, "hypoload adapt: --touchdowns expects 2 to %d increasing times (s), comma-separated\n",
+              MAX_HOPS + 1);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+  }
+  size_t per_file = n_td ? n_td - 1 : 1, n_hops = n_force * per_file;
+  if (n_hops > MAX_HOPS) {
+    fprintf(err, "hypoload adapt: at most %d repetitions in all (%zu files x %zu)\n", MAX_HOPS, n_force, per_file);
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  AdaptCurve *hops = arena_calloc(&arena, n_hops, sizeof *hops);
+  const char **hop_names = arena_calloc(&arena, n_hops, sizeof *hop_names);
   AdaptCurve *anchors = arena_calloc(&arena, n_anchor ? n_anchor : 1, sizeof *anchors);
   double *rt = arena_calloc(&arena, REF_SAMPLES, sizeof *rt), *rf = arena_calloc(&arena, REF_SAMPLES, sizeof *rf);
-  if (!cols || (fmax_arg && !fm) || !hops || !anchors || !rt || !rf) {
+  if (!cols || (fmax_arg && !fm) || !hops || !hop_names || !anchors || !rt || !rf) {
     fprintf(err, "hypoload adapt: out of memory\n");
     rc = CLI_INTERNAL_ERROR;
     goto done;
@@ -478,14 +506,25 @@ int cli_adapt(int argc, char **argv) {
     }
     cs.n_fmax = n;
   }
-  for (size_t i = 0; i < n_force; i++) {
-    int st = load_curve(force[i], &cs, &arena, &hops[i], msg, sizeof msg);
-    if (st != ADAPT_OK) {
-      fprintf(err, "hypoload adapt: %s\n", msg);
-      rc = exit_code(st < 0 ? st : ADAPT_BAD_INPUT);
-      goto done;
+  for (size_t i = 0; i < n_force; i++)
+    for (size_t k = 0; k < per_file; k++) {
+      CurveSpec w = cs;
+      size_t h = i * per_file + k;
+      hop_names[h] = force[i];
+      if (n_td) {
+        w.from = td[k], w.to = td[k + 1];
+        char name[300];
+        snprintf(name, sizeof name, "%s [%g-%g]", force[i], td[k], td[k + 1]);
+        hop_names[h] = arena_strdup(&arena, name);
+        if (!hop_names[h]) hop_names[h] = force[i];
+      }
+      int st = load_curve(force[i], &w, &arena, &hops[h], msg, sizeof msg);
+      if (st != ADAPT_OK) {
+        fprintf(err, "hypoload adapt: %s\n", msg);
+        rc = exit_code(st < 0 ? st : ADAPT_BAD_INPUT);
+        goto done;
+      }
     }
-  }
   for (size_t i = 0; i < n_anchor; i++) {
     int st = load_curve(anchor[i], &cs, &arena, &anchors[i], msg, sizeof msg);
     if (st != ADAPT_OK) {
@@ -504,8 +543,8 @@ int cli_adapt(int argc, char **argv) {
   rq.calib.anchor_hops = anchors;
   rq.calib.n_anchor_hops = n_anchor;
   rq.hops = hops;
-  rq.hop_names = force;
-  rq.n_hops = n_force;
+  rq.hop_names = hop_names;
+  rq.n_hops = n_hops;
   rc = adapt_cli_run(&p, &rq, stdout, err);
 done:
   arena_free(&arena);

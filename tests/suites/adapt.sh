@@ -30,6 +30,14 @@ out=$("$HYPOLOAD" adapt --force "$T/hop.sto" --column vas --fmax 3000 --from 0 -
 echo "$out" | grep -q ' 0\.300s ' && ok "--from/--to window" || bad "window: $out"
 echo "$out" | grep -q 'target reached' && ok "--program reaches the target" || bad "program: $out"
 
+# one file with three hops of rising peak, split at touchdowns: three repetitions, mean +- SD
+awk 'BEGIN { pi = atan2(0, -1); printf "time\tq\n"
+  for (i = 0; i <= 3000; i++) { t = 1.5 * i / 3000; k = int(t / 0.5); c = t - 0.5 * k; pk = 0.45 + 0.05 * k
+    f = (c <= 0.3) ? pk * sin(pi * c / 0.3) : 0; printf "%.9f\t%.10f\n", t, f } }' > "$T/three.sto"
+out=$("$HYPOLOAD" adapt --force "$T/three.sto" --column q --touchdowns 0,0.5,1,1.5 --tau 316.3175158905 2>&1)
+echo "$out" | grep -q 'three.sto \[0.5-1\] .* 461\.[45]' && echo "$out" | grep -q '473\.9[0-9] +- 97\.[45][0-9] (mean +- SD over 3 hops)' &&
+  ok "--touchdowns splits a trial into hops" || bad "touchdowns: $out"
+
 # the hop never exceeds the threshold: a clear answer, not a crash
 out=$("$HYPOLOAD" adapt --force "$T/hop.sto" --column rf --fmax 4000 2>&1); rc=$?
 [ $rc -eq 0 ] && echo "$out" | grep -q 'never exceeds the threshold' && ok "sub-threshold hop" || bad "sub-threshold: $rc $out"
@@ -64,7 +72,8 @@ head -c 3000 /dev/urandom > "$T/noise.sto"
 for args in "--column q" "--force $T/hop.sto" "--force $T/hop.sto --column vas --tau -3" \
             "--force $T/hop.sto --column vas --frobnicate" "--force $T/hop.sto --column vas --weeks x" \
             "--force $T/hop.sto --column vas --law hill" "--force $T/hop.sto --column vas,rf --fmax 1" \
-            "--force $T/hop.sto --column vas --target 150" "--force $T/hop.sto --column vas --from 1 --to 0"; do
+            "--force $T/hop.sto --column vas --target 150" "--force $T/hop.sto --column vas --from 1 --to 0" \
+            "--force $T/hop.sto --column vas --touchdowns 0.3,0.1" "--force $T/hop.sto --column vas --touchdowns 0.1"; do
   # shellcheck disable=SC2086
   "$HYPOLOAD" adapt $args >/dev/null 2>&1; rc=$?
   [ $rc -eq 1 ] && ok "user error: $args" || bad "exit $rc for: $args"
