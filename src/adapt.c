@@ -194,8 +194,10 @@ static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_
   for (size_t i = 0; i < n_hops; i++) {
     /* sessions longer than their spacing are run back to back (the line says it is infeasible) */
     double interval = 7 * ADAPT_SECONDS_PER_DAY / p->sessions_per_week;
-    double len = (double)(sets * p->reps_per_set) * adapt_curve_duration(&hops[i]);
+    double len = (double)(sets * p->reps_per_set) * adapt_curve_duration(&hops[i]) + (double)(sets - 1) * p->set_rest;
     AdaptSchedule s = {.reps_per_session = sets * p->reps_per_set,
+                       .reps_per_set = p->reps_per_set,
+                       .set_rest = p->set_rest,
                        .max_sessions = sessions,
                        .session_interval = len > interval ? len : interval,
                        .stop_at_target = 0};

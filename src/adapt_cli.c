@@ -188,6 +188,8 @@ int adapt_cli_run(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *out, F
     double *cs = hl_calloc((size_t)sessions, sizeof *cs);
     if (!cs) return CLI_INTERNAL_ERROR;
     AdaptSchedule sch = {.reps_per_session = rq->program_sets * p.reps_per_set,
+                         .reps_per_set = p.reps_per_set,
+                         .set_rest = p.set_rest,
                          .max_sessions = sessions,
                          .session_interval = 7 * ADAPT_SECONDS_PER_DAY / p.sessions_per_week,
                          .c_session = cs};

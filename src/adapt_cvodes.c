@@ -5,7 +5,7 @@
  * the relative tolerance apply to the few-percent change). Repetitions follow one another on
  * one time axis with a stop time at each repetition's end and at each threshold crossing; the
  * integrator restarts (CVodeReInit) where the forcing restarts: at the start of every
- * supra-threshold pulse, after a rest, and at each repetition when the curve jumps from its
+ * supra-threshold pulse, after a rest between sets or sessions, and at each repetition when the curve jumps from its
  * last sample back to its first. The target c = 1 + target is a CVODES root; the fractional
  * repetition there is the share of that repetition's stimulus spent before the root. */
 #include <math.h>
@@ -34,7 +34,7 @@ typedef struct {
   const AdaptLaw *law;
   const AdaptParams *p;
   const AdaptCurve *curve;
-  int resting;     /* 1 between sessions: only the law's rest term acts */
+  int resting;     /* 1 between sessions: the law's rest term; 2 between sets: rate at F = 0 */
   double t_origin; /* s, integrator time at which the current repetition started */
   size_t hint;     /* segment of the last force look-up (times are nearly monotone) */
   int bad_value;   /* the law returned a non-finite rate */
@@ -82,7 +82,9 @@ static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud) {
   Ctx *x = ud;
   sunrealtype *Y = N_VGetArrayPointer(y), *D = N_VGetArrayPointer(ydot);
   double c = 1 + Y[0];
-  if (x->resting) {
+  if (x->resting == 2) {
+    D[0] = x->law->rate(x->p, c, 0); /* relaxed between sets */
+  } else if (x->resting) {
     D[0] = x->law->rest_rate ? x->law->rest_rate(x->p, c) : 0;
   } else {
     double f = force_at(x, t);
@@ -233,11 +235,14 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
   if (!series && (s->max_sessions < 1 || !(s->session_interval >= 0) || !isfinite(s->session_interval)))
     return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "a schedule needs >= 1 session and an interval >= 0 s");
   double dur = adapt_curve_duration(rep), S = adapt_curve_stimulus(rep, p->threshold);
-  double session_len = series ? 0 : (double)s->reps_per_session * dur;
+  long per_set = !series && s->reps_per_set > 0 ? s->reps_per_set : 0;
+  double set_rest = per_set && s->set_rest > 0 && isfinite(s->set_rest) ? s->set_rest : 0;
+  long n_sets = per_set ? (s->reps_per_session + per_set - 1) / per_set : 1;
+  double session_len = series ? 0 : (double)s->reps_per_session * dur + (double)(n_sets - 1) * set_rest;
   double rest_len = series ? 0 : s->session_interval - session_len;
   if (!series && rest_len < 0)
     return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
-                      "a session of %ld repetitions (%.0f s) is longer than the %.0f s between sessions",
+                      "a session of %ld repetitions (%.0f s with set rests) is longer than the %.0f s between sessions",
                       s->reps_per_session, session_len, s->session_interval);
   if (s->stop_at_target && S <= 0) {
     out->reps = INFINITY;
@@ -288,6 +293,13 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
       }
       out->reps += 1;
       out->t_final += dur;
+      if (set_rest > 0 && (long)(r + 1) % per_set == 0 && r + 1 < max_reps) { /* rest between sets */
+        int hit_rest = 0;
+        st = run_phase(&it, &t, set_rest, 2, 1, &hit_rest, msg, msg_size);
+        if (st < 0) break;
+        out->t_final += set_rest;
+        restart = 1; /* the force restarts from its first sample */
+      }
     }
     if (st < 0 || out->reached) break;
     if (!series) {

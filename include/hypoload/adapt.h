@@ -125,6 +125,8 @@ double adapt_wisdom_sigma(double tau, double delta, double c_max, double target)
 /* ---- integration -------------------------------------------------------------------------- */
 typedef struct {
   long reps_per_session;   /* <= 0: one unbroken series (no rest terms at all) */
+  long reps_per_set;       /* > 0: sessions are sets of this many, set_rest s apart */
+  double set_rest;         /* s between sets, relaxed (F = 0) */
   long max_sessions;       /* sessions simulated at most (ignored for an unbroken series) */
   double session_interval; /* s from the start of one session to the start of the next */
   int stop_at_target;      /* 1: stop when c reaches 1 + target (root finding) */

@@ -41,6 +41,15 @@ static void test_adapt_linear_growth_with_delta_zero(void **state) {
   assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_OK);
   for (int k = 0; k < 4; k++) assert_true(fabs(cs[k] - (1 + 0.01 * (k + 1))) < 1e-10);
   assert_true(fabs(run.t_final - 302) < 1e-9); /* 3 intervals of 100 s + the last session's 2 s */
+  /* sets of one repetition with 10 s of relaxed rest between them: same growth, longer time */
+  s.reps_per_set = 1;
+  s.set_rest = 10;
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_OK);
+  for (int k = 0; k < 4; k++) assert_true(fabs(cs[k] - (1 + 0.01 * (k + 1))) < 1e-10);
+  assert_true(fabs(run.t_final - 312) < 1e-9);
+  s.set_rest = 99; /* 2 reps + 99 s > 100 s between sessions */
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(msg, "longer than"));
 }
 
 static void test_adapt_below_threshold_gives_no_growth(void **state) {
