@@ -261,18 +261,32 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
    * short: add sets until the mean hop's program reaches the target. Without a rest term the
    * rule is exact and this loop never runs (up to the integration tolerance). */
   const AdaptLaw *law = adapt_law_find(p->law);
-  if (adapt_rest_is_active(law, p)) {
-    long limit = sets * 100 + 1000;
-    while (out->c_end < 1 + p->target) {
-      if (++sets > limit) {
+  if (adapt_rest_is_active(law, p) && out->c_end < 1 + p->target) {
+    /* c at the end grows with the sets: double until the target is reached, then bisect */
+    long lo = sets, hi = sets, limit = sets * 64 + 1000;
+    double c_hi = out->c_end;
+    while (c_hi < 1 + p->target) {
+      lo = hi;
+      hi *= 2;
+      if (hi > limit) {
         out->sets_per_session = -1;
         out->status = ADAPT_NOT_REACHED;
         return adapt_fail(ADAPT_NOT_REACHED, msg, msg_size,
                           "even %ld sets per session do not reach the target against disuse", limit);
       }
-      st = program_c_end(p, hops, n_hops, sets, out->sessions, &out->c_end, msg, msg_size);
+      st = program_c_end(p, hops, n_hops, hi, out->sessions, &c_hi, msg, msg_size);
       if (st < 0) return st;
     }
+    while (hi - lo > 1) { /* invariant: lo falls short, hi reaches */
+      long mid = lo + (hi - lo) / 2;
+      double c_mid;
+      st = program_c_end(p, hops, n_hops, mid, out->sessions, &c_mid, msg, msg_size);
+      if (st < 0) return st;
+      if (c_mid >= 1 + p->target) hi = mid, c_hi = c_mid;
+      else lo = mid;
+    }
+    sets = hi;
+    out->c_end = c_hi;
   }
   out->sets_per_session = sets;
   out->weekly_sets = sets * p->sessions_per_week;

@@ -189,7 +189,11 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
 
   Fit *fit = hl_calloc(1, sizeof *fit);
   if (!fit) return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "out of memory for the calibration");
-  fit->base = p;
+  /* The training study was on Earth: its participants did not decondition between sessions,
+   * so the growth law is fitted with the disuse term off unless asked; predictions keep it. */
+  AdaptParams base = *p;
+  if (!s->rest_in_calibration) base.disuse_rate = 0;
+  fit->base = &base;
   fit->setup = s;
   unit_session(&fit->unit, p->threshold);
   fit->n_sessions = (long)s->facts[s->n_facts - 1].sessions;
@@ -278,6 +282,7 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
   }
   res->tau = res->tau_per_session * res->sigma_session;
   res->sigma_target = res->sessions_to_target * res->sigma_session;
+  q.disuse_rate = p->disuse_rate;
   *fitted = q;
   fitted->tau = res->tau;
   st = ADAPT_OK;

@@ -5,8 +5,8 @@
  * the relative tolerance apply to the few-percent change). Repetitions follow one another on
  * one time axis with a stop time at each repetition's end and at each threshold crossing; the
  * integrator restarts (CVodeReInit) where the forcing restarts: at the start of every
- * supra-threshold pulse, after a rest between sets or sessions, and at each repetition when the curve jumps from its
- * last sample back to its first. The target c = 1 + target is a CVODES root; the fractional
+ * supra-threshold pulse, after a rest between sets or sessions, and at each repetition when
+ * the curve jumps from its last sample back to its first. The target c = 1 + target is a CVODES root; the fractional
  * repetition there is the share of that repetition's stimulus spent before the root. */
 #include <math.h>
 #include <stdio.h>

@@ -194,6 +194,7 @@ typedef struct {
   double session_interval;  /* s between sessions (7/3 days for 3 a week) */
   int fit_c_max;            /* 0: c_max fixed at p->c_max (default, as the spec) */
   int use_ode;              /* 1: CVODES forward model even where the law has a closed form */
+  int rest_in_calibration;  /* 0 (default): fit with disuse_rate = 0 (the study was on Earth) */
   /* stimulus assumption for one training session (FORMULATION 8.4, OPEN 9) */
   enum { ADAPT_STIM_ANCHORED, ADAPT_STIM_PROTOCOL } stimulus;
   /* anchored: the mean repetitions of these hops (the paper's 1 g hops) equal anchor_reps */

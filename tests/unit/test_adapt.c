@@ -273,6 +273,13 @@ static void test_adapt_disuse_law(void **state) {
   assert_int_equal(adapt_prescribe(&p, &h, 1, &n, NULL, msg, sizeof msg), ADAPT_OK);
   assert_true(d.sets_per_session > n.sets_per_session);
   assert_true(d.c_end >= 1.0337);
+  /* and it is the least such number: one set fewer falls short */
+  p.disuse_rate = 0.2;
+  static double c2[6];
+  AdaptSchedule fewer = {.reps_per_session = (d.sets_per_session - 1) * 12, .reps_per_set = 12, .set_rest = 60,
+                         .max_sessions = 6, .session_interval = 7 * 86400.0 / 3, .c_session = c2};
+  assert_int_equal(adapt_simulate(&p, &h, &fewer, &run, msg, sizeof msg), ADAPT_OK);
+  assert_true(run.c_final < 1.0337);
 }
 
 static void test_adapt_prescription_table(void **state) {

@@ -47,6 +47,14 @@ static void test_adapt_calibration_reproduces_spec(void **state) {
   assert_true(REL(r2.delta, r.delta) < 1e-6);
   assert_true(REL(r2.tau, r.tau) < 1e-6);
   assert_true(REL(r2.sessions_to_target, r.sessions_to_target) < 1e-7);
+  /* a disuse rate for the prediction does not enter the fit (DeFreitas trained on Earth) */
+  AdaptParams pd = p, qd;
+  pd.law = "wisdom2015_disuse";
+  pd.disuse_rate = 0.2;
+  s.use_ode = 0;
+  assert_int_equal(adapt_calibrate(&pd, &s, &r2, &qd, msg, sizeof msg), ADAPT_OK);
+  assert_true(REL(r2.delta, r.delta) < 1e-9 && REL(r2.tau, r.tau) < 1e-9);
+  assert_true(qd.disuse_rate == 0.2);
   /* the anchor is met: the mean 1 g repetitions are 252 */
   double reps;
   assert_int_equal(adapt_reps_to_target(&q, &ref, &reps, msg, sizeof msg), ADAPT_OK);
