@@ -160,8 +160,10 @@ static void test_adapt_sensitivity_table(void **state) {
   assert_true(REL(rows[12].reps_mean[0], 1.2 * rows[0].reps_mean[0]) < 1e-4);
   assert_true(rows[10].reps_mean[0] > rows[0].reps_mean[0]); /* higher threshold, less stimulus */
 
+  /* protocol counts are ~7x larger: one strong hop keeps the test short */
   s.stimulus = ADAPT_STIM_PROTOCOL;
-  assert_int_equal(adapt_sensitivity(&p, &s, conds, nh, 2, rows, msg, sizeof msg), ADAPT_OK);
+  low = adapt_synthetic_hop(ht, hf, 1001, 1.0, 0.3, 0.5);
+  assert_int_equal(adapt_sensitivity(&p, &s, conds, nh, 1, rows, msg, sizeof msg), ADAPT_OK);
   assert_true(rows[8].reps_mean[0] > rows[7].reps_mean[0]);   /* larger target, more reps */
   assert_true(rows[12].reps_mean[0] > rows[11].reps_mean[0]); /* more stimulus per session */
   assert_string_equal(rows[11].name, "session stimulus sigma_s");
