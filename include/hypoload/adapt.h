@@ -92,8 +92,8 @@ AdaptCurve adapt_synthetic_hop(double *t, double *f, size_t n, double peak, doub
 /* ---- adaptation laws (registry) -----------------------------------------------------------
  * A law is a const AdaptLaw in its own file src/adapt_law_<name>.c, listed once in ADAPT_LAWS
  * (src/adapt_law.c). Interface:
- *   rate(p, c, f)      dc/dt while exercising at normalised force f (1/s); must be >= 0 when
- *                      c is at or below the target and f <= threshold gives 0 for growth laws.
+ *   rate(p, c, f)      dc/dt while exercising at normalised force f (1/s); also used with
+ *                      f = 0 for the rest between sets. Must be finite.
  *   rest_rate(p, c)    dc/dt between sessions (1/s), or NULL if the law has no rest term.
  *   rest_active(p)     whether rest_rate is non-zero for these parameters (NULL: never).
  *   check(p, msg, n)   law-specific parameter checks (NULL: none); ADAPT_OK or < 0.
@@ -144,9 +144,10 @@ typedef struct {
   long rhs_evals;   /* right-hand-side evaluations, summed */
 } AdaptRun;
 
-/* Integrates the law over the schedule from c = 1 (CVODES, Adams, rtol 1e-10). Returns ADAPT_OK,
- * ADAPT_NOT_REACHED (stop_at_target and p->max_reps or the sessions ran out), ADAPT_NO_STIMULUS
- * (the curve never exceeds the threshold and the target was asked for) or < 0. */
+/* Integrates the law over the schedule from c = 1 (CVODES, Adams, rtol 1e-9 on c - 1). Returns
+ * ADAPT_OK, ADAPT_NOT_REACHED (stop_at_target and p->max_reps or the sessions ran out),
+ * ADAPT_NO_STIMULUS (the curve never exceeds the threshold and the target was asked for) or
+ * < 0. Repetitions follow each other without pause inside a set. */
 int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSchedule *s,
                    AdaptRun *out, char *msg, size_t msg_size);
 
@@ -161,9 +162,9 @@ typedef struct {
   double reps_mean, reps_sd;  /* sample SD (n - 1); 0 for one hop; INFINITY if any hop is */
   double stimulus_mean;       /* s per repetition */
   double rep_duration;        /* s, mean duration of one repetition */
-  long sets_per_session;      /* ceil(mean reps / (reps_per_set * sessions in the horizon)),
-                                 raised by simulation while a rest term keeps the program short of
-                                 the target; -1 when unreachable */
+  long sets_per_session;      /* ceil(mean reps / (reps_per_set * sessions in the horizon));
+                                 with an active rest term, the least number whose simulated
+                                 program brings the hops' mean c to the target; -1 if none */
   long sessions;              /* sessions in the horizon (sessions_per_week * weeks) */
   long weekly_sets;           /* sets_per_session * sessions_per_week */
   long weekly_reps;           /* weekly_sets * reps_per_set */
@@ -176,8 +177,8 @@ typedef struct {
 /* reps_out (optional, size n_hops) receives each hop's repetitions. */
 int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
                     AdaptPrescription *out, double *reps_out, char *msg, size_t msg_size);
-/* One plain-language line: "17 sets of 12 per session take about 9 min: within the 60 min
- * budget." Always NUL-terminates buf. */
+/* One plain-language line, e.g. "Feasible: 17 sets of 12 per session (3 sessions) take about
+ * 17.7 min each, within the 60 min budget." Always NUL-terminates buf. */
 void adapt_feasibility_line(const AdaptParams *p, const AdaptPrescription *rx, char *buf,
                             size_t size);
 
