@@ -6,7 +6,7 @@
 
 $(B)/rel/bench_sx: tests/bench/bench_sx.c $(REL_OBJS) $(HEADERS) tests/unit/test_sx_chain.h tests/unit/test_sx_random.h
 	@mkdir -p $(dir $@)
-	$(CC) $(REL_CFLAGS) $(CPPFLAGS) -Itests/unit $< $(REL_OBJS) -o $@ $(LDLIBS)
+	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $(CPPFLAGS) -Itests/unit $< $(REL_OBJS) -o $@ $(LDLIBS)
 
 bench-sx: $(B)/rel/bench_sx
 	$(B)/rel/bench_sx $(B)/sx-cache
