@@ -186,7 +186,8 @@ static int run_cc(const char *cc, const char *cflags, const char *so, const char
   char *argv[64];
   int argc = 0;
   argv[argc++] = (char *)cc;
-  for (char *t = strtok(flags, " \t"); t && argc < 54; t = strtok(NULL, " \t")) argv[argc++] = t;
+  char *save = NULL; /* strtok_r: compiles may run in several threads at once */
+  for (char *t = strtok_r(flags, " \t", &save); t && argc < 54; t = strtok_r(NULL, " \t", &save)) argv[argc++] = t;
   argv[argc++] = "-shared";
   argv[argc++] = "-fPIC";
   argv[argc++] = "-o";
