@@ -51,6 +51,10 @@ struct NlpProblem {
   /* workspace sized at finalize */
   double *w, *out, *lv, *jv, *hv;
   double eval_s;
+  int sx_nx;                         /* nlp_from_sx: number of x inputs before the parameters */
+  void **owned;                      /* nlp_own */
+  void (**owned_free)(void *);
+  int n_owned;
 };
 
 #define NLP_STATUS_NAME(name, code, msg) case code: return #name;
@@ -113,8 +117,30 @@ static void block_free(Block *B) {
   for (size_t i = 0; i < sizeof ptrs / sizeof ptrs[0]; i++) hl_free(ptrs[i]);
 }
 
+int nlp_own(NlpProblem *P, void *obj, void (*fn)(void *)) {
+  void **o = hl_realloc(P->owned, sizeof(void *) * (size_t)(P->n_owned + 1));
+  if (!o) return -1;
+  P->owned = o;
+  void (**f)(void *) = hl_realloc(P->owned_free, sizeof(*f) * (size_t)(P->n_owned + 1));
+  if (!f) return -1;
+  P->owned_free = f;
+  P->owned[P->n_owned] = obj;
+  P->owned_free[P->n_owned++] = fn;
+  return 0;
+}
+
+int nlp_set_param(NlpProblem *P, int j, double value) {
+  if (P->n_blk < 1 || j < 0) return -1;
+  return nlp_set_instance_const(P, 0, 0, P->sx_nx + j, value);
+}
+
+void nlp_set_sx_nx(NlpProblem *P, int nx) { P->sx_nx = nx; }
+
 NlpProblem *nlp_free(NlpProblem *P) {
   if (!P) return NULL;
+  for (int i = P->n_owned - 1; i >= 0; i--) P->owned_free[i](P->owned[i]);
+  hl_free(P->owned);
+  hl_free(P->owned_free);
   for (int b = 0; b < P->n_blk; b++) block_free(&P->blk[b]);
   if (P->var_name)
     for (int i = 0; i < P->n; i++) hl_free(P->var_name[i]);

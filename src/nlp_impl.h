@@ -14,4 +14,7 @@ void nlp_result_message(NlpProblem *P, NlpResult *res, const char *detail);
 /* Value of option key in opt (NULL if absent). */
 const char *nlp_option(const NlpSolveOptions *opt, const char *key);
 
+/* nlp_from_sx: where the parameters start among the block's inputs. */
+void nlp_set_sx_nx(NlpProblem *P, int nx);
+
 #endif

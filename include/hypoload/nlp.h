@@ -27,6 +27,9 @@
 #define HYPOLOAD_NLP_H
 
 #include <stddef.h>
+#include <stdint.h>
+
+#include "hypoload/sx.h"
 
 #define NLP_INF 1e19
 
@@ -131,6 +134,32 @@ void nlp_describe_var(const NlpProblem *P, int i, char *buf, size_t len);
 /* Seconds spent in nlp_eval_* since the last reset, and the number of calls. */
 double nlp_eval_seconds(const NlpProblem *P);
 void nlp_eval_reset(NlpProblem *P);
+
+/* ---- local functions and whole NLPs from expression graphs ------------------------------ */
+/* NlpFn of the expressions out(in): in are distinct symbols of one graph. The function, its
+ * sparse Jacobian and (want_hess) the lower triangle of its Lagrangian Hessian are compiled
+ * once into tapes (sx.h); the patterns come from them. The graph may be freed afterwards.
+ * out_names (may be NULL) name the outputs in messages. NULL on failure (err says why). */
+typedef struct NlpSxFn NlpSxFn;
+NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_out,
+                      const Sx *out, int want_hess, const char *const *out_names, char *err,
+                      size_t errlen);
+NlpSxFn *nlp_sxfn_free(NlpSxFn *f); /* takes NULL, returns NULL */
+const NlpFn *nlp_sxfn(const NlpSxFn *f);
+/* Generates C for the function and its derivatives and loads it (sx_func_compile); returns 0,
+ * or > 0 when the VM is kept (no compiler), < 0 on failure (the VM is kept too). */
+int nlp_sxfn_compile(NlpSxFn *f, const SxCodegenOpts *opts, char *err, size_t errlen);
+
+/* The NLP  min f(x, p)  s.t.  gl <= g(x, p) <= gu,  xl <= x <= xu  as one block: x (nx) and p
+ * (np) are distinct symbols, pval their values (NULL: zeros). Exact sparse gradient, Jacobian
+ * and Lagrangian Hessian come from the expression graph; patterns are computed once. Bounds are
+ * set afterwards through nlp_zl/zu/gl/gu. The problem owns the compiled functions. */
+NlpProblem *nlp_from_sx(uint32_t nx, const Sx *x, uint32_t np, const Sx *p, const double *pval,
+                        Sx f, uint32_t ng, const Sx *g, char *err, size_t errlen);
+/* Changes parameter j of a problem made by nlp_from_sx. */
+int nlp_set_param(NlpProblem *P, int j, double value);
+/* Hands an object to the problem, freed by nlp_free with fn(obj). */
+int nlp_own(NlpProblem *P, void *obj, void (*fn)(void *));
 
 /* ---- solving ---------------------------------------------------------------------------- */
 typedef struct {

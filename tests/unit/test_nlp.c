@@ -11,6 +11,9 @@
 
 #include "hypoload/nlp.h"
 
+/* HS071's optimum with exact bounds (IPOPT's bound_relax_factor 0), to 1e-9. */
+#define HS071_F 17.0140172891745
+
 /* ---- HS071: min x0 x3 (x0+x1+x2) + x2, x0x1x2x3 >= 25, sum x^2 = 40, 1 <= x <= 5 ---------- */
 static const int hs71_jr[] = {0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2};
 static const int hs71_jc[] = {0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3};
@@ -91,12 +94,13 @@ static void test_ipopt_hs071_optimum(void **state) {
   NlpProblem *P = hs71_problem();
   double z[4] = {1, 5, 5, 1}, g[2], lam[2];
   NlpResult r = {.z = z, .g = g, .lambda = lam};
-  NlpOption o[] = {{"tol", "1e-10"}};
-  NlpSolveOptions so = {.options = o, .n_options = 1};
+  NlpOption o[] = {{"tol", "1e-10"}, {"bound_relax_factor", "0"}};
+  NlpSolveOptions so = {.options = o, .n_options = 2};
   assert_int_equal(nlp_solve_ipopt(P, &so, &r), NLP_CONVERGED);
   assert_string_equal(r.message, "converged");
-  /* Hock & Schittkowski (1981) problem 71: f* = 17.0140173 */
-  assert_true(fabs(r.obj - 17.014017145179164) < 1e-8);
+  /* Hock & Schittkowski (1981) problem 71: f* = 17.0140173 (printed digits) */
+  assert_true(fabs(r.obj - HS071_F) < 1e-9);
+  assert_true(fabs(r.obj - 17.0140173) < 1e-7);
   const double xs[4] = {1.0, 4.743, 3.82115, 1.379408};
   for (int i = 0; i < 4; i++) assert_true(fabs(z[i] - xs[i]) < 1e-5);
   assert_true(fabs(g[1] - 40) < 1e-8);
@@ -351,7 +355,7 @@ static void test_ipopt_limits_and_bad_options(void **state) {
   double z5[4] = {1, 5, 5, 1};
   NlpResult r5 = {.z = z5};
   assert_int_equal(nlp_solve_ipopt(P, &so5, &r5), NLP_CONVERGED);
-  assert_true(fabs(r5.obj - 17.014017145179164) < 1e-6);
+  assert_true(fabs(r5.obj - HS071_F) < 1e-6);
   nlp_free(P);
 }
 
@@ -465,7 +469,7 @@ static void test_nlopt_slsqp_hs071(void **state) {
   NlpSolveOptions so = {.options = o, .n_options = 3};
   int st = nlp_solve_nlopt(P, "slsqp", &so, &r);
   assert_true(st >= 0);
-  assert_true(fabs(r.obj - 17.014017145179164) < 1e-6);
+  assert_true(fabs(r.obj - HS071_F) < 1e-6);
   assert_true(r.inf_pr < 1e-6);
   nlp_free(P);
 }
@@ -507,6 +511,51 @@ static void test_nlopt_bobyqa_rosenbrock_and_errors(void **state) {
   nlp_free(P);
 }
 
+/* HS071 written as expressions: gradient, Jacobian and Hessian come from the graph; the
+ * constant 25 is a parameter, changed between solves. */
+static void test_nlp_from_sx_hs071_with_parameter(void **state) {
+  SxGraph *g = sx_graph_new();
+  Sx x[4], p;
+  sx_sym_vec(g, "x", 4, x);
+  p = sx_sym(g, "pmin");
+  Sx f = sx_add(sx_mul(sx_mul(x[0], x[3]), sx_add(sx_add(x[0], x[1]), x[2])), x[2]);
+  Sx gg[2] = {sx_sub(sx_mul(sx_mul(x[0], x[1]), sx_mul(x[2], x[3])), p),
+              sx_add(sx_add(sx_sq(x[0]), sx_sq(x[1])), sx_add(sx_sq(x[2]), sx_sq(x[3])))};
+  char err[300];
+  double pv = 25;
+  NlpProblem *P = nlp_from_sx(4, x, 1, &p, &pv, f, 2, gg, err, sizeof err);
+  assert_non_null(P);
+  sx_graph_free(g); /* the problem keeps its compiled functions */
+  for (int i = 0; i < 4; i++) {
+    nlp_zl(P)[i] = 1;
+    nlp_zu(P)[i] = 5;
+  }
+  nlp_gl(P)[0] = 0;
+  nlp_gu(P)[0] = NLP_INF;
+  nlp_gl(P)[1] = nlp_gu(P)[1] = 40;
+  double z[4] = {1, 5, 5, 1};
+  NlpResult r = {.z = z};
+  NlpOption o[] = {{"tol", "1e-10"}, {"bound_relax_factor", "0"}};
+  NlpSolveOptions so = {.options = o, .n_options = 2};
+  assert_int_equal(nlp_solve_ipopt(P, &so, &r), NLP_CONVERGED);
+  assert_true(fabs(r.obj - HS071_F) < 1e-9);
+  assert_int_equal(nlp_hess_nnz(P), 10);
+  /* a looser product bound: the optimum moves */
+  assert_int_equal(nlp_set_param(P, 0, 20), 0);
+  double z2[4] = {1, 5, 5, 1};
+  NlpResult r2 = {.z = z2};
+  assert_int_equal(nlp_solve_ipopt(P, &so, &r2), NLP_CONVERGED);
+  assert_true(r2.obj < r.obj - 0.1);
+  nlp_free(P);
+  /* a free symbol is a clear error */
+  g = sx_graph_new();
+  sx_sym_vec(g, "x", 4, x);
+  Sx q = sx_sym(g, "q");
+  assert_null(nlp_from_sx(4, x, 0, NULL, NULL, sx_mul(x[0], q), 0, NULL, err, sizeof err));
+  assert_non_null(strstr(err, "nlp: building 'nlp' from expressions failed"));
+  sx_graph_free(g);
+}
+
 static void test_status_names_and_messages(void **state) {
   assert_string_equal(nlp_status_name(NLP_MAX_ITER), "NLP_MAX_ITER");
   assert_string_equal(nlp_status_message(NLP_CONVERGED), "converged");
@@ -529,6 +578,7 @@ int main(void) {
       cmocka_unit_test(test_nlopt_slsqp_hs071),
       cmocka_unit_test(test_nlopt_mma_hs035),
       cmocka_unit_test(test_nlopt_bobyqa_rosenbrock_and_errors),
+      cmocka_unit_test(test_nlp_from_sx_hs071_with_parameter),
       cmocka_unit_test(test_status_names_and_messages),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
