@@ -50,7 +50,7 @@ struct NlpProblem {
   char **var_name;                   /* n or NULL */
   /* workspace sized at finalize */
   double *w, *out, *lv, *jv, *hv;
-  double eval_s;
+  double eval_s, eval_cpu_s;
   int sx_nx;                         /* nlp_from_sx: number of x inputs before the parameters */
   void **owned;                      /* nlp_own */
   void (**owned_free)(void *);
@@ -69,6 +69,12 @@ const char *nlp_status_message(int status) {
   return "unknown status";
 }
 #undef NLP_STATUS_MSG
+
+double nlp_cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 double nlp_now(void) {
   struct timespec ts;
@@ -593,21 +599,23 @@ static int eval_values(NlpProblem *P, const double *z, double *f, double *g) {
 }
 
 int nlp_eval_f(NlpProblem *P, const double *z, double *f) {
-  double t = nlp_now();
+  double t = nlp_now(), c = nlp_cpu_now();
   int rc = eval_values(P, z, f, NULL);
   P->eval_s += nlp_now() - t;
+  P->eval_cpu_s += nlp_cpu_now() - c;
   return rc;
 }
 
 int nlp_eval_g(NlpProblem *P, const double *z, double *g) {
-  double t = nlp_now();
+  double t = nlp_now(), c = nlp_cpu_now();
   int rc = eval_values(P, z, NULL, g);
   P->eval_s += nlp_now() - t;
+  P->eval_cpu_s += nlp_cpu_now() - c;
   return rc;
 }
 
 int nlp_eval_grad(NlpProblem *P, const double *z, double *grad) {
-  double t = nlp_now();
+  double t = nlp_now(), c0 = nlp_cpu_now();
   int rc = 0;
   for (int i = 0; i < P->n; i++) grad[i] = 0;
   for (int b = 0; b < P->n_blk && !rc; b++) {
@@ -625,11 +633,12 @@ int nlp_eval_grad(NlpProblem *P, const double *z, double *grad) {
   for (int i = 0; i < P->n && !rc; i++)
     if (!isfinite(grad[i])) rc = 1;
   P->eval_s += nlp_now() - t;
+  P->eval_cpu_s += nlp_cpu_now() - c0;
   return rc;
 }
 
 int nlp_eval_jac(NlpProblem *P, const double *z, double *jac_val) {
-  double t = nlp_now();
+  double t = nlp_now(), c0 = nlp_cpu_now();
   int rc = 0;
   for (int i = 0; i < P->jac_nnz; i++) jac_val[i] = 0;
   for (int b = 0; b < P->n_blk && !rc; b++) {
@@ -647,12 +656,13 @@ int nlp_eval_jac(NlpProblem *P, const double *z, double *jac_val) {
   for (int i = 0; i < P->jac_nnz && !rc; i++)
     if (!isfinite(jac_val[i])) rc = 1;
   P->eval_s += nlp_now() - t;
+  P->eval_cpu_s += nlp_cpu_now() - c0;
   return rc;
 }
 
 int nlp_eval_hess(NlpProblem *P, const double *z, double sigma, const double *lambda,
                   double *hess_val) {
-  double t = nlp_now();
+  double t = nlp_now(), c0 = nlp_cpu_now();
   int rc = 0;
   for (int i = 0; i < P->hess_nnz; i++) hess_val[i] = 0;
   if (!P->has_hess) rc = -1;
@@ -680,11 +690,13 @@ int nlp_eval_hess(NlpProblem *P, const double *z, double sigma, const double *la
   for (int i = 0; i < P->hess_nnz && !rc; i++)
     if (!isfinite(hess_val[i])) rc = 1;
   P->eval_s += nlp_now() - t;
+  P->eval_cpu_s += nlp_cpu_now() - c0;
   return rc;
 }
 
 double nlp_eval_seconds(const NlpProblem *P) { return P->eval_s; }
-void nlp_eval_reset(NlpProblem *P) { P->eval_s = 0; }
+double nlp_eval_cpu_seconds(const NlpProblem *P) { return P->eval_cpu_s; }
+void nlp_eval_reset(NlpProblem *P) { P->eval_s = P->eval_cpu_s = 0; }
 
 void nlp_describe_row(const NlpProblem *P, int row, char *buf, size_t len) {
   if (row < 0 || row >= P->m || !P->row_blk) {

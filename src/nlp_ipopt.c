@@ -178,7 +178,7 @@ static int map_status(enum ApplicationReturnStatus s, int stop) {
 
 int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
   char err[400] = "";
-  double t0 = nlp_now();
+  double t0 = nlp_now(), c0 = nlp_cpu_now();
   res->status = NLP_INVALID;
   res->iter = 0;
   res->obj = NAN;
@@ -227,6 +227,8 @@ int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
   res->obj = obj;
   res->iter = c.iter;
   res->eval_s = nlp_eval_seconds(P);
+  res->eval_cpu_s = nlp_eval_cpu_seconds(P);
+  res->cpu_s = nlp_cpu_now() - c0;
   res->wall_s = nlp_now() - t0;
   char detail[64] = "";
   if (res->status == NLP_TIME_LIMIT && opt && opt->max_wall_s > 0)

@@ -100,7 +100,7 @@ static double num_option(const NlpSolveOptions *opt, const char *key, double dfl
 int nlp_solve_nlopt(NlpProblem *P, const char *algorithm, const NlpSolveOptions *opt,
                     NlpResult *res) {
   char err[400] = "";
-  double t0 = nlp_now();
+  double t0 = nlp_now(), c0 = nlp_cpu_now();
   res->status = NLP_INVALID;
   res->iter = 0;
   res->obj = NAN;
@@ -223,6 +223,8 @@ int nlp_solve_nlopt(NlpProblem *P, const char *algorithm, const NlpSolveOptions 
   default: res->status = NLP_SOLVER_ERROR; break;
   }
   res->eval_s = nlp_eval_seconds(P);
+  res->eval_cpu_s = nlp_eval_cpu_seconds(P);
+  res->cpu_s = nlp_cpu_now() - c0;
   res->wall_s = nlp_now() - t0;
   int wr, wv;
   if (nlp_eval_g(P, res->z, c.g) == 0) {

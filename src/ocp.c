@@ -905,6 +905,25 @@ done:
   return rc;
 }
 
+int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts) {
+  if (!O->nlp) return fail(O, "ocp: code generation before ocp_transcribe");
+  double t0 = nlp_now();
+  NlpSxFn *fs[4] = {O->f_coll, O->f_mesh, O->f_quad, O->f_bnd};
+  int worst = 0;
+  char err[300];
+  for (int i = 0; i < 4; i++) {
+    if (!fs[i]) continue;
+    int rc = nlp_sxfn_compile(fs[i], opts, err, sizeof err);
+    if (rc < 0) {
+      O->build_s += nlp_now() - t0;
+      return fail(O, "ocp: %s", err);
+    }
+    if (rc > worst) worst = rc;
+  }
+  O->build_s += nlp_now() - t0;
+  return worst;
+}
+
 int ocp_set_data(OcpProblem *O, int i, const double *dv) {
   if (!O->nlp) return fail(O, "ocp: set data after ocp_transcribe");
   int np_ = ocp_n_points(O);

@@ -133,6 +133,7 @@ void nlp_describe_row(const NlpProblem *P, int row, char *buf, size_t len);
 void nlp_describe_var(const NlpProblem *P, int i, char *buf, size_t len);
 /* Seconds spent in nlp_eval_* since the last reset, and the number of calls. */
 double nlp_eval_seconds(const NlpProblem *P);
+double nlp_eval_cpu_seconds(const NlpProblem *P); /* process CPU time, same calls */
 void nlp_eval_reset(NlpProblem *P);
 
 /* ---- local functions and whole NLPs from expression graphs ------------------------------ */
@@ -192,6 +193,7 @@ typedef struct {
   double obj;
   int iter;
   double wall_s, eval_s; /* wall time of the solve; part of it in function evaluation */
+  double cpu_s, eval_cpu_s; /* the same as process CPU time (robust on a loaded machine) */
   double inf_pr;    /* max constraint/bound violation at the returned point */
   /* Arrays owned by the caller, each may be NULL: */
   double *z;        /* in: initial guess (size n, required); out: solution */

@@ -109,6 +109,10 @@ double ocp_point_time(const OcpProblem *O, int i);
 /* Time-varying data at state point i (nd values); the data of interval k's mesh point is that
  * of point k*d. */
 int ocp_set_data(OcpProblem *O, int i, const double *d);
+/* Generates C for the point functions and their derivatives and loads it (sx_func_compile);
+ * 0 when compiled, > 0 when the tape VM is kept (no compiler), < 0 on failure. Seconds spent
+ * are added to ocp_build_seconds. */
+int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts);
 /* Seconds spent in ocp_transcribe: building graphs, compiling functions and derivatives,
  * assembling the sparsity. */
 double ocp_build_seconds(const OcpProblem *O);

@@ -1,0 +1,14 @@
+# mk/ocp.mk: the optimal-control benchmark of ../shared/bench/OCP.md (`make bench-ocp`).
+# One line per run in OCP.md's format, then a '#' line with the NLP build time and machine load.
+.PHONY: bench-ocp
+BENCH_OCP := $(B)/rel/bench/bench_ocp
+
+$(BENCH_OCP): tests/bench/bench_ocp.c $(REL_OBJS) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(REL_CFLAGS) $(CPPFLAGS) $< $(REL_OBJS) -o $@ $(LDLIBS)
+
+bench-ocp: $(BENCH_OCP)
+	@for a in "-n 10 -N 50" "-n 37 -N 50" "-n 10 -N 25" "-n 10 -N 100" "-n 10 -N 200"; do \
+	  $(BENCH_OCP) $$a || exit $$?; done
+	@echo "# second run (labelled): generated C for the per-point functions"
+	@$(BENCH_OCP) -n 37 -N 50 --gen --label "gen"
