@@ -12,6 +12,9 @@
 #define HYPOLOAD_ODE_H
 
 #include <stddef.h>
+#include <stdint.h>
+
+#include "hypoload/sx.h"
 
 typedef int (*OdeRhsFn)(double t, const double *y, double *ydot, void *ud);
 /* Dense Jacobian d f / d y, column-major: J[j*n + i] = d f_i / d y_j (zeroed before the call). */
@@ -71,5 +74,19 @@ int ode_reinit(OdeSolver *s, double t0, const double *y0);
 const char *ode_message(const OdeSolver *s); /* last failure message, "" if none */
 long ode_steps(const OdeSolver *s);          /* steps taken since creation or reinit */
 long ode_rhs_evals(const OdeSolver *s);
+
+/* ---- right-hand sides as expression graphs -------------------------------------------------
+ * y' = f(t, y, p) with t a symbol, y n distinct symbols, p np parameter symbols (values in
+ * ode_sx_params, zero initially) and optional root functions g(t, y, p). The right-hand side,
+ * its exact dense Jacobian d f / d y (from the sparse one of the core) and the roots are compiled
+ * once; ode_sx_spec fills an OdeSpec's n, rhs, jac, n_roots, roots and ud (the caller sets
+ * tolerances and the rest). The graph may be freed afterwards; the OdeSx must outlive the
+ * solver built from the spec. */
+typedef struct OdeSx OdeSx;
+OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, const Sx *p,
+                  uint32_t n_roots, const Sx *roots, char *err, size_t errlen);
+OdeSx *ode_sx_free(OdeSx *s); /* takes NULL, returns NULL */
+void ode_sx_spec(OdeSx *s, OdeSpec *spec);
+double *ode_sx_params(OdeSx *s); /* np values, writable */
 
 #endif

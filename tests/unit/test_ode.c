@@ -158,6 +158,47 @@ static void test_ode_failures_are_reported_not_printed(void **state) {
   assert_null(ode_free(NULL));
 }
 
+/* Logistic growth y' = r y (1 - y/K) from expressions, with its Jacobian from the graph and an
+ * event at y = K/2: t* = ln((K - y0) / y0) / r; the solution matches the closed form. */
+static void test_ode_sx_logistic_with_event(void **state) {
+  SxGraph *g = sx_graph_new();
+  Sx t = sx_sym(g, "t"), y = sx_sym(g, "y"), p[2];
+  sx_sym_vec(g, "p", 2, p); /* r, K */
+  Sx f = sx_mul(sx_mul(p[0], y), sx_csub(1, sx_div(y, p[1])));
+  Sx root = sx_sub(y, sx_mulc(p[1], 0.5));
+  char err[200];
+  OdeSx *os = ode_sx_new(t, 1, &y, &f, 2, p, 1, &root, err, sizeof err);
+  assert_non_null(os);
+  sx_graph_free(g);
+  double *pv = ode_sx_params(os);
+  pv[0] = 1.5;
+  pv[1] = 10;
+  OdeSpec sp = {.rtol = 1e-11, .atol = 1e-12};
+  ode_sx_spec(os, &sp);
+  double J = 0, yq = 3.0;
+  assert_int_equal(sp.jac(0, &yq, &J, sp.ud), 0);
+  assert_true(fabs(J - 1.5 * (1 - 2 * 3.0 / 10)) < 1e-15);
+  double y0 = 0.5, yv, tv;
+  OdeSolver *s = ode_new(&sp, 0, &y0, err, sizeof err);
+  assert_non_null(s);
+  assert_int_equal(ode_advance(s, 10, &tv, &yv), ODE_ROOT);
+  assert_true(fabs(tv - log((10 - 0.5) / 0.5) / 1.5) < 1e-8);
+  assert_int_equal(ode_advance(s, 3, &tv, &yv), ODE_OK);
+  double exact = 10 / (1 + (10 / 0.5 - 1) * exp(-1.5 * 3));
+  assert_true(fabs(yv - exact) < 1e-8);
+  ode_free(s);
+  ode_sx_free(os);
+  /* an expression on a symbol that is not an input is reported */
+  g = sx_graph_new();
+  t = sx_sym(g, "t");
+  y = sx_sym(g, "y");
+  Sx q = sx_sym(g, "q");
+  Sx f2 = sx_mul(y, q);
+  assert_null(ode_sx_new(t, 1, &y, &f2, 0, NULL, 0, NULL, err, sizeof err));
+  assert_non_null(strstr(err, "ode: right-hand side from expressions"));
+  sx_graph_free(g);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_ode_decay_matches_exponential),
@@ -165,6 +206,7 @@ int main(void) {
       cmocka_unit_test(test_ode_root_finding_stops_at_events),
       cmocka_unit_test(test_ode_root_both_directions),
       cmocka_unit_test(test_ode_failures_are_reported_not_printed),
+      cmocka_unit_test(test_ode_sx_logistic_with_event),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
