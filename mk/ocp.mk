@@ -10,5 +10,9 @@ $(BENCH_OCP): tests/bench/bench_ocp.c $(REL_OBJS) $(HEADERS)
 bench-ocp: $(BENCH_OCP)
 	@for a in "-n 10 -N 50" "-n 37 -N 50" "-n 10 -N 25" "-n 10 -N 100" "-n 10 -N 200"; do \
 	  $(BENCH_OCP) $$a || exit $$?; done
-	@echo "# second run (labelled): generated C for the per-point functions"
-	@$(BENCH_OCP) -n 37 -N 50 --gen --label "gen"
+	@echo "# labelled runs: generated C for the per-point functions (fresh code cache, so the"
+	@echo "# compile time is included), and MUMPS with the METIS ordering"
+	@rm -rf $(B)/rel/bench/cc-cache
+	@$(BENCH_OCP) -n 10 -N 50 --gen --cache $(B)/rel/bench/cc-cache --label gen
+	@$(BENCH_OCP) -n 37 -N 50 --gen --cache $(B)/rel/bench/cc-cache --label gen
+	@$(BENCH_OCP) -n 10 -N 50 --opt mumps_pivot_order=5 --label mumps_pivot_order=5

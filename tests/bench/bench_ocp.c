@@ -1,12 +1,13 @@
 /* bench_ocp.c: the chain-tracking OCP of ../shared/bench/OCP.md, built exactly as defined there
  * (variables, order, cost, bounds, guess, IPOPT options) and solved; prints OCP.md's line.
  *
- *   bench_ocp [-n links] [-N intervals] [--gen] [--label text] [--opt key=value]...
+ *   bench_ocp [-n links] [-N intervals] [--gen [--cache DIR]] [--label text] [--opt key=value]...
  *
  * --gen compiles the per-point functions (not the whole NLP) to C; --opt adds an IPOPT option
  * (the second, labelled run of OCP.md, e.g. linear-solver settings). */
 #include <math.h>
 #include <stdio.h>
+#include <sys/resource.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -73,7 +74,7 @@ static double loadavg(void) {
 
 int main(int argc, char **argv) {
   int n = 10, N = 50, gen = 0;
-  const char *label = "";
+  const char *label = "", *cache = NULL;
   NlpOption opts[32] = {{"tol", "1e-8"}, {"linear_solver", "mumps"}};
   int nopt = 2;
   for (int i = 1; i < argc; i++) {
@@ -81,6 +82,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "-N") && i + 1 < argc) N = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--gen")) gen = 1;
     else if (!strcmp(argv[i], "--label") && i + 1 < argc) label = argv[++i];
+    else if (!strcmp(argv[i], "--cache") && i + 1 < argc) cache = argv[++i];
     else if (!strcmp(argv[i], "--opt") && i + 1 < argc && nopt < 32) {
       char *kv = argv[++i], *eq = strchr(kv, '=');
       if (!eq) {
@@ -148,11 +150,16 @@ int main(int argc, char **argv) {
     fprintf(stderr, "bench_ocp: %s\n", ocp_error(O));
     return 3;
   }
-  if (gen && ocp_codegen(O, NULL) != 0) {
+  SxCodegenOpts cg = {.cache_dir = cache};
+  if (gen && ocp_codegen(O, &cg) != 0) {
     fprintf(stderr, "bench_ocp: code generation: %s\n", ocp_error(O));
     return 3;
   }
   double build_s = nlp_now() - t_build, build_cpu = nlp_cpu_now() - c_build;
+  struct rusage ru;
+  getrusage(RUSAGE_CHILDREN, &ru); /* the C compiler's CPU time */
+  double cc_cpu = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+                  (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
   /* data and guess at the state points */
   int np = ocp_n_points(O);
   double *tt = hl_malloc(sizeof(double) * (size_t)np);
@@ -180,10 +187,10 @@ int main(int argc, char **argv) {
          "s_per_iter=%.4f eval_fraction=%.3f\n",
          n, N, nlp_n(P), nlp_m(P), sol.nlp.iter, st == NLP_CONVERGED ? "converged" : nlp_status_name(st),
          sol.obj, wall, sol.nlp.iter > 0 ? wall / sol.nlp.iter : 0, wall > 0 ? sol.nlp.eval_s / wall : 0);
-  printf("# n=%d N=%d %s%sbuild_s=%.3f build_cpu_s=%.3f (graphs, point functions, derivative "
-         "tapes%s, sparsity) cpu_s=%.3f cpu_s_per_iter=%.4f eval_cpu_fraction=%.3f jac_nnz=%d "
+  printf("# n=%d N=%d %s%sbuild_s=%.3f build_cpu_s=%.3f cc_cpu_s=%.2f (graphs, point functions, "
+         "derivative tapes%s, sparsity) cpu_s=%.3f cpu_s_per_iter=%.4f eval_cpu_fraction=%.3f jac_nnz=%d "
          "hess_nnz=%d load=%.2f/%.2f\n",
-         n, N, label, *label ? " " : "", build_s, build_cpu, gen ? ", C code" : "", sol.nlp.cpu_s,
+         n, N, label, *label ? " " : "", build_s, build_cpu, cc_cpu, gen ? ", C code" : "", sol.nlp.cpu_s,
          sol.nlp.iter > 0 ? sol.nlp.cpu_s / sol.nlp.iter : 0,
          sol.nlp.cpu_s > 0 ? sol.nlp.eval_cpu_s / sol.nlp.cpu_s : 0, nlp_jac_nnz(P),
          nlp_hess_nnz(P), load0, loadavg());

@@ -540,6 +540,25 @@ static void test_nlp_from_sx_hs071_with_parameter(void **state) {
   assert_int_equal(nlp_solve_ipopt(P, &so, &r), NLP_CONVERGED);
   assert_true(fabs(r.obj - HS071_F) < 1e-9);
   assert_int_equal(nlp_hess_nnz(P), 10);
+  { /* derivatives from the graph equal the hand-coded ones (same patterns, same order) */
+    NlpProblem *Q = hs71_problem();
+    char e2[100];
+    assert_int_equal(nlp_finalize(Q, e2, sizeof e2), 0);
+    double zz[4] = {1.3, 4.1, 3.7, 1.2}, lam[2] = {0.7, -0.4}, hp[10], hq[10], jp[8], jq[8];
+    double gp[4], gq[4];
+    nlp_eval_hess(P, zz, 1.3, lam, hp);
+    nlp_eval_hess(Q, zz, 1.3, lam, hq);
+    nlp_eval_jac(P, zz, jp);
+    nlp_eval_jac(Q, zz, jq);
+    nlp_eval_grad(P, zz, gp);
+    nlp_eval_grad(Q, zz, gq);
+    assert_int_equal(nlp_jac_nnz(P), 8);
+    assert_int_equal(nlp_jac_nnz(Q), 8);
+    for (int i = 0; i < 10; i++) assert_true(fabs(hp[i] - hq[i]) < 1e-12 * (1 + fabs(hq[i])));
+    for (int i = 0; i < 8; i++) assert_true(fabs(jp[i] - jq[i]) < 1e-12 * (1 + fabs(jq[i])));
+    for (int i = 0; i < 4; i++) assert_true(fabs(gp[i] - gq[i]) < 1e-12 * (1 + fabs(gq[i])));
+    nlp_free(Q);
+  }
   /* a looser product bound: the optimum moves */
   assert_int_equal(nlp_set_param(P, 0, 20), 0);
   double z2[4] = {1, 5, 5, 1};
