@@ -381,8 +381,32 @@ static int take_map(EntryList *L, int **e, int **dst, double **coef) {
   return 0;
 }
 
+/* Frees what a failed nlp_finalize may have left, so that it can run again. */
+static void unfinalize(NlpProblem *P) {
+  void **pp[] = {(void **)&P->jac_row, (void **)&P->jac_col, (void **)&P->hess_row,
+                 (void **)&P->hess_col, (void **)&P->row_blk, (void **)&P->row_inst,
+                 (void **)&P->row_out, (void **)&P->w, (void **)&P->out, (void **)&P->lv,
+                 (void **)&P->jv, (void **)&P->hv};
+  for (size_t i = 0; i < sizeof pp / sizeof pp[0]; i++) {
+    hl_free(*pp[i]);
+    *pp[i] = NULL;
+  }
+  for (int b = 0; b < P->n_blk; b++) {
+    Block *B = &P->blk[b];
+    void **bp[] = {(void **)&B->jm_start, (void **)&B->jm_e, (void **)&B->jm_dst,
+                   (void **)&B->jm_coef, (void **)&B->gm_start, (void **)&B->gm_e,
+                   (void **)&B->gm_dst, (void **)&B->gm_coef, (void **)&B->hm_start,
+                   (void **)&B->hm_e, (void **)&B->hm_dst, (void **)&B->hm_coef};
+    for (size_t i = 0; i < sizeof bp / sizeof bp[0]; i++) {
+      hl_free(*bp[i]);
+      *bp[i] = NULL;
+    }
+  }
+}
+
 int nlp_finalize(NlpProblem *P, char *err, size_t errlen) {
   if (P->finalized) return 0;
+  unfinalize(P);
   int rc = -1;
   int max_in = 1, max_out = 1, max_jac = 1, max_hess = 1;
   EntryList J = {0}, G = {0}, H = {0};

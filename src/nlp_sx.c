@@ -74,6 +74,8 @@ NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_
     snprintf(err, errlen, "nlp: out of memory");
     return NULL;
   }
+  c->fn.n_in = (int)n_in;
+  c->fn.n_out = (int)n_out; /* before the names, which nlp_sxfn_free walks by n_out */
   SxVec vi = {"w", n_in, in}, vo = {"out", n_out, out};
   c->f = sx_func_new(name ? name : "nlpfn", 1, &vi, 1, &vo, &se);
   if (!c->f) goto sxfail;
@@ -106,8 +108,6 @@ NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_
       memcpy(c->names[i], s, n + 1);
     }
   }
-  c->fn.n_in = (int)n_in;
-  c->fn.n_out = (int)n_out;
   c->fn.jac_row = c->jr;
   c->fn.jac_col = c->jc;
   c->fn.hess_row = c->hr;

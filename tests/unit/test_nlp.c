@@ -9,6 +9,7 @@
 
 #include <cmocka.h>
 
+#include "hypoload/arena.h"
 #include "hypoload/nlp.h"
 
 /* HS071's optimum with exact bounds (IPOPT's bound_relax_factor 0), to 1e-9. */
@@ -575,6 +576,37 @@ static void test_nlp_from_sx_hs071_with_parameter(void **state) {
   sx_graph_free(g);
 }
 
+/* Allocation k fails, for every k: building and finalizing report an error cleanly and leak
+ * nothing (ASan's leak check). */
+static void test_nlp_build_survives_every_allocation_failure(void **state) {
+  int failures = 0;
+  for (long k = 1; k < 200; k++) {
+    hl_alloc_fail_at(k);
+    NlpProblem *P = nlp_new(4, 2);
+    int ok = P != NULL;
+    if (ok) {
+      int rows[3] = {NLP_ROW_OBJ, 0, 1};
+      int b = nlp_add_block(P, &hs71_fn, rows, NULL, "hs");
+      int ptr[] = {0, 1, 2, 3, 4}, var[] = {0, 1, 2, 3};
+      double coef[] = {1, 1, 1, 1};
+      NlpInMap m = {NULL, ptr, var, coef};
+      char err[200];
+      ok = b >= 0 && nlp_add_instance(P, b, 0, 1, &m, 0) == 0;
+      if (ok && nlp_finalize(P, err, sizeof err) != 0) {
+        ok = 0;
+        assert_non_null(strstr(err, "out of memory"));
+        hl_alloc_fail_at(0);
+        assert_int_equal(nlp_finalize(P, err, sizeof err), 0); /* and it can be retried */
+      }
+    }
+    hl_alloc_fail_at(0);
+    failures += !ok;
+    nlp_free(P);
+    if (ok && k > 20) break; /* past the last allocation: everything succeeded */
+  }
+  assert_true(failures > 10);
+}
+
 static void test_status_names_and_messages(void **state) {
   assert_string_equal(nlp_status_name(NLP_MAX_ITER), "NLP_MAX_ITER");
   assert_string_equal(nlp_status_message(NLP_CONVERGED), "converged");
@@ -598,6 +630,7 @@ int main(void) {
       cmocka_unit_test(test_nlopt_mma_hs035),
       cmocka_unit_test(test_nlopt_bobyqa_rosenbrock_and_errors),
       cmocka_unit_test(test_nlp_from_sx_hs071_with_parameter),
+      cmocka_unit_test(test_nlp_build_survives_every_allocation_failure),
       cmocka_unit_test(test_status_names_and_messages),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

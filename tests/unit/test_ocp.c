@@ -350,6 +350,35 @@ static void test_ocp_rejects_bad_definitions(void **state) {
   sx_graph_free(g);
 }
 
+/* Allocation k fails, for k = 1, 2, ... until a build succeeds: building a problem, its
+ * graph and its transcription fails cleanly with a message, without leaks (ASan). */
+static void test_ocp_build_survives_allocation_failures(void **state) {
+  int fails = 0, k;
+  for (k = 1; k < 20000; k += (k < 400 ? 1 : 13)) {
+    hl_alloc_fail_at(k);
+    char err[200];
+    SxGraph *g = sx_graph_new();
+    OcpProblem *O = g ? ocp_new(g, 2, 1, 0, 0, NULL, NULL, err, sizeof err) : NULL;
+    int ok = O != NULL;
+    if (ok) {
+      const OcpSyms *S = ocp_sym(O);
+      Sx f[2] = {S->x[1], S->u[0]};
+      ok = ocp_set_dynamics_explicit(O, f) == 0 &&
+           ocp_set_lagrange(O, sx_sq(S->u[0]), OCP_QUAD_RADAU) == 0 && ocp_transcribe(O, 3, 2) == 0;
+      if (!ok) assert_true(strlen(ocp_error(O)) > 0);
+    } else if (g) {
+      assert_true(strlen(err) > 0);
+    }
+    hl_alloc_fail_at(0);
+    ocp_free(O);
+    sx_graph_free(g);
+    if (ok) break;
+    fails++;
+  }
+  assert_true(fails > 50);
+  assert_true(k < 20000);
+}
+
 /* The NLP sizes and ordering of the transcription (as in bench/OCP.md). */
 static void test_ocp_layout_sizes(void **state) {
   char err[200];
@@ -389,6 +418,7 @@ int main(void) {
       cmocka_unit_test(test_ocp_data_at_points_equals_symbolic_reference),
       cmocka_unit_test(test_ocp_rejects_bad_definitions),
       cmocka_unit_test(test_ocp_layout_sizes),
+      cmocka_unit_test(test_ocp_build_survives_allocation_failures),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
