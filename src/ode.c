@@ -9,13 +9,16 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include "hypoload/arena.h"
 
 struct OdeSolver {
   OdeSpec spec;
   int *root_dir; /* copy, n_roots */
+  int *colptr, *row; /* copies of the sparse Jacobian pattern (ODE_KLU) */
   SUNContext ctx;
   void *mem;
   N_Vector y;
@@ -55,6 +58,18 @@ static int jac_cb(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_
   return rc;
 }
 
+/* KLU: the pattern is fixed, copied into the SUNDIALS matrix, values from the callback. */
+static int jac_sparse_cb(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vector t1,
+                         N_Vector t2, N_Vector t3) {
+  OdeSolver *s = ud;
+  sunindextype *cp = SUNSparseMatrix_IndexPointers(J), *ri = SUNSparseMatrix_IndexValues(J);
+  for (int j = 0; j <= s->spec.n; j++) cp[j] = s->colptr[j];
+  for (int e = 0; e < s->spec.jac_nnz; e++) ri[e] = s->row[e];
+  int rc = s->spec.jac_sparse(t, N_VGetArrayPointer(y), SUNSparseMatrix_Data(J), s->spec.ud);
+  if (rc < 0) s->fatal = 1;
+  return rc;
+}
+
 static int root_cb(realtype t, N_Vector y, realtype *g, void *ud) {
   OdeSolver *s = ud;
   int rc = s->spec.roots(t, N_VGetArrayPointer(y), g, s->spec.ud);
@@ -85,6 +100,8 @@ OdeSolver *ode_free(OdeSolver *s) {
   if (!s) return NULL;
   release(s);
   hl_free(s->root_dir);
+  hl_free(s->colptr);
+  hl_free(s->row);
   hl_free(s);
   return NULL;
 }
@@ -96,6 +113,24 @@ OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, 
     snprintf(err, errlen,
              "ode: invalid problem (expected n >= 1, a right-hand side, an initial state, root "
              "functions when n_roots > 0, method BDF or Adams, tolerances >= 0)");
+    return NULL;
+  }
+  if (spec->linsol == ODE_KLU) {
+    int bad = !spec->jac_sparse || !spec->jac_colptr || spec->jac_nnz < 0 ||
+              (spec->jac_nnz > 0 && !spec->jac_row) || spec->method != ODE_BDF;
+    for (int j = 0; !bad && j < spec->n; j++)
+      if (spec->jac_colptr[j] > spec->jac_colptr[j + 1]) bad = 1;
+    if (!bad && (spec->jac_colptr[0] != 0 || spec->jac_colptr[spec->n] != spec->jac_nnz)) bad = 1;
+    for (int e = 0; !bad && e < spec->jac_nnz; e++)
+      if (spec->jac_row[e] < 0 || spec->jac_row[e] >= spec->n) bad = 1;
+    if (bad) {
+      snprintf(err, errlen, "ode: KLU needs BDF and a sparse Jacobian (callback, colptr[n+1] from "
+                            "0 to nnz, rows in 0..n-1)");
+      return NULL;
+    }
+  } else if (spec->linsol != ODE_DENSE) {
+    snprintf(err, errlen, "ode: unknown linear solver %d (expected ODE_DENSE or ODE_KLU)",
+             spec->linsol);
     return NULL;
   }
   for (int i = 0; i < spec->n; i++)
@@ -113,6 +148,7 @@ OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, 
   if (s->spec.atol == 0) s->spec.atol = 1e-10;
   if (s->spec.max_steps == 0) s->spec.max_steps = 100000;
   s->spec.atol_vec = NULL; /* not kept: copied into CVODES below */
+  s->spec.jac_colptr = s->spec.jac_row = NULL; /* copied below */
   if (spec->n_roots > 0) {
     s->root_dir = hl_calloc((size_t)spec->n_roots, sizeof(int));
     if (!s->root_dir) goto oom;
@@ -137,11 +173,25 @@ OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, 
   } else if (CVodeSStolerances(s->mem, s->spec.rtol, s->spec.atol) != CV_SUCCESS) {
     goto fail;
   }
-  s->A = SUNDenseMatrix(spec->n, spec->n, s->ctx);
-  s->LS = s->A ? SUNLinSol_Dense(s->y, s->A, s->ctx) : NULL;
-  if (!s->A || !s->LS) goto oom;
-  if (CVodeSetLinearSolver(s->mem, s->LS, s->A) != CV_SUCCESS) goto fail;
-  if (spec->jac && CVodeSetJacFn(s->mem, jac_cb) != CV_SUCCESS) goto fail;
+  if (spec->linsol == ODE_KLU) {
+    int nnz = spec->jac_nnz > 0 ? spec->jac_nnz : 1;
+    s->colptr = hl_malloc(sizeof(int) * ((size_t)spec->n + 1));
+    s->row = hl_malloc(sizeof(int) * (size_t)nnz);
+    if (!s->colptr || !s->row) goto oom;
+    memcpy(s->colptr, spec->jac_colptr, sizeof(int) * ((size_t)spec->n + 1));
+    if (spec->jac_nnz > 0) memcpy(s->row, spec->jac_row, sizeof(int) * (size_t)spec->jac_nnz);
+    s->A = SUNSparseMatrix(spec->n, spec->n, nnz, CSC_MAT, s->ctx);
+    s->LS = s->A ? SUNLinSol_KLU(s->y, s->A, s->ctx) : NULL;
+    if (!s->A || !s->LS) goto oom;
+    if (CVodeSetLinearSolver(s->mem, s->LS, s->A) != CV_SUCCESS) goto fail;
+    if (CVodeSetJacFn(s->mem, jac_sparse_cb) != CV_SUCCESS) goto fail;
+  } else {
+    s->A = SUNDenseMatrix(spec->n, spec->n, s->ctx);
+    s->LS = s->A ? SUNLinSol_Dense(s->y, s->A, s->ctx) : NULL;
+    if (!s->A || !s->LS) goto oom;
+    if (CVodeSetLinearSolver(s->mem, s->LS, s->A) != CV_SUCCESS) goto fail;
+    if (spec->jac && CVodeSetJacFn(s->mem, jac_cb) != CV_SUCCESS) goto fail;
+  }
   if (spec->n_roots > 0) {
     if (CVodeRootInit(s->mem, spec->n_roots, root_cb) != CV_SUCCESS) goto fail;
     CVodeSetRootDirection(s->mem, s->root_dir);

@@ -10,6 +10,7 @@ struct OdeSx {
   uint32_t n, np, nr;
   SxFunc *f, *J, *g; /* inputs (t, y, p) */
   const SxCsc *jp;   /* pattern of J's output (n x n, CSC) */
+  int *colptr, *row; /* the same as int, for OdeSpec */
   double *p, *w, *jv;
 };
 
@@ -21,6 +22,8 @@ OdeSx *ode_sx_free(OdeSx *s) {
   hl_free(s->p);
   hl_free(s->w);
   hl_free(s->jv);
+  hl_free(s->colptr);
+  hl_free(s->row);
   hl_free(s);
   return NULL;
 }
@@ -42,6 +45,14 @@ static int jac(double t, const double *y, double *Jd, void *ud) {
   for (uint32_t j = 0; j < c->ncol; j++)
     for (uint32_t e = c->colptr[j]; e < c->colptr[j + 1]; e++)
       Jd[(size_t)j * s->n + c->row[e]] = s->jv[e];
+  return 0;
+}
+
+static int jac_sparse(double t, const double *y, double *values, void *ud) {
+  OdeSx *s = ud;
+  const double *in[3] = {&t, y, s->p};
+  double *out[1] = {values};
+  sx_func_eval(s->J, in, out, s->w);
   return 0;
 }
 
@@ -86,6 +97,14 @@ OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, co
     snprintf(err, errlen, "ode: out of memory");
     return ode_sx_free(s);
   }
+  s->colptr = hl_malloc(sizeof(int) * ((size_t)n + 1));
+  s->row = hl_malloc(sizeof(int) * ((size_t)s->jp->nnz + 1));
+  if (!s->colptr || !s->row) {
+    snprintf(err, errlen, "ode: out of memory");
+    return ode_sx_free(s);
+  }
+  for (uint32_t j = 0; j <= n; j++) s->colptr[j] = (int)s->jp->colptr[j];
+  for (uint32_t e = 0; e < s->jp->nnz; e++) s->row[e] = (int)s->jp->row[e];
   return s;
 sxfail:
   snprintf(err, errlen, "ode: right-hand side from expressions: %s",
@@ -97,6 +116,10 @@ void ode_sx_spec(OdeSx *s, OdeSpec *spec) {
   spec->n = (int)s->n;
   spec->rhs = rhs;
   spec->jac = jac;
+  spec->jac_nnz = (int)s->jp->nnz;
+  spec->jac_colptr = s->colptr;
+  spec->jac_row = s->row;
+  spec->jac_sparse = jac_sparse;
   spec->ud = s;
   spec->n_roots = (int)s->nr;
   spec->roots = s->nr ? roots : NULL;

@@ -20,8 +20,11 @@ typedef int (*OdeRhsFn)(double t, const double *y, double *ydot, void *ud);
 /* Dense Jacobian d f / d y, column-major: J[j*n + i] = d f_i / d y_j (zeroed before the call). */
 typedef int (*OdeJacFn)(double t, const double *y, double *J, void *ud);
 typedef int (*OdeRootFn)(double t, const double *y, double *g, void *ud);
+/* Sparse Jacobian values in the CSC order of OdeSpec's jac_colptr / jac_row. */
+typedef int (*OdeSparseJacFn)(double t, const double *y, double *values, void *ud);
 
 enum { ODE_BDF = 0, ODE_ADAMS = 1 };
+enum { ODE_DENSE = 0, ODE_KLU = 1 }; /* Newton linear solver */
 
 typedef struct {
   int n;                 /* number of states (>= 1) */
@@ -37,6 +40,11 @@ typedef struct {
   double max_step;       /* 0: unlimited */
   double init_step;      /* 0: CVODES' estimate */
   long max_steps;        /* 0: 100000 per ode_advance call */
+  int linsol;            /* ODE_DENSE (default) or ODE_KLU (sparse LU, needs the fields below) */
+  int jac_nnz;           /* ODE_KLU: nonzeros of d f / d y */
+  const int *jac_colptr; /* size n+1 */
+  const int *jac_row;    /* size jac_nnz, sorted within each column */
+  OdeSparseJacFn jac_sparse;
 } OdeSpec;
 
 /* Status: 0 reached tout, 1 stopped at a root, < 0 failure. ORDER: one list. */
@@ -78,9 +86,9 @@ long ode_rhs_evals(const OdeSolver *s);
 /* ---- right-hand sides as expression graphs -------------------------------------------------
  * y' = f(t, y, p) with t a symbol, y n distinct symbols, p np parameter symbols (values in
  * ode_sx_params, zero initially) and optional root functions g(t, y, p). The right-hand side,
- * its exact dense Jacobian d f / d y (from the sparse one of the core) and the roots are compiled
- * once; ode_sx_spec fills an OdeSpec's n, rhs, jac, n_roots, roots and ud (the caller sets
- * tolerances and the rest). The graph may be freed afterwards; the OdeSx must outlive the
+ * its exact sparse Jacobian d f / d y and the roots are compiled once; ode_sx_spec fills an
+ * OdeSpec's n, rhs, jac (dense view), jac_nnz / jac_colptr / jac_row / jac_sparse (for ODE_KLU),
+ * n_roots, roots and ud (the caller sets linsol, tolerances and the rest). The graph may be freed afterwards; the OdeSx must outlive the
  * solver built from the spec. */
 typedef struct OdeSx OdeSx;
 OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, const Sx *p,

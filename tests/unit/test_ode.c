@@ -199,6 +199,48 @@ static void test_ode_sx_logistic_with_event(void **state) {
   sx_graph_free(g);
 }
 
+/* Heat equation u_t = k u_xx on (0, 1), n interior points, zero boundaries, from expressions:
+ * the sparse (tridiagonal) Jacobian drives KLU. From the first eigenvector sin(pi i h) the exact
+ * semi-discrete solution decays as exp(lambda t), lambda = -(4k/h^2) sin^2(pi h / 2); KLU and
+ * the dense solver agree with it (and with each other). */
+static void test_ode_klu_heat_equation(void **state) {
+  enum { n = 60 };
+  double k = 0.1, hx = 1.0 / (n + 1);
+  SxGraph *g = sx_graph_new();
+  Sx t = sx_sym(g, "t"), y[n], f[n];
+  sx_sym_vec(g, "u", n, y);
+  for (int i = 0; i < n; i++) {
+    Sx l = i > 0 ? y[i - 1] : sx_num(g, 0), r = i + 1 < n ? y[i + 1] : sx_num(g, 0);
+    f[i] = sx_mulc(sx_add(sx_sub(l, sx_mulc(y[i], 2)), r), k / (hx * hx));
+  }
+  char err[200];
+  OdeSx *os = ode_sx_new(t, n, y, f, 0, NULL, 0, NULL, err, sizeof err);
+  assert_non_null(os);
+  sx_graph_free(g);
+  double lam = -(4 * k / (hx * hx)) * pow(sin(M_PI * hx / 2), 2), res[2][n];
+  for (int variant = 0; variant < 2; variant++) {
+    OdeSpec sp = {.rtol = 1e-10, .atol = 1e-12};
+    ode_sx_spec(os, &sp);
+    assert_int_equal(sp.jac_nnz, 3 * n - 2);
+    sp.linsol = variant ? ODE_KLU : ODE_DENSE;
+    double y0[n], tv;
+    for (int i = 0; i < n; i++) y0[i] = sin(M_PI * (i + 1) * hx);
+    OdeSolver *s = ode_new(&sp, 0, y0, err, sizeof err);
+    assert_non_null(s);
+    assert_int_equal(ode_advance(s, 2.0, &tv, res[variant]), ODE_OK);
+    for (int i = 0; i < n; i++)
+      assert_true(fabs(res[variant][i] - y0[i] * exp(lam * 2.0)) < 1e-8);
+    ode_free(s);
+  }
+  for (int i = 0; i < n; i++) assert_true(fabs(res[0][i] - res[1][i]) < 1e-9);
+  /* KLU without a pattern is refused */
+  OdeSpec bad = {.n = n, .rhs = decay, .linsol = ODE_KLU};
+  double y0[n] = {0};
+  assert_null(ode_new(&bad, 0, y0, err, sizeof err));
+  assert_non_null(strstr(err, "KLU needs BDF and a sparse Jacobian"));
+  ode_sx_free(os);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_ode_decay_matches_exponential),
@@ -207,6 +249,7 @@ int main(void) {
       cmocka_unit_test(test_ode_root_both_directions),
       cmocka_unit_test(test_ode_failures_are_reported_not_printed),
       cmocka_unit_test(test_ode_sx_logistic_with_event),
+      cmocka_unit_test(test_ode_klu_heat_equation),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
