@@ -11,11 +11,12 @@ bench-ocp: $(BENCH_OCP)
 	@for a in "-n 10 -N 50" "-n 37 -N 50" "-n 10 -N 25" "-n 10 -N 100" "-n 10 -N 200"; do \
 	  $(BENCH_OCP) $$a || exit $$?; done
 	@echo "# labelled runs: generated C for the per-point functions (fresh code cache, so the"
-	@echo "# compile time is included), and MUMPS with the METIS ordering"
+	@echo "# compile time is included), and MUMPS with the AMD ordering (mumps_pivot_order 0)"
 	@rm -rf $(B)/rel/bench/cc-cache
 	@$(BENCH_OCP) -n 10 -N 50 --gen --cache $(B)/rel/bench/cc-cache --label gen
 	@$(BENCH_OCP) -n 37 -N 50 --gen --cache $(B)/rel/bench/cc-cache --label gen
-	@$(BENCH_OCP) -n 10 -N 50 --opt mumps_pivot_order=5 --label mumps_pivot_order=5
+	@$(BENCH_OCP) -n 10 -N 200 --opt mumps_pivot_order=0 --label mumps_pivot_order=0
+	@$(BENCH_OCP) -n 37 -N 50 --opt mumps_pivot_order=0 --label mumps_pivot_order=0
 
 # CVODES' sparse direct solver (KLU, from SuiteSparse) for ode.h's ODE_KLU; the libraries come
 # with libsundials-dev and libsuitesparse-dev (deps.txt).
