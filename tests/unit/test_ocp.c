@@ -350,6 +350,95 @@ static void test_ocp_rejects_bad_definitions(void **state) {
   sx_graph_free(g);
 }
 
+/* The assembled NLP of a transcription that uses every feature at once (implicit dynamics,
+ * free final time, data, a path constraint on xdot, Radau quadrature, Mayer and boundary
+ * terms, parameters, scaling) has gradient, Jacobian and Lagrangian Hessian equal to central
+ * differences of its own values. */
+static void test_ocp_assembled_derivatives_match_finite_differences(void **state) {
+  char err[200];
+  SxGraph *g = sx_graph_new();
+  OcpProblem *O = ocp_new(g, 2, 1, 1, 1, NULL, NULL, err, sizeof err);
+  const OcpSyms *S = ocp_sym(O);
+  const Sx *x = S->x, *xd = S->xdot, *u = S->u, *p = S->p, *d = S->d;
+  Sx F[2] = {sx_sub(sx_mul(xd[0], sx_addc(sx_sq(x[1]), 1)), sx_mul(p[0], x[1])),
+             sx_sub(xd[1], sx_add(sx_mul(u[0], sx_cos(x[0])), sx_mul(d[0], S->t)))};
+  ocp_set_dynamics_implicit(O, F);
+  Sx path = sx_add(sx_mul(xd[0], xd[1]), sx_sin(u[0]));
+  double pl = -5, pu = 5, ps = 2;
+  ocp_add_path(O, 1, &path, &pl, &pu, &ps, "mix");
+  ocp_set_lagrange(O, sx_add(sx_sq(sx_sub(x[0], d[0])), sx_mul(sx_sq(u[0]), p[0])), OCP_QUAD_RADAU);
+  ocp_set_mayer(O, sx_add(sx_mul(S->tf, S->xf[1]), sx_sq(S->x0[0])));
+  Sx e = sx_sub(sx_mul(S->xf[0], S->xf[1]), p[0]);
+  ocp_add_boundary(O, 1, &e, NULL, NULL, "end");
+  double xl[2] = {-3, -4}, xu[2] = {3, 4}, ul = -2, uu = 2, pl2 = 0.5, pu2 = 3;
+  ocp_bound_x(O, xl, xu);
+  ocp_bound_u(O, &ul, &uu);
+  ocp_bound_p(O, &pl2, &pu2);
+  ocp_set_free_time(O, 0.2, 1.5, 0.5, 4);
+  assert_int_equal(ocp_transcribe(O, 3, 3), 0);
+  for (int i = 0; i < ocp_n_points(O); i++) {
+    double dv = 0.3 + 0.1 * i;
+    ocp_set_data(O, i, &dv);
+  }
+  NlpProblem *P = ocp_nlp(O);
+  int n = nlp_n(P), m = nlp_m(P), nj = nlp_jac_nnz(P), nh = nlp_hess_nnz(P);
+  double *z = hl_malloc(sizeof(double) * (size_t)n), *zp = hl_malloc(sizeof(double) * (size_t)n);
+  double *grad = hl_malloc(sizeof(double) * (size_t)n), *gp = hl_malloc(sizeof(double) * (size_t)n);
+  double *gm = hl_malloc(sizeof(double) * (size_t)n), *col = hl_malloc(sizeof(double) * (size_t)n);
+  double *jac = hl_malloc(sizeof(double) * (size_t)nj), *jp = hl_malloc(sizeof(double) * (size_t)nj);
+  double *jm = hl_malloc(sizeof(double) * (size_t)nj), *hess = hl_malloc(sizeof(double) * (size_t)nh);
+  double *cp = hl_malloc(sizeof(double) * (size_t)m), *cm = hl_malloc(sizeof(double) * (size_t)m);
+  double *lam = hl_malloc(sizeof(double) * (size_t)m);
+  const int *jr, *jc, *hr, *hc;
+  nlp_jac_pattern(P, &jr, &jc);
+  nlp_hess_pattern(P, &hr, &hc);
+  for (int i = 0; i < n; i++) z[i] = 0.4 * sin(1.3 * i + 0.2);
+  for (int r = 0; r < m; r++) lam[r] = cos(0.7 * r);
+  double sigma = 0.8, eps = 1e-6;
+  assert_int_equal(nlp_eval_grad(P, z, grad), 0);
+  assert_int_equal(nlp_eval_jac(P, z, jac), 0);
+  assert_int_equal(nlp_eval_hess(P, z, sigma, lam, hess), 0);
+  for (int i = 0; i < n; i++) {
+    double fp, fm;
+    memcpy(zp, z, sizeof(double) * (size_t)n);
+    zp[i] = z[i] + eps;
+    nlp_eval_f(P, zp, &fp);
+    nlp_eval_g(P, zp, cp);
+    nlp_eval_grad(P, zp, gp);
+    nlp_eval_jac(P, zp, jp);
+    zp[i] = z[i] - eps;
+    nlp_eval_f(P, zp, &fm);
+    nlp_eval_g(P, zp, cm);
+    nlp_eval_grad(P, zp, gm);
+    nlp_eval_jac(P, zp, jm);
+    if (fabs((fp - fm) / (2 * eps) - grad[i]) > 1e-6 * (1 + fabs(grad[i])))
+      fail_msg("gradient %d: %g vs %g", i, (fp - fm) / (2 * eps), grad[i]);
+    for (int k = 0; k < n; k++) col[k] = sigma * (gp[k] - gm[k]) / (2 * eps);
+    for (int a = 0; a < nj; a++) {
+      col[jc[a]] += lam[jr[a]] * (jp[a] - jm[a]) / (2 * eps);
+      if (jc[a] == i) {
+        double fd = (cp[jr[a]] - cm[jr[a]]) / (2 * eps);
+        if (fabs(fd - jac[a]) > 1e-6 * (1 + fabs(jac[a])))
+          fail_msg("jacobian (%d, %d): %g vs %g", jr[a], i, fd, jac[a]);
+      }
+    }
+    /* Hessian column i: entries (k, i) with k >= i and (i, k) with k < i */
+    for (int a = 0; a < nh; a++) {
+      int k = hr[a] == i ? hc[a] : hc[a] == i ? hr[a] : -1;
+      if (k < 0) continue;
+      if (fabs(col[k] - hess[a]) > 1e-5 * (1 + fabs(hess[a])))
+        fail_msg("hessian (%d, %d): %g vs %g", k, i, col[k], hess[a]);
+      col[k] = 0; /* checked */
+    }
+    for (int k = 0; k < n; k++)
+      if (fabs(col[k]) > 1e-5) fail_msg("hessian (%d, %d) = %g missing from the pattern", k, i, col[k]);
+  }
+  void *fr[] = {z, zp, grad, gp, gm, col, jac, jp, jm, hess, cp, cm, lam};
+  for (size_t i = 0; i < sizeof fr / sizeof fr[0]; i++) hl_free(fr[i]);
+  ocp_free(O);
+  sx_graph_free(g);
+}
+
 /* Allocation k fails, for k = 1, 2, ... until a build succeeds: building a problem, its
  * graph and its transcription fails cleanly with a message, without leaks (ASan). */
 static void test_ocp_build_survives_allocation_failures(void **state) {
@@ -418,6 +507,7 @@ int main(void) {
       cmocka_unit_test(test_ocp_data_at_points_equals_symbolic_reference),
       cmocka_unit_test(test_ocp_rejects_bad_definitions),
       cmocka_unit_test(test_ocp_layout_sizes),
+      cmocka_unit_test(test_ocp_assembled_derivatives_match_finite_differences),
       cmocka_unit_test(test_ocp_build_survives_allocation_failures),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
