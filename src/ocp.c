@@ -43,6 +43,8 @@ struct OcpProblem {
   double tau[OCP_MAX_DEGREE + 1], C[(OCP_MAX_DEGREE + 1) * (OCP_MAX_DEGREE + 1)],
       B[OCP_MAX_DEGREE + 1];
   double *xs, *us, *ps, tfs; /* variable scale factors */
+  double *po;                /* parameter offsets: p = ps p~ + po (affine scaling) */
+  int p_affine;
   NlpProblem *nlp;
   NlpSxFn *f_coll, *f_mesh, *f_quad, *f_bnd;
   SxFunc *f_ode; /* explicit dynamics [x | u | p | d | t] -> f, for verification */
@@ -132,7 +134,7 @@ OcpProblem *ocp_free(OcpProblem *O) {
   void *p[] = {O->x, O->xdot, O->u, O->p, O->d, O->x0, O->xf, O->s, O->dyn, O->path,
                O->path_lb, O->path_ub, O->path_scale, O->bnd, O->bnd_lb, O->bnd_ub, O->xlb,
                O->xub, O->x0lb, O->x0ub, O->xflb, O->xfub, O->ulb, O->uub, O->plb, O->pub,
-               O->xs_user, O->us_user, O->ps_user, O->xs, O->us, O->ps, O->data, O->quad_j,
+               O->xs_user, O->us_user, O->ps_user, O->xs, O->us, O->ps, O->po, O->data, O->quad_j,
                O->used_coll, O->used_mesh, O->used_quad};
   for (size_t i = 0; i < sizeof p / sizeof p[0]; i++) hl_free(p[i]);
   hl_free(O);
@@ -385,6 +387,11 @@ static int copy_opt(double **dst, const double *src, int n) {
   return 0;
 }
 
+int ocp_set_param_affine(OcpProblem *O, int on) {
+  O->p_affine = on;
+  return 0;
+}
+
 int ocp_set_scaling(OcpProblem *O, int on, const double *xs, const double *us, const double *ps,
                     double obj_scale) {
   if (!(obj_scale > 0)) return fail(O, "ocp: objective scale must be positive");
@@ -473,6 +480,7 @@ static int build_map(const OcpProblem *O, int k, int j, const int *used, NlpInMa
       int i = c - IP(O);
       var[a] = pvar(O) + i;
       coef[a++] = O->ps[i];
+      b[c] = O->po[i];
     } else if (c < IT(O)) {
       b[c] = O->data[(size_t)point * O->nd + (c - ID(O))];
     } else if (c == IT(O)) { /* t = t0 + c_t (tf - t0) */
@@ -679,16 +687,23 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   O->xs = filled(nx, 1);
   O->us = filled(nu, 1);
   O->ps = filled(np, 1);
+  O->po = filled(np, 0);
   O->data = hl_calloc((size_t)(N * d + 1) * (size_t)O->nd + 1, sizeof(double));
-  if (!O->xs || !O->us || !O->ps || !O->data) return fail(O, "ocp: out of memory");
+  if (!O->xs || !O->us || !O->ps || !O->po || !O->data) return fail(O, "ocp: out of memory");
   O->tfs = 1;
   if (O->scaling) {
     for (int i = 0; i < nx; i++)
       O->xs[i] = O->xs_user ? O->xs_user[i] : bound_scale(O->xlb[i], O->xub[i]);
     for (int i = 0; i < nu; i++)
       O->us[i] = O->us_user ? O->us_user[i] : bound_scale(O->ulb[i], O->uub[i]);
-    for (int i = 0; i < np; i++)
+    for (int i = 0; i < np; i++) {
       O->ps[i] = O->ps_user ? O->ps_user[i] : bound_scale(O->plb[i], O->pub[i]);
+      /* FORMULATION.md 6.6: static parameters with finite bounds map onto [-0.5, 0.5] */
+      if (O->p_affine && O->plb[i] > -NLP_INF && O->pub[i] < NLP_INF && O->pub[i] > O->plb[i]) {
+        O->ps[i] = O->pub[i] - O->plb[i];
+        O->po[i] = 0.5 * (O->pub[i] + O->plb[i]);
+      }
+    }
     if (O->free_tf) O->tfs = bound_scale(O->tf_lb, O->tf_ub);
   }
   if (build_functions(O)) return -1;
@@ -722,7 +737,8 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
     }
   for (int k = 0; k < N; k++)
     for (int i = 0; i < nu; i++) SETB(uvar(O, k) + i, O->ulb[i], O->uub[i], O->us[i]);
-  for (int i = 0; i < np; i++) SETB(pvar(O) + i, O->plb[i], O->pub[i], O->ps[i]);
+  for (int i = 0; i < np; i++)
+    SETB(pvar(O) + i, O->plb[i] - O->po[i], O->pub[i] - O->po[i], O->ps[i]);
   if (O->free_tf) SETB(tfvar(O), O->tf_lb, O->tf_ub, O->tfs);
 #undef SETB
   /* row bounds */
@@ -874,6 +890,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
     mptr[c] = a;
     mb[c] = 0;
     for (int q = 0; q < c; q++) mb[q] = 0;
+    for (int i = 0; i < np; i++) mb[2 * nx + i] = O->po[i];
     if (O->free_tf) {
       mvar[a] = tfvar(O);
       mcoef[a++] = O->tfs;
@@ -1008,7 +1025,7 @@ int ocp_guess(OcpProblem *O, int nt, const double *t, const double *x, const dou
   }
   for (int i = 0; i < O->np; i++) {
     int v = pvar(O) + i;
-    z[v] = p ? p[i] / O->ps[i] : clip0(zl[v], zu[v]);
+    z[v] = p ? (p[i] - O->po[i]) / O->ps[i] : clip0(zl[v], zu[v]);
   }
   if (O->free_tf) z[tfvar(O)] = O->tf_val / O->tfs;
   return 0;
@@ -1071,7 +1088,7 @@ int ocp_solve(OcpProblem *O, const double *z0, const NlpSolveOptions *opt, OcpSo
   }
   for (int k = 0; k < N; k++)
     for (int c = 0; c < nu; c++) sol->u[(size_t)k * nu + c] = z[uvar(O, k) + c] * O->us[c];
-  for (int c = 0; c < O->np; c++) sol->p[c] = z[pvar(O) + c] * O->ps[c];
+  for (int c = 0; c < O->np; c++) sol->p[c] = z[pvar(O) + c] * O->ps[c] + O->po[c];
   int rpi = rows_per_interval(O);
   for (int k = 0; k < N; k++) {
     for (int j = 1; j <= d; j++)

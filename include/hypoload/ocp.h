@@ -97,6 +97,9 @@ int ocp_bound_p(OcpProblem *O, const double *lb, const double *ub);
 /* Scaling: on (default 1); user factors override the bound-derived ones (NULL: keep). */
 int ocp_set_scaling(OcpProblem *O, int on, const double *x_scale, const double *u_scale,
                     const double *p_scale, double obj_scale);
+/* With scaling on: parameters with finite bounds use FORMULATION.md 6.6's affine map onto
+ * [-0.5, 0.5] (p = (ub - lb) p~ + (ub + lb)/2) instead of the multiplicative factor. */
+int ocp_set_param_affine(OcpProblem *O, int on);
 const char *ocp_error(const OcpProblem *O);
 
 /* ---- transcription -------------------------------------------------------------------------- */

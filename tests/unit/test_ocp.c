@@ -274,6 +274,44 @@ static void test_ocp_scaling_badly_scaled_twin_same_iterations(void **state) {
   assert_true(fabs(J1 - 12 / (1 - 1.0 / 400)) < 1e-8);
 }
 
+/* A static parameter: x' = p + u, x(0) = 0, x(1) = 2, min int u^2 + (p - 3)^2. With u = c
+ * constant, p + c = 2 and the optimum is p = 2.5, J = 0.5; the same with the affine [-0.5, 0.5]
+ * parameter scaling of FORMULATION.md 6.6, without scaling, and with bound factors. */
+static void test_ocp_parameter_scalings_same_optimum(void **state) {
+  for (int variant = 0; variant < 3; variant++) {
+    char err[200];
+    Run r = {0};
+    r.g = sx_graph_new();
+    r.O = ocp_new(r.g, 1, 1, 1, 0, NULL, NULL, err, sizeof err);
+    const OcpSyms *S = ocp_sym(r.O);
+    Sx f[1] = {sx_add(S->p[0], S->u[0])};
+    ocp_set_dynamics_explicit(r.O, f);
+    ocp_set_lagrange(r.O, sx_sq(S->u[0]), OCP_QUAD_RADAU);
+    ocp_set_mayer(r.O, sx_sq(sx_addc(S->p[0], -3)));
+    double x0 = 0, xf = 2, pl = 1, pu = 9;
+    ocp_bound_x0(r.O, &x0, &x0);
+    ocp_bound_xf(r.O, &xf, &xf);
+    ocp_bound_p(r.O, &pl, &pu);
+    ocp_set_time(r.O, 0, 1);
+    if (variant == 0) ocp_set_param_affine(r.O, 1);
+    if (variant == 1) ocp_set_scaling(r.O, 0, NULL, NULL, NULL, 1);
+    assert_int_equal(ocp_transcribe(r.O, 8, 3), 0);
+    r.z = hl_malloc(sizeof(double) * (size_t)nlp_n(ocp_nlp(r.O)));
+    double pg = 7;
+    assert_int_equal(ocp_guess(r.O, 0, NULL, NULL, NULL, &pg, r.z), 0);
+    if (variant == 0) { /* the parameter variable lives in [-0.5, 0.5] */
+      int iv = nlp_n(ocp_nlp(r.O)) - 1;
+      assert_true(fabs(nlp_zl(ocp_nlp(r.O))[iv] + 0.5) < 1e-15);
+      assert_true(fabs(nlp_zu(ocp_nlp(r.O))[iv] - 0.5) < 1e-15);
+      assert_true(fabs(r.z[iv] - 0.25) < 1e-15); /* (7 - 5) / 8 */
+    }
+    assert_int_equal(ocp_solve(r.O, r.z, &tight_opt, &r.sol), NLP_CONVERGED);
+    assert_true(fabs(r.sol.p[0] - 2.5) < 1e-8);
+    assert_true(fabs(r.sol.obj - 0.5) < 1e-8);
+    run_free(&r);
+  }
+}
+
 /* ---- time-varying data ------------------------------------------------------------------
  * Tracking r(t) = sin(2t) given as data at the collocation points gives the same optimum as
  * the same reference written symbolically in t. */
@@ -375,6 +413,7 @@ static void test_ocp_assembled_derivatives_match_finite_differences(void **state
   ocp_bound_u(O, &ul, &uu);
   ocp_bound_p(O, &pl2, &pu2);
   ocp_set_free_time(O, 0.2, 1.5, 0.5, 4);
+  ocp_set_param_affine(O, 1); /* offsets in the maps too */
   assert_int_equal(ocp_transcribe(O, 3, 3), 0);
   for (int i = 0; i < ocp_n_points(O); i++) {
     double dv = 0.3 + 0.1 * i;
@@ -505,6 +544,7 @@ int main(void) {
       cmocka_unit_test(test_ocp_pendulum_swing_up_forward_simulation),
       cmocka_unit_test(test_ocp_scaling_badly_scaled_twin_same_iterations),
       cmocka_unit_test(test_ocp_data_at_points_equals_symbolic_reference),
+      cmocka_unit_test(test_ocp_parameter_scalings_same_optimum),
       cmocka_unit_test(test_ocp_rejects_bad_definitions),
       cmocka_unit_test(test_ocp_layout_sizes),
       cmocka_unit_test(test_ocp_assembled_derivatives_match_finite_differences),
