@@ -1,0 +1,124 @@
+/* model.h: multibody kinematics, inverse dynamics and joint reactions on expression graphs.
+ *
+ * A ModelTree is the kinematic tree of an OsimModel (osim.h): bodies ordered parents first,
+ * each joint's spatial transform a function of the generalized coordinates q (one per model
+ * coordinate, in model->coords order; generalized speeds are qdot, as OpenSim's CustomJoint).
+ * Everything below is written once on Sx scalars (sx.h): build it in a graph with symbolic or
+ * numeric q, qdot, qddot, and compile an SxFunc for numbers or call it inside a bigger graph.
+ * model_*_func_new() build such functions; model_id_eval() is the plain-double shortcut.
+ *
+ * Frames and units: ground frame G, SI units, rotations R map body coordinates to ground
+ * coordinates (x_G = o + R x_B). Gravity is an input vector (m/s^2 in G), so a study can set any
+ * gravity level; external loads are point forces and free torques on bodies, in G.
+ *
+ * Inverse dynamics: tau = generalized forces such that the model, with the given gravity and
+ * loads, has accelerations qddot. tau_i is N m for rotational coordinates, N for translational
+ * ones; constraints are ignored (as OpenSim's InverseDynamicsTool: a coupled coordinate gets its
+ * own generalized force). Recursive Newton-Euler in the ground frame.
+ *
+ * Joint reactions: the wrench that the joint transmits from parent to child (the force on the
+ * child by the parent through the joint, and the moment about the child's joint-frame origin),
+ * as OpenSim's JointReaction analysis reports it; any applied force (muscles as point forces
+ * along their paths, contact, body-weight support) must be in the loads for it to count. */
+#ifndef HYPOLOAD_MODEL_H
+#define HYPOLOAD_MODEL_H
+
+#include "hypoload/osim.h"
+#include "hypoload/sx.h"
+
+typedef struct {
+  int code;      /* 0 ok, < 0 failure (OSIM_ERR_* codes are reused) */
+  char msg[256];
+} ModelErr;
+
+typedef struct {
+  const OsimModel *osim; /* borrowed: must outlive the tree */
+  int nbodies;           /* including ground (body 0) */
+  int ncoords;
+  int *order;            /* size nbodies-1: non-ground bodies, each after its parent */
+  int *joint_of;         /* size nbodies: joint whose child is the body; -1 for ground */
+  int *coupled;          /* size ncoords: coupler index when the coordinate is dependent, else -1 */
+} ModelTree;
+
+int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err);
+ModelTree *model_tree_free(ModelTree *t); /* takes NULL, returns NULL */
+
+/* An OpenSim function of one variable on Sx: *v = f(x), *d1 = f'(x), *d2 = f''(x) (each may be
+ * NULL). Piecewise functions become if_else chains; evaluation matches osim_function_eval. */
+void model_fn(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2);
+
+/* Replace the dependent coordinates of enforced CoordinateCouplerConstraints by
+ * s f(q_indep) and its time derivatives (q, qd, qdd: size ncoords; qd/qdd may be NULL). */
+void model_couple(const ModelTree *t, Sx *q, Sx *qd, Sx *qdd);
+
+/* ---- kinematics --------------------------------------------------------------------- */
+typedef struct {
+  SxM33 R;     /* body -> ground rotation */
+  SxV3 o;      /* body origin in ground, m */
+  SxV3 w, v;   /* angular velocity, origin velocity (ground), rad/s, m/s */
+  SxV3 al, a;  /* angular acceleration, origin acceleration (ground) */
+} ModelBodyKin;
+
+typedef struct {
+  SxM33 RF;         /* joint parent frame F -> ground */
+  SxV3 oF, oM;      /* origins of the joint frames F (on parent) and M (on child), ground */
+  SxV3 axis[6];     /* the six transform axes in ground (rotation axes after the preceding
+                       rotations; translations along F axes) */
+  Sx dfdq[6];       /* d(angle or displacement of axis k)/d q[axes[k].coord]; 0 when undriven */
+} ModelJointKin;
+
+typedef struct {
+  SxGraph *g;
+  const ModelTree *t;
+  int level;            /* 0 positions, 1 + velocities, 2 + accelerations */
+  ModelBodyKin *body;   /* size nbodies (ground: identity, zero) */
+  ModelJointKin *joint; /* size njoints */
+} ModelKin;
+
+/* Kinematics of every body from q (and qd, qdd when non-NULL). Arrays come from arena a. */
+int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const Sx *qdd,
+              Arena *a, ModelKin *out, ModelErr *err);
+
+/* A point fixed in a body (p in body coordinates, m): position, velocity, acceleration in G. */
+SxV3 model_station_pos(const ModelKin *k, int body, SxV3 p);
+SxV3 model_station_vel(const ModelKin *k, int body, SxV3 p);
+SxV3 model_station_acc(const ModelKin *k, int body, SxV3 p);
+/* Station Jacobian d(position)/dq = d(velocity)/dqdot: J[3*ncoords], row-major (3 rows). */
+void model_station_jac(const ModelKin *k, int body, SxV3 p, Sx *J);
+/* Whole-body mass centre (position, velocity, acceleration as the level allows). */
+void model_com(const ModelKin *k, SxV3 *pos, SxV3 *vel, SxV3 *acc);
+
+/* ---- inverse dynamics and joint reactions ------------------------------------------- */
+typedef struct {
+  int body;
+  SxV3 point;   /* point of application in ground, m */
+  SxV3 force;   /* N, ground */
+  SxV3 torque;  /* free moment, N m, ground */
+} ModelLoad;
+
+typedef struct {
+  SxV3 f;       /* force on the child by the parent, ground, N */
+  SxV3 n;       /* moment about the joint's M origin (child side), ground, N m */
+} ModelWrench;
+
+/* tau[ncoords]; wrench[njoints] (may be NULL). Needs model_kin at level 2. */
+int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads, Sx *tau,
+             ModelWrench *wrench, ModelErr *err);
+
+/* The JointReaction quantity: on_child != 0 gives the load on the child at the M origin,
+ * otherwise the equal and opposite load on the parent at the F origin; `frame` is the body
+ * (0 = ground) whose axes express f, m and the point p (p relative to that body's origin). */
+void model_reaction(const ModelKin *k, const ModelWrench *w, int joint, int on_child, int frame,
+                    SxV3 *f, SxV3 *m, SxV3 *p);
+
+/* ---- compiled functions ------------------------------------------------------------- */
+/* Inverse dynamics as an SxFunc. Inputs: "q", "qd", "qdd" (ncoords each), "gravity" (3),
+ * "loads" (9 per load body: point, force, torque, ground). Outputs: "tau" (ncoords) and
+ * "reaction" (6 per joint: f then n, ground, as ModelWrench). load_bodies[nloads] says which
+ * body each load acts on. */
+SxFunc *model_id_func_new(const ModelTree *t, int nloads, const int *load_bodies, ModelErr *err);
+/* Stations: inputs "q", "qd", "qdd"; outputs "pos", "vel", "acc" (3 per station, ground). */
+SxFunc *model_station_func_new(const ModelTree *t, int n, const int *bodies,
+                               const double *points /* 3n, body coordinates */, ModelErr *err);
+
+#endif
