@@ -1,0 +1,355 @@
+/* model.c: kinematic tree, joint transforms, body kinematics, inverse dynamics (recursive
+ * Newton-Euler in the ground frame) and joint reactions, all on Sx scalars (see model.h).
+ *
+ * Per joint (frames as in osim.h), with Q_0 = I, Q_k = Q_k-1 R(a_k, th_k), R_FM = Q_3:
+ *   u_k = Q_k-1 a_k (rotation axis k in F), w_rel = sum u_k thd_k,
+ *   al_rel = sum (u_k thdd_k + (sum_{i<k} u_i thd_i) x u_k thd_k), p_FM = sum t_k a_3+k.
+ * Ground-frame recursion from parent p to child b through F and M:
+ *   w_b = w_p + R_F w_rel,  al_b = al_p + R_F al_rel + w_p x (R_F w_rel),
+ *   o_M = o_F + d (d = R_F p_FM): v_M = v_F + w_p x d + R_F pd,
+ *   a_M = a_F + al_p x d + w_p x (w_p x d) + 2 w_p x (R_F pd) + R_F pdd,
+ * and rigid offsets r (F from the parent origin, the body origin from M) add
+ * v += w x r, a += al x r + w x (w x r).
+ * Newton-Euler: each body's inertial wrench about the ground origin,
+ *   F = m (a_c - g), N_O = R (I al_B + w_B x I w_B) + c x F   (w_B = R^T w, al_B = R^T al),
+ * summed over the subtree minus the external loads, is the wrench the joint transmits; its
+ * moment about o_M dotted with the rotation axes (and its force with the translation axes),
+ * times d(th_k)/dq, gives the generalized forces. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "hypoload/model.h"
+
+static int fail(ModelErr *err, int code, const char *msg, const char *name) {
+  if (err) {
+    err->code = code;
+    snprintf(err->msg, sizeof err->msg, "%s%s%s", msg, name ? ": " : "", name ? name : "");
+  }
+  return code;
+}
+
+ModelTree *model_tree_free(ModelTree *t) {
+  if (!t) return NULL;
+  hl_free(t->order);
+  hl_free(t->joint_of);
+  hl_free(t->coupled);
+  hl_free(t);
+  return NULL;
+}
+
+int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err) {
+  *out = NULL;
+  ModelTree *t = hl_calloc(1, sizeof *t);
+  if (!t) return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  t->osim = m;
+  t->nbodies = m->nbodies;
+  t->ncoords = m->ncoords;
+  t->order = hl_calloc((size_t)(m->nbodies > 1 ? m->nbodies - 1 : 1), sizeof(int));
+  t->joint_of = hl_calloc((size_t)m->nbodies, sizeof(int));
+  t->coupled = hl_calloc((size_t)(m->ncoords ? m->ncoords : 1), sizeof(int));
+  if (!t->order || !t->joint_of || !t->coupled) {
+    model_tree_free(t);
+    return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  }
+  for (int b = 0; b < m->nbodies; b++) t->joint_of[b] = -1;
+  for (int j = 0; j < m->njoints; j++) t->joint_of[m->joints[j].child] = j;
+  for (int c = 0; c < m->ncoords; c++) t->coupled[c] = -1;
+  for (int k = 0; k < m->ncouplers; k++)
+    if (m->couplers[k].enforced) t->coupled[m->couplers[k].dependent] = k;
+  /* parents first: repeatedly take bodies whose parent is placed (no recursion) */
+  char *placed = hl_calloc((size_t)m->nbodies, 1);
+  if (!placed) {
+    model_tree_free(t);
+    return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  }
+  placed[0] = 1;
+  int n = 0;
+  for (int progress = 1; progress && n < m->nbodies - 1;) {
+    progress = 0;
+    for (int b = 1; b < m->nbodies; b++) {
+      int j = t->joint_of[b];
+      if (placed[b] || j < 0 || !placed[m->joints[j].parent]) continue;
+      placed[b] = 1;
+      t->order[n++] = b;
+      progress = 1;
+    }
+  }
+  hl_free(placed);
+  if (n != m->nbodies - 1) {
+    model_tree_free(t);
+    return fail(err, OSIM_ERR_SCHEMA, "the joints do not connect every body to ground (a loop or a detached body)", NULL);
+  }
+  /* coupler chains must end at an independent coordinate */
+  for (int k = 0; k < m->ncouplers; k++)
+    if (m->couplers[k].enforced && t->coupled[m->couplers[k].independent] >= 0) {
+      model_tree_free(t);
+      return fail(err, OSIM_ERR_UNSUPPORTED, "a coupler's independent coordinate is itself coupled",
+                  m->couplers[k].name);
+    }
+  *out = t;
+  return 0;
+}
+
+void model_couple(const ModelTree *t, Sx *q, Sx *qd, Sx *qdd) {
+  const OsimModel *m = t->osim;
+  for (int k = 0; k < m->ncouplers; k++) {
+    const OsimCoupler *c = &m->couplers[k];
+    if (!c->enforced) continue;
+    Sx x = q[c->independent], f, f1, f2;
+    model_fn(c->fn, x, &f, &f1, &f2);
+    q[c->dependent] = sx_mulc(f, c->scale_factor);
+    if (qd) qd[c->dependent] = sx_mulc(sx_mul(f1, qd[c->independent]), c->scale_factor);
+    if (qd && qdd)
+      qdd[c->dependent] = sx_mulc(sx_add(sx_mul(f2, sx_sq(qd[c->independent])), sx_mul(f1, qdd[c->independent])),
+                                  c->scale_factor);
+  }
+}
+
+/* Body-fixed X-Y-Z Euler angles to a rotation matrix, row-major. */
+static void euler_xyz(const double r[3], double M[9]) {
+  double c1 = cos(r[0]), s1 = sin(r[0]), c2 = cos(r[1]), s2 = sin(r[1]), c3 = cos(r[2]), s3 = sin(r[2]);
+  M[0] = c2 * c3;                M[1] = -c2 * s3;               M[2] = s2;
+  M[3] = c1 * s3 + s1 * s2 * c3; M[4] = c1 * c3 - s1 * s2 * s3; M[5] = -s1 * c2;
+  M[6] = s1 * s3 - c1 * s2 * c3; M[7] = s1 * c3 + c1 * s2 * s3; M[8] = c1 * c2;
+}
+
+static SxM33 rot_axis(const double a[3], Sx th) {
+  if (a[1] == 0 && a[2] == 0 && a[0] == 1) return sx_m33_rotx(th);
+  if (a[0] == 0 && a[2] == 0 && a[1] == 1) return sx_m33_roty(th);
+  if (a[0] == 0 && a[1] == 0 && a[2] == 1) return sx_m33_rotz(th);
+  return sx_m33_axis_angle(a, th);
+}
+
+static SxV3 v3c(SxGraph *g, const double v[3]) { return sx_v3_num(g, v[0], v[1], v[2]); }
+
+/* v += w x r, a += al x r + w x (w x r), for a rigid offset r (ground coordinates) */
+static void carry(int level, SxV3 w, SxV3 al, SxV3 r, SxV3 *v, SxV3 *a) {
+  if (level >= 1) *v = sx_v3_add(*v, sx_v3_cross(w, r));
+  if (level >= 2) *a = sx_v3_add(*a, sx_v3_add(sx_v3_cross(al, r), sx_v3_cross(w, sx_v3_cross(w, r))));
+}
+
+int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const Sx *qdd, Arena *a,
+              ModelKin *out, ModelErr *err) {
+  const OsimModel *m = t->osim;
+  memset(out, 0, sizeof *out);
+  out->g = g;
+  out->t = t;
+  out->level = qd ? (qdd ? 2 : 1) : 0;
+  out->body = arena_calloc(a, (size_t)m->nbodies, sizeof *out->body);
+  out->joint = arena_calloc(a, (size_t)(m->njoints ? m->njoints : 1), sizeof *out->joint);
+  if (!out->body || !out->joint) return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  int level = out->level;
+  SxV3 zero = sx_v3_zero(g);
+  ModelBodyKin *gb = &out->body[0];
+  gb->R = sx_m33_identity(g);
+  gb->o = gb->w = gb->v = gb->al = gb->a = zero;
+  for (int bi = 0; bi < m->nbodies - 1; bi++) {
+    int b = t->order[bi];
+    const OsimJoint *J = &m->joints[t->joint_of[b]];
+    ModelJointKin *jk = &out->joint[t->joint_of[b]];
+    const ModelBodyKin *P = &out->body[J->parent];
+    ModelBodyKin *B = &out->body[b];
+    double E[9];
+    euler_xyz(J->in_parent.r, E);
+    SxM33 RF = sx_m33_mul(P->R, sx_m33_num(g, E));
+    SxV3 rF = sx_m33_mulv(P->R, v3c(g, J->in_parent.p));
+    SxV3 oF = sx_v3_add(P->o, rF), vF = P->v, aF = P->a;
+    carry(level, P->w, P->al, rF, &vF, &aF);
+    /* the spatial transform */
+    SxM33 Q = sx_m33_identity(g);
+    SxV3 wrel = zero, alrel = zero, p = zero, pd = zero, pdd = zero;
+    for (int k = 0; k < 6; k++) {
+      const OsimTransformAxis *ax = &J->axes[k];
+      Sx th = sx_c(zero.x, 0.0), f1 = th, f2 = th;
+      if (ax->fn) {
+        Sx x = ax->coord >= 0 ? q[ax->coord] : sx_c(zero.x, 0.0);
+        model_fn(ax->fn, x, &th, &f1, &f2);
+      }
+      Sx thd = sx_c(zero.x, 0.0), thdd = thd;
+      if (ax->coord >= 0 && level >= 1) thd = sx_mul(f1, qd[ax->coord]);
+      if (ax->coord >= 0 && level >= 2)
+        thdd = sx_add(sx_mul(f2, sx_sq(qd[ax->coord])), sx_mul(f1, qdd[ax->coord]));
+      jk->dfdq[k] = ax->coord >= 0 ? f1 : sx_c(zero.x, 0.0);
+      SxV3 av = v3c(g, ax->axis);
+      if (k < 3) {
+        SxV3 u = sx_m33_mulv(Q, av); /* axis k in F */
+        jk->axis[k] = sx_m33_mulv(RF, u);
+        if (level >= 2) alrel = sx_v3_add(alrel, sx_v3_add(sx_v3_scale(thdd, u), sx_v3_cross(wrel, sx_v3_scale(thd, u))));
+        if (level >= 1) wrel = sx_v3_add(wrel, sx_v3_scale(thd, u));
+        if (ax->fn) Q = sx_m33_mul(Q, rot_axis(ax->axis, th));
+      } else {
+        jk->axis[k] = sx_m33_mulv(RF, av);
+        p = sx_v3_add(p, sx_v3_scale(th, av));
+        if (level >= 1) pd = sx_v3_add(pd, sx_v3_scale(thd, av));
+        if (level >= 2) pdd = sx_v3_add(pdd, sx_v3_scale(thdd, av));
+      }
+    }
+    SxV3 d = sx_m33_mulv(RF, p);
+    SxV3 oM = sx_v3_add(oF, d);
+    SxV3 vM = zero, aM = zero, wb = zero, alb = zero;
+    if (level >= 1) {
+      SxV3 Rpd = sx_m33_mulv(RF, pd), Rw = sx_m33_mulv(RF, wrel);
+      vM = sx_v3_add(sx_v3_add(vF, sx_v3_cross(P->w, d)), Rpd);
+      wb = sx_v3_add(P->w, Rw);
+      if (level >= 2) {
+        aM = sx_v3_add(sx_v3_add(aF, sx_v3_cross(P->al, d)), sx_v3_cross(P->w, sx_v3_cross(P->w, d)));
+        aM = sx_v3_add(aM, sx_v3_add(sx_v3_scalec(2.0, sx_v3_cross(P->w, Rpd)), sx_m33_mulv(RF, pdd)));
+        alb = sx_v3_add(sx_v3_add(P->al, sx_m33_mulv(RF, alrel)), sx_v3_cross(P->w, Rw));
+      }
+    }
+    double C[9];
+    euler_xyz(J->in_child.r, C);
+    SxM33 RM = sx_m33_mul(RF, Q);
+    B->R = sx_m33_mul(RM, sx_m33_transpose(sx_m33_num(g, C)));
+    SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, J->in_child.p)));
+    B->o = sx_v3_add(oM, e);
+    B->w = wb;
+    B->al = alb;
+    B->v = vM;
+    B->a = aM;
+    carry(level, wb, alb, e, &B->v, &B->a);
+    jk->RF = RF;
+    jk->oF = oF;
+    jk->oM = oM;
+  }
+  if (sx_graph_status(g) != 0) return fail(err, sx_graph_status(g), "expression graph error", sx_graph_error(g));
+  return 0;
+}
+
+SxV3 model_station_pos(const ModelKin *k, int body, SxV3 p) {
+  const ModelBodyKin *B = &k->body[body];
+  return sx_v3_add(B->o, sx_m33_mulv(B->R, p));
+}
+
+SxV3 model_station_vel(const ModelKin *k, int body, SxV3 p) {
+  const ModelBodyKin *B = &k->body[body];
+  return sx_v3_add(B->v, sx_v3_cross(B->w, sx_m33_mulv(B->R, p)));
+}
+
+SxV3 model_station_acc(const ModelKin *k, int body, SxV3 p) {
+  const ModelBodyKin *B = &k->body[body];
+  SxV3 r = sx_m33_mulv(B->R, p);
+  return sx_v3_add(B->a, sx_v3_add(sx_v3_cross(B->al, r), sx_v3_cross(B->w, sx_v3_cross(B->w, r))));
+}
+
+void model_station_jac(const ModelKin *k, int body, SxV3 p, Sx *Jac) {
+  const ModelTree *t = k->t;
+  const OsimModel *m = t->osim;
+  SxGraph *g = k->g;
+  for (int i = 0; i < 3 * t->ncoords; i++) Jac[i] = sx_num(g, 0.0);
+  SxV3 s = model_station_pos(k, body, p);
+  for (int b = body; b != 0;) {
+    int j = t->joint_of[b];
+    const OsimJoint *J = &m->joints[j];
+    const ModelJointKin *jk = &k->joint[j];
+    for (int a = 0; a < 6; a++) {
+      int c = J->axes[a].coord;
+      if (c < 0) continue;
+      SxV3 col = a < 3 ? sx_v3_cross(jk->axis[a], sx_v3_sub(s, jk->oM)) : jk->axis[a];
+      col = sx_v3_scale(jk->dfdq[a], col);
+      Jac[c] = sx_add(Jac[c], col.x);
+      Jac[t->ncoords + c] = sx_add(Jac[t->ncoords + c], col.y);
+      Jac[2 * t->ncoords + c] = sx_add(Jac[2 * t->ncoords + c], col.z);
+    }
+    b = J->parent;
+  }
+}
+
+void model_com(const ModelKin *k, SxV3 *pos, SxV3 *vel, SxV3 *acc) {
+  const OsimModel *m = k->t->osim;
+  SxGraph *g = k->g;
+  SxV3 sp = sx_v3_zero(g), sv = sp, sa = sp;
+  double mt = osim_total_mass(m);
+  for (int b = 1; b < m->nbodies; b++) {
+    double mb = m->bodies[b].mass;
+    if (mb == 0) continue;
+    SxV3 c = v3c(g, m->bodies[b].com);
+    sp = sx_v3_add(sp, sx_v3_scalec(mb, model_station_pos(k, b, c)));
+    if (vel && k->level >= 1) sv = sx_v3_add(sv, sx_v3_scalec(mb, model_station_vel(k, b, c)));
+    if (acc && k->level >= 2) sa = sx_v3_add(sa, sx_v3_scalec(mb, model_station_acc(k, b, c)));
+  }
+  double s = mt > 0 ? 1.0 / mt : 0.0;
+  if (pos) *pos = sx_v3_scalec(s, sp);
+  if (vel) *vel = sx_v3_scalec(s, sv);
+  if (acc) *acc = sx_v3_scalec(s, sa);
+}
+
+int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads, Sx *tau,
+             ModelWrench *wrench, ModelErr *err) {
+  const ModelTree *t = k->t;
+  const OsimModel *m = t->osim;
+  SxGraph *g = k->g;
+  if (k->level < 2) return fail(err, OSIM_ERR_SCHEMA, "inverse dynamics needs accelerations", NULL);
+  /* per-body wrench about the ground origin: f, n (then accumulated into subtrees) */
+  SxV3 *f = hl_calloc((size_t)m->nbodies, sizeof *f);
+  SxV3 *n = hl_calloc((size_t)m->nbodies, sizeof *n);
+  if (!f || !n) {
+    hl_free(f), hl_free(n);
+    return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  }
+  SxV3 zero = sx_v3_zero(g);
+  for (int b = 0; b < m->nbodies; b++) f[b] = n[b] = zero;
+  for (int b = 1; b < m->nbodies; b++) {
+    const OsimBody *ob = &m->bodies[b];
+    const ModelBodyKin *B = &k->body[b];
+    SxV3 com = v3c(g, ob->com);
+    SxV3 c = model_station_pos(k, b, com);
+    if (ob->mass != 0) {
+      SxV3 ac = model_station_acc(k, b, com);
+      f[b] = sx_v3_scalec(ob->mass, sx_v3_sub(ac, gravity));
+      n[b] = sx_v3_cross(c, f[b]);
+    }
+    const double *I = ob->inertia;
+    if (I[0] || I[1] || I[2] || I[3] || I[4] || I[5]) {
+      double Im[9] = {I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2]};
+      SxM33 In = sx_m33_num(g, Im);
+      SxV3 wB = sx_m33_tmulv(B->R, B->w), alB = sx_m33_tmulv(B->R, B->al);
+      SxV3 NB = sx_v3_add(sx_m33_mulv(In, alB), sx_v3_cross(wB, sx_m33_mulv(In, wB)));
+      n[b] = sx_v3_add(n[b], sx_m33_mulv(B->R, NB));
+    }
+  }
+  for (int i = 0; i < nloads; i++) {
+    const ModelLoad *L = &loads[i];
+    if (L->body <= 0 || L->body >= m->nbodies) continue; /* loads on ground do nothing */
+    f[L->body] = sx_v3_sub(f[L->body], L->force);
+    n[L->body] = sx_v3_sub(n[L->body], sx_v3_add(L->torque, sx_v3_cross(L->point, L->force)));
+  }
+  /* children before parents: accumulate subtrees and project on the joint axes */
+  for (int c = 0; c < t->ncoords; c++) tau[c] = sx_num(g, 0.0);
+  for (int bi = m->nbodies - 2; bi >= 0; bi--) {
+    int b = t->order[bi];
+    int j = t->joint_of[b];
+    const OsimJoint *J = &m->joints[j];
+    const ModelJointKin *jk = &k->joint[j];
+    SxV3 nM = sx_v3_sub(n[b], sx_v3_cross(jk->oM, f[b]));
+    for (int a = 0; a < 6; a++) {
+      int c = J->axes[a].coord;
+      if (c < 0) continue;
+      Sx proj = a < 3 ? sx_v3_dot(jk->axis[a], nM) : sx_v3_dot(jk->axis[a], f[b]);
+      tau[c] = sx_add(tau[c], sx_mul(jk->dfdq[a], proj));
+    }
+    if (wrench) wrench[j].f = f[b], wrench[j].n = nM;
+    f[J->parent] = sx_v3_add(f[J->parent], f[b]);
+    n[J->parent] = sx_v3_add(n[J->parent], n[b]);
+  }
+  hl_free(f);
+  hl_free(n);
+  if (sx_graph_status(g) != 0) return fail(err, sx_graph_status(g), "expression graph error", sx_graph_error(g));
+  return 0;
+}
+
+void model_reaction(const ModelKin *k, const ModelWrench *w, int joint, int on_child, int frame,
+                    SxV3 *f, SxV3 *mo, SxV3 *p) {
+  const ModelJointKin *jk = &k->joint[joint];
+  SxV3 F = w[joint].f, N = w[joint].n, at = jk->oM;
+  if (!on_child) { /* the parent gets the opposite wrench, taken about the F origin */
+    F = sx_v3_neg(F);
+    N = sx_v3_sub(sx_v3_neg(N), sx_v3_cross(sx_v3_sub(jk->oM, jk->oF), w[joint].f));
+    at = jk->oF;
+  }
+  const ModelBodyKin *B = &k->body[frame];
+  *f = sx_m33_tmulv(B->R, F);
+  *mo = sx_m33_tmulv(B->R, N);
+  *p = sx_m33_tmulv(B->R, sx_v3_sub(at, B->o));
+}

@@ -1,0 +1,128 @@
+/* model_func.c: compiled functions (SxFunc) for inverse dynamics, joint reactions and
+ * station kinematics, built once from symbolic q, qd, qdd (see model.h). */
+#include <stdio.h>
+#include <string.h>
+
+#include "hypoload/model.h"
+
+static void sxerr_to(ModelErr *err, const SxErr *se, const char *what) {
+  if (!err) return;
+  err->code = se->code ? se->code : -1;
+  snprintf(err->msg, sizeof err->msg, "%.60s: %.190s", what, se->msg);
+}
+
+typedef struct {
+  SxGraph *g;
+  Arena a;
+  Sx *q, *qd, *qdd;
+} Syms;
+
+static int syms_new(const ModelTree *t, Syms *s, ModelErr *err) {
+  memset(s, 0, sizeof *s);
+  arena_init(&s->a);
+  s->g = sx_graph_new();
+  int n = t->ncoords;
+  size_t sz = (size_t)(n ? n : 1) * sizeof(Sx);
+  s->q = arena_alloc(&s->a, sz);
+  s->qd = arena_alloc(&s->a, sz);
+  s->qdd = arena_alloc(&s->a, sz);
+  if (!s->g || !s->q || !s->qd || !s->qdd) {
+    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+    return OSIM_ERR_NOMEM;
+  }
+  const OsimModel *m = t->osim;
+  for (int i = 0; i < n; i++) {
+    char nm[300];
+    s->q[i] = sx_sym(s->g, m->coords[i].name);
+    snprintf(nm, sizeof nm, "%s_u", m->coords[i].name);
+    s->qd[i] = sx_sym(s->g, nm);
+    snprintf(nm, sizeof nm, "%s_udot", m->coords[i].name);
+    s->qdd[i] = sx_sym(s->g, nm);
+  }
+  return 0;
+}
+
+static void syms_free(Syms *s) {
+  sx_graph_free(s->g);
+  arena_free(&s->a);
+}
+
+SxFunc *model_id_func_new(const ModelTree *t, int nloads, const int *load_bodies, ModelErr *err) {
+  Syms s;
+  if (syms_new(t, &s, err)) {
+    syms_free(&s);
+    return NULL;
+  }
+  const OsimModel *m = t->osim;
+  SxFunc *fn = NULL;
+  int nj = m->njoints, n = t->ncoords;
+  Sx grav[3];
+  sx_sym_vec(s.g, "gravity", 3, grav);
+  Sx *lsym = arena_alloc(&s.a, (size_t)(9 * nloads + 1) * sizeof(Sx));
+  ModelLoad *loads = arena_alloc(&s.a, (size_t)(nloads + 1) * sizeof *loads);
+  Sx *tau = arena_alloc(&s.a, (size_t)(n + 1) * sizeof(Sx));
+  Sx *react = arena_alloc(&s.a, (size_t)(6 * nj + 1) * sizeof(Sx));
+  ModelWrench *w = arena_alloc(&s.a, (size_t)(nj + 1) * sizeof *w);
+  if (!lsym || !loads || !tau || !react || !w) {
+    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+    syms_free(&s);
+    return NULL;
+  }
+  if (nloads) sx_sym_vec(s.g, "load", (uint32_t)(9 * nloads), lsym);
+  for (int i = 0; i < nloads; i++) {
+    loads[i].body = load_bodies[i];
+    loads[i].point = sx_v3(lsym[9 * i], lsym[9 * i + 1], lsym[9 * i + 2]);
+    loads[i].force = sx_v3(lsym[9 * i + 3], lsym[9 * i + 4], lsym[9 * i + 5]);
+    loads[i].torque = sx_v3(lsym[9 * i + 6], lsym[9 * i + 7], lsym[9 * i + 8]);
+  }
+  ModelKin k;
+  if (model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0 &&
+      model_id(&k, sx_v3(grav[0], grav[1], grav[2]), nloads, loads, tau, w, err) == 0) {
+    for (int j = 0; j < nj; j++) {
+      react[6 * j] = w[j].f.x, react[6 * j + 1] = w[j].f.y, react[6 * j + 2] = w[j].f.z;
+      react[6 * j + 3] = w[j].n.x, react[6 * j + 4] = w[j].n.y, react[6 * j + 5] = w[j].n.z;
+    }
+    SxVec in[5] = {{"q", (uint32_t)n, s.q}, {"qd", (uint32_t)n, s.qd}, {"qdd", (uint32_t)n, s.qdd},
+                   {"gravity", 3, grav}, {"loads", (uint32_t)(9 * nloads), lsym}};
+    SxVec out[2] = {{"tau", (uint32_t)n, tau}, {"reaction", (uint32_t)(6 * nj), react}};
+    SxErr se = {0};
+    fn = sx_func_new("model_id", 5, in, 2, out, &se);
+    if (!fn) sxerr_to(err, &se, "building the inverse-dynamics function");
+  }
+  syms_free(&s);
+  return fn;
+}
+
+SxFunc *model_station_func_new(const ModelTree *t, int ns, const int *bodies, const double *points,
+                               ModelErr *err) {
+  Syms s;
+  if (syms_new(t, &s, err)) {
+    syms_free(&s);
+    return NULL;
+  }
+  SxFunc *fn = NULL;
+  int n = t->ncoords;
+  Sx *pos = arena_alloc(&s.a, (size_t)(3 * ns + 1) * sizeof(Sx));
+  Sx *vel = arena_alloc(&s.a, (size_t)(3 * ns + 1) * sizeof(Sx));
+  Sx *acc = arena_alloc(&s.a, (size_t)(3 * ns + 1) * sizeof(Sx));
+  ModelKin k;
+  if (!pos || !vel || !acc) {
+    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+  } else if (model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0) {
+    for (int i = 0; i < ns; i++) {
+      SxV3 p = sx_v3_num(s.g, points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+      SxV3 x = model_station_pos(&k, bodies[i], p), v = model_station_vel(&k, bodies[i], p),
+           a = model_station_acc(&k, bodies[i], p);
+      pos[3 * i] = x.x, pos[3 * i + 1] = x.y, pos[3 * i + 2] = x.z;
+      vel[3 * i] = v.x, vel[3 * i + 1] = v.y, vel[3 * i + 2] = v.z;
+      acc[3 * i] = a.x, acc[3 * i + 1] = a.y, acc[3 * i + 2] = a.z;
+    }
+    SxVec in[3] = {{"q", (uint32_t)n, s.q}, {"qd", (uint32_t)n, s.qd}, {"qdd", (uint32_t)n, s.qdd}};
+    SxVec out[3] = {{"pos", (uint32_t)(3 * ns), pos}, {"vel", (uint32_t)(3 * ns), vel}, {"acc", (uint32_t)(3 * ns), acc}};
+    SxErr se = {0};
+    fn = sx_func_new("model_stations", 3, in, 3, out, &se);
+    if (!fn) sxerr_to(err, &se, "building the station function");
+  }
+  syms_free(&s);
+  return fn;
+}
