@@ -47,7 +47,7 @@ static void syms_free(Syms *s) {
   arena_free(&s->a);
 }
 
-SxFunc *model_id_func_new(const ModelTree *t, int nloads, const int *load_bodies, ModelErr *err) {
+SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *specs, ModelErr *err) {
   Syms s;
   if (syms_new(t, &s, err)) {
     syms_free(&s);
@@ -69,14 +69,26 @@ SxFunc *model_id_func_new(const ModelTree *t, int nloads, const int *load_bodies
     return NULL;
   }
   if (nloads) sx_sym_vec(s.g, "load", (uint32_t)(9 * nloads), lsym);
-  for (int i = 0; i < nloads; i++) {
-    loads[i].body = load_bodies[i];
-    loads[i].point = sx_v3(lsym[9 * i], lsym[9 * i + 1], lsym[9 * i + 2]);
-    loads[i].force = sx_v3(lsym[9 * i + 3], lsym[9 * i + 4], lsym[9 * i + 5]);
-    loads[i].torque = sx_v3(lsym[9 * i + 6], lsym[9 * i + 7], lsym[9 * i + 8]);
-  }
   ModelKin k;
-  if (model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0 &&
+  int ok = model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0;
+  for (int i = 0; ok && i < nloads; i++) {
+    const ModelLoadSpec *sp = &specs[i];
+    if (sp->body < 0 || sp->body >= t->nbodies || sp->force_frame < 0 || sp->force_frame >= t->nbodies ||
+        sp->point_frame < 0 || sp->point_frame >= t->nbodies) {
+      if (err) err->code = OSIM_ERR_REF, snprintf(err->msg, sizeof err->msg, "load %d: body or frame index out of range", i);
+      ok = 0;
+      break;
+    }
+    SxV3 p = sx_v3(lsym[9 * i], lsym[9 * i + 1], lsym[9 * i + 2]);
+    SxV3 f = sx_v3(lsym[9 * i + 3], lsym[9 * i + 4], lsym[9 * i + 5]);
+    SxV3 tq = sx_v3(lsym[9 * i + 6], lsym[9 * i + 7], lsym[9 * i + 8]);
+    const ModelBodyKin *F = &k.body[sp->force_frame], *P = &k.body[sp->point_frame];
+    loads[i].body = sp->body;
+    loads[i].point = sp->point_frame ? sx_v3_add(P->o, sx_m33_mulv(P->R, p)) : p;
+    loads[i].force = sp->force_frame ? sx_m33_mulv(F->R, f) : f;
+    loads[i].torque = sp->force_frame ? sx_m33_mulv(F->R, tq) : tq;
+  }
+  if (ok &&
       model_id(&k, sx_v3(grav[0], grav[1], grav[2]), nloads, loads, tau, w, err) == 0) {
     for (int j = 0; j < nj; j++) {
       react[6 * j] = w[j].f.x, react[6 * j + 1] = w[j].f.y, react[6 * j + 2] = w[j].f.z;

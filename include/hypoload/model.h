@@ -112,11 +112,19 @@ void model_reaction(const ModelKin *k, const ModelWrench *w, int joint, int on_c
                     SxV3 *f, SxV3 *m, SxV3 *p);
 
 /* ---- compiled functions ------------------------------------------------------------- */
+/* Where a load acts and in which frames its input columns are given (OpenSim ExternalForce):
+ * the force and torque in force_frame's axes, the point in point_frame (0 = ground for both);
+ * a point_frame equal to the body with point (0,0,0) applies the load at the body origin. */
+typedef struct {
+  int body;
+  int force_frame;
+  int point_frame;
+} ModelLoadSpec;
+
 /* Inverse dynamics as an SxFunc. Inputs: "q", "qd", "qdd" (ncoords each), "gravity" (3),
- * "loads" (9 per load body: point, force, torque, ground). Outputs: "tau" (ncoords) and
- * "reaction" (6 per joint: f then n, ground, as ModelWrench). load_bodies[nloads] says which
- * body each load acts on. */
-SxFunc *model_id_func_new(const ModelTree *t, int nloads, const int *load_bodies, ModelErr *err);
+ * "loads" (9 per load: point, force, torque, in the frames of its spec). Outputs: "tau"
+ * (ncoords) and "reaction" (6 per joint: f then n, ground, as ModelWrench). */
+SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *loads, ModelErr *err);
 /* Stations: inputs "q", "qd", "qdd"; outputs "pos", "vel", "acc" (3 per station, ground). */
 SxFunc *model_station_func_new(const ModelTree *t, int n, const int *bodies,
                                const double *points /* 3n, body coordinates */, ModelErr *err);

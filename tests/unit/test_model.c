@@ -181,7 +181,8 @@ static void test_free_body(void **state) {
   ModelTree *t = tree(m);
   ModelErr err;
   int body = 1;
-  SxFunc *f = model_id_func_new(t, 1, &body, &err);
+  ModelLoadSpec spec = {1, 0, 0};
+  SxFunc *f = model_id_func_new(t, 1, &spec, &err);
   if (!f) fail_msg("%s", err.msg);
   double q[6] = {0.3, -0.4, 1.1, 0.2, 1.0, -0.5}, qd[6] = {0}, qdd[6] = {0, 0, 0, 1.5, -2.0, 0.7};
   double g[3] = {0, -9.81, 0}, loads[9] = {0}, tau[6];
@@ -353,12 +354,15 @@ static void id_vs_reference(const char *model, const char *ik_path, const char *
   OsimExternalLoads *L = NULL;
   OsimErr oe;
   Table grf = {0};
-  int nl = 0, lb[8];
+  int nl = 0;
+  ModelLoadSpec lb[8];
   if (loads_path) {
     assert_int_equal(osim_loads_read_file(loads_path, &L, &oe), 0);
     assert_int_equal(table_read(L->datafile_path, &grf), 0);
     nl = L->nforces;
-    for (int i = 0; i < nl; i++) lb[i] = osim_find_body(m, L->forces[i].body);
+    for (int i = 0; i < nl; i++)
+      lb[i] = (ModelLoadSpec){osim_find_body(m, L->forces[i].body), osim_find_body(m, L->forces[i].force_frame),
+                              osim_find_body(m, L->forces[i].point_frame)};
   }
   SxFunc *f = model_id_func_new(t, nl, lb, &err);
   if (!f) fail_msg("%s", err.msg);
@@ -461,7 +465,7 @@ static void test_id_graph_build_time(void **state) {
   OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
   ModelTree *t = tree(m);
   ModelErr err;
-  int lb[2] = {osim_find_body(m, "calcn_r"), osim_find_body(m, "calcn_l")};
+  ModelLoadSpec lb[2] = {{osim_find_body(m, "calcn_r"), 0, 0}, {osim_find_body(m, "calcn_l"), 0, 0}};
   struct timespec a, b;
   clock_gettime(CLOCK_MONOTONIC, &a);
   SxFunc *f = model_id_func_new(t, 2, lb, &err);
