@@ -1,0 +1,313 @@
+/* model_cli.c: `hypoload id MODEL.osim --coordinates IK.mot [--loads EL.xml] [--filter HZ]
+ * [-o ID.sto]`: inverse dynamics like OpenSim's InverseDynamicsTool (same columns, units and
+ * processing: OpenSim's padded 3rd-order IIR low-pass when --filter is given, quintic
+ * interpolating splines for q, qd, qdd, cubic interpolating splines for the loads). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "hypoload/data.h"
+#include "hypoload/model.h"
+#include "hypoload/osim.h"
+
+#define MAX_LOADS 64
+
+static const char *usage =
+    "usage: hypoload id MODEL.osim --coordinates IK.mot [--loads ExternalLoads.xml] [--filter HZ] [-o ID.sto]\n";
+
+/* Column of a coordinate: its name, or a 4.x state path ending in "/<name>/value" or "/<name>". */
+static long coord_column(const DataTable *t, const char *name) {
+  long c = data_table_find(t, name);
+  if (c >= 0) return c;
+  size_t n = strlen(name);
+  for (size_t i = 0; i < t->ncols; i++) {
+    const char *s = t->names[i];
+    const char *v = strstr(s, "/value");
+    size_t len = v && v[6] == 0 ? (size_t)(v - s) : strlen(s);
+    if (len > n && s[len - n - 1] == '/' && strncmp(s + len - n, name, n) == 0) return (long)i;
+  }
+  return -1;
+}
+
+typedef struct {
+  int rc;
+  OsimModel *m;
+  ModelTree *t;
+  OsimExternalLoads *L;
+  DataTable *kin, *grf, *out;
+  DataReference *kref, *gref;
+  DataSpline **ks;
+  SxFunc *f;
+  double *w;
+} Job;
+
+static int fail(Job *j, int rc, const char *fmt, const char *a, const char *b) {
+  fprintf(stderr, "hypoload id: ");
+  fprintf(stderr, fmt, a, b);
+  fprintf(stderr, "\n");
+  j->rc = rc;
+  return rc;
+}
+
+static void job_free(Job *j) {
+  if (j->ks)
+    for (int i = 0; j->m && i < j->m->ncoords; i++) data_spline_free(j->ks[i]);
+  free(j->ks);
+  free(j->w);
+  sx_func_free(j->f);
+  data_reference_free(j->kref);
+  data_reference_free(j->gref);
+  data_table_free(j->kin);
+  data_table_free(j->grf);
+  data_table_free(j->out);
+  osim_loads_free(j->L);
+  model_tree_free(j->t);
+  osim_free(j->m);
+}
+
+static int run(Job *j, const char *model, const char *coords, const char *loads, double filter, const char *outp) {
+  OsimErr oe;
+  ModelErr me;
+  DataError de;
+  if (osim_read_file(model, &j->m, &oe)) return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
+  const OsimModel *m = j->m;
+  for (int i = 0; i < m->nwarnings; i++) fprintf(stderr, "%s\n", m->warnings[i]);
+  if (model_tree_new(m, &j->t, &me)) return fail(j, CLI_USER_ERROR, "%s: %s", model, me.msg);
+  DataReadOptions ro = {DATA_FMT_AUTO, 1};
+  if (data_table_read(coords, &ro, &j->kin, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+  const DataTable *k = j->kin;
+  int n = m->ncoords;
+  /* which model coordinate comes from which column */
+  long *col = calloc((size_t)(n ? n : 1), sizeof *col);
+  if (!col) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  int missing = 0;
+  for (int c = 0; c < n; c++) {
+    col[c] = coord_column(k, m->coords[c].name);
+    if (col[c] < 0 && !m->coords[c].locked && j->t->coupled[c] < 0) {
+      fprintf(stderr, "hypoload id: %s: no column for coordinate '%s' of %s\n", coords, m->coords[c].name, model);
+      missing++;
+    } else if (col[c] < 0) {
+      fprintf(stderr, "hypoload id: warning: %s: no column for '%s'; %s\n", coords, m->coords[c].name,
+              j->t->coupled[c] >= 0 ? "computed from its coupler constraint" : "locked, held at its default value");
+    }
+  }
+  if (missing) {
+    free(col);
+    return fail(j, CLI_USER_ERROR, "%s: %s coordinate column(s) missing", coords, missing == 1 ? "1" : "several");
+  }
+  int extra = 0;
+  for (size_t i = 0; i < k->ncols; i++) {
+    int used = 0;
+    for (int c = 0; c < n; c++) used |= col[c] == (long)i;
+    if (!used && extra++ < 5) fprintf(stderr, "hypoload id: warning: %s: column '%s' is not a coordinate of the model; ignored\n", coords, k->names[i]);
+  }
+  double *scale = calloc((size_t)(n ? n : 1), sizeof *scale);
+  if (!scale) {
+    free(col);
+    return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  }
+  for (int c = 0; c < n; c++) {
+    scale[c] = (k->in_degrees == 1 && m->coords[c].motion != OSIM_MOTION_TRANSLATIONAL) ? M_PI / 180 : 1.0;
+    if (k->in_degrees != 1 && col[c] >= 0 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL)
+      for (size_t r = 0; r < k->nrows; r++)
+        if (fabs(data_table_col(k, (size_t)col[c])[r]) > 2 * M_PI + 1e-9) {
+          fprintf(stderr, "hypoload id: warning: %s: '%s' reaches %g but the header does not say inDegrees=yes; read as radians\n",
+                  coords, m->coords[c].name, data_table_col(k, (size_t)col[c])[r]);
+          break;
+        }
+  }
+  /* kinematics: splines of q (filtered or not) */
+  const double *times = k->time;
+  size_t nt = k->nrows;
+  const char **names = calloc((size_t)(n ? n : 1), sizeof *names);
+  int nused = 0;
+  for (int c = 0; c < n; c++)
+    if (col[c] >= 0) names[nused++] = k->names[col[c]];
+  if (filter > 0) {
+    DataPipeline p;
+    data_pipeline_named("opensim", &p);
+    p.cutoff = filter;
+    if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &p, 0, &j->kref, &de)) {
+      free(col), free(scale), free(names);
+      return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+    }
+    times = j->kref->grid;
+    nt = j->kref->ngrid;
+  } else {
+    j->ks = calloc((size_t)(n ? n : 1), sizeof *j->ks);
+    for (int c = 0; j->ks && c < n; c++) {
+      if (col[c] < 0) continue;
+      if (data_gcvspl(k->time, data_table_col(k, (size_t)col[c]), NULL, k->nrows, 3, DATA_GCV_INTERP, 0,
+                      &j->ks[c], NULL)) {
+        free(col), free(scale), free(names);
+        return fail(j, CLI_USER_ERROR, "%s: cannot fit a spline to '%s' (too few rows?)", coords, m->coords[c].name);
+      }
+    }
+  }
+  free(names);
+  /* loads */
+  int nl = 0;
+  ModelLoadSpec spec[MAX_LOADS];
+  long lcol[MAX_LOADS][9];
+  if (loads) {
+    if (osim_loads_read_file(loads, &j->L, &oe)) {
+      free(col), free(scale);
+      return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
+    }
+    if (!j->L->datafile_path || !*j->L->datafile_path) {
+      free(col), free(scale);
+      return fail(j, CLI_USER_ERROR, "%s: no <datafile>%s", loads, "");
+    }
+    if (data_table_read(j->L->datafile_path, &ro, &j->grf, &de)) {
+      free(col), free(scale);
+      return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+    }
+    const char *gnames[MAX_LOADS * 9];
+    int ng = 0;
+    for (int i = 0; i < j->L->nforces && j->rc == 0; i++) {
+      const OsimExternalForce *x = &j->L->forces[i];
+      if (!x->applies) continue;
+      if (nl == MAX_LOADS) break;
+      int b = osim_find_body(m, x->body), ff = osim_find_body(m, x->force_frame), pf = osim_find_body(m, x->point_frame);
+      if (b < 0 || ff < 0 || pf < 0)
+        fail(j, CLI_USER_ERROR, "%s: ExternalForce names a body the model lacks ('%s')", loads,
+             b < 0 ? x->body : ff < 0 ? x->force_frame : x->point_frame);
+      const char *ids[3] = {x->point_id, x->force_id, x->torque_id};
+      if (!ids[0] || !*ids[0]) pf = b; /* no point: the body origin */
+      spec[nl] = (ModelLoadSpec){b, ff, pf};
+      for (int part = 0; part < 3; part++)
+        for (int a = 0; a < 3; a++) {
+          lcol[nl][3 * part + a] = -1;
+          if (!ids[part] || !*ids[part]) continue;
+          char nm[256];
+          snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
+          long c = data_table_find(j->grf, nm);
+          if (c < 0) {
+            fail(j, CLI_USER_ERROR, "%s: no column '%s' (ExternalForce in the loads file)", j->L->datafile_path, nm);
+            break;
+          }
+          lcol[nl][3 * part + a] = ng;
+          gnames[ng++] = j->grf->names[c];
+        }
+      nl++;
+    }
+    if (j->rc == 0 && ng) {
+      DataPipeline p;
+      data_pipeline_named("opensim", &p);
+      if (data_reference_build(j->grf, gnames, (size_t)ng, DATA_ROLE_FORCES, &p, 0, &j->gref, &de))
+        fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+    }
+    if (j->rc) {
+      free(col), free(scale);
+      return j->rc;
+    }
+  }
+  j->f = model_id_func_new(j->t, nl, spec, &me);
+  if (!j->f) {
+    free(col), free(scale);
+    return fail(j, CLI_INTERNAL_ERROR, "%s%s", me.msg, "");
+  }
+  j->w = malloc(sx_func_work(j->f) * sizeof *j->w);
+  /* output table */
+  const char **onames = calloc((size_t)(n ? n : 1), sizeof *onames);
+  const char **units = calloc((size_t)(n ? n : 1), sizeof *units);
+  char (*buf)[200] = calloc((size_t)(n ? n : 1), sizeof *buf);
+  for (int c = 0; c < n; c++) {
+    int tr = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
+    snprintf(buf[c], sizeof buf[c], "%s_%s", m->coords[c].name, tr ? "force" : "moment");
+    onames[c] = buf[c];
+    units[c] = tr ? "N" : "N*m";
+  }
+  j->out = data_table_new(nt, (size_t)n, onames, units);
+  free(onames), free(units), free(buf);
+  if (!j->out || !j->w) {
+    free(col), free(scale);
+    return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  }
+  j->out->title = "Inverse Dynamics Generalized Forces";
+  double *q = calloc((size_t)(3 * n + 1), sizeof *q), *qd = q + n, *qdd = q + 2 * n;
+  double *ld = calloc((size_t)(9 * nl + 1), sizeof *ld), *tau = calloc((size_t)(n + 1), sizeof *tau);
+  for (size_t r = 0; q && ld && tau && r < nt; r++) {
+    double tm = times[r], d[6];
+    int ki = 0;
+    for (int c = 0; c < n; c++) {
+      if (col[c] < 0) {
+        q[c] = m->coords[c].default_value, qd[c] = qdd[c] = 0;
+        continue;
+      }
+      if (filter > 0) data_reference_eval(j->kref, (size_t)ki, tm, 2, d);
+      else data_spline_eval(j->ks[c], tm, 2, d);
+      ki++;
+      q[c] = d[0] * scale[c], qd[c] = d[1] * scale[c], qdd[c] = d[2] * scale[c];
+    }
+    for (int c = 0; c < n; c++) { /* couplers fill their dependents when the file lacks them */
+      int cp = j->t->coupled[c];
+      if (col[c] >= 0 || cp < 0) continue;
+      const OsimCoupler *K = &m->couplers[cp];
+      double f1, f2, v = osim_function_eval(K->fn, q[K->independent], &f1, &f2);
+      q[c] = K->scale_factor * v;
+      qd[c] = K->scale_factor * f1 * qd[K->independent];
+      qdd[c] = K->scale_factor * (f2 * qd[K->independent] * qd[K->independent] + f1 * qdd[K->independent]);
+    }
+    for (int i = 0; i < nl; i++)
+      for (int a = 0; a < 9; a++) {
+        ld[9 * i + a] = 0;
+        if (lcol[i][a] >= 0) {
+          data_reference_eval(j->gref, (size_t)lcol[i][a], tm, 0, d);
+          ld[9 * i + a] = d[0];
+        }
+      }
+    const double *in[5] = {q, qd, qdd, m->gravity, ld};
+    double *outp2[2] = {tau, NULL};
+    sx_func_eval(j->f, in, outp2, j->w);
+    j->out->time[r] = tm;
+    for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r] = tau[c];
+  }
+  int oom = !q || !ld || !tau;
+  free(q), free(ld), free(tau), free(col), free(scale);
+  if (oom) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  if (data_table_write(j->out, outp ? outp : "/dev/stdout", 0, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+  return CLI_OK;
+}
+
+int cli_id(int argc, char **argv) {
+  const char *model = NULL, *coords = NULL, *loads = NULL, *outp = NULL;
+  double filter = -1;
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    int has = i + 1 < argc;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      fputs(usage, stdout);
+      return CLI_OK;
+    } else if ((!strcmp(a, "--coordinates") || !strcmp(a, "-c")) && has) coords = argv[++i];
+    else if ((!strcmp(a, "--loads") || !strcmp(a, "--grf")) && has) loads = argv[++i];
+    else if (!strcmp(a, "-o") && has) outp = argv[++i];
+    else if (!strcmp(a, "--filter") && has) {
+      char *end;
+      filter = strtod(argv[++i], &end);
+      if (*end || !(filter > 0 || filter == -1)) {
+        fprintf(stderr, "hypoload id: --filter expects a cut-off frequency in Hz (> 0) or -1 (off), got '%s'\n", argv[i]);
+        return CLI_USER_ERROR;
+      }
+    } else if (a[0] == '-') {
+      fprintf(stderr, "hypoload id: unknown or incomplete option '%s'\n%s", a, usage);
+      return CLI_USER_ERROR;
+    } else if (!model) model = a;
+    else if (!coords) coords = a;
+    else {
+      fprintf(stderr, "hypoload id: unexpected argument '%s'\n%s", a, usage);
+      return CLI_USER_ERROR;
+    }
+  }
+  if (!model || !coords) {
+    fputs(usage, stderr);
+    return CLI_USER_ERROR;
+  }
+  Job j;
+  memset(&j, 0, sizeof j);
+  int rc = run(&j, model, coords, loads, filter, outp);
+  job_free(&j);
+  return rc;
+}
