@@ -462,6 +462,110 @@ static void test_case01_gait_id(void **state) {
 }
 
 
+/* ---- case 04: station kinematics of the full-body model through muscle path lengths ---- */
+/* For the 38 muscles without wrapping, straight-line path lengths from the model's station
+ * positions, and moment arms -dL/dq from the station Jacobians (knee_angle_r together with
+ * its coupled knee_angle_r_beta), against OpenSim's MuscleAnalysis (CMC states, 456 rows). */
+static void test_case04_path_lengths_and_moment_arms(void **state) {
+  (void)state;
+  const char *dir = ORACLE "04_rajagopal2015_run_muscle_geometry/";
+  char path[512];
+  snprintf(path, sizeof path, "%smodel/subject01_RRA_Adjusted.osim", dir);
+  OsimModel *m = load(path);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  int n = m->ncoords;
+  SxGraph *g = sx_graph_new();
+  Arena a;
+  arena_init(&a);
+  Sx *q = arena_alloc(&a, (size_t)n * sizeof(Sx));
+  sx_sym_vec(g, "q", (uint32_t)n, q);
+  ModelKin k;
+  assert_int_equal(model_kin(t, g, q, NULL, NULL, &a, &k, &err), 0);
+  const char *macoord[3] = {"hip_flexion_r", "knee_angle_r", "ankle_angle_r"};
+  int mc[3], beta = osim_find_coord(m, "knee_angle_r_beta");
+  for (int i = 0; i < 3; i++) mc[i] = osim_find_coord(m, macoord[i]);
+  int nmus = 0, *mus = arena_alloc(&a, (size_t)m->nmuscles * sizeof(int));
+  Sx *out = arena_alloc(&a, (size_t)m->nmuscles * 4 * sizeof(Sx));
+  Sx *J = arena_alloc(&a, 2 * 3 * (size_t)n * sizeof(Sx));
+  for (int i = 0; i < m->nmuscles; i++) {
+    const OsimMuscle *mu = &m->muscles[i];
+    if (mu->nwraps) continue;
+    Sx L = sx_num(g, 0.0), dL[3] = {L, L, L};
+    for (int p = 0; p + 1 < mu->npoints; p++) {
+      const OsimPathPoint *A = &m->points[mu->first_point + p], *B = &m->points[mu->first_point + p + 1];
+      assert_int_equal(A->kind, OSIM_POINT_FIXED);
+      SxV3 la = sx_v3_num(g, A->location[0], A->location[1], A->location[2]);
+      SxV3 lb = sx_v3_num(g, B->location[0], B->location[1], B->location[2]);
+      SxV3 d = sx_v3_sub(model_station_pos(&k, B->body, lb), model_station_pos(&k, A->body, la));
+      Sx len = sx_v3_norm(d);
+      L = sx_add(L, len);
+      model_station_jac(&k, A->body, la, J);
+      model_station_jac(&k, B->body, lb, J + 3 * n);
+      for (int c = 0; c < 3; c++) {
+        int cs[2] = {mc[c], c == 1 ? beta : -1};
+        for (int h = 0; h < 2; h++) {
+          if (cs[h] < 0) continue;
+          int col = cs[h];
+          SxV3 dj = sx_v3(sx_sub(J[3 * n + col], J[col]), sx_sub(J[3 * n + n + col], J[n + col]),
+                          sx_sub(J[3 * n + 2 * n + col], J[2 * n + col]));
+          dL[c] = sx_add(dL[c], sx_div(sx_v3_dot(d, dj), len));
+        }
+      }
+    }
+    out[4 * nmus] = L;
+    for (int c = 0; c < 3; c++) out[4 * nmus + 1 + c] = sx_neg(dL[c]);
+    mus[nmus++] = i;
+  }
+  assert_int_equal(nmus, 38);
+  SxVec in = {"q", (uint32_t)n, q}, ov = {"geometry", (uint32_t)(4 * nmus), out};
+  SxErr se;
+  SxFunc *f = sx_func_new("paths", 1, &in, 1, &ov, &se);
+  if (!f) fail_msg("%s", se.msg);
+  Table st, ref[4];
+  snprintf(path, sizeof path, "%sinput/cmc_states.sto", dir);
+  assert_int_equal(table_read(path, &st), 0);
+  const char *rf[4] = {"Length", "MomentArm_hip_flexion_r", "MomentArm_knee_angle_r", "MomentArm_ankle_angle_r"};
+  for (int i = 0; i < 4; i++) {
+    snprintf(path, sizeof path, "%sreference/cmc_MuscleAnalysis_%s.sto", dir, rf[i]);
+    assert_int_equal(table_read(path, &ref[i]), 0);
+    assert_int_equal(ref[i].nrows, st.nrows);
+  }
+  int *qcol = arena_alloc(&a, (size_t)n * sizeof(int));
+  for (int c = 0; c < n; c++) {
+    char nm[256];
+    snprintf(nm, sizeof nm, "%s/%s/value", m->joints[m->coords[c].joint].name, m->coords[c].name);
+    qcol[c] = table_col(&st, nm);
+    assert_true(qcol[c] > 0);
+  }
+  double *qv = arena_alloc(&a, (size_t)n * sizeof(double)), *res = arena_alloc(&a, (size_t)(4 * nmus) * sizeof(double));
+  double emax[4] = {0};
+  double *w = malloc(sx_func_work(f) * sizeof *w);
+  for (int r = 0; r < st.nrows; r++) {
+    for (int c = 0; c < n; c++) qv[c] = table_at(&st, r, qcol[c]);
+    const double *pin[1] = {qv};
+    double *pout[1] = {res};
+    sx_func_eval(f, pin, pout, w);
+    for (int i = 0; i < nmus; i++)
+      for (int v = 0; v < 4; v++) {
+        int col = table_col(&ref[v], m->muscles[mus[i]].name);
+        emax[v] = fmax(emax[v], fabs(res[4 * i + v] - table_at(&ref[v], r, col)));
+      }
+  }
+  free(w);
+  print_message("case 04, 38 unwrapped muscles x %d rows: max |dL| %.2e m; moment arms hip %.2e, knee %.2e, ankle %.2e m\n",
+                st.nrows, emax[0], emax[1], emax[2], emax[3]);
+  assert_true(emax[0] < 1e-7); /* MANIFEST: 1e-7 m (files print 8 decimals) */
+  for (int v = 1; v < 4; v++) assert_true(emax[v] < 1e-6);
+  for (int i = 0; i < 4; i++) table_free(&ref[i]);
+  table_free(&st);
+  sx_func_free(f);
+  sx_graph_free(g);
+  arena_free(&a);
+  model_tree_free(t);
+  osim_free(m);
+}
+
 /* ---- case 03: joint reactions ---------------------------------------------------------- */
 static double cval(Sx x) {
   double v = NAN;
@@ -688,6 +792,7 @@ int main(void) {
     cmocka_unit_test(test_case05_arm26_id_unfiltered),
     cmocka_unit_test(test_case05_arm26_id_filtered),
     cmocka_unit_test(test_case01_gait_id),
+    cmocka_unit_test(test_case04_path_lengths_and_moment_arms),
     cmocka_unit_test(test_case03_joint_reactions),
     cmocka_unit_test(test_id_graph_build_time),
   };
