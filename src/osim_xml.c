@@ -19,7 +19,7 @@ xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
     osim_fail(rd, NULL, OSIM_ERR_NOMEM, "out of memory creating the XML parser");
     return NULL;
   }
-  int opts = XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING | XML_PARSE_BIG_LINES |
+  int opts = XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING | XML_PARSE_BIG_LINES | XML_PARSE_NOBLANKS |
              XML_PARSE_NOCDATA | XML_PARSE_HUGE;
   xmlDoc *doc = xmlCtxtReadMemory(ctx, buf, (int)len, rd->file, NULL, opts);
   if (!doc || !ctx->wellFormed) {
