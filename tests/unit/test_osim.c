@@ -235,7 +235,7 @@ static void test_model_details(void **state) {
   assert_string_equal(m->coords[pp->moving_coord[0]].name, "knee_angle_r");
   /* x_location = 0.988523 * spline; at knot 0 (q = 0) the spline value is 0.0617576 */
   assert_true(fabs(osim_function_eval(pp->moving_fn[0], 0.0, NULL, NULL) - 0.988523 * 0.0617576) < 1e-9);
-  assert_true(fabs(osim_total_mass(m) - 75.1646) < 0.01 || osim_total_mass(m) > 0);
+  assert_true(fabs(osim_total_mass(m) - 72.6) < 1e-6); /* the scaled subject: 72.6 kg */
   osim_free(m);
 
   m = load(ORACLE "models/Rajagopal2016.osim");
