@@ -275,6 +275,20 @@ void model_com(const ModelKin *k, SxV3 *pos, SxV3 *vel, SxV3 *acc) {
   if (acc) *acc = sx_v3_scalec(s, sa);
 }
 
+void model_path_loads(SxGraph *g, int n, const int *body, const SxV3 *x, Sx tension, ModelLoad *out) {
+  SxV3 zero = sx_v3_zero(g);
+  for (int i = 0; i < n; i++) out[i] = (ModelLoad){body[i], x[i], zero, zero};
+  for (int i = 0; i + 1 < n; i++) {
+    SxV3 d = sx_v3_sub(x[i + 1], x[i]);
+    Sx len = sx_v3_norm(d);
+    /* unit vector times tension; a zero-length segment (coincident points) gives no force */
+    Sx s = sx_if_else(sx_gt(len, sx_c(len, 0.0)), sx_div(tension, len), sx_c(len, 0.0));
+    SxV3 f = sx_v3_scale(s, d);
+    out[i].force = sx_v3_add(out[i].force, f);
+    out[i + 1].force = sx_v3_sub(out[i + 1].force, f);
+  }
+}
+
 int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads, Sx *tau,
              ModelWrench *wrench, ModelErr *err) {
   const ModelTree *t = k->t;

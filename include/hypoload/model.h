@@ -101,6 +101,12 @@ typedef struct {
   SxV3 n;       /* moment about the joint's M origin (child side), ground, N m */
 } ModelWrench;
 
+/* A path force (a muscle's tension along its path) as point loads: the path runs through the
+ * n points x[k] (ground) fixed to bodies body[k] (path points, and wrap-contact points on the
+ * wrap object's body); each point gets tension times the unit vectors towards its neighbours.
+ * Writes n loads to out; zero-length segments contribute nothing. */
+void model_path_loads(SxGraph *g, int n, const int *body, const SxV3 *x, Sx tension, ModelLoad *out);
+
 /* tau[ncoords]; wrench[njoints] (may be NULL). Needs model_kin at level 2. */
 int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads, Sx *tau,
              ModelWrench *wrench, ModelErr *err);

@@ -584,7 +584,7 @@ static int muscle_loads(const OsimModel *m, const ModelKin *k, const double *q, 
     int col = table_col(so, mu->name);
     assert_true(col > 0);
     double F = table_at(so, row, col);
-    double P[64][3];
+    SxV3 P[64];
     int B[64], np = 0;
     for (int p = 0; p < mu->npoints; p++) {
       const OsimPathPoint *pt = &m->points[mu->first_point + p];
@@ -593,24 +593,11 @@ static int muscle_loads(const OsimModel *m, const ModelKin *k, const double *q, 
       if (pt->kind == OSIM_POINT_MOVING)
         for (int a = 0; a < 3; a++)
           if (pt->moving_fn[a]) loc[a] = osim_function_eval(pt->moving_fn[a], q[pt->moving_coord[a]], NULL, NULL);
-      SxV3 x = model_station_pos(k, pt->body, sx_v3_num(g, loc[0], loc[1], loc[2]));
-      P[np][0] = cval(x.x), P[np][1] = cval(x.y), P[np][2] = cval(x.z);
+      P[np] = model_station_pos(k, pt->body, sx_v3_num(g, loc[0], loc[1], loc[2]));
       B[np++] = pt->body;
     }
-    for (int p = 0; p < np; p++) {
-      double f[3] = {0, 0, 0};
-      for (int nb = p - 1; nb <= p + 1; nb += 2) {
-        if (nb < 0 || nb >= np) continue;
-        double d[3] = {P[nb][0] - P[p][0], P[nb][1] - P[p][1], P[nb][2] - P[p][2]};
-        double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-        for (int a = 0; a < 3; a++) f[a] += F * d[a] / len;
-      }
-      out[n].body = B[p];
-      out[n].point = sx_v3_num(g, P[p][0], P[p][1], P[p][2]);
-      out[n].force = sx_v3_num(g, f[0], f[1], f[2]);
-      out[n].torque = sx_v3_zero(g);
-      n++;
-    }
+    model_path_loads(g, np, B, P, sx_num(g, F), out + n);
+    n += np;
   }
   return n;
 }
@@ -762,6 +749,42 @@ static void test_case03_joint_reactions(void **state) {
   osim_free(m);
 }
 
+/* Path loads: tension along the segments, zero-length segments give no force, the loads of a
+ * path between two points of one body cancel. */
+static void test_path_loads(void **state) {
+  (void)state;
+  SxGraph *g = sx_graph_new();
+  SxV3 x[4] = {sx_v3_num(g, 0, 0, 0), sx_v3_num(g, 3, 4, 0), sx_v3_num(g, 3, 4, 0), sx_v3_num(g, 3, 4, 2)};
+  int b[4] = {1, 2, 2, 3};
+  ModelLoad L[4];
+  model_path_loads(g, 4, b, x, sx_num(g, 10.0), L);
+  double want[4][3] = {{6, 8, 0}, {-6, -8, 0}, {0, 0, 10}, {0, 0, -10}};
+  for (int i = 0; i < 4; i++) {
+    double v[3] = {cval(L[i].force.x), cval(L[i].force.y), cval(L[i].force.z)};
+    for (int a = 0; a < 3; a++) assert_true(fabs(v[a] - want[i][a]) < 1e-12);
+    assert_int_equal(L[i].body, b[i]);
+  }
+  sx_graph_free(g);
+}
+
+static void test_tree_allocation_failures(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  int ok = 0;
+  for (long k = 1; k < 20 && !ok; k++) {
+    ModelTree *t = NULL;
+    ModelErr err;
+    hl_alloc_fail_at(k);
+    int st = model_tree_new(m, &t, &err);
+    hl_alloc_fail_at(0);
+    if (st == 0) ok = 1;
+    else assert_int_equal(st, OSIM_ERR_NOMEM);
+    model_tree_free(t);
+  }
+  assert_true(ok);
+  osim_free(m);
+}
+
 static void test_id_graph_build_time(void **state) {
   (void)state;
   OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
@@ -794,6 +817,8 @@ int main(void) {
     cmocka_unit_test(test_case01_gait_id),
     cmocka_unit_test(test_case04_path_lengths_and_moment_arms),
     cmocka_unit_test(test_case03_joint_reactions),
+    cmocka_unit_test(test_path_loads),
+    cmocka_unit_test(test_tree_allocation_failures),
     cmocka_unit_test(test_id_graph_build_time),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
