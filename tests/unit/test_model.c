@@ -11,6 +11,8 @@
 #include <time.h>
 
 #include <cmocka.h>
+#include <libxml/parser.h>
+#include <libxml/tree.h>
 
 #include "hypoload/data.h"
 #include "hypoload/model.h"
@@ -462,6 +464,107 @@ static void test_case01_gait_id(void **state) {
 }
 
 
+/* ---- case 01: markers ------------------------------------------------------------------ */
+/* Marker positions of the model at OpenSim's IK solution against the .trc: the per-frame
+ * marker RMS and worst marker of OpenSim's IK log (frame 1: RMS 0.0243811, max 0.0655043 at
+ * R.Acromium; frame 2: 0.0247903, 0.0642055 at L.Acromium), over the setup's applied tasks. */
+static void test_case01_ik_marker_errors(void **state) {
+  (void)state;
+  const char *dir = ORACLE "01_gait10dof18musc_walk/";
+  char path[512];
+  snprintf(path, sizeof path, "%ssetup/walk_Setup_IK.xml", dir);
+  xmlDoc *doc = xmlReadFile(path, NULL, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+  assert_non_null(doc);
+  char *task[64];
+  int ntask = 0;
+  /* flat scan of IKMarkerTask elements with <apply>true</apply> */
+  xmlNode *cur = xmlDocGetRootElement(doc);
+  while (cur) {
+    if (cur->type == XML_ELEMENT_NODE && !strcmp((const char *)cur->name, "IKMarkerTask")) {
+      int apply = 0;
+      for (xmlNode *c = cur->children; c; c = c->next)
+        if (c->type == XML_ELEMENT_NODE && !strcmp((const char *)c->name, "apply")) {
+          xmlChar *v = xmlNodeGetContent(c);
+          apply = strstr((const char *)v, "true") != NULL;
+          xmlFree(v);
+        }
+      xmlChar *nm = xmlGetProp(cur, (const xmlChar *)"name");
+      if (apply && ntask < 64) task[ntask++] = strdup((const char *)nm);
+      xmlFree(nm);
+    }
+    if (cur->children) cur = cur->children;
+    else {
+      while (cur && !cur->next) cur = cur->parent;
+      if (cur) cur = cur->next;
+    }
+  }
+  xmlFreeDoc(doc);
+  assert_int_equal(ntask, 31);
+  const char *models[2] = {"model/subject01.osim", "model/subject01_v40000.osim"};
+  DataTable *trc = NULL;
+  DataError de;
+  snprintf(path, sizeof path, "%sinput/subject01_walk.trc", dir);
+  if (data_table_read(path, NULL, &trc, &de)) fail_msg("%s", de.msg);
+  Table ik;
+  snprintf(path, sizeof path, "%sreference/IK/subject01_walk_IK.mot", dir);
+  assert_int_equal(table_read(path, &ik), 0);
+  for (int mi = 0; mi < 2; mi++) {
+    snprintf(path, sizeof path, "%s%s", dir, models[mi]);
+    OsimModel *m = load(path);
+    ModelTree *t = tree(m);
+    int bodies[64];
+    double pts[192];
+    for (int i = 0; i < ntask; i++) {
+      int k = -1;
+      for (int j = 0; j < m->nmarkers; j++)
+        if (!strcmp(m->markers[j].name, task[i])) k = j;
+      assert_true(k >= 0);
+      bodies[i] = m->markers[k].body;
+      memcpy(pts + 3 * i, m->markers[k].location, 3 * sizeof(double));
+    }
+    ModelErr err;
+    SxFunc *f = model_station_func_new(t, ntask, bodies, pts, &err);
+    if (!f) fail_msg("%s", err.msg);
+    double want_rms[2] = {0.0243811, 0.0247903}, want_max[2] = {0.0655043, 0.0642055};
+    const char *want_at[2] = {"R.Acromium", "L.Acromium"};
+    for (int fr = 1; fr <= 2; fr++) {
+      double q[16], x[192];
+      for (int c = 0; c < m->ncoords; c++) {
+        double v = table_at(&ik, fr, table_col(&ik, m->coords[c].name));
+        q[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? v : v * M_PI / 180;
+      }
+      const double *pin[3] = {q, NULL, NULL};
+      double *pout[3] = {x, NULL, NULL};
+      eval(f, pin, pout);
+      double ss = 0, mx = 0;
+      int at = -1;
+      for (int i = 0; i < ntask; i++) {
+        char nm[3][80];
+        double e2 = 0;
+        for (int a = 0; a < 3; a++) {
+          snprintf(nm[a], sizeof nm[a], "%s_%c", task[i], 'x' + a);
+          long col = data_table_find(trc, nm[a]);
+          assert_true(col >= 0);
+          double d = x[3 * i + a] - data_table_col(trc, (size_t)col)[fr];
+          e2 += d * d;
+        }
+        ss += e2;
+        if (sqrt(e2) > mx) mx = sqrt(e2), at = i;
+      }
+      double rms = sqrt(ss / ntask);
+      print_message("%s frame %d: marker RMS %.7f m, max %.7f m (%s)\n", models[mi], fr, rms, mx, task[at]);
+      assert_true(fabs(rms - want_rms[fr - 1]) < 2e-7 && fabs(mx - want_max[fr - 1]) < 3e-7); /* log: 6 digits */
+      assert_string_equal(task[at], want_at[fr - 1]);
+    }
+    sx_func_free(f);
+    model_tree_free(t);
+    osim_free(m);
+  }
+  for (int i = 0; i < ntask; i++) free(task[i]);
+  table_free(&ik);
+  data_table_free(trc);
+}
+
 /* ---- case 04: station kinematics of the full-body model through muscle path lengths ---- */
 /* For the 38 muscles without wrapping, straight-line path lengths from the model's station
  * positions, and moment arms -dL/dq from the station Jacobians (knee_angle_r together with
@@ -815,6 +918,7 @@ int main(void) {
     cmocka_unit_test(test_case05_arm26_id_unfiltered),
     cmocka_unit_test(test_case05_arm26_id_filtered),
     cmocka_unit_test(test_case01_gait_id),
+    cmocka_unit_test(test_case01_ik_marker_errors),
     cmocka_unit_test(test_case04_path_lengths_and_moment_arms),
     cmocka_unit_test(test_case03_joint_reactions),
     cmocka_unit_test(test_path_loads),
