@@ -337,7 +337,7 @@ static void set_axis(OsimTransformAxis *a, double x, double y, double z, int coo
 /* Built-in joint types as spatial transforms of their own coordinates. */
 static void builtin_axes(Rd *r, OsimJoint *j, xmlNode *n) {
   int c0 = j->first_coord, nc = j->ncoords;
-  static const int need[] = {0, 1, 1, 3, 2, 3, 6, -1};
+  static const int need[] = {0, 1, 1, 3, 2, 3, 6, -1, 3}; /* ORDER OsimJointKind */
   /* default axes: rotations z, x, y would not suit XYZ; each type sets what it uses */
   set_axis(&j->axes[0], 1, 0, 0, -1, NULL);
   set_axis(&j->axes[1], 0, 1, 0, -1, NULL);
@@ -374,6 +374,7 @@ static void builtin_axes(Rd *r, OsimJoint *j, xmlNode *n) {
     set_axis(&j->axes[5], 0, 0, 1, c0 + 5, id);
     __attribute__((fallthrough)); /* rotations as a ball joint */
   case OSIM_JOINT_BALL:
+  case OSIM_JOINT_GIMBAL:
     set_axis(&j->axes[0], 1, 0, 0, c0, id);
     set_axis(&j->axes[1], 0, 1, 0, c0 + 1, id);
     set_axis(&j->axes[2], 0, 0, 1, c0 + 2, id);
@@ -474,17 +475,18 @@ static OsimJointKind joint_kind(const xmlNode *n) {
   if (osim_is(n, "PlanarJoint")) return OSIM_JOINT_PLANAR;
   if (osim_is(n, "UniversalJoint")) return OSIM_JOINT_UNIVERSAL;
   if (osim_is(n, "BallJoint")) return OSIM_JOINT_BALL;
+  if (osim_is(n, "GimbalJoint")) return OSIM_JOINT_GIMBAL;
   if (osim_is(n, "FreeJoint")) return OSIM_JOINT_FREE;
   return OSIM_JOINT_CUSTOM;
 }
 
 /* One joint element; child_body >= 0 for the 2.x/3.x layout (joint inside its child body). */
 static void parse_joint(Rd *r, xmlNode *n, int child_body) {
-  if (!is_joint_name(n) || osim_is(n, "GimbalJoint") || osim_is(n, "EllipsoidJoint") ||
+  if (!is_joint_name(n) || osim_is(n, "EllipsoidJoint") ||
       osim_is(n, "ScapulothoracicJoint") || osim_is(n, "ConstantCurvatureJoint")) {
     osim_fail(&r->rd, n, OSIM_ERR_UNSUPPORTED,
               "joint type not supported (expected WeldJoint, PinJoint, SliderJoint, PlanarJoint, "
-              "UniversalJoint, BallJoint, FreeJoint or CustomJoint)");
+              "UniversalJoint, GimbalJoint, BallJoint, FreeJoint or CustomJoint)");
     return;
   }
   int ji = r->m->njoints;

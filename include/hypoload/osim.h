@@ -101,9 +101,12 @@ typedef struct {
   double r[3];           /* body-fixed X-Y-Z Euler angles of the offset frame, rad */
 } OsimOffset;
 
+/* ORDER OsimJointKind (osim.c builtin_axes counts coordinates per kind). Gimbal: body-fixed
+ * X-Y-Z rotations with speeds qdot, as OpenSim. Ball and Free are read the same way (rotations
+ * X-Y-Z); OpenSim uses angular velocity as their speeds, see docs/MODELS_READER.md. */
 typedef enum {
   OSIM_JOINT_WELD, OSIM_JOINT_PIN, OSIM_JOINT_SLIDER, OSIM_JOINT_PLANAR, OSIM_JOINT_UNIVERSAL,
-  OSIM_JOINT_BALL, OSIM_JOINT_FREE, OSIM_JOINT_CUSTOM
+  OSIM_JOINT_BALL, OSIM_JOINT_FREE, OSIM_JOINT_CUSTOM, OSIM_JOINT_GIMBAL
 } OsimJointKind;
 
 /* One axis of the spatial transform: the angle (rotations) or displacement (translations)

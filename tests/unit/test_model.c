@@ -207,6 +207,57 @@ static void test_free_body(void **state) {
   osim_free(m);
 }
 
+/* Built-in joint types equal their CustomJoint spelling: a Gimbal (X-Y-Z) and a Planar joint
+ * against CustomJoints with the same axes, identity functions and offset frames. */
+static const char *joint_pair_xml =
+    "<OpenSimDocument Version=\"40000\"><Model name=\"jp\"><Ground name=\"ground\"/><BodySet><objects>"
+    "<Body name=\"a\"><mass>2</mass><mass_center>0.1 -0.3 0.05</mass_center><inertia>0.2 0.1 0.3 0.01 0 -0.02</inertia></Body>"
+    "<Body name=\"b\"><mass>1.5</mass><mass_center>0 -0.2 0.1</mass_center><inertia>0.1 0.2 0.1 0 0.01 0</inertia></Body>"
+    "</objects></BodySet><JointSet><objects>%s</objects></JointSet></Model></OpenSimDocument>";
+static const char *frames_a =
+    "<socket_parent_frame>g_off</socket_parent_frame><socket_child_frame>a_off</socket_child_frame>"
+    "<frames><PhysicalOffsetFrame name=\"g_off\"><socket_parent>/ground</socket_parent><translation>0 1 0</translation>"
+    "<orientation>0.1 0.2 0.3</orientation></PhysicalOffsetFrame><PhysicalOffsetFrame name=\"a_off\"><socket_parent>/bodyset/a</socket_parent>"
+    "<translation>0 0.2 0</translation><orientation>-0.2 0 0.4</orientation></PhysicalOffsetFrame></frames>";
+static const char *frames_b =
+    "<socket_parent_frame>/bodyset/a</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>";
+
+static void test_builtin_joints_equal_custom(void **state) {
+  (void)state;
+  char j1[4096], j2[4096], x1[8192], x2[8192];
+#define LIN "<LinearFunction><coefficients>1 0</coefficients></LinearFunction>"
+#define AX(nm, c, a) "<TransformAxis name=\"" nm "\"><coordinates>" c "</coordinates><axis>" a "</axis>" LIN "</TransformAxis>"
+  snprintf(j1, sizeof j1,
+           "<GimbalJoint name=\"j1\">%s<coordinates><Coordinate name=\"r1\"/><Coordinate name=\"r2\"/><Coordinate name=\"r3\"/></coordinates></GimbalJoint>"
+           "<PlanarJoint name=\"j2\">%s<coordinates><Coordinate name=\"rz\"/><Coordinate name=\"tx\"/><Coordinate name=\"ty\"/></coordinates></PlanarJoint>",
+           frames_a, frames_b);
+  snprintf(j2, sizeof j2,
+           "<CustomJoint name=\"j1\">%s<coordinates><Coordinate name=\"r1\"/><Coordinate name=\"r2\"/><Coordinate name=\"r3\"/></coordinates>"
+           "<SpatialTransform>" AX("rotation1", "r1", "1 0 0") AX("rotation2", "r2", "0 1 0") AX("rotation3", "r3", "0 0 1") "</SpatialTransform></CustomJoint>"
+           "<CustomJoint name=\"j2\">%s<coordinates><Coordinate name=\"rz\"/><Coordinate name=\"tx\"/><Coordinate name=\"ty\"/></coordinates>"
+           "<SpatialTransform>" AX("rotation1", "rz", "0 0 1") AX("translation1", "tx", "1 0 0") AX("translation2", "ty", "0 1 0") "</SpatialTransform></CustomJoint>",
+           frames_a, frames_b);
+  snprintf(x1, sizeof x1, joint_pair_xml, j1);
+  snprintf(x2, sizeof x2, joint_pair_xml, j2);
+  OsimModel *m1 = load_mem(x1), *m2 = load_mem(x2);
+  ModelTree *t1 = tree(m1), *t2 = tree(m2);
+  ModelErr err;
+  SxFunc *f1 = model_id_func_new(t1, 0, NULL, &err), *f2 = model_id_func_new(t2, 0, NULL, &err);
+  assert_non_null(f1);
+  assert_non_null(f2);
+  srand(5);
+  for (int trial = 0; trial < 20; trial++) {
+    double q[6], qd[6], qdd[6], g[3] = {0.3, -9.81, 0.1}, ta[6], tb[6];
+    for (int i = 0; i < 6; i++) q[i] = 2.0 * rand() / RAND_MAX - 1, qd[i] = 2.0 * rand() / RAND_MAX - 1, qdd[i] = 2.0 * rand() / RAND_MAX - 1;
+    id_eval(f1, q, qd, qdd, g, NULL, ta, NULL);
+    id_eval(f2, q, qd, qdd, g, NULL, tb, NULL);
+    for (int i = 0; i < 6; i++) assert_true(fabs(ta[i] - tb[i]) < 1e-12 * (1 + fabs(ta[i])));
+  }
+  sx_func_free(f1), sx_func_free(f2);
+  model_tree_free(t1), model_tree_free(t2);
+  osim_free(m1), osim_free(m2);
+}
+
 /* ID is linear in qdd with a symmetric positive-definite mass matrix, and for a passive chain
  * the power sum(tau qd) equals dE/dt (E = kinetic + potential energy, d/dt by central
  * differences along q(t) = q0 + qd0 t + qdd0 t^2 / 2). Gait model: splines, couplings. */
@@ -912,6 +963,7 @@ int main(void) {
     cmocka_unit_test(test_case07_point_kinematics),
     cmocka_unit_test(test_double_pendulum_closed_form),
     cmocka_unit_test(test_free_body),
+    cmocka_unit_test(test_builtin_joints_equal_custom),
     cmocka_unit_test(test_mass_matrix_and_energy_balance),
     cmocka_unit_test(test_station_jacobian),
     cmocka_unit_test(test_coupler),

@@ -205,6 +205,30 @@ static void test_v30_and_v40_layouts_agree(void **state) {
   osim_free(b);
 }
 
+/* The 2.x file's NaturalCubicSpline knee functions, read as SimmSpline (what OpenSim 4 does),
+ * equal the SimmSplines of OpenSim's own 4.0 re-save of the same model (knots rounded 5e-6). */
+static void test_v20302_natural_splines_as_opensim4(void **state) {
+  (void)state;
+  OsimModel *a = load(ORACLE "03_joint_reaction_gait2392/model/subject01_simbody_adjusted_StaticOp.osim");
+  OsimModel *b = load(ORACLE "03_joint_reaction_gait2392/model/subject01_simbody_adjusted_StaticOp_v40000.osim");
+  int nspl = 0;
+  for (int j = 0; j < a->njoints; j++) {
+    const OsimJoint *x = &a->joints[j], *y = &b->joints[osim_find_joint(b, x->name)];
+    for (int ax = 0; ax < 6; ax++) {
+      const OsimFunction *f = x->axes[ax].fn, *g = y->axes[ax].fn;
+      if (!f) continue;
+      const OsimFunction *fi = f->kind == OSIM_FN_MULTIPLIER ? f->inner : f;
+      if (fi->kind != OSIM_FN_SIMM_SPLINE) continue;
+      nspl++;
+      for (double t = -2.1; t < 0.2; t += 0.01)
+        assert_true(fabs(osim_function_eval(f, t, NULL, NULL) - osim_function_eval(g, t, NULL, NULL)) < 2e-5);
+    }
+  }
+  assert_int_equal(nspl, 4); /* knee translations x, y on both sides */
+  osim_free(a);
+  osim_free(b);
+}
+
 static void test_model_details(void **state) {
   (void)state;
   OsimModel *m = load(ORACLE "05_arm26_elbow_flex/model/arm26.osim");
@@ -286,9 +310,12 @@ static void test_minimal_model_and_pin(void **state) {
 static void test_unknown_joint_is_an_error_with_line(void **state) {
   (void)state;
   OsimErr err;
-  const char *x = doc("<GimbalJoint name=\"gim\"><socket_parent_frame>/ground</socket_parent_frame></GimbalJoint>\n", "");
+  const char *x = doc("<EllipsoidJoint name=\"ell\"><socket_parent_frame>/ground</socket_parent_frame></EllipsoidJoint>\n", "");
   assert_int_equal(read_err(x, &err), OSIM_ERR_UNSUPPORTED);
-  assert_non_null(strstr(err.msg, "t.osim:9: <GimbalJoint name=\"gim\">: joint type not supported"));
+  assert_non_null(strstr(err.msg, "t.osim:9: <EllipsoidJoint name=\"ell\">: joint type not supported"));
+  x = doc("<FancyJoint name=\"f\"/>\n", "");
+  assert_int_equal(read_err(x, &err), OSIM_ERR_UNSUPPORTED);
+  assert_non_null(strstr(err.msg, "t.osim:9: <FancyJoint name=\"f\">: joint type not supported"));
 }
 
 static void test_bad_references_and_numbers(void **state) {
@@ -413,6 +440,7 @@ int main(void) {
     cmocka_unit_test(test_polynomial_and_multiplier),
     cmocka_unit_test(test_every_oracle_model_loads),
     cmocka_unit_test(test_v30_and_v40_layouts_agree),
+    cmocka_unit_test(test_v20302_natural_splines_as_opensim4),
     cmocka_unit_test(test_model_details),
     cmocka_unit_test(test_minimal_model_and_pin),
     cmocka_unit_test(test_unknown_joint_is_an_error_with_line),
