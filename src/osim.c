@@ -25,7 +25,8 @@ typedef struct {
   int cap_bodies, cap_joints, cap_coords, cap_couplers, cap_markers, cap_wraps, cap_muscles,
       cap_points, cap_pathwraps, cap_actuators, cap_body_actuators;
   const OsimFunction *identity; /* LinearFunction 1 x + 0, shared by the built-in joint types */
-  /* deferred name references, resolved once every coordinate is known */
+  xmlNode **body_node;          /* size nbodies: the Body (or Ground) element, for its <components> */
+  int cap_body_node;
 } Rd;
 
 #define PUSH(R, arr, cnt, cap) osim_push((void **)&(R)->m->arr, &(R)->m->cnt, &(R)->cap, sizeof *(R)->m->arr)
@@ -90,7 +91,62 @@ double osim_total_mass(const OsimModel *m) {
   return s;
 }
 
-/* Body index from a reference text (a name or a component path); error when unknown. */
+/* Body-fixed X-Y-Z Euler angles <-> rotation matrix (row-major), the offset-frame convention. */
+static void euler_to_m(const double r[3], double M[9]) {
+  double c1 = cos(r[0]), s1 = sin(r[0]), c2 = cos(r[1]), s2 = sin(r[1]), c3 = cos(r[2]), s3 = sin(r[2]);
+  M[0] = c2 * c3;                M[1] = -c2 * s3;               M[2] = s2;
+  M[3] = c1 * s3 + s1 * s2 * c3; M[4] = c1 * c3 - s1 * s2 * s3; M[5] = -s1 * c2;
+  M[6] = s1 * s3 - c1 * s2 * c3; M[7] = s1 * c3 + c1 * s2 * s3; M[8] = c1 * c2;
+}
+static void m_to_euler(const double M[9], double r[3]) {
+  double s2 = M[2] > 1 ? 1 : M[2] < -1 ? -1 : M[2];
+  r[1] = asin(s2);
+  r[0] = atan2(-M[5], M[8]);
+  r[2] = atan2(-M[1], M[0]);
+}
+/* a := a * b (apply b inside a): p = pa + Ra pb, R = Ra Rb */
+static void offset_compose(OsimOffset *a, const OsimOffset *b) {
+  double A[9], B[9], C[9];
+  euler_to_m(a->r, A);
+  euler_to_m(b->r, B);
+  for (int i = 0; i < 3; i++) {
+    a->p[i] += A[3 * i] * b->p[0] + A[3 * i + 1] * b->p[1] + A[3 * i + 2] * b->p[2];
+    for (int j = 0; j < 3; j++) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+  }
+  m_to_euler(C, a->r);
+}
+
+/* A frame reference (a body name, a component path to a body, or to a PhysicalOffsetFrame in a
+ * body's <components>): the body index, and the frame's offset in that body composed into *off
+ * (identity for a body). Error when unknown. */
+static int frame_at(Rd *r, const xmlNode *at, const char *text, OsimOffset *off, int depth) {
+  char leaf[256];
+  path_leaf(text, leaf, sizeof leaf);
+  int b = osim_find_body(r->m, leaf);
+  if (b >= 0) return b;
+  for (int i = 0; i < r->m->nbodies && depth < 8; i++) {
+    xmlNode *comps = r->body_node ? osim_child(r->body_node[i], "components") : NULL;
+    for (xmlNode *f = osim_first_elem(comps); f; f = osim_next_elem(f)) {
+      if (!osim_is(f, "PhysicalOffsetFrame") || strcmp(osim_name_attr(f), leaf) != 0) continue;
+      OsimOffset mine = {{0, 0, 0}, {0, 0, 0}}, parent = {{0, 0, 0}, {0, 0, 0}};
+      osim_child_vec(&r->rd, f, "translation", mine.p, 3);
+      osim_child_vec(&r->rd, f, "orientation", mine.r, 3);
+      xmlNode *sp = osim_socket(f, "socket_parent");
+      const char *pt = sp ? osim_text(sp) : "..";
+      char pl[256];
+      path_leaf(pt, pl, sizeof pl);
+      int pb = (!*pl || strcmp(pl, "..") == 0) ? i : frame_at(r, sp, pt, &parent, depth + 1);
+      if (pb < 0) return -1;
+      offset_compose(&parent, &mine);
+      if (off) offset_compose(off, &parent);
+      return pb;
+    }
+  }
+  osim_fail(&r->rd, at, OSIM_ERR_REF, "unknown body or frame '%s'%s", leaf, *leaf ? "" : " (empty reference)");
+  return -1;
+}
+
+/* Body index from a reference that must name a body itself (2.x/3.x references). */
 static int body_ref(Rd *r, const xmlNode *at, const char *text) {
   char leaf[256];
   path_leaf(text, leaf, sizeof leaf);
@@ -98,6 +154,17 @@ static int body_ref(Rd *r, const xmlNode *at, const char *text) {
   if (b < 0)
     osim_fail(&r->rd, at, OSIM_ERR_REF, "unknown body or frame '%s'%s", leaf,
               *leaf ? "" : " (empty reference)");
+  return b;
+}
+
+/* A point given in a referenced frame: body index, location converted to body coordinates. */
+static int point_at(Rd *r, const xmlNode *at, const char *text, double loc[3]) {
+  OsimOffset off = {{0, 0, 0}, {0, 0, 0}};
+  int b = frame_at(r, at, text, &off, 0);
+  if (b < 0) return b;
+  double M[9], x[3] = {loc[0], loc[1], loc[2]};
+  euler_to_m(off.r, M);
+  for (int i = 0; i < 3; i++) loc[i] = off.p[i] + M[3 * i] * x[0] + M[3 * i + 1] * x[1] + M[3 * i + 2] * x[2];
   return b;
 }
 
@@ -249,8 +316,10 @@ static void parse_wraps(Rd *r, xmlNode *set, int body) {
 }
 
 static int add_body(Rd *r, xmlNode *b, const char *name) {
-  OsimBody *o = PUSH(r, bodies, nbodies, cap_bodies);
+  xmlNode **slot = osim_push((void **)&r->body_node, &(int){r->m->nbodies}, &r->cap_body_node, sizeof *slot);
+  OsimBody *o = slot ? PUSH(r, bodies, nbodies, cap_bodies) : NULL;
   if (!o) return NOMEM(r, b);
+  *slot = b;
   o->name = astr(r, name);
   o->line = osim_line(b);
   if (!b) return 0;
@@ -461,11 +530,14 @@ static int frame_ref(Rd *r, xmlNode *jn, const char *socket, OsimOffset *off) {
       return osim_fail(&r->rd, f, OSIM_ERR_UNSUPPORTED, "only PhysicalOffsetFrame frames are supported"), -1;
     xmlNode *sp = osim_socket(f, "socket_parent");
     if (!sp) return osim_fail(&r->rd, f, OSIM_ERR_SCHEMA, "missing <socket_parent>"), -1;
-    osim_child_vec(&r->rd, f, "translation", off->p, 3);
-    osim_child_vec(&r->rd, f, "orientation", off->r, 3);
-    return body_ref(r, sp, osim_text(sp));
+    OsimOffset local = {{0, 0, 0}, {0, 0, 0}};
+    osim_child_vec(&r->rd, f, "translation", local.p, 3);
+    osim_child_vec(&r->rd, f, "orientation", local.r, 3);
+    int b = frame_at(r, sp, osim_text(sp), off, 0);
+    offset_compose(off, &local);
+    return b;
   }
-  return body_ref(r, s, osim_text(s));
+  return frame_at(r, s, osim_text(s), off, 0);
 }
 
 static OsimJointKind joint_kind(const xmlNode *n) {
@@ -565,8 +637,9 @@ static void parse_path(Rd *r, OsimMuscle *mu, xmlNode *gp) {
     xmlNode *b = osim_socket(p, "socket_parent_frame");
     if (!b) b = osim_child(p, "body");
     if (!b) return (void)osim_fail(&r->rd, p, OSIM_ERR_SCHEMA, "missing <socket_parent_frame> or <body>");
-    pt->body = body_ref(r, b, osim_text(b));
     osim_child_vec(&r->rd, p, "location", pt->location, 3);
+    if (pt->kind == OSIM_POINT_MOVING) pt->body = body_ref(r, b, osim_text(b)); /* functions stay in the body */
+    else pt->body = point_at(r, b, osim_text(b), pt->location);
     if (pt->kind == OSIM_POINT_CONDITIONAL) {
       xmlNode *c = osim_socket(p, "socket_coordinate");
       if (!c) c = osim_child(p, "coordinate");
@@ -855,8 +928,8 @@ static void parse_markers(Rd *r, xmlNode *set) {
     xmlNode *b = osim_socket(c, "socket_parent_frame");
     if (!b) b = osim_child(c, "body");
     if (!b) return (void)osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "missing <socket_parent_frame> or <body>");
-    mk->body = body_ref(r, b, osim_text(b));
     osim_child_vec(&r->rd, c, "location", mk->location, 3);
+    mk->body = point_at(r, b, osim_text(b), mk->location);
     osim_child_bool(&r->rd, c, "fixed", &mk->fixed);
   }
 }
@@ -899,6 +972,7 @@ static void parse_model(Rd *r, xmlNode *model) {
   if (!ground && !ground3) return (void)osim_fail(&r->rd, model, OSIM_ERR_SCHEMA, "no <Ground> and no Body named ground");
   if (add_body(r, NULL, ground ? (*osim_name_attr(ground) ? osim_name_attr(ground) : "ground") : "ground")) return;
   m->bodies[0].line = osim_line(ground ? ground : ground3);
+  r->body_node[0] = ground ? ground : ground3;
   parse_wraps(r, osim_child(ground ? ground : ground3, "WrapObjectSet"), 0);
   for (xmlNode *b = osim_first_elem(bodies); b && r->rd.status == 0; b = osim_next_elem(b)) {
     if (b == ground3) continue;
@@ -1030,6 +1104,7 @@ int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **
       parse_model(&r, model);
     xmlFreeDoc(doc);
   }
+  hl_free(r.body_node);
   if (r.rd.status) {
     osim_free(r.m);
     return r.rd.status;

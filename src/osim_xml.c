@@ -20,7 +20,7 @@ xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
     return NULL;
   }
   int opts = XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING | XML_PARSE_BIG_LINES | XML_PARSE_NOBLANKS |
-             XML_PARSE_NOCDATA | XML_PARSE_HUGE;
+             XML_PARSE_NOCDATA; /* no XML_PARSE_HUGE: keep libxml2's depth and size limits */
   xmlDoc *doc = xmlCtxtReadMemory(ctx, buf, (int)len, rd->file, NULL, opts);
   if (!doc || !ctx->wellFormed) {
     const xmlError *e = xmlCtxtGetLastError(ctx);

@@ -277,6 +277,32 @@ static void test_model_details(void **state) {
   osim_free(m);
 }
 
+/* Frames declared in a body's <components> (as models built through the API have them), used
+ * by a joint and by a marker; the offsets compose into body coordinates. */
+static void test_component_frames(void **state) {
+  (void)state;
+  const char *x =
+      "<OpenSimDocument Version=\"40000\"><Model name=\"m\"><Ground name=\"ground\"/><BodySet><objects>"
+      "<Body name=\"b\"><mass>1</mass><components><PhysicalOffsetFrame name=\"b_site\"><socket_parent>..</socket_parent>"
+      "<translation>0.1 0.2 0.3</translation><orientation>0.3 0 0</orientation></PhysicalOffsetFrame></components></Body>"
+      "</objects></BodySet><JointSet><objects><PinJoint name=\"j\"><socket_parent_frame>/ground</socket_parent_frame>"
+      "<socket_child_frame>/bodyset/b/b_site</socket_child_frame><coordinates><Coordinate name=\"q\"/></coordinates>"
+      "</PinJoint></objects></JointSet><MarkerSet><objects><Marker name=\"mk\"><socket_parent_frame>/bodyset/b/b_site"
+      "</socket_parent_frame><location>0 0.1 0</location></Marker></objects></MarkerSet></Model></OpenSimDocument>";
+  OsimModel *m = NULL;
+  OsimErr err;
+  assert_int_equal(osim_read_memory(x, strlen(x), "c.osim", &m, &err), OSIM_OK);
+  const OsimJoint *j = &m->joints[0];
+  assert_int_equal(j->child, 1);
+  assert_true(fabs(j->in_child.p[1] - 0.2) < 1e-15 && fabs(j->in_child.r[0] - 0.3) < 1e-15);
+  const OsimMarker *mk = &m->markers[0];
+  assert_int_equal(mk->body, 1);
+  assert_true(fabs(mk->location[0] - 0.1) < 1e-15);
+  assert_true(fabs(mk->location[1] - (0.2 + 0.1 * cos(0.3))) < 1e-15);
+  assert_true(fabs(mk->location[2] - (0.3 + 0.1 * sin(0.3))) < 1e-15);
+  osim_free(m);
+}
+
 /* ---- bad input ------------------------------------------------------------------------- */
 static const char *minimal_head =
     "<?xml version=\"1.0\"?>\n<OpenSimDocument Version=\"40000\">\n<Model name=\"m\">\n"
@@ -442,6 +468,7 @@ int main(void) {
     cmocka_unit_test(test_v30_and_v40_layouts_agree),
     cmocka_unit_test(test_v20302_natural_splines_as_opensim4),
     cmocka_unit_test(test_model_details),
+    cmocka_unit_test(test_component_frames),
     cmocka_unit_test(test_minimal_model_and_pin),
     cmocka_unit_test(test_unknown_joint_is_an_error_with_line),
     cmocka_unit_test(test_bad_references_and_numbers),
