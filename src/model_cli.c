@@ -1,5 +1,5 @@
 /* model_cli.c: `hypoload id MODEL.osim --coordinates IK.mot [--loads EL.xml] [--filter HZ]
- * [-o ID.sto]`: inverse dynamics like OpenSim's InverseDynamicsTool (same columns, units and
+ * [--from T0] [--to T1] [-o ID.sto]`: inverse dynamics like OpenSim's InverseDynamicsTool (same columns, units and
  * processing: OpenSim's padded 3rd-order IIR low-pass when --filter is given, quintic
  * interpolating splines for q, qd, qdd, cubic interpolating splines for the loads). */
 #include <math.h>
@@ -15,7 +15,8 @@
 #define MAX_LOADS 64
 
 static const char *usage =
-    "usage: hypoload id MODEL.osim --coordinates IK.mot [--loads ExternalLoads.xml] [--filter HZ] [-o ID.sto]\n";
+    "usage: hypoload id MODEL.osim --coordinates IK.mot [--loads ExternalLoads.xml] [--filter HZ]\n"
+    "                   [--from T0] [--to T1] [-o ID.sto]   (without -o the table goes to standard output)\n";
 
 /* Column of a coordinate: its name, or a 4.x state path ending in "/<name>/value" or "/<name>". */
 static long coord_column(const DataTable *t, const char *name) {
@@ -67,7 +68,8 @@ static void job_free(Job *j) {
   osim_free(j->m);
 }
 
-static int run(Job *j, const char *model, const char *coords, const char *loads, double filter, const char *outp) {
+static int run(Job *j, const char *model, const char *coords, const char *loads, double filter, const char *outp,
+               double from, double to) {
   OsimErr oe;
   ModelErr me;
   DataError de;
@@ -220,7 +222,14 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     onames[c] = buf[c];
     units[c] = tr ? "N" : "N*m";
   }
-  j->out = data_table_new(nt, (size_t)n, onames, units);
+  size_t r0 = 0, r1 = nt; /* output rows inside [from, to] (OpenSim's time_range) */
+  while (r0 < nt && times[r0] < from - 1e-9) r0++;
+  while (r1 > r0 && times[r1 - 1] > to + 1e-9) r1--;
+  if (r1 == r0) {
+    free(onames), free(units), free(buf), free(col), free(scale);
+    return fail(j, CLI_USER_ERROR, "%s: no rows inside the requested time range%s", coords, "");
+  }
+  j->out = data_table_new(r1 - r0, (size_t)n, onames, units);
   free(onames), free(units), free(buf);
   if (!j->out || !j->w) {
     free(col), free(scale);
@@ -229,7 +238,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   j->out->title = "Inverse Dynamics Generalized Forces";
   double *q = calloc((size_t)(3 * n + 1), sizeof *q), *qd = q + n, *qdd = q + 2 * n;
   double *ld = calloc((size_t)(9 * nl + 1), sizeof *ld), *tau = calloc((size_t)(n + 1), sizeof *tau);
-  for (size_t r = 0; q && ld && tau && r < nt; r++) {
+  for (size_t r = r0; q && ld && tau && r < r1; r++) {
     double tm = times[r], d[6];
     int ki = 0;
     for (int c = 0; c < n; c++) {
@@ -262,8 +271,8 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     const double *in[5] = {q, qd, qdd, m->gravity, ld};
     double *outp2[2] = {tau, NULL};
     sx_func_eval(j->f, in, outp2, j->w);
-    j->out->time[r] = tm;
-    for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r] = tau[c];
+    j->out->time[r - r0] = tm;
+    for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r - r0] = tau[c];
   }
   int oom = !q || !ld || !tau;
   free(q), free(ld), free(tau), free(col), free(scale);
@@ -274,7 +283,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
 
 int cli_id(int argc, char **argv) {
   const char *model = NULL, *coords = NULL, *loads = NULL, *outp = NULL;
-  double filter = -1;
+  double filter = -1, from = -INFINITY, to = INFINITY;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     int has = i + 1 < argc;
@@ -284,6 +293,16 @@ int cli_id(int argc, char **argv) {
     } else if ((!strcmp(a, "--coordinates") || !strcmp(a, "-c")) && has) coords = argv[++i];
     else if ((!strcmp(a, "--loads") || !strcmp(a, "--grf")) && has) loads = argv[++i];
     else if (!strcmp(a, "-o") && has) outp = argv[++i];
+    else if ((!strcmp(a, "--from") || !strcmp(a, "--to")) && has) {
+      char *end;
+      double v = strtod(argv[++i], &end);
+      if (*end || !isfinite(v)) {
+        fprintf(stderr, "hypoload id: %s expects a time in s, got '%s'\n", a, argv[i]);
+        return CLI_USER_ERROR;
+      }
+      if (a[2] == 'f') from = v;
+      else to = v;
+    }
     else if (!strcmp(a, "--filter") && has) {
       char *end;
       filter = strtod(argv[++i], &end);
@@ -307,7 +326,7 @@ int cli_id(int argc, char **argv) {
   }
   Job j;
   memset(&j, 0, sizeof j);
-  int rc = run(&j, model, coords, loads, filter, outp);
+  int rc = run(&j, model, coords, loads, filter, outp, from, to);
   job_free(&j);
   return rc;
 }
