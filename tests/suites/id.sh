@@ -35,7 +35,7 @@ awk 'NR==16{print "0.05\tnan\t2"; next} {print}' $A/reference/IK/arm26_InverseKi
 expect "NaN row" "nan\|missing value\|NaN" "$HYPOLOAD" id $A/model/arm26.osim "$t/nan.mot"
 "$HYPOLOAD" id $A/model/arm26.osim $A/reference/IK/arm26_InverseKinematics.mot --from 0.5 --to 0.6 > "$t/r.sto" 2>/dev/null
 grep -q '^nRows=13$' "$t/r.sto" && echo "ok: --from/--to keep 13 rows" || { echo "FAIL: --from/--to"; fail=1; }
-expect "empty time range" "no rows inside" "$HYPOLOAD" id $A/model/arm26.osim "$t/short.mot" --from 5
+expect "empty time range" "no rows inside" "$HYPOLOAD" id $A/model/arm26.osim $A/reference/IK/arm26_InverseKinematics.mot --from 5
 expect "bad --filter" "cut-off frequency" "$HYPOLOAD" id $A/model/arm26.osim "$t/short.mot" --filter x
 sed -e 's/calcn_l/calcn_x/' $G/input/subject01_walk_grf.xml > "$t/loads.xml"
 cp $G/input/subject01_walk_grf.mot "$t/"
