@@ -111,7 +111,8 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   }
   for (int c = 0; c < n; c++) {
-    scale[c] = (k->in_degrees == 1 && m->coords[c].motion != OSIM_MOTION_TRANSLATIONAL) ? M_PI / 180 : 1.0;
+    /* as OpenSim: only rotational coordinates are in degrees (a coupled one stays as written) */
+    scale[c] = (k->in_degrees == 1 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL) ? M_PI / 180 : 1.0;
     if (k->in_degrees != 1 && col[c] >= 0 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL)
       for (size_t r = 0; r < k->nrows; r++)
         if (fabs(data_table_col(k, (size_t)col[c])[r]) > 2 * M_PI + 1e-9) {

@@ -602,19 +602,25 @@ static void parse_joint(Rd *r, xmlNode *n, int child_body) {
     builtin_axes(r, j, n);
   }
   if (r->rd.status) return;
-  /* 4.x gives no motion_type: derive it from the axes a coordinate drives */
-  if (r->m->version >= 40000 || j->kind != OSIM_JOINT_CUSTOM)
-    for (int c = j->first_coord; c < j->first_coord + j->ncoords; c++) {
-      bool rot = false, tr = false;
-      for (int i = 0; i < 6; i++)
-        if (j->axes[i].coord == c) {
-          if (i < 3) rot = true;
-          else tr = true;
-        }
-      r->m->coords[c].motion = rot && tr ? OSIM_MOTION_COUPLED
-                               : tr      ? OSIM_MOTION_TRANSLATIONAL
-                                         : OSIM_MOTION_ROTATIONAL;
+  /* The motion type, as OpenSim 4 derives it (whatever an old file says): rotational when a
+   * rotation axis is a LinearFunction of the coordinate, else translational when a translation
+   * axis is, else coupled (Rajagopal's knee_angle_r_beta drives the patella only through
+   * splines). It decides which columns of a motion file are in degrees; case 04's files confirm
+   * it: hip_adduction_l (slope -1) is written in degrees, knee_angle_l_beta in radians. A
+   * coordinate driving no axis keeps the file's value. */
+  for (int c = j->first_coord; c < j->first_coord + j->ncoords; c++) {
+    bool used = false, rot = false, tr = false;
+    for (int i = 0; i < 6; i++) {
+      const OsimTransformAxis *ax = &j->axes[i];
+      if (ax->coord != c) continue;
+      used = true;
+      bool identity = ax->fn && ax->fn->kind == OSIM_FN_LINEAR && ax->fn->coef[0] != 0.0;
+      if (identity && i < 3) rot = true;
+      if (identity && i >= 3) tr = true;
     }
+    if (used)
+      r->m->coords[c].motion = rot ? OSIM_MOTION_ROTATIONAL : tr ? OSIM_MOTION_TRANSLATIONAL : OSIM_MOTION_COUPLED;
+  }
 }
 
 /* ---- path points, muscles, actuators --------------------------------------------------- */

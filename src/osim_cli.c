@@ -34,10 +34,10 @@ static void print_model(const OsimModel *m) {
   int locked = 0, clamped = 0;
   for (int i = 0; i < m->ncoords; i++) {
     const OsimCoordinate *q = &m->coords[i];
-    int rot = q->motion != OSIM_MOTION_TRANSLATIONAL;
+    int rot = q->motion == OSIM_MOTION_ROTATIONAL;
     double s = rot ? 180.0 / M_PI : 1.0;
     printf("  %-22s %-13s range [% 9.3f, % 9.3f] %s  default % 8.3f%s%s\n", q->name, motion_name(q->motion),
-           q->range[0] * s, q->range[1] * s, rot ? "deg" : "m  ", q->default_value * s,
+           q->range[0] * s, q->range[1] * s, rot ? "deg" : q->motion == OSIM_MOTION_COUPLED ? "   " : "m  ", q->default_value * s,
            q->locked ? "  locked" : "", q->clamped ? "  clamped" : "");
     locked += q->locked;
     clamped += q->clamped;

@@ -430,7 +430,7 @@ static void id_vs_reference(const char *model, const char *ik_path, const char *
   for (int c = 0; c < nq; c++) {
     int col = table_col(&ik, m->coords[c].name);
     assert_true(col > 0);
-    double s = (ik.in_degrees && m->coords[c].motion != OSIM_MOTION_TRANSLATIONAL) ? M_PI / 180 : 1;
+    double s = (ik.in_degrees && m->coords[c].motion == OSIM_MOTION_ROTATIONAL) ? M_PI / 180 : 1;
     for (int r = 0; r < n; r++) y[r] = table_at(&ik, r, col) * s;
     if (fc > 0) lowpass3_zero_phase(y, n, (n - 1) / (tt[n - 1] - tt[0]), fc);
     for (int r = 0; r < n; r++) {
@@ -582,7 +582,7 @@ static void test_case01_ik_marker_errors(void **state) {
       double q[16], x[192];
       for (int c = 0; c < m->ncoords; c++) {
         double v = table_at(&ik, fr, table_col(&ik, m->coords[c].name));
-        q[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? v : v * M_PI / 180;
+        q[c] = m->coords[c].motion == OSIM_MOTION_ROTATIONAL ? v * M_PI / 180 : v;
       }
       const double *pin[3] = {q, NULL, NULL};
       double *pout[3] = {x, NULL, NULL};
@@ -777,7 +777,7 @@ static void test_case03_joint_reactions(void **state) {
   for (int c = 0; c < n; c++) {
     long col = data_table_find(kin, m->coords[c].name);
     assert_true(col >= 0);
-    scale[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? 1.0 : M_PI / 180;
+    scale[c] = m->coords[c].motion == OSIM_MOTION_ROTATIONAL ? M_PI / 180 : 1.0;
     assert_int_equal(data_gcvspl(kin->time, data_table_col(kin, (size_t)col), NULL, kin->nrows, 3, DATA_GCV_INTERP, 0, &ks[c], NULL), 0);
   }
   OsimExternalLoads *L = NULL;

@@ -10,6 +10,7 @@
 
 #include <cmocka.h>
 
+#include "hypoload/data.h"
 #include "hypoload/osim.h"
 
 #define ORACLE "../shared/oracle/"
@@ -274,6 +275,11 @@ static void test_model_details(void **state) {
   assert_int_equal(m->joints[ju].ncoords, 2);
   assert_int_equal(m->coords[osim_find_coord(m, "pelvis_tx")].motion, OSIM_MOTION_TRANSLATIONAL);
   assert_int_equal(m->coords[osim_find_coord(m, "pelvis_tilt")].motion, OSIM_MOTION_ROTATIONAL);
+  /* knee_angle_r_beta drives the patella's rotation and translations: coupled, as in OpenSim 4
+   * (which therefore leaves it in radians in files that say inDegrees=yes, see case 04) */
+  assert_int_equal(m->coords[osim_find_coord(m, "knee_angle_r_beta")].motion, OSIM_MOTION_COUPLED);
+  assert_int_equal(m->coords[osim_find_coord(m, "hip_adduction_l")].motion, OSIM_MOTION_ROTATIONAL); /* slope -1 */
+  assert_int_equal(m->coords[osim_find_coord(m, "knee_angle_r")].motion, OSIM_MOTION_ROTATIONAL);
   osim_free(m);
 }
 
@@ -300,6 +306,44 @@ static void test_component_frames(void **state) {
   assert_true(fabs(mk->location[0] - 0.1) < 1e-15);
   assert_true(fabs(mk->location[1] - (0.2 + 0.1 * cos(0.3))) < 1e-15);
   assert_true(fabs(mk->location[2] - (0.3 + 0.1 * sin(0.3))) < 1e-15);
+  osim_free(m);
+}
+
+/* Which coordinates a degrees file holds in degrees follows the motion types: case 04's
+ * Kinematics_q (inDegrees=yes) converted by them equals the radian states at the same times,
+ * for all 39 coordinates (coupled knee_angle_*_beta stay in radians, translations in m). */
+static void test_motion_types_decide_degrees(void **state) {
+  (void)state;
+  const char *dir = ORACLE "04_rajagopal2015_run_muscle_geometry/";
+  char path[512];
+  snprintf(path, sizeof path, "%smodel/subject01_RRA_Adjusted.osim", dir);
+  OsimModel *m = load(path);
+  DataReadOptions ro = {DATA_FMT_AUTO, 1};
+  DataTable *kq = NULL, *st = NULL;
+  DataError de;
+  snprintf(path, sizeof path, "%sinput/cmc_Kinematics_q.sto", dir);
+  if (data_table_read(path, &ro, &kq, &de)) fail_msg("%s", de.msg);
+  snprintf(path, sizeof path, "%sinput/cmc_states.sto", dir);
+  if (data_table_read(path, &ro, &st, &de)) fail_msg("%s", de.msg);
+  assert_int_equal(kq->in_degrees, 1);
+  double emax = 0;
+  for (size_t r = 0; r < kq->nrows; r++) {
+    size_t sr = 0;
+    for (size_t i = 0; i < st->nrows; i++)
+      if (fabs(st->time[i] - kq->time[r]) < fabs(st->time[sr] - kq->time[r])) sr = i;
+    assert_true(fabs(st->time[sr] - kq->time[r]) < 1e-7);
+    for (int c = 0; c < m->ncoords; c++) {
+      char nm[256];
+      snprintf(nm, sizeof nm, "%s/%s/value", m->joints[m->coords[c].joint].name, m->coords[c].name);
+      long a = data_table_find(kq, m->coords[c].name), b = data_table_find(st, nm);
+      assert_true(a >= 0 && b >= 0);
+      double v = data_table_col(kq, (size_t)a)[r] * (m->coords[c].motion == OSIM_MOTION_ROTATIONAL ? M_PI / 180 : 1);
+      emax = fmax(emax, fabs(v - data_table_col(st, (size_t)b)[sr]));
+    }
+  }
+  assert_true(emax < 1e-7); /* 8 printed decimals of degrees */
+  data_table_free(kq);
+  data_table_free(st);
   osim_free(m);
 }
 
@@ -468,6 +512,7 @@ int main(void) {
     cmocka_unit_test(test_v30_and_v40_layouts_agree),
     cmocka_unit_test(test_v20302_natural_splines_as_opensim4),
     cmocka_unit_test(test_model_details),
+    cmocka_unit_test(test_motion_types_decide_degrees),
     cmocka_unit_test(test_component_frames),
     cmocka_unit_test(test_minimal_model_and_pin),
     cmocka_unit_test(test_unknown_joint_is_an_error_with_line),
