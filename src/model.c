@@ -256,6 +256,13 @@ void model_station_jac(const ModelKin *k, int body, SxV3 p, Sx *Jac) {
   }
 }
 
+void model_euler_xyz(SxM33 R, Sx a[3]) {
+  Sx s2 = sx_fmax(sx_c(R.m[0][2], -1.0), sx_fmin(sx_c(R.m[0][2], 1.0), R.m[0][2])); /* rounding */
+  a[0] = sx_atan2(sx_neg(R.m[1][2]), R.m[2][2]);
+  a[1] = sx_asin(s2);
+  a[2] = sx_atan2(sx_neg(R.m[0][1]), R.m[0][0]);
+}
+
 void model_com(const ModelKin *k, SxV3 *pos, SxV3 *vel, SxV3 *acc) {
   const OsimModel *m = k->t->osim;
   SxGraph *g = k->g;

@@ -85,6 +85,10 @@ SxV3 model_station_vel(const ModelKin *k, int body, SxV3 p);
 SxV3 model_station_acc(const ModelKin *k, int body, SxV3 p);
 /* Station Jacobian d(position)/dq = d(velocity)/dqdot: J[3*ncoords], row-major (3 rows). */
 void model_station_jac(const ModelKin *k, int body, SxV3 p, Sx *J);
+/* Body-fixed X-Y-Z Euler angles (rad) of a rotation R = Rx(a[0]) Ry(a[1]) Rz(a[2]): the
+ * orientation convention of OpenSim's offset frames and of its BodyKinematics analysis (which
+ * reports them in degrees). a[1] in [-pi/2, pi/2]. */
+void model_euler_xyz(SxM33 R, Sx a[3]);
 /* Whole-body mass centre (position, velocity, acceleration as the level allows). */
 void model_com(const ModelKin *k, SxV3 *pos, SxV3 *vel, SxV3 *acc);
 

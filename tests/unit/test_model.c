@@ -939,6 +939,37 @@ static void test_tree_allocation_failures(void **state) {
   osim_free(m);
 }
 
+/* Euler angles back from the body rotation the kinematics build: a Gimbal body without offsets
+ * has its three coordinates as angles (middle angle within +-1.5 rad). */
+static void test_euler_xyz(void **state) {
+  (void)state;
+  const char *x =
+      "<OpenSimDocument Version=\"40000\"><Model name=\"g\"><Ground name=\"ground\"/><BodySet><objects>"
+      "<Body name=\"b\"><mass>1</mass></Body></objects></BodySet><JointSet><objects><GimbalJoint name=\"j\">"
+      "<socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>"
+      "<coordinates><Coordinate name=\"a\"/><Coordinate name=\"b\"/><Coordinate name=\"c\"/></coordinates>"
+      "</GimbalJoint></objects></JointSet></Model></OpenSimDocument>";
+  OsimModel *m = load_mem(x);
+  ModelTree *t = tree(m);
+  srand(9);
+  for (int trial = 0; trial < 30; trial++) {
+    SxGraph *g = sx_graph_new();
+    Arena a;
+    arena_init(&a);
+    double qv[3] = {6.0 * rand() / RAND_MAX - 3.0, 3.0 * rand() / RAND_MAX - 1.5, 6.0 * rand() / RAND_MAX - 3.0};
+    Sx q[3] = {sx_num(g, qv[0]), sx_num(g, qv[1]), sx_num(g, qv[2])}, e[3];
+    ModelKin k;
+    ModelErr err;
+    assert_int_equal(model_kin(t, g, q, NULL, NULL, &a, &k, &err), 0);
+    model_euler_xyz(k.body[1].R, e);
+    for (int i = 0; i < 3; i++) assert_true(fabs(cval(e[i]) - qv[i]) < 1e-12);
+    arena_free(&a);
+    sx_graph_free(g);
+  }
+  model_tree_free(t);
+  osim_free(m);
+}
+
 static void test_id_graph_build_time(void **state) {
   (void)state;
   OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
@@ -975,6 +1006,7 @@ int main(void) {
     cmocka_unit_test(test_case03_joint_reactions),
     cmocka_unit_test(test_path_loads),
     cmocka_unit_test(test_tree_allocation_failures),
+    cmocka_unit_test(test_euler_xyz),
     cmocka_unit_test(test_id_graph_build_time),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
