@@ -159,6 +159,9 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
       free(col), free(scale);
       return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
     }
+    if (j->L->kinematics_file)
+      fprintf(stderr, "hypoload id: warning: %s: external_loads_model_kinematics_file '%s' is not used; "
+                      "points and forces are taken as given in their frames\n", loads, j->L->kinematics_file);
     if (!j->L->datafile_path || !*j->L->datafile_path) {
       free(col), free(scale);
       return fail(j, CLI_USER_ERROR, "%s: no <datafile>%s", loads, "");
