@@ -261,9 +261,8 @@ static void test_builtin_joints_equal_custom(void **state) {
 /* ID is linear in qdd with a symmetric positive-definite mass matrix, and for a passive chain
  * the power sum(tau qd) equals dE/dt (E = kinetic + potential energy, d/dt by central
  * differences along q(t) = q0 + qd0 t + qdd0 t^2 / 2). Gait model: splines, couplings. */
-static void test_mass_matrix_and_energy_balance(void **state) {
-  (void)state;
-  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+static void mass_matrix_and_energy_balance(const char *path) {
+  OsimModel *m = load(path);
   ModelTree *t = tree(m);
   ModelErr err;
   int n = m->ncoords;
@@ -294,7 +293,9 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   SxErr se;
   SxFunc *ef = sx_func_new("energy", 2, in, 1, &out, &se);
   if (!ef) fail_msg("%s", se.msg);
-  double q0[16], v0[16], a0[16], zero[16] = {0}, tau[16], tau0[16], M[16][16];
+  static double M[64][64];
+  double q0[64], v0[64], a0[64], zero[64] = {0}, tau[64], tau0[64];
+  assert_true(n <= 64);
   srand(3);
   for (int i = 0; i < n; i++) {
     q0[i] = 0.8 * rand() / RAND_MAX - 0.6;
@@ -304,7 +305,7 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   double g0[3] = {0, 0, 0};
   id_eval(f, q0, zero, zero, g0, NULL, tau0, NULL);
   for (int j = 0; j < n; j++) {
-    double e[16] = {0};
+    double e[64] = {0};
     e[j] = 1;
     id_eval(f, q0, zero, e, g0, NULL, tau, NULL);
     for (int i = 0; i < n; i++) M[i][j] = tau[i] - tau0[i];
@@ -313,7 +314,7 @@ static void test_mass_matrix_and_energy_balance(void **state) {
     assert_true(M[i][i] > 0);
     for (int j = 0; j < n; j++) assert_true(fabs(M[i][j] - M[j][i]) < 1e-10 * (1 + fabs(M[i][j])));
   }
-  double h = 1e-5, Ep, Em, qp[16], qm[16], vp[16], vm[16];
+  double h = 1e-5, Ep, Em, qp[64], qm[64], vp[64], vm[64];
   for (int i = 0; i < n; i++) {
     qp[i] = q0[i] + v0[i] * h + 0.5 * a0[i] * h * h, vp[i] = v0[i] + a0[i] * h;
     qm[i] = q0[i] - v0[i] * h + 0.5 * a0[i] * h * h, vm[i] = v0[i] - a0[i] * h;
@@ -326,7 +327,7 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   double power = 0;
   for (int i = 0; i < n; i++) power += tau[i] * v0[i];
   double dE = (Ep - Em) / (2 * h);
-  print_message("energy balance: sum tau qd = %.9f W, dE/dt = %.9f W\n", power, dE);
+  print_message("%s: energy balance: sum tau qd = %.9f W, dE/dt = %.9f W\n", strrchr(path, '/') + 1, power, dE);
   assert_true(fabs(power - dE) < 1e-5 * (1 + fabs(power)));
   sx_func_free(ef);
   sx_func_free(f);
@@ -334,6 +335,12 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   arena_free(&a);
   model_tree_free(t);
   osim_free(m);
+}
+
+static void test_mass_matrix_and_energy_balance(void **state) {
+  (void)state;
+  mass_matrix_and_energy_balance(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  mass_matrix_and_energy_balance(ORACLE "models/RajagopalLaiUhlrich2023.osim"); /* 3-D, polynomials */
 }
 
 /* Station Jacobian times qd equals the station velocity (Rajagopal: universal joints, splines). */
