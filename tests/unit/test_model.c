@@ -258,6 +258,40 @@ static void test_builtin_joints_equal_custom(void **state) {
   osim_free(m1), osim_free(m2);
 }
 
+/* A load given in a body's frame (force, torque and point in body axes) equals the same load
+ * converted to ground by hand, for a Gimbal body at arbitrary angles. */
+static void test_loads_in_body_frames(void **state) {
+  (void)state;
+  const char *x =
+      "<OpenSimDocument Version=\"40000\"><Model name=\"g\"><Ground name=\"ground\"/><BodySet><objects>"
+      "<Body name=\"b\"><mass>2</mass><mass_center>0.1 0.2 0</mass_center><inertia>0.1 0.2 0.3 0 0 0</inertia></Body>"
+      "</objects></BodySet><JointSet><objects><GimbalJoint name=\"j\">"
+      "<socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>"
+      "<coordinates><Coordinate name=\"a\"/><Coordinate name=\"b\"/><Coordinate name=\"c\"/></coordinates>"
+      "</GimbalJoint></objects></JointSet></Model></OpenSimDocument>";
+  OsimModel *m = load_mem(x);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  ModelLoadSpec sb = {1, 1, 1}, sg = {1, 0, 0};
+  SxFunc *fb = model_id_func_new(t, 1, &sb, &err), *fg = model_id_func_new(t, 1, &sg, &err);
+  assert_non_null(fb);
+  assert_non_null(fg);
+  double q[3] = {0.4, -0.7, 1.2}, qd[3] = {0.1, 0.2, -0.3}, qdd[3] = {1, -1, 0.5}, g[3] = {0, -9.81, 0};
+  double c1 = cos(q[0]), s1 = sin(q[0]), c2 = cos(q[1]), s2 = sin(q[1]), c3 = cos(q[2]), s3 = sin(q[2]);
+  double R[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+                 s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
+  double lb[9] = {0.05, -0.1, 0.2, 3, -4, 5, 0.3, 0.2, -0.1}, lg[9], tb[3], tg[3];
+  for (int part = 0; part < 3; part++)
+    for (int i = 0; i < 3; i++)
+      lg[3 * part + i] = R[3 * i] * lb[3 * part] + R[3 * i + 1] * lb[3 * part + 1] + R[3 * i + 2] * lb[3 * part + 2];
+  id_eval(fb, q, qd, qdd, g, lb, tb, NULL);
+  id_eval(fg, q, qd, qdd, g, lg, tg, NULL);
+  for (int i = 0; i < 3; i++) assert_true(fabs(tb[i] - tg[i]) < 1e-12);
+  sx_func_free(fb), sx_func_free(fg);
+  model_tree_free(t);
+  osim_free(m);
+}
+
 /* ID is linear in qdd with a symmetric positive-definite mass matrix, and for a passive chain
  * the power sum(tau qd) equals dE/dt (E = kinetic + potential energy, d/dt by central
  * differences along q(t) = q0 + qd0 t + qdd0 t^2 / 2). Gait model: splines, couplings. */
@@ -1002,6 +1036,7 @@ int main(void) {
     cmocka_unit_test(test_double_pendulum_closed_form),
     cmocka_unit_test(test_free_body),
     cmocka_unit_test(test_builtin_joints_equal_custom),
+    cmocka_unit_test(test_loads_in_body_frames),
     cmocka_unit_test(test_mass_matrix_and_energy_balance),
     cmocka_unit_test(test_station_jacobian),
     cmocka_unit_test(test_coupler),
