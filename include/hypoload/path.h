@@ -1,0 +1,187 @@
+/* path.h: muscle paths — geometry from the model (path points, conditional and moving points,
+ * wrapping over cylinders), lengths, lengthening velocities and moment arms; and the
+ * polynomial surrogates of FORMULATION.md section 5 that the optimal control problem uses.
+ *
+ * Geometry is numeric (double): it is evaluated at sample poses to fit the surrogates and to
+ * compare with OpenSim. The surrogates are written on expression-graph scalars (sx.h).
+ * Library code: no printing; failures return < 0 with a message naming the muscle and element. */
+#ifndef HYPOLOAD_PATH_H
+#define HYPOLOAD_PATH_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hypoload/osim.h"
+#include "hypoload/sx.h"
+
+/* ============================================================================================
+ * Polynomial surrogates (section 5)
+ * ========================================================================================== */
+enum { PATH_POLY_MAX_DOF = 4, PATH_POLY_MAX_ORDER = 9, PATH_POLY_MAX_COEF = 715 };
+
+/* Number of monomials of total degree <= order in n_dof variables: binom(order + n, n);
+ * 0 when out of range. */
+int path_poly_n_coef(int n_dof, int order);
+/* Exponents in the coefficient order of the spec (ORDER POLY_EXPONENTS: e1 outermost):
+ * exps[k*n_dof + i] is the exponent of q_i in monomial k. Returns the count, 0 if invalid. */
+int path_poly_exponents(int n_dof, int order, unsigned char *exps /* n_coef * n_dof */);
+/* l = sum_k c_k phi_k(q) and moment arms d_i = -dl/dq_i (moment_arm may be NULL). */
+int path_poly_eval(int n_dof, int order, const double *coef, const double *q, double *length,
+                   double *moment_arm);
+/* The same on sx scalars: length, moment arms (n_dof) and lengthening velocity
+ * v = -sum_i d_i qdot_i (any output pointer may be NULL; qdot may be NULL if velocity is). */
+void path_poly_sx(int n_dof, int order, const double *coef, const Sx *q, const Sx *qdot,
+                  Sx *length, Sx *moment_arm, Sx *velocity);
+
+typedef struct {
+  int n_dof, order, n_coef;
+  double coef[PATH_POLY_MAX_COEF];
+  double rms_length, max_length;                  /* m, on the fitting samples */
+  double rms_arm[PATH_POLY_MAX_DOF], max_arm[PATH_POLY_MAX_DOF]; /* m */
+  int accepted;                                   /* thresholds met at this order */
+} PathPolyFit;
+
+typedef struct {
+  int min_order, max_order; /* 3, 9 */
+  double tol_length;        /* RMS length error accepted, m (0.003) */
+  double tol_moment_arm;    /* RMS moment-arm error accepted, m (0.003) */
+  double span_threshold;    /* |sum over samples of d_i| above which DOF i is spanned (1e-4 m) */
+} PathPolyOptions;
+PathPolyOptions path_poly_default_options(void);
+
+/* Least squares [A; G_1..G_n] c = [l; d_1..d_n] at one order (dense Householder QR, LAPACK),
+ * over S samples: q (S x n_dof, row-major), length (S), moment_arm (S x n_dof). */
+int path_poly_fit(int n_samples, int n_dof, const double *q, const double *length,
+                  const double *moment_arm, int order, PathPolyFit *fit, char *msg,
+                  size_t msglen);
+/* Lowest order in [min_order, max_order] meeting the thresholds: 0; 1 when max_order is kept
+ * without meeting them (a warning for the caller); < 0 on failure. */
+int path_poly_fit_auto(int n_samples, int n_dof, const double *q, const double *length,
+                       const double *moment_arm, const PathPolyOptions *opt, PathPolyFit *fit,
+                       char *msg, size_t msglen);
+/* Sample poses: S x n_coords row-major in [lo, hi]; coordinate c is stratified (one uniform
+ * draw in each of S strata, then shuffled) when stratified[c], else i.i.d. uniform.
+ * Deterministic for a given seed. */
+int path_poly_sample(int n_samples, int n_coords, const double *lo, const double *hi,
+                     const unsigned char *stratified, uint64_t seed, double *q);
+/* spanned[c] = |sum_s d(s, c)| > threshold; returns the number spanned. */
+int path_poly_spanned(int n_samples, int n_coords, const double *moment_arm, double threshold,
+                      unsigned char *spanned);
+
+/* ============================================================================================
+ * Wrapping over a cylinder (in the cylinder's own frame: axis z, centred at the origin)
+ * ========================================================================================== */
+enum { PATH_WRAP_NONE = 0, PATH_WRAP_INSIDE = 1, PATH_WRAP_WRAPPED = 2, PATH_WRAP_MANDATORY = 3 };
+
+typedef struct {
+  double radius; /* m */
+  double length; /* m, along z, centred */
+  int axis;      /* quadrant axis 0, 1, 2 (x, y, z) */
+  int sign;      /* quadrant sign: +1, -1, or 0 for "all" */
+} PathCylinder;
+
+/* Wraps the segment p1-p2 over the cylinder the way OpenSim's WrapCylinder decides it (inside
+ * test, quadrant side, long or short way, cylinder length), with the exact geodesic (straight
+ * line on the unrolled surface). On PATH_WRAP_WRAPPED or _MANDATORY, r1 and r2 are the tangent
+ * points and wrap_length the length on the surface between them; otherwise no wrapping. */
+int path_wrap_cylinder(const PathCylinder *cyl, const double p1[3], const double p2[3],
+                       double r1[3], double r2[3], double *wrap_length);
+/* Parses an OpenSim quadrant name ("+x", "-y", "all", ...) into axis and sign; -1 if unknown. */
+int path_quadrant_parse(const char *name, int *axis, int *sign);
+
+/* ============================================================================================
+ * Path geometry from a model
+ * ========================================================================================== */
+enum { PATH_MAX_VERTICES = 64 };
+
+/* A body's frame in ground: x_ground = R x_body + p (R row-major). */
+typedef struct {
+  double R[9];
+  double p[3]; /* m */
+} PathFrame;
+
+/* Pose of every body (indexed as OsimModel bodies, 0 = ground) for coordinates q (all model
+ * coordinates, rad or m). Supplied by the multibody code; returns 0 or < 0 on failure. */
+typedef int (*PathKinematicsFn)(void *ctx, const double *q, PathFrame *frames);
+
+/* One vertex of a computed path: a path point or a wrap tangent point. */
+typedef struct {
+  int body;         /* body the point moves with */
+  double local[3];  /* in that body, m */
+  double ground[3]; /* in ground, m */
+  int wrap;         /* -1 for path points; the wrap object for tangent points */
+  double wrap_length; /* on the second tangent point: length on the surface from the first */
+} PathVertex;
+
+typedef struct PathSet PathSet;
+
+enum {
+  PATH_SKIP_UNSUPPORTED_WRAPS = 1 /* treat unsupported wrap objects as absent (else an error) */
+};
+
+/* Resolves every muscle's path of model m (which must outlive the set). Errors name the muscle
+ * and the element: a path with fewer than two points, more than PATH_MAX_VERTICES vertices, a
+ * wrap object of a kind not supported (sphere, ellipsoid, torus) unless flags say skip, a
+ * moving point without functions. Returns 0 (skipped wraps are counted in *n_skipped when
+ * non-NULL) or -1 with msg. */
+int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, char *msg,
+                 size_t msglen);
+PathSet *path_set_free(PathSet *ps); /* takes NULL, returns NULL */
+const OsimModel *path_set_model(const PathSet *ps);
+
+/* Length of muscle k at a pose (frames of every body, q every coordinate), following
+ * OpenSim's GeometryPath: active points (conditional points by their coordinate range, moving
+ * points by their functions), then each wrap object on the path segment it changes least (a
+ * segment that cuts the object must wrap), iterated when a path has several wraps. verts (room
+ * for PATH_MAX_VERTICES) receives the path when non-NULL. Returns 0, or -1 with msg naming the
+ * muscle when the path degenerates (fewer than two active points, zero length). */
+int path_length(const PathSet *ps, int k, const PathFrame *frames, const double *q,
+                double *length, PathVertex *verts, int *nverts, char *msg, size_t msglen);
+
+/* Lengths of all muscles (size nmuscles) and moment arms -dl/dq_c for the coordinates
+ * coords[0..nc-1] (arms: nmuscles x nc, row-major; may be NULL), at q. Moment arms are central
+ * differences of the length in q_c with every CoordinateCouplerConstraint driven by q_c
+ * following it (so knee_angle_r moves knee_angle_r_beta). Optional lengthening velocities
+ * v = sum_c (dl/dq_c) qdot_c over the given coordinates (qdot indexed by model coordinate).
+ * work: (ncoords + nbodies * 12) doubles. */
+int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
+                  const int *coords, double *lengths, double *arms, const double *qdot,
+                  double *velocities, double *work, char *msg, size_t msglen);
+size_t path_eval_work(const PathSet *ps);
+
+/* q[dependent] = scale * fn(q[independent]) for every CoordinateCouplerConstraint. */
+void path_apply_couplers(const OsimModel *m, double *q);
+
+/* ============================================================================================
+ * Surrogates for a model's muscles (section 5.3-5.4)
+ * ========================================================================================== */
+typedef struct {
+  int n_coords;                    /* candidate coordinates the muscles may span */
+  const int *coords;               /* model coordinate indices, size n_coords */
+  const double *lo, *hi;           /* sampling range per candidate, rad or m */
+  const unsigned char *stratified; /* per candidate (NULL: all i.i.d. uniform) */
+  int n_samples;                   /* 5000 in the spec */
+  uint64_t seed;
+  PathPolyOptions poly;
+} PathFitSpec;
+
+typedef struct {
+  int muscle;                       /* model muscle index */
+  int n_dof;                        /* spanned coordinates (at most 4) */
+  int coord[PATH_POLY_MAX_DOF];     /* their model indices, in candidate order */
+  int n_spanned_all;                /* spanned before keeping the 4 largest (> 4: truncated) */
+  double l_min, l_max;              /* sampled path length range, m */
+  PathPolyFit fit;
+  int status;                       /* 0 thresholds met, 1 max order kept without meeting them */
+} PathSurrogate;
+
+/* Samples poses (other coordinates at q_default, couplers applied), evaluates every listed
+ * muscle's length and moment arms about the candidates, finds the spanned ones and fits the
+ * lowest acceptable order. l_slack (per listed muscle, may be NULL) is checked against the
+ * sampled lengths: a tendon slack length longer than every sampled path is an error naming the
+ * muscle. Returns 0 (some fits may have status 1), or -1 with msg. */
+int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q_default,
+                   const PathFitSpec *spec, int n_muscles, const int *muscles,
+                   const double *l_slack, PathSurrogate *out, char *msg, size_t msglen);
+
+#endif
