@@ -364,10 +364,126 @@ static void test_path_surrogates_rajagopal(void **state) {
   osim_free(m);
 }
 
+/* Conditional points are on the path only inside their coordinate range; moving points follow
+ * their functions (gait10dof18musc, case 01: rect_fem_r P2 conditional and P3 moving on the
+ * knee angle; iliopsoas_r P3 conditional on hip flexion). */
+static void test_path_conditional_and_moving_points(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe = {0};
+  if (osim_read_file("../shared/oracle/01_gait10dof18musc_walk/model/subject01.osim", &m, &oe) != 0)
+    fail_msg("osim: %s", oe.msg);
+  PathSet *ps = NULL;
+  char msg[512];
+  if (path_set_new(m, 0, &ps, NULL, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  int rf = osim_find_muscle(m, "rect_fem_r"), knee = osim_find_coord(m, "knee_angle_r");
+  int hip = osim_find_coord(m, "hip_flexion_r"), pso = osim_find_muscle(m, "iliopsoas_r");
+  assert_true(rf >= 0 && knee >= 0 && hip >= 0 && pso >= 0);
+  const OsimMuscle *mu = &m->muscles[rf];
+  const OsimPathPoint *p2 = &m->points[mu->first_point + 1], *p3 = &m->points[mu->first_point + 2];
+  assert_int_equal(p2->kind, OSIM_POINT_CONDITIONAL);
+  assert_int_equal(p3->kind, OSIM_POINT_MOVING);
+  double *q = hl_calloc((size_t)m->ncoords, sizeof(double));
+  PathFrame *fr = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
+  PathVertex v[PATH_MAX_VERTICES];
+  int nv;
+  double l_ext, l_flex;
+  q[knee] = -0.5; /* nearly straight knee: P2 off */
+  assert_int_equal(fk_osim(m, q, fr), 0);
+  assert_int_equal(path_length(ps, rf, fr, q, &l_ext, v, &nv, msg, sizeof msg), 0);
+  assert_int_equal(nv, mu->npoints - 1);
+  for (int i = 0; i < nv; i++) assert_true(v[i].local[1] != p2->location[1] || v[i].body != p2->body);
+  double x3 = osim_function_eval(p3->moving_fn[0], -0.5, NULL, NULL);
+  double y3 = osim_function_eval(p3->moving_fn[1], -0.5, NULL, NULL);
+  assert_true(fabs(v[1].local[0] - x3) < 1e-15 && fabs(v[1].local[1] - y3) < 1e-15);
+  q[knee] = -2.0; /* deep flexion: P2 wraps the quadriceps round the femoral condyles */
+  assert_int_equal(fk_osim(m, q, fr), 0);
+  assert_int_equal(path_length(ps, rf, fr, q, &l_flex, v, &nv, msg, sizeof msg), 0);
+  assert_int_equal(nv, mu->npoints);
+  assert_true(fabs(v[1].local[0] - p2->location[0]) < 1e-15);
+  assert_true(l_flex > l_ext); /* knee flexion stretches rectus femoris */
+  /* knee moment arm: path_eval_all (central differences with couplers) against wider ones */
+  double *work = hl_malloc(sizeof(double) * path_eval_work(ps));
+  double *l = hl_malloc(sizeof(double) * (size_t)m->nmuscles), *arm = hl_malloc(sizeof(double) * (size_t)m->nmuscles);
+  double *vel = hl_malloc(sizeof(double) * (size_t)m->nmuscles), *qd = hl_calloc((size_t)m->ncoords, sizeof(double));
+  q[knee] = -1.0;
+  qd[knee] = 2.0;
+  assert_int_equal(path_eval_all(ps, fk_osim, m, q, 1, &knee, l, arm, qd, vel, work, msg, sizeof msg), 0);
+  double lp, lm, h = 1e-4;
+  q[knee] = -1.0 + h;
+  fk_osim(m, q, fr);
+  path_length(ps, rf, fr, q, &lp, NULL, NULL, msg, sizeof msg);
+  q[knee] = -1.0 - h;
+  fk_osim(m, q, fr);
+  path_length(ps, rf, fr, q, &lm, NULL, NULL, msg, sizeof msg);
+  assert_true(fabs(arm[rf] + (lp - lm) / (2 * h)) < 1e-8);
+  assert_true(arm[rf] > 0.02 && arm[rf] < 0.08); /* knee extensor: positive moment arm */
+  assert_true(fabs(vel[rf] + arm[rf] * 2.0) < 1e-12);
+  /* iliopsoas P3 is active for hip flexion in [-90, 45] deg only */
+  q[knee] = 0;
+  q[hip] = 1.0;
+  fk_osim(m, q, fr);
+  path_length(ps, pso, fr, q, &lp, v, &nv, msg, sizeof msg);
+  assert_int_equal(nv, m->muscles[pso].npoints - 1);
+  q[hip] = 0.2;
+  fk_osim(m, q, fr);
+  path_length(ps, pso, fr, q, &lp, v, &nv, msg, sizeof msg);
+  assert_int_equal(nv, m->muscles[pso].npoints);
+  hl_free(q), hl_free(fr), hl_free(work), hl_free(l), hl_free(arm), hl_free(vel), hl_free(qd);
+  path_set_free(ps);
+  osim_free(m);
+}
+
+/* Bad input: unsupported wrap objects, a one-point path, a slack length longer than the path. */
+static void test_path_bad_input_names_muscle_and_element(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe = {0};
+  if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0)
+    fail_msg("osim: %s", oe.msg);
+  PathSet *ps = NULL;
+  char msg[512];
+  int skipped = 0;
+  assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), -1);
+  assert_null(ps);
+  assert_non_null(strstr(msg, "WrapEllipsoid"));
+  assert_non_null(strstr(msg, "not supported"));
+  assert_non_null(strstr(msg, "arm26.osim:"));
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, &skipped, msg, sizeof msg), 0);
+  assert_true(skipped > 0);
+  path_set_free(ps);
+  /* slack length longer than every sampled path */
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
+  int elbow = osim_find_coord(m, "r_elbow_flex"), tri = osim_find_muscle(m, "TRIlong");
+  assert_true(elbow >= 0 && tri >= 0);
+  double lo = 0, hi = 2.0, *q0 = hl_calloc((size_t)m->ncoords, sizeof(double));
+  PathFitSpec spec = {.n_coords = 1, .coords = &elbow, .lo = &lo, .hi = &hi, .n_samples = 50,
+                      .seed = 1, .poly = path_poly_default_options()};
+  PathSurrogate sur;
+  double slack = 2.0;
+  assert_int_equal(path_fit_model(ps, fk_osim, m, q0, &spec, 1, &tri, &slack, &sur, msg, sizeof msg), -1);
+  assert_non_null(strstr(msg, "TRIlong"));
+  assert_non_null(strstr(msg, "tendon_slack_length"));
+  slack = 0.1;
+  assert_int_equal(path_fit_model(ps, fk_osim, m, q0, &spec, 1, &tri, &slack, &sur, msg, sizeof msg), 0);
+  assert_int_equal(sur.n_dof, 1);
+  assert_int_equal(sur.coord[0], elbow);
+  path_set_free(ps);
+  hl_free(q0);
+  /* a path with a single point */
+  m->muscles[tri].npoints = 1;
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), -1);
+  assert_non_null(strstr(msg, "TRIlong"));
+  assert_non_null(strstr(msg, "1 path point"));
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_path_rajagopal_matches_opensim),
       cmocka_unit_test(test_path_surrogates_rajagopal),
+      cmocka_unit_test(test_path_conditional_and_moving_points),
+      cmocka_unit_test(test_path_bad_input_names_muscle_and_element),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
