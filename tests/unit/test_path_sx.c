@@ -1,0 +1,69 @@
+/* test_path_sx.c: the polynomial surrogate on expression-graph scalars — values, q = 0, and
+ * moment arms equal to -d length / d q through automatic differentiation. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "hypoload/path.h"
+
+static void near_at(double x, double ref, double tol, const char *what, int line) {
+  if (!(fabs(x - ref) <= tol))
+    fail_msg("line %d: %s = %.13g, expected %.13g (|diff| %.3g > %.3g)", line, what, x, ref,
+             fabs(x - ref), tol);
+}
+#define NEAR(x, ref, tol) near_at((x), (ref), (tol), #x, __LINE__)
+
+static const double spec_c[10] = {0.30, 0.010, -0.002, 0.0005, 0.020, 0.003, -0.0004, -0.001, 0.0002, 0.0001};
+
+static void test_path_poly_sx_matches_numeric(void **state) {
+  (void)state;
+  double q[2] = {0.5, -0.3}, l, d[2];
+  assert_int_equal(path_poly_eval(2, 3, spec_c, q, &l, d), 0);
+  SxGraph *g = sx_graph_new();
+  Sx x[4], y[4];
+  sx_sym_vec(g, "x", 4, x);
+  path_poly_sx(2, 3, spec_c, x, x + 2, &y[0], &y[1], &y[3]);
+  /* y = (length, moment arm 1, moment arm 2, velocity) */
+  SxVec vin = {"x", 4, x}, vout = {"y", 4, y};
+  SxErr err = {0};
+  SxFunc *f = sx_func_new("poly", 1, &vin, 1, &vout, &err);
+  if (!f) fail_msg("%s", err.msg);
+  double w[2048], out[4];
+  assert_true(sx_func_work(f) <= 2048);
+  double in0[4] = {0.5, -0.3, 1, 2};
+  sx_func_eval(f, (const double *const[]){in0}, (double *const[]){out}, w);
+  NEAR(out[0], l, 1e-15);
+  NEAR(out[1], d[0], 1e-15);
+  NEAR(out[2], d[1], 1e-15);
+  NEAR(out[3], 0.044089, 5e-7);
+  double in1[4] = {0, 0, 1, 1};
+  sx_func_eval(f, (const double *const[]){in1}, (double *const[]){out}, w);
+  NEAR(out[0], 0.30, 1e-15);
+  NEAR(out[1], -0.020, 1e-15);
+  NEAR(out[2], -0.010, 1e-15);
+  /* moment arm = -d length / d q through AD */
+  SxFunc *j = sx_func_jacobian(f, 0, 0, &err);
+  assert_non_null(j);
+  assert_true(sx_func_work(j) <= 2048);
+  const SxCsc *sp = sx_func_out_sparsity(j, 0);
+  double jv[16];
+  sx_func_eval(j, (const double *const[]){in0}, (double *const[]){jv}, w);
+  NEAR(-jv[sx_csc_find(sp, 0, 0)], d[0], 1e-15);
+  NEAR(-jv[sx_csc_find(sp, 0, 1)], d[1], 1e-15);
+  sx_func_free(j);
+  sx_func_free(f);
+  sx_graph_free(g);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_path_poly_sx_matches_numeric),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
