@@ -10,6 +10,7 @@
 
 #include <stddef.h>
 
+#include "hypoload/osim.h"
 #include "hypoload/sx.h"
 
 /* ---- parameters ---------------------------------------------------------------------------- */
@@ -34,6 +35,13 @@ typedef struct {
 int muscle_params_make(const char *name, double f_max, double l_opt, double l_slack,
                        double alpha_opt, double max_contraction_velocity, double k_tendon,
                        MuscleParams *p, char *msg, size_t msglen);
+
+/* Parameters of model muscle k from the properties every OpenSim muscle class stores
+ * (max_isometric_force, optimal_fiber_length, tendon_slack_length, pennation_angle_at_optimal,
+ * max_contraction_velocity), with k_T = 35. A study may then override any field. Missing
+ * pennation is 0 and missing max_contraction_velocity 10 (OpenSim's class defaults); missing or
+ * non-positive force and lengths are errors naming the file, line and muscle. */
+int muscle_params_from_osim(const OsimModel *m, int k, MuscleParams *p, char *msg, size_t msglen);
 
 /* ---- curves (normalised) ------------------------------------------------------------------- */
 Sx muscle_curve_active_length(Sx lm_norm);   /* f_L: sum of three Gaussians */

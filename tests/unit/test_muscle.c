@@ -339,6 +339,38 @@ static void test_muscle_strength_scaling_subject(void **state) {
   assert_non_null(strstr(msg, "mystery_r"));
 }
 
+/* Parameters from the .osim reader for the Millard muscles of the Rajagopal model and the
+ * Thelen muscles of arm26; a broken value names the file, line and muscle. */
+static void test_muscle_params_from_osim(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe = {0};
+  if (osim_read_file("../shared/oracle/04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim", &m, &oe) != 0)
+    fail_msg("%s", oe.msg);
+  int k = osim_find_muscle(m, "addlong_r");
+  assert_true(k >= 0);
+  MuscleParams p;
+  char msg[600];
+  assert_int_equal(muscle_params_from_osim(m, k, &p, msg, sizeof msg), 0);
+  NEAR(p.f_max, 916.79999999999995, 1e-9);
+  NEAR(p.l_opt, 0.12010315809003697, 1e-15);
+  NEAR(p.l_slack, 0.14629870398921968, 1e-15);
+  NEAR(p.alpha_opt, 0.13777038999999999, 1e-15);
+  NEAR(p.v_max, 10 * p.l_opt, 1e-15);
+  NEAR(p.k_tendon, 35, 0);
+  for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, msg, sizeof msg), 0);
+  m->muscles[k].optimal_fiber_length = -0.1;
+  assert_int_equal(muscle_params_from_osim(m, k, &p, msg, sizeof msg), -1);
+  assert_non_null(strstr(msg, "subject01_RRA_Adjusted.osim:"));
+  assert_non_null(strstr(msg, "addlong_r"));
+  assert_non_null(strstr(msg, "optimal_fiber_length"));
+  assert_int_equal(muscle_params_from_osim(m, 999, &p, msg, sizeof msg), -1);
+  osim_free(m);
+  if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
+  for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, msg, sizeof msg), 0);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_muscle_worked_example_kt35),
@@ -350,6 +382,7 @@ int main(void) {
       cmocka_unit_test(test_muscle_activation_constraints),
       cmocka_unit_test(test_muscle_torque_actuator),
       cmocka_unit_test(test_muscle_strength_scaling_subject),
+      cmocka_unit_test(test_muscle_params_from_osim),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
