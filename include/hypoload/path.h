@@ -152,6 +152,14 @@ size_t path_eval_work(const PathSet *ps);
 /* q[dependent] = scale * fn(q[independent]) for every CoordinateCouplerConstraint. */
 void path_apply_couplers(const OsimModel *m, double *q);
 
+/* Body poses from the multibody code (model.h) compiled once as a function of q: a
+ * PathKinematicsFn with ctx = the PathModelFk. q must already satisfy the couplers. One
+ * PathModelFk holds one workspace: use one per thread. */
+typedef struct PathModelFk PathModelFk;
+int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t msglen);
+PathModelFk *path_model_fk_free(PathModelFk *fk); /* takes NULL, returns NULL */
+int path_model_fk(void *ctx, const double *q, PathFrame *frames);
+
 /* ============================================================================================
  * Surrogates for a model's muscles (section 5.3-5.4)
  * ========================================================================================== */

@@ -208,6 +208,12 @@ static void test_path_rajagopal_matches_opensim(void **state) {
     for (int i = 0; i < 3; i++) lcol[4 * k + 1 + i] = sto_col(&ma[i], m->muscles[k].name);
     assert_true(lcol[4 * k] > 0);
   }
+  /* body poses from the multibody module, cross-checked against this file's own kinematics */
+  PathModelFk *mfk = NULL;
+  if (path_model_fk_new(m, &mfk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  PathFrame *fa = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
+  PathFrame *fb = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
+  double fk_diff = 0;
   double *q = hl_malloc(sizeof(double) * (size_t)m->ncoords);
   double *work = hl_malloc(sizeof(double) * path_eval_work(ps));
   double *l = hl_malloc(sizeof(double) * (size_t)nm), *arm = hl_malloc(sizeof(double) * (size_t)nm * 3);
@@ -216,8 +222,14 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   for (int r = 0; r < st.nrow; r++, rows++) {
     assert_true(fabs(st.data[(size_t)r * st.ncol] - len.data[(size_t)r * len.ncol]) < 1e-9);
     for (int c = 0; c < m->ncoords; c++) q[c] = st.data[(size_t)r * st.ncol + qcol[c]];
-    if (path_eval_all(ps, fk_osim, m, q, 3, coords, l, arm, NULL, NULL, work, msg, sizeof msg) != 0)
+    if (path_eval_all(ps, path_model_fk, mfk, q, 3, coords, l, arm, NULL, NULL, work, msg, sizeof msg) != 0)
       fail_msg("%s", msg);
+    fk_osim(m, q, fa);
+    path_model_fk(mfk, q, fb);
+    for (int b = 0; b < m->nbodies; b++) {
+      for (int i = 0; i < 9; i++) fk_diff = fmax(fk_diff, fabs(fa[b].R[i] - fb[b].R[i]));
+      for (int i = 0; i < 3; i++) fk_diff = fmax(fk_diff, fabs(fa[b].p[i] - fb[b].p[i]));
+    }
     for (int k = 0; k < nm; k++) {
       double ref[4] = {len.data[(size_t)r * len.ncol + lcol[4 * k]]};
       double got[4] = {l[k], arm[3 * k], arm[3 * k + 1], arm[3 * k + 2]};
@@ -251,10 +263,14 @@ static void test_path_rajagopal_matches_opensim(void **state) {
          rows, worst_straight[0], worst_straight[1]);
   printf("wrapped muscles (%d): max length error %.2e m, max moment-arm error %.2e m; %d below 1 mm RMS\n",
          n_wrap, worst_wrap[0], worst_wrap[1], n_wrap_1mm);
+  printf("body poses: model.h vs this test's kinematics differ by at most %.2e\n", fk_diff);
+  assert_true(fk_diff < 1e-12);
   assert_true(worst_straight[0] < 1e-7);
   assert_true(worst_straight[1] < 1e-6);
   assert_true(worst_wrap[0] < 3e-3);
   hl_free(q), hl_free(work), hl_free(l), hl_free(arm), hl_free(se), hl_free(mx), hl_free(qcol), hl_free(lcol);
+  hl_free(fa), hl_free(fb);
+  path_model_fk_free(mfk);
   sto_free(&st), sto_free(&len);
   for (int i = 0; i < 3; i++) sto_free(&ma[i]);
   path_set_free(ps);
@@ -295,8 +311,11 @@ static void test_path_surrogates_rajagopal(void **state) {
   PathFitSpec spec = {.n_coords = 6, .coords = coords, .lo = lo, .hi = hi, .stratified = strat,
                       .n_samples = 1500, .seed = 2024, .poly = path_poly_default_options()};
   static PathSurrogate sur[40];
-  if (path_fit_model(ps, fk_osim, m, q0, &spec, nmus, muscles, NULL, sur, msg, sizeof msg) != 0)
+  PathModelFk *mfk = NULL;
+  if (path_model_fk_new(m, &mfk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  if (path_fit_model(ps, path_model_fk, mfk, q0, &spec, nmus, muscles, NULL, sur, msg, sizeof msg) != 0)
     fail_msg("%s", msg);
+  path_model_fk_free(mfk);
   /* along the trial */
   Sto st, len, ma[3];
   assert_int_equal(sto_read(CASE04 "input/cmc_states.sto", &st), 0);
