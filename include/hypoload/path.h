@@ -192,4 +192,16 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
                    const PathFitSpec *spec, int n_muscles, const int *muscles,
                    const double *l_slack, PathSurrogate *out, char *msg, size_t msglen);
 
+/* Cache of fitted surrogates (text, one line per muscle, coefficients to 17 digits). The key
+ * hashes the model file's bytes, the fit settings and q_default, so a re-scaled model or new
+ * settings miss the cache. load returns 0 when loaded, 1 when absent or keyed differently (fit
+ * and save), < 0 when the file is malformed (msg names file and line). Saving writes a
+ * temporary file and renames it into place. */
+int path_fit_key(const OsimModel *m, const PathFitSpec *spec, const double *q_default,
+                 uint64_t *key, char *msg, size_t msglen);
+int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int n,
+                         const PathSurrogate *s, char *msg, size_t msglen);
+int path_surrogates_load(const char *path, uint64_t key, const OsimModel *m, int n,
+                         PathSurrogate *s, char *msg, size_t msglen);
+
 #endif

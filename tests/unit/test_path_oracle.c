@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -497,12 +498,74 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   osim_free(m);
 }
 
+/* Surrogates of arm26 (cylinder wraps kept, ellipsoids skipped) saved and loaded back; another
+ * setting misses the cache; a damaged file is an error naming its line. */
+static void test_path_surrogate_cache_roundtrip(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe = {0};
+  if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
+  PathSet *ps = NULL;
+  PathModelFk *fk = NULL;
+  char msg[512];
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
+  if (path_model_fk_new(m, &fk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  int coords[2] = {osim_find_coord(m, "r_shoulder_elev"), osim_find_coord(m, "r_elbow_flex")};
+  double lo[2] = {-0.5, 0.0}, hi[2] = {1.5, 2.2}, *q0 = hl_calloc((size_t)m->ncoords, sizeof(double));
+  PathFitSpec spec = {.n_coords = 2, .coords = coords, .lo = lo, .hi = hi, .n_samples = 300,
+                      .seed = 5, .poly = path_poly_default_options()};
+  int mus[6];
+  for (int k = 0; k < 6; k++) mus[k] = k;
+  assert_int_equal(m->nmuscles, 6);
+  static PathSurrogate a[6], b[6];
+  if (path_fit_model(ps, path_model_fk, fk, q0, &spec, 6, mus, NULL, a, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  uint64_t key, key2;
+  assert_int_equal(path_fit_key(m, &spec, q0, &key, msg, sizeof msg), 0);
+  char path[] = "/tmp/hypoload_cache_XXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  assert_int_equal(path_surrogates_save(path, key, m, 6, a, msg, sizeof msg), 0);
+  assert_int_equal(path_surrogates_load(path, key, m, 6, b, msg, sizeof msg), 0);
+  for (int i = 0; i < 6; i++) {
+    assert_int_equal(a[i].muscle, b[i].muscle);
+    assert_int_equal(a[i].n_dof, b[i].n_dof);
+    assert_int_equal(a[i].fit.order, b[i].fit.order);
+    for (int u = 0; u < a[i].n_dof; u++) assert_int_equal(a[i].coord[u], b[i].coord[u]);
+    for (int c = 0; c < a[i].fit.n_coef; c++) assert_true(a[i].fit.coef[c] == b[i].fit.coef[c]);
+    assert_true(a[i].fit.rms_length == b[i].fit.rms_length);
+  }
+  spec.seed = 6;
+  assert_int_equal(path_fit_key(m, &spec, q0, &key2, msg, sizeof msg), 0);
+  assert_true(key2 != key);
+  assert_int_equal(path_surrogates_load(path, key2, m, 6, b, msg, sizeof msg), 1);
+  assert_int_equal(path_surrogates_load("/nonexistent/cache.txt", key, m, 6, b, msg, sizeof msg), 1);
+  /* damage the third line */
+  FILE *f = fopen(path, "r+");
+  char text[65536];
+  size_t n = fread(text, 1, sizeof text - 1, f);
+  text[n] = 0;
+  char *l3 = strchr(strchr(text, '\n') + 1, '\n') + 1;
+  memcpy(l3, "nosuchmuscle", 12);
+  rewind(f);
+  fwrite(text, 1, n, f);
+  fclose(f);
+  assert_int_equal(path_surrogates_load(path, key, m, 6, b, msg, sizeof msg), -1);
+  assert_non_null(strstr(msg, ":3: malformed"));
+  unlink(path);
+  hl_free(q0);
+  path_model_fk_free(fk);
+  path_set_free(ps);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_path_rajagopal_matches_opensim),
       cmocka_unit_test(test_path_surrogates_rajagopal),
       cmocka_unit_test(test_path_conditional_and_moving_points),
       cmocka_unit_test(test_path_bad_input_names_muscle_and_element),
+      cmocka_unit_test(test_path_surrogate_cache_roundtrip),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
