@@ -1,7 +1,6 @@
 /* path_cli.c: `hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto]
  * [--moment-arms C1,C2,...] [--skip-unsupported-wraps]` — muscle-tendon lengths (and moment
- * arms) along a motion, in OpenSim's MuscleAnalysis layout. Provides cli_paths; the dispatcher
- * reaches it once `paths` is listed in cli.h. */
+ * arms) along a motion, in OpenSim's MuscleAnalysis layout. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,8 +10,6 @@
 #include "hypoload/data.h"
 #include "hypoload/osim.h"
 #include "hypoload/path.h"
-
-int cli_paths(int argc, char **argv);
 
 static void usage(void) {
   fprintf(stderr, "usage: hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto] "

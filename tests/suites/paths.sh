@@ -1,0 +1,25 @@
+#!/bin/sh
+# paths.sh: `hypoload paths` end to end on oracle case 04 (lengths file layout, moment-arm file,
+# error messages naming the file and the problem).
+set -u
+fail=0
+C=../shared/oracle/04_rajagopal2015_run_muscle_geometry
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+"$HYPOLOAD" paths $C/model/subject01_RRA_Adjusted.osim --coordinates $C/input/cmc_Kinematics_q.sto \
+  -o "$out/run.sto" --moment-arms knee_angle_r >"$out/log" 2>&1
+rc=$?
+if [ $rc -ne 0 ]; then echo "FAIL: paths exit $rc"; cat "$out/log"; fail=1; else echo "ok: paths runs"; fi
+head -1 "$out/run.sto" | grep -q '^Length$' || { echo "FAIL: title line"; fail=1; }
+grep -q '^nRows=47$' "$out/run.sto" || { echo "FAIL: 47 rows"; fail=1; }
+grep -q '^time	addbrev_r	addlong_r' "$out/run.sto" || { echo "FAIL: muscle columns"; fail=1; }
+[ -s "$out/run_MomentArm_knee_angle_r.sto" ] || { echo "FAIL: moment-arm file"; fail=1; }
+"$HYPOLOAD" paths ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim --coordinates $C/input/cmc_Kinematics_q.sto \
+  -o "$out/a.sto" >"$out/err" 2>&1
+rc=$?
+[ $rc -eq 1 ] || { echo "FAIL: unsupported wrap exit $rc"; fail=1; }
+grep -q "arm26.osim:[0-9]*: muscle '.*' wraps over WrapEllipsoid" "$out/err" || { echo "FAIL: wrap message"; cat "$out/err"; fail=1; }
+"$HYPOLOAD" paths $C/model/subject01_RRA_Adjusted.osim >/dev/null 2>&1
+[ $? -eq 1 ] || { echo "FAIL: missing --coordinates"; fail=1; }
+[ $fail -eq 0 ] && echo "ok: all"
+exit $fail
