@@ -49,3 +49,20 @@ void contact_sphere(const ContactConsts *k, const ContactSphere *s, const Contac
   o->force = sx_v3(sx_neg(sx_mul(ft, vt.x)), o->f_normal, sx_neg(sx_mul(ft, vt.z)));
   o->moment = sx_v3_cross(sx_v3_sub(o->point, b->origin), o->force);
 }
+
+int contact_foot_layout(char side, ContactSite out[CONTACT_SPHERES_PER_FOOT]) {
+  /* ORDER SPHERES: sphere 1..6 of FORMULATION.md section 3 (right foot). */
+  static const double xz[CONTACT_SPHERES_PER_FOOT][2] = {
+      {0.00190115788407966, -0.00382630379623308}, {0.148386399942063, -0.028713422052654},
+      {0.133001170607051, 0.0516362473449566},     {0.06, -0.0187603084619177},
+      {0.0662346661991635, 0.0263641606741698},    {0.045, 0.0618569567549652}};
+  static const int on_toes[CONTACT_SPHERES_PER_FOOT] = {0, 0, 0, 1, 0, 1};
+  if (side != 'r' && side != 'l') return 0;
+  for (int i = 0; i < CONTACT_SPHERES_PER_FOOT; i++) {
+    out[i].body = on_toes[i] ? (side == 'r' ? "toes_r" : "toes_l") : (side == 'r' ? "calcn_r" : "calcn_l");
+    out[i].centre[0] = xz[i][0];
+    out[i].centre[1] = on_toes[i] ? -0.0214476 : -0.021859;
+    out[i].centre[2] = side == 'r' ? xz[i][1] : -xz[i][1];
+  }
+  return CONTACT_SPHERES_PER_FOOT;
+}

@@ -50,3 +50,14 @@ void path_poly_sx(int n_dof, int order, const double *coef, const Sx *q, const S
     *velocity = sx_sum(g, (uint32_t)n_dof, vt);
   }
 }
+
+void path_surrogate_sx(const PathSurrogate *s, const Sx *q, const Sx *qdot, Sx *length,
+                       Sx *moment_arm, Sx *velocity) {
+  Sx qs[PATH_POLY_MAX_DOF], qds[PATH_POLY_MAX_DOF];
+  for (int u = 0; u < s->n_dof; u++) {
+    qs[u] = q[s->coord[u]];
+    if (qdot) qds[u] = qdot[s->coord[u]];
+  }
+  path_poly_sx(s->n_dof, s->fit.order, s->fit.coef, qs, qdot ? qds : NULL, length, moment_arm,
+               velocity);
+}

@@ -52,4 +52,15 @@ typedef struct {
 void contact_sphere(const ContactConsts *k, const ContactSphere *s, const ContactBody *b,
                     ContactOut *out);
 
+/* Initial sphere layout of FORMULATION.md section 3 (the code's values) for one foot: spheres
+ * 1, 2, 3, 5 on calcn_<side>, 4 and 6 on toes_<side>, centres in the body frame (m); the left
+ * foot mirrors z. side is 'r' or 'l'; returns 6, or 0 for another side. */
+typedef struct {
+  const char *body;  /* "calcn_r", "toes_l", ... */
+  double centre[3];  /* m, body frame */
+} ContactSite;
+enum { CONTACT_SPHERES_PER_FOOT = 6 };
+#define CONTACT_PAPER_RADIUS 0.02 /* m, fixed in the paper (the code used 0.032) */
+int contact_foot_layout(char side, ContactSite out[CONTACT_SPHERES_PER_FOOT]);
+
 #endif

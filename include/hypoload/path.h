@@ -192,6 +192,13 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
                    const PathFitSpec *spec, int n_muscles, const int *muscles,
                    const double *l_slack, PathSurrogate *out, char *msg, size_t msglen);
 
+/* A fitted surrogate on sx scalars, picking its coordinates out of the model-wide vectors q and
+ * qdot (size ncoords; qdot may be NULL when velocity is): length, the moment arm about each of
+ * its coordinates (moment_arm[u] is about s->coord[u]; NULL to skip) and the lengthening
+ * velocity. The joint moment of muscle m about coordinate s->coord[u] is moment_arm[u] * F_T. */
+void path_surrogate_sx(const PathSurrogate *s, const Sx *q, const Sx *qdot, Sx *length,
+                       Sx *moment_arm, Sx *velocity);
+
 /* Cache of fitted surrogates (text, one line per muscle, coefficients to 17 digits). The key
  * hashes the model file's bytes, the fit settings and q_default, so a re-scaled model or new
  * settings miss the cache. load returns 0 when loaded, 1 when absent or keyed differently (fit

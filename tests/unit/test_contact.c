@@ -265,6 +265,25 @@ static void test_contact_jacobian_matches_finite_differences(void **state) {
   sx_func_free(f);
 }
 
+static void test_contact_foot_layout_mirrors_left(void **state) {
+  (void)state;
+  ContactSite r[6], l[6];
+  assert_int_equal(contact_foot_layout('r', r), 6);
+  assert_int_equal(contact_foot_layout('l', l), 6);
+  assert_int_equal(contact_foot_layout('x', l), 0);
+  assert_string_equal(r[0].body, "calcn_r");
+  assert_string_equal(r[3].body, "toes_r");
+  assert_string_equal(l[5].body, "toes_l");
+  NEAR(r[1].centre[0], 0.148386399942063, 0);
+  NEAR(r[3].centre[1], -0.0214476, 0);
+  NEAR(r[4].centre[1], -0.021859, 0);
+  for (int i = 0; i < 6; i++) {
+    NEAR(l[i].centre[0], r[i].centre[0], 0);
+    NEAR(l[i].centre[1], r[i].centre[1], 0);
+    NEAR(l[i].centre[2], -r[i].centre[2], 0);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_contact_worked_examples),
@@ -272,6 +291,7 @@ int main(void) {
       cmocka_unit_test(test_contact_friction_opposes_sliding),
       cmocka_unit_test(test_contact_finite_everywhere),
       cmocka_unit_test(test_contact_jacobian_matches_finite_differences),
+      cmocka_unit_test(test_contact_foot_layout_mirrors_left),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

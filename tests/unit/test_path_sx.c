@@ -61,9 +61,40 @@ static void test_path_poly_sx_matches_numeric(void **state) {
   sx_graph_free(g);
 }
 
+/* A surrogate picks its coordinates out of the model-wide q, qdot. */
+static void test_path_surrogate_sx_selects_coordinates(void **state) {
+  (void)state;
+  PathSurrogate sur;
+  memset(&sur, 0, sizeof sur);
+  sur.n_dof = 2;
+  sur.coord[0] = 3, sur.coord[1] = 1;
+  sur.fit.order = 3;
+  sur.fit.n_dof = 2;
+  sur.fit.n_coef = 10;
+  memcpy(sur.fit.coef, spec_c, sizeof spec_c);
+  SxGraph *g = sx_graph_new();
+  Sx q[5], qd[5], y[4];
+  sx_sym_vec(g, "q", 5, q);
+  sx_sym_vec(g, "qd", 5, qd);
+  path_surrogate_sx(&sur, q, qd, &y[0], &y[1], &y[3]);
+  SxVec in[2] = {{"q", 5, q}, {"qd", 5, qd}}, out = {"y", 4, y};
+  SxFunc *f = sx_func_new("sur", 2, in, 1, &out, NULL);
+  assert_non_null(f);
+  double qv[5] = {9, -0.3, 9, 0.5, 9}, qdv[5] = {9, 2, 9, 1, 9}, yv[4], w[2048];
+  assert_true(sx_func_work(f) <= 2048);
+  sx_func_eval(f, (const double *const[]){qv, qdv}, (double *const[]){yv}, w);
+  NEAR(yv[0], 0.306086, 5e-7);
+  NEAR(yv[1], -0.018079, 5e-7);
+  NEAR(yv[2], -0.013005, 5e-7);
+  NEAR(yv[3], 0.044089, 5e-7);
+  sx_func_free(f);
+  sx_graph_free(g);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_path_poly_sx_matches_numeric),
+      cmocka_unit_test(test_path_surrogate_sx_selects_coordinates),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
