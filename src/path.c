@@ -371,3 +371,18 @@ int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doubl
   }
   return 0;
 }
+
+void path_point_forces(const PathVertex *v, int n, double tension, double *force) {
+  for (int i = 0; i < 3 * n; i++) force[i] = 0;
+  for (int i = 0; i + 1 < n; i++) {
+    if (v[i + 1].wrap >= 0 && v[i + 1].wrap == v[i].wrap) continue; /* over the wrap surface */
+    double d[3], len = 0;
+    for (int a = 0; a < 3; a++) d[a] = v[i + 1].ground[a] - v[i].ground[a], len += d[a] * d[a];
+    len = sqrt(len);
+    if (!(len > 0)) continue;
+    for (int a = 0; a < 3; a++) {
+      force[3 * i + a] += tension * d[a] / len;
+      force[3 * (i + 1) + a] -= tension * d[a] / len;
+    }
+  }
+}

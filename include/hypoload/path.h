@@ -138,6 +138,14 @@ const OsimModel *path_set_model(const PathSet *ps);
 int path_length(const PathSet *ps, int k, const PathFrame *frames, const double *q,
                 double *length, PathVertex *verts, int *nverts, char *msg, size_t msglen);
 
+/* Forces that a path under tension T (N) applies to the bodies, one per vertex (ground frame,
+ * acting at verts[i].ground on body verts[i].body): each straight segment pulls its two end
+ * vertices towards each other; a wrap pair (first and second tangent point of one object)
+ * passes the tension over the surface, so the wrap body receives the pulls of the segments
+ * entering and leaving it. The forces sum to zero with zero net moment; their virtual work
+ * gives the generalized force T * moment arm. force: nverts x 3. */
+void path_point_forces(const PathVertex *verts, int nverts, double tension, double *force);
+
 /* Lengths of all muscles (size nmuscles) and moment arms -dl/dq_c for the coordinates
  * coords[0..nc-1] (arms: nmuscles x nc, row-major; may be NULL), at q. Moment arms are central
  * differences of the length in q_c with every CoordinateCouplerConstraint driven by q_c

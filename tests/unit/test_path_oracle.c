@@ -17,6 +17,13 @@
 #include "hypoload/osim.h"
 #include "hypoload/path.h"
 
+static void near_at(double x, double ref, double tol, const char *what, int line) {
+  if (!(fabs(x - ref) <= tol))
+    fail_msg("line %d: %s = %.13g, expected %.13g (|diff| %.3g > %.3g)", line, what, x, ref,
+             fabs(x - ref), tol);
+}
+#define NEAR(x, ref, tol) near_at((x), (ref), (tol), #x, __LINE__)
+
 #define CASE04 "../shared/oracle/04_rajagopal2015_run_muscle_geometry/"
 
 /* ---- a small .sto reader (header up to endheader, one label line, numeric rows) ---------- */
@@ -559,6 +566,81 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
   osim_free(m);
 }
 
+/* Path point forces (Rajagopal model, wrapped and straight muscles): zero net force and moment,
+ * and their virtual work over a knee or hip motion equals tension x moment arm. */
+static void test_path_point_forces_do_the_right_work(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe = {0};
+  if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
+  PathSet *ps = NULL;
+  PathModelFk *fk = NULL;
+  char msg[512];
+  assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
+  if (path_model_fk_new(m, &fk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  double *q = hl_calloc((size_t)m->ncoords, sizeof(double));
+  int knee = osim_find_coord(m, "knee_angle_r"), hip = osim_find_coord(m, "hip_flexion_r");
+  q[knee] = 0.6, q[hip] = 0.4;
+  path_apply_couplers(m, q);
+  PathFrame *fr = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
+  PathFrame *fp = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
+  PathFrame *fm = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
+  double *work = hl_malloc(sizeof(double) * path_eval_work(ps));
+  double *l = hl_malloc(sizeof(double) * (size_t)m->nmuscles), *arm = hl_malloc(sizeof(double) * (size_t)m->nmuscles * 2);
+  int coords[2] = {hip, knee};
+  assert_int_equal(path_eval_all(ps, path_model_fk, fk, q, 2, coords, l, arm, NULL, NULL, work, msg, sizeof msg), 0);
+  path_model_fk(fk, q, fr);
+  const char *names[] = {"recfem_r", "gasmed_r", "vaslat_r", "bflh_r", "glmax1_r", "semiten_r"};
+  const double T = 1000.0, h = 1e-6;
+  for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
+    int k = osim_find_muscle(m, names[i]);
+    PathVertex v[PATH_MAX_VERTICES];
+    int nv;
+    double len, F[3 * PATH_MAX_VERTICES];
+    assert_int_equal(path_length(ps, k, fr, q, &len, v, &nv, msg, sizeof msg), 0);
+    path_point_forces(v, nv, T, F);
+    double net[3] = {0, 0, 0}, mom[3] = {0, 0, 0};
+    for (int j = 0; j < nv; j++)
+      for (int a = 0; a < 3; a++) {
+        net[a] += F[3 * j + a];
+        int b = (a + 1) % 3, c = (a + 2) % 3;
+        mom[a] += v[j].ground[b] * F[3 * j + c] - v[j].ground[c] * F[3 * j + b];
+      }
+    for (int a = 0; a < 3; a++) {
+      NEAR(net[a], 0.0, 1e-9);
+      NEAR(mom[a], 0.0, 1e-9);
+    }
+    /* virtual work: sum F . d(point fixed in its body)/dq = T * moment arm */
+    for (int c = 0; c < 2; c++) {
+      double *qq = hl_malloc(sizeof(double) * (size_t)m->ncoords);
+      memcpy(qq, q, sizeof(double) * (size_t)m->ncoords);
+      qq[coords[c]] = q[coords[c]] + h;
+      path_apply_couplers(m, qq);
+      path_model_fk(fk, qq, fp);
+      qq[coords[c]] = q[coords[c]] - h;
+      path_apply_couplers(m, qq);
+      path_model_fk(fk, qq, fm);
+      hl_free(qq);
+      double vw = 0;
+      for (int j = 0; j < nv; j++) {
+        const PathFrame *A = &fp[v[j].body], *B = &fm[v[j].body];
+        for (int a = 0; a < 3; a++) {
+          double pa = A->p[a], pb = B->p[a];
+          for (int e = 0; e < 3; e++) pa += A->R[3 * a + e] * v[j].local[e], pb += B->R[3 * a + e] * v[j].local[e];
+          vw += F[3 * j + a] * (pa - pb) / (2 * h);
+        }
+      }
+      if (fabs(vw - T * arm[2 * k + c]) > 1e-4 * T * fmax(1e-3, fabs(arm[2 * k + c])))
+        fail_msg("%s about %s: virtual work %.8g N m vs T x moment arm %.8g N m", names[i],
+                 m->coords[coords[c]].name, vw, T * arm[2 * k + c]);
+    }
+  }
+  hl_free(q), hl_free(fr), hl_free(fp), hl_free(fm), hl_free(work), hl_free(l), hl_free(arm);
+  path_model_fk_free(fk);
+  path_set_free(ps);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_path_rajagopal_matches_opensim),
@@ -566,6 +648,7 @@ int main(void) {
       cmocka_unit_test(test_path_conditional_and_moving_points),
       cmocka_unit_test(test_path_bad_input_names_muscle_and_element),
       cmocka_unit_test(test_path_surrogate_cache_roundtrip),
+      cmocka_unit_test(test_path_point_forces_do_the_right_work),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
