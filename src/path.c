@@ -11,6 +11,7 @@
 typedef struct {
   double R[9]; /* wrap frame in its body */
   PathCylinder cyl;
+  PathSphere sph;
   int supported;
 } WrapInfo;
 
@@ -55,12 +56,21 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     const OsimWrapObject *wo = &m->wraps[w];
     WrapInfo *wi = &ps->wraps[w];
     euler_xyz(wo->xyz_body_rotation, wi->R);
-    wi->supported = wo->kind == OSIM_WRAP_CYLINDER;
+    wi->supported = wo->kind == OSIM_WRAP_CYLINDER || wo->kind == OSIM_WRAP_SPHERE;
     wi->cyl.radius = wo->radius;
     wi->cyl.length = wo->length;
     wi->cyl.axis = wo->quadrant_axis < 0 ? 0 : wo->quadrant_axis;
     wi->cyl.sign = wo->quadrant_axis < 0 ? 0 : wo->quadrant_sign;
-    if (wi->supported && !(wo->radius > 0 && wo->length >= 0)) {
+    wi->sph.radius = wo->radius;
+    wi->sph.axis = wi->cyl.axis;
+    wi->sph.sign = wi->cyl.sign;
+    if (wo->kind == OSIM_WRAP_SPHERE && !(wo->radius > 0)) {
+      snprintf(msg, msglen, "%s:%d: WrapSphere '%s': radius %g m (expected a positive radius)",
+               m->file, wo->line, wo->name, wo->radius);
+      path_set_free(ps);
+      return -1;
+    }
+    if (wo->kind == OSIM_WRAP_CYLINDER && !(wo->radius > 0 && wo->length >= 0)) {
       snprintf(msg, msglen, "%s:%d: WrapCylinder '%s': radius %g m and length %g m (expected "
                "a positive radius)", m->file, wo->line, wo->name, wo->radius, wo->length);
       path_set_free(ps);
@@ -111,7 +121,7 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
       if (ps->wraps[pw->wrap].supported) continue;
       if (!(flags & PATH_SKIP_UNSUPPORTED_WRAPS)) {
         snprintf(msg, msglen, "%s:%d: muscle '%s' wraps over %s '%s', which is not supported "
-                 "(supported: WrapCylinder)", m->file, wo->line, mu->name,
+                 "(supported: WrapCylinder, WrapSphere)", m->file, wo->line, mu->name,
                  wrap_kind_name(wo->kind), wo->name);
         path_set_free(ps);
         return -1;
@@ -172,7 +182,9 @@ static int wrap_segment(const PathSet *ps, int w, const PathFrame *frames, const
     }
   }
   double r1[3], r2[3], wl;
-  int st = path_wrap_cylinder(&ps->wraps[w].cyl, pa, pb, r1, r2, &wl);
+  int st = ps->m->wraps[w].kind == OSIM_WRAP_SPHERE
+               ? path_wrap_sphere(&ps->wraps[w].sph, pa, pb, r1, r2, &wl)
+               : path_wrap_cylinder(&ps->wraps[w].cyl, pa, pb, r1, r2, &wl);
   if (st != PATH_WRAP_WRAPPED && st != PATH_WRAP_MANDATORY) return st;
   const OsimWrapObject *wo = &ps->m->wraps[w];
   PathVertex *tv[2] = {t1, t2};

@@ -138,3 +138,83 @@ int path_quadrant_parse(const char *name, int *axis, int *sign) {
   *sign = s;
   return 0;
 }
+
+/* Sphere wrapping: the geodesic lies in the plane through the centre and both end points, so
+ * the problem is the 2-D one of tangents to a circle. As OpenSim's WrapSphere, a segment wraps
+ * only when it cuts the sphere; a quadrant then picks the side. */
+int path_wrap_sphere(const PathSphere *sph, const double p1[3], const double p2[3], double r1[3],
+                     double r2[3], double *wrap_length) {
+  const double R = sph->radius;
+  const int ax = sph->axis, sg = sph->sign;
+  *wrap_length = 0;
+  double d1 = sqrt(dot3(p1, p1)), d2 = sqrt(dot3(p2, p2));
+  if (d1 < R || d2 < R) return PATH_WRAP_INSIDE;
+  /* does the segment cut the sphere between its ends? */
+  double u[3] = {p2[0] - p1[0], p2[1] - p1[1], p2[2] - p1[2]};
+  double uu = dot3(u, u);
+  if (!(uu > 0)) return PATH_WRAP_NONE;
+  double t = -dot3(p1, u) / uu, c[3];
+  for (int i = 0; i < 3; i++) c[i] = p1[i] + t * u[i];
+  if (!(dot3(c, c) < R * R && t > 0 && t < 1)) return PATH_WRAP_NONE;
+  /* in-plane basis: e1 towards p1, e2 towards p2's component normal to e1 */
+  double e1[3], e2[3];
+  for (int i = 0; i < 3; i++) e1[i] = p1[i] / d1;
+  double k = dot3(p2, e1);
+  for (int i = 0; i < 3; i++) e2[i] = p2[i] - k * e1[i];
+  double n2 = sqrt(dot3(e2, e2));
+  if (n2 < 1e-12 * d2) { /* the line passes through the centre: any plane through it will do */
+    double helper[3] = {0, 0, 0};
+    helper[fabs(e1[0]) < 0.9 ? 0 : 1] = 1;
+    double h = dot3(helper, e1);
+    for (int i = 0; i < 3; i++) e2[i] = helper[i] - h * e1[i];
+    n2 = sqrt(dot3(e2, e2));
+  }
+  for (int i = 0; i < 3; i++) e2[i] /= n2;
+  double q1[3] = {d1, 0, 0}, q2[3] = {k, dot3(p2, e2), 0};
+  double a1[3], b1[3], a2[3], b2[3], dd1, dd2;
+  tangent_candidates(q1, R, a1, b1, &dd1);
+  tangent_candidates(q2, R, a2, b2, &dd2);
+  /* back to 3-D */
+  double A1[3], B1[3], A2[3], B2[3];
+  for (int i = 0; i < 3; i++) {
+    A1[i] = a1[0] * e1[i] + a1[1] * e2[i];
+    B1[i] = b1[0] * e1[i] + b1[1] * e2[i];
+    A2[i] = a2[0] * e1[i] + a2[1] * e2[i];
+    B2[i] = b2[0] * e1[i] + b2[1] * e2[i];
+  }
+  const double *c1[4] = {A1, A1, B1, B1}, *c2[4] = {A2, B2, A2, B2};
+  double dots[4];
+  for (int j = 0; j < 4; j++) dots[j] = dot3(c1[j], c2[j]);
+  int best = dots[0] > dots[1] && dots[0] > dots[2] && dots[0] > dots[3] ? 0
+             : dots[1] > dots[2] && dots[1] > dots[3]                   ? 1
+             : dots[2] > dots[3]                                        ? 2
+                                                                        : 3;
+  const double *t1 = c1[best], *t2 = c2[best];
+  int status = PATH_WRAP_MANDATORY, far_side = 0;
+  if (sg != 0) {
+    int on1 = dsign(p1[ax]) == sg, on2 = dsign(p2[ax]) == sg;
+    if (!on1 && !on2) status = PATH_WRAP_WRAPPED;
+    if (!on1 || !on2) {
+      /* the tangent points facing the centre from both ends; flipped to the active side */
+      double sm[3];
+      for (int i = 0; i < 3; i++) sm[i] = -p1[i] - p2[i];
+      t1 = dot3(A1, sm) > dot3(B1, sm) ? A1 : B1;
+      t2 = dot3(A2, sm) > dot3(B2, sm) ? A2 : B2;
+      double sm2 = (t1[ax] - p1[ax]) + (t2[ax] - p2[ax]);
+      if (sm2 * sg < 0) {
+        t1 = t1 == A1 ? B1 : A1;
+        t2 = t2 == A2 ? B2 : A2;
+      }
+      double sr[3], sn[3];
+      for (int i = 0; i < 3; i++) sr[i] = t1[i] + t2[i], sn[i] = (t1[i] - p1[i]) + (t2[i] - p2[i]);
+      far_side = dot3(sr, sn) < 0;
+    }
+  }
+  double cth = dot3(t1, t2) / (R * R);
+  double theta = acos(cth > 1 ? 1 : cth < -1 ? -1 : cth);
+  if (far_side) theta = 2.0 * M_PI - theta; /* (OpenSim reports this as a negative length) */
+  memcpy(r1, t1, sizeof(double) * 3);
+  memcpy(r2, t2, sizeof(double) * 3);
+  *wrap_length = R * theta;
+  return status;
+}

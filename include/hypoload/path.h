@@ -86,6 +86,16 @@ typedef struct {
  * points and wrap_length the length on the surface between them; otherwise no wrapping. */
 int path_wrap_cylinder(const PathCylinder *cyl, const double p1[3], const double p2[3],
                        double r1[3], double r2[3], double *wrap_length);
+/* Sphere of the given radius centred at the origin of its frame; quadrant as for cylinders. */
+typedef struct {
+  double radius; /* m */
+  int axis, sign;
+} PathSphere;
+/* As OpenSim's WrapSphere: wraps only a segment that cuts the sphere, along the great circle
+ * in the plane of the centre and both ends (the geodesic), on the quadrant's side. */
+int path_wrap_sphere(const PathSphere *sph, const double p1[3], const double p2[3], double r1[3],
+                     double r2[3], double *wrap_length);
+
 /* Parses an OpenSim quadrant name ("+x", "-y", "all", ...) into axis and sign; -1 if unknown. */
 int path_quadrant_parse(const char *name, int *axis, int *sign);
 
@@ -121,7 +131,7 @@ enum {
 
 /* Resolves every muscle's path of model m (which must outlive the set). Errors name the muscle
  * and the element: a path with fewer than two points, more than PATH_MAX_VERTICES vertices, a
- * wrap object of a kind not supported (sphere, ellipsoid, torus) unless flags say skip, a
+ * wrap object of a kind not supported (ellipsoid, torus) unless flags say skip, a
  * moving point without functions. Returns 0 (skipped wraps are counted in *n_skipped when
  * non-NULL) or -1 with msg. */
 int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, char *msg,

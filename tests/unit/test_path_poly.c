@@ -241,6 +241,45 @@ static void test_path_wrap_cylinder_no_wrap_cases(void **state) {
   assert_int_equal(path_quadrant_parse("diagonal", &ax, &sg), -1);
 }
 
+/* Sphere: planar closed form, invariance under rotation, quadrant side, no-wrap cases. */
+static void rot3(const double *axis_angle, const double *x, double *y) {
+  double th = sqrt(axis_angle[0] * axis_angle[0] + axis_angle[1] * axis_angle[1] + axis_angle[2] * axis_angle[2]);
+  double k[3] = {axis_angle[0] / th, axis_angle[1] / th, axis_angle[2] / th}, c = cos(th), s = sin(th);
+  double kx[3] = {k[1] * x[2] - k[2] * x[1], k[2] * x[0] - k[0] * x[2], k[0] * x[1] - k[1] * x[0]};
+  double kd = k[0] * x[0] + k[1] * x[1] + k[2] * x[2];
+  for (int i = 0; i < 3; i++) y[i] = x[i] * c + kx[i] * s + k[i] * kd * (1 - c);
+}
+
+static void test_path_wrap_sphere_geodesic(void **state) {
+  (void)state;
+  PathSphere sph = {.radius = 0.02, .axis = 0, .sign = 0};
+  double q1[3] = {-0.1, 0.005, 0}, q2[3] = {0.1, 0.005, 0}, r1[3], r2[3], wl;
+  assert_int_equal(path_wrap_sphere(&sph, q1, q2, r1, r2, &wl), PATH_WRAP_MANDATORY);
+  double d = hypot(0.1, 0.005), s = sqrt(d * d - 0.0004);
+  double arc = 0.02 * (M_PI - 2 * atan(0.05) - 2 * acos(0.02 / d));
+  NEAR(seg(q1, r1) + wl + seg(r2, q2), 2 * s + arc, 1e-15);
+  assert_true(r1[1] > 0 && r2[1] > 0);
+  NEAR(sqrt(r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2]), 0.02, 1e-15);
+  /* any rotation of the configuration gives the same length */
+  double aa[3] = {0.3, -1.1, 0.7}, p1[3], p2[3];
+  rot3(aa, q1, p1);
+  rot3(aa, q2, p2);
+  assert_int_equal(path_wrap_sphere(&sph, p1, p2, r1, r2, &wl), PATH_WRAP_MANDATORY);
+  NEAR(seg(p1, r1) + wl + seg(r2, p2), 2 * s + arc, 1e-14);
+  /* -y quadrant: the far side, the long way round the great circle */
+  sph.axis = 1, sph.sign = -1;
+  assert_int_equal(path_wrap_sphere(&sph, q1, q2, r1, r2, &wl), PATH_WRAP_WRAPPED);
+  assert_true(r1[1] < 0 && r2[1] < 0);
+  double arc_far = 0.02 * (M_PI + 2 * atan(0.05) - 2 * acos(0.02 / d));
+  NEAR(seg(q1, r1) + wl + seg(r2, q2), 2 * s + arc_far, 1e-12);
+  /* misses, inside, through the centre */
+  sph.sign = 0;
+  assert_int_equal(path_wrap_sphere(&sph, (double[]){-0.1, 0.03, 0}, (double[]){0.1, 0.03, 0}, r1, r2, &wl), PATH_WRAP_NONE);
+  assert_int_equal(path_wrap_sphere(&sph, (double[]){0.01, 0, 0}, (double[]){0.1, 0.03, 0}, r1, r2, &wl), PATH_WRAP_INSIDE);
+  assert_int_equal(path_wrap_sphere(&sph, (double[]){-0.1, 0, 0}, (double[]){0.1, 0, 0}, r1, r2, &wl), PATH_WRAP_MANDATORY);
+  NEAR(seg((double[]){-0.1, 0, 0}, r1) + wl + seg(r2, (double[]){0.1, 0, 0}), 2 * sqrt(0.01 - 0.0004) + 0.02 * (M_PI - 2 * acos(0.2)), 1e-15);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_path_poly_basis_order_and_count),
@@ -251,6 +290,7 @@ int main(void) {
       cmocka_unit_test(test_path_wrap_cylinder_is_the_shortest_path),
       cmocka_unit_test(test_path_wrap_cylinder_quadrant_forces_the_side),
       cmocka_unit_test(test_path_wrap_cylinder_no_wrap_cases),
+      cmocka_unit_test(test_path_wrap_sphere_geodesic),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
