@@ -497,6 +497,32 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   assert_int_equal(sur.coord[0], elbow);
   path_set_free(ps);
   hl_free(q0);
+  /* a pose that is not finite */
+  {
+    PathModelFk *fk = NULL;
+    assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
+    assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
+    double *qn = hl_calloc((size_t)m->ncoords, sizeof(double));
+    double *work = hl_malloc(sizeof(double) * path_eval_work(ps)), l[6];
+    qn[elbow] = NAN;
+    assert_int_equal(path_eval_all(ps, path_model_fk, fk, qn, 0, NULL, l, NULL, NULL, NULL, work, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "not finite"));
+    hl_free(qn), hl_free(work);
+    path_set_free(ps);
+    path_model_fk_free(fk);
+  }
+  /* allocation failures: a clean error and no leak, for every allocation */
+  for (long k = 1; k < 8; k++) {
+    hl_alloc_fail_at(k);
+    int st = path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg);
+    hl_alloc_fail_at(0);
+    if (st == 0) {
+      path_set_free(ps);
+      break;
+    }
+    assert_null(ps);
+    assert_non_null(strstr(msg, "out of memory"));
+  }
   /* a path with a single point */
   m->muscles[tri].npoints = 1;
   assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), -1);

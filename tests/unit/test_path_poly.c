@@ -99,6 +99,20 @@ static void test_path_poly_fit_rejects_bad_input(void **state) {
   assert_int_equal(path_poly_fit(60, 2, q2, l2, d2, 3, &fit, msg, sizeof msg), -1);
   assert_non_null(strstr(msg, "rank deficient"));
   assert_int_equal(path_poly_fit(60, 5, q2, l2, d2, 3, &fit, msg, sizeof msg), -1);
+  /* allocation failure at each of the fit's allocations: clean error, no leak */
+  static double q3[200 * 2], l3[200], d3[200 * 2];
+  double lo[2] = {-1, -1}, hi[2] = {1, 1};
+  path_poly_sample(200, 2, lo, hi, NULL, 3, q3);
+  for (int s = 0; s < 200; s++) path_poly_eval(2, 3, spec_c, q3 + 2 * s, &l3[s], d3 + 2 * s);
+  int ok = 0;
+  for (long k = 1; k < 10 && !ok; k++) {
+    hl_alloc_fail_at(k);
+    int st = path_poly_fit(200, 2, q3, l3, d3, 3, &fit, msg, sizeof msg);
+    hl_alloc_fail_at(0);
+    if (st == 0) ok = 1;
+    else assert_non_null(strstr(msg, "out of memory"));
+  }
+  assert_true(ok);
 }
 
 static void test_path_poly_sampling_is_stratified_and_deterministic(void **state) {
