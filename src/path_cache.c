@@ -65,6 +65,10 @@ int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int
   for (int i = 0; i < n; i++) {
     const PathSurrogate *o = &s[i];
     fprintf(f, "%s %d", m->muscles[o->muscle].name, o->n_dof);
+    if (o->n_dof == 0) { /* spans none of the candidates */
+      fputc('\n', f);
+      continue;
+    }
     for (int u = 0; u < o->n_dof; u++) fprintf(f, " %s", m->coords[o->coord[u]].name);
     fprintf(f, " %d %d %d %.17g %.17g %.17g %.17g", o->fit.order, o->status, o->n_spanned_all,
             o->l_min, o->l_max, o->fit.rms_length, o->fit.max_length);
@@ -107,13 +111,17 @@ int path_surrogates_load(const char *path, uint64_t key, const OsimModel *m, int
     line++;
     PathSurrogate *o = &s[i];
     memset(o, 0, sizeof *o);
-    if (fscanf(f, "%511s %d", name, &o->n_dof) != 2 || o->n_dof < 1 || o->n_dof > PATH_POLY_MAX_DOF) {
-      status = bad_line(msg, msglen, path, line, "expected a muscle name and 1 to 4 coordinates");
+    if (fscanf(f, "%511s %d", name, &o->n_dof) != 2 || o->n_dof < 0 || o->n_dof > PATH_POLY_MAX_DOF) {
+      status = bad_line(msg, msglen, path, line, "expected a muscle name and 0 to 4 coordinates");
       goto done;
     }
     if ((o->muscle = osim_find_muscle(m, name)) < 0) {
       status = bad_line(msg, msglen, path, line, "muscle not in the model");
       goto done;
+    }
+    if (o->n_dof == 0) {
+      o->status = 2;
+      continue;
     }
     for (int u = 0; u < o->n_dof; u++) {
       if (fscanf(f, "%511s", name) != 1 || (o->coord[u] = osim_find_coord(m, name)) < 0) {

@@ -1,6 +1,8 @@
 /* path_cli.c: `hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto]
  * [--moment-arms C1,C2,...] [--skip-unsupported-wraps]` — muscle-tendon lengths (and moment
- * arms) along a motion, in OpenSim's MuscleAnalysis layout. */
+ * arms) along a motion, in OpenSim's MuscleAnalysis layout; with `--fit C1,C2,...` also the
+ * polynomial surrogates over those coordinates, a per-muscle fit report and a cache. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,7 +15,121 @@
 
 static void usage(void) {
   fprintf(stderr, "usage: hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto] "
-                  "[--moment-arms COORD[,COORD...]] [--skip-unsupported-wraps]\n");
+                  "[--moment-arms COORD[,COORD...]] [--skip-unsupported-wraps]\n"
+                  "       hypoload paths MODEL.osim --fit COORD[,COORD...] [--coordinates FILE] "
+                  "[--samples N] [--report FIT.md] [--cache FIT.txt]\n");
+}
+
+/* Coordinate list "a,b,c" -> indices; 0 on success, else prints which name is unknown. */
+static int parse_coords(const OsimModel *m, const char *arg, const char *opt, int *out, int *n) {
+  char buf[2048];
+  snprintf(buf, sizeof buf, "%s", arg);
+  *n = 0;
+  for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+    int c = osim_find_coord(m, tok);
+    if (c < 0) {
+      fprintf(stderr, "hypoload paths: %s: '%s' is not a coordinate of %s\n", opt, tok, m->file);
+      return -1;
+    }
+    if (*n < m->ncoords) out[(*n)++] = c;
+  }
+  return 0;
+}
+
+/* Surrogates over the --fit coordinates: model ranges, widened to 10 degrees (or 0.02 m)
+ * beyond the motion where it comes closer than that to a limit; every muscle; Markdown report. */
+static int fit_and_report(const OsimModel *m, const PathSet *ps, PathModelFk *fk,
+                          const DataTable *mot, const long *qcol, const int *coords, int nc,
+                          int samples, const char *report, const char *cache) {
+  double lo[64], hi[64];
+  unsigned char strat[64];
+  if (nc > 64) {
+    fprintf(stderr, "hypoload paths: --fit: at most 64 coordinates\n");
+    return CLI_USER_ERROR;
+  }
+  for (int j = 0; j < nc; j++) {
+    const OsimCoordinate *c = &m->coords[coords[j]];
+    double margin = c->motion == OSIM_MOTION_TRANSLATIONAL ? 0.02 : 10.0 * M_PI / 180.0;
+    lo[j] = c->range[0], hi[j] = c->range[1];
+    strat[j] = 1;
+    if (mot && qcol[coords[j]] >= 0) {
+      const double *x = data_table_col(mot, (size_t)qcol[coords[j]]);
+      for (size_t r = 0; r < mot->nrows; r++) {
+        if (x[r] - margin < lo[j]) lo[j] = x[r] - margin;
+        if (x[r] + margin > hi[j]) hi[j] = x[r] + margin;
+      }
+    }
+  }
+  double *q0 = hl_malloc(sizeof(double) * (size_t)m->ncoords);
+  PathSurrogate *sur = hl_calloc((size_t)m->nmuscles, sizeof *sur);
+  int *mus = hl_malloc(sizeof(int) * (size_t)m->nmuscles);
+  int rc = CLI_INTERNAL_ERROR;
+  char msg[640];
+  if (!q0 || !sur || !mus) {
+    fprintf(stderr, "hypoload paths: out of memory\n");
+    goto done;
+  }
+  for (int c = 0; c < m->ncoords; c++) q0[c] = m->coords[c].default_value;
+  for (int k = 0; k < m->nmuscles; k++) mus[k] = k;
+  PathFitSpec spec = {.n_coords = nc, .coords = coords, .lo = lo, .hi = hi, .stratified = strat,
+                      .n_samples = samples, .seed = 1, .poly = path_poly_default_options()};
+  uint64_t key = 0;
+  int loaded = 1;
+  if (cache) {
+    if (path_fit_key(m, &spec, q0, &key, msg, sizeof msg) != 0) {
+      fprintf(stderr, "%s\n", msg);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+    loaded = path_surrogates_load(cache, key, m, m->nmuscles, sur, msg, sizeof msg);
+    if (loaded < 0) fprintf(stderr, "hypoload paths: warning: %s; fitting again\n", msg);
+  }
+  if (loaded != 0) {
+    if (path_fit_model(ps, path_model_fk, fk, q0, &spec, m->nmuscles, mus, NULL, sur, msg, sizeof msg) != 0) {
+      fprintf(stderr, "%s\n", msg);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+    if (cache && path_surrogates_save(cache, key, m, m->nmuscles, sur, msg, sizeof msg) != 0)
+      fprintf(stderr, "hypoload paths: warning: %s\n", msg);
+  }
+  FILE *f = fopen(report, "w");
+  if (!f) {
+    fprintf(stderr, "hypoload paths: cannot write %s\n", report);
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  fprintf(f, "# Polynomial surrogates of %s\n\n%d poses over", m->file, samples);
+  for (int j = 0; j < nc; j++) fprintf(f, " %s [%.4g, %.4g]", m->coords[coords[j]].name, lo[j], hi[j]);
+  fprintf(f, "%s.\nErrors on the fitting poses; thresholds 3 mm RMS (FORMULATION.md 5.3).\n\n", loaded == 0 ? " (from the cache)" : "");
+  fprintf(f, "| muscle | coordinates | order | RMS length (mm) | max length (mm) | worst RMS moment arm (mm) | max moment arm (mm) | status |\n");
+  fprintf(f, "|---|---|---|---|---|---|---|---|\n");
+  int unmet = 0, none = 0;
+  for (int k = 0; k < m->nmuscles; k++) {
+    const PathSurrogate *o = &sur[k];
+    fprintf(f, "| %s | ", m->muscles[k].name);
+    if (o->status == 2) {
+      fprintf(f, "none | | | | | | spans none |\n");
+      none++;
+      continue;
+    }
+    double rd = 0, md = 0;
+    for (int u = 0; u < o->n_dof; u++) {
+      fprintf(f, "%s%s", u ? ", " : "", m->coords[o->coord[u]].name);
+      rd = rd > o->fit.rms_arm[u] ? rd : o->fit.rms_arm[u];
+      md = md > o->fit.max_arm[u] ? md : o->fit.max_arm[u];
+    }
+    fprintf(f, " | %d | %.3f | %.3f | %.3f | %.3f | %s |\n", o->fit.order, 1e3 * o->fit.rms_length,
+            1e3 * o->fit.max_length, 1e3 * rd, 1e3 * md, o->status ? "above threshold" : "ok");
+    unmet += o->status == 1;
+  }
+  fclose(f);
+  fprintf(stderr, "hypoload paths: %d muscles fitted (%d above the thresholds at order 9, %d spanning none); report %s\n",
+          m->nmuscles - none, unmet, none, report);
+  rc = CLI_OK;
+done:
+  hl_free(q0), hl_free(sur), hl_free(mus);
+  return rc;
 }
 
 /* Column of coordinate c in the motion: "<coord>" (IK .mot) or "<joint>/<coord>/value" (states). */
@@ -27,12 +143,25 @@ static long find_coord_column(const DataTable *t, const OsimModel *m, int c) {
 
 int cli_paths(int argc, char **argv) {
   const char *model_path = NULL, *motion = NULL, *out = "lengths.sto", *arms_arg = NULL;
-  int flags = 0;
+  const char *fit_arg = NULL, *report = "fit.md", *cache = NULL;
+  int flags = 0, samples = 5000;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--coordinates") == 0 && i + 1 < argc) motion = argv[++i];
     else if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) out = argv[++i];
     else if (strcmp(argv[i], "--moment-arms") == 0 && i + 1 < argc) arms_arg = argv[++i];
     else if (strcmp(argv[i], "--skip-unsupported-wraps") == 0) flags |= PATH_SKIP_UNSUPPORTED_WRAPS;
+    else if (strcmp(argv[i], "--fit") == 0 && i + 1 < argc) fit_arg = argv[++i];
+    else if (strcmp(argv[i], "--report") == 0 && i + 1 < argc) report = argv[++i];
+    else if (strcmp(argv[i], "--cache") == 0 && i + 1 < argc) cache = argv[++i];
+    else if (strcmp(argv[i], "--samples") == 0 && i + 1 < argc) {
+      char *end;
+      long v = strtol(argv[++i], &end, 10);
+      if (*end || v < 10 || v > 1000000) {
+        fprintf(stderr, "hypoload paths: --samples %s (expected an integer from 10 to 1000000)\n", argv[i]);
+        return CLI_USER_ERROR;
+      }
+      samples = (int)v;
+    }
     else if (argv[i][0] != '-' && !model_path) model_path = argv[i];
     else {
       fprintf(stderr, "hypoload paths: unexpected argument '%s'\n", argv[i]);
@@ -40,7 +169,7 @@ int cli_paths(int argc, char **argv) {
       return CLI_USER_ERROR;
     }
   }
-  if (!model_path || !motion) {
+  if (!model_path || (!motion && !fit_arg)) {
     usage();
     return CLI_USER_ERROR;
   }
@@ -60,7 +189,7 @@ int cli_paths(int argc, char **argv) {
     fprintf(stderr, "%s\n", oe.msg);
     goto done;
   }
-  if (data_table_read(motion, NULL, &mot, &de) != 0) {
+  if (motion && data_table_read(motion, NULL, &mot, &de) != 0) {
     fprintf(stderr, "%s\n", de.msg);
     goto done;
   }
@@ -77,18 +206,7 @@ int cli_paths(int argc, char **argv) {
   /* moment-arm coordinates */
   arm_coords = hl_calloc((size_t)m->ncoords + 1, sizeof(int));
   if (!arm_coords) goto oom;
-  if (arms_arg) {
-    char buf[1024];
-    snprintf(buf, sizeof buf, "%s", arms_arg);
-    for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-      int c = osim_find_coord(m, tok);
-      if (c < 0) {
-        fprintf(stderr, "hypoload paths: --moment-arms: '%s' is not a coordinate of %s\n", tok, model_path);
-        goto done;
-      }
-      if (narm < m->ncoords) arm_coords[narm++] = c;
-    }
-  }
+  if (arms_arg && parse_coords(m, arms_arg, "--moment-arms", arm_coords, &narm) != 0) goto done;
   qcol = hl_malloc(sizeof(long) * (size_t)(m->ncoords ? m->ncoords : 1));
   q = hl_malloc(sizeof(double) * (size_t)(m->ncoords ? m->ncoords : 1));
   work = hl_malloc(sizeof(double) * path_eval_work(ps));
@@ -97,10 +215,22 @@ int cli_paths(int argc, char **argv) {
   if (!qcol || !q || !work || !l || !arm) goto oom;
   int missing = 0;
   for (int c = 0; c < m->ncoords; c++) {
-    qcol[c] = find_coord_column(mot, m, c);
+    qcol[c] = mot ? find_coord_column(mot, m, c) : -1;
     if (qcol[c] < 0 && m->coords[c].motion != OSIM_MOTION_COUPLED) missing++;
   }
-  if (missing) fprintf(stderr, "hypoload paths: note: %d coordinate%s not in %s kept at default values\n", missing, missing == 1 ? "" : "s", motion);
+  if (fit_arg) {
+    int *fc = hl_malloc(sizeof(int) * (size_t)(m->ncoords ? m->ncoords : 1)), nfc = 0;
+    if (!fc) goto oom;
+    if (parse_coords(m, fit_arg, "--fit", fc, &nfc) != 0) {
+      hl_free(fc);
+      goto done;
+    }
+    rc = fit_and_report(m, ps, fk, mot, qcol, fc, nfc, samples, report, cache);
+    hl_free(fc);
+    if (rc != CLI_OK || !mot) goto done;
+    rc = CLI_USER_ERROR;
+  }
+  if (missing && mot) fprintf(stderr, "hypoload paths: note: %d coordinate%s not in %s kept at default values\n", missing, missing == 1 ? "" : "s", motion);
   const char **names = hl_malloc(sizeof(char *) * (size_t)(m->nmuscles ? m->nmuscles : 1));
   if (!names) goto oom;
   for (int k = 0; k < m->nmuscles; k++) names[k] = m->muscles[k].name;

@@ -95,11 +95,9 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
         int t = chosen[b];
         chosen[b] = chosen[b - 1], chosen[b - 1] = t;
       }
-    if (nch == 0) {
-      snprintf(msg, msglen, "%s:%d: muscle '%s' spans none of the %d candidate coordinates "
-               "(|sum of moment arms| <= %g m for each)", m->file, m->muscles[k].line,
-               m->muscles[k].name, nc, sp->poly.span_threshold);
-      goto done;
+    if (nch == 0) { /* spans none of the candidates: nothing to fit */
+      o->status = 2;
+      continue;
     }
     o->n_dof = nch;
     for (int u = 0; u < nch; u++) o->coord[u] = sp->coords[chosen[u]];

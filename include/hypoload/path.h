@@ -198,7 +198,8 @@ typedef struct {
   int n_spanned_all;                /* spanned before keeping the 4 largest (> 4: truncated) */
   double l_min, l_max;              /* sampled path length range, m */
   PathPolyFit fit;
-  int status;                       /* 0 thresholds met, 1 max order kept without meeting them */
+  int status;                       /* 0 thresholds met, 1 max order kept without meeting them,
+                                       2 spans none of the candidates (n_dof 0, no fit) */
 } PathSurrogate;
 
 /* Samples poses (other coordinates at q_default, couplers applied), evaluates every listed

@@ -21,5 +21,15 @@ rc=$?
 grep -q "arm26.osim:[0-9]*: muscle '.*' wraps over WrapEllipsoid" "$out/err" || { echo "FAIL: wrap message"; cat "$out/err"; fail=1; }
 "$HYPOLOAD" paths $C/model/subject01_RRA_Adjusted.osim >/dev/null 2>&1
 [ $? -eq 1 ] || { echo "FAIL: missing --coordinates"; fail=1; }
+# surrogates: report, cache written then reused
+"$HYPOLOAD" paths ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim --skip-unsupported-wraps \
+  --fit r_shoulder_elev,r_elbow_flex --samples 300 --report "$out/fit.md" --cache "$out/fit.txt" >"$out/log" 2>&1
+[ $? -eq 0 ] || { echo "FAIL: --fit"; cat "$out/log"; fail=1; }
+grep -q '^| BRA | r_elbow_flex | 3 |' "$out/fit.md" || { echo "FAIL: fit report"; cat "$out/fit.md"; fail=1; }
+"$HYPOLOAD" paths ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim --skip-unsupported-wraps \
+  --fit r_shoulder_elev,r_elbow_flex --samples 300 --report "$out/fit2.md" --cache "$out/fit.txt" >/dev/null 2>&1
+grep -q 'from the cache' "$out/fit2.md" || { echo "FAIL: cache not used"; fail=1; }
+"$HYPOLOAD" paths ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim --skip-unsupported-wraps --fit nope >"$out/err" 2>&1
+grep -q "'nope' is not a coordinate" "$out/err" || { echo "FAIL: --fit bad coordinate"; cat "$out/err"; fail=1; }
 [ $fail -eq 0 ] && echo "ok: all"
 exit $fail
