@@ -118,3 +118,39 @@ done:
   hl_free(fq), hl_free(fl), hl_free(fd), hl_free(sums);
   return status;
 }
+
+/* "name_r" <-> "name_l" */
+static int mirror_name(const char *name, char *out, size_t n) {
+  size_t len = strlen(name);
+  if (len < 3 || len + 1 > n || name[len - 2] != '_' || (name[len - 1] != 'r' && name[len - 1] != 'l'))
+    return -1;
+  memcpy(out, name, len + 1);
+  out[len - 1] = name[len - 1] == 'r' ? 'l' : 'r';
+  return 0;
+}
+
+int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
+                          char *msg, size_t msglen) {
+  char name[512];
+  const char *mname = m->muscles[s->muscle].name;
+  int k = mirror_name(mname, name, sizeof name) == 0 ? osim_find_muscle(m, name) : -1;
+  if (k < 0) {
+    snprintf(msg, msglen, "%s: muscle '%s' has no mirror muscle (expected a name ending in _r "
+             "or _l with its twin in the model)", m->file, mname);
+    return -1;
+  }
+  PathSurrogate o = *s;
+  o.muscle = k;
+  for (int u = 0; u < s->n_dof; u++) {
+    const char *cname = m->coords[s->coord[u]].name;
+    int c = mirror_name(cname, name, sizeof name) == 0 ? osim_find_coord(m, name) : -1;
+    if (c < 0) {
+      snprintf(msg, msglen, "%s: coordinate '%s' of muscle '%s' has no mirror coordinate",
+               m->file, cname, mname);
+      return -1;
+    }
+    o.coord[u] = c;
+  }
+  *out = o;
+  return 0;
+}

@@ -211,6 +211,12 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
                    const PathFitSpec *spec, int n_muscles, const int *muscles,
                    const double *l_slack, PathSurrogate *out, char *msg, size_t msglen);
 
+/* The left-side twin of a right-side surrogate (or vice versa): the same coefficients on the
+ * coordinates and muscle whose names swap the "_r"/"_l" suffix (FORMULATION.md 5.3: fit the
+ * right leg, use it for the left). Returns 0, or -1 with msg naming the missing counterpart. */
+int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
+                          char *msg, size_t msglen);
+
 /* A fitted surrogate on sx scalars, picking its coordinates out of the model-wide vectors q and
  * qdot (size ncoords; qdot may be NULL when velocity is): length, the moment arm about each of
  * its coordinates (moment_arm[u] is about s->coord[u]; NULL to skip) and the lengthening

@@ -379,6 +379,34 @@ static void test_path_surrogates_rajagopal(void **state) {
     if (o->fit.order > max_order) max_order = o->fit.order;
     n_unmet += o->status != 0; /* order 9 kept without meeting the 3 mm thresholds */
   }
+  /* the right-leg fits mirrored onto the left muscles, along the trial */
+  double worst_left = 0;
+  int nleft = 0;
+  for (int i = 0; i < nmus; i++) {
+    PathSurrogate left;
+    if (path_surrogate_mirror(m, &sur[i], &left, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    int lc = sto_col(&len, m->muscles[left.muscle].name);
+    assert_true(lc > 0);
+    int qc[PATH_POLY_MAX_DOF];
+    for (int u = 0; u < left.n_dof; u++) {
+      char lab[256];
+      snprintf(lab, sizeof lab, "%s/%s/value", m->joints[m->coords[left.coord[u]].joint].name, m->coords[left.coord[u]].name);
+      qc[u] = sto_col(&st, lab);
+      assert_true(qc[u] > 0);
+    }
+    double se = 0;
+    for (int r = 0; r < st.nrow; r++) {
+      double qq[PATH_POLY_MAX_DOF], l;
+      for (int u = 0; u < left.n_dof; u++) qq[u] = st.data[(size_t)r * st.ncol + qc[u]];
+      path_poly_eval(left.n_dof, left.fit.order, left.fit.coef, qq, &l, NULL);
+      double e = l - len.data[(size_t)r * len.ncol + lc];
+      se += e * e;
+    }
+    worst_left = fmax(worst_left, sqrt(se / st.nrow));
+    nleft++;
+  }
+  printf("mirrored onto the %d left MTUs: worst RMS length error along the trial %.2e m\n", nleft, worst_left);
+  assert_true(worst_left < 3e-3);
   printf("surrogates: worst fit RMS %.2e m (length), %.2e m (moment arm); along the trial vs "
          "OpenSim %.2e m, %.2e m; highest order %d; %d muscles kept order 9 above the thresholds\n", worst_fit_l,
          worst_fit_d, worst_traj_l, worst_traj_d, max_order, n_unmet);
