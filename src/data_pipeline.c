@@ -202,10 +202,13 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
     if (!isfinite(x[i]))
       return data_fail(err, DATA_ERR_ARG, file, 0, 0,
                        "column '%s' has a missing value at t = %.6g s; fill gaps before processing", col, t[i]);
-  if (p->kind == DATA_PIPE_NONE || (p->kind != DATA_PIPE_OPENSIM && !(p->cutoff > 0)) ||
-      (p->kind == DATA_PIPE_OPENSIM && (role != DATA_ROLE_KINEMATICS || !(p->cutoff > 0)))) {
-    if (p->kind == DATA_PIPE_OPENSIM) /* ExternalForce: cubic GCV spline, interpolating */
-      st = data_gcvspl(t, x, NULL, n, 2, DATA_GCV_INTERP, 0, out, NULL);
+  /* Unfiltered: "none"; no cut-off; the paper's moments (inverse dynamics of the filtered
+   * data, spec 6.1: only IK, GRF and support force are filtered); OpenSim's forces/moments. */
+  if (p->kind == DATA_PIPE_NONE || !(p->cutoff > 0) || role == DATA_ROLE_MOMENTS ||
+      (p->kind == DATA_PIPE_OPENSIM && role != DATA_ROLE_KINEMATICS)) {
+    if (p->kind == DATA_PIPE_OPENSIM) /* ID without a filter: GCVSplineSet(5) of the raw q;
+                                         ExternalForce: cubic GCV spline; both interpolating */
+      st = data_gcvspl(t, x, NULL, n, role == DATA_ROLE_KINEMATICS ? 3 : 2, DATA_GCV_INTERP, 0, out, NULL);
     else
       st = data_bspline_interp(t, x, n, out);
     if (st) return data_fail(err, st, file, 0, 0, "column '%s': spline failed (%s)", col, data_status_message(st));
@@ -263,6 +266,8 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
   double *tr = tp, *xr = xp, *rbuf = NULL;
   size_t nr = m;
   if (!uniform(tp, m, &dtmin)) {
+    /* Storage::resample caps the grid at 100000 intervals (MAX_RESAMPLE_SIZE) */
+    if ((tp[m - 1] - tp[0]) / dtmin > 100000.0) dtmin = (tp[m - 1] - tp[0]) / 100000.0;
     DataSpline *s;
     if ((st = data_gcvspl(tp, xp, NULL, m, 3, DATA_GCV_INTERP, 0, &s, NULL))) goto fail;
     nr = (size_t)floor((tp[m - 1] - tp[0]) / dtmin + 1e-9) + 1;
@@ -345,10 +350,6 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
   r->t0 = tab->time[0];
   r->t1 = tab->time[tab->nrows - 1];
   int norm = p->normalise_forces && p->kind != DATA_PIPE_OPENSIM;
-  if (norm && !(body_weight > 0)) {
-    data_reference_free(r);
-    return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0, "forces are to be normalised to body weight but no body mass was given");
-  }
   double *tmp = hl_malloc(tab->nrows * sizeof(double));
   if (!tmp) {
     data_reference_free(r);
@@ -362,7 +363,14 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
       return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0, "no column named '%s'", cols[k]);
     }
     const char *unit = tab->units[c];
-    double scale = norm && strcmp(unit, "N") == 0 ? 1.0 / body_weight : 1.0;
+    int is_force = norm && strcmp(unit, "N") == 0;
+    if (is_force && !(body_weight > 0)) {
+      hl_free(tmp);
+      data_reference_free(r);
+      return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0,
+                       "column '%s' is to be normalised to body weight but no body mass was given", tab->names[c]);
+    }
+    double scale = is_force ? 1.0 / body_weight : 1.0;
     const double *x = data_table_col(tab, (size_t)c);
     for (size_t i = 0; i < tab->nrows; i++) tmp[i] = x[i] * scale;
     r->names[k] = tab->names[c];
@@ -535,6 +543,24 @@ DataTrial *data_trial_free(DataTrial *t) {
   return NULL;
 }
 
+long data_find_vertical_force(const DataTable *g, const char *foot) {
+  int left = foot && (strcasecmp(foot, "left") == 0 || strcasecmp(foot, "l") == 0);
+  long cand[2] = {-1, -1}, named = -1;
+  size_t k = 0;
+  for (size_t c = 0; c < g->ncols; c++) {
+    const char *nm = g->names[c];
+    size_t l = strlen(nm);
+    if (l < 8 || strcasecmp(nm + l - 8, "force_vy") != 0) continue;
+    if (k < 2) cand[k] = (long)c;
+    k++;
+    int is_left = strstr(nm, "left") || strstr(nm, "Left") || strncasecmp(nm, "l_", 2) == 0;
+    int is_right = strstr(nm, "right") || strstr(nm, "Right") || strncasecmp(nm, "r_", 2) == 0;
+    if (named < 0 && (left ? is_left : is_right)) named = (long)c;
+  }
+  if (named >= 0) return named;
+  return left ? cand[1] : cand[0];
+}
+
 static const char *stem(Arena *a, const char *path) {
   const char *b = strrchr(path, '/');
   b = b ? b + 1 : path;
@@ -564,6 +590,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
   DataTable *kin = NULL, *grf = NULL, *mom = NULL, *sup = NULL;
   int st = 0;
   double bw = spec->body_mass * GRAVITY_BW;
+  T->body_weight = bw;
   if (!T->name) {
     st = data_fail(err, DATA_ERR_NOMEM, spec->kinematics, 0, 0, "out of memory");
     goto fail;
@@ -585,13 +612,11 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
         goto fail;
       }
     } else {
-      for (size_t c = 0; c < grf->ncols && ec < 0; c++) {
-        size_t l = strlen(grf->names[c]);
-        if (l >= 8 && strcmp(grf->names[c] + l - 8, "force_vy") == 0) ec = (long)c;
-      }
+      ec = data_find_vertical_force(grf, spec->foot);
       if (ec < 0) {
         st = data_fail(err, DATA_ERR_ARG, spec->grf, 0, 0,
-                       "trial '%s': no vertical force column (…force_vy); name one as the event column", T->name);
+                       "trial '%s': no vertical force column (…force_vy) for the %s foot; name one as the event column",
+                       T->name, spec->foot ? spec->foot : "right");
         goto fail;
       }
     }
@@ -686,4 +711,69 @@ int data_trial_summary_format(const DataTrial *t, char *buf, size_t size) {
                    t->name, s->duration, s->ntouchdowns, s->ntakeoffs, s->contact_time, s->cycle_time,
                    s->hop_frequency, s->window0, s->window1, s->analysis0, s->analysis1);
   return k < 0 ? DATA_ERR_ARG : 0;
+}
+
+int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *err) {
+  if (!(dt > 0)) return data_fail(err, DATA_ERR_ARG, dir, 0, 0, "sampling step must be positive");
+  const DataReference *refs[4] = {t->angles, t->grf, t->support, t->moments};
+  const char *group[4] = {"angles.", "grf.", "support.", "moments."};
+  double t0 = t->summary.window0, t1 = t->summary.window1;
+  size_t n = (size_t)floor((t1 - t0) / dt + 1e-9) + 1, nc = 0;
+  for (int g = 0; g < 4; g++) nc += refs[g] ? refs[g]->ncols : 0;
+  Arena a;
+  arena_init(&a);
+  const char **names = arena_calloc(&a, nc + 1, sizeof *names), **units = arena_calloc(&a, nc + 1, sizeof *units);
+  int st = 0;
+  if (!names || !units) {
+    arena_free(&a);
+    return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+  }
+  size_t k = 0;
+  for (int g = 0; g < 4; g++)
+    for (size_t c = 0; refs[g] && c < refs[g]->ncols; c++, k++) {
+      size_t len = strlen(group[g]) + strlen(refs[g]->names[c]) + 1;
+      char *s = arena_alloc(&a, len);
+      if (!s) {
+        arena_free(&a);
+        return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+      }
+      snprintf(s, len, "%s%s", group[g], refs[g]->names[c]);
+      names[k] = s;
+      units[k] = refs[g]->units[c];
+    }
+  DataTable *tab = data_table_new(n, nc, names, units);
+  if (!tab) {
+    arena_free(&a);
+    return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+  }
+  tab->title = t->name;
+  for (size_t i = 0; i < n; i++) tab->time[i] = i + 1 == n && t0 + (double)i * dt > t1 ? t1 : t0 + (double)i * dt;
+  k = 0;
+  for (int g = 0; g < 4; g++)
+    for (size_t c = 0; refs[g] && c < refs[g]->ncols; c++, k++)
+      for (size_t i = 0; i < n; i++) {
+        double d[3];
+        data_spline_eval(refs[g]->splines[c], tab->time[i], 0, d);
+        tab->data[k * n + i] = d[0];
+      }
+  char path[4096];
+  if (snprintf(path, sizeof path, "%s/%s_references.sto", dir, t->name) >= (int)sizeof path)
+    st = data_fail(err, DATA_ERR_ARG, dir, 0, 0, "path too long");
+  else
+    st = data_table_write(tab, path, 1, err);
+  data_table_free(tab);
+  arena_free(&a);
+  if (st) return st;
+  snprintf(path, sizeof path, "%s/%s_summary.txt", dir, t->name);
+  FILE *f = fopen(path, "w");
+  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create");
+  char line[1024];
+  data_trial_summary_format(t, line, sizeof line);
+  fprintf(f, "%s\ntouchdowns:", line);
+  for (size_t i = 0; i < t->events.ntd; i++) fprintf(f, " %.6f", t->events.td[i]);
+  fprintf(f, "\ntake-offs:");
+  for (size_t i = 0; i < t->events.nto; i++) fprintf(f, " %.6f", t->events.to[i]);
+  fprintf(f, "\n");
+  if (fclose(f) != 0) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  return 0;
 }

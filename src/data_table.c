@@ -8,6 +8,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "data_impl.h"
 
@@ -76,6 +80,11 @@ const char *data_guess_unit(const char *name, int in_degrees, int *is_angle) {
   const char *lin[] = {"m", "m/s", "m/s^2"}, *ang[] = {"rad", "rad/s", "rad/s^2"};
   if (ends_with(low, m, "_tx") || ends_with(low, m, "_ty") || ends_with(low, m, "_tz"))
     return lin[rate];
+  /* muscle and energy quantities are never angles, whatever inDegrees says */
+  static const char *not_angles[] = {"activation", "excitation", "length", "fiber", "tendon",
+                                     "power", "energy", "metabolic", "control", "state_"};
+  for (size_t i = 0; i < sizeof not_angles / sizeof *not_angles; i++)
+    if (strstr(low, not_angles[i])) return "";
   if (in_degrees == 1) {
     if (is_angle) *is_angle = 1;
     return ang[rate];
@@ -258,10 +267,12 @@ typedef struct {
   DataError *err;
   DataReadOptions opt;
   /* growable row-major values: time then ncols values per row */
-  double *rows;
+  double *rows;         /* .trc rows, row-major */
+  double *cols;         /* .mot/.sto/.csv: column-major with stride nrows, in the table's arena */
   size_t nrows, cap;
   Field *fields;
   size_t maxfields;
+  int vec3; /* DataType=Vec3: each label has three comma-separated values */
   size_t nblank;
   double dtmin, dtmax;
 } Reader;
@@ -320,6 +331,33 @@ static int ensure_fields(Reader *R, size_t n) {
   return 0;
 }
 
+/* Sorts (name, index) pairs to find a repeated label in O(n log n): returns 1 with *later and
+ * *earlier the indices of the first repeat in file order, 0 if none, -1 on no memory. */
+typedef struct {
+  const char *name;
+  size_t ix;
+} NameIx;
+static int cmp_name_ix(const void *a, const void *b) {
+  const NameIx *x = a, *y = b;
+  int r = strcmp(x->name, y->name);
+  return r ? r : (x->ix > y->ix) - (x->ix < y->ix);
+}
+static int find_duplicate(Arena *a, const char **names, size_t n, size_t *later, size_t *earlier) {
+  if (n < 2) return 0;
+  NameIx *v = arena_alloc(a, n * sizeof *v);
+  if (!v) return -1;
+  for (size_t i = 0; i < n; i++) v[i] = (NameIx){names[i], i};
+  qsort(v, n, sizeof *v, cmp_name_ix);
+  int found = 0;
+  for (size_t i = 1; i < n; i++)
+    if (strcmp(v[i].name, v[i - 1].name) == 0 && (!found || v[i].ix < *later)) {
+      *later = v[i].ix;
+      *earlier = v[i - 1].ix;
+      found = 1;
+    }
+  return found;
+}
+
 /* Labels: stores names (time excluded) and checks them. fields[ti] is the time label. */
 static int set_labels(Reader *R, Field *f, size_t nf, size_t ti, size_t first, size_t line) {
   DataTable *t = R->t;
@@ -338,13 +376,12 @@ static int set_labels(Reader *R, Field *f, size_t nf, size_t ti, size_t first, s
     if (!s) return oom(R);
     t->names[c] = s;
   }
-  /* duplicates: quadratic is fine below a few hundred columns; hash above */
-  for (size_t c = 0; c < nc; c++)
-    for (size_t d = 0; d < c; d++)
-      if (strcmp(t->names[c], t->names[d]) == 0)
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, line, f[first + c].col,
-                         "duplicate column label '%s' (also column %zu)", t->names[c],
-                         first + d + 1);
+  size_t c, d;
+  int dup = find_duplicate(&t->arena, t->names, nc, &c, &d);
+  if (dup < 0) return oom(R);
+  if (dup)
+    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, line, f[first + c].col,
+                     "duplicate column label '%s' (also column %zu)", t->names[c], first + d + 1);
   return 0;
 }
 
@@ -363,80 +400,113 @@ static int push_row(Reader *R, const double *vals) {
   return 0;
 }
 
-/* Data rows of a .mot/.sto/CSV file: whitespace (or comma) separated numbers. */
+/* Data rows of a .mot/.sto/CSV file: whitespace (or comma) separated numbers, parsed in one
+ * pass straight into column-major storage (column c of row r at cols[c*cap + r]; time is
+ * column 0). The capacity is estimated from the first row's length and grown if needed. */
 static int read_numeric_rows(Reader *R, char sep) {
   DataTable *t = R->t;
   size_t w = t->ncols + 1;
-  const char *b, *e;
-  double *vals = hl_malloc(w * sizeof(double));
-  if (!vals) return oom(R);
-  int st = 0;
+  const char *p = R->L.p, *end = R->L.end;
+  const char *nl = memchr(p, '\n', (size_t)(end - p));
+  size_t first = nl ? (size_t)(nl - p) + 1 : (size_t)(end - p) + 1;
+  size_t cap = (size_t)(end - p) / (first > 8 ? first : 8) * 21 / 20 + 16;
+  if (cap > SIZE_MAX / sizeof(double) / w) return oom(R);
+  double *cols = arena_alloc(&t->arena, cap * w * sizeof(double));
+  if (!cols) return oom(R);
+  size_t n = 0, wr = w; /* values per row: w, or fewer when trailing columns are missing */
   double tprev = 0;
-  while (next_line(&R->L, &b, &e)) {
-    e = rtrim(b, e);
-    if (blank(b, e)) {
+  const int comma = R->vec3; /* Vec3 tables: "x,y,z" inside a tab-separated field */
+#define IS_SPACE(ch) ((ch) == ' ' || (ch) == '\t' || (ch) == '\r' || (comma && (ch) == ','))
+  while (p < end) {
+    const char *ls = p; /* line start */
+    R->L.line++;
+    while (p < end && IS_SPACE(*p)) p++;
+    if (p >= end) break;
+    if (*p == '\n') {
       R->nblank++;
+      p++;
       continue;
     }
-    const char *p = b;
+    if (n == cap) {
+      size_t nc = cap + cap / 2 + 1024;
+      if (nc > SIZE_MAX / sizeof(double) / w) return oom(R);
+      double *g = arena_alloc(&t->arena, nc * w * sizeof(double));
+      if (!g) return oom(R);
+      for (size_t c = 0; c < w; c++) memcpy(g + c * nc, cols + c * cap, n * sizeof(double));
+      cols = g;
+      cap = nc;
+    }
     size_t k = 0;
     for (;;) {
-      p = skip_ws(p, e);
-      if (p >= e) break;
-      if (sep && k > 0) {
-        if (*p != sep) {
-          st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - b) + 1,
-                         "expected ',' between values");
-          goto out;
-        }
-        p = skip_ws(p + 1, e);
-      }
-      if (k >= w) {
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - b) + 1,
-                       "ragged row: more values than the %zu column labels", w);
-        goto out;
-      }
+      if (k >= wr)
+        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+                         wr == w ? "ragged row: more values than the %zu column labels"
+                                 : "ragged row: more values than the %zu of the first row",
+                         wr);
       const char *q;
       double v = 0;
-      int r = scan_number(p, e, &q, &v);
+      int r = scan_number(p, end, &q, &v);
       if (r != NUM_OK) {
         const char *qe = q;
-        while (qe < e && *qe != ' ' && *qe != '\t' && *qe != ',') qe++;
+        while (qe < end && *qe != ' ' && *qe != '\t' && *qe != ',' && *qe != '\n' && *qe != '\r') qe++;
         const char *what = k == 0 ? "time" : t->names[k - 1];
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - b) + 1,
-                       r == NUM_NONFINITE ? "non-finite value '%.*s' in column '%s'"
-                                          : "malformed number '%.*s' in column '%s'; expected a decimal number",
-                       (int)(qe - p > 40 ? 40 : qe - p), p, what);
-        goto out;
+        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+                         r == NUM_NONFINITE ? "non-finite value '%.*s' in column '%s'"
+                                            : "malformed number '%.*s' in column '%s'; expected a decimal number",
+                         (int)(qe - p > 40 ? 40 : qe - p), p, what);
       }
-      vals[k++] = v;
+      cols[k * cap + n] = v;
+      k++;
       p = q;
+      while (p < end && IS_SPACE(*p)) p++;
+      if (p >= end || *p == '\n') break;
+      if (sep) {
+        if (*p != sep)
+          return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+                           "expected ',' between values");
+        p++;
+        while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
+      }
     }
-    if (k < w) {
-      st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(e - b) + 1,
-                     "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')",
-                     k, w, t->ncols, t->names[k - (k > 0)]);
-      goto out;
+    if (k < wr && n == 0 && k >= 2) {
+      /* the first row lacks trailing columns: accept it if every row does (checked below) */
+      wr = k;
+    } else if (k < wr) {
+      const char *le = p;
+      while (le > ls && (le[-1] == ' ' || le[-1] == '\t' || le[-1] == '\r')) le--;
+      return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(le - ls) + 1,
+                       "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')", k, wr,
+                       wr - 1, t->names[k - (k > 0)]);
     }
-    if (R->nrows > 0) {
-      double dt = vals[0] - tprev;
+    double tv = cols[n];
+    if (n > 0) {
+      double dt = tv - tprev;
       if (!(dt > 0)) {
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(skip_ws(b, e) - b) + 1,
-                       "time %.10g does not increase (previous row %.10g)", vals[0], tprev);
-        goto out;
+        const char *f = ls;
+        while (*f == ' ' || *f == '\t') f++;
+        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(f - ls) + 1,
+                         "time %.10g does not increase (previous row %.10g)", tv, tprev);
       }
       if (dt < R->dtmin) R->dtmin = dt;
       if (dt > R->dtmax) R->dtmax = dt;
     }
-    tprev = vals[0];
-    if (push_row(R, vals)) {
-      st = oom(R);
-      goto out;
-    }
+    tprev = tv;
+    n++;
+    if (p < end) p++; /* the '\n' */
   }
-out:
-  hl_free(vals);
-  return st;
+#undef IS_SPACE
+  R->L.p = end;
+  if (wr < w) {
+    if (add_note(t, "columns '%s'..'%s' have no values in any row (missing trailing columns); dropped",
+                 t->names[wr - 1], t->names[w - 2]))
+      return oom(R);
+    t->ncols = wr - 1;
+  }
+  /* compact to stride n; moving columns in increasing order never overwrites a later source */
+  for (size_t c = 1; c < wr; c++) memmove(cols + c * n, cols + c * cap, n * sizeof(double));
+  R->cols = cols;
+  R->nrows = n;
+  return 0;
 }
 
 static int parse_storage(Reader *R) {
@@ -444,7 +514,6 @@ static int parse_storage(Reader *R) {
   const char *b, *e;
   int have_end = 0, first = 1;
   t->header = DATA_HDR_STORAGE;
-  size_t start_line = 0;
   const char *save_p = R->L.p;
   /* Headerless: the first non-blank line starts with "time". */
   while (next_line(&R->L, &b, &e)) {
@@ -497,7 +566,6 @@ static int parse_storage(Reader *R) {
       }
       /* other lines are free text */
       first = 0;
-      if (start_line == 0) start_line = R->L.line;
     }
     if (!have_end)
       return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line ? R->L.line : 1, 0,
@@ -529,7 +597,38 @@ static int parse_storage(Reader *R) {
   }
   int st = set_labels(R, R->fields, nf, 0, 1, label_line);
   if (st) return st;
+  const char *dtype = key_value(t, "DataType");
+  if (dtype && strcasecmp(dtype, "Vec3") == 0 && R->opt.format != DATA_FMT_CSV) {
+    /* OpenSim 4 Vec3 tables (markers, forces): label L holds "x,y,z"; columns L_x, L_y, L_z */
+    size_t nc = t->ncols * 3;
+    const char **names = arena_calloc(&t->arena, nc + 1, sizeof *names);
+    const char **units = arena_calloc(&t->arena, nc + 1, sizeof *units);
+    if (!names || !units) return oom(R);
+    for (size_t c = 0; c < nc; c++) {
+      char buf[300];
+      snprintf(buf, sizeof buf, "%.280s_%c", t->names[c / 3], "xyz"[c % 3]);
+      if (!(names[c] = arena_strdup(&t->arena, buf))) return oom(R);
+    }
+    t->names = names;
+    t->units = units;
+    t->ncols = nc;
+    R->vec3 = 1;
+  } else if (dtype && strcasecmp(dtype, "double") != 0) {
+    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 0, 0,
+                     "DataType=%s is not supported; expected double or Vec3", dtype);
+  }
   return read_numeric_rows(R, R->opt.format == DATA_FMT_CSV ? ',' : 0);
+}
+
+/* A non-negative integer field, -1 if it is not one (bounded: fields are not NUL-terminated). */
+static long field_long(const Field *f) {
+  long v = 0;
+  if (f->b == f->e) return -1;
+  for (const char *p = f->b; p < f->e; p++) {
+    if (*p < '0' || *p > '9' || v > 100000000) return -1;
+    v = v * 10 + (*p - '0');
+  }
+  return v;
 }
 
 static int parse_trc(Reader *R) {
@@ -562,8 +661,8 @@ static int parse_trc(Reader *R) {
         return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 3, vf[i].col,
                          "unknown marker Units '%.*s'; expected mm, cm or m", (int)vl, vf[i].b);
     }
-    if (kl == 10 && strncasecmp(kf[i].b, "NumMarkers", 10) == 0) nmarkers = strtol(vf[i].b, NULL, 10);
-    if (kl == 9 && strncasecmp(kf[i].b, "NumFrames", 9) == 0) nframes = strtol(vf[i].b, NULL, 10);
+    if (kl == 10 && strncasecmp(kf[i].b, "NumMarkers", 10) == 0) nmarkers = field_long(&vf[i]);
+    if (kl == 9 && strncasecmp(kf[i].b, "NumFrames", 9) == 0) nframes = field_long(&vf[i]);
   }
   if (!next_line(&R->L, &b, &e))
     return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
@@ -573,7 +672,7 @@ static int parse_trc(Reader *R) {
   size_t nf = split_fields(b, e, '\t', NULL, 0);
   if (ensure_fields(R, nf + 1)) return oom(R);
   nf = split_fields(b, e, '\t', R->fields, R->maxfields);
-  if (nf < 2 || strncasecmp(R->fields[1].b, "time", 4) != 0)
+  if (nf < 2 || R->fields[1].e - R->fields[1].b != 4 || strncasecmp(R->fields[1].b, "time", 4) != 0)
     return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 1,
                      "expected 'Frame#<TAB>Time' followed by marker names");
   /* marker names: the non-empty fields after Frame#, Time */
@@ -600,11 +699,12 @@ static int parse_trc(Reader *R) {
       c++;
     }
   }
-  for (size_t i = 0; i < t->ncols; i++)
-    for (size_t j = 0; j < i; j++)
-      if (strcmp(t->names[i], t->names[j]) == 0)
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 0,
-                         "duplicate marker name '%s'", t->names[i]);
+  size_t di, dj;
+  int dup = find_duplicate(&t->arena, t->names, t->ncols, &di, &dj);
+  if (dup < 0) return oom(R);
+  if (dup)
+    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 0, "duplicate marker name '%.*s'",
+                     (int)strlen(t->names[di]) - 2, t->names[di]);
   if (!next_line(&R->L, &b, &e)) /* X1 Y1 Z1 line */
     return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
                      "missing coordinate-label line (X1 Y1 Z1 ...)");
@@ -730,6 +830,25 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
                      DataTable **out, DataError *err) {
   *out = NULL;
   if (!name) name = "<memory>";
+  /* a UTF-8 byte-order mark (spreadsheet CSV exports) is not part of the first label */
+  if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB &&
+      (unsigned char)text[2] == 0xBF) {
+    text += 3;
+    len -= 3;
+  }
+  /* classic Mac line endings (CR only): parse a copy with LF */
+  if (len && !memchr(text, '\n', len) && memchr(text, '\r', len)) {
+    char *copy = hl_malloc(len);
+    if (!copy) return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+    for (size_t i = 0; i < len; i++) copy[i] = text[i] == '\r' ? '\n' : text[i];
+    int st = data_table_parse(name, copy, len, opt, out, err);
+    hl_free(copy);
+    if (!st && add_note(*out, "CR-only (classic Mac) line endings")) {
+      *out = data_table_free(*out);
+      return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+    }
+    return st;
+  }
   Reader R;
   memset(&R, 0, sizeof R);
   R.L.name = name;
@@ -787,35 +906,38 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
     st = oom(&R);
     goto fail;
   }
-  /* transpose to column-major with unit conversion */
+  /* column-major storage (transposed from .trc rows) with unit conversion */
   size_t n = R.nrows, w = t->ncols + 1;
   t->nrows = n;
-  t->time = arena_alloc(&t->arena, n * sizeof(double));
-  t->data = arena_alloc(&t->arena, (n * t->ncols > 0 ? n * t->ncols : 1) * sizeof(double));
-  if (!t->time || !t->data) {
-    st = oom(&R);
-    goto fail;
+  if (R.cols) {
+    t->time = R.cols;
+    t->data = R.cols + n;
+  } else {
+    t->time = arena_alloc(&t->arena, n * sizeof(double));
+    t->data = arena_alloc(&t->arena, (n * t->ncols > 0 ? n * t->ncols : 1) * sizeof(double));
+    if (!t->time || !t->data) {
+      st = oom(&R);
+      goto fail;
+    }
+    for (size_t r = 0; r < n; r++) t->time[r] = R.rows[r * w];
+    for (size_t c = 0; c < t->ncols; c++) {
+      double *col = t->data + c * n;
+      const double *src = R.rows + c + 1;
+      for (size_t r = 0; r < n; r++) col[r] = src[r * w];
+    }
   }
-  for (size_t r = 0; r < n; r++) t->time[r] = R.rows[r * w];
   size_t nconv = 0;
   for (size_t c = 0; c < t->ncols; c++) {
-    double scale = 1.0;
-    if (t->format != DATA_FMT_TRC) {
-      int ang = 0;
-      t->units[c] = data_guess_unit(t->names[c], t->in_degrees, &ang);
-      if (ang && !R.opt.keep_degrees) {
-        scale = M_PI / 180.0;
-        nconv++;
-      } else if (ang) {
-        t->units[c] = strcmp(t->units[c], "rad") == 0 ? "deg" : strcmp(t->units[c], "rad/s") == 0 ? "deg/s" : "deg/s^2";
-      }
+    if (t->format == DATA_FMT_TRC) continue;
+    int ang = 0;
+    t->units[c] = data_guess_unit(t->names[c], t->in_degrees, &ang);
+    if (ang && !R.opt.keep_degrees) {
+      double *col = t->data + c * n, scale = M_PI / 180.0;
+      for (size_t r = 0; r < n; r++) col[r] *= scale;
+      nconv++;
+    } else if (ang) {
+      t->units[c] = strcmp(t->units[c], "rad") == 0 ? "deg" : strcmp(t->units[c], "rad/s") == 0 ? "deg/s" : "deg/s^2";
     }
-    double *col = t->data + c * n;
-    const double *src = R.rows + c + 1;
-    if (scale == 1.0)
-      for (size_t r = 0; r < n; r++) col[r] = src[r * w];
-    else
-      for (size_t r = 0; r < n; r++) col[r] = src[r * w] * scale;
   }
   if (nconv && add_note(t, "%zu angle columns converted from degrees to radians", nconv)) {
     st = oom(&R);
@@ -835,47 +957,48 @@ fail:
 int data_table_read(const char *path, const DataReadOptions *opt, DataTable **out,
                     DataError *err) {
   *out = NULL;
-  FILE *f = fopen(path, "rb");
-  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+  int fd = open(path, O_RDONLY);
+  if (fd < 0) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+  struct stat sb;
+  if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0) {
+    /* map the file: no copy, and the page cache supplies the bytes */
+    void *m = mmap(NULL, (size_t)sb.st_size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    if (m != MAP_FAILED) {
+      close(fd);
+      int st = data_table_parse(path, m, (size_t)sb.st_size, opt, out, err);
+      munmap(m, (size_t)sb.st_size);
+      return st;
+    }
+  }
+  /* not a regular file (or mmap refused): read it in pieces */
   size_t cap = 1 << 16, len = 0;
   char *buf = hl_malloc(cap);
   if (!buf) {
-    fclose(f);
+    close(fd);
     return data_fail(err, DATA_ERR_NOMEM, path, 0, 0, "out of memory");
   }
-  if (fseek(f, 0, SEEK_END) == 0) {
-    long sz = ftell(f);
-    if (sz > 0 && (size_t)sz + 1 > cap) {
-      char *nb = hl_realloc(buf, (size_t)sz + 1);
-      if (nb) {
-        buf = nb;
-        cap = (size_t)sz + 1;
-      }
-    }
-    rewind(f);
-  }
   for (;;) {
-    if (len + 1 >= cap) {
+    if (len == cap) {
       char *nb = hl_realloc(buf, cap * 2);
       if (!nb) {
         hl_free(buf);
-        fclose(f);
+        close(fd);
         return data_fail(err, DATA_ERR_NOMEM, path, 0, 0, "out of memory");
       }
       buf = nb;
       cap *= 2;
     }
-    size_t k = fread(buf + len, 1, cap - 1 - len, f);
-    len += k;
+    ssize_t k = read(fd, buf + len, cap - len);
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) {
+      hl_free(buf);
+      close(fd);
+      return data_fail(err, DATA_ERR_IO, path, 0, 0, "read error: %s", strerror(errno));
+    }
     if (k == 0) break;
+    len += (size_t)k;
   }
-  int bad = ferror(f);
-  fclose(f);
-  if (bad) {
-    hl_free(buf);
-    return data_fail(err, DATA_ERR_IO, path, 0, 0, "read error");
-  }
-  buf[len] = 0;
+  close(fd);
   int st = data_table_parse(path, buf, len, opt, out, err);
   hl_free(buf);
   return st;
@@ -909,7 +1032,45 @@ long data_table_find(const DataTable *t, const char *name) {
   return -1;
 }
 
+/* .trc: columns must come in <marker>_x, _y, _z triples (in m); written in mm. */
+static int write_trc(const DataTable *t, const char *path, DataError *err) {
+  if (t->ncols % 3)
+    return data_fail(err, DATA_ERR_ARG, path, 0, 0, "a .trc needs columns in x, y, z triples (%zu columns)", t->ncols);
+  for (size_t c = 0; c < t->ncols; c++) {
+    size_t l = strlen(t->names[c]);
+    if (l < 3 || t->names[c][l - 2] != '_' || t->names[c][l - 1] != "xyz"[c % 3] ||
+        strncmp(t->names[c], t->names[c - c % 3], l - 2) != 0)
+      return data_fail(err, DATA_ERR_ARG, path, 0, 0, "column '%s': expected <marker>_%c", t->names[c], "xyz"[c % 3]);
+  }
+  FILE *f = fopen(path, "w");
+  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));
+  const char *base = strrchr(path, '/');
+  double rate = t->nrows > 1 ? (double)(t->nrows - 1) / (t->time[t->nrows - 1] - t->time[0]) : 0;
+  size_t nm = t->ncols / 3;
+  fprintf(f, "PathFileType\t4\t(X/Y/Z)\t%s\n", base ? base + 1 : path);
+  fprintf(f, "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n");
+  fprintf(f, "%.10g\t%.10g\t%zu\t%zu\tmm\t%.10g\t1\t%zu\n", rate, rate, t->nrows, nm, rate, t->nrows);
+  fprintf(f, "Frame#\tTime");
+  for (size_t m = 0; m < nm; m++) fprintf(f, "\t%.*s\t\t", (int)strlen(t->names[3 * m]) - 2, t->names[3 * m]);
+  fprintf(f, "\n\t");
+  for (size_t m = 0; m < nm; m++) fprintf(f, "\tX%zu\tY%zu\tZ%zu", m + 1, m + 1, m + 1);
+  fprintf(f, "\n\n");
+  for (size_t r = 0; r < t->nrows; r++) {
+    fprintf(f, "%zu\t%.17g", r + 1, t->time[r]);
+    for (size_t c = 0; c < t->ncols; c++) {
+      double v = t->data[c * t->nrows + r];
+      if (isnan(v)) fputc('\t', f); /* a gap */
+      else fprintf(f, "\t%.17g", v * 1000.0);
+    }
+    fputc('\n', f);
+  }
+  int bad = ferror(f);
+  if (fclose(f) != 0 || bad) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  return 0;
+}
+
 int data_table_write(const DataTable *t, const char *path, int in_degrees, DataError *err) {
+  if (format_from_name(path) == DATA_FMT_TRC) return write_trc(t, path, err);
   int csv = format_from_name(path) == DATA_FMT_CSV;
   FILE *f = fopen(path, "w");
   if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));

@@ -92,8 +92,9 @@ DataTable *data_table_new(size_t nrows, size_t ncols, const char *const *names,
 /* Index of the column with this exact name, or -1. */
 long data_table_find(const DataTable *t, const char *name);
 static inline double *data_table_col(const DataTable *t, size_t c) { return t->data + c * t->nrows; }
-/* Writes OpenSim Storage (.sto/.mot, version=1) or CSV (by extension). in_degrees = 1 writes
- * "rad" columns in degrees and says inDegrees=yes. */
+/* Writes OpenSim Storage (.sto/.mot, version=1), CSV or .trc (by extension). in_degrees = 1
+ * writes "rad" columns in degrees and says inDegrees=yes. A .trc needs <marker>_x/_y/_z column
+ * triples in m (written in mm; NaN becomes an empty field, a gap). */
 int data_table_write(const DataTable *t, const char *path, int in_degrees, DataError *err);
 /* SI unit guessed from an OpenSim column name, given whether the header says degrees:
  * ..._tx/_ty/_tz (coordinate translations) and ..._px/py/pz m; names with "force" N;
@@ -147,8 +148,8 @@ typedef struct DataSpline {
 } DataSpline;
 
 DataSpline *data_spline_free(DataSpline *s);
-/* Value and derivatives 0..nd (nd <= degree, at most 5) at x; outside the knot range the end
- * polynomial pieces are extended. */
+/* Value and derivatives 0..nd (nd <= 7; those above the degree are 0) at x; outside the knot
+ * range the end polynomial pieces are extended. */
 void data_spline_eval(const DataSpline *s, double x, int nd, double *d);
 /* Cubic interpolating B-spline with not-a-knot ends (reproduces cubics exactly; error
  * O(h^4)). t strictly increasing, n >= 2 (n = 2, 3 give a line or parabola). */
@@ -217,14 +218,20 @@ int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, doubl
 /* Pipelines, references and trials                                                          */
 /* ---------------------------------------------------------------------------------------- */
 
-/* "cowburn2024" (the paper): zero-lag Butterworth (order 2, 6 Hz, filtfilt above) on every
- *   signal, cubic B-spline interpolation of the filtered samples, velocities/accelerations
- *   from the spline, forces divided by body weight.
- * "opensim" (OpenSim's ID tool): pad n/2 rows by odd reflection, resample at the smallest
- *   step with a quintic interpolating spline if not uniform, OpenSim's 3rd-order IIR forwards
- *   and backwards (data_lowpass_opensim), quintic natural interpolating GCV spline for q, q',
- *   q''; GRF columns by cubic natural interpolating GCV splines (no filter); forces in N.
- * "none": cubic B-spline interpolation of the raw samples (no filter, forces in N). */
+/* "cowburn2024" (the paper, spec section 6.1): kinematics, GRF and support force low-passed
+ *   by the zero-lag Butterworth (order 2, 6 Hz, data_filtfilt; moments, which come from inverse
+ *   dynamics of filtered data, are only interpolated), after a
+ *   cubic B-spline resampling onto a uniform grid when the file's times are not uniform;
+ *   the filtered samples are interpolated by a cubic not-a-knot B-spline, whose derivatives
+ *   give velocities and accelerations; force columns (unit N) are divided by body weight.
+ * "opensim" (OpenSim's InverseDynamicsTool, reproduced to 5e-9 N*m on case 05): kinematics are
+ *   padded by n/2 rows of odd reflection, resampled at the smallest time step with a quintic
+ *   interpolating spline when not uniform, filtered by OpenSim's 3rd-order IIR forwards and
+ *   backwards (data_lowpass_opensim), and interpolated by the quintic natural GCV spline
+ *   (cut-off <= 0: the quintic spline of the raw samples, as the tool does unfiltered);
+ *   forces and moments are interpolated by cubic natural GCV splines (ExternalForce), not
+ *   filtered, and stay in N.
+ * "none": cubic not-a-knot B-spline interpolation of the raw samples. */
 typedef enum { DATA_PIPE_COWBURN2024, DATA_PIPE_OPENSIM, DATA_PIPE_NONE } DataPipelineKind;
 typedef struct {
   DataPipelineKind kind;
@@ -281,13 +288,20 @@ typedef struct {
   const char *moments;     /* ID .sto, may be NULL */
   const char *support;     /* support-system load cell file, may be NULL */
   const char *support_column; /* its force column (NULL: first column with unit N) */
-  const char *event_column;/* vertical GRF column for events (NULL: first *force_vy) */
+  const char *event_column;/* vertical GRF column for events (NULL: data_find_vertical_force) */
+  const char *foot;        /* "right" (default when NULL) or "left": the foot whose touchdowns crop */
   DataPipeline pipeline;
   DataCrop crop;
   DataEventOptions events;
   double body_mass;        /* kg; body weight = body_mass * 9.81 N (spec: BW at 1 g) */
 } DataTrialSpec;
 void data_trial_spec_defaults(DataTrialSpec *s);
+/* The vertical GRF column of a foot ("right"/"left"; NULL = right) among the columns ending in
+ * "force_vy": one naming the side ("right"/"left", or starting "r_"/"l_") first; else OpenSim's
+ * numbering (the unprefixed "ground_force_vy" is the first force, "1_ground_force_vy" the
+ * second: right, then left, as in the example ExternalLoads files); else the first or second
+ * such column. -1 when there is none. */
+long data_find_vertical_force(const DataTable *grf, const char *foot);
 
 typedef struct {
   double duration;       /* s, whole recording */
@@ -302,6 +316,7 @@ typedef struct {
 typedef struct DataTrial {
   Arena arena;
   const char *name;
+  double body_weight;      /* N (body_mass * 9.81): multiply a "BW" column by it to get N */
   DataReference *angles;   /* coordinates (rad, m) */
   DataReference *grf;      /* all GRF columns (BW or N, m, N*m); NULL without GRF */
   DataReference *support;  /* one column "support_force" (BW or N); NULL without */
@@ -315,5 +330,10 @@ DataTrial *data_trial_free(DataTrial *t);
 int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err);
 /* One line: "name: 1.23 s, 3 touchdowns, 2 take-offs, contact 0.61 s, 0.93 Hz, window ...". */
 int data_trial_summary_format(const DataTrial *t, char *buf, size_t size);
+/* Writes the run outputs of a trial into dir: <name>_references.sto (every reference column,
+ * prefixed by its group: angles., grf., support., moments.; sampled every dt seconds over the
+ * window; angles in degrees as OpenSim expects) and <name>_summary.txt (the summary line and
+ * the event times). */
+int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *err);
 
 #endif

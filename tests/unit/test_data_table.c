@@ -131,11 +131,54 @@ static void test_crlf_tabs_spaces_and_headerless(void **state) {
   assert_string_equal(t->names[1], "y");
   assert_true(fabs(data_table_col(t, 1)[1] - 400) < 1e-12);
   data_table_free(t);
+  /* byte-order mark and CR-only line endings */
+  t = parse("bom.csv", "\xEF\xBB\xBFtime,x\n0,1\n1,2\n", &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_string_equal(t->names[0], "x");
+  data_table_free(t);
+  t = parse("mac.mot", "T\rendheader\rtime\tx\r0\t1\r1\t2\r", &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_int_equal(t->nrows, 2);
+  data_table_free(t);
   /* keep_degrees */
   DataReadOptions o = {DATA_FMT_AUTO, 1};
   const char *s = "x\nendheader\ntime\thip\n0\t45\n";
   assert_int_equal(data_table_parse("d.mot", s, strlen(s), &o, &t, &err), 0);
   data_table_free(t);
+}
+
+static void test_opensim4_headers_and_missing_trailing_columns(void **state) {
+  (void)state;
+  DataError err;
+  /* OpenSim 4 STOFileAdapter header with a Vec3 table */
+  DataTable *t = parse("markers.sto",
+                       "DataRate=100.000000\nDataType=Vec3\nversion=3\nOpenSimVersion=4.1\nendheader\n"
+                       "time\tASIS\tKNEE\n0\t1,2,3\t4,5,6\n0.01\t1.5,2.5,3.5\t4,5,6.5\n",
+                       &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_int_equal(t->ncols, 6);
+  assert_string_equal(t->names[2], "ASIS_z");
+  assert_string_equal(t->names[3], "KNEE_x");
+  assert_true(data_table_col(t, 5)[1] == 6.5);
+  data_table_free(t);
+  /* version=2 style keys are kept as metadata */
+  t = parse("v2.sto", "Results\nversion=2\nnRows=1\nnColumns=2\ninDegrees=no\nendheader\ntime\tx\n0\t1\n", &err);
+  assert_non_null(t);
+  assert_string_equal(t->keys[0], "version");
+  assert_string_equal(t->values[0], "2");
+  data_table_free(t);
+  /* every row lacks the last label's values: the column is dropped with a note */
+  t = parse("short.mot", "T\nendheader\ntime\ta\tb\tc\n0\t1\t2\n0.1\t1\t2\n", &err);
+  if (!t) fail_msg("%s", err.msg);
+  assert_int_equal(t->ncols, 2);
+  int noted = 0;
+  for (size_t i = 0; i < t->nnotes; i++) noted |= strstr(t->notes[i], "missing trailing columns") != NULL;
+  assert_true(noted);
+  data_table_free(t);
+  /* ...but rows of different lengths are ragged */
+  expect_error("rag2.mot", "T\nendheader\ntime\ta\tb\tc\n0\t1\t2\n0.1\t1\t2\t3\n",
+               "rag2.mot:5:9: ragged row: more values than the 3 of the first row");
+  expect_error("dt.sto", "DataType=Mat33\nendheader\ntime\tR\n0\t1\n", "DataType=Mat33 is not supported");
 }
 
 static void test_trc_gaps_and_missing_trailing_columns(void **state) {
@@ -177,10 +220,42 @@ static void test_errors_name_file_line_column(void **state) {
   expect_error("inf.mot", "T\nendheader\ntime\ta\n0\t-inf\n", "non-finite value '-inf'");
   expect_error("empty.mot", "T\nendheader\ntime\ta\n", "no data rows");
   expect_error("u.trc", "PathFileType\t4\nUnits\nfurlong\n", "unknown marker Units 'furlong'");
+  expect_error("dupm.trc", "PathFileType\t4\nUnits\nmm\nFrame#\tTime\tA\t\t\tA\t\t\n\t\tX1\n1\t0\t1\t2\t3\t4\t5\t6\n",
+               "duplicate marker name 'A'");
+  /* 20,000 labels: the duplicate check is O(n log n); the repeat is reported where it occurs */
+  enum { NC = 20000 };
+  static char big[NC * 12 + 200];
+  size_t k = (size_t)sprintf(big, "T\nendheader\ntime");
+  for (int c = 0; c < NC; c++) k += (size_t)sprintf(big + k, "\tc%d", c == NC - 1 ? 17 : c);
+  k += (size_t)sprintf(big + k, "\n0");
+  for (int c = 0; c < NC; c++) k += (size_t)sprintf(big + k, "\t1");
+  sprintf(big + k, "\n");
+  DataError e2;
+  DataTable *tb = parse("wide.mot", big, &e2);
+  assert_null(tb);
+  assert_non_null(strstr(e2.msg, "duplicate column label 'c17' (also column 19)"));
   DataTable *t;
   DataError err;
   assert_int_equal(data_table_read("/nonexistent/x.mot", NULL, &t, &err), DATA_ERR_IO);
   assert_non_null(strstr(err.msg, "/nonexistent/x.mot: cannot open"));
+}
+
+static void test_unit_guesses(void **state) {
+  (void)state;
+  struct { const char *name; int deg; const char *unit; int angle; } cases[] = {
+      {"knee_angle_r", 1, "rad", 1},        {"knee_angle_r", 0, "", 0},
+      {"pelvis_tx", 1, "m", 0},             {"pelvis_ty_u", 1, "m/s", 0},
+      {"q1_u", 1, "rad/s", 1},              {"ground_force_vy", 1, "N", 0},
+      {"1_ground_force_px", 1, "m", 0},     {"ground_torque_z", 1, "N*m", 0},
+      {"knee_angle_r_moment", 0, "N*m", 0}, {"pelvis_tx_force", 0, "N", 0},
+      {"soleus_r/activation", 1, "", 0},    {"/jointset/hip_r/hip_flexion_r/speed", 1, "rad/s", 1},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+    int ang = -1;
+    const char *u = data_guess_unit(cases[i].name, cases[i].deg, &ang);
+    if (strcmp(u, cases[i].unit) || ang != cases[i].angle)
+      fail_msg("%s (inDegrees %d): got '%s' angle %d", cases[i].name, cases[i].deg, u, ang);
+  }
 }
 
 static void test_numbers_parse_exactly(void **state) {
@@ -228,6 +303,37 @@ static void test_write_then_read_roundtrip(void **state) {
     data_table_free(r);
   }
   unlink(sto);
+  /* .trc round trip, with a gap; then the oracle markers through write and read */
+  const char *mn[] = {"A_x", "A_y", "A_z"};
+  DataTable *m = data_table_new(2, 3, mn, NULL);
+  m->time[1] = 0.01;
+  m->data[0] = 0.5;
+  m->data[1] = NAN;
+  m->data[2] = -0.25;
+  char trc[64];
+  snprintf(trc, sizeof trc, "%s.trc", path);
+  assert_int_equal(data_table_write(m, trc, 0, &err), 0);
+  DataTable *r;
+  if (data_table_read(trc, NULL, &r, &err)) fail_msg("%s", err.msg);
+  assert_int_equal(r->ncols, 3);
+  assert_true(r->data[0] == 0.5 && isnan(r->data[1]) && r->data[2] == -0.25);
+  data_table_free(r);
+  data_table_free(m);
+  DataTable *o;
+  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc", NULL, &o, &err), 0);
+  assert_int_equal(data_table_write(o, trc, 0, &err), 0);
+  assert_int_equal(data_table_read(trc, NULL, &r, &err), 0);
+  assert_int_equal(r->nrows, o->nrows);
+  assert_string_equal(r->names[122], o->names[122]);
+  for (size_t i = 0; i < o->nrows * o->ncols; i++) assert_true(fabs(r->data[i] - o->data[i]) < 1e-15);
+  data_table_free(r);
+  data_table_free(o);
+  const char *bad[] = {"A_x", "B_y", "A_z"};
+  m = data_table_new(1, 3, bad, NULL);
+  assert_int_equal(data_table_write(m, trc, 0, &err), DATA_ERR_ARG);
+  assert_non_null(strstr(err.msg, "column 'B_y': expected <marker>_y"));
+  data_table_free(m);
+  unlink(trc);
   unlink(path);
   data_table_free(t);
 }
@@ -250,16 +356,58 @@ static void test_allocation_failures_are_clean(void **state) {
   }
 }
 
+/* Truncated and corrupted copies of real files, each in an allocation of exactly its length
+ * (ASan reports any read past it): parse or fail cleanly, never crash. */
+static void test_truncated_and_corrupted_files_fail_cleanly(void **state) {
+  (void)state;
+  const char *files[] = {ORACLE "/05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
+                         ORACLE "/05_arm26_elbow_flex/input/arm26_elbow_flex.trc",
+                         ORACLE "/01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto"};
+  uint64_t r = 99;
+  for (size_t f = 0; f < 3; f++) {
+    FILE *fp = fopen(files[f], "rb");
+    assert_non_null(fp);
+    static char text[40000];
+    size_t len = fread(text, 1, sizeof text, fp);
+    fclose(fp);
+    for (int k = 0; k < 300; k++) {
+      r = r * 6364136223846793005ull + 1442695040888963407ull;
+      size_t cut = (size_t)(r >> 33) % (len + 1);
+      char *copy = hl_malloc(cut ? cut : 1);
+      memcpy(copy, text, cut);
+      if (k % 2) /* corrupt a few bytes too */
+        for (int j = 0; j < 3 && cut; j++) {
+          r = r * 6364136223846793005ull + 1442695040888963407ull;
+          copy[(r >> 20) % cut] = "\t\n\r .-e,x9\"NaN"[(r >> 40) % 14];
+        }
+      DataTable *t = NULL;
+      DataError err = {0};
+      int st = data_table_parse(files[f], copy, cut, NULL, &t, &err);
+      if (st) {
+        assert_null(t);
+        assert_non_null(strstr(err.msg, files[f]));
+      } else {
+        assert_true(t->nrows > 0);
+        data_table_free(t);
+      }
+      hl_free(copy);
+    }
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_oracle_table_reads),
       cmocka_unit_test(test_case01_ik_and_grf_contents),
       cmocka_unit_test(test_crlf_tabs_spaces_and_headerless),
+      cmocka_unit_test(test_opensim4_headers_and_missing_trailing_columns),
       cmocka_unit_test(test_trc_gaps_and_missing_trailing_columns),
       cmocka_unit_test(test_errors_name_file_line_column),
+      cmocka_unit_test(test_unit_guesses),
       cmocka_unit_test(test_numbers_parse_exactly),
       cmocka_unit_test(test_write_then_read_roundtrip),
       cmocka_unit_test(test_allocation_failures_are_clean),
+      cmocka_unit_test(test_truncated_and_corrupted_files_fail_cleanly),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
