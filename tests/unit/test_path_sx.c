@@ -10,6 +10,7 @@
 
 #include <cmocka.h>
 
+#include "hypoload/muscle.h"
 #include "hypoload/path.h"
 
 static void near_at(double x, double ref, double tol, const char *what, int line) {
@@ -91,10 +92,64 @@ static void test_path_surrogate_sx_selects_coordinates(void **state) {
   sx_graph_free(g);
 }
 
+/* The chain the tracking problem uses: (q, qdot) -> surrogate (l_MT, v_MT, d) -> Hill residual
+ * and joint moment d F_T; exact Jacobian through both against central differences. */
+static void test_path_surrogate_drives_muscle(void **state) {
+  (void)state;
+  PathSurrogate sur;
+  memset(&sur, 0, sizeof sur);
+  sur.n_dof = 2, sur.coord[0] = 0, sur.coord[1] = 1;
+  sur.fit.order = 3, sur.fit.n_dof = 2, sur.fit.n_coef = 10;
+  memcpy(sur.fit.coef, spec_c, sizeof spec_c);
+  sur.fit.coef[0] = 0.43; /* an MTU length near the worked example */
+  MuscleParams p;
+  char msg[200];
+  assert_int_equal(muscle_params_make("rf", 1169, 0.1142, 0.3104, 0.08726646259971647, 10, 35, &p, msg, sizeof msg), 0);
+  SxGraph *g = sx_graph_new();
+  Sx x[7]; /* q0, q1, qd0, qd1, a, ft, dft */
+  sx_sym_vec(g, "x", 7, x);
+  Sx l, d[2], v;
+  path_surrogate_sx(&sur, x, x + 2, &l, d, &v);
+  MuscleIn in = {x[4], x[5], x[6], l, v};
+  MuscleOut o;
+  muscle_hill(&p, &in, &o);
+  Sx y[3] = {o.hill, sx_mul(d[0], o.force_tendon), sx_mul(d[1], o.force_tendon)};
+  SxVec vin = {"x", 7, x}, vout = {"y", 3, y};
+  SxFunc *f = sx_func_new("chain", 1, &vin, 1, &vout, NULL);
+  SxFunc *j = sx_func_jacobian(f, 0, 0, NULL);
+  assert_non_null(f);
+  assert_non_null(j);
+  double w[8192];
+  assert_true(sx_func_work(f) <= 8192 && sx_func_work(j) <= 8192);
+  double xv[7] = {0.1, -0.2, 1.5, -0.7, 0.6, 0.5, 2.0}, jv[21], yp[3], ym[3];
+  sx_func_eval(j, (const double *const[]){xv}, (double *const[]){jv}, w);
+  const SxCsc *sp = sx_func_out_sparsity(j, 0);
+  for (int c = 0; c < 7; c++) {
+    double save = xv[c], h = 1e-6 * fmax(1, fabs(save));
+    xv[c] = save + h;
+    sx_func_eval(f, (const double *const[]){xv}, (double *const[]){yp}, w);
+    xv[c] = save - h;
+    sx_func_eval(f, (const double *const[]){xv}, (double *const[]){ym}, w);
+    xv[c] = save;
+    for (uint32_t r = 0; r < 3; r++) {
+      long pos = sx_csc_find(sp, r, (uint32_t)c);
+      double ad = pos >= 0 ? jv[pos] : 0, fd = (yp[r] - ym[r]) / (2 * h);
+      if (fabs(ad - fd) > 1e-6 * fmax(1, fabs(fd))) fail_msg("d y%u / d x%d: %.10g (AD) vs %.10g (FD)", r, c, ad, fd);
+    }
+  }
+  /* the joint moments do not depend on the velocities, the residual does */
+  assert_true(sx_csc_find(sp, 1, 2) < 0 && sx_csc_find(sp, 2, 3) < 0);
+  assert_true(sx_csc_find(sp, 0, 2) >= 0 && sx_csc_find(sp, 0, 3) >= 0);
+  sx_func_free(j);
+  sx_func_free(f);
+  sx_graph_free(g);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_path_poly_sx_matches_numeric),
       cmocka_unit_test(test_path_surrogate_sx_selects_coordinates),
+      cmocka_unit_test(test_path_surrogate_drives_muscle),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
