@@ -61,6 +61,7 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     wi->cyl.length = wo->length;
     wi->cyl.axis = wo->quadrant_axis < 0 ? 0 : wo->quadrant_axis;
     wi->cyl.sign = wo->quadrant_axis < 0 ? 0 : wo->quadrant_sign;
+    wi->cyl.method = flags & PATH_OPENSIM_CYLINDERS ? PATH_CYLINDER_OPENSIM : PATH_CYLINDER_GEODESIC;
     wi->sph.radius = wo->radius;
     wi->sph.axis = wi->cyl.axis;
     wi->sph.sign = wi->cyl.sign;

@@ -42,6 +42,156 @@ static double radial_angle(const double *a, const double *b) {
   return acos(c > 1 ? 1 : c < -1 ? -1 : c);
 }
 
+/* ---- OpenSim's approximate cylinder path (PATH_CYLINDER_OPENSIM) ------------------------
+ * The tangent points found at the heights of the end points are slid along the cylinder to
+ * the plane through both ends and an apex on the surface, then moved until each straight part
+ * meets the spiral within 0.1 degree (at most 100 moves). Re-expressed from the description of
+ * OpenSim's WrapCylinder; its lengths agree with OpenSim's to print precision, but the small
+ * moves make the length only piecewise smooth in the pose (the geodesic is smooth). */
+static void unit3(double *v) {
+  double n = sqrt(dot3(v, v));
+  if (n > 0)
+    for (int i = 0; i < 3; i++) v[i] /= n;
+}
+static void cross3(const double *a, const double *b, double *c) {
+  double t[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  memcpy(c, t, sizeof t);
+}
+/* foot of the perpendicular from p on the line a + s dir */
+static void foot(const double *p, const double *a, const double *dir, double *out) {
+  double w[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+  double s = dot3(w, dir) / dot3(dir, dir);
+  for (int i = 0; i < 3; i++) out[i] = a[i] + s * dir[i];
+}
+/* intersection of the segment a-b with the plane n.x + d = 0; 0 when none */
+static int segment_plane(const double *a, const double *b, const double *n, double d, double *out) {
+  double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, den = dot3(n, u);
+  if (fabs(den) < 1e-300) return 0;
+  double t = -(dot3(n, a) + d) / den;
+  if (t < 0 || t > 1) return 0;
+  for (int i = 0; i < 3; i++) out[i] = a[i] + t * u[i];
+  return 1;
+}
+static void axis_rotation(const double *k, double ang, double R[9]) {
+  double c = cos(ang), s = sin(ang), v = 1 - c, x = k[0], y = k[1], z = k[2];
+  double M[9] = {c + x * x * v, x * y * v - z * s, x * z * v + y * s,
+                 y * x * v + z * s, c + y * y * v, y * z * v - x * s,
+                 z * x * v - y * s, z * y * v + x * s, c + z * z * v};
+  memcpy(R, M, sizeof M);
+}
+/* point at fraction t of the spiral that starts at foot r1a (radial frame rows m: ax, u, v) */
+static void spiral_point(double R, const double *r1a, const double *axial, const double m[9],
+                         const double *ax, double sense, double t, double theta, double *wp) {
+  double Q[9], radial[3];
+  axis_rotation(ax, sense * t * theta, Q);
+  for (int j = 0; j < 3; j++) radial[j] = m[3] * Q[3 * j] + m[4] * Q[3 * j + 1] + m[5] * Q[3 * j + 2];
+  for (int i = 0; i < 3; i++) wp[i] = r1a[i] + R * radial[i] + t * axial[i];
+}
+/* move tangent point r (straight part from p) until the straight part and the first spiral
+ * step w make the same angle with the axis, within 0.1 degree; 1 if it moved */
+static int retangent(const double *p, double *r, const double *w) {
+  static const double dn[3] = {0, 0, 1};
+  double pr[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]}, rw[3] = {w[0] - r[0], w[1] - r[1], w[2] - r[2]};
+  unit3(pr);
+  unit3(rw);
+  if (fabs(acos(dot3(pr, dn)) - acos(dot3(rw, dn))) <= 0.1 * M_PI / 180.0) return 0;
+  double pa[3], wa[3], n1[3], n2[3];
+  foot(p, r, dn, pa);
+  foot(w, r, dn, wa);
+  closest_lines(p, w, pa, wa, n1, n2);
+  for (int i = 0; i < 3; i++) r[i] += 1.5 * (n2[i] - r[i]);
+  return 1;
+}
+
+static int wrap_spiral(const PathCylinder *cyl, const double *p1, const double *p2,
+                       const double *c1, const double *c2, double d1, double d2, int long_wrap,
+                       int far_side, int status, double *r1, double *r2, double *wrap_length) {
+  static const double dn[3] = {0, 0, 1}, p0[3] = {0, 0, -1};
+  const double R = cyl->radius;
+  double t1[3], t2[3];
+  memcpy(t1, c1, sizeof t1);
+  memcpy(t2, c2, sizeof t2);
+  double p11[3] = {0, 0, p1[2]}, p22[3] = {0, 0, p2[2]}, mpt[3], axispt[3];
+  double f = d1 / (d1 + d2);
+  for (int i = 0; i < 3; i++) mpt[i] = p1[i] + f * (p2[i] - p1[i]);
+  foot(mpt, p0, dn, axispt);
+  /* apex: on the surface, in the plane of both ends and the axis point, near or far side */
+  double l1[3], l2[3], pn[3], v1[3], v2[3], ap1[3], ap2[3];
+  for (int i = 0; i < 3; i++) l1[i] = p1[i] - axispt[i], l2[i] = p2[i] - axispt[i];
+  unit3(l1);
+  unit3(l2);
+  cross3(l1, l2, pn);
+  unit3(pn);
+  cross3(dn, pn, v1);
+  unit3(v1);
+  cross3(pn, dn, v2);
+  unit3(v2);
+  double e1 = 0, e2 = 0;
+  for (int i = 0; i < 3; i++) {
+    ap1[i] = axispt[i] + R * v1[i], ap2[i] = axispt[i] + R * v2[i];
+    e1 += (mpt[i] - ap1[i]) * (mpt[i] - ap1[i]), e2 += (mpt[i] - ap2[i]) * (mpt[i] - ap2[i]);
+  }
+  const double *apex = far_side ? (e1 < e2 ? ap2 : ap1) : (e1 < e2 ? ap1 : ap2);
+  /* slide the tangent points along the cylinder to the plane of p1, p2 and the apex */
+  double u[3], v[3], pl[3];
+  for (int i = 0; i < 3; i++) u[i] = p1[i] - apex[i], v[i] = p2[i] - apex[i];
+  unit3(u);
+  unit3(v);
+  cross3(u, v, pl);
+  unit3(pl);
+  double dpl = -dot3(p1, pl);
+  double lo[3], hi[3], x[3], q[3], axis12[3], axis21[3];
+  for (int i = 0; i < 3; i++) axis12[i] = p22[i] - p11[i], axis21[i] = -axis12[i];
+  for (int i = 0; i < 3; i++) lo[i] = t1[i] - 10 * dn[i], hi[i] = t1[i] + 10 * dn[i];
+  if (segment_plane(lo, hi, pl, dpl, x) && dot3(axis12, axis12) > 0) {
+    foot(x, p11, axis12, q);
+    double a = 0, b = 0;
+    for (int i = 0; i < 3; i++) a += (q[i] - p22[i]) * (q[i] - p22[i]), b += axis12[i] * axis12[i];
+    if (a < b) memcpy(t1, x, sizeof x);
+  }
+  for (int i = 0; i < 3; i++) lo[i] = t2[i] - 10 * dn[i], hi[i] = t2[i] + 10 * dn[i];
+  if (segment_plane(lo, hi, pl, dpl, x) && dot3(axis21, axis21) > 0) {
+    foot(x, p22, axis21, q);
+    double a = 0, b = 0;
+    for (int i = 0; i < 3; i++) a += (q[i] - p11[i]) * (q[i] - p11[i]), b += axis21[i] * axis21[i];
+    if (a < b) memcpy(t2, x, sizeof x);
+  }
+  double half = 0.5 * cyl->length;
+  if ((t1[2] < -half || t1[2] > half) && (t2[2] < -half || t2[2] > half)) return PATH_WRAP_NONE;
+  /* spiral between them, re-tangenting both ends */
+  double sense = long_wrap ? -1.0 : 1.0, wl = 0;
+  for (int moves = 0;; moves++) {
+    double r1a[3], r2a[3], axial[3], ua[3], va[3];
+    foot(t1, p0, dn, r1a);
+    foot(t2, p0, dn, r2a);
+    for (int i = 0; i < 3; i++) {
+      axial[i] = r2a[i] - r1a[i];
+      ua[i] = (t1[i] - r1a[i]) / R, va[i] = (t2[i] - r2a[i]) / R;
+    }
+    double c = dot3(ua, va) / sqrt(dot3(ua, ua) * dot3(va, va));
+    double theta = acos(c > 1 ? 1 : c < -1 ? -1 : c);
+    if (long_wrap) theta = 2.0 * M_PI - theta;
+    wl = sqrt(R * theta * R * theta + dot3(axial, axial));
+    int nseg = (int)(wl / 0.002); /* OpenSim samples the spiral every 2 mm */
+    if (nseg < 2 || moves >= 100) break;
+    double ax[3], vv[3];
+    cross3(ua, va, ax);
+    unit3(ax);
+    cross3(ax, ua, vv);
+    double m[9] = {ax[0], ax[1], ax[2], ua[0], ua[1], ua[2], vv[0], vv[1], vv[2]};
+    double w1[3], w2[3], tt = 1.0 / nseg;
+    spiral_point(R, r1a, axial, m, ax, sense, tt, theta, w1);
+    spiral_point(R, r1a, axial, m, ax, sense, 1 - tt, theta, w2);
+    int moved = retangent(p1, t1, w1);
+    moved |= retangent(p2, t2, w2);
+    if (!moved) break;
+  }
+  memcpy(r1, t1, sizeof t1);
+  memcpy(r2, t2, sizeof t2);
+  *wrap_length = wl;
+  return status;
+}
+
 int path_wrap_cylinder(const PathCylinder *cyl, const double p1[3], const double p2[3],
                        double r1[3], double r2[3], double *wrap_length) {
   const double R = cyl->radius, R2 = R * R;
@@ -69,20 +219,20 @@ int path_wrap_cylinder(const PathCylinder *cyl, const double p1[3], const double
   tangent_candidates(p1, R, r1a, r1b, &d1);
   tangent_candidates(p2, R, r2a, r2b, &d2);
   const double *t1, *t2;
-  int long_wrap = 0;
+  int long_wrap = 0, far_side = 0;
   if (sg != 0) {
     /* pick the pair that goes round the active side: (ra, rb) is counter-clockwise, (rb, ra)
      * clockwise; when the first point does not decide, the second does */
     int a1 = dsign(r1a[ax]) == sg, b1 = dsign(r1b[ax]) == sg;
     int a2 = dsign(r2a[ax]) == sg, b2 = dsign(r2b[ax]) == sg;
     int ccw;
+    double alpha = radial_angle(r1a, r2b), beta = radial_angle(r1b, r2a);
     if (a1 != b1) ccw = a1;
     else if (a2) ccw = 0;
     else if (a1 || b2) ccw = 1;
-    else { /* no candidate on the active side: the pair with the larger radial angle */
-      double alpha = radial_angle(r1a, r2b), beta = radial_angle(r1b, r2a);
-      ccw = alpha > beta;
-    }
+    else ccw = alpha > beta; /* no candidate on the active side: the larger radial angle */
+    /* OpenSim's "far side" flag, which only steers its approximate spiral (path_wrap_spiral) */
+    far_side = (!a1 && !b1 && !a2 && !b2) ? 1 : ccw ? alpha > beta : alpha <= beta;
     t1 = ccw ? r1a : r1b;
     t2 = ccw ? r2b : r2a;
     /* long way round when the radial directions point against the muscle line */
@@ -104,6 +254,8 @@ int path_wrap_cylinder(const PathCylinder *cyl, const double p1[3], const double
     t1 = c1[best];
     t2 = c2[best];
   }
+  if (cyl->method == PATH_CYLINDER_OPENSIM)
+    return wrap_spiral(cyl, p1, p2, t1, t2, d1, d2, long_wrap, far_side, status, r1, r2, wrap_length);
   /* The geodesic: unrolled onto a plane, the path p1 -> tangent -> helix -> tangent -> p2 is a
    * straight line, so the axial coordinate grows in proportion to the unrolled distance. */
   double theta = radial_angle(t1, t2);

@@ -73,17 +73,24 @@ int path_poly_spanned(int n_samples, int n_coords, const double *moment_arm, dou
  * ========================================================================================== */
 enum { PATH_WRAP_NONE = 0, PATH_WRAP_INSIDE = 1, PATH_WRAP_WRAPPED = 2, PATH_WRAP_MANDATORY = 3 };
 
+enum {
+  PATH_CYLINDER_GEODESIC = 0, /* exact shortest path (default): smooth in the pose */
+  PATH_CYLINDER_OPENSIM = 1   /* OpenSim's approximate spiral: its lengths to print precision */
+};
+
 typedef struct {
   double radius; /* m */
   double length; /* m, along z, centred */
   int axis;      /* quadrant axis 0, 1, 2 (x, y, z) */
   int sign;      /* quadrant sign: +1, -1, or 0 for "all" */
+  int method;    /* PATH_CYLINDER_GEODESIC or PATH_CYLINDER_OPENSIM */
 } PathCylinder;
 
 /* Wraps the segment p1-p2 over the cylinder the way OpenSim's WrapCylinder decides it (inside
  * test, quadrant side, long or short way, cylinder length), with the exact geodesic (straight
- * line on the unrolled surface). On PATH_WRAP_WRAPPED or _MANDATORY, r1 and r2 are the tangent
- * points and wrap_length the length on the surface between them; otherwise no wrapping. */
+ * line on the unrolled surface) or, with method PATH_CYLINDER_OPENSIM, OpenSim's approximate
+ * spiral (tangent within 0.1 degree). On PATH_WRAP_WRAPPED or _MANDATORY, r1 and r2 are the
+ * tangent points and wrap_length the length on the surface between them; otherwise no wrap. */
 int path_wrap_cylinder(const PathCylinder *cyl, const double p1[3], const double p2[3],
                        double r1[3], double r2[3], double *wrap_length);
 /* Sphere of the given radius centred at the origin of its frame; quadrant as for cylinders. */
@@ -126,7 +133,10 @@ typedef struct {
 typedef struct PathSet PathSet;
 
 enum {
-  PATH_SKIP_UNSUPPORTED_WRAPS = 1 /* treat unsupported wrap objects as absent (else an error) */
+  PATH_SKIP_UNSUPPORTED_WRAPS = 1, /* treat unsupported wrap objects as absent (else an error) */
+  PATH_OPENSIM_CYLINDERS = 2       /* OpenSim's approximate cylinder spiral (PATH_CYLINDER_OPENSIM)
+                                      instead of the geodesic: lengths as OpenSim prints them,
+                                      but only piecewise smooth in the pose */
 };
 
 /* Resolves every muscle's path of model m (which must outlive the set). Errors name the muscle

@@ -272,6 +272,26 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   printf("wrapped muscles (%d): max length error %.2e m, max moment-arm error %.2e m; %d below 1 mm RMS\n",
          n_wrap, worst_wrap[0], worst_wrap[1], n_wrap_1mm);
   printf("body poses: model.h vs this test's kinematics differ by at most %.2e\n", fk_diff);
+  /* OpenSim's approximate cylinder spiral instead of the geodesic: lengths only */
+  {
+    PathSet *po = NULL;
+    if (path_set_new(m, PATH_OPENSIM_CYLINDERS, &po, NULL, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    double worst1 = 0, worst2 = 0;
+    for (int r = 0; r < st.nrow; r++) {
+      for (int c = 0; c < m->ncoords; c++) q[c] = st.data[(size_t)r * st.ncol + qcol[c]];
+      if (path_eval_all(po, path_model_fk, mfk, q, 0, coords, l, NULL, NULL, NULL, work, msg, sizeof msg) != 0)
+        fail_msg("%s", msg);
+      for (int k = 0; k < nm; k++) {
+        double e = fabs(l[k] - len.data[(size_t)r * len.ncol + lcol[4 * k]]);
+        int nw = m->muscles[k].nwraps;
+        if (nw == 1 && e > worst1) worst1 = e;
+        if (nw == 2 && e > worst2) worst2 = e;
+      }
+    }
+    printf("OpenSim-style cylinder spiral: one-wrap muscles max length error %.2e m; two-wrap %.2e m\n", worst1, worst2);
+    assert_true(worst1 < 2e-8);
+    path_set_free(po);
+  }
   assert_true(fk_diff < 1e-12);
   assert_true(worst_straight[0] < 1e-7);
   assert_true(worst_straight[1] < 1e-6);
