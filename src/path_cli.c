@@ -15,7 +15,7 @@
 
 static void usage(void) {
   fprintf(stderr, "usage: hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto] "
-                  "[--moment-arms COORD[,COORD...]] [--skip-unsupported-wraps]\n"
+                  "[--moment-arms COORD[,COORD...]] [--skip-unsupported-wraps] [--opensim-cylinders]\n"
                   "       hypoload paths MODEL.osim --fit COORD[,COORD...] [--coordinates FILE] "
                   "[--samples N] [--report FIT.md] [--cache FIT.txt]\n");
 }
@@ -150,6 +150,7 @@ int cli_paths(int argc, char **argv) {
     else if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) out = argv[++i];
     else if (strcmp(argv[i], "--moment-arms") == 0 && i + 1 < argc) arms_arg = argv[++i];
     else if (strcmp(argv[i], "--skip-unsupported-wraps") == 0) flags |= PATH_SKIP_UNSUPPORTED_WRAPS;
+    else if (strcmp(argv[i], "--opensim-cylinders") == 0) flags |= PATH_OPENSIM_CYLINDERS;
     else if (strcmp(argv[i], "--fit") == 0 && i + 1 < argc) fit_arg = argv[++i];
     else if (strcmp(argv[i], "--report") == 0 && i + 1 < argc) report = argv[++i];
     else if (strcmp(argv[i], "--cache") == 0 && i + 1 < argc) cache = argv[++i];
