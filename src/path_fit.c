@@ -95,11 +95,9 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
         int t = chosen[b];
         chosen[b] = chosen[b - 1], chosen[b - 1] = t;
       }
-    if (nch == 0) {
-      snprintf(msg, msglen, "%s:%d: muscle '%s' spans none of the %d candidate coordinates "
-               "(|sum of moment arms| <= %g m for each)", m->file, m->muscles[k].line,
-               m->muscles[k].name, nc, sp->poly.span_threshold);
-      goto done;
+    if (nch == 0) { /* spans none of the candidates: nothing to fit */
+      o->status = 2;
+      continue;
     }
     o->n_dof = nch;
     for (int u = 0; u < nch; u++) o->coord[u] = sp->coords[chosen[u]];
@@ -119,4 +117,40 @@ done:
   hl_free(poses), hl_free(len), hl_free(arm), hl_free(q), hl_free(work), hl_free(lk), hl_free(ak);
   hl_free(fq), hl_free(fl), hl_free(fd), hl_free(sums);
   return status;
+}
+
+/* "name_r" <-> "name_l" */
+static int mirror_name(const char *name, char *out, size_t n) {
+  size_t len = strlen(name);
+  if (len < 3 || len + 1 > n || name[len - 2] != '_' || (name[len - 1] != 'r' && name[len - 1] != 'l'))
+    return -1;
+  memcpy(out, name, len + 1);
+  out[len - 1] = name[len - 1] == 'r' ? 'l' : 'r';
+  return 0;
+}
+
+int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
+                          char *msg, size_t msglen) {
+  char name[512];
+  const char *mname = m->muscles[s->muscle].name;
+  int k = mirror_name(mname, name, sizeof name) == 0 ? osim_find_muscle(m, name) : -1;
+  if (k < 0) {
+    snprintf(msg, msglen, "%s: muscle '%s' has no mirror muscle (expected a name ending in _r "
+             "or _l with its twin in the model)", m->file, mname);
+    return -1;
+  }
+  PathSurrogate o = *s;
+  o.muscle = k;
+  for (int u = 0; u < s->n_dof; u++) {
+    const char *cname = m->coords[s->coord[u]].name;
+    int c = mirror_name(cname, name, sizeof name) == 0 ? osim_find_coord(m, name) : -1;
+    if (c < 0) {
+      snprintf(msg, msglen, "%s: coordinate '%s' of muscle '%s' has no mirror coordinate",
+               m->file, cname, mname);
+      return -1;
+    }
+    o.coord[u] = c;
+  }
+  *out = o;
+  return 0;
 }

@@ -198,7 +198,8 @@ typedef struct {
   int n_spanned_all;                /* spanned before keeping the 4 largest (> 4: truncated) */
   double l_min, l_max;              /* sampled path length range, m */
   PathPolyFit fit;
-  int status;                       /* 0 thresholds met, 1 max order kept without meeting them */
+  int status;                       /* 0 thresholds met, 1 max order kept without meeting them,
+                                       2 spans none of the candidates (n_dof 0, no fit) */
 } PathSurrogate;
 
 /* Samples poses (other coordinates at q_default, couplers applied), evaluates every listed
@@ -209,6 +210,12 @@ typedef struct {
 int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q_default,
                    const PathFitSpec *spec, int n_muscles, const int *muscles,
                    const double *l_slack, PathSurrogate *out, char *msg, size_t msglen);
+
+/* The left-side twin of a right-side surrogate (or vice versa): the same coefficients on the
+ * coordinates and muscle whose names swap the "_r"/"_l" suffix (FORMULATION.md 5.3: fit the
+ * right leg, use it for the left). Returns 0, or -1 with msg naming the missing counterpart. */
+int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
+                          char *msg, size_t msglen);
 
 /* A fitted surrogate on sx scalars, picking its coordinates out of the model-wide vectors q and
  * qdot (size ncoords; qdot may be NULL when velocity is): length, the moment arm about each of
