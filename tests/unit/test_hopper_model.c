@@ -15,6 +15,7 @@
 
 #include "hypoload/arena.h"
 #include "hypoload/contact.h"
+#include "hypoload/model.h"
 #include "hypoload/muscle.h"
 #include "hypoload/osim.h"
 #include "hypoload/path.h"
@@ -278,6 +279,59 @@ static void test_standing_contact(void **state) {
   assert_true(mx > heel[0] && mx < toe[0]);
 }
 
+/* Inverse dynamics of quiet standing (model.h): with no loads the pelvis residuals hold the
+ * whole weight (ty = M g, tx = 0); with the body weight applied to calcn_r straight under the
+ * whole-body mass centre they vanish, and the ankle carries M g times the lever arm. */
+static void test_standing_inverse_dynamics(void **state) {
+  Hopper *h = *state;
+  ModelTree *t = NULL;
+  ModelErr err = {0};
+  if (model_tree_new(h->m, &t, &err) != 0) fail_msg("%s", err.msg);
+  int calcn = osim_find_body(h->m, "calcn_r");
+  ModelLoadSpec spec = {calcn, 0, 0};
+  SxFunc *f = model_id_func_new(t, 1, &spec, &err);
+  if (!f) fail_msg("%s", err.msg);
+  double q[NCOORD], qd[NCOORD] = {0}, qdd[NCOORD] = {0}, g[3] = {0, -9.81, 0}, tau[NCOORD];
+  double *react = hl_calloc((size_t)h->m->njoints * 6, sizeof(double));
+  double *w = hl_calloc(sx_func_work(f), sizeof(double));
+  pose(h, 0, 0, 0, q);
+  double loads[9] = {0};
+  const double *in[5] = {q, qd, qdd, g, loads};
+  double *out[2] = {tau, react};
+  sx_func_eval(f, in, out, w);
+  double W = MASS * 9.81;
+  assert_true(fabs(tau[2] - W) < 1e-8);
+  assert_true(fabs(tau[1]) < 1e-8);
+  /* whole-body mass centre from the kinematics */
+  assert_int_equal(path_model_fk(h->fk, q, h->frames), 0);
+  double cx = 0;
+  for (int b = 1; b < h->m->nbodies; b++) {
+    double c[3];
+    ground_point(h, b, h->m->bodies[b].com, c);
+    cx += h->m->bodies[b].mass * c[0] / MASS;
+  }
+  loads[0] = cx; /* point on the ground under the mass centre, force straight up */
+  loads[4] = W;
+  sx_func_eval(f, in, out, w);
+  for (int c = 0; c < 3; c++) assert_true(fabs(tau[c]) < 1e-8);
+  int aj = osim_find_joint(h->m, "ankle_r");
+  double ankle[3];
+  ground_point(h, calcn, h->m->joints[aj].in_child.p, ankle);
+  print_message("standing: mass centre %.4f m ahead of the ankle; ankle moment %.2f N m\n",
+                cx - ankle[0], tau[ANKLE]);
+  /* the ground pushes up in front of the ankle, the foot's own weight acts at its mass
+   * centre: tau_ankle = -(W (x_c - x_a) - m_foot g (x_foot - x_a)), plantarflexion negative */
+  double cf[3];
+  ground_point(h, calcn, h->m->bodies[calcn].com, cf);
+  double expect = -(W * (cx - ankle[0]) - h->m->bodies[calcn].mass * 9.81 * (cf[0] - ankle[0]));
+  assert_true(fabs(tau[ANKLE] - expect) < 1e-8);
+  assert_true(tau[ANKLE] < 0);
+  hl_free(w);
+  hl_free(react);
+  sx_func_free(f);
+  model_tree_free(t);
+}
+
 /* ---- moment arms ---------------------------------------------------------------------- */
 /* Range of the moment arm of muscle k about joint j while joint j sweeps [a0, a1] (others at
  * the given pose); sign convention: moment arm = -dl/dq (positive = moment in +q). */
@@ -530,6 +584,7 @@ int main(void) {
       cmocka_unit_test(test_total_mass),
       cmocka_unit_test(test_segment_lengths),
       cmocka_unit_test(test_standing_contact),
+      cmocka_unit_test(test_standing_inverse_dynamics),
       cmocka_unit_test(test_moment_arms),
       cmocka_unit_test(test_path_length_continuity),
       cmocka_unit_test(test_max_isometric_moments),
