@@ -143,6 +143,9 @@ SPHERES = [  # (body, x, y, z) in the body frame, m
 ]
 SPHERE_RADIUS = 0.02
 
+# Trunk: "weld" (default, rigid) or "pin" (lumbar_extension about z at gait2392's back joint)
+LUMBAR = "weld"
+
 # Left leg posture (welded, tucked behind as in single-leg hopping): rad
 LEFT_HIP_FLEXION = math.radians(20.0)
 LEFT_KNEE_FLEXION = math.radians(90.0)
@@ -517,7 +520,11 @@ def write_model(d):
     write_joint(w, "CustomJoint", "ground_pelvis", "ground", "pelvis", (0, 0, 0), (0, 0, 0),
                 [("pelvis_tilt", 0.0, R["pelvis_tilt"]), ("pelvis_tx", 0.0, R["pelvis_tx"]),
                  ("pelvis_ty", d.pelvis_ty, R["pelvis_ty"])], spatial=pelvis_spatial)
-    write_joint(w, "WeldJoint", "back", "pelvis", "torso", d.back, (0, 0, 0))
+    if LUMBAR == "pin":  # optional lumbar extension (docs/MODELS.md: rigid by default)
+        write_joint(w, "PinJoint", "back", "pelvis", "torso", d.back, (0, 0, 0),
+                    [("lumbar_extension", 0.0, (-math.pi / 2, math.pi / 2))])
+    else:
+        write_joint(w, "WeldJoint", "back", "pelvis", "torso", d.back, (0, 0, 0))
     write_joint(w, "PinJoint", "hip_r", "pelvis", "femur_r", d.hip, (0, 0, 0),
                 [("hip_flexion_r", 0.0, R["hip_flexion_r"])])
     def knee_spatial(w):
@@ -640,7 +647,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("-o", "--output", default="stdlib/models/hopper2d.osim")
     ap.add_argument("-v", "--verbose", action="store_true", help="print the derived values")
+    ap.add_argument("--lumbar", choices=("weld", "pin"), default="weld",
+                    help="trunk joint (default weld: rigid trunk)")
     a = ap.parse_args()
+    global LUMBAR
+    LUMBAR = a.lumbar
     d = derive()
     text = write_model(d)
     with open(a.output, "w") as f:

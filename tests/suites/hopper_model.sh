@@ -25,6 +25,11 @@ if command -v python3 >/dev/null 2>&1; then
   else
     echo "FAIL: tools/gen_hopper2d.py output differs from $M (re-run it and commit)"; fail=1
   fi
+  python3 tools/gen_hopper2d.py --lumbar pin -o "$t/lumbar.osim" &&
+    "$HYPOLOAD" inspect "$t/lumbar.osim" >"$t/out" 2>&1
+  expect "--lumbar pin: seven coordinates" "^coordinates (7)"
+  expect "--lumbar pin: lumbar_extension" "back *PinJoint *pelvis -> torso  \[lumbar_extension\]"
+  expect "--lumbar pin: no warnings" "^warnings (0)"
 else
   echo "skip: python3 not found (generator check)"
 fi
