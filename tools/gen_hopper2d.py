@@ -590,7 +590,8 @@ def write_model(d):
         w.close("objects")
         w.close("PathPointSet")
         w.close("GeometryPath")
-        w.leaf("optimal_force", "1")
+        # no <optimal_force>: OpenSim's DeGrooteFregly2016Muscle rejects any value read from a
+        # file ("The optimal_force property is ignored for this Force")
         w.leaf("max_isometric_force", num(mu["fmax"]))
         w.leaf("optimal_fiber_length", num(mu["lopt"]))
         w.leaf("tendon_slack_length", num(mu["lts"]))
