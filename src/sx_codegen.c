@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "sx_impl.h"
@@ -24,7 +25,8 @@ static const char *const prelude =
 #define SX_GEN_OP(nm, ar, ex, d1a, d1b, d2aa, d2ab, d2bb, comm) "#define op_" #nm "(a, b) (" #ex ")\n"
     SX_OP_LIST(SX_GEN_OP)
 #undef SX_GEN_OP
-    ;
+    "#define op_MULADD(a, b, c) (a * b + c)\n#define op_MULSUB(a, b, c) (a * b - c)\n"
+    "#define op_SUBMUL(a, b, c) (c - a * b)\n";
 
 static void put_const(FILE *fp, double c) {
   if (isnan(c))
@@ -57,6 +59,17 @@ static void emit_instr(FILE *fp, const SxInstr *I, int mem) {
     snprintf(a, sizeof a, mem ? "w[%u]" : "w%u", I->u.i.a);
     fprintf(fp, "  if (o%u) o%u[%u] = %s;\n", I->res, I->res, I->u.i.b, a);
     break;
+  case SX_OP_MULADD:
+  case SX_OP_MULSUB:
+  case SX_OP_SUBMUL: {
+    char c[24];
+    snprintf(a, sizeof a, mem ? "w[%u]" : "w%u", I->u.i.a);
+    snprintf(b, sizeof b, mem ? "w[%u]" : "w%u", I->u.i.b);
+    snprintf(c, sizeof c, mem ? "w[%u]" : "w%u", (unsigned)I->c);
+    fprintf(fp, "  %s = op_%s(%s, %s, %s);\n", r,
+            I->op == SX_OP_MULADD ? "MULADD" : I->op == SX_OP_MULSUB ? "MULSUB" : "SUBMUL", a, b, c);
+    break;
+  }
   default:
     snprintf(a, sizeof a, mem ? "w[%u]" : "w%u", I->u.i.a);
     snprintf(b, sizeof b, mem ? "w[%u]" : "w%u", I->u.i.b);
@@ -173,7 +186,8 @@ static int run_cc(const char *cc, const char *cflags, const char *so, const char
   char *argv[64];
   int argc = 0;
   argv[argc++] = (char *)cc;
-  for (char *t = strtok(flags, " \t"); t && argc < 54; t = strtok(NULL, " \t")) argv[argc++] = t;
+  char *save = NULL; /* strtok_r: compiles may run in several threads at once */
+  for (char *t = strtok_r(flags, " \t", &save); t && argc < 54; t = strtok_r(NULL, " \t", &save)) argv[argc++] = t;
   argv[argc++] = "-shared";
   argv[argc++] = "-fPIC";
   argv[argc++] = "-o";
@@ -226,7 +240,7 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
   const char *cc = o && o->cc ? o->cc : getenv("HYPOLOAD_CC");
   if (!cc || !*cc) cc = "cc";
   const char *cflags = o && o->cflags ? o->cflags : "-O2 -ffp-contract=off -fno-math-errno";
-  char dir[900], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
+  char dir[800], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
   if (cache_dir(o, dir, sizeof dir) || mkdir_p(dir)) {
     sx_err_set(err, SX_ERR_IO, "code cache directory '%s': cannot create it", dir);
     return SX_ERR_IO;
@@ -236,11 +250,16 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
   snprintf(so, sizeof so, "%s/%s_%08x.so", dir, sym, str_hash(cfg));
   int rc = load(f, so, sym, err);
   if (rc <= 0) return rc;
-  static unsigned counter; /* only makes temp names unique within a process; races are harmless */
-  unsigned tag = __atomic_fetch_add(&counter, 1, __ATOMIC_RELAXED);
-  snprintf(src, sizeof src, "%s/tmp_%s_%ld_%u.c", dir, sym, (long)getpid(), tag);
-  snprintf(tmpso, sizeof tmpso, "%s/tmp_%s_%ld_%u.so", dir, sym, (long)getpid(), tag);
-  snprintf(log, sizeof log, "%s/tmp_%s_%ld_%u.log", dir, sym, (long)getpid(), tag);
+  /* temp names unique per process (pid), per function object (its address) and per attempt
+   * (the clock), so concurrent compiles never share a file; no global counter needed */
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  char tag[96];
+  snprintf(tag, sizeof tag, "%ld_%lx_%lx", (long)getpid(), (unsigned long)(uintptr_t)f,
+           (unsigned long)(ts.tv_sec * 1000000000L + ts.tv_nsec));
+  snprintf(src, sizeof src, "%s/tmp_%s_%s.c", dir, sym, tag);
+  snprintf(tmpso, sizeof tmpso, "%s/tmp_%s_%s.so", dir, sym, tag);
+  snprintf(log, sizeof log, "%s/tmp_%s_%s.log", dir, sym, tag);
   if (sx_func_write_c(f, sym, src, err)) return SX_ERR_IO;
   int st = run_cc(cc, cflags, tmpso, src, log);
   unlink(src);

@@ -258,12 +258,45 @@ static void test_builtin_joints_equal_custom(void **state) {
   osim_free(m1), osim_free(m2);
 }
 
+/* A load given in a body's frame (force, torque and point in body axes) equals the same load
+ * converted to ground by hand, for a Gimbal body at arbitrary angles. */
+static void test_loads_in_body_frames(void **state) {
+  (void)state;
+  const char *x =
+      "<OpenSimDocument Version=\"40000\"><Model name=\"g\"><Ground name=\"ground\"/><BodySet><objects>"
+      "<Body name=\"b\"><mass>2</mass><mass_center>0.1 0.2 0</mass_center><inertia>0.1 0.2 0.3 0 0 0</inertia></Body>"
+      "</objects></BodySet><JointSet><objects><GimbalJoint name=\"j\">"
+      "<socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>"
+      "<coordinates><Coordinate name=\"a\"/><Coordinate name=\"b\"/><Coordinate name=\"c\"/></coordinates>"
+      "</GimbalJoint></objects></JointSet></Model></OpenSimDocument>";
+  OsimModel *m = load_mem(x);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  ModelLoadSpec sb = {1, 1, 1}, sg = {1, 0, 0};
+  SxFunc *fb = model_id_func_new(t, 1, &sb, &err), *fg = model_id_func_new(t, 1, &sg, &err);
+  assert_non_null(fb);
+  assert_non_null(fg);
+  double q[3] = {0.4, -0.7, 1.2}, qd[3] = {0.1, 0.2, -0.3}, qdd[3] = {1, -1, 0.5}, g[3] = {0, -9.81, 0};
+  double c1 = cos(q[0]), s1 = sin(q[0]), c2 = cos(q[1]), s2 = sin(q[1]), c3 = cos(q[2]), s3 = sin(q[2]);
+  double R[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+                 s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
+  double lb[9] = {0.05, -0.1, 0.2, 3, -4, 5, 0.3, 0.2, -0.1}, lg[9], tb[3], tg[3];
+  for (int part = 0; part < 3; part++)
+    for (int i = 0; i < 3; i++)
+      lg[3 * part + i] = R[3 * i] * lb[3 * part] + R[3 * i + 1] * lb[3 * part + 1] + R[3 * i + 2] * lb[3 * part + 2];
+  id_eval(fb, q, qd, qdd, g, lb, tb, NULL);
+  id_eval(fg, q, qd, qdd, g, lg, tg, NULL);
+  for (int i = 0; i < 3; i++) assert_true(fabs(tb[i] - tg[i]) < 1e-12);
+  sx_func_free(fb), sx_func_free(fg);
+  model_tree_free(t);
+  osim_free(m);
+}
+
 /* ID is linear in qdd with a symmetric positive-definite mass matrix, and for a passive chain
  * the power sum(tau qd) equals dE/dt (E = kinetic + potential energy, d/dt by central
  * differences along q(t) = q0 + qd0 t + qdd0 t^2 / 2). Gait model: splines, couplings. */
-static void test_mass_matrix_and_energy_balance(void **state) {
-  (void)state;
-  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+static void mass_matrix_and_energy_balance(const char *path) {
+  OsimModel *m = load(path);
   ModelTree *t = tree(m);
   ModelErr err;
   int n = m->ncoords;
@@ -294,7 +327,9 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   SxErr se;
   SxFunc *ef = sx_func_new("energy", 2, in, 1, &out, &se);
   if (!ef) fail_msg("%s", se.msg);
-  double q0[16], v0[16], a0[16], zero[16] = {0}, tau[16], tau0[16], M[16][16];
+  static double M[64][64];
+  double q0[64], v0[64], a0[64], zero[64] = {0}, tau[64], tau0[64];
+  assert_true(n <= 64);
   srand(3);
   for (int i = 0; i < n; i++) {
     q0[i] = 0.8 * rand() / RAND_MAX - 0.6;
@@ -304,7 +339,7 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   double g0[3] = {0, 0, 0};
   id_eval(f, q0, zero, zero, g0, NULL, tau0, NULL);
   for (int j = 0; j < n; j++) {
-    double e[16] = {0};
+    double e[64] = {0};
     e[j] = 1;
     id_eval(f, q0, zero, e, g0, NULL, tau, NULL);
     for (int i = 0; i < n; i++) M[i][j] = tau[i] - tau0[i];
@@ -313,7 +348,7 @@ static void test_mass_matrix_and_energy_balance(void **state) {
     assert_true(M[i][i] > 0);
     for (int j = 0; j < n; j++) assert_true(fabs(M[i][j] - M[j][i]) < 1e-10 * (1 + fabs(M[i][j])));
   }
-  double h = 1e-5, Ep, Em, qp[16], qm[16], vp[16], vm[16];
+  double h = 1e-5, Ep, Em, qp[64], qm[64], vp[64], vm[64];
   for (int i = 0; i < n; i++) {
     qp[i] = q0[i] + v0[i] * h + 0.5 * a0[i] * h * h, vp[i] = v0[i] + a0[i] * h;
     qm[i] = q0[i] - v0[i] * h + 0.5 * a0[i] * h * h, vm[i] = v0[i] - a0[i] * h;
@@ -326,7 +361,7 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   double power = 0;
   for (int i = 0; i < n; i++) power += tau[i] * v0[i];
   double dE = (Ep - Em) / (2 * h);
-  print_message("energy balance: sum tau qd = %.9f W, dE/dt = %.9f W\n", power, dE);
+  print_message("%s: energy balance: sum tau qd = %.9f W, dE/dt = %.9f W\n", strrchr(path, '/') + 1, power, dE);
   assert_true(fabs(power - dE) < 1e-5 * (1 + fabs(power)));
   sx_func_free(ef);
   sx_func_free(f);
@@ -334,6 +369,12 @@ static void test_mass_matrix_and_energy_balance(void **state) {
   arena_free(&a);
   model_tree_free(t);
   osim_free(m);
+}
+
+static void test_mass_matrix_and_energy_balance(void **state) {
+  (void)state;
+  mass_matrix_and_energy_balance(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  mass_matrix_and_energy_balance(ORACLE "models/RajagopalLaiUhlrich2023.osim"); /* 3-D, polynomials */
 }
 
 /* Station Jacobian times qd equals the station velocity (Rajagopal: universal joints, splines). */
@@ -995,6 +1036,7 @@ int main(void) {
     cmocka_unit_test(test_double_pendulum_closed_form),
     cmocka_unit_test(test_free_body),
     cmocka_unit_test(test_builtin_joints_equal_custom),
+    cmocka_unit_test(test_loads_in_body_frames),
     cmocka_unit_test(test_mass_matrix_and_energy_balance),
     cmocka_unit_test(test_station_jacobian),
     cmocka_unit_test(test_coupler),
