@@ -183,6 +183,11 @@ static void test_muscles(void **state) {
   char msg[256];
   if (muscle_strength_scale(NMUS, MUSCLES, fg, lo, HEIGHT, MASS, vol, fs, w, msg, sizeof msg) != 0)
     fail_msg("%s", msg);
+  for (int k = 0; k < NMUS; k++) {
+    print_message("%-10s F_max %7.1f N (model), %7.1f N (Handsfield volume %6.1f cm^3, 60 N/cm^2)\n",
+                  MUSCLES[k], fg[k], fs[k], vol[k]);
+    assert_true(fs[k] > 0 && vol[k] > 0);
+  }
 }
 
 static void test_total_mass(void **state) {
