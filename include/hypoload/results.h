@@ -1,0 +1,235 @@
+/* results.h: the results of a solved study in memory, the post-processing analyses of
+ * FORMULATION section 9 (peaks, impulses per cycle, body-weight normalisation, mean +- SD,
+ * tracking RMSE, reserve rule), and their files: results.json (schema in docs/RESULTS.md) and
+ * one OpenSim Storage .sto per trial.
+ *
+ * Ownership: a Results owns every string and array it points to (its arena); results_free
+ * releases all of it. Builders (results_job_add, results_series_set, ...) copy what they are
+ * given. Nothing here prints or exits; failures return a ResultsStatus (< 0) and fill a
+ * ResultsError with "file:line:col: what was expected" when one is given.
+ *
+ * Units (as stored): time s; angles rad; joint moments N*m (results_analyse_job divides by body
+ * mass); GRF and JRF in BW; muscle forces N; activations 0..1. Peaks are signed: the value at
+ * the instant of max |x| (spec 9). */
+#ifndef HYPOLOAD_RESULTS_H
+#define HYPOLOAD_RESULTS_H
+
+#include <stddef.h>
+
+#include "hypoload/adapt.h"
+#include "hypoload/arena.h"
+
+/* ORDER RESULTS_STATUS: one list of codes, names and messages. */
+#define RESULTS_STATUS_LIST(X)                                     \
+  X(RESULTS_OK, 0, "ok")                                           \
+  X(RESULTS_ERR_IO, -1, "cannot read or write file")               \
+  X(RESULTS_ERR_FORMAT, -2, "malformed results file")              \
+  X(RESULTS_ERR_NOMEM, -3, "out of memory")                        \
+  X(RESULTS_ERR_ARG, -4, "invalid argument")
+typedef enum {
+#define RESULTS_ENUM(name, code, msg) name = code,
+  RESULTS_STATUS_LIST(RESULTS_ENUM)
+#undef RESULTS_ENUM
+} ResultsStatus;
+const char *results_status_message(int status);
+
+typedef struct {
+  int status;
+  char msg[640];
+} ResultsError;
+
+/* Job status (ORDER RESULTS_JOB: names are the JSON strings). */
+#define RESULTS_JOB_LIST(X)                                                   \
+  X(RESULTS_JOB_CONVERGED, "converged")                                       \
+  X(RESULTS_JOB_FAILED, "failed")       /* the solver stopped without converging */ \
+  X(RESULTS_JOB_NOT_RUN, "not_run")
+typedef enum {
+#define RESULTS_JOB_ENUM(name, text) name,
+  RESULTS_JOB_LIST(RESULTS_JOB_ENUM)
+#undef RESULTS_JOB_ENUM
+} ResultsJobStatus;
+const char *results_job_status_name(ResultsJobStatus s);
+int results_job_status_parse(const char *name); /* -1 if unknown */
+
+#define RESULTS_MAX_JOINTS 8
+#define RESULTS_MAX_MUSCLES 8 /* quadriceps muscles (RF, VL, VI, VM); their sum is separate */
+
+typedef struct {
+  double mean, sd; /* sample SD (n - 1); 0 for n = 1; NaN for n = 0 */
+  size_t n;
+} ResultsStat;
+
+typedef struct {
+  double peak;    /* signed value at max |x| */
+  double impulse; /* integral over the cycle (trapezoidal) */
+} ResultsPeakImpulse;
+
+/* Tracking error of one signal. kind: "rotation" (deg), "translation" (m), "grf" (BW),
+ * "moment" (N*m/kg). threshold: RMSE limit (Hicks et al. 2015 for rotations and translations;
+ * project defaults for GRF and moments, docs/RESULTS.md); pass = rmse <= threshold. */
+typedef struct {
+  const char *name, *kind, *unit;
+  double rmse, max_error, threshold;
+  int pass;
+} ResultsTracking;
+
+/* Reserve actuator check of one DOF (spec 10 question 10). */
+typedef struct {
+  const char *name;
+  double peak_reserve; /* N*m, peak |tau_res| */
+  double peak_njm;     /* N*m, peak |NJM| of that DOF */
+  double limit;        /* max(5 N*m, 0.1 peak_njm) */
+  int pass;            /* peak_reserve <= limit */
+} ResultsReserve;
+
+/* Per joint of one job (index = Results.joint_names). */
+typedef struct {
+  ResultsPeakImpulse njm;   /* N*m/kg, N*m*s/kg */
+  double njm_impulse_abs;   /* integral |NJM| dt / m, N*m*s/kg (spec 10 question 12) */
+  double njm_impulse_raw;   /* integral NJM dt, N*m*s (unnormalised) */
+  ResultsPeakImpulse jrf;   /* vertical JRF, compression positive: BW, BW*s */
+} ResultsJoint;
+
+/* A time series table for figures: ncols columns of nrows samples, column-major. group is
+ * "angle" (rad), "moment" (N*m), "activation", "grf" (BW), "jrf" (BW), "quad" (N), or any
+ * other word (kept, not plotted). */
+typedef struct {
+  size_t nrows, ncols;
+  double *time;          /* size nrows, s, strictly increasing */
+  const char **names;    /* size ncols */
+  const char **groups;   /* size ncols */
+  const char **units;    /* size ncols */
+  double *data;          /* size nrows*ncols */
+} ResultsSeries;
+
+typedef struct {
+  const char *name;     /* cost term name ("effort", "track_q", ...) */
+  double value;
+} ResultsTerm;
+
+typedef struct {
+  const char *subject, *condition, *trial, *guess;
+  ResultsJobStatus status;
+  int kept;               /* 1: the solution kept for this trial (lower-cost converged guess) */
+  int ipopt_status;       /* Ipopt's ApplicationReturnStatus */
+  const char *ipopt_message;
+  long iterations;
+  double solve_time;      /* s */
+  const char *message;    /* failure detail (largest constraint violations by name) or "" */
+  double cost;
+  size_t nterms;
+  ResultsTerm *terms;
+  double body_mass;       /* kg */
+  double t0, t1;          /* s, analysis window [TD1, TD2] */
+  size_t ntouchdowns;
+  double *touchdowns;     /* s; cycles run between consecutive touchdowns */
+  size_t ncycles;
+  ResultsPeakImpulse *grf_cycles; /* size ncycles: vertical GRF per cycle, BW and BW*s */
+  ResultsPeakImpulse grf;         /* mean over the cycles */
+  size_t ntracking;
+  ResultsTracking *tracking;
+  size_t nreserves;
+  ResultsReserve *reserves;
+  int tracking_pass, reserves_pass;
+  ResultsJoint joints[RESULTS_MAX_JOINTS];
+  ResultsPeakImpulse quads[RESULTS_MAX_MUSCLES + 1]; /* [m] per muscle, [nmuscles] their sum: N, N*s */
+  ResultsSeries series;
+  const char *sto;        /* .sto file of this trial, relative to the results file ("" if none) */
+} ResultsJob;
+
+typedef struct {
+  const char *name;       /* "0.17g" */
+  double gravity;         /* fraction of Earth's gravity */
+  size_t njobs;           /* kept, converged jobs summarised */
+  ResultsStat grf_peak, grf_impulse;
+  ResultsStat njm_peak[RESULTS_MAX_JOINTS], njm_impulse[RESULTS_MAX_JOINTS];
+  ResultsStat jrf_peak[RESULTS_MAX_JOINTS], jrf_impulse[RESULTS_MAX_JOINTS];
+  ResultsStat quad_peak[RESULTS_MAX_MUSCLES + 1];
+  int has_prescription;
+  AdaptPrescription rx;
+} ResultsCondition;
+
+typedef struct Results {
+  Arena arena;
+  const char *study;
+  const char *version;       /* hypoload version that wrote it */
+  size_t njoints;
+  const char *joint_names[RESULTS_MAX_JOINTS];   /* "hip", "knee", "ankle" */
+  size_t nmuscles;
+  const char *muscle_names[RESULTS_MAX_MUSCLES]; /* "RF", "VL", "VI", "VM" */
+  AdaptParams adapt;          /* the prescription's parameters (law copied into the arena) */
+  size_t njobs, cap_jobs;
+  ResultsJob *jobs;
+  size_t nconditions, cap_conditions;
+  ResultsCondition *conditions;
+} Results;
+
+/* ---- building ------------------------------------------------------------------------- */
+Results *results_new(const char *study);
+Results *results_free(Results *r);
+/* Copies s into r's arena ("" for NULL); NULL when out of memory. */
+const char *results_strdup(Results *r, const char *s);
+int results_set_joints(Results *r, const char *const *names, size_t n);
+int results_set_muscles(Results *r, const char *const *names, size_t n);
+/* A zeroed job with the given labels (copied); NULL when out of memory. The pointer stays
+ * valid until the next results_job_add. */
+ResultsJob *results_job_add(Results *r, const char *subject, const char *condition,
+                            const char *trial, const char *guess);
+/* Condition by name; created (gravity given) when absent. NULL when out of memory. */
+ResultsCondition *results_condition_get(Results *r, const char *name, double gravity);
+/* Copies the series table into the job. */
+int results_series_set(Results *r, ResultsJob *j, size_t nrows, const double *time, size_t ncols,
+                       const char *const *names, const char *const *groups,
+                       const char *const *units, const double *data);
+int results_terms_set(Results *r, ResultsJob *j, const ResultsTerm *terms, size_t n);
+int results_touchdowns_set(Results *r, ResultsJob *j, const double *td, size_t n);
+int results_tracking_set(Results *r, ResultsJob *j, const ResultsTracking *t, size_t n);
+int results_reserves_set(Results *r, ResultsJob *j, const ResultsReserve *v, size_t n);
+/* Column index in the series with this group and name, or -1. */
+long results_series_find(const ResultsSeries *s, const char *group, const char *name);
+
+/* ---- analyses (pure post-processing; spec section 9) ------------------------------------- */
+/* RMSE and max |sim - ref| over n samples. */
+void results_rmse(const double *sim, const double *ref, size_t n, double *rmse, double *max_err);
+/* Signed peak (value at max |x|) and trapezoidal integral of the piecewise-linear signal over
+ * [a, b] (clipped to [t0, t_{n-1}]; interior ends interpolated). Needs n >= 2 and a < b. */
+int results_peak_impulse(const double *t, const double *x, size_t n, double a, double b,
+                         ResultsPeakImpulse *out);
+/* Integral of |x| over [a, b], with the zero crossings located inside segments. */
+double results_abs_integral(const double *t, const double *x, size_t n, double a, double b);
+/* Peak and impulse per cycle between consecutive touchdowns: ntd - 1 cycles into out. */
+int results_cycles(const double *t, const double *x, size_t n, const double *td, size_t ntd,
+                   ResultsPeakImpulse *out);
+/* Mean and sample SD of x[0..n-1] (NaN entries skipped). */
+ResultsStat results_stat(const double *x, size_t n);
+/* Reserve rule: pass if peak_reserve <= max(5 N*m, 0.1 peak_njm). Fills limit and pass. */
+void results_reserve_check(ResultsReserve *r);
+/* Tracking threshold (RMSE limit) for a signal kind; NaN for an unknown kind. */
+double results_tracking_threshold(const char *kind);
+/* Body-weight normalisation: x / (mass * 9.81) (BW); per-kg: x / mass. */
+double results_to_bw(double newtons, double mass);
+double results_per_kg(double value, double mass);
+/* Resamples column c of the series over [a, b] onto npts points (0..100 % of the cycle). */
+int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, size_t npts,
+                         double *out);
+
+/* Fills a job's analyses from its series: GRF per cycle (group "grf", the column named
+ * "vertical" or the first), joint NJM (group "moment", names = joint names; per kg using
+ * body_mass), JRF (group "jrf"), quadriceps (group "quad", names = muscle names) and their
+ * sum, over [t0, t1]; and tracking_pass / reserves_pass from the job's tables. */
+int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err);
+/* Recomputes every condition's mean +- SD over its kept, converged jobs (prescriptions kept). */
+int results_summarise(Results *r);
+
+/* ---- files ------------------------------------------------------------------------------- */
+/* results.json, written to a temporary file beside path then renamed over it. */
+int results_write_json(const Results *r, const char *path, ResultsError *err);
+int results_read_json(const char *path, Results **out, ResultsError *err);
+/* Same, from memory (name used in messages). */
+int results_parse_json(const char *name, const char *text, size_t len, Results **out,
+                       ResultsError *err);
+/* The job's series as an OpenSim Storage file, columns "group.name", SI units (angles in
+ * rad, inDegrees=no, so no force column is taken for an angle). */
+int results_write_sto(const ResultsJob *j, const char *path, ResultsError *err);
+
+#endif
