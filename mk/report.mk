@@ -1,0 +1,2 @@
+# mk/report.mk: the report module draws its figures with cairo (libcairo2-dev, deps.txt).
+LDLIBS += -lcairo

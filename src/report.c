@@ -1,0 +1,193 @@
+/* report.c: a study's report directory: tables, figures and the HTML page that shows them. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "report_impl.h"
+
+void report_options_default(ReportOptions *o) {
+  o->title = NULL;
+  o->png = o->svg = 1;
+  o->panel_width = 300;
+  o->panel_height = 220;
+  o->png_scale = 2;
+  o->cycle_points = 101;
+  o->figures = 1;
+}
+
+int report_fail(ReportError *err, int status, const char *path, const char *what) {
+  if (err) {
+    err->status = status;
+    if (status == REPORT_ERR_IO && errno)
+      snprintf(err->msg, sizeof err->msg, "%.400s: %s: %s", path, what, strerror(errno));
+    else
+      snprintf(err->msg, sizeof err->msg, "%.400s: %s", path, what);
+  }
+  return status;
+}
+
+static int make_dir(const char *path, ReportError *err) {
+  struct stat st;
+  if (stat(path, &st) == 0) {
+    if (S_ISDIR(st.st_mode)) return REPORT_OK;
+    errno = ENOTDIR;
+    return report_fail(err, REPORT_ERR_IO, path, "cannot use as output directory");
+  }
+  /* create missing parents too (mkdir -p) */
+  char buf[4096];
+  if (strlen(path) >= sizeof buf) return report_fail(err, REPORT_ERR_ARG, path, "path too long");
+  strcpy(buf, path);
+  for (char *p = buf + 1; *p; p++) {
+    if (*p != '/') continue;
+    *p = 0;
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST) return report_fail(err, REPORT_ERR_IO, buf, "cannot create directory");
+    *p = '/';
+  }
+  if (mkdir(buf, 0777) != 0 && errno != EEXIST) return report_fail(err, REPORT_ERR_IO, path, "cannot create directory");
+  return REPORT_OK;
+}
+
+typedef void (*TableFn)(FILE *f, const Results *r, ReportFormat fmt);
+
+/* Writes dir/stem.ext through a temporary file renamed into place. */
+static int write_file(const char *dir, const char *stem, const char *ext, TableFn fn, const Results *r,
+                      ReportFormat fmt, ReportError *err) {
+  char path[4096], tmp[4200];
+  snprintf(path, sizeof path, "%s/%s.%s", dir, stem, ext);
+  snprintf(tmp, sizeof tmp, "%s.tmp", path);
+  errno = 0;
+  FILE *f = fopen(tmp, "w");
+  if (!f) return report_fail(err, REPORT_ERR_IO, tmp, "cannot create");
+  fn(f, r, fmt);
+  int bad = ferror(f);
+  bad |= fclose(f) != 0;
+  if (bad || rename(tmp, path) != 0) {
+    remove(tmp);
+    return report_fail(err, REPORT_ERR_IO, path, "write failed");
+  }
+  return REPORT_OK;
+}
+
+static const struct {
+  const char *stem;
+  TableFn fn;
+} tables[] = {
+    {"table1_grf", report_table1},       {"table2_joints", report_table2},
+    {"quadriceps", report_quadriceps},   {"prescription", report_prescription},
+    {"jobs", report_jobs},
+};
+#define NTABLES (sizeof tables / sizeof tables[0])
+
+typedef struct {
+  const Results *r;
+  const ReportOptions *o;
+  const ReportDrawn *drawn; /* per figure */
+} Page;
+
+static const char css[] =
+    "body{font-family:sans-serif;max-width:1100px;margin:1.5em auto;padding:0 1em;color:#222}"
+    ".scroll{overflow-x:auto}table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.9em}"
+    "caption{text-align:left;font-weight:bold;padding:0.3em 0}"
+    "th,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}"
+    "th{background:#eee}td:first-child,th:first-child{text-align:left}"
+    "figure{margin:1em 0 2em}figure img{max-width:100%;height:auto;border:1px solid #ddd}"
+    "figcaption{font-size:0.9em;color:#444}.fail{color:#b00;font-weight:bold}"
+    "#figure-status{font-size:0.8em;color:#666}";
+
+/* After every image has settled (load event), the page records how many figures decoded:
+ * <p id="figure-status" data-loaded="k" data-total="n">. Tests read it back from the DOM. */
+static const char status_script[] =
+    "<script>\nwindow.addEventListener('load', function () {\n"
+    "  var imgs = document.querySelectorAll('img.figure'), ok = 0;\n"
+    "  for (var i = 0; i < imgs.length; i++) if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++;\n"
+    "  var s = document.getElementById('figure-status');\n"
+    "  s.setAttribute('data-loaded', ok); s.setAttribute('data-total', imgs.length);\n"
+    "  s.textContent = ok + ' of ' + imgs.length + ' figures loaded';\n"
+    "});\n</script>\n";
+
+static int write_html(const Page *pg, const char *dir, ReportError *err) {
+  const Results *r = pg->r;
+  char path[4096], tmp[4200];
+  snprintf(path, sizeof path, "%s/report.html", dir);
+  snprintf(tmp, sizeof tmp, "%s.tmp", path);
+  errno = 0;
+  FILE *f = fopen(tmp, "w");
+  if (!f) return report_fail(err, REPORT_ERR_IO, tmp, "cannot create");
+  char title[512];
+  if (pg->o->title) snprintf(title, sizeof title, "%s", pg->o->title);
+  else snprintf(title, sizeof title, "hypoload report: %s", r->study);
+  fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>", f);
+  report_html_text(f, title);
+  fprintf(f, "</title>\n<style>%s</style>\n</head>\n<body>\n<h1>", css);
+  report_html_text(f, title);
+  fputs("</h1>\n<p>", f);
+  size_t conv = 0, failed = 0, kept = 0;
+  for (size_t i = 0; i < r->njobs; i++) {
+    conv += r->jobs[i].status == RESULTS_JOB_CONVERGED;
+    failed += r->jobs[i].status == RESULTS_JOB_FAILED;
+    kept += r->jobs[i].kept && r->jobs[i].status == RESULTS_JOB_CONVERGED;
+  }
+  fprintf(f, "%zu jobs: %zu converged, %zu kept (one per trial), ", r->njobs, conv, kept);
+  if (failed) fprintf(f, "<span class=\"fail\">%zu failed</span>", failed);
+  else fputs("none failed", f);
+  fputs(". Written by hypoload ", f);
+  report_html_text(f, r->version);
+  fputs(".</p>\n<h2>Tables</h2>\n", f);
+  for (size_t t = 0; t < NTABLES; t++) {
+    if (tables[t].fn == report_jobs) continue; /* last, after the figures */
+    fputs("<div class=\"scroll\">\n", f);
+    tables[t].fn(f, r, REPORT_HTML);
+    fputs("</div>\n", f);
+    fprintf(f, "<p><a href=\"%s.csv\">CSV</a> · <a href=\"%s.md\">Markdown</a></p>\n", tables[t].stem, tables[t].stem);
+  }
+  fputs("<h2>Figures</h2>\n<p id=\"figure-status\" data-loaded=\"0\" data-total=\"0\">figures not checked</p>\n", f);
+  for (size_t i = 0; i < report_figure_count(); i++) {
+    if (!pg->drawn[i].drawn) continue;
+    const ReportFigure *fig = report_figure_at(i);
+    const char *ext = pg->o->png ? "png" : "svg";
+    fprintf(f, "<figure id=\"fig-%s\">\n<img class=\"figure\" src=\"figures/%s.%s\" alt=\"%s\" width=\"%.0f\">\n<figcaption>",
+            fig->name, fig->name, ext, fig->title, pg->drawn[i].width);
+    report_html_text(f, fig->caption);
+    fputs(" Mean (line) ± 1 SD (band) over each condition's trials; 0-100 % = touchdown to next touchdown.", f);
+    if (pg->o->svg && pg->o->png) fprintf(f, " <a href=\"figures/%s.svg\">SVG</a>", fig->name);
+    fputs("</figcaption>\n</figure>\n", f);
+  }
+  fputs("<h2>Jobs</h2>\n", f);
+  fputs("<div class=\"scroll\">\n", f);
+  report_jobs(f, r, REPORT_HTML);
+  fputs("</div>\n", f);
+  fputs("<p><a href=\"jobs.csv\">CSV</a> · <a href=\"jobs.md\">Markdown</a></p>\n", f);
+  fputs(status_script, f);
+  fputs("</body>\n</html>\n", f);
+  int bad = ferror(f);
+  bad |= fclose(f) != 0;
+  if (bad || rename(tmp, path) != 0) {
+    remove(tmp);
+    return report_fail(err, REPORT_ERR_IO, path, "write failed");
+  }
+  return REPORT_OK;
+}
+
+int report_write(const Results *r, const ReportOptions *o, const char *dir, ReportError *err) {
+  ReportOptions def;
+  if (!o) { report_options_default(&def); o = &def; }
+  int st = make_dir(dir, err);
+  if (st < 0) return st;
+  for (size_t t = 0; t < NTABLES; t++) {
+    if ((st = write_file(dir, tables[t].stem, "md", tables[t].fn, r, REPORT_MD, err)) < 0) return st;
+    if ((st = write_file(dir, tables[t].stem, "csv", tables[t].fn, r, REPORT_CSV, err)) < 0) return st;
+  }
+  ReportDrawn drawn[16];
+  memset(drawn, 0, sizeof drawn);
+  if (o->figures && (o->png || o->svg)) {
+    char figdir[4096];
+    snprintf(figdir, sizeof figdir, "%s/figures", dir);
+    if ((st = make_dir(figdir, err)) < 0) return st;
+    for (size_t i = 0; i < report_figure_count() && i < 16; i++)
+      if ((st = report_figure_write(r, o, report_figure_at(i), figdir, &drawn[i], err)) < 0) return st;
+  }
+  Page pg = {r, o, drawn};
+  return write_html(&pg, dir, err);
+}
