@@ -189,12 +189,22 @@ static void panel_range(const Fig *f, const Panel *p, double *lo, double *hi) {
       if (m + s > *hi) *hi = m + s;
     }
   }
-  if (!(*lo <= *hi)) { *lo = 0; *hi = 1; }
+  if (!(*lo <= *hi) || !isfinite(*hi - *lo)) { *lo = 0; *hi = 1; } /* no data, or beyond plotting */
   if (*hi - *lo < 1e-12 * (fabs(*hi) + 1)) { *lo -= 0.5 * (fabs(*lo) + 1e-3); *hi += 0.5 * (fabs(*hi) + 1e-3); }
   double pad = 0.05 * (*hi - *lo);
   /* a signal that never crosses zero keeps zero as its axis end (no band below a force of 0) */
   *lo = *lo >= 0 && *lo - pad < 0 ? 0 : *lo - pad;
   *hi = *hi <= 0 && *hi + pad > 0 ? 0 : *hi + pad;
+}
+
+/* Device coordinates stay finite and moderate: cairo's fixed-point paths overflow beyond
+ * about 2^23, and the clip hides anything outside the panel anyway. */
+static double clamp_y(double y) { return y < -1e5 ? -1e5 : y > 1e5 ? 1e5 : y; }
+
+static int all_finite(const double *m, const double *s, size_t n) {
+  for (size_t k = 0; k < n; k++)
+    if (!isfinite(m[k]) || !isfinite(s[k])) return 0;
+  return 1;
 }
 
 static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, double y0, double w, double h) {
@@ -206,12 +216,15 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
   lo = floor(lo / step) * step;
   hi = ceil(hi / step) * step;
 #define X(u) (px + (u) / 100.0 * pw)
-#define Y(v) (py + ph - ((v) - lo) / (hi - lo) * ph)
+#define Y(v) clamp_y(py + ph - ((v) - lo) / (hi - lo) * ph)
   /* grid and ticks */
   cairo_set_line_width(cr, 0.5);
   cairo_set_font_size(cr, 9);
   char b[32];
-  for (double v = lo; v <= hi + step * 1e-6; v += step) {
+  /* ticks by index: v += step could stand still where step is below the spacing of doubles */
+  double nt = round((hi - lo) / step);
+  for (int i = 0; i <= (nt < 50 ? (int)nt : 50); i++) {
+    double v = lo + i * step;
     cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
     cairo_move_to(cr, px, Y(v));
     cairo_line_to(cr, px + pw, Y(v));
@@ -246,14 +259,17 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
       const double *m = p->mean + c * f->npts, *s = p->sd + c * f->npts;
       double du = 100.0 / (double)(f->npts - 1);
       if (layer == 0) {
-        if (p->n[c] < 2) continue;
+        if (p->n[c] < 2 || !all_finite(m, s, f->npts)) continue;
         for (size_t k = 0; k < f->npts; k++) cairo_line_to(cr, X(k * du), Y(m[k] + s[k]));
         for (size_t k = f->npts; k-- > 0;) cairo_line_to(cr, X(k * du), Y(m[k] - s[k]));
         cairo_close_path(cr);
         cairo_set_source_rgba(cr, col[0], col[1], col[2], 0.22);
         cairo_fill(cr);
       } else {
-        for (size_t k = 0; k < f->npts; k++) cairo_line_to(cr, X(k * du), Y(m[k]));
+        for (size_t k = 0; k < f->npts; k++) { /* a gap (NaN sample) breaks the line */
+          if (isfinite(m[k])) cairo_line_to(cr, X(k * du), Y(m[k]));
+          else cairo_new_sub_path(cr);
+        }
         cairo_set_source_rgb(cr, col[0], col[1], col[2]);
         cairo_set_line_width(cr, 1.6);
         cairo_stroke(cr);
