@@ -217,7 +217,8 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
   for (size_t i = 0; i < j->ntracking; i++) {
     ResultsTracking *t = &j->tracking[i];
     if (isnan(t->threshold)) t->threshold = results_tracking_threshold(t->kind);
-    t->pass = !(t->rmse > t->threshold); /* an unknown kind (NaN threshold) passes */
+    /* an unknown kind (no threshold) passes; a missing RMSE does not */
+    t->pass = isnan(t->threshold) ? !isnan(t->rmse) : t->rmse <= t->threshold;
     j->tracking_pass &= t->pass;
   }
   j->reserves_pass = 1;
@@ -226,6 +227,26 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
     j->reserves_pass &= j->reserves[i].pass;
   }
   return RESULTS_OK;
+}
+
+static int same_trial(const ResultsJob *a, const ResultsJob *b) {
+  return strcmp(a->subject, b->subject) == 0 && strcmp(a->condition, b->condition) == 0 &&
+         strcmp(a->trial, b->trial) == 0;
+}
+
+void results_select_kept(Results *r) {
+  for (size_t i = 0; i < r->njobs; i++) r->jobs[i].kept = 0;
+  for (size_t i = 0; i < r->njobs; i++) {
+    ResultsJob *j = &r->jobs[i], *best = NULL;
+    if (j->status != RESULTS_JOB_CONVERGED) continue;
+    for (size_t k = 0; k < r->njobs; k++) {
+      ResultsJob *o = &r->jobs[k];
+      if (o->status != RESULTS_JOB_CONVERGED || !same_trial(j, o)) continue;
+      /* lower cost wins; NaN cost loses; ties go to the earlier job */
+      if (!best || (o->cost < best->cost) || (isnan(best->cost) && !isnan(o->cost))) best = o;
+    }
+    best->kept = 1;
+  }
 }
 
 typedef double (*Pick)(const ResultsJob *j, size_t k);

@@ -218,6 +218,10 @@ int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, s
  * body_mass), JRF (group "jrf"), quadriceps (group "quad", names = muscle names) and their
  * sum, over [t0, t1]; and tracking_pass / reserves_pass from the job's tables. */
 int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err);
+/* Marks, per trial (subject, condition, trial), the converged guess of lowest cost as kept
+ * (FORMULATION 6: both guesses solved, the lower-cost converged solution kept); clears kept
+ * elsewhere. A trial with no converged guess keeps none. */
+void results_select_kept(Results *r);
 /* Recomputes every condition's mean +- SD over its kept, converged jobs (prescriptions kept). */
 int results_summarise(Results *r);
 

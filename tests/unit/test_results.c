@@ -251,6 +251,28 @@ static void test_results_analyse_job_on_analytic_series(void **state) {
   results_free(r);
 }
 
+static void test_results_select_kept_lowest_cost_guess(void **state) {
+  (void)state;
+  Results *r = results_new("k");
+  const char *g[] = {"data", "zero", "data", "zero", "data", "zero"};
+  const char *t[] = {"h1", "h1", "h2", "h2", "h3", "h3"};
+  double cost[] = {2.0, 1.5, 1.0, 0.5, 3.0, NAN};
+  ResultsJobStatus st[] = {RESULTS_JOB_CONVERGED, RESULTS_JOB_CONVERGED, RESULTS_JOB_CONVERGED,
+                           RESULTS_JOB_FAILED, RESULTS_JOB_CONVERGED, RESULTS_JOB_CONVERGED};
+  for (int i = 0; i < 6; i++) {
+    ResultsJob *j = results_job_add(r, "s", "1g", t[i], g[i]);
+    j->status = st[i];
+    j->cost = cost[i];
+    j->kept = 1;
+  }
+  ResultsJob *x = results_job_add(r, "s", "1g", "h4", "data"); /* no converged guess */
+  x->status = RESULTS_JOB_FAILED;
+  results_select_kept(r);
+  int want[] = {0, 1, 1, 0, 1, 0, 0};
+  for (int i = 0; i < 7; i++) assert_int_equal(r->jobs[i].kept, want[i]);
+  results_free(r);
+}
+
 static char *slurp(const char *path, size_t *n) {
   FILE *f = fopen(path, "rb");
   assert_non_null(f);
@@ -469,6 +491,28 @@ static void test_results_parse_survives_allocation_failures(void **state) {
     assert_null(q);
   }
   assert_true(done);
+  /* every truncation and a byte flip every 3 bytes: a clean error or a valid file, never a crash */
+  for (size_t cut = 0; cut < n; cut++) {
+    Results *q = NULL;
+    int st = results_parse_json("cut.json", text, cut, &q, &err);
+    if (cut + 1 < n) { /* only dropping the final newline leaves a complete document */
+      assert_int_equal(st, RESULTS_ERR_FORMAT);
+      assert_null(q);
+      assert_true(strncmp(err.msg, "cut.json:", 9) == 0);
+    }
+    results_free(q);
+  }
+  char *copy = malloc(n);
+  for (size_t i = 0; i < n; i += 3) {
+    static const char flips[] = "{}[]\",:0-e.\x01\xff";
+    memcpy(copy, text, n);
+    copy[i] = flips[i % (sizeof flips - 1)];
+    Results *q = NULL;
+    int st = results_parse_json("flip.json", copy, n, &q, &err);
+    assert_true(st == RESULTS_OK || (st == RESULTS_ERR_FORMAT && strncmp(err.msg, "flip.json:", 10) == 0));
+    results_free(q);
+  }
+  free(copy);
   free(text);
   remove(p);
 }
@@ -511,6 +555,7 @@ int main(void) {
       cmocka_unit_test(test_results_rmse_and_thresholds),
       cmocka_unit_test(test_results_series_cycle_resamples),
       cmocka_unit_test(test_results_analyse_job_on_analytic_series),
+      cmocka_unit_test(test_results_select_kept_lowest_cost_guess),
       cmocka_unit_test(test_results_json_round_trip_is_exact),
       cmocka_unit_test(test_results_write_is_atomic),
       cmocka_unit_test(test_results_malformed_files_give_located_errors),
