@@ -170,10 +170,11 @@ static void text_at(cairo_t *cr, const char *s, double x, double y, double ax, d
   cairo_show_text(cr, s);
 }
 
+/* Tick label with as many decimals as the step needs (2.5 -> "7.5", 0.025 -> "0.075"). */
 static void fmt_tick(char *b, size_t n, double v, double step) {
-  int dec = step >= 1 ? 0 : (int)ceil(-log10(step) - 1e-9);
-  if (step < 1 && fabs(step * pow(10, dec) - round(step * pow(10, dec))) > 1e-6) dec++;
-  if (fabs(v) < step * 1e-9) v = 0;
+  int dec = 0;
+  for (double k = step; dec < 8 && fabs(k - round(k)) > 1e-6 * fabs(k); k *= 10) dec++;
+  if (fabs(v) < step * 1e-9) v = 0; /* no "-0.0" */
   snprintf(b, n, "%.*f", dec, v);
 }
 
