@@ -220,6 +220,38 @@ static void test_report_write_creates_nested_dir_and_refuses_a_file(void **state
   results_free(r);
 }
 
+static void test_report_write_survives_allocation_failures(void **state) {
+  (void)state;
+  Results *r = tiny();
+  ResultsJob *j = results_job_add(r, "s1", "earth", "t1", "data");
+  j->status = RESULTS_JOB_CONVERGED;
+  j->kept = 1;
+  j->body_mass = 70;
+  j->t0 = 0;
+  j->t1 = 1;
+  double t[3] = {0, 0.5, 1}, x[6] = {0, 1, 0, 10, 20, 10};
+  const char *nm[] = {"vertical", "RF"}, *gr[] = {"grf", "quad"};
+  assert_int_equal(results_series_set(r, j, 3, t, 2, nm, gr, NULL, x), 0);
+  char dir[256];
+  tmpdir(dir, sizeof dir, "oom");
+  ReportOptions o;
+  report_options_default(&o);
+  o.svg = 0;
+  o.png_scale = 0.5;
+  int done = 0;
+  for (long k = 1; k < 200 && !done; k++) {
+    ReportError err;
+    hl_alloc_fail_at(k);
+    int st = report_write(r, &o, dir, &err);
+    hl_alloc_fail_at(0);
+    if (st == REPORT_OK) done = 1;
+    else assert_int_equal(st, REPORT_ERR_NOMEM);
+  }
+  assert_true(done);
+  rm_rf(dir);
+  results_free(r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_report_condition_order_by_gravity),
@@ -229,6 +261,7 @@ int main(void) {
       cmocka_unit_test(test_report_jobs_table_shows_failures),
       cmocka_unit_test(test_report_figures_skip_absent_groups_and_survive_odd_data),
       cmocka_unit_test(test_report_write_creates_nested_dir_and_refuses_a_file),
+      cmocka_unit_test(test_report_write_survives_allocation_failures),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
