@@ -1,0 +1,1055 @@
+/* test_model.c: multibody kinematics, inverse dynamics and joint reactions on sx, against
+ * closed forms, finite differences, energy balance and OpenSim's outputs (../shared/oracle). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <cmocka.h>
+#include <libxml/parser.h>
+#include <libxml/tree.h>
+
+#include "hypoload/data.h"
+#include "hypoload/model.h"
+#include "hypoload/osim.h"
+#include "oracle_table.h"
+
+#define ORACLE "../shared/oracle/"
+
+static OsimModel *load(const char *path) {
+  OsimModel *m = NULL;
+  OsimErr err;
+  if (osim_read_file(path, &m, &err) != OSIM_OK) fail_msg("%s", err.msg);
+  return m;
+}
+
+static OsimModel *load_mem(const char *xml) {
+  OsimModel *m = NULL;
+  OsimErr err;
+  if (osim_read_memory(xml, strlen(xml), "mem.osim", &m, &err) != OSIM_OK) fail_msg("%s", err.msg);
+  return m;
+}
+
+static ModelTree *tree(const OsimModel *m) {
+  ModelTree *t = NULL;
+  ModelErr err;
+  if (model_tree_new(m, &t, &err)) fail_msg("%s", err.msg);
+  return t;
+}
+
+/* Evaluate f with the given inputs into outputs (NULL entries skip). */
+static void eval(const SxFunc *f, const double *const *in, double *const *out) {
+  double *w = malloc(sx_func_work(f) * sizeof *w);
+  sx_func_eval(f, in, out, w);
+  free(w);
+}
+
+/* ---- functions on sx ------------------------------------------------------------------- */
+static void test_fn_on_sx_matches_double(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim");
+  OsimModel *r = load(ORACLE "models/RajagopalLaiUhlrich2023.osim");
+  const OsimFunction *fns[4] = {
+    m->joints[osim_find_joint(m, "knee_r")].axes[3].fn, /* Multiplier(SimmSpline) */
+    r->joints[osim_find_joint(r, "walker_knee_r")].axes[1].fn, /* PolynomialFunction */
+    m->joints[osim_find_joint(m, "knee_r")].axes[0].fn, /* Linear */
+    NULL};
+  Arena a;
+  arena_init(&a);
+  double kx[4] = {-1, 0, 0.5, 2}, ky[4] = {1, 3, -2, 0};
+  OsimFunction pl = {.kind = OSIM_FN_PIECEWISE_LINEAR, .n = 4, .x = kx, .y = ky};
+  osim_function_fit(&pl, &a);
+  fns[3] = &pl;
+  for (int i = 0; i < 4; i++) {
+    assert_non_null(fns[i]);
+    SxGraph *g = sx_graph_new();
+    Sx x = sx_sym(g, "x"), o[3];
+    model_fn(fns[i], x, &o[0], &o[1], &o[2]);
+    SxVec in = {"x", 1, &x}, out = {"f", 3, o};
+    SxErr se;
+    SxFunc *f = sx_func_new("f", 1, &in, 1, &out, &se);
+    if (!f) fail_msg("%s", se.msg);
+    for (double t = -2.6; t < 2.6; t += 0.0173) {
+      double v[3], d1, d2;
+      const double *pin[1] = {&t};
+      double *pout[1] = {v};
+      eval(f, pin, pout);
+      double ref = osim_function_eval(fns[i], t, &d1, &d2);
+      assert_true(fabs(v[0] - ref) <= 1e-14 * (1 + fabs(ref)));
+      assert_true(fabs(v[1] - d1) <= 1e-12 * (1 + fabs(d1)));
+      assert_true(fabs(v[2] - d2) <= 1e-10 * (1 + fabs(d2)));
+    }
+    sx_func_free(f);
+    sx_graph_free(g);
+  }
+  arena_free(&a);
+  osim_free(m);
+  osim_free(r);
+}
+
+/* ---- case 07: point kinematics ----------------------------------------------------------- */
+static void test_case07_point_kinematics(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim");
+  ModelTree *t = tree(m);
+  int body = osim_find_body(m, "rod2");
+  double pt[3] = {0, 0, 0};
+  ModelErr err;
+  SxFunc *f = model_station_func_new(t, 1, &body, pt, &err);
+  if (!f) fail_msg("%s", err.msg);
+  Table in, ref;
+  assert_int_equal(table_read(ORACLE "07_double_pendulum_point_kinematics/input/double_pendulum_run.sto", &in), 0);
+  assert_int_equal(table_read(ORACLE "07_double_pendulum_point_kinematics/reference/double_pendulum_PointKinematics_COM_pos.sto", &ref), 0);
+  assert_int_equal(in.nrows, ref.nrows);
+  double maxe = 0;
+  double *w = malloc(sx_func_work(f) * sizeof *w);
+  for (int r = 0; r < in.nrows; r++) {
+    double q[2] = {table_at(&in, r, 1) * M_PI / 180, table_at(&in, r, 2) * M_PI / 180}, x[3];
+    const double *pin[3] = {q, NULL, NULL};
+    double *pout[3] = {x, NULL, NULL};
+    sx_func_eval(f, pin, pout, w);
+    for (int k = 0; k < 3; k++) maxe = fmax(maxe, fabs(x[k] - table_at(&ref, r, 1 + k)));
+  }
+  print_message("case 07: max |position error| %.2e m over %d frames\n", maxe, in.nrows);
+  assert_true(maxe < 1e-7); /* MANIFEST tolerance; the reference prints 8 decimals */
+  free(w);
+  table_free(&in);
+  table_free(&ref);
+  sx_func_free(f);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+/* ---- analytic checks ------------------------------------------------------------------- */
+static void id_eval(const SxFunc *f, const double *q, const double *qd, const double *qdd, const double *g,
+                    const double *loads, double *tau, double *react) {
+  const double *pin[5] = {q, qd, qdd, g, loads};
+  double *pout[2] = {tau, react};
+  eval(f, pin, pout);
+}
+
+/* Double pendulum of point masses (rods of case 07: 1 kg at 0.5 m below each joint, no
+ * inertia): tau = sum_b J_b^T m (a_b - g), with J and a written out by hand. */
+static void test_double_pendulum_closed_form(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim");
+  ModelTree *t = tree(m);
+  ModelErr err;
+  SxFunc *f = model_id_func_new(t, 0, NULL, &err);
+  if (!f) fail_msg("%s", err.msg);
+  srand(7);
+  for (int trial = 0; trial < 50; trial++) {
+    double q[2], qd[2], qdd[2], g[3] = {0, -9.80665 * (trial % 3) / 2.0, 0}, tau[2];
+    for (int i = 0; i < 2; i++) {
+      q[i] = 3.0 * rand() / RAND_MAX - 1.5;
+      qd[i] = 4.0 * rand() / RAND_MAX - 2.0;
+      qdd[i] = 10.0 * rand() / RAND_MAX - 5.0;
+    }
+    id_eval(f, q, qd, qdd, g, NULL, tau, NULL);
+    double l = 0.5, s = q[0] + q[1], sd = qd[0] + qd[1], sdd = qdd[0] + qdd[1];
+    double a1[2] = {l * (cos(q[0]) * qdd[0] - sin(q[0]) * qd[0] * qd[0]), l * (sin(q[0]) * qdd[0] + cos(q[0]) * qd[0] * qd[0])};
+    double a2[2] = {a1[0] + l * (cos(s) * sdd - sin(s) * sd * sd), a1[1] + l * (sin(s) * sdd + cos(s) * sd * sd)};
+    double F1[2] = {a1[0] - g[0], a1[1] - g[1]}, F2[2] = {a2[0] - g[0], a2[1] - g[1]};
+    double J1[2] = {l * cos(q[0]), l * sin(q[0])}, J2s[2] = {l * cos(s), l * sin(s)};
+    double t1 = J1[0] * F1[0] + J1[1] * F1[1] + (J1[0] + J2s[0]) * F2[0] + (J1[1] + J2s[1]) * F2[1];
+    double t2 = J2s[0] * F2[0] + J2s[1] * F2[1];
+    assert_true(fabs(tau[0] - t1) < 1e-12 && fabs(tau[1] - t2) < 1e-12);
+  }
+  sx_func_free(f);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+static const char *free_body_xml =
+    "<OpenSimDocument Version=\"40000\"><Model name=\"fb\"><gravity>0 -9.81 0</gravity><Ground name=\"ground\"/>"
+    "<BodySet><objects><Body name=\"b\"><mass>2.5</mass><mass_center>0.1 -0.2 0.05</mass_center>"
+    "<inertia>0.3 0.2 0.4 0.01 -0.02 0.03</inertia></Body></objects></BodySet>"
+    "<JointSet><objects><FreeJoint name=\"free\"><socket_parent_frame>/ground</socket_parent_frame>"
+    "<socket_child_frame>/bodyset/b</socket_child_frame><coordinates><Coordinate name=\"rx\"/>"
+    "<Coordinate name=\"ry\"/><Coordinate name=\"rz\"/><Coordinate name=\"tx\"/><Coordinate name=\"ty\"/>"
+    "<Coordinate name=\"tz\"/></coordinates></FreeJoint></objects></JointSet></Model></OpenSimDocument>";
+
+/* A free body: with no rotation rates, the translational generalized forces are m (a - g)
+ * (a = the translation accelerations, here also of the mass centre) and the rotational ones
+ * are zero when the body's mass centre is at the origin-free point of the load; with an
+ * external force m (a_c - g) applied at the mass centre and the matching torque, tau = 0. */
+static void test_free_body(void **state) {
+  (void)state;
+  OsimModel *m = load_mem(free_body_xml);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  int body = 1;
+  ModelLoadSpec spec = {1, 0, 0};
+  SxFunc *f = model_id_func_new(t, 1, &spec, &err);
+  if (!f) fail_msg("%s", err.msg);
+  double q[6] = {0.3, -0.4, 1.1, 0.2, 1.0, -0.5}, qd[6] = {0}, qdd[6] = {0, 0, 0, 1.5, -2.0, 0.7};
+  double g[3] = {0, -9.81, 0}, loads[9] = {0}, tau[6];
+  id_eval(f, q, qd, qdd, g, loads, tau, NULL);
+  double mass = 2.5;
+  for (int k = 0; k < 3; k++) assert_true(fabs(tau[3 + k] - mass * (qdd[3 + k] - g[k])) < 1e-12);
+  /* applying exactly that force at the mass centre cancels everything */
+  SxFunc *s = model_station_func_new(t, 1, &body, m->bodies[1].com, &err);
+  double c[3];
+  const double *pin[3] = {q, qd, qdd};
+  double *pout[3] = {c, NULL, NULL};
+  eval(s, pin, pout);
+  for (int k = 0; k < 3; k++) loads[k] = c[k], loads[3 + k] = mass * (qdd[3 + k] - g[k]);
+  id_eval(f, q, qd, qdd, g, loads, tau, NULL);
+  for (int k = 0; k < 6; k++) assert_true(fabs(tau[k]) < 1e-12);
+  sx_func_free(s);
+  sx_func_free(f);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+/* Built-in joint types equal their CustomJoint spelling: a Gimbal (X-Y-Z) and a Planar joint
+ * against CustomJoints with the same axes, identity functions and offset frames. */
+static const char *joint_pair_xml =
+    "<OpenSimDocument Version=\"40000\"><Model name=\"jp\"><Ground name=\"ground\"/><BodySet><objects>"
+    "<Body name=\"a\"><mass>2</mass><mass_center>0.1 -0.3 0.05</mass_center><inertia>0.2 0.1 0.3 0.01 0 -0.02</inertia></Body>"
+    "<Body name=\"b\"><mass>1.5</mass><mass_center>0 -0.2 0.1</mass_center><inertia>0.1 0.2 0.1 0 0.01 0</inertia></Body>"
+    "</objects></BodySet><JointSet><objects>%s</objects></JointSet></Model></OpenSimDocument>";
+static const char *frames_a =
+    "<socket_parent_frame>g_off</socket_parent_frame><socket_child_frame>a_off</socket_child_frame>"
+    "<frames><PhysicalOffsetFrame name=\"g_off\"><socket_parent>/ground</socket_parent><translation>0 1 0</translation>"
+    "<orientation>0.1 0.2 0.3</orientation></PhysicalOffsetFrame><PhysicalOffsetFrame name=\"a_off\"><socket_parent>/bodyset/a</socket_parent>"
+    "<translation>0 0.2 0</translation><orientation>-0.2 0 0.4</orientation></PhysicalOffsetFrame></frames>";
+static const char *frames_b =
+    "<socket_parent_frame>/bodyset/a</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>";
+
+static void test_builtin_joints_equal_custom(void **state) {
+  (void)state;
+  char j1[4096], j2[4096], x1[8192], x2[8192];
+#define LIN "<LinearFunction><coefficients>1 0</coefficients></LinearFunction>"
+#define AX(nm, c, a) "<TransformAxis name=\"" nm "\"><coordinates>" c "</coordinates><axis>" a "</axis>" LIN "</TransformAxis>"
+  snprintf(j1, sizeof j1,
+           "<GimbalJoint name=\"j1\">%s<coordinates><Coordinate name=\"r1\"/><Coordinate name=\"r2\"/><Coordinate name=\"r3\"/></coordinates></GimbalJoint>"
+           "<PlanarJoint name=\"j2\">%s<coordinates><Coordinate name=\"rz\"/><Coordinate name=\"tx\"/><Coordinate name=\"ty\"/></coordinates></PlanarJoint>",
+           frames_a, frames_b);
+  snprintf(j2, sizeof j2,
+           "<CustomJoint name=\"j1\">%s<coordinates><Coordinate name=\"r1\"/><Coordinate name=\"r2\"/><Coordinate name=\"r3\"/></coordinates>"
+           "<SpatialTransform>" AX("rotation1", "r1", "1 0 0") AX("rotation2", "r2", "0 1 0") AX("rotation3", "r3", "0 0 1") "</SpatialTransform></CustomJoint>"
+           "<CustomJoint name=\"j2\">%s<coordinates><Coordinate name=\"rz\"/><Coordinate name=\"tx\"/><Coordinate name=\"ty\"/></coordinates>"
+           "<SpatialTransform>" AX("rotation1", "rz", "0 0 1") AX("translation1", "tx", "1 0 0") AX("translation2", "ty", "0 1 0") "</SpatialTransform></CustomJoint>",
+           frames_a, frames_b);
+  snprintf(x1, sizeof x1, joint_pair_xml, j1);
+  snprintf(x2, sizeof x2, joint_pair_xml, j2);
+  OsimModel *m1 = load_mem(x1), *m2 = load_mem(x2);
+  ModelTree *t1 = tree(m1), *t2 = tree(m2);
+  ModelErr err;
+  SxFunc *f1 = model_id_func_new(t1, 0, NULL, &err), *f2 = model_id_func_new(t2, 0, NULL, &err);
+  assert_non_null(f1);
+  assert_non_null(f2);
+  srand(5);
+  for (int trial = 0; trial < 20; trial++) {
+    double q[6], qd[6], qdd[6], g[3] = {0.3, -9.81, 0.1}, ta[6], tb[6];
+    for (int i = 0; i < 6; i++) q[i] = 2.0 * rand() / RAND_MAX - 1, qd[i] = 2.0 * rand() / RAND_MAX - 1, qdd[i] = 2.0 * rand() / RAND_MAX - 1;
+    id_eval(f1, q, qd, qdd, g, NULL, ta, NULL);
+    id_eval(f2, q, qd, qdd, g, NULL, tb, NULL);
+    for (int i = 0; i < 6; i++) assert_true(fabs(ta[i] - tb[i]) < 1e-12 * (1 + fabs(ta[i])));
+  }
+  sx_func_free(f1), sx_func_free(f2);
+  model_tree_free(t1), model_tree_free(t2);
+  osim_free(m1), osim_free(m2);
+}
+
+/* A load given in a body's frame (force, torque and point in body axes) equals the same load
+ * converted to ground by hand, for a Gimbal body at arbitrary angles. */
+static void test_loads_in_body_frames(void **state) {
+  (void)state;
+  const char *x =
+      "<OpenSimDocument Version=\"40000\"><Model name=\"g\"><Ground name=\"ground\"/><BodySet><objects>"
+      "<Body name=\"b\"><mass>2</mass><mass_center>0.1 0.2 0</mass_center><inertia>0.1 0.2 0.3 0 0 0</inertia></Body>"
+      "</objects></BodySet><JointSet><objects><GimbalJoint name=\"j\">"
+      "<socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>"
+      "<coordinates><Coordinate name=\"a\"/><Coordinate name=\"b\"/><Coordinate name=\"c\"/></coordinates>"
+      "</GimbalJoint></objects></JointSet></Model></OpenSimDocument>";
+  OsimModel *m = load_mem(x);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  ModelLoadSpec sb = {1, 1, 1}, sg = {1, 0, 0};
+  SxFunc *fb = model_id_func_new(t, 1, &sb, &err), *fg = model_id_func_new(t, 1, &sg, &err);
+  assert_non_null(fb);
+  assert_non_null(fg);
+  double q[3] = {0.4, -0.7, 1.2}, qd[3] = {0.1, 0.2, -0.3}, qdd[3] = {1, -1, 0.5}, g[3] = {0, -9.81, 0};
+  double c1 = cos(q[0]), s1 = sin(q[0]), c2 = cos(q[1]), s2 = sin(q[1]), c3 = cos(q[2]), s3 = sin(q[2]);
+  double R[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+                 s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
+  double lb[9] = {0.05, -0.1, 0.2, 3, -4, 5, 0.3, 0.2, -0.1}, lg[9], tb[3], tg[3];
+  for (int part = 0; part < 3; part++)
+    for (int i = 0; i < 3; i++)
+      lg[3 * part + i] = R[3 * i] * lb[3 * part] + R[3 * i + 1] * lb[3 * part + 1] + R[3 * i + 2] * lb[3 * part + 2];
+  id_eval(fb, q, qd, qdd, g, lb, tb, NULL);
+  id_eval(fg, q, qd, qdd, g, lg, tg, NULL);
+  for (int i = 0; i < 3; i++) assert_true(fabs(tb[i] - tg[i]) < 1e-12);
+  sx_func_free(fb), sx_func_free(fg);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+/* ID is linear in qdd with a symmetric positive-definite mass matrix, and for a passive chain
+ * the power sum(tau qd) equals dE/dt (E = kinetic + potential energy, d/dt by central
+ * differences along q(t) = q0 + qd0 t + qdd0 t^2 / 2). Gait model: splines, couplings. */
+static void mass_matrix_and_energy_balance(const char *path) {
+  OsimModel *m = load(path);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  int n = m->ncoords;
+  SxFunc *f = model_id_func_new(t, 0, NULL, &err);
+  if (!f) fail_msg("%s", err.msg);
+  /* energy function built here from the kinematics */
+  SxGraph *gr = sx_graph_new();
+  Arena a;
+  arena_init(&a);
+  Sx *q = arena_alloc(&a, (size_t)n * sizeof(Sx)), *qd = arena_alloc(&a, (size_t)n * sizeof(Sx));
+  sx_sym_vec(gr, "q", (uint32_t)n, q);
+  sx_sym_vec(gr, "qd", (uint32_t)n, qd);
+  ModelKin k;
+  assert_int_equal(model_kin(t, gr, q, qd, NULL, &a, &k, &err), 0);
+  Sx E = sx_num(gr, 0.0);
+  for (int b = 1; b < m->nbodies; b++) {
+    const OsimBody *ob = &m->bodies[b];
+    SxV3 com = sx_v3_num(gr, ob->com[0], ob->com[1], ob->com[2]);
+    SxV3 v = model_station_vel(&k, b, com), c = model_station_pos(&k, b, com);
+    E = sx_add(E, sx_mulc(sx_v3_dot(v, v), 0.5 * ob->mass));
+    E = sx_sub(E, sx_mulc(sx_add(sx_add(sx_mulc(c.x, m->gravity[0]), sx_mulc(c.y, m->gravity[1])), sx_mulc(c.z, m->gravity[2])), ob->mass));
+    const double *I = ob->inertia;
+    double Im[9] = {I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2]};
+    SxV3 wb = sx_m33_tmulv(k.body[b].R, k.body[b].w);
+    E = sx_add(E, sx_mulc(sx_v3_dot(wb, sx_m33_mulv(sx_m33_num(gr, Im), wb)), 0.5));
+  }
+  SxVec in[2] = {{"q", (uint32_t)n, q}, {"qd", (uint32_t)n, qd}}, out = {"E", 1, &E};
+  SxErr se;
+  SxFunc *ef = sx_func_new("energy", 2, in, 1, &out, &se);
+  if (!ef) fail_msg("%s", se.msg);
+  static double M[64][64];
+  double q0[64], v0[64], a0[64], zero[64] = {0}, tau[64], tau0[64];
+  assert_true(n <= 64);
+  srand(3);
+  for (int i = 0; i < n; i++) {
+    q0[i] = 0.8 * rand() / RAND_MAX - 0.6;
+    v0[i] = 2.0 * rand() / RAND_MAX - 1.0;
+    a0[i] = 4.0 * rand() / RAND_MAX - 2.0;
+  }
+  double g0[3] = {0, 0, 0};
+  id_eval(f, q0, zero, zero, g0, NULL, tau0, NULL);
+  for (int j = 0; j < n; j++) {
+    double e[64] = {0};
+    e[j] = 1;
+    id_eval(f, q0, zero, e, g0, NULL, tau, NULL);
+    for (int i = 0; i < n; i++) M[i][j] = tau[i] - tau0[i];
+  }
+  for (int i = 0; i < n; i++) {
+    assert_true(M[i][i] > 0);
+    for (int j = 0; j < n; j++) assert_true(fabs(M[i][j] - M[j][i]) < 1e-10 * (1 + fabs(M[i][j])));
+  }
+  double h = 1e-5, Ep, Em, qp[64], qm[64], vp[64], vm[64];
+  for (int i = 0; i < n; i++) {
+    qp[i] = q0[i] + v0[i] * h + 0.5 * a0[i] * h * h, vp[i] = v0[i] + a0[i] * h;
+    qm[i] = q0[i] - v0[i] * h + 0.5 * a0[i] * h * h, vm[i] = v0[i] - a0[i] * h;
+  }
+  const double *pp[2] = {qp, vp}, *pm[2] = {qm, vm};
+  double *op[1] = {&Ep}, *om[1] = {&Em};
+  eval(ef, pp, op);
+  eval(ef, pm, om);
+  id_eval(f, q0, v0, a0, m->gravity, NULL, tau, NULL);
+  double power = 0;
+  for (int i = 0; i < n; i++) power += tau[i] * v0[i];
+  double dE = (Ep - Em) / (2 * h);
+  print_message("%s: energy balance: sum tau qd = %.9f W, dE/dt = %.9f W\n", strrchr(path, '/') + 1, power, dE);
+  assert_true(fabs(power - dE) < 1e-5 * (1 + fabs(power)));
+  sx_func_free(ef);
+  sx_func_free(f);
+  sx_graph_free(gr);
+  arena_free(&a);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+static void test_mass_matrix_and_energy_balance(void **state) {
+  (void)state;
+  mass_matrix_and_energy_balance(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  mass_matrix_and_energy_balance(ORACLE "models/RajagopalLaiUhlrich2023.osim"); /* 3-D, polynomials */
+}
+
+/* Station Jacobian times qd equals the station velocity (Rajagopal: universal joints, splines). */
+static void test_station_jacobian(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  ModelTree *t = tree(m);
+  ModelErr err;
+  int n = m->ncoords, body = osim_find_body(m, "hand_r");
+  SxGraph *gr = sx_graph_new();
+  Arena a;
+  arena_init(&a);
+  Sx *q = arena_alloc(&a, (size_t)n * sizeof(Sx)), *qd = arena_alloc(&a, (size_t)n * sizeof(Sx));
+  Sx *J = arena_alloc(&a, (size_t)(3 * n) * sizeof(Sx));
+  sx_sym_vec(gr, "q", (uint32_t)n, q);
+  sx_sym_vec(gr, "qd", (uint32_t)n, qd);
+  ModelKin k;
+  assert_int_equal(model_kin(t, gr, q, qd, NULL, &a, &k, &err), 0);
+  SxV3 p = sx_v3_num(gr, 0.01, -0.08, 0.02);
+  SxV3 v = model_station_vel(&k, body, p);
+  model_station_jac(&k, body, p, J);
+  Sx o[6] = {v.x, v.y, v.z, sx_dot(gr, (uint32_t)n, J, qd), sx_dot(gr, (uint32_t)n, J + n, qd),
+             sx_dot(gr, (uint32_t)n, J + 2 * n, qd)};
+  SxVec in[2] = {{"q", (uint32_t)n, q}, {"qd", (uint32_t)n, qd}}, out = {"o", 6, o};
+  SxErr se;
+  SxFunc *f = sx_func_new("jac", 2, in, 1, &out, &se);
+  if (!f) fail_msg("%s", se.msg);
+  double qv[64], vv[64], r[6];
+  srand(11);
+  for (int i = 0; i < n; i++) qv[i] = 0.6 * rand() / RAND_MAX - 0.3, vv[i] = 2.0 * rand() / RAND_MAX - 1.0;
+  const double *pin[2] = {qv, vv};
+  double *pout[1] = {r};
+  eval(f, pin, pout);
+  for (int i = 0; i < 3; i++) assert_true(fabs(r[i] - r[3 + i]) < 1e-12);
+  assert_true(fabs(r[0]) + fabs(r[1]) + fabs(r[2]) > 1e-3);
+  sx_func_free(f);
+  sx_graph_free(gr);
+  arena_free(&a);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+static void test_coupler(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  ModelTree *t = tree(m);
+  int n = m->ncoords, ind = osim_find_coord(m, "knee_angle_r"), dep = osim_find_coord(m, "knee_angle_r_beta");
+  assert_true(t->coupled[dep] >= 0 && t->coupled[ind] < 0);
+  SxGraph *gr = sx_graph_new();
+  Sx *q = calloc((size_t)n, sizeof(Sx)), *qd = calloc((size_t)n, sizeof(Sx)), *qdd = calloc((size_t)n, sizeof(Sx));
+  for (int i = 0; i < n; i++) q[i] = sx_num(gr, 0.1 * i), qd[i] = sx_num(gr, 0.2), qdd[i] = sx_num(gr, -0.3 * i);
+  model_couple(t, q, qd, qdd);
+  double v;
+  assert_true(sx_is_const(q[dep], &v) && fabs(v - 0.1 * ind) < 1e-15);
+  assert_true(sx_is_const(qdd[dep], &v) && fabs(v + 0.3 * ind) < 1e-15);
+  free(q), free(qd), free(qdd);
+  sx_graph_free(gr);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+/* ---- OpenSim inverse dynamics ---------------------------------------------------------- */
+typedef struct { double rms, max; } Err2;
+
+/* ID over IK frames with t in [t0, t1]; q from the IK file (optionally 6 Hz zero-phase
+ * filtered), qd/qdd by quintic local polynomials; loads from an ExternalLoads file. */
+static void id_vs_reference(const char *model, const char *ik_path, const char *loads_path, const char *ref_path,
+                            double fc, double t0, double t1, Err2 *e, int *ncoords) {
+  OsimModel *m = load(model);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  OsimExternalLoads *L = NULL;
+  OsimErr oe;
+  Table grf = {0};
+  int nl = 0;
+  ModelLoadSpec lb[8];
+  if (loads_path) {
+    assert_int_equal(osim_loads_read_file(loads_path, &L, &oe), 0);
+    assert_int_equal(table_read(L->datafile_path, &grf), 0);
+    nl = L->nforces;
+    for (int i = 0; i < nl; i++)
+      lb[i] = (ModelLoadSpec){osim_find_body(m, L->forces[i].body), osim_find_body(m, L->forces[i].force_frame),
+                              osim_find_body(m, L->forces[i].point_frame)};
+  }
+  SxFunc *f = model_id_func_new(t, nl, lb, &err);
+  if (!f) fail_msg("%s", err.msg);
+  Table ik, ref;
+  assert_int_equal(table_read(ik_path, &ik), 0);
+  assert_int_equal(table_read(ref_path, &ref), 0);
+  int n = ik.nrows, nq = m->ncoords;
+  double *tt = malloc((size_t)n * sizeof *tt), *y = malloc((size_t)n * sizeof *y);
+  double *Q = malloc((size_t)(n * nq) * sizeof *Q), *QD = malloc((size_t)(n * nq) * sizeof *Q), *QDD = malloc((size_t)(n * nq) * sizeof *Q);
+  for (int r = 0; r < n; r++) tt[r] = table_at(&ik, r, 0);
+  for (int c = 0; c < nq; c++) {
+    int col = table_col(&ik, m->coords[c].name);
+    assert_true(col > 0);
+    double s = (ik.in_degrees && m->coords[c].motion == OSIM_MOTION_ROTATIONAL) ? M_PI / 180 : 1;
+    for (int r = 0; r < n; r++) y[r] = table_at(&ik, r, col) * s;
+    if (fc > 0) lowpass3_zero_phase(y, n, (n - 1) / (tt[n - 1] - tt[0]), fc);
+    for (int r = 0; r < n; r++) {
+      Q[r * nq + c] = y[r];
+      deriv_poly(tt, y, n, r, &QD[r * nq + c], &QDD[r * nq + c]);
+    }
+  }
+  for (int c = 0; c < nq; c++) e[c].rms = e[c].max = 0;
+  int cnt = 0;
+  double tau[64], loads[72];
+  for (int r = 0; r < n; r++) {
+    if (tt[r] < t0 - 1e-9 || tt[r] > t1 + 1e-9) continue;
+    for (int i = 0; i < nl; i++) {
+      const OsimExternalForce *x = &L->forces[i];
+      const char *ids[3] = {x->point_id, x->force_id, x->torque_id};
+      for (int part = 0; part < 3; part++)
+        for (int j = 0; j < 3; j++) {
+          char nm[160];
+          snprintf(nm, sizeof nm, "%s%c", ids[part] ? ids[part] : "", 'x' + j);
+          int col = ids[part] && *ids[part] ? table_col(&grf, nm) : -1;
+          loads[9 * i + 3 * part + j] = col > 0 ? table_interp(&grf, col, tt[r]) : 0.0;
+        }
+    }
+    id_eval(f, Q + r * nq, QD + r * nq, QDD + r * nq, m->gravity, loads, tau, NULL);
+    for (int c = 0; c < nq; c++) {
+      char nm[160];
+      snprintf(nm, sizeof nm, "%s_%s", m->coords[c].name, m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? "force" : "moment");
+      int col = table_col(&ref, nm);
+      assert_true(col > 0);
+      double d = tau[c] - table_interp(&ref, col, tt[r]);
+      e[c].rms += d * d;
+      e[c].max = fmax(e[c].max, fabs(d));
+    }
+    cnt++;
+  }
+  for (int c = 0; c < nq; c++) e[c].rms = sqrt(e[c].rms / cnt);
+  *ncoords = nq;
+  for (int c = 0; c < nq; c++) print_message("  %-20s rms %.4f max %.4f\n", m->coords[c].name, e[c].rms, e[c].max);
+  free(tt), free(y), free(Q), free(QD), free(QDD);
+  table_free(&ik);
+  table_free(&ref);
+  table_free(&grf);
+  osim_loads_free(L);
+  sx_func_free(f);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+static void test_case05_arm26_id_unfiltered(void **state) {
+  (void)state;
+  Err2 e[4];
+  int n;
+  print_message("case 05 unfiltered ID, 0.025-0.975 s (interior):\n");
+  id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
+                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0.025, 0.975, e, &n);
+  for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.01 && e[c].max < 0.05);
+  print_message("case 05 unfiltered ID, whole 0-1 s:\n");
+  id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26_v40000.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
+                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0, 1, e, &n);
+  for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.05 && e[c].max < 0.3);
+}
+
+static void test_case05_arm26_id_filtered(void **state) {
+  (void)state;
+  Err2 e[4];
+  int n;
+  print_message("case 05 filtered (6 Hz) ID, 0.05-0.95 s:\n");
+  id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
+                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/FilteredResults/arm26_InverseDynamics.sto", 6.0, 0.05, 0.95, e, &n);
+  for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.002 && e[c].max < 0.005);
+}
+
+static void test_case01_gait_id(void **state) {
+  (void)state;
+  Err2 e[16];
+  int n;
+  print_message("case 01 ID (6 Hz filter here, two GRFs), 0.1-2.4 s:\n");
+  id_vs_reference(ORACLE "01_gait10dof18musc_walk/model/subject01.osim", ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot",
+                  ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml",
+                  ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto", 6.0, 0.1, 2.4, e, &n);
+  for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.02 && e[c].max < 0.05); /* goal: RMS < 0.5 N m */
+}
+
+
+/* ---- case 01: markers ------------------------------------------------------------------ */
+/* Marker positions of the model at OpenSim's IK solution against the .trc: the per-frame
+ * marker RMS and worst marker of OpenSim's IK log (frame 1: RMS 0.0243811, max 0.0655043 at
+ * R.Acromium; frame 2: 0.0247903, 0.0642055 at L.Acromium), over the setup's applied tasks. */
+static void test_case01_ik_marker_errors(void **state) {
+  (void)state;
+  const char *dir = ORACLE "01_gait10dof18musc_walk/";
+  char path[512];
+  snprintf(path, sizeof path, "%ssetup/walk_Setup_IK.xml", dir);
+  xmlDoc *doc = xmlReadFile(path, NULL, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+  assert_non_null(doc);
+  char *task[64];
+  int ntask = 0;
+  /* flat scan of IKMarkerTask elements with <apply>true</apply> */
+  xmlNode *cur = xmlDocGetRootElement(doc);
+  while (cur) {
+    if (cur->type == XML_ELEMENT_NODE && !strcmp((const char *)cur->name, "IKMarkerTask")) {
+      int apply = 0;
+      for (xmlNode *c = cur->children; c; c = c->next)
+        if (c->type == XML_ELEMENT_NODE && !strcmp((const char *)c->name, "apply")) {
+          xmlChar *v = xmlNodeGetContent(c);
+          apply = strstr((const char *)v, "true") != NULL;
+          xmlFree(v);
+        }
+      xmlChar *nm = xmlGetProp(cur, (const xmlChar *)"name");
+      if (apply && ntask < 64) task[ntask++] = strdup((const char *)nm);
+      xmlFree(nm);
+    }
+    if (cur->children) cur = cur->children;
+    else {
+      while (cur && !cur->next) cur = cur->parent;
+      if (cur) cur = cur->next;
+    }
+  }
+  xmlFreeDoc(doc);
+  assert_int_equal(ntask, 31);
+  const char *models[2] = {"model/subject01.osim", "model/subject01_v40000.osim"};
+  DataTable *trc = NULL;
+  DataError de;
+  snprintf(path, sizeof path, "%sinput/subject01_walk.trc", dir);
+  if (data_table_read(path, NULL, &trc, &de)) fail_msg("%s", de.msg);
+  Table ik;
+  snprintf(path, sizeof path, "%sreference/IK/subject01_walk_IK.mot", dir);
+  assert_int_equal(table_read(path, &ik), 0);
+  for (int mi = 0; mi < 2; mi++) {
+    snprintf(path, sizeof path, "%s%s", dir, models[mi]);
+    OsimModel *m = load(path);
+    ModelTree *t = tree(m);
+    int bodies[64];
+    double pts[192];
+    for (int i = 0; i < ntask; i++) {
+      int k = -1;
+      for (int j = 0; j < m->nmarkers; j++)
+        if (!strcmp(m->markers[j].name, task[i])) k = j;
+      assert_true(k >= 0);
+      bodies[i] = m->markers[k].body;
+      memcpy(pts + 3 * i, m->markers[k].location, 3 * sizeof(double));
+    }
+    ModelErr err;
+    SxFunc *f = model_station_func_new(t, ntask, bodies, pts, &err);
+    if (!f) fail_msg("%s", err.msg);
+    double want_rms[2] = {0.0243811, 0.0247903}, want_max[2] = {0.0655043, 0.0642055};
+    const char *want_at[2] = {"R.Acromium", "L.Acromium"};
+    for (int fr = 1; fr <= 2; fr++) {
+      double q[16], x[192];
+      for (int c = 0; c < m->ncoords; c++) {
+        double v = table_at(&ik, fr, table_col(&ik, m->coords[c].name));
+        q[c] = m->coords[c].motion == OSIM_MOTION_ROTATIONAL ? v * M_PI / 180 : v;
+      }
+      const double *pin[3] = {q, NULL, NULL};
+      double *pout[3] = {x, NULL, NULL};
+      eval(f, pin, pout);
+      double ss = 0, mx = 0;
+      int at = -1;
+      for (int i = 0; i < ntask; i++) {
+        char nm[3][80];
+        double e2 = 0;
+        for (int a = 0; a < 3; a++) {
+          snprintf(nm[a], sizeof nm[a], "%s_%c", task[i], 'x' + a);
+          long col = data_table_find(trc, nm[a]);
+          assert_true(col >= 0);
+          double d = x[3 * i + a] - data_table_col(trc, (size_t)col)[fr];
+          e2 += d * d;
+        }
+        ss += e2;
+        if (sqrt(e2) > mx) mx = sqrt(e2), at = i;
+      }
+      double rms = sqrt(ss / ntask);
+      print_message("%s frame %d: marker RMS %.7f m, max %.7f m (%s)\n", models[mi], fr, rms, mx, task[at]);
+      assert_true(fabs(rms - want_rms[fr - 1]) < 2e-7 && fabs(mx - want_max[fr - 1]) < 3e-7); /* log: 6 digits */
+      assert_string_equal(task[at], want_at[fr - 1]);
+    }
+    sx_func_free(f);
+    model_tree_free(t);
+    osim_free(m);
+  }
+  for (int i = 0; i < ntask; i++) free(task[i]);
+  table_free(&ik);
+  data_table_free(trc);
+}
+
+/* ---- case 04: station kinematics of the full-body model through muscle path lengths ---- */
+/* For the 38 muscles without wrapping, straight-line path lengths from the model's station
+ * positions, and moment arms -dL/dq from the station Jacobians (knee_angle_r together with
+ * its coupled knee_angle_r_beta), against OpenSim's MuscleAnalysis (CMC states, 456 rows). */
+static void test_case04_path_lengths_and_moment_arms(void **state) {
+  (void)state;
+  const char *dir = ORACLE "04_rajagopal2015_run_muscle_geometry/";
+  char path[512];
+  snprintf(path, sizeof path, "%smodel/subject01_RRA_Adjusted.osim", dir);
+  OsimModel *m = load(path);
+  ModelTree *t = tree(m);
+  ModelErr err;
+  int n = m->ncoords;
+  SxGraph *g = sx_graph_new();
+  Arena a;
+  arena_init(&a);
+  Sx *q = arena_alloc(&a, (size_t)n * sizeof(Sx));
+  sx_sym_vec(g, "q", (uint32_t)n, q);
+  ModelKin k;
+  assert_int_equal(model_kin(t, g, q, NULL, NULL, &a, &k, &err), 0);
+  const char *macoord[3] = {"hip_flexion_r", "knee_angle_r", "ankle_angle_r"};
+  int mc[3], beta = osim_find_coord(m, "knee_angle_r_beta");
+  for (int i = 0; i < 3; i++) mc[i] = osim_find_coord(m, macoord[i]);
+  int nmus = 0, *mus = arena_alloc(&a, (size_t)m->nmuscles * sizeof(int));
+  Sx *out = arena_alloc(&a, (size_t)m->nmuscles * 4 * sizeof(Sx));
+  Sx *J = arena_alloc(&a, 2 * 3 * (size_t)n * sizeof(Sx));
+  for (int i = 0; i < m->nmuscles; i++) {
+    const OsimMuscle *mu = &m->muscles[i];
+    if (mu->nwraps) continue;
+    Sx L = sx_num(g, 0.0), dL[3] = {L, L, L};
+    for (int p = 0; p + 1 < mu->npoints; p++) {
+      const OsimPathPoint *A = &m->points[mu->first_point + p], *B = &m->points[mu->first_point + p + 1];
+      assert_int_equal(A->kind, OSIM_POINT_FIXED);
+      SxV3 la = sx_v3_num(g, A->location[0], A->location[1], A->location[2]);
+      SxV3 lb = sx_v3_num(g, B->location[0], B->location[1], B->location[2]);
+      SxV3 d = sx_v3_sub(model_station_pos(&k, B->body, lb), model_station_pos(&k, A->body, la));
+      Sx len = sx_v3_norm(d);
+      L = sx_add(L, len);
+      model_station_jac(&k, A->body, la, J);
+      model_station_jac(&k, B->body, lb, J + 3 * n);
+      for (int c = 0; c < 3; c++) {
+        int cs[2] = {mc[c], c == 1 ? beta : -1};
+        for (int h = 0; h < 2; h++) {
+          if (cs[h] < 0) continue;
+          int col = cs[h];
+          SxV3 dj = sx_v3(sx_sub(J[3 * n + col], J[col]), sx_sub(J[3 * n + n + col], J[n + col]),
+                          sx_sub(J[3 * n + 2 * n + col], J[2 * n + col]));
+          dL[c] = sx_add(dL[c], sx_div(sx_v3_dot(d, dj), len));
+        }
+      }
+    }
+    out[4 * nmus] = L;
+    for (int c = 0; c < 3; c++) out[4 * nmus + 1 + c] = sx_neg(dL[c]);
+    mus[nmus++] = i;
+  }
+  assert_int_equal(nmus, 38);
+  SxVec in = {"q", (uint32_t)n, q}, ov = {"geometry", (uint32_t)(4 * nmus), out};
+  SxErr se;
+  SxFunc *f = sx_func_new("paths", 1, &in, 1, &ov, &se);
+  if (!f) fail_msg("%s", se.msg);
+  Table st, ref[4];
+  snprintf(path, sizeof path, "%sinput/cmc_states.sto", dir);
+  assert_int_equal(table_read(path, &st), 0);
+  const char *rf[4] = {"Length", "MomentArm_hip_flexion_r", "MomentArm_knee_angle_r", "MomentArm_ankle_angle_r"};
+  for (int i = 0; i < 4; i++) {
+    snprintf(path, sizeof path, "%sreference/cmc_MuscleAnalysis_%s.sto", dir, rf[i]);
+    assert_int_equal(table_read(path, &ref[i]), 0);
+    assert_int_equal(ref[i].nrows, st.nrows);
+  }
+  int *qcol = arena_alloc(&a, (size_t)n * sizeof(int));
+  for (int c = 0; c < n; c++) {
+    char nm[256];
+    snprintf(nm, sizeof nm, "%s/%s/value", m->joints[m->coords[c].joint].name, m->coords[c].name);
+    qcol[c] = table_col(&st, nm);
+    assert_true(qcol[c] > 0);
+  }
+  double *qv = arena_alloc(&a, (size_t)n * sizeof(double)), *res = arena_alloc(&a, (size_t)(4 * nmus) * sizeof(double));
+  double emax[4] = {0};
+  double *w = malloc(sx_func_work(f) * sizeof *w);
+  for (int r = 0; r < st.nrows; r++) {
+    for (int c = 0; c < n; c++) qv[c] = table_at(&st, r, qcol[c]);
+    const double *pin[1] = {qv};
+    double *pout[1] = {res};
+    sx_func_eval(f, pin, pout, w);
+    for (int i = 0; i < nmus; i++)
+      for (int v = 0; v < 4; v++) {
+        int col = table_col(&ref[v], m->muscles[mus[i]].name);
+        emax[v] = fmax(emax[v], fabs(res[4 * i + v] - table_at(&ref[v], r, col)));
+      }
+  }
+  free(w);
+  print_message("case 04, 38 unwrapped muscles x %d rows: max |dL| %.2e m; moment arms hip %.2e, knee %.2e, ankle %.2e m\n",
+                st.nrows, emax[0], emax[1], emax[2], emax[3]);
+  assert_true(emax[0] < 1e-7); /* MANIFEST: 1e-7 m (files print 8 decimals) */
+  for (int v = 1; v < 4; v++) assert_true(emax[v] < 1e-6);
+  for (int i = 0; i < 4; i++) table_free(&ref[i]);
+  table_free(&st);
+  sx_func_free(f);
+  sx_graph_free(g);
+  arena_free(&a);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+/* ---- case 03: joint reactions ---------------------------------------------------------- */
+static double cval(Sx x) {
+  double v = NAN;
+  if (!sx_is_const(x, &v)) fail_msg("expected a constant expression");
+  return v;
+}
+
+/* Muscle tensions as point forces along straight-line paths (gait2392 has no wrap objects):
+ * each active path point gets F times the unit vectors towards its neighbours. */
+static int muscle_loads(const OsimModel *m, const ModelKin *k, const double *q, const Table *so, int row,
+                        ModelLoad *out) {
+  SxGraph *g = k->g;
+  int n = 0;
+  for (int i = 0; i < m->nmuscles; i++) {
+    const OsimMuscle *mu = &m->muscles[i];
+    int col = table_col(so, mu->name);
+    assert_true(col > 0);
+    double F = table_at(so, row, col);
+    SxV3 P[64];
+    int B[64], np = 0;
+    for (int p = 0; p < mu->npoints; p++) {
+      const OsimPathPoint *pt = &m->points[mu->first_point + p];
+      if (pt->kind == OSIM_POINT_CONDITIONAL && (q[pt->coord] < pt->range[0] || q[pt->coord] > pt->range[1])) continue;
+      double loc[3] = {pt->location[0], pt->location[1], pt->location[2]};
+      if (pt->kind == OSIM_POINT_MOVING)
+        for (int a = 0; a < 3; a++)
+          if (pt->moving_fn[a]) loc[a] = osim_function_eval(pt->moving_fn[a], q[pt->moving_coord[a]], NULL, NULL);
+      P[np] = model_station_pos(k, pt->body, sx_v3_num(g, loc[0], loc[1], loc[2]));
+      B[np++] = pt->body;
+    }
+    model_path_loads(g, np, B, P, sx_num(g, F), out + n);
+    n += np;
+  }
+  return n;
+}
+
+/* JointReaction of case 03: q, qd, qdd from quintic interpolating splines of the 1 kHz
+ * kinematics (OpenSim derived the accelerations by forward dynamics instead), the SO muscle
+ * and residual forces of the reference, GRF with the setup's torque mapping. */
+static void test_case03_joint_reactions(void **state) {
+  (void)state;
+  const char *dir = ORACLE "03_joint_reaction_gait2392/";
+  char path[512];
+  snprintf(path, sizeof path, "%smodel/subject01_simbody_adjusted_StaticOp_v40000.osim", dir);
+  OsimModel *m = load(path);
+  ModelTree *t = tree(m);
+  int n = m->ncoords;
+  DataReadOptions ro = {DATA_FMT_AUTO, 1};
+  DataTable *kin = NULL, *grf = NULL;
+  DataError de;
+  snprintf(path, sizeof path, "%sinput/subject01_walk1_Kinematics.sto", dir);
+  if (data_table_read(path, &ro, &kin, &de)) fail_msg("%s", de.msg);
+  DataSpline **ks = calloc((size_t)n, sizeof *ks);
+  double *scale = calloc((size_t)n, sizeof *scale);
+  for (int c = 0; c < n; c++) {
+    long col = data_table_find(kin, m->coords[c].name);
+    assert_true(col >= 0);
+    scale[c] = m->coords[c].motion == OSIM_MOTION_ROTATIONAL ? M_PI / 180 : 1.0;
+    assert_int_equal(data_gcvspl(kin->time, data_table_col(kin, (size_t)col), NULL, kin->nrows, 3, DATA_GCV_INTERP, 0, &ks[c], NULL), 0);
+  }
+  OsimExternalLoads *L = NULL;
+  OsimErr oe;
+  snprintf(path, sizeof path, "%sinput/foot_floor_loads.xml", dir);
+  assert_int_equal(osim_loads_read_file(path, &L, &oe), 0);
+  if (data_table_read(L->datafile_path, &ro, &grf, &de)) fail_msg("%s", de.msg);
+  const char *gn[18];
+  for (int i = 0; i < 2; i++) {
+    const char *ids[3] = {L->forces[i].point_id, L->forces[i].force_id, L->forces[i].torque_id};
+    for (int part = 0; part < 3; part++)
+      for (int a = 0; a < 3; a++) {
+        char nm[128];
+        snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
+        long c = data_table_find(grf, nm);
+        assert_true(c >= 0);
+        gn[9 * i + 3 * part + a] = grf->names[c];
+      }
+  }
+  DataPipeline pipe;
+  data_pipeline_named("opensim", &pipe);
+  DataReference *gref = NULL;
+  if (data_reference_build(grf, gn, 18, DATA_ROLE_FORCES, &pipe, 0, &gref, &de)) fail_msg("%s", de.msg);
+  Table so, ref;
+  snprintf(path, sizeof path, "%sreference/subject01_StaticOptimization_force.sto", dir);
+  assert_int_equal(table_read(path, &so), 0);
+  snprintf(path, sizeof path, "%sreference/subject01_JointReaction_ReactionLoads.sto", dir);
+  assert_int_equal(table_read(path, &ref), 0);
+  int pelvis = osim_find_body(m, "pelvis"), femur = osim_find_body(m, "femur_r");
+  int jp = osim_find_joint(m, "ground_pelvis"), jh = osim_find_joint(m, "hip_r");
+  const char *cols[3] = {"ground_pelvis_on_pelvis_in_ground_f", "hip_r_on_femur_r_in_femur_r_f", "hip_r_on_pelvis_in_femur_r_f"};
+  double se[3][3] = {{0}}, mx[3][3] = {{0}}, peak = 0, mmax = 0, pmax = 0;
+  ModelLoad *loads = calloc(1024, sizeof *loads);
+  int rows = 0;
+  for (int r = 0; r < ref.nrows; r++) {
+    double tm = table_at(&ref, r, 0);
+    int sr = -1;
+    for (int i = 0; i < so.nrows; i++)
+      if (fabs(table_at(&so, i, 0) - tm) < 1e-6) sr = i;
+    assert_true(sr >= 0);
+    SxGraph *g = sx_graph_new();
+    Arena a;
+    arena_init(&a);
+    Sx *q = arena_alloc(&a, 3 * (size_t)n * sizeof(Sx)), *qd = q + n, *qdd = q + 2 * n;
+    double qv[64];
+    for (int c = 0; c < n; c++) {
+      double d[3];
+      data_spline_eval(ks[c], tm, 2, d);
+      qv[c] = d[0] * scale[c];
+      q[c] = sx_num(g, qv[c]), qd[c] = sx_num(g, d[1] * scale[c]), qdd[c] = sx_num(g, d[2] * scale[c]);
+    }
+    ModelKin k;
+    ModelErr err;
+    assert_int_equal(model_kin(t, g, q, qd, qdd, &a, &k, &err), 0);
+    int nl = muscle_loads(m, &k, qv, &so, sr, loads);
+    for (int i = 0; i < 2; i++) { /* GRF: point, force, torque in ground */
+      double v[9];
+      for (int c = 0; c < 9; c++) data_reference_eval(gref, (size_t)(9 * i + c), tm, 0, &v[c]);
+      loads[nl].body = osim_find_body(m, L->forces[i].body);
+      loads[nl].point = sx_v3_num(g, v[0], v[1], v[2]);
+      loads[nl].force = sx_v3_num(g, v[3], v[4], v[5]);
+      loads[nl].torque = sx_v3_num(g, v[6], v[7], v[8]);
+      nl++;
+    }
+    /* residual actuators: forces along -x, -y, -z of ground at (-0.0724376, 0, 0) in the pelvis,
+     * torques about -x, -y, -z (control x optimal force 1, directions of the setup's file) */
+    double F[3], M[3];
+    for (int a = 0; a < 3; a++) {
+      char nm[3] = {'F', (char)('X' + a), 0}, nt[3] = {'M', (char)('X' + a), 0};
+      F[a] = -table_at(&so, sr, table_col(&so, nm));
+      M[a] = -table_at(&so, sr, table_col(&so, nt));
+    }
+    loads[nl].body = pelvis;
+    loads[nl].point = model_station_pos(&k, pelvis, sx_v3_num(g, -0.0724376, 0, 0));
+    loads[nl].force = sx_v3_num(g, F[0], F[1], F[2]);
+    loads[nl].torque = sx_v3_num(g, M[0], M[1], M[2]);
+    nl++;
+    Sx tau[64];
+    ModelWrench *w = arena_alloc(&a, (size_t)m->njoints * sizeof *w);
+    assert_int_equal(model_id(&k, sx_v3_num(g, m->gravity[0], m->gravity[1], m->gravity[2]), nl, loads, tau, w, &err), 0);
+    SxV3 f[3], mo, p;
+    model_reaction(&k, w, jp, 1, 0, &f[0], &mo, &p);
+    model_reaction(&k, w, jh, 1, femur, &f[1], &mo, &p);
+    for (int a = 0; a < 3; a++) { /* hip moment (reference ~0) and joint centre in the femur (0) */
+      char nm[96];
+      snprintf(nm, sizeof nm, "hip_r_on_femur_r_in_femur_r_m%c", 'x' + a);
+      double mv[3] = {cval(mo.x), cval(mo.y), cval(mo.z)}, pv[3] = {cval(p.x), cval(p.y), cval(p.z)};
+      mmax = fmax(mmax, fabs(mv[a] - table_at(&ref, r, table_col(&ref, nm))));
+      pmax = fmax(pmax, fabs(pv[a]));
+    }
+    model_reaction(&k, w, jh, 0, femur, &f[2], &mo, &p);
+    for (int j = 0; j < 3; j++) {
+      double got[3] = {cval(f[j].x), cval(f[j].y), cval(f[j].z)};
+      for (int a = 0; a < 3; a++) {
+        char nm[96];
+        snprintf(nm, sizeof nm, "%s%c", cols[j], 'x' + a);
+        double want = table_at(&ref, r, table_col(&ref, nm)), d = got[a] - want;
+        se[j][a] += d * d;
+        mx[j][a] = fmax(mx[j][a], fabs(d));
+        if (j == 1) peak = fmax(peak, fabs(want));
+      }
+    }
+    rows++;
+    arena_free(&a);
+    sx_graph_free(g);
+  }
+  print_message("case 03 joint reactions over %d rows (hip force peak %.1f N):\n", rows, peak);
+  for (int j = 0; j < 3; j++)
+    for (int a = 0; a < 3; a++)
+      print_message("  %s%c rms %.3f N max %.3f N\n", cols[j], 'x' + a, sqrt(se[j][a] / rows), mx[j][a]);
+  print_message("  hip_r_on_femur_r moment: max |diff| %.3f N m; joint centre |p| max %.1e m\n", mmax, pmax);
+  for (int j = 0; j < 3; j++)
+    for (int a = 0; a < 3; a++) assert_true(mx[j][a] < (j == 0 ? 3.0 : 0.5)); /* MANIFEST: 0.5 N with SO forces given */
+  assert_true(mmax < 0.5 && pmax < 1e-12);
+  free(loads);
+  for (int c = 0; c < n; c++) data_spline_free(ks[c]);
+  free(ks), free(scale);
+  table_free(&so), table_free(&ref);
+  data_reference_free(gref);
+  data_table_free(kin), data_table_free(grf);
+  osim_loads_free(L);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+/* Path loads: tension along the segments, zero-length segments give no force, the loads of a
+ * path between two points of one body cancel. */
+static void test_path_loads(void **state) {
+  (void)state;
+  SxGraph *g = sx_graph_new();
+  SxV3 x[4] = {sx_v3_num(g, 0, 0, 0), sx_v3_num(g, 3, 4, 0), sx_v3_num(g, 3, 4, 0), sx_v3_num(g, 3, 4, 2)};
+  int b[4] = {1, 2, 2, 3};
+  ModelLoad L[4];
+  model_path_loads(g, 4, b, x, sx_num(g, 10.0), L);
+  double want[4][3] = {{6, 8, 0}, {-6, -8, 0}, {0, 0, 10}, {0, 0, -10}};
+  for (int i = 0; i < 4; i++) {
+    double v[3] = {cval(L[i].force.x), cval(L[i].force.y), cval(L[i].force.z)};
+    for (int a = 0; a < 3; a++) assert_true(fabs(v[a] - want[i][a]) < 1e-12);
+    assert_int_equal(L[i].body, b[i]);
+  }
+  sx_graph_free(g);
+}
+
+static void test_tree_allocation_failures(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  int ok = 0;
+  for (long k = 1; k < 20 && !ok; k++) {
+    ModelTree *t = NULL;
+    ModelErr err;
+    hl_alloc_fail_at(k);
+    int st = model_tree_new(m, &t, &err);
+    hl_alloc_fail_at(0);
+    if (st == 0) ok = 1;
+    else assert_int_equal(st, OSIM_ERR_NOMEM);
+    model_tree_free(t);
+  }
+  assert_true(ok);
+  osim_free(m);
+}
+
+/* Euler angles back from the body rotation the kinematics build: a Gimbal body without offsets
+ * has its three coordinates as angles (middle angle within +-1.5 rad). */
+static void test_euler_xyz(void **state) {
+  (void)state;
+  const char *x =
+      "<OpenSimDocument Version=\"40000\"><Model name=\"g\"><Ground name=\"ground\"/><BodySet><objects>"
+      "<Body name=\"b\"><mass>1</mass></Body></objects></BodySet><JointSet><objects><GimbalJoint name=\"j\">"
+      "<socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>"
+      "<coordinates><Coordinate name=\"a\"/><Coordinate name=\"b\"/><Coordinate name=\"c\"/></coordinates>"
+      "</GimbalJoint></objects></JointSet></Model></OpenSimDocument>";
+  OsimModel *m = load_mem(x);
+  ModelTree *t = tree(m);
+  srand(9);
+  for (int trial = 0; trial < 30; trial++) {
+    SxGraph *g = sx_graph_new();
+    Arena a;
+    arena_init(&a);
+    double qv[3] = {6.0 * rand() / RAND_MAX - 3.0, 3.0 * rand() / RAND_MAX - 1.5, 6.0 * rand() / RAND_MAX - 3.0};
+    Sx q[3] = {sx_num(g, qv[0]), sx_num(g, qv[1]), sx_num(g, qv[2])}, e[3];
+    ModelKin k;
+    ModelErr err;
+    assert_int_equal(model_kin(t, g, q, NULL, NULL, &a, &k, &err), 0);
+    model_euler_xyz(k.body[1].R, e);
+    for (int i = 0; i < 3; i++) assert_true(fabs(cval(e[i]) - qv[i]) < 1e-12);
+    arena_free(&a);
+    sx_graph_free(g);
+  }
+  model_tree_free(t);
+  osim_free(m);
+}
+
+static void test_id_graph_build_time(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  ModelTree *t = tree(m);
+  ModelErr err;
+  ModelLoadSpec lb[2] = {{osim_find_body(m, "calcn_r"), 0, 0}, {osim_find_body(m, "calcn_l"), 0, 0}};
+  struct timespec a, b;
+  clock_gettime(CLOCK_MONOTONIC, &a);
+  SxFunc *f = model_id_func_new(t, 2, lb, &err);
+  clock_gettime(CLOCK_MONOTONIC, &b);
+  if (!f) fail_msg("%s", err.msg);
+  double ms = (b.tv_sec - a.tv_sec) * 1e3 + (b.tv_nsec - a.tv_nsec) * 1e-6;
+  print_message("39-dof ID function: %u instructions, built in %.1f ms (this build)\n", sx_func_n_instr(f), ms);
+  sx_func_free(f);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_fn_on_sx_matches_double),
+    cmocka_unit_test(test_case07_point_kinematics),
+    cmocka_unit_test(test_double_pendulum_closed_form),
+    cmocka_unit_test(test_free_body),
+    cmocka_unit_test(test_builtin_joints_equal_custom),
+    cmocka_unit_test(test_loads_in_body_frames),
+    cmocka_unit_test(test_mass_matrix_and_energy_balance),
+    cmocka_unit_test(test_station_jacobian),
+    cmocka_unit_test(test_coupler),
+    cmocka_unit_test(test_case05_arm26_id_unfiltered),
+    cmocka_unit_test(test_case05_arm26_id_filtered),
+    cmocka_unit_test(test_case01_gait_id),
+    cmocka_unit_test(test_case01_ik_marker_errors),
+    cmocka_unit_test(test_case04_path_lengths_and_moment_arms),
+    cmocka_unit_test(test_case03_joint_reactions),
+    cmocka_unit_test(test_path_loads),
+    cmocka_unit_test(test_tree_allocation_failures),
+    cmocka_unit_test(test_euler_xyz),
+    cmocka_unit_test(test_id_graph_build_time),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
