@@ -1,0 +1,289 @@
+/* plan.h: the study plan — what a study file evaluates to, and what the solver modules consume.
+ *
+ * A plan is read-only once built and lives in its study's arena (lang_study_free releases it).
+ * Every number is in SI units (angles in rad, gravity in m/s^2, stress in Pa, fractions as
+ * fractions: 3.37 % is 0.0337). Every block keeps, besides the typed fields the solver uses
+ * today, all its fields as written (`fields`, already type- and unit-checked), so fields that
+ * later modules need are already there.
+ *
+ * Jobs are subject x condition x trial x guess (x problem when a study has several problems). */
+#ifndef HYPOLOAD_PLAN_H
+#define HYPOLOAD_PLAN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Exponents of the SI base dimensions, ORDER: m kg s A K mol cd. */
+enum { HL_DIM_M, HL_DIM_KG, HL_DIM_S, HL_DIM_A, HL_DIM_K, HL_DIM_MOL, HL_DIM_CD, HL_NDIM };
+typedef struct { int8_t e[HL_NDIM]; } HlDim;
+
+typedef struct {
+  const char *file; /* path as given */
+  int line, col;    /* 1-based */
+} HlLoc;
+
+/* ---- generic values: every block field as written -------------------------------------- */
+typedef enum {
+  HL_PV_NUM,   /* num (SI) with dim; unit = display unit as written, NULL = SI */
+  HL_PV_BOOL,  /* boolean */
+  HL_PV_STR,   /* str */
+  HL_PV_LIST,  /* n items */
+  HL_PV_REC,   /* n fields: keys[i] = items[i]; kind_tag = block kind or 0 */
+  HL_PV_EXPR,  /* expr: symbolic expression tree */
+  HL_PV_FUNC,  /* a function (kept by name only; not callable from C) */
+} HlPValKind;
+
+typedef struct HlExpr HlExpr;
+typedef struct HlPVal HlPVal;
+struct HlPVal {
+  HlPValKind kind;
+  double num;          /* HL_PV_NUM: value in SI */
+  HlDim dim;           /* HL_PV_NUM */
+  const char *unit;    /* HL_PV_NUM: display unit ("deg", "N/cm^2"), NULL = SI */
+  double unit_factor;  /* SI value of one display unit (1 when unit is NULL) */
+  int boolean;         /* HL_PV_BOOL */
+  const char *str;     /* HL_PV_STR; HL_PV_FUNC: function name; HL_PV_REC: type tag or NULL
+                          ("vertical_force", "motion_files", "osim", "subject", ...) */
+  size_t n;            /* HL_PV_LIST, HL_PV_REC: number of items */
+  HlPVal *items;       /* size n */
+  const char **keys;   /* HL_PV_REC: size n, in definition order */
+  HlLoc *locs;         /* HL_PV_REC: size n, where each field was set */
+  const HlExpr *expr;  /* HL_PV_EXPR */
+};
+const HlPVal *plan_field(const HlPVal *rec, const char *key); /* NULL if absent or not a record */
+
+/* ---- symbolic expressions (problem cost terms and constraints) --------------------------- */
+/* X(name, "spelling", arity) — arity -1: n-ary; quantities take one argument (see HlExpr). */
+#define HL_EXPR_OPS(X)                 \
+  X(CONST, "const", 0)                 \
+  X(INDEX, "index", 0)                 \
+  X(Q, "q", 0)                         \
+  X(QDOT, "qdot", 0)                   \
+  X(QDDOT, "qddot", 0)                 \
+  X(Q_REF, "q_ref", 0)                 \
+  X(QDOT_REF, "qdot_ref", 0)           \
+  X(ACTIVATION, "activation", 0)       \
+  X(ACTIVATION_DOT, "activation_dot", 0) \
+  X(TENDON_FORCE, "tendon_force", 0)   \
+  X(TENDON_FORCE_NORM, "tendon_force_norm", 0) \
+  X(TENDON_FORCE_NORM_DOT, "tendon_force_norm_dot", 0) \
+  X(GRF, "grf", 0)                     \
+  X(GRF_REF, "grf_ref", 0)             \
+  X(MOMENT, "moment", 0)               \
+  X(MOMENT_REF, "moment_ref", 0)       \
+  X(RESERVE, "reserve", 0)             \
+  X(VOLUME_FRACTION, "volume_fraction", 0) \
+  X(NEG, "neg", 1)                     \
+  X(ABS, "abs", 1)                     \
+  X(SQRT, "sqrt", 1)                   \
+  X(EXP, "exp", 1)                     \
+  X(LOG, "log", 1)                     \
+  X(SIN, "sin", 1)                     \
+  X(COS, "cos", 1)                     \
+  X(INTEGRAL, "integral", 1)           \
+  X(SUM, "sum", 1)                     \
+  X(ADD, "+", 2)                       \
+  X(SUB, "-", 2)                       \
+  X(MUL, "*", 2)                       \
+  X(DIV, "/", 2)                       \
+  X(POW, "^", 2)                       \
+  X(MIN, "min", 2)                     \
+  X(MAX, "max", 2)                     \
+  X(LE, "<=", 2)                       \
+  X(GE, ">=", 2)                       \
+  X(EQ, "==", 2)                       \
+  X(ADDN, "sum_of", -1)
+
+typedef enum {
+#define HL_EXPR_ENUM(name, spelling, arity) HL_EX_##name,
+  HL_EXPR_OPS(HL_EXPR_ENUM)
+#undef HL_EXPR_ENUM
+  HL_EX_COUNT
+} HlExprOp;
+
+/* The sets a symbolic sum can run over (the model fills them in at solve time). */
+#define HL_SETS(X)                                     \
+  X(NONE, "none")                                      \
+  X(MUSCLES, "muscles")                                \
+  X(COORDINATES, "coordinates")                        \
+  X(ROTATIONS, "rotations")                            \
+  X(TRANSLATIONS, "translations")                      \
+  X(NON_PELVIS, "non_pelvis_coordinates")              \
+  X(GRF_COMPONENTS, "grf_components")                  \
+  X(RESERVES, "reserves")
+
+typedef enum {
+#define HL_SET_ENUM(name, spelling) HL_SET_##name,
+  HL_SETS(HL_SET_ENUM)
+#undef HL_SET_ENUM
+  HL_SET_COUNT
+} HlSetKind;
+
+/* One node. Quantities (HL_EX_Q .. HL_EX_VOLUME_FRACTION) name what they read by exactly one of:
+ * name (a coordinate or muscle name), index (1-based: grf component 1..6, reserve j) or var
+ * (> 0: the bound variable of an enclosing HL_EX_SUM with that var). */
+struct HlExpr {
+  HlExprOp op;
+  HlDim dim;              /* dimension of the node's value */
+  double value;           /* HL_EX_CONST: SI value */
+  const char *name;       /* quantity argument, or NULL */
+  int index;              /* quantity argument, or 0 */
+  int var;                /* HL_EX_INDEX and quantities: bound variable id; HL_EX_SUM: the id it binds */
+  HlSetKind set;          /* HL_EX_SUM: the set; HL_SET_NONE otherwise */
+  const char *var_name;   /* HL_EX_SUM, HL_EX_INDEX: the name written (`m`) */
+  uint32_t nargs;         /* operands */
+  const HlExpr **args;    /* size nargs */
+  HlLoc loc;              /* where it was written */
+};
+const char *plan_expr_op_name(HlExprOp op);
+const char *plan_set_name(HlSetKind set);
+
+/* ---- declarations ---------------------------------------------------------------------- */
+/* ORDER: keywords.h declaration kinds. */
+typedef enum {
+  HL_BLOCK_NONE, HL_BLOCK_SUBJECT, HL_BLOCK_MODEL, HL_BLOCK_CONDITION, HL_BLOCK_TRIALS,
+  HL_BLOCK_PROBLEM, HL_BLOCK_ADAPTATION, HL_BLOCK_REPORT
+} HlBlockKind;
+
+typedef enum { HL_MODEL_OSIM, HL_MODEL_BUNDLED } HlModelKind;
+typedef struct {
+  const char *name;
+  HlModelKind kind;
+  const char *path;       /* HL_MODEL_OSIM: as written; */
+  const char *resolved;   /* HL_MODEL_OSIM: relative to the study file's directory */
+  const HlPVal *fields;
+  HlLoc loc;
+} HlModel;
+
+typedef struct {
+  const char *name;
+  double mass;             /* kg */
+  double height;           /* m, NaN if not given */
+  int model;               /* index in plan models, -1 if none */
+  double specific_tension; /* Pa, by_volume(specific_tension = ...); NaN if not given */
+  const HlPVal *fields;
+  HlLoc loc;
+} HlSubject;
+
+typedef enum { HL_SUPPORT_NONE, HL_SUPPORT_VERTICAL_FORCE } HlSupportKind;
+typedef struct {
+  HlSupportKind kind;
+  const char *body;  /* body the force acts on ("pelvis") */
+  double force;      /* N, upward */
+} HlSupport;
+
+typedef enum { HL_CROP_NONE, HL_CROP_TOUCHDOWN_TO_TOUCHDOWN } HlCropKind;
+typedef struct {
+  HlCropKind kind;
+  double before;     /* s before the first touchdown */
+  double after;      /* s after the second touchdown */
+  const char *foot;  /* "right" or "left" */
+} HlCrop;
+
+typedef struct {
+  const char *name;       /* file stem of the motion ("hop_0.17g_01") or the pattern */
+  const char *motion;     /* path as resolved (relative to the study file's directory) */
+  const char *grf;        /* ground reaction file, or NULL */
+  HlCrop crop;
+  int condition;          /* index in plan conditions */
+  int matched;            /* 1: the file exists; 0: an unexpanded pattern or missing file */
+  HlLoc loc;
+} HlTrial;
+
+typedef struct {
+  const char *name;
+  double gravity;         /* m/s^2 */
+  HlSupport support;
+  size_t first_trial, ntrials; /* plan trials [first_trial, first_trial + ntrials) */
+  const HlPVal *fields;
+  HlLoc loc;
+} HlCondition;
+
+typedef struct {
+  const char *name;       /* path under `cost` ("effort", "tracking.q") */
+  const HlExpr *expr;
+  HlLoc loc;
+} HlCostTerm;
+
+typedef struct {
+  const char *name;       /* path under `constraints` */
+  const HlExpr *expr;     /* an HL_EX_LE / HL_EX_GE / HL_EX_EQ node */
+  HlLoc loc;
+} HlConstraint;
+
+typedef struct {
+  const char *name;
+  int mesh;               /* mesh intervals */
+  int degree;             /* collocation degree */
+  const char *scheme;     /* "radau" */
+  const char **guesses;   /* size nguesses: "data", "zero", ... */
+  size_t nguesses;
+  HlCostTerm *costs;      /* size ncosts, definition order */
+  size_t ncosts;
+  HlConstraint *constraints; /* size nconstraints */
+  size_t nconstraints;
+  double tol;             /* solver tolerance; NaN: solver default */
+  int max_iter;           /* 0: solver default */
+  const HlPVal *fields;
+  HlLoc loc;
+} HlProblem;
+
+typedef struct {
+  const char *name;
+  const char *model;      /* adaptation model ("wisdom2015") or NULL */
+  const char **muscles;   /* size nmuscles */
+  size_t nmuscles;
+  double threshold;       /* fraction of F0 (0.2) */
+  double target;          /* fraction (0.0337) */
+  int reps_per_set;
+  int sessions_per_week;
+  const HlPVal *fields;
+  HlLoc loc;
+} HlAdaptation;
+
+typedef enum { HL_REPORT_TABLE, HL_REPORT_FIGURE, HL_REPORT_PRESCRIPTION } HlReportItemKind;
+typedef struct {
+  HlReportItemKind kind;
+  const char *what;       /* table: "grf" "moments" "joint_reactions" ...; figure: "curves";
+                             prescription: the adaptation block's name */
+  const char **args;      /* size nargs: joints, statistics, series, as written */
+  size_t nargs;
+  const char *by;         /* "condition", "subject", "trial", or NULL */
+  HlLoc loc;
+} HlReportItem;
+
+typedef struct {
+  const char *name;
+  HlReportItem *items;    /* size nitems */
+  size_t nitems;
+  const HlPVal *fields;   /* `field = value` lines of the block */
+  HlLoc loc;
+} HlReport;
+
+typedef struct {
+  int subject, condition, trial, problem; /* indices into the plan arrays */
+  const char *guess;      /* one of the problem's guesses */
+  const char *key;        /* "P01/0.17 g/hop_0.17g_01/tracking/data": unique, stable */
+} HlJob;
+
+typedef struct {
+  const char *file;       /* the study file */
+  HlSubject *subjects;       size_t nsubjects;
+  HlModel *models;           size_t nmodels;
+  HlCondition *conditions;   size_t nconditions;
+  HlTrial *trials;           size_t ntrials;
+  HlProblem *problems;       size_t nproblems;
+  HlAdaptation *adaptations; size_t nadaptations;
+  HlReport *reports;         size_t nreports;
+  HlJob *jobs;               size_t njobs;
+  const HlPVal *globals;  /* top-level `let` bindings of the study file (numbers, strings...) */
+} HlPlan;
+
+/* Render the plan as JSON (stable key order, strings escaped) or as readable text. The result
+ * is NUL-terminated, allocated with hl_malloc (free with hl_free); NULL when out of memory. */
+char *plan_json(const HlPlan *p, size_t *len);
+char *plan_text(const HlPlan *p, size_t *len);
+/* Render one expression in study-language syntax (hl_malloc'd). */
+char *plan_expr_text(const HlExpr *e, size_t *len);
+
+#endif
