@@ -1,9 +1,10 @@
 /* editor_tables.c: prints the interpreter's keyword, unit and builtin tables, one entry a line.
  *
  * Built and run by tools/gen_editors.sh, which turns the lines into the editor grammars of
- * docs/editors/. Reading the X-macro tables through the C preprocessor (instead of scraping
+ * docs/editors/ and the study-language view of the unit table, stdlib/units.study. Reading the X-macro tables through the C preprocessor (instead of scraping
  * the headers as text) means the grammars see exactly what the lexer sees.
- * Output lines: "keyword CLASS SPELLING", "unit NAME", "builtin WHERE NAME". */
+ * Output lines: "keyword CLASS SPELLING", "unit NAME FACTOR m kg s A K mol cd ANGLE",
+ * "builtin WHERE NAME". */
 #include <stdio.h>
 
 #include "builtins_table.h"
@@ -15,7 +16,9 @@ int main(void) {
   LANG_KEYWORDS(PRINT_KEYWORD)
   LANG_CONTEXT_WORDS(PRINT_KEYWORD)
 #undef PRINT_KEYWORD
-#define PRINT_UNIT(ident, name, factor, m, kg, s, A, K, mol, cd, flags) printf("unit %s\n", name);
+#define PRINT_UNIT(ident, name, factor, m, kg, s, A, K, mol, cd, flags)                      \
+  printf("unit %s %.17g %d %d %d %d %d %d %d %d\n", name, (double)(factor), m, kg, s, A, K, mol, \
+         cd, (flags) & UNIT_ANGLE ? 1 : 0);
   LANG_UNITS(PRINT_UNIT)
 #undef PRINT_UNIT
 #define PRINT_BUILTIN(ident, name, where) printf("builtin %s %s\n", #where, name);

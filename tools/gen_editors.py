@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """gen_editors.py: writes the study-language editor grammars from the interpreter's tables.
 
-Input (stdin): the lines printed by tools/editor_tables.c ("keyword CLASS WORD", "unit NAME",
-"builtin WHERE NAME"). Output: DIR/study.vim (Vim syntax file) and
-DIR/vscode/syntaxes/study.tmLanguage.json (TextMate grammar, used by VS Code, Sublime Text,
-GitHub linguist, ...). Run through tools/gen_editors.sh; never edit the outputs by hand.
+Input (stdin): the lines printed by tools/editor_tables.c ("keyword CLASS WORD",
+"unit NAME FACTOR DIMS... ANGLE", "builtin WHERE NAME"). Output: DIR/study.vim (Vim syntax
+file), DIR/vscode/syntaxes/study.tmLanguage.json (TextMate grammar, used by VS Code, Sublime
+Text, GitHub linguist, ...) and, when a second argument is given, the study-language view of
+the unit table (stdlib/units.study). Run through tools/gen_editors.sh; never edit the outputs.
 
 Highlighting rules follow the lexical structure in docs/LANGUAGE.md: '#' comments, strings with
 \\-escapes and {expr} interpolation, numbers optionally followed by a unit (a unit is only a
@@ -15,18 +16,34 @@ import re
 import sys
 
 
+unit_rows = []  # [name, factor, m, kg, s, A, K, mol, cd, angle] per unit, in table order
+
+DIMENSION_NAMES = {  # exponents (m, kg, s, A, K, mol, cd) -> the name a biomechanist uses
+    (0, 0, 0, 0, 0, 0, 0): "dimensionless", (1, 0, 0, 0, 0, 0, 0): "length",
+    (0, 1, 0, 0, 0, 0, 0): "mass", (0, 0, 1, 0, 0, 0, 0): "time",
+    (0, 0, -1, 0, 0, 0, 0): "frequency", (0, 0, 0, 1, 0, 0, 0): "current",
+    (0, 0, 0, 0, 1, 0, 0): "temperature", (0, 0, 0, 0, 0, 1, 0): "amount",
+    (0, 0, 0, 0, 0, 0, 1): "luminous intensity", (1, 1, -2, 0, 0, 0, 0): "force",
+    (-1, 1, -2, 0, 0, 0, 0): "pressure", (2, 1, -2, 0, 0, 0, 0): "energy",
+    (2, 1, -3, 0, 0, 0, 0): "power", (1, 0, -2, 0, 0, 0, 0): "acceleration",
+    (1, 0, -1, 0, 0, 0, 0): "velocity",
+}
+
+
 def read_tables(lines):
     kw = {}      # class -> [word]
     units = []
     builtins = {}  # where -> [name]
+    unit_rows.clear()
     for line in lines:
         parts = line.split()
         if not parts:
             continue
         if parts[0] == "keyword" and len(parts) == 3:
             kw.setdefault(parts[1], []).append(parts[2])
-        elif parts[0] == "unit" and len(parts) == 2:
+        elif parts[0] == "unit" and len(parts) == 11:
             units.append(parts[1])
+            unit_rows.append(parts[1:])
         elif parts[0] == "builtin" and len(parts) == 3:
             builtins.setdefault(parts[1], []).append(parts[2])
         else:
@@ -164,15 +181,55 @@ def textmate(kw, units, builtins):
     return json.dumps(grammar, indent=2, ensure_ascii=False) + "\n"
 
 
+def units_view():
+    """stdlib/units.study: the built-in unit table, readable from studies."""
+    out = ["# stdlib/units.study: the interpreter's unit table, as a study-language view.",
+           "# " + HEADER + ".",
+           "#",
+           "# The units are built into the interpreter (any number may carry one: 79.9 kg,",
+           "# 60 N/cm^2); this module lets a study, a report or a test look them up:",
+           "#   import \"stdlib/units\" as units",
+           "#   let one_km = units.by_name.km.one        # 1 km",
+           "# Each entry: name, one (a quantity of one unit), factor (its value in SI base units),",
+           "# dims (exponents of m, kg, s, A, K, mol, cd), dimension (a readable name), angle.",
+           "", "let all = ["]
+    rows = []
+    for name, factor, *rest in unit_rows:
+        dims = [int(x) for x in rest[:7]]
+        factor = repr(float(factor))  # shortest text that reads back as the same double
+        if factor.endswith(".0"):
+            factor = factor[:-2]
+        angle = rest[7] == "1"
+        dimension = "angle" if angle else DIMENSION_NAMES.get(tuple(dims), "other")
+        rows.append('  {name = "%s", one = 1 %s, factor = %s, dims = [%s], dimension = "%s", '
+                    'angle = %s}' % (name, name, factor, ", ".join(str(d) for d in dims),
+                                     dimension, "true" if angle else "false"))
+    out.append(",\n".join(rows))
+    out.append("]")
+    out.append("let names = [u.name for u in all]")
+    out.append("let by_name = {")
+    ident = [r[0] for r in unit_rows]
+    fields = []
+    for k, name in enumerate(ident):
+        key = name if re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name) else "percent"
+        fields.append("  %s = all[%d]" % (key, k))
+    out.append(",\n".join(fields))
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
 def main():
-    if len(sys.argv) != 2:
-        sys.exit("usage: gen_editors.py OUTDIR < tables")
+    if len(sys.argv) not in (2, 3):
+        sys.exit("usage: gen_editors.py OUTDIR [UNITS_STUDY] < tables")
     kw, units, builtins = read_tables(sys.stdin.read().splitlines())
     outdir = sys.argv[1]
     with open(outdir + "/study.vim", "w") as f:
         f.write(vim_syntax(kw, units, builtins))
     with open(outdir + "/vscode/syntaxes/study.tmLanguage.json", "w") as f:
         f.write(textmate(kw, units, builtins))
+    if len(sys.argv) > 2:
+        with open(sys.argv[2], "w") as f:
+            f.write(units_view())
 
 
 if __name__ == "__main__":

@@ -1,14 +1,14 @@
 #!/bin/sh
-# lang_editors.sh: the editor grammars in docs/editors/ are exactly what tools/gen_editors.sh
-# makes from the interpreter's tables (so they cannot drift), and they highlight a sample study
-# as intended (TextMate regexes checked with Python's re, the Vim file inside Vim when present).
+# lang_editors.sh: the editor grammars in docs/editors/ and the unit-table view stdlib/units.study
+# are exactly what tools/gen_editors.sh makes from the interpreter's tables (so they cannot
+# drift), and the grammars highlight a sample study as intended (TextMate regexes checked with Python's re, the Vim file inside Vim when present).
 set -u
 fail=0
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 # 1. No drift: regenerate and compare byte for byte.
-if ! sh tools/gen_editors.sh "$tmp/gen" >"$tmp/gen.log" 2>&1; then
+if ! sh tools/gen_editors.sh "$tmp/gen" "$tmp/gen/units.study" >"$tmp/gen.log" 2>&1; then
   echo "FAIL: tools/gen_editors.sh failed:"; cat "$tmp/gen.log"; exit 1
 fi
 for f in study.vim vscode/syntaxes/study.tmLanguage.json; do
@@ -19,16 +19,24 @@ for f in study.vim vscode/syntaxes/study.tmLanguage.json; do
     head -n 20 "$tmp/diff"; fail=1
   fi
 done
+if diff -u stdlib/units.study "$tmp/gen/units.study" >"$tmp/diff" 2>&1; then
+  echo "ok: stdlib/units.study is up to date"
+else
+  echo "FAIL: stdlib/units.study differs from lang/units_table.h; run: sh tools/gen_editors.sh"
+  head -n 20 "$tmp/diff"; fail=1
+fi
 
 # 2. Every keyword, unit and builtin of the tables appears in both grammars.
 ${CC:-cc} -std=c11 -Ilang tools/editor_tables.c -o "$tmp/tables" && "$tmp/tables" >"$tmp/tables.txt"
-while read -r kind a b; do
-  word=${b:-$a}
+missing=0
+awk '$1 == "unit" { print $1, $2; next } { print $1, $3 }' "$tmp/tables.txt" >"$tmp/words.txt"
+while read -r kind word; do
   for f in study.vim vscode/syntaxes/study.tmLanguage.json; do
-    grep -qF -- "$word" "docs/editors/$f" || { echo "FAIL: $kind '$word' missing from $f"; fail=1; }
+    grep -qF -- "$word" "docs/editors/$f" || { echo "FAIL: $kind '$word' missing from $f"; missing=1; }
   done
-done <"$tmp/tables.txt"
-echo "ok: $(wc -l <"$tmp/tables.txt") table entries present in both grammars"
+done <"$tmp/words.txt"
+if [ $missing = 0 ]; then echo "ok: $(wc -l <"$tmp/words.txt") table entries present in both grammars"
+else fail=1; fi
 
 # 3. The TextMate grammar: valid JSON, every regex compiles, numbers and units split right.
 python3 - docs/editors/vscode/syntaxes/study.tmLanguage.json <<'PY' || fail=1
