@@ -23,7 +23,7 @@
   X(cos, "cos", BI_ANY)                             \
   X(round, "round", BI_ANY)                         \
   X(floor, "floor", BI_ANY)                         \
-  X(value_in, "value_in", BI_ANY)                   \
+  X(sum, "sum", BI_ANY)                             \
   X(join, "join", BI_ANY)                           \
   X(keys, "keys", BI_ANY)                           \
   X(has, "has", BI_ANY)                             \

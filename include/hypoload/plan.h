@@ -134,6 +134,7 @@ struct HlExpr {
   uint32_t nargs;         /* operands */
   const HlExpr **args;    /* size nargs */
   HlLoc loc;              /* where it was written */
+  uint32_t height;        /* 1 for leaves (bounded by the interpreter, so walks may recurse) */
 };
 const char *plan_expr_op_name(HlExprOp op);
 const char *plan_set_name(HlSetKind set);

@@ -1,0 +1,934 @@
+/* plan_build.c: turn the main file's evaluated blocks into the study plan (plan.h).
+ *
+ * Each block's fields are converted as written (HlPVal); the fields the solver uses are then
+ * read with their types and units checked, each error naming where the field was set. */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "eval_impl.h"
+
+typedef struct {
+  Ev *ev;
+  HlPlan *p;
+  long budget;   /* value nodes converted (guards against shared structure blown up) */
+  bool ok;
+} Pb;
+
+const HlPVal *plan_field(const HlPVal *rec, const char *key) {
+  if (!rec || rec->kind != HL_PV_REC) return NULL;
+  for (size_t i = 0; i < rec->n; i++)
+    if (!strcmp(rec->keys[i], key)) return &rec->items[i];
+  return NULL;
+}
+
+static bool perr(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static bool perr(Pb *b, Span sp, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  diag_verror(b->ev->d, sp, fmt, ap);
+  va_end(ap);
+  b->ok = false;
+  return false;
+}
+
+static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span sp);
+
+static bool conv_rec(Pb *b, Rec *r, HlPVal *out, int depth, bool allow_expr) {
+  out->kind = HL_PV_REC;
+  out->n = r->n;
+  out->str = r->kind ? NULL : r->tag;
+  out->items = arena_calloc(b->ev->a, r->n ? r->n : 1, sizeof *out->items);
+  out->keys = arena_calloc(b->ev->a, r->n ? r->n : 1, sizeof *out->keys);
+  out->locs = arena_calloc(b->ev->a, r->n ? r->n : 1, sizeof *out->locs);
+  if (!out->items || !out->keys || !out->locs) return ev_oom(b->ev);
+  for (uint32_t i = 0; i < r->n; i++) {
+    out->keys[i] = r->keys[i]->s;
+    out->locs[i] = diag_hlloc(r->spans[i]);
+    if (!conv(b, r->vals[i], &out->items[i], depth + 1, allow_expr, r->spans[i])) return false;
+  }
+  return true;
+}
+
+static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span sp) {
+  memset(out, 0, sizeof *out);
+  if (--b->budget < 0 || depth > 400) return perr(b, sp, "value too large or too deeply nested for the plan");
+  switch (v.kind) {
+  case V_NUM:
+    out->kind = HL_PV_NUM;
+    out->num = v.num;
+    out->dim = v.dim;
+    out->unit = v.u.du ? v.u.du->text : NULL;
+    out->unit_factor = v.u.du ? v.u.du->factor : 1;
+    return true;
+  case V_BOOL: out->kind = HL_PV_BOOL; out->boolean = v.num != 0; return true;
+  case V_STR: out->kind = HL_PV_STR; out->str = v.u.str.s; return true;
+  case V_LIST:
+    out->kind = HL_PV_LIST;
+    out->n = v.u.l->n;
+    out->items = arena_calloc(b->ev->a, v.u.l->n ? v.u.l->n : 1, sizeof *out->items);
+    if (!out->items) return ev_oom(b->ev);
+    for (uint32_t i = 0; i < v.u.l->n; i++)
+      if (!conv(b, v.u.l->v[i], &out->items[i], depth + 1, allow_expr, sp)) return false;
+    return true;
+  case V_REC:
+    if (v.u.r->kind) { /* a reference to another block: keep its kind and name */
+      out->kind = HL_PV_STR;
+      static const char *const w[] = {"", "subject", "model", "condition", "trials", "problem", "adaptation", "report"};
+      size_t n = strlen(w[v.u.r->kind]) + strlen(v.u.r->name) + 2;
+      char *s = arena_alloc(b->ev->a, n);
+      if (!s) return ev_oom(b->ev);
+      snprintf(s, n, "%s %s", w[v.u.r->kind], v.u.r->name);
+      out->str = s;
+      return true;
+    }
+    return conv_rec(b, v.u.r, out, depth, allow_expr);
+  case V_FN:
+    out->kind = HL_PV_FUNC;
+    out->str = v.u.f->name ? v.u.f->name->s : "anonymous";
+    return true;
+  case V_BUILTIN:
+    out->kind = HL_PV_FUNC;
+    out->str = bi_name(v.u.bi);
+    return true;
+  case V_EXPR:
+    if (!allow_expr)
+      return perr(b, sp, "symbolic expressions (q, activation, integral, ...) are only allowed in problem blocks");
+    out->kind = HL_PV_EXPR;
+    out->expr = v.u.x;
+    return true;
+  case V_SET:
+    if (!allow_expr) return perr(b, sp, "the model set '%s' is only meaningful in problem blocks", plan_set_name((HlSetKind)v.u.set));
+    out->kind = HL_PV_STR;
+    out->str = plan_set_name((HlSetKind)v.u.set);
+    return true;
+  default: return perr(b, sp, "internal: value without a kind");
+  }
+}
+
+/* ---- typed field access --------------------------------------------------------------------- */
+static Value *field(Rec *r, Ev *ev, const char *key, Span *sp) {
+  Name *k = intern(ev->in, key, strlen(key));
+  int i = k ? rec_find(r, k) : -1;
+  if (i < 0) return NULL;
+  if (sp) *sp = r->spans[i];
+  return &r->vals[i];
+}
+
+static const char *const kind_words[] = {"", "subject", "model", "condition", "trials", "problem", "adaptation", "report"};
+
+static bool missing(Pb *b, Rec *r, const char *key, const char *what) {
+  return perr(b, r->decl, "%s '%s' needs a field '%s' (%s)", kind_words[r->kind], r->name, key, what);
+}
+
+static bool get_dim(Pb *b, Rec *r, const char *key, HlDim want, bool required, double *out) {
+  Span sp;
+  Value *v = field(r, b->ev, key, &sp);
+  if (!v) {
+    *out = NAN;
+    if (!required) return true;
+    char w[96];
+    return missing(b, r, key, dim_describe(want, w, sizeof w));
+  }
+  char x[96], y[96];
+  if (v->kind != V_NUM || !dim_eq(v->dim, want)) {
+    if (v->kind == V_NUM && dim_zero(v->dim))
+      return perr(b, sp, "'%s' must be %s, found a plain number (write its unit, e.g. %s)", key,
+                  dim_describe(want, x, sizeof x), dim_si_text(want, y, sizeof y));
+    return perr(b, sp, "'%s' must be %s, found %s", key, dim_describe(want, x, sizeof x), v_describe(*v, y, sizeof y));
+  }
+  *out = v->num;
+  return true;
+}
+
+static bool get_int(Pb *b, Rec *r, const char *key, bool required, int lo, int hi, int dflt, int *out) {
+  Span sp;
+  Value *v = field(r, b->ev, key, &sp);
+  *out = dflt;
+  if (!v) return required ? missing(b, r, key, "a whole number") : true;
+  char x[96];
+  if (v->kind != V_NUM || !dim_zero(v->dim) || v->u.du || v->num != floor(v->num))
+    return perr(b, sp, "'%s' must be a whole number, found %s", key, v_describe(*v, x, sizeof x));
+  if (v->num < lo || v->num > hi) return perr(b, sp, "'%s' must be between %d and %d", key, lo, hi);
+  *out = (int)v->num;
+  return true;
+}
+
+static bool get_str(Pb *b, Rec *r, const char *key, bool required, const char **out) {
+  Span sp;
+  Value *v = field(r, b->ev, key, &sp);
+  *out = NULL;
+  if (!v) return required ? missing(b, r, key, "a string") : true;
+  char x[96];
+  if (v->kind != V_STR) return perr(b, sp, "'%s' must be a string, found %s", key, v_describe(*v, x, sizeof x));
+  *out = v->u.str.s;
+  return true;
+}
+
+static bool get_str_list(Pb *b, Rec *r, const char *key, bool required, const char ***out, size_t *n) {
+  Span sp;
+  Value *v = field(r, b->ev, key, &sp);
+  *out = NULL;
+  *n = 0;
+  if (!v) return required ? missing(b, r, key, "a list of strings") : true;
+  char x[96];
+  if (v->kind != V_LIST) return perr(b, sp, "'%s' must be a list of strings, found %s", key, v_describe(*v, x, sizeof x));
+  const char **s = arena_calloc(b->ev->a, v->u.l->n ? v->u.l->n : 1, sizeof *s);
+  if (!s) return ev_oom(b->ev);
+  for (uint32_t i = 0; i < v->u.l->n; i++) {
+    if (v->u.l->v[i].kind != V_STR)
+      return perr(b, sp, "'%s' must be a list of strings, but item %u is %s", key, i, v_describe(v->u.l->v[i], x, sizeof x));
+    s[i] = v->u.l->v[i].u.str.s;
+  }
+  *out = s;
+  *n = v->u.l->n;
+  return true;
+}
+
+static bool get_fraction(Pb *b, Rec *r, const char *key, bool required, double *out) {
+  HlDim z = {{0}};
+  Span sp;
+  Value *v = field(r, b->ev, key, &sp);
+  if (v && v->kind == V_NUM && !dim_zero(v->dim)) {
+    char x[96];
+    return perr(b, sp, "'%s' must be a fraction or a percentage (e.g. 0.2 or 20 %%), found %s", key, v_describe(*v, x, sizeof x));
+  }
+  return get_dim(b, r, key, z, required, out);
+}
+
+static const HlPVal *fields_of(Pb *b, Rec *r, bool allow_expr) {
+  HlPVal *pv = arena_calloc(b->ev->a, 1, sizeof *pv);
+  if (!pv) {
+    ev_oom(b->ev);
+    return NULL;
+  }
+  if (!conv_rec(b, r, pv, 0, allow_expr)) return NULL;
+  pv->str = kind_words[r->kind];
+  return pv;
+}
+
+static char *path_rel(Pb *b, const char *p) {
+  const char *dir = b->ev->main_dir;
+  if (p[0] == '/' || !dir || !strcmp(dir, ".")) return arena_strdup(b->ev->a, p);
+  size_t n = strlen(dir) + strlen(p) + 2;
+  char *s = arena_alloc(b->ev->a, n);
+  if (s) snprintf(s, n, "%s/%s", dir, p);
+  return s;
+}
+
+static bool file_exists(const char *p) {
+  struct stat st;
+  return stat(p, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* ---- growable arrays ---------------------------------------------------------------------- */
+#define PUSH(b, arr, n, cap, T)                                                  \
+  ((n) < (cap) || grow((b), (void **)&(arr), &(cap), sizeof(T), (n)) ? &(arr)[(n)++] : NULL)
+
+static bool grow(Pb *b, void **arr, size_t *cap, size_t size, size_t n) {
+  size_t nc = *cap ? *cap * 2 : 8;
+  void *na = arena_alloc(b->ev->a, nc * size);
+  if (!na) return ev_oom(b->ev);
+  if (n) memcpy(na, *arr, n * size);
+  *arr = na;
+  *cap = nc;
+  return true;
+}
+
+/* ---- models and subjects ------------------------------------------------------------------- */
+static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t *cap) {
+  HlPlan *p = b->p;
+  if (v->kind == V_REC && v->u.r->kind == HL_BLOCK_MODEL) {
+    for (size_t i = 0; i < p->nmodels; i++)
+      if (!strcmp(p->models[i].name, v->u.r->name)) return (int)i;
+    perr(b, sp, "the model '%s' is not declared in this study file", v->u.r->name);
+    return -1;
+  }
+  if (v->kind == V_REC && v->u.r->tag && (!strcmp(v->u.r->tag, "osim") || !strcmp(v->u.r->tag, "bundled"))) {
+    HlModel *m = PUSH(b, p->models, p->nmodels, *cap, HlModel);
+    if (!m) return -1;
+    memset(m, 0, sizeof *m);
+    size_t n = strlen(owner) + 8;
+    char *nm = arena_alloc(b->ev->a, n);
+    if (!nm) return ev_oom(b->ev), -1;
+    snprintf(nm, n, "%s.model", owner);
+    m->name = nm;
+    m->loc = diag_hlloc(sp);
+    Rec *r = v->u.r;
+    Value *pv = field(r, b->ev, !strcmp(r->tag, "osim") ? "path" : "name", NULL);
+    m->kind = !strcmp(r->tag, "osim") ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
+    m->path = pv->u.str.s;
+    m->resolved = m->kind == HL_MODEL_OSIM ? path_rel(b, m->path) : NULL;
+    HlPVal *f = arena_calloc(b->ev->a, 1, sizeof *f);
+    if (!f || !conv_rec(b, r, f, 0, false)) return -1;
+    m->fields = f;
+    if (m->kind == HL_MODEL_OSIM && (b->ev->flags & LANG_STRICT) && !file_exists(m->resolved))
+      perr(b, sp, "model file '%s' does not exist", m->resolved);
+    return (int)(p->nmodels - 1);
+  }
+  char x[96];
+  perr(b, sp, "'model' must be a model block, osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*v, x, sizeof x));
+  return -1;
+}
+
+static void build_model(Pb *b, Rec *r, size_t *cap) {
+  HlPlan *p = b->p;
+  Span sp;
+  Value *src = field(r, b->ev, "source", &sp);
+  HlModel m;
+  memset(&m, 0, sizeof m);
+  m.name = r->name;
+  m.loc = diag_hlloc(r->decl);
+  m.fields = fields_of(b, r, false);
+  if (!src) {
+    missing(b, r, "source", "osim(\"file.osim\") or bundled(\"name\")");
+    return;
+  }
+  if (!(src->kind == V_REC && src->u.r->tag && (!strcmp(src->u.r->tag, "osim") || !strcmp(src->u.r->tag, "bundled")))) {
+    char x[96];
+    perr(b, sp, "'source' must be osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*src, x, sizeof x));
+    return;
+  }
+  bool osim = !strcmp(src->u.r->tag, "osim");
+  m.kind = osim ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
+  m.path = field(src->u.r, b->ev, osim ? "path" : "name", NULL)->u.str.s;
+  m.resolved = osim ? path_rel(b, m.path) : NULL;
+  if (osim && (b->ev->flags & LANG_STRICT) && !file_exists(m.resolved)) perr(b, sp, "model file '%s' does not exist", m.resolved);
+  HlModel *slot = PUSH(b, p->models, p->nmodels, *cap, HlModel);
+  if (slot) *slot = m;
+}
+
+static void build_subject(Pb *b, Rec *r, size_t *cap, size_t *mcap) {
+  HlPlan *p = b->p;
+  HlSubject s;
+  memset(&s, 0, sizeof s);
+  s.name = r->name;
+  s.loc = diag_hlloc(r->decl);
+  s.model = -1;
+  s.fields = fields_of(b, r, false);
+  get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass);
+  if (!isnan(s.mass) && s.mass <= 0) perr(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
+  get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height);
+  Span sp;
+  Value *mv = field(r, b->ev, "model", &sp);
+  if (mv) s.model = model_from_value(b, mv, sp, r->name, mcap);
+  s.specific_tension = NAN;
+  Value *st = field(r, b->ev, "muscle_strength", &sp);
+  if (st) {
+    if (st->kind == V_REC && st->u.r->tag && !strcmp(st->u.r->tag, "by_volume"))
+      s.specific_tension = field(st->u.r, b->ev, "specific_tension", NULL)->num;
+    else {
+      char x[96];
+      perr(b, sp, "'muscle_strength' must be by_volume(specific_tension = ...), found %s", v_describe(*st, x, sizeof x));
+    }
+  }
+  HlSubject *slot = PUSH(b, p->subjects, p->nsubjects, *cap, HlSubject);
+  if (slot) *slot = s;
+}
+
+/* ---- trials: expand motion_files patterns ('*' and '?' in the file name part) --------------- */
+static bool wild_match(const char *pat, const char *s, const char **star_s, size_t *star_n) {
+  /* iterative glob with a single remembered '*' position; records what the first '*' matched */
+  const char *p = pat, *back_p = NULL, *back_s = NULL;
+  const char *first_star_at = NULL;
+  while (*s) {
+    if (*p == '*') {
+      if (!first_star_at) {
+        first_star_at = s;
+        *star_s = s;
+      }
+      back_p = ++p;
+      back_s = s;
+    } else if (*p == '?' || *p == *s) {
+      p++;
+      s++;
+    } else if (back_p) {
+      p = back_p;
+      s = ++back_s;
+    } else {
+      return false;
+    }
+  }
+  while (*p == '*') {
+    if (!first_star_at) {
+      first_star_at = s;
+      *star_s = s;
+    }
+    p++;
+  }
+  if (*p) return false;
+  /* length matched by the first star: recompute by matching the suffix after it */
+  if (first_star_at) {
+    const char *after = strchr(pat, '*') + 1;
+    size_t tail_fixed = 0;
+    for (const char *q = after; *q; q++)
+      if (*q != '*') tail_fixed++;
+    size_t rest = strlen(first_star_at);
+    *star_n = strchr(after, '*') ? 0 : rest - tail_fixed;
+  }
+  return true;
+}
+
+static int cmp_str(const void *a, const void *b) { return strcmp(*(const char *const *)a, *(const char *const *)b); }
+
+static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
+  HlPlan *p = b->p;
+  Ev *ev = b->ev;
+  const char *pattern = field(mf, ev, "pattern", NULL)->u.str.s;
+  Value *gv = field(mf, ev, "grf", NULL);
+  const char *grf = gv ? gv->u.str.s : NULL;
+  Value *cv = field(mf, ev, "crop", NULL);
+  HlCrop crop = {HL_CROP_NONE, 0, 0, NULL};
+  if (cv) {
+    crop.kind = HL_CROP_TOUCHDOWN_TO_TOUCHDOWN;
+    crop.before = field(cv->u.r, ev, "before", NULL)->num;
+    crop.after = field(cv->u.r, ev, "after", NULL)->num;
+    crop.foot = field(cv->u.r, ev, "foot", NULL)->u.str.s;
+  }
+  char *full = path_rel(b, pattern);
+  if (!full) {
+    ev_oom(ev);
+    return;
+  }
+  const char *slash = strrchr(full, '/');
+  char dir[4096];
+  const char *fpat = slash ? slash + 1 : full;
+  snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - full) : 1, slash ? full : ".");
+  bool wild = strchr(full, '*') || strchr(full, '?');
+  if (wild && (strchr(dir, '*') || strchr(dir, '?'))) {
+    perr(b, sp, "motion_files: wildcards are allowed in the file name only, not in directories ('%s')", pattern);
+    return;
+  }
+  const char **names = NULL;
+  size_t nn = 0, ncap = 0;
+  if (!wild) {
+    const char **slot = PUSH(b, names, nn, ncap, const char *);
+    if (!slot) return;
+    *slot = fpat;
+  } else {
+    DIR *d = opendir(dir);
+    if (d) {
+      struct dirent *e;
+      while ((e = readdir(d))) {
+        const char *ss;
+        size_t sn = 0;
+        if (e->d_name[0] == '.' || !wild_match(fpat, e->d_name, &ss, &sn)) continue;
+        if (grf) { /* do not count the grf files as motions when both patterns match */
+          const char *gs = strrchr(grf, '/');
+          const char *gp = gs ? gs + 1 : grf;
+          size_t gn;
+          if (strcmp(gp, fpat) && wild_match(gp, e->d_name, &ss, &gn)) continue;
+        }
+        const char **slot = PUSH(b, names, nn, ncap, const char *);
+        char *c = slot ? arena_strdup(ev->a, e->d_name) : NULL;
+        if (!c) {
+          closedir(d);
+          ev_oom(ev);
+          return;
+        }
+        *slot = c;
+      }
+      closedir(d);
+    }
+    if (nn > 1) qsort(names, nn, sizeof *names, cmp_str);
+  }
+  bool strict = ev->flags & LANG_STRICT;
+  if (wild && nn == 0) {
+    if (strict) {
+      perr(b, sp, "no files match '%s'", full);
+      return;
+    }
+    HlTrial *t = PUSH(b, p->trials, p->ntrials, *cap, HlTrial);
+    if (!t) return;
+    memset(t, 0, sizeof *t);
+    const char *dot = strrchr(fpat, '.');
+    t->name = dot ? arena_strndup(ev->a, fpat, (size_t)(dot - fpat)) : fpat;
+    if (!t->name) t->name = fpat;
+    t->motion = full;
+    t->grf = grf ? path_rel(b, grf) : NULL;
+    t->crop = crop;
+    t->condition = cond;
+    t->matched = 0;
+    t->loc = diag_hlloc(sp);
+    return;
+  }
+  for (size_t i = 0; i < nn; i++) {
+    size_t n = strlen(dir) + strlen(names[i]) + 2;
+    char *path = arena_alloc(ev->a, n);
+    if (!path) {
+      ev_oom(ev);
+      return;
+    }
+    if (slash) snprintf(path, n, "%s/%s", dir, names[i]);
+    else snprintf(path, n, "%s", names[i]);
+    HlTrial *t = PUSH(b, p->trials, p->ntrials, *cap, HlTrial);
+    if (!t) return;
+    memset(t, 0, sizeof *t);
+    const char *dot = strrchr(names[i], '.');
+    t->name = dot ? arena_strndup(ev->a, names[i], (size_t)(dot - names[i])) : names[i];
+    t->motion = path;
+    t->crop = crop;
+    t->condition = cond;
+    t->matched = file_exists(path);
+    t->loc = diag_hlloc(sp);
+    if (strict && !t->matched) perr(b, sp, "motion file '%s' does not exist", path);
+    if (grf) {
+      /* substitute what the motion's '*' matched into the grf pattern's '*' */
+      const char *gfull = path_rel(b, grf);
+      const char *ss = NULL;
+      size_t sn = 0;
+      char *g = NULL;
+      if (gfull && strchr(gfull, '*') && wild_match(fpat, names[i], &ss, &sn) && ss) {
+        const char *star = strchr(gfull, '*');
+        size_t gl = strlen(gfull) + sn + 1;
+        g = arena_alloc(ev->a, gl);
+        if (g) snprintf(g, gl, "%.*s%.*s%s", (int)(star - gfull), gfull, (int)sn, ss, star + 1);
+      } else if (gfull) {
+        g = (char *)gfull;
+      }
+      if (!g) {
+        ev_oom(ev);
+        return;
+      }
+      t->grf = g;
+      if (strict && !file_exists(g)) perr(b, sp, "ground reaction file '%s' does not exist", g);
+    }
+  }
+}
+
+static void add_trials_value(Pb *b, Value *v, Span sp, int cond, size_t *cap) {
+  if (v->kind == V_REC && v->u.r->tag && !strcmp(v->u.r->tag, "motion_files")) {
+    add_trials_from(b, v->u.r, v->u.r->decl, cond, cap);
+    return;
+  }
+  if (v->kind == V_LIST) {
+    for (uint32_t i = 0; i < v->u.l->n; i++) {
+      Value *x = &v->u.l->v[i];
+      if (!(x->kind == V_REC && x->u.r->tag && !strcmp(x->u.r->tag, "motion_files"))) {
+        char d[96];
+        perr(b, sp, "'trials' must be motion_files(...) or a list of them, but item %u is %s", i, v_describe(*x, d, sizeof d));
+        return;
+      }
+      add_trials_from(b, x->u.r, x->u.r->decl, cond, cap);
+    }
+    return;
+  }
+  char d[96];
+  perr(b, sp, "'trials' must be motion_files(...) or a list of them, found %s", v_describe(*v, d, sizeof d));
+}
+
+static void build_condition(Pb *b, Rec *r, size_t *cap) {
+  HlPlan *p = b->p;
+  HlCondition c;
+  memset(&c, 0, sizeof c);
+  c.name = r->name;
+  c.loc = diag_hlloc(r->decl);
+  c.fields = fields_of(b, r, false);
+  get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity);
+  if (!isnan(c.gravity) && c.gravity < 0) perr(b, r->decl, "condition '%s': 'gravity' cannot be negative", r->name);
+  Span sp;
+  Value *sv = field(r, b->ev, "support", &sp);
+  if (sv) {
+    if (sv->kind == V_REC && sv->u.r->tag && !strcmp(sv->u.r->tag, "vertical_force")) {
+      c.support.kind = HL_SUPPORT_VERTICAL_FORCE;
+      c.support.body = field(sv->u.r, b->ev, "on", NULL)->u.str.s;
+      c.support.force = field(sv->u.r, b->ev, "size", NULL)->num;
+    } else {
+      char x[96];
+      perr(b, sp, "'support' must be vertical_force(on = ..., size = ...), found %s", v_describe(*sv, x, sizeof x));
+    }
+  }
+  HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
+  if (slot) *slot = c;
+}
+
+/* ---- problems ---------------------------------------------------------------------------------- */
+static void flatten_terms(Pb *b, Value v, Span sp, const char *prefix, bool constraints, HlProblem *pr,
+                          size_t *cap, int depth) {
+  if (depth > 32) {
+    perr(b, sp, "cost records nested too deeply");
+    return;
+  }
+  if (v.kind == V_REC && !v.u.r->kind && !v.u.r->tag) {
+    for (uint32_t i = 0; i < v.u.r->n; i++) {
+      size_t n = strlen(prefix) + v.u.r->keys[i]->len + 2;
+      char *name = arena_alloc(b->ev->a, n);
+      if (!name) {
+        ev_oom(b->ev);
+        return;
+      }
+      snprintf(name, n, "%s%s%s", prefix, prefix[0] ? "." : "", v.u.r->keys[i]->s);
+      flatten_terms(b, v.u.r->vals[i], v.u.r->spans[i], name, constraints, pr, cap, depth + 1);
+    }
+    return;
+  }
+  const HlExpr *x = NULL;
+  if (v.kind == V_EXPR) x = v.u.x;
+  else if (v.kind == V_NUM && !constraints) x = sx_const(b->ev, v.num, v.dim, sp);
+  else {
+    char d[96];
+    perr(b, sp, "%s '%s' must be a symbolic expression, found %s", constraints ? "constraint" : "cost term", prefix, v_describe(v, d, sizeof d));
+    return;
+  }
+  if (!x) return;
+  if (constraints) {
+    if (x->op != HL_EX_LE && x->op != HL_EX_GE && x->op != HL_EX_EQ) {
+      perr(b, sp, "constraint '%s' must be a comparison (a <= b, a >= b or a == b)", prefix);
+      return;
+    }
+    HlConstraint *c = PUSH(b, pr->constraints, pr->nconstraints, *cap, HlConstraint);
+    if (!c) return;
+    c->name = prefix;
+    c->expr = x;
+    c->loc = diag_hlloc(sp);
+    return;
+  }
+  HlDim time = dim_make(0, 0, 1);
+  if (!dim_zero(x->dim) && !dim_eq(x->dim, time)) {
+    char d[96];
+    perr(b, sp, "cost term '%s' is %s; a cost term must be a plain number or the integral of one (unit s) - divide by a scale factor with the same unit",
+         prefix, dim_describe(x->dim, d, sizeof d));
+    return;
+  }
+  HlCostTerm *t = PUSH(b, pr->costs, pr->ncosts, *cap, HlCostTerm);
+  if (!t) return;
+  t->name = prefix;
+  t->expr = x;
+  t->loc = diag_hlloc(sp);
+}
+
+static void build_problem(Pb *b, Rec *r, size_t *cap) {
+  HlPlan *p = b->p;
+  HlProblem pr;
+  memset(&pr, 0, sizeof pr);
+  pr.name = r->name;
+  pr.loc = diag_hlloc(r->decl);
+  pr.fields = fields_of(b, r, true);
+  get_int(b, r, "mesh", true, 1, 1000000, 0, &pr.mesh);
+  get_int(b, r, "degree", false, 1, 9, 3, &pr.degree);
+  get_str(b, r, "scheme", false, &pr.scheme);
+  if (!pr.scheme) pr.scheme = "radau";
+  else if (strcmp(pr.scheme, "radau") && strcmp(pr.scheme, "legendre") && strcmp(pr.scheme, "trapezoidal")) {
+    Span sp;
+    field(r, b->ev, "scheme", &sp);
+    perr(b, sp, "'scheme' must be \"radau\", \"legendre\" or \"trapezoidal\"");
+  }
+  get_str_list(b, r, "guesses", false, &pr.guesses, &pr.nguesses);
+  if (!pr.guesses) {
+    static const char *dflt[] = {"data"};
+    pr.guesses = dflt;
+    pr.nguesses = 1;
+  }
+  for (size_t i = 0; i < pr.nguesses; i++)
+    if (strcmp(pr.guesses[i], "data") && strcmp(pr.guesses[i], "zero")) {
+      Span sp;
+      field(r, b->ev, "guesses", &sp);
+      perr(b, sp, "unknown initial guess \"%s\" (expected \"data\" or \"zero\")", pr.guesses[i]);
+    }
+  if (pr.nguesses == 0) {
+    Span sp;
+    field(r, b->ev, "guesses", &sp);
+    perr(b, sp, "'guesses' cannot be empty");
+  }
+  Span sp;
+  Value *cost = field(r, b->ev, "cost", &sp);
+  size_t ccap = 0, kcap = 0;
+  if (!cost) missing(b, r, "cost", "a record of cost terms: cost.effort = ...");
+  else flatten_terms(b, *cost, sp, "", false, &pr, &ccap, 0);
+  Value *cons = field(r, b->ev, "constraints", &sp);
+  if (cons) flatten_terms(b, *cons, sp, "", true, &pr, &kcap, 0);
+  pr.tol = NAN;
+  Value *solver = field(r, b->ev, "solver", &sp);
+  if (solver) {
+    if (solver->kind != V_REC) perr(b, sp, "'solver' must be a record such as {tol = 1e-4, max_iter = 10000}");
+    else {
+      Rec *sr = solver->u.r;
+      sr->kind = HL_BLOCK_PROBLEM;
+      sr->name = r->name;
+      HlDim z = {{0}};
+      get_dim(b, sr, "tol", z, false, &pr.tol);
+      if (!isnan(pr.tol) && pr.tol <= 0) perr(b, sp, "'tol' must be positive");
+      get_int(b, sr, "max_iter", false, 1, 100000000, 0, &pr.max_iter);
+      sr->kind = 0;
+    }
+  }
+  HlProblem *slot = PUSH(b, p->problems, p->nproblems, *cap, HlProblem);
+  if (slot) *slot = pr;
+}
+
+static void build_adaptation(Pb *b, Rec *r, size_t *cap) {
+  HlPlan *p = b->p;
+  HlAdaptation a;
+  memset(&a, 0, sizeof a);
+  a.name = r->name;
+  a.loc = diag_hlloc(r->decl);
+  a.fields = fields_of(b, r, false);
+  get_str(b, r, "model", false, &a.model);
+  get_str_list(b, r, "muscles", true, &a.muscles, &a.nmuscles);
+  get_fraction(b, r, "threshold", false, &a.threshold);
+  get_fraction(b, r, "target", false, &a.target);
+  get_int(b, r, "reps_per_set", false, 1, 100000, 0, &a.reps_per_set);
+  get_int(b, r, "sessions_per_week", false, 1, 21, 0, &a.sessions_per_week);
+  if (a.muscles && a.nmuscles == 0) missing(b, r, "muscles", "at least one muscle name");
+  HlAdaptation *slot = PUSH(b, p->adaptations, p->nadaptations, *cap, HlAdaptation);
+  if (slot) *slot = a;
+}
+
+static bool in_list(const char *s, const char *const *l) {
+  for (; *l; l++)
+    if (!strcmp(s, *l)) return true;
+  return false;
+}
+
+static void build_report(Pb *b, Rec *r, size_t *cap) {
+  static const char *const tables[] = {"grf", "moments", "joint_reactions", "muscle_forces", "activations",
+                                       "reserves", "angles", "tracking_errors", NULL};
+  static const char *const stats[] = {"peak", "impulse", "mean", "min", "max", "rms", "range", NULL};
+  static const char *const series[] = {"angles", "velocities", "moments", "activations", "muscle_forces",
+                                       "quadriceps_forces", "grf", "joint_reactions", "reserves", NULL};
+  static const char *const bys[] = {"condition", "subject", "trial", NULL};
+  HlPlan *p = b->p;
+  HlReport rep;
+  memset(&rep, 0, sizeof rep);
+  rep.name = r->name;
+  rep.loc = diag_hlloc(r->decl);
+  rep.fields = fields_of(b, r, false);
+  Value *dl = field(r, b->ev, "directives", NULL);
+  size_t icap = 0;
+  for (uint32_t i = 0; dl && dl->kind == V_LIST && i < dl->u.l->n; i++) {
+    Rec *d = dl->u.l->v[i].u.r;
+    Span sp = d->decl;
+    HlReportItem it;
+    memset(&it, 0, sizeof it);
+    it.loc = diag_hlloc(sp);
+    const char *kind = field(d, b->ev, "kind", NULL)->u.str.s;
+    Value *what = field(d, b->ev, "what", NULL);
+    Value *args = field(d, b->ev, "args", NULL);
+    Value *by = field(d, b->ev, "by", NULL);
+    if (what->kind != V_STR) {
+      perr(b, sp, "expected a name after '%s'", kind);
+      continue;
+    }
+    it.what = what->u.str.s;
+    it.by = by ? by->u.str.s : NULL;
+    if (it.by && !in_list(it.by, bys)) perr(b, sp, "unknown grouping 'by %s' (expected condition, subject or trial)", it.by);
+    it.args = arena_calloc(b->ev->a, args->u.l->n ? args->u.l->n : 1, sizeof *it.args);
+    if (!it.args) {
+      ev_oom(b->ev);
+      return;
+    }
+    /* flatten lists of strings: moments(["hip", "knee"], peak) */
+    size_t na = 0, acap = args->u.l->n;
+    for (uint32_t k = 0; k < args->u.l->n; k++) {
+      Value *a = &args->u.l->v[k];
+      if (a->kind == V_STR) {
+        const char **s = PUSH(b, it.args, na, acap, const char *);
+        if (s) *s = a->u.str.s;
+      } else if (a->kind == V_LIST) {
+        for (uint32_t j = 0; j < a->u.l->n; j++) {
+          if (a->u.l->v[j].kind != V_STR) {
+            perr(b, sp, "report arguments must be names or lists of strings");
+            break;
+          }
+          const char **s = PUSH(b, it.args, na, acap, const char *);
+          if (s) *s = a->u.l->v[j].u.str.s;
+        }
+      } else {
+        char x[96];
+        perr(b, sp, "report arguments must be names or lists of strings, found %s", v_describe(*a, x, sizeof x));
+      }
+    }
+    it.nargs = na;
+    if (!strcmp(kind, "table")) {
+      it.kind = HL_REPORT_TABLE;
+      if (!in_list(it.what, tables))
+        perr(b, sp, "unknown table '%s' (expected grf, moments, joint_reactions, muscle_forces, activations, reserves, angles or tracking_errors)", it.what);
+      bool any_stat = false;
+      for (size_t k = 0; k < na; k++)
+        if (in_list(it.args[k], stats)) any_stat = true;
+      if (!any_stat && na) perr(b, sp, "table '%s' names no statistic (peak, impulse, mean, min, max, rms, range)", it.what);
+    } else if (!strcmp(kind, "figure")) {
+      it.kind = HL_REPORT_FIGURE;
+      if (strcmp(it.what, "curves")) perr(b, sp, "unknown figure '%s' (expected curves(...))", it.what);
+      for (size_t k = 0; k < na; k++)
+        if (!in_list(it.args[k], series))
+          perr(b, sp, "unknown curve '%s' (expected angles, velocities, moments, activations, muscle_forces, quadriceps_forces, grf, joint_reactions or reserves)", it.args[k]);
+    } else if (!strcmp(kind, "prescription")) {
+      it.kind = HL_REPORT_PRESCRIPTION;
+      bool found = false; /* adaptation blocks are built before reports */
+      for (size_t j = 0; j < p->nadaptations; j++)
+        if (!strcmp(p->adaptations[j].name, it.what)) found = true;
+      if (!found) perr(b, sp, "prescription '%s' names no adaptation block of this study", it.what);
+    } else {
+      perr(b, sp, "unknown report line '%s' (expected table, figure or prescription)", kind);
+      continue;
+    }
+    HlReportItem *slot = PUSH(b, rep.items, rep.nitems, icap, HlReportItem);
+    if (slot) *slot = it;
+  }
+  HlReport *slot = PUSH(b, p->reports, p->nreports, *cap, HlReport);
+  if (slot) *slot = rep;
+}
+
+/* trials blocks: condition = "name" (or a condition block or a list), files = motion_files(...) */
+static void build_trials_block(Pb *b, Rec *r, size_t *tcap) {
+  HlPlan *p = b->p;
+  Span sp, fsp;
+  Value *cv = field(r, b->ev, "condition", &sp);
+  Value *fv = field(r, b->ev, "files", &fsp);
+  if (!cv) {
+    missing(b, r, "condition", "the name of a condition, or a list of names");
+    return;
+  }
+  if (!fv) {
+    missing(b, r, "files", "motion_files(...)");
+    return;
+  }
+  uint32_t nc = cv->kind == V_LIST ? cv->u.l->n : 1;
+  for (uint32_t i = 0; i < nc; i++) {
+    Value *c = cv->kind == V_LIST ? &cv->u.l->v[i] : cv;
+    const char *cname = c->kind == V_STR ? c->u.str.s : (c->kind == V_REC && c->u.r->kind == HL_BLOCK_CONDITION) ? c->u.r->name : NULL;
+    if (!cname) {
+      char x[96];
+      perr(b, sp, "'condition' must name a condition, found %s", v_describe(*c, x, sizeof x));
+      return;
+    }
+    int ci = -1;
+    for (size_t k = 0; k < p->nconditions; k++)
+      if (!strcmp(p->conditions[k].name, cname)) ci = (int)k;
+    if (ci < 0) {
+      perr(b, sp, "unknown condition '%s'", cname);
+      return;
+    }
+    add_trials_value(b, fv, fsp, ci, tcap);
+  }
+}
+
+static bool plain_data(Value v, int depth, long *budget) {
+  if (--*budget < 0 || depth > 64) return false;
+  if (v.kind == V_LIST) {
+    for (uint32_t i = 0; i < v.u.l->n; i++)
+      if (!plain_data(v.u.l->v[i], depth + 1, budget)) return false;
+    return true;
+  }
+  return v.kind == V_NUM || v.kind == V_BOOL || v.kind == V_STR;
+}
+
+static int cmp_trial(const void *x, const void *y) {
+  const HlTrial *a = x, *b = y;
+  if (a->condition != b->condition) return a->condition - b->condition;
+  return 0;
+}
+
+bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
+  Pb b = {ev, p, 50000000, true};
+  memset(p, 0, sizeof *p);
+  p->file = file;
+  size_t cap[8] = {0}, tcap = 0;
+  /* duplicate names per kind */
+  for (uint32_t i = 0; i < ev->ndecls; i++)
+    for (uint32_t j = 0; j < i; j++) {
+      Rec *a = ev->decls[i].rec, *c = ev->decls[j].rec;
+      if (a->kind == c->kind && !strcmp(a->name, c->name)) {
+        int line, col;
+        diag_loc(c->decl, &line, &col);
+        perr(&b, a->decl, "duplicate %s '%s' (first declared at line %d)", kind_words[a->kind], a->name, line);
+        break;
+      }
+    }
+  if (!b.ok) return false;
+  static const int order[] = {HL_BLOCK_MODEL, HL_BLOCK_SUBJECT, HL_BLOCK_CONDITION, HL_BLOCK_TRIALS,
+                              HL_BLOCK_PROBLEM, HL_BLOCK_ADAPTATION, HL_BLOCK_REPORT};
+  for (int o = 0; o < 7; o++)
+    for (uint32_t i = 0; i < ev->ndecls && !ev->d->stopped && !ev->d->oom; i++) {
+      Rec *r = ev->decls[i].rec;
+      if (r->kind != order[o]) continue;
+      switch (r->kind) {
+      case HL_BLOCK_MODEL: build_model(&b, r, &cap[1]); break;
+      case HL_BLOCK_SUBJECT: build_subject(&b, r, &cap[0], &cap[1]); break;
+      case HL_BLOCK_CONDITION: {
+        build_condition(&b, r, &cap[2]);
+        Span sp;
+        Value *tv = field(r, ev, "trials", &sp);
+        if (tv) add_trials_value(&b, tv, sp, (int)p->nconditions - 1, &tcap);
+        break;
+      }
+      case HL_BLOCK_TRIALS: build_trials_block(&b, r, &tcap); break;
+      case HL_BLOCK_PROBLEM: build_problem(&b, r, &cap[4]); break;
+      case HL_BLOCK_ADAPTATION: build_adaptation(&b, r, &cap[5]); break;
+      case HL_BLOCK_REPORT: build_report(&b, r, &cap[6]); break;
+      default: break;
+      }
+    }
+  if (!b.ok || ev->d->nerrors) return false;
+  /* trials grouped by condition (stable: qsort is not, so sort by (condition, index)) */
+  if (p->ntrials > 1) {
+    HlTrial *sorted = arena_alloc(ev->a, p->ntrials * sizeof *sorted);
+    if (!sorted) return ev_oom(ev);
+    size_t k = 0;
+    for (size_t c = 0; c < p->nconditions; c++)
+      for (size_t t = 0; t < p->ntrials; t++)
+        if (p->trials[t].condition == (int)c) sorted[k++] = p->trials[t];
+    (void)cmp_trial;
+    p->trials = sorted;
+  }
+  for (size_t c = 0; c < p->nconditions; c++) {
+    p->conditions[c].first_trial = 0;
+    p->conditions[c].ntrials = 0;
+    for (size_t t = 0; t < p->ntrials; t++)
+      if (p->trials[t].condition == (int)c) {
+        if (!p->conditions[c].ntrials) p->conditions[c].first_trial = t;
+        p->conditions[c].ntrials++;
+      }
+  }
+  /* jobs = subject x condition x trial x problem x guess */
+  size_t njobs = 0;
+  for (size_t pr = 0; pr < p->nproblems; pr++) njobs += p->nsubjects * p->ntrials * p->problems[pr].nguesses;
+  if (njobs > 10000000) {
+    diag_error(ev->d, (Span){NULL, 0, 0}, "%s: the study has too many jobs (%zu)", file, njobs);
+    return false;
+  }
+  p->jobs = arena_calloc(ev->a, njobs ? njobs : 1, sizeof *p->jobs);
+  if (!p->jobs) return ev_oom(ev);
+  for (size_t s = 0; s < p->nsubjects; s++)
+    for (size_t t = 0; t < p->ntrials; t++)
+      for (size_t pr = 0; pr < p->nproblems; pr++)
+        for (size_t g = 0; g < p->problems[pr].nguesses; g++) {
+          HlJob *j = &p->jobs[p->njobs++];
+          j->subject = (int)s;
+          j->trial = (int)t;
+          j->condition = p->trials[t].condition;
+          j->problem = (int)pr;
+          j->guess = p->problems[pr].guesses[g];
+          const char *cn = p->conditions[j->condition].name;
+          size_t n = strlen(p->subjects[s].name) + strlen(cn) + strlen(p->trials[t].name) + strlen(p->problems[pr].name) + strlen(j->guess) + 8;
+          char *key = arena_alloc(ev->a, n);
+          if (!key) return ev_oom(ev);
+          snprintf(key, n, "%s/%s/%s/%s/%s", p->subjects[s].name, cn, p->trials[t].name, p->problems[pr].name, j->guess);
+          j->key = key;
+        }
+  /* globals: the main file's top-level bindings that are plain data */
+  HlPVal *g = arena_calloc(ev->a, 1, sizeof *g);
+  if (!g) return ev_oom(ev);
+  g->kind = HL_PV_REC;
+  g->items = arena_calloc(ev->a, main_scope->n ? main_scope->n : 1, sizeof *g->items);
+  g->keys = arena_calloc(ev->a, main_scope->n ? main_scope->n : 1, sizeof *g->keys);
+  g->locs = arena_calloc(ev->a, main_scope->n ? main_scope->n : 1, sizeof *g->locs);
+  if (!g->items || !g->keys || !g->locs) return ev_oom(ev);
+  for (uint32_t i = 0; i < main_scope->n; i++) {
+    Value v = main_scope->vals[i];
+    if (v.kind != V_NUM && v.kind != V_BOOL && v.kind != V_STR && v.kind != V_LIST) continue;
+    long budget = 100000;
+    if (!plain_data(v, 0, &budget)) continue; /* lists of functions or expressions: not plan data */
+    HlPVal tmp;
+    if (!conv(&b, v, &tmp, 0, false, main_scope->spans[i])) return false;
+    g->keys[g->n] = main_scope->order[i]->s;
+    g->locs[g->n] = diag_hlloc(main_scope->spans[i]);
+    g->items[g->n++] = tmp;
+  }
+  p->globals = g;
+  return b.ok && !ev->d->nerrors;
+}

@@ -1,0 +1,74 @@
+/* lang_cli.c: `hypoload check STUDY` and `hypoload plan STUDY --json`. */
+#include <stdbool.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "hypoload/arena.h"
+#include "hypoload/lang.h"
+
+typedef struct {
+  int errors;
+} SinkState;
+
+static void to_stderr(const LangDiag *d, void *ud) {
+  SinkState *s = ud;
+  if (d->level == LANG_DIAG_ERROR) s->errors++;
+  fputs(d->rendered, stderr);
+}
+
+static int usage(const char *cmd, const char *args) {
+  fprintf(stderr, "usage: hypoload %s %s\n", cmd, args);
+  return CLI_USER_ERROR;
+}
+
+/* check/plan: parse options, load, print. json selects the output form. */
+static int run(int argc, char **argv, int json_cmd) {
+  const char *path = NULL;
+  bool json = false, strict = false;
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "--json")) json = true;
+    else if (!strcmp(argv[i], "--strict")) strict = true;
+    else if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      printf("usage: hypoload %s STUDY%s [--strict]\n  --strict  referenced data files must exist (run mode)\n",
+             argv[0], json_cmd ? " --json" : " [--json]");
+      return CLI_OK;
+    } else if (argv[i][0] == '-' && argv[i][1]) {
+      fprintf(stderr, "hypoload %s: unknown option '%s'\n", argv[0], argv[i]);
+      return CLI_USER_ERROR;
+    } else if (path) {
+      fprintf(stderr, "hypoload %s: only one study file, got '%s' and '%s'\n", argv[0], path, argv[i]);
+      return CLI_USER_ERROR;
+    } else {
+      path = argv[i];
+    }
+  }
+  if (!path) return usage(argv[0], json_cmd ? "STUDY --json [--strict]" : "STUDY [--json] [--strict]");
+  if (json_cmd && !json) return usage(argv[0], "STUDY --json [--strict]");
+  SinkState st = {0};
+  LangOptions opt;
+  memset(&opt, 0, sizeof opt);
+  opt.sink = to_stderr;
+  opt.sink_ud = &st;
+  opt.flags = strict ? LANG_STRICT : 0;
+  LangStudy *s = NULL;
+  LangStatus rc = lang_load_file(path, &opt, &s);
+  if (rc != LANG_OK) {
+    if (rc == LANG_ENOMEM) return CLI_INTERNAL_ERROR;
+    fprintf(stderr, "%d error%s\n", st.errors, st.errors == 1 ? "" : "s");
+    return CLI_USER_ERROR;
+  }
+  size_t len;
+  char *out = json ? plan_json(lang_study_plan(s), &len) : plan_text(lang_study_plan(s), &len);
+  lang_study_free(s);
+  if (!out) {
+    fprintf(stderr, "hypoload %s: out of memory\n", argv[0]);
+    return CLI_INTERNAL_ERROR;
+  }
+  fwrite(out, 1, len, stdout);
+  hl_free(out);
+  return fflush(stdout) == 0 ? CLI_OK : CLI_INTERNAL_ERROR;
+}
+
+int cli_check(int argc, char **argv) { return run(argc, argv, 0); }
+int cli_plan(int argc, char **argv) { return run(argc, argv, 1); }
