@@ -281,14 +281,15 @@ static bool quantity(Ev *ev, HlExprOp op, ArgKind ak, const char *fname, Value *
   Value a = args[0];
   HlExpr *x = sx_node(ev, op, (HlDim){{0}}, csp, 0);
   if (!x) return false;
+  x->index = -1;
   bool translation = false;
-  static const char *const kind_word[] = {"a coordinate", "a muscle", "a ground reaction component (1..6)", "a reserve actuator number"};
+  static const char *const kind_word[] = {"a coordinate", "a muscle", "a ground reaction component (0..5)", "a reserve actuator number (0, 1, ...)"};
   if (a.kind == V_STR && (ak == ARG_COORD || ak == ARG_MUSCLE)) {
     if (a.u.str.len == 0) return ev_error(ev, spans[0], "%s: the name is empty", fname);
     x->name = a.u.str.s;
     translation = ak == ARG_COORD && is_translation_name(a.u.str.s, a.u.str.len);
   } else if (a.kind == V_NUM && (ak == ARG_GRF || ak == ARG_RESERVE)) {
-    if (!dim_zero(a.dim) || a.num != floor(a.num) || a.num < 1 || (ak == ARG_GRF && a.num > 6) || a.num > 1e6)
+    if (!dim_zero(a.dim) || a.num != floor(a.num) || a.num < 0 || (ak == ARG_GRF && a.num > 5) || a.num > 1e6)
       return ev_error(ev, spans[0], "%s needs %s", fname, kind_word[ak]);
     x->index = (int)a.num;
   } else if (a.kind == V_EXPR && a.u.x->op == HL_EX_INDEX) {
@@ -571,7 +572,8 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     if (st == 0) return ev_error(ev, spans[2], "range step cannot be 0");
     double cnt = ceil((b - a) / st);
     if (cnt < 0 || isnan(cnt)) cnt = 0;
-    if (cnt > 1e7) return ev_error(ev, csp, "range too large (%.0f items; limit 10000000)", cnt);
+    if (cnt > 1e6) return ev_error(ev, csp, "range too large (%.0f items; limit 1000000)", cnt);
+    ev->steps += (long)cnt;
     Value res = new_list(ev, (uint32_t)cnt, &ok);
     if (!ok) return false;
     for (uint32_t i = 0; i < (uint32_t)cnt; i++) res.u.l->v[i] = v_plain(a + st * i);
@@ -638,7 +640,7 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
       parts[i] = v_to_text(ev, l->v[i], &lens[i]);
       if (!parts[i]) return ev_oom(ev);
       total += lens[i] + seplen;
-      if (total > (1u << 28)) return ev_error(ev, csp, "string too long");
+      if (total > (1u << 24)) return ev_error(ev, csp, "string too long (limit %d bytes)", 1 << 24);
     }
     char *s = arena_alloc(ev->a, total + 1);
     if (!s) return ev_oom(ev);
@@ -679,7 +681,8 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
       if (l->v[i].kind != V_LIST) return ev_error(ev, spans[0], "concat takes a list of lists");
       total += l->v[i].u.l->n;
     }
-    if (total > 10000000) return ev_error(ev, csp, "list too long");
+    if (total > 10000000) return ev_error(ev, csp, "list too long (limit 10000000 items)");
+    ev->steps += (long)total;
     Value res = new_list(ev, (uint32_t)total, &ok);
     if (!ok) return false;
     uint32_t k = 0;
@@ -757,6 +760,21 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     HlDim d = dim_add(x->dim, time, &of);
     if (of) return ev_error(ev, csp, "unit power too large");
     return sx_unary(ev, HL_EX_INTEGRAL, x, d, csp, out);
+  }
+  case BI_bound_scale: {
+    if (n != 1 || args[0].kind != V_EXPR || args[0].u.x->op < HL_EX_Q || args[0].u.x->op > HL_EX_VOLUME_FRACTION)
+      return ev_error(ev, csp, "bound_scale takes one model quantity, as in bound_scale(qddot(c))");
+    return sx_unary(ev, HL_EX_BOUND_SCALE, args[0].u.x, args[0].u.x->dim, csp, out);
+  }
+  case BI_assert: {
+    if (n < 1 || n > 2 || args[0].kind != V_BOOL) return ev_error(ev, csp, "assert takes a condition (true or false) and an optional message");
+    if (n == 2 && !need_str(ev, fname, "message", args[1], spans[1])) return false;
+    if (!args[0].num) {
+      if (n == 2) return ev_error(ev, csp, "assertion failed: %.300s", args[1].u.str.s);
+      return ev_error(ev, csp, "assertion failed");
+    }
+    *out = v_bool(true);
+    return true;
   }
   default: return ev_error(ev, csp, "%s cannot be called", fname);
   }

@@ -32,6 +32,7 @@
   X(basename, "basename", BI_ANY)                   \
   X(dirname, "dirname", BI_ANY)                     \
   X(path_join, "path_join", BI_ANY)                 \
+  X(assert, "assert", BI_ANY)                       \
   /* declaration helpers: typed records for the plan */ \
   X(osim, "osim", BI_ANY)                           \
   X(bundled, "bundled", BI_ANY)                     \
@@ -57,6 +58,7 @@
   X(reserve, "reserve", BI_PROBLEM)                 \
   X(volume_fraction, "volume_fraction", BI_PROBLEM) \
   X(integral, "integral", BI_PROBLEM)               \
+  X(bound_scale, "bound_scale", BI_PROBLEM)         \
   /* symbolic sets for sum(x in SET: ...) (problem blocks) */ \
   X(muscles, "muscles", BI_PROBLEM)                 \
   X(coordinates, "coordinates", BI_PROBLEM)         \

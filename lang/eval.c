@@ -10,7 +10,8 @@
 
 #include "eval_impl.h"
 
-enum { EVAL_DEPTH_LIMIT = 3000 };
+enum { EVAL_DEPTH_LIMIT = 3000, STRING_LIMIT = 1 << 24 };
+#define LANG_MEMORY_LIMIT (512 << 20)
 
 /* ---- values ------------------------------------------------------------------------------ */
 Value v_num(double x, HlDim d, const UnitSpec *du) {
@@ -461,6 +462,10 @@ static bool step(Ev *ev, Span sp) {
     ev->failed_step = true;
     return ev_error(ev, sp, "evaluation step limit (%ld) exceeded", ev->max_steps);
   }
+  if ((ev->steps & 255) == 0 && ev->a->total > LANG_MEMORY_LIMIT) {
+    ev->failed_step = true;
+    return ev_error(ev, sp, "the study uses too much memory (limit %d MB)", LANG_MEMORY_LIMIT >> 20);
+  }
   return true;
 }
 
@@ -562,6 +567,7 @@ static bool binary(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
     return true;
   }
   if (op == TOK_PLUS && a.kind == V_STR && b.kind == V_STR) {
+    if ((size_t)a.u.str.len + b.u.str.len > STRING_LIMIT) return ev_error(ev, sp, "string too long (limit %d bytes)", STRING_LIMIT);
     char *s = arena_alloc(ev->a, (size_t)a.u.str.len + b.u.str.len + 1);
     if (!s) return ev_oom(ev);
     memcpy(s, a.u.str.s, a.u.str.len);
@@ -571,6 +577,8 @@ static bool binary(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
     return true;
   }
   if (op == TOK_PLUS && a.kind == V_LIST && b.kind == V_LIST) {
+    if ((uint64_t)a.u.l->n + b.u.l->n > 10000000) return ev_error(ev, sp, "list too long (limit 10000000 items)");
+    ev->steps += a.u.l->n + b.u.l->n;
     List *l = arena_alloc(ev->a, sizeof *l);
     uint32_t n = a.u.l->n + b.u.l->n;
     Value *v = l ? arena_alloc(ev->a, (n ? n : 1) * sizeof *v) : NULL;
@@ -603,7 +611,7 @@ static bool eval_string(Ev *ev, Scope *s, const Node *n, Value *out) {
     return true;
   }
   Text t = {0};
-  t.budget = 1L << 26;
+  t.budget = STRING_LIMIT;
   bool ok = true;
   for (uint32_t i = 0; i < n->n && ok; i++) {
     const Node *part = n->items[i];
@@ -621,7 +629,7 @@ static bool eval_string(Ev *ev, Scope *s, const Node *n, Value *out) {
     if (!txt) ok = ev_oom(ev);
     else t_put(&t, txt, len);
   }
-  if (ok && t.fail) ok = ev_error(ev, n->span, "string too long");
+  if (ok && t.fail) ok = t.budget < 0 ? ev_error(ev, n->span, "string too long (limit %d bytes)", STRING_LIMIT) : ev_oom(ev);
   if (ok) {
     char *r = arena_strndup(ev->a, t.p ? t.p : "", t.n);
     if (!r) ok = ev_oom(ev);

@@ -122,6 +122,8 @@ typedef struct {
   int depth;
   bool pending_nl;
   Token last;            /* last token returned (for newline suppression) */
+  Token pending;         /* a token to return next (the string after an error inside it) */
+  bool has_pending;
   char errbuf[96];
   Arena *arena;
 } Lexer;

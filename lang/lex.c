@@ -18,6 +18,7 @@ void lex_init(Lexer *lx, const SrcFile *f, Interner *in, Arena *a, uint32_t star
   lx->pos = start;
   lx->end = end;
   lx->last.type = TOK_NEWLINE; /* no newline token at the very start */
+  if (start == 0 && end >= 3 && !memcmp(f->text, "\xEF\xBB\xBF", 3)) lx->pos = 3; /* UTF-8 byte order mark */
 }
 
 static const char *const tok_names[TOK_COUNT] = {
@@ -144,12 +145,20 @@ static Token scan(Lexer *lx) {
         uint32_t start = lx->pos;
         while (lx->pos < lx->end && t[lx->pos] != '\n') {
           unsigned char d = (unsigned char)t[lx->pos];
-          if (d == 0) return error_at(lx, lx->pos, lx->pos + 1, "unexpected NUL byte");
+          if (d == 0) {
+            uint32_t bad = lx->pos;
+            while (lx->pos < lx->end && t[lx->pos] != '\n') lx->pos++;
+            Token k2 = {TOK_ERROR, bad, bad + 1, NULL, 0, "unexpected NUL byte"};
+            return k2;
+          }
           if (d >= 0x80) {
             size_t k = utf8_seq((const unsigned char *)t + lx->pos, (const unsigned char *)t + lx->end);
             if (!k) {
               snprintf(lx->errbuf, sizeof lx->errbuf, "invalid UTF-8 byte 0x%02x", d);
-              return error_at(lx, lx->pos, lx->pos + 1, lx->errbuf);
+              uint32_t bad = lx->pos;
+              while (lx->pos < lx->end && t[lx->pos] != '\n') lx->pos++; /* the comment still ends the line */
+              Token k2 = {TOK_ERROR, bad, bad + 1, NULL, 0, lx->errbuf};
+              return k2;
             }
             lx->pos += (uint32_t)k;
           } else {
@@ -208,13 +217,14 @@ static Token scan(Lexer *lx) {
       double v = strtod(buf, &endp);
       if (*endp || v != v || v > 1.7976931348623157e308)
         return error_at(lx, start, lx->pos, "number out of range");
-      if (lx->pos < lx->end && (is_alpha(t[lx->pos]) || is_digit(t[lx->pos])) &&
-          (t[lx->pos] == 'e' || t[lx->pos] == 'E') && lx->pos + 1 < lx->end && !is_alpha(t[lx->pos + 1]) &&
-          !is_digit(t[lx->pos + 1])) {
-        /* "1e" or "1e+" with no digits */
-        snprintf(lx->errbuf, sizeof lx->errbuf, "invalid number");
-        while (lx->pos < lx->end && (is_alpha(t[lx->pos]) || is_digit(t[lx->pos]) || t[lx->pos] == '+' || t[lx->pos] == '-')) lx->pos++;
-        return error_at(lx, start, lx->pos, lx->errbuf);
+      if (lx->pos < lx->end && (t[lx->pos] == 'e' || t[lx->pos] == 'E') &&
+          (lx->pos + 1 >= lx->end || !is_alpha(t[lx->pos + 1]))) {
+        /* "1e" or "1e+" with no digits (no unit starts with e) */
+        uint32_t e = lx->pos + 1;
+        if (e < lx->end && (t[e] == '+' || t[e] == '-')) e++;
+        snprintf(lx->errbuf, sizeof lx->errbuf, "invalid number '%.*s' (the exponent needs digits, e.g. 1e5)",
+                 (int)(e - start > 40 ? 40 : e - start), t + start);
+        return error_at(lx, start, e, lx->errbuf);
       }
       Token k = make(lx, TOK_NUMBER, start);
       k.num = v;
@@ -260,10 +270,18 @@ static Token scan(Lexer *lx) {
       }
       if (bad) {
         unsigned char b = (unsigned char)t[bad - 1];
-        if (b == 0) return error_at(lx, bad - 1, q, "unexpected NUL byte");
+        if (b == 0) {
+          Token k = error_at(lx, bad - 1, bad, "unexpected NUL byte");
+          lx->pos = q;
+          lx->pending = (Token){TOK_STRING, start, q, NULL, 0, NULL};
+          lx->has_pending = true;
+          return k;
+        }
         snprintf(lx->errbuf, sizeof lx->errbuf, "invalid UTF-8 byte 0x%02x", b);
         Token k = error_at(lx, bad - 1, bad, lx->errbuf);
         lx->pos = q;
+        lx->pending = (Token){TOK_STRING, start, q, NULL, 0, NULL};
+        lx->has_pending = true;
         return k;
       }
       lx->pos = q;
@@ -275,7 +293,10 @@ static Token scan(Lexer *lx) {
         size_t k = utf8_seq((const unsigned char *)t + start, (const unsigned char *)t + lx->end);
         if (!k) {
           snprintf(lx->errbuf, sizeof lx->errbuf, "invalid UTF-8 byte 0x%02x", c);
-          return error_at(lx, start, start + 1, lx->errbuf);
+          uint32_t e = start + 1;
+          while (e < lx->end && (unsigned char)t[e] >= 0x80 &&
+                 !utf8_seq((const unsigned char *)t + e, (const unsigned char *)t + lx->end)) e++;
+          return error_at(lx, start, e, lx->errbuf);
         }
         snprintf(lx->errbuf, sizeof lx->errbuf, "unexpected character '%.*s'", (int)k, t + start);
         return error_at(lx, start, start + (uint32_t)k, lx->errbuf);
@@ -290,6 +311,11 @@ static Token scan(Lexer *lx) {
 }
 
 Token lex_next(Lexer *lx) {
+  if (lx->has_pending) {
+    lx->has_pending = false;
+    lx->last = lx->pending;
+    return lx->pending;
+  }
   Token k = scan(lx);
   if (k.type == TOK_ERROR && k.msg == lx->errbuf) {
     char *m = arena_strdup(lx->arena, lx->errbuf);

@@ -107,15 +107,20 @@ static const char *find_stdlib(Arena *a, const LangOptions *opt, const char *dir
   if (opt && opt->stdlib_dir) return opt->stdlib_dir;
   const char *env = getenv("HYPOLOAD_STDLIB");
   if (env && *env) return env;
-  char cur[PATH_MAX];
-  if (!realpath(dir, cur)) snprintf(cur, sizeof cur, "%s", dir);
-  for (int up = 0; up < 16; up++) {
-    char cand[PATH_MAX + 8];
-    snprintf(cand, sizeof cand, "%s/stdlib", cur);
-    if (is_dir(cand)) return arena_strdup(a, cand);
-    char *slash = strrchr(cur, '/');
-    if (!slash || slash == cur) break;
-    *slash = '\0';
+  /* walk up textually so that messages show paths like the user's ("stdlib/..."), and use
+   * ./stdlib when it is the same directory */
+  char here[PATH_MAX], cwd_std[PATH_MAX];
+  bool have_cwd = realpath("stdlib", cwd_std) != NULL;
+  char rel[PATH_MAX] = "";
+  for (int up = 0; up < 12; up++) {
+    char cand[2 * PATH_MAX + 16];
+    if (snprintf(cand, sizeof cand, "%s/%sstdlib", dir, rel) >= (int)sizeof cand) break;
+    if (is_dir(cand)) {
+      if (have_cwd && realpath(cand, here) && !strcmp(here, cwd_std)) return "stdlib";
+      return arena_strdup(a, cand);
+    }
+    if (strlen(rel) + 4 >= sizeof rel) break;
+    strcat(rel, "../");
   }
   return "stdlib";
 }

@@ -20,6 +20,8 @@ typedef struct {
   bool oom;
   Name *n_sum, *n_by;
   uint32_t prev_end; /* end of the last consumed token */
+  bool quiet;        /* a lexer error was reported in this statement: no follow-on errors */
+  bool report;       /* parsing the items of a report block */
 } Parser;
 
 static void fetch(Parser *p) {
@@ -29,6 +31,7 @@ static void fetch(Parser *p) {
     Span sp = {p->f, p->nxt.start, p->nxt.end};
     if (!strcmp(p->nxt.msg, "out of memory")) p->oom = true;
     diag_error(p->d, sp, "%s", p->nxt.msg);
+    p->quiet = true;
   }
 }
 
@@ -73,6 +76,7 @@ static void *node(Parser *p, NodeKind k, Span sp) {
 
 static bool err_expected(Parser *p, const char *what) {
   char b[96];
+  if (p->quiet) return false;
   return diag_error(p->d, tok_span(p, p->cur), "expected %s, found %s", what, describe(p, p->cur, b, sizeof b));
 }
 
@@ -152,8 +156,11 @@ static bool unit_atom(Parser *p, UnitSpec *u, int sign, char *text, size_t *tn, 
   if (check(p, TOK_CARET)) {
     advance(p);
     int neg = accept(p, TOK_MINUS) ? -1 : 1;
-    if (!check(p, TOK_NUMBER) || p->cur.num != (double)(int)p->cur.num || p->cur.num > 12)
-      return err_expected(p, "a small whole number as the power of a unit");
+    if (!check(p, TOK_NUMBER) || p->cur.num != (double)(int)p->cur.num || p->cur.num > 12) {
+      err_expected(p, "a small whole number as the power of a unit");
+      p->quiet = true;
+      return false;
+    }
     power = neg * (int)p->cur.num;
     snprintf(pw, sizeof pw, "^%d", power);
     advance(p);
@@ -208,7 +215,7 @@ static UnitSpec *parse_unit(Parser *p, bool after_in) {
   }
   return u;
 too_big:
-  diag_error(p->d, tok_span(p, p->cur), "unit power too large");
+  if (!p->quiet) diag_error(p->d, tok_span(p, p->cur), "unit power too large");
   return NULL;
 }
 
@@ -446,6 +453,11 @@ static Node *parse_primary(Parser *p) {
     Node *n = node(p, N_NUM, sp);
     if (!n) return NULL;
     n->num = t.num;
+    if (check(p, TOK_NAME) && !p->cur.name->unit) {
+      if (!p->quiet)
+        diag_error(p->d, tok_span(p, p->cur), "unknown unit '%.60s'", p->cur.name->s);
+      return NULL;
+    }
     if (is_unit_tok(p->cur)) {
       n->unit = parse_unit(p, false);
       if (!n->unit) return NULL;
@@ -814,6 +826,7 @@ static bool parse_body(Parser *p, Node *owner, Token open, const char *what, boo
   NodeList l = {0};
   skip_newlines(p);
   while (!check(p, TOK_RBRACE) && !check(p, TOK_EOF) && !p->oom && !p->d->stopped) {
+    if (!in_record) p->quiet = false;
     Node *it = stmts ? parse_stmt(p) : parse_item(p, in_record);
     if (it) {
       if (!list_push(p, &l, it, NULL)) return false;
@@ -848,7 +861,10 @@ static Node *parse_record(Parser *p) {
   Node *r = node(p, N_RECORD, tok_span(p, open));
   if (!r) return NULL;
   if (!enter(p)) return NULL;
+  bool saved = p->report;
+  p->report = false;
   bool ok = parse_body(p, r, open, "{", false, true);
+  p->report = saved;
   p->depth--;
   return ok ? r : NULL;
 }
@@ -905,6 +921,13 @@ static Node *parse_item(Parser *p, bool in_record) {
     return NULL;
   }
   Token first = p->cur;
+  if (!in_record && !p->report && p->nxt.type != TOK_ASSIGN && p->nxt.type != TOK_DOT) {
+    char w[96];
+    advance(p);
+    snprintf(w, sizeof w, "'=' after the field name '%.40s'", first.name->s);
+    err_expected(p, w);
+    return NULL;
+  }
   if (!in_record && p->nxt.type != TOK_ASSIGN && p->nxt.type != TOK_DOT && p->nxt.type != TOK_NEWLINE) {
     /* directive: table grf(peak, impulse) by condition */
     advance(p);
@@ -990,6 +1013,10 @@ static Node *parse_block(Parser *p) {
     return NULL;
   }
   if (accept(p, TOK_EXTENDS)) {
+    if (!check(p, TOK_NAME)) {
+      err_expected(p, "the name of the block to extend after 'extends'");
+      return NULL;
+    }
     if (!(b->a = parse_postfix(p))) return NULL;
   }
   if (!check(p, TOK_LBRACE)) {
@@ -1001,7 +1028,10 @@ static Node *parse_block(Parser *p) {
   Token open = p->cur;
   advance(p);
   if (!enter(p)) return NULL;
+  bool saved = p->report;
+  p->report = b->op == HL_BLOCK_REPORT;
   bool ok = parse_body(p, b, open, kw.name->s, false, false);
+  p->report = saved;
   p->depth--;
   return ok ? b : NULL;
 }
@@ -1089,6 +1119,7 @@ bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth
   NodeList l = {0};
   skip_newlines(&p);
   while (!check(&p, TOK_EOF) && !p.oom && !d->stopped) {
+    p.quiet = false;
     Node *s = parse_stmt(&p);
     if (s) {
       if (!list_push(&p, &l, s, NULL)) break;

@@ -618,15 +618,15 @@ static void build_problem(Pb *b, Rec *r, size_t *cap) {
   }
   get_str_list(b, r, "guesses", false, &pr.guesses, &pr.nguesses);
   if (!pr.guesses) {
-    static const char *dflt[] = {"data"};
+    static const char *dflt[] = {"data_informed"};
     pr.guesses = dflt;
     pr.nguesses = 1;
   }
   for (size_t i = 0; i < pr.nguesses; i++)
-    if (strcmp(pr.guesses[i], "data") && strcmp(pr.guesses[i], "zero")) {
+    if (strcmp(pr.guesses[i], "data_informed") && strcmp(pr.guesses[i], "zero")) {
       Span sp;
       field(r, b->ev, "guesses", &sp);
-      perr(b, sp, "unknown initial guess \"%s\" (expected \"data\" or \"zero\")", pr.guesses[i]);
+      perr(b, sp, "unknown initial guess \"%s\" (expected \"data_informed\" or \"zero\")", pr.guesses[i]);
     }
   if (pr.nguesses == 0) {
     Span sp;

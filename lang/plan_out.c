@@ -242,7 +242,7 @@ static void jexpr(Out *o, const HlExpr *e) {
     puts_(o, ", \"name\": ");
     jstr(o, e->name);
   }
-  if (e->index) printf_(o, ", \"index\": %d", e->index);
+  if (e->op >= HL_EX_Q && e->op <= HL_EX_VOLUME_FRACTION && e->index >= 0) printf_(o, ", \"index\": %d", e->index);
   if (e->var) {
     printf_(o, ", \"var\": %d, \"var_name\": ", e->var);
     jstr(o, e->var_name);

@@ -76,7 +76,7 @@ static const struct {
     {"pressure", "Pa", {-1, 1, -2}},
     {"moment", "N*m", {2, 1, -2}},
     {"power", "W", {2, 1, -3}},
-    {"frequency", "1/s", {0, 0, -1}},
+    {"frequency", "s^-1", {0, 0, -1}},
     {"velocity", "m/s", {1, 0, -1}},
     {"acceleration", "m/s^2", {1, 0, -2}},
     {"area", "m^2", {2}},
@@ -114,9 +114,16 @@ const char *dim_si_text(HlDim d, char *buf, size_t n) {
       int i = order[j];
       int e = d.e[i];
       if ((pass == 0 && e <= 0) || (pass == 1 && e >= 0)) continue;
+      if (pass == 1 && !any) { /* only negative powers: s^-1, m^-2 */
+        if (!first_den) append(buf, n, &k, "*");
+        first_den = false;
+        append(buf, n, &k, base[j]);
+        snprintf(tmp, sizeof tmp, "^%d", e);
+        append(buf, n, &k, tmp);
+        continue;
+      }
       if (pass == 1) {
-        if (!any) append(buf, n, &k, "1");
-        append(buf, n, &k, first_den ? "/" : "/");
+        append(buf, n, &k, "/");
         first_den = false;
         e = -e;
       } else if (any) {

@@ -81,6 +81,7 @@ const HlPVal *plan_field(const HlPVal *rec, const char *key); /* NULL if absent 
   X(SIN, "sin", 1)                     \
   X(COS, "cos", 1)                     \
   X(INTEGRAL, "integral", 1)           \
+  X(BOUND_SCALE, "bound_scale", 1)     \
   X(SUM, "sum", 1)                     \
   X(ADD, "+", 2)                       \
   X(SUB, "-", 2)                       \
@@ -120,14 +121,16 @@ typedef enum {
 } HlSetKind;
 
 /* One node. Quantities (HL_EX_Q .. HL_EX_VOLUME_FRACTION) name what they read by exactly one of:
- * name (a coordinate or muscle name), index (1-based: grf component 1..6, reserve j) or var
- * (> 0: the bound variable of an enclosing HL_EX_SUM with that var). */
+ * name (a coordinate or muscle name), index (0-based: grf component 0..5, reserve j) or var
+ * (> 0: the bound variable of an enclosing HL_EX_SUM with that var). Indices are 0-based like
+ * list indices: grf(0..5) = right AP, vertical, ML, then left AP, vertical, ML.
+ * HL_EX_BOUND_SCALE(x): max(|lower|, |upper|) of the bounds of the variable x (known at solve time). */
 struct HlExpr {
   HlExprOp op;
   HlDim dim;              /* dimension of the node's value */
   double value;           /* HL_EX_CONST: SI value */
   const char *name;       /* quantity argument, or NULL */
-  int index;              /* quantity argument, or 0 */
+  int index;              /* quantity argument (0-based), or -1 when name or var is used */
   int var;                /* HL_EX_INDEX and quantities: bound variable id; HL_EX_SUM: the id it binds */
   HlSetKind set;          /* HL_EX_SUM: the set; HL_SET_NONE otherwise */
   const char *var_name;   /* HL_EX_SUM, HL_EX_INDEX: the name written (`m`) */
@@ -217,7 +220,7 @@ typedef struct {
   int mesh;               /* mesh intervals */
   int degree;             /* collocation degree */
   const char *scheme;     /* "radau" */
-  const char **guesses;   /* size nguesses: "data", "zero", ... */
+  const char **guesses;   /* size nguesses: "data_informed", "zero" */
   size_t nguesses;
   HlCostTerm *costs;      /* size ncosts, definition order */
   size_t ncosts;
