@@ -12,8 +12,8 @@ syn keyword studyOperatorWord in and or not
 syn keyword studyBoolean true false
 syn keyword studyDeclaration subject model condition trials problem adaptation report
 syn keyword studyContextWord table figure prescription by
-syn keyword studyBuiltin len map filter range str min max abs sqrt exp log sin cos round floor sum join keys has concat file_exists basename dirname path_join osim bundled vertical_force motion_files touchdown_to_touchdown by_volume
-syn keyword studyModelQuantity q qdot qddot q_ref qdot_ref activation activation_dot tendon_force tendon_force_norm tendon_force_norm_dot grf grf_ref moment moment_ref reserve volume_fraction integral muscles coordinates rotations translations non_pelvis_coordinates grf_components reserves
+syn keyword studyBuiltin len map filter range str min max abs sqrt exp log sin cos round floor sum join keys has concat file_exists basename dirname path_join assert osim bundled vertical_force motion_files touchdown_to_touchdown by_volume
+syn keyword studyModelQuantity q qdot qddot q_ref qdot_ref activation activation_dot tendon_force tendon_force_norm tendon_force_norm_dot grf grf_ref moment moment_ref reserve volume_fraction integral bound_scale muscles coordinates rotations translations non_pelvis_coordinates grf_components reserves
 syn keyword studyBuiltin sum
 syn match studyNumber "\<\d\+\%(\.\d\+\)\=\%([eE][-+]\=\d\+\)\="
 syn match studyUnit "\%(\<\d\%(\d\|\.\d\|[eE][-+]\=\d\)*\s*\)\@<=\%(week\|MPa\|day\|deg\|kPa\|min\|mol\|rad\|Hz\|Pa\|cd\|cm\|g0\|kJ\|kN\|kg\|km\|mg\|mm\|ms\|um\|%\|A\|J\|K\|N\|W\|g\|h\|m\|s\)\%(\^-\=\d\+\)\=\%([*/]\%(week\|MPa\|day\|deg\|kPa\|min\|mol\|rad\|Hz\|Pa\|cd\|cm\|g0\|kJ\|kN\|kg\|km\|mg\|mm\|ms\|um\|%\|A\|J\|K\|N\|W\|g\|h\|m\|s\)\%(\^-\=\d\+\)\=\)*\%([A-Za-z0-9_]\)\@!"
