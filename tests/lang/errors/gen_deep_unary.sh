@@ -1,0 +1,6 @@
+# 100,000 unary minus signs in a row.
+# expect: 1:209: error: expression nested too deeply (limit 200)
+# exit: 1
+printf 'let x = '
+head -c 100000 /dev/zero | tr '\0' '-'
+printf '1\n'

@@ -1,0 +1,3 @@
+# A file that does not end in a newline is fine.
+# exit: 0
+printf 'let x = 1 m'
