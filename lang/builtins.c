@@ -517,6 +517,8 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
   }
   default: break;
   }
+  if (bi_table[id].where == BI_PROBLEM && !ev->in_problem)
+    return ev_error(ev, csp, "%s is a model quantity: use it inside a problem block", fname);
   if (named) {
     for (uint32_t i = 0; i < n; i++)
       if (names[i]) return ev_error(ev, spans[i], "%s takes no named arguments", fname);
@@ -674,14 +676,16 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     return true;
   }
   case BI_concat: {
-    if (n != 1 || !need_list(ev, fname, args[0], spans[0])) return n != 1 ? ev_error(ev, csp, "concat takes a list of lists") : false;
-    List *l = args[0].u.l;
+    List one = {n, args};
+    if (n == 0) return ev_error(ev, csp, "concat takes lists: concat(a, b, ...) or concat([a, b, ...])");
+    List *l = n == 1 && args[0].kind == V_LIST && (args[0].u.l->n == 0 || args[0].u.l->v[0].kind == V_LIST) ? args[0].u.l : &one;
     uint64_t total = 0;
     for (uint32_t i = 0; i < l->n; i++) {
-      if (l->v[i].kind != V_LIST) return ev_error(ev, spans[0], "concat takes a list of lists");
+      if (l->v[i].kind != V_LIST) return ev_error(ev, l == &one ? spans[i] : spans[0], "concat takes lists: concat(a, b, ...) or concat([a, b, ...])");
       total += l->v[i].u.l->n;
     }
     if (total > 10000000) return ev_error(ev, csp, "list too long (limit 10000000 items)");
+    if (ev->a->total + total * sizeof(Value) > (256u << 20)) return ev_error(ev, csp, "the study uses too much memory (limit 256 MB)");
     ev->steps += (long)total;
     Value res = new_list(ev, (uint32_t)total, &ok);
     if (!ok) return false;

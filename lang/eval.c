@@ -10,8 +10,9 @@
 
 #include "eval_impl.h"
 
+void lang_fmt_num(double x, char *buf, size_t n);
 enum { EVAL_DEPTH_LIMIT = 3000, STRING_LIMIT = 1 << 24 };
-#define LANG_MEMORY_LIMIT (512 << 20)
+#define LANG_MEMORY_LIMIT (256 << 20)
 
 /* ---- values ------------------------------------------------------------------------------ */
 Value v_num(double x, HlDim d, const UnitSpec *du) {
@@ -126,7 +127,6 @@ static void t_put(Text *t, const char *s, size_t n) {
 
 static void t_puts(Text *t, const char *s) { t_put(t, s, strlen(s)); }
 
-void lang_fmt_num(double x, char *buf, size_t n);
 void lang_fmt_num(double x, char *buf, size_t n) {
   if (x == 0) x = 0; /* no "-0" */
   if (isinf(x)) snprintf(buf, n, x > 0 ? "inf" : "-inf");
@@ -356,19 +356,30 @@ bool rec_put(Ev *ev, Rec *r, Name *k, Value v, Span sp) {
 }
 
 /* ---- scopes -------------------------------------------------------------------------------- */
+/* One allocation per scope (calls create many small ones): the struct, then its arrays. */
 Scope *scope_new(Ev *ev, Scope *parent, uint32_t hint) {
-  Scope *s = arena_calloc(ev->a, 1, sizeof *s);
-  if (!s) return NULL;
-  uint32_t cap = 8;
+  uint32_t cap = 2;
   while (cap < hint * 2) cap *= 2;
-  s->keys = arena_calloc(ev->a, cap, sizeof *s->keys);
-  s->slot = arena_alloc(ev->a, cap * sizeof *s->slot);
-  s->vcap = cap / 2;
-  s->vals = arena_alloc(ev->a, s->vcap * sizeof *s->vals);
-  s->spans = arena_alloc(ev->a, s->vcap * sizeof *s->spans);
-  s->order = arena_alloc(ev->a, s->vcap * sizeof *s->order);
-  if (!s->keys || !s->slot || !s->vals || !s->spans || !s->order) return NULL;
+  uint32_t vcap = cap / 2;
+  size_t bytes = sizeof(Scope) + vcap * sizeof(Value) + vcap * sizeof(Span) + cap * sizeof(Name *) +
+                 vcap * sizeof(Name *) + cap * sizeof(uint32_t);
+  char *m = arena_alloc(ev->a, bytes);
+  if (!m) return NULL;
+  Scope *s = (Scope *)m;
+  memset(s, 0, sizeof *s);
+  m += sizeof(Scope);
+  s->vals = (Value *)m;
+  m += vcap * sizeof(Value);
+  s->spans = (Span *)m;
+  m += vcap * sizeof(Span);
+  s->keys = (Name **)m;
+  memset(s->keys, 0, cap * sizeof(Name *));
+  m += cap * sizeof(Name *);
+  s->order = (Name **)m;
+  m += vcap * sizeof(Name *);
+  s->slot = (uint32_t *)m;
   s->cap = cap;
+  s->vcap = vcap;
   s->parent = parent;
   return s;
 }
@@ -696,6 +707,9 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
   Scope *is = scope_new(ev, s, 1);
   if (!is) return ev_oom(ev);
   if (set.kind == V_SET) {
+    if (!ev->in_problem)
+      return ev_error(ev, n->a->span, "'%s' is a set of model quantities: use sum(x in %s: ...) inside a problem block",
+                      plan_set_name((HlSetKind)set.u.set), plan_set_name((HlSetKind)set.u.set));
     HlDim z = {{0}};
     HlExpr *ix = sx_node(ev, HL_EX_INDEX, z, n->span, 0);
     if (!ix) return false;
@@ -750,9 +764,15 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
 static bool eval_call(Ev *ev, Scope *s, const Node *n, Value *out) {
   Value fn;
   if (!ev_eval(ev, s, n->a, &fn)) return false;
-  Value *args = arena_alloc(ev->a, (n->n ? n->n : 1) * sizeof *args);
-  Span *spans = arena_alloc(ev->a, (n->n ? n->n : 1) * sizeof *spans);
-  if (!args || !spans) return ev_oom(ev);
+  Value small_args[8];
+  Span small_spans[8];
+  Value *args = small_args;
+  Span *spans = small_spans;
+  if (n->n > 8) {
+    args = arena_alloc(ev->a, n->n * sizeof *args);
+    spans = arena_alloc(ev->a, n->n * sizeof *spans);
+    if (!args || !spans) return ev_oom(ev);
+  }
   for (uint32_t i = 0; i < n->n; i++) {
     if (!ev_eval(ev, s, n->items[i], &args[i])) return false;
     spans[i] = n->items[i]->span;
@@ -907,7 +927,11 @@ static bool eval_index(Ev *ev, Scope *s, const Node *n, Value *out) {
   }
   if (!is_plain(i) || i.num != floor(i.num)) {
     char x[96];
-    return ev_error(ev, n->b->span, "an index must be a whole plain number, found %s", v_describe(i, x, sizeof x));
+    if (is_plain(i)) {
+      lang_fmt_num(i.num, x, sizeof x);
+      return ev_error(ev, n->b->span, "an index must be a whole number, found %s", x);
+    }
+    return ev_error(ev, n->b->span, "an index must be a whole number, found %s", v_describe(i, x, sizeof x));
   }
   double len = c.kind == V_LIST ? c.u.l->n : c.u.str.len;
   if (i.num < 0 || i.num >= len)
@@ -1240,7 +1264,9 @@ static bool eval_block(Ev *ev, Scope *s, const Node *n) {
   r->name = name ? name : "?";
   r->decl = n->opspan;
   r->tag = NULL;
+  if (n->op == HL_BLOCK_PROBLEM) ev->in_problem++;
   if (ok && !eval_body(ev, s, n, r, n->op == HL_BLOCK_REPORT)) ok = false;
+  if (n->op == HL_BLOCK_PROBLEM) ev->in_problem--;
   Value v;
   memset(&v, 0, sizeof v);
   if (ok) {
@@ -1294,7 +1320,7 @@ static bool exec_stmt(Ev *ev, Scope *s, const Node *st, bool top) {
       alias = intern(ev->in, base, len);
       if (!alias) return ev_oom(ev);
     }
-    return scope_define(ev, s, alias, m, st->span) && ok;
+    return scope_define(ev, s, alias, m, st->name ? st->b->span : st->opspan) && ok;
   }
   case S_FOR: {
     Value it;

@@ -84,6 +84,7 @@ typedef struct Ev {
   long steps, max_steps;
   int depth, max_depth;
   int calls;             /* closure calls in progress */
+  int in_problem;        /* > 0 while a problem block is evaluated: model quantities allowed */
   Scope *builtins;
   Module *modules;
   const char *stack[64]; /* import chain (paths) for cycle messages */

@@ -85,11 +85,6 @@ bool src_read_file(Arena *a, const char *path, SrcFile **out, int *err) {
   return true;
 }
 
-static bool is_file(const char *p) {
-  struct stat st;
-  return stat(p, &st) == 0 && S_ISREG(st.st_mode);
-}
-
 static bool is_dir(const char *p) {
   struct stat st;
   return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
@@ -163,8 +158,12 @@ bool load_import(Ev *ev, const Node *imp, const SrcFile *from, Value *out) {
     if (with_ext(ev->stdlib_dir, srel, cand[nc], sizeof cand[nc])) nc++;
   }
   int found = -1;
-  for (int i = 0; i < nc && found < 0; i++)
-    if (is_file(cand[i])) found = i;
+  for (int i = 0; i < nc && found < 0; i++) {
+    struct stat st;
+    if (stat(cand[i], &st) != 0) continue;
+    if (!S_ISREG(st.st_mode)) return ev_error(ev, imp->opspan, "cannot import '%s': not a regular file", cand[i]);
+    found = i;
+  }
   if (found < 0) {
     if (nc >= 2) return ev_error(ev, imp->opspan, "cannot find import '%s' (looked for %s and %s)", rel, cand[0], cand[1]);
     return ev_error(ev, imp->opspan, "cannot find import '%s' (looked for %s)", rel, nc ? cand[0] : rel);
@@ -253,7 +252,7 @@ static LangStatus load(Arena *arena, SrcFile *f, const LangOptions *opt, HlPlan 
   ev.d = d;
   ev.in = &in;
   ev.flags = opt ? opt->flags : 0;
-  ev.max_steps = opt && opt->max_steps > 0 ? opt->max_steps : 20000000;
+  ev.max_steps = opt && opt->max_steps > 0 ? opt->max_steps : 5000000;
   ev.max_depth = max_depth;
   char dir[PATH_MAX];
   dir_of(f->path, dir, sizeof dir);

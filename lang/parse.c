@@ -1066,6 +1066,8 @@ static Node *parse_stmt(Parser *p) {
         return NULL;
       }
       n->name = p->cur.name;
+      n->b = node(p, N_NAME, tok_span(p, p->cur));
+      if (!n->b) return NULL;
       n->span = join(n->span, tok_span(p, p->cur));
       advance(p);
     }

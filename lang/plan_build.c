@@ -667,11 +667,11 @@ static void build_adaptation(Pb *b, Rec *r, size_t *cap) {
   a.loc = diag_hlloc(r->decl);
   a.fields = fields_of(b, r, false);
   get_str(b, r, "model", false, &a.model);
-  get_str_list(b, r, "muscles", true, &a.muscles, &a.nmuscles);
   get_fraction(b, r, "threshold", false, &a.threshold);
   get_fraction(b, r, "target", false, &a.target);
   get_int(b, r, "reps_per_set", false, 1, 100000, 0, &a.reps_per_set);
   get_int(b, r, "sessions_per_week", false, 1, 21, 0, &a.sessions_per_week);
+  get_str_list(b, r, "muscles", true, &a.muscles, &a.nmuscles);
   if (a.muscles && a.nmuscles == 0) missing(b, r, "muscles", "at least one muscle name");
   HlAdaptation *slot = PUSH(b, p->adaptations, p->nadaptations, *cap, HlAdaptation);
   if (slot) *slot = a;

@@ -147,7 +147,9 @@ const char *dim_describe(HlDim d, char *buf, size_t n) {
   }
   for (size_t i = 0; i < sizeof named / sizeof named[0]; i++)
     if (!memcmp(named[i].e, d.e, HL_NDIM)) {
-      snprintf(buf, n, "%s (%s)", named[i].what, named[i].unit);
+      const char *w = named[i].what;
+      bool vowel = w[0] == 'a' || w[0] == 'e' || w[0] == 'i' || w[0] == 'o' || w[0] == 'u';
+      snprintf(buf, n, "%s %s (%s)", vowel ? "an" : "a", w, named[i].unit);
       return buf;
     }
   char t[96];

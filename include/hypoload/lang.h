@@ -38,7 +38,7 @@ typedef struct {
   LangDiagSink sink;       /* NULL: diagnostics are counted but dropped */
   void *sink_ud;
   int max_errors;          /* 0: 20; after that one "too many errors" note and stop */
-  long max_steps;          /* evaluation step budget; 0: 20,000,000 */
+  long max_steps;          /* evaluation step budget; 0: 5,000,000 */
   int max_depth;           /* nesting limit for parsing and evaluation; 0: 200 */
 } LangOptions;
 
