@@ -11,7 +11,7 @@
 #include "eval_impl.h"
 
 void lang_fmt_num(double x, char *buf, size_t n);
-enum { EVAL_DEPTH_LIMIT = 3000, STRING_LIMIT = 1 << 24 };
+enum { EVAL_DEPTH_LIMIT = 1000, STRING_LIMIT = 1 << 24 };
 #define LANG_MEMORY_LIMIT (256 << 20)
 
 /* ---- values ------------------------------------------------------------------------------ */
@@ -823,7 +823,7 @@ static bool eval_call(Ev *ev, Scope *s, const Node *n, Value *out) {
     }
     if (!scope_define(ev, fs, def->names[j], v, n->span)) return false;
   }
-  ev->depth += 10; /* a call costs more stack than a plain node */
+  ev->depth += 2; /* a call costs more stack than a plain node */
   bool ok;
   if (++ev->calls > ev->max_depth) {
     ok = ev_error(ev, n->span, "call depth limit (%d) exceeded (unbounded recursion?)", ev->max_depth);
@@ -831,7 +831,7 @@ static bool eval_call(Ev *ev, Scope *s, const Node *n, Value *out) {
     ok = ev_eval(ev, fs, def->a, out);
   }
   ev->calls--;
-  ev->depth -= 10;
+  ev->depth -= 2;
   return ok;
 }
 
@@ -867,14 +867,14 @@ bool ev_call(Ev *ev, Value fn, const Value *args, uint32_t nargs, Span sp, Value
   }
   if (nargs > def->nnames)
     return ev_error(ev, sp, "'%s' takes %u argument%s, %u given", fname, def->nnames, def->nnames == 1 ? "" : "s", nargs);
-  ev->depth += 10;
+  ev->depth += 2;
   bool ok;
   if (++ev->calls > ev->max_depth)
     ok = ev_error(ev, sp, "call depth limit (%d) exceeded (unbounded recursion?)", ev->max_depth);
   else
     ok = ev_eval(ev, fs, def->a, out);
   ev->calls--;
-  ev->depth -= 10;
+  ev->depth -= 2;
   return ok;
 }
 

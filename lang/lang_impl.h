@@ -121,6 +121,7 @@ typedef struct {
   uint8_t stack[256];    /* open brackets: '(' '[' '{' (deeper nesting counts as '(') */
   int depth;
   bool pending_nl;
+  uint32_t nl_pos;       /* where the pending newline is (the '\n' ending the line) */
   Token last;            /* last token returned (for newline suppression) */
   Token pending;         /* a token to return next (the string after an error inside it) */
   bool has_pending;

@@ -139,7 +139,10 @@ static Token scan(Lexer *lx) {
       } else if (c == '\\' && lx->pos + 1 < lx->end && t[lx->pos + 1] == '\n') {
         lx->pos += 2; /* explicit line continuation */
       } else if (c == '\n') {
-        if (newlines_count(lx)) lx->pending_nl = true;
+        if (newlines_count(lx) && !lx->pending_nl) {
+          lx->pending_nl = true;
+          lx->nl_pos = lx->pos > 0 && t[lx->pos - 1] == '\r' ? lx->pos - 1 : lx->pos;
+        }
         lx->pos++;
       } else if (c == '#') {
         uint32_t start = lx->pos;
@@ -173,7 +176,7 @@ static Token scan(Lexer *lx) {
     if (lx->pending_nl) {
       lx->pending_nl = false;
       if (lx->last.type != TOK_NEWLINE) {
-        Token k = {TOK_NEWLINE, lx->pos, lx->pos, NULL, 0, NULL};
+        Token k = {TOK_NEWLINE, lx->nl_pos, lx->nl_pos, NULL, 0, NULL};
         return k;
       }
     }

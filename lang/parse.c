@@ -388,6 +388,7 @@ static Node *parse_call(Parser *p, Node *callee) {
   bool named_seen = false;
   while (!check(p, TOK_RPAREN)) {
     Name *nm = NULL;
+    uint32_t arg_name_start = p->cur.start;
     if (namelike(p->cur) && p->nxt.type == TOK_ASSIGN) {
       nm = p->cur.name;
       for (uint32_t i = 0; i < l.n; i++)
@@ -404,6 +405,7 @@ static Node *parse_call(Parser *p, Node *callee) {
     }
     Node *x = parse_expr(p);
     if (!x || !list_push(p, &l, x, nm)) return NULL;
+    if (nm) x->span.start = arg_name_start; /* errors about a named argument show `name = value` */
     if (!accept(p, TOK_COMMA)) break;
   }
   if (!check(p, TOK_RPAREN)) {
@@ -1122,6 +1124,12 @@ bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth
   skip_newlines(&p);
   while (!check(&p, TOK_EOF) && !p.oom && !d->stopped) {
     p.quiet = false;
+    if (check(&p, TOK_RBRACE)) {
+      diag_error(d, tok_span(&p, p.cur), "unmatched '}'");
+      advance(&p);
+      skip_newlines(&p);
+      continue;
+    }
     Node *s = parse_stmt(&p);
     if (s) {
       if (!list_push(&p, &l, s, NULL)) break;

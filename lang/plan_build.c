@@ -814,6 +814,11 @@ static bool plain_data(Value v, int depth, long *budget) {
       if (!plain_data(v.u.l->v[i], depth + 1, budget)) return false;
     return true;
   }
+  if (v.kind == V_REC && !v.u.r->kind && !(v.u.r->tag && !strcmp(v.u.r->tag, "module"))) {
+    for (uint32_t i = 0; i < v.u.r->n; i++)
+      if (!plain_data(v.u.r->vals[i], depth + 1, budget)) return false;
+    return true;
+  }
   return v.kind == V_NUM || v.kind == V_BOOL || v.kind == V_STR;
 }
 
@@ -920,7 +925,7 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
   if (!g->items || !g->keys || !g->locs) return ev_oom(ev);
   for (uint32_t i = 0; i < main_scope->n; i++) {
     Value v = main_scope->vals[i];
-    if (v.kind != V_NUM && v.kind != V_BOOL && v.kind != V_STR && v.kind != V_LIST) continue;
+    if (v.kind != V_NUM && v.kind != V_BOOL && v.kind != V_STR && v.kind != V_LIST && v.kind != V_REC) continue;
     long budget = 100000;
     if (!plain_data(v, 0, &budget)) continue; /* lists of functions or expressions: not plan data */
     HlPVal tmp;
