@@ -219,8 +219,17 @@ static void test_plan_declaration_errors(void **state) {
 /* Every allocation k = 1..N fails once: a clean LANG_ENOMEM (or success past the last), no leak. */
 static void test_plan_failing_allocations(void **state) {
   (void)state;
+  /* the study plus enough bindings to need many arena blocks and table growths */
+  size_t cap = strlen(study) + 200000;
+  char *src = malloc(cap);
+  assert_non_null(src);
+  strcpy(src, study);
+  size_t len = strlen(src);
+  for (int i = 0; i < 3000; i++)
+    len += (size_t)snprintf(src + len, cap - len, "let v%d = {x = %d m, s = \"s{%d}\", l = [%d, %d]}\n", i, i, i, i, i + 1);
   int ok_runs = 0;
-  for (long k = 1; k < 100000 && ok_runs == 0; k++) {
+  long k;
+  for (k = 1; k < 100000 && ok_runs == 0; k++) {
     Diags g;
     memset(&g, 0, sizeof g);
     LangOptions o;
@@ -230,7 +239,7 @@ static void test_plan_failing_allocations(void **state) {
     o.flags = LANG_NO_IMPORTS;
     LangStudy *s = NULL;
     hl_alloc_fail_at(k);
-    LangStatus st = lang_load_buffer("t.study", study, strlen(study), &o, &s);
+    LangStatus st = lang_load_buffer("t.study", src, len, &o, &s);
     if (st == LANG_OK) {
       char *j = plan_json(lang_study_plan(s), NULL); /* may fail too: NULL, no leak */
       hl_free(j);
@@ -244,7 +253,10 @@ static void test_plan_failing_allocations(void **state) {
     }
   }
   hl_alloc_fail_at(0);
+  free(src);
   assert_int_equal(ok_runs, 1);
+  fprintf(stderr, "failing allocations: %ld runs\n", k - 1);
+  assert_true(k > 20); /* the study needs many allocations; each one was failed once */
 }
 
 int main(void) {
