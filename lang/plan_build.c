@@ -12,11 +12,43 @@
 #include "eval_impl.h"
 
 typedef struct {
+  const void *key; /* a List or Rec of the evaluator */
+  HlPVal val;      /* its conversion (items shared) */
+} Memo;
+
+typedef struct {
   Ev *ev;
   HlPlan *p;
   long budget;   /* value nodes converted (guards against shared structure blown up) */
   bool ok;
+  Memo *memo;    /* open addressing, size memo_cap: shared lists/records are converted once */
+  size_t memo_cap, memo_n;
 } Pb;
+
+static Memo *memo_slot(Pb *b, const void *key) {
+  if (!b->memo) return NULL;
+  size_t h = ((uintptr_t)key >> 4) * 0x9E3779B97F4A7C15ull;
+  for (size_t i = h & (b->memo_cap - 1);; i = (i + 1) & (b->memo_cap - 1))
+    if (!b->memo[i].key || b->memo[i].key == key) return &b->memo[i];
+}
+
+static void memo_put(Pb *b, const void *key, const HlPVal *v) {
+  if (b->memo_n * 2 >= b->memo_cap) {
+    size_t cap = b->memo_cap ? b->memo_cap * 2 : 1024;
+    Memo *m = arena_calloc(b->ev->a, cap, sizeof *m);
+    if (!m) return; /* the memo is only an optimisation */
+    Memo *old = b->memo;
+    size_t oc = b->memo_cap;
+    b->memo = m;
+    b->memo_cap = cap;
+    for (size_t i = 0; i < oc; i++)
+      if (old[i].key) *memo_slot(b, old[i].key) = old[i];
+  }
+  Memo *s = memo_slot(b, key);
+  if (!s->key) b->memo_n++;
+  s->key = key;
+  s->val = *v;
+}
 
 const HlPVal *plan_field(const HlPVal *rec, const char *key) {
   if (!rec || rec->kind != HL_PV_REC) return NULL;
@@ -66,14 +98,21 @@ static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span s
     return true;
   case V_BOOL: out->kind = HL_PV_BOOL; out->boolean = v.num != 0; return true;
   case V_STR: out->kind = HL_PV_STR; out->str = v.u.str.s; return true;
-  case V_LIST:
+  case V_LIST: {
+    Memo *m = memo_slot(b, (const char *)v.u.l + allow_expr);
+    if (m && m->key) {
+      *out = m->val;
+      return true;
+    }
     out->kind = HL_PV_LIST;
     out->n = v.u.l->n;
     out->items = arena_calloc(b->ev->a, v.u.l->n ? v.u.l->n : 1, sizeof *out->items);
     if (!out->items) return ev_oom(b->ev);
     for (uint32_t i = 0; i < v.u.l->n; i++)
       if (!conv(b, v.u.l->v[i], &out->items[i], depth + 1, allow_expr, sp)) return false;
+    memo_put(b, (const char *)v.u.l + allow_expr, out);
     return true;
+  }
   case V_REC:
     if (v.u.r->kind) { /* a reference to another block: keep its kind and name */
       out->kind = HL_PV_STR;
@@ -85,7 +124,16 @@ static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span s
       out->str = s;
       return true;
     }
-    return conv_rec(b, v.u.r, out, depth, allow_expr);
+    {
+      Memo *m = memo_slot(b, (const char *)v.u.r + allow_expr);
+      if (m && m->key) {
+        *out = m->val;
+        return true;
+      }
+      if (!conv_rec(b, v.u.r, out, depth, allow_expr)) return false;
+      memo_put(b, (const char *)v.u.r + allow_expr, out);
+      return true;
+    }
   case V_FN:
     out->kind = HL_PV_FUNC;
     out->str = v.u.f->name ? v.u.f->name->s : "anonymous";
@@ -829,7 +877,7 @@ static int cmp_trial(const void *x, const void *y) {
 }
 
 bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
-  Pb b = {ev, p, 50000000, true};
+  Pb b = {ev, p, 50000000, true, NULL, 0, 0};
   memset(p, 0, sizeof *p);
   p->file = file;
   size_t cap[8] = {0}, tcap = 0;
@@ -889,9 +937,33 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
         p->conditions[c].ntrials++;
       }
   }
-  /* jobs = subject x condition x trial x problem x guess */
+  /* each condition's problem: its `problem` field (a problem block or a name), else the last declared */
+  for (size_t c = 0; c < p->nconditions; c++) {
+    p->conditions[c].problem = (int)p->nproblems - 1;
+    Rec *cr = NULL;
+    for (uint32_t i = 0; i < ev->ndecls; i++)
+      if (ev->decls[i].rec->kind == HL_BLOCK_CONDITION && !strcmp(ev->decls[i].rec->name, p->conditions[c].name)) cr = ev->decls[i].rec;
+    Span sp;
+    Value *pv = cr ? field(cr, ev, "problem", &sp) : NULL;
+    if (!pv) continue;
+    const char *pname = pv->kind == V_STR ? pv->u.str.s : pv->kind == V_REC && pv->u.r->kind == HL_BLOCK_PROBLEM ? pv->u.r->name : NULL;
+    int found = -1;
+    for (size_t k = 0; pname && k < p->nproblems; k++)
+      if (!strcmp(p->problems[k].name, pname)) found = (int)k;
+    if (found < 0) {
+      char x[96];
+      if (pname) perr(&b, sp, "'problem' names no problem block of this study: '%s'", pname);
+      else perr(&b, sp, "'problem' must be a problem block or its name, found %s", v_describe(*pv, x, sizeof x));
+    }
+    p->conditions[c].problem = found;
+  }
+  if (!b.ok) return false;
+  /* jobs = subject x condition x trial x guess */
   size_t njobs = 0;
-  for (size_t pr = 0; pr < p->nproblems; pr++) njobs += p->nsubjects * p->ntrials * p->problems[pr].nguesses;
+  for (size_t t = 0; t < p->ntrials; t++) {
+    int pr = p->conditions[p->trials[t].condition].problem;
+    if (pr >= 0) njobs += p->nsubjects * p->problems[pr].nguesses;
+  }
   if (njobs > 10000000) {
     diag_error(ev->d, (Span){NULL, 0, 0}, "%s: the study has too many jobs (%zu)", file, njobs);
     return false;
@@ -900,7 +972,7 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
   if (!p->jobs) return ev_oom(ev);
   for (size_t s = 0; s < p->nsubjects; s++)
     for (size_t t = 0; t < p->ntrials; t++)
-      for (size_t pr = 0; pr < p->nproblems; pr++)
+      for (int pr = p->conditions[p->trials[t].condition].problem; pr >= 0; pr = -1)
         for (size_t g = 0; g < p->problems[pr].nguesses; g++) {
           HlJob *j = &p->jobs[p->njobs++];
           j->subject = (int)s;

@@ -404,6 +404,8 @@ char *plan_json(const HlPlan *p, size_t *len) {
       puts_(&o, "null");
     }
     printf_(&o, ", \"first_trial\": %zu, \"ntrials\": %zu", c->first_trial, c->ntrials);
+    jkey(&o, "problem", false);
+    jstr(&o, c->problem >= 0 ? p->problems[c->problem].name : NULL);
     jfields(&o, c->fields);
     puts_(&o, "}");
   }
@@ -640,7 +642,9 @@ char *plan_text(const HlPlan *p, size_t *len) {
       lang_fmt_num(cd->support.force, c, sizeof c);
       printf_(&o, ", support %s N upward on %s", c, cd->support.body);
     }
-    printf_(&o, ", %zu trial%s\n", cd->ntrials, cd->ntrials == 1 ? "" : "s");
+    printf_(&o, ", %zu trial%s", cd->ntrials, cd->ntrials == 1 ? "" : "s");
+    if (cd->problem >= 0) printf_(&o, ", problem %s", p->problems[cd->problem].name);
+    puts_(&o, "\n");
     for (size_t t = cd->first_trial; t < cd->first_trial + cd->ntrials; t++) {
       const HlTrial *tr = &p->trials[t];
       printf_(&o, "    trial %s: %s", tr->name, tr->motion);
@@ -711,7 +715,7 @@ char *plan_text(const HlPlan *p, size_t *len) {
     }
     fields_text(&o, r->fields, "      ");
   }
-  printf_(&o, "\njobs (%zu) = subjects x trials x problems x guesses\n", p->njobs);
+  printf_(&o, "\njobs (%zu) = subjects x trials x guesses\n", p->njobs);
   for (size_t i = 0; i < p->njobs; i++) printf_(&o, "  %s\n", p->jobs[i].key);
   return finish(&o, len);
 }

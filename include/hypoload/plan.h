@@ -6,7 +6,7 @@
  * today, all its fields as written (`fields`, already type- and unit-checked), so fields that
  * later modules need are already there.
  *
- * Jobs are subject x condition x trial x guess (x problem when a study has several problems). */
+ * Jobs are subject x condition x trial x guess, each trial solved with its condition's problem. */
 #ifndef HYPOLOAD_PLAN_H
 #define HYPOLOAD_PLAN_H
 
@@ -199,6 +199,8 @@ typedef struct {
   double gravity;         /* m/s^2 */
   HlSupport support;
   size_t first_trial, ntrials; /* plan trials [first_trial, first_trial + ntrials) */
+  int problem;            /* index in plan problems: the `problem` field, else the last problem
+                             declared; -1 when the study has no problem */
   const HlPVal *fields;
   HlLoc loc;
 } HlCondition;
