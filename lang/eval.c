@@ -139,8 +139,8 @@ char *plan_expr_text(const HlExpr *e, size_t *len);
 
 static void text_value(Ev *ev, Text *t, Value v, bool quote, int depth) {
   char b[128];
-  if (depth > 300) {
-    t->fail = true;
+  if (depth > 300) { /* deeper values (built by many bindings) print abbreviated */
+    t_puts(t, "...");
     return;
   }
   switch (v.kind) {
@@ -233,8 +233,14 @@ char *v_to_text(Ev *ev, Value v, size_t *len) {
   return r;
 }
 
-bool v_equal(Value a, Value b) {
+static bool equal_at(Value a, Value b, int depth);
+bool v_equal(Value a, Value b) { return equal_at(a, b, 0); }
+
+/* Deep equality of lists (values built by many bindings can nest deeply: compare the rest by
+ * identity past a fixed depth rather than recurse without bound). */
+static bool equal_at(Value a, Value b, int depth) {
   if (a.kind != b.kind) return false;
+  if (depth > 200 && a.kind == V_LIST) return a.u.l == b.u.l;
   switch (a.kind) {
   case V_NUM: return a.num == b.num && dim_eq(a.dim, b.dim);
   case V_BOOL: return a.num == b.num;
@@ -242,7 +248,7 @@ bool v_equal(Value a, Value b) {
   case V_LIST:
     if (a.u.l->n != b.u.l->n) return false;
     for (uint32_t i = 0; i < a.u.l->n; i++)
-      if (!v_equal(a.u.l->v[i], b.u.l->v[i])) return false;
+      if (!equal_at(a.u.l->v[i], b.u.l->v[i], depth + 1)) return false;
     return true;
   case V_REC: return a.u.r == b.u.r;
   case V_FN: return a.u.f == b.u.f;
@@ -879,6 +885,7 @@ bool ev_call(Ev *ev, Value fn, const Value *args, uint32_t nargs, Span sp, Value
 }
 
 static bool unknown_name(Ev *ev, const Node *n) {
+  if (n->name->len > 60) return ev_error(ev, n->span, "unknown name '%.60s...'", n->name->s);
   if (n->name->unit)
     return ev_error(ev, n->span, "unknown name '%s' ('%s' is a unit: write it right after a number, as in 1 %s)", n->name->s, n->name->s, n->name->s);
   return ev_error(ev, n->span, "unknown name '%s'", n->name->s);
@@ -957,6 +964,35 @@ static bool eval_convert(Ev *ev, Scope *s, const Node *n, Value *out) {
   return true;
 }
 
+/* A left-deep chain a + b + c + ... (a long line of terms) is evaluated iteratively, left to
+ * right as the recursive walk would, so its length does not cost stack. */
+static bool eval_chain(Ev *ev, Scope *s, const Node *n, Value *out) {
+  const Node *small[32];
+  const Node **spine = small;
+  size_t cap = 32, k = 0;
+  const Node *cur = n;
+  while (cur->kind == N_BINARY && cur->op != TOK_AND && cur->op != TOK_OR) {
+    if (k == cap) {
+      const Node **bigger = arena_alloc(ev->a, cap * 2 * sizeof *bigger);
+      if (!bigger) return ev_oom(ev);
+      memcpy(bigger, spine, k * sizeof *bigger);
+      spine = bigger;
+      cap *= 2;
+    }
+    spine[k++] = cur;
+    cur = cur->a;
+  }
+  Value acc;
+  if (!ev_eval(ev, s, cur, &acc)) return false;
+  while (k > 0) {
+    const Node *b = spine[--k];
+    Value rhs;
+    if (!step(ev, b->span) || !ev_eval(ev, s, b->b, &rhs) || !binary(ev, b->op, acc, rhs, b->opspan, &acc)) return false;
+  }
+  *out = acc;
+  return true;
+}
+
 bool ev_eval(Ev *ev, Scope *s, const Node *n, Value *out) {
   if (!step(ev, n->span)) return false;
   if (++ev->depth > EVAL_DEPTH_LIMIT) {
@@ -1026,6 +1062,10 @@ bool ev_eval(Ev *ev, Scope *s, const Node *n, Value *out) {
         break;
       }
       if ((ok = ev_eval(ev, s, n->b, &b) && as_bool(ev, b, n->b->span, n->op == TOK_AND ? "after 'and'" : "after 'or'", &y))) *out = v_bool(y);
+      break;
+    }
+    if (n->a->kind == N_BINARY && n->a->op != TOK_AND && n->a->op != TOK_OR) {
+      ok = eval_chain(ev, s, n, out);
       break;
     }
     ok = ev_eval(ev, s, n->a, &a) && ev_eval(ev, s, n->b, &b) && binary(ev, n->op, a, b, n->opspan, out);

@@ -960,6 +960,10 @@ static Node *parse_item(Parser *p, bool in_record) {
       err_expected(p, "a field name after '.'");
       return NULL;
     }
+    if (path.n >= (uint32_t)p->max_depth) {
+      diag_error(p->d, tok_span(p, first), "field path too long (limit %d)", p->max_depth);
+      return NULL;
+    }
     if (!list_push(p, &path, NULL, p->cur.name)) return NULL;
     f->opspan = join(tok_span(p, first), tok_span(p, p->cur));
     advance(p);

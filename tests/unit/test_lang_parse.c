@@ -72,14 +72,27 @@ static void test_parse_deep_nesting_is_an_error(void **state) {
   for (size_t i = 0; i < n; i++) src[k++] = '-';
   strcpy(src + k, "1\n");
   expect_first(src, "1:209: expression nested too deeply (limit 200)"); /* the 201st '-' */
-  /* a long left-deep chain parses iteratively and stops cleanly at evaluation */
+  /* a long left-deep chain is parsed and evaluated without recursion */
   k = strlen("let x = ");
   for (size_t i = 0; i < n; i++) {
     src[k++] = '1';
     src[k++] = '+';
   }
   strcpy(src + k, "1\n");
-  expect_first(src, "1:9: nesting too deep (limit 1000)");
+  Diags g;
+  LangStudy *s;
+  assert_int_equal(tl_load(src, &g, &s, 0), LANG_OK);
+  assert_true(tl_num(lang_study_plan(s), "x") == (double)n + 1);
+  lang_study_free(s);
+  /* a long postfix chain (a.b.b.b...) is an error at the evaluation depth limit */
+  strcpy(src, "let a = {b = 1}\nlet x = a");
+  k = strlen(src);
+  for (size_t i = 0; i < 5000; i++) {
+    src[k++] = '.';
+    src[k++] = 'b';
+  }
+  strcpy(src + k, "\n");
+  expect_first(src, "2:9: nesting too deep (limit 1000)");
   free(src);
   (void)0;
 }
