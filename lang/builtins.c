@@ -70,6 +70,22 @@ static const HlExpr *to_expr(Ev *ev, Value v, Span sp, const char *what) {
   return NULL;
 }
 
+/* "a force (N)", or for a short symbolic operand "grf(1), a force (N)," */
+static void describe_operand(const HlExpr *x, bool symbolic, char *buf, size_t n) {
+  char d[96];
+  dim_describe(x->dim, d, sizeof d);
+  size_t len;
+  char *t = symbolic ? plan_expr_text(x, &len) : NULL;
+  size_t k = strlen(d) < n - 1 ? strlen(d) : n - 1;
+  memcpy(buf, d, k);
+  buf[k] = '\0';
+  if (t && len <= 40 && k + len + 2 < n) {
+    buf[k] = ' ';
+    memcpy(buf + k + 1, t, len + 1);
+  }
+  hl_free(t);
+}
+
 bool ev_binary_sym(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
   const char *opname = lex_tok_name((TokType)op);
   char what[32];
@@ -79,7 +95,7 @@ bool ev_binary_sym(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
   HlExprOp eop;
   HlDim d = x->dim;
   bool of = false;
-  char s1[96], s2[96];
+  char s1[160], s2[160];
   switch (op) {
   case TOK_PLUS:
   case TOK_MINUS:
@@ -89,8 +105,8 @@ bool ev_binary_sym(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
   case TOK_GE:
   case TOK_EQ:
     if (!dim_eq(x->dim, y->dim)) {
-      dim_describe(x->dim, s1, sizeof s1);
-      dim_describe(y->dim, s2, sizeof s2);
+      describe_operand(x, a.kind == V_EXPR, s1, sizeof s1);
+      describe_operand(y, b.kind == V_EXPR, s2, sizeof s2);
       if (op == TOK_MINUS) return ev_error(ev, sp, "cannot subtract %s from %s", s2, s1);
       return ev_error(ev, sp, "cannot %s %s and %s", op == TOK_PLUS ? "add" : "compare", s1, s2);
     }

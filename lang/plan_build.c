@@ -57,6 +57,7 @@ const HlPVal *plan_field(const HlPVal *rec, const char *key) {
   return NULL;
 }
 
+void lang_fmt_num(double x, char *buf, size_t n);
 static bool perr(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 static bool perr(Pb *b, Span sp, const char *fmt, ...) {
   va_list ap;
@@ -198,6 +199,10 @@ static bool get_int(Pb *b, Rec *r, const char *key, bool required, int lo, int h
   *out = dflt;
   if (!v) return required ? missing(b, r, key, "a whole number") : true;
   char x[96];
+  if (v->kind == V_NUM && dim_zero(v->dim) && !v->u.du && v->num != floor(v->num)) {
+    lang_fmt_num(v->num, x, sizeof x);
+    return perr(b, sp, "'%s' must be a whole number, found %s", key, x);
+  }
   if (v->kind != V_NUM || !dim_zero(v->dim) || v->u.du || v->num != floor(v->num))
     return perr(b, sp, "'%s' must be a whole number, found %s", key, v_describe(*v, x, sizeof x));
   if (v->num < lo || v->num > hi) return perr(b, sp, "'%s' must be between %d and %d", key, lo, hi);
@@ -357,8 +362,7 @@ static void build_subject(Pb *b, Rec *r, size_t *cap, size_t *mcap) {
   s.loc = diag_hlloc(r->decl);
   s.model = -1;
   s.fields = fields_of(b, r, false);
-  get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass);
-  if (!isnan(s.mass) && s.mass <= 0) perr(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
+  if (get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass) && !isnan(s.mass) && s.mass <= 0) perr(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
   get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height);
   Span sp;
   Value *mv = field(r, b->ev, "model", &sp);
@@ -575,8 +579,7 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
   c.name = r->name;
   c.loc = diag_hlloc(r->decl);
   c.fields = fields_of(b, r, false);
-  get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity);
-  if (!isnan(c.gravity) && c.gravity < 0) perr(b, r->decl, "condition '%s': 'gravity' cannot be negative", r->name);
+  if (get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity) && !isnan(c.gravity) && c.gravity < 0) perr(b, r->decl, "condition '%s': 'gravity' cannot be negative", r->name);
   Span sp;
   Value *sv = field(r, b->ev, "support", &sp);
   if (sv) {

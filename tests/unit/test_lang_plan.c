@@ -108,7 +108,7 @@ static void expect_first(const char *src, const char *first) {
 static void test_plan_symbolic_errors(void **state) {
   (void)state;
   expect_first("problem p {\n mesh = 5\n cost.x = integral(q(\"knee_angle_r\") + grf(1))\n}\n",
-               "3:38: cannot add a plain number and a force (N)");
+               "3:38: cannot add a plain number q(\"knee_angle_r\") and a force (N) grf(1)");
   expect_first("problem p {\n mesh = 5\n cost.x = integral(grf(1))\n}\n",
                "3:11: cost term 'x' is an impulse (N*s); a cost term must be a plain number or the integral of one (unit s) - divide by a scale factor with the same unit");
   expect_first("let a = activation(\"vaslat_r\")\n", "1:9: activation is a model quantity: use it inside a problem block");
@@ -206,7 +206,7 @@ static void test_plan_declaration_errors(void **state) {
   (void)state;
   expect_first("subject A { mass = 1 kg }\nsubject A { mass = 2 kg }\n", "2:9: 'A' is already defined (line 1); bindings cannot be changed");
   expect_first("for g in [1, 1] {\n condition \"{g} g\" { gravity = 1 g0 }\n}\n", "2:12: duplicate condition '1 g' (first declared at line 2)");
-  expect_first("problem p { mesh = 2.5\n cost.a = 1 }\n", "1:20: 'mesh' must be a whole number, found a plain number");
+  expect_first("problem p { mesh = 2.5\n cost.a = 1 }\n", "1:20: 'mesh' must be a whole number, found 2.5");
   expect_first("problem p { mesh = 5\n guesses = [\"best\"]\n cost.a = 1 }\n", "2:12: unknown initial guess \"best\" (expected \"data_informed\" or \"zero\")");
   expect_first("adaptation a { muscles = [\"x\"]\n target = 3.37 N }\n", "2:11: 'target' must be a fraction or a percentage (e.g. 0.2 or 20 %), found a force (N)");
   expect_first("report r { table nonsense(peak) }\n", "1:12: unknown table 'nonsense' (expected grf, moments, joint_reactions, muscle_forces, activations, reserves, angles or tracking_errors)");
