@@ -362,10 +362,42 @@ bool rec_put(Ev *ev, Rec *r, Name *k, Value v, Span sp) {
 }
 
 /* ---- scopes -------------------------------------------------------------------------------- */
-/* One allocation per scope (calls create many small ones): the struct, then its arrays. */
+static int free_class(uint32_t cap) {
+  int c = 0;
+  while ((2u << c) < cap) c++;
+  return (2u << c) == cap && c < 5 ? c : -1;
+}
+
+void scope_capture(Scope *s) {
+  for (; s && !s->captured; s = s->parent) s->captured = true;
+}
+
+void scope_release(Ev *ev, Scope *s) {
+  if (!s || s->captured) return;
+  int c = free_class(s->cap);
+  if (c < 0) return;
+  s->next_free = ev->free_scopes[c];
+  ev->free_scopes[c] = s;
+}
+
+/* One allocation per scope (calls create many small ones): the struct, then its arrays.
+ * Released scopes (calls and loop iterations that no closure captured) are reused, so deep or
+ * long evaluations do not keep their frames. */
 Scope *scope_new(Ev *ev, Scope *parent, uint32_t hint) {
   uint32_t cap = 2;
   while (cap < hint * 2) cap *= 2;
+  int c = free_class(cap);
+  if (c >= 0 && ev->free_scopes[c]) {
+    Scope *s = ev->free_scopes[c];
+    ev->free_scopes[c] = s->next_free;
+    memset(s->keys, 0, s->cap * sizeof *s->keys);
+    s->n = 0;
+    s->fields = NULL;
+    s->captured = false;
+    s->next_free = NULL;
+    s->parent = parent;
+    return s;
+  }
   uint32_t vcap = cap / 2;
   size_t bytes = sizeof(Scope) + vcap * sizeof(Value) + vcap * sizeof(Span) + cap * sizeof(Name *) +
                  vcap * sizeof(Name *) + cap * sizeof(uint32_t);
@@ -696,10 +728,14 @@ static bool eval_comprehension(Ev *ev, Scope *s, const Node *n, Value *out) {
       Value c;
       bool keep = false;
       if (!ev_eval(ev, is, n->c, &c) || !as_bool(ev, c, n->c->span, "after 'if'", &keep)) return false;
-      if (!keep) continue;
+      if (!keep) {
+        scope_release(ev, is);
+        continue;
+      }
     }
     if (!ev_eval(ev, is, n->a, &res.u.l->v[k])) return false;
     k++;
+    scope_release(ev, is);
   }
   res.u.l->n = k;
   *out = res;
@@ -760,6 +796,7 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
     if (!scope_define(ev, es, n->name, set.u.l->v[i], n->span)) return false;
     Value term;
     if (!ev_eval(ev, es, n->b, &term)) return false;
+    scope_release(ev, es);
     if (i == 0) acc = term;
     else if (!binary(ev, TOK_PLUS, acc, term, n->b->span, &acc)) return false;
   }
@@ -837,6 +874,7 @@ static bool eval_call(Ev *ev, Scope *s, const Node *n, Value *out) {
     ok = ev_eval(ev, fs, def->a, out);
   }
   ev->calls--;
+  if (ok) scope_release(ev, fs);
   ev->depth -= 2;
   return ok;
 }
@@ -880,6 +918,7 @@ bool ev_call(Ev *ev, Value fn, const Value *args, uint32_t nargs, Span sp, Value
   else
     ok = ev_eval(ev, fs, def->a, out);
   ev->calls--;
+  if (ok) scope_release(ev, fs);
   ev->depth -= 2;
   return ok;
 }
@@ -1086,6 +1125,7 @@ bool ev_eval(Ev *ev, Scope *s, const Node *n, Value *out) {
     c->def = n;
     c->env = s;
     c->name = NULL;
+    scope_capture(s);
     memset(out, 0, sizeof *out);
     out->kind = V_FN;
     out->u.f = c;
@@ -1167,6 +1207,7 @@ static bool eval_body(Ev *ev, Scope *outer, const Node *owner, Rec *rec, bool re
       c->def = it;
       c->env = bs;
       c->name = it->name;
+      scope_capture(bs);
       Value v;
       memset(&v, 0, sizeof v);
       v.kind = V_FN;
@@ -1336,6 +1377,7 @@ static bool exec_stmt(Ev *ev, Scope *s, const Node *st, bool top) {
     c->def = st;
     c->env = s;
     c->name = st->name;
+    scope_capture(s);
     Value v;
     memset(&v, 0, sizeof v);
     v.kind = V_FN;
@@ -1376,6 +1418,7 @@ static bool exec_stmt(Ev *ev, Scope *s, const Node *st, bool top) {
       if (!scope_define(ev, is, st->name, it.u.l->v[i], st->opspan)) return false;
       if (!exec_stmts(ev, is, st->items, st->n, false)) ok = false;
       if (ev->failed_step || ev->d->stopped || ev->d->oom) return false;
+      scope_release(ev, is);
     }
     return ok;
   }

@@ -62,6 +62,8 @@ struct Scope {
   Name **order;          /* names in definition order */
   uint32_t cap, n, vcap;
   Rec *fields;           /* block scopes: the block's fields so far, looked up first */
+  bool captured;         /* a closure refers to this scope (or to one inside it): keep it */
+  Scope *next_free;      /* free list of scopes for reuse */
 };
 
 typedef struct Module {
@@ -84,6 +86,7 @@ typedef struct Ev {
   long steps, max_steps;
   int depth, max_depth;
   int calls;             /* closure calls in progress */
+  Scope *free_scopes[5]; /* released scopes by capacity 2, 4, 8, 16, 32 */
   int in_problem;        /* > 0 while a problem block is evaluated: model quantities allowed */
   Scope *builtins;
   Module *modules;
@@ -121,6 +124,9 @@ bool rec_put(Ev *ev, Rec *r, Name *k, Value v, Span sp); /* set or replace */
 Value *rec_get(Rec *r, const Name *k);
 
 Scope *scope_new(Ev *ev, Scope *parent, uint32_t cap);
+/* Give back a scope that nothing can refer to any more (not captured by a closure). */
+void scope_release(Ev *ev, Scope *s);
+void scope_capture(Scope *s); /* a closure now refers to s and its parents */
 bool scope_define(Ev *ev, Scope *s, Name *k, Value v, Span sp);
 Value *scope_lookup(Scope *s, const Name *k);
 
