@@ -64,7 +64,14 @@ static bool sx_finish(Ev *ev, HlExpr *x, Span sp, Value *out) {
 
 static const HlExpr *to_expr(Ev *ev, Value v, Span sp, const char *what) {
   if (v.kind == V_EXPR) return v.u.x;
-  if (v.kind == V_NUM) return sx_const(ev, v.num, v.dim, sp);
+  if (v.kind == V_NUM) {
+    HlExpr *c = sx_const(ev, v.num, v.dim, sp);
+    if (c && v.u.du) {
+      c->unit = v.u.du->text;
+      c->unit_factor = v.u.du->factor;
+    }
+    return c;
+  }
   char x[96];
   ev_error(ev, sp, "%s needs numbers or symbolic expressions, found %s", what, v_describe(v, x, sizeof x));
   return NULL;

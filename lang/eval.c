@@ -1152,6 +1152,9 @@ static bool set_path(Ev *ev, Rec *rec, Name **path, uint32_t n, Value v, Span sp
   } else if (cur->kind == V_REC) {
     child = rec_copy(ev, cur->u.r);
     if (!child) return ev_oom(ev);
+    /* a changed helper record or block is no longer what its builtin or declaration checked */
+    child->tag = NULL;
+    child->kind = 0;
   } else {
     if (v_is_poison(*cur)) return false;
     char x[96];

@@ -750,7 +750,12 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
   Value *dl = field(r, b->ev, "directives", NULL);
   size_t icap = 0;
   for (uint32_t i = 0; dl && dl->kind == V_LIST && i < dl->u.l->n; i++) {
-    Rec *d = dl->u.l->v[i].u.r;
+    Value *dv = &dl->u.l->v[i];
+    if (dv->kind != V_REC || !dv->u.r->tag || strcmp(dv->u.r->tag, "directive")) {
+      perr(b, r->decl, "report '%s': the field 'directives' is reserved for table/figure/prescription lines", r->name);
+      break;
+    }
+    Rec *d = dv->u.r;
     Span sp = d->decl;
     HlReportItem it;
     memset(&it, 0, sizeof it);

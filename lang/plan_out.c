@@ -129,7 +129,13 @@ static void expr_text(Out *o, const HlExpr *e) {
   case HL_EX_CONST: {
     bool paren = e->value < 0;
     if (paren) puts_(o, "(");
-    num_text(o, e->value, e->dim);
+    if (e->unit) {
+      char b[64];
+      lang_fmt_num(e->value / e->unit_factor, b, sizeof b);
+      printf_(o, "%s %s", b, e->unit);
+    } else {
+      num_text(o, e->value, e->dim);
+    }
     if (paren) puts_(o, ")");
     return;
   }

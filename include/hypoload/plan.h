@@ -129,6 +129,8 @@ struct HlExpr {
   HlExprOp op;
   HlDim dim;              /* dimension of the node's value */
   double value;           /* HL_EX_CONST: SI value */
+  const char *unit;       /* HL_EX_CONST: display unit as written ("deg"), NULL = SI */
+  double unit_factor;     /* HL_EX_CONST: SI value of one display unit */
   const char *name;       /* quantity argument, or NULL */
   int index;              /* quantity argument (0-based), or -1 when name or var is used */
   int var;                /* HL_EX_INDEX and quantities: bound variable id; HL_EX_SUM: the id it binds */
