@@ -569,7 +569,7 @@ static bool num_binary(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
         bool even = true;
         for (int i = 0; i < HL_NDIM; i++)
           if (a.dim.e[i] % 2) even = false;
-        if (twice != floor(twice) || !even)
+        if (twice != floor(twice) || !even || fabs(twice) > 200)
           return ev_error(ev, sp, "a quantity with a unit can only be raised to a whole power (or ^0.5 of an even dimension)");
         HlDim h;
         for (int i = 0; i < HL_NDIM; i++) h.e[i] = (int8_t)(a.dim.e[i] / 2);

@@ -156,7 +156,7 @@ static bool unit_atom(Parser *p, UnitSpec *u, int sign, char *text, size_t *tn, 
   if (check(p, TOK_CARET)) {
     advance(p);
     int neg = accept(p, TOK_MINUS) ? -1 : 1;
-    if (!check(p, TOK_NUMBER) || p->cur.num != (double)(int)p->cur.num || p->cur.num > 12) {
+    if (!check(p, TOK_NUMBER) || p->cur.num > 12 || p->cur.num != (double)(int)p->cur.num) {
       err_expected(p, "a small whole number as the power of a unit");
       p->quiet = true;
       return false;
