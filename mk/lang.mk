@@ -13,11 +13,16 @@
 
 FUZZ_CC     ?= clang
 FUZZ_TIME   ?= 60
-FUZZ_CFLAGS := $(CSTD) $(WARN) -g -O1 -fno-omit-frame-pointer \
+# Warnings stay on but are not errors here: clang warns about things gcc (the project's
+# compiler, -Werror in make test) does not, and a fuzz build must not fail on them.
+FUZZ_CFLAGS := $(CSTD) $(filter-out -Werror,$(WARN)) -g -O1 -fno-omit-frame-pointer \
                -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
 FUZZ_OBJS   := $(LIB_SRCS:%.c=$(B)/fuzz/%.o)
 FUZZ_DIR    := $(B)/fuzz
+# -fork=1: one worker process (one core) that is restarted after a crash, so a campaign goes on
+# past the first finding and keeps every reproducer in $(FUZZ_DIR)/artifacts/.
 FUZZ_ARGS   := -timeout=10 -rss_limit_mb=2048 -max_len=65536 -print_final_stats=1 \
+               -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
                -dict=$(FUZZ_DIR)/study.dict -artifact_prefix=$(FUZZ_DIR)/artifacts/
 
 .PHONY: fuzz fuzz-build fuzz-regress bench-lang

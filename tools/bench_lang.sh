@@ -6,7 +6,8 @@
 # Generates a 20,000-line study (tools/gen_bench_study.py) in WORKDIR, then times
 # `hypoload check` (parse + evaluate + plan + text rendering) and `hypoload plan --json`
 # (the same with JSON rendering) on it, RUNS times each (default 5), and prints the median
-# wall time and the largest peak RSS (tools/bench_run.c: clock_gettime and wait4's ru_maxrss).
+# wall time, the median CPU time (user + system) and the largest peak RSS (tools/bench_run.c:
+# clock_gettime and wait4's rusage).
 # Target: < 0.3 s and < 100 MB.
 set -eu
 bin=$1; work=$2; runs=${RUNS:-5}; lines=${LINES:-20000}
@@ -26,8 +27,10 @@ for mode in check plan; do
     "$work/bench_run" "$work/$mode.times" "$@"
     i=$((i + 1))
   done
-  sort -n "$work/$mode.times" | awk -v mode="$mode" '
+  cpu=$(sort -n -k3 "$work/$mode.times" | awk '{ c[NR] = $3 } END { print c[int((NR + 1) / 2)] }')
+  sort -n "$work/$mode.times" | awk -v mode="$mode" -v cpu="$cpu" '
     { t[NR] = $1; if ($2 > rss) rss = $2 }
-    END { printf "%-6s median wall %.3f s (min %.3f, max %.3f, %d runs), peak RSS %.1f MB\n",
-          mode, t[int((NR + 1) / 2)], t[1], t[NR], NR, rss / 1024 }'
+    END { printf "%-6s median wall %.3f s (min %.3f, max %.3f), median cpu %.3f s, %d runs, peak RSS %.1f MB\n",
+          mode, t[int((NR + 1) / 2)], t[1], t[NR], cpu, NR, rss / 1024 }'
 done
+echo "load average at the end: $(cut -d' ' -f1-3 /proc/loadavg) (wall time grows with the load; cpu time does not)"

@@ -1,7 +1,8 @@
 /* bench_run.c: runs a command and prints its wall time (s) and peak RSS (KiB) on one line.
  *
- *   bench_run OUTFILE CMD ARGS...     stdout of CMD goes to /dev/null; "wall_s rss_kib" is
- *                                     appended to OUTFILE; the exit status is CMD's.
+ *   bench_run OUTFILE CMD ARGS...     stdout of CMD goes to /dev/null; "wall_s rss_kib cpu_s"
+ *                                     is appended to OUTFILE (cpu = user + system time of CMD);
+ *                                     the exit status is CMD's.
  * Used by tools/bench_lang.sh; finer than GNU time's centiseconds (clock_gettime, wait4). */
 #define _GNU_SOURCE
 #include <fcntl.h>
@@ -43,7 +44,9 @@ int main(int argc, char **argv) {
     perror(argv[1]);
     return 2;
   }
-  fprintf(f, "%.4f %ld\n", wall, ru.ru_maxrss);
+  double cpu = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+               (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+  fprintf(f, "%.4f %ld %.4f\n", wall, ru.ru_maxrss, cpu);
   fclose(f);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 2;
 }
