@@ -789,16 +789,56 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
     char x[96];
     return ev_error(ev, n->a->span, "sum needs a list or a model set (muscles, coordinates, ...), found %s", v_describe(set, x, sizeof x));
   }
+  /* unrolled: numbers are added as they come; once a term is symbolic, the terms become one
+   * n-ary sum node (a long list must not make a deep tree) */
   Value acc = v_plain(0);
-  for (uint32_t i = 0; i < set.u.l->n; i++) {
+  uint32_t nl = set.u.l->n;
+  const HlExpr **terms = NULL;
+  uint32_t nt = 0;
+  for (uint32_t i = 0; i < nl; i++) {
     Scope *es = scope_new(ev, s, 1);
     if (!es) return ev_oom(ev);
     if (!scope_define(ev, es, n->name, set.u.l->v[i], n->span)) return false;
     Value term;
     if (!ev_eval(ev, es, n->b, &term)) return false;
     scope_release(ev, es);
-    if (i == 0) acc = term;
-    else if (!binary(ev, TOK_PLUS, acc, term, n->b->span, &acc)) return false;
+    if (!terms && term.kind == V_EXPR && i > 0) {
+      terms = arena_alloc(ev->a, nl * sizeof *terms);
+      if (!terms) return ev_oom(ev);
+      if (acc.kind != V_NUM && acc.kind != V_EXPR) {
+        char x[96];
+        return ev_error(ev, n->b->span, "sum needs numbers or symbolic expressions, found %s", v_describe(acc, x, sizeof x));
+      }
+      terms[nt] = acc.kind == V_EXPR ? acc.u.x : sx_const(ev, acc.num, acc.dim, n->b->span);
+      if (!terms[nt++]) return false;
+    }
+    if (terms) {
+      const HlExpr *tx = term.kind == V_EXPR ? term.u.x : term.kind == V_NUM ? sx_const(ev, term.num, term.dim, n->b->span) : NULL;
+      if (!tx) {
+        char x[96];
+        return term.kind == V_NUM ? false : ev_error(ev, n->b->span, "sum needs numbers or symbolic expressions, found %s", v_describe(term, x, sizeof x));
+      }
+      if (!dim_eq(tx->dim, terms[0]->dim)) return dim_mismatch(ev, TOK_PLUS, terms[0]->dim, tx->dim, n->b->span);
+      terms[nt++] = tx;
+    } else if (i == 0) {
+      acc = term;
+    } else if (!binary(ev, TOK_PLUS, acc, term, n->b->span, &acc)) {
+      return false;
+    }
+  }
+  if (terms) {
+    HlExpr *sum = sx_node(ev, HL_EX_ADDN, terms[0]->dim, n->span, nt);
+    if (!sum) return false;
+    uint32_t h = 0;
+    for (uint32_t i = 0; i < nt; i++) {
+      sum->args[i] = terms[i];
+      if (terms[i]->height > h) h = terms[i]->height;
+    }
+    sum->height = h + 1;
+    memset(out, 0, sizeof *out);
+    out->kind = V_EXPR;
+    out->u.x = sum;
+    return true;
   }
   *out = acc;
   return true;
