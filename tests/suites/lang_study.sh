@@ -1,0 +1,81 @@
+#!/bin/sh
+# lang_study.sh: the bundled example study (studies/hopping_hypogravity.study, Cowburn et al.
+# 2024) checks and evaluates to the paper's plan: one subject of 79.9 kg and 1.82 m, five gravity
+# conditions with the body-weight support (1 - level) * m * g0 on the pelvis, touchdown-to-
+# touchdown cropping starting 0.15 s before, the tracking problem of the protocol (mesh 50,
+# Radau degree 3, two guesses, the paper's nine cost terms), the quadriceps adaptation
+# (F0 = 0.2, +3.37 %, 12 reps, 3 sessions a week) and the report. Values are compared with
+# numbers computed here, not with a golden copy of the output.
+set -u
+: "${HYPOLOAD:=build/asan/hypoload}"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+study=studies/hopping_hypogravity.study
+if ! "$HYPOLOAD" check "$study" >"$tmp/check.txt" 2>"$tmp/err"; then
+  echo "FAIL: hypoload check $study:"; cat "$tmp/err"; exit 1
+fi
+echo "ok: hypoload check $study exits 0"
+"$HYPOLOAD" plan "$study" --json >"$tmp/plan.json" 2>"$tmp/err" || { echo "FAIL: plan --json"; cat "$tmp/err"; exit 1; }
+python3 - "$tmp/plan.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+bad = []
+def check(cond, what):
+    print(("ok: " if cond else "FAIL: ") + what)
+    if not cond:
+        bad.append(what)
+def close(a, b, tol=1e-9):
+    return abs(a - b) <= tol * max(1.0, abs(b))
+
+G0 = 9.80665
+s = p["subjects"]
+check(len(s) == 1 and s[0]["name"] == "P01", "one subject P01")
+check(close(s[0]["mass_kg"], 79.9) and close(s[0]["height_m"], 1.82), "subject 79.9 kg, 1.82 m")
+check(close(s[0]["specific_tension_Pa"], 60e4), "specific tension 60 N/cm^2 = 6e5 Pa")
+
+levels = [0.17, 0.25, 0.37, 0.50, 1.00]
+c = p["conditions"]
+check(len(c) == 5, "five conditions")
+for cond, g in zip(c, levels):
+    name = "%g g" % g
+    check(cond["name"] == name, "condition named %r" % name)
+    check(close(cond["gravity_m_s2"], G0), "%s: model gravity 1 g0" % name)
+    sup = cond["support"]
+    check(sup["kind"] == "vertical_force" and sup["body"] == "pelvis" and
+          close(sup["force_N"], (1 - g) * 79.9 * G0),
+          "%s: support (1 - %g) * 79.9 kg * g0 = %.6f N on the pelvis" % (name, g, (1 - g) * 79.9 * G0))
+    check(cond["problem"] == "tracking", "%s: solved with problem tracking" % name)
+t = p["trials"]
+check(len(t) == 5 and all(x["crop"]["kind"] == "touchdown_to_touchdown" and
+      close(x["crop"]["before_s"], 0.15) for x in t), "trials cropped touchdown to touchdown, 0.15 s before")
+check(all(x["motion"].startswith("studies/data/hop_") for x in t), "trial data under studies/data/")
+
+pr = p["problems"]
+check(len(pr) == 1 and pr[0]["name"] == "tracking", "one problem, tracking")
+pr = pr[0]
+check(pr["mesh"] == 50 and pr["degree"] == 3 and pr["scheme"] == "radau", "mesh 50, Radau degree 3")
+check(pr["guesses"] == ["data_informed", "zero"], "both initial guesses")
+check(close(pr["tol"], 1e-4) and pr["max_iter"] == 10000, "IPOPT tol 1e-4, 10000 iterations")
+names = [x["name"] for x in pr["costs"]]
+want = ["effort", "rotations", "translations", "grf", "moments", "accelerations",
+        "tendon_force_rates", "activation_rates", "reserves"]
+check(sorted(names) == sorted(want), "the nine cost terms of paper Eqs. 2-4: %s" % ", ".join(names))
+check(all(x["unit"] == "s" for x in pr["costs"]), "every cost term is an integral (unit s)")
+weights = {x["name"]: x["text"].split(" *")[0] for x in pr["costs"]}
+check(weights.get("translations") == "0.01" and weights.get("moments") == "10" and
+      weights.get("effort") == "1", "weights w1 = 0.01 (translations), w2 = 1 (effort), w3 = 10 (moments)")
+
+a = p["adaptations"]
+check(len(a) == 1 and a[0]["name"] == "quadriceps", "one adaptation, quadriceps")
+a = a[0]
+check(a["muscles"] == ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r"], "the four quadriceps muscles")
+check(close(a["threshold"], 0.2) and close(a["target"], 0.0337), "F0 = 0.2, target 3.37 %")
+check(a["reps_per_set"] == 12 and a["sessions_per_week"] == 3, "12 reps per set, 3 sessions a week")
+
+r = p["reports"]
+check(len(r) == 1 and len(r[0]["items"]) == 5, "one report with five items")
+check([i["kind"] for i in r[0]["items"]] == ["table", "table", "table", "figure", "prescription"],
+      "three tables, a figure and a prescription")
+check(len(p["jobs"]) == 10, "jobs: 1 subject x 5 trials x 2 guesses")
+sys.exit(1 if bad else 0)
+PY
