@@ -142,21 +142,24 @@ typedef enum {
 } NodeKind;
 
 typedef struct Node Node;
+/* ORDER: leaves (N_NUM N_BOOL N_NAME N_STRPART) are allocated only up to `a` (NODE_LEAF_SIZE),
+ * so the fields they use come first and nothing reads a leaf's later fields. */
 struct Node {
   NodeKind kind;
   int op;                /* N_UNARY/N_BINARY: TokType; S_BLOCK: HlBlockKind; S_DIRECTIVE: kind */
   Span span;             /* the whole construct */
   Span opspan;           /* the operator (errors at the operator) */
-  Node *a, *b, *c;       /* operands / condition / base / body parts */
-  Node **items;          /* lists, args, statements, fields */
-  Name **names;          /* call arg names (NULL = positional), params, field path */
-  uint32_t n, nnames;
   Name *name;            /* bound / declared / field name */
   double num;
   const UnitSpec *unit;  /* N_NUM (optional) and N_CONVERT */
   const char *str;       /* N_STRPART, S_IMPORT path */
   size_t len;
+  Node *a, *b, *c;       /* operands / condition / base / body parts (not in leaves) */
+  Node **items;          /* lists, args, statements, fields */
+  Name **names;          /* call arg names (NULL = positional), params, field path */
+  uint32_t n, nnames;
 };
+#define NODE_LEAF_SIZE offsetof(Node, a)
 
 typedef struct {
   Node **stmts;

@@ -62,7 +62,8 @@ static const char *describe(Parser *p, Token t, char *buf, size_t n) {
 }
 
 static void *node(Parser *p, NodeKind k, Span sp) {
-  Node *n = arena_calloc(p->a, 1, sizeof *n);
+  bool leaf = k == N_NUM || k == N_BOOL || k == N_NAME || k == N_STRPART;
+  Node *n = arena_calloc(p->a, 1, leaf ? NODE_LEAF_SIZE : sizeof *n);
   if (!n) {
     p->oom = true;
     diag_oom(p->d);
