@@ -9,7 +9,8 @@
 #                              The diagnostic header lines on stderr ("FILE:LINE:COL: level: ...")
 #                              must be exactly the expected ones, in order; the quoted source lines
 #                              and carets are not compared. `# expect-stderr: TEXT` additionally
-#                              requires a whole stderr line (e.g. the "N errors" summary).
+#                              requires a whole stderr line (e.g. the "N errors" summary);
+#                              `# args: --strict` passes options to check.
 # tests/lang/errors/gen_*.sh   the same for inputs too big or too odd to commit (10 MB lines,
 #                              deep nesting, NUL bytes, invalid UTF-8, empty file): the script
 #                              writes the study on stdout; its own comments hold the expectations.
@@ -31,9 +32,12 @@ trap 'rm -rf "$top"' EXIT
 tmp=$top
 list="$top/cases"
 
-# run_check FILE: runs `hypoload check FILE`; sets rc, leaves stdout/stderr in $tmp/out, $tmp/err.
+# run_check FILE [SPEC]: runs `hypoload check [ARGS] FILE`, ARGS from a `# args:` line of SPEC
+# (default FILE), e.g. `# args: --strict`; sets rc, leaves stdout/stderr in $tmp/out, $tmp/err.
 run_check() {
-  timeout "$LANG_CASE_TIMEOUT" "$HYPOLOAD" check "$1" >"$tmp/out" 2>"$tmp/err"
+  args=$(sed -n 's/^# args: //p' "${2:-$1}" | head -n 1)
+  # shellcheck disable=SC2086 # ARGS are words
+  timeout "$LANG_CASE_TIMEOUT" "$HYPOLOAD" check $args "$1" >"$tmp/out" 2>"$tmp/err"
   rc=$?
 }
 
@@ -68,7 +72,7 @@ check_error_case() {
   [ -n "$want_rc" ] || { report_fail "$name" "no '# exit:' line"; return; }
   expectations "$spec" "$study" >"$tmp/want"
   [ -s "$tmp/want" ] || [ "$want_rc" = 0 ] || { report_fail "$name" "no '# expect:' line"; return; }
-  run_check "$study"
+  run_check "$study" "$spec"
   grep -E '^[^ |].*:[0-9]+:[0-9]+: (error|warning|note): ' "$tmp/err" >"$tmp/got" || true
   if [ "$rc" = 124 ]; then report_fail "$name" "timed out after ${LANG_CASE_TIMEOUT}s"; return; fi
   if ! sanitizer_clean; then report_fail "$name" "sanitizer report"; return; fi
