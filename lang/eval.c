@@ -611,7 +611,6 @@ static bool binary(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
   if (a.kind == V_NUM && b.kind == V_NUM) return num_binary(ev, op, a, b, sp, out);
   if (op == TOK_EQ || op == TOK_NE) {
     bool eq = v_equal(a, b);
-    if (a.kind == V_NUM && b.kind == V_NUM) eq = eq;
     *out = v_bool(op == TOK_EQ ? eq : !eq);
     return true;
   }

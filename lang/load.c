@@ -321,9 +321,6 @@ LangStatus lang_load_file(const char *path, const LangOptions *opt, LangStudy **
   SrcFile *f;
   int err;
   if (!src_read_file(&s->arena, path, &f, &err)) {
-    SrcFile named = {path, "", 0, NULL, 0, &s->arena};
-    Span sp = {&named, 0, 0};
-    (void)sp;
     if (err == 3) diag_oom(&d);
     else if (err == 2) diag_error(&d, (Span){NULL, 0, 0}, "%s: not a regular file or too large", path);
     else diag_error(&d, (Span){NULL, 0, 0}, "%s: cannot open: %s", path, strerror(errno));

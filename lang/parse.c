@@ -368,8 +368,6 @@ static bool parse_params(Parser *p, Node *fn) {
     if (!list_push(p, &l, def, nm)) return false;
     if (!accept(p, TOK_COMMA)) break;
   }
-  Token open = p->cur;
-  (void)open;
   if (!expect(p, TOK_RPAREN, "to end the parameter list")) return false;
   fn->items = l.v;
   fn->names = l.names;

@@ -878,11 +878,6 @@ static bool plain_data(Value v, int depth, long *budget) {
   return v.kind == V_NUM || v.kind == V_BOOL || v.kind == V_STR;
 }
 
-static int cmp_trial(const void *x, const void *y) {
-  const HlTrial *a = x, *b = y;
-  if (a->condition != b->condition) return a->condition - b->condition;
-  return 0;
-}
 
 bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
   Pb b = {ev, p, 50000000, true, NULL, 0, 0};
@@ -925,7 +920,7 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
       }
     }
   if (!b.ok || ev->d->nerrors) return false;
-  /* trials grouped by condition (stable: qsort is not, so sort by (condition, index)) */
+  /* trials grouped by condition, in declaration order within each */
   if (p->ntrials > 1) {
     HlTrial *sorted = arena_alloc(ev->a, p->ntrials * sizeof *sorted);
     if (!sorted) return ev_oom(ev);
@@ -933,7 +928,6 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
     for (size_t c = 0; c < p->nconditions; c++)
       for (size_t t = 0; t < p->ntrials; t++)
         if (p->trials[t].condition == (int)c) sorted[k++] = p->trials[t];
-    (void)cmp_trial;
     p->trials = sorted;
   }
   for (size_t c = 0; c < p->nconditions; c++) {
@@ -972,8 +966,8 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
     int pr = p->conditions[p->trials[t].condition].problem;
     if (pr >= 0) njobs += p->nsubjects * p->problems[pr].nguesses;
   }
-  if (njobs > 10000000) {
-    diag_error(ev->d, (Span){NULL, 0, 0}, "%s: the study has too many jobs (%zu)", file, njobs);
+  if (njobs > 1000000) {
+    diag_error(ev->d, (Span){NULL, 0, 0}, "%s: the study has too many jobs (%zu; limit 1000000)", file, njobs);
     return false;
   }
   p->jobs = arena_calloc(ev->a, njobs ? njobs : 1, sizeof *p->jobs);
