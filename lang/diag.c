@@ -159,7 +159,8 @@ bool diag_verror(Diag *d, Span sp, const char *fmt, va_list ap) {
     d->nerrors--;
   }
   if (!d->sink) return false;
-  LangDiag ld = {LANG_DIAG_ERROR, sp.file ? sp.file->path : "", 0, 0, msg, NULL};
+  /* the "too many errors" line is a note: it is not counted as one more error */
+  LangDiag ld = {d->stopped ? LANG_DIAG_NOTE : LANG_DIAG_ERROR, sp.file ? sp.file->path : "", 0, 0, msg, NULL};
   diag_loc(sp, &ld.line, &ld.col);
   char out[2048];
   Buf b = {out, 0, sizeof out};
