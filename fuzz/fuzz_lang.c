@@ -25,9 +25,6 @@ static void sink(const LangDiag *d, void *ud) {
   Tally *t = ud;
   if (d->level != LANG_DIAG_ERROR) return;
   t->errors++;
-  /* The loader's "too many errors (limit N); stopping" has no place of its own: not a broken
-   * promise (tools/REQUESTS-for-interp.md R16 asks for it to become a note). */
-  if (d->line == 0 && d->message && strncmp(d->message, "too many errors", 15) == 0) return;
   if (d->line < 1 || d->col < 1 || !d->message || !d->message[0] || !d->rendered) {
     t->unplaced++;
     fprintf(stderr, "fuzz_lang: unplaced error %d:%d: %s\n", d->line, d->col,
