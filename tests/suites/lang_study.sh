@@ -2,7 +2,7 @@
 # lang_study.sh: the bundled example study (studies/hopping_hypogravity.study, Cowburn et al.
 # 2024) checks and evaluates to the paper's plan: one subject of 79.9 kg and 1.82 m, five gravity
 # conditions with the body-weight support (1 - level) * m * g0 on the pelvis, touchdown-to-
-# touchdown cropping starting 0.15 s before, the tracking problem of the protocol (mesh 50,
+# touchdown cropping with 0.15 s before and after, the tracking problem of the protocol (mesh 50,
 # Radau degree 3, two guesses, the paper's nine cost terms), the quadriceps adaptation
 # (F0 = 0.2, +3.37 %, 12 reps, 3 sessions a week) and the report. Values are compared with
 # numbers computed here, not with a golden copy of the output.
@@ -47,7 +47,8 @@ for cond, g in zip(c, levels):
     check(cond["problem"] == "tracking", "%s: solved with problem tracking" % name)
 t = p["trials"]
 check(len(t) == 5 and all(x["crop"]["kind"] == "touchdown_to_touchdown" and
-      close(x["crop"]["before_s"], 0.15) for x in t), "trials cropped touchdown to touchdown, 0.15 s before")
+      close(x["crop"]["before_s"], 0.15) and close(x["crop"]["after_s"], 0.15) for x in t),
+      "trials cropped touchdown to touchdown, 0.15 s before and after ([OPEN 3] default)")
 check(all(x["motion"].startswith("studies/data/hop_") for x in t), "trial data under studies/data/")
 
 pr = p["problems"]
