@@ -16,14 +16,41 @@ typedef struct {
   HlPVal val;      /* its conversion (items shared) */
 } Memo;
 
+typedef struct {  /* (kind, name) of a declared block -> its place among blocks of its kind */
+  int kind;
+  const char *name;
+  uint32_t ordinal, decl;
+} BlockIx;
+
 typedef struct {
   Ev *ev;
   HlPlan *p;
+  BlockIx *ix;   /* open addressing, size ix_cap (a power of two) */
+  size_t ix_cap;
   long budget;   /* value nodes converted (guards against shared structure blown up) */
   bool ok;
   Memo *memo;    /* open addressing, size memo_cap: shared lists/records are converted once */
   size_t memo_cap, memo_n;
 } Pb;
+
+static size_t ix_hash(int kind, const char *s) {
+  size_t h = 1469598103934665603ull ^ (size_t)kind;
+  for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ull;
+  return h;
+}
+
+/* the slot of (kind, name): a match or the empty slot where it would go */
+static BlockIx *ix_slot(Pb *b, int kind, const char *name) {
+  for (size_t i = ix_hash(kind, name) & (b->ix_cap - 1);; i = (i + 1) & (b->ix_cap - 1))
+    if (!b->ix[i].name || (b->ix[i].kind == kind && !strcmp(b->ix[i].name, name))) return &b->ix[i];
+}
+
+/* index among the blocks of that kind, or -1 */
+static int ix_find(Pb *b, int kind, const char *name) {
+  if (!b->ix) return -1;
+  BlockIx *e = ix_slot(b, kind, name);
+  return e->name ? (int)e->ordinal : -1;
+}
 
 static Memo *memo_slot(Pb *b, const void *key) {
   if (!b->memo) return NULL;
@@ -57,6 +84,7 @@ const HlPVal *plan_field(const HlPVal *rec, const char *key) {
   return NULL;
 }
 
+#define PLAN_MEMORY_LIMIT (512 << 20) /* interpreter and plan together */
 void lang_fmt_num(double x, char *buf, size_t n);
 static bool perr(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 static bool perr(Pb *b, Span sp, const char *fmt, ...) {
@@ -89,6 +117,8 @@ static bool conv_rec(Pb *b, Rec *r, HlPVal *out, int depth, bool allow_expr) {
 static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span sp) {
   memset(out, 0, sizeof *out);
   if (--b->budget < 0 || depth > 400) return perr(b, sp, "value too large or too deeply nested for the plan");
+  if ((b->budget & 1023) == 0 && b->ev->a->total > PLAN_MEMORY_LIMIT)
+    return perr(b, sp, "the study plan is too large (limit %d MB)", PLAN_MEMORY_LIMIT >> 20);
   switch (v.kind) {
   case V_NUM:
     out->kind = HL_PV_NUM;
@@ -295,8 +325,8 @@ static bool grow(Pb *b, void **arr, size_t *cap, size_t size, size_t n) {
 static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t *cap) {
   HlPlan *p = b->p;
   if (v->kind == V_REC && v->u.r->kind == HL_BLOCK_MODEL) {
-    for (size_t i = 0; i < p->nmodels; i++)
-      if (!strcmp(p->models[i].name, v->u.r->name)) return (int)i;
+    int i = ix_find(b, HL_BLOCK_MODEL, v->u.r->name);
+    if (i >= 0 && (size_t)i < p->nmodels && !strcmp(p->models[i].name, v->u.r->name)) return i;
     perr(b, sp, "the model '%s' is not declared in this study file", v->u.r->name);
     return -1;
   }
@@ -814,10 +844,7 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
           perr(b, sp, "unknown curve '%s' (expected angles, velocities, moments, activations, muscle_forces, quadriceps_forces, grf, joint_reactions or reserves)", it.args[k]);
     } else if (!strcmp(kind, "prescription")) {
       it.kind = HL_REPORT_PRESCRIPTION;
-      bool found = false; /* adaptation blocks are built before reports */
-      for (size_t j = 0; j < p->nadaptations; j++)
-        if (!strcmp(p->adaptations[j].name, it.what)) found = true;
-      if (!found) perr(b, sp, "prescription '%s' names no adaptation block of this study", it.what);
+      if (ix_find(b, HL_BLOCK_ADAPTATION, it.what) < 0) perr(b, sp, "prescription '%s' names no adaptation block of this study", it.what);
     } else {
       perr(b, sp, "unknown report line '%s' (expected table, figure or prescription)", kind);
       continue;
@@ -852,10 +879,8 @@ static void build_trials_block(Pb *b, Rec *r, size_t *tcap) {
       perr(b, sp, "'condition' must name a condition, found %s", v_describe(*c, x, sizeof x));
       return;
     }
-    int ci = -1;
-    for (size_t k = 0; k < p->nconditions; k++)
-      if (!strcmp(p->conditions[k].name, cname)) ci = (int)k;
-    if (ci < 0) {
+    int ci = ix_find(b, HL_BLOCK_CONDITION, cname);
+    if (ci < 0 || (size_t)ci >= p->nconditions) {
       perr(b, sp, "unknown condition '%s'", cname);
       return;
     }
@@ -880,21 +905,30 @@ static bool plain_data(Value v, int depth, long *budget) {
 
 
 bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
-  Pb b = {ev, p, 50000000, true, NULL, 0, 0};
+  Pb b = {ev, p, NULL, 0, 50000000, true, NULL, 0, 0};
   memset(p, 0, sizeof *p);
   p->file = file;
   size_t cap[8] = {0}, tcap = 0;
-  /* duplicate names per kind */
-  for (uint32_t i = 0; i < ev->ndecls; i++)
-    for (uint32_t j = 0; j < i; j++) {
-      Rec *a = ev->decls[i].rec, *c = ev->decls[j].rec;
-      if (a->kind == c->kind && !strcmp(a->name, c->name)) {
-        int line, col;
-        diag_loc(c->decl, &line, &col);
-        perr(&b, a->decl, "duplicate %s '%s' (first declared at line %d)", kind_words[a->kind], a->name, line);
-        break;
-      }
+  /* index the blocks by (kind, name); a second block with the same kind and name is an error */
+  b.ix_cap = 16;
+  while (b.ix_cap < 2 * (size_t)ev->ndecls + 2) b.ix_cap *= 2;
+  b.ix = arena_calloc(ev->a, b.ix_cap, sizeof *b.ix);
+  if (!b.ix) return ev_oom(ev);
+  uint32_t per_kind[8] = {0};
+  for (uint32_t i = 0; i < ev->ndecls; i++) {
+    Rec *a = ev->decls[i].rec;
+    BlockIx *e = ix_slot(&b, a->kind, a->name);
+    if (e->name) {
+      int line, col;
+      diag_loc(ev->decls[e->decl].rec->decl, &line, &col);
+      perr(&b, a->decl, "duplicate %s '%s' (first declared at line %d)", kind_words[a->kind], a->name, line);
+      continue;
     }
+    e->kind = a->kind;
+    e->name = a->name;
+    e->decl = i;
+    e->ordinal = per_kind[a->kind]++;
+  }
   if (!b.ok) return false;
   static const int order[] = {HL_BLOCK_MODEL, HL_BLOCK_SUBJECT, HL_BLOCK_CONDITION, HL_BLOCK_TRIALS,
                               HL_BLOCK_PROBLEM, HL_BLOCK_ADAPTATION, HL_BLOCK_REPORT};
@@ -920,38 +954,36 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
       }
     }
   if (!b.ok || ev->d->nerrors) return false;
-  /* trials grouped by condition, in declaration order within each */
-  if (p->ntrials > 1) {
-    HlTrial *sorted = arena_alloc(ev->a, p->ntrials * sizeof *sorted);
-    if (!sorted) return ev_oom(ev);
-    size_t k = 0;
-    for (size_t c = 0; c < p->nconditions; c++)
-      for (size_t t = 0; t < p->ntrials; t++)
-        if (p->trials[t].condition == (int)c) sorted[k++] = p->trials[t];
-    p->trials = sorted;
-  }
+  /* trials grouped by condition, in declaration order within each (a counting sort) */
   for (size_t c = 0; c < p->nconditions; c++) {
     p->conditions[c].first_trial = 0;
     p->conditions[c].ntrials = 0;
-    for (size_t t = 0; t < p->ntrials; t++)
-      if (p->trials[t].condition == (int)c) {
-        if (!p->conditions[c].ntrials) p->conditions[c].first_trial = t;
-        p->conditions[c].ntrials++;
-      }
+  }
+  for (size_t t = 0; t < p->ntrials; t++) p->conditions[p->trials[t].condition].ntrials++;
+  size_t start = 0;
+  for (size_t c = 0; c < p->nconditions; c++) {
+    p->conditions[c].first_trial = start;
+    start += p->conditions[c].ntrials;
+  }
+  if (p->ntrials > 1) {
+    HlTrial *sorted = arena_alloc(ev->a, p->ntrials * sizeof *sorted);
+    size_t *next = arena_alloc(ev->a, (p->nconditions ? p->nconditions : 1) * sizeof *next);
+    if (!sorted || !next) return ev_oom(ev);
+    for (size_t c = 0; c < p->nconditions; c++) next[c] = p->conditions[c].first_trial;
+    for (size_t t = 0; t < p->ntrials; t++) sorted[next[p->trials[t].condition]++] = p->trials[t];
+    p->trials = sorted;
   }
   /* each condition's problem: its `problem` field (a problem block or a name), else the last declared */
   for (size_t c = 0; c < p->nconditions; c++) {
     p->conditions[c].problem = (int)p->nproblems - 1;
-    Rec *cr = NULL;
-    for (uint32_t i = 0; i < ev->ndecls; i++)
-      if (ev->decls[i].rec->kind == HL_BLOCK_CONDITION && !strcmp(ev->decls[i].rec->name, p->conditions[c].name)) cr = ev->decls[i].rec;
+    BlockIx *ce = ix_slot(&b, HL_BLOCK_CONDITION, p->conditions[c].name);
+    Rec *cr = ce->name ? ev->decls[ce->decl].rec : NULL;
     Span sp;
     Value *pv = cr ? field(cr, ev, "problem", &sp) : NULL;
     if (!pv) continue;
     const char *pname = pv->kind == V_STR ? pv->u.str.s : pv->kind == V_REC && pv->u.r->kind == HL_BLOCK_PROBLEM ? pv->u.r->name : NULL;
-    int found = -1;
-    for (size_t k = 0; pname && k < p->nproblems; k++)
-      if (!strcmp(p->problems[k].name, pname)) found = (int)k;
+    int found = pname ? ix_find(&b, HL_BLOCK_PROBLEM, pname) : -1;
+    if (found >= (int)p->nproblems) found = -1;
     if (found < 0) {
       char x[96];
       if (pname) perr(&b, sp, "'problem' names no problem block of this study: '%s'", pname);
