@@ -27,7 +27,7 @@ const char *bi_name(int id) { return id >= 0 && id < BI_COUNT ? bi_table[id].nam
 enum { EXPR_HEIGHT_LIMIT = 1000 };
 
 /* ---- symbolic expressions ------------------------------------------------------------------ */
-HlExpr *sx_node(Ev *ev, HlExprOp op, HlDim dim, Span sp, uint32_t nargs) {
+HlExpr *sym_node(Ev *ev, HlExprOp op, HlDim dim, Span sp, uint32_t nargs) {
   HlExpr *x = arena_calloc(ev->a, 1, sizeof *x);
   const HlExpr **args = nargs ? arena_calloc(ev->a, nargs, sizeof *args) : NULL;
   if (!x || (nargs && !args)) {
@@ -43,13 +43,13 @@ HlExpr *sx_node(Ev *ev, HlExprOp op, HlDim dim, Span sp, uint32_t nargs) {
   return x;
 }
 
-HlExpr *sx_const(Ev *ev, double v, HlDim d, Span sp) {
-  HlExpr *x = sx_node(ev, HL_EX_CONST, d, sp, 0);
+HlExpr *sym_const(Ev *ev, double v, HlDim d, Span sp) {
+  HlExpr *x = sym_node(ev, HL_EX_CONST, d, sp, 0);
   if (x) x->value = v;
   return x;
 }
 
-static bool sx_finish(Ev *ev, HlExpr *x, Span sp, Value *out) {
+static bool sym_finish(Ev *ev, HlExpr *x, Span sp, Value *out) {
   uint32_t h = 0;
   for (uint32_t i = 0; i < x->nargs; i++)
     if (x->args[i]->height > h) h = x->args[i]->height;
@@ -65,7 +65,7 @@ static bool sx_finish(Ev *ev, HlExpr *x, Span sp, Value *out) {
 static const HlExpr *to_expr(Ev *ev, Value v, Span sp, const char *what) {
   if (v.kind == V_EXPR) return v.u.x;
   if (v.kind == V_NUM) {
-    HlExpr *c = sx_const(ev, v.num, v.dim, sp);
+    HlExpr *c = sym_const(ev, v.num, v.dim, sp);
     if (c && v.u.du) {
       c->unit = v.u.du->text;
       c->unit_factor = v.u.du->factor;
@@ -121,10 +121,10 @@ bool ev_binary_sym(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
           : (op == TOK_LT || op == TOK_LE) ? HL_EX_LE : HL_EX_GE;
     if (op >= TOK_EQ) d = (HlDim){{0}};
     if (op == TOK_MINUS && a.kind == V_NUM && a.num == 0 && dim_zero(a.dim) && !a.u.du) {
-      HlExpr *neg = sx_node(ev, HL_EX_NEG, y->dim, sp, 1);
+      HlExpr *neg = sym_node(ev, HL_EX_NEG, y->dim, sp, 1);
       if (!neg) return false;
       neg->args[0] = y;
-      return sx_finish(ev, neg, sp, out);
+      return sym_finish(ev, neg, sp, out);
     }
     break;
   case TOK_STAR: eop = HL_EX_MUL; d = dim_add(x->dim, y->dim, &of); break;
@@ -143,18 +143,18 @@ bool ev_binary_sym(Ev *ev, int op, Value a, Value b, Span sp, Value *out) {
   default: return ev_error(ev, sp, "cannot apply %s to symbolic expressions", opname);
   }
   if (of) return ev_error(ev, sp, "unit power too large");
-  HlExpr *r = sx_node(ev, eop, d, sp, 2);
+  HlExpr *r = sym_node(ev, eop, d, sp, 2);
   if (!r) return false;
   r->args[0] = x;
   r->args[1] = y;
-  return sx_finish(ev, r, sp, out);
+  return sym_finish(ev, r, sp, out);
 }
 
-static bool sx_unary(Ev *ev, HlExprOp op, const HlExpr *x, HlDim d, Span sp, Value *out) {
-  HlExpr *r = sx_node(ev, op, d, sp, 1);
+static bool sym_unary(Ev *ev, HlExprOp op, const HlExpr *x, HlDim d, Span sp, Value *out) {
+  HlExpr *r = sym_node(ev, op, d, sp, 1);
   if (!r) return false;
   r->args[0] = x;
-  return sx_finish(ev, r, sp, out);
+  return sym_finish(ev, r, sp, out);
 }
 
 /* ---- installing ------------------------------------------------------------------------------ */
@@ -302,7 +302,7 @@ static bool quantity(Ev *ev, HlExprOp op, ArgKind ak, const char *fname, Value *
                      Span csp, int dim_rot_m, int dim_rot_kg, int dim_rot_s, int trans_m, Value *out) {
   if (n != 1) return ev_error(ev, csp, "%s takes one argument", fname);
   Value a = args[0];
-  HlExpr *x = sx_node(ev, op, (HlDim){{0}}, csp, 0);
+  HlExpr *x = sym_node(ev, op, (HlDim){{0}}, csp, 0);
   if (!x) return false;
   x->index = -1;
   bool translation = false;
@@ -369,11 +369,11 @@ static bool minmax(Ev *ev, bool is_max, Value *args, uint32_t n, Span *spans, Sp
         char x[96], y[96];
         return ev_error(ev, s, "%s of %s and %s", fname, dim_describe(a->dim, x, sizeof x), dim_describe(b->dim, y, sizeof y));
       }
-      HlExpr *r = sx_node(ev, is_max ? HL_EX_MAX : HL_EX_MIN, a->dim, s, 2);
+      HlExpr *r = sym_node(ev, is_max ? HL_EX_MAX : HL_EX_MIN, a->dim, s, 2);
       if (!r) return false;
       r->args[0] = a;
       r->args[1] = b;
-      if (!sx_finish(ev, r, s, &best)) return false;
+      if (!sym_finish(ev, r, s, &best)) return false;
       continue;
     }
     if (xs[i].kind != V_NUM) {
@@ -405,7 +405,7 @@ static bool math1(Ev *ev, int id, Value a, Span sp, Value *out) {
       d = z;
     }
     if (id == BI_round || id == BI_floor) return ev_error(ev, sp, "%s cannot be applied to a symbolic expression", fname);
-    return sx_unary(ev, op, a.u.x, d, sp, out);
+    return sym_unary(ev, op, a.u.x, d, sp, out);
   }
   if (a.kind != V_NUM) {
     char x[96];
@@ -786,12 +786,12 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     bool of = false;
     HlDim d = dim_add(x->dim, time, &of);
     if (of) return ev_error(ev, csp, "unit power too large");
-    return sx_unary(ev, HL_EX_INTEGRAL, x, d, csp, out);
+    return sym_unary(ev, HL_EX_INTEGRAL, x, d, csp, out);
   }
   case BI_bound_scale: {
     if (n != 1 || args[0].kind != V_EXPR || args[0].u.x->op < HL_EX_Q || args[0].u.x->op > HL_EX_VOLUME_FRACTION)
       return ev_error(ev, csp, "bound_scale takes one model quantity, as in bound_scale(qddot(c))");
-    return sx_unary(ev, HL_EX_BOUND_SCALE, args[0].u.x, args[0].u.x->dim, csp, out);
+    return sym_unary(ev, HL_EX_BOUND_SCALE, args[0].u.x, args[0].u.x->dim, csp, out);
   }
   case BI_assert: {
     if (n < 1 || n > 2 || args[0].kind != V_BOOL) return ev_error(ev, csp, "assert takes a condition (true or false) and an optional message");

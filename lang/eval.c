@@ -752,7 +752,7 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
       return ev_error(ev, n->a->span, "'%s' is a set of model quantities: use sum(x in %s: ...) inside a problem block",
                       plan_set_name((HlSetKind)set.u.set), plan_set_name((HlSetKind)set.u.set));
     HlDim z = {{0}};
-    HlExpr *ix = sx_node(ev, HL_EX_INDEX, z, n->span, 0);
+    HlExpr *ix = sym_node(ev, HL_EX_INDEX, z, n->span, 0);
     if (!ix) return false;
     ix->var = ++ev->next_var;
     ix->set = (HlSetKind)set.u.set;
@@ -765,14 +765,14 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
     Value body;
     if (!ev_eval(ev, is, n->b, &body)) return false;
     HlExpr *bx;
-    if (body.kind == V_NUM) bx = sx_const(ev, body.num, body.dim, n->b->span);
+    if (body.kind == V_NUM) bx = sym_const(ev, body.num, body.dim, n->b->span);
     else if (body.kind == V_EXPR) bx = body.u.x;
     else {
       char x[96];
       return ev_error(ev, n->b->span, "sum needs a number or a symbolic expression, found %s", v_describe(body, x, sizeof x));
     }
     if (!bx) return false;
-    HlExpr *sum = sx_node(ev, HL_EX_SUM, bx->dim, n->span, 1);
+    HlExpr *sum = sym_node(ev, HL_EX_SUM, bx->dim, n->span, 1);
     if (!sum) return false;
     sum->args[0] = bx;
     sum->var = ix->var;
@@ -808,11 +808,11 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
         char x[96];
         return ev_error(ev, n->b->span, "sum needs numbers or symbolic expressions, found %s", v_describe(acc, x, sizeof x));
       }
-      terms[nt] = acc.kind == V_EXPR ? acc.u.x : sx_const(ev, acc.num, acc.dim, n->b->span);
+      terms[nt] = acc.kind == V_EXPR ? acc.u.x : sym_const(ev, acc.num, acc.dim, n->b->span);
       if (!terms[nt++]) return false;
     }
     if (terms) {
-      const HlExpr *tx = term.kind == V_EXPR ? term.u.x : term.kind == V_NUM ? sx_const(ev, term.num, term.dim, n->b->span) : NULL;
+      const HlExpr *tx = term.kind == V_EXPR ? term.u.x : term.kind == V_NUM ? sym_const(ev, term.num, term.dim, n->b->span) : NULL;
       if (!tx) {
         char x[96];
         return term.kind == V_NUM ? false : ev_error(ev, n->b->span, "sum needs numbers or symbolic expressions, found %s", v_describe(term, x, sizeof x));
@@ -826,7 +826,7 @@ static bool eval_sum(Ev *ev, Scope *s, const Node *n, Value *out) {
     }
   }
   if (terms) {
-    HlExpr *sum = sx_node(ev, HL_EX_ADDN, terms[0]->dim, n->span, nt);
+    HlExpr *sum = sym_node(ev, HL_EX_ADDN, terms[0]->dim, n->span, nt);
     if (!sum) return false;
     uint32_t h = 0;
     for (uint32_t i = 0; i < nt; i++) {

@@ -136,8 +136,8 @@ bool ev_eval(Ev *ev, Scope *s, const Node *n, Value *out);
 bool ev_call(Ev *ev, Value fn, const Value *args, uint32_t nargs, Span sp, Value *out);
 
 /* symbolic expressions (builtins.c) */
-HlExpr *sx_node(Ev *ev, HlExprOp op, HlDim dim, Span sp, uint32_t nargs);
-HlExpr *sx_const(Ev *ev, double v, HlDim d, Span sp);
+HlExpr *sym_node(Ev *ev, HlExprOp op, HlDim dim, Span sp, uint32_t nargs);
+HlExpr *sym_const(Ev *ev, double v, HlDim d, Span sp);
 /* binary operators on numbers or expressions; op is a TokType */
 bool ev_binary_sym(Ev *ev, int op, Value a, Value b, Span opspan, Value *out);
 

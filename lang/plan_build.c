@@ -648,7 +648,7 @@ static void flatten_terms(Pb *b, Value v, Span sp, const char *prefix, bool cons
   }
   const HlExpr *x = NULL;
   if (v.kind == V_EXPR) x = v.u.x;
-  else if (v.kind == V_NUM && !constraints) x = sx_const(b->ev, v.num, v.dim, sp);
+  else if (v.kind == V_NUM && !constraints) x = sym_const(b->ev, v.num, v.dim, sp);
   else {
     char d[96];
     perr(b, sp, "%s '%s' must be a symbolic expression, found %s", constraints ? "constraint" : "cost term", prefix, v_describe(v, d, sizeof d));
