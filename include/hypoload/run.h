@@ -1,0 +1,141 @@
+/* run.h: the study runner — jobs from the plan, a content-addressed result cache, a pool of
+ * worker processes (one process per job) and, in the hypoload-mpi binary, MPI ranks.
+ *
+ * The runner does not solve anything itself: the work of one job is a RunJobFn supplied by an
+ * executor (RunExecutor). The tracking solver binds itself as the default executor by defining
+ * run_default_executor() (a weak definition here returns NULL: "not in this build").
+ *
+ * Output folder layout (DIR = --out, default: the study file without ".study" plus ".out"):
+ *   DIR/cache/<hash>/        one finished job: the executor's files + job.json (runner's record)
+ *   DIR/cache/.tmp-*         a job being written (removed on failure; never read as a result)
+ *   DIR/manifest.json        the run: input hashes, versions, options, per-job statistics
+ * An entry appears by rename() of a complete, fsync'ed directory, so a crash or Ctrl-C never
+ * leaves a half-written result under its hash. */
+#ifndef HYPOLOAD_RUN_H
+#define HYPOLOAD_RUN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hypoload/plan.h"
+
+/* ---- SHA-256 (FIPS 180-4) ----------------------------------------------------------------- */
+typedef struct {
+  uint32_t h[8];
+  uint64_t len;        /* bytes hashed so far */
+  uint8_t buf[64];
+  size_t nbuf;         /* bytes pending in buf */
+} RunSha256;
+void run_sha256_init(RunSha256 *s);
+void run_sha256_update(RunSha256 *s, const void *data, size_t n);
+void run_sha256_final(RunSha256 *s, uint8_t out[32]);
+void run_sha256_hex(const void *data, size_t n, char hex[65]);
+/* Hash of a file's bytes as 64 hex digits; -1 (errno set) when it cannot be read. */
+int run_sha256_file(const char *path, char hex[65]);
+
+/* ---- the per-job interface ---------------------------------------------------------------- */
+typedef struct {
+  const HlPlan *plan;
+  const HlJob *job;
+  size_t index;        /* in plan->jobs */
+  const char *key;     /* job->key: "P01/0.17 g/hop_0.17g_01/tracking/data_informed" */
+  const char *hash;    /* 64 hex digits: the cache key */
+  const char *desc;    /* the job's evaluated description (JSON, NUL-terminated): every input
+                          that determines the result, file contents as SHA-256 */
+  size_t desc_len;
+  const char *out_dir; /* empty directory: write the result files here (any names but job.json) */
+} RunJob;
+
+/* Progress of one job, reported by the executor as often as it likes (the runner forwards at
+ * most a few per second). NaN fields are "not known". */
+typedef struct {
+  int iter;            /* IPOPT iteration */
+  double objective;
+  double inf_pr;       /* primal infeasibility */
+} RunProgress;
+typedef void (*RunProgressFn)(const RunProgress *p, void *progress_ud);
+
+/* Final figures of one job, filled by the executor (NaN / -1 when not known). */
+typedef struct {
+  int iterations;
+  double objective;
+  double inf_pr;
+  char solver_status[64]; /* "Solve_Succeeded", ... ("" if none) */
+} RunStats;
+
+/* Status of a RunJobFn, also the job status in job.json and the manifest. */
+#define RUN_STATUS_LIST(X)                                                           \
+  X(RUN_OK, 0, "solved")          /* converged; result cached */                      \
+  X(RUN_FAILED, 2, "failed")      /* ran to the end without converging; cached, marked */ \
+  X(RUN_ERROR, 3, "error")        /* could not run (bad input, I/O); not cached */     \
+  X(RUN_CRASHED, 4, "crashed")    /* the worker died (signal); not cached */          \
+  X(RUN_INTERRUPTED, 5, "interrupted") /* stopped by SIGINT/SIGTERM; not cached */     \
+  X(RUN_PENDING, 6, "pending")    /* not run (yet) */
+typedef enum {
+#define RUN_STATUS_ENUM(name, code, text) name = code,
+  RUN_STATUS_LIST(RUN_STATUS_ENUM)
+#undef RUN_STATUS_ENUM
+} RunStatus;
+const char *run_status_name(RunStatus s);
+
+/* Solve one job. Runs in its own process (a crash takes down only this job). Writes result
+ * files into job->out_dir, fills *stats, returns RUN_OK, RUN_FAILED or RUN_ERROR with a
+ * one-line message in msg. */
+typedef RunStatus (*RunJobFn)(const RunJob *job, RunProgressFn progress, void *progress_ud,
+                              RunStats *stats, char *msg, size_t msgcap, void *ud);
+
+typedef struct {
+  const char *name;    /* goes into every job's hash: results of two executors never mix */
+  const char *version; /* idem ("" if none) */
+  RunJobFn fn;
+  void *ud;
+} RunExecutor;
+
+/* The solver's binding: a strong definition elsewhere replaces this weak one (NULL). */
+const RunExecutor *run_default_executor(void);
+/* Built-in test executor "echo[:opt,...]": writes the job's description as result.json.
+ * Options (tests only): delay=SECONDS per job, crash=SUBSTR (SIGSEGV in jobs whose key contains
+ * SUBSTR), fail=SUBSTR (RUN_FAILED for those). NULL with a message on a bad spec. */
+const RunExecutor *run_echo_executor(const char *spec, char *msg, size_t msgcap);
+
+/* ---- job selection and description -------------------------------------------------------- */
+/* Does job match every filter "KEY=VALUE"? KEY: subject, condition, trial, problem, guess.
+ * Returns 1/0, or -1 with a message for an unknown KEY or a filter without '='. */
+int run_job_matches(const HlPlan *p, const HlJob *j, const char *const *filters, size_t nfilters,
+                    char *msg, size_t msgcap);
+/* The job's description (JSON, hl_malloc'd, NUL-terminated; free with hl_free) and its hash
+ * (SHA-256 of the description). NULL with a message when an input file cannot be read. */
+char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, char hash[65],
+                       size_t *len, char *msg, size_t msgcap);
+
+/* ---- running a study ---------------------------------------------------------------------- */
+/* MPI hooks (hypoload-mpi only); NULL in the plain binary. */
+typedef struct {
+  int (*init)(int *argc, char ***argv);
+  int (*rank)(void);
+  int (*size)(void);
+  void (*barrier)(void);
+  int (*max_int)(int v);   /* max of v over ranks */
+  void (*finalize)(void);
+  void (*abort_all)(int code);
+} RunMpi;
+const RunMpi *run_mpi_backend(void);
+
+typedef struct {
+  const char *study;       /* study file */
+  const char *out_dir;     /* output folder */
+  int workers;             /* processes; <= 0: number of cores */
+  const char *const *only; /* filters "KEY=VALUE", size nonly */
+  size_t nonly;
+  const RunExecutor *executor;
+  int rank, nranks;        /* MPI: this rank and the number of ranks (0, 1 locally) */
+  const RunMpi *mpi;       /* NULL locally */
+  int tty;                 /* 1: redraw a progress display; 0: plain lines */
+  int quiet;               /* no per-job progress lines */
+} RunConfig;
+
+/* Run the jobs of a loaded plan. Prints progress to stdout and problems to stderr (this is the
+ * command line's engine, called only from run_cli.c). Returns a CLI exit code. */
+int run_plan(const HlPlan *p, const RunConfig *cfg);
+
+#endif

@@ -1,0 +1,131 @@
+/* run_cli.c: `hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--mpi]`. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "hypoload/arena.h"
+#include "hypoload/lang.h"
+#include "hypoload/run.h"
+#include "run_impl.h"
+
+static void to_stderr(const LangDiag *d, void *ud) {
+  int *errors = ud;
+  if (d->level == LANG_DIAG_ERROR) (*errors)++;
+  fputs(d->rendered, stderr);
+}
+
+static void help(void) {
+  printf("usage: hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--mpi] [--plain] [--quiet]\n"
+         "  -j N              worker processes (default: number of cores; 1 per rank under --mpi)\n"
+         "  --only KEY=VALUE  run only matching jobs; KEY: subject condition trial problem guess key\n"
+         "                    (repeatable: all must match), e.g. --only 'condition=0.17 g'\n"
+         "  --out DIR         output folder (default: the study file without .study, plus .out)\n"
+         "  --mpi             distribute jobs over MPI ranks (hypoload-mpi under mpirun)\n"
+         "  --plain           plain progress lines even on a terminal\n"
+         "  --quiet           only job ends and the summary\n"
+         "  --executor=echo[:delay=S,crash=SUBSTR,fail=SUBSTR]  built-in test executor (tests only:\n"
+         "                    writes each job's description as its result; solves nothing)\n");
+}
+
+static int user_error(const char *fmt, const char *a) {
+  fputs("hypoload run: ", stderr);
+  fprintf(stderr, fmt, a);
+  fputc('\n', stderr);
+  return CLI_USER_ERROR;
+}
+
+int cli_run(int argc, char **argv) {
+  const char *study = NULL, *out = NULL, *exec_spec = NULL;
+  int workers = 0, mpi = 0, plain = 0, quiet = 0;
+  const char **only = hl_calloc((size_t)argc + 1, sizeof *only);
+  size_t nonly = 0;
+  int rc = CLI_USER_ERROR;
+  char *outbuf = NULL;
+  LangStudy *s = NULL;
+  const RunMpi *backend = NULL;
+  if (!only) { fprintf(stderr, "hypoload run: out of memory\n"); return CLI_INTERNAL_ERROR; }
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) { help(); rc = CLI_OK; goto done; }
+    else if (!strcmp(a, "-j") || !strncmp(a, "-j", 2) || !strncmp(a, "--jobs=", 7)) {
+      const char *v = !strcmp(a, "-j") ? (i + 1 < argc ? argv[++i] : NULL) : a[1] == 'j' ? a + 2 : a + 7;
+      char *e;
+      long n = v ? strtol(v, &e, 10) : 0;
+      if (!v || !*v || *e || n < 1 || n > 1024) { rc = user_error("-j: expected a number of workers (1 to 1024), got '%s'", v ? v : ""); goto done; }
+      workers = (int)n;
+    } else if (!strcmp(a, "--only") || !strncmp(a, "--only=", 7)) {
+      const char *v = a[6] == '=' ? a + 7 : (i + 1 < argc ? argv[++i] : NULL);
+      if (!v) { rc = user_error("%s: expected KEY=VALUE", a); goto done; }
+      only[nonly++] = v;
+    } else if (!strcmp(a, "--out") || !strncmp(a, "--out=", 6)) {
+      const char *v = a[5] == '=' ? a + 6 : (i + 1 < argc ? argv[++i] : NULL);
+      if (!v || !*v) { rc = user_error("%s: expected a directory", a); goto done; }
+      out = v;
+    } else if (!strncmp(a, "--executor=", 11)) {
+      exec_spec = a + 11;
+    } else if (!strcmp(a, "--mpi")) mpi = 1;
+    else if (!strcmp(a, "--plain")) plain = 1;
+    else if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (a[0] == '-' && a[1]) { rc = user_error("unknown option '%s' (see hypoload run --help)", a); goto done; }
+    else if (study) { rc = user_error("only one study file, got a second: '%s'", a); goto done; }
+    else study = a;
+  }
+  if (!study) { fprintf(stderr, "usage: hypoload run STUDY [-j N] [--only KEY=VALUE] [--out DIR] [--mpi]\n"); goto done; }
+  if (mpi) {
+    backend = run_mpi_backend();
+    if (!backend) {
+      rc = user_error("%s", "--mpi: this binary is built without MPI; run hypoload-mpi under mpirun "
+                            "(make hypoload-mpi)");
+      goto done;
+    }
+    if (backend->init(NULL, NULL)) { fprintf(stderr, "hypoload run: MPI_Init failed\n"); rc = CLI_INTERNAL_ERROR; backend = NULL; goto done; }
+  }
+  int rank = backend ? backend->rank() : 0, nranks = backend ? backend->size() : 1;
+  int errors = 0;
+  LangOptions opt;
+  memset(&opt, 0, sizeof opt);
+  opt.flags = LANG_STRICT;
+  opt.sink = to_stderr;
+  opt.sink_ud = &errors;
+  LangStatus ls = lang_load_file(study, &opt, &s);
+  if (ls != LANG_OK) {
+    if (ls == LANG_ENOMEM) rc = CLI_INTERNAL_ERROR;
+    else fprintf(stderr, "%d error%s; nothing was run\n", errors, errors == 1 ? "" : "s");
+    goto done;
+  }
+  const RunExecutor *ex;
+  char msg[256];
+  if (exec_spec) {
+    ex = run_echo_executor(exec_spec, msg, sizeof msg);
+    if (!ex) { rc = user_error("--executor: %s", msg); goto done; }
+  } else {
+    ex = run_default_executor();
+    if (!ex) {
+      rc = user_error("%s", "the tracking solver is not in this build (no job executor is bound); "
+                            "nothing was run");
+      goto done;
+    }
+  }
+  if (!out) {
+    size_t n = strlen(study);
+    if (n > 6 && !strcmp(study + n - 6, ".study")) n -= 6;
+    outbuf = hl_malloc(n + 5);
+    if (!outbuf) { rc = CLI_INTERNAL_ERROR; goto done; }
+    memcpy(outbuf, study, n);
+    memcpy(outbuf + n, ".out", 5);
+    out = outbuf;
+  }
+  RunConfig cfg = {
+      .study = study, .out_dir = out, .workers = workers ? workers : (backend ? 1 : 0),
+      .only = only, .nonly = nonly, .executor = ex, .rank = rank, .nranks = nranks,
+      .mpi = backend, .tty = !plain && !backend && isatty(STDOUT_FILENO), .quiet = quiet};
+  rc = run_plan(lang_study_plan(s), &cfg);
+done:
+  if (backend) backend->finalize();
+  lang_study_free(s);
+  hl_free(outbuf);
+  hl_free(only);
+  return rc;
+}

@@ -1,0 +1,95 @@
+/* run_echo.c: the built-in test executor "echo" (writes each job's description as its result)
+ * and the weak default executor binding (none: the tracking solver binds itself). */
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "hypoload/run.h"
+#include "run_impl.h"
+
+/* The solver's module replaces this with a strong definition. */
+__attribute__((weak)) const RunExecutor *run_default_executor(void) { return NULL; }
+
+typedef struct {
+  double delay;        /* s per job */
+  char crash[128];     /* SIGSEGV when the key contains this ("" never) */
+  char fail[128];      /* RUN_FAILED when the key contains this */
+} EchoOptions;
+
+static EchoOptions echo_opt;
+
+static RunStatus echo_run(const RunJob *job, RunProgressFn progress, void *pud, RunStats *stats,
+                          char *msg, size_t msgcap, void *ud) {
+  const EchoOptions *o = ud;
+  /* Three "iterations" spread over the delay, so the progress path is exercised; the numbers
+   * are not a solve: objective and infeasibility stay unknown (NaN). */
+  for (int it = 1; it <= 3; it++) {
+    if (o->delay > 0) {
+      double d = o->delay / 3;
+      struct timespec ts = {(time_t)d, (long)((d - (double)(time_t)d) * 1e9)};
+      while (nanosleep(&ts, &ts) != 0) {}
+    }
+    progress(&(RunProgress){it, stats->objective, stats->inf_pr}, pud);
+  }
+  if (o->crash[0] && strstr(job->key, o->crash)) {
+    raise(SIGSEGV); /* a crashing solver, for the isolation test */
+  }
+  char path[4096];
+  snprintf(path, sizeof path, "%s/result.json", job->out_dir);
+  FILE *f = fopen(path, "wb");
+  if (!f || fwrite(job->desc, 1, job->desc_len, f) != job->desc_len) {
+    if (f) fclose(f);
+    snprintf(msg, msgcap, "%s: cannot write", path);
+    return RUN_ERROR;
+  }
+  if (fclose(f)) { snprintf(msg, msgcap, "%s: cannot write", path); return RUN_ERROR; }
+  stats->iterations = 3;
+  snprintf(stats->solver_status, sizeof stats->solver_status, "echo");
+  if (o->fail[0] && strstr(job->key, o->fail)) {
+    snprintf(msg, msgcap, "echo executor: failure requested for this job");
+    return RUN_FAILED;
+  }
+  return RUN_OK;
+}
+
+const RunExecutor *run_echo_executor(const char *spec, char *msg, size_t msgcap) {
+  static RunExecutor ex = {"echo", "1", echo_run, &echo_opt};
+  memset(&echo_opt, 0, sizeof echo_opt);
+  if (strncmp(spec, "echo", 4) || (spec[4] && spec[4] != ':')) {
+    snprintf(msg, msgcap, "unknown executor '%s' (built in: echo)", spec);
+    return NULL;
+  }
+  const char *p = spec[4] ? spec + 5 : spec + 4;
+  while (*p) {
+    const char *end = strchr(p, ',');
+    size_t n = end ? (size_t)(end - p) : strlen(p);
+    char item[256];
+    snprintf(item, sizeof item, "%.*s", (int)n, p);
+    char *eq = strchr(item, '=');
+    if (!eq) { snprintf(msg, msgcap, "executor option '%s': expected NAME=VALUE", item); return NULL; }
+    *eq = 0;
+    const char *v = eq + 1;
+    if (!strcmp(item, "delay")) {
+      char *e;
+      echo_opt.delay = strtod(v, &e);
+      if (e == v || *e || echo_opt.delay < 0 || echo_opt.delay > 3600) {
+        snprintf(msg, msgcap, "executor option delay='%s': expected seconds (0 to 3600)", v);
+        return NULL;
+      }
+    } else if (!strcmp(item, "crash")) {
+      snprintf(echo_opt.crash, sizeof echo_opt.crash, "%s", v);
+    } else if (!strcmp(item, "fail")) {
+      snprintf(echo_opt.fail, sizeof echo_opt.fail, "%s", v);
+    } else {
+      snprintf(msg, msgcap, "unknown executor option '%s' (expected delay, crash or fail)", item);
+      return NULL;
+    }
+    p += n;
+    if (*p == ',') p++;
+  }
+  return &ex;
+}

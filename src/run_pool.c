@@ -1,0 +1,661 @@
+/* run_pool.c: run a plan's jobs — cache lookup, a pool of one-process-per-job workers, progress
+ * display, atomic cache entries, the run manifest. */
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <IpoptConfig.h>
+#include <dmumps_c.h>
+
+#include "cli.h"
+#include "hypoload/arena.h"
+#include "hypoload/run.h"
+#include "hypoload/version.h"
+#include "run_impl.h"
+
+const char *run_status_name(RunStatus s) {
+  switch (s) {
+#define RUN_STATUS_CASE(name, code, text) case name: return text;
+    RUN_STATUS_LIST(RUN_STATUS_CASE)
+#undef RUN_STATUS_CASE
+  }
+  return "unknown";
+}
+
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* ---- files -------------------------------------------------------------------------------- */
+int run_fsync_dir(const char *dir) {
+  int fd = open(dir, O_RDONLY | O_DIRECTORY);
+  if (fd < 0) return -1;
+  int rc = fsync(fd);
+  close(fd);
+  return rc;
+}
+
+static int write_all(int fd, const char *p, size_t n) {
+  while (n) {
+    ssize_t w = write(fd, p, n);
+    if (w < 0) { if (errno == EINTR) continue; return -1; }
+    p += w; n -= (size_t)w;
+  }
+  return 0;
+}
+
+static void dir_of(const char *path, char *dir, size_t cap) {
+  const char *sl = strrchr(path, '/');
+  if (!sl) snprintf(dir, cap, ".");
+  else snprintf(dir, cap, "%.*s", (int)(sl - path) > 0 ? (int)(sl - path) : 1, path);
+}
+
+int run_write_atomic(const char *path, const char *data, size_t n) {
+  char tmp[4096], dir[4096];
+  snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
+  int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) return -1;
+  if (write_all(fd, data, n) || fsync(fd)) { close(fd); unlink(tmp); return -1; }
+  close(fd);
+  if (rename(tmp, path)) { unlink(tmp); return -1; }
+  dir_of(path, dir, sizeof dir);
+  return run_fsync_dir(dir);
+}
+
+static int mkdir_p(const char *path) {
+  char buf[4096];
+  snprintf(buf, sizeof buf, "%s", path);
+  for (char *p = buf + 1; *p; p++) {
+    if (*p != '/') continue;
+    *p = 0;
+    if (mkdir(buf, 0755) && errno != EEXIST) return -1;
+    *p = '/';
+  }
+  return mkdir(buf, 0755) && errno != EEXIST ? -1 : 0;
+}
+
+/* Remove a directory and the plain files in it (cache entries are flat). */
+static void rm_flat_dir(const char *dir) {
+  DIR *d = opendir(dir);
+  if (d) {
+    struct dirent *e;
+    char p[4096];
+    while ((e = readdir(d))) {
+      if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+      snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+      unlink(p);
+    }
+    closedir(d);
+  }
+  rmdir(dir);
+}
+
+/* fsync every file of a flat directory and the directory itself. */
+static int fsync_flat_dir(const char *dir) {
+  DIR *d = opendir(dir);
+  if (!d) return -1;
+  struct dirent *e;
+  char p[4096];
+  int rc = 0;
+  while ((e = readdir(d))) {
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+    snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+    int fd = open(p, O_RDONLY);
+    if (fd < 0 || fsync(fd)) rc = -1;
+    if (fd >= 0) close(fd);
+  }
+  closedir(d);
+  return rc | run_fsync_dir(dir);
+}
+
+static char *read_file(const char *path, size_t *len) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  RunBuf b = {0};
+  char tmp[8192];
+  size_t n;
+  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) runbuf_put(&b, tmp, n);
+  fclose(f);
+  if (b.oom) { runbuf_free(&b); return NULL; }
+  if (!b.s) runbuf_put(&b, "", 0);
+  if (len) *len = b.n;
+  return b.s;
+}
+
+/* The status recorded in a cache entry's job.json, RUN_PENDING if there is none. */
+static RunStatus cached_status(const char *out, const char *hash) {
+  char p[4096];
+  snprintf(p, sizeof p, "%s/cache/%s/job.json", out, hash);
+  char *s = read_file(p, NULL);
+  if (!s) return RUN_PENDING;
+  RunStatus st = RUN_PENDING;
+  const char *q = strstr(s, "\"status\": \"");
+  if (q) {
+    q += strlen("\"status\": \"");
+    if (!strncmp(q, "solved\"", 7)) st = RUN_OK;
+    else if (!strncmp(q, "failed\"", 7)) st = RUN_FAILED;
+  }
+  hl_free(s);
+  return st;
+}
+
+/* ---- state -------------------------------------------------------------------------------- */
+typedef struct {
+  size_t index;        /* in plan->jobs */
+  char hash[65];
+  char *desc;
+  size_t desc_len;
+  RunStatus status;
+  int cached;          /* found in the cache at the start of this run */
+  int mine;            /* this rank runs it */
+  pid_t pid;           /* worker, 0 when none */
+  int fd;              /* read end of the worker's pipe */
+  char line[512];      /* partial line from the worker */
+  size_t nline;
+  int done_seen;       /* the worker reported its end */
+  double t0, elapsed, last_print;
+  RunProgress prog;
+  RunStats stats;
+  char msg[256];
+} Slot;
+
+static volatile sig_atomic_t stop_signal;
+static void on_stop(int sig) { stop_signal = sig; }
+
+/* ---- the worker (child process) ----------------------------------------------------------- */
+typedef struct {
+  int fd;
+  double last;
+} ChildProgress;
+
+static void child_progress(const RunProgress *p, void *ud) {
+  ChildProgress *c = ud;
+  double t = now();
+  if (t - c->last < 0.2) return; /* at most five lines a second reach the parent */
+  c->last = t;
+  char line[160];
+  int n = snprintf(line, sizeof line, "P %d %.9g %.9g\n", p->iter, p->objective, p->inf_pr);
+  if (n > 0) write_all(c->fd, line, (size_t)n);
+}
+
+static void one_line(char *s) {
+  for (; *s; s++) if (*s == '\n' || *s == '\t' || *s == '\r') *s = ' ';
+}
+
+/* Runs in the child: solve, write the entry, report "D status iter obj inf elapsed solver\tmsg". */
+static void child_main(const HlPlan *p, const RunConfig *cfg, Slot *s, int fd) {
+  signal(SIGINT, SIG_DFL);
+  signal(SIGTERM, SIG_DFL);
+  char tmp[4096], final[4096];
+  snprintf(tmp, sizeof tmp, "%s/cache/.tmp-%s-%ld", cfg->out_dir, s->hash, (long)getpid());
+  snprintf(final, sizeof final, "%s/cache/%s", cfg->out_dir, s->hash);
+  double t0 = now();
+  RunStats st = {.iterations = -1, .objective = NAN, .inf_pr = NAN};
+  char msg[256] = "";
+  RunStatus rc;
+  if (mkdir(tmp, 0755)) {
+    snprintf(msg, sizeof msg, "%s: cannot create: %s", tmp, strerror(errno));
+    rc = RUN_ERROR;
+  } else {
+    const HlJob *j = &p->jobs[s->index];
+    RunJob job = {p, j, s->index, j->key, s->hash, s->desc, s->desc_len, tmp};
+    ChildProgress cp = {fd, 0};
+    rc = cfg->executor->fn(&job, child_progress, &cp, &st, msg, sizeof msg, cfg->executor->ud);
+    if (rc != RUN_OK && rc != RUN_FAILED) rc = RUN_ERROR;
+  }
+  double el = now() - t0;
+  one_line(msg);
+  one_line(st.solver_status);
+  if (rc == RUN_OK || rc == RUN_FAILED) {
+    RunBuf b = {0};
+    runbuf_puts(&b, "{\n  \"format\": \"hypoload-job-record-1\",\n  \"key\": ");
+    runbuf_json_str(&b, p->jobs[s->index].key);
+    runbuf_puts(&b, ",\n  \"hash\": "); runbuf_json_str(&b, s->hash);
+    runbuf_puts(&b, ",\n  \"status\": "); runbuf_json_str(&b, run_status_name(rc));
+    runbuf_puts(&b, ",\n  \"executor\": "); runbuf_json_str(&b, cfg->executor->name);
+    runbuf_printf(&b, ",\n  \"iterations\": %d", st.iterations);
+    runbuf_puts(&b, ",\n  \"objective\": "); runbuf_json_num(&b, st.objective);
+    runbuf_puts(&b, ",\n  \"inf_pr\": "); runbuf_json_num(&b, st.inf_pr);
+    runbuf_puts(&b, ",\n  \"solver_status\": "); runbuf_json_str(&b, st.solver_status);
+    runbuf_puts(&b, ",\n  \"message\": "); runbuf_json_str(&b, msg);
+    runbuf_printf(&b, ",\n  \"elapsed_s\": %.3f\n}\n", el);
+    char jp[4096];
+    snprintf(jp, sizeof jp, "%s/job.json", tmp);
+    int fdj = b.oom ? -1 : open(jp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int bad = fdj < 0 || write_all(fdj, b.s, b.n);
+    if (fdj >= 0) close(fdj);
+    runbuf_free(&b);
+    if (bad || fsync_flat_dir(tmp) || rename(tmp, final)) {
+      if (!(errno == EEXIST || errno == ENOTEMPTY) || bad) {
+        snprintf(msg, sizeof msg, "%s: cannot write the cache entry: %s", final, strerror(errno));
+        rc = RUN_ERROR;
+      }
+      rm_flat_dir(tmp);
+    } else {
+      char cache[4096];
+      snprintf(cache, sizeof cache, "%s/cache", cfg->out_dir);
+      run_fsync_dir(cache);
+    }
+  } else {
+    rm_flat_dir(tmp);
+  }
+  char line[512];
+  int n = snprintf(line, sizeof line, "D %d %d %.9g %.9g %.6f %s\t%s\n", (int)rc, st.iterations,
+                   st.objective, st.inf_pr, el, st.solver_status[0] ? st.solver_status : "-", msg);
+  if (n > 0) write_all(fd, line, (size_t)n < sizeof line ? (size_t)n : sizeof line - 1);
+  close(fd);
+}
+
+/* ---- display ------------------------------------------------------------------------------ */
+typedef struct {
+  const HlPlan *p;
+  const RunConfig *cfg;
+  Slot *slots;
+  size_t nslots;
+  size_t total, finished;  /* jobs this rank runs; of them finished */
+  double t0, work;         /* run start; seconds spent in finished jobs */
+  int drawn;               /* tty lines of the live area */
+  int running;
+} Run;
+
+static void fmt_time(double s, char *out, size_t cap) {
+  if (!isfinite(s) || s < 0) { snprintf(out, cap, "--:--"); return; }
+  long t = (long)(s + 0.5);
+  if (t >= 3600) snprintf(out, cap, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+  else snprintf(out, cap, "%ld:%02ld", t / 60, t % 60);
+}
+
+static void bar_text(Run *r, char *out, size_t cap) {
+  double frac = r->total ? (double)r->finished / (double)r->total : 1;
+  int w = 24, fill = (int)(frac * w + 0.5);
+  char bar[32], eta[32], el[32];
+  for (int i = 0; i < w; i++) bar[i] = i < fill ? '#' : '.';
+  bar[w] = 0;
+  /* Left: unfinished jobs times the mean job time, spread over the workers in use. */
+  double left = NAN;
+  if (r->finished > 0 && r->work > 0) {
+    int w2 = r->cfg->workers < 1 ? 1 : r->cfg->workers;
+    left = (double)(r->total - r->finished) * (r->work / (double)r->finished) / w2;
+  }
+  fmt_time(left, eta, sizeof eta);
+  fmt_time(now() - r->t0, el, sizeof el);
+  snprintf(out, cap, "[%s] %zu/%zu jobs  %3.0f%%  elapsed %s  left ~%s", bar, r->finished, r->total,
+           100 * frac, el, eta);
+}
+
+static void prog_text(Run *r, const Slot *s, char *out, size_t cap) {
+  char it[32] = "-", obj[32] = "-", inf[32] = "-";
+  if (s->prog.iter >= 0) snprintf(it, sizeof it, "%d", s->prog.iter);
+  if (isfinite(s->prog.objective)) snprintf(obj, sizeof obj, "%.6e", s->prog.objective);
+  if (isfinite(s->prog.inf_pr)) snprintf(inf, sizeof inf, "%.2e", s->prog.inf_pr);
+  snprintf(out, cap, "  %s  iter %s  obj %s  inf %s  %.1f s", r->p->jobs[s->index].key, it, obj,
+           inf, now() - s->t0);
+}
+
+static void clear_area(Run *r) {
+  if (r->cfg->tty && r->drawn) printf("\033[%dA\033[J", r->drawn);
+  r->drawn = 0;
+}
+
+static void draw_area(Run *r) {
+  if (!r->cfg->tty) return;
+  char line[600];
+  for (size_t i = 0; i < r->nslots; i++) {
+    if (!r->slots[i].pid) continue;
+    prog_text(r, &r->slots[i], line, sizeof line);
+    printf("%.*s\n", 150, line);
+    r->drawn++;
+  }
+  bar_text(r, line, sizeof line);
+  printf("%s\n", line);
+  r->drawn++;
+  fflush(stdout);
+}
+
+/* An event line (start, end): above the live area on a terminal, a plain line otherwise. */
+static void event(Run *r, const char *text) {
+  clear_area(r);
+  if (r->cfg->nranks > 1) printf("rank %d: ", r->cfg->rank);
+  printf("%s\n", text);
+  draw_area(r);
+  if (!r->cfg->tty) fflush(stdout);
+}
+
+/* ---- parent side of a worker -------------------------------------------------------------- */
+static void handle_line(Run *r, Slot *s, char *line) {
+  if (line[0] == 'P') {
+    int it;
+    double obj, inf;
+    if (sscanf(line + 1, "%d %lf %lf", &it, &obj, &inf) == 3) {
+      s->prog = (RunProgress){it, obj, inf};
+      double t = now();
+      if (r->cfg->tty) { clear_area(r); draw_area(r); }
+      else if (!r->cfg->quiet && t - s->last_print >= 2.0) {
+        char txt[600];
+        s->last_print = t;
+        prog_text(r, s, txt, sizeof txt);
+        event(r, txt);
+      }
+    }
+  } else if (line[0] == 'D') {
+    int st, it, off = 0;
+    double obj, inf, el;
+    char solver[64];
+    if (sscanf(line + 1, "%d %d %lf %lf %lf %63s %n", &st, &it, &obj, &inf, &el, solver, &off) >= 6) {
+      s->done_seen = 1;
+      s->status = (RunStatus)st;
+      s->stats.iterations = it;
+      s->stats.objective = obj;
+      s->stats.inf_pr = inf;
+      s->elapsed = el;
+      snprintf(s->stats.solver_status, sizeof s->stats.solver_status, "%s", strcmp(solver, "-") ? solver : "");
+      const char *m = strchr(line, '\t');
+      snprintf(s->msg, sizeof s->msg, "%s", m ? m + 1 : "");
+    }
+  }
+}
+
+static void drain(Run *r, Slot *s) {
+  char buf[1024];
+  ssize_t n = read(s->fd, buf, sizeof buf);
+  if (n <= 0) {
+    if (n < 0 && errno == EINTR) return;
+    close(s->fd);
+    s->fd = -1;
+    return;
+  }
+  for (ssize_t i = 0; i < n; i++) {
+    if (buf[i] == '\n') {
+      s->line[s->nline] = 0;
+      handle_line(r, s, s->line);
+      s->nline = 0;
+    } else if (s->nline + 1 < sizeof s->line) {
+      s->line[s->nline++] = buf[i];
+    }
+  }
+}
+
+/* The worker of s has exited with wait status ws. */
+static void reap(Run *r, Slot *s, int ws) {
+  while (s->fd >= 0) drain(r, s);
+  if (!s->done_seen) {
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s/cache/.tmp-%s-%ld", r->cfg->out_dir, s->hash, (long)s->pid);
+    rm_flat_dir(tmp);
+    s->elapsed = now() - s->t0;
+    if (WIFSIGNALED(ws) && stop_signal && (WTERMSIG(ws) == SIGINT || WTERMSIG(ws) == SIGTERM)) {
+      s->status = RUN_INTERRUPTED;
+      snprintf(s->msg, sizeof s->msg, "interrupted");
+    } else if (WIFSIGNALED(ws)) {
+      s->status = RUN_CRASHED;
+      snprintf(s->msg, sizeof s->msg, "worker killed by signal %d (%s)", WTERMSIG(ws), strsignal(WTERMSIG(ws)));
+    } else {
+      s->status = RUN_CRASHED;
+      snprintf(s->msg, sizeof s->msg, "worker exited with status %d without a result", WEXITSTATUS(ws));
+    }
+  }
+  s->pid = 0;
+  r->running--;
+  r->finished++;
+  r->work += s->elapsed;
+  char txt[900];
+  snprintf(txt, sizeof txt, "[%zu/%zu] %-7s %s  (%d iter, %.1f s)%s%s", r->finished, r->total,
+           run_status_name(s->status), r->p->jobs[s->index].key, s->stats.iterations, s->elapsed,
+           s->msg[0] ? "  " : "", s->msg);
+  event(r, txt);
+  if (!r->cfg->tty && !r->cfg->quiet) {
+    bar_text(r, txt, sizeof txt);
+    event(r, txt);
+  }
+}
+
+static int start(Run *r, Slot *s) {
+  int pfd[2];
+  if (pipe(pfd)) return -1;
+  fflush(stdout);
+  fflush(stderr);
+  pid_t pid = fork();
+  if (pid < 0) { close(pfd[0]); close(pfd[1]); return -1; }
+  if (pid == 0) {
+    close(pfd[0]);
+    for (size_t i = 0; i < r->nslots; i++) if (r->slots[i].fd >= 0) close(r->slots[i].fd);
+    child_main(r->p, r->cfg, s, pfd[1]);
+    _exit(0);
+  }
+  close(pfd[1]);
+  s->pid = pid;
+  s->fd = pfd[0];
+  s->t0 = now();
+  s->last_print = s->t0;
+  s->prog = (RunProgress){-1, NAN, NAN};
+  s->stats = (RunStats){.iterations = -1, .objective = NAN, .inf_pr = NAN};
+  r->running++;
+  return 0;
+}
+
+/* Run the jobs of this rank on cfg->workers processes. */
+static void pool(Run *r) {
+  size_t next = 0;
+  int workers = r->cfg->workers;
+  struct pollfd *pf = hl_calloc(r->nslots + 1, sizeof *pf);
+  Slot **who = hl_calloc(r->nslots + 1, sizeof *who);
+  int stopping = 0;
+  while (pf && who) {
+    if (stop_signal && !stopping) {
+      stopping = 1;
+      clear_area(r);
+      fprintf(stderr, "hypoload run: stopping (signal %d); finished jobs are kept, a rerun resumes\n",
+              (int)stop_signal);
+      for (size_t i = 0; i < r->nslots; i++) if (r->slots[i].pid) kill(r->slots[i].pid, SIGTERM);
+    }
+    while (!stopping && r->running < workers && next < r->nslots) {
+      Slot *s = &r->slots[next++];
+      if (!s->mine || s->status != RUN_PENDING) continue;
+      if (start(r, s)) {
+        s->status = RUN_ERROR;
+        snprintf(s->msg, sizeof s->msg, "cannot start a worker: %s", strerror(errno));
+        continue;
+      }
+      char txt[600];
+      snprintf(txt, sizeof txt, "start   %s", r->p->jobs[s->index].key);
+      if (!r->cfg->quiet) event(r, txt);
+    }
+    if (r->running == 0) break;
+    nfds_t n = 0;
+    for (size_t i = 0; i < r->nslots; i++)
+      if (r->slots[i].pid && r->slots[i].fd >= 0) { pf[n] = (struct pollfd){r->slots[i].fd, POLLIN, 0}; who[n++] = &r->slots[i]; }
+    int pr = poll(pf, n, 250);
+    if (pr > 0)
+      for (nfds_t i = 0; i < n; i++) if (pf[i].revents) drain(r, who[i]);
+    int ws;
+    pid_t pid;
+    while ((pid = waitpid(-1, &ws, WNOHANG)) > 0)
+      for (size_t i = 0; i < r->nslots; i++) if (r->slots[i].pid == pid) { reap(r, &r->slots[i], ws); break; }
+    if (r->cfg->tty) { clear_area(r); draw_area(r); }
+  }
+  hl_free(pf);
+  hl_free(who);
+  clear_area(r);
+}
+
+/* ---- manifest ----------------------------------------------------------------------------- */
+static void put_input(RunBuf *b, const char *path, int *first) {
+  char hex[65];
+  if (!path || run_sha256_file(path, hex)) return;
+  runbuf_puts(b, *first ? "\n    {\"path\": " : ",\n    {\"path\": ");
+  *first = 0;
+  runbuf_json_str(b, path);
+  runbuf_printf(b, ", \"sha256\": \"%s\"}", hex);
+}
+
+static int write_manifest(Run *r) {
+  const HlPlan *p = r->p;
+  const RunConfig *cfg = r->cfg;
+  RunBuf b = {0};
+  char hex[65];
+  runbuf_puts(&b, "{\n  \"format\": \"hypoload-run-manifest-1\",\n  \"hypoload_version\": ");
+  runbuf_json_str(&b, HYPOLOAD_VERSION);
+  runbuf_puts(&b, ",\n  \"ipopt_version\": "); runbuf_json_str(&b, IPOPT_VERSION);
+  runbuf_puts(&b, ",\n  \"mumps_version\": "); runbuf_json_str(&b, MUMPS_VERSION);
+  runbuf_puts(&b, ",\n  \"study\": {\"path\": "); runbuf_json_str(&b, cfg->study);
+  if (run_sha256_file(cfg->study, hex) == 0) runbuf_printf(&b, ", \"sha256\": \"%s\"", hex);
+  runbuf_puts(&b, "},\n  \"inputs\": [");
+  int first = 1;
+  for (size_t i = 0; i < p->nmodels; i++)
+    if (p->models[i].kind == HL_MODEL_OSIM) put_input(&b, p->models[i].resolved, &first);
+  for (size_t i = 0; i < p->ntrials; i++) {
+    put_input(&b, p->trials[i].motion, &first);
+    put_input(&b, p->trials[i].grf, &first);
+  }
+  runbuf_puts(&b, "\n  ],\n  \"options\": {\"executor\": ");
+  runbuf_json_str(&b, cfg->executor->name);
+  runbuf_puts(&b, ", \"executor_version\": ");
+  runbuf_json_str(&b, cfg->executor->version ? cfg->executor->version : "");
+  runbuf_printf(&b, ", \"workers\": %d, \"mpi_ranks\": %d, \"only\": [", cfg->workers, cfg->nranks);
+  for (size_t i = 0; i < cfg->nonly; i++) { if (i) runbuf_puts(&b, ", "); runbuf_json_str(&b, cfg->only[i]); }
+  runbuf_puts(&b, "]},\n  \"jobs\": [");
+  size_t counts[8] = {0};
+  for (size_t i = 0; i < r->nslots; i++) {
+    Slot *s = &r->slots[i];
+    char path[4096];
+    snprintf(path, sizeof path, "%s/cache/%s/job.json", cfg->out_dir, s->hash);
+    size_t len = 0;
+    char *rec = read_file(path, &len);
+    RunStatus st = s->status;
+    if (rec && (st == RUN_PENDING || !s->mine)) st = cached_status(cfg->out_dir, s->hash);
+    if (!rec && !s->mine) st = RUN_PENDING;
+    counts[st < 8 ? st : 7]++;
+    runbuf_puts(&b, i ? ",\n    {\"key\": " : "\n    {\"key\": ");
+    runbuf_json_str(&b, p->jobs[s->index].key);
+    runbuf_printf(&b, ", \"hash\": \"%s\", \"status\": ", s->hash);
+    runbuf_json_str(&b, run_status_name(st));
+    runbuf_printf(&b, ", \"cached\": %s", s->cached ? "true" : "false");
+    if (!rec && s->msg[0]) { runbuf_puts(&b, ", \"message\": "); runbuf_json_str(&b, s->msg); }
+    runbuf_puts(&b, ", \"record\": ");
+    if (rec) {
+      while (len && (rec[len - 1] == '\n')) len--;
+      runbuf_put(&b, rec, len);
+    } else {
+      runbuf_puts(&b, "null");
+    }
+    runbuf_puts(&b, "}");
+    hl_free(rec);
+  }
+  runbuf_printf(&b, "\n  ],\n  \"summary\": {\"jobs\": %zu, \"solved\": %zu, \"failed\": %zu, "
+                "\"error\": %zu, \"crashed\": %zu, \"interrupted\": %zu, \"pending\": %zu}\n}\n",
+                r->nslots, counts[RUN_OK], counts[RUN_FAILED], counts[RUN_ERROR], counts[RUN_CRASHED],
+                counts[RUN_INTERRUPTED], counts[RUN_PENDING]);
+  char mp[4096];
+  snprintf(mp, sizeof mp, "%s/manifest.json", cfg->out_dir);
+  int rc = b.oom ? -1 : run_write_atomic(mp, b.s, b.n);
+  runbuf_free(&b);
+  return rc;
+}
+
+/* ---- the run ------------------------------------------------------------------------------ */
+int run_plan(const HlPlan *p, const RunConfig *cfg0) {
+  RunConfig cfgv = *cfg0;
+  const RunConfig *cfg = &cfgv;
+  if (cfgv.workers <= 0) {
+    long nc = sysconf(_SC_NPROCESSORS_ONLN);
+    cfgv.workers = nc > 0 ? (int)nc : 1;
+  }
+  if (cfgv.nranks < 1) cfgv.nranks = 1;
+  char msg[512];
+  Run r = {p, cfg, NULL, 0, 0, 0, now(), 0, 0, 0};
+  int rc = CLI_OK;
+  r.slots = hl_calloc(p->njobs ? p->njobs : 1, sizeof *r.slots);
+  if (!r.slots) { fprintf(stderr, "hypoload run: out of memory\n"); return CLI_INTERNAL_ERROR; }
+  for (size_t i = 0; i < p->njobs; i++) {
+    int m = run_job_matches(p, &p->jobs[i], cfg->only, cfg->nonly, msg, sizeof msg);
+    if (m < 0) { fprintf(stderr, "hypoload run: %s\n", msg); rc = CLI_USER_ERROR; goto done; }
+    if (!m) continue;
+    Slot *s = &r.slots[r.nslots++];
+    s->index = i;
+    s->fd = -1;
+    s->status = RUN_PENDING;
+    s->desc = run_job_describe(p, i, cfg->executor, s->hash, &s->desc_len, msg, sizeof msg);
+    if (!s->desc) { fprintf(stderr, "hypoload run: job %s: %s\n", p->jobs[i].key, msg); rc = CLI_USER_ERROR; goto done; }
+  }
+  if (r.nslots == 0) {
+    fprintf(stderr, "hypoload run: no job matches%s (the study has %zu jobs)\n",
+            cfg->nonly ? " the --only filters" : "", p->njobs);
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  char cache[4096];
+  snprintf(cache, sizeof cache, "%s/cache", cfg->out_dir);
+  if (mkdir_p(cache)) {
+    fprintf(stderr, "hypoload run: %s: cannot create: %s\n", cache, strerror(errno));
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  size_t ncached = 0, k = 0;
+  for (size_t i = 0; i < r.nslots; i++) {
+    Slot *s = &r.slots[i];
+    RunStatus st = cached_status(cfg->out_dir, s->hash);
+    if (st != RUN_PENDING) { s->status = st; s->cached = 1; ncached++; continue; }
+    s->mine = (int)(k++ % (size_t)cfg->nranks) == cfg->rank;
+    if (s->mine) r.total++;
+  }
+  /* Every rank has looked at the cache before any rank adds to it. */
+  if (cfg->mpi) cfg->mpi->barrier();
+  if (cfg->rank == 0 || !cfg->quiet)
+    printf("%s%zu jobs: %zu cached, %zu to run%s on %d worker%s\n",
+           cfg->nranks > 1 ? "" : "", r.nslots, ncached, r.nslots - ncached,
+           cfg->nranks > 1 ? " over the MPI ranks" : "", cfg->workers, cfg->workers == 1 ? "" : "s");
+  fflush(stdout);
+  struct sigaction sa, old_int, old_term;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop;
+  sigemptyset(&sa.sa_mask);
+  stop_signal = 0;
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  pool(&r);
+  sigaction(SIGINT, &old_int, NULL);
+  sigaction(SIGTERM, &old_term, NULL);
+  int bad = 0, stopped = stop_signal != 0;
+  for (size_t i = 0; i < r.nslots; i++) {
+    Slot *s = &r.slots[i];
+    if (!s->mine) continue;
+    if (s->status == RUN_PENDING && stopped) s->status = RUN_INTERRUPTED;
+    if (s->status == RUN_INTERRUPTED) stopped = 1;
+    else if (s->status != RUN_OK) bad = 1;
+  }
+  if (cfg->mpi) {
+    bad = cfg->mpi->max_int(bad);
+    stopped = cfg->mpi->max_int(stopped);
+  }
+  if (cfg->rank == 0) {
+    if (write_manifest(&r)) {
+      fprintf(stderr, "hypoload run: %s/manifest.json: cannot write: %s\n", cfg->out_dir, strerror(errno));
+      rc = CLI_INTERNAL_ERROR;
+      goto done;
+    }
+    printf("manifest: %s/manifest.json\n", cfg->out_dir);
+  }
+  if (stopped) {
+    if (cfg->rank == 0) fprintf(stderr, "hypoload run: interrupted; rerun the same command to resume\n");
+    rc = CLI_USER_ERROR;
+  } else if (bad) {
+    if (cfg->rank == 0) fprintf(stderr, "hypoload run: some jobs did not solve (see %s/manifest.json)\n", cfg->out_dir);
+    rc = CLI_SOLVER_FAILURE;
+  }
+done:
+  for (size_t i = 0; i < r.nslots; i++) hl_free(r.slots[i].desc);
+  hl_free(r.slots);
+  return rc;
+}
