@@ -100,8 +100,8 @@ check '[ "$(cat rc.txt)" = 1 ] && grep -q "no job matches" err.txt' "--only matc
 # Crash isolation: one job segfaults, the others finish and are cached.
 rm -rf w.out
 run --executor=echo:crash=hop_1g_1/earth/zero -j 2
-check '[ "$(cat rc.txt)" = 2 ] && [ "$(solved)" = 7 ] && grep -q "crashed P01/1 g/hop_1g_1/earth/zero.*signal 11" out.txt' \
-  "a segfaulting job: 7 others solved, the crash reported, exit 2"
+check '[ "$(cat rc.txt)" = 2 ] && [ "$(solved)" = 7 ] && grep -E -q "crashed P01/1 g/hop_1g_1/earth/zero.*(signal 11|exited with status 1 without a result)" out.txt' \
+  "a segfaulting job (SIGSEGV, or ASan's exit 1 in the sanitizer build): 7 others solved, the crash reported, exit 2"
 check 'python3 -c "
 import json
 m=json.load(open(\"w.out/manifest.json\"))
