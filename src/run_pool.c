@@ -478,7 +478,14 @@ static void pool(Run *r) {
       if (r->slots[i].pid && r->slots[i].fd >= 0) { pf[n] = (struct pollfd){r->slots[i].fd, POLLIN, 0}; who[n++] = &r->slots[i]; }
     int pr = poll(pf, n, 250);
     if (pr > 0)
-      for (nfds_t i = 0; i < n; i++) if (pf[i].revents) drain(r, who[i]);
+      for (nfds_t i = 0; i < n; i++) {
+        if (!pf[i].revents) continue;
+        drain(r, who[i]);
+        /* End of file: the worker closes its pipe just before _exit, so wait for it now rather
+         * than at the next poll timeout. */
+        int ws;
+        if (who[i]->fd < 0 && waitpid(who[i]->pid, &ws, 0) == who[i]->pid) reap(r, who[i], ws);
+      }
     int ws;
     pid_t pid;
     while ((pid = waitpid(-1, &ws, WNOHANG)) > 0)
@@ -564,6 +571,25 @@ static int write_manifest(Run *r) {
   return rc;
 }
 
+/* Remove temporaries of workers that no longer exist (a run killed with SIGKILL or a power cut
+ * leaves them; they are never read as results). Local runs only: under MPI the pids of other
+ * machines mean nothing here. */
+static void sweep_temporaries(const char *cache) {
+  DIR *d = opendir(cache);
+  if (!d) return;
+  struct dirent *e;
+  char p[4096];
+  while ((e = readdir(d))) {
+    if (strncmp(e->d_name, ".tmp-", 5)) continue;
+    const char *dash = strrchr(e->d_name, '-');
+    long pid = dash ? strtol(dash + 1, NULL, 10) : 0;
+    if (pid > 0 && kill((pid_t)pid, 0) == 0) continue; /* still being written */
+    snprintf(p, sizeof p, "%s/%s", cache, e->d_name);
+    rm_flat_dir(p);
+  }
+  closedir(d);
+}
+
 /* ---- the run ------------------------------------------------------------------------------ */
 int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   RunConfig cfgv = *cfg0;
@@ -602,6 +628,7 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
     rc = CLI_USER_ERROR;
     goto done;
   }
+  if (cfg->nranks == 1) sweep_temporaries(cache);
   size_t ncached = 0, k = 0;
   for (size_t i = 0; i < r.nslots; i++) {
     Slot *s = &r.slots[i];
@@ -645,6 +672,15 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
       rc = CLI_INTERNAL_ERROR;
       goto done;
     }
+    size_t c[8] = {0};
+    for (size_t i = 0; i < r.nslots; i++) {
+      Slot *s = &r.slots[i];
+      RunStatus st = s->mine || s->cached ? s->status : cached_status(cfg->out_dir, s->hash);
+      c[st < 8 ? st : 7]++;
+    }
+    printf("%zu jobs: %zu solved, %zu failed, %zu crashed, %zu errors, %zu interrupted, %zu not run "
+           "(%zu from the cache); %.1f s\n", r.nslots, c[RUN_OK], c[RUN_FAILED], c[RUN_CRASHED],
+           c[RUN_ERROR], c[RUN_INTERRUPTED], c[RUN_PENDING], ncached, now() - r.t0);
     printf("manifest: %s/manifest.json\n", cfg->out_dir);
   }
   if (stopped) {

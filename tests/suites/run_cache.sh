@@ -134,6 +134,11 @@ for d in w.out/cache/*/; do python3 -c "import json,sys; json.load(open(sys.argv
 run --executor=echo -j 2
 check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = $((8 - n1)) ]' "resume runs only the $((8 - n1)) unfinished jobs"
 
+# A temporary left by a killed worker (pid that no longer exists) is swept, never read.
+mkdir w.out/cache/.tmp-0000-999999999 && echo junk > w.out/cache/.tmp-0000-999999999/result.json
+run --executor=echo
+check '[ "$(solved)" = 0 ] && [ ! -d w.out/cache/.tmp-0000-999999999 ]' "stale temporary of a dead worker removed"
+
 # Bad options.
 "$HYPOLOAD" run w.study -j 0 --executor=echo >out.txt 2>err.txt; rc=$?
 check '[ $rc = 1 ] && grep -q "expected a number of workers" err.txt' "-j 0 rejected"
