@@ -78,7 +78,7 @@ check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = 0 ] && grep -q "^8 jobs: 8 cac
 
 write_study 2
 run --executor=echo -j 2
-check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = 4 ] && [ "$(grep "solved" out.txt | grep -vc "/moon/")" = 0 ]' \
+check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = 4 ] && [ "$(grep "^\[[0-9]*/[0-9]*\] solved" out.txt | grep -vc "/moon/")" = 0 ]' \
   "changed weight of problem moon: exactly its 4 jobs rerun"
 check '[ "$(entries)" = 12 ]' "the old moon entries stay (12 entries)"
 write_study 1
