@@ -118,6 +118,9 @@ int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, doubl
     *t1 = *a1 = tmax;
     return 0;
   }
+  /* NaN or negative margins would give a window that is NaN or misses the cycle */
+  if (!(c->before >= 0 && c->before < INFINITY && c->after >= 0 && c->after < INFINITY) || c->which < 0)
+    return DATA_ERR_ARG;
   const double eps = 1e-9;
   int seen = 0;
   for (size_t k = 0; k + 1 < ev->ntd; k++) {
@@ -651,8 +654,15 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
       goto fail;
     }
     double gmin = grf->time[0] > tmin ? grf->time[0] : tmin, gmax = grf->time[grf->nrows - 1] < tmax ? grf->time[grf->nrows - 1] : tmax;
-    if (data_crop_window(&spec->crop, ev, gmin, gmax, &T->summary.window0, &T->summary.window1,
-                         &T->summary.analysis0, &T->summary.analysis1)) {
+    int cst = data_crop_window(&spec->crop, ev, gmin, gmax, &T->summary.window0, &T->summary.window1,
+                               &T->summary.analysis0, &T->summary.analysis1);
+    if (cst == DATA_ERR_ARG) {
+      st = data_fail(err, DATA_ERR_ARG, spec->grf, 0, 0,
+                     "trial '%s': crop margins must be finite and >= 0 s, found %.3g s before and %.3g s after",
+                     T->name, spec->crop.before, spec->crop.after);
+      goto fail;
+    }
+    if (cst) {
       st = data_fail(err, DATA_ERR_EVENTS, spec->grf, 0, 0,
                      "trial '%s': %zu touchdowns in '%s' but no touchdown-to-touchdown cycle fits in %.4g..%.4g s "
                      "with %.3g s before and %.3g s after",

@@ -196,6 +196,9 @@ static int read_array(Rd *r, xmlNode *n, const char *name, double **out) {
   double *v = arena_calloc(&r->m->arena, (size_t)(k ? k : 1), sizeof(double));
   if (!v) return NOMEM(r, c), -1;
   osim_nums(osim_text(c), v, k);
+  for (int i = 0; i < k; i++)
+    if (!isfinite(v[i]))
+      return osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "must hold finite numbers, found '%.40s'", osim_text(c)), -1;
   *out = v;
   return k;
 }
@@ -332,6 +335,8 @@ static int add_body(Rd *r, xmlNode *b, const char *name) {
     if (k == 6) memcpy(o->inertia, v, sizeof v);
     else if (k == 3) memcpy(o->inertia, v, 3 * sizeof *v);
     else return osim_fail(&r->rd, in, OSIM_ERR_SCHEMA, "expected 6 numbers (Ixx Iyy Izz Ixy Ixz Iyz)");
+    for (int i = 0; i < k; i++)
+      if (!isfinite(v[i])) return osim_fail(&r->rd, in, OSIM_ERR_SCHEMA, "must hold finite numbers, found '%.40s'", osim_text(in));
   } else {
     static const char *names[6] = {"inertia_xx", "inertia_yy", "inertia_zz",
                                    "inertia_xy", "inertia_xz", "inertia_yz"};
@@ -693,7 +698,11 @@ static void parse_path(Rd *r, OsimMuscle *mu, xmlNode *gp) {
     else if (me && *me && strcmp(me, "hybrid") != 0)
       return (void)osim_fail(&r->rd, w, OSIM_ERR_SCHEMA, "method must be hybrid, midpoint or axial, found '%s'", me);
     double rg[2];
-    if (osim_child_vec(&r->rd, w, "range", rg, 2) == 1) pw->range[0] = (int)rg[0], pw->range[1] = (int)rg[1];
+    if (osim_child_vec(&r->rd, w, "range", rg, 2) == 1) {
+      if (!(fabs(rg[0]) < 1e6 && fabs(rg[1]) < 1e6)) /* path point indices: the int cast must fit */
+        return (void)osim_fail(&r->rd, w, OSIM_ERR_SCHEMA, "<range> must be two path point indices");
+      pw->range[0] = (int)rg[0], pw->range[1] = (int)rg[1];
+    }
   }
   mu->nwraps = r->m->npathwraps - mu->first_wrap;
 }

@@ -174,6 +174,11 @@ int osim_child_vec(OsimRd *rd, const xmlNode *n, const char *name, double *out, 
     return osim_fail(rd, c, OSIM_ERR_SCHEMA, "expected %d number%s, found %d", k,
                      k == 1 ? "" : "s", got), -1;
   }
+  /* NaN is never a value; +-Inf only where OpenSim writes it (unbounded control limits). */
+  bool inf_ok = strcmp(name, "min_control") == 0 || strcmp(name, "max_control") == 0;
+  for (int i = 0; i < k; i++)
+    if (isnan(tmp[i]) || (!inf_ok && !isfinite(tmp[i])))
+      return osim_fail(rd, c, OSIM_ERR_SCHEMA, "must hold finite numbers, found '%.40s'", osim_text(c)), -1;
   for (int i = 0; i < k; i++) out[i] = tmp[i];
   return 1;
 }

@@ -1,0 +1,5 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="30000"><ExternalLoads name="loads"><objects>
+<ExternalForce name="right"><isDisabled>false</isDisabled><applied_to_body>calcn_r</applied_to_body><force_expressed_in_body>ground</force_expressed_in_body><point_expressed_in_body>ground</point_expressed_in_body><force_identifier>ground_force_v</force_identifier><point_identifier>ground_force_p</point_identifier><torque_identifier>ground_torque_</torque_identifier></ExternalForce>
+<ExternalForce name="left"><applies_force>true</applies_force><socket_frame>/bodyset/calcn_l</socket_frame><force_expressed_in_frame>/ground</force_expressed_in_frame><force_identifier>1_ground_force_v</force_identifier><data_source_name>grf</data_source_name></ExternalForce>
+</objects><groups/><datafile>grf.mot</datafile><external_loads_model_kinematics_file>ik.mot</external_loads_model_kinematics_file><lowpass_cutoff_frequency_for_load_kinematics>6</lowpass_cutoff_frequency_for_load_kinematics></ExternalLoads></OpenSimDocument>
