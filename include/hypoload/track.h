@@ -1,0 +1,133 @@
+/* track.h: the data-tracking optimal control problem of FORMULATION.md section 6 for one trial.
+ *
+ * A TrackSpec says what to solve: the model, which coordinates are unactuated (residual = 0),
+ * torque-actuated (a_tau * T_max) or muscle-driven, the references of one trial (data.h), how
+ * the ground reaction enters, body-weight support, weights, scale factors, mesh and solver.
+ * track_solve() builds the problem on the OCP layer (ocp.h) with implicit skeletal dynamics
+ * from model_id (model.h), solves it from the data-informed and the zero/bound guess, keeps the
+ * lower-cost converged solution and post-processes it into a TrackResult.
+ *
+ * Variables (this version; see docs/TRACKING.md for what is not yet in):
+ *   states    q, qdot (ncoords each), a_tau (one per actuated coordinate)
+ *   controls  qddot (ncoords), e_tau (one per actuated coordinate), u_GRF (3 per GRF load when
+ *             grf_mode = TRACK_GRF_CONTROL)
+ * Muscle-driven coordinates are, until the muscle terms land, driven by a torque actuator
+ * whose activation is penalised like a reserve (TrackSpec.reserve_as_actuator). */
+#ifndef HYPOLOAD_TRACK_H
+#define HYPOLOAD_TRACK_H
+
+#include <stddef.h>
+
+#include "hypoload/data.h"
+#include "hypoload/model.h"
+#include "hypoload/nlp.h"
+#include "hypoload/ocp.h"
+#include "hypoload/osim.h"
+#include "hypoload/plan.h"
+
+enum { TRACK_MAX_LOADS = 8 };
+
+typedef enum {
+  TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
+  TRACK_TORQUE = 1,     /* tau = a_tau * T_max */
+  TRACK_MUSCLE = 2      /* muscle moments + reserve (now: actuator, see above) */
+} TrackRole;
+
+typedef enum {
+  TRACK_GRF_DATA = 0,    /* measured GRF applied as known external loads at the measured CoP */
+  TRACK_GRF_CONTROL = 1, /* u_GRF controls at the measured CoP, tracked to the measured GRF */
+} TrackGrfMode;
+
+/* One measured ground reaction: forces at column prefix force_id + x/y/z (ground, N), applied
+ * at point_id + x/y/z (ground, m), free torque torque_id + x/y/z (may be NULL or ""). */
+typedef struct {
+  int body;
+  const char *force_id, *point_id, *torque_id;
+} TrackGrf;
+
+typedef struct {
+  /* model and trial (borrowed; they must outlive the solve) */
+  const OsimModel *model;
+  const DataTrial *trial;
+  double t0, t1;            /* simulated window, s (default: the trial's crop window) */
+  /* actuation, per model coordinate (size model->ncoords, filled by track_spec_defaults) */
+  TrackRole *role;
+  double *tmax;             /* N m (N for translations) per actuated coordinate; default 150 */
+  double tau_act;           /* torque actuator time constant, s (0.035) */
+  /* ground reaction and support */
+  TrackGrfMode grf_mode;
+  int ngrf;
+  TrackGrf grf[TRACK_MAX_LOADS];
+  int support_body;         /* body receiving the vertical support force at its COM; -1 none */
+  double gravity;           /* m/s^2, along -y (9.81) */
+  /* cost weights and scale factors (FORMULATION.md 6.3) */
+  double w1, w2, w3;        /* 0.01, 1, 10 */
+  double s_rot, s_tr, s_tau;/* 2 deg in rad, 0.02 m, 28.6 N m */
+  double s_grf_h, s_grf_v;  /* 5.1 N, 50 N */
+  double s_res;             /* 2 N m */
+  double w_act;             /* weight of sum a_tau^2 for pure torque actuators (w2) */
+  double res_bound;         /* |reserve| bound, N m (50) */
+  /* transcription and solver */
+  int N, degree;            /* 50, 3 */
+  double tol;               /* 1e-4 */
+  int max_iter;             /* 10000 */
+  int print_level;          /* IPOPT print level (0) */
+  double max_wall_s;        /* per solve; <= 0 none */
+  int guesses;              /* bit 0 data-informed, bit 1 zero (3 = both) */
+  int codegen;              /* 1: compile the point functions with the C compiler */
+  Arena arena;              /* owns role/tmax */
+} TrackSpec;
+
+/* Defaults of the paper (cowburn2024) for model m and trial tr: coordinates whose name starts
+ * with "pelvis" unactuated, every other coordinate TRACK_MUSCLE when the model has muscles
+ * spanning it, else TRACK_TORQUE; GRF as controls from the trial's columns named like
+ * OpenSim's ("ground_force_v*" -> the right calcaneus, "1_ground_force_v*" -> the left), or
+ * from an ExternalLoads file via track_spec_set_loads. Returns 0 or < 0 (err says). */
+int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, char *err,
+                        size_t errlen);
+/* GRF loads from an OpenSim ExternalLoads description (bodies by name). */
+int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen);
+void track_spec_free(TrackSpec *s);
+/* Maps the plan's problem block problem (index) onto s (mesh, degree, tol, max_iter, guesses;
+ * gravity from the condition when cond >= 0). Fields the plan lacks keep the cowburn2024
+ * defaults (docs/TRACKING.md lists them). */
+int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err,
+                         size_t errlen);
+
+/* ---- result ------------------------------------------------------------------------------ */
+typedef struct {
+  int status;            /* NlpStatus of the kept solve */
+  char message[1024];
+  int guess;             /* 0 data-informed, 1 zero */
+  double obj[2];         /* final cost per guess (NAN when not run) */
+  int nlp_status[2], iters[2];
+  double solve_s[2], build_s;
+  int N, nt, ncoords;    /* nt = N mesh points reported (k = 0..N-1) */
+  double *t;             /* nt */
+  double *q, *qd, *qdd;  /* nt x ncoords (row-major) */
+  double *q_ref;         /* nt x ncoords */
+  double *tau;           /* nt x ncoords: net generalized forces from the solution's ID */
+  double *tau_ref;       /* nt x ncoords: experimental ID (NAN when absent) */
+  double *act;           /* nt x ncoords: actuator torque (0 for unactuated) */
+  double *residual;      /* nt x ncoords: tau - actuator (should be ~0) */
+  double *grf, *grf_ref; /* nt x 3 ngrf */
+  int ngrf, njoints;
+  double *jrf;           /* nt x 6 njoints: joint reaction on child at M origin, ground */
+  double *rmse;          /* ncoords: tracking RMSE (rad / m) */
+  double *rmse_tau;      /* ncoords: NJM RMSE vs experiment (N m) */
+  double max_residual;   /* max |tau - actuator| over mesh points */
+  char worst[128];       /* name of the worst dynamics residual ("pelvis_tx at t=0.51") */
+  Arena arena;
+} TrackResult;
+
+/* Builds, solves (both guesses as spec->guesses says) and post-processes. Returns 0 when a
+ * solve converged (res->status = NLP_CONVERGED or acceptable), 2 when none did (res holds
+ * the better attempt and message names IPOPT's status and the largest violation), < 0 on
+ * bad input (err says). */
+int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen);
+void track_result_free(TrackResult *r);
+/* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
+ * number of coordinates over their threshold. */
+int track_result_hicks(const TrackResult *r, const OsimModel *m);
+
+#endif

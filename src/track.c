@@ -1,0 +1,637 @@
+/* track.c: the data-tracking OCP of FORMULATION.md section 6 on the OCP layer (ocp.h). */
+#include "hypoload/track.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#define NSAMPLE 201 /* reference samples used for bounds */
+
+static int set_err(char *err, size_t len, int rc, const char *fmt, ...) {
+  if (err && len) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, len, fmt, ap);
+    va_end(ap);
+  }
+  return rc;
+}
+
+static int is_trans(const OsimModel *m, int c) { return m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL; }
+
+/* ---- spec ---------------------------------------------------------------------------------- */
+/* 1 when body b is child or below it (walking up the joints) */
+static int in_subtree(const OsimModel *m, int b, int child) {
+  for (int depth = 0; b > 0 && depth < m->nbodies; depth++) {
+    if (b == child) return 1;
+    int up = -1;
+    for (int j = 0; j < m->njoints; j++)
+      if (m->joints[j].child == b) up = m->joints[j].parent;
+    b = up;
+  }
+  return 0;
+}
+
+static int find_body_prefix(const OsimModel *m, const char *name) { return osim_find_body(m, name); }
+
+int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, char *err, size_t errlen) {
+  memset(s, 0, sizeof *s);
+  if (!m || !tr || !tr->angles) return set_err(err, errlen, -1, "track: a model and a trial with kinematics are needed");
+  arena_init(&s->arena);
+  s->model = m;
+  s->trial = tr;
+  s->t0 = tr->angles->t0;
+  s->t1 = tr->angles->t1;
+  int n = m->ncoords;
+  s->role = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->role);
+  s->tmax = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->tmax);
+  if (!s->role || !s->tmax) return set_err(err, errlen, -3, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    const char *nm = m->coords[c].name;
+    s->tmax[c] = 150;
+    if (strncmp(nm, "pelvis", 6) == 0) {
+      s->role[c] = TRACK_UNACTUATED;
+      continue;
+    }
+    s->role[c] = TRACK_TORQUE;
+    /* a coordinate spanned by a muscle: path points both inside and outside the subtree of
+     * the coordinate's child body */
+    int j = m->coords[c].joint;
+    int child = j >= 0 ? m->joints[j].child : -1;
+    for (int k = 0; child > 0 && k < m->nmuscles && s->role[c] != TRACK_MUSCLE; k++) {
+      const OsimMuscle *mu = &m->muscles[k];
+      int in = 0, out = 0;
+      for (int p = mu->first_point; p < mu->first_point + mu->npoints; p++) {
+        if (in_subtree(m, m->points[p].body, child)) in = 1;
+        else out = 1;
+      }
+      if (in && out) s->role[c] = TRACK_MUSCLE;
+    }
+  }
+  s->tau_act = 0.035;
+  s->grf_mode = TRACK_GRF_CONTROL;
+  s->support_body = tr->support ? osim_find_body(m, "pelvis") : -1;
+  s->gravity = 9.81;
+  s->w1 = 0.01, s->w2 = 1, s->w3 = 10;
+  s->s_rot = 2 * M_PI / 180, s->s_tr = 0.02, s->s_tau = 28.6;
+  s->s_grf_h = 5.1, s->s_grf_v = 50, s->s_res = 2;
+  s->w_act = 1;
+  s->res_bound = 50;
+  s->N = 50, s->degree = 3;
+  s->tol = 1e-4, s->max_iter = 10000;
+  s->guesses = 3;
+  s->codegen = 0;
+  /* OpenSim-named GRF columns */
+  if (tr->grf) {
+    static const char *ids[2][3] = {{"ground_force_v", "ground_force_p", "ground_torque_"},
+                                    {"1_ground_force_v", "1_ground_force_p", "1_ground_torque_"}};
+    static const char *bodies[2] = {"calcn_r", "calcn_l"};
+    for (int k = 0; k < 2; k++) {
+      char nm[64];
+      snprintf(nm, sizeof nm, "%sy", ids[k][0]);
+      int b = find_body_prefix(m, bodies[k]);
+      if (data_reference_find(tr->grf, nm) < 0 || b < 0) continue;
+      snprintf(nm, sizeof nm, "%sx", ids[k][2]);
+      int has_t = data_reference_find(tr->grf, nm) >= 0;
+      s->grf[s->ngrf++] = (TrackGrf){b, ids[k][0], ids[k][1], has_t ? ids[k][2] : NULL};
+    }
+  }
+  return 0;
+}
+
+int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen) {
+  s->ngrf = 0;
+  for (int i = 0; i < L->nforces; i++) {
+    const OsimExternalForce *x = &L->forces[i];
+    if (!x->applies) continue;
+    if (s->ngrf == TRACK_MAX_LOADS) return set_err(err, errlen, -1, "%s: more than %d external forces", L->file, TRACK_MAX_LOADS);
+    int b = osim_find_body(s->model, x->body);
+    if (b < 0) return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s' names body '%s', absent from the model", L->file, x->line, x->name, x->body);
+    if ((x->force_frame && strcmp(x->force_frame, "ground")) || (x->point_frame && strcmp(x->point_frame, "ground")))
+      return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s': only forces and points expressed in ground are supported", L->file, x->line, x->name);
+    if (!x->point_id || !*x->point_id) return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s' has no point identifier", L->file, x->line, x->name);
+    const char *fid = arena_strdup(&s->arena, x->force_id), *pid = arena_strdup(&s->arena, x->point_id);
+    const char *tid = x->torque_id && *x->torque_id ? arena_strdup(&s->arena, x->torque_id) : NULL;
+    s->grf[s->ngrf++] = (TrackGrf){b, fid, pid, tid};
+  }
+  return 0;
+}
+
+void track_spec_free(TrackSpec *s) {
+  if (!s) return;
+  arena_free(&s->arena);
+  s->role = NULL, s->tmax = NULL;
+}
+
+int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err, size_t errlen) {
+  if (!p || problem < 0 || (size_t)problem >= p->nproblems) return set_err(err, errlen, -1, "track: plan has no problem %d", problem);
+  const HlProblem *P = &p->problems[problem];
+  if (P->mesh > 0) s->N = P->mesh;
+  if (P->degree > 0) s->degree = P->degree;
+  if (P->scheme && strcmp(P->scheme, "radau") != 0)
+    return set_err(err, errlen, -1, "%s:%d: problem '%s': scheme '%s' is not supported (radau only)", p->file, P->loc.line, P->name, P->scheme);
+  if (!isnan(P->tol) && P->tol > 0) s->tol = P->tol;
+  if (P->max_iter > 0) s->max_iter = P->max_iter;
+  if (P->nguesses) {
+    s->guesses = 0;
+    for (size_t i = 0; i < P->nguesses; i++) {
+      if (strcmp(P->guesses[i], "data_informed") == 0) s->guesses |= 1;
+      else if (strcmp(P->guesses[i], "zero") == 0) s->guesses |= 2;
+      else return set_err(err, errlen, -1, "%s:%d: problem '%s': unknown guess '%s'", p->file, P->loc.line, P->name, P->guesses[i]);
+    }
+  }
+  if (cond >= 0 && (size_t)cond < p->nconditions && p->conditions[cond].gravity > 0) s->gravity = p->conditions[cond].gravity;
+  return 0;
+}
+
+/* ---- problem building --------------------------------------------------------------------- */
+typedef struct {
+  const TrackSpec *s;
+  const OsimModel *m;
+  ModelTree *tree;
+  int n, na, ngc;        /* coordinates, actuators, GRF controls */
+  int *act_of;           /* per coordinate: actuator index or -1 */
+  int *act_coord;        /* per actuator: coordinate */
+  long *qcol, *tcol;     /* reference columns (angles, moments) per coordinate, -1 absent */
+  long gcol[TRACK_MAX_LOADS][9];
+  double gscale[TRACK_MAX_LOADS][9]; /* BW -> N */
+  double sup_scale;
+  int nx, nu, nd;
+  int d_q, d_tau, d_grf, d_sup; /* offsets in the data vector */
+  double *xlb, *xub, *ulb, *uub;
+  Arena a;
+} Build;
+
+static void ref_eval(const DataReference *r, long c, double t, int nd, double *v) {
+  if (!r || c < 0) {
+    v[0] = v[1] = v[2] = 0;
+    return;
+  }
+  data_reference_eval(r, (size_t)c, t, nd, v);
+}
+
+/* the data vector at time t */
+static void data_at(const Build *b, double t, double *d) {
+  const TrackSpec *s = b->s;
+  const DataTrial *tr = s->trial;
+  double v[3];
+  for (int c = 0; c < b->n; c++) {
+    ref_eval(tr->angles, b->qcol[c], t, 0, v);
+    d[b->d_q + c] = b->qcol[c] >= 0 ? v[0] : b->m->coords[c].default_value;
+    ref_eval(tr->moments, b->tcol[c], t, 0, v);
+    d[b->d_tau + c] = v[0];
+  }
+  for (int k = 0; k < s->ngrf; k++)
+    for (int i = 0; i < 9; i++) {
+      ref_eval(tr->grf, b->gcol[k][i], t, 0, v);
+      d[b->d_grf + 9 * k + i] = v[0] * b->gscale[k][i];
+    }
+  if (b->d_sup >= 0) {
+    ref_eval(tr->support, 0, t, 0, v);
+    d[b->d_sup] = v[0] * b->sup_scale;
+  }
+}
+
+static long moment_col(const DataReference *r, const char *coord, int trans) {
+  if (!r) return -1;
+  char nm[256];
+  snprintf(nm, sizeof nm, "%s_%s", coord, trans ? "force" : "moment");
+  long c = data_reference_find(r, nm);
+  return c >= 0 ? c : data_reference_find(r, coord);
+}
+
+static void build_free(Build *b) {
+  model_tree_free(b->tree);
+  arena_free(&b->a);
+}
+
+static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
+  memset(b, 0, sizeof *b);
+  arena_init(&b->a);
+  b->s = s;
+  b->m = s->model;
+  const OsimModel *m = s->model;
+  const DataTrial *tr = s->trial;
+  if (s->N < 1 || s->degree < 1 || s->degree > OCP_MAX_DEGREE)
+    return set_err(err, errlen, -1, "track: mesh N = %d and degree %d: expected N >= 1, degree 1..%d", s->N, s->degree, OCP_MAX_DEGREE);
+  if (!(s->t1 > s->t0)) return set_err(err, errlen, -1, "track: empty window [%g, %g] s", s->t0, s->t1);
+  if (s->t0 < tr->angles->t0 - 1e-9 || s->t1 > tr->angles->t1 + 1e-9)
+    return set_err(err, errlen, -1, "track: window [%g, %g] s outside the trial's [%g, %g] s", s->t0, s->t1, tr->angles->t0, tr->angles->t1);
+  ModelErr me;
+  if (model_tree_new(m, &b->tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
+  int n = b->n = m->ncoords;
+  for (int c = 0; c < n; c++)
+    if (b->tree->coupled[c] >= 0) return set_err(err, errlen, -1, "%s: coordinate '%s' is coupled; coupled coordinates are not yet supported by track", m->file, m->coords[c].name);
+  b->act_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  b->act_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  b->qcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
+  b->tcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
+  if (!b->act_of || !b->act_coord || !b->qcol || !b->tcol) return set_err(err, errlen, -3, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    b->act_of[c] = -1;
+    if (s->role[c] != TRACK_UNACTUATED) {
+      if (!(s->tmax[c] > 0)) return set_err(err, errlen, -1, "track: coordinate '%s': T_max %g must be > 0", m->coords[c].name, s->tmax[c]);
+      b->act_of[c] = b->na, b->act_coord[b->na++] = c;
+    }
+    b->qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
+    if (b->qcol[c] < 0 && !m->coords[c].locked)
+      return set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
+    b->tcol[c] = moment_col(tr->moments, m->coords[c].name, is_trans(m, c));
+  }
+  for (int k = 0; k < s->ngrf; k++) {
+    const TrackGrf *G = &s->grf[k];
+    if (!tr->grf) return set_err(err, errlen, -1, "track: GRF loads given but the trial has no GRF");
+    if (G->body < 1 || G->body >= m->nbodies) return set_err(err, errlen, -1, "track: GRF load %d: bad body %d", k, G->body);
+    const char *ids[3] = {G->force_id, G->point_id, G->torque_id};
+    for (int part = 0; part < 3; part++)
+      for (int a = 0; a < 3; a++) {
+        int i = 3 * part + a;
+        b->gcol[k][i] = -1, b->gscale[k][i] = 1;
+        if (!ids[part] || !*ids[part]) {
+          if (part < 2) return set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
+          continue;
+        }
+        char nm[256];
+        snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
+        b->gcol[k][i] = data_reference_find(tr->grf, nm);
+        if (b->gcol[k][i] < 0) return set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
+        if (strcmp(tr->grf->units[b->gcol[k][i]], "BW") == 0) b->gscale[k][i] = tr->body_weight;
+      }
+  }
+  b->sup_scale = 1;
+  if (s->support_body >= 0 && tr->support && strcmp(tr->support->units[0], "BW") == 0) b->sup_scale = tr->body_weight;
+  b->ngc = s->grf_mode == TRACK_GRF_CONTROL ? 3 * s->ngrf : 0;
+  b->nx = 2 * n + b->na;
+  b->nu = n + b->na + b->ngc;
+  b->d_q = 0, b->d_tau = n, b->d_grf = 2 * n;
+  b->nd = 2 * n + 9 * s->ngrf;
+  b->d_sup = -1;
+  if (s->support_body >= 0 && tr->support) b->d_sup = b->nd++;
+  /* bounds from the reference (FORMULATION.md 6.5) */
+  b->xlb = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
+  b->xub = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
+  b->ulb = arena_calloc(&b->a, (size_t)b->nu, sizeof(double));
+  b->uub = arena_calloc(&b->a, (size_t)b->nu, sizeof(double));
+  if (!b->xlb || !b->xub || !b->ulb || !b->uub) return set_err(err, errlen, -3, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int i = 0; i < NSAMPLE; i++) {
+      double t = s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1), v[3];
+      if (b->qcol[c] >= 0) data_reference_eval(tr->angles, (size_t)b->qcol[c], t, 2, v);
+      else v[0] = m->coords[c].default_value, v[1] = v[2] = 0;
+      for (int r = 0; r < 3; r++) lo[r] = fmin(lo[r], v[r]), hi[r] = fmax(hi[r], v[r]);
+    }
+    double lb[3], ub[3];
+    for (int r = 0; r < 3; r++) {
+      double range = hi[r] - lo[r];
+      if (range < 1e-3) range = 1e-3 + fabs(hi[r]) * 0.1;
+      lb[r] = lo[r] - range, ub[r] = hi[r] + range;
+    }
+    b->xlb[c] = lb[0], b->xub[c] = ub[0];
+    b->xlb[n + c] = lb[1], b->xub[n + c] = ub[1];
+    b->ulb[c] = lb[2], b->uub[c] = ub[2];
+  }
+  for (int a = 0; a < b->na; a++) {
+    b->xlb[2 * n + a] = -1, b->xub[2 * n + a] = 1;
+    b->ulb[n + a] = -1, b->uub[n + a] = 1;
+  }
+  for (int k = 0; k < b->ngc / 3; k++) {
+    double bw = tr->body_weight > 0 ? tr->body_weight : 9.81 * osim_total_mass(m);
+    for (int a = 0; a < 3; a++) {
+      double lo = INFINITY, hi = -INFINITY, v[3];
+      for (int i = 0; i < NSAMPLE; i++) {
+        double t = s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1);
+        data_reference_eval(tr->grf, (size_t)b->gcol[k][a], t, 0, v);
+        v[0] *= b->gscale[k][a];
+        lo = fmin(lo, v[0]), hi = fmax(hi, v[0]);
+      }
+      double r = fmax(hi - lo, 0.1 * bw);
+      b->ulb[n + b->na + 3 * k + a] = lo - r, b->uub[n + b->na + 3 * k + a] = hi + r;
+    }
+  }
+  return 0;
+}
+
+/* Expressions on the problem's graph: generalized forces tau (n) from ID at (x, u, d). */
+static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx *tau, ModelKin *kin, ModelLoad *loads,
+                    int *nloads, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  int n = b->n;
+  ModelErr me;
+  if (model_kin(b->tree, g, S->x, S->x + n, S->u, ar, kin, &me)) return set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
+  int nl = 0;
+  for (int k = 0; k < s->ngrf; k++) {
+    const Sx *D = S->d + b->d_grf + 9 * k;
+    SxV3 F = b->ngc ? sx_v3(S->u[n + b->na + 3 * k], S->u[n + b->na + 3 * k + 1], S->u[n + b->na + 3 * k + 2])
+                    : sx_v3(D[0], D[1], D[2]);
+    SxV3 P = sx_v3(D[3], D[4], D[5]);
+    SxV3 T = b->gcol[k][6] >= 0 ? sx_v3(D[6], D[7], D[8]) : sx_v3_zero(g);
+    loads[nl++] = (ModelLoad){s->grf[k].body, P, F, T};
+  }
+  if (b->d_sup >= 0) {
+    const OsimBody *B = &b->m->bodies[s->support_body];
+    SxV3 P = model_station_pos(kin, s->support_body, sx_v3_num(g, B->com[0], B->com[1], B->com[2]));
+    loads[nl++] = (ModelLoad){s->support_body, P, sx_v3(sx_num(g, 0), S->d[b->d_sup], sx_num(g, 0)), sx_v3_zero(g)};
+  }
+  *nloads = nl;
+  if (model_id(kin, sx_v3_num(g, 0, -s->gravity, 0), nl, loads, tau, NULL, &me)) return set_err(err, errlen, -1, "track: inverse dynamics: %s", me.msg);
+  return 0;
+}
+
+static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  const OsimModel *m = b->m;
+  int n = b->n, na = b->na;
+  const char **xn = arena_calloc(&b->a, (size_t)b->nx, sizeof(char *));
+  const char **un = arena_calloc(&b->a, (size_t)b->nu, sizeof(char *));
+  if (!xn || !un) return set_err(err, errlen, -3, "track: out of memory"), NULL;
+  char buf[256];
+  for (int c = 0; c < n; c++) {
+    xn[c] = m->coords[c].name;
+    snprintf(buf, sizeof buf, "%s_speed", m->coords[c].name), xn[n + c] = arena_strdup(&b->a, buf);
+    snprintf(buf, sizeof buf, "%s_acc", m->coords[c].name), un[c] = arena_strdup(&b->a, buf);
+  }
+  for (int a = 0; a < na; a++) {
+    snprintf(buf, sizeof buf, "a_%s", m->coords[b->act_coord[a]].name), xn[2 * n + a] = arena_strdup(&b->a, buf);
+    snprintf(buf, sizeof buf, "e_%s", m->coords[b->act_coord[a]].name), un[n + a] = arena_strdup(&b->a, buf);
+  }
+  for (int k = 0; k < b->ngc / 3; k++)
+    for (int a = 0; a < 3; a++)
+      snprintf(buf, sizeof buf, "grf%d_%c", k, 'x' + a), un[n + na + 3 * k + a] = arena_strdup(&b->a, buf);
+  OcpProblem *O = ocp_new(g, b->nx, b->nu, 0, b->nd, xn, un, err, errlen);
+  if (!O) return NULL;
+  const OcpSyms *S = ocp_sym(O);
+  Sx *f = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
+  Sx *tau = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
+  Sx *res = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
+  double *rl = arena_calloc(&b->a, (size_t)n + 1, sizeof(double)), *rs = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
+  ModelLoad *loads = arena_calloc(&b->a, TRACK_MAX_LOADS + 1, sizeof(ModelLoad));
+  if (!f || !tau || !res || !rl || !rs || !loads) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  /* explicit dynamics: q' = qd, qd' = qdd (interval control), a' = (e - a)/tau_act */
+  for (int c = 0; c < n; c++) f[c] = S->x[n + c], f[n + c] = S->u[c];
+  for (int a = 0; a < na; a++) f[2 * n + a] = sx_mulc(sx_sub(S->u[n + a], S->x[2 * n + a]), 1 / s->tau_act);
+  ModelKin kin;
+  int nl = 0;
+  if (build_id(b, g, S, &b->a, tau, &kin, loads, &nl, err, errlen)) return ocp_free(O);
+  /* path: residual generalized forces (unactuated: tau = 0; actuated: tau - a T_max = 0) */
+  for (int c = 0; c < n; c++) {
+    int a = b->act_of[c];
+    res[c] = a < 0 ? tau[c] : sx_sub(tau[c], sx_mulc(S->x[2 * n + a], s->tmax[c]));
+    rs[c] = a < 0 ? 150 : s->tmax[c];
+  }
+  /* cost at the mesh point (the code's convention, FORMULATION.md 4) */
+  Sx L = sx_num(g, 0);
+  for (int c = 0; c < n; c++) {
+    if (b->qcol[c] >= 0) {
+      double sc = is_trans(m, c) ? s->s_tr : s->s_rot, w = is_trans(m, c) ? s->w1 : s->w2;
+      L = sx_add(L, sx_mulc(sx_sq(sx_sub(S->x[c], S->d[b->d_q + c])), w / (sc * sc)));
+    }
+    if (b->tcol[c] >= 0 && s->role[c] != TRACK_UNACTUATED)
+      L = sx_add(L, sx_mulc(sx_sq(sx_sub(tau[c], S->d[b->d_tau + c])), s->w3 / (s->s_tau * s->s_tau)));
+    double sb = fmax(fabs(b->ulb[c]), fabs(b->uub[c]));
+    L = sx_add(L, sx_mulc(sx_sq(S->u[c]), s->w2 / (sb * sb)));
+  }
+  for (int a = 0; a < na; a++) L = sx_add(L, sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
+  for (int k = 0; k < b->ngc / 3; k++)
+    for (int a = 0; a < 3; a++) {
+      double sc = a == 1 ? s->s_grf_v : s->s_grf_h;
+      L = sx_add(L, sx_mulc(sx_sq(sx_sub(S->u[n + na + 3 * k + a], S->d[b->d_grf + 9 * k + a])), s->w2 / (sc * sc)));
+    }
+  if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, n, res, rl, rl, rs, "dynamics") ||
+      ocp_set_lagrange(O, L, OCP_QUAD_MESH) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
+      ocp_bound_u(O, b->ulb, b->uub)) {
+    set_err(err, errlen, -1, "track: %s", ocp_error(O));
+    return ocp_free(O);
+  }
+  return O;
+}
+
+/* ---- post-processing ------------------------------------------------------------------------ */
+static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  const OsimModel *m = b->m;
+  int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf;
+  Arena *A = &r->arena;
+  r->N = N, r->nt = N, r->ncoords = n, r->ngrf = ng, r->njoints = m->njoints;
+  size_t nn = (size_t)N * (size_t)n;
+  r->t = arena_calloc(A, (size_t)N, sizeof(double));
+  r->q = arena_calloc(A, nn, sizeof(double)), r->qd = arena_calloc(A, nn, sizeof(double));
+  r->qdd = arena_calloc(A, nn, sizeof(double)), r->q_ref = arena_calloc(A, nn, sizeof(double));
+  r->tau = arena_calloc(A, nn, sizeof(double)), r->tau_ref = arena_calloc(A, nn, sizeof(double));
+  r->act = arena_calloc(A, nn, sizeof(double)), r->residual = arena_calloc(A, nn, sizeof(double));
+  r->grf = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+  r->grf_ref = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+  r->jrf = arena_calloc(A, (size_t)N * 6 * (size_t)m->njoints + 1, sizeof(double));
+  r->rmse = arena_calloc(A, (size_t)n + 1, sizeof(double));
+  r->rmse_tau = arena_calloc(A, (size_t)n + 1, sizeof(double));
+  double *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
+  if (!r->t || !r->q || !r->qd || !r->qdd || !r->q_ref || !r->tau || !r->tau_ref || !r->act || !r->residual || !r->grf ||
+      !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv)
+    return set_err(err, errlen, -3, "track: out of memory");
+  /* numeric ID with reactions: loads in ground (support at the body's COM, given in body frame) */
+  ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
+  int nl = 0;
+  for (int k = 0; k < ng; k++) ls[nl++] = (ModelLoadSpec){s->grf[k].body, 0, 0};
+  if (b->d_sup >= 0) ls[nl++] = (ModelLoadSpec){s->support_body, 0, s->support_body};
+  ModelErr me;
+  SxFunc *F = model_id_func_new(b->tree, nl, ls, &me);
+  if (!F) return set_err(err, errlen, -1, "track: %s", me.msg);
+  double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
+  double *ld = arena_calloc(A, 9 * (size_t)nl + 1, sizeof(double));
+  double *rx = arena_calloc(A, 6 * (size_t)m->njoints + 1, sizeof(double));
+  double grav[3] = {0, -s->gravity, 0};
+  int iq = sx_func_in_index(F, "q"), iqd = sx_func_in_index(F, "qd"), iqdd = sx_func_in_index(F, "qdd");
+  int igr = sx_func_in_index(F, "gravity"), il = sx_func_in_index(F, "loads");
+  int otau = sx_func_out_index(F, "tau"), orx = sx_func_out_index(F, "reaction");
+  if (!w || !ld || !rx) {
+    sx_func_free(F);
+    return set_err(err, errlen, -3, "track: out of memory");
+  }
+  r->max_residual = 0;
+  r->worst[0] = 0;
+  for (int k = 0; k < N; k++) {
+    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)k * (size_t)sol->nu;
+    double t = sol->t[(size_t)k * d];
+    r->t[k] = t;
+    data_at(b, t, dv);
+    for (int l = 0; l < ng; l++) {
+      for (int i = 0; i < 9; i++) ld[9 * l + i] = dv[b->d_grf + 9 * l + i];
+      /* layout: point, force, torque */
+      double P[3] = {dv[b->d_grf + 9 * l + 3], dv[b->d_grf + 9 * l + 4], dv[b->d_grf + 9 * l + 5]};
+      double Fv[3];
+      for (int a = 0; a < 3; a++) Fv[a] = b->ngc ? u[n + na + 3 * l + a] : dv[b->d_grf + 9 * l + a];
+      for (int a = 0; a < 3; a++) {
+        ld[9 * l + a] = P[a], ld[9 * l + 3 + a] = Fv[a];
+        ld[9 * l + 6 + a] = b->gcol[l][6] >= 0 ? dv[b->d_grf + 9 * l + 6 + a] : 0;
+        r->grf[(size_t)k * 3 * ng + 3 * l + a] = Fv[a];
+        r->grf_ref[(size_t)k * 3 * ng + 3 * l + a] = dv[b->d_grf + 9 * l + a];
+      }
+    }
+    if (b->d_sup >= 0) {
+      const OsimBody *B = &m->bodies[s->support_body];
+      double *L = ld + 9 * (nl - 1);
+      L[0] = B->com[0], L[1] = B->com[1], L[2] = B->com[2];
+      L[3] = 0, L[4] = dv[b->d_sup], L[5] = 0, L[6] = L[7] = L[8] = 0;
+    }
+    const double *in[5] = {0};
+    in[iq] = x, in[iqd] = x + n, in[iqdd] = u, in[igr] = grav, in[il] = ld;
+    double *out[2] = {0};
+    double *tau = r->tau + (size_t)k * n;
+    out[otau] = tau;
+    if (orx >= 0) out[orx] = rx;
+    sx_func_eval(F, in, out, w);
+    for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
+    for (int c = 0; c < n; c++) {
+      size_t ix = (size_t)k * n + c;
+      r->q[ix] = x[c], r->qd[ix] = x[n + c], r->qdd[ix] = u[c];
+      r->q_ref[ix] = dv[b->d_q + c];
+      r->tau_ref[ix] = b->tcol[c] >= 0 ? dv[b->d_tau + c] : NAN;
+      int a = b->act_of[c];
+      r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : 0;
+      r->residual[ix] = tau[c] - r->act[ix];
+      if (fabs(r->residual[ix]) > r->max_residual) {
+        r->max_residual = fabs(r->residual[ix]);
+        snprintf(r->worst, sizeof r->worst, "%s at t = %.4f s", m->coords[c].name, t);
+      }
+      double e = r->q[ix] - r->q_ref[ix];
+      r->rmse[c] += e * e / N;
+      if (b->tcol[c] >= 0) r->rmse_tau[c] += (tau[c] - r->tau_ref[ix]) * (tau[c] - r->tau_ref[ix]) / N;
+    }
+  }
+  for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
+  sx_func_free(F);
+  return 0;
+}
+
+/* ---- guesses and solve ---------------------------------------------------------------------- */
+static int guess_data(Build *b, OcpProblem *O, double *z) {
+  const TrackSpec *s = b->s;
+  int n = b->n, na = b->na, np = ocp_n_points(O);
+  double *t = arena_calloc(&b->a, (size_t)np, sizeof(double));
+  double *x = arena_calloc(&b->a, (size_t)np * b->nx, sizeof(double));
+  double *u = arena_calloc(&b->a, (size_t)np * b->nu, sizeof(double));
+  double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
+  if (!t || !x || !u || !dv) return -3;
+  for (int i = 0; i < np; i++) {
+    t[i] = ocp_point_time(O, i);
+    double *xi = x + (size_t)i * b->nx, *ui = u + (size_t)i * b->nu;
+    data_at(b, t[i], dv);
+    for (int c = 0; c < n; c++) {
+      double v[3] = {b->m->coords[c].default_value, 0, 0};
+      if (b->qcol[c] >= 0) data_reference_eval(s->trial->angles, (size_t)b->qcol[c], t[i], 2, v);
+      xi[c] = v[0], xi[n + c] = v[1], ui[c] = v[2];
+      int a = b->act_of[c];
+      if (a >= 0) {
+        double av = b->tcol[c] >= 0 ? dv[b->d_tau + c] / s->tmax[c] : 0;
+        av = fmax(-1, fmin(1, av));
+        xi[2 * n + a] = av, ui[n + a] = av;
+      }
+    }
+    for (int k = 0; k < b->ngc / 3; k++)
+      for (int a = 0; a < 3; a++) ui[n + na + 3 * k + a] = dv[b->d_grf + 9 * k + a];
+  }
+  return ocp_guess(O, np, t, x, u, NULL, z);
+}
+
+int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) {
+  memset(res, 0, sizeof *res);
+  arena_init(&res->arena);
+  res->obj[0] = res->obj[1] = NAN;
+  res->nlp_status[0] = res->nlp_status[1] = NLP_CANCELLED;
+  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return set_err(err, errlen, -1, "track: incomplete spec");
+  Build b;
+  int rc = build_init(&b, s, err, errlen);
+  if (rc) {
+    build_free(&b);
+    return rc;
+  }
+  SxGraph *g = sx_graph_new();
+  OcpProblem *O = g ? build_ocp(&b, g, err, errlen) : NULL;
+  if (!O) {
+    sx_graph_free(g);
+    build_free(&b);
+    return g ? -1 : set_err(err, errlen, -3, "track: out of memory");
+  }
+  int np = 0;
+  double *dv = arena_calloc(&b.a, (size_t)b.nd + 1, sizeof(double));
+  if (!dv || ocp_transcribe(O, s->N, s->degree)) {
+    set_err(err, errlen, -1, "track: transcription: %s", ocp_error(O));
+    rc = -1;
+    goto done;
+  }
+  np = ocp_n_points(O);
+  for (int i = 0; i < np; i++) {
+    data_at(&b, ocp_point_time(O, i), dv);
+    ocp_set_data(O, i, dv);
+  }
+  if (s->codegen) ocp_codegen(O, NULL);
+  res->build_s = ocp_build_seconds(O);
+  NlpProblem *P = ocp_nlp(O);
+  size_t nz = (size_t)nlp_n(P);
+  double *z = arena_calloc(&b.a, nz + 1, sizeof(double));
+  char tol[32], it[32], pl[32];
+  snprintf(tol, sizeof tol, "%g", s->tol);
+  snprintf(it, sizeof it, "%d", s->max_iter);
+  snprintf(pl, sizeof pl, "%d", s->print_level);
+  NlpOption opts[] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"}};
+  NlpSolveOptions so = {.options = opts, .n_options = 4, .max_wall_s = s->max_wall_s};
+  OcpSolution best = {0};
+  int have = 0, best_ok = 0;
+  for (int gi = 0; gi < 2 && z; gi++) {
+    if (!(s->guesses & (1 << gi))) continue;
+    int gr = gi == 0 ? guess_data(&b, O, z) : ocp_guess(O, 0, NULL, NULL, NULL, NULL, z);
+    if (gr) {
+      set_err(err, errlen, -1, "track: guess: %s", ocp_error(O));
+      rc = -1;
+      goto done;
+    }
+    OcpSolution sol = {0};
+    int st = ocp_solve(O, z, &so, &sol);
+    res->nlp_status[gi] = st;
+    res->iters[gi] = sol.nlp.iter;
+    res->solve_s[gi] = sol.nlp.wall_s;
+    res->obj[gi] = sol.obj;
+    int ok = st == NLP_CONVERGED || st == NLP_ACCEPTABLE;
+    if (!sol.x) {
+      ocp_solution_free(&sol);
+      continue;
+    }
+    if (!have || (ok && !best_ok) || (ok == best_ok && sol.obj < best.obj)) {
+      if (have) ocp_solution_free(&best);
+      best = sol, have = 1, best_ok = ok, res->guess = gi;
+    } else {
+      ocp_solution_free(&sol);
+    }
+  }
+  if (!have) {
+    set_err(err, errlen, -1, "track: no solve was run (guesses = %d)", s->guesses);
+    rc = -1;
+    goto done;
+  }
+  res->status = best.nlp.status;
+  rc = post(&b, &best, res, err, errlen);
+  if (rc == 0) {
+    snprintf(res->message, sizeof res->message, "%s (IPOPT: %s); inf_pr %.3g; largest dynamics residual %.3g (%s)",
+             best_ok ? "converged" : "not converged", best.nlp.message, best.nlp.inf_pr, res->max_residual, res->worst);
+    rc = best_ok ? 0 : 2;
+  }
+  ocp_solution_free(&best);
+done:
+  ocp_free(O);
+  sx_graph_free(g);
+  build_free(&b);
+  return rc;
+}
+
+void track_result_free(TrackResult *r) {
+  if (!r) return;
+  arena_free(&r->arena);
+  memset(r, 0, sizeof *r);
+}
+
+int track_result_hicks(const TrackResult *r, const OsimModel *m) {
+  int over = 0;
+  for (int c = 0; c < r->ncoords; c++) over += r->rmse[c] > (is_trans(m, c) ? 0.02 : 2 * M_PI / 180);
+  return over;
+}
