@@ -154,6 +154,7 @@ typedef struct {
   int *act_of;           /* per coordinate: actuator index or -1 */
   int *act_coord;        /* per actuator: coordinate */
   long *qcol, *tcol;     /* reference columns (angles, moments) per coordinate, -1 absent */
+  double *tscale;        /* moments column factor (BW -> N) */
   long gcol[TRACK_MAX_LOADS][9];
   double gscale[TRACK_MAX_LOADS][9]; /* BW -> N */
   double sup_scale;
@@ -180,7 +181,7 @@ static void data_at(const Build *b, double t, double *d) {
     ref_eval(tr->angles, b->qcol[c], t, 0, v);
     d[b->d_q + c] = b->qcol[c] >= 0 ? v[0] : b->m->coords[c].default_value;
     ref_eval(tr->moments, b->tcol[c], t, 0, v);
-    d[b->d_tau + c] = v[0];
+    d[b->d_tau + c] = v[0] * b->tscale[c];
   }
   for (int k = 0; k < s->ngrf; k++)
     for (int i = 0; i < 9; i++) {
@@ -227,7 +228,8 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   b->act_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->qcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
-  if (!b->act_of || !b->act_coord || !b->qcol || !b->tcol) return set_err(err, errlen, -3, "track: out of memory");
+  b->tscale = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
+  if (!b->tscale || !b->act_of || !b->act_coord || !b->qcol || !b->tcol) return set_err(err, errlen, -3, "track: out of memory");
   for (int c = 0; c < n; c++) {
     b->act_of[c] = -1;
     if (s->role[c] != TRACK_UNACTUATED) {
@@ -238,6 +240,7 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
     if (b->qcol[c] < 0 && !m->coords[c].locked)
       return set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
     b->tcol[c] = moment_col(tr->moments, m->coords[c].name, is_trans(m, c));
+    b->tscale[c] = b->tcol[c] >= 0 && strcmp(tr->moments->units[b->tcol[c]], "BW") == 0 ? tr->body_weight : 1;
   }
   for (int k = 0; k < s->ngrf; k++) {
     const TrackGrf *G = &s->grf[k];
