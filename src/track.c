@@ -124,6 +124,79 @@ void track_spec_free(TrackSpec *s) {
   s->role = NULL, s->tmax = NULL;
 }
 
+int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen) {
+  const OsimModel *m = s->model;
+  const DataTrial *tr = s->trial;
+  int n = m->ncoords;
+  int nc = 0, *coords = arena_calloc(&s->arena, (size_t)n + 1, sizeof(int));
+  double *lo = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double)), *hi = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double));
+  double *q0 = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double));
+  int *mus = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
+  if (!coords || !lo || !hi || !q0 || !mus) return set_err(err, errlen, -3, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    q0[c] = m->coords[c].default_value;
+    if (s->role[c] != TRACK_MUSCLE) continue;
+    /* the trial's range widened by the range (6.5), at least +-10 degrees around it */
+    long col = data_reference_find(tr->angles, m->coords[c].name);
+    double a = m->coords[c].range[0], b = m->coords[c].range[1];
+    if (col >= 0) {
+      double mn = INFINITY, mx = -INFINITY, v[3];
+      for (int i = 0; i < NSAMPLE; i++) {
+        data_reference_eval(tr->angles, (size_t)col, s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1), 0, v);
+        mn = fmin(mn, v[0]), mx = fmax(mx, v[0]);
+      }
+      double r = fmax(mx - mn, 10 * M_PI / 180);
+      a = mn - r, b = mx + r;
+    }
+    coords[nc] = c, lo[nc] = a, hi[nc] = b, nc++;
+  }
+  if (!nc) return set_err(err, errlen, -1, "track: no muscle-driven coordinate");
+  PathSet *ps = NULL;
+  PathModelFk *fk = NULL;
+  char msg[512];
+  if (path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg) || path_model_fk_new(m, &fk, msg, sizeof msg)) {
+    path_set_free(ps);
+    return set_err(err, errlen, -1, "track: %s", msg);
+  }
+  for (int k = 0; k < m->nmuscles; k++) mus[k] = k;
+  PathSurrogate *sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof *sur);
+  PathFitSpec fs = {.n_coords = nc, .coords = coords, .lo = lo, .hi = hi, .stratified = NULL,
+                    .n_samples = n_samples > 0 ? n_samples : 5000, .seed = 1, .poly = path_poly_default_options()};
+  int rc = sur ? path_fit_model(ps, path_model_fk, fk, q0, &fs, m->nmuscles, mus, NULL, sur, msg, sizeof msg) : -3;
+  path_model_fk_free(fk);
+  path_set_free(ps);
+  if (rc) return set_err(err, errlen, -1, "track: muscle surrogates: %s", rc == -3 ? "out of memory" : msg);
+  s->muscle = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
+  s->mp = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(MuscleParams));
+  s->sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(PathSurrogate));
+  s->effort_w = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(double));
+  if (!s->muscle || !s->mp || !s->sur || !s->effort_w) return set_err(err, errlen, -3, "track: out of memory");
+  int nm = 0;
+  for (int k = 0; k < m->nmuscles; k++) {
+    if (sur[k].status == 2 || sur[k].n_dof == 0) continue; /* spans no muscle-driven coordinate */
+    if (muscle_params_from_osim(m, k, &s->mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
+    s->muscle[nm] = k, s->sur[nm] = sur[k], nm++;
+  }
+  s->nmuscles = nm;
+  /* effort weights: P_V = 100 V / sum V; V from Handsfield's fractions when every muscle has a
+   * Rajagopal name, else V proportional to F_M0 l_M0 (PCSA times fibre length) */
+  int named = 1;
+  for (int j = 0; j < nm; j++) named &= muscle_volume_group(m->muscles[s->muscle[j]].name) >= 0;
+  double tot = 0;
+  for (int j = 0; j < nm; j++) s->effort_w[j] = s->mp[j].f_max * s->mp[j].l_opt, tot += s->effort_w[j];
+  if (named && nm) {
+    const char **names = arena_calloc(&s->arena, (size_t)nm, sizeof(char *));
+    double *fg = arena_calloc(&s->arena, (size_t)nm, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm, sizeof(double));
+    double *vol = arena_calloc(&s->arena, (size_t)nm, sizeof(double)), *fnew = arena_calloc(&s->arena, (size_t)nm, sizeof(double));
+    if (!names || !fg || !lopt || !vol || !fnew) return set_err(err, errlen, -3, "track: out of memory");
+    for (int j = 0; j < nm; j++) names[j] = m->muscles[s->muscle[j]].name, fg[j] = s->mp[j].f_max, lopt[j] = s->mp[j].l_opt;
+    double mass = osim_total_mass(m);
+    if (muscle_strength_scale(nm, names, fg, lopt, 1.82, mass > 0 ? mass : 79.9, vol, fnew, s->effort_w, msg, sizeof msg) == 0) tot = 100;
+  }
+  for (int j = 0; j < nm && tot > 0; j++) s->effort_w[j] *= 100 / tot;
+  return 0;
+}
+
 int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err, size_t errlen) {
   if (!p || problem < 0 || (size_t)problem >= p->nproblems) return set_err(err, errlen, -1, "track: plan has no problem %d", problem);
   const HlProblem *P = &p->problems[problem];
@@ -151,6 +224,10 @@ typedef struct {
   const OsimModel *m;
   ModelTree *tree;
   int n, na, ngc;        /* coordinates, actuators, GRF controls */
+  int nm, nr;            /* muscles, reserves */
+  int *res_of;           /* per coordinate: reserve index or -1 */
+  int *res_coord;
+  int xa, xf, uda, udf, ur; /* offsets: activations, tendon forces; their rates; reserves */
   int *act_of;           /* per coordinate: actuator index or -1 */
   int *act_coord;        /* per actuator: coordinate */
   long *qcol, *tcol;     /* reference columns (angles, moments) per coordinate, -1 absent */
@@ -226,13 +303,19 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
     if (b->tree->coupled[c] >= 0) return set_err(err, errlen, -1, "%s: coordinate '%s' is coupled; coupled coordinates are not yet supported by track", m->file, m->coords[c].name);
   b->act_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->act_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  b->res_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  b->res_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  if (!b->res_of || !b->res_coord) return set_err(err, errlen, -3, "track: out of memory");
+  b->nm = s->nmuscles;
   b->qcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tscale = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
   if (!b->tscale || !b->act_of || !b->act_coord || !b->qcol || !b->tcol) return set_err(err, errlen, -3, "track: out of memory");
   for (int c = 0; c < n; c++) {
-    b->act_of[c] = -1;
-    if (s->role[c] != TRACK_UNACTUATED) {
+    b->act_of[c] = -1, b->res_of[c] = -1;
+    if (s->role[c] == TRACK_MUSCLE && b->nm > 0) {
+      b->res_of[c] = b->nr, b->res_coord[b->nr++] = c;
+    } else if (s->role[c] != TRACK_UNACTUATED) {
       if (!(s->tmax[c] > 0)) return set_err(err, errlen, -1, "track: coordinate '%s': T_max %g must be > 0", m->coords[c].name, s->tmax[c]);
       b->act_of[c] = b->na, b->act_coord[b->na++] = c;
     }
@@ -265,8 +348,10 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   b->sup_scale = 1;
   if (s->support_body >= 0 && tr->support && strcmp(tr->support->units[0], "BW") == 0) b->sup_scale = tr->body_weight;
   b->ngc = s->grf_mode == TRACK_GRF_CONTROL ? 3 * s->ngrf : 0;
-  b->nx = 2 * n + b->na;
-  b->nu = n + b->na + b->ngc;
+  b->xa = 2 * n + b->na, b->xf = b->xa + b->nm;
+  b->nx = b->xf + b->nm;
+  b->uda = n + b->na + b->ngc, b->udf = b->uda + b->nm, b->ur = b->udf + b->nm;
+  b->nu = b->ur + b->nr;
   b->d_q = 0, b->d_tau = n, b->d_grf = 2 * n;
   b->nd = 2 * n + 9 * s->ngrf;
   b->d_sup = -1;
@@ -299,6 +384,13 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
     b->xlb[2 * n + a] = -1, b->xub[2 * n + a] = 1;
     b->ulb[n + a] = -1, b->uub[n + a] = 1;
   }
+  for (int j = 0; j < b->nm; j++) {
+    b->xlb[b->xa + j] = 0, b->xub[b->xa + j] = 1;
+    b->xlb[b->xf + j] = 0, b->xub[b->xf + j] = 5;
+    muscle_activation_rate_bounds(&b->ulb[b->uda + j], &b->uub[b->uda + j]);
+    b->ulb[b->udf + j] = -100, b->uub[b->udf + j] = 100;
+  }
+  for (int r = 0; r < b->nr; r++) b->ulb[b->ur + r] = -s->res_bound, b->uub[b->ur + r] = s->res_bound;
   for (int k = 0; k < b->ngc / 3; k++) {
     double bw = tr->body_weight > 0 ? tr->body_weight : 9.81 * osim_total_mass(m);
     for (int a = 0; a < 3; a++) {
@@ -362,6 +454,15 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   for (int k = 0; k < b->ngc / 3; k++)
     for (int a = 0; a < 3; a++)
       snprintf(buf, sizeof buf, "grf%d_%c", k, 'x' + a), un[n + na + 3 * k + a] = arena_strdup(&b->a, buf);
+  for (int j = 0; j < b->nm; j++) {
+    const char *mn = m->muscles[s->muscle[j]].name;
+    snprintf(buf, sizeof buf, "a_%s", mn), xn[b->xa + j] = arena_strdup(&b->a, buf);
+    snprintf(buf, sizeof buf, "ft_%s", mn), xn[b->xf + j] = arena_strdup(&b->a, buf);
+    snprintf(buf, sizeof buf, "da_%s", mn), un[b->uda + j] = arena_strdup(&b->a, buf);
+    snprintf(buf, sizeof buf, "dft_%s", mn), un[b->udf + j] = arena_strdup(&b->a, buf);
+  }
+  for (int r = 0; r < b->nr; r++)
+    snprintf(buf, sizeof buf, "res_%s", m->coords[b->res_coord[r]].name), un[b->ur + r] = arena_strdup(&b->a, buf);
   OcpProblem *O = ocp_new(g, b->nx, b->nu, 0, b->nd, xn, un, err, errlen);
   if (!O) return NULL;
   const OcpSyms *S = ocp_sym(O);
@@ -374,14 +475,39 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   /* explicit dynamics: q' = qd, qd' = qdd (interval control), a' = (e - a)/tau_act */
   for (int c = 0; c < n; c++) f[c] = S->x[n + c], f[n + c] = S->u[c];
   for (int a = 0; a < na; a++) f[2 * n + a] = sx_mulc(sx_sub(S->u[n + a], S->x[2 * n + a]), 1 / s->tau_act);
+  for (int j = 0; j < b->nm; j++) f[b->xa + j] = S->u[b->uda + j], f[b->xf + j] = S->u[b->udf + j];
   ModelKin kin;
   int nl = 0;
   if (build_id(b, g, S, &b->a, tau, &kin, loads, &nl, err, errlen)) return ocp_free(O);
-  /* path: residual generalized forces (unactuated: tau = 0; actuated: tau - a T_max = 0) */
+  /* muscles: surrogate geometry, Hill equilibrium, moments */
+  int nm = b->nm;
+  Sx *mom = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
+  Sx *hill = arena_calloc(&b->a, (size_t)nm + 1, sizeof(Sx)), *act = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(Sx));
+  double *hl = arena_calloc(&b->a, (size_t)nm + 1, sizeof(double));
+  double *al = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(double)), *au = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(double));
+  if (!mom || !hill || !act || !hl || !al || !au) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  for (int c = 0; c < n; c++) mom[c] = sx_num(g, 0);
+  for (int j = 0; j < nm; j++) {
+    const PathSurrogate *P = &s->sur[j];
+    Sx lmt, vmt, arm[PATH_POLY_MAX_DOF];
+    path_surrogate_sx(P, S->x, S->x + n, &lmt, arm, &vmt);
+    MuscleIn in = {S->x[b->xa + j], S->x[b->xf + j], S->u[b->udf + j], lmt, vmt};
+    MuscleOut mo;
+    muscle_hill(&s->mp[j], &in, &mo);
+    hill[j] = mo.hill;
+    for (int u = 0; u < P->n_dof; u++) mom[P->coord[u]] = sx_add(mom[P->coord[u]], sx_mul(arm[u], mo.force_tendon));
+    double lb2[2], ub2[2];
+    muscle_activation_constraints(S->x[b->xa + j], S->u[b->uda + j], &act[2 * j], &act[2 * j + 1]);
+    muscle_activation_constraint_bounds(lb2, ub2);
+    al[2 * j] = lb2[0], au[2 * j] = ub2[0], al[2 * j + 1] = lb2[1], au[2 * j + 1] = ub2[1];
+  }
+  /* path: residual generalized forces (unactuated: tau = 0; torque-actuated: tau - a T_max = 0;
+   * muscle-driven: tau - sum d F_T - tau_res = 0) */
   for (int c = 0; c < n; c++) {
-    int a = b->act_of[c];
-    res[c] = a < 0 ? tau[c] : sx_sub(tau[c], sx_mulc(S->x[2 * n + a], s->tmax[c]));
-    rs[c] = a < 0 ? 150 : s->tmax[c];
+    int a = b->act_of[c], r = b->res_of[c];
+    if (a >= 0) res[c] = sx_sub(tau[c], sx_mulc(S->x[2 * n + a], s->tmax[c])), rs[c] = s->tmax[c];
+    else if (r >= 0) res[c] = sx_sub(sx_sub(tau[c], mom[c]), S->u[b->ur + r]), rs[c] = 1;
+    else res[c] = tau[c], rs[c] = 150;
   }
   /* cost at the mesh point (the code's convention, FORMULATION.md 4) */
   Sx L = sx_num(g, 0);
@@ -396,12 +522,20 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     L = sx_add(L, sx_mulc(sx_sq(S->u[c]), s->w2 / (sb * sb)));
   }
   for (int a = 0; a < na; a++) L = sx_add(L, sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
+  for (int j = 0; j < nm; j++) {
+    double pv = s->effort_w[j], sa = fmax(fabs(b->ulb[b->uda + j]), fabs(b->uub[b->uda + j]));
+    L = sx_add(L, sx_mulc(sx_sq(S->x[b->xa + j]), s->w2 * pv * pv));
+    L = sx_add(L, sx_mulc(sx_sq(S->u[b->uda + j]), s->w3 / (sa * sa)));
+    L = sx_add(L, sx_mulc(sx_sq(S->u[b->udf + j]), s->w3 / (100.0 * 100.0)));
+  }
+  for (int r = 0; r < b->nr; r++) L = sx_add(L, sx_mulc(sx_sq(S->u[b->ur + r]), s->w2 / (s->s_res * s->s_res)));
   for (int k = 0; k < b->ngc / 3; k++)
     for (int a = 0; a < 3; a++) {
       double sc = a == 1 ? s->s_grf_v : s->s_grf_h;
       L = sx_add(L, sx_mulc(sx_sq(sx_sub(S->u[n + na + 3 * k + a], S->d[b->d_grf + 9 * k + a])), s->w2 / (sc * sc)));
     }
   if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, n, res, rl, rl, rs, "dynamics") ||
+      (nm && (ocp_add_path(O, nm, hill, hl, hl, NULL, "hill") || ocp_add_path(O, 2 * nm, act, al, au, NULL, "activation"))) ||
       ocp_set_lagrange(O, L, OCP_QUAD_MESH) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
       ocp_bound_u(O, b->ulb, b->uub)) {
     set_err(err, errlen, -1, "track: %s", ocp_error(O));
@@ -411,6 +545,42 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
 }
 
 /* ---- post-processing ------------------------------------------------------------------------ */
+/* Numeric muscle quantities at (x, u): outputs ft, fce, fpe (N, nm each) and mom (n). */
+static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  int n = b->n, nm = b->nm;
+  SxGraph *g = sx_graph_new();
+  Sx *x = hl_calloc((size_t)b->nx, sizeof(Sx)), *u = hl_calloc((size_t)b->nu, sizeof(Sx));
+  Sx *o = hl_calloc(3 * (size_t)nm + (size_t)n + 1, sizeof(Sx));
+  SxFunc *F = NULL;
+  if (g && x && u && o) {
+    sx_sym_vec(g, "x", (uint32_t)b->nx, x);
+    sx_sym_vec(g, "u", (uint32_t)b->nu, u);
+    Sx *mom = o + 3 * nm;
+    for (int c = 0; c < n; c++) mom[c] = sx_num(g, 0);
+    for (int j = 0; j < nm; j++) {
+      const PathSurrogate *P = &s->sur[j];
+      Sx lmt, vmt, arm[PATH_POLY_MAX_DOF];
+      path_surrogate_sx(P, x, x + n, &lmt, arm, &vmt);
+      MuscleIn in = {x[b->xa + j], x[b->xf + j], u[b->udf + j], lmt, vmt};
+      MuscleOut mo;
+      muscle_hill(&s->mp[j], &in, &mo);
+      o[j] = mo.force_tendon, o[nm + j] = mo.force_ce, o[2 * nm + j] = mo.force_pass;
+      for (int k = 0; k < P->n_dof; k++) mom[P->coord[k]] = sx_add(mom[P->coord[k]], sx_mul(arm[k], mo.force_tendon));
+    }
+    SxVec in[2] = {{"x", (uint32_t)b->nx, x}, {"u", (uint32_t)b->nu, u}};
+    SxVec out[4] = {{"ft", (uint32_t)nm, o}, {"fce", (uint32_t)nm, o + nm}, {"fpe", (uint32_t)nm, o + 2 * nm}, {"mom", (uint32_t)n, mom}};
+    SxErr se;
+    F = sx_func_new("track_muscles", 2, in, 4, out, &se);
+    if (!F) set_err(err, errlen, -1, "track: muscle function: %s", se.msg);
+  } else {
+    set_err(err, errlen, -3, "track: out of memory");
+  }
+  hl_free(x), hl_free(u), hl_free(o);
+  sx_graph_free(g);
+  return F;
+}
+
 static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
@@ -429,6 +599,23 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   r->rmse = arena_calloc(A, (size_t)n + 1, sizeof(double));
   r->rmse_tau = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
+  int nm = b->nm;
+  size_t nmm = (size_t)N * (size_t)nm + 1;
+  r->nmuscles = nm;
+  r->a = arena_calloc(A, nmm, sizeof(double)), r->ft = arena_calloc(A, nmm, sizeof(double));
+  r->f_tendon = arena_calloc(A, nmm, sizeof(double)), r->f_active = arena_calloc(A, nmm, sizeof(double));
+  r->f_passive = arena_calloc(A, nmm, sizeof(double));
+  r->reserve = arena_calloc(A, nn, sizeof(double)), r->muscle_moment = arena_calloc(A, nn, sizeof(double));
+  double *mw = NULL, *mom = arena_calloc(A, (size_t)n + 1, sizeof(double));
+  SxFunc *MF = NULL;
+  if (nm) {
+    if (!(MF = muscle_func(b, err, errlen))) return -1;
+    mw = arena_calloc(A, sx_func_work(MF) + 1, sizeof(double));
+  }
+  if ((nm && !mw) || !mom || !r->a || !r->ft || !r->f_tendon || !r->f_active || !r->f_passive || !r->reserve || !r->muscle_moment) {
+    sx_func_free(MF);
+    return set_err(err, errlen, -3, "track: out of memory");
+  }
   if (!r->t || !r->q || !r->qd || !r->qdd || !r->q_ref || !r->tau || !r->tau_ref || !r->act || !r->residual || !r->grf ||
       !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv)
     return set_err(err, errlen, -3, "track: out of memory");
@@ -484,6 +671,13 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     out[otau] = tau;
     if (orx >= 0) out[orx] = rx;
     sx_func_eval(F, in, out, w);
+    for (int c = 0; c < n; c++) mom[c] = 0;
+    if (nm) {
+      const double *min[2] = {x, u};
+      double *mout[4] = {r->f_tendon + (size_t)k * nm, r->f_active + (size_t)k * nm, r->f_passive + (size_t)k * nm, mom};
+      sx_func_eval(MF, min, mout, mw);
+      for (int j = 0; j < nm; j++) r->a[(size_t)k * nm + j] = x[b->xa + j], r->ft[(size_t)k * nm + j] = x[b->xf + j];
+    }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
     for (int c = 0; c < n; c++) {
       size_t ix = (size_t)k * n + c;
@@ -491,7 +685,10 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       r->q_ref[ix] = dv[b->d_q + c];
       r->tau_ref[ix] = b->tcol[c] >= 0 ? dv[b->d_tau + c] : NAN;
       int a = b->act_of[c];
-      r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : 0;
+      int rv = b->res_of[c];
+      r->muscle_moment[ix] = mom[c];
+      r->reserve[ix] = rv >= 0 ? u[b->ur + rv] : 0;
+      r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : mom[c] + r->reserve[ix];
       r->residual[ix] = tau[c] - r->act[ix];
       if (fabs(r->residual[ix]) > r->max_residual) {
         r->max_residual = fabs(r->residual[ix]);
@@ -504,6 +701,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   }
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
   sx_func_free(F);
+  sx_func_free(MF);
   return 0;
 }
 
@@ -533,6 +731,8 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
     }
     for (int k = 0; k < b->ngc / 3; k++)
       for (int a = 0; a < 3; a++) ui[n + na + 3 * k + a] = dv[b->d_grf + 9 * k + a];
+    /* the code's muscle guesses (FORMULATION.md 6.7) */
+    for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
   }
   return ocp_guess(O, np, t, x, u, NULL, z);
 }

@@ -11,8 +11,10 @@
  *   states    q, qdot (ncoords each), a_tau (one per actuated coordinate)
  *   controls  qddot (ncoords), e_tau (one per actuated coordinate), u_GRF (3 per GRF load when
  *             grf_mode = TRACK_GRF_CONTROL)
- * Muscle-driven coordinates are, until the muscle terms land, driven by a torque actuator
- * whose activation is penalised like a reserve (TrackSpec.reserve_as_actuator). */
+ * and, with muscles (track_spec_add_muscles):
+ *   states    a, F~_T (one each per muscle)
+ *   controls  da/dt, dF~_T/dt (one each per muscle), tau_res (one per muscle-driven coordinate)
+ * Without muscles, a muscle-driven coordinate gets a torque actuator instead. */
 #ifndef HYPOLOAD_TRACK_H
 #define HYPOLOAD_TRACK_H
 
@@ -20,9 +22,11 @@
 
 #include "hypoload/data.h"
 #include "hypoload/model.h"
+#include "hypoload/muscle.h"
 #include "hypoload/nlp.h"
 #include "hypoload/ocp.h"
 #include "hypoload/osim.h"
+#include "hypoload/path.h"
 #include "hypoload/plan.h"
 
 enum { TRACK_MAX_LOADS = 8 };
@@ -75,6 +79,12 @@ typedef struct {
   double max_wall_s;        /* per solve; <= 0 none */
   int guesses;              /* bit 0 data-informed, bit 1 zero (3 = both) */
   int codegen;              /* 1: compile the point functions with the C compiler */
+  /* muscles (track_spec_add_muscles; nmuscles = 0: muscle-driven coordinates torque-driven) */
+  int nmuscles;
+  int *muscle;              /* model muscle indices */
+  MuscleParams *mp;         /* per muscle */
+  PathSurrogate *sur;       /* per muscle: length, velocity, moment arms on the model q */
+  double *effort_w;         /* P_V per muscle, percent of the summed volume */
   Arena arena;              /* owns role/tmax */
 } TrackSpec;
 
@@ -88,6 +98,12 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
 /* GRF loads from an OpenSim ExternalLoads description (bodies by name). */
 int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen);
 void track_spec_free(TrackSpec *s);
+/* Every model muscle spanning a TRACK_MUSCLE coordinate: parameters from the .osim
+ * (muscle_params_from_osim), polynomial surrogates fitted over the muscle-driven coordinates
+ * (n_samples poses inside the trial's range widened by the bounds rule of 6.5; 0 = 5000) and
+ * effort weights P_V (muscle_strength_scale for Rajagopal names; otherwise volume taken
+ * proportional to F_M0 l_M0, see docs/TRACKING.md). Returns 0 or < 0 (err says). */
+int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen);
 /* Maps the plan's problem block problem (index) onto s (mesh, degree, tol, max_iter, guesses;
  * gravity from the condition when cond >= 0). Fields the plan lacks keep the cowburn2024
  * defaults (docs/TRACKING.md lists them). */
@@ -108,13 +124,18 @@ typedef struct {
   double *q_ref;         /* nt x ncoords */
   double *tau;           /* nt x ncoords: net generalized forces from the solution's ID */
   double *tau_ref;       /* nt x ncoords: experimental ID (NAN when absent) */
-  double *act;           /* nt x ncoords: actuator torque (0 for unactuated) */
+  double *act;           /* nt x ncoords: actuator torque: a_tau T_max, or muscles + reserve */
   double *residual;      /* nt x ncoords: tau - actuator (should be ~0) */
   double *grf, *grf_ref; /* nt x 3 ngrf */
   int ngrf, njoints;
   double *jrf;           /* nt x 6 njoints: joint reaction on child at M origin, ground */
   double *rmse;          /* ncoords: tracking RMSE (rad / m) */
   double *rmse_tau;      /* ncoords: NJM RMSE vs experiment (N m) */
+  int nmuscles;
+  double *a, *ft;        /* nt x nmuscles: activation, normalised tendon force */
+  double *f_tendon, *f_active, *f_passive; /* nt x nmuscles, N (fibre forces along the fibre) */
+  double *reserve;       /* nt x ncoords: reserve torque (0 where none) */
+  double *muscle_moment; /* nt x ncoords: sum of muscle moments */
   double max_residual;   /* max |tau - actuator| over mesh points */
   char worst[128];       /* name of the worst dynamics residual ("pelvis_tx at t=0.51") */
   Arena arena;

@@ -1,6 +1,8 @@
 /* track_case01.c: tracks the walking trial of oracle case 01 (gait10dof18musc) and prints the
  * figures of docs/VALIDATION.md "Tracking". Usage (from the project root):
- *   track_case01 [T0 T1 N [GUESSES [CODEGEN]]]   window in s (0 0 = the trial's crop window) */
+ *   track_case01 [T0 T1 N [GUESSES [CODEGEN [MUSCLES]]]]   window in s (0 0 = the crop window);
+ * GUESSES 1 data-informed, 2 zero, 3 both; MUSCLES 1 adds the 18 muscles (surrogates fitted on
+ * 2000 poses), 0 leaves the legs torque-driven. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,7 +15,7 @@
 int main(int argc, char **argv) {
   double t0 = argc > 2 ? atof(argv[1]) : 0, t1 = argc > 2 ? atof(argv[2]) : 0;
   int N = argc > 3 ? atoi(argv[3]) : 50, guesses = argc > 4 ? atoi(argv[4]) : 3;
-  int codegen = argc > 5 ? atoi(argv[5]) : 1;
+  int codegen = argc > 5 ? atoi(argv[5]) : 1, muscles = argc > 6 ? atoi(argv[6]) : 1;
   OsimModel *m = NULL;
   OsimErr oe;
   if (osim_read_file(CASE "model/subject01.osim", &m, &oe)) {
@@ -43,6 +45,13 @@ int main(int argc, char **argv) {
     return 1;
   }
   if (t1 > t0) s.t0 = t0, s.t1 = t1;
+  if (muscles && track_spec_add_muscles(&s, 2000, err, sizeof err)) {
+    fprintf(stderr, "%s\n", err);
+    return 1;
+  }
+  printf("muscles: %d", s.nmuscles);
+  for (int j = 0; j < s.nmuscles; j++) printf(" %s(P_V %.2f, %d dof, order %d)", m->muscles[s.muscle[j]].name, s.effort_w[j], s.sur[j].n_dof, s.sur[j].fit.order);
+  printf("\n");
   s.N = N, s.guesses = guesses, s.codegen = codegen;
   s.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
   printf("window [%.3f, %.3f] s, N = %d, degree %d, roles:", s.t0, s.t1, s.N, s.degree);
@@ -67,6 +76,36 @@ int main(int argc, char **argv) {
     printf("%-18s %8.3f %s %10.2f  %10.2f\n", m->coords[c].name, r.rmse[c] * (tr_ ? 100 : 180 / M_PI), tr_ ? "cm " : "deg", r.rmse_tau[c], pk);
   }
   printf("Hicks 2015 thresholds exceeded by %d coordinates\n", track_result_hicks(&r, m));
+  double pr = 0;
+  for (int k = 0; k < r.nt * r.ncoords; k++) pr = fmax(pr, fabs(r.reserve[k]));
+  printf("peak |reserve| %.2f N m\n", pr);
+  /* CMC muscle forces */
+  DataTable *cmc = NULL;
+  if (r.nmuscles && data_table_read(CASE "reference/CMC/walk_subject_Actuation_force.sto", NULL, &cmc, &de) == 0) {
+    printf("%-14s %8s %8s %10s %10s %6s\n", "muscle", "peak F", "peak CMC", "RMS diff", "corr", "n");
+    for (int j = 0; j < r.nmuscles; j++) {
+      long c = data_table_find(cmc, m->muscles[s.muscle[j]].name);
+      if (c < 0) continue;
+      double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, sd = 0, px = 0, py = 0;
+      int cnt = 0;
+      const double *col = data_table_col(cmc, (size_t)c);
+      for (int k = 0; k < r.nt; k++) {
+        double t = r.t[k];
+        if (t < cmc->time[0] || t > cmc->time[cmc->nrows - 1]) continue;
+        size_t i = 0;
+        while (i + 2 < cmc->nrows && cmc->time[i + 1] < t) i++;
+        double w = (t - cmc->time[i]) / (cmc->time[i + 1] - cmc->time[i]);
+        double y = col[i] * (1 - w) + col[i + 1] * w, x = r.f_tendon[k * r.nmuscles + j];
+        sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y, sd += (x - y) * (x - y), cnt++;
+        px = fmax(px, x), py = fmax(py, y);
+      }
+      if (cnt < 3) continue;
+      double cov = sxy - sx * sy / cnt, vx = sxx - sx * sx / cnt, vy = syy - sy * sy / cnt;
+      printf("%-14s %8.1f %8.1f %10.1f %10.3f %6d\n", m->muscles[s.muscle[j]].name, px, py, sqrt(sd / cnt),
+             vx > 0 && vy > 0 ? cov / sqrt(vx * vy) : NAN, cnt);
+    }
+    data_table_free(cmc);
+  }
   track_result_free(&r);
   track_spec_free(&s);
   data_trial_free(tr);
