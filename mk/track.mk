@@ -11,3 +11,11 @@ validate-track: $(B)/rel/track_case01
 	$(B)/rel/track_case01 0.60 1.00 10
 validate-track-full: $(B)/rel/track_case01
 	$(B)/rel/track_case01 0 0 50
+# test_track linked without the study language (see above), for use while the lang symbol
+# clash stands: make test-track
+TRACK_ASAN_OBJS := $(filter-out $(B)/asan/lang/% $(B)/asan/src/lang_cli.o,$(ASAN_OBJS))
+.PHONY: test-track
+$(B)/asan/track_unit: tests/unit/test_track.c $(TRACK_ASAN_OBJS) $(HEADERS)
+	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(TRACK_ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
+test-track: $(B)/asan/track_unit
+	$(B)/asan/track_unit

@@ -1,0 +1,189 @@
+/* test_track.c: the tracking OCP on oracle case 01 (gait10dof18musc walking), short windows
+ * and coarse meshes: torque-driven and muscle-driven solves, dynamic consistency of the
+ * result, plan mapping and bad input. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "hypoload/track.h"
+
+#define CASE "../shared/oracle/01_gait10dof18musc_walk/"
+
+typedef struct {
+  OsimModel *m;
+  DataTrial *tr;
+  TrackSpec s;
+} Fix;
+
+static int setup(void **state) {
+  static Fix f;
+  memset(&f, 0, sizeof f);
+  OsimErr oe;
+  if (osim_read_file(CASE "model/subject01.osim", &f.m, &oe)) return -1;
+  DataTrialSpec ds;
+  data_trial_spec_defaults(&ds);
+  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
+  ds.grf = CASE "input/subject01_walk_grf.mot";
+  ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
+  ds.body_mass = osim_total_mass(f.m);
+  DataError de;
+  if (data_trial_load(&ds, &f.tr, &de)) return -1;
+  *state = &f;
+  return 0;
+}
+
+static int teardown(void **state) {
+  Fix *f = *state;
+  data_trial_free(f->tr);
+  osim_free(f->m);
+  return 0;
+}
+
+static int coord(const OsimModel *m, const char *name) { return osim_find_coord(m, name); }
+
+static void test_defaults(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  assert_int_equal(s.role[coord(f->m, "pelvis_tx")], TRACK_UNACTUATED);
+  assert_int_equal(s.role[coord(f->m, "pelvis_tilt")], TRACK_UNACTUATED);
+  assert_int_equal(s.role[coord(f->m, "knee_angle_r")], TRACK_MUSCLE);
+  assert_int_equal(s.role[coord(f->m, "ankle_angle_l")], TRACK_MUSCLE);
+  assert_int_equal(s.role[coord(f->m, "lumbar_extension")], TRACK_TORQUE);
+  assert_int_equal(s.ngrf, 2);
+  assert_int_equal(s.grf[0].body, osim_find_body(f->m, "calcn_r"));
+  assert_int_equal(s.grf[1].body, osim_find_body(f->m, "calcn_l"));
+  assert_int_equal(s.N, 50);
+  assert_int_equal(s.degree, 3);
+  assert_true(fabs(s.s_rot - 0.03490658504) < 1e-10);
+  track_spec_free(&s);
+}
+
+/* Checks that hold for any solved tracking result. */
+static void check_consistent(const TrackResult *r, const OsimModel *m) {
+  assert_true(r->max_residual < 1e-2);
+  for (int c = 0; c < r->ncoords; c++) {
+    int tr = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
+    for (int k = 0; k < r->nt; k++) {
+      double res = r->tau[k * r->ncoords + c] - r->act[k * r->ncoords + c];
+      assert_true(fabs(res) < 1e-2);
+      if (strncmp(m->coords[c].name, "pelvis", 6) == 0) assert_true(fabs(r->tau[k * r->ncoords + c]) < 1e-2);
+    }
+    assert_true(r->rmse[c] < (tr ? 0.02 : 2 * M_PI / 180));
+  }
+}
+
+static void test_torque_driven(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.80, s.N = 6;
+  TrackResult r;
+  int rc = track_solve(&s, &r, err, sizeof err);
+  if (rc) print_message("%s %s\n", err, r.message);
+  assert_int_equal(rc, 0);
+  assert_int_equal(r.nmuscles, 0);
+  assert_int_equal(r.nt, 6);
+  check_consistent(&r, f->m);
+  /* the measured data are not dynamically consistent (OpenSim's ID leaves a pelvis_tx residual
+   * of tens of N): the solution must have removed it */
+  int ptx = coord(f->m, "pelvis_tx");
+  double rms = 0;
+  for (int k = 0; k < r.nt; k++) rms += r.tau_ref[k * r.ncoords + ptx] * r.tau_ref[k * r.ncoords + ptx] / r.nt;
+  assert_true(sqrt(rms) > 5);
+  /* both guesses were solved and reach the same optimum */
+  assert_false(isnan(r.obj[0]) || isnan(r.obj[1]));
+  assert_true(fabs(r.obj[0] - r.obj[1]) < 1e-3 * fabs(r.obj[0]) + 1e-6);
+  assert_int_equal(track_result_hicks(&r, f->m), 0);
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
+static void test_muscle_driven(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.80, s.N = 5, s.guesses = 1;
+  assert_int_equal(track_spec_add_muscles(&s, 400, err, sizeof err), 0);
+  assert_int_equal(s.nmuscles, 18);
+  double sum = 0;
+  for (int j = 0; j < s.nmuscles; j++) sum += s.effort_w[j];
+  assert_true(fabs(sum - 100) < 1e-9);
+  TrackResult r;
+  int rc = track_solve(&s, &r, err, sizeof err);
+  if (rc) print_message("%s %s\n", err, r.message);
+  assert_int_equal(rc, 0);
+  assert_int_equal(r.nmuscles, 18);
+  check_consistent(&r, f->m);
+  for (int k = 0; k < r.nt * r.nmuscles; k++) {
+    assert_true(r.a[k] >= -1e-6 && r.a[k] <= 1 + 1e-6);
+    assert_true(r.f_tendon[k] >= -1e-3);
+  }
+  /* muscles carry the joint moments, reserves stay small (the paper's rule, 5 N m) */
+  for (int k = 0; k < r.nt * r.ncoords; k++) assert_true(fabs(r.reserve[k]) < 5);
+  int knee = coord(f->m, "knee_angle_r");
+  double mm = 0;
+  for (int k = 0; k < r.nt; k++) mm = fmax(mm, fabs(r.muscle_moment[k * r.ncoords + knee]));
+  assert_true(mm > 10);
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
+static void test_bad_input(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  TrackResult r;
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.1, s.t1 = 0.3; /* before the crop window */
+  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "outside the trial"));
+  track_result_free(&r);
+  s.t0 = 0.6, s.t1 = 0.7, s.N = 0;
+  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "N = 0"));
+  track_result_free(&r);
+  track_spec_free(&s);
+  assert_true(track_spec_defaults(&s, NULL, f->tr, err, sizeof err) < 0);
+}
+
+static void test_from_plan(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  const char *gs[] = {"zero"};
+  HlProblem P = {.name = "tracking", .mesh = 20, .degree = 2, .scheme = "radau", .guesses = gs, .nguesses = 1,
+                 .tol = 1e-6, .max_iter = 300};
+  HlCondition C = {.name = "0.17 g", .gravity = 9.81 * 0.17};
+  HlPlan p = {.file = "x.study", .problems = &P, .nproblems = 1, .conditions = &C, .nconditions = 1};
+  assert_int_equal(track_spec_from_plan(&s, &p, 0, 0, err, sizeof err), 0);
+  assert_int_equal(s.N, 20);
+  assert_int_equal(s.degree, 2);
+  assert_int_equal(s.guesses, 2);
+  assert_true(fabs(s.tol - 1e-6) < 1e-18);
+  assert_int_equal(s.max_iter, 300);
+  assert_true(fabs(s.gravity - 9.81 * 0.17) < 1e-12);
+  P.scheme = "trapezoid";
+  assert_true(track_spec_from_plan(&s, &p, 0, 0, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "trapezoid"));
+  assert_true(track_spec_from_plan(&s, &p, 3, 0, err, sizeof err) < 0);
+  track_spec_free(&s);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input),
+      cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
