@@ -545,6 +545,82 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
 }
 
 /* ---- post-processing ------------------------------------------------------------------------ */
+/* Joint reactions with the muscles at mesh point k: inverse dynamics on a graph of constants
+ * (folded as it is built) with the ground loads ld (nl x 9: point, force, torque, ground; the
+ * support load's point is in its body) plus each muscle's tension along its real path
+ * (path_length vertices, model_path_loads). Writes 6 per joint (force on the child, moment
+ * about the M origin, ground) to jrf. */
+static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, PathFrame *frames, const double *x,
+                            const double *u, const double *ld, int nl, const double *ft, double *jrf, char *err,
+                            size_t errlen) {
+  const TrackSpec *s = b->s;
+  const OsimModel *m = b->m;
+  int n = b->n, rc = 0;
+  SxGraph *g = sx_graph_new();
+  Arena A;
+  arena_init(&A);
+  Sx *q = arena_calloc(&A, 3 * (size_t)n + 1, sizeof(Sx)), *tau = arena_calloc(&A, (size_t)n + 1, sizeof(Sx));
+  ModelWrench *W = arena_calloc(&A, (size_t)m->njoints + 1, sizeof(ModelWrench));
+  int maxl = nl + b->nm * PATH_MAX_VERTICES;
+  ModelLoad *L = arena_calloc(&A, (size_t)maxl + 1, sizeof(ModelLoad));
+  PathVertex *V = arena_calloc(&A, PATH_MAX_VERTICES, sizeof(PathVertex));
+  int *vb = arena_calloc(&A, PATH_MAX_VERTICES, sizeof(int));
+  SxV3 *vx = arena_calloc(&A, PATH_MAX_VERTICES, sizeof(SxV3));
+  if (!g || !q || !tau || !W || !L || !V || !vb || !vx) {
+    rc = set_err(err, errlen, -3, "track: out of memory");
+    goto out;
+  }
+  for (int c = 0; c < n; c++) q[c] = sx_num(g, x[c]), q[n + c] = sx_num(g, x[n + c]), q[2 * n + c] = sx_num(g, u[c]);
+  ModelKin kin;
+  ModelErr me;
+  if (model_kin(b->tree, g, q, q + n, q + 2 * n, &A, &kin, &me)) {
+    rc = set_err(err, errlen, -1, "track: %s", me.msg);
+    goto out;
+  }
+  int k = 0;
+  for (int l = 0; l < nl; l++) {
+    const double *d = ld + 9 * l;
+    int body = l < s->ngrf ? s->grf[l].body : s->support_body;
+    SxV3 P = sx_v3_num(g, d[0], d[1], d[2]);
+    if (l >= s->ngrf) P = model_station_pos(&kin, body, P);
+    L[k++] = (ModelLoad){body, P, sx_v3_num(g, d[3], d[4], d[5]), sx_v3_num(g, d[6], d[7], d[8])};
+  }
+  if (path_model_fk(fk, x, frames)) {
+    rc = set_err(err, errlen, -1, "track: body poses for the muscle paths failed");
+    goto out;
+  }
+  for (int j = 0; j < b->nm; j++) {
+    double len;
+    int nv = 0;
+    char msg[256];
+    if (path_length(ps, s->muscle[j], frames, x, &len, V, &nv, msg, sizeof msg)) {
+      rc = set_err(err, errlen, -1, "track: %s", msg);
+      goto out;
+    }
+    for (int v = 0; v < nv; v++) vb[v] = V[v].body, vx[v] = sx_v3_num(g, V[v].ground[0], V[v].ground[1], V[v].ground[2]);
+    model_path_loads(g, nv, vb, vx, sx_num(g, ft[j]), L + k);
+    k += nv;
+  }
+  if (model_id(&kin, sx_v3_num(g, 0, -s->gravity, 0), k, L, tau, W, &me)) {
+    rc = set_err(err, errlen, -1, "track: %s", me.msg);
+    goto out;
+  }
+  for (int jn = 0; jn < m->njoints; jn++) {
+    SxV3 f, mo, pt;
+    model_reaction(&kin, W, jn, 1, 0, &f, &mo, &pt);
+    Sx e[6] = {f.x, f.y, f.z, mo.x, mo.y, mo.z};
+    for (int i = 0; i < 6; i++) {
+      double v = NAN;
+      sx_is_const(e[i], &v);
+      jrf[6 * jn + i] = v;
+    }
+  }
+out:
+  arena_free(&A);
+  sx_graph_free(g);
+  return rc;
+}
+
 /* Numeric muscle quantities at (x, u): outputs ft, fce, fpe (N, nm each) and mom (n). */
 static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
@@ -638,6 +714,19 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     sx_func_free(F);
     return set_err(err, errlen, -3, "track: out of memory");
   }
+  PathSet *ps = NULL;
+  PathModelFk *fk = NULL;
+  PathFrame *frames = arena_calloc(A, (size_t)m->nbodies + 1, sizeof(PathFrame));
+  if (nm) {
+    char msg[512];
+    if (!frames || path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg) || path_model_fk_new(m, &fk, msg, sizeof msg)) {
+      path_set_free(ps);
+      sx_func_free(F);
+      sx_func_free(MF);
+      return set_err(err, errlen, -1, "track: %s", frames ? msg : "out of memory");
+    }
+  }
+  int jrc = 0;
   r->max_residual = 0;
   r->worst[0] = 0;
   for (int k = 0; k < N; k++) {
@@ -677,6 +766,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       double *mout[4] = {r->f_tendon + (size_t)k * nm, r->f_active + (size_t)k * nm, r->f_passive + (size_t)k * nm, mom};
       sx_func_eval(MF, min, mout, mw);
       for (int j = 0; j < nm; j++) r->a[(size_t)k * nm + j] = x[b->xa + j], r->ft[(size_t)k * nm + j] = x[b->xf + j];
+      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ld, nl, r->f_tendon + (size_t)k * nm, rx, err, errlen);
     }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
     for (int c = 0; c < n; c++) {
@@ -702,7 +792,9 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
   sx_func_free(F);
   sx_func_free(MF);
-  return 0;
+  path_model_fk_free(fk);
+  path_set_free(ps);
+  return jrc;
 }
 
 /* ---- guesses and solve ---------------------------------------------------------------------- */

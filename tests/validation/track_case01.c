@@ -79,6 +79,15 @@ int main(int argc, char **argv) {
   double pr = 0;
   for (int k = 0; k < r.nt * r.ncoords; k++) pr = fmax(pr, fabs(r.reserve[k]));
   printf("peak |reserve| %.2f N m\n", pr);
+  for (int j = 0; j < m->njoints; j++) {
+    if (strncmp(m->joints[j].name, "hip", 3) && strncmp(m->joints[j].name, "knee", 4) && strncmp(m->joints[j].name, "ankle", 5)) continue;
+    double pk = 0, pky = 0;
+    for (int k = 0; k < r.nt; k++) {
+      const double *f = r.jrf + (size_t)k * 6 * r.njoints + 6 * j;
+      pk = fmax(pk, sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])), pky = fmax(pky, -f[1]);
+    }
+    printf("joint %-10s peak |JRF| %.2f BW, peak compression (-Fy on child) %.2f BW\n", m->joints[j].name, pk / tr->body_weight, pky / tr->body_weight);
+  }
   /* CMC muscle forces */
   DataTable *cmc = NULL;
   if (r.nmuscles && data_table_read(CASE "reference/CMC/walk_subject_Actuation_force.sto", NULL, &cmc, &de) == 0) {
