@@ -8,9 +8,9 @@ TRACK_REL_OBJS := $(filter-out $(B)/rel/lang/% $(B)/rel/src/lang_cli.o,$(REL_OBJ
 $(B)/rel/track_case01: tests/validation/track_case01.c $(TRACK_REL_OBJS) $(HEADERS)
 	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $(CPPFLAGS) $< $(TRACK_REL_OBJS) -o $@ $(LDLIBS)
 validate-track: $(B)/rel/track_case01
-	$(B)/rel/track_case01 0.60 1.00 10
+	$(B)/rel/track_case01 0.60 1.00 10 3 0 1
 validate-track-full: $(B)/rel/track_case01
-	$(B)/rel/track_case01 0 0 50
+	$(B)/rel/track_case01 0 0 50 3 0 1
 # test_track linked without the study language (see above), for use while the lang symbol
 # clash stands: make test-track
 TRACK_ASAN_OBJS := $(filter-out $(B)/asan/lang/% $(B)/asan/src/lang_cli.o,$(ASAN_OBJS))
