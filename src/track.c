@@ -797,6 +797,51 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   return jrc;
 }
 
+/* The three largest constraint violations of the returned point, by name (rows as ocp.h lays
+ * them out: per interval the path blocks dynamics, hill, activation; then collocation j = 1..d
+ * and continuity of every state). Values are those of the scaled NLP rows. */
+static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
+  int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
+  int per = n + 3 * nm + (d + 1) * nx;
+  buf[0] = 0;
+  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per) return;
+  double lb1[2], ub1[2];
+  muscle_activation_constraint_bounds(lb1, ub1);
+  double top[3] = {0, 0, 0};
+  int row[3] = {-1, -1, -1};
+  for (int i = 0; i < sol->N * per; i++) {
+    int r = i % per;
+    double g = sol->nlp.g[i], v;
+    if (r >= n + nm && r < n + 3 * nm) {
+      int q = (r - n - nm) % 2;
+      v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
+    } else {
+      v = fabs(g);
+    }
+    for (int t = 0; t < 3; t++)
+      if (v > top[t]) {
+        for (int u = 2; u > t; u--) top[u] = top[u - 1], row[u] = row[u - 1];
+        top[t] = v, row[t] = i;
+        break;
+      }
+  }
+  size_t off = 0;
+  for (int t = 0; t < 3 && row[t] >= 0; t++) {
+    int k = row[t] / per, r = row[t] % per;
+    char nm_[160];
+    if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
+    else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
+    else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
+    else {
+      int c = r - n - 3 * nm, j = c / nx, st = c % nx;
+      snprintf(nm_, sizeof nm_, "%s state %d", j < d ? "collocation" : "continuity", st);
+    }
+    int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", nm_, k, top[t]);
+    if (w < 0 || (size_t)w >= len - off) break;
+    off += (size_t)w;
+  }
+}
+
 /* ---- guesses and solve ---------------------------------------------------------------------- */
 static int guess_data(Build *b, OcpProblem *O, double *z) {
   const TrackSpec *s = b->s;
@@ -907,8 +952,12 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   res->status = best.nlp.status;
   rc = post(&b, &best, res, err, errlen);
   if (rc == 0) {
-    snprintf(res->message, sizeof res->message, "%s (IPOPT: %s); inf_pr %.3g; largest dynamics residual %.3g (%s)",
-             best_ok ? "converged" : "not converged", best.nlp.message, best.nlp.inf_pr, res->max_residual, res->worst);
+    char worst[400];
+    worst_rows(&b, O, &best, worst, sizeof worst);
+    snprintf(res->message, sizeof res->message,
+             "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s",
+             best_ok ? "converged" : "not converged", best.nlp.status, best.nlp.message, best.nlp.inf_pr, res->max_residual,
+             res->worst, worst[0] ? worst : "(none)");
     rc = best_ok ? 0 : 2;
   }
   ocp_solution_free(&best);

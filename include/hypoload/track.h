@@ -113,7 +113,7 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
 /* ---- result ------------------------------------------------------------------------------ */
 typedef struct {
   int status;            /* NlpStatus of the kept solve */
-  char message[1024];
+  char message[1280];
   int guess;             /* 0 data-informed, 1 zero */
   double obj[2];         /* final cost per guess (NAN when not run) */
   int nlp_status[2], iters[2];

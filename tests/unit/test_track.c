@@ -138,6 +138,23 @@ static void test_muscle_driven(void **state) {
   track_spec_free(&s);
 }
 
+static void test_failure_reported(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.max_iter = 1, s.guesses = 2;
+  TrackResult r;
+  assert_int_equal(track_solve(&s, &r, err, sizeof err), 2);
+  assert_int_equal(r.status, NLP_MAX_ITER);
+  assert_non_null(strstr(r.message, "not converged"));
+  assert_non_null(strstr(r.message, "iteration limit"));
+  assert_non_null(strstr(r.message, "largest violations: "));
+  assert_null(strstr(r.message, "(none)"));
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
 static void test_bad_input(void **state) {
   Fix *f = *state;
   TrackSpec s;
@@ -182,7 +199,7 @@ static void test_from_plan(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input),
+      cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
