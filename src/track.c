@@ -693,8 +693,10 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     return set_err(err, errlen, -3, "track: out of memory");
   }
   if (!r->t || !r->q || !r->qd || !r->qdd || !r->q_ref || !r->tau || !r->tau_ref || !r->act || !r->residual || !r->grf ||
-      !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv)
+      !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv) {
+    sx_func_free(MF);
     return set_err(err, errlen, -3, "track: out of memory");
+  }
   /* numeric ID with reactions: loads in ground (support at the body's COM, given in body frame) */
   ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
   int nl = 0;
@@ -702,7 +704,10 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   if (b->d_sup >= 0) ls[nl++] = (ModelLoadSpec){s->support_body, 0, s->support_body};
   ModelErr me;
   SxFunc *F = model_id_func_new(b->tree, nl, ls, &me);
-  if (!F) return set_err(err, errlen, -1, "track: %s", me.msg);
+  if (!F) {
+    sx_func_free(MF);
+    return set_err(err, errlen, -1, "track: %s", me.msg);
+  }
   double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
   double *ld = arena_calloc(A, 9 * (size_t)nl + 1, sizeof(double));
   double *rx = arena_calloc(A, 6 * (size_t)m->njoints + 1, sizeof(double));
@@ -712,6 +717,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   int otau = sx_func_out_index(F, "tau"), orx = sx_func_out_index(F, "reaction");
   if (!w || !ld || !rx) {
     sx_func_free(F);
+    sx_func_free(MF);
     return set_err(err, errlen, -3, "track: out of memory");
   }
   PathSet *ps = NULL;
