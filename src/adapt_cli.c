@@ -15,6 +15,8 @@
 #include "adapt_impl.h"
 #include "cli.h"
 #include "hypoload/arena.h"
+#include "hypoload/data.h"
+#include "hypoload/lang.h"
 
 #define MAX_HOPS 256
 #define MAX_COLS 32
@@ -43,8 +45,9 @@ static const char usage_text[] =
     "  --reps-per-set N (12) --sessions-per-week N (3) --weeks W (1)\n"
     "  --set-rest S (60) --session-budget MIN (60) --baseline-csa CM2 --max-reps N (1e5)\n"
     "  --program SETS        simulate SETS sets per session over --weeks, session by session\n"
-    "  --study S             take the parameters from a study's adaptation block (needs the\n"
-    "                        study interpreter; not in this build yet)\n";
+    "  --study S             take the parameters from the study's adaptation block (its fields win\n"
+    "                        over flags; fields it does not set keep the flags or paper defaults)\n"
+    "  --adaptation NAME     which adaptation block, when the study declares several\n";
 
 /* ---- printing ------------------------------------------------------------------------------ */
 static int exit_code(int status) {
@@ -247,23 +250,28 @@ static size_t split_list(char *s, const char **part, size_t max) {
   return n;
 }
 
-/* Reads one force curve: sum of the columns over sum of fmax, within the window. */
+/* Reads one force curve: sum of the columns over sum of fmax, within the window. The data
+ * module's reader checks the table (times increasing, no NaN); force columns stay as written
+ * (keep_degrees: an inDegrees=yes header must not turn a force column into radians). */
 static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurve *out, char *msg, size_t msg_size) {
-  AdaptTable t;
-  int st = adapt_table_read(path, a, &t, msg, msg_size);
-  if (st != ADAPT_OK) return st;
+  DataReadOptions ro = {.format = DATA_FMT_AUTO, .keep_degrees = 1};
+  DataTable *t = NULL;
+  DataError de;
+  if (data_table_read(path, &ro, &t, &de) != DATA_OK)
+    return adapt_fail(de.status == DATA_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, msg, msg_size, "%s", de.msg);
+  int st = ADAPT_OK;
   long col[MAX_COLS];
   for (size_t j = 0; j < cs->n_cols; j++) {
-    col[j] = adapt_table_column(&t, cs->columns[j]);
+    col[j] = data_table_find(t, cs->columns[j]);
     if (col[j] < 0) {
       char have[200] = "";
-      for (size_t k = 1; k < t.n_cols && strlen(have) < 150; k++) {
-        strncat(have, k > 1 ? ", " : "", sizeof have - strlen(have) - 1);
-        strncat(have, t.names[k], sizeof have - strlen(have) - 1);
+      for (size_t k = 0; k < t->ncols && strlen(have) < 150; k++) {
+        strncat(have, k > 0 ? ", " : "", sizeof have - strlen(have) - 1);
+        strncat(have, t->names[k], sizeof have - strlen(have) - 1);
       }
       st = adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: no column '%s' (columns: %s%s)", path, cs->columns[j],
-                      have, t.n_cols > 12 ? ", ..." : "");
-      adapt_table_free(&t);
+                      have, t->ncols > 12 ? ", ..." : "");
+      data_table_free(t);
       return st;
     }
   }
@@ -272,22 +280,17 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
     scale = 0;
     for (size_t j = 0; j < cs->n_fmax; j++) scale += cs->fmax[j];
   }
-  double *tt = arena_calloc(a, t.n_rows + 2, sizeof *tt), *ff = arena_calloc(a, t.n_rows + 2, sizeof *ff);
+  double *tt = arena_calloc(a, t->nrows + 2, sizeof *tt), *ff = arena_calloc(a, t->nrows + 2, sizeof *ff);
   if (!tt || !ff) {
-    adapt_table_free(&t);
+    data_table_free(t);
     return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "%s: out of memory", path);
   }
   size_t n = 0;
   double prev_t = -INFINITY, prev_f = 0;
-  for (size_t i = 0; i < t.n_rows; i++) {
-    double ti = t.data[i * t.n_cols], fi = 0;
-    for (size_t j = 0; j < cs->n_cols; j++) fi += t.data[i * t.n_cols + (size_t)col[j]];
+  for (size_t i = 0; i < t->nrows; i++) {
+    double ti = t->time[i], fi = 0;
+    for (size_t j = 0; j < cs->n_cols; j++) fi += data_table_col(t, (size_t)col[j])[i];
     fi /= scale;
-    if (i > 0 && !(ti > prev_t)) {
-      adapt_table_free(&t);
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
-                        "%s: data row %zu: time %.9g does not increase (previous %.9g)", path, i + 1, ti, prev_t);
-    }
     /* window: interpolated end points */
     if (ti >= cs->from && prev_t < cs->from && i > 0 && n == 0) {
       double w = (cs->from - prev_t) / (ti - prev_t);
@@ -300,7 +303,7 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
     }
     prev_t = ti, prev_f = fi;
   }
-  adapt_table_free(&t);
+  data_table_free(t);
   if (n < 2)
     return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: fewer than 2 samples in the window [%g, %g] s", path,
                       cs->from, cs->to);
@@ -334,6 +337,50 @@ static int parse_int(const char *flag, const char *s, long lo, long hi, long *v,
   return 1;
 }
 
+/* ---- --study: the interpreter's plan, its adaptation block --------------------------------------- */
+static void diag_to_stderr(const LangDiag *d, void *ud) {
+  (void)ud;
+  fputs(d->rendered, stderr);
+}
+
+/* Loads the study (diagnostics to stderr), picks the block (by name, or the only one) and maps
+ * its fields over the flags. *out keeps the study alive (its strings are used). */
+static int study_params(const char *path, const char *name, Arena *a, AdaptParams *p, AdaptCliRequest *rq,
+                        LangStudy **out, FILE *err) {
+  LangOptions opt;
+  memset(&opt, 0, sizeof opt);
+  opt.sink = diag_to_stderr;
+  LangStatus ls = lang_load_file(path, &opt, out);
+  if (ls != LANG_OK) {
+    fprintf(err, "hypoload adapt: --study %s: the study has errors (above)\n", path);
+    return ls == LANG_ENOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  }
+  const HlPlan *pl = lang_study_plan(*out);
+  const HlAdaptation *blk = NULL;
+  for (size_t i = 0; i < pl->nadaptations; i++)
+    if (!name || !strcmp(pl->adaptations[i].name, name)) {
+      if (blk && !name) {
+        fprintf(err, "hypoload adapt: %s declares several adaptation blocks ('%s', '%s', ...): choose one with "
+                     "--adaptation NAME\n", path, blk->name, pl->adaptations[i].name);
+        return CLI_USER_ERROR;
+      }
+      blk = &pl->adaptations[i];
+    }
+  if (!blk) {
+    if (name) fprintf(err, "hypoload adapt: %s: no adaptation block named '%s'\n", path, name);
+    else fprintf(err, "hypoload adapt: %s: the study declares no adaptation block\n", path);
+    return CLI_USER_ERROR;
+  }
+  char msg[640];
+  int st = adapt_study_params(blk, a, p, &rq->calib, &rq->calibrate, msg, sizeof msg);
+  if (st < 0) {
+    fprintf(err, "hypoload adapt: %s\n", msg);
+    return exit_code(st);
+  }
+  printf("study            %s, adaptation '%s' (%s:%d)\n", path, blk->name, blk->loc.file, blk->loc.line);
+  return CLI_OK;
+}
+
 int cli_adapt(int argc, char **argv) {
   FILE *err = stderr;
   AdaptParams p;
@@ -346,6 +393,7 @@ int cli_adapt(int argc, char **argv) {
   const char *force[MAX_HOPS], *anchor[MAX_HOPS];
   size_t n_force = 0, n_anchor = 0;
   char *col_arg = NULL, *fmax_arg = NULL, *td_arg = NULL;
+  const char *study = NULL, *block = NULL;
   int bad = 0, given_tau = 0, given_delta = 0;
   double target_pct = NAN, budget_min = NAN; /* flags in percent and minutes */
 
@@ -379,7 +427,7 @@ int cli_adapt(int argc, char **argv) {
       continue;
     }
     if (!strcmp(a, "--column") || !strcmp(a, "--fmax") || !strcmp(a, "--law") || !strcmp(a, "--stimulus") ||
-        !strcmp(a, "--study") || !strcmp(a, "--touchdowns")) {
+        !strcmp(a, "--study") || !strcmp(a, "--adaptation") || !strcmp(a, "--touchdowns")) {
       if (!v) { fprintf(err, "hypoload adapt: %s expects a value\n", a); bad = 1; break; }
       if (!strcmp(a, "--column")) col_arg = argv[i + 1];
       else if (!strcmp(a, "--touchdowns")) td_arg = argv[i + 1];
@@ -389,12 +437,8 @@ int cli_adapt(int argc, char **argv) {
         if (!strcmp(v, "anchored")) rq.calib.stimulus = ADAPT_STIM_ANCHORED;
         else if (!strcmp(v, "protocol")) rq.calib.stimulus = ADAPT_STIM_PROTOCOL;
         else { fprintf(err, "hypoload adapt: --stimulus expects 'anchored' or 'protocol', got '%s'\n", v); bad = 1; }
-      } else {
-        fprintf(err,
-                "hypoload adapt: --study %s: reading an adaptation block needs the study interpreter, which is not "
-                "in this build yet; give the parameters as flags (see --help)\n", v);
-        return CLI_USER_ERROR;
-      }
+      } else if (!strcmp(a, "--study")) study = v;
+      else block = v;
       i++;
       continue;
     }
@@ -447,11 +491,17 @@ int cli_adapt(int argc, char **argv) {
     return CLI_USER_ERROR;
   }
   if (given_tau || given_delta) rq.calibrate = 0;
+  if (block && !study) {
+    fprintf(err, "hypoload adapt: --adaptation NAME needs --study S\n");
+    return CLI_USER_ERROR;
+  }
 
   Arena arena;
   arena_init(&arena);
   int rc = CLI_OK;
   char msg[512];
+  LangStudy *ls = NULL;
+  if (study && (rc = study_params(study, block, &arena, &p, &rq, &ls, err)) != CLI_OK) goto done;
   char *cols = arena_strdup(&arena, col_arg), *fm = fmax_arg ? arena_strdup(&arena, fmax_arg) : NULL;
   /* --touchdowns: each file gives n_td - 1 repetitions */
   double td[MAX_HOPS + 1];
@@ -549,6 +599,7 @@ int cli_adapt(int argc, char **argv) {
   rq.n_hops = n_hops;
   rc = adapt_cli_run(&p, &rq, stdout, err);
 done:
+  lang_study_free(ls);
   arena_free(&arena);
   return rc;
 }

@@ -5,6 +5,7 @@
 #include <stddef.h>
 
 #include "hypoload/adapt.h"
+#include "hypoload/plan.h"
 #include "hypoload/arena.h"
 
 #define ADAPT_SECONDS_PER_DAY 86400.0
@@ -24,17 +25,13 @@ double adapt_wisdom_rate(const AdaptParams *p, double c, double f);
 /* Whether a law keeps the prescription a pure function of the total stimulus (no rest term). */
 int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);
 
-/* ---- minimal .sto/.mot reader (adapt_sto.c; to be replaced by the data module's) ---------- */
-typedef struct {
-  char **names;   /* size n_cols, column labels (in the caller's arena) */
-  size_t n_cols;
-  double *data;   /* size n_rows * n_cols, row-major; hl_malloc'd, freed by adapt_table_free */
-  size_t n_rows;
-} AdaptTable;
 
-/* Reads path; errors name the file and line ("f.sto:12: expected 3 values ..."). */
-int adapt_table_read(const char *path, Arena *a, AdaptTable *t, char *msg, size_t msg_size);
-void adapt_table_free(AdaptTable *t);
-long adapt_table_column(const AdaptTable *t, const char *name); /* -1 if absent */
+/* ---- a study's `adaptation` block (adapt_study.c) ------------------------------------------- */
+/* Maps the block's fields onto p and calib (the fields it does not set keep their values) and
+ * sets *calibrate: 1 when the block has calibration.* fields, 0 when it gives tau/delta without
+ * them, unchanged otherwise. Errors name the study file:line:col of the field. Strings and the
+ * facts array are allocated from a. */
+int adapt_study_params(const HlAdaptation *blk, Arena *a, AdaptParams *p, AdaptCalibSetup *calib, int *calibrate,
+                       char *msg, size_t msg_size);
 
 #endif

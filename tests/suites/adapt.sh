@@ -52,10 +52,10 @@ out=$("$HYPOLOAD" adapt --force "$T/tiny.sto" --column q 2>&1); rc=$?
 # errors: exit 1 with the file, line and what was expected
 printf 'time\tquadriceps\n0\t0.5\n0.1\tabc\n' > "$T/badnum.sto"
 out=$("$HYPOLOAD" adapt --force "$T/badnum.sto" --column quadriceps 2>&1); rc=$?
-[ $rc -eq 1 ] && echo "$out" | grep -q "badnum.sto:3: column 'quadriceps': expected a number, found 'abc'" && ok "bad number names file:line" || bad "bad number: $rc $out"
+[ $rc -eq 1 ] && echo "$out" | grep -q "badnum.sto:3:5: malformed number 'abc' in column 'quadriceps'" && ok "bad number names file:line" || bad "bad number: $rc $out"
 printf 'time\tquadriceps\n0\t0.5\n0.1\n' > "$T/short.sto"
 out=$("$HYPOLOAD" adapt --force "$T/short.sto" --column quadriceps 2>&1); rc=$?
-[ $rc -eq 1 ] && echo "$out" | grep -q "short.sto:3: expected 2 values" && ok "short row" || bad "short row: $rc $out"
+[ $rc -eq 1 ] && echo "$out" | grep -q "short.sto:3:4: ragged row: 1 values, expected 2" && ok "short row" || bad "short row: $rc $out"
 printf 'time\tquadriceps\n0\t0.5\n0\t0.6\n' > "$T/dup.sto"
 out=$("$HYPOLOAD" adapt --force "$T/dup.sto" --column quadriceps 2>&1); rc=$?
 [ $rc -eq 1 ] && echo "$out" | grep -q "does not increase" && ok "repeated time" || bad "repeated time: $rc $out"
@@ -78,8 +78,6 @@ for args in "--column q" "--force $T/hop.sto" "--force $T/hop.sto --column vas -
   "$HYPOLOAD" adapt $args >/dev/null 2>&1; rc=$?
   [ $rc -eq 1 ] && ok "user error: $args" || bad "exit $rc for: $args"
 done
-out=$("$HYPOLOAD" adapt --force "$T/hop.sto" --column vas --study x.study 2>&1); rc=$?
-[ $rc -eq 1 ] && echo "$out" | grep -q "needs the study interpreter" && ok "--study says what is missing" || bad "--study: $rc $out"
 
 # a real OpenSim curve: CMC quadriceps forces of the gait10dof18musc walk (one trial)
 O=../shared/oracle/01_gait10dof18musc_walk/reference/CMC/walk_subject_Actuation_force.sto
