@@ -6,6 +6,7 @@
 #include "cli.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
+#include "hypoload/trials.h" /* integ2 hook, issue 7 */
 
 typedef struct {
   int errors;
@@ -60,13 +61,17 @@ static int run(int argc, char **argv, int json_cmd) {
   }
   size_t len;
   char *out = json ? plan_json(lang_study_plan(s), &len) : plan_text(lang_study_plan(s), &len);
-  lang_study_free(s);
   if (!out) {
+    lang_study_free(s);
     fprintf(stderr, "hypoload %s: out of memory\n", argv[0]);
     return CLI_INTERNAL_ERROR;
   }
   fwrite(out, 1, len, stdout);
   hl_free(out);
+  /* integ2 hook (issue 7): load the trials' data and print their summaries (src/trials.c) */
+  int data_errors = json ? 0 : trials_check_print(lang_study_plan(s), strict, stdout, stderr);
+  lang_study_free(s);
+  if (data_errors) return fprintf(stderr, "%d error%s\n", data_errors, data_errors == 1 ? "" : "s"), CLI_USER_ERROR;
   return fflush(stdout) == 0 ? CLI_OK : CLI_INTERNAL_ERROR;
 }
 

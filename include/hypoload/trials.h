@@ -1,0 +1,69 @@
+/* trials.h: the trials of a study plan turned into motion data (issue 7, "Trials in the study").
+ *
+ * The interpreter has already resolved each `motion_files(...)` glob per condition and paired
+ * every kinematics file with its force file by the wildcard parts (HlTrial). This module maps
+ * each HlTrial onto a DataTrialSpec (docs/DATA.md, "From the study plan"), loads it with
+ * data_trial_load (the named pipeline, default cowburn2024) and keeps, per trial, either the
+ * reference trajectories a problem tracks (angles, GRF, support force) with their summary
+ * (duration, events, contact time, hop frequency), or a message naming the study file and line
+ * of the trial's declaration.
+ *
+ * Mapping: name, motion and grf as in the plan; the crop rule's before/after/foot; the body
+ * mass of the job's subject (no subject: forces stay in N); the pipeline named by the
+ * condition's optional `pipeline` field ("cowburn2024", "opensim", "none"), else cowburn2024;
+ * the support force from a GRF column whose name contains "support" or "bwss" (the BWSS load
+ * cell recorded with the plates), else none (the condition's constant support needs no data).
+ * The plan names no inverse-dynamics file, so moments stay NULL.
+ *
+ * Library code: nothing here prints except trials_check_print, the `hypoload check` side. */
+#ifndef HYPOLOAD_TRIALS_H
+#define HYPOLOAD_TRIALS_H
+
+#include <stdio.h>
+
+#include "hypoload/arena.h"
+#include "hypoload/data.h"
+#include "hypoload/plan.h"
+
+typedef enum {
+  TRIALS_LOADED,   /* data holds the references */
+  TRIALS_MISSING,  /* a data file does not exist (a note in check, an error in strict mode) */
+  TRIALS_FAILED    /* the files exist but cannot be used (format, no events): an error */
+} TrialsState;
+
+typedef struct {
+  const HlTrial *trial;   /* the plan's entry */
+  const char *condition;  /* its condition's name */
+  TrialsState state;
+  int status;             /* DATA_OK or the data module's failure code */
+  DataTrial *data;        /* TRIALS_LOADED only */
+  const char *support_column; /* GRF column used as the support force, or NULL */
+  char msg[800];          /* "study:line:col: trial 'x' (condition 'c'): ..." unless loaded */
+} TrialsEntry;
+
+typedef struct TrialsSet {
+  Arena arena;
+  size_t n;               /* = plan ntrials */
+  TrialsEntry *e;         /* size n, plan order */
+  size_t nloaded, nmissing, nfailed;
+} TrialsSet;
+
+/* The DataTrialSpec of plan trial i for subject s (-1: the plan's first subject, if any).
+ * Strings point into the plan. Fails (DATA_ERR_ARG, message with the study line) for an
+ * unknown pipeline name. */
+int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *spec, DataError *err);
+/* Loads every trial of the plan (never stops at a bad one). *out is NULL only when out of memory
+ * (DATA_ERR_NOMEM). */
+int trials_load(const HlPlan *p, int subject, TrialsSet **out);
+TrialsSet *trials_free(TrialsSet *s);
+/* Writes each loaded trial's outputs (data_trial_write: <name>_references.sto and
+ * <name>_summary.txt, sampled every dt s) into dir, and trials_summary.txt listing every trial
+ * with its state. */
+int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err);
+
+/* `hypoload check`: loads the trials of plan p and prints a "trials" section to out (one summary
+ * line per loaded trial, a note per missing file) and errors to err ("study:line:col: error:
+ * ..."). strict: missing files are errors. Returns the number of errors. */
+int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err);
+
+#endif

@@ -1,0 +1,220 @@
+/* trials.c: plan trials -> DataTrialSpec -> data_trial_load (see trials.h). */
+#include "hypoload/trials.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+
+static int file_exists(const char *path) {
+  struct stat st;
+  return path && stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* msg = "file:line:col: trial 'name' (condition 'c'): " + fmt */
+static void say(char *msg, size_t size, const HlTrial *t, const char *cond, const char *fmt, ...) {
+  int k = snprintf(msg, size, "%s:%d:%d: trial '%s' (condition '%s'): ", t->loc.file ? t->loc.file : "?",
+                   t->loc.line, t->loc.col, t->name ? t->name : "?", cond ? cond : "?");
+  if (k < 0 || (size_t)k >= size) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg + k, size - (size_t)k, fmt, ap);
+  va_end(ap);
+}
+
+static const char *condition_name(const HlPlan *p, const HlTrial *t) {
+  return t->condition >= 0 && (size_t)t->condition < p->nconditions ? p->conditions[t->condition].name : NULL;
+}
+
+int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *s, DataError *err) {
+  const HlTrial *t = &p->trials[i];
+  const char *cond = condition_name(p, t);
+  data_trial_spec_defaults(s);
+  s->name = t->name;
+  s->kinematics = t->motion;
+  s->grf = t->grf;
+  if (t->crop.kind == HL_CROP_TOUCHDOWN_TO_TOUCHDOWN) {
+    s->crop = data_crop_td_to_td(t->crop.before, t->crop.after);
+    s->foot = t->crop.foot;
+  } else {
+    s->crop.kind = DATA_CROP_NONE;
+  }
+  if (subject < 0 && p->nsubjects) subject = 0;
+  if (subject >= 0 && (size_t)subject < p->nsubjects && p->subjects[subject].mass > 0)
+    s->body_mass = p->subjects[subject].mass;
+  const HlPVal *pv = cond && t->condition >= 0 ? plan_field(p->conditions[t->condition].fields, "pipeline") : NULL;
+  if (pv) {
+    if (pv->kind != HL_PV_STR || data_pipeline_named(pv->str, &s->pipeline) != DATA_OK) {
+      if (err) {
+        err->status = DATA_ERR_ARG;
+        say(err->msg, sizeof err->msg, t, cond, "unknown pipeline%s%s (expected \"cowburn2024\", \"opensim\" or \"none\")",
+            pv->kind == HL_PV_STR ? " " : "", pv->kind == HL_PV_STR ? pv->str : "");
+      }
+      return DATA_ERR_ARG;
+    }
+  }
+  if (!(s->body_mass > 0)) s->pipeline.normalise_forces = 0;
+  return DATA_OK;
+}
+
+/* The support force recorded with the plates: a GRF column naming the support system. */
+static const char *support_column(const DataTable *g) {
+  for (size_t c = 0; c < g->ncols; c++) {
+    const char *nm = g->names[c];
+    for (const char *q = nm; *q; q++)
+      if (!strncasecmp(q, "support", 7) || !strncasecmp(q, "bwss", 4)) return nm;
+  }
+  return NULL;
+}
+
+static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEntry *e) {
+  const HlTrial *t = &p->trials[i];
+  e->trial = t;
+  e->condition = condition_name(p, t);
+  DataTrialSpec spec;
+  DataError de = {0, ""};
+  if (trials_spec(p, i, subject, &spec, &de)) {
+    e->state = TRIALS_FAILED;
+    e->status = de.status;
+    snprintf(e->msg, sizeof e->msg, "%s", de.msg);
+    return;
+  }
+  const char *missing = !file_exists(t->motion) ? t->motion : t->grf && !file_exists(t->grf) ? t->grf : NULL;
+  if (missing) {
+    e->state = TRIALS_MISSING;
+    e->status = DATA_ERR_IO;
+    say(e->msg, sizeof e->msg, e->trial, e->condition, "%s file '%s' does not exist",
+        missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion") : "ground reaction", missing);
+    return;
+  }
+  if (spec.grf) { /* the BWSS column, when the force file has one */
+    DataTable *g = NULL;
+    if (data_table_read(spec.grf, NULL, &g, &de) == DATA_OK) {
+      const char *c = support_column(g);
+      if (c && (e->support_column = arena_strdup(a, c))) {
+        spec.support = spec.grf;
+        spec.support_column = e->support_column;
+      }
+    }
+    data_table_free(g); /* a read failure is reported by data_trial_load below */
+  }
+  int st = data_trial_load(&spec, &e->data, &de);
+  if (st != DATA_OK) {
+    e->state = TRIALS_FAILED;
+    e->status = st;
+    /* the data module's message already names the trial and its file */
+    snprintf(e->msg, sizeof e->msg, "%s:%d:%d: condition '%s': %s", t->loc.file ? t->loc.file : "?", t->loc.line,
+             t->loc.col, e->condition ? e->condition : "?", de.msg);
+    return;
+  }
+  e->state = TRIALS_LOADED;
+  e->status = DATA_OK;
+}
+
+int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
+  *out = NULL;
+  Arena a;
+  arena_init(&a);
+  TrialsSet *s = arena_calloc(&a, 1, sizeof *s);
+  TrialsEntry *e = s && p->ntrials ? arena_calloc(&a, p->ntrials, sizeof *e) : NULL;
+  if (!s || (p->ntrials && !e)) {
+    arena_free(&a);
+    return DATA_ERR_NOMEM;
+  }
+  s->arena = a;
+  s->n = p->ntrials;
+  s->e = e;
+  for (size_t i = 0; i < s->n; i++) {
+    load_one(p, i, subject, &s->arena, &s->e[i]);
+    s->nloaded += s->e[i].state == TRIALS_LOADED;
+    s->nmissing += s->e[i].state == TRIALS_MISSING;
+    s->nfailed += s->e[i].state == TRIALS_FAILED;
+  }
+  *out = s;
+  return DATA_OK;
+}
+
+TrialsSet *trials_free(TrialsSet *s) {
+  if (s) {
+    for (size_t i = 0; i < s->n; i++) data_trial_free(s->e[i].data);
+    Arena a = s->arena;
+    arena_free(&a);
+  }
+  return NULL;
+}
+
+static const char *state_word(TrialsState st) {
+  return st == TRIALS_LOADED ? "loaded" : st == TRIALS_MISSING ? "missing" : "failed";
+}
+
+int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/trials_summary.txt", dir);
+  FILE *f = fopen(path, "w");
+  if (!f) {
+    if (err) {
+      err->status = DATA_ERR_IO;
+      snprintf(err->msg, sizeof err->msg, "%.500s: cannot write", path);
+    }
+    return DATA_ERR_IO;
+  }
+  int st = DATA_OK;
+  for (size_t i = 0; i < s->n; i++) {
+    const TrialsEntry *e = &s->e[i];
+    char line[600];
+    if (e->state == TRIALS_LOADED) {
+      data_trial_summary_format(e->data, line, sizeof line);
+      fprintf(f, "%s\t%s\t%s\n", e->condition ? e->condition : "", state_word(e->state), line);
+      if (!st) st = data_trial_write(e->data, dir, dt, err);
+    } else {
+      fprintf(f, "%s\t%s\t%s\n", e->condition ? e->condition : "", state_word(e->state), e->msg);
+    }
+  }
+  if (fclose(f) != 0 && !st) {
+    if (err) {
+      err->status = DATA_ERR_IO;
+      snprintf(err->msg, sizeof err->msg, "%.500s: write failed", path);
+    }
+    st = DATA_ERR_IO;
+  }
+  return st;
+}
+
+/* "file:line:col: level: ..." like the interpreter's diagnostics (msg starts with the place) */
+static void diag(FILE *f, const char *level, const char *msg, const char *tail) {
+  const char *c = msg;
+  for (int k = 0; k < 3 && c; k++) c = strchr(k ? c + 1 : c, ':');
+  if (c) fprintf(f, "%.*s: %s:%s%s\n", (int)(c - msg), msg, level, c + 1, tail);
+  else fprintf(f, "%s: %s%s\n", level, msg, tail);
+}
+
+int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
+  if (!p->ntrials) return 0;
+  TrialsSet *s;
+  if (trials_load(p, -1, &s) != DATA_OK) {
+    fprintf(err, "hypoload check: out of memory loading the trials\n");
+    return 1;
+  }
+  int errors = 0;
+  fprintf(out, "\ntrials data (%zu loaded, %zu missing, %zu failed; pipeline as each condition says, default cowburn2024)\n",
+          s->nloaded, s->nmissing, s->nfailed);
+  for (size_t i = 0; i < s->n; i++) {
+    const TrialsEntry *e = &s->e[i];
+    if (e->state == TRIALS_LOADED) {
+      char line[600];
+      data_trial_summary_format(e->data, line, sizeof line);
+      fprintf(out, "  [%s] %s%s%s\n", e->condition ? e->condition : "", line,
+              e->support_column ? ", support from " : "", e->support_column ? e->support_column : "");
+    } else if (e->state == TRIALS_MISSING && !strict) {
+      fprintf(out, "  [%s] %s: not loaded (file missing)\n", e->condition ? e->condition : "", e->trial->name);
+      diag(err, "note", e->msg, " (needed to run; 'check --strict' makes it an error)");
+    } else {
+      fprintf(out, "  [%s] %s: %s\n", e->condition ? e->condition : "", e->trial->name, state_word(e->state));
+      diag(err, "error", e->msg, "");
+      errors++;
+    }
+  }
+  trials_free(s);
+  return errors;
+}
