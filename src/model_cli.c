@@ -39,7 +39,6 @@ typedef struct {
   OsimExternalLoads *L;
   DataTable *kin, *grf, *out;
   DataReference *kref, *gref;
-  DataSpline **ks;
   SxFunc *f;
   double *w;
 } Job;
@@ -53,9 +52,6 @@ static int fail(Job *j, int rc, const char *fmt, const char *a, const char *b) {
 }
 
 static void job_free(Job *j) {
-  if (j->ks)
-    for (int i = 0; j->m && i < j->m->ncoords; i++) data_spline_free(j->ks[i]);
-  free(j->ks);
   free(j->w);
   sx_func_free(j->f);
   data_reference_free(j->kref);
@@ -128,27 +124,17 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   int nused = 0;
   for (int c = 0; c < n; c++)
     if (col[c] >= 0) names[nused++] = k->names[col[c]];
-  if (filter > 0) {
-    DataPipeline p;
-    data_pipeline_named("opensim", &p);
-    p.cutoff = filter;
-    if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &p, 0, &j->kref, &de)) {
-      free(col), free(scale), free(names);
-      return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
-    }
-    times = j->kref->grid;
-    nt = j->kref->ngrid;
-  } else {
-    j->ks = calloc((size_t)(n ? n : 1), sizeof *j->ks);
-    for (int c = 0; j->ks && c < n; c++) {
-      if (col[c] < 0) continue;
-      if (data_gcvspl(k->time, data_table_col(k, (size_t)col[c]), NULL, k->nrows, 3, DATA_GCV_INTERP, 0,
-                      &j->ks[c], NULL)) {
-        free(col), free(scale), free(names);
-        return fail(j, CLI_USER_ERROR, "%s: cannot fit a spline to '%s' (too few rows?)", coords, m->coords[c].name);
-      }
-    }
+  /* the data module's "opensim" pipeline: filtered, or (cut-off <= 0) the quintic
+   * interpolating GCV spline of the raw samples, as OpenSim's tool does without a filter */
+  DataPipeline p;
+  data_pipeline_named("opensim", &p);
+  p.cutoff = filter > 0 ? filter : 0;
+  if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &p, 0, &j->kref, &de)) {
+    free(col), free(scale), free(names);
+    return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
   }
+  times = j->kref->grid;
+  nt = j->kref->ngrid;
   free(names);
   /* loads */
   int nl = 0;
@@ -250,8 +236,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
         q[c] = m->coords[c].default_value, qd[c] = qdd[c] = 0;
         continue;
       }
-      if (filter > 0) data_reference_eval(j->kref, (size_t)ki, tm, 2, d);
-      else data_spline_eval(j->ks[c], tm, 2, d);
+      data_reference_eval(j->kref, (size_t)ki, tm, 2, d);
       ki++;
       q[c] = d[0] * scale[c], qd[c] = d[1] * scale[c], qdd[c] = d[2] * scale[c];
     }
