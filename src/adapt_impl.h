@@ -21,6 +21,9 @@ extern const AdaptLaw adapt_law_wisdom2015_disuse;
 /* Eq. 5's growth rate, shared by both laws: (1/tau) u^delta (f - F0) for f > F0, with
  * u = (c_max - c)/(c_max - 1) clamped to [0, inf): growth stops at c_max. */
 double adapt_wisdom_rate(const AdaptParams *p, double c, double f);
+/* Eq. 5's closed form c(sigma) from c = 1 (adapt_wisdom_c with p's parameters), shared by both
+ * laws (the disuse law has no loss without rest). */
+double adapt_wisdom_c_of_stimulus(const AdaptParams *p, double sigma);
 
 /* Whether a law keeps the prescription a pure function of the total stimulus (no rest term). */
 int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);

@@ -19,7 +19,7 @@ static int wisdom_check(const AdaptParams *p, char *msg, size_t msg_size) {
   return ADAPT_OK;
 }
 
-static double wisdom_c(const AdaptParams *p, double sigma) {
+double adapt_wisdom_c_of_stimulus(const AdaptParams *p, double sigma) {
   return adapt_wisdom_c(p->tau, p->delta, p->c_max, sigma);
 }
 
@@ -30,5 +30,5 @@ const AdaptLaw adapt_law_wisdom2015 = {
     .rest_rate = NULL,
     .rest_active = NULL,
     .check = wisdom_check,
-    .c_of_stimulus = wisdom_c,
+    .c_of_stimulus = adapt_wisdom_c_of_stimulus,
 };

@@ -23,10 +23,6 @@ static int disuse_check(const AdaptParams *p, char *msg, size_t msg_size) {
   return ADAPT_OK;
 }
 
-static double disuse_c(const AdaptParams *p, double sigma) { /* no rest: Eq. 5 */
-  return adapt_wisdom_c(p->tau, p->delta, p->c_max, sigma);
-}
-
 const AdaptLaw adapt_law_wisdom2015_disuse = {
     .name = "wisdom2015_disuse",
     .summary = "Eq. 5 while exercising; between sessions dc/dt = -k (c - floor) (k = 0: Eq. 5)",
@@ -34,5 +30,5 @@ const AdaptLaw adapt_law_wisdom2015_disuse = {
     .rest_rate = disuse_rest,
     .rest_active = disuse_active,
     .check = disuse_check,
-    .c_of_stimulus = disuse_c,
+    .c_of_stimulus = adapt_wisdom_c_of_stimulus, /* no rest: Eq. 5 */
 };

@@ -236,14 +236,7 @@ static int natural_interp(const double *t, const double *v, size_t n, int m, Dat
   }
   for (int r = 0; r <= K; r++) *data_band_at(ab, kl, ku, row, mu - (size_t)K + (size_t)r) = ders[r];
   s->coef[row++] = v[n - 1];
-  int st = data_band_solve(nc, kl, ku, ab, s->coef, 1);
-  hl_free(ab);
-  if (st) {
-    data_spline_free(s);
-    return DATA_ERR_NUMERIC;
-  }
-  *out = s;
-  return 0;
+  return data_spline_solve(s, nc, kl, ku, ab, out);
 }
 
 int data_gcvspl(const double *t, const double *y, const double *w, size_t n, int m,

@@ -19,6 +19,10 @@ static inline double *data_band_at(double *ab, int kl, int ku, size_t i, size_t 
 /* Solves A x = b in place (b: nrhs columns of length n) by Gaussian elimination with partial
  * pivoting; ab is overwritten. Returns 0, or -1 on a zero pivot. */
 int data_band_solve(size_t n, int kl, int ku, double *ab, double *b, size_t nrhs);
+/* The last step of every spline fit: solves the band system (n unknowns) for s->coef and frees
+ * ab; on success *out = s and 0, on a zero pivot s is freed and DATA_ERR_NUMERIC returned. */
+struct DataSpline;
+int data_spline_solve(struct DataSpline *s, size_t n, int kl, int ku, double *ab, struct DataSpline **out);
 
 /* Nonzero B-spline basis functions of degree k at x in knot span mu (knots[mu] <= x <
  * knots[mu+1]) and their derivatives 0..nd: ders[d*(k+1) + r] is the d-th derivative of

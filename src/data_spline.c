@@ -199,14 +199,7 @@ int data_bspline_interp(const double *t, const double *y, size_t n, DataSpline *
     for (int r = 0; r <= k; r++) *data_band_at(ab, kl, ku, i, mu - (size_t)k + (size_t)r) = ders[r];
   }
   memcpy(s->coef, y, n * sizeof(double));
-  int st = data_band_solve(n, kl, ku, ab, s->coef, 1);
-  hl_free(ab);
-  if (st) {
-    data_spline_free(s);
-    return DATA_ERR_NUMERIC;
-  }
-  *out = s;
-  return 0;
+  return data_spline_solve(s, n, kl, ku, ab, out);
 }
 
 int data_bspline_fit(const double *t, const double *y, const double *w, size_t n, size_t nint,
@@ -256,7 +249,11 @@ int data_bspline_fit(const double *t, const double *y, const double *w, size_t n
       }
     }
   }
-  int st = data_band_solve(nc, kl, ku, ab, s->coef, 1);
+  return data_spline_solve(s, nc, kl, ku, ab, out);
+}
+
+int data_spline_solve(DataSpline *s, size_t n, int kl, int ku, double *ab, DataSpline **out) {
+  int st = data_band_solve(n, kl, ku, ab, s->coef, 1);
   hl_free(ab);
   if (st) {
     data_spline_free(s);

@@ -207,8 +207,9 @@ int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
       fprintf(out, "  [%s] %s%s%s\n", e->condition ? e->condition : "", line,
               e->support_column ? ", support from " : "", e->support_column ? e->support_column : "");
     } else if (e->state == TRIALS_MISSING && !strict) {
-      fprintf(out, "  [%s] %s: not loaded (file missing)\n", e->condition ? e->condition : "", e->trial->name);
-      diag(err, "note", e->msg, " (needed to run; 'check --strict' makes it an error)");
+      /* a note in the section, not a diagnostic: without --strict a missing file is expected */
+      fprintf(out, "  [%s] %s: not loaded, note: ", e->condition ? e->condition : "", e->trial->name);
+      diag(out, "file missing", e->msg, " (needed to run; 'check --strict' makes it an error)");
     } else {
       fprintf(out, "  [%s] %s: %s\n", e->condition ? e->condition : "", e->trial->name, state_word(e->state));
       diag(err, "error", e->msg, "");

@@ -62,7 +62,7 @@ TrialsSet *trials_free(TrialsSet *s);
 int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err);
 
 /* `hypoload check`: loads the trials of plan p and prints a "trials" section to out (one summary
- * line per loaded trial, a note per missing file) and errors to err ("study:line:col: error:
+ * line per loaded trial, a note line per missing file) and errors to err ("study:line:col: error:
  * ..."). strict: missing files are errors. Returns the number of errors. */
 int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err);
 

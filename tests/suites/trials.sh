@@ -22,7 +22,7 @@ near "$(contact moon hop_moon_01)" 0.40 0.03 && near "$(contact earth hop_earth_
   ok "contact times 0.40, 0.25 s" || bad "contact times: $out"
 line moon hop_moon_01 | grep -q "2 touchdowns, 1 take-offs" && line earth hop_earth_01 | grep -q "3 touchdowns, 2 take-offs" &&
   line moon hop_moon_01 | grep -q "support from bwss_force_vy" && ok "events and the BWSS column" || bad "events: $out"
-echo "$out" | grep -q "hops.study:22:[0-9]*: note: trial 'hop_mars_\*' (condition 'mars'): no motion file matches" &&
+echo "$out" | grep -q "^  \[mars\] hop_mars_\*: not loaded, note: .*hops.study:22:[0-9]*: file missing: trial 'hop_mars_\*' (condition 'mars'): no motion file matches" &&
   ok "missing files are a note naming the study line" || bad "missing note: $out"
 
 out=$("$HYPOLOAD" check --strict $S/hops.study 2>&1); rc=$?
@@ -36,9 +36,22 @@ out=$("$HYPOLOAD" check $S/flat.study 2>&1); rc=$?
 out=$("$HYPOLOAD" check --json $S/hops.study 2>/dev/null); rc=$?
 [ $rc -eq 0 ] && ! echo "$out" | grep -q "trials data" && ok "--json output is the plan only" || bad "json: $rc"
 
-# the committed files are what the generator writes
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
+# a condition's `pipeline` field chooses the pipeline; an unknown name is an error at the trial
+pipe_study() {
+  printf 'condition "c" {\n  gravity = 1 g0\n  pipeline = "%s"\n  trials = motion_files("%s/data/hop_earth_*.mot", grf = "%s/data/hop_earth_*_grf.mot",\n    crop = touchdown_to_touchdown(before = 0.15 s))\n}\n' \
+    "$1" "$(pwd)/$S" "$(pwd)/$S" > "$T/p.study"
+}
+pipe_study opensim
+out=$("$HYPOLOAD" check "$T/p.study" 2>&1); rc=$?
+[ $rc -eq 0 ] && echo "$out" | grep -q "(1 loaded, 0 missing, 0 failed" && ok "pipeline = \"opensim\"" || bad "opensim: $rc $out"
+pipe_study butterworth
+out=$("$HYPOLOAD" check "$T/p.study" 2>&1); rc=$?
+[ $rc -eq 1 ] && echo "$out" | grep -q "p.study:4:[0-9]*: error: trial 'hop_earth_01' (condition 'c'): unknown pipeline butterworth" &&
+  ok "unknown pipeline name" || bad "unknown pipeline: $rc $out"
+
+# the committed files are what the generator writes
 mkdir -p "$T/tests/trials" && cp $S/gen_trials.sh "$T/tests/trials/" && (cd "$T" && sh tests/trials/gen_trials.sh) &&
   diff -r "$T/tests/trials/data" $S/data >/dev/null && ok "data = gen_trials.sh output" || bad "data differ from the generator"
 exit $fail

@@ -511,6 +511,51 @@ static void test_pipeline_names(void **state) {
   assert_int_equal(data_pipeline_named("bogus", &p), DATA_ERR_ARG);
 }
 
+/* OpenSim's ID tool splines kinematics with GCVSplineSet(5, ...) whether or not it filters
+ * (quintic natural splines), and ExternalForce data with cubic ones: the "opensim" pipeline
+ * must do the same (the unfiltered case was once cubic). A quintic spline interpolates the raw
+ * samples of a smooth signal and its second derivative matches the analytic one. */
+static void test_opensim_unfiltered_kinematics_quintic(void **state) {
+  (void)state;
+  enum { N = 101 };
+  const char *names[2] = {"knee_angle_r", "ground_force_vy"};
+  DataTable *tab = data_table_new(N, 2, names, NULL);
+  assert_non_null(tab);
+  for (size_t i = 0; i < N; i++) {
+    tab->time[i] = 0.01 * (double)i;
+    data_table_col(tab, 0)[i] = sin(2 * M_PI * tab->time[i]);
+    data_table_col(tab, 1)[i] = 700 + 100 * sin(2 * M_PI * tab->time[i]);
+  }
+  DataPipeline p;
+  assert_int_equal(data_pipeline_named("opensim", &p), 0);
+  for (int filtered = 0; filtered < 2; filtered++) {
+    p.cutoff = filtered ? 6 : 0;
+    DataReference *k = NULL, *g = NULL;
+    DataError err;
+    const char *kc[1] = {"knee_angle_r"}, *gc[1] = {"ground_force_vy"};
+    assert_int_equal(data_reference_build(tab, kc, 1, DATA_ROLE_KINEMATICS, &p, 0, &k, &err), 0);
+    assert_int_equal(data_reference_build(tab, gc, 1, DATA_ROLE_FORCES, &p, 0, &g, &err), 0);
+    assert_int_equal(k->splines[0]->degree, 5);
+    assert_int_equal(g->splines[0]->degree, 3);
+    if (!filtered) {
+      double d[3], e0 = 0, e2 = 0;
+      for (size_t i = 0; i < N; i++) {
+        data_reference_eval(k, 0, tab->time[i], 0, d);
+        e0 = fmax(e0, fabs(d[0] - data_table_col(tab, 0)[i]));
+      }
+      for (double t = 0.2; t <= 0.8; t += 0.013) { /* away from the natural ends */
+        data_reference_eval(k, 0, t, 2, d);
+        e2 = fmax(e2, fabs(d[2] + 4 * M_PI * M_PI * sin(2 * M_PI * t)));
+      }
+      assert_true(e0 < 1e-9);
+      assert_true(e2 < 1e-3 * 4 * M_PI * M_PI);
+    }
+    data_reference_free(k);
+    data_reference_free(g);
+  }
+  data_table_free(tab);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_events_half_sines_with_hysteresis),
@@ -524,6 +569,7 @@ int main(void) {
       cmocka_unit_test(test_allocation_failures_in_pipelines),
       cmocka_unit_test(test_vertical_force_column_per_foot),
       cmocka_unit_test(test_pipeline_names),
+      cmocka_unit_test(test_opensim_unfiltered_kinematics_quintic),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
