@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "model_cli.h"
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
@@ -19,7 +20,7 @@ static const char *usage =
     "                   [--from T0] [--to T1] [-o ID.sto]   (without -o the table goes to standard output)\n";
 
 /* Column of a coordinate: its name, or a 4.x state path ending in "/<name>/value" or "/<name>". */
-static long coord_column(const DataTable *t, const char *name) {
+long model_cli_coord_column(const DataTable *t, const char *name) {
   long c = data_table_find(t, name);
   if (c >= 0) return c;
   size_t n = strlen(name);
@@ -82,7 +83,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   if (!col) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   int missing = 0;
   for (int c = 0; c < n; c++) {
-    col[c] = coord_column(k, m->coords[c].name);
+    col[c] = model_cli_coord_column(k, m->coords[c].name);
     if (col[c] < 0 && !m->coords[c].locked && j->t->coupled[c] < 0) {
       fprintf(stderr, "hypoload id: %s: no column for coordinate '%s' of %s\n", coords, m->coords[c].name, model);
       missing++;

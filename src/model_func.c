@@ -138,3 +138,51 @@ SxFunc *model_station_func_new(const ModelTree *t, int ns, const int *bodies, co
   syms_free(&s);
   return fn;
 }
+
+/* BodyKinematics: per non-ground body (tree order t->order) and then the whole-body mass
+ * centre, 6 numbers each: "pos" = mass centre in ground and body-fixed X-Y-Z angles (rad);
+ * "vel" = mass-centre velocity and angular velocity (ground); "acc" = the same accelerations. */
+SxFunc *model_bodykin_func_new(const ModelTree *t, ModelErr *err) {
+  Syms s;
+  if (syms_new(t, &s, err)) {
+    syms_free(&s);
+    return NULL;
+  }
+  SxFunc *fn = NULL;
+  int n = t->ncoords, nb = t->nbodies - 1, no = 6 * (nb + 1);
+  Sx *pos = arena_alloc(&s.a, (size_t)no * sizeof(Sx));
+  Sx *vel = arena_alloc(&s.a, (size_t)no * sizeof(Sx));
+  Sx *acc = arena_alloc(&s.a, (size_t)no * sizeof(Sx));
+  ModelKin k;
+  if (!pos || !vel || !acc) {
+    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+  } else if (model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0) {
+    for (int i = 0; i <= nb; i++) {
+      SxV3 x, v, a, w, al;
+      Sx e[3];
+      if (i < nb) {
+        int b = t->order[i];
+        const double *c = t->osim->bodies[b].com;
+        SxV3 p = sx_v3_num(s.g, c[0], c[1], c[2]);
+        x = model_station_pos(&k, b, p), v = model_station_vel(&k, b, p), a = model_station_acc(&k, b, p);
+        model_euler_xyz(k.body[b].R, e);
+        w = k.body[b].w, al = k.body[b].al;
+      } else {
+        model_com(&k, &x, &v, &a);
+        e[0] = e[1] = e[2] = sx_num(s.g, 0);
+        w = al = sx_v3_zero(s.g);
+      }
+      Sx *P = pos + 6 * i, *V = vel + 6 * i, *A = acc + 6 * i;
+      P[0] = x.x, P[1] = x.y, P[2] = x.z, P[3] = e[0], P[4] = e[1], P[5] = e[2];
+      V[0] = v.x, V[1] = v.y, V[2] = v.z, V[3] = w.x, V[4] = w.y, V[5] = w.z;
+      A[0] = a.x, A[1] = a.y, A[2] = a.z, A[3] = al.x, A[4] = al.y, A[5] = al.z;
+    }
+    SxVec in[3] = {{"q", (uint32_t)n, s.q}, {"qd", (uint32_t)n, s.qd}, {"qdd", (uint32_t)n, s.qdd}};
+    SxVec out[3] = {{"pos", (uint32_t)no, pos}, {"vel", (uint32_t)no, vel}, {"acc", (uint32_t)no, acc}};
+    SxErr se = {0};
+    fn = sx_func_new("model_bodykin", 3, in, 3, out, &se);
+    if (!fn) sxerr_to(err, &se, "building the body-kinematics function");
+  }
+  syms_free(&s);
+  return fn;
+}

@@ -138,5 +138,10 @@ SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *l
 /* Stations: inputs "q", "qd", "qdd"; outputs "pos", "vel", "acc" (3 per station, ground). */
 SxFunc *model_station_func_new(const ModelTree *t, int n, const int *bodies,
                                const double *points /* 3n, body coordinates */, ModelErr *err);
+/* BodyKinematics (OpenSim analysis): inputs "q", "qd", "qdd"; outputs "pos", "vel", "acc",
+ * 6 per non-ground body in t->order then 6 for the whole-body mass centre: mass centre in
+ * ground, then body-fixed X-Y-Z angles (rad; zeros for the whole body) for pos, angular
+ * velocity / acceleration in ground for vel / acc. */
+SxFunc *model_bodykin_func_new(const ModelTree *t, ModelErr *err);
 
 #endif
