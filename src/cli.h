@@ -19,7 +19,7 @@ enum { CLI_OK = 0, CLI_USER_ERROR = 1, CLI_SOLVER_FAILURE = 2, CLI_INTERNAL_ERRO
   X(adapt,   "--force FILE --column NAME [--study S]", "repetitions and sets for one force curve") \
   X(inspect, "MODEL.osim",           "show the bodies, joints, coordinates and muscles of a model") \
   X(id,      "MODEL.osim MOTION [--grf ...]", "inverse dynamics, like OpenSim's tool") \
-  X(bodykin, "MODEL.osim --coordinates Q.sto -o OUT.sto", "body mass-centre positions and orientations (BodyKinematics layout)") \
+  X(bodykin, "MODEL.osim --coordinates Q.sto [--speeds U.sto [--accelerations A.sto]] -o OUT.sto", "body mass-centre positions and orientations (BodyKinematics layout)") \
   X(paths,   "MODEL.osim --coordinates FILE -o OUT", "muscle-tendon lengths and moment arms (MuscleAnalysis layout)")
 
 #define CLI_DECLARE(name, args, help) int cli_##name(int argc, char **argv);
