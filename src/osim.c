@@ -52,31 +52,20 @@ static void path_leaf(const char *s, char *out, size_t len) {
   out[n] = 0;
 }
 
-int osim_find_body(const OsimModel *m, const char *name) {
-  for (int i = 0; i < m->nbodies; i++)
-    if (strcmp(m->bodies[i].name, name) == 0) return i;
-  return -1;
-}
-int osim_find_coord(const OsimModel *m, const char *name) {
-  for (int i = 0; i < m->ncoords; i++)
-    if (strcmp(m->coords[i].name, name) == 0) return i;
-  return -1;
-}
-int osim_find_joint(const OsimModel *m, const char *name) {
-  for (int i = 0; i < m->njoints; i++)
-    if (strcmp(m->joints[i].name, name) == 0) return i;
-  return -1;
-}
-int osim_find_muscle(const OsimModel *m, const char *name) {
-  for (int i = 0; i < m->nmuscles; i++)
-    if (strcmp(m->muscles[i].name, name) == 0) return i;
-  return -1;
-}
-int osim_find_wrap(const OsimModel *m, const char *name) {
-  for (int i = 0; i < m->nwraps; i++)
-    if (strcmp(m->wraps[i].name, name) == 0) return i;
-  return -1;
-}
+/* Name lookups: one linear scan per element kind (models have tens of elements). */
+#define OSIM_FIND(fn, arr, count)                                   \
+  int fn(const OsimModel *m, const char *name) {                    \
+    for (int i = 0; i < m->count; i++)                              \
+      if (strcmp(m->arr[i].name, name) == 0) return i;              \
+    return -1;                                                      \
+  }
+OSIM_FIND(osim_find_body, bodies, nbodies)
+OSIM_FIND(osim_find_coord, coords, ncoords)
+OSIM_FIND(osim_find_joint, joints, njoints)
+OSIM_FIND(osim_find_muscle, muscles, nmuscles)
+OSIM_FIND(osim_find_wrap, wraps, nwraps)
+#undef OSIM_FIND
+
 int osim_prop(const OsimMuscle *mu, const char *name, double *value) {
   for (int i = 0; i < mu->nprops; i++)
     if (strcmp(mu->props[i].name, name) == 0) {
