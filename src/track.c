@@ -1,5 +1,6 @@
 /* track.c: the data-tracking OCP of FORMULATION.md section 6 on the OCP layer (ocp.h). */
 #include "hypoload/track.h"
+#include "hypoload/track_expr.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -175,6 +176,8 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   for (int k = 0; k < m->nmuscles; k++) {
     if (sur[k].status == 2 || sur[k].n_dof == 0) continue; /* spans no muscle-driven coordinate */
     if (muscle_params_from_osim(m, k, &s->mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
+    if (s->k_tendon > 0) s->mp[nm].k_tendon = s->k_tendon; /* plan constants (track_plan.c) */
+    if (s->v_max_rel > 0) s->mp[nm].v_max = s->v_max_rel * s->mp[nm].l_opt;
     s->muscle[nm] = k, s->sur[nm] = sur[k], nm++;
   }
   s->nmuscles = nm;
@@ -194,27 +197,6 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
     if (muscle_strength_scale(nm, names, fg, lopt, 1.82, mass > 0 ? mass : 79.9, vol, fnew, s->effort_w, msg, sizeof msg) == 0) tot = 100;
   }
   for (int j = 0; j < nm && tot > 0; j++) s->effort_w[j] *= 100 / tot;
-  return 0;
-}
-
-int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err, size_t errlen) {
-  if (!p || problem < 0 || (size_t)problem >= p->nproblems) return set_err(err, errlen, -1, "track: plan has no problem %d", problem);
-  const HlProblem *P = &p->problems[problem];
-  if (P->mesh > 0) s->N = P->mesh;
-  if (P->degree > 0) s->degree = P->degree;
-  if (P->scheme && strcmp(P->scheme, "radau") != 0)
-    return set_err(err, errlen, -1, "%s:%d: problem '%s': scheme '%s' is not supported (radau only)", p->file, P->loc.line, P->name, P->scheme);
-  if (!isnan(P->tol) && P->tol > 0) s->tol = P->tol;
-  if (P->max_iter > 0) s->max_iter = P->max_iter;
-  if (P->nguesses) {
-    s->guesses = 0;
-    for (size_t i = 0; i < P->nguesses; i++) {
-      if (strcmp(P->guesses[i], "data_informed") == 0) s->guesses |= 1;
-      else if (strcmp(P->guesses[i], "zero") == 0) s->guesses |= 2;
-      else return set_err(err, errlen, -1, "%s:%d: problem '%s': unknown guess '%s'", p->file, P->loc.line, P->name, P->guesses[i]);
-    }
-  }
-  if (cond >= 0 && (size_t)cond < p->nconditions && p->conditions[cond].gravity > 0) s->gravity = p->conditions[cond].gravity;
   return 0;
 }
 
@@ -434,6 +416,81 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
   return 0;
 }
 
+/* bound_scale(x) of a problem's cost terms: max(|lb|, |ub|) of state or control x */
+static int plan_bound_scale(void *ud, Sx x, double *scale) {
+  const Build *b = ((const void **)ud)[0];
+  const OcpSyms *S = ((const void **)ud)[1];
+  for (int i = 0; i < b->nx + b->nu; i++)
+    if (sx_equal(x, i < b->nx ? S->x[i] : S->u[i - b->nx])) {
+      *scale = i < b->nx ? fmax(fabs(b->xlb[i]), fabs(b->xub[i])) : fmax(fabs(b->ulb[i - b->nx]), fabs(b->uub[i - b->nx]));
+      return 0;
+    }
+  return -1;
+}
+
+/* The problem block's terms at one point (track_expr.h): *L = their sum + w_act sum a_tau^2 when
+ * it has cost terms; its constraints in pg/pl/pu (npc rows). GRF components 0..5 are the right
+ * foot's (x, y, z) then the left's: a load on a body named "*_l" is the left foot (two loads on
+ * one side: load order); more than two loads: 3 per load in load order. */
+static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, const Sx *ftf, Sx *L, int *npc, Sx **pg,
+                      double **pl, double **pu, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  const OsimModel *m = b->m;
+  const HlProblem *P = s->problem;
+  int n = b->n, nm = b->nm, nl = b->ngc / 3;
+  const char **cn = arena_calloc(&b->a, (size_t)n + 1, sizeof(char *)), **mn = arena_calloc(&b->a, (size_t)nm + 1, sizeof(char *));
+  const char **rn = arena_calloc(&b->a, (size_t)b->nr + 1, sizeof(char *));
+  int *tr = arena_calloc(&b->a, (size_t)n + 1, sizeof(int)), *pel = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  Sx *qr = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx)), *qdr = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
+  Sx *tr_ref = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx)), gf[3 * TRACK_MAX_LOADS], gr[3 * TRACK_MAX_LOADS];
+  TrackExprTerm *terms = arena_calloc(&b->a, P->ncosts + 1, sizeof *terms);
+  TrackExprPath *paths = arena_calloc(&b->a, P->nconstraints + 1, sizeof *paths);
+  *pg = arena_calloc(&b->a, P->nconstraints + 1, sizeof(Sx));
+  *pl = arena_calloc(&b->a, P->nconstraints + 1, sizeof(double)), *pu = arena_calloc(&b->a, P->nconstraints + 1, sizeof(double));
+  if (!cn || !mn || !rn || !tr || !pel || !qr || !qdr || !tr_ref || !terms || !paths || !*pg || !*pl || !*pu)
+    return set_err(err, errlen, -3, "track: out of memory");
+  const Sx none = {NULL, SX_NONE};
+  for (int c = 0; c < n; c++) {
+    cn[c] = m->coords[c].name, tr[c] = is_trans(m, c), pel[c] = s->role[c] == TRACK_UNACTUATED;
+    qr[c] = b->qcol[c] >= 0 ? S->d[b->d_q + c] : none, qdr[c] = none;
+    tr_ref[c] = b->tcol[c] >= 0 ? S->d[b->d_tau + c] : none;
+  }
+  for (int j = 0; j < nm; j++) mn[j] = m->muscles[s->muscle[j]].name;
+  for (int r = 0; r < b->nr; r++) rn[r] = m->coords[b->res_coord[r]].name;
+  int side[TRACK_MAX_LOADS], left = 0;
+  for (int k = 0; k < nl; k++) {
+    const char *bn = m->bodies[s->grf[k].body].name;
+    size_t l = strlen(bn);
+    side[k] = nl > 2 ? k : l > 2 && strcmp(bn + l - 2, "_l") == 0;
+  }
+  if (nl == 2 && side[0] == side[1]) side[0] = 0, side[1] = 1;
+  for (int k = 0; k < 3 * TRACK_MAX_LOADS; k++) gf[k] = gr[k] = none;
+  for (int k = 0; k < nl; k++) {
+    left |= side[k];
+    for (int a = 0; a < 3; a++)
+      gf[3 * side[k] + a] = S->u[n + b->na + 3 * k + a], gr[3 * side[k] + a] = S->d[b->d_grf + 9 * k + a];
+  }
+  const void *ud[2] = {b, S};
+  TrackExprVars v = {.g = g, .ncoords = n, .coord_name = cn, .coord_translational = tr, .coord_pelvis = pel,
+                     .q = S->x, .qdot = S->x + n, .qddot = S->u, .q_ref = qr, .qdot_ref = qdr, .moment = tau, .moment_ref = tr_ref,
+                     .nmuscles = nm, .muscle_name = mn, .activation = S->x + b->xa, .activation_dot = S->u + b->uda,
+                     .tendon_force = ftf, .tendon_force_norm = S->x + b->xf, .tendon_force_norm_dot = S->u + b->udf,
+                     .volume_fraction = s->effort_w, .ngrf = nl > 2 ? 3 * nl : nl ? 3 + 3 * left : 0, .grf = gf, .grf_ref = gr,
+                     .nreserves = b->nr, .reserve_name = rn, .reserve = S->u + b->ur, .bound_scale = plan_bound_scale, .ud = (void *)ud};
+  char msg[512];
+  int nt = track_expr_cost(P, &v, terms, msg, sizeof msg), np = nt < 0 ? -1 : track_expr_path(P, &v, paths, msg, sizeof msg);
+  if (nt < 0 || np < 0) return set_err(err, errlen, -1, "%s", msg);
+  if (nt) {
+    *L = sx_num(g, 0);
+    for (int i = 0; i < nt; i++) *L = sx_add(*L, terms[i].integrand);
+    for (int a = 0; a < b->na; a++) *L = sx_add(*L, sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
+  }
+  for (int i = 0; i < np; i++)
+    (*pg)[i] = paths[i].g, (*pl)[i] = fmax(paths[i].lb, -NLP_INF), (*pu)[i] = fmin(paths[i].ub, NLP_INF);
+  *npc = np;
+  return 0;
+}
+
 static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
@@ -483,9 +540,10 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   int nm = b->nm;
   Sx *mom = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
   Sx *hill = arena_calloc(&b->a, (size_t)nm + 1, sizeof(Sx)), *act = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(Sx));
+  Sx *ftf = arena_calloc(&b->a, (size_t)nm + 1, sizeof(Sx)); /* F_T, N (for a problem's cost terms) */
   double *hl = arena_calloc(&b->a, (size_t)nm + 1, sizeof(double));
   double *al = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(double)), *au = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(double));
-  if (!mom || !hill || !act || !hl || !al || !au) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  if (!mom || !hill || !act || !hl || !al || !au || !ftf) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
   for (int c = 0; c < n; c++) mom[c] = sx_num(g, 0);
   for (int j = 0; j < nm; j++) {
     const PathSurrogate *P = &s->sur[j];
@@ -495,6 +553,7 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     MuscleOut mo;
     muscle_hill(&s->mp[j], &in, &mo);
     hill[j] = mo.hill;
+    ftf[j] = mo.force_tendon;
     for (int u = 0; u < P->n_dof; u++) mom[P->coord[u]] = sx_add(mom[P->coord[u]], sx_mul(arm[u], mo.force_tendon));
     double lb2[2], ub2[2];
     muscle_activation_constraints(S->x[b->xa + j], S->u[b->uda + j], &act[2 * j], &act[2 * j + 1]);
@@ -534,7 +593,13 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
       double sc = a == 1 ? s->s_grf_v : s->s_grf_h;
       L = sx_add(L, sx_mulc(sx_sq(sx_sub(S->u[n + na + 3 * k + a], S->d[b->d_grf + 9 * k + a])), s->w2 / (sc * sc)));
     }
+  /* a study's problem block: its cost terms replace the built-in cost, its constraints are added */
+  int npc = 0;
+  Sx *pg = NULL;
+  double *pl = NULL, *pu = NULL;
+  if (s->problem && plan_terms(b, g, S, tau, ftf, &L, &npc, &pg, &pl, &pu, err, errlen)) return ocp_free(O);
   if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, n, res, rl, rl, rs, "dynamics") ||
+      (npc && ocp_add_path(O, npc, pg, pl, pu, NULL, "constraints")) ||
       (nm && (ocp_add_path(O, nm, hill, hl, hl, NULL, "hill") || ocp_add_path(O, 2 * nm, act, al, au, NULL, "activation"))) ||
       ocp_set_lagrange(O, L, OCP_QUAD_MESH) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
       ocp_bound_u(O, b->ulb, b->uub)) {
@@ -984,4 +1049,39 @@ int track_result_hicks(const TrackResult *r, const OsimModel *m) {
   int over = 0;
   for (int c = 0; c < r->ncoords; c++) over += r->rmse[c] > (is_trans(m, c) ? 0.02 : 2 * M_PI / 180);
   return over;
+}
+
+int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, char *err, size_t errlen) {
+  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return set_err(err, errlen, -1, "track: incomplete spec");
+  Build b;
+  int rc = build_init(&b, s, err, errlen);
+  SxGraph *g = rc ? NULL : sx_graph_new();
+  OcpProblem *O = g ? build_ocp(&b, g, err, errlen) : NULL;
+  if (!rc && !O) rc = g ? -1 : set_err(err, errlen, -3, "track: out of memory");
+  double *dv = O ? arena_calloc(&b.a, (size_t)b.nd + 1, sizeof(double)) : NULL;
+  if (O && (!dv || ocp_transcribe(O, s->N, s->degree))) rc = set_err(err, errlen, -1, "track: transcription: %s", ocp_error(O));
+  if (!rc) {
+    for (int i = 0; i < ocp_n_points(O); i++) data_at(&b, ocp_point_time(O, i), dv), ocp_set_data(O, i, dv);
+    NlpProblem *P = ocp_nlp(O);
+    int nz = nlp_n(P);
+    double *z = arena_calloc(&b.a, (size_t)nz + 1, sizeof(double));
+    const double *zl = nlp_zl(P), *zu = nlp_zu(P);
+    uint64_t r = seed * 2654435761u + 1;
+    for (int k = 0; z && k < npts && !rc; k++) {
+      for (int i = 0; i < nz; i++) {
+        r = r * 6364136223846793005ull + 1442695040888963407ull;
+        double u = (double)(r >> 11) / 9007199254740992.0, lo = zl[i], hi = zu[i];
+        if (lo <= -NLP_INF && hi >= NLP_INF) lo = -1, hi = 1;
+        else if (lo <= -NLP_INF) lo = hi - 1;
+        else if (hi >= NLP_INF) hi = lo + 1;
+        z[i] = lo + (hi - lo) * u;
+      }
+      if (nlp_eval_f(P, z, &obj[k])) rc = set_err(err, errlen, -1, "track: objective evaluation failed");
+    }
+    if (!z) rc = set_err(err, errlen, -3, "track: out of memory");
+  }
+  ocp_free(O);
+  sx_graph_free(g);
+  build_free(&b);
+  return rc;
 }

@@ -85,6 +85,12 @@ typedef struct {
   MuscleParams *mp;         /* per muscle */
   PathSurrogate *sur;       /* per muscle: length, velocity, moment arms on the model q */
   double *effort_w;         /* P_V per muscle, percent of the summed volume */
+  double k_tendon;          /* > 0: k_T of every muscle (plan muscle.tendon_stiffness); 0: 35 */
+  double v_max_rel;         /* > 0: v_max = v_max_rel l_M0 per muscle (plan); 0: the model's */
+  /* a study's problem block (borrowed): when it has cost terms, their sum (track_expr.h) is the
+   * Lagrange integrand instead of the built-in cost above (w_act sum a_tau^2 is still added);
+   * its constraints become path constraints. NULL: the built-in cost. */
+  const HlProblem *problem;
   Arena arena;              /* owns role/tmax */
 } TrackSpec;
 
@@ -104,9 +110,13 @@ void track_spec_free(TrackSpec *s);
  * effort weights P_V (muscle_strength_scale for Rajagopal names; otherwise volume taken
  * proportional to F_M0 l_M0, see docs/TRACKING.md). Returns 0 or < 0 (err says). */
 int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen);
-/* Maps the plan's problem block problem (index) onto s (mesh, degree, tol, max_iter, guesses;
- * gravity from the condition when cond >= 0). Fields the plan lacks keep the cowburn2024
- * defaults (docs/TRACKING.md lists them). */
+/* Maps the plan's problem block problem (index) onto s: mesh, degree, guesses, solver, gravity,
+ * muscle and torque-actuator constants, the reserve bound, and s->problem (its cost terms and
+ * constraints, compiled when the problem is built); gravity and the support body from the
+ * condition when cond >= 0. Fields the plan lacks keep their values; a field the builder fixes
+ * must have the fixed value; an unknown or ill-typed field is an error naming the study file,
+ * line and column (docs/TRACKING.md "Plan mapping"). Call after track_spec_add_muscles or
+ * before: the muscle constants reach the muscles either way. The plan must outlive s. */
 int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err,
                          size_t errlen);
 
@@ -147,6 +157,10 @@ typedef struct {
  * bad input (err says). */
 int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen);
 void track_result_free(TrackResult *r);
+/* Builds s's NLP as track_solve does and evaluates its objective at npts points drawn uniformly
+ * inside the variable bounds (reproducible from seed; an unbounded side is taken 1 from the
+ * other, or [-1, 1]). For tests and diagnostics. obj: size npts. Returns 0 or < 0 (err). */
+int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, char *err, size_t errlen);
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
  * number of coordinates over their threshold. */
 int track_result_hicks(const TrackResult *r, const OsimModel *m);

@@ -14,6 +14,7 @@
 #include <cmocka.h>
 
 #include "hypoload/lang.h"
+#include "hypoload/track.h"
 #include "hypoload/track_expr.h"
 
 enum { NC = 6, NM = 3, NG = 6, NR = 2, MAXS = 128 };
@@ -385,6 +386,101 @@ static void test_changed_weight(void **state) {
   fix_free(f);
 }
 
+/* ---- the tracking builder with a problem block (oracle case 01, short window) ------------------ */
+#define CASE "../shared/oracle/01_gait10dof18musc_walk/"
+
+/* cowburn2024 with the effort weight w (and optionally one more line in the block) */
+static LangStudy *load_protocol(double w, const char *extra) {
+  char src[1024];
+  snprintf(src, sizeof src,
+           "import \"stdlib/protocols/cowburn2024\" as paper\n"
+           "problem tracking extends paper.tracking {\n"
+           "  cost.effort = %.17g * integral(sum(m in muscles: (volume_fraction(m) * activation(m))^2))\n%s\n}\n", w, extra);
+  return load(src);
+}
+
+static void test_track_cost(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe;
+  assert_int_equal(osim_read_file(CASE "model/subject01.osim", &m, &oe), 0);
+  DataTrialSpec ds;
+  data_trial_spec_defaults(&ds);
+  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
+  ds.grf = CASE "input/subject01_walk_grf.mot";
+  ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
+  ds.body_mass = osim_total_mass(m);
+  DataTrial *tr = NULL;
+  DataError de;
+  assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
+  TrackSpec s;
+  char err[1024];
+  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.70;
+  assert_int_equal(track_spec_add_muscles(&s, 200, err, sizeof err), 0);
+  assert_true(s.nmuscles > 0);
+  enum { NP = 3 };
+  double builtin[NP], plan[3][NP];
+  s.N = 3;
+  if (track_objective_sample(&s, NP, 7, builtin, err, sizeof err)) fail_msg("%s", err);
+  /* the protocol's terms compile to the built-in cost: equal at random points */
+  const double w[3] = {1, 0, 3};
+  for (int k = 0; k < 3; k++) {
+    LangStudy *st = load_protocol(w[k], "");
+    if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(s.N, 50);
+    assert_non_null(s.problem);
+    s.N = 3;
+    if (track_objective_sample(&s, NP, 7, plan[k], err, sizeof err)) fail_msg("%s", err);
+    s.problem = NULL;
+    lang_study_free(st);
+  }
+  for (int i = 0; i < NP; i++) {
+    assert_true(builtin[i] > 0);
+    close_to(plan[0][i], builtin[i], "protocol cost vs built-in cost");
+    /* the effort weight enters linearly: J(3) - J(1) = 2 (J(1) - J(0)), and effort is not 0 */
+    assert_true(plan[0][i] - plan[1][i] > 1e-6 * plan[0][i]);
+    assert_true(fabs((plan[2][i] - plan[0][i]) - 2 * (plan[0][i] - plan[1][i])) <= 1e-9 * plan[2][i]);
+  }
+  /* a bound the builder fixes, an unknown field, a constraint */
+  const char *bad[][2] = {{"  bounds.tendon_force = [0, 4]", "t.study:4:25: problem 'tracking': bounds.tendon_force = [0, 4] (SI) is not supported: this version fixes it at [0, 5]"},
+                          {"  muscle.stiffness = 3", "t.study:4:22: problem 'tracking': unknown field 'muscle.stiffness' (the tracking problem reads mesh, degree"},
+                          {"  torque_actuator.delay = 35 N", "t.study:4:27: problem 'tracking': 'torque_actuator.delay' must be a time (e.g. 15 ms), but its unit is N"},
+                          {"  solver.linear_solver = \"ma27\"", "solver.linear_solver = \"ma27\" is not supported (expected mumps; the IPOPT build)"},
+                          {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"}};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    LangStudy *st = load_protocol(1, bad[i][0]);
+    err[0] = 0;
+    assert_true(track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err) < 0);
+    if (!strstr(err, bad[i][1])) fail_msg("got '%s'\nexpected '%s'", err, bad[i][1]);
+    lang_study_free(st);
+  }
+  /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
+  LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
+                                   "  torque_actuator.activation_weight = 0.5\n  bounds.reserve = [-30 N*m, 30 N*m]\n"
+                                   "  muscle.tendon_stiffness = 30\n  solver.print_level = 2\n"
+                                   "  constraints.knee = q(\"knee_angle_r\") >= -60 deg");
+  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  assert_true(fabs(s.tau_act - 0.05) < 1e-15 && fabs(s.w_act - 0.5) < 1e-15 && fabs(s.res_bound - 30) < 1e-12);
+  assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
+  for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
+  s.N = 3;
+  double o[NP];
+  if (track_objective_sample(&s, NP, 7, o, err, sizeof err)) fail_msg("%s", err);
+  for (int i = 0; i < NP; i++) assert_true(fabs(o[i] - plan[0][i]) > 1e-9 * o[i]); /* w_act changed */
+  lang_study_free(st);
+  /* a term naming a muscle the model lacks fails the build with the study's place */
+  st = load_protocol(1, "  cost.extra = integral(activation(\"vaslat_r\"))");
+  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  s.N = 3;
+  assert_true(track_objective_sample(&s, 1, 7, o, err, sizeof err) < 0);
+  if (!strstr(err, "t.study:4:25: cost.extra: activation(\"vaslat_r\"): unknown muscle 'vaslat_r'")) fail_msg("got '%s'", err);
+  lang_study_free(st);
+  track_spec_free(&s);
+  data_trial_free(tr);
+  osim_free(m);
+}
+
 /* ---- errors ----------------------------------------------------------------------------------- */
 /* Compiles the one cost term (or constraint) of `body` and expects an error containing want. */
 static void expect_err(const char *body, int constraint, const char *want) {
@@ -456,6 +552,7 @@ int main(void) {
       cmocka_unit_test(test_cowburn2024_two_feet),
       cmocka_unit_test(test_cowburn2024_one_foot),
       cmocka_unit_test(test_changed_weight),
+      cmocka_unit_test(test_track_cost),
       cmocka_unit_test(test_errors),
       cmocka_unit_test(test_errors_handmade),
   };

@@ -1,0 +1,295 @@
+/* track_plan.c: a study's problem block and condition mapped onto a TrackSpec (issue 9).
+ *
+ * The interpreter has type- and unit-checked what it knows (mesh, degree, scheme, guesses, cost,
+ * constraints, solver.tol, solver.max_iter); every other field of the block is checked here
+ * against one table: its kind (number, [lower, upper] pair, string), its dimension, and what it
+ * does. A field either maps onto a TrackSpec member, or names a constant this version of the
+ * builder fixes (then any other value is an error: the study asked for something the solve would
+ * not do), or is read by a part not built yet (contact.*: accepted, see docs/TRACKING.md). An
+ * unknown field, a wrong kind or unit is an error naming the study file, line and column.
+ * The cost terms and constraints themselves are compiled by track_expr.c when the problem is
+ * built (s->problem). */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "hypoload/track.h"
+
+/* ---- the fields ---------------------------------------------------------------------------------- */
+typedef enum { U_PLAIN, U_TIME, U_RATE, U_PLAIN_OR_RATE, U_ACCEL, U_TORQUE, U_STRESS } Unit;
+static const char *const unit_text[] = {"a plain number", "a time (e.g. 15 ms)", "a rate (e.g. 100 s^-1)",
+                                        "a plain number (or a rate)", "an acceleration (e.g. 9.81 m/s^2)",
+                                        "a torque (e.g. 150 N*m)", "a stress (e.g. 60 N/cm^2)"};
+
+typedef enum { K_NUM, K_PAIR, K_STR, K_ANY } Kind;
+
+typedef enum {
+  A_NONE,     /* read elsewhere (typed plan fields) or by a part not built yet */
+  A_FIXED,    /* must equal fixed[] (this version does not vary it) */
+  A_GRAVITY, A_K_TENDON, A_V_MAX, A_TAU_ACT, A_T_MAX, A_W_ACT, A_RESERVE, A_PRINT, A_WALL
+} Act;
+
+typedef struct {
+  const char *path; /* "muscle.activation_time"; "contact.*" matches every field under contact */
+  Kind kind;
+  Unit unit;
+  Act act;
+  double fixed[2];  /* A_FIXED numbers: the value, or the pair */
+  const char *strs; /* K_STR: the accepted values, '|'-separated */
+  const char *why;  /* A_FIXED: where the builder fixes it */
+} Field;
+
+static const Field fields[] = {
+    {"mesh", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"degree", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"scheme", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"guesses", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"cost", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"constraints", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"gravity", K_NUM, U_ACCEL, A_GRAVITY, {0}, NULL, NULL},
+    {"keep", K_STR, U_PLAIN, A_FIXED, {0}, "lowest_cost", "track_solve keeps the converged guess of lower cost"},
+    {"muscle.activation_time", K_NUM, U_TIME, A_FIXED, {MUSCLE_TAU_ACT}, NULL, "muscle.h MUSCLE_TAU_ACT"},
+    {"muscle.deactivation_time", K_NUM, U_TIME, A_FIXED, {MUSCLE_TAU_DEACT}, NULL, "muscle.h MUSCLE_TAU_DEACT"},
+    {"muscle.tendon_stiffness", K_NUM, U_PLAIN, A_K_TENDON, {0}, NULL, NULL},
+    {"muscle.max_contraction_velocity", K_NUM, U_PLAIN_OR_RATE, A_V_MAX, {0}, NULL, NULL},
+    {"muscle.fibre_damping", K_NUM, U_PLAIN, A_FIXED, {MUSCLE_DAMPING}, NULL, "muscle.h MUSCLE_DAMPING"},
+    {"muscle.specific_tension", K_NUM, U_STRESS, A_FIXED, {MUSCLE_SPECIFIC_TENSION * 1e4}, NULL,
+     "the model's own F_M0 are used, not rescaled from volume"},
+    {"torque_actuator.delay", K_NUM, U_TIME, A_TAU_ACT, {0}, NULL, NULL},
+    {"torque_actuator.max_torque", K_NUM, U_TORQUE, A_T_MAX, {0}, NULL, NULL},
+    {"torque_actuator.activation_weight", K_NUM, U_PLAIN, A_W_ACT, {0}, NULL, NULL},
+    {"bounds.kinematics_margin", K_NUM, U_PLAIN, A_FIXED, {1}, NULL, "track.c, FORMULATION.md 6.5"},
+    {"bounds.activation", K_PAIR, U_PLAIN, A_FIXED, {0, 1}, NULL, "track.c, FORMULATION.md 6.5"},
+    {"bounds.tendon_force", K_PAIR, U_PLAIN, A_FIXED, {0, 5}, NULL, "track.c, FORMULATION.md 6.5"},
+    {"bounds.activation_rate", K_PAIR, U_RATE, A_FIXED, {-1 / MUSCLE_TAU_DEACT, 1 / MUSCLE_TAU_ACT}, NULL,
+     "muscle_activation_rate_bounds"},
+    {"bounds.tendon_force_rate", K_PAIR, U_RATE, A_FIXED, {-100, 100}, NULL, "track.c, FORMULATION.md 6.5"},
+    {"bounds.torque_activation", K_PAIR, U_PLAIN, A_FIXED, {-1, 1}, NULL, "track.c, FORMULATION.md 6.5"},
+    {"bounds.reserve", K_PAIR, U_TORQUE, A_RESERVE, {0}, NULL, NULL},
+    {"bounds.contact_stiffness", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"bounds.contact_dissipation", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"bounds.sphere_offset", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"contact.*", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"solver.name", K_STR, U_PLAIN, A_FIXED, {0}, "ipopt", "track_solve"},
+    {"solver.linear_solver", K_STR, U_PLAIN, A_FIXED, {0}, "mumps", "the IPOPT build"},
+    /* the exact Hessian is used either way: a documented departure (docs/TRACKING.md) */
+    {"solver.hessian", K_STR, U_PLAIN, A_FIXED, {0}, "exact|limited-memory", "track_solve"},
+    {"solver.mu_strategy", K_STR, U_PLAIN, A_FIXED, {0}, "adaptive", "track_solve"},
+    {"solver.tol", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"solver.max_iter", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL},
+    {"solver.print_level", K_NUM, U_PLAIN, A_PRINT, {0}, NULL, NULL},
+    {"solver.max_wall_time", K_NUM, U_TIME, A_WALL, {0}, NULL, NULL},
+};
+#define NFIELDS (sizeof fields / sizeof fields[0])
+static const char *const records[] = {"muscle", "torque_actuator", "bounds", "contact", "solver"};
+
+typedef struct {
+  TrackSpec *s;
+  const HlPlan *p;
+  const HlProblem *P;
+  char *err;
+  size_t errlen;
+} Ctx;
+
+static int fail(Ctx *c, const HlLoc *loc, const char *fmt, ...) {
+  if (!c->err || !c->errlen) return -1;
+  int n = snprintf(c->err, c->errlen, "%s:%d:%d: problem '%s': ", loc && loc->file ? loc->file : c->p->file ? c->p->file : "?",
+                   loc ? loc->line : c->P->loc.line, loc ? loc->col : c->P->loc.col, c->P->name ? c->P->name : "?");
+  if (n >= 0 && (size_t)n < c->errlen) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(c->err + n, c->errlen - (size_t)n, fmt, ap);
+    va_end(ap);
+  }
+  return -1;
+}
+
+static int unit_is(const HlDim *d, Unit u) {
+  int m = 0, kg = 0, s = 0;
+  switch (u) {
+  case U_TIME: s = 1; break;
+  case U_RATE: s = -1; break;
+  case U_ACCEL: m = 1, s = -2; break;
+  case U_TORQUE: m = 2, kg = 1, s = -2; break;
+  case U_STRESS: m = -1, kg = 1, s = -2; break;
+  case U_PLAIN_OR_RATE: return unit_is(d, U_PLAIN) || unit_is(d, U_RATE);
+  default: break;
+  }
+  for (int k = 0; k < HL_NDIM; k++)
+    if (d->e[k] != (k == HL_DIM_M ? m : k == HL_DIM_KG ? kg : k == HL_DIM_S ? s : 0)) return 0;
+  return 1;
+}
+
+static const char *kind_text(const HlPVal *v) {
+  static const char *const k[] = {"a number", "a boolean", "a string", "a list", "a record", "a symbolic expression", "a function"};
+  return v->kind <= HL_PV_FUNC ? k[v->kind] : "a value";
+}
+
+static int num_of(Ctx *c, const HlPVal *v, const HlLoc *loc, const char *path, Unit u, double *out) {
+  if (v->kind != HL_PV_NUM) return fail(c, loc, "'%s' must be %s, found %s", path, unit_text[u], kind_text(v));
+  if (!unit_is(&v->dim, u))
+    return fail(c, loc, "'%s' must be %s, but its unit is %s", path, unit_text[u], v->unit && *v->unit ? v->unit : "of another dimension");
+  if (!isfinite(v->num)) return fail(c, loc, "'%s' must be finite", path);
+  *out = v->num;
+  return 0;
+}
+
+static int same(double a, double b) { return fabs(a - b) <= 1e-9 * fmax(1, fmax(fabs(a), fabs(b))); }
+
+static int str_in(const char *s, const char *list) {
+  size_t n = strlen(s);
+  for (const char *p = list; p && *p;) {
+    const char *e = strchr(p, '|');
+    size_t k = e ? (size_t)(e - p) : strlen(p);
+    if (k == n && strncmp(p, s, n) == 0) return 1;
+    p = e ? e + 1 : NULL;
+  }
+  return 0;
+}
+
+/* One field: check its kind and unit, then apply it. */
+static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, const char *path) {
+  TrackSpec *s = c->s;
+  double x[2] = {0, 0};
+  if (f->kind == K_ANY) return 0;
+  if (f->kind == K_STR) {
+    if (v->kind != HL_PV_STR) return fail(c, loc, "'%s' must be a string, found %s", path, kind_text(v));
+    if (!str_in(v->str, f->strs)) return fail(c, loc, "%s = \"%s\" is not supported (expected %s; %s)", path, v->str, f->strs, f->why);
+    return 0;
+  }
+  if (f->kind == K_PAIR) {
+    if (v->kind != HL_PV_LIST || v->n != 2) return fail(c, loc, "'%s' must be a pair [lower, upper], found %s", path, kind_text(v));
+    for (int i = 0; i < 2; i++)
+      if (num_of(c, &v->items[i], loc, path, f->unit, &x[i])) return -1;
+    if (!(x[0] < x[1])) return fail(c, loc, "'%s': the lower bound %g must be below the upper bound %g", path, x[0], x[1]);
+  } else if (num_of(c, v, loc, path, f->unit, &x[0])) {
+    return -1;
+  }
+  switch (f->act) {
+  case A_FIXED:
+    if (!same(x[0], f->fixed[0]) || (f->kind == K_PAIR && !same(x[1], f->fixed[1]))) {
+      if (f->kind == K_PAIR)
+        return fail(c, loc, "%s = [%g, %g] (SI) is not supported: this version fixes it at [%g, %g] (%s)", path, x[0], x[1], f->fixed[0], f->fixed[1], f->why);
+      return fail(c, loc, "%s = %g (SI) is not supported: this version fixes it at %g (%s)", path, x[0], f->fixed[0], f->why);
+    }
+    return 0;
+  case A_GRAVITY:
+    if (!(x[0] > 0)) return fail(c, loc, "'gravity' must be positive");
+    s->gravity = x[0];
+    return 0;
+  case A_K_TENDON:
+  case A_V_MAX:
+    if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
+    if (f->act == A_K_TENDON) s->k_tendon = x[0];
+    else s->v_max_rel = x[0];
+    for (int j = 0; j < s->nmuscles; j++) { /* muscles already added */
+      if (f->act == A_K_TENDON) s->mp[j].k_tendon = x[0];
+      else s->mp[j].v_max = x[0] * s->mp[j].l_opt;
+    }
+    return 0;
+  case A_TAU_ACT:
+    if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
+    s->tau_act = x[0];
+    return 0;
+  case A_T_MAX:
+    if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
+    for (int k = 0; s->model && k < s->model->ncoords; k++) s->tmax[k] = x[0];
+    return 0;
+  case A_W_ACT:
+    if (x[0] < 0) return fail(c, loc, "'%s' cannot be negative", path);
+    s->w_act = x[0];
+    return 0;
+  case A_RESERVE:
+    if (!same(-x[0], x[1]) || !(x[1] > 0))
+      return fail(c, loc, "'%s' must be symmetric, [-r, r] with r > 0, found [%g, %g] N*m", path, x[0], x[1]);
+    s->res_bound = x[1];
+    return 0;
+  case A_PRINT:
+    if (x[0] != floor(x[0]) || x[0] < 0 || x[0] > 12) return fail(c, loc, "'%s' must be a whole number in 0..12", path);
+    s->print_level = (int)x[0];
+    return 0;
+  case A_WALL:
+    if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
+    s->max_wall_s = x[0];
+    return 0;
+  default:
+    return 0;
+  }
+}
+
+static const Field *field_of(const char *path) {
+  for (size_t i = 0; i < NFIELDS; i++) {
+    const char *f = fields[i].path;
+    size_t n = strlen(f);
+    if (n > 2 && strcmp(f + n - 2, ".*") == 0 ? strncmp(path, f, n - 1) == 0 : strcmp(path, f) == 0) return &fields[i];
+  }
+  return NULL;
+}
+
+static const char known_text[] =
+    "mesh, degree, scheme, guesses, cost, constraints, gravity, keep, muscle.{activation_time, deactivation_time, "
+    "tendon_stiffness, max_contraction_velocity, fibre_damping, specific_tension}, torque_actuator.{delay, max_torque, "
+    "activation_weight}, bounds.{kinematics_margin, activation, tendon_force, activation_rate, tendon_force_rate, "
+    "torque_activation, reserve, contact_stiffness, contact_dissipation, sphere_offset}, contact.*, solver.{name, "
+    "linear_solver, hessian, mu_strategy, tol, max_iter, print_level, max_wall_time}";
+
+/* Every field of record rec (under prefix, "" at the top). */
+static int walk(Ctx *c, const HlPVal *rec, const char *prefix) {
+  for (size_t i = 0; i < rec->n; i++) {
+    char path[256];
+    snprintf(path, sizeof path, "%s%s%s", prefix, *prefix ? "." : "", rec->keys[i]);
+    const HlPVal *v = &rec->items[i];
+    const HlLoc *loc = rec->locs ? &rec->locs[i] : NULL;
+    int is_rec = 0;
+    for (size_t k = 0; !*prefix && k < sizeof records / sizeof records[0]; k++) is_rec |= strcmp(path, records[k]) == 0;
+    if (is_rec && strcmp(path, "contact") != 0) {
+      if (v->kind != HL_PV_REC) return fail(c, loc, "'%s' must be a record of fields (%s.NAME = ...), found %s", path, path, kind_text(v));
+      if (walk(c, v, path)) return -1;
+      continue;
+    }
+    const Field *f = field_of(is_rec ? "contact.*" : path);
+    if (!f) return fail(c, loc, "unknown field '%s' (the tracking problem reads %s)", path, known_text);
+    if (apply(c, f, v, loc, path)) return -1;
+  }
+  return 0;
+}
+
+int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err, size_t errlen) {
+  if (!p || problem < 0 || (size_t)problem >= p->nproblems) {
+    if (err && errlen) snprintf(err, errlen, "track: plan has no problem %d", problem);
+    return -1;
+  }
+  const HlProblem *P = &p->problems[problem];
+  Ctx c = {s, p, P, err, errlen};
+  if (P->mesh > 0) s->N = P->mesh;
+  if (P->degree > 0) s->degree = P->degree;
+  if (P->scheme && strcmp(P->scheme, "radau") != 0) return fail(&c, &P->loc, "scheme '%s' is not supported (radau only)", P->scheme);
+  if (!isnan(P->tol) && P->tol > 0) s->tol = P->tol;
+  if (P->max_iter > 0) s->max_iter = P->max_iter;
+  if (P->nguesses) {
+    s->guesses = 0;
+    for (size_t i = 0; i < P->nguesses; i++) {
+      if (strcmp(P->guesses[i], "data_informed") == 0) s->guesses |= 1;
+      else if (strcmp(P->guesses[i], "zero") == 0) s->guesses |= 2;
+      else return fail(&c, &P->loc, "unknown guess '%s'", P->guesses[i]);
+    }
+  }
+  if (P->fields && P->fields->kind == HL_PV_REC && walk(&c, P->fields, "")) return -1;
+  s->problem = P->ncosts || P->nconstraints ? P : NULL;
+  if (cond >= 0 && (size_t)cond < p->nconditions) {
+    const HlCondition *C = &p->conditions[cond];
+    if (C->gravity > 0) s->gravity = C->gravity;
+    if (C->support.kind == HL_SUPPORT_VERTICAL_FORCE && C->support.body && s->model && s->support_body >= 0) {
+      int b = osim_find_body(s->model, C->support.body);
+      if (b < 0) {
+        if (err && errlen)
+          snprintf(err, errlen, "%s:%d:%d: condition '%s': the support acts on body '%s', absent from the model %s", C->loc.file ? C->loc.file : p->file,
+                 C->loc.line, C->loc.col, C->name, C->support.body, s->model->file ? s->model->file : "");
+        return -1;
+      }
+      s->support_body = b;
+    }
+  }
+  return 0;
+}
