@@ -82,6 +82,23 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->tol = 1e-4, s->max_iter = 10000;
   s->guesses = 3;
   s->codegen = 0;
+  s->contact_k = 1e6, s->contact_c = 2;
+  s->k_bounds[0] = 1e5, s->k_bounds[1] = 1e7;
+  s->c_bounds[0] = 0.5, s->c_bounds[1] = 5;
+  s->centre_bound = 0.025;
+  s->contact_free = 3;
+  s->contact = contact_default_consts();
+  /* contact spheres marked in the model: markers named contact_sphere* (docs/TRACKING.md) */
+  for (int i = 0; i < m->nmarkers; i++) {
+    const OsimMarker *mk = &m->markers[i];
+    if (strncmp(mk->name, "contact_sphere", 14) != 0) continue;
+    if (s->nspheres == TRACK_MAX_SPHERES)
+      return set_err(err, errlen, -1, "%s:%d: marker '%s': more than %d contact spheres", m->file, mk->line, mk->name, TRACK_MAX_SPHERES);
+    TrackSphere *sp = &s->sphere[s->nspheres++];
+    sp->body = mk->body, sp->radius = CONTACT_PAPER_RADIUS, sp->mirror = -1;
+    memcpy(sp->centre, mk->location, sizeof sp->centre);
+  }
+  if (s->nspheres) s->grf_mode = TRACK_GRF_CONTACT;
   /* OpenSim-named GRF columns */
   if (tr->grf) {
     static const char *ids[2][3] = {{"ground_force_v", "ground_force_p", "ground_torque_"},
@@ -116,6 +133,34 @@ int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, si
     s->grf[s->ngrf++] = (TrackGrf){b, fid, pid, tid};
   }
   return 0;
+}
+
+int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen) {
+  const OsimModel *m = s->model;
+  int first_right = -1, n = 0;
+  for (int side = 0; side < 2; side++) {
+    char c = side ? 'l' : 'r';
+    ContactSite site[CONTACT_SPHERES_PER_FOOT];
+    contact_foot_layout(c, site);
+    char nm[16];
+    snprintf(nm, sizeof nm, "calcn_%c", c);
+    int calcn = osim_find_body(m, nm);
+    if (calcn < 0) continue;
+    if (side == 0) first_right = n;
+    for (int i = 0; i < CONTACT_SPHERES_PER_FOOT; i++) {
+      int body = osim_find_body(m, site[i].body);
+      TrackSphere *sp = &s->sphere[n];
+      sp->body = body >= 0 ? body : calcn;
+      memcpy(sp->centre, site[i].centre, sizeof sp->centre);
+      sp->radius = CONTACT_PAPER_RADIUS;
+      sp->mirror = side == 1 && first_right >= 0 ? first_right + i : -1;
+      n++;
+    }
+  }
+  if (!n) return set_err(err, errlen, -1, "%s: no body calcn_r or calcn_l for the contact spheres", m->file);
+  s->nspheres = n;
+  s->grf_mode = TRACK_GRF_CONTACT;
+  return n;
 }
 
 void track_spec_free(TrackSpec *s) {
@@ -237,6 +282,12 @@ typedef struct {
   double sup_scale;
   int nx, nu, nd;
   int d_q, d_tau, d_grf, d_sup; /* offsets in the data vector */
+  /* contact (grf_mode TRACK_GRF_CONTACT) */
+  int ns, ncr;           /* spheres; contact-consistency rows (3 per GRF load) */
+  int foot[TRACK_MAX_SPHERES];  /* GRF load of each sphere, -1 none */
+  int np, pk, pc;        /* static parameters; index of K and c (-1 fixed) */
+  int pcen[TRACK_MAX_SPHERES];  /* index of the sphere's centre parameters (-1 fixed) */
+  double *plb, *pub, *p0;
   double *xlb, *xub, *ulb, *uub;
   Arena a;
 } Build;
@@ -277,6 +328,78 @@ static long moment_col(const DataReference *r, const char *coord, int trans) {
   snprintf(nm, sizeof nm, "%s_%s", coord, trans ? "force" : "moment");
   long c = data_reference_find(r, nm);
   return c >= 0 ? c : data_reference_find(r, coord);
+}
+
+/* Spheres, their feet and the static parameters K, c, centres with bounds (OPEN 8) and the
+ * initial values of 6.7. Order: K, c (contact_free bit 0), then x, y, z of every sphere that
+ * mirrors none (bit 1). */
+static int contact_init(Build *b, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  const OsimModel *m = b->m;
+  b->pk = b->pc = -1;
+  if (s->grf_mode != TRACK_GRF_CONTACT) return 0;
+  if (s->nspheres < 1 || s->nspheres > TRACK_MAX_SPHERES)
+    return set_err(err, errlen, -1, "track: grf_mode contact needs 1..%d contact spheres, got %d", TRACK_MAX_SPHERES, s->nspheres);
+  if (!(s->k_bounds[0] > 0 && s->k_bounds[1] > s->k_bounds[0] && s->c_bounds[0] > 0 && s->c_bounds[1] > s->c_bounds[0]))
+    return set_err(err, errlen, -1, "track: contact bounds K [%g, %g], c [%g, %g]: expected 0 < lower < upper", s->k_bounds[0], s->k_bounds[1], s->c_bounds[0], s->c_bounds[1]);
+  if (!(s->contact_k >= s->k_bounds[0] && s->contact_k <= s->k_bounds[1] && s->contact_c >= s->c_bounds[0] && s->contact_c <= s->c_bounds[1]))
+    return set_err(err, errlen, -1, "track: contact K = %g, c = %g outside their bounds", s->contact_k, s->contact_c);
+  if (!(s->centre_bound > 0)) return set_err(err, errlen, -1, "track: centre_bound %g must be > 0", s->centre_bound);
+  b->ns = s->nspheres;
+  b->ncr = 3 * s->ngrf;
+  int np = 0;
+  if (s->contact_free & 1) b->pk = np++, b->pc = np++;
+  for (int i = 0; i < b->ns; i++) {
+    const TrackSphere *sp = &s->sphere[i];
+    if (sp->body < 1 || sp->body >= m->nbodies) return set_err(err, errlen, -1, "track: contact sphere %d: bad body %d", i, sp->body);
+    if (!(sp->radius > 0) || !isfinite(sp->radius)) return set_err(err, errlen, -1, "track: contact sphere %d: radius %g must be > 0", i, sp->radius);
+    for (int a = 0; a < 3; a++)
+      if (!isfinite(sp->centre[a])) return set_err(err, errlen, -1, "track: contact sphere %d: centre is not finite", i);
+    if (sp->mirror >= 0 && (sp->mirror >= b->ns || s->sphere[sp->mirror].mirror >= 0))
+      return set_err(err, errlen, -1, "track: contact sphere %d mirrors %d, which is not a sphere with its own centre", i, sp->mirror);
+    b->pcen[i] = -1;
+    if ((s->contact_free & 2) && sp->mirror < 0) b->pcen[i] = np, np += 3;
+    /* its foot: the first GRF load on the sphere's body or an ancestor */
+    b->foot[i] = -1;
+    for (int k = 0; k < s->ngrf && b->foot[i] < 0; k++)
+      if (in_subtree(m, sp->body, s->grf[k].body)) b->foot[i] = k;
+  }
+  b->np = np;
+  b->plb = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
+  b->pub = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
+  b->p0 = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
+  if (!b->plb || !b->pub || !b->p0) return set_err(err, errlen, -3, "track: out of memory");
+  if (b->pk >= 0) {
+    b->plb[b->pk] = s->k_bounds[0], b->pub[b->pk] = s->k_bounds[1], b->p0[b->pk] = s->contact_k;
+    b->plb[b->pc] = s->c_bounds[0], b->pub[b->pc] = s->c_bounds[1], b->p0[b->pc] = s->contact_c;
+  }
+  for (int i = 0; i < b->ns; i++)
+    for (int a = 0; b->pcen[i] >= 0 && a < 3; a++) {
+      double c = s->sphere[i].centre[a];
+      b->plb[b->pcen[i] + a] = c - s->centre_bound, b->pub[b->pcen[i] + a] = c + s->centre_bound, b->p0[b->pcen[i] + a] = c;
+    }
+  return 0;
+}
+
+/* The contact of every sphere at kinematics kin (level >= 1), K, c and centres from the
+ * parameters p (NULL or fixed: the spec's values). */
+static void sphere_forces(const Build *b, SxGraph *g, const ModelKin *kin, const Sx *p, ContactOut *out) {
+  const TrackSpec *s = b->s;
+  Sx K = b->pk >= 0 ? p[b->pk] : sx_num(g, s->contact_k);
+  Sx C = b->pc >= 0 ? p[b->pc] : sx_num(g, s->contact_c);
+  for (int i = 0; i < b->ns; i++) {
+    const TrackSphere *sp = &s->sphere[i];
+    int src = sp->mirror >= 0 ? sp->mirror : i;
+    SxV3 cen = sx_v3_num(g, sp->centre[0], sp->centre[1], sp->centre[2]);
+    if (b->pcen[src] >= 0) {
+      const Sx *c = p + b->pcen[src];
+      cen = sx_v3(c[0], c[1], sp->mirror >= 0 ? sx_neg(c[2]) : c[2]);
+    }
+    ContactSphere cs = {K, C, sx_num(g, sp->radius), cen};
+    const ModelBodyKin *bk = &kin->body[sp->body];
+    ContactBody cb = {bk->R, bk->o, bk->v, bk->w};
+    contact_sphere(&s->contact, &cs, &cb, &out[i]);
+  }
 }
 
 static void build_free(Build *b) {
@@ -335,19 +458,23 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
         int i = 3 * part + a;
         b->gcol[k][i] = -1, b->gscale[k][i] = 1;
         if (!ids[part] || !*ids[part]) {
-          if (part < 2) return set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
+          if (part == 0 || (part == 1 && s->grf_mode != TRACK_GRF_CONTACT))
+            return set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
           continue;
         }
         char nm[256];
         snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
         b->gcol[k][i] = data_reference_find(tr->grf, nm);
+        if (b->gcol[k][i] < 0 && part > 0 && s->grf_mode == TRACK_GRF_CONTACT) continue; /* CoP not needed */
         if (b->gcol[k][i] < 0) return set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
         if (strcmp(tr->grf->units[b->gcol[k][i]], "BW") == 0) b->gscale[k][i] = tr->body_weight;
       }
   }
   b->sup_scale = 1;
   if (s->support_body >= 0 && tr->support && strcmp(tr->support->units[0], "BW") == 0) b->sup_scale = tr->body_weight;
-  b->ngc = s->grf_mode == TRACK_GRF_CONTROL ? 3 * s->ngrf : 0;
+  b->ngc = s->grf_mode != TRACK_GRF_DATA ? 3 * s->ngrf : 0;
+  int rc = contact_init(b, err, errlen);
+  if (rc) return rc;
   b->xa = 2 * n + b->na, b->xf = b->xa + b->nm;
   b->nx = b->xf + b->nm;
   b->uda = n + b->na + b->ngc, b->udf = b->uda + b->nm, b->ur = b->udf + b->nm;
@@ -410,13 +537,13 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
 
 /* Expressions on the problem's graph: generalized forces tau (n) from ID at (x, u, d). */
 static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx *tau, ModelKin *kin, ModelLoad *loads,
-                    int *nloads, char *err, size_t errlen) {
+                    int *nloads, ContactOut *co, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   int n = b->n;
   ModelErr me;
   if (model_kin(b->tree, g, S->x, S->x + n, S->u, ar, kin, &me)) return set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
   int nl = 0;
-  for (int k = 0; k < s->ngrf; k++) {
+  for (int k = 0; k < s->ngrf && !b->ns; k++) {
     const Sx *D = S->d + b->d_grf + 9 * k;
     SxV3 F = b->ngc ? sx_v3(S->u[n + b->na + 3 * k], S->u[n + b->na + 3 * k + 1], S->u[n + b->na + 3 * k + 2])
                     : sx_v3(D[0], D[1], D[2]);
@@ -424,6 +551,9 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
     SxV3 T = b->gcol[k][6] >= 0 ? sx_v3(D[6], D[7], D[8]) : sx_v3_zero(g);
     loads[nl++] = (ModelLoad){s->grf[k].body, P, F, T};
   }
+  /* contact: each sphere's force at its contact point (OPEN 6 default) */
+  sphere_forces(b, g, kin, S->p, co);
+  for (int i = 0; i < b->ns; i++) loads[nl++] = (ModelLoad){s->sphere[i].body, co[i].point, co[i].force, sx_v3_zero(g)};
   if (b->d_sup >= 0) {
     const OsimBody *B = &b->m->bodies[s->support_body];
     SxV3 P = model_station_pos(kin, s->support_body, sx_v3_num(g, B->com[0], B->com[1], B->com[2]));
@@ -431,6 +561,27 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
   }
   *nloads = nl;
   if (model_id(kin, sx_v3_num(g, 0, -s->gravity, 0), nl, loads, tau, NULL, &me)) return set_err(err, errlen, -1, "track: inverse dynamics: %s", me.msg);
+  return 0;
+}
+
+/* Contact consistency u_GRF,foot - sum of its spheres' forces = 0 (FORMULATION.md 6.4.4; rows
+ * divided by s_GRF) and the parameters' bounds with 6.6's affine scaling. */
+static int add_contact(Build *b, OcpProblem *O, const ContactOut *co) {
+  const TrackSpec *s = b->s;
+  const OcpSyms *S = ocp_sym(O);
+  int ncr = b->ncr;
+  Sx *gc = arena_calloc(&b->a, (size_t)ncr + 1, sizeof(Sx));
+  double *z = arena_calloc(&b->a, (size_t)ncr + 1, sizeof(double)), *sc = arena_calloc(&b->a, (size_t)ncr + 1, sizeof(double));
+  if (!gc || !z || !sc) return -3;
+  for (int k = 0; k < ncr / 3; k++)
+    for (int a = 0; a < 3; a++) {
+      Sx e = S->u[b->n + b->na + 3 * k + a];
+      for (int i = 0; i < b->ns; i++)
+        if (b->foot[i] == k) e = sx_sub(e, a == 0 ? co[i].force.x : a == 1 ? co[i].force.y : co[i].force.z);
+      gc[3 * k + a] = e, sc[3 * k + a] = a == 1 ? s->s_grf_v : s->s_grf_h;
+    }
+  if (ncr && ocp_add_path(O, ncr, gc, z, z, sc, "contact")) return -1;
+  if (b->np && (ocp_bound_p(O, b->plb, b->pub) || ocp_set_param_affine(O, 1))) return -1;
   return 0;
 }
 
@@ -463,22 +614,23 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   }
   for (int r = 0; r < b->nr; r++)
     snprintf(buf, sizeof buf, "res_%s", m->coords[b->res_coord[r]].name), un[b->ur + r] = arena_strdup(&b->a, buf);
-  OcpProblem *O = ocp_new(g, b->nx, b->nu, 0, b->nd, xn, un, err, errlen);
+  OcpProblem *O = ocp_new(g, b->nx, b->nu, b->np, b->nd, xn, un, err, errlen);
   if (!O) return NULL;
   const OcpSyms *S = ocp_sym(O);
   Sx *f = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
   Sx *tau = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
   Sx *res = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
   double *rl = arena_calloc(&b->a, (size_t)n + 1, sizeof(double)), *rs = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
-  ModelLoad *loads = arena_calloc(&b->a, TRACK_MAX_LOADS + 1, sizeof(ModelLoad));
-  if (!f || !tau || !res || !rl || !rs || !loads) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  ModelLoad *loads = arena_calloc(&b->a, TRACK_MAX_LOADS + TRACK_MAX_SPHERES + 1, sizeof(ModelLoad));
+  ContactOut *co = arena_calloc(&b->a, TRACK_MAX_SPHERES, sizeof(ContactOut));
+  if (!f || !tau || !res || !rl || !rs || !loads || !co) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
   /* explicit dynamics: q' = qd, qd' = qdd (interval control), a' = (e - a)/tau_act */
   for (int c = 0; c < n; c++) f[c] = S->x[n + c], f[n + c] = S->u[c];
   for (int a = 0; a < na; a++) f[2 * n + a] = sx_mulc(sx_sub(S->u[n + a], S->x[2 * n + a]), 1 / s->tau_act);
   for (int j = 0; j < b->nm; j++) f[b->xa + j] = S->u[b->uda + j], f[b->xf + j] = S->u[b->udf + j];
   ModelKin kin;
   int nl = 0;
-  if (build_id(b, g, S, &b->a, tau, &kin, loads, &nl, err, errlen)) return ocp_free(O);
+  if (build_id(b, g, S, &b->a, tau, &kin, loads, &nl, co, err, errlen)) return ocp_free(O);
   /* muscles: surrogate geometry, Hill equilibrium, moments */
   int nm = b->nm;
   Sx *mom = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
@@ -541,6 +693,10 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     set_err(err, errlen, -1, "track: %s", ocp_error(O));
     return ocp_free(O);
   }
+  if (b->ns && add_contact(b, O, co)) {
+    set_err(err, errlen, -1, "track: %s", ocp_error(O));
+    return ocp_free(O);
+  }
   return O;
 }
 
@@ -551,8 +707,8 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
  * (path_length vertices, model_path_loads). Writes 6 per joint (force on the child, moment
  * about the M origin, ground) to jrf. */
 static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, PathFrame *frames, const double *x,
-                            const double *u, const double *ld, int nl, const double *ft, double *jrf, char *err,
-                            size_t errlen) {
+                            const double *u, const ModelLoadSpec *ls, const double *ld, int nl, const double *ft, double *jrf,
+                            char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, rc = 0;
@@ -580,9 +736,9 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
   int k = 0;
   for (int l = 0; l < nl; l++) {
     const double *d = ld + 9 * l;
-    int body = l < s->ngrf ? s->grf[l].body : s->support_body;
+    int body = ls[l].body;
     SxV3 P = sx_v3_num(g, d[0], d[1], d[2]);
-    if (l >= s->ngrf) P = model_station_pos(&kin, body, P);
+    if (ls[l].point_frame) P = model_station_pos(&kin, body, P);
     L[k++] = (ModelLoad){body, P, sx_v3_num(g, d[3], d[4], d[5]), sx_v3_num(g, d[6], d[7], d[8])};
   }
   if (path_model_fk(fk, x, frames)) {
@@ -657,6 +813,62 @@ static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
   return F;
 }
 
+/* Numeric contact at (x, p): outputs "force" and "point" (3 per sphere, ground). */
+static SxFunc *sphere_func(const Build *b, char *err, size_t errlen) {
+  int n = b->n, ns = b->ns;
+  SxGraph *g = sx_graph_new();
+  Arena A;
+  arena_init(&A);
+  Sx *x = arena_calloc(&A, (size_t)b->nx, sizeof(Sx)), *p = arena_calloc(&A, (size_t)b->np + 1, sizeof(Sx));
+  Sx *o = arena_calloc(&A, 6 * (size_t)ns, sizeof(Sx));
+  ContactOut *co = arena_calloc(&A, (size_t)ns, sizeof(ContactOut));
+  SxFunc *F = NULL;
+  ModelKin kin;
+  ModelErr me;
+  if (!g || !x || !p || !o || !co) {
+    set_err(err, errlen, -3, "track: out of memory");
+  } else {
+    sx_sym_vec(g, "x", (uint32_t)b->nx, x);
+    sx_sym_vec(g, "p", (uint32_t)b->np, p);
+    if (model_kin(b->tree, g, x, x + n, NULL, &A, &kin, &me)) {
+      set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
+    } else {
+      sphere_forces(b, g, &kin, p, co);
+      for (int i = 0; i < ns; i++) {
+        o[3 * i] = co[i].force.x, o[3 * i + 1] = co[i].force.y, o[3 * i + 2] = co[i].force.z;
+        o[3 * (ns + i)] = co[i].point.x, o[3 * (ns + i) + 1] = co[i].point.y, o[3 * (ns + i) + 2] = co[i].point.z;
+      }
+      SxVec in[2] = {{"x", (uint32_t)b->nx, x}, {"p", (uint32_t)b->np, p}};
+      SxVec out[2] = {{"force", 3 * (uint32_t)ns, o}, {"point", 3 * (uint32_t)ns, o + 3 * ns}};
+      SxErr se;
+      F = sx_func_new("track_spheres", 2, in, 2, out, &se);
+      if (!F) set_err(err, errlen, -1, "track: sphere function: %s", se.msg);
+    }
+  }
+  arena_free(&A);
+  sx_graph_free(g);
+  return F;
+}
+
+/* Per foot: sum of its spheres' forces and the centre of pressure on y = 0 (the point where
+ * the resultant's moment has no horizontal part), from force f and point pt (3 per sphere). */
+static void foot_loads(const Build *b, const double *f, const double *pt, double *sum, double *cop) {
+  int ng = b->s->ngrf;
+  for (int k = 0; k < ng; k++) {
+    double F[3] = {0, 0, 0}, M[3] = {0, 0, 0};
+    for (int i = 0; i < b->ns; i++) {
+      if (b->foot[i] != k) continue;
+      const double *fi = f + 3 * i, *p = pt + 3 * i;
+      for (int a = 0; a < 3; a++) F[a] += fi[a];
+      M[0] += p[1] * fi[2] - p[2] * fi[1], M[1] += p[2] * fi[0] - p[0] * fi[2], M[2] += p[0] * fi[1] - p[1] * fi[0];
+    }
+    for (int a = 0; a < 3; a++) sum[3 * k + a] = F[a];
+    /* p = (px, 0, pz) with p x F = M - T_y e_y: px = M_z / F_y, pz = -M_x / F_y */
+    int ok = F[1] > 1;
+    cop[3 * k] = ok ? M[2] / F[1] : NAN, cop[3 * k + 1] = ok ? 0 : NAN, cop[3 * k + 2] = ok ? -M[0] / F[1] : NAN;
+  }
+}
+
 static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
@@ -698,15 +910,43 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     return set_err(err, errlen, -3, "track: out of memory");
   }
   /* numeric ID with reactions: loads in ground (support at the body's COM, given in body frame) */
-  ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
-  int nl = 0;
+  /* layout: GRF loads (zero in contact mode), spheres, support */
+  ModelLoadSpec ls[TRACK_MAX_LOADS + TRACK_MAX_SPHERES + 1];
+  int nl = 0, ns = b->ns;
   for (int k = 0; k < ng; k++) ls[nl++] = (ModelLoadSpec){s->grf[k].body, 0, 0};
+  for (int i = 0; i < ns; i++) ls[nl++] = (ModelLoadSpec){s->sphere[i].body, 0, 0};
   if (b->d_sup >= 0) ls[nl++] = (ModelLoadSpec){s->support_body, 0, s->support_body};
   ModelErr me;
   SxFunc *F = model_id_func_new(b->tree, nl, ls, &me);
   if (!F) {
     sx_func_free(MF);
     return set_err(err, errlen, -1, "track: %s", me.msg);
+  }
+  SxFunc *CF = NULL;
+  double *cw = NULL, *cfo = NULL;
+  r->nspheres = ns;
+  if (ns) {
+    r->grf_spheres = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+    r->cop = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+    r->sphere_force = arena_calloc(A, (size_t)N * 3 * (size_t)ns, sizeof(double));
+    r->sphere_centre = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
+    cfo = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
+    CF = sphere_func(b, err, errlen);
+    if (CF) cw = arena_calloc(A, sx_func_work(CF) + 1, sizeof(double));
+    if (!CF || !cw || !r->grf_spheres || !r->cop || !r->sphere_force || !r->sphere_centre || !cfo) {
+      sx_func_free(CF);
+      sx_func_free(F);
+      sx_func_free(MF);
+      return CF ? set_err(err, errlen, -3, "track: out of memory") : -1;
+    }
+    r->contact_k = b->pk >= 0 ? sol->p[b->pk] : s->contact_k;
+    r->contact_c = b->pc >= 0 ? sol->p[b->pc] : s->contact_c;
+    for (int i = 0; i < ns; i++) {
+      const TrackSphere *sp = &s->sphere[i];
+      int src = sp->mirror >= 0 ? sp->mirror : i;
+      for (int a = 0; a < 3; a++) r->sphere_centre[3 * i + a] = b->pcen[src] >= 0 ? sol->p[b->pcen[src] + a] : sp->centre[a];
+      if (sp->mirror >= 0 && b->pcen[src] >= 0) r->sphere_centre[3 * i + 2] = -r->sphere_centre[3 * i + 2];
+    }
   }
   double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
   double *ld = arena_calloc(A, 9 * (size_t)nl + 1, sizeof(double));
@@ -718,6 +958,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   if (!w || !ld || !rx) {
     sx_func_free(F);
     sx_func_free(MF);
+    sx_func_free(CF);
     return set_err(err, errlen, -3, "track: out of memory");
   }
   PathSet *ps = NULL;
@@ -729,6 +970,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       path_set_free(ps);
       sx_func_free(F);
       sx_func_free(MF);
+      sx_func_free(CF);
       return set_err(err, errlen, -1, "track: %s", frames ? msg : "out of memory");
     }
   }
@@ -747,11 +989,21 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       double Fv[3];
       for (int a = 0; a < 3; a++) Fv[a] = b->ngc ? u[n + na + 3 * l + a] : dv[b->d_grf + 9 * l + a];
       for (int a = 0; a < 3; a++) {
-        ld[9 * l + a] = P[a], ld[9 * l + 3 + a] = Fv[a];
+        ld[9 * l + a] = P[a], ld[9 * l + 3 + a] = ns ? 0 : Fv[a];
         ld[9 * l + 6 + a] = b->gcol[l][6] >= 0 ? dv[b->d_grf + 9 * l + 6 + a] : 0;
         r->grf[(size_t)k * 3 * ng + 3 * l + a] = Fv[a];
         r->grf_ref[(size_t)k * 3 * ng + 3 * l + a] = dv[b->d_grf + 9 * l + a];
       }
+    }
+    if (ns) {
+      const double *cin[2] = {x, sol->p};
+      double *cout[2] = {r->sphere_force + (size_t)k * 3 * ns, cfo};
+      sx_func_eval(CF, cin, cout, cw);
+      for (int i = 0; i < ns; i++) {
+        double *L = ld + 9 * (ng + i);
+        for (int a = 0; a < 3; a++) L[a] = cfo[3 * i + a], L[3 + a] = cout[0][3 * i + a], L[6 + a] = 0;
+      }
+      foot_loads(b, cout[0], cfo, r->grf_spheres + (size_t)k * 3 * ng, r->cop + (size_t)k * 3 * ng);
     }
     if (b->d_sup >= 0) {
       const OsimBody *B = &m->bodies[s->support_body];
@@ -772,7 +1024,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       double *mout[4] = {r->f_tendon + (size_t)k * nm, r->f_active + (size_t)k * nm, r->f_passive + (size_t)k * nm, mom};
       sx_func_eval(MF, min, mout, mw);
       for (int j = 0; j < nm; j++) r->a[(size_t)k * nm + j] = x[b->xa + j], r->ft[(size_t)k * nm + j] = x[b->xf + j];
-      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ld, nl, r->f_tendon + (size_t)k * nm, rx, err, errlen);
+      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx, err, errlen);
     }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
     for (int c = 0; c < n; c++) {
@@ -798,17 +1050,18 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
   sx_func_free(F);
   sx_func_free(MF);
+  sx_func_free(CF);
   path_model_fk_free(fk);
   path_set_free(ps);
   return jrc;
 }
 
 /* The three largest constraint violations of the returned point, by name (rows as ocp.h lays
- * them out: per interval the path blocks dynamics, hill, activation; then collocation j = 1..d
+ * them out: per interval the path blocks dynamics, hill, activation, contact; then collocation j = 1..d
  * and continuity of every state). Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
   int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
-  int per = n + 3 * nm + (d + 1) * nx;
+  int nc = b->ncr, per = n + 3 * nm + nc + (d + 1) * nx;
   buf[0] = 0;
   if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per) return;
   double lb1[2], ub1[2];
@@ -838,8 +1091,9 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
     if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
     else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
     else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
+    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
     else {
-      int c = r - n - 3 * nm, j = c / nx, st = c % nx;
+      int c = r - n - 3 * nm - nc, j = c / nx, st = c % nx;
       snprintf(nm_, sizeof nm_, "%s state %d", j < d ? "collocation" : "continuity", st);
     }
     int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", nm_, k, top[t]);
@@ -877,7 +1131,78 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
     /* the code's muscle guesses (FORMULATION.md 6.7) */
     for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
   }
-  return ocp_guess(O, np, t, x, u, NULL, z);
+  return ocp_guess(O, np, t, x, u, b->p0, z);
+}
+
+struct TrackProblem {
+  Build b;
+  SxGraph *g;
+  OcpProblem *O;
+};
+
+TrackProblem *track_problem_free(TrackProblem *P) {
+  if (!P) return NULL;
+  ocp_free(P->O);
+  sx_graph_free(P->g);
+  build_free(&P->b);
+  hl_free(P);
+  return NULL;
+}
+
+int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t errlen) {
+  *out = NULL;
+  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return set_err(err, errlen, -1, "track: incomplete spec");
+  TrackProblem *P = hl_calloc(1, sizeof *P);
+  if (!P) return set_err(err, errlen, -3, "track: out of memory");
+  Build *b = &P->b;
+  int rc = build_init(b, s, err, errlen);
+  if (rc) {
+    track_problem_free(P);
+    return rc;
+  }
+  P->g = sx_graph_new();
+  P->O = P->g ? build_ocp(b, P->g, err, errlen) : NULL;
+  if (!P->O) {
+    rc = P->g ? -1 : set_err(err, errlen, -3, "track: out of memory");
+    track_problem_free(P);
+    return rc;
+  }
+  double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
+  if (!dv || ocp_transcribe(P->O, s->N, s->degree)) {
+    set_err(err, errlen, -1, "track: transcription: %s", ocp_error(P->O));
+    track_problem_free(P);
+    return -1;
+  }
+  int np = ocp_n_points(P->O);
+  for (int i = 0; i < np; i++) {
+    data_at(b, ocp_point_time(P->O, i), dv);
+    ocp_set_data(P->O, i, dv);
+  }
+  if (s->codegen) ocp_codegen(P->O, NULL);
+  *out = P;
+  return 0;
+}
+
+OcpProblem *track_problem_ocp(TrackProblem *P) { return P->O; }
+
+int track_problem_guess(TrackProblem *P, int guess, double *z) {
+  return guess == 0 ? guess_data(&P->b, P->O, z) : ocp_guess(P->O, 0, NULL, NULL, NULL, P->b.p0, z);
+}
+
+int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count) {
+  const Build *b = &P->b;
+  int sizes[4] = {b->n, b->nm, 2 * b->nm, b->ncr};
+  const char *names[4] = {"dynamics", "hill", "activation", "contact"};
+  int per = b->n + 3 * b->nm + b->ncr + (P->b.s->degree + 1) * b->nx, off = 0;
+  for (int i = 0; i < 4; i++) {
+    if (strcmp(block, names[i]) == 0) {
+      *count = sizes[i];
+      return sizes[i] && k >= 0 && k < b->s->N ? k * per + off : -1;
+    }
+    off += sizes[i];
+  }
+  *count = 0;
+  return -1;
 }
 
 int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) {
@@ -885,37 +1210,15 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   arena_init(&res->arena);
   res->obj[0] = res->obj[1] = NAN;
   res->nlp_status[0] = res->nlp_status[1] = NLP_CANCELLED;
-  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return set_err(err, errlen, -1, "track: incomplete spec");
-  Build b;
-  int rc = build_init(&b, s, err, errlen);
-  if (rc) {
-    build_free(&b);
-    return rc;
-  }
-  SxGraph *g = sx_graph_new();
-  OcpProblem *O = g ? build_ocp(&b, g, err, errlen) : NULL;
-  if (!O) {
-    sx_graph_free(g);
-    build_free(&b);
-    return g ? -1 : set_err(err, errlen, -3, "track: out of memory");
-  }
-  int np = 0;
-  double *dv = arena_calloc(&b.a, (size_t)b.nd + 1, sizeof(double));
-  if (!dv || ocp_transcribe(O, s->N, s->degree)) {
-    set_err(err, errlen, -1, "track: transcription: %s", ocp_error(O));
-    rc = -1;
-    goto done;
-  }
-  np = ocp_n_points(O);
-  for (int i = 0; i < np; i++) {
-    data_at(&b, ocp_point_time(O, i), dv);
-    ocp_set_data(O, i, dv);
-  }
-  if (s->codegen) ocp_codegen(O, NULL);
+  TrackProblem *TP = NULL;
+  int rc = track_problem_new(s, &TP, err, errlen);
+  if (rc) return rc;
+  Build *b = &TP->b;
+  OcpProblem *O = TP->O;
   res->build_s = ocp_build_seconds(O);
   NlpProblem *P = ocp_nlp(O);
   size_t nz = (size_t)nlp_n(P);
-  double *z = arena_calloc(&b.a, nz + 1, sizeof(double));
+  double *z = arena_calloc(&b->a, nz + 1, sizeof(double));
   char tol[32], it[32], pl[32];
   snprintf(tol, sizeof tol, "%g", s->tol);
   snprintf(it, sizeof it, "%d", s->max_iter);
@@ -926,8 +1229,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   int have = 0, best_ok = 0;
   for (int gi = 0; gi < 2 && z; gi++) {
     if (!(s->guesses & (1 << gi))) continue;
-    int gr = gi == 0 ? guess_data(&b, O, z) : ocp_guess(O, 0, NULL, NULL, NULL, NULL, z);
-    if (gr) {
+    if (track_problem_guess(TP, gi, z)) {
       set_err(err, errlen, -1, "track: guess: %s", ocp_error(O));
       rc = -1;
       goto done;
@@ -937,6 +1239,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     res->nlp_status[gi] = st;
     res->iters[gi] = sol.nlp.iter;
     res->solve_s[gi] = sol.nlp.wall_s;
+    res->eval_s[gi] = sol.nlp.eval_s;
     res->obj[gi] = sol.obj;
     int ok = st == NLP_CONVERGED || st == NLP_ACCEPTABLE;
     if (!sol.x) {
@@ -956,10 +1259,10 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     goto done;
   }
   res->status = best.nlp.status;
-  rc = post(&b, &best, res, err, errlen);
+  rc = post(b, &best, res, err, errlen);
   if (rc == 0) {
     char worst[400];
-    worst_rows(&b, O, &best, worst, sizeof worst);
+    worst_rows(b, O, &best, worst, sizeof worst);
     snprintf(res->message, sizeof res->message,
              "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s",
              best_ok ? "converged" : "not converged", best.nlp.status, best.nlp.message, best.nlp.inf_pr, res->max_residual,
@@ -968,9 +1271,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   }
   ocp_solution_free(&best);
 done:
-  ocp_free(O);
-  sx_graph_free(g);
-  build_free(&b);
+  track_problem_free(TP);
   return rc;
 }
 

@@ -14,12 +14,16 @@
  * and, with muscles (track_spec_add_muscles):
  *   states    a, F~_T (one each per muscle)
  *   controls  da/dt, dF~_T/dt (one each per muscle), tau_res (one per muscle-driven coordinate)
- * Without muscles, a muscle-driven coordinate gets a torque actuator instead. */
+ * Without muscles, a muscle-driven coordinate gets a torque actuator instead. With contact
+ * spheres (grf_mode = TRACK_GRF_CONTACT):
+ *   controls  u_GRF (3 per GRF load), with u_GRF = sum of that foot's sphere forces
+ *   parameters K, c (shared), sphere centres (3 per sphere that mirrors none) */
 #ifndef HYPOLOAD_TRACK_H
 #define HYPOLOAD_TRACK_H
 
 #include <stddef.h>
 
+#include "hypoload/contact.h"
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/muscle.h"
@@ -29,7 +33,7 @@
 #include "hypoload/path.h"
 #include "hypoload/plan.h"
 
-enum { TRACK_MAX_LOADS = 8 };
+enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
@@ -40,7 +44,20 @@ typedef enum {
 typedef enum {
   TRACK_GRF_DATA = 0,    /* measured GRF applied as known external loads at the measured CoP */
   TRACK_GRF_CONTROL = 1, /* u_GRF controls at the measured CoP, tracked to the measured GRF */
+  TRACK_GRF_CONTACT = 2, /* contact spheres: their forces in the ID, u_GRF = sum of the sphere
+                            forces of each foot (per GRF load), u_GRF tracked (FORMULATION 6.4.4) */
 } TrackGrfMode;
+
+/* One smooth Hunt-Crossley contact sphere (FORMULATION.md 3) fixed to a body. The foot it
+ * belongs to (the GRF load whose u_GRF sums its force) is the first GRF load whose body is the
+ * sphere's body or one of its ancestors; a sphere without one still loads the model. */
+typedef struct {
+  int body;
+  double centre[3]; /* m, body frame: the initial guess when centres are parameters */
+  double radius;    /* m (fixed; the paper's 0.02) */
+  int mirror;       /* >= 0: shares sphere `mirror`'s centre parameters with z negated (left
+                       foot mirrors the right, FORMULATION.md 6.2); -1: its own */
+} TrackSphere;
 
 /* One measured ground reaction: forces at column prefix force_id + x/y/z (ground, N), applied
  * at point_id + x/y/z (ground, m), free torque torque_id + x/y/z (may be NULL or ""). */
@@ -64,6 +81,16 @@ typedef struct {
   TrackGrf grf[TRACK_MAX_LOADS];
   int support_body;         /* body receiving the vertical support force at its COM; -1 none */
   double gravity;           /* m/s^2, along -y (9.81) */
+  /* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
+   * from the model's markers named contact_sphere*, track_spec_foot_layout from the paper) */
+  int nspheres;
+  TrackSphere sphere[TRACK_MAX_SPHERES];
+  double contact_k, contact_c; /* initial guesses (fixed values when not free): 1e6 N/m^2, 2 s/m */
+  double k_bounds[2];       /* N/m^2, [1e5, 1e7] (OPEN 8) */
+  double c_bounds[2];       /* s/m, [0.5, 5] */
+  double centre_bound;      /* m, +- around each initial centre in x, y, z (0.025) */
+  int contact_free;         /* bit 0: K and c static parameters; bit 1: centres (3 = both) */
+  ContactConsts contact;    /* friction and smoothing constants (contact_default_consts) */
   /* cost weights and scale factors (FORMULATION.md 6.3) */
   double w1, w2, w3;        /* 0.01, 1, 10 */
   double s_rot, s_tr, s_tau;/* 2 deg in rad, 0.02 m, 28.6 N m */
@@ -97,6 +124,11 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
                         size_t errlen);
 /* GRF loads from an OpenSim ExternalLoads description (bodies by name). */
 int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen);
+/* Replaces the spheres by the paper's layout (contact_foot_layout, radius 0.02 m) on every
+ * foot whose calcn_<side>/toes_<side> bodies the model has (a missing toes body puts its two
+ * spheres on calcn at the same centres); the left foot mirrors the right's parameters when both
+ * exist. Sets grf_mode = TRACK_GRF_CONTACT. Returns the number of spheres, or < 0 (err). */
+int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen);
 void track_spec_free(TrackSpec *s);
 /* Every model muscle spanning a TRACK_MUSCLE coordinate: parameters from the .osim
  * (muscle_params_from_osim), polynomial surrogates fitted over the muscle-driven coordinates
@@ -118,6 +150,7 @@ typedef struct {
   double obj[2];         /* final cost per guess (NAN when not run) */
   int nlp_status[2], iters[2];
   double solve_s[2], build_s;
+  double eval_s[2];      /* part of solve_s spent evaluating the NLP's functions */
   int N, nt, ncoords;    /* nt = N mesh points reported (k = 0..N-1) */
   double *t;             /* nt */
   double *q, *qd, *qdd;  /* nt x ncoords (row-major) */
@@ -136,6 +169,14 @@ typedef struct {
   double *f_tendon, *f_active, *f_passive; /* nt x nmuscles, N (fibre forces along the fibre) */
   double *reserve;       /* nt x ncoords: reserve torque (0 where none) */
   double *muscle_moment; /* nt x ncoords: sum of muscle moments */
+  /* contact (grf_mode TRACK_GRF_CONTACT; otherwise nspheres = 0 and the arrays NULL) */
+  int nspheres;
+  double *grf_spheres;   /* nt x 3 ngrf: sum of the sphere forces of each foot, N (= grf) */
+  double *cop;           /* nt x 3 ngrf: centre of pressure on y = 0 (x, 0, z), m; NAN when the
+                            foot's vertical force is below 1 N */
+  double *sphere_force;  /* nt x 3 nspheres: force on the body, ground, N */
+  double contact_k, contact_c; /* solved K (N/m^2) and c (s/m) */
+  double *sphere_centre; /* 3 nspheres: solved centres, body frame, m */
   double max_residual;   /* max |tau - actuator| over mesh points */
   char worst[128];       /* name of the worst dynamics residual ("pelvis_tx at t=0.51") */
   Arena arena;
@@ -147,6 +188,19 @@ typedef struct {
  * bad input (err says). */
 int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen);
 void track_result_free(TrackResult *r);
+
+/* The transcribed problem that track_solve solves, for inspection (derivative checks,
+ * benchmarks): its OCP (and through ocp_nlp the NLP), the guesses, and where its path blocks
+ * sit. */
+typedef struct TrackProblem TrackProblem;
+int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t errlen);
+TrackProblem *track_problem_free(TrackProblem *P); /* takes NULL, returns NULL */
+OcpProblem *track_problem_ocp(TrackProblem *P);
+/* guess 0 data-informed, 1 zero: the scaled NLP variable vector z (size nlp_n). Returns 0. */
+int track_problem_guess(TrackProblem *P, int guess, double *z);
+/* First NLP row and row count of path block `block` ("dynamics", "hill", "activation",
+ * "contact") in interval k; -1 when the problem has no such block. */
+int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count);
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
  * number of coordinates over their threshold. */
 int track_result_hicks(const TrackResult *r, const OsimModel *m);
