@@ -464,11 +464,46 @@ static void test_track_cost(void **state) {
   assert_true(fabs(s.tau_act - 0.05) < 1e-15 && fabs(s.w_act - 0.5) < 1e-15 && fabs(s.res_bound - 30) < 1e-12);
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
   for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
+  /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
+  assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
+  assert_true(s.c_bounds[0] == 0.5 && s.c_bounds[1] == 5 && fabs(s.centre_bound - 0.025) < 1e-15);
+  assert_true(s.contact.mu_static == 0.8 && s.contact.mu_viscous == 0.5 && s.contact.v_trans == 0.2);
+  assert_true(s.contact.eps == 1e-5 && s.contact.b_rate == 50 && s.contact.b_depth == 300 && s.contact.eps2 == 1e-16);
   s.N = 3;
   double o[NP];
   if (track_objective_sample(&s, NP, 7, o, err, sizeof err)) fail_msg("%s", err);
   for (int i = 0; i < NP; i++) assert_true(fabs(o[i] - plan[0][i]) > 1e-9 * o[i]); /* w_act changed */
   lang_study_free(st);
+  /* contact constants of a study; the radius reaches the spheres of the paper's layout */
+  {
+    TrackSpec s2;
+    assert_int_equal(track_spec_defaults(&s2, m, tr, err, sizeof err), 0);
+    assert_true(track_spec_foot_layout(&s2, err, sizeof err) > 0);
+    s2.t0 = 0.60, s2.t1 = 0.70, s2.N = 2;
+    /* with contact spheres (u_GRF = sum of the sphere forces) the protocol's cost is still the built-in one */
+    double oc[2][NP];
+    if (track_objective_sample(&s2, NP, 3, oc[0], err, sizeof err)) fail_msg("%s", err);
+    LangStudy *st2 = load_protocol(1, "");
+    if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    s2.N = 2;
+    if (track_objective_sample(&s2, NP, 3, oc[1], err, sizeof err)) fail_msg("%s", err);
+    for (int i = 0; i < NP; i++) close_to(oc[1][i], oc[0][i], "contact: protocol cost vs built-in cost");
+    lang_study_free(st2);
+    st2 = load_protocol(1, "  contact.radius = 30 mm\n  contact.stiffness = 2e6 N/m^2\n  bounds.sphere_offset = 1 cm");
+    if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    for (int i = 0; i < s2.nspheres; i++) assert_true(fabs(s2.sphere[i].radius - 0.03) < 1e-15);
+    assert_true(s2.contact_k == 2e6 && fabs(s2.centre_bound - 0.01) < 1e-15);
+    lang_study_free(st2);
+    st2 = load_protocol(1, "  contact.spheres = [{body = \"toes\", x = 0 m, y = 0 m, z = 0 m}]");
+    assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err) < 0);
+    assert_non_null(strstr(err, "contact.spheres: 1 spheres given; this version builds the paper's 6 per foot"));
+    lang_study_free(st2);
+    st2 = load_protocol(1, "  contact.velocity_switch = 50 m/s");
+    assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err) < 0);
+    assert_non_null(strstr(err, "'contact.velocity_switch' must be s/m (e.g. 2 s/m), but its unit is m/s"));
+    lang_study_free(st2);
+    track_spec_free(&s2);
+  }
   /* a term naming a muscle the model lacks fails the build with the study's place */
   st = load_protocol(1, "  cost.extra = integral(activation(\"vaslat_r\"))");
   if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
