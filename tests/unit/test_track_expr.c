@@ -516,6 +516,43 @@ static void test_track_cost(void **state) {
   osim_free(m);
 }
 
+/* A solve with the protocol and a study constraint: the knee is held 5 degrees more flexed than
+ * measured at every mesh point, and the solution obeys it (torque-driven, short window). */
+static void test_track_constraint_solve(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  OsimErr oe;
+  assert_int_equal(osim_read_file(CASE "model/subject01.osim", &m, &oe), 0);
+  DataTrialSpec ds;
+  data_trial_spec_defaults(&ds);
+  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
+  ds.grf = CASE "input/subject01_walk_grf.mot";
+  ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
+  ds.body_mass = osim_total_mass(m);
+  DataTrial *tr = NULL;
+  DataError de;
+  assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
+  TrackSpec s;
+  char err[1024];
+  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
+  LangStudy *st = load_protocol(1, "  constraints.knee = q(\"knee_angle_r\") <= q_ref(\"knee_angle_r\") - 5 deg");
+  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.guesses = 1;
+  TrackResult r;
+  int rc = track_solve(&s, &r, err, sizeof err);
+  if (rc) fail_msg("%s %s", err, r.message);
+  int knee = osim_find_coord(m, "knee_angle_r");
+  for (int k = 0; k < r.nt; k++) {
+    double d = r.q[k * r.ncoords + knee] - r.q_ref[k * r.ncoords + knee];
+    assert_true(d <= -5 * M_PI / 180 + 1e-6);
+  }
+  track_result_free(&r);
+  lang_study_free(st);
+  track_spec_free(&s);
+  data_trial_free(tr);
+  osim_free(m);
+}
+
 /* ---- errors ----------------------------------------------------------------------------------- */
 /* Compiles the one cost term (or constraint) of `body` and expects an error containing want. */
 static void expect_err(const char *body, int constraint, const char *want) {
@@ -588,6 +625,7 @@ int main(void) {
       cmocka_unit_test(test_cowburn2024_one_foot),
       cmocka_unit_test(test_changed_weight),
       cmocka_unit_test(test_track_cost),
+      cmocka_unit_test(test_track_constraint_solve),
       cmocka_unit_test(test_errors),
       cmocka_unit_test(test_errors_handmade),
   };
