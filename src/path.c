@@ -12,6 +12,7 @@ typedef struct {
   double R[9]; /* wrap frame in its body */
   PathCylinder cyl;
   PathSphere sph;
+  PathEllipsoid ell;
   int supported;
 } WrapInfo;
 
@@ -56,7 +57,8 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     const OsimWrapObject *wo = &m->wraps[w];
     WrapInfo *wi = &ps->wraps[w];
     euler_xyz(wo->xyz_body_rotation, wi->R);
-    wi->supported = wo->kind == OSIM_WRAP_CYLINDER || wo->kind == OSIM_WRAP_SPHERE;
+    wi->supported = wo->kind == OSIM_WRAP_CYLINDER || wo->kind == OSIM_WRAP_SPHERE ||
+                    wo->kind == OSIM_WRAP_ELLIPSOID;
     wi->cyl.radius = wo->radius;
     wi->cyl.length = wo->length;
     wi->cyl.axis = wo->quadrant_axis < 0 ? 0 : wo->quadrant_axis;
@@ -65,6 +67,19 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     wi->sph.radius = wo->radius;
     wi->sph.axis = wi->cyl.axis;
     wi->sph.sign = wi->cyl.sign;
+    memcpy(wi->ell.dim, wo->dimensions, sizeof wi->ell.dim);
+    wi->ell.axis = wi->cyl.axis;
+    wi->ell.sign = wi->cyl.sign;
+    wi->ell.method = PATH_ELLIPSOID_HYBRID;
+    if (wo->kind == OSIM_WRAP_ELLIPSOID &&
+        !(wo->dimensions[0] > 0 && wo->dimensions[1] > 0 && wo->dimensions[2] > 0 &&
+          isfinite(wo->dimensions[0] + wo->dimensions[1] + wo->dimensions[2]))) {
+      snprintf(msg, msglen, "%s:%d: WrapEllipsoid '%s': dimensions %g %g %g m (expected three "
+               "positive semi-axes)", m->file, wo->line, wo->name, wo->dimensions[0],
+               wo->dimensions[1], wo->dimensions[2]);
+      path_set_free(ps);
+      return -1;
+    }
     if (wo->kind == OSIM_WRAP_SPHERE && !(wo->radius > 0)) {
       snprintf(msg, msglen, "%s:%d: WrapSphere '%s': radius %g m (expected a positive radius)",
                m->file, wo->line, wo->name, wo->radius);
@@ -122,7 +137,7 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
       if (ps->wraps[pw->wrap].supported) continue;
       if (!(flags & PATH_SKIP_UNSUPPORTED_WRAPS)) {
         snprintf(msg, msglen, "%s:%d: muscle '%s' wraps over %s '%s', which is not supported "
-                 "(supported: WrapCylinder, WrapSphere)", m->file, wo->line, mu->name,
+                 "(supported: WrapCylinder, WrapSphere, WrapEllipsoid)", m->file, wo->line, mu->name,
                  wrap_kind_name(wo->kind), wo->name);
         path_set_free(ps);
         return -1;
@@ -171,8 +186,8 @@ static double path_total(const PathVertex *v, int n) {
 }
 
 /* Tries wrap object w on segment (a, b); fills the two tangent vertices. */
-static int wrap_segment(const PathSet *ps, int w, const PathFrame *frames, const PathVertex *a,
-                        const PathVertex *b, PathVertex *t1, PathVertex *t2) {
+static int wrap_segment(const PathSet *ps, int w, OsimWrapMethod method, const PathFrame *frames,
+                        const PathVertex *a, const PathVertex *b, PathVertex *t1, PathVertex *t2) {
   double Rgw[9], pgw[3], pa[3], pb[3];
   wrap_frame(ps, w, frames, Rgw, pgw);
   for (int i = 0; i < 3; i++) { /* p_W = R_GW^T (x - p_GW) */
@@ -183,9 +198,18 @@ static int wrap_segment(const PathSet *ps, int w, const PathFrame *frames, const
     }
   }
   double r1[3], r2[3], wl;
-  int st = ps->m->wraps[w].kind == OSIM_WRAP_SPHERE
-               ? path_wrap_sphere(&ps->wraps[w].sph, pa, pb, r1, r2, &wl)
-               : path_wrap_cylinder(&ps->wraps[w].cyl, pa, pb, r1, r2, &wl);
+  int st;
+  if (ps->m->wraps[w].kind == OSIM_WRAP_SPHERE) {
+    st = path_wrap_sphere(&ps->wraps[w].sph, pa, pb, r1, r2, &wl);
+  } else if (ps->m->wraps[w].kind == OSIM_WRAP_ELLIPSOID) {
+    PathEllipsoid ell = ps->wraps[w].ell;
+    ell.method = method == OSIM_WRAP_MIDPOINT ? PATH_ELLIPSOID_MIDPOINT
+                 : method == OSIM_WRAP_AXIAL  ? PATH_ELLIPSOID_AXIAL
+                                              : PATH_ELLIPSOID_HYBRID;
+    st = path_wrap_ellipsoid(&ell, pa, pb, r1, r2, &wl);
+  } else {
+    st = path_wrap_cylinder(&ps->wraps[w].cyl, pa, pb, r1, r2, &wl);
+  }
   if (st != PATH_WRAP_WRAPPED && st != PATH_WRAP_MANDATORY) return st;
   const OsimWrapObject *wo = &ps->m->wraps[w];
   PathVertex *tv[2] = {t1, t2};
@@ -271,7 +295,7 @@ int path_length(const PathSet *ps, int k, const PathFrame *frames, const double 
         for (int j = start; j < end; j++) {
           if (path[j].wrap >= 0 && path[j].wrap == path[j + 1].wrap) continue;
           PathVertex t[2];
-          int st = wrap_segment(ps, w, frames, &path[j], &path[j + 1], &t[0], &t[1]);
+          int st = wrap_segment(ps, w, pw->method, frames, &path[j], &path[j + 1], &t[0], &t[1]);
           result[oi] = st;
           if (st == PATH_WRAP_MANDATORY) {
             best[0] = t[0], best[1] = t[1], best_at = j;

@@ -103,6 +103,22 @@ typedef struct {
 int path_wrap_sphere(const PathSphere *sph, const double p1[3], const double p2[3], double r1[3],
                      double r2[3], double *wrap_length);
 
+/* Ellipsoid with semi-axes dim along its frame's x, y, z, centred at the origin; quadrant as
+ * for cylinders; method as the PathWrap's (hybrid, midpoint, axial). */
+enum { PATH_ELLIPSOID_HYBRID = 0, PATH_ELLIPSOID_MIDPOINT = 1, PATH_ELLIPSOID_AXIAL = 2 };
+typedef struct {
+  double dim[3]; /* m, all > 0 */
+  int axis, sign;
+  int method;
+} PathEllipsoid;
+/* As OpenSim's WrapEllipsoid: wraps only a segment that cuts the ellipsoid (then
+ * PATH_WRAP_MANDATORY), along the ellipse in which the plane through both ends and a surface
+ * point c1 cuts it; c1 comes from OpenSim's axis/fan techniques and is mirrored to the
+ * quadrant's side. Tangent points are closed-form and the arc length an accurate integral,
+ * so the length is smooth wherever OpenSim's choices are. */
+int path_wrap_ellipsoid(const PathEllipsoid *ell, const double p1[3], const double p2[3],
+                        double r1[3], double r2[3], double *wrap_length);
+
 /* Parses an OpenSim quadrant name ("+x", "-y", "all", ...) into axis and sign; -1 if unknown. */
 int path_quadrant_parse(const char *name, int *axis, int *sign);
 
@@ -141,7 +157,7 @@ enum {
 
 /* Resolves every muscle's path of model m (which must outlive the set). Errors name the muscle
  * and the element: a path with fewer than two points, more than PATH_MAX_VERTICES vertices, a
- * wrap object of a kind not supported (ellipsoid, torus) unless flags say skip, a
+ * wrap object of a kind not supported (torus) unless flags say skip, a
  * moving point without functions. Returns 0 (skipped wraps are counted in *n_skipped when
  * non-NULL) or -1 with msg. */
 int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, char *msg,

@@ -14,11 +14,13 @@ head -1 "$out/run.sto" | grep -q '^Length$' || { echo "FAIL: title line"; fail=1
 grep -q '^nRows=47$' "$out/run.sto" || { echo "FAIL: 47 rows"; fail=1; }
 grep -q '^time	addbrev_r	addlong_r' "$out/run.sto" || { echo "FAIL: muscle columns"; fail=1; }
 [ -s "$out/run_MomentArm_knee_angle_r.sto" ] || { echo "FAIL: moment-arm file"; fail=1; }
-"$HYPOLOAD" paths ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim --coordinates $C/input/cmc_Kinematics_q.sto \
+# WrapTorus is not supported: the arm26 model with its ellipsoids renamed to tori
+sed 's/WrapEllipsoid/WrapTorus/g' ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim >"$out/torus.osim"
+"$HYPOLOAD" paths "$out/torus.osim" --coordinates $C/input/cmc_Kinematics_q.sto \
   -o "$out/a.sto" >"$out/err" 2>&1
 rc=$?
 [ $rc -eq 1 ] || { echo "FAIL: unsupported wrap exit $rc"; fail=1; }
-grep -q "arm26.osim:[0-9]*: muscle '.*' wraps over WrapEllipsoid" "$out/err" || { echo "FAIL: wrap message"; cat "$out/err"; fail=1; }
+grep -q "torus.osim:[0-9]*: muscle 'TRIlong' wraps over WrapTorus 'TRIlonghh'" "$out/err" || { echo "FAIL: wrap message"; cat "$out/err"; fail=1; }
 "$HYPOLOAD" paths $C/model/subject01_RRA_Adjusted.osim >/dev/null 2>&1
 [ $? -eq 1 ] || { echo "FAIL: missing --coordinates"; fail=1; }
 # surrogates: report, cache written then reused

@@ -67,9 +67,8 @@ static void test_path_cli_rejects_bad_arguments(void **state) {
   char *a3[] = {"paths", CASE04 "model/subject01_RRA_Adjusted.osim", "--coordinates",
                 CASE04 "input/cmc_Kinematics_q.sto", "-o", "/tmp/x.sto", "--moment-arms", "no_such_coord", NULL};
   assert_int_equal(cli_paths(8, a3), 1);
-  char *a4[] = {"paths", "../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", "--coordinates",
-                CASE04 "input/cmc_Kinematics_q.sto", NULL};
-  assert_int_equal(cli_paths(4, a4), 1); /* WrapEllipsoid without --skip-unsupported-wraps */
+  char *a4[] = {"paths", "/nonexistent/arm26.osim", "--coordinates", CASE04 "input/cmc_Kinematics_q.sto", NULL};
+  assert_int_equal(cli_paths(4, a4), 1); /* no such model */
 }
 
 int main(void) {

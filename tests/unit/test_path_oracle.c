@@ -519,14 +519,37 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   PathSet *ps = NULL;
   char msg[512];
   int skipped = 0;
-  assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), -1);
-  assert_null(ps);
-  assert_non_null(strstr(msg, "WrapEllipsoid"));
-  assert_non_null(strstr(msg, "not supported"));
-  assert_non_null(strstr(msg, "arm26.osim:"));
-  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, &skipped, msg, sizeof msg), 0);
-  assert_true(skipped > 0);
+  /* ellipsoids are supported; the same model with its ellipsoids turned into tori is not */
+  assert_int_equal(path_set_new(m, 0, &ps, &skipped, msg, sizeof msg), 0);
+  assert_int_equal(skipped, 0);
   path_set_free(ps);
+  {
+    char *txt = read_all("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim");
+    assert_non_null(txt);
+    for (char *p = txt; (p = strstr(p, "WrapEllipsoid")) != NULL; p += 13) memcpy(p, "WrapTorus    ", 13);
+    OsimModel *mt = NULL;
+    assert_int_equal(osim_read_memory(txt, strlen(txt), "torus.osim", &mt, &oe), 0);
+    assert_int_equal(path_set_new(mt, 0, &ps, NULL, msg, sizeof msg), -1);
+    assert_null(ps);
+    assert_non_null(strstr(msg, "torus.osim:"));
+    assert_non_null(strstr(msg, "muscle 'TRIlong' wraps over WrapTorus 'TRIlonghh', which is not supported"));
+    assert_int_equal(path_set_new(mt, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, &skipped, msg, sizeof msg), 0);
+    assert_int_equal(skipped, 2);
+    path_set_free(ps);
+    osim_free(mt);
+    hl_free(txt);
+  }
+  /* an ellipsoid with a zero semi-axis */
+  {
+    int w = osim_find_wrap(m, "BIClonghh");
+    assert_true(w >= 0);
+    double keep = m->wraps[w].dimensions[1];
+    m->wraps[w].dimensions[1] = 0;
+    assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "WrapEllipsoid 'BIClonghh'"));
+    assert_non_null(strstr(msg, "positive semi-axes"));
+    m->wraps[w].dimensions[1] = keep;
+  }
   /* slack length longer than every sampled path */
   assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
   int elbow = osim_find_coord(m, "r_elbow_flex"), tri = osim_find_muscle(m, "TRIlong");
