@@ -423,3 +423,58 @@ void path_point_forces(const PathVertex *v, int n, double tension, double *force
     }
   }
 }
+
+size_t path_force_work(const PathSet *ps) {
+  const OsimModel *m = ps->m;
+  return path_eval_work(ps) + (size_t)m->nbodies * 12 + (size_t)m->nmuscles * PATH_MAX_VERTICES * 6;
+}
+
+int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
+                     const int *coords, double *lengths, double *gen, double *work, char *msg,
+                     size_t msglen) {
+  const OsimModel *m = ps->m;
+  double *qq = work;
+  PathFrame *frames = (PathFrame *)(work + m->ncoords);
+  PathFrame *fp = frames + m->nbodies;
+  double *fv = (double *)(fp + m->nbodies); /* per muscle: forces at its vertices, 3 each */
+  double *lv = fv + (size_t)m->nmuscles * PATH_MAX_VERTICES * 3; /* their body-fixed points */
+  int nv_all[m->nmuscles > 0 ? m->nmuscles : 1];
+  memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
+  if (fk(ctx, qq, frames) != 0) {
+    snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
+    return -1;
+  }
+  int vbody[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
+  for (int k = 0; k < m->nmuscles; k++) {
+    PathVertex vv[PATH_MAX_VERTICES];
+    int nv = 0;
+    if (path_length(ps, k, frames, qq, &lengths[k], vv, &nv, msg, msglen) != 0) return -1;
+    nv_all[k] = nv;
+    path_point_forces(vv, nv, 1.0, fv + (size_t)k * PATH_MAX_VERTICES * 3);
+    for (int i = 0; i < nv; i++) {
+      vbody[k][i] = vv[i].body;
+      memcpy(lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, vv[i].local, sizeof vv[i].local);
+    }
+  }
+  for (size_t i = 0; i < (size_t)m->nmuscles * nc; i++) gen[i] = 0;
+  const double h = 1e-6;
+  for (int j = 0; j < nc; j++) {
+    int c = coords[j];
+    for (int side = 1; side >= -1; side -= 2) {
+      memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
+      set_coord(m, qq, c, q[c] + side * h);
+      if (fk(ctx, qq, fp) != 0) {
+        snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
+        return -1;
+      }
+      for (int k = 0; k < m->nmuscles; k++)
+        for (int i = 0; i < nv_all[k]; i++) {
+          double x[3];
+          to_ground(&fp[vbody[k][i]], lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, x);
+          const double *f = fv + ((size_t)k * PATH_MAX_VERTICES + i) * 3;
+          gen[(size_t)k * nc + j] += side * (f[0] * x[0] + f[1] * x[1] + f[2] * x[2]) / (2 * h);
+        }
+    }
+  }
+  return 0;
+}

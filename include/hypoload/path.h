@@ -193,6 +193,17 @@ int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doubl
                   double *velocities, double *work, char *msg, size_t msglen);
 size_t path_eval_work(const PathSet *ps);
 
+/* Generalized forces per unit tension, as OpenSim applies a path's tension to the bodies:
+ * gen[k*nc + j] = sum over the path's vertices of the point force (path_point_forces, T = 1)
+ * times d(vertex position, fixed in its body)/d q_coords[j] (central differences, couplers
+ * followed). Over cylinders and spheres (geodesics) this equals the moment arm -dl/dq; over an
+ * ellipsoid OpenSim's planar path is not a geodesic, and this is what its dynamics (SO, joint
+ * reactions) use. Also gives the lengths. work: path_force_work(ps) doubles. */
+size_t path_force_work(const PathSet *ps);
+int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
+                     const int *coords, double *lengths, double *gen, double *work, char *msg,
+                     size_t msglen);
+
 /* q[dependent] = scale * fn(q[independent]) for every CoordinateCouplerConstraint. */
 void path_apply_couplers(const OsimModel *m, double *q);
 
