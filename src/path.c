@@ -223,6 +223,7 @@ static int wrap_segment(const PathSet *ps, int w, OsimWrapMethod method, const P
     }
     v->body = wo->body;
     v->wrap = w;
+    v->point = -1;
     v->wrap_length = k == 1 ? wl : 0.0;
   }
   return st;
@@ -248,6 +249,7 @@ int path_length(const PathSet *ps, int k, const PathFrame *frames, const double 
     v->body = pt->body;
     v->wrap = -1;
     v->wrap_length = 0;
+    v->point = mu->first_point + i;
     to_ground(&frames[pt->body], v->local, v->ground);
     orig[n++] = i;
   }
@@ -445,6 +447,7 @@ int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const do
     return -1;
   }
   int vbody[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
+  int vpoint[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
   for (int k = 0; k < m->nmuscles; k++) {
     PathVertex vv[PATH_MAX_VERTICES];
     int nv = 0;
@@ -453,6 +456,7 @@ int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const do
     path_point_forces(vv, nv, 1.0, fv + (size_t)k * PATH_MAX_VERTICES * 3);
     for (int i = 0; i < nv; i++) {
       vbody[k][i] = vv[i].body;
+      vpoint[k][i] = vv[i].point >= 0 && m->points[vv[i].point].kind == OSIM_POINT_MOVING ? vv[i].point : -1;
       memcpy(lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, vv[i].local, sizeof vv[i].local);
     }
   }
@@ -469,8 +473,15 @@ int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const do
       }
       for (int k = 0; k < m->nmuscles; k++)
         for (int i = 0; i < nv_all[k]; i++) {
-          double x[3];
-          to_ground(&fp[vbody[k][i]], lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, x);
+          double x[3], loc[3];
+          memcpy(loc, lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, sizeof loc);
+          if (vpoint[k][i] >= 0) { /* a moving point also moves in its body (OpenSim adds
+                                      that work as a generalized force too) */
+            const OsimPathPoint *pt = &m->points[vpoint[k][i]];
+            for (int a = 0; a < 3; a++)
+              if (pt->moving_fn[a]) loc[a] = osim_function_eval(pt->moving_fn[a], qq[pt->moving_coord[a]], NULL, NULL);
+          }
+          to_ground(&fp[vbody[k][i]], loc, x);
           const double *f = fv + ((size_t)k * PATH_MAX_VERTICES + i) * 3;
           gen[(size_t)k * nc + j] += side * (f[0] * x[0] + f[1] * x[1] + f[2] * x[2]) / (2 * h);
         }

@@ -10,6 +10,8 @@
 #include "hypoload/muscle.h"
 #include "hypoload/sx.h"
 
+enum { SO_QP_MAX_ITER = 500 };
+
 /* ---- the quadratic programme ------------------------------------------------------------ */
 size_t so_qp_work(int nact, int ndof) {
   return (size_t)ndof * ndof + 5 * (size_t)ndof + 2 * (size_t)nact;
@@ -87,17 +89,17 @@ int so_qp_solve(const SoQp *p, const double *b, double *lambda, double *x, doubl
   for (size_t k = 0; k < (size_t)n * na; k++) ascale = fmax(ascale, fabs(p->A[k]));
   const double tol = 1e-10 * (1 + bscale);
   double phi = primal(p, b, lambda, x, u), r = residual(p, b, x, g);
-  int it = 0, st = SO_QP_NOT_MET;
-  for (; it < 200; it++) {
+  /* Levenberg-style shift: small while full Newton steps are taken, raised when the free
+   * controls do not span every row (the step then would run off along a flat direction) */
+  double mu_floor = 1e-14 * ascale * ascale + 1e-300, mu = mu_floor;
+  int it = 0, st = SO_QP_NOT_MET, stall = 0;
+  for (; it < SO_QP_MAX_ITER; it++) {
     if (r <= tol) {
       st = SO_QP_OK;
       break;
     }
-    /* H = A_F A_F' / 2 over the controls strictly inside their bounds (+ a small shift that
-     * keeps H positive when the free controls do not span every row) */
-    double mu = 1e-14 * ascale * ascale + 1e-300;
     int ok = 0;
-    for (int tries = 0; tries < 30 && !ok; tries++, mu *= 100) {
+    for (int tries = 0; tries < 40 && !ok; tries++) {
       for (int j = 0; j < n; j++)
         for (int k = 0; k <= j; k++) {
           double s = 0;
@@ -109,38 +111,41 @@ int so_qp_solve(const SoQp *p, const double *b, double *lambda, double *x, doubl
           H[j * n + k] = 0.5 * s + (j == k ? mu : 0);
         }
       ok = cholesky(n, H) == 0;
+      if (!ok) mu *= 100;
     }
     if (!ok) break;
     memcpy(d, g, sizeof *d * (size_t)n);
     chol_solve(n, H, d);
-    /* backtracking on the dual (concave): accept the first step that raises phi */
     double slope = 0;
     for (int j = 0; j < n; j++) slope += g[j] * d[j];
+    /* backtracking on the dual (concave) */
     double t = 1, phit = phi;
     int accepted = 0;
     for (int ls = 0; ls < 60; ls++, t *= 0.5) {
       for (int j = 0; j < n; j++) lt[j] = lambda[j] + t * d[j];
       phit = primal(p, b, lt, xt, u);
-      if (phit >= phi + 1e-4 * t * slope || fabs(phit - phi) <= 1e-15 * fabs(phi)) {
+      if (phit >= phi + 1e-4 * t * slope) {
         accepted = 1;
         break;
       }
     }
-    if (!accepted) break;
+    if (!accepted) {
+      if (++stall > 3) break;
+      mu = fmax(mu * 1000, 1e-8 * ascale * ascale);
+      primal(p, b, lambda, xt, u); /* u back at lambda */
+      continue;
+    }
+    stall = 0;
+    mu = t == 1 ? fmax(mu_floor, mu * 0.01) : mu * 10;
     memcpy(lambda, lt, sizeof *lambda * (size_t)n);
     memcpy(x, xt, sizeof *x * (size_t)na);
     phi = phit;
-    double rn = residual(p, b, x, g);
-    if (t < 1e-12 && rn >= r) { /* no progress: the constraints are out of reach */
-      r = rn;
-      break;
-    }
-    r = rn;
+    r = residual(p, b, x, g);
   }
   /* the dual iterate leaves x on the bounds it needs: recompute u for the caller's x */
   primal(p, b, lambda, x, u);
   r = residual(p, b, x, g);
-  if (r <= tol) st = SO_QP_OK;
+  if (r <= 1e2 * tol) st = SO_QP_OK; /* 1e-8 relative: far below any force that matters */
   if (resid) *resid = r;
   if (iters) *iters = it;
   return st;

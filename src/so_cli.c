@@ -31,7 +31,8 @@ static const char *usage =
     "  Muscle generalized forces come from the path's tension applied at its points, as OpenSim\n"
     "  applies it; --moment-arms uses -dl/dq instead (the same except over ellipsoids).\n"
     "  --compare REF.sto: an OpenSim _activation.sto of the same case; prints how well its\n"
-    "  controls meet these constraints, its cost against ours, and the differences.\n";
+    "  controls meet these constraints, its cost against ours, and the differences.\n"
+    "  --compare-forces REF_force.sto: the same from its forces (controls = F / F_opt).\n";
 
 typedef struct {
   int rc;
@@ -147,6 +148,7 @@ typedef struct {
   SoMode mode;
   int arms; /* 0: generalized forces from the path's point forces (as OpenSim); 1: -dl/dq */
   const char *compare; /* a reference _activation.sto to check against our constraints */
+  int compare_forces;  /* the reference holds forces (_force.sto): controls = F / F_opt */
 } Args;
 
 static double unit_or(double v, double d) { return isnan(v) ? d : v; }
@@ -291,8 +293,8 @@ static int run(Job *j, const Args *A) {
   j->frc = data_table_new(nout, (size_t)na, onames, funits);
   if (!j->act || !j->frc) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   long refcol[na];
-  double cmp_res = 0, cmp_ratio_min = INFINITY, cmp_ratio_max = 0, cmp_ratio_sum = 0, cmp_d2[na], cmp_dmax[na];
-  int cmp_n = 0;
+  double cmp_res = 0, cmp_res_t = 0, cmp_ratio_min = INFINITY, cmp_ratio_max = 0, cmp_ratio_sum = 0, cmp_d2[na], cmp_dmax[na];
+  int cmp_n = 0, cmp_res_row = 0;
   if (A->compare) {
     if (data_table_read(A->compare, &ro, &j->ref, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
     for (int i = 0; i < na; i++) {
@@ -314,7 +316,7 @@ static int run(Job *j, const Args *A) {
   double *tau0 = ld + 9 * nl, *tau1 = tau0 + n, *Am = tau1 + n, *lo = Am + (size_t)nr * na, *hi = lo + na;
   double *len = hi + na, *vel = len + m->nmuscles, *arm = vel + m->nmuscles;
   double *x = arm + (size_t)m->nmuscles * nr, *fu = x + na, *b = fu + na, *lam = b + nr;
-  int nbad = 0;
+  int nbad = 0, worst_row = 0;
   double worst = 0, worst_t = 0;
   for (size_t o = 0; o < nout && j->rc == 0; o++) {
     size_t r = r0 + o * (size_t)A->step;
@@ -437,7 +439,14 @@ static int run(Job *j, const Args *A) {
     }
     if (st != SO_QP_OK) {
       nbad++;
-      if (res > worst) worst = res, worst_t = tm;
+      if (res > worst) {
+        worst = res, worst_t = tm;
+        for (int rw = 0; rw < nr; rw++) {
+          double sres = -b[rw];
+          for (int i = 0; i < na; i++) sres += Am[(size_t)rw * na + i] * x[i];
+          if (fabs(sres) >= res * (1 - 1e-9)) worst_row = rw;
+        }
+      }
       for (int i = 0; i < nr; i++) lam[i] = 0; /* do not carry a diverged start */
     }
     if (j->ref) { /* the reference's controls at this frame, against these constraints */
@@ -447,6 +456,7 @@ static int run(Job *j, const Args *A) {
         double xr[na], jr = 0, jo = 0;
         for (int i = 0; i < na; i++) {
           xr[i] = refcol[i] >= 0 ? data_table_col(j->ref, (size_t)refcol[i])[rr] : 0;
+          if (A->compare_forces) xr[i] = fu[i] != 0 ? xr[i] / fu[i] : 0;
           jr += xr[i] * xr[i], jo += x[i] * x[i];
           double dd = x[i] - xr[i];
           cmp_d2[i] += dd * dd;
@@ -455,7 +465,7 @@ static int run(Job *j, const Args *A) {
         for (int rw = 0; rw < nr; rw++) {
           double s = -b[rw];
           for (int i = 0; i < na; i++) s += Am[(size_t)rw * na + i] * xr[i];
-          if (fabs(s) > cmp_res) cmp_res = fabs(s);
+          if (fabs(s) > cmp_res) cmp_res = fabs(s), cmp_res_row = rw, cmp_res_t = tm;
         }
         if (jr > 0) {
           double ratio = jo / jr;
@@ -475,15 +485,16 @@ static int run(Job *j, const Args *A) {
   hl_free(W);
   if (j->rc) return j->rc;
   if (nbad) {
-    char a[32], bb[64];
+    char a[32], bb[320];
     snprintf(a, sizeof a, "%d", nbad);
-    snprintf(bb, sizeof bb, "%.3g at t = %.6g s", worst, worst_t);
+    snprintf(bb, sizeof bb, "%.3g on %s at t = %.6g s", worst, m->coords[rows[worst_row]].name, worst_t);
     fprintf(stderr, "hypoload so: warning: %s frame(s): the actuators cannot meet the inverse-dynamics "
             "forces within their bounds (largest shortfall %s); those rows hold the closest solution\n", a, bb);
   }
   if (j->ref) {
     printf("compare %s: %d frames matched by time\n", A->compare, cmp_n);
-    printf("  reference controls against these constraints: largest residual %.3g (N*m or N)\n", cmp_res);
+    printf("  reference controls against these constraints: largest residual %.3g (N*m or N), %s at t = %.6g s\n",
+           cmp_res, nr ? m->coords[rows[cmp_res_row]].name : "-", cmp_res_t);
     printf("  cost sum(x^2) ours / reference: mean %.6f, min %.6f, max %.6f\n", cmp_n ? cmp_ratio_sum / cmp_n : NAN,
            cmp_ratio_min, cmp_ratio_max);
     for (int i = 0; i < na; i++)
@@ -529,7 +540,8 @@ int cli_so(int argc, char **argv) {
         return CLI_USER_ERROR;
       }
       A.step = (int)v;
-    } else if (!strcmp(a, "--compare") && has) {
+    } else if ((!strcmp(a, "--compare") || !strcmp(a, "--compare-forces")) && has) {
+      A.compare_forces = a[9] == '-';
       A.compare = argv[++i];
     } else if (!strcmp(a, "--moment-arms")) {
       A.arms = 1;

@@ -144,6 +144,7 @@ typedef struct {
   double ground[3]; /* in ground, m */
   int wrap;         /* -1 for path points; the wrap object for tangent points */
   double wrap_length; /* on the second tangent point: length on the surface from the first */
+  int point;        /* index in model->points for path points, -1 for tangent points */
 } PathVertex;
 
 typedef struct PathSet PathSet;
