@@ -87,7 +87,7 @@ int so_qp_solve(const SoQp *p, const double *b, double *lambda, double *x, doubl
   double bscale = 0, ascale = 0;
   for (int j = 0; j < n; j++) bscale = fmax(bscale, fabs(b[j]));
   for (size_t k = 0; k < (size_t)n * na; k++) ascale = fmax(ascale, fabs(p->A[k]));
-  const double tol = 1e-10 * (1 + bscale);
+  const double tol = 1e-12 * (1 + bscale);
   double phi = primal(p, b, lambda, x, u), r = residual(p, b, x, g);
   /* Levenberg-style shift: small while full Newton steps are taken, raised when the free
    * controls do not span every row (the step then would run off along a flat direction) */
@@ -145,7 +145,7 @@ int so_qp_solve(const SoQp *p, const double *b, double *lambda, double *x, doubl
   /* the dual iterate leaves x on the bounds it needs: recompute u for the caller's x */
   primal(p, b, lambda, x, u);
   r = residual(p, b, x, g);
-  if (r <= 1e2 * tol) st = SO_QP_OK; /* 1e-8 relative: far below any force that matters */
+  if (r <= 1e4 * tol) st = SO_QP_OK; /* 1e-8 relative: far below any force that matters */
   if (resid) *resid = r;
   if (iters) *iters = it;
   return st;

@@ -26,7 +26,7 @@ typedef struct {
 } SoQp;
 
 enum {
-  SO_QP_OK = 0,         /* converged: |A x - b| <= tol (1e-10 relative) */
+  SO_QP_OK = 0,         /* converged: |A x - b| <= 1e-8 (1 + max|b|), usually 1e-12 */
   SO_QP_NOT_MET = 1,    /* the constraints cannot be met within the bounds (or no
                            convergence in 200 Newton steps): x is the closest the bounds allow
                            in the dual's sense; resid says by how much */
