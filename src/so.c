@@ -246,7 +246,7 @@ int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves 
   double along = l_mt - ls, width = lo * sin(al);
   if (along <= 0.01 * lo) { /* slack tendon longer than the path: the fibre cannot pull */
     *f_unit = 0;
-    return 0;
+    return 1;
   }
   double lm = sqrt(along * along + width * width), cosa = along / lm;
   double lmn = lm / lo, vmn = v_mt * cosa / (vmax * lo);

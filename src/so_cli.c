@@ -316,7 +316,9 @@ static int run(Job *j, const Args *A) {
   double *tau0 = ld + 9 * nl, *tau1 = tau0 + n, *Am = tau1 + n, *lo = Am + (size_t)nr * na, *hi = lo + na;
   double *len = hi + na, *vel = len + m->nmuscles, *arm = vel + m->nmuscles;
   double *x = arm + (size_t)m->nmuscles * nr, *fu = x + na, *b = fu + na, *lam = b + nr;
-  int nbad = 0, worst_row = 0;
+  int nbad = 0, worst_row = 0, slack[na];
+  double slack_t[na], slack_l[na];
+  for (int i = 0; i < na; i++) slack[i] = 0, slack_t[i] = slack_l[i] = 0;
   double worst = 0, worst_t = 0;
   for (size_t o = 0; o < nout && j->rc == 0; o++) {
     size_t r = r0 + o * (size_t)A->step;
@@ -383,9 +385,13 @@ static int run(Job *j, const Args *A) {
       int mk = mus[i];
       const OsimMuscle *mu = &m->muscles[mk];
       if (mu->cls == OSIM_MUSCLE_OTHER) fu[i] = unit_or(mu->optimal_force, 1.0);
-      else if (so_muscle_unit_force(m, mk, A->mode, j->curves, len[mk], vel[mk], &fu[i], msg, sizeof msg)) {
-        fail(j, CLI_USER_ERROR, "%s%s", msg, "");
-        break;
+      else {
+        int us = so_muscle_unit_force(m, mk, A->mode, j->curves, len[mk], vel[mk], &fu[i], msg, sizeof msg);
+        if (us < 0) {
+          fail(j, CLI_USER_ERROR, "%s%s", msg, "");
+          break;
+        }
+        if (us == 1 && slack[i]++ == 0) slack_t[i] = tm, slack_l[i] = len[mk];
       }
       for (int rr = 0; rr < nr; rr++) Am[(size_t)rr * na + i] = arm[(size_t)mk * nr + rr] * fu[i];
       lo[i] = unit_or(mu->min_control, 0.0), hi[i] = unit_or(mu->max_control, 1.0);
@@ -484,6 +490,13 @@ static int run(Job *j, const Args *A) {
   }
   hl_free(W);
   if (j->rc) return j->rc;
+  for (int i = 0; i < nmus; i++)
+    if (slack[i]) {
+      const OsimMuscle *mu = &m->muscles[mus[i]];
+      fprintf(stderr, "hypoload so: warning: %s:%d: muscle '%s': tendon_slack_length %g m is longer than its "
+              "path (%g m at t = %g s) in %d frame(s); it gives no force there\n", m->file, mu->line, mu->name,
+              mu->tendon_slack_length, slack_l[i], slack_t[i], slack[i]);
+    }
   if (nbad) {
     char a[32], bb[320];
     snprintf(a, sizeof a, "%d", nbad);

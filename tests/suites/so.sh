@@ -45,5 +45,11 @@ done
 sed 's/WrapEllipsoid/WrapTorus/g' $C/model/arm26.osim >"$out/torus.osim"
 "$HYPOLOAD" so "$out/torus.osim" --coordinates $C/reference/IK/arm26_InverseKinematics.mot -o "$out/x.sto" >"$out/err" 2>&1
 [ $? -eq 1 ] && grep -q "muscle 'TRIlong' wraps over WrapTorus 'TRIlonghh', which is not supported" "$out/err" || { echo "FAIL: torus message"; cat "$out/err"; fail=1; }
+# a tendon slack length longer than the path: a warning naming the muscle, no force from it
+sed 's#<tendon_slack_length>       0.14300000 </tendon_slack_length>#<tendon_slack_length> 0.9 </tendon_slack_length>#' \
+  $C/model/arm26.osim >"$out/slack.osim"
+"$HYPOLOAD" so "$out/slack.osim" --coordinates $C/reference/IK/arm26_InverseKinematics.mot --physiology thelen -o "$out/s.sto" >"$out/err" 2>&1
+grep -q "slack.osim:[0-9]*: muscle 'TRIlong': tendon_slack_length 0.9 m is longer than its path" "$out/err" || { echo "FAIL: slack warning"; cat "$out/err"; fail=1; }
+awk 'NR > 7 && $2 != 0 { print "FAIL: slack TRIlong active " $2; exit 1 }' "$out/s.sto" || fail=1
 [ $fail -eq 0 ] && echo "ok: all"
 exit $fail

@@ -594,6 +594,27 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
     assert_null(ps);
     assert_non_null(strstr(msg, "out of memory"));
   }
+  /* a path whose points coincide: zero length, named */
+  {
+    PathModelFk *fk = NULL;
+    assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
+    int bra = osim_find_muscle(m, "BRA");
+    OsimPathPoint *p0 = &m->points[m->muscles[bra].first_point], *p1 = p0 + 1;
+    OsimPathPoint keep = *p1;
+    p1->body = p0->body;
+    memcpy(p1->location, p0->location, sizeof p1->location);
+    assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
+    double *qz = hl_calloc((size_t)m->ncoords, sizeof(double)), lz;
+    PathFrame *fz = hl_calloc((size_t)m->nbodies, sizeof *fz);
+    assert_int_equal(path_model_fk(fk, qz, fz), 0);
+    assert_int_equal(path_length(ps, bra, fz, qz, &lz, NULL, NULL, msg, sizeof msg), -1);
+    assert_non_null(strstr(msg, "muscle 'BRA' has path length 0 m"));
+    assert_non_null(strstr(msg, "arm26.osim:"));
+    *p1 = keep;
+    hl_free(qz), hl_free(fz);
+    path_set_free(ps);
+    path_model_fk_free(fk);
+  }
   /* a path with a single point */
   m->muscles[tri].npoints = 1;
   assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), -1);

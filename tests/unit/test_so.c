@@ -127,7 +127,7 @@ static void test_so_muscle_unit_force(void **state) {
   assert_int_equal(so_muscle_unit_force(m, k, SO_DEGROOTE, c, lmt, 0.05 * vmax, &fe, msg, sizeof msg), 0);
   assert_true(fe > mu->max_isometric_force * cos(al) * 1.01);
   /* a slack tendon longer than the path: no force */
-  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, 0.5 * mu->tendon_slack_length, 0, &f, msg, sizeof msg), 0);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, 0.5 * mu->tendon_slack_length, 0, &f, msg, sizeof msg), 1);
   NEAR(f, 0.0, 0);
   /* bad parameters name the muscle */
   m->muscles[k].optimal_fiber_length = -1;
