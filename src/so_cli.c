@@ -276,6 +276,9 @@ static int run(Job *j, const Args *A) {
   while (r1 > r0 && grid[r1 - 1] > A->to + 1e-9) r1--;
   if (r1 == r0) return fail(j, CLI_USER_ERROR, "%s: no frames inside the requested time range%s", A->coords, "");
   size_t nout = (r1 - r0 + (size_t)A->step - 1) / (size_t)A->step;
+  /* as OpenSim's AnalyzeTool, the last frame of the range is written even off the step grid */
+  int last_extra = (r1 - r0 - 1) % (size_t)A->step != 0;
+  nout += (size_t)last_extra;
   const char *onames[na], *aunits[na], *funits[na];
   for (int i = 0; i < nmus; i++) onames[i] = m->muscles[mus[i]].name, funits[i] = "N";
   for (int i = 0; i < ncact; i++) {
@@ -321,7 +324,7 @@ static int run(Job *j, const Args *A) {
   for (int i = 0; i < na; i++) slack[i] = 0, slack_t[i] = slack_l[i] = 0;
   double worst = 0, worst_t = 0;
   for (size_t o = 0; o < nout && j->rc == 0; o++) {
-    size_t r = r0 + o * (size_t)A->step;
+    size_t r = last_extra && o == nout - 1 ? r1 - 1 : r0 + o * (size_t)A->step;
     double tm = grid[r], d[6];
     int ki = 0;
     for (int c = 0; c < n; c++) {
