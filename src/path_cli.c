@@ -15,7 +15,7 @@
 
 static void usage(void) {
   fprintf(stderr, "usage: hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto] "
-                  "[--moment-arms COORD[,COORD...]] [--skip-unsupported-wraps] [--opensim-cylinders]\n"
+                  "[--moment-arms COORD[,COORD...]] [--path-forces] [--skip-unsupported-wraps] [--opensim-cylinders]\n"
                   "       hypoload paths MODEL.osim --fit COORD[,COORD...] [--coordinates FILE] "
                   "[--samples N] [--report FIT.md] [--cache FIT.txt]\n");
 }
@@ -144,13 +144,14 @@ static long find_coord_column(const DataTable *t, const OsimModel *m, int c) {
 int cli_paths(int argc, char **argv) {
   const char *model_path = NULL, *motion = NULL, *out = "lengths.sto", *arms_arg = NULL;
   const char *fit_arg = NULL, *report = "fit.md", *cache = NULL;
-  int flags = 0, samples = 5000;
+  int flags = 0, samples = 5000, path_forces = 0;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--coordinates") == 0 && i + 1 < argc) motion = argv[++i];
     else if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) out = argv[++i];
     else if (strcmp(argv[i], "--moment-arms") == 0 && i + 1 < argc) arms_arg = argv[++i];
     else if (strcmp(argv[i], "--skip-unsupported-wraps") == 0) flags |= PATH_SKIP_UNSUPPORTED_WRAPS;
     else if (strcmp(argv[i], "--opensim-cylinders") == 0) flags |= PATH_OPENSIM_CYLINDERS;
+    else if (strcmp(argv[i], "--path-forces") == 0) path_forces = 1;
     else if (strcmp(argv[i], "--fit") == 0 && i + 1 < argc) fit_arg = argv[++i];
     else if (strcmp(argv[i], "--report") == 0 && i + 1 < argc) report = argv[++i];
     else if (strcmp(argv[i], "--cache") == 0 && i + 1 < argc) cache = argv[++i];
@@ -210,7 +211,7 @@ int cli_paths(int argc, char **argv) {
   if (arms_arg && parse_coords(m, arms_arg, "--moment-arms", arm_coords, &narm) != 0) goto done;
   qcol = hl_malloc(sizeof(long) * (size_t)(m->ncoords ? m->ncoords : 1));
   q = hl_malloc(sizeof(double) * (size_t)(m->ncoords ? m->ncoords : 1));
-  work = hl_malloc(sizeof(double) * path_eval_work(ps));
+  work = hl_malloc(sizeof(double) * path_force_work(ps)); /* >= path_eval_work */
   l = hl_malloc(sizeof(double) * (size_t)(m->nmuscles ? m->nmuscles : 1));
   arm = hl_malloc(sizeof(double) * (size_t)(m->nmuscles ? m->nmuscles : 1) * (size_t)(narm ? narm : 1));
   if (!qcol || !q || !work || !l || !arm) goto oom;
@@ -245,8 +246,9 @@ int cli_paths(int argc, char **argv) {
     for (int c = 0; c < m->ncoords; c++)
       q[c] = qcol[c] >= 0 ? data_table_col(mot, (size_t)qcol[c])[r] : m->coords[c].default_value;
     path_apply_couplers(m, q);
-    if (path_eval_all(ps, path_model_fk, fk, q, narm, arm_coords, l, narm ? arm : NULL, NULL, NULL,
-                      work, msg, sizeof msg) != 0) {
+    if ((path_forces && narm ? path_eval_forces(ps, path_model_fk, fk, q, narm, arm_coords, l, arm, work, msg, sizeof msg)
+                             : path_eval_all(ps, path_model_fk, fk, q, narm, arm_coords, l, narm ? arm : NULL, NULL, NULL,
+                                             work, msg, sizeof msg)) != 0) {
       fprintf(stderr, "%s (time %g s in %s)\n", msg, mot->time[r], motion);
       goto done;
     }

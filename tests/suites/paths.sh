@@ -14,6 +14,13 @@ head -1 "$out/run.sto" | grep -q '^Length$' || { echo "FAIL: title line"; fail=1
 grep -q '^nRows=47$' "$out/run.sto" || { echo "FAIL: 47 rows"; fail=1; }
 grep -q '^time	addbrev_r	addlong_r' "$out/run.sto" || { echo "FAIL: muscle columns"; fail=1; }
 [ -s "$out/run_MomentArm_knee_angle_r.sto" ] || { echo "FAIL: moment-arm file"; fail=1; }
+# --path-forces: OpenSim's kind of moment arm; the same as -dl/dq for a straight-line muscle
+"$HYPOLOAD" paths $C/model/subject01_RRA_Adjusted.osim --coordinates $C/input/cmc_Kinematics_q.sto \
+  -o "$out/pf.sto" --moment-arms knee_angle_r --path-forces >"$out/log" 2>&1 || { echo "FAIL: --path-forces"; cat "$out/log"; fail=1; }
+paste "$out/run_MomentArm_knee_angle_r.sto" "$out/pf_MomentArm_knee_angle_r.sto" | awk -F'\t' -v n=0 '
+  $1 == "time" { for (i = 1; i <= NF; i++) if ($i == "recfem_r") { if (!a) a = i; else b = i } next }
+  a && b && $1 + 0 == $1 { d = $a - $b; if (d < 0) d = -d; if (d > 1e-7) bad = 1; n++ }
+  END { if (bad || n == 0) { print "FAIL: recfem_r path-force arm"; exit 1 } }' || fail=1
 # WrapTorus is not supported: the arm26 model with its ellipsoids renamed to tori
 sed 's/WrapEllipsoid/WrapTorus/g' ../shared/oracle/05_arm26_elbow_flex/model/arm26.osim >"$out/torus.osim"
 "$HYPOLOAD" paths "$out/torus.osim" --coordinates $C/input/cmc_Kinematics_q.sto \

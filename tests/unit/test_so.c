@@ -141,6 +141,62 @@ static void test_so_muscle_unit_force(void **state) {
   osim_free(m);
 }
 
+/* path_eval_forces: over single cylinders (case 04, geodesic) and straight paths the generalized
+ * force of a unit tension is the moment arm -dl/dq; over arm26's humeral-head ellipsoid it is not
+ * (OpenSim's planar path is not a geodesic), nor quite over two cylinders in series. */
+static void test_so_path_forces_against_moment_arms(void **state) {
+  (void)state;
+  const char *files[2] = {ORACLE "04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim",
+                          ORACLE "05_arm26_elbow_flex/model/arm26.osim"};
+  for (int f = 0; f < 2; f++) {
+    OsimModel *m = NULL;
+    OsimErr oe;
+    char msg[512];
+    if (osim_read_file(files[f], &m, &oe)) fail_msg("%s", oe.msg);
+    PathSet *ps = NULL;
+    PathModelFk *fk = NULL;
+    assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
+    assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
+    double *q = hl_calloc((size_t)m->ncoords, sizeof(double));
+    int coords[3], nc = 0;
+    const char *names[2][3] = {{"hip_flexion_r", "knee_angle_r", "ankle_angle_r"}, {"r_shoulder_elev", "r_elbow_flex", NULL}};
+    for (int i = 0; i < 3 && names[f][i]; i++) coords[nc++] = osim_find_coord(m, names[f][i]);
+    q[coords[1]] = f == 0 ? -0.3 : 0.8; /* knee / elbow bent so the wraps engage */
+    path_apply_couplers(m, q);
+    double *l1 = hl_malloc(sizeof(double) * (size_t)m->nmuscles * 2), *l2 = l1 + m->nmuscles;
+    double *arm = hl_malloc(sizeof(double) * (size_t)m->nmuscles * nc * 2), *gen = arm + (size_t)m->nmuscles * nc;
+    double *w1 = hl_malloc(sizeof(double) * path_eval_work(ps)), *w2 = hl_malloc(sizeof(double) * path_force_work(ps));
+    assert_int_equal(path_eval_all(ps, path_model_fk, fk, q, nc, coords, l1, arm, NULL, NULL, w1, msg, sizeof msg), 0);
+    assert_int_equal(path_eval_forces(ps, path_model_fk, fk, q, nc, coords, l2, gen, w2, msg, sizeof msg), 0);
+    double worst = 0, worst_ell = 0, worst_two = 0;
+    for (int k = 0; k < m->nmuscles; k++) {
+      NEAR(l2[k], l1[k], 0);
+      int ell = 0;
+      for (int j = 0; j < m->muscles[k].nwraps; j++)
+        ell |= m->wraps[m->pathwraps[m->muscles[k].first_wrap + j].wrap].kind == OSIM_WRAP_ELLIPSOID;
+      for (int c = 0; c < nc; c++) {
+        double d = fabs(gen[(size_t)k * nc + c] - arm[(size_t)k * nc + c]);
+        if (ell) worst_ell = fmax(worst_ell, d);
+        else if (m->muscles[k].nwraps > 1) worst_two = fmax(worst_two, d);
+        else worst = fmax(worst, d);
+
+      }
+    }
+    print_message("%s: |path force - moment arm| max %.2e m over single cylinders or none, %.2e m "
+                  "over two cylinders, %.2e m with an ellipsoid\n", f == 0 ? "case 04" : "case 05",
+                  worst, worst_two, worst_ell);
+    assert_true(worst < 2e-7); /* central differences of both, h = 1e-6 */
+    /* two objects: the 0.5 mm stopping rule leaves the path not quite stationary (gasmed_r knee
+     * 0.8 %) */
+    assert_true(worst_two < 2e-4);
+    if (f == 1) assert_true(worst_ell > 1e-5);
+    hl_free(q), hl_free(l1), hl_free(arm), hl_free(w1), hl_free(w2);
+    path_model_fk_free(fk);
+    path_set_free(ps);
+    osim_free(m);
+  }
+}
+
 /* Case 03: OpenSim's JointReaction from its own SO forces. Muscle tensions go along the paths of
  * path.h (path_length vertices, path_point_forces), with the reference residual actuators and
  * the GRF; hip_r on femur_r and on pelvis, ground_pelvis on pelvis, against the reference. */
@@ -321,6 +377,7 @@ int main(void) {
       cmocka_unit_test(test_so_qp_closed_form),
       cmocka_unit_test(test_so_qp_two_joints_kkt),
       cmocka_unit_test(test_so_muscle_unit_force),
+      cmocka_unit_test(test_so_path_forces_against_moment_arms),
       cmocka_unit_test(test_so_case03_joint_reactions_along_paths),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
