@@ -103,6 +103,22 @@ typedef struct {
 int path_wrap_sphere(const PathSphere *sph, const double p1[3], const double p2[3], double r1[3],
                      double r2[3], double *wrap_length);
 
+/* Ellipsoid with semi-axes dim along its frame's x, y, z, centred at the origin; quadrant as
+ * for cylinders; method as the PathWrap's (hybrid, midpoint, axial). */
+enum { PATH_ELLIPSOID_HYBRID = 0, PATH_ELLIPSOID_MIDPOINT = 1, PATH_ELLIPSOID_AXIAL = 2 };
+typedef struct {
+  double dim[3]; /* m, all > 0 */
+  int axis, sign;
+  int method;
+} PathEllipsoid;
+/* As OpenSim's WrapEllipsoid: wraps only a segment that cuts the ellipsoid (then
+ * PATH_WRAP_MANDATORY), along the ellipse in which the plane through both ends and a surface
+ * point c1 cuts it; c1 comes from OpenSim's axis/fan techniques and is mirrored to the
+ * quadrant's side. Tangent points are closed-form and the arc length an accurate integral,
+ * so the length is smooth wherever OpenSim's choices are. */
+int path_wrap_ellipsoid(const PathEllipsoid *ell, const double p1[3], const double p2[3],
+                        double r1[3], double r2[3], double *wrap_length);
+
 /* Parses an OpenSim quadrant name ("+x", "-y", "all", ...) into axis and sign; -1 if unknown. */
 int path_quadrant_parse(const char *name, int *axis, int *sign);
 
@@ -128,6 +144,7 @@ typedef struct {
   double ground[3]; /* in ground, m */
   int wrap;         /* -1 for path points; the wrap object for tangent points */
   double wrap_length; /* on the second tangent point: length on the surface from the first */
+  int point;        /* index in model->points for path points, -1 for tangent points */
 } PathVertex;
 
 typedef struct PathSet PathSet;
@@ -141,7 +158,7 @@ enum {
 
 /* Resolves every muscle's path of model m (which must outlive the set). Errors name the muscle
  * and the element: a path with fewer than two points, more than PATH_MAX_VERTICES vertices, a
- * wrap object of a kind not supported (ellipsoid, torus) unless flags say skip, a
+ * wrap object of a kind not supported (torus) unless flags say skip, a
  * moving point without functions. Returns 0 (skipped wraps are counted in *n_skipped when
  * non-NULL) or -1 with msg. */
 int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, char *msg,
@@ -176,6 +193,17 @@ int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doubl
                   const int *coords, double *lengths, double *arms, const double *qdot,
                   double *velocities, double *work, char *msg, size_t msglen);
 size_t path_eval_work(const PathSet *ps);
+
+/* Generalized forces per unit tension, as OpenSim applies a path's tension to the bodies:
+ * gen[k*nc + j] = sum over the path's vertices of the point force (path_point_forces, T = 1)
+ * times d(vertex position, fixed in its body)/d q_coords[j] (central differences, couplers
+ * followed). Over cylinders and spheres (geodesics) this equals the moment arm -dl/dq; over an
+ * ellipsoid OpenSim's planar path is not a geodesic, and this is what its dynamics (SO, joint
+ * reactions) use. Also gives the lengths. work: path_force_work(ps) doubles. */
+size_t path_force_work(const PathSet *ps);
+int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
+                     const int *coords, double *lengths, double *gen, double *work, char *msg,
+                     size_t msglen);
 
 /* q[dependent] = scale * fn(q[independent]) for every CoordinateCouplerConstraint. */
 void path_apply_couplers(const OsimModel *m, double *q);
