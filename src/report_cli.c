@@ -1,5 +1,6 @@
-/* report_cli.c: `hypoload report --results FILE --out DIR`: a study's report from its
- * results.json. (`hypoload report STUDY` needs the study interpreter and comes with it.) */
+/* report_cli.c: `hypoload report STUDY [--out DIR]` (the report of a study's output folder,
+ * DIR/results.json -> DIR/report/, as `hypoload run` writes it) and
+ * `hypoload report --results FILE --out DIR` (a report from any results.json). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -7,11 +8,21 @@
 
 #include "cli.h"
 #include "hypoload/report.h"
+#include "hypoload/lang.h"
 #include "hypoload/results.h"
+#include "hypoload/track_run.h"
+
+static void to_stderr(const LangDiag *d, void *ud) {
+  (void)ud;
+  fputs(d->rendered, stderr);
+}
 
 static const char usage[] =
-    "usage: hypoload report --results FILE --out DIR [--reanalyse] [--no-figures] [--no-png]\n"
-    "                       [--no-svg] [--no-sto] [--title TEXT]\n"
+    "usage: hypoload report STUDY [--out DIR] [options]\n"
+    "       hypoload report --results FILE --out DIR [options]\n"
+    "  options: [--reanalyse] [--no-figures] [--no-png] [--no-svg] [--no-sto] [--title TEXT]\n"
+    "  STUDY           a study file: reads DIR/results.json (DIR = --out, default: the study path\n"
+    "                  without .study plus .out, as for hypoload run) and writes DIR/report/\n"
     "  --results FILE  a results.json (docs/RESULTS.md)\n"
     "  --out DIR       output directory (created): tables (.md, .csv), figures/, trials/, report.html\n"
     "  --reanalyse     recompute each job's peaks, impulses and checks from its series\n"
@@ -22,36 +33,8 @@ static int user_error(const char *msg, const char *arg) {
   return CLI_USER_ERROR;
 }
 
-/* trials/<subject>_<condition>_<trial>_<guess>.sto for each kept job with a series. */
-static int write_trials(Results *r, const char *out) {
-  char dir[4096];
-  snprintf(dir, sizeof dir, "%s/trials", out);
-  if (mkdir(dir, 0777) != 0) {
-    struct stat st;
-    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-      fprintf(stderr, "hypoload report: %s: cannot create directory\n", dir);
-      return CLI_USER_ERROR;
-    }
-  }
-  for (size_t i = 0; i < r->njobs; i++) {
-    ResultsJob *j = &r->jobs[i];
-    if (!j->kept || j->series.nrows == 0 || j->series.ncols == 0) continue;
-    char name[1024], path[5200];
-    snprintf(name, sizeof name, "%s_%s_%s_%s.sto", j->subject, j->condition, j->trial, j->guess);
-    for (char *p = name; *p; p++)
-      if (*p == '/' || *p == ' ' || *p == '\\') *p = '_';
-    snprintf(path, sizeof path, "%s/%s", dir, name);
-    ResultsError err;
-    if (results_write_sto(j, path, &err) < 0) {
-      fprintf(stderr, "hypoload report: %s\n", err.msg);
-      return err.status == RESULTS_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
-    }
-  }
-  return CLI_OK;
-}
-
 int cli_report(int argc, char **argv) {
-  const char *in = NULL, *out = NULL;
+  const char *in = NULL, *out = NULL, *study = NULL;
   int reanalyse = 0, sto = 1;
   ReportOptions o;
   report_options_default(&o);
@@ -70,13 +53,39 @@ int cli_report(int argc, char **argv) {
     else if (strcmp(a, "--no-sto") == 0) sto = 0;
     else if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) { fputs(usage, stdout); return CLI_OK; }
     else if (a[0] == '-') return user_error("unknown option", a);
-    else {
-      fprintf(stderr, "hypoload report: reports from a study file (%s) need the study interpreter, "
-                      "not in this build; give its results instead: --results DIR/results.json\n", a);
+    else if (study) return user_error("only one study file, got a second:", a);
+    else study = a;
+  }
+  char inbuf[4400], outbuf[4200];
+  if (study && in) return user_error("give a study or --results FILE, not both", NULL);
+  if (study) {
+    /* the study is loaded to check it and to find its output folder's default name */
+    LangOptions lo;
+    memset(&lo, 0, sizeof lo);
+    lo.sink = to_stderr;
+    LangStudy *ls = NULL;
+    LangStatus lst = lang_load_file(study, &lo, &ls);
+    lang_study_free(ls);
+    if (lst != LANG_OK) {
+      fprintf(stderr, "hypoload report: %s has errors; no report written\n", study);
+      return lst == LANG_ENOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    }
+    size_t n = strlen(study);
+    if (n > 6 && !strcmp(study + n - 6, ".study")) n -= 6;
+    if (!out) snprintf(outbuf, 4000, "%.*s.out", (int)n, study);
+    else snprintf(outbuf, 4000, "%s", out);
+    snprintf(inbuf, sizeof inbuf, "%s/results.json", outbuf);
+    struct stat sb;
+    if (stat(inbuf, &sb) != 0) {
+      fprintf(stderr, "hypoload report: %s: no results yet (run `hypoload run %s%s%s` first)\n", inbuf, study,
+              out ? " --out " : "", out ? out : "");
       return CLI_USER_ERROR;
     }
+    in = inbuf;
+    snprintf(outbuf + strlen(outbuf), sizeof outbuf - strlen(outbuf), "/report");
+    out = outbuf;
   }
-  if (!in) return user_error("--results FILE is required", NULL);
+  if (!in) return user_error("a study file or --results FILE is required", NULL);
   if (!out) return user_error("--out DIR is required", NULL);
   Results *r = NULL;
   ResultsError rerr;
@@ -101,14 +110,10 @@ int cli_report(int argc, char **argv) {
     results_free(r);
     return CLI_INTERNAL_ERROR;
   }
-  ReportError err;
-  st = report_write(r, &o, out, &err);
-  if (st < 0) {
-    fprintf(stderr, "hypoload report: %s\n", err.msg);
-    results_free(r);
-    return st == REPORT_ERR_NOMEM || st == REPORT_ERR_PLOT ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
-  }
-  int rc = sto ? write_trials(r, out) : CLI_OK;
+  char msg[1024];
+  st = track_run_report(r, &o, sto, out, msg, sizeof msg);
+  int rc = st == 0 ? CLI_OK : st == -2 ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  if (st < 0) fprintf(stderr, "hypoload report: %s\n", msg);
   if (rc == CLI_OK) {
     size_t failed = 0;
     for (size_t i = 0; i < r->njobs; i++) failed += r->jobs[i].status == RESULTS_JOB_FAILED;

@@ -8,6 +8,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
 #include "hypoload/run.h"
+#include "hypoload/track_run.h"
 #include "run_impl.h"
 
 static void to_stderr(const LangDiag *d, void *ud) {
@@ -34,6 +35,23 @@ static int user_error(const char *fmt, const char *a) {
   fprintf(stderr, fmt, a);
   fputc('\n', stderr);
   return CLI_USER_ERROR;
+}
+
+/* DIR/results.json and DIR/report/ from the cached jobs. */
+static int publish(const HlPlan *p, const char *out) {
+  Results *r = NULL;
+  char msg[1024], rep[4200];
+  int st = track_run_collect(p, out, &r, msg, sizeof msg);
+  if (st == 0 && msg[0]) fprintf(stderr, "hypoload run: note: %s\n", msg);
+  snprintf(rep, sizeof rep, "%s/report", out);
+  if (st == 0) st = track_run_publish(r, out, rep, msg, sizeof msg);
+  results_free(r);
+  if (st < 0) {
+    fprintf(stderr, "hypoload run: %s\n", msg);
+    return st == -2 ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  }
+  printf("results: %s/results.json\nreport: %s/report.html\n", out, rep);
+  return CLI_OK;
 }
 
 int cli_run(int argc, char **argv) {
@@ -122,6 +140,12 @@ int cli_run(int argc, char **argv) {
       .only = only, .nonly = nonly, .executor = ex, .rank = rank, .nranks = nranks,
       .mpi = backend, .tty = !plain && !backend && isatty(STDOUT_FILENO), .quiet = quiet};
   rc = run_plan(lang_study_plan(s), &cfg);
+  /* The study's results and report, from the cache (rank 0; not after Ctrl-C or a user error,
+   * nor for the echo executor, whose jobs hold no results). */
+  if (!exec_spec && rank == 0 && (rc == CLI_OK || rc == CLI_SOLVER_FAILURE)) {
+    int prc = publish(lang_study_plan(s), out);
+    if (prc != CLI_OK) rc = prc;
+  }
 done:
   if (backend) backend->finalize();
   lang_study_free(s);

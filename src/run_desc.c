@@ -7,6 +7,7 @@
 
 #include "hypoload/arena.h"
 #include "hypoload/run.h"
+#include "hypoload/trials.h"
 #include "hypoload/version.h"
 #include "run_impl.h"
 
@@ -209,6 +210,21 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
   if (!bad) bad |= put_file(&b, "motion", t->motion, msg, msgcap);
   runbuf_puts(&b, ",");
   if (!bad) bad |= put_file(&b, "grf", t->grf, msg, msgcap);
+  /* files named by condition fields (inverse dynamics, external loads): only when present,
+   * so that the descriptions of studies without them stay as they were */
+  static const char *const cfile[] = {"inverse_dynamics", "external_loads"};
+  for (size_t k = 0; k < 2 && !bad; k++) {
+    char fp[4096];
+    int h = trials_condition_file(p, (size_t)j->trial, cfile[k], fp, sizeof fp);
+    if (h < 0) {
+      snprintf(msg, msgcap, "%s:%d:%d: condition '%s': %s must be a file name", p->file, c->loc.line, c->loc.col,
+               c->name, cfile[k]);
+      bad = 1;
+    } else if (h > 0) {
+      runbuf_puts(&b, ",");
+      bad |= put_file(&b, cfile[k], fp, msg, msgcap);
+    }
+  }
   runbuf_puts(&b, ",\"crop\":");
   if (t->crop.kind == HL_CROP_TOUCHDOWN_TO_TOUCHDOWN) {
     runbuf_puts(&b, "{\"kind\":\"touchdown_to_touchdown\",\"before\":"); runbuf_json_num(&b, t->crop.before);

@@ -58,6 +58,28 @@ int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *s, DataEr
   return DATA_OK;
 }
 
+int trials_condition_file(const HlPlan *p, size_t i, const char *key, char *out, size_t cap) {
+  const HlTrial *t = &p->trials[i];
+  if (t->condition < 0 || (size_t)t->condition >= p->nconditions) return 0;
+  const HlPVal *v = plan_field(p->conditions[t->condition].fields, key);
+  if (!v) return 0;
+  if (v->kind != HL_PV_STR || !v->str[0]) return -1;
+  const char *slash = p->file ? strrchr(p->file, '/') : NULL;
+  size_t k = 0;
+  if (v->str[0] != '/' && slash) k = (size_t)snprintf(out, cap, "%.*s/", (int)(slash - p->file), p->file);
+  for (const char *q = v->str; *q && k + 1 < cap; q++) {
+    if (!strncmp(q, "{trial}", 7)) {
+      k += (size_t)snprintf(out + k, cap - k, "%s", t->name ? t->name : "");
+      q += 6;
+    } else {
+      out[k++] = *q;
+    }
+  }
+  if (k >= cap) k = cap - 1;
+  out[k] = 0;
+  return 1;
+}
+
 /* The support force recorded with the plates: a GRF column naming the support system. */
 static const char *support_column(const DataTable *g) {
   for (size_t c = 0; c < g->ncols; c++) {
@@ -80,12 +102,29 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
     snprintf(e->msg, sizeof e->msg, "%s", de.msg);
     return;
   }
-  const char *missing = !file_exists(t->motion) ? t->motion : t->grf && !file_exists(t->grf) ? t->grf : NULL;
+  char id[4096];
+  int hid = trials_condition_file(p, i, "inverse_dynamics", id, sizeof id);
+  if (hid < 0) {
+    e->state = TRIALS_FAILED;
+    e->status = DATA_ERR_ARG;
+    say(e->msg, sizeof e->msg, t, e->condition, "the condition's inverse_dynamics must be a file name (\"{trial}\" "
+        "stands for the trial's name)");
+    return;
+  }
+  if (hid > 0 && !(spec.moments = arena_strdup(a, id))) {
+    e->state = TRIALS_FAILED;
+    e->status = DATA_ERR_NOMEM;
+    say(e->msg, sizeof e->msg, t, e->condition, "out of memory");
+    return;
+  }
+  const char *missing = !file_exists(t->motion) ? t->motion : t->grf && !file_exists(t->grf) ? t->grf
+                        : spec.moments && !file_exists(spec.moments) ? spec.moments : NULL;
   if (missing) {
     e->state = TRIALS_MISSING;
     e->status = DATA_ERR_IO;
     say(e->msg, sizeof e->msg, e->trial, e->condition, "%s file '%s' does not exist",
-        missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion") : "ground reaction", missing);
+        missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion")
+        : missing == t->grf ? "ground reaction" : "inverse dynamics", missing);
     return;
   }
   if (spec.grf) { /* the BWSS column, when the force file has one */
@@ -131,6 +170,28 @@ int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
     s->nmissing += s->e[i].state == TRIALS_MISSING;
     s->nfailed += s->e[i].state == TRIALS_FAILED;
   }
+  *out = s;
+  return DATA_OK;
+}
+
+int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out) {
+  *out = NULL;
+  if (i >= p->ntrials) return DATA_ERR_ARG;
+  Arena a;
+  arena_init(&a);
+  TrialsSet *s = arena_calloc(&a, 1, sizeof *s);
+  TrialsEntry *e = s ? arena_calloc(&a, 1, sizeof *e) : NULL;
+  if (!e) {
+    arena_free(&a);
+    return DATA_ERR_NOMEM;
+  }
+  s->arena = a;
+  s->n = 1;
+  s->e = e;
+  load_one(p, i, subject, &s->arena, e);
+  s->nloaded = e->state == TRIALS_LOADED;
+  s->nmissing = e->state == TRIALS_MISSING;
+  s->nfailed = e->state == TRIALS_FAILED;
   *out = s;
   return DATA_OK;
 }

@@ -13,7 +13,9 @@
  * condition's optional `pipeline` field ("cowburn2024", "opensim", "none"), else cowburn2024;
  * the support force from a GRF column whose name contains "support" or "bwss" (the BWSS load
  * cell recorded with the plates), else none (the condition's constant support needs no data).
- * The plan names no inverse-dynamics file, so moments stay NULL.
+ * Inverse dynamics (the moments a problem tracks) come from the condition's optional field
+ * `inverse_dynamics = "path"` (relative to the study file; "{trial}" stands for the trial's
+ * name, e.g. "id/{trial}_ID.sto"); without it moments stay NULL.
  *
  * Library code: nothing here prints except trials_check_print, the `hypoload check` side. */
 #ifndef HYPOLOAD_TRIALS_H
@@ -55,6 +57,13 @@ int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *spec, Dat
 /* Loads every trial of the plan (never stops at a bad one). *out is NULL only when out of memory
  * (DATA_ERR_NOMEM). */
 int trials_load(const HlPlan *p, int subject, TrialsSet **out);
+/* The file a condition field names for plan trial i (key "inverse_dynamics", "external_loads"):
+ * "{trial}" replaced by the trial's name, relative to the study file's directory. 1 with the
+ * path in out; 0 when the condition has no such field; -1 when it is not a non-empty string. */
+int trials_condition_file(const HlPlan *p, size_t i, const char *key, char *out, size_t cap);
+/* Loads plan trial i only (a set with n = 1: e[0] is trial i), as trials_load does for each
+ * trial; for a job, which needs one trial. DATA_ERR_ARG when i is out of range. */
+int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out);
 TrialsSet *trials_free(TrialsSet *s);
 /* Writes each loaded trial's outputs (data_trial_write: <name>_references.sto and
  * <name>_summary.txt, sampled every dt s) into dir, and trials_summary.txt listing every trial

@@ -2,7 +2,7 @@
 # run_cache.sh: `hypoload run` with the built-in echo executor (solves nothing, writes each job's
 # description): the pool, the cache (a rerun solves nothing; a changed weight reruns only the jobs
 # of its problem; a changed data file only its trial), --only, crash isolation, Ctrl-C and resume,
-# and the default executor's "not in this build" error.
+# and the default (tracking) executor's error on a file that is no model.
 set -u
 : "${HYPOLOAD:=build/asan/hypoload}"
 case "$HYPOLOAD" in /*) ;; *) HYPOLOAD="$PWD/$HYPOLOAD" ;; esac
@@ -52,10 +52,13 @@ run() { "$HYPOLOAD" run w.study --plain "$@" >out.txt 2>err.txt; echo $? >rc.txt
 solved() { grep -c '^\[[0-9]*/[0-9]*\] solved' out.txt; }
 entries() { ls w.out/cache | grep -vc '^\.' ; }
 
-# The default executor: no tracking solver bound yet.
-"$HYPOLOAD" run w.study >out.txt 2>err.txt; rc=$?
-check '[ $rc = 1 ] && grep -q "the tracking solver is not in this build" err.txt && [ ! -d w.out ]' \
-  "default executor: exit 1, 'the tracking solver is not in this build', nothing written"
+# The default executor is the tracking solver: these files are no model, so every job is an
+# error naming the file (exit 2), nothing is cached, and results.json lists the jobs as not run.
+"$HYPOLOAD" run w.study --plain >out.txt 2>err.txt; rc=$?
+check '[ $rc = 2 ] && grep -q "error .*models/m.osim:1: .*expected an <OpenSimDocument> holding a <Model>" out.txt &&
+       [ "$(ls w.out/cache | grep -vc "^\.")" = 0 ] && grep -q "\"not_run\"" w.out/results.json' \
+  "default executor (track): a bad model is an error naming the file, nothing cached, jobs not_run"
+rm -rf w.out
 
 run --executor=echo -j 2
 check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = 8 ] && [ "$(entries)" = 8 ]' "first run: 8 jobs solved on 2 workers, 8 cache entries"

@@ -1,0 +1,48 @@
+/* track_run.h: the tracking solver (track.h) bound to the study runner (run.h) as its default
+ * executor "track", and the study's results gathered from the runner's cache.
+ *
+ * One job = one trial of one subject solved from one guess (the plan has one job per guess).
+ * The executor (run_default_executor, defined in src/track_run.c) loads the subject's .osim
+ * model and the job's trial (trials_load_one), builds the TrackSpec (track_spec_defaults,
+ * track_spec_set_loads for a condition's `external_loads` file, track_spec_add_muscles when the
+ * model has muscles, track_spec_from_plan, the problem's optional `window` and
+ * `surrogate.samples` fields), solves, and writes into the job's directory:
+ *   job_result.json       a results.json (docs/RESULTS.md) holding this one job: status, IPOPT
+ *                         status and iterations, cost, tracking RMSE, reserves, analyses, series
+ *   series.sto            that job's series (results_write_sto)
+ *   states.sto            q, qdot, muscle activations and normalised tendon forces
+ *   controls.sto          qddot, reserve torques, GRF controls
+ *   muscle_forces.sto     tendon, active and passive fibre forces (N), actuator torques
+ *   joint_reactions.sto   per joint: force on the child by the parent and moment, ground frame
+ * (docs/RUNNER.md, "The tracking executor").
+ *
+ * After the jobs, track_run_collect reads every job's cached job_result.json into one Results
+ * (jobs without a cached result appear as not_run), marks the kept guess of each trial, computes
+ * per-condition mean +- SD and, when the plan has an adaptation block, the prescription; and
+ * track_run_publish writes DIR/results.json atomically and the report into DIR/report/. */
+#ifndef HYPOLOAD_TRACK_RUN_H
+#define HYPOLOAD_TRACK_RUN_H
+
+#include <stddef.h>
+
+#include "hypoload/plan.h"
+#include "hypoload/report.h"
+#include "hypoload/results.h"
+
+/* Goes into every job's cache key: bump it whenever what a job computes or writes changes. */
+#define TRACK_RUN_VERSION "1"
+#define TRACK_RUN_RECORD "job_result.json"
+
+/* The study's Results from the cache under out_dir (jobs of every subject, condition, trial and
+ * guess of the plan; hashes computed with the default executor). Returns 0, or < 0 with msg. */
+int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char *msg, size_t cap);
+/* Writes out_dir/results.json (temporary + fsync + rename: a failure leaves the old file) and
+ * the report (report_write plus trials/<job>.sto) into report_dir. Returns 0, or < 0 with msg
+ * (-1 bad input or I/O, -2 out of memory). */
+int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, char *msg, size_t cap);
+/* The report of r into dir: report_write with o (NULL: defaults) and, when sto, each kept job's
+ * series as trials/<subject>_<condition>_<trial>_<guess>.sto. 0, or < 0 with msg (-2: out of
+ * memory or the plotting library failed). */
+int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, char *msg, size_t cap);
+
+#endif

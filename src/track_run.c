@@ -1,0 +1,901 @@
+/* track_run.c: the tracking solver as the runner's default executor "track" (one job = one trial
+ * from one guess), its per-job files, and the study's Results gathered from the cache (see
+ * include/hypoload/track_run.h and docs/RUNNER.md "The tracking executor"). */
+#include "hypoload/track_run.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "hypoload/arena.h"
+#include "hypoload/data.h"
+#include "hypoload/osim.h"
+#include "hypoload/report.h"
+#include "hypoload/run.h"
+#include "hypoload/track.h"
+#include "hypoload/trials.h"
+#include "hypoload/version.h"
+#include "adapt_impl.h" /* adapt_study_params: the adaptation block -> AdaptParams */
+
+#define G_EARTH 9.81 /* body weight = mass x 9.81 N, as results.h and the spec */
+
+/* ---- progress: IPOPT's iteration lines, read from stdout in a thread ------------------------
+ * track_solve offers no per-iteration callback (TrackSpec has no progress hook), so the job
+ * asks IPOPT for its iteration table (print_level 5), points stdout at a pipe while it solves
+ * and parses "iter[r] objective inf_pr ..." lines there. Nothing of it reaches the terminal. */
+typedef struct {
+  RunProgressFn fn;
+  void *ud;
+  int rd, saved;        /* pipe read end; the real stdout */
+  pthread_t th;
+  int running;
+  FILE *log;            /* IPOPT's output is kept here (the job's ipopt.txt), or NULL */
+  RunProgress last;     /* the last line parsed (iter -1: none) */
+} Tap;
+
+/* "  12r 1.2345678e+02 3.45e-01 ..." -> iteration, objective, inf_pr; 0 if not such a line. */
+static int parse_iter_line(const char *s, RunProgress *p) {
+  char *e;
+  while (*s == ' ') s++;
+  if (*s < '0' || *s > '9') return 0;
+  long it = strtol(s, &e, 10);
+  if (*e == 'r') e++;
+  if (*e != ' ') return 0;
+  const char *q = e;
+  double obj = strtod(q, &e);
+  if (e == q || *e != ' ') return 0;
+  q = e;
+  double inf = strtod(q, &e);
+  if (e == q || (*e != ' ' && *e != '\n' && *e)) return 0;
+  p->iter = (int)it, p->objective = obj, p->inf_pr = inf;
+  return 1;
+}
+
+static void *tap_main(void *arg) {
+  Tap *t = arg;
+  char buf[4096], line[512];
+  size_t n = 0;
+  for (;;) {
+    ssize_t k = read(t->rd, buf, sizeof buf);
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) break;
+    for (ssize_t i = 0; i < k; i++) {
+      if (buf[i] != '\n') {
+        if (n + 1 < sizeof line) line[n++] = buf[i];
+        continue;
+      }
+      line[n] = 0, n = 0;
+      if (t->log) fprintf(t->log, "%s\n", line);
+      RunProgress p;
+      if (parse_iter_line(line, &p)) {
+        t->last = p;
+        if (t->fn) t->fn(&p, t->ud);
+      }
+    }
+  }
+  return NULL;
+}
+
+/* Redirects stdout into the tap; 0, or -1 (then nothing changed and no progress is reported). */
+static int tap_start(Tap *t, RunProgressFn fn, void *ud, FILE *log) {
+  memset(t, 0, sizeof *t);
+  t->fn = fn, t->ud = ud, t->rd = t->saved = -1, t->log = log;
+  t->last.iter = -1, t->last.objective = t->last.inf_pr = NAN;
+  int fd[2];
+  fflush(stdout);
+  if (pipe(fd)) return -1;
+  t->saved = dup(STDOUT_FILENO);
+  if (t->saved < 0 || dup2(fd[1], STDOUT_FILENO) < 0) {
+    if (t->saved >= 0) close(t->saved);
+    close(fd[0]), close(fd[1]);
+    t->saved = -1;
+    return -1;
+  }
+  close(fd[1]);
+  t->rd = fd[0];
+  setvbuf(stdout, NULL, _IOLBF, 0); /* IPOPT writes through stdout: one line at a time */
+  if (pthread_create(&t->th, NULL, tap_main, t)) {
+    fflush(stdout);
+    dup2(t->saved, STDOUT_FILENO);
+    close(t->saved), close(t->rd);
+    t->saved = t->rd = -1;
+    return -1;
+  }
+  t->running = 1;
+  return 0;
+}
+
+static void tap_stop(Tap *t) {
+  if (!t->running) return;
+  fflush(stdout);
+  dup2(t->saved, STDOUT_FILENO); /* the pipe's last write end closes: the thread sees EOF */
+  close(t->saved);
+  pthread_join(t->th, NULL);
+  close(t->rd);
+  t->running = 0;
+}
+
+/* ---- small helpers ------------------------------------------------------------------------ */
+/* A numeric field of a record by dotted path ("surrogate.samples"), or NULL. */
+static const HlPVal *field_path(const HlPVal *rec, const char *path) {
+  char key[128];
+  while (rec && *path) {
+    const char *dot = strchr(path, '.');
+    size_t n = dot ? (size_t)(dot - path) : strlen(path);
+    if (n >= sizeof key) return NULL;
+    memcpy(key, path, n), key[n] = 0;
+    rec = plan_field(rec, key);
+    path += n + (dot != NULL);
+  }
+  return rec;
+}
+
+static int has_prefix(const char *s, const char *pre) { return strncmp(s, pre, strlen(pre)) == 0; }
+static int has_suffix(const char *s, const char *suf) {
+  size_t a = strlen(s), b = strlen(suf);
+  return a >= b && strcmp(s + a - b, suf) == 0;
+}
+
+/* The analysed leg's hip, knee and ankle coordinates ("_r" or "_l") and the sign that makes
+ * extension and plantarflexion positive (FORMULATION 9): OpenSim's hip_flexion and ankle_angle
+ * are positive in flexion and dorsiflexion; knee_angle is positive in flexion in most models
+ * (range mostly positive), in extension in gait10dof18musc (range -120..10 deg). */
+typedef struct {
+  int n;
+  const char *name[3];
+  int coord[3];
+  double sign[3];
+} Legs;
+
+static void find_legs(const OsimModel *m, const char *side, Legs *L) {
+  static const char *const joint[3] = {"hip", "knee", "ankle"};
+  static const char *const coord[3] = {"hip_flexion", "knee_angle", "ankle_angle"};
+  L->n = 0;
+  for (int k = 0; k < 3; k++) {
+    int found = -1;
+    for (int c = 0; c < m->ncoords && found < 0; c++)
+      if (has_prefix(m->coords[c].name, coord[k]) && has_suffix(m->coords[c].name, side)) found = c;
+    if (found < 0) continue;
+    double s = -1;
+    if (k == 1) s = m->coords[found].range[1] > -m->coords[found].range[0] ? -1 : 1;
+    L->name[L->n] = joint[k], L->coord[L->n] = found, L->sign[L->n] = s, L->n++;
+  }
+}
+
+/* Quadriceps muscles (indices into the spec's muscles): the plan's adaptation block's list
+ * when there is one, else the analysed leg's rectus femoris and vasti (names starting
+ * rect_fem, recfem, vas). */
+static int find_quads(const HlPlan *p, const OsimModel *m, const TrackSpec *s, const char *side, int *q) {
+  int n = 0;
+  const HlAdaptation *ad = p->nadaptations ? &p->adaptations[0] : NULL;
+  for (int j = 0; j < s->nmuscles && n < RESULTS_MAX_MUSCLES; j++) {
+    const char *nm = m->muscles[s->muscle[j]].name;
+    int take = 0;
+    if (ad && ad->nmuscles) {
+      for (size_t k = 0; k < ad->nmuscles; k++) take |= strcmp(ad->muscles[k], nm) == 0;
+    } else {
+      take = has_suffix(nm, side) && (has_prefix(nm, "rect_fem") || has_prefix(nm, "recfem") || has_prefix(nm, "vas"));
+    }
+    if (take) q[n++] = j;
+  }
+  return n;
+}
+
+/* ---- the job's files ---------------------------------------------------------------------- */
+typedef struct {
+  size_t n, cap;
+  const char **names, **units;
+  double **cols;
+} Cols;
+
+static int cols_add(Cols *c, Arena *a, const char *name, const char *unit, double *col) {
+  if (c->n == c->cap) {
+    size_t cap = c->cap ? 2 * c->cap : 64;
+    const char **nn = arena_calloc(a, cap, sizeof *nn), **uu = arena_calloc(a, cap, sizeof *uu);
+    double **cc = arena_calloc(a, cap, sizeof *cc);
+    if (!nn || !uu || !cc) return -1;
+    if (c->n) {
+      memcpy(nn, c->names, c->n * sizeof *nn), memcpy(uu, c->units, c->n * sizeof *uu);
+      memcpy(cc, c->cols, c->n * sizeof *cc);
+    }
+    c->names = nn, c->units = uu, c->cols = cc, c->cap = cap;
+  }
+  c->names[c->n] = name ? arena_strdup(a, name) : NULL;
+  c->units[c->n] = unit, c->cols[c->n] = col;
+  if (!c->names[c->n]) return -1;
+  c->n++;
+  return 0;
+}
+
+/* Column from a row-major nt x stride array at offset off, times scale. */
+static double *strided(Arena *a, const double *x, int nt, int stride, int off, double scale) {
+  double *v = arena_calloc(a, (size_t)nt + 1, sizeof *v);
+  if (v)
+    for (int k = 0; k < nt; k++) v[k] = scale * x[(size_t)k * stride + off];
+  return v;
+}
+
+static int write_table(const TrackResult *r, const Cols *c, const char *title, const char *dir,
+                       const char *file, char *msg, size_t cap) {
+  DataTable *t = data_table_new((size_t)r->nt, c->n, c->names, c->units);
+  if (!t) return (void)snprintf(msg, cap, "out of memory writing %s", file), -2;
+  t->title = title;
+  memcpy(t->time, r->t, (size_t)r->nt * sizeof *t->time);
+  for (size_t j = 0; j < c->n; j++) memcpy(data_table_col(t, j), c->cols[j], (size_t)r->nt * sizeof(double));
+  char path[4200];
+  snprintf(path, sizeof path, "%s/%s", dir, file);
+  DataError de;
+  int st = data_table_write(t, path, 0, &de);
+  data_table_free(t);
+  if (st) return (void)snprintf(msg, cap, "%s", de.msg), -1;
+  return 0;
+}
+
+/* states, controls, muscle forces, joint reactions as OpenSim Storage files (SI, radians). */
+static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult *r, const char *dir, char *msg,
+                      size_t cap) {
+  Arena a;
+  arena_init(&a);
+  int nc = r->ncoords, nm = r->nmuscles, nt = r->nt, bad = 0;
+  char nm_buf[256];
+  Cols st = {0}, ct = {0}, mf = {0}, jr = {0};
+  for (int c = 0; c < nc; c++) {
+    const OsimCoordinate *co = &m->coords[c];
+    const char *u = co->motion == OSIM_MOTION_TRANSLATIONAL ? "m" : "rad";
+    bad |= cols_add(&st, &a, co->name, u, strided(&a, r->q, nt, nc, c, 1));
+    snprintf(nm_buf, sizeof nm_buf, "%s_u", co->name);
+    bad |= cols_add(&st, &a, nm_buf, "", strided(&a, r->qd, nt, nc, c, 1));
+    snprintf(nm_buf, sizeof nm_buf, "%s_acc", co->name);
+    bad |= cols_add(&ct, &a, nm_buf, "", strided(&a, r->qdd, nt, nc, c, 1));
+    if (s->role[c] == TRACK_MUSCLE && nm) {
+      snprintf(nm_buf, sizeof nm_buf, "%s_reserve", co->name);
+      bad |= cols_add(&ct, &a, nm_buf, "N*m", strided(&a, r->reserve, nt, nc, c, 1));
+      bad |= cols_add(&mf, &a, nm_buf, "N*m", strided(&a, r->reserve, nt, nc, c, 1));
+    } else if (s->role[c] != TRACK_UNACTUATED) {
+      snprintf(nm_buf, sizeof nm_buf, "%s_actuator", co->name);
+      bad |= cols_add(&mf, &a, nm_buf, co->motion == OSIM_MOTION_TRANSLATIONAL ? "N" : "N*m",
+                      strided(&a, r->act, nt, nc, c, 1));
+    }
+  }
+  for (int j = 0; j < nm; j++) {
+    const char *name = m->muscles[s->muscle[j]].name;
+    snprintf(nm_buf, sizeof nm_buf, "%s.activation", name);
+    bad |= cols_add(&st, &a, nm_buf, "", strided(&a, r->a, nt, nm, j, 1));
+    snprintf(nm_buf, sizeof nm_buf, "%s.normalized_tendon_force", name);
+    bad |= cols_add(&st, &a, nm_buf, "", strided(&a, r->ft, nt, nm, j, 1));
+    bad |= cols_add(&mf, &a, name, "N", strided(&a, r->f_tendon, nt, nm, j, 1));
+  }
+  for (int j = 0; j < nm; j++) {
+    const char *name = m->muscles[s->muscle[j]].name;
+    snprintf(nm_buf, sizeof nm_buf, "%s.active_fiber_force", name);
+    bad |= cols_add(&mf, &a, nm_buf, "N", strided(&a, r->f_active, nt, nm, j, 1));
+    snprintf(nm_buf, sizeof nm_buf, "%s.passive_fiber_force", name);
+    bad |= cols_add(&mf, &a, nm_buf, "N", strided(&a, r->f_passive, nt, nm, j, 1));
+  }
+  static const char *const axis[3] = {"x", "y", "z"};
+  for (int g = 0; g < r->ngrf; g++) {
+    const char *body = s->grf[g].body >= 0 && s->grf[g].body < m->nbodies ? m->bodies[s->grf[g].body].name : "?";
+    for (int k = 0; k < 3; k++) {
+      snprintf(nm_buf, sizeof nm_buf, "grf_%s_f%s", body, axis[k]);
+      bad |= cols_add(&ct, &a, nm_buf, "N", strided(&a, r->grf, nt, 3 * r->ngrf, 3 * g + k, 1));
+    }
+  }
+  for (int jn = 0; jn < r->njoints && jn < m->njoints; jn++) {
+    const OsimJoint *J = &m->joints[jn];
+    const char *child = J->child >= 0 && J->child < m->nbodies ? m->bodies[J->child].name : "?";
+    for (int k = 0; k < 6; k++) {
+      snprintf(nm_buf, sizeof nm_buf, "%s_on_%s_in_ground_%s%s", J->name, child, k < 3 ? "f" : "m", axis[k % 3]);
+      bad |= cols_add(&jr, &a, nm_buf, k < 3 ? "N" : "N*m", strided(&a, r->jrf, nt, 6 * r->njoints, 6 * jn + k, 1));
+    }
+  }
+  for (size_t i = 0; i < st.n + ct.n + mf.n + jr.n && !bad; i++) {
+    const Cols *c = i < st.n ? &st : i < st.n + ct.n ? &ct : i < st.n + ct.n + mf.n ? &mf : &jr;
+    size_t k = i - (c == &st ? 0 : c == &ct ? st.n : c == &mf ? st.n + ct.n : st.n + ct.n + mf.n);
+    bad |= c->cols[k] == NULL;
+  }
+  int rc = 0;
+  if (bad) rc = -2, snprintf(msg, cap, "out of memory writing the job's .sto files");
+  if (!rc) rc = write_table(r, &st, "states", dir, "states.sto", msg, cap);
+  if (!rc) rc = write_table(r, &ct, "controls", dir, "controls.sto", msg, cap);
+  if (!rc) rc = write_table(r, &mf, "muscle_forces", dir, "muscle_forces.sto", msg, cap);
+  if (!rc && jr.n) rc = write_table(r, &jr, "joint_reactions", dir, "joint_reactions.sto", msg, cap);
+  arena_free(&a);
+  return rc;
+}
+
+/* IPOPT's ApplicationReturnStatus and text from track's message "... (IPOPT status 0: ...)". */
+static int ipopt_status_of(const char *message, char *text, size_t cap) {
+  const char *k = strstr(message, "IPOPT status ");
+  text[0] = 0;
+  if (!k) return 0;
+  char *e;
+  long v = strtol(k + 13, &e, 10);
+  if (*e == ':') {
+    e++;
+    while (*e == ' ') e++;
+    const char *end = strstr(e, "); ");
+    size_t n = end ? (size_t)(end - e) : strlen(e);
+    if (n >= cap) n = cap - 1;
+    memcpy(text, e, n), text[n] = 0;
+  }
+  return (int)v;
+}
+
+typedef struct {
+  const HlPlan *p;
+  const HlJob *hj;
+  const OsimModel *m;
+  const DataTrial *tr;
+  const TrackSpec *s;
+  const TrackResult *r;
+  int converged;
+  double mass;
+  const char *side;
+} JobCtx;
+
+/* The job as a Results with one job (results.h), analyses filled. */
+static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
+  const TrackResult *r = x->r;
+  const OsimModel *m = x->m;
+  const HlPlan *p = x->p;
+  int g = r->guess, nt = r->nt, nc = r->ncoords;
+  Results *R = results_new(p->file);
+  if (!R) return (void)snprintf(msg, cap, "out of memory"), -2;
+  Arena *a = &R->arena;
+  Legs L;
+  find_legs(m, x->side, &L);
+  int q[RESULTS_MAX_MUSCLES], nq = find_quads(p, m, x->s, x->side, q);
+  const char *qn[RESULTS_MAX_MUSCLES];
+  for (int k = 0; k < nq; k++) qn[k] = m->muscles[x->s->muscle[q[k]]].name;
+  int bad = results_set_joints(R, L.name, (size_t)L.n) < 0 || results_set_muscles(R, qn, (size_t)nq) < 0;
+  const HlSubject *sub = &p->subjects[x->hj->subject];
+  ResultsJob *j = results_job_add(R, sub->name, p->conditions[x->hj->condition].name,
+                                  p->trials[x->hj->trial].name, x->hj->guess);
+  if (bad || !j) goto oom;
+  j->status = x->converged ? RESULTS_JOB_CONVERGED : RESULTS_JOB_FAILED;
+  char itext[256];
+  j->ipopt_status = ipopt_status_of(r->message, itext, sizeof itext);
+  j->ipopt_message = results_strdup(R, itext[0] ? itext : nlp_status_message(r->nlp_status[g]));
+  j->iterations = r->iters[g];
+  j->solve_time = r->solve_s[g];
+  j->message = results_strdup(R, x->converged ? "" : r->message);
+  j->cost = r->obj[g];
+  j->body_mass = x->mass;
+  double ta = r->t[0], tb = r->t[nt - 1];
+  j->t0 = ta, j->t1 = tb;
+  if (x->tr->summary.analysis0 >= ta && x->tr->summary.analysis1 <= tb && x->tr->summary.analysis0 < x->tr->summary.analysis1)
+    j->t0 = x->tr->summary.analysis0, j->t1 = x->tr->summary.analysis1;
+  double td[64];
+  size_t ntd = 0;
+  for (size_t k = 0; k < x->tr->events.ntd && ntd < 64; k++)
+    if (x->tr->events.td[k] >= ta && x->tr->events.td[k] <= tb) td[ntd++] = x->tr->events.td[k];
+  if (!j->ipopt_message || !j->message || results_touchdowns_set(R, j, td, ntd) < 0) goto oom;
+  /* tracking: every coordinate (Hicks et al. 2015, the strict ends: 2 deg, 2 cm), each GRF's
+   * vertical component (BW), the moments where the trial has inverse dynamics (N m/kg) */
+  ResultsTracking *tk = arena_calloc(a, (size_t)(2 * nc + r->ngrf + 1), sizeof *tk);
+  ResultsReserve *rv = arena_calloc(a, (size_t)nc + 1, sizeof *rv);
+  if (!tk || !rv) goto oom;
+  size_t ntk = 0, nrv = 0;
+  for (int c = 0; c < nc; c++) {
+    int tr_ = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
+    double sc = tr_ ? 1 : 180 / M_PI, mx = 0;
+    for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->q[k * nc + c] - r->q_ref[k * nc + c]));
+    tk[ntk++] = (ResultsTracking){m->coords[c].name, tr_ ? "translation" : "rotation", tr_ ? "m" : "deg",
+                                  r->rmse[c] * sc, mx * sc, tr_ ? 0.02 : 2.0, 0};
+  }
+  for (int gi = 0; gi < r->ngrf; gi++) {
+    double e = 0, mx = 0;
+    for (int k = 0; k < nt; k++) {
+      double d = (r->grf[k * 3 * r->ngrf + 3 * gi + 1] - r->grf_ref[k * 3 * r->ngrf + 3 * gi + 1]) / (x->mass * G_EARTH);
+      e += d * d, mx = fmax(mx, fabs(d));
+    }
+    int b = x->s->grf[gi].body;
+    char nm[160];
+    snprintf(nm, sizeof nm, "grf_%s_vertical", b >= 0 && b < m->nbodies ? m->bodies[b].name : "?");
+    tk[ntk++] = (ResultsTracking){results_strdup(R, nm), "grf", "BW", sqrt(e / nt), mx, NAN, 0};
+  }
+  for (int c = 0; c < nc; c++) {
+    if (isnan(r->rmse_tau[c]) || x->s->role[c] == TRACK_UNACTUATED) continue;
+    double mx = 0;
+    for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->tau[k * nc + c] - r->tau_ref[k * nc + c]));
+    if (isnan(mx)) continue;
+    char nm[160];
+    snprintf(nm, sizeof nm, "%s_moment", m->coords[c].name);
+    tk[ntk++] = (ResultsTracking){results_strdup(R, nm), "moment", "N*m/kg", r->rmse_tau[c] / x->mass, mx / x->mass, NAN, 0};
+  }
+  for (int c = 0; c < nc; c++) {
+    if (x->s->role[c] != TRACK_MUSCLE || !r->nmuscles) continue;
+    double pr = 0, pt = 0;
+    for (int k = 0; k < nt; k++) pr = fmax(pr, fabs(r->reserve[k * nc + c])), pt = fmax(pt, fabs(r->tau[k * nc + c]));
+    rv[nrv++] = (ResultsReserve){m->coords[c].name, pr, pt, NAN, 0};
+  }
+  for (size_t k = 0; k < ntk; k++)
+    if (!tk[k].name) goto oom;
+  if (results_tracking_set(R, j, tk, ntk) < 0 || results_reserves_set(R, j, rv, nrv) < 0) goto oom;
+  /* series: the analysed leg's angles, moments and vertical joint reactions, the vertical GRF
+   * of that leg, activations, quadriceps fibre forces and their normalised sum */
+  size_t ncol_max = (size_t)(3 * L.n + 2 + r->nmuscles + nq + 1 + 2 * nc);
+  const char **names = arena_calloc(a, ncol_max, sizeof *names), **groups = arena_calloc(a, ncol_max, sizeof *groups);
+  const char **units = arena_calloc(a, ncol_max, sizeof *units);
+  double *data = arena_calloc(a, ncol_max * (size_t)nt, sizeof *data);
+  if (!names || !groups || !units || !data) goto oom;
+  size_t ncol = 0;
+#define COL(nm_, gr_, un_) (names[ncol] = (nm_), groups[ncol] = (gr_), units[ncol] = (un_), data + (size_t)nt * ncol++)
+  for (int k = 0; k < L.n; k++) {
+    double *v = COL(L.name[k], "angle", "rad");
+    for (int i = 0; i < nt; i++) v[i] = L.sign[k] * r->q[i * nc + L.coord[k]];
+  }
+  for (int k = 0; k < L.n; k++) {
+    double *v = COL(L.name[k], "moment", "N*m");
+    for (int i = 0; i < nt; i++) v[i] = L.sign[k] * r->tau[i * nc + L.coord[k]];
+  }
+  if (r->njoints > 0)
+    for (int k = 0; k < L.n; k++) {
+      int jn = m->coords[L.coord[k]].joint;
+      if (jn < 0 || jn >= r->njoints) continue;
+      double *v = COL(L.name[k], "jrf", "BW");
+      for (int i = 0; i < nt; i++) v[i] = -r->jrf[(size_t)i * 6 * r->njoints + 6 * jn + 1] / (x->mass * G_EARTH);
+    }
+  if (r->ngrf) {
+    double *v = COL("vertical", "grf", "BW"), *w = COL("vertical_ref", "grf_ref", "BW");
+    for (int gi = 0; gi < r->ngrf; gi++) {
+      int b = x->s->grf[gi].body;
+      const char *bn = b >= 0 && b < m->nbodies ? m->bodies[b].name : "";
+      if (r->ngrf > 1 && !has_suffix(bn, x->side)) continue; /* the analysed leg's loads */
+      for (int i = 0; i < nt; i++) {
+        v[i] += r->grf[i * 3 * r->ngrf + 3 * gi + 1] / (x->mass * G_EARTH);
+        w[i] += r->grf_ref[i * 3 * r->ngrf + 3 * gi + 1] / (x->mass * G_EARTH);
+      }
+    }
+  }
+  for (int mu = 0; mu < r->nmuscles; mu++) {
+    double *v = COL(m->muscles[x->s->muscle[mu]].name, "activation", "");
+    for (int i = 0; i < nt; i++) v[i] = r->a[i * r->nmuscles + mu];
+  }
+  if (nq) {
+    double fsum = 0;
+    for (int k = 0; k < nq; k++) fsum += x->s->mp[q[k]].f_max;
+    double *sum = data + (size_t)nt * (ncol + (size_t)nq);
+    for (int k = 0; k < nq; k++) {
+      double *v = COL(qn[k], "quad", "N");
+      for (int i = 0; i < nt; i++) {
+        v[i] = r->f_active[i * r->nmuscles + q[k]] + r->f_passive[i * r->nmuscles + q[k]];
+        sum[i] += v[i] / fsum;
+      }
+    }
+    (void)COL("quadriceps_normalised", "adapt", ""); /* F(t) of FORMULATION 8.2, fraction of sum F_M0 */
+  }
+  for (int c = 0; c < nc; c++) {
+    int tr_ = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
+    double *v = COL(m->coords[c].name, "coordinate", tr_ ? "m" : "rad");
+    double *w = COL(m->coords[c].name, "coordinate_ref", tr_ ? "m" : "rad");
+    for (int i = 0; i < nt; i++) v[i] = r->q[i * nc + c], w[i] = r->q_ref[i * nc + c];
+  }
+#undef COL
+  if (results_series_set(R, j, (size_t)nt, r->t, ncol, names, groups, units, data) < 0) goto oom;
+  ResultsError re;
+  if (results_analyse_job(R, j, &re) < 0) {
+    snprintf(msg, cap, "analyses: %s", re.msg);
+    results_free(R);
+    return -1;
+  }
+  j->kept = x->converged;
+  *out = R;
+  return 0;
+oom:
+  results_free(R);
+  snprintf(msg, cap, "out of memory building the job's results");
+  return -2;
+}
+
+/* ---- the executor ------------------------------------------------------------------------- */
+static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud, RunStats *st, char *msg,
+                           size_t cap, void *ud) {
+  (void)ud;
+  const HlPlan *p = job->plan;
+  const HlJob *hj = job->job;
+  RunStatus rc = RUN_ERROR;
+  OsimModel *m = NULL;
+  TrialsSet *ts = NULL;
+  OsimExternalLoads *loads = NULL;
+  Results *R = NULL;
+  TrackSpec s;
+  TrackResult r;
+  int have_spec = 0, have_res = 0;
+  char err[1400], path[4200];
+  const HlSubject *sub = hj->subject >= 0 && (size_t)hj->subject < p->nsubjects ? &p->subjects[hj->subject] : NULL;
+  const HlModel *hm = sub && sub->model >= 0 ? &p->models[sub->model] : NULL;
+  const HlProblem *pr = &p->problems[hj->problem];
+  const HlCondition *cond = &p->conditions[hj->condition];
+  const HlTrial *trial = &p->trials[hj->trial];
+  if (!hm || !(hm->resolved || hm->path)) {
+    snprintf(msg, cap, "job %s: the subject has no model (give it `model = osim(\"...\")`)", hj->key);
+    goto done;
+  }
+  OsimErr oe;
+  if (osim_read_file(hm->resolved ? hm->resolved : hm->path, &m, &oe)) {
+    snprintf(msg, cap, "%s", oe.msg);
+    goto done;
+  }
+  int dst = trials_load_one(p, (size_t)hj->trial, hj->subject, &ts);
+  if (dst || ts->e[0].state != TRIALS_LOADED) {
+    snprintf(msg, cap, "%s", ts ? ts->e[0].msg : "out of memory loading the trial");
+    goto done;
+  }
+  const DataTrial *tr = ts->e[0].data;
+  if (track_spec_defaults(&s, m, tr, err, sizeof err)) {
+    snprintf(msg, cap, "%s", err);
+    goto done;
+  }
+  have_spec = 1;
+  int hl = trials_condition_file(p, (size_t)hj->trial, "external_loads", path, sizeof path);
+  if (hl < 0) {
+    snprintf(msg, cap, "%s:%d:%d: condition '%s': external_loads must be a file name (an OpenSim ExternalLoads .xml)",
+             p->file, cond->loc.line, cond->loc.col, cond->name);
+    goto done;
+  }
+  if (hl > 0) {
+    if (osim_loads_read_file(path, &loads, &oe)) {
+      snprintf(msg, cap, "%s", oe.msg);
+      goto done;
+    }
+    if (track_spec_set_loads(&s, loads, err, sizeof err)) {
+      snprintf(msg, cap, "%s", err);
+      goto done;
+    }
+  }
+  const HlPVal *mus = plan_field(pr->fields, "muscles");
+  int use_muscles = m->nmuscles > 0 && !(mus && mus->kind == HL_PV_BOOL && !mus->boolean);
+  const HlPVal *ns = field_path(pr->fields, "surrogate.samples");
+  int samples = ns && ns->kind == HL_PV_NUM && ns->num >= 10 && ns->num <= 1e6 ? (int)ns->num : 0;
+  if (ns && !samples) {
+    snprintf(msg, cap, "%s:%d:%d: problem '%s': surrogate.samples must be a number of poses (10 to 1e6)", p->file,
+             pr->loc.line, pr->loc.col, pr->name);
+    goto done;
+  }
+  if (use_muscles && track_spec_add_muscles(&s, samples, err, sizeof err)) {
+    snprintf(msg, cap, "%s", err);
+    goto done;
+  }
+  if (track_spec_from_plan(&s, p, hj->problem, hj->condition, err, sizeof err)) {
+    snprintf(msg, cap, "%s", err);
+    goto done;
+  }
+  const HlPVal *win = plan_field(pr->fields, "window");
+  if (win) {
+    if (win->kind != HL_PV_LIST || win->n != 2 || win->items[0].kind != HL_PV_NUM || win->items[1].kind != HL_PV_NUM ||
+        !(win->items[0].num < win->items[1].num)) {
+      snprintf(msg, cap, "%s:%d:%d: problem '%s': window must be [start, end] in s with start < end", p->file,
+               pr->loc.line, pr->loc.col, pr->name);
+      goto done;
+    }
+    s.t0 = win->items[0].num, s.t1 = win->items[1].num;
+  }
+  if (!strcmp(hj->guess, "data_informed")) s.guesses = 1;
+  else if (!strcmp(hj->guess, "zero")) s.guesses = 2;
+  else {
+    snprintf(msg, cap, "%s:%d:%d: problem '%s': unknown guess '%s' (expected \"data_informed\" or \"zero\")", p->file,
+             pr->loc.line, pr->loc.col, pr->name, hj->guess);
+    goto done;
+  }
+  Tap tap;
+  snprintf(path, sizeof path, "%s/ipopt.txt", job->out_dir);
+  FILE *log = fopen(path, "w"); /* IPOPT's iteration table, for the curious; optional */
+  int tapped = tap_start(&tap, progress, pud, log) == 0;
+  if (tapped) s.print_level = 5;
+  int trc = track_solve(&s, &r, err, sizeof err);
+  if (tapped) tap_stop(&tap);
+  if (log) fclose(log);
+  if (trc < 0) {
+    snprintf(msg, cap, "%s", err);
+    goto done;
+  }
+  have_res = 1;
+  int g = r.guess;
+  st->iterations = r.iters[g];
+  st->objective = r.obj[g];
+  st->inf_pr = tapped ? tap.last.inf_pr : NAN;
+  snprintf(st->solver_status, sizeof st->solver_status, "%s", nlp_status_name(r.nlp_status[g]));
+  const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
+  JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};
+  if (job_results(&x, &R, msg, cap) || write_stos(m, &s, &r, job->out_dir, msg, cap)) goto done;
+  ResultsError re;
+  snprintf(path, sizeof path, "%s/series.sto", job->out_dir);
+  R->jobs[0].sto = "series.sto";
+  if (results_write_sto(&R->jobs[0], path, &re) < 0) {
+    snprintf(msg, cap, "%s", re.msg);
+    goto done;
+  }
+  snprintf(path, sizeof path, "%s/" TRACK_RUN_RECORD, job->out_dir);
+  if (results_write_json(R, path, &re) < 0) {
+    snprintf(msg, cap, "%s", re.msg);
+    goto done;
+  }
+  if (trc == 0) {
+    rc = RUN_OK;
+    snprintf(msg, cap, "converged in %d iterations, cost %.6g", r.iters[g], r.obj[g]);
+  } else {
+    rc = RUN_FAILED;
+    snprintf(msg, cap, "%s", r.message);
+  }
+done:
+  results_free(R);
+  if (have_res) track_result_free(&r);
+  if (have_spec) track_spec_free(&s);
+  osim_loads_free(loads);
+  trials_free(ts);
+  osim_free(m);
+  return rc;
+}
+
+const RunExecutor *run_default_executor(void) {
+  static const RunExecutor ex = {"track", TRACK_RUN_VERSION, track_job, NULL};
+  return &ex;
+}
+
+/* ---- the study's results from the cache ----------------------------------------------------- */
+/* Copies job sj of src into r under the plan's labels; series file relative to results.json. */
+static int copy_job(Results *r, const ResultsJob *sj, const char *sto, char *msg, size_t cap) {
+  ResultsJob *j = results_job_add(r, sj->subject, sj->condition, sj->trial, sj->guess);
+  if (!j) goto oom;
+  j->status = sj->status;
+  j->ipopt_status = sj->ipopt_status;
+  j->ipopt_message = results_strdup(r, sj->ipopt_message);
+  j->iterations = sj->iterations;
+  j->solve_time = sj->solve_time;
+  j->message = results_strdup(r, sj->message);
+  j->cost = sj->cost;
+  j->body_mass = sj->body_mass;
+  j->t0 = sj->t0, j->t1 = sj->t1;
+  j->sto = results_strdup(r, sto);
+  const ResultsSeries *s = &sj->series;
+  if (!j->ipopt_message || !j->message || !j->sto || results_terms_set(r, j, sj->terms, sj->nterms) < 0 ||
+      results_touchdowns_set(r, j, sj->touchdowns, sj->ntouchdowns) < 0 ||
+      results_tracking_set(r, j, sj->tracking, sj->ntracking) < 0 ||
+      results_reserves_set(r, j, sj->reserves, sj->nreserves) < 0 ||
+      (s->nrows && results_series_set(r, j, s->nrows, s->time, s->ncols, s->names, s->groups, s->units, s->data) < 0))
+    goto oom;
+  if (j->series.nrows >= 2 && j->t0 < j->t1) {
+    ResultsError re;
+    if (results_analyse_job(r, j, &re) < 0) return (void)snprintf(msg, cap, "%s", re.msg), -1;
+  }
+  return 0;
+oom:
+  snprintf(msg, cap, "out of memory collecting the results");
+  return -2;
+}
+
+/* Gravity as a fraction of Earth's, with a vertical support force counted as reduced gravity
+ * (the BWSS emulation: g_eff = g - F / m). */
+static double effective_gravity(const HlPlan *p, const HlCondition *c) {
+  double g = c->gravity > 0 ? c->gravity : 9.80665, mass = p->nsubjects ? p->subjects[0].mass : 0;
+  if (c->support.kind == HL_SUPPORT_VERTICAL_FORCE && mass > 0) g -= c->support.force / mass;
+  return g / 9.80665;
+}
+
+/* The normalised quadriceps force of job j over its analysis window as an AdaptCurve (ends
+ * interpolated; arrays from a). 0 when the job has no such column. */
+static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c) {
+  const ResultsSeries *s = &j->series;
+  long col = results_series_find(s, "adapt", "quadriceps_normalised");
+  if (col < 0 || s->nrows < 2 || !(j->t0 < j->t1)) return 0;
+  const double *f = s->data + (size_t)col * s->nrows;
+  double *t = arena_calloc(a, s->nrows + 2, sizeof *t), *v = arena_calloc(a, s->nrows + 2, sizeof *v);
+  if (!t || !v) return -1;
+  size_t n = 0;
+  for (size_t i = 0; i + 1 < s->nrows; i++) {
+    double ta = s->time[i], tb = s->time[i + 1];
+    if (tb < j->t0 || ta > j->t1) continue;
+    if (n == 0) { /* first sample: the window's start */
+      double t0 = fmax(ta, j->t0);
+      t[n] = t0, v[n++] = f[i] + (f[i + 1] - f[i]) * (t0 - ta) / (tb - ta);
+    }
+    double t1 = fmin(tb, j->t1);
+    if (t1 > t[n - 1]) t[n] = t1, v[n++] = f[i] + (f[i + 1] - f[i]) * (t1 - ta) / (tb - ta);
+  }
+  if (n < 2) return 0;
+  *c = (AdaptCurve){t, v, n};
+  return 1;
+}
+
+/* The prescription of each condition from the plan's (first) adaptation block: the block's
+ * parameters (adapt_study_params), calibrated when the block asks for it (anchored on the
+ * conditions at 1 g, FORMULATION 8.4), then adapt_prescribe over the kept, converged jobs'
+ * quadriceps curves (one repetition = one analysis window, TD to TD). A condition without
+ * curves gets none. note receives why a step was skipped ("" otherwise). */
+static int prescribe(const HlPlan *p, Results *r, char *note, size_t cap) {
+  note[0] = 0;
+  if (!p->nadaptations) return 0;
+  const HlAdaptation *blk = &p->adaptations[0];
+  AdaptParams ap;
+  adapt_params_default(&ap);
+  AdaptCalibSetup cs;
+  adapt_calib_default(&cs);
+  int calibrate = 1, rc = 0;
+  Arena a;
+  arena_init(&a);
+  size_t nc = r->nconditions;
+  AdaptCurve *cv = arena_calloc(&a, r->njobs + 1, sizeof *cv), *anchor = arena_calloc(&a, r->njobs + 1, sizeof *anchor);
+  size_t *first = arena_calloc(&a, nc + 1, sizeof *first), *count = arena_calloc(&a, nc + 1, sizeof *count);
+  if (!cv || !anchor || !first || !count) { rc = -2; goto done; }
+  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, note, cap) < 0) goto done;
+  size_t ncv = 0, nanchor = 0;
+  for (size_t c = 0; c < nc; c++) {
+    first[c] = ncv;
+    for (size_t i = 0; i < r->njobs; i++) {
+      const ResultsJob *j = &r->jobs[i];
+      if (!j->kept || j->status != RESULTS_JOB_CONVERGED || strcmp(j->condition, r->conditions[c].name)) continue;
+      int k = job_curve(j, &a, &cv[ncv]);
+      if (k < 0) { rc = -2; goto done; }
+      if (k) {
+        if (fabs(r->conditions[c].gravity - 1) < 1e-3) anchor[nanchor++] = cv[ncv];
+        ncv++;
+      }
+    }
+    count[c] = ncv - first[c];
+  }
+  if (!ncv) {
+    snprintf(note, cap, "adaptation '%s': no kept job has a quadriceps force curve; no prescription", blk->name);
+    goto done;
+  }
+  if (calibrate) {
+    if (cs.stimulus == ADAPT_STIM_ANCHORED) {
+      if (!nanchor) {
+        snprintf(note, cap, "adaptation '%s': the calibration is anchored on 1 g hops, and no 1 g condition has a kept "
+                 "job; no prescription", blk->name);
+        goto done;
+      }
+      cs.anchor_hops = anchor, cs.n_anchor_hops = nanchor;
+    }
+    AdaptCalibResult cr;
+    AdaptParams fitted;
+    char m[640];
+    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, m, sizeof m);
+    if (st < 0) {
+      snprintf(note, cap, "adaptation '%s': calibration failed: %s; no prescription", blk->name, m);
+      goto done;
+    }
+    ap = fitted;
+  }
+  for (size_t c = 0; c < nc; c++) {
+    if (!count[c]) continue;
+    char m[640];
+    AdaptPrescription rx;
+    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, m, sizeof m);
+    if (st < 0) {
+      snprintf(note, cap, "adaptation '%s', condition '%s': %s", blk->name, r->conditions[c].name, m);
+      continue;
+    }
+    r->conditions[c].rx = rx;
+    r->conditions[c].has_prescription = 1;
+  }
+  r->adapt = ap;
+  r->adapt.law = results_strdup(r, ap.law ? ap.law : "wisdom2015");
+  if (!r->adapt.law) rc = -2;
+done:
+  arena_free(&a);
+  if (rc == -2) snprintf(note, cap, "out of memory computing the prescription");
+  return rc;
+}
+
+static const char *study_stem(const char *file, char *buf, size_t cap) {
+  const char *b = strrchr(file, '/');
+  b = b ? b + 1 : file;
+  snprintf(buf, cap, "%s", b);
+  char *dot = strrchr(buf, '.');
+  if (dot && !strcmp(dot, ".study")) *dot = 0;
+  return buf;
+}
+
+int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char *msg, size_t cap) {
+  *out = NULL;
+  msg[0] = 0;
+  const RunExecutor *ex = run_default_executor();
+  char stem[256];
+  Results *r = results_new(study_stem(p->file ? p->file : "study", stem, sizeof stem));
+  if (!r) return (void)snprintf(msg, cap, "out of memory"), -2;
+  r->version = results_strdup(r, HYPOLOAD_VERSION);
+  int named = 0, rc = 0;
+  for (size_t c = 0; c < p->nconditions; c++)
+    if (!results_condition_get(r, p->conditions[c].name, effective_gravity(p, &p->conditions[c]))) goto oom;
+  for (size_t i = 0; i < p->njobs; i++) {
+    const HlJob *hj = &p->jobs[i];
+    const char *sname = hj->subject >= 0 ? p->subjects[hj->subject].name : "";
+    const char *cname = p->conditions[hj->condition].name, *tname = p->trials[hj->trial].name;
+    char hash[65], path[4400], m[640];
+    size_t len;
+    char *desc = run_job_describe(p, i, ex, hash, &len, m, sizeof m);
+    Results *one = NULL;
+    ResultsError re;
+    if (desc) {
+      hl_free(desc);
+      snprintf(path, sizeof path, "%s/cache/%s/" TRACK_RUN_RECORD, out_dir, hash);
+      if (access(path, F_OK) == 0 && results_read_json(path, &one, &re) < 0) {
+        snprintf(msg, cap, "%s", re.msg);
+        rc = re.status == RESULTS_ERR_NOMEM ? -2 : -1;
+        break;
+      }
+    }
+    if (one && one->njobs == 1) {
+      if (!named) {
+        named = 1;
+        if (results_set_joints(r, one->joint_names, one->njoints) < 0 ||
+            results_set_muscles(r, one->muscle_names, one->nmuscles) < 0)
+          goto oom;
+      }
+      ResultsJob sj = one->jobs[0];
+      sj.subject = sname, sj.condition = cname, sj.trial = tname, sj.guess = hj->guess;
+      snprintf(path, sizeof path, "cache/%s/%s", hash, one->jobs[0].sto && *one->jobs[0].sto ? one->jobs[0].sto : "series.sto");
+      rc = copy_job(r, &sj, path, msg, cap);
+    } else {
+      ResultsJob *j = results_job_add(r, sname, cname, tname, hj->guess);
+      if (!j) goto oom;
+      j->status = RESULTS_JOB_NOT_RUN;
+      j->message = results_strdup(r, desc ? "no result in the cache (not run yet, or it could not run)" : m);
+      j->body_mass = hj->subject >= 0 ? p->subjects[hj->subject].mass : NAN;
+      j->cost = NAN, j->solve_time = NAN, j->t0 = j->t1 = NAN;
+      j->iterations = -1;
+      if (!j->message) goto oom;
+    }
+    results_free(one);
+    if (rc) break;
+  }
+  if (rc) {
+    results_free(r);
+    return rc;
+  }
+  results_select_kept(r);
+  if (results_summarise(r) < 0) goto oom;
+  if (prescribe(p, r, msg, cap) == -2) goto oom;
+  *out = r;
+  return 0;
+oom:
+  results_free(r);
+  snprintf(msg, cap, "out of memory collecting the results");
+  return -2;
+}
+
+/* trials/<subject>_<condition>_<trial>_<guess>.sto for each kept job with a series. */
+static int write_trials(const Results *r, const char *out, char *msg, size_t cap) {
+  char dir[4096];
+  snprintf(dir, sizeof dir, "%s/trials", out);
+  struct stat sb;
+  if (mkdir(dir, 0777) != 0 && (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)))
+    return (void)snprintf(msg, cap, "%s: cannot create directory", dir), -1;
+  for (size_t i = 0; i < r->njobs; i++) {
+    const ResultsJob *j = &r->jobs[i];
+    if (!j->kept || j->series.nrows == 0 || j->series.ncols == 0) continue;
+    char name[1024], path[5200];
+    snprintf(name, sizeof name, "%s_%s_%s_%s.sto", j->subject, j->condition, j->trial, j->guess);
+    for (char *c = name; *c; c++)
+      if (*c == '/' || *c == ' ' || *c == '\\') *c = '_';
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    ResultsError err;
+    if (results_write_sto(j, path, &err) < 0)
+      return (void)snprintf(msg, cap, "%s", err.msg), err.status == RESULTS_ERR_NOMEM ? -2 : -1;
+  }
+  return 0;
+}
+
+int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, char *msg, size_t cap) {
+  ReportOptions d;
+  if (!o) report_options_default(&d), o = &d;
+  ReportError err;
+  int st = report_write(r, o, dir, &err);
+  if (st < 0) return (void)snprintf(msg, cap, "%s", err.msg), st == REPORT_ERR_NOMEM || st == REPORT_ERR_PLOT ? -2 : -1;
+  return sto ? write_trials(r, dir, msg, cap) : 0;
+}
+
+int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, char *msg, size_t cap) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/results.json", out_dir);
+  ResultsError re;
+  if (results_write_json(r, path, &re) < 0)
+    return (void)snprintf(msg, cap, "%s", re.msg), re.status == RESULTS_ERR_NOMEM ? -2 : -1;
+  return track_run_report(r, NULL, 1, report_dir, msg, cap);
+}
