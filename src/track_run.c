@@ -567,7 +567,14 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     goto done;
   }
   const HlPVal *win = plan_field(pr->fields, "window");
-  if (win) {
+  if (win && win->kind == HL_PV_STR) {
+    if (strcmp(win->str, "cycle") || !(tr->summary.analysis0 < tr->summary.analysis1)) {
+      snprintf(msg, cap, "%s:%d:%d: problem '%s': window = \"%s\": expected \"cycle\" (touchdown to touchdown, for "
+               "a trial with a crop rule) or [start, end]", p->file, pr->loc.line, pr->loc.col, pr->name, win->str);
+      goto done;
+    }
+    s.t0 = tr->summary.analysis0, s.t1 = tr->summary.analysis1;
+  } else if (win) {
     if (win->kind != HL_PV_LIST || win->n != 2 || win->items[0].kind != HL_PV_NUM || win->items[1].kind != HL_PV_NUM ||
         !(win->items[0].num < win->items[1].num)) {
       snprintf(msg, cap, "%s:%d:%d: problem '%s': window must be [start, end] in s with start < end", p->file,
@@ -836,11 +843,12 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
       ResultsJob *j = results_job_add(r, sname, cname, tname, hj->guess);
       if (!j) goto oom;
       j->status = RESULTS_JOB_NOT_RUN;
+      j->ipopt_message = results_strdup(r, "not run");
       j->message = results_strdup(r, desc ? "no result in the cache (not run yet, or it could not run)" : m);
       j->body_mass = hj->subject >= 0 ? p->subjects[hj->subject].mass : NAN;
       j->cost = NAN, j->solve_time = NAN, j->t0 = j->t1 = NAN;
       j->iterations = -1;
-      if (!j->message) goto oom;
+      if (!j->message || !j->ipopt_message) goto oom;
     }
     results_free(one);
     if (rc) break;

@@ -55,12 +55,23 @@ def main():
     res = json.load(open(os.path.join(out, "results.json")))
     man = json.load(open(os.path.join(out, "manifest.json")))
     elapsed = {j["key"].split("/")[-1]: (j["record"] or {}).get("elapsed_s") for j in man["jobs"]}
-    print("| guess | status | IPOPT status | iterations | solve (s) | job wall (s) | cost | kept |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| guess | status | IPOPT status | iterations | solve wall (s) | job wall (s) | CPU in IPOPT / in evaluations (s) | cost | kept |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for j in res["jobs"]:
-        print("| %s | %s | %s | %s | %.1f | %s | %.6g | %s |" % (
+        cpu = "-"
+        log = os.path.join(out, os.path.dirname(j.get("sto") or ""), "ipopt.txt")
+        if j.get("sto") and os.path.exists(log):
+            ip = ev = None
+            for line in open(log):
+                if line.startswith("Total CPU secs in IPOPT"):
+                    ip = float(line.split("=")[1])
+                if line.startswith("Total CPU secs in NLP function evaluations"):
+                    ev = float(line.split("=")[1])
+            if ip is not None and ev is not None:
+                cpu = "%.1f / %.1f" % (ip, ev)
+        print("| %s | %s | %s | %s | %.1f | %s | %s | %.6g | %s |" % (
             j["guess"], j["status"], j["ipopt"]["status"], j["ipopt"]["iterations"], j["solve_time"],
-            "%.1f" % elapsed[j["guess"]] if elapsed.get(j["guess"]) is not None else "-", j["cost"],
+            "%.1f" % elapsed[j["guess"]] if elapsed.get(j["guess"]) is not None else "-", cpu, j["cost"],
             "yes" if j["kept"] else "no"))
     kept = [j for j in res["jobs"] if j["kept"]]
     if not kept:
@@ -102,9 +113,9 @@ def main():
         r = pearson(xs, ys)
         rs.append(r)
         print("| %s | %.0f | %.0f | %.0f | %.2f | %d |" % (n, max(xs), max(ys), rms, r, len(xs)))
-    good = sum(1 for r in rs if r > 0.5)
-    print("\n%d of %d muscles correlate above 0.5 (median r %.2f)" % (
-        good, len(rs), sorted(rs)[len(rs) // 2] if rs else float("nan")))
+    srt = sorted(rs)
+    med = (srt[(len(srt) - 1) // 2] + srt[len(srt) // 2]) / 2 if rs else float("nan")
+    print("\n%d of %d muscles correlate above 0.6 (median r %.2f)" % (sum(1 for r in rs if r > 0.6), len(rs), med))
     return 0
 
 
