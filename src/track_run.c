@@ -549,13 +549,14 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
       goto done;
     }
   }
-  const HlPVal *mus = plan_field(pr->fields, "muscles");
+  /* run settings of the condition (the problem block's fields are track_spec_from_plan's) */
+  const HlPVal *mus = plan_field(cond->fields, "muscles");
   int use_muscles = m->nmuscles > 0 && !(mus && mus->kind == HL_PV_BOOL && !mus->boolean);
-  const HlPVal *ns = field_path(pr->fields, "surrogate.samples");
+  const HlPVal *ns = field_path(cond->fields, "surrogate.samples");
   int samples = ns && ns->kind == HL_PV_NUM && ns->num >= 10 && ns->num <= 1e6 ? (int)ns->num : 0;
   if (ns && !samples) {
-    snprintf(msg, cap, "%s:%d:%d: problem '%s': surrogate.samples must be a number of poses (10 to 1e6)", p->file,
-             pr->loc.line, pr->loc.col, pr->name);
+    snprintf(msg, cap, "%s:%d:%d: condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", p->file,
+             cond->loc.line, cond->loc.col, cond->name);
     goto done;
   }
   if (use_muscles && track_spec_add_muscles(&s, samples, err, sizeof err)) {
@@ -566,19 +567,19 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     snprintf(msg, cap, "%s", err);
     goto done;
   }
-  const HlPVal *win = plan_field(pr->fields, "window");
+  const HlPVal *win = plan_field(cond->fields, "window");
   if (win && win->kind == HL_PV_STR) {
     if (strcmp(win->str, "cycle") || !(tr->summary.analysis0 < tr->summary.analysis1)) {
-      snprintf(msg, cap, "%s:%d:%d: problem '%s': window = \"%s\": expected \"cycle\" (touchdown to touchdown, for "
-               "a trial with a crop rule) or [start, end]", p->file, pr->loc.line, pr->loc.col, pr->name, win->str);
+      snprintf(msg, cap, "%s:%d:%d: condition '%s': window = \"%s\": expected \"cycle\" (touchdown to touchdown, for "
+               "a trial with a crop rule) or [start, end]", p->file, cond->loc.line, cond->loc.col, cond->name, win->str);
       goto done;
     }
     s.t0 = tr->summary.analysis0, s.t1 = tr->summary.analysis1;
   } else if (win) {
     if (win->kind != HL_PV_LIST || win->n != 2 || win->items[0].kind != HL_PV_NUM || win->items[1].kind != HL_PV_NUM ||
         !(win->items[0].num < win->items[1].num)) {
-      snprintf(msg, cap, "%s:%d:%d: problem '%s': window must be [start, end] in s with start < end", p->file,
-               pr->loc.line, pr->loc.col, pr->name);
+      snprintf(msg, cap, "%s:%d:%d: condition '%s': window must be [start, end] in s with start < end", p->file,
+               cond->loc.line, cond->loc.col, cond->name);
       goto done;
     }
     s.t0 = win->items[0].num, s.t1 = win->items[1].num;

@@ -5,8 +5,9 @@
  * The executor (run_default_executor, defined in src/track_run.c) loads the subject's .osim
  * model and the job's trial (trials_load_one), builds the TrackSpec (track_spec_defaults,
  * track_spec_set_loads for a condition's `external_loads` file, track_spec_add_muscles when the
- * model has muscles, track_spec_from_plan, the problem's optional `window` and
- * `surrogate.samples` fields), solves, and writes into the job's directory:
+ * model has muscles, track_spec_from_plan, and the condition's optional run settings `window`,
+ * `surrogate.samples`, `muscles`), solves, and writes into the job's directory:
+ *   ipopt.txt             IPOPT's output (iteration table and final statistics)
  *   job_result.json       a results.json (docs/RESULTS.md) holding this one job: status, IPOPT
  *                         status and iterations, cost, tracking RMSE, reserves, analyses, series
  *   series.sto            that job's series (results_write_sto)

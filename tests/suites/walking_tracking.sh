@@ -95,6 +95,46 @@ check '[ $rc = 1 ] && grep -q "job_result.json:1:.*subject" "$tmp/err3.txt" && c
   "damaged job record: error naming the file, results.json untouched"
 cp "$tmp/rec.json" "$rec"
 
+# An adaptation block added to the study changes no job (the solves come from the cache) and
+# gives the condition a prescription: repetitions = sigma* / S, S the supra-threshold integral
+# of the normalised quadriceps force over the window (FORMULATION 8.3, closed form for sigma*).
+# The variant lives beside the study so that its relative paths, hence the job hashes, match.
+adapt_study="tests/validation/.walking_adapt_$$.study"
+trap 'rm -rf "$tmp" "$adapt_study"' EXIT
+cp "$study" "$adapt_study"
+printf '%s\n' 'adaptation quadriceps {' '  model = "wisdom2015"' '  muscles = ["rect_fem_r", "vasti_r"]' \
+  '  threshold = 0.05' '  target = 3.37 %' '  max_size = 2.0' '  delta = 33.5798916775' \
+  '  tau = 316.3175158905 s' '}' >>"$adapt_study"
+"$HYPOLOAD" run "$adapt_study" -j 2 --out "$out" --plain >"$tmp/run4.txt" 2>&1; rc=$?
+check '[ $rc = 0 ] && grep -q "2 jobs: 2 cached, 0 to run" "$tmp/run4.txt"' "adaptation block added: nothing re-solved"
+cat >"$tmp/rx.py" <<'EOF'
+import json, math, sys
+r = json.load(open(sys.argv[1]))
+j = [j for j in r["jobs"] if j["kept"]][0]
+rx = r["conditions"][0]["prescription"]
+s = j["series"]
+f = [c for c in s["columns"] if c["group"] == "adapt"][0]["values"]
+t, F0, S = s["time"], 0.05, 0.0
+for i in range(len(t) - 1):
+    a, b = max(t[i], j["window"][0]), min(t[i + 1], j["window"][1])
+    n = 2000
+    for k in range(n if b > a else 0):  # (F - F0)+ of the piecewise-linear F, fine midpoint sum
+        x = a + (k + 0.5) * (b - a) / n
+        S += max(f[i] + (f[i + 1] - f[i]) * (x - t[i]) / (t[i + 1] - t[i]) - F0, 0.0) * (b - a) / n
+tau, delta, cmax, cstar = 316.3175158905, 33.5798916775, 2.0, 1.0337
+u = (cmax - cstar) / (cmax - 1)
+reps = tau * (cmax - 1) * (u ** (1 - delta) - 1) / (delta - 1) / S
+print("S %.6g s: expected %.2f repetitions; results.json %s" % (S, reps, rx and rx["reps_mean"]))
+ok = (rx is not None and rx["status"] == "ADAPT_OK" and abs(rx["reps_mean"] - reps) <= 5e-3 * reps
+      and rx["sets_per_session"] == math.ceil(rx["reps_mean"] / 36))
+sys.exit(0 if ok else 1)
+EOF
+python3 "$tmp/rx.py" "$out/results.json" >"$tmp/py2.txt" 2>&1; prc=$?
+cat "$tmp/py2.txt"
+check '[ $prc = 0 ] && grep -q "^| 1 g | 1 |" "$out/report/prescription.md"' \
+  "prescription: repetitions = sigma*/S (closed form), sets = ceil(reps / 36), in the report"
+rm -f "$adapt_study"
+
 # The report from the study's output folder.
 rm -rf "$out/report"
 "$HYPOLOAD" report "$study" --out "$out" >"$tmp/rep.txt" 2>&1; rc=$?
