@@ -19,6 +19,8 @@ static void to_stderr(const LangDiag *d, void *ud) {
 
 static void help(void) {
   printf("usage: hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--mpi] [--plain] [--quiet]\n"
+         "  solves the study's jobs (cached under DIR/cache), then writes DIR/results.json and the\n"
+         "  report DIR/report/report.html (hypoload report STUDY redraws it)\n"
          "  -j N              worker processes (default: number of cores; 1 per rank under --mpi)\n"
          "  --only KEY=VALUE  run only matching jobs; KEY: subject condition trial problem guess key\n"
          "                    (repeatable: all must match), e.g. --only 'condition=0.17 g'\n"
