@@ -19,9 +19,9 @@ $(B)/asan/track_unit: tests/unit/test_track.c $(TRACK_ASAN_OBJS) $(HEADERS)
 test-track: $(B)/asan/track_unit $(B)/asan/tests/test_track_contact
 	$(B)/asan/track_unit && $(B)/asan/tests/test_track_contact
 # Benchmark (docs/PERFORMANCE.md "Tracking"): hopper2d, synthetic bounce, contact spheres and
-# muscles, N = 50, one guess:  make bench-track [BENCH_TRACK_ARGS="N MUSCLES CODEGEN BOUNCE T"]
+# muscles, N = 50, one guess, tape VM:  make bench-track [BENCH_TRACK_ARGS="N MUSCLES CODEGEN BOUNCE T"]
 .PHONY: bench-track
-BENCH_TRACK_ARGS ?= 50 1 1 0.25 0.5
+BENCH_TRACK_ARGS ?= 50 1 0 0.25 0.5
 $(B)/rel/track_bench: tests/validation/track_bench.c tests/validation/track_hopper.h $(TRACK_REL_OBJS) $(HEADERS)
 	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $(CPPFLAGS) $< $(TRACK_REL_OBJS) -o $@ $(LDLIBS)
 bench-track: $(B)/rel/track_bench

@@ -1102,6 +1102,36 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
   }
 }
 
+/* The variable with the largest stationarity residual |df/dz + J^T lambda| among those strictly
+ * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
+ * on dual infeasibility is stuck. Scaled NLP values. */
+static void worst_dual(OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
+  NlpProblem *P = ocp_nlp(O);
+  int n = nlp_n(P), nnz = nlp_jac_nnz(P);
+  buf[0] = 0;
+  if (!sol->nlp.z || !sol->nlp.lambda) return;
+  double *r = hl_calloc((size_t)n + 1, sizeof(double)), *jv = hl_calloc((size_t)nnz + 1, sizeof(double));
+  const int *jr, *jc;
+  if (r && jv && nlp_eval_grad(P, sol->nlp.z, r) == 0 && nlp_eval_jac(P, sol->nlp.z, jv) == 0) {
+    nlp_jac_pattern(P, &jr, &jc);
+    for (int e = 0; e < nnz; e++) r[jc[e]] += jv[e] * sol->nlp.lambda[jr[e]];
+    const double *zl = nlp_zl(P), *zu = nlp_zu(P);
+    int worst = -1;
+    double w = 0;
+    for (int i = 0; i < n; i++) {
+      double z = sol->nlp.z[i], gap = 1e-6 * fmax(1, zu[i] - zl[i]);
+      if (z - zl[i] < gap || zu[i] - z < gap) continue;
+      if (fabs(r[i]) > w) w = fabs(r[i]), worst = i;
+    }
+    if (worst >= 0) {
+      char nm[160];
+      nlp_describe_var(P, worst, nm, sizeof nm);
+      snprintf(buf, len, "%s: %.3g", nm, w);
+    }
+  }
+  hl_free(r), hl_free(jv);
+}
+
 /* ---- guesses and solve ---------------------------------------------------------------------- */
 static int guess_data(Build *b, OcpProblem *O, double *z) {
   const TrackSpec *s = b->s;
@@ -1223,8 +1253,15 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   snprintf(tol, sizeof tol, "%g", s->tol);
   snprintf(it, sizeof it, "%d", s->max_iter);
   snprintf(pl, sizeof pl, "%d", s->print_level);
-  NlpOption opts[] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"}};
-  NlpSolveOptions so = {.options = opts, .n_options = 4, .max_wall_s = s->max_wall_s};
+  /* mumps_mem_percent: IPOPT's default 1000 makes MUMPS allocate (and the kernel zero) eleven
+   * times its workspace estimate at every factorization, which was half of the solve time of
+   * the hopper2d benchmark (docs/PERFORMANCE.md "Tracking"); IPOPT raises it by itself when a
+   * factorization needs more. */
+  enum { NOPT = 5, MAXOPT = 64 };
+  NlpOption opts[MAXOPT] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"}, {"mumps_mem_percent", "300"}};
+  int nopt = NOPT;
+  for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
+  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
   for (int gi = 0; gi < 2 && z; gi++) {
@@ -1240,6 +1277,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     res->iters[gi] = sol.nlp.iter;
     res->solve_s[gi] = sol.nlp.wall_s;
     res->eval_s[gi] = sol.nlp.eval_s;
+    res->cpu_s[gi] = sol.nlp.cpu_s, res->eval_cpu_s[gi] = sol.nlp.eval_cpu_s;
     res->obj[gi] = sol.obj;
     int ok = st == NLP_CONVERGED || st == NLP_ACCEPTABLE;
     if (!sol.x) {
@@ -1262,11 +1300,14 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   rc = post(b, &best, res, err, errlen);
   if (rc == 0) {
     char worst[400];
+    char dual[200];
     worst_rows(b, O, &best, worst, sizeof worst);
+    worst_dual(O, &best, dual, sizeof dual);
     snprintf(res->message, sizeof res->message,
-             "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s",
+             "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s; "
+             "largest stationarity residual (free variables): %s",
              best_ok ? "converged" : "not converged", best.nlp.status, best.nlp.message, best.nlp.inf_pr, res->max_residual,
-             res->worst, worst[0] ? worst : "(none)");
+             res->worst, worst[0] ? worst : "(none)", dual[0] ? dual : "(none)");
     rc = best_ok ? 0 : 2;
   }
   ocp_solution_free(&best);

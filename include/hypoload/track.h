@@ -106,6 +106,8 @@ typedef struct {
   double max_wall_s;        /* per solve; <= 0 none */
   int guesses;              /* bit 0 data-informed, bit 1 zero (3 = both) */
   int codegen;              /* 1: compile the point functions with the C compiler */
+  const NlpOption *ipopt_options; /* extra IPOPT options after the defaults (override them) */
+  int n_ipopt_options;
   /* muscles (track_spec_add_muscles; nmuscles = 0: muscle-driven coordinates torque-driven) */
   int nmuscles;
   int *muscle;              /* model muscle indices */
@@ -145,12 +147,13 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
 /* ---- result ------------------------------------------------------------------------------ */
 typedef struct {
   int status;            /* NlpStatus of the kept solve */
-  char message[1280];
+  char message[1600];
   int guess;             /* 0 data-informed, 1 zero */
   double obj[2];         /* final cost per guess (NAN when not run) */
   int nlp_status[2], iters[2];
   double solve_s[2], build_s;
   double eval_s[2];      /* part of solve_s spent evaluating the NLP's functions */
+  double cpu_s[2], eval_cpu_s[2]; /* the same as process CPU time */
   int N, nt, ncoords;    /* nt = N mesh points reported (k = 0..N-1) */
   double *t;             /* nt */
   double *q, *qd, *qdd;  /* nt x ncoords (row-major) */

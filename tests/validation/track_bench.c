@@ -6,6 +6,7 @@
  * (0.25: hip theta, knee 2 theta, ankle theta), T duration in s (0.5), SUPPORT in BW (0). */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "hypoload/track.h"
@@ -43,6 +44,19 @@ int main(int argc, char **argv) {
   double t_fit = now() - t0;
   s.N = N, s.guesses = 1, s.codegen = codegen;
   s.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
+  if (getenv("TRACK_FREE")) s.contact_free = atoi(getenv("TRACK_FREE")); /* contact parameters */
+  if (getenv("TRACK_MU")) s.contact.mu_static = s.contact.mu_dynamic = atof(getenv("TRACK_MU")), s.contact.mu_viscous = 0; /* diagnostics */
+  /* TRACK_IPOPT="key=value key=value ...": extra IPOPT options */
+  NlpOption xo[32];
+  char xbuf[1024] = "";
+  if (getenv("TRACK_IPOPT")) snprintf(xbuf, sizeof xbuf, "%s", getenv("TRACK_IPOPT"));
+  for (char *tok = strtok(xbuf, " "); tok && s.n_ipopt_options < 32; tok = strtok(NULL, " ")) {
+    char *eq = strchr(tok, '=');
+    if (!eq) continue;
+    *eq = 0;
+    xo[s.n_ipopt_options++] = (NlpOption){tok, eq + 1};
+  }
+  s.ipopt_options = xo;
   TrackResult r;
   t0 = now();
   int rc = track_solve(&s, &r, err, sizeof err);
@@ -57,6 +71,8 @@ int main(int argc, char **argv) {
          "IPOPT + MUMPS %.2f s); total %.2f s\n",
          t_fit, codegen ? ", compile" : "", r.build_s, r.solve_s[0], r.iters[0], r.iters[0] ? r.solve_s[0] / r.iters[0] : 0,
          r.eval_s[0], r.solve_s[0] > 0 ? 100 * r.eval_s[0] / r.solve_s[0] : 0, r.solve_s[0] - r.eval_s[0], t_all);
+  printf("CPU: solve %.2f s (%.3f s/iter), evaluation %.2f s, IPOPT + MUMPS %.2f s\n", r.cpu_s[0], r.iters[0] ? r.cpu_s[0] / r.iters[0] : 0,
+         r.eval_cpu_s[0], r.cpu_s[0] - r.eval_cpu_s[0]);
   double mx = 0;
   for (int k = 0; k < r.nt; k++) mx = fmax(mx, r.grf[3 * k + 1]);
   printf("K %.4g N/m^2, c %.3g s/m, peak GRF_y %.1f N (%.2f BW), max dynamics residual %.3g, Hicks over %d\n", r.contact_k,

@@ -54,6 +54,7 @@ int main(int argc, char **argv) {
   printf("\n");
   s.N = N, s.guesses = guesses, s.codegen = codegen;
   s.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
+  if (getenv("TRACK_MAXITER")) s.max_iter = atoi(getenv("TRACK_MAXITER"));
   printf("window [%.3f, %.3f] s, N = %d, degree %d, roles:", s.t0, s.t1, s.N, s.degree);
   for (int c = 0; c < m->ncoords; c++) printf(" %s=%d", m->coords[c].name, s.role[c]);
   printf("\n");
