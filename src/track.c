@@ -288,6 +288,7 @@ typedef struct {
   int np, pk, pc;        /* static parameters; index of K and c (-1 fixed) */
   int pcen[TRACK_MAX_SPHERES];  /* index of the sphere's centre parameters (-1 fixed) */
   double *plb, *pub, *p0;
+  const char **xname, **uname; /* state and control names (nx, nu) */
   double *xlb, *xub, *ulb, *uub;
   Arena a;
 } Build;
@@ -592,6 +593,7 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   const char **xn = arena_calloc(&b->a, (size_t)b->nx, sizeof(char *));
   const char **un = arena_calloc(&b->a, (size_t)b->nu, sizeof(char *));
   if (!xn || !un) return set_err(err, errlen, -3, "track: out of memory"), NULL;
+  b->xname = xn, b->uname = un;
   char buf[256];
   for (int c = 0; c < n; c++) {
     xn[c] = m->coords[c].name;
@@ -1105,7 +1107,26 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
 /* The variable with the largest stationarity residual |df/dz + J^T lambda| among those strictly
  * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
  * on dual infeasibility is stuck. Scaled NLP values. */
-static void worst_dual(OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
+static void describe_var(const Build *b, const OcpSolution *sol, int i, char *buf, size_t len) {
+  int nx = b->nx, nu = b->nu, d = sol->d, per = nu + (d + 1) * nx;
+  if (i < nx) {
+    snprintf(buf, len, "%s at mesh point 0 (t = %.4f s, value %.6g)", b->xname[i], sol->t[0], sol->x[i]);
+    return;
+  }
+  i -= nx;
+  int k = i / per, r = i % per;
+  if (k >= sol->N) {
+    snprintf(buf, len, "parameter %d (value %.6g)", i - sol->N * per, sol->p[i - sol->N * per]);
+  } else if (r < nu) {
+    snprintf(buf, len, "%s in interval %d (value %.6g)", b->uname[r], k, sol->u[(size_t)k * nu + r]);
+  } else {
+    int j = (r - nu) / nx + 1, c = (r - nu) % nx, pt = k * d + (j > d ? d : j);
+    snprintf(buf, len, "%s at %s %d (t = %.4f s, value %.6g)", b->xname[c], j > d ? "mesh point" : "collocation point of interval",
+             j > d ? k + 1 : k, sol->t[pt], sol->x[(size_t)pt * nx + c]);
+  }
+}
+
+static void worst_dual(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
   NlpProblem *P = ocp_nlp(O);
   int n = nlp_n(P), nnz = nlp_jac_nnz(P);
   buf[0] = 0;
@@ -1125,7 +1146,7 @@ static void worst_dual(OcpProblem *O, const OcpSolution *sol, char *buf, size_t 
     }
     if (worst >= 0) {
       char nm[160];
-      nlp_describe_var(P, worst, nm, sizeof nm);
+      describe_var(b, sol, worst, nm, sizeof nm);
       snprintf(buf, len, "%s: %.3g", nm, w);
     }
   }
@@ -1256,9 +1277,11 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   /* mumps_mem_percent: IPOPT's default 1000 makes MUMPS allocate (and the kernel zero) eleven
    * times its workspace estimate at every factorization, which was half of the solve time of
    * the hopper2d benchmark (docs/PERFORMANCE.md "Tracking"); IPOPT raises it by itself when a
-   * factorization needs more. */
-  enum { NOPT = 5, MAXOPT = 64 };
-  NlpOption opts[MAXOPT] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"}, {"mumps_mem_percent", "300"}};
+   * factorization needs more. bound_mult_init_method mu-based (bound multipliers start at
+   * mu / slack instead of 1) roughly halved the iterations there (145 -> 81). */
+  enum { NOPT = 6, MAXOPT = 64 };
+  NlpOption opts[MAXOPT] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"},
+                            {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
   int nopt = NOPT;
   for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
   NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s};
@@ -1302,7 +1325,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     char worst[400];
     char dual[200];
     worst_rows(b, O, &best, worst, sizeof worst);
-    worst_dual(O, &best, dual, sizeof dual);
+    worst_dual(b, O, &best, dual, sizeof dual);
     snprintf(res->message, sizeof res->message,
              "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s; "
              "largest stationarity residual (free variables): %s",

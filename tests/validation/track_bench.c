@@ -78,6 +78,11 @@ int main(int argc, char **argv) {
   printf("K %.4g N/m^2, c %.3g s/m, peak GRF_y %.1f N (%.2f BW), max dynamics residual %.3g, Hicks over %d\n", r.contact_k,
          r.contact_c, mx, mx / tr.body_weight, r.max_residual, track_result_hicks(&r, m));
   printf("%s\n", r.message);
+  printf("RMSE:");
+  for (int c = 0; c < m->ncoords; c++)
+    printf(" %s %.2f%s", m->coords[c].name, r.rmse[c] * (m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? 100 : 180 / M_PI),
+           m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? " cm" : " deg");
+  printf("\n");
   track_result_free(&r);
   track_spec_free(&s);
   hopper_trial_free(&tr);
