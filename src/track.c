@@ -271,6 +271,7 @@ typedef struct {
   int np, pk, pc;        /* static parameters; index of K and c (-1 fixed) */
   int pcen[TRACK_MAX_SPHERES];  /* index of the sphere's centre parameters (-1 fixed) */
   double *plb, *pub, *p0;
+  const char **xname, **uname; /* state and control names (nx, nu) */
   double *xlb, *xub, *ulb, *uub;
   Arena a;
 } Build;
@@ -650,6 +651,7 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   const char **xn = arena_calloc(&b->a, (size_t)b->nx, sizeof(char *));
   const char **un = arena_calloc(&b->a, (size_t)b->nu, sizeof(char *));
   if (!xn || !un) return set_err(err, errlen, -3, "track: out of memory"), NULL;
+  b->xname = xn, b->uname = un;
   char buf[256];
   for (int c = 0; c < n; c++) {
     xn[c] = m->coords[c].name;
@@ -1127,7 +1129,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
  * and continuity of every state). Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
   int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
-  int nc = b->ncr, per = n + 3 * nm + nc + (d + 1) * nx;
+  int nc = b->ncr + b->npc, per = n + 3 * nm + nc + (d + 1) * nx;
   buf[0] = 0;
   if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per) return;
   double lb1[2], ub1[2];
@@ -1140,6 +1142,8 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
     if (r >= n + nm && r < n + 3 * nm) {
       int q = (r - n - nm) % 2;
       v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
+    } else if (r >= n + 3 * nm + b->ncr && r < n + 3 * nm + nc) {
+      v = fmax(fmax(nlp_gl(ocp_nlp(O))[i] - g, g - nlp_gu(ocp_nlp(O))[i]), 0); /* a problem block's constraint */
     } else {
       v = fabs(g);
     }
@@ -1157,7 +1161,8 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
     if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
     else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
     else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
-    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
+    else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
+    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
     else {
       int c = r - n - 3 * nm - nc, j = c / nx, st = c % nx;
       snprintf(nm_, sizeof nm_, "%s state %d", j < d ? "collocation" : "continuity", st);
@@ -1166,6 +1171,55 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
     if (w < 0 || (size_t)w >= len - off) break;
     off += (size_t)w;
   }
+}
+
+/* The variable with the largest stationarity residual |df/dz + J^T lambda| among those strictly
+ * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
+ * on dual infeasibility is stuck. Scaled NLP values. */
+static void describe_var(const Build *b, const OcpSolution *sol, int i, char *buf, size_t len) {
+  int nx = b->nx, nu = b->nu, d = sol->d, per = nu + (d + 1) * nx;
+  if (i < nx) {
+    snprintf(buf, len, "%s at mesh point 0 (t = %.4f s, value %.6g)", b->xname[i], sol->t[0], sol->x[i]);
+    return;
+  }
+  i -= nx;
+  int k = i / per, r = i % per;
+  if (k >= sol->N) {
+    snprintf(buf, len, "parameter %d (value %.6g)", i - sol->N * per, sol->p[i - sol->N * per]);
+  } else if (r < nu) {
+    snprintf(buf, len, "%s in interval %d (value %.6g)", b->uname[r], k, sol->u[(size_t)k * nu + r]);
+  } else {
+    int j = (r - nu) / nx + 1, c = (r - nu) % nx, pt = k * d + (j > d ? d : j);
+    snprintf(buf, len, "%s at %s %d (t = %.4f s, value %.6g)", b->xname[c], j > d ? "mesh point" : "collocation point of interval",
+             j > d ? k + 1 : k, sol->t[pt], sol->x[(size_t)pt * nx + c]);
+  }
+}
+
+static void worst_dual(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
+  NlpProblem *P = ocp_nlp(O);
+  int n = nlp_n(P), nnz = nlp_jac_nnz(P);
+  buf[0] = 0;
+  if (!sol->nlp.z || !sol->nlp.lambda) return;
+  double *r = hl_calloc((size_t)n + 1, sizeof(double)), *jv = hl_calloc((size_t)nnz + 1, sizeof(double));
+  const int *jr, *jc;
+  if (r && jv && nlp_eval_grad(P, sol->nlp.z, r) == 0 && nlp_eval_jac(P, sol->nlp.z, jv) == 0) {
+    nlp_jac_pattern(P, &jr, &jc);
+    for (int e = 0; e < nnz; e++) r[jc[e]] += jv[e] * sol->nlp.lambda[jr[e]];
+    const double *zl = nlp_zl(P), *zu = nlp_zu(P);
+    int worst = -1;
+    double w = 0;
+    for (int i = 0; i < n; i++) {
+      double z = sol->nlp.z[i], gap = 1e-6 * fmax(1, zu[i] - zl[i]);
+      if (z - zl[i] < gap || zu[i] - z < gap) continue;
+      if (fabs(r[i]) > w) w = fabs(r[i]), worst = i;
+    }
+    if (worst >= 0) {
+      char nm[160];
+      describe_var(b, sol, worst, nm, sizeof nm);
+      snprintf(buf, len, "%s: %.3g", nm, w);
+    }
+  }
+  hl_free(r), hl_free(jv);
 }
 
 /* ---- guesses and solve ---------------------------------------------------------------------- */
@@ -1289,8 +1343,17 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   snprintf(tol, sizeof tol, "%g", s->tol);
   snprintf(it, sizeof it, "%d", s->max_iter);
   snprintf(pl, sizeof pl, "%d", s->print_level);
-  NlpOption opts[] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"}};
-  NlpSolveOptions so = {.options = opts, .n_options = 4, .max_wall_s = s->max_wall_s};
+  /* mumps_mem_percent: IPOPT's default 1000 makes MUMPS allocate (and the kernel zero) eleven
+   * times its workspace estimate at every factorization, which was half of the solve time of
+   * the hopper2d benchmark (docs/PERFORMANCE.md "Tracking"); IPOPT raises it by itself when a
+   * factorization needs more. bound_mult_init_method mu-based (bound multipliers start at
+   * mu / slack instead of 1) roughly halved the iterations there (145 -> 81). */
+  enum { NOPT = 6, MAXOPT = 64 };
+  NlpOption opts[MAXOPT] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"},
+                            {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
+  int nopt = NOPT;
+  for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
+  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
   for (int gi = 0; gi < 2 && z; gi++) {
@@ -1306,6 +1369,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     res->iters[gi] = sol.nlp.iter;
     res->solve_s[gi] = sol.nlp.wall_s;
     res->eval_s[gi] = sol.nlp.eval_s;
+    res->cpu_s[gi] = sol.nlp.cpu_s, res->eval_cpu_s[gi] = sol.nlp.eval_cpu_s;
     res->obj[gi] = sol.obj;
     int ok = st == NLP_CONVERGED || st == NLP_ACCEPTABLE;
     if (!sol.x) {
@@ -1328,11 +1392,14 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   rc = post(b, &best, res, err, errlen);
   if (rc == 0) {
     char worst[400];
+    char dual[200];
     worst_rows(b, O, &best, worst, sizeof worst);
+    worst_dual(b, O, &best, dual, sizeof dual);
     snprintf(res->message, sizeof res->message,
-             "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s",
+             "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s; "
+             "largest stationarity residual (free variables): %s",
              best_ok ? "converged" : "not converged", best.nlp.status, best.nlp.message, best.nlp.inf_pr, res->max_residual,
-             res->worst, worst[0] ? worst : "(none)");
+             res->worst, worst[0] ? worst : "(none)", dual[0] ? dual : "(none)");
     rc = best_ok ? 0 : 2;
   }
   ocp_solution_free(&best);
