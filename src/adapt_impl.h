@@ -29,12 +29,4 @@ double adapt_wisdom_c_of_stimulus(const AdaptParams *p, double sigma);
 int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);
 
 
-/* ---- a study's `adaptation` block (adapt_study.c) ------------------------------------------- */
-/* Maps the block's fields onto p and calib (the fields it does not set keep their values) and
- * sets *calibrate: 1 when the block has calibration.* fields, 0 when it gives tau/delta without
- * them, unchanged otherwise. Errors name the study file:line:col of the field. Strings and the
- * facts array are allocated from a. */
-int adapt_study_params(const HlAdaptation *blk, Arena *a, AdaptParams *p, AdaptCalibSetup *calib, int *calibrate,
-                       char *msg, size_t msg_size);
-
 #endif

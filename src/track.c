@@ -1353,7 +1353,8 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
                             {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
   int nopt = NOPT;
   for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
-  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s};
+  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s,
+                       .progress = s->progress, .progress_ud = s->progress_ud};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
   for (int gi = 0; gi < 2 && z; gi++) {

@@ -3,9 +3,7 @@
  * include/hypoload/track_run.h and docs/RUNNER.md "The tracking executor"). */
 #include "hypoload/track_run.h"
 
-#include <errno.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,104 +18,22 @@
 #include "hypoload/track.h"
 #include "hypoload/trials.h"
 #include "hypoload/version.h"
-#include "adapt_impl.h" /* adapt_study_params: the adaptation block -> AdaptParams */
 
 #define G_EARTH 9.81 /* body weight = mass x 9.81 N, as results.h and the spec */
+enum { TRACK_RUN_MAX_OPTIONS = 64 };
 
-/* ---- progress: IPOPT's iteration lines, read from stdout in a thread ------------------------
- * track_solve offers no per-iteration callback (TrackSpec has no progress hook), so the job
- * asks IPOPT for its iteration table (print_level 5), points stdout at a pipe while it solves
- * and parses "iter[r] objective inf_pr ..." lines there. Nothing of it reaches the terminal. */
+/* ---- progress: track_solve's per-iteration hook -> the runner's progress ------------------- */
 typedef struct {
   RunProgressFn fn;
   void *ud;
-  int rd, saved;        /* pipe read end; the real stdout */
-  pthread_t th;
-  int running;
-  FILE *log;            /* IPOPT's output is kept here (the job's ipopt.txt), or NULL */
-  RunProgress last;     /* the last line parsed (iter -1: none) */
+  RunProgress last;     /* the last iteration seen (iter -1: none) */
 } Tap;
 
-/* "  12r 1.2345678e+02 3.45e-01 ..." -> iteration, objective, inf_pr; 0 if not such a line. */
-static int parse_iter_line(const char *s, RunProgress *p) {
-  char *e;
-  while (*s == ' ') s++;
-  if (*s < '0' || *s > '9') return 0;
-  long it = strtol(s, &e, 10);
-  if (*e == 'r') e++;
-  if (*e != ' ') return 0;
-  const char *q = e;
-  double obj = strtod(q, &e);
-  if (e == q || *e != ' ') return 0;
-  q = e;
-  double inf = strtod(q, &e);
-  if (e == q || (*e != ' ' && *e != '\n' && *e)) return 0;
-  p->iter = (int)it, p->objective = obj, p->inf_pr = inf;
-  return 1;
-}
-
-static void *tap_main(void *arg) {
-  Tap *t = arg;
-  char buf[4096], line[512];
-  size_t n = 0;
-  for (;;) {
-    ssize_t k = read(t->rd, buf, sizeof buf);
-    if (k < 0 && errno == EINTR) continue;
-    if (k <= 0) break;
-    for (ssize_t i = 0; i < k; i++) {
-      if (buf[i] != '\n') {
-        if (n + 1 < sizeof line) line[n++] = buf[i];
-        continue;
-      }
-      line[n] = 0, n = 0;
-      if (t->log) fprintf(t->log, "%s\n", line);
-      RunProgress p;
-      if (parse_iter_line(line, &p)) {
-        t->last = p;
-        if (t->fn) t->fn(&p, t->ud);
-      }
-    }
-  }
-  return NULL;
-}
-
-/* Redirects stdout into the tap; 0, or -1 (then nothing changed and no progress is reported). */
-static int tap_start(Tap *t, RunProgressFn fn, void *ud, FILE *log) {
-  memset(t, 0, sizeof *t);
-  t->fn = fn, t->ud = ud, t->rd = t->saved = -1, t->log = log;
-  t->last.iter = -1, t->last.objective = t->last.inf_pr = NAN;
-  int fd[2];
-  fflush(stdout);
-  if (pipe(fd)) return -1;
-  t->saved = dup(STDOUT_FILENO);
-  if (t->saved < 0 || dup2(fd[1], STDOUT_FILENO) < 0) {
-    if (t->saved >= 0) close(t->saved);
-    close(fd[0]), close(fd[1]);
-    t->saved = -1;
-    return -1;
-  }
-  close(fd[1]);
-  t->rd = fd[0];
-  setvbuf(stdout, NULL, _IOLBF, 0); /* IPOPT writes through stdout: one line at a time */
-  if (pthread_create(&t->th, NULL, tap_main, t)) {
-    fflush(stdout);
-    dup2(t->saved, STDOUT_FILENO);
-    close(t->saved), close(t->rd);
-    t->saved = t->rd = -1;
-    return -1;
-  }
-  t->running = 1;
+static int tap_iteration(void *ud, const NlpProgress *np) {
+  Tap *t = ud;
+  t->last.iter = np->iter, t->last.objective = np->obj, t->last.inf_pr = np->inf_pr;
+  if (t->fn) t->fn(&t->last, t->ud);
   return 0;
-}
-
-static void tap_stop(Tap *t) {
-  if (!t->running) return;
-  fflush(stdout);
-  dup2(t->saved, STDOUT_FILENO); /* the pipe's last write end closes: the thread sees EOF */
-  close(t->saved);
-  pthread_join(t->th, NULL);
-  close(t->rd);
-  t->running = 0;
 }
 
 /* ---- small helpers ------------------------------------------------------------------------ */
@@ -591,14 +507,17 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
              pr->loc.line, pr->loc.col, pr->name, hj->guess);
     goto done;
   }
-  Tap tap;
+  /* IPOPT's iteration table goes to the job's ipopt.txt (for the curious), never to stdout. */
+  Tap tap = {progress, pud, {-1, NAN, NAN}};
   snprintf(path, sizeof path, "%s/ipopt.txt", job->out_dir);
-  FILE *log = fopen(path, "w"); /* IPOPT's iteration table, for the curious; optional */
-  int tapped = tap_start(&tap, progress, pud, log) == 0;
-  if (tapped) s.print_level = 5;
+  NlpOption extra[TRACK_RUN_MAX_OPTIONS];
+  int nextra = 0;
+  for (int i = 0; i < s.n_ipopt_options && nextra < TRACK_RUN_MAX_OPTIONS - 2; i++) extra[nextra++] = s.ipopt_options[i];
+  extra[nextra++] = (NlpOption){"output_file", path};
+  extra[nextra++] = (NlpOption){"file_print_level", "5"};
+  s.ipopt_options = extra, s.n_ipopt_options = nextra;
+  s.progress = tap_iteration, s.progress_ud = &tap;
   int trc = track_solve(&s, &r, err, sizeof err);
-  if (tapped) tap_stop(&tap);
-  if (log) fclose(log);
   if (trc < 0) {
     snprintf(msg, cap, "%s", err);
     goto done;
@@ -607,7 +526,7 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   int g = r.guess;
   st->iterations = r.iters[g];
   st->objective = r.obj[g];
-  st->inf_pr = tapped ? tap.last.inf_pr : NAN;
+  st->inf_pr = tap.last.inf_pr;
   snprintf(st->solver_status, sizeof st->solver_status, "%s", nlp_status_name(r.nlp_status[g]));
   const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
   JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};

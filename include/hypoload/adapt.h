@@ -18,6 +18,9 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "hypoload/arena.h"
+#include "hypoload/plan.h"
+
 /* ---- status codes (ORDER: one list; adapt_status_name reads it) -------------------------- */
 #define ADAPT_STATUS_LIST(X)                                                            \
   X(ADAPT_OK, 0, "ok")                                                                  \
@@ -269,5 +272,13 @@ int adapt_cli_run(const AdaptParams *p, const AdaptCliRequest *rq, FILE *out, FI
  * mean +- SD, sets per session, weekly volume, feasibility line. names[i] labels rx[i]. */
 void adapt_write_prescriptions(FILE *out, const AdaptParams *p, const char *const *names,
                                const AdaptPrescription *rx, size_t n);
+
+/* ---- a study's `adaptation` block (adapt_study.c) ------------------------------------------- */
+/* Maps the block's fields onto p and calib (the fields it does not set keep their values) and
+ * sets *calibrate: 1 when the block has calibration.* fields, 0 when it gives tau/delta without
+ * them, unchanged otherwise. Errors name the study file:line:col of the field. Strings and the
+ * facts array are allocated from a. */
+int adapt_study_params(const HlAdaptation *blk, Arena *a, AdaptParams *p, AdaptCalibSetup *calib, int *calibrate,
+                       char *msg, size_t msg_size);
 
 #endif

@@ -108,6 +108,8 @@ typedef struct {
   int codegen;              /* 1: compile the point functions with the C compiler */
   const NlpOption *ipopt_options; /* extra IPOPT options after the defaults (override them) */
   int n_ipopt_options;
+  NlpProgressFn progress;   /* called once per IPOPT iteration of every solve; may be NULL */
+  void *progress_ud;
   /* muscles (track_spec_add_muscles; nmuscles = 0: muscle-driven coordinates torque-driven) */
   int nmuscles;
   int *muscle;              /* model muscle indices */
