@@ -1,0 +1,94 @@
+/* synth.h: the synthetic participant — periodic single-leg hops of a planar model whose
+ * "measured" data (IK, GRF, support force, ID) come from an optimal control solution.
+ *
+ * Two stages (docs/SYNTH.md):
+ *  1. synth_template(): a spring-mass hop at gravity level g (vertical GRF a half sine over the
+ *     contact time, ballistic flight at g_eff = g * 9.81 m/s^2, the rest of body weight carried by
+ *     a constant vertical support force (1 - g) m 9.81 on the pelvis), mapped onto the model's
+ *     coordinates: in stance the foot is flat with its heel sphere fixed on the ground and the
+ *     hip and knee follow the pelvis height (planar two-link inverse kinematics on the model's
+ *     own forward kinematics); in flight the leg keeps its touchdown shape with a plantarflexion
+ *     and knee-extension bump. The centre of pressure lies under the whole-body mass centre.
+ *  2. synth_solve(): the optimal control problem of track.h on that template — muscle effort
+ *     plus loose tracking of the template kinematics and GRF (GRF as controls at the template's
+ *     centre of pressure, pelvis unactuated, muscles and reserves) — whose solution is a
+ *     dynamically consistent, muscle-driven hop. Its motion is written as lab files with seeded
+ *     measurement noise (synth_write), its muscle forces, activations and joint reactions as the
+ *     truth of the twin experiment.
+ * Library code never prints; errors come back in err. */
+#ifndef HYPOLOAD_SYNTH_H
+#define HYPOLOAD_SYNTH_H
+
+#include <stddef.h>
+
+#include "hypoload/data.h"
+#include "hypoload/osim.h"
+#include "hypoload/track.h"
+
+typedef struct {
+  double level;      /* gravity level as a fraction of 1 g (0.17 ... 1) */
+  double freq;       /* hop frequency, Hz */
+  double contact;    /* contact time, s */
+  double mass;       /* body mass, kg */
+  double g0;         /* 9.81 m/s^2 */
+  double tilt;       /* pelvis tilt, rad (positive: the front of the pelvis rises) */
+  double crouch;     /* knee flexion at touchdown, rad */
+  double flight_pf;  /* plantarflexion added at mid-flight, rad */
+  double flight_knee;/* knee extension at mid-flight, rad */
+  double td0;        /* time of the first touchdown, s */
+  double duration;   /* length of the record, s */
+  double dt;         /* sample step of the template, s */
+} SynthHop;
+
+/* Defaults: 1 g, 2 Hz, 0.30 s, 79.9 kg, tilt 0, crouch 15 deg, 10 deg / 5 deg, first touchdown
+ * 0.2 s, 2 cycles + 0.4 s, dt 0.005 s. */
+void synth_hop_defaults(SynthHop *h);
+
+/* The template of one trial as two tables: kin (time + every model coordinate, rad / m) and
+ * grf (ground_force_vx/vy/vz N, ground_force_px/py/pz m, ground_torque_x/y/z N m,
+ * bwss_force_vy N). The model needs a marker named contact_sphere1_r (heel). Returns 0 or < 0. */
+int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf,
+                   char *err, size_t errlen);
+
+typedef struct {
+  int N;               /* mesh intervals over the whole record (0: one per 10 ms) */
+  double s_rot;        /* template tracking scale, rotations, rad (loose: 10 deg) */
+  double s_tr;         /* translations, m (0.02) */
+  double s_grf_v;      /* vertical GRF scale, N (50) */
+  int n_samples;       /* surrogate poses (2000) */
+  double tol;          /* IPOPT tolerance (1e-4) */
+  int max_iter;        /* (1000) */
+  double max_wall_s;   /* per solve (0: none) */
+} SynthSolveOptions;
+void synth_solve_defaults(SynthSolveOptions *o);
+
+/* Measurement noise added to the written lab files (Gaussian, seeded, independent samples). */
+typedef struct {
+  unsigned long seed;
+  double angle;        /* rad (0.5 deg) */
+  double translation;  /* m (1 mm) */
+  double force;        /* N, each GRF component (5 N) and the support force */
+  double cop;          /* m, centre of pressure (2 mm) */
+  double moment;       /* N m, ID (0: ID is computed, not measured) */
+  double dt;           /* output sample step, s (0.01) */
+} SynthNoise;
+void synth_noise_defaults(SynthNoise *n);
+
+/* Template -> tracking problem -> solution. The template files are written to
+ * dir/template/<name>.mot and <name>_grf.mot (the solve reads them through the data module).
+ * res receives the track solution (track_result_free it), muscle[] (size model->nmuscles) the
+ * model index of each of its res->nmuscles muscles. Returns track_solve's code (0 ok,
+ * 2 not converged, < 0 bad input). */
+int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o,
+                const char *dir, const char *name, TrackResult *res, int *muscle, char *err,
+                size_t errlen);
+
+/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.mot
+ * (support force), <name>_id.sto (generalized forces of the solution) with noise, sampled every
+ * noise->dt over the solution's span (cubic Hermite in q, linear in forces), and
+ * <name>_truth.sto (mesh points, no noise: q, activations, tendon forces, JRF per joint in
+ * ground, GRF). Returns 0 or < 0. */
+int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
+                const SynthNoise *noise, const char *dir, const char *name, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,521 @@
+/* synth.c: the synthetic participant's hop template, its optimal control solve and lab files. */
+#include "hypoload/synth.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "hypoload/model.h"
+
+static int set_err(char *err, size_t len, int rc, const char *fmt, ...) {
+  if (err && len) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, len, fmt, ap);
+    va_end(ap);
+  }
+  return rc;
+}
+
+void synth_hop_defaults(SynthHop *h) {
+  *h = (SynthHop){.level = 1, .freq = 2, .contact = 0.30, .mass = 79.9, .g0 = 9.81, .tilt = 0,
+                  .crouch = 15 * M_PI / 180, .flight_pf = 0, .flight_knee = 5 * M_PI / 180,
+                  .td0 = 0.2, .duration = 0, .dt = 0.005};
+}
+
+void synth_solve_defaults(SynthSolveOptions *o) {
+  *o = (SynthSolveOptions){.N = 0, .s_rot = 10 * M_PI / 180, .s_tr = 0.02, .s_grf_v = 50,
+                           .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0};
+}
+
+void synth_noise_defaults(SynthNoise *n) {
+  *n = (SynthNoise){.seed = 2024, .angle = 0.5 * M_PI / 180, .translation = 0.001, .force = 5,
+                    .cop = 0.002, .moment = 0, .dt = 0.01};
+}
+
+/* ---- forward kinematics of a few stations (heel, toe, body mass centres) ------------------ */
+typedef struct {
+  const OsimModel *m;
+  ModelTree *tree;
+  SxFunc *f;
+  double *w, *pos;
+  int nst;
+  Arena a;
+} Fk;
+
+static void fk_free(Fk *k) {
+  sx_func_free(k->f);
+  model_tree_free(k->tree);
+  arena_free(&k->a);
+}
+
+static int find_marker(const OsimModel *m, const char *name) {
+  for (int i = 0; i < m->nmarkers; i++)
+    if (!strcmp(m->markers[i].name, name)) return i;
+  return -1;
+}
+
+/* stations: 0 heel sphere, 1 toe sphere, then the mass centre of bodies 1..nbodies-1 */
+static int fk_new(const OsimModel *m, Fk *k, char *err, size_t errlen) {
+  memset(k, 0, sizeof *k);
+  arena_init(&k->a);
+  k->m = m;
+  int heel = find_marker(m, "contact_sphere1_r"), toe = find_marker(m, "contact_sphere2_r");
+  if (heel < 0) return set_err(err, errlen, -1, "%s: the synthetic hop needs a marker 'contact_sphere1_r' (heel) on the hopping foot", m->file ? m->file : "model");
+  if (toe < 0) toe = heel;
+  k->nst = 2 + m->nbodies - 1;
+  int *bodies = arena_calloc(&k->a, (size_t)k->nst, sizeof(int));
+  double *pts = arena_calloc(&k->a, 3 * (size_t)k->nst, sizeof(double));
+  k->pos = arena_calloc(&k->a, 3 * (size_t)k->nst, sizeof(double));
+  if (!bodies || !pts || !k->pos) return set_err(err, errlen, -3, "synth: out of memory");
+  int mk[2] = {heel, toe};
+  for (int i = 0; i < 2; i++) {
+    bodies[i] = m->markers[mk[i]].body;
+    memcpy(pts + 3 * i, m->markers[mk[i]].location, 3 * sizeof(double));
+  }
+  for (int b = 1; b < m->nbodies; b++) {
+    bodies[1 + b] = b;
+    memcpy(pts + 3 * (1 + b), m->bodies[b].com, 3 * sizeof(double));
+  }
+  ModelErr me = {0, ""};
+  if (model_tree_new(m, &k->tree, &me) || !(k->f = model_station_func_new(k->tree, k->nst, bodies, pts, &me)))
+    return set_err(err, errlen, -1, "synth: %s", me.msg);
+  k->w = arena_calloc(&k->a, sx_func_work(k->f) + 1, sizeof(double));
+  if (!k->w) return set_err(err, errlen, -3, "synth: out of memory");
+  return 0;
+}
+
+static const double *fk_eval(Fk *k, const double *q) {
+  int n = sx_func_n_in(k->f);
+  const double *in[8] = {0};
+  for (int i = 0; i < n && i < 8; i++) in[i] = strcmp(sx_func_in_name(k->f, i), "q") ? NULL : q;
+  double *out[8] = {0};
+  out[sx_func_out_index(k->f, "pos")] = k->pos;
+  sx_func_eval(k->f, in, out, k->w);
+  return k->pos;
+}
+
+/* whole-body mass centre x */
+static double fk_com_x(Fk *k, const double *q) {
+  const double *p = fk_eval(k, q);
+  double sm = 0, sx = 0;
+  for (int b = 1; b < k->m->nbodies; b++) sm += k->m->bodies[b].mass, sx += k->m->bodies[b].mass * p[3 * (1 + b)];
+  return sm > 0 ? sx / sm : 0;
+}
+
+/* Solve r(x) = 0 for three coordinates (indices c[3]) of q: heel x, heel y at target, and
+ * toe y - heel y at target (the foot's pitch). Newton with a forward-difference Jacobian. */
+static int fk_solve3(Fk *k, double *q, const int c[3], const double target[3]) {
+  for (int it = 0; it < 50; it++) {
+    const double *p = fk_eval(k, q);
+    double r[3] = {p[0] - target[0], p[1] - target[1], p[4] - p[1] - target[2]};
+    if (fabs(r[0]) + fabs(r[1]) + fabs(r[2]) < 1e-10) return 0;
+    double J[3][3];
+    for (int j = 0; j < 3; j++) {
+      double save = q[c[j]], hstep = 1e-7;
+      q[c[j]] = save + hstep;
+      p = fk_eval(k, q);
+      double rj[3] = {p[0] - target[0], p[1] - target[1], p[4] - p[1] - target[2]};
+      for (int i = 0; i < 3; i++) J[i][j] = (rj[i] - r[i]) / hstep;
+      q[c[j]] = save;
+    }
+    /* Gaussian elimination with partial pivoting on [J | -r] */
+    double A[3][4];
+    for (int i = 0; i < 3; i++) {
+      for (int j = 0; j < 3; j++) A[i][j] = J[i][j];
+      A[i][3] = -r[i];
+    }
+    for (int col = 0; col < 3; col++) {
+      int piv = col;
+      for (int i = col + 1; i < 3; i++)
+        if (fabs(A[i][col]) > fabs(A[piv][col])) piv = i;
+      if (fabs(A[piv][col]) < 1e-12) return -1;
+      for (int j = 0; j < 4; j++) {
+        double t = A[col][j];
+        A[col][j] = A[piv][j], A[piv][j] = t;
+      }
+      for (int i = 0; i < 3; i++) {
+        if (i == col) continue;
+        double f = A[i][col] / A[col][col];
+        for (int j = col; j < 4; j++) A[i][j] -= f * A[col][j];
+      }
+    }
+    for (int j = 0; j < 3; j++) {
+      double d = A[j][3] / A[j][j];
+      if (d > 0.2) d = 0.2;
+      if (d < -0.2) d = -0.2;
+      q[c[j]] += d;
+    }
+  }
+  return -1;
+}
+
+/* ---- the template ------------------------------------------------------------------------- */
+typedef struct {
+  double T, tc, tf, ge, v0, fpk;
+} Spring;
+
+static Spring spring_of(const SynthHop *h) {
+  Spring s;
+  s.T = 1 / h->freq, s.tc = h->contact, s.tf = s.T - s.tc, s.ge = h->level * h->g0;
+  s.v0 = s.ge * s.tf / 2;
+  s.fpk = M_PI * h->mass * s.ge * s.T / (2 * s.tc); /* impulse per cycle = m g_eff T */
+  return s;
+}
+
+/* vertical displacement from touchdown height, and the vertical GRF, at cycle time c in [0, T) */
+static void spring_eval(const Spring *s, double mass, double c, double *dy, double *fy) {
+  if (c < s->tc) {
+    double w = M_PI / s->tc;
+    *dy = -s->v0 * c + s->fpk / mass / w * (c - sin(w * c) / w) - s->ge * c * c / 2;
+    *fy = s->fpk * sin(w * c);
+  } else {
+    double u = c - s->tc;
+    *dy = s->v0 * u - s->ge * u * u / 2;
+    *fy = 0;
+  }
+}
+
+int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf, char *err,
+                   size_t errlen) {
+  *kin = *grf = NULL;
+  if (!(h->level > 0 && h->level <= 1.5)) return set_err(err, errlen, -1, "synth: gravity level %g outside (0, 1.5]", h->level);
+  if (!(h->freq > 0.5 && h->freq < 5)) return set_err(err, errlen, -1, "synth: hop frequency %g Hz outside (0.5, 5)", h->freq);
+  if (!(h->contact > 0.05 && h->contact < 0.9 / h->freq))
+    return set_err(err, errlen, -1, "synth: contact time %g s must be in (0.05 s, 0.9 / frequency)", h->contact);
+  if (!(h->mass > 0) || !(h->dt > 0) || !(h->duration > 0)) return set_err(err, errlen, -1, "synth: mass, dt and duration must be positive");
+  int ip = osim_find_coord(m, "pelvis_ty"), it = osim_find_coord(m, "pelvis_tilt"), ix = osim_find_coord(m, "pelvis_tx");
+  int ih = osim_find_coord(m, "hip_flexion_r"), ik = osim_find_coord(m, "knee_angle_r"), ia = osim_find_coord(m, "ankle_angle_r");
+  if (ip < 0 || it < 0 || ih < 0 || ik < 0 || ia < 0)
+    return set_err(err, errlen, -1, "%s: the synthetic hop needs coordinates pelvis_tilt, pelvis_ty, hip_flexion_r, knee_angle_r, ankle_angle_r", m->file ? m->file : "model");
+  Fk k;
+  int rc = fk_new(m, &k, err, errlen);
+  if (rc) {
+    fk_free(&k);
+    return rc;
+  }
+  int n = m->ncoords;
+  double q[64], qtd[64];
+  if (n > 64) {
+    fk_free(&k);
+    return set_err(err, errlen, -1, "synth: more than 64 coordinates");
+  }
+  for (int c = 0; c < n; c++) q[c] = m->coords[c].default_value;
+  const double *p = fk_eval(&k, q);
+  double target[3] = {p[0], p[1], p[4] - p[1]}; /* standing heel position and foot pitch */
+  /* touchdown shape: knee at the crouch, pelvis height and hip/ankle so that the foot is flat */
+  q[it] = h->tilt, q[ik] = h->crouch;
+  int c1[3] = {ip, ih, ia};
+  if (fk_solve3(&k, q, c1, target)) {
+    fk_free(&k);
+    return set_err(err, errlen, -2, "synth: no flat-foot pose with knee flexion %g deg", h->crouch * 180 / M_PI);
+  }
+  memcpy(qtd, q, sizeof(double) * (size_t)n);
+  double cop_x = fk_com_x(&k, qtd);
+  p = fk_eval(&k, qtd);
+  double heel_x = p[0], toe_x = p[3], cop_z = p[2];
+  if (cop_x < heel_x) cop_x = heel_x;
+  if (cop_x > toe_x) cop_x = toe_x;
+  Spring s = spring_of(h);
+  size_t nr = (size_t)floor(h->duration / h->dt + 0.5) + 1;
+  const char **names = arena_calloc(&k.a, (size_t)n + 1, sizeof(char *)), **units = arena_calloc(&k.a, (size_t)n + 1, sizeof(char *));
+  if (!names || !units) {
+    fk_free(&k);
+    return set_err(err, errlen, -3, "synth: out of memory");
+  }
+  for (int c = 0; c < n; c++) names[c] = m->coords[c].name, units[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? "m" : "rad";
+  static const char *gn[10] = {"ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
+                               "ground_force_pz", "ground_torque_x", "ground_torque_y", "ground_torque_z", "bwss_force_vy"};
+  static const char *gu[10] = {"N", "N", "N", "m", "m", "m", "N*m", "N*m", "N*m", "N"};
+  DataTable *K = data_table_new(nr, (size_t)n, names, units), *G = data_table_new(nr, 10, gn, gu);
+  if (!K || !G) {
+    data_table_free(K), data_table_free(G), fk_free(&k);
+    return set_err(err, errlen, -3, "synth: out of memory");
+  }
+  K->title = "synthetic hop template", G->title = "synthetic hop template GRF";
+  int c2[3] = {ih, ik, ia};
+  double qprev[64];
+  memcpy(qprev, qtd, sizeof(double) * (size_t)n);
+  for (size_t r = 0; r < nr; r++) {
+    double t = (double)r * h->dt, ph = fmod(t - h->td0, s.T);
+    if (ph < 0) ph += s.T;
+    double dy, fy;
+    spring_eval(&s, h->mass, ph, &dy, &fy);
+    memcpy(q, qtd, sizeof(double) * (size_t)n);
+    q[ip] = qtd[ip] + dy;
+    if (ph < s.tc) {
+      /* stance: heel fixed, foot flat; hip and knee follow the pelvis height */
+      memcpy(q, qprev, sizeof(double) * (size_t)n);
+      q[ip] = qtd[ip] + dy, q[it] = h->tilt;
+      if (ix >= 0) q[ix] = qtd[ix];
+      if (fk_solve3(&k, q, c2, target)) {
+        data_table_free(K), data_table_free(G), fk_free(&k);
+        return set_err(err, errlen, -2, "synth: no flat-foot pose at pelvis height %.4f m (t = %.3f s)", q[ip], t);
+      }
+      memcpy(qprev, q, sizeof(double) * (size_t)n);
+    } else {
+      double u = sin(M_PI * (ph - s.tc) / s.tf);
+      q[ik] = qtd[ik] + h->flight_knee * u * u;
+      q[ih] = qtd[ih] + 0.5 * h->flight_knee * u * u;
+      q[ia] = qtd[ia] - h->flight_pf * u * u + 0.5 * h->flight_knee * u * u;
+      memcpy(qprev, qtd, sizeof(double) * (size_t)n);
+    }
+    K->time[r] = G->time[r] = t;
+    for (int c = 0; c < n; c++) K->data[(size_t)c * nr + r] = q[c];
+    double row[10] = {0, fy, 0, cop_x, 0, cop_z, 0, 0, 0, (1 - h->level) * h->mass * h->g0};
+    for (int c = 0; c < 10; c++) G->data[(size_t)c * nr + r] = row[c];
+  }
+  fk_free(&k);
+  *kin = K, *grf = G;
+  return 0;
+}
+
+/* ---- the optimal control solve ---------------------------------------------------------------- */
+static int mkdir_p(const char *dir) {
+  char buf[1024];
+  snprintf(buf, sizeof buf, "%s", dir);
+  for (char *q = buf + 1; *q; q++) {
+    if (*q != '/') continue;
+    *q = 0;
+    mkdir(buf, 0777);
+    *q = '/';
+  }
+  return mkdir(buf, 0777) && errno != EEXIST ? -1 : 0;
+}
+
+int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o, const char *dir,
+                const char *name, TrackResult *res, int *muscle, char *err, size_t errlen) {
+  memset(res, 0, sizeof *res);
+  DataTable *K = NULL, *G = NULL;
+  int rc = synth_template(m, h, &K, &G, err, errlen);
+  if (rc) return rc;
+  char tdir[1024], kp[1100], gp[1100];
+  snprintf(tdir, sizeof tdir, "%s/template", dir);
+  snprintf(kp, sizeof kp, "%s/%s.mot", tdir, name);
+  snprintf(gp, sizeof gp, "%s/%s_grf.mot", tdir, name);
+  DataError de = {0, ""};
+  if (mkdir_p(tdir)) rc = set_err(err, errlen, -1, "synth: cannot create directory '%s'", tdir);
+  if (!rc && (data_table_write(K, kp, 1, &de) || data_table_write(G, gp, 0, &de))) rc = set_err(err, errlen, -1, "synth: %s", de.msg);
+  data_table_free(K), data_table_free(G);
+  if (rc) return rc;
+  DataTrialSpec ts;
+  data_trial_spec_defaults(&ts);
+  ts.name = name, ts.kinematics = kp, ts.grf = gp, ts.support = gp, ts.support_column = "bwss_force_vy";
+  ts.crop.kind = DATA_CROP_NONE;
+  data_pipeline_named("none", &ts.pipeline);
+  ts.body_mass = h->mass;
+  DataTrial *tr = NULL;
+  if (data_trial_load(&ts, &tr, &de)) return set_err(err, errlen, -1, "synth: %s", de.msg);
+  TrackSpec sp;
+  rc = track_spec_defaults(&sp, m, tr, err, errlen);
+  if (!rc) rc = track_spec_add_muscles(&sp, o->n_samples, err, errlen);
+  if (!rc) {
+    sp.N = o->N > 0 ? o->N : (int)floor((sp.t1 - sp.t0) / 0.01 + 0.5);
+    sp.s_rot = o->s_rot, sp.s_tr = o->s_tr, sp.s_grf_v = o->s_grf_v;
+    sp.guesses = 1;
+    sp.tol = o->tol, sp.max_iter = o->max_iter, sp.max_wall_s = o->max_wall_s;
+    sp.gravity = h->g0;
+    rc = track_solve(&sp, res, err, errlen);
+    for (int j = 0; j < sp.nmuscles && muscle; j++) muscle[j] = sp.muscle[j];
+  }
+  track_spec_free(&sp);
+  data_trial_free(tr);
+  return rc;
+}
+
+/* ---- lab files ------------------------------------------------------------------------------ */
+typedef struct {
+  unsigned long long s;
+  int have;
+  double spare;
+} Rng;
+
+static double rng_uniform(Rng *g) { /* splitmix64, 53-bit mantissa in (0, 1) */
+  unsigned long long z = (g->s += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  z ^= z >> 31;
+  return ((double)(z >> 11) + 0.5) / 9007199254740992.0;
+}
+
+static double rng_normal(Rng *g) { /* Box-Muller */
+  if (g->have) {
+    g->have = 0;
+    return g->spare;
+  }
+  double u = rng_uniform(g), v = rng_uniform(g), r = sqrt(-2 * log(u));
+  g->spare = r * sin(2 * M_PI * v), g->have = 1;
+  return r * cos(2 * M_PI * v);
+}
+
+/* locate t in the mesh times: k with t[k] <= t < t[k+1] (clamped) and the fraction */
+static int mesh_at(const TrackResult *r, double t, double *u, double *h) {
+  int k = 0;
+  while (k + 2 < r->nt && r->t[k + 1] <= t) k++;
+  *h = r->t[k + 1] - r->t[k];
+  *u = (t - r->t[k]) / *h;
+  return k;
+}
+
+static double lerp_at(const TrackResult *r, const double *x, int stride, int col, double t) {
+  double u, h;
+  int k = mesh_at(r, t, &u, &h);
+  return (1 - u) * x[(size_t)k * stride + col] + u * x[(size_t)(k + 1) * stride + col];
+}
+
+static double hermite_at(const TrackResult *r, int col, double t) {
+  double u, h;
+  int k = mesh_at(r, t, &u, &h), n = r->ncoords;
+  double p0 = r->q[(size_t)k * n + col], p1 = r->q[(size_t)(k + 1) * n + col];
+  double m0 = r->qd[(size_t)k * n + col] * h, m1 = r->qd[(size_t)(k + 1) * n + col] * h;
+  double u2 = u * u, u3 = u2 * u;
+  return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1;
+}
+
+static int write_table(DataTable *t, const char *dir, const char *name, const char *suffix, int deg, char *err, size_t errlen) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s%s", dir, name, suffix);
+  DataError de = {0, ""};
+  int rc = t ? data_table_write(t, path, deg, &de) : -3;
+  data_table_free(t);
+  if (rc == -3) return set_err(err, errlen, -3, "synth: out of memory");
+  return rc ? set_err(err, errlen, -1, "synth: %s", de.msg) : 0;
+}
+
+int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
+                const SynthNoise *nz, const char *dir, const char *name, char *err, size_t errlen) {
+  if (r->nt < 2 || !r->q) return set_err(err, errlen, -1, "synth: the solution has no mesh points");
+  if (mkdir_p(dir)) return set_err(err, errlen, -1, "synth: cannot create directory '%s'", dir);
+  Rng g = {nz->seed * 0x2545F4914F6CDD1DULL + 1, 0, 0};
+  int n = r->ncoords, nm = r->nmuscles, nj = r->njoints;
+  double t0 = r->t[0], t1 = r->t[r->nt - 1];
+  size_t nr = (size_t)floor((t1 - t0) / nz->dt + 1e-9) + 1;
+  Arena a;
+  arena_init(&a);
+  int rc = 0;
+  size_t ncol = (size_t)(n + 2 * nm + 3 * nj + 10);
+  const char **nmv = arena_calloc(&a, ncol, sizeof(char *)), **un = arena_calloc(&a, ncol, sizeof(char *));
+  char *buf = arena_calloc(&a, ncol, 96);
+  if (!nmv || !un || !buf) {
+    arena_free(&a);
+    return set_err(err, errlen, -3, "synth: out of memory");
+  }
+  /* the template's centre of pressure (the solve applied u_GRF there) */
+  DataTable *K = NULL, *G = NULL;
+  rc = synth_template(m, h, &K, &G, err, errlen);
+  double cop[3] = {0, 0, 0};
+  if (!rc) cop[0] = data_table_col(G, 3)[0], cop[1] = data_table_col(G, 4)[0], cop[2] = data_table_col(G, 5)[0];
+  data_table_free(K), data_table_free(G);
+  if (rc) {
+    arena_free(&a);
+    return rc;
+  }
+  double support = (1 - h->level) * h->mass * h->g0;
+  /* IK */
+  for (int c = 0; c < n; c++) nmv[c] = m->coords[c].name, un[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? "m" : "rad";
+  DataTable *T = data_table_new(nr, (size_t)n, nmv, un);
+  if (T) {
+    T->title = "synthetic IK (hypoload synth)";
+    for (size_t i = 0; i < nr; i++) {
+      double t = t0 + (double)i * nz->dt;
+      T->time[i] = t;
+      for (int c = 0; c < n; c++) {
+        double s = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? nz->translation : nz->angle;
+        T->data[(size_t)c * nr + i] = hermite_at(r, c, t) + s * rng_normal(&g);
+      }
+    }
+  }
+  rc = write_table(T, dir, name, ".mot", 1, err, errlen);
+  /* GRF + support */
+  static const char *gn[10] = {"ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
+                               "ground_force_pz", "ground_torque_x", "ground_torque_y", "ground_torque_z", "bwss_force_vy"};
+  static const char *gu[10] = {"N", "N", "N", "m", "m", "m", "N*m", "N*m", "N*m", "N"};
+  if (!rc) {
+    T = data_table_new(nr, 10, gn, gu);
+    if (T) {
+      T->title = "synthetic GRF and BWSS load cell (hypoload synth)";
+      for (size_t i = 0; i < nr; i++) {
+        double t = t0 + (double)i * nz->dt;
+        T->time[i] = t;
+        for (int c = 0; c < 3; c++) T->data[(size_t)c * nr + i] = lerp_at(r, r->grf, 3 * r->ngrf, c, t) + nz->force * rng_normal(&g);
+        for (int c = 0; c < 3; c++) T->data[(size_t)(3 + c) * nr + i] = cop[c] + (c == 1 ? 0 : nz->cop * rng_normal(&g));
+        T->data[9 * nr + i] = support + nz->force * rng_normal(&g);
+      }
+    }
+    rc = write_table(T, dir, name, "_grf.mot", 0, err, errlen);
+  }
+  if (!rc) {
+    const char *sn[1] = {"bwss_force_vy"}, *su[1] = {"N"};
+    T = data_table_new(nr, 1, sn, su);
+    if (T) {
+      T->title = "synthetic BWSS load cell (hypoload synth)";
+      for (size_t i = 0; i < nr; i++) {
+        T->time[i] = t0 + (double)i * nz->dt;
+        T->data[i] = support + nz->force * rng_normal(&g);
+      }
+    }
+    rc = write_table(T, dir, name, "_bwss.mot", 0, err, errlen);
+  }
+  /* ID: the solution's generalized forces */
+  if (!rc) {
+    for (int c = 0; c < n; c++) {
+      int tr = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
+      char *b = buf + 96 * (size_t)c;
+      snprintf(b, 96, "%s_%s", m->coords[c].name, tr ? "force" : "moment");
+      nmv[c] = b, un[c] = tr ? "N" : "N*m";
+    }
+    T = data_table_new(nr, (size_t)n, nmv, un);
+    if (T) {
+      T->title = "synthetic inverse dynamics (hypoload synth)";
+      for (size_t i = 0; i < nr; i++) {
+        double t = t0 + (double)i * nz->dt;
+        T->time[i] = t;
+        for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = lerp_at(r, r->tau, n, c, t) + nz->moment * rng_normal(&g);
+      }
+    }
+    rc = write_table(T, dir, name, "_id.sto", 0, err, errlen);
+  }
+  /* truth at the mesh points */
+  if (!rc) {
+    size_t c = 0;
+    for (int i = 0; i < n; i++, c++) nmv[c] = m->coords[i].name, un[c] = m->coords[i].motion == OSIM_MOTION_TRANSLATIONAL ? "m" : "rad";
+    for (int j = 0; j < nm; j++, c++) {
+      snprintf(buf + 96 * c, 96, "%s.activation", m->muscles[muscle[j]].name);
+      nmv[c] = buf + 96 * c, un[c] = "";
+    }
+    for (int j = 0; j < nm; j++, c++) {
+      snprintf(buf + 96 * c, 96, "%s.tendon_force", m->muscles[muscle[j]].name);
+      nmv[c] = buf + 96 * c, un[c] = "N";
+    }
+    for (int j = 0; j < nj; j++)
+      for (int d = 0; d < 3; d++, c++) {
+        snprintf(buf + 96 * c, 96, "%s.reaction_f%c", m->joints[j].name, "xyz"[d]);
+        nmv[c] = buf + 96 * c, un[c] = "N";
+      }
+    for (int d = 0; d < 3; d++, c++) {
+      snprintf(buf + 96 * c, 96, "grf_v%c", "xyz"[d]);
+      nmv[c] = buf + 96 * c, un[c] = "N";
+    }
+    size_t nt = (size_t)r->nt;
+    T = data_table_new(nt, c, nmv, un);
+    if (T) {
+      T->title = "synthetic participant truth (hypoload synth): mesh points of the optimal control solution";
+      for (size_t k = 0; k < nt; k++) {
+        T->time[k] = r->t[k];
+        size_t cc = 0;
+        for (int i = 0; i < n; i++, cc++) T->data[cc * nt + k] = r->q[k * (size_t)n + (size_t)i];
+        for (int j = 0; j < nm; j++, cc++) T->data[cc * nt + k] = r->a[k * (size_t)nm + (size_t)j];
+        for (int j = 0; j < nm; j++, cc++) T->data[cc * nt + k] = r->f_tendon[k * (size_t)nm + (size_t)j];
+        for (int j = 0; j < nj; j++)
+          for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + k] = r->jrf[k * 6 * (size_t)nj + 6 * (size_t)j + (size_t)d];
+        for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + k] = r->grf[k * 3 * (size_t)r->ngrf + (size_t)d];
+      }
+    }
+    rc = write_table(T, dir, name, "_truth.sto", 0, err, errlen);
+  }
+  arena_free(&a);
+  return rc;
+}

@@ -1,0 +1,264 @@
+/* synth_cli.c: `hypoload synth STUDY --out DIR` — the synthetic participant (docs/SYNTH.md). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "cli.h"
+#include "hypoload/lang.h"
+#include "hypoload/synth.h"
+
+static void to_stderr(const LangDiag *d, void *ud) {
+  fputs(d->rendered, stderr);
+  if (d->level == LANG_DIAG_ERROR) ++*(int *)ud;
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int file_exists(const char *p) {
+  struct stat st;
+  return stat(p, &st) == 0;
+}
+
+/* bundled("name"): $HYPOLOAD_STDLIB/models/name.osim, else the nearest stdlib/ above the study */
+static int bundled_path(const char *study, const char *name, char *out, size_t n) {
+  const char *env = getenv("HYPOLOAD_STDLIB");
+  if (env && *env) {
+    snprintf(out, n, "%s/models/%s.osim", env, name);
+    return file_exists(out) ? 0 : -1;
+  }
+  char dir[1024];
+  snprintf(dir, sizeof dir, "%s", study);
+  char *sl = strrchr(dir, '/');
+  if (sl) *sl = 0;
+  else snprintf(dir, sizeof dir, ".");
+  for (int up = 0; up < 16; up++) {
+    snprintf(out, n, "%s/stdlib/models/%s.osim", dir, name);
+    if (file_exists(out)) return 0;
+    size_t len = strlen(dir);
+    if (len + 4 >= sizeof dir) break;
+    memcpy(dir + len, "/..", 4);
+  }
+  snprintf(out, n, "stdlib/models/%s.osim", name);
+  return file_exists(out) ? 0 : -1;
+}
+
+/* a number field of rec (path "a.b" walks nested records); def when absent */
+static double num_field(const HlPVal *rec, const char *path, double def) {
+  char key[128];
+  snprintf(key, sizeof key, "%s", path);
+  const HlPVal *v = rec;
+  for (char *tok = strtok(key, "."); tok && v; tok = strtok(NULL, ".")) v = plan_field(v, tok);
+  return v && v->kind == HL_PV_NUM ? v->num : def;
+}
+
+static void file_stem(const char *cond, char *out, size_t n) {
+  size_t k = 0;
+  for (const char *p = cond; *p && k + 1 < n; p++) {
+    char c = *p;
+    if (c == ' ') continue;
+    out[k++] = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '-' ? c : '_';
+  }
+  out[k] = 0;
+}
+
+/* contact time and peak / impulse of the vertical GRF over the first complete cycle */
+static void grf_stats(const TrackResult *r, double bw, double *contact, double *freq, double *peak, double *impulse) {
+  double td[8], to[8];
+  int ntd = 0, nto = 0;
+  for (int k = 1; k < r->nt; k++) {
+    double a = r->grf[(size_t)(k - 1) * 3 * r->ngrf + 1], b = r->grf[(size_t)k * 3 * r->ngrf + 1];
+    double tc = r->t[k - 1] + (20 - a) / (b - a) * (r->t[k] - r->t[k - 1]);
+    if (a < 20 && b >= 20 && ntd < 8) td[ntd++] = tc;
+    if (a >= 20 && b < 20 && nto < 8 && ntd > 0) to[nto++] = tc;
+  }
+  *contact = *freq = *peak = *impulse = NAN;
+  if (ntd >= 1 && nto >= 1) *contact = to[0] - td[0];
+  if (ntd >= 2) {
+    *freq = 1 / (td[1] - td[0]);
+    double pk = 0, imp = 0;
+    for (int k = 0; k + 1 < r->nt; k++) {
+      if (r->t[k] < td[0] || r->t[k + 1] > td[1]) continue;
+      double a = r->grf[(size_t)k * 3 * r->ngrf + 1], b = r->grf[(size_t)(k + 1) * 3 * r->ngrf + 1];
+      pk = fmax(pk, fmax(a, b));
+      imp += 0.5 * (a + b) * (r->t[k + 1] - r->t[k]);
+    }
+    *peak = pk / bw, *impulse = imp / bw;
+  }
+}
+
+int cli_synth(int argc, char **argv) {
+  const char *study = NULL, *out = NULL, *only = NULL;
+  int max_hops = 0, mesh = 0;
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    if (!strcmp(a, "--out") && i + 1 < argc) out = argv[++i];
+    else if (!strcmp(a, "--only") && i + 1 < argc) only = argv[++i];
+    else if (!strcmp(a, "--hops") && i + 1 < argc) max_hops = atoi(argv[++i]);
+    else if (!strcmp(a, "--mesh") && i + 1 < argc) mesh = atoi(argv[++i]);
+    else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+      printf("usage: hypoload synth STUDY --out DIR [--only CONDITION] [--hops N] [--mesh N]\n"
+             "Solves the synthetic participant's hops (docs/SYNTH.md) and writes lab files to DIR.\n");
+      return CLI_OK;
+    } else if (a[0] == '-') {
+      fprintf(stderr, "hypoload synth: unknown option or missing value '%s'\n", a);
+      return CLI_USER_ERROR;
+    } else if (study) {
+      fprintf(stderr, "hypoload synth: only one study file, got a second: '%s'\n", a);
+      return CLI_USER_ERROR;
+    } else study = a;
+  }
+  if (!study || !out) {
+    fprintf(stderr, "usage: hypoload synth STUDY --out DIR [--only CONDITION] [--hops N] [--mesh N]\n");
+    return CLI_USER_ERROR;
+  }
+  int errors = 0;
+  LangOptions opt;
+  memset(&opt, 0, sizeof opt);
+  opt.sink = to_stderr;
+  opt.sink_ud = &errors;
+  LangStudy *ls = NULL;
+  LangStatus st = lang_load_file(study, &opt, &ls);
+  if (st != LANG_OK) {
+    fprintf(stderr, "%d error%s; nothing was solved\n", errors, errors == 1 ? "" : "s");
+    return st == LANG_ENOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  }
+  const HlPlan *p = lang_study_plan(ls);
+  int rc = CLI_OK;
+  OsimModel *m = NULL;
+  FILE *sum = NULL;
+  if (!p->nsubjects || p->subjects[0].model < 0) {
+    fprintf(stderr, "%s: the synthetic participant needs a subject with a model\n", study);
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  const HlSubject *subj = &p->subjects[0];
+  const HlModel *hm = &p->models[subj->model];
+  char mpath[1200];
+  if (hm->kind == HL_MODEL_BUNDLED) {
+    if (bundled_path(study, hm->path, mpath, sizeof mpath)) {
+      fprintf(stderr, "%s:%d:%d: bundled model '%s' not found (looked for stdlib/models/%s.osim)\n", hm->loc.file, hm->loc.line, hm->loc.col, hm->path, hm->path);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+  } else snprintf(mpath, sizeof mpath, "%s", hm->resolved);
+  OsimErr oe;
+  memset(&oe, 0, sizeof oe);
+  if (osim_read_file(mpath, &m, &oe)) {
+    fprintf(stderr, "%s\n", oe.msg);
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  char path[1300];
+  snprintf(path, sizeof path, "%s/synth_summary.csv", out);
+  mkdir(out, 0777);
+  if (!(sum = fopen(path, "w"))) {
+    fprintf(stderr, "hypoload synth: cannot write '%s'\n", path);
+    rc = CLI_USER_ERROR;
+    goto done;
+  }
+  fprintf(sum, "trial,condition,level,target_frequency_hz,target_contact_s,status,iterations,solve_s,"
+               "contact_s,frequency_hz,peak_grf_bw,impulse_bw_s,max_residual\n");
+  int ntot = 0, nfail = 0;
+  double t_all = now_s();
+  for (size_t ci = 0; ci < p->nconditions; ci++) {
+    const HlCondition *c = &p->conditions[ci];
+    if (only && strcmp(only, c->name)) continue;
+    const HlPVal *hops = plan_field(c->fields, "hops");
+    if (!hops || hops->kind != HL_PV_LIST || !hops->n) {
+      fprintf(stderr, "%s:%d:%d: condition '%s': expected a field hops = [{frequency = ..., contact = ...}, ...]\n", c->loc.file, c->loc.line, c->loc.col, c->name);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+    if (c->problem < 0) {
+      fprintf(stderr, "%s:%d:%d: condition '%s' has no problem block\n", c->loc.file, c->loc.line, c->loc.col, c->name);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+    const HlProblem *pr = &p->problems[c->problem];
+    const HlPVal *pf = pr->fields;
+    double g0 = num_field(pf, "gravity", 9.81);
+    double level = 1 - (c->support.kind == HL_SUPPORT_VERTICAL_FORCE ? c->support.force : 0) / (subj->mass * c->gravity);
+    SynthSolveOptions so;
+    synth_solve_defaults(&so);
+    so.s_rot = num_field(pf, "template.rotation_scale", so.s_rot);
+    so.s_tr = num_field(pf, "template.translation_scale", so.s_tr);
+    so.s_grf_v = num_field(pf, "template.grf_scale", so.s_grf_v);
+    so.n_samples = (int)num_field(pf, "surrogate_samples", so.n_samples);
+    if (!isnan(pr->tol)) so.tol = pr->tol;
+    if (pr->max_iter > 0) so.max_iter = pr->max_iter;
+    double step = num_field(pf, "mesh_step", 0.01);
+    SynthNoise nz;
+    synth_noise_defaults(&nz);
+    nz.seed = (unsigned long)num_field(pf, "noise.seed", (double)nz.seed);
+    nz.angle = num_field(pf, "noise.angle", nz.angle);
+    nz.translation = num_field(pf, "noise.translation", nz.translation);
+    nz.force = num_field(pf, "noise.force", nz.force);
+    nz.cop = num_field(pf, "noise.cop", nz.cop);
+    nz.moment = num_field(pf, "noise.moment", nz.moment);
+    nz.dt = 1 / num_field(pf, "noise.rate", 100);
+    char stem[128];
+    file_stem(c->name, stem, sizeof stem);
+    for (size_t hi = 0; hi < hops->n && (!max_hops || (int)hi < max_hops); hi++) {
+      const HlPVal *hv = &hops->items[hi];
+      SynthHop h;
+      synth_hop_defaults(&h);
+      h.level = level, h.mass = subj->mass, h.g0 = g0;
+      h.freq = num_field(hv, "frequency", NAN);
+      h.contact = num_field(hv, "contact", NAN);
+      h.crouch = num_field(hv, "crouch", num_field(pf, "template.crouch", h.crouch));
+      h.tilt = num_field(pf, "template.tilt", h.tilt);
+      h.flight_knee = num_field(pf, "template.flight_knee", h.flight_knee);
+      h.td0 = num_field(pf, "template.first_touchdown", h.td0);
+      double cycles = num_field(pf, "template.cycles", 2);
+      h.duration = h.td0 + cycles / h.freq + num_field(pf, "template.after", 0.2);
+      so.N = mesh > 0 ? mesh : (int)floor(h.duration / step + 0.5);
+      char name[200];
+      snprintf(name, sizeof name, "hop_%s_%02zu", stem, hi + 1);
+      TrackResult r;
+      int muscle[256];
+      char err[1024] = "";
+      double t = now_s();
+      int sr = m->nmuscles <= 256 ? synth_solve(m, &h, &so, out, name, &r, muscle, err, sizeof err) : -1;
+      t = now_s() - t;
+      ntot++;
+      if (sr < 0) {
+        fprintf(stderr, "%s: %s\n", name, err);
+        track_result_free(&r);
+        rc = CLI_USER_ERROR;
+        goto done;
+      }
+      double ct, fq, pk, imp;
+      grf_stats(&r, h.mass * g0, &ct, &fq, &pk, &imp);
+      printf("%s: %s, %d iterations, %.1f s; contact %.3f s, %.2f Hz, GRF peak %.2f BW, impulse %.3f BW s\n", name,
+             sr == 0 ? "converged" : "NOT converged", r.iters[0], t, ct, fq, pk, imp);
+      fflush(stdout);
+      fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g\n", name, c->name, level, h.freq, h.contact,
+              sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual);
+      if (sr == 0) {
+        nz.seed += 1; /* independent noise per trial, reproducible */
+        if (synth_write(m, &h, &r, muscle, &nz, out, name, err, sizeof err)) {
+          fprintf(stderr, "%s: %s\n", name, err);
+          rc = CLI_USER_ERROR;
+        }
+      } else {
+        nfail++;
+        fprintf(stderr, "%s: not converged, no data written: %s\n", name, r.message);
+      }
+      track_result_free(&r);
+    }
+  }
+  printf("%d trials, %d not converged, %.0f s\n", ntot, nfail, now_s() - t_all);
+  if (nfail && rc == CLI_OK) rc = CLI_SOLVER_FAILURE;
+done:
+  if (sum) fclose(sum);
+  osim_free(m);
+  lang_study_free(ls);
+  return rc;
+}
