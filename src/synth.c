@@ -28,7 +28,7 @@ void synth_hop_defaults(SynthHop *h) {
 
 void synth_solve_defaults(SynthSolveOptions *o) {
   *o = (SynthSolveOptions){.N = 0, .s_rot = 10 * M_PI / 180, .s_tr = 0.02, .s_grf_v = 50,
-                           .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0};
+                           .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0, .contact = 1};
 }
 
 void synth_noise_defaults(SynthNoise *n) {
@@ -186,7 +186,9 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
   if (!(h->freq > 0.5 && h->freq < 5)) return set_err(err, errlen, -1, "synth: hop frequency %g Hz outside (0.5, 5)", h->freq);
   if (!(h->contact > 0.05 && h->contact < 0.9 / h->freq))
     return set_err(err, errlen, -1, "synth: contact time %g s must be in (0.05 s, 0.9 / frequency)", h->contact);
-  if (!(h->mass > 0) || !(h->dt > 0) || !(h->duration > 0)) return set_err(err, errlen, -1, "synth: mass, dt and duration must be positive");
+  if (!isfinite(h->tilt) || !isfinite(h->crouch) || !isfinite(h->flight_knee) || !isfinite(h->flight_pf) || !isfinite(h->td0))
+    return set_err(err, errlen, -1, "synth: tilt, crouch, flight angles and first touchdown must be finite numbers");
+  if (!(h->mass > 0) || !(h->dt > 0) || !(h->duration > 0) || !(h->g0 > 0)) return set_err(err, errlen, -1, "synth: mass, g0, dt and duration must be positive");
   int ip = osim_find_coord(m, "pelvis_ty"), it = osim_find_coord(m, "pelvis_tilt"), ix = osim_find_coord(m, "pelvis_tx");
   int ih = osim_find_coord(m, "hip_flexion_r"), ik = osim_find_coord(m, "knee_angle_r"), ia = osim_find_coord(m, "ankle_angle_r");
   if (ip < 0 || it < 0 || ih < 0 || ik < 0 || ia < 0)
@@ -318,6 +320,8 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
     sp.guesses = 1;
     sp.tol = o->tol, sp.max_iter = o->max_iter, sp.max_wall_s = o->max_wall_s;
     sp.gravity = h->g0;
+    if (!o->contact || sp.nspheres == 0) sp.grf_mode = TRACK_GRF_CONTROL, sp.nspheres = 0;
+    else sp.contact_free = 0; /* the participant's contact model is known: K, c, centres fixed */
     rc = track_solve(&sp, res, err, errlen);
     for (int j = 0; j < sp.nmuscles && muscle; j++) muscle[j] = sp.muscle[j];
   }

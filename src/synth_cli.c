@@ -191,6 +191,7 @@ int cli_synth(int argc, char **argv) {
     so.s_tr = num_field(pf, "template.translation_scale", so.s_tr);
     so.s_grf_v = num_field(pf, "template.grf_scale", so.s_grf_v);
     so.n_samples = (int)num_field(pf, "surrogate_samples", so.n_samples);
+    so.contact = (int)num_field(pf, "contact_spheres", so.contact);
     if (!isnan(pr->tol)) so.tol = pr->tol;
     if (pr->max_iter > 0) so.max_iter = pr->max_iter;
     double step = num_field(pf, "mesh_step", 0.01);

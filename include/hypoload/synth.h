@@ -59,6 +59,8 @@ typedef struct {
   double tol;          /* IPOPT tolerance (1e-4) */
   int max_iter;        /* (1000) */
   double max_wall_s;   /* per solve (0: none) */
+  int contact;         /* 1: the model's contact spheres (fixed K, c, centres) give the GRF;
+                          0: GRF controls at the template's centre of pressure (1) */
 } SynthSolveOptions;
 void synth_solve_defaults(SynthSolveOptions *o);
 

@@ -46,10 +46,12 @@ for cond, g in zip(c, levels):
           "%s: support (1 - %g) * 79.9 kg * g0 = %.6f N on the pelvis" % (name, g, (1 - g) * 79.9 * G0))
     check(cond["problem"] == "tracking", "%s: solved with problem tracking" % name)
 t = p["trials"]
-check(len(t) == 5 and all(x["crop"]["kind"] == "touchdown_to_touchdown" and
+# five placeholder trials before `make synth-data`, 25 synthetic hops after it
+check(len(t) in (5, 25) and all(x["crop"]["kind"] == "touchdown_to_touchdown" and
       close(x["crop"]["before_s"], 0.15) and close(x["crop"]["after_s"], 0.15) for x in t),
       "trials cropped touchdown to touchdown, 0.15 s before and after ([OPEN 3] default)")
-check(all(x["motion"].startswith("studies/data/hop_") for x in t), "trial data under studies/data/")
+check(all(x["motion"].startswith("studies/hopping_hypogravity/data/hop_") for x in t),
+      "trial data under studies/hopping_hypogravity/data/")
 
 pr = p["problems"]
 check(len(pr) == 1 and pr[0]["name"] == "tracking", "one problem, tracking")
@@ -77,6 +79,6 @@ r = p["reports"]
 check(len(r) == 1 and len(r[0]["items"]) == 5, "one report with five items")
 check([i["kind"] for i in r[0]["items"]] == ["table", "table", "table", "figure", "prescription"],
       "three tables, a figure and a prescription")
-check(len(p["jobs"]) == 10, "jobs: 1 subject x 5 trials x 2 guesses")
+check(len(p["jobs"]) == 2 * len(t), "jobs: 1 subject x %d trials x 2 guesses" % len(t))
 sys.exit(1 if bad else 0)
 PY

@@ -1,0 +1,22 @@
+# mk/synth.mk: the synthetic participant and the default study (docs/SYNTH.md).
+#   make synth-data    regenerate studies/hopping_hypogravity/data/ (25 optimal control solves)
+#   make synth-twin    twin experiment: track the lab files, compare with the truth
+#                      (docs/VALIDATION.md "Default study"; SYNTH_TWIN_ARGS = N SAMPLES MAX_TRIALS)
+#   make run-default   the default study: expected duration first, then hypoload run
+.PHONY: synth-data synth-twin run-default
+SYNTH_STUDY := studies/synthetic_participant/hopping.study
+SYNTH_DATA  := studies/hopping_hypogravity/data
+synth-data: $(B)/rel/hypoload
+	$(B)/rel/hypoload synth $(SYNTH_STUDY) --out $(SYNTH_DATA)
+	rm -rf $(SYNTH_DATA)/template
+
+$(B)/rel/synth_twin: tests/validation/synth_twin.c $(REL_OBJS) $(HEADERS)
+	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $(CPPFLAGS) $< $(REL_OBJS) -o $@ $(LDLIBS)
+SYNTH_TWIN_ARGS ?= 50 2000 0
+synth-twin: $(B)/rel/synth_twin
+	$(B)/rel/synth_twin $(SYNTH_DATA) stdlib/models/hopper2d.osim $(SYNTH_TWIN_ARGS) $(B)/synth_twin.csv
+
+run-default: $(B)/rel/hypoload
+	@echo "hypoload: the default study, 25 hops (5 gravity levels x 5), tracked with the cowburn2024"
+	@echo "protocol. Expected duration on a 2-core machine: about 12 minutes (2 workers)."
+	$(B)/rel/hypoload run studies/hopping_hypogravity.study -j 2
