@@ -461,7 +461,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         T->data[i] = support + nz->force * rng_normal(&g);
       }
     }
-    rc = write_table(T, dir, name, "_bwss.mot", 0, err, errlen);
+    rc = write_table(T, dir, name, "_bwss.sto", 0, err, errlen);
   }
   /* ID: the solution's generalized forces */
   if (!rc) {

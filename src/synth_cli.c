@@ -95,15 +95,16 @@ static void grf_stats(const TrackResult *r, double bw, double *contact, double *
 
 int cli_synth(int argc, char **argv) {
   const char *study = NULL, *out = NULL, *only = NULL;
-  int max_hops = 0, mesh = 0;
+  int max_hops = 0, mesh = 0, one_hop = 0;
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (!strcmp(a, "--out") && i + 1 < argc) out = argv[++i];
     else if (!strcmp(a, "--only") && i + 1 < argc) only = argv[++i];
     else if (!strcmp(a, "--hops") && i + 1 < argc) max_hops = atoi(argv[++i]);
     else if (!strcmp(a, "--mesh") && i + 1 < argc) mesh = atoi(argv[++i]);
+    else if (!strcmp(a, "--hop") && i + 1 < argc) one_hop = atoi(argv[++i]);
     else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-      printf("usage: hypoload synth STUDY --out DIR [--only CONDITION] [--hops N] [--mesh N]\n"
+      printf("usage: hypoload synth STUDY --out DIR [--only CONDITION] [--hops N | --hop K] [--mesh N]\n"
              "Solves the synthetic participant's hops (docs/SYNTH.md) and writes lab files to DIR.\n");
       return CLI_OK;
     } else if (a[0] == '-') {
@@ -115,7 +116,7 @@ int cli_synth(int argc, char **argv) {
     } else study = a;
   }
   if (!study || !out) {
-    fprintf(stderr, "usage: hypoload synth STUDY --out DIR [--only CONDITION] [--hops N] [--mesh N]\n");
+    fprintf(stderr, "usage: hypoload synth STUDY --out DIR [--only CONDITION] [--hops N | --hop K] [--mesh N]\n");
     return CLI_USER_ERROR;
   }
   int errors = 0;
@@ -197,7 +198,7 @@ int cli_synth(int argc, char **argv) {
     double step = num_field(pf, "mesh_step", 0.01);
     SynthNoise nz;
     synth_noise_defaults(&nz);
-    nz.seed = (unsigned long)num_field(pf, "noise.seed", (double)nz.seed);
+    unsigned long seed0 = (unsigned long)num_field(pf, "noise.seed", (double)nz.seed);
     nz.angle = num_field(pf, "noise.angle", nz.angle);
     nz.translation = num_field(pf, "noise.translation", nz.translation);
     nz.force = num_field(pf, "noise.force", nz.force);
@@ -207,6 +208,7 @@ int cli_synth(int argc, char **argv) {
     char stem[128];
     file_stem(c->name, stem, sizeof stem);
     for (size_t hi = 0; hi < hops->n && (!max_hops || (int)hi < max_hops); hi++) {
+      if (one_hop && (int)hi + 1 != one_hop) continue;
       const HlPVal *hv = &hops->items[hi];
       SynthHop h;
       synth_hop_defaults(&h);
@@ -243,7 +245,7 @@ int cli_synth(int argc, char **argv) {
       fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g\n", name, c->name, level, h.freq, h.contact,
               sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual);
       if (sr == 0) {
-        nz.seed += 1; /* independent noise per trial, reproducible */
+        nz.seed = seed0 + hi + 1; /* per hop number: reproducible for a single hop (--hop) */
         if (synth_write(m, &h, &r, muscle, &nz, out, name, err, sizeof err)) {
           fprintf(stderr, "%s: %s\n", name, err);
           rc = CLI_USER_ERROR;

@@ -85,7 +85,7 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
                 const char *dir, const char *name, TrackResult *res, int *muscle, char *err,
                 size_t errlen);
 
-/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.mot
+/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.sto
  * (support force), <name>_id.sto (generalized forces of the solution) with noise, sampled every
  * noise->dt over the solution's span (cubic Hermite in q, linear in forces), and
  * <name>_truth.sto (mesh points, no noise: q, activations, tendon forces, JRF per joint in

@@ -46,8 +46,8 @@ for cond, g in zip(c, levels):
           "%s: support (1 - %g) * 79.9 kg * g0 = %.6f N on the pelvis" % (name, g, (1 - g) * 79.9 * G0))
     check(cond["problem"] == "tracking", "%s: solved with problem tracking" % name)
 t = p["trials"]
-# five placeholder trials before `make synth-data`, 25 synthetic hops after it
-check(len(t) in (5, 25) and all(x["crop"]["kind"] == "touchdown_to_touchdown" and
+# one placeholder per condition without data, else its synthetic hops (25 after `make synth-data`)
+check(5 <= len(t) <= 25 and all(x["crop"]["kind"] == "touchdown_to_touchdown" and
       close(x["crop"]["before_s"], 0.15) and close(x["crop"]["after_s"], 0.15) for x in t),
       "trials cropped touchdown to touchdown, 0.15 s before and after ([OPEN 3] default)")
 check(all(x["motion"].startswith("studies/hopping_hypogravity/data/hop_") for x in t),

@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""golden_hopping.py: key numbers of a `hypoload synth` output directory against the committed
+expected values (tests/golden/hopping_expected.csv), within stated tolerances.
+
+  golden_hopping.py OUT_DIR EXPECTED.csv            compare (exit 1 on any miss)
+  golden_hopping.py OUT_DIR EXPECTED.csv --write    regenerate the expected file
+
+Per trial: contact time, hop frequency, peak vertical GRF and its impulse over the cycle (from
+synth_summary.csv), peak tendon force of the four quadriceps, soleus and medial gastrocnemius,
+peak vertical knee joint reaction (compression, BW) and peak knee flexion (from the truth file),
+and the lab files' shape (rows, columns). Tolerances are in the expected file (abs or rel)."""
+import csv, math, os, sys
+
+BW = 79.9 * 9.81
+MUSCLES = ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r", "soleus_r", "gasmed_r"]
+TOL = {"contact_s": ("abs", 0.01), "frequency_hz": ("abs", 0.03), "peak_grf_bw": ("rel", 0.03),
+       "impulse_bw_s": ("rel", 0.02), "force": ("rel", 0.10), "knee_jrf_bw": ("rel", 0.08),
+       "knee_flexion_deg": ("abs", 2.0), "rows": ("abs", 0), "columns": ("abs", 0)}
+
+
+def read_sto(path):
+    with open(path) as f:
+        lines = f.read().splitlines()
+    i = next(k for k, l in enumerate(lines) if l.strip() == "endheader")
+    names = lines[i + 1].split("\t")
+    rows = [[float(x) for x in l.split("\t")] for l in lines[i + 2:] if l.strip()]
+    return names, rows
+
+
+def metrics(out):
+    got = {}
+    with open(os.path.join(out, "synth_summary.csv")) as f:
+        for r in csv.DictReader(f):
+            t = r["trial"]
+            for k in ("contact_s", "frequency_hz", "peak_grf_bw", "impulse_bw_s"):
+                got[(t, k)] = float(r[k])
+            names, rows = read_sto(os.path.join(out, t + "_truth.sto"))
+            col = {n: i for i, n in enumerate(names)}
+            for m in MUSCLES:
+                got[(t, "force." + m)] = max(row[col[m + ".tendon_force"]] for row in rows)
+            got[(t, "knee_jrf_bw")] = max(-row[col["knee_r.reaction_fy"]] for row in rows) / BW
+            got[(t, "knee_flexion_deg")] = max(row[col["knee_angle_r"]] for row in rows) * 180 / math.pi
+            for suffix in (".mot", "_grf.mot", "_bwss.sto", "_id.sto"):
+                n, rr = read_sto(os.path.join(out, t + suffix))
+                got[(t, "rows" + suffix)] = len(rr)
+                got[(t, "columns" + suffix)] = len(n)
+    return got
+
+
+def tol_of(key):
+    for k, v in TOL.items():
+        if key.startswith(k):
+            return v
+    raise KeyError(key)
+
+
+def main():
+    out, exp = sys.argv[1], sys.argv[2]
+    got = metrics(out)
+    if "--write" in sys.argv:
+        with open(exp, "w") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(["trial", "quantity", "value", "tolerance_kind", "tolerance"])
+            for (t, k), v in sorted(got.items()):
+                kind, tol = tol_of(k)
+                w.writerow([t, k, "%.6g" % v, kind, tol])
+        print("wrote %s (%d values)" % (exp, len(got)))
+        return 0
+    bad = 0
+    with open(exp) as f:
+        for r in csv.DictReader(f):
+            key = (r["trial"], r["quantity"])
+            want, tol = float(r["value"]), float(r["tolerance"])
+            lim = tol if r["tolerance_kind"] == "abs" else tol * abs(want)
+            have = got.get(key)
+            ok = have is not None and abs(have - want) <= lim + 1e-12
+            bad += not ok
+            print("%s: %s %s = %s (expected %s +- %.3g)" % ("ok" if ok else "FAIL", key[0], key[1],
+                  "missing" if have is None else "%.6g" % have, r["value"], lim))
+    return 1 if bad else 0
+
+
+sys.exit(main())

@@ -1,0 +1,26 @@
+#!/bin/sh
+# golden_hopping.sh: golden outputs of the synthetic participant. `hypoload synth` solves the
+# reduced study tests/golden/hopping_reduced.study (one hop at 0.17 g and one at 1 g, 25 ms mesh,
+# 300 surrogate poses) and tests/golden/golden_hopping.py compares contact times, frequencies,
+# GRF peaks and impulses, quadriceps / triceps surae peak forces, knee JRF and knee flexion peaks
+# and the lab files' shapes with tests/golden/hopping_expected.csv within the tolerances stated
+# there (numbers, not bytes). Regenerate the expected values (after a deliberate change):
+#   build/rel/hypoload synth tests/golden/hopping_reduced.study --out /tmp/g &&
+#   python3 tests/golden/golden_hopping.py /tmp/g tests/golden/hopping_expected.csv --write
+set -u
+: "${HYPOLOAD:=build/asan/hypoload}"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+if ! "$HYPOLOAD" synth tests/golden/hopping_reduced.study --out "$tmp/out" >"$tmp/log" 2>&1; then
+  echo "FAIL: hypoload synth tests/golden/hopping_reduced.study:"; cat "$tmp/log"; exit 1
+fi
+cat "$tmp/log"
+python3 tests/golden/golden_hopping.py "$tmp/out" tests/golden/hopping_expected.csv || exit 1
+# bad input: a condition without hops is a user error naming the file and line
+printf 'subject P { mass = 80 kg\n model = bundled("hopper2d") }\nproblem p { mesh = 10\n cost.e = 1 }\ncondition "c" { gravity = 1 g0 }\n' >"$tmp/bad.study"
+"$HYPOLOAD" synth "$tmp/bad.study" --out "$tmp/bad" >"$tmp/o" 2>"$tmp/e"
+rc=$?
+if [ $rc -eq 1 ] && grep -q "bad.study:5:.*hops" "$tmp/e"; then echo "ok: condition without hops: exit 1 with file:line"
+else echo "FAIL: condition without hops: exit $rc"; cat "$tmp/e"; exit 1; fi
+"$HYPOLOAD" synth >"$tmp/o" 2>"$tmp/e"
+[ $? -eq 1 ] && echo "ok: no arguments: usage, exit 1" || { echo "FAIL: no arguments"; exit 1; }
