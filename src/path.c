@@ -12,6 +12,7 @@ typedef struct {
   double R[9]; /* wrap frame in its body */
   PathCylinder cyl;
   PathSphere sph;
+  PathEllipsoid ell;
   int supported;
 } WrapInfo;
 
@@ -56,7 +57,8 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     const OsimWrapObject *wo = &m->wraps[w];
     WrapInfo *wi = &ps->wraps[w];
     euler_xyz(wo->xyz_body_rotation, wi->R);
-    wi->supported = wo->kind == OSIM_WRAP_CYLINDER || wo->kind == OSIM_WRAP_SPHERE;
+    wi->supported = wo->kind == OSIM_WRAP_CYLINDER || wo->kind == OSIM_WRAP_SPHERE ||
+                    wo->kind == OSIM_WRAP_ELLIPSOID;
     wi->cyl.radius = wo->radius;
     wi->cyl.length = wo->length;
     wi->cyl.axis = wo->quadrant_axis < 0 ? 0 : wo->quadrant_axis;
@@ -65,6 +67,19 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     wi->sph.radius = wo->radius;
     wi->sph.axis = wi->cyl.axis;
     wi->sph.sign = wi->cyl.sign;
+    memcpy(wi->ell.dim, wo->dimensions, sizeof wi->ell.dim);
+    wi->ell.axis = wi->cyl.axis;
+    wi->ell.sign = wi->cyl.sign;
+    wi->ell.method = PATH_ELLIPSOID_HYBRID;
+    if (wo->kind == OSIM_WRAP_ELLIPSOID &&
+        !(wo->dimensions[0] > 0 && wo->dimensions[1] > 0 && wo->dimensions[2] > 0 &&
+          isfinite(wo->dimensions[0] + wo->dimensions[1] + wo->dimensions[2]))) {
+      snprintf(msg, msglen, "%s:%d: WrapEllipsoid '%s': dimensions %g %g %g m (expected three "
+               "positive semi-axes)", m->file, wo->line, wo->name, wo->dimensions[0],
+               wo->dimensions[1], wo->dimensions[2]);
+      path_set_free(ps);
+      return -1;
+    }
     if (wo->kind == OSIM_WRAP_SPHERE && !(wo->radius > 0)) {
       snprintf(msg, msglen, "%s:%d: WrapSphere '%s': radius %g m (expected a positive radius)",
                m->file, wo->line, wo->name, wo->radius);
@@ -122,7 +137,7 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
       if (ps->wraps[pw->wrap].supported) continue;
       if (!(flags & PATH_SKIP_UNSUPPORTED_WRAPS)) {
         snprintf(msg, msglen, "%s:%d: muscle '%s' wraps over %s '%s', which is not supported "
-                 "(supported: WrapCylinder, WrapSphere)", m->file, wo->line, mu->name,
+                 "(supported: WrapCylinder, WrapSphere, WrapEllipsoid)", m->file, wo->line, mu->name,
                  wrap_kind_name(wo->kind), wo->name);
         path_set_free(ps);
         return -1;
@@ -171,8 +186,8 @@ static double path_total(const PathVertex *v, int n) {
 }
 
 /* Tries wrap object w on segment (a, b); fills the two tangent vertices. */
-static int wrap_segment(const PathSet *ps, int w, const PathFrame *frames, const PathVertex *a,
-                        const PathVertex *b, PathVertex *t1, PathVertex *t2) {
+static int wrap_segment(const PathSet *ps, int w, OsimWrapMethod method, const PathFrame *frames,
+                        const PathVertex *a, const PathVertex *b, PathVertex *t1, PathVertex *t2) {
   double Rgw[9], pgw[3], pa[3], pb[3];
   wrap_frame(ps, w, frames, Rgw, pgw);
   for (int i = 0; i < 3; i++) { /* p_W = R_GW^T (x - p_GW) */
@@ -183,9 +198,18 @@ static int wrap_segment(const PathSet *ps, int w, const PathFrame *frames, const
     }
   }
   double r1[3], r2[3], wl;
-  int st = ps->m->wraps[w].kind == OSIM_WRAP_SPHERE
-               ? path_wrap_sphere(&ps->wraps[w].sph, pa, pb, r1, r2, &wl)
-               : path_wrap_cylinder(&ps->wraps[w].cyl, pa, pb, r1, r2, &wl);
+  int st;
+  if (ps->m->wraps[w].kind == OSIM_WRAP_SPHERE) {
+    st = path_wrap_sphere(&ps->wraps[w].sph, pa, pb, r1, r2, &wl);
+  } else if (ps->m->wraps[w].kind == OSIM_WRAP_ELLIPSOID) {
+    PathEllipsoid ell = ps->wraps[w].ell;
+    ell.method = method == OSIM_WRAP_MIDPOINT ? PATH_ELLIPSOID_MIDPOINT
+                 : method == OSIM_WRAP_AXIAL  ? PATH_ELLIPSOID_AXIAL
+                                              : PATH_ELLIPSOID_HYBRID;
+    st = path_wrap_ellipsoid(&ell, pa, pb, r1, r2, &wl);
+  } else {
+    st = path_wrap_cylinder(&ps->wraps[w].cyl, pa, pb, r1, r2, &wl);
+  }
   if (st != PATH_WRAP_WRAPPED && st != PATH_WRAP_MANDATORY) return st;
   const OsimWrapObject *wo = &ps->m->wraps[w];
   PathVertex *tv[2] = {t1, t2};
@@ -199,6 +223,7 @@ static int wrap_segment(const PathSet *ps, int w, const PathFrame *frames, const
     }
     v->body = wo->body;
     v->wrap = w;
+    v->point = -1;
     v->wrap_length = k == 1 ? wl : 0.0;
   }
   return st;
@@ -224,6 +249,7 @@ int path_length(const PathSet *ps, int k, const PathFrame *frames, const double 
     v->body = pt->body;
     v->wrap = -1;
     v->wrap_length = 0;
+    v->point = mu->first_point + i;
     to_ground(&frames[pt->body], v->local, v->ground);
     orig[n++] = i;
   }
@@ -271,7 +297,7 @@ int path_length(const PathSet *ps, int k, const PathFrame *frames, const double 
         for (int j = start; j < end; j++) {
           if (path[j].wrap >= 0 && path[j].wrap == path[j + 1].wrap) continue;
           PathVertex t[2];
-          int st = wrap_segment(ps, w, frames, &path[j], &path[j + 1], &t[0], &t[1]);
+          int st = wrap_segment(ps, w, pw->method, frames, &path[j], &path[j + 1], &t[0], &t[1]);
           result[oi] = st;
           if (st == PATH_WRAP_MANDATORY) {
             best[0] = t[0], best[1] = t[1], best_at = j;
@@ -398,4 +424,68 @@ void path_point_forces(const PathVertex *v, int n, double tension, double *force
       force[3 * (i + 1) + a] -= tension * d[a] / len;
     }
   }
+}
+
+size_t path_force_work(const PathSet *ps) {
+  const OsimModel *m = ps->m;
+  return path_eval_work(ps) + (size_t)m->nbodies * 12 + (size_t)m->nmuscles * PATH_MAX_VERTICES * 6;
+}
+
+int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
+                     const int *coords, double *lengths, double *gen, double *work, char *msg,
+                     size_t msglen) {
+  const OsimModel *m = ps->m;
+  double *qq = work;
+  PathFrame *frames = (PathFrame *)(work + m->ncoords);
+  PathFrame *fp = frames + m->nbodies;
+  double *fv = (double *)(fp + m->nbodies); /* per muscle: forces at its vertices, 3 each */
+  double *lv = fv + (size_t)m->nmuscles * PATH_MAX_VERTICES * 3; /* their body-fixed points */
+  int nv_all[m->nmuscles > 0 ? m->nmuscles : 1];
+  memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
+  if (fk(ctx, qq, frames) != 0) {
+    snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
+    return -1;
+  }
+  int vbody[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
+  int vpoint[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
+  for (int k = 0; k < m->nmuscles; k++) {
+    PathVertex vv[PATH_MAX_VERTICES];
+    int nv = 0;
+    if (path_length(ps, k, frames, qq, &lengths[k], vv, &nv, msg, msglen) != 0) return -1;
+    nv_all[k] = nv;
+    path_point_forces(vv, nv, 1.0, fv + (size_t)k * PATH_MAX_VERTICES * 3);
+    for (int i = 0; i < nv; i++) {
+      vbody[k][i] = vv[i].body;
+      vpoint[k][i] = vv[i].point >= 0 && m->points[vv[i].point].kind == OSIM_POINT_MOVING ? vv[i].point : -1;
+      memcpy(lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, vv[i].local, sizeof vv[i].local);
+    }
+  }
+  for (size_t i = 0; i < (size_t)m->nmuscles * nc; i++) gen[i] = 0;
+  const double h = 1e-6;
+  for (int j = 0; j < nc; j++) {
+    int c = coords[j];
+    for (int side = 1; side >= -1; side -= 2) {
+      memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
+      set_coord(m, qq, c, q[c] + side * h);
+      if (fk(ctx, qq, fp) != 0) {
+        snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
+        return -1;
+      }
+      for (int k = 0; k < m->nmuscles; k++)
+        for (int i = 0; i < nv_all[k]; i++) {
+          double x[3], loc[3];
+          memcpy(loc, lv + ((size_t)k * PATH_MAX_VERTICES + i) * 3, sizeof loc);
+          if (vpoint[k][i] >= 0) { /* a moving point also moves in its body (OpenSim adds
+                                      that work as a generalized force too) */
+            const OsimPathPoint *pt = &m->points[vpoint[k][i]];
+            for (int a = 0; a < 3; a++)
+              if (pt->moving_fn[a]) loc[a] = osim_function_eval(pt->moving_fn[a], qq[pt->moving_coord[a]], NULL, NULL);
+          }
+          to_ground(&fp[vbody[k][i]], loc, x);
+          const double *f = fv + ((size_t)k * PATH_MAX_VERTICES + i) * 3;
+          gen[(size_t)k * nc + j] += side * (f[0] * x[0] + f[1] * x[1] + f[2] * x[2]) / (2 * h);
+        }
+    }
+  }
+  return 0;
 }
