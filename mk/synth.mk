@@ -1,7 +1,8 @@
 # mk/synth.mk: the synthetic participant and the default study (docs/SYNTH.md).
 #   make synth-data    regenerate studies/hopping_hypogravity/data/ (25 optimal control solves)
 #   make synth-twin    twin experiment: track the lab files, compare with the truth
-#                      (docs/VALIDATION.md "Default study"; SYNTH_TWIN_ARGS = N SAMPLES MAX_TRIALS)
+#                      (docs/VALIDATION.md "Default study"; SYNTH_TWIN_ARGS = N SAMPLES MAX_TRIALS,
+#                      SYNTH_TWIN_GRF = contact | control)
 #   make run-default   the default study: expected duration first, then hypoload run
 .PHONY: synth-data synth-twin run-default
 SYNTH_STUDY := studies/synthetic_participant/hopping.study
@@ -13,8 +14,9 @@ synth-data: $(B)/rel/hypoload
 $(B)/rel/synth_twin: tests/validation/synth_twin.c $(REL_OBJS) $(HEADERS)
 	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $(CPPFLAGS) $< $(REL_OBJS) -o $@ $(LDLIBS)
 SYNTH_TWIN_ARGS ?= 50 2000 0
+SYNTH_TWIN_GRF ?= contact
 synth-twin: $(B)/rel/synth_twin
-	$(B)/rel/synth_twin $(SYNTH_DATA) stdlib/models/hopper2d.osim $(SYNTH_TWIN_ARGS) $(B)/synth_twin.csv
+	$(B)/rel/synth_twin $(SYNTH_DATA) stdlib/models/hopper2d.osim $(SYNTH_TWIN_ARGS) $(B)/synth_twin.csv $(SYNTH_TWIN_GRF)
 
 run-default: $(B)/rel/hypoload
 	@echo "hypoload: the default study, 25 hops (5 gravity levels x 5), tracked with the cowburn2024"

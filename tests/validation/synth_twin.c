@@ -5,7 +5,10 @@
  * data-informed guess) and compares the tracked muscle forces, activations and joint reactions
  * with DIR/<trial>_truth.sto over the analysed cycle [TD1, TD2].
  *
- *   synth_twin DIR MODEL.osim [N [SAMPLES [MAX_TRIALS [CSV]]]]
+ *   synth_twin DIR MODEL.osim [N [SAMPLES [MAX_TRIALS [CSV [GRF]]]]]
+ *
+ * GRF = contact (default: the model's spheres, K, c, centres free) or control (u_GRF controls at
+ * the measured centre of pressure, as the synthetic solve used; no contact model).
  *
  * Prints one block per trial and, at the end, mean per gravity level; CSV (optional) gets one row
  * per trial and quantity. */
@@ -42,13 +45,14 @@ typedef struct {
 
 int main(int argc, char **argv) {
   if (argc < 3) {
-    fprintf(stderr, "usage: synth_twin DIR MODEL.osim [N [SAMPLES [MAX_TRIALS [CSV]]]]\n");
+    fprintf(stderr, "usage: synth_twin DIR MODEL.osim [N [SAMPLES [MAX_TRIALS [CSV|- [contact|control]]]]]\n");
     return 1;
   }
   const char *dir = argv[1];
   int N = argc > 3 ? atoi(argv[3]) : 50, samples = argc > 4 ? atoi(argv[4]) : 2000;
   int max_trials = argc > 5 ? atoi(argv[5]) : 0;
-  FILE *csv = argc > 6 ? fopen(argv[6], "w") : NULL;
+  FILE *csv = argc > 6 && strcmp(argv[6], "-") ? fopen(argv[6], "w") : NULL;
+  int control = argc > 7 && !strcmp(argv[7], "control");
   if (csv) fprintf(csv, "trial,level,quantity,rms,true_peak,rms_pct_of_peak,status,iterations,solve_s\n");
   OsimModel *m = NULL;
   OsimErr oe;
@@ -93,6 +97,7 @@ int main(int argc, char **argv) {
       return 1;
     }
     s.N = N, s.guesses = 1;
+    if (control) s.grf_mode = TRACK_GRF_CONTROL, s.nspheres = 0;
     TrackResult r;
     int rc = track_solve(&s, &r, err, sizeof err);
     if (rc < 0) {
