@@ -19,6 +19,9 @@ synth-twin: $(B)/rel/synth_twin
 	$(B)/rel/synth_twin $(SYNTH_DATA) stdlib/models/hopper2d.osim $(SYNTH_TWIN_ARGS) $(B)/synth_twin.csv $(SYNTH_TWIN_GRF)
 
 run-default: $(B)/rel/hypoload
-	@echo "hypoload: the default study, 25 hops (5 gravity levels x 5), tracked with the cowburn2024"
-	@echo "protocol. Expected duration on a 2-core machine: about 12 minutes (2 workers)."
+	@echo "hypoload: the default study: 25 synthetic hops (5 gravity levels x 5) tracked with the"
+	@echo "cowburn2024 protocol (mesh 50, both guesses, contact spheres, 15 muscles)."
+	@echo "Expected duration on 2 cores: NOT within 15 minutes yet - not measured end to end; one hop"
+	@echo "tracked with contact spheres took more than 10 CPU minutes on this machine (docs/VALIDATION.md,"
+	@echo "'Default study'), so 25 hops x 2 guesses take hours. Interrupt with Ctrl-C."
 	$(B)/rel/hypoload run studies/hopping_hypogravity.study -j 2
