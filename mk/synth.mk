@@ -22,6 +22,6 @@ run-default: $(B)/rel/hypoload
 	@echo "hypoload: the default study: 25 synthetic hops (5 gravity levels x 5) tracked with the"
 	@echo "cowburn2024 protocol (mesh 50, both guesses, contact spheres, 15 muscles)."
 	@echo "Expected duration on 2 cores: NOT within 15 minutes yet - not measured end to end; one hop"
-	@echo "tracked with contact spheres took more than 10 CPU minutes on this machine (docs/VALIDATION.md,"
+	@echo "tracked with contact spheres took more than 19 CPU minutes without finishing on this machine (docs/VALIDATION.md,"
 	@echo "'Default study'), so 25 hops x 2 guesses take hours. Interrupt with Ctrl-C."
 	$(B)/rel/hypoload run studies/hopping_hypogravity.study -j 2
