@@ -75,7 +75,7 @@ $(B)/asan/tests/%: tests/unit/%.c $(ASAN_OBJS) $(HEADERS)
 	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
 
 run: deps $(B)/rel/hypoload
-	$(B)/rel/hypoload check studies/hopping_hypogravity.study
+	@$(MAKE) --no-print-directory run-default
 
 test: deps $(B)/asan/hypoload $(TESTS)
 	@HYPOLOAD=$(B)/asan/hypoload TEST_LOGS=$(B)/test-logs sh tests/run.sh $(TESTS)
