@@ -7,6 +7,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "hypoload/trials.h"
 #include "hypoload/lang.h"
 #include "hypoload/synth.h"
 
@@ -21,33 +22,6 @@ static double now_s(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int file_exists(const char *p) {
-  struct stat st;
-  return stat(p, &st) == 0;
-}
-
-/* bundled("name"): $HYPOLOAD_STDLIB/models/name.osim, else the nearest stdlib/ above the study */
-static int bundled_path(const char *study, const char *name, char *out, size_t n) {
-  const char *env = getenv("HYPOLOAD_STDLIB");
-  if (env && *env) {
-    snprintf(out, n, "%s/models/%s.osim", env, name);
-    return file_exists(out) ? 0 : -1;
-  }
-  char dir[1024];
-  snprintf(dir, sizeof dir, "%s", study);
-  char *sl = strrchr(dir, '/');
-  if (sl) *sl = 0;
-  else snprintf(dir, sizeof dir, ".");
-  for (int up = 0; up < 16; up++) {
-    snprintf(out, n, "%s/stdlib/models/%s.osim", dir, name);
-    if (file_exists(out)) return 0;
-    size_t len = strlen(dir);
-    if (len + 4 >= sizeof dir) break;
-    memcpy(dir + len, "/..", 4);
-  }
-  snprintf(out, n, "stdlib/models/%s.osim", name);
-  return file_exists(out) ? 0 : -1;
-}
 
 /* a number field of rec (path "a.b" walks nested records); def when absent */
 static double num_field(const HlPVal *rec, const char *path, double def) {
@@ -143,7 +117,7 @@ int cli_synth(int argc, char **argv) {
   const HlModel *hm = &p->models[subj->model];
   char mpath[1200];
   if (hm->kind == HL_MODEL_BUNDLED) {
-    if (bundled_path(study, hm->path, mpath, sizeof mpath)) {
+    if (trials_bundled_model_path(study, hm->path, mpath, sizeof mpath)) {
       fprintf(stderr, "%s:%d:%d: bundled model '%s' not found (looked for stdlib/models/%s.osim)\n", hm->loc.file, hm->loc.line, hm->loc.col, hm->path, hm->path);
       rc = CLI_USER_ERROR;
       goto done;

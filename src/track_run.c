@@ -434,7 +434,17 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     goto done;
   }
   OsimErr oe;
-  if (osim_read_file(hm->resolved ? hm->resolved : hm->path, &m, &oe)) {
+  char bpath[1024];
+  const char *mfile = hm->resolved ? hm->resolved : hm->path;
+  if (hm->kind == HL_MODEL_BUNDLED) {
+    if (trials_bundled_model_path(p->file, hm->path, bpath, sizeof bpath)) {
+      snprintf(msg, cap, "%s:%d:%d: bundled model '%s' not found (looked for stdlib/models/%s.osim)", p->file,
+               hm->loc.line, hm->loc.col, hm->path, hm->path);
+      goto done;
+    }
+    mfile = bpath;
+  }
+  if (osim_read_file(mfile, &m, &oe)) {
     snprintf(msg, cap, "%s", oe.msg);
     goto done;
   }
