@@ -84,6 +84,19 @@ const HlPVal *plan_field(const HlPVal *rec, const char *key) {
   return NULL;
 }
 
+const HlPVal *plan_field_path(const HlPVal *rec, const char *path) {
+  char key[128];
+  while (rec && *path) {
+    const char *dot = strchr(path, '.');
+    size_t n = dot ? (size_t)(dot - path) : strlen(path);
+    if (n >= sizeof key) return NULL;
+    memcpy(key, path, n), key[n] = 0;
+    rec = plan_field(rec, key);
+    path += n + (dot != NULL);
+  }
+  return rec;
+}
+
 #define PLAN_MEMORY_LIMIT (512 << 20) /* interpreter and plan together */
 void lang_fmt_num(double x, char *buf, size_t n);
 static bool perr(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
@@ -302,6 +315,16 @@ static char *path_rel(Pb *b, const char *p) {
   return s;
 }
 
+/* The file a model source names: osim("f") relative to the study file, bundled("name") in the
+ * stdlib the interpreter found for imports ($HYPOLOAD_STDLIB, the nearest stdlib/ above). */
+static char *model_file(Pb *b, HlModelKind kind, const char *p) {
+  if (kind == HL_MODEL_OSIM) return path_rel(b, p);
+  size_t n = strlen(b->ev->stdlib_dir) + strlen(p) + 16;
+  char *s = arena_alloc(b->ev->a, n);
+  if (s) snprintf(s, n, "%s/models/%s.osim", b->ev->stdlib_dir, p);
+  return s;
+}
+
 static bool file_exists(const char *p) {
   struct stat st;
   return stat(p, &st) == 0 && S_ISREG(st.st_mode);
@@ -344,11 +367,11 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
     Value *pv = field(r, b->ev, !strcmp(r->tag, "osim") ? "path" : "name", NULL);
     m->kind = !strcmp(r->tag, "osim") ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
     m->path = pv->u.str.s;
-    m->resolved = m->kind == HL_MODEL_OSIM ? path_rel(b, m->path) : NULL;
+    m->resolved = model_file(b, m->kind, m->path);
     HlPVal *f = arena_calloc(b->ev->a, 1, sizeof *f);
     if (!f || !conv_rec(b, r, f, 0, false)) return -1;
     m->fields = f;
-    if (m->kind == HL_MODEL_OSIM && (b->ev->flags & LANG_STRICT) && !file_exists(m->resolved))
+    if ((b->ev->flags & LANG_STRICT) && !file_exists(m->resolved))
       perr(b, sp, "model file '%s' does not exist", m->resolved);
     return (int)(p->nmodels - 1);
   }
@@ -378,8 +401,8 @@ static void build_model(Pb *b, Rec *r, size_t *cap) {
   bool osim = !strcmp(src->u.r->tag, "osim");
   m.kind = osim ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
   m.path = field(src->u.r, b->ev, osim ? "path" : "name", NULL)->u.str.s;
-  m.resolved = osim ? path_rel(b, m.path) : NULL;
-  if (osim && (b->ev->flags & LANG_STRICT) && !file_exists(m.resolved)) perr(b, sp, "model file '%s' does not exist", m.resolved);
+  m.resolved = model_file(b, m.kind, m.path);
+  if ((b->ev->flags & LANG_STRICT) && !file_exists(m.resolved)) perr(b, sp, "model file '%s' does not exist", m.resolved);
   HlModel *slot = PUSH(b, p->models, p->nmodels, *cap, HlModel);
   if (slot) *slot = m;
 }

@@ -13,7 +13,74 @@
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
 
-#define MAX_LOADS 64
+int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped, char *msg,
+                         size_t cap) {
+  OsimErr oe;
+  DataError de;
+  memset(l, 0, sizeof *l);
+  *dropped = 0;
+  if (max > MODEL_CLI_MAX_LOADS) max = MODEL_CLI_MAX_LOADS;
+  if (osim_loads_read_file(path, &l->L, &oe)) return snprintf(msg, cap, "%s", oe.msg), -1;
+  if (!l->L->datafile_path || !*l->L->datafile_path) return snprintf(msg, cap, "%s: no <datafile>", path), -1;
+  DataReadOptions ro = {DATA_FMT_AUTO, 1};
+  if (data_table_read(l->L->datafile_path, &ro, &l->grf, &de)) return snprintf(msg, cap, "%s", de.msg), -1;
+  const char *gnames[MODEL_CLI_MAX_LOADS * 9];
+  int ng = 0;
+  for (int i = 0; i < l->L->nforces; i++) {
+    const OsimExternalForce *x = &l->L->forces[i];
+    if (!x->applies) continue;
+    if (l->n == max) {
+      (*dropped)++;
+      continue;
+    }
+    int b = osim_find_body(m, x->body), ff = osim_find_body(m, x->force_frame), pf = osim_find_body(m, x->point_frame);
+    if (b < 0 || ff < 0 || pf < 0)
+      return snprintf(msg, cap, "%s: ExternalForce names a body the model lacks ('%s')", path,
+                      b < 0 ? x->body : ff < 0 ? x->force_frame : x->point_frame), -1;
+    const char *ids[3] = {x->point_id, x->force_id, x->torque_id};
+    if (!ids[0] || !*ids[0]) pf = b; /* no point: the body origin */
+    l->spec[l->n] = (ModelLoadSpec){b, ff, pf};
+    for (int part = 0; part < 3; part++)
+      for (int a = 0; a < 3; a++) {
+        l->col[l->n][3 * part + a] = -1;
+        if (!ids[part] || !*ids[part]) continue;
+        char nm[256];
+        snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
+        long c = data_table_find(l->grf, nm);
+        if (c < 0)
+          return snprintf(msg, cap, "%s: no column '%s' (ExternalForce in the loads file)", l->L->datafile_path, nm), -1;
+        l->col[l->n][3 * part + a] = ng;
+        gnames[ng++] = l->grf->names[c];
+      }
+    l->n++;
+  }
+  if (ng) {
+    DataPipeline p;
+    data_pipeline_named("opensim", &p);
+    if (data_reference_build(l->grf, gnames, (size_t)ng, DATA_ROLE_FORCES, &p, 0, &l->gref, &de))
+      return snprintf(msg, cap, "%s", de.msg), -1;
+  }
+  return 0;
+}
+
+void model_cli_loads_eval(const ModelCliLoads *l, double t, double *ld) {
+  for (int i = 0; i < l->n; i++)
+    for (int a = 0; a < 9; a++) {
+      ld[9 * i + a] = 0;
+      if (l->col[i][a] >= 0) {
+        double d[3];
+        data_reference_eval(l->gref, (size_t)l->col[i][a], t, 0, d);
+        ld[9 * i + a] = d[0];
+      }
+    }
+}
+
+void model_cli_loads_free(ModelCliLoads *l) {
+  data_reference_free(l->gref);
+  data_table_free(l->grf);
+  osim_loads_free(l->L);
+  memset(l, 0, sizeof *l);
+}
 
 static const char *usage =
     "usage: hypoload id MODEL.osim --coordinates IK.mot [--loads ExternalLoads.xml] [--filter HZ]\n"
@@ -37,9 +104,9 @@ typedef struct {
   int rc;
   OsimModel *m;
   ModelTree *t;
-  OsimExternalLoads *L;
-  DataTable *kin, *grf, *out;
-  DataReference *kref, *gref;
+  DataTable *kin, *out;
+  DataReference *kref;
+  ModelCliLoads loads;
   SxFunc *f;
   double *w;
 } Job;
@@ -56,11 +123,9 @@ static void job_free(Job *j) {
   free(j->w);
   sx_func_free(j->f);
   data_reference_free(j->kref);
-  data_reference_free(j->gref);
   data_table_free(j->kin);
-  data_table_free(j->grf);
   data_table_free(j->out);
-  osim_loads_free(j->L);
+  model_cli_loads_free(&j->loads);
   model_tree_free(j->t);
   osim_free(j->m);
 }
@@ -138,66 +203,19 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   nt = j->kref->ngrid;
   free(names);
   /* loads */
-  int nl = 0;
-  ModelLoadSpec spec[MAX_LOADS];
-  long lcol[MAX_LOADS][9];
   if (loads) {
-    if (osim_loads_read_file(loads, &j->L, &oe)) {
-      free(col), free(scale);
-      return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
-    }
-    if (j->L->kinematics_file)
+    char msg[1024];
+    int dropped, rc = model_cli_loads_read(m, loads, MODEL_CLI_MAX_LOADS, &j->loads, &dropped, msg, sizeof msg);
+    if (j->loads.L && j->loads.L->kinematics_file)
       fprintf(stderr, "hypoload id: warning: %s: external_loads_model_kinematics_file '%s' is not used; "
-                      "points and forces are taken as given in their frames\n", loads, j->L->kinematics_file);
-    if (!j->L->datafile_path || !*j->L->datafile_path) {
+                      "points and forces are taken as given in their frames\n", loads, j->loads.L->kinematics_file);
+    if (rc) {
       free(col), free(scale);
-      return fail(j, CLI_USER_ERROR, "%s: no <datafile>%s", loads, "");
-    }
-    if (data_table_read(j->L->datafile_path, &ro, &j->grf, &de)) {
-      free(col), free(scale);
-      return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
-    }
-    const char *gnames[MAX_LOADS * 9];
-    int ng = 0;
-    for (int i = 0; i < j->L->nforces && j->rc == 0; i++) {
-      const OsimExternalForce *x = &j->L->forces[i];
-      if (!x->applies) continue;
-      if (nl == MAX_LOADS) break;
-      int b = osim_find_body(m, x->body), ff = osim_find_body(m, x->force_frame), pf = osim_find_body(m, x->point_frame);
-      if (b < 0 || ff < 0 || pf < 0)
-        fail(j, CLI_USER_ERROR, "%s: ExternalForce names a body the model lacks ('%s')", loads,
-             b < 0 ? x->body : ff < 0 ? x->force_frame : x->point_frame);
-      const char *ids[3] = {x->point_id, x->force_id, x->torque_id};
-      if (!ids[0] || !*ids[0]) pf = b; /* no point: the body origin */
-      spec[nl] = (ModelLoadSpec){b, ff, pf};
-      for (int part = 0; part < 3; part++)
-        for (int a = 0; a < 3; a++) {
-          lcol[nl][3 * part + a] = -1;
-          if (!ids[part] || !*ids[part]) continue;
-          char nm[256];
-          snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
-          long c = data_table_find(j->grf, nm);
-          if (c < 0) {
-            fail(j, CLI_USER_ERROR, "%s: no column '%s' (ExternalForce in the loads file)", j->L->datafile_path, nm);
-            break;
-          }
-          lcol[nl][3 * part + a] = ng;
-          gnames[ng++] = j->grf->names[c];
-        }
-      nl++;
-    }
-    if (j->rc == 0 && ng) {
-      DataPipeline p;
-      data_pipeline_named("opensim", &p);
-      if (data_reference_build(j->grf, gnames, (size_t)ng, DATA_ROLE_FORCES, &p, 0, &j->gref, &de))
-        fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
-    }
-    if (j->rc) {
-      free(col), free(scale);
-      return j->rc;
+      return fail(j, CLI_USER_ERROR, "%s%s", msg, "");
     }
   }
-  j->f = model_id_func_new(j->t, nl, spec, &me);
+  const int nl = j->loads.n;
+  j->f = model_id_func_new(j->t, nl, j->loads.spec, &me);
   if (!j->f) {
     free(col), free(scale);
     return fail(j, CLI_INTERNAL_ERROR, "%s%s", me.msg, "");
@@ -250,14 +268,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
       qd[c] = K->scale_factor * f1 * qd[K->independent];
       qdd[c] = K->scale_factor * (f2 * qd[K->independent] * qd[K->independent] + f1 * qdd[K->independent]);
     }
-    for (int i = 0; i < nl; i++)
-      for (int a = 0; a < 9; a++) {
-        ld[9 * i + a] = 0;
-        if (lcol[i][a] >= 0) {
-          data_reference_eval(j->gref, (size_t)lcol[i][a], tm, 0, d);
-          ld[9 * i + a] = d[0];
-        }
-      }
+    model_cli_loads_eval(&j->loads, tm, ld);
     const double *in[5] = {q, qd, qdd, m->gravity, ld};
     double *outp2[2] = {tau, NULL};
     sx_func_eval(j->f, in, outp2, j->w);

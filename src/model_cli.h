@@ -1,7 +1,31 @@
 /* model_cli.h: helpers shared by the model subcommands (id, bodykin). */
 #ifndef HYPOLOAD_MODEL_CLI_H
 #define HYPOLOAD_MODEL_CLI_H
+#include <stddef.h>
+
 #include "hypoload/data.h"
+#include "hypoload/model.h"
+#include "hypoload/osim.h"
 /* Column of a coordinate: its name, or a 4.x state path ending in "/<name>/value" or "/<name>"; -1 if none. */
 long model_cli_coord_column(const DataTable *t, const char *name);
+
+enum { MODEL_CLI_MAX_LOADS = 64 };
+/* The applied forces of an ExternalLoads file, ready for model_id_func_new: per force its
+ * ModelLoadSpec and the column in gref of each point, force and torque component (-1: none). */
+typedef struct {
+  OsimExternalLoads *L;
+  DataTable *grf;        /* the loads file's datafile */
+  DataReference *gref;   /* its columns in use (OpenSim pipeline); NULL when none */
+  int n;
+  ModelLoadSpec spec[MODEL_CLI_MAX_LOADS];
+  long col[MODEL_CLI_MAX_LOADS][9];
+} ModelCliLoads;
+/* Reads path and its datafile for model m, taking at most max (<= MODEL_CLI_MAX_LOADS) forces;
+ * *dropped counts the applied forces beyond that. 0, or -1 with msg (l keeps what was read:
+ * free it with model_cli_loads_free either way). */
+int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped, char *msg,
+                         size_t cap);
+/* The loads at time t: 9 per force (point, force, torque; 0 where the file has no column). */
+void model_cli_loads_eval(const ModelCliLoads *l, double t, double *ld);
+void model_cli_loads_free(ModelCliLoads *l);
 #endif

@@ -189,10 +189,7 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
     runbuf_puts(&b, "{\"name\":"); runbuf_json_str(&b, m->name);
     runbuf_puts(&b, ",\"kind\":"); runbuf_json_str(&b, m->kind == HL_MODEL_OSIM ? "osim" : "bundled");
     runbuf_puts(&b, ",");
-    char bpath[1024];
-    const char *mfile = m->kind == HL_MODEL_OSIM ? m->resolved
-                        : trials_bundled_model_path(p->file, m->path, bpath, sizeof bpath) == 0 ? bpath : NULL;
-    bad |= put_file(&b, "file", mfile, msg, msgcap);
+    bad |= put_file(&b, "file", m->resolved, msg, msgcap);
     runbuf_puts(&b, ",\"fields\":"); put_val(&b, m->fields, NULL);
     runbuf_puts(&b, "}");
   } else {

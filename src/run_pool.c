@@ -521,7 +521,7 @@ static int write_manifest(Run *r) {
   runbuf_puts(&b, "},\n  \"inputs\": [");
   int first = 1;
   for (size_t i = 0; i < p->nmodels; i++)
-    if (p->models[i].kind == HL_MODEL_OSIM) put_input(&b, p->models[i].resolved, &first);
+    put_input(&b, p->models[i].resolved, &first);
   for (size_t i = 0; i < p->ntrials; i++) {
     put_input(&b, p->trials[i].motion, &first);
     put_input(&b, p->trials[i].grf, &first);

@@ -39,9 +39,9 @@ typedef struct {
   char *merged;
   OsimModel *m;
   ModelTree *t;
-  OsimExternalLoads *L;
-  DataTable *kin, *grf, *act, *frc, *ref;
-  DataReference *kref, *gref;
+  DataTable *kin, *act, *frc, *ref;
+  DataReference *kref;
+  ModelCliLoads loads;
   SxFunc *f;
   PathSet *ps;
   PathModelFk *fk;
@@ -62,13 +62,11 @@ static void job_free(Job *j) {
   path_set_free(j->ps);
   sx_func_free(j->f);
   data_reference_free(j->kref);
-  data_reference_free(j->gref);
   data_table_free(j->kin);
-  data_table_free(j->grf);
   data_table_free(j->act);
   data_table_free(j->frc);
   data_table_free(j->ref);
-  osim_loads_free(j->L);
+  model_cli_loads_free(&j->loads);
   model_tree_free(j->t);
   osim_free(j->m);
   hl_free(j->merged);
@@ -195,47 +193,15 @@ static int run(Job *j, const Args *A) {
   if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &pl, 0, &j->kref, &de))
     return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
   /* loads: the external ones, then one per body actuator (two for a torque between bodies) */
-  int nl = 0, next = 0;
+  int nl = 0;
   ModelLoadSpec spec[MAX_LOADS];
-  long lcol[MAX_LOADS][9];
   if (A->loads) {
-    if (osim_loads_read_file(A->loads, &j->L, &oe)) return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
-    if (!j->L->datafile_path || !*j->L->datafile_path) return fail(j, CLI_USER_ERROR, "%s: no <datafile>%s", A->loads, "");
-    if (data_table_read(j->L->datafile_path, &ro, &j->grf, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
-    const char *gnames[MAX_LOADS * 9];
-    int ng = 0;
-    for (int i = 0; i < j->L->nforces; i++) {
-      const OsimExternalForce *x = &j->L->forces[i];
-      if (!x->applies) continue;
-      if (nl == MAX_LOADS / 2) return fail(j, CLI_USER_ERROR, "%s: too many ExternalForces%s", A->loads, "");
-      int b = osim_find_body(m, x->body), ff = osim_find_body(m, x->force_frame), pf = osim_find_body(m, x->point_frame);
-      if (b < 0 || ff < 0 || pf < 0)
-        return fail(j, CLI_USER_ERROR, "%s: ExternalForce names a body the model lacks ('%s')", A->loads,
-                    b < 0 ? x->body : ff < 0 ? x->force_frame : x->point_frame);
-      const char *ids[3] = {x->point_id, x->force_id, x->torque_id};
-      if (!ids[0] || !*ids[0]) pf = b;
-      spec[nl] = (ModelLoadSpec){b, ff, pf};
-      for (int part = 0; part < 3; part++)
-        for (int a = 0; a < 3; a++) {
-          lcol[nl][3 * part + a] = -1;
-          if (!ids[part] || !*ids[part]) continue;
-          char nm[256];
-          snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
-          long c = data_table_find(j->grf, nm);
-          if (c < 0) return fail(j, CLI_USER_ERROR, "%s: no column '%s' (ExternalForce in the loads file)", j->L->datafile_path, nm);
-          lcol[nl][3 * part + a] = ng;
-          gnames[ng++] = j->grf->names[c];
-        }
-      nl++;
-    }
-    if (ng) {
-      DataPipeline gp;
-      data_pipeline_named("opensim", &gp);
-      if (data_reference_build(j->grf, gnames, (size_t)ng, DATA_ROLE_FORCES, &gp, 0, &j->gref, &de))
-        return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
-    }
+    int dropped;
+    if (model_cli_loads_read(m, A->loads, MAX_LOADS / 2, &j->loads, &dropped, msg, sizeof msg))
+      return fail(j, CLI_USER_ERROR, "%s%s", msg, "");
+    if (dropped) return fail(j, CLI_USER_ERROR, "%s: too many ExternalForces%s", A->loads, "");
+    for (nl = 0; nl < j->loads.n; nl++) spec[nl] = j->loads.spec[nl];
   }
-  next = nl;
   /* actuators: muscles, coordinate actuators, body actuators (the model's force-set order
    * within each kind) */
   int nmus = 0, ncact = 0, nbact = 0;
@@ -349,12 +315,7 @@ static int run(Job *j, const Args *A) {
       dep_d[c] = K->scale_factor * f1;
     }
     for (int i = 0; i < 9 * nl; i++) ld[i] = 0;
-    for (int i = 0; i < next; i++)
-      for (int a = 0; a < 9; a++)
-        if (lcol[i][a] >= 0) {
-          data_reference_eval(j->gref, (size_t)lcol[i][a], tm, 0, d);
-          ld[9 * i + a] = d[0];
-        }
+    model_cli_loads_eval(&j->loads, tm, ld);
     const double *in[5] = {q, qd, qdd, m->gravity, ld};
     double *outp[2] = {tau0, NULL};
     sx_func_eval(j->f, in, outp, wf);

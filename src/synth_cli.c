@@ -7,7 +7,6 @@
 #include <time.h>
 
 #include "cli.h"
-#include "hypoload/trials.h"
 #include "hypoload/lang.h"
 #include "hypoload/synth.h"
 
@@ -25,10 +24,7 @@ static double now_s(void) {
 
 /* a number field of rec (path "a.b" walks nested records); def when absent */
 static double num_field(const HlPVal *rec, const char *path, double def) {
-  char key[128];
-  snprintf(key, sizeof key, "%s", path);
-  const HlPVal *v = rec;
-  for (char *tok = strtok(key, "."); tok && v; tok = strtok(NULL, ".")) v = plan_field(v, tok);
+  const HlPVal *v = plan_field_path(rec, path);
   return v && v->kind == HL_PV_NUM ? v->num : def;
 }
 
@@ -115,17 +111,9 @@ int cli_synth(int argc, char **argv) {
   }
   const HlSubject *subj = &p->subjects[0];
   const HlModel *hm = &p->models[subj->model];
-  char mpath[1200];
-  if (hm->kind == HL_MODEL_BUNDLED) {
-    if (trials_bundled_model_path(study, hm->path, mpath, sizeof mpath)) {
-      fprintf(stderr, "%s:%d:%d: bundled model '%s' not found (looked for stdlib/models/%s.osim)\n", hm->loc.file, hm->loc.line, hm->loc.col, hm->path, hm->path);
-      rc = CLI_USER_ERROR;
-      goto done;
-    }
-  } else snprintf(mpath, sizeof mpath, "%s", hm->resolved);
   OsimErr oe;
   memset(&oe, 0, sizeof oe);
-  if (osim_read_file(mpath, &m, &oe)) {
+  if (osim_read_file(hm->resolved, &m, &oe)) {
     fprintf(stderr, "%s\n", oe.msg);
     rc = CLI_USER_ERROR;
     goto done;

@@ -37,20 +37,6 @@ static int tap_iteration(void *ud, const NlpProgress *np) {
 }
 
 /* ---- small helpers ------------------------------------------------------------------------ */
-/* A numeric field of a record by dotted path ("surrogate.samples"), or NULL. */
-static const HlPVal *field_path(const HlPVal *rec, const char *path) {
-  char key[128];
-  while (rec && *path) {
-    const char *dot = strchr(path, '.');
-    size_t n = dot ? (size_t)(dot - path) : strlen(path);
-    if (n >= sizeof key) return NULL;
-    memcpy(key, path, n), key[n] = 0;
-    rec = plan_field(rec, key);
-    path += n + (dot != NULL);
-  }
-  return rec;
-}
-
 static int has_prefix(const char *s, const char *pre) { return strncmp(s, pre, strlen(pre)) == 0; }
 static int has_suffix(const char *s, const char *suf) {
   size_t a = strlen(s), b = strlen(suf);
@@ -429,22 +415,12 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   const HlProblem *pr = &p->problems[hj->problem];
   const HlCondition *cond = &p->conditions[hj->condition];
   const HlTrial *trial = &p->trials[hj->trial];
-  if (!hm || !(hm->resolved || hm->path)) {
+  if (!hm || !hm->resolved) {
     snprintf(msg, cap, "job %s: the subject has no model (give it `model = osim(\"...\")`)", hj->key);
     goto done;
   }
   OsimErr oe;
-  char bpath[1024];
-  const char *mfile = hm->resolved ? hm->resolved : hm->path;
-  if (hm->kind == HL_MODEL_BUNDLED) {
-    if (trials_bundled_model_path(p->file, hm->path, bpath, sizeof bpath)) {
-      snprintf(msg, cap, "%s:%d:%d: bundled model '%s' not found (looked for stdlib/models/%s.osim)", p->file,
-               hm->loc.line, hm->loc.col, hm->path, hm->path);
-      goto done;
-    }
-    mfile = bpath;
-  }
-  if (osim_read_file(mfile, &m, &oe)) {
+  if (osim_read_file(hm->resolved, &m, &oe)) {
     snprintf(msg, cap, "%s", oe.msg);
     goto done;
   }
@@ -478,7 +454,7 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   /* run settings of the condition (the problem block's fields are track_spec_from_plan's) */
   const HlPVal *mus = plan_field(cond->fields, "muscles");
   int use_muscles = m->nmuscles > 0 && !(mus && mus->kind == HL_PV_BOOL && !mus->boolean);
-  const HlPVal *ns = field_path(cond->fields, "surrogate.samples");
+  const HlPVal *ns = plan_field_path(cond->fields, "surrogate.samples");
   int samples = ns && ns->kind == HL_PV_NUM && ns->num >= 10 && ns->num <= 1e6 ? (int)ns->num : 0;
   if (ns && !samples) {
     snprintf(msg, cap, "%s:%d:%d: condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", p->file,

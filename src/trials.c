@@ -3,7 +3,6 @@
 
 #include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
@@ -280,32 +279,4 @@ int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
   }
   trials_free(s);
   return errors;
-}
-
-static int trials_file_exists_(const char *p) {
-  struct stat st;
-  return stat(p, &st) == 0;
-}
-
-/* bundled("name"): $HYPOLOAD_STDLIB/models/name.osim, else the nearest stdlib/ above the study */
-int trials_bundled_model_path(const char *study, const char *name, char *out, size_t n) {
-  const char *env = getenv("HYPOLOAD_STDLIB");
-  if (env && *env) {
-    snprintf(out, n, "%s/models/%s.osim", env, name);
-    return trials_file_exists_(out) ? 0 : -1;
-  }
-  char dir[1024];
-  snprintf(dir, sizeof dir, "%s", study);
-  char *sl = strrchr(dir, '/');
-  if (sl) *sl = 0;
-  else snprintf(dir, sizeof dir, ".");
-  for (int up = 0; up < 16; up++) {
-    snprintf(out, n, "%s/stdlib/models/%s.osim", dir, name);
-    if (trials_file_exists_(out)) return 0;
-    size_t len = strlen(dir);
-    if (len + 4 >= sizeof dir) break;
-    memcpy(dir + len, "/..", 4);
-  }
-  snprintf(out, n, "stdlib/models/%s.osim", name);
-  return trials_file_exists_(out) ? 0 : -1;
 }

@@ -51,6 +51,8 @@ struct HlPVal {
   const HlExpr *expr;  /* HL_PV_EXPR */
 };
 const HlPVal *plan_field(const HlPVal *rec, const char *key); /* NULL if absent or not a record */
+/* The field at a dotted path of nested records ("surrogate.samples"), or NULL. */
+const HlPVal *plan_field_path(const HlPVal *rec, const char *path);
 
 /* ---- symbolic expressions (problem cost terms and constraints) --------------------------- */
 /* X(name, "spelling", arity) — arity -1: n-ary; quantities take one argument (see HlExpr). */
@@ -156,7 +158,8 @@ typedef struct {
   const char *name;
   HlModelKind kind;
   const char *path;       /* HL_MODEL_OSIM: as written; */
-  const char *resolved;   /* HL_MODEL_OSIM: relative to the study file's directory */
+  const char *resolved;   /* the .osim file: HL_MODEL_OSIM relative to the study file's directory,
+                             HL_MODEL_BUNDLED <stdlib>/models/<name>.osim */
   const HlPVal *fields;
   HlLoc loc;
 } HlModel;

@@ -75,9 +75,4 @@ int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err)
  * ..."). strict: missing files are errors. Returns the number of errors. */
 int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err);
 
-/* The file of bundled("name"): $HYPOLOAD_STDLIB/models/name.osim when that variable is set, else
- * stdlib/models/name.osim in the nearest directory at or above the study's that has it, else
- * under the working directory. 0 with the path in out, or -1 when there is no such file. */
-int trials_bundled_model_path(const char *study, const char *name, char *out, size_t n);
-
 #endif
