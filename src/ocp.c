@@ -432,6 +432,12 @@ static int xvar(const OcpProblem *O, int k, int j) {
 static int uvar(const OcpProblem *O, int k) {
   return O->nx + k * (O->nu + (O->deg + 1) * O->nx);
 }
+int ocp_control_index(const OcpProblem *O, int k, int i) {
+  return O->nlp && k >= 0 && k < O->N && i >= 0 && i < O->nu ? uvar(O, k) + i : -1;
+}
+double ocp_control_scale(const OcpProblem *O, int i) {
+  return O->nlp && i >= 0 && i < O->nu ? O->us[i] : 0;
+}
 static int pvar(const OcpProblem *O) { return O->nx + O->N * (O->nu + (O->deg + 1) * O->nx); }
 static int tfvar(const OcpProblem *O) { return pvar(O) + O->np; }
 static int rows_per_interval(const OcpProblem *O) {

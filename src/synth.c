@@ -320,7 +320,13 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
     sp.guesses = 1;
     sp.tol = o->tol, sp.max_iter = o->max_iter, sp.max_wall_s = o->max_wall_s;
     sp.gravity = h->g0;
-    if (!o->contact || sp.nspheres == 0) sp.grf_mode = TRACK_GRF_CONTROL, sp.nspheres = 0;
+    /* GRF controls: the foot stays where the template puts it while the template's force is
+     * on, and carries nothing in flight, so that kinematics and force agree (a force on a
+     * foot in the air is what no lab records) */
+    /* the template holds the pelvis tilt and fore-aft position constant: the tracking rule's
+     * 1e-3 floor would pin them, and with them the angular momentum in flight */
+    sp.bound_floor[0] = 0.2, sp.bound_floor[1] = 2, sp.bound_floor[2] = 20;
+    if (!o->contact || sp.nspheres == 0) sp.grf_mode = TRACK_GRF_CONTROL, sp.stance_lock = sp.nspheres >= 2;
     else sp.contact_free = 0; /* the participant's contact model is known: K, c, centres fixed */
     rc = track_solve(&sp, res, err, errlen);
     for (int j = 0; j < sp.nmuscles && muscle; j++) muscle[j] = sp.muscle[j];
@@ -445,7 +451,10 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         double t = t0 + (double)i * nz->dt;
         T->time[i] = t;
         for (int c = 0; c < 3; c++) T->data[(size_t)c * nr + i] = lerp_at(r, r->grf, 3 * r->ngrf, c, t) + nz->force * rng_normal(&g);
-        for (int c = 0; c < 3; c++) T->data[(size_t)(3 + c) * nr + i] = cop[c] + (c == 1 ? 0 : nz->cop * rng_normal(&g));
+        for (int c = 0; c < 3; c++) { /* the solution's CoP where it has one (stance_lock), else the template's */
+          double cp = r->cop && c == 0 ? lerp_at(r, r->cop, 3 * r->ngrf, 0, t) : cop[c];
+          T->data[(size_t)(3 + c) * nr + i] = (isfinite(cp) ? cp : cop[c]) + (c == 1 ? 0 : nz->cop * rng_normal(&g));
+        }
         T->data[9 * nr + i] = support + nz->force * rng_normal(&g);
       }
     }

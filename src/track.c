@@ -88,6 +88,8 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->c_bounds[0] = 0.5, s->c_bounds[1] = 5;
   s->centre_bound = 0.025;
   s->contact_free = 3;
+  s->stance_threshold = 20;
+  s->bound_floor[0] = s->bound_floor[1] = s->bound_floor[2] = 1e-3;
   s->contact = contact_default_consts();
   /* contact spheres marked in the model: markers named contact_sphere* (docs/TRACKING.md) */
   for (int i = 0; i < m->nmarkers; i++) {
@@ -271,6 +273,14 @@ typedef struct {
   int np, pk, pc;        /* static parameters; index of K and c (-1 fixed) */
   int pcen[TRACK_MAX_SPHERES];  /* index of the sphere's centre parameters (-1 fixed) */
   double *plb, *pub, *p0;
+  /* prescribed contact phases (stance_lock): per load the heel and toe sphere, -1 none */
+  int lock[TRACK_MAX_LOADS][2];
+  int nlock, d_lock;     /* rows (3 per locked load); data offset (4 per locked load: heel x,
+                            heel y, toe y, toe x) */
+  int cop_of[TRACK_MAX_LOADS]; /* per load: index of its CoP-x control after ucop, -1 none */
+  int ncop, ucop;        /* CoP controls (one per locked load) and their offset */
+  SxFunc *lockf;         /* x -> heel x, heel y, toe y of every locked load (ground) */
+  double *lock_x, *lock_w; /* its scratch: a state, the work */
   const char **xname, **uname; /* state and control names (nx, nu) */
   double *xlb, *xub, *ulb, *uub;
   Arena a;
@@ -303,6 +313,12 @@ static void data_at(const Build *b, double t, double *d) {
   if (b->d_sup >= 0) {
     ref_eval(tr->support, 0, t, 0, v);
     d[b->d_sup] = v[0] * b->sup_scale;
+  }
+  if (b->lockf) { /* heel and toe where the reference kinematics put them */
+    for (int c = 0; c < b->n; c++) b->lock_x[c] = d[b->d_q + c];
+    const double *in = b->lock_x;
+    double *out = d + b->d_lock;
+    sx_func_eval(b->lockf, &in, &out, b->lock_w);
   }
 }
 
@@ -386,7 +402,89 @@ static void sphere_forces(const Build *b, SxGraph *g, const ModelKin *kin, const
   }
 }
 
+/* The heel and toe sphere centres of every locked foot (4 per load: heel x, heel y, toe y,
+ * toe x, ground frame) at kinematics kin, into e. */
+static void lock_points(const Build *b, SxGraph *g, const ModelKin *kin, Sx *e) {
+  for (int k = 0; k < b->s->ngrf; k++) {
+    if (b->lock[k][0] < 0) continue;
+    SxV3 p[2];
+    for (int h = 0; h < 2; h++) {
+      const TrackSphere *sp = &b->s->sphere[b->lock[k][h]];
+      p[h] = model_station_pos(kin, sp->body, sx_v3_num(g, sp->centre[0], sp->centre[1], sp->centre[2]));
+    }
+    *e++ = p[0].x, *e++ = p[0].y, *e++ = p[1].y, *e++ = p[1].x;
+  }
+}
+
+/* stance_lock: per GRF load the two spheres of its foot farthest apart (heel: lower body x);
+ * the rows' data (reference positions) come from lockf at the reference kinematics. */
+static int lock_init(Build *b, char *err, size_t errlen) {
+  const TrackSpec *s = b->s;
+  const OsimModel *m = b->m;
+  b->nlock = 0, b->d_lock = -1;
+  for (int k = 0; k < TRACK_MAX_LOADS; k++) b->lock[k][0] = b->lock[k][1] = b->cop_of[k] = -1;
+  b->ncop = 0;
+  if (!s->stance_lock || s->grf_mode != TRACK_GRF_CONTROL) return 0;
+  if (!(s->stance_threshold >= 0)) return set_err(err, errlen, -1, "track: stance_threshold %g must be >= 0 N", s->stance_threshold);
+  for (int k = 0; k < s->ngrf; k++) {
+    double best = 0;
+    for (int i = 0; i < s->nspheres; i++)
+      for (int j = i + 1; j < s->nspheres; j++) {
+        const TrackSphere *a = &s->sphere[i], *c = &s->sphere[j];
+        if (!in_subtree(m, a->body, s->grf[k].body) || !in_subtree(m, c->body, s->grf[k].body)) continue;
+        double d = 0;
+        for (int x = 0; x < 3; x++) d += (a->centre[x] - c->centre[x]) * (a->centre[x] - c->centre[x]);
+        if (a->body != c->body) d += 1; /* heel and toe on two bodies: take them when there are */
+        if (d > best) best = d, b->lock[k][0] = i, b->lock[k][1] = j;
+      }
+    if (b->lock[k][0] < 0)
+      return set_err(err, errlen, -1, "track: stance_lock: GRF load %d (body '%s') has fewer than two contact spheres", k,
+                     m->bodies[s->grf[k].body].name);
+    if (s->sphere[b->lock[k][1]].centre[0] < s->sphere[b->lock[k][0]].centre[0] && s->sphere[b->lock[k][1]].body == s->sphere[b->lock[k][0]].body) {
+      int t = b->lock[k][0];
+      b->lock[k][0] = b->lock[k][1], b->lock[k][1] = t;
+    }
+    if (s->sphere[b->lock[k][0]].body != s->sphere[b->lock[k][1]].body && in_subtree(m, s->sphere[b->lock[k][0]].body, s->sphere[b->lock[k][1]].body)) {
+      int t = b->lock[k][0]; /* the toe is on the child body (toes under calcn) */
+      b->lock[k][0] = b->lock[k][1], b->lock[k][1] = t;
+    }
+    b->cop_of[k] = b->ncop++;
+    b->nlock += 3;
+  }
+  /* numeric positions at a state x (q only is read) */
+  int no = 4 * b->ncop;
+  if (!no) return 0;
+  SxGraph *g = sx_graph_new();
+  Arena A;
+  arena_init(&A);
+  Sx *x = arena_calloc(&A, (size_t)b->nx + 1, sizeof(Sx)), *o = arena_calloc(&A, (size_t)no + 1, sizeof(Sx));
+  ModelKin kin;
+  ModelErr me;
+  int rc = 0;
+  if (!g || !x || !o) {
+    rc = set_err(err, errlen, -3, "track: out of memory");
+  } else {
+    sx_sym_vec(g, "x", (uint32_t)b->nx, x);
+    if (model_kin(b->tree, g, x, NULL, NULL, &A, &kin, &me)) {
+      rc = set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
+    } else {
+      lock_points(b, g, &kin, o);
+      SxVec in = {"x", (uint32_t)b->nx, x}, out = {"lock", (uint32_t)no, o};
+      SxErr se;
+      b->lockf = sx_func_new("track_lock", 1, &in, 1, &out, &se);
+      if (!b->lockf) rc = set_err(err, errlen, -1, "track: stance lock function: %s", se.msg);
+      b->lock_x = arena_calloc(&b->a, (size_t)b->nx + 1, sizeof(double));
+      b->lock_w = b->lockf ? arena_calloc(&b->a, sx_func_work(b->lockf) + 1, sizeof(double)) : NULL;
+      if (!rc && (!b->lock_x || !b->lock_w)) rc = set_err(err, errlen, -3, "track: out of memory");
+    }
+  }
+  arena_free(&A);
+  sx_graph_free(g);
+  return rc;
+}
+
 static void build_free(Build *b) {
+  sx_func_free(b->lockf);
   model_tree_free(b->tree);
   arena_free(&b->a);
 }
@@ -461,12 +559,16 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   if (rc) return rc;
   b->xa = 2 * n + b->na, b->xf = b->xa + b->nm;
   b->nx = b->xf + b->nm;
-  b->uda = n + b->na + b->ngc, b->udf = b->uda + b->nm, b->ur = b->udf + b->nm;
+  rc = lock_init(b, err, errlen);
+  if (rc) return rc;
+  b->ucop = n + b->na + b->ngc;
+  b->uda = b->ucop + b->ncop, b->udf = b->uda + b->nm, b->ur = b->udf + b->nm;
   b->nu = b->ur + b->nr;
   b->d_q = 0, b->d_tau = n, b->d_grf = 2 * n;
   b->nd = 2 * n + 9 * s->ngrf;
   b->d_sup = -1;
   if (s->support_body >= 0 && tr->support) b->d_sup = b->nd++;
+  if (b->ncop) b->d_lock = b->nd, b->nd += 4 * b->ncop;
   /* bounds from the reference (FORMULATION.md 6.5) */
   b->xlb = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
   b->xub = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
@@ -484,7 +586,7 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
     double lb[3], ub[3];
     for (int r = 0; r < 3; r++) {
       double range = hi[r] - lo[r];
-      if (range < 1e-3) range = 1e-3 + fabs(hi[r]) * 0.1;
+      if (range < s->bound_floor[r]) range = s->bound_floor[r] + fabs(hi[r]) * 0.1;
       lb[r] = lo[r] - range, ub[r] = hi[r] + range;
     }
     b->xlb[c] = lb[0], b->xub[c] = ub[0];
@@ -516,6 +618,19 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
       b->ulb[n + b->na + 3 * k + a] = lo - r, b->uub[n + b->na + 3 * k + a] = hi + r;
     }
   }
+  /* CoP x of a locked foot: within the heel-toe span at every time (narrowed per interval) */
+  for (int k = 0; k < s->ngrf; k++) {
+    int j = b->cop_of[k];
+    if (j < 0) continue;
+    double lo = INFINITY, hi = -INFINITY, *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
+    if (!dv) return set_err(err, errlen, -3, "track: out of memory");
+    for (int i = 0; i < NSAMPLE; i++) {
+      data_at(b, s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1), dv);
+      const double *L = dv + b->d_lock + 4 * j;
+      lo = fmin(lo, fmin(L[0], L[3])), hi = fmax(hi, fmax(L[0], L[3]));
+    }
+    b->ulb[b->ucop + j] = lo - 0.01, b->uub[b->ucop + j] = hi + 0.01;
+  }
   return 0;
 }
 
@@ -531,7 +646,7 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
     const Sx *D = S->d + b->d_grf + 9 * k;
     SxV3 F = b->ngc ? sx_v3(S->u[n + b->na + 3 * k], S->u[n + b->na + 3 * k + 1], S->u[n + b->na + 3 * k + 2])
                     : sx_v3(D[0], D[1], D[2]);
-    SxV3 P = sx_v3(D[3], D[4], D[5]);
+    SxV3 P = sx_v3(b->cop_of[k] >= 0 ? S->u[b->ucop + b->cop_of[k]] : D[3], D[4], D[5]);
     SxV3 T = b->gcol[k][6] >= 0 ? sx_v3(D[6], D[7], D[8]) : sx_v3_zero(g);
     loads[nl++] = (ModelLoad){s->grf[k].body, P, F, T};
   }
@@ -665,6 +780,8 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   for (int k = 0; k < b->ngc / 3; k++)
     for (int a = 0; a < 3; a++)
       snprintf(buf, sizeof buf, "grf%d_%c", k, 'x' + a), un[n + na + 3 * k + a] = arena_strdup(&b->a, buf);
+  for (int k = 0; k < s->ngrf; k++)
+    if (b->cop_of[k] >= 0) snprintf(buf, sizeof buf, "cop%d_x", k), un[b->ucop + b->cop_of[k]] = arena_strdup(&b->a, buf);
   for (int j = 0; j < b->nm; j++) {
     const char *mn = m->muscles[s->muscle[j]].name;
     snprintf(buf, sizeof buf, "a_%s", mn), xn[b->xa + j] = arena_strdup(&b->a, buf);
@@ -765,7 +882,52 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     return ocp_free(O);
   }
   b->npc = npc;
+  if (b->nlock) {
+    Sx *e = arena_calloc(&b->a, 4 * (size_t)b->ncop, sizeof(Sx));
+    double *z0 = arena_calloc(&b->a, (size_t)b->nlock, sizeof(double));
+    if (!e || !z0) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+    lock_points(b, g, &kin, e);
+    for (int j = 0; j < b->ncop; j++) /* heel x, heel y, toe y (toe x is data for the CoP bounds) */
+      for (int a = 0; a < 3; a++) e[3 * j + a] = sx_sub(e[4 * j + a], S->d[b->d_lock + 4 * j + a]);
+    if (ocp_add_path(O, b->nlock, e, z0, z0, NULL, "stance")) {
+      set_err(err, errlen, -1, "track: %s", ocp_error(O));
+      return ocp_free(O);
+    }
+  }
   return O;
+}
+
+/* stance_lock after transcription: at a mesh point where a locked load's measured vertical
+ * force exceeds the threshold the foot rows hold (equalities) and vertical u_GRF >= 0;
+ * elsewhere the rows are free and the load's u_GRF is 0. */
+static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, double *dv) {
+  NlpProblem *nlp = ocp_nlp(O);
+  double *gl = nlp_gl(nlp), *gu = nlp_gu(nlp), *zl = nlp_zl(nlp), *zu = nlp_zu(nlp);
+  int cnt, r = 0;
+  for (int k = 0; k < b->s->ngrf; k++) {
+    if (b->lock[k][0] < 0) continue;
+    for (int i = 0; i < b->s->N; i++) {
+      data_at(b, ocp_point_time(O, i * b->s->degree), dv);
+      int stance = dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      int row = track_problem_rows(P, "stance", i, &cnt);
+      for (int a = 0; a < 3 && row >= 0; a++) gl[row + r + a] = stance ? 0 : -1e20, gu[row + r + a] = stance ? 0 : 1e20;
+      for (int a = 0; a < 3; a++) {
+        int v = ocp_control_index(O, i, b->n + b->na + 3 * k + a);
+        if (v < 0) continue;
+        if (!stance) zl[v] = zu[v] = 0;
+        else if (a == 1 && zl[v] < 0) zl[v] = 0;
+      }
+      /* the CoP between heel and toe in stance; at the heel in flight (no force there) */
+      int c = b->ucop + b->cop_of[k], v = ocp_control_index(O, i, c);
+      const double *L = dv + b->d_lock + 4 * b->cop_of[k];
+      double us = ocp_control_scale(O, c);
+      if (v >= 0 && us > 0) {
+        zl[v] = (stance ? fmin(L[0], L[3]) : L[0]) / us;
+        zu[v] = (stance ? fmax(L[0], L[3]) : L[0]) / us;
+      }
+    }
+    r += 3;
+  }
 }
 
 /* ---- post-processing ------------------------------------------------------------------------ */
@@ -993,6 +1155,11 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   SxFunc *CF = NULL;
   double *cw = NULL, *cfo = NULL;
   r->nspheres = ns;
+  if (b->ncop && !ns && !(r->cop = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double)))) {
+    sx_func_free(F);
+    sx_func_free(MF);
+    return set_err(err, errlen, -3, "track: out of memory");
+  }
   if (ns) {
     r->grf_spheres = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
     r->cop = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
@@ -1053,13 +1220,15 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     for (int l = 0; l < ng; l++) {
       for (int i = 0; i < 9; i++) ld[9 * l + i] = dv[b->d_grf + 9 * l + i];
       /* layout: point, force, torque */
-      double P[3] = {dv[b->d_grf + 9 * l + 3], dv[b->d_grf + 9 * l + 4], dv[b->d_grf + 9 * l + 5]};
+      double P[3] = {b->cop_of[l] >= 0 ? u[b->ucop + b->cop_of[l]] : dv[b->d_grf + 9 * l + 3], dv[b->d_grf + 9 * l + 4],
+                     dv[b->d_grf + 9 * l + 5]};
       double Fv[3];
       for (int a = 0; a < 3; a++) Fv[a] = b->ngc ? u[n + na + 3 * l + a] : dv[b->d_grf + 9 * l + a];
       for (int a = 0; a < 3; a++) {
         ld[9 * l + a] = P[a], ld[9 * l + 3 + a] = ns ? 0 : Fv[a];
         ld[9 * l + 6 + a] = b->gcol[l][6] >= 0 ? dv[b->d_grf + 9 * l + 6 + a] : 0;
         r->grf[(size_t)k * 3 * ng + 3 * l + a] = Fv[a];
+        if (b->ncop && !ns) r->cop[(size_t)k * 3 * ng + 3 * l + a] = b->cop_of[l] < 0 ? NAN : a == 1 ? 0 : P[a];
         r->grf_ref[(size_t)k * 3 * ng + 3 * l + a] = dv[b->d_grf + 9 * l + a];
       }
     }
@@ -1129,7 +1298,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
  * and continuity of every state). Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
   int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
-  int nc = b->ncr + b->npc, per = n + 3 * nm + nc + (d + 1) * nx;
+  int nc = b->ncr + b->npc + b->nlock, per = n + 3 * nm + nc + (d + 1) * nx;
   buf[0] = 0;
   if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per) return;
   double lb1[2], ub1[2];
@@ -1143,7 +1312,7 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
       int q = (r - n - nm) % 2;
       v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
     } else if (r >= n + 3 * nm + b->ncr && r < n + 3 * nm + nc) {
-      v = fmax(fmax(nlp_gl(ocp_nlp(O))[i] - g, g - nlp_gu(ocp_nlp(O))[i]), 0); /* a problem block's constraint */
+      v = fmax(fmax(nlp_gl(ocp_nlp(O))[i] - g, g - nlp_gu(ocp_nlp(O))[i]), 0); /* a problem block's or stance row */
     } else {
       v = fabs(g);
     }
@@ -1162,7 +1331,9 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
     else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
     else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
     else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
-    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
+    else if (r < n + 3 * nm + b->ncr + b->npc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
+    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
+                                           (const char *[]){"heel x", "heel y", "toe y"}[(r - n - 3 * nm - b->ncr - b->npc) % 3]);
     else {
       int c = r - n - 3 * nm - nc, j = c / nx, st = c % nx;
       snprintf(nm_, sizeof nm_, "%s state %d", j < d ? "collocation" : "continuity", st);
@@ -1223,6 +1394,7 @@ static void worst_dual(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
 }
 
 /* ---- guesses and solve ---------------------------------------------------------------------- */
+
 static int guess_data(Build *b, OcpProblem *O, double *z) {
   const TrackSpec *s = b->s;
   int n = b->n, na = b->na, np = ocp_n_points(O);
@@ -1248,6 +1420,12 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
     }
     for (int k = 0; k < b->ngc / 3; k++)
       for (int a = 0; a < 3; a++) ui[n + na + 3 * k + a] = dv[b->d_grf + 9 * k + a];
+    for (int k = 0; k < s->ngrf; k++) /* the CoP in the heel-toe span */
+      if (b->cop_of[k] >= 0) {
+        const double *L = dv + b->d_lock + 4 * b->cop_of[k];
+        double c = dv[b->d_grf + 9 * k + 3];
+        ui[b->ucop + b->cop_of[k]] = fmax(fmin(L[0], L[3]), fmin(fmax(L[0], L[3]), isfinite(c) ? c : L[0]));
+      }
     /* the code's muscle guesses (FORMULATION.md 6.7) */
     for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
   }
@@ -1298,6 +1476,7 @@ int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t 
     data_at(b, ocp_point_time(P->O, i), dv);
     ocp_set_data(P->O, i, dv);
   }
+  if (b->nlock) lock_bounds(b, P->O, P, dv);
   if (s->codegen) ocp_codegen(P->O, NULL);
   *out = P;
   return 0;
@@ -1311,10 +1490,10 @@ int track_problem_guess(TrackProblem *P, int guess, double *z) {
 
 int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count) {
   const Build *b = &P->b;
-  int sizes[5] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc};
-  const char *names[5] = {"dynamics", "hill", "activation", "contact", "constraints"};
-  int per = b->n + 3 * b->nm + b->ncr + b->npc + (P->b.s->degree + 1) * b->nx, off = 0;
-  for (int i = 0; i < 5; i++) {
+  int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
+  const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
+  int per = b->n + 3 * b->nm + b->ncr + b->npc + b->nlock + (P->b.s->degree + 1) * b->nx, off = 0;
+  for (int i = 0; i < 6; i++) {
     if (strcmp(block, names[i]) == 0) {
       *count = sizes[i];
       return sizes[i] && k >= 0 && k < b->s->N ? k * per + off : -1;

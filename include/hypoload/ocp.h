@@ -112,6 +112,10 @@ double ocp_point_time(const OcpProblem *O, int i);
 /* Time-varying data at state point i (nd values); the data of interval k's mesh point is that
  * of point k*d. */
 int ocp_set_data(OcpProblem *O, int i, const double *d);
+/* NLP variable index of control i of interval k (0 <= k < N), for per-interval bounds set
+ * through nlp_zl/nlp_zu (scaled: value / control scale); -1 out of range. */
+int ocp_control_index(const OcpProblem *O, int k, int i);
+double ocp_control_scale(const OcpProblem *O, int i); /* its scale factor (1 unscaled; 0 before transcription) */
 /* Generates C for the point functions and their derivatives and loads it (sx_func_compile);
  * 0 when compiled, > 0 when the tape VM is kept (no compiler), < 0 on failure. Seconds spent
  * are added to ocp_build_seconds. */

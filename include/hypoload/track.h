@@ -91,6 +91,16 @@ typedef struct {
   double centre_bound;      /* m, +- around each initial centre in x, y, z (0.025) */
   int contact_free;         /* bit 0: K and c static parameters; bit 1: centres (3 = both) */
   ContactConsts contact;    /* friction and smoothing constants (contact_default_consts) */
+  /* prescribed contact phases (grf_mode TRACK_GRF_CONTROL; used by synth): where a load's
+   * measured vertical force exceeds stance_threshold at a mesh point, the foot's heel sphere
+   * (x, y) and toe sphere (y) centres stay where the reference kinematics put them (ground
+   * frame); elsewhere the load's u_GRF is 0. Vertical u_GRF >= 0 throughout. The heel and toe
+   * are the two spheres of the foot farthest apart (the lower x in the body frame is the heel). */
+  int stance_lock;          /* 0 (default) off */
+  double stance_threshold;  /* N (20) */
+  double bound_floor[3];    /* least range of q, qdot, qddot for the bounds of 6.5 (a coordinate the
+                               reference holds constant gets [v - f - 0.1|v|, v + f + 0.1|v|]);
+                               1e-3 each (rad or m, per s, per s^2) */
   /* cost weights and scale factors (FORMULATION.md 6.3) */
   double w1, w2, w3;        /* 0.01, 1, 10 */
   double s_rot, s_tr, s_tau;/* 2 deg in rad, 0.02 m, 28.6 N m */

@@ -8,7 +8,9 @@ expected values (tests/golden/hopping_expected.csv), within stated tolerances.
 Per trial: contact time, hop frequency, peak vertical GRF and its impulse over the cycle (from
 synth_summary.csv), peak tendon force of the four quadriceps, soleus and medial gastrocnemius,
 peak vertical knee joint reaction (compression, BW) and peak knee flexion (from the truth file),
-and the lab files' shape (rows, columns). Tolerances are in the expected file (abs or rel)."""
+and the lab files' shape (rows, columns). Tolerances are in the expected file (abs or rel).
+Also checked on every trial: the vertical GRF is never negative and is exactly 0 over the
+flight phase (the synthetic hop's force and foot kinematics agree, docs/SYNTH.md)."""
 import csv, math, os, sys
 
 BW = 79.9 * 9.81
@@ -27,6 +29,9 @@ def read_sto(path):
     return names, rows
 
 
+CHECKS = []  # (trial, what, passed): properties that hold whatever the solver's last digits
+
+
 def metrics(out):
     got = {}
     with open(os.path.join(out, "synth_summary.csv")) as f:
@@ -40,6 +45,12 @@ def metrics(out):
                 got[(t, "force." + m)] = max(row[col[m + ".tendon_force"]] for row in rows)
             got[(t, "knee_jrf_bw")] = max(-row[col["knee_r.reaction_fy"]] for row in rows) / BW
             got[(t, "knee_flexion_deg")] = max(row[col["knee_angle_r"]] for row in rows) * 180 / math.pi
+            # physical consistency (stance_lock): the ground never pulls, and in flight it
+            # carries nothing (u_GRF bounded to 0 there), so force and foot height agree
+            fy = [row[col["grf_vy"]] for row in rows]
+            CHECKS.append((t, "ground never pulls (min vertical GRF %.3g N)" % min(fy), min(fy) >= -1e-6))
+            flight = sum(1 for v in fy if abs(v) <= 1e-6) / len(fy)
+            CHECKS.append((t, "vertical GRF exactly 0 in flight (%.0f %% of mesh points)" % (100 * flight), flight >= 0.2))
             for suffix in (".mot", "_grf.mot", "_bwss.sto", "_id.sto"):
                 n, rr = read_sto(os.path.join(out, t + suffix))
                 got[(t, "rows" + suffix)] = len(rr)
@@ -77,6 +88,9 @@ def main():
             bad += not ok
             print("%s: %s %s = %s (expected %s +- %.3g)" % ("ok" if ok else "FAIL", key[0], key[1],
                   "missing" if have is None else "%.6g" % have, r["value"], lim))
+    for t, what, ok in CHECKS:
+        bad += not ok
+        print("%s: %s %s" % ("ok" if ok else "FAIL", t, what))
     return 1 if bad else 0
 
 
