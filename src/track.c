@@ -80,6 +80,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->w_act = 1;
   s->res_bound = 50;
   s->N = 50, s->degree = 3;
+  s->quadrature = OCP_QUAD_MESH;
   s->tol = 1e-4, s->max_iter = 10000;
   s->guesses = 3;
   s->codegen = 0;
@@ -273,6 +274,12 @@ typedef struct {
   double *plb, *pub, *p0;
   const char **xname, **uname; /* state and control names (nx, nu) */
   double *xlb, *xub, *ulb, *uub;
+  /* the cost's terms: each one's integrand at a point on the problem's graph (they add up to
+   * the Lagrange integrand) and the quadrature that integrates them */
+  int nterms;
+  const char **term_name;
+  Sx *term_L;
+  OcpQuadrature quad;
   Arena a;
 } Build;
 
@@ -548,6 +555,21 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
   return 0;
 }
 
+/* The built-in cost's terms (TrackResult.term_name). ORDER TERM_BUILTIN */
+enum {
+  TERM_EFFORT, TERM_ROTATIONS, TERM_TRANSLATIONS, TERM_GRF, TERM_MOMENTS, TERM_ACCELERATIONS,
+  TERM_TENDON_FORCE_RATES, TERM_ACTIVATION_RATES, TERM_RESERVES, TERM_TORQUE_ACTIVATION, TERM_BUILTIN
+};
+static const char *builtin_term_name[TERM_BUILTIN] = {
+    "effort", "rotations", "translations", "grf", "moments", "accelerations",
+    "tendon_force_rates", "activation_rates", "reserves", "torque_activation"};
+
+/* v added to the Lagrange integrand and to its term */
+static void cost_add(Sx *L, Sx *term, Sx v) {
+  *L = sx_add(*L, v);
+  *term = sx_add(*term, v);
+}
+
 /* bound_scale(x) of a problem's cost terms: max(|lb|, |ub|) of state or control x */
 static int plan_bound_scale(void *ud, Sx x, double *scale) {
   const Build *b = ((const void **)ud)[0];
@@ -613,9 +635,21 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
   int nt = track_expr_cost(P, &v, terms, msg, sizeof msg), np = nt < 0 ? -1 : track_expr_path(P, &v, paths, msg, sizeof msg);
   if (nt < 0 || np < 0) return set_err(err, errlen, -1, "%s", msg);
   if (nt) {
+    /* the study's terms, then the builder's w_act sum a_tau^2 as "torque_activation" (renamed
+     * when a study term has that name) */
+    int nterm = nt + (b->na > 0);
+    const char **tn = arena_calloc(&b->a, (size_t)nterm, sizeof(char *));
+    Sx *tl = arena_calloc(&b->a, (size_t)nterm, sizeof(Sx));
+    if (!tn || !tl) return set_err(err, errlen, -3, "track: out of memory");
     *L = sx_num(g, 0);
-    for (int i = 0; i < nt; i++) *L = sx_add(*L, terms[i].integrand);
-    for (int a = 0; a < b->na; a++) *L = sx_add(*L, sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
+    for (int i = 0; i < nt; i++) *L = sx_add(*L, terms[i].integrand), tn[i] = terms[i].name, tl[i] = terms[i].integrand;
+    if (b->na) {
+      int taken = 0;
+      for (int i = 0; i < nt; i++) taken |= tn[i] && strcmp(tn[i], "torque_activation") == 0;
+      tn[nt] = taken ? "builder.torque_activation" : "torque_activation", tl[nt] = sx_num(g, 0);
+    }
+    for (int a = 0; a < b->na; a++) cost_add(L, &tl[nt], sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
+    b->nterms = nterm, b->term_name = tn, b->term_L = tl;
   }
   for (int i = 0; i < np; i++)
     (*pg)[i] = paths[i].g, (*pl)[i] = fmax(paths[i].lb, -NLP_INF), (*pu)[i] = fmin(paths[i].ub, NLP_INF);
@@ -648,6 +682,9 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, na = b->na;
+  if (s->quadrature != OCP_QUAD_MESH && s->quadrature != OCP_QUAD_RADAU)
+    return set_err(err, errlen, -1, "track: quadrature %d: expected OCP_QUAD_MESH or OCP_QUAD_RADAU", s->quadrature), NULL;
+  b->quad = (OcpQuadrature)s->quadrature;
   const char **xn = arena_calloc(&b->a, (size_t)b->nx, sizeof(char *));
   const char **un = arena_calloc(&b->a, (size_t)b->nu, sizeof(char *));
   if (!xn || !un) return set_err(err, errlen, -3, "track: out of memory"), NULL;
@@ -723,30 +760,35 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     else if (r >= 0) res[c] = sx_sub(sx_sub(tau[c], mom[c]), S->u[b->ur + r]), rs[c] = 1;
     else res[c] = tau[c], rs[c] = 150;
   }
-  /* cost at the mesh point (the code's convention, FORMULATION.md 4) */
+  /* cost at the mesh point (the code's convention, FORMULATION.md 4); every component also goes
+   * into its term (L's own sums are built exactly as before, so the NLP does not change) */
+  Sx *T = arena_calloc(&b->a, TERM_BUILTIN, sizeof(Sx));
+  if (!T) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  for (int i = 0; i < TERM_BUILTIN; i++) T[i] = sx_num(g, 0);
+  b->nterms = TERM_BUILTIN, b->term_name = builtin_term_name, b->term_L = T;
   Sx L = sx_num(g, 0);
   for (int c = 0; c < n; c++) {
     if (b->qcol[c] >= 0) {
       double sc = is_trans(m, c) ? s->s_tr : s->s_rot, w = is_trans(m, c) ? s->w1 : s->w2;
-      L = sx_add(L, sx_mulc(sx_sq(sx_sub(S->x[c], S->d[b->d_q + c])), w / (sc * sc)));
+      cost_add(&L, &T[is_trans(m, c) ? TERM_TRANSLATIONS : TERM_ROTATIONS], sx_mulc(sx_sq(sx_sub(S->x[c], S->d[b->d_q + c])), w / (sc * sc)));
     }
     if (b->tcol[c] >= 0 && s->role[c] != TRACK_UNACTUATED)
-      L = sx_add(L, sx_mulc(sx_sq(sx_sub(tau[c], S->d[b->d_tau + c])), s->w3 / (s->s_tau * s->s_tau)));
+      cost_add(&L, &T[TERM_MOMENTS], sx_mulc(sx_sq(sx_sub(tau[c], S->d[b->d_tau + c])), s->w3 / (s->s_tau * s->s_tau)));
     double sb = fmax(fabs(b->ulb[c]), fabs(b->uub[c]));
-    L = sx_add(L, sx_mulc(sx_sq(S->u[c]), s->w2 / (sb * sb)));
+    cost_add(&L, &T[TERM_ACCELERATIONS], sx_mulc(sx_sq(S->u[c]), s->w2 / (sb * sb)));
   }
-  for (int a = 0; a < na; a++) L = sx_add(L, sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
+  for (int a = 0; a < na; a++) cost_add(&L, &T[TERM_TORQUE_ACTIVATION], sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
   for (int j = 0; j < nm; j++) {
     double pv = s->effort_w[j], sa = fmax(fabs(b->ulb[b->uda + j]), fabs(b->uub[b->uda + j]));
-    L = sx_add(L, sx_mulc(sx_sq(S->x[b->xa + j]), s->w2 * pv * pv));
-    L = sx_add(L, sx_mulc(sx_sq(S->u[b->uda + j]), s->w3 / (sa * sa)));
-    L = sx_add(L, sx_mulc(sx_sq(S->u[b->udf + j]), s->w3 / (100.0 * 100.0)));
+    cost_add(&L, &T[TERM_EFFORT], sx_mulc(sx_sq(S->x[b->xa + j]), s->w2 * pv * pv));
+    cost_add(&L, &T[TERM_ACTIVATION_RATES], sx_mulc(sx_sq(S->u[b->uda + j]), s->w3 / (sa * sa)));
+    cost_add(&L, &T[TERM_TENDON_FORCE_RATES], sx_mulc(sx_sq(S->u[b->udf + j]), s->w3 / (100.0 * 100.0)));
   }
-  for (int r = 0; r < b->nr; r++) L = sx_add(L, sx_mulc(sx_sq(S->u[b->ur + r]), s->w2 / (s->s_res * s->s_res)));
+  for (int r = 0; r < b->nr; r++) cost_add(&L, &T[TERM_RESERVES], sx_mulc(sx_sq(S->u[b->ur + r]), s->w2 / (s->s_res * s->s_res)));
   for (int k = 0; k < b->ngc / 3; k++)
     for (int a = 0; a < 3; a++) {
       double sc = a == 1 ? s->s_grf_v : s->s_grf_h;
-      L = sx_add(L, sx_mulc(sx_sq(sx_sub(S->u[n + na + 3 * k + a], S->d[b->d_grf + 9 * k + a])), s->w2 / (sc * sc)));
+      cost_add(&L, &T[TERM_GRF], sx_mulc(sx_sq(sx_sub(S->u[n + na + 3 * k + a], S->d[b->d_grf + 9 * k + a])), s->w2 / (sc * sc)));
     }
   /* a study's problem block: its cost terms replace the built-in cost, its constraints are added */
   int npc = 0;
@@ -755,7 +797,7 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   if (s->problem && plan_terms(b, g, S, tau, ftf, &L, &npc, &pg, &pl, &pu, err, errlen)) return ocp_free(O);
   if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, n, res, rl, rl, rs, "dynamics") ||
       (nm && (ocp_add_path(O, nm, hill, hl, hl, NULL, "hill") || ocp_add_path(O, 2 * nm, act, al, au, NULL, "activation"))) ||
-      ocp_set_lagrange(O, L, OCP_QUAD_MESH) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
+      ocp_set_lagrange(O, L, b->quad) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
       ocp_bound_u(O, b->ulb, b->uub)) {
     set_err(err, errlen, -1, "track: %s", ocp_error(O));
     return ocp_free(O);
@@ -940,23 +982,23 @@ static void foot_loads(const Build *b, const double *f, const double *pt, double
 static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
-  int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf;
+  int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf, nt = N + 1;
   Arena *A = &r->arena;
-  r->N = N, r->nt = N, r->ncoords = n, r->ngrf = ng, r->njoints = m->njoints;
-  size_t nn = (size_t)N * (size_t)n;
-  r->t = arena_calloc(A, (size_t)N, sizeof(double));
+  r->N = N, r->nt = nt, r->ncoords = n, r->ngrf = ng, r->njoints = m->njoints;
+  size_t nn = (size_t)nt * (size_t)n;
+  r->t = arena_calloc(A, (size_t)nt, sizeof(double));
   r->q = arena_calloc(A, nn, sizeof(double)), r->qd = arena_calloc(A, nn, sizeof(double));
   r->qdd = arena_calloc(A, nn, sizeof(double)), r->q_ref = arena_calloc(A, nn, sizeof(double));
   r->tau = arena_calloc(A, nn, sizeof(double)), r->tau_ref = arena_calloc(A, nn, sizeof(double));
   r->act = arena_calloc(A, nn, sizeof(double)), r->residual = arena_calloc(A, nn, sizeof(double));
-  r->grf = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
-  r->grf_ref = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
-  r->jrf = arena_calloc(A, (size_t)N * 6 * (size_t)m->njoints + 1, sizeof(double));
+  r->grf = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
+  r->grf_ref = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
+  r->jrf = arena_calloc(A, (size_t)nt * 6 * (size_t)m->njoints + 1, sizeof(double));
   r->rmse = arena_calloc(A, (size_t)n + 1, sizeof(double));
   r->rmse_tau = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
   int nm = b->nm;
-  size_t nmm = (size_t)N * (size_t)nm + 1;
+  size_t nmm = (size_t)nt * (size_t)nm + 1;
   r->nmuscles = nm;
   r->a = arena_calloc(A, nmm, sizeof(double)), r->ft = arena_calloc(A, nmm, sizeof(double));
   r->f_tendon = arena_calloc(A, nmm, sizeof(double)), r->f_active = arena_calloc(A, nmm, sizeof(double));
@@ -994,9 +1036,9 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   double *cw = NULL, *cfo = NULL;
   r->nspheres = ns;
   if (ns) {
-    r->grf_spheres = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
-    r->cop = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
-    r->sphere_force = arena_calloc(A, (size_t)N * 3 * (size_t)ns, sizeof(double));
+    r->grf_spheres = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
+    r->cop = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
+    r->sphere_force = arena_calloc(A, (size_t)nt * 3 * (size_t)ns, sizeof(double));
     r->sphere_centre = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
     cfo = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
     CF = sphere_func(b, err, errlen);
@@ -1043,10 +1085,12 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     }
   }
   int jrc = 0;
-  r->max_residual = 0;
+  r->max_residual = r->end_residual = 0;
   r->worst[0] = 0;
-  for (int k = 0; k < N; k++) {
-    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)k * (size_t)sol->nu;
+  /* the mesh points, then the window's end k = N: the final state variables under the last
+   * interval's controls (controls are piecewise constant per interval) */
+  for (int k = 0; k < nt; k++) {
+    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)(k < N ? k : N - 1) * (size_t)sol->nu;
     double t = sol->t[(size_t)k * d];
     r->t[k] = t;
     data_at(b, t, dv);
@@ -1106,13 +1150,17 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       r->reserve[ix] = rv >= 0 ? u[b->ur + rv] : 0;
       r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : mom[c] + r->reserve[ix];
       r->residual[ix] = tau[c] - r->act[ix];
-      if (fabs(r->residual[ix]) > r->max_residual) {
+      if (k == N) {
+        r->end_residual = fmax(r->end_residual, fabs(r->residual[ix]));
+      } else if (fabs(r->residual[ix]) > r->max_residual) {
         r->max_residual = fabs(r->residual[ix]);
         snprintf(r->worst, sizeof r->worst, "%s at t = %.4f s", m->coords[c].name, t);
       }
+      /* RMSE over the mesh points k < N: the path constraints hold there and the mesh-point
+       * cost tracks there (OCP_QUAD_MESH leaves t1 out) */
       double e = r->q[ix] - r->q_ref[ix];
-      r->rmse[c] += e * e / N;
-      if (b->tcol[c] >= 0) r->rmse_tau[c] += (tau[c] - r->tau_ref[ix]) * (tau[c] - r->tau_ref[ix]) / N;
+      if (k < N) r->rmse[c] += e * e / N;
+      if (k < N && b->tcol[c] >= 0) r->rmse_tau[c] += (tau[c] - r->tau_ref[ix]) * (tau[c] - r->tau_ref[ix]) / N;
     }
   }
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
@@ -1122,6 +1170,51 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   path_model_fk_free(fk);
   path_set_free(ps);
   return jrc;
+}
+
+/* The cost's terms at the solution: each term's integrand (b->term_L, on the problem's graph,
+ * which must still exist, over its symbols S) compiled into one function of (x, u, p, d) and
+ * integrated with the quadrature of the objective (ocp.h): OCP_QUAD_MESH sum_k h L(X_k0, U_k,
+ * d_k), OCP_QUAD_RADAU sum_k sum_j h B_j L(X_kj, U_k, d_kj), the data d as ocp_set_data got
+ * them (data_at). The terms add up to the objective up to rounding. */
+static int cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, TrackResult *r, char *err,
+                      size_t errlen) {
+  int nt = b->nterms, N = sol->N, d = sol->d;
+  Arena *A = &r->arena;
+  r->nterms = 0;
+  if (!nt) return 0;
+  r->term_name = arena_calloc(A, (size_t)nt, sizeof(char *));
+  r->term = arena_calloc(A, (size_t)nt, sizeof(double));
+  double *v = arena_calloc(A, (size_t)nt, sizeof(double)), *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
+  if (!r->term_name || !r->term || !v || !dv) return set_err(err, errlen, -3, "track: out of memory");
+  for (int i = 0; i < nt; i++)
+    if (!(r->term_name[i] = arena_strdup(A, b->term_name[i] ? b->term_name[i] : "?"))) return set_err(err, errlen, -3, "track: out of memory");
+  SxVec in[4] = {{"x", (uint32_t)b->nx, S->x}, {"u", (uint32_t)b->nu, S->u}, {"p", (uint32_t)b->np, S->p}, {"d", (uint32_t)b->nd, S->d}};
+  SxVec out = {"terms", (uint32_t)nt, b->term_L};
+  SxErr se;
+  SxFunc *F = sx_func_new("track_cost_terms", 4, in, 1, &out, &se);
+  if (!F) return set_err(err, errlen, -1, "track: cost terms function: %s", se.msg);
+  double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
+  double B[OCP_MAX_DEGREE + 1] = {0}, tau[OCP_MAX_DEGREE + 1];
+  if (!w || ocp_radau(d, tau, NULL, NULL, B)) {
+    sx_func_free(F);
+    return set_err(err, errlen, w ? -1 : -3, w ? "track: cost terms: degree %d" : "track: out of memory", d);
+  }
+  double h = (sol->tf - sol->t0) / N;
+  for (int k = 0; k < N; k++)
+    for (int j = 0; j <= d; j++) {
+      double wt = b->quad == OCP_QUAD_MESH ? (j == 0 ? h : 0) : (fabs(B[j]) > 1e-14 ? h * B[j] : 0);
+      if (wt == 0) continue;
+      size_t pt = (size_t)k * d + j;
+      data_at(b, sol->t[pt], dv);
+      const double *fin[4] = {sol->x + pt * (size_t)sol->nx, sol->u + (size_t)k * (size_t)sol->nu, sol->p, dv};
+      double *fout[1] = {v};
+      sx_func_eval(F, fin, fout, w);
+      for (int i = 0; i < nt; i++) r->term[i] += wt * v[i];
+    }
+  sx_func_free(F);
+  r->nterms = nt;
+  return 0;
 }
 
 /* The three largest constraint violations of the returned point, by name (rows as ocp.h lays
@@ -1366,6 +1459,12 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     }
     OcpSolution sol = {0};
     int st = ocp_solve(O, z, &so, &sol);
+    /* the cost of the returned point: IPOPT reports the objective of its last iterate before it
+     * moves the point back inside the original bounds (honor_original_bounds), up to ~1e-8
+     * relative away; the terms (cost_terms) are those of the returned point. The objective is
+     * not scaled here (no ocp_set_scaling), so the NLP's value is the cost. */
+    double f;
+    if (sol.nlp.z && nlp_eval_f(P, sol.nlp.z, &f) == 0 && isfinite(f)) sol.obj = f;
     res->nlp_status[gi] = st;
     res->iters[gi] = sol.nlp.iter;
     res->solve_s[gi] = sol.nlp.wall_s;
@@ -1391,6 +1490,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   }
   res->status = best.nlp.status;
   rc = post(b, &best, res, err, errlen);
+  if (rc == 0) rc = cost_terms(b, ocp_sym(O), &best, res, err, errlen);
   if (rc == 0) {
     char worst[400];
     char dual[200];

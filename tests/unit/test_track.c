@@ -46,6 +46,7 @@ static int teardown(void **state) {
 }
 
 static int coord(const OsimModel *m, const char *name) { return osim_find_coord(m, name); }
+static int ptx_index(const OsimModel *m) { return osim_find_coord(m, "pelvis_tx"); }
 
 static void test_defaults(void **state) {
   Fix *f = *state;
@@ -69,15 +70,40 @@ static void test_defaults(void **state) {
 /* Checks that hold for any solved tracking result. */
 static void check_consistent(const TrackResult *r, const OsimModel *m) {
   assert_true(r->max_residual < 1e-2);
+  /* N mesh points and the window's end */
+  assert_int_equal(r->nt, r->N + 1);
+  for (int k = 0; k + 1 < r->nt; k++) assert_true(r->t[k + 1] > r->t[k]);
   for (int c = 0; c < r->ncoords; c++) {
     int tr = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
-    for (int k = 0; k < r->nt; k++) {
+    for (int k = 0; k < r->N; k++) { /* the dynamics hold at the mesh points, not at the end */
       double res = r->tau[k * r->ncoords + c] - r->act[k * r->ncoords + c];
       assert_true(fabs(res) < 1e-2);
       if (strncmp(m->coords[c].name, "pelvis", 6) == 0) assert_true(fabs(r->tau[k * r->ncoords + c]) < 1e-2);
     }
     assert_true(r->rmse[c] < (tr ? 0.02 : 2 * M_PI / 180));
   }
+}
+
+static int term_index(const TrackResult *r, const char *name) {
+  for (int i = 0; i < r->nterms; i++)
+    if (strcmp(r->term_name[i], name) == 0) return i;
+  return -1;
+}
+
+/* The built-in cost's ten terms, every one >= 0, add up to the kept solve's objective. */
+static void check_builtin_terms(const TrackResult *r) {
+  static const char *const want[] = {"effort", "rotations", "translations", "grf", "moments", "accelerations",
+                                     "tendon_force_rates", "activation_rates", "reserves", "torque_activation"};
+  assert_int_equal(r->nterms, 10);
+  double sum = 0, total = r->obj[r->guess];
+  for (int i = 0; i < 10; i++) {
+    assert_string_equal(r->term_name[i], want[i]);
+    assert_true(r->term[i] >= 0);
+    sum += r->term[i];
+  }
+  print_message("objective %.15g, sum of terms %.15g (rel. diff %.2e); end-point dynamics residual %.3g\n", total, sum,
+                fabs(sum - total) / fabs(total), r->end_residual);
+  assert_true(fabs(sum - total) <= 1e-9 * fabs(total));
 }
 
 static void test_torque_driven(void **state) {
@@ -91,8 +117,19 @@ static void test_torque_driven(void **state) {
   if (rc) print_message("%s %s\n", err, r.message);
   assert_int_equal(rc, 0);
   assert_int_equal(r.nmuscles, 0);
-  assert_int_equal(r.nt, 6);
+  assert_int_equal(r.N, 6);
+  assert_int_equal(r.nt, 7);
+  assert_true(fabs(r.t[6] - 0.80) < 1e-12);
   check_consistent(&r, f->m);
+  check_builtin_terms(&r);
+  /* no muscles: their terms are 0; tracking, accelerations and the actuators cost something */
+  assert_true(r.term[term_index(&r, "effort")] == 0 && r.term[term_index(&r, "reserves")] == 0);
+  assert_true(r.term[term_index(&r, "rotations")] > 0 && r.term[term_index(&r, "grf")] > 0);
+  assert_true(r.term[term_index(&r, "torque_activation")] > 0 && r.term[term_index(&r, "accelerations")] > 0);
+  /* the end point: states from the final state variables, controls from the last interval */
+  for (int c = 0; c < r.ncoords; c++) assert_true(r.qdd[6 * r.ncoords + c] == r.qdd[5 * r.ncoords + c]);
+  for (int k = 0; k < 3 * r.ngrf; k++) assert_true(r.grf[6 * 3 * r.ngrf + k] == r.grf[5 * 3 * r.ngrf + k]);
+  assert_true(r.q[6 * r.ncoords + ptx_index(f->m)] != r.q[5 * r.ncoords + ptx_index(f->m)]);
   /* the measured data are not dynamically consistent (OpenSim's ID leaves a pelvis_tx residual
    * of tens of N): the solution must have removed it */
   int ptx = coord(f->m, "pelvis_tx");
@@ -124,6 +161,9 @@ static void test_muscle_driven(void **state) {
   assert_int_equal(rc, 0);
   assert_int_equal(r.nmuscles, 18);
   check_consistent(&r, f->m);
+  check_builtin_terms(&r);
+  assert_true(r.term[term_index(&r, "effort")] > 0 && r.term[term_index(&r, "reserves")] > 0);
+  assert_true(r.term[term_index(&r, "activation_rates")] > 0 && r.term[term_index(&r, "tendon_force_rates")] > 0);
   for (int k = 0; k < r.nt * r.nmuscles; k++) {
     assert_true(r.a[k] >= -1e-6 && r.a[k] <= 1 + 1e-6);
     assert_true(r.f_tendon[k] >= -1e-3);
@@ -134,6 +174,28 @@ static void test_muscle_driven(void **state) {
   double mm = 0;
   for (int k = 0; k < r.nt; k++) mm = fmax(mm, fabs(r.muscle_moment[k * r.ncoords + knee]));
   assert_true(mm > 10);
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
+/* The cost integrated by the Radau quadrature: its terms (integrated by the same rule) still
+ * add up to the objective, and the end point is tracked too. */
+static void test_radau_terms(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.guesses = 1, s.quadrature = OCP_QUAD_RADAU;
+  TrackResult r;
+  int rc = track_solve(&s, &r, err, sizeof err);
+  if (rc) print_message("%s %s\n", err, r.message);
+  assert_int_equal(rc, 0);
+  check_consistent(&r, f->m);
+  check_builtin_terms(&r);
+  track_result_free(&r);
+  s.quadrature = 7;
+  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "quadrature 7"));
   track_result_free(&r);
   track_spec_free(&s);
 }
@@ -200,7 +262,7 @@ static void test_from_plan(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
-      cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven),
+      cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

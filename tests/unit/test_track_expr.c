@@ -535,17 +535,36 @@ static void test_track_constraint_solve(void **state) {
   TrackSpec s;
   char err[1024];
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
-  LangStudy *st = load_protocol(1, "  constraints.knee = q(\"knee_angle_r\") <= q_ref(\"knee_angle_r\") - 5 deg");
+  /* with a term of weight 0 that would cost something: rotations tracked again, at weight 0 */
+  LangStudy *st = load_protocol(1, "  constraints.knee = q(\"knee_angle_r\") <= q_ref(\"knee_angle_r\") - 5 deg\n"
+                                   "  cost.rot_zero = 0 * integral(sum(c in rotations: ((q(c) - q_ref(c)) / paper.s_rot)^2))");
   if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
   s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.guesses = 1;
   TrackResult r;
   int rc = track_solve(&s, &r, err, sizeof err);
   if (rc) fail_msg("%s %s", err, r.message);
   int knee = osim_find_coord(m, "knee_angle_r");
-  for (int k = 0; k < r.nt; k++) {
+  assert_int_equal(r.nt, r.N + 1); /* the constraint holds at the mesh points k < N */
+  for (int k = 0; k < r.N; k++) {
     double d = r.q[k * r.ncoords + knee] - r.q_ref[k * r.ncoords + knee];
     assert_true(d <= -5 * M_PI / 180 + 1e-6);
   }
+  /* the cost's terms: the study's, named and ordered as there, then the builder's torque
+   * activation term; they add up to the objective */
+  const HlProblem *P = &lang_study_plan(st)->problems[0];
+  assert_int_equal(r.nterms, (int)P->ncosts + 1);
+  double sum = 0, total = r.obj[r.guess];
+  int rot = -1, rot0 = -1;
+  for (int i = 0; i < r.nterms; i++) {
+    assert_string_equal(r.term_name[i], i < (int)P->ncosts ? P->costs[i].name : "torque_activation");
+    if (!strcmp(r.term_name[i], "rotations")) rot = i;
+    if (!strcmp(r.term_name[i], "rot_zero")) rot0 = i;
+    sum += r.term[i];
+  }
+  assert_true(fabs(sum - total) <= 1e-9 * fabs(total));
+  assert_true(rot >= 0 && rot0 >= 0);
+  assert_true(r.term[rot] > 0 && r.term[rot0] == 0);
+  assert_true(r.term[r.nterms - 1] > 0);
   track_result_free(&r);
   lang_study_free(st);
   track_spec_free(&s);
