@@ -355,13 +355,10 @@ static double rng_normal(Rng *g) { /* Box-Muller */
   return r * cos(2 * M_PI * v);
 }
 
-/* The synthetic participant is made of the mesh points k = 0..N-1 only: the dynamics and the
- * tracking hold there, not at the window's end k = N that a TrackResult also carries (there the
- * final states, free of the mesh-point cost, drift from the template; track.h). */
 /* locate t in the mesh times: k with t[k] <= t < t[k+1] (clamped) and the fraction */
 static int mesh_at(const TrackResult *r, double t, double *u, double *h) {
   int k = 0;
-  while (k + 2 < r->N && r->t[k + 1] <= t) k++;
+  while (k + 2 < r->nt && r->t[k + 1] <= t) k++;
   *h = r->t[k + 1] - r->t[k];
   *u = (t - r->t[k]) / *h;
   return k;
@@ -394,11 +391,11 @@ static int write_table(DataTable *t, const char *dir, const char *name, const ch
 
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
                 const SynthNoise *nz, const char *dir, const char *name, char *err, size_t errlen) {
-  if (r->N < 2 || !r->q) return set_err(err, errlen, -1, "synth: the solution has no mesh points");
+  if (r->nt < 2 || !r->q) return set_err(err, errlen, -1, "synth: the solution has no mesh points");
   if (mkdir_p(dir)) return set_err(err, errlen, -1, "synth: cannot create directory '%s'", dir);
   Rng g = {nz->seed * 0x2545F4914F6CDD1DULL + 1, 0, 0};
   int n = r->ncoords, nm = r->nmuscles, nj = r->njoints;
-  double t0 = r->t[0], t1 = r->t[r->N - 1];
+  double t0 = r->t[0], t1 = r->t[r->nt - 1];
   size_t nr = (size_t)floor((t1 - t0) / nz->dt + 1e-9) + 1;
   Arena a;
   arena_init(&a);
@@ -506,7 +503,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       snprintf(buf + 96 * c, 96, "grf_v%c", "xyz"[d]);
       nmv[c] = buf + 96 * c, un[c] = "N";
     }
-    size_t nt = (size_t)r->N; /* the mesh points */
+    size_t nt = (size_t)r->nt;
     T = data_table_new(nt, c, nmv, un);
     if (T) {
       T->title = "synthetic participant truth (hypoload synth): mesh points of the optimal control solution";

@@ -38,12 +38,11 @@ static void file_stem(const char *cond, char *out, size_t n) {
   out[k] = 0;
 }
 
-/* contact time and peak / impulse of the vertical GRF over the first complete cycle (mesh
- * points k < N, as synth_write) */
+/* contact time and peak / impulse of the vertical GRF over the first complete cycle */
 static void grf_stats(const TrackResult *r, double bw, double *contact, double *freq, double *peak, double *impulse) {
   double td[8], to[8];
   int ntd = 0, nto = 0;
-  for (int k = 1; k < r->N; k++) {
+  for (int k = 1; k < r->nt; k++) {
     double a = r->grf[(size_t)(k - 1) * 3 * r->ngrf + 1], b = r->grf[(size_t)k * 3 * r->ngrf + 1];
     double tc = r->t[k - 1] + (20 - a) / (b - a) * (r->t[k] - r->t[k - 1]);
     if (a < 20 && b >= 20 && ntd < 8) td[ntd++] = tc;
@@ -54,7 +53,7 @@ static void grf_stats(const TrackResult *r, double bw, double *contact, double *
   if (ntd >= 2) {
     *freq = 1 / (td[1] - td[0]);
     double pk = 0, imp = 0;
-    for (int k = 0; k + 1 < r->N; k++) {
+    for (int k = 0; k + 1 < r->nt; k++) {
       if (r->t[k] < td[0] || r->t[k + 1] > td[1]) continue;
       double a = r->grf[(size_t)k * 3 * r->ngrf + 1], b = r->grf[(size_t)(k + 1) * 3 * r->ngrf + 1];
       pk = fmax(pk, fmax(a, b));

@@ -982,23 +982,23 @@ static void foot_loads(const Build *b, const double *f, const double *pt, double
 static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
-  int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf, nt = N + 1;
+  int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf;
   Arena *A = &r->arena;
-  r->N = N, r->nt = nt, r->ncoords = n, r->ngrf = ng, r->njoints = m->njoints;
-  size_t nn = (size_t)nt * (size_t)n;
-  r->t = arena_calloc(A, (size_t)nt, sizeof(double));
+  r->N = N, r->nt = N, r->ncoords = n, r->ngrf = ng, r->njoints = m->njoints;
+  size_t nn = (size_t)N * (size_t)n;
+  r->t = arena_calloc(A, (size_t)N, sizeof(double));
   r->q = arena_calloc(A, nn, sizeof(double)), r->qd = arena_calloc(A, nn, sizeof(double));
   r->qdd = arena_calloc(A, nn, sizeof(double)), r->q_ref = arena_calloc(A, nn, sizeof(double));
   r->tau = arena_calloc(A, nn, sizeof(double)), r->tau_ref = arena_calloc(A, nn, sizeof(double));
   r->act = arena_calloc(A, nn, sizeof(double)), r->residual = arena_calloc(A, nn, sizeof(double));
-  r->grf = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
-  r->grf_ref = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
-  r->jrf = arena_calloc(A, (size_t)nt * 6 * (size_t)m->njoints + 1, sizeof(double));
+  r->grf = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+  r->grf_ref = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+  r->jrf = arena_calloc(A, (size_t)N * 6 * (size_t)m->njoints + 1, sizeof(double));
   r->rmse = arena_calloc(A, (size_t)n + 1, sizeof(double));
   r->rmse_tau = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
   int nm = b->nm;
-  size_t nmm = (size_t)nt * (size_t)nm + 1;
+  size_t nmm = (size_t)N * (size_t)nm + 1;
   r->nmuscles = nm;
   r->a = arena_calloc(A, nmm, sizeof(double)), r->ft = arena_calloc(A, nmm, sizeof(double));
   r->f_tendon = arena_calloc(A, nmm, sizeof(double)), r->f_active = arena_calloc(A, nmm, sizeof(double));
@@ -1036,9 +1036,9 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   double *cw = NULL, *cfo = NULL;
   r->nspheres = ns;
   if (ns) {
-    r->grf_spheres = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
-    r->cop = arena_calloc(A, (size_t)nt * 3 * (size_t)ng + 1, sizeof(double));
-    r->sphere_force = arena_calloc(A, (size_t)nt * 3 * (size_t)ns, sizeof(double));
+    r->grf_spheres = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+    r->cop = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
+    r->sphere_force = arena_calloc(A, (size_t)N * 3 * (size_t)ns, sizeof(double));
     r->sphere_centre = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
     cfo = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
     CF = sphere_func(b, err, errlen);
@@ -1085,12 +1085,10 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
     }
   }
   int jrc = 0;
-  r->max_residual = r->end_residual = 0;
+  r->max_residual = 0;
   r->worst[0] = 0;
-  /* the mesh points, then the window's end k = N: the final state variables under the last
-   * interval's controls (controls are piecewise constant per interval) */
-  for (int k = 0; k < nt; k++) {
-    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)(k < N ? k : N - 1) * (size_t)sol->nu;
+  for (int k = 0; k < N; k++) {
+    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)k * (size_t)sol->nu;
     double t = sol->t[(size_t)k * d];
     r->t[k] = t;
     data_at(b, t, dv);
@@ -1150,17 +1148,13 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       r->reserve[ix] = rv >= 0 ? u[b->ur + rv] : 0;
       r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : mom[c] + r->reserve[ix];
       r->residual[ix] = tau[c] - r->act[ix];
-      if (k == N) {
-        r->end_residual = fmax(r->end_residual, fabs(r->residual[ix]));
-      } else if (fabs(r->residual[ix]) > r->max_residual) {
+      if (fabs(r->residual[ix]) > r->max_residual) {
         r->max_residual = fabs(r->residual[ix]);
         snprintf(r->worst, sizeof r->worst, "%s at t = %.4f s", m->coords[c].name, t);
       }
-      /* RMSE over the mesh points k < N: the path constraints hold there and the mesh-point
-       * cost tracks there (OCP_QUAD_MESH leaves t1 out) */
       double e = r->q[ix] - r->q_ref[ix];
-      if (k < N) r->rmse[c] += e * e / N;
-      if (k < N && b->tcol[c] >= 0) r->rmse_tau[c] += (tau[c] - r->tau_ref[ix]) * (tau[c] - r->tau_ref[ix]) / N;
+      r->rmse[c] += e * e / N;
+      if (b->tcol[c] >= 0) r->rmse_tau[c] += (tau[c] - r->tau_ref[ix]) * (tau[c] - r->tau_ref[ix]) / N;
     }
   }
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;

@@ -283,10 +283,7 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   for (int i = 0; i < r->nterms; i++) terms[i] = (ResultsTerm){r->term_name[i], r->term[i]};
   if (results_terms_set(R, j, terms, (size_t)r->nterms) < 0) goto oom;
   /* tracking: every coordinate (Hicks et al. 2015, the strict ends: 2 deg, 2 cm), each GRF's
-   * vertical component (BW), the moments where the trial has inverse dynamics (N m/kg); RMSE
-   * and max error over the mesh points k < N, where the cost tracks and the dynamics hold (the
-   * window's end, k = N, is in the series but neither tracked nor constrained; track.h) */
-  int nk = r->N;
+   * vertical component (BW), the moments where the trial has inverse dynamics (N m/kg) */
   ResultsTracking *tk = arena_calloc(a, (size_t)(2 * nc + r->ngrf + 1), sizeof *tk);
   ResultsReserve *rv = arena_calloc(a, (size_t)nc + 1, sizeof *rv);
   if (!tk || !rv) goto oom;
@@ -294,25 +291,25 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   for (int c = 0; c < nc; c++) {
     int tr_ = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
     double sc = tr_ ? 1 : 180 / M_PI, mx = 0;
-    for (int k = 0; k < nk; k++) mx = fmax(mx, fabs(r->q[k * nc + c] - r->q_ref[k * nc + c]));
+    for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->q[k * nc + c] - r->q_ref[k * nc + c]));
     tk[ntk++] = (ResultsTracking){m->coords[c].name, tr_ ? "translation" : "rotation", tr_ ? "m" : "deg",
                                   r->rmse[c] * sc, mx * sc, tr_ ? 0.02 : 2.0, 0};
   }
   for (int gi = 0; gi < r->ngrf; gi++) {
     double e = 0, mx = 0;
-    for (int k = 0; k < nk; k++) {
+    for (int k = 0; k < nt; k++) {
       double d = (r->grf[k * 3 * r->ngrf + 3 * gi + 1] - r->grf_ref[k * 3 * r->ngrf + 3 * gi + 1]) / (x->mass * G_EARTH);
       e += d * d, mx = fmax(mx, fabs(d));
     }
     int b = x->s->grf[gi].body;
     char nm[160];
     snprintf(nm, sizeof nm, "grf_%s_vertical", b >= 0 && b < m->nbodies ? m->bodies[b].name : "?");
-    tk[ntk++] = (ResultsTracking){results_strdup(R, nm), "grf", "BW", sqrt(e / nk), mx, NAN, 0};
+    tk[ntk++] = (ResultsTracking){results_strdup(R, nm), "grf", "BW", sqrt(e / nt), mx, NAN, 0};
   }
   for (int c = 0; c < nc; c++) {
     if (isnan(r->rmse_tau[c]) || x->s->role[c] == TRACK_UNACTUATED) continue;
     double mx = 0;
-    for (int k = 0; k < nk; k++) mx = fmax(mx, fabs(r->tau[k * nc + c] - r->tau_ref[k * nc + c]));
+    for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->tau[k * nc + c] - r->tau_ref[k * nc + c]));
     if (isnan(mx)) continue;
     char nm[160];
     snprintf(nm, sizeof nm, "%s_moment", m->coords[c].name);
@@ -321,7 +318,7 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   for (int c = 0; c < nc; c++) {
     if (x->s->role[c] != TRACK_MUSCLE || !r->nmuscles) continue;
     double pr = 0, pt = 0;
-    for (int k = 0; k < nk; k++) pr = fmax(pr, fabs(r->reserve[k * nc + c])), pt = fmax(pt, fabs(r->tau[k * nc + c]));
+    for (int k = 0; k < nt; k++) pr = fmax(pr, fabs(r->reserve[k * nc + c])), pt = fmax(pt, fabs(r->tau[k * nc + c]));
     rv[nrv++] = (ResultsReserve){m->coords[c].name, pr, pt, NAN, 0};
   }
   for (size_t k = 0; k < ntk; k++)

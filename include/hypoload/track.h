@@ -169,10 +169,8 @@ typedef struct {
   double solve_s[2], build_s;
   double eval_s[2];      /* part of solve_s spent evaluating the NLP's functions */
   double cpu_s[2], eval_cpu_s[2]; /* the same as process CPU time */
-  int N, nt, ncoords;    /* nt = N + 1 points reported: the mesh points k = 0..N-1 and the
-                            window's end k = N (t = t1), whose states are the final state
-                            variables and whose controls are the last interval's (controls are
-                            piecewise constant per interval); quantities computed from them too */
+  int N, nt, ncoords;    /* nt = N mesh points reported (k = 0..N-1); the window's end t1 is
+                            not, no path constraint holds there (docs/TRACKING.md "Result") */
   double *t;             /* nt */
   double *q, *qd, *qdd;  /* nt x ncoords (row-major) */
   double *q_ref;         /* nt x ncoords */
@@ -198,11 +196,8 @@ typedef struct {
   double *sphere_force;  /* nt x 3 nspheres: force on the body, ground, N */
   double contact_k, contact_c; /* solved K (N/m^2) and c (s/m) */
   double *sphere_centre; /* 3 nspheres: solved centres, body frame, m */
-  double max_residual;   /* max |tau - actuator| over the mesh points k = 0..N-1, where the
-                            dynamics constraints hold */
+  double max_residual;   /* max |tau - actuator| over mesh points */
   char worst[128];       /* name of the worst dynamics residual ("pelvis_tx at t=0.51") */
-  double end_residual;   /* max |tau - actuator| at k = N: no path constraint holds there (the
-                            last interval's controls with the final states), so it is not ~0 */
   /* cost terms of the kept solution, each integrated with the objective's quadrature, so that
    * they add up to obj[guess]: a study's cost.NAME terms (named NAME, in the problem's order)
    * plus "torque_activation" when the problem has torque actuators, or the built-in cost's ten

@@ -39,10 +39,10 @@ n_sto=$(ls "$out"/cache/*/states.sto "$out"/cache/*/controls.sto "$out"/cache/*/
   "$out"/cache/*/joint_reactions.sto "$out"/cache/*/job_result.json 2>/dev/null | wc -l)
 check '[ "$n_sto" = 10 ]' "each job wrote states, controls, muscle forces, joint reactions and its record"
 check 'ls "$out"/report/trials/*.sto >/dev/null 2>&1' "the report has the kept trial's .sto"
-check 'grep -q "^nRows=11" "$out"/cache/*/muscle_forces.sto && grep -q "vasti_r" "$out"/cache/*/muscle_forces.sto' \
-  "muscle forces .sto: 10 mesh points and the window's end, muscle columns"
-check '(for f in "$out"/cache/*/states.sto; do tail -n 1 "$f" | awk "{exit !(\$1 > 1 - 1e-9 && \$1 < 1 + 1e-9)}" || exit 1; done)' \
-  "states .sto: the last row is the window's end, t = 1.00 s"
+check 'grep -q "^nRows=10" "$out"/cache/*/muscle_forces.sto && grep -q "vasti_r" "$out"/cache/*/muscle_forces.sto' \
+  "muscle forces .sto: 10 mesh points, muscle columns"
+check '(for f in "$out"/cache/*/states.sto; do tail -n 1 "$f" | awk "{exit !(\$1 > 0.96 - 1e-9 && \$1 < 0.96 + 1e-9)}" || exit 1; done)' \
+  "states .sto: the last row is the last mesh point t = 0.96 s, not the window's end"
 
 python3 - "$out/results.json" >"$tmp/py.txt" 2>&1 <<'EOF'
 import json, math, sys
@@ -72,7 +72,7 @@ for j in jobs:
                    "activation_rates", "reserves", "torque_activation"], g + " cost terms named as the protocol's: %s" % names)
     need(abs(sum(j["terms"].values()) - j["cost"]) <= 1e-9 * abs(j["cost"]), g + " cost terms add up to the cost")
     need(all(v > 0 for v in j["terms"].values()), g + " every term of the protocol costs something")
-    need(abs(j["series"]["time"][-1] - 1.0) < 1e-9 and len(j["series"]["time"]) == 11, g + " series end at the window's end")
+    need(abs(j["series"]["time"][-1] - 0.96) < 1e-9 and len(j["series"]["time"]) == 10, g + " series: the 10 mesh points")
 c = [j["cost"] for j in jobs]
 need(abs(c[0] - c[1]) <= 1e-4 * abs(c[0]), "both guesses reach the same cost (%s)" % c)
 need(sum(1 for j in jobs if j["kept"]) == 1, "exactly one kept job")

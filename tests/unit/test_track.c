@@ -46,7 +46,6 @@ static int teardown(void **state) {
 }
 
 static int coord(const OsimModel *m, const char *name) { return osim_find_coord(m, name); }
-static int ptx_index(const OsimModel *m) { return osim_find_coord(m, "pelvis_tx"); }
 
 static void test_defaults(void **state) {
   Fix *f = *state;
@@ -70,12 +69,12 @@ static void test_defaults(void **state) {
 /* Checks that hold for any solved tracking result. */
 static void check_consistent(const TrackResult *r, const OsimModel *m) {
   assert_true(r->max_residual < 1e-2);
-  /* N mesh points and the window's end */
-  assert_int_equal(r->nt, r->N + 1);
+  /* the N mesh points k = 0..N-1, not the window's end (no path constraint holds there) */
+  assert_int_equal(r->nt, r->N);
   for (int k = 0; k + 1 < r->nt; k++) assert_true(r->t[k + 1] > r->t[k]);
   for (int c = 0; c < r->ncoords; c++) {
     int tr = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
-    for (int k = 0; k < r->N; k++) { /* the dynamics hold at the mesh points, not at the end */
+    for (int k = 0; k < r->nt; k++) {
       double res = r->tau[k * r->ncoords + c] - r->act[k * r->ncoords + c];
       assert_true(fabs(res) < 1e-2);
       if (strncmp(m->coords[c].name, "pelvis", 6) == 0) assert_true(fabs(r->tau[k * r->ncoords + c]) < 1e-2);
@@ -101,8 +100,7 @@ static void check_builtin_terms(const TrackResult *r) {
     assert_true(r->term[i] >= 0);
     sum += r->term[i];
   }
-  print_message("objective %.15g, sum of terms %.15g (rel. diff %.2e); end-point dynamics residual %.3g\n", total, sum,
-                fabs(sum - total) / fabs(total), r->end_residual);
+  print_message("objective %.15g, sum of terms %.15g (rel. diff %.2e)\n", total, sum, fabs(sum - total) / fabs(total));
   assert_true(fabs(sum - total) <= 1e-9 * fabs(total));
 }
 
@@ -117,19 +115,14 @@ static void test_torque_driven(void **state) {
   if (rc) print_message("%s %s\n", err, r.message);
   assert_int_equal(rc, 0);
   assert_int_equal(r.nmuscles, 0);
-  assert_int_equal(r.N, 6);
-  assert_int_equal(r.nt, 7);
-  assert_true(fabs(r.t[6] - 0.80) < 1e-12);
+  assert_int_equal(r.nt, 6);
+  assert_true(fabs(r.t[0] - 0.60) < 1e-12 && fabs(r.t[5] - (0.80 - 0.20 / 6)) < 1e-12); /* t1 is not a row */
   check_consistent(&r, f->m);
   check_builtin_terms(&r);
   /* no muscles: their terms are 0; tracking, accelerations and the actuators cost something */
   assert_true(r.term[term_index(&r, "effort")] == 0 && r.term[term_index(&r, "reserves")] == 0);
   assert_true(r.term[term_index(&r, "rotations")] > 0 && r.term[term_index(&r, "grf")] > 0);
   assert_true(r.term[term_index(&r, "torque_activation")] > 0 && r.term[term_index(&r, "accelerations")] > 0);
-  /* the end point: states from the final state variables, controls from the last interval */
-  for (int c = 0; c < r.ncoords; c++) assert_true(r.qdd[6 * r.ncoords + c] == r.qdd[5 * r.ncoords + c]);
-  for (int k = 0; k < 3 * r.ngrf; k++) assert_true(r.grf[6 * 3 * r.ngrf + k] == r.grf[5 * 3 * r.ngrf + k]);
-  assert_true(r.q[6 * r.ncoords + ptx_index(f->m)] != r.q[5 * r.ncoords + ptx_index(f->m)]);
   /* the measured data are not dynamically consistent (OpenSim's ID leaves a pelvis_tx residual
    * of tens of N): the solution must have removed it */
   int ptx = coord(f->m, "pelvis_tx");
@@ -179,7 +172,7 @@ static void test_muscle_driven(void **state) {
 }
 
 /* The cost integrated by the Radau quadrature: its terms (integrated by the same rule) still
- * add up to the objective, and the end point is tracked too. */
+ * add up to the objective. */
 static void test_radau_terms(void **state) {
   Fix *f = *state;
   TrackSpec s;

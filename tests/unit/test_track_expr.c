@@ -544,8 +544,8 @@ static void test_track_constraint_solve(void **state) {
   int rc = track_solve(&s, &r, err, sizeof err);
   if (rc) fail_msg("%s %s", err, r.message);
   int knee = osim_find_coord(m, "knee_angle_r");
-  assert_int_equal(r.nt, r.N + 1); /* the constraint holds at the mesh points k < N */
-  for (int k = 0; k < r.N; k++) {
+  assert_int_equal(r.nt, r.N); /* the mesh points, where the constraint holds */
+  for (int k = 0; k < r.nt; k++) {
     double d = r.q[k * r.ncoords + knee] - r.q_ref[k * r.ncoords + knee];
     assert_true(d <= -5 * M_PI / 180 + 1e-6);
   }
