@@ -277,6 +277,11 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   for (size_t k = 0; k < x->tr->events.ntd && ntd < 64; k++)
     if (x->tr->events.td[k] >= ta && x->tr->events.td[k] <= tb) td[ntd++] = x->tr->events.td[k];
   if (!j->ipopt_message || !j->message || results_touchdowns_set(R, j, td, ntd) < 0) goto oom;
+  /* the cost's terms at the kept solution (they add up to cost) */
+  ResultsTerm *terms = arena_calloc(a, (size_t)r->nterms + 1, sizeof *terms);
+  if (!terms) goto oom;
+  for (int i = 0; i < r->nterms; i++) terms[i] = (ResultsTerm){r->term_name[i], r->term[i]};
+  if (results_terms_set(R, j, terms, (size_t)r->nterms) < 0) goto oom;
   /* tracking: every coordinate (Hicks et al. 2015, the strict ends: 2 deg, 2 cm), each GRF's
    * vertical component (BW), the moments where the trial has inverse dynamics (N m/kg) */
   ResultsTracking *tk = arena_calloc(a, (size_t)(2 * nc + r->ngrf + 1), sizeof *tk);
