@@ -97,7 +97,7 @@ void model_couple(const ModelTree *t, Sx *q, Sx *qd, Sx *qdd) {
     const OsimCoupler *c = &m->couplers[k];
     if (!c->enforced) continue;
     Sx x = q[c->independent], f, f1, f2;
-    model_fn(c->fn, x, &f, &f1, &f2);
+    model_fn_smooth(c->fn, t->fn_smooth, x, &f, &f1, &f2);
     q[c->dependent] = sx_mulc(f, c->scale_factor);
     if (qd) qd[c->dependent] = sx_mulc(sx_mul(f1, qd[c->independent]), c->scale_factor);
     if (qd && qdd)
@@ -164,7 +164,7 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
       Sx th = sx_c(zero.x, 0.0), f1 = th, f2 = th;
       if (ax->fn) {
         Sx x = ax->coord >= 0 ? q[ax->coord] : sx_c(zero.x, 0.0);
-        model_fn(ax->fn, x, &th, &f1, &f2);
+        model_fn_smooth(ax->fn, t->fn_smooth, x, &th, &f1, &f2);
       }
       Sx thd = sx_c(zero.x, 0.0), thdd = thd;
       if (ax->coord >= 0 && level >= 1) thd = sx_mul(f1, qd[ax->coord]);

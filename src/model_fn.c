@@ -4,7 +4,23 @@
  * res = right extrapolation; for k = n-2 .. 0: res = (x <= x_k+1) ? piece_k : res; finally
  * res = (x < x_0) ? left extrapolation : res. This is the interval choice of
  * osim_function_eval (at a knot both neighbouring pieces agree in value and slope), so the
- * graph reproduces the double evaluation and its derivatives branch by branch. */
+ * graph reproduces the double evaluation and its derivatives branch by branch.
+ *
+ * Knot smoothing (model_fn_smooth, eps > 0). A cubic spline is C2 but its third derivative
+ * jumps at every knot, and the linear extrapolation outside the knots joins it C1 only. An
+ * inverse dynamics that uses f'' (transform accelerations f' qdd + f'' qd^2) therefore has a
+ * kink in q at every knot, and an NLP solver cycles when the optimum sits on one. With pieces
+ * P_-1 (left line), P_0 .. P_n-2, P_n-1 (right line) and D_j = P_j - P_j-1 (a polynomial in
+ * u_j = x - x_j, zero with its slope at u_j = 0), the spline is
+ *   S(x) = P_-1(x) + sum_j D_j(x) H(u_j)          (H the unit step),
+ * and the smoothed function replaces H by the logistic s(u/eps) = (1 + tanh(u / 2 eps)) / 2:
+ *   S_eps(x) = S(x) + sum_j D_j(x) (s(u_j/eps) - H(u_j)),
+ * which is C-infinity. It is built on the same branches (in branch k, H(u_j) = 1 for j <= k),
+ * with the correction of every knot within 40 eps of the branch's interval (farther ones are
+ * below e^-40 relative). Bounds of the change: model.h. Piecewise-constant functions are left
+ * exact (their steps are not meant to be smoothed). */
+#include <math.h>
+
 #include "hypoload/model.h"
 
 static void piecewise(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2) {
@@ -47,6 +63,121 @@ static void piecewise(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2) {
   if (v) *v = sx_if_else(left, sx_addc(sx_mulc(sx_addc(x, -f->x[0]), f->b[0]), f->y[0]), rv);
   if (d1) *d1 = sx_if_else(left, sx_c(x, f->b[0]), r1);
   if (d2) *d2 = sx_if_else(left, sx_c(x, 0.0), r2);
+}
+
+#define SMOOTH_BAND 40.0 /* knots farther than SMOOTH_BAND * eps from a branch are ignored */
+
+/* Taylor coefficients at x_j of piece j (j = -1 .. n-1: lines outside, cubics inside). */
+static void piece_at(const OsimFunction *f, int j, double xj, double p[4]) {
+  int n = f->n;
+  if (j < 0 || j >= n - 1) { /* extrapolation line through the end knot */
+    int e = j < 0 ? 0 : n - 1;
+    p[1] = f->b[e];
+    p[0] = f->y[e] + (xj - f->x[e]) * p[1];
+    p[2] = p[3] = 0.0;
+    return;
+  }
+  double h = xj - f->x[j], b = f->b[j], c = f->c[j], d = f->d[j];
+  p[0] = f->y[j] + h * (b + h * (c + h * d));
+  p[1] = b + h * (2.0 * c + 3.0 * h * d);
+  p[2] = c + 3.0 * h * d;
+  p[3] = d;
+}
+
+/* Add the correction D_j (s(u/eps) - step) of knot j (step 1 when x is right of the knot in
+ * this branch) to v, d1, d2. */
+static void knot_correction(const OsimFunction *f, int j, double eps, int step, Sx x, Sx *v, Sx *d1,
+                            Sx *d2) {
+  double xj = f->x[j], a[4], b[4], D[4];
+  piece_at(f, j - 1, xj, a);
+  piece_at(f, j, xj, b);
+  for (int i = 0; i < 4; i++) D[i] = b[i] - a[i];
+  D[0] = 0.0; /* continuity of the value (a rounding residue otherwise) */
+  if (D[1] == 0.0 && D[2] == 0.0 && D[3] == 0.0) return;
+  Sx u = sx_addc(x, -xj);
+  Sx Dv = sx_mul(u, sx_addc(sx_mul(u, sx_addc(sx_mulc(u, D[3]), D[2])), D[1]));
+  Sx D1 = sx_addc(sx_mul(u, sx_addc(sx_mulc(u, 3.0 * D[3]), 2.0 * D[2])), D[1]);
+  Sx D2 = sx_addc(sx_mulc(u, 6.0 * D[3]), 2.0 * D[2]);
+  /* w = s(u/eps) - step, t = tanh(u / 2 eps): s = (1 + t)/2, s' = (1 - t^2)/(4 eps),
+   * s'' = -t (1 - t^2)/(4 eps^2) */
+  Sx t = sx_tanh(sx_mulc(u, 0.5 / eps));
+  Sx w = sx_mulc(sx_addc(t, step ? -1.0 : 1.0), 0.5);
+  Sx omt2 = sx_csub(1.0, sx_sq(t));
+  Sx w1 = sx_mulc(omt2, 0.25 / eps);
+  Sx w2 = sx_mulc(sx_mul(t, omt2), -0.25 / (eps * eps));
+  if (v) *v = sx_add(*v, sx_mul(Dv, w));
+  if (d1) *d1 = sx_add(*d1, sx_add(sx_mul(D1, w), sx_mul(Dv, w1)));
+  if (d2)
+    *d2 = sx_add(*d2, sx_add(sx_add(sx_mul(D2, w), sx_mulc(sx_mul(D1, w1), 2.0)), sx_mul(Dv, w2)));
+}
+
+/* Corrections of the knots near branch k (k = -1: left of x_0, n-1: right of x_n-1, else the
+ * interval [x_k, x_k+1]). */
+static void branch_corrections(const OsimFunction *f, int k, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
+  int n = f->n;
+  double lo = k < 0 ? -HUGE_VAL : f->x[k], hi = k >= n - 1 ? HUGE_VAL : f->x[k + 1];
+  for (int j = 0; j < n; j++) {
+    double xj = f->x[j];
+    if (xj < lo - SMOOTH_BAND * eps || xj > hi + SMOOTH_BAND * eps) continue;
+    knot_correction(f, j, eps, j <= k, x, v, d1, d2);
+  }
+}
+
+static void piecewise_smooth(const OsimFunction *f, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
+  int n = f->n;
+  bool cubic = f->kind != OSIM_FN_PIECEWISE_LINEAR;
+  Sx rv = {0}, r1 = {0}, r2 = {0};
+  /* right extrapolation */
+  Sx dxr = sx_addc(x, -f->x[n - 1]);
+  rv = sx_addc(sx_mulc(dxr, f->b[n - 1]), f->y[n - 1]);
+  r1 = sx_c(x, f->b[n - 1]);
+  r2 = sx_c(x, 0.0);
+  branch_corrections(f, n - 1, eps, x, &rv, &r1, &r2);
+  for (int k = n - 2; k >= 0; k--) {
+    Sx in = sx_le(x, sx_c(x, f->x[k + 1]));
+    Sx dx = sx_addc(x, -f->x[k]);
+    double b = f->b[k], c = cubic ? f->c[k] : 0.0, d = cubic ? f->d[k] : 0.0;
+    Sx pv = sx_addc(sx_mul(dx, sx_addc(sx_mul(dx, sx_addc(sx_mulc(dx, d), c)), b)), f->y[k]);
+    Sx p1 = sx_addc(sx_mul(dx, sx_addc(sx_mulc(dx, 3.0 * d), 2.0 * c)), b);
+    Sx p2 = sx_addc(sx_mulc(dx, 6.0 * d), 2.0 * c);
+    branch_corrections(f, k, eps, x, &pv, &p1, &p2);
+    rv = sx_if_else(in, pv, rv);
+    r1 = sx_if_else(in, p1, r1);
+    r2 = sx_if_else(in, p2, r2);
+  }
+  Sx left = sx_lt(x, sx_c(x, f->x[0]));
+  Sx lv = sx_addc(sx_mulc(sx_addc(x, -f->x[0]), f->b[0]), f->y[0]), l1 = sx_c(x, f->b[0]), l2 = sx_c(x, 0.0);
+  branch_corrections(f, -1, eps, x, &lv, &l1, &l2);
+  if (v) *v = sx_if_else(left, lv, rv);
+  if (d1) *d1 = sx_if_else(left, l1, r1);
+  if (d2) *d2 = sx_if_else(left, l2, r2);
+}
+
+void model_fn_smooth(const OsimFunction *f, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
+  if (!(eps > 0.0)) {
+    model_fn(f, x, v, d1, d2);
+    return;
+  }
+  switch (f->kind) {
+  case OSIM_FN_SIMM_SPLINE:
+  case OSIM_FN_NATURAL_SPLINE:
+  case OSIM_FN_PIECEWISE_LINEAR:
+    if (f->n >= 2) {
+      piecewise_smooth(f, eps, x, v, d1, d2);
+      return;
+    }
+    break;
+  case OSIM_FN_MULTIPLIER: {
+    Sx iv = {0}, i1 = {0}, i2 = {0};
+    model_fn_smooth(f->inner, eps, x, v ? &iv : NULL, d1 ? &i1 : NULL, d2 ? &i2 : NULL);
+    if (v) *v = sx_mulc(iv, f->scale);
+    if (d1) *d1 = sx_mulc(i1, f->scale);
+    if (d2) *d2 = sx_mulc(i2, f->scale);
+    return;
+  }
+  default: break;
+  }
+  model_fn(f, x, v, d1, d2);
 }
 
 void model_fn(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2) {

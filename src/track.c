@@ -74,6 +74,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->grf_mode = TRACK_GRF_CONTROL;
   s->support_body = tr->support ? osim_find_body(m, "pelvis") : -1;
   s->gravity = 9.81;
+  s->fn_smooth = TRACK_FN_SMOOTH;
   s->w1 = 0.01, s->w2 = 1, s->w3 = 10;
   s->s_rot = 2 * M_PI / 180, s->s_tr = 0.02, s->s_tau = 28.6;
   s->s_grf_h = 5.1, s->s_grf_v = 50, s->s_res = 2;
@@ -405,6 +406,8 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
     return set_err(err, errlen, -1, "track: window [%g, %g] s outside the trial's [%g, %g] s", s->t0, s->t1, tr->angles->t0, tr->angles->t1);
   ModelErr me;
   if (model_tree_new(m, &b->tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
+  if (!(s->fn_smooth >= 0)) return set_err(err, errlen, -1, "track: fn_smooth = %g: expected >= 0", s->fn_smooth);
+  b->tree->fn_smooth = s->fn_smooth;
   int n = b->n = m->ncoords;
   for (int c = 0; c < n; c++)
     if (b->tree->coupled[c] >= 0) return set_err(err, errlen, -1, "%s: coordinate '%s' is coupled; coupled coordinates are not yet supported by track", m->file, m->coords[c].name);

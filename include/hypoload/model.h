@@ -38,6 +38,9 @@ typedef struct {
   int *order;            /* size nbodies-1: non-ground bodies, each after its parent */
   int *joint_of;         /* size nbodies: joint whose child is the body; -1 for ground */
   int *coupled;          /* size ncoords: coupler index when the coordinate is dependent, else -1 */
+  double fn_smooth;      /* 0 (model_tree_new): transform and coupler functions exactly as OpenSim;
+                            > 0: their spline knots smoothed over this width, in the unit of the
+                            function's coordinate (rad or m) -- see model_fn_smooth */
 } ModelTree;
 
 int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err);
@@ -46,6 +49,16 @@ ModelTree *model_tree_free(ModelTree *t); /* takes NULL, returns NULL */
 /* An OpenSim function of one variable on Sx: *v = f(x), *d1 = f'(x), *d2 = f''(x) (each may be
  * NULL). Piecewise functions become if_else chains; evaluation matches osim_function_eval. */
 void model_fn(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2);
+/* The same with the knots of splines and piecewise-linear functions smoothed over a width
+ * eps (> 0; 0 is model_fn): each piece-to-piece step is blended by a logistic of width eps,
+ * so the function is C-infinity instead of C2 at a spline's interior knots (C1 at its end
+ * knots, where OpenSim's linear extrapolation starts), and its f'' (which the inverse dynamics
+ * uses) has no kinks. Away from the knots (|x - knot| > 40 eps) the value is the exact one to
+ * rounding. Near an interior knot where f''' jumps by J the value changes by at most
+ * 0.22 |J| eps^3, f' by 0.13 |J| eps^2, f'' by 0.14 |J| eps; near an end knot where f'' jumps by
+ * K (to the extrapolation line) by 0.25 |K| eps^2, 0.18 |K| eps and |K|/2 (for f'', which is
+ * then blended over a few eps instead of jumping). Piecewise-constant functions stay exact. */
+void model_fn_smooth(const OsimFunction *f, double eps, Sx x, Sx *v, Sx *d1, Sx *d2);
 
 /* Replace the dependent coordinates of enforced CoordinateCouplerConstraints by
  * s f(q_indep) and its time derivatives (q, qd, qdd: size ncoords; qd/qdd may be NULL). */

@@ -33,6 +33,11 @@
 #include "hypoload/path.h"
 #include "hypoload/plan.h"
 
+/* default TrackSpec.fn_smooth: width (rad, or m for a translational coordinate) over which the
+ * knots of the model's spline transform functions are smoothed in the NLP (docs/TRACKING.md
+ * "Spline knots") */
+#define TRACK_FN_SMOOTH 0.005
+
 enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 
 typedef enum {
@@ -81,6 +86,9 @@ typedef struct {
   TrackGrf grf[TRACK_MAX_LOADS];
   int support_body;         /* body receiving the vertical support force at its COM; -1 none */
   double gravity;           /* m/s^2, along -y (9.81) */
+  double fn_smooth;         /* knot smoothing of the model's spline transform functions in the
+                               dynamics (ModelTree.fn_smooth), rad or m; TRACK_FN_SMOOTH (docs/TRACKING.md
+                               "Spline knots"); 0 = OpenSim's splines exactly */
   /* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
    * from the model's markers named contact_sphere*, track_spec_foot_layout from the paper) */
   int nspheres;

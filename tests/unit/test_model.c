@@ -92,6 +92,164 @@ static void test_fn_on_sx_matches_double(void **state) {
   osim_free(r);
 }
 
+/* ---- knot smoothing (model_fn_smooth; docs/TRACKING.md "Spline knots") -------------------- */
+/* f, f', f'' of model_fn_smooth(eps) and f''' by automatic differentiation of f''. */
+static SxFunc *fn_d3(const OsimFunction *f, double eps) {
+  SxGraph *g = sx_graph_new();
+  Sx x = sx_sym(g, "x"), o[4];
+  model_fn_smooth(f, eps, x, &o[0], &o[1], &o[2]);
+  assert_int_equal(sx_gradient(o[2], 1, &x, &o[3]), 0);
+  SxVec in = {"x", 1, &x}, out = {"f", 4, o};
+  SxErr se;
+  SxFunc *F = sx_func_new("f", 1, &in, 1, &out, &se);
+  if (!F) fail_msg("%s", se.msg);
+  sx_graph_free(g);
+  return F;
+}
+
+static void fn_d3_eval(const SxFunc *F, double x, double o[4]) {
+  const double *pin[1] = {&x};
+  double *pout[1] = {o};
+  eval(F, pin, pout);
+}
+
+/* Largest mismatch, relative to the derivative's size around the knot, between each AD
+ * derivative (f', f'', f''') of the graph and the central difference of the one below it, at
+ * the knot and at +- eps/4 .. 3 eps around it. */
+static double knot_fd_mismatch(const SxFunc *F, double xk, double eps) {
+  double worst = 0, big[3] = {0}, diff[3] = {0};
+  for (int m = -12; m <= 12; m++) {
+    double x = xk + m * eps / 4, h = 1e-3 * eps, o[4], p[4], q[4];
+    fn_d3_eval(F, x, o);
+    fn_d3_eval(F, x + h, p);
+    fn_d3_eval(F, x - h, q);
+    for (int r = 0; r < 3; r++) {
+      big[r] = fmax(big[r], fabs(o[r + 1]));
+      diff[r] = fmax(diff[r], fabs(o[r + 1] - (p[r] - q[r]) / (2 * h)));
+    }
+  }
+  for (int r = 0; r < 3; r++) worst = fmax(worst, diff[r] / (big[r] + 1e-12));
+  return worst;
+}
+
+/* The case 01 knee translations (SimmSpline: f''' jumps at every knot), a path spline with
+ * three knots 0.17 mrad apart (the MovingPathPoint of rect_fem), a natural spline and a
+ * piecewise-linear function. Exact: the graph's derivatives disagree with central differences
+ * at the knots (a spline is C2 only, the f''' jump of the knee at -10 deg is 0.44 m/rad^3).
+ * Smoothed: C-infinity (AD = central differences to 1e-5 everywhere around every knot), equal
+ * to the exact function far from knots and within the documented bounds near them. */
+static void test_fn_smooth_knots(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  int jk = osim_find_joint(m, "knee_r");
+  Arena a;
+  arena_init(&a);
+  double px[17] = {-2.0944, -1.99997, -1.5708, -1.45752, -1.39626, -1.0472, -0.698132, -0.526391, -0.349066,
+                   -0.174533, 0, 0.00017453, 0.00034907, 0.0279253, 0.0872665, 0.174533, 2.0944};
+  double py[17] = {0.0155805, 0.0179938, 0.0275081, 0.0296564, 0.0307615, 0.0365695, 0.0422074, 0.0450902, 0.048391,
+                   0.0534299, 0.0617576, 0.0617669, 0.0617762, 0.0633083, 0.066994, 0.0733035, 0.0573481};
+  OsimFunction path = {.kind = OSIM_FN_SIMM_SPLINE, .n = 17, .x = px, .y = py};
+  OsimFunction nat = {.kind = OSIM_FN_NATURAL_SPLINE, .n = 17, .x = px, .y = py};
+  double kx[4] = {-1, 0, 0.5, 2}, ky[4] = {1, 3, -2, 0};
+  OsimFunction pl = {.kind = OSIM_FN_PIECEWISE_LINEAR, .n = 4, .x = kx, .y = ky};
+  assert_int_equal(osim_function_fit(&path, &a), 0);
+  assert_int_equal(osim_function_fit(&nat, &a), 0);
+  assert_int_equal(osim_function_fit(&pl, &a), 0);
+  const OsimFunction *fns[5] = {m->joints[jk].axes[3].fn, m->joints[jk].axes[4].fn, &path, &nat, &pl};
+  const double eps = 0.005;
+  for (int i = 0; i < 5; i++) {
+    const OsimFunction *f = fns[i], *s = f->kind == OSIM_FN_MULTIPLIER ? f->inner : f;
+    double sc = f->kind == OSIM_FN_MULTIPLIER ? fabs(f->scale) : 1;
+    assert_true(s->n >= 4);
+    SxFunc *E = fn_d3(f, 0), *S = fn_d3(f, eps);
+    /* jumps: f''' at the interior knots, f'' at the end knots */
+    double J = 0, K = 0;
+    for (int k = 1; k < s->n - 1; k++) J = fmax(J, sc * 6 * fabs(s->d[k] - s->d[k - 1]));
+    K = sc * fmax(2 * fabs(s->c[0]), fabs(2 * s->c[s->n - 2] + 6 * s->d[s->n - 2] * (s->x[s->n - 1] - s->x[s->n - 2])));
+    double worst_exact = 0, worst_smooth = 0;
+    for (int k = 0; k < s->n; k++) {
+      worst_exact = fmax(worst_exact, knot_fd_mismatch(E, s->x[k], eps));
+      worst_smooth = fmax(worst_smooth, knot_fd_mismatch(S, s->x[k], eps));
+    }
+    print_message("  function %d: %d knots, max f''' jump %.3g, end f'' jump %.3g; AD vs central differences "
+                  "around the knots: exact %.2g, smoothed %.2g (relative)\n", i, s->n, J, K, worst_exact, worst_smooth);
+    assert_true(worst_exact > 0.05); /* the exact function is not smooth at its knots */
+    assert_true(worst_smooth < 1e-5);
+    /* agreement with the exact function */
+    double dv = 0, d1 = 0, d2 = 0;
+    for (double x = s->x[0] - 0.3; x <= s->x[s->n - 1] + 0.3; x += 1.3e-4) {
+      double oe[4], os[4], near = HUGE_VAL;
+      fn_d3_eval(E, x, oe);
+      fn_d3_eval(S, x, os);
+      for (int k = 0; k < s->n; k++) near = fmin(near, fabs(x - s->x[k]));
+      if (near > 40 * eps) {
+        for (int r = 0; r < 3; r++) assert_true(fabs(oe[r] - os[r]) <= 1e-13 * (1 + fabs(oe[r])));
+        continue;
+      }
+      dv = fmax(dv, fabs(oe[0] - os[0]));
+      d1 = fmax(d1, fabs(oe[1] - os[1]));
+      d2 = fmax(d2, fabs(oe[2] - os[2]));
+    }
+    print_message("    smoothed - exact near knots: f %.3g, f' %.3g, f'' %.3g\n", dv, d1, d2);
+    if (s->kind != OSIM_FN_PIECEWISE_LINEAR) {
+      /* knots closer than eps interact, so the bounds of model.h are for isolated knots: allow
+       * the sum over a cluster (at most 3 here) */
+      assert_true(dv <= 3 * (0.22 * J * eps * eps * eps + 0.25 * K * eps * eps) + 1e-15);
+      assert_true(d1 <= 3 * (0.13 * J * eps * eps + 0.18 * K * eps) + 1e-13);
+      assert_true(d2 <= 3 * (0.14 * J * eps + 0.5 * K) + 1e-12);
+    }
+    sx_func_free(E);
+    sx_func_free(S);
+  }
+  arena_free(&a);
+  osim_free(m);
+}
+
+/* The inverse dynamics' Jacobian with respect to knee_angle_r jumps across the -10 deg knot
+ * with OpenSim's splines (the knee moves at -3.8 rad/s there in the walking trial; the f'' qd^2
+ * of the knee translations has a kink) and is continuous with the smoothed ones. */
+static void test_id_jacobian_across_knee_knot(void **state) {
+  (void)state;
+  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  ModelTree *t = tree(m);
+  int n = m->ncoords, ck = osim_find_coord(m, "knee_angle_r"), ch = osim_find_coord(m, "hip_flexion_r");
+  double q[16] = {0}, qd[16] = {0}, qdd[16] = {0}, grav[3] = {0, -9.80665, 0}, knot = -0.174533;
+  assert_true(n <= 16 && ck >= 0 && ch >= 0);
+  q[ch] = 0.3, qd[ch] = 1.0, qd[ck] = -3.8, qdd[ck] = 6.0;
+  for (int pass = 0; pass < 2; pass++) {
+    t->fn_smooth = pass ? 0.005 : 0;
+    ModelErr err;
+    SxFunc *F = model_id_func_new(t, 0, NULL, &err);
+    if (!F) fail_msg("%s", err.msg);
+    SxErr se;
+    SxFunc *Jf = sx_func_jacobian(F, 0, 0, &se);
+    if (!Jf) fail_msg("%s", se.msg);
+    const SxCsc *sp = sx_func_out_sparsity(Jf, 0);
+    double *jac = malloc((sp->nnz + 1) * sizeof *jac), side[2][2];
+    for (int s = 0; s < 2; s++) {
+      q[ck] = knot + (s ? 1e-7 : -1e-7);
+      const double *pin[5] = {q, qd, qdd, grav, NULL};
+      double *pout[1] = {jac};
+      eval(Jf, pin, pout);
+      side[s][0] = side[s][1] = 0;
+      for (uint32_t p = sp->colptr[ck]; p < sp->colptr[ck + 1]; p++) {
+        if ((int)sp->row[p] == ch) side[s][0] = jac[p];
+        if ((int)sp->row[p] == ck) side[s][1] = jac[p];
+      }
+    }
+    double jump = fmax(fabs(side[1][0] - side[0][0]), fabs(side[1][1] - side[0][1]));
+    print_message("  %s: d tau_hip/d q_knee %.4f | %.4f, d tau_knee/d q_knee %.4f | %.4f N m/rad\n",
+                  pass ? "smoothed" : "exact", side[0][0], side[1][0], side[0][1], side[1][1]);
+    if (pass) assert_true(jump < 1e-3);
+    else assert_true(jump > 1.0);
+    free(jac);
+    sx_func_free(Jf);
+    sx_func_free(F);
+  }
+  model_tree_free(t);
+  osim_free(m);
+}
+
 /* ---- case 07: point kinematics ----------------------------------------------------------- */
 static void test_case07_point_kinematics(void **state) {
   (void)state;
@@ -442,9 +600,10 @@ typedef struct { double rms, max; } Err2;
 /* ID over IK frames with t in [t0, t1]; q from the IK file (optionally 6 Hz zero-phase
  * filtered), qd/qdd by quintic local polynomials; loads from an ExternalLoads file. */
 static void id_vs_reference(const char *model, const char *ik_path, const char *loads_path, const char *ref_path,
-                            double fc, double t0, double t1, Err2 *e, int *ncoords) {
+                            double fc, double t0, double t1, double smooth, Err2 *e, int *ncoords) {
   OsimModel *m = load(model);
   ModelTree *t = tree(m);
+  t->fn_smooth = smooth;
   ModelErr err;
   OsimExternalLoads *L = NULL;
   OsimErr oe;
@@ -526,11 +685,11 @@ static void test_case05_arm26_id_unfiltered(void **state) {
   int n;
   print_message("case 05 unfiltered ID, 0.025-0.975 s (interior):\n");
   id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0.025, 0.975, e, &n);
+                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0.025, 0.975, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.01 && e[c].max < 0.05);
   print_message("case 05 unfiltered ID, whole 0-1 s:\n");
   id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26_v40000.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0, 1, e, &n);
+                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0, 1, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.05 && e[c].max < 0.3);
 }
 
@@ -540,7 +699,7 @@ static void test_case05_arm26_id_filtered(void **state) {
   int n;
   print_message("case 05 filtered (6 Hz) ID, 0.05-0.95 s:\n");
   id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/FilteredResults/arm26_InverseDynamics.sto", 6.0, 0.05, 0.95, e, &n);
+                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/FilteredResults/arm26_InverseDynamics.sto", 6.0, 0.05, 0.95, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.002 && e[c].max < 0.005);
 }
 
@@ -551,8 +710,15 @@ static void test_case01_gait_id(void **state) {
   print_message("case 01 ID (6 Hz filter here, two GRFs), 0.1-2.4 s:\n");
   id_vs_reference(ORACLE "01_gait10dof18musc_walk/model/subject01.osim", ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot",
                   ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml",
-                  ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto", 6.0, 0.1, 2.4, e, &n);
+                  ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto", 6.0, 0.1, 2.4, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.02 && e[c].max < 0.05); /* goal: RMS < 0.5 N m */
+  /* the knee splines smoothed as the tracking does (TRACK_FN_SMOOTH = 0.005 rad); the walk
+   * crosses several of their knots (-10, -20, -40 deg) */
+  print_message("the same with the knee splines smoothed over 0.005 rad:\n");
+  id_vs_reference(ORACLE "01_gait10dof18musc_walk/model/subject01.osim", ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot",
+                  ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml",
+                  ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto", 6.0, 0.1, 2.4, 0.005, e, &n);
+  for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.02 && e[c].max < 0.05);
 }
 
 
@@ -1032,6 +1198,8 @@ static void test_id_graph_build_time(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_fn_on_sx_matches_double),
+    cmocka_unit_test(test_fn_smooth_knots),
+    cmocka_unit_test(test_id_jacobian_across_knee_knot),
     cmocka_unit_test(test_case07_point_kinematics),
     cmocka_unit_test(test_double_pendulum_closed_form),
     cmocka_unit_test(test_free_body),

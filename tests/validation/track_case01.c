@@ -2,7 +2,8 @@
  * figures of docs/VALIDATION.md "Tracking". Usage (from the project root):
  *   track_case01 [T0 T1 N [GUESSES [CODEGEN [MUSCLES]]]]   window in s (0 0 = the crop window);
  * GUESSES 1 data-informed, 2 zero, 3 both; MUSCLES 1 adds the 18 muscles (surrogates fitted on
- * 2000 poses), 0 leaves the legs torque-driven. */
+ * 2000 poses), 0 leaves the legs torque-driven. Environment: TRACK_PRINT (IPOPT print level),
+ * TRACK_MAXITER, TRACK_SMOOTH (TrackSpec.fn_smooth, rad; 0 = OpenSim's splines exactly). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -55,6 +56,7 @@ int main(int argc, char **argv) {
   s.N = N, s.guesses = guesses, s.codegen = codegen;
   s.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
   if (getenv("TRACK_MAXITER")) s.max_iter = atoi(getenv("TRACK_MAXITER"));
+  if (getenv("TRACK_SMOOTH")) s.fn_smooth = atof(getenv("TRACK_SMOOTH")); /* knot smoothing, rad */
   printf("window [%.3f, %.3f] s, N = %d, degree %d, roles:", s.t0, s.t1, s.N, s.degree);
   for (int c = 0; c < m->ncoords; c++) printf(" %s=%d", m->coords[c].name, s.role[c]);
   printf("\n");
