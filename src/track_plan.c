@@ -35,6 +35,7 @@ typedef enum {
   A_NONE,     /* read elsewhere (typed plan fields) or by a part not built yet */
   A_FIXED,    /* must equal fixed[] (this version does not vary it) */
   A_GRAVITY, A_K_TENDON, A_V_MAX, A_TAU_ACT, A_T_MAX, A_W_ACT, A_RESERVE, A_PRINT, A_WALL,
+  A_KNOT,     /* fn_smooth: the model's spline knots smoothed in the dynamics, >= 0 */
   A_CONTACT,  /* a double of the spec (offset), positive */
   A_CONTACT_PAIR, /* two doubles of the spec (offset), 0 < lower < upper */
   A_RADIUS, A_SPHERES
@@ -103,9 +104,10 @@ static const Field fields[] = {
     {"solver.max_iter", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL, 0},
     {"solver.print_level", K_NUM, U_PLAIN, A_PRINT, {0}, NULL, NULL, 0},
     {"solver.max_wall_time", K_NUM, U_TIME, A_WALL, {0}, NULL, NULL, 0},
+    {"model.knot_smoothing", K_NUM, U_PLAIN, A_KNOT, {0}, NULL, NULL, 0},
 };
 #define NFIELDS (sizeof fields / sizeof fields[0])
-static const char *const records[] = {"muscle", "torque_actuator", "bounds", "contact", "solver"};
+static const char *const records[] = {"muscle", "torque_actuator", "bounds", "contact", "solver", "model"};
 
 typedef struct {
   TrackSpec *s;
@@ -231,6 +233,10 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
     if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
     s->max_wall_s = x[0];
     return 0;
+  case A_KNOT:
+    if (!(x[0] >= 0)) return fail(c, loc, "'%s' must be 0 (OpenSim's splines exactly) or a positive width", path);
+    s->fn_smooth = x[0];
+    return 0;
   case A_CONTACT:
   case A_CONTACT_PAIR: {
     double *d = (double *)((char *)s + f->off);
@@ -294,7 +300,7 @@ static const char known_text[] =
     "torque_activation, reserve, contact_stiffness, contact_dissipation, sphere_offset}, contact.{stiffness, "
     "dissipation, radius, static_friction, dynamic_friction, viscous_friction, transition_velocity, smoothing, "
     "velocity_switch, depth_switch, switch_floor, spheres}, solver.{name, "
-    "linear_solver, hessian, mu_strategy, tol, max_iter, print_level, max_wall_time}";
+    "linear_solver, hessian, mu_strategy, tol, max_iter, print_level, max_wall_time}, model.knot_smoothing";
 
 /* Every field of record rec (under prefix, "" at the top). */
 static int walk(Ctx *c, const HlPVal *rec, const char *prefix) {

@@ -447,7 +447,8 @@ static void test_track_cost(void **state) {
                           {"  muscle.stiffness = 3", "t.study:4:22: problem 'tracking': unknown field 'muscle.stiffness' (the tracking problem reads mesh, degree"},
                           {"  torque_actuator.delay = 35 N", "t.study:4:27: problem 'tracking': 'torque_actuator.delay' must be a time (e.g. 15 ms), but its unit is N"},
                           {"  solver.linear_solver = \"ma27\"", "solver.linear_solver = \"ma27\" is not supported (expected mumps; the IPOPT build)"},
-                          {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"}};
+                          {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"},
+                          {"  model.knot_smoothing = -1 deg", "'model.knot_smoothing' must be 0 (OpenSim's splines exactly) or a positive width"}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     LangStudy *st = load_protocol(1, bad[i][0]);
     err[0] = 0;
@@ -458,11 +459,12 @@ static void test_track_cost(void **state) {
   /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
   LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
                                    "  torque_actuator.activation_weight = 0.5\n  bounds.reserve = [-30 N*m, 30 N*m]\n"
-                                   "  muscle.tendon_stiffness = 30\n  solver.print_level = 2\n"
+                                   "  muscle.tendon_stiffness = 30\n  solver.print_level = 2\n  model.knot_smoothing = 0.5 deg\n"
                                    "  constraints.knee = q(\"knee_angle_r\") >= -60 deg");
   if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
   assert_true(fabs(s.tau_act - 0.05) < 1e-15 && fabs(s.w_act - 0.5) < 1e-15 && fabs(s.res_bound - 30) < 1e-12);
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
+  assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
   for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
   /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
   assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
