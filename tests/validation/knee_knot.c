@@ -121,7 +121,11 @@ int main(int argc, char **argv) {
     const SxCsc *sp = sx_func_out_sparsity(J, 0);
     double *w = malloc((sx_func_work(F) + sx_func_work(J)) * sizeof *w), grav[3] = {0, -9.80665, 0};
     double *jac = malloc((sp->nnz + 1) * sizeof *jac);
-    printf("%s model functions (fn_smooth = %g rad)\n", pass ? "smoothed" : "exact", t->fn_smooth);
+    SxFunc *Hf = sx_func_hessian(F, 0, 0, &se);
+    if (!Hf) return fprintf(stderr, "%s\n", se.msg), 1;
+    printf("%s model functions (fn_smooth = %g rad): ID tape %u instructions, Jacobian %u, Hessian %u\n",
+           pass ? "smoothed" : "exact", t->fn_smooth, sx_func_n_instr(F), sx_func_n_instr(J), sx_func_n_instr(Hf));
+    sx_func_free(Hf);
     printf("   %10s %12s %12s %12s %12s %12s\n", "delta", "tau_knee", "dtau_hip/dq", "(FD)", "dtau_knee/dq", "(FD)");
     int ch = -1;
     for (int c = 0; c < n; c++)
