@@ -31,7 +31,7 @@
 #include "hypoload/results.h"
 
 /* Goes into every job's cache key: bump it whenever what a job computes or writes changes. */
-#define TRACK_RUN_VERSION "1"
+#define TRACK_RUN_VERSION "2" /* 2: knot smoothing of the model functions (docs/TRACKING.md) */
 #define TRACK_RUN_RECORD "job_result.json"
 
 /* The study's Results from the cache under out_dir (jobs of every subject, condition, trial and
