@@ -15,10 +15,11 @@
  *   S(x) = P_-1(x) + sum_j D_j(x) H(u_j)          (H the unit step),
  * and the smoothed function replaces H by the logistic s(u/eps) = (1 + tanh(u / 2 eps)) / 2:
  *   S_eps(x) = S(x) + sum_j D_j(x) (s(u_j/eps) - H(u_j)),
- * which is C-infinity. It is built on the same branches (in branch k, H(u_j) = 1 for j <= k),
- * with the correction of every knot within 40 eps of the branch's interval (farther ones are
- * below e^-40 relative). Bounds of the change: model.h. Piecewise-constant functions are left
- * exact (their steps are not meant to be smoothed). */
+ * which is C-infinity. It is built as the exact if_else chain plus one term per knot, with
+ * H(u_j) from one comparison per knot (at u_j = 0 the exact chain's choice of piece); each term
+ * is below |D_j| e^-|u_j|/eps, so away from its knot it adds zero (exactly, once tanh rounds to
+ * +-1). Bounds of the change: model.h. Piecewise-constant functions are left exact (their steps
+ * are not meant to be smoothed). */
 #include <math.h>
 
 #include "hypoload/model.h"
@@ -65,8 +66,6 @@ static void piecewise(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2) {
   if (d2) *d2 = sx_if_else(left, sx_c(x, 0.0), r2);
 }
 
-#define SMOOTH_BAND 40.0 /* knots farther than SMOOTH_BAND * eps from a branch are ignored */
-
 /* Taylor coefficients at x_j of piece j (j = -1 .. n-1: lines outside, cubics inside). */
 static void piece_at(const OsimFunction *f, int j, double xj, double p[4]) {
   int n = f->n;
@@ -84,10 +83,9 @@ static void piece_at(const OsimFunction *f, int j, double xj, double p[4]) {
   p[3] = d;
 }
 
-/* Add the correction D_j (s(u/eps) - step) of knot j (step 1 when x is right of the knot in
- * this branch) to v, d1, d2. */
-static void knot_correction(const OsimFunction *f, int j, double eps, int step, Sx x, Sx *v, Sx *d1,
-                            Sx *d2) {
+/* Add knot j's correction D_j (s(u/eps) - H(u)) to v, d1, d2, with H(0) as the exact chain
+ * decides at the knot itself (the piece on its left, except at x_0). */
+static void knot_correction(const OsimFunction *f, int j, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
   double xj = f->x[j], a[4], b[4], D[4];
   piece_at(f, j - 1, xj, a);
   piece_at(f, j, xj, b);
@@ -98,10 +96,13 @@ static void knot_correction(const OsimFunction *f, int j, double eps, int step, 
   Sx Dv = sx_mul(u, sx_addc(sx_mul(u, sx_addc(sx_mulc(u, D[3]), D[2])), D[1]));
   Sx D1 = sx_addc(sx_mul(u, sx_addc(sx_mulc(u, 3.0 * D[3]), 2.0 * D[2])), D[1]);
   Sx D2 = sx_addc(sx_mulc(u, 6.0 * D[3]), 2.0 * D[2]);
-  /* w = s(u/eps) - step, t = tanh(u / 2 eps): s = (1 + t)/2, s' = (1 - t^2)/(4 eps),
-   * s'' = -t (1 - t^2)/(4 eps^2) */
+  /* w = s(u/eps) - H(u), t = tanh(u / 2 eps): s = (1 + t)/2, s' = (1 - t^2)/(4 eps),
+   * s'' = -t (1 - t^2)/(4 eps^2); w is below e^-|u|/eps, so far knots add (exact) zeros */
   Sx t = sx_tanh(sx_mulc(u, 0.5 / eps));
-  Sx w = sx_mulc(sx_addc(t, step ? -1.0 : 1.0), 0.5);
+  /* 1/2 - H(u); the exact chain gives x_0 itself to piece 0 (x < x_0 is the left line) */
+  Sx right = j == 0 ? sx_ge(u, sx_c(x, 0.0)) : sx_gt(u, sx_c(x, 0.0));
+  Sx half = sx_if_else(right, sx_c(x, -0.5), sx_c(x, 0.5));
+  Sx w = sx_add(sx_mulc(t, 0.5), half);
   Sx omt2 = sx_csub(1.0, sx_sq(t));
   Sx w1 = sx_mulc(omt2, 0.25 / eps);
   Sx w2 = sx_mulc(sx_mul(t, omt2), -0.25 / (eps * eps));
@@ -111,46 +112,14 @@ static void knot_correction(const OsimFunction *f, int j, double eps, int step, 
     *d2 = sx_add(*d2, sx_add(sx_add(sx_mul(D2, w), sx_mulc(sx_mul(D1, w1), 2.0)), sx_mul(Dv, w2)));
 }
 
-/* Corrections of the knots near branch k (k = -1: left of x_0, n-1: right of x_n-1, else the
- * interval [x_k, x_k+1]). */
-static void branch_corrections(const OsimFunction *f, int k, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
-  int n = f->n;
-  double lo = k < 0 ? -HUGE_VAL : f->x[k], hi = k >= n - 1 ? HUGE_VAL : f->x[k + 1];
-  for (int j = 0; j < n; j++) {
-    double xj = f->x[j];
-    if (xj < lo - SMOOTH_BAND * eps || xj > hi + SMOOTH_BAND * eps) continue;
-    knot_correction(f, j, eps, j <= k, x, v, d1, d2);
-  }
-}
-
+/* The exact if_else chain plus one correction per knot. */
 static void piecewise_smooth(const OsimFunction *f, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
-  int n = f->n;
-  bool cubic = f->kind != OSIM_FN_PIECEWISE_LINEAR;
-  Sx rv = {0}, r1 = {0}, r2 = {0};
-  /* right extrapolation */
-  Sx dxr = sx_addc(x, -f->x[n - 1]);
-  rv = sx_addc(sx_mulc(dxr, f->b[n - 1]), f->y[n - 1]);
-  r1 = sx_c(x, f->b[n - 1]);
-  r2 = sx_c(x, 0.0);
-  branch_corrections(f, n - 1, eps, x, &rv, &r1, &r2);
-  for (int k = n - 2; k >= 0; k--) {
-    Sx in = sx_le(x, sx_c(x, f->x[k + 1]));
-    Sx dx = sx_addc(x, -f->x[k]);
-    double b = f->b[k], c = cubic ? f->c[k] : 0.0, d = cubic ? f->d[k] : 0.0;
-    Sx pv = sx_addc(sx_mul(dx, sx_addc(sx_mul(dx, sx_addc(sx_mulc(dx, d), c)), b)), f->y[k]);
-    Sx p1 = sx_addc(sx_mul(dx, sx_addc(sx_mulc(dx, 3.0 * d), 2.0 * c)), b);
-    Sx p2 = sx_addc(sx_mulc(dx, 6.0 * d), 2.0 * c);
-    branch_corrections(f, k, eps, x, &pv, &p1, &p2);
-    rv = sx_if_else(in, pv, rv);
-    r1 = sx_if_else(in, p1, r1);
-    r2 = sx_if_else(in, p2, r2);
-  }
-  Sx left = sx_lt(x, sx_c(x, f->x[0]));
-  Sx lv = sx_addc(sx_mulc(sx_addc(x, -f->x[0]), f->b[0]), f->y[0]), l1 = sx_c(x, f->b[0]), l2 = sx_c(x, 0.0);
-  branch_corrections(f, -1, eps, x, &lv, &l1, &l2);
-  if (v) *v = sx_if_else(left, lv, rv);
-  if (d1) *d1 = sx_if_else(left, l1, r1);
-  if (d2) *d2 = sx_if_else(left, l2, r2);
+  Sx ev = {0}, e1 = {0}, e2 = {0};
+  piecewise(f, x, &ev, &e1, &e2);
+  for (int j = 0; j < f->n; j++) knot_correction(f, j, eps, x, &ev, &e1, &e2);
+  if (v) *v = ev;
+  if (d1) *d1 = e1;
+  if (d2) *d2 = e2;
 }
 
 void model_fn_smooth(const OsimFunction *f, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
