@@ -66,6 +66,9 @@ static void piecewise(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2) {
   if (d2) *d2 = sx_if_else(left, sx_c(x, 0.0), r2);
 }
 
+#define KNOT_GAP 1e-6 /* pieces narrower than this are merged with their knots (osim_fn.c floors
+                        the spline algebra's spacings at 1e-7) */
+
 /* Taylor coefficients at x_j of piece j (j = -1 .. n-1: lines outside, cubics inside). */
 static void piece_at(const OsimFunction *f, int j, double xj, double p[4]) {
   int n = f->n;
@@ -87,7 +90,12 @@ static void piece_at(const OsimFunction *f, int j, double xj, double p[4]) {
  * decides at the knot itself (the piece on its left, except at x_0). */
 static void knot_correction(const OsimFunction *f, int j, double eps, Sx x, Sx *v, Sx *d1, Sx *d2) {
   double xj = f->x[j], a[4], b[4], D[4];
-  piece_at(f, j - 1, xj, a);
+  /* a piece narrower than the fit's knot floor (repeated knots) is never used on its own: its
+   * knots act as one, from the last wide piece on the left to the next one on the right */
+  if (j < f->n - 1 && !(f->x[j + 1] - xj > KNOT_GAP)) return;
+  int left = j - 1;
+  while (left >= 0 && !(f->x[left + 1] - f->x[left] > KNOT_GAP)) left--;
+  piece_at(f, left, xj, a);
   piece_at(f, j, xj, b);
   for (int i = 0; i < 4; i++) D[i] = b[i] - a[i];
   D[0] = 0.0; /* continuity of the value (a rounding residue otherwise) */

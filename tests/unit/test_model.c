@@ -134,7 +134,7 @@ static double knot_fd_mismatch(const SxFunc *F, double xk, double eps) {
 
 /* The case 01 knee translations (SimmSpline: f''' jumps at every knot), a path spline with
  * three knots 0.17 mrad apart (the MovingPathPoint of rect_fem), a natural spline and a
- * piecewise-linear function. Exact: the graph's derivatives disagree with central differences
+ * piecewise-linear function, and a spline with a repeated knot. Exact: the graph's derivatives disagree with central differences
  * at the knots (a spline is C2 only, the f''' jump of the knee at -10 deg is 0.44 m/rad^3).
  * Smoothed: C-infinity (AD = central differences to 1e-5 everywhere around every knot), equal
  * to the exact function far from knots and within the documented bounds near them. */
@@ -152,12 +152,15 @@ static void test_fn_smooth_knots(void **state) {
   OsimFunction nat = {.kind = OSIM_FN_NATURAL_SPLINE, .n = 17, .x = px, .y = py};
   double kx[4] = {-1, 0, 0.5, 2}, ky[4] = {1, 3, -2, 0};
   OsimFunction pl = {.kind = OSIM_FN_PIECEWISE_LINEAR, .n = 4, .x = kx, .y = ky};
+  double rx[5] = {-1, 0, 0, 0.5, 2}, ry[5] = {1, 2, 2, 0, 1}; /* a repeated knot */
+  OsimFunction rep = {.kind = OSIM_FN_SIMM_SPLINE, .n = 5, .x = rx, .y = ry};
+  assert_int_equal(osim_function_fit(&rep, &a), 0);
   assert_int_equal(osim_function_fit(&path, &a), 0);
   assert_int_equal(osim_function_fit(&nat, &a), 0);
   assert_int_equal(osim_function_fit(&pl, &a), 0);
-  const OsimFunction *fns[5] = {m->joints[jk].axes[3].fn, m->joints[jk].axes[4].fn, &path, &nat, &pl};
+  const OsimFunction *fns[6] = {m->joints[jk].axes[3].fn, m->joints[jk].axes[4].fn, &path, &nat, &pl, &rep};
   const double eps = 0.005;
-  for (int i = 0; i < 5; i++) {
+  for (int i = 0; i < 6; i++) {
     const OsimFunction *f = fns[i], *s = f->kind == OSIM_FN_MULTIPLIER ? f->inner : f;
     double sc = f->kind == OSIM_FN_MULTIPLIER ? fabs(f->scale) : 1;
     assert_true(s->n >= 4);
