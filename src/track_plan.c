@@ -34,7 +34,7 @@ typedef enum { K_NUM, K_PAIR, K_STR, K_ANY } Kind;
 typedef enum {
   A_NONE,     /* read elsewhere (typed plan fields) or by a part not built yet */
   A_FIXED,    /* must equal fixed[] (this version does not vary it) */
-  A_GRAVITY, A_K_TENDON, A_V_MAX, A_TAU_ACT, A_T_MAX, A_W_ACT, A_RESERVE, A_PRINT, A_WALL,
+  A_GRAVITY, A_K_TENDON, A_V_MAX, A_TAU_ACT, A_T_MAX, A_W_ACT, A_RESERVE, A_PRINT, A_WALL, A_HESSIAN,
   A_KNOT,     /* fn_smooth: the model's spline knots smoothed in the dynamics, >= 0 */
   A_CONTACT,  /* a double of the spec (offset), positive */
   A_CONTACT_PAIR, /* two doubles of the spec (offset), 0 < lower < upper */
@@ -97,8 +97,7 @@ static const Field fields[] = {
     {"contact.spheres", K_ANY, U_PLAIN, A_SPHERES, {0}, NULL, NULL, 0},
     {"solver.name", K_STR, U_PLAIN, A_FIXED, {0}, "ipopt", "track_solve", 0},
     {"solver.linear_solver", K_STR, U_PLAIN, A_FIXED, {0}, "mumps", "the IPOPT build", 0},
-    /* the exact Hessian is used either way: a documented departure (docs/TRACKING.md) */
-    {"solver.hessian", K_STR, U_PLAIN, A_FIXED, {0}, "exact|limited-memory", "track_solve", 0},
+    {"solver.hessian", K_STR, U_PLAIN, A_HESSIAN, {0}, "exact|limited-memory", "the IPOPT Hessian options", 0},
     {"solver.mu_strategy", K_STR, U_PLAIN, A_FIXED, {0}, "adaptive", "track_solve", 0},
     {"solver.tol", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL, 0},
     {"solver.max_iter", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL, 0},
@@ -176,6 +175,7 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
   if (f->kind == K_STR) {
     if (v->kind != HL_PV_STR) return fail(c, loc, "'%s' must be a string, found %s", path, kind_text(v));
     if (!str_in(v->str, f->strs)) return fail(c, loc, "%s = \"%s\" is not supported (expected %s; %s)", path, v->str, f->strs, f->why);
+    if (f->act == A_HESSIAN) s->lbfgs = strcmp(v->str, "limited-memory") == 0;
     return 0;
   }
   if (f->kind == K_PAIR) {

@@ -122,6 +122,8 @@ typedef struct {
                                values times h, the paper's code; default) or OCP_QUAD_RADAU */
   double tol;               /* 1e-4 */
   int max_iter;             /* 10000 */
+  int lbfgs;                /* 1: IPOPT's limited-memory (L-BFGS) Hessian, the paper's choice; 0
+                               (default): the exact Hessian of the OCP layer (docs/TRACKING.md) */
   int print_level;          /* IPOPT print level (0) */
   double max_wall_s;        /* per solve; <= 0 none */
   int guesses;              /* bit 0 data-informed, bit 1 zero (3 = both) */
