@@ -448,7 +448,8 @@ static void test_track_cost(void **state) {
                           {"  torque_actuator.delay = 35 N", "t.study:4:27: problem 'tracking': 'torque_actuator.delay' must be a time (e.g. 15 ms), but its unit is N"},
                           {"  solver.linear_solver = \"ma27\"", "solver.linear_solver = \"ma27\" is not supported (expected mumps; the IPOPT build)"},
                           {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"},
-                          {"  model.knot_smoothing = -1 deg", "'model.knot_smoothing' must be 0 (OpenSim's splines exactly) or a positive width"}};
+                          {"  model.knot_smoothing = -1 deg", "'model.knot_smoothing' must be 0 (OpenSim's splines exactly) or a positive width"},
+                          {"  solver.hessian = \"bfgs\"", "solver.hessian = \"bfgs\" is not supported (expected exact|limited-memory"}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     LangStudy *st = load_protocol(1, bad[i][0]);
     err[0] = 0;
@@ -456,6 +457,11 @@ static void test_track_cost(void **state) {
     if (!strstr(err, bad[i][1])) fail_msg("got '%s'\nexpected '%s'", err, bad[i][1]);
     lang_study_free(st);
   }
+  /* a study may ask for the exact Hessian instead of the protocol's L-BFGS */
+  LangStudy *se = load_protocol(1, "  solver.hessian = \"exact\"");
+  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  assert_true(s.lbfgs == 0);
+  lang_study_free(se);
   /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
   LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
                                    "  torque_actuator.activation_weight = 0.5\n  bounds.reserve = [-30 N*m, 30 N*m]\n"
@@ -465,6 +471,7 @@ static void test_track_cost(void **state) {
   assert_true(fabs(s.tau_act - 0.05) < 1e-15 && fabs(s.w_act - 0.5) < 1e-15 && fabs(s.res_bound - 30) < 1e-12);
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
   assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
+  assert_true(s.lbfgs == 1); /* the protocol's solver.hessian = "limited-memory" (the paper's L-BFGS) */
   for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
   /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
   assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
