@@ -30,6 +30,7 @@ TOL = [
     ("jobs.", ("abs", 0, 0)),
     ("grf.peak", ("rel", 0.05, 0.01)),
     ("grf.impulse", ("rel", 0.05, 0.002)),
+    ("njm.hip.peak", ("rel", 0.25, 0.03)),
     ("njm.", ("rel", 0.15, 0.03)),
     ("jrf.", ("rel", 0.10, 0.02)),
     ("quad.sum", ("rel", 0.10, 20.0)),
@@ -62,7 +63,8 @@ HEADER = """\
 #  jrf.*           10 %: sums of muscle forces and GRF along the leg; moderately determined.
 #  njm.*           15 %, floor 0.03 N m/kg (impulse 0.03 N m s/kg): net moments are tracked only
 #                  through the kinematics here (no ID file), and impulses of a moment that changes
-#                  sign are small differences of large parts.
+#                  sign are small differences of large parts. Hip NJM peaks 25 %: the hip moment
+#                  is small in hopping and its signed peak moved 15 % at 1 g between solver paths.
 #  quad.sum        10 %: the summed quadriceps force follows the knee moment.
 #  quad.<muscle>   20 %, floor 20 N: how the four heads share the force is weakly determined on a
 #                  20-interval mesh (the effort term is nearly flat along redistributions).
