@@ -448,13 +448,12 @@ static int lock_init(Build *b, char *err, size_t errlen) {
     if (b->lock[k][0] < 0)
       return set_err(err, errlen, -1, "track: stance_lock: GRF load %d (body '%s') has fewer than two contact spheres", k,
                      m->bodies[s->grf[k].body].name);
-    if (s->sphere[b->lock[k][1]].centre[0] < s->sphere[b->lock[k][0]].centre[0] && s->sphere[b->lock[k][1]].body == s->sphere[b->lock[k][0]].body) {
-      int t = b->lock[k][0];
-      b->lock[k][0] = b->lock[k][1], b->lock[k][1] = t;
-    }
-    if (s->sphere[b->lock[k][0]].body != s->sphere[b->lock[k][1]].body && in_subtree(m, s->sphere[b->lock[k][0]].body, s->sphere[b->lock[k][1]].body)) {
-      int t = b->lock[k][0]; /* the toe is on the child body (toes under calcn) */
-      b->lock[k][0] = b->lock[k][1], b->lock[k][1] = t;
+    /* the heel: the lower body x on one body; the sphere on the parent body across two (the
+     * toe sits on the child, toes under calcn) */
+    const TrackSphere *h = &s->sphere[b->lock[k][0]], *t = &s->sphere[b->lock[k][1]];
+    if (h->body == t->body ? t->centre[0] < h->centre[0] : in_subtree(m, h->body, t->body)) {
+      int i = b->lock[k][0];
+      b->lock[k][0] = b->lock[k][1], b->lock[k][1] = i;
     }
     b->cop_of[k] = b->ncop++;
     b->nlock += 3;
@@ -629,17 +628,18 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
     }
   }
   /* CoP x of a locked foot: within the heel-toe span at every time (narrowed per interval) */
-  for (int k = 0; k < s->ngrf; k++) {
-    int j = b->cop_of[k];
-    if (j < 0) continue;
-    double lo = INFINITY, hi = -INFINITY, *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
+  if (b->ncop) {
+    double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
     if (!dv) return set_err(err, errlen, -3, "track: out of memory");
+    for (int j = 0; j < b->ncop; j++) b->ulb[b->ucop + j] = INFINITY, b->uub[b->ucop + j] = -INFINITY;
     for (int i = 0; i < NSAMPLE; i++) {
       data_at(b, s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1), dv);
-      const double *L = dv + b->d_lock + 4 * j;
-      lo = fmin(lo, fmin(L[0], L[3])), hi = fmax(hi, fmax(L[0], L[3]));
+      for (int j = 0; j < b->ncop; j++) {
+        const double *L = dv + b->d_lock + 4 * j;
+        b->ulb[b->ucop + j] = fmin(b->ulb[b->ucop + j], fmin(L[0], L[3]) - 0.01);
+        b->uub[b->ucop + j] = fmax(b->uub[b->ucop + j], fmax(L[0], L[3]) + 0.01);
+      }
     }
-    b->ulb[b->ucop + j] = lo - 0.01, b->uub[b->ucop + j] = hi + 0.01;
   }
   return 0;
 }
@@ -948,14 +948,14 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
 static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, double *dv) {
   NlpProblem *nlp = ocp_nlp(O);
   double *gl = nlp_gl(nlp), *gu = nlp_gu(nlp), *zl = nlp_zl(nlp), *zu = nlp_zu(nlp);
-  int cnt, r = 0;
-  for (int k = 0; k < b->s->ngrf; k++) {
-    if (b->lock[k][0] < 0) continue;
-    for (int i = 0; i < b->s->N; i++) {
-      data_at(b, ocp_point_time(O, i * b->s->degree), dv);
+  for (int i = 0; i < b->s->N; i++) {
+    int cnt, row = track_problem_rows(P, "stance", i, &cnt);
+    data_at(b, ocp_point_time(O, i * b->s->degree), dv);
+    for (int k = 0; k < b->s->ngrf; k++) {
+      int j = b->cop_of[k];
+      if (j < 0) continue;
       int stance = dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-      int row = track_problem_rows(P, "stance", i, &cnt);
-      for (int a = 0; a < 3 && row >= 0; a++) gl[row + r + a] = stance ? 0 : -1e20, gu[row + r + a] = stance ? 0 : 1e20;
+      for (int a = 0; a < 3 && row >= 0; a++) gl[row + 3 * j + a] = stance ? 0 : -1e20, gu[row + 3 * j + a] = stance ? 0 : 1e20;
       for (int a = 0; a < 3; a++) {
         int v = ocp_control_index(O, i, b->n + b->na + 3 * k + a);
         if (v < 0) continue;
@@ -963,15 +963,14 @@ static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, do
         else if (a == 1 && zl[v] < 0) zl[v] = 0;
       }
       /* the CoP between heel and toe in stance; at the heel in flight (no force there) */
-      int c = b->ucop + b->cop_of[k], v = ocp_control_index(O, i, c);
-      const double *L = dv + b->d_lock + 4 * b->cop_of[k];
+      int c = b->ucop + j, v = ocp_control_index(O, i, c);
+      const double *L = dv + b->d_lock + 4 * j;
       double us = ocp_control_scale(O, c);
       if (v >= 0 && us > 0) {
         zl[v] = (stance ? fmin(L[0], L[3]) : L[0]) / us;
         zu[v] = (stance ? fmax(L[0], L[3]) : L[0]) / us;
       }
     }
-    r += 3;
   }
 }
 

@@ -14,28 +14,11 @@ knee JRF within 0.3 BW).
        python3 tools/twin_from_run.py /tmp/full studies/hopping_hypogravity/data"""
 import csv, glob, json, math, os, sys
 
+from stofile import interp, read_sto
+
 QUADS = ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r"]
 OTHERS = ["glmax_r", "bflh_r", "gasmed_r", "soleus_r", "tibant_r"]
 BW = 79.9 * 9.81
-
-
-def read_sto(path):
-    with open(path) as f:
-        lines = f.read().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.strip() == "endheader")
-    names = lines[i + 1].split("\t")
-    rows = [[float(x) for x in l.split("\t")] for l in lines[i + 2:] if l.strip()]
-    return {n: [r[c] for r in rows] for c, n in enumerate(names)}
-
-
-def interp(t, ts, vs):
-    if t <= ts[0]:
-        return vs[0]
-    for k in range(1, len(ts)):
-        if t <= ts[k]:
-            a = (t - ts[k - 1]) / (ts[k] - ts[k - 1])
-            return vs[k - 1] + a * (vs[k] - vs[k - 1])
-    return vs[-1]
 
 
 def rms(xs):
@@ -47,15 +30,14 @@ def main():
     out_csv = sys.argv[sys.argv.index("--csv") + 1] if "--csv" in sys.argv else None
     res = json.load(open(os.path.join(run, "results.json")))
     kept = {(j["trial"]): j for j in res["jobs"] if j.get("kept")}
-    dirs = {}
+    dirs = {}  # (subject, condition, trial, guess) -> job folder; keys are subject/condition/trial/problem/guess
     for jf in glob.glob(os.path.join(run, "cache", "*", "job.json")):
-        key = json.load(open(jf)).get("key", "")
-        dirs[key] = os.path.dirname(jf)
+        k = json.load(open(jf)).get("key", "").split("/")
+        if len(k) == 5:
+            dirs[(k[0], k[1], k[2], k[4])] = os.path.dirname(jf)
     rows = []
     for trial, j in sorted(kept.items()):
-        d = dirs.get("/".join([j["subject"], j["condition"], trial, "tracking", j["guess"]]))
-        if not d:
-            d = next((v for k, v in dirs.items() if ("/" + trial + "/") in k and k.endswith("/" + j["guess"])), None)
+        d = dirs.get((j["subject"], j["condition"], trial, j["guess"]))
         if not d:
             print("%s: no job folder" % trial, file=sys.stderr)
             continue

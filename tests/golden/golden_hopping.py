@@ -13,20 +13,14 @@ Also checked on every trial: the vertical GRF is never negative and is exactly 0
 flight phase (the synthetic hop's force and foot kinematics agree, docs/SYNTH.md)."""
 import csv, math, os, sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir, "tools"))
+from stofile import read_sto  # noqa: E402
+
 BW = 79.9 * 9.81
 MUSCLES = ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r", "soleus_r", "gasmed_r"]
 TOL = {"contact_s": ("abs", 0.01), "frequency_hz": ("abs", 0.03), "peak_grf_bw": ("rel", 0.03),
        "impulse_bw_s": ("rel", 0.02), "force": ("rel", 0.10), "knee_jrf_bw": ("rel", 0.08),
        "knee_flexion_deg": ("abs", 2.0), "rows": ("abs", 0), "columns": ("abs", 0)}
-
-
-def read_sto(path):
-    with open(path) as f:
-        lines = f.read().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.strip() == "endheader")
-    names = lines[i + 1].split("\t")
-    rows = [[float(x) for x in l.split("\t")] for l in lines[i + 2:] if l.strip()]
-    return names, rows
 
 
 CHECKS = []  # (trial, what, passed): properties that hold whatever the solver's last digits
@@ -39,22 +33,21 @@ def metrics(out):
             t = r["trial"]
             for k in ("contact_s", "frequency_hz", "peak_grf_bw", "impulse_bw_s"):
                 got[(t, k)] = float(r[k])
-            names, rows = read_sto(os.path.join(out, t + "_truth.sto"))
-            col = {n: i for i, n in enumerate(names)}
+            tr = read_sto(os.path.join(out, t + "_truth.sto"))
             for m in MUSCLES:
-                got[(t, "force." + m)] = max(row[col[m + ".tendon_force"]] for row in rows)
-            got[(t, "knee_jrf_bw")] = max(-row[col["knee_r.reaction_fy"]] for row in rows) / BW
-            got[(t, "knee_flexion_deg")] = max(row[col["knee_angle_r"]] for row in rows) * 180 / math.pi
+                got[(t, "force." + m)] = max(tr[m + ".tendon_force"])
+            got[(t, "knee_jrf_bw")] = max(-v for v in tr["knee_r.reaction_fy"]) / BW
+            got[(t, "knee_flexion_deg")] = max(tr["knee_angle_r"]) * 180 / math.pi
             # physical consistency (stance_lock): the ground never pulls, and in flight it
             # carries nothing (u_GRF bounded to 0 there), so force and foot height agree
-            fy = [row[col["grf_vy"]] for row in rows]
+            fy = tr["grf_vy"]
             CHECKS.append((t, "ground never pulls (min vertical GRF %.3g N)" % min(fy), min(fy) >= -1e-6))
             flight = sum(1 for v in fy if abs(v) <= 1e-6) / len(fy)
             CHECKS.append((t, "vertical GRF exactly 0 in flight (%.0f %% of mesh points)" % (100 * flight), flight >= 0.2))
             for suffix in (".mot", "_grf.mot", "_bwss.sto", "_id.sto"):
-                n, rr = read_sto(os.path.join(out, t + suffix))
-                got[(t, "rows" + suffix)] = len(rr)
-                got[(t, "columns" + suffix)] = len(n)
+                f = read_sto(os.path.join(out, t + suffix))
+                got[(t, "rows" + suffix)] = len(f["time"])
+                got[(t, "columns" + suffix)] = len(f)
     return got
 
 

@@ -19,6 +19,9 @@ tables, every job converged, the 1 g prescription reproduces its anchor (252 rep
 report.html exists."""
 import csv, json, math, os, sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir, "tools"))
+from stofile import read_sto, interp  # noqa: E402
+
 BW = 79.9 * 9.81                       # N; the report's body weight (subject mass x 9.81)
 TAKEOFF_BW = 20.0 / BW                 # the protocol's 20 N touchdown threshold, in BW
 JOINTS = ["hip", "knee", "ankle"]
@@ -97,23 +100,6 @@ def num(s):
 def read_csv(path):
     with open(path) as f:
         return list(csv.DictReader(f))
-
-
-def read_sto(path):
-    with open(path) as f:
-        lines = f.read().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.strip() == "endheader")
-    names = lines[i + 1].split("\t")
-    rows = [[float(x) for x in l.split("\t")] for l in lines[i + 2:] if l.strip()]
-    return {n: [r[c] for r in rows] for c, n in enumerate(names)}
-
-
-def interp(t, ts, ys):
-    for k in range(len(ts) - 1):
-        if ts[k] <= t <= ts[k + 1]:
-            w = (t - ts[k]) / (ts[k + 1] - ts[k]) if ts[k + 1] > ts[k] else 0.0
-            return ys[k] + w * (ys[k + 1] - ys[k])
-    raise ValueError("time %g outside the series [%g, %g]" % (t, ts[0], ts[-1]))
 
 
 CHECKS = []  # (condition, what, passed): invariants that hold whatever the solver's last digits

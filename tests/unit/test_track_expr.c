@@ -399,20 +399,26 @@ static LangStudy *load_protocol(double w, const char *extra) {
   return load(src);
 }
 
-static void test_track_cost(void **state) {
-  (void)state;
-  OsimModel *m = NULL;
+/* Case 01's model and its walking trial (IK, GRF, ID) */
+static DataTrial *load_case01(OsimModel **m) {
   OsimErr oe;
-  assert_int_equal(osim_read_file(CASE "model/subject01.osim", &m, &oe), 0);
+  assert_int_equal(osim_read_file(CASE "model/subject01.osim", m, &oe), 0);
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
   ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
   ds.grf = CASE "input/subject01_walk_grf.mot";
   ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
-  ds.body_mass = osim_total_mass(m);
+  ds.body_mass = osim_total_mass(*m);
   DataTrial *tr = NULL;
   DataError de;
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
+  return tr;
+}
+
+static void test_track_cost(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  DataTrial *tr = load_case01(&m);
   TrackSpec s;
   char err[1024];
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
@@ -530,17 +536,7 @@ static void test_track_cost(void **state) {
 static void test_track_constraint_solve(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe;
-  assert_int_equal(osim_read_file(CASE "model/subject01.osim", &m, &oe), 0);
-  DataTrialSpec ds;
-  data_trial_spec_defaults(&ds);
-  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
-  ds.grf = CASE "input/subject01_walk_grf.mot";
-  ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
-  ds.body_mass = osim_total_mass(m);
-  DataTrial *tr = NULL;
-  DataError de;
-  assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
+  DataTrial *tr = load_case01(&m);
   TrackSpec s;
   char err[1024];
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
