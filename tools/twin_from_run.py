@@ -9,7 +9,10 @@ joint reaction's vertical component (force on the tibia, ground frame) in BW. Th
 trials of each gravity level, against the goals of issue 10 (quadriceps within 10 % of peak,
 knee JRF within 0.3 BW).
 
-  python3 tools/twin_from_run.py RUN_DIR DATA_DIR [--csv OUT.csv]
+  python3 tools/twin_from_run.py RUN_DIR DATA_DIR [--guess NAME] [--csv OUT.csv]
+
+--guess NAME compares that guess's job of every trial (e.g. data_informed) instead of the kept one,
+which separates the keep-lowest-cost rule from the tracking itself.
   e.g. hypoload run studies/hopping_hypogravity.study --out /tmp/full -j 2 &&
        python3 tools/twin_from_run.py /tmp/full studies/hopping_hypogravity/data"""
 import csv, glob, json, math, os, sys
@@ -19,6 +22,7 @@ from stofile import interp, read_sto
 QUADS = ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r"]
 OTHERS = ["glmax_r", "bflh_r", "gasmed_r", "soleus_r", "tibant_r"]
 BW = 79.9 * 9.81
+STANCE_N = 20.0
 
 
 def rms(xs):
@@ -27,9 +31,10 @@ def rms(xs):
 
 def main():
     run, data = sys.argv[1], sys.argv[2]
-    out_csv = sys.argv[sys.argv.index("--csv") + 1] if "--csv" in sys.argv else None
+    opt = lambda name: sys.argv[sys.argv.index(name) + 1] if name in sys.argv[:-1] else None
+    out_csv, guess = opt("--csv"), opt("--guess")
     res = json.load(open(os.path.join(run, "results.json")))
-    kept = {(j["trial"]): j for j in res["jobs"] if j.get("kept")}
+    kept = {j["trial"]: j for j in res["jobs"] if (j["guess"] == guess if guess else j.get("kept"))}
     dirs = {}  # (subject, condition, trial, guess) -> job folder; keys are subject/condition/trial/problem/guess
     for jf in glob.glob(os.path.join(run, "cache", "*", "job.json")):
         k = json.load(open(jf)).get("key", "").split("/")
@@ -48,19 +53,23 @@ def main():
         t0, t1 = (td[0], td[1]) if len(td) >= 2 else (mf["time"][0], mf["time"][-1])
         idx = [k for k, t in enumerate(mf["time"]) if t0 - 1e-9 <= t <= t1 + 1e-9]
         row = {"trial": trial, "condition": j["condition"], "guess": j["guess"], "points": len(idx)}
-        for m in QUADS + OTHERS:
-            true = [interp(mf["time"][k], tr["time"], tr[m + ".tendon_force"]) for k in idx]
-            err = [mf[m][k] - v for k, v in zip(idx, true)]
-            pk = max(abs(v) for v in true) if true else float("nan")
-            row[m + "_rms_N"] = rms(err)
-            row[m + "_rms_pct"] = 100 * rms(err) / pk if pk > 0 else float("nan")
-        qt = [sum(interp(mf["time"][k], tr["time"], tr[m + ".tendon_force"]) for m in QUADS) for k in idx]
-        qe = [sum(mf[m][k] for m in QUADS) - v for k, v in zip(idx, qt)]
-        row["quads_sum_rms_pct"] = 100 * rms(qe) / max(qt) if qt and max(qt) > 0 else float("nan")
+        true = {m: [interp(mf["time"][k], tr["time"], tr[m + ".tendon_force"]) for k in idx] for m in QUADS + OTHERS}
+        peak = {m: max(map(abs, v)) if v else float("nan") for m, v in true.items()}
         # the truth's knee_r.reaction_fy is the force on the child (tibia) in ground, like ours
         kt = [interp(mf["time"][k], tr["time"], tr["knee_r.reaction_fy"]) for k in idx]
-        ke = [jr["knee_r_on_tibia_r_in_ground_fy"][k] - v for k, v in zip(idx, kt)]
-        row["knee_jrf_rms_bw"] = rms(ke) / BW
+        # phases of the truth: stance where its vertical GRF exceeds the tracking's 20 N threshold
+        stance = [interp(mf["time"][k], tr["time"], tr["grf_vy"]) > STANCE_N for k in idx]
+        for tag, sel in (("", None), ("_stance", True), ("_flight", False)):
+            pts = [i for i in range(len(idx)) if sel is None or stance[i] == sel]
+            for m in QUADS + ([] if tag else OTHERS):
+                err = [mf[m][idx[i]] - true[m][i] for i in pts]
+                if not tag:
+                    row[m + "_rms_N"] = rms(err)
+                row[m + tag + "_rms_pct"] = 100 * rms(err) / peak[m] if peak[m] > 0 else float("nan")
+            row["knee_jrf" + tag + "_rms_bw"] = rms([jr["knee_r_on_tibia_r_in_ground_fy"][idx[i]] - kt[i] for i in pts]) / BW
+        qt = [sum(true[m][i] for m in QUADS) for i in range(len(idx))]
+        qe = [sum(mf[m][k] for m in QUADS) - v for k, v in zip(idx, qt)]
+        row["quads_sum_rms_pct"] = 100 * rms(qe) / max(qt) if qt and max(qt) > 0 else float("nan")
         row["knee_jrf_true_peak_bw"] = max(abs(v) for v in kt) / BW if kt else float("nan")
         rows.append(row)
     levels = sorted({r["condition"] for r in rows}, key=lambda c: float(c.split()[0]))
@@ -73,6 +82,14 @@ def main():
         ok = max(q) <= 10 and mean("knee_jrf_rms_bw") <= 0.3
         print("| %s | %d | %s; %.1f | %.2f (%.2f) | %s |" % (c, len(rr), " / ".join("%.1f" % v for v in q),
               mean("quads_sum_rms_pct"), mean("knee_jrf_rms_bw"), mean("knee_jrf_true_peak_bw"), "yes" if ok else "no"))
+    print()
+    print("| level | stance: RF / VL / VI / VM, % of peak; knee JRF, BW | flight: RF / VL / VI / VM; knee JRF |")
+    print("|---|---|---|")
+    for c in levels:
+        rr = [r for r in rows if r["condition"] == c]
+        mean = lambda k: sum(r[k] for r in rr) / len(rr)
+        ph = lambda tag: "%s; %.2f" % (" / ".join("%.1f" % mean(m + tag + "_rms_pct") for m in QUADS), mean("knee_jrf" + tag + "_rms_bw"))
+        print("| %s | %s | %s |" % (c, ph("_stance"), ph("_flight")))
     if out_csv:
         with open(out_csv, "w") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0].keys()), lineterminator="\n")
