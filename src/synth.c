@@ -28,7 +28,17 @@ void synth_hop_defaults(SynthHop *h) {
 
 void synth_solve_defaults(SynthSolveOptions *o) {
   *o = (SynthSolveOptions){.N = 0, .s_rot = 10 * M_PI / 180, .s_tr = 0.02, .s_grf_v = 50,
-                           .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0, .contact = 1};
+                           .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0, .contact = 1,
+                           .acc_weight = 1, .periodic = 1};
+}
+
+void synth_record_defaults(SynthRecord *r) { *r = (SynthRecord){.before = 0.2, .cycles = 2, .after = 0.2}; }
+
+double synth_cycle_touchdown(const SynthHop *h) { return (1 / h->freq - h->contact) / 2; }
+
+double synth_hop_height(const SynthHop *h, double contact) {
+  double tf = 1 / h->freq - contact;
+  return h->level * h->g0 * tf * tf / 8;
 }
 
 void synth_noise_defaults(SynthNoise *n) {
@@ -288,9 +298,21 @@ static int mkdir_p(const char *dir) {
   return mkdir(buf, 0777) && errno != EEXIST ? -1 : 0;
 }
 
-int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o, const char *dir,
+int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions *o, const char *dir,
                 const char *name, TrackResult *res, int *muscle, char *err, size_t errlen) {
   memset(res, 0, sizeof *res);
+  if (o->periodic != 0 && o->periodic != 1) return set_err(err, errlen, -1, "synth: periodic = %d: expected 0 or 1", o->periodic);
+  if (!(o->s_grf_v >= 0) || !(o->s_rot > 0) || !(o->s_tr > 0))
+    return set_err(err, errlen, -1, "synth: template scales: rotations %g rad and translations %g m must be > 0, GRF %g N >= 0 (0: no GRF term)",
+                   o->s_rot, o->s_tr, o->s_grf_v);
+  if (o->s_grf_v == 0 && !o->periodic)
+    return set_err(err, errlen, -1, "synth: no GRF template term (grf scale 0) needs the periodic problem: without periodicity nothing ties the impulse to the body weight");
+  SynthHop hh = *hop;
+  const SynthHop *h = &hh;
+  if (o->periodic) { /* mid-flight to mid-flight, on a sample step that divides the period */
+    hh.td0 = synth_cycle_touchdown(hop), hh.duration = 1 / hop->freq;
+    if (hop->dt > 0) hh.dt = hh.duration / ceil(hh.duration / hop->dt - 1e-9);
+  }
   DataTable *K = NULL, *G = NULL;
   int rc = synth_template(m, h, &K, &G, err, errlen);
   if (rc) return rc;
@@ -315,8 +337,12 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
   rc = track_spec_defaults(&sp, m, tr, err, errlen);
   if (!rc) rc = track_spec_add_muscles(&sp, o->n_samples, err, errlen);
   if (!rc) {
+    if (o->periodic) sp.t0 = 0, sp.t1 = hh.duration; /* exactly one period */
     sp.N = o->N > 0 ? o->N : (int)floor((sp.t1 - sp.t0) / 0.01 + 0.5);
     sp.s_rot = o->s_rot, sp.s_tr = o->s_tr, sp.s_grf_v = o->s_grf_v;
+    if (o->s_grf_v == 0) sp.s_grf_v = sp.s_grf_h = INFINITY; /* weight w2 / s^2 = 0: the GRF is predicted */
+    sp.periodic = o->periodic;
+    sp.acc_weight = o->acc_weight;
     sp.guesses = 1;
     sp.tol = o->tol, sp.max_iter = o->max_iter, sp.max_wall_s = o->max_wall_s;
     sp.gravity = h->g0;
@@ -361,26 +387,49 @@ static double rng_normal(Rng *g) { /* Box-Muller */
   return r * cos(2 * M_PI * v);
 }
 
-/* locate t in the mesh times: k with t[k] <= t < t[k+1] (clamped) and the fraction */
-static int mesh_at(const TrackResult *r, double t, double *u, double *h) {
+/* Where a record time falls in the solution: the solution's own span, or (periodic) one cycle
+ * of period T tiled so that the record's first touchdown (at rec.before) is the cycle's (at tdc).
+ * The mesh points k = 0..nt-1 of a periodic cycle wrap: the point after nt-1 is 0 (x(T) = x(0)). */
+typedef struct {
+  const TrackResult *r;
+  int periodic;
+  double T, shift; /* solution time = record time + shift (mod T) */
+} Src;
+
+/* k with t[k] <= t < t[k+1] (clamped), its successor k1, the fraction u and the step h */
+static int mesh_at(const Src *S, double t, int *k1, double *u, double *h) {
+  const TrackResult *r = S->r;
   int k = 0;
+  if (S->periodic) {
+    double c = fmod(t + S->shift - r->t[0], S->T);
+    if (c < 0) c += S->T;
+    *h = S->T / r->nt;
+    k = (int)floor(c / *h);
+    if (k > r->nt - 1) k = r->nt - 1;
+    if (k < 0) k = 0;
+    *u = (c - k * *h) / *h;
+    *k1 = (k + 1) % r->nt;
+    return k;
+  }
   while (k + 2 < r->nt && r->t[k + 1] <= t) k++;
   *h = r->t[k + 1] - r->t[k];
   *u = (t - r->t[k]) / *h;
+  *k1 = k + 1;
   return k;
 }
 
-static double lerp_at(const TrackResult *r, const double *x, int stride, int col, double t) {
+static double lerp_at(const Src *S, const double *x, int stride, int col, double t) {
   double u, h;
-  int k = mesh_at(r, t, &u, &h);
-  return (1 - u) * x[(size_t)k * stride + col] + u * x[(size_t)(k + 1) * stride + col];
+  int k1, k = mesh_at(S, t, &k1, &u, &h);
+  return (1 - u) * x[(size_t)k * stride + col] + u * x[(size_t)k1 * stride + col];
 }
 
-static double hermite_at(const TrackResult *r, int col, double t) {
+static double hermite_at(const Src *S, int col, double t) {
+  const TrackResult *r = S->r;
   double u, h;
-  int k = mesh_at(r, t, &u, &h), n = r->ncoords;
-  double p0 = r->q[(size_t)k * n + col], p1 = r->q[(size_t)(k + 1) * n + col];
-  double m0 = r->qd[(size_t)k * n + col] * h, m1 = r->qd[(size_t)(k + 1) * n + col] * h;
+  int k1, k = mesh_at(S, t, &k1, &u, &h), n = r->ncoords;
+  double p0 = r->q[(size_t)k * n + col], p1 = r->q[(size_t)k1 * n + col];
+  double m0 = r->qd[(size_t)k * n + col] * h, m1 = r->qd[(size_t)k1 * n + col] * h;
   double u2 = u * u, u3 = u2 * u;
   return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1;
 }
@@ -396,12 +445,37 @@ static int write_table(DataTable *t, const char *dir, const char *name, const ch
 }
 
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
-                const SynthNoise *nz, const char *dir, const char *name, char *err, size_t errlen) {
+                const SynthNoise *nz, const SynthRecord *rec, const char *dir, const char *name, char *err,
+                size_t errlen) {
   if (r->nt < 2 || !r->q) return set_err(err, errlen, -1, "synth: the solution has no mesh points");
+  if (!(nz->dt > 0)) return set_err(err, errlen, -1, "synth: output sample step %g s must be positive", nz->dt);
+  Src S = {r, 0, 0, 0};
+  double t0 = r->t[0], t1 = r->t[r->nt - 1];
+  if (rec) {
+    double T = 1 / h->freq, step = T / r->nt;
+    if (!(rec->before >= 0) || !(rec->after >= 0) || rec->cycles < 1 || rec->cycles > 1000)
+      return set_err(err, errlen, -1, "synth: record: before %g s and after %g s must be >= 0 and cycles %d in 1..1000", rec->before, rec->after, rec->cycles);
+    for (int k = 0; k < r->nt; k++)
+      if (fabs(r->t[k] - (t0 + k * step)) > 1e-9 * T)
+        return set_err(err, errlen, -1, "synth: tiling needs one periodic cycle of %g s on a uniform mesh; mesh point %d is at %g s, expected %g s",
+                       T, k, r->t[k], t0 + k * step);
+    if (!isnan(r->x0_periodic_err) && r->x0_periodic_err > 1e-3)
+      return set_err(err, errlen, -1, "synth: the solution is not periodic (largest |x(T) - x(0)| %.3g), so it cannot be tiled", r->x0_periodic_err);
+    if (isnan(r->x0_periodic_err)) return set_err(err, errlen, -1, "synth: tiling needs a periodic solution (synth_solve with periodic = 1)");
+    /* the cycle's touchdown: the start of its first contact interval (vertical u_GRF > 20 N),
+     * which the mesh may put up to half an interval before the template's */
+    double tdc = synth_cycle_touchdown(h);
+    for (int k = 0; k < r->nt; k++)
+      if (r->grf[(size_t)k * 3 * r->ngrf + 1] > 20) {
+        tdc = r->t[k] - t0;
+        break;
+      }
+    S.periodic = 1, S.T = T, S.shift = tdc - rec->before;
+    t0 = 0, t1 = rec->before + rec->cycles * T + rec->after;
+  }
   if (mkdir_p(dir)) return set_err(err, errlen, -1, "synth: cannot create directory '%s'", dir);
   Rng g = {nz->seed * 0x2545F4914F6CDD1DULL + 1, 0, 0};
   int n = r->ncoords, nm = r->nmuscles, nj = r->njoints;
-  double t0 = r->t[0], t1 = r->t[r->nt - 1];
   size_t nr = (size_t)floor((t1 - t0) / nz->dt + 1e-9) + 1;
   Arena a;
   arena_init(&a);
@@ -434,7 +508,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       T->time[i] = t;
       for (int c = 0; c < n; c++) {
         double s = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? nz->translation : nz->angle;
-        T->data[(size_t)c * nr + i] = hermite_at(r, c, t) + s * rng_normal(&g);
+        T->data[(size_t)c * nr + i] = hermite_at(&S, c, t) + s * rng_normal(&g);
       }
     }
   }
@@ -450,9 +524,9 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       for (size_t i = 0; i < nr; i++) {
         double t = t0 + (double)i * nz->dt;
         T->time[i] = t;
-        for (int c = 0; c < 3; c++) T->data[(size_t)c * nr + i] = lerp_at(r, r->grf, 3 * r->ngrf, c, t) + nz->force * rng_normal(&g);
+        for (int c = 0; c < 3; c++) T->data[(size_t)c * nr + i] = lerp_at(&S, r->grf, 3 * r->ngrf, c, t) + nz->force * rng_normal(&g);
         for (int c = 0; c < 3; c++) { /* the solution's CoP where it has one (stance_lock), else the template's */
-          double cp = r->cop && c == 0 ? lerp_at(r, r->cop, 3 * r->ngrf, 0, t) : cop[c];
+          double cp = r->cop && c == 0 ? lerp_at(&S, r->cop, 3 * r->ngrf, 0, t) : cop[c];
           T->data[(size_t)(3 + c) * nr + i] = (isfinite(cp) ? cp : cop[c]) + (c == 1 ? 0 : nz->cop * rng_normal(&g));
         }
         T->data[9 * nr + i] = support + nz->force * rng_normal(&g);
@@ -486,7 +560,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       for (size_t i = 0; i < nr; i++) {
         double t = t0 + (double)i * nz->dt;
         T->time[i] = t;
-        for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = lerp_at(r, r->tau, n, c, t) + nz->moment * rng_normal(&g);
+        for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = lerp_at(&S, r->tau, n, c, t) + nz->moment * rng_normal(&g);
       }
     }
     rc = write_table(T, dir, name, "_id.sto", 0, err, errlen);
@@ -512,19 +586,33 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       snprintf(buf + 96 * c, 96, "grf_v%c", "xyz"[d]);
       nmv[c] = buf + 96 * c, un[c] = "N";
     }
-    size_t nt = (size_t)r->nt;
+    /* the mesh points, or (tiled) their copies in every cycle that falls in the record */
+    size_t nt = 0, cap = (size_t)r->nt * (size_t)(rec ? rec->cycles + 3 : 1);
+    int *src = arena_calloc(&a, cap, sizeof(int));
+    double *tt = arena_calloc(&a, cap, sizeof(double));
+    if (!src || !tt) {
+      arena_free(&a);
+      return set_err(err, errlen, -3, "synth: out of memory");
+    }
+    for (int j = rec ? -1 : 0; j <= (rec ? rec->cycles + 1 : 0); j++)
+      for (int k = 0; k < r->nt; k++) {
+        double t = rec ? r->t[k] - r->t[0] - S.shift + j * S.T : r->t[k];
+        if (rec && (t < t0 - 1e-9 || t > t1 + 1e-9)) continue;
+        if (nt < cap) src[nt] = k, tt[nt++] = t;
+      }
     T = data_table_new(nt, c, nmv, un);
     if (T) {
       T->title = "synthetic participant truth (hypoload synth): mesh points of the optimal control solution";
-      for (size_t k = 0; k < nt; k++) {
-        T->time[k] = r->t[k];
+      for (size_t i = 0; i < nt; i++) {
+        size_t k = (size_t)src[i];
+        T->time[i] = tt[i];
         size_t cc = 0;
-        for (int i = 0; i < n; i++, cc++) T->data[cc * nt + k] = r->q[k * (size_t)n + (size_t)i];
-        for (int j = 0; j < nm; j++, cc++) T->data[cc * nt + k] = r->a[k * (size_t)nm + (size_t)j];
-        for (int j = 0; j < nm; j++, cc++) T->data[cc * nt + k] = r->f_tendon[k * (size_t)nm + (size_t)j];
+        for (int q = 0; q < n; q++, cc++) T->data[cc * nt + i] = r->q[k * (size_t)n + (size_t)q];
+        for (int j = 0; j < nm; j++, cc++) T->data[cc * nt + i] = r->a[k * (size_t)nm + (size_t)j];
+        for (int j = 0; j < nm; j++, cc++) T->data[cc * nt + i] = r->f_tendon[k * (size_t)nm + (size_t)j];
         for (int j = 0; j < nj; j++)
-          for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + k] = r->jrf[k * 6 * (size_t)nj + 6 * (size_t)j + (size_t)d];
-        for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + k] = r->grf[k * 3 * (size_t)r->ngrf + (size_t)d];
+          for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + i] = r->jrf[k * 6 * (size_t)nj + 6 * (size_t)j + (size_t)d];
+        for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + i] = r->grf[k * 3 * (size_t)r->ngrf + (size_t)d];
       }
     }
     rc = write_table(T, dir, name, "_truth.sto", 0, err, errlen);

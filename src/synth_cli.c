@@ -28,6 +28,21 @@ static double num_field(const HlPVal *rec, const char *path, double def) {
   return v && v->kind == HL_PV_NUM ? v->num : def;
 }
 
+/* where field path ("a.b") of rec was set; NULL when absent */
+static const HlLoc *field_loc(const HlPVal *rec, const char *path) {
+  char head[128];
+  const char *dot = strchr(path, '.');
+  size_t n = dot ? (size_t)(dot - path) : strlen(path);
+  if (!rec || rec->kind != HL_PV_REC || n >= sizeof head) return NULL;
+  memcpy(head, path, n), head[n] = 0;
+  for (size_t i = 0; i < rec->n; i++) {
+    if (strcmp(rec->keys[i], head)) continue;
+    if (dot) return field_loc(&rec->items[i], dot + 1);
+    return rec->locs ? &rec->locs[i] : NULL;
+  }
+  return NULL;
+}
+
 static void file_stem(const char *cond, char *out, size_t n) {
   size_t k = 0;
   for (const char *p = cond; *p && k + 1 < n; p++) {
@@ -61,6 +76,20 @@ static void grf_stats(const TrackResult *r, double bw, double *contact, double *
     }
     *peak = pk / bw, *impulse = imp / bw;
   }
+}
+
+/* one periodic cycle: contact time (the intervals whose vertical GRF control exceeds 20 N; the
+ * control is constant over its interval), peak and impulse (its integral) of the vertical GRF */
+static void grf_stats_periodic(const TrackResult *r, double T, double bw, double *contact, double *peak, double *impulse) {
+  int nt = r->nt;
+  double h = T / nt, pk = 0, imp = 0, on = 0;
+  for (int k = 0; k < nt; k++) {
+    double a = r->grf[(size_t)k * 3 * r->ngrf + 1];
+    pk = fmax(pk, a);
+    imp += a * h;
+    if (a > 20) on += h;
+  }
+  *contact = on, *peak = pk / bw, *impulse = imp / bw;
 }
 
 int cli_synth(int argc, char **argv) {
@@ -127,7 +156,7 @@ int cli_synth(int argc, char **argv) {
     goto done;
   }
   fprintf(sum, "trial,condition,level,target_frequency_hz,target_contact_s,status,iterations,solve_s,"
-               "contact_s,frequency_hz,peak_grf_bw,impulse_bw_s,max_residual\n");
+               "contact_s,frequency_hz,peak_grf_bw,impulse_bw_s,max_residual,impulse_ratio,hop_height_m,periodic_err\n");
   int ntot = 0, nfail = 0;
   double t_all = now_s();
   for (size_t ci = 0; ci < p->nconditions; ci++) {
@@ -154,7 +183,45 @@ int cli_synth(int argc, char **argv) {
     so.s_tr = num_field(pf, "template.translation_scale", so.s_tr);
     so.s_grf_v = num_field(pf, "template.grf_scale", so.s_grf_v);
     so.n_samples = (int)num_field(pf, "surrogate_samples", so.n_samples);
-    so.contact = (int)num_field(pf, "contact_spheres", so.contact);
+    so.acc_weight = num_field(pf, "regularisation.accelerations", so.acc_weight);
+    const HlPVal *per = plan_field(pf, "periodic");
+    if (per && per->kind != HL_PV_BOOL) {
+      const HlLoc *l = field_loc(pf, "periodic");
+      fprintf(stderr, "%s:%d:%d: problem '%s': 'periodic' must be true or false\n", l ? l->file : study, l ? l->line : pr->loc.line,
+              l ? l->col : pr->loc.col, pr->name ? pr->name : "?");
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+    so.periodic = per ? per->boolean : so.periodic;
+    so.contact = (int)num_field(pf, "contact_spheres", so.periodic ? 0 : so.contact); /* periodic: GRF controls */
+    /* the periodic problem solves one cycle and tiles it over record.*; the template's record
+     * fields of the non-periodic problem would be ignored: say so */
+    static const char *const nonper[] = {"template.first_touchdown", "template.cycles", "template.after"};
+    static const char *const perf[] = {"record.first_touchdown", "record.cycles", "record.after"};
+    for (int i = 0; i < 3; i++) {
+      const char *bad = so.periodic ? nonper[i] : perf[i];
+      if (plan_field_path(pf, bad)) {
+        const HlLoc *l = field_loc(pf, bad);
+        fprintf(stderr, "%s:%d:%d: problem '%s': '%s' is not used by the %s problem (%s)\n", l ? l->file : study,
+                l ? l->line : pr->loc.line, l ? l->col : pr->loc.col, pr->name ? pr->name : "?", bad, so.periodic ? "periodic" : "non-periodic",
+                so.periodic ? "one cycle is solved from mid-flight and tiled over record.first_touchdown, record.cycles, record.after"
+                            : "record.* tiles a periodic cycle: set periodic = true, or use template.first_touchdown, template.cycles, template.after");
+        rc = CLI_USER_ERROR;
+        goto done;
+      }
+    }
+    SynthRecord rec;
+    synth_record_defaults(&rec);
+    rec.before = num_field(pf, "record.first_touchdown", rec.before);
+    rec.cycles = (int)num_field(pf, "record.cycles", rec.cycles);
+    rec.after = num_field(pf, "record.after", rec.after);
+    if (so.periodic && so.contact) {
+      const HlLoc *l = field_loc(pf, "contact_spheres");
+      fprintf(stderr, "%s:%d:%d: problem '%s': the periodic problem prescribes the contact phases (GRF controls): set contact_spheres = 0\n",
+              l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col, pr->name ? pr->name : "?");
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
     if (!isnan(pr->tol)) so.tol = pr->tol;
     if (pr->max_iter > 0) so.max_iter = pr->max_iter;
     double step = num_field(pf, "mesh_step", 0.01);
@@ -183,7 +250,7 @@ int cli_synth(int argc, char **argv) {
       h.td0 = num_field(pf, "template.first_touchdown", h.td0);
       double cycles = num_field(pf, "template.cycles", 2);
       h.duration = h.td0 + cycles / h.freq + num_field(pf, "template.after", 0.2);
-      so.N = mesh > 0 ? mesh : (int)floor(h.duration / step + 0.5);
+      so.N = mesh > 0 ? mesh : (int)floor((so.periodic ? 1 / h.freq : h.duration) / step + 0.5);
       char name[200];
       snprintf(name, sizeof name, "hop_%s_%02zu", stem, hi + 1);
       TrackResult r;
@@ -200,15 +267,18 @@ int cli_synth(int argc, char **argv) {
         goto done;
       }
       double ct, fq, pk, imp;
-      grf_stats(&r, h.mass * g0, &ct, &fq, &pk, &imp);
-      printf("%s: %s, %d iterations, %.1f s; contact %.3f s, %.2f Hz, GRF peak %.2f BW, impulse %.3f BW s\n", name,
-             sr == 0 ? "converged" : "NOT converged", r.iters[0], t, ct, fq, pk, imp);
+      if (so.periodic) grf_stats_periodic(&r, 1 / h.freq, h.mass * g0, &ct, &pk, &imp), fq = h.freq;
+      else grf_stats(&r, h.mass * g0, &ct, &fq, &pk, &imp);
+      double ratio = imp / (level / fq), height = synth_hop_height(&h, ct); /* impulse / (level BW T) */
+      printf("%s: %s, %d iterations, %.1f s; contact %.3f s, %.2f Hz, GRF peak %.2f BW, impulse %.3f BW s (%.4f of level BW T), "
+             "hop height %.3f m, periodicity %.2g\n",
+             name, sr == 0 ? "converged" : "NOT converged", r.iters[0], t, ct, fq, pk, imp, ratio, height, r.x0_periodic_err);
       fflush(stdout);
-      fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g\n", name, c->name, level, h.freq, h.contact,
-              sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual);
+      fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g,%.5f,%.4f,%.3g\n", name, c->name, level, h.freq, h.contact,
+              sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual, ratio, height, r.x0_periodic_err);
       if (sr == 0) {
         nz.seed = seed0 + hi + 1; /* per hop number: reproducible for a single hop (--hop) */
-        if (synth_write(m, &h, &r, muscle, &nz, out, name, err, sizeof err)) {
+        if (synth_write(m, &h, &r, muscle, &nz, so.periodic ? &rec : NULL, out, name, err, sizeof err)) {
           fprintf(stderr, "%s: %s\n", name, err);
           rc = CLI_USER_ERROR;
         }

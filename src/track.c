@@ -47,7 +47,8 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   int n = m->ncoords;
   s->role = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->role);
   s->tmax = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->tmax);
-  if (!s->role || !s->tmax) return set_err(err, errlen, -3, "track: out of memory");
+  s->periodic_free = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->periodic_free);
+  if (!s->role || !s->tmax || !s->periodic_free) return set_err(err, errlen, -3, "track: out of memory");
   for (int c = 0; c < n; c++) {
     const char *nm = m->coords[c].name;
     s->tmax[c] = 150;
@@ -79,6 +80,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->s_rot = 2 * M_PI / 180, s->s_tr = 0.02, s->s_tau = 28.6;
   s->s_grf_h = 5.1, s->s_grf_v = 50, s->s_res = 2;
   s->w_act = 1;
+  s->acc_weight = 1;
   s->res_bound = 50;
   s->N = 50, s->degree = 3;
   s->quadrature = OCP_QUAD_MESH;
@@ -277,6 +279,8 @@ typedef struct {
   double *plb, *pub, *p0;
   /* prescribed contact phases (stance_lock): per load the heel and toe sphere, -1 none */
   int lock[TRACK_MAX_LOADS][2];
+  int nbnd;              /* boundary rows (periodicity), after every interval's rows */
+  int *bnd_state;        /* nbnd: the state of each periodicity row */
   int nlock, d_lock;     /* rows (3 per locked load); data offset (4 per locked load: heel x,
                             heel y, toe y, toe x) */
   int cop_of[TRACK_MAX_LOADS]; /* per load: index of its CoP-x control after ucop, -1 none */
@@ -511,6 +515,11 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   ModelErr me;
   if (model_tree_new(m, &b->tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
   if (!(s->fn_smooth >= 0)) return set_err(err, errlen, -1, "track: fn_smooth = %g: expected >= 0", s->fn_smooth);
+  if (!(s->acc_weight >= 0)) return set_err(err, errlen, -1, "track: acc_weight = %g: expected >= 0", s->acc_weight);
+  if (s->periodic != 0 && s->periodic != 1) return set_err(err, errlen, -1, "track: periodic = %d: expected 0 or 1", s->periodic);
+  for (int c = 0; !s->periodic && s->periodic_free && c < m->ncoords; c++)
+    if (s->periodic_free[c])
+      return set_err(err, errlen, -1, "track: coordinate '%s' is marked periodic_free but the problem is not periodic", m->coords[c].name);
   b->tree->fn_smooth = s->fn_smooth;
   int n = b->n = m->ncoords;
   for (int c = 0; c < n; c++)
@@ -895,7 +904,7 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     if (b->tcol[c] >= 0 && s->role[c] != TRACK_UNACTUATED)
       cost_add(&L, &T[TERM_MOMENTS], sx_mulc(sx_sq(sx_sub(tau[c], S->d[b->d_tau + c])), s->w3 / (s->s_tau * s->s_tau)));
     double sb = fmax(fabs(b->ulb[c]), fabs(b->uub[c]));
-    cost_add(&L, &T[TERM_ACCELERATIONS], sx_mulc(sx_sq(S->u[c]), s->w2 / (sb * sb)));
+    cost_add(&L, &T[TERM_ACCELERATIONS], sx_mulc(sx_sq(S->u[c]), s->acc_weight * s->w2 / (sb * sb)));
   }
   for (int a = 0; a < na; a++) cost_add(&L, &T[TERM_TORQUE_ACTIVATION], sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
   for (int j = 0; j < nm; j++) {
@@ -939,36 +948,69 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
       return ocp_free(O);
     }
   }
+  /* periodicity: x(t1) - x(t0) = 0 for every state but the values of the free coordinates */
+  if (s->periodic) {
+    Sx *e = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
+    b->bnd_state = arena_calloc(&b->a, (size_t)b->nx, sizeof(int));
+    if (!e || !b->bnd_state) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+    int ne = 0;
+    for (int i = 0; i < b->nx; i++)
+      if (i >= n || !s->periodic_free || !s->periodic_free[i]) b->bnd_state[ne] = i, e[ne++] = sx_sub(S->xf[i], S->x0[i]);
+    if (ne && ocp_add_boundary(O, ne, e, NULL, NULL, "periodic")) {
+      set_err(err, errlen, -1, "track: %s", ocp_error(O));
+      return ocp_free(O);
+    }
+    b->nbnd = ne;
+  }
   return O;
 }
 
-/* stance_lock after transcription: at a mesh point where a locked load's measured vertical
- * force exceeds the threshold the foot rows hold (equalities) and vertical u_GRF >= 0;
- * elsewhere the rows are free and the load's u_GRF is 0. */
+/* stance_lock after transcription. Interval i is a contact interval of a locked load when the
+ * load's measured vertical force at the interval's midpoint exceeds the threshold: its u_GRF
+ * (a control, constant over the interval) is free with vertical u_GRF >= 0 and the CoP between
+ * heel and toe, and the foot is held (equality rows) at *both* mesh points of the interval, so
+ * that no force acts on a foot that is landing or leaving the ground. Elsewhere u_GRF is 0 and
+ * the rows are free. The foot is held where the reference puts it at the midpoint of the
+ * contact interval next to the mesh point (in stance the reference foot is still). */
 static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, double *dv) {
   NlpProblem *nlp = ocp_nlp(O);
   double *gl = nlp_gl(nlp), *gu = nlp_gu(nlp), *zl = nlp_zl(nlp), *zu = nlp_zu(nlp);
-  for (int i = 0; i < b->s->N; i++) {
+  int N = b->s->N, d = b->s->degree;
+  for (int i = 0; i < N; i++) {
     int cnt, row = track_problem_rows(P, "stance", i, &cnt);
-    data_at(b, ocp_point_time(O, i * b->s->degree), dv);
+    double ti = ocp_point_time(O, i * d), h = ocp_point_time(O, (i + 1) * d) - ti;
     for (int k = 0; k < b->s->ngrf; k++) {
       int j = b->cop_of[k];
       if (j < 0) continue;
-      int stance = dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-      for (int a = 0; a < 3 && row >= 0; a++) gl[row + 3 * j + a] = stance ? 0 : -1e20, gu[row + 3 * j + a] = stance ? 0 : 1e20;
+      /* this interval and the one before: contact at their midpoints? */
+      data_at(b, ti - h / 2, dv);
+      int before = i > 0 && dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      double Lb[4];
+      memcpy(Lb, dv + b->d_lock + 4 * j, sizeof Lb);
+      data_at(b, ti + h / 2, dv);
+      int contact = dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      double L[4];
+      memcpy(L, dv + b->d_lock + 4 * j, sizeof L);
+      const double *hold = contact ? L : Lb; /* the foot's place in the adjacent contact interval */
+      data_at(b, ti, dv); /* the data of the mesh point itself (the rows subtract them) */
+      const double *Li = dv + b->d_lock + 4 * j;
+      int held = contact || before;
+      for (int a = 0; a < 3 && row >= 0; a++) {
+        double off = held ? hold[a] - Li[a] : 0;
+        gl[row + 3 * j + a] = held ? off : -1e20, gu[row + 3 * j + a] = held ? off : 1e20;
+      }
       for (int a = 0; a < 3; a++) {
         int v = ocp_control_index(O, i, b->n + b->na + 3 * k + a);
         if (v < 0) continue;
-        if (!stance) zl[v] = zu[v] = 0;
+        if (!contact) zl[v] = zu[v] = 0;
         else if (a == 1 && zl[v] < 0) zl[v] = 0;
       }
-      /* the CoP between heel and toe in stance; at the heel in flight (no force there) */
+      /* the CoP between heel and toe in contact; at the heel otherwise (no force there) */
       int c = b->ucop + j, v = ocp_control_index(O, i, c);
-      const double *L = dv + b->d_lock + 4 * j;
       double us = ocp_control_scale(O, c);
       if (v >= 0 && us > 0) {
-        zl[v] = (stance ? fmin(L[0], L[3]) : L[0]) / us;
-        zu[v] = (stance ? fmax(L[0], L[3]) : L[0]) / us;
+        zl[v] = (contact ? fmin(L[0], L[3]) : L[0]) / us;
+        zu[v] = (contact ? fmax(L[0], L[3]) : L[0]) / us;
       }
     }
   }
@@ -1149,6 +1191,21 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
   int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf;
   Arena *A = &r->arena;
   r->N = N, r->nt = N, r->ncoords = n, r->ngrf = ng, r->njoints = m->njoints;
+  /* the states at both ends and, when periodic, how far the constrained ones differ */
+  r->nx = b->nx;
+  r->x_start = arena_calloc(A, (size_t)b->nx, sizeof(double));
+  r->x_end = arena_calloc(A, (size_t)b->nx, sizeof(double));
+  if (!r->x_start || !r->x_end) return set_err(err, errlen, -3, "track: out of memory");
+  memcpy(r->x_start, sol->x, sizeof(double) * (size_t)b->nx);
+  memcpy(r->x_end, sol->x + (size_t)N * (size_t)d * (size_t)b->nx, sizeof(double) * (size_t)b->nx);
+  r->x0_periodic_err = NAN;
+  if (s->periodic) {
+    r->x0_periodic_err = 0;
+    for (int i = 0; i < b->nbnd; i++) {
+      int j = b->bnd_state[i];
+      r->x0_periodic_err = fmax(r->x0_periodic_err, fabs(r->x_end[j] - r->x_start[j]));
+    }
+  }
   size_t nn = (size_t)N * (size_t)n;
   r->t = arena_calloc(A, (size_t)N, sizeof(double));
   r->q = arena_calloc(A, nn, sizeof(double)), r->qd = arena_calloc(A, nn, sizeof(double));
@@ -1389,15 +1446,17 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
   int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
   int nc = b->ncr + b->npc + b->nlock, per = n + 3 * nm + nc + (d + 1) * nx;
   buf[0] = 0;
-  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per) return;
+  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per + b->nbnd) return;
   double lb1[2], ub1[2];
   muscle_activation_constraint_bounds(lb1, ub1);
   double top[3] = {0, 0, 0};
   int row[3] = {-1, -1, -1};
-  for (int i = 0; i < sol->N * per; i++) {
+  for (int i = 0; i < sol->N * per + b->nbnd; i++) {
     int r = i % per;
     double g = sol->nlp.g[i], v;
-    if (r >= n + nm && r < n + 3 * nm) {
+    if (i >= sol->N * per) {
+      v = fabs(g); /* periodicity */
+    } else if (r >= n + nm && r < n + 3 * nm) {
       int q = (r - n - nm) % 2;
       v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
     } else if (r >= n + 3 * nm + b->ncr && r < n + 3 * nm + nc) {
@@ -1416,7 +1475,10 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
   for (int t = 0; t < 3 && row[t] >= 0; t++) {
     int k = row[t] / per, r = row[t] % per;
     char nm_[160];
-    if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
+    if (row[t] >= sol->N * per) {
+      snprintf(nm_, sizeof nm_, "periodicity %s", b->xname[b->bnd_state[row[t] - sol->N * per]]);
+      k = sol->N - 1;
+    } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
     else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
     else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
     else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
@@ -1582,6 +1644,10 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
   int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
   const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
   int per = b->n + 3 * b->nm + b->ncr + b->npc + b->nlock + (P->b.s->degree + 1) * b->nx, off = 0;
+  if (strcmp(block, "periodic") == 0) { /* one block after every interval's rows; k is ignored */
+    *count = b->nbnd;
+    return b->nbnd ? b->s->N * per : -1;
+  }
   for (int i = 0; i < 6; i++) {
     if (strcmp(block, names[i]) == 0) {
       *count = sizes[i];

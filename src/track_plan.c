@@ -29,7 +29,7 @@ static const char *const unit_text[] = {"a plain number", "a time (e.g. 15 ms)",
 static const signed char unit_dim[][3] = {{0, 0, 0}, {0, 0, 1}, {0, 0, -1}, {0, 0, 0}, {1, 0, -2}, {2, 1, -2}, {-1, 1, -2},
                                           {1, 0, 0}, {2, 0, 0}, {1, 0, -1}, {-1, 0, 1}, {-1, 0, 0}};
 
-typedef enum { K_NUM, K_PAIR, K_STR, K_ANY } Kind;
+typedef enum { K_NUM, K_PAIR, K_STR, K_BOOL, K_LIST, K_ANY } Kind;
 
 typedef enum {
   A_NONE,     /* read elsewhere (typed plan fields) or by a part not built yet */
@@ -38,7 +38,9 @@ typedef enum {
   A_KNOT,     /* fn_smooth: the model's spline knots smoothed in the dynamics, >= 0 */
   A_CONTACT,  /* a double of the spec (offset), positive */
   A_CONTACT_PAIR, /* two doubles of the spec (offset), 0 < lower < upper */
-  A_RADIUS, A_SPHERES
+  A_RADIUS, A_SPHERES,
+  A_PERIODIC,      /* periodic = true | false */
+  A_PERIODIC_FREE  /* periodic_free = ["coordinate", ...]: values left free by periodicity */
 } Act;
 
 typedef struct {
@@ -104,6 +106,8 @@ static const Field fields[] = {
     {"solver.print_level", K_NUM, U_PLAIN, A_PRINT, {0}, NULL, NULL, 0},
     {"solver.max_wall_time", K_NUM, U_TIME, A_WALL, {0}, NULL, NULL, 0},
     {"model.knot_smoothing", K_NUM, U_PLAIN, A_KNOT, {0}, NULL, NULL, 0},
+    {"periodic", K_BOOL, U_PLAIN, A_PERIODIC, {0}, NULL, NULL, 0},
+    {"periodic_free", K_LIST, U_PLAIN, A_PERIODIC_FREE, {0}, NULL, NULL, 0},
 };
 #define NFIELDS (sizeof fields / sizeof fields[0])
 static const char *const records[] = {"muscle", "torque_actuator", "bounds", "contact", "solver", "model"};
@@ -114,6 +118,7 @@ typedef struct {
   const HlProblem *P;
   char *err;
   size_t errlen;
+  const HlLoc *free_loc; /* where periodic_free was given (NULL: not given) */
 } Ctx;
 
 static int fail(Ctx *c, const HlLoc *loc, const char *fmt, ...) {
@@ -166,12 +171,36 @@ static int str_in(const char *s, const char *list) {
 
 static int spheres(Ctx *c, const HlPVal *v, const HlLoc *loc);
 
+/* periodic_free = ["pelvis_tx", ...]: coordinates of the model whose values periodicity leaves
+ * free (their speeds stay periodic); checked against `periodic` once every field is read */
+static int periodic_free(Ctx *c, const HlPVal *v, const HlLoc *loc, const char *path) {
+  TrackSpec *s = c->s;
+  if (v->kind != HL_PV_LIST) return fail(c, loc, "'%s' must be a list of coordinate names, found %s", path, kind_text(v));
+  for (size_t i = 0; i < v->n; i++) {
+    const HlPVal *x = &v->items[i];
+    if (x->kind != HL_PV_STR) return fail(c, loc, "%s[%zu] must be a coordinate name (a string), found %s", path, i, kind_text(x));
+    int k = s->model ? osim_find_coord(s->model, x->str) : -1;
+    if (k < 0)
+      return fail(c, loc, "%s[%zu]: no coordinate '%s' in the model %s", path, i, x->str,
+                  s->model && s->model->file ? s->model->file : "");
+    if (s->periodic_free) s->periodic_free[k] = 1;
+  }
+  c->free_loc = loc;
+  return 0;
+}
+
 /* One field: check its kind and unit, then apply it. */
 static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, const char *path) {
   TrackSpec *s = c->s;
   double x[2] = {0, 0};
   if (f->act == A_SPHERES) return spheres(c, v, loc);
   if (f->kind == K_ANY) return 0;
+  if (f->kind == K_BOOL) {
+    if (v->kind != HL_PV_BOOL) return fail(c, loc, "'%s' must be true or false, found %s", path, kind_text(v));
+    s->periodic = v->boolean ? 1 : 0;
+    return 0;
+  }
+  if (f->kind == K_LIST) return periodic_free(c, v, loc, path);
   if (f->kind == K_STR) {
     if (v->kind != HL_PV_STR) return fail(c, loc, "'%s' must be a string, found %s", path, kind_text(v));
     if (!str_in(v->str, f->strs)) return fail(c, loc, "%s = \"%s\" is not supported (expected %s; %s)", path, v->str, f->strs, f->why);
@@ -300,7 +329,8 @@ static const char known_text[] =
     "torque_activation, reserve, contact_stiffness, contact_dissipation, sphere_offset}, contact.{stiffness, "
     "dissipation, radius, static_friction, dynamic_friction, viscous_friction, transition_velocity, smoothing, "
     "velocity_switch, depth_switch, switch_floor, spheres}, solver.{name, "
-    "linear_solver, hessian, mu_strategy, tol, max_iter, print_level, max_wall_time}, model.knot_smoothing";
+    "linear_solver, hessian, mu_strategy, tol, max_iter, print_level, max_wall_time}, model.knot_smoothing, periodic, "
+    "periodic_free";
 
 /* Every field of record rec (under prefix, "" at the top). */
 static int walk(Ctx *c, const HlPVal *rec, const char *prefix) {
@@ -329,7 +359,7 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
     return -1;
   }
   const HlProblem *P = &p->problems[problem];
-  Ctx c = {s, p, P, err, errlen};
+  Ctx c = {s, p, P, err, errlen, NULL};
   if (P->mesh > 0) s->N = P->mesh;
   if (P->degree > 0) s->degree = P->degree;
   if (P->scheme && strcmp(P->scheme, "radau") != 0) return fail(&c, &P->loc, "scheme '%s' is not supported (radau only)", P->scheme);
@@ -344,6 +374,8 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
     }
   }
   if (P->fields && P->fields->kind == HL_PV_REC && walk(&c, P->fields, "")) return -1;
+  if (c.free_loc && !s->periodic)
+    return fail(&c, c.free_loc, "'periodic_free' needs 'periodic = true' (it names the coordinates periodicity leaves free)");
   s->problem = P->ncosts || P->nconstraints ? P : NULL;
   if (cond >= 0 && (size_t)cond < p->nconditions) {
     const HlCondition *C = &p->conditions[cond];

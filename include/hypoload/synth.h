@@ -9,12 +9,14 @@
  *     hip and knee follow the pelvis height (planar two-link inverse kinematics on the model's
  *     own forward kinematics); in flight the leg keeps its touchdown shape with a plantarflexion
  *     and knee-extension bump. The centre of pressure lies under the whole-body mass centre.
- *  2. synth_solve(): the optimal control problem of track.h on that template — muscle effort
- *     plus loose tracking of the template kinematics and GRF (GRF as controls at the template's
- *     centre of pressure, pelvis unactuated, muscles and reserves) — whose solution is a
- *     dynamically consistent, muscle-driven hop. Its motion is written as lab files with seeded
- *     measurement noise (synth_write), its muscle forces, activations and joint reactions as the
- *     truth of the twin experiment.
+ *  2. synth_solve(): the optimal control problem of track.h on that template. Periodic (the
+ *     default): exactly one cycle from mid-flight to mid-flight, x(T) = x(0) for every state,
+ *     contact phases prescribed by frequency and contact time, cost muscle effort plus a weak
+ *     kinematic template term (no GRF term: the GRF is predicted). Non-periodic: loose tracking
+ *     of the template kinematics and GRF over the template's record. GRF as controls, pelvis
+ *     unactuated, muscles and reserves. The solution is written as lab files with seeded
+ *     measurement noise (synth_write; a periodic cycle tiled over the record), its muscle
+ *     forces, activations and joint reactions as the truth of the twin experiment.
  * Library code never prints; errors come back in err. */
 #ifndef HYPOLOAD_SYNTH_H
 #define HYPOLOAD_SYNTH_H
@@ -61,7 +63,27 @@ typedef struct {
   double max_wall_s;   /* per solve (0: none) */
   int contact;         /* 1: the model's contact spheres (fixed K, c, centres) give the GRF;
                           0: GRF controls at the template's centre of pressure (1) */
+  double acc_weight;   /* TrackSpec.acc_weight: weight of the accelerations term (1) */
+  int periodic;        /* 1: one periodic cycle [0, 1/freq] from mid-flight (the hop's td0 and
+                          duration are replaced: first touchdown at (1/freq - contact) / 2);
+                          0: the template's own record, no periodicity (1) */
 } SynthSolveOptions;
+/* s_grf_v = 0 drops the GRF template term (the predictive hop); the horizontal scale is then
+ * dropped too. */
+
+/* A periodic cycle solved from mid-flight: its first touchdown in the cycle and the hop height
+ * of a ballistic flight of T - contact at g_eff, g_eff (T - contact)^2 / 8. */
+double synth_cycle_touchdown(const SynthHop *h);
+double synth_hop_height(const SynthHop *h, double contact);
+
+/* The written record of a periodic solve: the cycle tiled so that the record's first touchdown
+ * is at `before`, followed by `cycles` complete cycles and `after` seconds. */
+typedef struct {
+  double before;       /* s (0.2) */
+  int cycles;          /* complete cycles after the first touchdown (2) */
+  double after;        /* s (0.2) */
+} SynthRecord;
+void synth_record_defaults(SynthRecord *r);
 void synth_solve_defaults(SynthSolveOptions *o);
 
 /* Measurement noise added to the written lab files (Gaussian, seeded, independent samples). */
@@ -87,10 +109,13 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
 
 /* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.sto
  * (support force), <name>_id.sto (generalized forces of the solution) with noise, sampled every
- * noise->dt over the solution's span (cubic Hermite in q, linear in forces), and
- * <name>_truth.sto (mesh points, no noise: q, activations, tendon forces, JRF per joint in
- * ground, GRF). Returns 0 or < 0. */
+ * noise->dt (cubic Hermite in q, linear in forces), and <name>_truth.sto (mesh points, no
+ * noise: q, activations, tendon forces, JRF per joint in ground, GRF). rec NULL: over the
+ * solution's span; else r is one periodic cycle of a periodic solve (synth_solve with
+ * periodic = 1, h as given to it) tiled over rec's record (truth at the tiled mesh points),
+ * noise drawn after tiling. Returns 0 or < 0. */
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
-                const SynthNoise *noise, const char *dir, const char *name, char *err, size_t errlen);
+                const SynthNoise *noise, const SynthRecord *rec, const char *dir, const char *name,
+                char *err, size_t errlen);
 
 #endif

@@ -106,6 +106,13 @@ typedef struct {
    * are the two spheres of the foot farthest apart (the lower x in the body frame is the heel). */
   int stance_lock;          /* 0 (default) off */
   double stance_threshold;  /* N (20) */
+  /* periodicity (docs/TRACKING.md "Periodicity"): boundary constraints x(t1) = x(t0) for every
+   * state (q, qdot, torque activations, muscle activations and tendon forces), except the
+   * values (not the speeds) of the coordinates with periodic_free[c] set, e.g. a forward
+   * translation that advances every cycle. The states at t1 are those of the last collocation
+   * point (no path constraint holds there, so periodicity is what ties them). */
+  int periodic;             /* 0 (default) off */
+  unsigned char *periodic_free; /* size model->ncoords, all 0 by track_spec_defaults */
   double bound_floor[3];    /* least range of q, qdot, qddot for the bounds of 6.5 (a coordinate the
                                reference holds constant gets [v - f - 0.1|v|, v + f + 0.1|v|]);
                                1e-3 each (rad or m, per s, per s^2) */
@@ -115,6 +122,8 @@ typedef struct {
   double s_grf_h, s_grf_v;  /* 5.1 N, 50 N */
   double s_res;             /* 2 N m */
   double w_act;             /* weight of sum a_tau^2 for pure torque actuators (w2) */
+  double acc_weight;        /* multiplies the built-in accelerations term (1; the predictive hop
+                               of synth raises it: a regulariser, Falisse et al. 2019) */
   double res_bound;         /* |reserve| bound, N m (50) */
   /* transcription and solver */
   int N, degree;            /* 50, 3 */
@@ -217,6 +226,11 @@ typedef struct {
   double contact_k, contact_c; /* solved K (N/m^2) and c (s/m) */
   double *sphere_centre; /* 3 nspheres: solved centres, body frame, m */
   double max_residual;   /* max |tau - actuator| over mesh points */
+  double x0_periodic_err;/* periodic: max |x(t1) - x(t0)| over the constrained states (unscaled:
+                            rad, m, per s, activations, normalised tendon force); NAN otherwise */
+  double *x_end;         /* states at t1 (nx: q, qdot, a_tau, a, F~_T), x_start at t0 */
+  double *x_start;
+  int nx;
   char worst[128];       /* name of the worst dynamics residual ("pelvis_tx at t=0.51") */
   /* cost terms of the kept solution, each integrated with the objective's quadrature, so that
    * they add up to obj[guess]: a study's cost.NAME terms (named NAME, in the problem's order)
@@ -249,8 +263,9 @@ OcpProblem *track_problem_ocp(TrackProblem *P);
 /* guess 0 data-informed, 1 zero: the scaled NLP variable vector z (size nlp_n). Returns 0. */
 int track_problem_guess(TrackProblem *P, int guess, double *z);
 /* First NLP row and row count of path block `block` ("dynamics", "hill", "activation",
- * "contact", "constraints": the problem block's) in interval k; -1 when the problem has no
- * such block. */
+ * "contact", "constraints": the problem block's, "stance") in interval k, or of the boundary
+ * block "periodic" (after every interval's rows, k ignored); -1 when the problem has no such
+ * block. */
 int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count);
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
  * number of coordinates over their threshold. */

@@ -33,6 +33,12 @@ def metrics(out):
             t = r["trial"]
             for k in ("contact_s", "frequency_hz", "peak_grf_bw", "impulse_bw_s"):
                 got[(t, k)] = float(r[k])
+            # the periodic hop (docs/SYNTH.md): x(T) = x(0), so the vertical impulse per cycle
+            # carries the emulated weight, level BW T, to the discretisation (1 %)
+            if "impulse_ratio" in r:
+                ratio, per = float(r["impulse_ratio"]), float(r["periodic_err"])
+                CHECKS.append((t, "impulse / (level BW T) = %.4f within 1 %%" % ratio, abs(ratio - 1) <= 0.01))
+                CHECKS.append((t, "periodic: largest |x(T) - x(0)| = %.3g" % per, per <= 1e-6))
             tr = read_sto(os.path.join(out, t + "_truth.sto"))
             for m in MUSCLES:
                 got[(t, "force." + m)] = max(tr[m + ".tendon_force"])

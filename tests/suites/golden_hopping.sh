@@ -22,5 +22,18 @@ printf 'subject P { mass = 80 kg\n model = bundled("hopper2d") }\nproblem p { me
 rc=$?
 if [ $rc -eq 1 ] && grep -q "bad.study:5:.*hops" "$tmp/e"; then echo "ok: condition without hops: exit 1 with file:line"
 else echo "FAIL: condition without hops: exit $rc"; cat "$tmp/e"; exit 1; fi
+# inconsistent options of the periodic problem: user errors naming the file and line
+sed 's/^  record.cycles = 1/  template.cycles = 1/' tests/golden/hopping_reduced.study >"$tmp/per1.study"
+sed 's/^  contact_spheres = 0/  contact_spheres = 1/' tests/golden/hopping_reduced.study >"$tmp/per2.study"
+sed 's/^  periodic = true/  periodic = 1/' tests/golden/hopping_reduced.study >"$tmp/per3.study"
+for k in 1 2 3; do
+  "$HYPOLOAD" synth "$tmp/per$k.study" --out "$tmp/bad$k" >"$tmp/o" 2>"$tmp/e"
+  rc=$?
+  case $k in 1) want="per1.study:[0-9]*:[0-9]*: problem 'synthetic_hop': 'template.cycles' is not used by the periodic problem";;
+             2) want="per2.study:[0-9]*:[0-9]*: problem 'synthetic_hop': the periodic problem prescribes the contact phases";;
+             3) want="per3.study:[0-9]*:[0-9]*: .*'periodic' must be true or false";; esac
+  if [ $rc -eq 1 ] && grep -q "$want" "$tmp/e"; then echo "ok: periodic with an inconsistent option ($k): exit 1 with file:line"
+  else echo "FAIL: periodic with an inconsistent option ($k): exit $rc"; cat "$tmp/e"; exit 1; fi
+done
 "$HYPOLOAD" synth >"$tmp/o" 2>"$tmp/e"
 [ $? -eq 1 ] && echo "ok: no arguments: usage, exit 1" || { echo "FAIL: no arguments"; exit 1; }

@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -163,12 +164,136 @@ static void test_bad_inputs(void **st) {
   }
 }
 
+/* The periodic predictive hop (synth_solve, coarse mesh and surrogates to stay fast): the states
+ * at both ends agree, the vertical impulse per cycle carries the emulated weight m g_eff T
+ * (within 1 %: with x(T) = x(0) the body's vertical momentum returns), the tiled record repeats
+ * with period T and has no jump where the copies meet; periodic-only options are refused on a
+ * non-periodic solution. */
+static void test_periodic_hop(void **st) {
+  (void)st;
+  OsimModel *m = load();
+  SynthHop h;
+  synth_hop_defaults(&h);
+  h.level = 0.5, h.freq = 2.16, h.contact = 0.32, h.duration = 1; /* periodic: duration and td0 replaced */
+  SynthSolveOptions o;
+  synth_solve_defaults(&o);
+  o.N = 16, o.n_samples = 300, o.contact = 0, o.s_rot = 10 * M_PI / 180, o.s_grf_v = 0, o.acc_weight = 1000, o.max_iter = 500;
+  char dir[] = "/tmp/hl_synth_XXXXXX", err[1024] = "";
+  assert_non_null(mkdtemp(dir));
+  TrackResult r;
+  int muscle[64];
+  int rc = synth_solve(m, &h, &o, dir, "hop", &r, muscle, err, sizeof err);
+  if (rc) print_message("%s %s\n", err, r.message);
+  assert_int_equal(rc, 0);
+  double T = 1 / h.freq, bw = h.mass * h.g0, step = T / r.nt;
+  assert_int_equal(r.nt, 16);
+  assert_true(fabs(r.t[r.nt - 1] + step - T) < 1e-9); /* exactly one period */
+  print_message("periodicity %.3g, %d iterations\n", r.x0_periodic_err, r.iters[0]);
+  assert_true(r.x0_periodic_err < 1e-6);
+  for (int i = 0; i < r.nx; i++) assert_true(fabs(r.x_end[i] - r.x_start[i]) < 1e-6);
+  /* no force at the ends (mid-flight) */
+  assert_true(r.grf[1] == 0 && r.grf[(size_t)(r.nt - 1) * 3 * r.ngrf + 1] == 0);
+  double imp = 0;
+  for (int k = 0; k < r.nt; k++) imp += r.grf[(size_t)k * 3 * r.ngrf + 1] * step; /* the piecewise-constant control */
+  print_message("impulse %.4f BW s, level BW T %.4f BW s (ratio %.5f); model mass %.3f kg\n", imp / bw, h.level * T,
+                imp / (h.level * bw * T), osim_total_mass(m));
+  assert_true(fabs(imp - h.level * bw * T) < 0.01 * h.level * bw * T);
+  /* tile it: first touchdown at 0.17 s, one cycle, 0.2 s after; no noise to compare copies */
+  SynthNoise nz;
+  synth_noise_defaults(&nz);
+  nz.angle = nz.translation = nz.force = nz.cop = nz.moment = 0, nz.dt = 0.002;
+  SynthRecord rec = {0.17, 1, 0.2};
+  assert_int_equal(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", err, sizeof err), 0);
+  char path[256];
+  snprintf(path, sizeof path, "%s/hop.mot", dir);
+  DataTable *K = NULL, *G = NULL, *Tr = NULL;
+  DataError de;
+  assert_int_equal(data_table_read(path, NULL, &K, &de), 0);
+  snprintf(path, sizeof path, "%s/hop_grf.mot", dir);
+  assert_int_equal(data_table_read(path, NULL, &G, &de), 0);
+  snprintf(path, sizeof path, "%s/hop_truth.sto", dir);
+  assert_int_equal(data_table_read(path, NULL, &Tr, &de), 0);
+  double dur = 0.17 + T + 0.2;
+  assert_true(fabs(K->time[K->nrows - 1] - dur) < nz.dt);
+  /* period T: a sample and the one T later agree (up to the file's digits); the largest
+   * sample-to-sample step anywhere is small (no jump where the copies meet) */
+  size_t shift = (size_t)0, nr = K->nrows;
+  double best = 1;
+  for (size_t i = 1; i < nr; i++)
+    if (fabs(K->time[i] - K->time[0] - T) < best) best = fabs(K->time[i] - K->time[0] - T), shift = i;
+  for (size_t c = 0; c < K->ncols; c++) {
+    const double *x = data_table_col(K, c);
+    double maxstep = 0;
+    for (size_t i = 1; i < nr; i++) maxstep = fmax(maxstep, fabs(x[i] - x[i - 1]));
+    assert_true(maxstep < 0.02); /* rad or m per 2 ms */
+    if (fabs(K->time[shift] - K->time[0] - T) < 1e-9) /* the sample step divides T only by chance */
+      for (size_t i = 0; i + shift < nr; i++) assert_true(fabs(x[i + shift] - x[i]) < 1e-6);
+  }
+  /* the same at the wrap point itself: the hermite segment from the last mesh point back to the first */
+  long ty = data_table_find(K, "pelvis_ty");
+  assert_true(ty >= 0);
+  double tdc = synth_cycle_touchdown(&h); /* the cycle's touchdown: its first contact interval */
+  for (int k = 0; k < r.nt; k++)
+    if (r.grf[(size_t)k * 3 * r.ngrf + 1] > 20) {
+      tdc = r.t[k];
+      break;
+    }
+  assert_true(fabs(tdc - synth_cycle_touchdown(&h)) <= step);
+  double wrap = 0.17 - tdc + T; /* record time of the cycle's end (= start) */
+  for (size_t i = 2; i < nr; i++)
+    if (K->time[i - 1] <= wrap && K->time[i] > wrap) {
+      double d1 = data_table_col(K, (size_t)ty)[i] - data_table_col(K, (size_t)ty)[i - 1];
+      double d0 = data_table_col(K, (size_t)ty)[i - 1] - data_table_col(K, (size_t)ty)[i - 2];
+      assert_true(fabs(d1 - d0) < 1e-4); /* smooth: the step hardly changes across the wrap */
+    }
+  /* two touchdowns 0.17 s and 0.17 s + T into the record, the force 0 before the first */
+  long fy = data_table_find(G, "ground_force_vy");
+  int ntd = 0;
+  for (size_t i = 1; i < G->nrows; i++) {
+    double a = data_table_col(G, (size_t)fy)[i - 1], b = data_table_col(G, (size_t)fy)[i];
+    if (a < 20 && b >= 20) {
+      double t = G->time[i];
+      assert_true(fabs(t - (0.17 + ntd * T)) < 2 * step);
+      ntd++;
+    }
+  }
+  assert_int_equal(ntd, 2);
+  /* truth: the tiled mesh points, increasing times, inside the record */
+  assert_true(Tr->nrows > (size_t)r.nt);
+  for (size_t i = 1; i < Tr->nrows; i++) assert_true(Tr->time[i] > Tr->time[i - 1]);
+  assert_true(Tr->time[0] >= 0 && Tr->time[Tr->nrows - 1] <= dur + 1e-9);
+  data_table_free(K), data_table_free(G), data_table_free(Tr);
+  /* bad input: tiling a solution that is not periodic; no GRF term without periodicity */
+  double save = r.x0_periodic_err;
+  r.x0_periodic_err = NAN;
+  assert_true(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "bad", err, sizeof err) < 0);
+  assert_non_null(strstr(err, "needs a periodic solution"));
+  r.x0_periodic_err = save;
+  rec.cycles = 0;
+  assert_true(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "bad", err, sizeof err) < 0);
+  assert_non_null(strstr(err, "cycles 0"));
+  track_result_free(&r);
+  o.periodic = 0, o.s_grf_v = 0;
+  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "needs the periodic problem"));
+  track_result_free(&r);
+  o.periodic = 2;
+  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "periodic = 2"));
+  track_result_free(&r);
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_moon),
       cmocka_unit_test(test_earth),
       cmocka_unit_test(test_half),
       cmocka_unit_test(test_bad_inputs),
+      cmocka_unit_test(test_periodic_hop),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -228,6 +228,55 @@ static void test_bad_input(void **state) {
   assert_true(track_spec_defaults(&s, NULL, f->tr, err, sizeof err) < 0);
 }
 
+/* Periodicity: x(t1) = x(t0) for every state but the free forward translation, on a walking
+ * window that is not a cycle (so the constraint has to act), torque-driven. */
+static void test_periodic(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  TrackResult r;
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.80, s.N = 6, s.guesses = 1;
+  int ptx = coord(f->m, "pelvis_tx"), n = f->m->ncoords;
+  /* a free coordinate without periodicity is an inconsistent spec */
+  s.periodic_free[ptx] = 1;
+  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "'pelvis_tx' is marked periodic_free but the problem is not periodic"));
+  track_result_free(&r);
+  s.periodic = 1;
+  TrackProblem *P = NULL;
+  assert_int_equal(track_problem_new(&s, &P, err, sizeof err), 0);
+  int cnt, row = track_problem_rows(P, "periodic", 0, &cnt);
+  int nx = ocp_nx(track_problem_ocp(P));
+  assert_int_equal(cnt, nx - 1); /* every state but pelvis_tx's value */
+  assert_int_equal(row + cnt, nlp_m(ocp_nlp(track_problem_ocp(P)))); /* after every interval's rows */
+  track_problem_free(P);
+  int rc = track_solve(&s, &r, err, sizeof err);
+  if (rc) print_message("%s %s\n", err, r.message);
+  assert_int_equal(rc, 0);
+  assert_int_equal(r.nx, nx);
+  print_message("periodicity error %.3g, pelvis_tx %.4f -> %.4f m\n", r.x0_periodic_err, r.x_start[ptx], r.x_end[ptx]);
+  assert_true(r.x0_periodic_err < 1e-6);
+  for (int i = 0; i < nx; i++)
+    if (i != ptx) assert_true(fabs(r.x_end[i] - r.x_start[i]) < 1e-6);
+  /* the free translation is not held (its ends differ), its speed is periodic */
+  assert_true(fabs(r.x_end[ptx] - r.x_start[ptx]) > 0.01);
+  assert_true(fabs(r.x_end[n + ptx] - r.x_start[n + ptx]) < 1e-6);
+  /* the walking window is not a cycle: the knee's reference differs at both ends, so the
+   * periodic solution has to depart from it */
+  int knee = coord(f->m, "knee_angle_r");
+  assert_true(fabs(r.q_ref[knee] - r.q_ref[(r.nt - 1) * n + knee]) > 0.05);
+  assert_true(r.rmse[knee] > 0.002);
+  track_result_free(&r);
+  /* without periodicity the ends differ */
+  s.periodic = 0, s.periodic_free[ptx] = 0;
+  assert_int_equal(track_solve(&s, &r, err, sizeof err), 0);
+  assert_true(isnan(r.x0_periodic_err));
+  assert_true(fabs(r.x_end[knee] - r.x_start[knee]) > 0.05);
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
 static void test_from_plan(void **state) {
   Fix *f = *state;
   TrackSpec s;
@@ -256,6 +305,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
+      cmocka_unit_test(test_periodic),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -455,13 +455,28 @@ static void test_track_cost(void **state) {
                           {"  solver.linear_solver = \"ma27\"", "solver.linear_solver = \"ma27\" is not supported (expected mumps; the IPOPT build)"},
                           {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"},
                           {"  model.knot_smoothing = -1 deg", "'model.knot_smoothing' must be 0 (OpenSim's splines exactly) or a positive width"},
-                          {"  solver.hessian = \"bfgs\"", "solver.hessian = \"bfgs\" is not supported (expected exact|limited-memory"}};
+                          {"  solver.hessian = \"bfgs\"", "solver.hessian = \"bfgs\" is not supported (expected exact|limited-memory"},
+                          {"  periodic = 1", "t.study:4:14: problem 'tracking': 'periodic' must be true or false, found a number"},
+                          {"  periodic_free = [\"pelvis_tx\"]", "t.study:4:19: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
+                          {"  periodic = false\n  periodic_free = [\"pelvis_tx\"]", "t.study:5:19: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
+                          {"  periodic = true\n  periodic_free = [\"pelvis_xx\"]", "t.study:5:19: problem 'tracking': periodic_free[0]: no coordinate 'pelvis_xx' in the model"}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     LangStudy *st = load_protocol(1, bad[i][0]);
     err[0] = 0;
     assert_true(track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err) < 0);
     if (!strstr(err, bad[i][1])) fail_msg("got '%s'\nexpected '%s'", err, bad[i][1]);
     lang_study_free(st);
+  }
+  s.periodic = 0; /* the cases above may have set periodicity before failing */
+  memset(s.periodic_free, 0, (size_t)m->ncoords);
+  /* periodicity with the forward translation left free */
+  {
+    LangStudy *sp = load_protocol(1, "  periodic = true\n  periodic_free = [\"pelvis_tx\"]");
+    if (track_spec_from_plan(&s, lang_study_plan(sp), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    assert_int_equal(s.periodic, 1);
+    for (int c = 0; c < m->ncoords; c++) assert_int_equal(s.periodic_free[c], c == osim_find_coord(m, "pelvis_tx"));
+    s.periodic = 0, s.periodic_free[osim_find_coord(m, "pelvis_tx")] = 0;
+    lang_study_free(sp);
   }
   /* a study may ask for the exact Hessian instead of the protocol's L-BFGS */
   LangStudy *se = load_protocol(1, "  solver.hessian = \"exact\"");
