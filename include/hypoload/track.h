@@ -99,11 +99,13 @@ typedef struct {
   double centre_bound;      /* m, +- around each initial centre in x, y, z (0.025) */
   int contact_free;         /* bit 0: K and c static parameters; bit 1: centres (3 = both) */
   ContactConsts contact;    /* friction and smoothing constants (contact_default_consts) */
-  /* prescribed contact phases (grf_mode TRACK_GRF_CONTROL; used by synth): where a load's
-   * measured vertical force exceeds stance_threshold at a mesh point, the foot's heel sphere
-   * (x, y) and toe sphere (y) centres stay where the reference kinematics put them (ground
-   * frame); elsewhere the load's u_GRF is 0. Vertical u_GRF >= 0 throughout. The heel and toe
-   * are the two spheres of the foot farthest apart (the lower x in the body frame is the heel). */
+  /* prescribed contact phases (grf_mode TRACK_GRF_CONTROL; used by synth): in a mesh interval
+   * whose measured vertical force at the midpoint exceeds stance_threshold (a contact interval)
+   * the load's u_GRF is free (vertical >= 0) and the foot's heel sphere (x, y) and toe sphere (y)
+   * centres are held, at both mesh points of the interval, where the reference kinematics put
+   * them at its midpoint (ground frame); in every other interval the load's u_GRF is 0. The heel
+   * and toe are the two spheres of the foot farthest apart (the lower x in the body frame is the
+   * heel). docs/TRACKING.md "Prescribed contact phases". */
   int stance_lock;          /* 0 (default) off */
   double stance_threshold;  /* N (20) */
   /* periodicity (docs/TRACKING.md "Periodicity"): boundary constraints x(t1) = x(t0) for every
