@@ -152,6 +152,16 @@ static int set_option(IpoptProblem ip, const char *key, const char *val, char *e
   return 0;
 }
 
+/* MUMPS's automatic fill-reducing ordering (mumps_pivot_order 7, IPOPT's default) picks SCOTCH
+ * for these KKT matrices, and Debian's SCOTCH 7 orders with one thread per core, whose result
+ * depends on the threads' timing: the same problem then got a slightly different ordering, so
+ * different rounding, a different IPOPT path and sometimes a different local optimum from one
+ * run to the next (docs/PERFORMANCE.md "The default study"). One SCOTCH thread makes a solve
+ * reproducible and costs nothing measurable (the ordering is computed once per solve); SCOTCH
+ * stays, being the fastest ordering here. SCOTCH reads the variable whenever it sets up an
+ * ordering; a value the user set is kept. */
+static void reproducible_ordering(void) { setenv("SCOTCH_PTHREAD_NUMBER", "1", 0); }
+
 static int map_status(enum ApplicationReturnStatus s, int stop) {
   switch (s) {
   case Solve_Succeeded: return NLP_CONVERGED;
@@ -218,6 +228,7 @@ int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
   }
   SetIntermediateCallback(ip, cb_iter);
   nlp_eval_reset(P);
+  reproducible_ordering();
   double obj = NAN;
   enum ApplicationReturnStatus s =
       IpoptSolve(ip, res->z, res->g, &obj, res->lambda, res->zl_mult, res->zu_mult, &c);

@@ -1620,7 +1620,10 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   NlpOption opts[MAXOPT] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"},
                             {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
   int nopt = NOPT;
+  char hist[16];
+  snprintf(hist, sizeof hist, "%d", s->lbfgs_history);
   if (s->lbfgs) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
+  if (s->lbfgs && s->lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
   for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
   NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s,
                        .progress = s->progress, .progress_ud = s->progress_ud};

@@ -34,7 +34,7 @@ typedef enum { K_NUM, K_PAIR, K_STR, K_ANY } Kind;
 typedef enum {
   A_NONE,     /* read elsewhere (typed plan fields) or by a part not built yet */
   A_FIXED,    /* must equal fixed[] (this version does not vary it) */
-  A_GRAVITY, A_K_TENDON, A_V_MAX, A_TAU_ACT, A_T_MAX, A_W_ACT, A_RESERVE, A_PRINT, A_WALL, A_HESSIAN,
+  A_GRAVITY, A_K_TENDON, A_V_MAX, A_TAU_ACT, A_T_MAX, A_W_ACT, A_RESERVE, A_PRINT, A_WALL, A_HESSIAN, A_HISTORY,
   A_KNOT,     /* fn_smooth: the model's spline knots smoothed in the dynamics, >= 0 */
   A_CONTACT,  /* a double of the spec (offset), positive */
   A_CONTACT_PAIR, /* two doubles of the spec (offset), 0 < lower < upper */
@@ -98,6 +98,7 @@ static const Field fields[] = {
     {"solver.name", K_STR, U_PLAIN, A_FIXED, {0}, "ipopt", "track_solve", 0},
     {"solver.linear_solver", K_STR, U_PLAIN, A_FIXED, {0}, "mumps", "the IPOPT build", 0},
     {"solver.hessian", K_STR, U_PLAIN, A_HESSIAN, {0}, "exact|limited-memory", "the IPOPT Hessian options", 0},
+    {"solver.limited_memory_max_history", K_NUM, U_PLAIN, A_HISTORY, {0}, NULL, NULL, 0},
     {"solver.mu_strategy", K_STR, U_PLAIN, A_FIXED, {0}, "adaptive", "track_solve", 0},
     {"solver.tol", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL, 0},
     {"solver.max_iter", K_ANY, U_PLAIN, A_NONE, {0}, NULL, NULL, 0},
@@ -229,6 +230,10 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
     if (x[0] != floor(x[0]) || x[0] < 0 || x[0] > 12) return fail(c, loc, "'%s' must be a whole number in 0..12", path);
     s->print_level = (int)x[0];
     return 0;
+  case A_HISTORY:
+    if (x[0] != floor(x[0]) || x[0] < 1 || x[0] > 100) return fail(c, loc, "'%s' must be a whole number in 1..100", path);
+    s->lbfgs_history = (int)x[0];
+    return 0;
   case A_WALL:
     if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
     s->max_wall_s = x[0];
@@ -300,7 +305,7 @@ static const char known_text[] =
     "torque_activation, reserve, contact_stiffness, contact_dissipation, sphere_offset}, contact.{stiffness, "
     "dissipation, radius, static_friction, dynamic_friction, viscous_friction, transition_velocity, smoothing, "
     "velocity_switch, depth_switch, switch_floor, spheres}, solver.{name, "
-    "linear_solver, hessian, mu_strategy, tol, max_iter, print_level, max_wall_time}, model.knot_smoothing";
+    "linear_solver, hessian, limited_memory_max_history, mu_strategy, tol, max_iter, print_level, max_wall_time}, model.knot_smoothing";
 
 /* Every field of record rec (under prefix, "" at the top). */
 static int walk(Ctx *c, const HlPVal *rec, const char *prefix) {

@@ -455,7 +455,9 @@ static void test_track_cost(void **state) {
                           {"  solver.linear_solver = \"ma27\"", "solver.linear_solver = \"ma27\" is not supported (expected mumps; the IPOPT build)"},
                           {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"},
                           {"  model.knot_smoothing = -1 deg", "'model.knot_smoothing' must be 0 (OpenSim's splines exactly) or a positive width"},
-                          {"  solver.hessian = \"bfgs\"", "solver.hessian = \"bfgs\" is not supported (expected exact|limited-memory"}};
+                          {"  solver.hessian = \"bfgs\"", "solver.hessian = \"bfgs\" is not supported (expected exact|limited-memory"},
+                          {"  solver.limited_memory_max_history = 2.5", "'solver.limited_memory_max_history' must be a whole number in 1..100"},
+                          {"  solver.limited_memory_max_history = 0", "'solver.limited_memory_max_history' must be a whole number in 1..100"}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     LangStudy *st = load_protocol(1, bad[i][0]);
     err[0] = 0;
@@ -468,6 +470,10 @@ static void test_track_cost(void **state) {
   if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
   assert_true(s.lbfgs == 0);
   lang_study_free(se);
+  se = load_protocol(1, "  solver.limited_memory_max_history = 8");
+  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  assert_true(s.lbfgs_history == 8);
+  lang_study_free(se);
   /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
   LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
                                    "  torque_actuator.activation_weight = 0.5\n  bounds.reserve = [-30 N*m, 30 N*m]\n"
@@ -478,6 +484,7 @@ static void test_track_cost(void **state) {
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
   assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
   assert_true(s.lbfgs == 1); /* the protocol's solver.hessian = "limited-memory" (the paper's L-BFGS) */
+  assert_true(s.lbfgs_history == 3); /* the protocol's solver.limited_memory_max_history */
   for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
   /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
   assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
