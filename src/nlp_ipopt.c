@@ -158,8 +158,8 @@ static int set_option(IpoptProblem ip, const char *key, const char *val, char *e
  * different rounding, a different IPOPT path and sometimes a different local optimum from one
  * run to the next (docs/PERFORMANCE.md "The default study"). One SCOTCH thread makes a solve
  * reproducible and costs nothing measurable (the ordering is computed once per solve); SCOTCH
- * stays, being the fastest ordering here. SCOTCH reads the variable whenever it sets up an
- * ordering; a value the user set is kept. */
+ * stays, being the fastest ordering here. Set before the solve, so before SCOTCH first reads it;
+ * a value the user set is kept. */
 static void reproducible_ordering(void) { setenv("SCOTCH_PTHREAD_NUMBER", "1", 0); }
 
 static int map_status(enum ApplicationReturnStatus s, int stop) {

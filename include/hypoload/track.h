@@ -125,7 +125,7 @@ typedef struct {
   int lbfgs;                /* 1: IPOPT's limited-memory (L-BFGS) Hessian, the paper's choice; 0
                                (default): the exact Hessian of the OCP layer (docs/TRACKING.md) */
   int lbfgs_history;        /* L-BFGS: IPOPT's limited_memory_max_history (pairs kept); 0: IPOPT's
-                               default, 6 (the cowburn2024 protocol sets 3, docs/PERFORMANCE.md) */
+                               default, 6, which the cowburn2024 protocol keeps */
   int print_level;          /* IPOPT print level (0) */
   double max_wall_s;        /* per solve; <= 0 none */
   int guesses;              /* bit 0 data-informed, bit 1 zero (3 = both) */

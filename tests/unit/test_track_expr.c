@@ -473,6 +473,7 @@ static void test_track_cost(void **state) {
   se = load_protocol(1, "  solver.limited_memory_max_history = 8");
   if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
   assert_true(s.lbfgs_history == 8);
+  s.lbfgs_history = 0; /* track_spec_from_plan sets only the fields the study has */
   lang_study_free(se);
   /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
   LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
@@ -484,7 +485,7 @@ static void test_track_cost(void **state) {
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
   assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
   assert_true(s.lbfgs == 1); /* the protocol's solver.hessian = "limited-memory" (the paper's L-BFGS) */
-  assert_true(s.lbfgs_history == 3); /* the protocol's solver.limited_memory_max_history */
+  assert_true(s.lbfgs_history == 0); /* the protocol keeps IPOPT's L-BFGS history (6) */
   for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
   /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
   assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
