@@ -459,7 +459,9 @@ static void test_track_cost(void **state) {
                           {"  periodic = 1", "t.study:4:14: problem 'tracking': 'periodic' must be true or false, found a number"},
                           {"  periodic_free = [\"pelvis_tx\"]", "t.study:4:19: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
                           {"  periodic = false\n  periodic_free = [\"pelvis_tx\"]", "t.study:5:19: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
-                          {"  periodic = true\n  periodic_free = [\"pelvis_xx\"]", "t.study:5:19: problem 'tracking': periodic_free[0]: no coordinate 'pelvis_xx' in the model"}};
+                          {"  periodic = true\n  periodic_free = [\"pelvis_xx\"]", "t.study:5:19: problem 'tracking': periodic_free[0]: no coordinate 'pelvis_xx' in the model"},
+                          {"  solver.limited_memory_max_history = 2.5", "'solver.limited_memory_max_history' must be a whole number in 1..100"},
+                          {"  solver.limited_memory_max_history = 0", "'solver.limited_memory_max_history' must be a whole number in 1..100"}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     LangStudy *st = load_protocol(1, bad[i][0]);
     err[0] = 0;
@@ -483,6 +485,11 @@ static void test_track_cost(void **state) {
   if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
   assert_true(s.lbfgs == 0);
   lang_study_free(se);
+  se = load_protocol(1, "  solver.limited_memory_max_history = 8");
+  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  assert_true(s.lbfgs_history == 8);
+  s.lbfgs_history = 0; /* track_spec_from_plan sets only the fields the study has */
+  lang_study_free(se);
   /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
   LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
                                    "  torque_actuator.activation_weight = 0.5\n  bounds.reserve = [-30 N*m, 30 N*m]\n"
@@ -493,6 +500,7 @@ static void test_track_cost(void **state) {
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
   assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
   assert_true(s.lbfgs == 1); /* the protocol's solver.hessian = "limited-memory" (the paper's L-BFGS) */
+  assert_true(s.lbfgs_history == 0); /* the protocol keeps IPOPT's L-BFGS history (6) */
   for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
   /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
   assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
