@@ -59,10 +59,9 @@ HEADER = """\
 # Why these tolerances (solver output differs in the last digits across machines, and IPOPT may
 # stop at a slightly different point of a flat optimum, tol 1e-4):
 #  jobs.*          exact: every job must converge.
-#  grf.*           5 %: the vertical GRF is tracked (50 N scale). Caveat: the 0.5 g hop has a second
-#                  local optimum (found with the protocol's limited-memory Hessian: cost 10.60 against
-#                  10.25, less effort-GRF trade-off, GRF peak 9 % and impulse 12 % higher, hip and
-#                  ankle JRF 10-13 % higher); a solve that lands there fails here, on purpose.
+#  grf.*           5 %: the vertical GRF is tracked (50 N scale). Caveat: hops have more than one
+#                  local optimum (on the first data set the 0.5 g hop reached cost 10.60 or 10.25
+#                  depending on the Hessian); a solve that lands on another one fails here, on purpose.
 #  jrf.*           10 %: sums of muscle forces and GRF along the leg; moderately determined.
 #  njm.*           15 %, floor 0.03 N m/kg (impulse 0.03 N m s/kg): net moments are tracked only
 #                  through the kinematics here (no ID file), and impulses of a moment that changes
