@@ -21,8 +21,9 @@ synth-twin: $(B)/rel/synth_twin
 run-default: $(B)/rel/hypoload
 	@echo "hypoload: the default study: 25 synthetic hops (5 gravity levels x 5) tracked with the"
 	@echo "cowburn2024 protocol (mesh 50, both guesses, contact spheres, 15 muscles)."
-	@echo "Expected duration on this 2-core machine: about 1500 s of CPU (50 jobs of 15-80 s each),"
-	@echo "so about 12-13 minutes with both cores free (17 min measured before a stalled guess was"
-	@echo "capped at 3000 iterations; 22-30 min on a shared machine; docs/PERFORMANCE.md). Ctrl-C:"
+	@echo "Expected duration on this 2-core machine: about 14 minutes with both cores free (13 min"
+	@echo "58 s measured 2026-12-14, 1600 s of CPU; longer if other work shares the cores;"
+	@echo "docs/PERFORMANCE.md 'The default study'). One zero guess stops at the 3000-iteration cap"
+	@echo "without converging, so the run ends with exit 2; its trial keeps the other guess. Ctrl-C:"
 	@echo "finished jobs are kept and a rerun resumes."
 	$(B)/rel/hypoload run studies/hopping_hypogravity.study -j 2
