@@ -976,23 +976,22 @@ static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, do
   NlpProblem *nlp = ocp_nlp(O);
   double *gl = nlp_gl(nlp), *gu = nlp_gu(nlp), *zl = nlp_zl(nlp), *zu = nlp_zu(nlp);
   int N = b->s->N, d = b->s->degree;
+  size_t nd1 = (size_t)b->nd + 1;
+  double *dm = dv + nd1, *dp = dv + 2 * nd1; /* the midpoints before and after mesh point i */
   for (int i = 0; i < N; i++) {
     int cnt, row = track_problem_rows(P, "stance", i, &cnt);
     double ti = ocp_point_time(O, i * d), h = ocp_point_time(O, (i + 1) * d) - ti;
+    data_at(b, ti - h / 2, dm);
+    data_at(b, ti + h / 2, dp);
+    data_at(b, ti, dv); /* the data of the mesh point itself (the rows subtract them) */
     for (int k = 0; k < b->s->ngrf; k++) {
       int j = b->cop_of[k];
       if (j < 0) continue;
       /* this interval and the one before: contact at their midpoints? */
-      data_at(b, ti - h / 2, dv);
-      int before = i > 0 && dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-      double Lb[4];
-      memcpy(Lb, dv + b->d_lock + 4 * j, sizeof Lb);
-      data_at(b, ti + h / 2, dv);
-      int contact = dv[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-      double L[4];
-      memcpy(L, dv + b->d_lock + 4 * j, sizeof L);
+      int before = i > 0 && dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      int contact = dp[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      const double *Lb = dm + b->d_lock + 4 * j, *L = dp + b->d_lock + 4 * j;
       const double *hold = contact ? L : Lb; /* the foot's place in the adjacent contact interval */
-      data_at(b, ti, dv); /* the data of the mesh point itself (the rows subtract them) */
       const double *Li = dv + b->d_lock + 4 * j;
       int held = contact || before;
       for (int a = 0; a < 3 && row >= 0; a++) {
@@ -1616,7 +1615,8 @@ int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t 
     track_problem_free(P);
     return rc;
   }
-  double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
+  /* room for three samples: lock_bounds reads the data at a mesh point and both midpoints */
+  double *dv = arena_calloc(&b->a, 3 * ((size_t)b->nd + 1), sizeof(double));
   if (!dv || ocp_transcribe(P->O, s->N, s->degree)) {
     set_err(err, errlen, -1, "track: transcription: %s", ocp_error(P->O));
     track_problem_free(P);
