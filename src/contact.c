@@ -1,10 +1,17 @@
 /* contact.c: smooth Hunt-Crossley sphere-ground contact force (FORMULATION.md section 3). */
 #include "hypoload/contact.h"
 
+#include <math.h>
+
 ContactConsts contact_default_consts(void) {
   ContactConsts k = {.mu_static = 0.8, .mu_dynamic = 0.8, .mu_viscous = 0.5, .v_trans = 0.2,
                      .eps = 1e-5, .eps2 = 1e-16, .b_rate = 50.0, .b_depth = 300.0};
   return k;
+}
+
+double contact_hertz_coeff(double stiffness, double radius) {
+  double kk = 0.5 * pow(stiffness, 2.0 / 3.0);
+  return 4.0 / 3.0 * kk * sqrt(radius * kk);
 }
 
 /* 0.5 tanh(b x) + 0.5 + eps2: a smooth step from ~0 to 1 */

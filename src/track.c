@@ -7,6 +7,9 @@
 #include <stdio.h>
 #include <string.h>
 
+/* the paper's GRF scale factors, N (FORMULATION.md 6.3: vertical, horizontal) */
+static const double GRF_SCALE_V = 50, GRF_SCALE_H = 5.1;
+
 #define NSAMPLE 201 /* reference samples used for bounds */
 
 static int set_err(char *err, size_t len, int rc, const char *fmt, ...) {
@@ -78,7 +81,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->fn_smooth = TRACK_FN_SMOOTH;
   s->w1 = 0.01, s->w2 = 1, s->w3 = 10;
   s->s_rot = 2 * M_PI / 180, s->s_tr = 0.02, s->s_tau = 28.6;
-  s->s_grf_h = 5.1, s->s_grf_v = 50, s->s_res = 2;
+  s->s_grf_h = GRF_SCALE_H, s->s_grf_v = GRF_SCALE_V, s->s_res = 2;
   s->w_act = 1;
   s->acc_weight = 1;
   s->res_bound = 50;
@@ -87,12 +90,13 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->tol = 1e-4, s->max_iter = 10000;
   s->guesses = 3;
   s->codegen = 0;
-  s->contact_k = 1e6, s->contact_c = 2;
+  s->contact_k = TRACK_CONTACT_K, s->contact_c = 2;
   s->k_bounds[0] = 1e5, s->k_bounds[1] = 1e7;
   s->c_bounds[0] = 0.5, s->c_bounds[1] = 5;
   s->centre_bound = 0.025;
   s->contact_free = 3;
   s->stance_threshold = 20;
+  s->flight_clearance = 0.005;
   s->bound_floor[0] = s->bound_floor[1] = s->bound_floor[2] = 1e-3;
   s->contact = contact_default_consts();
   /* contact spheres marked in the model: markers named contact_sphere* (docs/TRACKING.md) */
@@ -283,6 +287,8 @@ typedef struct {
   int *bnd_state;        /* nbnd: the state of each periodicity row */
   int nlock, d_lock;     /* rows (3 per locked load); data offset (4 per locked load: heel x,
                             heel y, toe y, toe x) */
+  int lock_of[TRACK_MAX_LOADS]; /* per load: its index among the locked loads, -1 none */
+  int nlocked;           /* locked loads */
   int cop_of[TRACK_MAX_LOADS]; /* per load: index of its CoP-x control after ucop, -1 none */
   int ncop, ucop;        /* CoP controls (one per locked load) and their offset */
   SxFunc *lockf;         /* x -> heel x, heel y, toe y of every locked load (ground) */
@@ -434,10 +440,14 @@ static int lock_init(Build *b, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   b->nlock = 0, b->d_lock = -1;
-  for (int k = 0; k < TRACK_MAX_LOADS; k++) b->lock[k][0] = b->lock[k][1] = b->cop_of[k] = -1;
-  b->ncop = 0;
-  if (!s->stance_lock || s->grf_mode != TRACK_GRF_CONTROL) return 0;
+  for (int k = 0; k < TRACK_MAX_LOADS; k++) b->lock[k][0] = b->lock[k][1] = b->cop_of[k] = b->lock_of[k] = -1;
+  b->ncop = b->nlocked = 0;
+  if (!s->stance_lock || (s->grf_mode != TRACK_GRF_CONTROL && s->grf_mode != TRACK_GRF_CONTACT)) return 0;
   if (!(s->stance_threshold >= 0)) return set_err(err, errlen, -1, "track: stance_threshold %g must be >= 0 N", s->stance_threshold);
+  if (!(s->flight_clearance >= 0) || !isfinite(s->flight_clearance))
+    return set_err(err, errlen, -1, "track: flight_clearance %g must be >= 0 m", s->flight_clearance);
+  if (s->flight_margin < 0 || s->flight_margin > s->N)
+    return set_err(err, errlen, -1, "track: flight_margin %d must be 0..%d intervals (the mesh)", s->flight_margin, s->N);
   for (int k = 0; k < s->ngrf; k++) {
     double best = 0;
     for (int i = 0; i < s->nspheres; i++)
@@ -459,11 +469,12 @@ static int lock_init(Build *b, char *err, size_t errlen) {
       int i = b->lock[k][0];
       b->lock[k][0] = b->lock[k][1], b->lock[k][1] = i;
     }
-    b->cop_of[k] = b->ncop++;
+    b->lock_of[k] = b->nlocked++;
+    if (s->grf_mode == TRACK_GRF_CONTROL) b->cop_of[k] = b->ncop++; /* contact spheres: no CoP control */
     b->nlock += 3;
   }
   /* numeric positions at a state x (q only is read) */
-  int no = 4 * b->ncop;
+  int no = 4 * b->nlocked;
   if (!no) return 0;
   SxGraph *g = sx_graph_new();
   Arena A;
@@ -586,7 +597,7 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   b->nd = 2 * n + 9 * s->ngrf;
   b->d_sup = -1;
   if (s->support_body >= 0 && tr->support) b->d_sup = b->nd++;
-  if (b->ncop) b->d_lock = b->nd, b->nd += 4 * b->ncop;
+  if (b->nlocked) b->d_lock = b->nd, b->nd += 4 * b->nlocked;
   /* bounds from the reference (FORMULATION.md 6.5) */
   b->xlb = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
   b->xub = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
@@ -798,7 +809,10 @@ static int add_contact(Build *b, OcpProblem *O, const ContactOut *co) {
       Sx e = S->u[b->n + b->na + 3 * k + a];
       for (int i = 0; i < b->ns; i++)
         if (b->foot[i] == k) e = sx_sub(e, a == 0 ? co[i].force.x : a == 1 ? co[i].force.y : co[i].force.z);
-      gc[3 * k + a] = e, sc[3 * k + a] = a == 1 ? s->s_grf_v : s->s_grf_h;
+      /* an infinite GRF scale takes the GRF term out of the cost (synth's predicted GRF), not
+       * these rows: they keep the paper's scale then */
+      double sv = isfinite(s->s_grf_v) ? s->s_grf_v : GRF_SCALE_V, sh = isfinite(s->s_grf_h) ? s->s_grf_h : GRF_SCALE_H;
+      gc[3 * k + a] = e, sc[3 * k + a] = a == 1 ? sv : sh;
     }
   if (ncr && ocp_add_path(O, ncr, gc, z, z, sc, "contact")) return -1;
   if (b->np && (ocp_bound_p(O, b->plb, b->pub) || ocp_set_param_affine(O, 1))) return -1;
@@ -937,11 +951,11 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   }
   b->npc = npc;
   if (b->nlock) {
-    Sx *e = arena_calloc(&b->a, 4 * (size_t)b->ncop, sizeof(Sx));
+    Sx *e = arena_calloc(&b->a, 4 * (size_t)b->nlocked, sizeof(Sx));
     double *z0 = arena_calloc(&b->a, (size_t)b->nlock, sizeof(double));
     if (!e || !z0) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
     lock_points(b, g, &kin, e);
-    for (int j = 0; j < b->ncop; j++) /* heel x, heel y, toe y (toe x is data for the CoP bounds) */
+    for (int j = 0; j < b->nlocked; j++) /* heel x, heel y, toe y (toe x is data for the CoP bounds) */
       for (int a = 0; a < 3; a++) e[3 * j + a] = sx_sub(e[4 * j + a], S->d[b->d_lock + 4 * j + a]);
     if (ocp_add_path(O, b->nlock, e, z0, z0, NULL, "stance")) {
       set_err(err, errlen, -1, "track: %s", ocp_error(O));
@@ -985,11 +999,28 @@ static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, do
     data_at(b, ti + h / 2, dp);
     data_at(b, ti, dv); /* the data of the mesh point itself (the rows subtract them) */
     for (int k = 0; k < b->s->ngrf; k++) {
-      int j = b->cop_of[k];
+      int j = b->lock_of[k];
       if (j < 0) continue;
       /* this interval and the one before: contact at their midpoints? */
       int before = i > 0 && dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
       int contact = dp[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      if (b->s->grf_mode == TRACK_GRF_CONTACT) { /* flight clearance: heel and toe above the ground */
+        const double *Li = dv + b->d_lock + 4 * j;
+        int near = contact || before; /* a contact interval within flight_margin intervals */
+        for (int m = 1; m <= b->s->flight_margin && !near; m++) {
+          data_at(b, ti - (m + 0.5) * h, dm);
+          near = dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+          data_at(b, ti + (m + 0.5) * h, dm);
+          near = near || dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+        }
+        if (b->s->flight_margin > 0) data_at(b, ti - h / 2, dm); /* the next load reads it */
+        for (int a = 0; a < 3 && row >= 0; a++) {
+          const TrackSphere *sp = &b->s->sphere[b->lock[k][a == 2]];
+          int flight = !near && a > 0;
+          gl[row + 3 * j + a] = flight ? sp->radius + b->s->flight_clearance - Li[a] : -1e20, gu[row + 3 * j + a] = 1e20;
+        }
+        continue;
+      }
       const double *Lb = dm + b->d_lock + 4 * j, *L = dp + b->d_lock + 4 * j;
       const double *hold = contact ? L : Lb; /* the foot's place in the adjacent contact interval */
       const double *Li = dv + b->d_lock + 4 * j;
@@ -1572,7 +1603,7 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
       for (int a = 0; a < 3; a++) ui[n + na + 3 * k + a] = dv[b->d_grf + 9 * k + a];
     for (int k = 0; k < s->ngrf; k++) /* the CoP in the heel-toe span */
       if (b->cop_of[k] >= 0) {
-        const double *L = dv + b->d_lock + 4 * b->cop_of[k];
+        const double *L = dv + b->d_lock + 4 * b->lock_of[k];
         double c = dv[b->d_grf + 9 * k + 3];
         ui[b->ucop + b->cop_of[k]] = fmax(fmin(L[0], L[3]), fmin(fmax(L[0], L[3]), isfinite(c) ? c : L[0]));
       }

@@ -48,6 +48,10 @@ typedef struct {
   SxV3 moment;   /* moment of `force` about the body origin, ground frame, N m */
 } ContactOut;
 
+/* The Hertz coefficient a of one sphere's elastic force a * depth^1.5 (N/m^1.5, step 5 of
+ * contact_sphere without the smoothing): a = 4/3 k sqrt(R k), k = K^(2/3) / 2. */
+double contact_hertz_coeff(double stiffness, double radius);
+
 /* Builds the contact force of one sphere in the graph of its inputs. */
 void contact_sphere(const ContactConsts *k, const ContactSphere *s, const ContactBody *b,
                     ContactOut *out);

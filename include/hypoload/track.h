@@ -39,6 +39,7 @@
 #define TRACK_FN_SMOOTH 0.005
 
 enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
+#define TRACK_CONTACT_K 1e6 /* N/m^2: the spheres' stiffness K, initial guess (paper and code) */
 
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
@@ -108,6 +109,13 @@ typedef struct {
    * heel). docs/TRACKING.md "Prescribed contact phases". */
   int stance_lock;          /* 0 (default) off */
   double stance_threshold;  /* N (20) */
+  /* stance_lock with contact spheres (grf_mode TRACK_GRF_CONTACT): prescribed flight instead.
+   * In an interval that is no contact interval and follows none (the reference force is at
+   * most stance_threshold at its midpoint and at the midpoint before), the heel and toe sphere
+   * centres are at least their radius plus flight_clearance above the ground (y = 0) at its
+   * mesh points; in contact the spheres' forces act freely and nothing holds the foot. */
+  double flight_clearance;  /* m (0.005) */
+  int flight_margin;        /* mesh points this many intervals from a contact interval are free too (0) */
   /* periodicity (docs/TRACKING.md "Periodicity"): boundary constraints x(t1) = x(t0) for every
    * state (q, qdot, torque activations, muscle activations and tendon forces), except the
    * values (not the speeds) of the coordinates with periodic_free[c] set, e.g. a forward
