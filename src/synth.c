@@ -29,7 +29,8 @@ void synth_hop_defaults(SynthHop *h) {
 void synth_solve_defaults(SynthSolveOptions *o) {
   *o = (SynthSolveOptions){.N = 0, .s_rot = 10 * M_PI / 180, .s_tr = 0.02, .s_grf_v = 50,
                            .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0, .contact = 1,
-                           .acc_weight = 1, .periodic = 1};
+                           .acc_weight = 1, .periodic = 1, .flight_clearance = 0.005,
+                           .flight_margin = 1};
 }
 
 void synth_record_defaults(SynthRecord *r) { *r = (SynthRecord){.before = 0.2, .cycles = 2, .after = 0.2}; }
@@ -199,6 +200,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
   if (!isfinite(h->tilt) || !isfinite(h->crouch) || !isfinite(h->flight_knee) || !isfinite(h->flight_pf) || !isfinite(h->td0))
     return set_err(err, errlen, -1, "synth: tilt, crouch, flight angles and first touchdown must be finite numbers");
   if (!(h->mass > 0) || !(h->dt > 0) || !(h->duration > 0) || !(h->g0 > 0)) return set_err(err, errlen, -1, "synth: mass, g0, dt and duration must be positive");
+  if (!(h->ground_k >= 0) || !isfinite(h->ground_k)) return set_err(err, errlen, -1, "synth: ground stiffness %g must be >= 0 (0: rigid)", h->ground_k);
   int ip = osim_find_coord(m, "pelvis_ty"), it = osim_find_coord(m, "pelvis_tilt"), ix = osim_find_coord(m, "pelvis_tx");
   int ih = osim_find_coord(m, "hip_flexion_r"), ik = osim_find_coord(m, "knee_angle_r"), ia = osim_find_coord(m, "ankle_angle_r");
   if (ip < 0 || it < 0 || ih < 0 || ik < 0 || ia < 0)
@@ -263,7 +265,9 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
       memcpy(q, qprev, sizeof(double) * (size_t)n);
       q[ip] = qtd[ip] + dy, q[it] = h->tilt;
       if (ix >= 0) q[ix] = qtd[ix];
-      if (fk_solve3(&k, q, c2, target)) {
+      double sunk[3] = {target[0], target[1], target[2]};
+      if (h->ground_k > 0) sunk[1] -= pow(fy / h->ground_k, 2.0 / 3.0);
+      if (fk_solve3(&k, q, c2, sunk)) {
         data_table_free(K), data_table_free(G), fk_free(&k);
         return set_err(err, errlen, -2, "synth: no flat-foot pose at pelvis height %.4f m (t = %.3f s)", q[ip], t);
       }
@@ -313,6 +317,11 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
     hh.td0 = synth_cycle_touchdown(hop), hh.duration = 1 / hop->freq;
     if (hop->dt > 0) hh.dt = hh.duration / ceil(hh.duration / hop->dt - 1e-9);
   }
+  if (o->contact) { /* the template's foot sinks as the model's contact spheres would (flat foot) */
+    int ns = 0;
+    for (int i = 0; i < m->nmarkers; i++) ns += strncmp(m->markers[i].name, "contact_sphere", 14) == 0;
+    hh.ground_k = ns * contact_hertz_coeff(TRACK_CONTACT_K, CONTACT_PAPER_RADIUS);
+  }
   DataTable *K = NULL, *G = NULL;
   int rc = synth_template(m, h, &K, &G, err, errlen);
   if (rc) return rc;
@@ -353,7 +362,13 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
      * 1e-3 floor would pin them, and with them the angular momentum in flight */
     sp.bound_floor[0] = 0.2, sp.bound_floor[1] = 2, sp.bound_floor[2] = 20;
     if (!o->contact || sp.nspheres == 0) sp.grf_mode = TRACK_GRF_CONTROL, sp.stance_lock = sp.nspheres >= 2;
-    else sp.contact_free = 0; /* the participant's contact model is known: K, c, centres fixed */
+    else { /* the participant's contact model is known: K, c, centres fixed; periodic: the
+            * flight phase is prescribed (foot clear of the ground), the contact is free */
+      sp.contact_free = 0;
+      sp.stance_lock = o->periodic && sp.nspheres >= 2;
+      sp.flight_clearance = o->flight_clearance;
+      sp.flight_margin = o->flight_margin;
+    }
     rc = track_solve(&sp, res, err, errlen);
     for (int j = 0; j < sp.nmuscles && muscle; j++) muscle[j] = sp.muscle[j];
   }

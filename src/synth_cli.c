@@ -184,6 +184,8 @@ int cli_synth(int argc, char **argv) {
     so.s_grf_v = num_field(pf, "template.grf_scale", so.s_grf_v);
     so.n_samples = (int)num_field(pf, "surrogate_samples", so.n_samples);
     so.acc_weight = num_field(pf, "regularisation.accelerations", so.acc_weight);
+    so.flight_clearance = num_field(pf, "flight_clearance", so.flight_clearance);
+    so.flight_margin = (int)num_field(pf, "flight_margin", so.flight_margin);
     const HlPVal *per = plan_field(pf, "periodic");
     if (per && per->kind != HL_PV_BOOL) {
       const HlLoc *l = field_loc(pf, "periodic");
@@ -193,7 +195,7 @@ int cli_synth(int argc, char **argv) {
       goto done;
     }
     so.periodic = per ? per->boolean : so.periodic;
-    so.contact = (int)num_field(pf, "contact_spheres", so.periodic ? 0 : so.contact); /* periodic: GRF controls */
+    so.contact = (int)num_field(pf, "contact_spheres", so.contact);
     /* the periodic problem solves one cycle and tiles it over record.*; the template's record
      * fields of the non-periodic problem would be ignored: say so */
     static const char *const nonper[] = {"template.first_touchdown", "template.cycles", "template.after"};
@@ -210,18 +212,26 @@ int cli_synth(int argc, char **argv) {
         goto done;
       }
     }
+    /* the prescribed flight of the contact-sphere hop: only there, and in range */
+    static const char *const fl[] = {"flight_clearance", "flight_margin"};
+    for (int i = 0; i < 2; i++) {
+      if (!plan_field_path(pf, fl[i])) continue;
+      const HlLoc *l = field_loc(pf, fl[i]);
+      double v = i ? (double)so.flight_margin : so.flight_clearance, raw = num_field(pf, fl[i], NAN);
+      const char *why = !(so.periodic && so.contact) ? "is used only by the periodic hop with contact_spheres = 1"
+                        : !(v >= 0) || !isfinite(v) || (i && raw != floor(raw)) ? (i ? "must be a whole number of mesh intervals >= 0" : "must be a length >= 0")
+                        : NULL;
+      if (!why) continue;
+      fprintf(stderr, "%s:%d:%d: problem '%s': '%s' %s\n", l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col,
+              pr->name ? pr->name : "?", fl[i], why);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
     SynthRecord rec;
     synth_record_defaults(&rec);
     rec.before = num_field(pf, "record.first_touchdown", rec.before);
     rec.cycles = (int)num_field(pf, "record.cycles", rec.cycles);
     rec.after = num_field(pf, "record.after", rec.after);
-    if (so.periodic && so.contact) {
-      const HlLoc *l = field_loc(pf, "contact_spheres");
-      fprintf(stderr, "%s:%d:%d: problem '%s': the periodic problem prescribes the contact phases (GRF controls): set contact_spheres = 0\n",
-              l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col, pr->name ? pr->name : "?");
-      rc = CLI_USER_ERROR;
-      goto done;
-    }
     if (!isnan(pr->tol)) so.tol = pr->tol;
     if (pr->max_iter > 0) so.max_iter = pr->max_iter;
     double step = num_field(pf, "mesh_step", 0.01);

@@ -40,6 +40,9 @@ typedef struct {
   double td0;        /* time of the first touchdown, s */
   double duration;   /* length of the record, s */
   double dt;         /* sample step of the template, s */
+  double ground_k;   /* N/m^1.5: in stance the template's foot sinks (F / ground_k)^(2/3) into the
+                        ground, as contact spheres of that total Hertz coefficient would under the
+                        template force F; 0 = rigid ground (the default) */
 } SynthHop;
 
 /* Defaults: 1 g, 2 Hz, 0.30 s, 79.9 kg, tilt 0, crouch 15 deg, 10 deg / 5 deg, first touchdown
@@ -64,6 +67,8 @@ typedef struct {
   int contact;         /* 1: the model's contact spheres (fixed K, c, centres) give the GRF;
                           0: GRF controls at the template's centre of pressure (1) */
   double acc_weight;   /* TrackSpec.acc_weight: weight of the accelerations term (1) */
+  double flight_clearance; /* contact spheres, periodic: TrackSpec.flight_clearance, m (0.005) */
+  int flight_margin;       /* TrackSpec.flight_margin, intervals (1) */
   int periodic;        /* 1: one periodic cycle [0, 1/freq] from mid-flight (the hop's td0 and
                           duration are replaced: first touchdown at (1/freq - contact) / 2);
                           0: the template's own record, no periodicity (1) */

@@ -18,7 +18,9 @@ from stofile import read_sto  # noqa: E402
 
 BW = 79.9 * 9.81
 MUSCLES = ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r", "soleus_r", "gasmed_r"]
-TOL = {"contact_s": ("abs", 0.01), "frequency_hz": ("abs", 0.03), "peak_grf_bw": ("rel", 0.03),
+# contact time: intervals with GRF > 20 N, so it moves in steps of the reduced study's 25 ms
+# mesh; with the contact spheres the touchdown is the solver's, one interval either way is allowed
+TOL = {"contact_s": ("abs", 0.03), "frequency_hz": ("abs", 0.03), "peak_grf_bw": ("rel", 0.03),
        "impulse_bw_s": ("rel", 0.02), "force": ("rel", 0.10), "knee_jrf_bw": ("rel", 0.08),
        "knee_flexion_deg": ("abs", 2.0), "rows": ("abs", 0), "columns": ("abs", 0)}
 
@@ -44,12 +46,13 @@ def metrics(out):
                 got[(t, "force." + m)] = max(tr[m + ".tendon_force"])
             got[(t, "knee_jrf_bw")] = max(-v for v in tr["knee_r.reaction_fy"]) / BW
             got[(t, "knee_flexion_deg")] = max(tr["knee_angle_r"]) * 180 / math.pi
-            # physical consistency (stance_lock): the ground never pulls, and in flight it
-            # carries nothing (u_GRF bounded to 0 there), so force and foot height agree
+            # physical consistency (contact spheres, prescribed flight): the ground never pulls,
+            # and in flight, with heel and toe at least 5 mm above it, the smooth contact carries
+            # a few newtons at most (under the 20 N event threshold)
             fy = tr["grf_vy"]
             CHECKS.append((t, "ground never pulls (min vertical GRF %.3g N)" % min(fy), min(fy) >= -1e-6))
-            flight = sum(1 for v in fy if abs(v) <= 1e-6) / len(fy)
-            CHECKS.append((t, "vertical GRF exactly 0 in flight (%.0f %% of mesh points)" % (100 * flight), flight >= 0.2))
+            flight = sum(1 for v in fy if abs(v) < 15) / len(fy)
+            CHECKS.append((t, "vertical GRF under 15 N in flight (%.0f %% of mesh points)" % (100 * flight), flight >= 0.2))
             for suffix in (".mot", "_grf.mot", "_bwss.sto", "_id.sto"):
                 f = read_sto(os.path.join(out, t + suffix))
                 got[(t, "rows" + suffix)] = len(f["time"])

@@ -107,8 +107,24 @@ static void check_level(double level, double freq, double tc) {
   foot_at(m, K, rf, h1, t1);
   assert_true(h1[1] > h0[1] + 0.005 && t1[1] > t0[1] + 0.005);
   assert_true(fy[rf] == 0);
+  double ty_mid = ty[rm];
   data_table_free(K);
   data_table_free(G);
+  /* a soft ground (the contact spheres' Hertz coefficient of six paper spheres): at mid-stance the
+   * flat foot has sunk (F / k)^(2/3) with F the template force there; the pelvis is unchanged */
+  assert_true(fabs(contact_hertz_coeff(1e6, 0.02) - 4.0 / 3 * 5000 * 10) < 1e-9); /* k = 1e4 / 2, sqrt(0.02 k) = 10 */
+  h.ground_k = 6 * contact_hertz_coeff(1e6, 0.02);
+  assert_int_equal(synth_template(m, &h, &K, &G, err, sizeof err), 0);
+  double sink = pow(data_table_col(G, (size_t)col(G, "ground_force_vy"))[rm] / h.ground_k, 2.0 / 3.0);
+  foot_at(m, K, rm, h1, t1);
+  print_message("sink at mid-stance %.2f mm (%.0f N)\n", 1000 * sink, data_table_col(G, (size_t)col(G, "ground_force_vy"))[rm]);
+  assert_true(sink > 0.001 && fabs(h1[1] - (h0[1] - sink)) < 1e-6 && fabs((t1[1] - h1[1]) - (t0[1] - h0[1])) < 1e-6);
+  assert_true(fabs(data_table_col(K, (size_t)col(K, "pelvis_ty"))[rm] - ty_mid) < 1e-12);
+  data_table_free(K);
+  data_table_free(G);
+  h.ground_k = -1;
+  assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "ground stiffness"));
   osim_free(m);
 }
 
@@ -287,6 +303,57 @@ static void test_periodic_hop(void **st) {
   osim_free(m);
 }
 
+/* The periodic hop with the contact spheres (synth's default): the GRF is the spheres' force,
+ * the flight phase is prescribed (heel and toe at least flight_clearance above the ground away
+ * from the template's contact) and the contact is free. Periodic, the impulse carries the
+ * emulated weight, nothing touches the ground in mid-flight, the force rises and falls over a
+ * contact time near the target. */
+static void test_contact_hop(void **st) {
+  (void)st;
+  OsimModel *m = load();
+  SynthHop h;
+  synth_hop_defaults(&h);
+  h.level = 0.5, h.freq = 2.16, h.contact = 0.32;
+  SynthSolveOptions o;
+  synth_solve_defaults(&o);
+  o.N = 20, o.n_samples = 300, o.contact = 1, o.s_rot = 10 * M_PI / 180, o.s_grf_v = 50, o.max_iter = 1000;
+  o.flight_clearance = 0.005, o.flight_margin = 1;
+  char dir[] = "/tmp/hl_synth_XXXXXX", err[1024] = "";
+  assert_non_null(mkdtemp(dir));
+  TrackResult r;
+  int muscle[64];
+  int rc = synth_solve(m, &h, &o, dir, "hop", &r, muscle, err, sizeof err);
+  if (rc) print_message("%s %s\n", err, r.message);
+  assert_int_equal(rc, 0);
+  assert_true(r.nspheres >= 2 && r.grf_spheres);
+  double T = 1 / h.freq, bw = h.mass * h.g0, step = T / r.nt, td0 = synth_cycle_touchdown(&h);
+  print_message("periodicity %.3g, %d iterations\n", r.x0_periodic_err, r.iters[0]);
+  assert_true(r.x0_periodic_err < 1e-6);
+  double imp = 0, peak = 0, tc = 0, flight_max = 0;
+  for (int k = 0; k < r.nt; k++) {
+    double f = r.grf_spheres[(size_t)k * 3 * r.ngrf + 1];
+    assert_true(fabs(f - r.grf[(size_t)k * 3 * r.ngrf + 1]) < 1e-3 * bw); /* u_GRF is the spheres' sum */
+    imp += f * step, peak = fmax(peak, f), tc += f > 20 ? step : 0;
+    double t = r.t[k];
+    if (t < td0 - 2 * step || t > td0 + h.contact + 2 * step) flight_max = fmax(flight_max, f);
+  }
+  print_message("impulse ratio %.4f, peak %.3f BW, contact %.3f s (target %.3f), mid-flight force <= %.2f N\n",
+                imp / (h.level * bw * T), peak / bw, tc, h.contact, flight_max);
+  assert_true(fabs(imp - h.level * bw * T) < 0.02 * h.level * bw * T);
+  assert_true(flight_max < 15); /* 5 mm above the ground the smooth contact carries a few N per sphere, 36 N at 0 mm */
+  assert_true(fabs(tc - h.contact) <= 3 * step);
+  assert_true(peak > h.level * bw && peak < 4 * h.level * bw);
+  track_result_free(&r);
+  o.flight_margin = -1; /* a bad margin is refused */
+  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "flight_margin -1"));
+  track_result_free(&r);
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_moon),
@@ -294,6 +361,7 @@ int main(void) {
       cmocka_unit_test(test_half),
       cmocka_unit_test(test_bad_inputs),
       cmocka_unit_test(test_periodic_hop),
+      cmocka_unit_test(test_contact_hop),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
