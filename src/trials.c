@@ -250,6 +250,26 @@ static void diag(FILE *f, const char *level, const char *msg, const char *tail) 
   else fprintf(f, "%s: %s%s\n", level, msg, tail);
 }
 
+static int uses_moment_ref(const HlExpr *x) {
+  if (!x) return 0;
+  if (x->op == HL_EX_MOMENT_REF) return 1;
+  for (uint32_t i = 0; i < x->nargs; i++)
+    if (uses_moment_ref(x->args[i])) return 1;
+  return 0;
+}
+
+/* The first cost term of the trial's problem that tracks the ID moments, or NULL: a trial
+ * without inverse dynamics leaves it with nothing to track (the term is 0), which check says. */
+static const char *moment_term(const HlPlan *p, const HlTrial *t) {
+  if (t->condition < 0 || (size_t)t->condition >= p->nconditions) return NULL;
+  int pi = p->conditions[t->condition].problem;
+  if (pi < 0 || (size_t)pi >= p->nproblems) return NULL;
+  const HlProblem *pr = &p->problems[pi];
+  for (size_t k = 0; k < pr->ncosts; k++)
+    if (uses_moment_ref(pr->costs[k].expr)) return pr->costs[k].name;
+  return NULL;
+}
+
 int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
   if (!p->ntrials) return 0;
   TrialsSet *s;
@@ -265,8 +285,11 @@ int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
     if (e->state == TRIALS_LOADED) {
       char line[600];
       data_trial_summary_format(e->data, line, sizeof line);
-      fprintf(out, "  [%s] %s%s%s\n", e->condition ? e->condition : "", line,
+      const char *mt = e->data->moments ? NULL : moment_term(p, e->trial);
+      fprintf(out, "  [%s] %s%s%s", e->condition ? e->condition : "", line,
               e->support_column ? ", support from " : "", e->support_column ? e->support_column : "");
+      if (mt) fprintf(out, "; note: no inverse dynamics (the condition's inverse_dynamics), so cost.%s tracks no moments (0)", mt);
+      fputc('\n', out);
     } else if (e->state == TRIALS_MISSING && !strict) {
       /* a note in the section, not a diagnostic: without --strict a missing file is expected */
       fprintf(out, "  [%s] %s: not loaded, note: ", e->condition ? e->condition : "", e->trial->name);

@@ -15,6 +15,18 @@ if ! "$HYPOLOAD" check "$study" >"$tmp/check.txt" 2>"$tmp/err"; then
   echo "FAIL: hypoload check $study:"; cat "$tmp/err"; exit 1
 fi
 echo "ok: hypoload check $study exits 0"
+# the paper tracks the ID moments (Eq. 3, w3): every trial has its inverse dynamics; a copy of
+# the study without them is told that cost.moments then tracks nothing
+if grep -q "tracks no moments" "$tmp/check.txt"; then echo "FAIL: a trial of $study has no inverse dynamics"; exit 1; fi
+grep -q "^  \[0.17 g\] hop_0.17g_01: " "$tmp/check.txt" && echo "ok: every trial loads with its inverse dynamics" ||
+  { echo "FAIL: hop_0.17g_01 not loaded"; cat "$tmp/check.txt"; exit 1; }
+sed '/inverse_dynamics = /d' "$study" >"$tmp/noid.study"
+ln -s "$PWD/studies/hopping_hypogravity" "$tmp/hopping_hypogravity"
+HYPOLOAD_STDLIB="$PWD/stdlib" "$HYPOLOAD" check "$tmp/noid.study" >"$tmp/noid.txt" 2>&1
+rc=$?
+if [ $rc -eq 0 ] && [ "$(grep -c 'note: no inverse dynamics .*cost.moments tracks no moments' "$tmp/noid.txt")" = 25 ]; then
+  echo "ok: without inverse_dynamics check notes, for each of the 25 trials, that cost.moments tracks nothing"
+else echo "FAIL: no note about the missing inverse dynamics (exit $rc)"; cat "$tmp/noid.txt"; exit 1; fi
 "$HYPOLOAD" plan "$study" --json >"$tmp/plan.json" 2>"$tmp/err" || { echo "FAIL: plan --json"; cat "$tmp/err"; exit 1; }
 python3 - "$tmp/plan.json" <<'PY'
 import json, sys
