@@ -24,6 +24,6 @@ run-default: $(B)/rel/hypoload
 	@echo "Expected duration on this 2-core machine: about 14 minutes with both cores free (13 min"
 	@echo "58 s measured 2026-12-14, 1600 s of CPU; longer if other work shares the cores;"
 	@echo "docs/PERFORMANCE.md 'The default study'). One zero guess stops at the 3000-iteration cap"
-	@echo "without converging, so the run ends with exit 2; its trial keeps the other guess. Ctrl-C:"
-	@echo "finished jobs are kept and a rerun resumes."
+	@echo "without converging; its trial keeps the other, converged guess. Ctrl-C: finished jobs"
+	@echo "are kept and a rerun resumes."
 	$(B)/rel/hypoload run studies/hopping_hypogravity.study -j 2

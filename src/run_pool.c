@@ -591,6 +591,36 @@ static void sweep_temporaries(const char *cache) {
 }
 
 /* ---- the run ------------------------------------------------------------------------------ */
+/* The jobs of one trial are its guesses: a guess that ran without converging is no failure of
+ * the run when another guess of the same trial converged (the trial keeps the converged guess
+ * of lowest cost, Cowburn 2024 section 2.4). Returns the number of trials with a failed guess
+ * and no converged one; *rescued counts the failed guesses whose trial has a converged one. */
+static size_t failed_trials(const Run *r, size_t *rescued) {
+  size_t unsolved = 0;
+  *rescued = 0;
+  RunStatus *st = hl_calloc(r->nslots ? r->nslots : 1, sizeof *st);
+  if (!st) return r->nslots ? 1 : 0; /* out of memory: do not claim success */
+  for (size_t i = 0; i < r->nslots; i++) {
+    const Slot *s = &r->slots[i];
+    st[i] = s->mine || s->cached ? s->status : cached_status(r->cfg->out_dir, s->hash);
+  }
+  for (size_t i = 0; i < r->nslots; i++) {
+    if (st[i] != RUN_FAILED) continue;
+    const HlJob *a = &r->p->jobs[r->slots[i].index];
+    int first = 1, solved = 0; /* count a trial once, at its first failed guess */
+    for (size_t k = 0; k < r->nslots; k++) {
+      const HlJob *b = &r->p->jobs[r->slots[k].index];
+      if (k == i || a->subject != b->subject || a->condition != b->condition || a->trial != b->trial || a->problem != b->problem) continue;
+      if (st[k] == RUN_OK) solved = 1;
+      if (st[k] == RUN_FAILED && k < i) first = 0;
+    }
+    if (solved) (*rescued)++;
+    else if (first) unsolved++;
+  }
+  hl_free(st);
+  return unsolved;
+}
+
 int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   RunConfig cfgv = *cfg0;
   const RunConfig *cfg = &cfgv;
@@ -660,12 +690,14 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
     if (!s->mine) continue;
     if (s->status == RUN_PENDING && stopped) s->status = RUN_INTERRUPTED;
     if (s->status == RUN_INTERRUPTED) stopped = 1;
-    else if (s->status != RUN_OK) bad = 1;
+    else if (s->status != RUN_OK && s->status != RUN_FAILED) bad = 1;
   }
   if (cfg->mpi) {
     bad = cfg->mpi->max_int(bad);
     stopped = cfg->mpi->max_int(stopped);
   }
+  /* every rank has finished its jobs here (max_int is collective): the cache holds them all */
+  size_t kept_other = 0, unsolved = stopped ? 0 : failed_trials(&r, &kept_other);
   if (cfg->rank == 0) {
     if (write_manifest(&r)) {
       fprintf(stderr, "hypoload run: %s/manifest.json: cannot write: %s\n", cfg->out_dir, strerror(errno));
@@ -686,10 +718,18 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   if (stopped) {
     if (cfg->rank == 0) fprintf(stderr, "hypoload run: interrupted; rerun the same command to resume\n");
     rc = CLI_USER_ERROR;
-  } else if (bad) {
-    if (cfg->rank == 0) fprintf(stderr, "hypoload run: some jobs did not solve (see %s/manifest.json)\n", cfg->out_dir);
+  } else if (bad || unsolved) {
+    if (cfg->rank == 0) {
+      if (bad) fprintf(stderr, "hypoload run: some jobs crashed or could not run (see %s/manifest.json)\n", cfg->out_dir);
+      if (unsolved)
+        fprintf(stderr, "hypoload run: %zu trial%s no converged guess (see %s/manifest.json)\n", unsolved,
+                unsolved == 1 ? " has" : "s have", cfg->out_dir);
+    }
     rc = CLI_SOLVER_FAILURE;
   }
+  if (!stopped && kept_other && cfg->rank == 0)
+    printf("%zu guess%s did not converge; %s trial%s keep%s a converged guess (the lowest cost, as always)\n", kept_other,
+           kept_other == 1 ? "" : "es", kept_other == 1 ? "its" : "their", kept_other == 1 ? "" : "s", kept_other == 1 ? "s" : "");
 done:
   for (size_t i = 0; i < r.nslots; i++) hl_free(r.slots[i].desc);
   hl_free(r.slots);

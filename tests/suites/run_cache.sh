@@ -118,9 +118,16 @@ check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = 1 ]' "rerun: only the crashed 
 # A failed (non-converged) job is cached and marked.
 rm -rf w.out
 run --executor=echo:fail=hop_0.17g_1/moon/zero
-check '[ "$(cat rc.txt)" = 2 ] && grep -q "^\[[0-9]*/8\] failed  P01/0.17 g/hop_0.17g_1/moon/zero" out.txt' "a failed job is reported, exit 2"
+check '[ "$(cat rc.txt)" = 0 ] && grep -q "^\[[0-9]*/8\] failed  P01/0.17 g/hop_0.17g_1/moon/zero" out.txt && grep -q "^1 guess did not converge; its trial keeps a converged guess" out.txt' \
+  "a failed guess is reported; its trial keeps the other (converged) guess, so exit 0"
 run --executor=echo:fail=hop_0.17g_1/moon/zero
-check '[ "$(solved)" = 0 ] && grep -q "\"failed\": 1" w.out/manifest.json' "the failed job is cached and stays marked failed"
+check '[ "$(solved)" = 0 ] && [ "$(cat rc.txt)" = 0 ] && grep -q "\"failed\": 1" w.out/manifest.json' "the failed job is cached and stays marked failed"
+rm -rf w.out
+run --executor=echo:fail=hop_0.17g_1/moon/
+check '[ "$(cat rc.txt)" = 2 ] && grep -q "1 trial has no converged guess" err.txt && grep -q "\"failed\": 2" w.out/manifest.json' \
+  "both guesses of a trial fail: exit 2, the trial named as unsolved"
+run --executor=echo:fail=hop_0.17g_1/moon/ --only guess=zero
+check '[ "$(cat rc.txt)" = 2 ]' "--only guess=zero, that guess failed: no converged guess of the trial in the run, exit 2"
 
 # Ctrl-C: SIGINT while jobs of 0.4 s run; finished jobs are kept, a rerun resumes.
 rm -rf w.out
