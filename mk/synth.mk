@@ -21,8 +21,8 @@ synth-twin: $(B)/rel/synth_twin
 run-default: $(B)/rel/hypoload
 	@echo "hypoload: the default study: 25 synthetic hops (5 gravity levels x 5) tracked with the"
 	@echo "cowburn2024 protocol (mesh 50, both guesses, contact spheres, 15 muscles)."
-	@echo "Expected duration on this 2-core machine: about 14 minutes with both cores free (13 min"
-	@echo "58 s measured 2026-12-14, 1600 s of CPU; longer if other work shares the cores;"
+	@echo "Expected duration on this 2-core machine: about 8 minutes with both cores free (8 min"
+	@echo "9 s measured 2026-12-14, 806 s of CPU; longer if other work shares the cores;"
 	@echo "docs/PERFORMANCE.md 'The default study'). One zero guess stops at the 3000-iteration cap"
 	@echo "without converging; its trial keeps the other, converged guess. Ctrl-C: finished jobs"
 	@echo "are kept and a rerun resumes."
