@@ -185,7 +185,8 @@ int cli_synth(int argc, char **argv) {
     so.n_samples = (int)num_field(pf, "surrogate_samples", so.n_samples);
     so.acc_weight = num_field(pf, "regularisation.accelerations", so.acc_weight);
     so.flight_clearance = num_field(pf, "flight_clearance", so.flight_clearance);
-    so.flight_margin = (int)num_field(pf, "flight_margin", so.flight_margin);
+    double margin = num_field(pf, "flight_margin", so.flight_margin); /* checked below */
+    so.flight_margin = margin >= 0 && margin <= 1e6 ? (int)margin : -1;
     const HlPVal *per = plan_field(pf, "periodic");
     if (per && per->kind != HL_PV_BOOL) {
       const HlLoc *l = field_loc(pf, "periodic");
@@ -217,10 +218,11 @@ int cli_synth(int argc, char **argv) {
     for (int i = 0; i < 2; i++) {
       if (!plan_field_path(pf, fl[i])) continue;
       const HlLoc *l = field_loc(pf, fl[i]);
-      double v = i ? (double)so.flight_margin : so.flight_clearance, raw = num_field(pf, fl[i], NAN);
+      double v = i ? margin : so.flight_clearance;
       const char *why = !(so.periodic && so.contact) ? "is used only by the periodic hop with contact_spheres = 1"
-                        : !(v >= 0) || !isfinite(v) || (i && raw != floor(raw)) ? (i ? "must be a whole number of mesh intervals >= 0" : "must be a length >= 0")
-                        : NULL;
+                        : !(v >= 0) || !isfinite(v) || (i && (v != floor(v) || so.flight_margin < 0))
+                            ? (i ? "must be a whole number of mesh intervals >= 0" : "must be a length >= 0")
+                            : NULL;
       if (!why) continue;
       fprintf(stderr, "%s:%d:%d: problem '%s': '%s' %s\n", l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col,
               pr->name ? pr->name : "?", fl[i], why);
