@@ -84,17 +84,41 @@ const HlPVal *plan_field(const HlPVal *rec, const char *key) {
   return NULL;
 }
 
-const HlPVal *plan_field_path(const HlPVal *rec, const char *path) {
+/* The record holding the last key of a dotted path and that key's index in it, or -1. */
+static long field_index(const HlPVal **rec, const char *path) {
   char key[128];
-  while (rec && *path) {
+  long at = -1;
+  while (*rec && *path) {
+    if (at >= 0) *rec = &(*rec)->items[at];
     const char *dot = strchr(path, '.');
     size_t n = dot ? (size_t)(dot - path) : strlen(path);
-    if (n >= sizeof key) return NULL;
+    if (n >= sizeof key || (*rec)->kind != HL_PV_REC) return -1;
     memcpy(key, path, n), key[n] = 0;
-    rec = plan_field(rec, key);
+    at = -1;
+    for (size_t i = 0; i < (*rec)->n && at < 0; i++)
+      if (!strcmp((*rec)->keys[i], key)) at = (long)i;
+    if (at < 0) return -1;
     path += n + (dot != NULL);
   }
-  return rec;
+  return at;
+}
+
+const HlPVal *plan_field_path(const HlPVal *rec, const char *path) {
+  long at = field_index(&rec, path);
+  return at < 0 ? (*path ? NULL : rec) : &rec->items[at];
+}
+
+const HlLoc *plan_field_loc(const HlPVal *rec, const char *path) {
+  long at = field_index(&rec, path);
+  return at < 0 || !rec->locs ? NULL : &rec->locs[at];
+}
+
+int plan_expr_has_op(const HlExpr *e, HlExprOp op) {
+  if (!e) return 0;
+  if (e->op == op) return 1;
+  for (uint32_t i = 0; i < e->nargs; i++)
+    if (plan_expr_has_op(e->args[i], op)) return 1;
+  return 0;
 }
 
 #define PLAN_MEMORY_LIMIT (512 << 20) /* interpreter and plan together */

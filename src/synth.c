@@ -319,7 +319,7 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
   }
   if (o->contact) { /* the template's foot sinks as the model's contact spheres would (flat foot) */
     int ns = 0;
-    for (int i = 0; i < m->nmarkers; i++) ns += strncmp(m->markers[i].name, "contact_sphere", 14) == 0;
+    for (int i = 0; i < m->nmarkers; i++) ns += track_is_sphere_marker(m->markers[i].name);
     hh.ground_k = ns * contact_hertz_coeff(TRACK_CONTACT_K, CONTACT_PAPER_RADIUS);
   }
   DataTable *K = NULL, *G = NULL;
@@ -481,7 +481,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
      * which the mesh may put up to half an interval before the template's */
     double tdc = synth_cycle_touchdown(h);
     for (int k = 0; k < r->nt; k++)
-      if (r->grf[(size_t)k * 3 * r->ngrf + 1] > 20) {
+      if (r->grf[(size_t)k * 3 * r->ngrf + 1] > TRACK_STANCE_N) {
         tdc = r->t[k] - t0;
         break;
       }

@@ -1,5 +1,6 @@
 /* synth_cli.c: `hypoload synth STUDY --out DIR` — the synthetic participant (docs/SYNTH.md). */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,19 +29,21 @@ static double num_field(const HlPVal *rec, const char *path, double def) {
   return v && v->kind == HL_PV_NUM ? v->num : def;
 }
 
-/* where field path ("a.b") of rec was set; NULL when absent */
-static const HlLoc *field_loc(const HlPVal *rec, const char *path) {
-  char head[128];
-  const char *dot = strchr(path, '.');
-  size_t n = dot ? (size_t)(dot - path) : strlen(path);
-  if (!rec || rec->kind != HL_PV_REC || n >= sizeof head) return NULL;
-  memcpy(head, path, n), head[n] = 0;
-  for (size_t i = 0; i < rec->n; i++) {
-    if (strcmp(rec->keys[i], head)) continue;
-    if (dot) return field_loc(&rec->items[i], dot + 1);
-    return rec->locs ? &rec->locs[i] : NULL;
-  }
-  return NULL;
+
+/* A user error at field `path` of problem pr ("file:line:col: problem 'name': ..."; the
+ * problem's own place when the field's is unknown). Returns CLI_USER_ERROR. */
+static int field_error(const HlPVal *pf, const char *path, const char *study, const HlProblem *pr, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+static int field_error(const HlPVal *pf, const char *path, const char *study, const HlProblem *pr, const char *fmt, ...) {
+  const HlLoc *l = plan_field_loc(pf, path);
+  fprintf(stderr, "%s:%d:%d: problem '%s': ", l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col,
+          pr->name ? pr->name : "?");
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+  fputc('\n', stderr);
+  return CLI_USER_ERROR;
 }
 
 static void file_stem(const char *cond, char *out, size_t n) {
@@ -60,8 +63,8 @@ static void grf_stats(const TrackResult *r, double bw, double *contact, double *
   for (int k = 1; k < r->nt; k++) {
     double a = r->grf[(size_t)(k - 1) * 3 * r->ngrf + 1], b = r->grf[(size_t)k * 3 * r->ngrf + 1];
     double tc = r->t[k - 1] + (20 - a) / (b - a) * (r->t[k] - r->t[k - 1]);
-    if (a < 20 && b >= 20 && ntd < 8) td[ntd++] = tc;
-    if (a >= 20 && b < 20 && nto < 8 && ntd > 0) to[nto++] = tc;
+    if (a < TRACK_STANCE_N && b >= TRACK_STANCE_N && ntd < 8) td[ntd++] = tc;
+    if (a >= TRACK_STANCE_N && b < TRACK_STANCE_N && nto < 8 && ntd > 0) to[nto++] = tc;
   }
   *contact = *freq = *peak = *impulse = NAN;
   if (ntd >= 1 && nto >= 1) *contact = to[0] - td[0];
@@ -87,7 +90,7 @@ static void grf_stats_periodic(const TrackResult *r, double T, double bw, double
     double a = r->grf[(size_t)k * 3 * r->ngrf + 1];
     pk = fmax(pk, a);
     imp += a * h;
-    if (a > 20) on += h;
+    if (a > TRACK_STANCE_N) on += h;
   }
   *contact = on, *peak = pk / bw, *impulse = imp / bw;
 }
@@ -189,10 +192,7 @@ int cli_synth(int argc, char **argv) {
     so.flight_margin = margin >= 0 && margin <= 1e6 ? (int)margin : -1;
     const HlPVal *per = plan_field(pf, "periodic");
     if (per && per->kind != HL_PV_BOOL) {
-      const HlLoc *l = field_loc(pf, "periodic");
-      fprintf(stderr, "%s:%d:%d: problem '%s': 'periodic' must be true or false\n", l ? l->file : study, l ? l->line : pr->loc.line,
-              l ? l->col : pr->loc.col, pr->name ? pr->name : "?");
-      rc = CLI_USER_ERROR;
+      rc = field_error(pf, "periodic", study, pr, "'periodic' must be true or false");
       goto done;
     }
     so.periodic = per ? per->boolean : so.periodic;
@@ -204,12 +204,9 @@ int cli_synth(int argc, char **argv) {
     for (int i = 0; i < 3; i++) {
       const char *bad = so.periodic ? nonper[i] : perf[i];
       if (plan_field_path(pf, bad)) {
-        const HlLoc *l = field_loc(pf, bad);
-        fprintf(stderr, "%s:%d:%d: problem '%s': '%s' is not used by the %s problem (%s)\n", l ? l->file : study,
-                l ? l->line : pr->loc.line, l ? l->col : pr->loc.col, pr->name ? pr->name : "?", bad, so.periodic ? "periodic" : "non-periodic",
-                so.periodic ? "one cycle is solved from mid-flight and tiled over record.first_touchdown, record.cycles, record.after"
-                            : "record.* tiles a periodic cycle: set periodic = true, or use template.first_touchdown, template.cycles, template.after");
-        rc = CLI_USER_ERROR;
+        rc = field_error(pf, bad, study, pr, "'%s' is not used by the %s problem (%s)", bad, so.periodic ? "periodic" : "non-periodic",
+                         so.periodic ? "one cycle is solved from mid-flight and tiled over record.first_touchdown, record.cycles, record.after"
+                                     : "record.* tiles a periodic cycle: set periodic = true, or use template.first_touchdown, template.cycles, template.after");
         goto done;
       }
     }
@@ -217,16 +214,13 @@ int cli_synth(int argc, char **argv) {
     static const char *const fl[] = {"flight_clearance", "flight_margin"};
     for (int i = 0; i < 2; i++) {
       if (!plan_field_path(pf, fl[i])) continue;
-      const HlLoc *l = field_loc(pf, fl[i]);
       double v = i ? margin : so.flight_clearance;
       const char *why = !(so.periodic && so.contact) ? "is used only by the periodic hop with contact_spheres = 1"
                         : !(v >= 0) || !isfinite(v) || (i && (v != floor(v) || so.flight_margin < 0))
                             ? (i ? "must be a whole number of mesh intervals >= 0" : "must be a length >= 0")
                             : NULL;
       if (!why) continue;
-      fprintf(stderr, "%s:%d:%d: problem '%s': '%s' %s\n", l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col,
-              pr->name ? pr->name : "?", fl[i], why);
-      rc = CLI_USER_ERROR;
+      rc = field_error(pf, fl[i], study, pr, "'%s' %s", fl[i], why);
       goto done;
     }
     SynthRecord rec;

@@ -39,6 +39,8 @@ static int in_subtree(const OsimModel *m, int b, int child) {
 
 static int find_body_prefix(const OsimModel *m, const char *name) { return osim_find_body(m, name); }
 
+int track_is_sphere_marker(const char *marker_name) { return strncmp(marker_name, "contact_sphere", 14) == 0; }
+
 int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, char *err, size_t errlen) {
   memset(s, 0, sizeof *s);
   if (!m || !tr || !tr->angles) return set_err(err, errlen, -1, "track: a model and a trial with kinematics are needed");
@@ -95,14 +97,14 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->c_bounds[0] = 0.5, s->c_bounds[1] = 5;
   s->centre_bound = 0.025;
   s->contact_free = 3;
-  s->stance_threshold = 20;
+  s->stance_threshold = TRACK_STANCE_N;
   s->flight_clearance = 0.005;
   s->bound_floor[0] = s->bound_floor[1] = s->bound_floor[2] = 1e-3;
   s->contact = contact_default_consts();
   /* contact spheres marked in the model: markers named contact_sphere* (docs/TRACKING.md) */
   for (int i = 0; i < m->nmarkers; i++) {
     const OsimMarker *mk = &m->markers[i];
-    if (strncmp(mk->name, "contact_sphere", 14) != 0) continue;
+    if (!track_is_sphere_marker(mk->name)) continue;
     if (s->nspheres == TRACK_MAX_SPHERES)
       return set_err(err, errlen, -1, "%s:%d: marker '%s': more than %d contact spheres", m->file, mk->line, mk->name, TRACK_MAX_SPHERES);
     TrackSphere *sp = &s->sphere[s->nspheres++];
@@ -986,12 +988,20 @@ static OcpProblem *build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
  * that no force acts on a foot that is landing or leaving the ground. Elsewhere u_GRF is 0 and
  * the rows are free. The foot is held where the reference puts it at the midpoint of the
  * contact interval next to the mesh point (in stance the reference foot is still). */
+/* Is load k in contact at time t (the reference's vertical force above the threshold)? d is
+ * scratch for one data sample and keeps it. */
+static int contact_at(const Build *b, double t, int k, double *d) {
+  data_at(b, t, d);
+  return d[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+}
+
 static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, double *dv) {
   NlpProblem *nlp = ocp_nlp(O);
   double *gl = nlp_gl(nlp), *gu = nlp_gu(nlp), *zl = nlp_zl(nlp), *zu = nlp_zu(nlp);
   int N = b->s->N, d = b->s->degree;
   size_t nd1 = (size_t)b->nd + 1;
   double *dm = dv + nd1, *dp = dv + 2 * nd1; /* the midpoints before and after mesh point i */
+  double *dx = dv + 3 * nd1;                  /* scratch for the flight margin's samples */
   for (int i = 0; i < N; i++) {
     int cnt, row = track_problem_rows(P, "stance", i, &cnt);
     double ti = ocp_point_time(O, i * d), h = ocp_point_time(O, (i + 1) * d) - ti;
@@ -1007,13 +1017,8 @@ static void lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, do
       if (b->s->grf_mode == TRACK_GRF_CONTACT) { /* flight clearance: heel and toe above the ground */
         const double *Li = dv + b->d_lock + 4 * j;
         int near = contact || before; /* a contact interval within flight_margin intervals */
-        for (int m = 1; m <= b->s->flight_margin && !near; m++) {
-          data_at(b, ti - (m + 0.5) * h, dm);
-          near = dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-          data_at(b, ti + (m + 0.5) * h, dm);
-          near = near || dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-        }
-        if (b->s->flight_margin > 0) data_at(b, ti - h / 2, dm); /* the next load reads it */
+        for (int m = 1; m <= b->s->flight_margin && !near; m++)
+          near = contact_at(b, ti - (m + 0.5) * h, k, dx) || contact_at(b, ti + (m + 0.5) * h, k, dx);
         for (int a = 0; a < 3 && row >= 0; a++) {
           const TrackSphere *sp = &b->s->sphere[b->lock[k][a == 2]];
           int flight = !near && a > 0;
@@ -1646,8 +1651,9 @@ int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t 
     track_problem_free(P);
     return rc;
   }
-  /* room for three samples: lock_bounds reads the data at a mesh point and both midpoints */
-  double *dv = arena_calloc(&b->a, 3 * ((size_t)b->nd + 1), sizeof(double));
+  /* room for four samples: lock_bounds reads the data at a mesh point, both midpoints and (the
+   * flight margin) farther midpoints */
+  double *dv = arena_calloc(&b->a, 4 * ((size_t)b->nd + 1), sizeof(double));
   if (!dv || ocp_transcribe(P->O, s->N, s->degree)) {
     set_err(err, errlen, -1, "track: transcription: %s", ocp_error(P->O));
     track_problem_free(P);

@@ -431,12 +431,7 @@ static int pt(Cx *c, const HlExpr *e, const Bind *b, Sx *out, HlDim *dim) {
 }
 
 /* ---- integrated terms --------------------------------------------------------------------- */
-static int has_integral(const HlExpr *e) {
-  if (e->op == HL_EX_INTEGRAL) return 1;
-  for (uint32_t i = 0; i < e->nargs; i++)
-    if (has_integral(e->args[i])) return 1;
-  return 0;
-}
+static int has_integral(const HlExpr *e) { return plan_expr_has_op(e, HL_EX_INTEGRAL); }
 
 /* A constant factor (no model quantity): its value as an Sx constant. */
 static int factor(Cx *c, const HlExpr *e, const Bind *b, Sx *out, HlDim *dim) {

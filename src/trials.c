@@ -250,14 +250,6 @@ static void diag(FILE *f, const char *level, const char *msg, const char *tail) 
   else fprintf(f, "%s: %s%s\n", level, msg, tail);
 }
 
-static int uses_moment_ref(const HlExpr *x) {
-  if (!x) return 0;
-  if (x->op == HL_EX_MOMENT_REF) return 1;
-  for (uint32_t i = 0; i < x->nargs; i++)
-    if (uses_moment_ref(x->args[i])) return 1;
-  return 0;
-}
-
 /* The first cost term of the trial's problem that tracks the ID moments, or NULL: a trial
  * without inverse dynamics leaves it with nothing to track (the term is 0), which check says. */
 static const char *moment_term(const HlPlan *p, const HlTrial *t) {
@@ -266,7 +258,7 @@ static const char *moment_term(const HlPlan *p, const HlTrial *t) {
   if (pi < 0 || (size_t)pi >= p->nproblems) return NULL;
   const HlProblem *pr = &p->problems[pi];
   for (size_t k = 0; k < pr->ncosts; k++)
-    if (uses_moment_ref(pr->costs[k].expr)) return pr->costs[k].name;
+    if (plan_expr_has_op(pr->costs[k].expr, HL_EX_MOMENT_REF)) return pr->costs[k].name;
   return NULL;
 }
 

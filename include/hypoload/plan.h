@@ -53,6 +53,8 @@ struct HlPVal {
 const HlPVal *plan_field(const HlPVal *rec, const char *key); /* NULL if absent or not a record */
 /* The field at a dotted path of nested records ("surrogate.samples"), or NULL. */
 const HlPVal *plan_field_path(const HlPVal *rec, const char *path);
+/* Where the field at a dotted path was set, or NULL (absent, or no locations recorded). */
+const HlLoc *plan_field_loc(const HlPVal *rec, const char *path);
 
 /* ---- symbolic expressions (problem cost terms and constraints) --------------------------- */
 /* X(name, "spelling", arity) — arity -1: n-ary; quantities take one argument (see HlExpr). */
@@ -144,6 +146,8 @@ struct HlExpr {
   uint32_t height;        /* 1 for leaves (bounded by the interpreter, so walks may recurse) */
 };
 const char *plan_expr_op_name(HlExprOp op);
+/* 1 when e or any operand below it is an op node (e.g. HL_EX_INTEGRAL, HL_EX_MOMENT_REF). */
+int plan_expr_has_op(const HlExpr *e, HlExprOp op);
 const char *plan_set_name(HlSetKind set);
 
 /* ---- declarations ---------------------------------------------------------------------- */

@@ -11,10 +11,11 @@
  *     and knee-extension bump. The centre of pressure lies under the whole-body mass centre.
  *  2. synth_solve(): the optimal control problem of track.h on that template. Periodic (the
  *     default): exactly one cycle from mid-flight to mid-flight, x(T) = x(0) for every state,
- *     contact phases prescribed by frequency and contact time, cost muscle effort plus a weak
- *     kinematic template term (no GRF term: the GRF is predicted). Non-periodic: loose tracking
- *     of the template kinematics and GRF over the template's record. GRF as controls, pelvis
- *     unactuated, muscles and reserves. The solution is written as lab files with seeded
+ *     cost muscle effort plus loose template terms (kinematics, and the GRF unless its scale is
+ *     0). With the contact spheres (the default) the GRF is their force and the flight phase is
+ *     prescribed by frequency and contact time; with GRF controls the contact phase is
+ *     prescribed and the foot planted. Non-periodic: loose tracking of the template kinematics
+ *     and GRF over the template's record. Pelvis unactuated, muscles and reserves. The solution is written as lab files with seeded
  *     measurement noise (synth_write; a periodic cycle tiled over the record), its muscle
  *     forces, activations and joint reactions as the truth of the twin experiment.
  * Library code never prints; errors come back in err. */

@@ -40,6 +40,8 @@
 
 enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 #define TRACK_CONTACT_K 1e6 /* N/m^2: the spheres' stiffness K, initial guess (paper and code) */
+#define TRACK_STANCE_N 20.0 /* N: vertical GRF above which a foot counts as in contact
+                               (stance_threshold's default; data.h's event default is also 20 N) */
 
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
@@ -167,6 +169,10 @@ typedef struct {
   const HlProblem *problem;
   Arena arena;              /* owns role/tmax */
 } TrackSpec;
+
+/* 1 when a model marker marks a contact sphere (its name starts with "contact_sphere"):
+ * track_spec_defaults puts a sphere there. */
+int track_is_sphere_marker(const char *marker_name);
 
 /* Defaults of the paper (cowburn2024) for model m and trial tr: coordinates whose name starts
  * with "pelvis" unactuated, every other coordinate TRACK_MUSCLE when the model has muscles

@@ -180,6 +180,21 @@ static void test_bad_inputs(void **st) {
   }
 }
 
+/* synth_solve into a fresh temporary directory (dir: a mkdtemp template), which must succeed */
+static void solve_in_tmp(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o, char *dir, TrackResult *r,
+                         int *muscle, char *err, size_t errlen) {
+  assert_non_null(mkdtemp(dir));
+  int rc = synth_solve(m, h, o, dir, "hop", r, muscle, err, errlen);
+  if (rc) print_message("%s %s\n", err, r->message);
+  assert_int_equal(rc, 0);
+}
+
+static void remove_dir(const char *dir) {
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 /* The periodic predictive hop (synth_solve, coarse mesh and surrogates to stay fast): the states
  * at both ends agree, the vertical impulse per cycle carries the emulated weight m g_eff T
  * (within 1 %: with x(T) = x(0) the body's vertical momentum returns), the tiled record repeats
@@ -195,12 +210,9 @@ static void test_periodic_hop(void **st) {
   synth_solve_defaults(&o);
   o.N = 16, o.n_samples = 300, o.contact = 0, o.s_rot = 10 * M_PI / 180, o.s_grf_v = 0, o.acc_weight = 1000, o.max_iter = 500;
   char dir[] = "/tmp/hl_synth_XXXXXX", err[1024] = "";
-  assert_non_null(mkdtemp(dir));
   TrackResult r;
   int muscle[64];
-  int rc = synth_solve(m, &h, &o, dir, "hop", &r, muscle, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
-  assert_int_equal(rc, 0);
+  solve_in_tmp(m, &h, &o, dir, &r, muscle, err, sizeof err);
   double T = 1 / h.freq, bw = h.mass * h.g0, step = T / r.nt;
   assert_int_equal(r.nt, 16);
   assert_true(fabs(r.t[r.nt - 1] + step - T) < 1e-9); /* exactly one period */
@@ -297,9 +309,7 @@ static void test_periodic_hop(void **st) {
   assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
   assert_non_null(strstr(err, "periodic = 2"));
   track_result_free(&r);
-  char cmd[300];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  assert_int_equal(system(cmd), 0);
+  remove_dir(dir);
   osim_free(m);
 }
 
@@ -319,12 +329,9 @@ static void test_contact_hop(void **st) {
   o.N = 20, o.n_samples = 300, o.contact = 1, o.s_rot = 10 * M_PI / 180, o.s_grf_v = 50, o.max_iter = 1000;
   o.flight_clearance = 0.005, o.flight_margin = 1;
   char dir[] = "/tmp/hl_synth_XXXXXX", err[1024] = "";
-  assert_non_null(mkdtemp(dir));
   TrackResult r;
   int muscle[64];
-  int rc = synth_solve(m, &h, &o, dir, "hop", &r, muscle, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
-  assert_int_equal(rc, 0);
+  solve_in_tmp(m, &h, &o, dir, &r, muscle, err, sizeof err);
   assert_true(r.nspheres >= 2 && r.grf_spheres);
   double T = 1 / h.freq, bw = h.mass * h.g0, step = T / r.nt, td0 = synth_cycle_touchdown(&h);
   print_message("periodicity %.3g, %d iterations\n", r.x0_periodic_err, r.iters[0]);
@@ -348,9 +355,7 @@ static void test_contact_hop(void **st) {
   assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
   assert_non_null(strstr(err, "flight_margin -1"));
   track_result_free(&r);
-  char cmd[300];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  assert_int_equal(system(cmd), 0);
+  remove_dir(dir);
   osim_free(m);
 }
 
