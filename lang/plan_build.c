@@ -440,16 +440,19 @@ static void build_subject(Pb *b, Rec *r, size_t *cap, size_t *mcap) {
   s.model = -1;
   s.fields = fields_of(b, r, false);
   if (get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass) && !isnan(s.mass) && s.mass <= 0) perr(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
-  get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height);
   Span sp;
+  if (get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height) && !isnan(s.height) && s.height <= 0 && field(r, b->ev, "height", &sp))
+    perr(b, sp, "subject '%s': 'height' must be positive", r->name);
   Value *mv = field(r, b->ev, "model", &sp);
   if (mv) s.model = model_from_value(b, mv, sp, r->name, mcap);
   s.specific_tension = NAN;
   Value *st = field(r, b->ev, "muscle_strength", &sp);
   if (st) {
-    if (st->kind == V_REC && st->u.r->tag && !strcmp(st->u.r->tag, "by_volume"))
+    if (st->kind == V_REC && st->u.r->tag && !strcmp(st->u.r->tag, "by_volume")) {
       s.specific_tension = field(st->u.r, b->ev, "specific_tension", NULL)->num;
-    else {
+      /* Handsfield et al. 2014's total volume is a regression on height and mass (F section 7) */
+      if (isnan(s.height)) perr(b, sp, "subject '%s': muscle_strength = by_volume(...) needs the subject's 'height' (the muscle volumes are a regression on height and mass)", r->name);
+    } else {
       char x[96];
       perr(b, sp, "'muscle_strength' must be by_volume(specific_tension = ...), found %s", v_describe(*st, x, sizeof x));
     }

@@ -80,11 +80,13 @@ double muscle_volume_fraction(int group) {
 }
 
 int muscle_strength_scale(int n, const char *const *names, const double *f_max_generic,
-                          const double *l_opt, double height, double mass, double *volume,
-                          double *f_max, double *effort_weight, char *msg, size_t msglen) {
-  if (!(height > 0) || !(mass > 0)) {
-    snprintf(msg, msglen, "strength scaling: height %g m and mass %g kg must be positive",
-             height, mass);
+                          const double *l_opt, double height, double mass, double specific_tension,
+                          double *volume, double *f_max, double *effort_weight, char *msg,
+                          size_t msglen) {
+  if (!(height > 0) || !(mass > 0) || !(specific_tension > 0)) {
+    snprintf(msg, msglen,
+             "strength scaling: height %g m, mass %g kg and specific tension %g N/cm^2 must be positive",
+             height, mass, specific_tension);
     return -1;
   }
   double v_tot = muscle_volume_total(height, mass);
@@ -116,9 +118,9 @@ int muscle_strength_scale(int n, const char *const *names, const double *f_max_g
     sum_v += volume[j];
   }
   for (int j = 0; j < n; j++) {
-    /* PCSA in cm^2 = volume (cm^3) / optimal fibre length (cm); 60 N/cm^2 specific tension */
+    /* PCSA in cm^2 = volume (cm^3) / optimal fibre length (cm) */
     double pcsa = volume[j] / (100.0 * l_opt[j]);
-    f_max[j] = MUSCLE_SPECIFIC_TENSION * pcsa;
+    f_max[j] = specific_tension * pcsa;
     effort_weight[j] = 100.0 * volume[j] / sum_v;
   }
   return 0;

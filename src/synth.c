@@ -30,7 +30,7 @@ void synth_solve_defaults(SynthSolveOptions *o) {
   *o = (SynthSolveOptions){.N = 0, .s_rot = 10 * M_PI / 180, .s_tr = 0.02, .s_grf_v = 50,
                            .n_samples = 2000, .tol = 1e-4, .max_iter = 1000, .max_wall_s = 0, .contact = 1,
                            .acc_weight = 1, .periodic = 1, .flight_clearance = 0.005,
-                           .flight_margin = 1};
+                           .flight_margin = 1, .specific_tension = NAN, .height = NAN};
 }
 
 void synth_record_defaults(SynthRecord *r) { *r = (SynthRecord){.before = 0.2, .cycles = 2, .after = 0.2}; }
@@ -345,6 +345,8 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
   TrackSpec sp;
   rc = track_spec_defaults(&sp, m, tr, err, errlen);
   if (!rc) rc = track_spec_add_muscles(&sp, o->n_samples, err, errlen);
+  if (!rc && !isnan(o->specific_tension))
+    rc = track_spec_strength_by_volume(&sp, o->height, h->mass, o->specific_tension, err, errlen);
   if (!rc) {
     if (o->periodic) sp.t0 = 0, sp.t1 = hh.duration; /* exactly one period */
     sp.N = o->N > 0 ? o->N : (int)floor((sp.t1 - sp.t0) / 0.01 + 0.5);

@@ -182,6 +182,7 @@ int cli_synth(int argc, char **argv) {
     double level = 1 - (c->support.kind == HL_SUPPORT_VERTICAL_FORCE ? c->support.force : 0) / (subj->mass * c->gravity);
     SynthSolveOptions so;
     synth_solve_defaults(&so);
+    so.specific_tension = subj->specific_tension, so.height = subj->height;
     so.s_rot = num_field(pf, "template.rotation_scale", so.s_rot);
     so.s_tr = num_field(pf, "template.translation_scale", so.s_tr);
     so.s_grf_v = num_field(pf, "template.grf_scale", so.s_grf_v);

@@ -182,6 +182,24 @@ void track_spec_free(TrackSpec *s) {
   s->role = NULL, s->tmax = NULL;
 }
 
+/* Handsfield volumes of the spec's muscles (muscle_strength_scale): F_M0 = sigma V / l_M0 into
+ * f_max (sigma in N/cm^2) and the effort weights P_V into effort_w (NULL: not wanted). 0, or -1
+ * with err naming the first muscle without a volume fraction (err may be NULL). */
+static int spec_volumes(TrackSpec *s, double height, double mass, double sigma, double *f_max, double *effort_w,
+                        char *err, size_t errlen) {
+  int nm = s->nmuscles;
+  const char **names = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(char *));
+  double *fg = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
+  double *vol = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *w = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
+  if (!names || !fg || !lopt || !vol || !w) return err ? set_err(err, errlen, -3, "track: out of memory") : -3;
+  for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscle[j]].name, fg[j] = s->mp[j].f_max, lopt[j] = s->mp[j].l_opt;
+  char msg[256];
+  if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, msg, sizeof msg))
+    return err ? set_err(err, errlen, -1, "track: %s", msg) : -1;
+  for (int j = 0; j < nm && effort_w; j++) effort_w[j] = w[j];
+  return 0;
+}
+
 int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen) {
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
@@ -240,20 +258,23 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   s->nmuscles = nm;
   /* effort weights: P_V = 100 V / sum V; V from Handsfield's fractions when every muscle has a
    * Rajagopal name, else V proportional to F_M0 l_M0 (PCSA times fibre length) */
-  int named = 1;
-  for (int j = 0; j < nm; j++) named &= muscle_volume_group(m->muscles[s->muscle[j]].name) >= 0;
-  double tot = 0;
+  double tot = 0, *fnew = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
+  if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
   for (int j = 0; j < nm; j++) s->effort_w[j] = s->mp[j].f_max * s->mp[j].l_opt, tot += s->effort_w[j];
-  if (named && nm) {
-    const char **names = arena_calloc(&s->arena, (size_t)nm, sizeof(char *));
-    double *fg = arena_calloc(&s->arena, (size_t)nm, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm, sizeof(double));
-    double *vol = arena_calloc(&s->arena, (size_t)nm, sizeof(double)), *fnew = arena_calloc(&s->arena, (size_t)nm, sizeof(double));
-    if (!names || !fg || !lopt || !vol || !fnew) return set_err(err, errlen, -3, "track: out of memory");
-    for (int j = 0; j < nm; j++) names[j] = m->muscles[s->muscle[j]].name, fg[j] = s->mp[j].f_max, lopt[j] = s->mp[j].l_opt;
-    double mass = osim_total_mass(m);
-    if (muscle_strength_scale(nm, names, fg, lopt, 1.82, mass > 0 ? mass : 79.9, vol, fnew, s->effort_w, msg, sizeof msg) == 0) tot = 100;
-  }
+  double mass = osim_total_mass(m);
+  /* P_V does not depend on height and mass (V_tot cancels); any positive pair will do */
+  if (spec_volumes(s, 1.82, mass > 0 ? mass : 79.9, MUSCLE_SPECIFIC_TENSION, fnew, s->effort_w, NULL, 0) == 0) tot = 100;
   for (int j = 0; j < nm && tot > 0; j++) s->effort_w[j] *= 100 / tot;
+  return 0;
+}
+
+int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
+                                  size_t errlen) {
+  if (s->nmuscles == 0) return 0;
+  double *fnew = arena_calloc(&s->arena, (size_t)s->nmuscles, sizeof(double));
+  if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
+  if (spec_volumes(s, height, mass, specific_tension * 1e-4, fnew, NULL, err, errlen)) return -1;
+  for (int j = 0; j < s->nmuscles; j++) s->mp[j].f_max = fnew[j];
   return 0;
 }
 

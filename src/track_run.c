@@ -470,6 +470,12 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     snprintf(msg, cap, "%s", err);
     goto done;
   }
+  if (use_muscles && !isnan(sub->specific_tension) &&
+      track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, err, sizeof err)) {
+    snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", p->file, sub->loc.line,
+             sub->loc.col, sub->name, err);
+    goto done;
+  }
   if (track_spec_from_plan(&s, p, hj->problem, hj->condition, err, sizeof err)) {
     snprintf(msg, cap, "%s", err);
     goto done;

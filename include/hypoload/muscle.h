@@ -109,13 +109,15 @@ double muscle_volume_total(double height, double mass);
 int muscle_volume_group(const char *name);
 const char *muscle_volume_group_name(int group); /* NULL if out of range */
 double muscle_volume_fraction(int group);        /* fraction of V_tot, 0 if out of range */
-/* For n muscles: volume V_j (cm^3), F_M0,j = 60 N/cm^2 * V_j / l_M0,j and effort weight
+/* For n muscles: volume V_j (cm^3), F_M0,j = sigma * V_j / l_M0,j (sigma = specific_tension in
+ * N/cm^2, the paper's 60 = MUSCLE_SPECIFIC_TENSION) and effort weight
  * P_V,j = 100 V_j / sum_k V_k (percent). Groups spread over several MTUs (glmax1-3, addmag x4,
  * perbrev + perlong, edl + ehl, ...) are split in proportion to the generic F_M0 within one
  * side. l_opt in m. Returns 0, or -1 with msg naming the first muscle without a fraction or
  * with bad values. */
 int muscle_strength_scale(int n, const char *const *names, const double *f_max_generic,
-                          const double *l_opt, double height, double mass, double *volume,
-                          double *f_max, double *effort_weight, char *msg, size_t msglen);
+                          const double *l_opt, double height, double mass, double specific_tension,
+                          double *volume, double *f_max, double *effort_weight, char *msg,
+                          size_t msglen);
 
 #endif

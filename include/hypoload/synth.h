@@ -73,6 +73,10 @@ typedef struct {
   int periodic;        /* 1: one periodic cycle [0, 1/freq] from mid-flight (the hop's td0 and
                           duration are replaced: first touchdown at (1/freq - contact) / 2);
                           0: the template's own record, no periodicity (1) */
+  double specific_tension; /* Pa: the subject's muscle_strength = by_volume(...), F_M0 from
+                              Handsfield volumes (track_spec_strength_by_volume); NaN = the
+                              model's own F_M0 (NaN) */
+  double height;       /* m, the subject's, for by_volume (NaN) */
 } SynthSolveOptions;
 /* s_grf_v = 0 drops the GRF template term (the predictive hop); the horizontal scale is then
  * dropped too. */

@@ -195,6 +195,13 @@ void track_spec_free(TrackSpec *s);
  * effort weights P_V (muscle_strength_scale for Rajagopal names; otherwise volume taken
  * proportional to F_M0 l_M0, see docs/TRACKING.md). Returns 0 or < 0 (err says). */
 int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen);
+/* The subject's muscle_strength = by_volume(specific_tension = sigma) (FORMULATION.md section 7):
+ * after track_spec_add_muscles, every muscle's F_M0 becomes sigma * V / l_M0, V from Handsfield
+ * et al. 2014's volume fractions of the subject's total volume (height m, mass kg; sigma in Pa).
+ * The effort weights do not change. Returns 0, or < 0 with err naming a muscle that has no
+ * volume fraction (a Rajagopal-style name is needed) or a non-positive value. */
+int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
+                                  size_t errlen);
 /* Maps the plan's problem block problem (index) onto s: mesh, degree, guesses, solver, gravity,
  * muscle and torque-actuator constants, the reserve bound, and s->problem (its cost terms and
  * constraints, compiled when the problem is built); gravity and the support body from the

@@ -31,8 +31,9 @@
 #include "hypoload/results.h"
 
 /* Goes into every job's cache key: bump it whenever what a job computes or writes changes. */
-#define TRACK_RUN_VERSION "4" /* 2: cost terms in the job record; 3: knot smoothing of the model
-                                 functions (docs/TRACKING.md); 4: solver.hessian honoured */
+#define TRACK_RUN_VERSION "5" /* 2: cost terms in the job record; 3: knot smoothing of the model
+                                 functions (docs/TRACKING.md); 4: solver.hessian honoured;
+                                 5: the subject's muscle_strength = by_volume(...) honoured */
 #define TRACK_RUN_RECORD "job_result.json"
 
 /* The study's Results from the cache under out_dir (jobs of every subject, condition, trial and

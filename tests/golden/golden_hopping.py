@@ -9,7 +9,7 @@ Per trial: contact time, hop frequency, peak vertical GRF and its impulse over t
 synth_summary.csv), peak tendon force of the four quadriceps, soleus and medial gastrocnemius,
 peak vertical knee joint reaction (compression, BW) and peak knee flexion (from the truth file),
 and the lab files' shape (rows, columns). Tolerances are in the expected file (abs or rel).
-Also checked on every trial: the vertical GRF is never negative and is exactly 0 over the
+Also checked on every trial: the vertical GRF is never below -1 N and stays under 15 N over the
 flight phase (the synthetic hop's force and foot kinematics agree, docs/SYNTH.md)."""
 import csv, math, os, sys
 
@@ -46,11 +46,14 @@ def metrics(out):
                 got[(t, "force." + m)] = max(tr[m + ".tendon_force"])
             got[(t, "knee_jrf_bw")] = max(-v for v in tr["knee_r.reaction_fy"]) / BW
             got[(t, "knee_flexion_deg")] = max(tr["knee_angle_r"]) * 180 / math.pi
-            # physical consistency (contact spheres, prescribed flight): the ground never pulls,
-            # and in flight, with heel and toe at least 5 mm above it, the smooth contact carries
-            # a few newtons at most (under the 20 N event threshold)
+            # physical consistency (contact spheres, prescribed flight): the ground does not pull
+            # (the smooth Hunt-Crossley force's tanh switch on the penetration rate, FORMULATION.md
+            # section 3 step 7, lets a sphere leaving faster than 1/(1.5 c) carry a fraction of a
+            # newton below 0: 1 N is 0.13 % of body weight), and in flight, with heel and toe at
+            # least 5 mm above it, the smooth contact carries a few newtons at most (under the
+            # 20 N event threshold)
             fy = tr["grf_vy"]
-            CHECKS.append((t, "ground never pulls (min vertical GRF %.3g N)" % min(fy), min(fy) >= -1e-6))
+            CHECKS.append((t, "ground does not pull (min vertical GRF %.3g N >= -1 N)" % min(fy), min(fy) >= -1))
             flight = sum(1 for v in fy if abs(v) < 15) / len(fy)
             CHECKS.append((t, "vertical GRF under 15 N in flight (%.0f %% of mesh points)" % (100 * flight), flight >= 0.2))
             for suffix in (".mot", "_grf.mot", "_bwss.sto", "_id.sto"):

@@ -181,7 +181,7 @@ static void test_muscles(void **state) {
     lo[k] = m->muscles[h->mus[k]].optimal_fiber_length;
   }
   char msg[256];
-  if (muscle_strength_scale(NMUS, MUSCLES, fg, lo, HEIGHT, MASS, vol, fs, w, msg, sizeof msg) != 0)
+  if (muscle_strength_scale(NMUS, MUSCLES, fg, lo, HEIGHT, MASS, MUSCLE_SPECIFIC_TENSION, vol, fs, w, msg, sizeof msg) != 0)
     fail_msg("%s", msg);
   for (int k = 0; k < NMUS; k++) {
     print_message("%-10s F_max %7.1f N (model), %7.1f N (Handsfield volume %6.1f cm^3, 60 N/cm^2)\n",

@@ -314,7 +314,7 @@ static void test_muscle_strength_scaling_subject(void **state) {
     lopt[i] = strcmp(raj40[i % 40], "recfem") == 0 ? 0.0759 : 0.1;
   }
   char msg[200];
-  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, vol, fmax, pv, msg, sizeof msg), 0);
+  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, MUSCLE_SPECIFIC_TENSION, vol, fmax, pv, msg, sizeof msg), 0);
   int rf = 29, vl = 38;
   assert_string_equal(pn[rf], "recfem_r");
   NEAR(vol[rf], 307.7346, 1e-4);
@@ -335,7 +335,7 @@ static void test_muscle_strength_scaling_subject(void **state) {
   NEAR(vol[14] / vol[16], f0[14] / f0[16], 1e-12); /* in proportion to generic F_M0 */
   /* unknown muscle: error names it */
   pn[3] = "mystery_r";
-  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, vol, fmax, pv, msg, sizeof msg), -1);
+  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, MUSCLE_SPECIFIC_TENSION, vol, fmax, pv, msg, sizeof msg), -1);
   assert_non_null(strstr(msg, "mystery_r"));
 }
 

@@ -11,6 +11,7 @@
 
 #include <cmocka.h>
 
+#include "hypoload/muscle.h"
 #include "hypoload/track.h"
 
 #define CASE "../shared/oracle/01_gait10dof18musc_walk/"
@@ -171,6 +172,57 @@ static void test_muscle_driven(void **state) {
   track_spec_free(&s);
 }
 
+/* The subject's muscle_strength = by_volume(...) (FORMULATION.md section 7): every F_M0 becomes
+ * sigma V / l_M0 from Handsfield et al. 2014's fractions, the effort weights stay; a model
+ * without Rajagopal-style names, or a non-positive height, is an error naming the cause. */
+static void test_strength_by_volume(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  char err[512];
+  /* case 01's gait10dof18musc names (hamstrings_r, vasti_r, ...) have no volume fraction */
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  s.t0 = 0.60, s.t1 = 0.80;
+  assert_int_equal(track_spec_add_muscles(&s, 100, err, sizeof err), 0);
+  assert_true(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "hamstrings_r"));
+  assert_non_null(strstr(err, "Handsfield"));
+  track_spec_free(&s);
+  /* the bundled hopper (Rajagopal names, one model muscle per volume group) on a committed hop */
+  OsimModel *m = NULL;
+  OsimErr oe;
+  assert_int_equal(osim_read_file("stdlib/models/hopper2d.osim", &m, &oe), 0);
+  DataTrialSpec ds;
+  data_trial_spec_defaults(&ds);
+  ds.kinematics = "studies/hopping_hypogravity/data/hop_0.5g_01.mot";
+  ds.grf = "studies/hopping_hypogravity/data/hop_0.5g_01_grf.mot";
+  ds.body_mass = osim_total_mass(m);
+  DataTrial *tr = NULL;
+  DataError de;
+  assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
+  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
+  assert_int_equal(track_spec_add_muscles(&s, 100, err, sizeof err), 0);
+  assert_int_equal(s.nmuscles, 15);
+  double w[15], fg[15];
+  for (int j = 0; j < 15; j++) w[j] = s.effort_w[j], fg[j] = s.mp[j].f_max;
+  assert_true(track_spec_strength_by_volume(&s, 0, 79.9, 60e4, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "height"));
+  for (int j = 0; j < 15; j++) assert_true(s.mp[j].f_max == fg[j]); /* untouched on error */
+  assert_int_equal(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, err, sizeof err), 0);
+  double v_tot = 47 * 1.82 * 79.9 + 1285; /* cm^3 (F section 7): 8119.646 */
+  for (int j = 0; j < 15; j++) {
+    const char *nm = m->muscles[s.muscle[j]].name;
+    double want = 60 * muscle_volume_fraction(muscle_volume_group(nm)) * v_tot / (100 * s.mp[j].l_opt);
+    assert_true(fabs(s.mp[j].f_max - want) < 1e-9 * want);
+    assert_true(s.effort_w[j] == w[j]);
+    /* docs/MODELS.md's figures for this model: vastus lateralis 6051 N, vastus intermedius 1918 N */
+    if (!strcmp(nm, "vaslat_r")) assert_true(fabs(s.mp[j].f_max - 6051) < 1);
+    if (!strcmp(nm, "vasint_r")) assert_true(fabs(s.mp[j].f_max - 1918) < 1);
+  }
+  track_spec_free(&s);
+  data_trial_free(tr);
+  osim_free(m);
+}
+
 /* The cost integrated by the Radau quadrature: its terms (integrated by the same rule) still
  * add up to the objective. */
 static void test_radau_terms(void **state) {
@@ -305,7 +357,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
-      cmocka_unit_test(test_periodic),
+      cmocka_unit_test(test_periodic), cmocka_unit_test(test_strength_by_volume),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

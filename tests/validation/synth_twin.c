@@ -1,8 +1,8 @@
 /* synth_twin.c: the twin experiment of the synthetic participant (docs/VALIDATION.md, "Default
  * study"). For every trial DIR/hop_*.mot written by `hypoload synth` it tracks the lab files as
  * the default study does (cowburn2024 pipeline, touchdown-to-touchdown crop 0.15/0.15 s,
- * track_spec_defaults: contact spheres with free K, c and centres, muscles, N mesh intervals,
- * data-informed guess) and compares the tracked muscle forces, activations and joint reactions
+ * track_spec_defaults: contact spheres with free K, c and centres, muscles with F_M0 from volume
+ * (by_volume, 60 N/cm^2), N mesh intervals, data-informed guess) and compares the tracked muscle forces, activations and joint reactions
  * with DIR/<trial>_truth.sto over the analysed cycle [TD1, TD2].
  *
  *   synth_twin DIR MODEL.osim [N [SAMPLES [MAX_TRIALS [CSV [GRF]]]]]
@@ -92,7 +92,10 @@ int main(int argc, char **argv) {
     }
     TrackSpec s;
     char err[1024];
-    if (track_spec_defaults(&s, m, tr, err, sizeof err) || track_spec_add_muscles(&s, samples, err, sizeof err)) {
+    /* the strength of the synthetic participant's subject and the default study's: by_volume
+     * with the paper's 60 N/cm^2 for the paper's subject (1.82 m; the model's mass, 79.9 kg) */
+    if (track_spec_defaults(&s, m, tr, err, sizeof err) || track_spec_add_muscles(&s, samples, err, sizeof err) ||
+        track_spec_strength_by_volume(&s, 1.82, osim_total_mass(m), 60e4, err, sizeof err)) {
       fprintf(stderr, "%s: %s\n", name, err);
       return 1;
     }
