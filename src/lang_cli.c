@@ -6,6 +6,7 @@
 #include "cli.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
+#include "hypoload/track_run.h"
 #include "hypoload/trials.h" /* integ2 hook, issue 7 */
 
 typedef struct {
@@ -70,6 +71,7 @@ static int run(int argc, char **argv, int json_cmd) {
   hl_free(out);
   /* integ2 hook (issue 7): load the trials' data and print their summaries (src/trials.c) */
   int data_errors = json ? 0 : trials_check_print(lang_study_plan(s), strict, stdout, stderr);
+  if (!json) track_run_check_subjects(lang_study_plan(s), stderr);
   lang_study_free(s);
   if (data_errors) return fprintf(stderr, "%d error%s\n", data_errors, data_errors == 1 ? "" : "s"), CLI_USER_ERROR;
   return fflush(stdout) == 0 ? CLI_OK : CLI_INTERNAL_ERROR;

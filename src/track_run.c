@@ -12,6 +12,7 @@
 
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
+#include "hypoload/muscle.h"
 #include "hypoload/osim.h"
 #include "hypoload/report.h"
 #include "hypoload/run.h"
@@ -472,8 +473,10 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   }
   if (use_muscles && !isnan(sub->specific_tension) &&
       track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, err, sizeof err)) {
-    snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", p->file, sub->loc.line,
-             sub->loc.col, sub->name, err);
+    const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
+    if (!at) at = &sub->loc;
+    snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", p->file, at->line, at->col,
+             sub->name, err);
     goto done;
   }
   if (track_spec_from_plan(&s, p, hj->problem, hj->condition, err, sizeof err)) {
@@ -714,6 +717,37 @@ static const char *study_stem(const char *file, char *buf, size_t cap) {
   char *dot = strrchr(buf, '.');
   if (dot && !strcmp(dot, ".study")) *dot = 0;
   return buf;
+}
+
+int track_run_check_subjects(const HlPlan *p, FILE *out) {
+  int warnings = 0;
+  for (size_t i = 0; i < p->nsubjects; i++) {
+    const HlSubject *sub = &p->subjects[i];
+    const HlModel *hm = sub->model >= 0 && (size_t)sub->model < p->nmodels ? &p->models[sub->model] : NULL;
+    if (isnan(sub->specific_tension) || !hm || !hm->resolved) continue;
+    OsimModel *m = NULL;
+    OsimErr oe;
+    if (osim_read_file(hm->resolved, &m, &oe)) continue; /* the jobs report an unreadable model */
+    int bad = 0;
+    char names[256] = "";
+    size_t len = 0;
+    for (int k = 0; k < m->nmuscles; k++) {
+      if (muscle_volume_group(m->muscles[k].name) >= 0) continue;
+      if (bad++ < 4 && len < sizeof names - 1)
+        len += (size_t)snprintf(names + len, sizeof names - len, "%s%s", len ? ", " : "", m->muscles[k].name);
+    }
+    if (bad) {
+      const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
+      if (!at) at = &sub->loc;
+      fprintf(out, "%s:%d:%d: warning: subject '%s': muscle_strength = by_volume(...): %d of the %d muscles of %s have no "
+                   "Handsfield volume fraction (%s%s); a job that tracks one of them fails (Rajagopal-style names are "
+                   "needed, e.g. recfem_r, vaslat_r)\n",
+              p->file, at->line, at->col, sub->name, bad, m->nmuscles, hm->resolved, names, bad > 4 ? ", ..." : "");
+      warnings++;
+    }
+    osim_free(m);
+  }
+  return warnings;
 }
 
 int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char *msg, size_t cap) {

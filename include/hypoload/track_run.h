@@ -25,6 +25,7 @@
 #define HYPOLOAD_TRACK_RUN_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "hypoload/plan.h"
 #include "hypoload/report.h"
@@ -35,6 +36,11 @@
                                  functions (docs/TRACKING.md); 4: solver.hessian honoured;
                                  5: the subject's muscle_strength = by_volume(...) honoured */
 #define TRACK_RUN_RECORD "job_result.json"
+
+/* `hypoload check`: for every subject with muscle_strength = by_volume(...), the model's muscles
+ * that have no Handsfield volume fraction (a job tracking one fails), one warning line per subject
+ * on out ("FILE:LINE:COL: warning: ..."). Returns the number of warnings. */
+int track_run_check_subjects(const HlPlan *p, FILE *out);
 
 /* The study's Results from the cache under out_dir (jobs of every subject, condition, trial and
  * guess of the plan; hashes computed with the default executor). Returns 0, or < 0 with msg. */

@@ -27,6 +27,17 @@ rc=$?
 if [ $rc -eq 0 ] && [ "$(grep -c 'note: no inverse dynamics .*cost.moments tracks no moments' "$tmp/noid.txt")" = 25 ]; then
   echo "ok: without inverse_dynamics check notes, for each of the 25 trials, that cost.moments tracks nothing"
 else echo "FAIL: no note about the missing inverse dynamics (exit $rc)"; cat "$tmp/noid.txt"; exit 1; fi
+# the subject's muscle_strength = by_volume(...) sets F_M0 from Handsfield volumes, which needs
+# Rajagopal-style muscle names: the bundled model has them (no warning); a copy of the study on
+# gait10dof18musc (hamstrings_r, vasti_r, ...) is warned at the subject's line, before any solve
+if grep -q "Handsfield" "$tmp/err"; then echo "FAIL: check warns about the bundled model's muscle names"; cat "$tmp/err"; exit 1; fi
+sed "s|model  = bundled(\"hopper2d\")|model = osim(\"$PWD/../shared/oracle/01_gait10dof18musc_walk/model/subject01.osim\")|" \
+  "$study" >"$tmp/g10.study"
+HYPOLOAD_STDLIB="$PWD/stdlib" "$HYPOLOAD" check "$tmp/g10.study" >/dev/null 2>"$tmp/g10.err"
+rc=$?
+if [ $rc -eq 0 ] && grep -q "^$tmp/g10.study:23:21: warning: subject 'P01': muscle_strength = by_volume(...): 16 of the 18 muscles .* (hamstrings_r, bifemsh_r, glut_max_r, iliopsoas_r, ...); a job that tracks one of them fails" "$tmp/g10.err"; then
+  echo "ok: by_volume on a model without Handsfield names: a warning at the muscle_strength line"
+else echo "FAIL: no warning about muscles without a volume fraction (exit $rc)"; cat "$tmp/g10.err"; exit 1; fi
 "$HYPOLOAD" plan "$study" --json >"$tmp/plan.json" 2>"$tmp/err" || { echo "FAIL: plan --json"; cat "$tmp/err"; exit 1; }
 python3 - "$tmp/plan.json" <<'PY'
 import json, sys
