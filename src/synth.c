@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
@@ -44,7 +45,7 @@ double synth_hop_height(const SynthHop *h, double contact) {
 
 void synth_noise_defaults(SynthNoise *n) {
   *n = (SynthNoise){.seed = 2024, .angle = 0.5 * M_PI / 180, .translation = 0.001, .force = 5,
-                    .cop = 0.002, .moment = 0, .dt = 0.01};
+                    .cop = 0.002, .moment = 0, .dt = 0.01, .lab_id = 1};
 }
 
 /* ---- forward kinematics of a few stations (heel, toe, body mass centres) ------------------ */
@@ -302,6 +303,19 @@ static int mkdir_p(const char *dir) {
   return mkdir(buf, 0777) && errno != EEXIST ? -1 : 0;
 }
 
+/* A hop's kinematics and GRF files (the GRF file also holds the support column bwss_force_vy),
+ * uncropped, through the named data pipeline. */
+static int load_hop(const char *name, const char *kin, const char *grf, const char *pipeline, double mass,
+                    DataTrial **tr, DataError *de) {
+  DataTrialSpec ts;
+  data_trial_spec_defaults(&ts);
+  ts.name = name, ts.kinematics = kin, ts.grf = grf, ts.support = grf, ts.support_column = "bwss_force_vy";
+  ts.crop.kind = DATA_CROP_NONE;
+  data_pipeline_named(pipeline, &ts.pipeline);
+  ts.body_mass = mass;
+  return data_trial_load(&ts, tr, de);
+}
+
 int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions *o, const char *dir,
                 const char *name, TrackResult *res, int *muscle, char *err, size_t errlen) {
   memset(res, 0, sizeof *res);
@@ -334,14 +348,8 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
   if (!rc && (data_table_write(K, kp, 1, &de) || data_table_write(G, gp, 0, &de))) rc = set_err(err, errlen, -1, "synth: %s", de.msg);
   data_table_free(K), data_table_free(G);
   if (rc) return rc;
-  DataTrialSpec ts;
-  data_trial_spec_defaults(&ts);
-  ts.name = name, ts.kinematics = kp, ts.grf = gp, ts.support = gp, ts.support_column = "bwss_force_vy";
-  ts.crop.kind = DATA_CROP_NONE;
-  data_pipeline_named("none", &ts.pipeline);
-  ts.body_mass = h->mass;
   DataTrial *tr = NULL;
-  if (data_trial_load(&ts, &tr, &de)) return set_err(err, errlen, -1, "synth: %s", de.msg);
+  if (load_hop(name, kp, gp, "none", h->mass, &tr, &de)) return set_err(err, errlen, -1, "synth: %s", de.msg);
   TrackSpec sp;
   rc = track_spec_defaults(&sp, m, tr, err, errlen);
   if (!rc) rc = track_spec_add_muscles(&sp, o->n_samples, err, errlen);
@@ -461,6 +469,43 @@ static int write_table(DataTable *t, const char *dir, const char *name, const ch
   return rc ? set_err(err, errlen, -1, "synth: %s", de.msg) : 0;
 }
 
+/* The lab's inverse dynamics: dir/<name>.mot and <name>_grf.mot (with its bwss_force_vy column)
+ * as just written, noise included, read through the paper's data pipeline (6 Hz Butterworth;
+ * FORMULATION.md 6.1) and put through the model's inverse dynamics (track_reference_id) at the
+ * nr sample times t0 + i dt; the table into *out. */
+static int lab_id_table(const OsimModel *m, const SynthHop *h, const char *dir, const char *name, size_t nr, double t0,
+                        double dt, const char *const *names, const char *const *units, DataTable **out, char *err,
+                        size_t errlen) {
+  char kp[1200], gp[1200];
+  snprintf(kp, sizeof kp, "%s/%s.mot", dir, name);
+  snprintf(gp, sizeof gp, "%s/%s_grf.mot", dir, name);
+  DataTrial *tr = NULL;
+  DataError de = {0, ""};
+  if (load_hop(name, kp, gp, "cowburn2024", h->mass, &tr, &de)) return set_err(err, errlen, -1, "synth: lab inverse dynamics: %s", de.msg);
+  TrackSpec sp;
+  int rc = track_spec_defaults(&sp, m, tr, err, errlen);
+  int n = m->ncoords;
+  DataTable *T = rc ? NULL : data_table_new(nr, (size_t)n, names, units);
+  double *tau = T ? calloc(nr * (size_t)n, sizeof *tau) : NULL;
+  if (!rc && (!T || !tau)) rc = set_err(err, errlen, -3, "synth: out of memory");
+  if (!rc) {
+    sp.gravity = h->g0;
+    for (size_t i = 0; i < nr; i++) T->time[i] = t0 + (double)i * dt;
+    rc = track_reference_id(&sp, nr, T->time, tau, err, errlen);
+  }
+  if (!rc) {
+    T->title = "synthetic inverse dynamics (hypoload synth): the lab files through the cowburn2024 pipeline";
+    for (size_t i = 0; i < nr; i++)
+      for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = tau[i * (size_t)n + (size_t)c];
+    *out = T, T = NULL;
+  }
+  free(tau);
+  data_table_free(T);
+  track_spec_free(&sp);
+  data_trial_free(tr);
+  return rc;
+}
+
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
                 const SynthNoise *nz, const SynthRecord *rec, const char *dir, const char *name, char *err,
                 size_t errlen) {
@@ -497,7 +542,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
   Arena a;
   arena_init(&a);
   int rc = 0;
-  size_t ncol = (size_t)(n + 2 * nm + 3 * nj + 10);
+  size_t ncol = (size_t)(2 * n + 2 * nm + 3 * nj + 10);
   const char **nmv = arena_calloc(&a, ncol, sizeof(char *)), **un = arena_calloc(&a, ncol, sizeof(char *));
   char *buf = arena_calloc(&a, ncol, 96);
   if (!nmv || !un || !buf) {
@@ -571,16 +616,18 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       snprintf(b, 96, "%s_%s", m->coords[c].name, tr ? "force" : "moment");
       nmv[c] = b, un[c] = tr ? "N" : "N*m";
     }
-    T = data_table_new(nr, (size_t)n, nmv, un);
-    if (T) {
-      T->title = "synthetic inverse dynamics (hypoload synth)";
+    if (nz->lab_id) {
+      T = NULL;
+      rc = lab_id_table(m, h, dir, name, nr, t0, nz->dt, nmv, un, &T, err, errlen);
+    } else if ((T = data_table_new(nr, (size_t)n, nmv, un))) {
+      T->title = "synthetic inverse dynamics (hypoload synth): the solution's generalized forces";
       for (size_t i = 0; i < nr; i++) {
         double t = t0 + (double)i * nz->dt;
         T->time[i] = t;
         for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = lerp_at(&S, r->tau, n, c, t) + nz->moment * rng_normal(&g);
       }
     }
-    rc = write_table(T, dir, name, "_id.sto", 0, err, errlen);
+    if (!rc) rc = write_table(T, dir, name, "_id.sto", 0, err, errlen);
   }
   /* truth at the mesh points */
   if (!rc) {
@@ -602,6 +649,11 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     for (int d = 0; d < 3; d++, c++) {
       snprintf(buf + 96 * c, 96, "grf_v%c", "xyz"[d]);
       nmv[c] = buf + 96 * c, un[c] = "N";
+    }
+    for (int i = 0; i < n; i++, c++) { /* the solution's own net generalized forces (no noise) */
+      int tr = m->coords[i].motion == OSIM_MOTION_TRANSLATIONAL;
+      snprintf(buf + 96 * c, 96, "%s_%s", m->coords[i].name, tr ? "force" : "moment");
+      nmv[c] = buf + 96 * c, un[c] = tr ? "N" : "N*m";
     }
     /* the mesh points, or (tiled) their copies in every cycle that falls in the record */
     size_t nt = 0, cap = (size_t)r->nt * (size_t)(rec ? rec->cycles + 3 : 1);
@@ -630,6 +682,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         for (int j = 0; j < nj; j++)
           for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + i] = r->jrf[k * 6 * (size_t)nj + 6 * (size_t)j + (size_t)d];
         for (int d = 0; d < 3; d++, cc++) T->data[cc * nt + i] = r->grf[k * 3 * (size_t)r->ngrf + (size_t)d];
+        for (int q = 0; q < n; q++, cc++) T->data[cc * nt + i] = r->tau[k * (size_t)n + (size_t)q];
       }
     }
     rc = write_table(T, dir, name, "_truth.sto", 0, err, errlen);

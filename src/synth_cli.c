@@ -241,6 +241,12 @@ int cli_synth(int argc, char **argv) {
     nz.cop = num_field(pf, "noise.cop", nz.cop);
     nz.moment = num_field(pf, "noise.moment", nz.moment);
     nz.dt = 1 / num_field(pf, "noise.rate", 100);
+    const HlPVal *lab = plan_field(pf, "lab_inverse_dynamics");
+    if (lab && lab->kind != HL_PV_BOOL) {
+      rc = field_error(pf, "lab_inverse_dynamics", study, pr, "'lab_inverse_dynamics' must be true or false");
+      goto done;
+    }
+    nz.lab_id = lab ? lab->boolean : nz.lab_id;
     char stem[128];
     file_stem(c->name, stem, sizeof stem);
     for (size_t hi = 0; hi < hops->n && (!max_hops || (int)hi < max_hops); hi++) {

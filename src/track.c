@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* the paper's GRF scale factors, N (FORMULATION.md 6.3: vertical, horizontal) */
@@ -276,6 +277,84 @@ int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, doub
   if (spec_volumes(s, height, mass, specific_tension * 1e-4, fnew, NULL, err, errlen)) return -1;
   for (int j = 0; j < s->nmuscles; j++) s->mp[j].f_max = fnew[j];
   return 0;
+}
+
+int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, char *err, size_t errlen) {
+  const OsimModel *m = s->model;
+  const DataTrial *tr = s->trial;
+  int n = m->ncoords, ng = s->ngrf, nl = ng + (s->support_body >= 0 && tr->support ? 1 : 0);
+  if (ng > 0 && !tr->grf) return set_err(err, errlen, -1, "track: GRF loads given but the trial has no GRF");
+  ModelTree *tree = NULL;
+  ModelErr me;
+  if (model_tree_new(m, &tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
+  ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
+  long *qcol = calloc((size_t)n + 1, sizeof *qcol), gcol[TRACK_MAX_LOADS][9];
+  double gscale[TRACK_MAX_LOADS][9];
+  int rc = !qcol ? set_err(err, errlen, -3, "track: out of memory")
+           : ng > TRACK_MAX_LOADS ? set_err(err, errlen, -1, "track: more than %d GRF loads", TRACK_MAX_LOADS) : 0;
+  for (int c = 0; c < n && !rc; c++) {
+    qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
+    if (qcol[c] < 0 && !m->coords[c].locked)
+      rc = set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s'", tr->name ? tr->name : "trial", m->coords[c].name);
+  }
+  /* each load: point, force, torque in ground (the ModelLoadSpec layout), BW columns in N */
+  for (int k = 0; k < ng && !rc; k++) {
+    const TrackGrf *G = &s->grf[k];
+    const char *ids[3] = {G->point_id, G->force_id, G->torque_id};
+    ls[k] = (ModelLoadSpec){G->body, 0, 0};
+    for (int i = 0; i < 9 && !rc; i++) {
+      char nm[256];
+      gcol[k][i] = -1, gscale[k][i] = 1;
+      if (!ids[i / 3] || !*ids[i / 3]) {
+        if (i < 6) rc = set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, i < 3 ? "point" : "force");
+        continue;
+      }
+      snprintf(nm, sizeof nm, "%s%c", ids[i / 3], 'x' + i % 3);
+      gcol[k][i] = data_reference_find(tr->grf, nm);
+      if (gcol[k][i] < 0 && i < 6) rc = set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
+      else if (gcol[k][i] >= 0 && strcmp(tr->grf->units[gcol[k][i]], "BW") == 0) gscale[k][i] = tr->body_weight;
+    }
+  }
+  if (nl > ng) ls[ng] = (ModelLoadSpec){s->support_body, 0, s->support_body};
+  SxFunc *F = rc ? NULL : model_id_func_new(tree, nl, ls, &me);
+  if (!rc && !F) rc = set_err(err, errlen, -1, "track: %s", me.msg);
+  double *w = F ? malloc((sx_func_work(F) + (size_t)(3 * n + 9 * nl)) * sizeof *w) : NULL;
+  if (F && !w) rc = set_err(err, errlen, -3, "track: out of memory");
+  if (!rc) {
+    double *q = w + sx_func_work(F), *qd = q + n, *qdd = qd + n, *ld = qdd + n, grav[3] = {0, -s->gravity, 0}, v[3];
+    const OsimBody *B = nl > ng ? &m->bodies[s->support_body] : NULL;
+    const double sup_scale = B && strcmp(tr->support->units[0], "BW") == 0 ? tr->body_weight : 1;
+    for (size_t r = 0; r < nt; r++) {
+      for (int c = 0; c < n; c++) {
+        v[0] = m->coords[c].default_value, v[1] = v[2] = 0;
+        if (qcol[c] >= 0) data_reference_eval(tr->angles, (size_t)qcol[c], t[r], 2, v);
+        q[c] = v[0], qd[c] = v[1], qdd[c] = v[2];
+      }
+      for (int k = 0; k < ng; k++)
+        for (int i = 0; i < 9; i++) {
+          v[0] = 0;
+          if (gcol[k][i] >= 0) data_reference_eval(tr->grf, (size_t)gcol[k][i], t[r], 0, v);
+          ld[9 * k + i] = v[0] * gscale[k][i];
+        }
+      if (B) { /* the support force, vertical, at the body's mass centre (FORMULATION.md 6.1) */
+        double *L = ld + 9 * ng;
+        data_reference_eval(tr->support, 0, t[r], 0, v);
+        L[0] = B->com[0], L[1] = B->com[1], L[2] = B->com[2];
+        L[3] = 0, L[4] = v[0] * sup_scale, L[5] = 0, L[6] = L[7] = L[8] = 0;
+      }
+      const double *in[5] = {0};
+      in[sx_func_in_index(F, "q")] = q, in[sx_func_in_index(F, "qd")] = qd, in[sx_func_in_index(F, "qdd")] = qdd;
+      in[sx_func_in_index(F, "gravity")] = grav, in[sx_func_in_index(F, "loads")] = ld;
+      double *out[2] = {0};
+      out[sx_func_out_index(F, "tau")] = tau + r * (size_t)n;
+      sx_func_eval(F, in, out, w);
+    }
+  }
+  free(w);
+  free(qcol);
+  sx_func_free(F);
+  model_tree_free(tree);
+  return rc;
 }
 
 /* ---- problem building --------------------------------------------------------------------- */

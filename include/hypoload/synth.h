@@ -103,8 +103,12 @@ typedef struct {
   double translation;  /* m (1 mm) */
   double force;        /* N, each GRF component (5 N) and the support force */
   double cop;          /* m, centre of pressure (2 mm) */
-  double moment;       /* N m, ID (0: ID is computed, not measured) */
+  double moment;       /* N m, added to the solution's generalized forces when lab_id = 0 (0) */
   double dt;           /* output sample step, s (0.01) */
+  int lab_id;          /* 1: <name>_id.sto is a lab's inverse dynamics of the written (noisy) IK and
+                          GRF files through the paper's pipeline (6 Hz Butterworth, the support
+                          force at the pelvis mass centre; track_reference_id); 0: the solution's
+                          own generalized forces plus `moment` noise (1) */
 } SynthNoise;
 void synth_noise_defaults(SynthNoise *n);
 
@@ -118,9 +122,10 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
                 size_t errlen);
 
 /* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.sto
- * (support force), <name>_id.sto (generalized forces of the solution) with noise, sampled every
- * noise->dt (cubic Hermite in q, linear in forces), and <name>_truth.sto (mesh points, no
- * noise: q, activations, tendon forces, JRF per joint in ground, GRF). rec NULL: over the
+ * (support force), <name>_id.sto (noise->lab_id: a lab's inverse dynamics of the files just
+ * written; else the solution's generalized forces) with noise, sampled every noise->dt (cubic
+ * Hermite in q, linear in forces), and <name>_truth.sto (mesh points, no noise: q, activations,
+ * tendon forces, JRF per joint in ground, GRF, the solution's generalized forces). rec NULL: over the
  * solution's span; else r is one periodic cycle of a periodic solve (synth_solve with
  * periodic = 1, h as given to it) tiled over rec's record (truth at the tiled mesh points),
  * noise drawn after tiling. Returns 0 or < 0. */

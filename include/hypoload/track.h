@@ -202,6 +202,14 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
  * volume fraction (a Rajagopal-style name is needed) or a non-positive value. */
 int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
                                   size_t errlen);
+/* A lab's inverse dynamics of the spec's trial (FORMULATION.md 6.1): the net generalised forces
+ * tau (nt x ncoords, N m / N, row-major) at times t of the trial's reference kinematics (q, qdot,
+ * qddot of its pipeline's splines: the paper's 6 Hz filter for cowburn2024) under gravity, the
+ * spec's GRF loads as measured (the force at the measured centre of pressure with the free
+ * torque, whatever grf_mode says) and the support force, vertical at the support body's mass
+ * centre. Nothing is optimised. Returns 0 or < 0 (err says: a missing column, a load without
+ * its identifiers). */
+int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, char *err, size_t errlen);
 /* Maps the plan's problem block problem (index) onto s: mesh, degree, guesses, solver, gravity,
  * muscle and torque-actuator constants, the reserve bound, and s->problem (its cost terms and
  * constraints, compiled when the problem is built); gravity and the support body from the

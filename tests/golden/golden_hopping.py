@@ -8,6 +8,7 @@ expected values (tests/golden/hopping_expected.csv), within stated tolerances.
 Per trial: contact time, hop frequency, peak vertical GRF and its impulse over the cycle (from
 synth_summary.csv), peak tendon force of the four quadriceps, soleus and medial gastrocnemius,
 peak vertical knee joint reaction (compression, BW) and peak knee flexion (from the truth file),
+the lab ID's knee extension moment peak (from the ID file, away from the record's ends),
 and the lab files' shape (rows, columns). Tolerances are in the expected file (abs or rel).
 Also checked on every trial: the vertical GRF is never below -1 N and stays under 15 N over the
 flight phase (the synthetic hop's force and foot kinematics agree, docs/SYNTH.md)."""
@@ -22,7 +23,7 @@ MUSCLES = ["recfem_r", "vaslat_r", "vasint_r", "vasmed_r", "soleus_r", "gasmed_r
 # mesh; with the contact spheres the touchdown is the solver's, one interval either way is allowed
 TOL = {"contact_s": ("abs", 0.03), "frequency_hz": ("abs", 0.03), "peak_grf_bw": ("rel", 0.03),
        "impulse_bw_s": ("rel", 0.02), "force": ("rel", 0.10), "knee_jrf_bw": ("rel", 0.08),
-       "knee_flexion_deg": ("abs", 2.0), "rows": ("abs", 0), "columns": ("abs", 0)}
+       "knee_flexion_deg": ("abs", 2.0), "id_knee": ("rel", 0.08), "rows": ("abs", 0), "columns": ("abs", 0)}
 
 
 CHECKS = []  # (trial, what, passed): properties that hold whatever the solver's last digits
@@ -56,6 +57,11 @@ def metrics(out):
             CHECKS.append((t, "ground does not pull (min vertical GRF %.3g N >= -1 N)" % min(fy), min(fy) >= -1))
             flight = sum(1 for v in fy if abs(v) < 15) / len(fy)
             CHECKS.append((t, "vertical GRF under 15 N in flight (%.0f %% of mesh points)" % (100 * flight), flight >= 0.2))
+            # the lab's inverse dynamics (the noisy files through the 6 Hz pipeline): its knee
+            # extension peak away from the record's ends (the filter's edge effects)
+            lab = read_sto(os.path.join(out, t + "_id.sto"))
+            inner = [v for tt, v in zip(lab["time"], lab["knee_angle_r_moment"]) if tr["time"][0] + 0.1 <= tt <= tr["time"][-1] - 0.1]
+            got[(t, "id_knee_extension_peak")] = -min(inner)
             for suffix in (".mot", "_grf.mot", "_bwss.sto", "_id.sto"):
                 f = read_sto(os.path.join(out, t + suffix))
                 got[(t, "rows" + suffix)] = len(f["time"])

@@ -290,6 +290,38 @@ static void test_periodic_hop(void **st) {
   assert_true(Tr->nrows > (size_t)r.nt);
   for (size_t i = 1; i < Tr->nrows; i++) assert_true(Tr->time[i] > Tr->time[i - 1]);
   assert_true(Tr->time[0] >= 0 && Tr->time[Tr->nrows - 1] <= dur + 1e-9);
+  /* the ID file is a lab's: the inverse dynamics of the files just written through the paper's
+   * 6 Hz pipeline, close to the solution's own knee moment (truth) but not a copy of it; with
+   * lab_id = 0 it is the solution's moment itself, linearly interpolated between mesh points */
+  long kt = data_table_find(Tr, "knee_angle_r_moment");
+  assert_true(kt >= 0);
+  for (int lab = 1; lab >= 0; lab--) {
+    nz.lab_id = lab;
+    assert_int_equal(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", err, sizeof err), 0);
+    DataTable *I = NULL;
+    snprintf(path, sizeof path, "%s/hop_id.sto", dir);
+    assert_int_equal(data_table_read(path, NULL, &I, &de), 0);
+    long ki = data_table_find(I, "knee_angle_r_moment");
+    assert_true(ki >= 0);
+    double e2 = 0, emax = 0, pk = 0;
+    size_t ne = 0;
+    for (size_t i = 0; i < I->nrows; i++) {
+      double t = I->time[i];
+      if (t < 0.17 || t > 0.17 + T || t < Tr->time[0] || t > Tr->time[Tr->nrows - 1]) continue; /* one cycle, off the edges */
+      size_t j = 1;
+      while (j + 1 < Tr->nrows && Tr->time[j] < t) j++;
+      double f = (t - Tr->time[j - 1]) / (Tr->time[j] - Tr->time[j - 1]);
+      double tv = (1 - f) * data_table_col(Tr, (size_t)kt)[j - 1] + f * data_table_col(Tr, (size_t)kt)[j];
+      double d = data_table_col(I, (size_t)ki)[i] - tv;
+      e2 += d * d, emax = fmax(emax, fabs(d)), pk = fmax(pk, fabs(tv)), ne++;
+    }
+    double rms = sqrt(e2 / (double)ne);
+    print_message("ID file (%s): knee moment RMS difference from the truth %.3g N m (peak %.1f N m)\n",
+                  lab ? "lab" : "solution", rms, pk);
+    if (lab) assert_true(rms < 0.2 * pk && rms > 1e-3 * pk);
+    else assert_true(emax < 1e-6 * pk);
+    data_table_free(I);
+  }
   data_table_free(K), data_table_free(G), data_table_free(Tr);
   /* bad input: tiling a solution that is not periodic; no GRF term without periodicity */
   double save = r.x0_periodic_err;

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -47,6 +48,7 @@ static int teardown(void **state) {
 }
 
 static int coord(const OsimModel *m, const char *name) { return osim_find_coord(m, name); }
+static int coord_is_trans(const OsimModel *m, int c) { return m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL; }
 
 static void test_defaults(void **state) {
   Fix *f = *state;
@@ -223,6 +225,59 @@ static void test_strength_by_volume(void **state) {
   osim_free(m);
 }
 
+/* track_reference_id is a lab's inverse dynamics: with OpenSim's pipeline (the 6 Hz IIR filter of
+ * its ID tool on the kinematics, the GRF as measured) on case 01 it reproduces OpenSim's own ID
+ * output at the motion's frames (two feet, the free torques as the trial gives them) to the
+ * file's printed digits. */
+static void test_reference_id(void **state) {
+  Fix *f = *state;
+  DataTrialSpec ds;
+  data_trial_spec_defaults(&ds);
+  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
+  ds.grf = CASE "input/subject01_walk_grf.mot";
+  ds.body_mass = osim_total_mass(f->m);
+  data_pipeline_named("opensim", &ds.pipeline);
+  ds.pipeline.cutoff = 6;
+  DataTrial *tr = NULL;
+  DataError de;
+  assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
+  TrackSpec s;
+  char err[512];
+  assert_int_equal(track_spec_defaults(&s, f->m, tr, err, sizeof err), 0);
+  assert_int_equal(s.ngrf, 2);
+  s.gravity = -f->m->gravity[1]; /* OpenSim's ID uses the model's 9.80665 */
+  DataTable *ref = NULL;
+  assert_int_equal(data_table_read(CASE "reference/ID/subject01_walk_ID.sto", NULL, &ref, &de), 0);
+  size_t nt = ref->nrows;
+  int n = f->m->ncoords;
+  double *tau = calloc(nt * (size_t)n, sizeof *tau);
+  assert_non_null(tau);
+  assert_int_equal(track_reference_id(&s, nt, ref->time, tau, err, sizeof err), 0);
+  double worst = 0;
+  for (int c = 0; c < n; c++) {
+    char nm[128];
+    snprintf(nm, sizeof nm, "%s_%s", f->m->coords[c].name, coord_is_trans(f->m, c) ? "force" : "moment");
+    long col = data_table_find(ref, nm);
+    assert_true(col >= 0);
+    double e = 0, pk = 0;
+    for (size_t r = 0; r < nt; r++) {
+      double d = tau[r * (size_t)n + (size_t)c] - data_table_col(ref, (size_t)col)[r];
+      e = fmax(e, fabs(d)), pk = fmax(pk, fabs(data_table_col(ref, (size_t)col)[r]));
+    }
+    print_message("%-16s max |hypoload - OpenSim| %.3g (peak %.1f)\n", nm, e, pk);
+    worst = fmax(worst, e / (pk + 1));
+  }
+  assert_true(worst < 1e-8); /* OpenSim's file has 8 decimals */
+  /* an unknown GRF column is an error naming it */
+  s.grf[0].force_id = "nowhere_v";
+  assert_true(track_reference_id(&s, nt, ref->time, tau, err, sizeof err) < 0);
+  assert_non_null(strstr(err, "nowhere_vx"));
+  free(tau);
+  data_table_free(ref);
+  track_spec_free(&s);
+  data_trial_free(tr);
+}
+
 /* The cost integrated by the Radau quadrature: its terms (integrated by the same rule) still
  * add up to the objective. */
 static void test_radau_terms(void **state) {
@@ -357,7 +412,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
-      cmocka_unit_test(test_periodic), cmocka_unit_test(test_strength_by_volume),
+      cmocka_unit_test(test_periodic), cmocka_unit_test(test_strength_by_volume), cmocka_unit_test(test_reference_id),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }
