@@ -185,18 +185,18 @@ void track_spec_free(TrackSpec *s) {
 
 /* Handsfield volumes of the spec's muscles (muscle_strength_scale): F_M0 = sigma V / l_M0 into
  * f_max (sigma in N/cm^2) and the effort weights P_V into effort_w (NULL: not wanted). 0, or -1
- * with err naming the first muscle without a volume fraction (err may be NULL). */
+ * with err naming the first muscle without a volume fraction (err may be NULL with errlen 0). */
 static int spec_volumes(TrackSpec *s, double height, double mass, double sigma, double *f_max, double *effort_w,
                         char *err, size_t errlen) {
   int nm = s->nmuscles;
   const char **names = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(char *));
   double *fg = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
   double *vol = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *w = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
-  if (!names || !fg || !lopt || !vol || !w) return err ? set_err(err, errlen, -3, "track: out of memory") : -3;
+  if (!names || !fg || !lopt || !vol || !w) return set_err(err, errlen, -3, "track: out of memory");
   for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscle[j]].name, fg[j] = s->mp[j].f_max, lopt[j] = s->mp[j].l_opt;
   char msg[256];
   if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, msg, sizeof msg))
-    return err ? set_err(err, errlen, -1, "track: %s", msg) : -1;
+    return set_err(err, errlen, -1, "track: %s", msg);
   for (int j = 0; j < nm && effort_w; j++) effort_w[j] = w[j];
   return 0;
 }
@@ -279,42 +279,69 @@ int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, doub
   return 0;
 }
 
+/* The trial's kinematics column of every coordinate (-1: none, allowed for a locked one). */
+static int coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, char *err, size_t errlen) {
+  for (int c = 0; c < m->ncoords; c++) {
+    qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
+    if (qcol[c] < 0 && !m->coords[c].locked)
+      return set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
+  }
+  return 0;
+}
+
+/* The trial's GRF columns of every load of s: per load force x/y/z, point x/y/z, torque x/y/z
+ * (-1: none) and their factor to N / m / N m (body weight for a "BW" column). The force is
+ * required, the point too unless need_point is 0, the free torque is optional. */
+static int grf_columns(const TrackSpec *s, int need_point, long gcol[][9], double gscale[][9], char *err, size_t errlen) {
+  const OsimModel *m = s->model;
+  const DataTrial *tr = s->trial;
+  for (int k = 0; k < s->ngrf; k++) {
+    const TrackGrf *G = &s->grf[k];
+    if (!tr->grf) return set_err(err, errlen, -1, "track: GRF loads given but the trial has no GRF");
+    if (G->body < 1 || G->body >= m->nbodies) return set_err(err, errlen, -1, "track: GRF load %d: bad body %d", k, G->body);
+    const char *ids[3] = {G->force_id, G->point_id, G->torque_id};
+    for (int part = 0; part < 3; part++)
+      for (int a = 0; a < 3; a++) {
+        int i = 3 * part + a;
+        gcol[k][i] = -1, gscale[k][i] = 1;
+        if (!ids[part] || !*ids[part]) {
+          if (part == 0 || (part == 1 && need_point))
+            return set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
+          continue;
+        }
+        char nm[256];
+        snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
+        gcol[k][i] = data_reference_find(tr->grf, nm);
+        if (gcol[k][i] < 0 && part > 0 && !need_point) continue; /* CoP not needed */
+        if (gcol[k][i] < 0) return set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
+        if (strcmp(tr->grf->units[gcol[k][i]], "BW") == 0) gscale[k][i] = tr->body_weight;
+      }
+  }
+  return 0;
+}
+
+/* The support force f (N, vertical, ground) at body B's mass centre, as a load of
+ * model_id_func's layout (point in B's frame, force, torque). */
+static void support_load(const OsimBody *B, double f, double *L) {
+  L[0] = B->com[0], L[1] = B->com[1], L[2] = B->com[2];
+  L[3] = 0, L[4] = f, L[5] = 0, L[6] = L[7] = L[8] = 0;
+}
+
 int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, char *err, size_t errlen) {
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
   int n = m->ncoords, ng = s->ngrf, nl = ng + (s->support_body >= 0 && tr->support ? 1 : 0);
-  if (ng > 0 && !tr->grf) return set_err(err, errlen, -1, "track: GRF loads given but the trial has no GRF");
-  ModelTree *tree = NULL;
-  ModelErr me;
-  if (model_tree_new(m, &tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
-  ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
+  if (ng > TRACK_MAX_LOADS) return set_err(err, errlen, -1, "track: more than %d GRF loads", TRACK_MAX_LOADS);
   long *qcol = calloc((size_t)n + 1, sizeof *qcol), gcol[TRACK_MAX_LOADS][9];
   double gscale[TRACK_MAX_LOADS][9];
-  int rc = !qcol ? set_err(err, errlen, -3, "track: out of memory")
-           : ng > TRACK_MAX_LOADS ? set_err(err, errlen, -1, "track: more than %d GRF loads", TRACK_MAX_LOADS) : 0;
-  for (int c = 0; c < n && !rc; c++) {
-    qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
-    if (qcol[c] < 0 && !m->coords[c].locked)
-      rc = set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s'", tr->name ? tr->name : "trial", m->coords[c].name);
-  }
-  /* each load: point, force, torque in ground (the ModelLoadSpec layout), BW columns in N */
-  for (int k = 0; k < ng && !rc; k++) {
-    const TrackGrf *G = &s->grf[k];
-    const char *ids[3] = {G->point_id, G->force_id, G->torque_id};
-    ls[k] = (ModelLoadSpec){G->body, 0, 0};
-    for (int i = 0; i < 9 && !rc; i++) {
-      char nm[256];
-      gcol[k][i] = -1, gscale[k][i] = 1;
-      if (!ids[i / 3] || !*ids[i / 3]) {
-        if (i < 6) rc = set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, i < 3 ? "point" : "force");
-        continue;
-      }
-      snprintf(nm, sizeof nm, "%s%c", ids[i / 3], 'x' + i % 3);
-      gcol[k][i] = data_reference_find(tr->grf, nm);
-      if (gcol[k][i] < 0 && i < 6) rc = set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
-      else if (gcol[k][i] >= 0 && strcmp(tr->grf->units[gcol[k][i]], "BW") == 0) gscale[k][i] = tr->body_weight;
-    }
-  }
+  if (!qcol) return set_err(err, errlen, -3, "track: out of memory");
+  int rc = coord_columns(m, tr, qcol, err, errlen);
+  if (!rc) rc = grf_columns(s, 1, gcol, gscale, err, errlen);
+  ModelTree *tree = NULL;
+  ModelErr me;
+  if (!rc && model_tree_new(m, &tree, &me)) rc = set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
+  ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
+  for (int k = 0; k < ng; k++) ls[k] = (ModelLoadSpec){s->grf[k].body, 0, 0}; /* in ground */
   if (nl > ng) ls[ng] = (ModelLoadSpec){s->support_body, 0, s->support_body};
   SxFunc *F = rc ? NULL : model_id_func_new(tree, nl, ls, &me);
   if (!rc && !F) rc = set_err(err, errlen, -1, "track: %s", me.msg);
@@ -324,29 +351,29 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
     double *q = w + sx_func_work(F), *qd = q + n, *qdd = qd + n, *ld = qdd + n, grav[3] = {0, -s->gravity, 0}, v[3];
     const OsimBody *B = nl > ng ? &m->bodies[s->support_body] : NULL;
     const double sup_scale = B && strcmp(tr->support->units[0], "BW") == 0 ? tr->body_weight : 1;
+    const double *in[5] = {0};
+    in[sx_func_in_index(F, "q")] = q, in[sx_func_in_index(F, "qd")] = qd, in[sx_func_in_index(F, "qdd")] = qdd;
+    in[sx_func_in_index(F, "gravity")] = grav, in[sx_func_in_index(F, "loads")] = ld;
+    double *out[2] = {0};
+    int otau = sx_func_out_index(F, "tau");
     for (size_t r = 0; r < nt; r++) {
       for (int c = 0; c < n; c++) {
         v[0] = m->coords[c].default_value, v[1] = v[2] = 0;
         if (qcol[c] >= 0) data_reference_eval(tr->angles, (size_t)qcol[c], t[r], 2, v);
         q[c] = v[0], qd[c] = v[1], qdd[c] = v[2];
       }
+      /* the columns are force, point, torque; model_id_func's loads point, force, torque */
       for (int k = 0; k < ng; k++)
         for (int i = 0; i < 9; i++) {
           v[0] = 0;
           if (gcol[k][i] >= 0) data_reference_eval(tr->grf, (size_t)gcol[k][i], t[r], 0, v);
-          ld[9 * k + i] = v[0] * gscale[k][i];
+          ld[9 * k + (i < 6 ? (i + 3) % 6 : i)] = v[0] * gscale[k][i];
         }
       if (B) { /* the support force, vertical, at the body's mass centre (FORMULATION.md 6.1) */
-        double *L = ld + 9 * ng;
         data_reference_eval(tr->support, 0, t[r], 0, v);
-        L[0] = B->com[0], L[1] = B->com[1], L[2] = B->com[2];
-        L[3] = 0, L[4] = v[0] * sup_scale, L[5] = 0, L[6] = L[7] = L[8] = 0;
+        support_load(B, v[0] * sup_scale, ld + 9 * ng);
       }
-      const double *in[5] = {0};
-      in[sx_func_in_index(F, "q")] = q, in[sx_func_in_index(F, "qd")] = qd, in[sx_func_in_index(F, "qdd")] = qdd;
-      in[sx_func_in_index(F, "gravity")] = grav, in[sx_func_in_index(F, "loads")] = ld;
-      double *out[2] = {0};
-      out[sx_func_out_index(F, "tau")] = tau + r * (size_t)n;
+      out[otau] = tau + r * (size_t)n;
       sx_func_eval(F, in, out, w);
     }
   }
@@ -655,38 +682,16 @@ static int build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
       if (!(s->tmax[c] > 0)) return set_err(err, errlen, -1, "track: coordinate '%s': T_max %g must be > 0", m->coords[c].name, s->tmax[c]);
       b->act_of[c] = b->na, b->act_coord[b->na++] = c;
     }
-    b->qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
-    if (b->qcol[c] < 0 && !m->coords[c].locked)
-      return set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
     b->tcol[c] = moment_col(tr->moments, m->coords[c].name, is_trans(m, c));
     b->tscale[c] = b->tcol[c] >= 0 && strcmp(tr->moments->units[b->tcol[c]], "BW") == 0 ? tr->body_weight : 1;
   }
-  for (int k = 0; k < s->ngrf; k++) {
-    const TrackGrf *G = &s->grf[k];
-    if (!tr->grf) return set_err(err, errlen, -1, "track: GRF loads given but the trial has no GRF");
-    if (G->body < 1 || G->body >= m->nbodies) return set_err(err, errlen, -1, "track: GRF load %d: bad body %d", k, G->body);
-    const char *ids[3] = {G->force_id, G->point_id, G->torque_id};
-    for (int part = 0; part < 3; part++)
-      for (int a = 0; a < 3; a++) {
-        int i = 3 * part + a;
-        b->gcol[k][i] = -1, b->gscale[k][i] = 1;
-        if (!ids[part] || !*ids[part]) {
-          if (part == 0 || (part == 1 && s->grf_mode != TRACK_GRF_CONTACT))
-            return set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
-          continue;
-        }
-        char nm[256];
-        snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
-        b->gcol[k][i] = data_reference_find(tr->grf, nm);
-        if (b->gcol[k][i] < 0 && part > 0 && s->grf_mode == TRACK_GRF_CONTACT) continue; /* CoP not needed */
-        if (b->gcol[k][i] < 0) return set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
-        if (strcmp(tr->grf->units[b->gcol[k][i]], "BW") == 0) b->gscale[k][i] = tr->body_weight;
-      }
-  }
+  int rc = coord_columns(m, tr, b->qcol, err, errlen);
+  if (!rc) rc = grf_columns(s, s->grf_mode != TRACK_GRF_CONTACT, b->gcol, b->gscale, err, errlen);
+  if (rc) return rc;
   b->sup_scale = 1;
   if (s->support_body >= 0 && tr->support && strcmp(tr->support->units[0], "BW") == 0) b->sup_scale = tr->body_weight;
   b->ngc = s->grf_mode != TRACK_GRF_DATA ? 3 * s->ngrf : 0;
-  int rc = contact_init(b, err, errlen);
+  rc = contact_init(b, err, errlen);
   if (rc) return rc;
   b->xa = 2 * n + b->na, b->xf = b->xa + b->nm;
   b->nx = b->xf + b->nm;
@@ -1479,10 +1484,7 @@ static int post(const Build *b, const OcpSolution *sol, TrackResult *r, char *er
       foot_loads(b, cout[0], cfo, r->grf_spheres + (size_t)k * 3 * ng, r->cop + (size_t)k * 3 * ng);
     }
     if (b->d_sup >= 0) {
-      const OsimBody *B = &m->bodies[s->support_body];
-      double *L = ld + 9 * (nl - 1);
-      L[0] = B->com[0], L[1] = B->com[1], L[2] = B->com[2];
-      L[3] = 0, L[4] = dv[b->d_sup], L[5] = 0, L[6] = L[7] = L[8] = 0;
+      support_load(&m->bodies[s->support_body], dv[b->d_sup], ld + 9 * (nl - 1));
     }
     const double *in[5] = {0};
     in[iq] = x, in[iqd] = x + n, in[iqdd] = u, in[igr] = grav, in[il] = ld;

@@ -402,6 +402,12 @@ oom:
 }
 
 /* ---- the executor ------------------------------------------------------------------------- */
+/* Where the subject's muscle_strength field was written (the subject's own place if unknown). */
+static const HlLoc *strength_loc(const HlSubject *sub) {
+  const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
+  return at ? at : &sub->loc;
+}
+
 static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud, RunStats *st, char *msg,
                            size_t cap, void *ud) {
   (void)ud;
@@ -473,10 +479,9 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   }
   if (use_muscles && !isnan(sub->specific_tension) &&
       track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, err, sizeof err)) {
-    const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
-    if (!at) at = &sub->loc;
-    snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", p->file, at->line, at->col,
-             sub->name, err);
+    const HlLoc *at = strength_loc(sub);
+    snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", at->file ? at->file : p->file,
+             at->line, at->col, sub->name, err);
     goto done;
   }
   if (track_spec_from_plan(&s, p, hj->problem, hj->condition, err, sizeof err)) {
@@ -737,12 +742,12 @@ int track_run_check_subjects(const HlPlan *p, FILE *out) {
         len += (size_t)snprintf(names + len, sizeof names - len, "%s%s", len ? ", " : "", m->muscles[k].name);
     }
     if (bad) {
-      const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
-      if (!at) at = &sub->loc;
+      const HlLoc *at = strength_loc(sub);
       fprintf(out, "%s:%d:%d: warning: subject '%s': muscle_strength = by_volume(...): %d of the %d muscles of %s have no "
                    "Handsfield volume fraction (%s%s); a job that tracks one of them fails (Rajagopal-style names are "
                    "needed, e.g. recfem_r, vaslat_r)\n",
-              p->file, at->line, at->col, sub->name, bad, m->nmuscles, hm->resolved, names, bad > 4 ? ", ..." : "");
+              at->file ? at->file : p->file, at->line, at->col, sub->name, bad, m->nmuscles, hm->resolved, names,
+              bad > 4 ? ", ..." : "");
       warnings++;
     }
     osim_free(m);
