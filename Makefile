@@ -6,7 +6,8 @@
 #   make test    set up, build with ASan+UBSan and run every test
 #   make bench-* benchmarks (see docs/PERFORMANCE.md)
 #
-# Every lang/*.c and src/*.c is part of the program; src/main.c holds main().
+# Every lang/*.c, src/*.c and app/*.c is part of the program; app/main.c holds main().
+# Libraries live in lang/ and src/; app/ is the application layer (commands, runner, executors).
 # A unit test is tests/unit/test_<name>.c (cmocka); it links every object but main.o.
 # A test suite is an executable tests/suites/<name>.sh run by tests/run.sh.
 
@@ -14,7 +15,7 @@ CC      ?= cc
 B       ?= build
 CSTD    := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
 WARN    := -Wall -Wextra -Werror -Wno-unused-parameter
-CPPFLAGS += -Iinclude -Ilang -Isrc -I/usr/include/coin -I/usr/include/suitesparse \
+CPPFLAGS += -Iinclude -Ilang -Isrc -Iapp -I/usr/include/coin -I/usr/include/suitesparse \
             $(shell pkg-config --cflags libxml-2.0 2>/dev/null)
 LDLIBS  := -lipopt -lnlopt -lsundials_cvodes -lsundials_nvecserial \
            -lsundials_sunlinsoldense -lsundials_sunmatrixdense \
@@ -31,16 +32,16 @@ REL_CFLAGS  := $(CSTD) $(WARN) -O2 -g
 ASAN_CFLAGS := $(CSTD) $(WARN) -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=undefined
 
-SRCS      := $(sort $(wildcard lang/*.c src/*.c))
-LIB_SRCS  := $(filter-out src/main.c,$(SRCS))
+SRCS      := $(sort $(wildcard lang/*.c src/*.c app/*.c))
+LIB_SRCS  := $(filter-out app/main.c,$(SRCS))
 TEST_SRCS := $(sort $(wildcard tests/unit/test_*.c))
-HEADERS   := $(wildcard include/hypoload/*.h lang/*.h src/*.h)
+HEADERS   := $(wildcard include/hypoload/*.h lang/*.h src/*.h app/*.h)
 
 REL_OBJS  := $(LIB_SRCS:%.c=$(B)/rel/%.o)
 ASAN_OBJS := $(LIB_SRCS:%.c=$(B)/asan/%.o)
 TESTS     := $(TEST_SRCS:tests/unit/%.c=$(B)/asan/tests/%)
 
-.PHONY: all deps run test check-deps bench clean
+.PHONY: all deps run test test-only check-deps bench clean
 all: $(B)/rel/hypoload
 
 # ---- dependencies (package list: deps.txt) --------------------------------------------------
@@ -64,20 +65,26 @@ $(B)/asan/%.o: %.c $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(Q)$(call say,CC-SAN,$<)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) -c $< -o $@
 
-$(B)/rel/hypoload: $(B)/rel/src/main.o $(REL_OBJS)
+$(B)/rel/hypoload: $(B)/rel/app/main.o $(REL_OBJS)
 	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $^ -o $@ $(LDLIBS)
 
-$(B)/asan/hypoload: $(B)/asan/src/main.o $(ASAN_OBJS)
+$(B)/asan/hypoload: $(B)/asan/app/main.o $(ASAN_OBJS)
 	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $^ -o $@ $(LDLIBS)
 
 $(B)/asan/tests/%: tests/unit/%.c $(ASAN_OBJS) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
 
-run: deps $(B)/rel/hypoload
+# deps first, then the build in a second make: under -j the compilers must not start before the
+# packages they need are installed.
+run: deps
+	@$(MAKE) --no-print-directory $(B)/rel/hypoload
 	@$(MAKE) --no-print-directory run-default
 
-test: deps $(B)/asan/hypoload $(TESTS)
+test: deps
+	@$(MAKE) --no-print-directory test-only
+
+test-only: $(B)/asan/hypoload $(TESTS)
 	@HYPOLOAD=$(B)/asan/hypoload TEST_LOGS=$(B)/test-logs sh tests/run.sh $(TESTS)
 
 # Benchmark and fuzzing targets live in their own fragments, one per module.

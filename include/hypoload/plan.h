@@ -13,14 +13,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "hypoload/error.h" /* HlLoc */
+
 /* Exponents of the SI base dimensions, ORDER: m kg s A K mol cd. */
 enum { HL_DIM_M, HL_DIM_KG, HL_DIM_S, HL_DIM_A, HL_DIM_K, HL_DIM_MOL, HL_DIM_CD, HL_NDIM };
 typedef struct { int8_t e[HL_NDIM]; } HlDim;
 
-typedef struct {
-  const char *file; /* path as given */
-  int line, col;    /* 1-based */
-} HlLoc;
 
 /* ---- generic values: every block field as written -------------------------------------- */
 typedef enum {

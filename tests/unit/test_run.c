@@ -8,7 +8,7 @@
 
 #include <cmocka.h>
 
-#include "hypoload/run.h"
+#include "run.h"
 
 static void hex_of(const char *s, char hex[65]) { run_sha256_hex(s, strlen(s), hex); }
 

@@ -1,7 +1,7 @@
 /* track_run.c: the tracking solver as the runner's default executor "track" (one job = one trial
  * from one guess), its per-job files, and the study's Results gathered from the cache (see
  * include/hypoload/track_run.h and docs/RUNNER.md "The tracking executor"). */
-#include "hypoload/track_run.h"
+#include "run_track.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -15,7 +15,7 @@
 #include "hypoload/muscle.h"
 #include "hypoload/osim.h"
 #include "hypoload/report.h"
-#include "hypoload/run.h"
+#include "run.h"
 #include "hypoload/track.h"
 #include "hypoload/trials.h"
 #include "hypoload/version.h"

@@ -8,7 +8,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "hypoload/run.h"
+#include "run.h"
 #include "run_impl.h"
 
 /* The solver's module replaces this with a strong definition. */

@@ -19,7 +19,7 @@
 
 #include "cli.h"
 #include "hypoload/arena.h"
-#include "hypoload/run.h"
+#include "run.h"
 #include "hypoload/version.h"
 #include "run_impl.h"
 

@@ -3,7 +3,7 @@
  * -DHYPOLOAD_MPI into the hypoload-mpi binary. */
 #include <stddef.h>
 
-#include "hypoload/run.h"
+#include "run.h"
 
 #ifndef HYPOLOAD_MPI
 

@@ -6,7 +6,7 @@
 #include "cli.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
-#include "hypoload/track_run.h"
+#include "run_track.h"
 #include "hypoload/trials.h" /* integ2 hook, issue 7 */
 
 typedef struct {

@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "cli.h"
-#include "model_cli.h"
+#include "cmd_id.h"
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/model.h"

@@ -10,7 +10,7 @@
 #include "hypoload/report.h"
 #include "hypoload/lang.h"
 #include "hypoload/results.h"
-#include "hypoload/track_run.h"
+#include "run_track.h"
 
 static void to_stderr(const LangDiag *d, void *ud) {
   (void)ud;

@@ -7,8 +7,8 @@
 #include "cli.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
-#include "hypoload/run.h"
-#include "hypoload/track_run.h"
+#include "run.h"
+#include "run_track.h"
 #include "run_impl.h"
 
 static void to_stderr(const LangDiag *d, void *ud) {

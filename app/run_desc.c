@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "hypoload/arena.h"
-#include "hypoload/run.h"
+#include "run.h"
 #include "hypoload/trials.h"
 #include "hypoload/version.h"
 #include "run_impl.h"

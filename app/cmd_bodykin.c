@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "cli.h"
-#include "model_cli.h"
+#include "cmd_id.h"
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
