@@ -2,8 +2,8 @@
  *
  * Each subcommand is `int cli_<name>(int argc, char **argv)` with argv[0] the subcommand's
  * name; it returns the process exit code (CLI_OK, CLI_USER_ERROR, CLI_SOLVER_FAILURE,
- * CLI_INTERNAL_ERROR). A module provides its subcommand in its own <module>_cli.c; until it
- * does, cli_pending.c holds a weak definition that says "not yet available". */
+ * CLI_INTERNAL_ERROR). Each subcommand lives in its own file app/cmd_<name>.c (check and plan
+ * share cmd_check.c). */
 #ifndef HYPOLOAD_CLI_H
 #define HYPOLOAD_CLI_H
 

@@ -1,4 +1,4 @@
-/* run_cli.c: `hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--mpi]`. */
+/* cmd_run.c: `hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--mpi]`. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -6,10 +6,10 @@
 
 #include "cli.h"
 #include "hypoload/arena.h"
+#include "hypoload/error.h"
 #include "hypoload/lang.h"
 #include "run.h"
 #include "run_track.h"
-#include "run_impl.h"
 
 static void to_stderr(const LangDiag *d, void *ud) {
   int *errors = ud;
@@ -37,6 +37,18 @@ static int user_error(const char *fmt, const char *a) {
   fprintf(stderr, fmt, a);
   fputc('\n', stderr);
   return CLI_USER_ERROR;
+}
+
+/* The exit code of a run_plan status: a failed or crashed job is a solver failure, an
+ * interrupted run or bad input a user error, memory or manifest trouble an internal error. */
+static int exit_code(int st) {
+  switch (st) {
+  case HL_OK: return CLI_OK;
+  case RUN_FAILED: return CLI_SOLVER_FAILURE;
+  case HL_ERR_NOMEM:
+  case HL_ERR_IO: return CLI_INTERNAL_ERROR;
+  default: return CLI_USER_ERROR; /* RUN_INTERRUPTED, HL_ERR_INPUT */
+  }
 }
 
 /* DIR/results.json and DIR/report/ from the cached jobs. */
@@ -121,12 +133,7 @@ int cli_run(int argc, char **argv) {
     ex = run_echo_executor(exec_spec, msg, sizeof msg);
     if (!ex) { rc = user_error("--executor: %s", msg); goto done; }
   } else {
-    ex = run_default_executor();
-    if (!ex) {
-      rc = user_error("%s", "the tracking solver is not in this build (no job executor is bound); "
-                            "nothing was run");
-      goto done;
-    }
+    ex = run_track_executor();
   }
   if (!out) {
     size_t n = strlen(study);
@@ -141,10 +148,11 @@ int cli_run(int argc, char **argv) {
       .study = study, .out_dir = out, .workers = workers ? workers : (backend ? 1 : 0),
       .only = only, .nonly = nonly, .executor = ex, .rank = rank, .nranks = nranks,
       .mpi = backend, .tty = !plain && !backend && isatty(STDOUT_FILENO), .quiet = quiet};
-  rc = run_plan(lang_study_plan(s), &cfg);
+  int st = run_plan(lang_study_plan(s), &cfg);
+  rc = exit_code(st);
   /* The study's results and report, from the cache (rank 0; not after Ctrl-C or a user error,
    * nor for the echo executor, whose jobs hold no results). */
-  if (!exec_spec && rank == 0 && (rc == CLI_OK || rc == CLI_SOLVER_FAILURE)) {
+  if (!exec_spec && rank == 0 && (st == HL_OK || st == RUN_FAILED)) {
     int prc = publish(lang_study_plan(s), out);
     if (prc != CLI_OK) rc = prc;
   }

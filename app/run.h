@@ -2,8 +2,8 @@
  * worker processes (one process per job) and, in the hypoload-mpi binary, MPI ranks.
  *
  * The runner does not solve anything itself: the work of one job is a RunJobFn supplied by an
- * executor (RunExecutor). The tracking solver binds itself as the default executor by defining
- * run_default_executor() (a weak definition here returns NULL: "not in this build").
+ * executor (RunExecutor) that the caller names in RunConfig.executor: `hypoload run` hands it
+ * the tracking executor (run_track_executor, run_track.h) or the test executor "echo" below.
  *
  * Output folder layout (DIR = --out, default: the study file without ".study" plus ".out"):
  *   DIR/cache/<hash>/        one finished job: the executor's files + job.json (runner's record)
@@ -91,8 +91,6 @@ typedef struct {
   void *ud;
 } RunExecutor;
 
-/* The solver's binding: a strong definition elsewhere replaces this weak one (NULL). */
-const RunExecutor *run_default_executor(void);
 /* Built-in test executor "echo[:opt,...]": writes the job's description as result.json.
  * Options (tests only): delay=SECONDS per job, crash=SUBSTR (SIGSEGV in jobs whose key contains
  * SUBSTR), fail=SUBSTR (RUN_FAILED for those). NULL with a message on a bad spec. */
@@ -134,8 +132,15 @@ typedef struct {
   int quiet;               /* no per-job progress lines */
 } RunConfig;
 
-/* Run the jobs of a loaded plan. Prints progress to stdout and problems to stderr (this is the
- * command line's engine, called only from run_cli.c). Returns a CLI exit code. */
+/* Run the jobs of a loaded plan with cfg->executor. Prints progress to stdout and problems to
+ * stderr (the runner is part of the application layer; its caller is app/cmd_run.c). Returns
+ *   HL_OK            every selected job solved (or was cached as solved) or failed with its
+ *                    trial rescued by another guess
+ *   RUN_FAILED       a job crashed or could not run, or a trial has no converged guess
+ *   RUN_INTERRUPTED  stopped by SIGINT/SIGTERM (a rerun resumes)
+ *   HL_ERR_INPUT     a bad --only filter, a job whose inputs cannot be read, no job selected,
+ *                    or an output folder that cannot be created (nothing was run)
+ *   HL_ERR_NOMEM     out of memory;  HL_ERR_IO  the manifest could not be written */
 int run_plan(const HlPlan *p, const RunConfig *cfg);
 
 #endif

@@ -1,5 +1,4 @@
-/* run_echo.c: the built-in test executor "echo" (writes each job's description as its result)
- * and the weak default executor binding (none: the tracking solver binds itself). */
+/* run_echo.c: the built-in test executor "echo" (writes each job's description as its result). */
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
@@ -10,9 +9,6 @@
 
 #include "run.h"
 #include "run_impl.h"
-
-/* The solver's module replaces this with a strong definition. */
-__attribute__((weak)) const RunExecutor *run_default_executor(void) { return NULL; }
 
 typedef struct {
   double delay;        /* s per job */

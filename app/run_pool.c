@@ -17,8 +17,8 @@
 #include <IpoptConfig.h>
 #include <dmumps_c.h>
 
-#include "cli.h"
 #include "hypoload/arena.h"
+#include "hypoload/error.h"
 #include "run.h"
 #include "hypoload/version.h"
 #include "run_impl.h"
@@ -631,31 +631,31 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   if (cfgv.nranks < 1) cfgv.nranks = 1;
   char msg[512];
   Run r = {p, cfg, NULL, 0, 0, 0, now(), 0, 0, 0};
-  int rc = CLI_OK;
+  int rc = HL_OK;
   r.slots = hl_calloc(p->njobs ? p->njobs : 1, sizeof *r.slots);
-  if (!r.slots) { fprintf(stderr, "hypoload run: out of memory\n"); return CLI_INTERNAL_ERROR; }
+  if (!r.slots) { fprintf(stderr, "hypoload run: out of memory\n"); return HL_ERR_NOMEM; }
   for (size_t i = 0; i < p->njobs; i++) {
     int m = run_job_matches(p, &p->jobs[i], cfg->only, cfg->nonly, msg, sizeof msg);
-    if (m < 0) { fprintf(stderr, "hypoload run: %s\n", msg); rc = CLI_USER_ERROR; goto done; }
+    if (m < 0) { fprintf(stderr, "hypoload run: %s\n", msg); rc = HL_ERR_INPUT; goto done; }
     if (!m) continue;
     Slot *s = &r.slots[r.nslots++];
     s->index = i;
     s->fd = -1;
     s->status = RUN_PENDING;
     s->desc = run_job_describe(p, i, cfg->executor, s->hash, &s->desc_len, msg, sizeof msg);
-    if (!s->desc) { fprintf(stderr, "hypoload run: job %s: %s\n", p->jobs[i].key, msg); rc = CLI_USER_ERROR; goto done; }
+    if (!s->desc) { fprintf(stderr, "hypoload run: job %s: %s\n", p->jobs[i].key, msg); rc = HL_ERR_INPUT; goto done; }
   }
   if (r.nslots == 0) {
     fprintf(stderr, "hypoload run: no job matches%s (the study has %zu jobs)\n",
             cfg->nonly ? " the --only filters" : "", p->njobs);
-    rc = CLI_USER_ERROR;
+    rc = HL_ERR_INPUT;
     goto done;
   }
   char cache[4096];
   snprintf(cache, sizeof cache, "%s/cache", cfg->out_dir);
   if (mkdir_p(cache)) {
     fprintf(stderr, "hypoload run: %s: cannot create: %s\n", cache, strerror(errno));
-    rc = CLI_USER_ERROR;
+    rc = HL_ERR_INPUT; /* the output folder the caller named is unusable */
     goto done;
   }
   if (cfg->nranks == 1) sweep_temporaries(cache);
@@ -701,7 +701,7 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   if (cfg->rank == 0) {
     if (write_manifest(&r)) {
       fprintf(stderr, "hypoload run: %s/manifest.json: cannot write: %s\n", cfg->out_dir, strerror(errno));
-      rc = CLI_INTERNAL_ERROR;
+      rc = HL_ERR_IO;
       goto done;
     }
     size_t c[8] = {0};
@@ -717,7 +717,7 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   }
   if (stopped) {
     if (cfg->rank == 0) fprintf(stderr, "hypoload run: interrupted; rerun the same command to resume\n");
-    rc = CLI_USER_ERROR;
+    rc = RUN_INTERRUPTED;
   } else if (bad || unsolved) {
     if (cfg->rank == 0) {
       if (bad) fprintf(stderr, "hypoload run: some jobs crashed or could not run (see %s/manifest.json)\n", cfg->out_dir);
@@ -725,7 +725,7 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
         fprintf(stderr, "hypoload run: %zu trial%s no converged guess (see %s/manifest.json)\n", unsolved,
                 unsolved == 1 ? " has" : "s have", cfg->out_dir);
     }
-    rc = CLI_SOLVER_FAILURE;
+    rc = RUN_FAILED;
   }
   if (!stopped && kept_other && cfg->rank == 0)
     printf("%zu guess%s did not converge; %s trial%s keep%s a converged guess (the lowest cost, as always)\n", kept_other,

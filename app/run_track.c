@@ -565,7 +565,7 @@ done:
   return rc;
 }
 
-const RunExecutor *run_default_executor(void) {
+const RunExecutor *run_track_executor(void) {
   static const RunExecutor ex = {"track", TRACK_RUN_VERSION, track_job, NULL};
   return &ex;
 }
@@ -758,7 +758,7 @@ int track_run_check_subjects(const HlPlan *p, FILE *out) {
 int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char *msg, size_t cap) {
   *out = NULL;
   msg[0] = 0;
-  const RunExecutor *ex = run_default_executor();
+  const RunExecutor *ex = run_track_executor();
   char stem[256];
   Results *r = results_new(study_stem(p->file ? p->file : "study", stem, sizeof stem));
   if (!r) return (void)snprintf(msg, cap, "out of memory"), -2;

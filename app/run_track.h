@@ -2,7 +2,7 @@
  * executor "track", and the study's results gathered from the runner's cache.
  *
  * One job = one trial of one subject solved from one guess (the plan has one job per guess).
- * The executor (run_default_executor, defined in src/track_run.c) loads the subject's .osim
+ * The executor (run_track_executor, defined in app/run_track.c) loads the subject's .osim
  * model and the job's trial (trials_load_one), builds the TrackSpec (track_spec_defaults,
  * track_spec_set_loads for a condition's `external_loads` file, track_spec_add_muscles when the
  * model has muscles, track_spec_from_plan, and the condition's optional run settings `window`,
@@ -30,12 +30,17 @@
 #include "hypoload/plan.h"
 #include "hypoload/report.h"
 #include "hypoload/results.h"
+#include "run.h"
 
 /* Goes into every job's cache key: bump it whenever what a job computes or writes changes. */
 #define TRACK_RUN_VERSION "5" /* 2: cost terms in the job record; 3: knot smoothing of the model
                                  functions (docs/TRACKING.md); 4: solver.hessian honoured;
                                  5: the subject's muscle_strength = by_volume(...) honoured */
 #define TRACK_RUN_RECORD "job_result.json"
+
+/* The executor "track" (version TRACK_RUN_VERSION): `hypoload run` puts it in RunConfig.executor
+ * unless --executor names the test executor. */
+const RunExecutor *run_track_executor(void);
 
 /* `hypoload check`: for every subject with muscle_strength = by_volume(...), the model's muscles
  * that have no Handsfield volume fraction (a job tracking one fails), one warning line per subject
