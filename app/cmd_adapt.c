@@ -1,19 +1,21 @@
-/* adapt_cli.c: `hypoload adapt` — repetitions, sets and weekly volume for force curves.
+/* cmd_adapt.c: `hypoload adapt` — repetitions, sets and weekly volume for force curves.
  *
  *   hypoload adapt --force FILE [--force FILE ...] --column NAME[,NAME...] [options]
  *
  * Each --force file is one repetition (one hop, touchdown to touchdown) of one condition; the
  * named columns are summed and, with --fmax, divided by the summed maximal forces. Flags give
- * the adaptation parameters (paper defaults); `--study S` is for the study runner (pending the
- * interpreter): adapt_cli_run is what it will call with an `adaptation` block's parameters. */
+ * the adaptation parameters (paper defaults); `--study S` takes them from a study's `adaptation`
+ * block (adapt_study_params). */
 #include <errno.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "adapt_impl.h"
 #include "cli.h"
+#include "hypoload/adapt.h"
+#include "hypoload/adapt_study.h"
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/lang.h"
@@ -50,6 +52,18 @@ static const char usage_text[] =
     "  --adaptation NAME     which adaptation block, when the study declares several\n";
 
 /* ---- printing ------------------------------------------------------------------------------ */
+/* snprintf into msg (if any); returns status, so that `return fail(...)` reads as one step. */
+static int fail(int status, char *msg, size_t msg_size, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+static int fail(int status, char *msg, size_t msg_size, const char *fmt, ...) {
+  if (msg && msg_size) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, msg_size, fmt, ap);
+    va_end(ap);
+  }
+  return status;
+}
+
 static int exit_code(int status) {
   if (status >= 0) return CLI_OK;
   if (status == ADAPT_INTEGRATOR_FAILED || status == ADAPT_OPTIMIZER_FAILED) return CLI_SOLVER_FAILURE;
@@ -106,23 +120,20 @@ static void print_sensitivity(FILE *out, const AdaptSensRow *rows, size_t nrows)
   }
 }
 
-void adapt_write_prescriptions(FILE *out, const AdaptParams *p, const char *const *names,
-                               const AdaptPrescription *rx, size_t n) {
-  fprintf(out, "| condition | repetitions (mean +- SD) | sets of %d per session | weekly volume | feasibility |\n",
-          p->reps_per_set);
-  fprintf(out, "|---|---|---|---|---|\n");
-  for (size_t i = 0; i < n; i++) {
-    char line[400];
-    adapt_feasibility_line(p, &rx[i], line, sizeof line);
-    if (isfinite(rx[i].reps_mean) && rx[i].sets_per_session > 0)
-      fprintf(out, "| %s | %.0f +- %.0f | %ld | %ld sets = %ld reps | %s |\n", names[i], rx[i].reps_mean,
-              rx[i].reps_sd, rx[i].sets_per_session, rx[i].weekly_sets, rx[i].weekly_reps, line);
-    else
-      fprintf(out, "| %s | none | - | - | %s |\n", names[i], line);
-  }
-}
+/* What `hypoload adapt` does once its flags are parsed: prints the calibration, each hop's
+ * repetitions and the prescription of the condition to out. */
+typedef struct {
+  const AdaptCurve *hops;  /* size n_hops: the repetitions of one condition */
+  const char *const *hop_names; /* size n_hops, for printing (may be NULL) */
+  size_t n_hops;
+  int calibrate;           /* 1: calibrate tau/delta with calib; 0: use p as given */
+  AdaptCalibSetup calib;
+  int sensitivity;         /* 1: print the +-20 % table (needs calibrate) */
+  long program_sets;       /* > 0: also simulate this many sets per session over p->weeks */
+} AdaptCliRequest;
 
-int adapt_cli_run(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *out, FILE *err) {
+/* Returns a CLI exit code (0, 1 user error, 2 solver, 3 out of memory). */
+static int run_request(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *out, FILE *err) {
   char msg[512] = "";
   AdaptParams p = *p0;
   int st;
@@ -258,7 +269,7 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
   DataTable *t = NULL;
   DataError de;
   if (data_table_read(path, &ro, &t, &de) != DATA_OK)
-    return adapt_fail(de.status == DATA_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, msg, msg_size, "%s", de.msg);
+    return fail(de.status == DATA_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, msg, msg_size, "%s", de.msg);
   int st = ADAPT_OK;
   long col[MAX_COLS];
   for (size_t j = 0; j < cs->n_cols; j++) {
@@ -269,7 +280,7 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
         strncat(have, k > 0 ? ", " : "", sizeof have - strlen(have) - 1);
         strncat(have, t->names[k], sizeof have - strlen(have) - 1);
       }
-      st = adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: no column '%s' (columns: %s%s)", path, cs->columns[j],
+      st = fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: no column '%s' (columns: %s%s)", path, cs->columns[j],
                       have, t->ncols > 12 ? ", ..." : "");
       data_table_free(t);
       return st;
@@ -283,7 +294,7 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
   double *tt = arena_calloc(a, t->nrows + 2, sizeof *tt), *ff = arena_calloc(a, t->nrows + 2, sizeof *ff);
   if (!tt || !ff) {
     data_table_free(t);
-    return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "%s: out of memory", path);
+    return fail(ADAPT_NO_MEMORY, msg, msg_size, "%s: out of memory", path);
   }
   size_t n = 0;
   double prev_t = -INFINITY, prev_f = 0;
@@ -305,11 +316,11 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
   }
   data_table_free(t);
   if (n < 2)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: fewer than 2 samples in the window [%g, %g] s", path,
+    return fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: fewer than 2 samples in the window [%g, %g] s", path,
                       cs->from, cs->to);
   *out = (AdaptCurve){tt, ff, n};
   return adapt_curve_check(out, msg, msg_size) < 0
-             ? adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: %s", path, msg)
+             ? fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: %s", path, msg)
              : ADAPT_OK;
 }
 
@@ -597,7 +608,7 @@ int cli_adapt(int argc, char **argv) {
   rq.hops = hops;
   rq.hop_names = hop_names;
   rq.n_hops = n_hops;
-  rc = adapt_cli_run(&p, &rq, stdout, err);
+  rc = run_request(&p, &rq, stdout, err);
 done:
   lang_study_free(ls);
   arena_free(&arena);

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "hypoload/adapt_study.h"
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/muscle.h"

@@ -10,6 +10,7 @@
  * (FORMULATION 8.4: tau = 30.3146 sigma_s); the stimulus assumption then fixes sigma_s. */
 #include <math.h>
 #include <nlopt.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "adapt_impl.h"

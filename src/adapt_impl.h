@@ -5,10 +5,7 @@
 #include <stddef.h>
 
 #include "hypoload/adapt.h"
-#include "hypoload/plan.h"
 #include "hypoload/arena.h"
-
-#define ADAPT_SECONDS_PER_DAY 86400.0
 
 /* snprintf into msg (if any); returns status so callers can `return adapt_fail(...)`. */
 int adapt_fail(int status, char *msg, size_t msg_size, const char *fmt, ...)
@@ -25,8 +22,6 @@ double adapt_wisdom_rate(const AdaptParams *p, double c, double f);
  * laws (the disuse law has no loss without rest). */
 double adapt_wisdom_c_of_stimulus(const AdaptParams *p, double sigma);
 
-/* Whether a law keeps the prescription a pure function of the total stimulus (no rest term). */
-int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);
 
 
 #endif

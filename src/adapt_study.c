@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "adapt_impl.h"
+#include "hypoload/adapt_study.h"
 
 /* ---- dimensions -------------------------------------------------------------------------------- */
 typedef enum { D_NONE, D_TIME, D_AREA, D_RATE } Dim;

@@ -371,3 +371,20 @@ void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
   }
   table_close(&e);
 }
+
+/* A list of prescriptions (Markdown), one row per condition: see report.h. */
+void report_prescription_list(FILE *out, const AdaptParams *p, const char *const *names,
+                              const AdaptPrescription *rx, size_t n) {
+  fprintf(out, "| condition | repetitions (mean +- SD) | sets of %d per session | weekly volume | feasibility |\n",
+          p->reps_per_set);
+  fprintf(out, "|---|---|---|---|---|\n");
+  for (size_t i = 0; i < n; i++) {
+    char line[400];
+    adapt_feasibility_line(p, &rx[i], line, sizeof line);
+    if (isfinite(rx[i].reps_mean) && rx[i].sets_per_session > 0)
+      fprintf(out, "| %s | %.0f +- %.0f | %ld | %ld sets = %ld reps | %s |\n", names[i], rx[i].reps_mean,
+              rx[i].reps_sd, rx[i].sets_per_session, rx[i].weekly_sets, rx[i].weekly_reps, line);
+    else
+      fprintf(out, "| %s | none | - | - | %s |\n", names[i], line);
+  }
+}

@@ -16,10 +16,10 @@
 #define HYPOLOAD_ADAPT_H
 
 #include <stddef.h>
-#include <stdio.h>
 
 #include "hypoload/arena.h"
-#include "hypoload/plan.h"
+
+#define ADAPT_SECONDS_PER_DAY 86400.0
 
 /* ---- status codes (ORDER: one list; adapt_status_name reads it) -------------------------- */
 #define ADAPT_STATUS_LIST(X)                                                            \
@@ -117,6 +117,9 @@ typedef struct AdaptLaw {
 } AdaptLaw;
 
 const AdaptLaw *adapt_law_find(const char *name); /* NULL name -> default law; NULL if unknown */
+/* Whether law, with p's parameters, loses CSA between sessions (a rest term is active): then
+ * the prescription is not a pure function of the total stimulus. */
+int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);
 size_t adapt_law_count(void);
 const AdaptLaw *adapt_law_at(size_t i);
 
@@ -251,34 +254,5 @@ size_t adapt_sensitivity_rows(const AdaptCalibSetup *s);
 int adapt_sensitivity(const AdaptParams *p, const AdaptCalibSetup *s,
                       const AdaptCurve *const *conditions, const size_t *n_hops, size_t n_cond,
                       AdaptSensRow *rows, char *msg, size_t msg_size);
-
-/* ---- command line (src/adapt_cli.c) ----------------------------------------------------------
- * What `hypoload adapt` does once its flags are parsed, for the study runner to call with the
- * parameters of an `adaptation` block: prints the calibration, each hop's repetitions and the
- * prescription of the condition to out. Returns a CLI exit code (0, 1 user error, 2 solver). */
-typedef struct {
-  const AdaptCurve *hops;  /* size n_hops: the repetitions of one condition */
-  const char *const *hop_names; /* size n_hops, for printing (may be NULL) */
-  size_t n_hops;
-  int calibrate;           /* 1: calibrate tau/delta with calib; 0: use p as given */
-  AdaptCalibSetup calib;
-  int sensitivity;         /* 1: print the +-20 % table (needs calibrate) */
-  long program_sets;       /* > 0: also simulate this many sets per session over p->weeks */
-} AdaptCliRequest;
-
-int adapt_cli_run(const AdaptParams *p, const AdaptCliRequest *rq, FILE *out, FILE *err);
-
-/* The per-condition prescription table of a study report (Markdown): condition, repetitions
- * mean +- SD, sets per session, weekly volume, feasibility line. names[i] labels rx[i]. */
-void adapt_write_prescriptions(FILE *out, const AdaptParams *p, const char *const *names,
-                               const AdaptPrescription *rx, size_t n);
-
-/* ---- a study's `adaptation` block (adapt_study.c) ------------------------------------------- */
-/* Maps the block's fields onto p and calib (the fields it does not set keep their values) and
- * sets *calibrate: 1 when the block has calibration.* fields, 0 when it gives tau/delta without
- * them, unchanged otherwise. Errors name the study file:line:col of the field. Strings and the
- * facts array are allocated from a. */
-int adapt_study_params(const HlAdaptation *blk, Arena *a, AdaptParams *p, AdaptCalibSetup *calib, int *calibrate,
-                       char *msg, size_t msg_size);
 
 #endif

@@ -63,6 +63,10 @@ void report_table2(FILE *f, const Results *r, ReportFormat fmt);
 void report_quadriceps(FILE *f, const Results *r, ReportFormat fmt);
 void report_prescription(FILE *f, const Results *r, ReportFormat fmt);
 void report_jobs(FILE *f, const Results *r, ReportFormat fmt);
+/* Prescriptions computed outside a Results (Markdown): condition, repetitions mean +- SD, sets
+ * per session, weekly volume, feasibility line; names[i] labels rx[i], p gives the set size. */
+void report_prescription_list(FILE *out, const AdaptParams *p, const char *const *names,
+                              const AdaptPrescription *rx, size_t n);
 
 /* The figures report_write draws, in order (ORDER REPORT_FIGURES). */
 typedef struct {

@@ -10,6 +10,7 @@
 #include <cmocka.h>
 
 #include "hypoload/adapt.h"
+#include "hypoload/report.h"
 #include "hypoload/arena.h"
 
 #define REL(a, b) (fabs((a) - (b)) / fabs((double)(b)))
@@ -296,7 +297,7 @@ static void test_adapt_prescription_table(void **state) {
   FILE *fp = tmpfile();
   assert_non_null(fp);
   const char *names[2] = {"0.50 g", "0.17 g"};
-  adapt_write_prescriptions(fp, &p, names, rx, 2);
+  report_prescription_list(fp, &p, names, rx, 2);
   rewind(fp);
   char buf[2000];
   size_t n = fread(buf, 1, sizeof buf - 1, fp);
