@@ -10,12 +10,18 @@
  * curves; here the De Groote 2016 curves of muscle.h, or Thelen 2003's). Either way the problem
  * of one frame is a strictly convex quadratic programme with box bounds, solved exactly.
  *
+ * so_trial_* (so_trial.c) runs the frame-by-frame problem over a motion, as OpenSim's
+ * StaticOptimization analysis does, for `hypoload so`.
+ *
  * Library code: no printing; failures return < 0 with a message. */
 #ifndef HYPOLOAD_SO_H
 #define HYPOLOAD_SO_H
 
 #include <stddef.h>
 
+#include "hypoload/data.h"
+#include "hypoload/error.h"
+#include "hypoload/model.h"
 #include "hypoload/osim.h"
 
 /* ---- one frame: min sum x_i^2  s.t.  A x = b, lo <= x <= hi ------------------------------ */
@@ -66,5 +72,67 @@ SoCurves *so_curves_free(SoCurves *c); /* takes NULL, returns NULL */
  * the muscle when its parameters are missing or not positive. */
 int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves *curves,
                          double l_mt, double v_mt, double *f_unit, char *msg, size_t msglen);
+
+/* ---- a motion, frame by frame (so_trial.c) ------------------------------------------------ */
+/* The model's parts that do not change from frame to frame: its muscle paths, their kinematics
+ * and (SO_DEGROOTE) the compiled muscle curves. Borrows m and t: they must outlive it. */
+typedef struct SoTrial SoTrial;
+/* NULL with e set: HL_ERR_INPUT when a path cannot be modelled (e.g. an unsupported wrap
+ * surface), HL_ERR_INTERNAL when the path kinematics or the curves cannot be built. */
+SoTrial *so_trial_new(const OsimModel *m, const ModelTree *t, SoMode mode, HlError *e);
+SoTrial *so_trial_free(SoTrial *s); /* takes NULL, returns NULL */
+
+enum { SO_TRIAL_MAX_LOADS = 64 }; /* external loads plus the body actuators' loads */
+
+/* The motion and the choices of one run. */
+typedef struct {
+  const char *kin_name;      /* the coordinates' file, for messages */
+  const DataReference *kin;  /* the coordinates' splines: one column per coordinate in use */
+  const int *kin_has;        /* m->ncoords: 1 when kin has the coordinate (the i-th such
+                                coordinate is kin's column i); others stay at their default */
+  const double *kin_scale;   /* m->ncoords: factor to SI units (pi/180 for degrees) */
+  int nloads;                /* external loads (at most SO_TRIAL_MAX_LOADS / 2) */
+  const ModelLoadSpec *loads; /* size nloads */
+  /* The external loads at time t: 9 per load (point, force, torque) into ld, which holds
+   * 9 * nloads zeros on entry. NULL: no external loads. */
+  void (*loads_eval)(double t, double *ld, void *ud);
+  void *loads_ud;
+  int moment_arms;           /* 0: generalized forces from the path's point forces (as OpenSim);
+                                1: -dl/dq (the same except over ellipsoids) */
+  double from, to;           /* time range (s); -INFINITY / INFINITY for all */
+  int step;                  /* every step-th frame (>= 1); the last frame of the range too */
+  const char *compare;       /* NULL, or a reference _activation.sto (or _force.sto) to check */
+  int compare_forces;        /* the reference holds forces: controls = F / F_opt */
+} SoTrialInput;
+
+/* What a run gives: the controls and forces, and what the caller may want to warn about. */
+typedef struct {
+  DataTable *act, *frc;      /* controls and forces, one column per actuator, "Static
+                                Optimization" layout (_activation, _force); owned */
+  int nact, nmus;            /* actuators: muscles first, then coordinate and body actuators */
+  const char **names;        /* nact: column names (the model's strings) */
+  int *muscle;               /* nmus: the model muscle of actuator i */
+  int *slack_frames;         /* nmus: frames where the tendon slack length exceeds the path */
+  double *slack_t, *slack_l; /* nmus: the first such frame's time (s) and path length (m) */
+  int nshort;                /* frames whose ID forces the actuators cannot meet in bounds */
+  double short_max, short_t; /* the largest shortfall (N*m or N) and its time */
+  int short_coord;           /* its model coordinate (-1 when none) */
+  /* with SoTrialInput.compare: */
+  int *ref_missing;          /* nact: 1 when the reference has no such column (taken as 0) */
+  int ref_frames;            /* frames matched by time */
+  double ref_resid, ref_resid_t; /* largest residual of the reference's controls, its time */
+  int ref_resid_coord;       /* its model coordinate (-1 when no constraint rows) */
+  double ratio_sum, ratio_min, ratio_max; /* cost sum(x^2) ours / reference over the frames */
+  double *diff2, *diff_max;  /* nact: sum of squared and largest control differences */
+} SoTrialResult;
+
+/* Static optimisation of every frame of in->kin in [from, to] (OpenSim's grid and step).
+ * Returns HL_OK, or a negative code with e set (r keeps what was computed: free it either
+ * way): HL_ERR_INPUT (nothing to optimise, no frames in range, a path that cannot be
+ * evaluated, bad muscle parameters), HL_ERR_LIMIT (too many loads), HL_ERR_IO (the reference
+ * cannot be read), HL_ERR_NUMERIC (a frame with non-finite entries or empty bounds),
+ * HL_ERR_NOMEM, HL_ERR_INTERNAL. */
+int so_trial_solve(const SoTrial *s, const SoTrialInput *in, SoTrialResult *r, HlError *e);
+void so_trial_result_free(SoTrialResult *r);
 
 #endif
