@@ -1,7 +1,8 @@
 /* test_so.c: static optimisation — the per-frame QP against closed-form solutions (no bound
  * active, one control saturated, a lower bound, unreachable constraints, bad input), the muscle
  * force per unit activation, and joint reactions of oracle case 03 with OpenSim's own SO forces
- * applied along the muscle paths of path.h (conditional and moving points as OpenSim). */
+ * applied along the muscle paths of path.h (conditional and moving points as OpenSim), and
+ * so_trial_solve over oracle case 05's motion. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -15,6 +16,7 @@
 
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
+#include "hypoload/error.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
 #include "hypoload/path.h"
@@ -372,6 +374,70 @@ static void test_so_case03_joint_reactions_along_paths(void **state) {
   osim_free(m);
 }
 
+/* so_trial_solve over oracle case 05 (arm26, non-physiological, every 10th frame): one row per
+ * kept frame, controls within their bounds, every frame's ID forces met, F = a F_M0; a time
+ * range without frames is an input error naming the coordinates file. */
+static void test_so_trial_arm26_frames(void **state) {
+  (void)state;
+  const char *model = ORACLE "05_arm26_elbow_flex/model/arm26.osim";
+  const char *ik = ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot";
+  OsimModel *m = NULL;
+  OsimErr oe;
+  ModelErr me;
+  DataError de;
+  HlError e;
+  ModelTree *t = NULL;
+  DataTable *k = NULL;
+  DataReference *ref = NULL;
+  assert_int_equal(osim_read_file(model, &m, &oe), 0);
+  assert_int_equal(model_tree_new(m, &t, &me), 0);
+  DataReadOptions ro = {DATA_FMT_AUTO, 1};
+  assert_int_equal(data_table_read(ik, &ro, &k, &de), 0);
+  int n = m->ncoords, has[16], nused = 0;
+  double scale[16];
+  const char *names[16];
+  assert_true(n <= 16);
+  for (int c = 0; c < n; c++) {
+    long col = data_table_find(k, m->coords[c].name);
+    has[c] = col >= 0;
+    scale[c] = k->in_degrees == 1 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL ? M_PI / 180 : 1.0;
+    if (col >= 0) names[nused++] = k->names[col];
+  }
+  DataPipeline pl;
+  data_pipeline_named("opensim", &pl);
+  pl.cutoff = 6;
+  assert_int_equal(data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &pl, 0, &ref, &de), 0);
+  SoTrial *so = so_trial_new(m, t, SO_NONPHYSIOLOGICAL, &e);
+  assert_non_null(so);
+  SoTrialInput in = {.kin_name = ik, .kin = ref, .kin_has = has, .kin_scale = scale, .from = -INFINITY,
+                     .to = INFINITY, .step = 10};
+  SoTrialResult r;
+  assert_int_equal(so_trial_solve(so, &in, &r, &e), HL_OK);
+  assert_int_equal(r.nact, 6);
+  assert_int_equal(r.nmus, 6);
+  assert_int_equal(r.nshort, 0);
+  assert_int_equal((int)r.act->nrows, (int)((ref->ngrid + 9) / 10));
+  for (int i = 0; i < r.nact; i++) {
+    const OsimMuscle *mu = &m->muscles[r.muscle[i]];
+    assert_string_equal(r.names[i], mu->name);
+    for (size_t o = 0; o < r.act->nrows; o++) {
+      double a = data_table_col(r.act, (size_t)i)[o];
+      assert_true(a >= 0 && a <= 1);
+      NEAR(data_table_col(r.frc, (size_t)i)[o], a * mu->max_isometric_force, 1e-9 * mu->max_isometric_force);
+    }
+  }
+  so_trial_result_free(&r);
+  in.from = 50, in.to = 60;
+  assert_int_equal(so_trial_solve(so, &in, &r, &e), HL_ERR_INPUT);
+  assert_non_null(strstr(e.msg, "arm26_InverseKinematics.mot: no frames inside the requested time range"));
+  so_trial_result_free(&r);
+  so_trial_free(so);
+  data_reference_free(ref);
+  data_table_free(k);
+  model_tree_free(t);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_so_qp_closed_form),
@@ -379,6 +445,7 @@ int main(void) {
       cmocka_unit_test(test_so_muscle_unit_force),
       cmocka_unit_test(test_so_path_forces_against_moment_arms),
       cmocka_unit_test(test_so_case03_joint_reactions_along_paths),
+      cmocka_unit_test(test_so_trial_arm26_frames),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
