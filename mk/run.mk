@@ -21,4 +21,4 @@ $(B)/rel/hypoload-mpi: $(B)/rel/app/main.o $(filter-out $(B)/rel/app/run_mpi.o,$
 $(B)/asan/hypoload-mpi: $(B)/asan/app/main.o $(filter-out $(B)/asan/app/run_mpi.o,$(ASAN_OBJS)) $(B)/asan/mpi/run_mpi.o
 	$(Q)$(call say,LD,$@)$(MPICC) $(ASAN_CFLAGS) $^ -o $@ $(LDLIBS)
 
-test: $(B)/asan/hypoload-mpi
+test-only: $(B)/asan/hypoload-mpi
