@@ -1,0 +1,355 @@
+/* track_solve.c: the transcribed problem, its guesses, the IPOPT solves and their diagnostics. */
+#include "track_impl.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The three largest constraint violations of the returned point, by name (rows as ocp.h lays
+ * them out: per interval the path blocks dynamics, hill, activation, contact; then collocation j = 1..d
+ * and continuity of every state). Values are those of the scaled NLP rows. */
+static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
+  int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
+  int nc = b->ncr + b->npc + b->nlock, per = n + 3 * nm + nc + (d + 1) * nx;
+  buf[0] = 0;
+  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per + b->nbnd) return;
+  double lb1[2], ub1[2];
+  muscle_activation_constraint_bounds(lb1, ub1);
+  double top[3] = {0, 0, 0};
+  int row[3] = {-1, -1, -1};
+  for (int i = 0; i < sol->N * per + b->nbnd; i++) {
+    int r = i % per;
+    double g = sol->nlp.g[i], v;
+    if (i >= sol->N * per) {
+      v = fabs(g); /* periodicity */
+    } else if (r >= n + nm && r < n + 3 * nm) {
+      int q = (r - n - nm) % 2;
+      v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
+    } else if (r >= n + 3 * nm + b->ncr && r < n + 3 * nm + nc) {
+      v = fmax(fmax(nlp_gl(ocp_nlp(O))[i] - g, g - nlp_gu(ocp_nlp(O))[i]), 0); /* a problem block's or stance row */
+    } else {
+      v = fabs(g);
+    }
+    for (int t = 0; t < 3; t++)
+      if (v > top[t]) {
+        for (int u = 2; u > t; u--) top[u] = top[u - 1], row[u] = row[u - 1];
+        top[t] = v, row[t] = i;
+        break;
+      }
+  }
+  size_t off = 0;
+  for (int t = 0; t < 3 && row[t] >= 0; t++) {
+    int k = row[t] / per, r = row[t] % per;
+    char nm_[160];
+    if (row[t] >= sol->N * per) {
+      snprintf(nm_, sizeof nm_, "periodicity %s", b->xname[b->bnd_state[row[t] - sol->N * per]]);
+      k = sol->N - 1;
+    } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
+    else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
+    else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
+    else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
+    else if (r < n + 3 * nm + b->ncr + b->npc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
+    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
+                                           (const char *[]){"heel x", "heel y", "toe y"}[(r - n - 3 * nm - b->ncr - b->npc) % 3]);
+    else {
+      int c = r - n - 3 * nm - nc, j = c / nx, st = c % nx;
+      snprintf(nm_, sizeof nm_, "%s state %d", j < d ? "collocation" : "continuity", st);
+    }
+    int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", nm_, k, top[t]);
+    if (w < 0 || (size_t)w >= len - off) break;
+    off += (size_t)w;
+  }
+}
+
+/* The variable with the largest stationarity residual |df/dz + J^T lambda| among those strictly
+ * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
+ * on dual infeasibility is stuck. Scaled NLP values. */
+static void describe_var(const Build *b, const OcpSolution *sol, int i, char *buf, size_t len) {
+  int nx = b->nx, nu = b->nu, d = sol->d, per = nu + (d + 1) * nx;
+  if (i < nx) {
+    snprintf(buf, len, "%s at mesh point 0 (t = %.4f s, value %.6g)", b->xname[i], sol->t[0], sol->x[i]);
+    return;
+  }
+  i -= nx;
+  int k = i / per, r = i % per;
+  if (k >= sol->N) {
+    snprintf(buf, len, "parameter %d (value %.6g)", i - sol->N * per, sol->p[i - sol->N * per]);
+  } else if (r < nu) {
+    snprintf(buf, len, "%s in interval %d (value %.6g)", b->uname[r], k, sol->u[(size_t)k * nu + r]);
+  } else {
+    int j = (r - nu) / nx + 1, c = (r - nu) % nx, pt = k * d + (j > d ? d : j);
+    snprintf(buf, len, "%s at %s %d (t = %.4f s, value %.6g)", b->xname[c], j > d ? "mesh point" : "collocation point of interval",
+             j > d ? k + 1 : k, sol->t[pt], sol->x[(size_t)pt * nx + c]);
+  }
+}
+
+static void worst_dual(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
+  NlpProblem *P = ocp_nlp(O);
+  int n = nlp_n(P), nnz = nlp_jac_nnz(P);
+  buf[0] = 0;
+  if (!sol->nlp.z || !sol->nlp.lambda) return;
+  double *r = hl_calloc((size_t)n + 1, sizeof(double)), *jv = hl_calloc((size_t)nnz + 1, sizeof(double));
+  const int *jr, *jc;
+  if (r && jv && nlp_eval_grad(P, sol->nlp.z, r) == 0 && nlp_eval_jac(P, sol->nlp.z, jv) == 0) {
+    nlp_jac_pattern(P, &jr, &jc);
+    for (int e = 0; e < nnz; e++) r[jc[e]] += jv[e] * sol->nlp.lambda[jr[e]];
+    const double *zl = nlp_zl(P), *zu = nlp_zu(P);
+    int worst = -1;
+    double w = 0;
+    for (int i = 0; i < n; i++) {
+      double z = sol->nlp.z[i], gap = 1e-6 * fmax(1, zu[i] - zl[i]);
+      if (z - zl[i] < gap || zu[i] - z < gap) continue;
+      if (fabs(r[i]) > w) w = fabs(r[i]), worst = i;
+    }
+    if (worst >= 0) {
+      char nm[160];
+      describe_var(b, sol, worst, nm, sizeof nm);
+      snprintf(buf, len, "%s: %.3g", nm, w);
+    }
+  }
+  hl_free(r), hl_free(jv);
+}
+
+/* ---- guesses and solve ---------------------------------------------------------------------- */
+
+static int guess_data(Build *b, OcpProblem *O, double *z) {
+  const TrackSpec *s = b->s;
+  int n = b->n, na = b->na, np = ocp_n_points(O);
+  double *t = arena_calloc(&b->a, (size_t)np, sizeof(double));
+  double *x = arena_calloc(&b->a, (size_t)np * b->nx, sizeof(double));
+  double *u = arena_calloc(&b->a, (size_t)np * b->nu, sizeof(double));
+  double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
+  if (!t || !x || !u || !dv) return -3;
+  for (int i = 0; i < np; i++) {
+    t[i] = ocp_point_time(O, i);
+    double *xi = x + (size_t)i * b->nx, *ui = u + (size_t)i * b->nu;
+    track_data_at(b, t[i], dv);
+    for (int c = 0; c < n; c++) {
+      double v[3] = {b->m->coords[c].default_value, 0, 0};
+      if (b->qcol[c] >= 0) data_reference_eval(s->trial->angles, (size_t)b->qcol[c], t[i], 2, v);
+      xi[c] = v[0], xi[n + c] = v[1], ui[c] = v[2];
+      int a = b->act_of[c];
+      if (a >= 0) {
+        double av = b->tcol[c] >= 0 ? dv[b->d_tau + c] / s->tmax[c] : 0;
+        av = fmax(-1, fmin(1, av));
+        xi[2 * n + a] = av, ui[n + a] = av;
+      }
+    }
+    for (int k = 0; k < b->ngc / 3; k++)
+      for (int a = 0; a < 3; a++) ui[n + na + 3 * k + a] = dv[b->d_grf + 9 * k + a];
+    for (int k = 0; k < s->ngrf; k++) /* the CoP in the heel-toe span */
+      if (b->cop_of[k] >= 0) {
+        const double *L = dv + b->d_lock + 4 * b->lock_of[k];
+        double c = dv[b->d_grf + 9 * k + 3];
+        ui[b->ucop + b->cop_of[k]] = fmax(fmin(L[0], L[3]), fmin(fmax(L[0], L[3]), isfinite(c) ? c : L[0]));
+      }
+    /* the code's muscle guesses (FORMULATION.md 6.7) */
+    for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
+  }
+  return ocp_guess(O, np, t, x, u, b->p0, z);
+}
+
+TrackProblem *track_problem_free(TrackProblem *P) {
+  if (!P) return NULL;
+  ocp_free(P->O);
+  sx_graph_free(P->g);
+  track_build_free(&P->b);
+  hl_free(P);
+  return NULL;
+}
+
+int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t errlen) {
+  *out = NULL;
+  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return set_err(err, errlen, -1, "track: incomplete spec");
+  TrackProblem *P = hl_calloc(1, sizeof *P);
+  if (!P) return set_err(err, errlen, -3, "track: out of memory");
+  Build *b = &P->b;
+  int rc = track_build_init(b, s, err, errlen);
+  if (rc) {
+    track_problem_free(P);
+    return rc;
+  }
+  P->g = sx_graph_new();
+  P->O = P->g ? track_build_ocp(b, P->g, err, errlen) : NULL;
+  if (!P->O) {
+    rc = P->g ? -1 : set_err(err, errlen, -3, "track: out of memory");
+    track_problem_free(P);
+    return rc;
+  }
+  /* room for four samples: lock_bounds reads the data at a mesh point, both midpoints and (the
+   * flight margin) farther midpoints */
+  double *dv = arena_calloc(&b->a, 4 * ((size_t)b->nd + 1), sizeof(double));
+  if (!dv || ocp_transcribe(P->O, s->N, s->degree)) {
+    set_err(err, errlen, -1, "track: transcription: %s", ocp_error(P->O));
+    track_problem_free(P);
+    return -1;
+  }
+  int np = ocp_n_points(P->O);
+  for (int i = 0; i < np; i++) {
+    track_data_at(b, ocp_point_time(P->O, i), dv);
+    ocp_set_data(P->O, i, dv);
+  }
+  if (b->nlock) track_lock_bounds(b, P->O, P, dv);
+  if (s->codegen) ocp_codegen(P->O, NULL);
+  *out = P;
+  return 0;
+}
+
+OcpProblem *track_problem_ocp(TrackProblem *P) { return P->O; }
+
+int track_problem_guess(TrackProblem *P, int guess, double *z) {
+  return guess == 0 ? guess_data(&P->b, P->O, z) : ocp_guess(P->O, 0, NULL, NULL, NULL, P->b.p0, z);
+}
+
+int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count) {
+  const Build *b = &P->b;
+  int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
+  const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
+  int per = b->n + 3 * b->nm + b->ncr + b->npc + b->nlock + (P->b.s->degree + 1) * b->nx, off = 0;
+  if (strcmp(block, "periodic") == 0) { /* one block after every interval's rows; k is ignored */
+    *count = b->nbnd;
+    return b->nbnd ? b->s->N * per : -1;
+  }
+  for (int i = 0; i < 6; i++) {
+    if (strcmp(block, names[i]) == 0) {
+      *count = sizes[i];
+      return sizes[i] && k >= 0 && k < b->s->N ? k * per + off : -1;
+    }
+    off += sizes[i];
+  }
+  *count = 0;
+  return -1;
+}
+
+int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) {
+  memset(res, 0, sizeof *res);
+  arena_init(&res->arena);
+  res->obj[0] = res->obj[1] = NAN;
+  res->nlp_status[0] = res->nlp_status[1] = NLP_CANCELLED;
+  TrackProblem *TP = NULL;
+  int rc = track_problem_new(s, &TP, err, errlen);
+  if (rc) return rc;
+  Build *b = &TP->b;
+  OcpProblem *O = TP->O;
+  res->build_s = ocp_build_seconds(O);
+  NlpProblem *P = ocp_nlp(O);
+  size_t nz = (size_t)nlp_n(P);
+  double *z = arena_calloc(&b->a, nz + 1, sizeof(double));
+  char tol[32], it[32], pl[32];
+  snprintf(tol, sizeof tol, "%g", s->tol);
+  snprintf(it, sizeof it, "%d", s->max_iter);
+  snprintf(pl, sizeof pl, "%d", s->print_level);
+  /* mumps_mem_percent: IPOPT's default 1000 makes MUMPS allocate (and the kernel zero) eleven
+   * times its workspace estimate at every factorization, which was half of the solve time of
+   * the hopper2d benchmark (docs/PERFORMANCE.md "Tracking"); IPOPT raises it by itself when a
+   * factorization needs more. bound_mult_init_method mu-based (bound multipliers start at
+   * mu / slack instead of 1) roughly halved the iterations there (145 -> 81). */
+  enum { NOPT = 6, MAXOPT = 64 };
+  NlpOption opts[MAXOPT] = {{"tol", tol}, {"max_iter", it}, {"print_level", pl}, {"mu_strategy", "adaptive"},
+                            {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
+  int nopt = NOPT;
+  char hist[16];
+  snprintf(hist, sizeof hist, "%d", s->lbfgs_history);
+  if (s->lbfgs) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
+  if (s->lbfgs && s->lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
+  for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
+  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s,
+                       .progress = s->progress, .progress_ud = s->progress_ud};
+  OcpSolution best = {0};
+  int have = 0, best_ok = 0;
+  for (int gi = 0; gi < 2 && z; gi++) {
+    if (!(s->guesses & (1 << gi))) continue;
+    if (track_problem_guess(TP, gi, z)) {
+      set_err(err, errlen, -1, "track: guess: %s", ocp_error(O));
+      rc = -1;
+      goto done;
+    }
+    OcpSolution sol = {0};
+    int st = ocp_solve(O, z, &so, &sol);
+    /* the cost of the returned point: IPOPT reports the objective of its last iterate before it
+     * moves the point back inside the original bounds (honor_original_bounds), up to ~1e-8
+     * relative away; the terms (cost_terms) are those of the returned point. The objective is
+     * not scaled here (no ocp_set_scaling), so the NLP's value is the cost. */
+    double f;
+    if (sol.nlp.z && nlp_eval_f(P, sol.nlp.z, &f) == 0 && isfinite(f)) sol.obj = f;
+    res->nlp_status[gi] = st;
+    res->iters[gi] = sol.nlp.iter;
+    res->solve_s[gi] = sol.nlp.wall_s;
+    res->eval_s[gi] = sol.nlp.eval_s;
+    res->cpu_s[gi] = sol.nlp.cpu_s, res->eval_cpu_s[gi] = sol.nlp.eval_cpu_s;
+    res->obj[gi] = sol.obj;
+    int ok = st == NLP_CONVERGED || st == NLP_ACCEPTABLE;
+    if (!sol.x) {
+      ocp_solution_free(&sol);
+      continue;
+    }
+    if (!have || (ok && !best_ok) || (ok == best_ok && sol.obj < best.obj)) {
+      if (have) ocp_solution_free(&best);
+      best = sol, have = 1, best_ok = ok, res->guess = gi;
+    } else {
+      ocp_solution_free(&sol);
+    }
+  }
+  if (!have) {
+    set_err(err, errlen, -1, "track: no solve was run (guesses = %d)", s->guesses);
+    rc = -1;
+    goto done;
+  }
+  res->status = best.nlp.status;
+  rc = track_post(b, &best, res, err, errlen);
+  if (rc == 0) rc = track_cost_terms(b, ocp_sym(O), &best, res, err, errlen);
+  if (rc == 0) {
+    char worst[400];
+    char dual[200];
+    worst_rows(b, O, &best, worst, sizeof worst);
+    worst_dual(b, O, &best, dual, sizeof dual);
+    snprintf(res->message, sizeof res->message,
+             "%s (IPOPT status %d: %s); inf_pr %.3g; largest dynamics residual %.3g (%s); largest violations: %s; "
+             "largest stationarity residual (free variables): %s",
+             best_ok ? "converged" : "not converged", best.nlp.status, best.nlp.message, best.nlp.inf_pr, res->max_residual,
+             res->worst, worst[0] ? worst : "(none)", dual[0] ? dual : "(none)");
+    rc = best_ok ? 0 : 2;
+  }
+  ocp_solution_free(&best);
+done:
+  track_problem_free(TP);
+  return rc;
+}
+
+void track_result_free(TrackResult *r) {
+  if (!r) return;
+  arena_free(&r->arena);
+  memset(r, 0, sizeof *r);
+}
+
+int track_result_hicks(const TrackResult *r, const OsimModel *m) {
+  int over = 0;
+  for (int c = 0; c < r->ncoords; c++) over += r->rmse[c] > (is_trans(m, c) ? 0.02 : 2 * M_PI / 180);
+  return over;
+}
+
+int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, char *err, size_t errlen) {
+  TrackProblem *TP = NULL;
+  int rc = track_problem_new(s, &TP, err, errlen);
+  if (rc) return rc;
+  NlpProblem *P = ocp_nlp(TP->O);
+  int nz = nlp_n(P);
+  double *z = arena_calloc(&TP->b.a, (size_t)nz + 1, sizeof(double));
+  const double *zl = nlp_zl(P), *zu = nlp_zu(P);
+  uint64_t r = seed * 2654435761u + 1;
+  if (!z) rc = set_err(err, errlen, -3, "track: out of memory");
+  for (int k = 0; z && k < npts && !rc; k++) {
+    for (int i = 0; i < nz; i++) {
+      r = r * 6364136223846793005ull + 1442695040888963407ull;
+      double u = (double)(r >> 11) / 9007199254740992.0, lo = zl[i], hi = zu[i];
+      if (lo <= -NLP_INF && hi >= NLP_INF) lo = -1, hi = 1;
+      else if (lo <= -NLP_INF) lo = hi - 1;
+      else if (hi >= NLP_INF) hi = lo + 1;
+      z[i] = lo + (hi - lo) * u;
+    }
+    if (nlp_eval_f(P, z, &obj[k])) rc = set_err(err, errlen, -1, "track: objective evaluation failed");
+  }
+  track_problem_free(TP);
+  return rc;
+}

@@ -1,0 +1,262 @@
+/* track_spec.c: the TrackSpec of a trial: defaults, GRF loads, the paper's foot layout, muscles and
+ * strength by volume. */
+#include "track_impl.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- spec ---------------------------------------------------------------------------------- */
+/* 1 when body b is child or below it (walking up the joints) */
+int track_in_subtree(const OsimModel *m, int b, int child) {
+  for (int depth = 0; b > 0 && depth < m->nbodies; depth++) {
+    if (b == child) return 1;
+    int up = -1;
+    for (int j = 0; j < m->njoints; j++)
+      if (m->joints[j].child == b) up = m->joints[j].parent;
+    b = up;
+  }
+  return 0;
+}
+
+static int find_body_prefix(const OsimModel *m, const char *name) { return osim_find_body(m, name); }
+
+int track_is_sphere_marker(const char *marker_name) { return strncmp(marker_name, "contact_sphere", 14) == 0; }
+
+int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, char *err, size_t errlen) {
+  memset(s, 0, sizeof *s);
+  if (!m || !tr || !tr->angles) return set_err(err, errlen, -1, "track: a model and a trial with kinematics are needed");
+  arena_init(&s->arena);
+  s->model = m;
+  s->trial = tr;
+  s->t0 = tr->angles->t0;
+  s->t1 = tr->angles->t1;
+  int n = m->ncoords;
+  s->role = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->role);
+  s->tmax = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->tmax);
+  s->periodic_free = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->periodic_free);
+  if (!s->role || !s->tmax || !s->periodic_free) return set_err(err, errlen, -3, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    const char *nm = m->coords[c].name;
+    s->tmax[c] = 150;
+    if (strncmp(nm, "pelvis", 6) == 0) {
+      s->role[c] = TRACK_UNACTUATED;
+      continue;
+    }
+    s->role[c] = TRACK_TORQUE;
+    /* a coordinate spanned by a muscle: path points both inside and outside the subtree of
+     * the coordinate's child body */
+    int j = m->coords[c].joint;
+    int child = j >= 0 ? m->joints[j].child : -1;
+    for (int k = 0; child > 0 && k < m->nmuscles && s->role[c] != TRACK_MUSCLE; k++) {
+      const OsimMuscle *mu = &m->muscles[k];
+      int in = 0, out = 0;
+      for (int p = mu->first_point; p < mu->first_point + mu->npoints; p++) {
+        if (track_in_subtree(m, m->points[p].body, child)) in = 1;
+        else out = 1;
+      }
+      if (in && out) s->role[c] = TRACK_MUSCLE;
+    }
+  }
+  s->tau_act = 0.035;
+  s->grf_mode = TRACK_GRF_CONTROL;
+  s->support_body = tr->support ? osim_find_body(m, "pelvis") : -1;
+  s->gravity = 9.81;
+  s->fn_smooth = TRACK_FN_SMOOTH;
+  s->w1 = 0.01, s->w2 = 1, s->w3 = 10;
+  s->s_rot = 2 * M_PI / 180, s->s_tr = 0.02, s->s_tau = 28.6;
+  s->s_grf_h = GRF_SCALE_H, s->s_grf_v = GRF_SCALE_V, s->s_res = 2;
+  s->w_act = 1;
+  s->acc_weight = 1;
+  s->res_bound = 50;
+  s->N = 50, s->degree = 3;
+  s->quadrature = OCP_QUAD_MESH;
+  s->tol = 1e-4, s->max_iter = 10000;
+  s->guesses = 3;
+  s->codegen = 0;
+  s->contact_k = TRACK_CONTACT_K, s->contact_c = 2;
+  s->k_bounds[0] = 1e5, s->k_bounds[1] = 1e7;
+  s->c_bounds[0] = 0.5, s->c_bounds[1] = 5;
+  s->centre_bound = 0.025;
+  s->contact_free = 3;
+  s->stance_threshold = TRACK_STANCE_N;
+  s->flight_clearance = 0.005;
+  s->bound_floor[0] = s->bound_floor[1] = s->bound_floor[2] = 1e-3;
+  s->contact = contact_default_consts();
+  /* contact spheres marked in the model: markers named contact_sphere* (docs/TRACKING.md) */
+  for (int i = 0; i < m->nmarkers; i++) {
+    const OsimMarker *mk = &m->markers[i];
+    if (!track_is_sphere_marker(mk->name)) continue;
+    if (s->nspheres == TRACK_MAX_SPHERES)
+      return set_err(err, errlen, -1, "%s:%d: marker '%s': more than %d contact spheres", m->file, mk->line, mk->name, TRACK_MAX_SPHERES);
+    TrackSphere *sp = &s->sphere[s->nspheres++];
+    sp->body = mk->body, sp->radius = CONTACT_PAPER_RADIUS, sp->mirror = -1;
+    memcpy(sp->centre, mk->location, sizeof sp->centre);
+  }
+  if (s->nspheres) s->grf_mode = TRACK_GRF_CONTACT;
+  /* OpenSim-named GRF columns */
+  if (tr->grf) {
+    static const char *ids[2][3] = {{"ground_force_v", "ground_force_p", "ground_torque_"},
+                                    {"1_ground_force_v", "1_ground_force_p", "1_ground_torque_"}};
+    static const char *bodies[2] = {"calcn_r", "calcn_l"};
+    for (int k = 0; k < 2; k++) {
+      char nm[64];
+      snprintf(nm, sizeof nm, "%sy", ids[k][0]);
+      int b = find_body_prefix(m, bodies[k]);
+      if (data_reference_find(tr->grf, nm) < 0 || b < 0) continue;
+      snprintf(nm, sizeof nm, "%sx", ids[k][2]);
+      int has_t = data_reference_find(tr->grf, nm) >= 0;
+      s->grf[s->ngrf++] = (TrackGrf){b, ids[k][0], ids[k][1], has_t ? ids[k][2] : NULL};
+    }
+  }
+  return 0;
+}
+
+int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen) {
+  s->ngrf = 0;
+  for (int i = 0; i < L->nforces; i++) {
+    const OsimExternalForce *x = &L->forces[i];
+    if (!x->applies) continue;
+    if (s->ngrf == TRACK_MAX_LOADS) return set_err(err, errlen, -1, "%s: more than %d external forces", L->file, TRACK_MAX_LOADS);
+    int b = osim_find_body(s->model, x->body);
+    if (b < 0) return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s' names body '%s', absent from the model", L->file, x->line, x->name, x->body);
+    if ((x->force_frame && strcmp(x->force_frame, "ground")) || (x->point_frame && strcmp(x->point_frame, "ground")))
+      return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s': only forces and points expressed in ground are supported", L->file, x->line, x->name);
+    if (!x->point_id || !*x->point_id) return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s' has no point identifier", L->file, x->line, x->name);
+    const char *fid = arena_strdup(&s->arena, x->force_id), *pid = arena_strdup(&s->arena, x->point_id);
+    const char *tid = x->torque_id && *x->torque_id ? arena_strdup(&s->arena, x->torque_id) : NULL;
+    s->grf[s->ngrf++] = (TrackGrf){b, fid, pid, tid};
+  }
+  return 0;
+}
+
+int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen) {
+  const OsimModel *m = s->model;
+  int first_right = -1, n = 0;
+  for (int side = 0; side < 2; side++) {
+    char c = side ? 'l' : 'r';
+    ContactSite site[CONTACT_SPHERES_PER_FOOT];
+    contact_foot_layout(c, site);
+    char nm[16];
+    snprintf(nm, sizeof nm, "calcn_%c", c);
+    int calcn = osim_find_body(m, nm);
+    if (calcn < 0) continue;
+    if (side == 0) first_right = n;
+    for (int i = 0; i < CONTACT_SPHERES_PER_FOOT; i++) {
+      int body = osim_find_body(m, site[i].body);
+      TrackSphere *sp = &s->sphere[n];
+      sp->body = body >= 0 ? body : calcn;
+      memcpy(sp->centre, site[i].centre, sizeof sp->centre);
+      sp->radius = CONTACT_PAPER_RADIUS;
+      sp->mirror = side == 1 && first_right >= 0 ? first_right + i : -1;
+      n++;
+    }
+  }
+  if (!n) return set_err(err, errlen, -1, "%s: no body calcn_r or calcn_l for the contact spheres", m->file);
+  s->nspheres = n;
+  s->grf_mode = TRACK_GRF_CONTACT;
+  return n;
+}
+
+void track_spec_free(TrackSpec *s) {
+  if (!s) return;
+  arena_free(&s->arena);
+  s->role = NULL, s->tmax = NULL;
+}
+
+/* Handsfield volumes of the spec's muscles (muscle_strength_scale): F_M0 = sigma V / l_M0 into
+ * f_max (sigma in N/cm^2) and the effort weights P_V into effort_w (NULL: not wanted). 0, or -1
+ * with err naming the first muscle without a volume fraction (err may be NULL with errlen 0). */
+static int spec_volumes(TrackSpec *s, double height, double mass, double sigma, double *f_max, double *effort_w,
+                        char *err, size_t errlen) {
+  int nm = s->nmuscles;
+  const char **names = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(char *));
+  double *fg = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
+  double *vol = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *w = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
+  if (!names || !fg || !lopt || !vol || !w) return set_err(err, errlen, -3, "track: out of memory");
+  for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscle[j]].name, fg[j] = s->mp[j].f_max, lopt[j] = s->mp[j].l_opt;
+  char msg[256];
+  if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, msg, sizeof msg))
+    return set_err(err, errlen, -1, "track: %s", msg);
+  for (int j = 0; j < nm && effort_w; j++) effort_w[j] = w[j];
+  return 0;
+}
+
+int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen) {
+  const OsimModel *m = s->model;
+  const DataTrial *tr = s->trial;
+  int n = m->ncoords;
+  int nc = 0, *coords = arena_calloc(&s->arena, (size_t)n + 1, sizeof(int));
+  double *lo = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double)), *hi = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double));
+  double *q0 = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double));
+  int *mus = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
+  if (!coords || !lo || !hi || !q0 || !mus) return set_err(err, errlen, -3, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    q0[c] = m->coords[c].default_value;
+    if (s->role[c] != TRACK_MUSCLE) continue;
+    /* the trial's range widened by the range (6.5), at least +-10 degrees around it */
+    long col = data_reference_find(tr->angles, m->coords[c].name);
+    double a = m->coords[c].range[0], b = m->coords[c].range[1];
+    if (col >= 0) {
+      double mn = INFINITY, mx = -INFINITY, v[3];
+      for (int i = 0; i < NSAMPLE; i++) {
+        data_reference_eval(tr->angles, (size_t)col, s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1), 0, v);
+        mn = fmin(mn, v[0]), mx = fmax(mx, v[0]);
+      }
+      double r = fmax(mx - mn, 10 * M_PI / 180);
+      a = mn - r, b = mx + r;
+    }
+    coords[nc] = c, lo[nc] = a, hi[nc] = b, nc++;
+  }
+  if (!nc) return set_err(err, errlen, -1, "track: no muscle-driven coordinate");
+  PathSet *ps = NULL;
+  PathModelFk *fk = NULL;
+  char msg[512];
+  if (path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg) || path_model_fk_new(m, &fk, msg, sizeof msg)) {
+    path_set_free(ps);
+    return set_err(err, errlen, -1, "track: %s", msg);
+  }
+  for (int k = 0; k < m->nmuscles; k++) mus[k] = k;
+  PathSurrogate *sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof *sur);
+  PathFitSpec fs = {.n_coords = nc, .coords = coords, .lo = lo, .hi = hi, .stratified = NULL,
+                    .n_samples = n_samples > 0 ? n_samples : 5000, .seed = 1, .poly = path_poly_default_options()};
+  int rc = sur ? path_fit_model(ps, path_model_fk, fk, q0, &fs, m->nmuscles, mus, NULL, sur, msg, sizeof msg) : -3;
+  path_model_fk_free(fk);
+  path_set_free(ps);
+  if (rc) return set_err(err, errlen, -1, "track: muscle surrogates: %s", rc == -3 ? "out of memory" : msg);
+  s->muscle = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
+  s->mp = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(MuscleParams));
+  s->sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(PathSurrogate));
+  s->effort_w = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(double));
+  if (!s->muscle || !s->mp || !s->sur || !s->effort_w) return set_err(err, errlen, -3, "track: out of memory");
+  int nm = 0;
+  for (int k = 0; k < m->nmuscles; k++) {
+    if (sur[k].status == 2 || sur[k].n_dof == 0) continue; /* spans no muscle-driven coordinate */
+    if (muscle_params_from_osim(m, k, &s->mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
+    if (s->k_tendon > 0) s->mp[nm].k_tendon = s->k_tendon; /* plan constants (track_plan.c) */
+    if (s->v_max_rel > 0) s->mp[nm].v_max = s->v_max_rel * s->mp[nm].l_opt;
+    s->muscle[nm] = k, s->sur[nm] = sur[k], nm++;
+  }
+  s->nmuscles = nm;
+  /* effort weights: P_V = 100 V / sum V; V from Handsfield's fractions when every muscle has a
+   * Rajagopal name, else V proportional to F_M0 l_M0 (PCSA times fibre length) */
+  double tot = 0, *fnew = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
+  if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
+  for (int j = 0; j < nm; j++) s->effort_w[j] = s->mp[j].f_max * s->mp[j].l_opt, tot += s->effort_w[j];
+  double mass = osim_total_mass(m);
+  /* P_V does not depend on height and mass (V_tot cancels); any positive pair will do */
+  if (spec_volumes(s, 1.82, mass > 0 ? mass : 79.9, MUSCLE_SPECIFIC_TENSION, fnew, s->effort_w, NULL, 0) == 0) tot = 100;
+  for (int j = 0; j < nm && tot > 0; j++) s->effort_w[j] *= 100 / tot;
+  return 0;
+}
+
+int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
+                                  size_t errlen) {
+  if (s->nmuscles == 0) return 0;
+  double *fnew = arena_calloc(&s->arena, (size_t)s->nmuscles, sizeof(double));
+  if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
+  if (spec_volumes(s, height, mass, specific_tension * 1e-4, fnew, NULL, err, errlen)) return -1;
+  for (int j = 0; j < s->nmuscles; j++) s->mp[j].f_max = fnew[j];
+  return 0;
+}
