@@ -10,19 +10,24 @@
  * them out: per interval the path blocks dynamics, hill, activation, contact; then collocation j = 1..d
  * and continuity of every state). Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
-  int n = b->n, nm = b->nm, d = sol->d, nx = b->nx;
-  int nc = b->ncr + b->npc + b->nlock, per = n + 3 * nm + nc + (d + 1) * nx;
+  int n = b->n, nm = b->nm;
+  int nc = b->ncr + b->npc + b->nlock;
+  OcpLayout L; /* the path rows: dynamics n, hill nm, activation 2 nm, contact, constraints, stance */
+  ocp_layout_init(&L, sol->N, sol->d, ocp_nx(O), ocp_nu(O), ocp_np(O), 0, n + 3 * nm + nc);
+  int nrow = ocp_layout_n_interval_rows(&L) + b->nbnd;
   buf[0] = 0;
-  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != sol->N * per + b->nbnd) return;
+  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != nrow) return;
   double lb1[2], ub1[2];
   muscle_activation_constraint_bounds(lb1, ub1);
   double top[3] = {0, 0, 0};
   int row[3] = {-1, -1, -1};
-  for (int i = 0; i < sol->N * per + b->nbnd; i++) {
-    int r = i % per;
+  for (int i = 0; i < nrow; i++) {
+    OcpPlace at;
+    ocp_layout_row(&L, i, b->nbnd, &at);
+    int r = at.i;
     double g = sol->nlp.g[i], v;
-    if (i >= sol->N * per) {
-      v = fabs(g); /* periodicity */
+    if (at.kind != OCP_ROW_PATH) {
+      v = fabs(g); /* periodicity, collocation, continuity */
     } else if (r >= n + nm && r < n + 3 * nm) {
       int q = (r - n - nm) % 2;
       v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
@@ -40,22 +45,22 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
   }
   size_t off = 0;
   for (int t = 0; t < 3 && row[t] >= 0; t++) {
-    int k = row[t] / per, r = row[t] % per;
+    OcpPlace at;
+    ocp_layout_row(&L, row[t], b->nbnd, &at);
+    int k = at.k, r = at.i;
     char nm_[160];
-    if (row[t] >= sol->N * per) {
-      snprintf(nm_, sizeof nm_, "periodicity %s", b->xname[b->bnd_state[row[t] - sol->N * per]]);
+    if (at.kind == OCP_ROW_BOUNDARY) {
+      snprintf(nm_, sizeof nm_, "periodicity %s", b->xname[b->bnd_state[at.i]]);
       k = sol->N - 1;
+    } else if (at.kind != OCP_ROW_PATH) {
+      snprintf(nm_, sizeof nm_, "%s state %d", at.kind == OCP_ROW_COLLOCATION ? "collocation" : "continuity", at.i);
     } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
     else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
     else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
     else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
     else if (r < n + 3 * nm + b->ncr + b->npc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
-    else if (r < n + 3 * nm + nc) snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
-                                           (const char *[]){"heel x", "heel y", "toe y"}[(r - n - 3 * nm - b->ncr - b->npc) % 3]);
-    else {
-      int c = r - n - 3 * nm - nc, j = c / nx, st = c % nx;
-      snprintf(nm_, sizeof nm_, "%s state %d", j < d ? "collocation" : "continuity", st);
-    }
+    else snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
+                  (const char *[]){"heel x", "heel y", "toe y"}[(r - n - 3 * nm - b->ncr - b->npc) % 3]);
     int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", nm_, k, top[t]);
     if (w < 0 || (size_t)w >= len - off) break;
     off += (size_t)w;
@@ -66,21 +71,20 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
  * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
  * on dual infeasibility is stuck. Scaled NLP values. */
 static void describe_var(const Build *b, const OcpSolution *sol, int i, char *buf, size_t len) {
-  int nx = b->nx, nu = b->nu, d = sol->d, per = nu + (d + 1) * nx;
-  if (i < nx) {
-    snprintf(buf, len, "%s at mesh point 0 (t = %.4f s, value %.6g)", b->xname[i], sol->t[0], sol->x[i]);
-    return;
-  }
-  i -= nx;
-  int k = i / per, r = i % per;
-  if (k >= sol->N) {
-    snprintf(buf, len, "parameter %d (value %.6g)", i - sol->N * per, sol->p[i - sol->N * per]);
-  } else if (r < nu) {
-    snprintf(buf, len, "%s in interval %d (value %.6g)", b->uname[r], k, sol->u[(size_t)k * nu + r]);
-  } else {
-    int j = (r - nu) / nx + 1, c = (r - nu) % nx, pt = k * d + (j > d ? d : j);
-    snprintf(buf, len, "%s at %s %d (t = %.4f s, value %.6g)", b->xname[c], j > d ? "mesh point" : "collocation point of interval",
-             j > d ? k + 1 : k, sol->t[pt], sol->x[(size_t)pt * nx + c]);
+  int nx = b->nx, nu = b->nu, d = sol->d;
+  OcpLayout L;
+  OcpPlace at;
+  ocp_layout_init(&L, sol->N, d, nx, nu, sol->np, 0, 0);
+  if (ocp_layout_var(&L, i, &at)) {
+    snprintf(buf, len, "variable %d", i);
+  } else if (at.kind == OCP_VAR_P) {
+    snprintf(buf, len, "parameter %d (value %.6g)", at.i, sol->p[at.i]);
+  } else if (at.kind == OCP_VAR_U) {
+    snprintf(buf, len, "%s in interval %d (value %.6g)", b->uname[at.i], at.k, sol->u[(size_t)at.k * nu + at.i]);
+  } else { /* a state at mesh point k (j = 0) or collocation point j of interval k */
+    int pt = at.k * d + at.j;
+    snprintf(buf, len, "%s at %s %d (t = %.4f s, value %.6g)", b->xname[at.i], at.j ? "collocation point of interval" : "mesh point",
+             at.k, sol->t[pt], sol->x[(size_t)pt * nx + at.i]);
   }
 }
 
@@ -206,15 +210,17 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
   const Build *b = &P->b;
   int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
   const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
-  int per = b->n + 3 * b->nm + b->ncr + b->npc + b->nlock + (P->b.s->degree + 1) * b->nx, off = 0;
+  OcpLayout L;
+  ocp_layout_init(&L, b->s->N, b->s->degree, b->nx, b->nu, b->np, 0, b->n + 3 * b->nm + b->ncr + b->npc + b->nlock);
+  int off = 0;
   if (strcmp(block, "periodic") == 0) { /* one block after every interval's rows; k is ignored */
     *count = b->nbnd;
-    return b->nbnd ? b->s->N * per : -1;
+    return b->nbnd ? ocp_layout_boundary_row(&L, 0) : -1;
   }
   for (int i = 0; i < 6; i++) {
     if (strcmp(block, names[i]) == 0) {
       *count = sizes[i];
-      return sizes[i] && k >= 0 && k < b->s->N ? k * per + off : -1;
+      return sizes[i] && k >= 0 && k < b->s->N ? ocp_layout_path_row(&L, k, off) : -1;
     }
     off += sizes[i];
   }

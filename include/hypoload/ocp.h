@@ -161,4 +161,41 @@ void ocp_solution_u(const OcpSolution *sol, double t, double *u);
  * largest deviation max_i |x_sim,i - x_i| over the state points, or < 0 on failure. */
 int ocp_verify_explicit(OcpProblem *O, const OcpSolution *sol, double *max_dev);
 
+/* ---- variable and row layout of the transcription (ocp_layout.c) ------------------------------ */
+/* Where ocp_transcribe puts each NLP variable and row, from the problem's sizes alone, for
+ * callers that name variables or rows in diagnostics or set per-row bounds. Variables: X_00, then
+ * per interval k U_k, X_k1..X_kd, X_{k+1,0}; then p, then tf when free. Rows: per interval the
+ * path blocks (m_path rows in the order ocp_add_path added them), collocation j = 1..d (nx each),
+ * continuity (nx); then the boundary rows. */
+typedef struct {
+  int N, d, nx, nu, np, free_tf;
+  int m_path;   /* path rows per interval (every block) */
+  int var_per;  /* variables per interval: nu + (d + 1) nx */
+  int row_per;  /* rows per interval: m_path + (d + 1) nx */
+} OcpLayout;
+
+typedef enum { OCP_VAR_X = 0, OCP_VAR_U = 1, OCP_VAR_P = 2, OCP_VAR_TF = 3 } OcpVarKind;
+typedef enum { OCP_ROW_PATH = 0, OCP_ROW_COLLOCATION = 1, OCP_ROW_CONTINUITY = 2, OCP_ROW_BOUNDARY = 3 } OcpRowKind;
+
+/* What a variable or row is: kind, interval k, point j and component i. A state X_{k,j} has
+ * j = 0 at mesh point k (k = 0..N) and j = 1..d at the collocation points of interval k; a control
+ * U_k has j = 0; a parameter is component i (k = j = 0). A path row is row i of interval k's path
+ * rows; a collocation row is state i at point j = 1..d; a continuity row is state i between
+ * interval k and k + 1; a boundary row is the i-th after every interval's rows (k = j = 0). */
+typedef struct {
+  int kind; /* OcpVarKind or OcpRowKind */
+  int k, j, i;
+} OcpPlace;
+
+void ocp_layout_init(OcpLayout *L, int N, int d, int nx, int nu, int np, int free_tf, int m_path);
+int ocp_layout_n_vars(const OcpLayout *L);
+/* rows of every interval (the boundary rows follow them) */
+int ocp_layout_n_interval_rows(const OcpLayout *L);
+/* NLP row of path row r of interval k; of boundary row i */
+int ocp_layout_path_row(const OcpLayout *L, int k, int r);
+int ocp_layout_boundary_row(const OcpLayout *L, int i);
+/* Where variable z / row g sits; returns 0, or -1 out of range (at untouched). */
+int ocp_layout_var(const OcpLayout *L, int z, OcpPlace *at);
+int ocp_layout_row(const OcpLayout *L, int g, int m_boundary, OcpPlace *at);
+
 #endif
