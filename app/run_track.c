@@ -76,8 +76,8 @@ static void find_legs(const OsimModel *m, const char *side, Legs *L) {
 static int find_quads(const HlPlan *p, const OsimModel *m, const TrackSpec *s, const char *side, int *q) {
   int n = 0;
   const HlAdaptation *ad = p->nadaptations ? &p->adaptations[0] : NULL;
-  for (int j = 0; j < s->nmuscles && n < RESULTS_MAX_MUSCLES; j++) {
-    const char *nm = m->muscles[s->muscle[j]].name;
+  for (int j = 0; j < s->muscles.n && n < RESULTS_MAX_MUSCLES; j++) {
+    const char *nm = m->muscles[s->muscles.index[j]].name;
     int take = 0;
     if (ad && ad->nmuscles) {
       for (size_t k = 0; k < ad->nmuscles; k++) take |= strcmp(ad->muscles[k], nm) == 0;
@@ -166,7 +166,7 @@ static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult 
     }
   }
   for (int j = 0; j < nm; j++) {
-    const char *name = m->muscles[s->muscle[j]].name;
+    const char *name = m->muscles[s->muscles.index[j]].name;
     snprintf(nm_buf, sizeof nm_buf, "%s.activation", name);
     bad |= cols_add(&st, &a, nm_buf, "", strided(&a, r->a, nt, nm, j, 1));
     snprintf(nm_buf, sizeof nm_buf, "%s.normalized_tendon_force", name);
@@ -174,7 +174,7 @@ static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult 
     bad |= cols_add(&mf, &a, name, "N", strided(&a, r->f_tendon, nt, nm, j, 1));
   }
   for (int j = 0; j < nm; j++) {
-    const char *name = m->muscles[s->muscle[j]].name;
+    const char *name = m->muscles[s->muscles.index[j]].name;
     snprintf(nm_buf, sizeof nm_buf, "%s.active_fiber_force", name);
     bad |= cols_add(&mf, &a, nm_buf, "N", strided(&a, r->f_active, nt, nm, j, 1));
     snprintf(nm_buf, sizeof nm_buf, "%s.passive_fiber_force", name);
@@ -254,7 +254,7 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   find_legs(m, x->side, &L);
   int q[RESULTS_MAX_MUSCLES], nq = find_quads(p, m, x->s, x->side, q);
   const char *qn[RESULTS_MAX_MUSCLES];
-  for (int k = 0; k < nq; k++) qn[k] = m->muscles[x->s->muscle[q[k]]].name;
+  for (int k = 0; k < nq; k++) qn[k] = m->muscles[x->s->muscles.index[q[k]]].name;
   int bad = results_set_joints(R, L.name, (size_t)L.n) < 0 || results_set_muscles(R, qn, (size_t)nq) < 0;
   const HlSubject *sub = &p->subjects[x->hj->subject];
   ResultsJob *j = results_job_add(R, sub->name, p->conditions[x->hj->condition].name,
@@ -362,12 +362,12 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
     }
   }
   for (int mu = 0; mu < r->nmuscles; mu++) {
-    double *v = COL(m->muscles[x->s->muscle[mu]].name, "activation", "");
+    double *v = COL(m->muscles[x->s->muscles.index[mu]].name, "activation", "");
     for (int i = 0; i < nt; i++) v[i] = r->a[i * r->nmuscles + mu];
   }
   if (nq) {
     double fsum = 0;
-    for (int k = 0; k < nq; k++) fsum += x->s->mp[q[k]].f_max;
+    for (int k = 0; k < nq; k++) fsum += x->s->muscles.mp[q[k]].f_max;
     double *sum = data + (size_t)nt * (ncol + (size_t)nq);
     for (int k = 0; k < nq; k++) {
       double *v = COL(qn[k], "quad", "N");
@@ -505,8 +505,8 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     }
     s.t0 = win->items[0].num, s.t1 = win->items[1].num;
   }
-  if (!strcmp(hj->guess, "data_informed")) s.guesses = 1;
-  else if (!strcmp(hj->guess, "zero")) s.guesses = 2;
+  if (!strcmp(hj->guess, "data_informed")) s.solver.guesses = TRACK_GUESS_DATA;
+  else if (!strcmp(hj->guess, "zero")) s.solver.guesses = TRACK_GUESS_ZERO;
   else {
     snprintf(msg, cap, "%s:%d:%d: problem '%s': unknown guess '%s' (expected \"data_informed\" or \"zero\")", p->file,
              pr->loc.line, pr->loc.col, pr->name, hj->guess);
@@ -517,11 +517,11 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   snprintf(path, sizeof path, "%s/ipopt.txt", job->out_dir);
   NlpOption extra[TRACK_RUN_MAX_OPTIONS];
   int nextra = 0;
-  for (int i = 0; i < s.n_ipopt_options && nextra < TRACK_RUN_MAX_OPTIONS - 2; i++) extra[nextra++] = s.ipopt_options[i];
+  for (int i = 0; i < s.solver.n_ipopt_options && nextra < TRACK_RUN_MAX_OPTIONS - 2; i++) extra[nextra++] = s.solver.ipopt_options[i];
   extra[nextra++] = (NlpOption){"output_file", path};
   extra[nextra++] = (NlpOption){"file_print_level", "5"};
-  s.ipopt_options = extra, s.n_ipopt_options = nextra;
-  s.progress = tap_iteration, s.progress_ud = &tap;
+  s.solver.ipopt_options = extra, s.solver.n_ipopt_options = nextra;
+  s.solver.progress = tap_iteration, s.solver.progress_ud = &tap;
   int trc = track_solve(&s, &r, err, sizeof err);
   if (trc < 0) {
     snprintf(msg, cap, "%s", err);

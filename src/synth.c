@@ -357,13 +357,13 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
     rc = track_spec_strength_by_volume(&sp, o->height, h->mass, o->specific_tension, err, errlen);
   if (!rc) {
     if (o->periodic) sp.t0 = 0, sp.t1 = hh.duration; /* exactly one period */
-    sp.N = o->N > 0 ? o->N : (int)floor((sp.t1 - sp.t0) / 0.01 + 0.5);
+    sp.solver.N = o->N > 0 ? o->N : (int)floor((sp.t1 - sp.t0) / 0.01 + 0.5);
     sp.s_rot = o->s_rot, sp.s_tr = o->s_tr, sp.s_grf_v = o->s_grf_v;
     if (o->s_grf_v == 0) sp.s_grf_v = sp.s_grf_h = INFINITY; /* weight w2 / s^2 = 0: the GRF is predicted */
-    sp.periodic = o->periodic;
+    sp.periodicity.on = o->periodic;
     sp.acc_weight = o->acc_weight;
-    sp.guesses = 1;
-    sp.tol = o->tol, sp.max_iter = o->max_iter, sp.max_wall_s = o->max_wall_s;
+    sp.solver.guesses = TRACK_GUESS_DATA;
+    sp.solver.tol = o->tol, sp.solver.max_iter = o->max_iter, sp.solver.max_wall_s = o->max_wall_s;
     sp.gravity = h->g0;
     /* GRF controls: the foot stays where the template puts it while the template's force is
      * on, and carries nothing in flight, so that kinematics and force agree (a force on a
@@ -371,16 +371,16 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
     /* the template holds the pelvis tilt and fore-aft position constant: the tracking rule's
      * 1e-3 floor would pin them, and with them the angular momentum in flight */
     sp.bound_floor[0] = 0.2, sp.bound_floor[1] = 2, sp.bound_floor[2] = 20;
-    if (!o->contact || sp.nspheres == 0) sp.grf_mode = TRACK_GRF_CONTROL, sp.stance_lock = sp.nspheres >= 2;
+    if (!o->contact || sp.contact.nspheres == 0) sp.grf_mode = TRACK_GRF_CONTROL, sp.stance.lock = sp.contact.nspheres >= 2;
     else { /* the participant's contact model is known: K, c, centres fixed; periodic: the
             * flight phase is prescribed (foot clear of the ground), the contact is free */
-      sp.contact_free = 0;
-      sp.stance_lock = o->periodic && sp.nspheres >= 2;
-      sp.flight_clearance = o->flight_clearance;
-      sp.flight_margin = o->flight_margin;
+      sp.contact.free = 0;
+      sp.stance.lock = o->periodic && sp.contact.nspheres >= 2;
+      sp.stance.flight_clearance = o->flight_clearance;
+      sp.stance.flight_margin = o->flight_margin;
     }
     rc = track_solve(&sp, res, err, errlen);
-    for (int j = 0; j < sp.nmuscles && muscle; j++) muscle[j] = sp.muscle[j];
+    for (int j = 0; j < sp.muscles.n && muscle; j++) muscle[j] = sp.muscles.index[j];
   }
   track_spec_free(&sp);
   data_trial_free(tr);

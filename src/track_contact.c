@@ -8,34 +8,34 @@
 #include <string.h>
 
 /* Spheres, their feet and the static parameters K, c, centres with bounds (OPEN 8) and the
- * initial values of 6.7. Order: K, c (contact_free bit 0), then x, y, z of every sphere that
- * mirrors none (bit 1). */
+ * initial values of 6.7. Order: K, c (TRACK_FREE_KC), then x, y, z of every sphere that
+ * mirrors none (TRACK_FREE_CENTRES). */
 int track_contact_init(Build *b, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   b->pk = b->pc = -1;
   if (s->grf_mode != TRACK_GRF_CONTACT) return 0;
-  if (s->nspheres < 1 || s->nspheres > TRACK_MAX_SPHERES)
-    return set_err(err, errlen, -1, "track: grf_mode contact needs 1..%d contact spheres, got %d", TRACK_MAX_SPHERES, s->nspheres);
-  if (!(s->k_bounds[0] > 0 && s->k_bounds[1] > s->k_bounds[0] && s->c_bounds[0] > 0 && s->c_bounds[1] > s->c_bounds[0]))
-    return set_err(err, errlen, -1, "track: contact bounds K [%g, %g], c [%g, %g]: expected 0 < lower < upper", s->k_bounds[0], s->k_bounds[1], s->c_bounds[0], s->c_bounds[1]);
-  if (!(s->contact_k >= s->k_bounds[0] && s->contact_k <= s->k_bounds[1] && s->contact_c >= s->c_bounds[0] && s->contact_c <= s->c_bounds[1]))
-    return set_err(err, errlen, -1, "track: contact K = %g, c = %g outside their bounds", s->contact_k, s->contact_c);
-  if (!(s->centre_bound > 0)) return set_err(err, errlen, -1, "track: centre_bound %g must be > 0", s->centre_bound);
-  b->ns = s->nspheres;
+  if (s->contact.nspheres < 1 || s->contact.nspheres > TRACK_MAX_SPHERES)
+    return set_err(err, errlen, -1, "track: grf_mode contact needs 1..%d contact spheres, got %d", TRACK_MAX_SPHERES, s->contact.nspheres);
+  if (!(s->contact.k_bounds[0] > 0 && s->contact.k_bounds[1] > s->contact.k_bounds[0] && s->contact.c_bounds[0] > 0 && s->contact.c_bounds[1] > s->contact.c_bounds[0]))
+    return set_err(err, errlen, -1, "track: contact bounds K [%g, %g], c [%g, %g]: expected 0 < lower < upper", s->contact.k_bounds[0], s->contact.k_bounds[1], s->contact.c_bounds[0], s->contact.c_bounds[1]);
+  if (!(s->contact.k >= s->contact.k_bounds[0] && s->contact.k <= s->contact.k_bounds[1] && s->contact.c >= s->contact.c_bounds[0] && s->contact.c <= s->contact.c_bounds[1]))
+    return set_err(err, errlen, -1, "track: contact K = %g, c = %g outside their bounds", s->contact.k, s->contact.c);
+  if (!(s->contact.centre_bound > 0)) return set_err(err, errlen, -1, "track: centre_bound %g must be > 0", s->contact.centre_bound);
+  b->ns = s->contact.nspheres;
   b->ncr = 3 * s->ngrf;
   int np = 0;
-  if (s->contact_free & 1) b->pk = np++, b->pc = np++;
+  if (s->contact.free & TRACK_FREE_KC) b->pk = np++, b->pc = np++;
   for (int i = 0; i < b->ns; i++) {
-    const TrackSphere *sp = &s->sphere[i];
+    const TrackSphere *sp = &s->contact.sphere[i];
     if (sp->body < 1 || sp->body >= m->nbodies) return set_err(err, errlen, -1, "track: contact sphere %d: bad body %d", i, sp->body);
     if (!(sp->radius > 0) || !isfinite(sp->radius)) return set_err(err, errlen, -1, "track: contact sphere %d: radius %g must be > 0", i, sp->radius);
     for (int a = 0; a < 3; a++)
       if (!isfinite(sp->centre[a])) return set_err(err, errlen, -1, "track: contact sphere %d: centre is not finite", i);
-    if (sp->mirror >= 0 && (sp->mirror >= b->ns || s->sphere[sp->mirror].mirror >= 0))
+    if (sp->mirror >= 0 && (sp->mirror >= b->ns || s->contact.sphere[sp->mirror].mirror >= 0))
       return set_err(err, errlen, -1, "track: contact sphere %d mirrors %d, which is not a sphere with its own centre", i, sp->mirror);
     b->pcen[i] = -1;
-    if ((s->contact_free & 2) && sp->mirror < 0) b->pcen[i] = np, np += 3;
+    if ((s->contact.free & TRACK_FREE_CENTRES) && sp->mirror < 0) b->pcen[i] = np, np += 3;
     /* its foot: the first GRF load on the sphere's body or an ancestor */
     b->foot[i] = -1;
     for (int k = 0; k < s->ngrf && b->foot[i] < 0; k++)
@@ -47,13 +47,13 @@ int track_contact_init(Build *b, char *err, size_t errlen) {
   b->p0 = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
   if (!b->plb || !b->pub || !b->p0) return set_err(err, errlen, -3, "track: out of memory");
   if (b->pk >= 0) {
-    b->plb[b->pk] = s->k_bounds[0], b->pub[b->pk] = s->k_bounds[1], b->p0[b->pk] = s->contact_k;
-    b->plb[b->pc] = s->c_bounds[0], b->pub[b->pc] = s->c_bounds[1], b->p0[b->pc] = s->contact_c;
+    b->plb[b->pk] = s->contact.k_bounds[0], b->pub[b->pk] = s->contact.k_bounds[1], b->p0[b->pk] = s->contact.k;
+    b->plb[b->pc] = s->contact.c_bounds[0], b->pub[b->pc] = s->contact.c_bounds[1], b->p0[b->pc] = s->contact.c;
   }
   for (int i = 0; i < b->ns; i++)
     for (int a = 0; b->pcen[i] >= 0 && a < 3; a++) {
-      double c = s->sphere[i].centre[a];
-      b->plb[b->pcen[i] + a] = c - s->centre_bound, b->pub[b->pcen[i] + a] = c + s->centre_bound, b->p0[b->pcen[i] + a] = c;
+      double c = s->contact.sphere[i].centre[a];
+      b->plb[b->pcen[i] + a] = c - s->contact.centre_bound, b->pub[b->pcen[i] + a] = c + s->contact.centre_bound, b->p0[b->pcen[i] + a] = c;
     }
   return 0;
 }
@@ -62,10 +62,10 @@ int track_contact_init(Build *b, char *err, size_t errlen) {
  * parameters p (NULL or fixed: the spec's values). */
 void track_sphere_forces(const Build *b, SxGraph *g, const ModelKin *kin, const Sx *p, ContactOut *out) {
   const TrackSpec *s = b->s;
-  Sx K = b->pk >= 0 ? p[b->pk] : sx_num(g, s->contact_k);
-  Sx C = b->pc >= 0 ? p[b->pc] : sx_num(g, s->contact_c);
+  Sx K = b->pk >= 0 ? p[b->pk] : sx_num(g, s->contact.k);
+  Sx C = b->pc >= 0 ? p[b->pc] : sx_num(g, s->contact.c);
   for (int i = 0; i < b->ns; i++) {
-    const TrackSphere *sp = &s->sphere[i];
+    const TrackSphere *sp = &s->contact.sphere[i];
     int src = sp->mirror >= 0 ? sp->mirror : i;
     SxV3 cen = sx_v3_num(g, sp->centre[0], sp->centre[1], sp->centre[2]);
     if (b->pcen[src] >= 0) {
@@ -75,7 +75,7 @@ void track_sphere_forces(const Build *b, SxGraph *g, const ModelKin *kin, const 
     ContactSphere cs = {K, C, sx_num(g, sp->radius), cen};
     const ModelBodyKin *bk = &kin->body[sp->body];
     ContactBody cb = {bk->R, bk->o, bk->v, bk->w};
-    contact_sphere(&s->contact, &cs, &cb, &out[i]);
+    contact_sphere(&s->contact.consts, &cs, &cb, &out[i]);
   }
 }
 
@@ -86,7 +86,7 @@ void track_lock_points(const Build *b, SxGraph *g, const ModelKin *kin, Sx *e) {
     if (b->lock[k][0] < 0) continue;
     SxV3 p[2];
     for (int h = 0; h < 2; h++) {
-      const TrackSphere *sp = &b->s->sphere[b->lock[k][h]];
+      const TrackSphere *sp = &b->s->contact.sphere[b->lock[k][h]];
       p[h] = model_station_pos(kin, sp->body, sx_v3_num(g, sp->centre[0], sp->centre[1], sp->centre[2]));
     }
     *e++ = p[0].x, *e++ = p[0].y, *e++ = p[1].y, *e++ = p[1].x;
@@ -101,17 +101,17 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
   b->nlock = 0, b->d_lock = -1;
   for (int k = 0; k < TRACK_MAX_LOADS; k++) b->lock[k][0] = b->lock[k][1] = b->cop_of[k] = b->lock_of[k] = -1;
   b->ncop = b->nlocked = 0;
-  if (!s->stance_lock || (s->grf_mode != TRACK_GRF_CONTROL && s->grf_mode != TRACK_GRF_CONTACT)) return 0;
-  if (!(s->stance_threshold >= 0)) return set_err(err, errlen, -1, "track: stance_threshold %g must be >= 0 N", s->stance_threshold);
-  if (!(s->flight_clearance >= 0) || !isfinite(s->flight_clearance))
-    return set_err(err, errlen, -1, "track: flight_clearance %g must be >= 0 m", s->flight_clearance);
-  if (s->flight_margin < 0 || s->flight_margin > s->N)
-    return set_err(err, errlen, -1, "track: flight_margin %d must be 0..%d intervals (the mesh)", s->flight_margin, s->N);
+  if (!s->stance.lock || (s->grf_mode != TRACK_GRF_CONTROL && s->grf_mode != TRACK_GRF_CONTACT)) return 0;
+  if (!(s->stance.threshold >= 0)) return set_err(err, errlen, -1, "track: stance_threshold %g must be >= 0 N", s->stance.threshold);
+  if (!(s->stance.flight_clearance >= 0) || !isfinite(s->stance.flight_clearance))
+    return set_err(err, errlen, -1, "track: flight_clearance %g must be >= 0 m", s->stance.flight_clearance);
+  if (s->stance.flight_margin < 0 || s->stance.flight_margin > s->solver.N)
+    return set_err(err, errlen, -1, "track: flight_margin %d must be 0..%d intervals (the mesh)", s->stance.flight_margin, s->solver.N);
   for (int k = 0; k < s->ngrf; k++) {
     double best = 0;
-    for (int i = 0; i < s->nspheres; i++)
-      for (int j = i + 1; j < s->nspheres; j++) {
-        const TrackSphere *a = &s->sphere[i], *c = &s->sphere[j];
+    for (int i = 0; i < s->contact.nspheres; i++)
+      for (int j = i + 1; j < s->contact.nspheres; j++) {
+        const TrackSphere *a = &s->contact.sphere[i], *c = &s->contact.sphere[j];
         if (!track_in_subtree(m, a->body, s->grf[k].body) || !track_in_subtree(m, c->body, s->grf[k].body)) continue;
         double d = 0;
         for (int x = 0; x < 3; x++) d += (a->centre[x] - c->centre[x]) * (a->centre[x] - c->centre[x]);
@@ -123,7 +123,7 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
                      m->bodies[s->grf[k].body].name);
     /* the heel: the lower body x on one body; the sphere on the parent body across two (the
      * toe sits on the child, toes under calcn) */
-    const TrackSphere *h = &s->sphere[b->lock[k][0]], *t = &s->sphere[b->lock[k][1]];
+    const TrackSphere *h = &s->contact.sphere[b->lock[k][0]], *t = &s->contact.sphere[b->lock[k][1]];
     if (h->body == t->body ? t->centre[0] < h->centre[0] : track_in_subtree(m, h->body, t->body)) {
       int i = b->lock[k][0];
       b->lock[k][0] = b->lock[k][1], b->lock[k][1] = i;
@@ -174,13 +174,13 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
  * scratch for one data sample and keeps it. */
 static int contact_at(const Build *b, double t, int k, double *d) {
   track_data_at(b, t, d);
-  return d[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+  return d[b->d_grf + 9 * k + 1] > b->s->stance.threshold;
 }
 
 void track_lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, double *dv) {
   NlpProblem *nlp = ocp_nlp(O);
   double *gl = nlp_gl(nlp), *gu = nlp_gu(nlp), *zl = nlp_zl(nlp), *zu = nlp_zu(nlp);
-  int N = b->s->N, d = b->s->degree;
+  int N = b->s->solver.N, d = b->s->solver.degree;
   size_t nd1 = (size_t)b->nd + 1;
   double *dm = dv + nd1, *dp = dv + 2 * nd1; /* the midpoints before and after mesh point i */
   double *dx = dv + 3 * nd1;                  /* scratch for the flight margin's samples */
@@ -194,17 +194,17 @@ void track_lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, dou
       int j = b->lock_of[k];
       if (j < 0) continue;
       /* this interval and the one before: contact at their midpoints? */
-      int before = i > 0 && dm[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
-      int contact = dp[b->d_grf + 9 * k + 1] > b->s->stance_threshold;
+      int before = i > 0 && dm[b->d_grf + 9 * k + 1] > b->s->stance.threshold;
+      int contact = dp[b->d_grf + 9 * k + 1] > b->s->stance.threshold;
       if (b->s->grf_mode == TRACK_GRF_CONTACT) { /* flight clearance: heel and toe above the ground */
         const double *Li = dv + b->d_lock + 4 * j;
         int near = contact || before; /* a contact interval within flight_margin intervals */
-        for (int m = 1; m <= b->s->flight_margin && !near; m++)
+        for (int m = 1; m <= b->s->stance.flight_margin && !near; m++)
           near = contact_at(b, ti - (m + 0.5) * h, k, dx) || contact_at(b, ti + (m + 0.5) * h, k, dx);
         for (int a = 0; a < 3 && row >= 0; a++) {
-          const TrackSphere *sp = &b->s->sphere[b->lock[k][a == 2]];
+          const TrackSphere *sp = &b->s->contact.sphere[b->lock[k][a == 2]];
           int flight = !near && a > 0;
-          gl[row + 3 * j + a] = flight ? sp->radius + b->s->flight_clearance - Li[a] : -1e20, gu[row + 3 * j + a] = 1e20;
+          gl[row + 3 * j + a] = flight ? sp->radius + b->s->stance.flight_clearance - Li[a] : -1e20, gu[row + 3 * j + a] = 1e20;
         }
         continue;
       }

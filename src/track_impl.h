@@ -102,8 +102,8 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen);
 OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen);
 /* track_contact.c */
 /* Spheres, their feet and the static parameters K, c, centres with bounds (OPEN 8) and the
- * initial values of 6.7. Order: K, c (contact_free bit 0), then x, y, z of every sphere that
- * mirrors none (bit 1). */
+ * initial values of 6.7. Order: K, c (TRACK_FREE_KC), then x, y, z of every sphere that
+ * mirrors none (TRACK_FREE_CENTRES). */
 int track_contact_init(Build *b, char *err, size_t errlen);
 /* stance_lock: per GRF load the two spheres of its foot farthest apart (heel: lower body x);
  * the rows' data (reference positions) come from lockf at the reference kinematics. */

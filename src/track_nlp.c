@@ -63,8 +63,8 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   b->m = s->model;
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
-  if (s->N < 1 || s->degree < 1 || s->degree > OCP_MAX_DEGREE)
-    return set_err(err, errlen, -1, "track: mesh N = %d and degree %d: expected N >= 1, degree 1..%d", s->N, s->degree, OCP_MAX_DEGREE);
+  if (s->solver.N < 1 || s->solver.degree < 1 || s->solver.degree > OCP_MAX_DEGREE)
+    return set_err(err, errlen, -1, "track: mesh N = %d and degree %d: expected N >= 1, degree 1..%d", s->solver.N, s->solver.degree, OCP_MAX_DEGREE);
   if (!(s->t1 > s->t0)) return set_err(err, errlen, -1, "track: empty window [%g, %g] s", s->t0, s->t1);
   if (s->t0 < tr->angles->t0 - 1e-9 || s->t1 > tr->angles->t1 + 1e-9)
     return set_err(err, errlen, -1, "track: window [%g, %g] s outside the trial's [%g, %g] s", s->t0, s->t1, tr->angles->t0, tr->angles->t1);
@@ -72,9 +72,9 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   if (model_tree_new(m, &b->tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
   if (!(s->fn_smooth >= 0)) return set_err(err, errlen, -1, "track: fn_smooth = %g: expected >= 0", s->fn_smooth);
   if (!(s->acc_weight >= 0)) return set_err(err, errlen, -1, "track: acc_weight = %g: expected >= 0", s->acc_weight);
-  if (s->periodic != 0 && s->periodic != 1) return set_err(err, errlen, -1, "track: periodic = %d: expected 0 or 1", s->periodic);
-  for (int c = 0; !s->periodic && s->periodic_free && c < m->ncoords; c++)
-    if (s->periodic_free[c])
+  if (s->periodicity.on != 0 && s->periodicity.on != 1) return set_err(err, errlen, -1, "track: periodic = %d: expected 0 or 1", s->periodicity.on);
+  for (int c = 0; !s->periodicity.on && s->periodicity.free && c < m->ncoords; c++)
+    if (s->periodicity.free[c])
       return set_err(err, errlen, -1, "track: coordinate '%s' is marked periodic_free but the problem is not periodic", m->coords[c].name);
   b->tree->fn_smooth = s->fn_smooth;
   int n = b->n = m->ncoords;
@@ -85,7 +85,7 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   b->res_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->res_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   if (!b->res_of || !b->res_coord) return set_err(err, errlen, -3, "track: out of memory");
-  b->nm = s->nmuscles;
+  b->nm = s->muscles.n;
   b->qcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tscale = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
@@ -205,7 +205,7 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
   }
   /* contact: each sphere's force at its contact point (OPEN 6 default) */
   track_sphere_forces(b, g, kin, S->p, co);
-  for (int i = 0; i < b->ns; i++) loads[nl++] = (ModelLoad){s->sphere[i].body, co[i].point, co[i].force, sx_v3_zero(g)};
+  for (int i = 0; i < b->ns; i++) loads[nl++] = (ModelLoad){s->contact.sphere[i].body, co[i].point, co[i].force, sx_v3_zero(g)};
   if (b->d_sup >= 0) {
     const OsimBody *B = &b->m->bodies[s->support_body];
     SxV3 P = model_station_pos(kin, s->support_body, sx_v3_num(g, B->com[0], B->com[1], B->com[2]));
@@ -270,7 +270,7 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
     qr[c] = b->qcol[c] >= 0 ? S->d[b->d_q + c] : none, qdr[c] = none;
     tr_ref[c] = b->tcol[c] >= 0 ? S->d[b->d_tau + c] : none;
   }
-  for (int j = 0; j < nm; j++) mn[j] = m->muscles[s->muscle[j]].name;
+  for (int j = 0; j < nm; j++) mn[j] = m->muscles[s->muscles.index[j]].name;
   for (int r = 0; r < b->nr; r++) rn[r] = m->coords[b->res_coord[r]].name;
   int side[TRACK_MAX_LOADS], left = 0;
   for (int k = 0; k < nl; k++) {
@@ -290,7 +290,7 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
                      .q = S->x, .qdot = S->x + n, .qddot = S->u, .q_ref = qr, .qdot_ref = qdr, .moment = tau, .moment_ref = tr_ref,
                      .nmuscles = nm, .muscle_name = mn, .activation = S->x + b->xa, .activation_dot = S->u + b->uda,
                      .tendon_force = ftf, .tendon_force_norm = S->x + b->xf, .tendon_force_norm_dot = S->u + b->udf,
-                     .volume_fraction = s->effort_w, .ngrf = nl > 2 ? 3 * nl : nl ? 3 + 3 * left : 0, .grf = gf, .grf_ref = gr,
+                     .volume_fraction = s->muscles.effort_w, .ngrf = nl > 2 ? 3 * nl : nl ? 3 + 3 * left : 0, .grf = gf, .grf_ref = gr,
                      .nreserves = b->nr, .reserve_name = rn, .reserve = S->u + b->ur, .bound_scale = plan_bound_scale, .ud = (void *)ud};
   char msg[512];
   int nt = track_expr_cost(P, &v, terms, msg, sizeof msg), np = nt < 0 ? -1 : track_expr_path(P, &v, paths, msg, sizeof msg);
@@ -346,9 +346,9 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, na = b->na;
-  if (s->quadrature != OCP_QUAD_MESH && s->quadrature != OCP_QUAD_RADAU)
-    return set_err(err, errlen, -1, "track: quadrature %d: expected OCP_QUAD_MESH or OCP_QUAD_RADAU", s->quadrature), NULL;
-  b->quad = (OcpQuadrature)s->quadrature;
+  if (s->solver.quadrature != OCP_QUAD_MESH && s->solver.quadrature != OCP_QUAD_RADAU)
+    return set_err(err, errlen, -1, "track: quadrature %d: expected OCP_QUAD_MESH or OCP_QUAD_RADAU", s->solver.quadrature), NULL;
+  b->quad = (OcpQuadrature)s->solver.quadrature;
   const char **xn = arena_calloc(&b->a, (size_t)b->nx, sizeof(char *));
   const char **un = arena_calloc(&b->a, (size_t)b->nu, sizeof(char *));
   if (!xn || !un) return set_err(err, errlen, -3, "track: out of memory"), NULL;
@@ -369,7 +369,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   for (int k = 0; k < s->ngrf; k++)
     if (b->cop_of[k] >= 0) snprintf(buf, sizeof buf, "cop%d_x", k), un[b->ucop + b->cop_of[k]] = arena_strdup(&b->a, buf);
   for (int j = 0; j < b->nm; j++) {
-    const char *mn = m->muscles[s->muscle[j]].name;
+    const char *mn = m->muscles[s->muscles.index[j]].name;
     snprintf(buf, sizeof buf, "a_%s", mn), xn[b->xa + j] = arena_strdup(&b->a, buf);
     snprintf(buf, sizeof buf, "ft_%s", mn), xn[b->xf + j] = arena_strdup(&b->a, buf);
     snprintf(buf, sizeof buf, "da_%s", mn), un[b->uda + j] = arena_strdup(&b->a, buf);
@@ -404,12 +404,12 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   if (!mom || !hill || !act || !hl || !al || !au || !ftf) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
   for (int c = 0; c < n; c++) mom[c] = sx_num(g, 0);
   for (int j = 0; j < nm; j++) {
-    const PathSurrogate *P = &s->sur[j];
+    const PathSurrogate *P = &s->muscles.sur[j];
     Sx lmt, vmt, arm[PATH_POLY_MAX_DOF];
     path_surrogate_sx(P, S->x, S->x + n, &lmt, arm, &vmt);
     MuscleIn in = {S->x[b->xa + j], S->x[b->xf + j], S->u[b->udf + j], lmt, vmt};
     MuscleOut mo;
-    muscle_hill(&s->mp[j], &in, &mo);
+    muscle_hill(&s->muscles.mp[j], &in, &mo);
     hill[j] = mo.hill;
     ftf[j] = mo.force_tendon;
     for (int u = 0; u < P->n_dof; u++) mom[P->coord[u]] = sx_add(mom[P->coord[u]], sx_mul(arm[u], mo.force_tendon));
@@ -445,7 +445,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   }
   for (int a = 0; a < na; a++) cost_add(&L, &T[TERM_TORQUE_ACTIVATION], sx_mulc(sx_sq(S->x[2 * n + a]), s->w_act));
   for (int j = 0; j < nm; j++) {
-    double pv = s->effort_w[j], sa = fmax(fabs(b->ulb[b->uda + j]), fabs(b->uub[b->uda + j]));
+    double pv = s->muscles.effort_w[j], sa = fmax(fabs(b->ulb[b->uda + j]), fabs(b->uub[b->uda + j]));
     cost_add(&L, &T[TERM_EFFORT], sx_mulc(sx_sq(S->x[b->xa + j]), s->w2 * pv * pv));
     cost_add(&L, &T[TERM_ACTIVATION_RATES], sx_mulc(sx_sq(S->u[b->uda + j]), s->w3 / (sa * sa)));
     cost_add(&L, &T[TERM_TENDON_FORCE_RATES], sx_mulc(sx_sq(S->u[b->udf + j]), s->w3 / (100.0 * 100.0)));
@@ -486,13 +486,13 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
     }
   }
   /* periodicity: x(t1) - x(t0) = 0 for every state but the values of the free coordinates */
-  if (s->periodic) {
+  if (s->periodicity.on) {
     Sx *e = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
     b->bnd_state = arena_calloc(&b->a, (size_t)b->nx, sizeof(int));
     if (!e || !b->bnd_state) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
     int ne = 0;
     for (int i = 0; i < b->nx; i++)
-      if (i >= n || !s->periodic_free || !s->periodic_free[i]) b->bnd_state[ne] = i, e[ne++] = sx_sub(S->xf[i], S->x0[i]);
+      if (i >= n || !s->periodicity.free || !s->periodicity.free[i]) b->bnd_state[ne] = i, e[ne++] = sx_sub(S->xf[i], S->x0[i]);
     if (ne && ocp_add_boundary(O, ne, e, NULL, NULL, "periodic")) {
       set_err(err, errlen, -1, "track: %s", ocp_error(O));
       return ocp_free(O);

@@ -82,20 +82,20 @@ static const Field fields[] = {
     {"bounds.tendon_force_rate", K_PAIR, U_RATE, A_FIXED, {-100, 100}, NULL, "track.c, FORMULATION.md 6.5", 0},
     {"bounds.torque_activation", K_PAIR, U_PLAIN, A_FIXED, {-1, 1}, NULL, "track.c, FORMULATION.md 6.5", 0},
     {"bounds.reserve", K_PAIR, U_TORQUE, A_RESERVE, {0}, NULL, NULL, 0},
-    {"bounds.contact_stiffness", K_PAIR, U_STRESS, A_CONTACT_PAIR, {0}, NULL, NULL, OFF(k_bounds)},
-    {"bounds.contact_dissipation", K_PAIR, U_S_PER_M, A_CONTACT_PAIR, {0}, NULL, NULL, OFF(c_bounds)},
-    {"bounds.sphere_offset", K_NUM, U_LENGTH, A_CONTACT, {0}, NULL, NULL, OFF(centre_bound)},
-    {"contact.stiffness", K_NUM, U_STRESS, A_CONTACT, {0}, NULL, NULL, OFF(contact_k)},
-    {"contact.dissipation", K_NUM, U_S_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact_c)},
+    {"bounds.contact_stiffness", K_PAIR, U_STRESS, A_CONTACT_PAIR, {0}, NULL, NULL, OFF(contact.k_bounds)},
+    {"bounds.contact_dissipation", K_PAIR, U_S_PER_M, A_CONTACT_PAIR, {0}, NULL, NULL, OFF(contact.c_bounds)},
+    {"bounds.sphere_offset", K_NUM, U_LENGTH, A_CONTACT, {0}, NULL, NULL, OFF(contact.centre_bound)},
+    {"contact.stiffness", K_NUM, U_STRESS, A_CONTACT, {0}, NULL, NULL, OFF(contact.k)},
+    {"contact.dissipation", K_NUM, U_S_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.c)},
     {"contact.radius", K_NUM, U_LENGTH, A_RADIUS, {0}, NULL, NULL, 0},
-    {"contact.static_friction", K_NUM, U_PLAIN, A_CONTACT, {0}, NULL, NULL, OFF(contact.mu_static)},
-    {"contact.dynamic_friction", K_NUM, U_PLAIN, A_CONTACT, {0}, NULL, NULL, OFF(contact.mu_dynamic)},
-    {"contact.viscous_friction", K_NUM, U_S_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.mu_viscous)},
-    {"contact.transition_velocity", K_NUM, U_SPEED, A_CONTACT, {0}, NULL, NULL, OFF(contact.v_trans)},
-    {"contact.smoothing", K_NUM, U_AREA, A_CONTACT, {0}, NULL, NULL, OFF(contact.eps)},
-    {"contact.velocity_switch", K_NUM, U_S_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.b_rate)},
-    {"contact.depth_switch", K_NUM, U_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.b_depth)},
-    {"contact.switch_floor", K_NUM, U_PLAIN, A_CONTACT, {0}, NULL, NULL, OFF(contact.eps2)},
+    {"contact.static_friction", K_NUM, U_PLAIN, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.mu_static)},
+    {"contact.dynamic_friction", K_NUM, U_PLAIN, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.mu_dynamic)},
+    {"contact.viscous_friction", K_NUM, U_S_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.mu_viscous)},
+    {"contact.transition_velocity", K_NUM, U_SPEED, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.v_trans)},
+    {"contact.smoothing", K_NUM, U_AREA, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.eps)},
+    {"contact.velocity_switch", K_NUM, U_S_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.b_rate)},
+    {"contact.depth_switch", K_NUM, U_PER_M, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.b_depth)},
+    {"contact.switch_floor", K_NUM, U_PLAIN, A_CONTACT, {0}, NULL, NULL, OFF(contact.consts.eps2)},
     {"contact.spheres", K_ANY, U_PLAIN, A_SPHERES, {0}, NULL, NULL, 0},
     {"solver.name", K_STR, U_PLAIN, A_FIXED, {0}, "ipopt", "track_solve", 0},
     {"solver.linear_solver", K_STR, U_PLAIN, A_FIXED, {0}, "mumps", "the IPOPT build", 0},
@@ -184,7 +184,7 @@ static int periodic_free(Ctx *c, const HlPVal *v, const HlLoc *loc, const char *
     if (k < 0)
       return fail(c, loc, "%s[%zu]: no coordinate '%s' in the model %s", path, i, x->str,
                   s->model && s->model->file ? s->model->file : "");
-    if (s->periodic_free) s->periodic_free[k] = 1;
+    if (s->periodicity.free) s->periodicity.free[k] = 1;
   }
   c->free_loc = loc;
   return 0;
@@ -198,14 +198,14 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
   if (f->kind == K_ANY) return 0;
   if (f->kind == K_BOOL) {
     if (v->kind != HL_PV_BOOL) return fail(c, loc, "'%s' must be true or false, found %s", path, kind_text(v));
-    s->periodic = v->boolean ? 1 : 0;
+    s->periodicity.on = v->boolean ? 1 : 0;
     return 0;
   }
   if (f->kind == K_LIST) return periodic_free(c, v, loc, path);
   if (f->kind == K_STR) {
     if (v->kind != HL_PV_STR) return fail(c, loc, "'%s' must be a string, found %s", path, kind_text(v));
     if (!str_in(v->str, f->strs)) return fail(c, loc, "%s = \"%s\" is not supported (expected %s; %s)", path, v->str, f->strs, f->why);
-    if (f->act == A_HESSIAN) s->lbfgs = strcmp(v->str, "limited-memory") == 0;
+    if (f->act == A_HESSIAN) s->solver.lbfgs = strcmp(v->str, "limited-memory") == 0;
     return 0;
   }
   if (f->kind == K_PAIR) {
@@ -231,11 +231,11 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
   case A_K_TENDON:
   case A_V_MAX:
     if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
-    if (f->act == A_K_TENDON) s->k_tendon = x[0];
-    else s->v_max_rel = x[0];
-    for (int j = 0; j < s->nmuscles; j++) { /* muscles already added */
-      if (f->act == A_K_TENDON) s->mp[j].k_tendon = x[0];
-      else s->mp[j].v_max = x[0] * s->mp[j].l_opt;
+    if (f->act == A_K_TENDON) s->muscles.k_tendon = x[0];
+    else s->muscles.v_max_rel = x[0];
+    for (int j = 0; j < s->muscles.n; j++) { /* muscles already added */
+      if (f->act == A_K_TENDON) s->muscles.mp[j].k_tendon = x[0];
+      else s->muscles.mp[j].v_max = x[0] * s->muscles.mp[j].l_opt;
     }
     return 0;
   case A_TAU_ACT:
@@ -257,15 +257,15 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
     return 0;
   case A_PRINT:
     if (x[0] != floor(x[0]) || x[0] < 0 || x[0] > 12) return fail(c, loc, "'%s' must be a whole number in 0..12", path);
-    s->print_level = (int)x[0];
+    s->solver.print_level = (int)x[0];
     return 0;
   case A_HISTORY:
     if (x[0] != floor(x[0]) || x[0] < 1 || x[0] > 100) return fail(c, loc, "'%s' must be a whole number in 1..100", path);
-    s->lbfgs_history = (int)x[0];
+    s->solver.lbfgs_history = (int)x[0];
     return 0;
   case A_WALL:
     if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
-    s->max_wall_s = x[0];
+    s->solver.max_wall_s = x[0];
     return 0;
   case A_KNOT:
     if (!(x[0] >= 0)) return fail(c, loc, "'%s' must be 0 (OpenSim's splines exactly) or a positive width", path);
@@ -282,7 +282,7 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
   }
   case A_RADIUS:
     if (!(x[0] > 0)) return fail(c, loc, "'%s' must be positive", path);
-    for (int i = 0; i < s->nspheres; i++) s->sphere[i].radius = x[0];
+    for (int i = 0; i < s->contact.nspheres; i++) s->contact.sphere[i].radius = x[0];
     return 0;
   default:
     return 0;
@@ -365,21 +365,21 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
   }
   const HlProblem *P = &p->problems[problem];
   Ctx c = {s, p, P, err, errlen, NULL};
-  if (P->mesh > 0) s->N = P->mesh;
-  if (P->degree > 0) s->degree = P->degree;
+  if (P->mesh > 0) s->solver.N = P->mesh;
+  if (P->degree > 0) s->solver.degree = P->degree;
   if (P->scheme && strcmp(P->scheme, "radau") != 0) return fail(&c, &P->loc, "scheme '%s' is not supported (radau only)", P->scheme);
-  if (!isnan(P->tol) && P->tol > 0) s->tol = P->tol;
-  if (P->max_iter > 0) s->max_iter = P->max_iter;
+  if (!isnan(P->tol) && P->tol > 0) s->solver.tol = P->tol;
+  if (P->max_iter > 0) s->solver.max_iter = P->max_iter;
   if (P->nguesses) {
-    s->guesses = 0;
+    s->solver.guesses = 0;
     for (size_t i = 0; i < P->nguesses; i++) {
-      if (strcmp(P->guesses[i], "data_informed") == 0) s->guesses |= 1;
-      else if (strcmp(P->guesses[i], "zero") == 0) s->guesses |= 2;
+      if (strcmp(P->guesses[i], "data_informed") == 0) s->solver.guesses |= TRACK_GUESS_DATA;
+      else if (strcmp(P->guesses[i], "zero") == 0) s->solver.guesses |= TRACK_GUESS_ZERO;
       else return fail(&c, &P->loc, "unknown guess '%s'", P->guesses[i]);
     }
   }
   if (P->fields && P->fields->kind == HL_PV_REC && walk(&c, P->fields, "")) return -1;
-  if (c.free_loc && !s->periodic)
+  if (c.free_loc && !s->periodicity.on)
     return fail(&c, c.free_loc, "'periodic_free' needs 'periodic = true' (it names the coordinates periodicity leaves free)");
   s->problem = P->ncosts || P->nconstraints ? P : NULL;
   if (cond >= 0 && (size_t)cond < p->nconditions) {

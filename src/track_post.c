@@ -55,7 +55,7 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
     double len;
     int nv = 0;
     char msg[256];
-    if (path_length(ps, s->muscle[j], frames, x, &len, V, &nv, msg, sizeof msg)) {
+    if (path_length(ps, s->muscles.index[j], frames, x, &len, V, &nv, msg, sizeof msg)) {
       rc = set_err(err, errlen, -1, "track: %s", msg);
       goto out;
     }
@@ -97,12 +97,12 @@ static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
     Sx *mom = o + 3 * nm;
     for (int c = 0; c < n; c++) mom[c] = sx_num(g, 0);
     for (int j = 0; j < nm; j++) {
-      const PathSurrogate *P = &s->sur[j];
+      const PathSurrogate *P = &s->muscles.sur[j];
       Sx lmt, vmt, arm[PATH_POLY_MAX_DOF];
       path_surrogate_sx(P, x, x + n, &lmt, arm, &vmt);
       MuscleIn in = {x[b->xa + j], x[b->xf + j], u[b->udf + j], lmt, vmt};
       MuscleOut mo;
-      muscle_hill(&s->mp[j], &in, &mo);
+      muscle_hill(&s->muscles.mp[j], &in, &mo);
       o[j] = mo.force_tendon, o[nm + j] = mo.force_ce, o[2 * nm + j] = mo.force_pass;
       for (int k = 0; k < P->n_dof; k++) mom[P->coord[k]] = sx_add(mom[P->coord[k]], sx_mul(arm[k], mo.force_tendon));
     }
@@ -189,7 +189,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   memcpy(r->x_start, sol->x, sizeof(double) * (size_t)b->nx);
   memcpy(r->x_end, sol->x + (size_t)N * (size_t)d * (size_t)b->nx, sizeof(double) * (size_t)b->nx);
   r->x0_periodic_err = NAN;
-  if (s->periodic) {
+  if (s->periodicity.on) {
     r->x0_periodic_err = 0;
     for (int i = 0; i < b->nbnd; i++) {
       int j = b->bnd_state[i];
@@ -235,7 +235,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   ModelLoadSpec ls[TRACK_MAX_LOADS + TRACK_MAX_SPHERES + 1];
   int nl = 0, ns = b->ns;
   for (int k = 0; k < ng; k++) ls[nl++] = (ModelLoadSpec){s->grf[k].body, 0, 0};
-  for (int i = 0; i < ns; i++) ls[nl++] = (ModelLoadSpec){s->sphere[i].body, 0, 0};
+  for (int i = 0; i < ns; i++) ls[nl++] = (ModelLoadSpec){s->contact.sphere[i].body, 0, 0};
   if (b->d_sup >= 0) ls[nl++] = (ModelLoadSpec){s->support_body, 0, s->support_body};
   ModelErr me;
   SxFunc *F = model_id_func_new(b->tree, nl, ls, &me);
@@ -265,10 +265,10 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
       sx_func_free(MF);
       return CF ? set_err(err, errlen, -3, "track: out of memory") : -1;
     }
-    r->contact_k = b->pk >= 0 ? sol->p[b->pk] : s->contact_k;
-    r->contact_c = b->pc >= 0 ? sol->p[b->pc] : s->contact_c;
+    r->contact_k = b->pk >= 0 ? sol->p[b->pk] : s->contact.k;
+    r->contact_c = b->pc >= 0 ? sol->p[b->pc] : s->contact.c;
     for (int i = 0; i < ns; i++) {
-      const TrackSphere *sp = &s->sphere[i];
+      const TrackSphere *sp = &s->contact.sphere[i];
       int src = sp->mirror >= 0 ? sp->mirror : i;
       for (int a = 0; a < 3; a++) r->sphere_centre[3 * i + a] = b->pcen[src] >= 0 ? sol->p[b->pcen[src] + a] : sp->centre[a];
       if (sp->mirror >= 0 && b->pcen[src] >= 0) r->sphere_centre[3 * i + 2] = -r->sphere_centre[3 * i + 2];

@@ -55,8 +55,8 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
     } else if (at.kind != OCP_ROW_PATH) {
       snprintf(nm_, sizeof nm_, "%s state %d", at.kind == OCP_ROW_COLLOCATION ? "collocation" : "continuity", at.i);
     } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
-    else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscle[r - n]].name);
-    else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscle[(r - n - nm) / 2]].name);
+    else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscles.index[r - n]].name);
+    else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscles.index[(r - n - nm) / 2]].name);
     else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
     else if (r < n + 3 * nm + b->ncr + b->npc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
     else snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
@@ -184,7 +184,7 @@ int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t 
   /* room for four samples: lock_bounds reads the data at a mesh point, both midpoints and (the
    * flight margin) farther midpoints */
   double *dv = arena_calloc(&b->a, 4 * ((size_t)b->nd + 1), sizeof(double));
-  if (!dv || ocp_transcribe(P->O, s->N, s->degree)) {
+  if (!dv || ocp_transcribe(P->O, s->solver.N, s->solver.degree)) {
     set_err(err, errlen, -1, "track: transcription: %s", ocp_error(P->O));
     track_problem_free(P);
     return -1;
@@ -195,7 +195,7 @@ int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t 
     ocp_set_data(P->O, i, dv);
   }
   if (b->nlock) track_lock_bounds(b, P->O, P, dv);
-  if (s->codegen) ocp_codegen(P->O, NULL);
+  if (s->solver.codegen) ocp_codegen(P->O, NULL);
   *out = P;
   return 0;
 }
@@ -211,7 +211,7 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
   int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
   const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
   OcpLayout L;
-  ocp_layout_init(&L, b->s->N, b->s->degree, b->nx, b->nu, b->np, 0, b->n + 3 * b->nm + b->ncr + b->npc + b->nlock);
+  ocp_layout_init(&L, b->s->solver.N, b->s->solver.degree, b->nx, b->nu, b->np, 0, b->n + 3 * b->nm + b->ncr + b->npc + b->nlock);
   int off = 0;
   if (strcmp(block, "periodic") == 0) { /* one block after every interval's rows; k is ignored */
     *count = b->nbnd;
@@ -220,7 +220,7 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
   for (int i = 0; i < 6; i++) {
     if (strcmp(block, names[i]) == 0) {
       *count = sizes[i];
-      return sizes[i] && k >= 0 && k < b->s->N ? ocp_layout_path_row(&L, k, off) : -1;
+      return sizes[i] && k >= 0 && k < b->s->solver.N ? ocp_layout_path_row(&L, k, off) : -1;
     }
     off += sizes[i];
   }
@@ -243,9 +243,9 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   size_t nz = (size_t)nlp_n(P);
   double *z = arena_calloc(&b->a, nz + 1, sizeof(double));
   char tol[32], it[32], pl[32];
-  snprintf(tol, sizeof tol, "%g", s->tol);
-  snprintf(it, sizeof it, "%d", s->max_iter);
-  snprintf(pl, sizeof pl, "%d", s->print_level);
+  snprintf(tol, sizeof tol, "%g", s->solver.tol);
+  snprintf(it, sizeof it, "%d", s->solver.max_iter);
+  snprintf(pl, sizeof pl, "%d", s->solver.print_level);
   /* mumps_mem_percent: IPOPT's default 1000 makes MUMPS allocate (and the kernel zero) eleven
    * times its workspace estimate at every factorization, which was half of the solve time of
    * the hopper2d benchmark (docs/PERFORMANCE.md "Tracking"); IPOPT raises it by itself when a
@@ -256,16 +256,16 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
                             {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
   int nopt = NOPT;
   char hist[16];
-  snprintf(hist, sizeof hist, "%d", s->lbfgs_history);
-  if (s->lbfgs) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
-  if (s->lbfgs && s->lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
-  for (int i = 0; i < s->n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->ipopt_options[i];
-  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->max_wall_s,
-                       .progress = s->progress, .progress_ud = s->progress_ud};
+  snprintf(hist, sizeof hist, "%d", s->solver.lbfgs_history);
+  if (s->solver.lbfgs) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
+  if (s->solver.lbfgs && s->solver.lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
+  for (int i = 0; i < s->solver.n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->solver.ipopt_options[i];
+  NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->solver.max_wall_s,
+                       .progress = s->solver.progress, .progress_ud = s->solver.progress_ud};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
   for (int gi = 0; gi < 2 && z; gi++) {
-    if (!(s->guesses & (1 << gi))) continue;
+    if (!(s->solver.guesses & (gi ? TRACK_GUESS_ZERO : TRACK_GUESS_DATA))) continue;
     if (track_problem_guess(TP, gi, z)) {
       set_err(err, errlen, -1, "track: guess: %s", ocp_error(O));
       rc = -1;
@@ -298,7 +298,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     }
   }
   if (!have) {
-    set_err(err, errlen, -1, "track: no solve was run (guesses = %d)", s->guesses);
+    set_err(err, errlen, -1, "track: no solve was run (guesses = %d)", s->solver.guesses);
     rc = -1;
     goto done;
   }

@@ -35,8 +35,8 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   int n = m->ncoords;
   s->role = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->role);
   s->tmax = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->tmax);
-  s->periodic_free = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->periodic_free);
-  if (!s->role || !s->tmax || !s->periodic_free) return set_err(err, errlen, -3, "track: out of memory");
+  s->periodicity.free = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->periodicity.free);
+  if (!s->role || !s->tmax || !s->periodicity.free) return set_err(err, errlen, -3, "track: out of memory");
   for (int c = 0; c < n; c++) {
     const char *nm = m->coords[c].name;
     s->tmax[c] = 150;
@@ -70,31 +70,31 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->w_act = 1;
   s->acc_weight = 1;
   s->res_bound = 50;
-  s->N = 50, s->degree = 3;
-  s->quadrature = OCP_QUAD_MESH;
-  s->tol = 1e-4, s->max_iter = 10000;
-  s->guesses = 3;
-  s->codegen = 0;
-  s->contact_k = TRACK_CONTACT_K, s->contact_c = 2;
-  s->k_bounds[0] = 1e5, s->k_bounds[1] = 1e7;
-  s->c_bounds[0] = 0.5, s->c_bounds[1] = 5;
-  s->centre_bound = 0.025;
-  s->contact_free = 3;
-  s->stance_threshold = TRACK_STANCE_N;
-  s->flight_clearance = 0.005;
+  s->solver.N = 50, s->solver.degree = 3;
+  s->solver.quadrature = OCP_QUAD_MESH;
+  s->solver.tol = 1e-4, s->solver.max_iter = 10000;
+  s->solver.guesses = TRACK_GUESS_BOTH;
+  s->solver.codegen = 0;
+  s->contact.k = TRACK_CONTACT_K, s->contact.c = 2;
+  s->contact.k_bounds[0] = 1e5, s->contact.k_bounds[1] = 1e7;
+  s->contact.c_bounds[0] = 0.5, s->contact.c_bounds[1] = 5;
+  s->contact.centre_bound = 0.025;
+  s->contact.free = TRACK_FREE_ALL;
+  s->stance.threshold = TRACK_STANCE_N;
+  s->stance.flight_clearance = 0.005;
   s->bound_floor[0] = s->bound_floor[1] = s->bound_floor[2] = 1e-3;
-  s->contact = contact_default_consts();
+  s->contact.consts = contact_default_consts();
   /* contact spheres marked in the model: markers named contact_sphere* (docs/TRACKING.md) */
   for (int i = 0; i < m->nmarkers; i++) {
     const OsimMarker *mk = &m->markers[i];
     if (!track_is_sphere_marker(mk->name)) continue;
-    if (s->nspheres == TRACK_MAX_SPHERES)
+    if (s->contact.nspheres == TRACK_MAX_SPHERES)
       return set_err(err, errlen, -1, "%s:%d: marker '%s': more than %d contact spheres", m->file, mk->line, mk->name, TRACK_MAX_SPHERES);
-    TrackSphere *sp = &s->sphere[s->nspheres++];
+    TrackSphere *sp = &s->contact.sphere[s->contact.nspheres++];
     sp->body = mk->body, sp->radius = CONTACT_PAPER_RADIUS, sp->mirror = -1;
     memcpy(sp->centre, mk->location, sizeof sp->centre);
   }
-  if (s->nspheres) s->grf_mode = TRACK_GRF_CONTACT;
+  if (s->contact.nspheres) s->grf_mode = TRACK_GRF_CONTACT;
   /* OpenSim-named GRF columns */
   if (tr->grf) {
     static const char *ids[2][3] = {{"ground_force_v", "ground_force_p", "ground_torque_"},
@@ -145,7 +145,7 @@ int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen) {
     if (side == 0) first_right = n;
     for (int i = 0; i < CONTACT_SPHERES_PER_FOOT; i++) {
       int body = osim_find_body(m, site[i].body);
-      TrackSphere *sp = &s->sphere[n];
+      TrackSphere *sp = &s->contact.sphere[n];
       sp->body = body >= 0 ? body : calcn;
       memcpy(sp->centre, site[i].centre, sizeof sp->centre);
       sp->radius = CONTACT_PAPER_RADIUS;
@@ -154,7 +154,7 @@ int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen) {
     }
   }
   if (!n) return set_err(err, errlen, -1, "%s: no body calcn_r or calcn_l for the contact spheres", m->file);
-  s->nspheres = n;
+  s->contact.nspheres = n;
   s->grf_mode = TRACK_GRF_CONTACT;
   return n;
 }
@@ -170,12 +170,12 @@ void track_spec_free(TrackSpec *s) {
  * with err naming the first muscle without a volume fraction (err may be NULL with errlen 0). */
 static int spec_volumes(TrackSpec *s, double height, double mass, double sigma, double *f_max, double *effort_w,
                         char *err, size_t errlen) {
-  int nm = s->nmuscles;
+  int nm = s->muscles.n;
   const char **names = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(char *));
   double *fg = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
   double *vol = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *w = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
   if (!names || !fg || !lopt || !vol || !w) return set_err(err, errlen, -3, "track: out of memory");
-  for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscle[j]].name, fg[j] = s->mp[j].f_max, lopt[j] = s->mp[j].l_opt;
+  for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscles.index[j]].name, fg[j] = s->muscles.mp[j].f_max, lopt[j] = s->muscles.mp[j].l_opt;
   char msg[256];
   if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, msg, sizeof msg))
     return set_err(err, errlen, -1, "track: %s", msg);
@@ -225,38 +225,38 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   path_model_fk_free(fk);
   path_set_free(ps);
   if (rc) return set_err(err, errlen, -1, "track: muscle surrogates: %s", rc == -3 ? "out of memory" : msg);
-  s->muscle = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
-  s->mp = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(MuscleParams));
-  s->sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(PathSurrogate));
-  s->effort_w = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(double));
-  if (!s->muscle || !s->mp || !s->sur || !s->effort_w) return set_err(err, errlen, -3, "track: out of memory");
+  s->muscles.index = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
+  s->muscles.mp = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(MuscleParams));
+  s->muscles.sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(PathSurrogate));
+  s->muscles.effort_w = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(double));
+  if (!s->muscles.index || !s->muscles.mp || !s->muscles.sur || !s->muscles.effort_w) return set_err(err, errlen, -3, "track: out of memory");
   int nm = 0;
   for (int k = 0; k < m->nmuscles; k++) {
     if (sur[k].status == 2 || sur[k].n_dof == 0) continue; /* spans no muscle-driven coordinate */
-    if (muscle_params_from_osim(m, k, &s->mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
-    if (s->k_tendon > 0) s->mp[nm].k_tendon = s->k_tendon; /* plan constants (track_plan.c) */
-    if (s->v_max_rel > 0) s->mp[nm].v_max = s->v_max_rel * s->mp[nm].l_opt;
-    s->muscle[nm] = k, s->sur[nm] = sur[k], nm++;
+    if (muscle_params_from_osim(m, k, &s->muscles.mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
+    if (s->muscles.k_tendon > 0) s->muscles.mp[nm].k_tendon = s->muscles.k_tendon; /* plan constants (track_plan.c) */
+    if (s->muscles.v_max_rel > 0) s->muscles.mp[nm].v_max = s->muscles.v_max_rel * s->muscles.mp[nm].l_opt;
+    s->muscles.index[nm] = k, s->muscles.sur[nm] = sur[k], nm++;
   }
-  s->nmuscles = nm;
+  s->muscles.n = nm;
   /* effort weights: P_V = 100 V / sum V; V from Handsfield's fractions when every muscle has a
    * Rajagopal name, else V proportional to F_M0 l_M0 (PCSA times fibre length) */
   double tot = 0, *fnew = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
   if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
-  for (int j = 0; j < nm; j++) s->effort_w[j] = s->mp[j].f_max * s->mp[j].l_opt, tot += s->effort_w[j];
+  for (int j = 0; j < nm; j++) s->muscles.effort_w[j] = s->muscles.mp[j].f_max * s->muscles.mp[j].l_opt, tot += s->muscles.effort_w[j];
   double mass = osim_total_mass(m);
   /* P_V does not depend on height and mass (V_tot cancels); any positive pair will do */
-  if (spec_volumes(s, 1.82, mass > 0 ? mass : 79.9, MUSCLE_SPECIFIC_TENSION, fnew, s->effort_w, NULL, 0) == 0) tot = 100;
-  for (int j = 0; j < nm && tot > 0; j++) s->effort_w[j] *= 100 / tot;
+  if (spec_volumes(s, 1.82, mass > 0 ? mass : 79.9, MUSCLE_SPECIFIC_TENSION, fnew, s->muscles.effort_w, NULL, 0) == 0) tot = 100;
+  for (int j = 0; j < nm && tot > 0; j++) s->muscles.effort_w[j] *= 100 / tot;
   return 0;
 }
 
 int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
                                   size_t errlen) {
-  if (s->nmuscles == 0) return 0;
-  double *fnew = arena_calloc(&s->arena, (size_t)s->nmuscles, sizeof(double));
+  if (s->muscles.n == 0) return 0;
+  double *fnew = arena_calloc(&s->arena, (size_t)s->muscles.n, sizeof(double));
   if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
   if (spec_volumes(s, height, mass, specific_tension * 1e-4, fnew, NULL, err, errlen)) return -1;
-  for (int j = 0; j < s->nmuscles; j++) s->mp[j].f_max = fnew[j];
+  for (int j = 0; j < s->muscles.n; j++) s->muscles.mp[j].f_max = fnew[j];
   return 0;
 }

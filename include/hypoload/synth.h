@@ -68,8 +68,8 @@ typedef struct {
   int contact;         /* 1: the model's contact spheres (fixed K, c, centres) give the GRF;
                           0: GRF controls at the template's centre of pressure (1) */
   double acc_weight;   /* TrackSpec.acc_weight: weight of the accelerations term (1) */
-  double flight_clearance; /* contact spheres, periodic: TrackSpec.flight_clearance, m (0.005) */
-  int flight_margin;       /* TrackSpec.flight_margin, intervals (1) */
+  double flight_clearance; /* contact spheres, periodic: TrackSpec.stance.flight_clearance, m (0.005) */
+  int flight_margin;       /* TrackSpec.stance.flight_margin, intervals (1) */
   int periodic;        /* 1: one periodic cycle [0, 1/freq] from mid-flight (the hop's td0 and
                           duration are replaced: first touchdown at (1/freq - contact) / 2);
                           0: the template's own record, no periodicity (1) */

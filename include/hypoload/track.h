@@ -41,7 +41,7 @@
 enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 #define TRACK_CONTACT_K 1e6 /* N/m^2: the spheres' stiffness K, initial guess (paper and code) */
 #define TRACK_STANCE_N 20.0 /* N: vertical GRF above which a foot counts as in contact
-                               (stance_threshold's default; data.h's event default is also 20 N) */
+                               (stance.threshold's default; data.h's event default is also 20 N) */
 
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
@@ -74,6 +74,89 @@ typedef struct {
   const char *force_id, *point_id, *torque_id;
 } TrackGrf;
 
+/* TrackSpec.solver.guesses: which initial guesses are solved (FORMULATION.md 6.7) */
+enum { TRACK_GUESS_DATA = 1 << 0, /* data-informed */
+       TRACK_GUESS_ZERO = 1 << 1, /* zero (clipped into the bounds) */
+       TRACK_GUESS_BOTH = TRACK_GUESS_DATA | TRACK_GUESS_ZERO };
+/* TrackSpec.contact.free: which contact parameters are static NLP parameters */
+enum { TRACK_FREE_KC = 1 << 0,      /* the stiffness K and damping c (shared by every sphere) */
+       TRACK_FREE_CENTRES = 1 << 1, /* the sphere centres */
+       TRACK_FREE_ALL = TRACK_FREE_KC | TRACK_FREE_CENTRES };
+
+/* transcription and solver */
+typedef struct {
+  int N, degree;            /* 50, 3 */
+  int quadrature;           /* OcpQuadrature of the Lagrange cost: OCP_QUAD_MESH (mesh-point
+                               values times h, the paper's code; default) or OCP_QUAD_RADAU */
+  double tol;               /* 1e-4 */
+  int max_iter;             /* 10000 */
+  int lbfgs;                /* 1: IPOPT's limited-memory (L-BFGS) Hessian, the paper's choice; 0
+                               (default): the exact Hessian of the OCP layer (docs/TRACKING.md) */
+  int lbfgs_history;        /* L-BFGS: IPOPT's limited_memory_max_history (pairs kept); 0: IPOPT's
+                               default, 6, which the cowburn2024 protocol keeps */
+  int print_level;          /* IPOPT print level (0) */
+  double max_wall_s;        /* per solve; <= 0 none */
+  int guesses;              /* TRACK_GUESS_* bits (TRACK_GUESS_BOTH) */
+  int codegen;              /* 1: compile the point functions with the C compiler */
+  const NlpOption *ipopt_options; /* extra IPOPT options after the defaults (override them) */
+  int n_ipopt_options;
+  NlpProgressFn progress;   /* called once per IPOPT iteration of every solve; may be NULL */
+  void *progress_ud;
+} TrackSolver;
+
+/* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
+ * from the model's markers named contact_sphere*, track_spec_foot_layout from the paper) */
+typedef struct {
+  int nspheres;
+  TrackSphere sphere[TRACK_MAX_SPHERES];
+  double k, c;              /* initial guesses (fixed values when not free): 1e6 N/m^2, 2 s/m */
+  double k_bounds[2];       /* N/m^2, [1e5, 1e7] (OPEN 8) */
+  double c_bounds[2];       /* s/m, [0.5, 5] */
+  double centre_bound;      /* m, +- around each initial centre in x, y, z (0.025) */
+  int free;                 /* TRACK_FREE_* bits (TRACK_FREE_ALL) */
+  ContactConsts consts;     /* friction and smoothing constants (contact_default_consts) */
+} TrackContact;
+
+/* prescribed contact phases (grf_mode TRACK_GRF_CONTROL; used by synth): in a mesh interval
+ * whose measured vertical force at the midpoint exceeds threshold (a contact interval) the
+ * load's u_GRF is free (vertical >= 0) and the foot's heel sphere (x, y) and toe sphere (y)
+ * centres are held, at both mesh points of the interval, where the reference kinematics put
+ * them at its midpoint (ground frame); in every other interval the load's u_GRF is 0. The heel
+ * and toe are the two spheres of the foot farthest apart (the lower x in the body frame is the
+ * heel). docs/TRACKING.md "Prescribed contact phases".
+ * With contact spheres (grf_mode TRACK_GRF_CONTACT): prescribed flight instead. In an interval
+ * that is no contact interval and follows none (the reference force is at most threshold at its
+ * midpoint and at the midpoint before), the heel and toe sphere centres are at least their
+ * radius plus flight_clearance above the ground (y = 0) at its mesh points; in contact the
+ * spheres' forces act freely and nothing holds the foot. */
+typedef struct {
+  int lock;                 /* 0 (default) off */
+  double threshold;         /* N (TRACK_STANCE_N) */
+  double flight_clearance;  /* m (0.005) */
+  int flight_margin;        /* mesh points this many intervals from a contact interval are free too (0) */
+} TrackStance;
+
+/* periodicity (docs/TRACKING.md "Periodicity"): boundary constraints x(t1) = x(t0) for every
+ * state (q, qdot, torque activations, muscle activations and tendon forces), except the values
+ * (not the speeds) of the coordinates with free[c] set, e.g. a forward translation that
+ * advances every cycle. The states at t1 are those of the last collocation point (no path
+ * constraint holds there, so periodicity is what ties them). */
+typedef struct {
+  int on;                   /* 0 (default) off */
+  unsigned char *free;      /* size model->ncoords, all 0 by track_spec_defaults */
+} TrackPeriodicity;
+
+/* muscles (track_spec_add_muscles; n = 0: muscle-driven coordinates torque-driven) */
+typedef struct {
+  int n;
+  int *index;               /* n: model muscle indices */
+  MuscleParams *mp;         /* per muscle */
+  PathSurrogate *sur;       /* per muscle: length, velocity, moment arms on the model q */
+  double *effort_w;         /* P_V per muscle, percent of the summed volume */
+  double k_tendon;          /* > 0: k_T of every muscle (plan muscle.tendon_stiffness); 0: 35 */
+  double v_max_rel;         /* > 0: v_max = v_max_rel l_M0 per muscle (plan); 0: the model's */
+} TrackMuscles;
+
 typedef struct {
   /* model and trial (borrowed; they must outlive the solve) */
   const OsimModel *model;
@@ -92,39 +175,9 @@ typedef struct {
   double fn_smooth;         /* knot smoothing of the model's spline transform functions in the
                                dynamics (ModelTree.fn_smooth), rad or m; TRACK_FN_SMOOTH (docs/TRACKING.md
                                "Spline knots"); 0 = OpenSim's splines exactly */
-  /* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
-   * from the model's markers named contact_sphere*, track_spec_foot_layout from the paper) */
-  int nspheres;
-  TrackSphere sphere[TRACK_MAX_SPHERES];
-  double contact_k, contact_c; /* initial guesses (fixed values when not free): 1e6 N/m^2, 2 s/m */
-  double k_bounds[2];       /* N/m^2, [1e5, 1e7] (OPEN 8) */
-  double c_bounds[2];       /* s/m, [0.5, 5] */
-  double centre_bound;      /* m, +- around each initial centre in x, y, z (0.025) */
-  int contact_free;         /* bit 0: K and c static parameters; bit 1: centres (3 = both) */
-  ContactConsts contact;    /* friction and smoothing constants (contact_default_consts) */
-  /* prescribed contact phases (grf_mode TRACK_GRF_CONTROL; used by synth): in a mesh interval
-   * whose measured vertical force at the midpoint exceeds stance_threshold (a contact interval)
-   * the load's u_GRF is free (vertical >= 0) and the foot's heel sphere (x, y) and toe sphere (y)
-   * centres are held, at both mesh points of the interval, where the reference kinematics put
-   * them at its midpoint (ground frame); in every other interval the load's u_GRF is 0. The heel
-   * and toe are the two spheres of the foot farthest apart (the lower x in the body frame is the
-   * heel). docs/TRACKING.md "Prescribed contact phases". */
-  int stance_lock;          /* 0 (default) off */
-  double stance_threshold;  /* N (20) */
-  /* stance_lock with contact spheres (grf_mode TRACK_GRF_CONTACT): prescribed flight instead.
-   * In an interval that is no contact interval and follows none (the reference force is at
-   * most stance_threshold at its midpoint and at the midpoint before), the heel and toe sphere
-   * centres are at least their radius plus flight_clearance above the ground (y = 0) at its
-   * mesh points; in contact the spheres' forces act freely and nothing holds the foot. */
-  double flight_clearance;  /* m (0.005) */
-  int flight_margin;        /* mesh points this many intervals from a contact interval are free too (0) */
-  /* periodicity (docs/TRACKING.md "Periodicity"): boundary constraints x(t1) = x(t0) for every
-   * state (q, qdot, torque activations, muscle activations and tendon forces), except the
-   * values (not the speeds) of the coordinates with periodic_free[c] set, e.g. a forward
-   * translation that advances every cycle. The states at t1 are those of the last collocation
-   * point (no path constraint holds there, so periodicity is what ties them). */
-  int periodic;             /* 0 (default) off */
-  unsigned char *periodic_free; /* size model->ncoords, all 0 by track_spec_defaults */
+  TrackContact contact;
+  TrackStance stance;
+  TrackPeriodicity periodicity;
   double bound_floor[3];    /* least range of q, qdot, qddot for the bounds of 6.5 (a coordinate the
                                reference holds constant gets [v - f - 0.1|v|, v + f + 0.1|v|]);
                                1e-3 each (rad or m, per s, per s^2) */
@@ -137,32 +190,8 @@ typedef struct {
   double acc_weight;        /* multiplies the built-in accelerations term (1; the predictive hop
                                of synth raises it: a regulariser, Falisse et al. 2019) */
   double res_bound;         /* |reserve| bound, N m (50) */
-  /* transcription and solver */
-  int N, degree;            /* 50, 3 */
-  int quadrature;           /* OcpQuadrature of the Lagrange cost: OCP_QUAD_MESH (mesh-point
-                               values times h, the paper's code; default) or OCP_QUAD_RADAU */
-  double tol;               /* 1e-4 */
-  int max_iter;             /* 10000 */
-  int lbfgs;                /* 1: IPOPT's limited-memory (L-BFGS) Hessian, the paper's choice; 0
-                               (default): the exact Hessian of the OCP layer (docs/TRACKING.md) */
-  int lbfgs_history;        /* L-BFGS: IPOPT's limited_memory_max_history (pairs kept); 0: IPOPT's
-                               default, 6, which the cowburn2024 protocol keeps */
-  int print_level;          /* IPOPT print level (0) */
-  double max_wall_s;        /* per solve; <= 0 none */
-  int guesses;              /* bit 0 data-informed, bit 1 zero (3 = both) */
-  int codegen;              /* 1: compile the point functions with the C compiler */
-  const NlpOption *ipopt_options; /* extra IPOPT options after the defaults (override them) */
-  int n_ipopt_options;
-  NlpProgressFn progress;   /* called once per IPOPT iteration of every solve; may be NULL */
-  void *progress_ud;
-  /* muscles (track_spec_add_muscles; nmuscles = 0: muscle-driven coordinates torque-driven) */
-  int nmuscles;
-  int *muscle;              /* model muscle indices */
-  MuscleParams *mp;         /* per muscle */
-  PathSurrogate *sur;       /* per muscle: length, velocity, moment arms on the model q */
-  double *effort_w;         /* P_V per muscle, percent of the summed volume */
-  double k_tendon;          /* > 0: k_T of every muscle (plan muscle.tendon_stiffness); 0: 35 */
-  double v_max_rel;         /* > 0: v_max = v_max_rel l_M0 per muscle (plan); 0: the model's */
+  TrackSolver solver;
+  TrackMuscles muscles;
   /* a study's problem block (borrowed): when it has cost terms, their sum (track_expr.h) is the
    * Lagrange integrand instead of the built-in cost above (w_act sum a_tau^2 is still added);
    * its constraints become path constraints. NULL: the built-in cost. */
@@ -275,7 +304,7 @@ typedef struct {
   Arena arena;
 } TrackResult;
 
-/* Builds, solves (both guesses as spec->guesses says) and post-processes. Returns 0 when a
+/* Builds, solves (both guesses as spec->solver.guesses says) and post-processes. Returns 0 when a
  * solve converged (res->status = NLP_CONVERGED or acceptable), 2 when none did (res holds
  * the better attempt and message names IPOPT's status and the largest violation), < 0 on
  * bad input (err says). */

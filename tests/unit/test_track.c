@@ -63,8 +63,8 @@ static void test_defaults(void **state) {
   assert_int_equal(s.ngrf, 2);
   assert_int_equal(s.grf[0].body, osim_find_body(f->m, "calcn_r"));
   assert_int_equal(s.grf[1].body, osim_find_body(f->m, "calcn_l"));
-  assert_int_equal(s.N, 50);
-  assert_int_equal(s.degree, 3);
+  assert_int_equal(s.solver.N, 50);
+  assert_int_equal(s.solver.degree, 3);
   assert_true(fabs(s.s_rot - 0.03490658504) < 1e-10);
   track_spec_free(&s);
 }
@@ -112,7 +112,7 @@ static void test_torque_driven(void **state) {
   TrackSpec s;
   char err[512];
   assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
-  s.t0 = 0.60, s.t1 = 0.80, s.N = 6;
+  s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 6;
   TrackResult r;
   int rc = track_solve(&s, &r, err, sizeof err);
   if (rc) print_message("%s %s\n", err, r.message);
@@ -145,11 +145,11 @@ static void test_muscle_driven(void **state) {
   TrackSpec s;
   char err[512];
   assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
-  s.t0 = 0.60, s.t1 = 0.80, s.N = 5, s.guesses = 1;
+  s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 5, s.solver.guesses = TRACK_GUESS_DATA;
   assert_int_equal(track_spec_add_muscles(&s, 400, err, sizeof err), 0);
-  assert_int_equal(s.nmuscles, 18);
+  assert_int_equal(s.muscles.n, 18);
   double sum = 0;
-  for (int j = 0; j < s.nmuscles; j++) sum += s.effort_w[j];
+  for (int j = 0; j < s.muscles.n; j++) sum += s.muscles.effort_w[j];
   assert_true(fabs(sum - 100) < 1e-9);
   TrackResult r;
   int rc = track_solve(&s, &r, err, sizeof err);
@@ -203,22 +203,22 @@ static void test_strength_by_volume(void **state) {
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
   assert_int_equal(track_spec_add_muscles(&s, 100, err, sizeof err), 0);
-  assert_int_equal(s.nmuscles, 15);
+  assert_int_equal(s.muscles.n, 15);
   double w[15], fg[15];
-  for (int j = 0; j < 15; j++) w[j] = s.effort_w[j], fg[j] = s.mp[j].f_max;
+  for (int j = 0; j < 15; j++) w[j] = s.muscles.effort_w[j], fg[j] = s.muscles.mp[j].f_max;
   assert_true(track_spec_strength_by_volume(&s, 0, 79.9, 60e4, err, sizeof err) < 0);
   assert_non_null(strstr(err, "height"));
-  for (int j = 0; j < 15; j++) assert_true(s.mp[j].f_max == fg[j]); /* untouched on error */
+  for (int j = 0; j < 15; j++) assert_true(s.muscles.mp[j].f_max == fg[j]); /* untouched on error */
   assert_int_equal(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, err, sizeof err), 0);
   double v_tot = 47 * 1.82 * 79.9 + 1285; /* cm^3 (F section 7): 8119.646 */
   for (int j = 0; j < 15; j++) {
-    const char *nm = m->muscles[s.muscle[j]].name;
-    double want = 60 * muscle_volume_fraction(muscle_volume_group(nm)) * v_tot / (100 * s.mp[j].l_opt);
-    assert_true(fabs(s.mp[j].f_max - want) < 1e-9 * want);
-    assert_true(s.effort_w[j] == w[j]);
+    const char *nm = m->muscles[s.muscles.index[j]].name;
+    double want = 60 * muscle_volume_fraction(muscle_volume_group(nm)) * v_tot / (100 * s.muscles.mp[j].l_opt);
+    assert_true(fabs(s.muscles.mp[j].f_max - want) < 1e-9 * want);
+    assert_true(s.muscles.effort_w[j] == w[j]);
     /* docs/MODELS.md's figures for this model: vastus lateralis 6051 N, vastus intermedius 1918 N */
-    if (!strcmp(nm, "vaslat_r")) assert_true(fabs(s.mp[j].f_max - 6051) < 1);
-    if (!strcmp(nm, "vasint_r")) assert_true(fabs(s.mp[j].f_max - 1918) < 1);
+    if (!strcmp(nm, "vaslat_r")) assert_true(fabs(s.muscles.mp[j].f_max - 6051) < 1);
+    if (!strcmp(nm, "vasint_r")) assert_true(fabs(s.muscles.mp[j].f_max - 1918) < 1);
   }
   track_spec_free(&s);
   data_trial_free(tr);
@@ -285,7 +285,7 @@ static void test_radau_terms(void **state) {
   TrackSpec s;
   char err[512];
   assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
-  s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.guesses = 1, s.quadrature = OCP_QUAD_RADAU;
+  s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.guesses = TRACK_GUESS_DATA, s.solver.quadrature = OCP_QUAD_RADAU;
   TrackResult r;
   int rc = track_solve(&s, &r, err, sizeof err);
   if (rc) print_message("%s %s\n", err, r.message);
@@ -293,7 +293,7 @@ static void test_radau_terms(void **state) {
   check_consistent(&r, f->m);
   check_builtin_terms(&r);
   track_result_free(&r);
-  s.quadrature = 7;
+  s.solver.quadrature = 7;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "quadrature 7"));
   track_result_free(&r);
@@ -305,7 +305,7 @@ static void test_failure_reported(void **state) {
   TrackSpec s;
   char err[512];
   assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
-  s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.max_iter = 1, s.guesses = 2;
+  s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.max_iter = 1, s.solver.guesses = TRACK_GUESS_ZERO;
   TrackResult r;
   assert_int_equal(track_solve(&s, &r, err, sizeof err), 2);
   assert_int_equal(r.status, NLP_MAX_ITER);
@@ -327,7 +327,7 @@ static void test_bad_input(void **state) {
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "outside the trial"));
   track_result_free(&r);
-  s.t0 = 0.6, s.t1 = 0.7, s.N = 0;
+  s.t0 = 0.6, s.t1 = 0.7, s.solver.N = 0;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "N = 0"));
   track_result_free(&r);
@@ -343,14 +343,14 @@ static void test_periodic(void **state) {
   char err[512];
   TrackResult r;
   assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
-  s.t0 = 0.60, s.t1 = 0.80, s.N = 6, s.guesses = 1;
+  s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 6, s.solver.guesses = TRACK_GUESS_DATA;
   int ptx = coord(f->m, "pelvis_tx"), n = f->m->ncoords;
   /* a free coordinate without periodicity is an inconsistent spec */
-  s.periodic_free[ptx] = 1;
+  s.periodicity.free[ptx] = 1;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "'pelvis_tx' is marked periodic_free but the problem is not periodic"));
   track_result_free(&r);
-  s.periodic = 1;
+  s.periodicity.on = 1;
   TrackProblem *P = NULL;
   assert_int_equal(track_problem_new(&s, &P, err, sizeof err), 0);
   int cnt, row = track_problem_rows(P, "periodic", 0, &cnt);
@@ -376,7 +376,7 @@ static void test_periodic(void **state) {
   assert_true(r.rmse[knee] > 0.002);
   track_result_free(&r);
   /* without periodicity the ends differ */
-  s.periodic = 0, s.periodic_free[ptx] = 0;
+  s.periodicity.on = 0, s.periodicity.free[ptx] = 0;
   assert_int_equal(track_solve(&s, &r, err, sizeof err), 0);
   assert_true(isnan(r.x0_periodic_err));
   assert_true(fabs(r.x_end[knee] - r.x_start[knee]) > 0.05);
@@ -395,11 +395,11 @@ static void test_from_plan(void **state) {
   HlCondition C = {.name = "0.17 g", .gravity = 9.81 * 0.17};
   HlPlan p = {.file = "x.study", .problems = &P, .nproblems = 1, .conditions = &C, .nconditions = 1};
   assert_int_equal(track_spec_from_plan(&s, &p, 0, 0, err, sizeof err), 0);
-  assert_int_equal(s.N, 20);
-  assert_int_equal(s.degree, 2);
-  assert_int_equal(s.guesses, 2);
-  assert_true(fabs(s.tol - 1e-6) < 1e-18);
-  assert_int_equal(s.max_iter, 300);
+  assert_int_equal(s.solver.N, 20);
+  assert_int_equal(s.solver.degree, 2);
+  assert_int_equal(s.solver.guesses, 2);
+  assert_true(fabs(s.solver.tol - 1e-6) < 1e-18);
+  assert_int_equal(s.solver.max_iter, 300);
   assert_true(fabs(s.gravity - 9.81 * 0.17) < 1e-12);
   P.scheme = "trapezoid";
   assert_true(track_spec_from_plan(&s, &p, 0, 0, err, sizeof err) < 0);

@@ -48,23 +48,23 @@ static void test_spheres_from_markers(void **state) {
   char err[512];
   assert_int_equal(track_spec_defaults(&s, f->m, &f->stand, err, sizeof err), 0);
   assert_int_equal(s.grf_mode, TRACK_GRF_CONTACT);
-  assert_int_equal(s.nspheres, 6);
+  assert_int_equal(s.contact.nspheres, 6);
   assert_int_equal(s.ngrf, 1);
   ContactSite site[CONTACT_SPHERES_PER_FOOT];
   contact_foot_layout('r', site);
   for (int i = 0; i < 6; i++) {
-    assert_int_equal(s.sphere[i].body, osim_find_body(f->m, site[i].body));
-    for (int a = 0; a < 3; a++) assert_true(fabs(s.sphere[i].centre[a] - site[i].centre[a]) < 1e-9);
-    assert_true(fabs(s.sphere[i].radius - 0.02) < 1e-15);
-    assert_int_equal(s.sphere[i].mirror, -1);
+    assert_int_equal(s.contact.sphere[i].body, osim_find_body(f->m, site[i].body));
+    for (int a = 0; a < 3; a++) assert_true(fabs(s.contact.sphere[i].centre[a] - site[i].centre[a]) < 1e-9);
+    assert_true(fabs(s.contact.sphere[i].radius - 0.02) < 1e-15);
+    assert_int_equal(s.contact.sphere[i].mirror, -1);
   }
   /* the paper's layout on both feet: the left mirrors the right */
   assert_int_equal(track_spec_foot_layout(&s, err, sizeof err), 12);
   for (int i = 0; i < 6; i++) {
-    assert_int_equal(s.sphere[6 + i].mirror, i);
-    assert_true(fabs(s.sphere[6 + i].centre[2] + s.sphere[i].centre[2]) < 1e-15);
+    assert_int_equal(s.contact.sphere[6 + i].mirror, i);
+    assert_true(fabs(s.contact.sphere[6 + i].centre[2] + s.contact.sphere[i].centre[2]) < 1e-15);
   }
-  assert_int_equal(s.sphere[6].body, osim_find_body(f->m, "calcn_l"));
+  assert_int_equal(s.contact.sphere[6].body, osim_find_body(f->m, "calcn_l"));
   track_spec_free(&s);
 }
 
@@ -74,7 +74,7 @@ static void stand(const OsimModel *m, const DataTrial *tr, double support_bw) {
   TrackSpec s;
   char err[512];
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
-  s.N = 5, s.guesses = 1;
+  s.solver.N = 5, s.solver.guesses = TRACK_GUESS_DATA;
   TrackResult r;
   int rc = track_solve(&s, &r, err, sizeof err);
   if (rc) print_message("%s %s\n", err, r.message);
@@ -105,7 +105,7 @@ static void stand(const OsimModel *m, const DataTrial *tr, double support_bw) {
   assert_true(fabs(mean - want) < 0.005 * want);
   assert_true(r.contact_k >= 1e5 && r.contact_k <= 1e7);
   for (int i = 0; i < 6; i++)
-    for (int a = 0; a < 3; a++) assert_true(fabs(r.sphere_centre[3 * i + a] - s.sphere[i].centre[a]) <= 0.025 + 1e-9);
+    for (int a = 0; a < 3; a++) assert_true(fabs(r.sphere_centre[3 * i + a] - s.contact.sphere[i].centre[a]) <= 0.025 + 1e-9);
   track_result_free(&r);
   track_spec_free(&s);
 }
@@ -127,7 +127,7 @@ static void test_contact_jacobian_fd(void **state) {
   TrackSpec s;
   char err[512];
   assert_int_equal(track_spec_defaults(&s, f->m, &f->stand_sup, err, sizeof err), 0);
-  s.N = 3;
+  s.solver.N = 3;
   TrackProblem *TP;
   assert_int_equal(track_problem_new(&s, &TP, err, sizeof err), 0);
   NlpProblem *P = ocp_nlp(track_problem_ocp(TP));
@@ -143,7 +143,7 @@ static void test_contact_jacobian_fd(void **state) {
   nlp_jac_pattern(P, &jr, &jc);
   for (int e = 0; e < nnz; e++) J[(size_t)jr[e] * n + jc[e]] += jv[e];
   int cnt, rows[64], nrow = 0;
-  for (int k = 0; k < s.N; k++) {
+  for (int k = 0; k < s.solver.N; k++) {
     int r0 = track_problem_rows(TP, "contact", k, &cnt);
     assert_true(r0 >= 0);
     assert_int_equal(cnt, 3);
@@ -180,18 +180,18 @@ static void test_bad_contact_input(void **state) {
   char err[512];
   TrackResult r;
   assert_int_equal(track_spec_defaults(&s, f->m, &f->stand, err, sizeof err), 0);
-  s.N = 2;
-  s.nspheres = 0;
+  s.solver.N = 2;
+  s.contact.nspheres = 0;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "contact spheres"));
-  s.nspheres = 6, s.sphere[2].mirror = 5, s.sphere[5].mirror = 1;
+  s.contact.nspheres = 6, s.contact.sphere[2].mirror = 5, s.contact.sphere[5].mirror = 1;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "mirrors"));
-  s.sphere[2].mirror = s.sphere[5].mirror = -1;
-  s.sphere[3].radius = 0;
+  s.contact.sphere[2].mirror = s.contact.sphere[5].mirror = -1;
+  s.contact.sphere[3].radius = 0;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "radius"));
-  s.sphere[3].radius = 0.02, s.contact_k = 1e8;
+  s.contact.sphere[3].radius = 0.02, s.contact.k = 1e8;
   assert_true(track_solve(&s, &r, err, sizeof err) < 0);
   assert_non_null(strstr(err, "outside their bounds"));
   track_spec_free(&s);

@@ -424,19 +424,19 @@ static void test_track_cost(void **state) {
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
   s.t0 = 0.60, s.t1 = 0.70;
   assert_int_equal(track_spec_add_muscles(&s, 200, err, sizeof err), 0);
-  assert_true(s.nmuscles > 0);
+  assert_true(s.muscles.n > 0);
   enum { NP = 3 };
   double builtin[NP], plan[3][NP];
-  s.N = 3;
+  s.solver.N = 3;
   if (track_objective_sample(&s, NP, 7, builtin, err, sizeof err)) fail_msg("%s", err);
   /* the protocol's terms compile to the built-in cost: equal at random points */
   const double w[3] = {1, 0, 3};
   for (int k = 0; k < 3; k++) {
     LangStudy *st = load_protocol(w[k], "");
     if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
-    assert_int_equal(s.N, 50);
+    assert_int_equal(s.solver.N, 50);
     assert_non_null(s.problem);
-    s.N = 3;
+    s.solver.N = 3;
     if (track_objective_sample(&s, NP, 7, plan[k], err, sizeof err)) fail_msg("%s", err);
     s.problem = NULL;
     lang_study_free(st);
@@ -469,26 +469,26 @@ static void test_track_cost(void **state) {
     if (!strstr(err, bad[i][1])) fail_msg("got '%s'\nexpected '%s'", err, bad[i][1]);
     lang_study_free(st);
   }
-  s.periodic = 0; /* the cases above may have set periodicity before failing */
-  memset(s.periodic_free, 0, (size_t)m->ncoords);
+  s.periodicity.on = 0; /* the cases above may have set periodicity before failing */
+  memset(s.periodicity.free, 0, (size_t)m->ncoords);
   /* periodicity with the forward translation left free */
   {
     LangStudy *sp = load_protocol(1, "  periodic = true\n  periodic_free = [\"pelvis_tx\"]");
     if (track_spec_from_plan(&s, lang_study_plan(sp), 0, -1, err, sizeof err)) fail_msg("%s", err);
-    assert_int_equal(s.periodic, 1);
-    for (int c = 0; c < m->ncoords; c++) assert_int_equal(s.periodic_free[c], c == osim_find_coord(m, "pelvis_tx"));
-    s.periodic = 0, s.periodic_free[osim_find_coord(m, "pelvis_tx")] = 0;
+    assert_int_equal(s.periodicity.on, 1);
+    for (int c = 0; c < m->ncoords; c++) assert_int_equal(s.periodicity.free[c], c == osim_find_coord(m, "pelvis_tx"));
+    s.periodicity.on = 0, s.periodicity.free[osim_find_coord(m, "pelvis_tx")] = 0;
     lang_study_free(sp);
   }
   /* a study may ask for the exact Hessian instead of the protocol's L-BFGS */
   LangStudy *se = load_protocol(1, "  solver.hessian = \"exact\"");
   if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
-  assert_true(s.lbfgs == 0);
+  assert_true(s.solver.lbfgs == 0);
   lang_study_free(se);
   se = load_protocol(1, "  solver.limited_memory_max_history = 8");
   if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
-  assert_true(s.lbfgs_history == 8);
-  s.lbfgs_history = 0; /* track_spec_from_plan sets only the fields the study has */
+  assert_true(s.solver.lbfgs_history == 8);
+  s.solver.lbfgs_history = 0; /* track_spec_from_plan sets only the fields the study has */
   lang_study_free(se);
   /* mapped constants, and a constraint of the study bounding the objective (knee within 60 deg) */
   LangStudy *st = load_protocol(1, "  torque_actuator.delay = 50 ms\n  torque_actuator.max_torque = 200 N*m\n"
@@ -497,17 +497,17 @@ static void test_track_cost(void **state) {
                                    "  constraints.knee = q(\"knee_angle_r\") >= -60 deg");
   if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
   assert_true(fabs(s.tau_act - 0.05) < 1e-15 && fabs(s.w_act - 0.5) < 1e-15 && fabs(s.res_bound - 30) < 1e-12);
-  assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.print_level == 2);
+  assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.solver.print_level == 2);
   assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
-  assert_true(s.lbfgs == 1); /* the protocol's solver.hessian = "limited-memory" (the paper's L-BFGS) */
-  assert_true(s.lbfgs_history == 0); /* the protocol keeps IPOPT's L-BFGS history (6) */
-  for (int j = 0; j < s.nmuscles; j++) assert_true(s.mp[j].k_tendon == 30);
+  assert_true(s.solver.lbfgs == 1); /* the protocol's solver.hessian = "limited-memory" (the paper's L-BFGS) */
+  assert_true(s.solver.lbfgs_history == 0); /* the protocol keeps IPOPT's L-BFGS history (6) */
+  for (int j = 0; j < s.muscles.n; j++) assert_true(s.muscles.mp[j].k_tendon == 30);
   /* the protocol's contact values reach the spec (FORMULATION.md 3, 6.5) */
-  assert_true(s.contact_k == 1e6 && s.contact_c == 2 && s.k_bounds[0] == 1e5 && s.k_bounds[1] == 1e7);
-  assert_true(s.c_bounds[0] == 0.5 && s.c_bounds[1] == 5 && fabs(s.centre_bound - 0.025) < 1e-15);
-  assert_true(s.contact.mu_static == 0.8 && s.contact.mu_viscous == 0.5 && s.contact.v_trans == 0.2);
-  assert_true(s.contact.eps == 1e-5 && s.contact.b_rate == 50 && s.contact.b_depth == 300 && s.contact.eps2 == 1e-16);
-  s.N = 3;
+  assert_true(s.contact.k == 1e6 && s.contact.c == 2 && s.contact.k_bounds[0] == 1e5 && s.contact.k_bounds[1] == 1e7);
+  assert_true(s.contact.c_bounds[0] == 0.5 && s.contact.c_bounds[1] == 5 && fabs(s.contact.centre_bound - 0.025) < 1e-15);
+  assert_true(s.contact.consts.mu_static == 0.8 && s.contact.consts.mu_viscous == 0.5 && s.contact.consts.v_trans == 0.2);
+  assert_true(s.contact.consts.eps == 1e-5 && s.contact.consts.b_rate == 50 && s.contact.consts.b_depth == 300 && s.contact.consts.eps2 == 1e-16);
+  s.solver.N = 3;
   double o[NP];
   if (track_objective_sample(&s, NP, 7, o, err, sizeof err)) fail_msg("%s", err);
   for (int i = 0; i < NP; i++) assert_true(fabs(o[i] - plan[0][i]) > 1e-9 * o[i]); /* w_act changed */
@@ -517,20 +517,20 @@ static void test_track_cost(void **state) {
     TrackSpec s2;
     assert_int_equal(track_spec_defaults(&s2, m, tr, err, sizeof err), 0);
     assert_true(track_spec_foot_layout(&s2, err, sizeof err) > 0);
-    s2.t0 = 0.60, s2.t1 = 0.70, s2.N = 2;
+    s2.t0 = 0.60, s2.t1 = 0.70, s2.solver.N = 2;
     /* with contact spheres (u_GRF = sum of the sphere forces) the protocol's cost is still the built-in one */
     double oc[2][NP];
     if (track_objective_sample(&s2, NP, 3, oc[0], err, sizeof err)) fail_msg("%s", err);
     LangStudy *st2 = load_protocol(1, "");
     if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err)) fail_msg("%s", err);
-    s2.N = 2;
+    s2.solver.N = 2;
     if (track_objective_sample(&s2, NP, 3, oc[1], err, sizeof err)) fail_msg("%s", err);
     for (int i = 0; i < NP; i++) close_to(oc[1][i], oc[0][i], "contact: protocol cost vs built-in cost");
     lang_study_free(st2);
     st2 = load_protocol(1, "  contact.radius = 30 mm\n  contact.stiffness = 2e6 N/m^2\n  bounds.sphere_offset = 1 cm");
     if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err)) fail_msg("%s", err);
-    for (int i = 0; i < s2.nspheres; i++) assert_true(fabs(s2.sphere[i].radius - 0.03) < 1e-15);
-    assert_true(s2.contact_k == 2e6 && fabs(s2.centre_bound - 0.01) < 1e-15);
+    for (int i = 0; i < s2.contact.nspheres; i++) assert_true(fabs(s2.contact.sphere[i].radius - 0.03) < 1e-15);
+    assert_true(s2.contact.k == 2e6 && fabs(s2.contact.centre_bound - 0.01) < 1e-15);
     lang_study_free(st2);
     st2 = load_protocol(1, "  contact.spheres = [{body = \"toes\", x = 0 m, y = 0 m, z = 0 m}]");
     assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err) < 0);
@@ -545,7 +545,7 @@ static void test_track_cost(void **state) {
   /* a term naming a muscle the model lacks fails the build with the study's place */
   st = load_protocol(1, "  cost.extra = integral(activation(\"vaslat_r\"))");
   if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
-  s.N = 3;
+  s.solver.N = 3;
   assert_true(track_objective_sample(&s, 1, 7, o, err, sizeof err) < 0);
   if (!strstr(err, "t.study:4:25: cost.extra: activation(\"vaslat_r\"): unknown muscle 'vaslat_r'")) fail_msg("got '%s'", err);
   lang_study_free(st);
@@ -567,7 +567,7 @@ static void test_track_constraint_solve(void **state) {
   LangStudy *st = load_protocol(1, "  constraints.knee = q(\"knee_angle_r\") <= q_ref(\"knee_angle_r\") - 5 deg\n"
                                    "  cost.rot_zero = 0 * integral(sum(c in rotations: ((q(c) - q_ref(c)) / paper.s_rot)^2))");
   if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
-  s.t0 = 0.60, s.t1 = 0.70, s.N = 4, s.guesses = 1;
+  s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.guesses = TRACK_GUESS_DATA;
   TrackResult r;
   int rc = track_solve(&s, &r, err, sizeof err);
   if (rc) fail_msg("%s %s", err, r.message);

@@ -99,8 +99,8 @@ int main(int argc, char **argv) {
       fprintf(stderr, "%s: %s\n", name, err);
       return 1;
     }
-    s.N = N, s.guesses = 1;
-    if (control) s.grf_mode = TRACK_GRF_CONTROL, s.nspheres = 0;
+    s.solver.N = N, s.solver.guesses = TRACK_GUESS_DATA;
+    if (control) s.grf_mode = TRACK_GRF_CONTROL, s.contact.nspheres = 0;
     TrackResult r;
     int rc = track_solve(&s, &r, err, sizeof err);
     if (rc < 0) {
@@ -118,8 +118,8 @@ int main(int argc, char **argv) {
     P->n++;
     /* every muscle: force RMS in % of its true peak */
     double worst = 0;
-    for (int j = 0; j < s.nmuscles; j++) {
-      const char *mn = m->muscles[s.muscle[j]].name;
+    for (int j = 0; j < s.muscles.n; j++) {
+      const char *mn = m->muscles[s.muscles.index[j]].name;
       char cf[128], ca[128];
       snprintf(cf, sizeof cf, "%s.tendon_force", mn);
       snprintf(ca, sizeof ca, "%s.activation", mn);

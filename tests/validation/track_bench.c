@@ -42,21 +42,21 @@ int main(int argc, char **argv) {
     return 1;
   }
   double t_fit = now() - t0;
-  s.N = N, s.guesses = 1, s.codegen = codegen;
-  s.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
-  if (getenv("TRACK_FREE")) s.contact_free = atoi(getenv("TRACK_FREE")); /* contact parameters */
-  if (getenv("TRACK_MU")) s.contact.mu_static = s.contact.mu_dynamic = atof(getenv("TRACK_MU")), s.contact.mu_viscous = 0; /* diagnostics */
+  s.solver.N = N, s.solver.guesses = TRACK_GUESS_DATA, s.solver.codegen = codegen;
+  s.solver.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
+  if (getenv("TRACK_FREE")) s.contact.free = atoi(getenv("TRACK_FREE")); /* contact parameters */
+  if (getenv("TRACK_MU")) s.contact.consts.mu_static = s.contact.consts.mu_dynamic = atof(getenv("TRACK_MU")), s.contact.consts.mu_viscous = 0; /* diagnostics */
   /* TRACK_IPOPT="key=value key=value ...": extra IPOPT options */
   NlpOption xo[32];
   char xbuf[1024] = "";
   if (getenv("TRACK_IPOPT")) snprintf(xbuf, sizeof xbuf, "%s", getenv("TRACK_IPOPT"));
-  for (char *tok = strtok(xbuf, " "); tok && s.n_ipopt_options < 32; tok = strtok(NULL, " ")) {
+  for (char *tok = strtok(xbuf, " "); tok && s.solver.n_ipopt_options < 32; tok = strtok(NULL, " ")) {
     char *eq = strchr(tok, '=');
     if (!eq) continue;
     *eq = 0;
-    xo[s.n_ipopt_options++] = (NlpOption){tok, eq + 1};
+    xo[s.solver.n_ipopt_options++] = (NlpOption){tok, eq + 1};
   }
-  s.ipopt_options = xo;
+  s.solver.ipopt_options = xo;
   TrackResult r;
   t0 = now();
   int rc = track_solve(&s, &r, err, sizeof err);

@@ -50,14 +50,14 @@ int main(int argc, char **argv) {
     fprintf(stderr, "%s\n", err);
     return 1;
   }
-  printf("muscles: %d", s.nmuscles);
-  for (int j = 0; j < s.nmuscles; j++) printf(" %s(P_V %.2f, %d dof, order %d)", m->muscles[s.muscle[j]].name, s.effort_w[j], s.sur[j].n_dof, s.sur[j].fit.order);
+  printf("muscles: %d", s.muscles.n);
+  for (int j = 0; j < s.muscles.n; j++) printf(" %s(P_V %.2f, %d dof, order %d)", m->muscles[s.muscles.index[j]].name, s.muscles.effort_w[j], s.muscles.sur[j].n_dof, s.muscles.sur[j].fit.order);
   printf("\n");
-  s.N = N, s.guesses = guesses, s.codegen = codegen;
-  s.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
-  if (getenv("TRACK_MAXITER")) s.max_iter = atoi(getenv("TRACK_MAXITER"));
+  s.solver.N = N, s.solver.guesses = guesses, s.solver.codegen = codegen;
+  s.solver.print_level = getenv("TRACK_PRINT") ? atoi(getenv("TRACK_PRINT")) : 0;
+  if (getenv("TRACK_MAXITER")) s.solver.max_iter = atoi(getenv("TRACK_MAXITER"));
   if (getenv("TRACK_SMOOTH")) s.fn_smooth = atof(getenv("TRACK_SMOOTH")); /* knot smoothing, rad */
-  printf("window [%.3f, %.3f] s, N = %d, degree %d, roles:", s.t0, s.t1, s.N, s.degree);
+  printf("window [%.3f, %.3f] s, N = %d, degree %d, roles:", s.t0, s.t1, s.solver.N, s.solver.degree);
   for (int c = 0; c < m->ncoords; c++) printf(" %s=%d", m->coords[c].name, s.role[c]);
   printf("\n");
   TrackResult r;
@@ -96,7 +96,7 @@ int main(int argc, char **argv) {
   if (r.nmuscles && data_table_read(CASE "reference/CMC/walk_subject_Actuation_force.sto", NULL, &cmc, &de) == 0) {
     printf("%-14s %8s %8s %10s %10s %6s\n", "muscle", "peak F", "peak CMC", "RMS diff", "corr", "n");
     for (int j = 0; j < r.nmuscles; j++) {
-      long c = data_table_find(cmc, m->muscles[s.muscle[j]].name);
+      long c = data_table_find(cmc, m->muscles[s.muscles.index[j]].name);
       if (c < 0) continue;
       double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, sd = 0, px = 0, py = 0;
       int cnt = 0;
@@ -113,7 +113,7 @@ int main(int argc, char **argv) {
       }
       if (cnt < 3) continue;
       double cov = sxy - sx * sy / cnt, vx = sxx - sx * sx / cnt, vy = syy - sy * sy / cnt;
-      printf("%-14s %8.1f %8.1f %10.1f %10.3f %6d\n", m->muscles[s.muscle[j]].name, px, py, sqrt(sd / cnt),
+      printf("%-14s %8.1f %8.1f %10.1f %10.3f %6d\n", m->muscles[s.muscles.index[j]].name, px, py, sqrt(sd / cnt),
              vx > 0 && vy > 0 ? cov / sqrt(vx * vy) : NAN, cnt);
     }
     data_table_free(cmc);
