@@ -1,4 +1,4 @@
-/* model_cli.c: `hypoload id MODEL.osim --coordinates IK.mot [--loads EL.xml] [--filter HZ]
+/* cmd_id.c: `hypoload id MODEL.osim --coordinates IK.mot [--loads EL.xml] [--filter HZ]
  * [--from T0] [--to T1] [-o ID.sto]`: inverse dynamics like OpenSim's InverseDynamicsTool (same columns, units and
  * processing: OpenSim's padded 3rd-order IIR low-pass when --filter is given, quintic
  * interpolating splines for q, qd, qdd, cubic interpolating splines for the loads). */
@@ -12,6 +12,7 @@
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
+#include "hypoload/track.h"
 
 int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped, char *msg,
                          size_t cap) {
@@ -107,8 +108,6 @@ typedef struct {
   DataTable *kin, *out;
   DataReference *kref;
   ModelCliLoads loads;
-  SxFunc *f;
-  double *w;
 } Job;
 
 static int fail(Job *j, int rc, const char *fmt, const char *a, const char *b) {
@@ -120,8 +119,6 @@ static int fail(Job *j, int rc, const char *fmt, const char *a, const char *b) {
 }
 
 static void job_free(Job *j) {
-  free(j->w);
-  sx_func_free(j->f);
   data_reference_free(j->kref);
   data_table_free(j->kin);
   data_table_free(j->out);
@@ -215,12 +212,6 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     }
   }
   const int nl = j->loads.n;
-  j->f = model_id_func_new(j->t, nl, j->loads.spec, &me);
-  if (!j->f) {
-    free(col), free(scale);
-    return fail(j, CLI_INTERNAL_ERROR, "%s%s", me.msg, "");
-  }
-  j->w = malloc(sx_func_work(j->f) * sizeof *j->w);
   /* output table */
   const char **onames = calloc((size_t)(n ? n : 1), sizeof *onames);
   const char **units = calloc((size_t)(n ? n : 1), sizeof *units);
@@ -240,44 +231,48 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   }
   j->out = data_table_new(r1 - r0, (size_t)n, onames, units);
   free(onames), free(units), free(buf);
-  if (!j->out || !j->w) {
+  if (!j->out) {
     free(col), free(scale);
     return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   }
   j->out->title = "Inverse Dynamics Generalized Forces";
-  double *q = calloc((size_t)(3 * n + 1), sizeof *q), *qd = q + n, *qdd = q + 2 * n;
-  double *ld = calloc((size_t)(9 * nl + 1), sizeof *ld), *tau = calloc((size_t)(n + 1), sizeof *tau);
+  /* the samples of rows r0..r1-1, then their inverse dynamics (track_id_eval) */
+  const size_t nr = r1 - r0;
+  double *q = calloc(3 * nr * (size_t)n + 1, sizeof *q), *qd = q + nr * (size_t)n, *qdd = qd + nr * (size_t)n;
+  double *ld = calloc(nr * (size_t)(9 * nl) + 1, sizeof *ld), *tau = calloc(nr * (size_t)n + 1, sizeof *tau);
   for (size_t r = r0; q && ld && tau && r < r1; r++) {
     double tm = times[r], d[6];
+    double *qr = q + (r - r0) * (size_t)n, *qdr = qd + (r - r0) * (size_t)n, *qddr = qdd + (r - r0) * (size_t)n;
     int ki = 0;
     for (int c = 0; c < n; c++) {
       if (col[c] < 0) {
-        q[c] = m->coords[c].default_value, qd[c] = qdd[c] = 0;
+        qr[c] = m->coords[c].default_value, qdr[c] = qddr[c] = 0;
         continue;
       }
       data_reference_eval(j->kref, (size_t)ki, tm, 2, d);
       ki++;
-      q[c] = d[0] * scale[c], qd[c] = d[1] * scale[c], qdd[c] = d[2] * scale[c];
+      qr[c] = d[0] * scale[c], qdr[c] = d[1] * scale[c], qddr[c] = d[2] * scale[c];
     }
     for (int c = 0; c < n; c++) { /* couplers fill their dependents when the file lacks them */
       int cp = j->t->coupled[c];
       if (col[c] >= 0 || cp < 0) continue;
       const OsimCoupler *K = &m->couplers[cp];
-      double f1, f2, v = osim_function_eval(K->fn, q[K->independent], &f1, &f2);
-      q[c] = K->scale_factor * v;
-      qd[c] = K->scale_factor * f1 * qd[K->independent];
-      qdd[c] = K->scale_factor * (f2 * qd[K->independent] * qd[K->independent] + f1 * qdd[K->independent]);
+      double f1, f2, v = osim_function_eval(K->fn, qr[K->independent], &f1, &f2);
+      qr[c] = K->scale_factor * v;
+      qdr[c] = K->scale_factor * f1 * qdr[K->independent];
+      qddr[c] = K->scale_factor * (f2 * qdr[K->independent] * qdr[K->independent] + f1 * qddr[K->independent]);
     }
-    model_cli_loads_eval(&j->loads, tm, ld);
-    const double *in[5] = {q, qd, qdd, m->gravity, ld};
-    double *outp2[2] = {tau, NULL};
-    sx_func_eval(j->f, in, outp2, j->w);
+    model_cli_loads_eval(&j->loads, tm, ld + (r - r0) * (size_t)(9 * nl));
     j->out->time[r - r0] = tm;
-    for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r - r0] = tau[c];
   }
   int oom = !q || !ld || !tau;
+  char msg[512];
+  int rc = oom ? 0 : track_id_eval(j->t, nl, j->loads.spec, m->gravity, nr, q, qd, qdd, ld, tau, msg, sizeof msg);
+  for (size_t r = 0; !oom && !rc && r < nr; r++)
+    for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r] = tau[r * (size_t)n + c];
   free(q), free(ld), free(tau), free(col), free(scale);
-  if (oom) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  if (oom || rc == -3) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  if (rc) return fail(j, CLI_INTERNAL_ERROR, "%s%s", msg, "");
   if (data_table_write(j->out, outp ? outp : "/dev/stdout", 0, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
   return CLI_OK;
 }

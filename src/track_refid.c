@@ -71,43 +71,64 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
   ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
   for (int k = 0; k < ng; k++) ls[k] = (ModelLoadSpec){s->grf[k].body, 0, 0}; /* in ground */
   if (nl > ng) ls[ng] = (ModelLoadSpec){s->support_body, 0, s->support_body};
-  SxFunc *F = rc ? NULL : model_id_func_new(tree, nl, ls, &me);
-  if (!rc && !F) rc = set_err(err, errlen, -1, "track: %s", me.msg);
-  double *w = F ? malloc((sx_func_work(F) + (size_t)(3 * n + 9 * nl)) * sizeof *w) : NULL;
-  if (F && !w) rc = set_err(err, errlen, -3, "track: out of memory");
+  double *q = rc ? NULL : malloc((nt * (size_t)(3 * n + 9 * nl) + 1) * sizeof *q);
+  if (!rc && !q) rc = set_err(err, errlen, -3, "track: out of memory");
   if (!rc) {
-    double *q = w + sx_func_work(F), *qd = q + n, *qdd = qd + n, *ld = qdd + n, grav[3] = {0, -s->gravity, 0}, v[3];
+    double *qd = q + nt * (size_t)n, *qdd = qd + nt * (size_t)n, *ld = qdd + nt * (size_t)n, grav[3] = {0, -s->gravity, 0}, v[3];
     const OsimBody *B = nl > ng ? &m->bodies[s->support_body] : NULL;
     const double sup_scale = B && strcmp(tr->support->units[0], "BW") == 0 ? tr->body_weight : 1;
-    const double *in[5] = {0};
-    in[sx_func_in_index(F, "q")] = q, in[sx_func_in_index(F, "qd")] = qd, in[sx_func_in_index(F, "qdd")] = qdd;
-    in[sx_func_in_index(F, "gravity")] = grav, in[sx_func_in_index(F, "loads")] = ld;
-    double *out[2] = {0};
-    int otau = sx_func_out_index(F, "tau");
     for (size_t r = 0; r < nt; r++) {
+      double *qr = q + r * (size_t)n, *qdr = qd + r * (size_t)n, *qddr = qdd + r * (size_t)n, *ldr = ld + r * (size_t)(9 * nl);
       for (int c = 0; c < n; c++) {
         v[0] = m->coords[c].default_value, v[1] = v[2] = 0;
         if (qcol[c] >= 0) data_reference_eval(tr->angles, (size_t)qcol[c], t[r], 2, v);
-        q[c] = v[0], qd[c] = v[1], qdd[c] = v[2];
+        qr[c] = v[0], qdr[c] = v[1], qddr[c] = v[2];
       }
       /* the columns are force, point, torque; model_id_func's loads point, force, torque */
       for (int k = 0; k < ng; k++)
         for (int i = 0; i < 9; i++) {
           v[0] = 0;
           if (gcol[k][i] >= 0) data_reference_eval(tr->grf, (size_t)gcol[k][i], t[r], 0, v);
-          ld[9 * k + (i < 6 ? (i + 3) % 6 : i)] = v[0] * gscale[k][i];
+          ldr[9 * k + (i < 6 ? (i + 3) % 6 : i)] = v[0] * gscale[k][i];
         }
       if (B) { /* the support force, vertical, at the body's mass centre (FORMULATION.md 6.1) */
         data_reference_eval(tr->support, 0, t[r], 0, v);
-        track_support_load(B, v[0] * sup_scale, ld + 9 * ng);
+        track_support_load(B, v[0] * sup_scale, ldr + 9 * ng);
       }
-      out[otau] = tau + r * (size_t)n;
-      sx_func_eval(F, in, out, w);
     }
+    char msg[512];
+    int e = track_id_eval(tree, nl, ls, grav, nt, q, qd, qdd, ld, tau, msg, sizeof msg);
+    if (e) rc = set_err(err, errlen, e, "track: %s", msg);
   }
-  free(w);
+  free(q);
   free(qcol);
-  sx_func_free(F);
   model_tree_free(tree);
   return rc;
+}
+
+int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const double *gravity, size_t nt,
+                  const double *q, const double *qd, const double *qdd, const double *loads, double *tau, char *err,
+                  size_t errlen) {
+  ModelErr me;
+  SxFunc *F = model_id_func_new(tree, nl, ls, &me);
+  if (!F) return set_err(err, errlen, -1, "%s", me.msg);
+  double *w = malloc((sx_func_work(F) + 1) * sizeof *w);
+  if (!w) {
+    sx_func_free(F);
+    return set_err(err, errlen, -3, "out of memory");
+  }
+  const size_t n = (size_t)tree->ncoords, nld = 9 * (size_t)nl;
+  const int iq = sx_func_in_index(F, "q"), iqd = sx_func_in_index(F, "qd"), iqdd = sx_func_in_index(F, "qdd");
+  const int il = sx_func_in_index(F, "loads"), otau = sx_func_out_index(F, "tau");
+  const double *in[5] = {0};
+  double *out[2] = {0};
+  in[sx_func_in_index(F, "gravity")] = gravity;
+  for (size_t r = 0; r < nt; r++) {
+    in[iq] = q + r * n, in[iqd] = qd + r * n, in[iqdd] = qdd + r * n, in[il] = loads + r * nld;
+    out[otau] = tau + r * n;
+    sx_func_eval(F, in, out, w);
+  }
+  free(w);
+  sx_func_free(F);
+  return 0;
 }

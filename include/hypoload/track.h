@@ -239,6 +239,14 @@ int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, doub
  * centre. Nothing is optimised. Returns 0 or < 0 (err says: a missing column, a load without
  * its identifiers). */
 int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, char *err, size_t errlen);
+/* The inverse dynamics both track_reference_id and `hypoload id` evaluate: the net generalised
+ * forces tau (nt x ncoords, row-major) of tree's model at nt samples of q, qd, qdd (nt x ncoords
+ * each, row-major) under gravity (3, ground) and nl loads placed as ls says (model_id_func_new),
+ * loads nt x 9 nl (per load: point, force, torque; non-NULL). Returns 0 or < 0 (err: the ID
+ * function's message, or out of memory). */
+int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const double *gravity, size_t nt,
+                  const double *q, const double *qd, const double *qdd, const double *loads, double *tau, char *err,
+                  size_t errlen);
 /* Maps the plan's problem block problem (index) onto s: mesh, degree, guesses, solver, gravity,
  * muscle and torque-actuator constants, the reserve bound, and s->problem (its cost terms and
  * constraints, compiled when the problem is built); gravity and the support body from the
