@@ -1,7 +1,7 @@
 /* track_expr.h: a problem block's cost terms and constraints (plan.h HlExpr) compiled to
  * expression-graph scalars (sx.h) at one point of the transcription.
  *
- * The tracking builder (track.c) makes the symbols of one mesh point and describes them in a
+ * The tracking builder (track_nlp.c) makes the symbols of one mesh point and describes them in a
  * TrackExprVars; track_expr_cost() turns every `cost.NAME = ...` of the problem into one
  * integrand (the expression under `integral(...)`, times its factors) and track_expr_path()
  * turns every `constraints.NAME = lhs <= rhs` into a path constraint g with bounds. Sums over
