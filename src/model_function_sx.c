@@ -1,4 +1,4 @@
-/* model_fn.c: OpenSim functions (osim.h) on expression-graph scalars, with f' and f''.
+/* model_function_sx.c: OpenSim functions (osim.h) on expression-graph scalars, with f' and f''.
  *
  * Piecewise functions select their piece with a chain of if_else nodes built from the right:
  * res = right extrapolation; for k = n-2 .. 0: res = (x <= x_k+1) ? piece_k : res; finally
@@ -66,7 +66,7 @@ static void piecewise(const OsimFunction *f, Sx x, Sx *v, Sx *d1, Sx *d2) {
   if (d2) *d2 = sx_if_else(left, sx_c(x, 0.0), r2);
 }
 
-#define KNOT_GAP 1e-6 /* pieces narrower than this are merged with their knots (osim_fn.c floors
+#define KNOT_GAP 1e-6 /* pieces narrower than this are merged with their knots (osim_function.c floors
                         the spline algebra's spacings at 1e-7) */
 
 /* Taylor coefficients at x_j of piece j (j = -1 .. n-1: lines outside, cubics inside). */

@@ -1,4 +1,4 @@
-/* osim_fn.c: OpenSim functions of one variable (Constant, Linear, Polynomial, SimmSpline,
+/* osim_function.c: OpenSim functions of one variable (Constant, Linear, Polynomial, SimmSpline,
  * NaturalCubicSpline, PiecewiseLinear, PiecewiseConstant, Multiplier) in double precision.
  *
  * SimmSpline is the cubic spline of Forsythe, Malcolm & Moler, "Computer Methods for

@@ -1,4 +1,4 @@
-/* model_func.c: compiled functions (SxFunc) for inverse dynamics, joint reactions and
+/* model_compiled.c: compiled functions (SxFunc) for inverse dynamics, joint reactions and
  * station kinematics, built once from symbolic q, qd, qdd (see model.h). */
 #include <stdio.h>
 #include <string.h>
