@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "eval_impl.h"
+#include "hypoload/data.h"
 
 typedef struct {
   const void *key; /* a List or Rec of the evaluator */
@@ -122,7 +123,6 @@ int plan_expr_has_op(const HlExpr *e, HlExprOp op) {
 }
 
 #define PLAN_MEMORY_LIMIT (512 << 20) /* interpreter and plan together */
-void lang_fmt_num(double x, char *buf, size_t n);
 static bool perr(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 static bool perr(Pb *b, Span sp, const char *fmt, ...) {
   va_list ap;
@@ -462,48 +462,6 @@ static void build_subject(Pb *b, Rec *r, size_t *cap, size_t *mcap) {
 }
 
 /* ---- trials: expand motion_files patterns ('*' and '?' in the file name part) --------------- */
-static bool wild_match(const char *pat, const char *s, const char **star_s, size_t *star_n) {
-  /* iterative glob with a single remembered '*' position; records what the first '*' matched */
-  const char *p = pat, *back_p = NULL, *back_s = NULL;
-  const char *first_star_at = NULL;
-  while (*s) {
-    if (*p == '*') {
-      if (!first_star_at) {
-        first_star_at = s;
-        *star_s = s;
-      }
-      back_p = ++p;
-      back_s = s;
-    } else if (*p == '?' || *p == *s) {
-      p++;
-      s++;
-    } else if (back_p) {
-      p = back_p;
-      s = ++back_s;
-    } else {
-      return false;
-    }
-  }
-  while (*p == '*') {
-    if (!first_star_at) {
-      first_star_at = s;
-      *star_s = s;
-    }
-    p++;
-  }
-  if (*p) return false;
-  /* length matched by the first star: recompute by matching the suffix after it */
-  if (first_star_at) {
-    const char *after = strchr(pat, '*') + 1;
-    size_t tail_fixed = 0;
-    for (const char *q = after; *q; q++)
-      if (*q != '*') tail_fixed++;
-    size_t rest = strlen(first_star_at);
-    *star_n = strchr(after, '*') ? 0 : rest - tail_fixed;
-  }
-  return true;
-}
-
 static int cmp_str(const void *a, const void *b) { return strcmp(*(const char *const *)a, *(const char *const *)b); }
 
 static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
@@ -545,14 +503,11 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
     if (d) {
       struct dirent *e;
       while ((e = readdir(d))) {
-        const char *ss;
-        size_t sn = 0;
-        if (e->d_name[0] == '.' || !wild_match(fpat, e->d_name, &ss, &sn)) continue;
+        if (e->d_name[0] == '.' || !data_wild_match(fpat, e->d_name, NULL, 0)) continue;
         if (grf) { /* do not count the grf files as motions when both patterns match */
           const char *gs = strrchr(grf, '/');
           const char *gp = gs ? gs + 1 : grf;
-          size_t gn;
-          if (strcmp(gp, fpat) && wild_match(gp, e->d_name, &ss, &gn)) continue;
+          if (strcmp(gp, fpat) && data_wild_match(gp, e->d_name, NULL, 0)) continue;
         }
         const char **slot = PUSH(b, names, nn, ncap, const char *);
         char *c = slot ? arena_strdup(ev->a, e->d_name) : NULL;
@@ -608,16 +563,14 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
     t->loc = diag_hlloc(sp);
     if (strict && !t->matched) perr(b, sp, "motion file '%s' does not exist", path);
     if (grf) {
-      /* substitute what the motion's '*' matched into the grf pattern's '*' */
+      /* what the motion pattern's wildcards matched fills the grf pattern's, in order */
       const char *gfull = path_rel(b, grf);
-      const char *ss = NULL;
-      size_t sn = 0;
+      char cap[DATA_WILD_CAP];
       char *g = NULL;
-      if (gfull && strchr(gfull, '*') && wild_match(fpat, names[i], &ss, &sn) && ss) {
-        const char *star = strchr(gfull, '*');
-        size_t gl = strlen(gfull) + sn + 1;
+      if (gfull && data_wild_match(fpat, names[i], cap, sizeof cap) && cap[0]) {
+        size_t gl = strlen(gfull) + strlen(cap) + 1;
         g = arena_alloc(ev->a, gl);
-        if (g) snprintf(g, gl, "%.*s%.*s%s", (int)(star - gfull), gfull, (int)sn, ss, star + 1);
+        if (g) data_wild_fill(gfull, cap, g, gl);
       } else if (gfull) {
         g = (char *)gfull;
       }

@@ -430,8 +430,9 @@ int data_reference_sample(const DataReference *r, const double *t, size_t n, Dat
 
 /* ---- globs and pairing ------------------------------------------------------------------- */
 
-/* Matches pattern p against s with '*' and '?' wildcards, writing what each wildcard matched
- * into cap (separated by '\x1f'). Returns 1 on a match. Iterative backtracking on the last '*'. */
+/* Matches pattern p against s with '*' and '?' wildcards, appending what each wildcard matched
+ * to cap (each followed by '\x1f'). Returns 1 on a match. Each '*' tries its shortest run
+ * first and backtracks. */
 static int wild_match(const char *p, const char *s, char *cap, size_t capsize) {
   /* recursion depth equals the number of '*' in the pattern: small */
   size_t used = strlen(cap);
@@ -463,6 +464,36 @@ static int wild_match(const char *p, const char *s, char *cap, size_t capsize) {
     return 0;
   }
   return *p == *s && wild_match(p + 1, s + 1, cap, capsize);
+}
+
+int data_wild_match(const char *pattern, const char *s, char *cap, size_t capsize) {
+  char own[DATA_WILD_CAP];
+  if (!cap || capsize == 0) {
+    cap = own;
+    capsize = sizeof own;
+  }
+  cap[0] = 0;
+  return wild_match(pattern, s, cap, capsize);
+}
+
+int data_wild_fill(const char *pattern, const char *cap, char *out, size_t outsize) {
+  size_t n = 0;
+  for (const char *p = pattern; *p; p++) {
+    const char *piece = p, *end = p + 1;
+    if ((*p == '*' || *p == '?') && cap && *cap) {
+      piece = cap;
+      end = strchr(cap, '\x1f');
+      if (!end) end = cap + strlen(cap);
+      cap = *end ? end + 1 : end;
+    }
+    size_t len = (size_t)(end - piece);
+    if (n + len >= outsize) return -1;
+    memcpy(out + n, piece, len);
+    n += len;
+  }
+  if (n >= outsize) return -1;
+  out[n] = 0;
+  return 0;
 }
 
 static int join_path(char *buf, size_t size, const char *base, const char *pat) {
@@ -500,12 +531,12 @@ int data_glob_pairs(const char *base_dir, const char *kin_glob, const char *othe
     int is_other = 0;
     for (size_t j = 0; j < no && !is_other; j++) is_other = strcmp(go.gl_pathv[j], f) == 0;
     if (is_other) continue; /* "hop_*.mot" also matches "hop_01_grf.mot" */
-    char ck[1024] = "";
-    wild_match(kp, f, ck, sizeof ck);
+    char ck[DATA_WILD_CAP];
+    data_wild_match(kp, f, ck, sizeof ck);
     const char *partner = NULL;
     for (size_t j = 0; j < no; j++) {
-      char co[1024] = "";
-      if (wild_match(op, go.gl_pathv[j], co, sizeof co) && strcmp(co, ck) == 0) {
+      char co[DATA_WILD_CAP];
+      if (data_wild_match(op, go.gl_pathv[j], co, sizeof co) && strcmp(co, ck) == 0) {
         partner = go.gl_pathv[j];
         break;
       }

@@ -269,6 +269,18 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
 int data_reference_sample(const DataReference *r, const double *t, size_t n, DataTable **q,
                           DataTable **qd, DataTable **qdd);
 
+/* Wildcard patterns: '*' matches any run of characters and '?' one character, neither one a
+ * '/'. data_wild_match returns 1 when s matches pattern and appends what each wildcard matched,
+ * in order, to cap (size capsize; NULL: not wanted), each followed by '\x1f'. A capsize below
+ * DATA_WILD_CAP may be too small for long names: the match then fails. */
+#define DATA_WILD_CAP 1024
+int data_wild_match(const char *pattern, const char *s, char *cap, size_t capsize);
+/* pattern with its wildcards replaced, in order, by the captures cap of data_wild_match
+ * (wildcards beyond the captures are kept as written), into out (size outsize): "hop_*_grf.mot"
+ * with the captures of "hop_*.mot" on hop_01.mot gives hop_01_grf.mot. 0, or -1 when out is
+ * too small. */
+int data_wild_fill(const char *pattern, const char *cap, char *out, size_t outsize);
+
 /* Glob resolution and pairing. Files matching kin_glob are paired with the files matching
  * other_glob whose wildcard parts ('*', '?') are the same: "hop_*.mot" and "hop_*_grf.mot"
  * pair hop_01.mot with hop_01_grf.mot. Relative patterns are taken from base_dir (may be

@@ -401,6 +401,18 @@ static void test_opensim_path_reproduces_id_time_grid(void **state) {
   data_trial_free(T);
 }
 
+/* Two wildcards: each capture comes back in order and fills the partner pattern. */
+static void test_wild_match_and_fill_two_wildcards(void **state) {
+  (void)state;
+  char cap[DATA_WILD_CAP], out[64];
+  assert_int_equal(data_wild_match("s*_hop_?_*.mot", "s12_hop_a_03.mot", cap, sizeof cap), 1);
+  assert_string_equal(cap, "12\x1f" "a\x1f" "03\x1f");
+  assert_int_equal(data_wild_fill("s*_hop_?_*_grf.mot", cap, out, sizeof out), 0);
+  assert_string_equal(out, "s12_hop_a_03_grf.mot");
+  assert_int_equal(data_wild_match("s*_hop_*.mot", "s1_walk_2.mot", NULL, 0), 0);
+  assert_int_equal(data_wild_fill("s*_hop_?_*_grf.mot", cap, out, 8), -1); /* too small */
+}
+
 static void test_glob_pairs_by_wildcard_parts(void **state) {
   (void)state;
   char dir[] = "/tmp/hl_data_globXXXXXX";
@@ -566,6 +578,7 @@ int main(void) {
       cmocka_unit_test(test_case01_events_match_the_grf_record),
       cmocka_unit_test(test_opensim_path_reproduces_id_time_grid),
       cmocka_unit_test(test_glob_pairs_by_wildcard_parts),
+      cmocka_unit_test(test_wild_match_and_fill_two_wildcards),
       cmocka_unit_test(test_allocation_failures_in_pipelines),
       cmocka_unit_test(test_vertical_force_column_per_foot),
       cmocka_unit_test(test_pipeline_names),

@@ -202,6 +202,42 @@ static void test_plan_blocks_trials_jobs(void **state) {
   assert_int_equal(system(cmd), 0);
 }
 
+/* Every wildcard of the motion pattern carries over to the grf pattern, in order. */
+static void test_plan_motion_files_two_wildcards(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hl_lang_plan2_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char path[256], cmd[512];
+  snprintf(cmd, sizeof cmd, "mkdir -p %s/data && cd %s/data && touch s1_hop_01.mot s1_hop_01_grf.mot "
+           "s2_hop_07.mot s2_hop_07_grf.mot", dir, dir);
+  assert_int_equal(system(cmd), 0);
+  snprintf(path, sizeof path, "%s/s.study", dir);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs("condition c {\n  gravity = 1 g0\n"
+        "  trials = motion_files(\"data/s*_hop_*.mot\", grf = \"data/s*_hop_*_grf.mot\")\n}\n", f);
+  fclose(f);
+  Diags g;
+  memset(&g, 0, sizeof g);
+  LangOptions o;
+  memset(&o, 0, sizeof o);
+  o.sink = tl_sink;
+  o.sink_ud = &g;
+  LangStudy *s;
+  LangStatus st = lang_load_file(path, &o, &s);
+  if (st) fprintf(stderr, "%s", g.text);
+  assert_int_equal(st, LANG_OK);
+  const HlPlan *p = lang_study_plan(s);
+  assert_int_equal(p->ntrials, 2);
+  assert_string_equal(p->trials[0].name, "s1_hop_01");
+  assert_non_null(strstr(p->trials[0].grf, "data/s1_hop_01_grf.mot"));
+  assert_string_equal(p->trials[1].name, "s2_hop_07");
+  assert_non_null(strstr(p->trials[1].grf, "data/s2_hop_07_grf.mot"));
+  lang_study_free(s);
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 static void test_plan_declaration_errors(void **state) {
   (void)state;
   expect_first("subject A { mass = 1 kg }\nsubject A { mass = 2 kg }\n", "2:9: 'A' is already defined (line 1); bindings cannot be changed");
@@ -264,6 +300,7 @@ int main(void) {
       cmocka_unit_test(test_plan_symbolic_expressions),
       cmocka_unit_test(test_plan_symbolic_errors),
       cmocka_unit_test(test_plan_blocks_trials_jobs),
+      cmocka_unit_test(test_plan_motion_files_two_wildcards),
       cmocka_unit_test(test_plan_declaration_errors),
       cmocka_unit_test(test_plan_failing_allocations),
   };
