@@ -103,7 +103,7 @@ typedef struct Ev {
   Name *n_directives, *n_table, *n_figure, *n_prescription;
 } Ev;
 
-/* values */
+/* values and records (value.c) */
 Value v_num(double x, HlDim d, const UnitSpec *du);
 Value v_plain(double x);
 Value v_bool(bool b);
@@ -111,11 +111,26 @@ Value v_str(const char *s, uint32_t len);
 Value v_poison(void);
 bool v_is_poison(Value v);
 const char *v_kind_name(Value v); /* "a number", "a string", ... */
+/* "record", "subject", ... by Rec kind (ORDER of the Rec kinds) */
+extern const char *const v_block_words[];
 /* describe v for messages: "force (N)", "a string", "a list" */
 const char *v_describe(Value v, char *buf, size_t n);
 /* text of v as str() gives it; NULL on out of memory */
 char *v_to_text(Ev *ev, Value v, size_t *len);
 bool v_equal(Value a, Value b);
+/* shortest text of a number as the language prints it ("3", "0.25", "inf"; never "-0") */
+void lang_fmt_num(double x, char *buf, size_t n);
+
+/* growable text in hl_malloc memory (the caller frees p), failing once budget bytes are
+ * exceeded or memory runs out (fail set, later puts ignored) */
+typedef struct {
+  char *p;
+  size_t n, cap;
+  bool fail;
+  long budget;
+} VText;
+void v_text_put(VText *t, const char *s, size_t n);
+void v_text_puts(VText *t, const char *s);
 
 Rec *rec_new(Ev *ev, uint32_t cap);
 Rec *rec_copy(Ev *ev, const Rec *r);
@@ -123,6 +138,7 @@ int rec_find(Rec *r, const Name *k);          /* index or -1 */
 bool rec_put(Ev *ev, Rec *r, Name *k, Value v, Span sp); /* set or replace */
 Value *rec_get(Rec *r, const Name *k);
 
+/* scopes (scope.c) */
 Scope *scope_new(Ev *ev, Scope *parent, uint32_t cap);
 /* Give back a scope that nothing can refer to any more (not captured by a closure). */
 void scope_release(Ev *ev, Scope *s);
