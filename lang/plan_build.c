@@ -1,38 +1,16 @@
 /* plan_build.c: turn the main file's evaluated blocks into the study plan (plan.h).
  *
- * Each block's fields are converted as written (HlPVal); the fields the solver uses are then
- * read with their types and units checked, each error naming where the field was set. */
-#include <dirent.h>
+ * Each block's fields are converted as written (HlPVal, plan_value.c); the fields the solver
+ * uses are then read with their types and units checked, each error naming where the field was
+ * set. Trials come from plan_trials.c, the jobs from plan_jobs.c. */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
-#include "eval_impl.h"
-#include "hypoload/data.h"
-
-typedef struct {
-  const void *key; /* a List or Rec of the evaluator */
-  HlPVal val;      /* its conversion (items shared) */
-} Memo;
-
-typedef struct {  /* (kind, name) of a declared block -> its place among blocks of its kind */
-  int kind;
-  const char *name;
-  uint32_t ordinal, decl;
-} BlockIx;
-
-typedef struct {
-  Ev *ev;
-  HlPlan *p;
-  BlockIx *ix;   /* open addressing, size ix_cap (a power of two) */
-  size_t ix_cap;
-  long budget;   /* value nodes converted (guards against shared structure blown up) */
-  bool ok;
-  Memo *memo;    /* open addressing, size memo_cap: shared lists/records are converted once */
-  size_t memo_cap, memo_n;
-} Pb;
+#include "plan_impl.h"
 
 static size_t ix_hash(int kind, const char *s) {
   size_t h = 1469598103934665603ull ^ (size_t)kind;
@@ -53,78 +31,8 @@ static int ix_find(Pb *b, int kind, const char *name) {
   return e->name ? (int)e->ordinal : -1;
 }
 
-static Memo *memo_slot(Pb *b, const void *key) {
-  if (!b->memo) return NULL;
-  size_t h = ((uintptr_t)key >> 4) * 0x9E3779B97F4A7C15ull;
-  for (size_t i = h & (b->memo_cap - 1);; i = (i + 1) & (b->memo_cap - 1))
-    if (!b->memo[i].key || b->memo[i].key == key) return &b->memo[i];
-}
-
-static void memo_put(Pb *b, const void *key, const HlPVal *v) {
-  if (b->memo_n * 2 >= b->memo_cap) {
-    size_t cap = b->memo_cap ? b->memo_cap * 2 : 1024;
-    Memo *m = arena_calloc(b->ev->a, cap, sizeof *m);
-    if (!m) return; /* the memo is only an optimisation */
-    Memo *old = b->memo;
-    size_t oc = b->memo_cap;
-    b->memo = m;
-    b->memo_cap = cap;
-    for (size_t i = 0; i < oc; i++)
-      if (old[i].key) *memo_slot(b, old[i].key) = old[i];
-  }
-  Memo *s = memo_slot(b, key);
-  if (!s->key) b->memo_n++;
-  s->key = key;
-  s->val = *v;
-}
-
-const HlPVal *plan_field(const HlPVal *rec, const char *key) {
-  if (!rec || rec->kind != HL_PV_REC) return NULL;
-  for (size_t i = 0; i < rec->n; i++)
-    if (!strcmp(rec->keys[i], key)) return &rec->items[i];
-  return NULL;
-}
-
-/* The record holding the last key of a dotted path and that key's index in it, or -1. */
-static long field_index(const HlPVal **rec, const char *path) {
-  char key[128];
-  long at = -1;
-  while (*rec && *path) {
-    if (at >= 0) *rec = &(*rec)->items[at];
-    const char *dot = strchr(path, '.');
-    size_t n = dot ? (size_t)(dot - path) : strlen(path);
-    if (n >= sizeof key || (*rec)->kind != HL_PV_REC) return -1;
-    memcpy(key, path, n), key[n] = 0;
-    at = -1;
-    for (size_t i = 0; i < (*rec)->n && at < 0; i++)
-      if (!strcmp((*rec)->keys[i], key)) at = (long)i;
-    if (at < 0) return -1;
-    path += n + (dot != NULL);
-  }
-  return at;
-}
-
-const HlPVal *plan_field_path(const HlPVal *rec, const char *path) {
-  long at = field_index(&rec, path);
-  return at < 0 ? (*path ? NULL : rec) : &rec->items[at];
-}
-
-const HlLoc *plan_field_loc(const HlPVal *rec, const char *path) {
-  long at = field_index(&rec, path);
-  return at < 0 || !rec->locs ? NULL : &rec->locs[at];
-}
-
-int plan_expr_has_op(const HlExpr *e, HlExprOp op) {
-  if (!e) return 0;
-  if (e->op == op) return 1;
-  for (uint32_t i = 0; i < e->nargs; i++)
-    if (plan_expr_has_op(e->args[i], op)) return 1;
-  return 0;
-}
-
-#define PLAN_MEMORY_LIMIT (512 << 20) /* interpreter and plan together */
-static bool perr(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static bool perr(Pb *b, Span sp, const char *fmt, ...) {
+/* ---- errors ------------------------------------------------------------------------------------ */
+bool pb_error(Pb *b, Span sp, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   diag_verror(b->ev->d, sp, fmt, ap);
@@ -133,100 +41,8 @@ static bool perr(Pb *b, Span sp, const char *fmt, ...) {
   return false;
 }
 
-static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span sp);
-
-static bool conv_rec(Pb *b, Rec *r, HlPVal *out, int depth, bool allow_expr) {
-  out->kind = HL_PV_REC;
-  out->n = r->n;
-  out->str = r->kind ? NULL : r->tag;
-  out->items = arena_calloc(b->ev->a, r->n ? r->n : 1, sizeof *out->items);
-  out->keys = arena_calloc(b->ev->a, r->n ? r->n : 1, sizeof *out->keys);
-  out->locs = arena_calloc(b->ev->a, r->n ? r->n : 1, sizeof *out->locs);
-  if (!out->items || !out->keys || !out->locs) return ev_oom(b->ev);
-  for (uint32_t i = 0; i < r->n; i++) {
-    out->keys[i] = r->keys[i]->s;
-    out->locs[i] = diag_hlloc(r->spans[i]);
-    if (!conv(b, r->vals[i], &out->items[i], depth + 1, allow_expr, r->spans[i])) return false;
-  }
-  return true;
-}
-
-static bool conv(Pb *b, Value v, HlPVal *out, int depth, bool allow_expr, Span sp) {
-  memset(out, 0, sizeof *out);
-  if (--b->budget < 0 || depth > 400) return perr(b, sp, "value too large or too deeply nested for the plan");
-  if ((b->budget & 1023) == 0 && b->ev->a->total > PLAN_MEMORY_LIMIT)
-    return perr(b, sp, "the study plan is too large (limit %d MB)", PLAN_MEMORY_LIMIT >> 20);
-  switch (v.kind) {
-  case V_NUM:
-    out->kind = HL_PV_NUM;
-    out->num = v.num;
-    out->dim = v.dim;
-    out->unit = v.u.du ? v.u.du->text : NULL;
-    out->unit_factor = v.u.du ? v.u.du->factor : 1;
-    return true;
-  case V_BOOL: out->kind = HL_PV_BOOL; out->boolean = v.num != 0; return true;
-  case V_STR: out->kind = HL_PV_STR; out->str = v.u.str.s; return true;
-  case V_LIST: {
-    Memo *m = memo_slot(b, (const char *)v.u.l + allow_expr);
-    if (m && m->key) {
-      *out = m->val;
-      return true;
-    }
-    out->kind = HL_PV_LIST;
-    out->n = v.u.l->n;
-    out->items = arena_calloc(b->ev->a, v.u.l->n ? v.u.l->n : 1, sizeof *out->items);
-    if (!out->items) return ev_oom(b->ev);
-    for (uint32_t i = 0; i < v.u.l->n; i++)
-      if (!conv(b, v.u.l->v[i], &out->items[i], depth + 1, allow_expr, sp)) return false;
-    memo_put(b, (const char *)v.u.l + allow_expr, out);
-    return true;
-  }
-  case V_REC:
-    if (v.u.r->kind) { /* a reference to another block: keep its kind and name */
-      out->kind = HL_PV_STR;
-      static const char *const w[] = {"", "subject", "model", "condition", "trials", "problem", "adaptation", "report"};
-      size_t n = strlen(w[v.u.r->kind]) + strlen(v.u.r->name) + 2;
-      char *s = arena_alloc(b->ev->a, n);
-      if (!s) return ev_oom(b->ev);
-      snprintf(s, n, "%s %s", w[v.u.r->kind], v.u.r->name);
-      out->str = s;
-      return true;
-    }
-    {
-      Memo *m = memo_slot(b, (const char *)v.u.r + allow_expr);
-      if (m && m->key) {
-        *out = m->val;
-        return true;
-      }
-      if (!conv_rec(b, v.u.r, out, depth, allow_expr)) return false;
-      memo_put(b, (const char *)v.u.r + allow_expr, out);
-      return true;
-    }
-  case V_FN:
-    out->kind = HL_PV_FUNC;
-    out->str = v.u.f->name ? v.u.f->name->s : "anonymous";
-    return true;
-  case V_BUILTIN:
-    out->kind = HL_PV_FUNC;
-    out->str = bi_name(v.u.bi);
-    return true;
-  case V_EXPR:
-    if (!allow_expr)
-      return perr(b, sp, "symbolic expressions (q, activation, integral, ...) are only allowed in problem blocks");
-    out->kind = HL_PV_EXPR;
-    out->expr = v.u.x;
-    return true;
-  case V_SET:
-    if (!allow_expr) return perr(b, sp, "the model set '%s' is only meaningful in problem blocks", plan_set_name((HlSetKind)v.u.set));
-    out->kind = HL_PV_STR;
-    out->str = plan_set_name((HlSetKind)v.u.set);
-    return true;
-  default: return perr(b, sp, "internal: value without a kind");
-  }
-}
-
 /* ---- typed field access --------------------------------------------------------------------- */
-static Value *field(Rec *r, Ev *ev, const char *key, Span *sp) {
+Value *pb_field(Rec *r, Ev *ev, const char *key, Span *sp) {
   Name *k = intern(ev->in, key, strlen(key));
   int i = k ? rec_find(r, k) : -1;
   if (i < 0) return NULL;
@@ -236,25 +52,25 @@ static Value *field(Rec *r, Ev *ev, const char *key, Span *sp) {
 
 static const char *const kind_words[] = {"", "subject", "model", "condition", "trials", "problem", "adaptation", "report"};
 
-static bool missing(Pb *b, Rec *r, const char *key, const char *what) {
-  return perr(b, r->decl, "%s '%s' needs a field '%s' (%s)", kind_words[r->kind], r->name, key, what);
+bool pb_missing(Pb *b, Rec *r, const char *key, const char *what) {
+  return pb_error(b, r->decl, "%s '%s' needs a field '%s' (%s)", kind_words[r->kind], r->name, key, what);
 }
 
 static bool get_dim(Pb *b, Rec *r, const char *key, HlDim want, bool required, double *out) {
   Span sp;
-  Value *v = field(r, b->ev, key, &sp);
+  Value *v = pb_field(r, b->ev, key, &sp);
   if (!v) {
     *out = NAN;
     if (!required) return true;
     char w[96];
-    return missing(b, r, key, dim_describe(want, w, sizeof w));
+    return pb_missing(b, r, key, dim_describe(want, w, sizeof w));
   }
   char x[96], y[96];
   if (v->kind != V_NUM || !dim_eq(v->dim, want)) {
     if (v->kind == V_NUM && dim_zero(v->dim))
-      return perr(b, sp, "'%s' must be %s, found a plain number (write its unit, e.g. %s)", key,
+      return pb_error(b, sp, "'%s' must be %s, found a plain number (write its unit, e.g. %s)", key,
                   dim_describe(want, x, sizeof x), dim_si_text(want, y, sizeof y));
-    return perr(b, sp, "'%s' must be %s, found %s", key, dim_describe(want, x, sizeof x), v_describe(*v, y, sizeof y));
+    return pb_error(b, sp, "'%s' must be %s, found %s", key, dim_describe(want, x, sizeof x), v_describe(*v, y, sizeof y));
   }
   *out = v->num;
   return true;
@@ -262,45 +78,45 @@ static bool get_dim(Pb *b, Rec *r, const char *key, HlDim want, bool required, d
 
 static bool get_int(Pb *b, Rec *r, const char *key, bool required, int lo, int hi, int dflt, int *out) {
   Span sp;
-  Value *v = field(r, b->ev, key, &sp);
+  Value *v = pb_field(r, b->ev, key, &sp);
   *out = dflt;
-  if (!v) return required ? missing(b, r, key, "a whole number") : true;
+  if (!v) return required ? pb_missing(b, r, key, "a whole number") : true;
   char x[96];
   if (v->kind == V_NUM && dim_zero(v->dim) && !v->u.du && v->num != floor(v->num)) {
     lang_fmt_num(v->num, x, sizeof x);
-    return perr(b, sp, "'%s' must be a whole number, found %s", key, x);
+    return pb_error(b, sp, "'%s' must be a whole number, found %s", key, x);
   }
   if (v->kind != V_NUM || !dim_zero(v->dim) || v->u.du || v->num != floor(v->num))
-    return perr(b, sp, "'%s' must be a whole number, found %s", key, v_describe(*v, x, sizeof x));
-  if (v->num < lo || v->num > hi) return perr(b, sp, "'%s' must be between %d and %d", key, lo, hi);
+    return pb_error(b, sp, "'%s' must be a whole number, found %s", key, v_describe(*v, x, sizeof x));
+  if (v->num < lo || v->num > hi) return pb_error(b, sp, "'%s' must be between %d and %d", key, lo, hi);
   *out = (int)v->num;
   return true;
 }
 
 static bool get_str(Pb *b, Rec *r, const char *key, bool required, const char **out) {
   Span sp;
-  Value *v = field(r, b->ev, key, &sp);
+  Value *v = pb_field(r, b->ev, key, &sp);
   *out = NULL;
-  if (!v) return required ? missing(b, r, key, "a string") : true;
+  if (!v) return required ? pb_missing(b, r, key, "a string") : true;
   char x[96];
-  if (v->kind != V_STR) return perr(b, sp, "'%s' must be a string, found %s", key, v_describe(*v, x, sizeof x));
+  if (v->kind != V_STR) return pb_error(b, sp, "'%s' must be a string, found %s", key, v_describe(*v, x, sizeof x));
   *out = v->u.str.s;
   return true;
 }
 
 static bool get_str_list(Pb *b, Rec *r, const char *key, bool required, const char ***out, size_t *n) {
   Span sp;
-  Value *v = field(r, b->ev, key, &sp);
+  Value *v = pb_field(r, b->ev, key, &sp);
   *out = NULL;
   *n = 0;
-  if (!v) return required ? missing(b, r, key, "a list of strings") : true;
+  if (!v) return required ? pb_missing(b, r, key, "a list of strings") : true;
   char x[96];
-  if (v->kind != V_LIST) return perr(b, sp, "'%s' must be a list of strings, found %s", key, v_describe(*v, x, sizeof x));
+  if (v->kind != V_LIST) return pb_error(b, sp, "'%s' must be a list of strings, found %s", key, v_describe(*v, x, sizeof x));
   const char **s = arena_calloc(b->ev->a, v->u.l->n ? v->u.l->n : 1, sizeof *s);
   if (!s) return ev_oom(b->ev);
   for (uint32_t i = 0; i < v->u.l->n; i++) {
     if (v->u.l->v[i].kind != V_STR)
-      return perr(b, sp, "'%s' must be a list of strings, but item %u is %s", key, i, v_describe(v->u.l->v[i], x, sizeof x));
+      return pb_error(b, sp, "'%s' must be a list of strings, but item %u is %s", key, i, v_describe(v->u.l->v[i], x, sizeof x));
     s[i] = v->u.l->v[i].u.str.s;
   }
   *out = s;
@@ -311,10 +127,10 @@ static bool get_str_list(Pb *b, Rec *r, const char *key, bool required, const ch
 static bool get_fraction(Pb *b, Rec *r, const char *key, bool required, double *out) {
   HlDim z = {{0}};
   Span sp;
-  Value *v = field(r, b->ev, key, &sp);
+  Value *v = pb_field(r, b->ev, key, &sp);
   if (v && v->kind == V_NUM && !dim_zero(v->dim)) {
     char x[96];
-    return perr(b, sp, "'%s' must be a fraction or a percentage (e.g. 0.2 or 20 %%), found %s", key, v_describe(*v, x, sizeof x));
+    return pb_error(b, sp, "'%s' must be a fraction or a percentage (e.g. 0.2 or 20 %%), found %s", key, v_describe(*v, x, sizeof x));
   }
   return get_dim(b, r, key, z, required, out);
 }
@@ -325,12 +141,12 @@ static const HlPVal *fields_of(Pb *b, Rec *r, bool allow_expr) {
     ev_oom(b->ev);
     return NULL;
   }
-  if (!conv_rec(b, r, pv, 0, allow_expr)) return NULL;
+  if (!pb_conv_rec(b, r, pv, 0, allow_expr)) return NULL;
   pv->str = kind_words[r->kind];
   return pv;
 }
 
-static char *path_rel(Pb *b, const char *p) {
+char *pb_path_rel(Pb *b, const char *p) {
   const char *dir = b->ev->main_dir;
   if (p[0] == '/' || !dir || !strcmp(dir, ".")) return arena_strdup(b->ev->a, p);
   size_t n = strlen(dir) + strlen(p) + 2;
@@ -342,23 +158,20 @@ static char *path_rel(Pb *b, const char *p) {
 /* The file a model source names: osim("f") relative to the study file, bundled("name") in the
  * stdlib the interpreter found for imports ($HYPOLOAD_STDLIB, the nearest stdlib/ above). */
 static char *model_file(Pb *b, HlModelKind kind, const char *p) {
-  if (kind == HL_MODEL_OSIM) return path_rel(b, p);
+  if (kind == HL_MODEL_OSIM) return pb_path_rel(b, p);
   size_t n = strlen(b->ev->stdlib_dir) + strlen(p) + 16;
   char *s = arena_alloc(b->ev->a, n);
   if (s) snprintf(s, n, "%s/models/%s.osim", b->ev->stdlib_dir, p);
   return s;
 }
 
-static bool file_exists(const char *p) {
+bool pb_file_exists(const char *p) {
   struct stat st;
   return stat(p, &st) == 0 && S_ISREG(st.st_mode);
 }
 
 /* ---- growable arrays ---------------------------------------------------------------------- */
-#define PUSH(b, arr, n, cap, T)                                                  \
-  ((n) < (cap) || grow((b), (void **)&(arr), &(cap), sizeof(T), (n)) ? &(arr)[(n)++] : NULL)
-
-static bool grow(Pb *b, void **arr, size_t *cap, size_t size, size_t n) {
+bool pb_grow(Pb *b, void **arr, size_t *cap, size_t size, size_t n) {
   size_t nc = *cap ? *cap * 2 : 8;
   void *na = arena_alloc(b->ev->a, nc * size);
   if (!na) return ev_oom(b->ev);
@@ -374,7 +187,7 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
   if (v->kind == V_REC && v->u.r->kind == HL_BLOCK_MODEL) {
     int i = ix_find(b, HL_BLOCK_MODEL, v->u.r->name);
     if (i >= 0 && (size_t)i < p->nmodels && !strcmp(p->models[i].name, v->u.r->name)) return i;
-    perr(b, sp, "the model '%s' is not declared in this study file", v->u.r->name);
+    pb_error(b, sp, "the model '%s' is not declared in this study file", v->u.r->name);
     return -1;
   }
   if (v->kind == V_REC && v->u.r->tag && (!strcmp(v->u.r->tag, "osim") || !strcmp(v->u.r->tag, "bundled"))) {
@@ -388,45 +201,45 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
     m->name = nm;
     m->loc = diag_hlloc(sp);
     Rec *r = v->u.r;
-    Value *pv = field(r, b->ev, !strcmp(r->tag, "osim") ? "path" : "name", NULL);
+    Value *pv = pb_field(r, b->ev, !strcmp(r->tag, "osim") ? "path" : "name", NULL);
     m->kind = !strcmp(r->tag, "osim") ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
     m->path = pv->u.str.s;
     m->resolved = model_file(b, m->kind, m->path);
     HlPVal *f = arena_calloc(b->ev->a, 1, sizeof *f);
-    if (!f || !conv_rec(b, r, f, 0, false)) return -1;
+    if (!f || !pb_conv_rec(b, r, f, 0, false)) return -1;
     m->fields = f;
-    if ((b->ev->flags & LANG_STRICT) && !file_exists(m->resolved))
-      perr(b, sp, "model file '%s' does not exist", m->resolved);
+    if ((b->ev->flags & LANG_STRICT) && !pb_file_exists(m->resolved))
+      pb_error(b, sp, "model file '%s' does not exist", m->resolved);
     return (int)(p->nmodels - 1);
   }
   char x[96];
-  perr(b, sp, "'model' must be a model block, osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*v, x, sizeof x));
+  pb_error(b, sp, "'model' must be a model block, osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*v, x, sizeof x));
   return -1;
 }
 
 static void build_model(Pb *b, Rec *r, size_t *cap) {
   HlPlan *p = b->p;
   Span sp;
-  Value *src = field(r, b->ev, "source", &sp);
+  Value *src = pb_field(r, b->ev, "source", &sp);
   HlModel m;
   memset(&m, 0, sizeof m);
   m.name = r->name;
   m.loc = diag_hlloc(r->decl);
   m.fields = fields_of(b, r, false);
   if (!src) {
-    missing(b, r, "source", "osim(\"file.osim\") or bundled(\"name\")");
+    pb_missing(b, r, "source", "osim(\"file.osim\") or bundled(\"name\")");
     return;
   }
   if (!(src->kind == V_REC && src->u.r->tag && (!strcmp(src->u.r->tag, "osim") || !strcmp(src->u.r->tag, "bundled")))) {
     char x[96];
-    perr(b, sp, "'source' must be osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*src, x, sizeof x));
+    pb_error(b, sp, "'source' must be osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*src, x, sizeof x));
     return;
   }
   bool osim = !strcmp(src->u.r->tag, "osim");
   m.kind = osim ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
-  m.path = field(src->u.r, b->ev, osim ? "path" : "name", NULL)->u.str.s;
+  m.path = pb_field(src->u.r, b->ev, osim ? "path" : "name", NULL)->u.str.s;
   m.resolved = model_file(b, m.kind, m.path);
-  if ((b->ev->flags & LANG_STRICT) && !file_exists(m.resolved)) perr(b, sp, "model file '%s' does not exist", m.resolved);
+  if ((b->ev->flags & LANG_STRICT) && !pb_file_exists(m.resolved)) pb_error(b, sp, "model file '%s' does not exist", m.resolved);
   HlModel *slot = PUSH(b, p->models, p->nmodels, *cap, HlModel);
   if (slot) *slot = m;
 }
@@ -439,170 +252,26 @@ static void build_subject(Pb *b, Rec *r, size_t *cap, size_t *mcap) {
   s.loc = diag_hlloc(r->decl);
   s.model = -1;
   s.fields = fields_of(b, r, false);
-  if (get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass) && !isnan(s.mass) && s.mass <= 0) perr(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
+  if (get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass) && !isnan(s.mass) && s.mass <= 0) pb_error(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
   Span sp;
-  if (get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height) && !isnan(s.height) && s.height <= 0 && field(r, b->ev, "height", &sp))
-    perr(b, sp, "subject '%s': 'height' must be positive", r->name);
-  Value *mv = field(r, b->ev, "model", &sp);
+  if (get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height) && !isnan(s.height) && s.height <= 0 && pb_field(r, b->ev, "height", &sp))
+    pb_error(b, sp, "subject '%s': 'height' must be positive", r->name);
+  Value *mv = pb_field(r, b->ev, "model", &sp);
   if (mv) s.model = model_from_value(b, mv, sp, r->name, mcap);
   s.specific_tension = NAN;
-  Value *st = field(r, b->ev, "muscle_strength", &sp);
+  Value *st = pb_field(r, b->ev, "muscle_strength", &sp);
   if (st) {
     if (st->kind == V_REC && st->u.r->tag && !strcmp(st->u.r->tag, "by_volume")) {
-      s.specific_tension = field(st->u.r, b->ev, "specific_tension", NULL)->num;
+      s.specific_tension = pb_field(st->u.r, b->ev, "specific_tension", NULL)->num;
       /* Handsfield et al. 2014's total volume is a regression on height and mass (F section 7) */
-      if (isnan(s.height)) perr(b, sp, "subject '%s': muscle_strength = by_volume(...) needs the subject's 'height' (the muscle volumes are a regression on height and mass)", r->name);
+      if (isnan(s.height)) pb_error(b, sp, "subject '%s': muscle_strength = by_volume(...) needs the subject's 'height' (the muscle volumes are a regression on height and mass)", r->name);
     } else {
       char x[96];
-      perr(b, sp, "'muscle_strength' must be by_volume(specific_tension = ...), found %s", v_describe(*st, x, sizeof x));
+      pb_error(b, sp, "'muscle_strength' must be by_volume(specific_tension = ...), found %s", v_describe(*st, x, sizeof x));
     }
   }
   HlSubject *slot = PUSH(b, p->subjects, p->nsubjects, *cap, HlSubject);
   if (slot) *slot = s;
-}
-
-/* ---- trials: expand motion_files patterns ('*' and '?' in the file name part) --------------- */
-static int cmp_str(const void *a, const void *b) { return strcmp(*(const char *const *)a, *(const char *const *)b); }
-
-static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
-  HlPlan *p = b->p;
-  Ev *ev = b->ev;
-  const char *pattern = field(mf, ev, "pattern", NULL)->u.str.s;
-  Value *gv = field(mf, ev, "grf", NULL);
-  const char *grf = gv ? gv->u.str.s : NULL;
-  Value *cv = field(mf, ev, "crop", NULL);
-  HlCrop crop = {HL_CROP_NONE, 0, 0, NULL};
-  if (cv) {
-    crop.kind = HL_CROP_TOUCHDOWN_TO_TOUCHDOWN;
-    crop.before = field(cv->u.r, ev, "before", NULL)->num;
-    crop.after = field(cv->u.r, ev, "after", NULL)->num;
-    crop.foot = field(cv->u.r, ev, "foot", NULL)->u.str.s;
-  }
-  char *full = path_rel(b, pattern);
-  if (!full) {
-    ev_oom(ev);
-    return;
-  }
-  const char *slash = strrchr(full, '/');
-  char dir[4096];
-  const char *fpat = slash ? slash + 1 : full;
-  snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - full) : 1, slash ? full : ".");
-  bool wild = strchr(full, '*') || strchr(full, '?');
-  if (wild && (strchr(dir, '*') || strchr(dir, '?'))) {
-    perr(b, sp, "motion_files: wildcards are allowed in the file name only, not in directories ('%s')", pattern);
-    return;
-  }
-  const char **names = NULL;
-  size_t nn = 0, ncap = 0;
-  if (!wild) {
-    const char **slot = PUSH(b, names, nn, ncap, const char *);
-    if (!slot) return;
-    *slot = fpat;
-  } else {
-    DIR *d = opendir(dir);
-    if (d) {
-      struct dirent *e;
-      while ((e = readdir(d))) {
-        if (e->d_name[0] == '.' || !data_wild_match(fpat, e->d_name, NULL, 0)) continue;
-        if (grf) { /* do not count the grf files as motions when both patterns match */
-          const char *gs = strrchr(grf, '/');
-          const char *gp = gs ? gs + 1 : grf;
-          if (strcmp(gp, fpat) && data_wild_match(gp, e->d_name, NULL, 0)) continue;
-        }
-        const char **slot = PUSH(b, names, nn, ncap, const char *);
-        char *c = slot ? arena_strdup(ev->a, e->d_name) : NULL;
-        if (!c) {
-          closedir(d);
-          ev_oom(ev);
-          return;
-        }
-        *slot = c;
-      }
-      closedir(d);
-    }
-    if (nn > 1) qsort(names, nn, sizeof *names, cmp_str);
-  }
-  bool strict = ev->flags & LANG_STRICT;
-  if (wild && nn == 0) {
-    if (strict) {
-      perr(b, sp, "no files match '%s'", full);
-      return;
-    }
-    HlTrial *t = PUSH(b, p->trials, p->ntrials, *cap, HlTrial);
-    if (!t) return;
-    memset(t, 0, sizeof *t);
-    const char *dot = strrchr(fpat, '.');
-    t->name = dot ? arena_strndup(ev->a, fpat, (size_t)(dot - fpat)) : fpat;
-    if (!t->name) t->name = fpat;
-    t->motion = full;
-    t->grf = grf ? path_rel(b, grf) : NULL;
-    t->crop = crop;
-    t->condition = cond;
-    t->matched = 0;
-    t->loc = diag_hlloc(sp);
-    return;
-  }
-  for (size_t i = 0; i < nn; i++) {
-    size_t n = strlen(dir) + strlen(names[i]) + 2;
-    char *path = arena_alloc(ev->a, n);
-    if (!path) {
-      ev_oom(ev);
-      return;
-    }
-    if (slash) snprintf(path, n, "%s/%s", dir, names[i]);
-    else snprintf(path, n, "%s", names[i]);
-    HlTrial *t = PUSH(b, p->trials, p->ntrials, *cap, HlTrial);
-    if (!t) return;
-    memset(t, 0, sizeof *t);
-    const char *dot = strrchr(names[i], '.');
-    t->name = dot ? arena_strndup(ev->a, names[i], (size_t)(dot - names[i])) : names[i];
-    t->motion = path;
-    t->crop = crop;
-    t->condition = cond;
-    t->matched = file_exists(path);
-    t->loc = diag_hlloc(sp);
-    if (strict && !t->matched) perr(b, sp, "motion file '%s' does not exist", path);
-    if (grf) {
-      /* what the motion pattern's wildcards matched fills the grf pattern's, in order */
-      const char *gfull = path_rel(b, grf);
-      char cap[DATA_WILD_CAP];
-      char *g = NULL;
-      if (gfull && data_wild_match(fpat, names[i], cap, sizeof cap) && cap[0]) {
-        size_t gl = strlen(gfull) + strlen(cap) + 1;
-        g = arena_alloc(ev->a, gl);
-        if (g) data_wild_fill(gfull, cap, g, gl);
-      } else if (gfull) {
-        g = (char *)gfull;
-      }
-      if (!g) {
-        ev_oom(ev);
-        return;
-      }
-      t->grf = g;
-      if (strict && !file_exists(g)) perr(b, sp, "ground reaction file '%s' does not exist", g);
-    }
-  }
-}
-
-static void add_trials_value(Pb *b, Value *v, Span sp, int cond, size_t *cap) {
-  if (v->kind == V_REC && v->u.r->tag && !strcmp(v->u.r->tag, "motion_files")) {
-    add_trials_from(b, v->u.r, v->u.r->decl, cond, cap);
-    return;
-  }
-  if (v->kind == V_LIST) {
-    for (uint32_t i = 0; i < v->u.l->n; i++) {
-      Value *x = &v->u.l->v[i];
-      if (!(x->kind == V_REC && x->u.r->tag && !strcmp(x->u.r->tag, "motion_files"))) {
-        char d[96];
-        perr(b, sp, "'trials' must be motion_files(...) or a list of them, but item %u is %s", i, v_describe(*x, d, sizeof d));
-        return;
-      }
-      add_trials_from(b, x->u.r, x->u.r->decl, cond, cap);
-    }
-    return;
-  }
-  char d[96];
-  perr(b, sp, "'trials' must be motion_files(...) or a list of them, found %s", v_describe(*v, d, sizeof d));
 }
 
 static void build_condition(Pb *b, Rec *r, size_t *cap) {
@@ -612,17 +281,17 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
   c.name = r->name;
   c.loc = diag_hlloc(r->decl);
   c.fields = fields_of(b, r, false);
-  if (get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity) && !isnan(c.gravity) && c.gravity < 0) perr(b, r->decl, "condition '%s': 'gravity' cannot be negative", r->name);
+  if (get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity) && !isnan(c.gravity) && c.gravity < 0) pb_error(b, r->decl, "condition '%s': 'gravity' cannot be negative", r->name);
   Span sp;
-  Value *sv = field(r, b->ev, "support", &sp);
+  Value *sv = pb_field(r, b->ev, "support", &sp);
   if (sv) {
     if (sv->kind == V_REC && sv->u.r->tag && !strcmp(sv->u.r->tag, "vertical_force")) {
       c.support.kind = HL_SUPPORT_VERTICAL_FORCE;
-      c.support.body = field(sv->u.r, b->ev, "on", NULL)->u.str.s;
-      c.support.force = field(sv->u.r, b->ev, "size", NULL)->num;
+      c.support.body = pb_field(sv->u.r, b->ev, "on", NULL)->u.str.s;
+      c.support.force = pb_field(sv->u.r, b->ev, "size", NULL)->num;
     } else {
       char x[96];
-      perr(b, sp, "'support' must be vertical_force(on = ..., size = ...), found %s", v_describe(*sv, x, sizeof x));
+      pb_error(b, sp, "'support' must be vertical_force(on = ..., size = ...), found %s", v_describe(*sv, x, sizeof x));
     }
   }
   HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
@@ -633,7 +302,7 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
 static void flatten_terms(Pb *b, Value v, Span sp, const char *prefix, bool constraints, HlProblem *pr,
                           size_t *cap, int depth) {
   if (depth > 32) {
-    perr(b, sp, "cost records nested too deeply");
+    pb_error(b, sp, "cost records nested too deeply");
     return;
   }
   if (v.kind == V_REC && !v.u.r->kind && !v.u.r->tag) {
@@ -654,13 +323,13 @@ static void flatten_terms(Pb *b, Value v, Span sp, const char *prefix, bool cons
   else if (v.kind == V_NUM && !constraints) x = sym_const(b->ev, v.num, v.dim, sp);
   else {
     char d[96];
-    perr(b, sp, "%s '%s' must be a symbolic expression, found %s", constraints ? "constraint" : "cost term", prefix, v_describe(v, d, sizeof d));
+    pb_error(b, sp, "%s '%s' must be a symbolic expression, found %s", constraints ? "constraint" : "cost term", prefix, v_describe(v, d, sizeof d));
     return;
   }
   if (!x) return;
   if (constraints) {
     if (x->op != HL_EX_LE && x->op != HL_EX_GE && x->op != HL_EX_EQ) {
-      perr(b, sp, "constraint '%s' must be a comparison (a <= b, a >= b or a == b)", prefix);
+      pb_error(b, sp, "constraint '%s' must be a comparison (a <= b, a >= b or a == b)", prefix);
       return;
     }
     HlConstraint *c = PUSH(b, pr->constraints, pr->nconstraints, *cap, HlConstraint);
@@ -673,7 +342,7 @@ static void flatten_terms(Pb *b, Value v, Span sp, const char *prefix, bool cons
   HlDim time = dim_make(0, 0, 1);
   if (!dim_zero(x->dim) && !dim_eq(x->dim, time)) {
     char d[96];
-    perr(b, sp, "cost term '%s' is %s; a cost term must be a plain number or the integral of one (unit s) - divide by a scale factor with the same unit",
+    pb_error(b, sp, "cost term '%s' is %s; a cost term must be a plain number or the integral of one (unit s) - divide by a scale factor with the same unit",
          prefix, dim_describe(x->dim, d, sizeof d));
     return;
   }
@@ -697,8 +366,8 @@ static void build_problem(Pb *b, Rec *r, size_t *cap) {
   if (!pr.scheme) pr.scheme = "radau";
   else if (strcmp(pr.scheme, "radau") && strcmp(pr.scheme, "legendre") && strcmp(pr.scheme, "trapezoidal")) {
     Span sp;
-    field(r, b->ev, "scheme", &sp);
-    perr(b, sp, "'scheme' must be \"radau\", \"legendre\" or \"trapezoidal\"");
+    pb_field(r, b->ev, "scheme", &sp);
+    pb_error(b, sp, "'scheme' must be \"radau\", \"legendre\" or \"trapezoidal\"");
   }
   get_str_list(b, r, "guesses", false, &pr.guesses, &pr.nguesses);
   if (!pr.guesses) {
@@ -709,32 +378,32 @@ static void build_problem(Pb *b, Rec *r, size_t *cap) {
   for (size_t i = 0; i < pr.nguesses; i++)
     if (strcmp(pr.guesses[i], "data_informed") && strcmp(pr.guesses[i], "zero")) {
       Span sp;
-      field(r, b->ev, "guesses", &sp);
-      perr(b, sp, "unknown initial guess \"%s\" (expected \"data_informed\" or \"zero\")", pr.guesses[i]);
+      pb_field(r, b->ev, "guesses", &sp);
+      pb_error(b, sp, "unknown initial guess \"%s\" (expected \"data_informed\" or \"zero\")", pr.guesses[i]);
     }
   if (pr.nguesses == 0) {
     Span sp;
-    field(r, b->ev, "guesses", &sp);
-    perr(b, sp, "'guesses' cannot be empty");
+    pb_field(r, b->ev, "guesses", &sp);
+    pb_error(b, sp, "'guesses' cannot be empty");
   }
   Span sp;
-  Value *cost = field(r, b->ev, "cost", &sp);
+  Value *cost = pb_field(r, b->ev, "cost", &sp);
   size_t ccap = 0, kcap = 0;
-  if (!cost) missing(b, r, "cost", "a record of cost terms: cost.effort = ...");
+  if (!cost) pb_missing(b, r, "cost", "a record of cost terms: cost.effort = ...");
   else flatten_terms(b, *cost, sp, "", false, &pr, &ccap, 0);
-  Value *cons = field(r, b->ev, "constraints", &sp);
+  Value *cons = pb_field(r, b->ev, "constraints", &sp);
   if (cons) flatten_terms(b, *cons, sp, "", true, &pr, &kcap, 0);
   pr.tol = NAN;
-  Value *solver = field(r, b->ev, "solver", &sp);
+  Value *solver = pb_field(r, b->ev, "solver", &sp);
   if (solver) {
-    if (solver->kind != V_REC) perr(b, sp, "'solver' must be a record such as {tol = 1e-4, max_iter = 10000}");
+    if (solver->kind != V_REC) pb_error(b, sp, "'solver' must be a record such as {tol = 1e-4, max_iter = 10000}");
     else {
       Rec *sr = solver->u.r;
       sr->kind = HL_BLOCK_PROBLEM;
       sr->name = r->name;
       HlDim z = {{0}};
       get_dim(b, sr, "tol", z, false, &pr.tol);
-      if (!isnan(pr.tol) && pr.tol <= 0) perr(b, sp, "'tol' must be positive");
+      if (!isnan(pr.tol) && pr.tol <= 0) pb_error(b, sp, "'tol' must be positive");
       get_int(b, sr, "max_iter", false, 1, 100000000, 0, &pr.max_iter);
       sr->kind = 0;
     }
@@ -756,7 +425,7 @@ static void build_adaptation(Pb *b, Rec *r, size_t *cap) {
   get_int(b, r, "reps_per_set", false, 1, 100000, 0, &a.reps_per_set);
   get_int(b, r, "sessions_per_week", false, 1, 21, 0, &a.sessions_per_week);
   get_str_list(b, r, "muscles", true, &a.muscles, &a.nmuscles);
-  if (a.muscles && a.nmuscles == 0) missing(b, r, "muscles", "at least one muscle name");
+  if (a.muscles && a.nmuscles == 0) pb_missing(b, r, "muscles", "at least one muscle name");
   HlAdaptation *slot = PUSH(b, p->adaptations, p->nadaptations, *cap, HlAdaptation);
   if (slot) *slot = a;
 }
@@ -780,12 +449,12 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
   rep.name = r->name;
   rep.loc = diag_hlloc(r->decl);
   rep.fields = fields_of(b, r, false);
-  Value *dl = field(r, b->ev, "directives", NULL);
+  Value *dl = pb_field(r, b->ev, "directives", NULL);
   size_t icap = 0;
   for (uint32_t i = 0; dl && dl->kind == V_LIST && i < dl->u.l->n; i++) {
     Value *dv = &dl->u.l->v[i];
     if (dv->kind != V_REC || !dv->u.r->tag || strcmp(dv->u.r->tag, "directive")) {
-      perr(b, r->decl, "report '%s': the field 'directives' is reserved for table/figure/prescription lines", r->name);
+      pb_error(b, r->decl, "report '%s': the field 'directives' is reserved for table/figure/prescription lines", r->name);
       break;
     }
     Rec *d = dv->u.r;
@@ -793,17 +462,17 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
     HlReportItem it;
     memset(&it, 0, sizeof it);
     it.loc = diag_hlloc(sp);
-    const char *kind = field(d, b->ev, "kind", NULL)->u.str.s;
-    Value *what = field(d, b->ev, "what", NULL);
-    Value *args = field(d, b->ev, "args", NULL);
-    Value *by = field(d, b->ev, "by", NULL);
+    const char *kind = pb_field(d, b->ev, "kind", NULL)->u.str.s;
+    Value *what = pb_field(d, b->ev, "what", NULL);
+    Value *args = pb_field(d, b->ev, "args", NULL);
+    Value *by = pb_field(d, b->ev, "by", NULL);
     if (what->kind != V_STR) {
-      perr(b, sp, "expected a name after '%s'", kind);
+      pb_error(b, sp, "expected a name after '%s'", kind);
       continue;
     }
     it.what = what->u.str.s;
     it.by = by ? by->u.str.s : NULL;
-    if (it.by && !in_list(it.by, bys)) perr(b, sp, "unknown grouping 'by %s' (expected condition, subject or trial)", it.by);
+    if (it.by && !in_list(it.by, bys)) pb_error(b, sp, "unknown grouping 'by %s' (expected condition, subject or trial)", it.by);
     it.args = arena_calloc(b->ev->a, args->u.l->n ? args->u.l->n : 1, sizeof *it.args);
     if (!it.args) {
       ev_oom(b->ev);
@@ -819,7 +488,7 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
       } else if (a->kind == V_LIST) {
         for (uint32_t j = 0; j < a->u.l->n; j++) {
           if (a->u.l->v[j].kind != V_STR) {
-            perr(b, sp, "report arguments must be names or lists of strings");
+            pb_error(b, sp, "report arguments must be names or lists of strings");
             break;
           }
           const char **s = PUSH(b, it.args, na, acap, const char *);
@@ -827,29 +496,29 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
         }
       } else {
         char x[96];
-        perr(b, sp, "report arguments must be names or lists of strings, found %s", v_describe(*a, x, sizeof x));
+        pb_error(b, sp, "report arguments must be names or lists of strings, found %s", v_describe(*a, x, sizeof x));
       }
     }
     it.nargs = na;
     if (!strcmp(kind, "table")) {
       it.kind = HL_REPORT_TABLE;
       if (!in_list(it.what, tables))
-        perr(b, sp, "unknown table '%s' (expected grf, moments, joint_reactions, muscle_forces, activations, reserves, angles or tracking_errors)", it.what);
+        pb_error(b, sp, "unknown table '%s' (expected grf, moments, joint_reactions, muscle_forces, activations, reserves, angles or tracking_errors)", it.what);
       bool any_stat = false;
       for (size_t k = 0; k < na; k++)
         if (in_list(it.args[k], stats)) any_stat = true;
-      if (!any_stat && na) perr(b, sp, "table '%s' names no statistic (peak, impulse, mean, min, max, rms, range)", it.what);
+      if (!any_stat && na) pb_error(b, sp, "table '%s' names no statistic (peak, impulse, mean, min, max, rms, range)", it.what);
     } else if (!strcmp(kind, "figure")) {
       it.kind = HL_REPORT_FIGURE;
-      if (strcmp(it.what, "curves")) perr(b, sp, "unknown figure '%s' (expected curves(...))", it.what);
+      if (strcmp(it.what, "curves")) pb_error(b, sp, "unknown figure '%s' (expected curves(...))", it.what);
       for (size_t k = 0; k < na; k++)
         if (!in_list(it.args[k], series))
-          perr(b, sp, "unknown curve '%s' (expected angles, velocities, moments, activations, muscle_forces, quadriceps_forces, grf, joint_reactions or reserves)", it.args[k]);
+          pb_error(b, sp, "unknown curve '%s' (expected angles, velocities, moments, activations, muscle_forces, quadriceps_forces, grf, joint_reactions or reserves)", it.args[k]);
     } else if (!strcmp(kind, "prescription")) {
       it.kind = HL_REPORT_PRESCRIPTION;
-      if (ix_find(b, HL_BLOCK_ADAPTATION, it.what) < 0) perr(b, sp, "prescription '%s' names no adaptation block of this study", it.what);
+      if (ix_find(b, HL_BLOCK_ADAPTATION, it.what) < 0) pb_error(b, sp, "prescription '%s' names no adaptation block of this study", it.what);
     } else {
-      perr(b, sp, "unknown report line '%s' (expected table, figure or prescription)", kind);
+      pb_error(b, sp, "unknown report line '%s' (expected table, figure or prescription)", kind);
       continue;
     }
     HlReportItem *slot = PUSH(b, rep.items, rep.nitems, icap, HlReportItem);
@@ -863,14 +532,14 @@ static void build_report(Pb *b, Rec *r, size_t *cap) {
 static void build_trials_block(Pb *b, Rec *r, size_t *tcap) {
   HlPlan *p = b->p;
   Span sp, fsp;
-  Value *cv = field(r, b->ev, "condition", &sp);
-  Value *fv = field(r, b->ev, "files", &fsp);
+  Value *cv = pb_field(r, b->ev, "condition", &sp);
+  Value *fv = pb_field(r, b->ev, "files", &fsp);
   if (!cv) {
-    missing(b, r, "condition", "the name of a condition, or a list of names");
+    pb_missing(b, r, "condition", "the name of a condition, or a list of names");
     return;
   }
   if (!fv) {
-    missing(b, r, "files", "motion_files(...)");
+    pb_missing(b, r, "files", "motion_files(...)");
     return;
   }
   uint32_t nc = cv->kind == V_LIST ? cv->u.l->n : 1;
@@ -879,15 +548,15 @@ static void build_trials_block(Pb *b, Rec *r, size_t *tcap) {
     const char *cname = c->kind == V_STR ? c->u.str.s : (c->kind == V_REC && c->u.r->kind == HL_BLOCK_CONDITION) ? c->u.r->name : NULL;
     if (!cname) {
       char x[96];
-      perr(b, sp, "'condition' must name a condition, found %s", v_describe(*c, x, sizeof x));
+      pb_error(b, sp, "'condition' must name a condition, found %s", v_describe(*c, x, sizeof x));
       return;
     }
     int ci = ix_find(b, HL_BLOCK_CONDITION, cname);
     if (ci < 0 || (size_t)ci >= p->nconditions) {
-      perr(b, sp, "unknown condition '%s'", cname);
+      pb_error(b, sp, "unknown condition '%s'", cname);
       return;
     }
-    add_trials_value(b, fv, fsp, ci, tcap);
+    pb_add_trials(b, fv, fsp, ci, tcap);
   }
 }
 
@@ -924,7 +593,7 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
     if (e->name) {
       int line, col;
       diag_loc(ev->decls[e->decl].rec->decl, &line, &col);
-      perr(&b, a->decl, "duplicate %s '%s' (first declared at line %d)", kind_words[a->kind], a->name, line);
+      pb_error(&b, a->decl, "duplicate %s '%s' (first declared at line %d)", kind_words[a->kind], a->name, line);
       continue;
     }
     e->kind = a->kind;
@@ -945,8 +614,8 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
       case HL_BLOCK_CONDITION: {
         build_condition(&b, r, &cap[2]);
         Span sp;
-        Value *tv = field(r, ev, "trials", &sp);
-        if (tv) add_trials_value(&b, tv, sp, (int)p->nconditions - 1, &tcap);
+        Value *tv = pb_field(r, ev, "trials", &sp);
+        if (tv) pb_add_trials(&b, tv, sp, (int)p->nconditions - 1, &tcap);
         break;
       }
       case HL_BLOCK_TRIALS: build_trials_block(&b, r, &tcap); break;
@@ -982,48 +651,27 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
     BlockIx *ce = ix_slot(&b, HL_BLOCK_CONDITION, p->conditions[c].name);
     Rec *cr = ce->name ? ev->decls[ce->decl].rec : NULL;
     Span sp;
-    Value *pv = cr ? field(cr, ev, "problem", &sp) : NULL;
+    Value *pv = cr ? pb_field(cr, ev, "problem", &sp) : NULL;
     if (!pv) continue;
     const char *pname = pv->kind == V_STR ? pv->u.str.s : pv->kind == V_REC && pv->u.r->kind == HL_BLOCK_PROBLEM ? pv->u.r->name : NULL;
     int found = pname ? ix_find(&b, HL_BLOCK_PROBLEM, pname) : -1;
     if (found >= (int)p->nproblems) found = -1;
     if (found < 0) {
       char x[96];
-      if (pname) perr(&b, sp, "'problem' names no problem block of this study: '%s'", pname);
-      else perr(&b, sp, "'problem' must be a problem block or its name, found %s", v_describe(*pv, x, sizeof x));
+      if (pname) pb_error(&b, sp, "'problem' names no problem block of this study: '%s'", pname);
+      else pb_error(&b, sp, "'problem' must be a problem block or its name, found %s", v_describe(*pv, x, sizeof x));
     }
     p->conditions[c].problem = found;
   }
   if (!b.ok) return false;
   /* jobs = subject x condition x trial x guess */
-  size_t njobs = 0;
-  for (size_t t = 0; t < p->ntrials; t++) {
-    int pr = p->conditions[p->trials[t].condition].problem;
-    if (pr >= 0) njobs += p->nsubjects * p->problems[pr].nguesses;
-  }
-  if (njobs > 1000000) {
-    diag_error(ev->d, (Span){NULL, 0, 0}, "%s: the study has too many jobs (%zu; limit 1000000)", file, njobs);
+  HlError je;
+  int jst = plan_expand_jobs(p, ev->a, &je);
+  if (jst == HL_ERR_NOMEM) return ev_oom(ev);
+  if (jst < 0) {
+    diag_error(ev->d, (Span){NULL, 0, 0}, "%s: %s", file, je.msg);
     return false;
   }
-  p->jobs = arena_calloc(ev->a, njobs ? njobs : 1, sizeof *p->jobs);
-  if (!p->jobs) return ev_oom(ev);
-  for (size_t s = 0; s < p->nsubjects; s++)
-    for (size_t t = 0; t < p->ntrials; t++)
-      for (int pr = p->conditions[p->trials[t].condition].problem; pr >= 0; pr = -1)
-        for (size_t g = 0; g < p->problems[pr].nguesses; g++) {
-          HlJob *j = &p->jobs[p->njobs++];
-          j->subject = (int)s;
-          j->trial = (int)t;
-          j->condition = p->trials[t].condition;
-          j->problem = (int)pr;
-          j->guess = p->problems[pr].guesses[g];
-          const char *cn = p->conditions[j->condition].name;
-          size_t n = strlen(p->subjects[s].name) + strlen(cn) + strlen(p->trials[t].name) + strlen(p->problems[pr].name) + strlen(j->guess) + 8;
-          char *key = arena_alloc(ev->a, n);
-          if (!key) return ev_oom(ev);
-          snprintf(key, n, "%s/%s/%s/%s/%s", p->subjects[s].name, cn, p->trials[t].name, p->problems[pr].name, j->guess);
-          j->key = key;
-        }
   /* globals: the main file's top-level bindings that are plain data */
   HlPVal *g = arena_calloc(ev->a, 1, sizeof *g);
   if (!g) return ev_oom(ev);
@@ -1038,7 +686,7 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
     long budget = 100000;
     if (!plain_data(v, 0, &budget)) continue; /* lists of functions or expressions: not plan data */
     HlPVal tmp;
-    if (!conv(&b, v, &tmp, 0, false, main_scope->spans[i])) return false;
+    if (!pb_conv(&b, v, &tmp, 0, false, main_scope->spans[i])) return false;
     g->keys[g->n] = main_scope->order[i]->s;
     g->locs[g->n] = diag_hlloc(main_scope->spans[i]);
     g->items[g->n++] = tmp;

@@ -13,6 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "hypoload/arena.h"
 #include "hypoload/error.h" /* HlLoc */
 
 /* Exponents of the SI base dimensions, ORDER: m kg s A K mol cd. */
@@ -291,6 +292,12 @@ typedef struct {
   HlJob *jobs;               size_t njobs;
   const HlPVal *globals;  /* top-level `let` bindings of the study file (numbers, strings...) */
 } HlPlan;
+
+/* The jobs (p->jobs, p->njobs), one per subject x trial x guess of the problem of the trial's
+ * condition, in that nesting order; keys "subject/condition/trial/problem/guess". Allocated in
+ * a. HL_OK, HL_ERR_LIMIT beyond PLAN_MAX_JOBS, or HL_ERR_NOMEM. */
+enum { PLAN_MAX_JOBS = 1000000 };
+int plan_expand_jobs(HlPlan *p, Arena *a, HlError *err);
 
 /* Render the plan as JSON (stable key order, strings escaped) or as readable text. The result
  * is NUL-terminated, allocated with hl_malloc (free with hl_free); NULL when out of memory. */
