@@ -63,26 +63,6 @@ HlLoc diag_hlloc(Span sp) {
   return l;
 }
 
-/* length of a valid UTF-8 sequence at s (max n bytes), 0 if invalid */
-static size_t utf8_len(const unsigned char *s, size_t n) {
-  unsigned c = s[0];
-  size_t k;
-  unsigned min;
-  if (c < 0x80) return 1;
-  if (c >= 0xC2 && c <= 0xDF) k = 2, min = 0x80;
-  else if (c >= 0xE0 && c <= 0xEF) k = 3, min = 0x800;
-  else if (c >= 0xF0 && c <= 0xF4) k = 4, min = 0x10000;
-  else return 0;
-  if (k > n) return 0;
-  unsigned cp = c & (0x7F >> k);
-  for (size_t i = 1; i < k; i++) {
-    if ((s[i] & 0xC0) != 0x80) return 0;
-    cp = (cp << 6) | (s[i] & 0x3F);
-  }
-  if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return k;
-}
-
 typedef struct {
   char *p;
   size_t n, cap;
@@ -95,56 +75,16 @@ static void put(Buf *b, const char *s, size_t n) {
   b->p[b->n] = '\0';
 }
 
-enum { WINDOW = 160, LEAD = 60 };
-
+/* The span's line quoted with the span underlined (hl_error_quote_at renders it). */
 static void render_source(Buf *b, const SrcFile *f, Span sp) {
   if (!f || !f->lines) return;
   uint32_t off = sp.start > f->len ? (uint32_t)f->len : sp.start;
   size_t li = line_of(f, off);
   uint32_t ls = f->lines[li];
   uint32_t le = li + 1 < f->nlines ? f->lines[li + 1] - 1 : (uint32_t)f->len;
-  if (le > ls && f->text[le - 1] == '\r') le--;
-  uint32_t ws = ls, we = le;
-  bool cut_left = false, cut_right = false;
-  if (le - ls > WINDOW) {
-    if (off - ls > LEAD) {
-      ws = off - LEAD;
-      while (ws > ls && ((unsigned char)f->text[ws] & 0xC0) == 0x80) ws++;
-      cut_left = true;
-    }
-    if (le - ws > WINDOW) {
-      we = ws + WINDOW;
-      while (we > ws && ((unsigned char)f->text[we] & 0xC0) == 0x80) we--;
-      cut_right = true;
-    }
-  }
-  put(b, "    ", 4);
-  if (cut_left) put(b, "...", 3);
-  const unsigned char *t = (const unsigned char *)f->text;
-  char pad[WINDOW * 2 + 16];
-  size_t np = 0;
-  if (cut_left) { memcpy(pad, "   ", 3); np = 3; }
-  for (uint32_t i = ws; i < we;) {
-    size_t k = utf8_len(t + i, we - i);
-    bool before = i < off;
-    if (k == 0 || t[i] == 0 || (t[i] < 0x20 && t[i] != '\t') || t[i] == 0x7f) {
-      put(b, "?", 1);
-      k = 1;
-      if (before) pad[np++] = ' ';
-    } else {
-      put(b, (const char *)t + i, k);
-      if (before) pad[np++] = t[i] == '\t' ? '\t' : ' ';
-    }
-    i += (uint32_t)k;
-  }
-  if (cut_right) put(b, "...", 3);
-  put(b, "\n    ", 5);
-  put(b, pad, np);
-  put(b, "^", 1);
-  uint32_t ue = sp.end > we ? we : sp.end;
-  int extra = ue > off ? count_chars(f->text + off, ue - off) - 1 : 0;
-  for (int i = 0; i < extra && i < WINDOW; i++) put(b, "~", 1);
-  put(b, "\n", 1);
+  uint32_t ue = sp.end > le ? le : sp.end;
+  int width = ue > off ? count_chars(f->text + off, ue - off) : 0;
+  b->n = hl_error_quote_at(b->p, b->cap, f->text + ls, le - ls, off - ls, width);
 }
 
 bool diag_verror(Diag *d, Span sp, const char *fmt, va_list ap) {

@@ -127,21 +127,16 @@ static void put(Out *o, const char *s, size_t k) {
 
 enum { WINDOW = 160, LEAD = 60 }; /* characters shown of a long line; before the column */
 
-static void quote(Out *o, const char *line, size_t len, int col, int width) {
+/* The quote with the caret at byte offset off of the line (past its end: after it). */
+static void quote_at(Out *o, const char *line, size_t len, size_t off, int width) {
   const unsigned char *t = (const unsigned char *)line;
   if (len > 0 && t[len - 1] == '\r') len--;
-  /* byte offset of the column (col counts UTF-8 code points; past the end: the end) */
-  size_t off = 0;
-  for (int c = 1; c < col && off < len; c++) {
-    size_t k = utf8_seq(t + off, len - off);
-    off += k ? k : 1;
-  }
   size_t ws = 0, we = len;
   int cut_left = 0, cut_right = 0;
   if (len > WINDOW) {
     if (off > LEAD) {
       ws = off - LEAD;
-      while (ws < off && (t[ws] & 0xC0) == 0x80) ws++;
+      while (ws < len && (t[ws] & 0xC0) == 0x80) ws++; /* start on a character */
       cut_left = 1;
     }
     if (we - ws > WINDOW) {
@@ -175,14 +170,37 @@ static void quote(Out *o, const char *line, size_t len, int col, int width) {
   put(o, "\n    ", 5);
   put(o, pad, np);
   put(o, "^", 1);
-  for (int i = 1; i < width && i < WINDOW; i++) put(o, "~", 1);
+  /* the underline stops where the shown text does */
+  int shown = 0;
+  for (size_t i = off; i < we; i++)
+    if ((t[i] & 0xC0) != 0x80) shown++;
+  if (width > shown) width = shown;
+  for (int i = 1; i < width; i++) put(o, "~", 1);
   put(o, "\n", 1);
+}
+
+/* The quote with the caret at column col (UTF-8 code points, an invalid byte counting as one). */
+static void quote(Out *o, const char *line, size_t len, int col, int width) {
+  const unsigned char *t = (const unsigned char *)line;
+  size_t off = 0, end = len > 0 && t[len - 1] == '\r' ? len - 1 : len;
+  for (int c = 1; c < col && off < end; c++) {
+    size_t k = utf8_seq(t + off, end - off);
+    off += k ? k : 1;
+  }
+  quote_at(o, line, len, off, width);
 }
 
 size_t hl_error_quote(char *buf, size_t n, const char *line, size_t len, int col, int width) {
   Out o = {buf, buf && n ? strlen(buf) : 0, buf ? n : 0};
   if (o.cap && o.n >= o.cap) o.n = o.cap - 1;
   quote(&o, line, len, col, width);
+  return o.n;
+}
+
+size_t hl_error_quote_at(char *buf, size_t n, const char *line, size_t len, size_t off, int width) {
+  Out o = {buf, buf && n ? strlen(buf) : 0, buf ? n : 0};
+  if (o.cap && o.n >= o.cap) o.n = o.cap - 1;
+  quote_at(&o, line, len, off, width);
   return o.n;
 }
 

@@ -80,5 +80,7 @@ size_t hl_error_format(const HlError *e, char *buf, size_t n);
  * current end). Long lines are cut around the column with "..."; control bytes and invalid
  * UTF-8 show as '?'. Returns the resulting string length. */
 size_t hl_error_quote(char *buf, size_t n, const char *line, size_t len, int col, int width);
+/* Same, the caret at byte offset off of line (the language's spans are byte offsets). */
+size_t hl_error_quote_at(char *buf, size_t n, const char *line, size_t len, size_t off, int width);
 
 #endif
