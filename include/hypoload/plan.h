@@ -293,6 +293,39 @@ typedef struct {
   const HlPVal *globals;  /* top-level `let` bindings of the study file (numbers, strings...) */
 } HlPlan;
 
+/* ---- typed field reading (plan_fields.c) ----
+ * A consumer lists the fields of a block it reads; plan_read_fields fills each out pointer with
+ * the typed value (or the default when the field is absent and optional) and stops at the first
+ * problem with HL_ERR_INPUT and a message at the field's place ("'tau' must be a time (e.g.
+ * 60 s), found a plain number"), or at block_loc for a missing required field. */
+typedef enum {
+  PLAN_FIELD_NUM,  /* out: double *, in SI; dim checked; range [lo, hi] when lo < hi */
+  PLAN_FIELD_INT,  /* out: int *, a plain whole number; range [lo, hi] when lo < hi */
+  PLAN_FIELD_BOOL, /* out: int * (0 or 1) */
+  PLAN_FIELD_STR,  /* out: const char ** (default dflt_str) */
+  PLAN_FIELD_STRS, /* out: const HlPVal ** (a list whose items are strings; NULL when absent) */
+  PLAN_FIELD_REC,  /* out: const HlPVal ** (a record; NULL when absent) */
+} PlanFieldKind;
+typedef struct {
+  const char *name;     /* field name or dotted path ("calibration.mode") */
+  PlanFieldKind kind;
+  HlDim dim;            /* PLAN_FIELD_NUM: the dimension wanted (all zero: plain) */
+  int required;         /* absent: an error; else the default is stored */
+  double dflt;          /* NUM, INT, BOOL default */
+  const char *dflt_str; /* STR default */
+  double lo, hi;        /* NUM, INT: allowed range when lo < hi */
+  const char *what;     /* what the message calls the wanted value (NULL: from the kind/dim) */
+  void *out;
+} PlanField;
+int plan_read_fields(const HlPVal *rec, HlLoc block_loc, const char *block, const PlanField *fields, size_t n,
+                     HlError *err);
+/* The first field of rec that no listed name reads (itself or as a prefix of a dotted path), NULL
+ * if none; its place through *loc (may be NULL). */
+const char *plan_fields_unknown(const HlPVal *rec, const PlanField *fields, size_t n, const HlLoc **loc);
+/* The plan module's name of a dimension: "a time (e.g. 60 s)", "a force (e.g. 500 N)", else
+ * "a quantity in m^2 s^-1". */
+const char *plan_dim_name(HlDim d, char *buf, size_t n);
+
 /* The jobs (p->jobs, p->njobs), one per subject x trial x guess of the problem of the trial's
  * condition, in that nesting order; keys "subject/condition/trial/problem/guess". Allocated in
  * a. HL_OK, HL_ERR_LIMIT beyond PLAN_MAX_JOBS, or HL_ERR_NOMEM. */
