@@ -19,6 +19,7 @@
 
 #include "cli.h"
 #include "hypoload/arena.h"
+#include "hypoload/fs.h"
 #include "run.h"
 #include "hypoload/version.h"
 #include "run_impl.h"
@@ -74,18 +75,6 @@ int run_write_atomic(const char *path, const char *data, size_t n) {
   return run_fsync_dir(dir);
 }
 
-static int mkdir_p(const char *path) {
-  char buf[4096];
-  snprintf(buf, sizeof buf, "%s", path);
-  for (char *p = buf + 1; *p; p++) {
-    if (*p != '/') continue;
-    *p = 0;
-    if (mkdir(buf, 0755) && errno != EEXIST) return -1;
-    *p = '/';
-  }
-  return mkdir(buf, 0755) && errno != EEXIST ? -1 : 0;
-}
-
 /* Remove a directory and the plain files in it (cache entries are flat). */
 static void rm_flat_dir(const char *dir) {
   DIR *d = opendir(dir);
@@ -120,18 +109,10 @@ static int fsync_flat_dir(const char *dir) {
   return rc | run_fsync_dir(dir);
 }
 
+/* The file's bytes (hl_malloc'd, NUL-terminated), NULL if it cannot be read. */
 static char *read_file(const char *path, size_t *len) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
-  RunBuf b = {0};
-  char tmp[8192];
-  size_t n;
-  while ((n = fread(tmp, 1, sizeof tmp, f)) > 0) runbuf_put(&b, tmp, n);
-  fclose(f);
-  if (b.oom) { runbuf_free(&b); return NULL; }
-  if (!b.s) runbuf_put(&b, "", 0);
-  if (len) *len = b.n;
-  return b.s;
+  char *s;
+  return fs_read_file(path, NULL, &s, len, NULL) == HL_OK ? s : NULL;
 }
 
 /* The status recorded in a cache entry's job.json, RUN_PENDING if there is none. */
@@ -653,7 +634,7 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
   }
   char cache[4096];
   snprintf(cache, sizeof cache, "%s/cache", cfg->out_dir);
-  if (mkdir_p(cache)) {
+  if (fs_mkdir_p(cache, 0755, NULL)) {
     fprintf(stderr, "hypoload run: %s: cannot create: %s\n", cache, strerror(errno));
     rc = CLI_USER_ERROR;
     goto done;

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "lang_impl.h"
+#include "hypoload/utf8.h"
 
 void lex_init(Lexer *lx, const SrcFile *f, Interner *in, Arena *a, uint32_t start, uint32_t end) {
   memset(lx, 0, sizeof *lx);
@@ -39,26 +40,6 @@ const char *lex_tok_name(TokType t) { return t < TOK_COUNT && tok_names[t] ? tok
 
 static bool is_alpha(int c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
 static bool is_digit(int c) { return c >= '0' && c <= '9'; }
-
-/* length of a valid UTF-8 sequence at p (< end), 0 if invalid */
-static size_t utf8_seq(const unsigned char *p, const unsigned char *end) {
-  unsigned c = p[0];
-  size_t k;
-  unsigned min;
-  if (c < 0x80) return 1;
-  if (c >= 0xC2 && c <= 0xDF) k = 2, min = 0x80;
-  else if (c >= 0xE0 && c <= 0xEF) k = 3, min = 0x800;
-  else if (c >= 0xF0 && c <= 0xF4) k = 4, min = 0x10000;
-  else return 0;
-  if ((size_t)(end - p) < k) return 0;
-  unsigned cp = c & (0x7F >> k);
-  for (size_t i = 1; i < k; i++) {
-    if ((p[i] & 0xC0) != 0x80) return 0;
-    cp = (cp << 6) | (p[i] & 0x3F);
-  }
-  if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return k;
-}
 
 static Token make(Lexer *lx, TokType t, uint32_t start) {
   Token k = {t, start, lx->pos, NULL, 0, NULL};
@@ -100,7 +81,7 @@ static uint32_t skip_string(Lexer *lx, uint32_t p, int nest, uint32_t *bad) {
       continue;
     }
     if (c >= 0x80) {
-      size_t k = utf8_seq((const unsigned char *)t + p, (const unsigned char *)t + lx->end);
+      size_t k = utf8_decode((const unsigned char *)t + p, lx->end - p, NULL);
       if (!k) {
         if (!*bad) *bad = p + 1;
         k = 1;
@@ -155,7 +136,7 @@ static Token scan(Lexer *lx) {
             return k2;
           }
           if (d >= 0x80) {
-            size_t k = utf8_seq((const unsigned char *)t + lx->pos, (const unsigned char *)t + lx->end);
+            size_t k = utf8_decode((const unsigned char *)t + lx->pos, lx->end - lx->pos, NULL);
             if (!k) {
               snprintf(lx->errbuf, sizeof lx->errbuf, "invalid UTF-8 byte 0x%02x", d);
               uint32_t bad = lx->pos;
@@ -293,12 +274,12 @@ static Token scan(Lexer *lx) {
     case 0: return error_at(lx, start, lx->pos, "unexpected NUL byte");
     default:
       if (c >= 0x80) {
-        size_t k = utf8_seq((const unsigned char *)t + start, (const unsigned char *)t + lx->end);
+        size_t k = utf8_decode((const unsigned char *)t + start, lx->end - start, NULL);
         if (!k) {
           snprintf(lx->errbuf, sizeof lx->errbuf, "invalid UTF-8 byte 0x%02x", c);
           uint32_t e = start + 1;
           while (e < lx->end && (unsigned char)t[e] >= 0x80 &&
-                 !utf8_seq((const unsigned char *)t + e, (const unsigned char *)t + lx->end)) e++;
+                 !utf8_decode((const unsigned char *)t + e, lx->end - e, NULL)) e++;
           return error_at(lx, start, e, lx->errbuf);
         }
         snprintf(lx->errbuf, sizeof lx->errbuf, "unexpected character '%.*s'", (int)k, t + start);

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 
 #include "eval_impl.h"
+#include "hypoload/fs.h"
 
 struct LangStudy {
   Arena arena;
@@ -33,46 +34,11 @@ SrcFile *src_from_buffer(Arena *a, const char *name, const char *bytes, size_t l
 /* err: 0 ok, 1 cannot open, 2 too large / not a regular file, 3 out of memory */
 bool src_read_file(Arena *a, const char *path, SrcFile **out, int *err) {
   *out = NULL;
-  struct stat st;
-  if (stat(path, &st) != 0) {
-    *err = 1;
-    return false;
-  }
-  if (!S_ISREG(st.st_mode) || st.st_size > MAX_FILE_BYTES) {
-    *err = 2;
-    return false;
-  }
-  FILE *fp = fopen(path, "rb");
-  if (!fp) {
-    *err = 1;
-    return false;
-  }
-  size_t cap = (size_t)st.st_size + 1, n = 0;
-  char *buf = hl_malloc(cap);
-  if (!buf) {
-    fclose(fp);
-    *err = 3;
-    return false;
-  }
-  for (;;) {
-    size_t r = fread(buf + n, 1, cap - n, fp);
-    n += r;
-    if (n < cap) break;
-    if (cap > MAX_FILE_BYTES) break;
-    char *nb = hl_realloc(buf, cap * 2);
-    if (!nb) {
-      hl_free(buf);
-      fclose(fp);
-      *err = 3;
-      return false;
-    }
-    buf = nb;
-    cap *= 2;
-  }
-  fclose(fp);
-  if (n > MAX_FILE_BYTES) {
-    hl_free(buf);
-    *err = 2;
+  char *buf;
+  size_t n;
+  int st = fs_read_file(path, &(FsReadOpts){MAX_FILE_BYTES, true}, &buf, &n, NULL);
+  if (st != HL_OK) {
+    *err = st == HL_ERR_NOMEM ? 3 : st == HL_ERR_LIMIT ? 2 : 1;
     return false;
   }
   *out = src_from_buffer(a, path, buf, n);

@@ -1,6 +1,7 @@
 /* error.c: the one error value (HlError): setters, names of the codes, and the rendering that
  * quotes a study's line with a caret, as the language's diagnostics do. */
 #include "hypoload/error.h"
+#include "hypoload/utf8.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -93,24 +94,6 @@ void hl_error_clear(HlError *e) {
 
 /* ---- rendering ----------------------------------------------------------------------------- */
 
-/* length of a valid UTF-8 sequence at s (at most n bytes), 0 if invalid */
-static size_t utf8_seq(const unsigned char *s, size_t n) {
-  unsigned c = s[0], min, k;
-  if (c < 0x80) return 1;
-  if (c >= 0xC2 && c <= 0xDF) k = 2, min = 0x80;
-  else if (c >= 0xE0 && c <= 0xEF) k = 3, min = 0x800;
-  else if (c >= 0xF0 && c <= 0xF4) k = 4, min = 0x10000;
-  else return 0;
-  if (k > n) return 0;
-  unsigned cp = c & (0x7Fu >> k);
-  for (unsigned i = 1; i < k; i++) {
-    if ((s[i] & 0xC0) != 0x80) return 0;
-    cp = (cp << 6) | (s[i] & 0x3F);
-  }
-  if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return k;
-}
-
 typedef struct {
   char *p;
   size_t n, cap; /* used, size of p (cap 0: measure only) */
@@ -133,7 +116,7 @@ static void quote(Out *o, const char *line, size_t len, int col, int width) {
   /* byte offset of the column (col counts UTF-8 code points; past the end: the end) */
   size_t off = 0;
   for (int c = 1; c < col && off < len; c++) {
-    size_t k = utf8_seq(t + off, len - off);
+    size_t k = utf8_decode(t + off, len - off, NULL);
     off += k ? k : 1;
   }
   size_t ws = 0, we = len;
@@ -159,7 +142,7 @@ static void quote(Out *o, const char *line, size_t len, int col, int width) {
     np = 3;
   }
   for (size_t i = ws; i < we;) {
-    size_t k = utf8_seq(t + i, we - i);
+    size_t k = utf8_decode(t + i, we - i, NULL);
     int before = i < off;
     if (k == 0 || t[i] == 0 || (t[i] < 0x20 && t[i] != '\t') || t[i] == 0x7f) {
       put(o, "?", 1);

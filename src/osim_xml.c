@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "osim_impl.h"
+#include "hypoload/fs.h"
 
 xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
   if (len > (size_t)2147483647) {
@@ -47,38 +48,11 @@ xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
 }
 
 char *osim_slurp(OsimRd *rd, const char *path, size_t *len) {
-  FILE *f = fopen(path, "rb");
-  if (!f) {
-    osim_fail(rd, NULL, OSIM_ERR_IO, "cannot open: %s", strerror(errno));
-    return NULL;
-  }
-  size_t cap = 1 << 16, n = 0;
-  char *buf = hl_malloc(cap);
-  while (buf) {
-    size_t got = fread(buf + n, 1, cap - n, f);
-    n += got;
-    if (n < cap) break;
-    char *nb = hl_realloc(buf, cap * 2);
-    if (!nb) {
-      hl_free(buf);
-      buf = NULL;
-      break;
-    }
-    buf = nb;
-    cap *= 2;
-  }
-  int bad = ferror(f);
-  fclose(f);
-  if (!buf) {
-    osim_fail(rd, NULL, OSIM_ERR_NOMEM, "out of memory reading the file");
-    return NULL;
-  }
-  if (bad) {
-    hl_free(buf);
-    osim_fail(rd, NULL, OSIM_ERR_IO, "read error");
-    return NULL;
-  }
-  *len = n;
+  char *buf;
+  HlError fe;
+  int st = fs_read_file(path, NULL, &buf, len, &fe);
+  if (st == HL_ERR_NOMEM) osim_fail(rd, NULL, OSIM_ERR_NOMEM, "out of memory reading the file");
+  else if (st != HL_OK) osim_fail(rd, NULL, OSIM_ERR_IO, "%s", fe.msg);
   return buf;
 }
 

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include "report_impl.h"
+#include "hypoload/fs.h"
 
 void report_options_default(ReportOptions *o) {
   o->title = NULL;
@@ -35,17 +36,10 @@ static int make_dir(const char *path, ReportError *err) {
     errno = ENOTDIR;
     return report_fail(err, REPORT_ERR_IO, path, "cannot use as output directory");
   }
-  /* create missing parents too (mkdir -p) */
-  char buf[4096];
-  if (strlen(path) >= sizeof buf) return report_fail(err, REPORT_ERR_ARG, path, "path too long");
-  strcpy(buf, path);
-  for (char *p = buf + 1; *p; p++) {
-    if (*p != '/') continue;
-    *p = 0;
-    if (mkdir(buf, 0777) != 0 && errno != EEXIST) return report_fail(err, REPORT_ERR_IO, buf, "cannot create directory");
-    *p = '/';
-  }
-  if (mkdir(buf, 0777) != 0 && errno != EEXIST) return report_fail(err, REPORT_ERR_IO, path, "cannot create directory");
+  HlError fe; /* create missing parents too (mkdir -p) */
+  int rc = fs_mkdir_p(path, 0777, &fe);
+  if (rc == HL_ERR_LIMIT) return report_fail(err, REPORT_ERR_ARG, path, "path too long");
+  if (rc != HL_OK) return report_fail(err, REPORT_ERR_IO, fe.file, "cannot create directory");
   return REPORT_OK;
 }
 

@@ -11,6 +11,8 @@
 #include <string.h>
 
 #include "results_impl.h"
+#include "hypoload/fs.h"
+#include "hypoload/utf8.h"
 
 #define MAX_DEPTH 64 /* deeper than any results file; guards the recursive parser */
 
@@ -69,18 +71,6 @@ static JVal *new_val(P *p, JType t) {
   return v;
 }
 
-static void put_utf8(char *o, size_t *k, unsigned cp) {
-  if (cp < 0x80) o[(*k)++] = (char)cp;
-  else if (cp < 0x800) { o[(*k)++] = (char)(0xC0 | (cp >> 6)); o[(*k)++] = (char)(0x80 | (cp & 0x3F)); }
-  else if (cp < 0x10000) {
-    o[(*k)++] = (char)(0xE0 | (cp >> 12)); o[(*k)++] = (char)(0x80 | ((cp >> 6) & 0x3F));
-    o[(*k)++] = (char)(0x80 | (cp & 0x3F));
-  } else {
-    o[(*k)++] = (char)(0xF0 | (cp >> 18)); o[(*k)++] = (char)(0x80 | ((cp >> 12) & 0x3F));
-    o[(*k)++] = (char)(0x80 | ((cp >> 6) & 0x3F)); o[(*k)++] = (char)(0x80 | (cp & 0x3F));
-  }
-}
-
 static int hex4(const char *s, unsigned *out) {
   unsigned v = 0;
   for (int i = 0; i < 4; i++) {
@@ -134,7 +124,7 @@ static const char *parse_string(P *p) {
         }
       }
       if (cp == 0) { perr(p, p->line, col_of(p), "\\u0000 is not allowed in a string"); return NULL; }
-      put_utf8(o, &k, cp); /* \uXXXX (6 bytes) never needs more than 4 UTF-8 bytes */
+      k += utf8_encode(cp, o + k); /* \uXXXX (6 bytes) never needs more than 4 UTF-8 bytes */
       break;
     }
     default: perr(p, p->line, col_of(p) - 1, "unknown escape '\\%c'", e); return NULL;
@@ -727,33 +717,17 @@ int results_parse_json(const char *name, const char *text, size_t len, Results *
 
 int results_read_json(const char *path, Results **out, ResultsError *err) {
   *out = NULL;
-  FILE *f = fopen(path, "rb");
-  if (!f) {
+  char *buf;
+  size_t n;
+  HlError fe;
+  int fst = fs_read_file(path, NULL, &buf, &n, &fe);
+  if (fst != HL_OK) {
+    int code = fst == HL_ERR_NOMEM ? RESULTS_ERR_NOMEM : RESULTS_ERR_IO;
     if (err) {
-      err->status = RESULTS_ERR_IO;
-      snprintf(err->msg, sizeof err->msg, "%s: cannot open: %s", path, strerror(errno));
+      err->status = code;
+      snprintf(err->msg, sizeof err->msg, "%s: %.600s", path, fe.msg);
     }
-    return RESULTS_ERR_IO;
-  }
-  size_t cap = 1 << 16, n = 0;
-  char *buf = hl_malloc(cap);
-  while (buf) {
-    n += fread(buf + n, 1, cap - n, f);
-    if (n < cap) break;
-    char *b = hl_realloc(buf, cap * 2);
-    if (!b) { hl_free(buf); buf = NULL; break; }
-    buf = b;
-    cap *= 2;
-  }
-  int rerr = ferror(f);
-  fclose(f);
-  if (!buf || rerr) {
-    hl_free(buf);
-    if (err) {
-      err->status = buf ? RESULTS_ERR_IO : RESULTS_ERR_NOMEM;
-      snprintf(err->msg, sizeof err->msg, "%s: %s", path, buf ? "read error" : "out of memory");
-    }
-    return buf ? RESULTS_ERR_IO : RESULTS_ERR_NOMEM;
+    return code;
   }
   int st = results_parse_json(path, buf, n, out, err);
   hl_free(buf);

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "sx_impl.h"
+#include "hypoload/fs.h"
 
 extern char **environ;
 
@@ -145,21 +146,6 @@ int sx_func_write_c(const SxFunc *f, const char *symbol, const char *path, SxErr
 }
 
 /* ---- cache and compiler ------------------------------------------------------------------ */
-static int mkdir_p(const char *dir) {
-  char buf[1024];
-  size_t n = strlen(dir);
-  if (n == 0 || n >= sizeof buf) return -1;
-  memcpy(buf, dir, n + 1);
-  for (size_t k = 1; k <= n; k++)
-    if (buf[k] == '/' || buf[k] == 0) {
-      char c = buf[k];
-      buf[k] = 0;
-      if (mkdir(buf, 0777) && errno != EEXIST) return -1;
-      buf[k] = c;
-    }
-  return 0;
-}
-
 static int cache_dir(const SxCodegenOpts *o, char *out, size_t n) {
   const char *x;
   if (o && o->cache_dir)
@@ -241,7 +227,7 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
   if (!cc || !*cc) cc = "cc";
   const char *cflags = o && o->cflags ? o->cflags : "-O2 -ffp-contract=off -fno-math-errno";
   char dir[800], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
-  if (cache_dir(o, dir, sizeof dir) || mkdir_p(dir)) {
+  if (cache_dir(o, dir, sizeof dir) || fs_mkdir_p(dir, 0777, NULL)) {
     sx_err_set(err, SX_ERR_IO, "code cache directory '%s': cannot create it", dir);
     return SX_ERR_IO;
   }

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "hypoload/fs.h"
 #include "hypoload/model.h"
 
 static int set_err(char *err, size_t len, int rc, const char *fmt, ...) {
@@ -291,18 +292,6 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
 }
 
 /* ---- the optimal control solve ---------------------------------------------------------------- */
-static int mkdir_p(const char *dir) {
-  char buf[1024];
-  snprintf(buf, sizeof buf, "%s", dir);
-  for (char *q = buf + 1; *q; q++) {
-    if (*q != '/') continue;
-    *q = 0;
-    mkdir(buf, 0777);
-    *q = '/';
-  }
-  return mkdir(buf, 0777) && errno != EEXIST ? -1 : 0;
-}
-
 /* A hop's kinematics and GRF files (the GRF file also holds the support column bwss_force_vy),
  * uncropped, through the named data pipeline. */
 static int load_hop(const char *name, const char *kin, const char *grf, const char *pipeline, double mass,
@@ -344,7 +333,7 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
   snprintf(kp, sizeof kp, "%s/%s.mot", tdir, name);
   snprintf(gp, sizeof gp, "%s/%s_grf.mot", tdir, name);
   DataError de = {0, ""};
-  if (mkdir_p(tdir)) rc = set_err(err, errlen, -1, "synth: cannot create directory '%s'", tdir);
+  if (fs_mkdir_p(tdir, 0777, NULL)) rc = set_err(err, errlen, -1, "synth: cannot create directory '%s'", tdir);
   if (!rc && (data_table_write(K, kp, 1, &de) || data_table_write(G, gp, 0, &de))) rc = set_err(err, errlen, -1, "synth: %s", de.msg);
   data_table_free(K), data_table_free(G);
   if (rc) return rc;
@@ -535,7 +524,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     S.periodic = 1, S.T = T, S.shift = tdc - rec->before;
     t0 = 0, t1 = rec->before + rec->cycles * T + rec->after;
   }
-  if (mkdir_p(dir)) return set_err(err, errlen, -1, "synth: cannot create directory '%s'", dir);
+  if (fs_mkdir_p(dir, 0777, NULL)) return set_err(err, errlen, -1, "synth: cannot create directory '%s'", dir);
   Rng g = {nz->seed * 0x2545F4914F6CDD1DULL + 1, 0, 0};
   int n = r->ncoords, nm = r->nmuscles, nj = r->njoints;
   size_t nr = (size_t)floor((t1 - t0) / nz->dt + 1e-9) + 1;

@@ -1,0 +1,78 @@
+/* fs.c: creating a directory tree and reading a whole file, with the failure in an HlError. */
+#include "hypoload/fs.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include "hypoload/arena.h"
+
+enum { FS_PATH_MAX = 4096, FS_READ_CHUNK = 1 << 16 };
+
+static int fail(HlError *e, int code, const char *path, int saved_errno, const char *fmt,
+                const char *reason) {
+  hl_error_at(e, code, (HlLoc){path, 0, 0}, fmt, reason);
+  errno = saved_errno;
+  return code;
+}
+
+int fs_mkdir_p(const char *dir, mode_t mode, HlError *e) {
+  char buf[FS_PATH_MAX];
+  size_t n = strlen(dir);
+  if (n == 0) return fail(e, HL_ERR_IO, dir, ENOENT, "%s", "cannot create directory");
+  if (n >= sizeof buf) return fail(e, HL_ERR_LIMIT, dir, ENAMETOOLONG, "%s", "path too long");
+  memcpy(buf, dir, n + 1);
+  for (char *p = buf + 1; *p; p++) {
+    if (*p != '/') continue;
+    *p = '\0';
+    if (mkdir(buf, mode) != 0 && errno != EEXIST)
+      return fail(e, HL_ERR_IO, buf, errno, "%s", "cannot create directory");
+    *p = '/';
+  }
+  if (mkdir(buf, mode) != 0 && errno != EEXIST)
+    return fail(e, HL_ERR_IO, dir, errno, "%s", "cannot create directory");
+  return HL_OK;
+}
+
+int fs_read_file(const char *path, const FsReadOpts *opt, char **data, size_t *len, HlError *e) {
+  *data = NULL;
+  if (len) *len = 0;
+  size_t max = opt ? opt->max_bytes : 0;
+  size_t cap = FS_READ_CHUNK;
+  if (opt && (opt->regular_only || max)) {
+    struct stat st;
+    if (stat(path, &st) != 0) return fail(e, HL_ERR_IO, path, errno, "cannot open: %s", strerror(errno));
+    if ((opt->regular_only && !S_ISREG(st.st_mode)) || (max && (size_t)st.st_size > max))
+      return fail(e, HL_ERR_LIMIT, path, errno, "%s", "not a regular file or too large");
+    if (S_ISREG(st.st_mode)) cap = (size_t)st.st_size + 1;
+  }
+  FILE *f = fopen(path, "rb");
+  if (!f) return fail(e, HL_ERR_IO, path, errno, "cannot open: %s", strerror(errno));
+  size_t n = 0;
+  char *buf = hl_malloc(cap);
+  while (buf) {
+    n += fread(buf + n, 1, cap - n, f);
+    if (n < cap) break;
+    if (max && cap > max) break; /* more than max bytes read: refused below */
+    char *nb = hl_realloc(buf, cap * 2);
+    if (!nb) {
+      hl_free(buf);
+      buf = NULL;
+      break;
+    }
+    buf = nb;
+    cap *= 2;
+  }
+  int bad = ferror(f), saved = errno;
+  fclose(f);
+  if (!buf) return fail(e, HL_ERR_NOMEM, path, ENOMEM, "%s", "out of memory");
+  if (bad || (max && n > max)) {
+    hl_free(buf);
+    if (bad) return fail(e, HL_ERR_IO, path, saved, "%s", "read error");
+    return fail(e, HL_ERR_LIMIT, path, EFBIG, "%s", "not a regular file or too large");
+  }
+  buf[n] = '\0';
+  *data = buf;
+  if (len) *len = n;
+  return HL_OK;
+}
