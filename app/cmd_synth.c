@@ -81,7 +81,7 @@ static void grf_stats(const TrackResult *r, double bw, double *contact, double *
   }
 }
 
-/* one periodic cycle: contact time (the intervals whose vertical GRF control exceeds 20 N; the
+/* one periodic cycle: contact time (the intervals whose vertical GRF control exceeds TRACK_STANCE_N; the
  * control is constant over its interval), peak and impulse (its integral) of the vertical GRF */
 static void grf_stats_periodic(const TrackResult *r, double T, double bw, double *contact, double *peak, double *impulse) {
   int nt = r->nt;

@@ -141,7 +141,7 @@ int cli_table(int argc, char **argv) {
     if (data_events_detect(t->time, data_table_col(t, c), t->nrows, NULL, &a, &ev) == 0) {
       printf("events:   %s: %zu touchdowns", t->names[c], ev.ntd);
       for (size_t k = 0; k < ev.ntd && k < 8; k++) printf("%s%.4g", k ? ", " : " at ", ev.td[k]);
-      printf("%s; %zu take-offs (20 N threshold)\n", ev.ntd > 8 ? ", ..." : "", ev.nto);
+      printf("%s; %zu take-offs (%g N threshold)\n", ev.ntd > 8 ? ", ..." : "", ev.nto, DATA_STANCE_N);
     }
     arena_free(&a);
   }

@@ -283,7 +283,8 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   if (!terms) goto oom;
   for (int i = 0; i < r->nterms; i++) terms[i] = (ResultsTerm){r->term_name[i], r->term[i]};
   if (results_terms_set(R, j, terms, (size_t)r->nterms) < 0) goto oom;
-  /* tracking: every coordinate (Hicks et al. 2015, the strict ends: 2 deg, 2 cm), each GRF's
+  /* tracking: every coordinate (the strict ends of Hicks et al. 2015: RESULTS_RMS_ROTATION_STRICT,
+   * RESULTS_RMS_TRANSLATION), each GRF's
    * vertical component (BW), the moments where the trial has inverse dynamics (N m/kg) */
   ResultsTracking *tk = arena_calloc(a, (size_t)(2 * nc + r->ngrf + 1), sizeof *tk);
   ResultsReserve *rv = arena_calloc(a, (size_t)nc + 1, sizeof *rv);
@@ -294,7 +295,8 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
     double sc = tr_ ? 1 : 180 / M_PI, mx = 0;
     for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->q[k * nc + c] - r->q_ref[k * nc + c]));
     tk[ntk++] = (ResultsTracking){m->coords[c].name, tr_ ? "translation" : "rotation", tr_ ? "m" : "deg",
-                                  r->rmse[c] * sc, mx * sc, tr_ ? 0.02 : 2.0, 0};
+                                  r->rmse[c] * sc, mx * sc,
+                                  tr_ ? RESULTS_RMS_TRANSLATION : RESULTS_RMS_ROTATION_STRICT, 0};
   }
   for (int gi = 0; gi < r->ngrf; gi++) {
     double e = 0, mx = 0;

@@ -104,14 +104,13 @@ void results_reserve_check(ResultsReserve *r) {
   r->pass = fabs(r->peak_reserve) <= r->limit;
 }
 
-/* RMSE limits. Rotations and translations: Hicks et al. 2015 (RMS joint-angle error below
- * 2-5 deg, translations below 2 cm); we take the upper ends. GRF and moments: Hicks et al.
- * give no number (compare with the experimental SD); project defaults, docs/RESULTS.md. */
+/* The default RMSE limits (RESULTS_THRESHOLD_LIST): the upper ends of Hicks et al. 2015 for
+ * rotations and translations, the project's defaults for GRF and moments. */
 double results_tracking_threshold(const char *kind) {
-  if (strcmp(kind, "rotation") == 0) return 5.0;     /* deg */
-  if (strcmp(kind, "translation") == 0) return 0.02; /* m */
-  if (strcmp(kind, "grf") == 0) return 0.1;          /* BW */
-  if (strcmp(kind, "moment") == 0) return 0.25;      /* N*m/kg */
+  if (strcmp(kind, "rotation") == 0) return RESULTS_RMS_ROTATION;
+  if (strcmp(kind, "translation") == 0) return RESULTS_RMS_TRANSLATION;
+  if (strcmp(kind, "grf") == 0) return RESULTS_RMS_GRF;
+  if (strcmp(kind, "moment") == 0) return RESULTS_RMS_MOMENT;
   return NAN;
 }
 

@@ -513,7 +513,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     if (!isnan(r->x0_periodic_err) && r->x0_periodic_err > 1e-3)
       return set_err(err, errlen, -1, "synth: the solution is not periodic (largest |x(T) - x(0)| %.3g), so it cannot be tiled", r->x0_periodic_err);
     if (isnan(r->x0_periodic_err)) return set_err(err, errlen, -1, "synth: tiling needs a periodic solution (synth_solve with periodic = 1)");
-    /* the cycle's touchdown: the start of its first contact interval (vertical u_GRF > 20 N),
+    /* the cycle's touchdown: the start of its first contact interval (vertical u_GRF > TRACK_STANCE_N),
      * which the mesh may put up to half an interval before the template's */
     double tdc = synth_cycle_touchdown(h);
     for (int k = 0; k < r->nt; k++)

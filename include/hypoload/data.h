@@ -181,8 +181,13 @@ int data_gcvspl(const double *t, const double *y, const double *w, size_t n, int
 /* Gait events and cropping                                                                 */
 /* ---------------------------------------------------------------------------------------- */
 
+/* N: the vertical GRF above which a foot counts as in contact. The one value of this rule:
+ * the event detector's default threshold, the tracker's stance threshold (TRACK_STANCE_N) and the
+ * contact intervals of a synthesised hop all use it. */
+#define DATA_STANCE_N 20.0
+
 typedef struct {
-  double threshold;  /* N; touchdown when vertical GRF rises through it (default 20 N) */
+  double threshold;  /* N; touchdown when vertical GRF rises through it (default DATA_STANCE_N) */
   double hysteresis; /* N; contact ends only below threshold - hysteresis (default 5 N) */
   double min_contact;/* s; shorter contacts are ignored as noise (default 0.02 s) */
   double min_flight; /* s; shorter gaps between contacts are bridged (default 0.02 s) */

@@ -64,9 +64,28 @@ typedef struct {
   double impulse; /* integral over the cycle (trapezoidal) */
 } ResultsPeakImpulse;
 
+/* The tracking-error limits, one table. Every limit is on the RMS error over the analysed window
+ * (none is a peak limit). Hicks JL, Uchida TK, Seth A, Rajagopal A, Delp SL (2015), "Is my model
+ * good enough? Best practices for verification and validation of musculoskeletal models and
+ * simulations of movement", J Biomech Eng 137(2):020905, asks for an RMS joint-angle error below
+ * 2-5 deg and translations below 2 cm. Two rotation limits exist on purpose: the tracking
+ * executor and track_result_hicks hold a solution to the strict end (2 deg); a results file
+ * whose tracking entry names no threshold is judged by the lenient end (5 deg). GRF and moment
+ * limits are this project's defaults: Hicks et al. give no number for them (docs/RESULTS.md).
+ * ORDER: name, value, unit, source. */
+#define RESULTS_THRESHOLD_LIST(X)                                                              \
+  X(RESULTS_RMS_ROTATION_STRICT, 2.0, "deg", "Hicks et al. 2015, strict end of 2-5 deg")      \
+  X(RESULTS_RMS_ROTATION, 5.0, "deg", "Hicks et al. 2015, upper end of 2-5 deg")               \
+  X(RESULTS_RMS_TRANSLATION, 0.02, "m", "Hicks et al. 2015, below 2 cm")                       \
+  X(RESULTS_RMS_GRF, 0.1, "BW", "project default (none in Hicks et al. 2015)")                 \
+  X(RESULTS_RMS_MOMENT, 0.25, "N*m/kg", "project default (none in Hicks et al. 2015)")
+
+#define RESULTS_THRESHOLD_CONST(name, value, unit, source) static const double name = value;
+RESULTS_THRESHOLD_LIST(RESULTS_THRESHOLD_CONST)
+#undef RESULTS_THRESHOLD_CONST
+
 /* Tracking error of one signal. kind: "rotation" (deg), "translation" (m), "grf" (BW),
- * "moment" (N*m/kg). threshold: RMSE limit (Hicks et al. 2015 for rotations and translations;
- * project defaults for GRF and moments, docs/RESULTS.md); pass = rmse <= threshold. */
+ * "moment" (N*m/kg). threshold: RMSE limit (RESULTS_THRESHOLD_LIST above); pass = rmse <= threshold. */
 typedef struct {
   const char *name, *kind, *unit;
   double rmse, max_error, threshold;

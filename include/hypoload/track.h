@@ -40,8 +40,8 @@
 
 enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 #define TRACK_CONTACT_K 1e6 /* N/m^2: the spheres' stiffness K, initial guess (paper and code) */
-#define TRACK_STANCE_N 20.0 /* N: vertical GRF above which a foot counts as in contact
-                               (stance_threshold's default; data.h's event default is also 20 N) */
+#define TRACK_STANCE_N DATA_STANCE_N /* N: vertical GRF above which a foot counts as in contact
+                                        (stance_threshold's default; data.h's one value) */
 
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
