@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "cmd_id.h"
 #include "hypoload/arena.h"
+#include "hypoload/fs.h"
 #include "hypoload/data.h"
 #include "hypoload/error.h"
 #include "hypoload/model.h"
@@ -64,24 +65,10 @@ static void job_free(Job *j) {
   hl_free(j->merged);
 }
 
+/* The whole file (NUL-terminated), or NULL when it cannot be read. */
 static char *slurp(const char *path, size_t *len) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return NULL;
   char *buf = NULL;
-  if (fseek(f, 0, SEEK_END) == 0) {
-    long n = ftell(f);
-    if (n >= 0 && fseek(f, 0, SEEK_SET) == 0 && (buf = hl_malloc((size_t)n + 1))) {
-      if (fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        hl_free(buf);
-        buf = NULL;
-      } else {
-        buf[n] = 0;
-        *len = (size_t)n;
-      }
-    }
-  }
-  fclose(f);
-  return buf;
+  return fs_read_file(path, NULL, &buf, len, NULL) == HL_OK ? buf : NULL;
 }
 
 /* The model's text with the objects of a ForceSet file appended to its ForceSet (OpenSim's

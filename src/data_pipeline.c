@@ -13,7 +13,7 @@
 /* ---- events --------------------------------------------------------------------------- */
 
 void data_event_defaults(DataEventOptions *o) {
-  o->threshold = 20.0;
+  o->threshold = DATA_STANCE_N;
   o->hysteresis = 5.0;
   o->min_contact = 0.02;
   o->min_flight = 0.02;

@@ -1,6 +1,8 @@
 /* track_solve.c: the transcribed problem, its guesses, the IPOPT solves and their diagnostics. */
 #include "track_impl.h"
 
+#include "hypoload/results.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -331,7 +333,7 @@ void track_result_free(TrackResult *r) {
 
 int track_result_hicks(const TrackResult *r, const OsimModel *m) {
   int over = 0;
-  for (int c = 0; c < r->ncoords; c++) over += r->rmse[c] > (is_trans(m, c) ? 0.02 : 2 * M_PI / 180);
+  for (int c = 0; c < r->ncoords; c++) over += r->rmse[c] > (is_trans(m, c) ? RESULTS_RMS_TRANSLATION : RESULTS_RMS_ROTATION_STRICT * M_PI / 180);
   return over;
 }
 
