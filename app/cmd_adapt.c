@@ -267,9 +267,9 @@ static size_t split_list(char *s, const char **part, size_t max) {
 static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurve *out, char *msg, size_t msg_size) {
   DataReadOptions ro = {.format = DATA_FMT_AUTO, .keep_degrees = 1};
   DataTable *t = NULL;
-  DataError de;
-  if (data_table_read(path, &ro, &t, &de) != DATA_OK)
-    return fail(de.status == DATA_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, msg, msg_size, "%s", de.msg);
+  HlError de;
+  if (data_table_read(path, &ro, &t, &de) != HL_OK)
+    return fail(de.code == HL_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, msg, msg_size, "%s", de.msg);
   int st = ADAPT_OK;
   long col[MAX_COLS];
   for (size_t j = 0; j < cs->n_cols; j++) {

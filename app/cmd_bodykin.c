@@ -49,7 +49,7 @@ static long column(const DataTable *t, const char *name, int speed) {
 /* Fill x[r*n + c] from table t (SI units); returns nonzero after printing an error. */
 static int load(const char *path, const OsimModel *m, const ModelTree *tr, size_t nrows_want, DataTable **tp,
                 double **xp) {
-  DataError de;
+  HlError de;
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
   if (data_table_read(path, &ro, tp, &de)) return ERR("%s", de.msg);
   const DataTable *t = *tp;
@@ -102,7 +102,7 @@ static int write_table(const char *path, const char *title, const ModelTree *tr,
     }
   }
   (void)is_pos;
-  DataError de;
+  HlError de;
   int rc = data_table_write(o, path, 1, &de);
   data_table_free(o);
   return rc ? ERR("%s", de.msg) : 0;
@@ -139,8 +139,8 @@ int cli_bodykin(int argc, char **argv) {
   double *q = NULL, *u = NULL, *ud = NULL, *pos = NULL, *vel = NULL, *acc = NULL, *w = NULL;
   SxFunc *f = NULL;
   char *vp = NULL, *ap = NULL;
-  OsimErr oe;
-  ModelErr me;
+  HlError oe;
+  HlError me;
   int rc = CLI_USER_ERROR;
   if (osim_read_file(model, &m, &oe)) { ERR("%s", oe.msg); goto done; }
   for (int i = 0; i < m->nwarnings; i++) fprintf(stderr, "%s\n", m->warnings[i]);

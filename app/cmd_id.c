@@ -16,8 +16,8 @@
 
 int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped, char *msg,
                          size_t cap) {
-  OsimErr oe;
-  DataError de;
+  HlError oe;
+  HlError de;
   memset(l, 0, sizeof *l);
   *dropped = 0;
   if (max > MODEL_CLI_MAX_LOADS) max = MODEL_CLI_MAX_LOADS;
@@ -129,9 +129,9 @@ static void job_free(Job *j) {
 
 static int run(Job *j, const char *model, const char *coords, const char *loads, double filter, const char *outp,
                double from, double to) {
-  OsimErr oe;
-  ModelErr me;
-  DataError de;
+  HlError oe;
+  HlError me;
+  HlError de;
   if (osim_read_file(model, &j->m, &oe)) return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
   const OsimModel *m = j->m;
   for (int i = 0; i < m->nwarnings; i++) fprintf(stderr, "%s\n", m->warnings[i]);

@@ -97,11 +97,11 @@ int cli_inspect(int argc, char **argv) {
     return CLI_USER_ERROR;
   }
   OsimModel *m;
-  OsimErr err;
+  HlError err;
   int st = osim_read_file(path, &m, &err);
-  if (st != OSIM_OK) {
+  if (st != HL_OK) {
     fprintf(stderr, "hypoload inspect: %s\n", err.msg);
-    return st == OSIM_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
   }
   print_model(m);
   osim_free(m);

@@ -177,9 +177,9 @@ int cli_paths(int argc, char **argv) {
   }
   int rc = CLI_USER_ERROR;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   DataTable *mot = NULL, *res = NULL;
-  DataError de = {0};
+  HlError de = {0};
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
   char msg[640];

@@ -88,11 +88,11 @@ int cli_report(int argc, char **argv) {
   if (!in) return user_error("a study file or --results FILE is required", NULL);
   if (!out) return user_error("--out DIR is required", NULL);
   Results *r = NULL;
-  ResultsError rerr;
+  HlError rerr;
   int st = results_read_json(in, &r, &rerr);
   if (st < 0) {
     fprintf(stderr, "hypoload report: %s\n", rerr.msg);
-    return st == RESULTS_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
   }
   if (reanalyse)
     for (size_t i = 0; i < r->njobs; i++) {

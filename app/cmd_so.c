@@ -138,9 +138,9 @@ static int exit_code(int st) {
 static void loads_at(double t, double *ld, void *ud) { model_cli_loads_eval(ud, t, ld); }
 
 static int run(Job *j, const Args *A) {
-  OsimErr oe;
-  ModelErr me;
-  DataError de;
+  HlError oe;
+  HlError me;
+  HlError de;
   HlError he;
   char msg[1024];
   if (A->acts) {

@@ -143,7 +143,7 @@ int cli_synth(int argc, char **argv) {
   }
   const HlSubject *subj = &p->subjects[0];
   const HlModel *hm = &p->models[subj->model];
-  OsimErr oe;
+  HlError oe;
   memset(&oe, 0, sizeof oe);
   if (osim_read_file(hm->resolved, &m, &oe)) {
     fprintf(stderr, "%s\n", oe.msg);

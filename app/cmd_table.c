@@ -47,11 +47,11 @@ static int show_pipeline(const DataTable *t, const char *name, double cutoff, do
   for (size_t c = 0; c < t->ncols; c++)
     if (strcmp(t->units[c], "N") == 0) role = DATA_ROLE_FORCES;
   DataReference *r;
-  DataError err = {0};
+  HlError err = {0};
   int st = data_reference_build(t, NULL, 0, role, &p, mass * 9.81, &r, &err);
   if (st) {
     fprintf(stderr, "%s\n", err.msg);
-    return st == DATA_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
   }
   printf("pipeline: %s, cut-off %.4g Hz%s, %s; %zu output rows from %.8g s\n", name, p.cutoff,
          p.normalise_forces ? ", forces in BW" : "", role == DATA_ROLE_FORCES ? "forces" : "kinematics",
@@ -111,12 +111,12 @@ int cli_table(int argc, char **argv) {
     return CLI_USER_ERROR;
   }
   DataTable *t = NULL;
-  DataError err = {0};
+  HlError err = {0};
   DataReadOptions opt = {.format = DATA_FMT_AUTO, .keep_degrees = degrees};
   int st = data_table_read(path, &opt, &t, &err);
   if (st) {
     fprintf(stderr, "%s\n", err.msg);
-    return st == DATA_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
   }
   double t0 = t->time[0], t1 = t->time[t->nrows - 1];
   printf("file:     %s\n", t->path);

@@ -133,7 +133,7 @@ static int write_table(const TrackResult *r, const Cols *c, const char *title, c
   for (size_t j = 0; j < c->n; j++) memcpy(data_table_col(t, j), c->cols[j], (size_t)r->nt * sizeof(double));
   char path[4200];
   snprintf(path, sizeof path, "%s/%s", dir, file);
-  DataError de;
+  HlError de;
   int st = data_table_write(t, path, 0, &de);
   data_table_free(t);
   if (st) return (void)snprintf(msg, cap, "%s", de.msg), -1;
@@ -389,7 +389,7 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   }
 #undef COL
   if (results_series_set(R, j, (size_t)nt, r->t, ncol, names, groups, units, data) < 0) goto oom;
-  ResultsError re;
+  HlError re;
   if (results_analyse_job(R, j, &re) < 0) {
     snprintf(msg, cap, "analyses: %s", re.msg);
     results_free(R);
@@ -434,7 +434,7 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     snprintf(msg, cap, "job %s: the subject has no model (give it `model = osim(\"...\")`)", hj->key);
     goto done;
   }
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(hm->resolved, &m, &oe)) {
     snprintf(msg, cap, "%s", oe.msg);
     goto done;
@@ -539,7 +539,7 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
   JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};
   if (job_results(&x, &R, msg, cap) || write_stos(m, &s, &r, job->out_dir, msg, cap)) goto done;
-  ResultsError re;
+  HlError re;
   snprintf(path, sizeof path, "%s/series.sto", job->out_dir);
   R->jobs[0].sto = "series.sto";
   if (results_write_sto(&R->jobs[0], path, &re) < 0) {
@@ -596,7 +596,7 @@ static int copy_job(Results *r, const ResultsJob *sj, const char *sto, char *msg
       (s->nrows && results_series_set(r, j, s->nrows, s->time, s->ncols, s->names, s->groups, s->units, s->data) < 0))
     goto oom;
   if (j->series.nrows >= 2 && j->t0 < j->t1) {
-    ResultsError re;
+    HlError re;
     if (results_analyse_job(r, j, &re) < 0) return (void)snprintf(msg, cap, "%s", re.msg), -1;
   }
   return 0;
@@ -734,7 +734,7 @@ int track_run_check_subjects(const HlPlan *p, FILE *out) {
     const HlModel *hm = sub->model >= 0 && (size_t)sub->model < p->nmodels ? &p->models[sub->model] : NULL;
     if (isnan(sub->specific_tension) || !hm || !hm->resolved) continue;
     OsimModel *m = NULL;
-    OsimErr oe;
+    HlError oe;
     if (osim_read_file(hm->resolved, &m, &oe)) continue; /* the jobs report an unreadable model */
     int bad = 0;
     char names[256] = "";
@@ -777,13 +777,13 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
     size_t len;
     char *desc = run_job_describe(p, i, ex, hash, &len, m, sizeof m);
     Results *one = NULL;
-    ResultsError re;
+    HlError re;
     if (desc) {
       hl_free(desc);
       snprintf(path, sizeof path, "%s/cache/%s/" TRACK_RUN_RECORD, out_dir, hash);
       if (access(path, F_OK) == 0 && results_read_json(path, &one, &re) < 0) {
         snprintf(msg, cap, "%s", re.msg);
-        rc = re.status == RESULTS_ERR_NOMEM ? -2 : -1;
+        rc = re.code == HL_ERR_NOMEM ? -2 : -1;
         break;
       }
     }
@@ -842,9 +842,9 @@ static int write_trials(const Results *r, const char *out, char *msg, size_t cap
     for (char *c = name; *c; c++)
       if (*c == '/' || *c == ' ' || *c == '\\') *c = '_';
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    ResultsError err;
+    HlError err;
     if (results_write_sto(j, path, &err) < 0)
-      return (void)snprintf(msg, cap, "%s", err.msg), err.status == RESULTS_ERR_NOMEM ? -2 : -1;
+      return (void)snprintf(msg, cap, "%s", err.msg), err.code == HL_ERR_NOMEM ? -2 : -1;
   }
   return 0;
 }
@@ -852,17 +852,17 @@ static int write_trials(const Results *r, const char *out, char *msg, size_t cap
 int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, char *msg, size_t cap) {
   ReportOptions d;
   if (!o) report_options_default(&d), o = &d;
-  ReportError err;
+  HlError err;
   int st = report_write(r, o, dir, &err);
-  if (st < 0) return (void)snprintf(msg, cap, "%s", err.msg), st == REPORT_ERR_NOMEM || st == REPORT_ERR_PLOT ? -2 : -1;
+  if (st < 0) return (void)snprintf(msg, cap, "%s", err.msg), st == HL_ERR_NOMEM || st == HL_ERR_TOOL ? -2 : -1;
   return sto ? write_trials(r, dir, msg, cap) : 0;
 }
 
 int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, char *msg, size_t cap) {
   char path[4200];
   snprintf(path, sizeof path, "%s/results.json", out_dir);
-  ResultsError re;
+  HlError re;
   if (results_write_json(r, path, &re) < 0)
-    return (void)snprintf(msg, cap, "%s", re.msg), re.status == RESULTS_ERR_NOMEM ? -2 : -1;
+    return (void)snprintf(msg, cap, "%s", re.msg), re.code == HL_ERR_NOMEM ? -2 : -1;
   return track_run_report(r, NULL, 1, report_dir, msg, cap);
 }

@@ -10,7 +10,7 @@
  * theta_k = (2k-1) pi / (2 order): s = (1/K) (1 - z^-1)/(1 + z^-1). */
 int data_butter_lowpass(int order, double fc, double fs, DataButter *f) {
   if (order < 1 || order > DATA_BUTTER_MAX_ORDER || !(fs > 0) || !(fc > 0) || !(fc < 0.5 * fs))
-    return DATA_ERR_ARG;
+    return HL_ERR_INPUT;
   memset(f, 0, sizeof *f);
   f->order = order;
   f->fc = fc;
@@ -95,7 +95,7 @@ static size_t padlen_for(const DataButter *f, size_t n) {
 size_t data_filtfilt_work(const DataButter *f, size_t n) { return 2 * (n + 2 * padlen_for(f, n)); }
 
 int data_filtfilt(const DataButter *f, const double *x, size_t n, double *y, double *work) {
-  if (n < 2) return DATA_ERR_ARG;
+  if (n < 2) return HL_ERR_INPUT;
   size_t p = padlen_for(f, n), m = n + 2 * p;
   double *e = work, *g = work + m;
   for (size_t i = 0; i < p; i++) {
@@ -125,7 +125,7 @@ static void iir3_pass(const double *B, const double *A, const double *x, size_t 
 
 int data_lowpass_opensim(double dt, double fc, const double *x, size_t n, double *y,
                          double *work) {
-  if (n < 4 || !(dt > 0) || !(fc > 0)) return DATA_ERR_ARG;
+  if (n < 4 || !(dt > 0) || !(fc > 0)) return HL_ERR_INPUT;
   double fs = 1.0 / dt;
   if (fc >= 0.5 * fs) fc = 0.49 * fs; /* OpenSim clamps the same way */
   DataButter f;

@@ -63,7 +63,7 @@ static int build_DE(Gcv *G, const double *t) {
     }
   }
   double *U = hl_malloc((n + 2 * (size_t)MMAX) * sizeof(double));
-  if (!U) return DATA_ERR_NOMEM;
+  if (!U) return HL_ERR_NOMEM;
   double h0 = t[1] - t[0], h1 = t[n - 1] - t[n - 2];
   for (int i = 0; i < MMAX; i++) {
     U[i] = t[0] - (double)(MMAX - i) * h0;
@@ -129,7 +129,7 @@ static int solve_p(Gcv *G, const double *y, double p, double *rss, double *trIA)
       double l = G->L[i * (size_t)W + (i - k)];
       v -= l * l * G->Dg[k];
     }
-    if (!(v > 0) || !isfinite(v)) return DATA_ERR_NUMERIC;
+    if (!(v > 0) || !isfinite(v)) return HL_ERR_NUMERIC;
     G->Dg[i] = v;
   }
   /* gamma = M^-1 D y */
@@ -194,7 +194,7 @@ static int natural_interp(const double *t, const double *v, size_t n, int m, Dat
   int K = 2 * m - 1;
   size_t nc = n + (size_t)K - 1;
   DataSpline *s = data_spline_alloc(K, nc);
-  if (!s) return DATA_ERR_NOMEM;
+  if (!s) return HL_ERR_NOMEM;
   double *U = s->knots;
   for (int j = 0; j <= K; j++) {
     U[j] = t[0];
@@ -208,7 +208,7 @@ static int natural_interp(const double *t, const double *v, size_t n, int m, Dat
   double *ab = hl_calloc(ldab * nc, sizeof(double));
   if (!ab) {
     data_spline_free(s);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   double ders[64];
   size_t row = 0;
@@ -243,17 +243,17 @@ int data_gcvspl(const double *t, const double *y, const double *w, size_t n, int
                 DataGcvMode mode, double val, DataSpline **out, DataGcvInfo *info) {
   *out = NULL;
   if (info) memset(info, 0, sizeof *info);
-  if (m < 1 || m > MMAX || n < 2 || n < (size_t)m + 1) return DATA_ERR_ARG;
+  if (m < 1 || m > MMAX || n < 2 || n < (size_t)m + 1) return HL_ERR_INPUT;
   for (size_t i = 0; i < n; i++)
     if (!isfinite(t[i]) || !isfinite(y[i]) || (i && !(t[i] > t[i - 1])) || (w && !(w[i] > 0)))
-      return DATA_ERR_ARG;
+      return HL_ERR_INPUT;
   if (mode == DATA_GCV_INTERP || (mode == DATA_GCV_GIVEN_P && val == 0.0)) {
     if (info) info->dof = (double)n;
     return natural_interp(t, y, n, m, out);
   }
   if ((mode == DATA_GCV_GIVEN_P && !(val > 0)) ||
       (mode == DATA_GCV_DOF && !(val > m && val < (double)n)))
-    return DATA_ERR_ARG;
+    return HL_ERR_INPUT;
   Gcv G;
   memset(&G, 0, sizeof G);
   G.n = n;
@@ -262,7 +262,7 @@ int data_gcvspl(const double *t, const double *y, const double *w, size_t n, int
   G.w = w;
   size_t W = (size_t)m + 1, N = G.N;
   double *mem = hl_malloc((6 * N * W + 2 * N + n) * sizeof(double));
-  if (!mem) return DATA_ERR_NOMEM;
+  if (!mem) return HL_ERR_NOMEM;
   memset(mem, 0, (6 * N * W + 2 * N + n) * sizeof(double));
   G.D = mem;
   G.E = G.D + N * W;

@@ -4,10 +4,11 @@
 
 #include <stddef.h>
 
+#include "hypoload/error.h"
 #include "hypoload/data.h"
 
 /* Fills e (may be NULL) with "file:line:col: message"; line/col 0 are left out. Returns status. */
-int data_fail(DataError *e, int status, const char *file, size_t line, size_t col,
+int data_fail(HlError *e, int status, const char *file, size_t line, size_t col,
               const char *fmt, ...) __attribute__((format(printf, 6, 7)));
 
 /* Band matrix in LAPACK dgbsv layout: n columns of ldab = 2*kl + ku + 1 entries; A(i,j) lives at
@@ -20,7 +21,7 @@ static inline double *data_band_at(double *ab, int kl, int ku, size_t i, size_t 
  * pivoting; ab is overwritten. Returns 0, or -1 on a zero pivot. */
 int data_band_solve(size_t n, int kl, int ku, double *ab, double *b, size_t nrhs);
 /* The last step of every spline fit: solves the band system (n unknowns) for s->coef and frees
- * ab; on success *out = s and 0, on a zero pivot s is freed and DATA_ERR_NUMERIC returned. */
+ * ab; on success *out = s and 0, on a zero pivot s is freed and HL_ERR_NUMERIC returned. */
 struct DataSpline;
 int data_spline_solve(struct DataSpline *s, size_t n, int kl, int ku, double *ab, struct DataSpline **out);
 
@@ -67,7 +68,7 @@ size_t data_split_fields(const char *b, const char *e, char sep, DataField *f, s
 typedef struct {
   DataLines L;
   DataTable *t;
-  DataError *err;
+  HlError *err;
   DataReadOptions opt;
   /* growable row-major values: time then ncols values per row */
   double *rows;         /* .trc rows, row-major */
@@ -93,7 +94,7 @@ int data_find_duplicate(Arena *a, const char **names, size_t n, size_t *later, s
 
 int data_storage_parse(DataReader *R); /* .mot/.sto/CSV header and rows */
 int data_trc_parse(DataReader *R);     /* .trc header and rows */
-int data_storage_write(const DataTable *t, const char *path, int in_degrees, int csv, DataError *err);
-int data_trc_write(const DataTable *t, const char *path, DataError *err);
+int data_storage_write(const DataTable *t, const char *path, int in_degrees, int csv, HlError *err);
+int data_trc_write(const DataTable *t, const char *path, HlError *err);
 
 #endif

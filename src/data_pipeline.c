@@ -35,14 +35,14 @@ int data_events_detect(const double *t, const double *fy, size_t n, const DataEv
     data_event_defaults(&d);
     o = &d;
   }
-  if (n < 2 || !(o->hysteresis >= 0)) return DATA_ERR_ARG;
+  if (n < 2 || !(o->hysteresis >= 0)) return HL_ERR_INPUT;
   /* contacts as (start, end); NaN = before the data / after it */
   size_t cap = n / 2 + 2, nc = 0;
   double *cs = hl_malloc(cap * sizeof(double)), *ce = hl_malloc(cap * sizeof(double));
   if (!cs || !ce) {
     hl_free(cs);
     hl_free(ce);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   double on = o->threshold, off = o->threshold - o->hysteresis;
   int contact = fy[0] >= on;
@@ -96,7 +96,7 @@ int data_events_detect(const double *t, const double *fy, size_t n, const DataEv
   if (!ev->td || !ev->to) {
     hl_free(cs);
     hl_free(ce);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   for (size_t i = 0; i < nc; i++) {
     if (!isnan(cs[i])) ev->td[ev->ntd++] = cs[i];
@@ -120,7 +120,7 @@ int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, doubl
   }
   /* NaN or negative margins would give a window that is NaN or misses the cycle */
   if (!(c->before >= 0 && c->before < INFINITY && c->after >= 0 && c->after < INFINITY) || c->which < 0)
-    return DATA_ERR_ARG;
+    return HL_ERR_INPUT;
   const double eps = 1e-9;
   int seen = 0;
   for (size_t k = 0; k + 1 < ev->ntd; k++) {
@@ -133,13 +133,13 @@ int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, doubl
     *a1 = ev->td[k + 1];
     return 0;
   }
-  return DATA_ERR_EVENTS;
+  return HL_ERR_EVENTS;
 }
 
 /* ---- pipelines -------------------------------------------------------------------------- */
 
 int data_pipeline_named(const char *name, DataPipeline *p) {
-  if (!name) return DATA_ERR_ARG;
+  if (!name) return HL_ERR_INPUT;
   if (strcasecmp(name, "cowburn2024") == 0 || strcasecmp(name, "paper") == 0) {
     *p = (DataPipeline){DATA_PIPE_COWBURN2024, 6.0, 2, 1};
   } else if (strcasecmp(name, "opensim") == 0) {
@@ -147,7 +147,7 @@ int data_pipeline_named(const char *name, DataPipeline *p) {
   } else if (strcasecmp(name, "none") == 0) {
     *p = (DataPipeline){DATA_PIPE_NONE, 0.0, 0, 0};
   } else {
-    return DATA_ERR_ARG;
+    return HL_ERR_INPUT;
   }
   return 0;
 }
@@ -195,15 +195,15 @@ static void pad_odd(const double *x, size_t n, size_t np, double *out) {
 static int process_column(const double *t, const double *x, size_t n, DataRole role,
                           const DataPipeline *p, const char *file, const char *col,
                           DataSpline **out, double **grid, size_t *ngrid, Arena *a,
-                          DataError *err) {
+                          HlError *err) {
   int st = 0;
   double *buf = NULL;
   *out = NULL;
   if (n < 4)
-    return data_fail(err, DATA_ERR_ARG, file, 0, 0, "column '%s': %zu samples, need at least 4", col, n);
+    return data_fail(err, HL_ERR_INPUT, file, 0, 0, "column '%s': %zu samples, need at least 4", col, n);
   for (size_t i = 0; i < n; i++)
     if (!isfinite(x[i]))
-      return data_fail(err, DATA_ERR_ARG, file, 0, 0,
+      return data_fail(err, HL_ERR_INPUT, file, 0, 0,
                        "column '%s' has a missing value at t = %.6g s; fill gaps before processing", col, t[i]);
   /* Unfiltered: "none"; no cut-off; the paper's moments (inverse dynamics of the filtered
    * data, spec 6.1: only IK, GRF and support force are filtered); OpenSim's forces/moments. */
@@ -214,10 +214,10 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
       st = data_gcvspl(t, x, NULL, n, role == DATA_ROLE_KINEMATICS ? 3 : 2, DATA_GCV_INTERP, 0, out, NULL);
     else
       st = data_bspline_interp(t, x, n, out);
-    if (st) return data_fail(err, st, file, 0, 0, "column '%s': spline failed (%s)", col, data_status_message(st));
+    if (st) return data_fail(err, st, file, 0, 0, "column '%s': spline failed (%s)", col, hl_status_message(st));
     if (grid && !*grid) {
       *grid = arena_alloc(a, n * sizeof(double));
-      if (!*grid) return data_fail(err, DATA_ERR_NOMEM, file, 0, 0, "out of memory");
+      if (!*grid) return data_fail(err, HL_ERR_NOMEM, file, 0, 0, "out of memory");
       memcpy(*grid, t, n * sizeof(double));
       *ngrid = n;
     }
@@ -232,7 +232,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
                        col, p->order, p->cutoff, 1.0 / dt);
     size_t nw = data_filtfilt_work(&f, n);
     buf = hl_malloc((3 * n + nw) * sizeof(double));
-    if (!buf) return data_fail(err, DATA_ERR_NOMEM, file, 0, 0, "out of memory");
+    if (!buf) return data_fail(err, HL_ERR_NOMEM, file, 0, 0, "out of memory");
     double *tu = buf, *xu = buf + n, *yf = buf + 2 * n, *work = buf + 3 * n;
     for (size_t i = 0; i < n; i++) tu[i] = i + 1 == n ? t[n - 1] : t[0] + (double)i * dt;
     if (uniform(t, n, &dtmin) || (t[n - 1] - t[0]) / (double)(n - 1) - dtmin < 1e-9 * dt) {
@@ -248,7 +248,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
     if (grid && !*grid) {
       *grid = arena_alloc(a, n * sizeof(double));
       if (!*grid) {
-        st = DATA_ERR_NOMEM;
+        st = HL_ERR_NOMEM;
         goto fail;
       }
       memcpy(*grid, tu, n * sizeof(double));
@@ -262,7 +262,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
   size_t np = n / 2 < n - 1 ? n / 2 : n - 1, m = n + 2 * np;
   double dtmin;
   buf = hl_malloc(2 * m * sizeof(double));
-  if (!buf) return data_fail(err, DATA_ERR_NOMEM, file, 0, 0, "out of memory");
+  if (!buf) return data_fail(err, HL_ERR_NOMEM, file, 0, 0, "out of memory");
   double *tp = buf, *xp = buf + m;
   pad_odd(t, n, np, tp);
   pad_odd(x, n, np, xp);
@@ -277,7 +277,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
     rbuf = hl_malloc(3 * nr * sizeof(double));
     if (!rbuf) {
       data_spline_free(s);
-      st = DATA_ERR_NOMEM;
+      st = HL_ERR_NOMEM;
       goto fail;
     }
     tr = rbuf;
@@ -290,7 +290,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
   } else {
     rbuf = hl_malloc(3 * nr * sizeof(double));
     if (!rbuf) {
-      st = DATA_ERR_NOMEM;
+      st = HL_ERR_NOMEM;
       goto fail;
     }
     memcpy(rbuf, tp, m * sizeof(double));
@@ -302,7 +302,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
   double *w2 = hl_malloc(nr * sizeof(double));
   if (!w2) {
     hl_free(rbuf);
-    st = DATA_ERR_NOMEM;
+    st = HL_ERR_NOMEM;
     goto fail;
   }
   st = data_lowpass_opensim(dtmin, p->cutoff, xr, nr, yf, w2);
@@ -316,7 +316,7 @@ static int process_column(const double *t, const double *x, size_t n, DataRole r
     while (i1 + 1 < nr && tr[i1 + 1] <= t[n - 1] + 1e-12) i1++;
     *ngrid = i1 - i0 + 1;
     *grid = arena_alloc(a, *ngrid * sizeof(double));
-    if (!*grid) st = DATA_ERR_NOMEM;
+    if (!*grid) st = HL_ERR_NOMEM;
     else memcpy(*grid, tr + i0, *ngrid * sizeof(double));
   }
   hl_free(rbuf);
@@ -327,12 +327,12 @@ fail:
   hl_free(buf);
   data_spline_free(*out);
   *out = NULL;
-  return data_fail(err, st, file, 0, 0, "column '%s': processing failed (%s)", col, data_status_message(st));
+  return data_fail(err, st, file, 0, 0, "column '%s': processing failed (%s)", col, hl_status_message(st));
 }
 
 int data_reference_build(const DataTable *tab, const char *const *cols, size_t ncols,
                          DataRole role, const DataPipeline *p, double body_weight,
-                         DataReference **out, DataError *err) {
+                         DataReference **out, HlError *err) {
   *out = NULL;
   if (!cols) ncols = tab->ncols;
   Arena a;
@@ -340,7 +340,7 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
   DataReference *r = arena_calloc(&a, 1, sizeof *r);
   if (!r) {
     arena_free(&a);
-    return data_fail(err, DATA_ERR_NOMEM, tab->path, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, tab->path, 0, 0, "out of memory");
   }
   r->arena = a;
   r->names = arena_calloc(&r->arena, ncols + 1, sizeof *r->names);
@@ -348,7 +348,7 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
   r->splines = arena_calloc(&r->arena, ncols + 1, sizeof *r->splines);
   if (!r->names || !r->units || !r->splines) {
     data_reference_free(r);
-    return data_fail(err, DATA_ERR_NOMEM, tab->path, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, tab->path, 0, 0, "out of memory");
   }
   r->t0 = tab->time[0];
   r->t1 = tab->time[tab->nrows - 1];
@@ -356,21 +356,21 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
   double *tmp = hl_malloc(tab->nrows * sizeof(double));
   if (!tmp) {
     data_reference_free(r);
-    return data_fail(err, DATA_ERR_NOMEM, tab->path, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, tab->path, 0, 0, "out of memory");
   }
   for (size_t k = 0; k < ncols; k++) {
     long c = cols ? data_table_find(tab, cols[k]) : (long)k;
     if (c < 0) {
       hl_free(tmp);
       data_reference_free(r);
-      return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0, "no column named '%s'", cols[k]);
+      return data_fail(err, HL_ERR_INPUT, tab->path, 0, 0, "no column named '%s'", cols[k]);
     }
     const char *unit = tab->units[c];
     int is_force = norm && strcmp(unit, "N") == 0;
     if (is_force && !(body_weight > 0)) {
       hl_free(tmp);
       data_reference_free(r);
-      return data_fail(err, DATA_ERR_ARG, tab->path, 0, 0,
+      return data_fail(err, HL_ERR_INPUT, tab->path, 0, 0,
                        "column '%s' is to be normalised to body weight but no body mass was given", tab->names[c]);
     }
     double scale = is_force ? 1.0 / body_weight : 1.0;
@@ -391,7 +391,7 @@ int data_reference_build(const DataTable *tab, const char *const *cols, size_t n
     if (!r->names[k] || !r->units[k]) {
       hl_free(tmp);
       data_reference_free(r);
-      return data_fail(err, DATA_ERR_NOMEM, tab->path, 0, 0, "out of memory");
+      return data_fail(err, HL_ERR_NOMEM, tab->path, 0, 0, "out of memory");
     }
   }
   hl_free(tmp);
@@ -408,7 +408,7 @@ int data_reference_sample(const DataReference *r, const double *t, size_t n, Dat
     if (!*outs[d]) {
       for (int e = 0; e < d; e++)
         if (outs[e]) *outs[e] = data_table_free(*outs[e]);
-      return DATA_ERR_NOMEM;
+      return HL_ERR_NOMEM;
     }
     DataTable *tb = *outs[d];
     memcpy(tb->time, t, n * sizeof(double));
@@ -417,7 +417,7 @@ int data_reference_sample(const DataReference *r, const double *t, size_t n, Dat
       const char *base = r->units[c];
       snprintf(u, sizeof u, "%s%s", base, !*base || d == 0 ? "" : d == 1 ? "/s" : "/s^2");
       tb->units[c] = arena_strdup(&tb->arena, u);
-      if (!tb->units[c]) return DATA_ERR_NOMEM;
+      if (!tb->units[c]) return HL_ERR_NOMEM;
       for (size_t i = 0; i < n; i++) {
         double v[3];
         data_spline_eval(r->splines[c], t[i], d, v);
@@ -503,27 +503,27 @@ static int join_path(char *buf, size_t size, const char *base, const char *pat) 
 }
 
 int data_glob_pairs(const char *base_dir, const char *kin_glob, const char *other_glob, Arena *a,
-                    DataPairs *out, DataError *err) {
+                    DataPairs *out, HlError *err) {
   memset(out, 0, sizeof *out);
   char kp[4096], op[4096];
   if (join_path(kp, sizeof kp, base_dir, kin_glob) ||
       (other_glob && join_path(op, sizeof op, base_dir, other_glob)))
-    return data_fail(err, DATA_ERR_ARG, kin_glob, 0, 0, "pattern too long");
+    return data_fail(err, HL_ERR_INPUT, kin_glob, 0, 0, "pattern too long");
   glob_t gk, go;
   memset(&go, 0, sizeof go);
   int rk = glob(kp, 0, NULL, &gk);
   if (rk == GLOB_NOMATCH) {
     globfree(&gk);
-    return data_fail(err, DATA_ERR_IO, kp, 0, 0, "no file matches this pattern");
+    return data_fail(err, HL_ERR_IO, kp, 0, 0, "no file matches this pattern");
   }
-  if (rk) return data_fail(err, DATA_ERR_IO, kp, 0, 0, "cannot expand the pattern");
+  if (rk) return data_fail(err, HL_ERR_IO, kp, 0, 0, "cannot expand the pattern");
   int ro = other_glob ? glob(op, 0, NULL, &go) : GLOB_NOMATCH;
   size_t no = ro == 0 ? go.gl_pathc : 0;
   out->kin = arena_calloc(a, gk.gl_pathc + 1, sizeof *out->kin);
   out->other = arena_calloc(a, gk.gl_pathc + 1, sizeof *out->other);
   int st = 0;
   if (!out->kin || !out->other) {
-    st = data_fail(err, DATA_ERR_NOMEM, kp, 0, 0, "out of memory");
+    st = data_fail(err, HL_ERR_NOMEM, kp, 0, 0, "out of memory");
     goto done;
   }
   for (size_t i = 0; i < gk.gl_pathc; i++) {
@@ -544,12 +544,12 @@ int data_glob_pairs(const char *base_dir, const char *kin_glob, const char *othe
     out->kin[out->n] = arena_strdup(a, f);
     out->other[out->n] = partner ? arena_strdup(a, partner) : NULL;
     if (!out->kin[out->n] || (partner && !out->other[out->n])) {
-      st = data_fail(err, DATA_ERR_NOMEM, kp, 0, 0, "out of memory");
+      st = data_fail(err, HL_ERR_NOMEM, kp, 0, 0, "out of memory");
       goto done;
     }
     out->n++;
   }
-  if (out->n == 0) st = data_fail(err, DATA_ERR_IO, kp, 0, 0, "only force files match this pattern");
+  if (out->n == 0) st = data_fail(err, HL_ERR_IO, kp, 0, 0, "only force files match this pattern");
 done:
   globfree(&gk);
   if (ro == 0) globfree(&go);
@@ -609,15 +609,15 @@ static void set_window(DataReference *r, double t0, double t1) {
   }
 }
 
-int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) {
+int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
   *out = NULL;
-  if (!spec || !spec->kinematics) return data_fail(err, DATA_ERR_ARG, "trial", 0, 0, "no kinematics file given");
+  if (!spec || !spec->kinematics) return data_fail(err, HL_ERR_INPUT, "trial", 0, 0, "no kinematics file given");
   Arena a;
   arena_init(&a);
   DataTrial *T = arena_calloc(&a, 1, sizeof *T);
   if (!T) {
     arena_free(&a);
-    return data_fail(err, DATA_ERR_NOMEM, spec->kinematics, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, spec->kinematics, 0, 0, "out of memory");
   }
   T->arena = a;
   T->name = spec->name ? arena_strdup(&T->arena, spec->name) : stem(&T->arena, spec->kinematics);
@@ -626,7 +626,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
   double bw = spec->body_mass * GRAVITY_BW;
   T->body_weight = bw;
   if (!T->name) {
-    st = data_fail(err, DATA_ERR_NOMEM, spec->kinematics, 0, 0, "out of memory");
+    st = data_fail(err, HL_ERR_NOMEM, spec->kinematics, 0, 0, "out of memory");
     goto fail;
   }
   if ((st = data_table_read(spec->kinematics, NULL, &kin, err))) goto fail;
@@ -641,14 +641,14 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
     if (spec->event_column) {
       ec = data_table_find(grf, spec->event_column);
       if (ec < 0) {
-        st = data_fail(err, DATA_ERR_ARG, spec->grf, 0, 0, "trial '%s': no column '%s' for gait events", T->name,
+        st = data_fail(err, HL_ERR_INPUT, spec->grf, 0, 0, "trial '%s': no column '%s' for gait events", T->name,
                        spec->event_column);
         goto fail;
       }
     } else {
       ec = data_find_vertical_force(grf, spec->foot);
       if (ec < 0) {
-        st = data_fail(err, DATA_ERR_ARG, spec->grf, 0, 0,
+        st = data_fail(err, HL_ERR_INPUT, spec->grf, 0, 0,
                        "trial '%s': no vertical force column (…force_vy) for the %s foot; name one as the event column",
                        T->name, spec->foot ? spec->foot : "right");
         goto fail;
@@ -679,7 +679,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
       T->summary.hop_frequency = 1.0 / T->summary.cycle_time;
     }
     if (spec->crop.kind != DATA_CROP_NONE && ev->ntd == 0) {
-      st = data_fail(err, DATA_ERR_EVENTS, spec->grf, 0, 0,
+      st = data_fail(err, HL_ERR_EVENTS, spec->grf, 0, 0,
                      "trial '%s': no touchdown found in '%s' (threshold %.4g N); cannot crop touchdown to touchdown",
                      T->name, grf->names[ec], spec->events.threshold);
       goto fail;
@@ -687,21 +687,21 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
     double gmin = grf->time[0] > tmin ? grf->time[0] : tmin, gmax = grf->time[grf->nrows - 1] < tmax ? grf->time[grf->nrows - 1] : tmax;
     int cst = data_crop_window(&spec->crop, ev, gmin, gmax, &T->summary.window0, &T->summary.window1,
                                &T->summary.analysis0, &T->summary.analysis1);
-    if (cst == DATA_ERR_ARG) {
-      st = data_fail(err, DATA_ERR_ARG, spec->grf, 0, 0,
+    if (cst == HL_ERR_INPUT) {
+      st = data_fail(err, HL_ERR_INPUT, spec->grf, 0, 0,
                      "trial '%s': crop margins must be finite and >= 0 s, found %.3g s before and %.3g s after",
                      T->name, spec->crop.before, spec->crop.after);
       goto fail;
     }
     if (cst) {
-      st = data_fail(err, DATA_ERR_EVENTS, spec->grf, 0, 0,
+      st = data_fail(err, HL_ERR_EVENTS, spec->grf, 0, 0,
                      "trial '%s': %zu touchdowns in '%s' but no touchdown-to-touchdown cycle fits in %.4g..%.4g s "
                      "with %.3g s before and %.3g s after",
                      T->name, ev->ntd, grf->names[ec], gmin, gmax, spec->crop.before, spec->crop.after);
       goto fail;
     }
   } else if (spec->crop.kind != DATA_CROP_NONE) {
-    st = data_fail(err, DATA_ERR_EVENTS, spec->kinematics, 0, 0,
+    st = data_fail(err, HL_ERR_EVENTS, spec->kinematics, 0, 0,
                    "trial '%s': cropping touchdown to touchdown needs a GRF file", T->name);
     goto fail;
   } else {
@@ -717,7 +717,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err) 
     for (size_t k = 0; !spec->support_column && k < sup->ncols && c < 0; k++)
       if (strcmp(sup->units[k], "N") == 0) c = (long)k;
     if (c < 0) {
-      st = data_fail(err, DATA_ERR_ARG, spec->support, 0, 0, "trial '%s': no support force column%s%s", T->name,
+      st = data_fail(err, HL_ERR_INPUT, spec->support, 0, 0, "trial '%s': no support force column%s%s", T->name,
                      spec->support_column ? " named " : " (unit N)", spec->support_column ? spec->support_column : "");
       goto fail;
     }
@@ -751,11 +751,11 @@ int data_trial_summary_format(const DataTrial *t, char *buf, size_t size) {
                    "window %.3f..%.3f s, analysis %.3f..%.3f s",
                    t->name, s->duration, s->ntouchdowns, s->ntakeoffs, s->contact_time, s->cycle_time,
                    s->hop_frequency, s->window0, s->window1, s->analysis0, s->analysis1);
-  return k < 0 ? DATA_ERR_ARG : 0;
+  return k < 0 ? HL_ERR_INPUT : 0;
 }
 
-int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *err) {
-  if (!(dt > 0)) return data_fail(err, DATA_ERR_ARG, dir, 0, 0, "sampling step must be positive");
+int data_trial_write(const DataTrial *t, const char *dir, double dt, HlError *err) {
+  if (!(dt > 0)) return data_fail(err, HL_ERR_INPUT, dir, 0, 0, "sampling step must be positive");
   const DataReference *refs[4] = {t->angles, t->grf, t->support, t->moments};
   const char *group[4] = {"angles.", "grf.", "support.", "moments."};
   double t0 = t->summary.window0, t1 = t->summary.window1;
@@ -767,7 +767,7 @@ int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *
   int st = 0;
   if (!names || !units) {
     arena_free(&a);
-    return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, dir, 0, 0, "out of memory");
   }
   size_t k = 0;
   for (int g = 0; g < 4; g++)
@@ -776,7 +776,7 @@ int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *
       char *s = arena_alloc(&a, len);
       if (!s) {
         arena_free(&a);
-        return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+        return data_fail(err, HL_ERR_NOMEM, dir, 0, 0, "out of memory");
       }
       snprintf(s, len, "%s%s", group[g], refs[g]->names[c]);
       names[k] = s;
@@ -785,7 +785,7 @@ int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *
   DataTable *tab = data_table_new(n, nc, names, units);
   if (!tab) {
     arena_free(&a);
-    return data_fail(err, DATA_ERR_NOMEM, dir, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, dir, 0, 0, "out of memory");
   }
   tab->title = t->name;
   for (size_t i = 0; i < n; i++) tab->time[i] = i + 1 == n && t0 + (double)i * dt > t1 ? t1 : t0 + (double)i * dt;
@@ -799,7 +799,7 @@ int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *
       }
   char path[4096];
   if (snprintf(path, sizeof path, "%s/%s_references.sto", dir, t->name) >= (int)sizeof path)
-    st = data_fail(err, DATA_ERR_ARG, dir, 0, 0, "path too long");
+    st = data_fail(err, HL_ERR_INPUT, dir, 0, 0, "path too long");
   else
     st = data_table_write(tab, path, 1, err);
   data_table_free(tab);
@@ -807,7 +807,7 @@ int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *
   if (st) return st;
   snprintf(path, sizeof path, "%s/%s_summary.txt", dir, t->name);
   FILE *f = fopen(path, "w");
-  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create");
+  if (!f) return data_fail(err, HL_ERR_IO, path, 0, 0, "cannot create");
   char line[1024];
   data_trial_summary_format(t, line, sizeof line);
   fprintf(f, "%s\ntouchdowns:", line);
@@ -815,6 +815,6 @@ int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *
   fprintf(f, "\ntake-offs:");
   for (size_t i = 0; i < t->events.nto; i++) fprintf(f, " %.6f", t->events.to[i]);
   fprintf(f, "\n");
-  if (fclose(f) != 0) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  if (fclose(f) != 0) return data_fail(err, HL_ERR_IO, path, 0, 0, "write error");
   return 0;
 }

@@ -172,12 +172,12 @@ static int check_times(const double *t, size_t n) {
 
 int data_bspline_interp(const double *t, const double *y, size_t n, DataSpline **out) {
   *out = NULL;
-  if (n < 2 || check_times(t, n)) return DATA_ERR_ARG;
+  if (n < 2 || check_times(t, n)) return HL_ERR_INPUT;
   for (size_t i = 0; i < n; i++)
-    if (!isfinite(y[i])) return DATA_ERR_ARG;
+    if (!isfinite(y[i])) return HL_ERR_INPUT;
   int k = n >= 4 ? 3 : (int)n - 1;
   DataSpline *s = data_spline_alloc(k, n);
-  if (!s) return DATA_ERR_NOMEM;
+  if (!s) return HL_ERR_NOMEM;
   double *U = s->knots;
   for (int j = 0; j <= k; j++) {
     U[j] = t[0];
@@ -189,7 +189,7 @@ int data_bspline_interp(const double *t, const double *y, size_t n, DataSpline *
   double *ab = hl_calloc(ldab * n, sizeof(double));
   if (!ab) {
     data_spline_free(s);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   double ders[(KMAX + 1) * (KMAX + 1)];
   for (size_t i = 0; i < n; i++) {
@@ -205,11 +205,11 @@ int data_bspline_interp(const double *t, const double *y, size_t n, DataSpline *
 int data_bspline_fit(const double *t, const double *y, const double *w, size_t n, size_t nint,
                      double lambda, DataSpline **out) {
   *out = NULL;
-  if (n < 2 || nint < 1 || check_times(t, n) || !(lambda >= 0)) return DATA_ERR_ARG;
+  if (n < 2 || nint < 1 || check_times(t, n) || !(lambda >= 0)) return HL_ERR_INPUT;
   const int k = 3;
   size_t nc = nint + 3;
   DataSpline *s = data_spline_alloc(k, nc);
-  if (!s) return DATA_ERR_NOMEM;
+  if (!s) return HL_ERR_NOMEM;
   double *U = s->knots, a = t[0], b = t[n - 1], H = (b - a) / (double)nint;
   for (int j = 0; j <= k; j++) {
     U[j] = a;
@@ -221,7 +221,7 @@ int data_bspline_fit(const double *t, const double *y, const double *w, size_t n
   double *ab = hl_calloc(ldab * nc, sizeof(double));
   if (!ab) {
     data_spline_free(s);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   memset(s->coef, 0, nc * sizeof(double));
   double ders[(KMAX + 1) * (KMAX + 1)];
@@ -257,7 +257,7 @@ int data_spline_solve(DataSpline *s, size_t n, int kl, int ku, double *ab, DataS
   hl_free(ab);
   if (st) {
     data_spline_free(s);
-    return DATA_ERR_NUMERIC;
+    return HL_ERR_NUMERIC;
   }
   *out = s;
   return 0;

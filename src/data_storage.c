@@ -25,7 +25,7 @@ static int set_labels(DataReader *R, DataField *f, size_t nf, size_t ti, size_t 
   for (size_t c = 0; c < nc; c++) {
     DataField *g = &f[first + c];
     if (g->b == g->e)
-      return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, line, g->col,
+      return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, line, g->col,
                        "empty column label (column %zu); expected a name", first + c + 1);
     char *s = arena_strndup(&t->arena, g->b, (size_t)(g->e - g->b));
     if (!s) return data_reader_oom(R);
@@ -35,7 +35,7 @@ static int set_labels(DataReader *R, DataField *f, size_t nf, size_t ti, size_t 
   int dup = data_find_duplicate(&t->arena, t->names, nc, &c, &d);
   if (dup < 0) return data_reader_oom(R);
   if (dup)
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, line, f[first + c].col,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, line, f[first + c].col,
                      "duplicate column label '%s' (also column %zu)", t->names[c], first + d + 1);
   return 0;
 }
@@ -79,7 +79,7 @@ static int read_numeric_rows(DataReader *R, char sep) {
     size_t k = 0;
     for (;;) {
       if (k >= wr)
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+        return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, (size_t)(p - ls) + 1,
                          wr == w ? "ragged row: more values than the %zu column labels"
                                  : "ragged row: more values than the %zu of the first row",
                          wr);
@@ -90,7 +90,7 @@ static int read_numeric_rows(DataReader *R, char sep) {
         const char *qe = q;
         while (qe < end && *qe != ' ' && *qe != '\t' && *qe != ',' && *qe != '\n' && *qe != '\r') qe++;
         const char *what = k == 0 ? "time" : t->names[k - 1];
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+        return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, (size_t)(p - ls) + 1,
                          r == NUM_NONFINITE ? "non-finite value '%.*s' in column '%s'"
                                             : "malformed number '%.*s' in column '%s'; expected a decimal number",
                          (int)(qe - p > 40 ? 40 : qe - p), p, what);
@@ -102,7 +102,7 @@ static int read_numeric_rows(DataReader *R, char sep) {
       if (p >= end || *p == '\n') break;
       if (sep) {
         if (*p != sep)
-          return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(p - ls) + 1,
+          return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, (size_t)(p - ls) + 1,
                            "expected ',' between values");
         p++;
         while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) p++;
@@ -114,7 +114,7 @@ static int read_numeric_rows(DataReader *R, char sep) {
     } else if (k < wr) {
       const char *le = p;
       while (le > ls && (le[-1] == ' ' || le[-1] == '\t' || le[-1] == '\r')) le--;
-      return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(le - ls) + 1,
+      return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, (size_t)(le - ls) + 1,
                        "ragged row: %zu values, expected %zu (time and %zu columns; missing '%s')", k, wr,
                        wr - 1, t->names[k - (k > 0)]);
     }
@@ -124,7 +124,7 @@ static int read_numeric_rows(DataReader *R, char sep) {
       if (!(dt > 0)) {
         const char *f = ls;
         while (*f == ' ' || *f == '\t') f++;
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, (size_t)(f - ls) + 1,
+        return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, (size_t)(f - ls) + 1,
                          "time %.10g does not increase (previous row %.10g)", tv, tprev);
       }
       if (dt < R->dtmin) R->dtmin = dt;
@@ -209,7 +209,7 @@ int data_storage_parse(DataReader *R) {
       first = 0;
     }
     if (!have_end)
-      return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line ? R->L.line : 1, 0,
+      return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line ? R->L.line : 1, 0,
                        "missing 'endheader' line (and the first line is not a 'time' column label)");
     if (trailing_tabs && data_table_note(t, "header lines end in tab/space runs (ignored)")) return data_reader_oom(R);
   }
@@ -223,7 +223,7 @@ int data_storage_parse(DataReader *R) {
     }
   }
   if (!label_line)
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line + 1, 0,
                      "missing column labels after the header; expected 'time' and column names");
   char sep = R->opt.format == DATA_FMT_CSV ? ',' : memchr(b, '\t', (size_t)(e - b)) ? '\t' : 0;
   size_t nf = data_split_fields(b, e, sep, NULL, 0);
@@ -232,7 +232,7 @@ int data_storage_parse(DataReader *R) {
   if (nf == 0 || (size_t)(R->fields[0].e - R->fields[0].b) != 4 ||
       strncasecmp(R->fields[0].b, "time", 4) != 0) {
     const DataField *f0 = &R->fields[0];
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, nf ? f0->col : 1,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, label_line, nf ? f0->col : 1,
                      "expected 'time' as the first column label, found '%.*s'",
                      nf ? (int)(f0->e - f0->b > 40 ? 40 : f0->e - f0->b) : 0, nf ? f0->b : "");
   }
@@ -255,7 +255,7 @@ int data_storage_parse(DataReader *R) {
     t->ncols = nc;
     R->vec3 = 1;
   } else if (dtype && strcasecmp(dtype, "double") != 0) {
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 0, 0,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, 0, 0,
                      "DataType=%s is not supported; expected double or Vec3", dtype);
   }
   return read_numeric_rows(R, R->opt.format == DATA_FMT_CSV ? ',' : 0);
@@ -263,9 +263,9 @@ int data_storage_parse(DataReader *R) {
 
 
 /* .mot/.sto (a Storage header) or CSV (csv nonzero: no header, commas). */
-int data_storage_write(const DataTable *t, const char *path, int in_degrees, int csv, DataError *err) {
+int data_storage_write(const DataTable *t, const char *path, int in_degrees, int csv, HlError *err) {
   FILE *f = fopen(path, "w");
-  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));
+  if (!f) return data_fail(err, HL_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));
   const char *title = t->title && *t->title ? t->title : "hypoload";
   char sep = csv ? ',' : '\t';
   if (!csv)
@@ -285,6 +285,6 @@ int data_storage_write(const DataTable *t, const char *path, int in_degrees, int
     fputc('\n', f);
   }
   int bad = ferror(f);
-  if (fclose(f) != 0 || bad) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  if (fclose(f) != 0 || bad) return data_fail(err, HL_ERR_IO, path, 0, 0, "write error");
   return 0;
 }

@@ -16,21 +16,10 @@
 
 #include "data_impl.h"
 
-const char *data_status_message(int status) {
-  switch (status) {
-#define DATA_CASE(name, code, msg) \
-  case code:                       \
-    return msg;
-    DATA_STATUS_LIST(DATA_CASE)
-#undef DATA_CASE
-  }
-  return "unknown status";
-}
-
-int data_fail(DataError *e, int status, const char *file, size_t line, size_t col,
+int data_fail(HlError *e, int status, const char *file, size_t line, size_t col,
               const char *fmt, ...) {
   if (!e) return status;
-  e->status = status;
+  e->code = status;
   int k;
   if (line && col)
     k = snprintf(e->msg, sizeof e->msg, "%s:%zu:%zu: ", file ? file : "?", line, col);
@@ -96,7 +85,7 @@ const char *data_guess_unit(const char *name, int in_degrees, int *is_angle) {
 /* ---- the reader ------------------------------------------------------------------------------ */
 
 int data_reader_oom(DataReader *R) {
-  return data_fail(R->err, DATA_ERR_NOMEM, R->L.name, 0, 0, "out of memory while reading");
+  return data_fail(R->err, HL_ERR_NOMEM, R->L.name, 0, 0, "out of memory while reading");
 }
 
 int data_table_note(DataTable *t, const char *fmt, ...) {
@@ -207,7 +196,7 @@ DataTable *data_table_free(DataTable *t) {
 }
 
 int data_table_parse(const char *name, const char *text, size_t len, const DataReadOptions *opt,
-                     DataTable **out, DataError *err) {
+                     DataTable **out, HlError *err) {
   *out = NULL;
   if (!name) name = "<memory>";
   /* a UTF-8 byte-order mark (spreadsheet CSV exports) is not part of the first label */
@@ -219,13 +208,13 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
   /* classic Mac line endings (CR only): parse a copy with LF */
   if (len && !memchr(text, '\n', len) && memchr(text, '\r', len)) {
     char *copy = hl_malloc(len);
-    if (!copy) return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+    if (!copy) return data_fail(err, HL_ERR_NOMEM, name, 0, 0, "out of memory");
     for (size_t i = 0; i < len; i++) copy[i] = text[i] == '\r' ? '\n' : text[i];
     int st = data_table_parse(name, copy, len, opt, out, err);
     hl_free(copy);
     if (!st && data_table_note(*out, "CR-only (classic Mac) line endings")) {
       *out = data_table_free(*out);
-      return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+      return data_fail(err, HL_ERR_NOMEM, name, 0, 0, "out of memory");
     }
     return st;
   }
@@ -242,14 +231,14 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
   if (R.opt.format == DATA_FMT_AUTO)
     R.opt.format = (len >= 12 && strncmp(text, "PathFileType", 12) == 0) ? DATA_FMT_TRC : DATA_FMT_STO;
   DataTable *t = table_alloc();
-  if (!t) return data_fail(err, DATA_ERR_NOMEM, name, 0, 0, "out of memory");
+  if (!t) return data_fail(err, HL_ERR_NOMEM, name, 0, 0, "out of memory");
   R.t = t;
   t->format = R.opt.format;
   t->path = arena_strdup(&t->arena, name);
   int st = !t->path ? data_reader_oom(&R) : t->format == DATA_FMT_TRC ? data_trc_parse(&R) : data_storage_parse(&R);
   if (st) goto fail;
   if (R.nrows == 0) {
-    st = data_fail(err, DATA_ERR_FORMAT, name, R.L.line, 0, "no data rows");
+    st = data_fail(err, HL_ERR_SYNTAX, name, R.L.line, 0, "no data rows");
     goto fail;
   }
   /* header facts */
@@ -335,10 +324,10 @@ fail:
 }
 
 int data_table_read(const char *path, const DataReadOptions *opt, DataTable **out,
-                    DataError *err) {
+                    HlError *err) {
   *out = NULL;
   int fd = open(path, O_RDONLY);
-  if (fd < 0) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+  if (fd < 0) return data_fail(err, HL_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
   struct stat sb;
   if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0) {
     /* map the file: no copy, and the page cache supplies the bytes */
@@ -355,7 +344,7 @@ int data_table_read(const char *path, const DataReadOptions *opt, DataTable **ou
   char *buf = hl_malloc(cap);
   if (!buf) {
     close(fd);
-    return data_fail(err, DATA_ERR_NOMEM, path, 0, 0, "out of memory");
+    return data_fail(err, HL_ERR_NOMEM, path, 0, 0, "out of memory");
   }
   for (;;) {
     if (len == cap) {
@@ -363,7 +352,7 @@ int data_table_read(const char *path, const DataReadOptions *opt, DataTable **ou
       if (!nb) {
         hl_free(buf);
         close(fd);
-        return data_fail(err, DATA_ERR_NOMEM, path, 0, 0, "out of memory");
+        return data_fail(err, HL_ERR_NOMEM, path, 0, 0, "out of memory");
       }
       buf = nb;
       cap *= 2;
@@ -373,7 +362,7 @@ int data_table_read(const char *path, const DataReadOptions *opt, DataTable **ou
     if (k < 0) {
       hl_free(buf);
       close(fd);
-      return data_fail(err, DATA_ERR_IO, path, 0, 0, "read error: %s", strerror(errno));
+      return data_fail(err, HL_ERR_IO, path, 0, 0, "read error: %s", strerror(errno));
     }
     if (k == 0) break;
     len += (size_t)k;
@@ -412,7 +401,7 @@ long data_table_find(const DataTable *t, const char *name) {
   return -1;
 }
 
-int data_table_write(const DataTable *t, const char *path, int in_degrees, DataError *err) {
+int data_table_write(const DataTable *t, const char *path, int in_degrees, HlError *err) {
   DataFormat f = format_from_name(path);
   if (f == DATA_FMT_TRC) return data_trc_write(t, path, err);
   return data_storage_write(t, path, in_degrees, f == DATA_FMT_CSV, err);

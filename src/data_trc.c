@@ -46,11 +46,11 @@ int data_trc_parse(DataReader *R) {
   const char *kb = NULL, *ke = NULL, *vb = NULL, *ve = NULL;
   /* line 1: PathFileType; 2: keys; 3: values; 4: marker names; 5: X1 Y1 Z1 */
   if (!data_next_line(&R->L, &b, &e))
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 1, 0, "empty .trc file");
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, 1, 0, "empty .trc file");
   t->title = arena_strndup(&t->arena, b, (size_t)(data_rtrim(b, e) - b));
   if (!t->title) return data_reader_oom(R);
   if (!data_next_line(&R->L, &kb, &ke) || !data_next_line(&R->L, &vb, &ve))
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line + 1, 0,
                      "truncated .trc header; expected a line of keys (DataRate ... Units) and their values");
   DataField kf[32], vf[32];
   size_t nk = data_split_fields(kb, data_rtrim(kb, ke), memchr(kb, '\t', (size_t)(ke - kb)) ? '\t' : 0, kf, 32);
@@ -66,14 +66,14 @@ int data_trc_parse(DataReader *R) {
       else if (vl == 2 && strncasecmp(vf[i].b, "cm", 2) == 0) scale = 1e-2;
       else if (vl == 1 && strncasecmp(vf[i].b, "m", 1) == 0) scale = 1.0;
       else
-        return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, 3, vf[i].col,
+        return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, 3, vf[i].col,
                          "unknown marker Units '%.*s'; expected mm, cm or m", (int)vl, vf[i].b);
     }
     if (kl == 10 && strncasecmp(kf[i].b, "NumMarkers", 10) == 0) nmarkers = field_long(&vf[i]);
     if (kl == 9 && strncasecmp(kf[i].b, "NumFrames", 9) == 0) nframes = field_long(&vf[i]);
   }
   if (!data_next_line(&R->L, &b, &e))
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line + 1, 0,
                      "missing marker-name line (Frame# Time name ...)");
   size_t label_line = R->L.line;
   e = data_rtrim(b, e);
@@ -81,7 +81,7 @@ int data_trc_parse(DataReader *R) {
   if (data_reader_fields(R, nf + 1)) return data_reader_oom(R);
   nf = data_split_fields(b, e, '\t', R->fields, R->maxfields);
   if (nf < 2 || R->fields[1].e - R->fields[1].b != 4 || strncasecmp(R->fields[1].b, "time", 4) != 0)
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 1,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, label_line, 1,
                      "expected 'Frame#<TAB>Time' followed by marker names");
   /* marker names: the non-empty fields after Frame#, Time */
   size_t nm = 0;
@@ -111,10 +111,10 @@ int data_trc_parse(DataReader *R) {
   int dup = data_find_duplicate(&t->arena, t->names, t->ncols, &di, &dj);
   if (dup < 0) return data_reader_oom(R);
   if (dup)
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, label_line, 0, "duplicate marker name '%.*s'",
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, label_line, 0, "duplicate marker name '%.*s'",
                      (int)strlen(t->names[di]) - 2, t->names[di]);
   if (!data_next_line(&R->L, &b, &e)) /* X1 Y1 Z1 line */
-    return data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line + 1, 0,
+    return data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line + 1, 0,
                      "missing coordinate-label line (X1 Y1 Z1 ...)");
   /* data rows: tab separated; empty fields are gaps; missing trailing fields too */
   size_t w = t->ncols + 1;
@@ -137,12 +137,12 @@ int data_trc_parse(DataReader *R) {
     }
     n = data_split_fields(b, e, sep, R->fields, R->maxfields);
     if (n < 2) {
-      st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, 1,
+      st = data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, 1,
                      "expected a frame number and a time");
       break;
     }
     if (n > w + 1) {
-      st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, R->fields[w + 1].col,
+      st = data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, R->fields[w + 1].col,
                      "ragged row: %zu fields, expected at most %zu (Frame#, Time, 3 per marker)",
                      n, w + 1);
       break;
@@ -152,7 +152,7 @@ int data_trc_parse(DataReader *R) {
       DataField *g = i < n ? &R->fields[i] : NULL;
       if (!g || g->b == g->e) {
         if (i == 1) {
-          st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, g ? g->col : 1,
+          st = data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, g ? g->col : 1,
                          "missing time value");
           goto out;
         }
@@ -169,7 +169,7 @@ int data_trc_parse(DataReader *R) {
         continue;
       }
       if (r != NUM_OK || q != g->e) {
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, g->col,
+        st = data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, g->col,
                        "malformed number '%.*s' in column '%s'", (int)(g->e - g->b > 40 ? 40 : g->e - g->b),
                        g->b, i == 1 ? "Time" : t->names[i - 2]);
         goto out;
@@ -179,7 +179,7 @@ int data_trc_parse(DataReader *R) {
     if (R->nrows > 0) {
       double dt = vals[0] - tprev;
       if (!(dt > 0)) {
-        st = data_fail(R->err, DATA_ERR_FORMAT, R->L.name, R->L.line, R->fields[1].col,
+        st = data_fail(R->err, HL_ERR_SYNTAX, R->L.name, R->L.line, R->fields[1].col,
                        "time %.10g does not increase (previous row %.10g)", vals[0], tprev);
         break;
       }
@@ -205,17 +205,17 @@ out:
 
 
 /* .trc: columns must come in <marker>_x, _y, _z triples (in m); written in mm. */
-int data_trc_write(const DataTable *t, const char *path, DataError *err) {
+int data_trc_write(const DataTable *t, const char *path, HlError *err) {
   if (t->ncols % 3)
-    return data_fail(err, DATA_ERR_ARG, path, 0, 0, "a .trc needs columns in x, y, z triples (%zu columns)", t->ncols);
+    return data_fail(err, HL_ERR_INPUT, path, 0, 0, "a .trc needs columns in x, y, z triples (%zu columns)", t->ncols);
   for (size_t c = 0; c < t->ncols; c++) {
     size_t l = strlen(t->names[c]);
     if (l < 3 || t->names[c][l - 2] != '_' || t->names[c][l - 1] != "xyz"[c % 3] ||
         strncmp(t->names[c], t->names[c - c % 3], l - 2) != 0)
-      return data_fail(err, DATA_ERR_ARG, path, 0, 0, "column '%s': expected <marker>_%c", t->names[c], "xyz"[c % 3]);
+      return data_fail(err, HL_ERR_INPUT, path, 0, 0, "column '%s': expected <marker>_%c", t->names[c], "xyz"[c % 3]);
   }
   FILE *f = fopen(path, "w");
-  if (!f) return data_fail(err, DATA_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));
+  if (!f) return data_fail(err, HL_ERR_IO, path, 0, 0, "cannot create: %s", strerror(errno));
   const char *base = strrchr(path, '/');
   double rate = t->nrows > 1 ? (double)(t->nrows - 1) / (t->time[t->nrows - 1] - t->time[0]) : 0;
   size_t nm = t->ncols / 3;
@@ -237,6 +237,6 @@ int data_trc_write(const DataTable *t, const char *path, DataError *err) {
     fputc('\n', f);
   }
   int bad = ferror(f);
-  if (fclose(f) != 0 || bad) return data_fail(err, DATA_ERR_IO, path, 0, 0, "write error");
+  if (fclose(f) != 0 || bad) return data_fail(err, HL_ERR_IO, path, 0, 0, "write error");
   return 0;
 }

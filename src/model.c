@@ -21,7 +21,7 @@
 
 #include "hypoload/model.h"
 
-static int fail(ModelErr *err, int code, const char *msg, const char *name) {
+static int fail(HlError *err, int code, const char *msg, const char *name) {
   if (err) {
     err->code = code;
     snprintf(err->msg, sizeof err->msg, "%s%s%s", msg, name ? ": " : "", name ? name : "");
@@ -38,10 +38,10 @@ ModelTree *model_tree_free(ModelTree *t) {
   return NULL;
 }
 
-int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err) {
+int model_tree_new(const OsimModel *m, ModelTree **out, HlError *err) {
   *out = NULL;
   ModelTree *t = hl_calloc(1, sizeof *t);
-  if (!t) return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  if (!t) return fail(err, HL_ERR_NOMEM, "out of memory", NULL);
   t->osim = m;
   t->nbodies = m->nbodies;
   t->ncoords = m->ncoords;
@@ -50,7 +50,7 @@ int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err) {
   t->coupled = hl_calloc((size_t)(m->ncoords ? m->ncoords : 1), sizeof(int));
   if (!t->order || !t->joint_of || !t->coupled) {
     model_tree_free(t);
-    return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+    return fail(err, HL_ERR_NOMEM, "out of memory", NULL);
   }
   for (int b = 0; b < m->nbodies; b++) t->joint_of[b] = -1;
   for (int j = 0; j < m->njoints; j++) t->joint_of[m->joints[j].child] = j;
@@ -61,7 +61,7 @@ int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err) {
   char *placed = hl_calloc((size_t)m->nbodies, 1);
   if (!placed) {
     model_tree_free(t);
-    return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+    return fail(err, HL_ERR_NOMEM, "out of memory", NULL);
   }
   placed[0] = 1;
   int n = 0;
@@ -78,13 +78,13 @@ int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err) {
   hl_free(placed);
   if (n != m->nbodies - 1) {
     model_tree_free(t);
-    return fail(err, OSIM_ERR_SCHEMA, "the joints do not connect every body to ground (a loop or a detached body)", NULL);
+    return fail(err, HL_ERR_INPUT, "the joints do not connect every body to ground (a loop or a detached body)", NULL);
   }
   /* coupler chains must end at an independent coordinate */
   for (int k = 0; k < m->ncouplers; k++)
     if (m->couplers[k].enforced && t->coupled[m->couplers[k].independent] >= 0) {
       model_tree_free(t);
-      return fail(err, OSIM_ERR_UNSUPPORTED, "a coupler's independent coordinate is itself coupled",
+      return fail(err, HL_ERR_UNSUPPORTED, "a coupler's independent coordinate is itself coupled",
                   m->couplers[k].name);
     }
   *out = t;
@@ -130,7 +130,7 @@ static void carry(int level, SxV3 w, SxV3 al, SxV3 r, SxV3 *v, SxV3 *a) {
 }
 
 int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const Sx *qdd, Arena *a,
-              ModelKin *out, ModelErr *err) {
+              ModelKin *out, HlError *err) {
   const OsimModel *m = t->osim;
   memset(out, 0, sizeof *out);
   out->g = g;
@@ -138,7 +138,7 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
   out->level = qd ? (qdd ? 2 : 1) : 0;
   out->body = arena_calloc(a, (size_t)m->nbodies, sizeof *out->body);
   out->joint = arena_calloc(a, (size_t)(m->njoints ? m->njoints : 1), sizeof *out->joint);
-  if (!out->body || !out->joint) return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+  if (!out->body || !out->joint) return fail(err, HL_ERR_NOMEM, "out of memory", NULL);
   int level = out->level;
   SxV3 zero = sx_v3_zero(g);
   ModelBodyKin *gb = &out->body[0];
@@ -297,17 +297,17 @@ void model_path_loads(SxGraph *g, int n, const int *body, const SxV3 *x, Sx tens
 }
 
 int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads, Sx *tau,
-             ModelWrench *wrench, ModelErr *err) {
+             ModelWrench *wrench, HlError *err) {
   const ModelTree *t = k->t;
   const OsimModel *m = t->osim;
   SxGraph *g = k->g;
-  if (k->level < 2) return fail(err, OSIM_ERR_SCHEMA, "inverse dynamics needs accelerations", NULL);
+  if (k->level < 2) return fail(err, HL_ERR_INPUT, "inverse dynamics needs accelerations", NULL);
   /* per-body wrench about the ground origin: f, n (then accumulated into subtrees) */
   SxV3 *f = hl_calloc((size_t)m->nbodies, sizeof *f);
   SxV3 *n = hl_calloc((size_t)m->nbodies, sizeof *n);
   if (!f || !n) {
     hl_free(f), hl_free(n);
-    return fail(err, OSIM_ERR_NOMEM, "out of memory", NULL);
+    return fail(err, HL_ERR_NOMEM, "out of memory", NULL);
   }
   SxV3 zero = sx_v3_zero(g);
   for (int b = 0; b < m->nbodies; b++) f[b] = n[b] = zero;

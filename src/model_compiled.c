@@ -5,7 +5,7 @@
 
 #include "hypoload/model.h"
 
-static void sxerr_to(ModelErr *err, const SxErr *se, const char *what) {
+static void sxerr_to(HlError *err, const HlError *se, const char *what) {
   if (!err) return;
   err->code = se->code ? se->code : -1;
   snprintf(err->msg, sizeof err->msg, "%.60s: %.190s", what, se->msg);
@@ -17,7 +17,7 @@ typedef struct {
   Sx *q, *qd, *qdd;
 } Syms;
 
-static int syms_new(const ModelTree *t, Syms *s, ModelErr *err) {
+static int syms_new(const ModelTree *t, Syms *s, HlError *err) {
   memset(s, 0, sizeof *s);
   arena_init(&s->a);
   s->g = sx_graph_new();
@@ -27,8 +27,8 @@ static int syms_new(const ModelTree *t, Syms *s, ModelErr *err) {
   s->qd = arena_alloc(&s->a, sz);
   s->qdd = arena_alloc(&s->a, sz);
   if (!s->g || !s->q || !s->qd || !s->qdd) {
-    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
-    return OSIM_ERR_NOMEM;
+    if (err) err->code = HL_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+    return HL_ERR_NOMEM;
   }
   const OsimModel *m = t->osim;
   for (int i = 0; i < n; i++) {
@@ -47,7 +47,7 @@ static void syms_free(Syms *s) {
   arena_free(&s->a);
 }
 
-SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *specs, ModelErr *err) {
+SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *specs, HlError *err) {
   Syms s;
   if (syms_new(t, &s, err)) {
     syms_free(&s);
@@ -64,7 +64,7 @@ SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *s
   Sx *react = arena_alloc(&s.a, (size_t)(6 * nj + 1) * sizeof(Sx));
   ModelWrench *w = arena_alloc(&s.a, (size_t)(nj + 1) * sizeof *w);
   if (!lsym || !loads || !tau || !react || !w) {
-    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+    if (err) err->code = HL_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
     syms_free(&s);
     return NULL;
   }
@@ -75,7 +75,7 @@ SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *s
     const ModelLoadSpec *sp = &specs[i];
     if (sp->body < 0 || sp->body >= t->nbodies || sp->force_frame < 0 || sp->force_frame >= t->nbodies ||
         sp->point_frame < 0 || sp->point_frame >= t->nbodies) {
-      if (err) err->code = OSIM_ERR_REF, snprintf(err->msg, sizeof err->msg, "load %d: body or frame index out of range", i);
+      if (err) err->code = HL_ERR_REF, snprintf(err->msg, sizeof err->msg, "load %d: body or frame index out of range", i);
       ok = 0;
       break;
     }
@@ -97,7 +97,7 @@ SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *s
     SxVec in[5] = {{"q", (uint32_t)n, s.q}, {"qd", (uint32_t)n, s.qd}, {"qdd", (uint32_t)n, s.qdd},
                    {"gravity", 3, grav}, {"loads", (uint32_t)(9 * nloads), lsym}};
     SxVec out[2] = {{"tau", (uint32_t)n, tau}, {"reaction", (uint32_t)(6 * nj), react}};
-    SxErr se = {0};
+    HlError se = {0};
     fn = sx_func_new("model_id", 5, in, 2, out, &se);
     if (!fn) sxerr_to(err, &se, "building the inverse-dynamics function");
   }
@@ -106,7 +106,7 @@ SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *s
 }
 
 SxFunc *model_station_func_new(const ModelTree *t, int ns, const int *bodies, const double *points,
-                               ModelErr *err) {
+                               HlError *err) {
   Syms s;
   if (syms_new(t, &s, err)) {
     syms_free(&s);
@@ -119,7 +119,7 @@ SxFunc *model_station_func_new(const ModelTree *t, int ns, const int *bodies, co
   Sx *acc = arena_alloc(&s.a, (size_t)(3 * ns + 1) * sizeof(Sx));
   ModelKin k;
   if (!pos || !vel || !acc) {
-    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+    if (err) err->code = HL_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
   } else if (model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0) {
     for (int i = 0; i < ns; i++) {
       SxV3 p = sx_v3_num(s.g, points[3 * i], points[3 * i + 1], points[3 * i + 2]);
@@ -131,7 +131,7 @@ SxFunc *model_station_func_new(const ModelTree *t, int ns, const int *bodies, co
     }
     SxVec in[3] = {{"q", (uint32_t)n, s.q}, {"qd", (uint32_t)n, s.qd}, {"qdd", (uint32_t)n, s.qdd}};
     SxVec out[3] = {{"pos", (uint32_t)(3 * ns), pos}, {"vel", (uint32_t)(3 * ns), vel}, {"acc", (uint32_t)(3 * ns), acc}};
-    SxErr se = {0};
+    HlError se = {0};
     fn = sx_func_new("model_stations", 3, in, 3, out, &se);
     if (!fn) sxerr_to(err, &se, "building the station function");
   }
@@ -142,7 +142,7 @@ SxFunc *model_station_func_new(const ModelTree *t, int ns, const int *bodies, co
 /* BodyKinematics: per non-ground body (tree order t->order) and then the whole-body mass
  * centre, 6 numbers each: "pos" = mass centre in ground and body-fixed X-Y-Z angles (rad);
  * "vel" = mass-centre velocity and angular velocity (ground); "acc" = the same accelerations. */
-SxFunc *model_bodykin_func_new(const ModelTree *t, ModelErr *err) {
+SxFunc *model_bodykin_func_new(const ModelTree *t, HlError *err) {
   Syms s;
   if (syms_new(t, &s, err)) {
     syms_free(&s);
@@ -155,7 +155,7 @@ SxFunc *model_bodykin_func_new(const ModelTree *t, ModelErr *err) {
   Sx *acc = arena_alloc(&s.a, (size_t)no * sizeof(Sx));
   ModelKin k;
   if (!pos || !vel || !acc) {
-    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
+    if (err) err->code = HL_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "out of memory");
   } else if (model_kin(t, s.g, s.q, s.qd, s.qdd, &s.a, &k, err) == 0) {
     for (int i = 0; i <= nb; i++) {
       SxV3 x, v, a, w, al;
@@ -179,7 +179,7 @@ SxFunc *model_bodykin_func_new(const ModelTree *t, ModelErr *err) {
     }
     SxVec in[3] = {{"q", (uint32_t)n, s.q}, {"qd", (uint32_t)n, s.qd}, {"qdd", (uint32_t)n, s.qdd}};
     SxVec out[3] = {{"pos", (uint32_t)no, pos}, {"vel", (uint32_t)no, vel}, {"acc", (uint32_t)no, acc}};
-    SxErr se = {0};
+    HlError se = {0};
     fn = sx_func_new("model_bodykin", 3, in, 3, out, &se);
     if (!fn) sxerr_to(err, &se, "building the body-kinematics function");
   }

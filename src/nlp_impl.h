@@ -4,8 +4,6 @@
 
 #include "hypoload/nlp.h"
 
-double nlp_now(void);     /* monotonic seconds */
-double nlp_cpu_now(void); /* process CPU seconds */
 /* Max violation of bounds and constraints at z (g evaluated by the caller); row or var of the
  * worst one through *worst_row (>= 0) or *worst_var (>= 0), the other set to -1. */
 double nlp_violation(const NlpProblem *P, const double *z, const double *g, int *worst_row,

@@ -68,7 +68,7 @@ static int csc_triplets(const SxCsc *s, int **r, int **c) {
 NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_out,
                       const Sx *out, int want_hess, const char *const *out_names, char *err,
                       size_t errlen) {
-  SxErr se = {0};
+  HlError se = {0};
   NlpSxFn *c = hl_calloc(1, sizeof *c);
   if (!c) {
     snprintf(err, errlen, "nlp: out of memory");
@@ -120,7 +120,7 @@ NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_
   return c;
 sxfail:
   snprintf(err, errlen, "nlp: building '%s' from expressions failed: %s", name ? name : "nlpfn",
-           se.msg[0] ? se.msg : sx_status_message(se.code));
+           se.msg[0] ? se.msg : hl_status_message(se.code));
   return nlp_sxfn_free(c);
 oom:
   snprintf(err, errlen, "nlp: out of memory compiling '%s'", name ? name : "nlpfn");
@@ -128,7 +128,7 @@ oom:
 }
 
 int nlp_sxfn_compile(NlpSxFn *c, const SxCodegenOpts *opts, char *err, size_t errlen) {
-  SxErr se = {0};
+  HlError se = {0};
   SxFunc *fs[3] = {c->f, c->J, c->H};
   int worst = 0;
   for (int i = 0; i < 3; i++) {

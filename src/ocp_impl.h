@@ -6,7 +6,6 @@
 #include "hypoload/ocp.h"
 
 #include "hypoload/sx.h"
-#include "nlp_impl.h"
 
 enum { DYN_NONE, DYN_EXPLICIT, DYN_IMPLICIT };
 

@@ -370,7 +370,7 @@ static int build_functions(OcpProblem *O) {
                    {"p", (uint32_t)O->np, O->p}, {"d", (uint32_t)O->nd, O->d},
                    {"t", 1, &O->t}};
     SxVec out = {"f", (uint32_t)nx, O->dyn};
-    SxErr se = {0};
+    HlError se = {0};
     O->f_ode = sx_func_new("ode", 5, in, 1, &out, &se);
     if (!O->f_ode) {
       ocp_fail(O, "ocp: explicit dynamics: %s", se.msg);

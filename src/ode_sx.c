@@ -66,7 +66,7 @@ static int roots(double t, const double *y, double *gv, void *ud) {
 
 OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, const Sx *p,
                   uint32_t n_roots, const Sx *rts, char *err, size_t errlen) {
-  SxErr se = {0};
+  HlError se = {0};
   OdeSx *s = hl_calloc(1, sizeof *s);
   if (!s) {
     snprintf(err, errlen, "ode: out of memory");
@@ -108,7 +108,7 @@ OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, co
   return s;
 sxfail:
   snprintf(err, errlen, "ode: right-hand side from expressions: %s",
-           se.msg[0] ? se.msg : sx_status_message(se.code));
+           se.msg[0] ? se.msg : hl_status_message(se.code));
   return ode_sx_free(s);
 }
 

@@ -7,16 +7,6 @@
 
 #include "osim_impl.h"
 
-const char *osim_status_message(int status) {
-  switch (status) {
-#define OSIM_STATUS_CASE(name, value, msg) \
-  case value: return msg;
-    OSIM_STATUS_LIST(OSIM_STATUS_CASE)
-#undef OSIM_STATUS_CASE
-  }
-  return "unknown status";
-}
-
 /* Reader state: the model under construction and the capacities of its arrays. */
 typedef struct {
   OsimRd rd;
@@ -30,7 +20,7 @@ typedef struct {
 } Rd;
 
 #define PUSH(R, arr, cnt, cap) osim_push((void **)&(R)->m->arr, &(R)->m->cnt, &(R)->cap, sizeof *(R)->m->arr)
-#define NOMEM(R, node) osim_fail(&(R)->rd, node, OSIM_ERR_NOMEM, "out of memory")
+#define NOMEM(R, node) osim_fail(&(R)->rd, node, HL_ERR_NOMEM, "out of memory")
 
 static const char *astr(Rd *r, const char *s) {
   char *c = arena_strdup(&r->m->arena, s ? s : "");
@@ -131,7 +121,7 @@ static int frame_at(Rd *r, const xmlNode *at, const char *text, OsimOffset *off,
       return pb;
     }
   }
-  osim_fail(&r->rd, at, OSIM_ERR_REF, "unknown body or frame '%s'%s", leaf, *leaf ? "" : " (empty reference)");
+  osim_fail(&r->rd, at, HL_ERR_REF, "unknown body or frame '%s'%s", leaf, *leaf ? "" : " (empty reference)");
   return -1;
 }
 
@@ -141,7 +131,7 @@ static int body_ref(Rd *r, const xmlNode *at, const char *text) {
   path_leaf(text, leaf, sizeof leaf);
   int b = osim_find_body(r->m, leaf);
   if (b < 0)
-    osim_fail(&r->rd, at, OSIM_ERR_REF, "unknown body or frame '%s'%s", leaf,
+    osim_fail(&r->rd, at, HL_ERR_REF, "unknown body or frame '%s'%s", leaf,
               *leaf ? "" : " (empty reference)");
   return b;
 }
@@ -161,7 +151,7 @@ static int coord_ref(Rd *r, const xmlNode *at, const char *text) {
   char leaf[256];
   path_leaf(text, leaf, sizeof leaf);
   int c = osim_find_coord(r->m, leaf);
-  if (c < 0) osim_fail(&r->rd, at, OSIM_ERR_REF, "unknown coordinate '%s'", leaf);
+  if (c < 0) osim_fail(&r->rd, at, HL_ERR_REF, "unknown coordinate '%s'", leaf);
   return c;
 }
 
@@ -179,15 +169,15 @@ static const OsimFunction *function_in(Rd *r, xmlNode *prop) {
 
 static int read_array(Rd *r, xmlNode *n, const char *name, double **out) {
   xmlNode *c = osim_child(n, name);
-  if (!c) return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "missing <%s>", name), -1;
+  if (!c) return osim_fail(&r->rd, n, HL_ERR_INPUT, "missing <%s>", name), -1;
   int k = osim_nums(osim_text(c), NULL, 0);
-  if (k < 0) return osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "expected numbers, found '%.40s'", osim_text(c)), -1;
+  if (k < 0) return osim_fail(&r->rd, c, HL_ERR_INPUT, "expected numbers, found '%.40s'", osim_text(c)), -1;
   double *v = arena_calloc(&r->m->arena, (size_t)(k ? k : 1), sizeof(double));
   if (!v) return NOMEM(r, c), -1;
   osim_nums(osim_text(c), v, k);
   for (int i = 0; i < k; i++)
     if (!isfinite(v[i]))
-      return osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "must hold finite numbers, found '%.40s'", osim_text(c)), -1;
+      return osim_fail(&r->rd, c, HL_ERR_INPUT, "must hold finite numbers, found '%.40s'", osim_text(c)), -1;
   *out = v;
   return k;
 }
@@ -207,9 +197,9 @@ static const OsimFunction *parse_function(Rd *r, xmlNode *n) {
     f->n = read_array(r, n, "coefficients", &f->coef);
     if (f->n < 0) return NULL;
     if (lin && f->n != 2)
-      return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "expected 2 coefficients (slope, intercept), found %d", f->n), NULL;
+      return osim_fail(&r->rd, n, HL_ERR_INPUT, "expected 2 coefficients (slope, intercept), found %d", f->n), NULL;
     if (!lin && f->n < 1)
-      return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "expected at least one coefficient"), NULL;
+      return osim_fail(&r->rd, n, HL_ERR_INPUT, "expected at least one coefficient"), NULL;
     return f;
   }
   if (osim_is(n, "SimmSpline") || osim_is(n, "NaturalCubicSpline") ||
@@ -226,16 +216,16 @@ static const OsimFunction *parse_function(Rd *r, xmlNode *n) {
     int ny = read_array(r, n, "y", &f->y);
     if (ny < 0) return NULL;
     if (nx != ny)
-      return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "<x> has %d values but <y> has %d", nx, ny), NULL;
+      return osim_fail(&r->rd, n, HL_ERR_INPUT, "<x> has %d values but <y> has %d", nx, ny), NULL;
     if (nx < (f->kind == OSIM_FN_PIECEWISE_CONSTANT ? 1 : 2))
-      return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "expected at least 2 knots, found %d", nx), NULL;
+      return osim_fail(&r->rd, n, HL_ERR_INPUT, "expected at least 2 knots, found %d", nx), NULL;
     for (int i = 1; i < nx; i++)
       if (!(f->x[i] > f->x[i - 1]))
-        return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA,
+        return osim_fail(&r->rd, n, HL_ERR_INPUT,
                          "knots must increase strictly (x[%d] = %g after x[%d] = %g)", i, f->x[i],
                          i - 1, f->x[i - 1]), NULL;
     f->n = nx;
-    if (osim_function_fit(f, &r->m->arena) != OSIM_OK) return NOMEM(r, n), NULL;
+    if (osim_function_fit(f, &r->m->arena) != HL_OK) return NOMEM(r, n), NULL;
     return f;
   }
   if (osim_is(n, "MultiplierFunction")) {
@@ -243,15 +233,15 @@ static const OsimFunction *parse_function(Rd *r, xmlNode *n) {
     f->scale = 1.0;
     if (osim_child_num(&r->rd, n, "scale", &f->scale) < 0) return NULL;
     xmlNode *fn = osim_child(n, "function");
-    if (!fn) return osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "missing <function>"), NULL;
+    if (!fn) return osim_fail(&r->rd, n, HL_ERR_INPUT, "missing <function>"), NULL;
     f->inner = function_in(r, fn);
     if (!f->inner) {
-      if (r->rd.status == 0) osim_fail(&r->rd, fn, OSIM_ERR_SCHEMA, "expected a function element");
+      if (r->rd.status == 0) osim_fail(&r->rd, fn, HL_ERR_INPUT, "expected a function element");
       return NULL;
     }
     return f;
   }
-  osim_fail(&r->rd, n, OSIM_ERR_UNSUPPORTED,
+  osim_fail(&r->rd, n, HL_ERR_UNSUPPORTED,
             "function type not supported (expected Constant, LinearFunction, PolynomialFunction, "
             "SimmSpline, NaturalCubicSpline, PiecewiseLinearFunction, PiecewiseConstantFunction "
             "or MultiplierFunction)");
@@ -277,7 +267,7 @@ static void parse_wraps(Rd *r, xmlNode *set, int body) {
     else if (osim_is(w, "WrapEllipsoid")) o->kind = OSIM_WRAP_ELLIPSOID;
     else if (osim_is(w, "WrapTorus")) o->kind = OSIM_WRAP_TORUS;
     else {
-      osim_fail(&r->rd, w, OSIM_ERR_UNSUPPORTED,
+      osim_fail(&r->rd, w, HL_ERR_UNSUPPORTED,
                 "wrap object type not supported (expected WrapCylinder, WrapSphere, WrapEllipsoid or WrapTorus)");
       return;
     }
@@ -301,7 +291,7 @@ static void parse_wraps(Rd *r, xmlNode *set, int body) {
         if (*p == '-') o->quadrant_sign = -1, p++;
         else if (*p == '+') p++;
         if ((*p == 'x' || *p == 'y' || *p == 'z') && !p[1]) o->quadrant_axis = *p - 'x';
-        else osim_fail(&r->rd, q, OSIM_ERR_SCHEMA, "expected all, x, -x, y, -y, z or -z, found '%s'", s);
+        else osim_fail(&r->rd, q, HL_ERR_INPUT, "expected all, x, -x, y, -y, z or -z, found '%s'", s);
       }
     }
   }
@@ -323,16 +313,16 @@ static int add_body(Rd *r, xmlNode *b, const char *name) {
     int k = osim_nums(osim_text(in), v, 6);
     if (k == 6) memcpy(o->inertia, v, sizeof v);
     else if (k == 3) memcpy(o->inertia, v, 3 * sizeof *v);
-    else return osim_fail(&r->rd, in, OSIM_ERR_SCHEMA, "expected 6 numbers (Ixx Iyy Izz Ixy Ixz Iyz)");
+    else return osim_fail(&r->rd, in, HL_ERR_INPUT, "expected 6 numbers (Ixx Iyy Izz Ixy Ixz Iyz)");
     for (int i = 0; i < k; i++)
-      if (!isfinite(v[i])) return osim_fail(&r->rd, in, OSIM_ERR_SCHEMA, "must hold finite numbers, found '%.40s'", osim_text(in));
+      if (!isfinite(v[i])) return osim_fail(&r->rd, in, HL_ERR_INPUT, "must hold finite numbers, found '%.40s'", osim_text(in));
   } else {
     static const char *names[6] = {"inertia_xx", "inertia_yy", "inertia_zz",
                                    "inertia_xy", "inertia_xz", "inertia_yz"};
     for (int i = 0; i < 6; i++) osim_child_num(&r->rd, b, names[i], &o->inertia[i]);
   }
   if (!(o->mass >= 0) || !isfinite(o->mass))
-    return osim_fail(&r->rd, b, OSIM_ERR_SCHEMA, "mass must be a finite number >= 0, found %g", o->mass);
+    return osim_fail(&r->rd, b, HL_ERR_INPUT, "mass must be a finite number >= 0, found %g", o->mass);
   return r->rd.status;
 }
 
@@ -351,18 +341,18 @@ static void parse_coords(Rd *r, OsimJoint *j, int ji, xmlNode *list) {
   j->first_coord = r->m->ncoords;
   for (xmlNode *c = osim_first_elem(list); c && r->rd.status == 0; c = osim_next_elem(c)) {
     if (!osim_is(c, "Coordinate")) {
-      osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "expected <Coordinate>");
+      osim_fail(&r->rd, c, HL_ERR_INPUT, "expected <Coordinate>");
       return;
     }
     if (osim_find_coord(r->m, osim_name_attr(c)) >= 0) {
-      osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "a coordinate named '%s' already exists", osim_name_attr(c));
+      osim_fail(&r->rd, c, HL_ERR_INPUT, "a coordinate named '%s' already exists", osim_name_attr(c));
       return;
     }
     OsimCoordinate *q = PUSH(r, coords, ncoords, cap_coords);
     if (!q) return (void)NOMEM(r, c);
     q->name = astr(r, osim_name_attr(c));
     if (!*q->name) {
-      osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "a Coordinate needs a name attribute");
+      osim_fail(&r->rd, c, HL_ERR_INPUT, "a Coordinate needs a name attribute");
       return;
     }
     q->line = osim_line(c);
@@ -375,7 +365,7 @@ static void parse_coords(Rd *r, OsimJoint *j, int ji, xmlNode *list) {
       if (strcmp(mt, "translational") == 0) q->motion = OSIM_MOTION_TRANSLATIONAL;
       else if (strcmp(mt, "coupled") == 0) q->motion = OSIM_MOTION_COUPLED;
       else if (strcmp(mt, "rotational") != 0)
-        osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "motion_type must be rotational, translational or coupled, found '%s'", mt);
+        osim_fail(&r->rd, c, HL_ERR_INPUT, "motion_type must be rotational, translational or coupled, found '%s'", mt);
     }
     osim_child_num(&r->rd, c, "default_value", &q->default_value);
     osim_child_num(&r->rd, c, "default_speed_value", &q->default_speed);
@@ -386,7 +376,7 @@ static void parse_coords(Rd *r, OsimJoint *j, int ji, xmlNode *list) {
     xmlNode *pf = osim_child(c, "prescribed_function");
     if (pf && osim_first_elem(pf)) q->prescribed_fn = function_in(r, pf);
     if (q->range[0] > q->range[1])
-      osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "range minimum %g is above its maximum %g", q->range[0], q->range[1]);
+      osim_fail(&r->rd, c, HL_ERR_INPUT, "range minimum %g is above its maximum %g", q->range[0], q->range[1]);
   }
   j->ncoords = r->m->ncoords - j->first_coord;
 }
@@ -409,7 +399,7 @@ static void builtin_axes(Rd *r, OsimJoint *j, xmlNode *n) {
   set_axis(&j->axes[4], 0, 1, 0, -1, NULL);
   set_axis(&j->axes[5], 0, 0, 1, -1, NULL);
   if (need[j->kind] >= 0 && nc != need[j->kind]) {
-    osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "a %s has %d coordinate%s, found %d", j->type,
+    osim_fail(&r->rd, n, HL_ERR_INPUT, "a %s has %d coordinate%s, found %d", j->type,
               need[j->kind], need[j->kind] == 1 ? "" : "s", nc);
     return;
   }
@@ -453,26 +443,26 @@ static bool constant_like(const OsimFunction *f) {
 
 static void custom_axes(Rd *r, OsimJoint *j, xmlNode *n) {
   xmlNode *st = osim_child(n, "SpatialTransform");
-  if (!st) return (void)osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "a CustomJoint needs a <SpatialTransform>");
+  if (!st) return (void)osim_fail(&r->rd, n, HL_ERR_INPUT, "a CustomJoint needs a <SpatialTransform>");
   static const char *names[6] = {"rotation1", "rotation2", "rotation3",
                                  "translation1", "translation2", "translation3"};
   int k = 0;
   for (xmlNode *t = osim_first_elem(st); t && r->rd.status == 0; t = osim_next_elem(t)) {
     if (!osim_is(t, "TransformAxis")) {
-      osim_fail(&r->rd, t, OSIM_ERR_SCHEMA, "expected <TransformAxis>");
+      osim_fail(&r->rd, t, HL_ERR_INPUT, "expected <TransformAxis>");
       return;
     }
     int idx = k;
     for (int i = 0; i < 6; i++)
       if (strcmp(osim_name_attr(t), names[i]) == 0) idx = i;
-    if (idx >= 6) return (void)osim_fail(&r->rd, t, OSIM_ERR_SCHEMA, "more than six TransformAxis");
+    if (idx >= 6) return (void)osim_fail(&r->rd, t, HL_ERR_INPUT, "more than six TransformAxis");
     k = idx + 1;
     OsimTransformAxis *a = &j->axes[idx];
     a->coord = -1;
     double ax[3] = {idx % 3 == 0, idx % 3 == 1, idx % 3 == 2};
     osim_child_vec(&r->rd, t, "axis", ax, 3);
     double nrm = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
-    if (!(nrm > 0)) return (void)osim_fail(&r->rd, t, OSIM_ERR_SCHEMA, "axis must not be zero");
+    if (!(nrm > 0)) return (void)osim_fail(&r->rd, t, HL_ERR_INPUT, "axis must not be zero");
     for (int i = 0; i < 3; i++) a->axis[i] = ax[i] / nrm;
     /* the function: 4.x holds it directly, 2.x/3.x inside <function> */
     const OsimFunction *fn = NULL;
@@ -500,12 +490,12 @@ static void custom_axes(Rd *r, OsimJoint *j, xmlNode *n) {
         p = e;
       }
       if (nwords > 1)
-        return (void)osim_fail(&r->rd, t, OSIM_ERR_UNSUPPORTED,
+        return (void)osim_fail(&r->rd, t, HL_ERR_UNSUPPORTED,
                                "a TransformAxis driven by %d coordinates is not supported (one expected)", nwords);
       a->coord = coord_ref(r, t, first);
-      if (!fn) return (void)osim_fail(&r->rd, t, OSIM_ERR_SCHEMA, "a TransformAxis with a coordinate needs a function");
+      if (!fn) return (void)osim_fail(&r->rd, t, HL_ERR_INPUT, "a TransformAxis with a coordinate needs a function");
     } else if (fn && !constant_like(fn)) {
-      return (void)osim_fail(&r->rd, t, OSIM_ERR_SCHEMA,
+      return (void)osim_fail(&r->rd, t, HL_ERR_INPUT,
                              "a TransformAxis without coordinates must have a Constant function");
     }
   }
@@ -514,16 +504,16 @@ static void custom_axes(Rd *r, OsimJoint *j, xmlNode *n) {
 /* Offset of a joint frame: 4.x socket + PhysicalOffsetFrame list; returns the body index. */
 static int frame_ref(Rd *r, xmlNode *jn, const char *socket, OsimOffset *off) {
   xmlNode *s = osim_socket(jn, socket);
-  if (!s) return osim_fail(&r->rd, jn, OSIM_ERR_SCHEMA, "missing <%s>", socket), -1;
+  if (!s) return osim_fail(&r->rd, jn, HL_ERR_INPUT, "missing <%s>", socket), -1;
   char leaf[256];
   path_leaf(osim_text(s), leaf, sizeof leaf);
   xmlNode *frames = osim_child(jn, "frames");
   for (xmlNode *f = osim_first_elem(frames); f; f = osim_next_elem(f)) {
     if (strcmp(osim_name_attr(f), leaf) != 0) continue;
     if (!osim_is(f, "PhysicalOffsetFrame"))
-      return osim_fail(&r->rd, f, OSIM_ERR_UNSUPPORTED, "only PhysicalOffsetFrame frames are supported"), -1;
+      return osim_fail(&r->rd, f, HL_ERR_UNSUPPORTED, "only PhysicalOffsetFrame frames are supported"), -1;
     xmlNode *sp = osim_socket(f, "socket_parent");
-    if (!sp) return osim_fail(&r->rd, f, OSIM_ERR_SCHEMA, "missing <socket_parent>"), -1;
+    if (!sp) return osim_fail(&r->rd, f, HL_ERR_INPUT, "missing <socket_parent>"), -1;
     OsimOffset local = {{0, 0, 0}, {0, 0, 0}};
     osim_child_vec(&r->rd, f, "translation", local.p, 3);
     osim_child_vec(&r->rd, f, "orientation", local.r, 3);
@@ -550,7 +540,7 @@ static OsimJointKind joint_kind(const xmlNode *n) {
 static void parse_joint(Rd *r, xmlNode *n, int child_body) {
   if (!is_joint_name(n) || osim_is(n, "EllipsoidJoint") ||
       osim_is(n, "ScapulothoracicJoint") || osim_is(n, "ConstantCurvatureJoint")) {
-    osim_fail(&r->rd, n, OSIM_ERR_UNSUPPORTED,
+    osim_fail(&r->rd, n, HL_ERR_UNSUPPORTED,
               "joint type not supported (expected WeldJoint, PinJoint, SliderJoint, PlanarJoint, "
               "UniversalJoint, GimbalJoint, BallJoint, FreeJoint or CustomJoint)");
     return;
@@ -565,13 +555,13 @@ static void parse_joint(Rd *r, xmlNode *n, int child_body) {
   bool rev = false;
   osim_child_bool(&r->rd, n, "reverse", &rev);
   if (rev) {
-    osim_fail(&r->rd, n, OSIM_ERR_UNSUPPORTED, "reversed joints (<reverse>true</reverse>) are not supported");
+    osim_fail(&r->rd, n, HL_ERR_UNSUPPORTED, "reversed joints (<reverse>true</reverse>) are not supported");
     return;
   }
   if (child_body >= 0) { /* 2.x / 3.x */
     j->child = child_body;
     const char *pb = osim_child_str(&r->rd, n, "parent_body");
-    if (!pb) return (void)osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "missing <parent_body>");
+    if (!pb) return (void)osim_fail(&r->rd, n, HL_ERR_INPUT, "missing <parent_body>");
     j->parent = body_ref(r, osim_child(n, "parent_body"), pb);
     osim_child_vec(&r->rd, n, "location_in_parent", j->in_parent.p, 3);
     osim_child_vec(&r->rd, n, "orientation_in_parent", j->in_parent.r, 3);
@@ -632,21 +622,21 @@ static void parse_path(Rd *r, OsimMuscle *mu, xmlNode *gp) {
     else if (osim_is(p, "ConditionalPathPoint")) pt->kind = OSIM_POINT_CONDITIONAL;
     else if (osim_is(p, "MovingPathPoint")) pt->kind = OSIM_POINT_MOVING;
     else
-      return (void)osim_fail(&r->rd, p, OSIM_ERR_UNSUPPORTED,
+      return (void)osim_fail(&r->rd, p, HL_ERR_UNSUPPORTED,
                              "path point type not supported (expected PathPoint, ConditionalPathPoint or MovingPathPoint)");
     xmlNode *b = osim_socket(p, "socket_parent_frame");
     if (!b) b = osim_child(p, "body");
-    if (!b) return (void)osim_fail(&r->rd, p, OSIM_ERR_SCHEMA, "missing <socket_parent_frame> or <body>");
+    if (!b) return (void)osim_fail(&r->rd, p, HL_ERR_INPUT, "missing <socket_parent_frame> or <body>");
     osim_child_vec(&r->rd, p, "location", pt->location, 3);
     if (pt->kind == OSIM_POINT_MOVING) pt->body = body_ref(r, b, osim_text(b)); /* functions stay in the body */
     else pt->body = point_at(r, b, osim_text(b), pt->location);
     if (pt->kind == OSIM_POINT_CONDITIONAL) {
       xmlNode *c = osim_socket(p, "socket_coordinate");
       if (!c) c = osim_child(p, "coordinate");
-      if (!c) return (void)osim_fail(&r->rd, p, OSIM_ERR_SCHEMA, "missing <coordinate>");
+      if (!c) return (void)osim_fail(&r->rd, p, HL_ERR_INPUT, "missing <coordinate>");
       pt->coord = coord_ref(r, c, osim_text(c));
       if (osim_child_vec(&r->rd, p, "range", pt->range, 2) == 0)
-        return (void)osim_fail(&r->rd, p, OSIM_ERR_SCHEMA, "missing <range>");
+        return (void)osim_fail(&r->rd, p, HL_ERR_INPUT, "missing <range>");
     }
     if (pt->kind == OSIM_POINT_MOVING) {
       static const char *loc[3] = {"x_location", "y_location", "z_location"};
@@ -659,17 +649,17 @@ static void parse_path(Rd *r, OsimMuscle *mu, xmlNode *gp) {
         if (!l) continue; /* that component stays at location[k] */
         pt->moving_fn[k] = function_in(r, l);
         if (!pt->moving_fn[k]) {
-          if (r->rd.status == 0) osim_fail(&r->rd, l, OSIM_ERR_SCHEMA, "expected a function");
+          if (r->rd.status == 0) osim_fail(&r->rd, l, HL_ERR_INPUT, "expected a function");
           return;
         }
-        if (!c) return (void)osim_fail(&r->rd, p, OSIM_ERR_SCHEMA, "missing <%s>", crd4[k]);
+        if (!c) return (void)osim_fail(&r->rd, p, HL_ERR_INPUT, "missing <%s>", crd4[k]);
         pt->moving_coord[k] = coord_ref(r, c, osim_text(c));
       }
     }
   }
   mu->npoints = r->m->npoints - mu->first_point;
   if (r->rd.status == 0 && mu->npoints < 2)
-    osim_fail(&r->rd, gp, OSIM_ERR_SCHEMA, "a path needs at least 2 points, found %d", mu->npoints);
+    osim_fail(&r->rd, gp, HL_ERR_INPUT, "a path needs at least 2 points, found %d", mu->npoints);
   xmlNode *pws = osim_child(osim_child(gp, "PathWrapSet"), "objects");
   mu->first_wrap = r->m->npathwraps;
   for (xmlNode *w = osim_first_elem(pws); w && r->rd.status == 0; w = osim_next_elem(w)) {
@@ -677,19 +667,19 @@ static void parse_path(Rd *r, OsimMuscle *mu, xmlNode *gp) {
     if (!pw) return (void)NOMEM(r, w);
     pw->range[0] = pw->range[1] = -1;
     const char *wo = osim_child_str(&r->rd, w, "wrap_object");
-    if (!wo) return (void)osim_fail(&r->rd, w, OSIM_ERR_SCHEMA, "missing <wrap_object>");
+    if (!wo) return (void)osim_fail(&r->rd, w, HL_ERR_INPUT, "missing <wrap_object>");
     pw->wrap = osim_find_wrap(r->m, wo);
-    if (pw->wrap < 0) return (void)osim_fail(&r->rd, w, OSIM_ERR_REF, "unknown wrap object '%s'", wo);
+    if (pw->wrap < 0) return (void)osim_fail(&r->rd, w, HL_ERR_REF, "unknown wrap object '%s'", wo);
     const char *me = osim_child_str(&r->rd, w, "method");
     pw->method = OSIM_WRAP_HYBRID;
     if (me && strcmp(me, "midpoint") == 0) pw->method = OSIM_WRAP_MIDPOINT;
     else if (me && strcmp(me, "axial") == 0) pw->method = OSIM_WRAP_AXIAL;
     else if (me && *me && strcmp(me, "hybrid") != 0)
-      return (void)osim_fail(&r->rd, w, OSIM_ERR_SCHEMA, "method must be hybrid, midpoint or axial, found '%s'", me);
+      return (void)osim_fail(&r->rd, w, HL_ERR_INPUT, "method must be hybrid, midpoint or axial, found '%s'", me);
     double rg[2];
     if (osim_child_vec(&r->rd, w, "range", rg, 2) == 1) {
       if (!(fabs(rg[0]) < 1e6 && fabs(rg[1]) < 1e6)) /* path point indices: the int cast must fit */
-        return (void)osim_fail(&r->rd, w, OSIM_ERR_SCHEMA, "<range> must be two path point indices");
+        return (void)osim_fail(&r->rd, w, HL_ERR_INPUT, "<range> must be two path point indices");
       pw->range[0] = (int)rg[0], pw->range[1] = (int)rg[1];
     }
   }
@@ -818,7 +808,7 @@ static void parse_coord_actuator(Rd *r, xmlNode *n) {
     osim_child_bool(&r->rd, src[s], "appliesForce", &a->applies_force);
   }
   const char *c = osim_child_str(&r->rd, n, "coordinate");
-  if (!c || !*c) return (void)osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "missing <coordinate>");
+  if (!c || !*c) return (void)osim_fail(&r->rd, n, HL_ERR_INPUT, "missing <coordinate>");
   a->coord = coord_ref(r, osim_child(n, "coordinate"), c);
 }
 
@@ -860,7 +850,7 @@ static void parse_body_actuator(Rd *r, xmlNode *n, bool torque) {
     if (b && *osim_text(b)) a->body_b = body_ref(r, b, osim_text(b));
   }
   if (r->rd.status == 0 && a->body < 0)
-    osim_fail(&r->rd, n, OSIM_ERR_SCHEMA, "missing <%s>", torque ? "bodyA" : "body");
+    osim_fail(&r->rd, n, HL_ERR_INPUT, "missing <%s>", torque ? "bodyA" : "body");
 }
 
 static void parse_forces(Rd *r, xmlNode *set) {
@@ -885,7 +875,7 @@ static void parse_constraints(Rd *r, xmlNode *set) {
     if (osim_child_bool(&r->rd, c, "isDisabled", &dis) == 1) enforced = !dis;
     if (!osim_is(c, "CoordinateCouplerConstraint")) {
       if (enforced)
-        osim_fail(&r->rd, c, OSIM_ERR_UNSUPPORTED,
+        osim_fail(&r->rd, c, HL_ERR_UNSUPPORTED,
                   "constraint type not supported (only CoordinateCouplerConstraint)");
       else osim_warn(&r->rd, c, "disabled constraint ignored");
       continue;
@@ -898,23 +888,23 @@ static void parse_constraints(Rd *r, xmlNode *set) {
     k->scale_factor = 1.0;
     osim_child_num(&r->rd, c, "scale_factor", &k->scale_factor);
     xmlNode *fn = osim_child(c, "coupled_coordinates_function");
-    if (!fn) return (void)osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "missing <coupled_coordinates_function>");
+    if (!fn) return (void)osim_fail(&r->rd, c, HL_ERR_INPUT, "missing <coupled_coordinates_function>");
     k->fn = function_in(r, fn);
     if (!k->fn) {
-      if (r->rd.status == 0) osim_fail(&r->rd, fn, OSIM_ERR_SCHEMA, "expected a function");
+      if (r->rd.status == 0) osim_fail(&r->rd, fn, HL_ERR_INPUT, "expected a function");
       return;
     }
     const char *ind = osim_child_str(&r->rd, c, "independent_coordinate_names");
     const char *dep = osim_child_str(&r->rd, c, "dependent_coordinate_name");
     if (!ind || !*ind || !dep || !*dep)
-      return (void)osim_fail(&r->rd, c, OSIM_ERR_SCHEMA,
+      return (void)osim_fail(&r->rd, c, HL_ERR_INPUT,
                              "needs <independent_coordinate_names> and <dependent_coordinate_name>");
     if (strpbrk(ind, " \t\n"))
-      return (void)osim_fail(&r->rd, c, OSIM_ERR_UNSUPPORTED, "more than one independent coordinate");
+      return (void)osim_fail(&r->rd, c, HL_ERR_UNSUPPORTED, "more than one independent coordinate");
     k->independent = coord_ref(r, c, ind);
     k->dependent = coord_ref(r, c, dep);
     if (r->rd.status == 0 && k->independent == k->dependent)
-      osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "a coordinate cannot be coupled to itself");
+      osim_fail(&r->rd, c, HL_ERR_INPUT, "a coordinate cannot be coupled to itself");
   }
 }
 
@@ -931,7 +921,7 @@ static void parse_markers(Rd *r, xmlNode *set) {
     mk->line = osim_line(c);
     xmlNode *b = osim_socket(c, "socket_parent_frame");
     if (!b) b = osim_child(c, "body");
-    if (!b) return (void)osim_fail(&r->rd, c, OSIM_ERR_SCHEMA, "missing <socket_parent_frame> or <body>");
+    if (!b) return (void)osim_fail(&r->rd, c, HL_ERR_INPUT, "missing <socket_parent_frame> or <body>");
     osim_child_vec(&r->rd, c, "location", mk->location, 3);
     mk->body = point_at(r, b, osim_text(b), mk->location);
     osim_child_bool(&r->rd, c, "fixed", &mk->fixed);
@@ -952,10 +942,10 @@ static void parse_model(Rd *r, xmlNode *model) {
   r->defaults = osim_child(model, "defaults");
   const char *lu = osim_child_str(&r->rd, model, "length_units");
   if (lu && *lu && strcmp(lu, "meters") && strcmp(lu, "m"))
-    osim_fail(&r->rd, osim_child(model, "length_units"), OSIM_ERR_UNSUPPORTED, "length units '%s' (expected meters)", lu);
+    osim_fail(&r->rd, osim_child(model, "length_units"), HL_ERR_UNSUPPORTED, "length units '%s' (expected meters)", lu);
   const char *fu = osim_child_str(&r->rd, model, "force_units");
   if (fu && *fu && strcmp(fu, "N") && strcmp(fu, "Newtons"))
-    osim_fail(&r->rd, osim_child(model, "force_units"), OSIM_ERR_UNSUPPORTED, "force units '%s' (expected N)", fu);
+    osim_fail(&r->rd, osim_child(model, "force_units"), HL_ERR_UNSUPPORTED, "force units '%s' (expected N)", fu);
   OsimFunction *id = arena_calloc(&m->arena, 1, sizeof *id);
   double *coef = arena_calloc(&m->arena, 2, sizeof *coef);
   if (!id || !coef) return (void)NOMEM(r, model);
@@ -973,7 +963,7 @@ static void parse_model(Rd *r, xmlNode *model) {
   if (!ground)
     for (xmlNode *b = osim_first_elem(bodies); b; b = osim_next_elem(b))
       if (osim_is(b, "Body") && strcmp(osim_name_attr(b), "ground") == 0) ground3 = b;
-  if (!ground && !ground3) return (void)osim_fail(&r->rd, model, OSIM_ERR_SCHEMA, "no <Ground> and no Body named ground");
+  if (!ground && !ground3) return (void)osim_fail(&r->rd, model, HL_ERR_INPUT, "no <Ground> and no Body named ground");
   if (add_body(r, NULL, ground ? (*osim_name_attr(ground) ? osim_name_attr(ground) : "ground") : "ground")) return;
   m->bodies[0].line = osim_line(ground ? ground : ground3);
   r->body_node[0] = ground ? ground : ground3;
@@ -981,12 +971,12 @@ static void parse_model(Rd *r, xmlNode *model) {
   for (xmlNode *b = osim_first_elem(bodies); b && r->rd.status == 0; b = osim_next_elem(b)) {
     if (b == ground3) continue;
     if (!osim_is(b, "Body")) {
-      osim_fail(&r->rd, b, OSIM_ERR_UNSUPPORTED, "expected <Body> in the BodySet");
+      osim_fail(&r->rd, b, HL_ERR_UNSUPPORTED, "expected <Body> in the BodySet");
       return;
     }
-    if (!*osim_name_attr(b)) return (void)osim_fail(&r->rd, b, OSIM_ERR_SCHEMA, "a Body needs a name attribute");
+    if (!*osim_name_attr(b)) return (void)osim_fail(&r->rd, b, HL_ERR_INPUT, "a Body needs a name attribute");
     if (osim_find_body(m, osim_name_attr(b)) >= 0)
-      return (void)osim_fail(&r->rd, b, OSIM_ERR_SCHEMA, "a body named '%s' already exists", osim_name_attr(b));
+      return (void)osim_fail(&r->rd, b, HL_ERR_INPUT, "a body named '%s' already exists", osim_name_attr(b));
     if (add_body(r, b, osim_name_attr(b))) return;
     parse_wraps(r, osim_child(b, "WrapObjectSet"), m->nbodies - 1);
   }
@@ -1005,7 +995,7 @@ static void parse_model(Rd *r, xmlNode *model) {
       xmlNode *jw = osim_child(b, "Joint");
       xmlNode *j = osim_first_elem(jw);
       if (!j) {
-        osim_fail(&r->rd, b, OSIM_ERR_SCHEMA, "a Body needs a <Joint> to its parent");
+        osim_fail(&r->rd, b, HL_ERR_INPUT, "a Body needs a <Joint> to its parent");
         return;
       }
       parse_joint(r, j, bi);
@@ -1017,7 +1007,7 @@ static void parse_model(Rd *r, xmlNode *model) {
     int n = 0;
     for (int j = 0; j < m->njoints; j++) n += m->joints[j].child == b;
     if (n != 1) {
-      osim_fail(&r->rd, model, OSIM_ERR_UNSUPPORTED,
+      osim_fail(&r->rd, model, HL_ERR_UNSUPPORTED,
                 "body '%s' (line %d) is the child of %d joints; a tree needs exactly one "
                 "(kinematic loops are not supported)", m->bodies[b].name, m->bodies[b].line, n);
       return;
@@ -1025,7 +1015,7 @@ static void parse_model(Rd *r, xmlNode *model) {
   }
   for (int j = 0; j < m->njoints; j++)
     if (m->joints[j].child == 0) {
-      osim_fail(&r->rd, model, OSIM_ERR_UNSUPPORTED, "joint '%s' (line %d) has ground as its child",
+      osim_fail(&r->rd, model, HL_ERR_UNSUPPORTED, "joint '%s' (line %d) has ground as its child",
                 m->joints[j].name, m->joints[j].line);
       return;
     }
@@ -1053,7 +1043,7 @@ static void parse_model(Rd *r, xmlNode *model) {
   for (int i = 0; i < m->ncouplers && r->rd.status == 0; i++)
     for (int j = 0; j < m->ncouplers; j++)
       if (i != j && m->couplers[i].dependent == m->couplers[j].dependent)
-        osim_fail(&r->rd, model, OSIM_ERR_SCHEMA, "coordinate '%s' is the dependent of two constraints",
+        osim_fail(&r->rd, model, HL_ERR_INPUT, "coordinate '%s' is the dependent of two constraints",
                   m->coords[m->couplers[i].dependent].name);
 }
 
@@ -1071,15 +1061,15 @@ OsimModel *osim_free(OsimModel *m) {
   return NULL;
 }
 
-int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **out, OsimErr *err) {
+int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **out, HlError *err) {
   *out = NULL;
   if (err) err->code = 0, err->msg[0] = 0;
   Rd r;
   memset(&r, 0, sizeof r);
   r.m = hl_calloc(1, sizeof *r.m);
   if (!r.m) {
-    if (err) err->code = OSIM_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "%s: out of memory", name);
-    return OSIM_ERR_NOMEM;
+    if (err) err->code = HL_ERR_NOMEM, snprintf(err->msg, sizeof err->msg, "%s: out of memory", name);
+    return HL_ERR_NOMEM;
   }
   arena_init(&r.m->arena);
   r.rd.arena = &r.m->arena;
@@ -1088,7 +1078,7 @@ int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **
   r.rd.warnings = &r.m->warnings;
   r.rd.nwarnings = &r.m->nwarnings;
   r.m->file = arena_strdup(&r.m->arena, name);
-  if (!r.m->file) osim_fail(&r.rd, NULL, OSIM_ERR_NOMEM, "out of memory");
+  if (!r.m->file) osim_fail(&r.rd, NULL, HL_ERR_NOMEM, "out of memory");
   xmlDoc *doc = r.rd.status ? NULL : osim_xml_parse(&r.rd, buf, len);
   if (doc) {
     r.rd.file = r.m->file;
@@ -1103,7 +1093,7 @@ int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **
       model = root;
     }
     if (!model)
-      osim_fail(&r.rd, root, OSIM_ERR_SCHEMA, "expected an <OpenSimDocument> holding a <Model>");
+      osim_fail(&r.rd, root, HL_ERR_INPUT, "expected an <OpenSimDocument> holding a <Model>");
     else
       parse_model(&r, model);
     xmlFreeDoc(doc);
@@ -1114,10 +1104,10 @@ int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **
     return r.rd.status;
   }
   *out = r.m;
-  return OSIM_OK;
+  return HL_OK;
 }
 
-int osim_read_file(const char *path, OsimModel **out, OsimErr *err) {
+int osim_read_file(const char *path, OsimModel **out, HlError *err) {
   *out = NULL;
   if (err) err->code = 0, err->msg[0] = 0;
   Arena tmp;

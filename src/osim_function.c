@@ -103,14 +103,14 @@ static void fit_natural(int n, const double *x, const double *y, double *b, doub
 }
 
 int osim_function_fit(OsimFunction *f, Arena *a) {
-  if (f->n < 1 || !f->x || !f->y) return OSIM_ERR_SCHEMA;
+  if (f->n < 1 || !f->x || !f->y) return HL_ERR_INPUT;
   int n = f->n;
-  if (f->kind == OSIM_FN_PIECEWISE_CONSTANT) return OSIM_OK;
-  if (n < 2) return OSIM_ERR_SCHEMA;
+  if (f->kind == OSIM_FN_PIECEWISE_CONSTANT) return HL_OK;
+  if (n < 2) return HL_ERR_INPUT;
   f->b = arena_calloc(a, (size_t)n, sizeof(double));
   f->c = arena_calloc(a, (size_t)n, sizeof(double));
   f->d = arena_calloc(a, (size_t)n, sizeof(double));
-  if (!f->b || !f->c || !f->d) return OSIM_ERR_NOMEM;
+  if (!f->b || !f->c || !f->d) return HL_ERR_NOMEM;
   switch (f->kind) {
   case OSIM_FN_SIMM_SPLINE: fit_fmm(n, f->x, f->y, f->b, f->c, f->d); break;
   case OSIM_FN_NATURAL_SPLINE: fit_natural(n, f->x, f->y, f->b, f->c, f->d); break;
@@ -118,9 +118,9 @@ int osim_function_fit(OsimFunction *f, Arena *a) {
     for (int i = 0; i < n - 1; i++) f->b[i] = (f->y[i + 1] - f->y[i]) / gap(f->x[i], f->x[i + 1]);
     f->b[n - 1] = f->b[n - 2];
     break;
-  default: return OSIM_ERR_SCHEMA;
+  default: return HL_ERR_INPUT;
   }
-  return OSIM_OK;
+  return HL_OK;
 }
 
 /* Interval k with x_k <= x <= x_k+1 (x inside the knots). */

@@ -5,13 +5,14 @@
 #include <libxml/tree.h>
 #include <stdbool.h>
 
+#include "hypoload/error.h"
 #include "hypoload/osim.h"
 
 /* Reading context: the first error wins; warnings accumulate (growable array of strings). */
 typedef struct {
   Arena *arena;
   const char *file;
-  OsimErr *err;
+  HlError *err;
   int status;
   const char ***warnings; /* -> owner's warnings array */
   int *nwarnings;

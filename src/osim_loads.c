@@ -37,11 +37,11 @@ static void parse_loads(OsimRd *rd, OsimExternalLoads *l, xmlNode *el, int *cap)
   xmlNode *objs = osim_child(el, "objects");
   for (xmlNode *f = osim_first_elem(objs); f && rd->status == 0; f = osim_next_elem(f)) {
     if (!osim_is(f, "ExternalForce")) {
-      osim_fail(rd, f, OSIM_ERR_UNSUPPORTED, "expected <ExternalForce>");
+      osim_fail(rd, f, HL_ERR_UNSUPPORTED, "expected <ExternalForce>");
       return;
     }
     OsimExternalForce *x = osim_push((void **)&l->forces, &l->nforces, cap, sizeof *x);
-    if (!x) return (void)osim_fail(rd, f, OSIM_ERR_NOMEM, "out of memory");
+    if (!x) return (void)osim_fail(rd, f, HL_ERR_NOMEM, "out of memory");
     x->name = arena_strdup(&l->arena, osim_name_attr(f));
     x->line = osim_line(f);
     x->applies = true;
@@ -56,33 +56,33 @@ static void parse_loads(OsimRd *rd, OsimExternalLoads *l, xmlNode *el, int *cap)
     x->torque_id = osim_child_str(rd, f, "torque_identifier");
     x->data_source = osim_child_str(rd, f, "data_source_name");
     if (rd->status) return;
-    if (!x->body || !*x->body) return (void)osim_fail(rd, f, OSIM_ERR_SCHEMA, "missing <applied_to_body>");
+    if (!x->body || !*x->body) return (void)osim_fail(rd, f, HL_ERR_INPUT, "missing <applied_to_body>");
     if (!x->force_frame || !*x->force_frame) x->force_frame = "ground";
     if (!x->point_frame || !*x->point_frame) x->point_frame = "ground";
     bool has_force = x->force_id && *x->force_id, has_torque = x->torque_id && *x->torque_id;
     if (!has_force && !has_torque)
-      return (void)osim_fail(rd, f, OSIM_ERR_SCHEMA, "needs a <force_identifier> or a <torque_identifier>");
+      return (void)osim_fail(rd, f, HL_ERR_INPUT, "needs a <force_identifier> or a <torque_identifier>");
   }
 }
 
 int osim_loads_read_memory(const char *buf, size_t len, const char *name, OsimExternalLoads **out,
-                           OsimErr *err) {
+                           HlError *err) {
   *out = NULL;
   if (err) err->code = 0, err->msg[0] = 0;
   OsimExternalLoads *l = hl_calloc(1, sizeof *l);
-  if (!l) return OSIM_ERR_NOMEM;
+  if (!l) return HL_ERR_NOMEM;
   arena_init(&l->arena);
   int cap = 0;
   OsimRd rd = {.arena = &l->arena, .file = name, .err = err, .warnings = &l->warnings,
                .nwarnings = &l->nwarnings};
   l->file = arena_strdup(&l->arena, name);
-  if (!l->file) osim_fail(&rd, NULL, OSIM_ERR_NOMEM, "out of memory");
+  if (!l->file) osim_fail(&rd, NULL, HL_ERR_NOMEM, "out of memory");
   else rd.file = l->file;
   xmlDoc *doc = rd.status ? NULL : osim_xml_parse(&rd, buf, len);
   if (doc) {
     xmlNode *root = xmlDocGetRootElement(doc);
     xmlNode *el = osim_is(root, "ExternalLoads") ? root : osim_child(root, "ExternalLoads");
-    if (!el) osim_fail(&rd, root, OSIM_ERR_SCHEMA, "expected an <ExternalLoads> element");
+    if (!el) osim_fail(&rd, root, HL_ERR_INPUT, "expected an <ExternalLoads> element");
     else parse_loads(&rd, l, el, &cap);
     xmlFreeDoc(doc);
   }
@@ -91,10 +91,10 @@ int osim_loads_read_memory(const char *buf, size_t len, const char *name, OsimEx
     return rd.status;
   }
   *out = l;
-  return OSIM_OK;
+  return HL_OK;
 }
 
-int osim_loads_read_file(const char *path, OsimExternalLoads **out, OsimErr *err) {
+int osim_loads_read_file(const char *path, OsimExternalLoads **out, HlError *err) {
   *out = NULL;
   Arena tmp;
   arena_init(&tmp);

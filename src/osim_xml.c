@@ -12,12 +12,12 @@
 
 xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
   if (len > (size_t)2147483647) {
-    osim_fail(rd, NULL, OSIM_ERR_XML, "document larger than 2 GB");
+    osim_fail(rd, NULL, HL_ERR_SYNTAX, "document larger than 2 GB");
     return NULL;
   }
   xmlParserCtxtPtr ctx = xmlNewParserCtxt();
   if (!ctx) {
-    osim_fail(rd, NULL, OSIM_ERR_NOMEM, "out of memory creating the XML parser");
+    osim_fail(rd, NULL, HL_ERR_NOMEM, "out of memory creating the XML parser");
     return NULL;
   }
   int opts = XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING | XML_PARSE_BIG_LINES | XML_PARSE_NOBLANKS |
@@ -34,9 +34,9 @@ xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
       line = e->line;
     }
     if (rd->status == 0) {
-      rd->status = OSIM_ERR_XML;
+      rd->status = HL_ERR_SYNTAX;
       if (rd->err) {
-        rd->err->code = OSIM_ERR_XML;
+        rd->err->code = HL_ERR_SYNTAX;
         snprintf(rd->err->msg, sizeof rd->err->msg, "%s:%d: malformed XML: %s", rd->file, line, msg);
       }
     }
@@ -51,8 +51,8 @@ char *osim_slurp(OsimRd *rd, const char *path, size_t *len) {
   char *buf;
   HlError fe;
   int st = fs_read_file(path, NULL, &buf, len, &fe);
-  if (st == HL_ERR_NOMEM) osim_fail(rd, NULL, OSIM_ERR_NOMEM, "out of memory reading the file");
-  else if (st != HL_OK) osim_fail(rd, NULL, OSIM_ERR_IO, "%s", fe.msg);
+  if (st == HL_ERR_NOMEM) osim_fail(rd, NULL, HL_ERR_NOMEM, "out of memory reading the file");
+  else if (st != HL_OK) osim_fail(rd, NULL, HL_ERR_IO, "%s", fe.msg);
   return buf;
 }
 
@@ -117,7 +117,7 @@ const char *osim_child_str(OsimRd *rd, const xmlNode *n, const char *name) {
   size_t k = strlen(s);
   while (k && (s[k - 1] == ' ' || s[k - 1] == '\t' || s[k - 1] == '\n' || s[k - 1] == '\r')) k--;
   char *r = arena_strndup(rd->arena, s, k);
-  if (!r) osim_fail(rd, n, OSIM_ERR_NOMEM, "out of memory");
+  if (!r) osim_fail(rd, n, HL_ERR_NOMEM, "out of memory");
   return r;
 }
 
@@ -143,16 +143,16 @@ int osim_child_vec(OsimRd *rd, const xmlNode *n, const char *name, double *out, 
   int got = osim_nums(osim_text(c), tmp, 16);
   if (got != k) {
     if (got < 0)
-      return osim_fail(rd, c, OSIM_ERR_SCHEMA, "expected %d number%s, found '%.40s'", k,
+      return osim_fail(rd, c, HL_ERR_INPUT, "expected %d number%s, found '%.40s'", k,
                        k == 1 ? "" : "s", osim_text(c)), -1;
-    return osim_fail(rd, c, OSIM_ERR_SCHEMA, "expected %d number%s, found %d", k,
+    return osim_fail(rd, c, HL_ERR_INPUT, "expected %d number%s, found %d", k,
                      k == 1 ? "" : "s", got), -1;
   }
   /* NaN is never a value; +-Inf only where OpenSim writes it (unbounded control limits). */
   bool inf_ok = strcmp(name, "min_control") == 0 || strcmp(name, "max_control") == 0;
   for (int i = 0; i < k; i++)
     if (isnan(tmp[i]) || (!inf_ok && !isfinite(tmp[i])))
-      return osim_fail(rd, c, OSIM_ERR_SCHEMA, "must hold finite numbers, found '%.40s'", osim_text(c)), -1;
+      return osim_fail(rd, c, HL_ERR_INPUT, "must hold finite numbers, found '%.40s'", osim_text(c)), -1;
   for (int i = 0; i < k; i++) out[i] = tmp[i];
   return 1;
 }
@@ -168,7 +168,7 @@ int osim_child_bool(OsimRd *rd, const xmlNode *n, const char *name, bool *out) {
   while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r') s++;
   if (strncmp(s, "true", 4) == 0 || strncmp(s, "1", 1) == 0) *out = true;
   else if (strncmp(s, "false", 5) == 0 || strncmp(s, "0", 1) == 0) *out = false;
-  else return osim_fail(rd, c, OSIM_ERR_SCHEMA, "expected true or false, found '%.20s'", s), -1;
+  else return osim_fail(rd, c, HL_ERR_INPUT, "expected true or false, found '%.20s'", s), -1;
   return 1;
 }
 
@@ -219,7 +219,7 @@ void osim_warn(OsimRd *rd, const xmlNode *n, const char *fmt, ...) {
   char *s = arena_strdup(rd->arena, full);
   const char **slot = s ? osim_push((void **)rd->warnings, rd->nwarnings, &rd->wcap, sizeof *slot) : NULL;
   if (!slot) {
-    osim_fail(rd, n, OSIM_ERR_NOMEM, "out of memory");
+    osim_fail(rd, n, HL_ERR_NOMEM, "out of memory");
     return;
   }
   *slot = s;

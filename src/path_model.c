@@ -18,8 +18,8 @@ struct PathModelFk {
 int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t msglen) {
   *out = NULL;
   PathModelFk *fk = hl_calloc(1, sizeof *fk);
-  ModelErr me = {0};
-  SxErr se = {0};
+  HlError me = {0};
+  HlError se = {0};
   SxGraph *g = NULL;
   Arena a;
   arena_init(&a);

@@ -18,10 +18,10 @@ void report_options_default(ReportOptions *o) {
   o->figures = 1;
 }
 
-int report_fail(ReportError *err, int status, const char *path, const char *what) {
+int report_fail(HlError *err, int status, const char *path, const char *what) {
   if (err) {
-    err->status = status;
-    if (status == REPORT_ERR_IO && errno)
+    err->code = status;
+    if (status == HL_ERR_IO && errno)
       snprintf(err->msg, sizeof err->msg, "%.400s: %s: %s", path, what, strerror(errno));
     else
       snprintf(err->msg, sizeof err->msg, "%.400s: %s", path, what);
@@ -29,39 +29,39 @@ int report_fail(ReportError *err, int status, const char *path, const char *what
   return status;
 }
 
-static int make_dir(const char *path, ReportError *err) {
+static int make_dir(const char *path, HlError *err) {
   struct stat st;
   if (stat(path, &st) == 0) {
-    if (S_ISDIR(st.st_mode)) return REPORT_OK;
+    if (S_ISDIR(st.st_mode)) return HL_OK;
     errno = ENOTDIR;
-    return report_fail(err, REPORT_ERR_IO, path, "cannot use as output directory");
+    return report_fail(err, HL_ERR_IO, path, "cannot use as output directory");
   }
   HlError fe; /* create missing parents too (mkdir -p) */
   int rc = fs_mkdir_p(path, 0777, &fe);
-  if (rc == HL_ERR_LIMIT) return report_fail(err, REPORT_ERR_ARG, path, "path too long");
-  if (rc != HL_OK) return report_fail(err, REPORT_ERR_IO, fe.file, "cannot create directory");
-  return REPORT_OK;
+  if (rc == HL_ERR_LIMIT) return report_fail(err, HL_ERR_INPUT, path, "path too long");
+  if (rc != HL_OK) return report_fail(err, HL_ERR_IO, fe.file, "cannot create directory");
+  return HL_OK;
 }
 
 typedef void (*TableFn)(FILE *f, const Results *r, ReportFormat fmt);
 
 /* Writes dir/stem.ext through a temporary file renamed into place. */
 static int write_file(const char *dir, const char *stem, const char *ext, TableFn fn, const Results *r,
-                      ReportFormat fmt, ReportError *err) {
+                      ReportFormat fmt, HlError *err) {
   char path[4096], tmp[4200];
   snprintf(path, sizeof path, "%s/%s.%s", dir, stem, ext);
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
   errno = 0;
   FILE *f = fopen(tmp, "w");
-  if (!f) return report_fail(err, REPORT_ERR_IO, tmp, "cannot create");
+  if (!f) return report_fail(err, HL_ERR_IO, tmp, "cannot create");
   fn(f, r, fmt);
   int bad = ferror(f);
   bad |= fclose(f) != 0;
   if (bad || rename(tmp, path) != 0) {
     remove(tmp);
-    return report_fail(err, REPORT_ERR_IO, path, "write failed");
+    return report_fail(err, HL_ERR_IO, path, "write failed");
   }
-  return REPORT_OK;
+  return HL_OK;
 }
 
 static const struct {
@@ -101,14 +101,14 @@ static const char status_script[] =
     "  s.textContent = ok + ' of ' + imgs.length + ' figures loaded';\n"
     "});\n</script>\n";
 
-static int write_html(const Page *pg, const char *dir, ReportError *err) {
+static int write_html(const Page *pg, const char *dir, HlError *err) {
   const Results *r = pg->r;
   char path[4096], tmp[4200];
   snprintf(path, sizeof path, "%s/report.html", dir);
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
   errno = 0;
   FILE *f = fopen(tmp, "w");
-  if (!f) return report_fail(err, REPORT_ERR_IO, tmp, "cannot create");
+  if (!f) return report_fail(err, HL_ERR_IO, tmp, "cannot create");
   char title[512];
   if (pg->o->title) snprintf(title, sizeof title, "%s", pg->o->title);
   else snprintf(title, sizeof title, "hypoload report: %s", r->study);
@@ -159,12 +159,12 @@ static int write_html(const Page *pg, const char *dir, ReportError *err) {
   bad |= fclose(f) != 0;
   if (bad || rename(tmp, path) != 0) {
     remove(tmp);
-    return report_fail(err, REPORT_ERR_IO, path, "write failed");
+    return report_fail(err, HL_ERR_IO, path, "write failed");
   }
-  return REPORT_OK;
+  return HL_OK;
 }
 
-int report_write(const Results *r, const ReportOptions *o, const char *dir, ReportError *err) {
+int report_write(const Results *r, const ReportOptions *o, const char *dir, HlError *err) {
   ReportOptions def;
   if (!o) { report_options_default(&def); o = &def; }
   int st = make_dir(dir, err);

@@ -110,7 +110,7 @@ static int collect(Fig *f, Arena *a) {
   f->panels = arena_calloc(a, cap ? cap : 1, sizeof *f->panels);
   f->buf = arena_calloc(a, f->npts, sizeof *f->buf);
   double *sum = arena_calloc(a, f->npts, sizeof *sum);
-  if (!f->panels || !f->buf || !sum) return REPORT_ERR_NOMEM;
+  if (!f->panels || !f->buf || !sum) return HL_ERR_NOMEM;
   for (int pass = 0; pass < 2; pass++) { /* pass 0 lists the panels, pass 1 fills them */
     for (size_t i = 0; i < r->njobs; i++) {
       const ResultsJob *j = &r->jobs[i];
@@ -146,12 +146,12 @@ static int collect(Fig *f, Arena *a) {
         pn->mean = arena_calloc(a, f->ncond * f->npts, sizeof *pn->mean);
         pn->sd = arena_calloc(a, f->ncond * f->npts, sizeof *pn->sd);
         pn->n = arena_calloc(a, f->ncond, sizeof *pn->n);
-        if (!pn->mean || !pn->sd || !pn->n) return REPORT_ERR_NOMEM;
+        if (!pn->mean || !pn->sd || !pn->n) return HL_ERR_NOMEM;
       }
     }
   }
   finish(f);
-  return REPORT_OK;
+  return HL_OK;
 }
 
 /* ---- drawing ---------------------------------------------------------------------------------- */
@@ -383,29 +383,29 @@ static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
   }
 }
 
-static int surface_fail(ReportError *err, cairo_status_t st, const char *path) {
+static int surface_fail(HlError *err, cairo_status_t st, const char *path) {
   if (err) {
-    err->status = st == CAIRO_STATUS_WRITE_ERROR ? REPORT_ERR_IO : st == CAIRO_STATUS_NO_MEMORY ? REPORT_ERR_NOMEM : REPORT_ERR_PLOT;
+    err->code = st == CAIRO_STATUS_WRITE_ERROR ? HL_ERR_IO : st == CAIRO_STATUS_NO_MEMORY ? HL_ERR_NOMEM : HL_ERR_TOOL;
     snprintf(err->msg, sizeof err->msg, "%.500s: %s", path, cairo_status_to_string(st));
   }
-  return err ? err->status : REPORT_ERR_PLOT;
+  return err ? err->code : HL_ERR_TOOL;
 }
 
 int report_figure_write(const Results *r, const ReportOptions *o, const ReportFigure *fig,
-                        const char *dir, ReportDrawn *out, ReportError *err) {
+                        const char *dir, ReportDrawn *out, HlError *err) {
   *out = (ReportDrawn){0, 0, 0, 0};
   if (o->cycle_points < 2 || !(o->panel_width > 100) || !(o->panel_height > 80) || !(o->png_scale > 0))
-    return report_fail(err, REPORT_ERR_ARG, fig->name, "figure options out of range");
+    return report_fail(err, HL_ERR_INPUT, fig->name, "figure options out of range");
   Arena a;
   arena_init(&a);
   Fig f = {r, fig, o->cycle_points, r->nconditions, 0, NULL, NULL, NULL, 1, 0, NULL};
   f.order = arena_calloc(&a, r->nconditions ? r->nconditions : 1, sizeof *f.order);
-  if (!f.order) { arena_free(&a); return report_fail(err, REPORT_ERR_NOMEM, fig->name, "out of memory"); }
+  if (!f.order) { arena_free(&a); return report_fail(err, HL_ERR_NOMEM, fig->name, "out of memory"); }
   report_condition_order(r, f.order);
   axis_label(&f);
   int st = collect(&f, &a);
   if (st < 0) { arena_free(&a); return report_fail(err, st, fig->name, "out of memory"); }
-  if (f.npanels == 0) { arena_free(&a); return REPORT_OK; }
+  if (f.npanels == 0) { arena_free(&a); return HL_OK; }
   Layout L = layout(&f, o);
   char path[4096];
   if (o->png) {
@@ -435,5 +435,5 @@ int report_figure_write(const Results *r, const ReportOptions *o, const ReportFi
   }
   arena_free(&a);
   *out = (ReportDrawn){1, f.npanels, L.w, L.h};
-  return REPORT_OK;
+  return HL_OK;
 }

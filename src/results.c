@@ -5,15 +5,6 @@
 #include "hypoload/results.h"
 #include "hypoload/version.h"
 
-const char *results_status_message(int status) {
-  switch (status) {
-#define RESULTS_MSG(name, code, msg) case code: return msg;
-    RESULTS_STATUS_LIST(RESULTS_MSG)
-#undef RESULTS_MSG
-  }
-  return "unknown status";
-}
-
 static const char *const job_names[] = {
 #define RESULTS_JOB_NAME(name, text) text,
   RESULTS_JOB_LIST(RESULTS_JOB_NAME)
@@ -58,11 +49,11 @@ const char *results_strdup(Results *r, const char *s) {
 
 static int set_names(Results *r, const char **dst, size_t *count, size_t max,
                      const char *const *names, size_t n) {
-  if (n > max) return RESULTS_ERR_ARG;
+  if (n > max) return HL_ERR_INPUT;
   for (size_t i = 0; i < n; i++)
-    if (!(dst[i] = results_strdup(r, names[i]))) return RESULTS_ERR_NOMEM;
+    if (!(dst[i] = results_strdup(r, names[i]))) return HL_ERR_NOMEM;
   *count = n;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 int results_set_joints(Results *r, const char *const *names, size_t n) {
@@ -140,68 +131,68 @@ int results_series_set(Results *r, ResultsJob *j, size_t nrows, const double *ti
                        const char *const *names, const char *const *groups,
                        const char *const *units, const double *data) {
   ResultsSeries s = {nrows, ncols, NULL, NULL, NULL, NULL, NULL};
-  if (nrows && ncols && nrows > (size_t)-1 / ncols / sizeof(double)) return RESULTS_ERR_ARG;
+  if (nrows && ncols && nrows > (size_t)-1 / ncols / sizeof(double)) return HL_ERR_INPUT;
   for (size_t i = 1; i < nrows; i++)
-    if (!(time[i] > time[i - 1])) return RESULTS_ERR_ARG;
+    if (!(time[i] > time[i - 1])) return HL_ERR_INPUT;
   s.time = dup_array(r, time, nrows, sizeof *time);
   s.data = dup_array(r, data, nrows * ncols, sizeof *data);
   s.names = dup_array(r, NULL, ncols, sizeof *s.names);
   s.groups = dup_array(r, NULL, ncols, sizeof *s.groups);
   s.units = dup_array(r, NULL, ncols, sizeof *s.units);
   if ((nrows && !s.time) || (nrows && ncols && !s.data) || (ncols && (!s.names || !s.groups || !s.units)))
-    return RESULTS_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   for (size_t c = 0; c < ncols; c++) {
     s.names[c] = results_strdup(r, names[c]);
     s.groups[c] = results_strdup(r, groups ? groups[c] : "");
     s.units[c] = results_strdup(r, units ? units[c] : "");
-    if (!s.names[c] || !s.groups[c] || !s.units[c]) return RESULTS_ERR_NOMEM;
+    if (!s.names[c] || !s.groups[c] || !s.units[c]) return HL_ERR_NOMEM;
   }
   j->series = s;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 int results_terms_set(Results *r, ResultsJob *j, const ResultsTerm *terms, size_t n) {
   ResultsTerm *t = dup_array(r, terms, n, sizeof *t);
-  if (n && !t) return RESULTS_ERR_NOMEM;
+  if (n && !t) return HL_ERR_NOMEM;
   for (size_t i = 0; i < n; i++)
-    if (!(t[i].name = results_strdup(r, terms[i].name))) return RESULTS_ERR_NOMEM;
+    if (!(t[i].name = results_strdup(r, terms[i].name))) return HL_ERR_NOMEM;
   j->terms = t;
   j->nterms = n;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 int results_touchdowns_set(Results *r, ResultsJob *j, const double *td, size_t n) {
   double *t = dup_array(r, td, n, sizeof *t);
-  if (n && !t) return RESULTS_ERR_NOMEM;
+  if (n && !t) return HL_ERR_NOMEM;
   for (size_t i = 1; i < n; i++)
-    if (!(td[i] > td[i - 1])) return RESULTS_ERR_ARG;
+    if (!(td[i] > td[i - 1])) return HL_ERR_INPUT;
   j->touchdowns = t;
   j->ntouchdowns = n;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 int results_tracking_set(Results *r, ResultsJob *j, const ResultsTracking *t, size_t n) {
   ResultsTracking *c = dup_array(r, t, n, sizeof *c);
-  if (n && !c) return RESULTS_ERR_NOMEM;
+  if (n && !c) return HL_ERR_NOMEM;
   for (size_t i = 0; i < n; i++) {
     c[i].name = results_strdup(r, t[i].name);
     c[i].kind = results_strdup(r, t[i].kind);
     c[i].unit = results_strdup(r, t[i].unit);
-    if (!c[i].name || !c[i].kind || !c[i].unit) return RESULTS_ERR_NOMEM;
+    if (!c[i].name || !c[i].kind || !c[i].unit) return HL_ERR_NOMEM;
   }
   j->tracking = c;
   j->ntracking = n;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 int results_reserves_set(Results *r, ResultsJob *j, const ResultsReserve *v, size_t n) {
   ResultsReserve *c = dup_array(r, v, n, sizeof *c);
-  if (n && !c) return RESULTS_ERR_NOMEM;
+  if (n && !c) return HL_ERR_NOMEM;
   for (size_t i = 0; i < n; i++)
-    if (!(c[i].name = results_strdup(r, v[i].name))) return RESULTS_ERR_NOMEM;
+    if (!(c[i].name = results_strdup(r, v[i].name))) return HL_ERR_NOMEM;
   j->reserves = c;
   j->nreserves = n;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 long results_series_find(const ResultsSeries *s, const char *group, const char *name) {

@@ -28,16 +28,16 @@ static double lerp(const double *t, const double *x, size_t k, double u) {
 /* Walks the piecewise-linear signal over [a, b]: calls seg(ta, xa, tb, xb) per sub-segment. */
 typedef void (*SegFn)(double ta, double xa, double tb, double xb, void *ud);
 static int walk(const double *t, const double *x, size_t n, double a, double b, SegFn seg, void *ud) {
-  if (n < 2) return RESULTS_ERR_ARG;
+  if (n < 2) return HL_ERR_INPUT;
   if (a < t[0]) a = t[0];
   if (b > t[n - 1]) b = t[n - 1];
-  if (!(a < b)) return RESULTS_ERR_ARG;
+  if (!(a < b)) return HL_ERR_INPUT;
   for (size_t k = 0; k + 1 < n; k++) {
     if (t[k + 1] <= a || t[k] >= b) continue;
     double ta = t[k] < a ? a : t[k], tb = t[k + 1] > b ? b : t[k + 1];
     seg(ta, lerp(t, x, k, ta), tb, lerp(t, x, k, tb), ud);
   }
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 typedef struct { double peak, absmax, impulse, absint; } Acc;
@@ -67,7 +67,7 @@ int results_peak_impulse(const double *t, const double *x, size_t n, double a, d
   if (st < 0) return st;
   out->peak = s.peak;
   out->impulse = s.impulse;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 double results_abs_integral(const double *t, const double *x, size_t n, double a, double b) {
@@ -81,7 +81,7 @@ int results_cycles(const double *t, const double *x, size_t n, const double *td,
     int st = results_peak_impulse(t, x, n, td[i], td[i + 1], &out[i]);
     if (st < 0) return st;
   }
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 ResultsStat results_stat(const double *x, size_t n) {
@@ -119,7 +119,7 @@ double results_per_kg(double value, double mass) { return value / mass; }
 
 int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, size_t npts,
                          double *out) {
-  if (c >= s->ncols || s->nrows < 2 || npts < 2 || !(a < b)) return RESULTS_ERR_ARG;
+  if (c >= s->ncols || s->nrows < 2 || npts < 2 || !(a < b)) return HL_ERR_INPUT;
   const double *t = s->time, *x = s->data + c * s->nrows;
   size_t k = 0, n = s->nrows;
   for (size_t i = 0; i < npts; i++) {
@@ -129,12 +129,12 @@ int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, s
     while (k + 2 < n && t[k + 1] < u) k++;
     out[i] = lerp(t, x, k, u);
   }
-  return RESULTS_OK;
+  return HL_OK;
 }
 
-static int fail(ResultsError *err, int st, const ResultsJob *j, const char *what) {
+static int fail(HlError *err, int st, const ResultsJob *j, const char *what) {
   if (err) {
-    err->status = st;
+    err->code = st;
     snprintf(err->msg, sizeof err->msg, "job %s/%s/%s/%s: %s", j->subject, j->condition,
              j->trial, j->guess, what);
   }
@@ -145,12 +145,12 @@ static int window(const ResultsSeries *s, long c, double a, double b, ResultsPea
   return results_peak_impulse(s->time, s->data + (size_t)c * s->nrows, s->nrows, a, b, pi);
 }
 
-int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
+int results_analyse_job(Results *r, ResultsJob *j, HlError *err) {
   const ResultsSeries *s = &j->series;
-  if (s->nrows < 2) return fail(err, RESULTS_ERR_ARG, j, "series needs at least 2 samples");
+  if (s->nrows < 2) return fail(err, HL_ERR_INPUT, j, "series needs at least 2 samples");
   double a = j->t0, b = j->t1;
-  if (!(a < b)) return fail(err, RESULTS_ERR_ARG, j, "analysis window t0 < t1 expected");
-  if (!(j->body_mass > 0)) return fail(err, RESULTS_ERR_ARG, j, "body_mass > 0 expected");
+  if (!(a < b)) return fail(err, HL_ERR_INPUT, j, "analysis window t0 < t1 expected");
+  if (!(j->body_mass > 0)) return fail(err, HL_ERR_INPUT, j, "body_mass > 0 expected");
 
   long g = results_series_find(s, "grf", "vertical");
   for (size_t c = 0; g < 0 && c < s->ncols; c++)
@@ -164,18 +164,18 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
       if (!j->grf_cycles) {
         Arena *ar = &r->arena;
         j->grf_cycles = arena_calloc(ar, j->ntouchdowns - 1, sizeof *j->grf_cycles);
-        if (!j->grf_cycles) return fail(err, RESULTS_ERR_NOMEM, j, "out of memory");
+        if (!j->grf_cycles) return fail(err, HL_ERR_NOMEM, j, "out of memory");
       }
       j->ncycles = j->ntouchdowns - 1;
       if (results_cycles(s->time, s->data + (size_t)g * s->nrows, s->nrows, j->touchdowns,
                          j->ntouchdowns, j->grf_cycles) < 0)
-        return fail(err, RESULTS_ERR_ARG, j, "touchdowns outside the series");
+        return fail(err, HL_ERR_INPUT, j, "touchdowns outside the series");
       double pk = 0, im = 0;
       for (size_t i = 0; i < j->ncycles; i++) { pk += j->grf_cycles[i].peak; im += j->grf_cycles[i].impulse; }
       j->grf.peak = pk / (double)j->ncycles;
       j->grf.impulse = im / (double)j->ncycles;
     } else if (window(s, g, a, b, &j->grf) < 0) {
-      return fail(err, RESULTS_ERR_ARG, j, "GRF window outside the series");
+      return fail(err, HL_ERR_INPUT, j, "GRF window outside the series");
     }
   }
   for (size_t k = 0; k < r->njoints; k++) {
@@ -183,7 +183,7 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
     long c = results_series_find(s, "moment", r->joint_names[k]);
     if (c >= 0) {
       ResultsPeakImpulse raw;
-      if (window(s, c, a, b, &raw) < 0) return fail(err, RESULTS_ERR_ARG, j, "moment window");
+      if (window(s, c, a, b, &raw) < 0) return fail(err, HL_ERR_INPUT, j, "moment window");
       jt->njm.peak = results_per_kg(raw.peak, j->body_mass);
       jt->njm.impulse = results_per_kg(raw.impulse, j->body_mass);
       jt->njm_impulse_raw = raw.impulse;
@@ -191,7 +191,7 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
           results_abs_integral(s->time, s->data + (size_t)c * s->nrows, s->nrows, a, b), j->body_mass);
     }
     c = results_series_find(s, "jrf", r->joint_names[k]);
-    if (c >= 0 && window(s, c, a, b, &jt->jrf) < 0) return fail(err, RESULTS_ERR_ARG, j, "JRF window");
+    if (c >= 0 && window(s, c, a, b, &jt->jrf) < 0) return fail(err, HL_ERR_INPUT, j, "JRF window");
   }
   /* quadriceps: each muscle, then the sum over the samples */
   long qc[RESULTS_MAX_MUSCLES];
@@ -200,12 +200,12 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
     qc[m] = results_series_find(s, "quad", r->muscle_names[m]);
     if (qc[m] >= 0) {
       nq++;
-      if (window(s, qc[m], a, b, &j->quads[m]) < 0) return fail(err, RESULTS_ERR_ARG, j, "quad window");
+      if (window(s, qc[m], a, b, &j->quads[m]) < 0) return fail(err, HL_ERR_INPUT, j, "quad window");
     }
   }
   if (nq == r->nmuscles && nq > 0) {
     double *sum = hl_calloc(s->nrows, sizeof *sum);
-    if (!sum) return fail(err, RESULTS_ERR_NOMEM, j, "out of memory");
+    if (!sum) return fail(err, HL_ERR_NOMEM, j, "out of memory");
     for (size_t m = 0; m < nq; m++)
       for (size_t i = 0; i < s->nrows; i++) sum[i] += s->data[(size_t)qc[m] * s->nrows + i];
     int st = results_peak_impulse(s->time, sum, s->nrows, a, b, &j->quads[r->nmuscles]);
@@ -225,7 +225,7 @@ int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err) {
     results_reserve_check(&j->reserves[i]);
     j->reserves_pass &= j->reserves[i].pass;
   }
-  return RESULTS_OK;
+  return HL_OK;
 }
 
 static int same_trial(const ResultsJob *a, const ResultsJob *b) {
@@ -269,9 +269,9 @@ static ResultsStat stat_of(const Results *r, const char *cond, Pick pick, size_t
 
 int results_summarise(Results *r) {
   double *buf = hl_calloc(r->njobs ? r->njobs : 1, sizeof *buf);
-  if (!buf) return RESULTS_ERR_NOMEM;
+  if (!buf) return HL_ERR_NOMEM;
   for (size_t i = 0; i < r->njobs; i++)
-    if (!results_condition_get(r, r->jobs[i].condition, NAN)) { hl_free(buf); return RESULTS_ERR_NOMEM; }
+    if (!results_condition_get(r, r->jobs[i].condition, NAN)) { hl_free(buf); return HL_ERR_NOMEM; }
   for (size_t c = 0; c < r->nconditions; c++) {
     ResultsCondition *cd = &r->conditions[c];
     cd->njobs = 0;
@@ -290,5 +290,5 @@ int results_summarise(Results *r) {
       cd->quad_peak[m] = stat_of(r, cd->name, p_quad, m, buf);
   }
   hl_free(buf);
-  return RESULTS_OK;
+  return HL_OK;
 }

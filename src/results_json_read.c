@@ -33,7 +33,7 @@ typedef struct {
   int line;
   const char *line_start;
   Arena *a;
-  ResultsError *err;
+  HlError *err;
   int failed;
 } P;
 
@@ -44,11 +44,11 @@ static int perr(P *p, int line, int col, const char *fmt, ...) {
     va_start(ap, fmt);
     vsnprintf(what, sizeof what, fmt, ap);
     va_end(ap);
-    p->err->status = RESULTS_ERR_FORMAT;
+    p->err->code = HL_ERR_SYNTAX;
     snprintf(p->err->msg, sizeof p->err->msg, "%s:%d:%d: %s", p->name, line, col, what);
   }
   p->failed = 1;
-  return RESULTS_ERR_FORMAT;
+  return HL_ERR_SYNTAX;
 }
 
 static int col_of(P *p) { return (int)(p->p - p->line_start) + 1; }
@@ -685,7 +685,7 @@ static int document(M *m, const JVal *root) {
 }
 
 int results_parse_json(const char *name, const char *text, size_t len, Results **out,
-                       ResultsError *err) {
+                       HlError *err) {
   *out = NULL;
   Arena tree;
   arena_init(&tree);
@@ -708,23 +708,23 @@ int results_parse_json(const char *name, const char *text, size_t len, Results *
   arena_free(&tree);
   if (p.failed) {
     results_free(r);
-    if (err && strstr(err->msg, "out of memory")) err->status = RESULTS_ERR_NOMEM;
-    return err ? err->status : RESULTS_ERR_FORMAT;
+    if (err && strstr(err->msg, "out of memory")) err->code = HL_ERR_NOMEM;
+    return err ? err->code : HL_ERR_SYNTAX;
   }
   *out = r;
-  return RESULTS_OK;
+  return HL_OK;
 }
 
-int results_read_json(const char *path, Results **out, ResultsError *err) {
+int results_read_json(const char *path, Results **out, HlError *err) {
   *out = NULL;
   char *buf;
   size_t n;
   HlError fe;
   int fst = fs_read_file(path, NULL, &buf, &n, &fe);
   if (fst != HL_OK) {
-    int code = fst == HL_ERR_NOMEM ? RESULTS_ERR_NOMEM : RESULTS_ERR_IO;
+    int code = fst == HL_ERR_NOMEM ? HL_ERR_NOMEM : HL_ERR_IO;
     if (err) {
-      err->status = code;
+      err->code = code;
       snprintf(err->msg, sizeof err->msg, "%s: %.600s", path, fe.msg);
     }
     return code;

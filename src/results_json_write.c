@@ -309,20 +309,20 @@ static void document(W *w, const Results *r) {
   fputc('\n', w->f);
 }
 
-static int io_fail(ResultsError *err, const char *path, const char *what) {
+static int io_fail(HlError *err, const char *path, const char *what) {
   if (err) {
-    err->status = RESULTS_ERR_IO;
+    err->code = HL_ERR_IO;
     snprintf(err->msg, sizeof err->msg, "%s: %s: %s", path, what, strerror(errno));
   }
-  return RESULTS_ERR_IO;
+  return HL_ERR_IO;
 }
 
-int results_write_json(const Results *r, const char *path, ResultsError *err) {
+int results_write_json(const Results *r, const char *path, HlError *err) {
   size_t n = strlen(path) + 32;
   char *tmp = hl_malloc(n);
   if (!tmp) {
-    if (err) { err->status = RESULTS_ERR_NOMEM; snprintf(err->msg, sizeof err->msg, "%s: out of memory", path); }
-    return RESULTS_ERR_NOMEM;
+    if (err) { err->code = HL_ERR_NOMEM; snprintf(err->msg, sizeof err->msg, "%s: out of memory", path); }
+    return HL_ERR_NOMEM;
   }
   snprintf(tmp, n, "%s.tmp.%ld", path, (long)getpid());
   FILE *f = fopen(tmp, "w");
@@ -344,5 +344,5 @@ int results_write_json(const Results *r, const char *path, ResultsError *err) {
     return st;
   }
   hl_free(tmp);
-  return RESULTS_OK;
+  return HL_OK;
 }

@@ -5,15 +5,15 @@
 #include "hypoload/data.h"
 #include "hypoload/results.h"
 
-int results_write_sto(const ResultsJob *j, const char *path, ResultsError *err) {
+int results_write_sto(const ResultsJob *j, const char *path, HlError *err) {
   const ResultsSeries *s = &j->series;
-  int st = RESULTS_OK;
+  int st = HL_OK;
   if (s->nrows == 0 || s->ncols == 0) {
     if (err) {
-      err->status = RESULTS_ERR_ARG;
+      err->code = HL_ERR_INPUT;
       snprintf(err->msg, sizeof err->msg, "%s: trial %s has no series to write", path, j->trial);
     }
-    return RESULTS_ERR_ARG;
+    return HL_ERR_INPUT;
   }
   /* labels "group.name" (as the data module's references file), so the GUI shows the role */
   Arena a;
@@ -38,14 +38,14 @@ int results_write_sto(const ResultsJob *j, const char *path, ResultsError *err) 
   char title[256];
   snprintf(title, sizeof title, "%s_%s_%s", j->subject, j->condition, j->trial);
   t->title = arena_strdup(&t->arena, title);
-  DataError de;
+  HlError de;
   if (!t->title) goto nomem;
   /* inDegrees=no: OpenSim's readers would convert every non-coordinate column (muscle forces,
    * moments) from degrees too if the header said yes */
   if (data_table_write(t, path, 0, &de) < 0) {
-    st = de.status == DATA_ERR_NOMEM ? RESULTS_ERR_NOMEM : RESULTS_ERR_IO;
+    st = de.code == HL_ERR_NOMEM ? HL_ERR_NOMEM : HL_ERR_IO;
     if (err) {
-      err->status = st;
+      err->code = st;
       snprintf(err->msg, sizeof err->msg, "%s", de.msg);
     }
   }
@@ -56,8 +56,8 @@ nomem:
   data_table_free(t);
   arena_free(&a);
   if (err) {
-    err->status = RESULTS_ERR_NOMEM;
+    err->code = HL_ERR_NOMEM;
     snprintf(err->msg, sizeof err->msg, "%s: out of memory", path);
   }
-  return RESULTS_ERR_NOMEM;
+  return HL_ERR_NOMEM;
 }

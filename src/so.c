@@ -169,7 +169,7 @@ SoCurves *so_curves_new(char *msg, size_t msglen) {
   Sx lm = sx_sym(g, "lm"), vm = sx_sym(g, "vm");
   Sx fl = muscle_curve_active_length(lm), fv = muscle_curve_velocity(vm);
   SxVec in[2] = {{"lm", 1, &lm}, {"vm", 1, &vm}}, out[2] = {{"fl", 1, &fl}, {"fv", 1, &fv}};
-  SxErr e;
+  HlError e;
   c->f = sx_func_new("so_curves", 2, in, 2, out, &e);
   sx_graph_free(g);
   if (!c->f || !(c->w = hl_malloc(sizeof(double) * (sx_func_work(c->f) + 1)))) {

@@ -69,8 +69,8 @@ int so_trial_solve(const SoTrial *s, const SoTrialInput *in, SoTrialResult *r, H
   r->short_coord = r->ref_resid_coord = -1;
   const OsimModel *m = s->m;
   const ModelTree *t = s->t;
-  ModelErr me;
-  DataError de;
+  HlError me;
+  HlError de;
   char msg[1024];
   const int n = m->ncoords;
   int rc = HL_OK;

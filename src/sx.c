@@ -27,29 +27,7 @@ double sx_op_eval(int op, double a, double b) {
 }
 
 /* ---- status ------------------------------------------------------------------------------- */
-const char *sx_status_name(int status) {
-  switch (status) {
-#define SX_ST_NAME(name, value, msg) \
-  case value:                        \
-    return #name;
-    SX_STATUS_LIST(SX_ST_NAME)
-#undef SX_ST_NAME
-  }
-  return "SX_UNKNOWN";
-}
-
-const char *sx_status_message(int status) {
-  switch (status) {
-#define SX_ST_MSG(name, value, msg) \
-  case value:                       \
-    return msg;
-    SX_STATUS_LIST(SX_ST_MSG)
-#undef SX_ST_MSG
-  }
-  return "unknown status";
-}
-
-void sx_err_set(SxErr *err, int code, const char *fmt, ...) {
+void sx_err_set(HlError *err, int code, const char *fmt, ...) {
   if (!err) return;
   err->code = code;
   va_list ap;
@@ -82,7 +60,7 @@ SxGraph *sx_graph_free(SxGraph *g) {
   return NULL;
 }
 
-int sx_graph_status(const SxGraph *g) { return g ? g->status : SX_ERR_ARG; }
+int sx_graph_status(const SxGraph *g) { return g ? g->status : HL_ERR_INPUT; }
 const char *sx_graph_error(const SxGraph *g) { return g ? g->err : "no graph"; }
 uint32_t sx_graph_size(const SxGraph *g) { return g ? g->n : 0; }
 size_t sx_graph_bytes(const SxGraph *g) {
@@ -133,13 +111,13 @@ static int grow_table(SxGraph *g) {
 static uint32_t push_node(SxGraph *g, uint32_t op, uint32_t a, uint32_t b) {
   if (g->n == g->cap) {
     if (g->cap >= 0x7fffffffu) {
-      sx_graph_fail(g, SX_ERR_NOMEM, "expression graph is full (2^31 nodes)");
+      sx_graph_fail(g, HL_ERR_NOMEM, "expression graph is full (2^31 nodes)");
       return SX_NONE;
     }
     uint32_t cap = g->cap * 2;
     SxNode *nd = hl_realloc(g->node, (size_t)cap * sizeof *nd);
     if (!nd) {
-      sx_graph_fail(g, SX_ERR_NOMEM, "out of memory growing the expression graph");
+      sx_graph_fail(g, HL_ERR_NOMEM, "out of memory growing the expression graph");
       return SX_NONE;
     }
     g->node = nd;
@@ -155,7 +133,7 @@ static uint32_t push_node(SxGraph *g, uint32_t op, uint32_t a, uint32_t b) {
 /* Find (op, a, b) or add it: this is common-subexpression elimination by construction. */
 static uint32_t intern(SxGraph *g, uint32_t op, uint32_t a, uint32_t b) {
   if (2 * (g->n + 1) > g->tabcap && grow_table(g)) {
-    sx_graph_fail(g, SX_ERR_NOMEM, "out of memory growing the node hash table");
+    sx_graph_fail(g, HL_ERR_NOMEM, "out of memory growing the node hash table");
     return SX_NONE;
   }
   uint32_t mask = g->tabcap - 1, h = node_hash(op, a, b) & mask;
@@ -191,7 +169,7 @@ static int is_op(const SxGraph *g, uint32_t id, uint32_t op) { return g->node[id
 Sx sx_node(SxGraph *g, uint32_t op, uint32_t a, uint32_t b) {
   if (!g || g->status) return sx_mk(g, SX_NONE);
   if (a >= g->n || b >= g->n) {
-    sx_graph_fail(g, SX_ERR_GRAPH, "operand is not a node of this graph");
+    sx_graph_fail(g, HL_ERR_GRAPH, "operand is not a node of this graph");
     return sx_mk(g, SX_NONE);
   }
   const SxOpInfo *oi = &sx_op_info[op];
@@ -272,7 +250,7 @@ Sx sx_sym(SxGraph *g, const char *name) {
     uint32_t cap = g->symcap ? 2 * g->symcap : 64;
     char **s = hl_realloc(g->symname, (size_t)cap * sizeof *s);
     if (!s) {
-      sx_graph_fail(g, SX_ERR_NOMEM, "out of memory adding a symbol");
+      sx_graph_fail(g, HL_ERR_NOMEM, "out of memory adding a symbol");
       return sx_mk(g, SX_NONE);
     }
     g->symname = s;
@@ -280,7 +258,7 @@ Sx sx_sym(SxGraph *g, const char *name) {
   }
   char *nm = arena_strdup(&g->arena, name ? name : "x");
   if (!nm) {
-    sx_graph_fail(g, SX_ERR_NOMEM, "out of memory adding a symbol");
+    sx_graph_fail(g, HL_ERR_NOMEM, "out of memory adding a symbol");
     return sx_mk(g, SX_NONE);
   }
   uint32_t id = push_node(g, SX_OP_SYM, g->nsym, g->nsym);
@@ -318,11 +296,11 @@ int sx_equal(Sx x, Sx y) { return sx_valid(x) && x.g == y.g && x.id == y.id; }
 /* ---- ops ---------------------------------------------------------------------------------- */
 static SxGraph *same(Sx a, Sx b) {
   if (!sx_valid(a) || !sx_valid(b)) {
-    if (a.g && !sx_valid(a) && a.id != SX_NONE) sx_graph_fail(a.g, SX_ERR_GRAPH, "invalid expression");
+    if (a.g && !sx_valid(a) && a.id != SX_NONE) sx_graph_fail(a.g, HL_ERR_GRAPH, "invalid expression");
     return NULL;
   }
   if (a.g != b.g) {
-    sx_graph_fail(a.g, SX_ERR_GRAPH, "operands come from two different graphs");
+    sx_graph_fail(a.g, HL_ERR_GRAPH, "operands come from two different graphs");
     return NULL;
   }
   return a.g;

@@ -224,8 +224,8 @@ int sx_forward(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, const Sx *dx,
   g = g ? graph_of(nx, dx, g) : NULL;
   if (!g || g->status) {
     fill_none(nf, df, g);
-    if (g) sx_graph_fail(g, SX_ERR_GRAPH, "sx_forward: invalid expression or mixed graphs");
-    return g ? g->status : SX_ERR_GRAPH;
+    if (g) sx_graph_fail(g, HL_ERR_GRAPH, "sx_forward: invalid expression or mixed graphs");
+    return g ? g->status : HL_ERR_GRAPH;
   }
   uint32_t *roots = hl_malloc(((size_t)nf + 2 * nx + 1) * sizeof *roots);
   SxAd *ad = NULL;
@@ -248,9 +248,9 @@ int sx_forward(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, const Sx *dx,
   return g->status;
 oom:
   hl_free(roots);
-  sx_graph_fail(g, SX_ERR_NOMEM, "sx_forward: out of memory");
+  sx_graph_fail(g, HL_ERR_NOMEM, "sx_forward: out of memory");
   fill_none(nf, df, g);
-  return SX_ERR_NOMEM;
+  return HL_ERR_NOMEM;
 }
 
 int sx_reverse(uint32_t nf, const Sx *f, const Sx *fbar, uint32_t nx, const Sx *x, Sx *xbar) {
@@ -259,8 +259,8 @@ int sx_reverse(uint32_t nf, const Sx *f, const Sx *fbar, uint32_t nx, const Sx *
   g = g ? graph_of(nx, x, g) : NULL;
   if (!g || g->status) {
     fill_none(nx, xbar, g);
-    if (g) sx_graph_fail(g, SX_ERR_GRAPH, "sx_reverse: invalid expression or mixed graphs");
-    return g ? g->status : SX_ERR_GRAPH;
+    if (g) sx_graph_fail(g, HL_ERR_GRAPH, "sx_reverse: invalid expression or mixed graphs");
+    return g ? g->status : HL_ERR_GRAPH;
   }
   uint32_t *roots = hl_malloc(((size_t)2 * nf + 1) * sizeof *roots);
   SxAd *ad = NULL;
@@ -281,9 +281,9 @@ int sx_reverse(uint32_t nf, const Sx *f, const Sx *fbar, uint32_t nx, const Sx *
   return g->status;
 oom:
   hl_free(roots);
-  sx_graph_fail(g, SX_ERR_NOMEM, "sx_reverse: out of memory");
+  sx_graph_fail(g, HL_ERR_NOMEM, "sx_reverse: out of memory");
   fill_none(nx, xbar, g);
-  return SX_ERR_NOMEM;
+  return HL_ERR_NOMEM;
 }
 
 int sx_gradient(Sx f, uint32_t nx, const Sx *x, Sx *grad) {
@@ -297,8 +297,8 @@ int sx_substitute(uint32_t n_ex, const Sx *ex, uint32_t n_v, const Sx *vars, con
   g = g ? graph_of(n_v, vals, g) : NULL;
   if (!g || g->status) {
     fill_none(n_ex, out, g);
-    if (g) sx_graph_fail(g, SX_ERR_GRAPH, "sx_substitute: invalid expression or mixed graphs");
-    return g ? g->status : SX_ERR_GRAPH;
+    if (g) sx_graph_fail(g, HL_ERR_GRAPH, "sx_substitute: invalid expression or mixed graphs");
+    return g ? g->status : HL_ERR_GRAPH;
   }
   uint32_t n0 = g->n, *order = NULL;
   uint32_t *map = hl_malloc(((size_t)n0 + 1) * sizeof *map);
@@ -311,14 +311,14 @@ int sx_substitute(uint32_t n_ex, const Sx *ex, uint32_t n_v, const Sx *vars, con
   if (norder < 0) {
     hl_free(map);
     hl_free(roots);
-    sx_graph_fail(g, SX_ERR_NOMEM, "sx_substitute: out of memory");
+    sx_graph_fail(g, HL_ERR_NOMEM, "sx_substitute: out of memory");
     fill_none(n_ex, out, g);
-    return SX_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   for (long k = 0; k < norder; k++) map[order[k]] = order[k];
   for (uint32_t k = 0; k < n_v; k++)
     if (g->node[vars[k].id].op != SX_OP_SYM) {
-      sx_graph_fail(g, SX_ERR_ARG, "sx_substitute: a variable to replace is not a symbol");
+      sx_graph_fail(g, HL_ERR_INPUT, "sx_substitute: a variable to replace is not a symbol");
     } else {
       map[vars[k].id] = vals[k].id;
     }

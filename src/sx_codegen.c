@@ -131,18 +131,18 @@ static int write_source(const SxFunc *f, const char *sym, FILE *fp) {
   return ferror(fp) ? -1 : 0;
 }
 
-int sx_func_write_c(const SxFunc *f, const char *symbol, const char *path, SxErr *err) {
+int sx_func_write_c(const SxFunc *f, const char *symbol, const char *path, HlError *err) {
   FILE *fp = fopen(path, "w");
   if (!fp) {
-    sx_err_set(err, SX_ERR_IO, "%s: cannot write generated C: %s", path, strerror(errno));
-    return SX_ERR_IO;
+    sx_err_set(err, HL_ERR_IO, "%s: cannot write generated C: %s", path, strerror(errno));
+    return HL_ERR_IO;
   }
   int rc = write_source(f, symbol ? symbol : "sx_generated", fp);
   if (fclose(fp) || rc) {
-    sx_err_set(err, SX_ERR_IO, "%s: writing generated C failed", path);
-    return SX_ERR_IO;
+    sx_err_set(err, HL_ERR_IO, "%s: writing generated C failed", path);
+    return HL_ERR_IO;
   }
-  return SX_OK;
+  return HL_OK;
 }
 
 /* ---- cache and compiler ------------------------------------------------------------------ */
@@ -196,7 +196,7 @@ static int run_cc(const char *cc, const char *cflags, const char *so, const char
   return WEXITSTATUS(st);
 }
 
-static int load(SxFunc *f, const char *so, const char *sym, SxErr *err) {
+static int load(SxFunc *f, const char *so, const char *sym, HlError *err) {
   void *dl = dlopen(so, RTLD_NOW | RTLD_LOCAL);
   if (!dl) return 1; /* not there (or unreadable): compile */
   char hs[160];
@@ -205,9 +205,9 @@ static int load(SxFunc *f, const char *so, const char *sym, SxErr *err) {
   const unsigned long long *h2 = dlsym(dl, hs);
   if (!fn || !h2 || *h2 != f->hash2) {
     dlclose(dl);
-    sx_err_set(err, SX_ERR_DL, "%s: cached code does not match function '%s' (hash collision or stale file)", so,
+    sx_err_set(err, HL_ERR_DLOPEN, "%s: cached code does not match function '%s' (hash collision or stale file)", so,
                f->name);
-    return SX_ERR_DL;
+    return HL_ERR_DLOPEN;
   }
   f->dl = dl;
   /* dlsym returns void*; converting through memcpy avoids the ISO C object/function pointer cast */
@@ -221,15 +221,15 @@ void sx_codegen_unload(SxFunc *f) {
   f->gen = NULL;
 }
 
-int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
-  if (f->gen) return SX_OK;
+int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, HlError *err) {
+  if (f->gen) return HL_OK;
   const char *cc = o && o->cc ? o->cc : getenv("HYPOLOAD_CC");
   if (!cc || !*cc) cc = "cc";
   const char *cflags = o && o->cflags ? o->cflags : "-O2 -ffp-contract=off -fno-math-errno";
   char dir[800], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
   if (cache_dir(o, dir, sizeof dir) || fs_mkdir_p(dir, 0777, NULL)) {
-    sx_err_set(err, SX_ERR_IO, "code cache directory '%s': cannot create it", dir);
-    return SX_ERR_IO;
+    sx_err_set(err, HL_ERR_IO, "code cache directory '%s': cannot create it", dir);
+    return HL_ERR_IO;
   }
   snprintf(cfg, sizeof cfg, "%s|%s", cc, cflags);
   snprintf(sym, sizeof sym, "sx_%016llx", (unsigned long long)f->hash);
@@ -246,14 +246,14 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
   snprintf(src, sizeof src, "%s/tmp_%s_%s.c", dir, sym, tag);
   snprintf(tmpso, sizeof tmpso, "%s/tmp_%s_%s.so", dir, sym, tag);
   snprintf(log, sizeof log, "%s/tmp_%s_%s.log", dir, sym, tag);
-  if (sx_func_write_c(f, sym, src, err)) return SX_ERR_IO;
+  if (sx_func_write_c(f, sym, src, err)) return HL_ERR_IO;
   int st = run_cc(cc, cflags, tmpso, src, log);
   unlink(src);
   if (st == 127) {
     unlink(log);
     unlink(tmpso);
-    sx_err_set(err, SX_INFO_FALLBACK, "C compiler '%s' not found; function '%s' uses the tape VM", cc, f->name);
-    return SX_INFO_FALLBACK;
+    sx_err_set(err, HL_INFO_FALLBACK, "C compiler '%s' not found; function '%s' uses the tape VM", cc, f->name);
+    return HL_INFO_FALLBACK;
   }
   if (st != 0) {
     char msg[160] = "";
@@ -265,19 +265,19 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, SxErr *err) {
     }
     unlink(log);
     unlink(tmpso);
-    sx_err_set(err, SX_ERR_CC, "C compiler '%s' failed (status %d) on function '%s': %s", cc, st, f->name, msg);
-    return SX_ERR_CC;
+    sx_err_set(err, HL_ERR_TOOL, "C compiler '%s' failed (status %d) on function '%s': %s", cc, st, f->name, msg);
+    return HL_ERR_TOOL;
   }
   unlink(log);
   if (rename(tmpso, so)) { /* atomic: concurrent builders of the same key race harmlessly */
     unlink(tmpso);
-    sx_err_set(err, SX_ERR_IO, "%s: cannot move compiled code into the cache: %s", so, strerror(errno));
-    return SX_ERR_IO;
+    sx_err_set(err, HL_ERR_IO, "%s: cannot move compiled code into the cache: %s", so, strerror(errno));
+    return HL_ERR_IO;
   }
   rc = load(f, so, sym, err);
   if (rc > 0) {
-    sx_err_set(err, SX_ERR_DL, "%s: cannot load compiled code: %s", so, dlerror());
-    return SX_ERR_DL;
+    sx_err_set(err, HL_ERR_DLOPEN, "%s: cannot load compiled code: %s", so, dlerror());
+    return HL_ERR_DLOPEN;
   }
   return rc;
 }

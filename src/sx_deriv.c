@@ -19,9 +19,9 @@ static SxVec *inputs_of(const SxFunc *f, Sx **xi, Arena *ar, int extra) {
   return v;
 }
 
-static int check_io(const SxFunc *f, int out, int in, SxErr *err, const char *what) {
+static int check_io(const SxFunc *f, int out, int in, HlError *err, const char *what) {
   if (out < 0 || out >= f->n_out || in < 0 || in >= f->n_in) {
-    sx_err_set(err, SX_ERR_ARG, "%s of '%s': expected an output index in 0..%d and an input index in 0..%d, got %d and %d",
+    sx_err_set(err, HL_ERR_INPUT, "%s of '%s': expected an output index in 0..%d and an input index in 0..%d, got %d and %d",
                what, f->name, f->n_out - 1, f->n_in - 1, out, in);
     return -1;
   }
@@ -29,7 +29,7 @@ static int check_io(const SxFunc *f, int out, int in, SxErr *err, const char *wh
 }
 
 static SxFunc *finish(const char *fname, const char *oname, int nin, SxVec *vin, uint32_t nnz, Sx *nzv,
-                      SxCsc *pat, SxErr *err) {
+                      SxCsc *pat, HlError *err) {
   SxFunc *d = sx_func_new(fname, nin, vin, 1, &(SxVec){oname, nnz, nzv}, err);
   if (!d) {
     sx_csc_free(pat);
@@ -65,7 +65,7 @@ static int sweeps(SxGraph *g, uint32_t m, const uint32_t *y, uint32_t n, const u
   size_t cap = (size_t)(m > n ? m : n) + 1;
   uint32_t *sn = hl_malloc(cap * sizeof *sn), *sv = hl_malloc(cap * sizeof *sv);
   SxAd *ad = sn && sv ? sx_ad_new(g, m, y) : NULL;
-  int rc = SX_ERR_NOMEM;
+  int rc = HL_ERR_NOMEM;
   if (!ad) goto done;
   uint32_t one = sx_num(g, 1.0).id, zero = sx_num(g, 0.0).id;
   for (long c = 0; c < nc && !g->status; c++) {
@@ -104,29 +104,29 @@ done:
 
 /* Expand f for an attempt; for the Hessian (lagr) also the multipliers and the gradient of the
  * Lagrangian by one reverse sweep, which become the roots y. */
-static int attempt_init(Attempt *a, const SxFunc *f, int out, int in, int lagr, SxErr *err) {
+static int attempt_init(Attempt *a, const SxFunc *f, int out, int in, int lagr, HlError *err) {
   memset(a, 0, sizeof *a);
   arena_init(&a->ar);
   a->g = sx_func_expand(f, &a->ar, &a->xi, &a->xo, err);
-  if (!a->g) return SX_ERR_NOMEM;
+  if (!a->g) return HL_ERR_NOMEM;
   uint32_t m = f->out_size[out], n = f->in_size[in];
   a->y = arena_alloc(&a->ar, ((size_t)(lagr ? n : m) + 1) * sizeof *a->y);
-  if (!a->y) return SX_ERR_NOMEM;
+  if (!a->y) return HL_ERR_NOMEM;
   if (!lagr) {
     for (uint32_t i = 0; i < m; i++) a->y[i] = a->xo[out][i].id;
-    return SX_OK;
+    return HL_OK;
   }
   a->lam = arena_alloc(&a->ar, ((size_t)m + 1) * sizeof *a->lam);
   uint32_t *fr = arena_alloc(&a->ar, ((size_t)m + 1) * sizeof *fr);
   uint32_t *fl = arena_alloc(&a->ar, ((size_t)m + 1) * sizeof *fl);
-  if (!a->lam || !fr || !fl) return SX_ERR_NOMEM;
+  if (!a->lam || !fr || !fl) return HL_ERR_NOMEM;
   sx_sym_vec(a->g, "lam", m, a->lam);
   for (uint32_t i = 0; i < m; i++) {
     fr[i] = a->xo[out][i].id;
     fl[i] = a->lam[i].id;
   }
   SxAd *rv = sx_ad_new(a->g, m, fr);
-  if (!rv) return SX_ERR_NOMEM;
+  if (!rv) return HL_ERR_NOMEM;
   sx_ad_reverse(rv, m, fr, fl);
   for (uint32_t k = 0; k < n; k++) {
     uint32_t x = a->xi[in][k].id, t = x < rv->n ? rv->t[x] : SX_NONE;
@@ -137,13 +137,13 @@ static int attempt_init(Attempt *a, const SxFunc *f, int out, int in, int lagr, 
 }
 
 static int attempt_run(Attempt *a, const SxFunc *f, int out, int in, int lagr, int fwd, const uint32_t *colour,
-                       long nc, SxErr *err) {
+                       long nc, HlError *err) {
   int rc = attempt_init(a, f, out, in, lagr, err);
   if (rc) return rc;
   uint32_t m = lagr ? f->in_size[in] : f->out_size[out], n = f->in_size[in];
   a->T = arena_alloc(&a->ar, ((size_t)nc * (fwd ? m : n) + 1) * sizeof *a->T);
   uint32_t *x = arena_alloc(&a->ar, ((size_t)n + 1) * sizeof *x);
-  if (!a->T || !x) return SX_ERR_NOMEM;
+  if (!a->T || !x) return HL_ERR_NOMEM;
   for (uint32_t j = 0; j < n; j++) x[j] = a->xi[in][j].id;
   uint32_t n0 = a->g->n;
   rc = sweeps(a->g, m, a->y, n, x, fwd, colour, nc, a->T);
@@ -151,14 +151,14 @@ static int attempt_run(Attempt *a, const SxFunc *f, int out, int in, int lagr, i
   return rc;
 }
 
-static void attempt_error(const Attempt *a, int rc, const SxFunc *f, const char *what, SxErr *err) {
+static void attempt_error(const Attempt *a, int rc, const SxFunc *f, const char *what, HlError *err) {
   if (a->g && a->g->status)
     sx_err_set(err, a->g->status, "%s of '%s': %s", what, f->name, a->g->err);
-  else if (rc == SX_ERR_NOMEM)
-    sx_err_set(err, SX_ERR_NOMEM, "%s of '%s': out of memory", what, f->name);
+  else if (rc == HL_ERR_NOMEM)
+    sx_err_set(err, HL_ERR_NOMEM, "%s of '%s': out of memory", what, f->name);
 }
 
-SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, SxErr *err) {
+SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, HlError *err) {
   if (check_io(f, out, in, err, "Jacobian")) return NULL;
   SxCsc *pat = sx_tape_jac_sparsity(f, out, in, err), *pt = NULL;
   if (!pat) return NULL;
@@ -167,7 +167,7 @@ SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, SxErr *err) {
   Attempt A[2];
   memset(A, 0, sizeof A);
   SxFunc *d = NULL;
-  int best = -1, rc = SX_OK;
+  int best = -1, rc = HL_OK;
   pt = sx_csc_transpose(pat);
   long nc = -1, nr = -1;
   if (colc && colr && pt) {
@@ -175,7 +175,7 @@ SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, SxErr *err) {
     nr = sx_colour_columns(pt, colr);
   }
   if (nc < 0 || nr < 0) {
-    sx_err_set(err, SX_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
+    sx_err_set(err, HL_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
     goto done;
   }
   /* forward sweeps (one per column colour) and reverse sweeps (one per row colour) are both
@@ -195,7 +195,7 @@ SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, SxErr *err) {
     Sx *nzv = arena_alloc(&a->ar, ((size_t)pat->nnz + 1) * sizeof *nzv);
     SxVec *vin = inputs_of(f, a->xi, &a->ar, 0);
     if (!nzv || !vin) {
-      sx_err_set(err, SX_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
+      sx_err_set(err, HL_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
       goto done;
     }
     for (uint32_t j = 0; j < n; j++)
@@ -233,7 +233,7 @@ static int recoverable(const SxCsc *h, const uint32_t *colour, long nc, uint32_t
   return 1;
 }
 
-SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, SxErr *err) {
+SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, HlError *err) {
   if (check_io(f, out, in, err, "Hessian")) return NULL;
   SxCsc *h = sx_tape_hess_sparsity(f, out, in, err), *low = NULL;
   if (!h) return NULL;
@@ -256,7 +256,7 @@ SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, SxErr *err) {
   }
   low = cnt ? sx_func_hess_sparsity(f, out, in, err) : NULL;
   if (!low) {
-    sx_err_set(err, SX_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
+    sx_err_set(err, HL_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
     goto done;
   }
   /* forward over reverse, and reverse over reverse (the Hessian is symmetric, so both give the
@@ -275,7 +275,7 @@ SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, SxErr *err) {
     Sx *nzv = arena_alloc(&a->ar, ((size_t)low->nnz + 1) * sizeof *nzv);
     SxVec *vin = inputs_of(f, a->xi, &a->ar, 1);
     if (!nzv || !vin) {
-      sx_err_set(err, SX_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
+      sx_err_set(err, HL_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
       goto done;
     }
     for (uint32_t j = 0; j < n; j++)
@@ -303,10 +303,10 @@ done:
   return d;
 }
 
-SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, SxErr *err) {
+SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, HlError *err) {
   if (check_io(f, out, in, err, "gradient")) return NULL;
   if (f->out_size[out] != 1) {
-    sx_err_set(err, SX_ERR_ARG, "gradient of '%s': output '%s' has %u elements, expected a scalar", f->name,
+    sx_err_set(err, HL_ERR_INPUT, "gradient of '%s': output '%s' has %u elements, expected a scalar", f->name,
                f->out_name[out], f->out_size[out]);
     return NULL;
   }
@@ -320,7 +320,7 @@ SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, SxErr *err) {
   Sx *gr = arena_alloc(&ar, ((size_t)n + 1) * sizeof *gr);
   SxVec *vin = inputs_of(f, xi, &ar, 0);
   if (!gr || !vin) {
-    sx_err_set(err, SX_ERR_NOMEM, "gradient of '%s': out of memory", f->name);
+    sx_err_set(err, HL_ERR_NOMEM, "gradient of '%s': out of memory", f->name);
     goto done;
   }
   sx_gradient(xo[out][0], n, xi[in], gr);

@@ -68,10 +68,10 @@ static const char *vname(const SxVec *v, int i, char *buf, size_t n, const char 
 }
 
 SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, const SxVec *out,
-                    SxErr *err) {
+                    HlError *err) {
   char nb[32];
   if (n_in < 0 || n_out < 0 || (n_in && !in) || (n_out && !out)) {
-    sx_err_set(err, SX_ERR_ARG, "sx_func_new '%s': expected input and output arrays", name ? name : "f");
+    sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': expected input and output arrays", name ? name : "f");
     return NULL;
   }
   /* find the graph and check every expression belongs to it */
@@ -81,7 +81,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
     const SxVec *vv = pass ? out : in;
     for (int i = 0; i < nv; i++) {
       if (vv[i].n && !vv[i].x) {
-        sx_err_set(err, SX_ERR_ARG, "sx_func_new '%s': %s '%s' has no elements array", name ? name : "f",
+        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': %s '%s' has no elements array", name ? name : "f",
                    pass ? "output" : "input", vname(&vv[i], i, nb, sizeof nb, pass ? "o" : "i"));
         return NULL;
       }
@@ -93,7 +93,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
           return NULL;
         }
         if (!sx_valid(x) || x.g != g) {
-          sx_err_set(err, SX_ERR_GRAPH, "sx_func_new '%s': %s '%s'[%u] is %s", name ? name : "f",
+          sx_err_set(err, HL_ERR_GRAPH, "sx_func_new '%s': %s '%s'[%u] is %s", name ? name : "f",
                      pass ? "output" : "input", vname(&vv[i], i, nb, sizeof nb, pass ? "o" : "i"), k,
                      sx_valid(x) ? "from another graph" : "an invalid expression");
           return NULL;
@@ -103,7 +103,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   }
   SxFunc *f = func_alloc(name, n_in, n_out);
   if (!f) {
-    sx_err_set(err, SX_ERR_NOMEM, "sx_func_new: out of memory");
+    sx_err_set(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
     return NULL;
   }
   uint32_t nin_tot = 0, nout_tot = 0;
@@ -147,18 +147,18 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
       if (g->node[id].op != SX_OP_SYM) {
         char pb[64];
         sx_print(in[i].x[k], pb, sizeof pb);
-        sx_err_set(err, SX_ERR_ARG, "sx_func_new '%s': input '%s'[%u] must be a symbol, got %s", f->name,
+        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': input '%s'[%u] must be a symbol, got %s", f->name,
                    f->in_name[i], k, pb);
         goto fail;
       }
       if (inpos[id] != SX_NONE) {
-        sx_err_set(err, SX_ERR_ARG, "sx_func_new '%s': symbol '%s' appears twice among the inputs ('%s'[%u])",
+        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': symbol '%s' appears twice among the inputs ('%s'[%u])",
                    f->name, g->symname[g->node[id].a], f->in_name[i], k);
         goto fail;
       }
       inpos[id] = ((uint32_t)i << 24) | k; /* input index (< 256) and element */
       if (i >= 256 || k >= (1u << 24)) {
-        sx_err_set(err, SX_ERR_ARG, "sx_func_new '%s': too many inputs (at most 256 of 2^24 elements)", f->name);
+        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': too many inputs (at most 256 of 2^24 elements)", f->name);
         goto fail;
       }
     }
@@ -190,7 +190,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
           break;
         }
       }
-      sx_err_set(err, SX_ERR_FREE, "sx_func_new '%s': output '%s'[%u] depends on symbol '%s', which is not an input",
+      sx_err_set(err, HL_ERR_REF, "sx_func_new '%s': output '%s'[%u] depends on symbol '%s', which is not an input",
                  f->name, oname, oel, g->symname[nd->a]);
       goto fail;
     }
@@ -285,7 +285,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   hl_free(user);
   return f;
 oom2:
-  sx_err_set(err, SX_ERR_NOMEM, "sx_func_new '%s': out of memory compiling the tape", f->name);
+  sx_err_set(err, HL_ERR_NOMEM, "sx_func_new '%s': out of memory compiling the tape", f->name);
 fail:
   hl_free(user);
   hl_free(inpos);
@@ -299,7 +299,7 @@ fail:
   hl_free(order);
   return sx_func_free(f);
 oom:
-  sx_err_set(err, SX_ERR_NOMEM, "sx_func_new: out of memory");
+  sx_err_set(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
   return sx_func_free(f);
 }
 
@@ -482,11 +482,11 @@ int sx_func_eval_batch(const SxFunc *f, uint32_t npts, const double *const *in,
   if (nthreads <= 1) {
     BatchJob j = {f, 0, npts, in, in_stride, out, out_stride, w};
     run_points(&j);
-    return SX_OK;
+    return HL_OK;
   }
   BatchJob jobs[SX_MAX_THREADS];
   pthread_t tid[SX_MAX_THREADS];
-  int started[SX_MAX_THREADS] = {0}, status = SX_OK;
+  int started[SX_MAX_THREADS] = {0}, status = HL_OK;
   size_t wsz = sx_func_work(f);
   for (int t = 0; t < nthreads; t++) {
     BatchJob j = {f, (uint32_t)((uint64_t)npts * t / nthreads), (uint32_t)((uint64_t)npts * (t + 1) / nthreads),
@@ -501,7 +501,7 @@ int sx_func_eval_batch(const SxFunc *f, uint32_t npts, const double *const *in,
       pthread_join(tid[t], NULL);
     else {
       run_points(&jobs[t]); /* could not start a thread: do its share here */
-      status = SX_ERR_THREAD;
+      status = HL_ERR_LIMIT;
     }
   }
   return status;
@@ -509,17 +509,17 @@ int sx_func_eval_batch(const SxFunc *f, uint32_t npts, const double *const *in,
 
 /* ---- symbolic calls: replay the tape into a graph ------------------------------------------- */
 int sx_func_call(const SxFunc *f, SxGraph *g, const Sx *const *in, Sx *const *out) {
-  if (!g || g->status) return g ? g->status : SX_ERR_ARG;
+  if (!g || g->status) return g ? g->status : HL_ERR_INPUT;
   for (int i = 0; i < f->n_in; i++)
     for (uint32_t k = 0; k < f->in_size[i]; k++)
       if (!in || !in[i] || !sx_valid(in[i][k]) || in[i][k].g != g) {
-        sx_graph_fail(g, SX_ERR_GRAPH, "sx_func_call: an input is invalid or from another graph");
-        return SX_ERR_GRAPH;
+        sx_graph_fail(g, HL_ERR_GRAPH, "sx_func_call: an input is invalid or from another graph");
+        return HL_ERR_GRAPH;
       }
   uint32_t *s = hl_malloc(((size_t)f->nw + 1) * sizeof *s);
   if (!s) {
-    sx_graph_fail(g, SX_ERR_NOMEM, "sx_func_call: out of memory");
-    return SX_ERR_NOMEM;
+    sx_graph_fail(g, HL_ERR_NOMEM, "sx_func_call: out of memory");
+    return HL_ERR_NOMEM;
   }
   for (uint32_t k = 0; k < f->ntape && !g->status; k++) {
     const SxInstr *I = &f->tape[k];
@@ -551,7 +551,7 @@ int sx_func_call(const SxFunc *f, SxGraph *g, const Sx *const *in, Sx *const *ou
   return g->status;
 }
 
-SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, SxErr *err) {
+SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, HlError *err) {
   SxGraph *g = sx_graph_new();
   Sx **xi = arena_calloc(ar, (size_t)f->n_in + 1, sizeof *xi);
   Sx **xo = arena_calloc(ar, (size_t)f->n_out + 1, sizeof *xo);
@@ -570,7 +570,7 @@ SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, S
   *out_sx = xo;
   return g;
 oom:
-  sx_err_set(err, SX_ERR_NOMEM, "%s: out of memory expanding the function into a graph", f->name);
+  sx_err_set(err, HL_ERR_NOMEM, "%s: out of memory expanding the function into a graph", f->name);
   sx_graph_free(g);
   return NULL;
 }

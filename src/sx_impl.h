@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdint.h>
 
+#include "hypoload/error.h"
 #include "hypoload/arena.h"
 #include "hypoload/sx.h"
 
@@ -148,18 +149,18 @@ static inline int sx_op_fused(uint32_t op) { return op >= SX_OP_MULADD && op <= 
 /* Close the shared object of generated code, if any (sx_codegen.c). */
 void sx_codegen_unload(SxFunc *f);
 
-void sx_err_set(SxErr *err, int code, const char *fmt, ...)
+void sx_err_set(HlError *err, int code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
 /* Rebuild f's graph: fresh symbols for each input in a new graph, outputs by replaying the tape.
  * in_sx[i] / out_sx[i] are arena-allocated in ar. Returns the graph or NULL. */
-SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, SxErr *err);
+SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, HlError *err);
 
 /* ---- sparsity on the tape ---------------------------------------------------------------- */
 /* Jacobian pattern of output `out` w.r.t. input `in` (derivative-carrying dependencies only). */
-SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err);
+SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, HlError *err);
 /* Full symmetric Hessian pattern of sum_k lam_k f_out,k w.r.t. input `in`. */
-SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err);
+SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, HlError *err);
 
 /* Greedy colourings. Column colouring of a (nrow x ncol) pattern: columns sharing a row get
  * different colours. Star colouring of a symmetric pattern (every path on 4 vertices uses 3

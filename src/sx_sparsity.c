@@ -100,9 +100,9 @@ static int collector_init(Collector *c, uint32_t nrow, uint32_t ncol) {
 }
 
 /* ---- Jacobian pattern: forward sweep of dependency bits ----------------------------------- */
-SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
+SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   if (out < 0 || out >= f->n_out || in < 0 || in >= f->n_in) {
-    sx_err_set(err, SX_ERR_ARG, "%s: no output %d or input %d", f->name, out, in);
+    sx_err_set(err, HL_ERR_INPUT, "%s: no output %d or input %d", f->name, out, in);
     return NULL;
   }
   uint32_t m = f->out_size[out], n = f->in_size[in];
@@ -144,16 +144,16 @@ SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
   col.s = NULL;
 done:
   sx_csc_free(col.s);
-  if (!s) sx_err_set(err, SX_ERR_NOMEM, "%s: out of memory computing a Jacobian pattern", f->name);
+  if (!s) sx_err_set(err, HL_ERR_NOMEM, "%s: out of memory computing a Jacobian pattern", f->name);
   hl_free(bits);
   hl_free(w);
   return s;
 }
 
 /* ---- Hessian pattern: forward dependency bits, then a reverse sweep of second-order bits --- */
-SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
+SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   if (out < 0 || out >= f->n_out || in < 0 || in >= f->n_in) {
-    sx_err_set(err, SX_ERR_ARG, "%s: no output %d or input %d", f->name, out, in);
+    sx_err_set(err, HL_ERR_INPUT, "%s: no output %d or input %d", f->name, out, in);
     return NULL;
   }
   uint32_t n = f->in_size[in], nt = f->ntape;
@@ -251,7 +251,7 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
   col.s = NULL;
 done:
   sx_csc_free(col.s);
-  if (!s) sx_err_set(err, SX_ERR_NOMEM, "%s: out of memory computing a Hessian pattern", f->name);
+  if (!s) sx_err_set(err, HL_ERR_NOMEM, "%s: out of memory computing a Hessian pattern", f->name);
   hl_free(bits);
   hl_free(w);
   hl_free(da);
@@ -276,21 +276,21 @@ static SxCsc *lower_of(const SxCsc *s) {
   return l;
 }
 
-SxCsc *sx_func_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
+SxCsc *sx_func_jac_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   return sx_tape_jac_sparsity(f, out, in, err);
 }
 
-SxCsc *sx_func_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err) {
+SxCsc *sx_func_hess_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   SxCsc *h = sx_tape_hess_sparsity(f, out, in, err);
   if (!h) return NULL;
   SxCsc *l = lower_of(h);
   sx_csc_free(h);
-  if (!l) sx_err_set(err, SX_ERR_NOMEM, "out of memory");
+  if (!l) sx_err_set(err, HL_ERR_NOMEM, "out of memory");
   return l;
 }
 
 /* Graph-level patterns: a temporary function over x plus every other symbol the outputs use. */
-static SxFunc *temp_func(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxErr *err) {
+static SxFunc *temp_func(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, HlError *err) {
   SxGraph *g = NULL;
   for (uint32_t k = 0; k < nf && !g; k++) g = f[k].g;
   for (uint32_t k = 0; k < nx && !g; k++) g = x[k].g;
@@ -306,7 +306,7 @@ static SxFunc *temp_func(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxE
   }
   if (no >= 0) par = hl_malloc(((size_t)no + 1) * sizeof *par);
   if (!par) {
-    sx_err_set(err, SX_ERR_NOMEM, "out of memory computing a pattern");
+    sx_err_set(err, HL_ERR_NOMEM, "out of memory computing a pattern");
     goto done;
   }
   for (uint32_t k = 0; k < nx; k++)
@@ -324,7 +324,7 @@ done:
   return fn;
 }
 
-SxCsc *sx_jac_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxErr *err) {
+SxCsc *sx_jac_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, HlError *err) {
   SxFunc *fn = temp_func(nf, f, nx, x, err);
   if (!fn) return NULL;
   SxCsc *s = sx_tape_jac_sparsity(fn, 0, 0, err);
@@ -332,7 +332,7 @@ SxCsc *sx_jac_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxErr
   return s;
 }
 
-SxCsc *sx_hess_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxErr *err) {
+SxCsc *sx_hess_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, HlError *err) {
   SxFunc *fn = temp_func(nf, f, nx, x, err);
   if (!fn) return NULL;
   SxCsc *s = sx_tape_hess_sparsity(fn, 0, 0, err);

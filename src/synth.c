@@ -93,7 +93,7 @@ static int fk_new(const OsimModel *m, Fk *k, char *err, size_t errlen) {
     bodies[1 + b] = b;
     memcpy(pts + 3 * (1 + b), m->bodies[b].com, 3 * sizeof(double));
   }
-  ModelErr me = {0, ""};
+  HlError me = {0};
   if (model_tree_new(m, &k->tree, &me) || !(k->f = model_station_func_new(k->tree, k->nst, bodies, pts, &me)))
     return set_err(err, errlen, -1, "synth: %s", me.msg);
   k->w = arena_calloc(&k->a, sx_func_work(k->f) + 1, sizeof(double));
@@ -295,7 +295,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
 /* A hop's kinematics and GRF files (the GRF file also holds the support column bwss_force_vy),
  * uncropped, through the named data pipeline. */
 static int load_hop(const char *name, const char *kin, const char *grf, const char *pipeline, double mass,
-                    DataTrial **tr, DataError *de) {
+                    DataTrial **tr, HlError *de) {
   DataTrialSpec ts;
   data_trial_spec_defaults(&ts);
   ts.name = name, ts.kinematics = kin, ts.grf = grf, ts.support = grf, ts.support_column = "bwss_force_vy";
@@ -332,7 +332,7 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
   snprintf(tdir, sizeof tdir, "%s/template", dir);
   snprintf(kp, sizeof kp, "%s/%s.mot", tdir, name);
   snprintf(gp, sizeof gp, "%s/%s_grf.mot", tdir, name);
-  DataError de = {0, ""};
+  HlError de = {0};
   if (fs_mkdir_p(tdir, 0777, NULL)) rc = set_err(err, errlen, -1, "synth: cannot create directory '%s'", tdir);
   if (!rc && (data_table_write(K, kp, 1, &de) || data_table_write(G, gp, 0, &de))) rc = set_err(err, errlen, -1, "synth: %s", de.msg);
   data_table_free(K), data_table_free(G);
@@ -451,7 +451,7 @@ static double hermite_at(const Src *S, int col, double t) {
 static int write_table(DataTable *t, const char *dir, const char *name, const char *suffix, int deg, char *err, size_t errlen) {
   char path[1200];
   snprintf(path, sizeof path, "%s/%s%s", dir, name, suffix);
-  DataError de = {0, ""};
+  HlError de = {0};
   int rc = t ? data_table_write(t, path, deg, &de) : -3;
   data_table_free(t);
   if (rc == -3) return set_err(err, errlen, -3, "synth: out of memory");
@@ -469,7 +469,7 @@ static int lab_id_table(const OsimModel *m, const SynthHop *h, const char *dir, 
   snprintf(kp, sizeof kp, "%s/%s.mot", dir, name);
   snprintf(gp, sizeof gp, "%s/%s_grf.mot", dir, name);
   DataTrial *tr = NULL;
-  DataError de = {0, ""};
+  HlError de = {0};
   if (load_hop(name, kp, gp, "cowburn2024", h->mass, &tr, &de)) return set_err(err, errlen, -1, "synth: lab inverse dynamics: %s", de.msg);
   TrackSpec sp;
   int rc = track_spec_defaults(&sp, m, tr, err, errlen);

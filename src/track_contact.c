@@ -140,7 +140,7 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
   arena_init(&A);
   Sx *x = arena_calloc(&A, (size_t)b->nx + 1, sizeof(Sx)), *o = arena_calloc(&A, (size_t)no + 1, sizeof(Sx));
   ModelKin kin;
-  ModelErr me;
+  HlError me;
   int rc = 0;
   if (!g || !x || !o) {
     rc = set_err(err, errlen, -3, "track: out of memory");
@@ -151,7 +151,7 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
     } else {
       track_lock_points(b, g, &kin, o);
       SxVec in = {"x", (uint32_t)b->nx, x}, out = {"lock", (uint32_t)no, o};
-      SxErr se;
+      HlError se;
       b->lockf = sx_func_new("track_lock", 1, &in, 1, &out, &se);
       if (!b->lockf) rc = set_err(err, errlen, -1, "track: stance lock function: %s", se.msg);
       b->lock_x = arena_calloc(&b->a, (size_t)b->nx + 1, sizeof(double));

@@ -68,7 +68,7 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   if (!(s->t1 > s->t0)) return set_err(err, errlen, -1, "track: empty window [%g, %g] s", s->t0, s->t1);
   if (s->t0 < tr->angles->t0 - 1e-9 || s->t1 > tr->angles->t1 + 1e-9)
     return set_err(err, errlen, -1, "track: window [%g, %g] s outside the trial's [%g, %g] s", s->t0, s->t1, tr->angles->t0, tr->angles->t1);
-  ModelErr me;
+  HlError me;
   if (model_tree_new(m, &b->tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
   if (!(s->fn_smooth >= 0)) return set_err(err, errlen, -1, "track: fn_smooth = %g: expected >= 0", s->fn_smooth);
   if (!(s->acc_weight >= 0)) return set_err(err, errlen, -1, "track: acc_weight = %g: expected >= 0", s->acc_weight);
@@ -192,7 +192,7 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
                     int *nloads, ContactOut *co, char *err, size_t errlen) {
   const TrackSpec *s = b->s;
   int n = b->n;
-  ModelErr me;
+  HlError me;
   if (model_kin(b->tree, g, S->x, S->x + n, S->u, ar, kin, &me)) return set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
   int nl = 0;
   for (int k = 0; k < s->ngrf && !b->ns; k++) {

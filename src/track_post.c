@@ -34,7 +34,7 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
   }
   for (int c = 0; c < n; c++) q[c] = sx_num(g, x[c]), q[n + c] = sx_num(g, x[n + c]), q[2 * n + c] = sx_num(g, u[c]);
   ModelKin kin;
-  ModelErr me;
+  HlError me;
   if (model_kin(b->tree, g, q, q + n, q + 2 * n, &A, &kin, &me)) {
     rc = set_err(err, errlen, -1, "track: %s", me.msg);
     goto out;
@@ -108,7 +108,7 @@ static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
     }
     SxVec in[2] = {{"x", (uint32_t)b->nx, x}, {"u", (uint32_t)b->nu, u}};
     SxVec out[4] = {{"ft", (uint32_t)nm, o}, {"fce", (uint32_t)nm, o + nm}, {"fpe", (uint32_t)nm, o + 2 * nm}, {"mom", (uint32_t)n, mom}};
-    SxErr se;
+    HlError se;
     F = sx_func_new("track_muscles", 2, in, 4, out, &se);
     if (!F) set_err(err, errlen, -1, "track: muscle function: %s", se.msg);
   } else {
@@ -130,7 +130,7 @@ static SxFunc *sphere_func(const Build *b, char *err, size_t errlen) {
   ContactOut *co = arena_calloc(&A, (size_t)ns, sizeof(ContactOut));
   SxFunc *F = NULL;
   ModelKin kin;
-  ModelErr me;
+  HlError me;
   if (!g || !x || !p || !o || !co) {
     set_err(err, errlen, -3, "track: out of memory");
   } else {
@@ -146,7 +146,7 @@ static SxFunc *sphere_func(const Build *b, char *err, size_t errlen) {
       }
       SxVec in[2] = {{"x", (uint32_t)b->nx, x}, {"p", (uint32_t)b->np, p}};
       SxVec out[2] = {{"force", 3 * (uint32_t)ns, o}, {"point", 3 * (uint32_t)ns, o + 3 * ns}};
-      SxErr se;
+      HlError se;
       F = sx_func_new("track_spheres", 2, in, 2, out, &se);
       if (!F) set_err(err, errlen, -1, "track: sphere function: %s", se.msg);
     }
@@ -237,7 +237,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   for (int k = 0; k < ng; k++) ls[nl++] = (ModelLoadSpec){s->grf[k].body, 0, 0};
   for (int i = 0; i < ns; i++) ls[nl++] = (ModelLoadSpec){s->contact.sphere[i].body, 0, 0};
   if (b->d_sup >= 0) ls[nl++] = (ModelLoadSpec){s->support_body, 0, s->support_body};
-  ModelErr me;
+  HlError me;
   SxFunc *F = model_id_func_new(b->tree, nl, ls, &me);
   if (!F) {
     sx_func_free(MF);
@@ -400,7 +400,7 @@ int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, T
     if (!(r->term_name[i] = arena_strdup(A, b->term_name[i] ? b->term_name[i] : "?"))) return set_err(err, errlen, -3, "track: out of memory");
   SxVec in[4] = {{"x", (uint32_t)b->nx, S->x}, {"u", (uint32_t)b->nu, S->u}, {"p", (uint32_t)b->np, S->p}, {"d", (uint32_t)b->nd, S->d}};
   SxVec out = {"terms", (uint32_t)nt, b->term_L};
-  SxErr se;
+  HlError se;
   SxFunc *F = sx_func_new("track_cost_terms", 4, in, 1, &out, &se);
   if (!F) return set_err(err, errlen, -1, "track: cost terms function: %s", se.msg);
   double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));

@@ -66,7 +66,7 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
   int rc = track_coord_columns(m, tr, qcol, err, errlen);
   if (!rc) rc = track_grf_columns(s, 1, gcol, gscale, err, errlen);
   ModelTree *tree = NULL;
-  ModelErr me;
+  HlError me;
   if (!rc && model_tree_new(m, &tree, &me)) rc = set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
   ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
   for (int k = 0; k < ng; k++) ls[k] = (ModelLoadSpec){s->grf[k].body, 0, 0}; /* in ground */
@@ -109,7 +109,7 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
 int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const double *gravity, size_t nt,
                   const double *q, const double *qd, const double *qdd, const double *loads, double *tau, char *err,
                   size_t errlen) {
-  ModelErr me;
+  HlError me;
   SxFunc *F = model_id_func_new(tree, nl, ls, &me);
   if (!F) return set_err(err, errlen, -1, "%s", me.msg);
   double *w = malloc((sx_func_work(F) + 1) * sizeof *w);

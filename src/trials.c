@@ -27,7 +27,7 @@ static const char *condition_name(const HlPlan *p, const HlTrial *t) {
   return t->condition >= 0 && (size_t)t->condition < p->nconditions ? p->conditions[t->condition].name : NULL;
 }
 
-int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *s, DataError *err) {
+int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *s, HlError *err) {
   const HlTrial *t = &p->trials[i];
   const char *cond = condition_name(p, t);
   data_trial_spec_defaults(s);
@@ -45,17 +45,17 @@ int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *s, DataEr
     s->body_mass = p->subjects[subject].mass;
   const HlPVal *pv = cond && t->condition >= 0 ? plan_field(p->conditions[t->condition].fields, "pipeline") : NULL;
   if (pv) {
-    if (pv->kind != HL_PV_STR || data_pipeline_named(pv->str, &s->pipeline) != DATA_OK) {
+    if (pv->kind != HL_PV_STR || data_pipeline_named(pv->str, &s->pipeline) != HL_OK) {
       if (err) {
-        err->status = DATA_ERR_ARG;
+        err->code = HL_ERR_INPUT;
         say(err->msg, sizeof err->msg, t, cond, "unknown pipeline%s%s (expected \"cowburn2024\", \"opensim\" or \"none\")",
             pv->kind == HL_PV_STR ? " " : "", pv->kind == HL_PV_STR ? pv->str : "");
       }
-      return DATA_ERR_ARG;
+      return HL_ERR_INPUT;
     }
   }
   if (!(s->body_mass > 0)) s->pipeline.normalise_forces = 0;
-  return DATA_OK;
+  return HL_OK;
 }
 
 int trials_condition_file(const HlPlan *p, size_t i, const char *key, char *out, size_t cap) {
@@ -95,25 +95,25 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
   e->trial = t;
   e->condition = condition_name(p, t);
   DataTrialSpec spec;
-  DataError de = {0, ""};
+  HlError de = {0};
   if (trials_spec(p, i, subject, &spec, &de)) {
     e->state = TRIALS_FAILED;
-    e->status = de.status;
-    snprintf(e->msg, sizeof e->msg, "%s", de.msg);
+    e->status = de.code;
+    snprintf(e->msg, sizeof e->msg, "%.639s", de.msg);
     return;
   }
   char id[4096];
   int hid = trials_condition_file(p, i, "inverse_dynamics", id, sizeof id);
   if (hid < 0) {
     e->state = TRIALS_FAILED;
-    e->status = DATA_ERR_ARG;
+    e->status = HL_ERR_INPUT;
     say(e->msg, sizeof e->msg, t, e->condition, "the condition's inverse_dynamics must be a file name (\"{trial}\" "
         "stands for the trial's name)");
     return;
   }
   if (hid > 0 && !(spec.moments = arena_strdup(a, id))) {
     e->state = TRIALS_FAILED;
-    e->status = DATA_ERR_NOMEM;
+    e->status = HL_ERR_NOMEM;
     say(e->msg, sizeof e->msg, t, e->condition, "out of memory");
     return;
   }
@@ -121,7 +121,7 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
                         : spec.moments && !file_exists(spec.moments) ? spec.moments : NULL;
   if (missing) {
     e->state = TRIALS_MISSING;
-    e->status = DATA_ERR_IO;
+    e->status = HL_ERR_IO;
     say(e->msg, sizeof e->msg, e->trial, e->condition, "%s file '%s' does not exist",
         missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion")
         : missing == t->grf ? "ground reaction" : "inverse dynamics", missing);
@@ -129,7 +129,7 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
   }
   if (spec.grf) { /* the BWSS column, when the force file has one */
     DataTable *g = NULL;
-    if (data_table_read(spec.grf, NULL, &g, &de) == DATA_OK) {
+    if (data_table_read(spec.grf, NULL, &g, &de) == HL_OK) {
       const char *c = support_column(g);
       if (c && (e->support_column = arena_strdup(a, c))) {
         spec.support = spec.grf;
@@ -139,16 +139,16 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
     data_table_free(g); /* a read failure is reported by data_trial_load below */
   }
   int st = data_trial_load(&spec, &e->data, &de);
-  if (st != DATA_OK) {
+  if (st != HL_OK) {
     e->state = TRIALS_FAILED;
     e->status = st;
     /* the data module's message already names the trial and its file */
-    snprintf(e->msg, sizeof e->msg, "%s:%d:%d: condition '%s': %s", t->loc.file ? t->loc.file : "?", t->loc.line,
+    snprintf(e->msg, sizeof e->msg, "%s:%d:%d: condition '%s': %.639s", t->loc.file ? t->loc.file : "?", t->loc.line,
              t->loc.col, e->condition ? e->condition : "?", de.msg);
     return;
   }
   e->state = TRIALS_LOADED;
-  e->status = DATA_OK;
+  e->status = HL_OK;
 }
 
 int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
@@ -159,7 +159,7 @@ int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
   TrialsEntry *e = s && p->ntrials ? arena_calloc(&a, p->ntrials, sizeof *e) : NULL;
   if (!s || (p->ntrials && !e)) {
     arena_free(&a);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   s->arena = a;
   s->n = p->ntrials;
@@ -171,19 +171,19 @@ int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
     s->nfailed += s->e[i].state == TRIALS_FAILED;
   }
   *out = s;
-  return DATA_OK;
+  return HL_OK;
 }
 
 int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out) {
   *out = NULL;
-  if (i >= p->ntrials) return DATA_ERR_ARG;
+  if (i >= p->ntrials) return HL_ERR_INPUT;
   Arena a;
   arena_init(&a);
   TrialsSet *s = arena_calloc(&a, 1, sizeof *s);
   TrialsEntry *e = s ? arena_calloc(&a, 1, sizeof *e) : NULL;
   if (!e) {
     arena_free(&a);
-    return DATA_ERR_NOMEM;
+    return HL_ERR_NOMEM;
   }
   s->arena = a;
   s->n = 1;
@@ -193,7 +193,7 @@ int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out) {
   s->nmissing = e->state == TRIALS_MISSING;
   s->nfailed = e->state == TRIALS_FAILED;
   *out = s;
-  return DATA_OK;
+  return HL_OK;
 }
 
 TrialsSet *trials_free(TrialsSet *s) {
@@ -209,18 +209,18 @@ static const char *state_word(TrialsState st) {
   return st == TRIALS_LOADED ? "loaded" : st == TRIALS_MISSING ? "missing" : "failed";
 }
 
-int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err) {
+int trials_write(const TrialsSet *s, const char *dir, double dt, HlError *err) {
   char path[4096];
   snprintf(path, sizeof path, "%s/trials_summary.txt", dir);
   FILE *f = fopen(path, "w");
   if (!f) {
     if (err) {
-      err->status = DATA_ERR_IO;
+      err->code = HL_ERR_IO;
       snprintf(err->msg, sizeof err->msg, "%.500s: cannot write", path);
     }
-    return DATA_ERR_IO;
+    return HL_ERR_IO;
   }
-  int st = DATA_OK;
+  int st = HL_OK;
   for (size_t i = 0; i < s->n; i++) {
     const TrialsEntry *e = &s->e[i];
     char line[600];
@@ -234,10 +234,10 @@ int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err)
   }
   if (fclose(f) != 0 && !st) {
     if (err) {
-      err->status = DATA_ERR_IO;
+      err->code = HL_ERR_IO;
       snprintf(err->msg, sizeof err->msg, "%.500s: write failed", path);
     }
-    st = DATA_ERR_IO;
+    st = HL_ERR_IO;
   }
   return st;
 }
@@ -265,7 +265,7 @@ static const char *moment_term(const HlPlan *p, const HlTrial *t) {
 int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
   if (!p->ntrials) return 0;
   TrialsSet *s;
-  if (trials_load(p, -1, &s) != DATA_OK) {
+  if (trials_load(p, -1, &s) != HL_OK) {
     fprintf(err, "hypoload check: out of memory loading the trials\n");
     return 1;
   }

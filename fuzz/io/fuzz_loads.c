@@ -7,8 +7,8 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   OsimExternalLoads *l = NULL;
-  OsimErr err;
-  if (osim_loads_read_memory((const char *)data, size, "/tmp/fuzz/loads.xml", &l, &err) != OSIM_OK)
+  HlError err;
+  if (osim_loads_read_memory((const char *)data, size, "/tmp/fuzz/loads.xml", &l, &err) != HL_OK)
     return 0;
   if (!isfinite(l->lowpass_cutoff)) __builtin_trap(); /* a cut-off must be a number */
   volatile size_t s = 0;

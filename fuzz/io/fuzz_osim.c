@@ -10,11 +10,11 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   OsimModel *m = NULL;
-  OsimErr err;
-  if (osim_read_memory((const char *)data, size, "fuzz.osim", &m, &err) != OSIM_OK) return 0;
+  HlError err;
+  if (osim_read_memory((const char *)data, size, "fuzz.osim", &m, &err) != HL_OK) return 0;
   (void)osim_total_mass(m);
   ModelTree *t = NULL;
-  ModelErr merr;
+  HlError merr;
   if (model_tree_new(m, &t, &merr) == 0) model_tree_free(t);
   PathSet *ps = NULL;
   char msg[512];

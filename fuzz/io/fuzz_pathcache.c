@@ -16,10 +16,10 @@ static char tmp_path[64];
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
   (void)argc; (void)argv;
-  OsimErr err;
+  HlError err;
   const char *p = getenv("FUZZ_IO_MODEL");
   if (!p) p = "../shared/oracle/05_arm26_elbow_flex/model/arm26.osim";
-  if (osim_read_file(p, &model, &err) != OSIM_OK) {
+  if (osim_read_file(p, &model, &err) != HL_OK) {
     fprintf(stderr, "fuzz_pathcache: %s\n", err.msg);
     exit(1);
   }

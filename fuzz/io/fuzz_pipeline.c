@@ -55,7 +55,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   const char *name = names[(p[0] >> 2) & 3];
 
   DataTable *t = NULL;
-  DataError err;
+  HlError err;
   if (data_table_parse(name, (const char *)text, len, NULL, &t, &err) != 0) return 0;
   /* The filters and splines cost O(rows x columns); keep each run short. */
   if (t->nrows * (t->ncols + 1) > 20000) {

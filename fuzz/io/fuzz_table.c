@@ -13,7 +13,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   DataReadOptions opt = {.format = (DataFormat)(data[0] & 3), .keep_degrees = (data[0] >> 2) & 1};
   const char *name = names[(data[0] >> 3) & 3];
   DataTable *t = NULL;
-  DataError err;
+  HlError err;
   if (data_table_parse(name, (const char *)data + 1, size - 1, &opt, &t, &err) != 0) return 0;
   /* Touch everything the reader promises, so a short array shows up under ASan. */
   volatile double s = 0;

@@ -7,8 +7,8 @@
  * header says inDegrees=yes (rotational columns only, see data_guess_unit); .trc marker
  * coordinates are converted from the file's Units (mm, cm, m) to m.
  *
- * Errors: every function that can fail returns a DataStatus (0 ok, < 0 failure) and, when
- * given a DataError, fills it with "file:line:col: what was expected". Library code never
+ * Errors: every function that can fail returns an HL_* status (0 ok, < 0 failure) and, when
+ * given an HlError, fills it with "file:line:col: what was expected". Library code never
  * prints. Ownership: a DataTable, DataSpline, DataReference or DataTrial is owned by the caller
  * and released with its _free function (which takes NULL and returns NULL). Inputs are never
  * modified or retained unless said so. */
@@ -17,29 +17,8 @@
 
 #include <stddef.h>
 
+#include "hypoload/error.h"
 #include "hypoload/arena.h"
-
-/* ORDER DATA_STATUS: one list of codes, names and messages. */
-#define DATA_STATUS_LIST(X)                                        \
-  X(DATA_OK, 0, "ok")                                              \
-  X(DATA_ERR_IO, -1, "cannot read or write file")                  \
-  X(DATA_ERR_FORMAT, -2, "malformed file")                         \
-  X(DATA_ERR_NOMEM, -3, "out of memory")                           \
-  X(DATA_ERR_ARG, -4, "invalid argument")                          \
-  X(DATA_ERR_NUMERIC, -5, "numerical failure")                     \
-  X(DATA_ERR_EVENTS, -6, "no usable gait events")
-typedef enum {
-#define DATA_ENUM(name, code, msg) name = code,
-  DATA_STATUS_LIST(DATA_ENUM)
-#undef DATA_ENUM
-} DataStatus;
-const char *data_status_message(int status);
-
-/* A diagnostic: "path:line:col: message". line/col are 0 when they do not apply. */
-typedef struct {
-  int status;
-  char msg[640];
-} DataError;
 
 /* ---------------------------------------------------------------------------------------- */
 /* Tables                                                                                   */
@@ -81,10 +60,10 @@ typedef struct {
 
 /* Reads a .mot/.sto (either header dialect), .trc or .csv file. opt may be NULL. */
 int data_table_read(const char *path, const DataReadOptions *opt, DataTable **out,
-                    DataError *err);
+                    HlError *err);
 /* Same, from memory (text need not be NUL-terminated); name is used in messages. */
 int data_table_parse(const char *name, const char *text, size_t len, const DataReadOptions *opt,
-                     DataTable **out, DataError *err);
+                     DataTable **out, HlError *err);
 DataTable *data_table_free(DataTable *t);
 /* A new zero-filled table with the given labels (copied); units may be NULL. */
 DataTable *data_table_new(size_t nrows, size_t ncols, const char *const *names,
@@ -95,7 +74,7 @@ static inline double *data_table_col(const DataTable *t, size_t c) { return t->d
 /* Writes OpenSim Storage (.sto/.mot, version=1), CSV or .trc (by extension). in_degrees = 1
  * writes "rad" columns in degrees and says inDegrees=yes. A .trc needs <marker>_x/_y/_z column
  * triples in m (written in mm; NaN becomes an empty field, a gap). */
-int data_table_write(const DataTable *t, const char *path, int in_degrees, DataError *err);
+int data_table_write(const DataTable *t, const char *path, int in_degrees, HlError *err);
 /* SI unit guessed from an OpenSim column name, given whether the header says degrees:
  * ..._tx/_ty/_tz (coordinate translations) and ..._px/py/pz m; names with "force" N;
  * "torque"/"moment" N*m; speeds (suffix _u, /speed) and accelerations per s; anything
@@ -215,7 +194,7 @@ typedef struct {
 /* touchdown_to_touchdown(before = 0.15 s): the study language's cropping rule. */
 DataCrop data_crop_td_to_td(double before, double after);
 /* Window [t0, t1] to simulate and [a0, a1] = [TD_k, TD_k+1] to analyse. Fails with
- * DATA_ERR_EVENTS when no cycle fits inside [tmin, tmax] with its margins. */
+ * HL_ERR_EVENTS when no cycle fits inside [tmin, tmax] with its margins. */
 int data_crop_window(const DataCrop *c, const DataEvents *ev, double tmin, double tmax,
                      double *t0, double *t1, double *a0, double *a1);
 
@@ -269,7 +248,7 @@ void data_reference_eval(const DataReference *r, size_t c, double t, int nd, dou
  * body_weight (N) is used when p->normalise_forces; force columns (unit N) become BW. */
 int data_reference_build(const DataTable *tab, const char *const *cols, size_t ncols,
                          DataRole role, const DataPipeline *p, double body_weight,
-                         DataReference **out, DataError *err);
+                         DataReference **out, HlError *err);
 /* The reference sampled at n times: value/first/second derivative tables (any may be NULL). */
 int data_reference_sample(const DataReference *r, const double *t, size_t n, DataTable **q,
                           DataTable **qd, DataTable **qdd);
@@ -296,7 +275,7 @@ typedef struct {
   const char **other; /* size n, NULL when no partner */
 } DataPairs;
 int data_glob_pairs(const char *base_dir, const char *kin_glob, const char *other_glob, Arena *a,
-                    DataPairs *out, DataError *err);
+                    DataPairs *out, HlError *err);
 
 typedef struct {
   const char *name;        /* trial name used in messages (default: kinematics file stem) */
@@ -343,14 +322,14 @@ typedef struct DataTrial {
 } DataTrial;
 DataTrial *data_trial_free(DataTrial *t);
 /* Reads the files, detects events on the GRF, applies the crop and the pipeline. A trial with
- * a crop rule but no detectable cycle fails with DATA_ERR_EVENTS and a message naming it. */
-int data_trial_load(const DataTrialSpec *spec, DataTrial **out, DataError *err);
+ * a crop rule but no detectable cycle fails with HL_ERR_EVENTS and a message naming it. */
+int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err);
 /* One line: "name: 1.23 s, 3 touchdowns, 2 take-offs, contact 0.61 s, 0.93 Hz, window ...". */
 int data_trial_summary_format(const DataTrial *t, char *buf, size_t size);
 /* Writes the run outputs of a trial into dir: <name>_references.sto (every reference column,
  * prefixed by its group: angles., grf., support., moments.; sampled every dt seconds over the
  * window; angles in degrees as OpenSim expects) and <name>_summary.txt (the summary line and
  * the event times). */
-int data_trial_write(const DataTrial *t, const char *dir, double dt, DataError *err);
+int data_trial_write(const DataTrial *t, const char *dir, double dt, HlError *err);
 
 #endif

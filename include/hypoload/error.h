@@ -16,18 +16,24 @@
 #include <stddef.h>
 
 /* ORDER: the codes, their names and their messages; the one list (SUNDIALS SUN_ERR_CODE_LIST). */
-#define HL_STATUS_LIST(X)                                                                      \
-  X(HL_OK, 0, "ok")                                                                            \
-  X(HL_ERR_NOMEM, -1, "out of memory")                                                         \
-  X(HL_ERR_IO, -2, "cannot read or write a file")      /* open, read, write, rename, mkdir */  \
-  X(HL_ERR_INPUT, -3, "invalid input")                 /* what the user wrote or supplied */   \
+#define HL_STATUS_LIST(X)                                                                       \
+  X(HL_OK, 0, "ok")                                                                             \
+  X(HL_INFO_FALLBACK, 1, "no C compiler available; the tape VM is used instead")                \
+  X(HL_ERR_NOMEM, -1, "out of memory")                                                          \
+  X(HL_ERR_IO, -2, "cannot read or write a file")      /* open, read, write, rename, mkdir */   \
+  X(HL_ERR_INPUT, -3, "invalid input")                 /* what the user wrote or supplied */    \
   X(HL_ERR_UNSUPPORTED, -4, "not supported")           /* valid, but not handled by hypoload */ \
-  X(HL_ERR_REF, -5, "reference to an unknown name")    /* a body, coordinate, column, field */ \
-  X(HL_ERR_NUMERIC, -6, "numerical failure")           /* NaN, singular matrix, no progress */ \
-  X(HL_ERR_SOLVER, -7, "the solver did not converge")                                          \
-  X(HL_ERR_LIMIT, -8, "a limit was reached")           /* size, time, iterations, depth */     \
-  X(HL_ERR_INTERRUPTED, -9, "interrupted")                                                     \
-  X(HL_ERR_INTERNAL, -10, "internal error")            /* a bug in hypoload */
+  X(HL_ERR_REF, -5, "reference to an unknown name")    /* a body, coordinate, column, field */  \
+  X(HL_ERR_NUMERIC, -6, "numerical failure")           /* NaN, singular matrix, no progress */  \
+  X(HL_ERR_SOLVER, -7, "the solver did not converge")                                           \
+  X(HL_ERR_LIMIT, -8, "a limit was reached")           /* size, time, iterations, depth */      \
+  X(HL_ERR_INTERRUPTED, -9, "interrupted")                                                      \
+  X(HL_ERR_INTERNAL, -10, "internal error")            /* a bug in hypoload */                  \
+  X(HL_ERR_SYNTAX, -11, "malformed file")              /* XML, table or JSON syntax */          \
+  X(HL_ERR_EVENTS, -12, "no usable gait events")       /* no cycle in the data */               \
+  X(HL_ERR_TOOL, -13, "an external tool failed")       /* C compiler, plotting library */       \
+  X(HL_ERR_DLOPEN, -14, "cannot load generated code")                                           \
+  X(HL_ERR_GRAPH, -15, "invalid expression graph")     /* an op on an invalid Sx */
 
 enum {
 #define HL_STATUS_ENUM(name, value, msg) name = value,

@@ -23,13 +23,9 @@
 #ifndef HYPOLOAD_MODEL_H
 #define HYPOLOAD_MODEL_H
 
+#include "hypoload/error.h"
 #include "hypoload/osim.h"
 #include "hypoload/sx.h"
-
-typedef struct {
-  int code;      /* 0 ok, < 0 failure (OSIM_ERR_* codes are reused) */
-  char msg[256];
-} ModelErr;
 
 typedef struct {
   const OsimModel *osim; /* borrowed: must outlive the tree */
@@ -43,7 +39,7 @@ typedef struct {
                             function's coordinate (rad or m) -- see model_fn_smooth */
 } ModelTree;
 
-int model_tree_new(const OsimModel *m, ModelTree **out, ModelErr *err);
+int model_tree_new(const OsimModel *m, ModelTree **out, HlError *err);
 ModelTree *model_tree_free(ModelTree *t); /* takes NULL, returns NULL */
 
 /* An OpenSim function of one variable on Sx: *v = f(x), *d1 = f'(x), *d2 = f''(x) (each may be
@@ -90,7 +86,7 @@ typedef struct {
 
 /* Kinematics of every body from q (and qd, qdd when non-NULL). Arrays come from arena a. */
 int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const Sx *qdd,
-              Arena *a, ModelKin *out, ModelErr *err);
+              Arena *a, ModelKin *out, HlError *err);
 
 /* A point fixed in a body (p in body coordinates, m): position, velocity, acceleration in G. */
 SxV3 model_station_pos(const ModelKin *k, int body, SxV3 p);
@@ -126,7 +122,7 @@ void model_path_loads(SxGraph *g, int n, const int *body, const SxV3 *x, Sx tens
 
 /* tau[ncoords]; wrench[njoints] (may be NULL). Needs model_kin at level 2. */
 int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads, Sx *tau,
-             ModelWrench *wrench, ModelErr *err);
+             ModelWrench *wrench, HlError *err);
 
 /* The JointReaction quantity: on_child != 0 gives the load on the child at the M origin,
  * otherwise the equal and opposite load on the parent at the F origin; `frame` is the body
@@ -147,14 +143,14 @@ typedef struct {
 /* Inverse dynamics as an SxFunc. Inputs: "q", "qd", "qdd" (ncoords each), "gravity" (3),
  * "loads" (9 per load: point, force, torque, in the frames of its spec). Outputs: "tau"
  * (ncoords) and "reaction" (6 per joint: f then n, ground, as ModelWrench). */
-SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *loads, ModelErr *err);
+SxFunc *model_id_func_new(const ModelTree *t, int nloads, const ModelLoadSpec *loads, HlError *err);
 /* Stations: inputs "q", "qd", "qdd"; outputs "pos", "vel", "acc" (3 per station, ground). */
 SxFunc *model_station_func_new(const ModelTree *t, int n, const int *bodies,
-                               const double *points /* 3n, body coordinates */, ModelErr *err);
+                               const double *points /* 3n, body coordinates */, HlError *err);
 /* BodyKinematics (OpenSim analysis): inputs "q", "qd", "qdd"; outputs "pos", "vel", "acc",
  * 6 per non-ground body in t->order then 6 for the whole-body mass centre: mass centre in
  * ground, then body-fixed X-Y-Z angles (rad; zeros for the whole body) for pos, angular
  * velocity / acceleration in ground for vel / acc. */
-SxFunc *model_bodykin_func_new(const ModelTree *t, ModelErr *err);
+SxFunc *model_bodykin_func_new(const ModelTree *t, HlError *err);
 
 #endif

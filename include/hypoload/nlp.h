@@ -213,4 +213,8 @@ int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res);
 int nlp_solve_nlopt(NlpProblem *P, const char *algorithm, const NlpSolveOptions *opt,
                     NlpResult *res);
 
+/* ---- clocks (solve and build timing) ---------------------------------------------------- */
+double nlp_now(void);     /* monotonic seconds */
+double nlp_cpu_now(void); /* process CPU seconds */
+
 #endif

@@ -20,7 +20,7 @@
  * file does not give (neither on the element nor in the document's <defaults>) are NaN, so a
  * consumer can apply the class default it prefers; osim_prop() gives any other numeric property.
  *
- * Errors: the reader never aborts or prints. It returns OSIM_OK or a negative status and fills
+ * Errors: the reader never aborts or prints. It returns HL_OK or a negative status and fills
  * err with "file:line: message" naming the element, its name attribute and what was expected.
  * Safe-to-skip content (geometry, unknown forces, probes, controllers) becomes a warning,
  * kept in model->warnings as "file:line: warning: ...". */
@@ -30,29 +30,8 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "hypoload/error.h"
 #include "hypoload/arena.h"
-
-/* ---- status ----------------------------------------------------------------------------- */
-#define OSIM_STATUS_LIST(X)                                          \
-  X(OSIM_OK, 0, "ok")                                                \
-  X(OSIM_ERR_NOMEM, -1, "out of memory")                             \
-  X(OSIM_ERR_IO, -2, "cannot read file")                             \
-  X(OSIM_ERR_XML, -3, "malformed XML")                               \
-  X(OSIM_ERR_SCHEMA, -4, "unexpected or invalid OpenSim content")    \
-  X(OSIM_ERR_UNSUPPORTED, -5, "OpenSim feature not supported")       \
-  X(OSIM_ERR_REF, -6, "reference to an unknown body, joint or coordinate")
-
-enum {
-#define OSIM_STATUS_ENUM(name, value, msg) name = value,
-  OSIM_STATUS_LIST(OSIM_STATUS_ENUM)
-#undef OSIM_STATUS_ENUM
-};
-const char *osim_status_message(int status);
-
-typedef struct {
-  int code;
-  char msg[512]; /* "file:line: what was found, what was expected" */
-} OsimErr;
 
 /* ---- functions of coordinates (TransformAxis, MovingPathPoint, couplers) ----------------- */
 typedef enum {
@@ -283,10 +262,10 @@ typedef struct {
 
 /* Read a model. On success *out owns the model (free with osim_free); on failure *out is NULL
  * and err says why. */
-int osim_read_file(const char *path, OsimModel **out, OsimErr *err);
+int osim_read_file(const char *path, OsimModel **out, HlError *err);
 /* The same from memory; `name` is used in messages. */
 int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **out,
-                     OsimErr *err);
+                     HlError *err);
 OsimModel *osim_free(OsimModel *m); /* takes NULL, returns NULL */
 
 int osim_find_body(const OsimModel *m, const char *name);  /* -1 if absent */
@@ -326,9 +305,9 @@ typedef struct {
   int nwarnings; const char **warnings;
 } OsimExternalLoads;
 
-int osim_loads_read_file(const char *path, OsimExternalLoads **out, OsimErr *err);
+int osim_loads_read_file(const char *path, OsimExternalLoads **out, HlError *err);
 int osim_loads_read_memory(const char *buf, size_t len, const char *name,
-                           OsimExternalLoads **out, OsimErr *err);
+                           OsimExternalLoads **out, HlError *err);
 OsimExternalLoads *osim_loads_free(OsimExternalLoads *l);
 
 #endif

@@ -14,31 +14,15 @@
  * Conditions appear in increasing gravity (then file order). Only kept, converged jobs enter
  * the statistics and the figures; a failed job is listed, with its message, in jobs.*.
  *
- * Nothing here prints; failures return a ReportStatus (< 0) with a message naming the file. */
+ * Nothing here prints; failures return an HL_* status (< 0) with a message naming the file. */
 #ifndef HYPOLOAD_REPORT_H
 #define HYPOLOAD_REPORT_H
 
 #include <stddef.h>
 #include <stdio.h>
 
+#include "hypoload/error.h"
 #include "hypoload/results.h"
-
-#define REPORT_STATUS_LIST(X)                              \
-  X(REPORT_OK, 0, "ok")                                    \
-  X(REPORT_ERR_IO, -1, "cannot write an output file")      \
-  X(REPORT_ERR_NOMEM, -2, "out of memory")                 \
-  X(REPORT_ERR_ARG, -3, "invalid argument")                \
-  X(REPORT_ERR_PLOT, -4, "the plotting library failed")
-typedef enum {
-#define REPORT_ENUM(name, code, msg) name = code,
-  REPORT_STATUS_LIST(REPORT_ENUM)
-#undef REPORT_ENUM
-} ReportStatus;
-
-typedef struct {
-  int status;
-  char msg[640];
-} ReportError;
 
 typedef struct {
   const char *title;     /* page title; NULL: "hypoload report: <study>" */
@@ -51,7 +35,7 @@ typedef struct {
 } ReportOptions;
 void report_options_default(ReportOptions *o);
 
-int report_write(const Results *r, const ReportOptions *o, const char *dir, ReportError *err);
+int report_write(const Results *r, const ReportOptions *o, const char *dir, HlError *err);
 
 /* ---- the pieces (each also used by report_write) ------------------------------------------ */
 typedef enum { REPORT_MD, REPORT_CSV, REPORT_HTML } ReportFormat;
@@ -86,6 +70,6 @@ typedef struct {
 } ReportDrawn;
 /* Draws figure fig of r into dir/<name>.png and/or .svg. */
 int report_figure_write(const Results *r, const ReportOptions *o, const ReportFigure *fig,
-                        const char *dir, ReportDrawn *out, ReportError *err);
+                        const char *dir, ReportDrawn *out, HlError *err);
 
 #endif

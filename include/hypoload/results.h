@@ -5,8 +5,8 @@
  *
  * Ownership: a Results owns every string and array it points to (its arena); results_free
  * releases all of it. Builders (results_job_add, results_series_set, ...) copy what they are
- * given. Nothing here prints or exits; failures return a ResultsStatus (< 0) and fill a
- * ResultsError with "file:line:col: what was expected" when one is given.
+ * given. Nothing here prints or exits; failures return an HL_* status (< 0) and fill an
+ * HlError with "file:line:col: what was expected" when one is given.
  *
  * Units (as stored): time s; angles rad; joint moments N*m (results_analyse_job divides by body
  * mass); GRF and JRF in BW; muscle forces N; activations 0..1. Peaks are signed: the value at
@@ -16,27 +16,9 @@
 
 #include <stddef.h>
 
+#include "hypoload/error.h"
 #include "hypoload/adapt.h"
 #include "hypoload/arena.h"
-
-/* ORDER RESULTS_STATUS: one list of codes, names and messages. */
-#define RESULTS_STATUS_LIST(X)                                     \
-  X(RESULTS_OK, 0, "ok")                                           \
-  X(RESULTS_ERR_IO, -1, "cannot read or write file")               \
-  X(RESULTS_ERR_FORMAT, -2, "malformed results file")              \
-  X(RESULTS_ERR_NOMEM, -3, "out of memory")                        \
-  X(RESULTS_ERR_ARG, -4, "invalid argument")
-typedef enum {
-#define RESULTS_ENUM(name, code, msg) name = code,
-  RESULTS_STATUS_LIST(RESULTS_ENUM)
-#undef RESULTS_ENUM
-} ResultsStatus;
-const char *results_status_message(int status);
-
-typedef struct {
-  int status;
-  char msg[640];
-} ResultsError;
 
 /* Job status (ORDER RESULTS_JOB: names are the JSON strings). */
 #define RESULTS_JOB_LIST(X)                                                   \
@@ -236,7 +218,7 @@ int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, s
  * "vertical" or the first), joint NJM (group "moment", names = joint names; per kg using
  * body_mass), JRF (group "jrf"), quadriceps (group "quad", names = muscle names) and their
  * sum, over [t0, t1]; and tracking_pass / reserves_pass from the job's tables. */
-int results_analyse_job(Results *r, ResultsJob *j, ResultsError *err);
+int results_analyse_job(Results *r, ResultsJob *j, HlError *err);
 /* Marks, per trial (subject, condition, trial), the converged guess of lowest cost as kept
  * (FORMULATION 6: both guesses solved, the lower-cost converged solution kept); clears kept
  * elsewhere. A trial with no converged guess keeps none. */
@@ -246,13 +228,13 @@ int results_summarise(Results *r);
 
 /* ---- files ------------------------------------------------------------------------------- */
 /* results.json, written to a temporary file beside path then renamed over it. */
-int results_write_json(const Results *r, const char *path, ResultsError *err);
-int results_read_json(const char *path, Results **out, ResultsError *err);
+int results_write_json(const Results *r, const char *path, HlError *err);
+int results_read_json(const char *path, Results **out, HlError *err);
 /* Same, from memory (name used in messages). */
 int results_parse_json(const char *name, const char *text, size_t len, Results **out,
-                       ResultsError *err);
+                       HlError *err);
 /* The job's series as an OpenSim Storage file, columns "group.name", SI units (angles in
  * rad, inDegrees=no, so no force column is taken for an angle). */
-int results_write_sto(const ResultsJob *j, const char *path, ResultsError *err);
+int results_write_sto(const ResultsJob *j, const char *path, HlError *err);
 
 #endif

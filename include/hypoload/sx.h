@@ -24,7 +24,7 @@
  * invalid Sx) the graph records a sticky error and the op returns an invalid Sx (id SX_NONE);
  * every op on an invalid Sx returns an invalid Sx, like NaN. Check sx_graph_status() once after
  * building, or let sx_func_new() report it. Functions that can fail return an int status
- * (0 ok, > 0 information, < 0 failure, names in SX_STATUS_LIST) or NULL, and fill an SxErr with
+ * (0 ok, > 0 information, < 0 failure, names in HL_STATUS_LIST) or NULL, and fill an HlError with
  * a message when one is passed (err may be NULL).
  *
  * ---- Threads -------------------------------------------------------------------------------
@@ -33,6 +33,7 @@
  * Implementation status: everything declared here is implemented and tested
  * (tests/unit/test_sx*.c); docs/NUMERIC_CORE.md explains the design with a worked example. */
 #ifndef HYPOLOAD_SX_H
+#include "hypoload/error.h"
 #define HYPOLOAD_SX_H
 
 #include <stddef.h>
@@ -41,32 +42,6 @@
 /* ============================================================================================
  * Status codes (one list: name, value, message)
  * ========================================================================================== */
-#define SX_STATUS_LIST(X)                                                        \
-  X(SX_OK, 0, "ok")                                                              \
-  X(SX_INFO_FALLBACK, 1, "no C compiler available; the tape VM is used instead") \
-  X(SX_ERR_NOMEM, -1, "out of memory")                                           \
-  X(SX_ERR_ARG, -2, "invalid argument")                                          \
-  X(SX_ERR_GRAPH, -3, "invalid expression (graph error)")                        \
-  X(SX_ERR_FREE, -4, "output depends on a symbol that is not an input")          \
-  X(SX_ERR_CC, -5, "C compiler failed")                                          \
-  X(SX_ERR_DL, -6, "cannot load generated code")                                 \
-  X(SX_ERR_IO, -7, "file input/output failed")                                   \
-  X(SX_ERR_THREAD, -8, "cannot start a thread")
-
-enum {
-#define SX_STATUS_ENUM(name, value, msg) name = value,
-  SX_STATUS_LIST(SX_STATUS_ENUM)
-#undef SX_STATUS_ENUM
-};
-
-/* Error report: code (an SX_ status) and a message naming what was expected. */
-typedef struct {
-  int code;
-  char msg[256];
-} SxErr;
-
-const char *sx_status_name(int status);    /* "SX_ERR_NOMEM" */
-const char *sx_status_message(int status); /* "out of memory" */
 
 /* ============================================================================================
  * Graph and scalar expressions
@@ -242,9 +217,9 @@ void sx_csc_triplets(const SxCsc *s, int base, int *irow /* nnz */, int *jcol /*
 long sx_csc_find(const SxCsc *s, uint32_t i, uint32_t j);
 
 /* Jacobian pattern of f (nf) w.r.t. symbols x (nx), by dependency propagation (bitsets). */
-SxCsc *sx_jac_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxErr *err);
+SxCsc *sx_jac_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, HlError *err);
 /* Pattern of the Hessian of sum_k w_k f_k (any nonzero weights) w.r.t. x, full symmetric. */
-SxCsc *sx_hess_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, SxErr *err);
+SxCsc *sx_hess_sparsity(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, HlError *err);
 
 /* ============================================================================================
  * Functions
@@ -262,7 +237,7 @@ typedef struct {
  * afterwards. Fails (NULL, err filled) on graph errors, non-symbol or repeated inputs, and
  * outputs depending on symbols that are not inputs (the message names the output and symbol). */
 SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, const SxVec *out,
-                    SxErr *err);
+                    HlError *err);
 SxFunc *sx_func_free(SxFunc *f); /* takes NULL, returns NULL */
 
 const char *sx_func_name(const SxFunc *f);
@@ -294,7 +269,7 @@ void sx_func_eval_vm(const SxFunc *f, const double *const *in, double *const *ou
  * stored one after the other); an in_stride entry 0 shares one value set across all points
  * (parameters). nthreads <= 1 runs in the caller's thread; more splits the points over
  * that many threads (started per call). w: nthreads * sx_func_work(f) doubles.
- * Returns 0, or SX_ERR_THREAD (then every point was still evaluated, in the caller). */
+ * Returns 0, or HL_ERR_LIMIT (then every point was still evaluated, in the caller). */
 int sx_func_eval_batch(const SxFunc *f, uint32_t npts, const double *const *in,
                        const size_t *in_stride, double *const *out, const size_t *out_stride,
                        int nthreads, double *w);
@@ -311,18 +286,18 @@ int sx_func_call(const SxFunc *f, SxGraph *g, const Sx *const *in, Sx *const *ou
  * sx_func_out_sparsity(J, 0), exact (no structural zeros kept beyond dependency analysis).
  * Built by symbolic forward sweeps over a column colouring or reverse sweeps over a row
  * colouring, whichever builds the smaller graph. */
-SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, SxErr *err);
+SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, HlError *err);
 /* Lower triangle of the Hessian of the Lagrangian L = sum_k lam_k f_out,k w.r.t. input `in`.
  * Inputs: f's inputs followed by "lam" (size out_size(out)). One output "hess" with the
  * nonzeros of the lower triangle (row >= col) in CSC order, pattern as sx_func_out_sparsity.
  * Star colouring of the Hessian pattern; forward-over-reverse or reverse-over-reverse sweeps,
  * whichever builds the smaller graph. */
-SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, SxErr *err);
+SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, HlError *err);
 /* Gradient of a scalar output w.r.t. input `in`: inputs as f, one dense output "grad". */
-SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, SxErr *err);
+SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, HlError *err);
 /* Patterns only (cheaper than building the functions). Hessian pattern: lower triangle. */
-SxCsc *sx_func_jac_sparsity(const SxFunc *f, int out, int in, SxErr *err);
-SxCsc *sx_func_hess_sparsity(const SxFunc *f, int out, int in, SxErr *err);
+SxCsc *sx_func_jac_sparsity(const SxFunc *f, int out, int in, HlError *err);
+SxCsc *sx_func_hess_sparsity(const SxFunc *f, int out, int in, HlError *err);
 
 /* ---- code generation ------------------------------------------------------------------------ */
 typedef struct {
@@ -334,13 +309,13 @@ typedef struct {
 /* Write C source for f: `void <symbol>(const double *const *in, double *const *out,
  * double *w)` with the same conventions as sx_func_eval (w: sx_func_work(f) doubles), plus
  * `<symbol>_batch` taking the arguments of sx_func_eval_batch without threads. */
-int sx_func_write_c(const SxFunc *f, const char *symbol, const char *path, SxErr *err);
+int sx_func_write_c(const SxFunc *f, const char *symbol, const char *path, HlError *err);
 /* Generate, compile (cc -shared -fPIC), load with dlopen, and make sx_func_eval use it. The
  * shared object is cached under cache_dir, keyed by sx_func_hash(f) (and the compiler flags),
  * so a second run loads it without compiling. Writing goes to a temporary file renamed into
- * place, so concurrent processes are safe. Returns 0 when loaded, SX_INFO_FALLBACK when no
+ * place, so concurrent processes are safe. Returns 0 when loaded, HL_INFO_FALLBACK when no
  * compiler works (f keeps the VM), < 0 on other failures (f keeps the VM). */
-int sx_func_compile(SxFunc *f, const SxCodegenOpts *opts, SxErr *err);
+int sx_func_compile(SxFunc *f, const SxCodegenOpts *opts, HlError *err);
 int sx_func_is_compiled(const SxFunc *f);
 
 #endif

@@ -23,6 +23,7 @@
 
 #include <stdio.h>
 
+#include "hypoload/error.h"
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/plan.h"
@@ -37,7 +38,7 @@ typedef struct {
   const HlTrial *trial;   /* the plan's entry */
   const char *condition;  /* its condition's name */
   TrialsState state;
-  int status;             /* DATA_OK or the data module's failure code */
+  int status;             /* HL_OK or the data module's failure code */
   DataTrial *data;        /* TRIALS_LOADED only */
   const char *support_column; /* GRF column used as the support force, or NULL */
   char msg[800];          /* "study:line:col: trial 'x' (condition 'c'): ..." unless loaded */
@@ -51,24 +52,24 @@ typedef struct TrialsSet {
 } TrialsSet;
 
 /* The DataTrialSpec of plan trial i for subject s (-1: the plan's first subject, if any).
- * Strings point into the plan. Fails (DATA_ERR_ARG, message with the study line) for an
+ * Strings point into the plan. Fails (HL_ERR_INPUT, message with the study line) for an
  * unknown pipeline name. */
-int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *spec, DataError *err);
+int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *spec, HlError *err);
 /* Loads every trial of the plan (never stops at a bad one). *out is NULL only when out of memory
- * (DATA_ERR_NOMEM). */
+ * (HL_ERR_NOMEM). */
 int trials_load(const HlPlan *p, int subject, TrialsSet **out);
 /* The file a condition field names for plan trial i (key "inverse_dynamics", "external_loads"):
  * "{trial}" replaced by the trial's name, relative to the study file's directory. 1 with the
  * path in out; 0 when the condition has no such field; -1 when it is not a non-empty string. */
 int trials_condition_file(const HlPlan *p, size_t i, const char *key, char *out, size_t cap);
 /* Loads plan trial i only (a set with n = 1: e[0] is trial i), as trials_load does for each
- * trial; for a job, which needs one trial. DATA_ERR_ARG when i is out of range. */
+ * trial; for a job, which needs one trial. HL_ERR_INPUT when i is out of range. */
 int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out);
 TrialsSet *trials_free(TrialsSet *s);
 /* Writes each loaded trial's outputs (data_trial_write: <name>_references.sto and
  * <name>_summary.txt, sampled every dt s) into dir, and trials_summary.txt listing every trial
  * with its state. */
-int trials_write(const TrialsSet *s, const char *dir, double dt, DataError *err);
+int trials_write(const TrialsSet *s, const char *dir, double dt, HlError *err);
 
 /* `hypoload check`: loads the trials of plan p and prints a "trials" section to out (one summary
  * line per loaded trial, a note line per missing file) and errors to err ("study:line:col: error:

@@ -42,7 +42,7 @@ static double time_read(const char *buf, size_t n, const char *name, int reps, O
   double best = 1e30;
   for (int r = 0; r < reps; r++) {
     OsimModel *m;
-    OsimErr err;
+    HlError err;
     double t0 = now_ms();
     if (osim_read_memory(buf, n, name, &m, &err)) {
       fprintf(stderr, "%s\n", err.msg);
@@ -108,9 +108,9 @@ int main(void) {
   /* ID function of the 39-coordinate model */
   {
     OsimModel *m;
-    OsimErr oe;
+    HlError oe;
     ModelTree *t;
-    ModelErr err;
+    HlError err;
     osim_read_file(O "models/Rajagopal2016.osim", &m, &oe);
     model_tree_new(m, &t, &err);
     ModelLoadSpec lb[3] = {{osim_find_body(m, "calcn_r"), 0, 0}, {osim_find_body(m, "calcn_l"), 0, 0},
@@ -135,7 +135,7 @@ int main(void) {
     double t0 = now_ms();
     for (int r = 0; r < reps; r++) sx_func_eval_vm(f, in, out, w);
     double vm_us = (now_ms() - t0) * 1e3 / reps;
-    SxErr se;
+    HlError se;
     double tc0 = wall_ms();
     int cst = sx_func_compile(f, NULL, &se);
     double compile_ms = wall_ms() - tc0;

@@ -114,7 +114,7 @@ static int bench_contact(void) {
 
 static int bench_paths(void) {
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   char msg[512];
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) {
     fprintf(stderr, "%s\n", oe.msg);

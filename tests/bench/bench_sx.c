@@ -95,7 +95,7 @@ static double loadavg(void) {
 }
 
 static int bench_chain(int n, const SxCodegenOpts *co) {
-  SxErr err = {0};
+  HlError err = {0};
   double t0 = now_ns();
   SxFunc *f = chain_func(n, &err);
   double tb = now_ns();
@@ -156,7 +156,7 @@ CG_KERNEL(hess_vm)
 CG_KERNEL(hess_gen)
 
 static int callgrind_chain(int n, const SxCodegenOpts *co) {
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *F[2] = {chain_func(n, &err), chain_func(n, &err)};
   SxFunc *J[2] = {sx_func_jacobian(F[0], 0, 0, &err), sx_func_jacobian(F[0], 0, 0, &err)};
   SxFunc *H[2] = {sx_func_hessian(F[0], 0, 0, &err), sx_func_hessian(F[0], 0, 0, &err)};

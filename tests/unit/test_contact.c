@@ -42,7 +42,7 @@ static SxFunc *contact_func(void) {
               o.point.z, o.force.x, o.force.y, o.force.z, o.moment.x, o.moment.y, o.moment.z};
   SxVec in[2] = {{"p", NP, p}, {"b", NB, b}};
   SxVec out = {"y", NY, y};
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = sx_func_new("contact", 2, in, 1, &out, &err);
   if (!f) fail_msg("sx_func_new: %s", err.msg);
   sx_graph_free(g);
@@ -185,7 +185,7 @@ static void test_contact_friction_opposes_sliding(void **state) {
 static void test_contact_finite_everywhere(void **state) {
   (void)state;
   SxFunc *f = contact_func();
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *jp = sx_func_jacobian(f, 0, 0, &err);
   SxFunc *jb = sx_func_jacobian(f, 0, 1, &err);
   if (!jp || !jb) fail_msg("jacobian: %s", err.msg);
@@ -227,7 +227,7 @@ static void test_contact_finite_everywhere(void **state) {
 static void test_contact_jacobian_matches_finite_differences(void **state) {
   (void)state;
   SxFunc *f = contact_func();
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *jf[2] = {sx_func_jacobian(f, 0, 0, &err), sx_func_jacobian(f, 0, 1, &err)};
   assert_non_null(jf[0]);
   assert_non_null(jf[1]);

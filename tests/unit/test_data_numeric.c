@@ -58,8 +58,8 @@ static void test_butter_magnitude_matches_transfer_function(void **state) {
     assert_true(fabs(mag - M_SQRT1_2) < 1e-12); /* -3 dB at the cut-off */
   }
   DataButter f;
-  assert_int_equal(data_butter_lowpass(2, 60.0, 100.0, &f), DATA_ERR_ARG); /* above Nyquist */
-  assert_int_equal(data_butter_lowpass(0, 6.0, 100.0, &f), DATA_ERR_ARG);
+  assert_int_equal(data_butter_lowpass(2, 60.0, 100.0, &f), HL_ERR_INPUT); /* above Nyquist */
+  assert_int_equal(data_butter_lowpass(0, 6.0, 100.0, &f), HL_ERR_INPUT);
 }
 
 /* Second-order 6 Hz at 100 Hz: coefficients from the textbook closed form
@@ -115,7 +115,7 @@ static void test_filtfilt_keeps_constants_and_aliases(void **state) {
   data_butter_lowpass(3, 5.0, 100.0, &f);
   assert_int_equal(data_filtfilt(&f, x, 300, x, work), 0); /* in place */
   for (int i = 0; i < 300; i++) assert_true(fabs(x[i] - 3.25) < 1e-12);
-  assert_int_equal(data_filtfilt(&f, x, 1, x, work), DATA_ERR_ARG);
+  assert_int_equal(data_filtfilt(&f, x, 1, x, work), HL_ERR_INPUT);
   /* short signal: padding shrinks to n-1 */
   double s[5] = {1, 2, 3, 2, 1}, o[5];
   assert_int_equal(data_filtfilt(&f, s, 5, o, work), 0);
@@ -199,7 +199,7 @@ static void test_opensim_iir_gain_and_copied_start(void **state) {
    * forward pass are copies of x, so a signal that is zero except at the end keeps x[0..2] */
   for (size_t i = 0; i < 10; i++) x[i] = (double)i;
   assert_int_equal(data_lowpass_opensim(dt, 6.0, x, 10, y, work), 0);
-  assert_int_equal(data_lowpass_opensim(dt, 6.0, x, 3, y, work), DATA_ERR_ARG);
+  assert_int_equal(data_lowpass_opensim(dt, 6.0, x, 3, y, work), HL_ERR_INPUT);
 }
 
 /* ---- B-splines ---------------------------------------------------------------------------- */
@@ -235,9 +235,9 @@ static void test_bspline_interp_exact_on_cubics(void **state) {
   data_spline_eval(s, 1, 0, d);
   assert_true(fabs(d[0] - 2) < 1e-12);
   data_spline_free(s);
-  assert_int_equal(data_bspline_interp(t2, y2, 1, &s), DATA_ERR_ARG);
+  assert_int_equal(data_bspline_interp(t2, y2, 1, &s), HL_ERR_INPUT);
   double tb[3] = {0, 1, 1};
-  assert_int_equal(data_bspline_interp(tb, y2, 3, &s), DATA_ERR_ARG); /* not increasing */
+  assert_int_equal(data_bspline_interp(tb, y2, 3, &s), HL_ERR_INPUT); /* not increasing */
 }
 
 static double max_sine_error(size_t n, int deriv) {

@@ -146,7 +146,7 @@ static double compare(const DataReference *r, const DataTable *id, double t0, do
 static void test_arm26_unfiltered_id_from_quintic_spline(void **state) {
   (void)state;
   DataTable *ik, *id;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(CASE05 "/reference/IK/arm26_InverseKinematics.mot", NULL, &ik, &err), 0);
   assert_int_equal(data_table_read(CASE05 "/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", NULL, &id, &err), 0);
   DataPipeline p;
@@ -165,7 +165,7 @@ static void test_arm26_unfiltered_id_from_quintic_spline(void **state) {
 static void test_arm26_filtered_id_from_opensim_pipeline(void **state) {
   (void)state;
   DataTable *ik, *id;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(CASE05 "/reference/IK/arm26_InverseKinematics.mot", NULL, &ik, &err), 0);
   assert_int_equal(data_table_read(CASE05 "/reference/ID/FilteredResults/arm26_InverseDynamics.sto", NULL, &id, &err), 0);
   DataPipeline p;

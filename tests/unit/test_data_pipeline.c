@@ -61,7 +61,7 @@ static void test_events_half_sines_with_hysteresis(void **state) {
   assert_true(fabs(a0 - ev.td[1]) < 1e-12); /* the first TD has only 0.1 s before it */
   assert_true(fabs(t0 - (ev.td[1] - 0.15)) < 1e-12 && fabs(t1 - (ev.td[2] + 0.15)) < 1e-12);
   c.which = 3; /* cycles from 0.6, 1.1, 1.6 s fit; a fourth does not */
-  assert_int_equal(data_crop_window(&c, &ev, 0, 2.299, &t0, &t1, &a0, &a1), DATA_ERR_EVENTS);
+  assert_int_equal(data_crop_window(&c, &ev, 0, 2.299, &t0, &t1, &a0, &a1), HL_ERR_EVENTS);
   arena_free(&a);
 }
 
@@ -94,8 +94,8 @@ static void test_trial_without_events_is_an_error_naming_it(void **state) {
   s.grf = grf;
   s.body_mass = 70;
   DataTrial *T;
-  DataError err;
-  assert_int_equal(data_trial_load(&s, &T, &err), DATA_ERR_EVENTS);
+  HlError err;
+  assert_int_equal(data_trial_load(&s, &T, &err), HL_ERR_EVENTS);
   assert_null(T);
   assert_non_null(strstr(err.msg, "trial 'stand_01': no touchdown found in 'ground_force_vy' (threshold 20 N)"));
   /* without cropping the same trial loads */
@@ -143,7 +143,7 @@ static void test_hopping_trial_with_support_and_moments(void **state) {
   s.moments = mom;
   s.body_mass = 70;
   DataTrial *T;
-  DataError err;
+  HlError err;
   if (data_trial_load(&s, &T, &err)) fail_msg("%s", err.msg);
   char line[512];
   data_trial_summary_format(T, line, sizeof line);
@@ -191,7 +191,7 @@ static void test_hopping_trial_with_support_and_moments(void **state) {
   data_trial_free(T);
   /* body mass is needed to normalise forces */
   s.body_mass = 0;
-  assert_int_equal(data_trial_load(&s, &T, &err), DATA_ERR_ARG);
+  assert_int_equal(data_trial_load(&s, &T, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "no body mass"));
   unlink(kin);
   unlink(grf);
@@ -210,7 +210,7 @@ static DataTrial *load_case01(const char *pipeline, int crop) {
   s.body_mass = 72.6; /* any positive mass; the test checks ratios */
   if (!crop) s.crop.kind = DATA_CROP_NONE;
   DataTrial *T;
-  DataError err;
+  HlError err;
   if (data_trial_load(&s, &T, &err)) fail_msg("%s", err.msg);
   return T;
 }
@@ -219,7 +219,7 @@ static void test_case01_unfiltered_reference_interpolates_samples(void **state) 
   (void)state;
   DataTrial *T = load_case01("none", 0);
   DataTable *ik;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(CASE01 "/reference/IK/subject01_walk_IK.mot", NULL, &ik, &err), 0);
   double emax = 0;
   for (size_t c = 0; c < ik->ncols; c++) {
@@ -314,7 +314,7 @@ static void test_case01_events_match_the_grf_record(void **state) {
   (void)state;
   DataTrial *T = load_case01("cowburn2024", 1);
   DataTable *g;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
   double raw[16];
   size_t nr = raw_touchdowns(g, "ground_force_vy", raw);
@@ -350,7 +350,7 @@ static void test_case01_events_match_the_grf_record(void **state) {
 
 static void check_opensim_grid(const char *ik_path, const char *id_path) {
   DataTable *ik, *id;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(ik_path, NULL, &ik, &err), 0);
   assert_int_equal(data_table_read(id_path, NULL, &id, &err), 0);
   DataPipeline p;
@@ -386,7 +386,7 @@ static void test_opensim_path_reproduces_id_time_grid(void **state) {
   /* GRF in the OpenSim path: cubic natural interpolation, no filter, forces in N */
   DataTrial *T = load_case01("opensim", 0);
   DataTable *g;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
   double e = 0;
   for (size_t c = 0; c < g->ncols; c++)
@@ -427,14 +427,14 @@ static void test_glob_pairs_by_wildcard_parts(void **state) {
   Arena a;
   arena_init(&a);
   DataPairs P;
-  DataError err;
+  HlError err;
   assert_int_equal(data_glob_pairs(dir, "hop_0.17g_*.mot", "hop_0.17g_*_grf.mot", &a, &P, &err), 0);
   assert_int_equal(P.n, 3);
   assert_non_null(strstr(P.kin[0], "hop_0.17g_01.mot"));
   assert_non_null(strstr(P.other[0], "hop_0.17g_01_grf.mot"));
   assert_non_null(strstr(P.other[1], "hop_0.17g_02_grf.mot"));
   assert_null(P.other[2]); /* 03 has no force file */
-  assert_int_equal(data_glob_pairs(dir, "walk_*.mot", NULL, &a, &P, &err), DATA_ERR_IO);
+  assert_int_equal(data_glob_pairs(dir, "walk_*.mot", NULL, &a, &P, &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "no file matches"));
   arena_free(&a);
   for (size_t i = 0; i < 6; i++) {
@@ -444,7 +444,7 @@ static void test_glob_pairs_by_wildcard_parts(void **state) {
   rmdir(dir);
 }
 
-/* Allocation k = 1, 2, ... fails: every pipeline returns DATA_ERR_NOMEM cleanly (ASan checks
+/* Allocation k = 1, 2, ... fails: every pipeline returns HL_ERR_NOMEM cleanly (ASan checks
  * for leaks), until the run needs no more allocations and succeeds. */
 static void test_allocation_failures_in_pipelines(void **state) {
   (void)state;
@@ -470,7 +470,7 @@ static void test_allocation_failures_in_pipelines(void **state) {
     long k;
     for (k = 1; k < 100000; k++) {
       DataTrial *T = NULL;
-      DataError err;
+      HlError err;
       hl_alloc_fail_at(k);
       int st = data_trial_load(&s, &T, &err);
       hl_alloc_fail_at(0);
@@ -478,7 +478,7 @@ static void test_allocation_failures_in_pipelines(void **state) {
         data_trial_free(T);
         break;
       }
-      if (st != DATA_ERR_NOMEM) fail_msg("allocation %ld: status %d (%s)", k, st, err.msg);
+      if (st != HL_ERR_NOMEM) fail_msg("allocation %ld: status %d (%s)", k, st, err.msg);
       assert_null(T);
     }
     print_message("%s: clean failure at each of the %ld allocations\n", names[pi], k - 1);
@@ -489,7 +489,7 @@ static void test_allocation_failures_in_pipelines(void **state) {
 static void test_vertical_force_column_per_foot(void **state) {
   (void)state;
   DataTable *g;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
   assert_string_equal(g->names[data_find_vertical_force(g, NULL)], "ground_force_vy");
   assert_string_equal(g->names[data_find_vertical_force(g, "left")], "1_ground_force_vy");
@@ -520,7 +520,7 @@ static void test_pipeline_names(void **state) {
   assert_true(p.kind == DATA_PIPE_COWBURN2024 && p.order == 2 && p.cutoff == 6 && p.normalise_forces);
   assert_int_equal(data_pipeline_named("opensim", &p), 0);
   assert_true(p.kind == DATA_PIPE_OPENSIM && p.order == 3);
-  assert_int_equal(data_pipeline_named("bogus", &p), DATA_ERR_ARG);
+  assert_int_equal(data_pipeline_named("bogus", &p), HL_ERR_INPUT);
 }
 
 /* OpenSim's ID tool splines kinematics with GCVSplineSet(5, ...) whether or not it filters
@@ -543,7 +543,7 @@ static void test_opensim_unfiltered_kinematics_quintic(void **state) {
   for (int filtered = 0; filtered < 2; filtered++) {
     p.cutoff = filtered ? 6 : 0;
     DataReference *k = NULL, *g = NULL;
-    DataError err;
+    HlError err;
     const char *kc[1] = {"knee_angle_r"}, *gc[1] = {"ground_force_vy"};
     assert_int_equal(data_reference_build(tab, kc, 1, DATA_ROLE_KINEMATICS, &p, 0, &k, &err), 0);
     assert_int_equal(data_reference_build(tab, gc, 1, DATA_ROLE_FORCES, &p, 0, &g, &err), 0);

@@ -19,7 +19,7 @@
 
 #define ORACLE "../shared/oracle"
 
-static DataTable *parse(const char *name, const char *text, DataError *err) {
+static DataTable *parse(const char *name, const char *text, HlError *err) {
   DataTable *t = NULL;
   int st = data_table_parse(name, text, strlen(text), NULL, &t, err);
   if (st) assert_null(t);
@@ -27,11 +27,11 @@ static DataTable *parse(const char *name, const char *text, DataError *err) {
 }
 
 static void expect_error(const char *name, const char *text, const char *msg) {
-  DataError err = {0};
+  HlError err = {0};
   DataTable *t = parse(name, text, &err);
   if (t) fail_msg("expected an error for %s", name);
   if (!strstr(err.msg, msg)) fail_msg("message '%s' lacks '%s'", err.msg, msg);
-  assert_true(err.status < 0);
+  assert_true(err.code < 0);
 }
 
 static size_t oracle_files;
@@ -42,7 +42,7 @@ static int visit(const char *path, const struct stat *sb, int type, struct FTW *
   const char *dot = strrchr(path, '.');
   if (!dot || (strcmp(dot, ".mot") && strcmp(dot, ".sto") && strcmp(dot, ".trc"))) return 0;
   DataTable *t = NULL;
-  DataError err = {0};
+  HlError err = {0};
   if (data_table_read(path, NULL, &t, &err)) fail_msg("%s", err.msg);
   assert_true(t->nrows > 0 && t->ncols > 0);
   for (size_t r = 1; r < t->nrows; r++) assert_true(t->time[r] > t->time[r - 1]);
@@ -62,7 +62,7 @@ static void test_every_oracle_table_reads(void **state) {
 static void test_case01_ik_and_grf_contents(void **state) {
   (void)state;
   DataTable *t;
-  DataError err;
+  HlError err;
   assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot", NULL, &t, &err), 0);
   assert_int_equal(t->nrows, 151);
   assert_int_equal(t->ncols, 10);
@@ -106,7 +106,7 @@ static void test_case01_ik_and_grf_contents(void **state) {
 
 static void test_crlf_tabs_spaces_and_headerless(void **state) {
   (void)state;
-  DataError err;
+  HlError err;
   DataTable *t = parse("a.mot",
                        "Coordinates\r\nversion=1\r\nnRows=2\r\nnColumns=3\r\ninDegrees=yes\r\nendheader\r\n"
                        "time\tknee_angle_r\tpelvis_ty\r\n0.0   90 \t 1.0\r\n0.01\t180\t1.5\r\n",
@@ -149,7 +149,7 @@ static void test_crlf_tabs_spaces_and_headerless(void **state) {
 
 static void test_opensim4_headers_and_missing_trailing_columns(void **state) {
   (void)state;
-  DataError err;
+  HlError err;
   /* OpenSim 4 STOFileAdapter header with a Vec3 table */
   DataTable *t = parse("markers.sto",
                        "DataRate=100.000000\nDataType=Vec3\nversion=3\nOpenSimVersion=4.1\nendheader\n"
@@ -183,7 +183,7 @@ static void test_opensim4_headers_and_missing_trailing_columns(void **state) {
 
 static void test_trc_gaps_and_missing_trailing_columns(void **state) {
   (void)state;
-  DataError err;
+  HlError err;
   DataTable *t = parse("m.trc",
                        "PathFileType\t4\t(X/Y/Z)\tm.trc\n"
                        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\n"
@@ -230,13 +230,13 @@ static void test_errors_name_file_line_column(void **state) {
   k += (size_t)sprintf(big + k, "\n0");
   for (int c = 0; c < NC; c++) k += (size_t)sprintf(big + k, "\t1");
   sprintf(big + k, "\n");
-  DataError e2;
+  HlError e2;
   DataTable *tb = parse("wide.mot", big, &e2);
   assert_null(tb);
   assert_non_null(strstr(e2.msg, "duplicate column label 'c17' (also column 19)"));
   DataTable *t;
-  DataError err;
-  assert_int_equal(data_table_read("/nonexistent/x.mot", NULL, &t, &err), DATA_ERR_IO);
+  HlError err;
+  assert_int_equal(data_table_read("/nonexistent/x.mot", NULL, &t, &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "/nonexistent/x.mot: cannot open"));
 }
 
@@ -265,7 +265,7 @@ static void test_numbers_parse_exactly(void **state) {
   char buf[512];
   for (size_t i = 0; i < sizeof vals / sizeof *vals; i++) {
     snprintf(buf, sizeof buf, "T\nendheader\ntime\tx\n0\t%s\n", vals[i]);
-    DataError err;
+    HlError err;
     DataTable *t = parse("n.sto", buf, &err);
     if (!t) fail_msg("%s", err.msg);
     assert_true(data_table_col(t, 0)[0] == strtod(vals[i], NULL)); /* correctly rounded */
@@ -290,7 +290,7 @@ static void test_write_then_read_roundtrip(void **state) {
   close(fd);
   char sto[64];
   snprintf(sto, sizeof sto, "%s.sto", path);
-  DataError err;
+  HlError err;
   for (int deg = 0; deg <= 1; deg++) {
     assert_int_equal(data_table_write(t, sto, deg, &err), 0);
     DataTable *r;
@@ -330,7 +330,7 @@ static void test_write_then_read_roundtrip(void **state) {
   data_table_free(o);
   const char *bad[] = {"A_x", "B_y", "A_z"};
   m = data_table_new(1, 3, bad, NULL);
-  assert_int_equal(data_table_write(m, trc, 0, &err), DATA_ERR_ARG);
+  assert_int_equal(data_table_write(m, trc, 0, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "column 'B_y': expected <marker>_y"));
   data_table_free(m);
   unlink(trc);
@@ -343,7 +343,7 @@ static void test_allocation_failures_are_clean(void **state) {
   const char *s = "T\nversion=1\ninDegrees=yes\nendheader\ntime\ta\tb\n0\t1\t2\n0.1\t1\t2\n";
   for (long k = 1; k < 60; k++) {
     DataTable *t = NULL;
-    DataError err;
+    HlError err;
     hl_alloc_fail_at(k);
     int st = data_table_parse("f.mot", s, strlen(s), NULL, &t, &err);
     hl_alloc_fail_at(0);
@@ -351,7 +351,7 @@ static void test_allocation_failures_are_clean(void **state) {
       data_table_free(t);
       break;
     }
-    assert_int_equal(st, DATA_ERR_NOMEM);
+    assert_int_equal(st, HL_ERR_NOMEM);
     assert_null(t);
   }
 }
@@ -381,7 +381,7 @@ static void test_truncated_and_corrupted_files_fail_cleanly(void **state) {
           copy[(r >> 20) % cut] = "\t\n\r .-e,x9\"NaN"[(r >> 40) % 14];
         }
       DataTable *t = NULL;
-      DataError err = {0};
+      HlError err = {0};
       int st = data_table_parse(files[f], copy, cut, NULL, &t, &err);
       if (st) {
         assert_null(t);

@@ -37,19 +37,19 @@ static void put(Buf *b, const char *fmt, ...) {
   }
 }
 
-static int osim_mem(const char *x, size_t n, OsimErr *err) {
+static int osim_mem(const char *x, size_t n, HlError *err) {
   OsimModel *m = NULL;
   int st = osim_read_memory(x, n, "f.osim", &m, err);
-  if (st == OSIM_OK) {
+  if (st == HL_OK) {
     ModelTree *t = NULL;
-    ModelErr me;
+    HlError me;
     if (model_tree_new(m, &t, &me) == 0) model_tree_free(t);
   }
   osim_free(m);
   return st;
 }
 
-static int table_mem(const char *name, const char *x, size_t n, DataTable **t, DataError *err) {
+static int table_mem(const char *name, const char *x, size_t n, DataTable **t, HlError *err) {
   *t = NULL;
   return data_table_parse(name, x, n, NULL, t, err);
 }
@@ -60,12 +60,12 @@ static int table_mem(const char *name, const char *x, size_t n, DataTable **t, D
 /* ---- .osim ------------------------------------------------------------------------------ */
 static void test_osim_empty_and_garbage(void **state) {
   (void)state;
-  OsimErr err;
-  assert_int_equal(osim_mem("", 0, &err), OSIM_ERR_XML);
+  HlError err;
+  assert_int_equal(osim_mem("", 0, &err), HL_ERR_SYNTAX);
   assert_non_null(strstr(err.msg, "f.osim:"));
   assert_non_null(strstr(err.msg, "empty"));
-  assert_int_equal(osim_mem("\0\0\0\0", 4, &err), OSIM_ERR_XML);
-  assert_int_equal(osim_mem("<a>", 3, &err), OSIM_ERR_XML);
+  assert_int_equal(osim_mem("\0\0\0\0", 4, &err), HL_ERR_SYNTAX);
+  assert_int_equal(osim_mem("<a>", 3, &err), HL_ERR_SYNTAX);
   /* valid XML that is no model */
   assert_true(osim_mem("<a/>", 4, &err) < 0);
   assert_true(strstr(err.msg, "f.osim") != NULL);
@@ -73,39 +73,39 @@ static void test_osim_empty_and_garbage(void **state) {
 
 static void test_osim_bom_and_utf8(void **state) {
   (void)state;
-  OsimErr err;
+  HlError err;
   const char *bom = "\xef\xbb\xbf" HEAD TAIL;
-  assert_int_equal(osim_mem(bom, strlen(bom), &err), OSIM_OK);
+  assert_int_equal(osim_mem(bom, strlen(bom), &err), HL_OK);
   const char *bad = "<OpenSimDocument Version=\"40000\"><Model name=\"\xff\xfe\"><Ground name=\"ground\"/>" TAIL;
-  assert_int_equal(osim_mem(bad, strlen(bad), &err), OSIM_ERR_XML);
+  assert_int_equal(osim_mem(bad, strlen(bad), &err), HL_ERR_SYNTAX);
   assert_non_null(strstr(err.msg, "f.osim:1: malformed XML"));
   assert_non_null(strstr(err.msg, "UTF-8"));
 }
 
 static void test_osim_deep_nesting_and_huge_attribute(void **state) {
   (void)state;
-  OsimErr err;
+  HlError err;
   Buf b = {0};
   put(&b, "%s", HEAD);
   for (int i = 0; i < 20000; i++) put(&b, "<a>");
   for (int i = 0; i < 20000; i++) put(&b, "</a>");
   put(&b, "%s", TAIL);
-  assert_int_equal(osim_mem(b.s, b.n, &err), OSIM_ERR_XML); /* libxml2's depth limit */
+  assert_int_equal(osim_mem(b.s, b.n, &err), HL_ERR_SYNTAX); /* libxml2's depth limit */
   assert_non_null(strstr(err.msg, "depth"));
   b.n = 0;
   put(&b, "<OpenSimDocument Version=\"40000\"><Model name=\"");
   for (int i = 0; i < 200000; i++) put(&b, "xxxxx");
   put(&b, "\"><Ground name=\"ground\"/>%s", TAIL);
-  assert_int_equal(osim_mem(b.s, b.n, &err), OSIM_OK); /* a 1 MB name is only a long name */
+  assert_int_equal(osim_mem(b.s, b.n, &err), HL_OK); /* a 1 MB name is only a long name */
   free(b.s);
 }
 
 static void test_osim_entities_are_not_expanded(void **state) {
   (void)state;
-  OsimErr err;
+  HlError err;
   const char *xxe = "<?xml version=\"1.0\"?><!DOCTYPE l [<!ENTITY x SYSTEM \"file:///etc/passwd\">]>"
                     "<OpenSimDocument Version=\"40000\"><Model name=\"&x;\"><Ground name=\"ground\"/>" TAIL;
-  assert_int_equal(osim_mem(xxe, strlen(xxe), &err), OSIM_ERR_XML);
+  assert_int_equal(osim_mem(xxe, strlen(xxe), &err), HL_ERR_SYNTAX);
   Buf b = {0};
   put(&b, "<?xml version=\"1.0\"?><!DOCTYPE l [<!ENTITY a0 \"aaaaaaaaaa\">");
   for (int i = 1; i < 8; i++) {
@@ -114,15 +114,15 @@ static void test_osim_entities_are_not_expanded(void **state) {
     put(&b, "\">");
   }
   put(&b, "]><OpenSimDocument Version=\"40000\"><Model name=\"&a7;\"><Ground name=\"ground\"/>%s", TAIL);
-  assert_int_equal(osim_mem(b.s, b.n, &err), OSIM_ERR_XML); /* 10^8 bytes refused, not built */
+  assert_int_equal(osim_mem(b.s, b.n, &err), HL_ERR_SYNTAX); /* 10^8 bytes refused, not built */
   free(b.s);
 }
 
 static void test_osim_nan_inf_numbers(void **state) {
   (void)state;
-  OsimErr err;
+  HlError err;
   const char *nan_mass = HEAD "<BodySet><objects><Body name=\"b\"><mass>nan</mass></Body></objects></BodySet>" TAIL;
-  assert_int_equal(osim_mem(nan_mass, strlen(nan_mass), &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(osim_mem(nan_mass, strlen(nan_mass), &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "f.osim:1: <mass> of <Body name=\"b\">: must hold finite numbers, found 'nan'"));
   const char *inf_com = HEAD "<BodySet><objects><Body name=\"b\"><mass>1</mass><mass_center>inf 0 0</mass_center>"
                         "</Body></objects></BodySet>" TAIL;
@@ -146,7 +146,7 @@ static void test_osim_nan_inf_numbers(void **state) {
              "</objects></JointSet>" TAIL,
              i < 3 ? bad[i] : "", i == 3 || i == 4 ? badq[i - 3] : "", i == 4 ? "0 0 0" : "0 0 0");
     int st = osim_mem(x, strlen(x), &err);
-    if (st != OSIM_ERR_SCHEMA) fail_msg("case %zu: status %d (%s)", i, st, err.msg);
+    if (st != HL_ERR_INPUT) fail_msg("case %zu: status %d (%s)", i, st, err.msg);
     assert_non_null(strstr(err.msg, "finite"));
   }
   snprintf(x, sizeof x,
@@ -155,7 +155,7 @@ static void test_osim_nan_inf_numbers(void **state) {
            "<socket_child_frame>/bodyset/b</socket_child_frame><coordinates><Coordinate name=\"q\"/>"
            "</coordinates><frames><PhysicalOffsetFrame name=\"o\"><socket_parent>/ground</socket_parent>"
            "<translation>nan 0 0</translation></PhysicalOffsetFrame></frames></PinJoint></objects></JointSet>" TAIL);
-  assert_int_equal(osim_mem(x, strlen(x), &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(osim_mem(x, strlen(x), &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "<translation> of"));
   snprintf(x, sizeof x,
            HEAD "<BodySet><objects><Body name=\"b\"><mass>1</mass></Body></objects></BodySet>"
@@ -164,7 +164,7 @@ static void test_osim_nan_inf_numbers(void **state) {
            "</coordinates></PinJoint></objects></JointSet><ForceSet><objects><CoordinateActuator name=\"a\">"
            "<coordinate>q</coordinate><optimal_force>1</optimal_force><min_control>-Inf</min_control>"
            "<max_control>Inf</max_control></CoordinateActuator></objects></ForceSet>" TAIL);
-  if (osim_mem(x, strlen(x), &err) != OSIM_OK) fail_msg("%s", err.msg);
+  if (osim_mem(x, strlen(x), &err) != HL_OK) fail_msg("%s", err.msg);
   /* a PathWrap range of 1e10 was cast to int (undefined behaviour); now refused */
   for (int bad_range = 0; bad_range < 2; bad_range++) {
     snprintf(x, sizeof x,
@@ -182,9 +182,9 @@ static void test_osim_nan_inf_numbers(void **state) {
              bad_range ? "1e10 2" : "-1 -1");
     int st = osim_mem(x, strlen(x), &err);
     if (bad_range) {
-      assert_int_equal(st, OSIM_ERR_SCHEMA);
+      assert_int_equal(st, HL_ERR_INPUT);
       assert_non_null(strstr(err.msg, "path point indices"));
-    } else if (st != OSIM_OK) {
+    } else if (st != HL_OK) {
       fail_msg("%s", err.msg);
     }
   }
@@ -209,11 +209,11 @@ static void test_osim_long_chain(void **state) {
   }
   put(&b, "</objects></JointSet>%s", TAIL);
   OsimModel *m = NULL;
-  OsimErr err;
-  assert_int_equal(osim_read_memory(b.s, b.n, "chain.osim", &m, &err), OSIM_OK);
+  HlError err;
+  assert_int_equal(osim_read_memory(b.s, b.n, "chain.osim", &m, &err), HL_OK);
   assert_int_equal(m->ncoords, N);
   ModelTree *t = NULL;
-  ModelErr me;
+  HlError me;
   assert_int_equal(model_tree_new(m, &t, &me), 0);
   model_tree_free(t);
   osim_free(m);
@@ -224,8 +224,8 @@ static void test_osim_long_chain(void **state) {
 static void test_table_empty_and_header_only(void **state) {
   (void)state;
   DataTable *t;
-  DataError err;
-  assert_int_equal(table_mem("e.mot", "", 0, &t, &err), DATA_ERR_FORMAT);
+  HlError err;
+  assert_int_equal(table_mem("e.mot", "", 0, &t, &err), HL_ERR_SYNTAX);
   assert_null(t);
   assert_non_null(strstr(err.msg, "e.mot:1"));
   assert_int_equal(table_mem("e.csv", "", 0, &t, &err) < 0, 1);
@@ -242,7 +242,7 @@ static void test_table_empty_and_header_only(void **state) {
 static void test_table_bom_and_invalid_utf8(void **state) {
   (void)state;
   DataTable *t;
-  DataError err;
+  HlError err;
   const char *bom = "\xef\xbb\xbftime,a\n0,1\n1,2\n";
   assert_int_equal(table_mem("b.csv", bom, strlen(bom), &t, &err), 0);
   assert_int_equal(t->ncols, 1);
@@ -262,13 +262,13 @@ static void test_table_bom_and_invalid_utf8(void **state) {
 static void test_table_nan_inf(void **state) {
   (void)state;
   DataTable *t;
-  DataError err;
+  HlError err;
   const char *nanv = "x\nversion=1\nnRows=2\nnColumns=2\nendheader\ntime\ta\n0\tnan\n1\t1\n";
-  assert_int_equal(table_mem("n.mot", nanv, strlen(nanv), &t, &err), DATA_ERR_FORMAT);
+  assert_int_equal(table_mem("n.mot", nanv, strlen(nanv), &t, &err), HL_ERR_SYNTAX);
   assert_non_null(strstr(err.msg, "n.mot:7:"));
   assert_non_null(strstr(err.msg, "non-finite"));
   const char *inft = "x\nversion=1\nnRows=2\nnColumns=2\nendheader\ntime\ta\n0\t1\ninf\t1\n";
-  assert_int_equal(table_mem("i.mot", inft, strlen(inft), &t, &err), DATA_ERR_FORMAT);
+  assert_int_equal(table_mem("i.mot", inft, strlen(inft), &t, &err), HL_ERR_SYNTAX);
   assert_non_null(strstr(err.msg, "i.mot:8:1"));
   const char *big = "time,a\n0,1e999\n1,2\n"; /* overflows to inf */
   assert_true(table_mem("o.csv", big, strlen(big), &t, &err) < 0);
@@ -279,7 +279,7 @@ static void test_table_nan_inf(void **state) {
 static void test_table_lying_header(void **state) {
   (void)state;
   DataTable *t;
-  DataError err;
+  HlError err;
   const char *s = "x\nversion=1\nnRows=99999999999999\nnColumns=999999999999\nendheader\ntime\ta\n0\t1\n";
   int st = table_mem("l.mot", s, strlen(s), &t, &err);
   if (st == 0) {
@@ -295,7 +295,7 @@ static void test_table_lying_header(void **state) {
 static void test_table_many_columns_and_rows(void **state) {
   (void)state;
   DataTable *t;
-  DataError err;
+  HlError err;
   enum { NC = 20000, NR = 50000 };
   Buf b = {0};
   put(&b, "time");
@@ -340,9 +340,9 @@ static void test_crop_margins(void **state) {
   const double bad[] = {NAN, -0.1, INFINITY};
   for (int i = 0; i < 3; i++) {
     c = data_crop_td_to_td(bad[i], 0.15);
-    assert_int_equal(data_crop_window(&c, &ev, 0.0, 4.0, &t0, &t1, &a0, &a1), DATA_ERR_ARG);
+    assert_int_equal(data_crop_window(&c, &ev, 0.0, 4.0, &t0, &t1, &a0, &a1), HL_ERR_INPUT);
     c = data_crop_td_to_td(0.15, bad[i]);
-    assert_int_equal(data_crop_window(&c, &ev, 0.0, 4.0, &t0, &t1, &a0, &a1), DATA_ERR_ARG);
+    assert_int_equal(data_crop_window(&c, &ev, 0.0, 4.0, &t0, &t1, &a0, &a1), HL_ERR_INPUT);
   }
 }
 
@@ -350,8 +350,8 @@ static void test_crop_margins(void **state) {
 static void test_loads_hostile(void **state) {
   (void)state;
   OsimExternalLoads *l = NULL;
-  OsimErr err;
-  assert_int_equal(osim_loads_read_memory("", 0, "l.xml", &l, &err), OSIM_ERR_XML);
+  HlError err;
+  assert_int_equal(osim_loads_read_memory("", 0, "l.xml", &l, &err), HL_ERR_SYNTAX);
   assert_null(l);
   assert_non_null(strstr(err.msg, "l.xml:"));
   Buf b = {0};
@@ -359,13 +359,13 @@ static void test_loads_hostile(void **state) {
   for (int i = 0; i < 5000; i++) put(&b, "<objects>");
   for (int i = 0; i < 5000; i++) put(&b, "</objects>");
   put(&b, "</ExternalLoads></OpenSimDocument>");
-  assert_int_equal(osim_loads_read_memory(b.s, b.n, "l.xml", &l, &err), OSIM_ERR_XML);
+  assert_int_equal(osim_loads_read_memory(b.s, b.n, "l.xml", &l, &err), HL_ERR_SYNTAX);
   assert_null(l);
   const char *nan_cut = "<OpenSimDocument><ExternalLoads name=\"l\"><objects/><datafile>g.mot</datafile>"
                         "<lowpass_cutoff_frequency_for_load_kinematics>nan"
                         "</lowpass_cutoff_frequency_for_load_kinematics></ExternalLoads></OpenSimDocument>";
   /* a NaN cut-off was accepted (fixed for every number in osim_xml.c) */
-  assert_int_equal(osim_loads_read_memory(nan_cut, strlen(nan_cut), "l.xml", &l, &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(osim_loads_read_memory(nan_cut, strlen(nan_cut), "l.xml", &l, &err), HL_ERR_INPUT);
   assert_null(l);
   assert_non_null(strstr(err.msg, "l.xml:1:"));
   assert_non_null(strstr(err.msg, "must hold finite numbers"));
@@ -384,8 +384,8 @@ static void test_cache_hostile(void **state) {
                   "<PathPoint name=\"p2\"><socket_parent_frame>/bodyset/b</socket_parent_frame><location>0.1 0 0</location></PathPoint>"
                   "</objects></PathPointSet></GeometryPath></Thelen2003Muscle></objects></ForceSet>" TAIL;
   OsimModel *m = NULL;
-  OsimErr err;
-  assert_int_equal(osim_read_memory(x, strlen(x), "c.osim", &m, &err), OSIM_OK);
+  HlError err;
+  assert_int_equal(osim_read_memory(x, strlen(x), "c.osim", &m, &err), HL_OK);
   char path[] = "/tmp/hypoload_fuzzio_cache_XXXXXX";
   int fd = mkstemp(path);
   assert_true(fd >= 0);

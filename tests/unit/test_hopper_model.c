@@ -48,8 +48,8 @@ typedef struct {
 static int setup(void **state) {
   static Hopper h;
   memset(&h, 0, sizeof h);
-  OsimErr e = {0};
-  if (osim_read_file(MODEL_FILE, &h.m, &e) != OSIM_OK) {
+  HlError e = {0};
+  if (osim_read_file(MODEL_FILE, &h.m, &e) != HL_OK) {
     fprintf(stderr, "%s\n", e.msg);
     return -1;
   }
@@ -290,7 +290,7 @@ static void test_standing_contact(void **state) {
 static void test_standing_inverse_dynamics(void **state) {
   Hopper *h = *state;
   ModelTree *t = NULL;
-  ModelErr err = {0};
+  HlError err = {0};
   if (model_tree_new(h->m, &t, &err) != 0) fail_msg("%s", err.msg);
   int calcn = osim_find_body(h->m, "calcn_r");
   ModelLoadSpec spec = {calcn, 0, 0};

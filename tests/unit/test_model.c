@@ -23,21 +23,21 @@
 
 static OsimModel *load(const char *path) {
   OsimModel *m = NULL;
-  OsimErr err;
-  if (osim_read_file(path, &m, &err) != OSIM_OK) fail_msg("%s", err.msg);
+  HlError err;
+  if (osim_read_file(path, &m, &err) != HL_OK) fail_msg("%s", err.msg);
   return m;
 }
 
 static OsimModel *load_mem(const char *xml) {
   OsimModel *m = NULL;
-  OsimErr err;
-  if (osim_read_memory(xml, strlen(xml), "mem.osim", &m, &err) != OSIM_OK) fail_msg("%s", err.msg);
+  HlError err;
+  if (osim_read_memory(xml, strlen(xml), "mem.osim", &m, &err) != HL_OK) fail_msg("%s", err.msg);
   return m;
 }
 
 static ModelTree *tree(const OsimModel *m) {
   ModelTree *t = NULL;
-  ModelErr err;
+  HlError err;
   if (model_tree_new(m, &t, &err)) fail_msg("%s", err.msg);
   return t;
 }
@@ -71,7 +71,7 @@ static void test_fn_on_sx_matches_double(void **state) {
     Sx x = sx_sym(g, "x"), o[3];
     model_fn(fns[i], x, &o[0], &o[1], &o[2]);
     SxVec in = {"x", 1, &x}, out = {"f", 3, o};
-    SxErr se;
+    HlError se;
     SxFunc *f = sx_func_new("f", 1, &in, 1, &out, &se);
     if (!f) fail_msg("%s", se.msg);
     for (double t = -2.6; t < 2.6; t += 0.0173) {
@@ -100,7 +100,7 @@ static SxFunc *fn_d3(const OsimFunction *f, double eps) {
   model_fn_smooth(f, eps, x, &o[0], &o[1], &o[2]);
   assert_int_equal(sx_gradient(o[2], 1, &x, &o[3]), 0);
   SxVec in = {"x", 1, &x}, out = {"f", 4, o};
-  SxErr se;
+  HlError se;
   SxFunc *F = sx_func_new("f", 1, &in, 1, &out, &se);
   if (!F) fail_msg("%s", se.msg);
   sx_graph_free(g);
@@ -221,10 +221,10 @@ static void test_id_jacobian_across_knee_knot(void **state) {
   q[ch] = 0.3, qd[ch] = 1.0, qd[ck] = -3.8, qdd[ck] = 6.0;
   for (int pass = 0; pass < 2; pass++) {
     t->fn_smooth = pass ? 0.005 : 0;
-    ModelErr err;
+    HlError err;
     SxFunc *F = model_id_func_new(t, 0, NULL, &err);
     if (!F) fail_msg("%s", err.msg);
-    SxErr se;
+    HlError se;
     SxFunc *Jf = sx_func_jacobian(F, 0, 0, &se);
     if (!Jf) fail_msg("%s", se.msg);
     const SxCsc *sp = sx_func_out_sparsity(Jf, 0);
@@ -260,7 +260,7 @@ static void test_case07_point_kinematics(void **state) {
   ModelTree *t = tree(m);
   int body = osim_find_body(m, "rod2");
   double pt[3] = {0, 0, 0};
-  ModelErr err;
+  HlError err;
   SxFunc *f = model_station_func_new(t, 1, &body, pt, &err);
   if (!f) fail_msg("%s", err.msg);
   Table in, ref;
@@ -300,7 +300,7 @@ static void test_double_pendulum_closed_form(void **state) {
   (void)state;
   OsimModel *m = load(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim");
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   SxFunc *f = model_id_func_new(t, 0, NULL, &err);
   if (!f) fail_msg("%s", err.msg);
   srand(7);
@@ -343,7 +343,7 @@ static void test_free_body(void **state) {
   (void)state;
   OsimModel *m = load_mem(free_body_xml);
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   int body = 1;
   ModelLoadSpec spec = {1, 0, 0};
   SxFunc *f = model_id_func_new(t, 1, &spec, &err);
@@ -402,7 +402,7 @@ static void test_builtin_joints_equal_custom(void **state) {
   snprintf(x2, sizeof x2, joint_pair_xml, j2);
   OsimModel *m1 = load_mem(x1), *m2 = load_mem(x2);
   ModelTree *t1 = tree(m1), *t2 = tree(m2);
-  ModelErr err;
+  HlError err;
   SxFunc *f1 = model_id_func_new(t1, 0, NULL, &err), *f2 = model_id_func_new(t2, 0, NULL, &err);
   assert_non_null(f1);
   assert_non_null(f2);
@@ -432,7 +432,7 @@ static void test_loads_in_body_frames(void **state) {
       "</GimbalJoint></objects></JointSet></Model></OpenSimDocument>";
   OsimModel *m = load_mem(x);
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   ModelLoadSpec sb = {1, 1, 1}, sg = {1, 0, 0};
   SxFunc *fb = model_id_func_new(t, 1, &sb, &err), *fg = model_id_func_new(t, 1, &sg, &err);
   assert_non_null(fb);
@@ -459,7 +459,7 @@ static void test_loads_in_body_frames(void **state) {
 static void mass_matrix_and_energy_balance(const char *path) {
   OsimModel *m = load(path);
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   int n = m->ncoords;
   SxFunc *f = model_id_func_new(t, 0, NULL, &err);
   if (!f) fail_msg("%s", err.msg);
@@ -485,7 +485,7 @@ static void mass_matrix_and_energy_balance(const char *path) {
     E = sx_add(E, sx_mulc(sx_v3_dot(wb, sx_m33_mulv(sx_m33_num(gr, Im), wb)), 0.5));
   }
   SxVec in[2] = {{"q", (uint32_t)n, q}, {"qd", (uint32_t)n, qd}}, out = {"E", 1, &E};
-  SxErr se;
+  HlError se;
   SxFunc *ef = sx_func_new("energy", 2, in, 1, &out, &se);
   if (!ef) fail_msg("%s", se.msg);
   static double M[64][64];
@@ -543,7 +543,7 @@ static void test_station_jacobian(void **state) {
   (void)state;
   OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   int n = m->ncoords, body = osim_find_body(m, "hand_r");
   SxGraph *gr = sx_graph_new();
   Arena a;
@@ -560,7 +560,7 @@ static void test_station_jacobian(void **state) {
   Sx o[6] = {v.x, v.y, v.z, sx_dot(gr, (uint32_t)n, J, qd), sx_dot(gr, (uint32_t)n, J + n, qd),
              sx_dot(gr, (uint32_t)n, J + 2 * n, qd)};
   SxVec in[2] = {{"q", (uint32_t)n, q}, {"qd", (uint32_t)n, qd}}, out = {"o", 6, o};
-  SxErr se;
+  HlError se;
   SxFunc *f = sx_func_new("jac", 2, in, 1, &out, &se);
   if (!f) fail_msg("%s", se.msg);
   double qv[64], vv[64], r[6];
@@ -607,9 +607,9 @@ static void id_vs_reference(const char *model, const char *ik_path, const char *
   OsimModel *m = load(model);
   ModelTree *t = tree(m);
   t->fn_smooth = smooth;
-  ModelErr err;
+  HlError err;
   OsimExternalLoads *L = NULL;
-  OsimErr oe;
+  HlError oe;
   Table grf = {0};
   int nl = 0;
   ModelLoadSpec lb[8];
@@ -763,7 +763,7 @@ static void test_case01_ik_marker_errors(void **state) {
   assert_int_equal(ntask, 31);
   const char *models[2] = {"model/subject01.osim", "model/subject01_v40000.osim"};
   DataTable *trc = NULL;
-  DataError de;
+  HlError de;
   snprintf(path, sizeof path, "%sinput/subject01_walk.trc", dir);
   if (data_table_read(path, NULL, &trc, &de)) fail_msg("%s", de.msg);
   Table ik;
@@ -783,7 +783,7 @@ static void test_case01_ik_marker_errors(void **state) {
       bodies[i] = m->markers[k].body;
       memcpy(pts + 3 * i, m->markers[k].location, 3 * sizeof(double));
     }
-    ModelErr err;
+    HlError err;
     SxFunc *f = model_station_func_new(t, ntask, bodies, pts, &err);
     if (!f) fail_msg("%s", err.msg);
     double want_rms[2] = {0.0243811, 0.0247903}, want_max[2] = {0.0655043, 0.0642055};
@@ -837,7 +837,7 @@ static void test_case04_path_lengths_and_moment_arms(void **state) {
   snprintf(path, sizeof path, "%smodel/subject01_RRA_Adjusted.osim", dir);
   OsimModel *m = load(path);
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   int n = m->ncoords;
   SxGraph *g = sx_graph_new();
   Arena a;
@@ -883,7 +883,7 @@ static void test_case04_path_lengths_and_moment_arms(void **state) {
   }
   assert_int_equal(nmus, 38);
   SxVec in = {"q", (uint32_t)n, q}, ov = {"geometry", (uint32_t)(4 * nmus), out};
-  SxErr se;
+  HlError se;
   SxFunc *f = sx_func_new("paths", 1, &in, 1, &ov, &se);
   if (!f) fail_msg("%s", se.msg);
   Table st, ref[4];
@@ -979,7 +979,7 @@ static void test_case03_joint_reactions(void **state) {
   int n = m->ncoords;
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
   DataTable *kin = NULL, *grf = NULL;
-  DataError de;
+  HlError de;
   snprintf(path, sizeof path, "%sinput/subject01_walk1_Kinematics.sto", dir);
   if (data_table_read(path, &ro, &kin, &de)) fail_msg("%s", de.msg);
   DataSpline **ks = calloc((size_t)n, sizeof *ks);
@@ -991,7 +991,7 @@ static void test_case03_joint_reactions(void **state) {
     assert_int_equal(data_gcvspl(kin->time, data_table_col(kin, (size_t)col), NULL, kin->nrows, 3, DATA_GCV_INTERP, 0, &ks[c], NULL), 0);
   }
   OsimExternalLoads *L = NULL;
-  OsimErr oe;
+  HlError oe;
   snprintf(path, sizeof path, "%sinput/foot_floor_loads.xml", dir);
   assert_int_equal(osim_loads_read_file(path, &L, &oe), 0);
   if (data_table_read(L->datafile_path, &ro, &grf, &de)) fail_msg("%s", de.msg);
@@ -1040,7 +1040,7 @@ static void test_case03_joint_reactions(void **state) {
       q[c] = sx_num(g, qv[c]), qd[c] = sx_num(g, d[1] * scale[c]), qdd[c] = sx_num(g, d[2] * scale[c]);
     }
     ModelKin k;
-    ModelErr err;
+    HlError err;
     assert_int_equal(model_kin(t, g, q, qd, qdd, &a, &k, &err), 0);
     int nl = muscle_loads(m, &k, qv, &so, sr, loads);
     for (int i = 0; i < 2; i++) { /* GRF: point, force, torque in ground */
@@ -1137,12 +1137,12 @@ static void test_tree_allocation_failures(void **state) {
   int ok = 0;
   for (long k = 1; k < 20 && !ok; k++) {
     ModelTree *t = NULL;
-    ModelErr err;
+    HlError err;
     hl_alloc_fail_at(k);
     int st = model_tree_new(m, &t, &err);
     hl_alloc_fail_at(0);
     if (st == 0) ok = 1;
-    else assert_int_equal(st, OSIM_ERR_NOMEM);
+    else assert_int_equal(st, HL_ERR_NOMEM);
     model_tree_free(t);
   }
   assert_true(ok);
@@ -1169,7 +1169,7 @@ static void test_euler_xyz(void **state) {
     double qv[3] = {6.0 * rand() / RAND_MAX - 3.0, 3.0 * rand() / RAND_MAX - 1.5, 6.0 * rand() / RAND_MAX - 3.0};
     Sx q[3] = {sx_num(g, qv[0]), sx_num(g, qv[1]), sx_num(g, qv[2])}, e[3];
     ModelKin k;
-    ModelErr err;
+    HlError err;
     assert_int_equal(model_kin(t, g, q, NULL, NULL, &a, &k, &err), 0);
     model_euler_xyz(k.body[1].R, e);
     for (int i = 0; i < 3; i++) assert_true(fabs(cval(e[i]) - qv[i]) < 1e-12);
@@ -1184,7 +1184,7 @@ static void test_id_graph_build_time(void **state) {
   (void)state;
   OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
   ModelTree *t = tree(m);
-  ModelErr err;
+  HlError err;
   ModelLoadSpec lb[2] = {{osim_find_body(m, "calcn_r"), 0, 0}, {osim_find_body(m, "calcn_l"), 0, 0}};
   struct timespec a, b;
   clock_gettime(CLOCK_MONOTONIC, &a);

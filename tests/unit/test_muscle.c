@@ -29,7 +29,7 @@ static SxFunc *muscle_func(const MuscleParams *p) {
                   o.v_fibre, o.vm_norm, o.f_act_len, o.f_vel, o.fce_norm, o.fpe_norm, o.hill,
                   o.force_tendon, o.force_ce, o.force_pass};
   SxVec vin = {"x", 5, x}, vout = {"y", N_MOUT, y};
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = sx_func_new("muscle", 1, &vin, 1, &vout, &err);
   if (!f) fail_msg("sx_func_new: %s", err.msg);
   sx_graph_free(g);
@@ -166,7 +166,7 @@ static void test_muscle_jacobian_matches_finite_differences(void **state) {
   (void)state;
   MuscleParams p = rf_params(35);
   SxFunc *f = muscle_func(&p);
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *jf = sx_func_jacobian(f, 0, 0, &err);
   if (!jf) fail_msg("jacobian: %s", err.msg);
   const SxCsc *sp = sx_func_out_sparsity(jf, 0);
@@ -344,7 +344,7 @@ static void test_muscle_strength_scaling_subject(void **state) {
 static void test_muscle_params_from_osim(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file("../shared/oracle/04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim", &m, &oe) != 0)
     fail_msg("%s", oe.msg);
   int k = osim_find_muscle(m, "addlong_r");

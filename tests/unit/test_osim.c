@@ -17,13 +17,13 @@
 
 static OsimModel *load(const char *path) {
   OsimModel *m = NULL;
-  OsimErr err;
+  HlError err;
   int st = osim_read_file(path, &m, &err);
-  if (st != OSIM_OK) fail_msg("%s", err.msg);
+  if (st != HL_OK) fail_msg("%s", err.msg);
   return m;
 }
 
-static int read_err(const char *xml, OsimErr *err) {
+static int read_err(const char *xml, HlError *err) {
   OsimModel *m = NULL;
   int st = osim_read_memory(xml, strlen(xml), "t.osim", &m, err);
   osim_free(m);
@@ -33,7 +33,7 @@ static int read_err(const char *xml, OsimErr *err) {
 /* ---- functions ------------------------------------------------------------------------- */
 static OsimFunction spline(Arena *a, OsimFunctionKind kind, int n, const double *x, const double *y) {
   OsimFunction f = {.kind = kind, .n = n, .x = (double *)x, .y = (double *)y};
-  assert_int_equal(osim_function_fit(&f, a), OSIM_OK);
+  assert_int_equal(osim_function_fit(&f, a), HL_OK);
   return f;
 }
 
@@ -296,8 +296,8 @@ static void test_component_frames(void **state) {
       "</PinJoint></objects></JointSet><MarkerSet><objects><Marker name=\"mk\"><socket_parent_frame>/bodyset/b/b_site"
       "</socket_parent_frame><location>0 0.1 0</location></Marker></objects></MarkerSet></Model></OpenSimDocument>";
   OsimModel *m = NULL;
-  OsimErr err;
-  assert_int_equal(osim_read_memory(x, strlen(x), "c.osim", &m, &err), OSIM_OK);
+  HlError err;
+  assert_int_equal(osim_read_memory(x, strlen(x), "c.osim", &m, &err), HL_OK);
   const OsimJoint *j = &m->joints[0];
   assert_int_equal(j->child, 1);
   assert_true(fabs(j->in_child.p[1] - 0.2) < 1e-15 && fabs(j->in_child.r[0] - 0.3) < 1e-15);
@@ -320,7 +320,7 @@ static void test_motion_types_decide_degrees(void **state) {
   OsimModel *m = load(path);
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
   DataTable *kq = NULL, *st = NULL;
-  DataError de;
+  HlError de;
   snprintf(path, sizeof path, "%sinput/cmc_Kinematics_q.sto", dir);
   if (data_table_read(path, &ro, &kq, &de)) fail_msg("%s", de.msg);
   snprintf(path, sizeof path, "%sinput/cmc_states.sto", dir);
@@ -368,9 +368,9 @@ static const char *pin =
 static void test_minimal_model_and_pin(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr err;
+  HlError err;
   const char *x = doc(pin, "");
-  assert_int_equal(osim_read_memory(x, strlen(x), "t.osim", &m, &err), OSIM_OK);
+  assert_int_equal(osim_read_memory(x, strlen(x), "t.osim", &m, &err), HL_OK);
   assert_int_equal(m->njoints, 1);
   assert_int_equal(m->joints[0].axes[0].coord, 0);
   assert_true(m->joints[0].axes[0].axis[2] == 1.0);
@@ -379,54 +379,54 @@ static void test_minimal_model_and_pin(void **state) {
 
 static void test_unknown_joint_is_an_error_with_line(void **state) {
   (void)state;
-  OsimErr err;
+  HlError err;
   const char *x = doc("<EllipsoidJoint name=\"ell\"><socket_parent_frame>/ground</socket_parent_frame></EllipsoidJoint>\n", "");
-  assert_int_equal(read_err(x, &err), OSIM_ERR_UNSUPPORTED);
+  assert_int_equal(read_err(x, &err), HL_ERR_UNSUPPORTED);
   assert_non_null(strstr(err.msg, "t.osim:9: <EllipsoidJoint name=\"ell\">: joint type not supported"));
   x = doc("<FancyJoint name=\"f\"/>\n", "");
-  assert_int_equal(read_err(x, &err), OSIM_ERR_UNSUPPORTED);
+  assert_int_equal(read_err(x, &err), HL_ERR_UNSUPPORTED);
   assert_non_null(strstr(err.msg, "t.osim:9: <FancyJoint name=\"f\">: joint type not supported"));
 }
 
 static void test_bad_references_and_numbers(void **state) {
   (void)state;
-  OsimErr err;
+  HlError err;
   const char *x = doc("<PinJoint name=\"j\"><socket_parent_frame>/bodyset/nobody</socket_parent_frame>"
                       "<socket_child_frame>/bodyset/b</socket_child_frame><coordinates/></PinJoint>\n", "");
-  assert_int_equal(read_err(x, &err), OSIM_ERR_REF);
+  assert_int_equal(read_err(x, &err), HL_ERR_REF);
   assert_non_null(strstr(err.msg, "unknown body or frame 'nobody'"));
   x = "<OpenSimDocument Version=\"40000\"><Model name=\"m\"><Ground name=\"ground\"/><BodySet><objects>\n"
       "<Body name=\"b\"><mass>1 2</mass></Body></objects></BodySet></Model></OpenSimDocument>";
-  assert_int_equal(read_err(x, &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(read_err(x, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "t.osim:2: <mass> of <Body name=\"b\">: expected 1 number, found 2"));
   x = doc(pin, "<ForceSet><objects><Thelen2003Muscle name=\"mu\"><GeometryPath><PathPointSet><objects>"
                "<PathPoint name=\"p1\"><socket_parent_frame>/bodyset/b</socket_parent_frame></PathPoint>"
                "<PathPoint name=\"p2\"><socket_parent_frame>/bodyset/b</socket_parent_frame></PathPoint>"
                "</objects></PathPointSet><PathWrapSet><objects><PathWrap><wrap_object>cyl</wrap_object></PathWrap>"
                "</objects></PathWrapSet></GeometryPath></Thelen2003Muscle></objects></ForceSet>\n");
-  assert_int_equal(read_err(x, &err), OSIM_ERR_REF);
+  assert_int_equal(read_err(x, &err), HL_ERR_REF);
   assert_non_null(strstr(err.msg, "unknown wrap object 'cyl'"));
   /* a pin joint with two coordinates */
   x = doc("<PinJoint name=\"j\"><socket_parent_frame>/ground</socket_parent_frame>"
           "<socket_child_frame>/bodyset/b</socket_child_frame><coordinates><Coordinate name=\"a\"/>"
           "<Coordinate name=\"c\"/></coordinates></PinJoint>\n", "");
-  assert_int_equal(read_err(x, &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(read_err(x, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "a PinJoint has 1 coordinate, found 2"));
   /* spline knots not increasing */
   x = doc("<CustomJoint name=\"j\"><socket_parent_frame>/ground</socket_parent_frame>"
           "<socket_child_frame>/bodyset/b</socket_child_frame><coordinates><Coordinate name=\"a\"/></coordinates>"
           "<SpatialTransform><TransformAxis name=\"rotation1\"><coordinates>a</coordinates><axis>0 0 1</axis>"
           "<SimmSpline><x>0 1 1</x><y>0 1 2</y></SimmSpline></TransformAxis></SpatialTransform></CustomJoint>\n", "");
-  assert_int_equal(read_err(x, &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(read_err(x, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "knots must increase strictly"));
 }
 
 static void test_unknown_force_is_a_warning(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr err;
+  HlError err;
   const char *x = doc(pin, "<ForceSet><objects><CoordinateLimitForce name=\"lim\"/></objects></ForceSet>\n");
-  assert_int_equal(osim_read_memory(x, strlen(x), "t.osim", &m, &err), OSIM_OK);
+  assert_int_equal(osim_read_memory(x, strlen(x), "t.osim", &m, &err), HL_OK);
   assert_int_equal(m->nwarnings, 1);
   assert_non_null(strstr(m->warnings[0], "t.osim:11: warning: <CoordinateLimitForce name=\"lim\">: force type not used"));
   osim_free(m);
@@ -442,19 +442,19 @@ static void test_truncated_models_never_crash(void **state) {
   fclose(f);
   for (size_t cut = 0; cut < n; cut += 997) {
     OsimModel *m = NULL;
-    OsimErr err;
+    HlError err;
     int st = osim_read_memory(buf, cut, "cut.osim", &m, &err);
     assert_true(st < 0);
     assert_null(m);
     assert_true(strlen(err.msg) > 0);
   }
   OsimModel *m = NULL;
-  OsimErr err;
-  assert_int_equal(osim_read_memory(buf, n, "whole.osim", &m, &err), OSIM_OK);
+  HlError err;
+  assert_int_equal(osim_read_memory(buf, n, "whole.osim", &m, &err), HL_OK);
   osim_free(m);
-  assert_int_equal(read_err("<a><b></a>", &err), OSIM_ERR_XML);
+  assert_int_equal(read_err("<a><b></a>", &err), HL_ERR_SYNTAX);
   assert_non_null(strstr(err.msg, "t.osim:1: malformed XML"));
-  assert_int_equal(osim_read_file("/nonexistent/x.osim", &m, &err), OSIM_ERR_IO);
+  assert_int_equal(osim_read_file("/nonexistent/x.osim", &m, &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "/nonexistent/x.osim: cannot open"));
 }
 
@@ -468,12 +468,12 @@ static void test_allocation_failures_are_clean(void **state) {
   int ok = 0;
   for (long k = 1; k < 400 && !ok; k++) {
     OsimModel *m = NULL;
-    OsimErr err;
+    HlError err;
     hl_alloc_fail_at(k);
     int st = osim_read_memory(buf, n, "p.osim", &m, &err);
     hl_alloc_fail_at(0);
-    if (st == OSIM_OK) ok = 1;
-    else assert_int_equal(st, OSIM_ERR_NOMEM);
+    if (st == HL_OK) ok = 1;
+    else assert_int_equal(st, HL_ERR_NOMEM);
     osim_free(m);
   }
   assert_true(ok);
@@ -483,8 +483,8 @@ static void test_allocation_failures_are_clean(void **state) {
 static void test_external_loads(void **state) {
   (void)state;
   OsimExternalLoads *l = NULL;
-  OsimErr err;
-  assert_int_equal(osim_loads_read_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml", &l, &err), OSIM_OK);
+  HlError err;
+  assert_int_equal(osim_loads_read_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml", &l, &err), HL_OK);
   assert_int_equal(l->nforces, 2);
   assert_string_equal(l->forces[1].body, "calcn_l");
   assert_string_equal(l->forces[1].force_id, "1_ground_force_v");
@@ -492,13 +492,13 @@ static void test_external_loads(void **state) {
   assert_string_equal(l->forces[1].torque_id, "1_ground_torque_");
   assert_string_equal(l->datafile_path, ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.mot");
   osim_loads_free(l);
-  assert_int_equal(osim_loads_read_file(ORACLE "03_joint_reaction_gait2392/input/foot_floor_loads.xml", &l, &err), OSIM_OK);
+  assert_int_equal(osim_loads_read_file(ORACLE "03_joint_reaction_gait2392/input/foot_floor_loads.xml", &l, &err), HL_OK);
   assert_int_equal(l->nforces, 2);
   assert_string_equal(l->forces[0].body, "calcn_r");
   assert_string_equal(l->forces[0].torque_id, "left_foot_torque_"); /* the quirk the reference keeps */
   osim_loads_free(l);
   const char *bad = "<OpenSimDocument><ExternalLoads><objects><ExternalForce name=\"x\"/></objects></ExternalLoads></OpenSimDocument>";
-  assert_int_equal(osim_loads_read_memory(bad, strlen(bad), "l.xml", &l, &err), OSIM_ERR_SCHEMA);
+  assert_int_equal(osim_loads_read_memory(bad, strlen(bad), "l.xml", &l, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "l.xml:1: <ExternalForce name=\"x\">: missing <applied_to_body>"));
 }
 

@@ -29,7 +29,7 @@ static void test_path_cli_lengths_and_moment_arms(void **state) {
                   CASE04 "input/cmc_Kinematics_q.sto", "-o", out, "--moment-arms", "knee_angle_r", NULL};
   assert_int_equal(cli_paths(8, argv), 0);
   DataTable *got = NULL, *ref = NULL, *ga = NULL, *ra = NULL;
-  DataError de = {0};
+  HlError de = {0};
   assert_int_equal(data_table_read(out, NULL, &got, &de), 0);
   assert_int_equal(data_table_read(CASE04 "reference/cmc_MuscleAnalysis_Length.sto", NULL, &ref, &de), 0);
   assert_int_equal(data_table_read(arm, NULL, &ga, &de), 0);

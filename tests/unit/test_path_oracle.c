@@ -183,7 +183,7 @@ static int fk_osim(void *ctx, const double *q, PathFrame *fr) {
 static void test_path_rajagopal_matches_opensim(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
@@ -310,7 +310,7 @@ static void test_path_rajagopal_matches_opensim(void **state) {
 static void test_path_surrogates_rajagopal(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
   char msg[512];
@@ -445,7 +445,7 @@ static void test_path_surrogates_rajagopal(void **state) {
 static void test_path_conditional_and_moving_points(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file("../shared/oracle/01_gait10dof18musc_walk/model/subject01.osim", &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
@@ -513,7 +513,7 @@ static void test_path_conditional_and_moving_points(void **state) {
 static void test_path_bad_input_names_muscle_and_element(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
@@ -628,7 +628,7 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
 static void test_path_surrogate_cache_roundtrip(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
@@ -689,7 +689,7 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
 static void test_path_point_forces_do_the_right_work(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe = {0};
+  HlError oe = {0};
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;

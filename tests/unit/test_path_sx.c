@@ -32,7 +32,7 @@ static void test_path_poly_sx_matches_numeric(void **state) {
   path_poly_sx(2, 3, spec_c, x, x + 2, &y[0], &y[1], &y[3]);
   /* y = (length, moment arm 1, moment arm 2, velocity) */
   SxVec vin = {"x", 4, x}, vout = {"y", 4, y};
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = sx_func_new("poly", 1, &vin, 1, &vout, &err);
   if (!f) fail_msg("%s", err.msg);
   double w[2048], out[4];

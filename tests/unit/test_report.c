@@ -172,7 +172,7 @@ static void test_report_figures_skip_absent_groups_and_survive_odd_data(void **s
   mkdir(dir, 0777);
   ReportOptions o;
   report_options_default(&o);
-  ReportError err;
+  HlError err;
   ReportDrawn d;
   for (size_t i = 0; i < report_figure_count(); i++) {
     const ReportFigure *fig = report_figure_at(i);
@@ -186,7 +186,7 @@ static void test_report_figures_skip_absent_groups_and_survive_odd_data(void **s
   }
   assert_null(report_figure_at(report_figure_count()));
   o.cycle_points = 1;
-  assert_int_equal(report_figure_write(r, &o, report_figure_at(0), dir, &d, &err), REPORT_ERR_ARG);
+  assert_int_equal(report_figure_write(r, &o, report_figure_at(0), dir, &d, &err), HL_ERR_INPUT);
   report_options_default(&o);
   char bad[300];
   snprintf(bad, sizeof bad, "%s/missing/dir", dir);
@@ -205,8 +205,8 @@ static void test_report_write_creates_nested_dir_and_refuses_a_file(void **state
   ReportOptions o;
   report_options_default(&o);
   o.figures = 0;
-  ReportError err;
-  assert_int_equal(report_write(r, &o, nested, &err), REPORT_OK);
+  HlError err;
+  assert_int_equal(report_write(r, &o, nested, &err), HL_OK);
   char path[400];
   const char *files[] = {"table1_grf.md", "table2_joints.csv", "quadriceps.md", "prescription.csv", "jobs.md", "report.html"};
   for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
@@ -214,7 +214,7 @@ static void test_report_write_creates_nested_dir_and_refuses_a_file(void **state
     assert_int_equal(access(path, F_OK), 0);
   }
   snprintf(path, sizeof path, "%s/table1_grf.md", nested);
-  assert_int_equal(report_write(r, &o, path, &err), REPORT_ERR_IO);
+  assert_int_equal(report_write(r, &o, path, &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "table1_grf.md"));
   rm_rf(dir);
   results_free(r);
@@ -240,12 +240,12 @@ static void test_report_write_survives_allocation_failures(void **state) {
   o.png_scale = 0.5;
   int done = 0;
   for (long k = 1; k < 200 && !done; k++) {
-    ReportError err;
+    HlError err;
     hl_alloc_fail_at(k);
     int st = report_write(r, &o, dir, &err);
     hl_alloc_fail_at(0);
-    if (st == REPORT_OK) done = 1;
-    else assert_int_equal(st, REPORT_ERR_NOMEM);
+    if (st == HL_OK) done = 1;
+    else assert_int_equal(st, HL_ERR_NOMEM);
   }
   assert_true(done);
   rm_rf(dir);

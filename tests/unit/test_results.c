@@ -31,7 +31,7 @@ static void test_results_peak_impulse_of_half_sine(void **state) {
   double t[N], x[N];
   fill_sin(t, x, N, 0, 1, 3, 0.5); /* 3 sin(pi t) on [0, 1]: peak 3, integral 6/pi */
   ResultsPeakImpulse pi;
-  assert_int_equal(results_peak_impulse(t, x, N, 0, 1, &pi), RESULTS_OK);
+  assert_int_equal(results_peak_impulse(t, x, N, 0, 1, &pi), HL_OK);
   assert_true(fabs(pi.peak - 3) < 1e-6);
   /* trapezoid error of sin: (b-a) h^2/12 max|f''| = 1/12 * 2.5e-7 * 3 pi^2 */
   assert_true(fabs(pi.impulse - 6 / PI) < 1e-6);
@@ -45,7 +45,7 @@ static void test_results_peak_is_signed(void **state) {
   for (size_t i = 0; i < N; i++)
     if (x[i] < 0) x[i] *= 2;
   ResultsPeakImpulse pi;
-  assert_int_equal(results_peak_impulse(t, x, N, 0, 1, &pi), RESULTS_OK);
+  assert_int_equal(results_peak_impulse(t, x, N, 0, 1, &pi), HL_OK);
   assert_true(fabs(pi.peak + 2) < 1e-4); /* -2 at t = 0.75 */
   assert_true(fabs(pi.impulse - (1 / PI - 2 / PI)) < 1e-5);
   /* |x| integral: 1/pi + 2/pi */
@@ -56,14 +56,14 @@ static void test_results_window_interpolates_its_ends(void **state) {
   (void)state;
   double t[] = {0, 1, 2, 3}, x[] = {0, 1, 2, 3}; /* x = t: trapezoids are exact */
   ResultsPeakImpulse pi;
-  assert_int_equal(results_peak_impulse(t, x, 4, 0.25, 2.5, &pi), RESULTS_OK);
+  assert_int_equal(results_peak_impulse(t, x, 4, 0.25, 2.5, &pi), HL_OK);
   assert_true(fabs(pi.impulse - (2.5 * 2.5 - 0.25 * 0.25) / 2) < 1e-14);
   assert_true(fabs(pi.peak - 2.5) < 1e-14);
   /* a window beyond the data is clipped to it; an empty one is an error */
-  assert_int_equal(results_peak_impulse(t, x, 4, -1, 5, &pi), RESULTS_OK);
+  assert_int_equal(results_peak_impulse(t, x, 4, -1, 5, &pi), HL_OK);
   assert_true(fabs(pi.impulse - 4.5) < 1e-14);
-  assert_int_equal(results_peak_impulse(t, x, 4, 2, 2, &pi), RESULTS_ERR_ARG);
-  assert_int_equal(results_peak_impulse(t, x, 1, 0, 1, &pi), RESULTS_ERR_ARG);
+  assert_int_equal(results_peak_impulse(t, x, 4, 2, 2, &pi), HL_ERR_INPUT);
+  assert_int_equal(results_peak_impulse(t, x, 1, 0, 1, &pi), HL_ERR_INPUT);
   /* zero crossing inside a segment: |x| of a line from -1 to 1 is two triangles */
   double y[] = {-1, 1};
   assert_true(fabs(results_abs_integral(t, y, 2, 0, 1) - 0.5) < 1e-15);
@@ -87,7 +87,7 @@ static void test_results_cycles_between_touchdowns(void **state) {
   hop_grf(t, x, N, 2.0, 0.5, 0.3, 2.7, 0.1);
   double td[] = {0.1, 0.6, 1.1, 1.6};
   ResultsPeakImpulse c[3];
-  assert_int_equal(results_cycles(t, x, N, td, 4, c), RESULTS_OK);
+  assert_int_equal(results_cycles(t, x, N, td, 4, c), HL_OK);
   for (int i = 0; i < 3; i++) {
     assert_true(fabs(c[i].peak - 2.7) < 1e-5);
     assert_true(fabs(c[i].impulse - 2 * 2.7 * 0.3 / PI) < 1e-5);
@@ -146,13 +146,13 @@ static void test_results_series_cycle_resamples(void **state) {
   ResultsJob *j = results_job_add(r, "s1", "1g", "t1", "data");
   double t[] = {0, 1, 2}, x[] = {0, 10, 40};
   const char *nm[] = {"x"};
-  assert_int_equal(results_series_set(r, j, 3, t, 1, nm, NULL, NULL, x), RESULTS_OK);
+  assert_int_equal(results_series_set(r, j, 3, t, 1, nm, NULL, NULL, x), HL_OK);
   double out[5];
-  assert_int_equal(results_series_cycle(&j->series, 0, 0.5, 1.5, 5, out), RESULTS_OK);
+  assert_int_equal(results_series_cycle(&j->series, 0, 0.5, 1.5, 5, out), HL_OK);
   double want[] = {5, 7.5, 10, 17.5, 25};
   for (int i = 0; i < 5; i++) assert_true(fabs(out[i] - want[i]) < 1e-12);
   double tb[] = {0, 1, 1};
-  assert_int_equal(results_series_set(r, j, 3, tb, 1, nm, NULL, NULL, x), RESULTS_ERR_ARG);
+  assert_int_equal(results_series_set(r, j, 3, tb, 1, nm, NULL, NULL, x), HL_ERR_INPUT);
   results_free(r);
 }
 
@@ -197,8 +197,8 @@ static void add_job(Results *r, const char *cond, double g, const char *trial, d
   ResultsReserve rv[] = {{"hip_flexion_r", 3, 50, 0, 0}, {"knee_angle_r", 11, 100, 0, 0}};
   assert_int_equal(results_reserves_set(r, j, rv, 2), 0);
   assert_int_equal(results_series_set(r, j, N, t, 9, names, groups, units, data), 0);
-  ResultsError err;
-  assert_int_equal(results_analyse_job(r, j, &err), RESULTS_OK);
+  HlError err;
+  assert_int_equal(results_analyse_job(r, j, &err), HL_OK);
 }
 
 static Results *make_study(void) {
@@ -301,13 +301,13 @@ static void test_results_json_round_trip_is_exact(void **state) {
   char p1[256], p2[256];
   tmpname(p1, sizeof p1, "a.json");
   tmpname(p2, sizeof p2, "b.json");
-  ResultsError err;
-  assert_int_equal(results_write_json(r, p1, &err), RESULTS_OK);
+  HlError err;
+  assert_int_equal(results_write_json(r, p1, &err), HL_OK);
   Results *q = NULL;
   int st = results_read_json(p1, &q, &err);
   if (st) fprintf(stderr, "%s\n", err.msg);
-  assert_int_equal(st, RESULTS_OK);
-  assert_int_equal(results_write_json(q, p2, &err), RESULTS_OK);
+  assert_int_equal(st, HL_OK);
+  assert_int_equal(results_write_json(q, p2, &err), HL_OK);
   size_t n1, n2;
   char *a = slurp(p1, &n1), *b = slurp(p2, &n2);
   assert_int_equal(n1, n2);
@@ -345,20 +345,20 @@ static void test_results_json_round_trip_is_exact(void **state) {
 static void test_results_write_is_atomic(void **state) {
   (void)state;
   Results *r = make_study();
-  ResultsError err;
+  HlError err;
   /* a directory that does not exist: the error names the file; nothing is left behind */
-  assert_int_equal(results_write_json(r, "/nonexistent-dir/results.json", &err), RESULTS_ERR_IO);
+  assert_int_equal(results_write_json(r, "/nonexistent-dir/results.json", &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "/nonexistent-dir/results.json"));
   /* an existing good file survives a failed write to it (rename never happened) */
   char p[256];
   tmpname(p, sizeof p, "atomic.json");
-  assert_int_equal(results_write_json(r, p, &err), RESULTS_OK);
+  assert_int_equal(results_write_json(r, p, &err), HL_OK);
   size_t n0;
   char *before = slurp(p, &n0);
   char dir[300];
   snprintf(dir, sizeof dir, "%s.tmp.%ld", p, (long)getpid());
   assert_int_equal(mkdir(dir, 0700), 0); /* the temporary name is taken: the write must fail */
-  assert_int_equal(results_write_json(r, p, &err), RESULTS_ERR_IO);
+  assert_int_equal(results_write_json(r, p, &err), HL_ERR_IO);
   rmdir(dir);
   size_t n1;
   char *after = slurp(p, &n1);
@@ -397,9 +397,9 @@ static void test_results_malformed_files_give_located_errors(void **state) {
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     Results *r = (Results *)1;
-    ResultsError err = {0, ""};
+    HlError err = {0};
     int st = results_parse_json("f.json", bad[i].text, strlen(bad[i].text), &r, &err);
-    if (st != RESULTS_ERR_FORMAT || !strstr(err.msg, bad[i].msg))
+    if (st != HL_ERR_SYNTAX || !strstr(err.msg, bad[i].msg))
       fail_msg("case %zu: status %d, message \"%s\", expected \"%s\"", i, st, err.msg, bad[i].msg);
     assert_null(r);
     assert_true(strncmp(err.msg, "f.json:", 7) == 0);
@@ -433,15 +433,15 @@ static void test_results_malformed_files_give_located_errors(void **state) {
   for (size_t i = 0; i < sizeof body / sizeof body[0]; i++) {
     snprintf(buf, sizeof buf, "%s%s", head, body[i]);
     Results *r = NULL;
-    ResultsError err = {0, ""};
+    HlError err = {0};
     int st = results_parse_json("f.json", buf, strlen(buf), &r, &err);
-    if (st != RESULTS_ERR_FORMAT || !strstr(err.msg, want[i]))
+    if (st != HL_ERR_SYNTAX || !strstr(err.msg, want[i]))
       fail_msg("mapping case %zu: status %d, message \"%s\", expected \"%s\"", i, st, err.msg, want[i]);
     assert_null(r);
   }
-  ResultsError err;
+  HlError err;
   Results *r = NULL;
-  assert_int_equal(results_read_json("/nonexistent/results.json", &r, &err), RESULTS_ERR_IO);
+  assert_int_equal(results_read_json("/nonexistent/results.json", &r, &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "/nonexistent/results.json: cannot open"));
 }
 
@@ -450,8 +450,8 @@ static void test_results_minimal_file_reads(void **state) {
   const char *s = "\xEF\xBB\xBF{\"format\": \"hypoload-results\", \"schema_version\": 1, \"future_key\": [1, {\"x\": null}],"
                   "\"jobs\": [{\"subject\": \"s\\u00e9\", \"condition\": \"c\", \"trial\": \"t\", \"guess\": \"g\", \"status\": \"not_run\"}]}";
   Results *r = NULL;
-  ResultsError err;
-  assert_int_equal(results_parse_json("m.json", s, strlen(s), &r, &err), RESULTS_OK);
+  HlError err;
+  assert_int_equal(results_parse_json("m.json", s, strlen(s), &r, &err), HL_OK);
   assert_int_equal(r->njobs, 1);
   assert_string_equal(r->jobs[0].subject, "s\xC3\xA9");
   assert_true(isnan(r->jobs[0].cost));
@@ -464,7 +464,7 @@ static void test_results_parse_survives_allocation_failures(void **state) {
   Results *r = make_study();
   char p[256];
   tmpname(p, sizeof p, "oom.json");
-  ResultsError err;
+  HlError err;
   assert_int_equal(results_write_json(r, p, &err), 0);
   results_free(r);
   /* a small file, so that the sweep is short */
@@ -486,8 +486,8 @@ static void test_results_parse_survives_allocation_failures(void **state) {
     hl_alloc_fail_at(k);
     int st = results_parse_json("oom.json", text, n, &q, &err);
     hl_alloc_fail_at(0);
-    if (st == RESULTS_OK) { done = 1; results_free(q); break; }
-    assert_int_equal(st, RESULTS_ERR_NOMEM);
+    if (st == HL_OK) { done = 1; results_free(q); break; }
+    assert_int_equal(st, HL_ERR_NOMEM);
     assert_null(q);
   }
   assert_true(done);
@@ -496,7 +496,7 @@ static void test_results_parse_survives_allocation_failures(void **state) {
     Results *q = NULL;
     int st = results_parse_json("cut.json", text, cut, &q, &err);
     if (cut + 1 < n) { /* only dropping the final newline leaves a complete document */
-      assert_int_equal(st, RESULTS_ERR_FORMAT);
+      assert_int_equal(st, HL_ERR_SYNTAX);
       assert_null(q);
       assert_true(strncmp(err.msg, "cut.json:", 9) == 0);
     }
@@ -509,7 +509,7 @@ static void test_results_parse_survives_allocation_failures(void **state) {
     copy[i] = flips[i % (sizeof flips - 1)];
     Results *q = NULL;
     int st = results_parse_json("flip.json", copy, n, &q, &err);
-    assert_true(st == RESULTS_OK || (st == RESULTS_ERR_FORMAT && strncmp(err.msg, "flip.json:", 10) == 0));
+    assert_true(st == HL_OK || (st == HL_ERR_SYNTAX && strncmp(err.msg, "flip.json:", 10) == 0));
     results_free(q);
   }
   free(copy);
@@ -526,10 +526,10 @@ static void test_results_sto_reads_back(void **state) {
   assert_int_equal(results_series_set(r, j, 3, t, 2, nm, gr, un, x), 0);
   char p[256];
   tmpname(p, sizeof p, "trial.sto");
-  ResultsError err;
-  assert_int_equal(results_write_sto(j, p, &err), RESULTS_OK);
+  HlError err;
+  assert_int_equal(results_write_sto(j, p, &err), HL_OK);
   DataTable *tab = NULL;
-  DataError de;
+  HlError de;
   assert_int_equal(data_table_read(p, NULL, &tab, &de), 0);
   assert_int_equal(tab->nrows, 3);
   assert_int_equal(tab->ncols, 2);
@@ -540,7 +540,7 @@ static void test_results_sto_reads_back(void **state) {
   data_table_free(tab);
   remove(p);
   ResultsJob *e = results_job_add(r, "s1", "1g", "empty", "data");
-  assert_int_equal(results_write_sto(e, p, &err), RESULTS_ERR_ARG);
+  assert_int_equal(results_write_sto(e, p, &err), HL_ERR_INPUT);
   results_free(r);
 }
 

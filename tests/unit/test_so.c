@@ -102,7 +102,7 @@ static void test_so_qp_two_joints_kkt(void **state) {
 static void test_so_muscle_unit_force(void **state) {
   (void)state;
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim", &m, &oe)) fail_msg("%s", oe.msg);
   int k = osim_find_muscle(m, "BRA");
   const OsimMuscle *mu = &m->muscles[k];
@@ -152,7 +152,7 @@ static void test_so_path_forces_against_moment_arms(void **state) {
                           ORACLE "05_arm26_elbow_flex/model/arm26.osim"};
   for (int f = 0; f < 2; f++) {
     OsimModel *m = NULL;
-    OsimErr oe;
+    HlError oe;
     char msg[512];
     if (osim_read_file(files[f], &m, &oe)) fail_msg("%s", oe.msg);
     PathSet *ps = NULL;
@@ -213,11 +213,11 @@ static void test_so_case03_joint_reactions_along_paths(void **state) {
   const char *dir = ORACLE "03_joint_reaction_gait2392/";
   char path[512], msg[512];
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   snprintf(path, sizeof path, "%smodel/subject01_simbody_adjusted_StaticOp.osim", dir);
   if (osim_read_file(path, &m, &oe)) fail_msg("%s", oe.msg);
   ModelTree *t = NULL;
-  ModelErr me;
+  HlError me;
   assert_int_equal(model_tree_new(m, &t, &me), 0);
   PathSet *ps = NULL;
   assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
@@ -226,7 +226,7 @@ static void test_so_case03_joint_reactions_along_paths(void **state) {
   const int n = m->ncoords;
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
   DataTable *kin = NULL, *grf = NULL, *so = NULL, *ref = NULL;
-  DataError de;
+  HlError de;
   snprintf(path, sizeof path, "%sinput/subject01_walk1_Kinematics.sto", dir);
   if (data_table_read(path, &ro, &kin, &de)) fail_msg("%s", de.msg);
   const char *kn[64];
@@ -382,9 +382,9 @@ static void test_so_trial_arm26_frames(void **state) {
   const char *model = ORACLE "05_arm26_elbow_flex/model/arm26.osim";
   const char *ik = ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot";
   OsimModel *m = NULL;
-  OsimErr oe;
-  ModelErr me;
-  DataError de;
+  HlError oe;
+  HlError me;
+  HlError de;
   HlError e;
   ModelTree *t = NULL;
   DataTable *k = NULL;

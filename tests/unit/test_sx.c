@@ -35,7 +35,7 @@ static void test_sx_hash_consing_shares_equal_nodes(void **state) {
   assert_true(sx_equal(sx_num(g, 2.5), sx_num(g, 2.5)));
   assert_false(sx_equal(sx_num(g, 0.0), sx_num(g, -0.0))); /* constants keyed by their bits */
   (void)c;
-  assert_int_equal(sx_graph_status(g), SX_OK);
+  assert_int_equal(sx_graph_status(g), HL_OK);
   sx_graph_free(g);
 }
 
@@ -71,12 +71,12 @@ static void test_sx_mixed_graphs_are_a_sticky_error(void **state) {
   Sx bad = sx_add(x, y);
   assert_false(sx_valid(bad));
   assert_false(sx_valid(sx_sin(bad))); /* invalid propagates like NaN */
-  assert_int_equal(sx_graph_status(g), SX_ERR_GRAPH);
+  assert_int_equal(sx_graph_status(g), HL_ERR_GRAPH);
   assert_non_null(strstr(sx_graph_error(g), "two different graphs"));
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = sx_func_new("f", 1, &(SxVec){"x", 1, &x}, 1, &(SxVec){"y", 1, &x}, &err);
   assert_null(f);
-  assert_int_equal(err.code, SX_ERR_GRAPH);
+  assert_int_equal(err.code, HL_ERR_GRAPH);
   sx_graph_free(g);
   sx_graph_free(h);
 }
@@ -86,9 +86,9 @@ static void test_sx_func_new_reports_bad_inputs(void **state) {
   SxGraph *g = sx_graph_new();
   Sx x = sx_sym(g, "x"), p = sx_sym(g, "p");
   Sx e = sx_mul(x, p);
-  SxErr err = {0};
+  HlError err = {0};
   assert_null(sx_func_new("f", 1, &(SxVec){"x", 1, &x}, 1, &(SxVec){"y", 1, &e}, &err));
-  assert_int_equal(err.code, SX_ERR_FREE);
+  assert_int_equal(err.code, HL_ERR_REF);
   assert_string_equal(err.msg, "sx_func_new 'f': output 'y'[0] depends on symbol 'p', which is not an input");
   Sx xx[2] = {x, x};
   assert_null(sx_func_new("f", 1, &(SxVec){"x", 2, xx}, 1, &(SxVec){"y", 1, &x}, &err));
@@ -98,7 +98,7 @@ static void test_sx_func_new_reports_bad_inputs(void **state) {
   assert_string_equal(err.msg, "sx_func_new 'f': input 'x'[0] must be a symbol, got sin(x)");
   SxFunc *f = sx_func_new("f", 1, &(SxVec){"x", 1, &x}, 1, &(SxVec){"y", 1, &s}, &err);
   assert_null(sx_func_jacobian(f, 1, 0, &err));
-  assert_int_equal(err.code, SX_ERR_ARG);
+  assert_int_equal(err.code, HL_ERR_INPUT);
   assert_null(sx_func_gradient(f, 0, 3, &err));
   sx_func_free(f);
   sx_graph_free(g);
@@ -113,7 +113,7 @@ static void test_sx_eval_named_vectors_null_inputs_and_outputs(void **state) {
   Sx o1[2] = {sx_add(x[0], p), sx_mul(x[1], p)}, o2 = sx_num(g, 7.0), o3[1] = {x[1]};
   SxVec in[2] = {{"x", 2, x}, {"p", 1, &p}};
   SxVec out[3] = {{"a", 2, o1}, {"c", 1, &o2}, {"x1", 1, o3}};
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = sx_func_new("f", 2, in, 3, out, &err);
   assert_non_null(f);
   sx_graph_free(g); /* the function owns everything it needs */
@@ -137,7 +137,7 @@ static void test_sx_eval_named_vectors_null_inputs_and_outputs(void **state) {
 
 static void test_sx_call_inlines_a_function_into_a_bigger_graph(void **state) {
   (void)state;
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *chain = chain_func(3, &err);
   assert_non_null(chain);
   SxGraph *g = sx_graph_new();
@@ -145,7 +145,7 @@ static void test_sx_call_inlines_a_function_into_a_bigger_graph(void **state) {
   for (int i = 0; i < 9; i++) x[i] = sx_mulc(sx_sin(sx_mulc(t, i + 1)), 0.3); /* x(t) */
   const Sx *in[1] = {x};
   Sx *out[1] = {tau};
-  assert_int_equal(sx_func_call(chain, g, in, out), SX_OK);
+  assert_int_equal(sx_func_call(chain, g, in, out), HL_OK);
   Sx obj = sx_dot(g, 3, tau, tau);
   SxFunc *F = sx_func_new("F", 1, &(SxVec){"t", 1, &t}, 1, &(SxVec){"obj", 1, &obj}, &err);
   assert_non_null(F);
@@ -172,7 +172,7 @@ static void test_sx_substitute_replaces_symbols(void **state) {
   Sx x = sx_sym(g, "x"), y = sx_sym(g, "y");
   Sx e = sx_add(sx_sin(x), sx_mul(x, y));
   Sx val = sx_sq(y), r;
-  assert_int_equal(sx_substitute(1, &e, 1, &x, &val, &r), SX_OK);
+  assert_int_equal(sx_substitute(1, &e, 1, &x, &val, &r), HL_OK);
   assert_true(sx_equal(r, sx_add(sx_sin(sx_sq(y)), sx_mul(sx_sq(y), y))));
   assert_true(sx_depends(e, x) && !sx_depends(r, x) && sx_depends(r, y));
   sx_graph_free(g);
@@ -194,9 +194,9 @@ static void test_sx_batch_matches_pointwise_with_strides_and_threads(void **stat
   const double *in[2] = {X, &P};
   double *out[1] = {Y};
   assert_true(sx_func_work(f) <= 64);
-  assert_int_equal(sx_func_eval_batch(f, NP, in, ist, out, ost, 1, w), SX_OK);
+  assert_int_equal(sx_func_eval_batch(f, NP, in, ist, out, ost, 1, w), HL_OK);
   double *out2[1] = {Yt};
-  assert_int_equal(sx_func_eval_batch(f, NP, in, ist, out2, NULL, 3, w), SX_OK);
+  assert_int_equal(sx_func_eval_batch(f, NP, in, ist, out2, NULL, 3, w), HL_OK);
   for (int k = 0; k < NP; k++) {
     double want0 = sin(X[3 * k]) * P, want1 = exp(X[3 * k + 1]) + X[3 * k];
     assert_true(Y[2 * k] == want0 && Y[2 * k + 1] == want1);
@@ -258,7 +258,7 @@ static void test_sx_every_allocation_failure_is_clean(void **state) {
   int completed = 0;
   for (long k = 1; k < 4000 && !completed; k++) {
     hl_alloc_fail_at(k);
-    SxErr err = {0};
+    HlError err = {0};
     SxGraph *g = sx_graph_new();
     SxFunc *f = NULL, *J = NULL, *H = NULL;
     if (g) {
@@ -266,7 +266,7 @@ static void test_sx_every_allocation_failure_is_clean(void **state) {
       sx_sym_vec(g, "x", 6, x);
       chain_sx(g, 2, x, tau);
       f = sx_func_new("c", 1, &(SxVec){"x", 6, x}, 1, &(SxVec){"tau", 2, tau}, &err);
-      if (!f) assert_true(err.code == SX_ERR_NOMEM || err.code == SX_ERR_GRAPH);
+      if (!f) assert_true(err.code == HL_ERR_NOMEM || err.code == HL_ERR_GRAPH);
     }
     if (f) J = sx_func_jacobian(f, 0, 0, &err);
     if (J) H = sx_func_hessian(f, 0, 0, &err);
@@ -283,7 +283,7 @@ static void test_sx_every_allocation_failure_is_clean(void **state) {
 /* degenerate shapes: empty inputs and outputs, constant and identity outputs, linear functions */
 static void test_sx_degenerate_functions(void **state) {
   (void)state;
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *e = sx_func_new(NULL, 0, NULL, 0, NULL, &err);
   assert_non_null(e);
   double w[16];

@@ -77,7 +77,7 @@ static inline void chain_point(int n, double *x) {
 }
 
 /* SxFunc "chain" with input x (3n) and output tau (n) */
-static inline SxFunc *chain_func(int n, SxErr *err) {
+static inline SxFunc *chain_func(int n, HlError *err) {
   SxGraph *g = sx_graph_new();
   Sx x[3 * CHAIN_MAXN], tau[CHAIN_MAXN];
   sx_sym_vec(g, "x", (uint32_t)(3 * n), x);

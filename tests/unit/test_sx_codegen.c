@@ -91,20 +91,20 @@ static void compare(SxFunc *vm, SxFunc *gen, int nin, const double *const *in, d
 static void test_sx_generated_code_agrees_with_the_vm(void **state) {
   (void)state;
   SxCodegenOpts o = {dir, NULL, NULL};
-  SxErr err = {0};
+  HlError err = {0};
   double worst = 0;
   /* the chain, its Jacobian and Hessian */
   SxFunc *f = chain_func(6, &err), *fg = chain_func(6, &err);
   SxFunc *J = sx_func_jacobian(f, 0, 0, &err), *H = sx_func_hessian(f, 0, 0, &err);
   SxFunc *Jg = sx_func_jacobian(f, 0, 0, &err), *Hg = sx_func_hessian(f, 0, 0, &err);
   int rc = sx_func_compile(fg, &o, &err);
-  if (rc == SX_INFO_FALLBACK) {
+  if (rc == HL_INFO_FALLBACK) {
     printf("no C compiler: %s\n", err.msg);
     skip();
   }
-  assert_int_equal(rc, SX_OK);
-  assert_int_equal(sx_func_compile(Jg, &o, &err), SX_OK);
-  assert_int_equal(sx_func_compile(Hg, &o, &err), SX_OK);
+  assert_int_equal(rc, HL_OK);
+  assert_int_equal(sx_func_compile(Jg, &o, &err), HL_OK);
+  assert_int_equal(sx_func_compile(Hg, &o, &err), HL_OK);
   assert_true(sx_func_is_compiled(fg) && !sx_func_is_compiled(f));
   double x[18], lam[6] = {1, -2, 3, 0.5, 1, 2};
   chain_point(6, x);
@@ -122,7 +122,7 @@ static void test_sx_generated_code_agrees_with_the_vm(void **state) {
   out[1] = sx_sqrt(sx_neg(sx_sq(sx_addc(xs[1], 10.0))));  /* NaN at run time */
   SxFunc *R = sx_func_new("rand", 1, &(SxVec){"x", 8, xs}, 1, &(SxVec){"y", 6, out}, &err);
   SxFunc *Rg = sx_func_new("rand", 1, &(SxVec){"x", 8, xs}, 1, &(SxVec){"y", 6, out}, &err);
-  assert_int_equal(sx_func_compile(Rg, &o, &err), SX_OK);
+  assert_int_equal(sx_func_compile(Rg, &o, &err), HL_OK);
   double xv[8];
   for (int t = 0; t < 5; t++) {
     for (int k = 0; k < 8; k++) xv[k] = rng_unif(&r, -2, 2);
@@ -169,8 +169,8 @@ static void test_sx_large_tapes_are_split_and_agree(void **state) {
   assert_true(sx_func_n_instr(R) > 6000);
   SxCodegenOpts o = {dir, NULL, "-O0"}; /* the split is what is tested; keep the compile quick */
   int rc = sx_func_compile(Rg, &o, NULL);
-  if (rc == SX_INFO_FALLBACK) skip();
-  assert_int_equal(rc, SX_OK);
+  if (rc == HL_INFO_FALLBACK) skip();
+  assert_int_equal(rc, HL_OK);
   double xv[8], a[4], b[4], *w = malloc(sx_func_work(R) * sizeof *w);
   for (int k = 0; k < 8; k++) xv[k] = rng_unif(&r, -2, 2);
   const double *in[1] = {xv};
@@ -188,9 +188,9 @@ static void test_sx_large_tapes_are_split_and_agree(void **state) {
 static void test_sx_second_compile_loads_from_the_cache(void **state) {
   (void)state;
   SxCodegenOpts o = {dir, NULL, NULL};
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *a = chain_func(3, &err), *b = chain_func(3, &err);
-  if (sx_func_compile(a, &o, &err) == SX_INFO_FALLBACK) skip();
+  if (sx_func_compile(a, &o, &err) == HL_INFO_FALLBACK) skip();
   char so[600];
   DIR *dp = opendir(dir);
   struct dirent *e;
@@ -204,7 +204,7 @@ static void test_sx_second_compile_loads_from_the_cache(void **state) {
   assert_true(so[0] != 0);
   assert_int_equal(stat(so, &st1), 0);
   assert_int_equal(sx_func_hash(a), sx_func_hash(b));
-  assert_int_equal(sx_func_compile(b, &o, &err), SX_OK);
+  assert_int_equal(sx_func_compile(b, &o, &err), HL_OK);
   assert_int_equal(stat(so, &st2), 0);
   assert_true(st1.st_mtim.tv_sec == st2.st_mtim.tv_sec && st1.st_mtim.tv_nsec == st2.st_mtim.tv_nsec && st1.st_ino == st2.st_ino);
   assert_true(sx_func_is_compiled(b));
@@ -219,7 +219,7 @@ static void test_sx_default_cache_dir_honours_xdg(void **state) {
   const char *old = getenv("XDG_CACHE_HOME");
   char *saved = old ? strdup(old) : NULL;
   setenv("XDG_CACHE_HOME", xdg, 1);
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *a = chain_func(2, &err);
   int rc = sx_func_compile(a, NULL, &err);
   if (saved) {
@@ -228,8 +228,8 @@ static void test_sx_default_cache_dir_honours_xdg(void **state) {
   } else {
     unsetenv("XDG_CACHE_HOME");
   }
-  if (rc == SX_INFO_FALLBACK) skip();
-  assert_int_equal(rc, SX_OK);
+  if (rc == HL_INFO_FALLBACK) skip();
+  assert_int_equal(rc, HL_OK);
   char sub[320];
   snprintf(sub, sizeof sub, "%s/hypoload", xdg);
   assert_int_equal(count_files(sub, "sx_", ".so"), 1);
@@ -239,9 +239,9 @@ static void test_sx_default_cache_dir_honours_xdg(void **state) {
 static void test_sx_missing_compiler_falls_back_to_the_vm(void **state) {
   (void)state;
   SxCodegenOpts o = {dir, "/nonexistent/hypoload-cc", NULL};
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *a = chain_func(2, &err);
-  assert_int_equal(sx_func_compile(a, &o, &err), SX_INFO_FALLBACK);
+  assert_int_equal(sx_func_compile(a, &o, &err), HL_INFO_FALLBACK);
   assert_non_null(strstr(err.msg, "not found; function 'chain' uses the tape VM"));
   assert_false(sx_func_is_compiled(a));
   double x[6] = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6}, t[2], th[2], w[256];
@@ -252,7 +252,7 @@ static void test_sx_missing_compiler_falls_back_to_the_vm(void **state) {
   assert_true(fabs(t[0] - th[0]) < 1e-12 && fabs(t[1] - th[1]) < 1e-12);
   /* a compiler that fails is an error with its message, and the VM stays */
   SxCodegenOpts bad = {dir, NULL, "-O2 --no-such-option-for-hypoload"};
-  assert_int_equal(sx_func_compile(a, &bad, &err), SX_ERR_CC);
+  assert_int_equal(sx_func_compile(a, &bad, &err), HL_ERR_TOOL);
   assert_non_null(strstr(err.msg, "C compiler 'cc' failed"));
   assert_false(sx_func_is_compiled(a));
   assert_int_equal(count_files(dir, "tmp_", ""), 0);
@@ -278,8 +278,8 @@ static void test_sx_concurrent_compiles_of_one_function(void **state) {
   for (int k = 0; k < 3; k++) pthread_create(&t[k], NULL, compile_job, &j[k]);
   for (int k = 0; k < 3; k++) pthread_join(t[k], NULL);
   for (int k = 0; k < 3; k++) {
-    if (j[k].rc == SX_INFO_FALLBACK) skip();
-    assert_int_equal(j[k].rc, SX_OK);
+    if (j[k].rc == HL_INFO_FALLBACK) skip();
+    assert_int_equal(j[k].rc, HL_OK);
     assert_true(sx_func_is_compiled(j[k].f));
   }
   assert_int_equal(count_files(dir, "tmp_", ""), 0);
@@ -298,7 +298,7 @@ static void test_sx_write_c_emits_the_named_entry_points(void **state) {
   SxFunc *a = chain_func(2, NULL);
   char p[320];
   snprintf(p, sizeof p, "%s/chain.c", dir);
-  assert_int_equal(sx_func_write_c(a, "chain2", p, NULL), SX_OK);
+  assert_int_equal(sx_func_write_c(a, "chain2", p, NULL), HL_OK);
   FILE *fp = fopen(p, "r");
   char buf[8192];
   size_t n = fread(buf, 1, sizeof buf - 1, fp);
@@ -306,8 +306,8 @@ static void test_sx_write_c_emits_the_named_entry_points(void **state) {
   fclose(fp);
   assert_non_null(strstr(buf, "void chain2(const double *const *in, double *const *out, double *w)"));
   assert_non_null(strstr(buf, "void chain2_batch("));
-  SxErr err = {0};
-  assert_int_equal(sx_func_write_c(a, "x", "/nonexistent-dir/x.c", &err), SX_ERR_IO);
+  HlError err = {0};
+  assert_int_equal(sx_func_write_c(a, "x", "/nonexistent-dir/x.c", &err), HL_ERR_IO);
   assert_non_null(strstr(err.msg, "/nonexistent-dir/x.c: cannot write generated C"));
   sx_func_free(a);
 }

@@ -39,7 +39,7 @@ static void check_dag(uint64_t seed, uint32_t nodes, uint32_t window) {
   sx_sym_vec(g, "lam", NF, lam);
   random_dag(g, &r, NX, x, nodes, window, NF, f, pool, POOL);
   f[0] = sx_mul(x[3], x[3]); /* a simple one for variety */
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *F = sx_func_new("F", 1, &(SxVec){"x", NX, x}, 1, &(SxVec){"f", NF, f}, &err);
   assert_non_null(F);
   SxFunc *J = sx_func_jacobian(F, 0, 0, &err), *H = sx_func_hessian(F, 0, 0, &err);
@@ -218,7 +218,7 @@ static void test_sx_pendulum_hessian_against_fd_of_gradient(void **state) {
   sx_sym_vec(g, "lam", 3, lam);
   const int axes[3] = {2, 0, 1};
   pendulum_id(g, axes, x, tau);
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = sx_func_new("pend", 1, &(SxVec){"x", 9, x}, 1, &(SxVec){"tau", 3, tau}, &err);
   Sx L = sx_dot(g, 3, lam, tau);
   SxFunc *fl = sx_func_new("lag", 2, (SxVec[]){{"x", 9, x}, {"lam", 3, lam}}, 1, &(SxVec){"L", 1, &L}, &err);
@@ -267,7 +267,7 @@ static void test_sx_pendulum_hessian_against_fd_of_gradient(void **state) {
 /* the derivative of a derivative function: the Hessian equals the Jacobian of the gradient */
 static void test_sx_derivative_functions_differentiate_again(void **state) {
   (void)state;
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = chain_func(4, &err);
   SxGraph *g = sx_graph_new();
   Sx x[12], t[4], lam[4];
@@ -304,7 +304,7 @@ static void test_sx_derivative_functions_differentiate_again(void **state) {
 static void test_sx_patterns_across_bitset_blocks(void **state) {
   (void)state;
   enum { N = 30, NXC = 3 * N };
-  SxErr err = {0};
+  HlError err = {0};
   SxFunc *f = chain_func(N, &err), *J = sx_func_jacobian(f, 0, 0, &err), *H = sx_func_hessian(f, 0, 0, &err);
   assert_non_null(J);
   assert_non_null(H);

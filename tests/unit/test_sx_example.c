@@ -21,7 +21,7 @@ static void test_sx_worked_example(void **state) {
       sx_add(sx_mul(x[0], x[1]), sx_exp(x[2])),     /* c1 = x0 x1 + exp(x2) */
   };
   SxVec in[2] = {{"x", 3, x}, {"p", 1, &p}};
-  SxErr err;
+  HlError err;
   SxFunc *f = sx_func_new("c", 2, in, 1, &(SxVec){"c", 2, c}, &err);
   sx_graph_free(g); /* f owns its tape */
 

@@ -198,7 +198,7 @@ static void test_sx_every_op_against_finite_differences(void **state) {
     sx_sym_vec(g, "x", 2, x);
     Sx y = oc->b(x[0], x[1]);
     Fns F;
-    SxErr err = {0};
+    HlError err = {0};
     F.f = sx_func_new(oc->name, 1, &(SxVec){"x", 2, x}, 1, &(SxVec){"y", 1, &y}, &err);
     assert_non_null(F.f);
     F.g = sx_func_gradient(F.f, 0, 0, &err);

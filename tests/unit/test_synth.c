@@ -22,7 +22,7 @@
 
 static OsimModel *load(void) {
   OsimModel *m = NULL;
-  OsimErr e;
+  HlError e;
   assert_int_equal(osim_read_file(MODEL_FILE, &m, &e), 0);
   return m;
 }
@@ -36,7 +36,7 @@ static long col(const DataTable *t, const char *n) {
 /* heel and toe sphere positions at row r of the template */
 static void foot_at(const OsimModel *m, const DataTable *K, size_t r, double heel[3], double toe[3]) {
   ModelTree *tr = NULL;
-  ModelErr me;
+  HlError me;
   assert_int_equal(model_tree_new(m, &tr, &me), 0);
   int bodies[2];
   double pts[6];
@@ -171,7 +171,7 @@ static void test_bad_inputs(void **st) {
       "<OpenSimDocument Version=\"40000\"><Model name=\"x\"><BodySet><objects>"
       "<Body name=\"b\"><mass>1</mass><mass_center>0 0 0</mass_center><inertia>1 1 1 0 0 0</inertia></Body>"
       "</objects></BodySet></Model></OpenSimDocument>";
-  OsimErr oe;
+  HlError oe;
   if (osim_read_memory(doc, sizeof doc - 1, "tiny.osim", &m, &oe) == 0) {
     synth_hop_defaults(&h);
     h.duration = 1;
@@ -235,7 +235,7 @@ static void test_periodic_hop(void **st) {
   char path[256];
   snprintf(path, sizeof path, "%s/hop.mot", dir);
   DataTable *K = NULL, *G = NULL, *Tr = NULL;
-  DataError de;
+  HlError de;
   assert_int_equal(data_table_read(path, NULL, &K, &de), 0);
   snprintf(path, sizeof path, "%s/hop_grf.mot", dir);
   assert_int_equal(data_table_read(path, NULL, &G, &de), 0);

@@ -26,7 +26,7 @@ typedef struct {
 static int setup(void **state) {
   static Fix f;
   memset(&f, 0, sizeof f);
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(CASE "model/subject01.osim", &f.m, &oe)) return -1;
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
@@ -34,7 +34,7 @@ static int setup(void **state) {
   ds.grf = CASE "input/subject01_walk_grf.mot";
   ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
   ds.body_mass = osim_total_mass(f.m);
-  DataError de;
+  HlError de;
   if (data_trial_load(&ds, &f.tr, &de)) return -1;
   *state = &f;
   return 0;
@@ -191,7 +191,7 @@ static void test_strength_by_volume(void **state) {
   track_spec_free(&s);
   /* the bundled hopper (Rajagopal names, one model muscle per volume group) on a committed hop */
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   assert_int_equal(osim_read_file("stdlib/models/hopper2d.osim", &m, &oe), 0);
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
@@ -199,7 +199,7 @@ static void test_strength_by_volume(void **state) {
   ds.grf = "studies/hopping_hypogravity/data/hop_0.5g_01_grf.mot";
   ds.body_mass = osim_total_mass(m);
   DataTrial *tr = NULL;
-  DataError de;
+  HlError de;
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
   assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
   assert_int_equal(track_spec_add_muscles(&s, 100, err, sizeof err), 0);
@@ -239,7 +239,7 @@ static void test_reference_id(void **state) {
   data_pipeline_named("opensim", &ds.pipeline);
   ds.pipeline.cutoff = 6;
   DataTrial *tr = NULL;
-  DataError de;
+  HlError de;
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
   TrackSpec s;
   char err[512];

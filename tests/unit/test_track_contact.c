@@ -26,7 +26,7 @@ typedef struct {
 static int setup(void **state) {
   static Fix f;
   memset(&f, 0, sizeof f);
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(HOPPER, &f.m, &oe)) return -1;
   if (hopper_trial(f.m, 0.2, 21, 0, 0.01, 0, &f.stand)) return -1;
   if (hopper_trial(f.m, 0.2, 21, 0, 0.004, 0.83, &f.stand_sup)) return -1;

@@ -108,7 +108,7 @@ static double V(const Fix *f, Sx x) {
 
 static double eval(const Fix *f, Sx x) {
   SxVec in = {"z", (uint32_t)f->nsym, f->sym}, out = {"y", 1, &x};
-  SxErr e;
+  HlError e;
   SxFunc *fn = sx_func_new("f", 1, &in, 1, &out, &e);
   if (!fn) fail_msg("sx_func_new: %s", e.msg);
   double w[4096], y = NAN;
@@ -401,7 +401,7 @@ static LangStudy *load_protocol(double w, const char *extra) {
 
 /* Case 01's model and its walking trial (IK, GRF, ID) */
 static DataTrial *load_case01(OsimModel **m) {
-  OsimErr oe;
+  HlError oe;
   assert_int_equal(osim_read_file(CASE "model/subject01.osim", m, &oe), 0);
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
@@ -410,7 +410,7 @@ static DataTrial *load_case01(OsimModel **m) {
   ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
   ds.body_mass = osim_total_mass(*m);
   DataTrial *tr = NULL;
-  DataError de;
+  HlError de;
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
   return tr;
 }

@@ -26,7 +26,7 @@ static void test_hops_study_references(void **state) {
   LangStudy *ls;
   const HlPlan *p = load(&ls, "tests/trials/hops.study");
   TrialsSet *s;
-  assert_int_equal(trials_load(p, -1, &s), DATA_OK);
+  assert_int_equal(trials_load(p, -1, &s), HL_OK);
   assert_int_equal(s->n, 4);
   assert_int_equal(s->nloaded, 3);
   assert_int_equal(s->nmissing, 1);
@@ -78,12 +78,12 @@ static void test_hops_study_references(void **state) {
   /* outputs */
   char dir[] = "/tmp/hl_trials_XXXXXX";
   assert_non_null(mkdtemp(dir));
-  DataError de;
-  assert_int_equal(trials_write(s, dir, 0.01, &de), DATA_OK);
+  HlError de;
+  assert_int_equal(trials_write(s, dir, 0.01, &de), HL_OK);
   char path[256];
   snprintf(path, sizeof path, "%s/hop_earth_01_references.sto", dir);
   DataTable *r = NULL;
-  assert_int_equal(data_table_read(path, NULL, &r, &de), DATA_OK);
+  assert_int_equal(data_table_read(path, NULL, &r, &de), HL_OK);
   assert_true(data_table_find(r, "angles.hip_flexion_r") >= 0 && data_table_find(r, "support.support_force") >= 0);
   assert_true(fabs(r->time[0] - t->summary.window0) < 1e-9);
   data_table_free(r);
@@ -120,15 +120,15 @@ static void test_no_subject_keeps_newtons(void **state) {
   assert_int_equal(lang_load_buffer("mem.study", text, sizeof text - 1, NULL, &ls), LANG_OK);
   const HlPlan *p = lang_study_plan(ls);
   DataTrialSpec spec;
-  DataError de;
+  HlError de;
   assert_int_equal(p->ntrials, 1);
-  assert_int_equal(trials_spec(p, 0, -1, &spec, &de), DATA_OK);
+  assert_int_equal(trials_spec(p, 0, -1, &spec, &de), HL_OK);
   assert_int_equal(spec.pipeline.kind, DATA_PIPE_COWBURN2024);
   assert_int_equal(spec.pipeline.normalise_forces, 0);
   assert_true(spec.crop.kind == DATA_CROP_TD_TO_TD && spec.crop.before == 0.15);
   assert_string_equal(spec.foot, "right");
   TrialsSet *s;
-  assert_int_equal(trials_load(p, -1, &s), DATA_OK);
+  assert_int_equal(trials_load(p, -1, &s), HL_OK);
   assert_int_equal(s->e[0].state, TRIALS_LOADED);
   long fy = data_reference_find(s->e[0].data->grf, "ground_force_vy");
   assert_string_equal(s->e[0].data->grf->units[fy], "N");

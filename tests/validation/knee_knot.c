@@ -26,7 +26,7 @@ static SxFunc *fn_func(const OsimFunction *f, double eps) {
   model_fn_smooth(f, eps, x, &o[0], &o[1], &o[2]);
   sx_gradient(o[2], 1, &x, &o[3]);
   SxVec in = {"x", 1, &x}, out = {"f", 4, o};
-  SxErr se;
+  HlError se;
   SxFunc *F = sx_func_new("f", 1, &in, 1, &out, &se);
   sx_graph_free(g);
   if (!F) fprintf(stderr, "%s\n", se.msg);
@@ -45,7 +45,7 @@ int main(int argc, char **argv) {
   double T = argc > 1 ? atof(argv[1]) : 0.6829, knot = argc > 2 ? atof(argv[2]) : -0.174533;
   double eps = argc > 3 ? atof(argv[3]) : TRACK_FN_SMOOTH;
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(CASE "model/subject01.osim", &m, &oe)) return fprintf(stderr, "%s\n", oe.msg), 1;
   int jk = osim_find_joint(m, "knee_r");
   printf("1. knee_r transform functions: one-sided limits at interior knots\n");
@@ -89,7 +89,7 @@ int main(int argc, char **argv) {
 
   /* 2. inverse dynamics across the knot */
   DataTable *ik = NULL;
-  DataError de;
+  HlError de;
   if (data_table_read(CASE "reference/IK/subject01_walk_IK.mot", NULL, &ik, &de)) return fprintf(stderr, "%s\n", de.msg), 1;
   size_t r = 1;
   while (r + 2 < ik->nrows && ik->time[r] < T) r++;
@@ -109,13 +109,13 @@ int main(int argc, char **argv) {
          ik->time[r], knot);
   printf("   (IK knee_angle_r there %.5f rad, knee speed %.3f rad/s, knee acceleration %.2f rad/s^2)\n", q[ck], qd[ck], qdd[ck]);
   ModelTree *t = NULL;
-  ModelErr me;
+  HlError me;
   if (model_tree_new(m, &t, &me)) return fprintf(stderr, "%s\n", me.msg), 1;
   for (int pass = 0; pass < 2; pass++) {
     t->fn_smooth = pass ? eps : 0;
     SxFunc *F = model_id_func_new(t, 0, NULL, &me);
     if (!F) return fprintf(stderr, "%s\n", me.msg), 1;
-    SxErr se;
+    HlError se;
     SxFunc *J = sx_func_jacobian(F, 0, 0, &se);
     if (!J) return fprintf(stderr, "%s\n", se.msg), 1;
     const SxCsc *sp = sx_func_out_sparsity(J, 0);

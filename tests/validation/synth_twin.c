@@ -55,7 +55,7 @@ int main(int argc, char **argv) {
   int control = argc > 7 && !strcmp(argv[7], "control");
   if (csv) fprintf(csv, "trial,level,quantity,rms,true_peak,rms_pct_of_peak,status,iterations,solve_s\n");
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(argv[2], &m, &oe)) {
     fprintf(stderr, "%s\n", oe.msg);
     return 1;
@@ -84,7 +84,7 @@ int main(int argc, char **argv) {
     ds.name = name, ds.kinematics = kin, ds.grf = grf, ds.support = grf, ds.support_column = "bwss_force_vy";
     ds.body_mass = osim_total_mass(m);
     DataTrial *tr = NULL;
-    DataError de;
+    HlError de;
     DataTable *T = NULL;
     if (data_trial_load(&ds, &tr, &de) || data_table_read(truth, NULL, &T, &de)) {
       fprintf(stderr, "%s\n", de.msg);

@@ -24,7 +24,7 @@ int main(int argc, char **argv) {
   double bounce = argc > 4 ? atof(argv[4]) : 0.25, T = argc > 5 ? atof(argv[5]) : 0.5;
   double sup = argc > 6 ? atof(argv[6]) : 0;
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file("stdlib/models/hopper2d.osim", &m, &oe)) {
     fprintf(stderr, "%s\n", oe.msg);
     return 1;

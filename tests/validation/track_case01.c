@@ -18,7 +18,7 @@ int main(int argc, char **argv) {
   int N = argc > 3 ? atoi(argv[3]) : 50, guesses = argc > 4 ? atoi(argv[4]) : 3;
   int codegen = argc > 5 ? atoi(argv[5]) : 1, muscles = argc > 6 ? atoi(argv[6]) : 1;
   OsimModel *m = NULL;
-  OsimErr oe;
+  HlError oe;
   if (osim_read_file(CASE "model/subject01.osim", &m, &oe)) {
     fprintf(stderr, "%s\n", oe.msg);
     return 1;
@@ -31,7 +31,7 @@ int main(int argc, char **argv) {
   ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
   ds.body_mass = osim_total_mass(m);
   DataTrial *tr = NULL;
-  DataError de;
+  HlError de;
   if (data_trial_load(&ds, &tr, &de)) {
     fprintf(stderr, "%s\n", de.msg);
     return 1;

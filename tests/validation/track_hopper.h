@@ -44,7 +44,7 @@ static int hopper_trial(const OsimModel *m, double T, int nrows, double bounce, 
   const char *sn[1] = {"support_force"};
   DataTable *sup = data_table_new((size_t)nrows, 1, sn, gu);
   ModelTree *tree = NULL;
-  ModelErr me;
+  HlError me;
   SxFunc *st = NULL;
   double zero3[3] = {0, 0, 0};
   int rc = -1;
@@ -79,7 +79,7 @@ static int hopper_trial(const OsimModel *m, double T, int nrows, double bounce, 
     data_table_col(sup, 0)[i] = S;
   }
   DataPipeline pipe;
-  DataError de;
+  HlError de;
   data_pipeline_named("none", &pipe);
   pipe.normalise_forces = 0;
   if (data_reference_build(kin, NULL, 0, DATA_ROLE_KINEMATICS, &pipe, bw, &tr->angles, &de) ||
