@@ -1,10 +1,13 @@
-/* data_cli.c: `hypoload table FILE [--summary]` — what hypoload reads from a data file. */
+/* data_cli.c: `hypoload table FILE [--summary]` — what hypoload reads from a data file (.mot,
+ * .sto, .trc, .csv, and .c3d with --trc/--mot to write the OpenSim files). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "cli.h"
+#include "hypoload/c3d.h"
 #include "hypoload/data.h"
 
 static const char *format_name(const DataTable *t) {
@@ -32,7 +35,8 @@ static void column_stats(const DataTable *t, size_t c, double *mn, double *mx, s
   }
 }
 
-#define TABLE_USAGE "usage: hypoload table FILE [--summary] [--degrees] [--pipeline NAME [--cutoff HZ] [--mass KG]]\n"
+#define TABLE_USAGE "usage: hypoload table FILE [--summary] [--degrees] [--pipeline NAME [--cutoff HZ] [--mass KG]]\n" \
+  "       hypoload table FILE.c3d [--summary] [--rotate x-90[,y90...]] [--trc OUT.trc] [--mot OUT.mot]\n"
 
 /* --pipeline: apply a named pipeline to every column; report how far it moves each signal. */
 static int show_pipeline(const DataTable *t, const char *name, double cutoff, double mass) {
@@ -75,62 +79,9 @@ static int show_pipeline(const DataTable *t, const char *name, double cutoff, do
   return CLI_OK;
 }
 
-int cli_table(int argc, char **argv) {
-  const char *path = NULL, *pipeline = NULL;
-  int summary = 0, degrees = 0;
-  double cutoff = -1, mass = 0;
-  for (int i = 1; i < argc; i++) {
-    if (strcmp(argv[i], "--summary") == 0) summary = 1;
-    else if (strcmp(argv[i], "--degrees") == 0) degrees = 1;
-    else if ((strcmp(argv[i], "--pipeline") == 0 || strcmp(argv[i], "--cutoff") == 0 ||
-              strcmp(argv[i], "--mass") == 0) && i + 1 < argc) {
-      const char *opt = argv[i++];
-      char *end;
-      if (opt[2] == 'p') {
-        pipeline = argv[i];
-        continue;
-      }
-      double v = strtod(argv[i], &end);
-      if (*end || !(v >= 0)) {
-        fprintf(stderr, "hypoload table: %s expects a non-negative number, got '%s'\n", opt, argv[i]);
-        return CLI_USER_ERROR;
-      }
-      if (opt[2] == 'c') cutoff = v;
-      else mass = v;
-    } else if (argv[i][0] == '-' && argv[i][1]) {
-      fprintf(stderr, "hypoload table: unknown option '%s'\n" TABLE_USAGE, argv[i]);
-      return CLI_USER_ERROR;
-    } else if (!path) path = argv[i];
-    else {
-      fprintf(stderr, "hypoload table: more than one file given ('%s')\n", argv[i]);
-      return CLI_USER_ERROR;
-    }
-  }
-  if (!path) {
-    fprintf(stderr, TABLE_USAGE);
-    return CLI_USER_ERROR;
-  }
-  DataTable *t = NULL;
-  HlError err = {0};
-  DataReadOptions opt = {.format = DATA_FMT_AUTO, .keep_degrees = degrees};
-  int st = data_table_read(path, &opt, &t, &err);
-  if (st) {
-    fprintf(stderr, "%s\n", err.msg);
-    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
-  }
-  double t0 = t->time[0], t1 = t->time[t->nrows - 1];
-  printf("file:     %s\n", t->path);
-  printf("format:   %s%s", format_name(t), *t->title ? ", title: " : "");
-  for (const char *c = t->title; *c; c++) putchar(*c == '\t' ? ' ' : *c);
-  putchar('\n');
-  printf("rows:     %zu\n", t->nrows);
-  printf("columns:  %zu (+ time)\n", t->ncols);
-  printf("time:     %.6g .. %.6g s (%.6g s", t0, t1, t1 - t0);
-  if (t->nrows > 1) printf(", mean step %.6g s = %.6g Hz", (t1 - t0) / (double)(t->nrows - 1),
-                           (double)(t->nrows - 1) / (t1 - t0));
-  printf(")\n");
-  printf("degrees:  %s\n", t->in_degrees < 0 ? "not stated" : t->in_degrees ? "inDegrees=yes" : "inDegrees=no");
-  for (size_t i = 0; i < t->nnotes; i++) printf("note:     %s\n", t->notes[i]);
+/* Gait events in each vertical ground reaction force column, and the columns (with their range
+ * and gaps under --summary). */
+static void show_events_columns(const DataTable *t, int summary) {
   /* gait events, where the table has vertical ground reaction forces */
   for (size_t c = 0; c < t->ncols; c++) {
     size_t l = strlen(t->names[c]);
@@ -159,6 +110,129 @@ int cli_table(int argc, char **argv) {
              *t->units[c] ? t->units[c] : "-");
     printf("\n");
   }
+}
+
+static int is_c3d(const char *path) {
+  size_t n = strlen(path);
+  return n > 4 && strcasecmp(path + n - 4, ".c3d") == 0;
+}
+
+/* FILE.c3d: what the reader found; --trc/--mot write the markers and forces for OpenSim. */
+static int show_c3d(const char *path, int summary, const char *rotate, const char *trc, const char *mot) {
+  C3dOptions o;
+  data_c3d_defaults(&o);
+  HlError err = {0};
+  if (data_c3d_rotation(rotate, o.rot, &err)) {
+    fprintf(stderr, "hypoload table: %s\n", err.msg);
+    return CLI_USER_ERROR;
+  }
+  C3dData *d;
+  int st = data_c3d_read(path, &o, &d, &err);
+  if (st) {
+    fprintf(stderr, "%s\n", err.msg);
+    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  }
+  static const char *const proc[] = {"Intel", "DEC", "SGI/MIPS"};
+  printf("file:     %s\n", d->path);
+  printf("format:   C3D, %s processor, %s data (scale %g)\n", proc[d->processor - 84],
+         d->is_float ? "float" : "integer", d->point_scale);
+  printf("frames:   %zu (frames %ld .. %ld) at %g Hz, time %.6g .. %.6g s\n", d->nframes, d->first_frame,
+         d->last_frame, d->point_rate, d->markers->time[0], d->markers->time[d->nframes - 1]);
+  printf("markers:  %zu (POINT:UNITS %s, stored in m), %zu gaps\n", d->npoints, d->point_units, d->markers->ngaps);
+  printf("analog:   %zu channels at %g Hz (%zu samples per frame)\n", d->nanalog, d->analog_rate, d->analog_per_frame);
+  for (size_t i = 0; i < d->nplates; i++)
+    printf("plate:    %zu: type %d, channels %zu..%zu\n", i + 1, d->plates[i].type, d->plates[i].channel[0] + 1,
+           d->plates[i].channel[d->plates[i].type == 3 ? 7 : 5] + 1);
+  if (d->nplates)
+    printf("forces:   lab frame%s; centre of pressure undefined below %g N\n", rotate ? " rotated" : "", o.threshold);
+  for (size_t i = 0; i < d->nnotes; i++) printf("note:     %s\n", d->notes[i]);
+  if (d->npoints) show_events_columns(d->markers, summary);
+  if (d->forces) show_events_columns(d->forces, summary);
+  if (d->analog && summary) show_events_columns(d->analog, summary);
+  int rc = CLI_OK;
+  if (trc && (st = data_table_write(d->markers, trc, 0, &err)) == 0) printf("wrote:    %s\n", trc);
+  if (trc && st) {
+    fprintf(stderr, "%s\n", err.msg);
+    rc = CLI_USER_ERROR;
+  }
+  if (mot && !d->forces) {
+    fprintf(stderr, "hypoload table: %s has no force platforms; no %s written\n", path, mot);
+    rc = CLI_USER_ERROR;
+  } else if (mot && (st = data_c3d_write_forces(d, mot, &err)) == 0) printf("wrote:    %s\n", mot);
+  else if (mot) {
+    fprintf(stderr, "%s\n", err.msg);
+    rc = CLI_USER_ERROR;
+  }
+  data_c3d_free(d);
+  return rc;
+}
+
+int cli_table(int argc, char **argv) {
+  const char *path = NULL, *pipeline = NULL, *rotate = NULL, *trc = NULL, *mot = NULL;
+  int summary = 0, degrees = 0;
+  double cutoff = -1, mass = 0;
+  for (int i = 1; i < argc; i++) {
+    if (strcmp(argv[i], "--summary") == 0) summary = 1;
+    else if (strcmp(argv[i], "--degrees") == 0) degrees = 1;
+    else if ((strcmp(argv[i], "--rotate") == 0 || strcmp(argv[i], "--trc") == 0 ||
+              strcmp(argv[i], "--mot") == 0) && i + 1 < argc) {
+      const char **dst = argv[i][2] == 'r' ? &rotate : argv[i][2] == 't' ? &trc : &mot;
+      *dst = argv[++i];
+    } else if ((strcmp(argv[i], "--pipeline") == 0 || strcmp(argv[i], "--cutoff") == 0 ||
+              strcmp(argv[i], "--mass") == 0) && i + 1 < argc) {
+      const char *opt = argv[i++];
+      char *end;
+      if (opt[2] == 'p') {
+        pipeline = argv[i];
+        continue;
+      }
+      double v = strtod(argv[i], &end);
+      if (*end || !(v >= 0)) {
+        fprintf(stderr, "hypoload table: %s expects a non-negative number, got '%s'\n", opt, argv[i]);
+        return CLI_USER_ERROR;
+      }
+      if (opt[2] == 'c') cutoff = v;
+      else mass = v;
+    } else if (argv[i][0] == '-' && argv[i][1]) {
+      fprintf(stderr, "hypoload table: unknown option '%s'\n" TABLE_USAGE, argv[i]);
+      return CLI_USER_ERROR;
+    } else if (!path) path = argv[i];
+    else {
+      fprintf(stderr, "hypoload table: more than one file given ('%s')\n", argv[i]);
+      return CLI_USER_ERROR;
+    }
+  }
+  if (!path) {
+    fprintf(stderr, TABLE_USAGE);
+    return CLI_USER_ERROR;
+  }
+  if (is_c3d(path)) return show_c3d(path, summary, rotate, trc, mot);
+  if (rotate || trc || mot) {
+    fprintf(stderr, "hypoload table: --rotate, --trc and --mot apply to .c3d files\n");
+    return CLI_USER_ERROR;
+  }
+  DataTable *t = NULL;
+  HlError err = {0};
+  DataReadOptions opt = {.format = DATA_FMT_AUTO, .keep_degrees = degrees};
+  int st = data_table_read(path, &opt, &t, &err);
+  if (st) {
+    fprintf(stderr, "%s\n", err.msg);
+    return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  }
+  double t0 = t->time[0], t1 = t->time[t->nrows - 1];
+  printf("file:     %s\n", t->path);
+  printf("format:   %s%s", format_name(t), *t->title ? ", title: " : "");
+  for (const char *c = t->title; *c; c++) putchar(*c == '\t' ? ' ' : *c);
+  putchar('\n');
+  printf("rows:     %zu\n", t->nrows);
+  printf("columns:  %zu (+ time)\n", t->ncols);
+  printf("time:     %.6g .. %.6g s (%.6g s", t0, t1, t1 - t0);
+  if (t->nrows > 1) printf(", mean step %.6g s = %.6g Hz", (t1 - t0) / (double)(t->nrows - 1),
+                           (double)(t->nrows - 1) / (t1 - t0));
+  printf(")\n");
+  printf("degrees:  %s\n", t->in_degrees < 0 ? "not stated" : t->in_degrees ? "inDegrees=yes" : "inDegrees=no");
+  for (size_t i = 0; i < t->nnotes; i++) printf("note:     %s\n", t->notes[i]);
+  show_events_columns(t, summary);
   int rc = pipeline ? show_pipeline(t, pipeline, cutoff, mass) : CLI_OK;
   data_table_free(t);
   return rc;

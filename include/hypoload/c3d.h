@@ -1,0 +1,99 @@
+/* c3d.h: reading C3D motion-capture files (the C3D.org user guide's format) into the tables the
+ * data module uses: markers in the .trc layout, force-plate loads in OpenSim's GRF .mot layout
+ * and the analog channels as recorded.
+ *
+ * What is read: the header block, the parameter section (groups and parameters of every type,
+ * arrays of up to 7 dimensions, locked names), the processor formats Intel (84), DEC (85, with
+ * VAX F-floats) and SGI/MIPS (86, big-endian), integer data scaled by POINT:SCALE and float data,
+ * 3-D points with their residual word (negative: the marker is missing in that frame, stored as
+ * NaN), analog channels scaled by ANALOG:GEN_SCALE, SCALE and OFFSET, and force platforms of types
+ * 1 to 4. docs/DATA.md ("C3D") gives the conventions and the plate equations.
+ *
+ * Units: markers and plate geometry are converted from POINT:UNITS to m; forces are in N,
+ * moments in N*m (moment channels whose ANALOG:UNITS say "Nmm" are divided by 1000; without a
+ * unit the point unit is assumed), the analog table keeps the scaled channel values in the
+ * file's ANALOG:UNITS.
+ *
+ * Errors: HL_ERR_SYNTAX for a malformed or truncated file, HL_ERR_UNSUPPORTED for a valid file
+ * hypoload does not handle (e.g. an unknown processor type, a plate type above 4), each with a
+ * message naming the file and what was expected. Every count and offset is checked against the
+ * file size before anything is allocated. Ownership: a C3dData belongs to the caller. */
+#ifndef HYPOLOAD_C3D_H
+#define HYPOLOAD_C3D_H
+
+#include <stddef.h>
+
+#include "hypoload/data.h"
+#include "hypoload/error.h"
+
+typedef struct {
+  double threshold; /* N: below this vertical force (|Fz| of the plate) the centre of pressure is
+                       NaN and the free moment 0 (default DATA_STANCE_N) */
+  double rot[9];    /* lab -> output rotation, row-major, applied to markers, forces, centres of
+                       pressure and moments (default identity; see data_c3d_rotation) */
+} C3dOptions;
+void data_c3d_defaults(C3dOptions *o);
+/* Parses a rotation: axis rotations "x-90", "x-90,y180", "z90 y-90" ... (axis x, y or z, angle
+ * in degrees), applied in the order written about the fixed lab axes, so "x-90,z90" is
+ * Rz(90) Rx(-90). "none" or "" is the identity. R is row-major. 0, or HL_ERR_INPUT. */
+int data_c3d_rotation(const char *spec, double R[9], HlError *err);
+
+/* One force platform, in SI units and lab coordinates. */
+typedef struct {
+  int type;            /* 1..4 (C3D user guide) */
+  double corners[12];  /* m: corners 1..4, x y z each; corner 1 in the plate's +x +y quadrant,
+                          2 in -x +y, 3 in -x -y, 4 in +x -y */
+  double origin[3];    /* m, plate frame: types 2 and 4: the centre of the working surface from
+                          the transducer origin (z <= 0, the plate's z points down into it);
+                          type 3: Kistler's a, b, az0 */
+  double cal[36];      /* type 4: loads = cal * channels, cal[i + 6 j] = row i, column j */
+  size_t channel[8];   /* 0-based analog channels used: 6 (types 1, 2, 4) or 8 (type 3) */
+} C3dPlate;
+
+/* The ground reaction on the body standing on plate p from its scaled channel values ch (N, N*m,
+ * m as said above; 6 or 8 values): out[0..2] force (N), out[3..5] centre of pressure (m, on the
+ * working surface), out[6..8] free moment (N*m, along the plate normal), all in the lab frame.
+ * Below the threshold (|Fz| < threshold) the centre of pressure is NaN and the free moment 0. */
+void data_c3d_plate_wrench(const C3dPlate *p, const double *ch, double threshold, double out[9]);
+
+typedef struct C3dData {
+  Arena arena;
+  const char *path;
+  int processor;          /* 84 Intel, 85 DEC, 86 SGI/MIPS */
+  int is_float;           /* data stored as floats (POINT:SCALE < 0) */
+  double point_scale;     /* POINT:SCALE */
+  double point_rate;      /* Hz */
+  double analog_rate;     /* Hz (0 without analog channels) */
+  size_t analog_per_frame;/* analog samples per 3-D frame */
+  long first_frame, last_frame; /* 1-based frame numbers */
+  size_t npoints, nanalog, nframes, nplates;
+  const char *point_units;/* as written ("mm") */
+  C3dPlate *plates;       /* size nplates */
+  DataTable *markers;     /* .trc layout: <label>_x/_y/_z in m, gaps NaN; time from the first frame */
+  DataTable *analog;      /* scaled channels at the analog rate (NULL without channels) */
+  DataTable *forces;      /* GRF .mot layout at the analog rate (NULL without plates): per plate
+                             ground_force_vx/vy/vz, ground_force_px/py/pz, ground_torque_x/y/z,
+                             prefixed "" for plate 1, "1_" for plate 2, "2_" ... (OpenSim's example
+                             files); CoP NaN below the threshold */
+  size_t nnotes;
+  const char **notes;     /* things worth telling a user (not errors) */
+  const struct C3dParamSet *params; /* the parameter section, for data_c3d_param_num */
+} C3dData;
+
+/* Reads a C3D file; opt may be NULL (defaults). */
+int data_c3d_read(const char *path, const C3dOptions *opt, C3dData **out, HlError *err);
+/* Same, from memory; name is used in messages. */
+int data_c3d_parse(const char *name, const unsigned char *buf, size_t len, const C3dOptions *opt,
+                   C3dData **out, HlError *err);
+C3dData *data_c3d_free(C3dData *d);
+
+/* Writes d->forces (which must exist) as an OpenSim GRF file (Storage version 1, .mot/.sto by
+ * the path): the centres of pressure that are NaN below the threshold are written as 0, the
+ * convention of OpenSim's GRF files (its readers refuse NaN). */
+int data_c3d_write_forces(const C3dData *d, const char *path, HlError *err);
+
+/* The value of parameter GROUP:NAME (case-insensitive) as numbers: up to max values into v,
+ * returns how many the parameter has, or -1 when it is absent or of type char. */
+long data_c3d_param_num(const C3dData *d, const char *group, const char *name, double *v, size_t max);
+
+#endif
