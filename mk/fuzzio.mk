@@ -1,9 +1,9 @@
 # mk/fuzzio.mk: libFuzzer harnesses for the files a user supplies other than study files
 # (docs/TESTING.md, "Model and data inputs").
 #
-#   make fuzz-io                  build the five harnesses and run each for FUZZ_IO_SECONDS
+#   make fuzz-io                  build the six harnesses and run each for FUZZ_IO_SECONDS
 #                                 (default 60) on one core
-#   make fuzz-io-build            only build them: $(B)/fuzz-io/fuzz_{osim,table,loads,pathcache,pipeline}
+#   make fuzz-io-build            only build them: $(B)/fuzz-io/fuzz_{osim,table,loads,pathcache,pipeline,c3d}
 #   make fuzz-io FUZZ_IO_ONLY=osim FUZZ_IO_SECONDS=600   one harness, longer
 #
 # Every library object is rebuilt with clang -fsanitize=fuzzer-no-link,address,undefined under
@@ -13,8 +13,8 @@
 
 FUZZ_IO_CC      ?= clang
 FUZZ_IO_SECONDS ?= 60
-FUZZ_IO_ONLY    ?= osim table loads pathcache pipeline
-FUZZ_IO_NAMES   := osim table loads pathcache pipeline
+FUZZ_IO_ONLY    ?= osim table loads pathcache pipeline c3d
+FUZZ_IO_NAMES   := osim table loads pathcache pipeline c3d
 FUZZ_IO_DIR     := $(B)/fuzz-io
 FUZZ_IO_CFLAGS  := $(CSTD) -Wall -Wextra -Wno-unused-parameter -O1 -g -fno-omit-frame-pointer \
                    -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
@@ -27,6 +27,8 @@ FUZZ_IO_LEN_table     := 16384
 FUZZ_IO_LEN_loads     := 16384
 FUZZ_IO_LEN_pathcache := 8192
 FUZZ_IO_LEN_pipeline  := 8192
+# c3d: the seeds (fuzz/io/seeds/c3d/, written by test_c3d with HYPOLOAD_C3D_SEEDS) are 1.5-3 kB
+FUZZ_IO_LEN_c3d       := 16384
 
 .PHONY: fuzz-io fuzz-io-build fuzz-io-seeds
 .SECONDARY: $(FUZZ_IO_OBJS)
@@ -44,7 +46,7 @@ $(FUZZ_IO_DIR)/fuzz_%: fuzz/io/fuzz_%.c $(FUZZ_IO_OBJS) $(HEADERS)
 # Seeds from the oracle, made at fuzz time: whole small models and loads files, the first
 # lines of tables (prefixed by the harness's parameter bytes).
 fuzz-io-seeds:
-	@d=$(FUZZ_IO_DIR)/seeds; rm -rf $$d; mkdir -p $$d/osim $$d/table $$d/loads $$d/pathcache $$d/pipeline; \
+	@d=$(FUZZ_IO_DIR)/seeds; rm -rf $$d; mkdir -p $$d/osim $$d/table $$d/loads $$d/pathcache $$d/pipeline $$d/c3d; \
 	for f in $$(find -L $(FUZZ_IO_ORACLE)/ -name '*.osim' -size -100k 2>/dev/null); do \
 	  cp $$f $$d/osim/$$(basename $$f); done; \
 	for f in $$(find -L $(FUZZ_IO_ORACLE)/ -name '*.xml' 2>/dev/null | xargs grep -l ExternalLoads 2>/dev/null); do \
@@ -62,6 +64,7 @@ fuzz-io: fuzz-io-build fuzz-io-seeds
 	  mkdir -p $(FUZZ_IO_DIR)/corpus/$$h; \
 	  case $$h in osim) len=$(FUZZ_IO_LEN_osim);; table) len=$(FUZZ_IO_LEN_table);; \
 	    loads) len=$(FUZZ_IO_LEN_loads);; pathcache) len=$(FUZZ_IO_LEN_pathcache);; \
+    c3d) len=$(FUZZ_IO_LEN_c3d);; \
 	    *) len=$(FUZZ_IO_LEN_pipeline);; esac; \
 	  echo "fuzz-io: $$h for $(FUZZ_IO_SECONDS) s"; \
 	  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
