@@ -115,7 +115,7 @@ static int parse_params(C3dData *d, const unsigned char *b, size_t len, int proc
                         HlError *err) {
   struct C3dParamSet *s = arena_calloc(&d->arena, 1, sizeof *s);
   unsigned char *copy = arena_alloc(&d->arena, len ? len : 1);
-  const char *gname[128] = {0};
+  const char *gname[129] = {0}; /* group ids 1..128 */
   if (!s || !copy) return data_fail(err, HL_ERR_NOMEM, name, 0, 0, "out of memory");
   memcpy(copy, b, len);
   s->proc = proc;
@@ -202,7 +202,7 @@ static const char **labels(C3dData *d, const char *group, size_t n, const char *
   if (!out) return NULL;
   size_t k = 0;
   for (int part = 1; k < n && part < 100; part++) {
-    char pn[16];
+    char pn[24];
     if (part == 1) snprintf(pn, sizeof pn, "LABELS");
     else snprintf(pn, sizeof pn, "LABELS%d", part);
     const C3dParam *q = find_param(d->params, group, pn);
@@ -219,9 +219,10 @@ static const char **labels(C3dData *d, const char *group, size_t n, const char *
     char *w = (char *)out[i];
     for (; *w; w++)
       if (isspace((unsigned char)*w) || *w == ',') *w = '_';
+    const char *base = out[i];
     for (size_t j = 0, dup = 1; j < i; j++)
       if (strcmp(out[i], out[j]) == 0) {
-        snprintf(buf, sizeof buf, "%.80s_%zu", out[i], ++dup);
+        snprintf(buf, sizeof buf, "%.80s_%zu", base, ++dup);
         out[i] = arena_strdup(&d->arena, buf);
         if (!out[i]) return NULL;
         j = (size_t)-1; /* check the new name again */

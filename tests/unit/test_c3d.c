@@ -14,6 +14,7 @@
 
 #include <cmocka.h>
 
+#include "hypoload/arena.h"
 #include "hypoload/c3d.h"
 
 /* ---- a minimal C3D writer -------------------------------------------------------------- */
@@ -595,6 +596,33 @@ static void test_c3d_bad_input(void **state) {
   assert_non_null(strstr(err.msg, "/nonexistent/x.c3d"));
 }
 
+/* Allocation k = 1, 2, ... fails: a clean HL_ERR_NOMEM and no leak (ASan), until it succeeds. */
+static void test_c3d_out_of_memory(void **state) {
+  (void)state;
+  Spec S;
+  plate_spec(&S, 85, 1);
+  Buf B = write_c3d(&S);
+  int ok = 0;
+  for (long k = 1; k < 10000 && !ok; k++) {
+    C3dData *d = NULL;
+    HlError err = {0};
+    hl_alloc_fail_at(k);
+    int st = data_c3d_parse("oom.c3d", B.b, B.n, NULL, &d, &err);
+    hl_alloc_fail_at(0);
+    if (st == 0) {
+      ok = 1;
+      assert_int_equal(d->nplates, 3);
+      print_message("parse succeeds from allocation %ld on\n", k);
+    } else {
+      assert_int_equal(st, HL_ERR_NOMEM);
+      assert_null(d);
+    }
+    data_c3d_free(d);
+  }
+  assert_true(ok);
+  free(B.b);
+}
+
 /* The fuzz seeds under fuzz/io/seeds/c3d/ are made here: HYPOLOAD_C3D_SEEDS=<dir>. Each is the
  * harness's option byte (bit 0: threshold 0, bit 1: rotate x-90) followed by a C3D file. */
 static void test_c3d_write_seeds(void **state) {
@@ -703,6 +731,7 @@ int main(void) {
       cmocka_unit_test(test_c3d_plates_rotated),
       cmocka_unit_test(test_c3d_roundtrip_trc_mot),
       cmocka_unit_test(test_c3d_bad_input),
+      cmocka_unit_test(test_c3d_out_of_memory),
       cmocka_unit_test(test_c3d_write_seeds),
       cmocka_unit_test(test_c3d_ezc3d_files),
   };
