@@ -623,6 +623,43 @@ static void test_c3d_out_of_memory(void **state) {
   free(B.b);
 }
 
+int cli_table(int argc, char **argv); /* app/cmd_table.c, linked into every test */
+
+/* `hypoload table X.c3d --rotate x-90 --trc out.trc --mot out.mot` writes files the table reader
+ * takes back; a bad rotation is a user error. */
+static void test_c3d_command_writes_opensim_files(void **state) {
+  (void)state;
+  Spec S;
+  plate_spec(&S, 86, 0);
+  for (int c = 14; c < 20; c++) S.ascale[c] = 3e-5;
+  Buf B = write_c3d(&S);
+  char c3d[] = "/tmp/test_c3d_cmd_XXXXXX.c3d";
+  int fd = mkstemps(c3d, 4);
+  assert_true(fd >= 0);
+  assert_int_equal(write(fd, B.b, B.n), (long)B.n);
+  close(fd);
+  char trc[600], mot[600];
+  snprintf(trc, sizeof trc, "%s.trc", c3d);
+  snprintf(mot, sizeof mot, "%s.mot", c3d);
+  char *argv[] = {"table", c3d, "--rotate", "x-90", "--trc", trc, "--mot", mot, NULL};
+  assert_int_equal(cli_table(8, argv), 0);
+  DataTable *t = NULL, *g = NULL;
+  HlError err = {0};
+  if (data_table_read(trc, NULL, &t, &err)) fail_msg("%s", err.msg);
+  if (data_table_read(mot, NULL, &g, &err)) fail_msg("%s", err.msg);
+  assert_int_equal(t->ncols, 3);
+  assert_int_equal(g->ncols, 27);
+  assert_true(fabs(data_table_col(g, 1)[0] - 700) < 0.2); /* vertical = y after x-90 */
+  data_table_free(t);
+  data_table_free(g);
+  char *bad[] = {"table", c3d, "--rotate", "q12", NULL};
+  assert_int_equal(cli_table(4, bad), 1);
+  unlink(trc);
+  unlink(mot);
+  unlink(c3d);
+  free(B.b);
+}
+
 /* The fuzz seeds under fuzz/io/seeds/c3d/ are made here: HYPOLOAD_C3D_SEEDS=<dir>. Each is the
  * harness's option byte (bit 0: threshold 0, bit 1: rotate x-90) followed by a C3D file. */
 static void test_c3d_write_seeds(void **state) {
@@ -732,6 +769,7 @@ int main(void) {
       cmocka_unit_test(test_c3d_roundtrip_trc_mot),
       cmocka_unit_test(test_c3d_bad_input),
       cmocka_unit_test(test_c3d_out_of_memory),
+      cmocka_unit_test(test_c3d_command_writes_opensim_files),
       cmocka_unit_test(test_c3d_write_seeds),
       cmocka_unit_test(test_c3d_ezc3d_files),
   };
