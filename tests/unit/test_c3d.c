@@ -580,6 +580,14 @@ static void test_c3d_bad_input(void **state) {
   Buf B2 = write_c3d(&T);
   expect_fail(B2.b, B2.n, HL_ERR_SYNTAX, "names analog channel 40");
   free(B2.b);
+  /* group id -128 (found by fuzz_c3d: the group-name table had 128 entries for ids 1..128) */
+  memcpy(c, B.b, B.n);
+  assert_memory_equal(c + 512 + 6, "POINT", 5);
+  c[512 + 5] = 0x80;
+  {
+    C3dData *d = NULL;
+    if (data_c3d_parse("g128.c3d", c, B.n, NULL, &d, NULL) == 0) data_c3d_free(d);
+  }
   /* not a C3D file at all */
   memset(c, 'x', B.n);
   expect_fail(c, B.n, HL_ERR_SYNTAX, "not a C3D file");
