@@ -748,6 +748,22 @@ static void test_c3d_ezc3d_files(void **state) {
   NEAR(data_table_col(d->forces, 3)[0], -0.38517721821998796, 1e-9);
   NEAR(data_table_col(d->forces, 4)[0], 0.019237327207317811, 1e-9);
   data_c3d_free(d);
+  /* FP_Type3 (Kistler): its corners are not coplanar, and ezc3d fits the plate frame to the two
+   * edges at corner 1 where we average opposite edges; with corner 3 moved to make the corners a
+   * parallelogram both fits agree and the first sample's force is ezc3d's */
+  d = ref_file(dir, "FP_Type3.c3d", 0);
+  {
+    C3dPlate p = d->plates[0];
+    for (int k = 0; k < 3; k++) p.corners[6 + k] = p.corners[3 + k] + p.corners[9 + k] - p.corners[k];
+    double ch[8], w[9];
+    for (int k = 0; k < 8; k++) ch[k] = data_table_col(d->analog, p.channel[k])[0];
+    data_c3d_plate_wrench(&p, ch, 0, w);
+    NEAR(w[0], 1.872237068676853, 1e-8);
+    NEAR(w[1], -2.862660636894518, 1e-8);
+    NEAR(w[2], 886.3955055852457, 1e-8);
+    NEAR(data_table_col(d->forces, 2)[0], 886.3955055852457, 2e-3); /* our own frame */
+  }
+  data_c3d_free(d);
   d = ref_file(dir, "Optotrak.c3d", 20);
   assert_int_equal(d->npoints, 54);
   assert_int_equal(d->nframes, 29);
