@@ -26,16 +26,6 @@ double sx_op_eval(int op, double a, double b) {
   return NAN;
 }
 
-/* ---- status ------------------------------------------------------------------------------- */
-void sx_err_set(HlError *err, int code, const char *fmt, ...) {
-  if (!err) return;
-  err->code = code;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(err->msg, sizeof err->msg, fmt, ap);
-  va_end(ap);
-}
-
 /* ---- graph -------------------------------------------------------------------------------- */
 SxGraph *sx_graph_new(void) {
   SxGraph *g = hl_calloc(1, sizeof *g);
@@ -91,7 +81,7 @@ static uint32_t node_hash(uint32_t op, uint32_t a, uint32_t b) {
 static int grow_table(SxGraph *g) {
   uint32_t cap = g->tabcap * 2;
   uint32_t *t = hl_malloc((size_t)cap * sizeof *t);
-  if (!t) return -1;
+  if (!t) return HL_ERR_NOMEM;
   memset(t, 0xff, (size_t)cap * sizeof *t);
   for (uint32_t k = 0; k < g->tabcap; k++) {
     uint32_t id = g->tab[k];
@@ -460,7 +450,7 @@ oom:
   hl_free(st);
   hl_free(stack);
   hl_free(out);
-  return -1;
+  return HL_ERR_NOMEM;
 }
 
 /* ---- printing (bounded recursion: deep parts print as @id) ---------------------------------- */

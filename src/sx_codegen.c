@@ -134,12 +134,12 @@ static int write_source(const SxFunc *f, const char *sym, FILE *fp) {
 int sx_func_write_c(const SxFunc *f, const char *symbol, const char *path, HlError *err) {
   FILE *fp = fopen(path, "w");
   if (!fp) {
-    sx_err_set(err, HL_ERR_IO, "%s: cannot write generated C: %s", path, strerror(errno));
+    hl_error(err, HL_ERR_IO, "%s: cannot write generated C: %s", path, strerror(errno));
     return HL_ERR_IO;
   }
   int rc = write_source(f, symbol ? symbol : "sx_generated", fp);
   if (fclose(fp) || rc) {
-    sx_err_set(err, HL_ERR_IO, "%s: writing generated C failed", path);
+    hl_error(err, HL_ERR_IO, "%s: writing generated C failed", path);
     return HL_ERR_IO;
   }
   return HL_OK;
@@ -205,7 +205,7 @@ static int load(SxFunc *f, const char *so, const char *sym, HlError *err) {
   const unsigned long long *h2 = dlsym(dl, hs);
   if (!fn || !h2 || *h2 != f->hash2) {
     dlclose(dl);
-    sx_err_set(err, HL_ERR_DLOPEN, "%s: cached code does not match function '%s' (hash collision or stale file)", so,
+    hl_error(err, HL_ERR_DLOPEN, "%s: cached code does not match function '%s' (hash collision or stale file)", so,
                f->name);
     return HL_ERR_DLOPEN;
   }
@@ -228,7 +228,7 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, HlError *err) {
   const char *cflags = o && o->cflags ? o->cflags : "-O2 -ffp-contract=off -fno-math-errno";
   char dir[800], so[1024], src[1100], tmpso[1100], log[1100], sym[64], cfg[640];
   if (cache_dir(o, dir, sizeof dir) || fs_mkdir_p(dir, 0777, NULL)) {
-    sx_err_set(err, HL_ERR_IO, "code cache directory '%s': cannot create it", dir);
+    hl_error(err, HL_ERR_IO, "code cache directory '%s': cannot create it", dir);
     return HL_ERR_IO;
   }
   snprintf(cfg, sizeof cfg, "%s|%s", cc, cflags);
@@ -252,7 +252,7 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, HlError *err) {
   if (st == 127) {
     unlink(log);
     unlink(tmpso);
-    sx_err_set(err, HL_INFO_FALLBACK, "C compiler '%s' not found; function '%s' uses the tape VM", cc, f->name);
+    hl_error(err, HL_INFO_FALLBACK, "C compiler '%s' not found; function '%s' uses the tape VM", cc, f->name);
     return HL_INFO_FALLBACK;
   }
   if (st != 0) {
@@ -265,18 +265,18 @@ int sx_func_compile(SxFunc *f, const SxCodegenOpts *o, HlError *err) {
     }
     unlink(log);
     unlink(tmpso);
-    sx_err_set(err, HL_ERR_TOOL, "C compiler '%s' failed (status %d) on function '%s': %s", cc, st, f->name, msg);
+    hl_error(err, HL_ERR_TOOL, "C compiler '%s' failed (status %d) on function '%s': %s", cc, st, f->name, msg);
     return HL_ERR_TOOL;
   }
   unlink(log);
   if (rename(tmpso, so)) { /* atomic: concurrent builders of the same key race harmlessly */
     unlink(tmpso);
-    sx_err_set(err, HL_ERR_IO, "%s: cannot move compiled code into the cache: %s", so, strerror(errno));
+    hl_error(err, HL_ERR_IO, "%s: cannot move compiled code into the cache: %s", so, strerror(errno));
     return HL_ERR_IO;
   }
   rc = load(f, so, sym, err);
   if (rc > 0) {
-    sx_err_set(err, HL_ERR_DLOPEN, "%s: cannot load compiled code: %s", so, dlerror());
+    hl_error(err, HL_ERR_DLOPEN, "%s: cannot load compiled code: %s", so, dlerror());
     return HL_ERR_DLOPEN;
   }
   return rc;

@@ -21,9 +21,9 @@ static SxVec *inputs_of(const SxFunc *f, Sx **xi, Arena *ar, int extra) {
 
 static int check_io(const SxFunc *f, int out, int in, HlError *err, const char *what) {
   if (out < 0 || out >= f->n_out || in < 0 || in >= f->n_in) {
-    sx_err_set(err, HL_ERR_INPUT, "%s of '%s': expected an output index in 0..%d and an input index in 0..%d, got %d and %d",
-               what, f->name, f->n_out - 1, f->n_in - 1, out, in);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT,
+                    "%s of '%s': expected an output index in 0..%d and an input index in 0..%d, "
+                    "got %d and %d", what, f->name, f->n_out - 1, f->n_in - 1, out, in);
   }
   return 0;
 }
@@ -153,9 +153,9 @@ static int attempt_run(Attempt *a, const SxFunc *f, int out, int in, int lagr, i
 
 static void attempt_error(const Attempt *a, int rc, const SxFunc *f, const char *what, HlError *err) {
   if (a->g && a->g->status)
-    sx_err_set(err, a->g->status, "%s of '%s': %s", what, f->name, a->g->err);
+    hl_error(err, a->g->status, "%s of '%s': %s", what, f->name, a->g->err);
   else if (rc == HL_ERR_NOMEM)
-    sx_err_set(err, HL_ERR_NOMEM, "%s of '%s': out of memory", what, f->name);
+    hl_error(err, HL_ERR_NOMEM, "%s of '%s': out of memory", what, f->name);
 }
 
 SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, HlError *err) {
@@ -175,7 +175,7 @@ SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, HlError *err) {
     nr = sx_colour_columns(pt, colr);
   }
   if (nc < 0 || nr < 0) {
-    sx_err_set(err, HL_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
+    hl_error(err, HL_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
     goto done;
   }
   /* forward sweeps (one per column colour) and reverse sweeps (one per row colour) are both
@@ -195,7 +195,7 @@ SxFunc *sx_func_jacobian(const SxFunc *f, int out, int in, HlError *err) {
     Sx *nzv = arena_alloc(&a->ar, ((size_t)pat->nnz + 1) * sizeof *nzv);
     SxVec *vin = inputs_of(f, a->xi, &a->ar, 0);
     if (!nzv || !vin) {
-      sx_err_set(err, HL_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
+      hl_error(err, HL_ERR_NOMEM, "Jacobian of '%s': out of memory", f->name);
       goto done;
     }
     for (uint32_t j = 0; j < n; j++)
@@ -256,7 +256,7 @@ SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, HlError *err) {
   }
   low = cnt ? sx_func_hess_sparsity(f, out, in, err) : NULL;
   if (!low) {
-    sx_err_set(err, HL_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
+    hl_error(err, HL_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
     goto done;
   }
   /* forward over reverse, and reverse over reverse (the Hessian is symmetric, so both give the
@@ -275,7 +275,7 @@ SxFunc *sx_func_hessian(const SxFunc *f, int out, int in, HlError *err) {
     Sx *nzv = arena_alloc(&a->ar, ((size_t)low->nnz + 1) * sizeof *nzv);
     SxVec *vin = inputs_of(f, a->xi, &a->ar, 1);
     if (!nzv || !vin) {
-      sx_err_set(err, HL_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
+      hl_error(err, HL_ERR_NOMEM, "Hessian of '%s': out of memory", f->name);
       goto done;
     }
     for (uint32_t j = 0; j < n; j++)
@@ -306,7 +306,7 @@ done:
 SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, HlError *err) {
   if (check_io(f, out, in, err, "gradient")) return NULL;
   if (f->out_size[out] != 1) {
-    sx_err_set(err, HL_ERR_INPUT, "gradient of '%s': output '%s' has %u elements, expected a scalar", f->name,
+    hl_error(err, HL_ERR_INPUT, "gradient of '%s': output '%s' has %u elements, expected a scalar", f->name,
                f->out_name[out], f->out_size[out]);
     return NULL;
   }
@@ -320,7 +320,7 @@ SxFunc *sx_func_gradient(const SxFunc *f, int out, int in, HlError *err) {
   Sx *gr = arena_alloc(&ar, ((size_t)n + 1) * sizeof *gr);
   SxVec *vin = inputs_of(f, xi, &ar, 0);
   if (!gr || !vin) {
-    sx_err_set(err, HL_ERR_NOMEM, "gradient of '%s': out of memory", f->name);
+    hl_error(err, HL_ERR_NOMEM, "gradient of '%s': out of memory", f->name);
     goto done;
   }
   sx_gradient(xo[out][0], n, xi[in], gr);

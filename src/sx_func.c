@@ -71,7 +71,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
                     HlError *err) {
   char nb[32];
   if (n_in < 0 || n_out < 0 || (n_in && !in) || (n_out && !out)) {
-    sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': expected input and output arrays", name ? name : "f");
+    hl_error(err, HL_ERR_INPUT, "sx_func_new '%s': expected input and output arrays", name ? name : "f");
     return NULL;
   }
   /* find the graph and check every expression belongs to it */
@@ -81,7 +81,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
     const SxVec *vv = pass ? out : in;
     for (int i = 0; i < nv; i++) {
       if (vv[i].n && !vv[i].x) {
-        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': %s '%s' has no elements array", name ? name : "f",
+        hl_error(err, HL_ERR_INPUT, "sx_func_new '%s': %s '%s' has no elements array", name ? name : "f",
                    pass ? "output" : "input", vname(&vv[i], i, nb, sizeof nb, pass ? "o" : "i"));
         return NULL;
       }
@@ -89,11 +89,11 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
         Sx x = vv[i].x[k];
         if (!g && x.g) g = x.g;
         if (g && x.g && x.g->status) {
-          sx_err_set(err, x.g->status, "sx_func_new '%s': graph error: %s", name ? name : "f", x.g->err);
+          hl_error(err, x.g->status, "sx_func_new '%s': graph error: %s", name ? name : "f", x.g->err);
           return NULL;
         }
         if (!sx_valid(x) || x.g != g) {
-          sx_err_set(err, HL_ERR_GRAPH, "sx_func_new '%s': %s '%s'[%u] is %s", name ? name : "f",
+          hl_error(err, HL_ERR_GRAPH, "sx_func_new '%s': %s '%s'[%u] is %s", name ? name : "f",
                      pass ? "output" : "input", vname(&vv[i], i, nb, sizeof nb, pass ? "o" : "i"), k,
                      sx_valid(x) ? "from another graph" : "an invalid expression");
           return NULL;
@@ -103,7 +103,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   }
   SxFunc *f = func_alloc(name, n_in, n_out);
   if (!f) {
-    sx_err_set(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
     return NULL;
   }
   uint32_t nin_tot = 0, nout_tot = 0;
@@ -147,18 +147,18 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
       if (g->node[id].op != SX_OP_SYM) {
         char pb[64];
         sx_print(in[i].x[k], pb, sizeof pb);
-        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': input '%s'[%u] must be a symbol, got %s", f->name,
+        hl_error(err, HL_ERR_INPUT, "sx_func_new '%s': input '%s'[%u] must be a symbol, got %s", f->name,
                    f->in_name[i], k, pb);
         goto fail;
       }
       if (inpos[id] != SX_NONE) {
-        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': symbol '%s' appears twice among the inputs ('%s'[%u])",
+        hl_error(err, HL_ERR_INPUT, "sx_func_new '%s': symbol '%s' appears twice among the inputs ('%s'[%u])",
                    f->name, g->symname[g->node[id].a], f->in_name[i], k);
         goto fail;
       }
       inpos[id] = ((uint32_t)i << 24) | k; /* input index (< 256) and element */
       if (i >= 256 || k >= (1u << 24)) {
-        sx_err_set(err, HL_ERR_INPUT, "sx_func_new '%s': too many inputs (at most 256 of 2^24 elements)", f->name);
+        hl_error(err, HL_ERR_INPUT, "sx_func_new '%s': too many inputs (at most 256 of 2^24 elements)", f->name);
         goto fail;
       }
     }
@@ -190,7 +190,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
           break;
         }
       }
-      sx_err_set(err, HL_ERR_REF, "sx_func_new '%s': output '%s'[%u] depends on symbol '%s', which is not an input",
+      hl_error(err, HL_ERR_REF, "sx_func_new '%s': output '%s'[%u] depends on symbol '%s', which is not an input",
                  f->name, oname, oel, g->symname[nd->a]);
       goto fail;
     }
@@ -285,7 +285,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   hl_free(user);
   return f;
 oom2:
-  sx_err_set(err, HL_ERR_NOMEM, "sx_func_new '%s': out of memory compiling the tape", f->name);
+  hl_error(err, HL_ERR_NOMEM, "sx_func_new '%s': out of memory compiling the tape", f->name);
 fail:
   hl_free(user);
   hl_free(inpos);
@@ -299,7 +299,7 @@ fail:
   hl_free(order);
   return sx_func_free(f);
 oom:
-  sx_err_set(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
+  hl_error(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
   return sx_func_free(f);
 }
 
@@ -570,7 +570,7 @@ SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, H
   *out_sx = xo;
   return g;
 oom:
-  sx_err_set(err, HL_ERR_NOMEM, "%s: out of memory expanding the function into a graph", f->name);
+  hl_error(err, HL_ERR_NOMEM, "%s: out of memory expanding the function into a graph", f->name);
   sx_graph_free(g);
   return NULL;
 }

@@ -149,9 +149,6 @@ static inline int sx_op_fused(uint32_t op) { return op >= SX_OP_MULADD && op <= 
 /* Close the shared object of generated code, if any (sx_codegen.c). */
 void sx_codegen_unload(SxFunc *f);
 
-void sx_err_set(HlError *err, int code, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
 /* Rebuild f's graph: fresh symbols for each input in a new graph, outputs by replaying the tape.
  * in_sx[i] / out_sx[i] are arena-allocated in ar. Returns the graph or NULL. */
 SxGraph *sx_func_expand(const SxFunc *f, Arena *ar, Sx ***in_sx, Sx ***out_sx, HlError *err);

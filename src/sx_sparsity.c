@@ -81,7 +81,7 @@ static int collect_block(Collector *c, uint32_t base, const uint64_t *rowbits) {
     uint32_t cap = c->cap;
     while (cap < s->nnz + add) cap = cap > UINT32_MAX / 2 ? UINT32_MAX : 2 * cap;
     uint32_t *r = hl_realloc(s->row, (size_t)cap * sizeof *r);
-    if (!r) return -1;
+    if (!r) return HL_ERR_NOMEM;
     s->row = r;
     c->cap = cap;
   }
@@ -102,7 +102,7 @@ static int collector_init(Collector *c, uint32_t nrow, uint32_t ncol) {
 /* ---- Jacobian pattern: forward sweep of dependency bits ----------------------------------- */
 SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   if (out < 0 || out >= f->n_out || in < 0 || in >= f->n_in) {
-    sx_err_set(err, HL_ERR_INPUT, "%s: no output %d or input %d", f->name, out, in);
+    hl_error(err, HL_ERR_INPUT, "%s: no output %d or input %d", f->name, out, in);
     return NULL;
   }
   uint32_t m = f->out_size[out], n = f->in_size[in];
@@ -144,7 +144,7 @@ SxCsc *sx_tape_jac_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   col.s = NULL;
 done:
   sx_csc_free(col.s);
-  if (!s) sx_err_set(err, HL_ERR_NOMEM, "%s: out of memory computing a Jacobian pattern", f->name);
+  if (!s) hl_error(err, HL_ERR_NOMEM, "%s: out of memory computing a Jacobian pattern", f->name);
   hl_free(bits);
   hl_free(w);
   return s;
@@ -153,7 +153,7 @@ done:
 /* ---- Hessian pattern: forward dependency bits, then a reverse sweep of second-order bits --- */
 SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   if (out < 0 || out >= f->n_out || in < 0 || in >= f->n_in) {
-    sx_err_set(err, HL_ERR_INPUT, "%s: no output %d or input %d", f->name, out, in);
+    hl_error(err, HL_ERR_INPUT, "%s: no output %d or input %d", f->name, out, in);
     return NULL;
   }
   uint32_t n = f->in_size[in], nt = f->ntape;
@@ -251,7 +251,7 @@ SxCsc *sx_tape_hess_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   col.s = NULL;
 done:
   sx_csc_free(col.s);
-  if (!s) sx_err_set(err, HL_ERR_NOMEM, "%s: out of memory computing a Hessian pattern", f->name);
+  if (!s) hl_error(err, HL_ERR_NOMEM, "%s: out of memory computing a Hessian pattern", f->name);
   hl_free(bits);
   hl_free(w);
   hl_free(da);
@@ -285,7 +285,7 @@ SxCsc *sx_func_hess_sparsity(const SxFunc *f, int out, int in, HlError *err) {
   if (!h) return NULL;
   SxCsc *l = lower_of(h);
   sx_csc_free(h);
-  if (!l) sx_err_set(err, HL_ERR_NOMEM, "out of memory");
+  if (!l) hl_error(err, HL_ERR_NOMEM, "out of memory");
   return l;
 }
 
@@ -306,7 +306,7 @@ static SxFunc *temp_func(uint32_t nf, const Sx *f, uint32_t nx, const Sx *x, HlE
   }
   if (no >= 0) par = hl_malloc(((size_t)no + 1) * sizeof *par);
   if (!par) {
-    sx_err_set(err, HL_ERR_NOMEM, "out of memory computing a pattern");
+    hl_error(err, HL_ERR_NOMEM, "out of memory computing a pattern");
     goto done;
   }
   for (uint32_t k = 0; k < nx; k++)
@@ -349,7 +349,7 @@ long sx_colour_columns(const SxCsc *s, uint32_t *colour) {
   if (!t || !mark) {
     sx_csc_free(t);
     hl_free(mark);
-    return -1;
+    return HL_ERR_NOMEM;
   }
   memset(mark, 0xff, ((size_t)s->ncol + 1) * sizeof *mark);
   uint32_t ncol = 0;
@@ -385,7 +385,7 @@ long sx_colour_star(const SxCsc *s, uint32_t *colour) {
     hl_free(mark);
     hl_free(cnt);
     hl_free(cstamp);
-    return -1;
+    return HL_ERR_NOMEM;
   }
   memset(mark, 0xff, ((size_t)n + 2) * sizeof *mark);
   memset(cstamp, 0xff, ((size_t)n + 2) * sizeof *cstamp);
