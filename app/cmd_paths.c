@@ -1,8 +1,7 @@
-/* path_cli.c: `hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto]
+/* cmd_paths.c: `hypoload paths MODEL.osim --coordinates FILE [-o OUT.sto]
  * [--moment-arms C1,C2,...] [--skip-unsupported-wraps]` — muscle-tendon lengths (and moment
  * arms) along a motion, in OpenSim's MuscleAnalysis layout; with `--fit C1,C2,...` also the
  * polynomial surrogates over those coordinates, a per-muscle fit report and a cache. */
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,63 +35,40 @@ static int parse_coords(const OsimModel *m, const char *arg, const char *opt, in
   return 0;
 }
 
-/* Surrogates over the --fit coordinates: model ranges, widened to 10 degrees (or 0.02 m)
- * beyond the motion where it comes closer than that to a limit; every muscle; Markdown report. */
+/* Surrogates over the --fit coordinates (path_fit_ranges, path_fit_cached) and their Markdown
+ * report. */
 static int fit_and_report(const OsimModel *m, const PathSet *ps, PathModelFk *fk,
-                          const DataTable *mot, const long *qcol, const int *coords, int nc,
-                          int samples, const char *report, const char *cache) {
+                          const PathMotion *mot, const int *coords, int nc, int samples,
+                          const char *report, const char *cache) {
   double lo[64], hi[64];
   unsigned char strat[64];
   if (nc > 64) {
     fprintf(stderr, "hypoload paths: --fit: at most 64 coordinates\n");
     return CLI_USER_ERROR;
   }
-  for (int j = 0; j < nc; j++) {
-    const OsimCoordinate *c = &m->coords[coords[j]];
-    double margin = c->motion == OSIM_MOTION_TRANSLATIONAL ? 0.02 : 10.0 * M_PI / 180.0;
-    lo[j] = c->range[0], hi[j] = c->range[1];
-    strat[j] = 1;
-    if (mot && qcol[coords[j]] >= 0) {
-      const double *x = data_table_col(mot, (size_t)qcol[coords[j]]);
-      for (size_t r = 0; r < mot->nrows; r++) {
-        if (x[r] - margin < lo[j]) lo[j] = x[r] - margin;
-        if (x[r] + margin > hi[j]) hi[j] = x[r] + margin;
-      }
-    }
-  }
+  path_fit_ranges(m, mot, nc, coords, lo, hi);
+  for (int j = 0; j < nc; j++) strat[j] = 1;
   double *q0 = hl_malloc(sizeof(double) * (size_t)m->ncoords);
   PathSurrogate *sur = hl_calloc((size_t)m->nmuscles, sizeof *sur);
-  int *mus = hl_malloc(sizeof(int) * (size_t)m->nmuscles);
   int rc = CLI_INTERNAL_ERROR;
-  char msg[640];
-  if (!q0 || !sur || !mus) {
+  if (!q0 || !sur) {
     fprintf(stderr, "hypoload paths: out of memory\n");
     goto done;
   }
   for (int c = 0; c < m->ncoords; c++) q0[c] = m->coords[c].default_value;
-  for (int k = 0; k < m->nmuscles; k++) mus[k] = k;
   PathFitSpec spec = {.n_coords = nc, .coords = coords, .lo = lo, .hi = hi, .stratified = strat,
                       .n_samples = samples, .seed = 1, .poly = path_poly_default_options()};
-  uint64_t key = 0;
-  int loaded = 1;
-  if (cache) {
-    if (path_fit_key(m, &spec, q0, &key, msg, sizeof msg) != 0) {
-      fprintf(stderr, "%s\n", msg);
-      rc = CLI_USER_ERROR;
-      goto done;
-    }
-    loaded = path_surrogates_load(cache, key, m, m->nmuscles, sur, msg, sizeof msg);
-    if (loaded < 0) fprintf(stderr, "hypoload paths: warning: %s; fitting again\n", msg);
+  PathFitCacheInfo info;
+  HlError e = {0};
+  int st = path_fit_cached(ps, path_model_fk, fk, q0, &spec, cache, sur, &info, &e);
+  if (info.load_error.code < 0)
+    fprintf(stderr, "hypoload paths: warning: %s; fitting again\n", info.load_error.msg);
+  if (st != 0) {
+    fprintf(stderr, "%s\n", e.msg);
+    rc = CLI_USER_ERROR;
+    goto done;
   }
-  if (loaded != 0) {
-    if (path_fit_model(ps, path_model_fk, fk, q0, &spec, m->nmuscles, mus, NULL, sur, msg, sizeof msg) != 0) {
-      fprintf(stderr, "%s\n", msg);
-      rc = CLI_USER_ERROR;
-      goto done;
-    }
-    if (cache && path_surrogates_save(cache, key, m, m->nmuscles, sur, msg, sizeof msg) != 0)
-      fprintf(stderr, "hypoload paths: warning: %s\n", msg);
-  }
+  if (info.save_error.code < 0) fprintf(stderr, "hypoload paths: warning: %s\n", info.save_error.msg);
   FILE *f = fopen(report, "w");
   if (!f) {
     fprintf(stderr, "hypoload paths: cannot write %s\n", report);
@@ -101,14 +77,14 @@ static int fit_and_report(const OsimModel *m, const PathSet *ps, PathModelFk *fk
   }
   fprintf(f, "# Polynomial surrogates of %s\n\n%d poses over", m->file, samples);
   for (int j = 0; j < nc; j++) fprintf(f, " %s [%.4g, %.4g]", m->coords[coords[j]].name, lo[j], hi[j]);
-  fprintf(f, "%s.\nErrors on the fitting poses; thresholds 3 mm RMS (FORMULATION.md 5.3).\n\n", loaded == 0 ? " (from the cache)" : "");
+  fprintf(f, "%s.\nErrors on the fitting poses; thresholds 3 mm RMS (FORMULATION.md 5.3).\n\n", info.from_cache ? " (from the cache)" : "");
   fprintf(f, "| muscle | coordinates | order | RMS length (mm) | max length (mm) | worst RMS moment arm (mm) | max moment arm (mm) | status |\n");
   fprintf(f, "|---|---|---|---|---|---|---|---|\n");
   int unmet = 0, none = 0;
   for (int k = 0; k < m->nmuscles; k++) {
     const PathSurrogate *o = &sur[k];
     fprintf(f, "| %s | ", m->muscles[k].name);
-    if (o->status == 2) {
+    if (o->status == PATH_SURROGATE_NONE) {
       fprintf(f, "none | | | | | | spans none |\n");
       none++;
       continue;
@@ -120,15 +96,15 @@ static int fit_and_report(const OsimModel *m, const PathSet *ps, PathModelFk *fk
       md = md > o->fit.max_arm[u] ? md : o->fit.max_arm[u];
     }
     fprintf(f, " | %d | %.3f | %.3f | %.3f | %.3f | %s |\n", o->fit.order, 1e3 * o->fit.rms_length,
-            1e3 * o->fit.max_length, 1e3 * rd, 1e3 * md, o->status ? "above threshold" : "ok");
-    unmet += o->status == 1;
+            1e3 * o->fit.max_length, 1e3 * rd, 1e3 * md, o->status != PATH_SURROGATE_OK ? "above threshold" : "ok");
+    unmet += o->status == PATH_SURROGATE_UNMET;
   }
   fclose(f);
   fprintf(stderr, "hypoload paths: %d muscles fitted (%d above the thresholds at order 9, %d spanning none); report %s\n",
           m->nmuscles - none, unmet, none, report);
   rc = CLI_OK;
 done:
-  hl_free(q0), hl_free(sur), hl_free(mus);
+  hl_free(q0), hl_free(sur);
   return rc;
 }
 
@@ -182,10 +158,11 @@ int cli_paths(int argc, char **argv) {
   HlError de = {0};
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
-  char msg[640];
+  HlError pe = {0};
   int *arm_coords = NULL, narm = 0;
   long *qcol = NULL;
-  double *q = NULL, *work = NULL, *l = NULL, *arm = NULL;
+  const double **qv = NULL;
+  double *l = NULL, *arm = NULL;
   DataTable **arm_tabs = NULL;
   if (osim_read_file(model_path, &m, &oe) != 0) {
     fprintf(stderr, "%s\n", oe.msg);
@@ -196,13 +173,13 @@ int cli_paths(int argc, char **argv) {
     goto done;
   }
   int skipped = 0;
-  if (path_set_new(m, flags, &ps, &skipped, msg, sizeof msg) != 0) {
-    fprintf(stderr, "%s\n", msg);
+  if (path_set_new(m, flags, &ps, &skipped, &pe) != 0) {
+    fprintf(stderr, "%s\n", pe.msg);
     goto done;
   }
   if (skipped) fprintf(stderr, "hypoload paths: warning: %d unsupported wrap object reference%s ignored\n", skipped, skipped == 1 ? "" : "s");
-  if (path_model_fk_new(m, &fk, msg, sizeof msg) != 0) {
-    fprintf(stderr, "%s\n", msg);
+  if (path_model_fk_new(m, &fk, &pe) != 0) {
+    fprintf(stderr, "%s\n", pe.msg);
     goto done;
   }
   /* moment-arm coordinates */
@@ -210,16 +187,15 @@ int cli_paths(int argc, char **argv) {
   if (!arm_coords) goto oom;
   if (arms_arg && parse_coords(m, arms_arg, "--moment-arms", arm_coords, &narm) != 0) goto done;
   qcol = hl_malloc(sizeof(long) * (size_t)(m->ncoords ? m->ncoords : 1));
-  q = hl_malloc(sizeof(double) * (size_t)(m->ncoords ? m->ncoords : 1));
-  work = hl_malloc(sizeof(double) * path_force_work(ps)); /* >= path_eval_work */
-  l = hl_malloc(sizeof(double) * (size_t)(m->nmuscles ? m->nmuscles : 1));
-  arm = hl_malloc(sizeof(double) * (size_t)(m->nmuscles ? m->nmuscles : 1) * (size_t)(narm ? narm : 1));
-  if (!qcol || !q || !work || !l || !arm) goto oom;
+  qv = hl_calloc((size_t)(m->ncoords ? m->ncoords : 1), sizeof *qv);
+  if (!qcol || !qv) goto oom;
   int missing = 0;
   for (int c = 0; c < m->ncoords; c++) {
     qcol[c] = mot ? find_coord_column(mot, m, c) : -1;
     if (qcol[c] < 0 && m->coords[c].motion != OSIM_MOTION_COUPLED) missing++;
+    if (qcol[c] >= 0) qv[c] = data_table_col(mot, (size_t)qcol[c]);
   }
+  PathMotion pm = {.name = motion, .n_frames = mot ? mot->nrows : 0, .time = mot ? mot->time : NULL, .q = qv};
   if (fit_arg) {
     int *fc = hl_malloc(sizeof(int) * (size_t)(m->ncoords ? m->ncoords : 1)), nfc = 0;
     if (!fc) goto oom;
@@ -227,36 +203,39 @@ int cli_paths(int argc, char **argv) {
       hl_free(fc);
       goto done;
     }
-    rc = fit_and_report(m, ps, fk, mot, qcol, fc, nfc, samples, report, cache);
+    rc = fit_and_report(m, ps, fk, mot ? &pm : NULL, fc, nfc, samples, report, cache);
     hl_free(fc);
     if (rc != CLI_OK || !mot) goto done;
     rc = CLI_USER_ERROR;
   }
   if (missing && mot) fprintf(stderr, "hypoload paths: note: %d coordinate%s not in %s kept at default values\n", missing, missing == 1 ? "" : "s", motion);
-  const char **names = hl_malloc(sizeof(char *) * (size_t)(m->nmuscles ? m->nmuscles : 1));
+  const size_t nm = (size_t)m->nmuscles;
+  l = hl_malloc(sizeof(double) * (mot->nrows * nm + 1));
+  arm = hl_malloc(sizeof(double) * (mot->nrows * nm * (size_t)narm + 1));
+  if (!l || !arm) goto oom;
+  int st = path_eval_motion(ps, path_model_fk, fk, &pm, narm, arm_coords, path_forces, l, arm, &pe);
+  if (st == HL_ERR_NOMEM) goto oom;
+  if (st != 0) {
+    fprintf(stderr, "%s\n", pe.msg);
+    goto done;
+  }
+  const char **names = hl_malloc(sizeof(char *) * (nm ? nm : 1));
   if (!names) goto oom;
-  for (int k = 0; k < m->nmuscles; k++) names[k] = m->muscles[k].name;
-  res = data_table_new(mot->nrows, (size_t)m->nmuscles, names, NULL);
+  for (size_t k = 0; k < nm; k++) names[k] = m->muscles[k].name;
+  res = data_table_new(mot->nrows, nm, names, NULL);
   arm_tabs = hl_calloc((size_t)(narm ? narm : 1), sizeof *arm_tabs);
-  for (int a = 0; a < narm && arm_tabs; a++) arm_tabs[a] = data_table_new(mot->nrows, (size_t)m->nmuscles, names, NULL);
+  for (int a = 0; a < narm && arm_tabs; a++) arm_tabs[a] = data_table_new(mot->nrows, nm, names, NULL);
   hl_free(names);
   if (!res || !arm_tabs) goto oom;
+  for (int a = 0; a < narm; a++)
+    if (!arm_tabs[a]) goto oom;
   res->title = "Length";
   for (size_t r = 0; r < mot->nrows; r++) {
-    for (int c = 0; c < m->ncoords; c++)
-      q[c] = qcol[c] >= 0 ? data_table_col(mot, (size_t)qcol[c])[r] : m->coords[c].default_value;
-    path_apply_couplers(m, q);
-    if ((path_forces && narm ? path_eval_forces(ps, path_model_fk, fk, q, narm, arm_coords, l, arm, work, msg, sizeof msg)
-                             : path_eval_all(ps, path_model_fk, fk, q, narm, arm_coords, l, narm ? arm : NULL, NULL, NULL,
-                                             work, msg, sizeof msg)) != 0) {
-      fprintf(stderr, "%s (time %g s in %s)\n", msg, mot->time[r], motion);
-      goto done;
-    }
     res->time[r] = mot->time[r];
-    for (int k = 0; k < m->nmuscles; k++) data_table_col(res, (size_t)k)[r] = l[k];
+    for (size_t k = 0; k < nm; k++) data_table_col(res, k)[r] = l[r * nm + k];
     for (int a = 0; a < narm; a++) {
       arm_tabs[a]->time[r] = mot->time[r];
-      for (int k = 0; k < m->nmuscles; k++) data_table_col(arm_tabs[a], (size_t)k)[r] = arm[(size_t)k * narm + a];
+      for (size_t k = 0; k < nm; k++) data_table_col(arm_tabs[a], k)[r] = arm[(r * nm + k) * (size_t)narm + (size_t)a];
     }
   }
   if (data_table_write(res, out, 0, &de) != 0) {
@@ -287,7 +266,7 @@ done:
   hl_free(arm_tabs);
   data_table_free(res);
   data_table_free(mot);
-  hl_free(arm_coords), hl_free(qcol), hl_free(q), hl_free(work), hl_free(l), hl_free(arm);
+  hl_free(arm_coords), hl_free(qcol), hl_free(qv), hl_free(l), hl_free(arm);
   path_model_fk_free(fk);
   path_set_free(ps);
   osim_free(m);

@@ -19,7 +19,7 @@ static const double fv_e1 = -0.31832343689912745, fv_e2 = -8.14915604347525,
 
 int muscle_params_make(const char *name, double f_max, double l_opt, double l_slack,
                        double alpha_opt, double max_contraction_velocity, double k_tendon,
-                       MuscleParams *p, char *msg, size_t msglen) {
+                       MuscleParams *p, HlError *err) {
   const char *bad = NULL;
   double val = 0;
   if (!(f_max > 0)) bad = "max_isometric_force", val = f_max;
@@ -29,9 +29,8 @@ int muscle_params_make(const char *name, double f_max, double l_opt, double l_sl
   else if (!isfinite(max_contraction_velocity)) bad = "max_contraction_velocity", val = max_contraction_velocity;
   else if (!isfinite(k_tendon)) bad = "tendon stiffness", val = k_tendon;
   if (bad) {
-    snprintf(msg, msglen, "muscle '%s': %s = %g (expected %s)", name ? name : "?", bad, val,
-             bad[0] == 'p' ? "an angle in [0, pi/2) rad" : "a positive finite value");
-    return -1;
+    return hl_error(err, HL_ERR_INPUT, "muscle '%s': %s = %g (expected %s)", name ? name : "?", bad,
+                    val, bad[0] == 'p' ? "an angle in [0, pi/2) rad" : "a positive finite value");
   }
   double vm = max_contraction_velocity > 0 ? max_contraction_velocity : MUSCLE_V_MAX_PER_L_OPT;
   p->f_max = f_max;

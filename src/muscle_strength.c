@@ -81,29 +81,28 @@ double muscle_volume_fraction(int group) {
 
 int muscle_strength_scale(int n, const char *const *names, const double *f_max_generic,
                           const double *l_opt, double height, double mass, double specific_tension,
-                          double *volume, double *f_max, double *effort_weight, char *msg,
-                          size_t msglen) {
+                          double *volume, double *f_max, double *effort_weight, HlError *err) {
   if (!(height > 0) || !(mass > 0) || !(specific_tension > 0)) {
-    snprintf(msg, msglen,
-             "strength scaling: height %g m, mass %g kg and specific tension %g N/cm^2 must be positive",
-             height, mass, specific_tension);
-    return -1;
+    return hl_error(
+        err, HL_ERR_INPUT,
+        "strength scaling: height %g m, mass %g kg and specific tension %g N/cm^2 must be positive",
+        height, mass, specific_tension);
   }
   double v_tot = muscle_volume_total(height, mass);
   double sum_v = 0;
   for (int j = 0; j < n; j++) {
     int g = muscle_volume_group(names[j]);
     if (g < 0) {
-      snprintf(msg, msglen,
-               "strength scaling: muscle '%s' has no Handsfield volume fraction "
-               "(expected a Rajagopal-style name such as recfem_r)", names[j]);
-      return -1;
+      return hl_error(err, HL_ERR_REF,
+                      "strength scaling: muscle '%s' has no Handsfield volume fraction "
+                      "(expected a Rajagopal-style name such as recfem_r)",
+                      names[j]);
     }
     if (!(f_max_generic[j] > 0) || !(l_opt[j] > 0)) {
-      snprintf(msg, msglen,
-               "strength scaling: muscle '%s' needs positive max_isometric_force and "
-               "optimal_fiber_length (got %g N, %g m)", names[j], f_max_generic[j], l_opt[j]);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT,
+                      "strength scaling: muscle '%s' needs positive max_isometric_force and "
+                      "optimal_fiber_length (got %g N, %g m)",
+                      names[j], f_max_generic[j], l_opt[j]);
     }
     /* Share of the group: this muscle's generic F_M0 over the group's on the same side. */
     char side;

@@ -404,10 +404,10 @@ static void unfinalize(NlpProblem *P) {
   }
 }
 
-int nlp_finalize(NlpProblem *P, char *err, size_t errlen) {
+int nlp_finalize(NlpProblem *P, HlError *err) {
   if (P->finalized) return 0;
   unfinalize(P);
-  int rc = -1;
+  int rc = HL_ERR_INTERNAL;
   int max_in = 1, max_out = 1, max_jac = 1, max_hess = 1;
   EntryList J = {0}, G = {0}, H = {0};
   /* per-block offsets into the shared lists */
@@ -422,7 +422,7 @@ int nlp_finalize(NlpProblem *P, char *err, size_t errlen) {
   P->row_inst = hl_malloc(sizeof(int) * ((size_t)P->m + 1));
   P->row_out = hl_malloc(sizeof(int) * ((size_t)P->m + 1));
   if (!jst || !gst || !hst || !P->row_blk || !P->row_inst || !P->row_out) {
-    snprintf(err, errlen, "nlp: out of memory building the problem");
+    rc = hl_error(err, HL_ERR_NOMEM, "nlp: out of memory building the problem");
     goto done;
   }
   for (int r = 0; r < P->m; r++) P->row_blk[r] = -1;
@@ -441,18 +441,18 @@ int nlp_finalize(NlpProblem *P, char *err, size_t errlen) {
       const int *ptr = B->ptr + (size_t)k * (f->n_in + 1);
       for (int a = ptr[0]; a < ptr[f->n_in]; a++)
         if (B->var[a] < 0 || B->var[a] >= P->n) {
-          snprintf(err, errlen,
-                   "nlp: block '%s' instance %d refers to variable %d (the problem has %d)",
-                   B->name, k, B->var[a], P->n);
+          rc = hl_error(err, HL_ERR_INPUT,
+                        "nlp: block '%s' instance %d refers to variable %d (the problem has %d)",
+                        B->name, k, B->var[a], P->n);
           goto done;
         }
       for (int i = 0; i < f->n_out; i++) {
         if (B->out_row[i] < 0) continue;
         int r = B->row0[k] + B->out_row[i];
         if (r < 0 || r >= P->m) {
-          snprintf(err, errlen,
-                   "nlp: block '%s' instance %d output %d goes to row %d (the problem has %d)",
-                   B->name, k, i, r, P->m);
+          rc = hl_error(err, HL_ERR_INPUT,
+                        "nlp: block '%s' instance %d output %d goes to row %d (the problem has %d)",
+                        B->name, k, i, r, P->m);
           goto done;
         }
         if (P->row_blk[r] < 0) {
@@ -500,7 +500,7 @@ int nlp_finalize(NlpProblem *P, char *err, size_t errlen) {
   }
   for (int r = 0; r < P->m; r++)
     if (P->row_blk[r] < 0) {
-      snprintf(err, errlen, "nlp: constraint row %d is produced by no block", r);
+      rc = hl_error(err, HL_ERR_INPUT, "nlp: constraint row %d is produced by no block", r);
       goto done;
     }
   P->jac_nnz = number_keys(&J, n, &P->jac_row, &P->jac_col);
@@ -553,10 +553,10 @@ int nlp_finalize(NlpProblem *P, char *err, size_t errlen) {
   P->hv = hl_malloc(sizeof(double) * (size_t)max_hess);
   if (!P->w || !P->out || !P->lv || !P->jv || !P->hv) goto oom;
   P->finalized = 1;
-  rc = 0;
+  rc = HL_OK;
   goto done;
 oom:
-  snprintf(err, errlen, "nlp: out of memory building the problem's sparsity");
+  rc = hl_error(err, HL_ERR_NOMEM, "nlp: out of memory building the problem's sparsity");
 done:
   entry_free(&J);
   entry_free(&G);

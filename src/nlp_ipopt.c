@@ -125,9 +125,8 @@ static int is_int_option(const char *k) {
   return 0;
 }
 
-/* Sets one option; returns 0 or -1 with a message. */
-static int set_option(IpoptProblem ip, const char *key, const char *val, char *err,
-                      size_t errlen) {
+/* Sets one option; returns 0 or HL_ERR_INPUT with a message. */
+static int set_option(IpoptProblem ip, const char *key, const char *val, HlError *err) {
   char *end;
   errno = 0;
   double d = strtod(val, &end);
@@ -135,8 +134,8 @@ static int set_option(IpoptProblem ip, const char *key, const char *val, char *e
   Bool r;
   if (numeric && is_int_option(key)) {
     if (d != floor(d) || fabs(d) > 2e9) {
-      snprintf(err, errlen, "ipopt option '%s' expects an integer, got '%s'", key, val);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT, "ipopt option '%s' expects an integer, got '%s'", key,
+                      val);
     }
     r = AddIpoptIntOption(ip, (char *)key, (Int)d);
   } else if (numeric) {
@@ -145,9 +144,8 @@ static int set_option(IpoptProblem ip, const char *key, const char *val, char *e
     r = AddIpoptStrOption(ip, (char *)key, (char *)val);
   }
   if (!r) {
-    snprintf(err, errlen, "ipopt rejected option '%s' = '%s' (unknown name or invalid value)",
-             key, val);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT,
+                    "ipopt rejected option '%s' = '%s' (unknown name or invalid value)", key, val);
   }
   return 0;
 }
@@ -187,7 +185,7 @@ static int map_status(enum ApplicationReturnStatus s, int stop) {
 }
 
 int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
-  char err[400] = "";
+  HlError err = {0};
   double t0 = nlp_now(), c0 = nlp_cpu_now();
   res->status = NLP_INVALID;
   res->iter = 0;
@@ -198,8 +196,8 @@ int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
     snprintf(res->message, sizeof res->message, "ipopt: no initial guess (res->z is NULL)");
     return res->status;
   }
-  if (nlp_finalize(P, err, sizeof err)) {
-    snprintf(res->message, sizeof res->message, "%s", err);
+  if (nlp_finalize(P, &err)) {
+    snprintf(res->message, sizeof res->message, "%.399s", err.msg); /* 399: as before */
     return res->status;
   }
   int n = nlp_n(P), m = nlp_m(P);
@@ -219,10 +217,10 @@ int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
   if (!c.hess_ok) AddIpoptStrOption(ip, "hessian_approximation", "limited-memory");
   for (int i = 0; opt && i < opt->n_options; i++) {
     if (!opt->options[i].key || !opt->options[i].value ||
-        set_option(ip, opt->options[i].key, opt->options[i].value, err, sizeof err)) {
-      if (!*err) snprintf(err, sizeof err, "ipopt: option %d has no key or value", i);
+        set_option(ip, opt->options[i].key, opt->options[i].value, &err)) {
+      if (!err.msg[0]) hl_error(&err, HL_ERR_INPUT, "ipopt: option %d has no key or value", i);
       FreeIpoptProblem(ip);
-      snprintf(res->message, sizeof res->message, "%s", err);
+      snprintf(res->message, sizeof res->message, "%.399s", err.msg); /* 399: as before */
       return res->status;
     }
   }

@@ -99,7 +99,7 @@ static double num_option(const NlpSolveOptions *opt, const char *key, double dfl
 
 int nlp_solve_nlopt(NlpProblem *P, const char *algorithm, const NlpSolveOptions *opt,
                     NlpResult *res) {
-  char err[400] = "";
+  HlError err = {0};
   double t0 = nlp_now(), c0 = nlp_cpu_now();
   res->status = NLP_INVALID;
   res->iter = 0;
@@ -109,8 +109,8 @@ int nlp_solve_nlopt(NlpProblem *P, const char *algorithm, const NlpSolveOptions 
     snprintf(res->message, sizeof res->message, "nlopt: no initial guess (res->z is NULL)");
     return res->status;
   }
-  if (nlp_finalize(P, err, sizeof err)) {
-    snprintf(res->message, sizeof res->message, "%s", err);
+  if (nlp_finalize(P, &err)) {
+    snprintf(res->message, sizeof res->message, "%.399s", err.msg); /* 399: as before */
     return res->status;
   }
   nlopt_algorithm alg;

@@ -65,13 +65,12 @@ static int csc_triplets(const SxCsc *s, int **r, int **c) {
   return 0;
 }
 
-NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_out,
-                      const Sx *out, int want_hess, const char *const *out_names, char *err,
-                      size_t errlen) {
+NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_out, const Sx *out,
+                      int want_hess, const char *const *out_names, HlError *err) {
   HlError se = {0};
   NlpSxFn *c = hl_calloc(1, sizeof *c);
   if (!c) {
-    snprintf(err, errlen, "nlp: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "nlp: out of memory");
     return NULL;
   }
   c->fn.n_in = (int)n_in;
@@ -119,25 +118,23 @@ NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_
   c->fn.out_names = (const char *const *)c->names;
   return c;
 sxfail:
-  snprintf(err, errlen, "nlp: building '%s' from expressions failed: %s", name ? name : "nlpfn",
+  hl_error(err, se.code < 0 ? se.code : HL_ERR_INTERNAL,
+           "nlp: building '%s' from expressions failed: %s", name ? name : "nlpfn",
            se.msg[0] ? se.msg : hl_status_message(se.code));
   return nlp_sxfn_free(c);
 oom:
-  snprintf(err, errlen, "nlp: out of memory compiling '%s'", name ? name : "nlpfn");
+  hl_error(err, HL_ERR_NOMEM, "nlp: out of memory compiling '%s'", name ? name : "nlpfn");
   return nlp_sxfn_free(c);
 }
 
-int nlp_sxfn_compile(NlpSxFn *c, const SxCodegenOpts *opts, char *err, size_t errlen) {
+int nlp_sxfn_compile(NlpSxFn *c, const SxCodegenOpts *opts, HlError *err) {
   HlError se = {0};
   SxFunc *fs[3] = {c->f, c->J, c->H};
   int worst = 0;
   for (int i = 0; i < 3; i++) {
     if (!fs[i]) continue;
     int rc = sx_func_compile(fs[i], opts, &se);
-    if (rc < 0) {
-      snprintf(err, errlen, "nlp: code generation failed: %s", se.msg);
-      return rc;
-    }
+    if (rc < 0) { return hl_error(err, rc, "nlp: code generation failed: %s", se.msg); }
     if (rc > worst) worst = rc;
   }
   return worst;
@@ -146,7 +143,7 @@ int nlp_sxfn_compile(NlpSxFn *c, const SxCodegenOpts *opts, char *err, size_t er
 static void free_sxfn(void *p) { nlp_sxfn_free(p); }
 
 NlpProblem *nlp_from_sx(uint32_t nx, const Sx *x, uint32_t np, const Sx *p, const double *pval,
-                        Sx f, uint32_t ng, const Sx *g, char *err, size_t errlen) {
+                        Sx f, uint32_t ng, const Sx *g, HlError *err) {
   uint32_t nin = nx + np;
   Sx *in = hl_malloc(sizeof(Sx) * (nin + 1));
   Sx *out = hl_malloc(sizeof(Sx) * (ng + 2));
@@ -158,7 +155,7 @@ NlpProblem *nlp_from_sx(uint32_t nx, const Sx *x, uint32_t np, const Sx *p, cons
   NlpProblem *P = NULL;
   NlpSxFn *fn = NULL;
   if (!in || !out || !rows || !ptr || !var || !coef || !b) {
-    snprintf(err, errlen, "nlp: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "nlp: out of memory");
     goto done;
   }
   for (uint32_t i = 0; i < nx; i++) in[i] = x[i];
@@ -169,11 +166,11 @@ NlpProblem *nlp_from_sx(uint32_t nx, const Sx *x, uint32_t np, const Sx *p, cons
     out[r + 1] = g[r];
     rows[r + 1] = (int)r;
   }
-  fn = nlp_sxfn_new("nlp", nin, in, ng + 1, out, 1, NULL, err, errlen);
+  fn = nlp_sxfn_new("nlp", nin, in, ng + 1, out, 1, NULL, err);
   if (!fn) goto done;
   P = nlp_new((int)nx, (int)ng);
   if (!P || nlp_own(P, fn, free_sxfn)) {
-    snprintf(err, errlen, "nlp: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "nlp: out of memory");
     nlp_sxfn_free(fn);
     P = nlp_free(P);
     goto done;
@@ -188,7 +185,7 @@ NlpProblem *nlp_from_sx(uint32_t nx, const Sx *x, uint32_t np, const Sx *p, cons
   for (uint32_t j = 0; j < np; j++) b[nx + j] = pval ? pval[j] : 0;
   NlpInMap map = {b, ptr, var, coef};
   if (blk < 0 || nlp_add_instance(P, blk, 0, 1.0, &map, -1)) {
-    snprintf(err, errlen, "nlp: could not assemble the problem");
+    hl_error(err, HL_ERR_INTERNAL, "nlp: could not assemble the problem");
     P = nlp_free(P);
   }
 done:

@@ -52,10 +52,10 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
   c.pv = s->p;
   memcpy(y, s->x, sizeof(double) * (size_t)nx);
   OdeSpec sp = {.n = nx, .rhs = sim_rhs, .ud = &c, .rtol = 1e-10, .atol = 1e-10};
-  char err[300];
-  OdeSolver *ode = ode_new(&sp, s->t0, y, err, sizeof err);
+  HlError err = {0};
+  OdeSolver *ode = ode_new(&sp, s->t0, y, &err);
   if (!ode) {
-    ocp_fail(O, "ocp: %s", err);
+    ocp_fail(O, "ocp: %s", err.msg);
     goto done;
   }
   double dev = 0, h = (s->tf - s->t0) / O->N;

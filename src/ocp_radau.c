@@ -263,7 +263,7 @@ static void cont_free(void *p) {
  * constraints and mesh-point cost), Radau-quadrature cost, end-point function. */
 static int build_functions(OcpProblem *O) {
   int nx = O->nx, nw = NW(O);
-  char err[300];
+  HlError err = {0};
   Sx *w = hl_malloc(sizeof(Sx) * (size_t)nw);
   Sx *xdv = hl_malloc(sizeof(Sx) * (size_t)nx);
   Sx *res = hl_malloc(sizeof(Sx) * (size_t)(nx + O->m_path + 2));
@@ -295,10 +295,9 @@ static int build_functions(OcpProblem *O) {
     }
   }
   for (int i = 0; i < nx; i++) names[i] = O->x_names[i];
-  O->f_coll = nlp_sxfn_new("collocation", (uint32_t)nw, w, (uint32_t)nx, res, 1, names, err,
-                           sizeof err);
+  O->f_coll = nlp_sxfn_new("collocation", (uint32_t)nw, w, (uint32_t)nx, res, 1, names, &err);
   if (!O->f_coll) {
-    ocp_fail(O, "ocp: dynamics: %s", err);
+    ocp_fail(O, "ocp: dynamics: %s", err.msg);
     goto done;
   }
   /* mesh function: path constraints (xdot substituted) and h*L when the quadrature is MESH */
@@ -325,18 +324,17 @@ static int build_functions(OcpProblem *O) {
     names[nm++] = "lagrange";
   }
   if (nm > 0) {
-    O->f_mesh = nlp_sxfn_new("mesh", (uint32_t)nw, w, (uint32_t)nm, res, 1, names, err,
-                             sizeof err);
+    O->f_mesh = nlp_sxfn_new("mesh", (uint32_t)nw, w, (uint32_t)nm, res, 1, names, &err);
     if (!O->f_mesh) {
-      ocp_fail(O, "ocp: path constraints: %s", err);
+      ocp_fail(O, "ocp: path constraints: %s", err.msg);
       goto done;
     }
   }
   if (O->has_L && O->quad == OCP_QUAD_RADAU) {
     names[0] = "lagrange";
-    O->f_quad = nlp_sxfn_new("quadrature", (uint32_t)nw, w, 1, &hL, 1, names, err, sizeof err);
+    O->f_quad = nlp_sxfn_new("quadrature", (uint32_t)nw, w, 1, &hL, 1, names, &err);
     if (!O->f_quad) {
-      ocp_fail(O, "ocp: Lagrange cost: %s", err);
+      ocp_fail(O, "ocp: Lagrange cost: %s", err.msg);
       goto done;
     }
   }
@@ -358,9 +356,9 @@ static int build_functions(OcpProblem *O) {
     for (int i = 0; i < O->np; i++) ep[2 * nx + i] = O->p[i];
     ep[2 * nx + O->np] = O->tf;
     O->f_bnd = nlp_sxfn_new("endpoint", (uint32_t)(2 * nx + O->np + 1), ep, (uint32_t)ne, eo, 1,
-                            names, err, sizeof err);
+                            names, &err);
     if (!O->f_bnd) {
-      ocp_fail(O, "ocp: end-point terms: %s", err);
+      ocp_fail(O, "ocp: end-point terms: %s", err.msg);
       goto done;
     }
   }
@@ -619,9 +617,9 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
     if (nlp_add_instance(P, O->blk_bnd, N * rpi, objw, &bm, -1)) goto add_fail;
   }
   /* names of variables for messages: "q0 at point 7" */
-  char err[300];
-  if (nlp_finalize(P, err, sizeof err)) {
-    ocp_fail(O, "ocp: %s", err);
+  HlError err = {0};
+  if (nlp_finalize(P, &err)) {
+    ocp_fail(O, "ocp: %s", err.msg);
     goto done;
   }
   rc = 0;
@@ -644,13 +642,13 @@ int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts) {
   double t0 = nlp_now();
   NlpSxFn *fs[4] = {O->f_coll, O->f_mesh, O->f_quad, O->f_bnd};
   int worst = 0;
-  char err[300];
+  HlError err = {0};
   for (int i = 0; i < 4; i++) {
     if (!fs[i]) continue;
-    int rc = nlp_sxfn_compile(fs[i], opts, err, sizeof err);
+    int rc = nlp_sxfn_compile(fs[i], opts, &err);
     if (rc < 0) {
       O->build_s += nlp_now() - t0;
-      return ocp_fail(O, "ocp: %s", err);
+      return ocp_fail(O, "ocp: %s", err.msg);
     }
     if (rc > worst) worst = rc;
   }

@@ -106,11 +106,11 @@ OdeSolver *ode_free(OdeSolver *s) {
   return NULL;
 }
 
-OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, size_t errlen) {
+OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, HlError *err) {
   if (!spec || spec->n < 1 || !spec->rhs || !y0 || (spec->n_roots > 0 && !spec->roots) ||
       spec->n_roots < 0 || (spec->method != ODE_BDF && spec->method != ODE_ADAMS) ||
       spec->rtol < 0 || spec->atol < 0 || !isfinite(t0)) {
-    snprintf(err, errlen,
+    hl_error(err, HL_ERR_INPUT,
              "ode: invalid problem (expected n >= 1, a right-hand side, an initial state, root "
              "functions when n_roots > 0, method BDF or Adams, tolerances >= 0)");
     return NULL;
@@ -124,23 +124,24 @@ OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, 
     for (int e = 0; !bad && e < spec->jac_nnz; e++)
       if (spec->jac_row[e] < 0 || spec->jac_row[e] >= spec->n) bad = 1;
     if (bad) {
-      snprintf(err, errlen, "ode: KLU needs BDF and a sparse Jacobian (callback, colptr[n+1] from "
-                            "0 to nnz, rows in 0..n-1)");
+      hl_error(err, HL_ERR_INPUT,
+               "ode: KLU needs BDF and a sparse Jacobian (callback, colptr[n+1] from "
+               "0 to nnz, rows in 0..n-1)");
       return NULL;
     }
   } else if (spec->linsol != ODE_DENSE) {
-    snprintf(err, errlen, "ode: unknown linear solver %d (expected ODE_DENSE or ODE_KLU)",
+    hl_error(err, HL_ERR_INPUT, "ode: unknown linear solver %d (expected ODE_DENSE or ODE_KLU)",
              spec->linsol);
     return NULL;
   }
   for (int i = 0; i < spec->n; i++)
     if (!isfinite(y0[i])) {
-      snprintf(err, errlen, "ode: initial state y0[%d] is not finite", i);
+      hl_error(err, HL_ERR_INPUT, "ode: initial state y0[%d] is not finite", i);
       return NULL;
     }
   OdeSolver *s = hl_calloc(1, sizeof *s);
   if (!s) {
-    snprintf(err, errlen, "ode: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "ode: out of memory");
     return NULL;
   }
   s->spec = *spec;
@@ -202,10 +203,10 @@ OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, 
   if (spec->init_step > 0) CVodeSetInitStep(s->mem, spec->init_step);
   return s;
 oom:
-  snprintf(err, errlen, "ode: out of memory creating the CVODES solver");
+  hl_error(err, HL_ERR_NOMEM, "ode: out of memory creating the CVODES solver");
   return ode_free(s);
 fail:
-  snprintf(err, errlen, "ode: CVODES setup failed: %s", s->msg);
+  hl_error(err, HL_ERR_SOLVER, "ode: CVODES setup failed: %s", s->msg);
   return ode_free(s);
 }
 

@@ -65,11 +65,11 @@ static int roots(double t, const double *y, double *gv, void *ud) {
 }
 
 OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, const Sx *p,
-                  uint32_t n_roots, const Sx *rts, char *err, size_t errlen) {
+                  uint32_t n_roots, const Sx *rts, HlError *err) {
   HlError se = {0};
   OdeSx *s = hl_calloc(1, sizeof *s);
   if (!s) {
-    snprintf(err, errlen, "ode: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "ode: out of memory");
     return NULL;
   }
   s->n = n;
@@ -94,20 +94,21 @@ OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, co
   s->jv = hl_malloc(sizeof(double) * ((size_t)(s->jp ? s->jp->nnz : 0) + 1));
   s->p = hl_calloc((size_t)np + 1, sizeof(double));
   if (!s->w || !s->jv || !s->p || !s->jp) {
-    snprintf(err, errlen, "ode: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "ode: out of memory");
     return ode_sx_free(s);
   }
   s->colptr = hl_malloc(sizeof(int) * ((size_t)n + 1));
   s->row = hl_malloc(sizeof(int) * ((size_t)s->jp->nnz + 1));
   if (!s->colptr || !s->row) {
-    snprintf(err, errlen, "ode: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "ode: out of memory");
     return ode_sx_free(s);
   }
   for (uint32_t j = 0; j <= n; j++) s->colptr[j] = (int)s->jp->colptr[j];
   for (uint32_t e = 0; e < s->jp->nnz; e++) s->row[e] = (int)s->jp->row[e];
   return s;
 sxfail:
-  snprintf(err, errlen, "ode: right-hand side from expressions: %s",
+  hl_error(err, se.code < 0 ? se.code : HL_ERR_INTERNAL,
+           "ode: right-hand side from expressions: %s",
            se.msg[0] ? se.msg : hl_status_message(se.code));
   return ode_sx_free(s);
 }

@@ -41,15 +41,13 @@ static const char *wrap_kind_name(OsimWrapKind k) {
   return "wrap object";
 }
 
-int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, char *msg,
-                 size_t msglen) {
+int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, HlError *err) {
   *out = NULL;
   if (n_skipped) *n_skipped = 0;
   PathSet *ps = hl_calloc(1, sizeof *ps);
   if (!ps || (m->nwraps && !(ps->wraps = hl_calloc((size_t)m->nwraps, sizeof *ps->wraps)))) {
     hl_free(ps);
-    snprintf(msg, msglen, "%s: out of memory for muscle paths", m->file);
-    return -1;
+    return hl_error(err, HL_ERR_NOMEM, "%s: out of memory for muscle paths", m->file);
   }
   ps->m = m;
   ps->flags = flags;
@@ -74,61 +72,64 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
     if (wo->kind == OSIM_WRAP_ELLIPSOID &&
         !(wo->dimensions[0] > 0 && wo->dimensions[1] > 0 && wo->dimensions[2] > 0 &&
           isfinite(wo->dimensions[0] + wo->dimensions[1] + wo->dimensions[2]))) {
-      snprintf(msg, msglen, "%s:%d: WrapEllipsoid '%s': dimensions %g %g %g m (expected three "
-               "positive semi-axes)", m->file, wo->line, wo->name, wo->dimensions[0],
-               wo->dimensions[1], wo->dimensions[2]);
       path_set_free(ps);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT,
+                      "%s:%d: WrapEllipsoid '%s': dimensions %g %g %g m (expected three "
+                      "positive semi-axes)",
+                      m->file, wo->line, wo->name, wo->dimensions[0], wo->dimensions[1],
+                      wo->dimensions[2]);
     }
     if (wo->kind == OSIM_WRAP_SPHERE && !(wo->radius > 0)) {
-      snprintf(msg, msglen, "%s:%d: WrapSphere '%s': radius %g m (expected a positive radius)",
-               m->file, wo->line, wo->name, wo->radius);
       path_set_free(ps);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT,
+                      "%s:%d: WrapSphere '%s': radius %g m (expected a positive radius)", m->file,
+                      wo->line, wo->name, wo->radius);
     }
     if (wo->kind == OSIM_WRAP_CYLINDER && !(wo->radius > 0 && wo->length >= 0)) {
-      snprintf(msg, msglen, "%s:%d: WrapCylinder '%s': radius %g m and length %g m (expected "
-               "a positive radius)", m->file, wo->line, wo->name, wo->radius, wo->length);
       path_set_free(ps);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT,
+                      "%s:%d: WrapCylinder '%s': radius %g m and length %g m (expected "
+                      "a positive radius)",
+                      m->file, wo->line, wo->name, wo->radius, wo->length);
     }
   }
   for (int k = 0; k < m->nmuscles; k++) {
     const OsimMuscle *mu = &m->muscles[k];
     if (mu->npoints < 2) {
-      snprintf(msg, msglen, "%s:%d: muscle '%s' has %d path point%s (expected at least 2)",
-               m->file, mu->line, mu->name, mu->npoints, mu->npoints == 1 ? "" : "s");
       path_set_free(ps);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT,
+                      "%s:%d: muscle '%s' has %d path point%s (expected at least 2)", m->file,
+                      mu->line, mu->name, mu->npoints, mu->npoints == 1 ? "" : "s");
     }
     if (mu->npoints + 2 * mu->nwraps > PATH_MAX_VERTICES) {
-      snprintf(msg, msglen, "%s:%d: muscle '%s' has %d points and %d wraps (at most %d "
-               "vertices are supported)", m->file, mu->line, mu->name, mu->npoints, mu->nwraps,
-               PATH_MAX_VERTICES);
       path_set_free(ps);
-      return -1;
+      return hl_error(err, HL_ERR_LIMIT,
+                      "%s:%d: muscle '%s' has %d points and %d wraps (at most %d "
+                      "vertices are supported)",
+                      m->file, mu->line, mu->name, mu->npoints, mu->nwraps, PATH_MAX_VERTICES);
     }
     for (int i = 0; i < mu->npoints; i++) {
       const OsimPathPoint *pt = &m->points[mu->first_point + i];
       if (pt->body < 0 || pt->body >= m->nbodies) {
-        snprintf(msg, msglen, "%s:%d: muscle '%s', path point '%s': unknown body", m->file,
-                 pt->line, mu->name, pt->name);
         path_set_free(ps);
-        return -1;
+        return hl_error(err, HL_ERR_REF, "%s:%d: muscle '%s', path point '%s': unknown body",
+                        m->file, pt->line, mu->name, pt->name);
       }
       if (pt->kind == OSIM_POINT_CONDITIONAL && (pt->coord < 0 || pt->coord >= m->ncoords)) {
-        snprintf(msg, msglen, "%s:%d: muscle '%s', ConditionalPathPoint '%s': no coordinate "
-                 "(expected a model coordinate)", m->file, pt->line, mu->name, pt->name);
         path_set_free(ps);
-        return -1;
+        return hl_error(err, HL_ERR_INPUT,
+                        "%s:%d: muscle '%s', ConditionalPathPoint '%s': no coordinate "
+                        "(expected a model coordinate)",
+                        m->file, pt->line, mu->name, pt->name);
       }
       if (pt->kind == OSIM_POINT_MOVING)
         for (int c = 0; c < 3; c++)
           if (pt->moving_fn[c] && (pt->moving_coord[c] < 0 || pt->moving_coord[c] >= m->ncoords)) {
-            snprintf(msg, msglen, "%s:%d: muscle '%s', MovingPathPoint '%s': the %c location "
-                     "has no coordinate", m->file, pt->line, mu->name, pt->name, "xyz"[c]);
             path_set_free(ps);
-            return -1;
+            return hl_error(err, HL_ERR_INPUT,
+                            "%s:%d: muscle '%s', MovingPathPoint '%s': the %c location "
+                            "has no coordinate",
+                            m->file, pt->line, mu->name, pt->name, "xyz"[c]);
           }
     }
     for (int j = 0; j < mu->nwraps; j++) {
@@ -136,11 +137,11 @@ int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, c
       const OsimWrapObject *wo = &m->wraps[pw->wrap];
       if (ps->wraps[pw->wrap].supported) continue;
       if (!(flags & PATH_SKIP_UNSUPPORTED_WRAPS)) {
-        snprintf(msg, msglen, "%s:%d: muscle '%s' wraps over %s '%s', which is not supported "
-                 "(supported: WrapCylinder, WrapSphere, WrapEllipsoid)", m->file, wo->line, mu->name,
-                 wrap_kind_name(wo->kind), wo->name);
         path_set_free(ps);
-        return -1;
+        return hl_error(err, HL_ERR_UNSUPPORTED,
+                        "%s:%d: muscle '%s' wraps over %s '%s', which is not supported "
+                        "(supported: WrapCylinder, WrapSphere, WrapEllipsoid)",
+                        m->file, wo->line, mu->name, wrap_kind_name(wo->kind), wo->name);
       }
       if (n_skipped) (*n_skipped)++;
     }
@@ -229,8 +230,8 @@ static int wrap_segment(const PathSet *ps, int w, OsimWrapMethod method, const P
   return st;
 }
 
-int path_length(const PathSet *ps, int k, const PathFrame *frames, const double *q,
-                double *length, PathVertex *verts, int *nverts, char *msg, size_t msglen) {
+int path_length(const PathSet *ps, int k, const PathFrame *frames, const double *q, double *length,
+                PathVertex *verts, int *nverts, HlError *err) {
   const OsimModel *m = ps->m;
   const OsimMuscle *mu = &m->muscles[k];
   PathVertex path[PATH_MAX_VERTICES];
@@ -254,9 +255,10 @@ int path_length(const PathSet *ps, int k, const PathFrame *frames, const double 
     orig[n++] = i;
   }
   if (n < 2) {
-    snprintf(msg, msglen, "%s:%d: muscle '%s' has %d active path point%s at this pose "
-             "(expected at least 2)", m->file, mu->line, mu->name, n, n == 1 ? "" : "s");
-    return -1;
+    return hl_error(err, HL_ERR_NUMERIC,
+                    "%s:%d: muscle '%s' has %d active path point%s at this pose "
+                    "(expected at least 2)",
+                    m->file, mu->line, mu->name, n, n == 1 ? "" : "s");
   }
   int nw = 0, wlist[PATH_MAX_VERTICES];
   for (int j = 0; j < mu->nwraps; j++) {
@@ -338,9 +340,10 @@ int path_length(const PathSet *ps, int k, const PathFrame *frames, const double 
   }
   double l = path_total(path, n);
   if (!(l > 0) || !isfinite(l)) {
-    snprintf(msg, msglen, "%s:%d: muscle '%s' has path length %g m at this pose (its points "
-             "coincide or the pose is not finite)", m->file, mu->line, mu->name, l);
-    return -1;
+    return hl_error(err, HL_ERR_NUMERIC,
+                    "%s:%d: muscle '%s' has path length %g m at this pose (its points "
+                    "coincide or the pose is not finite)",
+                    m->file, mu->line, mu->name, l);
   }
   *length = l;
   if (verts) memcpy(verts, path, sizeof *path * (size_t)n);
@@ -372,17 +375,17 @@ static void set_coord(const OsimModel *m, double *qq, int c, double x) {
 
 int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
                   const int *coords, double *lengths, double *arms, const double *qdot,
-                  double *velocities, double *work, char *msg, size_t msglen) {
+                  double *velocities, double *work, HlError *err) {
   const OsimModel *m = ps->m;
+  int rc;
   double *qq = work;
   PathFrame *frames = (PathFrame *)(work + m->ncoords);
   memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
   if (fk(ctx, qq, frames) != 0) {
-    snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
-    return -1;
+    return hl_error(err, HL_ERR_NUMERIC, "%s: kinematics failed at this pose", m->file);
   }
   for (int k = 0; k < m->nmuscles; k++)
-    if (path_length(ps, k, frames, qq, &lengths[k], NULL, NULL, msg, msglen) != 0) return -1;
+    if ((rc = path_length(ps, k, frames, qq, &lengths[k], NULL, NULL, err)) != 0) return rc;
   if (velocities)
     for (int k = 0; k < m->nmuscles; k++) velocities[k] = 0;
   if (!arms && !velocities) return 0;
@@ -396,12 +399,11 @@ int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doubl
       memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
       set_coord(m, qq, c, q[c] + side * h);
       if (fk(ctx, qq, frames) != 0) {
-        snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
-        return -1;
+        return hl_error(err, HL_ERR_NUMERIC, "%s: kinematics failed at this pose", m->file);
       }
       for (int k = 0; k < m->nmuscles; k++) {
         double l;
-        if (path_length(ps, k, frames, qq, &l, NULL, NULL, msg, msglen) != 0) return -1;
+        if ((rc = path_length(ps, k, frames, qq, &l, NULL, NULL, err)) != 0) return rc;
         double dl = side * l / (2 * h); /* this side's share of dl/dq_c */
         if (arms) arms[(size_t)k * nc + j] -= dl;
         if (velocities) velocities[k] += dl * qdot[c];
@@ -432,9 +434,9 @@ size_t path_force_work(const PathSet *ps) {
 }
 
 int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
-                     const int *coords, double *lengths, double *gen, double *work, char *msg,
-                     size_t msglen) {
+                     const int *coords, double *lengths, double *gen, double *work, HlError *err) {
   const OsimModel *m = ps->m;
+  int rc;
   double *qq = work;
   PathFrame *frames = (PathFrame *)(work + m->ncoords);
   PathFrame *fp = frames + m->nbodies;
@@ -443,15 +445,14 @@ int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const do
   int nv_all[m->nmuscles > 0 ? m->nmuscles : 1];
   memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
   if (fk(ctx, qq, frames) != 0) {
-    snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
-    return -1;
+    return hl_error(err, HL_ERR_NUMERIC, "%s: kinematics failed at this pose", m->file);
   }
   int vbody[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
   int vpoint[m->nmuscles > 0 ? m->nmuscles : 1][PATH_MAX_VERTICES];
   for (int k = 0; k < m->nmuscles; k++) {
     PathVertex vv[PATH_MAX_VERTICES];
     int nv = 0;
-    if (path_length(ps, k, frames, qq, &lengths[k], vv, &nv, msg, msglen) != 0) return -1;
+    if ((rc = path_length(ps, k, frames, qq, &lengths[k], vv, &nv, err)) != 0) return rc;
     nv_all[k] = nv;
     path_point_forces(vv, nv, 1.0, fv + (size_t)k * PATH_MAX_VERTICES * 3);
     for (int i = 0; i < nv; i++) {
@@ -468,8 +469,7 @@ int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const do
       memcpy(qq, q, sizeof *qq * (size_t)m->ncoords);
       set_coord(m, qq, c, q[c] + side * h);
       if (fk(ctx, qq, fp) != 0) {
-        snprintf(msg, msglen, "%s: kinematics failed at this pose", m->file);
-        return -1;
+        return hl_error(err, HL_ERR_NUMERIC, "%s: kinematics failed at this pose", m->file);
       }
       for (int k = 0; k < m->nmuscles; k++)
         for (int i = 0; i < nv_all[k]; i++) {

@@ -19,13 +19,13 @@ static uint64_t fnv(uint64_t h, const void *p, size_t n) {
   return h;
 }
 
-int path_fit_key(const OsimModel *m, const PathFitSpec *sp, const double *q_default,
-                 uint64_t *key, char *msg, size_t msglen) {
+int path_fit_key(const OsimModel *m, const PathFitSpec *sp, const double *q_default, uint64_t *key,
+                 HlError *err) {
   uint64_t h = 0xcbf29ce484222325ull;
   FILE *f = fopen(m->file, "rb");
   if (!f) {
-    snprintf(msg, msglen, "%s: cannot read the model to key its surrogates: %s", m->file, strerror(errno));
-    return -1;
+    return hl_error(err, HL_ERR_IO, "%s: cannot read the model to key its surrogates: %s", m->file,
+                    strerror(errno));
   }
   unsigned char buf[65536];
   size_t n;
@@ -53,13 +53,12 @@ int path_fit_key(const OsimModel *m, const PathFitSpec *sp, const double *q_defa
 }
 
 int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int n,
-                         const PathSurrogate *s, char *msg, size_t msglen) {
+                         const PathSurrogate *s, HlError *err) {
   char tmp[4096];
   snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
   FILE *f = fopen(tmp, "w");
   if (!f) {
-    snprintf(msg, msglen, "%s: cannot write surrogates: %s", path, strerror(errno));
-    return -1;
+    return hl_error(err, HL_ERR_IO, "%s: cannot write surrogates: %s", path, strerror(errno));
   }
   fprintf(f, "%s key %016llx n %d\n", CACHE_MAGIC, (unsigned long long)key, n);
   for (int i = 0; i < n; i++) {
@@ -80,31 +79,26 @@ int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int
   int bad = ferror(f);
   if (fclose(f) != 0 || bad || rename(tmp, path) != 0) {
     remove(tmp);
-    snprintf(msg, msglen, "%s: cannot write surrogates", path);
-    return -1;
+    return hl_error(err, HL_ERR_IO, "%s: cannot write surrogates", path);
   }
   return 0;
 }
 
-static int bad_line(char *msg, size_t msglen, const char *path, int line, const char *what) {
-  snprintf(msg, msglen, "%s:%d: malformed surrogate cache (%s)", path, line, what);
-  return -1;
-}
-
 int path_surrogates_load(const char *path, uint64_t key, const OsimModel *m, int n,
-                         PathSurrogate *s, char *msg, size_t msglen) {
+                         PathSurrogate *s, HlError *err) {
   FILE *f = fopen(path, "r");
-  if (!f) return 1; /* no cache yet */
-  int status = -1, line = 1;
+  if (!f) return PATH_CACHE_MISS; /* no cache yet */
+  int status = HL_ERR_INTERNAL, line = 1;
   char name[512];
   unsigned long long k = 0;
   int count = 0;
   if (fscanf(f, "hypoload-surrogates 1 key %llx n %d", &k, &count) != 2) {
-    status = bad_line(msg, msglen, path, line, "expected the header line");
+    status = hl_error(err, HL_ERR_SYNTAX,
+                      "%s:%d: malformed surrogate cache (expected the header line)", path, line);
     goto done;
   }
   if (k != key || count != n) {
-    status = 1; /* made for another model or settings: refit */
+    status = PATH_CACHE_MISS; /* made for another model or settings: refit */
     goto done;
   }
   for (int i = 0; i < n; i++) {
@@ -112,43 +106,58 @@ int path_surrogates_load(const char *path, uint64_t key, const OsimModel *m, int
     PathSurrogate *o = &s[i];
     memset(o, 0, sizeof *o);
     if (fscanf(f, "%511s %d", name, &o->n_dof) != 2 || o->n_dof < 0 || o->n_dof > PATH_POLY_MAX_DOF) {
-      status = bad_line(msg, msglen, path, line, "expected a muscle name and 0 to 4 coordinates");
+      status = hl_error(
+          err, HL_ERR_SYNTAX,
+          "%s:%d: malformed surrogate cache (expected a muscle name and 0 to 4 coordinates)", path,
+          line);
       goto done;
     }
     if ((o->muscle = osim_find_muscle(m, name)) < 0) {
-      status = bad_line(msg, msglen, path, line, "muscle not in the model");
+      status = hl_error(err, HL_ERR_SYNTAX,
+                        "%s:%d: malformed surrogate cache (muscle not in the model)", path, line);
       goto done;
     }
     if (o->n_dof == 0) {
-      o->status = 2;
+      o->status = PATH_SURROGATE_NONE;
       continue;
     }
     for (int u = 0; u < o->n_dof; u++) {
       if (fscanf(f, "%511s", name) != 1 || (o->coord[u] = osim_find_coord(m, name)) < 0) {
-        status = bad_line(msg, msglen, path, line, "coordinate not in the model");
+        status =
+            hl_error(err, HL_ERR_SYNTAX,
+                     "%s:%d: malformed surrogate cache (coordinate not in the model)", path, line);
         goto done;
       }
     }
     PathPolyFit *fit = &o->fit;
     if (fscanf(f, "%d %d %d %lf %lf %lf %lf", &fit->order, &o->status, &o->n_spanned_all,
                &o->l_min, &o->l_max, &fit->rms_length, &fit->max_length) != 7) {
-      status = bad_line(msg, msglen, path, line, "expected order, status and errors");
+      status = hl_error(err, HL_ERR_SYNTAX,
+                        "%s:%d: malformed surrogate cache (expected order, status and errors)",
+                        path, line);
       goto done;
     }
     for (int u = 0; u < o->n_dof; u++)
       if (fscanf(f, "%lf %lf", &fit->rms_arm[u], &fit->max_arm[u]) != 2) {
-        status = bad_line(msg, msglen, path, line, "expected moment-arm errors");
+        status =
+            hl_error(err, HL_ERR_SYNTAX,
+                     "%s:%d: malformed surrogate cache (expected moment-arm errors)", path, line);
         goto done;
       }
     fit->n_dof = o->n_dof;
     int nc = path_poly_n_coef(o->n_dof, fit->order);
     if (fscanf(f, "%d", &fit->n_coef) != 1 || nc == 0 || fit->n_coef != nc) {
-      status = bad_line(msg, msglen, path, line, "coefficient count does not match the order");
+      status =
+          hl_error(err, HL_ERR_SYNTAX,
+                   "%s:%d: malformed surrogate cache (coefficient count does not match the order)",
+                   path, line);
       goto done;
     }
     for (int c = 0; c < nc; c++)
       if (fscanf(f, "%lf", &fit->coef[c]) != 1 || !isfinite(fit->coef[c])) {
-        status = bad_line(msg, msglen, path, line, "expected finite coefficients");
+        status =
+            hl_error(err, HL_ERR_SYNTAX,
+                     "%s:%d: malformed surrogate cache (expected finite coefficients)", path, line);
         goto done;
       }
     fit->accepted = o->status == 0;

@@ -9,26 +9,26 @@
 #include "hypoload/arena.h"
 
 int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q_default,
-                   const PathFitSpec *sp, int n_muscles, const int *muscles,
-                   const double *l_slack, PathSurrogate *out, char *msg, size_t msglen) {
+                   const PathFitSpec *sp, int n_muscles, const int *muscles, const double *l_slack,
+                   PathSurrogate *out, HlError *err) {
   const OsimModel *m = path_set_model(ps);
   const int S = sp->n_samples, nc = sp->n_coords, nm = m->nmuscles;
   if (S < 1 || nc < 1) {
-    snprintf(msg, msglen, "surrogate fit: %d samples over %d coordinates (expected >= 1 each)", S, nc);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT,
+                    "surrogate fit: %d samples over %d coordinates (expected >= 1 each)", S, nc);
   }
   for (int j = 0; j < nc; j++)
     if (sp->coords[j] < 0 || sp->coords[j] >= m->ncoords || !(sp->lo[j] <= sp->hi[j])) {
-      snprintf(msg, msglen, "surrogate fit: candidate %d (coordinate index %d) has range "
-               "[%g, %g] (expected a model coordinate and lo <= hi)", j, sp->coords[j], sp->lo[j], sp->hi[j]);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT,
+                      "surrogate fit: candidate %d (coordinate index %d) has range "
+                      "[%g, %g] (expected a model coordinate and lo <= hi)",
+                      j, sp->coords[j], sp->lo[j], sp->hi[j]);
     }
-  for (int i = 0; i < n_muscles; i++)
+  for (int i = 0; i < n_muscles && muscles; i++)
     if (muscles[i] < 0 || muscles[i] >= nm) {
-      snprintf(msg, msglen, "surrogate fit: muscle index %d out of range", muscles[i]);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT, "surrogate fit: muscle index %d out of range", muscles[i]);
     }
-  int status = -1;
+  int status = HL_ERR_INTERNAL;
   double *poses = hl_malloc(sizeof(double) * (size_t)S * nc);
   double *len = hl_malloc(sizeof(double) * (size_t)S * nm);          /* S x nm */
   double *arm = hl_malloc(sizeof(double) * (size_t)S * nm * nc);     /* S x nm x nc */
@@ -39,24 +39,25 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
   double *fl = hl_malloc(sizeof(double) * (size_t)S), *fd = hl_malloc(sizeof(double) * (size_t)S * PATH_POLY_MAX_DOF);
   double *sums = hl_malloc(sizeof(double) * (size_t)nc);
   if (!poses || !len || !arm || !q || !work || !lk || !ak || !fq || !fl || !fd || !sums) {
-    snprintf(msg, msglen, "surrogate fit: out of memory (%d samples, %d muscles)", S, nm);
+    status =
+        hl_error(err, HL_ERR_NOMEM, "surrogate fit: out of memory (%d samples, %d muscles)", S, nm);
     goto done;
   }
   if (path_poly_sample(S, nc, sp->lo, sp->hi, sp->stratified, sp->seed, poses) != 0) {
-    snprintf(msg, msglen, "surrogate fit: cannot sample poses");
+    status = hl_error(err, HL_ERR_INPUT, "surrogate fit: cannot sample poses");
     goto done;
   }
   for (int s = 0; s < S; s++) {
     memcpy(q, q_default, sizeof *q * (size_t)m->ncoords);
     for (int j = 0; j < nc; j++) q[sp->coords[j]] = poses[(size_t)s * nc + j];
     path_apply_couplers(m, q);
-    if (path_eval_all(ps, fk, ctx, q, nc, sp->coords, lk, ak, NULL, NULL, work, msg, msglen) != 0)
-      goto done;
+    status = path_eval_all(ps, fk, ctx, q, nc, sp->coords, lk, ak, NULL, NULL, work, err);
+    if (status != 0) goto done;
     memcpy(len + (size_t)s * nm, lk, sizeof *lk * (size_t)nm);
     memcpy(arm + (size_t)s * nm * nc, ak, sizeof *ak * (size_t)nm * nc);
   }
   for (int i = 0; i < n_muscles; i++) {
-    int k = muscles[i];
+    int k = muscles ? muscles[i] : i;
     PathSurrogate *o = &out[i];
     memset(o, 0, sizeof *o);
     o->muscle = k;
@@ -67,9 +68,10 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
       if (l > o->l_max) o->l_max = l;
     }
     if (l_slack && l_slack[i] >= o->l_max) {
-      snprintf(msg, msglen, "%s:%d: muscle '%s': tendon_slack_length %g m is longer than its "
-               "path at every sampled pose (at most %g m)", m->file, m->muscles[k].line,
-               m->muscles[k].name, l_slack[i], o->l_max);
+      status = hl_error(err, HL_ERR_INPUT,
+                        "%s:%d: muscle '%s': tendon_slack_length %g m is longer than its "
+                        "path at every sampled pose (at most %g m)",
+                        m->file, m->muscles[k].line, m->muscles[k].name, l_slack[i], o->l_max);
       goto done;
     }
     /* spanned candidates, keeping the (at most 4) largest |sum of moment arms| */
@@ -96,7 +98,7 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
         chosen[b] = chosen[b - 1], chosen[b - 1] = t;
       }
     if (nch == 0) { /* spans none of the candidates: nothing to fit */
-      o->status = 2;
+      o->status = PATH_SURROGATE_NONE;
       continue;
     }
     o->n_dof = nch;
@@ -108,8 +110,11 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
         fd[(size_t)s * nch + u] = arm[((size_t)s * nm + k) * nc + chosen[u]];
       }
     }
-    int st = path_poly_fit_auto(S, nch, fq, fl, fd, &sp->poly, &o->fit, msg, msglen);
-    if (st < 0) goto done;
+    int st = path_poly_fit_auto(S, nch, fq, fl, fd, &sp->poly, &o->fit, err);
+    if (st < 0) {
+      status = st;
+      goto done;
+    }
     o->status = st;
   }
   status = 0;
@@ -130,14 +135,15 @@ static int mirror_name(const char *name, char *out, size_t n) {
 }
 
 int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
-                          char *msg, size_t msglen) {
+                          HlError *err) {
   char name[512];
   const char *mname = m->muscles[s->muscle].name;
   int k = mirror_name(mname, name, sizeof name) == 0 ? osim_find_muscle(m, name) : -1;
   if (k < 0) {
-    snprintf(msg, msglen, "%s: muscle '%s' has no mirror muscle (expected a name ending in _r "
-             "or _l with its twin in the model)", m->file, mname);
-    return -1;
+    return hl_error(err, HL_ERR_REF,
+                    "%s: muscle '%s' has no mirror muscle (expected a name ending in _r "
+                    "or _l with its twin in the model)",
+                    m->file, mname);
   }
   PathSurrogate o = *s;
   o.muscle = k;
@@ -145,9 +151,9 @@ int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrog
     const char *cname = m->coords[s->coord[u]].name;
     int c = mirror_name(cname, name, sizeof name) == 0 ? osim_find_coord(m, name) : -1;
     if (c < 0) {
-      snprintf(msg, msglen, "%s: coordinate '%s' of muscle '%s' has no mirror coordinate",
-               m->file, cname, mname);
-      return -1;
+      return hl_error(err, HL_ERR_REF,
+                      "%s: coordinate '%s' of muscle '%s' has no mirror coordinate", m->file, cname,
+                      mname);
     }
     o.coord[u] = c;
   }

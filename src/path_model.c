@@ -15,7 +15,7 @@ struct PathModelFk {
   double *work;
 };
 
-int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t msglen) {
+int path_model_fk_new(const OsimModel *m, PathModelFk **out, HlError *err) {
   *out = NULL;
   PathModelFk *fk = hl_calloc(1, sizeof *fk);
   HlError me = {0};
@@ -23,10 +23,10 @@ int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t m
   SxGraph *g = NULL;
   Arena a;
   arena_init(&a);
-  int status = -1;
+  int status = HL_ERR_INTERNAL;
   if (!fk) goto oom;
   if (model_tree_new(m, &fk->tree, &me) != 0) {
-    snprintf(msg, msglen, "%s", me.msg);
+    status = hl_error(err, me.code, "%s", me.msg);
     goto done;
   }
   g = sx_graph_new();
@@ -40,7 +40,7 @@ int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t m
   sx_sym_vec(g, "q", (uint32_t)m->ncoords, q);
   ModelKin kin;
   if (model_kin(fk->tree, g, q, NULL, NULL, &a, &kin, &me) != 0) {
-    snprintf(msg, msglen, "%s", me.msg);
+    status = hl_error(err, me.code, "%s", me.msg);
     hl_free(q), hl_free(y);
     goto done;
   }
@@ -53,7 +53,7 @@ int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t m
   fk->fn = sx_func_new("body_poses", 1, &vin, 1, &vout, &se);
   hl_free(q), hl_free(y);
   if (!fk->fn) {
-    snprintf(msg, msglen, "%s: body poses: %s", m->file, se.msg);
+    status = hl_error(err, se.code, "%s: body poses: %s", m->file, se.msg);
     goto done;
   }
   fk->out = hl_malloc(sizeof(double) * 12 * (size_t)m->nbodies);
@@ -62,7 +62,7 @@ int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t m
   status = 0;
   goto done;
 oom:
-  snprintf(msg, msglen, "%s: out of memory for body poses", m->file);
+  status = hl_error(err, HL_ERR_NOMEM, "%s: out of memory for body poses", m->file);
 done:
   sx_graph_free(g);
   arena_free(&a);

@@ -95,11 +95,11 @@ static double rng_uniform(uint64_t *s) { return (double)(rng_next(s) >> 11) * 0x
 
 int path_poly_sample(int n_samples, int n_coords, const double *lo, const double *hi,
                      const unsigned char *stratified, uint64_t seed, double *q) {
-  if (n_samples < 1 || n_coords < 1) return -1;
+  if (n_samples < 1 || n_coords < 1) return HL_ERR_INPUT;
   uint64_t s = seed;
   for (int c = 0; c < n_coords; c++) {
     double w = hi[c] - lo[c];
-    if (!(w >= 0)) return -1;
+    if (!(w >= 0)) return HL_ERR_INPUT;
     for (int i = 0; i < n_samples; i++) {
       double u = rng_uniform(&s);
       /* stratified: one draw in each of n_samples equal strata; shuffled below */
@@ -131,19 +131,17 @@ int path_poly_spanned(int n_samples, int n_coords, const double *moment_arm, dou
 }
 
 int path_poly_fit(int n_samples, int n_dof, const double *q, const double *length,
-                  const double *moment_arm, int order, PathPolyFit *fit, char *msg,
-                  size_t msglen) {
+                  const double *moment_arm, int order, PathPolyFit *fit, HlError *err) {
   int nc = path_poly_n_coef(n_dof, order);
   if (!nc) {
-    snprintf(msg, msglen, "polynomial fit: %d coordinates, order %d (expected 1..%d and 0..%d)",
-             n_dof, order, PATH_POLY_MAX_DOF, PATH_POLY_MAX_ORDER);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT,
+                    "polynomial fit: %d coordinates, order %d (expected 1..%d and 0..%d)", n_dof,
+                    order, PATH_POLY_MAX_DOF, PATH_POLY_MAX_ORDER);
   }
   int m = n_samples * (1 + n_dof);
   if (m < nc) {
-    snprintf(msg, msglen, "polynomial fit: %d samples are too few for %d coefficients",
-             n_samples, nc);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT, "polynomial fit: %d samples are too few for %d coefficients",
+                    n_samples, nc);
   }
   unsigned char exps[PATH_POLY_MAX_COEF * PATH_POLY_MAX_DOF];
   path_poly_exponents(n_dof, order, exps);
@@ -151,9 +149,9 @@ int path_poly_fit(int n_samples, int n_dof, const double *q, const double *lengt
   double *b = hl_malloc(sizeof(double) * (size_t)m);
   double *row = hl_malloc(sizeof(double) * (size_t)nc * (1 + n_dof));
   double *work = NULL;
-  int status = -1;
+  int status = HL_ERR_INTERNAL;
   if (!a || !b || !row) {
-    snprintf(msg, msglen, "polynomial fit: out of memory (%d x %d)", m, nc);
+    status = hl_error(err, HL_ERR_NOMEM, "polynomial fit: out of memory (%d x %d)", m, nc);
     goto done;
   }
   /* Rows: [A; G_1; ...; G_n] c = [l; d_1; ...; d_n] with G_i = -dphi/dq_i. */
@@ -181,14 +179,15 @@ int path_poly_fit(int n_samples, int n_dof, const double *q, const double *lengt
   lwork = (int)wq;
   work = hl_malloc(sizeof(double) * (size_t)(lwork > 1 ? lwork : 1));
   if (!work) {
-    snprintf(msg, msglen, "polynomial fit: out of memory (LAPACK workspace)");
+    status = hl_error(err, HL_ERR_NOMEM, "polynomial fit: out of memory (LAPACK workspace)");
     goto done;
   }
   dgels_("N", &m, &nc, &nrhs, a, &m, b, &m, work, &lwork, &info);
   if (info != 0) {
-    snprintf(msg, msglen,
-             "polynomial fit: the design matrix is rank deficient (LAPACK dgels info %d); "
-             "the samples do not vary every spanned coordinate", info);
+    status = hl_error(err, HL_ERR_NUMERIC,
+                      "polynomial fit: the design matrix is rank deficient (LAPACK dgels info %d); "
+                      "the samples do not vary every spanned coordinate",
+                      info);
     goto done;
   }
   memset(fit, 0, sizeof *fit);
@@ -223,19 +222,19 @@ done:
 
 int path_poly_fit_auto(int n_samples, int n_dof, const double *q, const double *length,
                        const double *moment_arm, const PathPolyOptions *opt, PathPolyFit *fit,
-                       char *msg, size_t msglen) {
+                       HlError *err) {
   PathPolyOptions def = path_poly_default_options();
   if (!opt) opt = &def;
   for (int p = opt->min_order; p <= opt->max_order; p++) {
-    if (path_poly_fit(n_samples, n_dof, q, length, moment_arm, p, fit, msg, msglen) != 0)
-      return -1;
+    int rc = path_poly_fit(n_samples, n_dof, q, length, moment_arm, p, fit, err);
+    if (rc != 0) return rc;
     double worst = 0;
     for (int i = 0; i < n_dof; i++)
       if (fit->rms_arm[i] > worst) worst = fit->rms_arm[i];
     fit->accepted = fit->rms_length <= opt->tol_length && worst <= opt->tol_moment_arm;
     if (fit->accepted) return 0;
   }
-  return 1; /* info: the highest order is kept although the thresholds are not met */
+  return PATH_FIT_UNMET; /* the highest order is kept although the thresholds are not met */
 }
 
 PathPolyOptions path_poly_default_options(void) {

@@ -20,15 +20,16 @@ struct SoTrial {
 
 SoTrial *so_trial_new(const OsimModel *m, const ModelTree *t, SoMode mode, HlError *e) {
   char msg[1024];
+  HlError pe = {0};
   SoTrial *s = hl_calloc(1, sizeof *s);
   if (!s) return hl_error(e, HL_ERR_NOMEM, "out of memory"), NULL;
   s->m = m, s->t = t, s->mode = mode;
-  if (path_set_new(m, 0, &s->ps, NULL, msg, sizeof msg)) {
-    hl_error(e, HL_ERR_INPUT, "%s", msg);
+  if (path_set_new(m, 0, &s->ps, NULL, &pe)) {
+    hl_error(e, HL_ERR_INPUT, "%s", pe.msg);
     return so_trial_free(s);
   }
-  if (path_model_fk_new(m, &s->fk, msg, sizeof msg)) {
-    hl_error(e, HL_ERR_INTERNAL, "%s", msg);
+  if (path_model_fk_new(m, &s->fk, &pe)) {
+    hl_error(e, HL_ERR_INTERNAL, "%s", pe.msg);
     return so_trial_free(s);
   }
   if (mode == SO_DEGROOTE && !(s->curves = so_curves_new(msg, sizeof msg))) {
@@ -72,6 +73,7 @@ int so_trial_solve(const SoTrial *s, const SoTrialInput *in, SoTrialResult *r, H
   HlError me;
   HlError de;
   char msg[1024];
+  HlError pe = {0};
   const int n = m->ncoords;
   int rc = HL_OK;
   SxFunc *f = NULL;
@@ -240,15 +242,15 @@ int so_trial_solve(const SoTrial *s, const SoTrialInput *in, SoTrialResult *r, H
     REDUCE(tau0, b, 1);
     /* muscles: moment arms about the rows (couplers followed) and lengthening speeds */
     if (in->moment_arms == 0
-            ? path_eval_forces(s->ps, path_model_fk, s->fk, q, nr, rows, len, arm, wp, msg, sizeof msg)
-            : path_eval_all(s->ps, path_model_fk, s->fk, q, nr, rows, len, arm, NULL, NULL, wp, msg, sizeof msg)) {
-      rc = hl_error(e, HL_ERR_INPUT, "%s", msg);
+            ? path_eval_forces(s->ps, path_model_fk, s->fk, q, nr, rows, len, arm, wp, &pe)
+            : path_eval_all(s->ps, path_model_fk, s->fk, q, nr, rows, len, arm, NULL, NULL, wp, &pe)) {
+      rc = hl_error(e, HL_ERR_INPUT, "%s", pe.msg);
       break;
     }
     if (s->mode != SO_NONPHYSIOLOGICAL) { /* lengthening speeds: dl/dq along qdot */
       for (int i = 0; i < m->nmuscles; i++) vel[i] = 0;
-      if (path_eval_all(s->ps, path_model_fk, s->fk, q, nr, rows, len, NULL, qd, vel, wp, msg, sizeof msg)) {
-        rc = hl_error(e, HL_ERR_INPUT, "%s", msg);
+      if (path_eval_all(s->ps, path_model_fk, s->fk, q, nr, rows, len, NULL, qd, vel, wp, &pe)) {
+        rc = hl_error(e, HL_ERR_INPUT, "%s", pe.msg);
         break;
       }
     }

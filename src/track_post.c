@@ -54,9 +54,9 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
   for (int j = 0; j < b->nm; j++) {
     double len;
     int nv = 0;
-    char msg[256];
-    if (path_length(ps, s->muscles.index[j], frames, x, &len, V, &nv, msg, sizeof msg)) {
-      rc = set_err(err, errlen, -1, "track: %s", msg);
+    HlError pe = {0};
+    if (path_length(ps, s->muscles.index[j], frames, x, &len, V, &nv, &pe)) {
+      rc = set_err(err, errlen, -1, "track: %s", pe.msg);
       goto out;
     }
     for (int v = 0; v < nv; v++) vb[v] = V[v].body, vx[v] = sx_v3_num(g, V[v].ground[0], V[v].ground[1], V[v].ground[2]);
@@ -291,13 +291,13 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   PathModelFk *fk = NULL;
   PathFrame *frames = arena_calloc(A, (size_t)m->nbodies + 1, sizeof(PathFrame));
   if (nm) {
-    char msg[512];
-    if (!frames || path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg) || path_model_fk_new(m, &fk, msg, sizeof msg)) {
+    HlError pe = {0};
+    if (!frames || path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &pe) || path_model_fk_new(m, &fk, &pe)) {
       path_set_free(ps);
       sx_func_free(F);
       sx_func_free(MF);
       sx_func_free(CF);
-      return set_err(err, errlen, -1, "track: %s", frames ? msg : "out of memory");
+      return set_err(err, errlen, -1, "track: %s", frames ? pe.msg : "out of memory");
     }
   }
   int jrc = 0;

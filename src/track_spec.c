@@ -176,9 +176,9 @@ static int spec_volumes(TrackSpec *s, double height, double mass, double sigma, 
   double *vol = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *w = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
   if (!names || !fg || !lopt || !vol || !w) return set_err(err, errlen, -3, "track: out of memory");
   for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscles.index[j]].name, fg[j] = s->muscles.mp[j].f_max, lopt[j] = s->muscles.mp[j].l_opt;
-  char msg[256];
-  if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, msg, sizeof msg))
-    return set_err(err, errlen, -1, "track: %s", msg);
+  HlError pe = {0};
+  if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, &pe))
+    return set_err(err, errlen, -1, "track: %s", pe.msg);
   for (int j = 0; j < nm && effort_w; j++) effort_w[j] = w[j];
   return 0;
 }
@@ -212,19 +212,19 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   if (!nc) return set_err(err, errlen, -1, "track: no muscle-driven coordinate");
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
-  char msg[512];
-  if (path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg) || path_model_fk_new(m, &fk, msg, sizeof msg)) {
+  HlError pe = {0};
+  if (path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &pe) || path_model_fk_new(m, &fk, &pe)) {
     path_set_free(ps);
-    return set_err(err, errlen, -1, "track: %s", msg);
+    return set_err(err, errlen, -1, "track: %s", pe.msg);
   }
   for (int k = 0; k < m->nmuscles; k++) mus[k] = k;
   PathSurrogate *sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof *sur);
   PathFitSpec fs = {.n_coords = nc, .coords = coords, .lo = lo, .hi = hi, .stratified = NULL,
                     .n_samples = n_samples > 0 ? n_samples : 5000, .seed = 1, .poly = path_poly_default_options()};
-  int rc = sur ? path_fit_model(ps, path_model_fk, fk, q0, &fs, m->nmuscles, mus, NULL, sur, msg, sizeof msg) : -3;
+  int rc = sur ? path_fit_model(ps, path_model_fk, fk, q0, &fs, m->nmuscles, mus, NULL, sur, &pe) : HL_ERR_NOMEM;
   path_model_fk_free(fk);
   path_set_free(ps);
-  if (rc) return set_err(err, errlen, -1, "track: muscle surrogates: %s", rc == -3 ? "out of memory" : msg);
+  if (rc) return set_err(err, errlen, -1, "track: muscle surrogates: %s", !sur ? "out of memory" : pe.msg);
   s->muscles.index = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
   s->muscles.mp = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(MuscleParams));
   s->muscles.sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(PathSurrogate));
@@ -233,7 +233,7 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   int nm = 0;
   for (int k = 0; k < m->nmuscles; k++) {
     if (sur[k].status == 2 || sur[k].n_dof == 0) continue; /* spans no muscle-driven coordinate */
-    if (muscle_params_from_osim(m, k, &s->muscles.mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
+    if (muscle_params_from_osim(m, k, &s->muscles.mp[nm], &pe)) return set_err(err, errlen, -1, "track: %s", pe.msg);
     if (s->muscles.k_tendon > 0) s->muscles.mp[nm].k_tendon = s->muscles.k_tendon; /* plan constants (track_plan.c) */
     if (s->muscles.v_max_rel > 0) s->muscles.mp[nm].v_max = s->muscles.v_max_rel * s->muscles.mp[nm].l_opt;
     s->muscles.index[nm] = k, s->muscles.sur[nm] = sur[k], nm++;

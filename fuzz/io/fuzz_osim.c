@@ -17,9 +17,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   HlError merr;
   if (model_tree_new(m, &t, &merr) == 0) model_tree_free(t);
   PathSet *ps = NULL;
-  char msg[512];
+  HlError he = {0};
   int skipped = 0;
-  if (path_set_new(m, 0, &ps, &skipped, msg, sizeof msg) == 0) path_set_free(ps);
+  if (path_set_new(m, 0, &ps, &skipped, &he) == 0) path_set_free(ps);
   osim_free(m);
   return 0;
 }

@@ -43,8 +43,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     n = 2;
   }
   static PathSurrogate s[64];
-  char msg[512];
-  if (path_surrogates_load(tmp_path, key, model, n, s, msg, sizeof msg) == 0) {
+  HlError he = {0};
+  if (path_surrogates_load(tmp_path, key, model, n, s, &he) == 0) {
     for (int i = 0; i < n; i++) {
       if (s[i].muscle < 0 || s[i].muscle >= model->nmuscles) __builtin_trap();
       if (s[i].n_dof == 0) continue;

@@ -30,18 +30,18 @@ typedef struct {
 
 /* Parameters from the values every OpenSim muscle class stores. max_contraction_velocity is in
  * optimal fibre lengths per second (<= 0 selects the default 10); k_tendon <= 0 selects 35.
- * Returns 0, or -1 with msg naming the muscle and the bad value (non-positive force or lengths,
- * pennation outside [0, pi/2)). */
+ * Returns 0, or HL_ERR_INPUT with err naming the muscle and the bad value (non-positive force
+ * or lengths, pennation outside [0, pi/2)). */
 int muscle_params_make(const char *name, double f_max, double l_opt, double l_slack,
                        double alpha_opt, double max_contraction_velocity, double k_tendon,
-                       MuscleParams *p, char *msg, size_t msglen);
+                       MuscleParams *p, HlError *err);
 
 /* Parameters of model muscle k from the properties every OpenSim muscle class stores
  * (max_isometric_force, optimal_fiber_length, tendon_slack_length, pennation_angle_at_optimal,
  * max_contraction_velocity), with k_T = 35. A study may then override any field. Missing
  * pennation is 0 and missing max_contraction_velocity 10 (OpenSim's class defaults); missing or
  * non-positive force and lengths are errors naming the file, line and muscle. */
-int muscle_params_from_osim(const OsimModel *m, int k, MuscleParams *p, char *msg, size_t msglen);
+int muscle_params_from_osim(const OsimModel *m, int k, MuscleParams *p, HlError *err);
 
 /* ---- curves (normalised) ------------------------------------------------------------------- */
 Sx muscle_curve_active_length(Sx lm_norm);   /* f_L: sum of three Gaussians */
@@ -113,11 +113,10 @@ double muscle_volume_fraction(int group);        /* fraction of V_tot, 0 if out 
  * N/cm^2, the paper's 60 = MUSCLE_SPECIFIC_TENSION) and effort weight
  * P_V,j = 100 V_j / sum_k V_k (percent). Groups spread over several MTUs (glmax1-3, addmag x4,
  * perbrev + perlong, edl + ehl, ...) are split in proportion to the generic F_M0 within one
- * side. l_opt in m. Returns 0, or -1 with msg naming the first muscle without a fraction or
+ * side. l_opt in m. Returns 0, or < 0 with err naming the first muscle without a fraction or
  * with bad values. */
 int muscle_strength_scale(int n, const char *const *names, const double *f_max_generic,
                           const double *l_opt, double height, double mass, double specific_tension,
-                          double *volume, double *f_max, double *effort_weight, char *msg,
-                          size_t msglen);
+                          double *volume, double *f_max, double *effort_weight, HlError *err);
 
 #endif

@@ -111,7 +111,7 @@ int nlp_add_instance(NlpProblem *P, int block, int row0, double weight, const Nl
 /* Changes the constant part of one instance's input c (data, parameters) after finalize. */
 int nlp_set_instance_const(NlpProblem *P, int block, int instance, int c, double b);
 /* Builds the global patterns and maps. err gets a message on failure. Returns 0 or < 0. */
-int nlp_finalize(NlpProblem *P, char *err, size_t errlen);
+int nlp_finalize(NlpProblem *P, HlError *err);
 /* Optional names of variables and rows for messages (copied). */
 int nlp_set_var_name(NlpProblem *P, int i, const char *name);
 
@@ -143,20 +143,19 @@ void nlp_eval_reset(NlpProblem *P);
  * out_names (may be NULL) name the outputs in messages. NULL on failure (err says why). */
 typedef struct NlpSxFn NlpSxFn;
 NlpSxFn *nlp_sxfn_new(const char *name, uint32_t n_in, const Sx *in, uint32_t n_out,
-                      const Sx *out, int want_hess, const char *const *out_names, char *err,
-                      size_t errlen);
+                      const Sx *out, int want_hess, const char *const *out_names, HlError *err);
 NlpSxFn *nlp_sxfn_free(NlpSxFn *f); /* takes NULL, returns NULL */
 const NlpFn *nlp_sxfn(const NlpSxFn *f);
 /* Generates C for the function and its derivatives and loads it (sx_func_compile); returns 0,
  * or > 0 when the VM is kept (no compiler), < 0 on failure (the VM is kept too). */
-int nlp_sxfn_compile(NlpSxFn *f, const SxCodegenOpts *opts, char *err, size_t errlen);
+int nlp_sxfn_compile(NlpSxFn *f, const SxCodegenOpts *opts, HlError *err);
 
 /* The NLP  min f(x, p)  s.t.  gl <= g(x, p) <= gu,  xl <= x <= xu  as one block: x (nx) and p
  * (np) are distinct symbols, pval their values (NULL: zeros). Exact sparse gradient, Jacobian
  * and Lagrangian Hessian come from the expression graph; patterns are computed once. Bounds are
  * set afterwards through nlp_zl/zu/gl/gu. The problem owns the compiled functions. */
 NlpProblem *nlp_from_sx(uint32_t nx, const Sx *x, uint32_t np, const Sx *p, const double *pval,
-                        Sx f, uint32_t ng, const Sx *g, char *err, size_t errlen);
+                        Sx f, uint32_t ng, const Sx *g, HlError *err);
 /* Changes parameter j of a problem made by nlp_from_sx. */
 int nlp_set_param(NlpProblem *P, int j, double value);
 /* Hands an object to the problem, freed by nlp_free with fn(obj). */

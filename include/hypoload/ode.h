@@ -67,7 +67,7 @@ const char *ode_status_message(int status);
 typedef struct OdeSolver OdeSolver;
 
 /* Copies spec (not what ud points to). NULL on failure with the reason in err. */
-OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, char *err, size_t errlen);
+OdeSolver *ode_new(const OdeSpec *spec, double t0, const double *y0, HlError *err);
 OdeSolver *ode_free(OdeSolver *s); /* takes NULL, returns NULL */
 /* Integrates towards tout (either direction from the current time); *t and y (size n) get the
  * time reached and the state there. Returns ODE_OK, ODE_ROOT (then ode_roots tells which), or
@@ -92,7 +92,7 @@ long ode_rhs_evals(const OdeSolver *s);
  * solver built from the spec. */
 typedef struct OdeSx OdeSx;
 OdeSx *ode_sx_new(Sx t, uint32_t n, const Sx *y, const Sx *ydot, uint32_t np, const Sx *p,
-                  uint32_t n_roots, const Sx *roots, char *err, size_t errlen);
+                  uint32_t n_roots, const Sx *roots, HlError *err);
 OdeSx *ode_sx_free(OdeSx *s); /* takes NULL, returns NULL */
 void ode_sx_spec(OdeSx *s, OdeSpec *spec);
 double *ode_sx_params(OdeSx *s); /* np values, writable */

@@ -52,16 +52,21 @@ PathPolyOptions path_poly_default_options(void);
 /* Least squares [A; G_1..G_n] c = [l; d_1..d_n] at one order (dense Householder QR, LAPACK),
  * over S samples: q (S x n_dof, row-major), length (S), moment_arm (S x n_dof). */
 int path_poly_fit(int n_samples, int n_dof, const double *q, const double *length,
-                  const double *moment_arm, int order, PathPolyFit *fit, char *msg,
-                  size_t msglen);
-/* Lowest order in [min_order, max_order] meeting the thresholds: 0; 1 when max_order is kept
- * without meeting them (a warning for the caller); < 0 on failure. */
+                  const double *moment_arm, int order, PathPolyFit *fit, HlError *err);
+/* Positive (information) results of the fitting and cache functions below. */
+enum {
+  PATH_FIT_UNMET = 1, /* path_poly_fit_auto: max_order kept without meeting the thresholds */
+  PATH_CACHE_MISS = 1 /* path_surrogates_load: no cache, or one keyed differently: fit again */
+};
+
+/* Lowest order in [min_order, max_order] meeting the thresholds: 0; PATH_FIT_UNMET when
+ * max_order is kept without meeting them (a warning for the caller); < 0 on failure. */
 int path_poly_fit_auto(int n_samples, int n_dof, const double *q, const double *length,
                        const double *moment_arm, const PathPolyOptions *opt, PathPolyFit *fit,
-                       char *msg, size_t msglen);
+                       HlError *err);
 /* Sample poses: S x n_coords row-major in [lo, hi]; coordinate c is stratified (one uniform
  * draw in each of S strata, then shuffled) when stratified[c], else i.i.d. uniform.
- * Deterministic for a given seed. */
+ * Deterministic for a given seed. Returns 0, or HL_ERR_INPUT for no samples or lo > hi. */
 int path_poly_sample(int n_samples, int n_coords, const double *lo, const double *hi,
                      const unsigned char *stratified, uint64_t seed, double *q);
 /* spanned[c] = |sum_s d(s, c)| > threshold; returns the number spanned. */
@@ -160,9 +165,8 @@ enum {
  * and the element: a path with fewer than two points, more than PATH_MAX_VERTICES vertices, a
  * wrap object of a kind not supported (torus) unless flags say skip, a
  * moving point without functions. Returns 0 (skipped wraps are counted in *n_skipped when
- * non-NULL) or -1 with msg. */
-int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, char *msg,
-                 size_t msglen);
+ * non-NULL) or < 0 with err. */
+int path_set_new(const OsimModel *m, int flags, PathSet **out, int *n_skipped, HlError *err);
 PathSet *path_set_free(PathSet *ps); /* takes NULL, returns NULL */
 const OsimModel *path_set_model(const PathSet *ps);
 
@@ -170,10 +174,10 @@ const OsimModel *path_set_model(const PathSet *ps);
  * OpenSim's GeometryPath: active points (conditional points by their coordinate range, moving
  * points by their functions), then each wrap object on the path segment it changes least (a
  * segment that cuts the object must wrap), iterated when a path has several wraps. verts (room
- * for PATH_MAX_VERTICES) receives the path when non-NULL. Returns 0, or -1 with msg naming the
+ * for PATH_MAX_VERTICES) receives the path when non-NULL. Returns 0, or < 0 with err naming the
  * muscle when the path degenerates (fewer than two active points, zero length). */
 int path_length(const PathSet *ps, int k, const PathFrame *frames, const double *q,
-                double *length, PathVertex *verts, int *nverts, char *msg, size_t msglen);
+                double *length, PathVertex *verts, int *nverts, HlError *err);
 
 /* Forces that a path under tension T (N) applies to the bodies, one per vertex (ground frame,
  * acting at verts[i].ground on body verts[i].body): each straight segment pulls its two end
@@ -191,7 +195,7 @@ void path_point_forces(const PathVertex *verts, int nverts, double tension, doub
  * work: (ncoords + nbodies * 12) doubles. */
 int path_eval_all(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
                   const int *coords, double *lengths, double *arms, const double *qdot,
-                  double *velocities, double *work, char *msg, size_t msglen);
+                  double *velocities, double *work, HlError *err);
 size_t path_eval_work(const PathSet *ps);
 
 /* Generalized forces per unit tension, as OpenSim applies a path's tension to the bodies:
@@ -202,8 +206,7 @@ size_t path_eval_work(const PathSet *ps);
  * reactions) use. Also gives the lengths. work: path_force_work(ps) doubles. */
 size_t path_force_work(const PathSet *ps);
 int path_eval_forces(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q, int nc,
-                     const int *coords, double *lengths, double *gen, double *work, char *msg,
-                     size_t msglen);
+                     const int *coords, double *lengths, double *gen, double *work, HlError *err);
 
 /* q[dependent] = scale * fn(q[independent]) for every CoordinateCouplerConstraint. */
 void path_apply_couplers(const OsimModel *m, double *q);
@@ -212,7 +215,7 @@ void path_apply_couplers(const OsimModel *m, double *q);
  * PathKinematicsFn with ctx = the PathModelFk. q must already satisfy the couplers. One
  * PathModelFk holds one workspace: use one per thread. */
 typedef struct PathModelFk PathModelFk;
-int path_model_fk_new(const OsimModel *m, PathModelFk **out, char *msg, size_t msglen);
+int path_model_fk_new(const OsimModel *m, PathModelFk **out, HlError *err);
 PathModelFk *path_model_fk_free(PathModelFk *fk); /* takes NULL, returns NULL */
 int path_model_fk(void *ctx, const double *q, PathFrame *frames);
 
@@ -236,24 +239,28 @@ typedef struct {
   int n_spanned_all;                /* spanned before keeping the 4 largest (> 4: truncated) */
   double l_min, l_max;              /* sampled path length range, m */
   PathPolyFit fit;
-  int status;                       /* 0 thresholds met, 1 max order kept without meeting them,
-                                       2 spans none of the candidates (n_dof 0, no fit) */
+  int status;                       /* PATH_SURROGATE_* */
 } PathSurrogate;
+enum {
+  PATH_SURROGATE_OK = 0,    /* thresholds met */
+  PATH_SURROGATE_UNMET = 1, /* max order kept without meeting them (= PATH_FIT_UNMET) */
+  PATH_SURROGATE_NONE = 2   /* spans none of the candidates (n_dof 0, no fit) */
+};
 
 /* Samples poses (other coordinates at q_default, couplers applied), evaluates every listed
  * muscle's length and moment arms about the candidates, finds the spanned ones and fits the
- * lowest acceptable order. l_slack (per listed muscle, may be NULL) is checked against the
- * sampled lengths: a tendon slack length longer than every sampled path is an error naming the
- * muscle. Returns 0 (some fits may have status 1), or -1 with msg. */
+ * lowest acceptable order (muscles NULL: muscle i is model muscle i). l_slack (per listed
+ * muscle, may be NULL) is checked against the sampled lengths: a tendon slack length longer
+ * than every sampled path is an error naming the muscle. Returns 0 (some fits may have status PATH_SURROGATE_UNMET), or < 0 with err. */
 int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q_default,
                    const PathFitSpec *spec, int n_muscles, const int *muscles,
-                   const double *l_slack, PathSurrogate *out, char *msg, size_t msglen);
+                   const double *l_slack, PathSurrogate *out, HlError *err);
 
 /* The left-side twin of a right-side surrogate (or vice versa): the same coefficients on the
  * coordinates and muscle whose names swap the "_r"/"_l" suffix (FORMULATION.md 5.3: fit the
- * right leg, use it for the left). Returns 0, or -1 with msg naming the missing counterpart. */
+ * right leg, use it for the left). Returns 0, or HL_ERR_REF with err naming the missing counterpart. */
 int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
-                          char *msg, size_t msglen);
+                          HlError *err);
 
 /* A fitted surrogate on sx scalars, picking its coordinates out of the model-wide vectors q and
  * qdot (size ncoords; qdot may be NULL when velocity is): length, the moment arm about each of
@@ -264,14 +271,55 @@ void path_surrogate_sx(const PathSurrogate *s, const Sx *q, const Sx *qdot, Sx *
 
 /* Cache of fitted surrogates (text, one line per muscle, coefficients to 17 digits). The key
  * hashes the model file's bytes, the fit settings and q_default, so a re-scaled model or new
- * settings miss the cache. load returns 0 when loaded, 1 when absent or keyed differently (fit
- * and save), < 0 when the file is malformed (msg names file and line). Saving writes a
+ * settings miss the cache. load returns 0 when loaded, PATH_CACHE_MISS when absent or keyed
+ * differently (fit and save), HL_ERR_SYNTAX when the file is malformed (err names file and line). Saving writes a
  * temporary file and renames it into place. */
 int path_fit_key(const OsimModel *m, const PathFitSpec *spec, const double *q_default,
-                 uint64_t *key, char *msg, size_t msglen);
+                 uint64_t *key, HlError *err);
 int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int n,
-                         const PathSurrogate *s, char *msg, size_t msglen);
+                         const PathSurrogate *s, HlError *err);
 int path_surrogates_load(const char *path, uint64_t key, const OsimModel *m, int n,
-                         PathSurrogate *s, char *msg, size_t msglen);
+                         PathSurrogate *s, HlError *err);
+
+/* ============================================================================================
+ * A model's paths along a motion (`hypoload paths`)
+ * ========================================================================================== */
+/* A motion as the path module reads it: frames of every model coordinate's value. */
+typedef struct {
+  const char *name;        /* for messages (the motion file) */
+  size_t n_frames;
+  const double *time;      /* n_frames, s */
+  const double *const *q;  /* per model coordinate: n_frames values, rad or m; NULL: the
+                              coordinate stays at its default value */
+} PathMotion;
+
+/* Sampling ranges for surrogates over coords[0..nc-1]: each coordinate's model range, widened
+ * to 10 degrees (0.02 m for a translation) beyond the motion where the motion comes closer than
+ * that to a limit. mot may be NULL (the model ranges). lo, hi: nc each. */
+void path_fit_ranges(const OsimModel *m, const PathMotion *mot, int nc, const int *coords,
+                     double *lo, double *hi);
+
+/* Surrogates of every model muscle (out: nmuscles) over spec, through a cache file: with cache
+ * non-NULL they are loaded when the file holds them for this model, spec and q_default, else
+ * fitted (path_fit_model) and saved. A cache that is malformed or cannot be written is no
+ * failure: info says so (its load_error / save_error get the reason). Returns 0, or < 0 with
+ * err (the fit, or the model file that cannot be read for the key). */
+typedef struct {
+  int from_cache;     /* 1: the surrogates were loaded from the cache */
+  HlError load_error; /* code < 0: the cache was malformed (then fitted again) */
+  HlError save_error; /* code < 0: the fitted surrogates could not be saved */
+} PathFitCacheInfo;
+int path_fit_cached(const PathSet *ps, PathKinematicsFn fk, void *ctx, const double *q_default,
+                    const PathFitSpec *spec, const char *cache, PathSurrogate *out,
+                    PathFitCacheInfo *info, HlError *err);
+
+/* Lengths of every muscle at each frame of the motion (lengths: n_frames x nmuscles, row-major),
+ * couplers applied, and with nc > 0 the moment arms about coords[0..nc-1] (arms: n_frames x
+ * nmuscles x nc; -dl/dq as path_eval_all, or with path_forces the generalized force per unit
+ * tension as path_eval_forces). Returns 0, or < 0 with err naming the frame's time and the
+ * motion (HL_ERR_NOMEM: no workspace). */
+int path_eval_motion(const PathSet *ps, PathKinematicsFn fk, void *ctx, const PathMotion *mot,
+                     int nc, const int *coords, int path_forces, double *lengths, double *arms,
+                     HlError *err);
 
 #endif

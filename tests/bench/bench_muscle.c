@@ -25,10 +25,10 @@ static int bench_muscles(void) {
   SxGraph *g = sx_graph_new();
   Sx x[5 * NM], y[3 * NM];
   sx_sym_vec(g, "x", 5 * NM, x);
-  char msg[256];
+  HlError he = {0};
   for (int k = 0; k < NM; k++) {
     MuscleParams p;
-    muscle_params_make("m", 500 + 10 * k, 0.05 + 0.001 * k, 0.2 + 0.002 * k, 0.1, 10, 35, &p, msg, sizeof msg);
+    muscle_params_make("m", 500 + 10 * k, 0.05 + 0.001 * k, 0.2 + 0.002 * k, 0.1, 10, 35, &p, &he);
     MuscleIn in = {x[5 * k], x[5 * k + 1], x[5 * k + 2], x[5 * k + 3], x[5 * k + 4]};
     MuscleOut o;
     muscle_hill(&p, &in, &o);
@@ -115,15 +115,15 @@ static int bench_contact(void) {
 static int bench_paths(void) {
   OsimModel *m = NULL;
   HlError oe = {0};
-  char msg[512];
+  HlError he = {0};
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) {
     fprintf(stderr, "%s\n", oe.msg);
     return -1;
   }
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
-  if (path_set_new(m, 0, &ps, NULL, msg, sizeof msg) != 0 || path_model_fk_new(m, &fk, msg, sizeof msg) != 0) {
-    fprintf(stderr, "%s\n", msg);
+  if (path_set_new(m, 0, &ps, NULL, &he) != 0 || path_model_fk_new(m, &fk, &he) != 0) {
+    fprintf(stderr, "%s\n", he.msg);
     return -1;
   }
   double *q = hl_calloc((size_t)m->ncoords, sizeof(double));
@@ -141,10 +141,10 @@ static int bench_paths(void) {
   lo[5] = -20 * M_PI / 180, hi[5] = 20 * M_PI / 180;
   int reps = 200;
   double t0 = now();
-  for (int r = 0; r < reps; r++) path_eval_all(ps, path_model_fk, fk, q, 0, coords, l, NULL, NULL, NULL, work, msg, sizeof msg);
+  for (int r = 0; r < reps; r++) path_eval_all(ps, path_model_fk, fk, q, 0, coords, l, NULL, NULL, NULL, work, &he);
   double tl = (now() - t0) / reps;
   t0 = now();
-  for (int r = 0; r < reps; r++) path_eval_all(ps, path_model_fk, fk, q, 6, coords, l, arm, NULL, NULL, work, msg, sizeof msg);
+  for (int r = 0; r < reps; r++) path_eval_all(ps, path_model_fk, fk, q, 6, coords, l, arm, NULL, NULL, work, &he);
   double ta = (now() - t0) / reps;
   printf("paths (Rajagopal 2015, 80 MTUs, 46 cylinder wraps):\n  lengths of all MTUs %.1f us per pose; with moment arms about 6 coordinates %.0f us\n",
          1e6 * tl, 1e6 * ta);
@@ -157,8 +157,8 @@ static int bench_paths(void) {
   PathFitSpec spec = {.n_coords = 6, .coords = coords, .lo = lo, .hi = hi, .stratified = strat,
                       .n_samples = 5000, .seed = 2024, .poly = path_poly_default_options()};
   t0 = now();
-  if (path_fit_model(ps, path_model_fk, fk, q, &spec, n, muscles, NULL, sur, msg, sizeof msg) != 0) {
-    fprintf(stderr, "%s\n", msg);
+  if (path_fit_model(ps, path_model_fk, fk, q, &spec, n, muscles, NULL, sur, &he) != 0) {
+    fprintf(stderr, "%s\n", he.msg);
     return -1;
   }
   double tf = now() - t0;

@@ -391,25 +391,25 @@ static void test_cache_hostile(void **state) {
   assert_true(fd >= 0);
   close(fd);
   PathSurrogate s[1];
-  char msg[512];
+  HlError he = {0};
   static const struct { const char *text; int want; const char *where; } cases[] = {
-    {"", -1, ":1: malformed"},
-    {"\xef\xbb\xbfhypoload-surrogates 1 key 1 n 1\n", -1, ":1: malformed"},
-    {"hypoload-surrogates 1 key 1 n 1\n", -1, ":2: malformed"},
+    {"", HL_ERR_SYNTAX, ":1: malformed"},
+    {"\xef\xbb\xbfhypoload-surrogates 1 key 1 n 1\n", HL_ERR_SYNTAX, ":1: malformed"},
+    {"hypoload-surrogates 1 key 1 n 1\n", HL_ERR_SYNTAX, ":2: malformed"},
     {"hypoload-surrogates 1 key 2 n 1\nmu 0\n", 1, NULL},  /* another key: refit */
-    {"hypoload-surrogates 1 key 1 n 1\nmu 5\n", -1, ":2: malformed"},
-    {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 99 0 1 0 1 0 0 0 0 0\n", -1, ":2: malformed"},
-    {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 1 0 1 0 1 0 0 0 0 2 nan 1\n", -1, ":2: malformed"},
-    {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 1 0 1 0 1 0 0 0 0 2 inf 1\n", -1, ":2: malformed"},
+    {"hypoload-surrogates 1 key 1 n 1\nmu 5\n", HL_ERR_SYNTAX, ":2: malformed"},
+    {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 99 0 1 0 1 0 0 0 0 0\n", HL_ERR_SYNTAX, ":2: malformed"},
+    {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 1 0 1 0 1 0 0 0 0 2 nan 1\n", HL_ERR_SYNTAX, ":2: malformed"},
+    {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 1 0 1 0 1 0 0 0 0 2 inf 1\n", HL_ERR_SYNTAX, ":2: malformed"},
     {"hypoload-surrogates 1 key 1 n 1\nmu 1 q 1 0 1 0 1 0 0 0 0 2 0.5 1\n", 0, NULL},
   };
   for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
     FILE *f = fopen(path, "wb");
     fputs(cases[i].text, f);
     fclose(f);
-    int st = path_surrogates_load(path, 1, m, 1, s, msg, sizeof msg);
-    if (st != cases[i].want) fail_msg("case %zu: status %d, expected %d (%s)", i, st, cases[i].want, msg);
-    if (cases[i].where) assert_non_null(strstr(msg, cases[i].where));
+    int st = path_surrogates_load(path, 1, m, 1, s, &he);
+    if (st != cases[i].want) fail_msg("case %zu: status %d, expected %d (%s)", i, st, cases[i].want, he.msg);
+    if (cases[i].where) assert_non_null(strstr(he.msg, cases[i].where));
   }
   assert_true(s[0].fit.coef[0] == 0.5 && s[0].fit.coef[1] == 1.0);
   unlink(path);

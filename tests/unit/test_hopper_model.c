@@ -53,10 +53,10 @@ static int setup(void **state) {
     fprintf(stderr, "%s\n", e.msg);
     return -1;
   }
-  char msg[512];
-  if (path_set_new(h.m, 0, &h.ps, NULL, msg, sizeof msg) != 0 ||
-      path_model_fk_new(h.m, &h.fk, msg, sizeof msg) != 0) {
-    fprintf(stderr, "%s\n", msg);
+  HlError he = {0};
+  if (path_set_new(h.m, 0, &h.ps, NULL, &he) != 0 ||
+      path_model_fk_new(h.m, &h.fk, &he) != 0) {
+    fprintf(stderr, "%s\n", he.msg);
     return -1;
   }
   h.frames = hl_calloc((size_t)h.m->nbodies, sizeof(PathFrame));
@@ -90,10 +90,10 @@ static void pose(const Hopper *h, double hip, double knee, double ankle, double 
 }
 
 static void eval_paths(Hopper *h, const double *q) {
-  char msg[512];
+  HlError he = {0};
   if (path_eval_all(h->ps, path_model_fk, h->fk, q, 3, h->coords, h->len, h->arm, NULL, NULL,
-                    h->work, msg, sizeof msg) != 0)
-    fail_msg("%s", msg);
+                    h->work, &he) != 0)
+    fail_msg("%s", he.msg);
 }
 
 /* Moment arm (m) of muscle k (index in MUSCLES) about joint j (0 hip, 1 knee, 2 ankle). */
@@ -166,8 +166,8 @@ static void test_muscles(void **state) {
     const OsimMuscle *mu = &m->muscles[h->mus[k]];
     assert_int_equal(mu->cls, OSIM_MUSCLE_DEGROOTE_FREGLY2016);
     MuscleParams p;
-    char msg[256];
-    if (muscle_params_from_osim(m, h->mus[k], &p, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    HlError he = {0};
+    if (muscle_params_from_osim(m, h->mus[k], &p, &he) != 0) fail_msg("%s", he.msg);
     assert_true(p.f_max > 300 && p.f_max < 5000);
     assert_true(p.l_opt > 0.03 && p.l_opt < 0.25);
     assert_true(p.l_slack > 0.05 && p.l_slack < 0.45);
@@ -180,9 +180,9 @@ static void test_muscles(void **state) {
     fg[k] = m->muscles[h->mus[k]].max_isometric_force;
     lo[k] = m->muscles[h->mus[k]].optimal_fiber_length;
   }
-  char msg[256];
-  if (muscle_strength_scale(NMUS, MUSCLES, fg, lo, HEIGHT, MASS, MUSCLE_SPECIFIC_TENSION, vol, fs, w, msg, sizeof msg) != 0)
-    fail_msg("%s", msg);
+  HlError he = {0};
+  if (muscle_strength_scale(NMUS, MUSCLES, fg, lo, HEIGHT, MASS, MUSCLE_SPECIFIC_TENSION, vol, fs, w, &he) != 0)
+    fail_msg("%s", he.msg);
   for (int k = 0; k < NMUS; k++) {
     print_message("%-10s F_max %7.1f N (model), %7.1f N (Handsfield volume %6.1f cm^3, 60 N/cm^2)\n",
                   MUSCLES[k], fg[k], fs[k], vol[k]);
@@ -437,10 +437,10 @@ static void test_path_length_continuity(void **state) {
       a[j] = lo[j] + (hi[j] - lo[j]) * s / n;
       double q[NCOORD];
       pose(h, a[0], a[1], a[2], q);
-      char msg[512];
+      HlError he = {0};
       if (path_eval_all(h->ps, path_model_fk, h->fk, q, 0, NULL, h->len, NULL, NULL, NULL,
-                        h->work, msg, sizeof msg) != 0)
-        fail_msg("%s", msg);
+                        h->work, &he) != 0)
+        fail_msg("%s", he.msg);
       for (int k = 0; k < NMUS; k++) {
         double l = h->len[h->mus[k]];
         if (s > 0) worst[k] = fmax(worst[k], fabs(l - prev[k]));
@@ -478,8 +478,8 @@ static double joint_moment(Hopper *h, const double a[3], int j, int sign) {
     double r = h->arm[3 * mi + j];
     if (r * sign <= 1e-6) continue;
     MuscleParams p;
-    char msg[256];
-    if (muscle_params_from_osim(h->m, mi, &p, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    HlError he = {0};
+    if (muscle_params_from_osim(h->m, mi, &p, &he) != 0) fail_msg("%s", he.msg);
     double w = p.l_opt * sin(p.alpha_opt);
     double along = h->len[mi] - p.l_slack;
     if (along <= 0) continue; /* slack: no active force transmitted */
@@ -524,8 +524,8 @@ static double joint_moment_compliant(Hopper *h, const double a[3], int j, int si
     double r = h->arm[3 * mi + j];
     if (r * sign <= 1e-6) continue;
     MuscleParams p;
-    char msg[256];
-    if (muscle_params_from_osim(h->m, mi, &p, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    HlError he = {0};
+    if (muscle_params_from_osim(h->m, mi, &p, &he) != 0) fail_msg("%s", he.msg);
     double f = isometric_ft(&p, h->len[mi], 1.0) - isometric_ft(&p, h->len[mi], 0.0);
     tot += p.f_max * f * r;
   }

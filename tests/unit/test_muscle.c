@@ -46,9 +46,9 @@ static void eval(const SxFunc *f, const double *x, double *y) {
 
 static MuscleParams rf_params(double kt) {
   MuscleParams p;
-  char msg[200];
+  HlError he = {0};
   assert_int_equal(muscle_params_make("rf", 1169, 0.1142, 0.3104, 0.08726646259971647, 10, kt,
-                                      &p, msg, sizeof msg), 0);
+                                      &p, &he), 0);
   return p;
 }
 
@@ -215,19 +215,19 @@ static void test_muscle_jacobian_matches_finite_differences(void **state) {
 static void test_muscle_params_reject_bad_values(void **state) {
   (void)state;
   MuscleParams p;
-  char msg[200];
-  assert_int_equal(muscle_params_make("soleus_r", 3000, -0.05, 0.2, 0.3, 10, 35, &p, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "soleus_r"));
-  assert_non_null(strstr(msg, "optimal_fiber_length"));
-  assert_int_equal(muscle_params_make("x", 0, 0.05, 0.2, 0.3, 10, 35, &p, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "max_isometric_force"));
-  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.0, 0.3, 10, 35, &p, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "tendon_slack_length"));
-  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.2, 2.0, 10, 35, &p, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "pennation_angle_at_optimal"));
-  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.2, NAN, 10, 35, &p, msg, sizeof msg), -1);
+  HlError he = {0};
+  assert_int_equal(muscle_params_make("soleus_r", 3000, -0.05, 0.2, 0.3, 10, 35, &p, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "soleus_r"));
+  assert_non_null(strstr(he.msg, "optimal_fiber_length"));
+  assert_int_equal(muscle_params_make("x", 0, 0.05, 0.2, 0.3, 10, 35, &p, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "max_isometric_force"));
+  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.0, 0.3, 10, 35, &p, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "tendon_slack_length"));
+  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.2, 2.0, 10, 35, &p, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "pennation_angle_at_optimal"));
+  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.2, NAN, 10, 35, &p, &he), HL_ERR_INPUT);
   /* defaults: v_max = 10 l_opt, k_T = 35 */
-  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.2, 0.1, 0, 0, &p, msg, sizeof msg), 0);
+  assert_int_equal(muscle_params_make("x", 100, 0.05, 0.2, 0.1, 0, 0, &p, &he), 0);
   NEAR(p.v_max, 0.5, 1e-15);
   NEAR(p.k_tendon, 35, 0);
 }
@@ -313,8 +313,8 @@ static void test_muscle_strength_scaling_subject(void **state) {
     f0[i] = 100.0 + 7.0 * (i % 40); /* generic forces only split groups */
     lopt[i] = strcmp(raj40[i % 40], "recfem") == 0 ? 0.0759 : 0.1;
   }
-  char msg[200];
-  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, MUSCLE_SPECIFIC_TENSION, vol, fmax, pv, msg, sizeof msg), 0);
+  HlError he = {0};
+  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, MUSCLE_SPECIFIC_TENSION, vol, fmax, pv, &he), 0);
   int rf = 29, vl = 38;
   assert_string_equal(pn[rf], "recfem_r");
   NEAR(vol[rf], 307.7346, 1e-4);
@@ -335,8 +335,8 @@ static void test_muscle_strength_scaling_subject(void **state) {
   NEAR(vol[14] / vol[16], f0[14] / f0[16], 1e-12); /* in proportion to generic F_M0 */
   /* unknown muscle: error names it */
   pn[3] = "mystery_r";
-  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, MUSCLE_SPECIFIC_TENSION, vol, fmax, pv, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "mystery_r"));
+  assert_int_equal(muscle_strength_scale(80, pn, f0, lopt, 1.82, 79.9, MUSCLE_SPECIFIC_TENSION, vol, fmax, pv, &he), HL_ERR_REF);
+  assert_non_null(strstr(he.msg, "mystery_r"));
 }
 
 /* Parameters from the .osim reader for the Millard muscles of the Rajagopal model and the
@@ -350,24 +350,24 @@ static void test_muscle_params_from_osim(void **state) {
   int k = osim_find_muscle(m, "addlong_r");
   assert_true(k >= 0);
   MuscleParams p;
-  char msg[600];
-  assert_int_equal(muscle_params_from_osim(m, k, &p, msg, sizeof msg), 0);
+  HlError he = {0};
+  assert_int_equal(muscle_params_from_osim(m, k, &p, &he), 0);
   NEAR(p.f_max, 916.79999999999995, 1e-9);
   NEAR(p.l_opt, 0.12010315809003697, 1e-15);
   NEAR(p.l_slack, 0.14629870398921968, 1e-15);
   NEAR(p.alpha_opt, 0.13777038999999999, 1e-15);
   NEAR(p.v_max, 10 * p.l_opt, 1e-15);
   NEAR(p.k_tendon, 35, 0);
-  for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, msg, sizeof msg), 0);
+  for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, &he), 0);
   m->muscles[k].optimal_fiber_length = -0.1;
-  assert_int_equal(muscle_params_from_osim(m, k, &p, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "subject01_RRA_Adjusted.osim:"));
-  assert_non_null(strstr(msg, "addlong_r"));
-  assert_non_null(strstr(msg, "optimal_fiber_length"));
-  assert_int_equal(muscle_params_from_osim(m, 999, &p, msg, sizeof msg), -1);
+  assert_int_equal(muscle_params_from_osim(m, k, &p, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "subject01_RRA_Adjusted.osim:"));
+  assert_non_null(strstr(he.msg, "addlong_r"));
+  assert_non_null(strstr(he.msg, "optimal_fiber_length"));
+  assert_int_equal(muscle_params_from_osim(m, 999, &p, &he), HL_ERR_INPUT);
   osim_free(m);
   if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
-  for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, msg, sizeof msg), 0);
+  for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, &he), 0);
   osim_free(m);
 }
 

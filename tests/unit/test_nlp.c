@@ -390,8 +390,8 @@ static void test_assembly_affine_maps_match_finite_differences(void **state) {
   double coef1[] = {1.0, -2.0, 0.3, 0.9, 1.1}, b1[] = {1.0, 0, 0.5, 0};
   NlpInMap m1 = {b1, ptr1, var1, coef1};
   assert_int_equal(nlp_add_instance(P, b, 2, 0.5, &m1, 1), 0);
-  char err[200];
-  assert_int_equal(nlp_finalize(P, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(nlp_finalize(P, &err), 0);
   double z[N] = {0.3, -0.7, 1.1, 0.4, 0.9, -0.2};
   double lam[M] = {0.3, -1.2, 0.8, 2.0}, sigma = 0.7;
   int nj = nlp_jac_nnz(P), nh = nlp_hess_nnz(P);
@@ -447,16 +447,16 @@ static void test_finalize_rejects_bad_maps(void **state) {
   double coef[] = {1};
   NlpInMap m = {NULL, ptr, var, coef};
   assert_int_equal(nlp_add_instance(P, b, 0, 1, &m, 0), 0);
-  char err[200];
-  assert_true(nlp_finalize(P, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "refers to variable 7"));
+  HlError err = {0};
+  assert_true(nlp_finalize(P, &err) < 0);
+  assert_non_null(strstr(err.msg, "refers to variable 7"));
   nlp_free(P);
   P = nlp_new(2, 3);
   b = nlp_add_block(P, &hs71_fn, rows, NULL, "hs");
   var[0] = 1;
   assert_int_equal(nlp_add_instance(P, b, 0, 1, &m, 0), 0);
-  assert_true(nlp_finalize(P, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "row 1 is produced by no block"));
+  assert_true(nlp_finalize(P, &err) < 0);
+  assert_non_null(strstr(err.msg, "row 1 is produced by no block"));
   nlp_free(P);
   assert_null(nlp_new(-1, 0));
 }
@@ -522,9 +522,9 @@ static void test_nlp_from_sx_hs071_with_parameter(void **state) {
   Sx f = sx_add(sx_mul(sx_mul(x[0], x[3]), sx_add(sx_add(x[0], x[1]), x[2])), x[2]);
   Sx gg[2] = {sx_sub(sx_mul(sx_mul(x[0], x[1]), sx_mul(x[2], x[3])), p),
               sx_add(sx_add(sx_sq(x[0]), sx_sq(x[1])), sx_add(sx_sq(x[2]), sx_sq(x[3])))};
-  char err[300];
+  HlError err = {0};
   double pv = 25;
-  NlpProblem *P = nlp_from_sx(4, x, 1, &p, &pv, f, 2, gg, err, sizeof err);
+  NlpProblem *P = nlp_from_sx(4, x, 1, &p, &pv, f, 2, gg, &err);
   assert_non_null(P);
   sx_graph_free(g); /* the problem keeps its compiled functions */
   for (int i = 0; i < 4; i++) {
@@ -543,8 +543,8 @@ static void test_nlp_from_sx_hs071_with_parameter(void **state) {
   assert_int_equal(nlp_hess_nnz(P), 10);
   { /* derivatives from the graph equal the hand-coded ones (same patterns, same order) */
     NlpProblem *Q = hs71_problem();
-    char e2[100];
-    assert_int_equal(nlp_finalize(Q, e2, sizeof e2), 0);
+    HlError e2 = {0};
+    assert_int_equal(nlp_finalize(Q, &e2), 0);
     double zz[4] = {1.3, 4.1, 3.7, 1.2}, lam[2] = {0.7, -0.4}, hp[10], hq[10], jp[8], jq[8];
     double gp[4], gq[4];
     nlp_eval_hess(P, zz, 1.3, lam, hp);
@@ -571,8 +571,8 @@ static void test_nlp_from_sx_hs071_with_parameter(void **state) {
   g = sx_graph_new();
   sx_sym_vec(g, "x", 4, x);
   Sx q = sx_sym(g, "q");
-  assert_null(nlp_from_sx(4, x, 0, NULL, NULL, sx_mul(x[0], q), 0, NULL, err, sizeof err));
-  assert_non_null(strstr(err, "nlp: building 'nlp' from expressions failed"));
+  assert_null(nlp_from_sx(4, x, 0, NULL, NULL, sx_mul(x[0], q), 0, NULL, &err));
+  assert_non_null(strstr(err.msg, "nlp: building 'nlp' from expressions failed"));
   sx_graph_free(g);
 }
 
@@ -590,13 +590,13 @@ static void test_nlp_build_survives_every_allocation_failure(void **state) {
       int ptr[] = {0, 1, 2, 3, 4}, var[] = {0, 1, 2, 3};
       double coef[] = {1, 1, 1, 1};
       NlpInMap m = {NULL, ptr, var, coef};
-      char err[200];
+      HlError err = {0};
       ok = b >= 0 && nlp_add_instance(P, b, 0, 1, &m, 0) == 0;
-      if (ok && nlp_finalize(P, err, sizeof err) != 0) {
+      if (ok && nlp_finalize(P, &err) != 0) {
         ok = 0;
-        assert_non_null(strstr(err, "out of memory"));
+        assert_non_null(strstr(err.msg, "out of memory"));
         hl_alloc_fail_at(0);
-        assert_int_equal(nlp_finalize(P, err, sizeof err), 0); /* and it can be retried */
+        assert_int_equal(nlp_finalize(P, &err), 0); /* and it can be retried */
       }
     }
     hl_alloc_fail_at(0);

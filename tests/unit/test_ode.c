@@ -18,8 +18,8 @@ static int decay(double t, const double *y, double *yd, void *ud) {
 static void test_ode_decay_matches_exponential(void **state) {
   double k = 3.0, y0 = 2.0, t, y;
   OdeSpec sp = {.n = 1, .rhs = decay, .ud = &k, .rtol = 1e-11, .atol = 1e-13};
-  char err[200];
-  OdeSolver *s = ode_new(&sp, 0, &y0, err, sizeof err);
+  HlError err = {0};
+  OdeSolver *s = ode_new(&sp, 0, &y0, &err);
   assert_non_null(s);
   for (int i = 1; i <= 10; i++) {
     assert_int_equal(ode_advance(s, 0.2 * i, &t, &y), ODE_OK);
@@ -51,8 +51,8 @@ static void test_ode_oscillator_all_methods(void **state) {
     OdeSpec sp = {.n = 2, .rhs = osc, .ud = &w, .rtol = 1e-11, .atol = 1e-12};
     if (variant == 1) sp.jac = osc_jac;
     if (variant == 2) sp.method = ODE_ADAMS;
-    char err[200];
-    OdeSolver *s = ode_new(&sp, 0, y0, err, sizeof err);
+    HlError err = {0};
+    OdeSolver *s = ode_new(&sp, 0, y0, &err);
     assert_non_null(s);
     assert_int_equal(ode_advance(s, 5.0, &t, y), ODE_OK);
     assert_true(fabs(y[0] - cos(10.0)) < 1e-8);
@@ -83,8 +83,8 @@ static void test_ode_root_finding_stops_at_events(void **state) {
   int dir[2] = {-1, -1}, flags[2];
   OdeSpec sp = {.n = 2, .rhs = ball, .n_roots = 2, .roots = ball_root, .root_dir = dir,
                 .rtol = 1e-10, .atol = 1e-12};
-  char err[200];
-  OdeSolver *s = ode_new(&sp, 0, y0, err, sizeof err);
+  HlError err = {0};
+  OdeSolver *s = ode_new(&sp, 0, y0, &err);
   assert_non_null(s);
   assert_int_equal(ode_advance(s, 10, &t, y), ODE_ROOT);
   assert_int_equal(ode_roots(s, flags), 0);
@@ -112,8 +112,8 @@ static void test_ode_root_both_directions(void **state) {
   double w = 3.0, y0[2] = {1, 0}, y[2], t;
   OdeSpec sp = {.n = 2, .rhs = osc, .jac = osc_jac, .ud = &w, .n_roots = 1,
                 .roots = osc_root, .rtol = 1e-10, .atol = 1e-12};
-  char err[200];
-  OdeSolver *s = ode_new(&sp, 0, y0, err, sizeof err);
+  HlError err = {0};
+  OdeSolver *s = ode_new(&sp, 0, y0, &err);
   int k = 0, flag;
   while (ode_advance(s, 4.0, &t, y) == ODE_ROOT) {
     ode_roots(s, &flag);
@@ -132,16 +132,16 @@ static int bad_rhs(double t, const double *y, double *yd, void *ud) {
 }
 
 static void test_ode_failures_are_reported_not_printed(void **state) {
-  char err[200];
+  HlError err = {0};
   double y0 = 0, y, t;
   OdeSpec bad = {.n = 0, .rhs = decay};
-  assert_null(ode_new(&bad, 0, &y0, err, sizeof err));
-  assert_non_null(strstr(err, "invalid problem"));
+  assert_null(ode_new(&bad, 0, &y0, &err));
+  assert_non_null(strstr(err.msg, "invalid problem"));
   double nan0 = NAN;
   OdeSpec sp = {.n = 1, .rhs = bad_rhs};
-  assert_null(ode_new(&sp, 0, &nan0, err, sizeof err));
-  assert_non_null(strstr(err, "y0[0] is not finite"));
-  OdeSolver *s = ode_new(&sp, 0, &y0, err, sizeof err);
+  assert_null(ode_new(&sp, 0, &nan0, &err));
+  assert_non_null(strstr(err.msg, "y0[0] is not finite"));
+  OdeSolver *s = ode_new(&sp, 0, &y0, &err);
   assert_non_null(s);
   int rc = ode_advance(s, 1.0, &t, &y);
   assert_int_equal(rc, ODE_RHS_FAIL);
@@ -151,7 +151,7 @@ static void test_ode_failures_are_reported_not_printed(void **state) {
   double k = 1.0;
   OdeSpec sp2 = {.n = 1, .rhs = decay, .ud = &k, .max_steps = 3};
   y0 = 1;
-  s = ode_new(&sp2, 0, &y0, err, sizeof err);
+  s = ode_new(&sp2, 0, &y0, &err);
   assert_int_equal(ode_advance(s, 100.0, &t, &y), ODE_TOO_MUCH_WORK);
   assert_non_null(strstr(ode_message(s), "too many steps"));
   ode_free(s);
@@ -166,8 +166,8 @@ static void test_ode_sx_logistic_with_event(void **state) {
   sx_sym_vec(g, "p", 2, p); /* r, K */
   Sx f = sx_mul(sx_mul(p[0], y), sx_csub(1, sx_div(y, p[1])));
   Sx root = sx_sub(y, sx_mulc(p[1], 0.5));
-  char err[200];
-  OdeSx *os = ode_sx_new(t, 1, &y, &f, 2, p, 1, &root, err, sizeof err);
+  HlError err = {0};
+  OdeSx *os = ode_sx_new(t, 1, &y, &f, 2, p, 1, &root, &err);
   assert_non_null(os);
   sx_graph_free(g);
   double *pv = ode_sx_params(os);
@@ -179,7 +179,7 @@ static void test_ode_sx_logistic_with_event(void **state) {
   assert_int_equal(sp.jac(0, &yq, &J, sp.ud), 0);
   assert_true(fabs(J - 1.5 * (1 - 2 * 3.0 / 10)) < 1e-15);
   double y0 = 0.5, yv, tv;
-  OdeSolver *s = ode_new(&sp, 0, &y0, err, sizeof err);
+  OdeSolver *s = ode_new(&sp, 0, &y0, &err);
   assert_non_null(s);
   assert_int_equal(ode_advance(s, 10, &tv, &yv), ODE_ROOT);
   assert_true(fabs(tv - log((10 - 0.5) / 0.5) / 1.5) < 1e-8);
@@ -194,8 +194,8 @@ static void test_ode_sx_logistic_with_event(void **state) {
   y = sx_sym(g, "y");
   Sx q = sx_sym(g, "q");
   Sx f2 = sx_mul(y, q);
-  assert_null(ode_sx_new(t, 1, &y, &f2, 0, NULL, 0, NULL, err, sizeof err));
-  assert_non_null(strstr(err, "ode: right-hand side from expressions"));
+  assert_null(ode_sx_new(t, 1, &y, &f2, 0, NULL, 0, NULL, &err));
+  assert_non_null(strstr(err.msg, "ode: right-hand side from expressions"));
   sx_graph_free(g);
 }
 
@@ -213,8 +213,8 @@ static void test_ode_klu_heat_equation(void **state) {
     Sx l = i > 0 ? y[i - 1] : sx_num(g, 0), r = i + 1 < n ? y[i + 1] : sx_num(g, 0);
     f[i] = sx_mulc(sx_add(sx_sub(l, sx_mulc(y[i], 2)), r), k / (hx * hx));
   }
-  char err[200];
-  OdeSx *os = ode_sx_new(t, n, y, f, 0, NULL, 0, NULL, err, sizeof err);
+  HlError err = {0};
+  OdeSx *os = ode_sx_new(t, n, y, f, 0, NULL, 0, NULL, &err);
   assert_non_null(os);
   sx_graph_free(g);
   double lam = -(4 * k / (hx * hx)) * pow(sin(M_PI * hx / 2), 2), res[2][n];
@@ -225,7 +225,7 @@ static void test_ode_klu_heat_equation(void **state) {
     sp.linsol = variant ? ODE_KLU : ODE_DENSE;
     double y0[n], tv;
     for (int i = 0; i < n; i++) y0[i] = sin(M_PI * (i + 1) * hx);
-    OdeSolver *s = ode_new(&sp, 0, y0, err, sizeof err);
+    OdeSolver *s = ode_new(&sp, 0, y0, &err);
     assert_non_null(s);
     assert_int_equal(ode_advance(s, 2.0, &tv, res[variant]), ODE_OK);
     for (int i = 0; i < n; i++)
@@ -236,8 +236,8 @@ static void test_ode_klu_heat_equation(void **state) {
   /* KLU without a pattern is refused */
   OdeSpec bad = {.n = n, .rhs = decay, .linsol = ODE_KLU};
   double y0[n] = {0};
-  assert_null(ode_new(&bad, 0, y0, err, sizeof err));
-  assert_non_null(strstr(err, "KLU needs BDF and a sparse Jacobian"));
+  assert_null(ode_new(&bad, 0, y0, &err));
+  assert_non_null(strstr(err.msg, "KLU needs BDF and a sparse Jacobian"));
   ode_sx_free(os);
 }
 

@@ -187,8 +187,8 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
-  char msg[512];
-  if (path_set_new(m, 0, &ps, NULL, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  HlError he = {0};
+  if (path_set_new(m, 0, &ps, NULL, &he) != 0) fail_msg("%s", he.msg);
   Sto st, len, ma[3];
   assert_int_equal(sto_read(CASE04 "input/cmc_states.sto", &st), 0);
   assert_int_equal(sto_read(CASE04 "reference/cmc_MuscleAnalysis_Length.sto", &len), 0);
@@ -218,7 +218,7 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   }
   /* body poses from the multibody module, cross-checked against this file's own kinematics */
   PathModelFk *mfk = NULL;
-  if (path_model_fk_new(m, &mfk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  if (path_model_fk_new(m, &mfk, &he) != 0) fail_msg("%s", he.msg);
   PathFrame *fa = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
   PathFrame *fb = hl_malloc(sizeof(PathFrame) * (size_t)m->nbodies);
   double fk_diff = 0;
@@ -230,8 +230,8 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   for (int r = 0; r < st.nrow; r++, rows++) {
     assert_true(fabs(st.data[(size_t)r * st.ncol] - len.data[(size_t)r * len.ncol]) < 1e-9);
     for (int c = 0; c < m->ncoords; c++) q[c] = st.data[(size_t)r * st.ncol + qcol[c]];
-    if (path_eval_all(ps, path_model_fk, mfk, q, 3, coords, l, arm, NULL, NULL, work, msg, sizeof msg) != 0)
-      fail_msg("%s", msg);
+    if (path_eval_all(ps, path_model_fk, mfk, q, 3, coords, l, arm, NULL, NULL, work, &he) != 0)
+      fail_msg("%s", he.msg);
     fk_osim(m, q, fa);
     path_model_fk(mfk, q, fb);
     for (int b = 0; b < m->nbodies; b++) {
@@ -275,12 +275,12 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   /* OpenSim's approximate cylinder spiral instead of the geodesic: lengths only */
   {
     PathSet *po = NULL;
-    if (path_set_new(m, PATH_OPENSIM_CYLINDERS, &po, NULL, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    if (path_set_new(m, PATH_OPENSIM_CYLINDERS, &po, NULL, &he) != 0) fail_msg("%s", he.msg);
     double worst1 = 0, worst2 = 0;
     for (int r = 0; r < st.nrow; r++) {
       for (int c = 0; c < m->ncoords; c++) q[c] = st.data[(size_t)r * st.ncol + qcol[c]];
-      if (path_eval_all(po, path_model_fk, mfk, q, 0, coords, l, NULL, NULL, NULL, work, msg, sizeof msg) != 0)
-        fail_msg("%s", msg);
+      if (path_eval_all(po, path_model_fk, mfk, q, 0, coords, l, NULL, NULL, NULL, work, &he) != 0)
+        fail_msg("%s", he.msg);
       for (int k = 0; k < nm; k++) {
         double e = fabs(l[k] - len.data[(size_t)r * len.ncol + lcol[4 * k]]);
         int nw = m->muscles[k].nwraps;
@@ -313,8 +313,8 @@ static void test_path_surrogates_rajagopal(void **state) {
   HlError oe = {0};
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
-  char msg[512];
-  if (path_set_new(m, 0, &ps, NULL, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  HlError he = {0};
+  if (path_set_new(m, 0, &ps, NULL, &he) != 0) fail_msg("%s", he.msg);
   const char *cn[6] = {"hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r",
                        "ankle_angle_r", "subtalar_angle_r"};
   int coords[6];
@@ -340,9 +340,9 @@ static void test_path_surrogates_rajagopal(void **state) {
                       .n_samples = 1500, .seed = 2024, .poly = path_poly_default_options()};
   static PathSurrogate sur[40];
   PathModelFk *mfk = NULL;
-  if (path_model_fk_new(m, &mfk, msg, sizeof msg) != 0) fail_msg("%s", msg);
-  if (path_fit_model(ps, path_model_fk, mfk, q0, &spec, nmus, muscles, NULL, sur, msg, sizeof msg) != 0)
-    fail_msg("%s", msg);
+  if (path_model_fk_new(m, &mfk, &he) != 0) fail_msg("%s", he.msg);
+  if (path_fit_model(ps, path_model_fk, mfk, q0, &spec, nmus, muscles, NULL, sur, &he) != 0)
+    fail_msg("%s", he.msg);
   path_model_fk_free(mfk);
   /* along the trial */
   Sto st, len, ma[3];
@@ -404,7 +404,7 @@ static void test_path_surrogates_rajagopal(void **state) {
   int nleft = 0;
   for (int i = 0; i < nmus; i++) {
     PathSurrogate left;
-    if (path_surrogate_mirror(m, &sur[i], &left, msg, sizeof msg) != 0) fail_msg("%s", msg);
+    if (path_surrogate_mirror(m, &sur[i], &left, &he) != 0) fail_msg("%s", he.msg);
     int lc = sto_col(&len, m->muscles[left.muscle].name);
     assert_true(lc > 0);
     int qc[PATH_POLY_MAX_DOF];
@@ -449,8 +449,8 @@ static void test_path_conditional_and_moving_points(void **state) {
   if (osim_read_file("../shared/oracle/01_gait10dof18musc_walk/model/subject01.osim", &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
-  char msg[512];
-  if (path_set_new(m, 0, &ps, NULL, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  HlError he = {0};
+  if (path_set_new(m, 0, &ps, NULL, &he) != 0) fail_msg("%s", he.msg);
   int rf = osim_find_muscle(m, "rect_fem_r"), knee = osim_find_coord(m, "knee_angle_r");
   int hip = osim_find_coord(m, "hip_flexion_r"), pso = osim_find_muscle(m, "iliopsoas_r");
   assert_true(rf >= 0 && knee >= 0 && hip >= 0 && pso >= 0);
@@ -465,7 +465,7 @@ static void test_path_conditional_and_moving_points(void **state) {
   double l_ext, l_flex;
   q[knee] = -0.5; /* nearly straight knee: P2 off */
   assert_int_equal(fk_osim(m, q, fr), 0);
-  assert_int_equal(path_length(ps, rf, fr, q, &l_ext, v, &nv, msg, sizeof msg), 0);
+  assert_int_equal(path_length(ps, rf, fr, q, &l_ext, v, &nv, &he), 0);
   assert_int_equal(nv, mu->npoints - 1);
   for (int i = 0; i < nv; i++) assert_true(v[i].local[1] != p2->location[1] || v[i].body != p2->body);
   double x3 = osim_function_eval(p3->moving_fn[0], -0.5, NULL, NULL);
@@ -473,7 +473,7 @@ static void test_path_conditional_and_moving_points(void **state) {
   assert_true(fabs(v[1].local[0] - x3) < 1e-15 && fabs(v[1].local[1] - y3) < 1e-15);
   q[knee] = -2.0; /* deep flexion: P2 wraps the quadriceps round the femoral condyles */
   assert_int_equal(fk_osim(m, q, fr), 0);
-  assert_int_equal(path_length(ps, rf, fr, q, &l_flex, v, &nv, msg, sizeof msg), 0);
+  assert_int_equal(path_length(ps, rf, fr, q, &l_flex, v, &nv, &he), 0);
   assert_int_equal(nv, mu->npoints);
   assert_true(fabs(v[1].local[0] - p2->location[0]) < 1e-15);
   assert_true(l_flex > l_ext); /* knee flexion stretches rectus femoris */
@@ -483,14 +483,14 @@ static void test_path_conditional_and_moving_points(void **state) {
   double *vel = hl_malloc(sizeof(double) * (size_t)m->nmuscles), *qd = hl_calloc((size_t)m->ncoords, sizeof(double));
   q[knee] = -1.0;
   qd[knee] = 2.0;
-  assert_int_equal(path_eval_all(ps, fk_osim, m, q, 1, &knee, l, arm, qd, vel, work, msg, sizeof msg), 0);
+  assert_int_equal(path_eval_all(ps, fk_osim, m, q, 1, &knee, l, arm, qd, vel, work, &he), 0);
   double lp, lm, h = 1e-4;
   q[knee] = -1.0 + h;
   fk_osim(m, q, fr);
-  path_length(ps, rf, fr, q, &lp, NULL, NULL, msg, sizeof msg);
+  path_length(ps, rf, fr, q, &lp, NULL, NULL, &he);
   q[knee] = -1.0 - h;
   fk_osim(m, q, fr);
-  path_length(ps, rf, fr, q, &lm, NULL, NULL, msg, sizeof msg);
+  path_length(ps, rf, fr, q, &lm, NULL, NULL, &he);
   assert_true(fabs(arm[rf] + (lp - lm) / (2 * h)) < 1e-8);
   assert_true(arm[rf] > 0.02 && arm[rf] < 0.08); /* knee extensor: positive moment arm */
   assert_true(fabs(vel[rf] + arm[rf] * 2.0) < 1e-12);
@@ -498,11 +498,11 @@ static void test_path_conditional_and_moving_points(void **state) {
   q[knee] = 0;
   q[hip] = 1.0;
   fk_osim(m, q, fr);
-  path_length(ps, pso, fr, q, &lp, v, &nv, msg, sizeof msg);
+  path_length(ps, pso, fr, q, &lp, v, &nv, &he);
   assert_int_equal(nv, m->muscles[pso].npoints - 1);
   q[hip] = 0.2;
   fk_osim(m, q, fr);
-  path_length(ps, pso, fr, q, &lp, v, &nv, msg, sizeof msg);
+  path_length(ps, pso, fr, q, &lp, v, &nv, &he);
   assert_int_equal(nv, m->muscles[pso].npoints);
   hl_free(q), hl_free(fr), hl_free(work), hl_free(l), hl_free(arm), hl_free(vel), hl_free(qd);
   path_set_free(ps);
@@ -517,10 +517,10 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
-  char msg[512];
+  HlError he = {0};
   int skipped = 0;
   /* ellipsoids are supported; the same model with its ellipsoids turned into tori is not */
-  assert_int_equal(path_set_new(m, 0, &ps, &skipped, msg, sizeof msg), 0);
+  assert_int_equal(path_set_new(m, 0, &ps, &skipped, &he), 0);
   assert_int_equal(skipped, 0);
   path_set_free(ps);
   {
@@ -529,11 +529,11 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
     for (char *p = txt; (p = strstr(p, "WrapEllipsoid")) != NULL; p += 13) memcpy(p, "WrapTorus    ", 13);
     OsimModel *mt = NULL;
     assert_int_equal(osim_read_memory(txt, strlen(txt), "torus.osim", &mt, &oe), 0);
-    assert_int_equal(path_set_new(mt, 0, &ps, NULL, msg, sizeof msg), -1);
+    assert_int_equal(path_set_new(mt, 0, &ps, NULL, &he), HL_ERR_UNSUPPORTED);
     assert_null(ps);
-    assert_non_null(strstr(msg, "torus.osim:"));
-    assert_non_null(strstr(msg, "muscle 'TRIlong' wraps over WrapTorus 'TRIlonghh', which is not supported"));
-    assert_int_equal(path_set_new(mt, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, &skipped, msg, sizeof msg), 0);
+    assert_non_null(strstr(he.msg, "torus.osim:"));
+    assert_non_null(strstr(he.msg, "muscle 'TRIlong' wraps over WrapTorus 'TRIlonghh', which is not supported"));
+    assert_int_equal(path_set_new(mt, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, &skipped, &he), 0);
     assert_int_equal(skipped, 2);
     path_set_free(ps);
     osim_free(mt);
@@ -545,13 +545,13 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
     assert_true(w >= 0);
     double keep = m->wraps[w].dimensions[1];
     m->wraps[w].dimensions[1] = 0;
-    assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), -1);
-    assert_non_null(strstr(msg, "WrapEllipsoid 'BIClonghh'"));
-    assert_non_null(strstr(msg, "positive semi-axes"));
+    assert_int_equal(path_set_new(m, 0, &ps, NULL, &he), HL_ERR_INPUT);
+    assert_non_null(strstr(he.msg, "WrapEllipsoid 'BIClonghh'"));
+    assert_non_null(strstr(he.msg, "positive semi-axes"));
     m->wraps[w].dimensions[1] = keep;
   }
   /* slack length longer than every sampled path */
-  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &he), 0);
   int elbow = osim_find_coord(m, "r_elbow_flex"), tri = osim_find_muscle(m, "TRIlong");
   assert_true(elbow >= 0 && tri >= 0);
   double lo = 0, hi = 2.0, *q0 = hl_calloc((size_t)m->ncoords, sizeof(double));
@@ -559,11 +559,11 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
                       .seed = 1, .poly = path_poly_default_options()};
   PathSurrogate sur;
   double slack = 2.0;
-  assert_int_equal(path_fit_model(ps, fk_osim, m, q0, &spec, 1, &tri, &slack, &sur, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "TRIlong"));
-  assert_non_null(strstr(msg, "tendon_slack_length"));
+  assert_int_equal(path_fit_model(ps, fk_osim, m, q0, &spec, 1, &tri, &slack, &sur, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "TRIlong"));
+  assert_non_null(strstr(he.msg, "tendon_slack_length"));
   slack = 0.1;
-  assert_int_equal(path_fit_model(ps, fk_osim, m, q0, &spec, 1, &tri, &slack, &sur, msg, sizeof msg), 0);
+  assert_int_equal(path_fit_model(ps, fk_osim, m, q0, &spec, 1, &tri, &slack, &sur, &he), 0);
   assert_int_equal(sur.n_dof, 1);
   assert_int_equal(sur.coord[0], elbow);
   path_set_free(ps);
@@ -571,13 +571,13 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   /* a pose that is not finite */
   {
     PathModelFk *fk = NULL;
-    assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
-    assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
+    assert_int_equal(path_model_fk_new(m, &fk, &he), 0);
+    assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &he), 0);
     double *qn = hl_calloc((size_t)m->ncoords, sizeof(double));
     double *work = hl_malloc(sizeof(double) * path_eval_work(ps)), l[6];
     qn[elbow] = NAN;
-    assert_int_equal(path_eval_all(ps, path_model_fk, fk, qn, 0, NULL, l, NULL, NULL, NULL, work, msg, sizeof msg), -1);
-    assert_non_null(strstr(msg, "not finite"));
+    assert_int_equal(path_eval_all(ps, path_model_fk, fk, qn, 0, NULL, l, NULL, NULL, NULL, work, &he), HL_ERR_NUMERIC);
+    assert_non_null(strstr(he.msg, "not finite"));
     hl_free(qn), hl_free(work);
     path_set_free(ps);
     path_model_fk_free(fk);
@@ -585,31 +585,31 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   /* allocation failures: a clean error and no leak, for every allocation */
   for (long k = 1; k < 8; k++) {
     hl_alloc_fail_at(k);
-    int st = path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg);
+    int st = path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &he);
     hl_alloc_fail_at(0);
     if (st == 0) {
       path_set_free(ps);
       break;
     }
     assert_null(ps);
-    assert_non_null(strstr(msg, "out of memory"));
+    assert_non_null(strstr(he.msg, "out of memory"));
   }
   /* a path whose points coincide: zero length, named */
   {
     PathModelFk *fk = NULL;
-    assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
+    assert_int_equal(path_model_fk_new(m, &fk, &he), 0);
     int bra = osim_find_muscle(m, "BRA");
     OsimPathPoint *p0 = &m->points[m->muscles[bra].first_point], *p1 = p0 + 1;
     OsimPathPoint keep = *p1;
     p1->body = p0->body;
     memcpy(p1->location, p0->location, sizeof p1->location);
-    assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
+    assert_int_equal(path_set_new(m, 0, &ps, NULL, &he), 0);
     double *qz = hl_calloc((size_t)m->ncoords, sizeof(double)), lz;
     PathFrame *fz = hl_calloc((size_t)m->nbodies, sizeof *fz);
     assert_int_equal(path_model_fk(fk, qz, fz), 0);
-    assert_int_equal(path_length(ps, bra, fz, qz, &lz, NULL, NULL, msg, sizeof msg), -1);
-    assert_non_null(strstr(msg, "muscle 'BRA' has path length 0 m"));
-    assert_non_null(strstr(msg, "arm26.osim:"));
+    assert_int_equal(path_length(ps, bra, fz, qz, &lz, NULL, NULL, &he), HL_ERR_NUMERIC);
+    assert_non_null(strstr(he.msg, "muscle 'BRA' has path length 0 m"));
+    assert_non_null(strstr(he.msg, "arm26.osim:"));
     *p1 = keep;
     hl_free(qz), hl_free(fz);
     path_set_free(ps);
@@ -617,9 +617,9 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   }
   /* a path with a single point */
   m->muscles[tri].npoints = 1;
-  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "TRIlong"));
-  assert_non_null(strstr(msg, "1 path point"));
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "TRIlong"));
+  assert_non_null(strstr(he.msg, "1 path point"));
   osim_free(m);
 }
 
@@ -632,9 +632,9 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
   if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
-  char msg[512];
-  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg), 0);
-  if (path_model_fk_new(m, &fk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  HlError he = {0};
+  assert_int_equal(path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, &he), 0);
+  if (path_model_fk_new(m, &fk, &he) != 0) fail_msg("%s", he.msg);
   int coords[2] = {osim_find_coord(m, "r_shoulder_elev"), osim_find_coord(m, "r_elbow_flex")};
   double lo[2] = {-0.5, 0.0}, hi[2] = {1.5, 2.2}, *q0 = hl_calloc((size_t)m->ncoords, sizeof(double));
   PathFitSpec spec = {.n_coords = 2, .coords = coords, .lo = lo, .hi = hi, .n_samples = 300,
@@ -643,15 +643,15 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
   for (int k = 0; k < 6; k++) mus[k] = k;
   assert_int_equal(m->nmuscles, 6);
   static PathSurrogate a[6], b[6];
-  if (path_fit_model(ps, path_model_fk, fk, q0, &spec, 6, mus, NULL, a, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  if (path_fit_model(ps, path_model_fk, fk, q0, &spec, 6, mus, NULL, a, &he) != 0) fail_msg("%s", he.msg);
   uint64_t key, key2;
-  assert_int_equal(path_fit_key(m, &spec, q0, &key, msg, sizeof msg), 0);
+  assert_int_equal(path_fit_key(m, &spec, q0, &key, &he), 0);
   char path[] = "/tmp/hypoload_cache_XXXXXX";
   int fd = mkstemp(path);
   assert_true(fd >= 0);
   close(fd);
-  assert_int_equal(path_surrogates_save(path, key, m, 6, a, msg, sizeof msg), 0);
-  assert_int_equal(path_surrogates_load(path, key, m, 6, b, msg, sizeof msg), 0);
+  assert_int_equal(path_surrogates_save(path, key, m, 6, a, &he), 0);
+  assert_int_equal(path_surrogates_load(path, key, m, 6, b, &he), 0);
   for (int i = 0; i < 6; i++) {
     assert_int_equal(a[i].muscle, b[i].muscle);
     assert_int_equal(a[i].n_dof, b[i].n_dof);
@@ -661,10 +661,10 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
     assert_true(a[i].fit.rms_length == b[i].fit.rms_length);
   }
   spec.seed = 6;
-  assert_int_equal(path_fit_key(m, &spec, q0, &key2, msg, sizeof msg), 0);
+  assert_int_equal(path_fit_key(m, &spec, q0, &key2, &he), 0);
   assert_true(key2 != key);
-  assert_int_equal(path_surrogates_load(path, key2, m, 6, b, msg, sizeof msg), 1);
-  assert_int_equal(path_surrogates_load("/nonexistent/cache.txt", key, m, 6, b, msg, sizeof msg), 1);
+  assert_int_equal(path_surrogates_load(path, key2, m, 6, b, &he), 1);
+  assert_int_equal(path_surrogates_load("/nonexistent/cache.txt", key, m, 6, b, &he), 1);
   /* damage the third line */
   FILE *f = fopen(path, "r+");
   char text[65536];
@@ -675,8 +675,8 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
   rewind(f);
   fwrite(text, 1, n, f);
   fclose(f);
-  assert_int_equal(path_surrogates_load(path, key, m, 6, b, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, ":3: malformed"));
+  assert_int_equal(path_surrogates_load(path, key, m, 6, b, &he), HL_ERR_SYNTAX);
+  assert_non_null(strstr(he.msg, ":3: malformed"));
   unlink(path);
   hl_free(q0);
   path_model_fk_free(fk);
@@ -693,9 +693,9 @@ static void test_path_point_forces_do_the_right_work(void **state) {
   if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
-  char msg[512];
-  assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
-  if (path_model_fk_new(m, &fk, msg, sizeof msg) != 0) fail_msg("%s", msg);
+  HlError he = {0};
+  assert_int_equal(path_set_new(m, 0, &ps, NULL, &he), 0);
+  if (path_model_fk_new(m, &fk, &he) != 0) fail_msg("%s", he.msg);
   double *q = hl_calloc((size_t)m->ncoords, sizeof(double));
   int knee = osim_find_coord(m, "knee_angle_r"), hip = osim_find_coord(m, "hip_flexion_r");
   q[knee] = 0.6, q[hip] = 0.4;
@@ -706,7 +706,7 @@ static void test_path_point_forces_do_the_right_work(void **state) {
   double *work = hl_malloc(sizeof(double) * path_eval_work(ps));
   double *l = hl_malloc(sizeof(double) * (size_t)m->nmuscles), *arm = hl_malloc(sizeof(double) * (size_t)m->nmuscles * 2);
   int coords[2] = {hip, knee};
-  assert_int_equal(path_eval_all(ps, path_model_fk, fk, q, 2, coords, l, arm, NULL, NULL, work, msg, sizeof msg), 0);
+  assert_int_equal(path_eval_all(ps, path_model_fk, fk, q, 2, coords, l, arm, NULL, NULL, work, &he), 0);
   path_model_fk(fk, q, fr);
   const char *names[] = {"recfem_r", "gasmed_r", "vaslat_r", "bflh_r", "glmax1_r", "semiten_r"};
   const double T = 1000.0, h = 1e-6;
@@ -715,7 +715,7 @@ static void test_path_point_forces_do_the_right_work(void **state) {
     PathVertex v[PATH_MAX_VERTICES];
     int nv;
     double len, F[3 * PATH_MAX_VERTICES];
-    assert_int_equal(path_length(ps, k, fr, q, &len, v, &nv, msg, sizeof msg), 0);
+    assert_int_equal(path_length(ps, k, fr, q, &len, v, &nv, &he), 0);
     path_point_forces(v, nv, T, F);
     double net[3] = {0, 0, 0}, mom[3] = {0, 0, 0};
     for (int j = 0; j < nv; j++)

@@ -60,9 +60,9 @@ static void test_path_poly_fit_recovers_polynomial(void **state) {
   assert_int_equal(path_poly_sample(S, 2, lo, hi, strat, 42, q), 0);
   for (int s = 0; s < S; s++) path_poly_eval(2, 3, spec_c, q + 2 * s, &l[s], d + 2 * s);
   PathPolyFit fit;
-  char msg[200];
+  HlError he = {0};
   PathPolyOptions opt = path_poly_default_options();
-  assert_int_equal(path_poly_fit_auto(S, 2, q, l, d, &opt, &fit, msg, sizeof msg), 0);
+  assert_int_equal(path_poly_fit_auto(S, 2, q, l, d, &opt, &fit, &he), 0);
   assert_int_equal(fit.order, 3);
   assert_true(fit.accepted);
   for (int k = 0; k < 10; k++) NEAR(fit.coef[k], spec_c[k], 1e-12);
@@ -75,12 +75,12 @@ static void test_path_poly_fit_recovers_polynomial(void **state) {
     d[2 * s + 1] = 0.05 * sin(2 * a) * sin(b);
   }
   opt.tol_length = opt.tol_moment_arm = 1e-4;
-  assert_int_equal(path_poly_fit_auto(S, 2, q, l, d, &opt, &fit, msg, sizeof msg), 0);
+  assert_int_equal(path_poly_fit_auto(S, 2, q, l, d, &opt, &fit, &he), 0);
   assert_true(fit.order > 3 && fit.order <= 9);
   assert_true(fit.rms_length <= 1e-4);
   /* impossible threshold: order 9 kept, with the info status */
   opt.tol_length = 1e-15;
-  assert_int_equal(path_poly_fit_auto(S, 2, q, l, d, &opt, &fit, msg, sizeof msg), 1);
+  assert_int_equal(path_poly_fit_auto(S, 2, q, l, d, &opt, &fit, &he), 1);
   assert_int_equal(fit.order, 9);
   assert_false(fit.accepted);
 }
@@ -89,16 +89,16 @@ static void test_path_poly_fit_rejects_bad_input(void **state) {
   (void)state;
   double q[6] = {0, 0, 0, 0, 0, 0}, l[3] = {1, 1, 1}, d[6] = {0};
   PathPolyFit fit;
-  char msg[200];
+  HlError he = {0};
   /* too few samples for the coefficients */
-  assert_int_equal(path_poly_fit(3, 2, q, l, d, 5, &fit, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "too few"));
+  assert_int_equal(path_poly_fit(3, 2, q, l, d, 5, &fit, &he), HL_ERR_INPUT);
+  assert_non_null(strstr(he.msg, "too few"));
   /* constant poses: rank deficient */
   static double q2[60 * 2], l2[60], d2[60 * 2];
   memset(q2, 0, sizeof q2);
-  assert_int_equal(path_poly_fit(60, 2, q2, l2, d2, 3, &fit, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "rank deficient"));
-  assert_int_equal(path_poly_fit(60, 5, q2, l2, d2, 3, &fit, msg, sizeof msg), -1);
+  assert_int_equal(path_poly_fit(60, 2, q2, l2, d2, 3, &fit, &he), HL_ERR_NUMERIC);
+  assert_non_null(strstr(he.msg, "rank deficient"));
+  assert_int_equal(path_poly_fit(60, 5, q2, l2, d2, 3, &fit, &he), HL_ERR_INPUT);
   /* allocation failure at each of the fit's allocations: clean error, no leak */
   static double q3[200 * 2], l3[200], d3[200 * 2];
   double lo[2] = {-1, -1}, hi[2] = {1, 1};
@@ -107,10 +107,10 @@ static void test_path_poly_fit_rejects_bad_input(void **state) {
   int ok = 0;
   for (long k = 1; k < 10 && !ok; k++) {
     hl_alloc_fail_at(k);
-    int st = path_poly_fit(200, 2, q3, l3, d3, 3, &fit, msg, sizeof msg);
+    int st = path_poly_fit(200, 2, q3, l3, d3, 3, &fit, &he);
     hl_alloc_fail_at(0);
     if (st == 0) ok = 1;
-    else assert_non_null(strstr(msg, "out of memory"));
+    else assert_non_null(strstr(he.msg, "out of memory"));
   }
   assert_true(ok);
 }

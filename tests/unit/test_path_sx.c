@@ -103,8 +103,8 @@ static void test_path_surrogate_drives_muscle(void **state) {
   memcpy(sur.fit.coef, spec_c, sizeof spec_c);
   sur.fit.coef[0] = 0.43; /* an MTU length near the worked example */
   MuscleParams p;
-  char msg[200];
-  assert_int_equal(muscle_params_make("rf", 1169, 0.1142, 0.3104, 0.08726646259971647, 10, 35, &p, msg, sizeof msg), 0);
+  HlError he = {0};
+  assert_int_equal(muscle_params_make("rf", 1169, 0.1142, 0.3104, 0.08726646259971647, 10, 35, &p, &he), 0);
   SxGraph *g = sx_graph_new();
   Sx x[7]; /* q0, q1, qd0, qd1, a, ft, dft */
   sx_sym_vec(g, "x", 7, x);

@@ -153,12 +153,12 @@ static void test_so_path_forces_against_moment_arms(void **state) {
   for (int f = 0; f < 2; f++) {
     OsimModel *m = NULL;
     HlError oe;
-    char msg[512];
+    HlError he = {0};
     if (osim_read_file(files[f], &m, &oe)) fail_msg("%s", oe.msg);
     PathSet *ps = NULL;
     PathModelFk *fk = NULL;
-    assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
-    assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
+    assert_int_equal(path_set_new(m, 0, &ps, NULL, &he), 0);
+    assert_int_equal(path_model_fk_new(m, &fk, &he), 0);
     double *q = hl_calloc((size_t)m->ncoords, sizeof(double));
     int coords[3], nc = 0;
     const char *names[2][3] = {{"hip_flexion_r", "knee_angle_r", "ankle_angle_r"}, {"r_shoulder_elev", "r_elbow_flex", NULL}};
@@ -168,8 +168,8 @@ static void test_so_path_forces_against_moment_arms(void **state) {
     double *l1 = hl_malloc(sizeof(double) * (size_t)m->nmuscles * 2), *l2 = l1 + m->nmuscles;
     double *arm = hl_malloc(sizeof(double) * (size_t)m->nmuscles * nc * 2), *gen = arm + (size_t)m->nmuscles * nc;
     double *w1 = hl_malloc(sizeof(double) * path_eval_work(ps)), *w2 = hl_malloc(sizeof(double) * path_force_work(ps));
-    assert_int_equal(path_eval_all(ps, path_model_fk, fk, q, nc, coords, l1, arm, NULL, NULL, w1, msg, sizeof msg), 0);
-    assert_int_equal(path_eval_forces(ps, path_model_fk, fk, q, nc, coords, l2, gen, w2, msg, sizeof msg), 0);
+    assert_int_equal(path_eval_all(ps, path_model_fk, fk, q, nc, coords, l1, arm, NULL, NULL, w1, &he), 0);
+    assert_int_equal(path_eval_forces(ps, path_model_fk, fk, q, nc, coords, l2, gen, w2, &he), 0);
     double worst = 0, worst_ell = 0, worst_two = 0;
     for (int k = 0; k < m->nmuscles; k++) {
       NEAR(l2[k], l1[k], 0);
@@ -211,7 +211,8 @@ static double cv(Sx x) {
 static void test_so_case03_joint_reactions_along_paths(void **state) {
   (void)state;
   const char *dir = ORACLE "03_joint_reaction_gait2392/";
-  char path[512], msg[512];
+  char path[512];
+  HlError he = {0};
   OsimModel *m = NULL;
   HlError oe;
   snprintf(path, sizeof path, "%smodel/subject01_simbody_adjusted_StaticOp.osim", dir);
@@ -220,9 +221,9 @@ static void test_so_case03_joint_reactions_along_paths(void **state) {
   HlError me;
   assert_int_equal(model_tree_new(m, &t, &me), 0);
   PathSet *ps = NULL;
-  assert_int_equal(path_set_new(m, 0, &ps, NULL, msg, sizeof msg), 0);
+  assert_int_equal(path_set_new(m, 0, &ps, NULL, &he), 0);
   PathModelFk *fk = NULL;
-  assert_int_equal(path_model_fk_new(m, &fk, msg, sizeof msg), 0);
+  assert_int_equal(path_model_fk_new(m, &fk, &he), 0);
   const int n = m->ncoords;
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
   DataTable *kin = NULL, *grf = NULL, *so = NULL, *ref = NULL;
@@ -298,7 +299,7 @@ static void test_so_case03_joint_reactions_along_paths(void **state) {
       PathVertex v[PATH_MAX_VERTICES];
       int nv;
       double len, F[3 * PATH_MAX_VERTICES];
-      assert_int_equal(path_length(ps, mk, fr, qv, &len, v, &nv, msg, sizeof msg), 0);
+      assert_int_equal(path_length(ps, mk, fr, qv, &len, v, &nv, &he), 0);
       if (nv < m->muscles[mk].npoints) nconditional++;
       path_point_forces(v, nv, data_table_col(so, (size_t)mcol[mk])[sr], F);
       for (int i = 0; i < nv; i++) {
