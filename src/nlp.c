@@ -87,11 +87,11 @@ static int grow(void *p, int *cap, int need, size_t sz) {
   if (need <= *cap) return 0;
   int nc = *cap ? *cap : 8;
   while (nc < need) {
-    if (nc > INT32_MAX / 2) return -1;
+    if (nc > INT32_MAX / 2) return HL_ERR_LIMIT;
     nc *= 2;
   }
   void *q = hl_realloc(*(void **)p, (size_t)nc * sz);
-  if (!q) return -1;
+  if (!q) return HL_ERR_NOMEM;
   *(void **)p = q;
   *cap = nc;
   return 0;
@@ -125,10 +125,10 @@ static void block_free(Block *B) {
 
 int nlp_own(NlpProblem *P, void *obj, void (*fn)(void *)) {
   void **o = hl_realloc(P->owned, sizeof(void *) * (size_t)(P->n_owned + 1));
-  if (!o) return -1;
+  if (!o) return HL_ERR_NOMEM;
   P->owned = o;
   void (**f)(void *) = hl_realloc(P->owned_free, sizeof(*f) * (size_t)(P->n_owned + 1));
-  if (!f) return -1;
+  if (!f) return HL_ERR_NOMEM;
   P->owned_free = f;
   P->owned[P->n_owned] = obj;
   P->owned_free[P->n_owned++] = fn;
@@ -136,7 +136,7 @@ int nlp_own(NlpProblem *P, void *obj, void (*fn)(void *)) {
 }
 
 int nlp_set_param(NlpProblem *P, int j, double value) {
-  if (P->n_blk < 1 || j < 0) return -1;
+  if (P->n_blk < 1 || j < 0) return HL_ERR_INPUT;
   return nlp_set_instance_const(P, 0, 0, P->sx_nx + j, value);
 }
 
@@ -174,14 +174,14 @@ static char *dupstr(const char *s) {
 }
 
 int nlp_set_var_name(NlpProblem *P, int i, const char *name) {
-  if (i < 0 || i >= P->n) return -1;
+  if (i < 0 || i >= P->n) return HL_ERR_INPUT;
   if (!P->var_name) {
     P->var_name = hl_calloc((size_t)P->n + 1, sizeof(char *));
-    if (!P->var_name) return -1;
+    if (!P->var_name) return HL_ERR_NOMEM;
   }
   hl_free(P->var_name[i]);
   P->var_name[i] = dupstr(name);
-  return P->var_name[i] ? 0 : -1;
+  return P->var_name[i] ? 0 : HL_ERR_NOMEM;
 }
 
 int nlp_add_block(NlpProblem *P, const NlpFn *fn, const int *out_row, const double *out_scale,
@@ -190,15 +190,16 @@ int nlp_add_block(NlpProblem *P, const NlpFn *fn, const int *out_row, const doub
       (fn->jac_nnz > 0 && (!fn->jac || !fn->jac_row || !fn->jac_col)) ||
       (fn->hess_nnz > 0 && (!fn->hess_row || !fn->hess_col)) || fn->jac_nnz < 0 ||
       fn->hess_nnz < 0)
-    return -1;
+    return HL_ERR_INPUT;
   for (int e = 0; e < fn->jac_nnz; e++)
     if (fn->jac_row[e] < 0 || fn->jac_row[e] >= fn->n_out || fn->jac_col[e] < 0 ||
         fn->jac_col[e] >= fn->n_in)
-      return -1;
+      return HL_ERR_INPUT;
   for (int e = 0; e < fn->hess_nnz; e++)
     if (fn->hess_col[e] < 0 || fn->hess_row[e] < fn->hess_col[e] || fn->hess_row[e] >= fn->n_in)
-      return -1;
-  if (grow(&P->blk, &P->cap_blk, P->n_blk + 1, sizeof(Block))) return -1;
+      return HL_ERR_INPUT;
+  int rc;
+  if ((rc = grow(&P->blk, &P->cap_blk, P->n_blk + 1, sizeof(Block))) != 0) return rc;
   Block *B = &P->blk[P->n_blk];
   memset(B, 0, sizeof *B);
   B->fn = *fn;
@@ -207,7 +208,7 @@ int nlp_add_block(NlpProblem *P, const NlpFn *fn, const int *out_row, const doub
   B->name = dupstr(name ? name : "block");
   if (!B->out_row || !B->out_scale || !B->name) {
     block_free(B);
-    return -1;
+    return HL_ERR_NOMEM;
   }
   for (int i = 0; i < fn->n_out; i++) {
     B->out_row[i] = out_row[i];
@@ -216,7 +217,7 @@ int nlp_add_block(NlpProblem *P, const NlpFn *fn, const int *out_row, const doub
     else if (out_row[i] >= 0) B->has_con = 1;
     else if (out_row[i] != NLP_ROW_NONE) {
       block_free(B);
-      return -1;
+      return HL_ERR_INPUT;
     }
   }
   return P->n_blk++;
@@ -224,40 +225,40 @@ int nlp_add_block(NlpProblem *P, const NlpFn *fn, const int *out_row, const doub
 
 int nlp_add_instance(NlpProblem *P, int block, int row0, double weight, const NlpInMap *map,
                      int node) {
-  if (P->finalized || block < 0 || block >= P->n_blk || !map) return -1;
+  if (P->finalized || block < 0 || block >= P->n_blk || !map) return HL_ERR_INPUT;
   Block *B = &P->blk[block];
   int n_in = B->fn.n_in;
   int k = B->n_inst;
   int nt = map->ptr ? map->ptr[n_in] : 0;
   if (map->ptr) {
-    if (map->ptr[0] != 0 || (nt > 0 && (!map->var || !map->coef))) return -1;
+    if (map->ptr[0] != 0 || (nt > 0 && (!map->var || !map->coef))) return HL_ERR_INPUT;
     for (int c = 0; c < n_in; c++)
-      if (map->ptr[c + 1] < map->ptr[c]) return -1;
+      if (map->ptr[c + 1] < map->ptr[c]) return HL_ERR_INPUT;
   }
   if (k + 1 > B->cap_inst) {
     int nc = B->cap_inst ? 2 * B->cap_inst : 8;
-    if (nc > INT32_MAX / (n_in + 2)) return -1;
+    if (nc > INT32_MAX / (n_in + 2)) return HL_ERR_LIMIT;
     int *r0 = hl_realloc(B->row0, sizeof(int) * (size_t)nc);
-    if (!r0) return -1;
+    if (!r0) return HL_ERR_NOMEM;
     B->row0 = r0;
     int *nd = hl_realloc(B->node, sizeof(int) * (size_t)nc);
-    if (!nd) return -1;
+    if (!nd) return HL_ERR_NOMEM;
     B->node = nd;
     double *wt = hl_realloc(B->weight, sizeof(double) * (size_t)nc);
-    if (!wt) return -1;
+    if (!wt) return HL_ERR_NOMEM;
     B->weight = wt;
     double *bb = hl_realloc(B->b, sizeof(double) * (size_t)nc * (size_t)(n_in + 1));
-    if (!bb) return -1;
+    if (!bb) return HL_ERR_NOMEM;
     B->b = bb;
     int *pp = hl_realloc(B->ptr, sizeof(int) * (size_t)nc * (size_t)(n_in + 1));
-    if (!pp) return -1;
+    if (!pp) return HL_ERR_NOMEM;
     B->ptr = pp;
     B->cap_inst = nc;
   }
-  int ct = B->cap_terms;
-  if (grow(&B->var, &ct, B->nterms + nt, sizeof(int))) return -1;
+  int ct = B->cap_terms, rc;
+  if ((rc = grow(&B->var, &ct, B->nterms + nt, sizeof(int))) != 0) return rc;
   ct = B->cap_terms;
-  if (grow(&B->coef, &ct, B->nterms + nt, sizeof(double))) return -1;
+  if ((rc = grow(&B->coef, &ct, B->nterms + nt, sizeof(double))) != 0) return rc;
   B->cap_terms = ct;
   B->row0[k] = row0;
   B->node[k] = node;
@@ -278,9 +279,9 @@ int nlp_add_instance(NlpProblem *P, int block, int row0, double weight, const Nl
 }
 
 int nlp_set_instance_const(NlpProblem *P, int block, int instance, int c, double b) {
-  if (block < 0 || block >= P->n_blk) return -1;
+  if (block < 0 || block >= P->n_blk) return HL_ERR_INPUT;
   Block *B = &P->blk[block];
-  if (instance < 0 || instance >= B->n_inst || c < 0 || c >= B->fn.n_in) return -1;
+  if (instance < 0 || instance >= B->n_inst || c < 0 || c >= B->fn.n_in) return HL_ERR_INPUT;
   B->b[(size_t)instance * B->fn.n_in + c] = b;
   return 0;
 }
@@ -309,15 +310,15 @@ typedef struct {
 static int entry_push(EntryList *L, int e, uint64_t key, double coef) {
   if (L->n == L->cap) {
     int nc = L->cap ? 2 * L->cap : 1024;
-    if (L->cap > INT32_MAX / 2) return -1;
+    if (L->cap > INT32_MAX / 2) return HL_ERR_LIMIT;
     int *ne = hl_realloc(L->e, sizeof(int) * (size_t)nc);
-    if (!ne) return -1;
+    if (!ne) return HL_ERR_NOMEM;
     L->e = ne;
     double *ncf = hl_realloc(L->coef, sizeof(double) * (size_t)nc);
-    if (!ncf) return -1;
+    if (!ncf) return HL_ERR_NOMEM;
     L->coef = ncf;
     uint64_t *nk = hl_realloc(L->key, sizeof(uint64_t) * (size_t)nc);
-    if (!nk) return -1;
+    if (!nk) return HL_ERR_NOMEM;
     L->key = nk;
     L->cap = nc;
   }
@@ -335,14 +336,14 @@ static void entry_free(EntryList *L) {
   hl_free(L->key);
 }
 
-/* Numbers the distinct keys of L in sorted order (L->dst), returns the count or -1, and
- * fills (*rows, *cols) = key / stride, key % stride for each distinct key. */
+/* Numbers the distinct keys of L in sorted order (L->dst), returns the count or HL_ERR_NOMEM,
+ * and fills (*rows, *cols) = key / stride, key % stride for each distinct key. */
 static int number_keys(EntryList *L, uint64_t stride, int **rows, int **cols) {
   KeyIdx *ki = hl_malloc(sizeof(KeyIdx) * (size_t)(L->n + 1));
   L->dst = hl_malloc(sizeof(int) * (size_t)(L->n + 1));
   if (!ki || !L->dst) {
     hl_free(ki);
-    return -1;
+    return HL_ERR_NOMEM;
   }
   for (int i = 0; i < L->n; i++) {
     ki[i].key = L->key[i];
@@ -358,7 +359,7 @@ static int number_keys(EntryList *L, uint64_t stride, int **rows, int **cols) {
   *cols = hl_malloc(sizeof(int) * (size_t)(nd + 1));
   if (!*rows || !*cols) {
     hl_free(ki);
-    return -1;
+    return HL_ERR_NOMEM;
   }
   nd = 0;
   for (int i = 0; i < L->n; i++)
@@ -377,7 +378,7 @@ static int take_map(EntryList *L, int **e, int **dst, double **coef) {
   *e = hl_malloc(sizeof(int) * n);
   *dst = hl_malloc(sizeof(int) * n);
   *coef = hl_malloc(sizeof(double) * n);
-  if (!*e || !*dst || !*coef) return -1;
+  if (!*e || !*dst || !*coef) return HL_ERR_NOMEM;
   return 0;
 }
 
