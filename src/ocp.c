@@ -10,12 +10,12 @@
 #include "hypoload/arena.h"
 #include "ocp_impl.h"
 
-int ocp_fail(OcpProblem *O, const char *fmt, ...) {
+int ocp_fail(OcpProblem *O, int code, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(O->err, sizeof O->err, fmt, ap);
+  hl_verror(&O->err, code, fmt, ap);
   va_end(ap);
-  return -1;
+  return code;
 }
 
 double *ocp_filled(int n, double v) {
@@ -26,7 +26,8 @@ double *ocp_filled(int n, double v) {
 }
 
 
-const char *ocp_error(const OcpProblem *O) { return O->err; }
+const char *ocp_error(const OcpProblem *O) { return O->err.msg; }
+const HlError *ocp_last_error(const OcpProblem *O) { return &O->err; }
 const OcpSyms *ocp_sym(const OcpProblem *O) { return &O->syms; }
 int ocp_nx(const OcpProblem *O) { return O->nx; }
 int ocp_nu(const OcpProblem *O) { return O->nu; }
@@ -90,9 +91,9 @@ OcpProblem *ocp_free(OcpProblem *O) {
 }
 
 OcpProblem *ocp_new(SxGraph *g, int nx, int nu, int np, int nd, const char *const *x_names,
-                    const char *const *u_names, char *err, size_t errlen) {
+                    const char *const *u_names, HlError *err) {
   if (!g || nx < 1 || nu < 0 || np < 0 || nd < 0) {
-    snprintf(err, errlen, "ocp: invalid sizes (expected a graph, nx >= 1, nu, np, nd >= 0)");
+    hl_error(err, HL_ERR_INPUT, "ocp: invalid sizes (expected a graph, nx >= 1, nu, np, nd >= 0)");
     return NULL;
   }
   OcpProblem *O = hl_calloc(1, sizeof *O);
@@ -145,7 +146,7 @@ OcpProblem *ocp_new(SxGraph *g, int nx, int nu, int np, int nd, const char *cons
   O->tf = sx_sym(g, "tf");
   O->h = sx_sym(g, "h");
   if (sx_graph_status(g)) {
-    snprintf(err, errlen, "ocp: cannot make symbols: %s", sx_graph_error(g));
+    hl_error(err, HL_ERR_GRAPH, "ocp: cannot make symbols: %s", sx_graph_error(g));
     return ocp_free(O);
   }
   O->syms = (OcpSyms){O->x, O->xdot, O->u, O->p, O->d, O->t, O->x0, O->xf, O->tf};
@@ -156,19 +157,19 @@ OcpProblem *ocp_new(SxGraph *g, int nx, int nu, int np, int nd, const char *cons
   O->quad = OCP_QUAD_RADAU;
   return O;
 oom:
-  snprintf(err, errlen, "ocp: out of memory");
+  hl_error(err, HL_ERR_NOMEM, "ocp: out of memory");
   return ocp_free(O);
 }
 
 /* ---- definition ------------------------------------------------------------------------------ */
 
 static int set_dyn(OcpProblem *O, const Sx *f, int kind) {
-  if (!f) return ocp_fail(O, "ocp: dynamics: expected %d expressions", O->nx);
+  if (!f) return ocp_fail(O, HL_ERR_INPUT, "ocp: dynamics: expected %d expressions", O->nx);
   hl_free(O->dyn);
   O->dyn = hl_malloc(sizeof(Sx) * (size_t)O->nx);
-  if (!O->dyn) return ocp_fail(O, "ocp: out of memory");
+  if (!O->dyn) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   for (int i = 0; i < O->nx; i++) {
-    if (!sx_valid(f[i])) return ocp_fail(O, "ocp: dynamics expression %d is invalid", i);
+    if (!sx_valid(f[i])) return ocp_fail(O, HL_ERR_INPUT, "ocp: dynamics expression %d is invalid", i);
     O->dyn[i] = f[i];
   }
   O->dyn_kind = kind;
@@ -180,7 +181,7 @@ int ocp_set_dynamics_implicit(OcpProblem *O, const Sx *F) { return set_dyn(O, F,
 /* Appends m entries to a growing array (element size sz). */
 static int append(void *arr, int old, int m, const void *src, size_t sz) {
   void *q = hl_realloc(*(void **)arr, sz * (size_t)(old + m + 1));
-  if (!q) return -1;
+  if (!q) return HL_ERR_NOMEM;
   *(void **)arr = q;
   memcpy((char *)q + sz * (size_t)old, src, sz * (size_t)m);
   return 0;
@@ -188,27 +189,27 @@ static int append(void *arr, int old, int m, const void *src, size_t sz) {
 
 static int add_names(char ***names, int old, int m, const char *name) {
   char **q = hl_realloc(*names, sizeof(char *) * (size_t)(old + m + 1));
-  if (!q) return -1;
+  if (!q) return HL_ERR_NOMEM;
   *names = q;
   for (int i = 0; i < m; i++) {
     char b[96];
     snprintf(b, sizeof b, "%s[%d]", name ? name : "path", i);
     q[old + i] = dupstr(b);
-    if (!q[old + i]) return -1;
+    if (!q[old + i]) return HL_ERR_NOMEM;
   }
   return 0;
 }
 
 int ocp_add_path(OcpProblem *O, int m, const Sx *g, const double *lb, const double *ub,
                  const double *scale, const char *name) {
-  if (m < 1 || !g) return ocp_fail(O, "ocp: path constraint '%s': expected m >= 1 expressions",
+  if (m < 1 || !g) return ocp_fail(O, HL_ERR_INPUT, "ocp: path constraint '%s': expected m >= 1 expressions",
                                name ? name : "");
   double *l = ocp_filled(m, 0), *u = ocp_filled(m, 0), *s = ocp_filled(m, 1);
   if (!l || !u || !s) {
     hl_free(l);
     hl_free(u);
     hl_free(s);
-    return ocp_fail(O, "ocp: out of memory");
+    return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   }
   for (int i = 0; i < m; i++) {
     if (lb) l[i] = lb[i];
@@ -218,7 +219,7 @@ int ocp_add_path(OcpProblem *O, int m, const Sx *g, const double *lb, const doub
       hl_free(l);
       hl_free(u);
       hl_free(s);
-      return ocp_fail(O, "ocp: path constraint '%s'[%d]: expected a valid expression, lb <= ub and "
+      return ocp_fail(O, HL_ERR_INPUT, "ocp: path constraint '%s'[%d]: expected a valid expression, lb <= ub and "
                      "a positive scale", name ? name : "", i);
     }
   }
@@ -230,13 +231,13 @@ int ocp_add_path(OcpProblem *O, int m, const Sx *g, const double *lb, const doub
   hl_free(l);
   hl_free(u);
   hl_free(s);
-  if (rc) return ocp_fail(O, "ocp: out of memory");
+  if (rc) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   O->m_path += m;
   return 0;
 }
 
 int ocp_set_lagrange(OcpProblem *O, Sx L, OcpQuadrature q) {
-  if (!sx_valid(L)) return ocp_fail(O, "ocp: Lagrange cost: invalid expression");
+  if (!sx_valid(L)) return ocp_fail(O, HL_ERR_INPUT, "ocp: Lagrange cost: invalid expression");
   O->L = L;
   O->has_L = 1;
   O->quad = q;
@@ -244,7 +245,7 @@ int ocp_set_lagrange(OcpProblem *O, Sx L, OcpQuadrature q) {
 }
 
 int ocp_set_mayer(OcpProblem *O, Sx M) {
-  if (!sx_valid(M)) return ocp_fail(O, "ocp: Mayer cost: invalid expression");
+  if (!sx_valid(M)) return ocp_fail(O, HL_ERR_INPUT, "ocp: Mayer cost: invalid expression");
   O->M = M;
   O->has_M = 1;
   return 0;
@@ -252,17 +253,17 @@ int ocp_set_mayer(OcpProblem *O, Sx M) {
 
 int ocp_add_boundary(OcpProblem *O, int m, const Sx *e, const double *lb, const double *ub,
                      const char *name) {
-  if (m < 1 || !e) return ocp_fail(O, "ocp: boundary constraint: expected m >= 1 expressions");
+  if (m < 1 || !e) return ocp_fail(O, HL_ERR_INPUT, "ocp: boundary constraint: expected m >= 1 expressions");
   int old = O->m_bnd;
   for (int i = 0; i < m; i++)
     if (!sx_valid(e[i]) || (lb && ub && !(lb[i] <= ub[i])))
-      return ocp_fail(O, "ocp: boundary constraint '%s'[%d]: expected a valid expression and lb <= ub",
+      return ocp_fail(O, HL_ERR_INPUT, "ocp: boundary constraint '%s'[%d]: expected a valid expression and lb <= ub",
                   name ? name : "", i);
   double *l = ocp_filled(m, 0), *u = ocp_filled(m, 0);
   if (!l || !u) {
     hl_free(l);
     hl_free(u);
-    return ocp_fail(O, "ocp: out of memory");
+    return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   }
   for (int i = 0; i < m; i++) {
     if (lb) l[i] = lb[i];
@@ -273,14 +274,14 @@ int ocp_add_boundary(OcpProblem *O, int m, const Sx *e, const double *lb, const 
            add_names(&O->bnd_names, old, m, name ? name : "boundary");
   hl_free(l);
   hl_free(u);
-  if (rc) return ocp_fail(O, "ocp: out of memory");
+  if (rc) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   O->m_bnd += m;
   return 0;
 }
 
 int ocp_set_time(OcpProblem *O, double t0, double tf) {
   if (!isfinite(t0) || !isfinite(tf) || !(tf > t0))
-    return ocp_fail(O, "ocp: time horizon: expected finite t0 < tf, got [%g, %g]", t0, tf);
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: time horizon: expected finite t0 < tf, got [%g, %g]", t0, tf);
   O->t0 = t0;
   O->tf_val = tf;
   O->free_tf = 0;
@@ -289,7 +290,7 @@ int ocp_set_time(OcpProblem *O, double t0, double tf) {
 
 int ocp_set_free_time(OcpProblem *O, double t0, double tf_guess, double lb, double ub) {
   if (!isfinite(t0) || !(lb > t0) || !(ub >= lb) || !isfinite(ub) || !(tf_guess > t0))
-    return ocp_fail(O, "ocp: free final time: expected t0 < tf_lb <= tf_ub (finite) and a guess "
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: free final time: expected t0 < tf_lb <= tf_ub (finite) and a guess "
                    "after t0");
   O->t0 = t0;
   O->tf_val = tf_guess;
@@ -303,7 +304,7 @@ static int set_bounds(OcpProblem *O, int n, double *dl, double *du, const double
                       const double *ub, const char *what) {
   for (int i = 0; i < n; i++) {
     double l = lb ? lb[i] : -NLP_INF, u = ub ? ub[i] : NLP_INF;
-    if (isnan(l) || isnan(u) || l > u) return ocp_fail(O, "ocp: %s bounds [%d]: lb > ub", what, i);
+    if (isnan(l) || isnan(u) || l > u) return ocp_fail(O, HL_ERR_INPUT, "ocp: %s bounds [%d]: lb > ub", what, i);
     dl[i] = l <= -NLP_INF ? -NLP_INF : l;
     du[i] = u >= NLP_INF ? NLP_INF : u;
   }
@@ -330,7 +331,7 @@ static int copy_opt(double **dst, const double *src, int n) {
   *dst = NULL;
   if (!src) return 0;
   *dst = hl_malloc(sizeof(double) * ((size_t)n + 1));
-  if (!*dst) return -1;
+  if (!*dst) return HL_ERR_NOMEM;
   memcpy(*dst, src, sizeof(double) * (size_t)n);
   return 0;
 }
@@ -342,17 +343,17 @@ int ocp_set_param_affine(OcpProblem *O, int on) {
 
 int ocp_set_scaling(OcpProblem *O, int on, const double *xs, const double *us, const double *ps,
                     double obj_scale) {
-  if (!(obj_scale > 0)) return ocp_fail(O, "ocp: objective scale must be positive");
+  if (!(obj_scale > 0)) return ocp_fail(O, HL_ERR_INPUT, "ocp: objective scale must be positive");
   const double *arrs[3] = {xs, us, ps};
   int ns[3] = {O->nx, O->nu, O->np};
   for (int a = 0; a < 3; a++)
     for (int i = 0; arrs[a] && i < ns[a]; i++)
       if (!(arrs[a][i] > 0) || !isfinite(arrs[a][i]))
-        return ocp_fail(O, "ocp: scale factors must be positive and finite");
+        return ocp_fail(O, HL_ERR_INPUT, "ocp: scale factors must be positive and finite");
   O->scaling = on;
   O->obj_scale = obj_scale;
   if (copy_opt(&O->xs_user, xs, O->nx) || copy_opt(&O->us_user, us, O->nu) ||
       copy_opt(&O->ps_user, ps, O->np))
-    return ocp_fail(O, "ocp: out of memory");
+    return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   return 0;
 }

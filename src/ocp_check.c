@@ -37,16 +37,16 @@ static int sim_rhs(double t, const double *y, double *yd, void *ud) {
 
 int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
   *max_dev = NAN;
-  if (!O->f_ode) return ocp_fail(O, "ocp: verification needs explicit dynamics");
-  if (!s->x) return ocp_fail(O, "ocp: verification needs a solution");
+  if (!O->f_ode) return ocp_fail(O, HL_ERR_INPUT, "ocp: verification needs explicit dynamics");
+  if (!s->x) return ocp_fail(O, HL_ERR_INPUT, "ocp: verification needs a solution");
   int nx = O->nx, d = O->deg;
   SimCtx c = {O, s, 0, NULL, NULL, NULL, NULL};
   c.w = hl_malloc(sizeof(double) * (sx_func_work(O->f_ode) + 1));
   c.dv = hl_malloc(sizeof(double) * ((size_t)O->nd + 1));
   double *y = hl_malloc(sizeof(double) * (size_t)nx);
-  int rc = -1;
+  int rc = HL_OK;
   if (!c.w || !c.dv || !y) {
-    ocp_fail(O, "ocp: out of memory");
+    rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
     goto done;
   }
   c.pv = s->p;
@@ -55,7 +55,7 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
   char err[300];
   OdeSolver *ode = ode_new(&sp, s->t0, y, err, sizeof err);
   if (!ode) {
-    ocp_fail(O, "ocp: %s", err);
+    rc = ocp_fail(O, HL_ERR_NUMERIC, "ocp: %s", err);
     goto done;
   }
   double dev = 0, h = (s->tf - s->t0) / O->N;
@@ -67,7 +67,7 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
       double t;
       int st = ode_advance(ode, s->t0 + (k + O->tau[j]) * h, &t, y);
       if (st < 0) {
-        ocp_fail(O, "ocp: forward simulation: %s", ode_message(ode));
+        rc = ocp_fail(O, HL_ERR_NUMERIC, "ocp: forward simulation: %s", ode_message(ode));
         ode_free(ode);
         goto done;
       }
@@ -77,7 +77,6 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
   }
   ode_free(ode);
   *max_dev = dev;
-  rc = 0;
 done:
   hl_free(c.w);
   hl_free(c.dv);

@@ -5,6 +5,7 @@
 
 #include "hypoload/ocp.h"
 
+#include "hypoload/error.h"
 #include "hypoload/sx.h"
 
 enum { DYN_NONE, DYN_EXPLICIT, DYN_IMPLICIT };
@@ -34,9 +35,10 @@ struct OcpProblem {
   double *xlb, *xub, *x0lb, *x0ub, *xflb, *xfub, *ulb, *uub, *plb, *pub;
   int scaling;
   double *xs_user, *us_user, *ps_user, obj_scale;
-  char err[400];
+  HlError err; /* the last failure (ocp_error) */
   /* transcription */
   int N, deg;
+  OcpLayout layout; /* where the NLP's variables and rows are (ocp_layout.c) */
   double tau[OCP_MAX_DEGREE + 1], C[(OCP_MAX_DEGREE + 1) * (OCP_MAX_DEGREE + 1)],
       B[OCP_MAX_DEGREE + 1];
   double *xs, *us, *ps, tfs; /* variable scale factors */
@@ -53,8 +55,8 @@ struct OcpProblem {
   double build_s;
 };
 
-/* Formats the message into O->err; returns -1. */
-int ocp_fail(OcpProblem *O, const char *fmt, ...);
+/* Records the failure in O->err; returns code (a negative HL_ERR_* code). */
+int ocp_fail(OcpProblem *O, int code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 /* n doubles set to v (one spare so n = 0 still allocates); NULL when out of memory. */
 double *ocp_filled(int n, double v);
 

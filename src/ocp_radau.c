@@ -130,29 +130,11 @@ static double bound_scale(double lb, double ub) {
   return s > 0 ? s : 1;
 }
 
-static int n_vars(const OcpProblem *O) {
-  return O->nx + O->N * (O->nu + (O->deg + 1) * O->nx) + O->np + (O->free_tf ? 1 : 0);
-}
-/* Index of state variable block X_{k,j}: j = 0 is the mesh point k (k = 0..N), j = 1..d the
- * collocation points of interval k. */
-static int xvar(const OcpProblem *O, int k, int j) {
-  int per = O->nu + (O->deg + 1) * O->nx;
-  if (j == 0) return k == 0 ? 0 : O->nx + (k - 1) * per + O->nu + O->deg * O->nx;
-  return O->nx + k * per + O->nu + (j - 1) * O->nx;
-}
-static int uvar(const OcpProblem *O, int k) {
-  return O->nx + k * (O->nu + (O->deg + 1) * O->nx);
-}
 int ocp_control_index(const OcpProblem *O, int k, int i) {
-  return O->nlp && k >= 0 && k < O->N && i >= 0 && i < O->nu ? uvar(O, k) + i : -1;
+  return O->nlp && k >= 0 && k < O->N && i >= 0 && i < O->nu ? ocp_layout_u(&O->layout, k) + i : -1;
 }
 double ocp_control_scale(const OcpProblem *O, int i) {
   return O->nlp && i >= 0 && i < O->nu ? O->us[i] : 0;
-}
-static int pvar(const OcpProblem *O) { return O->nx + O->N * (O->nu + (O->deg + 1) * O->nx); }
-static int tfvar(const OcpProblem *O) { return pvar(O) + O->np; }
-static int rows_per_interval(const OcpProblem *O) {
-  return O->m_path + (O->deg + 1) * O->nx;
 }
 
 double ocp_point_time(const OcpProblem *O, int i) {
@@ -179,23 +161,23 @@ static int build_map(const OcpProblem *O, int k, int j, const int *used, NlpInMa
     b[c] = 0;
     if (!used[c]) continue;
     if (c < IS(O)) { /* x */
-      var[a] = xvar(O, k, j) + c;
+      var[a] = ocp_layout_x(&O->layout, k, j) + c;
       coef[a++] = O->xs[c];
     } else if (c < IU(O)) { /* s = sum_r C[r][j] X_{k,r} */
       int i = c - IS(O);
       for (int r = 0; r < n1; r++) {
         double cr = O->C[r * n1 + j];
         if (cr == 0) continue;
-        var[a] = xvar(O, k, r) + i;
+        var[a] = ocp_layout_x(&O->layout, k, r) + i;
         coef[a++] = cr * O->xs[i];
       }
     } else if (c < IP(O)) {
       int i = c - IU(O);
-      var[a] = uvar(O, k < O->N ? k : O->N - 1) + i;
+      var[a] = ocp_layout_u(&O->layout, k < O->N ? k : O->N - 1) + i;
       coef[a++] = O->us[i];
     } else if (c < ID(O)) {
       int i = c - IP(O);
-      var[a] = pvar(O) + i;
+      var[a] = ocp_layout_p(&O->layout) + i;
       coef[a++] = O->ps[i];
       b[c] = O->po[i];
     } else if (c < IT(O)) {
@@ -203,7 +185,7 @@ static int build_map(const OcpProblem *O, int k, int j, const int *used, NlpInMa
     } else if (c == IT(O)) { /* t = t0 + c_t (tf - t0) */
       if (O->free_tf) {
         b[c] = O->t0 * (1 - c_t);
-        var[a] = tfvar(O);
+        var[a] = ocp_layout_tf(&O->layout);
         coef[a++] = c_t * O->tfs;
       } else {
         b[c] = O->t0 + (k + O->tau[j]) * h;
@@ -211,7 +193,7 @@ static int build_map(const OcpProblem *O, int k, int j, const int *used, NlpInMa
     } else { /* h = (tf - t0) / N */
       if (O->free_tf) {
         b[c] = -O->t0 / O->N;
-        var[a] = tfvar(O);
+        var[a] = ocp_layout_tf(&O->layout);
         coef[a++] = O->tfs / O->N;
       } else {
         b[c] = h;
@@ -270,9 +252,9 @@ static int build_functions(OcpProblem *O) {
   Sx *ep = hl_malloc(sizeof(Sx) * (size_t)(2 * nx + O->np + 1));
   Sx *eo = hl_malloc(sizeof(Sx) * (size_t)(O->m_bnd + 2));
   const char **names = hl_malloc(sizeof(char *) * (size_t)(nx + O->m_path + O->m_bnd + 2));
-  int rc = -1;
+  int rc = HL_OK;
   if (!w || !xdv || !res || !ep || !eo || !names) {
-    ocp_fail(O, "ocp: out of memory");
+    rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
     goto done;
   }
   for (int i = 0; i < nx; i++) {
@@ -290,7 +272,7 @@ static int build_functions(OcpProblem *O) {
     for (int i = 0; i < nx; i++) res[i] = sx_sub(sx_mul(O->h, O->dyn[i]), O->s[i]);
   } else {
     if (sx_substitute((uint32_t)nx, O->dyn, (uint32_t)nx, O->xdot, xdv, res)) {
-      ocp_fail(O, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
       goto done;
     }
   }
@@ -298,14 +280,14 @@ static int build_functions(OcpProblem *O) {
   O->f_coll = nlp_sxfn_new("collocation", (uint32_t)nw, w, (uint32_t)nx, res, 1, names, err,
                            sizeof err);
   if (!O->f_coll) {
-    ocp_fail(O, "ocp: dynamics: %s", err);
+    rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: dynamics: %s", err);
     goto done;
   }
   /* mesh function: path constraints (xdot substituted) and h*L when the quadrature is MESH */
   int nm = 0;
   if (O->m_path > 0) {
     if (sx_substitute((uint32_t)O->m_path, O->path, (uint32_t)nx, O->xdot, xdv, res)) {
-      ocp_fail(O, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
       goto done;
     }
     for (int i = 0; i < O->m_path; i++) names[i] = O->path_names[i];
@@ -315,7 +297,7 @@ static int build_functions(OcpProblem *O) {
   if (O->has_L) {
     Sx Ls;
     if (sx_substitute(1, &O->L, (uint32_t)nx, O->xdot, xdv, &Ls)) {
-      ocp_fail(O, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
       goto done;
     }
     hL = sx_mul(O->h, Ls);
@@ -328,7 +310,7 @@ static int build_functions(OcpProblem *O) {
     O->f_mesh = nlp_sxfn_new("mesh", (uint32_t)nw, w, (uint32_t)nm, res, 1, names, err,
                              sizeof err);
     if (!O->f_mesh) {
-      ocp_fail(O, "ocp: path constraints: %s", err);
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: path constraints: %s", err);
       goto done;
     }
   }
@@ -336,7 +318,7 @@ static int build_functions(OcpProblem *O) {
     names[0] = "lagrange";
     O->f_quad = nlp_sxfn_new("quadrature", (uint32_t)nw, w, 1, &hL, 1, names, err, sizeof err);
     if (!O->f_quad) {
-      ocp_fail(O, "ocp: Lagrange cost: %s", err);
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: Lagrange cost: %s", err);
       goto done;
     }
   }
@@ -360,7 +342,7 @@ static int build_functions(OcpProblem *O) {
     O->f_bnd = nlp_sxfn_new("endpoint", (uint32_t)(2 * nx + O->np + 1), ep, (uint32_t)ne, eo, 1,
                             names, err, sizeof err);
     if (!O->f_bnd) {
-      ocp_fail(O, "ocp: end-point terms: %s", err);
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: end-point terms: %s", err);
       goto done;
     }
   }
@@ -373,11 +355,10 @@ static int build_functions(OcpProblem *O) {
     HlError se = {0};
     O->f_ode = sx_func_new("ode", 5, in, 1, &out, &se);
     if (!O->f_ode) {
-      ocp_fail(O, "ocp: explicit dynamics: %s", se.msg);
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: explicit dynamics: %s", se.msg);
       goto done;
     }
   }
-  rc = 0;
 done:
   hl_free(w);
   hl_free(xdv);
@@ -390,14 +371,15 @@ done:
 
 int ocp_transcribe(OcpProblem *O, int N, int d) {
   double t_start = nlp_now();
-  if (O->nlp) return ocp_fail(O, "ocp: already transcribed");
+  if (O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: already transcribed");
   if (N < 1 || d < 1 || d > OCP_MAX_DEGREE)
-    return ocp_fail(O, "ocp: mesh: expected N >= 1 intervals and degree 1..%d, got N = %d, d = %d",
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: mesh: expected N >= 1 intervals and degree 1..%d, got N = %d, d = %d",
                 OCP_MAX_DEGREE, N, d);
-  if (O->dyn_kind == DYN_NONE) return ocp_fail(O, "ocp: no dynamics set");
-  if (!O->has_L && !O->has_M) return ocp_fail(O, "ocp: no cost (Lagrange or Mayer) set");
+  if (O->dyn_kind == DYN_NONE) return ocp_fail(O, HL_ERR_INPUT, "ocp: no dynamics set");
+  if (!O->has_L && !O->has_M) return ocp_fail(O, HL_ERR_INPUT, "ocp: no cost (Lagrange or Mayer) set");
   O->N = N;
   O->deg = d;
+  ocp_layout_init(&O->layout, N, d, O->nx, O->nu, O->np, O->free_tf, O->m_path);
   ocp_radau(d, O->tau, O->C, NULL, O->B);
   int nx = O->nx, nu = O->nu, np = O->np, n1 = d + 1;
   /* scale factors */
@@ -406,7 +388,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   O->ps = ocp_filled(np, 1);
   O->po = ocp_filled(np, 0);
   O->data = hl_calloc((size_t)(N * d + 1) * (size_t)O->nd + 1, sizeof(double));
-  if (!O->xs || !O->us || !O->ps || !O->po || !O->data) return ocp_fail(O, "ocp: out of memory");
+  if (!O->xs || !O->us || !O->ps || !O->po || !O->data) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   O->tfs = 1;
   if (O->scaling) {
     for (int i = 0; i < nx; i++)
@@ -423,11 +405,13 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
     }
     if (O->free_tf) O->tfs = bound_scale(O->tf_lb, O->tf_ub);
   }
-  if (build_functions(O)) return -1;
-  int n = n_vars(O);
-  int m = N * rows_per_interval(O) + O->m_bnd;
+  int built = build_functions(O);
+  if (built) return built;
+  const OcpLayout *L = &O->layout;
+  int n = ocp_layout_n_vars(L);
+  int m = ocp_layout_n_interval_rows(L) + O->m_bnd;
   O->nlp = nlp_new(n, m);
-  if (!O->nlp) return ocp_fail(O, "ocp: out of memory");
+  if (!O->nlp) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   NlpProblem *P = O->nlp;
   /* variable bounds (scaled) and names */
   double *zl = nlp_zl(P), *zu = nlp_zu(P);
@@ -438,7 +422,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   } while (0)
   for (int k = 0; k <= N; k++)
     for (int j = 0; j < (k < N ? n1 : 1); j++) {
-      int v = xvar(O, k, j);
+      int v = ocp_layout_x(L, k, j);
       for (int i = 0; i < nx; i++) {
         double lo = O->xlb[i], hi = O->xub[i];
         if (k == 0 && j == 0) {
@@ -453,23 +437,23 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
       }
     }
   for (int k = 0; k < N; k++)
-    for (int i = 0; i < nu; i++) SETB(uvar(O, k) + i, O->ulb[i], O->uub[i], O->us[i]);
+    for (int i = 0; i < nu; i++) SETB(ocp_layout_u(L, k) + i, O->ulb[i], O->uub[i], O->us[i]);
   for (int i = 0; i < np; i++)
-    SETB(pvar(O) + i, O->plb[i] - O->po[i], O->pub[i] - O->po[i], O->ps[i]);
-  if (O->free_tf) SETB(tfvar(O), O->tf_lb, O->tf_ub, O->tfs);
+    SETB(ocp_layout_p(L) + i, O->plb[i] - O->po[i], O->pub[i] - O->po[i], O->ps[i]);
+  if (O->free_tf) SETB(ocp_layout_tf(L), O->tf_lb, O->tf_ub, O->tfs);
 #undef SETB
   /* row bounds */
   double *gl = nlp_gl(P), *gu = nlp_gu(P);
-  int rpi = rows_per_interval(O);
   for (int k = 0; k < N; k++)
     for (int i = 0; i < O->m_path; i++) {
       double s = O->path_scale[i];
-      gl[k * rpi + i] = O->path_lb[i] <= -NLP_INF ? -NLP_INF : O->path_lb[i] / s;
-      gu[k * rpi + i] = O->path_ub[i] >= NLP_INF ? NLP_INF : O->path_ub[i] / s;
+      int r = ocp_layout_path_row(L, k, i);
+      gl[r] = O->path_lb[i] <= -NLP_INF ? -NLP_INF : O->path_lb[i] / s;
+      gu[r] = O->path_ub[i] >= NLP_INF ? NLP_INF : O->path_ub[i] / s;
     }
   for (int i = 0; i < O->m_bnd; i++) {
-    gl[N * rpi + i] = O->bnd_lb[i];
-    gu[N * rpi + i] = O->bnd_ub[i];
+    gl[ocp_layout_boundary_row(L, i)] = O->bnd_lb[i];
+    gu[ocp_layout_boundary_row(L, i)] = O->bnd_ub[i];
   }
   /* blocks */
   int *rows = hl_malloc(sizeof(int) * (size_t)(nx + O->m_path + O->m_bnd + 2));
@@ -481,10 +465,10 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   int *mvar = hl_malloc(sizeof(int) * (cap + 2 * (size_t)nx + (size_t)np + 2));
   double *mcoef = hl_malloc(sizeof(double) * (cap + 2 * (size_t)nx + (size_t)np + 2));
   ContCtx *cc = hl_calloc(1, sizeof *cc);
-  int rc = -1;
+  int rc = HL_OK;
   if (!rows || !scl || !mb || !mptr || !mvar || !mcoef || !cc) {
     hl_free(cc);
-    ocp_fail(O, "ocp: out of memory");
+    rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
     goto done;
   }
   cc->nx = nx;
@@ -492,7 +476,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   cc->jc = hl_malloc(sizeof(int) * (size_t)(2 * nx));
   if (!cc->jr || !cc->jc || nlp_own(P, cc, cont_free)) {
     cont_free(cc);
-    ocp_fail(O, "ocp: out of memory");
+    rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
     goto done;
   }
   for (int i = 0; i < nx; i++) {
@@ -541,7 +525,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   }
   if (O->blk_coll < 0 || O->blk_cont < 0 || (O->f_mesh && O->blk_mesh < 0) ||
       (O->f_quad && O->blk_quad < 0) || (O->f_bnd && O->blk_bnd < 0)) {
-    ocp_fail(O, "ocp: could not add blocks");
+    rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: could not add blocks");
     goto done;
   }
   O->used_coll = used_inputs(nlp_sxfn(O->f_coll));
@@ -550,7 +534,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   O->quad_j = hl_malloc(sizeof(int) * (size_t)n1);
   if (!O->used_coll || (O->f_mesh && !O->used_mesh) || (O->f_quad && !O->used_quad) ||
       !O->quad_j) {
-    ocp_fail(O, "ocp: out of memory");
+    rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
     goto done;
   }
   for (int j = 0; j < n1; j++)
@@ -559,27 +543,28 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   NlpInMap map;
   /* instances in the order of the rows: per interval path, collocation, continuity */
   for (int k = 0; k < N; k++) {
-    int r0 = k * rpi;
     if (O->f_mesh) {
       build_map(O, k, 0, O->used_mesh, &map, &mb, &mptr, &mvar, &mcoef);
-      if (nlp_add_instance(P, O->blk_mesh, r0, objw, &map, k)) goto add_fail;
+      if (nlp_add_instance(P, O->blk_mesh, ocp_layout_path_row(L, k, 0), objw, &map, k))
+        goto add_fail;
     }
     for (int j = 1; j <= d; j++) {
       build_map(O, k, j, O->used_coll, &map, &mb, &mptr, &mvar, &mcoef);
-      if (nlp_add_instance(P, O->blk_coll, r0 + O->m_path + (j - 1) * nx, 1.0, &map, k))
+      if (nlp_add_instance(P, O->blk_coll, ocp_layout_collocation_row(L, k, j), 1.0, &map, k))
         goto add_fail;
     }
     for (int i = 0; i < nx; i++) {
       mptr[i] = i;
-      mvar[i] = xvar(O, k + 1, 0) + i;
+      mvar[i] = ocp_layout_x(L, k + 1, 0) + i;
       mcoef[i] = O->xs[i];
       mptr[nx + i] = nx + i;
-      mvar[nx + i] = xvar(O, k, d) + i;
+      mvar[nx + i] = ocp_layout_x(L, k, d) + i;
       mcoef[nx + i] = O->xs[i];
     }
     mptr[2 * nx] = 2 * nx;
     NlpInMap cm = {NULL, mptr, mvar, mcoef};
-    if (nlp_add_instance(P, O->blk_cont, r0 + O->m_path + d * nx, 1.0, &cm, k)) goto add_fail;
+    if (nlp_add_instance(P, O->blk_cont, ocp_layout_continuity_row(L, k), 1.0, &cm, k))
+      goto add_fail;
     if (O->f_quad)
       for (int q = 0; q < O->n_quad_j; q++) {
         int j = O->quad_j[q];
@@ -591,17 +576,17 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
     int a = 0, c = 0;
     for (int i = 0; i < nx; i++, c++) {
       mptr[c] = a;
-      mvar[a] = xvar(O, 0, 0) + i;
+      mvar[a] = ocp_layout_x(L, 0, 0) + i;
       mcoef[a++] = O->xs[i];
     }
     for (int i = 0; i < nx; i++, c++) {
       mptr[c] = a;
-      mvar[a] = xvar(O, N, 0) + i;
+      mvar[a] = ocp_layout_x(L, N, 0) + i;
       mcoef[a++] = O->xs[i];
     }
     for (int i = 0; i < np; i++, c++) {
       mptr[c] = a;
-      mvar[a] = pvar(O) + i;
+      mvar[a] = ocp_layout_p(L) + i;
       mcoef[a++] = O->ps[i];
     }
     mptr[c] = a;
@@ -609,25 +594,25 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
     for (int q = 0; q < c; q++) mb[q] = 0;
     for (int i = 0; i < np; i++) mb[2 * nx + i] = O->po[i];
     if (O->free_tf) {
-      mvar[a] = tfvar(O);
+      mvar[a] = ocp_layout_tf(L);
       mcoef[a++] = O->tfs;
     } else {
       mb[c] = O->tf_val;
     }
     mptr[c + 1] = a;
     NlpInMap bm = {mb, mptr, mvar, mcoef};
-    if (nlp_add_instance(P, O->blk_bnd, N * rpi, objw, &bm, -1)) goto add_fail;
+    if (nlp_add_instance(P, O->blk_bnd, ocp_layout_boundary_row(L, 0), objw, &bm, -1))
+      goto add_fail;
   }
   /* names of variables for messages: "q0 at point 7" */
   char err[300];
   if (nlp_finalize(P, err, sizeof err)) {
-    ocp_fail(O, "ocp: %s", err);
+    rc = ocp_fail(O, HL_ERR_INTERNAL, "ocp: %s", err);
     goto done;
   }
-  rc = 0;
   goto done;
 add_fail:
-  ocp_fail(O, "ocp: could not add an instance (out of memory)");
+  rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: could not add an instance (out of memory)");
 done:
   hl_free(rows);
   hl_free(scl);
@@ -640,7 +625,7 @@ done:
 }
 
 int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts) {
-  if (!O->nlp) return ocp_fail(O, "ocp: code generation before ocp_transcribe");
+  if (!O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: code generation before ocp_transcribe");
   double t0 = nlp_now();
   NlpSxFn *fs[4] = {O->f_coll, O->f_mesh, O->f_quad, O->f_bnd};
   int worst = 0;
@@ -650,7 +635,7 @@ int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts) {
     int rc = nlp_sxfn_compile(fs[i], opts, err, sizeof err);
     if (rc < 0) {
       O->build_s += nlp_now() - t0;
-      return ocp_fail(O, "ocp: %s", err);
+      return ocp_fail(O, HL_ERR_TOOL, "ocp: %s", err);
     }
     if (rc > worst) worst = rc;
   }
@@ -659,12 +644,12 @@ int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts) {
 }
 
 int ocp_set_data(OcpProblem *O, int i, const double *dv) {
-  if (!O->nlp) return ocp_fail(O, "ocp: set data after ocp_transcribe");
+  if (!O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: set data after ocp_transcribe");
   int np_ = ocp_n_points(O);
-  if (i < 0 || i >= np_) return ocp_fail(O, "ocp: data point %d out of range (0..%d)", i, np_ - 1);
+  if (i < 0 || i >= np_) return ocp_fail(O, HL_ERR_INPUT, "ocp: data point %d out of range (0..%d)", i, np_ - 1);
   int d = O->deg;
   for (int c = 0; c < O->nd; c++) {
-    if (!isfinite(dv[c])) return ocp_fail(O, "ocp: data at point %d, entry %d is not finite", i, c);
+    if (!isfinite(dv[c])) return ocp_fail(O, HL_ERR_INPUT, "ocp: data at point %d, entry %d is not finite", i, c);
     O->data[(size_t)i * O->nd + c] = dv[c];
   }
   int k = i / d, j = i % d;
@@ -718,33 +703,33 @@ static double clip0(double lo, double hi) { return 0 < lo ? lo : 0 > hi ? hi : 0
 
 int ocp_guess(OcpProblem *O, int nt, const double *t, const double *x, const double *u,
               const double *p, double *z) {
-  if (!O->nlp) return ocp_fail(O, "ocp: guess before ocp_transcribe");
-  if ((x || u) && (nt < 1 || !t)) return ocp_fail(O, "ocp: guess: expected nt >= 1 times");
+  if (!O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess before ocp_transcribe");
+  if ((x || u) && (nt < 1 || !t)) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: expected nt >= 1 times");
   for (int i = 1; (x || u) && i < nt; i++)
-    if (!(t[i] > t[i - 1])) return ocp_fail(O, "ocp: guess: times must increase (at %d)", i);
+    if (!(t[i] > t[i - 1])) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: times must increase (at %d)", i);
   const double *zl = nlp_zl(O->nlp), *zu = nlp_zu(O->nlp);
   int nx = O->nx, d = O->deg;
   double xv[1024], uv[1024];
-  if (nx > 1024 || O->nu > 1024) return ocp_fail(O, "ocp: guess: too many states or controls");
+  if (nx > 1024 || O->nu > 1024) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: too many states or controls");
   double h = (O->tf_val - O->t0) / O->N;
   for (int k = 0; k <= O->N; k++)
     for (int j = 0; j < (k < O->N ? d + 1 : 1); j++) {
-      int v = xvar(O, k, j);
+      int v = ocp_layout_x(&O->layout, k, j);
       double tq = O->t0 + (k + O->tau[j]) * h;
       if (x) interp_row(nt, t, x, nx, nx, tq, xv);
       for (int i = 0; i < nx; i++)
         z[v + i] = x ? xv[i] / O->xs[i] : clip0(zl[v + i], zu[v + i]);
     }
   for (int k = 0; k < O->N; k++) {
-    int v = uvar(O, k);
+    int v = ocp_layout_u(&O->layout, k);
     if (u) interp_row(nt, t, u, O->nu, O->nu, O->t0 + k * h, uv);
     for (int i = 0; i < O->nu; i++) z[v + i] = u ? uv[i] / O->us[i] : clip0(zl[v + i], zu[v + i]);
   }
   for (int i = 0; i < O->np; i++) {
-    int v = pvar(O) + i;
+    int v = ocp_layout_p(&O->layout) + i;
     z[v] = p ? (p[i] - O->po[i]) / O->ps[i] : clip0(zl[v], zu[v]);
   }
-  if (O->free_tf) z[tfvar(O)] = O->tf_val / O->tfs;
+  if (O->free_tf) z[ocp_layout_tf(&O->layout)] = O->tf_val / O->tfs;
   return 0;
 }
 
@@ -765,7 +750,7 @@ void ocp_solution_free(OcpSolution *s) {
 
 int ocp_solve(OcpProblem *O, const double *z0, const NlpSolveOptions *opt, OcpSolution *sol) {
   memset(sol, 0, sizeof *sol);
-  if (!O->nlp) return ocp_fail(O, "ocp: solve before ocp_transcribe");
+  if (!O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: solve before ocp_transcribe");
   NlpProblem *P = O->nlp;
   int n = nlp_n(P), m = nlp_m(P), N = O->N, d = O->deg, nx = O->nx, nu = O->nu;
   int npts = N * d + 1;
@@ -782,7 +767,7 @@ int ocp_solve(OcpProblem *O, const double *z0, const NlpSolveOptions *opt, OcpSo
       !sol->p || !sol->lam_dyn || !sol->lam_path) {
     ocp_solution_free(sol);
     sol->nlp.status = NLP_NOMEM;
-    return ocp_fail(O, "ocp: out of memory");
+    return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   }
   memcpy(sol->nlp.z, z0, sizeof(double) * (size_t)n);
   int st = nlp_solve_ipopt(P, opt, &sol->nlp);
@@ -795,26 +780,28 @@ int ocp_solve(OcpProblem *O, const double *z0, const NlpSolveOptions *opt, OcpSo
   sol->m_path = O->m_path;
   memcpy(sol->tau, O->tau, sizeof O->tau);
   sol->t0 = O->t0;
-  sol->tf = O->free_tf ? z[tfvar(O)] * O->tfs : O->tf_val;
+  sol->tf = O->free_tf ? z[ocp_layout_tf(&O->layout)] * O->tfs : O->tf_val;
   double h = (sol->tf - sol->t0) / N;
   for (int i = 0; i < npts; i++) {
     int k = i / d, j = i % d;
     sol->t[i] = sol->t0 + (k + O->tau[j]) * h;
-    int v = xvar(O, k, j);
+    int v = ocp_layout_x(&O->layout, k, j);
     for (int c = 0; c < nx; c++) sol->x[(size_t)i * nx + c] = z[v + c] * O->xs[c];
   }
   for (int k = 0; k < N; k++)
-    for (int c = 0; c < nu; c++) sol->u[(size_t)k * nu + c] = z[uvar(O, k) + c] * O->us[c];
-  for (int c = 0; c < O->np; c++) sol->p[c] = z[pvar(O) + c] * O->ps[c] + O->po[c];
-  int rpi = rows_per_interval(O);
+    for (int c = 0; c < nu; c++) sol->u[(size_t)k * nu + c] = z[ocp_layout_u(&O->layout, k) + c] * O->us[c];
+  for (int c = 0; c < O->np; c++) sol->p[c] = z[ocp_layout_p(&O->layout) + c] * O->ps[c] + O->po[c];
   for (int k = 0; k < N; k++) {
-    for (int j = 1; j <= d; j++)
+    for (int j = 1; j <= d; j++) {
+      int r = ocp_layout_collocation_row(&O->layout, k, j);
       for (int c = 0; c < nx; c++)
         sol->lam_dyn[((size_t)k * d + (j - 1)) * nx + c] =
-            sol->nlp.lambda[k * rpi + O->m_path + (j - 1) * nx + c] / O->xs[c] * O->obj_scale;
+            sol->nlp.lambda[r + c] / O->xs[c] * O->obj_scale;
+    }
+    int r = ocp_layout_path_row(&O->layout, k, 0);
     for (int c = 0; c < O->m_path; c++)
       sol->lam_path[(size_t)k * O->m_path + c] =
-          sol->nlp.lambda[k * rpi + c] / O->path_scale[c] * O->obj_scale;
+          sol->nlp.lambda[r + c] / O->path_scale[c] * O->obj_scale;
   }
   sol->obj = sol->nlp.obj * O->obj_scale;
   return st;

@@ -377,8 +377,9 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   }
   for (int r = 0; r < b->nr; r++)
     snprintf(buf, sizeof buf, "res_%s", m->coords[b->res_coord[r]].name), un[b->ur + r] = arena_strdup(&b->a, buf);
-  OcpProblem *O = ocp_new(g, b->nx, b->nu, b->np, b->nd, xn, un, err, errlen);
-  if (!O) return NULL;
+  HlError oe = {0};
+  OcpProblem *O = ocp_new(g, b->nx, b->nu, b->np, b->nd, xn, un, &oe);
+  if (!O) return set_err(err, errlen, oe.code, "%s", oe.msg), NULL;
   const OcpSyms *S = ocp_sym(O);
   Sx *f = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
   Sx *tau = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));

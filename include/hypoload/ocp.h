@@ -20,7 +20,8 @@
  * Lagrange cost by the Radau quadrature sum_j h B_j L_kj or, as in the paper's code, from the
  * mesh-point value h L_k (OCP_QUAD_MESH). Variable order: X_00, then per interval U_k, X_k1..X_kd,
  * X_{k+1,0}; then p, then tf when free. Row order per interval: path, collocation j = 1..d,
- * continuity; then the boundary constraints.
+ * continuity; then the boundary constraints (the layout section at the end, OcpLayout, gives
+ * every index).
  *
  * The point functions (collocation residual; path constraints with the mesh-point cost) are
  * compiled once as SxFuncs with their sparse Jacobian and Lagrangian Hessian, and used at every
@@ -36,6 +37,7 @@
 
 #include <stddef.h>
 
+#include "hypoload/error.h"
 #include "hypoload/nlp.h"
 #include "hypoload/sx.h"
 
@@ -63,9 +65,10 @@ typedef struct {
 } OcpSyms;
 
 /* g must outlive the problem until ocp_transcribe. names (may be NULL) label the states and
- * controls in messages and results ("q0", ...). NULL on bad sizes or no memory (err says). */
+ * controls in messages and results ("q0", ...). NULL on bad sizes (HL_ERR_INPUT), no memory
+ * (HL_ERR_NOMEM) or a failing graph (HL_ERR_GRAPH); err (may be NULL) says which. */
 OcpProblem *ocp_new(SxGraph *g, int nx, int nu, int np, int nd, const char *const *x_names,
-                    const char *const *u_names, char *err, size_t errlen);
+                    const char *const *u_names, HlError *err);
 OcpProblem *ocp_free(OcpProblem *O); /* takes NULL, returns NULL */
 const OcpSyms *ocp_sym(const OcpProblem *O);
 int ocp_nx(const OcpProblem *O);
@@ -73,8 +76,9 @@ int ocp_nu(const OcpProblem *O);
 int ocp_np(const OcpProblem *O);
 int ocp_nd(const OcpProblem *O);
 
-/* Each setter returns 0 or < 0 (err via ocp_error). Expressions are copied by reference (the
- * graph keeps them). */
+/* Each setter returns HL_OK or a negative HL_ERR_* code (HL_ERR_INPUT for a bad definition,
+ * HL_ERR_NOMEM); the problem keeps the error (ocp_error, ocp_last_error), as do the functions
+ * below. Expressions are copied by reference (the graph keeps them). */
 int ocp_set_dynamics_explicit(OcpProblem *O, const Sx *f);  /* nx entries */
 int ocp_set_dynamics_implicit(OcpProblem *O, const Sx *F);  /* nx entries */
 /* Path constraints at the mesh points k = 0..N-1; scale (may be NULL) divides each row. */
@@ -100,7 +104,8 @@ int ocp_set_scaling(OcpProblem *O, int on, const double *x_scale, const double *
 /* With scaling on: parameters with finite bounds use FORMULATION.md 6.6's affine map onto
  * [-0.5, 0.5] (p = (ub - lb) p~ + (ub + lb)/2) instead of the multiplicative factor. */
 int ocp_set_param_affine(OcpProblem *O, int on);
-const char *ocp_error(const OcpProblem *O);
+const char *ocp_error(const OcpProblem *O);          /* the last failure's message */
+const HlError *ocp_last_error(const OcpProblem *O); /* the last failure (code and message) */
 
 /* ---- transcription -------------------------------------------------------------------------- */
 /* Builds the NLP for N intervals of degree d. After this, data and guesses refer to the grid. */
@@ -162,8 +167,10 @@ void ocp_solution_u(const OcpSolution *sol, double t, double *u);
 int ocp_verify_explicit(OcpProblem *O, const OcpSolution *sol, double *max_dev);
 
 /* ---- variable and row layout of the transcription (ocp_layout.c) ------------------------------ */
-/* Where ocp_transcribe puts each NLP variable and row, from the problem's sizes alone, for
- * callers that name variables or rows in diagnostics or set per-row bounds. Variables: X_00, then
+/* Where ocp_transcribe puts each NLP variable and row. This is the one description of the
+ * order: the transcription places every variable and row through these functions, and callers
+ * that name variables or rows in diagnostics or set per-row bounds read the same layout from
+ * ocp_layout_of (a transcribed problem) or ocp_layout_init (sizes alone). Variables: X_00, then
  * per interval k U_k, X_k1..X_kd, X_{k+1,0}; then p, then tf when free. Rows: per interval the
  * path blocks (m_path rows in the order ocp_add_path added them), collocation j = 1..d (nx each),
  * continuity (nx); then the boundary rows. */
@@ -188,13 +195,25 @@ typedef struct {
 } OcpPlace;
 
 void ocp_layout_init(OcpLayout *L, int N, int d, int nx, int nu, int np, int free_tf, int m_path);
+/* The layout of a transcribed problem (the one ocp_transcribe built its NLP with); HL_OK, or
+ * HL_ERR_INPUT before ocp_transcribe (L untouched). */
+int ocp_layout_of(const OcpProblem *O, OcpLayout *L);
 int ocp_layout_n_vars(const OcpLayout *L);
 /* rows of every interval (the boundary rows follow them) */
 int ocp_layout_n_interval_rows(const OcpLayout *L);
-/* NLP row of path row r of interval k; of boundary row i */
+/* First NLP variable (component 0) of state block X_{k,j} (j = 0: mesh point k = 0..N; j = 1..d:
+ * collocation point j of interval k < N), of control block U_k, of the parameters; tf's index. */
+int ocp_layout_x(const OcpLayout *L, int k, int j);
+int ocp_layout_u(const OcpLayout *L, int k);
+int ocp_layout_p(const OcpLayout *L);
+int ocp_layout_tf(const OcpLayout *L);
+/* NLP row of path row r of interval k; first row (state 0) of interval k's collocation point
+ * j = 1..d and of its continuity rows; boundary row i */
 int ocp_layout_path_row(const OcpLayout *L, int k, int r);
+int ocp_layout_collocation_row(const OcpLayout *L, int k, int j);
+int ocp_layout_continuity_row(const OcpLayout *L, int k);
 int ocp_layout_boundary_row(const OcpLayout *L, int i);
-/* Where variable z / row g sits; returns 0, or -1 out of range (at untouched). */
+/* Where variable z / row g sits; HL_OK, or HL_ERR_INPUT out of range (at untouched). */
 int ocp_layout_var(const OcpLayout *L, int z, OcpPlace *at);
 int ocp_layout_row(const OcpLayout *L, int g, int m_boundary, OcpPlace *at);
 

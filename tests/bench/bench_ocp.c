@@ -103,10 +103,10 @@ int main(int argc, char **argv) {
   }
   double t_build = nlp_now(), c_build = nlp_cpu_now();
   SxGraph *g = sx_graph_new();
-  char err[400];
-  OcpProblem *O = ocp_new(g, 2 * n, 2 * n, 0, n, NULL, NULL, err, sizeof err);
+  HlError err = {0};
+  OcpProblem *O = ocp_new(g, 2 * n, 2 * n, 0, n, NULL, NULL, &err);
   if (!O) {
-    fprintf(stderr, "bench_ocp: %s\n", err);
+    fprintf(stderr, "bench_ocp: %s\n", err.msg);
     return 3;
   }
   const OcpSyms *S = ocp_sym(O);

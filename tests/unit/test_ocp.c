@@ -46,10 +46,10 @@ static void transcribe_and_solve(Run *r, int N, int d, int nt, const double *t, 
  * <1 - t, u> = 1, and ||P(1-t)||^2 = 1/3 - h^2/12 on step functions); Radau of degree >= 2
  * integrates piecewise-constant accelerations exactly, so the NLP optimum is J_N. */
 static void di_problem(Run *r, int implicit, OcpQuadrature q) {
-  char err[200];
+  HlError err = {0};
   r->g = sx_graph_new();
   const char *xn[] = {"p", "v"};
-  r->O = ocp_new(r->g, 2, 1, 0, 0, xn, NULL, err, sizeof err);
+  r->O = ocp_new(r->g, 2, 1, 0, 0, xn, NULL, &err);
   assert_non_null(r->O);
   const OcpSyms *S = ocp_sym(r->O);
   if (implicit) {
@@ -118,10 +118,10 @@ static void test_ocp_double_integrator_converges_second_order(void **state) {
  * cost error as N doubles (30, 60, 120; d = 3): 2.006, 2.002 (errors 1.0e-2, 2.5e-3, 6.3e-4);
  * Richardson extrapolation of the last two is within 1e-6 of 4. */
 static double bryson_denham(int N) {
-  char err[200];
+  HlError err = {0};
   Run r = {0};
   r.g = sx_graph_new();
-  r.O = ocp_new(r.g, 2, 1, 0, 0, NULL, NULL, err, sizeof err);
+  r.O = ocp_new(r.g, 2, 1, 0, 0, NULL, NULL, &err);
   const OcpSyms *S = ocp_sym(r.O);
   Sx f[2] = {S->x[1], S->u[0]};
   ocp_set_dynamics_explicit(r.O, f);
@@ -171,10 +171,10 @@ static double cycloid_time(double xf, double yf, double g) {
 }
 
 static double brachistochrone(int N, double *tf_out) {
-  char err[200];
+  HlError err = {0};
   Run r = {0};
   r.g = sx_graph_new();
-  r.O = ocp_new(r.g, 3, 1, 0, 0, NULL, NULL, err, sizeof err);
+  r.O = ocp_new(r.g, 3, 1, 0, 0, NULL, NULL, &err);
   const OcpSyms *S = ocp_sym(r.O);
   double g = 9.81;
   Sx v = S->x[2], th = S->u[0];
@@ -214,11 +214,11 @@ static void test_ocp_brachistochrone_free_final_time(void **state) {
  * min int u^2. The solution's controls replayed through CVODES from its initial state must
  * reproduce its states to 1e-3 rad at N = 50, d = 3. */
 static void test_ocp_pendulum_swing_up_forward_simulation(void **state) {
-  char err[200];
+  HlError err = {0};
   Run r = {0};
   r.g = sx_graph_new();
   const char *xn[] = {"theta", "omega"}, *un[] = {"torque"};
-  r.O = ocp_new(r.g, 2, 1, 0, 0, xn, un, err, sizeof err);
+  r.O = ocp_new(r.g, 2, 1, 0, 0, xn, un, &err);
   const OcpSyms *S = ocp_sym(r.O);
   Sx f[2] = {S->x[1], sx_add(sx_sub(sx_mulc(sx_sin(S->x[0]), -9.81), sx_mulc(S->x[1], 0.1)),
                              S->u[0])};
@@ -243,10 +243,10 @@ static void test_ocp_pendulum_swing_up_forward_simulation(void **state) {
  * and 1e-3) with bounds in those units converges in as many iterations as its well-scaled twin,
  * because the bound-derived scale factors map both onto the same NLP. */
 static int scaled_di(double ps, double vs, double *J) {
-  char err[200];
+  HlError err = {0};
   Run r = {0};
   r.g = sx_graph_new();
-  r.O = ocp_new(r.g, 2, 1, 0, 0, NULL, NULL, err, sizeof err);
+  r.O = ocp_new(r.g, 2, 1, 0, 0, NULL, NULL, &err);
   const OcpSyms *S = ocp_sym(r.O);
   /* P = ps p, V = vs v: P' = ps v = (ps / vs) V, V' = vs u */
   Sx f[2] = {sx_mulc(S->x[1], ps / vs), sx_mulc(S->u[0], vs)};
@@ -279,10 +279,10 @@ static void test_ocp_scaling_badly_scaled_twin_same_iterations(void **state) {
  * parameter scaling of FORMULATION.md 6.6, without scaling, and with bound factors. */
 static void test_ocp_parameter_scalings_same_optimum(void **state) {
   for (int variant = 0; variant < 3; variant++) {
-    char err[200];
+    HlError err = {0};
     Run r = {0};
     r.g = sx_graph_new();
-    r.O = ocp_new(r.g, 1, 1, 1, 0, NULL, NULL, err, sizeof err);
+    r.O = ocp_new(r.g, 1, 1, 1, 0, NULL, NULL, &err);
     const OcpSyms *S = ocp_sym(r.O);
     Sx f[1] = {sx_add(S->p[0], S->u[0])};
     ocp_set_dynamics_explicit(r.O, f);
@@ -316,10 +316,10 @@ static void test_ocp_parameter_scalings_same_optimum(void **state) {
  * Tracking r(t) = sin(2t) given as data at the collocation points gives the same optimum as
  * the same reference written symbolically in t. */
 static double tracking(int as_data) {
-  char err[200];
+  HlError err = {0};
   Run r = {0};
   r.g = sx_graph_new();
-  r.O = ocp_new(r.g, 1, 1, 0, 1, NULL, NULL, err, sizeof err);
+  r.O = ocp_new(r.g, 1, 1, 0, 1, NULL, NULL, &err);
   const OcpSyms *S = ocp_sym(r.O);
   Sx f[1] = {S->u[0]};
   ocp_set_dynamics_explicit(r.O, f);
@@ -349,11 +349,11 @@ static void test_ocp_data_at_points_equals_symbolic_reference(void **state) {
 
 /* ---- input errors ------------------------------------------------------------------------ */
 static void test_ocp_rejects_bad_definitions(void **state) {
-  char err[200];
+  HlError err = {0};
   SxGraph *g = sx_graph_new();
-  assert_null(ocp_new(g, 0, 1, 0, 0, NULL, NULL, err, sizeof err));
-  assert_non_null(strstr(err, "nx >= 1"));
-  OcpProblem *O = ocp_new(g, 1, 1, 0, 0, NULL, NULL, err, sizeof err);
+  assert_null(ocp_new(g, 0, 1, 0, 0, NULL, NULL, &err));
+  assert_non_null(strstr(err.msg, "nx >= 1"));
+  OcpProblem *O = ocp_new(g, 1, 1, 0, 0, NULL, NULL, &err);
   assert_true(ocp_transcribe(O, 10, 3) < 0);
   assert_non_null(strstr(ocp_error(O), "no dynamics"));
   const OcpSyms *S = ocp_sym(O);
@@ -372,7 +372,7 @@ static void test_ocp_rejects_bad_definitions(void **state) {
   Sx bad = {NULL, SX_NONE};
   assert_true(ocp_add_path(O, 1, &bad, NULL, NULL, NULL, "bad") < 0);
   /* a cost on a symbol that is not a point-function input (x0 belongs to end points) */
-  OcpProblem *O2 = ocp_new(g, 1, 1, 0, 0, NULL, NULL, err, sizeof err);
+  OcpProblem *O2 = ocp_new(g, 1, 1, 0, 0, NULL, NULL, &err);
   const OcpSyms *S2 = ocp_sym(O2);
   Sx f2[1] = {S2->u[0]};
   ocp_set_dynamics_explicit(O2, f2);
@@ -393,9 +393,9 @@ static void test_ocp_rejects_bad_definitions(void **state) {
  * terms, parameters, scaling) has gradient, Jacobian and Lagrangian Hessian equal to central
  * differences of its own values. */
 static void test_ocp_assembled_derivatives_match_finite_differences(void **state) {
-  char err[200];
+  HlError err = {0};
   SxGraph *g = sx_graph_new();
-  OcpProblem *O = ocp_new(g, 2, 1, 1, 1, NULL, NULL, err, sizeof err);
+  OcpProblem *O = ocp_new(g, 2, 1, 1, 1, NULL, NULL, &err);
   const OcpSyms *S = ocp_sym(O);
   const Sx *x = S->x, *xd = S->xdot, *u = S->u, *p = S->p, *d = S->d;
   Sx F[2] = {sx_sub(sx_mul(xd[0], sx_addc(sx_sq(x[1]), 1)), sx_mul(p[0], x[1])),
@@ -484,9 +484,9 @@ static void test_ocp_build_survives_allocation_failures(void **state) {
   int fails = 0, k;
   for (k = 1; k < 20000; k += (k < 400 ? 1 : 13)) {
     hl_alloc_fail_at(k);
-    char err[200];
+    HlError err = {0};
     SxGraph *g = sx_graph_new();
-    OcpProblem *O = g ? ocp_new(g, 2, 1, 0, 0, NULL, NULL, err, sizeof err) : NULL;
+    OcpProblem *O = g ? ocp_new(g, 2, 1, 0, 0, NULL, NULL, &err) : NULL;
     int ok = O != NULL;
     if (ok) {
       const OcpSyms *S = ocp_sym(O);
@@ -495,7 +495,7 @@ static void test_ocp_build_survives_allocation_failures(void **state) {
            ocp_set_lagrange(O, sx_sq(S->u[0]), OCP_QUAD_RADAU) == 0 && ocp_transcribe(O, 3, 2) == 0;
       if (!ok) assert_true(strlen(ocp_error(O)) > 0);
     } else if (g) {
-      assert_true(strlen(err) > 0);
+      assert_true(strlen(err.msg) > 0);
     }
     hl_alloc_fail_at(0);
     ocp_free(O);
@@ -509,9 +509,9 @@ static void test_ocp_build_survives_allocation_failures(void **state) {
 
 /* The NLP sizes and ordering of the transcription (as in bench/OCP.md). */
 static void test_ocp_layout_sizes(void **state) {
-  char err[200];
+  HlError err = {0};
   SxGraph *g = sx_graph_new();
-  OcpProblem *O = ocp_new(g, 4, 4, 0, 0, NULL, NULL, err, sizeof err);
+  OcpProblem *O = ocp_new(g, 4, 4, 0, 0, NULL, NULL, &err);
   const OcpSyms *S = ocp_sym(O);
   Sx f[4] = {S->x[2], S->x[3], S->u[0], S->u[1]};
   ocp_set_dynamics_explicit(O, f);
