@@ -71,8 +71,7 @@ static char *slurp(const char *path, size_t *len) {
   return fs_read_file(path, NULL, &buf, len, NULL) == HL_OK ? buf : NULL;
 }
 
-/* The model's text with the objects of a ForceSet file appended to its ForceSet (OpenSim's
- * force_set_files with replace_force_set false). */
+/* The model's text with the objects of a ForceSet file added (osim_merge_force_set). */
 static int merge_actuators(Job *j, const char *model, const char *acts, char **out, size_t *outlen) {
   size_t ml = 0, al = 0;
   char *mt = slurp(model, &ml), *at = slurp(acts, &al);
@@ -80,41 +79,10 @@ static int merge_actuators(Job *j, const char *model, const char *acts, char **o
     hl_free(mt), hl_free(at);
     return fail(j, CLI_USER_ERROR, "cannot read '%s'%s", !mt ? model : acts, "");
   }
-  const char *fs = strstr(at, "<ForceSet"), *ob = fs ? strstr(fs, "<objects>") : NULL;
-  const char *oe = ob ? strstr(ob, "</objects>") : NULL;
-  char *mfs = strstr(mt, "<ForceSet");
-  char *mob = mfs ? strstr(mfs, "<objects") : NULL;
-  if (!ob || !oe || !mob) {
-    hl_free(mt), hl_free(at);
-    return fail(j, CLI_USER_ERROR, "%s: expected a <ForceSet> with <objects> (and a ForceSet in "
-                "the model)%s", acts, "");
-  }
-  const char *body = ob + strlen("<objects>");
-  size_t blen = (size_t)(oe - body);
-  int empty = strncmp(mob, "<objects/>", 10) == 0;
-  size_t at_pos = (size_t)(mob - mt) + (empty ? 10 : strlen("<objects>"));
-  size_t n = ml + blen + 32;
-  char *res = hl_malloc(n);
-  if (!res) {
-    hl_free(mt), hl_free(at);
-    return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
-  }
-  size_t k = 0;
-  if (empty) {
-    memcpy(res, mt, (size_t)(mob - mt));
-    k = (size_t)(mob - mt);
-    memcpy(res + k, "<objects>", 9), k += 9;
-    memcpy(res + k, body, blen), k += blen;
-    memcpy(res + k, "</objects>", 10), k += 10;
-  } else {
-    memcpy(res, mt, at_pos), k = at_pos;
-    memcpy(res + k, body, blen), k += blen;
-  }
-  memcpy(res + k, mt + at_pos, ml - at_pos), k += ml - at_pos;
-  res[k] = 0;
+  HlError me;
+  int st = osim_merge_force_set(mt, ml, at, acts, out, outlen, &me);
   hl_free(mt), hl_free(at);
-  *out = res;
-  *outlen = k;
+  if (st) return fail(j, st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR, "%s%s", me.msg, "");
   return 0;
 }
 

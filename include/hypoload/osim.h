@@ -267,6 +267,13 @@ int osim_read_file(const char *path, OsimModel **out, HlError *err);
 int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **out,
                      HlError *err);
 OsimModel *osim_free(OsimModel *m); /* takes NULL, returns NULL */
+/* The model's text (model_len bytes, NUL-terminated) with the objects of a ForceSet document
+ * (forces_xml, NUL-terminated; forces_name for messages) added to the model's ForceSet, first
+ * (OpenSim's force_set_files with replace_force_set false); read the result with
+ * osim_read_memory. HL_OK with *out (NUL-terminated, hl_free it) and *outlen; HL_ERR_INPUT when
+ * either has no ForceSet objects, HL_ERR_NOMEM (osim_force_set.c). */
+int osim_merge_force_set(const char *model_xml, size_t model_len, const char *forces_xml,
+                         const char *forces_name, char **out, size_t *outlen, HlError *err);
 
 int osim_find_body(const OsimModel *m, const char *name);  /* -1 if absent */
 int osim_find_coord(const OsimModel *m, const char *name);
