@@ -1,4 +1,4 @@
-/* model_bodykin_cli.c: `hypoload bodykin MODEL.osim --coordinates Q.sto [--speeds U.sto
+/* cmd_bodykin.c: `hypoload bodykin MODEL.osim --coordinates Q.sto [--speeds U.sto
  * --accelerations UDOT.sto] -o OUT.sto`: OpenSim's BodyKinematics analysis (expressed in ground):
  * per body <body>_X/_Y/_Z (mass centre, m) and _Ox/_Oy/_Oz (body-fixed X-Y-Z angles, deg), then
  * center_of_mass_X/Y/Z (whole body). With --speeds, OUT_vel.sto (mass-centre velocity, angular
@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "cmd_id.h"
+#include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
@@ -29,21 +30,9 @@ __attribute__((format(printf, 1, 2))) static int ERR(const char *fmt, ...) {
   return CLI_USER_ERROR;
 }
 
-/* Column of a coordinate in a q table (name or state path); in a speeds table (speed != 0)
- * "<name>_u" (3.x states) or ".../<name>/speed" first, then the plain name (Kinematics_u files). */
+/* Column of a coordinate in a q table, or of its speed in a speeds table (cmd_id.h's rule). */
 static long column(const DataTable *t, const char *name, int speed) {
-  long c;
-  char b[300];
-  if (speed) {
-    snprintf(b, sizeof b, "%s_u", name);
-    if ((c = data_table_find(t, b)) >= 0) return c;
-    size_t n = strlen(name);
-    for (size_t i = 0; i < t->ncols; i++) {
-      const char *s = t->names[i], *e = strstr(s, "/speed");
-      if (e && !e[6] && (size_t)(e - s) > n && e[-(long)n - 1] == '/' && !strncmp(e - n, name, n)) return (long)i;
-    }
-  }
-  return model_cli_coord_column(t, name);
+  return speed ? model_cli_speed_column(t, name) : model_cli_coord_column(t, name);
 }
 
 /* Fill x[r*n + c] from table t (SI units); returns nonzero after printing an error. */
@@ -56,7 +45,7 @@ static int load(const char *path, const OsimModel *m, const ModelTree *tr, size_
   if (nrows_want && t->nrows != nrows_want)
     return ERR("%s: %zu rows, expected %zu (the rows of the coordinates file)", path, t->nrows, nrows_want);
   int n = m->ncoords, missing = 0;
-  double *x = calloc(t->nrows * (size_t)n + 1, sizeof *x);
+  double *x = hl_calloc(t->nrows * (size_t)n + 1, sizeof *x);
   if (!x) return ERR("out of memory");
   *xp = x;
   for (int c = 0; c < n; c++) {
@@ -78,9 +67,9 @@ static int write_table(const char *path, const char *title, const ModelTree *tr,
                        int is_pos, const char *lin, const char *ang) {
   const OsimModel *m = tr->osim;
   int nb = tr->nbodies - 1, nc = 6 * nb + 3;
-  const char **names = calloc((size_t)nc, sizeof *names), **units = calloc((size_t)nc, sizeof *units);
-  char(*buf)[300] = calloc((size_t)nc, sizeof *buf);
-  if (!names || !units || !buf) return free(names), free(units), free(buf), ERR("out of memory");
+  const char **names = hl_calloc((size_t)nc, sizeof *names), **units = hl_calloc((size_t)nc, sizeof *units);
+  char(*buf)[300] = hl_calloc((size_t)nc, sizeof *buf);
+  if (!names || !units || !buf) return hl_free(names), hl_free(units), hl_free(buf), ERR("out of memory");
   static const char *sfx[6] = {"X", "Y", "Z", "Ox", "Oy", "Oz"};
   for (int i = 0; i < nc; i++) {
     if (i < 6 * nb) snprintf(buf[i], sizeof buf[i], "%s_%s", m->bodies[tr->order[i / 6]].name, sfx[i % 6]);
@@ -89,7 +78,7 @@ static int write_table(const char *path, const char *title, const ModelTree *tr,
     units[i] = i % 6 < 3 || i >= 6 * nb ? lin : ang;
   }
   DataTable *o = data_table_new(q->nrows, (size_t)nc, names, units);
-  free(names), free(units), free(buf);
+  hl_free(names), hl_free(units), hl_free(buf);
   if (!o) return ERR("out of memory");
   o->title = title;
   for (size_t r = 0; r < q->nrows; r++) {
@@ -112,7 +101,7 @@ static char *suffixed(const char *out, const char *sfx) {
   size_t n = strlen(out);
   const char *dot = strrchr(out, '.');
   size_t base = dot && !strchr(dot, '/') ? (size_t)(dot - out) : n;
-  char *s = malloc(n + strlen(sfx) + 8);
+  char *s = hl_malloc(n + strlen(sfx) + 8);
   if (s) sprintf(s, "%.*s%s%s", (int)base, out, sfx, dot && base < n ? dot : ".sto");
   return s;
 }
@@ -151,10 +140,10 @@ int cli_bodykin(int argc, char **argv) {
   if (!(f = model_bodykin_func_new(tr, &me))) { ERR("%s", me.msg); rc = CLI_INTERNAL_ERROR; goto done; }
   int n = m->ncoords, no = 6 * tr->nbodies;
   size_t nr = tq->nrows;
-  pos = calloc(nr * (size_t)no, sizeof *pos), vel = calloc(nr * (size_t)no, sizeof *vel),
-  acc = calloc(nr * (size_t)no, sizeof *acc), w = malloc(sx_func_work(f) * sizeof *w);
-  double *zero = calloc((size_t)n + 1, sizeof *zero);
-  if (!pos || !vel || !acc || !w || !zero) { free(zero); ERR("out of memory"); rc = CLI_INTERNAL_ERROR; goto done; }
+  pos = hl_calloc(nr * (size_t)no, sizeof *pos), vel = hl_calloc(nr * (size_t)no, sizeof *vel),
+  acc = hl_calloc(nr * (size_t)no, sizeof *acc), w = hl_malloc(sx_func_work(f) * sizeof *w);
+  double *zero = hl_calloc((size_t)n + 1, sizeof *zero);
+  if (!pos || !vel || !acc || !w || !zero) { hl_free(zero); ERR("out of memory"); rc = CLI_INTERNAL_ERROR; goto done; }
   for (size_t r = 0; r < nr; r++) {
     double *qr = q + r * n, *ur = u ? u + r * n : zero, *ar = ud ? ud + r * n : zero;
     /* dependent coordinates from their couplers when the file lacks them */
@@ -171,7 +160,7 @@ int cli_bodykin(int argc, char **argv) {
     double *o[3] = {pos + r * no, vel + r * no, acc + r * no};
     sx_func_eval(f, in, o, w);
   }
-  free(zero);
+  hl_free(zero);
   if (write_table(outp, "Positions", tr, tq, pos, 1, "m", "deg")) goto done;
   if (uf) {
     if (!(vp = suffixed(outp, "_vel")) || write_table(vp, "Velocities", tr, tq, vel, 0, "m/s", "deg/s")) goto done;
@@ -181,7 +170,7 @@ int cli_bodykin(int argc, char **argv) {
   }
   rc = CLI_OK;
 done:
-  free(vp), free(ap), free(q), free(u), free(ud), free(pos), free(vel), free(acc), free(w);
+  hl_free(vp), hl_free(ap), hl_free(q), hl_free(u), hl_free(ud), hl_free(pos), hl_free(vel), hl_free(acc), hl_free(w);
   sx_func_free(f);
   data_table_free(tq), data_table_free(tu), data_table_free(ta);
   model_tree_free(tr);

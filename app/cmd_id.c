@@ -87,18 +87,31 @@ static const char *usage =
     "usage: hypoload id MODEL.osim --coordinates IK.mot [--loads ExternalLoads.xml] [--filter HZ]\n"
     "                   [--from T0] [--to T1] [-o ID.sto]   (without -o the table goes to standard output)\n";
 
-/* Column of a coordinate: its name, or a 4.x state path ending in "/<name>/value" or "/<name>". */
-long model_cli_coord_column(const DataTable *t, const char *name) {
-  long c = data_table_find(t, name);
-  if (c >= 0) return c;
-  size_t n = strlen(name);
+/* Column whose name is a path ending in "/<name><leaf>", where leaf ("/value", "/speed") is
+ * the path's first occurrence of it; with bare, also a path ending in "/<name>". -1 if none. */
+static long path_column(const DataTable *t, const char *name, const char *leaf, int bare) {
+  size_t n = strlen(name), ll = strlen(leaf);
   for (size_t i = 0; i < t->ncols; i++) {
-    const char *s = t->names[i];
-    const char *v = strstr(s, "/value");
-    size_t len = v && v[6] == 0 ? (size_t)(v - s) : strlen(s);
+    const char *s = t->names[i], *v = strstr(s, leaf);
+    int has_leaf = v && v[ll] == 0;
+    if (!has_leaf && !bare) continue;
+    size_t len = has_leaf ? (size_t)(v - s) : strlen(s);
     if (len > n && s[len - n - 1] == '/' && strncmp(s + len - n, name, n) == 0) return (long)i;
   }
   return -1;
+}
+
+long model_cli_coord_column(const DataTable *t, const char *name) {
+  long c = data_table_find(t, name);
+  return c >= 0 ? c : path_column(t, name, "/value", 1);
+}
+
+long model_cli_speed_column(const DataTable *t, const char *name) {
+  char b[300];
+  snprintf(b, sizeof b, "%s_u", name);
+  long c = data_table_find(t, b);
+  if (c < 0) c = path_column(t, name, "/speed", 0);
+  return c >= 0 ? c : model_cli_coord_column(t, name);
 }
 
 typedef struct {

@@ -1,4 +1,4 @@
-/* model_cli.h: helpers shared by the model subcommands (id, bodykin). */
+/* cmd_id.h: helpers shared by the model subcommands (id, bodykin, so): coordinate columns, loads. */
 #ifndef HYPOLOAD_MODEL_CLI_H
 #define HYPOLOAD_MODEL_CLI_H
 #include <stddef.h>
@@ -6,8 +6,12 @@
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
-/* Column of a coordinate: its name, or a 4.x state path ending in "/<name>/value" or "/<name>"; -1 if none. */
+/* The one rule for finding a coordinate in a table's columns. Its value: the coordinate's name,
+ * or a 4.x state path ending in "/<name>/value" or "/<name>"; -1 if none. */
 long model_cli_coord_column(const DataTable *t, const char *name);
+/* Its speed: "<name>_u" (3.x states), a 4.x state path ending in "/<name>/speed", else the value
+ * rule (Kinematics_u files name speeds like coordinates); -1 if none. */
+long model_cli_speed_column(const DataTable *t, const char *name);
 
 enum { MODEL_CLI_MAX_LOADS = 64 };
 /* The applied forces of an ExternalLoads file, ready for model_id_func_new: per force its
