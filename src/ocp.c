@@ -25,7 +25,6 @@ double *ocp_filled(int n, double v) {
   return a;
 }
 
-
 const char *ocp_error(const OcpProblem *O) { return O->err.msg; }
 const HlError *ocp_last_error(const OcpProblem *O) { return &O->err; }
 const OcpSyms *ocp_sym(const OcpProblem *O) { return &O->syms; }
@@ -169,7 +168,8 @@ static int set_dyn(OcpProblem *O, const Sx *f, int kind) {
   O->dyn = hl_malloc(sizeof(Sx) * (size_t)O->nx);
   if (!O->dyn) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   for (int i = 0; i < O->nx; i++) {
-    if (!sx_valid(f[i])) return ocp_fail(O, HL_ERR_INPUT, "ocp: dynamics expression %d is invalid", i);
+    if (!sx_valid(f[i]))
+      return ocp_fail(O, HL_ERR_INPUT, "ocp: dynamics expression %d is invalid", i);
     O->dyn[i] = f[i];
   }
   O->dyn_kind = kind;
@@ -202,8 +202,9 @@ static int add_names(char ***names, int old, int m, const char *name) {
 
 int ocp_add_path(OcpProblem *O, int m, const Sx *g, const double *lb, const double *ub,
                  const double *scale, const char *name) {
-  if (m < 1 || !g) return ocp_fail(O, HL_ERR_INPUT, "ocp: path constraint '%s': expected m >= 1 expressions",
-                               name ? name : "");
+  if (m < 1 || !g)
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: path constraint '%s': expected m >= 1 expressions",
+                    name ? name : "");
   double *l = ocp_filled(m, 0), *u = ocp_filled(m, 0), *s = ocp_filled(m, 1);
   if (!l || !u || !s) {
     hl_free(l);
@@ -219,8 +220,10 @@ int ocp_add_path(OcpProblem *O, int m, const Sx *g, const double *lb, const doub
       hl_free(l);
       hl_free(u);
       hl_free(s);
-      return ocp_fail(O, HL_ERR_INPUT, "ocp: path constraint '%s'[%d]: expected a valid expression, lb <= ub and "
-                     "a positive scale", name ? name : "", i);
+      return ocp_fail(O, HL_ERR_INPUT,
+                      "ocp: path constraint '%s'[%d]: expected a valid expression, lb <= ub and "
+                      "a positive scale",
+                      name ? name : "", i);
     }
   }
   int old = O->m_path;
@@ -253,12 +256,14 @@ int ocp_set_mayer(OcpProblem *O, Sx M) {
 
 int ocp_add_boundary(OcpProblem *O, int m, const Sx *e, const double *lb, const double *ub,
                      const char *name) {
-  if (m < 1 || !e) return ocp_fail(O, HL_ERR_INPUT, "ocp: boundary constraint: expected m >= 1 expressions");
+  if (m < 1 || !e)
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: boundary constraint: expected m >= 1 expressions");
   int old = O->m_bnd;
   for (int i = 0; i < m; i++)
     if (!sx_valid(e[i]) || (lb && ub && !(lb[i] <= ub[i])))
-      return ocp_fail(O, HL_ERR_INPUT, "ocp: boundary constraint '%s'[%d]: expected a valid expression and lb <= ub",
-                  name ? name : "", i);
+      return ocp_fail(O, HL_ERR_INPUT,
+                      "ocp: boundary constraint '%s'[%d]: expected a valid expression and lb <= ub",
+                      name ? name : "", i);
   double *l = ocp_filled(m, 0), *u = ocp_filled(m, 0);
   if (!l || !u) {
     hl_free(l);
@@ -281,7 +286,8 @@ int ocp_add_boundary(OcpProblem *O, int m, const Sx *e, const double *lb, const 
 
 int ocp_set_time(OcpProblem *O, double t0, double tf) {
   if (!isfinite(t0) || !isfinite(tf) || !(tf > t0))
-    return ocp_fail(O, HL_ERR_INPUT, "ocp: time horizon: expected finite t0 < tf, got [%g, %g]", t0, tf);
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: time horizon: expected finite t0 < tf, got [%g, %g]", t0,
+                    tf);
   O->t0 = t0;
   O->tf_val = tf;
   O->free_tf = 0;
@@ -290,8 +296,9 @@ int ocp_set_time(OcpProblem *O, double t0, double tf) {
 
 int ocp_set_free_time(OcpProblem *O, double t0, double tf_guess, double lb, double ub) {
   if (!isfinite(t0) || !(lb > t0) || !(ub >= lb) || !isfinite(ub) || !(tf_guess > t0))
-    return ocp_fail(O, HL_ERR_INPUT, "ocp: free final time: expected t0 < tf_lb <= tf_ub (finite) and a guess "
-                   "after t0");
+    return ocp_fail(O, HL_ERR_INPUT,
+                    "ocp: free final time: expected t0 < tf_lb <= tf_ub (finite) and a guess "
+                    "after t0");
   O->t0 = t0;
   O->tf_val = tf_guess;
   O->tf_lb = lb;
@@ -304,7 +311,8 @@ static int set_bounds(OcpProblem *O, int n, double *dl, double *du, const double
                       const double *ub, const char *what) {
   for (int i = 0; i < n; i++) {
     double l = lb ? lb[i] : -NLP_INF, u = ub ? ub[i] : NLP_INF;
-    if (isnan(l) || isnan(u) || l > u) return ocp_fail(O, HL_ERR_INPUT, "ocp: %s bounds [%d]: lb > ub", what, i);
+    if (isnan(l) || isnan(u) || l > u)
+      return ocp_fail(O, HL_ERR_INPUT, "ocp: %s bounds [%d]: lb > ub", what, i);
     dl[i] = l <= -NLP_INF ? -NLP_INF : l;
     du[i] = u >= NLP_INF ? NLP_INF : u;
   }

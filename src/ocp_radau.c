@@ -272,7 +272,8 @@ static int build_functions(OcpProblem *O) {
     for (int i = 0; i < nx; i++) res[i] = sx_sub(sx_mul(O->h, O->dyn[i]), O->s[i]);
   } else {
     if (sx_substitute((uint32_t)nx, O->dyn, (uint32_t)nx, O->xdot, xdv, res)) {
-      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s",
+                    sx_graph_error(O->g));
       goto done;
     }
   }
@@ -287,7 +288,8 @@ static int build_functions(OcpProblem *O) {
   int nm = 0;
   if (O->m_path > 0) {
     if (sx_substitute((uint32_t)O->m_path, O->path, (uint32_t)nx, O->xdot, xdv, res)) {
-      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s",
+                    sx_graph_error(O->g));
       goto done;
     }
     for (int i = 0; i < O->m_path; i++) names[i] = O->path_names[i];
@@ -297,7 +299,8 @@ static int build_functions(OcpProblem *O) {
   if (O->has_L) {
     Sx Ls;
     if (sx_substitute(1, &O->L, (uint32_t)nx, O->xdot, xdv, &Ls)) {
-      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s", sx_graph_error(O->g));
+      rc = ocp_fail(O, HL_ERR_GRAPH, "ocp: substituting the state derivative failed: %s",
+                    sx_graph_error(O->g));
       goto done;
     }
     hL = sx_mul(O->h, Ls);
@@ -373,10 +376,12 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   double t_start = nlp_now();
   if (O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: already transcribed");
   if (N < 1 || d < 1 || d > OCP_MAX_DEGREE)
-    return ocp_fail(O, HL_ERR_INPUT, "ocp: mesh: expected N >= 1 intervals and degree 1..%d, got N = %d, d = %d",
-                OCP_MAX_DEGREE, N, d);
+    return ocp_fail(O, HL_ERR_INPUT,
+                    "ocp: mesh: expected N >= 1 intervals and degree 1..%d, got N = %d, d = %d",
+                    OCP_MAX_DEGREE, N, d);
   if (O->dyn_kind == DYN_NONE) return ocp_fail(O, HL_ERR_INPUT, "ocp: no dynamics set");
-  if (!O->has_L && !O->has_M) return ocp_fail(O, HL_ERR_INPUT, "ocp: no cost (Lagrange or Mayer) set");
+  if (!O->has_L && !O->has_M)
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: no cost (Lagrange or Mayer) set");
   O->N = N;
   O->deg = d;
   ocp_layout_init(&O->layout, N, d, O->nx, O->nu, O->np, O->free_tf, O->m_path);
@@ -388,7 +393,8 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
   O->ps = ocp_filled(np, 1);
   O->po = ocp_filled(np, 0);
   O->data = hl_calloc((size_t)(N * d + 1) * (size_t)O->nd + 1, sizeof(double));
-  if (!O->xs || !O->us || !O->ps || !O->po || !O->data) return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
+  if (!O->xs || !O->us || !O->ps || !O->po || !O->data)
+    return ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
   O->tfs = 1;
   if (O->scaling) {
     for (int i = 0; i < nx; i++)
@@ -646,10 +652,12 @@ int ocp_codegen(OcpProblem *O, const SxCodegenOpts *opts) {
 int ocp_set_data(OcpProblem *O, int i, const double *dv) {
   if (!O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: set data after ocp_transcribe");
   int np_ = ocp_n_points(O);
-  if (i < 0 || i >= np_) return ocp_fail(O, HL_ERR_INPUT, "ocp: data point %d out of range (0..%d)", i, np_ - 1);
+  if (i < 0 || i >= np_)
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: data point %d out of range (0..%d)", i, np_ - 1);
   int d = O->deg;
   for (int c = 0; c < O->nd; c++) {
-    if (!isfinite(dv[c])) return ocp_fail(O, HL_ERR_INPUT, "ocp: data at point %d, entry %d is not finite", i, c);
+    if (!isfinite(dv[c]))
+      return ocp_fail(O, HL_ERR_INPUT, "ocp: data at point %d, entry %d is not finite", i, c);
     O->data[(size_t)i * O->nd + c] = dv[c];
   }
   int k = i / d, j = i % d;
@@ -704,13 +712,16 @@ static double clip0(double lo, double hi) { return 0 < lo ? lo : 0 > hi ? hi : 0
 int ocp_guess(OcpProblem *O, int nt, const double *t, const double *x, const double *u,
               const double *p, double *z) {
   if (!O->nlp) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess before ocp_transcribe");
-  if ((x || u) && (nt < 1 || !t)) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: expected nt >= 1 times");
+  if ((x || u) && (nt < 1 || !t))
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: expected nt >= 1 times");
   for (int i = 1; (x || u) && i < nt; i++)
-    if (!(t[i] > t[i - 1])) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: times must increase (at %d)", i);
+    if (!(t[i] > t[i - 1]))
+      return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: times must increase (at %d)", i);
   const double *zl = nlp_zl(O->nlp), *zu = nlp_zu(O->nlp);
   int nx = O->nx, d = O->deg;
   double xv[1024], uv[1024];
-  if (nx > 1024 || O->nu > 1024) return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: too many states or controls");
+  if (nx > 1024 || O->nu > 1024)
+    return ocp_fail(O, HL_ERR_INPUT, "ocp: guess: too many states or controls");
   double h = (O->tf_val - O->t0) / O->N;
   for (int k = 0; k <= O->N; k++)
     for (int j = 0; j < (k < O->N ? d + 1 : 1); j++) {
@@ -789,7 +800,8 @@ int ocp_solve(OcpProblem *O, const double *z0, const NlpSolveOptions *opt, OcpSo
     for (int c = 0; c < nx; c++) sol->x[(size_t)i * nx + c] = z[v + c] * O->xs[c];
   }
   for (int k = 0; k < N; k++)
-    for (int c = 0; c < nu; c++) sol->u[(size_t)k * nu + c] = z[ocp_layout_u(&O->layout, k) + c] * O->us[c];
+    for (int c = 0; c < nu; c++)
+      sol->u[(size_t)k * nu + c] = z[ocp_layout_u(&O->layout, k) + c] * O->us[c];
   for (int c = 0; c < O->np; c++) sol->p[c] = z[ocp_layout_p(&O->layout) + c] * O->ps[c] + O->po[c];
   for (int k = 0; k < N; k++) {
     for (int j = 1; j <= d; j++) {
