@@ -266,13 +266,13 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     j->out->time[r - r0] = tm;
   }
   int oom = !q || !ld || !tau;
-  char msg[512];
-  int rc = oom ? 0 : track_id_eval(j->t, nl, j->loads.spec, m->gravity, nr, q, qd, qdd, ld, tau, msg, sizeof msg);
+  HlError ie;
+  int rc = oom ? 0 : track_id_eval(j->t, nl, j->loads.spec, m->gravity, nr, q, qd, qdd, ld, tau, &ie);
   for (size_t r = 0; !oom && !rc && r < nr; r++)
     for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r] = tau[r * (size_t)n + c];
   free(q), free(ld), free(tau), free(col), free(scale);
-  if (oom || rc == -3) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
-  if (rc) return fail(j, CLI_INTERNAL_ERROR, "%s%s", msg, "");
+  if (oom || rc == HL_ERR_NOMEM) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  if (rc) return fail(j, CLI_INTERNAL_ERROR, "%s%s", ie.msg, "");
   if (data_table_write(j->out, outp ? outp : "/dev/stdout", 0, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
   return CLI_OK;
 }

@@ -268,13 +268,13 @@ int cli_synth(int argc, char **argv) {
       snprintf(name, sizeof name, "hop_%s_%02zu", stem, hi + 1);
       TrackResult r;
       int muscle[256];
-      char err[1024] = "";
+      HlError err = {0};
       double t = now_s();
-      int sr = m->nmuscles <= 256 ? synth_solve(m, &h, &so, out, name, &r, muscle, err, sizeof err) : -1;
+      int sr = m->nmuscles <= 256 ? synth_solve(m, &h, &so, out, name, &r, muscle, &err) : HL_ERR_LIMIT;
       t = now_s() - t;
       ntot++;
       if (sr < 0) {
-        fprintf(stderr, "%s: %s\n", name, err);
+        fprintf(stderr, "%s: %s\n", name, err.msg);
         track_result_free(&r);
         rc = CLI_USER_ERROR;
         goto done;
@@ -291,8 +291,8 @@ int cli_synth(int argc, char **argv) {
               sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual, ratio, height, r.x0_periodic_err);
       if (sr == 0) {
         nz.seed = seed0 + hi + 1; /* per hop number: reproducible for a single hop (--hop) */
-        if (synth_write(m, &h, &r, muscle, &nz, so.periodic ? &rec : NULL, out, name, err, sizeof err)) {
-          fprintf(stderr, "%s: %s\n", name, err);
+        if (synth_write(m, &h, &r, muscle, &nz, so.periodic ? &rec : NULL, out, name, &err)) {
+          fprintf(stderr, "%s: %s\n", name, err.msg);
           rc = CLI_USER_ERROR;
         }
       } else {

@@ -212,24 +212,6 @@ static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult 
   return rc;
 }
 
-/* IPOPT's ApplicationReturnStatus and text from track's message "... (IPOPT status 0: ...)". */
-static int ipopt_status_of(const char *message, char *text, size_t cap) {
-  const char *k = strstr(message, "IPOPT status ");
-  text[0] = 0;
-  if (!k) return 0;
-  char *e;
-  long v = strtol(k + 13, &e, 10);
-  if (*e == ':') {
-    e++;
-    while (*e == ' ') e++;
-    const char *end = strstr(e, "); ");
-    size_t n = end ? (size_t)(end - e) : strlen(e);
-    if (n >= cap) n = cap - 1;
-    memcpy(text, e, n), text[n] = 0;
-  }
-  return (int)v;
-}
-
 typedef struct {
   const HlPlan *p;
   const HlJob *hj;
@@ -262,9 +244,8 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
                                   p->trials[x->hj->trial].name, x->hj->guess);
   if (bad || !j) goto oom;
   j->status = x->converged ? RESULTS_JOB_CONVERGED : RESULTS_JOB_FAILED;
-  char itext[256];
-  j->ipopt_status = ipopt_status_of(r->message, itext, sizeof itext);
-  j->ipopt_message = results_strdup(R, itext[0] ? itext : nlp_status_message(r->nlp_status[g]));
+  j->ipopt_status = r->ipopt_status[g];
+  j->ipopt_message = results_strdup(R, r->ipopt_message[g][0] ? r->ipopt_message[g] : nlp_status_message(r->nlp_status[g]));
   j->iterations = r->iters[g];
   j->solve_time = r->solve_s[g];
   j->message = results_strdup(R, x->converged ? "" : r->message);
@@ -405,6 +386,14 @@ oom:
 }
 
 /* ---- the executor ------------------------------------------------------------------------- */
+/* A job's message is one line (the runner's protocol): a located error keeps its place in front,
+ * "file:line:col: message", without the quoted line of hl_error_format. */
+static void job_error(const HlError *e, char *msg, size_t cap) {
+  if (e->file[0] && e->line > 0) snprintf(msg, cap, "%s:%d:%d: %s", e->file, e->line, e->col, e->msg);
+  else if (e->file[0]) snprintf(msg, cap, "%s: %s", e->file, e->msg);
+  else snprintf(msg, cap, "%s", e->msg);
+}
+
 /* Where the subject's muscle_strength field was written (the subject's own place if unknown). */
 static const HlLoc *strength_loc(const HlSubject *sub) {
   const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
@@ -424,7 +413,8 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   TrackSpec s;
   TrackResult r;
   int have_spec = 0, have_res = 0;
-  char err[1400], path[4200];
+  char path[4200];
+  HlError err;
   const HlSubject *sub = hj->subject >= 0 && (size_t)hj->subject < p->nsubjects ? &p->subjects[hj->subject] : NULL;
   const HlModel *hm = sub && sub->model >= 0 ? &p->models[sub->model] : NULL;
   const HlProblem *pr = &p->problems[hj->problem];
@@ -445,8 +435,8 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     goto done;
   }
   const DataTrial *tr = ts->e[0].data;
-  if (track_spec_defaults(&s, m, tr, err, sizeof err)) {
-    snprintf(msg, cap, "%s", err);
+  if (track_spec_defaults(&s, m, tr, &err)) {
+    job_error(&err, msg, cap);
     goto done;
   }
   have_spec = 1;
@@ -461,8 +451,8 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
       snprintf(msg, cap, "%s", oe.msg);
       goto done;
     }
-    if (track_spec_set_loads(&s, loads, err, sizeof err)) {
-      snprintf(msg, cap, "%s", err);
+    if (track_spec_set_loads(&s, loads, &err)) {
+      job_error(&err, msg, cap);
       goto done;
     }
   }
@@ -476,19 +466,19 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
              cond->loc.line, cond->loc.col, cond->name);
     goto done;
   }
-  if (use_muscles && track_spec_add_muscles(&s, samples, err, sizeof err)) {
-    snprintf(msg, cap, "%s", err);
+  if (use_muscles && track_spec_add_muscles(&s, samples, &err)) {
+    job_error(&err, msg, cap);
     goto done;
   }
   if (use_muscles && !isnan(sub->specific_tension) &&
-      track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, err, sizeof err)) {
+      track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, &err)) {
     const HlLoc *at = strength_loc(sub);
     snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", at->file ? at->file : p->file,
-             at->line, at->col, sub->name, err);
+             at->line, at->col, sub->name, err.msg);
     goto done;
   }
-  if (track_spec_from_plan(&s, p, hj->problem, hj->condition, err, sizeof err)) {
-    snprintf(msg, cap, "%s", err);
+  if (track_spec_from_plan(&s, p, hj->problem, hj->condition, &err)) {
+    job_error(&err, msg, cap);
     goto done;
   }
   const HlPVal *win = plan_field(cond->fields, "window");
@@ -525,9 +515,9 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   extra[nextra++] = (NlpOption){"file_print_level", "5"};
   s.solver.ipopt_options = extra, s.solver.n_ipopt_options = nextra;
   s.solver.progress = tap_iteration, s.solver.progress_ud = &tap;
-  int trc = track_solve(&s, &r, err, sizeof err);
+  int trc = track_solve(&s, &r, &err);
   if (trc < 0) {
-    snprintf(msg, cap, "%s", err);
+    job_error(&err, msg, cap);
     goto done;
   }
   have_res = 1;

@@ -12,16 +12,6 @@
 #include "hypoload/fs.h"
 #include "hypoload/model.h"
 
-static int set_err(char *err, size_t len, int rc, const char *fmt, ...) {
-  if (err && len) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, len, fmt, ap);
-    va_end(ap);
-  }
-  return rc;
-}
-
 void synth_hop_defaults(SynthHop *h) {
   *h = (SynthHop){.level = 1, .freq = 2, .contact = 0.30, .mass = 79.9, .g0 = 9.81, .tilt = 0,
                   .crouch = 15 * M_PI / 180, .flight_pf = 0, .flight_knee = 5 * M_PI / 180,
@@ -72,18 +62,18 @@ static int find_marker(const OsimModel *m, const char *name) {
 }
 
 /* stations: 0 heel sphere, 1 toe sphere, then the mass centre of bodies 1..nbodies-1 */
-static int fk_new(const OsimModel *m, Fk *k, char *err, size_t errlen) {
+static int fk_new(const OsimModel *m, Fk *k, HlError *err) {
   memset(k, 0, sizeof *k);
   arena_init(&k->a);
   k->m = m;
   int heel = find_marker(m, "contact_sphere1_r"), toe = find_marker(m, "contact_sphere2_r");
-  if (heel < 0) return set_err(err, errlen, -1, "%s: the synthetic hop needs a marker 'contact_sphere1_r' (heel) on the hopping foot", m->file ? m->file : "model");
+  if (heel < 0) return hl_error(err, HL_ERR_INPUT, "%s: the synthetic hop needs a marker 'contact_sphere1_r' (heel) on the hopping foot", m->file ? m->file : "model");
   if (toe < 0) toe = heel;
   k->nst = 2 + m->nbodies - 1;
   int *bodies = arena_calloc(&k->a, (size_t)k->nst, sizeof(int));
   double *pts = arena_calloc(&k->a, 3 * (size_t)k->nst, sizeof(double));
   k->pos = arena_calloc(&k->a, 3 * (size_t)k->nst, sizeof(double));
-  if (!bodies || !pts || !k->pos) return set_err(err, errlen, -3, "synth: out of memory");
+  if (!bodies || !pts || !k->pos) return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   int mk[2] = {heel, toe};
   for (int i = 0; i < 2; i++) {
     bodies[i] = m->markers[mk[i]].body;
@@ -95,9 +85,9 @@ static int fk_new(const OsimModel *m, Fk *k, char *err, size_t errlen) {
   }
   HlError me = {0};
   if (model_tree_new(m, &k->tree, &me) || !(k->f = model_station_func_new(k->tree, k->nst, bodies, pts, &me)))
-    return set_err(err, errlen, -1, "synth: %s", me.msg);
+    return hl_error(err, HL_ERR_INPUT, "synth: %s", me.msg);
   k->w = arena_calloc(&k->a, sx_func_work(k->f) + 1, sizeof(double));
-  if (!k->w) return set_err(err, errlen, -3, "synth: out of memory");
+  if (!k->w) return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   return 0;
 }
 
@@ -192,23 +182,22 @@ static void spring_eval(const Spring *s, double mass, double c, double *dy, doub
   }
 }
 
-int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf, char *err,
-                   size_t errlen) {
+int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf, HlError *err) {
   *kin = *grf = NULL;
-  if (!(h->level > 0 && h->level <= 1.5)) return set_err(err, errlen, -1, "synth: gravity level %g outside (0, 1.5]", h->level);
-  if (!(h->freq > 0.5 && h->freq < 5)) return set_err(err, errlen, -1, "synth: hop frequency %g Hz outside (0.5, 5)", h->freq);
+  if (!(h->level > 0 && h->level <= 1.5)) return hl_error(err, HL_ERR_INPUT, "synth: gravity level %g outside (0, 1.5]", h->level);
+  if (!(h->freq > 0.5 && h->freq < 5)) return hl_error(err, HL_ERR_INPUT, "synth: hop frequency %g Hz outside (0.5, 5)", h->freq);
   if (!(h->contact > 0.05 && h->contact < 0.9 / h->freq))
-    return set_err(err, errlen, -1, "synth: contact time %g s must be in (0.05 s, 0.9 / frequency)", h->contact);
+    return hl_error(err, HL_ERR_INPUT, "synth: contact time %g s must be in (0.05 s, 0.9 / frequency)", h->contact);
   if (!isfinite(h->tilt) || !isfinite(h->crouch) || !isfinite(h->flight_knee) || !isfinite(h->flight_pf) || !isfinite(h->td0))
-    return set_err(err, errlen, -1, "synth: tilt, crouch, flight angles and first touchdown must be finite numbers");
-  if (!(h->mass > 0) || !(h->dt > 0) || !(h->duration > 0) || !(h->g0 > 0)) return set_err(err, errlen, -1, "synth: mass, g0, dt and duration must be positive");
-  if (!(h->ground_k >= 0) || !isfinite(h->ground_k)) return set_err(err, errlen, -1, "synth: ground stiffness %g must be >= 0 (0: rigid)", h->ground_k);
+    return hl_error(err, HL_ERR_INPUT, "synth: tilt, crouch, flight angles and first touchdown must be finite numbers");
+  if (!(h->mass > 0) || !(h->dt > 0) || !(h->duration > 0) || !(h->g0 > 0)) return hl_error(err, HL_ERR_INPUT, "synth: mass, g0, dt and duration must be positive");
+  if (!(h->ground_k >= 0) || !isfinite(h->ground_k)) return hl_error(err, HL_ERR_INPUT, "synth: ground stiffness %g must be >= 0 (0: rigid)", h->ground_k);
   int ip = osim_find_coord(m, "pelvis_ty"), it = osim_find_coord(m, "pelvis_tilt"), ix = osim_find_coord(m, "pelvis_tx");
   int ih = osim_find_coord(m, "hip_flexion_r"), ik = osim_find_coord(m, "knee_angle_r"), ia = osim_find_coord(m, "ankle_angle_r");
   if (ip < 0 || it < 0 || ih < 0 || ik < 0 || ia < 0)
-    return set_err(err, errlen, -1, "%s: the synthetic hop needs coordinates pelvis_tilt, pelvis_ty, hip_flexion_r, knee_angle_r, ankle_angle_r", m->file ? m->file : "model");
+    return hl_error(err, HL_ERR_INPUT, "%s: the synthetic hop needs coordinates pelvis_tilt, pelvis_ty, hip_flexion_r, knee_angle_r, ankle_angle_r", m->file ? m->file : "model");
   Fk k;
-  int rc = fk_new(m, &k, err, errlen);
+  int rc = fk_new(m, &k, err);
   if (rc) {
     fk_free(&k);
     return rc;
@@ -217,7 +206,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
   double q[64], qtd[64];
   if (n > 64) {
     fk_free(&k);
-    return set_err(err, errlen, -1, "synth: more than 64 coordinates");
+    return hl_error(err, HL_ERR_INPUT, "synth: more than 64 coordinates");
   }
   for (int c = 0; c < n; c++) q[c] = m->coords[c].default_value;
   const double *p = fk_eval(&k, q);
@@ -227,7 +216,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
   int c1[3] = {ip, ih, ia};
   if (fk_solve3(&k, q, c1, target)) {
     fk_free(&k);
-    return set_err(err, errlen, -2, "synth: no flat-foot pose with knee flexion %g deg", h->crouch * 180 / M_PI);
+    return hl_error(err, HL_ERR_NUMERIC, "synth: no flat-foot pose with knee flexion %g deg", h->crouch * 180 / M_PI);
   }
   memcpy(qtd, q, sizeof(double) * (size_t)n);
   double cop_x = fk_com_x(&k, qtd);
@@ -240,7 +229,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
   const char **names = arena_calloc(&k.a, (size_t)n + 1, sizeof(char *)), **units = arena_calloc(&k.a, (size_t)n + 1, sizeof(char *));
   if (!names || !units) {
     fk_free(&k);
-    return set_err(err, errlen, -3, "synth: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   }
   for (int c = 0; c < n; c++) names[c] = m->coords[c].name, units[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? "m" : "rad";
   static const char *gn[10] = {"ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
@@ -249,7 +238,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
   DataTable *K = data_table_new(nr, (size_t)n, names, units), *G = data_table_new(nr, 10, gn, gu);
   if (!K || !G) {
     data_table_free(K), data_table_free(G), fk_free(&k);
-    return set_err(err, errlen, -3, "synth: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   }
   K->title = "synthetic hop template", G->title = "synthetic hop template GRF";
   int c2[3] = {ih, ik, ia};
@@ -271,7 +260,7 @@ int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataT
       if (h->ground_k > 0) sunk[1] -= pow(fy / h->ground_k, 2.0 / 3.0);
       if (fk_solve3(&k, q, c2, sunk)) {
         data_table_free(K), data_table_free(G), fk_free(&k);
-        return set_err(err, errlen, -2, "synth: no flat-foot pose at pelvis height %.4f m (t = %.3f s)", q[ip], t);
+        return hl_error(err, HL_ERR_NUMERIC, "synth: no flat-foot pose at pelvis height %.4f m (t = %.3f s)", q[ip], t);
       }
       memcpy(qprev, q, sizeof(double) * (size_t)n);
     } else {
@@ -306,14 +295,14 @@ static int load_hop(const char *name, const char *kin, const char *grf, const ch
 }
 
 int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions *o, const char *dir,
-                const char *name, TrackResult *res, int *muscle, char *err, size_t errlen) {
+                const char *name, TrackResult *res, int *muscle, HlError *err) {
   memset(res, 0, sizeof *res);
-  if (o->periodic != 0 && o->periodic != 1) return set_err(err, errlen, -1, "synth: periodic = %d: expected 0 or 1", o->periodic);
+  if (o->periodic != 0 && o->periodic != 1) return hl_error(err, HL_ERR_INPUT, "synth: periodic = %d: expected 0 or 1", o->periodic);
   if (!(o->s_grf_v >= 0) || !(o->s_rot > 0) || !(o->s_tr > 0))
-    return set_err(err, errlen, -1, "synth: template scales: rotations %g rad and translations %g m must be > 0, GRF %g N >= 0 (0: no GRF term)",
+    return hl_error(err, HL_ERR_INPUT, "synth: template scales: rotations %g rad and translations %g m must be > 0, GRF %g N >= 0 (0: no GRF term)",
                    o->s_rot, o->s_tr, o->s_grf_v);
   if (o->s_grf_v == 0 && !o->periodic)
-    return set_err(err, errlen, -1, "synth: no GRF template term (grf scale 0) needs the periodic problem: without periodicity nothing ties the impulse to the body weight");
+    return hl_error(err, HL_ERR_INPUT, "synth: no GRF template term (grf scale 0) needs the periodic problem: without periodicity nothing ties the impulse to the body weight");
   SynthHop hh = *hop;
   const SynthHop *h = &hh;
   if (o->periodic) { /* mid-flight to mid-flight, on a sample step that divides the period */
@@ -326,24 +315,24 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
     hh.ground_k = ns * contact_hertz_coeff(TRACK_CONTACT_K, CONTACT_PAPER_RADIUS);
   }
   DataTable *K = NULL, *G = NULL;
-  int rc = synth_template(m, h, &K, &G, err, errlen);
+  int rc = synth_template(m, h, &K, &G, err);
   if (rc) return rc;
   char tdir[1024], kp[1100], gp[1100];
   snprintf(tdir, sizeof tdir, "%s/template", dir);
   snprintf(kp, sizeof kp, "%s/%s.mot", tdir, name);
   snprintf(gp, sizeof gp, "%s/%s_grf.mot", tdir, name);
   HlError de = {0};
-  if (fs_mkdir_p(tdir, 0777, NULL)) rc = set_err(err, errlen, -1, "synth: cannot create directory '%s'", tdir);
-  if (!rc && (data_table_write(K, kp, 1, &de) || data_table_write(G, gp, 0, &de))) rc = set_err(err, errlen, -1, "synth: %s", de.msg);
+  if (fs_mkdir_p(tdir, 0777, NULL)) rc = hl_error(err, HL_ERR_IO, "synth: cannot create directory '%s'", tdir);
+  if (!rc && (data_table_write(K, kp, 1, &de) || data_table_write(G, gp, 0, &de))) rc = hl_error(err, HL_ERR_IO, "synth: %s", de.msg);
   data_table_free(K), data_table_free(G);
   if (rc) return rc;
   DataTrial *tr = NULL;
-  if (load_hop(name, kp, gp, "none", h->mass, &tr, &de)) return set_err(err, errlen, -1, "synth: %s", de.msg);
+  if (load_hop(name, kp, gp, "none", h->mass, &tr, &de)) return hl_error(err, HL_ERR_INPUT, "synth: %s", de.msg);
   TrackSpec sp;
-  rc = track_spec_defaults(&sp, m, tr, err, errlen);
-  if (!rc) rc = track_spec_add_muscles(&sp, o->n_samples, err, errlen);
+  rc = track_spec_defaults(&sp, m, tr, err);
+  if (!rc) rc = track_spec_add_muscles(&sp, o->n_samples, err);
   if (!rc && !isnan(o->specific_tension))
-    rc = track_spec_strength_by_volume(&sp, o->height, h->mass, o->specific_tension, err, errlen);
+    rc = track_spec_strength_by_volume(&sp, o->height, h->mass, o->specific_tension, err);
   if (!rc) {
     if (o->periodic) sp.t0 = 0, sp.t1 = hh.duration; /* exactly one period */
     sp.solver.N = o->N > 0 ? o->N : (int)floor((sp.t1 - sp.t0) / 0.01 + 0.5);
@@ -368,7 +357,7 @@ int synth_solve(const OsimModel *m, const SynthHop *hop, const SynthSolveOptions
       sp.stance.flight_clearance = o->flight_clearance;
       sp.stance.flight_margin = o->flight_margin;
     }
-    rc = track_solve(&sp, res, err, errlen);
+    rc = track_solve(&sp, res, err);
     for (int j = 0; j < sp.muscles.n && muscle; j++) muscle[j] = sp.muscles.index[j];
   }
   track_spec_free(&sp);
@@ -448,14 +437,14 @@ static double hermite_at(const Src *S, int col, double t) {
   return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1;
 }
 
-static int write_table(DataTable *t, const char *dir, const char *name, const char *suffix, int deg, char *err, size_t errlen) {
+static int write_table(DataTable *t, const char *dir, const char *name, const char *suffix, int deg, HlError *err) {
   char path[1200];
   snprintf(path, sizeof path, "%s/%s%s", dir, name, suffix);
   HlError de = {0};
-  int rc = t ? data_table_write(t, path, deg, &de) : -3;
+  int rc = t ? data_table_write(t, path, deg, &de) : HL_ERR_NOMEM;
   data_table_free(t);
-  if (rc == -3) return set_err(err, errlen, -3, "synth: out of memory");
-  return rc ? set_err(err, errlen, -1, "synth: %s", de.msg) : 0;
+  if (rc == HL_ERR_NOMEM) return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
+  return rc ? hl_error(err, HL_ERR_IO, "synth: %s", de.msg) : 0;
 }
 
 /* The lab's inverse dynamics: dir/<name>.mot and <name>_grf.mot (with its bwss_force_vy column)
@@ -463,24 +452,23 @@ static int write_table(DataTable *t, const char *dir, const char *name, const ch
  * FORMULATION.md 6.1) and put through the model's inverse dynamics (track_reference_id) at the
  * nr sample times t0 + i dt; the table into *out. */
 static int lab_id_table(const OsimModel *m, const SynthHop *h, const char *dir, const char *name, size_t nr, double t0,
-                        double dt, const char *const *names, const char *const *units, DataTable **out, char *err,
-                        size_t errlen) {
+                        double dt, const char *const *names, const char *const *units, DataTable **out, HlError *err) {
   char kp[1200], gp[1200];
   snprintf(kp, sizeof kp, "%s/%s.mot", dir, name);
   snprintf(gp, sizeof gp, "%s/%s_grf.mot", dir, name);
   DataTrial *tr = NULL;
   HlError de = {0};
-  if (load_hop(name, kp, gp, "cowburn2024", h->mass, &tr, &de)) return set_err(err, errlen, -1, "synth: lab inverse dynamics: %s", de.msg);
+  if (load_hop(name, kp, gp, "cowburn2024", h->mass, &tr, &de)) return hl_error(err, HL_ERR_INPUT, "synth: lab inverse dynamics: %s", de.msg);
   TrackSpec sp;
-  int rc = track_spec_defaults(&sp, m, tr, err, errlen);
+  int rc = track_spec_defaults(&sp, m, tr, err);
   int n = m->ncoords;
   DataTable *T = rc ? NULL : data_table_new(nr, (size_t)n, names, units);
   double *tau = T ? calloc(nr * (size_t)n, sizeof *tau) : NULL;
-  if (!rc && (!T || !tau)) rc = set_err(err, errlen, -3, "synth: out of memory");
+  if (!rc && (!T || !tau)) rc = hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   if (!rc) {
     sp.gravity = h->g0;
     for (size_t i = 0; i < nr; i++) T->time[i] = t0 + (double)i * dt;
-    rc = track_reference_id(&sp, nr, T->time, tau, err, errlen);
+    rc = track_reference_id(&sp, nr, T->time, tau, err);
   }
   if (!rc) {
     T->title = "synthetic inverse dynamics (hypoload synth): the lab files through the cowburn2024 pipeline";
@@ -496,23 +484,22 @@ static int lab_id_table(const OsimModel *m, const SynthHop *h, const char *dir, 
 }
 
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
-                const SynthNoise *nz, const SynthRecord *rec, const char *dir, const char *name, char *err,
-                size_t errlen) {
-  if (r->nt < 2 || !r->q) return set_err(err, errlen, -1, "synth: the solution has no mesh points");
-  if (!(nz->dt > 0)) return set_err(err, errlen, -1, "synth: output sample step %g s must be positive", nz->dt);
+                const SynthNoise *nz, const SynthRecord *rec, const char *dir, const char *name, HlError *err) {
+  if (r->nt < 2 || !r->q) return hl_error(err, HL_ERR_INPUT, "synth: the solution has no mesh points");
+  if (!(nz->dt > 0)) return hl_error(err, HL_ERR_INPUT, "synth: output sample step %g s must be positive", nz->dt);
   Src S = {r, 0, 0, 0};
   double t0 = r->t[0], t1 = r->t[r->nt - 1];
   if (rec) {
     double T = 1 / h->freq, step = T / r->nt;
     if (!(rec->before >= 0) || !(rec->after >= 0) || rec->cycles < 1 || rec->cycles > 1000)
-      return set_err(err, errlen, -1, "synth: record: before %g s and after %g s must be >= 0 and cycles %d in 1..1000", rec->before, rec->after, rec->cycles);
+      return hl_error(err, HL_ERR_INPUT, "synth: record: before %g s and after %g s must be >= 0 and cycles %d in 1..1000", rec->before, rec->after, rec->cycles);
     for (int k = 0; k < r->nt; k++)
       if (fabs(r->t[k] - (t0 + k * step)) > 1e-9 * T)
-        return set_err(err, errlen, -1, "synth: tiling needs one periodic cycle of %g s on a uniform mesh; mesh point %d is at %g s, expected %g s",
+        return hl_error(err, HL_ERR_INPUT, "synth: tiling needs one periodic cycle of %g s on a uniform mesh; mesh point %d is at %g s, expected %g s",
                        T, k, r->t[k], t0 + k * step);
     if (!isnan(r->x0_periodic_err) && r->x0_periodic_err > 1e-3)
-      return set_err(err, errlen, -1, "synth: the solution is not periodic (largest |x(T) - x(0)| %.3g), so it cannot be tiled", r->x0_periodic_err);
-    if (isnan(r->x0_periodic_err)) return set_err(err, errlen, -1, "synth: tiling needs a periodic solution (synth_solve with periodic = 1)");
+      return hl_error(err, HL_ERR_INPUT, "synth: the solution is not periodic (largest |x(T) - x(0)| %.3g), so it cannot be tiled", r->x0_periodic_err);
+    if (isnan(r->x0_periodic_err)) return hl_error(err, HL_ERR_INPUT, "synth: tiling needs a periodic solution (synth_solve with periodic = 1)");
     /* the cycle's touchdown: the start of its first contact interval (vertical u_GRF > TRACK_STANCE_N),
      * which the mesh may put up to half an interval before the template's */
     double tdc = synth_cycle_touchdown(h);
@@ -524,7 +511,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     S.periodic = 1, S.T = T, S.shift = tdc - rec->before;
     t0 = 0, t1 = rec->before + rec->cycles * T + rec->after;
   }
-  if (fs_mkdir_p(dir, 0777, NULL)) return set_err(err, errlen, -1, "synth: cannot create directory '%s'", dir);
+  if (fs_mkdir_p(dir, 0777, NULL)) return hl_error(err, HL_ERR_IO, "synth: cannot create directory '%s'", dir);
   Rng g = {nz->seed * 0x2545F4914F6CDD1DULL + 1, 0, 0};
   int n = r->ncoords, nm = r->nmuscles, nj = r->njoints;
   size_t nr = (size_t)floor((t1 - t0) / nz->dt + 1e-9) + 1;
@@ -536,11 +523,11 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
   char *buf = arena_calloc(&a, ncol, 96);
   if (!nmv || !un || !buf) {
     arena_free(&a);
-    return set_err(err, errlen, -3, "synth: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   }
   /* the template's centre of pressure (the solve applied u_GRF there) */
   DataTable *K = NULL, *G = NULL;
-  rc = synth_template(m, h, &K, &G, err, errlen);
+  rc = synth_template(m, h, &K, &G, err);
   double cop[3] = {0, 0, 0};
   if (!rc) cop[0] = data_table_col(G, 3)[0], cop[1] = data_table_col(G, 4)[0], cop[2] = data_table_col(G, 5)[0];
   data_table_free(K), data_table_free(G);
@@ -563,7 +550,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       }
     }
   }
-  rc = write_table(T, dir, name, ".mot", 1, err, errlen);
+  rc = write_table(T, dir, name, ".mot", 1, err);
   /* GRF + support */
   static const char *gn[10] = {"ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
                                "ground_force_pz", "ground_torque_x", "ground_torque_y", "ground_torque_z", "bwss_force_vy"};
@@ -583,7 +570,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         T->data[9 * nr + i] = support + nz->force * rng_normal(&g);
       }
     }
-    rc = write_table(T, dir, name, "_grf.mot", 0, err, errlen);
+    rc = write_table(T, dir, name, "_grf.mot", 0, err);
   }
   if (!rc) {
     const char *sn[1] = {"bwss_force_vy"}, *su[1] = {"N"};
@@ -595,7 +582,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         T->data[i] = support + nz->force * rng_normal(&g);
       }
     }
-    rc = write_table(T, dir, name, "_bwss.sto", 0, err, errlen);
+    rc = write_table(T, dir, name, "_bwss.sto", 0, err);
   }
   /* ID: the solution's generalized forces */
   if (!rc) {
@@ -607,7 +594,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     }
     if (nz->lab_id) {
       T = NULL;
-      rc = lab_id_table(m, h, dir, name, nr, t0, nz->dt, nmv, un, &T, err, errlen);
+      rc = lab_id_table(m, h, dir, name, nr, t0, nz->dt, nmv, un, &T, err);
     } else if ((T = data_table_new(nr, (size_t)n, nmv, un))) {
       T->title = "synthetic inverse dynamics (hypoload synth): the solution's generalized forces";
       for (size_t i = 0; i < nr; i++) {
@@ -616,7 +603,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = lerp_at(&S, r->tau, n, c, t) + nz->moment * rng_normal(&g);
       }
     }
-    if (!rc) rc = write_table(T, dir, name, "_id.sto", 0, err, errlen);
+    if (!rc) rc = write_table(T, dir, name, "_id.sto", 0, err);
   }
   /* truth at the mesh points */
   if (!rc) {
@@ -650,7 +637,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     double *tt = arena_calloc(&a, cap, sizeof(double));
     if (!src || !tt) {
       arena_free(&a);
-      return set_err(err, errlen, -3, "synth: out of memory");
+      return hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
     }
     for (int j = rec ? -1 : 0; j <= (rec ? rec->cycles + 1 : 0); j++)
       for (int k = 0; k < r->nt; k++) {
@@ -674,7 +661,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         for (int q = 0; q < n; q++, cc++) T->data[cc * nt + i] = r->tau[k * (size_t)n + (size_t)q];
       }
     }
-    rc = write_table(T, dir, name, "_truth.sto", 0, err, errlen);
+    rc = write_table(T, dir, name, "_truth.sto", 0, err);
   }
   arena_free(&a);
   return rc;

@@ -10,30 +10,30 @@
 /* Spheres, their feet and the static parameters K, c, centres with bounds (OPEN 8) and the
  * initial values of 6.7. Order: K, c (TRACK_FREE_KC), then x, y, z of every sphere that
  * mirrors none (TRACK_FREE_CENTRES). */
-int track_contact_init(Build *b, char *err, size_t errlen) {
+int track_contact_init(Build *b, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   b->pk = b->pc = -1;
   if (s->grf_mode != TRACK_GRF_CONTACT) return 0;
   if (s->contact.nspheres < 1 || s->contact.nspheres > TRACK_MAX_SPHERES)
-    return set_err(err, errlen, -1, "track: grf_mode contact needs 1..%d contact spheres, got %d", TRACK_MAX_SPHERES, s->contact.nspheres);
+    return hl_error(err, HL_ERR_INPUT, "track: grf_mode contact needs 1..%d contact spheres, got %d", TRACK_MAX_SPHERES, s->contact.nspheres);
   if (!(s->contact.k_bounds[0] > 0 && s->contact.k_bounds[1] > s->contact.k_bounds[0] && s->contact.c_bounds[0] > 0 && s->contact.c_bounds[1] > s->contact.c_bounds[0]))
-    return set_err(err, errlen, -1, "track: contact bounds K [%g, %g], c [%g, %g]: expected 0 < lower < upper", s->contact.k_bounds[0], s->contact.k_bounds[1], s->contact.c_bounds[0], s->contact.c_bounds[1]);
+    return hl_error(err, HL_ERR_INPUT, "track: contact bounds K [%g, %g], c [%g, %g]: expected 0 < lower < upper", s->contact.k_bounds[0], s->contact.k_bounds[1], s->contact.c_bounds[0], s->contact.c_bounds[1]);
   if (!(s->contact.k >= s->contact.k_bounds[0] && s->contact.k <= s->contact.k_bounds[1] && s->contact.c >= s->contact.c_bounds[0] && s->contact.c <= s->contact.c_bounds[1]))
-    return set_err(err, errlen, -1, "track: contact K = %g, c = %g outside their bounds", s->contact.k, s->contact.c);
-  if (!(s->contact.centre_bound > 0)) return set_err(err, errlen, -1, "track: centre_bound %g must be > 0", s->contact.centre_bound);
+    return hl_error(err, HL_ERR_INPUT, "track: contact K = %g, c = %g outside their bounds", s->contact.k, s->contact.c);
+  if (!(s->contact.centre_bound > 0)) return hl_error(err, HL_ERR_INPUT, "track: centre_bound %g must be > 0", s->contact.centre_bound);
   b->ns = s->contact.nspheres;
   b->ncr = 3 * s->ngrf;
   int np = 0;
   if (s->contact.free & TRACK_FREE_KC) b->pk = np++, b->pc = np++;
   for (int i = 0; i < b->ns; i++) {
     const TrackSphere *sp = &s->contact.sphere[i];
-    if (sp->body < 1 || sp->body >= m->nbodies) return set_err(err, errlen, -1, "track: contact sphere %d: bad body %d", i, sp->body);
-    if (!(sp->radius > 0) || !isfinite(sp->radius)) return set_err(err, errlen, -1, "track: contact sphere %d: radius %g must be > 0", i, sp->radius);
+    if (sp->body < 1 || sp->body >= m->nbodies) return hl_error(err, HL_ERR_INPUT, "track: contact sphere %d: bad body %d", i, sp->body);
+    if (!(sp->radius > 0) || !isfinite(sp->radius)) return hl_error(err, HL_ERR_INPUT, "track: contact sphere %d: radius %g must be > 0", i, sp->radius);
     for (int a = 0; a < 3; a++)
-      if (!isfinite(sp->centre[a])) return set_err(err, errlen, -1, "track: contact sphere %d: centre is not finite", i);
+      if (!isfinite(sp->centre[a])) return hl_error(err, HL_ERR_INPUT, "track: contact sphere %d: centre is not finite", i);
     if (sp->mirror >= 0 && (sp->mirror >= b->ns || s->contact.sphere[sp->mirror].mirror >= 0))
-      return set_err(err, errlen, -1, "track: contact sphere %d mirrors %d, which is not a sphere with its own centre", i, sp->mirror);
+      return hl_error(err, HL_ERR_INPUT, "track: contact sphere %d mirrors %d, which is not a sphere with its own centre", i, sp->mirror);
     b->pcen[i] = -1;
     if ((s->contact.free & TRACK_FREE_CENTRES) && sp->mirror < 0) b->pcen[i] = np, np += 3;
     /* its foot: the first GRF load on the sphere's body or an ancestor */
@@ -45,7 +45,7 @@ int track_contact_init(Build *b, char *err, size_t errlen) {
   b->plb = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
   b->pub = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
   b->p0 = arena_calloc(&b->a, (size_t)np + 1, sizeof(double));
-  if (!b->plb || !b->pub || !b->p0) return set_err(err, errlen, -3, "track: out of memory");
+  if (!b->plb || !b->pub || !b->p0) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   if (b->pk >= 0) {
     b->plb[b->pk] = s->contact.k_bounds[0], b->pub[b->pk] = s->contact.k_bounds[1], b->p0[b->pk] = s->contact.k;
     b->plb[b->pc] = s->contact.c_bounds[0], b->pub[b->pc] = s->contact.c_bounds[1], b->p0[b->pc] = s->contact.c;
@@ -95,18 +95,18 @@ void track_lock_points(const Build *b, SxGraph *g, const ModelKin *kin, Sx *e) {
 
 /* stance_lock: per GRF load the two spheres of its foot farthest apart (heel: lower body x);
  * the rows' data (reference positions) come from lockf at the reference kinematics. */
-int track_lock_init(Build *b, char *err, size_t errlen) {
+int track_lock_init(Build *b, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   b->nlock = 0, b->d_lock = -1;
   for (int k = 0; k < TRACK_MAX_LOADS; k++) b->lock[k][0] = b->lock[k][1] = b->cop_of[k] = b->lock_of[k] = -1;
   b->ncop = b->nlocked = 0;
   if (!s->stance.lock || (s->grf_mode != TRACK_GRF_CONTROL && s->grf_mode != TRACK_GRF_CONTACT)) return 0;
-  if (!(s->stance.threshold >= 0)) return set_err(err, errlen, -1, "track: stance_threshold %g must be >= 0 N", s->stance.threshold);
+  if (!(s->stance.threshold >= 0)) return hl_error(err, HL_ERR_INPUT, "track: stance_threshold %g must be >= 0 N", s->stance.threshold);
   if (!(s->stance.flight_clearance >= 0) || !isfinite(s->stance.flight_clearance))
-    return set_err(err, errlen, -1, "track: flight_clearance %g must be >= 0 m", s->stance.flight_clearance);
+    return hl_error(err, HL_ERR_INPUT, "track: flight_clearance %g must be >= 0 m", s->stance.flight_clearance);
   if (s->stance.flight_margin < 0 || s->stance.flight_margin > s->solver.N)
-    return set_err(err, errlen, -1, "track: flight_margin %d must be 0..%d intervals (the mesh)", s->stance.flight_margin, s->solver.N);
+    return hl_error(err, HL_ERR_INPUT, "track: flight_margin %d must be 0..%d intervals (the mesh)", s->stance.flight_margin, s->solver.N);
   for (int k = 0; k < s->ngrf; k++) {
     double best = 0;
     for (int i = 0; i < s->contact.nspheres; i++)
@@ -119,7 +119,7 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
         if (d > best) best = d, b->lock[k][0] = i, b->lock[k][1] = j;
       }
     if (b->lock[k][0] < 0)
-      return set_err(err, errlen, -1, "track: stance_lock: GRF load %d (body '%s') has fewer than two contact spheres", k,
+      return hl_error(err, HL_ERR_INPUT, "track: stance_lock: GRF load %d (body '%s') has fewer than two contact spheres", k,
                      m->bodies[s->grf[k].body].name);
     /* the heel: the lower body x on one body; the sphere on the parent body across two (the
      * toe sits on the child, toes under calcn) */
@@ -143,20 +143,20 @@ int track_lock_init(Build *b, char *err, size_t errlen) {
   HlError me;
   int rc = 0;
   if (!g || !x || !o) {
-    rc = set_err(err, errlen, -3, "track: out of memory");
+    rc = hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   } else {
     sx_sym_vec(g, "x", (uint32_t)b->nx, x);
     if (model_kin(b->tree, g, x, NULL, NULL, &A, &kin, &me)) {
-      rc = set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
+      rc = hl_error(err, HL_ERR_INPUT, "track: kinematics: %s", me.msg);
     } else {
       track_lock_points(b, g, &kin, o);
       SxVec in = {"x", (uint32_t)b->nx, x}, out = {"lock", (uint32_t)no, o};
       HlError se;
       b->lockf = sx_func_new("track_lock", 1, &in, 1, &out, &se);
-      if (!b->lockf) rc = set_err(err, errlen, -1, "track: stance lock function: %s", se.msg);
+      if (!b->lockf) rc = hl_error(err, HL_ERR_INPUT, "track: stance lock function: %s", se.msg);
       b->lock_x = arena_calloc(&b->a, (size_t)b->nx + 1, sizeof(double));
       b->lock_w = b->lockf ? arena_calloc(&b->a, sx_func_work(b->lockf) + 1, sizeof(double)) : NULL;
-      if (!rc && (!b->lock_x || !b->lock_w)) rc = set_err(err, errlen, -3, "track: out of memory");
+      if (!rc && (!b->lock_x || !b->lock_w)) rc = hl_error(err, HL_ERR_NOMEM, "track: out of memory");
     }
   }
   arena_free(&A);

@@ -37,22 +37,20 @@ typedef struct Bind {
 typedef struct {
   const TrackExprVars *v;
   const char *what; /* "cost.effort", "constraints.knee" or NULL */
-  char *err;
-  size_t errlen;
+  HlError *err;     /* NULL: the caller only wants the code */
   int na_var;       /* after TE_NA: the set variable the missing quantity was read through, 0 none */
 } Cx;
 
+/* An error at expression e ("cost.effort: " + message, at e's place); returns rc (TE_ERR or
+ * TE_NA: how the walk goes on), the error's own code is HL_ERR_INPUT. */
 static int fail(Cx *c, int rc, const HlExpr *e, const char *fmt, ...) {
-  if (!c->err || !c->errlen) return rc;
-  int n = snprintf(c->err, c->errlen, "%s:%d:%d: ", e && e->loc.file ? e->loc.file : "?", e ? e->loc.line : 0,
-                   e ? e->loc.col : 0);
-  if (n >= 0 && (size_t)n < c->errlen && c->what) n += snprintf(c->err + n, c->errlen - (size_t)n, "%s: ", c->what);
-  if (n >= 0 && (size_t)n < c->errlen) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(c->err + n, c->errlen - (size_t)n, fmt, ap);
-    va_end(ap);
-  }
+  if (!c->err) return rc;
+  va_list ap;
+  va_start(ap, fmt);
+  hl_verror(c->err, HL_ERR_INPUT, fmt, ap);
+  va_end(ap);
+  if (c->what) hl_error_prefix(c->err, "%s: ", c->what);
+  if (e) hl_error_locate(c->err, e->loc);
   return rc;
 }
 
@@ -538,22 +536,21 @@ static int graph_ok(Cx *c, const HlExpr *e) {
   return fail(c, TE_ERR, e, "expression graph: %s", sx_graph_error(c->v->g));
 }
 
-static int check_vars(const TrackExprVars *v, char *err, size_t errlen) {
+static int check_vars(const TrackExprVars *v, HlError *err) {
   if (v && v->g) return 0;
-  if (err && errlen) snprintf(err, errlen, "track_expr: no expression graph");
-  return -1;
+  return hl_error(err, HL_ERR_INTERNAL, "track_expr: no expression graph");
 }
 
-int track_expr_cost(const HlProblem *p, const TrackExprVars *v, TrackExprTerm *out, char *err, size_t errlen) {
-  if (check_vars(v, err, errlen)) return -1;
+int track_expr_cost(const HlProblem *p, const TrackExprVars *v, TrackExprTerm *out, HlError *err) {
+  if (check_vars(v, err)) return HL_ERR_INTERNAL;
   char what[256];
-  Cx c = {v, what, err, errlen, 0};
+  Cx c = {v, what, err, 0};
   for (size_t i = 0; i < p->ncosts; i++) {
     const HlCostTerm *t = &p->costs[i];
     snprintf(what, sizeof what, "cost.%s", t->name ? t->name : "?");
     HlDim d;
     Sx x;
-    if (term(&c, t->expr, NULL, &x, &d) || graph_ok(&c, t->expr)) return -1;
+    if (term(&c, t->expr, NULL, &x, &d) || graph_ok(&c, t->expr)) return HL_ERR_INPUT;
     if (!dim_eq(d, dim3(0, 0, 1))) {
       char d1[64];
       return fail(&c, TE_ERR, t->expr, "the term is %s once the model's members are filled in (expected s: the integral of a plain number)", dim_text(d, d1, sizeof d1));
@@ -561,14 +558,14 @@ int track_expr_cost(const HlProblem *p, const TrackExprVars *v, TrackExprTerm *o
     out[i].name = t->name;
     out[i].integrand = x;
   }
-  if (err && errlen) err[0] = 0;
+  hl_error_clear(err);
   return (int)p->ncosts;
 }
 
-int track_expr_path(const HlProblem *p, const TrackExprVars *v, TrackExprPath *out, char *err, size_t errlen) {
-  if (check_vars(v, err, errlen)) return -1;
+int track_expr_path(const HlProblem *p, const TrackExprVars *v, TrackExprPath *out, HlError *err) {
+  if (check_vars(v, err)) return HL_ERR_INTERNAL;
   char what[256];
-  Cx c = {v, what, err, errlen, 0};
+  Cx c = {v, what, err, 0};
   for (size_t i = 0; i < p->nconstraints; i++) {
     const HlConstraint *k = &p->constraints[i];
     const HlExpr *e = k->expr;
@@ -579,7 +576,7 @@ int track_expr_path(const HlProblem *p, const TrackExprVars *v, TrackExprPath *o
     Sx a, b;
     HlDim da, db;
     double ka, kb;
-    if (pt(&c, e->args[0], NULL, &a, &da) || pt(&c, e->args[1], NULL, &b, &db)) return -1;
+    if (pt(&c, e->args[0], NULL, &a, &da) || pt(&c, e->args[1], NULL, &b, &db)) return HL_ERR_INPUT;
     if (!dim_eq(da, db)) return dim_fail(&c, e, "cannot compare %s and %s", da, db);
     int ca = sx_is_const(a, &ka), cb = sx_is_const(b, &kb);
     if (ca && cb) return fail(&c, TE_ERR, e, "both sides are constants: the constraint does not involve the solution");
@@ -589,20 +586,20 @@ int track_expr_path(const HlProblem *p, const TrackExprVars *v, TrackExprPath *o
     if (cb) g = a, k0 = kb;
     else if (ca) g = b, k0 = ka, op = op == HL_EX_LE ? HL_EX_GE : op == HL_EX_GE ? HL_EX_LE : op;
     else g = sx_sub(a, b);
-    if (graph_ok(&c, e)) return -1;
+    if (graph_ok(&c, e)) return HL_ERR_INPUT;
     out[i].name = k->name;
     out[i].g = g;
     out[i].lb = op == HL_EX_LE ? -INFINITY : k0;
     out[i].ub = op == HL_EX_GE ? INFINITY : k0;
   }
-  if (err && errlen) err[0] = 0;
+  hl_error_clear(err);
   return (int)p->nconstraints;
 }
 
-int track_expr_eval(const HlExpr *e, const TrackExprVars *v, Sx *out, char *err, size_t errlen) {
-  if (check_vars(v, err, errlen)) return -1;
-  Cx c = {v, NULL, err, errlen, 0};
+int track_expr_eval(const HlExpr *e, const TrackExprVars *v, Sx *out, HlError *err) {
+  if (check_vars(v, err)) return HL_ERR_INTERNAL;
+  Cx c = {v, NULL, err, 0};
   HlDim d;
-  if (pt(&c, e, NULL, out, &d) || graph_ok(&c, e)) return -1;
+  if (pt(&c, e, NULL, out, &d) || graph_ok(&c, e)) return HL_ERR_INPUT;
   return 0;
 }

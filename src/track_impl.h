@@ -3,7 +3,6 @@
 #ifndef HYPOLOAD_TRACK_IMPL_H
 #define HYPOLOAD_TRACK_IMPL_H
 
-#include <stdarg.h>
 #include <stdio.h>
 
 #include "hypoload/track.h"
@@ -14,15 +13,8 @@ static const double GRF_SCALE_V = 50, GRF_SCALE_H = 5.1;
 
 #define NSAMPLE 201 /* reference samples used for bounds */
 
-static inline int set_err(char *err, size_t len, int rc, const char *fmt, ...) {
-  if (err && len) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, len, fmt, ap);
-    va_end(ap);
-  }
-  return rc;
-}
+/* The code of an error a helper that returns a pointer has set (HL_ERR_INPUT when err is NULL). */
+static inline int track_err_code(const HlError *err) { return err && err->code < 0 ? err->code : HL_ERR_INPUT; }
 
 static inline int is_trans(const OsimModel *m, int c) { return m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL; }
 
@@ -86,11 +78,11 @@ struct TrackProblem {
 int track_in_subtree(const OsimModel *m, int b, int child);
 /* track_refid.c */
 /* The trial's kinematics column of every coordinate (-1: none, allowed for a locked one). */
-int track_coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, char *err, size_t errlen);
+int track_coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, HlError *err);
 /* The trial's GRF columns of every load of s: per load force x/y/z, point x/y/z, torque x/y/z
  * (-1: none) and their factor to N / m / N m (body weight for a "BW" column). The force is
  * required, the point too unless need_point is 0, the free torque is optional. */
-int track_grf_columns(const TrackSpec *s, int need_point, long gcol[][9], double gscale[][9], char *err, size_t errlen);
+int track_grf_columns(const TrackSpec *s, int need_point, long gcol[][9], double gscale[][9], HlError *err);
 /* The support force f (N, vertical, ground) at body B's mass centre, as a load of
  * model_id_func's layout (point in B's frame, force, torque). */
 void track_support_load(const OsimBody *B, double f, double *L);
@@ -98,16 +90,16 @@ void track_support_load(const OsimBody *B, double f, double *L);
 /* the data vector at time t */
 void track_data_at(const Build *b, double t, double *d);
 void track_build_free(Build *b);
-int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen);
-OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen);
+int track_build_init(Build *b, const TrackSpec *s, HlError *err);
+OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err);
 /* track_contact.c */
 /* Spheres, their feet and the static parameters K, c, centres with bounds (OPEN 8) and the
  * initial values of 6.7. Order: K, c (TRACK_FREE_KC), then x, y, z of every sphere that
  * mirrors none (TRACK_FREE_CENTRES). */
-int track_contact_init(Build *b, char *err, size_t errlen);
+int track_contact_init(Build *b, HlError *err);
 /* stance_lock: per GRF load the two spheres of its foot farthest apart (heel: lower body x);
  * the rows' data (reference positions) come from lockf at the reference kinematics. */
-int track_lock_init(Build *b, char *err, size_t errlen);
+int track_lock_init(Build *b, HlError *err);
 /* The heel and toe sphere centres of every locked foot (4 per load: heel x, heel y, toe y,
  * toe x, ground frame) at kinematics kin, into e. */
 void track_lock_points(const Build *b, SxGraph *g, const ModelKin *kin, Sx *e);
@@ -123,8 +115,8 @@ void track_lock_bounds(const Build *b, OcpProblem *O, const TrackProblem *P, dou
  * integrated with the quadrature of the objective (ocp.h): OCP_QUAD_MESH sum_k h L(X_k0, U_k,
  * d_k), OCP_QUAD_RADAU sum_k sum_j h B_j L(X_kj, U_k, d_kj), the data d as ocp_set_data got
  * them (data_at). The terms add up to the objective up to rounding. */
-int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen);
+int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, TrackResult *r, HlError *err);
 /* Post-processes the solution sol of b's problem into r (track_solve's result pass). */
-int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen);
+int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *err);
 
 #endif

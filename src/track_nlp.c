@@ -56,7 +56,7 @@ void track_build_free(Build *b) {
   arena_free(&b->a);
 }
 
-int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
+int track_build_init(Build *b, const TrackSpec *s, HlError *err) {
   memset(b, 0, sizeof *b);
   arena_init(&b->a);
   b->s = s;
@@ -64,54 +64,54 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
   if (s->solver.N < 1 || s->solver.degree < 1 || s->solver.degree > OCP_MAX_DEGREE)
-    return set_err(err, errlen, -1, "track: mesh N = %d and degree %d: expected N >= 1, degree 1..%d", s->solver.N, s->solver.degree, OCP_MAX_DEGREE);
-  if (!(s->t1 > s->t0)) return set_err(err, errlen, -1, "track: empty window [%g, %g] s", s->t0, s->t1);
+    return hl_error(err, HL_ERR_INPUT, "track: mesh N = %d and degree %d: expected N >= 1, degree 1..%d", s->solver.N, s->solver.degree, OCP_MAX_DEGREE);
+  if (!(s->t1 > s->t0)) return hl_error(err, HL_ERR_INPUT, "track: empty window [%g, %g] s", s->t0, s->t1);
   if (s->t0 < tr->angles->t0 - 1e-9 || s->t1 > tr->angles->t1 + 1e-9)
-    return set_err(err, errlen, -1, "track: window [%g, %g] s outside the trial's [%g, %g] s", s->t0, s->t1, tr->angles->t0, tr->angles->t1);
+    return hl_error(err, HL_ERR_INPUT, "track: window [%g, %g] s outside the trial's [%g, %g] s", s->t0, s->t1, tr->angles->t0, tr->angles->t1);
   HlError me;
-  if (model_tree_new(m, &b->tree, &me)) return set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
-  if (!(s->fn_smooth >= 0)) return set_err(err, errlen, -1, "track: fn_smooth = %g: expected >= 0", s->fn_smooth);
-  if (!(s->acc_weight >= 0)) return set_err(err, errlen, -1, "track: acc_weight = %g: expected >= 0", s->acc_weight);
-  if (s->periodicity.on != 0 && s->periodicity.on != 1) return set_err(err, errlen, -1, "track: periodic = %d: expected 0 or 1", s->periodicity.on);
+  if (model_tree_new(m, &b->tree, &me)) return hl_error(err, HL_ERR_INPUT, "%s: %s", m->file, me.msg);
+  if (!(s->fn_smooth >= 0)) return hl_error(err, HL_ERR_INPUT, "track: fn_smooth = %g: expected >= 0", s->fn_smooth);
+  if (!(s->acc_weight >= 0)) return hl_error(err, HL_ERR_INPUT, "track: acc_weight = %g: expected >= 0", s->acc_weight);
+  if (s->periodicity.on != 0 && s->periodicity.on != 1) return hl_error(err, HL_ERR_INPUT, "track: periodic = %d: expected 0 or 1", s->periodicity.on);
   for (int c = 0; !s->periodicity.on && s->periodicity.free && c < m->ncoords; c++)
     if (s->periodicity.free[c])
-      return set_err(err, errlen, -1, "track: coordinate '%s' is marked periodic_free but the problem is not periodic", m->coords[c].name);
+      return hl_error(err, HL_ERR_INPUT, "track: coordinate '%s' is marked periodic_free but the problem is not periodic", m->coords[c].name);
   b->tree->fn_smooth = s->fn_smooth;
   int n = b->n = m->ncoords;
   for (int c = 0; c < n; c++)
-    if (b->tree->coupled[c] >= 0) return set_err(err, errlen, -1, "%s: coordinate '%s' is coupled; coupled coordinates are not yet supported by track", m->file, m->coords[c].name);
+    if (b->tree->coupled[c] >= 0) return hl_error(err, HL_ERR_INPUT, "%s: coordinate '%s' is coupled; coupled coordinates are not yet supported by track", m->file, m->coords[c].name);
   b->act_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->act_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->res_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->res_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
-  if (!b->res_of || !b->res_coord) return set_err(err, errlen, -3, "track: out of memory");
+  if (!b->res_of || !b->res_coord) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   b->nm = s->muscles.n;
   b->qcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tcol = arena_calloc(&b->a, (size_t)n + 1, sizeof(long));
   b->tscale = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
-  if (!b->tscale || !b->act_of || !b->act_coord || !b->qcol || !b->tcol) return set_err(err, errlen, -3, "track: out of memory");
+  if (!b->tscale || !b->act_of || !b->act_coord || !b->qcol || !b->tcol) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int c = 0; c < n; c++) {
     b->act_of[c] = -1, b->res_of[c] = -1;
     if (s->role[c] == TRACK_MUSCLE && b->nm > 0) {
       b->res_of[c] = b->nr, b->res_coord[b->nr++] = c;
     } else if (s->role[c] != TRACK_UNACTUATED) {
-      if (!(s->tmax[c] > 0)) return set_err(err, errlen, -1, "track: coordinate '%s': T_max %g must be > 0", m->coords[c].name, s->tmax[c]);
+      if (!(s->tmax[c] > 0)) return hl_error(err, HL_ERR_INPUT, "track: coordinate '%s': T_max %g must be > 0", m->coords[c].name, s->tmax[c]);
       b->act_of[c] = b->na, b->act_coord[b->na++] = c;
     }
     b->tcol[c] = moment_col(tr->moments, m->coords[c].name, is_trans(m, c));
     b->tscale[c] = b->tcol[c] >= 0 && strcmp(tr->moments->units[b->tcol[c]], "BW") == 0 ? tr->body_weight : 1;
   }
-  int rc = track_coord_columns(m, tr, b->qcol, err, errlen);
-  if (!rc) rc = track_grf_columns(s, s->grf_mode != TRACK_GRF_CONTACT, b->gcol, b->gscale, err, errlen);
+  int rc = track_coord_columns(m, tr, b->qcol, err);
+  if (!rc) rc = track_grf_columns(s, s->grf_mode != TRACK_GRF_CONTACT, b->gcol, b->gscale, err);
   if (rc) return rc;
   b->sup_scale = 1;
   if (s->support_body >= 0 && tr->support && strcmp(tr->support->units[0], "BW") == 0) b->sup_scale = tr->body_weight;
   b->ngc = s->grf_mode != TRACK_GRF_DATA ? 3 * s->ngrf : 0;
-  rc = track_contact_init(b, err, errlen);
+  rc = track_contact_init(b, err);
   if (rc) return rc;
   b->xa = 2 * n + b->na, b->xf = b->xa + b->nm;
   b->nx = b->xf + b->nm;
-  rc = track_lock_init(b, err, errlen);
+  rc = track_lock_init(b, err);
   if (rc) return rc;
   b->ucop = n + b->na + b->ngc;
   b->uda = b->ucop + b->ncop, b->udf = b->uda + b->nm, b->ur = b->udf + b->nm;
@@ -126,7 +126,7 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   b->xub = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
   b->ulb = arena_calloc(&b->a, (size_t)b->nu, sizeof(double));
   b->uub = arena_calloc(&b->a, (size_t)b->nu, sizeof(double));
-  if (!b->xlb || !b->xub || !b->ulb || !b->uub) return set_err(err, errlen, -3, "track: out of memory");
+  if (!b->xlb || !b->xub || !b->ulb || !b->uub) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int c = 0; c < n; c++) {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int i = 0; i < NSAMPLE; i++) {
@@ -173,7 +173,7 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
   /* CoP x of a locked foot: within the heel-toe span at every time (narrowed per interval) */
   if (b->ncop) {
     double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
-    if (!dv) return set_err(err, errlen, -3, "track: out of memory");
+    if (!dv) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
     for (int j = 0; j < b->ncop; j++) b->ulb[b->ucop + j] = INFINITY, b->uub[b->ucop + j] = -INFINITY;
     for (int i = 0; i < NSAMPLE; i++) {
       track_data_at(b, s->t0 + (s->t1 - s->t0) * i / (NSAMPLE - 1), dv);
@@ -189,11 +189,11 @@ int track_build_init(Build *b, const TrackSpec *s, char *err, size_t errlen) {
 
 /* Expressions on the problem's graph: generalized forces tau (n) from ID at (x, u, d). */
 static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx *tau, ModelKin *kin, ModelLoad *loads,
-                    int *nloads, ContactOut *co, char *err, size_t errlen) {
+                    int *nloads, ContactOut *co, HlError *err) {
   const TrackSpec *s = b->s;
   int n = b->n;
   HlError me;
-  if (model_kin(b->tree, g, S->x, S->x + n, S->u, ar, kin, &me)) return set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
+  if (model_kin(b->tree, g, S->x, S->x + n, S->u, ar, kin, &me)) return hl_error(err, HL_ERR_INPUT, "track: kinematics: %s", me.msg);
   int nl = 0;
   for (int k = 0; k < s->ngrf && !b->ns; k++) {
     const Sx *D = S->d + b->d_grf + 9 * k;
@@ -212,7 +212,7 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
     loads[nl++] = (ModelLoad){s->support_body, P, sx_v3(sx_num(g, 0), S->d[b->d_sup], sx_num(g, 0)), sx_v3_zero(g)};
   }
   *nloads = nl;
-  if (model_id(kin, sx_v3_num(g, 0, -s->gravity, 0), nl, loads, tau, NULL, &me)) return set_err(err, errlen, -1, "track: inverse dynamics: %s", me.msg);
+  if (model_id(kin, sx_v3_num(g, 0, -s->gravity, 0), nl, loads, tau, NULL, &me)) return hl_error(err, HL_ERR_INPUT, "track: inverse dynamics: %s", me.msg);
   return 0;
 }
 
@@ -248,7 +248,7 @@ static int plan_bound_scale(void *ud, Sx x, double *scale) {
  * foot's (x, y, z) then the left's: a load on a body named "*_l" is the left foot (two loads on
  * one side: load order); more than two loads: 3 per load in load order. */
 static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, const Sx *ftf, Sx *L, int *npc, Sx **pg,
-                      double **pl, double **pu, char *err, size_t errlen) {
+                      double **pl, double **pu, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   const HlProblem *P = s->problem;
@@ -263,7 +263,7 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
   *pg = arena_calloc(&b->a, P->nconstraints + 1, sizeof(Sx));
   *pl = arena_calloc(&b->a, P->nconstraints + 1, sizeof(double)), *pu = arena_calloc(&b->a, P->nconstraints + 1, sizeof(double));
   if (!cn || !mn || !rn || !tr || !pel || !qr || !qdr || !tr_ref || !terms || !paths || !*pg || !*pl || !*pu)
-    return set_err(err, errlen, -3, "track: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   const Sx none = {NULL, SX_NONE};
   for (int c = 0; c < n; c++) {
     cn[c] = m->coords[c].name, tr[c] = is_trans(m, c), pel[c] = s->role[c] == TRACK_UNACTUATED;
@@ -292,16 +292,15 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
                      .tendon_force = ftf, .tendon_force_norm = S->x + b->xf, .tendon_force_norm_dot = S->u + b->udf,
                      .volume_fraction = s->muscles.effort_w, .ngrf = nl > 2 ? 3 * nl : nl ? 3 + 3 * left : 0, .grf = gf, .grf_ref = gr,
                      .nreserves = b->nr, .reserve_name = rn, .reserve = S->u + b->ur, .bound_scale = plan_bound_scale, .ud = (void *)ud};
-  char msg[512];
-  int nt = track_expr_cost(P, &v, terms, msg, sizeof msg), np = nt < 0 ? -1 : track_expr_path(P, &v, paths, msg, sizeof msg);
-  if (nt < 0 || np < 0) return set_err(err, errlen, -1, "%s", msg);
+  int nt = track_expr_cost(P, &v, terms, err), np = nt < 0 ? nt : track_expr_path(P, &v, paths, err);
+  if (nt < 0 || np < 0) return nt < 0 ? nt : np;
   if (nt) {
     /* the study's terms, then the builder's w_act sum a_tau^2 as "torque_activation" (renamed
      * when a study term has that name) */
     int nterm = nt + (b->na > 0);
     const char **tn = arena_calloc(&b->a, (size_t)nterm, sizeof(char *));
     Sx *tl = arena_calloc(&b->a, (size_t)nterm, sizeof(Sx));
-    if (!tn || !tl) return set_err(err, errlen, -3, "track: out of memory");
+    if (!tn || !tl) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
     *L = sx_num(g, 0);
     for (int i = 0; i < nt; i++) *L = sx_add(*L, terms[i].integrand), tn[i] = terms[i].name, tl[i] = terms[i].integrand;
     if (b->na) {
@@ -326,7 +325,7 @@ static int add_contact(Build *b, OcpProblem *O, const ContactOut *co) {
   int ncr = b->ncr;
   Sx *gc = arena_calloc(&b->a, (size_t)ncr + 1, sizeof(Sx));
   double *z = arena_calloc(&b->a, (size_t)ncr + 1, sizeof(double)), *sc = arena_calloc(&b->a, (size_t)ncr + 1, sizeof(double));
-  if (!gc || !z || !sc) return -3;
+  if (!gc || !z || !sc) return HL_ERR_NOMEM;
   for (int k = 0; k < ncr / 3; k++)
     for (int a = 0; a < 3; a++) {
       Sx e = S->u[b->n + b->na + 3 * k + a];
@@ -337,21 +336,21 @@ static int add_contact(Build *b, OcpProblem *O, const ContactOut *co) {
       double sv = isfinite(s->s_grf_v) ? s->s_grf_v : GRF_SCALE_V, sh = isfinite(s->s_grf_h) ? s->s_grf_h : GRF_SCALE_H;
       gc[3 * k + a] = e, sc[3 * k + a] = a == 1 ? sv : sh;
     }
-  if (ncr && ocp_add_path(O, ncr, gc, z, z, sc, "contact")) return -1;
-  if (b->np && (ocp_bound_p(O, b->plb, b->pub) || ocp_set_param_affine(O, 1))) return -1;
+  if (ncr && ocp_add_path(O, ncr, gc, z, z, sc, "contact")) return HL_ERR_INPUT;
+  if (b->np && (ocp_bound_p(O, b->plb, b->pub) || ocp_set_param_affine(O, 1))) return HL_ERR_INPUT;
   return 0;
 }
 
-OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
+OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, na = b->na;
   if (s->solver.quadrature != OCP_QUAD_MESH && s->solver.quadrature != OCP_QUAD_RADAU)
-    return set_err(err, errlen, -1, "track: quadrature %d: expected OCP_QUAD_MESH or OCP_QUAD_RADAU", s->solver.quadrature), NULL;
+    return hl_error(err, HL_ERR_INPUT, "track: quadrature %d: expected OCP_QUAD_MESH or OCP_QUAD_RADAU", s->solver.quadrature), NULL;
   b->quad = (OcpQuadrature)s->solver.quadrature;
   const char **xn = arena_calloc(&b->a, (size_t)b->nx, sizeof(char *));
   const char **un = arena_calloc(&b->a, (size_t)b->nu, sizeof(char *));
-  if (!xn || !un) return set_err(err, errlen, -3, "track: out of memory"), NULL;
+  if (!xn || !un) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), NULL;
   b->xname = xn, b->uname = un;
   char buf[256];
   for (int c = 0; c < n; c++) {
@@ -377,8 +376,9 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   }
   for (int r = 0; r < b->nr; r++)
     snprintf(buf, sizeof buf, "res_%s", m->coords[b->res_coord[r]].name), un[b->ur + r] = arena_strdup(&b->a, buf);
-  OcpProblem *O = ocp_new(g, b->nx, b->nu, b->np, b->nd, xn, un, err, errlen);
-  if (!O) return NULL;
+  char oe[512] = ""; /* ocp's message (ocp_new takes a buffer) */
+  OcpProblem *O = ocp_new(g, b->nx, b->nu, b->np, b->nd, xn, un, oe, sizeof oe);
+  if (!O) return hl_error(err, HL_ERR_INPUT, "%s", oe), NULL;
   const OcpSyms *S = ocp_sym(O);
   Sx *f = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
   Sx *tau = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
@@ -386,14 +386,14 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   double *rl = arena_calloc(&b->a, (size_t)n + 1, sizeof(double)), *rs = arena_calloc(&b->a, (size_t)n + 1, sizeof(double));
   ModelLoad *loads = arena_calloc(&b->a, TRACK_MAX_LOADS + TRACK_MAX_SPHERES + 1, sizeof(ModelLoad));
   ContactOut *co = arena_calloc(&b->a, TRACK_MAX_SPHERES, sizeof(ContactOut));
-  if (!f || !tau || !res || !rl || !rs || !loads || !co) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  if (!f || !tau || !res || !rl || !rs || !loads || !co) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);
   /* explicit dynamics: q' = qd, qd' = qdd (interval control), a' = (e - a)/tau_act */
   for (int c = 0; c < n; c++) f[c] = S->x[n + c], f[n + c] = S->u[c];
   for (int a = 0; a < na; a++) f[2 * n + a] = sx_mulc(sx_sub(S->u[n + a], S->x[2 * n + a]), 1 / s->tau_act);
   for (int j = 0; j < b->nm; j++) f[b->xa + j] = S->u[b->uda + j], f[b->xf + j] = S->u[b->udf + j];
   ModelKin kin;
   int nl = 0;
-  if (build_id(b, g, S, &b->a, tau, &kin, loads, &nl, co, err, errlen)) return ocp_free(O);
+  if (build_id(b, g, S, &b->a, tau, &kin, loads, &nl, co, err)) return ocp_free(O);
   /* muscles: surrogate geometry, Hill equilibrium, moments */
   int nm = b->nm;
   Sx *mom = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
@@ -401,7 +401,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   Sx *ftf = arena_calloc(&b->a, (size_t)nm + 1, sizeof(Sx)); /* F_T, N (for a problem's cost terms) */
   double *hl = arena_calloc(&b->a, (size_t)nm + 1, sizeof(double));
   double *al = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(double)), *au = arena_calloc(&b->a, 2 * (size_t)nm + 1, sizeof(double));
-  if (!mom || !hill || !act || !hl || !al || !au || !ftf) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  if (!mom || !hill || !act || !hl || !al || !au || !ftf) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);
   for (int c = 0; c < n; c++) mom[c] = sx_num(g, 0);
   for (int j = 0; j < nm; j++) {
     const PathSurrogate *P = &s->muscles.sur[j];
@@ -429,7 +429,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   /* cost at the mesh point (the code's convention, FORMULATION.md 4); every component also goes
    * into its term (L's own sums are built exactly as before, so the NLP does not change) */
   Sx *T = arena_calloc(&b->a, TERM_BUILTIN, sizeof(Sx));
-  if (!T) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+  if (!T) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);
   for (int i = 0; i < TERM_BUILTIN; i++) T[i] = sx_num(g, 0);
   b->nterms = TERM_BUILTIN, b->term_name = builtin_term_name, b->term_L = T;
   Sx L = sx_num(g, 0);
@@ -460,28 +460,28 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   int npc = 0;
   Sx *pg = NULL;
   double *pl = NULL, *pu = NULL;
-  if (s->problem && plan_terms(b, g, S, tau, ftf, &L, &npc, &pg, &pl, &pu, err, errlen)) return ocp_free(O);
+  if (s->problem && plan_terms(b, g, S, tau, ftf, &L, &npc, &pg, &pl, &pu, err)) return ocp_free(O);
   if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, n, res, rl, rl, rs, "dynamics") ||
       (nm && (ocp_add_path(O, nm, hill, hl, hl, NULL, "hill") || ocp_add_path(O, 2 * nm, act, al, au, NULL, "activation"))) ||
       ocp_set_lagrange(O, L, b->quad) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
       ocp_bound_u(O, b->ulb, b->uub)) {
-    set_err(err, errlen, -1, "track: %s", ocp_error(O));
+    hl_error(err, HL_ERR_INPUT, "track: %s", ocp_error(O));
     return ocp_free(O);
   }
   if ((b->ns && add_contact(b, O, co)) || (npc && ocp_add_path(O, npc, pg, pl, pu, NULL, "constraints"))) {
-    set_err(err, errlen, -1, "track: %s", ocp_error(O));
+    hl_error(err, HL_ERR_INPUT, "track: %s", ocp_error(O));
     return ocp_free(O);
   }
   b->npc = npc;
   if (b->nlock) {
     Sx *e = arena_calloc(&b->a, 4 * (size_t)b->nlocked, sizeof(Sx));
     double *z0 = arena_calloc(&b->a, (size_t)b->nlock, sizeof(double));
-    if (!e || !z0) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+    if (!e || !z0) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);
     track_lock_points(b, g, &kin, e);
     for (int j = 0; j < b->nlocked; j++) /* heel x, heel y, toe y (toe x is data for the CoP bounds) */
       for (int a = 0; a < 3; a++) e[3 * j + a] = sx_sub(e[4 * j + a], S->d[b->d_lock + 4 * j + a]);
     if (ocp_add_path(O, b->nlock, e, z0, z0, NULL, "stance")) {
-      set_err(err, errlen, -1, "track: %s", ocp_error(O));
+      hl_error(err, HL_ERR_INPUT, "track: %s", ocp_error(O));
       return ocp_free(O);
     }
   }
@@ -489,12 +489,12 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, char *err, size_t errlen) {
   if (s->periodicity.on) {
     Sx *e = arena_calloc(&b->a, (size_t)b->nx, sizeof(Sx));
     b->bnd_state = arena_calloc(&b->a, (size_t)b->nx, sizeof(int));
-    if (!e || !b->bnd_state) return set_err(err, errlen, -3, "track: out of memory"), ocp_free(O);
+    if (!e || !b->bnd_state) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);
     int ne = 0;
     for (int i = 0; i < b->nx; i++)
       if (i >= n || !s->periodicity.free || !s->periodicity.free[i]) b->bnd_state[ne] = i, e[ne++] = sx_sub(S->xf[i], S->x0[i]);
     if (ne && ocp_add_boundary(O, ne, e, NULL, NULL, "periodic")) {
-      set_err(err, errlen, -1, "track: %s", ocp_error(O));
+      hl_error(err, HL_ERR_INPUT, "track: %s", ocp_error(O));
       return ocp_free(O);
     }
     b->nbnd = ne;

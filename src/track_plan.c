@@ -117,22 +117,22 @@ typedef struct {
   TrackSpec *s;
   const HlPlan *p;
   const HlProblem *P;
-  char *err;
-  size_t errlen;
+  HlError *err;
   const HlLoc *free_loc; /* where periodic_free was given (NULL: not given) */
 } Ctx;
 
+/* An error at loc (the problem block's place when NULL): "problem 'name': " + message. */
+static int fail(Ctx *c, const HlLoc *loc, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 static int fail(Ctx *c, const HlLoc *loc, const char *fmt, ...) {
-  if (!c->err || !c->errlen) return -1;
-  int n = snprintf(c->err, c->errlen, "%s:%d:%d: problem '%s': ", loc && loc->file ? loc->file : c->p->file ? c->p->file : "?",
-                   loc ? loc->line : c->P->loc.line, loc ? loc->col : c->P->loc.col, c->P->name ? c->P->name : "?");
-  if (n >= 0 && (size_t)n < c->errlen) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(c->err + n, c->errlen - (size_t)n, fmt, ap);
-    va_end(ap);
-  }
-  return -1;
+  HlLoc at = loc ? *loc : c->P->loc;
+  if (!at.file || !*at.file) at.file = c->p->file;
+  va_list ap;
+  va_start(ap, fmt);
+  hl_verror(c->err, HL_ERR_INPUT, fmt, ap);
+  va_end(ap);
+  hl_error_prefix(c->err, "problem '%s': ", c->P->name ? c->P->name : "?");
+  hl_error_locate(c->err, at);
+  return HL_ERR_INPUT;
 }
 
 static int unit_is(const HlDim *d, Unit u) {
@@ -211,10 +211,10 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
   if (f->kind == K_PAIR) {
     if (v->kind != HL_PV_LIST || v->n != 2) return fail(c, loc, "'%s' must be a pair [lower, upper], found %s", path, kind_text(v));
     for (int i = 0; i < 2; i++)
-      if (num_of(c, &v->items[i], loc, path, f->unit, &x[i])) return -1;
+      if (num_of(c, &v->items[i], loc, path, f->unit, &x[i])) return HL_ERR_INPUT;
     if (!(x[0] < x[1])) return fail(c, loc, "'%s': the lower bound %g must be below the upper bound %g", path, x[0], x[1]);
   } else if (num_of(c, v, loc, path, f->unit, &x[0])) {
-    return -1;
+    return HL_ERR_INPUT;
   }
   switch (f->act) {
   case A_FIXED:
@@ -309,7 +309,7 @@ static int spheres(Ctx *c, const HlPVal *v, const HlLoc *loc) {
       const HlPVal *x = plan_field(r, key);
       double val;
       if (!x) return fail(c, loc, "contact.spheres[%d] lacks '%s'", i, key);
-      if (num_of(c, x, loc, "contact.spheres[].x/y/z", U_LENGTH, &val)) return -1;
+      if (num_of(c, x, loc, "contact.spheres[].x/y/z", U_LENGTH, &val)) return HL_ERR_INPUT;
       if (!same(val, site[i].centre[a]))
         return fail(c, loc, "contact.spheres[%d].%s = %g m is not supported: this version builds the paper's layout (%g m; track_spec_foot_layout)",
                     i, key, val, site[i].centre[a]);
@@ -348,23 +348,22 @@ static int walk(Ctx *c, const HlPVal *rec, const char *prefix) {
     for (size_t k = 0; !*prefix && k < sizeof records / sizeof records[0]; k++) is_rec |= strcmp(path, records[k]) == 0;
     if (is_rec) {
       if (v->kind != HL_PV_REC) return fail(c, loc, "'%s' must be a record of fields (%s.NAME = ...), found %s", path, path, kind_text(v));
-      if (walk(c, v, path)) return -1;
+      if (walk(c, v, path)) return HL_ERR_INPUT;
       continue;
     }
     const Field *f = field_of(path);
     if (!f) return fail(c, loc, "unknown field '%s' (the tracking problem reads %s)", path, known_text);
-    if (apply(c, f, v, loc, path)) return -1;
+    if (apply(c, f, v, loc, path)) return HL_ERR_INPUT;
   }
   return 0;
 }
 
-int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err, size_t errlen) {
+int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, HlError *err) {
   if (!p || problem < 0 || (size_t)problem >= p->nproblems) {
-    if (err && errlen) snprintf(err, errlen, "track: plan has no problem %d", problem);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT, "track: plan has no problem %d", problem);
   }
   const HlProblem *P = &p->problems[problem];
-  Ctx c = {s, p, P, err, errlen, NULL};
+  Ctx c = {s, p, P, err, NULL};
   if (P->mesh > 0) s->solver.N = P->mesh;
   if (P->degree > 0) s->solver.degree = P->degree;
   if (P->scheme && strcmp(P->scheme, "radau") != 0) return fail(&c, &P->loc, "scheme '%s' is not supported (radau only)", P->scheme);
@@ -378,7 +377,7 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
       else return fail(&c, &P->loc, "unknown guess '%s'", P->guesses[i]);
     }
   }
-  if (P->fields && P->fields->kind == HL_PV_REC && walk(&c, P->fields, "")) return -1;
+  if (P->fields && P->fields->kind == HL_PV_REC && walk(&c, P->fields, "")) return HL_ERR_INPUT;
   if (c.free_loc && !s->periodicity.on)
     return fail(&c, c.free_loc, "'periodic_free' needs 'periodic = true' (it names the coordinates periodicity leaves free)");
   s->problem = P->ncosts || P->nconstraints ? P : NULL;
@@ -388,10 +387,10 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, c
     if (C->support.kind == HL_SUPPORT_VERTICAL_FORCE && C->support.body && s->model && s->support_body >= 0) {
       int b = osim_find_body(s->model, C->support.body);
       if (b < 0) {
-        if (err && errlen)
-          snprintf(err, errlen, "%s:%d:%d: condition '%s': the support acts on body '%s', absent from the model %s", C->loc.file ? C->loc.file : p->file,
-                 C->loc.line, C->loc.col, C->name, C->support.body, s->model->file ? s->model->file : "");
-        return -1;
+        HlLoc at = C->loc;
+        if (!at.file) at.file = p->file;
+        return hl_error_at(err, HL_ERR_REF, at, "condition '%s': the support acts on body '%s', absent from the model %s",
+                           C->name, C->support.body, s->model->file ? s->model->file : "");
       }
       s->support_body = b;
     }

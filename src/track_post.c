@@ -14,7 +14,7 @@
  * about the M origin, ground) to jrf. */
 static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, PathFrame *frames, const double *x,
                             const double *u, const ModelLoadSpec *ls, const double *ld, int nl, const double *ft, double *jrf,
-                            char *err, size_t errlen) {
+                            HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, rc = 0;
@@ -29,14 +29,14 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
   int *vb = arena_calloc(&A, PATH_MAX_VERTICES, sizeof(int));
   SxV3 *vx = arena_calloc(&A, PATH_MAX_VERTICES, sizeof(SxV3));
   if (!g || !q || !tau || !W || !L || !V || !vb || !vx) {
-    rc = set_err(err, errlen, -3, "track: out of memory");
+    rc = hl_error(err, HL_ERR_NOMEM, "track: out of memory");
     goto out;
   }
   for (int c = 0; c < n; c++) q[c] = sx_num(g, x[c]), q[n + c] = sx_num(g, x[n + c]), q[2 * n + c] = sx_num(g, u[c]);
   ModelKin kin;
   HlError me;
   if (model_kin(b->tree, g, q, q + n, q + 2 * n, &A, &kin, &me)) {
-    rc = set_err(err, errlen, -1, "track: %s", me.msg);
+    rc = hl_error(err, HL_ERR_INPUT, "track: %s", me.msg);
     goto out;
   }
   int k = 0;
@@ -48,7 +48,7 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
     L[k++] = (ModelLoad){body, P, sx_v3_num(g, d[3], d[4], d[5]), sx_v3_num(g, d[6], d[7], d[8])};
   }
   if (path_model_fk(fk, x, frames)) {
-    rc = set_err(err, errlen, -1, "track: body poses for the muscle paths failed");
+    rc = hl_error(err, HL_ERR_NUMERIC, "track: body poses for the muscle paths failed");
     goto out;
   }
   for (int j = 0; j < b->nm; j++) {
@@ -56,7 +56,7 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
     int nv = 0;
     char msg[256];
     if (path_length(ps, s->muscles.index[j], frames, x, &len, V, &nv, msg, sizeof msg)) {
-      rc = set_err(err, errlen, -1, "track: %s", msg);
+      rc = hl_error(err, HL_ERR_INPUT, "track: %s", msg);
       goto out;
     }
     for (int v = 0; v < nv; v++) vb[v] = V[v].body, vx[v] = sx_v3_num(g, V[v].ground[0], V[v].ground[1], V[v].ground[2]);
@@ -64,7 +64,7 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
     k += nv;
   }
   if (model_id(&kin, sx_v3_num(g, 0, -s->gravity, 0), k, L, tau, W, &me)) {
-    rc = set_err(err, errlen, -1, "track: %s", me.msg);
+    rc = hl_error(err, HL_ERR_INPUT, "track: %s", me.msg);
     goto out;
   }
   for (int jn = 0; jn < m->njoints; jn++) {
@@ -84,7 +84,7 @@ out:
 }
 
 /* Numeric muscle quantities at (x, u): outputs ft, fce, fpe (N, nm each) and mom (n). */
-static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
+static SxFunc *muscle_func(const Build *b, HlError *err) {
   const TrackSpec *s = b->s;
   int n = b->n, nm = b->nm;
   SxGraph *g = sx_graph_new();
@@ -110,9 +110,9 @@ static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
     SxVec out[4] = {{"ft", (uint32_t)nm, o}, {"fce", (uint32_t)nm, o + nm}, {"fpe", (uint32_t)nm, o + 2 * nm}, {"mom", (uint32_t)n, mom}};
     HlError se;
     F = sx_func_new("track_muscles", 2, in, 4, out, &se);
-    if (!F) set_err(err, errlen, -1, "track: muscle function: %s", se.msg);
+    if (!F) hl_error(err, HL_ERR_INPUT, "track: muscle function: %s", se.msg);
   } else {
-    set_err(err, errlen, -3, "track: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   hl_free(x), hl_free(u), hl_free(o);
   sx_graph_free(g);
@@ -120,7 +120,7 @@ static SxFunc *muscle_func(const Build *b, char *err, size_t errlen) {
 }
 
 /* Numeric contact at (x, p): outputs "force" and "point" (3 per sphere, ground). */
-static SxFunc *sphere_func(const Build *b, char *err, size_t errlen) {
+static SxFunc *sphere_func(const Build *b, HlError *err) {
   int n = b->n, ns = b->ns;
   SxGraph *g = sx_graph_new();
   Arena A;
@@ -132,12 +132,12 @@ static SxFunc *sphere_func(const Build *b, char *err, size_t errlen) {
   ModelKin kin;
   HlError me;
   if (!g || !x || !p || !o || !co) {
-    set_err(err, errlen, -3, "track: out of memory");
+    hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   } else {
     sx_sym_vec(g, "x", (uint32_t)b->nx, x);
     sx_sym_vec(g, "p", (uint32_t)b->np, p);
     if (model_kin(b->tree, g, x, x + n, NULL, &A, &kin, &me)) {
-      set_err(err, errlen, -1, "track: kinematics: %s", me.msg);
+      hl_error(err, HL_ERR_INPUT, "track: kinematics: %s", me.msg);
     } else {
       track_sphere_forces(b, g, &kin, p, co);
       for (int i = 0; i < ns; i++) {
@@ -148,7 +148,7 @@ static SxFunc *sphere_func(const Build *b, char *err, size_t errlen) {
       SxVec out[2] = {{"force", 3 * (uint32_t)ns, o}, {"point", 3 * (uint32_t)ns, o + 3 * ns}};
       HlError se;
       F = sx_func_new("track_spheres", 2, in, 2, out, &se);
-      if (!F) set_err(err, errlen, -1, "track: sphere function: %s", se.msg);
+      if (!F) hl_error(err, HL_ERR_INPUT, "track: sphere function: %s", se.msg);
     }
   }
   arena_free(&A);
@@ -175,7 +175,7 @@ static void foot_loads(const Build *b, const double *f, const double *pt, double
   }
 }
 
-int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err, size_t errlen) {
+int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, na = b->na, N = sol->N, d = sol->d, ng = s->ngrf;
@@ -185,7 +185,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   r->nx = b->nx;
   r->x_start = arena_calloc(A, (size_t)b->nx, sizeof(double));
   r->x_end = arena_calloc(A, (size_t)b->nx, sizeof(double));
-  if (!r->x_start || !r->x_end) return set_err(err, errlen, -3, "track: out of memory");
+  if (!r->x_start || !r->x_end) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   memcpy(r->x_start, sol->x, sizeof(double) * (size_t)b->nx);
   memcpy(r->x_end, sol->x + (size_t)N * (size_t)d * (size_t)b->nx, sizeof(double) * (size_t)b->nx);
   r->x0_periodic_err = NAN;
@@ -218,17 +218,17 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   double *mw = NULL, *mom = arena_calloc(A, (size_t)n + 1, sizeof(double));
   SxFunc *MF = NULL;
   if (nm) {
-    if (!(MF = muscle_func(b, err, errlen))) return -1;
+    if (!(MF = muscle_func(b, err))) return track_err_code(err);
     mw = arena_calloc(A, sx_func_work(MF) + 1, sizeof(double));
   }
   if ((nm && !mw) || !mom || !r->a || !r->ft || !r->f_tendon || !r->f_active || !r->f_passive || !r->reserve || !r->muscle_moment) {
     sx_func_free(MF);
-    return set_err(err, errlen, -3, "track: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   if (!r->t || !r->q || !r->qd || !r->qdd || !r->q_ref || !r->tau || !r->tau_ref || !r->act || !r->residual || !r->grf ||
       !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv) {
     sx_func_free(MF);
-    return set_err(err, errlen, -3, "track: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   /* numeric ID with reactions: loads in ground (support at the body's COM, given in body frame) */
   /* layout: GRF loads (zero in contact mode), spheres, support */
@@ -241,7 +241,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   SxFunc *F = model_id_func_new(b->tree, nl, ls, &me);
   if (!F) {
     sx_func_free(MF);
-    return set_err(err, errlen, -1, "track: %s", me.msg);
+    return hl_error(err, HL_ERR_INPUT, "track: %s", me.msg);
   }
   SxFunc *CF = NULL;
   double *cw = NULL, *cfo = NULL;
@@ -249,7 +249,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
   if (b->ncop && !ns && !(r->cop = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double)))) {
     sx_func_free(F);
     sx_func_free(MF);
-    return set_err(err, errlen, -3, "track: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   if (ns) {
     r->grf_spheres = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
@@ -257,13 +257,13 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
     r->sphere_force = arena_calloc(A, (size_t)N * 3 * (size_t)ns, sizeof(double));
     r->sphere_centre = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
     cfo = arena_calloc(A, 3 * (size_t)ns, sizeof(double));
-    CF = sphere_func(b, err, errlen);
+    CF = sphere_func(b, err);
     if (CF) cw = arena_calloc(A, sx_func_work(CF) + 1, sizeof(double));
     if (!CF || !cw || !r->grf_spheres || !r->cop || !r->sphere_force || !r->sphere_centre || !cfo) {
       sx_func_free(CF);
       sx_func_free(F);
       sx_func_free(MF);
-      return CF ? set_err(err, errlen, -3, "track: out of memory") : -1;
+      return CF ? hl_error(err, HL_ERR_NOMEM, "track: out of memory") : track_err_code(err);
     }
     r->contact_k = b->pk >= 0 ? sol->p[b->pk] : s->contact.k;
     r->contact_c = b->pc >= 0 ? sol->p[b->pc] : s->contact.c;
@@ -285,7 +285,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
     sx_func_free(F);
     sx_func_free(MF);
     sx_func_free(CF);
-    return set_err(err, errlen, -3, "track: out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
@@ -297,7 +297,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
       sx_func_free(F);
       sx_func_free(MF);
       sx_func_free(CF);
-      return set_err(err, errlen, -1, "track: %s", frames ? msg : "out of memory");
+      return hl_error(err, HL_ERR_INPUT, "track: %s", frames ? msg : "out of memory");
     }
   }
   int jrc = 0;
@@ -349,7 +349,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
       double *mout[4] = {r->f_tendon + (size_t)k * nm, r->f_active + (size_t)k * nm, r->f_passive + (size_t)k * nm, mom};
       sx_func_eval(MF, min, mout, mw);
       for (int j = 0; j < nm; j++) r->a[(size_t)k * nm + j] = x[b->xa + j], r->ft[(size_t)k * nm + j] = x[b->xf + j];
-      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx, err, errlen);
+      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx, err);
     }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
     for (int c = 0; c < n; c++) {
@@ -386,8 +386,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, char *err
  * integrated with the quadrature of the objective (ocp.h): OCP_QUAD_MESH sum_k h L(X_k0, U_k,
  * d_k), OCP_QUAD_RADAU sum_k sum_j h B_j L(X_kj, U_k, d_kj), the data d as ocp_set_data got
  * them (data_at). The terms add up to the objective up to rounding. */
-int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, TrackResult *r, char *err,
-                      size_t errlen) {
+int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, TrackResult *r, HlError *err) {
   int nt = b->nterms, N = sol->N, d = sol->d;
   Arena *A = &r->arena;
   r->nterms = 0;
@@ -395,19 +394,19 @@ int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, T
   r->term_name = arena_calloc(A, (size_t)nt, sizeof(char *));
   r->term = arena_calloc(A, (size_t)nt, sizeof(double));
   double *v = arena_calloc(A, (size_t)nt, sizeof(double)), *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
-  if (!r->term_name || !r->term || !v || !dv) return set_err(err, errlen, -3, "track: out of memory");
+  if (!r->term_name || !r->term || !v || !dv) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int i = 0; i < nt; i++)
-    if (!(r->term_name[i] = arena_strdup(A, b->term_name[i] ? b->term_name[i] : "?"))) return set_err(err, errlen, -3, "track: out of memory");
+    if (!(r->term_name[i] = arena_strdup(A, b->term_name[i] ? b->term_name[i] : "?"))) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   SxVec in[4] = {{"x", (uint32_t)b->nx, S->x}, {"u", (uint32_t)b->nu, S->u}, {"p", (uint32_t)b->np, S->p}, {"d", (uint32_t)b->nd, S->d}};
   SxVec out = {"terms", (uint32_t)nt, b->term_L};
   HlError se;
   SxFunc *F = sx_func_new("track_cost_terms", 4, in, 1, &out, &se);
-  if (!F) return set_err(err, errlen, -1, "track: cost terms function: %s", se.msg);
+  if (!F) return hl_error(err, HL_ERR_INPUT, "track: cost terms function: %s", se.msg);
   double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
   double B[OCP_MAX_DEGREE + 1] = {0}, tau[OCP_MAX_DEGREE + 1];
   if (!w || ocp_radau(d, tau, NULL, NULL, B)) {
     sx_func_free(F);
-    return set_err(err, errlen, w ? -1 : -3, w ? "track: cost terms: degree %d" : "track: out of memory", d);
+    return w ? hl_error(err, HL_ERR_INPUT, "track: cost terms: degree %d", d) : hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   double h = (sol->tf - sol->t0) / N;
   for (int k = 0; k < N; k++)

@@ -8,11 +8,11 @@
 #include <string.h>
 
 /* The trial's kinematics column of every coordinate (-1: none, allowed for a locked one). */
-int track_coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, char *err, size_t errlen) {
+int track_coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, HlError *err) {
   for (int c = 0; c < m->ncoords; c++) {
     qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
     if (qcol[c] < 0 && !m->coords[c].locked)
-      return set_err(err, errlen, -1, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
+      return hl_error(err, HL_ERR_INPUT, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
   }
   return 0;
 }
@@ -20,13 +20,13 @@ int track_coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, cha
 /* The trial's GRF columns of every load of s: per load force x/y/z, point x/y/z, torque x/y/z
  * (-1: none) and their factor to N / m / N m (body weight for a "BW" column). The force is
  * required, the point too unless need_point is 0, the free torque is optional. */
-int track_grf_columns(const TrackSpec *s, int need_point, long gcol[][9], double gscale[][9], char *err, size_t errlen) {
+int track_grf_columns(const TrackSpec *s, int need_point, long gcol[][9], double gscale[][9], HlError *err) {
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
   for (int k = 0; k < s->ngrf; k++) {
     const TrackGrf *G = &s->grf[k];
-    if (!tr->grf) return set_err(err, errlen, -1, "track: GRF loads given but the trial has no GRF");
-    if (G->body < 1 || G->body >= m->nbodies) return set_err(err, errlen, -1, "track: GRF load %d: bad body %d", k, G->body);
+    if (!tr->grf) return hl_error(err, HL_ERR_INPUT, "track: GRF loads given but the trial has no GRF");
+    if (G->body < 1 || G->body >= m->nbodies) return hl_error(err, HL_ERR_INPUT, "track: GRF load %d: bad body %d", k, G->body);
     const char *ids[3] = {G->force_id, G->point_id, G->torque_id};
     for (int part = 0; part < 3; part++)
       for (int a = 0; a < 3; a++) {
@@ -34,14 +34,14 @@ int track_grf_columns(const TrackSpec *s, int need_point, long gcol[][9], double
         gcol[k][i] = -1, gscale[k][i] = 1;
         if (!ids[part] || !*ids[part]) {
           if (part == 0 || (part == 1 && need_point))
-            return set_err(err, errlen, -1, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
+            return hl_error(err, HL_ERR_INPUT, "track: GRF load %d lacks its %s identifier", k, part ? "point" : "force");
           continue;
         }
         char nm[256];
         snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
         gcol[k][i] = data_reference_find(tr->grf, nm);
         if (gcol[k][i] < 0 && part > 0 && !need_point) continue; /* CoP not needed */
-        if (gcol[k][i] < 0) return set_err(err, errlen, -1, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
+        if (gcol[k][i] < 0) return hl_error(err, HL_ERR_INPUT, "%s: no GRF column '%s'", tr->name ? tr->name : "trial", nm);
         if (strcmp(tr->grf->units[gcol[k][i]], "BW") == 0) gscale[k][i] = tr->body_weight;
       }
   }
@@ -55,24 +55,24 @@ void track_support_load(const OsimBody *B, double f, double *L) {
   L[3] = 0, L[4] = f, L[5] = 0, L[6] = L[7] = L[8] = 0;
 }
 
-int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, char *err, size_t errlen) {
+int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, HlError *err) {
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
   int n = m->ncoords, ng = s->ngrf, nl = ng + (s->support_body >= 0 && tr->support ? 1 : 0);
-  if (ng > TRACK_MAX_LOADS) return set_err(err, errlen, -1, "track: more than %d GRF loads", TRACK_MAX_LOADS);
+  if (ng > TRACK_MAX_LOADS) return hl_error(err, HL_ERR_INPUT, "track: more than %d GRF loads", TRACK_MAX_LOADS);
   long *qcol = calloc((size_t)n + 1, sizeof *qcol), gcol[TRACK_MAX_LOADS][9];
   double gscale[TRACK_MAX_LOADS][9];
-  if (!qcol) return set_err(err, errlen, -3, "track: out of memory");
-  int rc = track_coord_columns(m, tr, qcol, err, errlen);
-  if (!rc) rc = track_grf_columns(s, 1, gcol, gscale, err, errlen);
+  if (!qcol) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  int rc = track_coord_columns(m, tr, qcol, err);
+  if (!rc) rc = track_grf_columns(s, 1, gcol, gscale, err);
   ModelTree *tree = NULL;
   HlError me;
-  if (!rc && model_tree_new(m, &tree, &me)) rc = set_err(err, errlen, -1, "%s: %s", m->file, me.msg);
+  if (!rc && model_tree_new(m, &tree, &me)) rc = hl_error(err, HL_ERR_INPUT, "%s: %s", m->file, me.msg);
   ModelLoadSpec ls[TRACK_MAX_LOADS + 1];
   for (int k = 0; k < ng; k++) ls[k] = (ModelLoadSpec){s->grf[k].body, 0, 0}; /* in ground */
   if (nl > ng) ls[ng] = (ModelLoadSpec){s->support_body, 0, s->support_body};
   double *q = rc ? NULL : malloc((nt * (size_t)(3 * n + 9 * nl) + 1) * sizeof *q);
-  if (!rc && !q) rc = set_err(err, errlen, -3, "track: out of memory");
+  if (!rc && !q) rc = hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   if (!rc) {
     double *qd = q + nt * (size_t)n, *qdd = qd + nt * (size_t)n, *ld = qdd + nt * (size_t)n, grav[3] = {0, -s->gravity, 0}, v[3];
     const OsimBody *B = nl > ng ? &m->bodies[s->support_body] : NULL;
@@ -96,9 +96,9 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
         track_support_load(B, v[0] * sup_scale, ldr + 9 * ng);
       }
     }
-    char msg[512];
-    int e = track_id_eval(tree, nl, ls, grav, nt, q, qd, qdd, ld, tau, msg, sizeof msg);
-    if (e) rc = set_err(err, errlen, e, "track: %s", msg);
+    HlError ie;
+    int e = track_id_eval(tree, nl, ls, grav, nt, q, qd, qdd, ld, tau, &ie);
+    if (e) rc = hl_error(err, e, "track: %s", ie.msg);
   }
   free(q);
   free(qcol);
@@ -107,15 +107,14 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
 }
 
 int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const double *gravity, size_t nt,
-                  const double *q, const double *qd, const double *qdd, const double *loads, double *tau, char *err,
-                  size_t errlen) {
+                  const double *q, const double *qd, const double *qdd, const double *loads, double *tau, HlError *err) {
   HlError me;
   SxFunc *F = model_id_func_new(tree, nl, ls, &me);
-  if (!F) return set_err(err, errlen, -1, "%s", me.msg);
+  if (!F) return hl_error(err, HL_ERR_INPUT, "%s", me.msg);
   double *w = malloc((sx_func_work(F) + 1) * sizeof *w);
   if (!w) {
     sx_func_free(F);
-    return set_err(err, errlen, -3, "out of memory");
+    return hl_error(err, HL_ERR_NOMEM, "out of memory");
   }
   const size_t n = (size_t)tree->ncoords, nld = 9 * (size_t)nl;
   const int iq = sx_func_in_index(F, "q"), iqd = sx_func_in_index(F, "qd"), iqdd = sx_func_in_index(F, "qdd");

@@ -126,7 +126,7 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
   double *x = arena_calloc(&b->a, (size_t)np * b->nx, sizeof(double));
   double *u = arena_calloc(&b->a, (size_t)np * b->nu, sizeof(double));
   double *dv = arena_calloc(&b->a, (size_t)b->nd + 1, sizeof(double));
-  if (!t || !x || !u || !dv) return -3;
+  if (!t || !x || !u || !dv) return HL_ERR_NOMEM;
   for (int i = 0; i < np; i++) {
     t[i] = ocp_point_time(O, i);
     double *xi = x + (size_t)i * b->nx, *ui = u + (size_t)i * b->nu;
@@ -165,21 +165,21 @@ TrackProblem *track_problem_free(TrackProblem *P) {
   return NULL;
 }
 
-int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t errlen) {
+int track_problem_new(const TrackSpec *s, TrackProblem **out, HlError *err) {
   *out = NULL;
-  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return set_err(err, errlen, -1, "track: incomplete spec");
+  if (!s || !s->model || !s->trial || !s->role || !s->tmax) return hl_error(err, HL_ERR_INTERNAL, "track: incomplete spec");
   TrackProblem *P = hl_calloc(1, sizeof *P);
-  if (!P) return set_err(err, errlen, -3, "track: out of memory");
+  if (!P) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   Build *b = &P->b;
-  int rc = track_build_init(b, s, err, errlen);
+  int rc = track_build_init(b, s, err);
   if (rc) {
     track_problem_free(P);
     return rc;
   }
   P->g = sx_graph_new();
-  P->O = P->g ? track_build_ocp(b, P->g, err, errlen) : NULL;
+  P->O = P->g ? track_build_ocp(b, P->g, err) : NULL;
   if (!P->O) {
-    rc = P->g ? -1 : set_err(err, errlen, -3, "track: out of memory");
+    rc = P->g ? track_err_code(err) : hl_error(err, HL_ERR_NOMEM, "track: out of memory");
     track_problem_free(P);
     return rc;
   }
@@ -187,9 +187,9 @@ int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t 
    * flight margin) farther midpoints */
   double *dv = arena_calloc(&b->a, 4 * ((size_t)b->nd + 1), sizeof(double));
   if (!dv || ocp_transcribe(P->O, s->solver.N, s->solver.degree)) {
-    set_err(err, errlen, -1, "track: transcription: %s", ocp_error(P->O));
+    rc = hl_error(err, HL_ERR_INPUT, "track: transcription: %s", ocp_error(P->O));
     track_problem_free(P);
-    return -1;
+    return rc;
   }
   int np = ocp_n_points(P->O);
   for (int i = 0; i < np; i++) {
@@ -230,13 +230,13 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
   return -1;
 }
 
-int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) {
+int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
   memset(res, 0, sizeof *res);
   arena_init(&res->arena);
   res->obj[0] = res->obj[1] = NAN;
   res->nlp_status[0] = res->nlp_status[1] = NLP_CANCELLED;
   TrackProblem *TP = NULL;
-  int rc = track_problem_new(s, &TP, err, errlen);
+  int rc = track_problem_new(s, &TP, err);
   if (rc) return rc;
   Build *b = &TP->b;
   OcpProblem *O = TP->O;
@@ -269,8 +269,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
   for (int gi = 0; gi < 2 && z; gi++) {
     if (!(s->solver.guesses & (gi ? TRACK_GUESS_ZERO : TRACK_GUESS_DATA))) continue;
     if (track_problem_guess(TP, gi, z)) {
-      set_err(err, errlen, -1, "track: guess: %s", ocp_error(O));
-      rc = -1;
+      rc = hl_error(err, HL_ERR_INPUT, "track: guess: %s", ocp_error(O));
       goto done;
     }
     OcpSolution sol = {0};
@@ -282,6 +281,8 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     double f;
     if (sol.nlp.z && nlp_eval_f(P, sol.nlp.z, &f) == 0 && isfinite(f)) sol.obj = f;
     res->nlp_status[gi] = st;
+    res->ipopt_status[gi] = sol.nlp.status;
+    snprintf(res->ipopt_message[gi], sizeof res->ipopt_message[gi], "%s", sol.nlp.message);
     res->iters[gi] = sol.nlp.iter;
     res->solve_s[gi] = sol.nlp.wall_s;
     res->eval_s[gi] = sol.nlp.eval_s;
@@ -300,13 +301,12 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
     }
   }
   if (!have) {
-    set_err(err, errlen, -1, "track: no solve was run (guesses = %d)", s->solver.guesses);
-    rc = -1;
+    rc = hl_error(err, HL_ERR_INPUT, "track: no solve was run (guesses = %d)", s->solver.guesses);
     goto done;
   }
   res->status = best.nlp.status;
-  rc = track_post(b, &best, res, err, errlen);
-  if (rc == 0) rc = track_cost_terms(b, ocp_sym(O), &best, res, err, errlen);
+  rc = track_post(b, &best, res, err);
+  if (rc == 0) rc = track_cost_terms(b, ocp_sym(O), &best, res, err);
   if (rc == 0) {
     char worst[400];
     char dual[200];
@@ -317,7 +317,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen) 
              "largest stationarity residual (free variables): %s",
              best_ok ? "converged" : "not converged", best.nlp.status, best.nlp.message, best.nlp.inf_pr, res->max_residual,
              res->worst, worst[0] ? worst : "(none)", dual[0] ? dual : "(none)");
-    rc = best_ok ? 0 : 2;
+    rc = best_ok ? HL_OK : TRACK_NOT_CONVERGED;
   }
   ocp_solution_free(&best);
 done:
@@ -337,16 +337,16 @@ int track_result_hicks(const TrackResult *r, const OsimModel *m) {
   return over;
 }
 
-int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, char *err, size_t errlen) {
+int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, HlError *err) {
   TrackProblem *TP = NULL;
-  int rc = track_problem_new(s, &TP, err, errlen);
+  int rc = track_problem_new(s, &TP, err);
   if (rc) return rc;
   NlpProblem *P = ocp_nlp(TP->O);
   int nz = nlp_n(P);
   double *z = arena_calloc(&TP->b.a, (size_t)nz + 1, sizeof(double));
   const double *zl = nlp_zl(P), *zu = nlp_zu(P);
   uint64_t r = seed * 2654435761u + 1;
-  if (!z) rc = set_err(err, errlen, -3, "track: out of memory");
+  if (!z) rc = hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int k = 0; z && k < npts && !rc; k++) {
     for (int i = 0; i < nz; i++) {
       r = r * 6364136223846793005ull + 1442695040888963407ull;
@@ -356,7 +356,7 @@ int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *
       else if (hi >= NLP_INF) hi = lo + 1;
       z[i] = lo + (hi - lo) * u;
     }
-    if (nlp_eval_f(P, z, &obj[k])) rc = set_err(err, errlen, -1, "track: objective evaluation failed");
+    if (nlp_eval_f(P, z, &obj[k])) rc = hl_error(err, HL_ERR_NUMERIC, "track: objective evaluation failed");
   }
   track_problem_free(TP);
   return rc;

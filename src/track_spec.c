@@ -24,9 +24,9 @@ static int find_body_prefix(const OsimModel *m, const char *name) { return osim_
 
 int track_is_sphere_marker(const char *marker_name) { return strncmp(marker_name, "contact_sphere", 14) == 0; }
 
-int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, char *err, size_t errlen) {
+int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, HlError *err) {
   memset(s, 0, sizeof *s);
-  if (!m || !tr || !tr->angles) return set_err(err, errlen, -1, "track: a model and a trial with kinematics are needed");
+  if (!m || !tr || !tr->angles) return hl_error(err, HL_ERR_INPUT, "track: a model and a trial with kinematics are needed");
   arena_init(&s->arena);
   s->model = m;
   s->trial = tr;
@@ -36,7 +36,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   s->role = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->role);
   s->tmax = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->tmax);
   s->periodicity.free = arena_calloc(&s->arena, (size_t)(n ? n : 1), sizeof *s->periodicity.free);
-  if (!s->role || !s->tmax || !s->periodicity.free) return set_err(err, errlen, -3, "track: out of memory");
+  if (!s->role || !s->tmax || !s->periodicity.free) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int c = 0; c < n; c++) {
     const char *nm = m->coords[c].name;
     s->tmax[c] = 150;
@@ -89,7 +89,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
     const OsimMarker *mk = &m->markers[i];
     if (!track_is_sphere_marker(mk->name)) continue;
     if (s->contact.nspheres == TRACK_MAX_SPHERES)
-      return set_err(err, errlen, -1, "%s:%d: marker '%s': more than %d contact spheres", m->file, mk->line, mk->name, TRACK_MAX_SPHERES);
+      return hl_error(err, HL_ERR_INPUT, "%s:%d: marker '%s': more than %d contact spheres", m->file, mk->line, mk->name, TRACK_MAX_SPHERES);
     TrackSphere *sp = &s->contact.sphere[s->contact.nspheres++];
     sp->body = mk->body, sp->radius = CONTACT_PAPER_RADIUS, sp->mirror = -1;
     memcpy(sp->centre, mk->location, sizeof sp->centre);
@@ -113,17 +113,17 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, c
   return 0;
 }
 
-int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen) {
+int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, HlError *err) {
   s->ngrf = 0;
   for (int i = 0; i < L->nforces; i++) {
     const OsimExternalForce *x = &L->forces[i];
     if (!x->applies) continue;
-    if (s->ngrf == TRACK_MAX_LOADS) return set_err(err, errlen, -1, "%s: more than %d external forces", L->file, TRACK_MAX_LOADS);
+    if (s->ngrf == TRACK_MAX_LOADS) return hl_error(err, HL_ERR_INPUT, "%s: more than %d external forces", L->file, TRACK_MAX_LOADS);
     int b = osim_find_body(s->model, x->body);
-    if (b < 0) return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s' names body '%s', absent from the model", L->file, x->line, x->name, x->body);
+    if (b < 0) return hl_error(err, HL_ERR_INPUT, "%s:%d: ExternalForce '%s' names body '%s', absent from the model", L->file, x->line, x->name, x->body);
     if ((x->force_frame && strcmp(x->force_frame, "ground")) || (x->point_frame && strcmp(x->point_frame, "ground")))
-      return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s': only forces and points expressed in ground are supported", L->file, x->line, x->name);
-    if (!x->point_id || !*x->point_id) return set_err(err, errlen, -1, "%s:%d: ExternalForce '%s' has no point identifier", L->file, x->line, x->name);
+      return hl_error(err, HL_ERR_INPUT, "%s:%d: ExternalForce '%s': only forces and points expressed in ground are supported", L->file, x->line, x->name);
+    if (!x->point_id || !*x->point_id) return hl_error(err, HL_ERR_INPUT, "%s:%d: ExternalForce '%s' has no point identifier", L->file, x->line, x->name);
     const char *fid = arena_strdup(&s->arena, x->force_id), *pid = arena_strdup(&s->arena, x->point_id);
     const char *tid = x->torque_id && *x->torque_id ? arena_strdup(&s->arena, x->torque_id) : NULL;
     s->grf[s->ngrf++] = (TrackGrf){b, fid, pid, tid};
@@ -131,7 +131,7 @@ int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, si
   return 0;
 }
 
-int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen) {
+int track_spec_foot_layout(TrackSpec *s, HlError *err) {
   const OsimModel *m = s->model;
   int first_right = -1, n = 0;
   for (int side = 0; side < 2; side++) {
@@ -153,7 +153,7 @@ int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen) {
       n++;
     }
   }
-  if (!n) return set_err(err, errlen, -1, "%s: no body calcn_r or calcn_l for the contact spheres", m->file);
+  if (!n) return hl_error(err, HL_ERR_INPUT, "%s: no body calcn_r or calcn_l for the contact spheres", m->file);
   s->contact.nspheres = n;
   s->grf_mode = TRACK_GRF_CONTACT;
   return n;
@@ -166,24 +166,24 @@ void track_spec_free(TrackSpec *s) {
 }
 
 /* Handsfield volumes of the spec's muscles (muscle_strength_scale): F_M0 = sigma V / l_M0 into
- * f_max (sigma in N/cm^2) and the effort weights P_V into effort_w (NULL: not wanted). 0, or -1
- * with err naming the first muscle without a volume fraction (err may be NULL with errlen 0). */
+ * f_max (sigma in N/cm^2) and the effort weights P_V into effort_w (NULL: not wanted). 0, or < 0
+ * with err naming the first muscle without a volume fraction (err may be NULL). */
 static int spec_volumes(TrackSpec *s, double height, double mass, double sigma, double *f_max, double *effort_w,
-                        char *err, size_t errlen) {
+                        HlError *err) {
   int nm = s->muscles.n;
   const char **names = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(char *));
   double *fg = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *lopt = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
   double *vol = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double)), *w = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
-  if (!names || !fg || !lopt || !vol || !w) return set_err(err, errlen, -3, "track: out of memory");
+  if (!names || !fg || !lopt || !vol || !w) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int j = 0; j < nm; j++) names[j] = s->model->muscles[s->muscles.index[j]].name, fg[j] = s->muscles.mp[j].f_max, lopt[j] = s->muscles.mp[j].l_opt;
   char msg[256];
   if (muscle_strength_scale(nm, names, fg, lopt, height, mass, sigma, vol, f_max, w, msg, sizeof msg))
-    return set_err(err, errlen, -1, "track: %s", msg);
+    return hl_error(err, HL_ERR_INPUT, "track: %s", msg);
   for (int j = 0; j < nm && effort_w; j++) effort_w[j] = w[j];
   return 0;
 }
 
-int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen) {
+int track_spec_add_muscles(TrackSpec *s, int n_samples, HlError *err) {
   const OsimModel *m = s->model;
   const DataTrial *tr = s->trial;
   int n = m->ncoords;
@@ -191,7 +191,7 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   double *lo = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double)), *hi = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double));
   double *q0 = arena_calloc(&s->arena, (size_t)n + 1, sizeof(double));
   int *mus = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
-  if (!coords || !lo || !hi || !q0 || !mus) return set_err(err, errlen, -3, "track: out of memory");
+  if (!coords || !lo || !hi || !q0 || !mus) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int c = 0; c < n; c++) {
     q0[c] = m->coords[c].default_value;
     if (s->role[c] != TRACK_MUSCLE) continue;
@@ -209,13 +209,13 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
     }
     coords[nc] = c, lo[nc] = a, hi[nc] = b, nc++;
   }
-  if (!nc) return set_err(err, errlen, -1, "track: no muscle-driven coordinate");
+  if (!nc) return hl_error(err, HL_ERR_INPUT, "track: no muscle-driven coordinate");
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
   char msg[512];
   if (path_set_new(m, PATH_SKIP_UNSUPPORTED_WRAPS, &ps, NULL, msg, sizeof msg) || path_model_fk_new(m, &fk, msg, sizeof msg)) {
     path_set_free(ps);
-    return set_err(err, errlen, -1, "track: %s", msg);
+    return hl_error(err, HL_ERR_INPUT, "track: %s", msg);
   }
   for (int k = 0; k < m->nmuscles; k++) mus[k] = k;
   PathSurrogate *sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof *sur);
@@ -224,16 +224,16 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   int rc = sur ? path_fit_model(ps, path_model_fk, fk, q0, &fs, m->nmuscles, mus, NULL, sur, msg, sizeof msg) : -3;
   path_model_fk_free(fk);
   path_set_free(ps);
-  if (rc) return set_err(err, errlen, -1, "track: muscle surrogates: %s", rc == -3 ? "out of memory" : msg);
+  if (rc) return hl_error(err, HL_ERR_INPUT, "track: muscle surrogates: %s", rc == -3 ? "out of memory" : msg);
   s->muscles.index = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(int));
   s->muscles.mp = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(MuscleParams));
   s->muscles.sur = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(PathSurrogate));
   s->muscles.effort_w = arena_calloc(&s->arena, (size_t)m->nmuscles + 1, sizeof(double));
-  if (!s->muscles.index || !s->muscles.mp || !s->muscles.sur || !s->muscles.effort_w) return set_err(err, errlen, -3, "track: out of memory");
+  if (!s->muscles.index || !s->muscles.mp || !s->muscles.sur || !s->muscles.effort_w) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   int nm = 0;
   for (int k = 0; k < m->nmuscles; k++) {
     if (sur[k].status == 2 || sur[k].n_dof == 0) continue; /* spans no muscle-driven coordinate */
-    if (muscle_params_from_osim(m, k, &s->muscles.mp[nm], msg, sizeof msg)) return set_err(err, errlen, -1, "track: %s", msg);
+    if (muscle_params_from_osim(m, k, &s->muscles.mp[nm], msg, sizeof msg)) return hl_error(err, HL_ERR_INPUT, "track: %s", msg);
     if (s->muscles.k_tendon > 0) s->muscles.mp[nm].k_tendon = s->muscles.k_tendon; /* plan constants (track_plan.c) */
     if (s->muscles.v_max_rel > 0) s->muscles.mp[nm].v_max = s->muscles.v_max_rel * s->muscles.mp[nm].l_opt;
     s->muscles.index[nm] = k, s->muscles.sur[nm] = sur[k], nm++;
@@ -242,21 +242,21 @@ int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen
   /* effort weights: P_V = 100 V / sum V; V from Handsfield's fractions when every muscle has a
    * Rajagopal name, else V proportional to F_M0 l_M0 (PCSA times fibre length) */
   double tot = 0, *fnew = arena_calloc(&s->arena, (size_t)nm + 1, sizeof(double));
-  if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
+  if (!fnew) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int j = 0; j < nm; j++) s->muscles.effort_w[j] = s->muscles.mp[j].f_max * s->muscles.mp[j].l_opt, tot += s->muscles.effort_w[j];
   double mass = osim_total_mass(m);
   /* P_V does not depend on height and mass (V_tot cancels); any positive pair will do */
-  if (spec_volumes(s, 1.82, mass > 0 ? mass : 79.9, MUSCLE_SPECIFIC_TENSION, fnew, s->muscles.effort_w, NULL, 0) == 0) tot = 100;
+  if (spec_volumes(s, 1.82, mass > 0 ? mass : 79.9, MUSCLE_SPECIFIC_TENSION, fnew, s->muscles.effort_w, NULL) == 0) tot = 100;
   for (int j = 0; j < nm && tot > 0; j++) s->muscles.effort_w[j] *= 100 / tot;
   return 0;
 }
 
-int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
-                                  size_t errlen) {
+int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, HlError *err) {
   if (s->muscles.n == 0) return 0;
   double *fnew = arena_calloc(&s->arena, (size_t)s->muscles.n, sizeof(double));
-  if (!fnew) return set_err(err, errlen, -3, "track: out of memory");
-  if (spec_volumes(s, height, mass, specific_tension * 1e-4, fnew, NULL, err, errlen)) return -1;
+  if (!fnew) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  int rc = spec_volumes(s, height, mass, specific_tension * 1e-4, fnew, NULL, err);
+  if (rc) return rc;
   for (int j = 0; j < s->muscles.n; j++) s->muscles.mp[j].f_max = fnew[j];
   return 0;
 }

@@ -54,7 +54,7 @@ void synth_hop_defaults(SynthHop *h);
  * grf (ground_force_vx/vy/vz N, ground_force_px/py/pz m, ground_torque_x/y/z N m,
  * bwss_force_vy N). The model needs a marker named contact_sphere1_r (heel). Returns 0 or < 0. */
 int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf,
-                   char *err, size_t errlen);
+                   HlError *err);
 
 typedef struct {
   int N;               /* mesh intervals over the whole record (0: one per 10 ms) */
@@ -118,8 +118,7 @@ void synth_noise_defaults(SynthNoise *n);
  * model index of each of its res->nmuscles muscles. Returns track_solve's code (0 ok,
  * 2 not converged, < 0 bad input). */
 int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o,
-                const char *dir, const char *name, TrackResult *res, int *muscle, char *err,
-                size_t errlen);
+                const char *dir, const char *name, TrackResult *res, int *muscle, HlError *err);
 
 /* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.sto
  * (support force), <name>_id.sto (noise->lab_id: a lab's inverse dynamics of the files just
@@ -131,6 +130,6 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
  * noise drawn after tiling. Returns 0 or < 0. */
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
                 const SynthNoise *noise, const SynthRecord *rec, const char *dir, const char *name,
-                char *err, size_t errlen);
+                HlError *err);
 
 #endif

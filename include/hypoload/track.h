@@ -208,29 +208,27 @@ int track_is_sphere_marker(const char *marker_name);
  * spanning it, else TRACK_TORQUE; GRF as controls from the trial's columns named like
  * OpenSim's ("ground_force_v*" -> the right calcaneus, "1_ground_force_v*" -> the left), or
  * from an ExternalLoads file via track_spec_set_loads. Returns 0 or < 0 (err says). */
-int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, char *err,
-                        size_t errlen);
+int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, HlError *err);
 /* GRF loads from an OpenSim ExternalLoads description (bodies by name). */
-int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, char *err, size_t errlen);
+int track_spec_set_loads(TrackSpec *s, const OsimExternalLoads *L, HlError *err);
 /* Replaces the spheres by the paper's layout (contact_foot_layout, radius 0.02 m) on every
  * foot whose calcn_<side>/toes_<side> bodies the model has (a missing toes body puts its two
  * spheres on calcn at the same centres); the left foot mirrors the right's parameters when both
  * exist. Sets grf_mode = TRACK_GRF_CONTACT. Returns the number of spheres, or < 0 (err). */
-int track_spec_foot_layout(TrackSpec *s, char *err, size_t errlen);
+int track_spec_foot_layout(TrackSpec *s, HlError *err);
 void track_spec_free(TrackSpec *s);
 /* Every model muscle spanning a TRACK_MUSCLE coordinate: parameters from the .osim
  * (muscle_params_from_osim), polynomial surrogates fitted over the muscle-driven coordinates
  * (n_samples poses inside the trial's range widened by the bounds rule of 6.5; 0 = 5000) and
  * effort weights P_V (muscle_strength_scale for Rajagopal names; otherwise volume taken
  * proportional to F_M0 l_M0, see docs/TRACKING.md). Returns 0 or < 0 (err says). */
-int track_spec_add_muscles(TrackSpec *s, int n_samples, char *err, size_t errlen);
+int track_spec_add_muscles(TrackSpec *s, int n_samples, HlError *err);
 /* The subject's muscle_strength = by_volume(specific_tension = sigma) (FORMULATION.md section 7):
  * after track_spec_add_muscles, every muscle's F_M0 becomes sigma * V / l_M0, V from Handsfield
  * et al. 2014's volume fractions of the subject's total volume (height m, mass kg; sigma in Pa).
  * The effort weights do not change. Returns 0, or < 0 with err naming a muscle that has no
  * volume fraction (a Rajagopal-style name is needed) or a non-positive value. */
-int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, char *err,
-                                  size_t errlen);
+int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, HlError *err);
 /* A lab's inverse dynamics of the spec's trial (FORMULATION.md 6.1): the net generalised forces
  * tau (nt x ncoords, N m / N, row-major) at times t of the trial's reference kinematics (q, qdot,
  * qddot of its pipeline's splines: the paper's 6 Hz filter for cowburn2024) under gravity, the
@@ -238,15 +236,14 @@ int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, doub
  * torque, whatever grf_mode says) and the support force, vertical at the support body's mass
  * centre. Nothing is optimised. Returns 0 or < 0 (err says: a missing column, a load without
  * its identifiers). */
-int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, char *err, size_t errlen);
+int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *tau, HlError *err);
 /* The inverse dynamics both track_reference_id and `hypoload id` evaluate: the net generalised
  * forces tau (nt x ncoords, row-major) of tree's model at nt samples of q, qd, qdd (nt x ncoords
  * each, row-major) under gravity (3, ground) and nl loads placed as ls says (model_id_func_new),
  * loads nt x 9 nl (per load: point, force, torque; non-NULL). Returns 0 or < 0 (err: the ID
  * function's message, or out of memory). */
 int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const double *gravity, size_t nt,
-                  const double *q, const double *qd, const double *qdd, const double *loads, double *tau, char *err,
-                  size_t errlen);
+                  const double *q, const double *qd, const double *qdd, const double *loads, double *tau, HlError *err);
 /* Maps the plan's problem block problem (index) onto s: mesh, degree, guesses, solver, gravity,
  * muscle and torque-actuator constants, the reserve bound, and s->problem (its cost terms and
  * constraints, compiled when the problem is built); gravity and the support body from the
@@ -255,8 +252,7 @@ int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const 
  * line and column (docs/TRACKING.md "Plan mapping"). The muscle constants reach the muscles
  * whether track_spec_add_muscles comes before or after; contact.radius applies to the spheres
  * s has, so call it after track_spec_foot_layout. The plan must outlive s. */
-int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, char *err,
-                         size_t errlen);
+int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, HlError *err);
 
 /* ---- result ------------------------------------------------------------------------------ */
 typedef struct {
@@ -265,6 +261,11 @@ typedef struct {
   int guess;             /* 0 data-informed, 1 zero */
   double obj[2];         /* final cost per guess (NAN when not run) */
   int nlp_status[2], iters[2];
+  /* per guess, the solve's own status (NlpResult.status: IPOPT's return mapped to an NlpStatus)
+   * and its message with detail; 0 and "" when the guess was not run. results.json's
+   * ipopt_status and ipopt_message of the kept guess. */
+  int ipopt_status[2];
+  char ipopt_message[2][512];
   double solve_s[2], build_s;
   double eval_s[2];      /* part of solve_s spent evaluating the NLP's functions */
   double cpu_s[2], eval_cpu_s[2]; /* the same as process CPU time */
@@ -312,22 +313,26 @@ typedef struct {
   Arena arena;
 } TrackResult;
 
+/* track_solve's information code (positive, not a failure): every solve ended without converging;
+ * the result holds the better attempt. */
+enum { TRACK_NOT_CONVERGED = 2 };
+
 /* Builds, solves (both guesses as spec->solver.guesses says) and post-processes. Returns 0 when a
- * solve converged (res->status = NLP_CONVERGED or acceptable), 2 when none did (res holds
- * the better attempt and message names IPOPT's status and the largest violation), < 0 on
- * bad input (err says). */
-int track_solve(const TrackSpec *s, TrackResult *res, char *err, size_t errlen);
+ * solve converged (res->status = NLP_CONVERGED or acceptable), TRACK_NOT_CONVERGED when none did
+ * (res holds the better attempt and message names IPOPT's status and the largest violation), or a
+ * negative HL_ERR_* code on bad input (err says). */
+int track_solve(const TrackSpec *s, TrackResult *res, HlError *err);
 void track_result_free(TrackResult *r);
 /* Builds s's NLP as track_solve does and evaluates its objective at npts points drawn uniformly
  * inside the variable bounds (reproducible from seed; an unbounded side is taken 1 from the
  * other, or [-1, 1]). For tests and diagnostics. obj: size npts. Returns 0 or < 0 (err). */
-int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, char *err, size_t errlen);
+int track_objective_sample(const TrackSpec *s, int npts, unsigned seed, double *obj, HlError *err);
 
 /* The transcribed problem that track_solve solves, for inspection (derivative checks,
  * benchmarks): its OCP (and through ocp_nlp the NLP), the guesses, and where its path blocks
  * sit. */
 typedef struct TrackProblem TrackProblem;
-int track_problem_new(const TrackSpec *s, TrackProblem **out, char *err, size_t errlen);
+int track_problem_new(const TrackSpec *s, TrackProblem **out, HlError *err);
 TrackProblem *track_problem_free(TrackProblem *P); /* takes NULL, returns NULL */
 OcpProblem *track_problem_ocp(TrackProblem *P);
 /* guess 0 data-informed, 1 zero: the scaled NLP variable vector z (size nlp_n). Returns 0. */

@@ -64,13 +64,11 @@ typedef struct {
 /* Compiles problem p's cost terms. Every term must be a sum of products of constants with
  * integral(...) (the only kind of term the transcription integrates). out has room for
  * p->ncosts terms; returns the number written, or < 0 with err = "file:line:col: ...". */
-int track_expr_cost(const HlProblem *p, const TrackExprVars *v, TrackExprTerm *out, char *err,
-                    size_t errlen);
+int track_expr_cost(const HlProblem *p, const TrackExprVars *v, TrackExprTerm *out, HlError *err);
 /* Compiles problem p's constraints (an ==, <= or >= whose sides are point expressions).
  * out has room for p->nconstraints; returns the number written or < 0 (err). */
-int track_expr_path(const HlProblem *p, const TrackExprVars *v, TrackExprPath *out, char *err,
-                    size_t errlen);
+int track_expr_path(const HlProblem *p, const TrackExprVars *v, TrackExprPath *out, HlError *err);
 /* One expression (no integral) at the point; for tests and for the analyses. Returns 0 or < 0. */
-int track_expr_eval(const HlExpr *e, const TrackExprVars *v, Sx *out, char *err, size_t errlen);
+int track_expr_eval(const HlExpr *e, const TrackExprVars *v, Sx *out, HlError *err);
 
 #endif

@@ -72,8 +72,8 @@ static void check_level(double level, double freq, double tc) {
   h.level = level, h.freq = freq, h.contact = tc, h.dt = 0.001;
   h.td0 = 0.1, h.duration = 0.1 + 2 / freq;
   DataTable *K = NULL, *G = NULL;
-  char err[256];
-  assert_int_equal(synth_template(m, &h, &K, &G, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(synth_template(m, &h, &K, &G, &err), 0);
   double T = 1 / freq, ge = level * 9.81, bw = h.mass * 9.81;
   const double *fy = data_table_col(G, (size_t)col(G, "ground_force_vy"));
   const double *sup = data_table_col(G, (size_t)col(G, "bwss_force_vy"));
@@ -114,7 +114,7 @@ static void check_level(double level, double freq, double tc) {
    * flat foot has sunk (F / k)^(2/3) with F the template force there; the pelvis is unchanged */
   assert_true(fabs(contact_hertz_coeff(1e6, 0.02) - 4.0 / 3 * 5000 * 10) < 1e-9); /* k = 1e4 / 2, sqrt(0.02 k) = 10 */
   h.ground_k = 6 * contact_hertz_coeff(1e6, 0.02);
-  assert_int_equal(synth_template(m, &h, &K, &G, err, sizeof err), 0);
+  assert_int_equal(synth_template(m, &h, &K, &G, &err), 0);
   double sink = pow(data_table_col(G, (size_t)col(G, "ground_force_vy"))[rm] / h.ground_k, 2.0 / 3.0);
   foot_at(m, K, rm, h1, t1);
   print_message("sink at mid-stance %.2f mm (%.0f N)\n", 1000 * sink, data_table_col(G, (size_t)col(G, "ground_force_vy"))[rm]);
@@ -123,8 +123,8 @@ static void check_level(double level, double freq, double tc) {
   data_table_free(K);
   data_table_free(G);
   h.ground_k = -1;
-  assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "ground stiffness"));
+  assert_true(synth_template(m, &h, &K, &G, &err) < 0);
+  assert_non_null(strstr(err.msg, "ground stiffness"));
   osim_free(m);
 }
 
@@ -150,21 +150,21 @@ static void test_bad_inputs(void **st) {
   synth_hop_defaults(&h);
   h.duration = 1;
   DataTable *K = NULL, *G = NULL;
-  char err[256] = "";
+  HlError err = {0};
   h.contact = 0.6; /* longer than the cycle */
-  assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "contact time"));
+  assert_true(synth_template(m, &h, &K, &G, &err) < 0);
+  assert_non_null(strstr(err.msg, "contact time"));
   assert_null(K);
   synth_hop_defaults(&h);
   h.duration = 1, h.level = 0;
-  assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "gravity level"));
+  assert_true(synth_template(m, &h, &K, &G, &err) < 0);
+  assert_non_null(strstr(err.msg, "gravity level"));
   synth_hop_defaults(&h);
   h.duration = 1, h.freq = NAN;
-  assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
+  assert_true(synth_template(m, &h, &K, &G, &err) < 0);
   synth_hop_defaults(&h);
   h.duration = 1, h.crouch = NAN;
-  assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
+  assert_true(synth_template(m, &h, &K, &G, &err) < 0);
   osim_free(m);
   /* a model without the heel marker */
   static const char doc[] =
@@ -175,17 +175,17 @@ static void test_bad_inputs(void **st) {
   if (osim_read_memory(doc, sizeof doc - 1, "tiny.osim", &m, &oe) == 0) {
     synth_hop_defaults(&h);
     h.duration = 1;
-    assert_true(synth_template(m, &h, &K, &G, err, sizeof err) < 0);
+    assert_true(synth_template(m, &h, &K, &G, &err) < 0);
     osim_free(m);
   }
 }
 
 /* synth_solve into a fresh temporary directory (dir: a mkdtemp template), which must succeed */
 static void solve_in_tmp(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o, char *dir, TrackResult *r,
-                         int *muscle, char *err, size_t errlen) {
+                         int *muscle, HlError *err) {
   assert_non_null(mkdtemp(dir));
-  int rc = synth_solve(m, h, o, dir, "hop", r, muscle, err, errlen);
-  if (rc) print_message("%s %s\n", err, r->message);
+  int rc = synth_solve(m, h, o, dir, "hop", r, muscle, err);
+  if (rc) print_message("%s %s\n", err->msg, r->message);
   assert_int_equal(rc, 0);
 }
 
@@ -209,10 +209,11 @@ static void test_periodic_hop(void **st) {
   SynthSolveOptions o;
   synth_solve_defaults(&o);
   o.N = 16, o.n_samples = 300, o.contact = 0, o.s_rot = 10 * M_PI / 180, o.s_grf_v = 0, o.acc_weight = 1000, o.max_iter = 500;
-  char dir[] = "/tmp/hl_synth_XXXXXX", err[1024] = "";
+  char dir[] = "/tmp/hl_synth_XXXXXX";
+  HlError err = {0};
   TrackResult r;
   int muscle[64];
-  solve_in_tmp(m, &h, &o, dir, &r, muscle, err, sizeof err);
+  solve_in_tmp(m, &h, &o, dir, &r, muscle, &err);
   double T = 1 / h.freq, bw = h.mass * h.g0, step = T / r.nt;
   assert_int_equal(r.nt, 16);
   assert_true(fabs(r.t[r.nt - 1] + step - T) < 1e-9); /* exactly one period */
@@ -231,7 +232,7 @@ static void test_periodic_hop(void **st) {
   synth_noise_defaults(&nz);
   nz.angle = nz.translation = nz.force = nz.cop = nz.moment = 0, nz.dt = 0.002;
   SynthRecord rec = {0.17, 1, 0.2};
-  assert_int_equal(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", err, sizeof err), 0);
+  assert_int_equal(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", &err), 0);
   char path[256];
   snprintf(path, sizeof path, "%s/hop.mot", dir);
   DataTable *K = NULL, *G = NULL, *Tr = NULL;
@@ -297,7 +298,7 @@ static void test_periodic_hop(void **st) {
   assert_true(kt >= 0);
   for (int lab = 1; lab >= 0; lab--) {
     nz.lab_id = lab;
-    assert_int_equal(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", err, sizeof err), 0);
+    assert_int_equal(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", &err), 0);
     DataTable *I = NULL;
     snprintf(path, sizeof path, "%s/hop_id.sto", dir);
     assert_int_equal(data_table_read(path, NULL, &I, &de), 0);
@@ -326,20 +327,20 @@ static void test_periodic_hop(void **st) {
   /* bad input: tiling a solution that is not periodic; no GRF term without periodicity */
   double save = r.x0_periodic_err;
   r.x0_periodic_err = NAN;
-  assert_true(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "bad", err, sizeof err) < 0);
-  assert_non_null(strstr(err, "needs a periodic solution"));
+  assert_true(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "bad", &err) < 0);
+  assert_non_null(strstr(err.msg, "needs a periodic solution"));
   r.x0_periodic_err = save;
   rec.cycles = 0;
-  assert_true(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "bad", err, sizeof err) < 0);
-  assert_non_null(strstr(err, "cycles 0"));
+  assert_true(synth_write(m, &h, &r, muscle, &nz, &rec, dir, "bad", &err) < 0);
+  assert_non_null(strstr(err.msg, "cycles 0"));
   track_result_free(&r);
   o.periodic = 0, o.s_grf_v = 0;
-  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "needs the periodic problem"));
+  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, &err) < 0);
+  assert_non_null(strstr(err.msg, "needs the periodic problem"));
   track_result_free(&r);
   o.periodic = 2;
-  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "periodic = 2"));
+  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, &err) < 0);
+  assert_non_null(strstr(err.msg, "periodic = 2"));
   track_result_free(&r);
   remove_dir(dir);
   osim_free(m);
@@ -360,10 +361,11 @@ static void test_contact_hop(void **st) {
   synth_solve_defaults(&o);
   o.N = 20, o.n_samples = 300, o.contact = 1, o.s_rot = 10 * M_PI / 180, o.s_grf_v = 50, o.max_iter = 1000;
   o.flight_clearance = 0.005, o.flight_margin = 1;
-  char dir[] = "/tmp/hl_synth_XXXXXX", err[1024] = "";
+  char dir[] = "/tmp/hl_synth_XXXXXX";
+  HlError err = {0};
   TrackResult r;
   int muscle[64];
-  solve_in_tmp(m, &h, &o, dir, &r, muscle, err, sizeof err);
+  solve_in_tmp(m, &h, &o, dir, &r, muscle, &err);
   assert_true(r.nspheres >= 2 && r.grf_spheres);
   double T = 1 / h.freq, bw = h.mass * h.g0, step = T / r.nt, td0 = synth_cycle_touchdown(&h);
   print_message("periodicity %.3g, %d iterations\n", r.x0_periodic_err, r.iters[0]);
@@ -384,8 +386,8 @@ static void test_contact_hop(void **st) {
   assert_true(peak > h.level * bw && peak < 4 * h.level * bw);
   track_result_free(&r);
   o.flight_margin = -1; /* a bad margin is refused */
-  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "flight_margin -1"));
+  assert_true(synth_solve(m, &h, &o, dir, "bad", &r, muscle, &err) < 0);
+  assert_non_null(strstr(err.msg, "flight_margin -1"));
   track_result_free(&r);
   remove_dir(dir);
   osim_free(m);

@@ -53,8 +53,8 @@ static int coord_is_trans(const OsimModel *m, int c) { return m->coords[c].motio
 static void test_defaults(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   assert_int_equal(s.role[coord(f->m, "pelvis_tx")], TRACK_UNACTUATED);
   assert_int_equal(s.role[coord(f->m, "pelvis_tilt")], TRACK_UNACTUATED);
   assert_int_equal(s.role[coord(f->m, "knee_angle_r")], TRACK_MUSCLE);
@@ -110,12 +110,12 @@ static void check_builtin_terms(const TrackResult *r) {
 static void test_torque_driven(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 6;
   TrackResult r;
-  int rc = track_solve(&s, &r, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
+  int rc = track_solve(&s, &r, &err);
+  if (rc) print_message("%s %s\n", err.msg, r.message);
   assert_int_equal(rc, 0);
   assert_int_equal(r.nmuscles, 0);
   assert_int_equal(r.nt, 6);
@@ -143,17 +143,17 @@ static void test_torque_driven(void **state) {
 static void test_muscle_driven(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 5, s.solver.guesses = TRACK_GUESS_DATA;
-  assert_int_equal(track_spec_add_muscles(&s, 400, err, sizeof err), 0);
+  assert_int_equal(track_spec_add_muscles(&s, 400, &err), 0);
   assert_int_equal(s.muscles.n, 18);
   double sum = 0;
   for (int j = 0; j < s.muscles.n; j++) sum += s.muscles.effort_w[j];
   assert_true(fabs(sum - 100) < 1e-9);
   TrackResult r;
-  int rc = track_solve(&s, &r, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
+  int rc = track_solve(&s, &r, &err);
+  if (rc) print_message("%s %s\n", err.msg, r.message);
   assert_int_equal(rc, 0);
   assert_int_equal(r.nmuscles, 18);
   check_consistent(&r, f->m);
@@ -180,14 +180,14 @@ static void test_muscle_driven(void **state) {
 static void test_strength_by_volume(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
+  HlError err = {0};
   /* case 01's gait10dof18musc names (hamstrings_r, vasti_r, ...) have no volume fraction */
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.80;
-  assert_int_equal(track_spec_add_muscles(&s, 100, err, sizeof err), 0);
-  assert_true(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "hamstrings_r"));
-  assert_non_null(strstr(err, "Handsfield"));
+  assert_int_equal(track_spec_add_muscles(&s, 100, &err), 0);
+  assert_true(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, &err) < 0);
+  assert_non_null(strstr(err.msg, "hamstrings_r"));
+  assert_non_null(strstr(err.msg, "Handsfield"));
   track_spec_free(&s);
   /* the bundled hopper (Rajagopal names, one model muscle per volume group) on a committed hop */
   OsimModel *m = NULL;
@@ -201,15 +201,15 @@ static void test_strength_by_volume(void **state) {
   DataTrial *tr = NULL;
   HlError de;
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
-  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
-  assert_int_equal(track_spec_add_muscles(&s, 100, err, sizeof err), 0);
+  assert_int_equal(track_spec_defaults(&s, m, tr, &err), 0);
+  assert_int_equal(track_spec_add_muscles(&s, 100, &err), 0);
   assert_int_equal(s.muscles.n, 15);
   double w[15], fg[15];
   for (int j = 0; j < 15; j++) w[j] = s.muscles.effort_w[j], fg[j] = s.muscles.mp[j].f_max;
-  assert_true(track_spec_strength_by_volume(&s, 0, 79.9, 60e4, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "height"));
+  assert_true(track_spec_strength_by_volume(&s, 0, 79.9, 60e4, &err) < 0);
+  assert_non_null(strstr(err.msg, "height"));
   for (int j = 0; j < 15; j++) assert_true(s.muscles.mp[j].f_max == fg[j]); /* untouched on error */
-  assert_int_equal(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, err, sizeof err), 0);
+  assert_int_equal(track_spec_strength_by_volume(&s, 1.82, 79.9, 60e4, &err), 0);
   double v_tot = 47 * 1.82 * 79.9 + 1285; /* cm^3 (F section 7): 8119.646 */
   for (int j = 0; j < 15; j++) {
     const char *nm = m->muscles[s.muscles.index[j]].name;
@@ -242,8 +242,8 @@ static void test_reference_id(void **state) {
   HlError de;
   assert_int_equal(data_trial_load(&ds, &tr, &de), 0);
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, tr, &err), 0);
   assert_int_equal(s.ngrf, 2);
   s.gravity = -f->m->gravity[1]; /* OpenSim's ID uses the model's 9.80665 */
   DataTable *ref = NULL;
@@ -252,7 +252,7 @@ static void test_reference_id(void **state) {
   int n = f->m->ncoords;
   double *tau = calloc(nt * (size_t)n, sizeof *tau);
   assert_non_null(tau);
-  assert_int_equal(track_reference_id(&s, nt, ref->time, tau, err, sizeof err), 0);
+  assert_int_equal(track_reference_id(&s, nt, ref->time, tau, &err), 0);
   double worst = 0;
   for (int c = 0; c < n; c++) {
     char nm[128];
@@ -270,8 +270,8 @@ static void test_reference_id(void **state) {
   assert_true(worst < 1e-8); /* OpenSim's file has 8 decimals */
   /* an unknown GRF column is an error naming it */
   s.grf[0].force_id = "nowhere_v";
-  assert_true(track_reference_id(&s, nt, ref->time, tau, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "nowhere_vx"));
+  assert_true(track_reference_id(&s, nt, ref->time, tau, &err) < 0);
+  assert_non_null(strstr(err.msg, "nowhere_vx"));
   free(tau);
   data_table_free(ref);
   track_spec_free(&s);
@@ -283,19 +283,19 @@ static void test_reference_id(void **state) {
 static void test_radau_terms(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.guesses = TRACK_GUESS_DATA, s.solver.quadrature = OCP_QUAD_RADAU;
   TrackResult r;
-  int rc = track_solve(&s, &r, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
+  int rc = track_solve(&s, &r, &err);
+  if (rc) print_message("%s %s\n", err.msg, r.message);
   assert_int_equal(rc, 0);
   check_consistent(&r, f->m);
   check_builtin_terms(&r);
   track_result_free(&r);
   s.solver.quadrature = 7;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "quadrature 7"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "quadrature 7"));
   track_result_free(&r);
   track_spec_free(&s);
 }
@@ -303,11 +303,11 @@ static void test_radau_terms(void **state) {
 static void test_failure_reported(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.max_iter = 1, s.solver.guesses = TRACK_GUESS_ZERO;
   TrackResult r;
-  assert_int_equal(track_solve(&s, &r, err, sizeof err), 2);
+  assert_int_equal(track_solve(&s, &r, &err), 2);
   assert_int_equal(r.status, NLP_MAX_ITER);
   assert_non_null(strstr(r.message, "not converged"));
   assert_non_null(strstr(r.message, "iteration limit"));
@@ -320,19 +320,19 @@ static void test_failure_reported(void **state) {
 static void test_bad_input(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
+  HlError err = {0};
   TrackResult r;
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.1, s.t1 = 0.3; /* before the crop window */
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "outside the trial"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "outside the trial"));
   track_result_free(&r);
   s.t0 = 0.6, s.t1 = 0.7, s.solver.N = 0;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "N = 0"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "N = 0"));
   track_result_free(&r);
   track_spec_free(&s);
-  assert_true(track_spec_defaults(&s, NULL, f->tr, err, sizeof err) < 0);
+  assert_true(track_spec_defaults(&s, NULL, f->tr, &err) < 0);
 }
 
 /* Periodicity: x(t1) = x(t0) for every state but the free forward translation, on a walking
@@ -340,26 +340,26 @@ static void test_bad_input(void **state) {
 static void test_periodic(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
+  HlError err = {0};
   TrackResult r;
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 6, s.solver.guesses = TRACK_GUESS_DATA;
   int ptx = coord(f->m, "pelvis_tx"), n = f->m->ncoords;
   /* a free coordinate without periodicity is an inconsistent spec */
   s.periodicity.free[ptx] = 1;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "'pelvis_tx' is marked periodic_free but the problem is not periodic"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "'pelvis_tx' is marked periodic_free but the problem is not periodic"));
   track_result_free(&r);
   s.periodicity.on = 1;
   TrackProblem *P = NULL;
-  assert_int_equal(track_problem_new(&s, &P, err, sizeof err), 0);
+  assert_int_equal(track_problem_new(&s, &P, &err), 0);
   int cnt, row = track_problem_rows(P, "periodic", 0, &cnt);
   int nx = ocp_nx(track_problem_ocp(P));
   assert_int_equal(cnt, nx - 1); /* every state but pelvis_tx's value */
   assert_int_equal(row + cnt, nlp_m(ocp_nlp(track_problem_ocp(P)))); /* after every interval's rows */
   track_problem_free(P);
-  int rc = track_solve(&s, &r, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
+  int rc = track_solve(&s, &r, &err);
+  if (rc) print_message("%s %s\n", err.msg, r.message);
   assert_int_equal(rc, 0);
   assert_int_equal(r.nx, nx);
   print_message("periodicity error %.3g, pelvis_tx %.4f -> %.4f m\n", r.x0_periodic_err, r.x_start[ptx], r.x_end[ptx]);
@@ -377,7 +377,7 @@ static void test_periodic(void **state) {
   track_result_free(&r);
   /* without periodicity the ends differ */
   s.periodicity.on = 0, s.periodicity.free[ptx] = 0;
-  assert_int_equal(track_solve(&s, &r, err, sizeof err), 0);
+  assert_int_equal(track_solve(&s, &r, &err), 0);
   assert_true(isnan(r.x0_periodic_err));
   assert_true(fabs(r.x_end[knee] - r.x_start[knee]) > 0.05);
   track_result_free(&r);
@@ -387,14 +387,14 @@ static void test_periodic(void **state) {
 static void test_from_plan(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   const char *gs[] = {"zero"};
   HlProblem P = {.name = "tracking", .mesh = 20, .degree = 2, .scheme = "radau", .guesses = gs, .nguesses = 1,
                  .tol = 1e-6, .max_iter = 300};
   HlCondition C = {.name = "0.17 g", .gravity = 9.81 * 0.17};
   HlPlan p = {.file = "x.study", .problems = &P, .nproblems = 1, .conditions = &C, .nconditions = 1};
-  assert_int_equal(track_spec_from_plan(&s, &p, 0, 0, err, sizeof err), 0);
+  assert_int_equal(track_spec_from_plan(&s, &p, 0, 0, &err), 0);
   assert_int_equal(s.solver.N, 20);
   assert_int_equal(s.solver.degree, 2);
   assert_int_equal(s.solver.guesses, 2);
@@ -402,9 +402,9 @@ static void test_from_plan(void **state) {
   assert_int_equal(s.solver.max_iter, 300);
   assert_true(fabs(s.gravity - 9.81 * 0.17) < 1e-12);
   P.scheme = "trapezoid";
-  assert_true(track_spec_from_plan(&s, &p, 0, 0, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "trapezoid"));
-  assert_true(track_spec_from_plan(&s, &p, 3, 0, err, sizeof err) < 0);
+  assert_true(track_spec_from_plan(&s, &p, 0, 0, &err) < 0);
+  assert_non_null(strstr(err.msg, "trapezoid"));
+  assert_true(track_spec_from_plan(&s, &p, 3, 0, &err) < 0);
   track_spec_free(&s);
 }
 

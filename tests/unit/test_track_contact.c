@@ -45,8 +45,8 @@ static int teardown(void **state) {
 static void test_spheres_from_markers(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, &f->stand, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, &f->stand, &err), 0);
   assert_int_equal(s.grf_mode, TRACK_GRF_CONTACT);
   assert_int_equal(s.contact.nspheres, 6);
   assert_int_equal(s.ngrf, 1);
@@ -59,7 +59,7 @@ static void test_spheres_from_markers(void **state) {
     assert_int_equal(s.contact.sphere[i].mirror, -1);
   }
   /* the paper's layout on both feet: the left mirrors the right */
-  assert_int_equal(track_spec_foot_layout(&s, err, sizeof err), 12);
+  assert_int_equal(track_spec_foot_layout(&s, &err), 12);
   for (int i = 0; i < 6; i++) {
     assert_int_equal(s.contact.sphere[6 + i].mirror, i);
     assert_true(fabs(s.contact.sphere[6 + i].centre[2] + s.contact.sphere[i].centre[2]) < 1e-15);
@@ -72,12 +72,12 @@ static void test_spheres_from_markers(void **state) {
  * the support force; the ankle reaction on the foot balances GRF and foot weight. */
 static void stand(const OsimModel *m, const DataTrial *tr, double support_bw) {
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, m, tr, &err), 0);
   s.solver.N = 5, s.solver.guesses = TRACK_GUESS_DATA;
   TrackResult r;
-  int rc = track_solve(&s, &r, err, sizeof err);
-  if (rc) print_message("%s %s\n", err, r.message);
+  int rc = track_solve(&s, &r, &err);
+  if (rc) print_message("%s %s\n", err.msg, r.message);
   assert_int_equal(rc, 0);
   assert_int_equal(r.nspheres, 6);
   double bw = 9.81 * osim_total_mass(m), want = bw * (1 - support_bw), mean = 0;
@@ -125,11 +125,11 @@ static void test_stand_supported(void **state) {
 static void test_contact_jacobian_fd(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
-  assert_int_equal(track_spec_defaults(&s, f->m, &f->stand_sup, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, &f->stand_sup, &err), 0);
   s.solver.N = 3;
   TrackProblem *TP;
-  assert_int_equal(track_problem_new(&s, &TP, err, sizeof err), 0);
+  assert_int_equal(track_problem_new(&s, &TP, &err), 0);
   NlpProblem *P = ocp_nlp(track_problem_ocp(TP));
   int n = nlp_n(P), mrows = nlp_m(P), nnz = nlp_jac_nnz(P);
   double *z = test_calloc((size_t)n, sizeof(double)), *g1 = test_calloc((size_t)mrows, sizeof(double));
@@ -177,23 +177,23 @@ static void test_contact_jacobian_fd(void **state) {
 static void test_bad_contact_input(void **state) {
   Fix *f = *state;
   TrackSpec s;
-  char err[512];
+  HlError err = {0};
   TrackResult r;
-  assert_int_equal(track_spec_defaults(&s, f->m, &f->stand, err, sizeof err), 0);
+  assert_int_equal(track_spec_defaults(&s, f->m, &f->stand, &err), 0);
   s.solver.N = 2;
   s.contact.nspheres = 0;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "contact spheres"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "contact spheres"));
   s.contact.nspheres = 6, s.contact.sphere[2].mirror = 5, s.contact.sphere[5].mirror = 1;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "mirrors"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "mirrors"));
   s.contact.sphere[2].mirror = s.contact.sphere[5].mirror = -1;
   s.contact.sphere[3].radius = 0;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "radius"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "radius"));
   s.contact.sphere[3].radius = 0.02, s.contact.k = 1e8;
-  assert_true(track_solve(&s, &r, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "outside their bounds"));
+  assert_true(track_solve(&s, &r, &err) < 0);
+  assert_non_null(strstr(err.msg, "outside their bounds"));
   track_spec_free(&s);
 }
 

@@ -17,6 +17,14 @@
 #include "hypoload/track.h"
 #include "hypoload/track_expr.h"
 
+/* The error's first line as hl_error_format prints it: "file:line:col: error: message". */
+static const char *shown(const HlError *e) {
+  static char buf[2048];
+  hl_error_format(e, buf, sizeof buf);
+  buf[strcspn(buf, "\n")] = 0;
+  return buf;
+}
+
 enum { NC = 6, NM = 3, NG = 6, NR = 2, MAXS = 128 };
 
 /* coordinates: pelvis_tilt (pelvis), pelvis_tx (pelvis, m), hip_r, knee_r, lumbar (no moment
@@ -214,9 +222,9 @@ static void test_ops_and_sets(void **state) {
   LangStudy *s = load(ops_study);
   const HlProblem *p = problem(s, "p");
   TrackExprTerm t[64];
-  char err[512];
-  int n = track_expr_cost(p, &f->v, t, err, sizeof err);
-  if (n < 0) fail_msg("%s", err);
+  HlError err = {0};
+  int n = track_expr_cost(p, &f->v, t, &err);
+  if (n < 0) fail_msg("%s", err.msg);
   assert_int_equal(n, (int)p->ncosts);
 #define Q(i) V(f, f->q[i])
 #define QR(i) V(f, f->qr[i])
@@ -278,7 +286,7 @@ static void test_ops_and_sets(void **state) {
   assert_true(sx_is_const(h, &hv) && hv == 2);
   /* constraints: a constant side becomes the bound */
   TrackExprPath c[8];
-  assert_int_equal(track_expr_path(p, &f->v, c, err, sizeof err), 4);
+  assert_int_equal(track_expr_path(p, &f->v, c, &err), 4);
   assert_string_equal(c[0].name, "le");
   assert_true(sx_equal(c[0].g, f->q[3]) && isinf(c[0].lb) && c[0].lb < 0);
   close_to(c[0].ub, 120 * M_PI / 180, "le.ub");
@@ -290,7 +298,7 @@ static void test_ops_and_sets(void **state) {
   close_to(eval(f, c[3].g), Q(2) - (QR(2) - 10 * M_PI / 180), "both.g");
   /* one expression */
   Sx y;
-  assert_int_equal(track_expr_eval(p->costs[0].expr->args[0], &f->v, &y, err, sizeof err), 0);
+  assert_int_equal(track_expr_eval(p->costs[0].expr->args[0], &f->v, &y, &err), 0);
   close_to(eval(f, y), Q(2) + Q(3), "eval");
   lang_study_free(s);
   fix_free(f);
@@ -337,9 +345,9 @@ static void check_protocol(int ngrf) {
                                 "tendon_force_rates", "activation_rates", "reserves"};
   assert_int_equal(p->ncosts, 9);
   TrackExprTerm t[16];
-  char err[512];
-  int n = track_expr_cost(p, &f->v, t, err, sizeof err);
-  if (n < 0) fail_msg("%s", err);
+  HlError err = {0};
+  int n = track_expr_cost(p, &f->v, t, &err);
+  if (n < 0) fail_msg("%s", err.msg);
   assert_int_equal(n, 9);
   for (int i = 0; i < 9; i++) {
     assert_string_equal(t[i].name, names[i]);
@@ -375,9 +383,9 @@ static void test_changed_weight(void **state) {
                       "}\n");
   const HlProblem *p = problem(s, "mine");
   TrackExprTerm t[16];
-  char err[512];
-  int n = track_expr_cost(p, &f->v, t, err, sizeof err);
-  if (n < 0) fail_msg("%s", err);
+  HlError err = {0};
+  int n = track_expr_cost(p, &f->v, t, &err);
+  if (n < 0) fail_msg("%s", err.msg);
   assert_int_equal(n, 9);
   close_to(eval(f, term(t, n, "effort")->integrand), 3 * f63(f, "effort", 6), "effort x3");
   close_to(eval(f, term(t, n, "reserves")->integrand), f63(f, "reserves", 6) / 4, "reserves s_res 4");
@@ -420,24 +428,24 @@ static void test_track_cost(void **state) {
   OsimModel *m = NULL;
   DataTrial *tr = load_case01(&m);
   TrackSpec s;
-  char err[1024];
-  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, m, tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.70;
-  assert_int_equal(track_spec_add_muscles(&s, 200, err, sizeof err), 0);
+  assert_int_equal(track_spec_add_muscles(&s, 200, &err), 0);
   assert_true(s.muscles.n > 0);
   enum { NP = 3 };
   double builtin[NP], plan[3][NP];
   s.solver.N = 3;
-  if (track_objective_sample(&s, NP, 7, builtin, err, sizeof err)) fail_msg("%s", err);
+  if (track_objective_sample(&s, NP, 7, builtin, &err)) fail_msg("%s", err.msg);
   /* the protocol's terms compile to the built-in cost: equal at random points */
   const double w[3] = {1, 0, 3};
   for (int k = 0; k < 3; k++) {
     LangStudy *st = load_protocol(w[k], "");
-    if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, &err)) fail_msg("%s", err.msg);
     assert_int_equal(s.solver.N, 50);
     assert_non_null(s.problem);
     s.solver.N = 3;
-    if (track_objective_sample(&s, NP, 7, plan[k], err, sizeof err)) fail_msg("%s", err);
+    if (track_objective_sample(&s, NP, 7, plan[k], &err)) fail_msg("%s", err.msg);
     s.problem = NULL;
     lang_study_free(st);
   }
@@ -449,24 +457,24 @@ static void test_track_cost(void **state) {
     assert_true(fabs((plan[2][i] - plan[0][i]) - 2 * (plan[0][i] - plan[1][i])) <= 1e-9 * plan[2][i]);
   }
   /* a bound the builder fixes, an unknown field, a constraint */
-  const char *bad[][2] = {{"  bounds.tendon_force = [0, 4]", "t.study:4:25: problem 'tracking': bounds.tendon_force = [0, 4] (SI) is not supported: this version fixes it at [0, 5]"},
-                          {"  muscle.stiffness = 3", "t.study:4:22: problem 'tracking': unknown field 'muscle.stiffness' (the tracking problem reads mesh, degree"},
-                          {"  torque_actuator.delay = 35 N", "t.study:4:27: problem 'tracking': 'torque_actuator.delay' must be a time (e.g. 15 ms), but its unit is N"},
+  const char *bad[][2] = {{"  bounds.tendon_force = [0, 4]", "t.study:4:25: error: problem 'tracking': bounds.tendon_force = [0, 4] (SI) is not supported: this version fixes it at [0, 5]"},
+                          {"  muscle.stiffness = 3", "t.study:4:22: error: problem 'tracking': unknown field 'muscle.stiffness' (the tracking problem reads mesh, degree"},
+                          {"  torque_actuator.delay = 35 N", "t.study:4:27: error: problem 'tracking': 'torque_actuator.delay' must be a time (e.g. 15 ms), but its unit is N"},
                           {"  solver.linear_solver = \"ma27\"", "solver.linear_solver = \"ma27\" is not supported (expected mumps; the IPOPT build)"},
                           {"  bounds.reserve = [-50 N*m, 40 N*m]", "'bounds.reserve' must be symmetric, [-r, r] with r > 0, found [-50, 40] N*m"},
                           {"  model.knot_smoothing = -1 deg", "'model.knot_smoothing' must be 0 (OpenSim's splines exactly) or a positive width"},
                           {"  solver.hessian = \"bfgs\"", "solver.hessian = \"bfgs\" is not supported (expected exact|limited-memory"},
-                          {"  periodic = 1", "t.study:4:14: problem 'tracking': 'periodic' must be true or false, found a number"},
-                          {"  periodic_free = [\"pelvis_tx\"]", "t.study:4:19: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
-                          {"  periodic = false\n  periodic_free = [\"pelvis_tx\"]", "t.study:5:19: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
-                          {"  periodic = true\n  periodic_free = [\"pelvis_xx\"]", "t.study:5:19: problem 'tracking': periodic_free[0]: no coordinate 'pelvis_xx' in the model"},
+                          {"  periodic = 1", "t.study:4:14: error: problem 'tracking': 'periodic' must be true or false, found a number"},
+                          {"  periodic_free = [\"pelvis_tx\"]", "t.study:4:19: error: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
+                          {"  periodic = false\n  periodic_free = [\"pelvis_tx\"]", "t.study:5:19: error: problem 'tracking': 'periodic_free' needs 'periodic = true'"},
+                          {"  periodic = true\n  periodic_free = [\"pelvis_xx\"]", "t.study:5:19: error: problem 'tracking': periodic_free[0]: no coordinate 'pelvis_xx' in the model"},
                           {"  solver.limited_memory_max_history = 2.5", "'solver.limited_memory_max_history' must be a whole number in 1..100"},
                           {"  solver.limited_memory_max_history = 0", "'solver.limited_memory_max_history' must be a whole number in 1..100"}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     LangStudy *st = load_protocol(1, bad[i][0]);
-    err[0] = 0;
-    assert_true(track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err) < 0);
-    if (!strstr(err, bad[i][1])) fail_msg("got '%s'\nexpected '%s'", err, bad[i][1]);
+    hl_error_clear(&err);
+    assert_true(track_spec_from_plan(&s, lang_study_plan(st), 0, -1, &err) < 0);
+    if (!strstr(shown(&err), bad[i][1])) fail_msg("got '%s'\nexpected '%s'", shown(&err), bad[i][1]);
     lang_study_free(st);
   }
   s.periodicity.on = 0; /* the cases above may have set periodicity before failing */
@@ -474,7 +482,7 @@ static void test_track_cost(void **state) {
   /* periodicity with the forward translation left free */
   {
     LangStudy *sp = load_protocol(1, "  periodic = true\n  periodic_free = [\"pelvis_tx\"]");
-    if (track_spec_from_plan(&s, lang_study_plan(sp), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    if (track_spec_from_plan(&s, lang_study_plan(sp), 0, -1, &err)) fail_msg("%s", err.msg);
     assert_int_equal(s.periodicity.on, 1);
     for (int c = 0; c < m->ncoords; c++) assert_int_equal(s.periodicity.free[c], c == osim_find_coord(m, "pelvis_tx"));
     s.periodicity.on = 0, s.periodicity.free[osim_find_coord(m, "pelvis_tx")] = 0;
@@ -482,11 +490,11 @@ static void test_track_cost(void **state) {
   }
   /* a study may ask for the exact Hessian instead of the protocol's L-BFGS */
   LangStudy *se = load_protocol(1, "  solver.hessian = \"exact\"");
-  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, &err)) fail_msg("%s", err.msg);
   assert_true(s.solver.lbfgs == 0);
   lang_study_free(se);
   se = load_protocol(1, "  solver.limited_memory_max_history = 8");
-  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  if (track_spec_from_plan(&s, lang_study_plan(se), 0, -1, &err)) fail_msg("%s", err.msg);
   assert_true(s.solver.lbfgs_history == 8);
   s.solver.lbfgs_history = 0; /* track_spec_from_plan sets only the fields the study has */
   lang_study_free(se);
@@ -495,7 +503,7 @@ static void test_track_cost(void **state) {
                                    "  torque_actuator.activation_weight = 0.5\n  bounds.reserve = [-30 N*m, 30 N*m]\n"
                                    "  muscle.tendon_stiffness = 30\n  solver.print_level = 2\n  model.knot_smoothing = 0.5 deg\n"
                                    "  constraints.knee = q(\"knee_angle_r\") >= -60 deg");
-  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, &err)) fail_msg("%s", err.msg);
   assert_true(fabs(s.tau_act - 0.05) < 1e-15 && fabs(s.w_act - 0.5) < 1e-15 && fabs(s.res_bound - 30) < 1e-12);
   assert_true(fabs(s.tmax[osim_find_coord(m, "lumbar_extension")] - 200) < 1e-12 && s.solver.print_level == 2);
   assert_true(fabs(s.fn_smooth - 0.5 * M_PI / 180) < 1e-15);
@@ -509,45 +517,45 @@ static void test_track_cost(void **state) {
   assert_true(s.contact.consts.eps == 1e-5 && s.contact.consts.b_rate == 50 && s.contact.consts.b_depth == 300 && s.contact.consts.eps2 == 1e-16);
   s.solver.N = 3;
   double o[NP];
-  if (track_objective_sample(&s, NP, 7, o, err, sizeof err)) fail_msg("%s", err);
+  if (track_objective_sample(&s, NP, 7, o, &err)) fail_msg("%s", err.msg);
   for (int i = 0; i < NP; i++) assert_true(fabs(o[i] - plan[0][i]) > 1e-9 * o[i]); /* w_act changed */
   lang_study_free(st);
   /* contact constants of a study; the radius reaches the spheres of the paper's layout */
   {
     TrackSpec s2;
-    assert_int_equal(track_spec_defaults(&s2, m, tr, err, sizeof err), 0);
-    assert_true(track_spec_foot_layout(&s2, err, sizeof err) > 0);
+    assert_int_equal(track_spec_defaults(&s2, m, tr, &err), 0);
+    assert_true(track_spec_foot_layout(&s2, &err) > 0);
     s2.t0 = 0.60, s2.t1 = 0.70, s2.solver.N = 2;
     /* with contact spheres (u_GRF = sum of the sphere forces) the protocol's cost is still the built-in one */
     double oc[2][NP];
-    if (track_objective_sample(&s2, NP, 3, oc[0], err, sizeof err)) fail_msg("%s", err);
+    if (track_objective_sample(&s2, NP, 3, oc[0], &err)) fail_msg("%s", err.msg);
     LangStudy *st2 = load_protocol(1, "");
-    if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, &err)) fail_msg("%s", err.msg);
     s2.solver.N = 2;
-    if (track_objective_sample(&s2, NP, 3, oc[1], err, sizeof err)) fail_msg("%s", err);
+    if (track_objective_sample(&s2, NP, 3, oc[1], &err)) fail_msg("%s", err.msg);
     for (int i = 0; i < NP; i++) close_to(oc[1][i], oc[0][i], "contact: protocol cost vs built-in cost");
     lang_study_free(st2);
     st2 = load_protocol(1, "  contact.radius = 30 mm\n  contact.stiffness = 2e6 N/m^2\n  bounds.sphere_offset = 1 cm");
-    if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err)) fail_msg("%s", err);
+    if (track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, &err)) fail_msg("%s", err.msg);
     for (int i = 0; i < s2.contact.nspheres; i++) assert_true(fabs(s2.contact.sphere[i].radius - 0.03) < 1e-15);
     assert_true(s2.contact.k == 2e6 && fabs(s2.contact.centre_bound - 0.01) < 1e-15);
     lang_study_free(st2);
     st2 = load_protocol(1, "  contact.spheres = [{body = \"toes\", x = 0 m, y = 0 m, z = 0 m}]");
-    assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err) < 0);
-    assert_non_null(strstr(err, "contact.spheres: 1 spheres given; this version builds the paper's 6 per foot"));
+    assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, &err) < 0);
+    assert_non_null(strstr(err.msg, "contact.spheres: 1 spheres given; this version builds the paper's 6 per foot"));
     lang_study_free(st2);
     st2 = load_protocol(1, "  contact.velocity_switch = 50 m/s");
-    assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, err, sizeof err) < 0);
-    assert_non_null(strstr(err, "'contact.velocity_switch' must be s/m (e.g. 2 s/m), but its unit is m/s"));
+    assert_true(track_spec_from_plan(&s2, lang_study_plan(st2), 0, -1, &err) < 0);
+    assert_non_null(strstr(err.msg, "'contact.velocity_switch' must be s/m (e.g. 2 s/m), but its unit is m/s"));
     lang_study_free(st2);
     track_spec_free(&s2);
   }
   /* a term naming a muscle the model lacks fails the build with the study's place */
   st = load_protocol(1, "  cost.extra = integral(activation(\"vaslat_r\"))");
-  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, &err)) fail_msg("%s", err.msg);
   s.solver.N = 3;
-  assert_true(track_objective_sample(&s, 1, 7, o, err, sizeof err) < 0);
-  if (!strstr(err, "t.study:4:25: cost.extra: activation(\"vaslat_r\"): unknown muscle 'vaslat_r'")) fail_msg("got '%s'", err);
+  assert_true(track_objective_sample(&s, 1, 7, o, &err) < 0);
+  if (!strstr(shown(&err), "t.study:4:25: error: cost.extra: activation(\"vaslat_r\"): unknown muscle 'vaslat_r'")) fail_msg("got '%s'", shown(&err));
   lang_study_free(st);
   track_spec_free(&s);
   data_trial_free(tr);
@@ -561,16 +569,16 @@ static void test_track_constraint_solve(void **state) {
   OsimModel *m = NULL;
   DataTrial *tr = load_case01(&m);
   TrackSpec s;
-  char err[1024];
-  assert_int_equal(track_spec_defaults(&s, m, tr, err, sizeof err), 0);
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, m, tr, &err), 0);
   /* with a term of weight 0 that would cost something: rotations tracked again, at weight 0 */
   LangStudy *st = load_protocol(1, "  constraints.knee = q(\"knee_angle_r\") <= q_ref(\"knee_angle_r\") - 5 deg\n"
                                    "  cost.rot_zero = 0 * integral(sum(c in rotations: ((q(c) - q_ref(c)) / paper.s_rot)^2))");
-  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, err, sizeof err)) fail_msg("%s", err);
+  if (track_spec_from_plan(&s, lang_study_plan(st), 0, -1, &err)) fail_msg("%s", err.msg);
   s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.guesses = TRACK_GUESS_DATA;
   TrackResult r;
-  int rc = track_solve(&s, &r, err, sizeof err);
-  if (rc) fail_msg("%s %s", err, r.message);
+  int rc = track_solve(&s, &r, &err);
+  if (rc) fail_msg("%s %s", err.msg, r.message);
   int knee = osim_find_coord(m, "knee_angle_r");
   assert_int_equal(r.nt, r.N); /* the mesh points, where the constraint holds */
   for (int k = 0; k < r.nt; k++) {
@@ -611,25 +619,25 @@ static void expect_err(const char *body, int constraint, const char *want) {
   const HlProblem *p = problem(s, "p");
   TrackExprTerm t[4];
   TrackExprPath c[4];
-  char err[512] = "";
-  int rc = constraint ? track_expr_path(p, &f->v, c, err, sizeof err) : track_expr_cost(p, &f->v, t, err, sizeof err);
-  if (rc >= 0 || !strstr(err, want)) fail_msg("for %s\n  got rc %d '%s'\n  expected '%s'", body, rc, err, want);
+  HlError err = {0};
+  int rc = constraint ? track_expr_path(p, &f->v, c, &err) : track_expr_cost(p, &f->v, t, &err);
+  if (rc >= 0 || !strstr(shown(&err), want)) fail_msg("for %s\n  got rc %d '%s'\n  expected '%s'", body, rc, shown(&err), want);
   lang_study_free(s);
   fix_free(f);
 }
 
 static void test_errors(void **state) {
   (void)state;
-  expect_err("cost.x = integral(q(\"nope\")^2)", 0, "t.study:4:21: cost.x: q(\"nope\"): unknown coordinate 'nope' (the model has 6 coordinates)");
-  expect_err("cost.x = integral(activation(\"vaslat_r\"))", 0, "t.study:4:21: cost.x: activation(\"vaslat_r\"): unknown muscle 'vaslat_r'");
-  expect_err("cost.x = integral(grf(4) / 1 N)", 0, "t.study:4:21: cost.x: grf(4): this problem has 3 ground reaction components (expected 0..2)");
+  expect_err("cost.x = integral(q(\"nope\")^2)", 0, "t.study:4:21: error: cost.x: q(\"nope\"): unknown coordinate 'nope' (the model has 6 coordinates)");
+  expect_err("cost.x = integral(activation(\"vaslat_r\"))", 0, "t.study:4:21: error: cost.x: activation(\"vaslat_r\"): unknown muscle 'vaslat_r'");
+  expect_err("cost.x = integral(grf(4) / 1 N)", 0, "t.study:4:21: error: cost.x: grf(4): this problem has 3 ground reaction components (expected 0..2)");
   expect_err("cost.x = integral(reserve(5) / 1 N*m)", 0, "reserve(5): this problem has 2 reserve actuators (expected 0..1)");
-  expect_err("cost.x = integral(q_ref(\"locked\"))", 0, "t.study:4:21: cost.x: q_ref of 'locked' is not available: the trial has no reference data for it");
+  expect_err("cost.x = integral(q_ref(\"locked\"))", 0, "t.study:4:21: error: cost.x: q_ref of 'locked' is not available: the trial has no reference data for it");
   expect_err("cost.x = integral(qdot_ref(\"hip_r\") * 1 s)", 0, "qdot_ref of 'hip_r' is not available");
   /* a missing quantity read by name inside a set sum is still an error */
   expect_err("cost.x = integral(sum(m in muscles: activation(m) * q_ref(\"locked\")))", 0, "q_ref of 'locked' is not available");
   expect_err("cost.x = q(\"hip_r\")^2 * 1 s", 0,
-             "t.study:4:25: cost.x: expected a constant times integral(...) (or a sum of such), found q(\"hip_r\")^2 * 1 s");
+             "t.study:4:25: error: cost.x: expected a constant times integral(...) (or a sum of such), found q(\"hip_r\")^2 * 1 s");
   expect_err("cost.x = 3", 0, "found the plain number 3; a constant term does not change the solution");
   expect_err("cost.x = q(\"hip_r\") * integral(q(\"knee_r\"))", 0, "the factor of an integral must be a constant (a weight)");
   expect_err("cost.x = integral(q(\"hip_r\")) + q(\"knee_r\") * 1 s", 0, "expected a constant times integral(...) (or a sum of such), found q(\"knee_r\") * 1 s");
@@ -648,20 +656,20 @@ static void test_errors_handmade(void **state) {
   (void)state;
   Fix *f = &F;
   fix_init(f, 3);
-  char err[256];
+  HlError err = {0};
   Sx y;
   HlExpr q = {.op = HL_EX_Q, .name = "hip_r", .index = -1, .loc = {"h.study", 2, 3}};
   HlExpr kin = {.op = HL_EX_CONST, .value = 2, .loc = {"h.study", 2, 9}};
   kin.dim.e[HL_DIM_M] = 1;
   const HlExpr *args[2] = {&q, &kin};
   HlExpr add = {.op = HL_EX_ADD, .nargs = 2, .args = args, .loc = {"h.study", 2, 5}};
-  assert_true(track_expr_eval(&add, &f->v, &y, err, sizeof err) < 0);
-  assert_string_equal(err, "h.study:2:5: cannot add plain and m");
+  assert_true(track_expr_eval(&add, &f->v, &y, &err) < 0);
+  assert_string_equal(shown(&err), "h.study:2:5: error: cannot add plain and m");
   HlExpr unbound = {.op = HL_EX_ACTIVATION, .var = 7, .var_name = "m", .index = -1, .loc = {"h.study", 3, 1}};
-  assert_true(track_expr_eval(&unbound, &f->v, &y, err, sizeof err) < 0);
-  assert_non_null(strstr(err, "h.study:3:1: activation(m): its set variable is not bound by an enclosing sum"));
+  assert_true(track_expr_eval(&unbound, &f->v, &y, &err) < 0);
+  assert_non_null(strstr(shown(&err), "h.study:3:1: error: activation(m): its set variable is not bound by an enclosing sum"));
   TrackExprVars nov = {0};
-  assert_true(track_expr_eval(&q, &nov, &y, err, sizeof err) < 0);
+  assert_true(track_expr_eval(&q, &nov, &y, &err) < 0);
   fix_free(f);
 }
 

@@ -91,20 +91,20 @@ int main(int argc, char **argv) {
       return 1;
     }
     TrackSpec s;
-    char err[1024];
+    HlError err = {0};
     /* the strength of the synthetic participant's subject and the default study's: by_volume
      * with the paper's 60 N/cm^2 for the paper's subject (1.82 m; the model's mass, 79.9 kg) */
-    if (track_spec_defaults(&s, m, tr, err, sizeof err) || track_spec_add_muscles(&s, samples, err, sizeof err) ||
-        track_spec_strength_by_volume(&s, 1.82, osim_total_mass(m), 60e4, err, sizeof err)) {
-      fprintf(stderr, "%s: %s\n", name, err);
+    if (track_spec_defaults(&s, m, tr, &err) || track_spec_add_muscles(&s, samples, &err) ||
+        track_spec_strength_by_volume(&s, 1.82, osim_total_mass(m), 60e4, &err)) {
+      fprintf(stderr, "%s: %s\n", name, err.msg);
       return 1;
     }
     s.solver.N = N, s.solver.guesses = TRACK_GUESS_DATA;
     if (control) s.grf_mode = TRACK_GRF_CONTROL, s.contact.nspheres = 0;
     TrackResult r;
-    int rc = track_solve(&s, &r, err, sizeof err);
+    int rc = track_solve(&s, &r, &err);
     if (rc < 0) {
-      fprintf(stderr, "%s: %s\n", name, err);
+      fprintf(stderr, "%s: %s\n", name, err.msg);
       return 3;
     }
     double a0 = tr->summary.analysis0, a1 = tr->summary.analysis1;

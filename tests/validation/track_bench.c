@@ -35,10 +35,10 @@ int main(int argc, char **argv) {
     return 1;
   }
   TrackSpec s;
-  char err[512];
+  HlError err = {0};
   double t0 = now();
-  if (track_spec_defaults(&s, m, &tr, err, sizeof err) || (muscles && track_spec_add_muscles(&s, 2000, err, sizeof err))) {
-    fprintf(stderr, "%s\n", err);
+  if (track_spec_defaults(&s, m, &tr, &err) || (muscles && track_spec_add_muscles(&s, 2000, &err))) {
+    fprintf(stderr, "%s\n", err.msg);
     return 1;
   }
   double t_fit = now() - t0;
@@ -59,10 +59,10 @@ int main(int argc, char **argv) {
   s.solver.ipopt_options = xo;
   TrackResult r;
   t0 = now();
-  int rc = track_solve(&s, &r, err, sizeof err);
+  int rc = track_solve(&s, &r, &err);
   double t_all = now() - t0;
   if (rc < 0) {
-    fprintf(stderr, "%s\n", err);
+    fprintf(stderr, "%s\n", err.msg);
     return 3;
   }
   printf("hopper2d bounce %.2f rad, T %.2f s, support %.2f BW, N = %d, %d muscles, %d spheres, codegen %d\n", bounce, T, sup, N,

@@ -40,14 +40,14 @@ int main(int argc, char **argv) {
   data_trial_summary_format(tr, buf, sizeof buf);
   printf("%s\n", buf);
   TrackSpec s;
-  char err[512];
-  if (track_spec_defaults(&s, m, tr, err, sizeof err)) {
-    fprintf(stderr, "%s\n", err);
+  HlError err = {0};
+  if (track_spec_defaults(&s, m, tr, &err)) {
+    fprintf(stderr, "%s\n", err.msg);
     return 1;
   }
   if (t1 > t0) s.t0 = t0, s.t1 = t1;
-  if (muscles && track_spec_add_muscles(&s, 2000, err, sizeof err)) {
-    fprintf(stderr, "%s\n", err);
+  if (muscles && track_spec_add_muscles(&s, 2000, &err)) {
+    fprintf(stderr, "%s\n", err.msg);
     return 1;
   }
   printf("muscles: %d", s.muscles.n);
@@ -61,9 +61,9 @@ int main(int argc, char **argv) {
   for (int c = 0; c < m->ncoords; c++) printf(" %s=%d", m->coords[c].name, s.role[c]);
   printf("\n");
   TrackResult r;
-  int rc = track_solve(&s, &r, err, sizeof err);
+  int rc = track_solve(&s, &r, &err);
   if (rc < 0) {
-    fprintf(stderr, "%s\n", err);
+    fprintf(stderr, "%s\n", err.msg);
     return 3;
   }
   printf("%s\n", r.message);
