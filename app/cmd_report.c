@@ -110,10 +110,10 @@ int cli_report(int argc, char **argv) {
     results_free(r);
     return CLI_INTERNAL_ERROR;
   }
-  char msg[1024];
-  st = track_run_report(r, &o, sto, out, msg, sizeof msg);
-  int rc = st == 0 ? CLI_OK : st == -2 ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
-  if (st < 0) fprintf(stderr, "hypoload report: %s\n", msg);
+  HlError err;
+  st = track_run_report(r, &o, sto, out, &err);
+  int rc = st == 0 ? CLI_OK : st == HL_ERR_NOMEM || st == HL_ERR_TOOL ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+  if (st < 0) fprintf(stderr, "hypoload report: %s\n", err.msg);
   if (rc == CLI_OK) {
     size_t failed = 0;
     for (size_t i = 0; i < r->njobs; i++) failed += r->jobs[i].status == RESULTS_JOB_FAILED;

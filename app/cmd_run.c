@@ -54,15 +54,16 @@ static int exit_code(int st) {
 /* DIR/results.json and DIR/report/ from the cached jobs. */
 static int publish(const HlPlan *p, const char *out) {
   Results *r = NULL;
-  char msg[1024], rep[4200];
-  int st = track_run_collect(p, out, &r, msg, sizeof msg);
-  if (st == 0 && msg[0]) fprintf(stderr, "hypoload run: note: %s\n", msg);
+  char rep[4200];
+  HlError err;
+  int st = track_run_collect(p, out, &r, &err);
+  if (st == 0 && err.msg[0]) fprintf(stderr, "hypoload run: note: %s\n", err.msg);
   snprintf(rep, sizeof rep, "%s/report", out);
-  if (st == 0) st = track_run_publish(r, out, rep, msg, sizeof msg);
+  if (st == 0) st = track_run_publish(r, out, rep, &err);
   results_free(r);
   if (st < 0) {
-    fprintf(stderr, "hypoload run: %s\n", msg);
-    return st == -2 ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    fprintf(stderr, "hypoload run: %s\n", err.msg);
+    return st == HL_ERR_NOMEM || st == HL_ERR_TOOL ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
   }
   printf("results: %s/results.json\nreport: %s/report.html\n", out, rep);
   return CLI_OK;

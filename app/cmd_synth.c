@@ -30,20 +30,44 @@ static double num_field(const HlPVal *rec, const char *path, double def) {
 }
 
 
-/* A user error at field `path` of problem pr ("file:line:col: problem 'name': ..."; the
- * problem's own place when the field's is unknown). Returns CLI_USER_ERROR. */
+/* Prints a user error the way the language's diagnostics look (hl_error_format: place, "error: ",
+ * message, the quoted line and a caret). Returns CLI_USER_ERROR. */
+static int user_error(const HlError *e) {
+  char buf[4096];
+  hl_error_format(e, buf, sizeof buf);
+  fputs(buf, stderr);
+  return CLI_USER_ERROR;
+}
+
+/* A user error at field `path` of problem pr ("problem 'name': ..." at the field's place, the
+ * problem's own when the field's is unknown). Returns CLI_USER_ERROR. */
 static int field_error(const HlPVal *pf, const char *path, const char *study, const HlProblem *pr, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
 static int field_error(const HlPVal *pf, const char *path, const char *study, const HlProblem *pr, const char *fmt, ...) {
   const HlLoc *l = plan_field_loc(pf, path);
-  fprintf(stderr, "%s:%d:%d: problem '%s': ", l ? l->file : study, l ? l->line : pr->loc.line, l ? l->col : pr->loc.col,
-          pr->name ? pr->name : "?");
+  HlLoc at = l ? *l : pr->loc;
+  if (!at.file || !*at.file) at.file = study;
+  HlError e;
   va_list ap;
   va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
+  hl_verror(&e, HL_ERR_INPUT, fmt, ap);
   va_end(ap);
-  fputc('\n', stderr);
-  return CLI_USER_ERROR;
+  hl_error_prefix(&e, "problem '%s': ", pr->name ? pr->name : "?");
+  hl_error_locate(&e, at);
+  return user_error(&e);
+}
+
+/* A true / false field of problem pr, read by the plan's field reader (def when absent). */
+static int bool_field(const HlProblem *pr, const char *study, const char *name, int *out) {
+  char block[300];
+  snprintf(block, sizeof block, "problem '%s'", pr->name ? pr->name : "?");
+  const PlanField f = {.name = name, .kind = PLAN_FIELD_BOOL, .dflt = *out, .out = out};
+  HlLoc at = pr->loc;
+  if (!at.file || !*at.file) at.file = study;
+  HlError e;
+  if (plan_read_fields(pr->fields, at, block, &f, 1, &e) == HL_OK) return 0;
+  if (!e.file[0]) hl_error_locate(&e, at);
+  return user_error(&e);
 }
 
 static void file_stem(const char *cond, char *out, size_t n) {
@@ -167,13 +191,15 @@ int cli_synth(int argc, char **argv) {
     if (only && strcmp(only, c->name)) continue;
     const HlPVal *hops = plan_field(c->fields, "hops");
     if (!hops || hops->kind != HL_PV_LIST || !hops->n) {
-      fprintf(stderr, "%s:%d:%d: condition '%s': expected a field hops = [{frequency = ..., contact = ...}, ...]\n", c->loc.file, c->loc.line, c->loc.col, c->name);
-      rc = CLI_USER_ERROR;
+      HlError e;
+      hl_error_at(&e, HL_ERR_INPUT, c->loc, "condition '%s': expected a field hops = [{frequency = ..., contact = ...}, ...]", c->name);
+      rc = user_error(&e);
       goto done;
     }
     if (c->problem < 0) {
-      fprintf(stderr, "%s:%d:%d: condition '%s' has no problem block\n", c->loc.file, c->loc.line, c->loc.col, c->name);
-      rc = CLI_USER_ERROR;
+      HlError e;
+      hl_error_at(&e, HL_ERR_INPUT, c->loc, "condition '%s' has no problem block", c->name);
+      rc = user_error(&e);
       goto done;
     }
     const HlProblem *pr = &p->problems[c->problem];
@@ -191,12 +217,7 @@ int cli_synth(int argc, char **argv) {
     so.flight_clearance = num_field(pf, "flight_clearance", so.flight_clearance);
     double margin = num_field(pf, "flight_margin", so.flight_margin); /* checked below */
     so.flight_margin = margin >= 0 && margin <= 1e6 ? (int)margin : -1;
-    const HlPVal *per = plan_field(pf, "periodic");
-    if (per && per->kind != HL_PV_BOOL) {
-      rc = field_error(pf, "periodic", study, pr, "'periodic' must be true or false");
-      goto done;
-    }
-    so.periodic = per ? per->boolean : so.periodic;
+    if ((rc = bool_field(pr, study, "periodic", &so.periodic))) goto done;
     so.contact = (int)num_field(pf, "contact_spheres", so.contact);
     /* the periodic problem solves one cycle and tiles it over record.*; the template's record
      * fields of the non-periodic problem would be ignored: say so */
@@ -241,12 +262,7 @@ int cli_synth(int argc, char **argv) {
     nz.cop = num_field(pf, "noise.cop", nz.cop);
     nz.moment = num_field(pf, "noise.moment", nz.moment);
     nz.dt = 1 / num_field(pf, "noise.rate", 100);
-    const HlPVal *lab = plan_field(pf, "lab_inverse_dynamics");
-    if (lab && lab->kind != HL_PV_BOOL) {
-      rc = field_error(pf, "lab_inverse_dynamics", study, pr, "'lab_inverse_dynamics' must be true or false");
-      goto done;
-    }
-    nz.lab_id = lab ? lab->boolean : nz.lab_id;
+    if ((rc = bool_field(pr, study, "lab_inverse_dynamics", &nz.lab_id))) goto done;
     char stem[128];
     file_stem(c->name, stem, sizeof stem);
     for (size_t hi = 0; hi < hops->n && (!max_hops || (int)hi < max_hops); hi++) {

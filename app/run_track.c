@@ -7,12 +7,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "hypoload/adapt_study.h"
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
+#include "hypoload/fs.h"
 #include "hypoload/muscle.h"
 #include "hypoload/osim.h"
 #include "hypoload/report.h"
@@ -125,24 +125,21 @@ static double *strided(Arena *a, const double *x, int nt, int stride, int off, d
 }
 
 static int write_table(const TrackResult *r, const Cols *c, const char *title, const char *dir,
-                       const char *file, char *msg, size_t cap) {
+                       const char *file, HlError *err) {
   DataTable *t = data_table_new((size_t)r->nt, c->n, c->names, c->units);
-  if (!t) return (void)snprintf(msg, cap, "out of memory writing %s", file), -2;
+  if (!t) return hl_error(err, HL_ERR_NOMEM, "out of memory writing %s", file);
   t->title = title;
   memcpy(t->time, r->t, (size_t)r->nt * sizeof *t->time);
   for (size_t j = 0; j < c->n; j++) memcpy(data_table_col(t, j), c->cols[j], (size_t)r->nt * sizeof(double));
   char path[4200];
   snprintf(path, sizeof path, "%s/%s", dir, file);
-  HlError de;
-  int st = data_table_write(t, path, 0, &de);
+  int st = data_table_write(t, path, 0, err);
   data_table_free(t);
-  if (st) return (void)snprintf(msg, cap, "%s", de.msg), -1;
-  return 0;
+  return st;
 }
 
 /* states, controls, muscle forces, joint reactions as OpenSim Storage files (SI, radians). */
-static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult *r, const char *dir, char *msg,
-                      size_t cap) {
+static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult *r, const char *dir, HlError *err) {
   Arena a;
   arena_init(&a);
   int nc = r->ncoords, nm = r->nmuscles, nt = r->nt, bad = 0;
@@ -203,11 +200,11 @@ static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult 
     bad |= c->cols[k] == NULL;
   }
   int rc = 0;
-  if (bad) rc = -2, snprintf(msg, cap, "out of memory writing the job's .sto files");
-  if (!rc) rc = write_table(r, &st, "states", dir, "states.sto", msg, cap);
-  if (!rc) rc = write_table(r, &ct, "controls", dir, "controls.sto", msg, cap);
-  if (!rc) rc = write_table(r, &mf, "muscle_forces", dir, "muscle_forces.sto", msg, cap);
-  if (!rc && jr.n) rc = write_table(r, &jr, "joint_reactions", dir, "joint_reactions.sto", msg, cap);
+  if (bad) rc = hl_error(err, HL_ERR_NOMEM, "out of memory writing the job's .sto files");
+  if (!rc) rc = write_table(r, &st, "states", dir, "states.sto", err);
+  if (!rc) rc = write_table(r, &ct, "controls", dir, "controls.sto", err);
+  if (!rc) rc = write_table(r, &mf, "muscle_forces", dir, "muscle_forces.sto", err);
+  if (!rc && jr.n) rc = write_table(r, &jr, "joint_reactions", dir, "joint_reactions.sto", err);
   arena_free(&a);
   return rc;
 }
@@ -225,13 +222,13 @@ typedef struct {
 } JobCtx;
 
 /* The job as a Results with one job (results.h), analyses filled. */
-static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
+static int job_results(const JobCtx *x, Results **out, HlError *err) {
   const TrackResult *r = x->r;
   const OsimModel *m = x->m;
   const HlPlan *p = x->p;
   int g = r->guess, nt = r->nt, nc = r->ncoords;
   Results *R = results_new(p->file);
-  if (!R) return (void)snprintf(msg, cap, "out of memory"), -2;
+  if (!R) return hl_error(err, HL_ERR_NOMEM, "out of memory");
   Arena *a = &R->arena;
   Legs L;
   find_legs(m, x->side, &L);
@@ -370,27 +367,23 @@ static int job_results(const JobCtx *x, Results **out, char *msg, size_t cap) {
   }
 #undef COL
   if (results_series_set(R, j, (size_t)nt, r->t, ncol, names, groups, units, data) < 0) goto oom;
-  HlError re;
-  if (results_analyse_job(R, j, &re) < 0) {
-    snprintf(msg, cap, "analyses: %s", re.msg);
+  if (results_analyse_job(R, j, err) < 0) {
     results_free(R);
-    return -1;
+    return hl_error_prefix(err, "analyses: ");
   }
   j->kept = x->converged;
   *out = R;
   return 0;
 oom:
   results_free(R);
-  snprintf(msg, cap, "out of memory building the job's results");
-  return -2;
+  return hl_error(err, HL_ERR_NOMEM, "out of memory building the job's results");
 }
 
 /* ---- the executor ------------------------------------------------------------------------- */
-/* A job's message is one line (the runner's protocol): a located error keeps its place in front,
- * "file:line:col: message", without the quoted line of hl_error_format. */
+/* A job's message is one line (the runner's protocol): an error located in the study keeps its
+ * place in front, "file:line:col: message", without the quoted line of hl_error_format. */
 static void job_error(const HlError *e, char *msg, size_t cap) {
   if (e->file[0] && e->line > 0) snprintf(msg, cap, "%s:%d:%d: %s", e->file, e->line, e->col, e->msg);
-  else if (e->file[0]) snprintf(msg, cap, "%s: %s", e->file, e->msg);
   else snprintf(msg, cap, "%s", e->msg);
 }
 
@@ -528,17 +521,19 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   snprintf(st->solver_status, sizeof st->solver_status, "%s", nlp_status_name(r.nlp_status[g]));
   const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
   JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};
-  if (job_results(&x, &R, msg, cap) || write_stos(m, &s, &r, job->out_dir, msg, cap)) goto done;
-  HlError re;
+  if (job_results(&x, &R, &err) || write_stos(m, &s, &r, job->out_dir, &err)) {
+    job_error(&err, msg, cap);
+    goto done;
+  }
   snprintf(path, sizeof path, "%s/series.sto", job->out_dir);
   R->jobs[0].sto = "series.sto";
-  if (results_write_sto(&R->jobs[0], path, &re) < 0) {
-    snprintf(msg, cap, "%s", re.msg);
+  if (results_write_sto(&R->jobs[0], path, &err) < 0) {
+    job_error(&err, msg, cap);
     goto done;
   }
   snprintf(path, sizeof path, "%s/" TRACK_RUN_RECORD, job->out_dir);
-  if (results_write_json(R, path, &re) < 0) {
-    snprintf(msg, cap, "%s", re.msg);
+  if (results_write_json(R, path, &err) < 0) {
+    job_error(&err, msg, cap);
     goto done;
   }
   if (trc == 0) {
@@ -565,7 +560,7 @@ const RunExecutor *run_track_executor(void) {
 
 /* ---- the study's results from the cache ----------------------------------------------------- */
 /* Copies job sj of src into r under the plan's labels; series file relative to results.json. */
-static int copy_job(Results *r, const ResultsJob *sj, const char *sto, char *msg, size_t cap) {
+static int copy_job(Results *r, const ResultsJob *sj, const char *sto, HlError *err) {
   ResultsJob *j = results_job_add(r, sj->subject, sj->condition, sj->trial, sj->guess);
   if (!j) goto oom;
   j->status = sj->status;
@@ -586,13 +581,12 @@ static int copy_job(Results *r, const ResultsJob *sj, const char *sto, char *msg
       (s->nrows && results_series_set(r, j, s->nrows, s->time, s->ncols, s->names, s->groups, s->units, s->data) < 0))
     goto oom;
   if (j->series.nrows >= 2 && j->t0 < j->t1) {
-    HlError re;
-    if (results_analyse_job(r, j, &re) < 0) return (void)snprintf(msg, cap, "%s", re.msg), -1;
+    int st = results_analyse_job(r, j, err);
+    if (st < 0) return st;
   }
   return 0;
 oom:
-  snprintf(msg, cap, "out of memory collecting the results");
-  return -2;
+  return hl_error(err, HL_ERR_NOMEM, "out of memory collecting the results");
 }
 
 /* Gravity as a fraction of Earth's, with a vertical support force counted as reduced gravity
@@ -632,9 +626,12 @@ static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c) {
  * parameters (adapt_study_params), calibrated when the block asks for it (anchored on the
  * conditions at 1 g, FORMULATION 8.4), then adapt_prescribe over the kept, converged jobs'
  * quadriceps curves (one repetition = one analysis window, TD to TD). A condition without
- * curves gets none. note receives why a step was skipped ("" otherwise). */
-static int prescribe(const HlPlan *p, Results *r, char *note, size_t cap) {
-  note[0] = 0;
+ * curves gets none. e receives why a step was skipped (a note: its code stays HL_OK; "" when
+ * none); HL_ERR_NOMEM when out of memory. */
+static int prescribe(const HlPlan *p, Results *r, HlError *e) {
+  char *note = e->msg;
+  const size_t cap = sizeof e->msg;
+  hl_error_clear(e);
   if (!p->nadaptations) return 0;
   const HlAdaptation *blk = &p->adaptations[0];
   AdaptParams ap;
@@ -704,8 +701,8 @@ static int prescribe(const HlPlan *p, Results *r, char *note, size_t cap) {
   if (!r->adapt.law) rc = -2;
 done:
   arena_free(&a);
-  if (rc == -2) snprintf(note, cap, "out of memory computing the prescription");
-  return rc;
+  if (rc == -2) return hl_error(e, HL_ERR_NOMEM, "out of memory computing the prescription");
+  return HL_OK;
 }
 
 static const char *study_stem(const char *file, char *buf, size_t cap) {
@@ -748,13 +745,13 @@ int track_run_check_subjects(const HlPlan *p, FILE *out) {
   return warnings;
 }
 
-int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char *msg, size_t cap) {
+int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, HlError *err) {
   *out = NULL;
-  msg[0] = 0;
+  hl_error_clear(err);
   const RunExecutor *ex = run_track_executor();
   char stem[256];
   Results *r = results_new(study_stem(p->file ? p->file : "study", stem, sizeof stem));
-  if (!r) return (void)snprintf(msg, cap, "out of memory"), -2;
+  if (!r) return hl_error(err, HL_ERR_NOMEM, "out of memory");
   r->version = results_strdup(r, HYPOLOAD_VERSION);
   int named = 0, rc = 0;
   for (size_t c = 0; c < p->nconditions; c++)
@@ -767,13 +764,12 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
     size_t len;
     char *desc = run_job_describe(p, i, ex, hash, &len, m, sizeof m);
     Results *one = NULL;
-    HlError re;
     if (desc) {
       hl_free(desc);
       snprintf(path, sizeof path, "%s/cache/%s/" TRACK_RUN_RECORD, out_dir, hash);
-      if (access(path, F_OK) == 0 && results_read_json(path, &one, &re) < 0) {
-        snprintf(msg, cap, "%s", re.msg);
-        rc = re.code == HL_ERR_NOMEM ? -2 : -1;
+      int st = access(path, F_OK) == 0 ? results_read_json(path, &one, err) : HL_OK;
+      if (st < 0) {
+        rc = st;
         break;
       }
     }
@@ -787,7 +783,7 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
       ResultsJob sj = one->jobs[0];
       sj.subject = sname, sj.condition = cname, sj.trial = tname, sj.guess = hj->guess;
       snprintf(path, sizeof path, "cache/%s/%s", hash, one->jobs[0].sto && *one->jobs[0].sto ? one->jobs[0].sto : "series.sto");
-      rc = copy_job(r, &sj, path, msg, cap);
+      rc = copy_job(r, &sj, path, err);
     } else {
       ResultsJob *j = results_job_add(r, sname, cname, tname, hj->guess);
       if (!j) goto oom;
@@ -808,22 +804,21 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
   }
   results_select_kept(r);
   if (results_summarise(r) < 0) goto oom;
-  if (prescribe(p, r, msg, cap) == -2) goto oom;
+  HlError note;
+  if (prescribe(p, r, &note) == HL_ERR_NOMEM) goto oom;
+  if (err) *err = note; /* code HL_OK; msg a note when a prescription step was skipped */
   *out = r;
-  return 0;
+  return HL_OK;
 oom:
   results_free(r);
-  snprintf(msg, cap, "out of memory collecting the results");
-  return -2;
+  return hl_error(err, HL_ERR_NOMEM, "out of memory collecting the results");
 }
 
 /* trials/<subject>_<condition>_<trial>_<guess>.sto for each kept job with a series. */
-static int write_trials(const Results *r, const char *out, char *msg, size_t cap) {
+static int write_trials(const Results *r, const char *out, HlError *err) {
   char dir[4096];
   snprintf(dir, sizeof dir, "%s/trials", out);
-  struct stat sb;
-  if (mkdir(dir, 0777) != 0 && (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode)))
-    return (void)snprintf(msg, cap, "%s: cannot create directory", dir), -1;
+  if (fs_mkdir_p(dir, 0777, NULL)) return hl_error(err, HL_ERR_IO, "%s: cannot create directory", dir);
   for (size_t i = 0; i < r->njobs; i++) {
     const ResultsJob *j = &r->jobs[i];
     if (!j->kept || j->series.nrows == 0 || j->series.ncols == 0) continue;
@@ -832,27 +827,24 @@ static int write_trials(const Results *r, const char *out, char *msg, size_t cap
     for (char *c = name; *c; c++)
       if (*c == '/' || *c == ' ' || *c == '\\') *c = '_';
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    HlError err;
-    if (results_write_sto(j, path, &err) < 0)
-      return (void)snprintf(msg, cap, "%s", err.msg), err.code == HL_ERR_NOMEM ? -2 : -1;
+    int st = results_write_sto(j, path, err);
+    if (st < 0) return st;
   }
   return 0;
 }
 
-int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, char *msg, size_t cap) {
+int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, HlError *err) {
   ReportOptions d;
   if (!o) report_options_default(&d), o = &d;
-  HlError err;
-  int st = report_write(r, o, dir, &err);
-  if (st < 0) return (void)snprintf(msg, cap, "%s", err.msg), st == HL_ERR_NOMEM || st == HL_ERR_TOOL ? -2 : -1;
-  return sto ? write_trials(r, dir, msg, cap) : 0;
+  int st = report_write(r, o, dir, err);
+  if (st < 0) return st;
+  return sto ? write_trials(r, dir, err) : HL_OK;
 }
 
-int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, char *msg, size_t cap) {
+int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, HlError *err) {
   char path[4200];
   snprintf(path, sizeof path, "%s/results.json", out_dir);
-  HlError re;
-  if (results_write_json(r, path, &re) < 0)
-    return (void)snprintf(msg, cap, "%s", re.msg), re.code == HL_ERR_NOMEM ? -2 : -1;
-  return track_run_report(r, NULL, 1, report_dir, msg, cap);
+  int st = results_write_json(r, path, err);
+  if (st < 0) return st;
+  return track_run_report(r, NULL, 1, report_dir, err);
 }

@@ -48,15 +48,17 @@ const RunExecutor *run_track_executor(void);
 int track_run_check_subjects(const HlPlan *p, FILE *out);
 
 /* The study's Results from the cache under out_dir (jobs of every subject, condition, trial and
- * guess of the plan; hashes computed with the default executor). Returns 0, or < 0 with msg. */
-int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char *msg, size_t cap);
+ * guess of the plan; hashes computed with the default executor). Returns HL_OK, or a negative
+ * HL_ERR_* code with err. On success err->msg may hold a note (code HL_OK): why the
+ * prescription was skipped. */
+int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, HlError *err);
 /* Writes out_dir/results.json (temporary + fsync + rename: a failure leaves the old file) and
- * the report (report_write plus trials/<job>.sto) into report_dir. Returns 0, or < 0 with msg
- * (-1 bad input or I/O, -2 out of memory). */
-int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, char *msg, size_t cap);
+ * the report (report_write plus trials/<job>.sto) into report_dir. Returns HL_OK, or a negative
+ * HL_ERR_* code with err (HL_ERR_NOMEM out of memory, HL_ERR_TOOL the plotting library). */
+int track_run_publish(const Results *r, const char *out_dir, const char *report_dir, HlError *err);
 /* The report of r into dir: report_write with o (NULL: defaults) and, when sto, each kept job's
- * series as trials/<subject>_<condition>_<trial>_<guess>.sto. 0, or < 0 with msg (-2: out of
- * memory or the plotting library failed). */
-int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, char *msg, size_t cap);
+ * series as trials/<subject>_<condition>_<trial>_<guess>.sto. HL_OK, or a negative HL_ERR_* code
+ * with err (HL_ERR_NOMEM out of memory, HL_ERR_TOOL the plotting library failed). */
+int track_run_report(const Results *r, const ReportOptions *o, int sto, const char *dir, HlError *err);
 
 #endif

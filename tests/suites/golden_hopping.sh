@@ -30,11 +30,14 @@ sed 's/^  periodic = true/  periodic = true\n  lab_inverse_dynamics = 1/' tests/
 for k in 1 2 3 4; do
   "$HYPOLOAD" synth "$tmp/per$k.study" --out "$tmp/bad$k" >"$tmp/o" 2>"$tmp/e"
   rc=$?
-  case $k in 1) want="per1.study:[0-9]*:[0-9]*: problem 'synthetic_hop': 'template.cycles' is not used by the periodic problem";;
-             2) want="per2.study:[0-9]*:[0-9]*: problem 'synthetic_hop': 'flight_margin' must be a whole number of mesh intervals >= 0";;
-             3) want="per3.study:[0-9]*:[0-9]*: .*'periodic' must be true or false";;
-             4) want="per4.study:18:26: problem 'synthetic_hop': 'lab_inverse_dynamics' must be true or false";; esac
-  if [ $rc -eq 1 ] && grep -q "$want" "$tmp/e"; then echo "ok: periodic with an inconsistent option ($k): exit 1 with file:line"
+  case $k in 1) want="per1.study:[0-9]*:[0-9]*: error: problem 'synthetic_hop': 'template.cycles' is not used by the periodic problem";;
+             2) want="per2.study:[0-9]*:[0-9]*: error: problem 'synthetic_hop': 'flight_margin' must be a whole number of mesh intervals >= 0";;
+             3) want="per3.study:[0-9]*:[0-9]*: error: .*'periodic' must be true or false";;
+             4) want="per4.study:18:26: error: problem 'synthetic_hop': 'lab_inverse_dynamics' must be true or false";; esac
+  # per4: the line quoted (4 spaces in front) and the caret under its column 26
+  caret=1
+  [ $k -eq 4 ] && { grep -q "^      lab_inverse_dynamics = 1\$" "$tmp/e" && grep -q "^                             ^\$" "$tmp/e" || caret=0; }
+  if [ $rc -eq 1 ] && grep -q "$want" "$tmp/e" && [ $caret -eq 1 ]; then echo "ok: periodic with an inconsistent option ($k): exit 1 with file:line"
   else echo "FAIL: periodic with an inconsistent option ($k): exit $rc"; cat "$tmp/e"; exit 1; fi
 done
 "$HYPOLOAD" synth >"$tmp/o" 2>"$tmp/e"
