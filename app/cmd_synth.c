@@ -1,4 +1,4 @@
-/* synth_cli.c: `hypoload synth STUDY --out DIR` — the synthetic participant (docs/SYNTH.md). */
+/* cmd_synth.c: `hypoload synth STUDY --out DIR` — the synthetic participant (docs/SYNTH.md). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>

@@ -3,10 +3,11 @@
  * The interpreter has type- and unit-checked what it knows (mesh, degree, scheme, guesses, cost,
  * constraints, solver.tol, solver.max_iter); every other field of the block is checked here
  * against one table: its kind (number, [lower, upper] pair, string), its dimension, and what it
- * does. A field either maps onto a TrackSpec member, or names a constant this version of the
- * builder fixes (then any other value is an error: the study asked for something the solve would
- * not do). An
- * unknown field, a wrong kind or unit is an error naming the study file, line and column.
+ * does. Numbers, booleans and strings are read by the plan's field reader (plan_read_fields) and
+ * dimensions are named by plan_dim_name. A field either maps onto a TrackSpec member, or names a
+ * constant this version of the builder fixes (then any other value is an error: the study asked
+ * for something the solve would not do). An unknown field, a wrong kind or unit is an HlError at
+ * the study file, line and column.
  * The cost terms and constraints themselves are compiled by track_expr.c when the problem is
  * built (s->problem). */
 #include <math.h>
@@ -20,14 +21,24 @@
 /* ---- the fields ---------------------------------------------------------------------------------- */
 typedef enum { U_PLAIN, U_TIME, U_RATE, U_PLAIN_OR_RATE, U_ACCEL, U_TORQUE, U_STRESS, U_LENGTH, U_AREA, U_SPEED,
                U_S_PER_M, U_PER_M } Unit;
-static const char *const unit_text[] = {"a plain number", "a time (e.g. 15 ms)", "a rate (e.g. 100 s^-1)",
-                                        "a plain number (or a rate)", "an acceleration (e.g. 9.81 m/s^2)",
-                                        "a torque (e.g. 150 N*m)", "a stress (e.g. 60 N/cm^2)", "a length (e.g. 20 mm)",
-                                        "an area (e.g. 1e-5 m^2)", "a speed (e.g. 0.2 m/s)", "s/m (e.g. 2 s/m)",
-                                        "an inverse length (e.g. 300 m^-1)"};
-/* exponents of m, kg, s; ORDER: Unit (U_PLAIN_OR_RATE is handled apart) */
-static const signed char unit_dim[][3] = {{0, 0, 0}, {0, 0, 1}, {0, 0, -1}, {0, 0, 0}, {1, 0, -2}, {2, 1, -2}, {-1, 1, -2},
-                                          {1, 0, 0}, {2, 0, 0}, {1, 0, -1}, {-1, 0, 1}, {-1, 0, 0}};
+/* Each unit's dimension (exponents of m, kg, s; U_PLAIN_OR_RATE also takes a rate) and, where
+ * this module's messages word it otherwise, its text; else plan_dim_name names it. ORDER: Unit */
+static const struct {
+  signed char m, kg, s;
+  const char *what;
+} units[] = {{0, 0, 0, NULL},  {0, 0, 1, "a time (e.g. 15 ms)"}, {0, 0, -1, NULL}, {0, 0, 0, "a plain number (or a rate)"},
+             {1, 0, -2, NULL}, {2, 1, -2, NULL},  {-1, 1, -2, NULL}, {1, 0, 0, NULL},
+             {2, 0, 0, NULL},  {1, 0, -1, NULL},  {-1, 0, 1, NULL},  {-1, 0, 0, NULL}};
+
+static HlDim unit_dim(Unit u) {
+  HlDim d = {{0}};
+  d.e[HL_DIM_M] = units[u].m, d.e[HL_DIM_KG] = units[u].kg, d.e[HL_DIM_S] = units[u].s;
+  return d;
+}
+
+static const char *unit_text(Unit u, char *buf, size_t n) {
+  return units[u].what ? units[u].what : plan_dim_name(unit_dim(u), buf, n);
+}
 
 typedef enum { K_NUM, K_PAIR, K_STR, K_BOOL, K_LIST, K_ANY } Kind;
 
@@ -137,10 +148,8 @@ static int fail(Ctx *c, const HlLoc *loc, const char *fmt, ...) {
 
 static int unit_is(const HlDim *d, Unit u) {
   if (u == U_PLAIN_OR_RATE) return unit_is(d, U_PLAIN) || unit_is(d, U_RATE);
-  const signed char *e = unit_dim[u];
-  for (int k = 0; k < HL_NDIM; k++)
-    if (d->e[k] != (k == HL_DIM_M ? e[0] : k == HL_DIM_KG ? e[1] : k == HL_DIM_S ? e[2] : 0)) return 0;
-  return 1;
+  HlDim w = unit_dim(u);
+  return memcmp(d->e, w.e, sizeof w.e) == 0;
 }
 
 static const char *kind_text(const HlPVal *v) {
@@ -148,12 +157,35 @@ static const char *kind_text(const HlPVal *v) {
   return v->kind <= HL_PV_FUNC ? k[v->kind] : "a value";
 }
 
-static int num_of(Ctx *c, const HlPVal *v, const HlLoc *loc, const char *path, Unit u, double *out) {
-  if (v->kind != HL_PV_NUM) return fail(c, loc, "'%s' must be %s, found %s", path, unit_text[u], kind_text(v));
-  if (!unit_is(&v->dim, u))
-    return fail(c, loc, "'%s' must be %s, but its unit is %s", path, unit_text[u], v->unit && *v->unit ? v->unit : "of another dimension");
-  if (!isfinite(v->num)) return fail(c, loc, "'%s' must be finite", path);
-  *out = v->num;
+/* Field `path` of the problem block through the plan's field reader (kind, dimension dim, the
+ * value into out); the message "problem 'name': 'path' must be <what>, found ..." at the field. */
+static int read_field(Ctx *c, const char *path, PlanFieldKind kind, HlDim dim, const char *what, void *out) {
+  char block[300];
+  snprintf(block, sizeof block, "problem '%s'", c->P->name ? c->P->name : "?");
+  const PlanField f = {.name = path, .kind = kind, .dim = dim, .what = what, .out = out};
+  HlLoc at = c->P->loc;
+  if (!at.file || !*at.file) at.file = c->p->file;
+  int st = plan_read_fields(c->P->fields, at, block, &f, 1, c->err);
+  if (st && c->err && !c->err->file[0]) hl_error_locate(c->err, at);
+  return st;
+}
+
+/* A number of unit u: the field `path` itself (field = 1: read by the plan's reader) or an item of
+ * it (a pair's bound, a sphere's coordinate). A number of another dimension names the unit it
+ * was written in. */
+static int num_of(Ctx *c, const HlPVal *v, const HlLoc *loc, const char *path, Unit u, int field, double *out) {
+  char w[96];
+  if (v->kind == HL_PV_NUM && !unit_is(&v->dim, u))
+    return fail(c, loc, "'%s' must be %s, but its unit is %s", path, unit_text(u, w, sizeof w),
+                v->unit && *v->unit ? v->unit : "of another dimension");
+  if (field) {
+    if (read_field(c, path, PLAN_FIELD_NUM, v->kind == HL_PV_NUM ? v->dim : unit_dim(u), unit_text(u, w, sizeof w), out))
+      return HL_ERR_INPUT;
+  } else {
+    if (v->kind != HL_PV_NUM) return fail(c, loc, "'%s' must be %s, found %s", path, unit_text(u, w, sizeof w), kind_text(v));
+    *out = v->num;
+  }
+  if (!isfinite(*out)) return fail(c, loc, "'%s' must be finite", path);
   return 0;
 }
 
@@ -196,24 +228,21 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
   double x[2] = {0, 0};
   if (f->act == A_SPHERES) return spheres(c, v, loc);
   if (f->kind == K_ANY) return 0;
-  if (f->kind == K_BOOL) {
-    if (v->kind != HL_PV_BOOL) return fail(c, loc, "'%s' must be true or false, found %s", path, kind_text(v));
-    s->periodicity.on = v->boolean ? 1 : 0;
-    return 0;
-  }
+  if (f->kind == K_BOOL) return read_field(c, path, PLAN_FIELD_BOOL, (HlDim){{0}}, NULL, &s->periodicity.on);
   if (f->kind == K_LIST) return periodic_free(c, v, loc, path);
   if (f->kind == K_STR) {
-    if (v->kind != HL_PV_STR) return fail(c, loc, "'%s' must be a string, found %s", path, kind_text(v));
-    if (!str_in(v->str, f->strs)) return fail(c, loc, "%s = \"%s\" is not supported (expected %s; %s)", path, v->str, f->strs, f->why);
-    if (f->act == A_HESSIAN) s->solver.lbfgs = strcmp(v->str, "limited-memory") == 0;
+    const char *str;
+    if (read_field(c, path, PLAN_FIELD_STR, (HlDim){{0}}, NULL, &str)) return HL_ERR_INPUT;
+    if (!str_in(str, f->strs)) return fail(c, loc, "%s = \"%s\" is not supported (expected %s; %s)", path, str, f->strs, f->why);
+    if (f->act == A_HESSIAN) s->solver.lbfgs = strcmp(str, "limited-memory") == 0;
     return 0;
   }
   if (f->kind == K_PAIR) {
     if (v->kind != HL_PV_LIST || v->n != 2) return fail(c, loc, "'%s' must be a pair [lower, upper], found %s", path, kind_text(v));
     for (int i = 0; i < 2; i++)
-      if (num_of(c, &v->items[i], loc, path, f->unit, &x[i])) return HL_ERR_INPUT;
+      if (num_of(c, &v->items[i], loc, path, f->unit, 0, &x[i])) return HL_ERR_INPUT;
     if (!(x[0] < x[1])) return fail(c, loc, "'%s': the lower bound %g must be below the upper bound %g", path, x[0], x[1]);
-  } else if (num_of(c, v, loc, path, f->unit, &x[0])) {
+  } else if (num_of(c, v, loc, path, f->unit, 1, &x[0])) {
     return HL_ERR_INPUT;
   }
   switch (f->act) {
@@ -309,7 +338,7 @@ static int spheres(Ctx *c, const HlPVal *v, const HlLoc *loc) {
       const HlPVal *x = plan_field(r, key);
       double val;
       if (!x) return fail(c, loc, "contact.spheres[%d] lacks '%s'", i, key);
-      if (num_of(c, x, loc, "contact.spheres[].x/y/z", U_LENGTH, &val)) return HL_ERR_INPUT;
+      if (num_of(c, x, loc, "contact.spheres[].x/y/z", U_LENGTH, 0, &val)) return HL_ERR_INPUT;
       if (!same(val, site[i].centre[a]))
         return fail(c, loc, "contact.spheres[%d].%s = %g m is not supported: this version builds the paper's layout (%g m; track_spec_foot_layout)",
                     i, key, val, site[i].centre[a]);

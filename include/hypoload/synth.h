@@ -52,7 +52,8 @@ void synth_hop_defaults(SynthHop *h);
 
 /* The template of one trial as two tables: kin (time + every model coordinate, rad / m) and
  * grf (ground_force_vx/vy/vz N, ground_force_px/py/pz m, ground_torque_x/y/z N m,
- * bwss_force_vy N). The model needs a marker named contact_sphere1_r (heel). Returns 0 or < 0. */
+ * bwss_force_vy N). The model needs a marker named contact_sphere1_r (heel). Returns 0, or a
+ * negative HL_ERR_* code with err (HL_ERR_NUMERIC: no flat-foot pose for the template). */
 int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf,
                    HlError *err);
 
@@ -116,7 +117,7 @@ void synth_noise_defaults(SynthNoise *n);
  * dir/template/<name>.mot and <name>_grf.mot (the solve reads them through the data module).
  * res receives the track solution (track_result_free it), muscle[] (size model->nmuscles) the
  * model index of each of its res->nmuscles muscles. Returns track_solve's code (0 ok,
- * 2 not converged, < 0 bad input). */
+ * TRACK_NOT_CONVERGED, < 0 an HL_ERR_* code with err). */
 int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o,
                 const char *dir, const char *name, TrackResult *res, int *muscle, HlError *err);
 
@@ -127,7 +128,7 @@ int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *
  * tendon forces, JRF per joint in ground, GRF, the solution's generalized forces). rec NULL: over the
  * solution's span; else r is one periodic cycle of a periodic solve (synth_solve with
  * periodic = 1, h as given to it) tiled over rec's record (truth at the tiled mesh points),
- * noise drawn after tiling. Returns 0 or < 0. */
+ * noise drawn after tiling. Returns 0 or a negative HL_ERR_* code with err. */
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
                 const SynthNoise *noise, const SynthRecord *rec, const char *dir, const char *name,
                 HlError *err);

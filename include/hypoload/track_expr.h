@@ -63,7 +63,8 @@ typedef struct {
 
 /* Compiles problem p's cost terms. Every term must be a sum of products of constants with
  * integral(...) (the only kind of term the transcription integrates). out has room for
- * p->ncosts terms; returns the number written, or < 0 with err = "file:line:col: ...". */
+ * p->ncosts terms; returns the number written, or < 0 (HL_ERR_INPUT) with err at the term's place
+ * in the study ("cost.NAME: ..."). */
 int track_expr_cost(const HlProblem *p, const TrackExprVars *v, TrackExprTerm *out, HlError *err);
 /* Compiles problem p's constraints (an ==, <= or >= whose sides are point expressions).
  * out has room for p->nconstraints; returns the number written or < 0 (err). */

@@ -307,7 +307,7 @@ static void test_failure_reported(void **state) {
   assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
   s.t0 = 0.60, s.t1 = 0.70, s.solver.N = 4, s.solver.max_iter = 1, s.solver.guesses = TRACK_GUESS_ZERO;
   TrackResult r;
-  assert_int_equal(track_solve(&s, &r, &err), 2);
+  assert_int_equal(track_solve(&s, &r, &err), TRACK_NOT_CONVERGED);
   assert_int_equal(r.status, NLP_MAX_ITER);
   assert_non_null(strstr(r.message, "not converged"));
   assert_non_null(strstr(r.message, "iteration limit"));
