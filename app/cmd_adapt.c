@@ -52,18 +52,6 @@ static const char usage_text[] =
     "  --adaptation NAME     which adaptation block, when the study declares several\n";
 
 /* ---- printing ------------------------------------------------------------------------------ */
-/* snprintf into msg (if any); returns status, so that `return fail(...)` reads as one step. */
-static int fail(int status, char *msg, size_t msg_size, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
-static int fail(int status, char *msg, size_t msg_size, const char *fmt, ...) {
-  if (msg && msg_size) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, msg_size, fmt, ap);
-    va_end(ap);
-  }
-  return status;
-}
-
 static int exit_code(int status) {
   if (status >= 0) return CLI_OK;
   if (status == ADAPT_INTEGRATOR_FAILED || status == ADAPT_OPTIMIZER_FAILED) return CLI_SOLVER_FAILURE;
@@ -134,19 +122,19 @@ typedef struct {
 
 /* Returns a CLI exit code (0, 1 user error, 2 solver, 3 out of memory). */
 static int run_request(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *out, FILE *err) {
-  char msg[512] = "";
+  HlError e = {0};
   AdaptParams p = *p0;
   int st;
-  if ((st = adapt_params_check(&p, msg, sizeof msg)) < 0) {
-    fprintf(err, "hypoload adapt: %s\n", msg);
+  if ((st = adapt_params_check(&p, &e)) < 0) {
+    fprintf(err, "hypoload adapt: %s\n", e.msg);
     return exit_code(st);
   }
   if (rq->calibrate) {
     AdaptCalibResult cr;
     AdaptParams fitted;
-    st = adapt_calibrate(&p, &rq->calib, &cr, &fitted, msg, sizeof msg);
+    st = adapt_calibrate(&p, &rq->calib, &cr, &fitted, &e);
     if (st < 0) {
-      fprintf(err, "hypoload adapt: calibration: %s\n", msg);
+      fprintf(err, "hypoload adapt: calibration: %s\n", e.msg);
       return exit_code(st);
     }
     print_calibration(out, &rq->calib, &cr);
@@ -160,9 +148,9 @@ static int run_request(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *o
     return CLI_INTERNAL_ERROR;
   }
   AdaptPrescription rx;
-  st = adapt_prescribe(&p, rq->hops, rq->n_hops, &rx, reps, msg, sizeof msg);
+  st = adapt_prescribe(&p, rq->hops, rq->n_hops, &rx, reps, &e);
   if (st < 0) {
-    fprintf(err, "hypoload adapt: %s\n", msg);
+    fprintf(err, "hypoload adapt: %s\n", e.msg);
     hl_free(reps);
     return exit_code(st);
   }
@@ -208,9 +196,9 @@ static int run_request(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *o
                          .session_interval = 7 * ADAPT_SECONDS_PER_DAY / p.sessions_per_week,
                          .c_session = cs};
     AdaptRun run;
-    st = adapt_simulate(&p, &rq->hops[0], &sch, &run, msg, sizeof msg);
+    st = adapt_simulate(&p, &rq->hops[0], &sch, &run, &e);
     if (st < 0) {
-      fprintf(err, "hypoload adapt: program: %s\n", msg);
+      fprintf(err, "hypoload adapt: program: %s\n", e.msg);
       hl_free(cs);
       return exit_code(st);
     }
@@ -229,9 +217,9 @@ static int run_request(const AdaptParams *p0, const AdaptCliRequest *rq, FILE *o
     if (!rows) return CLI_INTERNAL_ERROR;
     const AdaptCurve *conds[1] = {rq->hops};
     size_t nh[1] = {rq->n_hops};
-    st = adapt_sensitivity(p0, &rq->calib, conds, nh, 1, rows, msg, sizeof msg);
+    st = adapt_sensitivity(p0, &rq->calib, conds, nh, 1, rows, &e);
     if (st < 0) {
-      fprintf(err, "hypoload adapt: sensitivity: %s\n", msg);
+      fprintf(err, "hypoload adapt: sensitivity: %s\n", e.msg);
       hl_free(rows);
       return exit_code(st);
     }
@@ -264,12 +252,12 @@ static size_t split_list(char *s, const char **part, size_t max) {
 /* Reads one force curve: sum of the columns over sum of fmax, within the window. The data
  * module's reader checks the table (times increasing, no NaN); force columns stay as written
  * (keep_degrees: an inDegrees=yes header must not turn a force column into radians). */
-static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurve *out, char *msg, size_t msg_size) {
+static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurve *out, HlError *err) {
   DataReadOptions ro = {.format = DATA_FMT_AUTO, .keep_degrees = 1};
   DataTable *t = NULL;
   HlError de;
   if (data_table_read(path, &ro, &t, &de) != HL_OK)
-    return fail(de.code == HL_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, msg, msg_size, "%s", de.msg);
+    return hl_error(err, de.code == HL_ERR_NOMEM ? ADAPT_NO_MEMORY : ADAPT_BAD_INPUT, "%s", de.msg);
   int st = ADAPT_OK;
   long col[MAX_COLS];
   for (size_t j = 0; j < cs->n_cols; j++) {
@@ -280,7 +268,7 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
         strncat(have, k > 0 ? ", " : "", sizeof have - strlen(have) - 1);
         strncat(have, t->names[k], sizeof have - strlen(have) - 1);
       }
-      st = fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: no column '%s' (columns: %s%s)", path, cs->columns[j],
+      st = hl_error(err, ADAPT_BAD_INPUT, "%s: no column '%s' (columns: %s%s)", path, cs->columns[j],
                       have, t->ncols > 12 ? ", ..." : "");
       data_table_free(t);
       return st;
@@ -294,7 +282,7 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
   double *tt = arena_calloc(a, t->nrows + 2, sizeof *tt), *ff = arena_calloc(a, t->nrows + 2, sizeof *ff);
   if (!tt || !ff) {
     data_table_free(t);
-    return fail(ADAPT_NO_MEMORY, msg, msg_size, "%s: out of memory", path);
+    return hl_error(err, ADAPT_NO_MEMORY, "%s: out of memory", path);
   }
   size_t n = 0;
   double prev_t = -INFINITY, prev_f = 0;
@@ -316,12 +304,14 @@ static int load_curve(const char *path, const CurveSpec *cs, Arena *a, AdaptCurv
   }
   data_table_free(t);
   if (n < 2)
-    return fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: fewer than 2 samples in the window [%g, %g] s", path,
+    return hl_error(err, ADAPT_BAD_INPUT, "%s: fewer than 2 samples in the window [%g, %g] s", path,
                       cs->from, cs->to);
   *out = (AdaptCurve){tt, ff, n};
-  return adapt_curve_check(out, msg, msg_size) < 0
-             ? fail(ADAPT_BAD_INPUT, msg, msg_size, "%s: %s", path, msg)
-             : ADAPT_OK;
+  if (adapt_curve_check(out, err) < 0) {
+    hl_error_prefix(err, "%s: ", path);
+    return ADAPT_BAD_INPUT;
+  }
+  return ADAPT_OK;
 }
 
 /* ---- flags ------------------------------------------------------------------------------------ */
@@ -382,10 +372,13 @@ static int study_params(const char *path, const char *name, Arena *a, AdaptParam
     else fprintf(err, "hypoload adapt: %s: the study declares no adaptation block\n", path);
     return CLI_USER_ERROR;
   }
-  char msg[640];
-  int st = adapt_study_params(blk, a, p, &rq->calib, &rq->calibrate, msg, sizeof msg);
+  HlError e = {0};
+  int st = adapt_study_params(blk, a, p, &rq->calib, &rq->calibrate, &e);
   if (st < 0) {
-    fprintf(err, "hypoload adapt: %s\n", msg);
+    char text[2 * HL_ERROR_MSG_MAX];
+    if (e.file[0]) hl_error_format(&e, text, sizeof text); /* in the study: place, line, caret */
+    else snprintf(text, sizeof text, "%s\n", e.msg);
+    fprintf(err, "hypoload adapt: %s", text);
     return exit_code(st);
   }
   printf("study            %s, adaptation '%s' (%s:%d)\n", path, blk->name, blk->loc.file, blk->loc.line);
@@ -510,7 +503,7 @@ int cli_adapt(int argc, char **argv) {
   Arena arena;
   arena_init(&arena);
   int rc = CLI_OK;
-  char msg[512];
+  HlError e = {0};
   LangStudy *ls = NULL;
   if (study && (rc = study_params(study, block, &arena, &p, &rq, &ls, err)) != CLI_OK) goto done;
   char *cols = arena_strdup(&arena, col_arg), *fm = fmax_arg ? arena_strdup(&arena, fmax_arg) : NULL;
@@ -581,17 +574,17 @@ int cli_adapt(int argc, char **argv) {
         hop_names[h] = arena_strdup(&arena, name);
         if (!hop_names[h]) hop_names[h] = force[i];
       }
-      int st = load_curve(force[i], &w, &arena, &hops[h], msg, sizeof msg);
+      int st = load_curve(force[i], &w, &arena, &hops[h], &e);
       if (st != ADAPT_OK) {
-        fprintf(err, "hypoload adapt: %s\n", msg);
+        fprintf(err, "hypoload adapt: %s\n", e.msg);
         rc = exit_code(st < 0 ? st : ADAPT_BAD_INPUT);
         goto done;
       }
     }
   for (size_t i = 0; i < n_anchor; i++) {
-    int st = load_curve(anchor[i], &cs, &arena, &anchors[i], msg, sizeof msg);
+    int st = load_curve(anchor[i], &cs, &arena, &anchors[i], &e);
     if (st != ADAPT_OK) {
-      fprintf(err, "hypoload adapt: anchor: %s\n", msg);
+      fprintf(err, "hypoload adapt: anchor: %s\n", e.msg);
       rc = exit_code(st < 0 ? st : ADAPT_BAD_INPUT);
       goto done;
     }

@@ -658,7 +658,12 @@ static int prescribe(const HlPlan *p, Results *r, char *note, size_t cap) {
   AdaptCurve *cv = arena_calloc(&a, r->njobs + 1, sizeof *cv), *anchor = arena_calloc(&a, r->njobs + 1, sizeof *anchor);
   size_t *first = arena_calloc(&a, nc + 1, sizeof *first), *count = arena_calloc(&a, nc + 1, sizeof *count);
   if (!cv || !anchor || !first || !count) { rc = -2; goto done; }
-  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, note, cap) < 0) goto done;
+  HlError e = {0};
+  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, &e) < 0) {
+    if (e.file[0]) snprintf(note, cap, "%s:%d:%d: %s", e.file, e.line, e.col, e.msg);
+    else snprintf(note, cap, "%s", e.msg);
+    goto done;
+  }
   size_t ncv = 0, nanchor = 0;
   for (size_t c = 0; c < nc; c++) {
     first[c] = ncv;
@@ -689,21 +694,19 @@ static int prescribe(const HlPlan *p, Results *r, char *note, size_t cap) {
     }
     AdaptCalibResult cr;
     AdaptParams fitted;
-    char m[640];
-    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, m, sizeof m);
+    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, &e);
     if (st < 0) {
-      snprintf(note, cap, "adaptation '%s': calibration failed: %s; no prescription", blk->name, m);
+      snprintf(note, cap, "adaptation '%s': calibration failed: %s; no prescription", blk->name, e.msg);
       goto done;
     }
     ap = fitted;
   }
   for (size_t c = 0; c < nc; c++) {
     if (!count[c]) continue;
-    char m[640];
     AdaptPrescription rx;
-    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, m, sizeof m);
+    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, &e);
     if (st < 0) {
-      snprintf(note, cap, "adaptation '%s', condition '%s': %s", blk->name, r->conditions[c].name, m);
+      snprintf(note, cap, "adaptation '%s', condition '%s': %s", blk->name, r->conditions[c].name, e.msg);
       continue;
     }
     r->conditions[c].rx = rx;

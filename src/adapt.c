@@ -28,16 +28,6 @@ const char *adapt_status_message(int status) {
   return "unknown status";
 }
 
-int adapt_fail(int status, char *msg, size_t msg_size, const char *fmt, ...) {
-  if (msg && msg_size) {
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, msg_size, fmt, ap);
-    va_end(ap);
-  }
-  return status;
-}
-
 void adapt_params_default(AdaptParams *p) {
   memset(p, 0, sizeof *p);
   p->law = "wisdom2015";
@@ -60,48 +50,48 @@ void adapt_params_default(AdaptParams *p) {
 
 static int finite_pos(double x) { return isfinite(x) && x > 0; }
 
-int adapt_params_check(const AdaptParams *p, char *msg, size_t msg_size) {
+int adapt_params_check(const AdaptParams *p, HlError *err) {
   const AdaptLaw *law = adapt_law_find(p->law);
   if (!law)
-    return adapt_fail(ADAPT_UNKNOWN_LAW, msg, msg_size,
+    return hl_error(err, ADAPT_UNKNOWN_LAW,
                       "unknown adaptation law '%s' (known: wisdom2015, wisdom2015_disuse)", p->law);
   if (!finite_pos(p->tau))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "tau must be a positive number of seconds, got %g", p->tau);
+    return hl_error(err, ADAPT_BAD_INPUT, "tau must be a positive number of seconds, got %g", p->tau);
   if (!isfinite(p->delta) || p->delta < 0)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "delta must be >= 0, got %g", p->delta);
+    return hl_error(err, ADAPT_BAD_INPUT, "delta must be >= 0, got %g", p->delta);
   if (!isfinite(p->c_max) || p->c_max <= 1)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "c_max (CSAmax/CSA0) must be > 1, got %g", p->c_max);
+    return hl_error(err, ADAPT_BAD_INPUT, "c_max (CSAmax/CSA0) must be > 1, got %g", p->c_max);
   if (!isfinite(p->threshold) || p->threshold < 0)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "threshold must be >= 0, got %g", p->threshold);
+    return hl_error(err, ADAPT_BAD_INPUT, "threshold must be >= 0, got %g", p->threshold);
   if (!finite_pos(p->target))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "target gain must be > 0, got %g", p->target);
+    return hl_error(err, ADAPT_BAD_INPUT, "target gain must be > 0, got %g", p->target);
   if (!isfinite(p->disuse_rate) || p->disuse_rate < 0)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "disuse rate must be >= 0 per day, got %g", p->disuse_rate);
+    return hl_error(err, ADAPT_BAD_INPUT, "disuse rate must be >= 0 per day, got %g", p->disuse_rate);
   if (!finite_pos(p->disuse_floor))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "disuse floor must be > 0, got %g", p->disuse_floor);
+    return hl_error(err, ADAPT_BAD_INPUT, "disuse floor must be > 0, got %g", p->disuse_floor);
   if (!finite_pos(p->baseline_csa))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "baseline CSA must be > 0 cm^2, got %g", p->baseline_csa);
+    return hl_error(err, ADAPT_BAD_INPUT, "baseline CSA must be > 0 cm^2, got %g", p->baseline_csa);
   if (p->reps_per_set < 1 || p->sessions_per_week < 1)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "reps per set and sessions per week must be >= 1");
+    return hl_error(err, ADAPT_BAD_INPUT, "reps per set and sessions per week must be >= 1");
   if (!finite_pos(p->weeks) || p->weeks > 1000)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "weeks must be in (0, 1000], got %g", p->weeks);
+    return hl_error(err, ADAPT_BAD_INPUT, "weeks must be in (0, 1000], got %g", p->weeks);
   if (!isfinite(p->set_rest) || p->set_rest < 0 || !finite_pos(p->session_budget))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "set rest must be >= 0 s and the session budget > 0 s");
+    return hl_error(err, ADAPT_BAD_INPUT, "set rest must be >= 0 s and the session budget > 0 s");
   if (!finite_pos(p->max_reps))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "max_reps must be > 0");
-  if (law->check) return law->check(p, msg, msg_size);
+    return hl_error(err, ADAPT_BAD_INPUT, "max_reps must be > 0");
+  if (law->check) return law->check(p, err);
   return ADAPT_OK;
 }
 
 /* ---- curves ----------------------------------------------------------------------------- */
-int adapt_curve_check(const AdaptCurve *c, char *msg, size_t msg_size) {
+int adapt_curve_check(const AdaptCurve *c, HlError *err) {
   if (!c || !c->t || !c->f || c->n < 2)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "a force curve needs at least 2 samples");
+    return hl_error(err, ADAPT_BAD_INPUT, "a force curve needs at least 2 samples");
   for (size_t i = 0; i < c->n; i++) {
     if (!isfinite(c->t[i]) || !isfinite(c->f[i]))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "force curve sample %zu is not a finite number", i + 1);
+      return hl_error(err, ADAPT_BAD_INPUT, "force curve sample %zu is not a finite number", i + 1);
     if (i > 0 && !(c->t[i] > c->t[i - 1]))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
+      return hl_error(err, ADAPT_BAD_INPUT,
                         "force curve times must increase strictly (sample %zu: %g after %g)", i + 1,
                         c->t[i], c->t[i - 1]);
   }
@@ -189,7 +179,7 @@ static long ceil_tol(double x) { return (long)ceil(x * (1 - 1e-4)); }
 
 /* Simulates `sets` sets per session over the horizon for every hop; mean of c at the end. */
 static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops, long sets,
-                         long sessions, double *c_end, char *msg, size_t msg_size) {
+                         long sessions, double *c_end, HlError *err) {
   double sum = 0;
   for (size_t i = 0; i < n_hops; i++) {
     /* sessions longer than their spacing are run back to back (the line says it is infeasible) */
@@ -202,7 +192,7 @@ static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_
                        .session_interval = len > interval ? len : interval,
                        .stop_at_target = 0};
     AdaptRun run;
-    int st = adapt_simulate(p, &hops[i], &s, &run, msg, msg_size);
+    int st = adapt_simulate(p, &hops[i], &s, &run, err);
     if (st < 0) return st;
     sum += run.c_final;
   }
@@ -211,27 +201,28 @@ static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_
 }
 
 int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
-                    AdaptPrescription *out, double *reps_out, char *msg, size_t msg_size) {
+                    AdaptPrescription *out, double *reps_out, HlError *err) {
   memset(out, 0, sizeof *out);
   out->sets_per_session = -1;
-  int st = adapt_params_check(p, msg, msg_size);
+  int st = adapt_params_check(p, err);
   if (st < 0) return st;
-  if (!hops || n_hops == 0) return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "a condition needs at least one hop");
+  if (!hops || n_hops == 0) return hl_error(err, ADAPT_BAD_INPUT, "a condition needs at least one hop");
   for (size_t i = 0; i < n_hops; i++) {
-    char sub[200];
-    if (adapt_curve_check(&hops[i], sub, sizeof sub) < 0)
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "hop %zu: %s", i + 1, sub);
+    if (adapt_curve_check(&hops[i], err) < 0) {
+      hl_error_prefix(err, "hop %zu: ", i + 1);
+      return ADAPT_BAD_INPUT;
+    }
   }
   out->n_hops = n_hops;
   out->sessions = (long)floor(p->sessions_per_week * p->weeks + 0.5);
   if (out->sessions < 1) out->sessions = 1;
 
   double *r = reps_out ? reps_out : hl_malloc(n_hops * sizeof *r);
-  if (!r) return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "out of memory for %zu hops", n_hops);
+  if (!r) return hl_error(err, ADAPT_NO_MEMORY, "out of memory for %zu hops", n_hops);
   int worst = ADAPT_OK;
   double sum = 0, sum_s = 0, sum_d = 0;
   for (size_t i = 0; i < n_hops && st >= 0; i++) {
-    st = adapt_reps_to_target(p, &hops[i], &r[i], msg, msg_size);
+    st = adapt_reps_to_target(p, &hops[i], &r[i], err);
     if (st > worst) worst = st;
     sum += r[i];
     sum_s += adapt_curve_stimulus(&hops[i], p->threshold);
@@ -255,7 +246,7 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
 
   long sets = ceil_tol(out->reps_mean / ((double)p->reps_per_set * (double)out->sessions));
   if (sets < 1) sets = 1;
-  st = program_c_end(p, hops, n_hops, sets, out->sessions, &out->c_end, msg, msg_size);
+  st = program_c_end(p, hops, n_hops, sets, out->sessions, &out->c_end, err);
   if (st < 0) return st;
   /* A rest term (disuse) undoes part of each session's gain, so the paper's rule can fall
    * short: add sets until the mean hop's program reaches the target. Without a rest term the
@@ -271,16 +262,16 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
       if (hi > limit) {
         out->sets_per_session = -1;
         out->status = ADAPT_NOT_REACHED;
-        return adapt_fail(ADAPT_NOT_REACHED, msg, msg_size,
+        return hl_error(err, ADAPT_NOT_REACHED,
                           "even %ld sets per session do not reach the target against disuse", limit);
       }
-      st = program_c_end(p, hops, n_hops, hi, out->sessions, &c_hi, msg, msg_size);
+      st = program_c_end(p, hops, n_hops, hi, out->sessions, &c_hi, err);
       if (st < 0) return st;
     }
     while (hi - lo > 1) { /* invariant: lo falls short, hi reaches */
       long mid = lo + (hi - lo) / 2;
       double c_mid;
-      st = program_c_end(p, hops, n_hops, mid, out->sessions, &c_mid, msg, msg_size);
+      st = program_c_end(p, hops, n_hops, mid, out->sessions, &c_mid, err);
       if (st < 0) return st;
       if (c_mid >= 1 + p->target) hi = mid, c_hi = c_mid;
       else lo = mid;

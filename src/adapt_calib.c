@@ -64,7 +64,7 @@ typedef struct {
   double c_session[1024]; /* c after each session */
   int evaluations;
   int status;             /* first failure inside the objective */
-  char msg[256];
+  HlError err;            /* its message */
 } Fit;
 
 /* x = (ln tau, delta [, c_max]) -> parameters */
@@ -90,7 +90,7 @@ static int model_gains(Fit *fit, const AdaptParams *p, double *gain) {
                      .stop_at_target = 0,
                      .c_session = fit->c_session};
   AdaptRun run;
-  int st = adapt_simulate(p, &fit->unit.curve, &s, &run, fit->msg, sizeof fit->msg);
+  int st = adapt_simulate(p, &fit->unit.curve, &s, &run, &fit->err);
   if (st < 0) return st;
   for (size_t k = 0; k < fit->setup->n_facts; k++)
     gain[k] = fit->c_session[(long)fit->setup->facts[k].sessions - 1] - 1;
@@ -134,30 +134,30 @@ static double fit_baseline(const AdaptCalibSetup *s, const double *gain, double 
   return den > 0 ? num / den : keep;
 }
 
-static int check_setup(const AdaptCalibSetup *s, char *msg, size_t msg_size) {
+static int check_setup(const AdaptCalibSetup *s, HlError *err) {
   if (!s->facts || s->n_facts < 1 || s->n_facts > MAX_FACTS)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "calibration needs 1 to %d facts", MAX_FACTS);
+    return hl_error(err, ADAPT_BAD_INPUT, "calibration needs 1 to %d facts", MAX_FACTS);
   for (size_t k = 0; k < s->n_facts; k++) {
     const AdaptFact *a = &s->facts[k];
     if (!(a->sessions >= 1 && a->sessions <= 1024 && a->sessions == floor(a->sessions)))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "fact %zu: sessions must be a whole number in 1..1024", k + 1);
+      return hl_error(err, ADAPT_BAD_INPUT, "fact %zu: sessions must be a whole number in 1..1024", k + 1);
     if (!(a->gain > 0 && isfinite(a->gain)) || !isfinite(a->gain_abs))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "fact %zu: the gain must be > 0", k + 1);
+      return hl_error(err, ADAPT_BAD_INPUT, "fact %zu: the gain must be > 0", k + 1);
     if (k > 0 && !(a->sessions > s->facts[k - 1].sessions))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "facts must be in increasing order of sessions");
+      return hl_error(err, ADAPT_BAD_INPUT, "facts must be in increasing order of sessions");
   }
   if (!(s->session_interval > 1) || !isfinite(s->session_interval))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "the session interval must be more than 1 s");
+    return hl_error(err, ADAPT_BAD_INPUT, "the session interval must be more than 1 s");
   if (s->stimulus == ADAPT_STIM_ANCHORED) {
     if (!s->anchor_hops || s->n_anchor_hops == 0)
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
+      return hl_error(err, ADAPT_BAD_INPUT,
                         "the anchored stimulus assumption needs the 1 g hops it is anchored to");
     if (!(s->anchor_reps > 0) || !isfinite(s->anchor_reps))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "the anchor repetitions must be > 0");
+      return hl_error(err, ADAPT_BAD_INPUT, "the anchor repetitions must be > 0");
   } else {
     double sig = s->proto_sets * s->proto_reps * s->proto_rep_time;
     if (!(sig > 0) || !isfinite(sig) || !isfinite(s->proto_force))
-      return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "protocol sets, reps and rep time must be > 0");
+      return hl_error(err, ADAPT_BAD_INPUT, "protocol sets, reps and rep time must be > 0");
   }
   return ADAPT_OK;
 }
@@ -182,14 +182,14 @@ static double run_bobyqa(Fit *fit, unsigned n, double *x, const double *lb, cons
 }
 
 int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibResult *res,
-                    AdaptParams *fitted, char *msg, size_t msg_size) {
+                    AdaptParams *fitted, HlError *err) {
   memset(res, 0, sizeof *res);
-  int st = adapt_params_check(p, msg, msg_size);
+  int st = adapt_params_check(p, err);
   if (st < 0) return st;
-  if ((st = check_setup(s, msg, msg_size)) < 0) return st;
+  if ((st = check_setup(s, err)) < 0) return st;
 
   Fit *fit = hl_calloc(1, sizeof *fit);
-  if (!fit) return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "out of memory for the calibration");
+  if (!fit) return hl_error(err, ADAPT_NO_MEMORY, "out of memory for the calibration");
   /* The training study was on Earth: its participants did not decondition between sessions,
    * so the growth law is fitted with the disuse term off unless asked; predictions keep it. */
   AdaptParams base = *p;
@@ -217,18 +217,18 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
     if (fbest < 1e-20) break; /* an exact fit (as many facts as unknowns): no better start */
   }
   if (fit->status < 0 && !(fbest < HUGE_VAL)) {
-    st = adapt_fail(fit->status, msg, msg_size, "calibration: %s", fit->msg);
+    st = hl_error(err, fit->status, "calibration: %s", fit->err.msg);
     goto done;
   }
   if (!(fbest < HUGE_VAL)) {
-    st = adapt_fail(ADAPT_OPTIMIZER_FAILED, msg, msg_size, "NLopt BOBYQA found no feasible fit");
+    st = hl_error(err, ADAPT_OPTIMIZER_FAILED, "NLopt BOBYQA found no feasible fit");
     goto done;
   }
   AdaptParams q;
   unpack(fit, best, &q);
   double gain[MAX_FACTS];
   if ((st = model_gains(fit, &q, gain)) < 0) {
-    st = adapt_fail(st, msg, msg_size, "calibration: %s", fit->msg);
+    st = hl_error(err, st, "calibration: %s", fit->err.msg);
     goto done;
   }
   q.baseline_csa = fit_baseline(s, gain, p->baseline_csa);
@@ -249,9 +249,11 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
                              .session_interval = s->session_interval,
                              .stop_at_target = 1};
   AdaptRun run;
-  st = adapt_simulate(&q, &fit->unit.curve, &to_target, &run, msg, msg_size);
+  HlError sub = {0};
+  st = adapt_simulate(&q, &fit->unit.curve, &to_target, &run, &sub);
   if (st != ADAPT_OK) {
-    if (st > 0) st = adapt_fail(ADAPT_UNREACHABLE, msg, msg_size, "the calibrated law does not reach the target: %s", msg);
+    if (st > 0) st = hl_error(err, ADAPT_UNREACHABLE, "the calibrated law does not reach the target: %s", sub.msg);
+    else if (err) *err = sub;
     goto done;
   }
   res->sessions_to_target = run.sessions;
@@ -260,7 +262,7 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
   if (s->stimulus == ADAPT_STIM_PROTOCOL) {
     res->sigma_session = s->proto_sets * s->proto_reps * (s->proto_force - p->threshold) * s->proto_rep_time;
     if (!(res->sigma_session > 0)) {
-      st = adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
+      st = hl_error(err, ADAPT_BAD_INPUT,
                       "the protocol force %g does not exceed the threshold %g: no session stimulus",
                       s->proto_force, p->threshold);
       goto done;
@@ -270,11 +272,9 @@ int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibRe
     double sum = 0;
     for (size_t i = 0; i < s->n_anchor_hops; i++) {
       double r;
-      st = adapt_reps_to_target(&q, &s->anchor_hops[i], &r, msg, msg_size);
+      st = adapt_reps_to_target(&q, &s->anchor_hops[i], &r, &sub);
       if (st != ADAPT_OK) {
-        char sub[256];
-        snprintf(sub, sizeof sub, "%s", msg);
-        st = adapt_fail(st < 0 ? st : ADAPT_BAD_INPUT, msg, msg_size, "anchor hop %zu: %s", i + 1, sub);
+        st = hl_error(err, st < 0 ? st : ADAPT_BAD_INPUT, "anchor hop %zu: %s", i + 1, sub.msg);
         goto done;
       }
       sum += r;
@@ -340,10 +340,10 @@ static void perturb(size_t a, double factor, AdaptParams *p, AdaptCalibSetup *s,
 }
 
 int adapt_sensitivity(const AdaptParams *p, const AdaptCalibSetup *s, const AdaptCurve *const *conditions,
-                      const size_t *n_hops, size_t n_cond, AdaptSensRow *rows, char *msg, size_t msg_size) {
+                      const size_t *n_hops, size_t n_cond, AdaptSensRow *rows, HlError *err) {
   if (n_cond < 1 || n_cond > 8)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "sensitivity takes 1 to 8 conditions, got %zu", n_cond);
-  if (s->n_facts > MAX_FACTS) return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "too many facts");
+    return hl_error(err, ADAPT_BAD_INPUT, "sensitivity takes 1 to 8 conditions, got %zu", n_cond);
+  if (s->n_facts > MAX_FACTS) return hl_error(err, ADAPT_BAD_INPUT, "too many facts");
   size_t na = adapt_sensitivity_rows(s);
   for (size_t r = 0; r < 1 + 2 * na; r++) {
     AdaptParams q = *p;
@@ -361,15 +361,14 @@ int adapt_sensitivity(const AdaptParams *p, const AdaptCalibSetup *s, const Adap
     }
     AdaptCalibResult cr;
     AdaptParams fitted;
-    int st = adapt_calibrate(&q, &t, &cr, &fitted, msg, msg_size);
+    int st = adapt_calibrate(&q, &t, &cr, &fitted, err);
     if (st < 0) {
-      char sub[256];
-      snprintf(sub, sizeof sub, "%s", msg);
-      return adapt_fail(st, msg, msg_size, "sensitivity, %s x %.1f: %s", row->name, row->factor, sub);
+      hl_error_prefix(err, "sensitivity, %s x %.1f: ", row->name, row->factor);
+      return st;
     }
     for (size_t c = 0; c < n_cond; c++) {
       AdaptPrescription rx;
-      st = adapt_prescribe(&fitted, conditions[c], n_hops[c], &rx, NULL, msg, msg_size);
+      st = adapt_prescribe(&fitted, conditions[c], n_hops[c], &rx, NULL, err);
       if (st < 0) return st;
       row->reps_mean[c] = rx.reps_mean;
       row->sets[c] = rx.sets_per_session;

@@ -52,8 +52,7 @@ typedef struct {
   size_t n_cross;
 } Integrator;
 
-static int integrate_to(Integrator *it, double *t, double t_end, int resting, int *hit, char *msg,
-                        size_t msg_size);
+static int integrate_to(Integrator *it, double *t, double t_end, int resting, int *hit, HlError *err);
 
 /* Adds the counters of the run since the last restart to the totals. */
 static void count(Integrator *it) {
@@ -117,7 +116,7 @@ static void integrator_free(Integrator *it) {
   if (it->sun) SUNContext_Free(&it->sun);
 }
 
-static int integrator_init(Integrator *it, int roots, char *msg, size_t msg_size) {
+static int integrator_init(Integrator *it, int roots, HlError *err) {
   if (SUNContext_Create(NULL, &it->sun) != 0) goto fail;
   it->y = N_VNew_Serial(1, it->sun);
   if (!it->y) goto fail;
@@ -136,7 +135,7 @@ static int integrator_init(Integrator *it, int roots, char *msg, size_t msg_size
   if (roots && CVodeRootInit(it->mem, 1, root_fn) != CV_SUCCESS) goto fail;
   return ADAPT_OK;
 fail:
-  return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "could not set up CVODES%s%s",
+  return hl_error(err, ADAPT_NO_MEMORY, "could not set up CVODES%s%s",
                     it->ctx.err[0] ? ": " : "", it->ctx.err);
 }
 
@@ -146,7 +145,7 @@ fail:
  * multistep history carries over from one repetition to the next. *hit = 1 if the target root
  * was crossed; *t is then its time. */
 static int run_phase(Integrator *it, double *t, double len, int resting, int restart, int *hit,
-                     char *msg, size_t msg_size) {
+                     HlError *err) {
   Ctx *x = &it->ctx;
   double t_phase = *t;
   x->resting = resting;
@@ -155,7 +154,7 @@ static int run_phase(Integrator *it, double *t, double len, int resting, int res
   *hit = 0;
   if (restart) count(it);
   if (restart && CVodeReInit(it->mem, *t, it->y) != CV_SUCCESS)
-    return adapt_fail(ADAPT_INTEGRATOR_FAILED, msg, msg_size, "CVODES restart failed: %s", x->err);
+    return hl_error(err, ADAPT_INTEGRATOR_FAILED, "CVODES restart failed: %s", x->err);
   /* Stop at every threshold crossing: after a stretch below the threshold (zero rate) the step
    * size has grown past the whole supra-threshold pulse, which would otherwise be stepped over
    * unseen. Crossings are local times in (0, len) in it->cross. */
@@ -171,22 +170,21 @@ static int run_phase(Integrator *it, double *t, double len, int resting, int res
     if (pulse && b > 0) {
       count(it);
       if (CVodeReInit(it->mem, *t, it->y) != CV_SUCCESS)
-        return adapt_fail(ADAPT_INTEGRATOR_FAILED, msg, msg_size, "CVODES restart failed: %s", x->err);
+        return hl_error(err, ADAPT_INTEGRATOR_FAILED, "CVODES restart failed: %s", x->err);
     }
     if (CVodeSetMaxStep(it->mem, pulse ? (t_end - *t) / ADAPT_PULSE_STEPS : 0) != CV_SUCCESS)
-      return adapt_fail(ADAPT_INTEGRATOR_FAILED, msg, msg_size, "CVODES max step failed: %s", x->err);
-    int st = integrate_to(it, t, t_end, resting, hit, msg, msg_size);
+      return hl_error(err, ADAPT_INTEGRATOR_FAILED, "CVODES max step failed: %s", x->err);
+    int st = integrate_to(it, t, t_end, resting, hit, err);
     if (st < 0 || *hit) return st;
   }
   return ADAPT_OK;
 }
 
 /* CVode from *t to t_end (a stop time), stopping early at the target root. */
-static int integrate_to(Integrator *it, double *t, double t_end, int resting, int *hit, char *msg,
-                        size_t msg_size) {
+static int integrate_to(Integrator *it, double *t, double t_end, int resting, int *hit, HlError *err) {
   Ctx *x = &it->ctx;
   if (CVodeSetStopTime(it->mem, t_end) != CV_SUCCESS)
-    return adapt_fail(ADAPT_INTEGRATOR_FAILED, msg, msg_size, "CVODES stop time failed: %s", x->err);
+    return hl_error(err, ADAPT_INTEGRATOR_FAILED, "CVODES stop time failed: %s", x->err);
   for (;;) {
     sunrealtype tr = *t;
     int flag = CVode(it->mem, t_end, it->y, &tr, CV_NORMAL);
@@ -200,7 +198,7 @@ static int integrate_to(Integrator *it, double *t, double t_end, int resting, in
       break;
     }
     if (flag < 0)
-      return adapt_fail(ADAPT_INTEGRATOR_FAILED, msg, msg_size, "CVODES failed at t = %g s into a %s: %s%s",
+      return hl_error(err, ADAPT_INTEGRATOR_FAILED, "CVODES failed at t = %g s into a %s: %s%s",
                         tr - x->t_origin, resting ? "rest" : "repetition", x->err,
                         x->bad_value ? " (the adaptation law returned a non-finite rate)" : "");
   }
@@ -209,9 +207,9 @@ static int integrate_to(Integrator *it, double *t, double t_end, int resting, in
 
 
 /* Local times (from the first sample) where the piecewise-linear curve crosses the threshold. */
-static int find_crossings(Integrator *it, const AdaptCurve *c, double f0, char *msg, size_t msg_size) {
+static int find_crossings(Integrator *it, const AdaptCurve *c, double f0, HlError *err) {
   it->cross = hl_malloc(c->n * sizeof *it->cross);
-  if (!it->cross) return adapt_fail(ADAPT_NO_MEMORY, msg, msg_size, "out of memory for %zu samples", c->n);
+  if (!it->cross) return hl_error(err, ADAPT_NO_MEMORY, "out of memory for %zu samples", c->n);
   it->n_cross = 0;
   for (size_t i = 1; i < c->n; i++) {
     double a = c->f[i - 1] - f0, b = c->f[i] - f0;
@@ -224,16 +222,16 @@ static int find_crossings(Integrator *it, const AdaptCurve *c, double f0, char *
 }
 
 int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSchedule *s, AdaptRun *out,
-                   char *msg, size_t msg_size) {
+                   HlError *err) {
   memset(out, 0, sizeof *out);
   out->c_final = 1;
-  int st = adapt_params_check(p, msg, msg_size);
+  int st = adapt_params_check(p, err);
   if (st < 0) return st;
-  if ((st = adapt_curve_check(rep, msg, msg_size)) < 0) return st;
+  if ((st = adapt_curve_check(rep, err)) < 0) return st;
   const AdaptLaw *law = adapt_law_find(p->law);
   int series = s->reps_per_session <= 0;
   if (!series && (s->max_sessions < 1 || !(s->session_interval >= 0) || !isfinite(s->session_interval)))
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size, "a schedule needs >= 1 session and an interval >= 0 s");
+    return hl_error(err, ADAPT_BAD_INPUT, "a schedule needs >= 1 session and an interval >= 0 s");
   double dur = adapt_curve_duration(rep), S = adapt_curve_stimulus(rep, p->threshold);
   long per_set = !series && s->reps_per_set > 0 ? s->reps_per_set : 0;
   double set_rest = per_set && s->set_rest > 0 && isfinite(s->set_rest) ? s->set_rest : 0;
@@ -241,12 +239,12 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
   double session_len = series ? 0 : (double)s->reps_per_session * dur + (double)(n_sets - 1) * set_rest;
   double rest_len = series ? 0 : s->session_interval - session_len;
   if (!series && rest_len < 0)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
+    return hl_error(err, ADAPT_BAD_INPUT,
                       "a session of %ld repetitions (%.0f s with set rests) is longer than the %.0f s between sessions",
                       s->reps_per_session, session_len, s->session_interval);
   if (s->stop_at_target && S <= 0) {
     out->reps = INFINITY;
-    return adapt_fail(ADAPT_NO_STIMULUS, msg, msg_size,
+    return hl_error(err, ADAPT_NO_STIMULUS,
                       "the force (peak %.4g) never exceeds the threshold %.4g: no growth",
                       adapt_curve_peak(rep), p->threshold);
   }
@@ -255,15 +253,15 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
       law->c_of_stimulus(p, floor(p->max_reps) * S) < 1 + p->target) {
     /* the closed form says max_reps repetitions fall short: do not integrate them to find out */
     out->reps = INFINITY;
-    return adapt_fail(ADAPT_NOT_REACHED, msg, msg_size,
+    return hl_error(err, ADAPT_NOT_REACHED,
                       "more than %.0f repetitions would be needed (stimulus %.3g s per repetition)", p->max_reps, S);
   }
 
   Integrator it;
   memset(&it, 0, sizeof it);
   it.ctx = (Ctx){.law = law, .p = p, .curve = rep};
-  if ((st = integrator_init(&it, s->stop_at_target, msg, msg_size)) < 0 ||
-      (st = find_crossings(&it, rep, p->threshold, msg, msg_size)) < 0) {
+  if ((st = integrator_init(&it, s->stop_at_target, err)) < 0 ||
+      (st = find_crossings(&it, rep, p->threshold, err)) < 0) {
     integrator_free(&it);
     return st;
   }
@@ -280,7 +278,7 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
     for (double r = 0; r < max_reps; r++) {
       int hit = 0;
       double t0 = t;
-      st = run_phase(&it, &t, dur, 0, restart || (jumps && r > 0), &hit, msg, msg_size);
+      st = run_phase(&it, &t, dur, 0, restart || (jumps && r > 0), &hit, err);
       if (st < 0) break;
       restart = 0;
       if (hit) {
@@ -295,7 +293,7 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
       out->t_final += dur;
       if (set_rest > 0 && (long)(r + 1) % per_set == 0 && r + 1 < max_reps) { /* rest between sets */
         int hit_rest = 0;
-        st = run_phase(&it, &t, set_rest, 2, 1, &hit_rest, msg, msg_size);
+        st = run_phase(&it, &t, set_rest, 2, 1, &hit_rest, err);
         if (st < 0) break;
         out->t_final += set_rest;
         restart = 1; /* the force restarts from its first sample */
@@ -308,7 +306,7 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
       if (k + 1 < max_sessions) { /* rest until the next session */
         if (rest && rest_len > 0) {
           int hit = 0;
-          st = run_phase(&it, &t, rest_len, 1, 1, &hit, msg, msg_size);
+          st = run_phase(&it, &t, rest_len, 1, 1, &hit, err);
           if (st < 0) break;
         } else {
           t += rest_len;
@@ -327,17 +325,16 @@ int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSched
   integrator_free(&it);
   if (st < 0) return st;
   if (s->stop_at_target && !out->reached)
-    return adapt_fail(ADAPT_NOT_REACHED, msg, msg_size,
+    return hl_error(err, ADAPT_NOT_REACHED,
                       "c reached only %.6f after %.0f repetitions (target %.6f)", out->c_final, out->reps,
                       1 + p->target);
   return ADAPT_OK;
 }
 
-int adapt_reps_to_target(const AdaptParams *p, const AdaptCurve *rep, double *reps, char *msg,
-                         size_t msg_size) {
+int adapt_reps_to_target(const AdaptParams *p, const AdaptCurve *rep, double *reps, HlError *err) {
   AdaptSchedule s = {.reps_per_session = 0, .stop_at_target = 1};
   AdaptRun run;
-  int st = adapt_simulate(p, rep, &s, &run, msg, msg_size);
+  int st = adapt_simulate(p, rep, &s, &run, err);
   *reps = st == ADAPT_OK ? run.reps : INFINITY;
   return st;
 }

@@ -7,10 +7,6 @@
 #include "hypoload/adapt.h"
 #include "hypoload/arena.h"
 
-/* snprintf into msg (if any); returns status so callers can `return adapt_fail(...)`. */
-int adapt_fail(int status, char *msg, size_t msg_size, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-
 /* The laws of the registry (ORDER ADAPT_LAWS in adapt_law.c). */
 extern const AdaptLaw adapt_law_wisdom2015;
 extern const AdaptLaw adapt_law_wisdom2015_disuse;

@@ -11,9 +11,9 @@ double adapt_wisdom_rate(const AdaptParams *p, double c, double f) {
   return pow(u, p->delta) * excess / p->tau;
 }
 
-static int wisdom_check(const AdaptParams *p, char *msg, size_t msg_size) {
+static int wisdom_check(const AdaptParams *p, HlError *err) {
   if (1 + p->target >= p->c_max)
-    return adapt_fail(ADAPT_UNREACHABLE, msg, msg_size,
+    return hl_error(err, ADAPT_UNREACHABLE,
                       "the target +%g %% is not below c_max = %g: Eq. 5 never gets there",
                       100 * p->target, p->c_max);
   return ADAPT_OK;

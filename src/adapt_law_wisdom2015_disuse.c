@@ -12,13 +12,13 @@ static double disuse_rest(const AdaptParams *p, double c) {
 
 static int disuse_active(const AdaptParams *p) { return p->disuse_rate > 0; }
 
-static int disuse_check(const AdaptParams *p, char *msg, size_t msg_size) {
+static int disuse_check(const AdaptParams *p, HlError *err) {
   if (1 + p->target >= p->c_max)
-    return adapt_fail(ADAPT_UNREACHABLE, msg, msg_size,
+    return hl_error(err, ADAPT_UNREACHABLE,
                       "the target +%g %% is not below c_max = %g: Eq. 5 never gets there",
                       100 * p->target, p->c_max);
   if (p->disuse_floor >= 1 + p->target && p->disuse_rate > 0)
-    return adapt_fail(ADAPT_BAD_INPUT, msg, msg_size,
+    return hl_error(err, ADAPT_BAD_INPUT,
                       "the disuse floor %g must lie below the target 1 + %g", p->disuse_floor, p->target);
   return ADAPT_OK;
 }

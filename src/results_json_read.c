@@ -418,10 +418,13 @@ static int adapt_params(M *m, const JVal *o) {
   return 0;
 }
 
-static int status_code(const char *name) {
-  for (int s = -10; s <= 10; s++)
-    if (strcmp(adapt_status_name(s), name) == 0) return s;
-  return -100;
+/* The adaptation status named name ("ADAPT_OK", ...) into *code; 0 when no status has it. */
+static int status_code(const char *name, int *code) {
+#define ADAPT_STATUS_MATCH(id, value, text) \
+  if (strcmp(#id, name) == 0) return *code = id, 1;
+  ADAPT_STATUS_LIST(ADAPT_STATUS_MATCH)
+#undef ADAPT_STATUS_MATCH
+  return 0;
 }
 
 static int prescription(M *m, const JVal *o, ResultsCondition *c) {
@@ -446,11 +449,12 @@ static int prescription(M *m, const JVal *o, ResultsCondition *c) {
   x->sessions = sess;
   x->weekly_sets = ws;
   x->weekly_reps = wr;
-  x->status = *st ? status_code(st) : ADAPT_OK;
-  if (x->status == -100) {
+  int code = ADAPT_OK;
+  if (*st && !status_code(st, &code)) {
     const JVal *sv = get(v, "status");
     return perr(m->p, sv->line, sv->col, "\"status\": unknown adaptation status \"%s\"", st);
   }
+  x->status = code;
   return 0;
 }
 

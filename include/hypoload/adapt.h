@@ -18,20 +18,23 @@
 #include <stddef.h>
 
 #include "hypoload/arena.h"
+#include "hypoload/error.h"
 
 #define ADAPT_SECONDS_PER_DAY 86400.0
 
-/* ---- status codes (ORDER: one list; adapt_status_name reads it) -------------------------- */
+/* ---- status codes (ORDER: one list; adapt_status_name reads it) --------------------------
+ * Positive codes are results (the target was not reached, no growth); failures are the error
+ * module's HL_ERR_* codes under the adaptation's names, so an HlError carries them as is. */
 #define ADAPT_STATUS_LIST(X)                                                            \
-  X(ADAPT_OK, 0, "ok")                                                                  \
+  X(ADAPT_OK, HL_OK, "ok")                                                              \
   X(ADAPT_NOT_REACHED, 1, "target not reached within the allowed repetitions")          \
   X(ADAPT_NO_STIMULUS, 2, "the force never exceeds the threshold: no growth")           \
-  X(ADAPT_BAD_INPUT, -1, "invalid input")                                               \
-  X(ADAPT_UNREACHABLE, -2, "the target gain lies beyond what the law can reach")        \
-  X(ADAPT_UNKNOWN_LAW, -3, "unknown adaptation law")                                    \
-  X(ADAPT_INTEGRATOR_FAILED, -4, "the ODE integrator failed")                           \
-  X(ADAPT_OPTIMIZER_FAILED, -5, "the calibration optimiser failed")                     \
-  X(ADAPT_NO_MEMORY, -6, "out of memory")
+  X(ADAPT_BAD_INPUT, HL_ERR_INPUT, "invalid input")                                     \
+  X(ADAPT_UNREACHABLE, HL_ERR_LIMIT, "the target gain lies beyond what the law can reach") \
+  X(ADAPT_UNKNOWN_LAW, HL_ERR_REF, "unknown adaptation law")                            \
+  X(ADAPT_INTEGRATOR_FAILED, HL_ERR_NUMERIC, "the ODE integrator failed")               \
+  X(ADAPT_OPTIMIZER_FAILED, HL_ERR_SOLVER, "the calibration optimiser failed")          \
+  X(ADAPT_NO_MEMORY, HL_ERR_NOMEM, "out of memory")
 
 #define ADAPT_STATUS_ENUM(name, value, text) name = value,
 typedef enum { ADAPT_STATUS_LIST(ADAPT_STATUS_ENUM) } AdaptStatus;
@@ -68,7 +71,7 @@ typedef struct {
  * 3600 s budget, 1e5 max reps. */
 void adapt_params_default(AdaptParams *p);
 /* Checks ranges and the law's own conditions; writes a message naming the bad field. */
-int adapt_params_check(const AdaptParams *p, char *msg, size_t msg_size);
+int adapt_params_check(const AdaptParams *p, HlError *err);
 
 /* ---- one repetition: a sampled force curve ---------------------------------------------- */
 typedef struct {
@@ -77,7 +80,7 @@ typedef struct {
   size_t n;        /* >= 2 */
 } AdaptCurve;
 
-int adapt_curve_check(const AdaptCurve *c, char *msg, size_t msg_size);
+int adapt_curve_check(const AdaptCurve *c, HlError *err);
 /* Exact integral of (F - F0)+ over the piecewise-linear curve (threshold crossings located
  * inside segments): the stimulus S of one repetition, s. */
 double adapt_curve_stimulus(const AdaptCurve *c, double threshold);
@@ -99,7 +102,7 @@ AdaptCurve adapt_synthetic_hop(double *t, double *f, size_t n, double peak, doub
  *                      f = 0 for the rest between sets. Must be finite.
  *   rest_rate(p, c)    dc/dt between sessions (1/s), or NULL if the law has no rest term.
  *   rest_active(p)     whether rest_rate is non-zero for these parameters (NULL: never).
- *   check(p, msg, n)   law-specific parameter checks (NULL: none); ADAPT_OK or < 0.
+ *   check(p, err)      law-specific parameter checks (NULL: none); ADAPT_OK or < 0.
  *   c_of_stimulus(p,s) optional closed form: c after stimulus s delivered from c = 1 without
  *                      rest (NULL if none). Used to skip hopeless integrations (more than
  *                      max_reps needed), by the calibration when no rest term is active, and
@@ -112,7 +115,7 @@ typedef struct AdaptLaw {
   double (*rate)(const AdaptParams *p, double c, double f);
   double (*rest_rate)(const AdaptParams *p, double c);
   int (*rest_active)(const AdaptParams *p);
-  int (*check)(const AdaptParams *p, char *msg, size_t msg_size);
+  int (*check)(const AdaptParams *p, HlError *err);
   double (*c_of_stimulus)(const AdaptParams *p, double sigma);
 } AdaptLaw;
 
@@ -155,12 +158,12 @@ typedef struct {
  * ADAPT_NO_STIMULUS (the curve never exceeds the threshold and the target was asked for) or
  * < 0. Repetitions follow each other without pause inside a set. */
 int adapt_simulate(const AdaptParams *p, const AdaptCurve *rep, const AdaptSchedule *s,
-                   AdaptRun *out, char *msg, size_t msg_size);
+                   AdaptRun *out, HlError *err);
 
 /* Repetitions of one curve, done in one unbroken series, that reach the target.
  * *reps = INFINITY with ADAPT_NO_STIMULUS when the curve never exceeds the threshold. */
 int adapt_reps_to_target(const AdaptParams *p, const AdaptCurve *rep, double *reps,
-                         char *msg, size_t msg_size);
+                         HlError *err);
 
 /* ---- prescription for one condition (several hops) ------------------------------------------ */
 typedef struct {
@@ -182,7 +185,7 @@ typedef struct {
 
 /* reps_out (optional, size n_hops) receives each hop's repetitions. */
 int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
-                    AdaptPrescription *out, double *reps_out, char *msg, size_t msg_size);
+                    AdaptPrescription *out, double *reps_out, HlError *err);
 /* One plain-language line, e.g. "Feasible: 17 sets of 12 per session (3 sessions) take about
  * 17.7 min each, within the 60 min budget." Always NUL-terminates buf. */
 void adapt_feasibility_line(const AdaptParams *p, const AdaptPrescription *rx, char *buf,
@@ -235,7 +238,7 @@ typedef struct {
  * stimulus assumption. p gives the law, c_max, threshold and target. *fitted = p with tau,
  * delta, c_max and baseline replaced. */
 int adapt_calibrate(const AdaptParams *p, const AdaptCalibSetup *s, AdaptCalibResult *res,
-                    AdaptParams *fitted, char *msg, size_t msg_size);
+                    AdaptParams *fitted, HlError *err);
 
 /* ---- sensitivity of the prescription to the calibration's assumptions ----------------------- */
 typedef struct {
@@ -253,6 +256,6 @@ typedef struct {
 size_t adapt_sensitivity_rows(const AdaptCalibSetup *s);
 int adapt_sensitivity(const AdaptParams *p, const AdaptCalibSetup *s,
                       const AdaptCurve *const *conditions, const size_t *n_hops, size_t n_cond,
-                      AdaptSensRow *rows, char *msg, size_t msg_size);
+                      AdaptSensRow *rows, HlError *err);
 
 #endif

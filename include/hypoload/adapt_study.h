@@ -12,9 +12,9 @@
 
 /* Maps the block's fields onto p and calib (the fields it does not set keep their values) and
  * sets *calibrate: 1 when the block has calibration.* fields, 0 when it gives tau/delta without
- * them, unchanged otherwise. Errors name the study file:line:col of the field. Strings and the
+ * them, unchanged otherwise. Errors (ADAPT_BAD_INPUT, ADAPT_NO_MEMORY) are located at the field. Strings and the
  * facts array are allocated from a. */
 int adapt_study_params(const HlAdaptation *blk, Arena *a, AdaptParams *p, AdaptCalibSetup *calib, int *calibrate,
-                       char *msg, size_t msg_size);
+                       HlError *err);
 
 #endif

@@ -34,9 +34,9 @@ static void gravity_table(const char *title, double (*peak)(int), const char *st
   if (!strcmp(stim, "protocol")) s.stimulus = ADAPT_STIM_PROTOCOL;
   AdaptCalibResult cr;
   AdaptParams q;
-  char msg[256];
-  if (adapt_calibrate(&p, &s, &cr, &q, msg, sizeof msg) < 0) {
-    printf("calibration failed: %s\n", msg);
+  HlError err = {0};
+  if (adapt_calibrate(&p, &s, &cr, &q, &err) < 0) {
+    printf("calibration failed: %s\n", err.msg);
     return;
   }
   printf("\n%s (%s stimulus, tau = %.4g s)\n", title, stim, q.tau);
@@ -45,7 +45,7 @@ static void gravity_table(const char *title, double (*peak)(int), const char *st
   double s1 = adapt_curve_stimulus(&hops[4], p.threshold);
   for (int i = 0; i < 5; i++) {
     AdaptPrescription rx;
-    adapt_prescribe(&q, &hops[i], 1, &rx, NULL, msg, sizeof msg);
+    adapt_prescribe(&q, &hops[i], 1, &rx, NULL, &err);
     double S = adapt_curve_stimulus(&hops[i], p.threshold);
     printf("| %.2f g | %.3f | %.5f | %.4f | ", g_level[i], peak(i), S, S / s1);
     if (isfinite(rx.reps_mean))
@@ -79,11 +79,11 @@ static void timing(size_t n, double peak) {
   AdaptCurve h = adapt_synthetic_hop(bt[5], bf[5], n, peak, 0.3, 0.5);
   AdaptSchedule s = {.reps_per_session = 0, .stop_at_target = 1};
   AdaptRun run;
-  char msg[256];
+  HlError err = {0};
   int reps_runs = 0;
   double t0 = now(), t1;
   do {
-    adapt_simulate(&p, &h, &s, &run, msg, sizeof msg);
+    adapt_simulate(&p, &h, &s, &run, &err);
     reps_runs++;
     t1 = now();
   } while (t1 - t0 < 0.5);
@@ -110,10 +110,10 @@ static void sensitivity_table(const char *stim) {
   s.n_anchor_hops = 1;
   if (!strcmp(stim, "protocol")) s.stimulus = ADAPT_STIM_PROTOCOL;
   AdaptSensRow rows[1 + 2 * 8];
-  char msg[256];
+  HlError err = {0};
   double t0 = now();
-  if (adapt_sensitivity(&p, &s, conds, nh, 5, rows, msg, sizeof msg) < 0) {
-    printf("sensitivity failed: %s\n", msg);
+  if (adapt_sensitivity(&p, &s, conds, nh, 5, rows, &err) < 0) {
+    printf("sensitivity failed: %s\n", err.msg);
     return;
   }
   double dt = now() - t0;
@@ -143,15 +143,15 @@ int main(void) {
   s.anchor_hops = &ref;
   s.n_anchor_hops = 1;
   AdaptCalibResult cr;
-  char msg[256];
+  HlError err = {0};
   double t0 = now();
   int runs = 0;
-  while (now() - t0 < 0.5) adapt_calibrate(&p, &s, &cr, &q, msg, sizeof msg), runs++;
+  while (now() - t0 < 0.5) adapt_calibrate(&p, &s, &cr, &q, &err), runs++;
   printf("\ncalibration (closed-form forward model + anchoring, 3001-sample hop): %.2f ms, %d evaluations\n",
          1e3 * (now() - t0) / runs, cr.evaluations);
   s.use_ode = 1;
   t0 = now();
-  adapt_calibrate(&p, &s, &cr, &q, msg, sizeof msg);
+  adapt_calibrate(&p, &s, &cr, &q, &err);
   printf("calibration (CVODES forward model): %.2f ms, %d evaluations\n", 1e3 * (now() - t0), cr.evaluations);
 
   gravity_table("A. peak = 0.30 + 0.40 g", peak_linear, "anchored");

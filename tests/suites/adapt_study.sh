@@ -61,27 +61,27 @@ err_case() { # name, study text, expected message part
 err_case "unknown field" 'adaptation a {
   muscles = ["q"]
   repz_per_set = 12
-}' "e.study:3:[0-9]*: adaptation 'a': unknown field 'repz_per_set'"
+}' "e.study:3:[0-9]*: error: adaptation 'a': unknown field 'repz_per_set'"
 err_case "wrong dimension" 'adaptation a {
   muscles = ["q"]
   tau = 3 m
-}' "e.study:3:[0-9]*: adaptation 'a': 'tau' must be a time"
+}' "e.study:3:[0-9]*: error: adaptation 'a': 'tau' must be a time"
 err_case "rate needs 1/time" 'adaptation a {
   muscles = ["q"]
   disuse_rate = 0.1
-}' "e.study:3:[0-9]*: adaptation 'a': 'disuse_rate' must be a rate"
+}' "e.study:3:[0-9]*: error: adaptation 'a': 'disuse_rate' must be a rate"
 err_case "fact missing its gain" 'adaptation a {
   muscles = ["q"]
   calibration.facts = [{sessions = 2}]
-}' "e.study:3:[0-9]*: adaptation 'a': 'calibration.facts' item 0 is missing 'gain'"
+}' "e.study:3:[0-9]*: error: adaptation 'a': 'calibration.facts' item 0 is missing 'gain'"
 err_case "unknown calibration field" 'adaptation a {
   muscles = ["q"]
   calibration.stimulous = "anchored"
-}' "e.study:3:[0-9]*: adaptation 'a': unknown field 'calibration.stimulous'"
+}' "e.study:3:[0-9]*: error: adaptation 'a': unknown field 'calibration.stimulous'"
 err_case "out of range" 'adaptation a {
   muscles = ["q"]
   max_size = 0.5
-}' "e.study:1:[0-9]*: adaptation 'a':"
+}' "e.study:1:[0-9]*: error: adaptation 'a':"
 err_case "unknown law" 'adaptation a {
   muscles = ["q"]
   model = "hill"

@@ -32,25 +32,25 @@ static void test_adapt_linear_growth_with_delta_zero(void **state) {
   p.tau = 100;
   AdaptCurve c = constant_curve(0.7, 1.0); /* dc/dt = (0.7 - 0.2)/100 = 0.005 per s */
   double reps;
-  char msg[256] = "";
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_OK);
+  HlError err = {0};
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_OK);
   assert_true(fabs(reps - 0.0337 / 0.005) < 1e-7); /* 6.74 repetitions */
   /* session by session: c grows by 0.005 per repetition, linearly */
   double cs[4];
   AdaptSchedule s = {.reps_per_session = 2, .max_sessions = 4, .session_interval = 100, .c_session = cs};
   AdaptRun run;
-  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, &err), ADAPT_OK);
   for (int k = 0; k < 4; k++) assert_true(fabs(cs[k] - (1 + 0.01 * (k + 1))) < 1e-10);
   assert_true(fabs(run.t_final - 302) < 1e-9); /* 3 intervals of 100 s + the last session's 2 s */
   /* sets of one repetition with 10 s of relaxed rest between them: same growth, longer time */
   s.reps_per_set = 1;
   s.set_rest = 10;
-  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, &err), ADAPT_OK);
   for (int k = 0; k < 4; k++) assert_true(fabs(cs[k] - (1 + 0.01 * (k + 1))) < 1e-10);
   assert_true(fabs(run.t_final - 312) < 1e-9);
   s.set_rest = 99; /* 2 reps + 99 s > 100 s between sessions */
-  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "longer than"));
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "longer than"));
 }
 
 static void test_adapt_below_threshold_gives_no_growth(void **state) {
@@ -59,20 +59,20 @@ static void test_adapt_below_threshold_gives_no_growth(void **state) {
   adapt_params_default(&p);
   AdaptCurve c = constant_curve(0.15, 1.0);
   double reps;
-  char msg[256] = "";
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_NO_STIMULUS);
+  HlError err = {0};
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_NO_STIMULUS);
   assert_true(isinf(reps));
-  assert_non_null(strstr(msg, "never exceeds the threshold"));
+  assert_non_null(strstr(err.msg, "never exceeds the threshold"));
   AdaptSchedule s = {.reps_per_session = 50, .max_sessions = 3, .session_interval = 1000};
   AdaptRun run;
-  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, &err), ADAPT_OK);
   assert_true(run.c_final == 1.0);
   /* exactly at the threshold: still nothing */
   c = constant_curve(0.2, 1.0);
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_NO_STIMULUS);
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_NO_STIMULUS);
   /* a condition of such hops has no prescription, and says so */
   AdaptPrescription rx;
-  assert_int_equal(adapt_prescribe(&p, &c, 1, &rx, NULL, msg, sizeof msg), ADAPT_NO_STIMULUS);
+  assert_int_equal(adapt_prescribe(&p, &c, 1, &rx, NULL, &err), ADAPT_NO_STIMULUS);
   assert_int_equal(rx.sets_per_session, -1);
   char line[300];
   adapt_feasibility_line(&p, &rx, line, sizeof line);
@@ -86,13 +86,13 @@ static void test_adapt_saturation_stops_growth_at_cmax(void **state) {
   p.c_max = 1.2;
   p.tau = 10;
   AdaptCurve c = constant_curve(1.2, 1.0); /* excess 1 */
-  char msg[256] = "";
+  HlError err = {0};
   double deltas[] = {0, 0.5, 2};
   for (int i = 0; i < 3; i++) {
     p.delta = deltas[i];
     AdaptSchedule s = {.reps_per_session = 20, .max_sessions = 5, .session_interval = 100};
     AdaptRun run;
-    assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_OK);
+    assert_int_equal(adapt_simulate(&p, &c, &s, &run, &err), ADAPT_OK);
     assert_true(run.c_final <= 1.2 + 1e-9);
     /* delta < 1 reaches c_max after a finite stimulus (delta 0: 2 s, delta 0.5: 4 s); 100 s
      * of stimulus brings delta = 2 within (c_max - 1)/(1 + 100/(tau (c_max - 1))) = 0.004 */
@@ -103,15 +103,15 @@ static void test_adapt_saturation_stops_growth_at_cmax(void **state) {
   /* a target beyond c_max is reported, not integrated forever */
   p.target = 0.25;
   double reps;
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_UNREACHABLE);
-  assert_non_null(strstr(msg, "c_max"));
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_UNREACHABLE);
+  assert_non_null(strstr(err.msg, "c_max"));
 }
 
 static void test_adapt_integration_matches_closed_form(void **state) {
   (void)state;
   AdaptParams p;
   adapt_params_default(&p);
-  char msg[256] = "";
+  HlError err = {0};
   double deltas[] = {0, 0.5, 1, 2, 33.5798916775};
   size_t sizes[] = {31, 301};
   for (size_t k = 0; k < 2; k++) {
@@ -121,7 +121,7 @@ static void test_adapt_integration_matches_closed_form(void **state) {
       p.delta = deltas[i];
       p.tau = 40;
       double reps, expect = adapt_wisdom_sigma(p.tau, p.delta, p.c_max, p.target) / S;
-      assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_OK);
+      assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_OK);
       assert_true(REL(reps, expect) < 1e-5);
     }
   }
@@ -145,23 +145,23 @@ static void test_adapt_worked_example(void **state) {
   (void)state;
   AdaptParams p;
   adapt_params_default(&p);
-  char msg[256] = "";
+  HlError err = {0};
   AdaptCurve one_g = adapt_synthetic_hop(ct, cf, 3001, 0.7, 0.3, 0.5);
   double reps;
-  assert_int_equal(adapt_reps_to_target(&p, &one_g, &reps, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_reps_to_target(&p, &one_g, &reps, &err), ADAPT_OK);
   assert_true(fabs(reps - 252) < 0.01);
   AdaptSchedule s = {.reps_per_session = 252, .max_sessions = 1, .session_interval = 1000};
   AdaptRun run;
-  assert_int_equal(adapt_simulate(&p, &one_g, &s, &run, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_simulate(&p, &one_g, &s, &run, &err), ADAPT_OK);
   /* tau was anchored on the exact stimulus, so 252 sampled hops land on the target itself */
   assert_true(fabs(run.c_final - 1.0337) < 1e-6);
   s.reps_per_session = 251;
-  assert_int_equal(adapt_simulate(&p, &one_g, &s, &run, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_simulate(&p, &one_g, &s, &run, &err), ADAPT_OK);
   assert_true(run.c_final < 1.0337 - 1e-5);
 
   AdaptCurve h = adapt_synthetic_hop(ct, cf, 3001, 0.45, 0.3, 0.5);
   AdaptPrescription rx;
-  assert_int_equal(adapt_prescribe(&p, &h, 1, &rx, NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &h, 1, &rx, NULL, &err), ADAPT_OK);
   assert_true(fabs(rx.reps_mean - 577.04) < 0.02);
   assert_int_equal(rx.sets_per_session, 17);
   assert_int_equal(rx.sessions, 3);
@@ -190,15 +190,15 @@ static void test_adapt_condition_mean_and_sd(void **state) {
   double sd = sqrt(ss / 2);
   AdaptPrescription rx;
   double reps[3];
-  char msg[256] = "";
-  assert_int_equal(adapt_prescribe(&p, hops, 3, &rx, reps, msg, sizeof msg), ADAPT_OK);
+  HlError err = {0};
+  assert_int_equal(adapt_prescribe(&p, hops, 3, &rx, reps, &err), ADAPT_OK);
   for (int i = 0; i < 3; i++) assert_true(REL(reps[i], expect[i]) < 1e-5);
   assert_true(REL(rx.reps_mean, mean) < 1e-5);
   assert_true(REL(rx.reps_sd, sd) < 1e-4);
   assert_int_equal(rx.sets_per_session, (long)ceil(mean / 36));
   /* longer horizon: the same total spread over more sessions */
   p.weeks = 2;
-  assert_int_equal(adapt_prescribe(&p, hops, 3, &rx, NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, hops, 3, &rx, NULL, &err), ADAPT_OK);
   assert_int_equal(rx.sessions, 6);
   assert_int_equal(rx.sets_per_session, (long)ceil(mean / 72));
 }
@@ -214,11 +214,11 @@ static void test_adapt_repetitions_decrease_with_gravity(void **state) {
   const double freq[5] = {1.88, 2.33, 2.03, 2.16, 1.85};
   double prev = INFINITY;
   long prev_sets = 1L << 30;
-  char msg[256] = "";
+  HlError err = {0};
   for (int i = 0; i < 5; i++) {
     AdaptCurve h = adapt_synthetic_hop(ct, cf, 201, 0.30 + 0.40 * g[i], contact[i], 1 / freq[i]);
     AdaptPrescription rx;
-    assert_int_equal(adapt_prescribe(&p, &h, 1, &rx, NULL, msg, sizeof msg), ADAPT_OK);
+    assert_int_equal(adapt_prescribe(&p, &h, 1, &rx, NULL, &err), ADAPT_OK);
     assert_true(rx.reps_mean < prev);
     assert_true(rx.sets_per_session <= prev_sets);
     prev = rx.reps_mean;
@@ -232,13 +232,13 @@ static void test_adapt_disuse_law(void **state) {
   (void)state;
   AdaptParams p;
   adapt_params_default(&p);
-  char msg[256] = "";
+  HlError err = {0};
   static double ht[201], hf[201]; /* not ct/cf: constant_curve below reuses those */
   AdaptCurve h = adapt_synthetic_hop(ht, hf, 201, 0.5, 0.3, 0.5);
   AdaptPrescription a, b;
-  assert_int_equal(adapt_prescribe(&p, &h, 1, &a, NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &h, 1, &a, NULL, &err), ADAPT_OK);
   p.law = "wisdom2015_disuse";
-  assert_int_equal(adapt_prescribe(&p, &h, 1, &b, NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &h, 1, &b, NULL, &err), ADAPT_OK);
   assert_true(a.reps_mean == b.reps_mean);
   assert_int_equal(a.sets_per_session, b.sets_per_session);
   assert_true(a.c_end == b.c_end);
@@ -252,8 +252,8 @@ static void test_adapt_disuse_law(void **state) {
   double cs[3], day = 86400;
   AdaptSchedule s = {.reps_per_session = 2, .max_sessions = 3, .session_interval = 2 * day, .c_session = cs};
   AdaptRun run;
-  int st = adapt_simulate(&p, &c, &s, &run, msg, sizeof msg);
-  if (st != ADAPT_OK) print_message("%s\n", msg);
+  int st = adapt_simulate(&p, &c, &s, &run, &err);
+  if (st != ADAPT_OK) print_message("%s\n", err.msg);
   assert_int_equal(st, ADAPT_OK);
   double e = exp(-0.1 * (2 * day - 2) / day), x = 1;
   for (int k = 0; k < 3; k++) {
@@ -268,10 +268,10 @@ static void test_adapt_disuse_law(void **state) {
   p.disuse_rate = 0.2;
   p.weeks = 2;
   AdaptPrescription d;
-  assert_int_equal(adapt_prescribe(&p, &h, 1, &d, NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &h, 1, &d, NULL, &err), ADAPT_OK);
   p.disuse_rate = 0;
   AdaptPrescription n;
-  assert_int_equal(adapt_prescribe(&p, &h, 1, &n, NULL, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &h, 1, &n, NULL, &err), ADAPT_OK);
   assert_true(d.sets_per_session > n.sets_per_session);
   assert_true(d.c_end >= 1.0337);
   /* and it is the least such number: one set fewer falls short */
@@ -279,7 +279,7 @@ static void test_adapt_disuse_law(void **state) {
   static double c2[6];
   AdaptSchedule fewer = {.reps_per_session = (d.sets_per_session - 1) * 12, .reps_per_set = 12, .set_rest = 60,
                          .max_sessions = 6, .session_interval = 7 * 86400.0 / 3, .c_session = c2};
-  assert_int_equal(adapt_simulate(&p, &h, &fewer, &run, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_simulate(&p, &h, &fewer, &run, &err), ADAPT_OK);
   assert_true(run.c_final < 1.0337);
 }
 
@@ -291,9 +291,9 @@ static void test_adapt_prescription_table(void **state) {
   AdaptCurve a = adapt_synthetic_hop(t[0], f[0], 1001, 0.45, 0.3, 0.5);
   AdaptCurve b = adapt_synthetic_hop(t[1], f[1], 1001, 0.19, 0.3, 0.5);
   AdaptPrescription rx[2];
-  char msg[256] = "";
-  assert_int_equal(adapt_prescribe(&p, &a, 1, &rx[0], NULL, msg, sizeof msg), ADAPT_OK);
-  assert_int_equal(adapt_prescribe(&p, &b, 1, &rx[1], NULL, msg, sizeof msg), ADAPT_NO_STIMULUS);
+  HlError err = {0};
+  assert_int_equal(adapt_prescribe(&p, &a, 1, &rx[0], NULL, &err), ADAPT_OK);
+  assert_int_equal(adapt_prescribe(&p, &b, 1, &rx[1], NULL, &err), ADAPT_NO_STIMULUS);
   FILE *fp = tmpfile();
   assert_non_null(fp);
   const char *names[2] = {"0.50 g", "0.17 g"};
@@ -326,43 +326,43 @@ static void test_adapt_rejects_bad_input(void **state) {
   (void)state;
   AdaptParams p;
   adapt_params_default(&p);
-  char msg[256];
+  HlError err = {0};
   p.tau = -1;
-  assert_int_equal(adapt_params_check(&p, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "tau"));
+  assert_int_equal(adapt_params_check(&p, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "tau"));
   adapt_params_default(&p);
   p.c_max = 1;
-  assert_int_equal(adapt_params_check(&p, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "c_max"));
+  assert_int_equal(adapt_params_check(&p, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "c_max"));
   adapt_params_default(&p);
   p.law = "nope";
-  assert_int_equal(adapt_params_check(&p, msg, sizeof msg), ADAPT_UNKNOWN_LAW);
-  assert_non_null(strstr(msg, "'nope'"));
+  assert_int_equal(adapt_params_check(&p, &err), ADAPT_UNKNOWN_LAW);
+  assert_non_null(strstr(err.msg, "'nope'"));
   adapt_params_default(&p);
   p.delta = NAN;
-  assert_int_equal(adapt_params_check(&p, msg, sizeof msg), ADAPT_BAD_INPUT);
+  assert_int_equal(adapt_params_check(&p, &err), ADAPT_BAD_INPUT);
   adapt_params_default(&p);
   double t[3] = {0, 0.2, 0.1}, f[3] = {0.5, 0.6, 0.5};
   AdaptCurve c = {t, f, 3};
   double reps;
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "sample 3"));
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "sample 3"));
   t[2] = 0.3;
   f[1] = INFINITY;
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "not a finite number"));
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "not a finite number"));
   c.n = 1;
-  assert_int_equal(adapt_curve_check(&c, msg, sizeof msg), ADAPT_BAD_INPUT);
+  assert_int_equal(adapt_curve_check(&c, &err), ADAPT_BAD_INPUT);
   /* a session longer than the interval between sessions */
   f[1] = 0.6;
   c.n = 3;
   AdaptSchedule s = {.reps_per_session = 100, .max_sessions = 2, .session_interval = 10};
   AdaptRun run;
-  assert_int_equal(adapt_simulate(&p, &c, &s, &run, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "longer than"));
+  assert_int_equal(adapt_simulate(&p, &c, &s, &run, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "longer than"));
   /* too few repetitions allowed */
   p.max_reps = 10;
-  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, msg, sizeof msg), ADAPT_NOT_REACHED);
+  assert_int_equal(adapt_reps_to_target(&p, &c, &reps, &err), ADAPT_NOT_REACHED);
   assert_true(isinf(reps));
 }
 
@@ -374,12 +374,12 @@ static void test_adapt_allocation_failures_are_clean(void **state) {
   static double t[2][101], f[2][101];
   AdaptCurve hops[2] = {adapt_synthetic_hop(t[0], f[0], 101, 0.7, 0.3, 0.5),
                         adapt_synthetic_hop(t[1], f[1], 101, 0.65, 0.3, 0.5)};
-  char msg[256];
+  HlError err = {0};
   int failures = 0;
   for (long k = 1; k < 50; k++) {
     AdaptPrescription rx;
     hl_alloc_fail_at(k);
-    int st = adapt_prescribe(&p, hops, 2, &rx, NULL, msg, sizeof msg);
+    int st = adapt_prescribe(&p, hops, 2, &rx, NULL, &err);
     hl_alloc_fail_at(0);
     if (st == ADAPT_OK) break;
     assert_int_equal(st, ADAPT_NO_MEMORY);

@@ -27,8 +27,8 @@ static void test_adapt_calibration_reproduces_spec(void **state) {
   s.anchor_hops = &ref;
   s.n_anchor_hops = 1;
   AdaptCalibResult r;
-  char msg[256] = "";
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_OK);
+  HlError err = {0};
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_OK);
   assert_true(REL(r.delta, 33.5798916775) < 1e-6);
   assert_true(REL(r.tau_per_session, 30.3146) < 1e-5);
   assert_true(REL(r.sessions_to_target, 1.9123717270) < 1e-6);
@@ -43,7 +43,7 @@ static void test_adapt_calibration_reproduces_spec(void **state) {
   /* the CVODES forward model gives the same calibration */
   AdaptCalibResult r2;
   s.use_ode = 1;
-  assert_int_equal(adapt_calibrate(&p, &s, &r2, &q, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_calibrate(&p, &s, &r2, &q, &err), ADAPT_OK);
   assert_true(REL(r2.delta, r.delta) < 1e-6);
   assert_true(REL(r2.tau, r.tau) < 1e-6);
   assert_true(REL(r2.sessions_to_target, r.sessions_to_target) < 1e-7);
@@ -52,12 +52,12 @@ static void test_adapt_calibration_reproduces_spec(void **state) {
   pd.law = "wisdom2015_disuse";
   pd.disuse_rate = 0.2;
   s.use_ode = 0;
-  assert_int_equal(adapt_calibrate(&pd, &s, &r2, &qd, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_calibrate(&pd, &s, &r2, &qd, &err), ADAPT_OK);
   assert_true(REL(r2.delta, r.delta) < 1e-9 && REL(r2.tau, r.tau) < 1e-9);
   assert_true(qd.disuse_rate == 0.2);
   /* the anchor is met: the mean 1 g repetitions are 252 */
   double reps;
-  assert_int_equal(adapt_reps_to_target(&q, &ref, &reps, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_reps_to_target(&q, &ref, &reps, &err), ADAPT_OK);
   assert_true(fabs(reps - 252) < 1e-3);
 }
 
@@ -71,13 +71,13 @@ static void test_adapt_calibration_protocol_stimulus(void **state) {
   adapt_calib_default(&s);
   s.stimulus = ADAPT_STIM_PROTOCOL;
   AdaptCalibResult r;
-  char msg[256] = "";
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_OK);
+  HlError err = {0};
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_OK);
   assert_true(fabs(r.sigma_session - 86.4) < 1e-12);
   assert_true(fabs(r.sigma_target - 165.23) < 0.01);
   AdaptCurve ref = adapt_synthetic_hop(rt, rf, 3001, 0.7, 0.3, 0.5);
   double reps;
-  assert_int_equal(adapt_reps_to_target(&q, &ref, &reps, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_reps_to_target(&q, &ref, &reps, &err), ADAPT_OK);
   assert_true(fabs(reps - 2087) < 1);
 }
 
@@ -103,8 +103,8 @@ static void test_adapt_calibration_recovers_known_parameters(void **state) {
   AdaptParams p, q;
   adapt_params_default(&p);
   AdaptCalibResult r;
-  char msg[256] = "";
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_OK);
+  HlError err = {0};
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_OK);
   assert_true(REL(r.tau_per_session, 12.5) < 1e-5);
   assert_true(REL(r.delta, 8) < 1e-5);
   assert_true(REL(r.baseline_csa, 120) < 1e-6);
@@ -120,7 +120,7 @@ static void test_adapt_calibration_recovers_known_parameters(void **state) {
     facts[k] = (AdaptFact){.sessions = sessions[k], .gain = g, .gain_abs = csa0 * g};
   }
   s.fit_c_max = 1;
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_OK);
   assert_true(REL(r.c_max, 1.6) < 1e-3);
   assert_true(REL(r.delta, 4) < 1e-2);
   assert_true(REL(r.tau_per_session, 20) < 1e-2);
@@ -147,8 +147,8 @@ static void test_adapt_sensitivity_table(void **state) {
   size_t na = adapt_sensitivity_rows(&s);
   assert_int_equal(na, 6);
   AdaptSensRow rows[13];
-  char msg[256] = "";
-  assert_int_equal(adapt_sensitivity(&p, &s, conds, nh, 2, rows, msg, sizeof msg), ADAPT_OK);
+  HlError err = {0};
+  assert_int_equal(adapt_sensitivity(&p, &s, conds, nh, 2, rows, &err), ADAPT_OK);
   assert_string_equal(rows[0].name, "baseline");
   assert_true(fabs(rows[0].reps_mean[1] - 252) < 1e-2);
   assert_true(fabs(rows[0].reps_mean[0] - 577.04) < 0.05);
@@ -163,7 +163,7 @@ static void test_adapt_sensitivity_table(void **state) {
   /* protocol counts are ~7x larger: one strong hop keeps the test short */
   s.stimulus = ADAPT_STIM_PROTOCOL;
   low = adapt_synthetic_hop(ht, hf, 1001, 1.0, 0.3, 0.5);
-  assert_int_equal(adapt_sensitivity(&p, &s, conds, nh, 1, rows, msg, sizeof msg), ADAPT_OK);
+  assert_int_equal(adapt_sensitivity(&p, &s, conds, nh, 1, rows, &err), ADAPT_OK);
   assert_true(rows[8].reps_mean[0] > rows[7].reps_mean[0]);   /* larger target, more reps */
   assert_true(rows[12].reps_mean[0] > rows[11].reps_mean[0]); /* more stimulus per session */
   assert_string_equal(rows[11].name, "session stimulus sigma_s");
@@ -176,21 +176,21 @@ static void test_adapt_calibration_rejects_bad_setup(void **state) {
   AdaptCalibSetup s;
   adapt_calib_default(&s);
   AdaptCalibResult r;
-  char msg[256] = "";
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "needs the 1 g hops"));
+  HlError err = {0};
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "needs the 1 g hops"));
   AdaptFact bad[2] = {{.sessions = 5, .gain = 0.05}, {.sessions = 3, .gain = 0.03}};
   s.facts = bad;
   s.stimulus = ADAPT_STIM_PROTOCOL;
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "increasing order"));
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "increasing order"));
   bad[1].sessions = 2.5;
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_BAD_INPUT);
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_BAD_INPUT);
   adapt_calib_default(&s);
   s.stimulus = ADAPT_STIM_PROTOCOL;
   s.proto_force = 0.1; /* below the threshold */
-  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, msg, sizeof msg), ADAPT_BAD_INPUT);
-  assert_non_null(strstr(msg, "does not exceed the threshold"));
+  assert_int_equal(adapt_calibrate(&p, &s, &r, &q, &err), ADAPT_BAD_INPUT);
+  assert_non_null(strstr(err.msg, "does not exceed the threshold"));
 }
 
 int main(void) {
