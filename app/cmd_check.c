@@ -1,4 +1,4 @@
-/* lang_cli.c: `hypoload check STUDY` and `hypoload plan STUDY --json`. */
+/* cmd_check.c: `hypoload check STUDY` and `hypoload plan STUDY --json`. */
 #include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
@@ -7,7 +7,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
 #include "run_track.h"
-#include "hypoload/trials.h" /* integ2 hook, issue 7 */
+#include "hypoload/trials.h"
 
 typedef struct {
   int errors;
@@ -22,6 +22,48 @@ static void to_stderr(const LangDiag *d, void *ud) {
 static int usage(const char *cmd, const char *args) {
   fprintf(stderr, "usage: hypoload %s %s\n", cmd, args);
   return CLI_USER_ERROR;
+}
+
+/* The "trials data" section of check: one summary line per loaded trial and a note per missing
+ * file on stdout, an error (like the language's diagnostics) per trial that cannot be used on
+ * stderr. strict: missing files are errors. Returns the number of errors. */
+static int print_trials(const HlPlan *p, int strict) {
+  if (!p->ntrials) return 0;
+  TrialsSet *s;
+  if (trials_load(p, -1, &s) != HL_OK) {
+    fprintf(stderr, "hypoload check: out of memory loading the trials\n");
+    return 1;
+  }
+  int errors = 0;
+  printf("\ntrials data (%zu loaded, %zu missing, %zu failed; pipeline as each condition says, default cowburn2024)\n",
+         s->nloaded, s->nmissing, s->nfailed);
+  for (size_t i = 0; i < s->n; i++) {
+    const TrialsEntry *e = &s->e[i];
+    const char *cond = e->condition ? e->condition : "";
+    if (e->state == TRIALS_LOADED) {
+      char line[600];
+      data_trial_summary_format(e->data, line, sizeof line);
+      const char *mt = e->data->moments ? NULL : trials_moment_term(p, e->trial);
+      printf("  [%s] %s%s%s", cond, line, e->support_column ? ", support from " : "",
+             e->support_column ? e->support_column : "");
+      if (mt) printf("; note: no inverse dynamics (the condition's inverse_dynamics), so cost.%s tracks no moments (0)", mt);
+      putchar('\n');
+    } else if (e->state == TRIALS_MISSING && !strict) {
+      /* a note in the section, not a diagnostic: without --strict a missing file is expected */
+      const HlError *m = &e->err;
+      printf("  [%s] %s: not loaded, note: ", cond, e->trial->name);
+      if (m->file[0]) printf("%s:%d:%d: ", m->file, m->line, m->col);
+      printf("file missing: %s (needed to run; 'check --strict' makes it an error)\n", m->msg);
+    } else {
+      char text[2 * HL_ERROR_MSG_MAX];
+      hl_error_format(&e->err, text, sizeof text);
+      printf("  [%s] %s: %s\n", cond, e->trial->name, trials_state_word(e->state));
+      fputs(text, stderr);
+      errors++;
+    }
+  }
+  trials_free(s);
+  return errors;
 }
 
 /* check/plan: parse options, load, print. json selects the output form. */
@@ -69,8 +111,7 @@ static int run(int argc, char **argv, int json_cmd) {
   }
   fwrite(out, 1, len, stdout);
   hl_free(out);
-  /* integ2 hook (issue 7): load the trials' data and print their summaries (src/trials.c) */
-  int data_errors = json ? 0 : trials_check_print(lang_study_plan(s), strict, stdout, stderr);
+  int data_errors = json ? 0 : print_trials(lang_study_plan(s), strict);
   if (!json) track_run_check_subjects(lang_study_plan(s), stderr);
   lang_study_free(s);
   if (data_errors) return fprintf(stderr, "%d error%s\n", data_errors, data_errors == 1 ? "" : "s"), CLI_USER_ERROR;

@@ -441,7 +441,9 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   }
   int dst = trials_load_one(p, (size_t)hj->trial, hj->subject, &ts);
   if (dst || ts->e[0].state != TRIALS_LOADED) {
-    snprintf(msg, cap, "%s", ts ? ts->e[0].msg : "out of memory loading the trial");
+    const HlError *te = ts ? &ts->e[0].err : NULL;
+    if (te && te->file[0]) snprintf(msg, cap, "%s:%d:%d: %s", te->file, te->line, te->col, te->msg);
+    else snprintf(msg, cap, "%s", te ? te->msg : "out of memory loading the trial");
     goto done;
   }
   const DataTrial *tr = ts->e[0].data;

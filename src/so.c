@@ -157,13 +157,13 @@ struct SoCurves {
   double *w;
 };
 
-SoCurves *so_curves_new(char *msg, size_t msglen) {
+SoCurves *so_curves_new(HlError *err) {
   SoCurves *c = hl_calloc(1, sizeof *c);
   SxGraph *g = sx_graph_new();
   if (!c || !g) {
     hl_free(c);
     sx_graph_free(g);
-    snprintf(msg, msglen, "out of memory for the muscle curves");
+    hl_error(err, HL_ERR_NOMEM, "out of memory for the muscle curves");
     return NULL;
   }
   Sx lm = sx_sym(g, "lm"), vm = sx_sym(g, "vm");
@@ -173,7 +173,7 @@ SoCurves *so_curves_new(char *msg, size_t msglen) {
   c->f = sx_func_new("so_curves", 2, in, 2, out, &e);
   sx_graph_free(g);
   if (!c->f || !(c->w = hl_malloc(sizeof(double) * (sx_func_work(c->f) + 1)))) {
-    snprintf(msg, msglen, "muscle curves: %s", c->f ? "out of memory" : e.msg);
+    hl_error(err, c->f ? HL_ERR_NOMEM : e.code, "muscle curves: %s", c->f ? "out of memory" : e.msg);
     return so_curves_free(c);
   }
   return c;
@@ -217,11 +217,11 @@ static double thelen_fv(double v, double af, double flen, double thr) {
 }
 
 int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves *curves,
-                         double l_mt, double v_mt, double *f_unit, char *msg, size_t msglen) {
+                         double l_mt, double v_mt, double *f_unit, HlError *err) {
   const OsimMuscle *mu = &m->muscles[k];
   double f0 = mu->max_isometric_force;
   if (!(f0 > 0) || !isfinite(f0)) {
-    snprintf(msg, msglen, "%s:%d: muscle '%s': max_isometric_force %g (expected a positive "
+    hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': max_isometric_force %g (expected a positive "
              "force)", m->file, mu->line, mu->name, f0);
     return -1;
   }
@@ -233,27 +233,27 @@ int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves 
   double al = isfinite(mu->pennation_angle_at_optimal) ? mu->pennation_angle_at_optimal : 0;
   double vmax = mu->max_contraction_velocity > 0 ? mu->max_contraction_velocity : 10.0;
   if (!(lo > 0) || !(ls > 0) || !isfinite(lo + ls) || !(al >= 0 && al < M_PI / 2)) {
-    snprintf(msg, msglen, "%s:%d: muscle '%s': optimal_fiber_length %g m, tendon_slack_length "
+    hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': optimal_fiber_length %g m, tendon_slack_length "
              "%g m, pennation %g rad (expected positive lengths and a pennation in [0, pi/2))",
              m->file, mu->line, mu->name, lo, ls, al);
     return -1;
   }
   if (!isfinite(l_mt) || !isfinite(v_mt)) {
-    snprintf(msg, msglen, "%s:%d: muscle '%s': path length %g m, speed %g m/s (not finite)",
+    hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': path length %g m, speed %g m/s (not finite)",
              m->file, mu->line, mu->name, l_mt, v_mt);
     return -1;
   }
   double along = l_mt - ls, width = lo * sin(al);
   if (along <= 0.01 * lo) { /* slack tendon longer than the path: the fibre cannot pull */
     *f_unit = 0;
-    return 1;
+    return SO_UNIT_FORCE_SLACK;
   }
   double lm = sqrt(along * along + width * width), cosa = along / lm;
   double lmn = lm / lo, vmn = v_mt * cosa / (vmax * lo);
   double fl, fv;
   if (mode == SO_DEGROOTE) {
     if (!curves) {
-      snprintf(msg, msglen, "muscle '%s': De Groote curves not compiled", mu->name);
+      hl_error(err, HL_ERR_INPUT, "muscle '%s': De Groote curves not compiled", mu->name);
       return -1;
     }
     double out[2];

@@ -31,8 +31,9 @@ SoTrial *so_trial_new(const OsimModel *m, const ModelTree *t, SoMode mode, HlErr
     hl_error(e, HL_ERR_INTERNAL, "%s", msg);
     return so_trial_free(s);
   }
-  if (mode == SO_DEGROOTE && !(s->curves = so_curves_new(msg, sizeof msg))) {
-    hl_error(e, HL_ERR_INTERNAL, "%s", msg);
+  HlError ce;
+  if (mode == SO_DEGROOTE && !(s->curves = so_curves_new(&ce))) {
+    hl_error(e, HL_ERR_INTERNAL, "%s", ce.msg);
     return so_trial_free(s);
   }
   return s;
@@ -257,12 +258,12 @@ int so_trial_solve(const SoTrial *s, const SoTrialInput *in, SoTrialResult *r, H
       const OsimMuscle *mu = &m->muscles[mk];
       if (mu->cls == OSIM_MUSCLE_OTHER) fu[i] = unit_or(mu->optimal_force, 1.0);
       else {
-        int us = so_muscle_unit_force(m, mk, s->mode, s->curves, len[mk], vel[mk], &fu[i], msg, sizeof msg);
+        int us = so_muscle_unit_force(m, mk, s->mode, s->curves, len[mk], vel[mk], &fu[i], &me);
         if (us < 0) {
-          rc = hl_error(e, HL_ERR_INPUT, "%s", msg);
+          rc = hl_error(e, HL_ERR_INPUT, "%s", me.msg);
           break;
         }
-        if (us == 1 && r->slack_frames[i]++ == 0) r->slack_t[i] = tm, r->slack_l[i] = len[mk];
+        if (us == SO_UNIT_FORCE_SLACK && r->slack_frames[i]++ == 0) r->slack_t[i] = tm, r->slack_l[i] = len[mk];
       }
       for (int rr = 0; rr < nr; rr++) Am[(size_t)rr * na + i] = arm[(size_t)mk * nr + rr] * fu[i];
       lo[i] = unit_or(mu->min_control, 0.0), hi[i] = unit_or(mu->max_control, 1.0);

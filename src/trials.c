@@ -12,15 +12,18 @@ static int file_exists(const char *path) {
   return path && stat(path, &st) == 0 && S_ISREG(st.st_mode);
 }
 
-/* msg = "file:line:col: trial 'name' (condition 'c'): " + fmt */
-static void say(char *msg, size_t size, const HlTrial *t, const char *cond, const char *fmt, ...) {
-  int k = snprintf(msg, size, "%s:%d:%d: trial '%s' (condition '%s'): ", t->loc.file ? t->loc.file : "?",
-                   t->loc.line, t->loc.col, t->name ? t->name : "?", cond ? cond : "?");
-  if (k < 0 || (size_t)k >= size) return;
+/* A problem with trial t: "trial 'name' (condition 'c'): " + message, located at the trial's
+ * declaration in the study. Returns code. */
+static int trial_error(HlError *e, int code, const HlTrial *t, const char *cond, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+static int trial_error(HlError *e, int code, const HlTrial *t, const char *cond, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(msg + k, size - (size_t)k, fmt, ap);
+  hl_verror(e, code, fmt, ap);
   va_end(ap);
+  hl_error_prefix(e, "trial '%s' (condition '%s'): ", t->name ? t->name : "?", cond ? cond : "?");
+  hl_error_locate(e, t->loc);
+  return code;
 }
 
 static const char *condition_name(const HlPlan *p, const HlTrial *t) {
@@ -46,12 +49,9 @@ int trials_spec(const HlPlan *p, size_t i, int subject, DataTrialSpec *s, HlErro
   const HlPVal *pv = cond && t->condition >= 0 ? plan_field(p->conditions[t->condition].fields, "pipeline") : NULL;
   if (pv) {
     if (pv->kind != HL_PV_STR || data_pipeline_named(pv->str, &s->pipeline) != HL_OK) {
-      if (err) {
-        err->code = HL_ERR_INPUT;
-        say(err->msg, sizeof err->msg, t, cond, "unknown pipeline%s%s (expected \"cowburn2024\", \"opensim\" or \"none\")",
-            pv->kind == HL_PV_STR ? " " : "", pv->kind == HL_PV_STR ? pv->str : "");
-      }
-      return HL_ERR_INPUT;
+      return trial_error(err, HL_ERR_INPUT, t, cond,
+                         "unknown pipeline%s%s (expected \"cowburn2024\", \"opensim\" or \"none\")",
+                         pv->kind == HL_PV_STR ? " " : "", pv->kind == HL_PV_STR ? pv->str : "");
     }
   }
   if (!(s->body_mass > 0)) s->pipeline.normalise_forces = 0;
@@ -96,35 +96,30 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
   e->condition = condition_name(p, t);
   DataTrialSpec spec;
   HlError de = {0};
-  if (trials_spec(p, i, subject, &spec, &de)) {
+  if (trials_spec(p, i, subject, &spec, &e->err)) {
     e->state = TRIALS_FAILED;
-    e->status = de.code;
-    snprintf(e->msg, sizeof e->msg, "%.639s", de.msg);
     return;
   }
   char id[4096];
   int hid = trials_condition_file(p, i, "inverse_dynamics", id, sizeof id);
   if (hid < 0) {
     e->state = TRIALS_FAILED;
-    e->status = HL_ERR_INPUT;
-    say(e->msg, sizeof e->msg, t, e->condition, "the condition's inverse_dynamics must be a file name (\"{trial}\" "
-        "stands for the trial's name)");
+    trial_error(&e->err, HL_ERR_INPUT, t, e->condition,
+                "the condition's inverse_dynamics must be a file name (\"{trial}\" stands for the trial's name)");
     return;
   }
   if (hid > 0 && !(spec.moments = arena_strdup(a, id))) {
     e->state = TRIALS_FAILED;
-    e->status = HL_ERR_NOMEM;
-    say(e->msg, sizeof e->msg, t, e->condition, "out of memory");
+    trial_error(&e->err, HL_ERR_NOMEM, t, e->condition, "out of memory");
     return;
   }
   const char *missing = !file_exists(t->motion) ? t->motion : t->grf && !file_exists(t->grf) ? t->grf
                         : spec.moments && !file_exists(spec.moments) ? spec.moments : NULL;
   if (missing) {
     e->state = TRIALS_MISSING;
-    e->status = HL_ERR_IO;
-    say(e->msg, sizeof e->msg, e->trial, e->condition, "%s file '%s' does not exist",
-        missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion")
-        : missing == t->grf ? "ground reaction" : "inverse dynamics", missing);
+    trial_error(&e->err, HL_ERR_IO, t, e->condition, "%s file '%s' does not exist",
+                missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion")
+                : missing == t->grf ? "ground reaction" : "inverse dynamics", missing);
     return;
   }
   if (spec.grf) { /* the BWSS column, when the force file has one */
@@ -141,14 +136,12 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
   int st = data_trial_load(&spec, &e->data, &de);
   if (st != HL_OK) {
     e->state = TRIALS_FAILED;
-    e->status = st;
     /* the data module's message already names the trial and its file */
-    snprintf(e->msg, sizeof e->msg, "%s:%d:%d: condition '%s': %.639s", t->loc.file ? t->loc.file : "?", t->loc.line,
-             t->loc.col, e->condition ? e->condition : "?", de.msg);
+    hl_error_at(&e->err, st, t->loc, "condition '%s': %s", e->condition ? e->condition : "?", de.msg);
     return;
   }
   e->state = TRIALS_LOADED;
-  e->status = HL_OK;
+  hl_error_clear(&e->err);
 }
 
 int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
@@ -205,7 +198,7 @@ TrialsSet *trials_free(TrialsSet *s) {
   return NULL;
 }
 
-static const char *state_word(TrialsState st) {
+const char *trials_state_word(TrialsState st) {
   return st == TRIALS_LOADED ? "loaded" : st == TRIALS_MISSING ? "missing" : "failed";
 }
 
@@ -226,10 +219,13 @@ int trials_write(const TrialsSet *s, const char *dir, double dt, HlError *err) {
     char line[600];
     if (e->state == TRIALS_LOADED) {
       data_trial_summary_format(e->data, line, sizeof line);
-      fprintf(f, "%s\t%s\t%s\n", e->condition ? e->condition : "", state_word(e->state), line);
+      fprintf(f, "%s\t%s\t%s\n", e->condition ? e->condition : "", trials_state_word(e->state), line);
       if (!st) st = data_trial_write(e->data, dir, dt, err);
+    } else if (e->err.file[0]) {
+      fprintf(f, "%s\t%s\t%s:%d:%d: %s\n", e->condition ? e->condition : "", trials_state_word(e->state), e->err.file,
+              e->err.line, e->err.col, e->err.msg);
     } else {
-      fprintf(f, "%s\t%s\t%s\n", e->condition ? e->condition : "", state_word(e->state), e->msg);
+      fprintf(f, "%s\t%s\t%s\n", e->condition ? e->condition : "", trials_state_word(e->state), e->err.msg);
     }
   }
   if (fclose(f) != 0 && !st) {
@@ -242,17 +238,9 @@ int trials_write(const TrialsSet *s, const char *dir, double dt, HlError *err) {
   return st;
 }
 
-/* "file:line:col: level: ..." like the interpreter's diagnostics (msg starts with the place) */
-static void diag(FILE *f, const char *level, const char *msg, const char *tail) {
-  const char *c = msg;
-  for (int k = 0; k < 3 && c; k++) c = strchr(k ? c + 1 : c, ':');
-  if (c) fprintf(f, "%.*s: %s:%s%s\n", (int)(c - msg), msg, level, c + 1, tail);
-  else fprintf(f, "%s: %s%s\n", level, msg, tail);
-}
-
 /* The first cost term of the trial's problem that tracks the ID moments, or NULL: a trial
  * without inverse dynamics leaves it with nothing to track (the term is 0), which check says. */
-static const char *moment_term(const HlPlan *p, const HlTrial *t) {
+const char *trials_moment_term(const HlPlan *p, const HlTrial *t) {
   if (t->condition < 0 || (size_t)t->condition >= p->nconditions) return NULL;
   int pi = p->conditions[t->condition].problem;
   if (pi < 0 || (size_t)pi >= p->nproblems) return NULL;
@@ -260,38 +248,4 @@ static const char *moment_term(const HlPlan *p, const HlTrial *t) {
   for (size_t k = 0; k < pr->ncosts; k++)
     if (plan_expr_has_op(pr->costs[k].expr, HL_EX_MOMENT_REF)) return pr->costs[k].name;
   return NULL;
-}
-
-int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err) {
-  if (!p->ntrials) return 0;
-  TrialsSet *s;
-  if (trials_load(p, -1, &s) != HL_OK) {
-    fprintf(err, "hypoload check: out of memory loading the trials\n");
-    return 1;
-  }
-  int errors = 0;
-  fprintf(out, "\ntrials data (%zu loaded, %zu missing, %zu failed; pipeline as each condition says, default cowburn2024)\n",
-          s->nloaded, s->nmissing, s->nfailed);
-  for (size_t i = 0; i < s->n; i++) {
-    const TrialsEntry *e = &s->e[i];
-    if (e->state == TRIALS_LOADED) {
-      char line[600];
-      data_trial_summary_format(e->data, line, sizeof line);
-      const char *mt = e->data->moments ? NULL : moment_term(p, e->trial);
-      fprintf(out, "  [%s] %s%s%s", e->condition ? e->condition : "", line,
-              e->support_column ? ", support from " : "", e->support_column ? e->support_column : "");
-      if (mt) fprintf(out, "; note: no inverse dynamics (the condition's inverse_dynamics), so cost.%s tracks no moments (0)", mt);
-      fputc('\n', out);
-    } else if (e->state == TRIALS_MISSING && !strict) {
-      /* a note in the section, not a diagnostic: without --strict a missing file is expected */
-      fprintf(out, "  [%s] %s: not loaded, note: ", e->condition ? e->condition : "", e->trial->name);
-      diag(out, "file missing", e->msg, " (needed to run; 'check --strict' makes it an error)");
-    } else {
-      fprintf(out, "  [%s] %s: %s\n", e->condition ? e->condition : "", e->trial->name, state_word(e->state));
-      diag(err, "error", e->msg, "");
-      errors++;
-    }
-  }
-  trials_free(s);
-  return errors;
 }

@@ -59,19 +59,21 @@ typedef enum {
 } SoMode;
 
 typedef struct SoCurves SoCurves;
-/* Compiles the De Groote curves once (NULL with msg on failure). */
-SoCurves *so_curves_new(char *msg, size_t msglen);
+/* Compiles the De Groote curves once (NULL with err set on failure). */
+SoCurves *so_curves_new(HlError *err);
 SoCurves *so_curves_free(SoCurves *c); /* takes NULL, returns NULL */
 
 /* Force along the tendon per unit activation of model muscle k at path length l_mt (m) and
  * lengthening speed v_mt (m/s): F_M0, or F_M0 f_L f_V cos(alpha) with the rigid tendon
  * l_M cos(alpha) = l_mt - l_Ts, l_M sin(alpha) = l_M0 sin(alpha_0), v_M = v_mt cos(alpha).
  * A fibre shorter than 1 % of l_M0 (slack longer than the path) gives 0, as OpenSim's minimum
- * fibre length does. curves may be NULL except for SO_DEGROOTE. Returns 0; 1 when the tendon
- * slack length is that long (f_unit = 0, for the caller to warn about); or -1 with msg naming
- * the muscle when its parameters are missing or not positive. */
+ * fibre length does. curves may be NULL except for SO_DEGROOTE. Returns 0; SO_UNIT_FORCE_SLACK
+ * when the tendon slack length is that long (f_unit = 0, for the caller to warn about); or -1
+ * with err (HL_ERR_INPUT, the message naming the model file:line and the muscle) when its
+ * parameters are missing or not positive. */
+enum { SO_UNIT_FORCE_SLACK = 1 };
 int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves *curves,
-                         double l_mt, double v_mt, double *f_unit, char *msg, size_t msglen);
+                         double l_mt, double v_mt, double *f_unit, HlError *err);
 
 /* ---- a motion, frame by frame (so_trial.c) ------------------------------------------------ */
 /* The model's parts that do not change from frame to frame: its muscle paths, their kinematics

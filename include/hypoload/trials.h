@@ -5,8 +5,8 @@
  * each HlTrial onto a DataTrialSpec (docs/DATA.md, "From the study plan"), loads it with
  * data_trial_load (the named pipeline, default cowburn2024) and keeps, per trial, either the
  * reference trajectories a problem tracks (angles, GRF, support force) with their summary
- * (duration, events, contact time, hop frequency), or a message naming the study file and line
- * of the trial's declaration.
+ * (duration, events, contact time, hop frequency), or an error located at the trial's
+ * declaration in the study.
  *
  * Mapping: name, motion and grf as in the plan; the crop rule's before/after/foot; the body
  * mass of the job's subject (no subject: forces stay in N); the pipeline named by the
@@ -17,11 +17,9 @@
  * `inverse_dynamics = "path"` (relative to the study file; "{trial}" stands for the trial's
  * name, e.g. "id/{trial}_ID.sto"); without it moments stay NULL.
  *
- * Library code: nothing here prints except trials_check_print, the `hypoload check` side. */
+ * Library code: nothing here prints; `hypoload check` prints the entries (app/cmd_check.c). */
 #ifndef HYPOLOAD_TRIALS_H
 #define HYPOLOAD_TRIALS_H
-
-#include <stdio.h>
 
 #include "hypoload/error.h"
 #include "hypoload/arena.h"
@@ -38,10 +36,10 @@ typedef struct {
   const HlTrial *trial;   /* the plan's entry */
   const char *condition;  /* its condition's name */
   TrialsState state;
-  int status;             /* HL_OK or the data module's failure code */
   DataTrial *data;        /* TRIALS_LOADED only */
   const char *support_column; /* GRF column used as the support force, or NULL */
-  char msg[800];          /* "study:line:col: trial 'x' (condition 'c'): ..." unless loaded */
+  HlError err;            /* unless loaded: the code (HL_ERR_IO for a missing file, else the data
+                             module's), "trial 'x' (condition 'c'): ..." at the trial's place */
 } TrialsEntry;
 
 typedef struct TrialsSet {
@@ -68,12 +66,13 @@ int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out);
 TrialsSet *trials_free(TrialsSet *s);
 /* Writes each loaded trial's outputs (data_trial_write: <name>_references.sto and
  * <name>_summary.txt, sampled every dt s) into dir, and trials_summary.txt listing every trial
- * with its state. */
+ * with its state (an entry not loaded: "study:line:col: message"). */
 int trials_write(const TrialsSet *s, const char *dir, double dt, HlError *err);
 
-/* `hypoload check`: loads the trials of plan p and prints a "trials" section to out (one summary
- * line per loaded trial, a note line per missing file) and errors to err ("study:line:col: error:
- * ..."). strict: missing files are errors. Returns the number of errors. */
-int trials_check_print(const HlPlan *p, int strict, FILE *out, FILE *err);
+/* "loaded", "missing", "failed" */
+const char *trials_state_word(TrialsState st);
+/* The first cost term of trial t's problem that tracks the inverse-dynamics moments, or NULL: a
+ * trial without inverse dynamics leaves that term nothing to track (it is 0). */
+const char *trials_moment_term(const HlPlan *p, const HlTrial *t);
 
 #endif

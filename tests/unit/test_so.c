@@ -106,39 +106,39 @@ static void test_so_muscle_unit_force(void **state) {
   if (osim_read_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim", &m, &oe)) fail_msg("%s", oe.msg);
   int k = osim_find_muscle(m, "BRA");
   const OsimMuscle *mu = &m->muscles[k];
-  char msg[256];
+  HlError err;
   double f;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_NONPHYSIOLOGICAL, NULL, 0.1, 0, &f, msg, sizeof msg), 0);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_NONPHYSIOLOGICAL, NULL, 0.1, 0, &f, &err), 0);
   NEAR(f, mu->max_isometric_force, 0);
   /* at optimal fibre length, isometric: F0 cos(alpha0) (f_L = f_V = 1) */
   double lo = mu->optimal_fiber_length, al = mu->pennation_angle_at_optimal;
   double lmt = mu->tendon_slack_length + lo * cos(al);
-  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, 0, &f, msg, sizeof msg), 0);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, 0, &f, &err), 0);
   NEAR(f, mu->max_isometric_force * cos(al), 1e-9);
-  SoCurves *c = so_curves_new(msg, sizeof msg);
+  SoCurves *c = so_curves_new(&err);
   assert_non_null(c);
-  assert_int_equal(so_muscle_unit_force(m, k, SO_DEGROOTE, c, lmt, 0, &f, msg, sizeof msg), 0);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_DEGROOTE, c, lmt, 0, &f, &err), 0);
   NEAR(f, mu->max_isometric_force * cos(al), 2e-3 * mu->max_isometric_force); /* De Groote f_L(1) ~ 1 */
   /* shortening lowers, lengthening raises the force; Thelen's concentric branch in closed
    * form (Af from the muscle, 0.3 here): f_V = (1 + v) / (1 - v / Af), v = -0.1 per v_max */
   double vmax = mu->max_contraction_velocity * lo, vm = -0.1 * vmax;
   double lm = sqrt(pow(lmt - mu->tendon_slack_length, 2) + pow(lo * sin(al), 2)), ca = (lmt - mu->tendon_slack_length) / lm;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, vm / ca, &f, msg, sizeof msg), 0);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, vm / ca, &f, &err), 0);
   NEAR(f, mu->max_isometric_force * cos(al) * (0.9 / (1 + 0.1 / 0.3)), 1e-9);
   double fe;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_DEGROOTE, c, lmt, 0.05 * vmax, &fe, msg, sizeof msg), 0);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_DEGROOTE, c, lmt, 0.05 * vmax, &fe, &err), 0);
   assert_true(fe > mu->max_isometric_force * cos(al) * 1.01);
   /* a slack tendon longer than the path: no force */
-  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, 0.5 * mu->tendon_slack_length, 0, &f, msg, sizeof msg), 1);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, 0.5 * mu->tendon_slack_length, 0, &f, &err), 1);
   NEAR(f, 0.0, 0);
   /* bad parameters name the muscle */
   m->muscles[k].optimal_fiber_length = -1;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, 0, &f, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "muscle 'BRA'"));
-  assert_non_null(strstr(msg, "arm26.osim:"));
+  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, 0, &f, &err), -1);
+  assert_non_null(strstr(err.msg, "muscle 'BRA'"));
+  assert_non_null(strstr(err.msg, "arm26.osim:"));
   m->muscles[k].max_isometric_force = 0;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_NONPHYSIOLOGICAL, NULL, lmt, 0, &f, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "max_isometric_force"));
+  assert_int_equal(so_muscle_unit_force(m, k, SO_NONPHYSIOLOGICAL, NULL, lmt, 0, &f, &err), -1);
+  assert_non_null(strstr(err.msg, "max_isometric_force"));
   so_curves_free(c);
   osim_free(m);
 }

@@ -74,7 +74,11 @@ static void test_hops_study_references(void **state) {
     }
   /* the missing trial names the study line of its declaration */
   for (size_t i = 0; i < s->n; i++)
-    if (s->e[i].state == TRIALS_MISSING) assert_non_null(strstr(s->e[i].msg, "hops.study:22:"));
+    if (s->e[i].state == TRIALS_MISSING) {
+      char text[2 * HL_ERROR_MSG_MAX];
+      hl_error_format(&s->e[i].err, text, sizeof text);
+      assert_non_null(strstr(text, "hops.study:22:"));
+    }
   /* outputs */
   char dir[] = "/tmp/hl_trials_XXXXXX";
   assert_non_null(mkdtemp(dir));
