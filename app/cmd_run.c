@@ -128,10 +128,10 @@ int cli_run(int argc, char **argv) {
     goto done;
   }
   const RunExecutor *ex;
-  char msg[256];
   if (exec_spec) {
-    ex = run_echo_executor(exec_spec, msg, sizeof msg);
-    if (!ex) { rc = user_error("--executor: %s", msg); goto done; }
+    HlError e;
+    ex = run_echo_executor(exec_spec, &e);
+    if (!ex) { rc = user_error("--executor: %s", e.msg); goto done; }
   } else {
     ex = run_track_executor();
   }

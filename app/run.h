@@ -93,18 +93,21 @@ typedef struct {
 
 /* Built-in test executor "echo[:opt,...]": writes the job's description as result.json.
  * Options (tests only): delay=SECONDS per job, crash=SUBSTR (SIGSEGV in jobs whose key contains
- * SUBSTR), fail=SUBSTR (RUN_FAILED for those). NULL with a message on a bad spec. */
-const RunExecutor *run_echo_executor(const char *spec, char *msg, size_t msgcap);
+ * SUBSTR), fail=SUBSTR (RUN_FAILED for those). NULL with err (HL_ERR_INPUT) on a bad spec. */
+const RunExecutor *run_echo_executor(const char *spec, HlError *err);
 
 /* ---- job selection and description -------------------------------------------------------- */
 /* Does job match every filter "KEY=VALUE"? KEY: subject, condition, trial, problem, guess.
- * Returns 1/0, or -1 with a message for an unknown KEY or a filter without '='. */
+ * Returns 1/0, or RUN_FILTER_BAD with err (HL_ERR_INPUT) for an unknown KEY or a filter
+ * without '='. */
+enum { RUN_FILTER_BAD = -1 };
 int run_job_matches(const HlPlan *p, const HlJob *j, const char *const *filters, size_t nfilters,
-                    char *msg, size_t msgcap);
+                    HlError *err);
 /* The job's description (JSON, hl_malloc'd, NUL-terminated; free with hl_free) and its hash
- * (SHA-256 of the description). NULL with a message when an input file cannot be read. */
+ * (SHA-256 of the description). NULL with err (HL_ERR_IO) when an input file cannot be read,
+ * (HL_ERR_INPUT) when a condition's file field is not a file name, or out of memory. */
 char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, char hash[65],
-                       size_t *len, char *msg, size_t msgcap);
+                       size_t *len, HlError *err);
 
 /* ---- running a study ---------------------------------------------------------------------- */
 /* MPI hooks (hypoload-mpi only); NULL in the plain binary. */

@@ -64,12 +64,12 @@ void runbuf_free(RunBuf *b) {
 
 /* ---- --only KEY=VALUE ------------------------------------------------------------------- */
 int run_job_matches(const HlPlan *p, const HlJob *j, const char *const *filters, size_t nfilters,
-                    char *msg, size_t msgcap) {
+                    HlError *err) {
   for (size_t i = 0; i < nfilters; i++) {
     const char *f = filters[i], *eq = strchr(f, '=');
     if (!eq) {
-      snprintf(msg, msgcap, "--only '%s': expected KEY=VALUE (e.g. condition=0.17 g)", f);
-      return -1;
+      hl_error(err, HL_ERR_INPUT, "--only '%s': expected KEY=VALUE (e.g. condition=0.17 g)", f);
+      return RUN_FILTER_BAD;
     }
     size_t kl = (size_t)(eq - f);
     const char *v = eq + 1, *have;
@@ -80,9 +80,9 @@ int run_job_matches(const HlPlan *p, const HlJob *j, const char *const *filters,
     else if (kl == 5 && !strncmp(f, "guess", kl)) have = j->guess;
     else if (kl == 3 && !strncmp(f, "key", kl)) have = j->key;
     else {
-      snprintf(msg, msgcap, "--only '%s': unknown key '%.*s' (expected subject, condition, trial, "
+      hl_error(err, HL_ERR_INPUT, "--only '%s': unknown key '%.*s' (expected subject, condition, trial, "
                "problem, guess or key)", f, (int)kl, f);
-      return -1;
+      return RUN_FILTER_BAD;
     }
     if (strcmp(have ? have : "", v)) return 0;
   }
@@ -138,15 +138,14 @@ static void put_val(RunBuf *b, const HlPVal *v, const char *skip) {
   }
 }
 
-/* "name":{"path":..., "sha256":...}; -1 when the file cannot be read. */
-static int put_file(RunBuf *b, const char *name, const char *path, char *msg, size_t msgcap) {
+/* "name":{"path":..., "sha256":...}; HL_ERR_IO when the file cannot be read. */
+static int put_file(RunBuf *b, const char *name, const char *path, HlError *err) {
   runbuf_json_str(b, name);
   runbuf_puts(b, ":");
   if (!path) { runbuf_puts(b, "null"); return 0; }
   char hex[65];
   if (run_sha256_file(path, hex) != 0) {
-    snprintf(msg, msgcap, "%s: cannot read: %s", path, strerror(errno));
-    return -1;
+    return hl_error(err, HL_ERR_IO, "%s: cannot read: %s", path, strerror(errno));
   }
   runbuf_puts(b, "{\"path\":"); runbuf_json_str(b, path);
   runbuf_puts(b, ",\"sha256\":\""); runbuf_puts(b, hex); runbuf_puts(b, "\"}");
@@ -154,7 +153,7 @@ static int put_file(RunBuf *b, const char *name, const char *path, char *msg, si
 }
 
 char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, char hash[65],
-                       size_t *len, char *msg, size_t msgcap) {
+                       size_t *len, HlError *err) {
   const HlJob *j = &p->jobs[index];
   const HlCondition *c = &p->conditions[j->condition];
   const HlTrial *t = &p->trials[j->trial];
@@ -189,7 +188,7 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
     runbuf_puts(&b, "{\"name\":"); runbuf_json_str(&b, m->name);
     runbuf_puts(&b, ",\"kind\":"); runbuf_json_str(&b, m->kind == HL_MODEL_OSIM ? "osim" : "bundled");
     runbuf_puts(&b, ",");
-    bad |= put_file(&b, "file", m->resolved, msg, msgcap);
+    bad |= put_file(&b, "file", m->resolved, err);
     runbuf_puts(&b, ",\"fields\":"); put_val(&b, m->fields, NULL);
     runbuf_puts(&b, "}");
   } else {
@@ -207,9 +206,9 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
   runbuf_puts(&b, "}");
   runbuf_puts(&b, ",\n \"trial\": {\"name\":"); runbuf_json_str(&b, t->name);
   runbuf_puts(&b, ",");
-  if (!bad) bad |= put_file(&b, "motion", t->motion, msg, msgcap);
+  if (!bad) bad |= put_file(&b, "motion", t->motion, err);
   runbuf_puts(&b, ",");
-  if (!bad) bad |= put_file(&b, "grf", t->grf, msg, msgcap);
+  if (!bad) bad |= put_file(&b, "grf", t->grf, err);
   /* files named by condition fields (inverse dynamics, external loads): only when present,
    * so that the descriptions of studies without them stay as they were */
   static const char *const cfile[] = {"inverse_dynamics", "external_loads"};
@@ -217,12 +216,12 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
     char fp[4096];
     int h = trials_condition_file(p, (size_t)j->trial, cfile[k], fp, sizeof fp);
     if (h < 0) {
-      snprintf(msg, msgcap, "%s:%d:%d: condition '%s': %s must be a file name", p->file, c->loc.line, c->loc.col,
-               c->name, cfile[k]);
+      hl_error(err, HL_ERR_INPUT, "%s:%d:%d: condition '%s': %s must be a file name", p->file, c->loc.line,
+               c->loc.col, c->name, cfile[k]);
       bad = 1;
     } else if (h > 0) {
       runbuf_puts(&b, ",");
-      bad |= put_file(&b, cfile[k], fp, msg, msgcap);
+      bad |= put_file(&b, cfile[k], fp, err);
     }
   }
   runbuf_puts(&b, ",\"crop\":");
@@ -253,7 +252,7 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
   if (bad) { runbuf_free(&b); return NULL; }
   if (b.oom) {
     runbuf_free(&b);
-    snprintf(msg, msgcap, "out of memory describing job %s", j->key);
+    hl_error(err, HL_ERR_NOMEM, "out of memory describing job %s", j->key);
     return NULL;
   }
   run_sha256_hex(b.s, b.n, hash);

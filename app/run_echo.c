@@ -52,11 +52,11 @@ static RunStatus echo_run(const RunJob *job, RunProgressFn progress, void *pud, 
   return RUN_OK;
 }
 
-const RunExecutor *run_echo_executor(const char *spec, char *msg, size_t msgcap) {
+const RunExecutor *run_echo_executor(const char *spec, HlError *err) {
   static RunExecutor ex = {"echo", "1", echo_run, &echo_opt};
   memset(&echo_opt, 0, sizeof echo_opt);
   if (strncmp(spec, "echo", 4) || (spec[4] && spec[4] != ':')) {
-    snprintf(msg, msgcap, "unknown executor '%s' (built in: echo)", spec);
+    hl_error(err, HL_ERR_INPUT, "unknown executor '%s' (built in: echo)", spec);
     return NULL;
   }
   const char *p = spec[4] ? spec + 5 : spec + 4;
@@ -66,14 +66,14 @@ const RunExecutor *run_echo_executor(const char *spec, char *msg, size_t msgcap)
     char item[256];
     snprintf(item, sizeof item, "%.*s", (int)n, p);
     char *eq = strchr(item, '=');
-    if (!eq) { snprintf(msg, msgcap, "executor option '%s': expected NAME=VALUE", item); return NULL; }
+    if (!eq) { hl_error(err, HL_ERR_INPUT, "executor option '%s': expected NAME=VALUE", item); return NULL; }
     *eq = 0;
     const char *v = eq + 1;
     if (!strcmp(item, "delay")) {
       char *e;
       echo_opt.delay = strtod(v, &e);
       if (e == v || *e || echo_opt.delay < 0 || echo_opt.delay > 3600) {
-        snprintf(msg, msgcap, "executor option delay='%s': expected seconds (0 to 3600)", v);
+        hl_error(err, HL_ERR_INPUT, "executor option delay='%s': expected seconds (0 to 3600)", v);
         return NULL;
       }
     } else if (!strcmp(item, "crash")) {
@@ -81,7 +81,7 @@ const RunExecutor *run_echo_executor(const char *spec, char *msg, size_t msgcap)
     } else if (!strcmp(item, "fail")) {
       snprintf(echo_opt.fail, sizeof echo_opt.fail, "%s", v);
     } else {
-      snprintf(msg, msgcap, "unknown executor option '%s' (expected delay, crash or fail)", item);
+      hl_error(err, HL_ERR_INPUT, "unknown executor option '%s' (expected delay, crash or fail)", item);
       return NULL;
     }
     p += n;

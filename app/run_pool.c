@@ -610,21 +610,21 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
     cfgv.workers = nc > 0 ? (int)nc : 1;
   }
   if (cfgv.nranks < 1) cfgv.nranks = 1;
-  char msg[512];
+  HlError e;
   Run r = {p, cfg, NULL, 0, 0, 0, now(), 0, 0, 0};
   int rc = HL_OK;
   r.slots = hl_calloc(p->njobs ? p->njobs : 1, sizeof *r.slots);
   if (!r.slots) { fprintf(stderr, "hypoload run: out of memory\n"); return HL_ERR_NOMEM; }
   for (size_t i = 0; i < p->njobs; i++) {
-    int m = run_job_matches(p, &p->jobs[i], cfg->only, cfg->nonly, msg, sizeof msg);
-    if (m < 0) { fprintf(stderr, "hypoload run: %s\n", msg); rc = HL_ERR_INPUT; goto done; }
+    int m = run_job_matches(p, &p->jobs[i], cfg->only, cfg->nonly, &e);
+    if (m == RUN_FILTER_BAD) { fprintf(stderr, "hypoload run: %s\n", e.msg); rc = HL_ERR_INPUT; goto done; }
     if (!m) continue;
     Slot *s = &r.slots[r.nslots++];
     s->index = i;
     s->fd = -1;
     s->status = RUN_PENDING;
-    s->desc = run_job_describe(p, i, cfg->executor, s->hash, &s->desc_len, msg, sizeof msg);
-    if (!s->desc) { fprintf(stderr, "hypoload run: job %s: %s\n", p->jobs[i].key, msg); rc = HL_ERR_INPUT; goto done; }
+    s->desc = run_job_describe(p, i, cfg->executor, s->hash, &s->desc_len, &e);
+    if (!s->desc) { fprintf(stderr, "hypoload run: job %s: %s\n", p->jobs[i].key, e.msg); rc = HL_ERR_INPUT; goto done; }
   }
   if (r.nslots == 0) {
     fprintf(stderr, "hypoload run: no job matches%s (the study has %zu jobs)\n",

@@ -778,9 +778,10 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
     const HlJob *hj = &p->jobs[i];
     const char *sname = hj->subject >= 0 ? p->subjects[hj->subject].name : "";
     const char *cname = p->conditions[hj->condition].name, *tname = p->trials[hj->trial].name;
-    char hash[65], path[4400], m[640];
+    char hash[65], path[4400];
     size_t len;
-    char *desc = run_job_describe(p, i, ex, hash, &len, m, sizeof m);
+    HlError de;
+    char *desc = run_job_describe(p, i, ex, hash, &len, &de);
     Results *one = NULL;
     HlError re;
     if (desc) {
@@ -808,7 +809,7 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, char 
       if (!j) goto oom;
       j->status = RESULTS_JOB_NOT_RUN;
       j->ipopt_message = results_strdup(r, "not run");
-      j->message = results_strdup(r, desc ? "no result in the cache (not run yet, or it could not run)" : m);
+      j->message = results_strdup(r, desc ? "no result in the cache (not run yet, or it could not run)" : de.msg);
       j->body_mass = hj->subject >= 0 ? p->subjects[hj->subject].mass : NAN;
       j->cost = NAN, j->solve_time = NAN, j->t0 = j->t1 = NAN;
       j->iterations = -1;

@@ -77,29 +77,29 @@ static void test_run_job_matches_filters(void **st) {
   HlJob job = {0, 0, 0, 0, "zero", "P01/0.17 g/hop_1/tracking/zero"};
   HlPlan p = {.subjects = &subj, .nsubjects = 1, .conditions = &cond, .nconditions = 1,
               .trials = &trial, .ntrials = 1, .problems = &prob, .nproblems = 1, .jobs = &job, .njobs = 1};
-  char msg[256];
+  HlError err;
   const char *f1[] = {"condition=0.17 g"}, *f2[] = {"condition=1 g"}, *f3[] = {"guess=zero", "subject=P01"},
              *f4[] = {"colour=red"}, *f5[] = {"condition"}, *f6[] = {"trial=hop_1", "guess=data"};
-  assert_int_equal(run_job_matches(&p, &job, f1, 1, msg, sizeof msg), 1);
-  assert_int_equal(run_job_matches(&p, &job, f2, 1, msg, sizeof msg), 0);
-  assert_int_equal(run_job_matches(&p, &job, f3, 2, msg, sizeof msg), 1);
-  assert_int_equal(run_job_matches(&p, &job, f6, 2, msg, sizeof msg), 0);
-  assert_int_equal(run_job_matches(&p, &job, NULL, 0, msg, sizeof msg), 1);
-  assert_int_equal(run_job_matches(&p, &job, f4, 1, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "unknown key 'colour'"));
-  assert_int_equal(run_job_matches(&p, &job, f5, 1, msg, sizeof msg), -1);
-  assert_non_null(strstr(msg, "expected KEY=VALUE"));
+  assert_int_equal(run_job_matches(&p, &job, f1, 1, &err), 1);
+  assert_int_equal(run_job_matches(&p, &job, f2, 1, &err), 0);
+  assert_int_equal(run_job_matches(&p, &job, f3, 2, &err), 1);
+  assert_int_equal(run_job_matches(&p, &job, f6, 2, &err), 0);
+  assert_int_equal(run_job_matches(&p, &job, NULL, 0, &err), 1);
+  assert_int_equal(run_job_matches(&p, &job, f4, 1, &err), -1);
+  assert_non_null(strstr(err.msg, "unknown key 'colour'"));
+  assert_int_equal(run_job_matches(&p, &job, f5, 1, &err), -1);
+  assert_non_null(strstr(err.msg, "expected KEY=VALUE"));
 }
 
 static void test_run_echo_executor_specs(void **st) {
   (void)st;
-  char msg[256];
-  assert_non_null(run_echo_executor("echo", msg, sizeof msg));
-  assert_non_null(run_echo_executor("echo:delay=0.5,crash=abc", msg, sizeof msg));
-  assert_null(run_echo_executor("echoes", msg, sizeof msg));
-  assert_null(run_echo_executor("echo:delay=-1", msg, sizeof msg));
-  assert_null(run_echo_executor("echo:speed=3", msg, sizeof msg));
-  assert_non_null(strstr(msg, "unknown executor option 'speed'"));
+  HlError err;
+  assert_non_null(run_echo_executor("echo", &err));
+  assert_non_null(run_echo_executor("echo:delay=0.5,crash=abc", &err));
+  assert_null(run_echo_executor("echoes", &err));
+  assert_null(run_echo_executor("echo:delay=-1", &err));
+  assert_null(run_echo_executor("echo:speed=3", &err));
+  assert_non_null(strstr(err.msg, "unknown executor option 'speed'"));
   assert_string_equal(run_status_name(RUN_CRASHED), "crashed");
 }
 
