@@ -6,6 +6,7 @@
 #include "cli.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
+#include "run.h"
 #include "run_track.h"
 #include "hypoload/trials.h"
 
@@ -102,18 +103,35 @@ static int run(int argc, char **argv, int json_cmd) {
     fprintf(stderr, "%d error%s\n", st.errors, st.errors == 1 ? "" : "s");
     return CLI_USER_ERROR;
   }
+  /* the plan with its jobs (the runner's expansion), as run will see it */
+  HlPlan plan = *lang_study_plan(s);
+  Arena jobs;
+  arena_init(&jobs);
+  HlError je;
+  int jst = run_jobs_expand(&plan, &jobs, &je);
+  if (jst < 0) {
+    lang_study_free(s);
+    arena_free(&jobs);
+    if (jst == HL_ERR_NOMEM) return fprintf(stderr, "hypoload %s: out of memory\n", argv[0]), CLI_INTERNAL_ERROR;
+    char text[2 * HL_ERROR_MSG_MAX];
+    hl_error_format(&je, text, sizeof text);
+    fprintf(stderr, "%s1 error\n", text);
+    return CLI_USER_ERROR;
+  }
   size_t len;
-  char *out = json ? plan_json(lang_study_plan(s), &len) : plan_text(lang_study_plan(s), &len);
+  char *out = json ? plan_json(&plan, &len) : plan_text(&plan, &len);
   if (!out) {
     lang_study_free(s);
+    arena_free(&jobs);
     fprintf(stderr, "hypoload %s: out of memory\n", argv[0]);
     return CLI_INTERNAL_ERROR;
   }
   fwrite(out, 1, len, stdout);
   hl_free(out);
-  int data_errors = json ? 0 : print_trials(lang_study_plan(s), strict);
-  if (!json) track_run_check_subjects(lang_study_plan(s), stderr);
+  int data_errors = json ? 0 : print_trials(&plan, strict);
+  if (!json) track_run_check_subjects(&plan, stderr);
   lang_study_free(s);
+  arena_free(&jobs);
   if (data_errors) return fprintf(stderr, "%d error%s\n", data_errors, data_errors == 1 ? "" : "s"), CLI_USER_ERROR;
   return fflush(stdout) == 0 ? CLI_OK : CLI_INTERNAL_ERROR;
 }

@@ -7,9 +7,11 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "hypoload/arena.h"
 #include "hypoload/report.h"
 #include "hypoload/lang.h"
 #include "hypoload/results.h"
+#include "run.h"
 #include "run_track.h"
 
 static void to_stderr(const LangDiag *d, void *ud) {
@@ -65,6 +67,21 @@ int cli_report(int argc, char **argv) {
     lo.sink = to_stderr;
     LangStudy *ls = NULL;
     LangStatus lst = lang_load_file(study, &lo, &ls);
+    if (lst == LANG_OK) { /* its jobs too: a study that run refuses has no report */
+      HlPlan plan = *lang_study_plan(ls);
+      Arena jobs;
+      arena_init(&jobs);
+      HlError je;
+      int jst = run_jobs_expand(&plan, &jobs, &je);
+      arena_free(&jobs);
+      if (jst == HL_ERR_NOMEM) lst = LANG_ENOMEM;
+      else if (jst < 0) {
+        char text[2 * HL_ERROR_MSG_MAX];
+        hl_error_format(&je, text, sizeof text);
+        fputs(text, stderr);
+        lst = LANG_EUSER;
+      }
+    }
     lang_study_free(ls);
     if (lst != LANG_OK) {
       fprintf(stderr, "hypoload report: %s has errors; no report written\n", study);

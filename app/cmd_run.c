@@ -76,6 +76,8 @@ int cli_run(int argc, char **argv) {
   int rc = CLI_USER_ERROR;
   char *outbuf = NULL;
   LangStudy *s = NULL;
+  Arena jobs; /* the plan's jobs (run_jobs_expand) */
+  arena_init(&jobs);
   const RunMpi *backend = NULL;
   if (!only) { fprintf(stderr, "hypoload run: out of memory\n"); return CLI_INTERNAL_ERROR; }
   for (int i = 1; i < argc; i++) {
@@ -127,6 +129,21 @@ int cli_run(int argc, char **argv) {
     else fprintf(stderr, "%d error%s; nothing was run\n", errors, errors == 1 ? "" : "s");
     goto done;
   }
+  /* the jobs: the runner's expansion of the plan */
+  HlPlan plan = *lang_study_plan(s);
+  HlError je;
+  int jst = run_jobs_expand(&plan, &jobs, &je);
+  if (jst < 0) {
+    if (jst == HL_ERR_NOMEM) {
+      rc = CLI_INTERNAL_ERROR;
+    } else {
+      char text[2 * HL_ERROR_MSG_MAX];
+      hl_error_format(&je, text, sizeof text);
+      fprintf(stderr, "%s1 error; nothing was run\n", text);
+      rc = CLI_USER_ERROR;
+    }
+    goto done;
+  }
   const RunExecutor *ex;
   if (exec_spec) {
     HlError e;
@@ -148,17 +165,18 @@ int cli_run(int argc, char **argv) {
       .study = study, .out_dir = out, .workers = workers ? workers : (backend ? 1 : 0),
       .only = only, .nonly = nonly, .executor = ex, .rank = rank, .nranks = nranks,
       .mpi = backend, .tty = !plain && !backend && isatty(STDOUT_FILENO), .quiet = quiet};
-  int st = run_plan(lang_study_plan(s), &cfg);
+  int st = run_plan(&plan, &cfg);
   rc = exit_code(st);
   /* The study's results and report, from the cache (rank 0; not after Ctrl-C or a user error,
    * nor for the echo executor, whose jobs hold no results). */
   if (!exec_spec && rank == 0 && (st == HL_OK || st == RUN_FAILED)) {
-    int prc = publish(lang_study_plan(s), out);
+    int prc = publish(&plan, out);
     if (prc != CLI_OK) rc = prc;
   }
 done:
   if (backend) backend->finalize();
   lang_study_free(s);
+  arena_free(&jobs);
   hl_free(outbuf);
   hl_free(only);
   return rc;

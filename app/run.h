@@ -17,7 +17,19 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "hypoload/arena.h"
+#include "hypoload/error.h"
 #include "hypoload/plan.h"
+
+/* ---- jobs (run_jobs.c) ----------------------------------------------------------------------
+ * The design's step study plan --run--> jobs: lang gives the plan without jobs, and a command
+ * that needs them (check, plan, run, report) expands them into its own copy of the plan.
+ * Sets p->jobs, p->njobs: one job per subject x trial x guess of the problem of the trial's
+ * condition, in that nesting order; keys "subject/condition/trial/problem/guess". Allocated in
+ * a. HL_OK, HL_ERR_LIMIT beyond RUN_MAX_JOBS ("STUDY: the study has too many jobs ..."), or
+ * HL_ERR_NOMEM. */
+enum { RUN_MAX_JOBS = 1000000 };
+int run_jobs_expand(HlPlan *p, Arena *a, HlError *err);
 
 /* ---- SHA-256 (FIPS 180-4) ----------------------------------------------------------------- */
 typedef struct {

@@ -2,7 +2,7 @@
  *
  * Each block's fields are converted as written (HlPVal, plan_value.c); the fields the solver
  * uses are then read with their types and units checked, each error naming where the field was
- * set. Trials come from plan_trials.c, the jobs from plan_jobs.c. */
+ * set. Trials come from plan_trials.c; the jobs are the runner's (app/run_jobs.c). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -664,14 +664,6 @@ bool plan_build(Ev *ev, const char *file, Scope *main_scope, HlPlan *p) {
     p->conditions[c].problem = found;
   }
   if (!b.ok) return false;
-  /* jobs = subject x condition x trial x guess */
-  HlError je;
-  int jst = plan_expand_jobs(p, ev->a, &je);
-  if (jst == HL_ERR_NOMEM) return ev_oom(ev);
-  if (jst < 0) {
-    diag_error(ev->d, (Span){NULL, 0, 0}, "%s: %s", file, je.msg);
-    return false;
-  }
   /* globals: the main file's top-level bindings that are plain data */
   HlPVal *g = arena_calloc(ev->a, 1, sizeof *g);
   if (!g) return ev_oom(ev);

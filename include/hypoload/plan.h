@@ -289,7 +289,7 @@ typedef struct {
   HlProblem *problems;       size_t nproblems;
   HlAdaptation *adaptations; size_t nadaptations;
   HlReport *reports;         size_t nreports;
-  HlJob *jobs;               size_t njobs;
+  HlJob *jobs;               size_t njobs; /* none from lang: the runner expands them */
   const HlPVal *globals;  /* top-level `let` bindings of the study file (numbers, strings...) */
 } HlPlan;
 
@@ -325,12 +325,6 @@ const char *plan_fields_unknown(const HlPVal *rec, const PlanField *fields, size
 /* The plan module's name of a dimension: "a time (e.g. 60 s)", "a force (e.g. 500 N)", else
  * "a quantity in m^2 s^-1". */
 const char *plan_dim_name(HlDim d, char *buf, size_t n);
-
-/* The jobs (p->jobs, p->njobs), one per subject x trial x guess of the problem of the trial's
- * condition, in that nesting order; keys "subject/condition/trial/problem/guess". Allocated in
- * a. HL_OK, HL_ERR_LIMIT beyond PLAN_MAX_JOBS, or HL_ERR_NOMEM. */
-enum { PLAN_MAX_JOBS = 1000000 };
-int plan_expand_jobs(HlPlan *p, Arena *a, HlError *err);
 
 /* Render the plan as JSON (stable key order, strings escaped) or as readable text. The result
  * is NUL-terminated, allocated with hl_malloc (free with hl_free); NULL when out of memory. */

@@ -9,6 +9,7 @@
 #include <cmocka.h>
 
 #include "test_lang_util.h"
+#include "run.h"
 
 static const char *study =
     "let w = [0.01, 1, 10]\n"
@@ -145,7 +146,11 @@ static void test_plan_blocks_trials_jobs(void **state) {
   LangStatus st = lang_load_file(path, &o, &s);
   if (st) fprintf(stderr, "%s", g.text);
   assert_int_equal(st, LANG_OK);
-  const HlPlan *p = lang_study_plan(s);
+  HlPlan plan = *lang_study_plan(s); /* with its jobs, as the runner expands them */
+  Arena jobs;
+  arena_init(&jobs);
+  assert_int_equal(run_jobs_expand(&plan, &jobs, NULL), HL_OK);
+  const HlPlan *p = &plan;
   assert_int_equal(p->nsubjects, 1);
   assert_true(fabs(p->subjects[0].specific_tension - 6e5) < 1e-6);
   assert_int_equal(p->subjects[0].model, 0);
@@ -190,6 +195,7 @@ static void test_plan_blocks_trials_jobs(void **state) {
   assert_non_null(strstr(txt, "condition \"0.17 g\": gravity 9.80665 m/s^2, support 650.34760805 N upward on pelvis, 2 trials"));
   hl_free(txt);
   lang_study_free(s);
+  arena_free(&jobs);
   /* strict (run) mode: the model file and the 0.17 g data are missing now */
   snprintf(cmd, sizeof cmd, "rm %s/data/hop_0.17g_01_grf.mot", dir);
   assert_int_equal(system(cmd), 0);

@@ -1,18 +1,20 @@
-/* plan_jobs.c: the plan's jobs, one per subject x trial x guess of the trial's problem. */
+/* run_jobs.c: a study plan's jobs, one per subject x trial x guess of the trial's problem. */
 #include <stdio.h>
 #include <string.h>
 
 #include "hypoload/arena.h"
 #include "hypoload/plan.h"
+#include "run.h"
 
-int plan_expand_jobs(HlPlan *p, Arena *a, HlError *err) {
+int run_jobs_expand(HlPlan *p, Arena *a, HlError *err) {
   size_t njobs = 0;
   for (size_t t = 0; t < p->ntrials; t++) {
     int pr = p->conditions[p->trials[t].condition].problem;
     if (pr >= 0) njobs += p->nsubjects * p->problems[pr].nguesses;
   }
-  if (njobs > PLAN_MAX_JOBS)
-    return hl_error(err, HL_ERR_LIMIT, "the study has too many jobs (%zu; limit %d)", njobs, PLAN_MAX_JOBS);
+  if (njobs > RUN_MAX_JOBS)
+    return hl_error(err, HL_ERR_LIMIT, "%s: the study has too many jobs (%zu; limit %d)", p->file ? p->file : "",
+                    njobs, RUN_MAX_JOBS);
   p->njobs = 0;
   p->jobs = arena_calloc(a, njobs ? njobs : 1, sizeof *p->jobs);
   if (!p->jobs) return hl_error(err, HL_ERR_NOMEM, "out of memory");
