@@ -424,7 +424,9 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   }
   int dst = trials_load_one(p, (size_t)hj->trial, hj->subject, &ts);
   if (dst || ts->e[0].state != TRIALS_LOADED) {
-    snprintf(msg, cap, "%s", ts ? ts->e[0].msg : "out of memory loading the trial");
+    const HlError *te = ts ? &ts->e[0].err : NULL;
+    if (te && te->file[0]) snprintf(msg, cap, "%s:%d:%d: %s", te->file, te->line, te->col, te->msg);
+    else snprintf(msg, cap, "%s", te ? te->msg : "out of memory loading the trial");
     goto done;
   }
   const DataTrial *tr = ts->e[0].data;
@@ -645,7 +647,12 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
   AdaptCurve *cv = arena_calloc(&a, r->njobs + 1, sizeof *cv), *anchor = arena_calloc(&a, r->njobs + 1, sizeof *anchor);
   size_t *first = arena_calloc(&a, nc + 1, sizeof *first), *count = arena_calloc(&a, nc + 1, sizeof *count);
   if (!cv || !anchor || !first || !count) { rc = -2; goto done; }
-  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, note, cap) < 0) goto done;
+  HlError e = {0};
+  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, &e) < 0) {
+    if (e.file[0]) snprintf(note, cap, "%s:%d:%d: %s", e.file, e.line, e.col, e.msg);
+    else snprintf(note, cap, "%s", e.msg);
+    goto done;
+  }
   size_t ncv = 0, nanchor = 0;
   for (size_t c = 0; c < nc; c++) {
     first[c] = ncv;
@@ -676,21 +683,19 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
     }
     AdaptCalibResult cr;
     AdaptParams fitted;
-    char m[640];
-    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, m, sizeof m);
+    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, &e);
     if (st < 0) {
-      snprintf(note, cap, "adaptation '%s': calibration failed: %s; no prescription", blk->name, m);
+      snprintf(note, cap, "adaptation '%s': calibration failed: %s; no prescription", blk->name, e.msg);
       goto done;
     }
     ap = fitted;
   }
   for (size_t c = 0; c < nc; c++) {
     if (!count[c]) continue;
-    char m[640];
     AdaptPrescription rx;
-    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, m, sizeof m);
+    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, &e);
     if (st < 0) {
-      snprintf(note, cap, "adaptation '%s', condition '%s': %s", blk->name, r->conditions[c].name, m);
+      snprintf(note, cap, "adaptation '%s', condition '%s': %s", blk->name, r->conditions[c].name, e.msg);
       continue;
     }
     r->conditions[c].rx = rx;
@@ -760,9 +765,10 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, HlErr
     const HlJob *hj = &p->jobs[i];
     const char *sname = hj->subject >= 0 ? p->subjects[hj->subject].name : "";
     const char *cname = p->conditions[hj->condition].name, *tname = p->trials[hj->trial].name;
-    char hash[65], path[4400], m[640];
+    char hash[65], path[4400];
     size_t len;
-    char *desc = run_job_describe(p, i, ex, hash, &len, m, sizeof m);
+    HlError de;
+    char *desc = run_job_describe(p, i, ex, hash, &len, &de);
     Results *one = NULL;
     if (desc) {
       hl_free(desc);
@@ -789,7 +795,7 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, HlErr
       if (!j) goto oom;
       j->status = RESULTS_JOB_NOT_RUN;
       j->ipopt_message = results_strdup(r, "not run");
-      j->message = results_strdup(r, desc ? "no result in the cache (not run yet, or it could not run)" : m);
+      j->message = results_strdup(r, desc ? "no result in the cache (not run yet, or it could not run)" : de.msg);
       j->body_mass = hj->subject >= 0 ? p->subjects[hj->subject].mass : NAN;
       j->cost = NAN, j->solve_time = NAN, j->t0 = j->t1 = NAN;
       j->iterations = -1;
