@@ -646,11 +646,11 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
   size_t nc = r->nconditions;
   AdaptCurve *cv = arena_calloc(&a, r->njobs + 1, sizeof *cv), *anchor = arena_calloc(&a, r->njobs + 1, sizeof *anchor);
   size_t *first = arena_calloc(&a, nc + 1, sizeof *first), *count = arena_calloc(&a, nc + 1, sizeof *count);
-  if (!cv || !anchor || !first || !count) { rc = -2; goto done; }
-  HlError e = {0};
-  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, &e) < 0) {
-    if (e.file[0]) snprintf(note, cap, "%s:%d:%d: %s", e.file, e.line, e.col, e.msg);
-    else snprintf(note, cap, "%s", e.msg);
+  if (!cv || !anchor || !first || !count) { rc = HL_ERR_NOMEM; goto done; }
+  HlError ae = {0}; /* the adaptation library's reason, copied into the note */
+  if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, &ae) < 0) {
+    if (ae.file[0]) snprintf(note, cap, "%.300s:%d:%d: %.639s", ae.file, ae.line, ae.col, ae.msg);
+    else snprintf(note, cap, "%s", ae.msg);
     goto done;
   }
   size_t ncv = 0, nanchor = 0;
@@ -660,7 +660,7 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
       const ResultsJob *j = &r->jobs[i];
       if (!j->kept || j->status != RESULTS_JOB_CONVERGED || strcmp(j->condition, r->conditions[c].name)) continue;
       int k = job_curve(j, &a, &cv[ncv]);
-      if (k < 0) { rc = -2; goto done; }
+      if (k < 0) { rc = HL_ERR_NOMEM; goto done; }
       if (k) {
         if (fabs(r->conditions[c].gravity - 1) < 1e-3) anchor[nanchor++] = cv[ncv];
         ncv++;
@@ -683,9 +683,9 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
     }
     AdaptCalibResult cr;
     AdaptParams fitted;
-    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, &e);
+    int st = adapt_calibrate(&ap, &cs, &cr, &fitted, &ae);
     if (st < 0) {
-      snprintf(note, cap, "adaptation '%s': calibration failed: %s; no prescription", blk->name, e.msg);
+      snprintf(note, cap, "adaptation '%s': calibration failed: %.639s; no prescription", blk->name, ae.msg);
       goto done;
     }
     ap = fitted;
@@ -693,9 +693,9 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
   for (size_t c = 0; c < nc; c++) {
     if (!count[c]) continue;
     AdaptPrescription rx;
-    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, &e);
+    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, &ae);
     if (st < 0) {
-      snprintf(note, cap, "adaptation '%s', condition '%s': %s", blk->name, r->conditions[c].name, e.msg);
+      snprintf(note, cap, "adaptation '%s', condition '%s': %.639s", blk->name, r->conditions[c].name, ae.msg);
       continue;
     }
     r->conditions[c].rx = rx;
@@ -703,10 +703,10 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
   }
   r->adapt = ap;
   r->adapt.law = results_strdup(r, ap.law ? ap.law : "wisdom2015");
-  if (!r->adapt.law) rc = -2;
+  if (!r->adapt.law) rc = HL_ERR_NOMEM;
 done:
   arena_free(&a);
-  if (rc == -2) return hl_error(e, HL_ERR_NOMEM, "out of memory computing the prescription");
+  if (rc == HL_ERR_NOMEM) return hl_error(e, HL_ERR_NOMEM, "out of memory computing the prescription");
   return HL_OK;
 }
 

@@ -19,7 +19,6 @@ struct SoTrial {
 };
 
 SoTrial *so_trial_new(const OsimModel *m, const ModelTree *t, SoMode mode, HlError *e) {
-  char msg[1024];
   HlError pe = {0};
   SoTrial *s = hl_calloc(1, sizeof *s);
   if (!s) return hl_error(e, HL_ERR_NOMEM, "out of memory"), NULL;
@@ -73,7 +72,6 @@ int so_trial_solve(const SoTrial *s, const SoTrialInput *in, SoTrialResult *r, H
   const ModelTree *t = s->t;
   HlError me;
   HlError de;
-  char msg[1024];
   HlError pe = {0};
   const int n = m->ncoords;
   int rc = HL_OK;
