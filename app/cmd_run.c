@@ -148,7 +148,7 @@ int cli_run(int argc, char **argv) {
   const RunExecutor *ex;
   if (exec_spec) {
     HlError e;
-    ex = run_echo_executor(exec_spec, &e);
+    ex = run_echo_executor(exec_spec, &jobs, &e);
     if (!ex) { rc = user_error("--executor: %s", e.msg); goto done; }
   } else {
     ex = run_track_executor();

@@ -91,10 +91,14 @@ typedef enum {
 const char *run_status_name(RunStatus s);
 
 /* Solve one job. Runs in its own process (a crash takes down only this job). Writes result
- * files into job->out_dir, fills *stats, returns RUN_OK, RUN_FAILED or RUN_ERROR with a
- * one-line message in msg. */
+ * files into job->out_dir, fills *stats, returns RUN_OK, RUN_FAILED or RUN_ERROR, with the
+ * job's message in *err (never NULL, cleared by the runner): why it could not run (RUN_ERROR,
+ * a negative code, with its place when it points into the study) or did not converge
+ * (RUN_FAILED), or a note on the result (RUN_OK, code HL_OK: "converged in 12 iterations").
+ * The runner keeps it as one line, "file:line:col: message" for a located error (job.json,
+ * the progress display); ud is the executor's RunExecutor.ud. */
 typedef RunStatus (*RunJobFn)(const RunJob *job, RunProgressFn progress, void *progress_ud,
-                              RunStats *stats, char *msg, size_t msgcap, void *ud);
+                              RunStats *stats, HlError *err, void *ud);
 
 typedef struct {
   const char *name;    /* goes into every job's hash: results of two executors never mix */
@@ -105,8 +109,9 @@ typedef struct {
 
 /* Built-in test executor "echo[:opt,...]": writes the job's description as result.json.
  * Options (tests only): delay=SECONDS per job, crash=SUBSTR (SIGSEGV in jobs whose key contains
- * SUBSTR), fail=SUBSTR (RUN_FAILED for those). NULL with err (HL_ERR_INPUT) on a bad spec. */
-const RunExecutor *run_echo_executor(const char *spec, HlError *err);
+ * SUBSTR), fail=SUBSTR (RUN_FAILED for those). The executor and its options (its ud) are
+ * allocated in a. NULL with err (HL_ERR_INPUT) on a bad spec, (HL_ERR_NOMEM) out of memory. */
+const RunExecutor *run_echo_executor(const char *spec, Arena *a, HlError *err);
 
 /* ---- job selection and description -------------------------------------------------------- */
 /* Does job match every filter "KEY=VALUE"? KEY: subject, condition, trial, problem, guess.

@@ -16,10 +16,14 @@ typedef struct {
   char fail[128];      /* RUN_FAILED when the key contains this */
 } EchoOptions;
 
-static EchoOptions echo_opt;
+/* The executor and its options, one allocation: the options travel as the executor's ud. */
+typedef struct {
+  RunExecutor ex;
+  EchoOptions opt;
+} Echo;
 
 static RunStatus echo_run(const RunJob *job, RunProgressFn progress, void *pud, RunStats *stats,
-                          char *msg, size_t msgcap, void *ud) {
+                          HlError *err, void *ud) {
   const EchoOptions *o = ud;
   /* Three "iterations" spread over the delay, so the progress path is exercised; the numbers
    * are not a solve: objective and infeasibility stay unknown (NaN). */
@@ -39,26 +43,31 @@ static RunStatus echo_run(const RunJob *job, RunProgressFn progress, void *pud, 
   FILE *f = fopen(path, "wb");
   if (!f || fwrite(job->desc, 1, job->desc_len, f) != job->desc_len) {
     if (f) fclose(f);
-    snprintf(msg, msgcap, "%s: cannot write", path);
+    hl_error(err, HL_ERR_IO, "%s: cannot write", path);
     return RUN_ERROR;
   }
-  if (fclose(f)) { snprintf(msg, msgcap, "%s: cannot write", path); return RUN_ERROR; }
+  if (fclose(f)) { hl_error(err, HL_ERR_IO, "%s: cannot write", path); return RUN_ERROR; }
   stats->iterations = 3;
   snprintf(stats->solver_status, sizeof stats->solver_status, "echo");
   if (o->fail[0] && strstr(job->key, o->fail)) {
-    snprintf(msg, msgcap, "echo executor: failure requested for this job");
+    hl_error(err, HL_ERR_SOLVER, "echo executor: failure requested for this job");
     return RUN_FAILED;
   }
   return RUN_OK;
 }
 
-const RunExecutor *run_echo_executor(const char *spec, HlError *err) {
-  static RunExecutor ex = {"echo", "1", echo_run, &echo_opt};
-  memset(&echo_opt, 0, sizeof echo_opt);
+const RunExecutor *run_echo_executor(const char *spec, Arena *a, HlError *err) {
   if (strncmp(spec, "echo", 4) || (spec[4] && spec[4] != ':')) {
     hl_error(err, HL_ERR_INPUT, "unknown executor '%s' (built in: echo)", spec);
     return NULL;
   }
+  Echo *echo = arena_calloc(a, 1, sizeof *echo);
+  if (!echo) {
+    hl_error(err, HL_ERR_NOMEM, "out of memory");
+    return NULL;
+  }
+  EchoOptions *o = &echo->opt;
+  echo->ex = (RunExecutor){"echo", "1", echo_run, o};
   const char *p = spec[4] ? spec + 5 : spec + 4;
   while (*p) {
     const char *end = strchr(p, ',');
@@ -71,15 +80,15 @@ const RunExecutor *run_echo_executor(const char *spec, HlError *err) {
     const char *v = eq + 1;
     if (!strcmp(item, "delay")) {
       char *e;
-      echo_opt.delay = strtod(v, &e);
-      if (e == v || *e || echo_opt.delay < 0 || echo_opt.delay > 3600) {
+      o->delay = strtod(v, &e);
+      if (e == v || *e || o->delay < 0 || o->delay > 3600) {
         hl_error(err, HL_ERR_INPUT, "executor option delay='%s': expected seconds (0 to 3600)", v);
         return NULL;
       }
     } else if (!strcmp(item, "crash")) {
-      snprintf(echo_opt.crash, sizeof echo_opt.crash, "%s", v);
+      snprintf(o->crash, sizeof o->crash, "%s", v);
     } else if (!strcmp(item, "fail")) {
-      snprintf(echo_opt.fail, sizeof echo_opt.fail, "%s", v);
+      snprintf(o->fail, sizeof o->fail, "%s", v);
     } else {
       hl_error(err, HL_ERR_INPUT, "unknown executor option '%s' (expected delay, crash or fail)", item);
       return NULL;
@@ -87,5 +96,5 @@ const RunExecutor *run_echo_executor(const char *spec, HlError *err) {
     p += n;
     if (*p == ',') p++;
   }
-  return &ex;
+  return &echo->ex;
 }

@@ -175,6 +175,15 @@ static void one_line(char *s) {
   for (; *s; s++) if (*s == '\n' || *s == '\t' || *s == '\r') *s = ' ';
 }
 
+/* The one-line form of a job's message (job.json, the worker protocol, the display): an error
+ * located in the study keeps its place in front, "file:line:col: message", without the quoted
+ * line of hl_error_format. */
+static void job_message(const HlError *e, char *out, size_t n) {
+  if (e->file[0] && e->line > 0) snprintf(out, n, "%s:%d:%d: %s", e->file, e->line, e->col, e->msg);
+  else snprintf(out, n, "%s", e->msg);
+  one_line(out);
+}
+
 /* Runs in the child: solve, write the entry, report "D status iter obj inf elapsed solver\tmsg". */
 static void child_main(const HlPlan *p, const RunConfig *cfg, Slot *s, int fd) {
   signal(SIGINT, SIG_DFL);
@@ -193,7 +202,9 @@ static void child_main(const HlPlan *p, const RunConfig *cfg, Slot *s, int fd) {
     const HlJob *j = &p->jobs[s->index];
     RunJob job = {p, j, s->index, j->key, s->hash, s->desc, s->desc_len, tmp};
     ChildProgress cp = {fd, 0};
-    rc = cfg->executor->fn(&job, child_progress, &cp, &st, msg, sizeof msg, cfg->executor->ud);
+    HlError e = {0};
+    rc = cfg->executor->fn(&job, child_progress, &cp, &st, &e, cfg->executor->ud);
+    job_message(&e, msg, sizeof msg);
     if (rc != RUN_OK && rc != RUN_FAILED) rc = RUN_ERROR;
   }
   double el = now() - t0;

@@ -1,6 +1,6 @@
-/* track_run.c: the tracking solver as the runner's default executor "track" (one job = one trial
+/* run_track.c: the tracking solver as the runner's default executor "track" (one job = one trial
  * from one guess), its per-job files, and the study's Results gathered from the cache (see
- * include/hypoload/track_run.h and docs/RUNNER.md "The tracking executor"). */
+ * app/run_track.h and docs/RUNNER.md "The tracking executor"). */
 #include "run_track.h"
 
 #include <math.h>
@@ -380,11 +380,12 @@ oom:
 }
 
 /* ---- the executor ------------------------------------------------------------------------- */
-/* A job's message is one line (the runner's protocol): an error located in the study keeps its
- * place in front, "file:line:col: message", without the quoted line of hl_error_format. */
-static void job_error(const HlError *e, char *msg, size_t cap) {
-  if (e->file[0] && e->line > 0) snprintf(msg, cap, "%s:%d:%d: %s", e->file, e->line, e->col, e->msg);
-  else snprintf(msg, cap, "%s", e->msg);
+/* The job's messages go to err: the runner keeps them as one line (run.h, RunJobFn), an error
+ * located in the study as "file:line:col: message". */
+
+/* The place of a plan item (its block in the study file). */
+static HlLoc study_loc(const HlPlan *p, HlLoc at) {
+  return (HlLoc){p->file, at.line, at.col};
 }
 
 /* Where the subject's muscle_strength field was written (the subject's own place if unknown). */
@@ -393,8 +394,8 @@ static const HlLoc *strength_loc(const HlSubject *sub) {
   return at ? at : &sub->loc;
 }
 
-static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud, RunStats *st, char *msg,
-                           size_t cap, void *ud) {
+static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud, RunStats *st, HlError *err,
+                           void *ud) {
   (void)ud;
   const HlPlan *p = job->plan;
   const HlJob *hj = job->job;
@@ -407,47 +408,43 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   TrackResult r;
   int have_spec = 0, have_res = 0;
   char path[4200];
-  HlError err;
   const HlSubject *sub = hj->subject >= 0 && (size_t)hj->subject < p->nsubjects ? &p->subjects[hj->subject] : NULL;
   const HlModel *hm = sub && sub->model >= 0 ? &p->models[sub->model] : NULL;
   const HlProblem *pr = &p->problems[hj->problem];
   const HlCondition *cond = &p->conditions[hj->condition];
   const HlTrial *trial = &p->trials[hj->trial];
   if (!hm || !hm->resolved) {
-    snprintf(msg, cap, "job %s: the subject has no model (give it `model = osim(\"...\")`)", hj->key);
+    hl_error(err, HL_ERR_INPUT, "job %s: the subject has no model (give it `model = osim(\"...\")`)", hj->key);
     goto done;
   }
-  HlError oe;
+  HlError oe; /* the model's and the loads' errors travel without their place, as before */
   if (osim_read_file(hm->resolved, &m, &oe)) {
-    snprintf(msg, cap, "%s", oe.msg);
+    hl_error(err, oe.code, "%s", oe.msg);
     goto done;
   }
   int dst = trials_load_one(p, (size_t)hj->trial, hj->subject, &ts);
   if (dst || ts->e[0].state != TRIALS_LOADED) {
-    const HlError *te = ts ? &ts->e[0].err : NULL;
-    if (te && te->file[0]) snprintf(msg, cap, "%s:%d:%d: %s", te->file, te->line, te->col, te->msg);
-    else snprintf(msg, cap, "%s", te ? te->msg : "out of memory loading the trial");
+    if (ts) *err = ts->e[0].err;
+    else hl_error(err, HL_ERR_NOMEM, "out of memory loading the trial");
     goto done;
   }
   const DataTrial *tr = ts->e[0].data;
-  if (track_spec_defaults(&s, m, tr, &err)) {
-    job_error(&err, msg, cap);
+  if (track_spec_defaults(&s, m, tr, err)) {
     goto done;
   }
   have_spec = 1;
   int hl = trials_condition_file(p, (size_t)hj->trial, "external_loads", path, sizeof path);
   if (hl < 0) {
-    snprintf(msg, cap, "%s:%d:%d: condition '%s': external_loads must be a file name (an OpenSim ExternalLoads .xml)",
-             p->file, cond->loc.line, cond->loc.col, cond->name);
+    hl_error_at(err, HL_ERR_INPUT, study_loc(p, cond->loc),
+                "condition '%s': external_loads must be a file name (an OpenSim ExternalLoads .xml)", cond->name);
     goto done;
   }
   if (hl > 0) {
     if (osim_loads_read_file(path, &loads, &oe)) {
-      snprintf(msg, cap, "%s", oe.msg);
+      hl_error(err, oe.code, "%s", oe.msg);
       goto done;
     }
-    if (track_spec_set_loads(&s, loads, &err)) {
-      job_error(&err, msg, cap);
+    if (track_spec_set_loads(&s, loads, err)) {
       goto done;
     }
   }
@@ -457,38 +454,38 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   const HlPVal *ns = plan_field_path(cond->fields, "surrogate.samples");
   int samples = ns && ns->kind == HL_PV_NUM && ns->num >= 10 && ns->num <= 1e6 ? (int)ns->num : 0;
   if (ns && !samples) {
-    snprintf(msg, cap, "%s:%d:%d: condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", p->file,
-             cond->loc.line, cond->loc.col, cond->name);
+    hl_error_at(err, HL_ERR_INPUT, study_loc(p, cond->loc),
+                "condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", cond->name);
     goto done;
   }
-  if (use_muscles && track_spec_add_muscles(&s, samples, &err)) {
-    job_error(&err, msg, cap);
+  if (use_muscles && track_spec_add_muscles(&s, samples, err)) {
     goto done;
   }
+  HlError se;
   if (use_muscles && !isnan(sub->specific_tension) &&
-      track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, &err)) {
+      track_spec_strength_by_volume(&s, sub->height, sub->mass, sub->specific_tension, &se)) {
     const HlLoc *at = strength_loc(sub);
-    snprintf(msg, cap, "%s:%d:%d: subject '%s': muscle_strength = by_volume(...): %s", at->file ? at->file : p->file,
-             at->line, at->col, sub->name, err.msg);
+    hl_error_at(err, se.code, (HlLoc){at->file ? at->file : p->file, at->line, at->col},
+                "subject '%s': muscle_strength = by_volume(...): %s", sub->name, se.msg);
     goto done;
   }
-  if (track_spec_from_plan(&s, p, hj->problem, hj->condition, &err)) {
-    job_error(&err, msg, cap);
+  if (track_spec_from_plan(&s, p, hj->problem, hj->condition, err)) {
     goto done;
   }
   const HlPVal *win = plan_field(cond->fields, "window");
   if (win && win->kind == HL_PV_STR) {
     if (strcmp(win->str, "cycle") || !(tr->summary.analysis0 < tr->summary.analysis1)) {
-      snprintf(msg, cap, "%s:%d:%d: condition '%s': window = \"%s\": expected \"cycle\" (touchdown to touchdown, for "
-               "a trial with a crop rule) or [start, end]", p->file, cond->loc.line, cond->loc.col, cond->name, win->str);
+      hl_error_at(err, HL_ERR_INPUT, study_loc(p, cond->loc),
+                  "condition '%s': window = \"%s\": expected \"cycle\" (touchdown to touchdown, for a trial with a "
+                  "crop rule) or [start, end]", cond->name, win->str);
       goto done;
     }
     s.t0 = tr->summary.analysis0, s.t1 = tr->summary.analysis1;
   } else if (win) {
     if (win->kind != HL_PV_LIST || win->n != 2 || win->items[0].kind != HL_PV_NUM || win->items[1].kind != HL_PV_NUM ||
         !(win->items[0].num < win->items[1].num)) {
-      snprintf(msg, cap, "%s:%d:%d: condition '%s': window must be [start, end] in s with start < end", p->file,
-               cond->loc.line, cond->loc.col, cond->name);
+      hl_error_at(err, HL_ERR_INPUT, study_loc(p, cond->loc),
+                  "condition '%s': window must be [start, end] in s with start < end", cond->name);
       goto done;
     }
     s.t0 = win->items[0].num, s.t1 = win->items[1].num;
@@ -496,8 +493,8 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   if (!strcmp(hj->guess, "data_informed")) s.solver.guesses = TRACK_GUESS_DATA;
   else if (!strcmp(hj->guess, "zero")) s.solver.guesses = TRACK_GUESS_ZERO;
   else {
-    snprintf(msg, cap, "%s:%d:%d: problem '%s': unknown guess '%s' (expected \"data_informed\" or \"zero\")", p->file,
-             pr->loc.line, pr->loc.col, pr->name, hj->guess);
+    hl_error_at(err, HL_ERR_INPUT, study_loc(p, pr->loc),
+                "problem '%s': unknown guess '%s' (expected \"data_informed\" or \"zero\")", pr->name, hj->guess);
     goto done;
   }
   /* IPOPT's iteration table goes to the job's ipopt.txt (for the curious), never to stdout. */
@@ -510,9 +507,8 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   extra[nextra++] = (NlpOption){"file_print_level", "5"};
   s.solver.ipopt_options = extra, s.solver.n_ipopt_options = nextra;
   s.solver.progress = tap_iteration, s.solver.progress_ud = &tap;
-  int trc = track_solve(&s, &r, &err);
+  int trc = track_solve(&s, &r, err);
   if (trc < 0) {
-    job_error(&err, msg, cap);
     goto done;
   }
   have_res = 1;
@@ -523,27 +519,24 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   snprintf(st->solver_status, sizeof st->solver_status, "%s", nlp_status_name(r.nlp_status[g]));
   const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
   JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};
-  if (job_results(&x, &R, &err) || write_stos(m, &s, &r, job->out_dir, &err)) {
-    job_error(&err, msg, cap);
+  if (job_results(&x, &R, err) || write_stos(m, &s, &r, job->out_dir, err)) {
     goto done;
   }
   snprintf(path, sizeof path, "%s/series.sto", job->out_dir);
   R->jobs[0].sto = "series.sto";
-  if (results_write_sto(&R->jobs[0], path, &err) < 0) {
-    job_error(&err, msg, cap);
+  if (results_write_sto(&R->jobs[0], path, err) < 0) {
     goto done;
   }
   snprintf(path, sizeof path, "%s/" TRACK_RUN_RECORD, job->out_dir);
-  if (results_write_json(R, path, &err) < 0) {
-    job_error(&err, msg, cap);
+  if (results_write_json(R, path, err) < 0) {
     goto done;
   }
   if (trc == 0) {
     rc = RUN_OK;
-    snprintf(msg, cap, "converged in %d iterations, cost %.6g", r.iters[g], r.obj[g]);
+    hl_error(err, HL_OK, "converged in %d iterations, cost %.6g", r.iters[g], r.obj[g]);
   } else {
     rc = RUN_FAILED;
-    snprintf(msg, cap, "%s", r.message);
+    hl_error(err, HL_ERR_SOLVER, "%s", r.message);
   }
 done:
   results_free(R);

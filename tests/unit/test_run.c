@@ -94,13 +94,16 @@ static void test_run_job_matches_filters(void **st) {
 static void test_run_echo_executor_specs(void **st) {
   (void)st;
   HlError err;
-  assert_non_null(run_echo_executor("echo", &err));
-  assert_non_null(run_echo_executor("echo:delay=0.5,crash=abc", &err));
-  assert_null(run_echo_executor("echoes", &err));
-  assert_null(run_echo_executor("echo:delay=-1", &err));
-  assert_null(run_echo_executor("echo:speed=3", &err));
+  Arena a;
+  arena_init(&a);
+  assert_non_null(run_echo_executor("echo", &a, &err));
+  assert_non_null(run_echo_executor("echo:delay=0.5,crash=abc", &a, &err));
+  assert_null(run_echo_executor("echoes", &a, &err));
+  assert_null(run_echo_executor("echo:delay=-1", &a, &err));
+  assert_null(run_echo_executor("echo:speed=3", &a, &err));
   assert_non_null(strstr(err.msg, "unknown executor option 'speed'"));
   assert_string_equal(run_status_name(RUN_CRASHED), "crashed");
+  arena_free(&a);
 }
 
 int main(void) {
