@@ -9,22 +9,23 @@
 
 #include "cli.h"
 #include "cmd_id.h"
+#include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
 #include "hypoload/track.h"
 
-int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped, char *msg,
-                         size_t cap) {
+int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped,
+                         HlError *err) {
   HlError oe;
   HlError de;
   memset(l, 0, sizeof *l);
   *dropped = 0;
   if (max > MODEL_CLI_MAX_LOADS) max = MODEL_CLI_MAX_LOADS;
-  if (osim_loads_read_file(path, &l->L, &oe)) return snprintf(msg, cap, "%s", oe.msg), -1;
-  if (!l->L->datafile_path || !*l->L->datafile_path) return snprintf(msg, cap, "%s: no <datafile>", path), -1;
+  if (osim_loads_read_file(path, &l->L, &oe)) return hl_error(err, oe.code, "%s", oe.msg);
+  if (!l->L->datafile_path || !*l->L->datafile_path) return hl_error(err, HL_ERR_INPUT, "%s: no <datafile>", path);
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
-  if (data_table_read(l->L->datafile_path, &ro, &l->grf, &de)) return snprintf(msg, cap, "%s", de.msg), -1;
+  if (data_table_read(l->L->datafile_path, &ro, &l->grf, &de)) return hl_error(err, de.code, "%s", de.msg);
   const char *gnames[MODEL_CLI_MAX_LOADS * 9];
   int ng = 0;
   for (int i = 0; i < l->L->nforces; i++) {
@@ -36,8 +37,8 @@ int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCli
     }
     int b = osim_find_body(m, x->body), ff = osim_find_body(m, x->force_frame), pf = osim_find_body(m, x->point_frame);
     if (b < 0 || ff < 0 || pf < 0)
-      return snprintf(msg, cap, "%s: ExternalForce names a body the model lacks ('%s')", path,
-                      b < 0 ? x->body : ff < 0 ? x->force_frame : x->point_frame), -1;
+      return hl_error(err, HL_ERR_REF, "%s: ExternalForce names a body the model lacks ('%s')", path,
+                      b < 0 ? x->body : ff < 0 ? x->force_frame : x->point_frame);
     const char *ids[3] = {x->point_id, x->force_id, x->torque_id};
     if (!ids[0] || !*ids[0]) pf = b; /* no point: the body origin */
     l->spec[l->n] = (ModelLoadSpec){b, ff, pf};
@@ -49,7 +50,8 @@ int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCli
         snprintf(nm, sizeof nm, "%s%c", ids[part], 'x' + a);
         long c = data_table_find(l->grf, nm);
         if (c < 0)
-          return snprintf(msg, cap, "%s: no column '%s' (ExternalForce in the loads file)", l->L->datafile_path, nm), -1;
+          return hl_error(err, HL_ERR_REF, "%s: no column '%s' (ExternalForce in the loads file)", l->L->datafile_path,
+                          nm);
         l->col[l->n][3 * part + a] = ng;
         gnames[ng++] = l->grf->names[c];
       }
@@ -59,9 +61,9 @@ int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCli
     DataPipeline p;
     data_pipeline_named("opensim", &p);
     if (data_reference_build(l->grf, gnames, (size_t)ng, DATA_ROLE_FORCES, &p, 0, &l->gref, &de))
-      return snprintf(msg, cap, "%s", de.msg), -1;
+      return hl_error(err, de.code, "%s", de.msg);
   }
-  return 0;
+  return HL_OK;
 }
 
 void model_cli_loads_eval(const ModelCliLoads *l, double t, double *ld) {
@@ -154,7 +156,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   const DataTable *k = j->kin;
   int n = m->ncoords;
   /* which model coordinate comes from which column */
-  long *col = calloc((size_t)(n ? n : 1), sizeof *col);
+  long *col = hl_calloc((size_t)(n ? n : 1), sizeof *col);
   if (!col) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   int missing = 0;
   for (int c = 0; c < n; c++) {
@@ -168,7 +170,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     }
   }
   if (missing) {
-    free(col);
+    hl_free(col);
     return fail(j, CLI_USER_ERROR, "%s: %s coordinate column(s) missing", coords, missing == 1 ? "1" : "several");
   }
   int extra = 0;
@@ -177,9 +179,9 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     for (int c = 0; c < n; c++) used |= col[c] == (long)i;
     if (!used && extra++ < 5) fprintf(stderr, "hypoload id: warning: %s: column '%s' is not a coordinate of the model; ignored\n", coords, k->names[i]);
   }
-  double *scale = calloc((size_t)(n ? n : 1), sizeof *scale);
+  double *scale = hl_calloc((size_t)(n ? n : 1), sizeof *scale);
   if (!scale) {
-    free(col);
+    hl_free(col);
     return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   }
   for (int c = 0; c < n; c++) {
@@ -196,7 +198,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   /* kinematics: splines of q (filtered or not) */
   const double *times = k->time;
   size_t nt = k->nrows;
-  const char **names = calloc((size_t)(n ? n : 1), sizeof *names);
+  const char **names = hl_calloc((size_t)(n ? n : 1), sizeof *names);
   int nused = 0;
   for (int c = 0; c < n; c++)
     if (col[c] >= 0) names[nused++] = k->names[col[c]];
@@ -206,29 +208,29 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   data_pipeline_named("opensim", &p);
   p.cutoff = filter > 0 ? filter : 0;
   if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &p, 0, &j->kref, &de)) {
-    free(col), free(scale), free(names);
+    hl_free(col), hl_free(scale), hl_free(names);
     return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
   }
   times = j->kref->grid;
   nt = j->kref->ngrid;
-  free(names);
+  hl_free(names);
   /* loads */
   if (loads) {
-    char msg[1024];
-    int dropped, rc = model_cli_loads_read(m, loads, MODEL_CLI_MAX_LOADS, &j->loads, &dropped, msg, sizeof msg);
+    HlError le;
+    int dropped, rc = model_cli_loads_read(m, loads, MODEL_CLI_MAX_LOADS, &j->loads, &dropped, &le);
     if (j->loads.L && j->loads.L->kinematics_file)
       fprintf(stderr, "hypoload id: warning: %s: external_loads_model_kinematics_file '%s' is not used; "
                       "points and forces are taken as given in their frames\n", loads, j->loads.L->kinematics_file);
     if (rc) {
-      free(col), free(scale);
-      return fail(j, CLI_USER_ERROR, "%s%s", msg, "");
+      hl_free(col), hl_free(scale);
+      return fail(j, CLI_USER_ERROR, "%s%s", le.msg, "");
     }
   }
   const int nl = j->loads.n;
   /* output table */
-  const char **onames = calloc((size_t)(n ? n : 1), sizeof *onames);
-  const char **units = calloc((size_t)(n ? n : 1), sizeof *units);
-  char (*buf)[200] = calloc((size_t)(n ? n : 1), sizeof *buf);
+  const char **onames = hl_calloc((size_t)(n ? n : 1), sizeof *onames);
+  const char **units = hl_calloc((size_t)(n ? n : 1), sizeof *units);
+  char (*buf)[200] = hl_calloc((size_t)(n ? n : 1), sizeof *buf);
   for (int c = 0; c < n; c++) {
     int tr = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
     snprintf(buf[c], sizeof buf[c], "%s_%s", m->coords[c].name, tr ? "force" : "moment");
@@ -239,20 +241,20 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   while (r0 < nt && times[r0] < from - 1e-9) r0++;
   while (r1 > r0 && times[r1 - 1] > to + 1e-9) r1--;
   if (r1 == r0) {
-    free(onames), free(units), free(buf), free(col), free(scale);
+    hl_free(onames), hl_free(units), hl_free(buf), hl_free(col), hl_free(scale);
     return fail(j, CLI_USER_ERROR, "%s: no rows inside the requested time range%s", coords, "");
   }
   j->out = data_table_new(r1 - r0, (size_t)n, onames, units);
-  free(onames), free(units), free(buf);
+  hl_free(onames), hl_free(units), hl_free(buf);
   if (!j->out) {
-    free(col), free(scale);
+    hl_free(col), hl_free(scale);
     return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   }
   j->out->title = "Inverse Dynamics Generalized Forces";
   /* the samples of rows r0..r1-1, then their inverse dynamics (track_id_eval) */
   const size_t nr = r1 - r0;
-  double *q = calloc(3 * nr * (size_t)n + 1, sizeof *q), *qd = q + nr * (size_t)n, *qdd = qd + nr * (size_t)n;
-  double *ld = calloc(nr * (size_t)(9 * nl) + 1, sizeof *ld), *tau = calloc(nr * (size_t)n + 1, sizeof *tau);
+  double *q = hl_calloc(3 * nr * (size_t)n + 1, sizeof *q), *qd = q + nr * (size_t)n, *qdd = qd + nr * (size_t)n;
+  double *ld = hl_calloc(nr * (size_t)(9 * nl) + 1, sizeof *ld), *tau = hl_calloc(nr * (size_t)n + 1, sizeof *tau);
   for (size_t r = r0; q && ld && tau && r < r1; r++) {
     double tm = times[r], d[6];
     double *qr = q + (r - r0) * (size_t)n, *qdr = qd + (r - r0) * (size_t)n, *qddr = qdd + (r - r0) * (size_t)n;
@@ -283,7 +285,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   int rc = oom ? 0 : track_id_eval(j->t, nl, j->loads.spec, m->gravity, nr, q, qd, qdd, ld, tau, &ie);
   for (size_t r = 0; !oom && !rc && r < nr; r++)
     for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r] = tau[r * (size_t)n + c];
-  free(q), free(ld), free(tau), free(col), free(scale);
+  hl_free(q), hl_free(ld), hl_free(tau), hl_free(col), hl_free(scale);
   if (oom || rc == HL_ERR_NOMEM) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
   if (rc) return fail(j, CLI_INTERNAL_ERROR, "%s%s", ie.msg, "");
   if (data_table_write(j->out, outp ? outp : "/dev/stdout", 0, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");

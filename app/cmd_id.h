@@ -25,10 +25,12 @@ typedef struct {
   long col[MODEL_CLI_MAX_LOADS][9];
 } ModelCliLoads;
 /* Reads path and its datafile for model m, taking at most max (<= MODEL_CLI_MAX_LOADS) forces;
- * *dropped counts the applied forces beyond that. 0, or -1 with msg (l keeps what was read:
- * free it with model_cli_loads_free either way). */
-int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped, char *msg,
-                         size_t cap);
+ * *dropped counts the applied forces beyond that. HL_OK, or a negative code with err: the
+ * reader's (HL_ERR_IO, HL_ERR_SYNTAX, ...), HL_ERR_INPUT (no <datafile>), HL_ERR_REF (a body or
+ * column the model or the file lacks). l keeps what was read: free it with
+ * model_cli_loads_free either way. */
+int model_cli_loads_read(const OsimModel *m, const char *path, int max, ModelCliLoads *l, int *dropped,
+                         HlError *err);
 /* The loads at time t: 9 per force (point, force, torque; 0 where the file has no column). */
 void model_cli_loads_eval(const ModelCliLoads *l, double t, double *ld);
 void model_cli_loads_free(ModelCliLoads *l);

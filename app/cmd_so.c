@@ -110,7 +110,6 @@ static int run(Job *j, const Args *A) {
   HlError me;
   HlError de;
   HlError he;
-  char msg[1024];
   if (A->acts) {
     size_t len = 0;
     if (merge_actuators(j, A->model, A->acts, &j->merged, &len)) return j->rc;
@@ -147,8 +146,9 @@ static int run(Job *j, const Args *A) {
     return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
   if (A->loads) {
     int dropped;
-    if (model_cli_loads_read(m, A->loads, SO_TRIAL_MAX_LOADS / 2, &j->loads, &dropped, msg, sizeof msg))
-      return fail(j, CLI_USER_ERROR, "%s%s", msg, "");
+    HlError le;
+    if (model_cli_loads_read(m, A->loads, SO_TRIAL_MAX_LOADS / 2, &j->loads, &dropped, &le))
+      return fail(j, CLI_USER_ERROR, "%s%s", le.msg, "");
     if (dropped) return fail(j, CLI_USER_ERROR, "%s: too many ExternalForces%s", A->loads, "");
   }
   SoTrialInput in = {.kin_name = A->coords, .kin = j->kref, .kin_has = has, .kin_scale = scale,
