@@ -28,7 +28,7 @@ static void radau_poly(int d, long double x, long double *val, long double *der)
 }
 
 int ocp_radau(int d, double *tau_out, double *C, double *D, double *B) {
-  if (d < 1 || d > OCP_MAX_DEGREE) return -1;
+  if (d < 1 || d > OCP_MAX_DEGREE) return HL_ERR_INPUT;
   long double tau[OCP_MAX_DEGREE + 1];
   tau[0] = 0;
   /* The d roots of P_d - P_{d-1} on (-1, 1] (x = 1 is one of them), found by Newton's method

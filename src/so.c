@@ -221,27 +221,24 @@ int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves 
   const OsimMuscle *mu = &m->muscles[k];
   double f0 = mu->max_isometric_force;
   if (!(f0 > 0) || !isfinite(f0)) {
-    hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': max_isometric_force %g (expected a positive "
-             "force)", m->file, mu->line, mu->name, f0);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': max_isometric_force %g (expected a positive "
+                    "force)", m->file, mu->line, mu->name, f0);
   }
   if (mode == SO_NONPHYSIOLOGICAL) {
     *f_unit = f0;
-    return 0;
+    return HL_OK;
   }
   double lo = mu->optimal_fiber_length, ls = mu->tendon_slack_length;
   double al = isfinite(mu->pennation_angle_at_optimal) ? mu->pennation_angle_at_optimal : 0;
   double vmax = mu->max_contraction_velocity > 0 ? mu->max_contraction_velocity : 10.0;
   if (!(lo > 0) || !(ls > 0) || !isfinite(lo + ls) || !(al >= 0 && al < M_PI / 2)) {
-    hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': optimal_fiber_length %g m, tendon_slack_length "
-             "%g m, pennation %g rad (expected positive lengths and a pennation in [0, pi/2))",
-             m->file, mu->line, mu->name, lo, ls, al);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': optimal_fiber_length %g m, tendon_slack_length "
+                    "%g m, pennation %g rad (expected positive lengths and a pennation in [0, pi/2))",
+                    m->file, mu->line, mu->name, lo, ls, al);
   }
   if (!isfinite(l_mt) || !isfinite(v_mt)) {
-    hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': path length %g m, speed %g m/s (not finite)",
-             m->file, mu->line, mu->name, l_mt, v_mt);
-    return -1;
+    return hl_error(err, HL_ERR_INPUT, "%s:%d: muscle '%s': path length %g m, speed %g m/s (not finite)",
+                    m->file, mu->line, mu->name, l_mt, v_mt);
   }
   double along = l_mt - ls, width = lo * sin(al);
   if (along <= 0.01 * lo) { /* slack tendon longer than the path: the fibre cannot pull */
@@ -253,8 +250,7 @@ int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves 
   double fl, fv;
   if (mode == SO_DEGROOTE) {
     if (!curves) {
-      hl_error(err, HL_ERR_INPUT, "muscle '%s': De Groote curves not compiled", mu->name);
-      return -1;
+      return hl_error(err, HL_ERR_INPUT, "muscle '%s': De Groote curves not compiled", mu->name);
     }
     double out[2];
     const double *in[2] = {&lmn, &vmn};
@@ -269,5 +265,5 @@ int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves 
     if (fv < 0) fv = 0;
   }
   *f_unit = f0 * fl * fv * cosa;
-  return 0;
+  return HL_OK;
 }

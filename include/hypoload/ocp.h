@@ -46,7 +46,7 @@ enum { OCP_MAX_DEGREE = 5 };
 /* Legendre-Gauss-Radau points of degree d (1..OCP_MAX_DEGREE) on [0, 1] with tau[0] = 0 and
  * tau[d] = 1 (roots of P_d - P_{d-1} mapped from [-1, 1]); C[r*(d+1) + j] = l_r'(tau_j) (the
  * derivative of Lagrange basis r at point j), D[r] = l_r(1), B[r] = integral_0^1 l_r. Any of the
- * output pointers may be NULL. Returns 0, or -1 for an unsupported degree. */
+ * output pointers may be NULL. Returns HL_OK, or HL_ERR_INPUT for an unsupported degree. */
 int ocp_radau(int d, double *tau, double *C, double *D, double *B);
 /* Lagrange basis values l_r(s), r = 0..d, of the degree-d Radau points at s in [0, 1]. */
 void ocp_radau_basis(int d, const double *tau, double s, double *l);

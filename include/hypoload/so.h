@@ -67,10 +67,10 @@ SoCurves *so_curves_free(SoCurves *c); /* takes NULL, returns NULL */
  * lengthening speed v_mt (m/s): F_M0, or F_M0 f_L f_V cos(alpha) with the rigid tendon
  * l_M cos(alpha) = l_mt - l_Ts, l_M sin(alpha) = l_M0 sin(alpha_0), v_M = v_mt cos(alpha).
  * A fibre shorter than 1 % of l_M0 (slack longer than the path) gives 0, as OpenSim's minimum
- * fibre length does. curves may be NULL except for SO_DEGROOTE. Returns 0; SO_UNIT_FORCE_SLACK
- * when the tendon slack length is that long (f_unit = 0, for the caller to warn about); or -1
- * with err (HL_ERR_INPUT, the message naming the model file:line and the muscle) when its
- * parameters are missing or not positive. */
+ * fibre length does. curves may be NULL except for SO_DEGROOTE. Returns HL_OK;
+ * SO_UNIT_FORCE_SLACK when the tendon slack length is that long (f_unit = 0, for the caller to
+ * warn about); or HL_ERR_INPUT with err (the message naming the model file:line and the muscle)
+ * when its parameters are missing or not positive. */
 enum { SO_UNIT_FORCE_SLACK = 1 };
 int so_muscle_unit_force(const OsimModel *m, int k, SoMode mode, const SoCurves *curves,
                          double l_mt, double v_mt, double *f_unit, HlError *err);

@@ -78,8 +78,8 @@ static void test_radau_all_degrees_exactness(void **state) {
   double tau[3];
   assert_int_equal(ocp_radau(2, tau, NULL, NULL, NULL), 0);
   near(tau[1], 1.0 / 3, 1e-15); /* degree 2: the points 0, 1/3, 1 */
-  assert_int_equal(ocp_radau(0, tau, NULL, NULL, NULL), -1);
-  assert_int_equal(ocp_radau(6, tau, NULL, NULL, NULL), -1);
+  assert_int_equal(ocp_radau(0, tau, NULL, NULL, NULL), HL_ERR_INPUT);
+  assert_int_equal(ocp_radau(6, tau, NULL, NULL, NULL), HL_ERR_INPUT);
 }
 
 /* Every variable and row the layout names is the one the transcription built: bounds of each

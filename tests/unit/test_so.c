@@ -133,11 +133,11 @@ static void test_so_muscle_unit_force(void **state) {
   NEAR(f, 0.0, 0);
   /* bad parameters name the muscle */
   m->muscles[k].optimal_fiber_length = -1;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, 0, &f, &err), -1);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_THELEN, NULL, lmt, 0, &f, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "muscle 'BRA'"));
   assert_non_null(strstr(err.msg, "arm26.osim:"));
   m->muscles[k].max_isometric_force = 0;
-  assert_int_equal(so_muscle_unit_force(m, k, SO_NONPHYSIOLOGICAL, NULL, lmt, 0, &f, &err), -1);
+  assert_int_equal(so_muscle_unit_force(m, k, SO_NONPHYSIOLOGICAL, NULL, lmt, 0, &f, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "max_isometric_force"));
   so_curves_free(c);
   osim_free(m);
