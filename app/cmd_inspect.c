@@ -1,4 +1,4 @@
-/* osim_cli.c: `hypoload inspect MODEL.osim`: what hypoload reads from an OpenSim model. */
+/* cmd_inspect.c: `hypoload inspect MODEL.osim`: what hypoload reads from an OpenSim model. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>

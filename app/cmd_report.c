@@ -1,4 +1,4 @@
-/* report_cli.c: `hypoload report STUDY [--out DIR]` (the report of a study's output folder,
+/* cmd_report.c: `hypoload report STUDY [--out DIR]` (the report of a study's output folder,
  * DIR/results.json -> DIR/report/, as `hypoload run` writes it) and
  * `hypoload report --results FILE --out DIR` (a report from any results.json). */
 #include <stdio.h>

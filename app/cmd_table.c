@@ -1,4 +1,4 @@
-/* data_cli.c: `hypoload table FILE [--summary]` — what hypoload reads from a data file (.mot,
+/* cmd_table.c: `hypoload table FILE [--summary]` — what hypoload reads from a data file (.mot,
  * .sto, .trc, .csv, and .c3d with --trc/--mot to write the OpenSim files). */
 #include <math.h>
 #include <stdio.h>

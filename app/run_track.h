@@ -1,4 +1,4 @@
-/* track_run.h: the tracking solver (track.h) bound to the study runner (run.h) as its default
+/* run_track.h: the tracking solver (track.h) bound to the study runner (run.h) as its default
  * executor "track", and the study's results gathered from the runner's cache.
  *
  * One job = one trial of one subject solved from one guess (the plan has one job per guess).
