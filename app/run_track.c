@@ -102,7 +102,7 @@ static int cols_add(Cols *c, Arena *a, const char *name, const char *unit, doubl
     size_t cap = c->cap ? 2 * c->cap : 64;
     const char **nn = arena_calloc(a, cap, sizeof *nn), **uu = arena_calloc(a, cap, sizeof *uu);
     double **cc = arena_calloc(a, cap, sizeof *cc);
-    if (!nn || !uu || !cc) return -1;
+    if (!nn || !uu || !cc) return HL_ERR_NOMEM;
     if (c->n) {
       memcpy(nn, c->names, c->n * sizeof *nn), memcpy(uu, c->units, c->n * sizeof *uu);
       memcpy(cc, c->cols, c->n * sizeof *cc);
@@ -111,9 +111,9 @@ static int cols_add(Cols *c, Arena *a, const char *name, const char *unit, doubl
   }
   c->names[c->n] = name ? arena_strdup(a, name) : NULL;
   c->units[c->n] = unit, c->cols[c->n] = col;
-  if (!c->names[c->n]) return -1;
+  if (!c->names[c->n]) return HL_ERR_NOMEM;
   c->n++;
-  return 0;
+  return HL_OK;
 }
 
 /* Column from a row-major nt x stride array at offset off, times scale. */
@@ -593,14 +593,14 @@ static double effective_gravity(const HlPlan *p, const HlCondition *c) {
 }
 
 /* The normalised quadriceps force of job j over its analysis window as an AdaptCurve (ends
- * interpolated; arrays from a). 0 when the job has no such column. */
+ * interpolated; arrays from a): 1; 0 when the job has no such column; HL_ERR_NOMEM. */
 static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c) {
   const ResultsSeries *s = &j->series;
   long col = results_series_find(s, "adapt", "quadriceps_normalised");
   if (col < 0 || s->nrows < 2 || !(j->t0 < j->t1)) return 0;
   const double *f = s->data + (size_t)col * s->nrows;
   double *t = arena_calloc(a, s->nrows + 2, sizeof *t), *v = arena_calloc(a, s->nrows + 2, sizeof *v);
-  if (!t || !v) return -1;
+  if (!t || !v) return HL_ERR_NOMEM;
   size_t n = 0;
   for (size_t i = 0; i + 1 < s->nrows; i++) {
     double ta = s->time[i], tb = s->time[i + 1];
