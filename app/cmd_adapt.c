@@ -35,7 +35,7 @@ static const char usage_text[] =
     "calibration (default: DeFreitas 2011 facts, paper-anchored stimulus):\n"
     "  --anchor FILE         a 1 g hop the calibration is anchored to, read with the same --column,\n"
     "                        --fmax and window (repeatable; default: the reference hop of\n"
-    "                        FORMULATION 8.6, 0.7 sin over 0.3 s of a 0.5 s cycle)\n"
+    "                        docs/FORMULATION.md 8.6, 0.7 sin over 0.3 s of a 0.5 s cycle)\n"
     "  --anchor-reps N       mean repetitions of the anchor hops (252)\n"
     "  --stimulus protocol   instead: one session = 6 sets x 12 reps x (0.8 - F0) x 2 s\n"
     "  --fit-cmax            fit c_max too (needs 3 or more facts to be determined; default fixed)\n"
@@ -589,11 +589,11 @@ int cli_adapt(int argc, char **argv) {
       goto done;
     }
   }
-  if (!n_anchor) { /* FORMULATION 8.6 reference hop */
+  if (!n_anchor) { /* docs/FORMULATION.md 8.6 reference hop */
     anchors[0] = adapt_synthetic_hop(rt, rf, REF_SAMPLES, 0.7, 0.3, 0.5);
     n_anchor = 1;
     if (rq.calibrate && rq.calib.stimulus == ADAPT_STIM_ANCHORED)
-      printf("note             no --anchor: anchored to the reference 1 g hop of FORMULATION 8.6\n"
+      printf("note             no --anchor: anchored to the reference 1 g hop of docs/FORMULATION.md 8.6\n"
              "                 (0.7 sin(pi t/0.3 s) in contact, 0.5 s cycle)\n");
   }
   rq.calib.anchor_hops = anchors;

@@ -77,7 +77,7 @@ static int fit_and_report(const OsimModel *m, const PathSet *ps, PathModelFk *fk
   }
   fprintf(f, "# Polynomial surrogates of %s\n\n%d poses over", m->file, samples);
   for (int j = 0; j < nc; j++) fprintf(f, " %s [%.4g, %.4g]", m->coords[coords[j]].name, lo[j], hi[j]);
-  fprintf(f, "%s.\nErrors on the fitting poses; thresholds 3 mm RMS (FORMULATION.md 5.3).\n\n", info.from_cache ? " (from the cache)" : "");
+  fprintf(f, "%s.\nErrors on the fitting poses; thresholds 3 mm RMS (docs/FORMULATION.md 5.3).\n\n", info.from_cache ? " (from the cache)" : "");
   fprintf(f, "| muscle | coordinates | order | RMS length (mm) | max length (mm) | worst RMS moment arm (mm) | max moment arm (mm) | status |\n");
   fprintf(f, "|---|---|---|---|---|---|---|---|\n");
   int unmet = 0, none = 0;

@@ -46,7 +46,7 @@ static int has_suffix(const char *s, const char *suf) {
 }
 
 /* The analysed leg's hip, knee and ankle coordinates ("_r" or "_l") and the sign that makes
- * extension and plantarflexion positive (FORMULATION 9): OpenSim's hip_flexion and ankle_angle
+ * extension and plantarflexion positive (docs/FORMULATION.md 9): OpenSim's hip_flexion and ankle_angle
  * are positive in flexion and dorsiflexion; knee_angle is positive in flexion in most models
  * (range mostly positive), in extension in gait10dof18musc (range -120..10 deg). */
 typedef struct {
@@ -357,7 +357,7 @@ static int job_results(const JobCtx *x, Results **out, HlError *err) {
         sum[i] += v[i] / fsum;
       }
     }
-    (void)COL("quadriceps_normalised", "adapt", ""); /* F(t) of FORMULATION 8.2, fraction of sum F_M0 */
+    (void)COL("quadriceps_normalised", "adapt", ""); /* F(t) of docs/FORMULATION.md 8.2, fraction of sum F_M0 */
   }
   for (int c = 0; c < nc; c++) {
     int tr_ = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
@@ -626,7 +626,7 @@ static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c) {
 
 /* The prescription of each condition from the plan's (first) adaptation block: the block's
  * parameters (adapt_study_params), calibrated when the block asks for it (anchored on the
- * conditions at 1 g, FORMULATION 8.4), then adapt_prescribe over the kept, converged jobs'
+ * conditions at 1 g, docs/FORMULATION.md 8.4), then adapt_prescribe over the kept, converged jobs'
  * quadriceps curves (one repetition = one analysis window, TD to TD). A condition without
  * curves gets none. e receives why a step was skipped (a note: its code stays HL_OK; "" when
  * none); HL_ERR_NOMEM when out of memory. */

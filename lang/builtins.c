@@ -762,7 +762,7 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     *out = v_str(s, (uint32_t)k);
     return true;
   }
-  /* model quantities: units per FORMULATION.md 6.2 (rotations in rad, translations in m) */
+  /* model quantities: units per docs/FORMULATION.md 6.2 (rotations in rad, translations in m) */
   case BI_q: return quantity(ev, HL_EX_Q, ARG_COORD, fname, args, n, spans, csp, 0, 0, 0, 1, out);
   case BI_q_ref: return quantity(ev, HL_EX_Q_REF, ARG_COORD, fname, args, n, spans, csp, 0, 0, 0, 1, out);
   case BI_qdot: return quantity(ev, HL_EX_QDOT, ARG_COORD, fname, args, n, spans, csp, 0, 0, -1, 1, out);

@@ -31,9 +31,9 @@ const char *adapt_status_message(int status) {
 void adapt_params_default(AdaptParams *p) {
   memset(p, 0, sizeof *p);
   p->law = "wisdom2015";
-  /* FORMULATION 8.6: paper-anchored tau for the reference 1 g hop (0.7 sin, 0.3 s contact). */
+  /* docs/FORMULATION.md 8.6: paper-anchored tau for the reference 1 g hop (0.7 sin, 0.3 s contact). */
   p->tau = 316.3175158905;
-  p->delta = 33.5798916775; /* FORMULATION 8.4 two-point fit with c_max = 2 */
+  p->delta = 33.5798916775; /* docs/FORMULATION.md 8.4 two-point fit with c_max = 2 */
   p->c_max = 2.0;           /* Wisdom et al. 2015: lifters can nearly double muscle size */
   p->threshold = 0.2;       /* 20 % 1RM */
   p->target = 0.0337;       /* DeFreitas 2011 minimal worthwhile increase */
@@ -153,7 +153,7 @@ AdaptCurve adapt_synthetic_hop(double *t, double *f, size_t n, double peak, doub
   return (AdaptCurve){t, f, n};
 }
 
-/* ---- closed forms (FORMULATION 8.3) ------------------------------------------------------- */
+/* ---- closed forms (docs/FORMULATION.md 8.3) ---------------------------------------------- */
 double adapt_wisdom_c(double tau, double delta, double c_max, double sigma) {
   double w = tau * (c_max - 1); /* stimulus scale of the saturation */
   if (sigma <= 0) return 1.0;

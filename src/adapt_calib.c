@@ -7,7 +7,7 @@
  * law itself, rest terms included; for a law with a closed form c(stimulus) and no active rest
  * term that closed form is used instead (same answer, 10^3 times cheaper; use_ode forces the
  * ODE, and the tests check that both agree). With sigma_s = 1 s the fitted tau is tau/sigma_s
- * (FORMULATION 8.4: tau = 30.3146 sigma_s); the stimulus assumption then fixes sigma_s. */
+ * (docs/FORMULATION.md 8.4: tau = 30.3146 sigma_s); the stimulus assumption then fixes sigma_s. */
 #include <math.h>
 #include <nlopt.h>
 #include <stdio.h>
@@ -18,7 +18,7 @@
 
 #define MAX_FACTS 8
 
-/* DeFreitas et al. 2011 (FORMULATION 8.4): thigh lean CSA by pQCT in 25 untrained men training
+/* DeFreitas et al. 2011 (docs/FORMULATION.md 8.4): thigh lean CSA by pQCT in 25 untrained men training
  * 3 sessions a week; +5.0 cm^2 (+3.46 %) after week 1 (two sessions), +13.9 cm^2 (+9.60 %)
  * after week 8 (24 sessions). */
 static const AdaptFact defreitas2011[] = {
@@ -38,7 +38,7 @@ void adapt_calib_default(AdaptCalibSetup *s) {
   s->fit_c_max = 0;
   s->stimulus = ADAPT_STIM_ANCHORED;
   s->anchor_reps = 252; /* Cowburn et al. 2024: 252 +- 14 repetitions at 1 g */
-  s->proto_sets = 6;    /* FORMULATION 8.4 protocol mode: assumed, not given by the sources */
+  s->proto_sets = 6;    /* docs/FORMULATION.md 8.4 protocol mode: assumed, not given by the sources */
   s->proto_reps = 12;
   s->proto_force = 0.8;
   s->proto_rep_time = 2.0;

@@ -1,4 +1,4 @@
-/* contact.c: smooth Hunt-Crossley sphere-ground contact force (FORMULATION.md section 3). */
+/* contact.c: smooth Hunt-Crossley sphere-ground contact force (docs/FORMULATION.md section 3). */
 #include "hypoload/contact.h"
 
 #include <math.h>
@@ -58,7 +58,7 @@ void contact_sphere(const ContactConsts *k, const ContactSphere *s, const Contac
 }
 
 int contact_foot_layout(char side, ContactSite out[CONTACT_SPHERES_PER_FOOT]) {
-  /* ORDER SPHERES: sphere 1..6 of FORMULATION.md section 3 (right foot). */
+  /* ORDER SPHERES: sphere 1..6 of docs/FORMULATION.md section 3 (right foot). */
   static const double xz[CONTACT_SPHERES_PER_FOOT][2] = {
       {0.00190115788407966, -0.00382630379623308}, {0.148386399942063, -0.028713422052654},
       {0.133001170607051, 0.0516362473449566},     {0.06, -0.0187603084619177},

@@ -1,5 +1,5 @@
 /* muscle.c: De Groote et al. 2016 muscle-tendon equations on sx scalars, activation dynamics
- * constraints and torque actuators (FORMULATION.md sections 1 and 2). */
+ * constraints and torque actuators (docs/FORMULATION.md sections 1 and 2). */
 #include "hypoload/muscle.h"
 
 #include <math.h>

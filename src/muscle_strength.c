@@ -1,12 +1,12 @@
 /* muscle_strength.c: maximal isometric force from muscle volume (Handsfield et al. 2014) and
- * the volume-share effort weights (FORMULATION.md section 7). */
+ * the volume-share effort weights (docs/FORMULATION.md section 7). */
 #include "hypoload/muscle.h"
 
 #include <stdio.h>
 #include <string.h>
 
 /* Handsfield et al. 2014 mean volume fractions of the total unilateral lower-limb muscle volume,
- * as transcribed in FORMULATION.md section 7. A group represented by several MTUs lists each
+ * as transcribed in docs/FORMULATION.md section 7. A group represented by several MTUs lists each
  * member's name stem; the group volume is split in proportion to the members' generic F_M0. */
 typedef struct {
   const char *group;

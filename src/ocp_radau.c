@@ -401,7 +401,7 @@ int ocp_transcribe(OcpProblem *O, int N, int d) {
       O->us[i] = O->us_user ? O->us_user[i] : bound_scale(O->ulb[i], O->uub[i]);
     for (int i = 0; i < np; i++) {
       O->ps[i] = O->ps_user ? O->ps_user[i] : bound_scale(O->plb[i], O->pub[i]);
-      /* FORMULATION.md 6.6: static parameters with finite bounds map onto [-0.5, 0.5] */
+      /* docs/FORMULATION.md 6.6: static parameters with finite bounds map onto [-0.5, 0.5] */
       if (O->p_affine && O->plb[i] > -NLP_INF && O->pub[i] < NLP_INF && O->pub[i] > O->plb[i]) {
         O->ps[i] = O->pub[i] - O->plb[i];
         O->po[i] = 0.5 * (O->pub[i] + O->plb[i]);

@@ -1,5 +1,5 @@
 /* path_fit.c: polynomial surrogates for a model's muscles — sample poses, path geometry at
- * each, spanned coordinates, lowest acceptable order (FORMULATION.md 5.3-5.4). */
+ * each, spanned coordinates, lowest acceptable order (docs/FORMULATION.md 5.3-5.4). */
 #include "hypoload/path.h"
 
 #include <math.h>

@@ -1,5 +1,5 @@
 /* path_poly.c: polynomial surrogates of muscle-tendon length in the spanned coordinates —
- * basis, evaluation, sample poses and least-squares fitting (FORMULATION.md section 5). */
+ * basis, evaluation, sample poses and least-squares fitting (docs/FORMULATION.md section 5). */
 #include "hypoload/path.h"
 
 #include <math.h>

@@ -1,4 +1,4 @@
-/* results_analysis.c: post-processing of a solved trial (FORMULATION section 9): RMSE, signed
+/* results_analysis.c: post-processing of a solved trial (docs/FORMULATION.md section 9): RMSE, signed
  * peaks and impulses per cycle, body-weight normalisation, mean +- SD, the reserve rule. */
 #include <math.h>
 #include <stdio.h>

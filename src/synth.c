@@ -448,7 +448,7 @@ static int write_table(DataTable *t, const char *dir, const char *name, const ch
 
 /* The lab's inverse dynamics: dir/<name>.mot and <name>_grf.mot (with its bwss_force_vy column)
  * as just written, noise included, read through the paper's data pipeline (6 Hz Butterworth;
- * FORMULATION.md 6.1) and put through the model's inverse dynamics (track_reference_id) at the
+ * docs/FORMULATION.md 6.1) and put through the model's inverse dynamics (track_reference_id) at the
  * nr sample times t0 + i dt; the table into *out. */
 static int lab_id_table(const OsimModel *m, const SynthHop *h, const char *dir, const char *name, size_t nr, double t0,
                         double dt, const char *const *names, const char *const *units, DataTable **out, HlError *err) {

@@ -8,7 +8,7 @@
 #include "hypoload/track.h"
 #include "hypoload/track_expr.h"
 
-/* the paper's GRF scale factors, N (FORMULATION.md 6.3: vertical, horizontal) */
+/* the paper's GRF scale factors, N (docs/FORMULATION.md 6.3: vertical, horizontal) */
 static const double GRF_SCALE_V = 50, GRF_SCALE_H = 5.1;
 
 #define NSAMPLE 201 /* reference samples used for bounds */

@@ -1,4 +1,4 @@
-/* track_nlp.c: building the tracking OCP of FORMULATION.md section 6: the data vector, the
+/* track_nlp.c: building the tracking OCP of docs/FORMULATION.md section 6: the data vector, the
  * implicit dynamics, the cost and its terms, the path and boundary constraints. */
 #include "track_impl.h"
 
@@ -121,7 +121,7 @@ int track_build_init(Build *b, const TrackSpec *s, HlError *err) {
   b->d_sup = -1;
   if (s->support_body >= 0 && tr->support) b->d_sup = b->nd++;
   if (b->nlocked) b->d_lock = b->nd, b->nd += 4 * b->nlocked;
-  /* bounds from the reference (FORMULATION.md 6.5) */
+  /* bounds from the reference (docs/FORMULATION.md 6.5) */
   b->xlb = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
   b->xub = arena_calloc(&b->a, (size_t)b->nx, sizeof(double));
   b->ulb = arena_calloc(&b->a, (size_t)b->nu, sizeof(double));
@@ -317,7 +317,7 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
   return 0;
 }
 
-/* Contact consistency u_GRF,foot - sum of its spheres' forces = 0 (FORMULATION.md 6.4.4; rows
+/* Contact consistency u_GRF,foot - sum of its spheres' forces = 0 (docs/FORMULATION.md 6.4.4; rows
  * divided by s_GRF) and the parameters' bounds with 6.6's affine scaling. */
 static int add_contact(Build *b, OcpProblem *O, const ContactOut *co) {
   const TrackSpec *s = b->s;
@@ -426,7 +426,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err) {
     else if (r >= 0) res[c] = sx_sub(sx_sub(tau[c], mom[c]), S->u[b->ur + r]), rs[c] = 1;
     else res[c] = tau[c], rs[c] = 150;
   }
-  /* cost at the mesh point (the code's convention, FORMULATION.md 4); every component also goes
+  /* cost at the mesh point (the code's convention, docs/FORMULATION.md 4); every component also goes
    * into its term (L's own sums are built exactly as before, so the NLP does not change) */
   Sx *T = arena_calloc(&b->a, TERM_BUILTIN, sizeof(Sx));
   if (!T) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);

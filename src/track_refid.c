@@ -91,7 +91,7 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
           if (gcol[k][i] >= 0) data_reference_eval(tr->grf, (size_t)gcol[k][i], t[r], 0, v);
           ldr[9 * k + (i < 6 ? (i + 3) % 6 : i)] = v[0] * gscale[k][i];
         }
-      if (B) { /* the support force, vertical, at the body's mass centre (FORMULATION.md 6.1) */
+      if (B) { /* the support force, vertical, at the body's mass centre (docs/FORMULATION.md 6.1) */
         data_reference_eval(tr->support, 0, t[r], 0, v);
         track_support_load(B, v[0] * sup_scale, ldr + 9 * ng);
       }

@@ -150,7 +150,7 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
         double c = dv[b->d_grf + 9 * k + 3];
         ui[b->ucop + b->cop_of[k]] = fmax(fmin(L[0], L[3]), fmin(fmax(L[0], L[3]), isfinite(c) ? c : L[0]));
       }
-    /* the code's muscle guesses (FORMULATION.md 6.7) */
+    /* the code's muscle guesses (docs/FORMULATION.md 6.7) */
     for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
   }
   return ocp_guess(O, np, t, x, u, b->p0, z);

@@ -66,7 +66,7 @@ typedef struct {
 } AdaptParams;
 
 /* The paper's defaults (wisdom2015.study): tau from the paper-anchored calibration of the
- * reference hop of FORMULATION 8.6 (316.3175 s), delta 33.5798916775, c_max 2, F0 0.2,
+ * reference hop of docs/FORMULATION.md 8.6 (316.3175 s), delta 33.5798916775, c_max 2, F0 0.2,
  * target 3.37 %, no disuse, 144.6 cm^2, 12 reps, 3 sessions/week, 1 week, 60 s set rest,
  * 3600 s budget, 1e5 max reps. */
 void adapt_params_default(AdaptParams *p);
@@ -89,7 +89,7 @@ double adapt_curve_stimulus_until(const AdaptCurve *c, double threshold, double 
 double adapt_curve_duration(const AdaptCurve *c);
 double adapt_curve_peak(const AdaptCurve *c);
 
-/* The synthetic hop of FORMULATION 8.6, generalised: F = peak sin(pi t / contact) for
+/* The synthetic hop of docs/FORMULATION.md 8.6, generalised: F = peak sin(pi t / contact) for
  * 0 <= t <= contact, 0 until cycle; n >= 3 samples on a uniform grid (plus the end of contact
  * as a sample). Writes t[n], f[n]; returns the curve over them. The reference 1 g hop is
  * peak 0.7, contact 0.3 s, cycle 0.5 s (stimulus 0.0791849575 s at F0 = 0.2). */
@@ -126,7 +126,7 @@ int adapt_rest_is_active(const AdaptLaw *law, const AdaptParams *p);
 size_t adapt_law_count(void);
 const AdaptLaw *adapt_law_at(size_t i);
 
-/* Closed forms of FORMULATION 8.3 for Eq. 5 (any delta >= 0): c after stimulus sigma from c = 1,
+/* Closed forms of docs/FORMULATION.md 8.3 for Eq. 5 (any delta >= 0): c after stimulus sigma from c = 1,
  * and the stimulus sigma* that reaches c = 1 + target (INFINITY if unreachable). */
 double adapt_wisdom_c(double tau, double delta, double c_max, double sigma);
 double adapt_wisdom_sigma(double tau, double delta, double c_max, double target);
@@ -205,7 +205,7 @@ typedef struct {
   int fit_c_max;            /* 0: c_max fixed at p->c_max (default, as the spec) */
   int use_ode;              /* 1: CVODES forward model even where the law has a closed form */
   int rest_in_calibration;  /* 0 (default): fit with disuse_rate = 0 (the study was on Earth) */
-  /* stimulus assumption for one training session (FORMULATION 8.4, OPEN 9) */
+  /* stimulus assumption for one training session (docs/FORMULATION.md 8.4, OPEN 9) */
   enum { ADAPT_STIM_ANCHORED, ADAPT_STIM_PROTOCOL } stimulus;
   /* anchored: the mean repetitions of these hops (the paper's 1 g hops) equal anchor_reps */
   const AdaptCurve *anchor_hops;
@@ -216,7 +216,7 @@ typedef struct {
 } AdaptCalibSetup;
 
 void adapt_calib_default(AdaptCalibSetup *s); /* DeFreitas 2011 facts, anchored, no hops */
-/* The DeFreitas 2011 facts of FORMULATION 8.4 (static storage, 2 entries). */
+/* The DeFreitas 2011 facts of docs/FORMULATION.md 8.4 (static storage, 2 entries). */
 const AdaptFact *adapt_defreitas2011(size_t *n);
 
 typedef struct {

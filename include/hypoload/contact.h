@@ -1,7 +1,7 @@
 /* contact.h: smooth Hunt-Crossley foot-ground contact spheres (Serrancoli et al. 2019
  * smoothing, as in Falisse et al. 2019), on expression-graph scalars (sx.h).
  *
- * Equations and constants: FORMULATION.md section 3. The ground is the plane y = 0 with normal
+ * Equations and constants: docs/FORMULATION.md section 3. The ground is the plane y = 0 with normal
  * (0, 1, 0). Sphere stiffness, dissipation, radius and centre are expressions, so they can be
  * optimisation parameters; the friction and smoothing constants are numbers. */
 #ifndef HYPOLOAD_CONTACT_H
@@ -56,7 +56,7 @@ double contact_hertz_coeff(double stiffness, double radius);
 void contact_sphere(const ContactConsts *k, const ContactSphere *s, const ContactBody *b,
                     ContactOut *out);
 
-/* Initial sphere layout of FORMULATION.md section 3 (the code's values) for one foot: spheres
+/* Initial sphere layout of docs/FORMULATION.md section 3 (the code's values) for one foot: spheres
  * 1, 2, 3, 5 on calcn_<side>, 4 and 6 on toes_<side>, centres in the body frame (m); the left
  * foot mirrors z. side is 'r' or 'l'; returns 6, or 0 for another side. */
 typedef struct {

@@ -1,7 +1,7 @@
 /* muscle.h: Hill-type muscle-tendon model (De Groote et al. 2016), activation dynamics, torque
  * actuators and strength scaling, written on expression-graph scalars (sx.h).
  *
- * Equations and constants: FORMULATION.md sections 1 (muscle), 2 (activation), 7 (strength).
+ * Equations and constants: docs/FORMULATION.md sections 1 (muscle), 2 (activation), 7 (strength).
  * Everything is in SI units. Expressions are built in the graph of the inputs; nothing here
  * allocates outside that graph, and nothing prints. Invalid inputs (an invalid Sx) propagate as
  * invalid outputs, as everywhere in sx. */
@@ -79,7 +79,7 @@ typedef struct {
   Sx force_pass;   /* N */
 } MuscleOut;
 
-/* Builds every quantity of FORMULATION.md section 1 in the graph of the inputs. */
+/* Builds every quantity of docs/FORMULATION.md section 1 in the graph of the inputs. */
 void muscle_hill(const MuscleParams *p, const MuscleIn *in, MuscleOut *out);
 
 /* ---- activation dynamics (section 2) ------------------------------------------------------- */

@@ -12,7 +12,7 @@
  * on one SxGraph from the symbols the problem creates (ocp_sym): x, xdot, u, p, d, t for the
  * point functions and x0, xf, tf for the end-point functions.
  *
- * Transcription (FORMULATION.md section 4): N mesh intervals of equal length h = (tf - t0)/N,
+ * Transcription (docs/FORMULATION.md section 4): N mesh intervals of equal length h = (tf - t0)/N,
  * Legendre-Gauss-Radau points of degree d (1..5) per interval, state variables at every mesh
  * point and collocation point, controls per interval; collocation equations at the d points
  * (explicit: h f(X_kj, U_k) - sum_r C[r][j] X_kr = 0; implicit: F(X_kj, sum_r C[r][j] X_kr / h,
@@ -101,7 +101,7 @@ int ocp_bound_p(OcpProblem *O, const double *lb, const double *ub);
 /* Scaling: on (default 1); user factors override the bound-derived ones (NULL: keep). */
 int ocp_set_scaling(OcpProblem *O, int on, const double *x_scale, const double *u_scale,
                     const double *p_scale, double obj_scale);
-/* With scaling on: parameters with finite bounds use FORMULATION.md 6.6's affine map onto
+/* With scaling on: parameters with finite bounds use docs/FORMULATION.md 6.6's affine map onto
  * [-0.5, 0.5] (p = (ub - lb) p~ + (ub + lb)/2) instead of the multiplicative factor. */
 int ocp_set_param_affine(OcpProblem *O, int on);
 const char *ocp_error(const OcpProblem *O);          /* the last failure's message */

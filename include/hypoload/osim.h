@@ -6,7 +6,7 @@
  * Every joint type is stored in one form, the CustomJoint SpatialTransform (six TransformAxis,
  * rotation1..3 then translation1..3), so the multibody code (model.h) has one joint kind.
  *
- * Conventions (as OpenSim; see docs/MODELS_READER.md and ../shared/oracle/README.md):
+ * Conventions (as OpenSim; see docs/MODELS_READER.md and the OpenSim oracle data's README):
  *   - lengths m, angles rad, masses kg, inertias kg m^2 about the body's mass centre in body axes;
  *   - a frame offset is {translation p, orientation r}: r are body-fixed X-Y-Z Euler angles,
  *     R = Rx(r0) Ry(r1) Rz(r2), and a point x in the offset frame is p + R x in its parent;

@@ -1,6 +1,6 @@
 /* path.h: muscle paths — geometry from the model (path points, conditional and moving points,
  * wrapping over cylinders), lengths, lengthening velocities and moment arms; and the
- * polynomial surrogates of FORMULATION.md section 5 that the optimal control problem uses.
+ * polynomial surrogates of docs/FORMULATION.md section 5 that the optimal control problem uses.
  *
  * Geometry is numeric (double): it is evaluated at sample poses to fit the surrogates and to
  * compare with OpenSim. The surrogates are written on expression-graph scalars (sx.h).
@@ -257,7 +257,7 @@ int path_fit_model(const PathSet *ps, PathKinematicsFn fk, void *ctx, const doub
                    const double *l_slack, PathSurrogate *out, HlError *err);
 
 /* The left-side twin of a right-side surrogate (or vice versa): the same coefficients on the
- * coordinates and muscle whose names swap the "_r"/"_l" suffix (FORMULATION.md 5.3: fit the
+ * coordinates and muscle whose names swap the "_r"/"_l" suffix (docs/FORMULATION.md 5.3: fit the
  * right leg, use it for the left). Returns 0, or HL_ERR_REF with err naming the missing counterpart. */
 int path_surrogate_mirror(const OsimModel *m, const PathSurrogate *s, PathSurrogate *out,
                           HlError *err);

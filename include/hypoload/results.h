@@ -1,5 +1,5 @@
 /* results.h: the results of a solved study in memory, the post-processing analyses of
- * FORMULATION section 9 (peaks, impulses per cycle, body-weight normalisation, mean +- SD,
+ * docs/FORMULATION.md section 9 (peaks, impulses per cycle, body-weight normalisation, mean +- SD,
  * tracking RMSE, reserve rule), and their files: results.json (schema in docs/RESULTS.md) and
  * one OpenSim Storage .sto per trial.
  *
@@ -220,7 +220,7 @@ int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, s
  * sum, over [t0, t1]; and tracking_pass / reserves_pass from the job's tables. */
 int results_analyse_job(Results *r, ResultsJob *j, HlError *err);
 /* Marks, per trial (subject, condition, trial), the converged guess of lowest cost as kept
- * (FORMULATION 6: both guesses solved, the lower-cost converged solution kept); clears kept
+ * (docs/FORMULATION.md 6: both guesses solved, the lower-cost converged solution kept); clears kept
  * elsewhere. A trial with no converged guess keeps none. */
 void results_select_kept(Results *r);
 /* Recomputes every condition's mean +- SD over its kept, converged jobs (prescriptions kept). */

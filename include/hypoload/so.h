@@ -52,7 +52,7 @@ int so_qp_solve(const SoQp *p, const double *b, double *lambda, double *x, doubl
 /* ---- muscle force per unit activation ----------------------------------------------------- */
 typedef enum {
   SO_NONPHYSIOLOGICAL = 0, /* F = a F_M0 */
-  SO_DEGROOTE = 1,         /* muscle.h curves (FORMULATION.md section 1), rigid tendon */
+  SO_DEGROOTE = 1,         /* muscle.h curves (docs/FORMULATION.md section 1), rigid tendon */
   SO_THELEN = 2            /* Thelen 2003 curves as OpenSim's Thelen2003Muscle (KshapeActive,
                               Af, Flen, fv_linear_extrap_threshold from the muscle, else
                               OpenSim's defaults 0.45, 0.25, 1.4, 0.95), rigid tendon */

@@ -1,4 +1,4 @@
-/* track.h: the data-tracking optimal control problem of FORMULATION.md section 6 for one trial.
+/* track.h: the data-tracking optimal control problem of docs/FORMULATION.md section 6 for one trial.
  *
  * A TrackSpec says what to solve: the model, which coordinates are unactuated (residual = 0),
  * torque-actuated (a_tau * T_max) or muscle-driven, the references of one trial (data.h), how
@@ -53,10 +53,10 @@ typedef enum {
   TRACK_GRF_DATA = 0,    /* measured GRF applied as known external loads at the measured CoP */
   TRACK_GRF_CONTROL = 1, /* u_GRF controls at the measured CoP, tracked to the measured GRF */
   TRACK_GRF_CONTACT = 2, /* contact spheres: their forces in the ID, u_GRF = sum of the sphere
-                            forces of each foot (per GRF load), u_GRF tracked (FORMULATION 6.4.4) */
+                            forces of each foot (per GRF load), u_GRF tracked (docs/FORMULATION.md 6.4.4) */
 } TrackGrfMode;
 
-/* One smooth Hunt-Crossley contact sphere (FORMULATION.md 3) fixed to a body. The foot it
+/* One smooth Hunt-Crossley contact sphere (docs/FORMULATION.md 3) fixed to a body. The foot it
  * belongs to (the GRF load whose u_GRF sums its force) is the first GRF load whose body is the
  * sphere's body or one of its ancestors; a sphere without one still loads the model. */
 typedef struct {
@@ -64,7 +64,7 @@ typedef struct {
   double centre[3]; /* m, body frame: the initial guess when centres are parameters */
   double radius;    /* m (fixed; the paper's 0.02) */
   int mirror;       /* >= 0: shares sphere `mirror`'s centre parameters with z negated (left
-                       foot mirrors the right, FORMULATION.md 6.2); -1: its own */
+                       foot mirrors the right, docs/FORMULATION.md 6.2); -1: its own */
 } TrackSphere;
 
 /* One measured ground reaction: forces at column prefix force_id + x/y/z (ground, N), applied
@@ -74,7 +74,7 @@ typedef struct {
   const char *force_id, *point_id, *torque_id;
 } TrackGrf;
 
-/* TrackSpec.solver.guesses: which initial guesses are solved (FORMULATION.md 6.7) */
+/* TrackSpec.solver.guesses: which initial guesses are solved (docs/FORMULATION.md 6.7) */
 enum { TRACK_GUESS_DATA = 1 << 0, /* data-informed */
        TRACK_GUESS_ZERO = 1 << 1, /* zero (clipped into the bounds) */
        TRACK_GUESS_BOTH = TRACK_GUESS_DATA | TRACK_GUESS_ZERO };
@@ -181,7 +181,7 @@ typedef struct {
   double bound_floor[3];    /* least range of q, qdot, qddot for the bounds of 6.5 (a coordinate the
                                reference holds constant gets [v - f - 0.1|v|, v + f + 0.1|v|]);
                                1e-3 each (rad or m, per s, per s^2) */
-  /* cost weights and scale factors (FORMULATION.md 6.3) */
+  /* cost weights and scale factors (docs/FORMULATION.md 6.3) */
   double w1, w2, w3;        /* 0.01, 1, 10 */
   double s_rot, s_tr, s_tau;/* 2 deg in rad, 0.02 m, 28.6 N m */
   double s_grf_h, s_grf_v;  /* 5.1 N, 50 N */
@@ -223,13 +223,13 @@ void track_spec_free(TrackSpec *s);
  * effort weights P_V (muscle_strength_scale for Rajagopal names; otherwise volume taken
  * proportional to F_M0 l_M0, see docs/TRACKING.md). Returns 0 or < 0 (err says). */
 int track_spec_add_muscles(TrackSpec *s, int n_samples, HlError *err);
-/* The subject's muscle_strength = by_volume(specific_tension = sigma) (FORMULATION.md section 7):
+/* The subject's muscle_strength = by_volume(specific_tension = sigma) (docs/FORMULATION.md section 7):
  * after track_spec_add_muscles, every muscle's F_M0 becomes sigma * V / l_M0, V from Handsfield
  * et al. 2014's volume fractions of the subject's total volume (height m, mass kg; sigma in Pa).
  * The effort weights do not change. Returns 0, or < 0 with err naming a muscle that has no
  * volume fraction (a Rajagopal-style name is needed) or a non-positive value. */
 int track_spec_strength_by_volume(TrackSpec *s, double height, double mass, double specific_tension, HlError *err);
-/* A lab's inverse dynamics of the spec's trial (FORMULATION.md 6.1): the net generalised forces
+/* A lab's inverse dynamics of the spec's trial (docs/FORMULATION.md 6.1): the net generalised forces
  * tau (nt x ncoords, N m / N, row-major) at times t of the trial's reference kinematics (q, qdot,
  * qddot of its pipeline's splines: the paper's 6 Hz filter for cowburn2024) under gravity, the
  * spec's GRF loads as measured (the force at the measured centre of pressure with the free

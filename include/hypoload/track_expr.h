@@ -36,7 +36,7 @@ typedef struct {
   const Sx *activation, *activation_dot;
   const Sx *tendon_force;         /* N */
   const Sx *tendon_force_norm, *tendon_force_norm_dot;
-  const double *volume_fraction;  /* P_V, percent of the summed volume (FORMULATION.md 7) */
+  const double *volume_fraction;  /* P_V, percent of the summed volume (docs/FORMULATION.md 7) */
   /* ground reaction: ngrf components, 0..5 = right AP, vertical, ML, left AP, vertical, ML */
   int ngrf;
   const Sx *grf, *grf_ref;
