@@ -8,7 +8,9 @@
  * Output folder layout (DIR = --out, default: the study file without ".study" plus ".out"):
  *   DIR/cache/<hash>/        one finished job: the executor's files + job.json (runner's record)
  *   DIR/cache/.tmp-*         a job being written (removed on failure; never read as a result)
+ *   DIR/cache/.damaged-<hash>-<n>/  a damaged entry moved aside (its job was solved again)
  *   DIR/manifest.json        the run: input hashes, versions, options, per-job statistics
+ *   DIR/.hypoload-folder     marks the folder as hypoload's; DIR/.hypoload-lock: the run's lock
  * An entry appears by rename() of a complete, fsync'ed directory, so a crash or Ctrl-C never
  * leaves a half-written result under its hash. */
 #ifndef HYPOLOAD_RUN_H
@@ -42,8 +44,12 @@ void run_sha256_init(RunSha256 *s);
 void run_sha256_update(RunSha256 *s, const void *data, size_t n);
 void run_sha256_final(RunSha256 *s, uint8_t out[32]);
 void run_sha256_hex(const void *data, size_t n, char hex[65]);
-/* Hash of a file's bytes as 64 hex digits; -1 (errno set) when it cannot be read. */
-int run_sha256_file(const char *path, char hex[65]);
+/* Hash of a file's bytes as 64 hex digits. Every input the runner hashes must be a regular
+ * file of at most RUN_INPUT_MAX_BYTES: HL_OK, or err (msg starts with the path) HL_ERR_IO (missing,
+ * unreadable), HL_ERR_INPUT ("is a FIFO, not a regular file", "is a device...", "is a
+ * directory...") or HL_ERR_LIMIT (too large). */
+#define RUN_INPUT_MAX_BYTES ((size_t)1 << 30)
+int run_sha256_file(const char *path, char hex[65], HlError *err);
 
 /* ---- the per-job interface ---------------------------------------------------------------- */
 typedef struct {
@@ -117,9 +123,24 @@ int run_job_matches(const HlPlan *p, const HlJob *j, const char *const *filters,
                     HlError *err);
 /* The job's description (JSON, hl_malloc'd, NUL-terminated; free with hl_free) and its hash
  * (SHA-256 of the description). NULL with err (HL_ERR_IO) when an input file cannot be read,
+ * (HL_ERR_INPUT) when it is no regular file (a FIFO, a device), (HL_ERR_LIMIT) when it is too large,
  * (HL_ERR_INPUT) when a condition's file field is not a file name, or out of memory. */
 char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, char hash[65],
                        size_t *len, HlError *err);
+
+/* ---- the output folder (run_out.c) ---------------------------------------------------------
+ * run_out_claim makes dir (when missing) hypoload's and takes its lock for this process:
+ *   - a folder is hypoload's when it holds the marker file DIR/.hypoload-folder (written at first
+ *     use) or, made before the marker existed, manifest.json and cache/;
+ *   - a missing or empty folder is taken and marked; an existing non-empty folder that is not
+ *     hypoload's is refused unless force (then marked);
+ *   - the lock is flock(LOCK_EX) on DIR/.hypoload-lock: a second run on the folder is refused
+ *     while the first lives (the kernel drops the lock when a run dies, even by SIGKILL).
+ * HL_OK with *lock_fd (give it to run_out_release when done), or HL_ERR_INPUT saying why. */
+#define RUN_OUT_MARKER ".hypoload-folder"
+#define RUN_OUT_LOCK ".hypoload-lock"
+int run_out_claim(const char *dir, int force, int *lock_fd, HlError *err);
+void run_out_release(int lock_fd);
 
 /* ---- running a study ---------------------------------------------------------------------- */
 /* MPI hooks (hypoload-mpi only); NULL in the plain binary. */

@@ -144,9 +144,8 @@ static int put_file(RunBuf *b, const char *name, const char *path, HlError *err)
   runbuf_puts(b, ":");
   if (!path) { runbuf_puts(b, "null"); return 0; }
   char hex[65];
-  if (run_sha256_file(path, hex) != 0) {
-    return hl_error(err, HL_ERR_IO, "%s: cannot read: %s", path, strerror(errno));
-  }
+  int rc = run_sha256_file(path, hex, err);
+  if (rc != HL_OK) return rc;
   runbuf_puts(b, "{\"path\":"); runbuf_json_str(b, path);
   runbuf_puts(b, ",\"sha256\":\""); runbuf_puts(b, hex); runbuf_puts(b, "\"}");
   return 0;

@@ -1,4 +1,5 @@
-/* run_impl.h: helpers shared by the runner's files (a growable text buffer for JSON). */
+/* run_impl.h: helpers shared by the runner's files (a growable text buffer for JSON, a JSON
+ * syntax check, atomic writes). */
 #ifndef HYPOLOAD_RUN_IMPL_H
 #define HYPOLOAD_RUN_IMPL_H
 
@@ -21,6 +22,10 @@ void runbuf_printf(RunBuf *b, const char *fmt, ...) __attribute__((format(printf
 void runbuf_json_str(RunBuf *b, const char *s);   /* "..." escaped; null for NULL */
 void runbuf_json_num(RunBuf *b, double x);        /* %.17g; null for NaN/inf */
 void runbuf_free(RunBuf *b);
+
+/* 1 when s[0..n) is exactly one well-formed JSON document (RFC 8259 syntax, nesting at most
+ * 256 deep), else 0. run_json.c. */
+int run_json_valid(const char *s, size_t n);
 
 /* Write bytes to path atomically: path.tmp, fsync, rename, fsync of the directory. */
 int run_write_atomic(const char *path, const char *data, size_t n);

@@ -75,21 +75,25 @@ int run_write_atomic(const char *path, const char *data, size_t n) {
   return run_fsync_dir(dir);
 }
 
-/* Remove a directory and the plain files in it (cache entries are flat). */
-static void rm_flat_dir(const char *dir) {
-  DIR *d = opendir(dir);
-  if (d) {
-    struct dirent *e;
-    char p[4096];
-    while ((e = readdir(d))) {
-      if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-      snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
-      unlink(p);
-    }
-    closedir(d);
+/* Remove the directory name (relative to the directory at, or AT_FDCWD) and the entries in it
+ * (cache entries are flat). Never follows a symbolic link: a link in name's place is left alone
+ * (O_NOFOLLOW), a link inside is removed itself, not its target (unlinkat), and a subdirectory
+ * stops the removal. 0 when the directory is gone. */
+static int rm_flat_dir_at(int at, const char *name) {
+  int fd = openat(at, name, O_RDONLY | O_NOFOLLOW | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  DIR *d = fdopendir(fd);
+  if (!d) { close(fd); return -1; }
+  struct dirent *e;
+  while ((e = readdir(d))) {
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+    unlinkat(fd, e->d_name, 0);
   }
-  rmdir(dir);
+  closedir(d);
+  return unlinkat(at, name, AT_REMOVEDIR);
 }
+
+static void rm_flat_dir(const char *dir) { rm_flat_dir_at(AT_FDCWD, dir); }
 
 /* fsync every file of a flat directory and the directory itself. */
 static int fsync_flat_dir(const char *dir) {
@@ -115,21 +119,171 @@ static char *read_file(const char *path, size_t *len) {
   return fs_read_file(path, NULL, &s, len, NULL) == HL_OK ? s : NULL;
 }
 
-/* The status recorded in a cache entry's job.json, RUN_PENDING if there is none. */
-static RunStatus cached_status(const char *out, const char *hash) {
-  char p[4096];
-  snprintf(p, sizeof p, "%s/cache/%s/job.json", out, hash);
-  char *s = read_file(p, NULL);
-  if (!s) return RUN_PENDING;
-  RunStatus st = RUN_PENDING;
-  const char *q = strstr(s, "\"status\": \"");
-  if (q) {
-    q += strlen("\"status\": \"");
-    if (!strncmp(q, "solved\"", 7)) st = RUN_OK;
-    else if (!strncmp(q, "failed\"", 7)) st = RUN_FAILED;
+/* ---- cache entries -------------------------------------------------------------------------
+ * An entry DIR/cache/<hash>/ is the executor's result files plus the runner's job.json, which
+ * records "result_sha256": the SHA-256 of the lines "NAME\0SHA256-OF-ITS-BYTES\n" of every other
+ * file of the entry, in byte order of the names. An entry is valid only when job.json parses,
+ * names a final status and its checksum matches the files (a file deleted, truncated, edited or
+ * added breaks it), and every *.json result parses. Entries of an older hypoload, whose job.json
+ * has no checksum, are treated as damaged: nothing vouches for their files. A damaged entry is
+ * moved aside (cache/.damaged-<hash>-<n>/, kept for inspection) and its job solved again. */
+enum { RUN_RECORD_MAX = 1 << 20, RUN_ENTRY_MAX_FILES = 4096 };
+typedef enum { ENTRY_NONE, ENTRY_VALID, ENTRY_DAMAGED } EntryState;
+
+static int cmp_names(const void *a, const void *b) {
+  return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* The checksum of the result files of the entry directory dir (all but job.json); 0, or -1
+ * with the reason in why. */
+static int entry_digest(const char *dir, char hex[65], char *why, size_t cap) {
+  DIR *d = opendir(dir);
+  if (!d) { snprintf(why, cap, "cannot list: %s", strerror(errno)); return -1; }
+  char **names = hl_calloc(RUN_ENTRY_MAX_FILES, sizeof *names);
+  size_t n = 0;
+  int rc = names ? 0 : -1;
+  if (!names) snprintf(why, cap, "out of memory");
+  struct dirent *e;
+  while (rc == 0 && (e = readdir(d))) {
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || !strcmp(e->d_name, "job.json")) continue;
+    if (n == RUN_ENTRY_MAX_FILES) { snprintf(why, cap, "more than %d files", RUN_ENTRY_MAX_FILES); rc = -1; break; }
+    size_t len = strlen(e->d_name) + 1;
+    names[n] = hl_malloc(len);
+    if (!names[n]) { snprintf(why, cap, "out of memory"); rc = -1; break; }
+    memcpy(names[n++], e->d_name, len);
   }
-  hl_free(s);
-  return st;
+  closedir(d);
+  if (rc == 0) qsort(names, n, sizeof *names, cmp_names);
+  RunSha256 sh;
+  run_sha256_init(&sh);
+  for (size_t i = 0; i < n && rc == 0; i++) {
+    char p[4096], fh[65];
+    struct stat st;
+    snprintf(p, sizeof p, "%s/%s", dir, names[i]);
+    HlError fe;
+    if (lstat(p, &st) || !S_ISREG(st.st_mode)) { snprintf(why, cap, "%s is not a regular file", names[i]); rc = -1; }
+    else if (run_sha256_file(p, fh, &fe)) { snprintf(why, cap, "%s", fe.msg); rc = -1; }
+    else {
+      run_sha256_update(&sh, names[i], strlen(names[i]) + 1);
+      run_sha256_update(&sh, fh, 64);
+      run_sha256_update(&sh, "\n", 1);
+    }
+  }
+  for (size_t i = 0; names && i < n; i++) hl_free(names[i]);
+  hl_free(names);
+  if (rc) return -1;
+  uint8_t dg[32];
+  run_sha256_final(&sh, dg);
+  static const char digits[] = "0123456789abcdef";
+  for (int i = 0; i < 32; i++) { hex[2 * i] = digits[dg[i] >> 4]; hex[2 * i + 1] = digits[dg[i] & 15]; }
+  hex[64] = 0;
+  return 0;
+}
+
+/* The text of field name ("name": "text") of a record we wrote, copied into out. */
+static int record_str(const char *rec, const char *name, char *out, size_t cap) {
+  char pat[64];
+  snprintf(pat, sizeof pat, "\"%s\": \"", name);
+  const char *q = strstr(rec, pat);
+  if (!q) return -1;
+  q += strlen(pat);
+  const char *e = strchr(q, '"');
+  if (!e || (size_t)(e - q) >= cap) return -1;
+  memcpy(out, q, (size_t)(e - q));
+  out[e - q] = 0;
+  return 0;
+}
+
+/* Is every *.json result file of the entry well-formed JSON? -1 with why when not. */
+static int entry_json_parse(const char *dir, char *why, size_t cap) {
+  DIR *d = opendir(dir);
+  if (!d) { snprintf(why, cap, "cannot list: %s", strerror(errno)); return -1; }
+  struct dirent *e;
+  int rc = 0;
+  while (rc == 0 && (e = readdir(d))) {
+    size_t l = strlen(e->d_name);
+    if (l < 5 || strcmp(e->d_name + l - 5, ".json") || !strcmp(e->d_name, "job.json")) continue;
+    char p[4096], *txt = NULL;
+    size_t len = 0;
+    snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+    FsReadOpts o = {RUN_INPUT_MAX_BYTES, true};
+    if (fs_read_file(p, &o, &txt, &len, NULL) != HL_OK || !run_json_valid(txt, len)) {
+      snprintf(why, cap, "%s is not valid JSON", e->d_name);
+      rc = -1;
+    }
+    hl_free(txt);
+  }
+  closedir(d);
+  return rc;
+}
+
+/* The state of entry DIR/cache/<hash>: *st its recorded status when valid; why says what is
+ * wrong when damaged. deep: also check the result files against the checksum (else job.json
+ * alone: it parses and names a status; for entries checked earlier in this run). */
+static EntryState entry_check(const char *out, const char *hash, int deep, RunStatus *st, char *why,
+                              size_t cap) {
+  char dir[4096], p[4096];
+  struct stat sb;
+  *st = RUN_PENDING;
+  snprintf(dir, sizeof dir, "%s/cache/%s", out, hash);
+  if (lstat(dir, &sb)) {
+    if (errno == ENOENT) return ENTRY_NONE;
+    snprintf(why, cap, "cannot inspect: %s", strerror(errno));
+    return ENTRY_DAMAGED;
+  }
+  if (!S_ISDIR(sb.st_mode)) { snprintf(why, cap, "not a directory"); return ENTRY_DAMAGED; }
+  snprintf(p, sizeof p, "%s/job.json", dir);
+  char *rec = NULL;
+  size_t len = 0;
+  FsReadOpts o = {RUN_RECORD_MAX, true};
+  int rr = fs_read_file(p, &o, &rec, &len, NULL);
+  if (rr != HL_OK) {
+    snprintf(why, cap, errno == ENOENT ? "job.json is missing" : "job.json cannot be read");
+    return ENTRY_DAMAGED;
+  }
+  EntryState es = ENTRY_DAMAGED;
+  char status[16], sum[72], have[65];
+  if (!run_json_valid(rec, len)) snprintf(why, cap, "job.json is not valid JSON");
+  else if (record_str(rec, "status", status, sizeof status) ||
+           (strcmp(status, "solved") && strcmp(status, "failed")))
+    snprintf(why, cap, "job.json names no final status");
+  else if (record_str(rec, "result_sha256", sum, sizeof sum) || strlen(sum) != 64)
+    snprintf(why, cap, "job.json has no result checksum (an entry of an older hypoload)");
+  else if (deep && entry_digest(dir, have, why, cap)) { /* why set */ }
+  else if (deep && strcmp(have, sum))
+    snprintf(why, cap, "the result files do not match job.json's checksum (a file was deleted, truncated or edited)");
+  else if (deep && entry_json_parse(dir, why, cap)) { /* why set */ }
+  else {
+    es = ENTRY_VALID;
+    *st = !strcmp(status, "solved") ? RUN_OK : RUN_FAILED;
+  }
+  hl_free(rec);
+  return es;
+}
+
+/* The status of a valid entry, RUN_PENDING when there is none or it is damaged. */
+static RunStatus cached_status(const char *out, const char *hash) {
+  RunStatus st;
+  char why[256];
+  return entry_check(out, hash, 0, &st, why, sizeof why) == ENTRY_VALID ? st : RUN_PENDING;
+}
+
+/* Move the damaged entry DIR/cache/<hash> aside to DIR/cache/.damaged-<hash>-<n> (the first n
+ * free; a rename never replaces an existing one). 0 (aside names the place), 1 when the entry
+ * has gone already (another rank moved it), -1 on failure. */
+static int entry_move_aside(const char *out, const char *hash, char *aside, size_t cap) {
+  char from[4096];
+  snprintf(from, sizeof from, "%s/cache/%s", out, hash);
+  for (int n = 1; n < 10000; n++) {
+    struct stat sb;
+    snprintf(aside, cap, "%s/cache/.damaged-%s-%d", out, hash, n);
+    if (lstat(aside, &sb) == 0 || errno != ENOENT) continue;
+    if (rename(from, aside) == 0) return 0;
+    if (errno == ENOENT) return 1;
+    if (errno != EEXIST && errno != ENOTEMPTY) return -1;
+  }
+  errno = EEXIST;
+  return -1;
 }
 
 /* ---- state -------------------------------------------------------------------------------- */
@@ -199,9 +353,14 @@ static void child_main(const HlPlan *p, const RunConfig *cfg, Slot *s, int fd) {
   double el = now() - t0;
   one_line(msg);
   one_line(st.solver_status);
+  char sum[65] = "", why[256] = "";
+  if ((rc == RUN_OK || rc == RUN_FAILED) && entry_digest(tmp, sum, why, sizeof why)) {
+    snprintf(msg, sizeof msg, "%s: the result files cannot be checksummed: %s", tmp, why);
+    rc = RUN_ERROR;
+  }
   if (rc == RUN_OK || rc == RUN_FAILED) {
     RunBuf b = {0};
-    runbuf_puts(&b, "{\n  \"format\": \"hypoload-job-record-1\",\n  \"key\": ");
+    runbuf_puts(&b, "{\n  \"format\": \"hypoload-job-record-2\",\n  \"key\": ");
     runbuf_json_str(&b, p->jobs[s->index].key);
     runbuf_puts(&b, ",\n  \"hash\": "); runbuf_json_str(&b, s->hash);
     runbuf_puts(&b, ",\n  \"status\": "); runbuf_json_str(&b, run_status_name(rc));
@@ -211,18 +370,33 @@ static void child_main(const HlPlan *p, const RunConfig *cfg, Slot *s, int fd) {
     runbuf_puts(&b, ",\n  \"inf_pr\": "); runbuf_json_num(&b, st.inf_pr);
     runbuf_puts(&b, ",\n  \"solver_status\": "); runbuf_json_str(&b, st.solver_status);
     runbuf_puts(&b, ",\n  \"message\": "); runbuf_json_str(&b, msg);
-    runbuf_printf(&b, ",\n  \"elapsed_s\": %.3f\n}\n", el);
+    runbuf_printf(&b, ",\n  \"elapsed_s\": %.3f", el);
+    runbuf_printf(&b, ",\n  \"result_sha256\": \"%s\"\n}\n", sum);
     char jp[4096];
     snprintf(jp, sizeof jp, "%s/job.json", tmp);
     int fdj = b.oom ? -1 : open(jp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
     int bad = fdj < 0 || write_all(fdj, b.s, b.n);
     if (fdj >= 0) close(fdj);
     runbuf_free(&b);
-    if (bad || fsync_flat_dir(tmp) || rename(tmp, final)) {
-      if (!(errno == EEXIST || errno == ENOTEMPTY) || bad) {
-        snprintf(msg, sizeof msg, "%s: cannot write the cache entry: %s", final, strerror(errno));
-        rc = RUN_ERROR;
+    /* placed: 1 ours is the entry, 2 an equal valid entry (the same job, written meanwhile)
+     * was in the way and is kept; a damaged one in the way is moved aside, never ignored. */
+    int placed = 0;
+    if (!bad && !fsync_flat_dir(tmp)) {
+      if (rename(tmp, final) == 0) {
+        placed = 1;
+      } else if (errno == EEXIST || errno == ENOTEMPTY) {
+        RunStatus est;
+        char aside[4096];
+        if (entry_check(cfg->out_dir, s->hash, 1, &est, why, sizeof why) == ENTRY_VALID) placed = 2;
+        else if (entry_move_aside(cfg->out_dir, s->hash, aside, sizeof aside) >= 0 && rename(tmp, final) == 0)
+          placed = 1;
       }
+    }
+    if (!placed) {
+      snprintf(msg, sizeof msg, "%s: cannot write the cache entry: %s", final, strerror(errno));
+      rc = RUN_ERROR;
+      rm_flat_dir(tmp);
+    } else if (placed == 2) {
       rm_flat_dir(tmp);
     } else {
       char cache[4096];
@@ -481,7 +655,7 @@ static void pool(Run *r) {
 /* ---- manifest ----------------------------------------------------------------------------- */
 static void put_input(RunBuf *b, const char *path, int *first) {
   char hex[65];
-  if (!path || run_sha256_file(path, hex)) return;
+  if (!path || run_sha256_file(path, hex, NULL)) return;
   runbuf_puts(b, *first ? "\n    {\"path\": " : ",\n    {\"path\": ");
   *first = 0;
   runbuf_json_str(b, path);
@@ -498,7 +672,7 @@ static int write_manifest(Run *r) {
   runbuf_puts(&b, ",\n  \"ipopt_version\": "); runbuf_json_str(&b, IPOPT_VERSION);
   runbuf_puts(&b, ",\n  \"mumps_version\": "); runbuf_json_str(&b, MUMPS_VERSION);
   runbuf_puts(&b, ",\n  \"study\": {\"path\": "); runbuf_json_str(&b, cfg->study);
-  if (run_sha256_file(cfg->study, hex) == 0) runbuf_printf(&b, ", \"sha256\": \"%s\"", hex);
+  if (run_sha256_file(cfg->study, hex, NULL) == HL_OK) runbuf_printf(&b, ", \"sha256\": \"%s\"", hex);
   runbuf_puts(&b, "},\n  \"inputs\": [");
   int first = 1;
   for (size_t i = 0; i < p->nmodels; i++)
@@ -521,6 +695,7 @@ static int write_manifest(Run *r) {
     snprintf(path, sizeof path, "%s/cache/%s/job.json", cfg->out_dir, s->hash);
     size_t len = 0;
     char *rec = read_file(path, &len);
+    if (rec && !run_json_valid(rec, len)) { hl_free(rec); rec = NULL; } /* embed records that parse */
     RunStatus st = s->status;
     if (rec && (st == RUN_PENDING || !s->mine)) st = cached_status(cfg->out_dir, s->hash);
     if (!rec && !s->mine) st = RUN_PENDING;
@@ -552,23 +727,59 @@ static int write_manifest(Run *r) {
   return rc;
 }
 
+/* The pid of a worker's temporary name, exactly as child_main makes it: ".tmp-" + 64 lowercase
+ * hex digits + "-" + the decimal pid; 0 for any other name (never swept). */
+static long tmp_name_pid(const char *name) {
+  if (strncmp(name, ".tmp-", 5)) return 0;
+  const char *p = name + 5;
+  for (int i = 0; i < 64; i++, p++)
+    if (!((*p >= '0' && *p <= '9') || (*p >= 'a' && *p <= 'f'))) return 0;
+  if (*p++ != '-' || !*p || *p == '0') return 0;
+  long pid = 0;
+  for (; *p; p++) {
+    if (*p < '0' || *p > '9' || pid > 100000000L) return 0;
+    pid = pid * 10 + (*p - '0');
+  }
+  return pid;
+}
+
 /* Remove temporaries of workers that no longer exist (a run killed with SIGKILL or a power cut
- * leaves them; they are never read as results). Local runs only: under MPI the pids of other
- * machines mean nothing here. */
+ * leaves them; they are never read as results). Only names hypoload makes, only real
+ * directories: a symbolic link or a file of that name is left alone, and nothing is followed.
+ * Local runs only: under MPI the pids of other machines mean nothing here. */
 static void sweep_temporaries(const char *cache) {
-  DIR *d = opendir(cache);
-  if (!d) return;
+  int cfd = open(cache, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (cfd < 0) return;
+  DIR *d = fdopendir(cfd);
+  if (!d) { close(cfd); return; }
   struct dirent *e;
-  char p[4096];
   while ((e = readdir(d))) {
-    if (strncmp(e->d_name, ".tmp-", 5)) continue;
-    const char *dash = strrchr(e->d_name, '-');
-    long pid = dash ? strtol(dash + 1, NULL, 10) : 0;
-    if (pid > 0 && kill((pid_t)pid, 0) == 0) continue; /* still being written */
-    snprintf(p, sizeof p, "%s/%s", cache, e->d_name);
-    rm_flat_dir(p);
+    long pid = tmp_name_pid(e->d_name);
+    if (pid <= 0) continue;
+    if (kill((pid_t)pid, 0) == 0 || errno == EPERM) continue; /* still being written */
+    struct stat st;
+    if (fstatat(cfd, e->d_name, &st, AT_SYMLINK_NOFOLLOW) || !S_ISDIR(st.st_mode)) continue;
+    rm_flat_dir_at(cfd, e->d_name);
   }
   closedir(d);
+}
+
+/* Look at every selected job's entry: a damaged one is moved aside, reported, and its job is
+ * pending again. */
+static void heal_entries(Run *r) {
+  for (size_t i = 0; i < r->nslots; i++) {
+    Slot *s = &r->slots[i];
+    RunStatus st;
+    char why[320], aside[4096];
+    if (entry_check(r->cfg->out_dir, s->hash, 1, &st, why, sizeof why) != ENTRY_DAMAGED) continue;
+    int mv = entry_move_aside(r->cfg->out_dir, s->hash, aside, sizeof aside);
+    if (mv == 0)
+      fprintf(stderr, "hypoload run: damaged cache entry of %s (%s/cache/%s): %s; moved to %s, solving it again\n",
+              r->p->jobs[s->index].key, r->cfg->out_dir, s->hash, why, aside);
+    else if (mv < 0)
+      fprintf(stderr, "hypoload run: damaged cache entry of %s (%s/cache/%s): %s; cannot move it aside: %s\n",
+              r->p->jobs[s->index].key, r->cfg->out_dir, s->hash, why, strerror(errno));
+  }
 }
 
 /* ---- the run ------------------------------------------------------------------------------ */
@@ -640,6 +851,7 @@ int run_plan(const HlPlan *p, const RunConfig *cfg0) {
     goto done;
   }
   if (cfg->nranks == 1) sweep_temporaries(cache);
+  heal_entries(&r);
   size_t ncached = 0, k = 0;
   for (size_t i = 0; i < r.nslots; i++) {
     Slot *s = &r.slots[i];

@@ -1,8 +1,12 @@
 /* run_sha256.c: SHA-256 (FIPS 180-4), the runner's content hash. */
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include "hypoload/fs.h"
 #include "run.h"
 
 /* The first 32 bits of the fractional parts of the cube roots of the first 64 primes. */
@@ -94,18 +98,42 @@ void run_sha256_hex(const void *data, size_t n, char hex[65]) {
   to_hex(d, hex);
 }
 
-int run_sha256_file(const char *path, char hex[65]) {
-  FILE *f = fopen(path, "rb");
-  if (!f) return -1;
+int run_sha256_file(const char *path, char hex[65], HlError *err) {
+  HlError fe;
+  /* A FIFO or a device would block or never end: refuse anything but a bounded regular file,
+   * checked on the opened file (O_NONBLOCK: opening a FIFO does not wait for a writer). */
+  if (fs_check_regular(path, RUN_INPUT_MAX_BYTES, &fe) != HL_OK)
+    return hl_error(err, fe.code, "%s: %s", path, fe.msg);
+  int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return hl_error(err, HL_ERR_IO, "%s: cannot read: %s", path, strerror(errno));
+  struct stat st;
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    close(fd);
+    return hl_error(err, HL_ERR_INPUT, "%s: is not a regular file", path);
+  }
+  fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK);
   RunSha256 s;
   uint8_t buf[65536], d[32];
-  size_t n;
+  uint64_t total = 0;
+  ssize_t n;
   run_sha256_init(&s);
-  while ((n = fread(buf, 1, sizeof buf, f)) > 0) run_sha256_update(&s, buf, n);
-  int err = ferror(f);
-  fclose(f);
-  if (err) { errno = EIO; return -1; }
+  while ((n = read(fd, buf, sizeof buf)) != 0) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      int saved = errno;
+      close(fd);
+      return hl_error(err, HL_ERR_IO, "%s: read error: %s", path, strerror(saved));
+    }
+    total += (uint64_t)n;
+    if (total > RUN_INPUT_MAX_BYTES) { /* grew while being read */
+      close(fd);
+      return hl_error(err, HL_ERR_LIMIT, "%s: is larger than %llu bytes", path,
+                      (unsigned long long)RUN_INPUT_MAX_BYTES);
+    }
+    run_sha256_update(&s, buf, (size_t)n);
+  }
+  close(fd);
   run_sha256_final(&s, d);
   to_hex(d, hex);
-  return 0;
+  return HL_OK;
 }

@@ -25,4 +25,11 @@ typedef struct {
  * HL_ERR_LIMIT "not a regular file or too large". errno is left as the failing call set it. */
 int fs_read_file(const char *path, const FsReadOpts *opt, char **data, size_t *len, HlError *e);
 
+/* Is path (symbolic links followed) a regular file of at most max_bytes bytes (0: any size)?
+ * HL_OK, or e (may be NULL; e->file = path, the message without the path) says what it is:
+ * HL_ERR_IO "does not exist" / "cannot open: <reason>", HL_ERR_INPUT "is a FIFO, not a regular
+ * file" (likewise "is a device", "is a directory", "is a socket"), HL_ERR_LIMIT "is larger than
+ * N bytes". Reading a FIFO or a device as an input would block or never end: check first. */
+int fs_check_regular(const char *path, size_t max_bytes, HlError *e);
+
 #endif

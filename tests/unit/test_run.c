@@ -1,14 +1,19 @@
-/* test_run.c: SHA-256 against the FIPS 180-4 / NIST examples, incremental hashing, job filters. */
+/* test_run.c: SHA-256 against the FIPS 180-4 / NIST examples, incremental hashing, inputs that are
+ * no regular file, the JSON check of cache records, job filters. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
 #include "run.h"
+#include "run_impl.h"
 
 static void hex_of(const char *s, char hex[65]) { run_sha256_hex(s, strlen(s), hex); }
 
@@ -65,7 +70,41 @@ static void test_run_sha256_split_equals_whole(void **st) {
 static void test_run_sha256_file_missing(void **st) {
   (void)st;
   char h[65];
-  assert_int_equal(run_sha256_file("/nonexistent/hypoload/file", h), -1);
+  assert_int_equal(run_sha256_file("/nonexistent/hypoload/file", h, NULL), HL_ERR_IO);
+}
+
+/* A FIFO, a device or a directory is refused, named for what it is, without blocking. */
+static void test_run_sha256_file_not_regular(void **st) {
+  (void)st;
+  char h[65], dir[] = "/tmp/hl_test_run_XXXXXX", fifo[64];
+  HlError err;
+  assert_non_null(mkdtemp(dir));
+  snprintf(fifo, sizeof fifo, "%s/loads.xml", dir);
+  assert_int_equal(mkfifo(fifo, 0600), 0);
+  assert_int_equal(run_sha256_file(fifo, h, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "loads.xml: is a FIFO"));
+  assert_int_equal(run_sha256_file("/dev/null", h, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "/dev/null: is a device"));
+  assert_int_equal(run_sha256_file(dir, h, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "is a directory"));
+  unlink(fifo);
+  rmdir(dir);
+}
+
+static int json_ok(const char *s) { return run_json_valid(s, strlen(s)); }
+
+static void test_run_json_valid(void **st) {
+  (void)st;
+  assert_true(json_ok("{\"a\": [1, -2.5e3, true, false, null, \"x\\u00e9\\n\"], \"b\": {}}\n"));
+  assert_true(json_ok(" [] "));
+  assert_false(json_ok(""));
+  assert_false(json_ok("{\"a\": 1"));            /* truncated */
+  assert_false(json_ok("{\"a\": 1}}"));          /* trailing text */
+  assert_false(json_ok("{\"a\" 1}"));
+  assert_false(json_ok("{\"a\": 01}"));
+  assert_false(json_ok("{\"a\": \"\x01\"}"));    /* raw control character */
+  assert_false(json_ok("[1,]"));
+  assert_false(json_ok("{\"a\": nul}"));
 }
 
 static void test_run_job_matches_filters(void **st) {
@@ -109,6 +148,8 @@ int main(void) {
       cmocka_unit_test(test_run_sha256_million_a_incremental),
       cmocka_unit_test(test_run_sha256_split_equals_whole),
       cmocka_unit_test(test_run_sha256_file_missing),
+      cmocka_unit_test(test_run_sha256_file_not_regular),
+      cmocka_unit_test(test_run_json_valid),
       cmocka_unit_test(test_run_job_matches_filters),
       cmocka_unit_test(test_run_echo_executor_specs),
   };
