@@ -18,7 +18,7 @@ static void to_stderr(const LangDiag *d, void *ud) {
 }
 
 static void help(void) {
-  printf("usage: hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--mpi] [--plain] [--quiet]\n"
+  printf("usage: hypoload run STUDY [-j N] [--only KEY=VALUE]... [--out DIR] [--force] [--mpi] [--plain] [--quiet]\n"
          "  solves the study's jobs (cached under DIR/cache), then writes DIR/results.json and the\n"
          "  report DIR/report/report.html (hypoload report STUDY redraws it)\n"
          "  -j N              worker processes (default: number of cores; 1 per rank under --mpi)\n"
@@ -28,6 +28,7 @@ static void help(void) {
          "  --mpi             distribute jobs over MPI ranks (hypoload-mpi under mpirun)\n"
          "  --plain           plain progress lines even on a terminal\n"
          "  --quiet           only job ends and the summary\n"
+         "  --force           write into an existing folder that hypoload did not make\n"
          "  --executor=echo[:delay=S,crash=SUBSTR,fail=SUBSTR]  built-in test executor (tests only:\n"
          "                    writes each job's description as its result; solves nothing)\n");
 }
@@ -71,7 +72,7 @@ static int publish(const HlPlan *p, const char *out) {
 
 int cli_run(int argc, char **argv) {
   const char *study = NULL, *out = NULL, *exec_spec = NULL;
-  int workers = 0, mpi = 0, plain = 0, quiet = 0;
+  int workers = 0, mpi = 0, plain = 0, quiet = 0, force = 0, lock_fd = -1;
   const char **only = hl_calloc((size_t)argc + 1, sizeof *only);
   size_t nonly = 0;
   int rc = CLI_USER_ERROR;
@@ -103,6 +104,7 @@ int cli_run(int argc, char **argv) {
     } else if (!strcmp(a, "--mpi")) mpi = 1;
     else if (!strcmp(a, "--plain")) plain = 1;
     else if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--force")) force = 1;
     else if (a[0] == '-' && a[1]) { rc = user_error("unknown option '%s' (see hypoload run --help)", a); goto done; }
     else if (study) { rc = user_error("only one study file, got a second: '%s'", a); goto done; }
     else study = a;
@@ -162,6 +164,16 @@ int cli_run(int argc, char **argv) {
     memcpy(outbuf + n, ".out", 5);
     out = outbuf;
   }
+  /* One run per folder, and only into a folder that is hypoload's (rank 0 speaks for all). */
+  if (rank == 0) {
+    HlError oe;
+    if (run_out_claim(out, force, &lock_fd, &oe) != HL_OK) {
+      fprintf(stderr, "hypoload run: %s\n", oe.msg);
+      if (backend) backend->abort_all(CLI_USER_ERROR);
+      rc = CLI_USER_ERROR;
+      goto done;
+    }
+  }
   RunConfig cfg = {
       .study = study, .out_dir = out, .workers = workers ? workers : (backend ? 1 : 0),
       .only = only, .nonly = nonly, .executor = ex, .rank = rank, .nranks = nranks,
@@ -175,6 +187,7 @@ int cli_run(int argc, char **argv) {
     if (prc != CLI_OK) rc = prc;
   }
 done:
+  run_out_release(lock_fd);
   if (backend) backend->finalize();
   lang_study_free(s);
   arena_free(&jobs);
