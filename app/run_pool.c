@@ -743,6 +743,21 @@ static long tmp_name_pid(const char *name) {
   return pid;
 }
 
+/* Does process pid run? A zombie (a worker killed with its parent, not yet reaped by whoever
+ * inherited it) does not: kill(pid, 0) alone would keep its temporary forever. */
+static int pid_alive(long pid) {
+  if (kill((pid_t)pid, 0) != 0 && errno != EPERM) return 0;
+  char p[64], buf[512];
+  snprintf(p, sizeof p, "/proc/%ld/stat", pid);
+  FILE *f = fopen(p, "r");
+  if (!f) return 1; /* no /proc: trust kill */
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = 0;
+  const char *q = strrchr(buf, ')'); /* "pid (comm) S ...": comm may hold spaces and parens */
+  return !(q && q[1] == ' ' && (q[2] == 'Z' || q[2] == 'X'));
+}
+
 /* Remove temporaries of workers that no longer exist (a run killed with SIGKILL or a power cut
  * leaves them; they are never read as results). Only names hypoload makes, only real
  * directories: a symbolic link or a file of that name is left alone, and nothing is followed.
@@ -756,7 +771,7 @@ static void sweep_temporaries(const char *cache) {
   while ((e = readdir(d))) {
     long pid = tmp_name_pid(e->d_name);
     if (pid <= 0) continue;
-    if (kill((pid_t)pid, 0) == 0 || errno == EPERM) continue; /* still being written */
+    if (pid_alive(pid)) continue; /* still being written */
     struct stat st;
     if (fstatat(cfd, e->d_name, &st, AT_SYMLINK_NOFOLLOW) || !S_ISDIR(st.st_mode)) continue;
     rm_flat_dir_at(cfd, e->d_name);

@@ -145,9 +145,9 @@ run --executor=echo -j 2
 check '[ "$(cat rc.txt)" = 0 ] && [ "$(solved)" = $((8 - n1)) ]' "resume runs only the $((8 - n1)) unfinished jobs"
 
 # A temporary left by a killed worker (pid that no longer exists) is swept, never read.
-mkdir w.out/cache/.tmp-0000-999999999 && echo junk > w.out/cache/.tmp-0000-999999999/result.json
+mkdir w.out/cache/.tmp-0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef-999999999 && echo junk > w.out/cache/.tmp-0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef-999999999/result.json
 run --executor=echo
-check '[ "$(solved)" = 0 ] && [ ! -d w.out/cache/.tmp-0000-999999999 ]' "stale temporary of a dead worker removed"
+check '[ "$(solved)" = 0 ] && [ ! -d w.out/cache/.tmp-0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef-999999999 ]' "stale temporary of a dead worker removed"
 
 # Bad options.
 "$HYPOLOAD" run w.study -j 0 --executor=echo >out.txt 2>err.txt; rc=$?
