@@ -94,14 +94,14 @@ cp "$out/results.json" "$tmp/first.json"
 check '[ $rc = 0 ] && grep -q "2 jobs: 2 cached, 0 to run" "$tmp/run2.txt" && cmp -s "$out/results.json" "$tmp/first.json"' \
   "rerun: both cached, results.json identical"
 
-# A damaged cache record: the run says which file, exits 1 and leaves results.json as it was.
+# A damaged cache record (valid JSON, but not what the job wrote): the run reports the entry,
+# moves it aside, solves the job again and writes a valid results.json (issue 23).
 rec=$(ls "$out"/cache/*/job_result.json | head -n 1)
-cp "$rec" "$tmp/rec.json"
 printf '{"format": "hypoload-results", "schema_version": 1, "jobs": [{"subject": 3}]}' >"$rec"
 "$HYPOLOAD" run "$study" -j 2 --out "$out" --plain >"$tmp/run3.txt" 2>"$tmp/err3.txt"; rc=$?
-check '[ $rc = 1 ] && grep -q "job_result.json:1:.*subject" "$tmp/err3.txt" && cmp -s "$out/results.json" "$tmp/first.json"' \
-  "damaged job record: error naming the file, results.json untouched"
-cp "$tmp/rec.json" "$rec"
+check '[ $rc = 0 ] && grep -q "damaged cache entry of .*do not match" "$tmp/err3.txt" && grep -q "2 jobs: 1 cached, 1 to run" "$tmp/run3.txt" &&
+       ls -a "$out/cache" | grep -q "^\.damaged-" && python3 -c "import json,sys; json.load(open(sys.argv[1]))" "$out/results.json"' \
+  "damaged job record: reported, moved aside, solved again; results.json valid"
 
 # An adaptation block added to the study changes no job (the solves come from the cache) and
 # gives the condition a prescription: repetitions = sigma* / S, S the supra-threshold integral
