@@ -10,6 +10,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "hypoload/fs.h"
 #include "plan_impl.h"
 
 static size_t ix_hash(int kind, const char *s) {
@@ -208,8 +209,10 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
     HlPVal *f = arena_calloc(b->ev->a, 1, sizeof *f);
     if (!f || !pb_conv_rec(b, r, f, 0, false)) return -1;
     m->fields = f;
-    if ((b->ev->flags & LANG_STRICT) && !pb_file_exists(m->resolved))
-      pb_error(b, sp, "model file '%s' does not exist", m->resolved);
+    char why[300];
+    const char *what;
+    if ((b->ev->flags & LANG_STRICT) && (what = fs_describe(m->resolved, why, sizeof why)))
+      pb_error(b, sp, "model file '%s' %s", m->resolved, what);
     return (int)(p->nmodels - 1);
   }
   char x[96];
@@ -239,7 +242,10 @@ static void build_model(Pb *b, Rec *r, size_t *cap) {
   m.kind = osim ? HL_MODEL_OSIM : HL_MODEL_BUNDLED;
   m.path = pb_field(src->u.r, b->ev, osim ? "path" : "name", NULL)->u.str.s;
   m.resolved = model_file(b, m.kind, m.path);
-  if ((b->ev->flags & LANG_STRICT) && !pb_file_exists(m.resolved)) pb_error(b, sp, "model file '%s' does not exist", m.resolved);
+  char why[300];
+  const char *what;
+  if ((b->ev->flags & LANG_STRICT) && (what = fs_describe(m.resolved, why, sizeof why)))
+    pb_error(b, sp, "model file '%s' %s", m.resolved, what);
   HlModel *slot = PUSH(b, p->models, p->nmodels, *cap, HlModel);
   if (slot) *slot = m;
 }

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "hypoload/data.h"
+#include "hypoload/fs.h"
 #include "plan_impl.h"
 
 static int cmp_str(const void *a, const void *b) { return strcmp(*(const char *const *)a, *(const char *const *)b); }
@@ -107,7 +108,10 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
     t->condition = cond;
     t->matched = pb_file_exists(path);
     t->loc = diag_hlloc(sp);
-    if (strict && !t->matched) pb_error(b, sp, "motion file '%s' does not exist", path);
+    char why[300];
+    const char *what;
+    if (strict && !t->matched && (what = fs_describe(path, why, sizeof why)))
+      pb_error(b, sp, "motion file '%s' %s", path, what);
     if (grf) {
       /* what the motion pattern's wildcards matched fills the grf pattern's, in order */
       const char *gfull = pb_path_rel(b, grf);
@@ -125,7 +129,7 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
         return;
       }
       t->grf = g;
-      if (strict && !pb_file_exists(g)) pb_error(b, sp, "ground reaction file '%s' does not exist", g);
+      if (strict && (what = fs_describe(g, why, sizeof why))) pb_error(b, sp, "ground reaction file '%s' %s", g, what);
     }
   }
 }

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "data_impl.h"
+#include "hypoload/fs.h"
 
 int data_fail(HlError *e, int status, const char *file, size_t line, size_t col,
               const char *fmt, ...) {
@@ -326,10 +327,18 @@ fail:
 int data_table_read(const char *path, const DataReadOptions *opt, DataTable **out,
                     HlError *err) {
   *out = NULL;
-  int fd = open(path, O_RDONLY);
+  HlError fe;
+  /* a device, FIFO or directory is refused before it is opened (a FIFO's open would block) */
+  int cst = fs_check_input(path, FS_MAX_TABLE_BYTES, &fe);
+  if (cst != HL_OK && cst != HL_ERR_IO) return data_fail(err, cst, path, 0, 0, "%s", fe.msg);
+  int fd = open(path, O_RDONLY | O_NONBLOCK);
   if (fd < 0) return data_fail(err, HL_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
   struct stat sb;
-  if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0) {
+  if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) { /* replaced since the check */
+    close(fd);
+    return data_fail(err, HL_ERR_INPUT, path, 0, 0, "not a regular file");
+  }
+  if (sb.st_size > 0) {
     /* map the file: no copy, and the page cache supplies the bytes */
     void *m = mmap(NULL, (size_t)sb.st_size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
     if (m != MAP_FAILED) {
@@ -339,7 +348,7 @@ int data_table_read(const char *path, const DataReadOptions *opt, DataTable **ou
       return st;
     }
   }
-  /* not a regular file (or mmap refused): read it in pieces */
+  /* empty, or mmap refused: read it in pieces */
   size_t cap = 1 << 16, len = 0;
   char *buf = hl_malloc(cap);
   if (!buf) {
@@ -366,6 +375,12 @@ int data_table_read(const char *path, const DataReadOptions *opt, DataTable **ou
     }
     if (k == 0) break;
     len += (size_t)k;
+    if (len > FS_MAX_TABLE_BYTES) { /* grew past the cap while being read */
+      hl_free(buf);
+      close(fd);
+      return data_fail(err, HL_ERR_LIMIT, path, 0, 0, "larger than the %zu MiB limit for this kind of file",
+                       FS_MAX_TABLE_BYTES >> 20);
+    }
   }
   close(fd);
   int st = data_table_parse(path, buf, len, opt, out, err);

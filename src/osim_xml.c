@@ -50,7 +50,12 @@ xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len) {
 char *osim_slurp(OsimRd *rd, const char *path, size_t *len) {
   char *buf;
   HlError fe;
-  int st = fs_read_file(path, NULL, &buf, len, &fe);
+  int st = fs_check_input(path, FS_MAX_MODEL_BYTES, &fe);
+  if (st != HL_OK && st != HL_ERR_IO) { /* a device, FIFO or directory, or too large */
+    osim_fail(rd, NULL, st, "%s", fe.msg);
+    return NULL;
+  }
+  st = fs_read_file(path, &(FsReadOpts){FS_MAX_MODEL_BYTES, false}, &buf, len, &fe);
   if (st == HL_ERR_NOMEM) osim_fail(rd, NULL, HL_ERR_NOMEM, "out of memory reading the file");
   else if (st != HL_OK) osim_fail(rd, NULL, HL_ERR_IO, "%s", fe.msg);
   return buf;

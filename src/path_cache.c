@@ -1,5 +1,6 @@
 /* path_cache.c: fitted surrogates saved to and loaded from a text file, keyed by a hash of the
  * model file's bytes and the fit settings, so a scaled model is fitted once. */
+#include "hypoload/fs.h"
 #include "hypoload/path.h"
 
 #include <errno.h>
@@ -54,12 +55,10 @@ int path_fit_key(const OsimModel *m, const PathFitSpec *sp, const double *q_defa
 
 int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int n,
                          const PathSurrogate *s, HlError *err) {
-  char tmp[4096];
-  snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
-  FILE *f = fopen(tmp, "w");
-  if (!f) {
+  FsTmp t;
+  if (fs_tmp_open(&t, path, NULL) != HL_OK)
     return hl_error(err, HL_ERR_IO, "%s: cannot write surrogates: %s", path, strerror(errno));
-  }
+  FILE *f = t.f;
   fprintf(f, "%s key %016llx n %d\n", CACHE_MAGIC, (unsigned long long)key, n);
   for (int i = 0; i < n; i++) {
     const PathSurrogate *o = &s[i];
@@ -76,11 +75,7 @@ int path_surrogates_save(const char *path, uint64_t key, const OsimModel *m, int
     for (int k = 0; k < o->fit.n_coef; k++) fprintf(f, " %.17g", o->fit.coef[k]);
     fputc('\n', f);
   }
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad || rename(tmp, path) != 0) {
-    remove(tmp);
-    return hl_error(err, HL_ERR_IO, "%s: cannot write surrogates", path);
-  }
+  if (fs_tmp_commit(&t, false, NULL) != HL_OK) return hl_error(err, HL_ERR_IO, "%s: cannot write surrogates", path);
   return 0;
 }
 

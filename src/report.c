@@ -48,19 +48,13 @@ typedef void (*TableFn)(FILE *f, const Results *r, ReportFormat fmt);
 /* Writes dir/stem.ext through a temporary file renamed into place. */
 static int write_file(const char *dir, const char *stem, const char *ext, TableFn fn, const Results *r,
                       ReportFormat fmt, HlError *err) {
-  char path[4096], tmp[4200];
+  char path[4096];
   snprintf(path, sizeof path, "%s/%s.%s", dir, stem, ext);
-  snprintf(tmp, sizeof tmp, "%s.tmp", path);
+  FsTmp t;
   errno = 0;
-  FILE *f = fopen(tmp, "w");
-  if (!f) return report_fail(err, HL_ERR_IO, tmp, "cannot create");
-  fn(f, r, fmt);
-  int bad = ferror(f);
-  bad |= fclose(f) != 0;
-  if (bad || rename(tmp, path) != 0) {
-    remove(tmp);
-    return report_fail(err, HL_ERR_IO, path, "write failed");
-  }
+  if (fs_tmp_open(&t, path, NULL) != HL_OK) return report_fail(err, HL_ERR_IO, t.tmp, "cannot create");
+  fn(t.f, r, fmt);
+  if (fs_tmp_commit(&t, false, NULL) != HL_OK) return report_fail(err, HL_ERR_IO, path, "write failed");
   return HL_OK;
 }
 
@@ -103,12 +97,12 @@ static const char status_script[] =
 
 static int write_html(const Page *pg, const char *dir, HlError *err) {
   const Results *r = pg->r;
-  char path[4096], tmp[4200];
+  char path[4096];
   snprintf(path, sizeof path, "%s/report.html", dir);
-  snprintf(tmp, sizeof tmp, "%s.tmp", path);
+  FsTmp t;
   errno = 0;
-  FILE *f = fopen(tmp, "w");
-  if (!f) return report_fail(err, HL_ERR_IO, tmp, "cannot create");
+  if (fs_tmp_open(&t, path, NULL) != HL_OK) return report_fail(err, HL_ERR_IO, t.tmp, "cannot create");
+  FILE *f = t.f;
   char title[512];
   if (pg->o->title) snprintf(title, sizeof title, "%s", pg->o->title);
   else snprintf(title, sizeof title, "hypoload report: %s", r->study);
@@ -155,12 +149,7 @@ static int write_html(const Page *pg, const char *dir, HlError *err) {
   fputs("<p><a href=\"jobs.csv\">CSV</a> · <a href=\"jobs.md\">Markdown</a></p>\n", f);
   fputs(status_script, f);
   fputs("</body>\n</html>\n", f);
-  int bad = ferror(f);
-  bad |= fclose(f) != 0;
-  if (bad || rename(tmp, path) != 0) {
-    remove(tmp);
-    return report_fail(err, HL_ERR_IO, path, "write failed");
-  }
+  if (fs_tmp_commit(&t, false, NULL) != HL_OK) return report_fail(err, HL_ERR_IO, path, "write failed");
   return HL_OK;
 }
 

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "hypoload/fs.h"
 #include "results_impl.h"
 
 typedef struct {
@@ -312,37 +313,18 @@ static void document(W *w, const Results *r) {
 static int io_fail(HlError *err, const char *path, const char *what) {
   if (err) {
     err->code = HL_ERR_IO;
-    snprintf(err->msg, sizeof err->msg, "%s: %s: %s", path, what, strerror(errno));
+    snprintf(err->msg, sizeof err->msg, "%.600s: %.100s: %s", path, what, strerror(errno));
   }
   return HL_ERR_IO;
 }
 
 int results_write_json(const Results *r, const char *path, HlError *err) {
-  size_t n = strlen(path) + 32;
-  char *tmp = hl_malloc(n);
-  if (!tmp) {
-    if (err) { err->code = HL_ERR_NOMEM; snprintf(err->msg, sizeof err->msg, "%s: out of memory", path); }
-    return HL_ERR_NOMEM;
-  }
-  snprintf(tmp, n, "%s.tmp.%ld", path, (long)getpid());
-  FILE *f = fopen(tmp, "w");
-  if (!f) {
-    int st = io_fail(err, tmp, "cannot create");
-    hl_free(tmp);
-    return st;
-  }
-  W w = {f, 0, 1};
+  FsTmp t;
+  if (fs_tmp_open(&t, path, NULL) != HL_OK) return io_fail(err, t.tmp, "cannot create");
+  W w = {t.f, 0, 1};
   document(&w, r);
-  int bad = ferror(f) != 0;
-  bad |= fflush(f) != 0;
-  bad |= fsync(fileno(f)) != 0 && errno != EINVAL; /* EINVAL: a pipe or special file */
-  bad |= fclose(f) != 0;
-  if (bad || rename(tmp, path) != 0) {
-    int st = io_fail(err, path, bad ? "write failed" : "cannot rename the temporary file");
-    remove(tmp);
-    hl_free(tmp);
-    return st;
-  }
-  hl_free(tmp);
+  HlError fe;
+  if (fs_tmp_commit(&t, true, &fe) != HL_OK)
+    return io_fail(err, path, strstr(fe.msg, "rename") ? "cannot rename the temporary file" : "write failed");
   return HL_OK;
 }

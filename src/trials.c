@@ -5,12 +5,8 @@
 #include <stdio.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 
-static int file_exists(const char *path) {
-  struct stat st;
-  return path && stat(path, &st) == 0 && S_ISREG(st.st_mode);
-}
+#include "hypoload/fs.h"
 
 /* A problem with trial t: "trial 'name' (condition 'c'): " + message, located at the trial's
  * declaration in the study. Returns code. */
@@ -113,13 +109,17 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
     trial_error(&e->err, HL_ERR_NOMEM, t, e->condition, "out of memory");
     return;
   }
-  const char *missing = !file_exists(t->motion) ? t->motion : t->grf && !file_exists(t->grf) ? t->grf
-                        : spec.moments && !file_exists(spec.moments) ? spec.moments : NULL;
+  /* each input must be a regular file: say what it is otherwise (missing, a directory, a FIFO) */
+  char why[300];
+  const char *what = t->motion ? fs_describe(t->motion, why, sizeof why) : NULL;
+  const char *missing = what ? t->motion : NULL;
+  if (!missing && t->grf && (what = fs_describe(t->grf, why, sizeof why))) missing = t->grf;
+  if (!missing && spec.moments && (what = fs_describe(spec.moments, why, sizeof why))) missing = spec.moments;
   if (missing) {
     e->state = TRIALS_MISSING;
-    trial_error(&e->err, HL_ERR_IO, t, e->condition, "%s file '%s' does not exist",
+    trial_error(&e->err, HL_ERR_IO, t, e->condition, "%s file '%s' %s",
                 missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion")
-                : missing == t->grf ? "ground reaction" : "inverse dynamics", missing);
+                : missing == t->grf ? "ground reaction" : "inverse dynamics", missing, what);
     return;
   }
   if (spec.grf) { /* the BWSS column, when the force file has one */

@@ -8,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -355,11 +357,16 @@ static void test_results_write_is_atomic(void **state) {
   assert_int_equal(results_write_json(r, p, &err), HL_OK);
   size_t n0;
   char *before = slurp(p, &n0);
-  char dir[300];
-  snprintf(dir, sizeof dir, "%s.tmp.%ld", p, (long)getpid());
-  assert_int_equal(mkdir(dir, 0700), 0); /* the temporary name is taken: the write must fail */
-  assert_int_equal(results_write_json(r, p, &err), HL_ERR_IO);
-  rmdir(dir);
+  /* the temporary cannot grow past 16 bytes (even as root): the write must fail */
+  struct rlimit old, small;
+  assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
+  small = (struct rlimit){16, old.rlim_max};
+  void (*prev)(int) = signal(SIGXFSZ, SIG_IGN);
+  assert_int_equal(setrlimit(RLIMIT_FSIZE, &small), 0);
+  int wst = results_write_json(r, p, &err);
+  setrlimit(RLIMIT_FSIZE, &old);
+  signal(SIGXFSZ, prev);
+  assert_int_equal(wst, HL_ERR_IO);
   size_t n1;
   char *after = slurp(p, &n1);
   assert_int_equal(n0, n1);
