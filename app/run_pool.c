@@ -20,6 +20,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/error.h"
 #include "hypoload/fs.h"
+#include "hypoload/term.h"
 #include "run.h"
 #include "hypoload/version.h"
 #include "run_impl.h"
@@ -281,7 +282,8 @@ static void prog_text(Run *r, const Slot *s, char *out, size_t cap) {
   if (s->prog.iter >= 0) snprintf(it, sizeof it, "%d", s->prog.iter);
   if (isfinite(s->prog.objective)) snprintf(obj, sizeof obj, "%.6e", s->prog.objective);
   if (isfinite(s->prog.inf_pr)) snprintf(inf, sizeof inf, "%.2e", s->prog.inf_pr);
-  snprintf(out, cap, "  %s  iter %s  obj %s  inf %s  %.1f s", r->p->jobs[s->index].key, it, obj,
+  char key[400]; /* the job key holds study names: no control characters on the terminal */
+  snprintf(out, cap, "  %s  iter %s  obj %s  inf %s  %.1f s", term_safe(r->p->jobs[s->index].key, key, sizeof key), it, obj,
            inf, now() - s->t0);
 }
 
@@ -391,9 +393,9 @@ static void reap(Run *r, Slot *s, int ws) {
   r->running--;
   r->finished++;
   r->work += s->elapsed;
-  char txt[900];
+  char txt[900], key[400];
   snprintf(txt, sizeof txt, "[%zu/%zu] %-7s %s  (%d iter, %.1f s)%s%s", r->finished, r->total,
-           run_status_name(s->status), r->p->jobs[s->index].key, s->stats.iterations, s->elapsed,
+           run_status_name(s->status), term_safe(r->p->jobs[s->index].key, key, sizeof key), s->stats.iterations, s->elapsed,
            s->msg[0] ? "  " : "", s->msg);
   event(r, txt);
   if (!r->cfg->tty && !r->cfg->quiet) {
@@ -449,8 +451,8 @@ static void pool(Run *r) {
         snprintf(s->msg, sizeof s->msg, "cannot start a worker: %s", strerror(errno));
         continue;
       }
-      char txt[600];
-      snprintf(txt, sizeof txt, "start   %s", r->p->jobs[s->index].key);
+      char txt[600], key[400];
+      snprintf(txt, sizeof txt, "start   %s", term_safe(r->p->jobs[s->index].key, key, sizeof key));
       if (!r->cfg->quiet) event(r, txt);
     }
     if (r->running == 0) break;

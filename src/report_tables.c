@@ -4,6 +4,7 @@
 #include <stdint.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "report_impl.h"
@@ -23,24 +24,47 @@ static void row_begin(E *e, int header) {
   if (e->fmt == REPORT_HTML) fputs(header ? "<thead><tr>" : "<tr>", e->f);
 }
 
+/* A number as the CSV writes it ("-0.25", "1e-09", "-inf"): never guarded. */
+static int csv_is_number(const char *s) {
+  char *end;
+  if (!*s) return 0;
+  (void)strtod(s, &end);
+  return *end == '\0';
+}
+
+/* A control character other than a line break or tab (an escape sequence in a name) as '?'. */
+static void csv_char(FILE *f, char c) {
+  unsigned char u = (unsigned char)c;
+  fputc((u < 0x20 && u != '\n' && u != '\r' && u != '\t') || u == 0x7f ? '?' : c, f);
+}
+
+/* One CSV cell (RFC 4180): quoted when it holds a comma, quote or line break; a text cell that
+ * a spreadsheet would run as a formula (starting with = + - @, a tab or CR) gets a leading
+ * apostrophe, so a name like "=HYPERLINK(...)" stays text; escape characters show as '?'. */
 static void csv_text(FILE *f, const char *s) {
-  if (strpbrk(s, ",\"\n")) {
+  int guard = *s && strchr("=+-@\t\r", *s) && !csv_is_number(s);
+  if (guard || strpbrk(s, ",\"\n\r")) {
     fputc('"', f);
+    if (guard) fputc('\'', f);
     for (; *s; s++) {
       if (*s == '"') fputc('"', f);
-      fputc(*s, f);
+      csv_char(f, *s);
     }
     fputc('"', f);
   } else {
-    fputs(s, f);
+    for (; *s; s++) csv_char(f, *s);
   }
 }
 
+/* One Markdown table cell: '|' escaped, line breaks as spaces, other control characters
+ * (an escape sequence in a name) as '?'. */
 static void md_text(FILE *f, const char *s) {
   for (; *s; s++) {
-    if (*s == '|') fputs("\\|", f);
-    else if (*s == '\n') fputc(' ', f);
-    else fputc(*s, f);
+    unsigned char c = (unsigned char)*s;
+    if (c == '|') fputs("\\|", f);
+    else if (c == '\n' || c == '\r') fputc(' ', f);
+    else if (c < 0x20 || c == 0x7f) fputc('?', f);
+    else fputc(c, f);
   }
 }
 
@@ -381,10 +405,12 @@ void report_prescription_list(FILE *out, const AdaptParams *p, const char *const
   for (size_t i = 0; i < n; i++) {
     char line[400];
     adapt_feasibility_line(p, &rx[i], line, sizeof line);
+    fputs("| ", out);
+    md_text(out, names[i]);
     if (isfinite(rx[i].reps_mean) && rx[i].sets_per_session > 0)
-      fprintf(out, "| %s | %.0f +- %.0f | %ld | %ld sets = %ld reps | %s |\n", names[i], rx[i].reps_mean,
+      fprintf(out, " | %.0f +- %.0f | %ld | %ld sets = %ld reps | %s |\n", rx[i].reps_mean,
               rx[i].reps_sd, rx[i].sets_per_session, rx[i].weekly_sets, rx[i].weekly_reps, line);
     else
-      fprintf(out, "| %s | none | - | - | %s |\n", names[i], line);
+      fprintf(out, " | none | - | - | %s |\n", line);
   }
 }

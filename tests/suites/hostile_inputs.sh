@@ -102,4 +102,40 @@ left=$(ls -a "$T/c" | grep -c '\.tmp')
 [ $n -eq 20 ] && [ "$left" -eq 0 ] && ok "20 pairs of concurrent reports all succeed, no temporaries left" ||
   bad "concurrent reports: $n of 20 pairs succeeded, $left temporaries left: $(cat "$T/c1" "$T/c2")"
 
+# names with a formula, a line break, a '|' and a terminal escape sequence: each output format
+# shows them safely (CSV: a leading apostrophe inside quotes; Markdown: '\|', the line break as a
+# space; terminal, Markdown and CSV: no ESC byte)
+ESC=$(printf '\033')
+python3 - "$SYN" "$T/evil.json" <<'P'
+import json, sys
+d = json.load(open(sys.argv[1]))
+C = '=HYPERLINK("http://x","y")|\n\x1b[31mred'
+TR = '@cmd|a\nb\x1b[2J'
+for c in d['conditions']:
+    if c['name'] == '1g': c['name'] = C
+for j in d['jobs']:
+    if j['condition'] == '1g': j['condition'] = C
+    if j['trial'] == 'hop1': j['trial'] = TR
+json.dump(d, open(sys.argv[2], 'w'))
+P
+"$HYPOLOAD" report --results "$T/evil.json" --out "$T/e" --no-figures --no-sto >"$T/o" 2>&1 || bad "report of hostile names failed: $(cat "$T/o")"
+if grep -q "^synthetic01,\"'=HYPERLINK(\"\"http://x\"\",\"\"y\"\")|\$" "$T/e/jobs.csv" &&
+   grep -q ",\"'@cmd|a\$" "$T/e/jobs.csv" && ! grep -q "$ESC" "$T/e/jobs.csv" &&
+   ! grep -q '^[^"]*,=' "$T/e/jobs.csv"; then ok "CSV: formula names get an apostrophe, quoted; no escape byte"
+else bad "CSV names: $(grep -a HYPERLINK "$T/e/jobs.csv" | head -2)"; fi
+if grep -q '^| synthetic01 | =HYPERLINK("http://x","y")\\| ?\[31mred | @cmd\\|a b?\[2J | data |' "$T/e/jobs.md" &&
+   ! grep -q "$ESC" "$T/e/jobs.md" && [ "$(grep -vc '^|' "$T/e/jobs.md")" = "$(grep -vc '^|' "$T/r/jobs.md")" ]; then
+  ok "Markdown: '|' escaped, line breaks as spaces, no escape byte"
+else bad "Markdown names: $(grep -a HYPERLINK "$T/e/jobs.md" | head -2)"; fi
+# the terminal: run's progress lines (echo executor) show a condition name without its ESC byte
+mkdir -p "$T/w/data" "$T/w/models"
+echo '<OpenSimDocument/>' >"$T/w/models/m.osim"
+echo m >"$T/w/data/hop_1.mot"
+echo g >"$T/w/data/hop_1_grf.mot"
+printf 'import "stdlib/protocols/cowburn2024" as paper\nsubject P01 {\n  mass = 79.9 kg\n  model = osim("models/m.osim")\n}\nproblem earth extends paper.tracking {\n  mesh = 10\n}\ncondition "=x|\033[31mred" {\n  gravity = 1 g0\n  problem = earth\n  trials = motion_files("data/hop_*.mot", grf = "data/hop_*_grf.mot")\n}\n' >"$T/w/w.study"
+(cd "$T/w" && HYPOLOAD_STDLIB="$OLDPWD/stdlib" "$HYPOLOAD" run w.study --plain --executor=echo -j 1 >out.txt 2>err.txt); rc=$?
+if [ $rc -eq 0 ] && grep -q '^\[1/2\] solved  P01/=x|?\[31mred/hop_1/' "$T/w/out.txt" && ! grep -q "$ESC" "$T/w/out.txt"; then
+  ok "terminal: progress lines replace the escape byte of a name by '?'"
+else bad "terminal names: exit $rc: $(cat -v "$T/w/out.txt" "$T/w/err.txt" | head -5)"; fi
+
 exit $fail
