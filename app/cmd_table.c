@@ -6,6 +6,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "hypoload/term.h"
 #include "cli.h"
 #include "hypoload/c3d.h"
 #include "hypoload/data.h"
@@ -72,7 +73,9 @@ static int show_pipeline(const DataTable *t, const char *name, double cutoff, do
       if (fabs(e) > mx) mx = fabs(e);
       if (fabs(d[1]) > dmax) dmax = fabs(d[1]);
     }
-    printf("%-36s %-6s %14.6g %14.6g %14.6g\n", r->names[c], *r->units[c] ? r->units[c] : "-",
+    char nm[256], un[64]; /* names and units come from the file: no control characters */
+    printf("%-36s %-6s %14.6g %14.6g %14.6g\n", term_safe(r->names[c], nm, sizeof nm),
+           *r->units[c] ? term_safe(r->units[c], un, sizeof un) : "-",
            sqrt(se / (double)t->nrows), mx, dmax);
   }
   data_reference_free(r);
@@ -90,7 +93,8 @@ static void show_events_columns(const DataTable *t, int summary) {
     arena_init(&a);
     DataEvents ev;
     if (data_events_detect(t->time, data_table_col(t, c), t->nrows, NULL, &a, &ev) == 0) {
-      printf("events:   %s: %zu touchdowns", t->names[c], ev.ntd);
+      char nm[256];
+      printf("events:   %s: %zu touchdowns", term_safe(t->names[c], nm, sizeof nm), ev.ntd);
       for (size_t k = 0; k < ev.ntd && k < 8; k++) printf("%s%.4g", k ? ", " : " at ", ev.td[k]);
       printf("%s; %zu take-offs (%g N threshold)\n", ev.ntd > 8 ? ", ..." : "", ev.nto, DATA_STANCE_N);
     }
@@ -102,12 +106,16 @@ static void show_events_columns(const DataTable *t, int summary) {
       double mn, mx;
       size_t ng;
       column_stats(t, c, &mn, &mx, &ng);
-      printf("%-36s %-8s %14.6g %14.6g %6zu\n", t->names[c], *t->units[c] ? t->units[c] : "-", mn, mx, ng);
+      char nm[256], un[64];
+      printf("%-36s %-8s %14.6g %14.6g %6zu\n", term_safe(t->names[c], nm, sizeof nm),
+             *t->units[c] ? term_safe(t->units[c], un, sizeof un) : "-", mn, mx, ng);
     }
   } else {
-    for (size_t c = 0; c < t->ncols; c++)
-      printf("%s%s [%s]", c % 4 ? "  " : (c ? "\n          " : "names:    "), t->names[c],
-             *t->units[c] ? t->units[c] : "-");
+    for (size_t c = 0; c < t->ncols; c++) {
+      char nm[256], un[64];
+      printf("%s%s [%s]", c % 4 ? "  " : (c ? "\n          " : "names:    "), term_safe(t->names[c], nm, sizeof nm),
+             *t->units[c] ? term_safe(t->units[c], un, sizeof un) : "-");
+    }
     printf("\n");
   }
 }

@@ -138,4 +138,10 @@ if [ $rc -eq 0 ] && grep -q '^\[1/2\] solved  P01/=x|?\[31mred/hop_1/' "$T/w/out
   ok "terminal: progress lines replace the escape byte of a name by '?'"
 else bad "terminal names: exit $rc: $(cat -v "$T/w/out.txt" "$T/w/err.txt" | head -5)"; fi
 
+# the terminal: `table` shows a column name from the file without its ESC byte
+sed "s/	knee_angle_r	/	knee$(printf '\033')[2Jx	/" tests/trials/data/hop_moon_01.mot >"$T/esc.mot"
+"$HYPOLOAD" table "$T/esc.mot" >"$T/o" 2>&1; rc=$?
+if [ $rc -eq 0 ] && grep -q 'knee?\[2Jx' "$T/o" && ! grep -q "$ESC" "$T/o"; then ok "terminal: table shows a column name's escape byte as '?'"
+else bad "table column name: exit $rc: $(cat -v "$T/o" | head -5)"; fi
+
 exit $fail
