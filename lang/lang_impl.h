@@ -43,6 +43,8 @@ void diag_init(Diag *d, Arena *a, const LangOptions *opt);
 /* Report an error at span (file may be NULL for errors with no place). Returns false. */
 bool diag_error(Diag *d, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 bool diag_verror(Diag *d, Span sp, const char *fmt, va_list ap);
+/* Reports a warning at span: shown like an error, not counted (the study still loads). */
+void diag_vwarning(Diag *d, Span sp, const char *fmt, va_list ap);
 bool diag_oom(Diag *d);
 void diag_loc(Span sp, int *line, int *col);
 HlLoc diag_hlloc(Span sp);
@@ -164,10 +166,14 @@ struct Node {
 typedef struct {
   Node **stmts;
   uint32_t n;
+  bool foreign; /* PARSE_STOP_FOREIGN: the first statement failed, parsing stopped there */
 } Ast;
 
-/* Parse a whole file; errors go to d. Returns false only when out of memory. */
-bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth, Ast *out);
+/* Parse a whole file; errors go to d. Returns false only when out of memory. With
+ * PARSE_STOP_FOREIGN (imports) a file whose first statement does not parse is taken for a
+ * file of another kind (a data table, notes): parsing stops after that one error. */
+enum { PARSE_STOP_FOREIGN = 1 };
+bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth, int flags, Ast *out);
 
 /* ---- study loading (load.c) ------------------------------------------------------------- */
 bool src_read_file(Arena *a, const char *path, SrcFile **out, int *err);

@@ -174,9 +174,13 @@ bool load_import(Ev *ev, const Node *imp, const SrcFile *from, Value *out) {
   }
   Ast ast;
   int before = ev->d->nerrors;
-  if (!parse_file(f, ev->in, ev->a, ev->d, ev->max_depth, &ast)) {
+  if (!parse_file(f, ev->in, ev->a, ev->d, ev->max_depth, PARSE_STOP_FOREIGN, &ast)) {
     m->state = 3;
     return false;
+  }
+  if (ast.foreign) {
+    m->state = 3;
+    return ev_error(ev, imp->opspan, "the imported file '%s' does not look like a study file (its first statement does not parse)", rel);
   }
   if (ev->d->nerrors > before) {
     m->state = 3;
@@ -210,7 +214,7 @@ static LangStatus load(Arena *arena, SrcFile *f, const LangOptions *opt, HlPlan 
   if (!intern_init(&in, arena)) return diag_oom(d), LANG_ENOMEM;
   int max_depth = opt && opt->max_depth > 0 ? opt->max_depth : 200;
   Ast ast;
-  if (!parse_file(f, &in, arena, d, max_depth, &ast)) return LANG_ENOMEM;
+  if (!parse_file(f, &in, arena, d, max_depth, 0, &ast)) return LANG_ENOMEM;
   if (d->nerrors) return d->oom ? LANG_ENOMEM : LANG_EUSER;
   Ev ev;
   memset(&ev, 0, sizeof ev);

@@ -1109,7 +1109,7 @@ static Node *parse_stmt(Parser *p) {
   }
 }
 
-bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth, Ast *out) {
+bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth, int flags, Ast *out) {
   Parser p;
   memset(&p, 0, sizeof p);
   p.d = d;
@@ -1124,8 +1124,12 @@ bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth
   fetch(&p);
   advance(&p);
   NodeList l = {0};
+  out->foreign = false;
+  int start = d->nerrors;
+  uint32_t k = 0; /* statements begun */
   skip_newlines(&p);
   while (!check(&p, TOK_EOF) && !p.oom && !d->stopped) {
+    if (k++ == 1 && (flags & PARSE_STOP_FOREIGN) && d->nerrors > start) break; /* the first failed */
     p.quiet = false;
     if (check(&p, TOK_RBRACE)) {
       diag_error(d, tok_span(&p, p.cur), "unmatched '}'");
@@ -1146,6 +1150,8 @@ bool parse_file(const SrcFile *f, Interner *in, Arena *a, Diag *d, int max_depth
     }
     skip_newlines(&p);
   }
+  /* stopped after the first statement, or the file had only that one, and it failed */
+  out->foreign = (flags & PARSE_STOP_FOREIGN) && k == (check(&p, TOK_EOF) ? 1u : 2u) && d->nerrors > start;
   out->stmts = l.v;
   out->n = l.n;
   return !p.oom;
