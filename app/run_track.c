@@ -387,6 +387,14 @@ static void job_error(const HlError *e, char *msg, size_t cap) {
   else snprintf(msg, cap, "%s", e->msg);
 }
 
+/* A setting's error e placed where the field was written (at, else the condition's block). */
+static void located_error(HlError *e, const HlLoc *at, const HlCondition *cond, const HlPlan *p, char *msg, size_t cap) {
+  HlLoc l = at ? *at : cond->loc;
+  if (!l.file || !l.file[0]) l.file = p->file;
+  hl_error_locate(e, l);
+  job_error(e, msg, cap);
+}
+
 /* Where the subject's muscle_strength field was written (the subject's own place if unknown). */
 static const HlLoc *strength_loc(const HlSubject *sub) {
   const HlLoc *at = plan_field_loc(sub->fields, "muscle_strength");
@@ -454,11 +462,9 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   /* run settings of the condition (the problem block's fields are track_spec_from_plan's) */
   const HlPVal *mus = plan_field(cond->fields, "muscles");
   int use_muscles = m->nmuscles > 0 && !(mus && mus->kind == HL_PV_BOOL && !mus->boolean);
-  const HlPVal *ns = plan_field_path(cond->fields, "surrogate.samples");
-  int samples = ns && ns->kind == HL_PV_NUM && ns->num >= 10 && ns->num <= 1e6 ? (int)ns->num : 0;
-  if (ns && !samples) {
-    snprintf(msg, cap, "%s:%d:%d: condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", p->file,
-             cond->loc.line, cond->loc.col, cond->name);
+  int samples;
+  if (plan_read_samples(cond->name, plan_field_path(cond->fields, "surrogate.samples"), &samples, &err)) {
+    located_error(&err, plan_field_loc(cond->fields, "surrogate.samples"), cond, p, msg, cap);
     goto done;
   }
   if (use_muscles && track_spec_add_muscles(&s, samples, &err)) {
@@ -476,22 +482,20 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     job_error(&err, msg, cap);
     goto done;
   }
-  const HlPVal *win = plan_field(cond->fields, "window");
-  if (win && win->kind == HL_PV_STR) {
-    if (strcmp(win->str, "cycle") || !(tr->summary.analysis0 < tr->summary.analysis1)) {
-      snprintf(msg, cap, "%s:%d:%d: condition '%s': window = \"%s\": expected \"cycle\" (touchdown to touchdown, for "
-               "a trial with a crop rule) or [start, end]", p->file, cond->loc.line, cond->loc.col, cond->name, win->str);
+  PlanWindow win;
+  if (plan_read_window(cond->name, plan_field(cond->fields, "window"), &win, &err)) {
+    located_error(&err, plan_field_loc(cond->fields, "window"), cond, p, msg, cap);
+    goto done;
+  }
+  if (win.kind == PLAN_WINDOW_CYCLE) {
+    if (!(tr->summary.analysis0 < tr->summary.analysis1)) {
+      snprintf(msg, cap, "%s:%d:%d: condition '%s': window = \"cycle\": expected \"cycle\" (touchdown to touchdown, for "
+               "a trial with a crop rule) or [start, end]", p->file, cond->loc.line, cond->loc.col, cond->name);
       goto done;
     }
     s.t0 = tr->summary.analysis0, s.t1 = tr->summary.analysis1;
-  } else if (win) {
-    if (win->kind != HL_PV_LIST || win->n != 2 || win->items[0].kind != HL_PV_NUM || win->items[1].kind != HL_PV_NUM ||
-        !(win->items[0].num < win->items[1].num)) {
-      snprintf(msg, cap, "%s:%d:%d: condition '%s': window must be [start, end] in s with start < end", p->file,
-               cond->loc.line, cond->loc.col, cond->name);
-      goto done;
-    }
-    s.t0 = win->items[0].num, s.t1 = win->items[1].num;
+  } else if (win.kind == PLAN_WINDOW_SPAN) {
+    s.t0 = win.t0, s.t1 = win.t1;
   }
   if (!strcmp(hj->guess, "data_informed")) s.solver.guesses = TRACK_GUESS_DATA;
   else if (!strcmp(hj->guess, "zero")) s.solver.guesses = TRACK_GUESS_ZERO;
@@ -592,9 +596,9 @@ oom:
 }
 
 /* Gravity as a fraction of Earth's, with a vertical support force counted as reduced gravity
- * (the BWSS emulation: g_eff = g - F / m). */
+ * (the BWSS emulation: g_eff = g - F / m). The condition's gravity as written: 0 g0 is 0. */
 static double effective_gravity(const HlPlan *p, const HlCondition *c) {
-  double g = c->gravity > 0 ? c->gravity : 9.80665, mass = p->nsubjects ? p->subjects[0].mass : 0;
+  double g = c->gravity, mass = p->nsubjects ? p->subjects[0].mass : 0;
   if (c->support.kind == HL_SUPPORT_VERTICAL_FORCE && mass > 0) g -= c->support.force / mass;
   return g / 9.80665;
 }

@@ -1,5 +1,5 @@
-/* diag.c: diagnostics — "file:line:col: error: message", the quoted line and a ^ underline,
- * handed to the caller's sink (library code never prints). Also the name interner. */
+/* diag.c: diagnostics — "file:line:col: error: message" (or "warning: ..."), the quoted line and
+ * a ^ underline, handed to the caller's sink (library code never prints). Also the name interner. */
 #include <stdio.h>
 #include <string.h>
 
@@ -87,6 +87,31 @@ static void render_source(Buf *b, const SrcFile *f, Span sp) {
   b->n = hl_error_quote_at(b->p, b->cap, f->text + ls, le - ls, off - ls, width);
 }
 
+/* Renders msg at sp ("file:line:col: LEVEL: msg", the quoted line and the caret) for the sink. */
+static void emit(Diag *d, LangDiagLevel level, Span sp, const char *msg) {
+  if (!d->sink) return;
+  static const char *const words[] = {"error", "warning", "note"};
+  LangDiag ld = {level, sp.file ? sp.file->path : "", 0, 0, msg, NULL};
+  diag_loc(sp, &ld.line, &ld.col);
+  char out[2048];
+  Buf b = {out, 0, sizeof out};
+  out[0] = '\0';
+  char head[700];
+  int hn;
+  /* the "too many errors" line is a note, shown as an error line without a place */
+  const char *w = level == LANG_DIAG_WARNING ? words[1] : words[0];
+  if (ld.line > 0)
+    hn = snprintf(head, sizeof head, "%s:%d:%d: %s: %s\n", ld.file, ld.line, ld.col, w, msg);
+  else if (sp.file)
+    hn = snprintf(head, sizeof head, "%s: %s: %s\n", ld.file, w, msg);
+  else
+    hn = snprintf(head, sizeof head, "%s: %s\n", w, msg);
+  put(&b, head, hn < 0 ? 0 : (size_t)hn >= sizeof head ? sizeof head - 1 : (size_t)hn);
+  if (ld.line > 0) render_source(&b, sp.file, sp);
+  ld.rendered = out;
+  d->sink(&ld, d->ud);
+}
+
 bool diag_verror(Diag *d, Span sp, const char *fmt, va_list ap) {
   if (d->stopped) return false;
   d->nerrors++;
@@ -98,26 +123,16 @@ bool diag_verror(Diag *d, Span sp, const char *fmt, va_list ap) {
     sp.file = NULL;
     d->nerrors--;
   }
-  if (!d->sink) return false;
   /* the "too many errors" line is a note: it is not counted as one more error */
-  LangDiag ld = {d->stopped ? LANG_DIAG_NOTE : LANG_DIAG_ERROR, sp.file ? sp.file->path : "", 0, 0, msg, NULL};
-  diag_loc(sp, &ld.line, &ld.col);
-  char out[2048];
-  Buf b = {out, 0, sizeof out};
-  out[0] = '\0';
-  char head[700];
-  int hn;
-  if (ld.line > 0)
-    hn = snprintf(head, sizeof head, "%s:%d:%d: error: %s\n", ld.file, ld.line, ld.col, msg);
-  else if (sp.file)
-    hn = snprintf(head, sizeof head, "%s: error: %s\n", ld.file, msg);
-  else
-    hn = snprintf(head, sizeof head, "error: %s\n", msg);
-  put(&b, head, hn < 0 ? 0 : (size_t)hn >= sizeof head ? sizeof head - 1 : (size_t)hn);
-  if (ld.line > 0) render_source(&b, sp.file, sp);
-  ld.rendered = out;
-  d->sink(&ld, d->ud);
+  emit(d, d->stopped ? LANG_DIAG_NOTE : LANG_DIAG_ERROR, sp, msg);
   return false;
+}
+
+void diag_vwarning(Diag *d, Span sp, const char *fmt, va_list ap) {
+  if (d->stopped) return;
+  char msg[512];
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  emit(d, LANG_DIAG_WARNING, sp, msg);
 }
 
 bool diag_error(Diag *d, Span sp, const char *fmt, ...) {

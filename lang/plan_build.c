@@ -41,6 +41,70 @@ bool pb_error(Pb *b, Span sp, const char *fmt, ...) {
   return false;
 }
 
+/* Reports a warning at sp (shown like an error, the build goes on). */
+static void pb_warn(Pb *b, Span sp, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void pb_warn(Pb *b, Span sp, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  diag_vwarning(b->ev->d, sp, fmt, ap);
+  va_end(ap);
+}
+
+/* ---- physical ranges ----------------------------------------------------------------------------
+ * The one table of the values a study may give a subject or a condition. Outside (lo, hi) (lo
+ * itself allowed when lo_closed) the value is impossible or beyond what the method is built for:
+ * an error. Outside [warn_lo, warn_hi] it is implausible for a human participant (a unit slip,
+ * 1e-30 kg): a warning, the study still runs. Bounds in SI. */
+typedef struct {
+  int kind;              /* HL_BLOCK_SUBJECT, HL_BLOCK_CONDITION */
+  const char *field;     /* as the message names it */
+  const char *unit;      /* display unit of the message */
+  double unit_si;        /* SI value of one display unit */
+  double lo;             /* error below (at, unless lo_closed) */
+  int lo_closed;
+  double warn_lo, warn_hi;
+  double hi;             /* error above */
+  const char *why;       /* what the warning range is */
+} PbRange;
+
+#define G0 9.80665
+static const PbRange pb_ranges[] = {
+    {HL_BLOCK_SUBJECT, "mass", "kg", 1, 0, 0, 20, 300, INFINITY, "an adult or adolescent participant"},
+    {HL_BLOCK_SUBJECT, "height", "m", 1, 0, 0, 0.5, 2.5, INFINITY, "a human participant"},
+    {HL_BLOCK_SUBJECT, "specific_tension", "N/cm^2", 1e4, 0, 0, 10e4, 100e4, INFINITY, "the published values for human muscle"},
+    /* 0 g0 is microgravity, solved as written (g = 0); the method is validated up to 1 g */
+    {HL_BLOCK_CONDITION, "gravity", "g0", G0, 0, 1, 0, 1.5 * G0, 3 * G0, "hypogravity to moderate hypergravity"},
+};
+#undef G0
+
+/* Checks value x of field (kind, field) of block name against its row of pb_ranges, at sp. */
+static void pb_check_range(Pb *b, int kind, const char *block, const char *field, double x, Span sp) {
+  if (isnan(x)) return;
+  const PbRange *g = NULL;
+  for (size_t i = 0; i < sizeof pb_ranges / sizeof pb_ranges[0]; i++)
+    if (pb_ranges[i].kind == kind && !strcmp(pb_ranges[i].field, field)) g = &pb_ranges[i];
+  if (!g) return;
+  const char *kw = kind == HL_BLOCK_SUBJECT ? "subject" : "condition";
+  char v[48], lo[48], hi[48];
+  lang_fmt_num(x / g->unit_si, v, sizeof v);
+  if (x < g->lo || (x == g->lo && !g->lo_closed)) {
+    if (g->lo == 0) pb_error(b, sp, "%s '%s': '%s' %s", kw, block, field, g->lo_closed ? "cannot be negative" : "must be positive");
+    return;
+  }
+  if (x > g->hi) {
+    lang_fmt_num(g->hi / g->unit_si, hi, sizeof hi);
+    pb_error(b, sp, "%s '%s': '%s' = %s %s is beyond what hypoload solves (at most %s %s)", kw, block, field, v, g->unit,
+             hi, g->unit);
+    return;
+  }
+  if (x < g->warn_lo || x > g->warn_hi) {
+    lang_fmt_num(g->warn_lo / g->unit_si, lo, sizeof lo);
+    lang_fmt_num(g->warn_hi / g->unit_si, hi, sizeof hi);
+    pb_warn(b, sp, "%s '%s': '%s' = %s %s is implausible (expected %s to %s %s, %s); check the value and its unit", kw,
+            block, field, v, g->unit, lo, hi, g->unit, g->why);
+  }
+}
+
 /* ---- typed field access --------------------------------------------------------------------- */
 Value *pb_field(Rec *r, Ev *ev, const char *key, Span *sp) {
   Name *k = intern(ev->in, key, strlen(key));
@@ -252,17 +316,20 @@ static void build_subject(Pb *b, Rec *r, size_t *cap, size_t *mcap) {
   s.loc = diag_hlloc(r->decl);
   s.model = -1;
   s.fields = fields_of(b, r, false);
-  if (get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass) && !isnan(s.mass) && s.mass <= 0) pb_error(b, r->decl, "subject '%s': 'mass' must be positive", r->name);
   Span sp;
-  if (get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height) && !isnan(s.height) && s.height <= 0 && pb_field(r, b->ev, "height", &sp))
-    pb_error(b, sp, "subject '%s': 'height' must be positive", r->name);
+  if (get_dim(b, r, "mass", dim_make(0, 1, 0), true, &s.mass) && pb_field(r, b->ev, "mass", &sp))
+    pb_check_range(b, HL_BLOCK_SUBJECT, r->name, "mass", s.mass, sp);
+  if (get_dim(b, r, "height", dim_make(1, 0, 0), false, &s.height) && pb_field(r, b->ev, "height", &sp))
+    pb_check_range(b, HL_BLOCK_SUBJECT, r->name, "height", s.height, sp);
   Value *mv = pb_field(r, b->ev, "model", &sp);
   if (mv) s.model = model_from_value(b, mv, sp, r->name, mcap);
   s.specific_tension = NAN;
   Value *st = pb_field(r, b->ev, "muscle_strength", &sp);
   if (st) {
     if (st->kind == V_REC && st->u.r->tag && !strcmp(st->u.r->tag, "by_volume")) {
-      s.specific_tension = pb_field(st->u.r, b->ev, "specific_tension", NULL)->num;
+      Span tsp;
+      s.specific_tension = pb_field(st->u.r, b->ev, "specific_tension", &tsp)->num;
+      pb_check_range(b, HL_BLOCK_SUBJECT, r->name, "specific_tension", s.specific_tension, tsp);
       /* Handsfield et al. 2014's total volume is a regression on height and mass (F section 7) */
       if (isnan(s.height)) pb_error(b, sp, "subject '%s': muscle_strength = by_volume(...) needs the subject's 'height' (the muscle volumes are a regression on height and mass)", r->name);
     } else {
@@ -281,19 +348,42 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
   c.name = r->name;
   c.loc = diag_hlloc(r->decl);
   c.fields = fields_of(b, r, false);
-  if (get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity) && !isnan(c.gravity) && c.gravity < 0) pb_error(b, r->decl, "condition '%s': 'gravity' cannot be negative", r->name);
   Span sp;
+  if (get_dim(b, r, "gravity", dim_make(1, 0, -2), true, &c.gravity) && pb_field(r, b->ev, "gravity", &sp))
+    pb_check_range(b, HL_BLOCK_CONDITION, r->name, "gravity", c.gravity, sp);
   Value *sv = pb_field(r, b->ev, "support", &sp);
   if (sv) {
     if (sv->kind == V_REC && sv->u.r->tag && !strcmp(sv->u.r->tag, "vertical_force")) {
       c.support.kind = HL_SUPPORT_VERTICAL_FORCE;
       c.support.body = pb_field(sv->u.r, b->ev, "on", NULL)->u.str.s;
-      c.support.force = pb_field(sv->u.r, b->ev, "size", NULL)->num;
+      Span fsp;
+      c.support.force = pb_field(sv->u.r, b->ev, "size", &fsp)->num;
+      /* a support beyond the weight would leave a negative effective gravity (g - F/m) */
+      for (size_t i = 0; i < p->nsubjects && !isnan(c.gravity); i++) {
+        const HlSubject *su = &p->subjects[i];
+        if (!(su->mass > 0) || !(c.support.force > su->mass * c.gravity)) continue;
+        char f[48], w[48];
+        lang_fmt_num(c.support.force, f, sizeof f);
+        lang_fmt_num(su->mass * c.gravity, w, sizeof w);
+        pb_error(b, fsp, "condition '%s': the support (%s N) exceeds the weight of subject '%s' at this gravity (%s N): "
+                 "the effective gravity would be negative", r->name, f, su->name, w);
+        break;
+      }
     } else {
       char x[96];
       pb_error(b, sp, "'support' must be vertical_force(on = ..., size = ...), found %s", v_describe(*sv, x, sizeof x));
     }
   }
+  /* the run settings, by the executor's own rules */
+  HlError e;
+  PlanWindow win;
+  int samples;
+  if (plan_read_window(r->name, plan_field(c.fields, "window"), &win, &e) && pb_field(r, b->ev, "window", &sp))
+    pb_error(b, sp, "%s", e.msg);
+  Value *surr = pb_field(r, b->ev, "surrogate", NULL);
+  Span ssp = r->decl;
+  if (surr && surr->kind == V_REC) pb_field(surr->u.r, b->ev, "samples", &ssp);
+  if (plan_read_samples(r->name, plan_field_path(c.fields, "surrogate.samples"), &samples, &e)) pb_error(b, ssp, "%s", e.msg);
   HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
   if (slot) *slot = c;
 }
@@ -360,7 +450,11 @@ static void build_problem(Pb *b, Rec *r, size_t *cap) {
   pr.name = r->name;
   pr.loc = diag_hlloc(r->decl);
   pr.fields = fields_of(b, r, true);
-  get_int(b, r, "mesh", true, 1, 1000000, 0, &pr.mesh);
+  HlError e;
+  Span sp;
+  if (get_int(b, r, "mesh", true, 1, 1000000, 0, &pr.mesh) && pr.mesh > 0 && plan_check_mesh(r->name, pr.mesh, &e) &&
+      pb_field(r, b->ev, "mesh", &sp))
+    pb_error(b, sp, "%s", e.msg);
   get_int(b, r, "degree", false, 1, 9, 3, &pr.degree);
   get_str(b, r, "scheme", false, &pr.scheme);
   if (!pr.scheme) pr.scheme = "radau";
@@ -386,7 +480,6 @@ static void build_problem(Pb *b, Rec *r, size_t *cap) {
     pb_field(r, b->ev, "guesses", &sp);
     pb_error(b, sp, "'guesses' cannot be empty");
   }
-  Span sp;
   Value *cost = pb_field(r, b->ev, "cost", &sp);
   size_t ccap = 0, kcap = 0;
   if (!cost) pb_missing(b, r, "cost", "a record of cost terms: cost.effort = ...");

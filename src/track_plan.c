@@ -254,7 +254,7 @@ static int apply(Ctx *c, const Field *f, const HlPVal *v, const HlLoc *loc, cons
     }
     return 0;
   case A_GRAVITY:
-    if (!(x[0] > 0)) return fail(c, loc, "'gravity' must be positive");
+    if (!(x[0] >= 0)) return fail(c, loc, "'gravity' cannot be negative"); /* 0: microgravity, solved as written */
     s->gravity = x[0];
     return 0;
   case A_K_TENDON:
@@ -393,6 +393,13 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, H
   }
   const HlProblem *P = &p->problems[problem];
   Ctx c = {s, p, P, err, NULL};
+  if (P->mesh > 0 && plan_check_mesh(P->name, P->mesh, err)) { /* the rule `check` applies too */
+    const HlLoc *at = plan_field_loc(P->fields, "mesh");
+    HlLoc l = at ? *at : P->loc;
+    if (!l.file || !l.file[0]) l.file = p->file;
+    hl_error_locate(err, l);
+    return HL_ERR_INPUT;
+  }
   if (P->mesh > 0) s->solver.N = P->mesh;
   if (P->degree > 0) s->solver.degree = P->degree;
   if (P->scheme && strcmp(P->scheme, "radau") != 0) return fail(&c, &P->loc, "scheme '%s' is not supported (radau only)", P->scheme);
@@ -412,7 +419,7 @@ int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, H
   s->problem = P->ncosts || P->nconstraints ? P : NULL;
   if (cond >= 0 && (size_t)cond < p->nconditions) {
     const HlCondition *C = &p->conditions[cond];
-    if (C->gravity > 0) s->gravity = C->gravity;
+    if (!isnan(C->gravity)) s->gravity = C->gravity; /* as written: 0 g0 is solved at g = 0 */
     if (C->support.kind == HL_SUPPORT_VERTICAL_FORCE && C->support.body && s->model && s->support_body >= 0) {
       int b = osim_find_body(s->model, C->support.body);
       if (b < 0) {

@@ -326,6 +326,26 @@ const char *plan_fields_unknown(const HlPVal *rec, const PlanField *fields, size
  * "a quantity in m^2 s^-1". */
 const char *plan_dim_name(HlDim d, char *buf, size_t n);
 
+/* ---- run settings checked twice (plan_settings.c) ----
+ * `check` (the plan builder) and the tracking executor apply these same rules, so a study that
+ * checks cleanly does not fail on them at run time. Each returns 0 or HL_ERR_INPUT with an
+ * unlocated message naming the block; the caller places it at the field. */
+/* The least mesh: the results are sampled at the start of each of the N intervals and the
+ * analyses (peaks, impulses, series.sto) need two samples. */
+#define PLAN_MESH_MIN 2
+int plan_check_mesh(const char *problem, int mesh, HlError *err);
+typedef enum { PLAN_WINDOW_TRIAL, PLAN_WINDOW_CYCLE, PLAN_WINDOW_SPAN } PlanWindowKind;
+typedef struct {
+  PlanWindowKind kind; /* TRIAL: no `window` (the trial's own); CYCLE: "cycle"; SPAN: [t0, t1] */
+  double t0, t1;       /* SPAN, s */
+} PlanWindow;
+/* A condition's `window` field (win may be NULL): "cycle" or [start, end] in s with start < end. */
+int plan_read_window(const char *condition, const HlPVal *win, PlanWindow *out, HlError *err);
+/* A condition's `surrogate.samples` (ns may be NULL: *out = 0, the default): 10 to 1e6 poses. */
+#define PLAN_SAMPLES_MIN 10
+#define PLAN_SAMPLES_MAX 1000000
+int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError *err);
+
 /* Render the plan as JSON (stable key order, strings escaped) or as readable text. The result
  * is NUL-terminated, allocated with hl_malloc (free with hl_free); NULL when out of memory. */
 char *plan_json(const HlPlan *p, size_t *len);

@@ -401,6 +401,10 @@ static void test_from_plan(void **state) {
   assert_true(fabs(s.solver.tol - 1e-6) < 1e-18);
   assert_int_equal(s.solver.max_iter, 300);
   assert_true(fabs(s.gravity - 9.81 * 0.17) < 1e-12);
+  /* microgravity is solved as written: 0 stays 0 (it once fell back to the default 9.81) */
+  C.gravity = 0;
+  assert_int_equal(track_spec_from_plan(&s, &p, 0, 0, &err), 0);
+  assert_true(s.gravity == 0);
   P.scheme = "trapezoid";
   assert_true(track_spec_from_plan(&s, &p, 0, 0, &err) < 0);
   assert_non_null(strstr(err.msg, "trapezoid"));
