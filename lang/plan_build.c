@@ -88,7 +88,9 @@ static void pb_check_range(Pb *b, int kind, const char *block, const char *field
   char v[48], lo[48], hi[48];
   lang_fmt_num(x / g->unit_si, v, sizeof v);
   if (x < g->lo || (x == g->lo && !g->lo_closed)) {
+    lang_fmt_num(g->lo / g->unit_si, lo, sizeof lo);
     if (g->lo == 0) pb_error(b, sp, "%s '%s': '%s' %s", kw, block, field, g->lo_closed ? "cannot be negative" : "must be positive");
+    else pb_error(b, sp, "%s '%s': '%s' = %s %s is below what hypoload solves (at least %s %s)", kw, block, field, v, g->unit, lo, g->unit);
     return;
   }
   if (x > g->hi) {
