@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_stdlib.h"
 #include "hypoload/adapt.h"
 #include "hypoload/adapt_study.h"
 #include "hypoload/arena.h"
@@ -350,6 +351,8 @@ static int study_params(const char *path, const char *name, Arena *a, AdaptParam
                         LangStudy **out, FILE *err) {
   LangOptions opt;
   memset(&opt, 0, sizeof opt);
+  char stdlib_buf[CLI_STDLIB_PATH_MAX];
+  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
   opt.sink = diag_to_stderr;
   LangStatus ls = lang_load_file(path, &opt, out);
   if (ls != LANG_OK) {

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_stdlib.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
 #include "run.h"
@@ -93,6 +94,8 @@ static int run(int argc, char **argv, int json_cmd) {
   SinkState st = {0};
   LangOptions opt;
   memset(&opt, 0, sizeof opt);
+  char stdlib_buf[CLI_STDLIB_PATH_MAX];
+  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
   opt.sink = to_stderr;
   opt.sink_ud = &st;
   opt.flags = strict ? LANG_STRICT : 0;

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "cli_stdlib.h"
 #include "hypoload/arena.h"
 #include "hypoload/report.h"
 #include "hypoload/lang.h"
@@ -64,6 +65,8 @@ int cli_report(int argc, char **argv) {
     /* the study is loaded to check it and to find its output folder's default name */
     LangOptions lo;
     memset(&lo, 0, sizeof lo);
+    char stdlib_buf[CLI_STDLIB_PATH_MAX];
+    lo.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
     lo.sink = to_stderr;
     LangStudy *ls = NULL;
     LangStatus lst = lang_load_file(study, &lo, &ls);

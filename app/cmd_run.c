@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "cli_stdlib.h"
 #include "hypoload/arena.h"
 #include "hypoload/error.h"
 #include "hypoload/lang.h"
@@ -121,6 +122,8 @@ int cli_run(int argc, char **argv) {
   int errors = 0;
   LangOptions opt;
   memset(&opt, 0, sizeof opt);
+  char stdlib_buf[CLI_STDLIB_PATH_MAX];
+  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
   opt.flags = LANG_STRICT;
   opt.sink = to_stderr;
   opt.sink_ud = &errors;

@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "cli.h"
+#include "cli_stdlib.h"
 #include "hypoload/lang.h"
 #include "hypoload/synth.h"
 
@@ -148,6 +149,8 @@ int cli_synth(int argc, char **argv) {
   int errors = 0;
   LangOptions opt;
   memset(&opt, 0, sizeof opt);
+  char stdlib_buf[CLI_STDLIB_PATH_MAX];
+  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
   opt.sink = to_stderr;
   opt.sink_ud = &errors;
   LangStudy *ls = NULL;

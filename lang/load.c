@@ -63,7 +63,8 @@ static void dir_of(const char *path, char *buf, size_t n) {
   else snprintf(buf, n, "%.*s", (int)(slash - path), path);
 }
 
-/* Find the stdlib directory: option, $HYPOLOAD_STDLIB, nearest stdlib/ above dir, ./stdlib. */
+/* Find the stdlib directory: option, $HYPOLOAD_STDLIB, nearest stdlib/ above dir, the caller's
+ * fallback, ./stdlib. */
 static const char *find_stdlib(Arena *a, const LangOptions *opt, const char *dir) {
   if (opt && opt->stdlib_dir) return opt->stdlib_dir;
   const char *env = getenv("HYPOLOAD_STDLIB");
@@ -82,6 +83,10 @@ static const char *find_stdlib(Arena *a, const LangOptions *opt, const char *dir
     }
     if (strlen(rel) + 4 >= sizeof rel) break;
     strcat(rel, "../");
+  }
+  if (opt && opt->stdlib_fallback && is_dir(opt->stdlib_fallback)) {
+    if (have_cwd && realpath(opt->stdlib_fallback, here) && !strcmp(here, cwd_std)) return "stdlib";
+    return arena_strdup(a, opt->stdlib_fallback);
   }
   return "stdlib";
 }

@@ -34,7 +34,10 @@ enum {
 typedef struct {
   unsigned flags;          /* LANG_STRICT | LANG_NO_IMPORTS */
   const char *stdlib_dir;  /* NULL: $HYPOLOAD_STDLIB, else the nearest stdlib/ above the file,
-                              else ./stdlib */
+                              else stdlib_fallback, else ./stdlib */
+  const char *stdlib_fallback; /* the caller's own candidate (the app passes the stdlib installed
+                                  beside its executable or at its prefix); used when it is a
+                                  directory; NULL: none */
   LangDiagSink sink;       /* NULL: diagnostics are counted but dropped */
   void *sink_ud;
   int max_errors;          /* 0: 20; after that one "too many errors" note and stop */
