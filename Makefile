@@ -3,7 +3,8 @@
 #   make deps    install the Debian packages listed in deps.txt (nothing if present)
 #   make         build build/rel/hypoload (B=DIR puts every output under DIR instead)
 #   make run     set up and run the main job on the bundled default study
-#   make test    set up, build with ASan+UBSan and run every test
+#   make test    set up, build with ASan+UBSan and run every test (tests/run.sh; docs/TESTING.md)
+#   make install put the binary, stdlib, editor files and man page under PREFIX (mk/install.mk)
 #   make bench-* benchmarks (see docs/PERFORMANCE.md)
 #
 # Every lang/*.c, src/*.c and app/*.c is part of the program; app/main.c holds main().

@@ -80,10 +80,14 @@ for args in "--column q" "--force $T/hop.sto" "--force $T/hop.sto --column vas -
 done
 
 # a real OpenSim curve: CMC quadriceps forces of the gait10dof18musc walk (one trial)
-O=../shared/oracle/01_gait10dof18musc_walk/reference/CMC/walk_subject_Actuation_force.sto
+# (the oracle data beside the project; without them this case is skipped and the suite says so)
+skipped=0
+O=${HYPOLOAD_ORACLE:-../shared/oracle}/01_gait10dof18musc_walk/reference/CMC/walk_subject_Actuation_force.sto
 if [ -r "$O" ]; then
   out=$("$HYPOLOAD" adapt --force "$O" --column rect_fem_r,vasti_r --fmax 1169,5000 --from 0.5 --to 1.6 2>&1); rc=$?
   [ $rc -eq 0 ] && echo "$out" | grep -q '^repetitions ' && ok "OpenSim CMC walking curve" || bad "CMC curve: $rc $out"
+else
+  echo "SKIP: OpenSim CMC walking curve ($O is absent)"; skipped=1
 fi
 
 # stdlib files carry the same numbers as the C defaults
@@ -100,4 +104,5 @@ echo "$out" | grep -q 'after  2 sessions: .*fact 3.4600 %); .*(fact 5.0 cm^2)' &
 echo "$out" | grep -q 'after 24 sessions: .*fact 9.6000 %); .*(fact 13.9 cm^2)' &&
 echo "$out" | grep -q 'tau = 316.3[0-9]* s, delta = 33.5799, c_max = 2, F0 = 0.2, target = +3.37 %' &&
   ok "C defaults print the stdlib numbers" || bad "C defaults: $out"
+[ $fail -eq 0 ] && [ $skipped -eq 1 ] && exit 77
 exit $fail

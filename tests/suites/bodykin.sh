@@ -5,7 +5,9 @@
 # model's lengths; plus error cases.
 set -u
 fail=0
-C=../shared/oracle/07_double_pendulum_point_kinematics
+O=${HYPOLOAD_ORACLE:-../shared/oracle}
+[ -d "$O" ] || { echo "SKIP: the OpenSim oracle data are absent ($O; HYPOLOAD_ORACLE sets the place)"; exit 77; }
+C=$O/07_double_pendulum_point_kinematics
 t=${TMPDIR:-/tmp}/hl_bodykin_$$
 mkdir -p "$t"
 "$HYPOLOAD" bodykin $C/model/double_pendulum.osim --coordinates $C/input/double_pendulum_run.sto \

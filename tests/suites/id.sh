@@ -3,7 +3,8 @@
 # and 01), and its errors on bad input.
 set -u
 fail=0
-O=../shared/oracle
+O=${HYPOLOAD_ORACLE:-../shared/oracle}
+[ -d "$O" ] || { echo "SKIP: the OpenSim oracle data are absent ($O; HYPOLOAD_ORACLE sets the place)"; exit 77; }
 t=${TMPDIR:-/tmp}/hl_id_$$
 mkdir -p "$t"
 cmp_ref() { # description ours ref tol

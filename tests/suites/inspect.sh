@@ -2,7 +2,8 @@
 # inspect.sh: `hypoload inspect MODEL.osim` on the oracle models and on bad input.
 set -u
 fail=0
-O=../shared/oracle
+O=${HYPOLOAD_ORACLE:-../shared/oracle}
+[ -d "$O" ] || { echo "SKIP: the OpenSim oracle data are absent ($O; HYPOLOAD_ORACLE sets the place)"; exit 77; }
 t=${TMPDIR:-/tmp}/hl_inspect_$$
 mkdir -p "$t"
 expect() { # description pattern command...

@@ -31,13 +31,21 @@ else echo "FAIL: no note about the missing inverse dynamics (exit $rc)"; cat "$t
 # Rajagopal-style muscle names: the bundled model has them (no warning); a copy of the study on
 # gait10dof18musc (hamstrings_r, vasti_r, ...) is warned at the subject's line, before any solve
 if grep -q "Handsfield" "$tmp/err"; then echo "FAIL: check warns about the bundled model's muscle names"; cat "$tmp/err"; exit 1; fi
-sed "s|model  = bundled(\"hopper2d\")|model = osim(\"$PWD/../shared/oracle/01_gait10dof18musc_walk/model/subject01.osim\")|" \
+# (that model is OpenSim oracle data beside the project; without them this case is skipped)
+skipped=0
+O=${HYPOLOAD_ORACLE:-../shared/oracle}
+case $O in /*) ;; *) O=$PWD/$O ;; esac
+if [ -d "$O" ]; then
+sed "s|model  = bundled(\"hopper2d\")|model = osim(\"$O/01_gait10dof18musc_walk/model/subject01.osim\")|" \
   "$study" >"$tmp/g10.study"
 HYPOLOAD_STDLIB="$PWD/stdlib" "$HYPOLOAD" check "$tmp/g10.study" >/dev/null 2>"$tmp/g10.err"
 rc=$?
 if [ $rc -eq 0 ] && grep -q "^$tmp/g10.study:23:21: warning: subject 'P01': muscle_strength = by_volume(...): 16 of the 18 muscles .* (hamstrings_r, bifemsh_r, glut_max_r, iliopsoas_r, ...); a job that tracks one of them fails" "$tmp/g10.err"; then
   echo "ok: by_volume on a model without Handsfield names: a warning at the muscle_strength line"
 else echo "FAIL: no warning about muscles without a volume fraction (exit $rc)"; cat "$tmp/g10.err"; exit 1; fi
+else
+  echo "SKIP: by_volume on a model without Handsfield names ($O is absent)"; skipped=1
+fi
 "$HYPOLOAD" plan "$study" --json >"$tmp/plan.json" 2>"$tmp/err" || { echo "FAIL: plan --json"; cat "$tmp/err"; exit 1; }
 python3 - "$tmp/plan.json" <<'PY'
 import json, sys
@@ -105,3 +113,6 @@ check([i["kind"] for i in r[0]["items"]] == ["table", "table", "table", "figure"
 check(len(p["jobs"]) == 2 * len(t), "jobs: 1 subject x %d trials x 2 guesses" % len(t))
 sys.exit(1 if bad else 0)
 PY
+rc=$?
+[ $rc -eq 0 ] && [ $skipped -eq 1 ] && exit 77
+exit $rc

@@ -5,7 +5,9 @@
 # optimum); file layout; physiological mode runs; bad arguments.
 set -u
 fail=0
-C=../shared/oracle/05_arm26_elbow_flex
+O=${HYPOLOAD_ORACLE:-../shared/oracle}
+[ -d "$O" ] || { echo "SKIP: the OpenSim oracle data are absent ($O; HYPOLOAD_ORACLE sets the place)"; exit 77; }
+C=$O/05_arm26_elbow_flex
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 "$HYPOLOAD" so $C/model/arm26.osim --coordinates $C/reference/IK/arm26_InverseKinematics.mot --filter 6 \

@@ -12,14 +12,15 @@ set -u
 case "$HYPOLOAD" in /*) ;; *) HYPOLOAD="$PWD/$HYPOLOAD" ;; esac
 export HYPOLOAD_STDLIB="$PWD/stdlib"
 study=tests/validation/walking_tracking.study
-oracle=../shared/oracle/01_gait10dof18musc_walk
+O=${HYPOLOAD_ORACLE:-../shared/oracle}
+oracle=$O/01_gait10dof18musc_walk
 fails=0
 ok() { echo "ok: $1"; }
 fail() { echo "FAIL: $1"; fails=$((fails + 1)); }
 check() { if eval "$1"; then ok "$2"; else fail "$2"; fi; }
 if [ ! -d "$oracle" ]; then
-  echo "skip: $oracle is absent (the oracle lives beside the project in ../shared)"
-  exit 0
+  echo "SKIP: $oracle is absent (the OpenSim oracle lives beside the project in ../shared; HYPOLOAD_ORACLE sets the place)"
+  exit 77
 fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

@@ -13,10 +13,11 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/data.h"
 
-#define CASE05 "../shared/oracle/05_arm26_elbow_flex"
+#define CASE05 "05_arm26_elbow_flex"
 
 /* model/arm26.osim (Version 20302): bodies, joints, gravity */
 static const double G[3] = {0, -9.8066, 0};
@@ -147,8 +148,8 @@ static void test_arm26_unfiltered_id_from_quintic_spline(void **state) {
   (void)state;
   DataTable *ik, *id;
   HlError err;
-  assert_int_equal(data_table_read(CASE05 "/reference/IK/arm26_InverseKinematics.mot", NULL, &ik, &err), 0);
-  assert_int_equal(data_table_read(CASE05 "/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", NULL, &id, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE05 "/reference/IK/arm26_InverseKinematics.mot"), NULL, &ik, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE05 "/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto"), NULL, &id, &err), 0);
   DataPipeline p;
   data_pipeline_named("opensim", &p);
   p.cutoff = 0; /* the ID tool without a filter: quintic interpolating GCV spline only */
@@ -166,8 +167,8 @@ static void test_arm26_filtered_id_from_opensim_pipeline(void **state) {
   (void)state;
   DataTable *ik, *id;
   HlError err;
-  assert_int_equal(data_table_read(CASE05 "/reference/IK/arm26_InverseKinematics.mot", NULL, &ik, &err), 0);
-  assert_int_equal(data_table_read(CASE05 "/reference/ID/FilteredResults/arm26_InverseDynamics.sto", NULL, &id, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE05 "/reference/IK/arm26_InverseKinematics.mot"), NULL, &ik, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE05 "/reference/ID/FilteredResults/arm26_InverseDynamics.sto"), NULL, &id, &err), 0);
   DataPipeline p;
   data_pipeline_named("opensim", &p); /* 6 Hz, as in setup/arm26_Setup_InverseDynamics.xml */
   DataReference *r;

@@ -12,11 +12,12 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/data.h"
 
-#define CASE01 "../shared/oracle/01_gait10dof18musc_walk"
-#define CASE05 "../shared/oracle/05_arm26_elbow_flex"
+#define CASE01 "01_gait10dof18musc_walk"
+#define CASE05 "05_arm26_elbow_flex"
 
 /* half-sine contacts of 0.3 s every 0.5 s, peak 200 N, at 1000 Hz, plus uniform noise of
  * +-3 N (the force rises only 2.1 N per sample at the threshold, so noise makes it cross
@@ -204,9 +205,9 @@ static DataTrial *load_case01(const char *pipeline, int crop) {
   DataTrialSpec s;
   data_trial_spec_defaults(&s);
   assert_int_equal(data_pipeline_named(pipeline, &s.pipeline), 0);
-  s.kinematics = CASE01 "/reference/IK/subject01_walk_IK.mot";
-  s.grf = CASE01 "/input/subject01_walk_grf.mot";
-  s.moments = CASE01 "/reference/ID/subject01_walk_ID.sto";
+  s.kinematics = oracle_file(CASE01 "/reference/IK/subject01_walk_IK.mot");
+  s.grf = oracle_file(CASE01 "/input/subject01_walk_grf.mot");
+  s.moments = oracle_file(CASE01 "/reference/ID/subject01_walk_ID.sto");
   s.body_mass = 72.6; /* any positive mass; the test checks ratios */
   if (!crop) s.crop.kind = DATA_CROP_NONE;
   DataTrial *T;
@@ -220,7 +221,7 @@ static void test_case01_unfiltered_reference_interpolates_samples(void **state) 
   DataTrial *T = load_case01("none", 0);
   DataTable *ik;
   HlError err;
-  assert_int_equal(data_table_read(CASE01 "/reference/IK/subject01_walk_IK.mot", NULL, &ik, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE01 "/reference/IK/subject01_walk_IK.mot"), NULL, &ik, &err), 0);
   double emax = 0;
   for (size_t c = 0; c < ik->ncols; c++) {
     long rc = data_reference_find(T->angles, ik->names[c]);
@@ -315,7 +316,7 @@ static void test_case01_events_match_the_grf_record(void **state) {
   DataTrial *T = load_case01("cowburn2024", 1);
   DataTable *g;
   HlError err;
-  assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE01 "/input/subject01_walk_grf.mot"), NULL, &g, &err), 0);
   double raw[16];
   size_t nr = raw_touchdowns(g, "ground_force_vy", raw);
   assert_int_equal(nr, T->events.ntd);
@@ -380,14 +381,14 @@ static void check_opensim_grid(const char *ik_path, const char *id_path) {
 /* OpenSim's padded, resampled grid is visible in its ID output times: reproduce it exactly. */
 static void test_opensim_path_reproduces_id_time_grid(void **state) {
   (void)state;
-  check_opensim_grid(CASE01 "/reference/IK/subject01_walk_IK.mot", CASE01 "/reference/ID/subject01_walk_ID.sto");
-  check_opensim_grid(CASE05 "/reference/IK/arm26_InverseKinematics.mot",
-                     CASE05 "/reference/ID/FilteredResults/arm26_InverseDynamics.sto");
+  check_opensim_grid(oracle_file(CASE01 "/reference/IK/subject01_walk_IK.mot"), oracle_file(CASE01 "/reference/ID/subject01_walk_ID.sto"));
+  check_opensim_grid(oracle_file(CASE05 "/reference/IK/arm26_InverseKinematics.mot"),
+                     oracle_file(CASE05 "/reference/ID/FilteredResults/arm26_InverseDynamics.sto"));
   /* GRF in the OpenSim path: cubic natural interpolation, no filter, forces in N */
   DataTrial *T = load_case01("opensim", 0);
   DataTable *g;
   HlError err;
-  assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE01 "/input/subject01_walk_grf.mot"), NULL, &g, &err), 0);
   double e = 0;
   for (size_t c = 0; c < g->ncols; c++)
     for (size_t i = 0; i < g->nrows; i++) {
@@ -463,7 +464,7 @@ static void test_allocation_failures_in_pipelines(void **state) {
     DataTrialSpec s;
     data_trial_spec_defaults(&s);
     data_pipeline_named(names[pi], &s.pipeline);
-    s.kinematics = CASE05 "/reference/IK/arm26_InverseKinematics.mot";
+    s.kinematics = oracle_file(CASE05 "/reference/IK/arm26_InverseKinematics.mot");
     s.grf = grf;
     s.name = "alloc";
     s.body_mass = 72.6;
@@ -490,19 +491,19 @@ static void test_vertical_force_column_per_foot(void **state) {
   (void)state;
   DataTable *g;
   HlError err;
-  assert_int_equal(data_table_read(CASE01 "/input/subject01_walk_grf.mot", NULL, &g, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE01 "/input/subject01_walk_grf.mot"), NULL, &g, &err), 0);
   assert_string_equal(g->names[data_find_vertical_force(g, NULL)], "ground_force_vy");
   assert_string_equal(g->names[data_find_vertical_force(g, "left")], "1_ground_force_vy");
   data_table_free(g);
-  assert_int_equal(data_table_read("../shared/oracle/03_joint_reaction_gait2392/input/subject01_walk1_grf.mot", NULL, &g, &err), 0);
+  assert_int_equal(data_table_read(oracle_file("03_joint_reaction_gait2392/input/subject01_walk1_grf.mot"), NULL, &g, &err), 0);
   assert_string_equal(g->names[data_find_vertical_force(g, "right")], "right_foot_force_vy");
   assert_string_equal(g->names[data_find_vertical_force(g, "left")], "left_foot_force_vy");
   data_table_free(g);
   /* a left-foot crop of case 01 starts at a left heel-strike */
   DataTrialSpec s;
   data_trial_spec_defaults(&s);
-  s.kinematics = CASE01 "/reference/IK/subject01_walk_IK.mot";
-  s.grf = CASE01 "/input/subject01_walk_grf.mot";
+  s.kinematics = oracle_file(CASE01 "/reference/IK/subject01_walk_IK.mot");
+  s.grf = oracle_file(CASE01 "/input/subject01_walk_grf.mot");
   s.body_mass = 72.6;
   s.foot = "left";
   s.crop.after = 0.0; /* the second left strike is 0.04 s before the end of the recording */

@@ -14,10 +14,11 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/data.h"
 
-#define ORACLE "../shared/oracle"
+#define ORACLE ""
 
 static DataTable *parse(const char *name, const char *text, HlError *err) {
   DataTable *t = NULL;
@@ -54,7 +55,7 @@ static int visit(const char *path, const struct stat *sb, int type, struct FTW *
 
 static void test_every_oracle_table_reads(void **state) {
   (void)state;
-  assert_int_equal(nftw(ORACLE, visit, 16, FTW_PHYS), 0);
+  assert_int_equal(nftw(oracle_file(ORACLE), visit, 16, FTW_PHYS), 0);
   print_message("read %zu oracle tables\n", oracle_files);
   assert_true(oracle_files >= 28);
 }
@@ -63,7 +64,7 @@ static void test_case01_ik_and_grf_contents(void **state) {
   (void)state;
   DataTable *t;
   HlError err;
-  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot", NULL, &t, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(ORACLE "/01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot"), NULL, &t, &err), 0);
   assert_int_equal(t->nrows, 151);
   assert_int_equal(t->ncols, 10);
   assert_int_equal(t->header, DATA_HDR_STORAGE);
@@ -79,7 +80,7 @@ static void test_case01_ik_and_grf_contents(void **state) {
   assert_true(fabs(t->time[1] - 0.01666667) < 1e-17);
   data_table_free(t);
   /* GRF: header lines end in tabs; inDegrees=yes does not touch forces */
-  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk_grf.mot", NULL, &t, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk_grf.mot"), NULL, &t, &err), 0);
   assert_int_equal(t->nrows, 1501);
   assert_int_equal(t->ncols, 18);
   c = data_table_find(t, "ground_force_vy");
@@ -89,13 +90,13 @@ static void test_case01_ik_and_grf_contents(void **state) {
   assert_string_equal(t->units[data_table_find(t, "1_ground_force_px")], "m");
   data_table_free(t);
   /* SIMM dialect, space-padded labels */
-  assert_int_equal(data_table_read(ORACLE "/03_joint_reaction_gait2392/input/subject01_walk1_grf.mot", NULL, &t, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(ORACLE "/03_joint_reaction_gait2392/input/subject01_walk1_grf.mot"), NULL, &t, &err), 0);
   assert_int_equal(t->header, DATA_HDR_SIMM);
   assert_int_equal(t->nrows, 9009);
   assert_true(data_table_find(t, "right_foot_force_vy") == 1);
   data_table_free(t);
   /* .trc in mm, converted to m */
-  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc", NULL, &t, &err), 0);
+  assert_int_equal(data_table_read(oracle_file(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc"), NULL, &t, &err), 0);
   assert_int_equal(t->header, DATA_HDR_TRC);
   assert_int_equal(t->ncols, 41 * 3);
   c = data_table_find(t, "R.ASIS_x");
@@ -303,7 +304,7 @@ static void test_write_then_read_roundtrip(void **state) {
     data_table_free(r);
   }
   unlink(sto);
-  /* .trc round trip, with a gap; then the oracle markers through write and read */
+  /* .trc round trip, with a gap (the oracle's markers: the next test) */
   const char *mn[] = {"A_x", "A_y", "A_z"};
   DataTable *m = data_table_new(2, 3, mn, NULL);
   m->time[1] = 0.01;
@@ -319,15 +320,6 @@ static void test_write_then_read_roundtrip(void **state) {
   assert_true(r->data[0] == 0.5 && isnan(r->data[1]) && r->data[2] == -0.25);
   data_table_free(r);
   data_table_free(m);
-  DataTable *o;
-  assert_int_equal(data_table_read(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc", NULL, &o, &err), 0);
-  assert_int_equal(data_table_write(o, trc, 0, &err), 0);
-  assert_int_equal(data_table_read(trc, NULL, &r, &err), 0);
-  assert_int_equal(r->nrows, o->nrows);
-  assert_string_equal(r->names[122], o->names[122]);
-  for (size_t i = 0; i < o->nrows * o->ncols; i++) assert_true(fabs(r->data[i] - o->data[i]) < 1e-15);
-  data_table_free(r);
-  data_table_free(o);
   const char *bad[] = {"A_x", "B_y", "A_z"};
   m = data_table_new(1, 3, bad, NULL);
   assert_int_equal(data_table_write(m, trc, 0, &err), HL_ERR_INPUT);
@@ -336,6 +328,31 @@ static void test_write_then_read_roundtrip(void **state) {
   unlink(trc);
   unlink(path);
   data_table_free(t);
+}
+
+/* The oracle's markers through write and read. Its own test, and the oracle file named before
+ * anything is allocated: without the oracle it is skipped and leaves nothing behind. */
+static void test_oracle_markers_write_then_read(void **state) {
+  (void)state;
+  const char *src = oracle_file(ORACLE "/01_gait10dof18musc_walk/input/subject01_walk.trc");
+  char path[] = "/tmp/hl_data_otXXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  close(fd);
+  char trc[64];
+  snprintf(trc, sizeof trc, "%s.trc", path);
+  HlError err;
+  DataTable *o, *r;
+  assert_int_equal(data_table_read(src, NULL, &o, &err), 0);
+  assert_int_equal(data_table_write(o, trc, 0, &err), 0);
+  assert_int_equal(data_table_read(trc, NULL, &r, &err), 0);
+  assert_int_equal(r->nrows, o->nrows);
+  assert_string_equal(r->names[122], o->names[122]);
+  for (size_t i = 0; i < o->nrows * o->ncols; i++) assert_true(fabs(r->data[i] - o->data[i]) < 1e-15);
+  data_table_free(r);
+  data_table_free(o);
+  unlink(trc);
+  unlink(path);
 }
 
 static void test_allocation_failures_are_clean(void **state) {
@@ -360,9 +377,9 @@ static void test_allocation_failures_are_clean(void **state) {
  * (ASan reports any read past it): parse or fail cleanly, never crash. */
 static void test_truncated_and_corrupted_files_fail_cleanly(void **state) {
   (void)state;
-  const char *files[] = {ORACLE "/05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                         ORACLE "/05_arm26_elbow_flex/input/arm26_elbow_flex.trc",
-                         ORACLE "/01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto"};
+  const char *files[] = {oracle_file(ORACLE "/05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot"),
+                         oracle_file(ORACLE "/05_arm26_elbow_flex/input/arm26_elbow_flex.trc"),
+                         oracle_file(ORACLE "/01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto")};
   uint64_t r = 99;
   for (size_t f = 0; f < 3; f++) {
     FILE *fp = fopen(files[f], "rb");
@@ -406,6 +423,7 @@ int main(void) {
       cmocka_unit_test(test_unit_guesses),
       cmocka_unit_test(test_numbers_parse_exactly),
       cmocka_unit_test(test_write_then_read_roundtrip),
+      cmocka_unit_test(test_oracle_markers_write_then_read),
       cmocka_unit_test(test_allocation_failures_are_clean),
       cmocka_unit_test(test_truncated_and_corrupted_files_fail_cleanly),
   };

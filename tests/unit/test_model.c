@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 #include <libxml/parser.h>
 #include <libxml/tree.h>
 
@@ -19,7 +20,7 @@
 #include "hypoload/osim.h"
 #include "oracle_table.h"
 
-#define ORACLE "../shared/oracle/"
+#define ORACLE ""
 
 static OsimModel *load(const char *path) {
   OsimModel *m = NULL;
@@ -52,8 +53,8 @@ static void eval(const SxFunc *f, const double *const *in, double *const *out) {
 /* ---- functions on sx ------------------------------------------------------------------- */
 static void test_fn_on_sx_matches_double(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim");
-  OsimModel *r = load(ORACLE "models/RajagopalLaiUhlrich2023.osim");
+  OsimModel *m = load(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim"));
+  OsimModel *r = load(oracle_file(ORACLE "models/RajagopalLaiUhlrich2023.osim"));
   const OsimFunction *fns[4] = {
     m->joints[osim_find_joint(m, "knee_r")].axes[3].fn, /* Multiplier(SimmSpline) */
     r->joints[osim_find_joint(r, "walker_knee_r")].axes[1].fn, /* PolynomialFunction */
@@ -140,7 +141,7 @@ static double knot_fd_mismatch(const SxFunc *F, double xk, double eps) {
  * to the exact function far from knots and within the documented bounds near them. */
 static void test_fn_smooth_knots(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  OsimModel *m = load(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01.osim"));
   int jk = osim_find_joint(m, "knee_r");
   Arena a;
   arena_init(&a);
@@ -213,7 +214,7 @@ static void test_fn_smooth_knots(void **state) {
  * of the knee translations has a kink) and is continuous with the smoothed ones. */
 static void test_id_jacobian_across_knee_knot(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
+  OsimModel *m = load(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01.osim"));
   ModelTree *t = tree(m);
   int n = m->ncoords, ck = osim_find_coord(m, "knee_angle_r"), ch = osim_find_coord(m, "hip_flexion_r");
   double q[16] = {0}, qd[16] = {0}, qdd[16] = {0}, grav[3] = {0, -9.80665, 0}, knot = -0.174533;
@@ -256,7 +257,7 @@ static void test_id_jacobian_across_knee_knot(void **state) {
 /* ---- case 07: point kinematics ----------------------------------------------------------- */
 static void test_case07_point_kinematics(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim");
+  OsimModel *m = load(oracle_file(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim"));
   ModelTree *t = tree(m);
   int body = osim_find_body(m, "rod2");
   double pt[3] = {0, 0, 0};
@@ -264,8 +265,8 @@ static void test_case07_point_kinematics(void **state) {
   SxFunc *f = model_station_func_new(t, 1, &body, pt, &err);
   if (!f) fail_msg("%s", err.msg);
   Table in, ref;
-  assert_int_equal(table_read(ORACLE "07_double_pendulum_point_kinematics/input/double_pendulum_run.sto", &in), 0);
-  assert_int_equal(table_read(ORACLE "07_double_pendulum_point_kinematics/reference/double_pendulum_PointKinematics_COM_pos.sto", &ref), 0);
+  assert_int_equal(table_read(oracle_file(ORACLE "07_double_pendulum_point_kinematics/input/double_pendulum_run.sto"), &in), 0);
+  assert_int_equal(table_read(oracle_file(ORACLE "07_double_pendulum_point_kinematics/reference/double_pendulum_PointKinematics_COM_pos.sto"), &ref), 0);
   assert_int_equal(in.nrows, ref.nrows);
   double maxe = 0;
   double *w = malloc(sx_func_work(f) * sizeof *w);
@@ -298,7 +299,7 @@ static void id_eval(const SxFunc *f, const double *q, const double *qd, const do
  * inertia): tau = sum_b J_b^T m (a_b - g), with J and a written out by hand. */
 static void test_double_pendulum_closed_form(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim");
+  OsimModel *m = load(oracle_file(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim"));
   ModelTree *t = tree(m);
   HlError err;
   SxFunc *f = model_id_func_new(t, 0, NULL, &err);
@@ -534,14 +535,14 @@ static void mass_matrix_and_energy_balance(const char *path) {
 
 static void test_mass_matrix_and_energy_balance(void **state) {
   (void)state;
-  mass_matrix_and_energy_balance(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
-  mass_matrix_and_energy_balance(ORACLE "models/RajagopalLaiUhlrich2023.osim"); /* 3-D, polynomials */
+  mass_matrix_and_energy_balance(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01.osim"));
+  mass_matrix_and_energy_balance(oracle_file(ORACLE "models/RajagopalLaiUhlrich2023.osim")); /* 3-D, polynomials */
 }
 
 /* Station Jacobian times qd equals the station velocity (Rajagopal: universal joints, splines). */
 static void test_station_jacobian(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  OsimModel *m = load(oracle_file(ORACLE "models/Rajagopal2016.osim"));
   ModelTree *t = tree(m);
   HlError err;
   int n = m->ncoords, body = osim_find_body(m, "hand_r");
@@ -580,7 +581,7 @@ static void test_station_jacobian(void **state) {
 
 static void test_coupler(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  OsimModel *m = load(oracle_file(ORACLE "models/Rajagopal2016.osim"));
   ModelTree *t = tree(m);
   int n = m->ncoords, ind = osim_find_coord(m, "knee_angle_r"), dep = osim_find_coord(m, "knee_angle_r_beta");
   assert_true(t->coupled[dep] >= 0 && t->coupled[ind] < 0);
@@ -687,12 +688,12 @@ static void test_case05_arm26_id_unfiltered(void **state) {
   Err2 e[4];
   int n;
   print_message("case 05 unfiltered ID, 0.025-0.975 s (interior):\n");
-  id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0.025, 0.975, 0, e, &n);
+  id_vs_reference(oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim"), oracle_file(ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot"),
+                  NULL, oracle_file(ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto"), -1, 0.025, 0.975, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.01 && e[c].max < 0.05);
   print_message("case 05 unfiltered ID, whole 0-1 s:\n");
-  id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26_v40000.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto", -1, 0, 1, 0, e, &n);
+  id_vs_reference(oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26_v40000.osim"), oracle_file(ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot"),
+                  NULL, oracle_file(ORACLE "05_arm26_elbow_flex/reference/ID/UnfilteredResults/arm26_InverseDynamics.sto"), -1, 0, 1, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.05 && e[c].max < 0.3);
 }
 
@@ -701,8 +702,8 @@ static void test_case05_arm26_id_filtered(void **state) {
   Err2 e[4];
   int n;
   print_message("case 05 filtered (6 Hz) ID, 0.05-0.95 s:\n");
-  id_vs_reference(ORACLE "05_arm26_elbow_flex/model/arm26.osim", ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot",
-                  NULL, ORACLE "05_arm26_elbow_flex/reference/ID/FilteredResults/arm26_InverseDynamics.sto", 6.0, 0.05, 0.95, 0, e, &n);
+  id_vs_reference(oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim"), oracle_file(ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot"),
+                  NULL, oracle_file(ORACLE "05_arm26_elbow_flex/reference/ID/FilteredResults/arm26_InverseDynamics.sto"), 6.0, 0.05, 0.95, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.002 && e[c].max < 0.005);
 }
 
@@ -711,16 +712,16 @@ static void test_case01_gait_id(void **state) {
   Err2 e[16];
   int n;
   print_message("case 01 ID (6 Hz filter here, two GRFs), 0.1-2.4 s:\n");
-  id_vs_reference(ORACLE "01_gait10dof18musc_walk/model/subject01.osim", ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot",
-                  ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml",
-                  ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto", 6.0, 0.1, 2.4, 0, e, &n);
+  id_vs_reference(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01.osim"), oracle_file(ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot"),
+                  oracle_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml"),
+                  oracle_file(ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto"), 6.0, 0.1, 2.4, 0, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.02 && e[c].max < 0.05); /* goal: RMS < 0.5 N m */
   /* the knee splines smoothed as the tracking does (TRACK_FN_SMOOTH = 0.005 rad); the walk
    * crosses several of their knots (-10, -20, -40 deg) */
   print_message("the same with the knee splines smoothed over 0.005 rad:\n");
-  id_vs_reference(ORACLE "01_gait10dof18musc_walk/model/subject01.osim", ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot",
-                  ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml",
-                  ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto", 6.0, 0.1, 2.4, 0.005, e, &n);
+  id_vs_reference(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01.osim"), oracle_file(ORACLE "01_gait10dof18musc_walk/reference/IK/subject01_walk_IK.mot"),
+                  oracle_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml"),
+                  oracle_file(ORACLE "01_gait10dof18musc_walk/reference/ID/subject01_walk_ID.sto"), 6.0, 0.1, 2.4, 0.005, e, &n);
   for (int c = 0; c < n; c++) assert_true(e[c].rms < 0.02 && e[c].max < 0.05);
 }
 
@@ -731,7 +732,7 @@ static void test_case01_gait_id(void **state) {
  * R.Acromium; frame 2: 0.0247903, 0.0642055 at L.Acromium), over the setup's applied tasks. */
 static void test_case01_ik_marker_errors(void **state) {
   (void)state;
-  const char *dir = ORACLE "01_gait10dof18musc_walk/";
+  const char *dir = oracle_file(ORACLE "01_gait10dof18musc_walk/");
   char path[512];
   snprintf(path, sizeof path, "%ssetup/walk_Setup_IK.xml", dir);
   xmlDoc *doc = xmlReadFile(path, NULL, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
@@ -832,7 +833,7 @@ static void test_case01_ik_marker_errors(void **state) {
  * its coupled knee_angle_r_beta), against OpenSim's MuscleAnalysis (CMC states, 456 rows). */
 static void test_case04_path_lengths_and_moment_arms(void **state) {
   (void)state;
-  const char *dir = ORACLE "04_rajagopal2015_run_muscle_geometry/";
+  const char *dir = oracle_file(ORACLE "04_rajagopal2015_run_muscle_geometry/");
   char path[512];
   snprintf(path, sizeof path, "%smodel/subject01_RRA_Adjusted.osim", dir);
   OsimModel *m = load(path);
@@ -971,7 +972,7 @@ static int muscle_loads(const OsimModel *m, const ModelKin *k, const double *q, 
  * and residual forces of the reference, GRF with the setup's torque mapping. */
 static void test_case03_joint_reactions(void **state) {
   (void)state;
-  const char *dir = ORACLE "03_joint_reaction_gait2392/";
+  const char *dir = oracle_file(ORACLE "03_joint_reaction_gait2392/");
   char path[512];
   snprintf(path, sizeof path, "%smodel/subject01_simbody_adjusted_StaticOp_v40000.osim", dir);
   OsimModel *m = load(path);
@@ -1133,7 +1134,7 @@ static void test_path_loads(void **state) {
 
 static void test_tree_allocation_failures(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  OsimModel *m = load(oracle_file(ORACLE "models/Rajagopal2016.osim"));
   int ok = 0;
   for (long k = 1; k < 20 && !ok; k++) {
     ModelTree *t = NULL;
@@ -1182,7 +1183,7 @@ static void test_euler_xyz(void **state) {
 
 static void test_id_graph_build_time(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "models/Rajagopal2016.osim");
+  OsimModel *m = load(oracle_file(ORACLE "models/Rajagopal2016.osim"));
   ModelTree *t = tree(m);
   HlError err;
   ModelLoadSpec lb[2] = {{osim_find_body(m, "calcn_r"), 0, 0}, {osim_find_body(m, "calcn_l"), 0, 0}};

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/arena.h"
 #include "hypoload/muscle.h"
@@ -345,7 +346,7 @@ static void test_muscle_params_from_osim(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file("../shared/oracle/04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim", &m, &oe) != 0)
+  if (osim_read_file(oracle_file("04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim"), &m, &oe) != 0)
     fail_msg("%s", oe.msg);
   int k = osim_find_muscle(m, "addlong_r");
   assert_true(k >= 0);
@@ -366,7 +367,7 @@ static void test_muscle_params_from_osim(void **state) {
   assert_non_null(strstr(he.msg, "optimal_fiber_length"));
   assert_int_equal(muscle_params_from_osim(m, 999, &p, &he), HL_ERR_INPUT);
   osim_free(m);
-  if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
+  if (osim_read_file(oracle_file("05_arm26_elbow_flex/model/arm26.osim"), &m, &oe) != 0) fail_msg("%s", oe.msg);
   for (int i = 0; i < m->nmuscles; i++) assert_int_equal(muscle_params_from_osim(m, i, &p, &he), 0);
   osim_free(m);
 }

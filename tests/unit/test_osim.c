@@ -9,11 +9,12 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/data.h"
 #include "hypoload/osim.h"
 
-#define ORACLE "../shared/oracle/"
+#define ORACLE ""
 
 static OsimModel *load(const char *path) {
   OsimModel *m = NULL;
@@ -149,7 +150,7 @@ static void test_every_oracle_model_loads(void **state) {
   (void)state;
   for (size_t i = 0; i < sizeof expected / sizeof *expected; i++) {
     const Expect *e = &expected[i];
-    OsimModel *m = load(e->path);
+    OsimModel *m = load(oracle_file(e->path));
     int locked = 0, clamped = 0;
     for (int c = 0; c < m->ncoords; c++) locked += m->coords[c].locked, clamped += m->coords[c].clamped;
     int got[11] = {m->nbodies - 1, m->ncoords, locked, clamped, m->nmuscles, m->npoints, m->nwraps,
@@ -164,8 +165,8 @@ static void test_every_oracle_model_loads(void **state) {
 
 static void test_v30_and_v40_layouts_agree(void **state) {
   (void)state;
-  OsimModel *a = load(ORACLE "01_gait10dof18musc_walk/model/subject01.osim");
-  OsimModel *b = load(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim");
+  OsimModel *a = load(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01.osim"));
+  OsimModel *b = load(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim"));
   assert_int_equal(a->njoints, b->njoints);
   for (int j = 0; j < a->njoints; j++) {
     const OsimJoint *x = &a->joints[j];
@@ -210,8 +211,8 @@ static void test_v30_and_v40_layouts_agree(void **state) {
  * equal the SimmSplines of OpenSim's own 4.0 re-save of the same model (knots rounded 5e-6). */
 static void test_v20302_natural_splines_as_opensim4(void **state) {
   (void)state;
-  OsimModel *a = load(ORACLE "03_joint_reaction_gait2392/model/subject01_simbody_adjusted_StaticOp.osim");
-  OsimModel *b = load(ORACLE "03_joint_reaction_gait2392/model/subject01_simbody_adjusted_StaticOp_v40000.osim");
+  OsimModel *a = load(oracle_file(ORACLE "03_joint_reaction_gait2392/model/subject01_simbody_adjusted_StaticOp.osim"));
+  OsimModel *b = load(oracle_file(ORACLE "03_joint_reaction_gait2392/model/subject01_simbody_adjusted_StaticOp_v40000.osim"));
   int nspl = 0;
   for (int j = 0; j < a->njoints; j++) {
     const OsimJoint *x = &a->joints[j], *y = &b->joints[osim_find_joint(b, x->name)];
@@ -232,7 +233,7 @@ static void test_v20302_natural_splines_as_opensim4(void **state) {
 
 static void test_model_details(void **state) {
   (void)state;
-  OsimModel *m = load(ORACLE "05_arm26_elbow_flex/model/arm26.osim");
+  OsimModel *m = load(oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim"));
   const OsimMuscle *t = &m->muscles[osim_find_muscle(m, "TRIlong")];
   assert_int_equal(t->cls, OSIM_MUSCLE_THELEN2003);
   assert_true(t->max_isometric_force == 798.52 && t->optimal_fiber_length == 0.134);
@@ -246,7 +247,7 @@ static void test_model_details(void **state) {
   assert_true(m->gravity[1] == -9.8066); /* as written in this 2.x file */
   osim_free(m);
 
-  m = load(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim");
+  m = load(oracle_file(ORACLE "01_gait10dof18musc_walk/model/subject01_v40000.osim"));
   int cp = 0, mp = 0;
   for (int i = 0; i < m->npoints; i++) {
     cp += m->points[i].kind == OSIM_POINT_CONDITIONAL;
@@ -263,7 +264,7 @@ static void test_model_details(void **state) {
   assert_true(fabs(osim_total_mass(m) - 72.6) < 1e-6); /* the scaled subject: 72.6 kg */
   osim_free(m);
 
-  m = load(ORACLE "models/Rajagopal2016.osim");
+  m = load(oracle_file(ORACLE "models/Rajagopal2016.osim"));
   const OsimCoupler *c = &m->couplers[0];
   assert_string_equal(m->coords[c->dependent].name, "knee_angle_r_beta");
   assert_string_equal(m->coords[c->independent].name, "knee_angle_r");
@@ -314,7 +315,7 @@ static void test_component_frames(void **state) {
  * for all 39 coordinates (coupled knee_angle_*_beta stay in radians, translations in m). */
 static void test_motion_types_decide_degrees(void **state) {
   (void)state;
-  const char *dir = ORACLE "04_rajagopal2015_run_muscle_geometry/";
+  const char *dir = oracle_file(ORACLE "04_rajagopal2015_run_muscle_geometry/");
   char path[512];
   snprintf(path, sizeof path, "%smodel/subject01_RRA_Adjusted.osim", dir);
   OsimModel *m = load(path);
@@ -435,7 +436,7 @@ static void test_unknown_force_is_a_warning(void **state) {
 /* Every prefix of a real model is rejected cleanly (never a crash, always a message). */
 static void test_truncated_models_never_crash(void **state) {
   (void)state;
-  FILE *f = fopen(ORACLE "05_arm26_elbow_flex/model/arm26_v40000.osim", "rb");
+  FILE *f = fopen(oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26_v40000.osim"), "rb");
   assert_non_null(f);
   static char buf[100000];
   size_t n = fread(buf, 1, sizeof buf, f);
@@ -460,7 +461,7 @@ static void test_truncated_models_never_crash(void **state) {
 
 static void test_allocation_failures_are_clean(void **state) {
   (void)state;
-  FILE *f = fopen(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim", "rb");
+  FILE *f = fopen(oracle_file(ORACLE "07_double_pendulum_point_kinematics/model/double_pendulum.osim"), "rb");
   assert_non_null(f);
   static char buf[20000];
   size_t n = fread(buf, 1, sizeof buf, f);
@@ -484,15 +485,15 @@ static void test_external_loads(void **state) {
   (void)state;
   OsimExternalLoads *l = NULL;
   HlError err;
-  assert_int_equal(osim_loads_read_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml", &l, &err), HL_OK);
+  assert_int_equal(osim_loads_read_file(oracle_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.xml"), &l, &err), HL_OK);
   assert_int_equal(l->nforces, 2);
   assert_string_equal(l->forces[1].body, "calcn_l");
   assert_string_equal(l->forces[1].force_id, "1_ground_force_v");
   assert_string_equal(l->forces[1].point_id, "1_ground_force_p");
   assert_string_equal(l->forces[1].torque_id, "1_ground_torque_");
-  assert_string_equal(l->datafile_path, ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.mot");
+  assert_string_equal(l->datafile_path, oracle_file(ORACLE "01_gait10dof18musc_walk/input/subject01_walk_grf.mot"));
   osim_loads_free(l);
-  assert_int_equal(osim_loads_read_file(ORACLE "03_joint_reaction_gait2392/input/foot_floor_loads.xml", &l, &err), HL_OK);
+  assert_int_equal(osim_loads_read_file(oracle_file(ORACLE "03_joint_reaction_gait2392/input/foot_floor_loads.xml"), &l, &err), HL_OK);
   assert_int_equal(l->nforces, 2);
   assert_string_equal(l->forces[0].body, "calcn_r");
   assert_string_equal(l->forces[0].torque_id, "left_foot_torque_"); /* the quirk the reference keeps */

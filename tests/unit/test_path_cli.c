@@ -11,12 +11,13 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/data.h"
 
 int cli_paths(int argc, char **argv);
 
-#define CASE04 "../shared/oracle/04_rajagopal2015_run_muscle_geometry/"
+#define CASE04 "04_rajagopal2015_run_muscle_geometry/"
 
 static void test_path_cli_lengths_and_moment_arms(void **state) {
   (void)state;
@@ -25,15 +26,15 @@ static void test_path_cli_lengths_and_moment_arms(void **state) {
   char out[256], arm[256];
   snprintf(out, sizeof out, "%s/run.sto", dir);
   snprintf(arm, sizeof arm, "%s/run_MomentArm_knee_angle_r.sto", dir);
-  char *argv[] = {"paths", CASE04 "model/subject01_RRA_Adjusted.osim", "--coordinates",
-                  CASE04 "input/cmc_Kinematics_q.sto", "-o", out, "--moment-arms", "knee_angle_r", NULL};
+  char *argv[] = {"paths", (char *)oracle_file(CASE04 "model/subject01_RRA_Adjusted.osim"), "--coordinates",
+                  (char *)oracle_file(CASE04 "input/cmc_Kinematics_q.sto"), "-o", out, "--moment-arms", "knee_angle_r", NULL};
   assert_int_equal(cli_paths(8, argv), 0);
   DataTable *got = NULL, *ref = NULL, *ga = NULL, *ra = NULL;
   HlError de = {0};
   assert_int_equal(data_table_read(out, NULL, &got, &de), 0);
-  assert_int_equal(data_table_read(CASE04 "reference/cmc_MuscleAnalysis_Length.sto", NULL, &ref, &de), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE04 "reference/cmc_MuscleAnalysis_Length.sto"), NULL, &ref, &de), 0);
   assert_int_equal(data_table_read(arm, NULL, &ga, &de), 0);
-  assert_int_equal(data_table_read(CASE04 "reference/cmc_MuscleAnalysis_MomentArm_knee_angle_r.sto", NULL, &ra, &de), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE04 "reference/cmc_MuscleAnalysis_MomentArm_knee_angle_r.sto"), NULL, &ra, &de), 0);
   assert_string_equal(got->title, "Length");
   assert_int_equal(got->ncols, 80);
   assert_int_equal(got->nrows, 47);
@@ -62,12 +63,12 @@ static void test_path_cli_rejects_bad_arguments(void **state) {
   (void)state;
   char *a1[] = {"paths", NULL};
   assert_int_equal(cli_paths(1, a1), 1);
-  char *a2[] = {"paths", CASE04 "model/subject01_RRA_Adjusted.osim", "--coordinates", "/nonexistent.mot", NULL};
+  char *a2[] = {"paths", (char *)oracle_file(CASE04 "model/subject01_RRA_Adjusted.osim"), "--coordinates", "/nonexistent.mot", NULL};
   assert_int_equal(cli_paths(4, a2), 1);
-  char *a3[] = {"paths", CASE04 "model/subject01_RRA_Adjusted.osim", "--coordinates",
-                CASE04 "input/cmc_Kinematics_q.sto", "-o", "/tmp/x.sto", "--moment-arms", "no_such_coord", NULL};
+  char *a3[] = {"paths", (char *)oracle_file(CASE04 "model/subject01_RRA_Adjusted.osim"), "--coordinates",
+                (char *)oracle_file(CASE04 "input/cmc_Kinematics_q.sto"), "-o", "/tmp/x.sto", "--moment-arms", "no_such_coord", NULL};
   assert_int_equal(cli_paths(8, a3), 1);
-  char *a4[] = {"paths", "/nonexistent/arm26.osim", "--coordinates", CASE04 "input/cmc_Kinematics_q.sto", NULL};
+  char *a4[] = {"paths", "/nonexistent/arm26.osim", "--coordinates", (char *)oracle_file(CASE04 "input/cmc_Kinematics_q.sto"), NULL};
   assert_int_equal(cli_paths(4, a4), 1); /* no such model */
 }
 

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/arena.h"
 #include "hypoload/osim.h"
@@ -24,7 +25,7 @@ static void near_at(double x, double ref, double tol, const char *what, int line
 }
 #define NEAR(x, ref, tol) near_at((x), (ref), (tol), #x, __LINE__)
 
-#define CASE04 "../shared/oracle/04_rajagopal2015_run_muscle_geometry/"
+#define CASE04 "04_rajagopal2015_run_muscle_geometry/"
 
 /* ---- a small .sto reader (header up to endheader, one label line, numeric rows) ---------- */
 typedef struct {
@@ -184,18 +185,18 @@ static void test_path_rajagopal_matches_opensim(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0)
+  if (osim_read_file(oracle_file(CASE04 "model/subject01_RRA_Adjusted.osim"), &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
   HlError he = {0};
   if (path_set_new(m, 0, &ps, NULL, &he) != 0) fail_msg("%s", he.msg);
   Sto st, len, ma[3];
-  assert_int_equal(sto_read(CASE04 "input/cmc_states.sto", &st), 0);
-  assert_int_equal(sto_read(CASE04 "reference/cmc_MuscleAnalysis_Length.sto", &len), 0);
+  assert_int_equal(sto_read(oracle_file(CASE04 "input/cmc_states.sto"), &st), 0);
+  assert_int_equal(sto_read(oracle_file(CASE04 "reference/cmc_MuscleAnalysis_Length.sto"), &len), 0);
   const char *cn[3] = {"hip_flexion_r", "knee_angle_r", "ankle_angle_r"};
   for (int i = 0; i < 3; i++) {
     char p[256];
-    snprintf(p, sizeof p, CASE04 "reference/cmc_MuscleAnalysis_MomentArm_%s.sto", cn[i]);
+    snprintf(p, sizeof p, "%sreference/cmc_MuscleAnalysis_MomentArm_%s.sto", oracle_file(CASE04), cn[i]);
     assert_int_equal(sto_read(p, &ma[i]), 0);
   }
   assert_int_equal(st.nrow, len.nrow);
@@ -311,7 +312,7 @@ static void test_path_surrogates_rajagopal(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("osim: %s", oe.msg);
+  if (osim_read_file(oracle_file(CASE04 "model/subject01_RRA_Adjusted.osim"), &m, &oe) != 0) fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
   HlError he = {0};
   if (path_set_new(m, 0, &ps, NULL, &he) != 0) fail_msg("%s", he.msg);
@@ -346,11 +347,11 @@ static void test_path_surrogates_rajagopal(void **state) {
   path_model_fk_free(mfk);
   /* along the trial */
   Sto st, len, ma[3];
-  assert_int_equal(sto_read(CASE04 "input/cmc_states.sto", &st), 0);
-  assert_int_equal(sto_read(CASE04 "reference/cmc_MuscleAnalysis_Length.sto", &len), 0);
+  assert_int_equal(sto_read(oracle_file(CASE04 "input/cmc_states.sto"), &st), 0);
+  assert_int_equal(sto_read(oracle_file(CASE04 "reference/cmc_MuscleAnalysis_Length.sto"), &len), 0);
   for (int i = 0; i < 3; i++) {
     char p[256];
-    snprintf(p, sizeof p, CASE04 "reference/cmc_MuscleAnalysis_MomentArm_%s.sto", cn[i == 0 ? 0 : i + 2]);
+    snprintf(p, sizeof p, "%sreference/cmc_MuscleAnalysis_MomentArm_%s.sto", oracle_file(CASE04), cn[i == 0 ? 0 : i + 2]);
     assert_int_equal(sto_read(p, &ma[i]), 0);
   }
   int qcol[6];
@@ -446,7 +447,7 @@ static void test_path_conditional_and_moving_points(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file("../shared/oracle/01_gait10dof18musc_walk/model/subject01.osim", &m, &oe) != 0)
+  if (osim_read_file(oracle_file("01_gait10dof18musc_walk/model/subject01.osim"), &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
   HlError he = {0};
@@ -514,7 +515,7 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0)
+  if (osim_read_file(oracle_file("05_arm26_elbow_flex/model/arm26.osim"), &m, &oe) != 0)
     fail_msg("osim: %s", oe.msg);
   PathSet *ps = NULL;
   HlError he = {0};
@@ -524,7 +525,7 @@ static void test_path_bad_input_names_muscle_and_element(void **state) {
   assert_int_equal(skipped, 0);
   path_set_free(ps);
   {
-    char *txt = read_all("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim");
+    char *txt = read_all(oracle_file("05_arm26_elbow_flex/model/arm26.osim"));
     assert_non_null(txt);
     for (char *p = txt; (p = strstr(p, "WrapEllipsoid")) != NULL; p += 13) memcpy(p, "WrapTorus    ", 13);
     OsimModel *mt = NULL;
@@ -629,7 +630,7 @@ static void test_path_surrogate_cache_roundtrip(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file("../shared/oracle/05_arm26_elbow_flex/model/arm26.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
+  if (osim_read_file(oracle_file("05_arm26_elbow_flex/model/arm26.osim"), &m, &oe) != 0) fail_msg("%s", oe.msg);
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
   HlError he = {0};
@@ -690,7 +691,7 @@ static void test_path_point_forces_do_the_right_work(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe = {0};
-  if (osim_read_file(CASE04 "model/subject01_RRA_Adjusted.osim", &m, &oe) != 0) fail_msg("%s", oe.msg);
+  if (osim_read_file(oracle_file(CASE04 "model/subject01_RRA_Adjusted.osim"), &m, &oe) != 0) fail_msg("%s", oe.msg);
   PathSet *ps = NULL;
   PathModelFk *fk = NULL;
   HlError he = {0};

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
@@ -22,7 +23,7 @@
 #include "hypoload/path.h"
 #include "hypoload/so.h"
 
-#define ORACLE "../shared/oracle/"
+#define ORACLE ""
 
 static void near_at(double x, double ref, double tol, const char *what, int line) {
   if (!(fabs(x - ref) <= tol))
@@ -103,7 +104,7 @@ static void test_so_muscle_unit_force(void **state) {
   (void)state;
   OsimModel *m = NULL;
   HlError oe;
-  if (osim_read_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim", &m, &oe)) fail_msg("%s", oe.msg);
+  if (osim_read_file(oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim"), &m, &oe)) fail_msg("%s", oe.msg);
   int k = osim_find_muscle(m, "BRA");
   const OsimMuscle *mu = &m->muscles[k];
   HlError err;
@@ -148,8 +149,8 @@ static void test_so_muscle_unit_force(void **state) {
  * (OpenSim's planar path is not a geodesic), nor quite over two cylinders in series. */
 static void test_so_path_forces_against_moment_arms(void **state) {
   (void)state;
-  const char *files[2] = {ORACLE "04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim",
-                          ORACLE "05_arm26_elbow_flex/model/arm26.osim"};
+  const char *files[2] = {oracle_file(ORACLE "04_rajagopal2015_run_muscle_geometry/model/subject01_RRA_Adjusted.osim"),
+                          oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim")};
   for (int f = 0; f < 2; f++) {
     OsimModel *m = NULL;
     HlError oe;
@@ -210,7 +211,7 @@ static double cv(Sx x) {
 
 static void test_so_case03_joint_reactions_along_paths(void **state) {
   (void)state;
-  const char *dir = ORACLE "03_joint_reaction_gait2392/";
+  const char *dir = oracle_file(ORACLE "03_joint_reaction_gait2392/");
   char path[512];
   HlError he = {0};
   OsimModel *m = NULL;
@@ -380,8 +381,8 @@ static void test_so_case03_joint_reactions_along_paths(void **state) {
  * range without frames is an input error naming the coordinates file. */
 static void test_so_trial_arm26_frames(void **state) {
   (void)state;
-  const char *model = ORACLE "05_arm26_elbow_flex/model/arm26.osim";
-  const char *ik = ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot";
+  const char *model = oracle_file(ORACLE "05_arm26_elbow_flex/model/arm26.osim");
+  const char *ik = oracle_file(ORACLE "05_arm26_elbow_flex/reference/IK/arm26_InverseKinematics.mot");
   OsimModel *m = NULL;
   HlError oe;
   HlError me;

@@ -11,11 +11,12 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/muscle.h"
 #include "hypoload/track.h"
 
-#define CASE "../shared/oracle/01_gait10dof18musc_walk/"
+#define CASE "01_gait10dof18musc_walk/"
 
 typedef struct {
   OsimModel *m;
@@ -27,12 +28,12 @@ static int setup(void **state) {
   static Fix f;
   memset(&f, 0, sizeof f);
   HlError oe;
-  if (osim_read_file(CASE "model/subject01.osim", &f.m, &oe)) return -1;
+  if (osim_read_file(oracle_file(CASE "model/subject01.osim"), &f.m, &oe)) return -1;
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
-  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
-  ds.grf = CASE "input/subject01_walk_grf.mot";
-  ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
+  ds.kinematics = oracle_file(CASE "reference/IK/subject01_walk_IK.mot");
+  ds.grf = oracle_file(CASE "input/subject01_walk_grf.mot");
+  ds.moments = oracle_file(CASE "reference/ID/subject01_walk_ID.sto");
   ds.body_mass = osim_total_mass(f.m);
   HlError de;
   if (data_trial_load(&ds, &f.tr, &de)) return -1;
@@ -233,8 +234,8 @@ static void test_reference_id(void **state) {
   Fix *f = *state;
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
-  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
-  ds.grf = CASE "input/subject01_walk_grf.mot";
+  ds.kinematics = oracle_file(CASE "reference/IK/subject01_walk_IK.mot");
+  ds.grf = oracle_file(CASE "input/subject01_walk_grf.mot");
   ds.body_mass = osim_total_mass(f->m);
   data_pipeline_named("opensim", &ds.pipeline);
   ds.pipeline.cutoff = 6;
@@ -247,7 +248,7 @@ static void test_reference_id(void **state) {
   assert_int_equal(s.ngrf, 2);
   s.gravity = -f->m->gravity[1]; /* OpenSim's ID uses the model's 9.80665 */
   DataTable *ref = NULL;
-  assert_int_equal(data_table_read(CASE "reference/ID/subject01_walk_ID.sto", NULL, &ref, &de), 0);
+  assert_int_equal(data_table_read(oracle_file(CASE "reference/ID/subject01_walk_ID.sto"), NULL, &ref, &de), 0);
   size_t nt = ref->nrows;
   int n = f->m->ncoords;
   double *tau = calloc(nt * (size_t)n, sizeof *tau);
@@ -414,5 +415,5 @@ int main(void) {
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
       cmocka_unit_test(test_periodic), cmocka_unit_test(test_strength_by_volume), cmocka_unit_test(test_reference_id),
   };
-  return cmocka_run_group_tests(tests, setup, teardown);
+  return oracle_run_group_tests(tests, setup, teardown);
 }

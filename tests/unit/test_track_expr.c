@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "oracle_dir.h"
 
 #include "hypoload/lang.h"
 #include "hypoload/track.h"
@@ -395,7 +396,7 @@ static void test_changed_weight(void **state) {
 }
 
 /* ---- the tracking builder with a problem block (oracle case 01, short window) ------------------ */
-#define CASE "../shared/oracle/01_gait10dof18musc_walk/"
+#define CASE "01_gait10dof18musc_walk/"
 
 /* cowburn2024 with the effort weight w (and optionally one more line in the block) */
 static LangStudy *load_protocol(double w, const char *extra) {
@@ -410,12 +411,12 @@ static LangStudy *load_protocol(double w, const char *extra) {
 /* Case 01's model and its walking trial (IK, GRF, ID) */
 static DataTrial *load_case01(OsimModel **m) {
   HlError oe;
-  assert_int_equal(osim_read_file(CASE "model/subject01.osim", m, &oe), 0);
+  assert_int_equal(osim_read_file(oracle_file(CASE "model/subject01.osim"), m, &oe), 0);
   DataTrialSpec ds;
   data_trial_spec_defaults(&ds);
-  ds.kinematics = CASE "reference/IK/subject01_walk_IK.mot";
-  ds.grf = CASE "input/subject01_walk_grf.mot";
-  ds.moments = CASE "reference/ID/subject01_walk_ID.sto";
+  ds.kinematics = oracle_file(CASE "reference/IK/subject01_walk_IK.mot");
+  ds.grf = oracle_file(CASE "input/subject01_walk_grf.mot");
+  ds.moments = oracle_file(CASE "reference/ID/subject01_walk_ID.sto");
   ds.body_mass = osim_total_mass(*m);
   DataTrial *tr = NULL;
   HlError de;
