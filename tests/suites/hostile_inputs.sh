@@ -5,6 +5,8 @@
 # memory runs out, never waited on); a symlink planted at a report temporary's old fixed name is
 # never followed; concurrent reports into one folder both succeed.
 set -u
+: "${HYPOLOAD:=build/asan/hypoload}"
+case "$HYPOLOAD" in /*) ;; *) HYPOLOAD="$PWD/$HYPOLOAD" ;; esac
 fail=0
 ok() { echo "ok: $1"; }
 bad() { echo "FAIL: $1"; fail=1; }
