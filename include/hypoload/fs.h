@@ -3,6 +3,7 @@
 #define HYPOLOAD_FS_H
 
 #include <stdbool.h>
+#include <stdio.h>
 #include <stddef.h>
 #include <sys/types.h>
 #include "hypoload/error.h"
@@ -34,7 +35,6 @@ int fs_check_regular(const char *path, size_t max_bytes, HlError *e);
 
 /* ---- inputs: regular files of bounded size (issue 23) --------------------------------------- */
 
-#include <stdio.h>
 
 /* The largest inputs hypoload reads: a generous cap that stops a device or a runaway file from
  * filling memory. */
