@@ -37,3 +37,10 @@ const char *cli_stdlib_fallback(char *buf, size_t n) {
   }
   return try_dir(buf, n, HYPOLOAD_PREFIX, "share/hypoload/stdlib");
 }
+
+LangOptions cli_lang_options(char buf[CLI_STDLIB_PATH_MAX]) {
+  LangOptions o;
+  memset(&o, 0, sizeof o);
+  o.stdlib_fallback = cli_stdlib_fallback(buf, CLI_STDLIB_PATH_MAX);
+  return o;
+}

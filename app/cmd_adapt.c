@@ -349,10 +349,8 @@ static void diag_to_stderr(const LangDiag *d, void *ud) {
  * its fields over the flags. *out keeps the study alive (its strings are used). */
 static int study_params(const char *path, const char *name, Arena *a, AdaptParams *p, AdaptCliRequest *rq,
                         LangStudy **out, FILE *err) {
-  LangOptions opt;
-  memset(&opt, 0, sizeof opt);
   char stdlib_buf[CLI_STDLIB_PATH_MAX];
-  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
+  LangOptions opt = cli_lang_options(stdlib_buf);
   opt.sink = diag_to_stderr;
   LangStatus ls = lang_load_file(path, &opt, out);
   if (ls != LANG_OK) {

@@ -92,10 +92,8 @@ static int run(int argc, char **argv, int json_cmd) {
   if (!path) return usage(argv[0], json_cmd ? "STUDY --json [--strict]" : "STUDY [--json] [--strict]");
   if (json_cmd && !json) return usage(argv[0], "STUDY --json [--strict]");
   SinkState st = {0};
-  LangOptions opt;
-  memset(&opt, 0, sizeof opt);
   char stdlib_buf[CLI_STDLIB_PATH_MAX];
-  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
+  LangOptions opt = cli_lang_options(stdlib_buf);
   opt.sink = to_stderr;
   opt.sink_ud = &st;
   opt.flags = strict ? LANG_STRICT : 0;

@@ -63,10 +63,8 @@ int cli_report(int argc, char **argv) {
   if (study && in) return user_error("give a study or --results FILE, not both", NULL);
   if (study) {
     /* the study is loaded to check it and to find its output folder's default name */
-    LangOptions lo;
-    memset(&lo, 0, sizeof lo);
     char stdlib_buf[CLI_STDLIB_PATH_MAX];
-    lo.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
+    LangOptions lo = cli_lang_options(stdlib_buf);
     lo.sink = to_stderr;
     LangStudy *ls = NULL;
     LangStatus lst = lang_load_file(study, &lo, &ls);

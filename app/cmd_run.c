@@ -122,10 +122,8 @@ int cli_run(int argc, char **argv) {
   }
   int rank = backend ? backend->rank() : 0, nranks = backend ? backend->size() : 1;
   int errors = 0;
-  LangOptions opt;
-  memset(&opt, 0, sizeof opt);
   char stdlib_buf[CLI_STDLIB_PATH_MAX];
-  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
+  LangOptions opt = cli_lang_options(stdlib_buf);
   opt.flags = LANG_STRICT;
   opt.sink = to_stderr;
   opt.sink_ud = &errors;

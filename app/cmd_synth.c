@@ -147,10 +147,8 @@ int cli_synth(int argc, char **argv) {
     return CLI_USER_ERROR;
   }
   int errors = 0;
-  LangOptions opt;
-  memset(&opt, 0, sizeof opt);
   char stdlib_buf[CLI_STDLIB_PATH_MAX];
-  opt.stdlib_fallback = cli_stdlib_fallback(stdlib_buf, sizeof stdlib_buf);
+  LangOptions opt = cli_lang_options(stdlib_buf);
   opt.sink = to_stderr;
   opt.sink_ud = &errors;
   LangStudy *ls = NULL;
