@@ -58,13 +58,19 @@ deps:
 	fi
 
 # ---- program --------------------------------------------------------------------------------
-$(B)/rel/%.o: %.c $(HEADERS)
-	@mkdir -p $(dir $@)
-	$(Q)$(call say,CC,$<)$(CC) $(REL_CFLAGS) $(CPPFLAGS) -c $< -o $@
+# Each object depends on the headers it includes (the compiler writes them to a .d file beside
+# it), so a header edit rebuilds only what includes it.
+DEPFLAGS = -MMD -MP
 
-$(B)/asan/%.o: %.c $(HEADERS)
+$(B)/rel/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(Q)$(call say,CC-SAN,$<)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) -c $< -o $@
+	$(Q)$(call say,CC,$<)$(CC) $(REL_CFLAGS) $(DEPFLAGS) $(CPPFLAGS) -c $< -o $@
+
+$(B)/asan/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(Q)$(call say,CC-SAN,$<)$(CC) $(ASAN_CFLAGS) $(DEPFLAGS) $(CPPFLAGS) -c $< -o $@
+
+-include $(wildcard $(B)/rel/*/*.d $(B)/asan/*/*.d $(B)/asan/tests/*.d)
 
 $(B)/rel/hypoload: $(B)/rel/app/main.o $(REL_OBJS)
 	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $^ -o $@ $(LDLIBS)
@@ -72,9 +78,9 @@ $(B)/rel/hypoload: $(B)/rel/app/main.o $(REL_OBJS)
 $(B)/asan/hypoload: $(B)/asan/app/main.o $(ASAN_OBJS)
 	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $^ -o $@ $(LDLIBS)
 
-$(B)/asan/tests/%: tests/unit/%.c $(ASAN_OBJS) $(HEADERS)
+$(B)/asan/tests/%: tests/unit/%.c $(ASAN_OBJS)
 	@mkdir -p $(dir $@)
-	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
+	$(Q)$(call say,LD,$@)$(CC) $(ASAN_CFLAGS) $(DEPFLAGS) -MF $@.d -MT $@ $(CPPFLAGS) $< $(ASAN_OBJS) -o $@ -lcmocka $(LDLIBS)
 
 # deps first, then the build in a second make: under -j the compilers must not start before the
 # packages they need are installed.
