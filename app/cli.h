@@ -21,6 +21,7 @@ enum { CLI_OK = 0, CLI_USER_ERROR = 1, CLI_SOLVER_FAILURE = 2, CLI_INTERNAL_ERRO
   X(id,      "MODEL.osim MOTION [--grf ...]", "inverse dynamics, like OpenSim's tool") \
   X(bodykin, "MODEL.osim --coordinates Q.sto [--speeds U.sto [--accelerations A.sto]] -o OUT.sto", "body mass-centre positions and orientations (BodyKinematics layout)") \
   X(paths,   "MODEL.osim --coordinates FILE -o OUT", "muscle-tendon lengths and moment arms (MuscleAnalysis layout)") \
+  X(ik,      "MODEL.osim --markers X.trc [--setup S.xml] -o IK.mot", "inverse kinematics from markers, like OpenSim's tool") \
   X(so,      "MODEL.osim --coordinates IK.mot [--loads L.xml] -o SO.sto", "static optimisation, like OpenSim's tool") \
   X(synth,   "STUDY --out DIR",      "solve a predictive study and write its motions as lab data files")
 

@@ -49,6 +49,11 @@ int osim_fail(OsimRd *rd, const xmlNode *n, int code, const char *fmt, ...)
 void osim_warn(OsimRd *rd, const xmlNode *n, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
+/* The tasks of an <IKTaskSet> element appended to *tasks (growable, hl_free; *cap its capacity):
+ * the IK setup's and the ScaleTool MarkerPlacer's task sets (osim_ik_setup.c). */
+struct OsimIkTask;
+void osim_ik_tasks_parse(OsimRd *rd, const xmlNode *set, struct OsimIkTask **tasks, int *ntasks, int *cap);
+
 /* Generic growable array push: returns a pointer to the new zeroed slot, NULL on OOM. */
 void *osim_push(void **arr, int *n, int *cap, size_t size);
 
