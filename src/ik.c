@@ -289,6 +289,8 @@ fail:
   return st;
 }
 
+int ik_compile(IkSolver *s, const SxCodegenOpts *opts, HlError *err) { return sx_func_compile(s->f, opts, err); }
+
 static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
 
 /* r, J at x; returns the weighted cost (NaN when the model gives NaN). */

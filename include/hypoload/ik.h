@@ -91,6 +91,11 @@ int ik_is_free(const IkSolver *s, int coord);       /* 1 when the solver moves t
  * coord is not locked. */
 int ik_set_locked(IkSolver *s, int coord, double value, HlError *err);
 
+/* Generate C for the solver's residual function, compile and load it (sx_func_compile: cached,
+ * opts may be NULL); later solves use it. HL_OK, HL_INFO_FALLBACK when no compiler works (the
+ * tape VM stays), < 0 on other failures (the VM stays). */
+int ik_compile(IkSolver *s, const SxCodegenOpts *opts, HlError *err);
+
 /* The model's default pose (ncoords): default values, clamped into range, couplers applied. */
 void ik_default_pose(const IkSolver *s, double *q);
 
