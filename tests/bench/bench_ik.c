@@ -95,7 +95,7 @@ int main(int argc, char **argv) {
     }
     double c0 = cpu_ms(), worst = 0, rms = 0;
     long iters = 0;
-    int bad = 0;
+    int bad = 0, wc = 0;
     for (int f = 0; f < nfr; f++) {
       IkFrameInfo info;
       if (ik_solve_frame(s, mk + (size_t)f * 3 * nm, NULL, q, f == 0, &info, &err)) return printf("%s\n", err.msg), 1;
@@ -104,15 +104,15 @@ int main(int argc, char **argv) {
       bad += info.status != 0;
       for (int c = 0; c < n; c++) {
         double d = fabs(q[c] - qt[(size_t)f * n + c]);
-        if (m->coords[c].motion == OSIM_MOTION_ROTATIONAL) d *= 180 / M_PI;
+        if (m->coords[c].motion != OSIM_MOTION_TRANSLATIONAL) d *= 180 / M_PI;
         else d *= 1000;
-        if (d > worst) worst = d;
+        if (d > worst) worst = d, wc = c;
       }
     }
     double ms = cpu_ms() - c0;
     printf("  %-12s %.3f ms CPU per frame (%.2f s for %d frames), %.1f iterations per frame, mean marker RMS %.2f mm, "
-           "largest coordinate error %.3f (deg or mm), %d flagged frames\n",
-           pass ? "generated C:" : "tape VM:", ms / nfr, ms / 1000, nfr, (double)iters / nfr, 1000 * rms / nfr, worst, bad);
+           "largest coordinate error %.3f (deg or mm, %s), %d flagged frames\n",
+           pass ? "generated C:" : "tape VM:", ms / nfr, ms / 1000, nfr, (double)iters / nfr, 1000 * rms / nfr, worst, m->coords[wc].name, bad);
   }
   free(q), free(qt), free(mk), free(q0), free(w), free(mt), free(body), free(loc);
   sx_func_free(fk);
