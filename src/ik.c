@@ -490,6 +490,14 @@ void ik_frame_errors(IkSolver *s, const double *mk, const double *cref, const do
   frame_stats(s, info);
 }
 
+void ik_marker_positions(IkSolver *s, const double *q, double *pos) {
+  for (int k = 0; k < s->nf; k++) s->x[k] = q[s->fidx[k]];
+  const double *in[2] = {s->x, s->qfix};
+  double *o[2] = {s->r0, NULL};
+  sx_func_eval(s->f, in, o, s->work);
+  memcpy(pos, s->r0, 3 * (size_t)s->nm * sizeof *pos);
+}
+
 int ik_solve_frame(IkSolver *s, const double *mk, const double *cref, double *q, int cold, IkFrameInfo *info,
                    HlError *err) {
   IkFrameInfo dummy;

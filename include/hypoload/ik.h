@@ -123,6 +123,10 @@ int ik_tasks_from_osim(const OsimModel *m, const char *file, const struct OsimIk
  * (status 0, iterations 0). For comparing a pose found elsewhere (OpenSim's) on equal terms. */
 void ik_frame_errors(IkSolver *s, const double *markers, const double *coord_ref, const double *q, IkFrameInfo *info);
 
+/* The model's marker positions at q (ncoords, as ik_frame_errors reads it): 3 per marker task, m,
+ * ground (for placing markers on a solved pose, as the ScaleTool's MarkerPlacer does). */
+void ik_marker_positions(IkSolver *s, const double *q, double *pos);
+
 /* ---- a whole trial ------------------------------------------------------------------------ */
 typedef struct {
   size_t nframes;

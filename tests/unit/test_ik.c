@@ -119,6 +119,9 @@ static void test_ik_recovers_a_pose_from_cold(void **state) {
   for (int c = 0; c < NC; c++) assert_true(fabs(q[c] - qt[c]) < 1e-7);
   assert_true(info.rms < 1e-8);
   assert_true(info.max_marker >= 0 && info.max_marker < NM);
+  double pos[3 * NM];
+  ik_marker_positions(s, q, pos);
+  for (int j = 0; j < 3 * NM; j++) assert_true(fabs(pos[j] - mk[j]) < 1e-8);
   ik_free(s);
   leg_close(&L);
 }
@@ -297,6 +300,43 @@ static void test_ik_table_and_bad_trc(void **state) {
   leg_close(&L);
 }
 
+/* For k = 1, 2, ...: allocation k fails inside ik_new and the table solve; a clean error, no leak. */
+static void test_ik_allocation_failures(void **state) {
+  (void)state;
+  Leg L;
+  leg_open(&L);
+  double qt[NC] = {0, 0.1, 0, 0, 0.9, 0, 0.2, -0.4, 0.1, 0}, mk[3 * NM];
+  leg_markers(&L, qt, mk);
+  const char *names[3 * NM];
+  char buf[3 * NM][8];
+  for (int j = 0; j < 3 * NM; j++) snprintf(buf[j], sizeof buf[j], "%s_%c", mnames[j / 3], "xyz"[j % 3]), names[j] = buf[j];
+  DataTable *t = data_table_new(2, 3 * NM, names, NULL);
+  assert_non_null(t);
+  t->path = "mem.trc";
+  t->time[0] = 0, t->time[1] = 0.01;
+  for (int j = 0; j < 3 * NM; j++) data_table_col(t, (size_t)j)[0] = data_table_col(t, (size_t)j)[1] = mk[j];
+  IkMarkerTask mt[NM];
+  for (int i = 0; i < NM; i++) mt[i] = (IkMarkerTask){mnames[i], 1};
+  IkTasks tk = {NM, mt, 0, NULL, 0, 0, 0};
+  int ok = 0;
+  for (long k = 1; k < 100000 && !ok; k++) {
+    IkSolver *s = NULL;
+    IkResult *r = NULL;
+    HlError err;
+    hl_alloc_fail_at(k);
+    int st = ik_new(L.t, &tk, &s, &err);
+    if (st == HL_OK) st = ik_solve_table(s, t, NULL, 1, 0, &r, &err);
+    hl_alloc_fail_at(0);
+    if (st == HL_OK) ok = 1, assert_int_equal(r->nframes, 2);
+    else assert_true(st < 0);
+    ik_result_free(r);
+    ik_free(s);
+  }
+  assert_true(ok);
+  data_table_free(t);
+  leg_close(&L);
+}
+
 static const char *setup_xml =
     "<?xml version=\"1.0\"?><OpenSimDocument Version=\"30000\"><InverseKinematicsTool name=\"s1\">"
     "<model_file> leg.osim </model_file><constraint_weight>Inf</constraint_weight><accuracy>1e-005</accuracy>"
@@ -461,6 +501,7 @@ int main(void) {
       cmocka_unit_test(test_ik_coordinate_tasks),
       cmocka_unit_test(test_ik_rejects_bad_tasks),
       cmocka_unit_test(test_ik_table_and_bad_trc),
+      cmocka_unit_test(test_ik_allocation_failures),
       cmocka_unit_test(test_ik_setup_reader),
       cmocka_unit_test(test_ik_oracle_gait2354_walk),
       cmocka_unit_test(test_ik_oracle_gait10dof_walk),
