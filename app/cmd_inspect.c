@@ -28,6 +28,7 @@ static void print_model(const OsimModel *m) {
       for (int c = 0; c < j->ncoords; c++) printf("%s%s", c ? " " : "", m->coords[j->first_coord + c].name);
       printf("]");
     }
+    if (j->reversed) printf("  reversed (the tree runs %s -> %s)", m->bodies[j->child].name, m->bodies[j->parent].name);
     printf("\n");
   }
   printf("\ncoordinates (%d)\n", m->ncoords);

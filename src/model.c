@@ -52,8 +52,8 @@ int model_tree_new(const OsimModel *m, ModelTree **out, HlError *err) {
     model_tree_free(t);
     return fail(err, HL_ERR_NOMEM, "out of memory", NULL);
   }
-  for (int b = 0; b < m->nbodies; b++) t->joint_of[b] = -1;
-  for (int j = 0; j < m->njoints; j++) t->joint_of[m->joints[j].child] = j;
+  /* the reader built the tree from the joint graph (osim.h): each body's mobilizer and parent */
+  for (int b = 0; b < m->nbodies; b++) t->joint_of[b] = b == 0 ? -1 : m->bodies[b].joint;
   for (int c = 0; c < m->ncoords; c++) t->coupled[c] = -1;
   for (int k = 0; k < m->ncouplers; k++)
     if (m->couplers[k].enforced) t->coupled[m->couplers[k].dependent] = k;
@@ -68,8 +68,8 @@ int model_tree_new(const OsimModel *m, ModelTree **out, HlError *err) {
   for (int progress = 1; progress && n < m->nbodies - 1;) {
     progress = 0;
     for (int b = 1; b < m->nbodies; b++) {
-      int j = t->joint_of[b];
-      if (placed[b] || j < 0 || !placed[m->joints[j].parent]) continue;
+      int j = t->joint_of[b], p = m->bodies[b].parent;
+      if (placed[b] || j < 0 || j >= m->njoints || p < 0 || p >= m->nbodies || !placed[p]) continue;
       placed[b] = 1;
       t->order[n++] = b;
       progress = 1;
@@ -148,17 +148,11 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
     int b = t->order[bi];
     const OsimJoint *J = &m->joints[t->joint_of[b]];
     ModelJointKin *jk = &out->joint[t->joint_of[b]];
-    const ModelBodyKin *P = &out->body[J->parent];
     ModelBodyKin *B = &out->body[b];
-    double E[9];
-    euler_xyz(J->in_parent.r, E);
-    SxM33 RF = sx_m33_mul(P->R, sx_m33_num(g, E));
-    SxV3 rF = sx_m33_mulv(P->R, v3c(g, J->in_parent.p));
-    SxV3 oF = sx_v3_add(P->o, rF), vF = P->v, aF = P->a;
-    carry(level, P->w, P->al, rF, &vF, &aF);
-    /* the spatial transform */
+    /* the spatial transform X_FM(q) in F: Q = R_FM, relative angular velocity and acceleration,
+     * the M origin p and its derivatives, each axis in F (u) */
     SxM33 Q = sx_m33_identity(g);
-    SxV3 wrel = zero, alrel = zero, p = zero, pd = zero, pdd = zero;
+    SxV3 wrel = zero, alrel = zero, p = zero, pd = zero, pdd = zero, u[6];
     for (int k = 0; k < 6; k++) {
       const OsimTransformAxis *ax = &J->axes[k];
       Sx th = sx_c(zero.x, 0.0), f1 = th, f2 = th;
@@ -173,45 +167,89 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
       jk->dfdq[k] = ax->coord >= 0 ? f1 : sx_c(zero.x, 0.0);
       SxV3 av = v3c(g, ax->axis);
       if (k < 3) {
-        SxV3 u = sx_m33_mulv(Q, av); /* axis k in F */
-        jk->axis[k] = sx_m33_mulv(RF, u);
-        if (level >= 2) alrel = sx_v3_add(alrel, sx_v3_add(sx_v3_scale(thdd, u), sx_v3_cross(wrel, sx_v3_scale(thd, u))));
-        if (level >= 1) wrel = sx_v3_add(wrel, sx_v3_scale(thd, u));
+        u[k] = sx_m33_mulv(Q, av); /* axis k in F */
+        if (level >= 2) alrel = sx_v3_add(alrel, sx_v3_add(sx_v3_scale(thdd, u[k]), sx_v3_cross(wrel, sx_v3_scale(thd, u[k]))));
+        if (level >= 1) wrel = sx_v3_add(wrel, sx_v3_scale(thd, u[k]));
         if (ax->fn) Q = sx_m33_mul(Q, rot_axis(ax->axis, th));
       } else {
-        jk->axis[k] = sx_m33_mulv(RF, av);
+        u[k] = av;
         p = sx_v3_add(p, sx_v3_scale(th, av));
         if (level >= 1) pd = sx_v3_add(pd, sx_v3_scale(thd, av));
         if (level >= 2) pdd = sx_v3_add(pdd, sx_v3_scale(thdd, av));
       }
     }
-    SxV3 d = sx_m33_mulv(RF, p);
-    SxV3 oM = sx_v3_add(oF, d);
-    SxV3 vM = zero, aM = zero, wb = zero, alb = zero;
-    if (level >= 1) {
-      SxV3 Rpd = sx_m33_mulv(RF, pd), Rw = sx_m33_mulv(RF, wrel);
-      vM = sx_v3_add(sx_v3_add(vF, sx_v3_cross(P->w, d)), Rpd);
-      wb = sx_v3_add(P->w, Rw);
-      if (level >= 2) {
-        aM = sx_v3_add(sx_v3_add(aF, sx_v3_cross(P->al, d)), sx_v3_cross(P->w, sx_v3_cross(P->w, d)));
-        aM = sx_v3_add(aM, sx_v3_add(sx_v3_scalec(2.0, sx_v3_cross(P->w, Rpd)), sx_m33_mulv(RF, pdd)));
-        alb = sx_v3_add(sx_v3_add(P->al, sx_m33_mulv(RF, alrel)), sx_v3_cross(P->w, Rw));
-      }
-    }
-    double C[9];
+    double E[9], C[9];
+    euler_xyz(J->in_parent.r, E);
     euler_xyz(J->in_child.r, C);
-    SxM33 RM = sx_m33_mul(RF, Q);
-    B->R = sx_m33_mul(RM, sx_m33_transpose(sx_m33_num(g, C)));
-    SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, J->in_child.p)));
-    B->o = sx_v3_add(oM, e);
-    B->w = wb;
-    B->al = alb;
-    B->v = vM;
-    B->a = aM;
-    carry(level, wb, alb, e, &B->v, &B->a);
-    jk->RF = RF;
-    jk->oF = oF;
-    jk->oM = oM;
+    if (!J->reversed) { /* parent (inboard) -> F -> M -> child */
+      const ModelBodyKin *P = &out->body[J->parent];
+      SxM33 RF = sx_m33_mul(P->R, sx_m33_num(g, E));
+      SxV3 rF = sx_m33_mulv(P->R, v3c(g, J->in_parent.p));
+      SxV3 oF = sx_v3_add(P->o, rF), vF = P->v, aF = P->a;
+      carry(level, P->w, P->al, rF, &vF, &aF);
+      for (int k = 0; k < 6; k++) jk->axis[k] = sx_m33_mulv(RF, u[k]);
+      SxV3 d = sx_m33_mulv(RF, p);
+      SxV3 oM = sx_v3_add(oF, d);
+      SxV3 vM = zero, aM = zero, wb = zero, alb = zero;
+      if (level >= 1) {
+        SxV3 Rpd = sx_m33_mulv(RF, pd), Rw = sx_m33_mulv(RF, wrel);
+        vM = sx_v3_add(sx_v3_add(vF, sx_v3_cross(P->w, d)), Rpd);
+        wb = sx_v3_add(P->w, Rw);
+        if (level >= 2) {
+          aM = sx_v3_add(sx_v3_add(aF, sx_v3_cross(P->al, d)), sx_v3_cross(P->w, sx_v3_cross(P->w, d)));
+          aM = sx_v3_add(aM, sx_v3_add(sx_v3_scalec(2.0, sx_v3_cross(P->w, Rpd)), sx_m33_mulv(RF, pdd)));
+          alb = sx_v3_add(sx_v3_add(P->al, sx_m33_mulv(RF, alrel)), sx_v3_cross(P->w, Rw));
+        }
+      }
+      SxM33 RM = sx_m33_mul(RF, Q);
+      B->R = sx_m33_mul(RM, sx_m33_transpose(sx_m33_num(g, C)));
+      SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, J->in_child.p)));
+      B->o = sx_v3_add(oM, e);
+      B->w = wb;
+      B->al = alb;
+      B->v = vM;
+      B->a = aM;
+      carry(level, wb, alb, e, &B->v, &B->a);
+      jk->RF = RF;
+      jk->oF = oF;
+      jk->oM = oM;
+    } else { /* reversed: written child (inboard) -> M -> F = M X_FM^-1 -> written parent */
+      const ModelBodyKin *P = &out->body[J->child];
+      SxM33 RM = sx_m33_mul(P->R, sx_m33_num(g, C));
+      SxV3 rM = sx_m33_mulv(P->R, v3c(g, J->in_child.p));
+      SxV3 oM = sx_v3_add(P->o, rM), vM = P->v, aM = P->a;
+      carry(level, P->w, P->al, rM, &vM, &aM);
+      SxM33 RF = sx_m33_mul(RM, sx_m33_transpose(Q));
+      for (int k = 0; k < 6; k++) jk->axis[k] = sx_m33_mulv(RF, u[k]);
+      /* o_M = o_F + d; w_M = w_F + W, W = R_F wrel; al_M = al_F + R_F alrel + w_F x W;
+       * v_M = v_F + w_F x d + R_F pd; a_M = a_F + al_F x d + w_F x (w_F x d) + 2 w_F x R_F pd
+       * + R_F pdd: solved for the F side */
+      SxV3 d = sx_m33_mulv(RF, p);
+      SxV3 oF = sx_v3_sub(oM, d);
+      SxV3 vF = zero, aF = zero, wF = zero, alF = zero;
+      if (level >= 1) {
+        SxV3 Rpd = sx_m33_mulv(RF, pd), W = sx_m33_mulv(RF, wrel);
+        wF = sx_v3_sub(P->w, W);
+        vF = sx_v3_sub(sx_v3_sub(vM, sx_v3_cross(wF, d)), Rpd);
+        if (level >= 2) {
+          alF = sx_v3_sub(sx_v3_sub(P->al, sx_m33_mulv(RF, alrel)), sx_v3_cross(wF, W));
+          SxV3 acc = sx_v3_add(sx_v3_cross(alF, d), sx_v3_cross(wF, sx_v3_cross(wF, d)));
+          acc = sx_v3_add(acc, sx_v3_add(sx_v3_scalec(2.0, sx_v3_cross(wF, Rpd)), sx_m33_mulv(RF, pdd)));
+          aF = sx_v3_sub(aM, acc);
+        }
+      }
+      B->R = sx_m33_mul(RF, sx_m33_transpose(sx_m33_num(g, E)));
+      SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, J->in_parent.p)));
+      B->o = sx_v3_add(oF, e);
+      B->w = wF;
+      B->al = alF;
+      B->v = vF;
+      B->a = aF;
+      carry(level, wF, alF, e, &B->v, &B->a);
+      jk->RF = RF;
+      jk->oF = oF;
+      jk->oM = oM;
+    }
   }
   if (sx_graph_status(g) != 0) return fail(err, sx_graph_status(g), "expression graph error", sx_graph_error(g));
   return 0;
@@ -248,11 +286,12 @@ void model_station_jac(const ModelKin *k, int body, SxV3 p, Sx *Jac) {
       if (c < 0) continue;
       SxV3 col = a < 3 ? sx_v3_cross(jk->axis[a], sx_v3_sub(s, jk->oM)) : jk->axis[a];
       col = sx_v3_scale(jk->dfdq[a], col);
+      if (J->reversed) col = sx_v3_neg(col); /* the point is on the F side: it moves by -X_FM */
       Jac[c] = sx_add(Jac[c], col.x);
       Jac[t->ncoords + c] = sx_add(Jac[t->ncoords + c], col.y);
       Jac[2 * t->ncoords + c] = sx_add(Jac[2 * t->ncoords + c], col.z);
     }
-    b = J->parent;
+    b = m->bodies[b].parent;
   }
 }
 
@@ -343,16 +382,22 @@ int model_id(const ModelKin *k, SxV3 gravity, int nloads, const ModelLoad *loads
     int j = t->joint_of[b];
     const OsimJoint *J = &m->joints[j];
     const ModelJointKin *jk = &k->joint[j];
-    SxV3 nM = sx_v3_sub(n[b], sx_v3_cross(jk->oM, f[b]));
+    /* the wrench on the written child by the joint, about o_M: the subtree's own when the
+     * child is outboard; reversed, the subtree hangs from the written parent and the child
+     * gets the opposite. tau is its projection on the axes either way (virtual power of the
+     * relative motion of M with respect to F). */
+    SxV3 fc = f[b], nM = sx_v3_sub(n[b], sx_v3_cross(jk->oM, f[b]));
+    if (J->reversed) fc = sx_v3_neg(fc), nM = sx_v3_neg(nM);
     for (int a = 0; a < 6; a++) {
       int c = J->axes[a].coord;
       if (c < 0) continue;
-      Sx proj = a < 3 ? sx_v3_dot(jk->axis[a], nM) : sx_v3_dot(jk->axis[a], f[b]);
+      Sx proj = a < 3 ? sx_v3_dot(jk->axis[a], nM) : sx_v3_dot(jk->axis[a], fc);
       tau[c] = sx_add(tau[c], sx_mul(jk->dfdq[a], proj));
     }
-    if (wrench) wrench[j].f = f[b], wrench[j].n = nM;
-    f[J->parent] = sx_v3_add(f[J->parent], f[b]);
-    n[J->parent] = sx_v3_add(n[J->parent], n[b]);
+    if (wrench) wrench[j].f = fc, wrench[j].n = nM;
+    int up = m->bodies[b].parent;
+    f[up] = sx_v3_add(f[up], f[b]);
+    n[up] = sx_v3_add(n[up], n[b]);
   }
   hl_free(f);
   hl_free(n);

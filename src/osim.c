@@ -17,6 +17,8 @@ typedef struct {
   const OsimFunction *identity; /* LinearFunction 1 x + 0, shared by the built-in joint types */
   xmlNode **body_node;          /* size nbodies: the Body (or Ground) element, for its <components> */
   int cap_body_node;
+  xmlNode **joint_node;         /* size njoints: the joint element, for messages about the tree */
+  int cap_joint_node;
 } Rd;
 
 #define PUSH(R, arr, cnt, cap) osim_push((void **)&(R)->m->arr, &(R)->m->cnt, &(R)->cap, sizeof *(R)->m->arr)
@@ -546,8 +548,10 @@ static void parse_joint(Rd *r, xmlNode *n, int child_body) {
     return;
   }
   int ji = r->m->njoints;
-  OsimJoint *j = PUSH(r, joints, njoints, cap_joints);
+  xmlNode **slot = osim_push((void **)&r->joint_node, &(int){ji}, &r->cap_joint_node, sizeof *slot);
+  OsimJoint *j = slot ? PUSH(r, joints, njoints, cap_joints) : NULL;
   if (!j) return (void)NOMEM(r, n);
+  *slot = n;
   j->name = astr(r, osim_name_attr(n));
   j->type = astr(r, (const char *)n->name);
   j->line = osim_line(n);
@@ -874,9 +878,13 @@ static void parse_constraints(Rd *r, xmlNode *set) {
     osim_child_bool(&r->rd, c, "isEnforced", &enforced);
     if (osim_child_bool(&r->rd, c, "isDisabled", &dis) == 1) enforced = !dis;
     if (!osim_is(c, "CoordinateCouplerConstraint")) {
+      /* An enforced constraint changes the motion and its forces: never dropped silently. */
       if (enforced)
         osim_fail(&r->rd, c, HL_ERR_UNSUPPORTED,
-                  "constraint type not supported (only CoordinateCouplerConstraint)");
+                  "%s is not supported yet: hypoload takes only CoordinateCouplerConstraint (as "
+                  "coupled coordinates), and an enforced %s would change the motion and the "
+                  "loads; set <isEnforced>false</isEnforced> to read the model without it",
+                  (const char *)c->name, (const char *)c->name);
       else osim_warn(&r->rd, c, "disabled constraint ignored");
       continue;
     }
@@ -926,6 +934,81 @@ static void parse_markers(Rd *r, xmlNode *set) {
     mk->body = point_at(r, b, osim_text(b), mk->location);
     osim_child_bool(&r->rd, c, "fixed", &mk->fixed);
   }
+}
+
+/* ---- the multibody tree ---------------------------------------------------------------- */
+/* The tree from the joint graph, as OpenSim builds its multibody tree whichever way the joints
+ * are written: breadth first from ground, joints in file order; a joint whose written child is
+ * reached before its written parent is used reversed (it mobilizes the written parent). Every
+ * body is reached exactly once: a joint between two bodies already reached closes a kinematic
+ * loop (OpenSim cuts it and adds a loop-closure constraint; hypoload has no such constraints),
+ * and a body never reached is not connected to ground. No recursion; O(nbodies * njoints). */
+static void build_tree(Rd *r) {
+  OsimModel *m = r->m;
+  for (int b = 0; b < m->nbodies; b++) m->bodies[b].joint = m->bodies[b].parent = -1;
+  for (int j = 0; j < m->njoints; j++) {
+    OsimJoint *J = &m->joints[j];
+    J->reversed = false;
+    if (J->parent == J->child)
+      return (void)osim_fail(&r->rd, r->joint_node[j], HL_ERR_INPUT,
+                             "the joint connects body '%s' to itself", m->bodies[J->child].name);
+  }
+  int *queue = hl_calloc((size_t)m->nbodies, sizeof *queue);
+  char *used = hl_calloc((size_t)(m->njoints ? m->njoints : 1), 1);
+  char *reached = hl_calloc((size_t)m->nbodies, 1);
+  if (!queue || !used || !reached) {
+    NOMEM(r, NULL);
+    goto done;
+  }
+  int head = 0, tail = 0;
+  queue[tail++] = 0;
+  reached[0] = 1;
+  while (head < tail && r->rd.status == 0) {
+    int b = queue[head++];
+    for (int j = 0; j < m->njoints && r->rd.status == 0; j++) {
+      OsimJoint *J = &m->joints[j];
+      if (used[j] || (J->parent != b && J->child != b)) continue;
+      used[j] = 1;
+      int other = J->parent == b ? J->child : J->parent;
+      if (reached[other]) {
+        char via[2][300];
+        int ends[2] = {J->parent, J->child};
+        for (int e = 0; e < 2; e++) {
+          int jv = m->bodies[ends[e]].joint;
+          if (jv < 0) snprintf(via[e], sizeof via[e], "'%s' (ground)", m->bodies[ends[e]].name);
+          else snprintf(via[e], sizeof via[e], "'%s' (reached through joint '%s', line %d)",
+                        m->bodies[ends[e]].name, m->joints[jv].name, m->joints[jv].line);
+        }
+        osim_fail(&r->rd, r->joint_node[j], HL_ERR_UNSUPPORTED,
+                  "the joint closes a kinematic loop: its parent %s and its child %s are both "
+                  "already connected to ground; loops are not supported (OpenSim would cut this "
+                  "joint with a loop-closure constraint)", via[0], via[1]);
+        break;
+      }
+      reached[other] = 1;
+      m->bodies[other].joint = j;
+      m->bodies[other].parent = b;
+      J->reversed = J->child == b;
+      queue[tail++] = other;
+    }
+  }
+  for (int b = 1; b < m->nbodies && r->rd.status == 0; b++) {
+    if (reached[b]) continue;
+    int jb = -1;
+    for (int j = 0; j < m->njoints && jb < 0; j++)
+      if (m->joints[j].parent == b || m->joints[j].child == b) jb = j;
+    if (jb < 0)
+      osim_fail(&r->rd, r->body_node[b], HL_ERR_INPUT,
+                "the body is not connected to ground: no joint names it as parent or child");
+    else
+      osim_fail(&r->rd, r->body_node[b], HL_ERR_INPUT,
+                "the body is not connected to ground: its joint '%s' (line %d) leads only to bodies "
+                "that no chain of joints connects to ground", m->joints[jb].name, m->joints[jb].line);
+  }
+done:
+  hl_free(queue);
+  hl_free(used);
+  hl_free(reached);
 }
 
 /* ---- the document ---------------------------------------------------------------------- */
@@ -1002,23 +1085,8 @@ static void parse_model(Rd *r, xmlNode *model) {
     }
   }
   if (r->rd.status) return;
-  /* a tree: every body but ground is the child of exactly one joint */
-  for (int b = 1; b < m->nbodies; b++) {
-    int n = 0;
-    for (int j = 0; j < m->njoints; j++) n += m->joints[j].child == b;
-    if (n != 1) {
-      osim_fail(&r->rd, model, HL_ERR_UNSUPPORTED,
-                "body '%s' (line %d) is the child of %d joints; a tree needs exactly one "
-                "(kinematic loops are not supported)", m->bodies[b].name, m->bodies[b].line, n);
-      return;
-    }
-  }
-  for (int j = 0; j < m->njoints; j++)
-    if (m->joints[j].child == 0) {
-      osim_fail(&r->rd, model, HL_ERR_UNSUPPORTED, "joint '%s' (line %d) has ground as its child",
-                m->joints[j].name, m->joints[j].line);
-      return;
-    }
+  build_tree(r);
+  if (r->rd.status) return;
 
   /* pass 3: the rest */
   for (xmlNode *c = osim_first_elem(model); c && r->rd.status == 0; c = osim_next_elem(c)) {
@@ -1099,6 +1167,7 @@ int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **
     xmlFreeDoc(doc);
   }
   hl_free(r.body_node);
+  hl_free(r.joint_node);
   if (r.rd.status) {
     osim_free(r.m);
     return r.rd.status;

@@ -199,7 +199,7 @@ int osim_fail(OsimRd *rd, const xmlNode *n, int code, const char *fmt, ...) {
   rd->status = code;
   if (!rd->err) return code;
   rd->err->code = code;
-  char what[200], msg[300];
+  char what[200], msg[800];
   describe(n, what, sizeof what);
   va_list ap;
   va_start(ap, fmt);

@@ -8,14 +8,11 @@
 #include <string.h>
 
 /* ---- spec ---------------------------------------------------------------------------------- */
-/* 1 when body b is child or below it (walking up the joints) */
+/* 1 when body b is child or below it (walking up the tree, osim.h) */
 int track_in_subtree(const OsimModel *m, int b, int child) {
   for (int depth = 0; b > 0 && depth < m->nbodies; depth++) {
     if (b == child) return 1;
-    int up = -1;
-    for (int j = 0; j < m->njoints; j++)
-      if (m->joints[j].child == b) up = m->joints[j].parent;
-    b = up;
+    b = m->bodies[b].parent;
   }
   return 0;
 }
@@ -48,7 +45,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, H
     /* a coordinate spanned by a muscle: path points both inside and outside the subtree of
      * the coordinate's child body */
     int j = m->coords[c].joint;
-    int child = j >= 0 ? m->joints[j].child : -1;
+    int child = j < 0 ? -1 : m->joints[j].reversed ? m->joints[j].parent : m->joints[j].child; /* outboard */
     for (int k = 0; child > 0 && k < m->nmuscles && s->role[c] != TRACK_MUSCLE; k++) {
       const OsimMuscle *mu = &m->muscles[k];
       int in = 0, out = 0;

@@ -5,6 +5,10 @@
  * (<Joint> inside each <Body>, location_in_parent/orientation_in_parent, <body> references).
  * Every joint type is stored in one form, the CustomJoint SpatialTransform (six TransformAxis,
  * rotation1..3 then translation1..3), so the multibody code (model.h) has one joint kind.
+ * The multibody tree comes from the joint graph whichever way the joints are written, as OpenSim
+ * builds it: from ground, a joint whose written child is reached before its written parent is
+ * used reversed (OsimJoint.reversed); every body must be reached exactly once (a body that the
+ * joints do not connect to ground, and a joint that closes a kinematic loop, are errors).
  *
  * Conventions (as OpenSim; see docs/MODELS_READER.md and the OpenSim oracle data's README):
  *   - lengths m, angles rad, masses kg, inertias kg m^2 about the body's mass centre in body axes;
@@ -73,6 +77,10 @@ typedef struct {
   double mass;           /* kg */
   double com[3];         /* mass centre in the body frame, m */
   double inertia[6];     /* about the mass centre, body axes: xx yy zz xy xz yz, kg m^2 */
+  /* the multibody tree, built from the joint graph as OpenSim builds it (osim.c): */
+  int joint;             /* the joint that reaches the body from ground's side (its mobilizer);
+                            -1 for ground */
+  int parent;            /* the body it is reached from (tree parent); -1 for ground */
 } OsimBody;
 
 typedef struct {
@@ -102,7 +110,10 @@ typedef struct {
   const char *type;       /* element name: "CustomJoint", "PinJoint", ... */
   int line;
   OsimJointKind kind;
-  int parent, child;      /* body indices (0 = ground) */
+  int parent, child;      /* body indices (0 = ground), as written */
+  bool reversed;          /* the tree runs through the joint from the written child to the written
+                             parent (the child was reached from ground first): the joint mobilizes
+                             its parent. X_FM(q) and the coordinates keep their written meaning. */
   OsimOffset in_parent;   /* joint frame F in the parent body */
   OsimOffset in_child;    /* joint frame M in the child body */
   int first_coord, ncoords; /* the joint's own coordinates, consecutive in model->coords */
@@ -247,7 +258,7 @@ typedef struct {
   int version;             /* OpenSimDocument Version, e.g. 30000, 40000 */
   double gravity[3];       /* m/s^2 in ground */
   int nbodies;   OsimBody *bodies;           /* [0] = ground */
-  int njoints;   OsimJoint *joints;          /* in file order; the tree is built by model.h */
+  int njoints;   OsimJoint *joints;          /* in file order; bodies[].joint/.parent give the tree */
   int ncoords;   OsimCoordinate *coords;     /* grouped by joint, joints in file order */
   int ncouplers; OsimCoupler *couplers;
   int nmarkers;  OsimMarker *markers;

@@ -1199,6 +1199,302 @@ static void test_id_graph_build_time(void **state) {
   osim_free(m);
 }
 
+
+/* ---- the tree from the joint graph (reversed joints) ------------------------------------ */
+#define TREE_MODELS "tests/models/"
+
+static double urand(double lo, double hi) { return lo + (hi - lo) * rand() / RAND_MAX; }
+
+/* Everything a model computes at (q, qd, qdd) with one load on `load_body`: three stations per
+ * body (named in `bodies`) moved with it, both joint-frame origins of every joint (named in
+ * `joints`), tau (coordinates by name) and every joint's reaction on its written child. */
+typedef struct {
+  double st[4][3][9];  /* body, station, pos vel acc */
+  double origin[5][2][3]; /* joint, F/M origin, ground */
+  double tau[8];
+  double react[5][6];  /* joint: f on the written child, moment about its M origin (ground) */
+  int parent_name_of[5]; /* the written parent, as an index in `bodies` (-1: ground) */
+} TreeEval;
+
+static void tree_eval(const char *path, const char *const *bodies, int nb, const char *const *joints, int nj,
+                      const char *const *coords, int nc, const char *load_body, const double *q,
+                      const double *qd, const double *qdd, TreeEval *o) {
+  OsimModel *m = load(path);
+  ModelTree *t = tree(m);
+  HlError err;
+  int ns = 3 * nb + 2 * nj, sb[32];
+  double sp[96];
+  for (int b = 0; b < nb; b++)
+    for (int k = 0; k < 3; k++) {
+      int bi = osim_find_body(m, bodies[b]);
+      assert_true(bi > 0);
+      sb[3 * b + k] = bi;
+      for (int x = 0; x < 3; x++) sp[3 * (3 * b + k) + x] = m->bodies[bi].com[x] + (k == x ? 0.1 : 0.0);
+    }
+  for (int j = 0; j < nj; j++) {
+    int ji = osim_find_joint(m, joints[j]);
+    assert_true(ji >= 0);
+    const OsimJoint *J = &m->joints[ji];
+    int e = 3 * nb + 2 * j;
+    sb[e] = J->parent, sb[e + 1] = J->child;
+    memcpy(&sp[3 * e], J->in_parent.p, sizeof J->in_parent.p);
+    memcpy(&sp[3 * (e + 1)], J->in_child.p, sizeof J->in_child.p);
+    o->parent_name_of[j] = -1;
+    for (int b = 0; b < nb; b++)
+      if (strcmp(m->bodies[J->parent].name, bodies[b]) == 0) o->parent_name_of[j] = b;
+  }
+  /* the model's coordinates by name */
+  double mq[16] = {0}, mqd[16] = {0}, mqdd[16] = {0};
+  assert_int_equal(m->ncoords, nc);
+  for (int c = 0; c < nc; c++) {
+    int ci = osim_find_coord(m, coords[c]);
+    assert_true(ci >= 0);
+    mq[ci] = q[c], mqd[ci] = qd[c], mqdd[ci] = qdd[c];
+  }
+  SxFunc *sf = model_station_func_new(t, ns, sb, sp, &err);
+  if (!sf) fail_msg("%s", err.msg);
+  double pos[96], vel[96], acc[96];
+  const double *pin[3] = {mq, mqd, mqdd};
+  double *pout[3] = {pos, vel, acc};
+  eval(sf, pin, pout);
+  for (int b = 0; b < nb; b++)
+    for (int k = 0; k < 3; k++)
+      for (int x = 0; x < 3; x++) {
+        int i = 3 * (3 * b + k) + x;
+        o->st[b][k][x] = pos[i], o->st[b][k][3 + x] = vel[i], o->st[b][k][6 + x] = acc[i];
+      }
+  for (int j = 0; j < nj; j++)
+    for (int x = 0; x < 3; x++) o->origin[j][0][x] = pos[3 * (3 * nb + 2 * j) + x], o->origin[j][1][x] = pos[3 * (3 * nb + 2 * j + 1) + x];
+  ModelLoadSpec spec = {osim_find_body(m, load_body), 0, 0};
+  SxFunc *f = model_id_func_new(t, 1, &spec, &err);
+  if (!f) fail_msg("%s", err.msg);
+  double loads[9] = {0.02, 0.45, 0.03, 40, 310, -25, 1.5, -2, 0.8}, tau[16], react[6 * 8];
+  double g[3] = {0, -9.80665, 0};
+  id_eval(f, mq, mqd, mqdd, g, loads, tau, react);
+  for (int c = 0; c < nc; c++) o->tau[c] = tau[osim_find_coord(m, coords[c])];
+  for (int j = 0; j < nj; j++) memcpy(o->react[j], &react[6 * osim_find_joint(m, joints[j])], 6 * sizeof(double));
+  sx_func_free(f);
+  sx_func_free(sf);
+  model_tree_free(t);
+  osim_free(m);
+}
+
+static void cross3(const double a[3], const double b[3], double c[3]) {
+  c[0] = a[1] * b[2] - a[2] * b[1], c[1] = a[2] * b[0] - a[0] * b[2], c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Two spellings of one model (joints written either way) give the same station kinematics, the
+ * same generalized forces and the same joint reactions: a joint written the other way round
+ * reports the reaction on its own written child, which is the other spelling's reaction on the
+ * parent: f' = -f, n' = -n - (o_M - o_F) x f. */
+static double same_model(const char *a, const char *b, const char *const *bodies, int nb, const char *const *joints,
+                         int nj, const char *const *coords, int nc) {
+  double worst = 0;
+  srand(21);
+  for (int trial = 0; trial < 10; trial++) {
+    double q[8], qd[8], qdd[8];
+    for (int c = 0; c < nc; c++) q[c] = urand(-0.6, 0.6), qd[c] = urand(-2, 2), qdd[c] = urand(-8, 8);
+    q[nc - 2] = urand(-2.2, 0.2); /* knee_angle, pf_angle last */
+    static TreeEval A, B;
+    tree_eval(a, bodies, nb, joints, nj, coords, nc, "tibia", q, qd, qdd, &A);
+    tree_eval(b, bodies, nb, joints, nj, coords, nc, "tibia", q, qd, qdd, &B);
+    for (int i = 0; i < nb; i++)
+      for (int k = 0; k < 3; k++)
+        for (int x = 0; x < 9; x++) {
+          double d = fabs(A.st[i][k][x] - B.st[i][k][x]) / (1 + fabs(A.st[i][k][x]));
+          worst = d > worst ? d : worst;
+        }
+    for (int c = 0; c < nc; c++) {
+      double d = fabs(A.tau[c] - B.tau[c]) / (1 + fabs(A.tau[c]));
+      worst = d > worst ? d : worst;
+    }
+    for (int j = 0; j < nj; j++) {
+      double fb[3], nb3[3];
+      if (A.parent_name_of[j] == B.parent_name_of[j]) {
+        memcpy(fb, B.react[j], sizeof fb), memcpy(nb3, B.react[j] + 3, sizeof nb3);
+      } else { /* B's joint is written the other way: its child is A's parent */
+        double r[3], c[3];
+        for (int x = 0; x < 3; x++) r[x] = B.origin[j][1][x] - B.origin[j][0][x];
+        cross3(r, B.react[j], c);
+        for (int x = 0; x < 3; x++) fb[x] = -B.react[j][x], nb3[x] = -B.react[j][3 + x] - c[x];
+        for (int x = 0; x < 3; x++) { /* and A's F origin is B's M origin */
+          double d = fabs(A.origin[j][0][x] - B.origin[j][1][x]);
+          worst = d > worst ? d : worst;
+        }
+      }
+      for (int x = 0; x < 3; x++) {
+        double d1 = fabs(A.react[j][x] - fb[x]) / (1 + fabs(fb[x])), d2 = fabs(A.react[j][3 + x] - nb3[x]) / (1 + fabs(nb3[x]));
+        worst = d1 > worst ? d1 : worst;
+        worst = d2 > worst ? d2 : worst;
+      }
+    }
+  }
+  return worst;
+}
+
+static void test_reversed_knee_equals_forward(void **state) {
+  (void)state;
+  static const char *const bodies[] = {"femur", "tibia", "patella"};
+  static const char *const joints[] = {"hip", "knee", "patellofemoral"};
+  static const char *const coords[] = {"hip_flexion", "hip_adduction", "hip_rotation", "knee_angle", "pf_angle"};
+  OsimModel *m = load(TREE_MODELS "knee_reversed.osim");
+  int knee = osim_find_joint(m, "knee"), pf = osim_find_joint(m, "patellofemoral"), femur = osim_find_body(m, "femur");
+  assert_true(m->joints[knee].reversed && m->joints[pf].reversed && !m->joints[osim_find_joint(m, "hip")].reversed);
+  assert_int_equal(m->bodies[osim_find_body(m, "tibia")].parent, femur);
+  assert_int_equal(m->bodies[osim_find_body(m, "tibia")].joint, knee);
+  assert_int_equal(m->bodies[osim_find_body(m, "patella")].parent, femur);
+  osim_free(m);
+  double worst = same_model(TREE_MODELS "knee_forward.osim", TREE_MODELS "knee_reversed.osim", bodies, 3, joints, 3, coords, 5);
+  print_message("reversed knee vs forward: worst relative difference %.2e (kinematics, tau, reactions)\n", worst);
+  assert_true(worst < 1e-9);
+}
+
+/* A knee-implant model as published ones are written (the femoral component the child of three
+ * joints) against the same model written from ground outwards. */
+static void test_knee_implant_written_either_way(void **state) {
+  (void)state;
+  static const char *const bodies[] = {"femur", "femoral_component", "tibial_tray", "tibia"};
+  static const char *const joints[] = {"hip", "femur_implant", "knee", "tibia_implant", "patellofemoral"};
+  static const char *const coords[] = {"hip_flexion", "hip_adduction", "hip_rotation", "knee_angle", "pf_angle"};
+  OsimModel *m = load(TREE_MODELS "knee_implant.osim");
+  int fc = osim_find_body(m, "femoral_component"), n = 0;
+  for (int j = 0; j < m->njoints; j++) n += m->joints[j].child == fc;
+  assert_int_equal(n, 3);
+  assert_int_equal(m->bodies[fc].joint, osim_find_joint(m, "femur_implant"));
+  assert_true(m->joints[osim_find_joint(m, "tibia_implant")].reversed);
+  assert_int_equal(m->bodies[osim_find_body(m, "tibia")].parent, osim_find_body(m, "tibial_tray"));
+  ModelTree *t = tree(m);
+  assert_true(t->coupled[osim_find_coord(m, "pf_angle")] >= 0);
+  model_tree_free(t);
+  osim_free(m);
+  double worst = same_model(TREE_MODELS "knee_implant_forward.osim", TREE_MODELS "knee_implant.osim", bodies, 4, joints, 5, coords, 5);
+  print_message("knee implant written as published vs forward: worst relative difference %.2e\n", worst);
+  assert_true(worst < 1e-9);
+}
+
+/* A reversed joint whose inverse is no spatial transform (rotation plus in-plane translations):
+ * the pose of the written child in the written parent is X_PF X_FM(q) X_CM^-1, composed here in
+ * double from the file's functions; its ID balances energy (mass_matrix_and_energy_balance). */
+static void test_reversed_translating_knee(void **state) {
+  (void)state;
+  const char *path = TREE_MODELS "knee_translating_reversed.osim";
+  OsimModel *m = load(path);
+  ModelTree *t = tree(m);
+  int kj = osim_find_joint(m, "knee"), tib = osim_find_body(m, "tibia"), fem = osim_find_body(m, "femur");
+  const OsimJoint *J = &m->joints[kj];
+  assert_true(J->reversed && J->parent == tib && J->child == fem);
+  srand(4);
+  for (int trial = 0; trial < 10; trial++) {
+    SxGraph *g = sx_graph_new();
+    Arena a;
+    arena_init(&a);
+    double qv[5];
+    for (int c = 0; c < 5; c++) qv[c] = urand(-1, 1);
+    Sx q[5];
+    for (int c = 0; c < 5; c++) q[c] = sx_num(g, qv[c]);
+    ModelKin k;
+    HlError err;
+    assert_int_equal(model_kin(t, g, q, NULL, NULL, &a, &k, &err), 0);
+    /* femur in tibia coordinates from the kinematics */
+    double Rt[9], Rf[9], ot[3], of[3], Rrel[9], prel[3];
+    const SxV3 *vt = &k.body[tib].o, *vf = &k.body[fem].o;
+    ot[0] = cval(vt->x), ot[1] = cval(vt->y), ot[2] = cval(vt->z);
+    of[0] = cval(vf->x), of[1] = cval(vf->y), of[2] = cval(vf->z);
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) Rt[3 * i + j] = cval(k.body[tib].R.m[i][j]), Rf[3 * i + j] = cval(k.body[fem].R.m[i][j]);
+    for (int i = 0; i < 3; i++) {
+      prel[i] = 0;
+      for (int j = 0; j < 3; j++) {
+        Rrel[3 * i + j] = 0;
+        for (int l = 0; l < 3; l++) Rrel[3 * i + j] += Rt[3 * l + i] * Rf[3 * l + j];
+        prel[i] += Rt[3 * j + i] * (of[j] - ot[j]);
+      }
+    }
+    /* the written transform by hand: X_PF [Rz(th), (tx, ty, 0)] X_CM^-1 */
+    double th = qv[3], tx = osim_function_eval(J->axes[3].fn, qv[3], NULL, NULL),
+           ty = osim_function_eval(J->axes[4].fn, qv[3], NULL, NULL);
+    double E[9], C[9], Z[9] = {cos(th), -sin(th), 0, sin(th), cos(th), 0, 0, 0, 1}, EZ[9], R[9], p[3];
+    double r1 = J->in_parent.r[0], r2 = J->in_parent.r[1], r3 = J->in_parent.r[2];
+    double c1 = cos(r1), s1 = sin(r1), c2 = cos(r2), s2 = sin(r2), c3 = cos(r3), s3 = sin(r3);
+    double e0[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+                    s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
+    memcpy(E, e0, sizeof E);
+    r1 = J->in_child.r[0], r2 = J->in_child.r[1], r3 = J->in_child.r[2];
+    c1 = cos(r1), s1 = sin(r1), c2 = cos(r2), s2 = sin(r2), c3 = cos(r3), s3 = sin(r3);
+    double e1[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+                    s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
+    memcpy(C, e1, sizeof C);
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        EZ[3 * i + j] = 0;
+        for (int l = 0; l < 3; l++) EZ[3 * i + j] += E[3 * i + l] * Z[3 * l + j];
+      }
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        R[3 * i + j] = 0;
+        for (int l = 0; l < 3; l++) R[3 * i + j] += EZ[3 * i + l] * C[3 * j + l]; /* EZ C^T */
+      }
+    double tF[3] = {tx, ty, 0};
+    for (int i = 0; i < 3; i++) {
+      p[i] = J->in_parent.p[i];
+      for (int l = 0; l < 3; l++) p[i] += E[3 * i + l] * tF[l] - R[3 * i + l] * J->in_child.p[l];
+    }
+    for (int i = 0; i < 9; i++) assert_true(fabs(R[i] - Rrel[i]) < 1e-12);
+    for (int i = 0; i < 3; i++) assert_true(fabs(p[i] - prel[i]) < 1e-12);
+    arena_free(&a);
+    sx_graph_free(g);
+  }
+  model_tree_free(t);
+  osim_free(m);
+  mass_matrix_and_energy_balance(path);
+  mass_matrix_and_energy_balance(TREE_MODELS "knee_implant.osim");
+}
+
+/* Station Jacobian times qd is the station velocity through reversed joints. */
+static void test_station_jacobian_reversed(void **state) {
+  (void)state;
+  OsimModel *m = load(TREE_MODELS "knee_translating_reversed.osim");
+  ModelTree *t = tree(m);
+  HlError err;
+  int n = m->ncoords;
+  SxGraph *gr = sx_graph_new();
+  Arena a;
+  arena_init(&a);
+  Sx q[8], qd[8], J[24], o[12];
+  sx_sym_vec(gr, "q", (uint32_t)n, q);
+  sx_sym_vec(gr, "qd", (uint32_t)n, qd);
+  ModelKin k;
+  assert_int_equal(model_kin(t, gr, q, qd, NULL, &a, &k, &err), 0);
+  const char *names[2] = {"tibia", "patella"};
+  for (int s = 0; s < 2; s++) {
+    int body = osim_find_body(m, names[s]);
+    SxV3 p = sx_v3_num(gr, 0.01, -0.08, 0.02);
+    SxV3 v = model_station_vel(&k, body, p);
+    model_station_jac(&k, body, p, J);
+    o[6 * s] = v.x, o[6 * s + 1] = v.y, o[6 * s + 2] = v.z;
+    for (int r = 0; r < 3; r++) o[6 * s + 3 + r] = sx_dot(gr, (uint32_t)n, J + r * n, qd);
+  }
+  SxVec in[2] = {{"q", (uint32_t)n, q}, {"qd", (uint32_t)n, qd}}, out = {"o", 12, o};
+  HlError se;
+  SxFunc *f = sx_func_new("jac", 2, in, 1, &out, &se);
+  if (!f) fail_msg("%s", se.msg);
+  double qv[8], vv[8], r[12];
+  srand(12);
+  for (int i = 0; i < n; i++) qv[i] = urand(-0.5, 0.5), vv[i] = urand(-1, 1);
+  const double *pin[2] = {qv, vv};
+  double *pout[1] = {r};
+  eval(f, pin, pout);
+  for (int s = 0; s < 2; s++) {
+    for (int i = 0; i < 3; i++) assert_true(fabs(r[6 * s + i] - r[6 * s + 3 + i]) < 1e-12);
+    assert_true(fabs(r[6 * s]) + fabs(r[6 * s + 1]) + fabs(r[6 * s + 2]) > 1e-3);
+  }
+  sx_func_free(f);
+  sx_graph_free(gr);
+  arena_free(&a);
+  model_tree_free(t);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_fn_on_sx_matches_double),
@@ -1222,6 +1518,10 @@ int main(void) {
     cmocka_unit_test(test_tree_allocation_failures),
     cmocka_unit_test(test_euler_xyz),
     cmocka_unit_test(test_id_graph_build_time),
+    cmocka_unit_test(test_reversed_knee_equals_forward),
+    cmocka_unit_test(test_knee_implant_written_either_way),
+    cmocka_unit_test(test_reversed_translating_knee),
+    cmocka_unit_test(test_station_jacobian_reversed),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -503,6 +503,102 @@ static void test_external_loads(void **state) {
   assert_non_null(strstr(err.msg, "l.xml:1: <ExternalForce name=\"x\">: missing <applied_to_body>"));
 }
 
+
+/* ---- the tree from the joint graph ------------------------------------------------------ */
+static const char *tree_head =
+    "<?xml version=\"1.0\"?>\n<OpenSimDocument Version=\"40000\">\n<Model name=\"m\">\n"
+    "<Ground name=\"ground\"/>\n<BodySet><objects>\n"
+    "<Body name=\"a\"><mass>1</mass></Body>\n"
+    "<Body name=\"b\"><mass>1</mass></Body>\n"
+    "<Body name=\"c\"><mass>1</mass></Body>\n"
+    "</objects></BodySet>\n<JointSet><objects>\n"; /* bodies on lines 6-8, joints from line 11 */
+
+static char *tree_doc(const char *joints, const char *rest) {
+  static char buf[8192];
+  snprintf(buf, sizeof buf, "%s%s</objects></JointSet>\n%s</Model>\n</OpenSimDocument>\n", tree_head, joints, rest);
+  return buf;
+}
+
+#define PINJ(name, p, c) "<PinJoint name=\"" name "\"><socket_parent_frame>" p "</socket_parent_frame>" \
+  "<socket_child_frame>" c "</socket_child_frame><coordinates><Coordinate name=\"q_" name "\"/></coordinates></PinJoint>\n"
+
+/* Joints written either way round make one tree from ground (reversed where the child is reached
+ * first, ground as a child included); a loop, a body left out and a joint on one body are
+ * errors naming the element and its line. */
+static void test_tree_from_joint_graph(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  HlError err;
+  const char *x = tree_doc(PINJ("j1", "/bodyset/a", "/ground") PINJ("j2", "/bodyset/b", "/bodyset/a")
+                           PINJ("j3", "/bodyset/b", "/bodyset/c"), "");
+  assert_int_equal(osim_read_memory(x, strlen(x), "t.osim", &m, &err), HL_OK);
+  assert_true(m->joints[0].reversed && m->joints[1].reversed && !m->joints[2].reversed);
+  assert_int_equal(m->bodies[1].parent, 0);
+  assert_int_equal(m->bodies[2].parent, 1);
+  assert_int_equal(m->bodies[3].parent, 2);
+  assert_int_equal(m->bodies[3].joint, 2);
+  assert_int_equal(m->bodies[0].joint, -1);
+  osim_free(m);
+
+  x = tree_doc(PINJ("j1", "/ground", "/bodyset/a") PINJ("j2", "/bodyset/a", "/bodyset/b")
+               PINJ("j3", "/bodyset/b", "/bodyset/c") PINJ("j4", "/bodyset/c", "/ground"), "");
+  assert_int_equal(read_err(x, &err), HL_ERR_UNSUPPORTED); /* breadth first: j4 reaches c from ground */
+  assert_non_null(strstr(err.msg, "t.osim:13: <PinJoint name=\"j3\">: the joint closes a kinematic loop: its "
+                                  "parent 'b' (reached through joint 'j2', line 12) and its child 'c' "
+                                  "(reached through joint 'j4', line 14) are both already connected to ground; "
+                                  "loops are not supported"));
+  x = tree_doc(PINJ("j1", "/ground", "/bodyset/a") PINJ("j2", "/bodyset/a", "/ground")
+               PINJ("j3", "/bodyset/a", "/bodyset/b") PINJ("j4", "/bodyset/b", "/bodyset/c"), "");
+  assert_int_equal(read_err(x, &err), HL_ERR_UNSUPPORTED);
+  assert_non_null(strstr(err.msg, "t.osim:12: <PinJoint name=\"j2\">: the joint closes a kinematic loop: its "
+                                  "parent 'a' (reached through joint 'j1', line 11) and its child 'ground' (ground)"));
+  x = tree_doc(PINJ("j1", "/ground", "/bodyset/a") PINJ("j2", "/bodyset/a", "/bodyset/b")
+               PINJ("j3", "/bodyset/a", "/bodyset/b") PINJ("j4", "/bodyset/b", "/bodyset/c"), "");
+  assert_int_equal(read_err(x, &err), HL_ERR_UNSUPPORTED);
+  assert_non_null(strstr(err.msg, "t.osim:13: <PinJoint name=\"j3\">: the joint closes a kinematic loop: its "
+                                  "parent 'a' (reached through joint 'j1', line 11) and its child 'b' "
+                                  "(reached through joint 'j2', line 12)"));
+  x = tree_doc(PINJ("j1", "/ground", "/bodyset/a") PINJ("j2", "/bodyset/a", "/bodyset/b"), "");
+  assert_int_equal(read_err(x, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "t.osim:8: <Body name=\"c\">: the body is not connected to ground: no joint "
+                                  "names it as parent or child"));
+  x = tree_doc(PINJ("j1", "/ground", "/bodyset/a") PINJ("j2", "/bodyset/c", "/bodyset/b"), "");
+  assert_int_equal(read_err(x, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "t.osim:7: <Body name=\"b\">: the body is not connected to ground: its joint "
+                                  "'j2' (line 12) leads only to bodies that no chain of joints connects to ground"));
+  x = tree_doc(PINJ("j1", "/ground", "/bodyset/a") PINJ("j2", "/bodyset/a", "/bodyset/a"), "");
+  assert_int_equal(read_err(x, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "t.osim:12: <PinJoint name=\"j2\">: the joint connects body 'a' to itself"));
+}
+
+/* Enforced constraints other than couplers are refused by name and line (they would change the
+ * motion); disabled ones are ignored with a warning, as OpenSim ignores them. */
+static void test_constraints_refused_by_name(void **state) {
+  (void)state;
+  static const char *kinds[] = {"ConstantDistanceConstraint", "WeldConstraint", "PointOnLineConstraint",
+                                "PointConstraint", "CoordinateCouplerConstraintX"};
+  HlError err;
+  for (size_t k = 0; k < sizeof kinds / sizeof *kinds; k++) {
+    char rest[512], want[512];
+    snprintf(rest, sizeof rest, "<ConstraintSet><objects>\n<%s name=\"lig\"><isEnforced>true</isEnforced></%s>\n"
+             "</objects></ConstraintSet>\n", kinds[k], kinds[k]);
+    const char *x = doc(pin, rest);
+    assert_int_equal(read_err(x, &err), HL_ERR_UNSUPPORTED);
+    snprintf(want, sizeof want, "t.osim:12: <%s name=\"lig\">: %s is not supported yet: hypoload takes only "
+             "CoordinateCouplerConstraint", kinds[k], kinds[k]);
+    if (!strstr(err.msg, want)) fail_msg("%s", err.msg);
+    snprintf(rest, sizeof rest, "<ConstraintSet><objects>\n<%s name=\"lig\"><isEnforced>false</isEnforced></%s>\n"
+             "</objects></ConstraintSet>\n", kinds[k], kinds[k]);
+    x = doc(pin, rest);
+    OsimModel *m = NULL;
+    assert_int_equal(osim_read_memory(x, strlen(x), "t.osim", &m, &err), HL_OK);
+    assert_int_equal(m->nwarnings, 1);
+    assert_non_null(strstr(m->warnings[0], "t.osim:12: warning: "));
+    assert_non_null(strstr(m->warnings[0], "disabled constraint ignored"));
+    osim_free(m);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_simm_spline_reproduces_cubic),
@@ -522,6 +618,8 @@ int main(void) {
     cmocka_unit_test(test_truncated_models_never_crash),
     cmocka_unit_test(test_allocation_failures_are_clean),
     cmocka_unit_test(test_external_loads),
+    cmocka_unit_test(test_tree_from_joint_graph),
+    cmocka_unit_test(test_constraints_refused_by_name),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
