@@ -129,6 +129,31 @@ static void carry(int level, SxV3 w, SxV3 al, SxV3 r, SxV3 *v, SxV3 *a) {
   if (level >= 2) *a = sx_v3_add(*a, sx_v3_add(sx_v3_cross(al, r), sx_v3_cross(w, sx_v3_cross(w, r))));
 }
 
+/* A frame fixed in body P at offset `off`: its rotation, origin, and the origin's velocity and
+ * acceleration in ground. */
+static void frame_on(SxGraph *g, int level, const ModelBodyKin *P, const OsimOffset *off, SxM33 *R, SxV3 *o,
+                     SxV3 *v, SxV3 *a) {
+  double E[9];
+  euler_xyz(off->r, E);
+  *R = sx_m33_mul(P->R, sx_m33_num(g, E));
+  SxV3 r = sx_m33_mulv(P->R, v3c(g, off->p));
+  *o = sx_v3_add(P->o, r), *v = P->v, *a = P->a;
+  carry(level, P->w, P->al, r, v, a);
+}
+
+/* Body B from a joint frame fixed in it at offset `off`: the frame's rotation RX and origin oX
+ * (velocity v, acceleration a), the body's angular velocity w and acceleration al. */
+static void body_at_frame(SxGraph *g, int level, const OsimOffset *off, SxM33 RX, SxV3 oX, SxV3 w, SxV3 al,
+                          SxV3 v, SxV3 a, ModelBodyKin *B) {
+  double C[9];
+  euler_xyz(off->r, C);
+  B->R = sx_m33_mul(RX, sx_m33_transpose(sx_m33_num(g, C)));
+  SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, off->p)));
+  B->o = sx_v3_add(oX, e);
+  B->w = w, B->al = al, B->v = v, B->a = a;
+  carry(level, w, al, e, &B->v, &B->a);
+}
+
 int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const Sx *qdd, Arena *a,
               ModelKin *out, HlError *err) {
   const OsimModel *m = t->osim;
@@ -178,19 +203,15 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
         if (level >= 2) pdd = sx_v3_add(pdd, sx_v3_scale(thdd, av));
       }
     }
-    double E[9], C[9];
-    euler_xyz(J->in_parent.r, E);
-    euler_xyz(J->in_child.r, C);
+    SxM33 RF, RM;
+    SxV3 oF, vF, aF, oM, vM, aM;
     if (!J->reversed) { /* parent (inboard) -> F -> M -> child */
       const ModelBodyKin *P = &out->body[J->parent];
-      SxM33 RF = sx_m33_mul(P->R, sx_m33_num(g, E));
-      SxV3 rF = sx_m33_mulv(P->R, v3c(g, J->in_parent.p));
-      SxV3 oF = sx_v3_add(P->o, rF), vF = P->v, aF = P->a;
-      carry(level, P->w, P->al, rF, &vF, &aF);
+      frame_on(g, level, P, &J->in_parent, &RF, &oF, &vF, &aF);
       for (int k = 0; k < 6; k++) jk->axis[k] = sx_m33_mulv(RF, u[k]);
       SxV3 d = sx_m33_mulv(RF, p);
-      SxV3 oM = sx_v3_add(oF, d);
-      SxV3 vM = zero, aM = zero, wb = zero, alb = zero;
+      oM = sx_v3_add(oF, d), vM = zero, aM = zero;
+      SxV3 wb = zero, alb = zero;
       if (level >= 1) {
         SxV3 Rpd = sx_m33_mulv(RF, pd), Rw = sx_m33_mulv(RF, wrel);
         vM = sx_v3_add(sx_v3_add(vF, sx_v3_cross(P->w, d)), Rpd);
@@ -201,32 +222,19 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
           alb = sx_v3_add(sx_v3_add(P->al, sx_m33_mulv(RF, alrel)), sx_v3_cross(P->w, Rw));
         }
       }
-      SxM33 RM = sx_m33_mul(RF, Q);
-      B->R = sx_m33_mul(RM, sx_m33_transpose(sx_m33_num(g, C)));
-      SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, J->in_child.p)));
-      B->o = sx_v3_add(oM, e);
-      B->w = wb;
-      B->al = alb;
-      B->v = vM;
-      B->a = aM;
-      carry(level, wb, alb, e, &B->v, &B->a);
-      jk->RF = RF;
-      jk->oF = oF;
-      jk->oM = oM;
+      RM = sx_m33_mul(RF, Q);
+      body_at_frame(g, level, &J->in_child, RM, oM, wb, alb, vM, aM, B);
     } else { /* reversed: written child (inboard) -> M -> F = M X_FM^-1 -> written parent */
       const ModelBodyKin *P = &out->body[J->child];
-      SxM33 RM = sx_m33_mul(P->R, sx_m33_num(g, C));
-      SxV3 rM = sx_m33_mulv(P->R, v3c(g, J->in_child.p));
-      SxV3 oM = sx_v3_add(P->o, rM), vM = P->v, aM = P->a;
-      carry(level, P->w, P->al, rM, &vM, &aM);
-      SxM33 RF = sx_m33_mul(RM, sx_m33_transpose(Q));
+      frame_on(g, level, P, &J->in_child, &RM, &oM, &vM, &aM);
+      RF = sx_m33_mul(RM, sx_m33_transpose(Q));
       for (int k = 0; k < 6; k++) jk->axis[k] = sx_m33_mulv(RF, u[k]);
       /* o_M = o_F + d; w_M = w_F + W, W = R_F wrel; al_M = al_F + R_F alrel + w_F x W;
        * v_M = v_F + w_F x d + R_F pd; a_M = a_F + al_F x d + w_F x (w_F x d) + 2 w_F x R_F pd
        * + R_F pdd: solved for the F side */
       SxV3 d = sx_m33_mulv(RF, p);
-      SxV3 oF = sx_v3_sub(oM, d);
-      SxV3 vF = zero, aF = zero, wF = zero, alF = zero;
+      oF = sx_v3_sub(oM, d), vF = zero, aF = zero;
+      SxV3 wF = zero, alF = zero;
       if (level >= 1) {
         SxV3 Rpd = sx_m33_mulv(RF, pd), W = sx_m33_mulv(RF, wrel);
         wF = sx_v3_sub(P->w, W);
@@ -238,18 +246,11 @@ int model_kin(const ModelTree *t, SxGraph *g, const Sx *q, const Sx *qd, const S
           aF = sx_v3_sub(aM, acc);
         }
       }
-      B->R = sx_m33_mul(RF, sx_m33_transpose(sx_m33_num(g, E)));
-      SxV3 e = sx_v3_neg(sx_m33_mulv(B->R, v3c(g, J->in_parent.p)));
-      B->o = sx_v3_add(oF, e);
-      B->w = wF;
-      B->al = alF;
-      B->v = vF;
-      B->a = aF;
-      carry(level, wF, alF, e, &B->v, &B->a);
-      jk->RF = RF;
-      jk->oF = oF;
-      jk->oM = oM;
+      body_at_frame(g, level, &J->in_parent, RF, oF, wF, alF, vF, aF, B);
     }
+    jk->RF = RF;
+    jk->oF = oF;
+    jk->oM = oM;
   }
   if (sx_graph_status(g) != 0) return fail(err, sx_graph_status(g), "expression graph error", sx_graph_error(g));
   return 0;

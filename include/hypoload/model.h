@@ -19,7 +19,12 @@
  * Joint reactions: the wrench that the joint transmits from parent to child (the force on the
  * child by the parent through the joint, and the moment about the child's joint-frame origin),
  * as OpenSim's JointReaction analysis reports it; any applied force (muscles as point forces
- * along their paths, contact, body-weight support) must be in the loads for it to count. */
+ * along their paths, contact, body-weight support) must be in the loads for it to count.
+ *
+ * Reversed joints (OsimJoint.reversed: the tree reaches the written child first): the joint
+ * mobilizes its written parent, X_FM(q) and the coordinates keep their written meaning, so
+ * kinematics, tau and the reaction on the written child at M are what the joint written the
+ * other way round (with the inverse transform) gives (tests/models/knee_*.osim). */
 #ifndef HYPOLOAD_MODEL_H
 #define HYPOLOAD_MODEL_H
 
@@ -31,8 +36,10 @@ typedef struct {
   const OsimModel *osim; /* borrowed: must outlive the tree */
   int nbodies;           /* including ground (body 0) */
   int ncoords;
-  int *order;            /* size nbodies-1: non-ground bodies, each after its parent */
-  int *joint_of;         /* size nbodies: joint whose child is the body; -1 for ground */
+  int *order;            /* size nbodies-1: non-ground bodies, each after its tree parent */
+  int *joint_of;         /* size nbodies: the joint that mobilizes the body (OsimBody.joint: its
+                            written child, or its written parent when the joint is reversed);
+                            -1 for ground */
   int *coupled;          /* size ncoords: coupler index when the coordinate is dependent, else -1 */
   double fn_smooth;      /* 0 (model_tree_new): transform and coupler functions exactly as OpenSim;
                             > 0: their spline knots smoothed over this width, in the unit of the
@@ -110,7 +117,8 @@ typedef struct {
 } ModelLoad;
 
 typedef struct {
-  SxV3 f;       /* force on the child by the parent, ground, N */
+  SxV3 f;       /* force on the written child by the written parent, ground, N (reversed
+                   joints too) */
   SxV3 n;       /* moment about the joint's M origin (child side), ground, N m */
 } ModelWrench;
 

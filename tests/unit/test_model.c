@@ -1279,6 +1279,14 @@ static void tree_eval(const char *path, const char *const *bodies, int nb, const
   osim_free(m);
 }
 
+/* body-fixed X-Y-Z Euler angles to a row-major rotation matrix (osim.h's offset convention) */
+static void euler_m(const double r[3], double M[9]) {
+  double c1 = cos(r[0]), s1 = sin(r[0]), c2 = cos(r[1]), s2 = sin(r[1]), c3 = cos(r[2]), s3 = sin(r[2]);
+  double e[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
+                 s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
+  memcpy(M, e, sizeof e);
+}
+
 static void cross3(const double a[3], const double b[3], double c[3]) {
   c[0] = a[1] * b[2] - a[2] * b[1], c[1] = a[2] * b[0] - a[0] * b[2], c[2] = a[0] * b[1] - a[1] * b[0];
 }
@@ -1414,16 +1422,8 @@ static void test_reversed_translating_knee(void **state) {
     double th = qv[3], tx = osim_function_eval(J->axes[3].fn, qv[3], NULL, NULL),
            ty = osim_function_eval(J->axes[4].fn, qv[3], NULL, NULL);
     double E[9], C[9], Z[9] = {cos(th), -sin(th), 0, sin(th), cos(th), 0, 0, 0, 1}, EZ[9], R[9], p[3];
-    double r1 = J->in_parent.r[0], r2 = J->in_parent.r[1], r3 = J->in_parent.r[2];
-    double c1 = cos(r1), s1 = sin(r1), c2 = cos(r2), s2 = sin(r2), c3 = cos(r3), s3 = sin(r3);
-    double e0[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
-                    s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
-    memcpy(E, e0, sizeof E);
-    r1 = J->in_child.r[0], r2 = J->in_child.r[1], r3 = J->in_child.r[2];
-    c1 = cos(r1), s1 = sin(r1), c2 = cos(r2), s2 = sin(r2), c3 = cos(r3), s3 = sin(r3);
-    double e1[9] = {c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2,
-                    s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2};
-    memcpy(C, e1, sizeof C);
+    euler_m(J->in_parent.r, E);
+    euler_m(J->in_child.r, C);
     for (int i = 0; i < 3; i++)
       for (int j = 0; j < 3; j++) {
         EZ[3 * i + j] = 0;
