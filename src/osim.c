@@ -941,8 +941,9 @@ static void parse_markers(Rd *r, xmlNode *set) {
  * are written: breadth first from ground, joints in file order; a joint whose written child is
  * reached before its written parent is used reversed (it mobilizes the written parent). Every
  * body is reached exactly once: a joint between two bodies already reached closes a kinematic
- * loop (OpenSim cuts it and adds a loop-closure constraint; hypoload has no such constraints),
- * and a body never reached is not connected to ground. No recursion; O(nbodies * njoints). */
+ * loop (OpenSim closes it with a constraint; hypoload has no such constraints), and a body never
+ * reached is not connected to ground (OpenSim gives it a FreeJoint to ground, coordinates the
+ * model does not name: refused here too). No recursion; O(nbodies * njoints). */
 static void build_tree(Rd *r) {
   OsimModel *m = r->m;
   for (int b = 0; b < m->nbodies; b++) m->bodies[b].joint = m->bodies[b].parent = -1;
@@ -981,8 +982,8 @@ static void build_tree(Rd *r) {
         }
         osim_fail(&r->rd, r->joint_node[j], HL_ERR_UNSUPPORTED,
                   "the joint closes a kinematic loop: its parent %s and its child %s are both "
-                  "already connected to ground; loops are not supported (OpenSim would cut this "
-                  "joint with a loop-closure constraint)", via[0], via[1]);
+                  "already connected to ground; loops are not supported (OpenSim closes a loop "
+                  "with a constraint, which hypoload does not have)", via[0], via[1]);
         break;
       }
       reached[other] = 1;
@@ -999,11 +1000,13 @@ static void build_tree(Rd *r) {
       if (m->joints[j].parent == b || m->joints[j].child == b) jb = j;
     if (jb < 0)
       osim_fail(&r->rd, r->body_node[b], HL_ERR_INPUT,
-                "the body is not connected to ground: no joint names it as parent or child");
+                "the body is not connected to ground: no joint names it as parent or child "
+                "(OpenSim would add a FreeJoint to ground, six coordinates the model does not name)");
     else
       osim_fail(&r->rd, r->body_node[b], HL_ERR_INPUT,
                 "the body is not connected to ground: its joint '%s' (line %d) leads only to bodies "
-                "that no chain of joints connects to ground", m->joints[jb].name, m->joints[jb].line);
+                "that no chain of joints connects to ground (OpenSim would add a FreeJoint to ground, "
+                "six coordinates the model does not name)", m->joints[jb].name, m->joints[jb].line);
   }
 done:
   hl_free(queue);
