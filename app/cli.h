@@ -22,6 +22,7 @@ enum { CLI_OK = 0, CLI_USER_ERROR = 1, CLI_SOLVER_FAILURE = 2, CLI_INTERNAL_ERRO
   X(bodykin, "MODEL.osim --coordinates Q.sto [--speeds U.sto [--accelerations A.sto]] -o OUT.sto", "body mass-centre positions and orientations (BodyKinematics layout)") \
   X(paths,   "MODEL.osim --coordinates FILE -o OUT", "muscle-tendon lengths and moment arms (MuscleAnalysis layout)") \
   X(so,      "MODEL.osim --coordinates IK.mot [--loads L.xml] -o SO.sto", "static optimisation, like OpenSim's tool") \
+  X(scale,   "--setup SETUP.xml | GENERIC.osim --static S.trc ... -o SCALED.osim", "scale a generic model to a subject, like OpenSim's ScaleTool") \
   X(synth,   "STUDY --out DIR",      "solve a predictive study and write its motions as lab data files")
 
 #define CLI_DECLARE(name, args, help) int cli_##name(int argc, char **argv);

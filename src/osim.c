@@ -29,7 +29,7 @@ static const char *astr(Rd *r, const char *s) {
 }
 
 /* Last component of an OpenSim component path ("/bodyset/femur_r" -> "femur_r"), trimmed. */
-static void path_leaf(const char *s, char *out, size_t len) {
+void osim_path_leaf(const char *s, char *out, size_t len) {
   while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r') s++;
   size_t k = strlen(s);
   while (k && (s[k - 1] == ' ' || s[k - 1] == '\t' || s[k - 1] == '\n' || s[k - 1] == '\r')) k--;
@@ -71,7 +71,7 @@ double osim_total_mass(const OsimModel *m) {
 }
 
 /* Body-fixed X-Y-Z Euler angles <-> rotation matrix (row-major), the offset-frame convention. */
-static void euler_to_m(const double r[3], double M[9]) {
+void osim_rotation_xyz(const double r[3], double M[9]) {
   double c1 = cos(r[0]), s1 = sin(r[0]), c2 = cos(r[1]), s2 = sin(r[1]), c3 = cos(r[2]), s3 = sin(r[2]);
   M[0] = c2 * c3;                M[1] = -c2 * s3;               M[2] = s2;
   M[3] = c1 * s3 + s1 * s2 * c3; M[4] = c1 * c3 - s1 * s2 * s3; M[5] = -s1 * c2;
@@ -86,8 +86,8 @@ static void m_to_euler(const double M[9], double r[3]) {
 /* a := a * b (apply b inside a): p = pa + Ra pb, R = Ra Rb */
 static void offset_compose(OsimOffset *a, const OsimOffset *b) {
   double A[9], B[9], C[9];
-  euler_to_m(a->r, A);
-  euler_to_m(b->r, B);
+  osim_rotation_xyz(a->r, A);
+  osim_rotation_xyz(b->r, B);
   for (int i = 0; i < 3; i++) {
     a->p[i] += A[3 * i] * b->p[0] + A[3 * i + 1] * b->p[1] + A[3 * i + 2] * b->p[2];
     for (int j = 0; j < 3; j++) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
@@ -100,7 +100,7 @@ static void offset_compose(OsimOffset *a, const OsimOffset *b) {
  * (identity for a body). Error when unknown. */
 static int frame_at(Rd *r, const xmlNode *at, const char *text, OsimOffset *off, int depth) {
   char leaf[256];
-  path_leaf(text, leaf, sizeof leaf);
+  osim_path_leaf(text, leaf, sizeof leaf);
   int b = osim_find_body(r->m, leaf);
   if (b >= 0) return b;
   for (int i = 0; i < r->m->nbodies && depth < 8; i++) {
@@ -113,7 +113,7 @@ static int frame_at(Rd *r, const xmlNode *at, const char *text, OsimOffset *off,
       xmlNode *sp = osim_socket(f, "socket_parent");
       const char *pt = sp ? osim_text(sp) : "..";
       char pl[256];
-      path_leaf(pt, pl, sizeof pl);
+      osim_path_leaf(pt, pl, sizeof pl);
       int pb = (!*pl || strcmp(pl, "..") == 0) ? i : frame_at(r, sp, pt, &parent, depth + 1);
       if (pb < 0) return -1;
       offset_compose(&parent, &mine);
@@ -128,7 +128,7 @@ static int frame_at(Rd *r, const xmlNode *at, const char *text, OsimOffset *off,
 /* Body index from a reference that must name a body itself (2.x/3.x references). */
 static int body_ref(Rd *r, const xmlNode *at, const char *text) {
   char leaf[256];
-  path_leaf(text, leaf, sizeof leaf);
+  osim_path_leaf(text, leaf, sizeof leaf);
   int b = osim_find_body(r->m, leaf);
   if (b < 0)
     osim_fail(&r->rd, at, HL_ERR_REF, "unknown body or frame '%s'%s", leaf,
@@ -142,14 +142,14 @@ static int point_at(Rd *r, const xmlNode *at, const char *text, double loc[3]) {
   int b = frame_at(r, at, text, &off, 0);
   if (b < 0) return b;
   double M[9], x[3] = {loc[0], loc[1], loc[2]};
-  euler_to_m(off.r, M);
+  osim_rotation_xyz(off.r, M);
   for (int i = 0; i < 3; i++) loc[i] = off.p[i] + M[3 * i] * x[0] + M[3 * i + 1] * x[1] + M[3 * i + 2] * x[2];
   return b;
 }
 
 static int coord_ref(Rd *r, const xmlNode *at, const char *text) {
   char leaf[256];
-  path_leaf(text, leaf, sizeof leaf);
+  osim_path_leaf(text, leaf, sizeof leaf);
   int c = osim_find_coord(r->m, leaf);
   if (c < 0) osim_fail(&r->rd, at, HL_ERR_REF, "unknown coordinate '%s'", leaf);
   return c;
@@ -282,7 +282,7 @@ static void parse_wraps(Rd *r, xmlNode *set, int body) {
     xmlNode *q = osim_child(w, "quadrant");
     if (q) {
       char s[16];
-      path_leaf(osim_text(q), s, sizeof s);
+      osim_path_leaf(osim_text(q), s, sizeof s);
       const char *p = s;
       if (strcmp(p, "all") == 0 || !*p) {
         o->quadrant_axis = -1;
@@ -506,7 +506,7 @@ static int frame_ref(Rd *r, xmlNode *jn, const char *socket, OsimOffset *off) {
   xmlNode *s = osim_socket(jn, socket);
   if (!s) return osim_fail(&r->rd, jn, HL_ERR_INPUT, "missing <%s>", socket), -1;
   char leaf[256];
-  path_leaf(osim_text(s), leaf, sizeof leaf);
+  osim_path_leaf(osim_text(s), leaf, sizeof leaf);
   xmlNode *frames = osim_child(jn, "frames");
   for (xmlNode *f = osim_first_elem(frames); f; f = osim_next_elem(f)) {
     if (strcmp(osim_name_attr(f), leaf) != 0) continue;

@@ -24,6 +24,8 @@ xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len);
 /* Read a whole file into memory (hl_malloc; caller hl_free); NULL and err on failure. */
 char *osim_slurp(OsimRd *rd, const char *path, size_t *len);
 
+/* Last component of an OpenSim component path ("/bodyset/femur_r" -> "femur_r"), trimmed. */
+void osim_path_leaf(const char *s, char *out, size_t len);
 int osim_line(const xmlNode *n);
 const char *osim_name_attr(const xmlNode *n); /* "" when absent */
 bool osim_is(const xmlNode *n, const char *name);

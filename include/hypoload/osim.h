@@ -75,6 +75,9 @@ typedef struct {
   double inertia[6];     /* about the mass centre, body axes: xx yy zz xy xz yz, kg m^2 */
 } OsimBody;
 
+/* R = Rx(r0) Ry(r1) Rz(r2) (row-major) of body-fixed X-Y-Z Euler angles r, rad. */
+void osim_rotation_xyz(const double r[3], double M[9]);
+
 typedef struct {
   double p[3];           /* translation of the offset frame in its body, m */
   double r[3];           /* body-fixed X-Y-Z Euler angles of the offset frame, rad */

@@ -1,0 +1,88 @@
+/* scale.h: marker-based scaling of a generic model to a subject, as OpenSim's ScaleTool does.
+ *
+ * Two steps. scale_compute() turns a ScaleTool setup (osim_scale.h) and a static trial (a .trc
+ * read by data.h, in m) into per-body X/Y/Z factors: the steps of the setup's scaling order in
+ * turn; a measurement's factor is the mean over its marker pairs of (pair distance in the static
+ * trial, averaged over the frames of the time range) / (the same distance between the model's
+ * markers in the default pose), and it sets the axes of the bodies the measurement names; the
+ * manual ScaleSet then sets (replaces) the factors of its segments. Bodies no step names keep
+ * 1 1 1. scale_model() applies factors to a model in place, as OpenSim's Model::scale:
+ *   - lengths in a body scale by its factors: mass centre, the joint frames (parent frame by the
+ *     parent's factors, child frame by the child's), markers (contact spheres are markers named
+ *     contact_sphere*, so they move too), path points (conditional points; moving points'
+ *     functions become MultiplierFunctions), wrap objects (origin, and radius/length/dimensions
+ *     along the object's own axes), a CustomJoint's translation functions (times |axis| . s of the
+ *     parent, except the identity LinearFunction of a translational coordinate), the scale factor
+ *     of a coupler whose dependent coordinate is translational (uniform factors only);
+ *   - masses: with preserve_mass_distribution every mass is multiplied by subject mass / model
+ *     mass; without it each body's mass is first multiplied by sx sy sz (and its inertia by the
+ *     cylinder rule of OpenSim's Body::scaleInertialProperties), then all by the ratio to the
+ *     subject mass; mass <= 0 keeps the total. Inertias follow each mass change; under
+ *     preserve_mass_distribution they are not also scaled by length^2 (what OpenSim 4.0-4.4
+ *     write, and the reference data hold) unless inertia_geometric is set (OpenSim >= 4.5);
+ *   - every muscle's optimal fibre length and tendon slack length are multiplied by the ratio of
+ *     its muscle-tendon length in the default pose after / before scaling (OpenSim's postScale).
+ * Errors (HL_ERR_*, message naming the file, element and what was expected): a measurement
+ * marker absent from the model or the trial, no usable frame in the time range, coinciding
+ * markers (zero distance), an unknown body in the manual ScaleSet, non-finite factors. A body of
+ * a measurement's BodyScaleSet that the model lacks is a warning (OpenSim ignores it as well).
+ * Nothing is printed. */
+#ifndef HYPOLOAD_SCALE_H
+#define HYPOLOAD_SCALE_H
+
+#include <stdbool.h>
+
+#include "hypoload/arena.h"
+#include "hypoload/data.h"
+#include "hypoload/error.h"
+#include "hypoload/osim.h"
+#include "hypoload/osim_scale.h"
+
+enum { SCALE_MAX_WARNINGS = 32 };
+
+typedef struct {
+  const char *name;       /* borrowed from the setup */
+  double factor;          /* mean ratio over the pairs */
+  int npairs;
+  double *model;          /* npairs: model distance, default pose, m */
+  double *experimental;   /* npairs: mean distance in the trial, m */
+  int nframes;            /* frames averaged (gaps left out) */
+} ScaleMeasured;
+
+typedef struct {
+  Arena arena;
+  int nbodies;
+  double *s;              /* 3 per model body (0 = ground): X Y Z factors */
+  int nmeasured;
+  ScaleMeasured *measured;
+  int first_frame, last_frame; /* trial rows averaged (OpenSim's findFrameRange); -1 without one */
+  int nwarnings;
+  const char *warnings[SCALE_MAX_WARNINGS]; /* e.g. a measurement naming a body the model lacks
+                                               (OpenSim skips it too); further ones are dropped */
+  /* filled by scale_model */
+  int nmuscles;
+  double *length_ratio;   /* per muscle: default-pose length after / before (NaN: not scaled) */
+  int skipped_wraps;      /* wrap objects of kinds the path module lacks, left out of lengths */
+  double mass_before, mass_after; /* kg */
+} ScaleResult;
+
+/* Factors for model m (with the marker set already on it) from setup and the static trial trc
+ * (may be NULL when no step is "measurements"). *out: free with scale_result_free. */
+int scale_compute(const OsimModel *m, const OsimScaleSetup *setup, const DataTable *trc,
+                  ScaleResult **out, HlError *err);
+ScaleResult *scale_result_free(ScaleResult *r); /* takes NULL, returns NULL */
+
+typedef struct {
+  bool preserve_mass_distribution;
+  double mass;            /* subject mass, kg; <= 0 keeps the model's total */
+  bool inertia_geometric; /* also scale inertias by length^2 under preserve_mass_distribution */
+} ScaleOptions;
+
+/* Applies r->s to m in place (new functions live in m's arena); fills r's muscle ratios. */
+int scale_model(OsimModel *m, ScaleResult *r, const ScaleOptions *opt, HlError *err);
+
+/* The factors in OpenSim's ScaleSet layout (the ScaleTool's output_scale_file), ground first,
+ * then the bodies in model order. */
+int scale_set_write(const OsimModel *m, const ScaleResult *r, const char *path, HlError *err);
+
+#endif
