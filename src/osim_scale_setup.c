@@ -168,37 +168,6 @@ static void read_scales(Rd *r, xmlNode *set, OsimScale **arr, int *n, int *cap) 
   }
 }
 
-static void read_tasks(Rd *r, xmlNode *set) {
-  for (xmlNode *c = osim_first_elem(osim_child(set, "objects")); c && !r->rd.status; c = osim_next_elem(c)) {
-    bool coord = osim_is(c, "IKCoordinateTask");
-    if (!coord && !osim_is(c, "IKMarkerTask")) {
-      osim_fail(&r->rd, c, HL_ERR_INPUT, "expected <IKMarkerTask> or <IKCoordinateTask>");
-      return;
-    }
-    OsimIkTask *t = osim_push((void **)&r->s->tasks, &r->s->ntasks, &r->cap_tasks, sizeof *t);
-    if (!t) return (void)NOMEM(r, c);
-    t->name = arena_strdup(r->rd.arena, osim_name_attr(c));
-    if (!t->name) return (void)NOMEM(r, c);
-    t->line = osim_line(c);
-    t->coordinate = coord;
-    t->apply = true;
-    t->weight = 1;
-    osim_child_bool(&r->rd, c, "apply", &t->apply);
-    osim_child_num(&r->rd, c, "weight", &t->weight);
-    if (!r->rd.status && !(t->weight >= 0))
-      osim_fail(&r->rd, osim_child(c, "weight"), HL_ERR_INPUT, "a weight must be >= 0, found %g", t->weight);
-    if (coord) {
-      const char *vt = osim_child_str(&r->rd, c, "value_type");
-      if (!vt || !*vt || strcmp(vt, "default_value") == 0) t->value_kind = OSIM_IK_VALUE_DEFAULT;
-      else if (strcmp(vt, "manual_value") == 0) t->value_kind = OSIM_IK_VALUE_MANUAL;
-      else if (strcmp(vt, "from_file") == 0) t->value_kind = OSIM_IK_VALUE_FROM_FILE;
-      else osim_fail(&r->rd, osim_child(c, "value_type"), HL_ERR_INPUT,
-                     "expected default_value, manual_value or from_file, found '%s'", vt);
-      osim_child_num(&r->rd, c, "value", &t->value);
-    }
-  }
-}
-
 static void read_range(Rd *r, xmlNode *n, double out[2]) {
   if (osim_child_vec(&r->rd, n, "time_range", out, 2) == 1 && out[0] > out[1])
     osim_fail(&r->rd, osim_child(n, "time_range"), HL_ERR_INPUT,
@@ -245,7 +214,7 @@ static void read_tool(Rd *r, xmlNode *tool) {
     s->placer_apply = true;
     osim_child_bool(&r->rd, mp, "apply", &s->placer_apply);
     xmlNode *ts = set_node(r, mp, "IKTaskSet");
-    if (ts && !r->rd.status) read_tasks(r, ts);
+    if (ts && !r->rd.status) osim_ik_tasks_parse(&r->rd, ts, &r->s->tasks, &r->s->ntasks, &r->cap_tasks);
     s->placer_marker_file = resolve(r, mp, "marker_file");
     s->coordinate_file = resolve(r, mp, "coordinate_file");
     read_range(r, mp, s->placer_time_range);

@@ -18,6 +18,7 @@
 
 #include "hypoload/arena.h"
 #include "hypoload/error.h"
+#include "hypoload/osim_ik_setup.h" /* OsimIkTask: the MarkerPlacer's IKTaskSet */
 
 typedef struct {
   const char *a, *b;         /* marker names */
@@ -44,18 +45,6 @@ typedef struct {
   bool apply;
 } OsimScale;
 
-/* One IKMarkerTask or IKCoordinateTask of an IKTaskSet. */
-typedef struct {
-  const char *name;
-  int line;
-  bool coordinate;           /* IKCoordinateTask */
-  bool apply;
-  double weight;
-  int value_kind;            /* coordinate tasks: OSIM_IK_VALUE_* */
-  double value;              /* manual_value (rad or m as the coordinate) */
-} OsimIkTask;
-enum { OSIM_IK_VALUE_DEFAULT = 0, OSIM_IK_VALUE_MANUAL = 1, OSIM_IK_VALUE_FROM_FILE = 2 };
-
 typedef enum { OSIM_SCALE_MEASUREMENTS, OSIM_SCALE_MANUAL } OsimScaleStep;
 enum { OSIM_SCALE_MAX_STEPS = 8 };
 
@@ -79,7 +68,7 @@ typedef struct {
   const char *output_model_file, *output_scale_file;
   /* MarkerPlacer */
   bool placer_apply;
-  int ntasks; OsimIkTask *tasks;
+  int ntasks; OsimIkTask *tasks;          /* the IKTaskSet, read as osim_ik_setup.h reads it */
   const char *placer_marker_file, *coordinate_file;
   double placer_time_range[2];
   const char *output_motion_file, *placer_output_model_file, *output_marker_file;
