@@ -18,7 +18,7 @@ static void usage(void) {
           "usage: hypoload scale --setup SETUP_SCALE.xml [-o SCALED.osim] [--scale-set FACTORS.xml] [flags]\n"
           "       hypoload scale GENERIC.osim [--markers MARKERSET.xml] [--static STATIC.trc] [--time T0,T1]\n"
           "                      [--measurements FILE] [--scale BODY=S|BODY=SX,SY,SZ ...] [--mass KG]\n"
-          "                      [--scale-masses] [--inertia-geometric] [--name NAME]\n"
+          "                      [--scale-masses] [--inertia-geometric] [--name NAME] [--no-placement]\n"
           "                      [-o SCALED.osim] [--scale-set FACTORS.xml]\n");
 }
 
@@ -69,7 +69,7 @@ int cli_scale(int argc, char **argv) {
   const char *setup_path = NULL, *model_path = NULL, *markers = NULL, *trc_path = NULL, *meas = NULL;
   const char *out = NULL, *set_out = NULL, *name = NULL, *time = NULL;
   double mass = NAN;
-  int scale_masses = 0, inertia_geometric = 0;
+  int scale_masses = 0, inertia_geometric = 0, no_place = 0;
   const char *manual[256];
   int nmanual = 0;
   for (int i = 1; i < argc; i++) {
@@ -92,6 +92,8 @@ int cli_scale(int argc, char **argv) {
       }
     } else if (!strcmp(a, "--scale-masses")) {
       scale_masses = 1;
+    } else if (!strcmp(a, "--no-placement")) {
+      no_place = 1;
     } else if (!strcmp(a, "--inertia-geometric")) {
       inertia_geometric = 1;
     } else if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
@@ -193,16 +195,42 @@ int cli_scale(int argc, char **argv) {
   if (res->skipped_wraps)
     fprintf(stderr, "hypoload scale: warning: %d wrap object(s) of kinds hypoload does not wrap over were left out of the muscle-length ratios\n",
             res->skipped_wraps);
-  if (su->placer_apply)
-    fprintf(stderr, "hypoload scale: warning: marker placement (MarkerPlacer) is not done; the markers are the generic ones, scaled\n");
+  OsimWriteOptions wo = {.name = su->name && *su->name ? su->name : NULL, .frame_scale = res->s};
   if (su->output_model_file) {
-    OsimWriteOptions wo = {.name = su->name && *su->name ? su->name : NULL, .frame_scale = res->s};
     if (osim_write_file(m, text, len, &wo, su->output_model_file, &e) != HL_OK) goto user;
     printf("wrote %s\n", su->output_model_file);
   }
   if (su->output_scale_file) {
     if (scale_set_write(m, res, su->output_scale_file, &e) != HL_OK) goto user;
     printf("wrote %s\n", su->output_scale_file);
+  }
+  if (su->placer_apply && !no_place) {
+    const char *pf = su->placer_marker_file ? su->placer_marker_file : su->marker_file;
+    if (!pf) {
+      rc = fail_msg("%s: the MarkerPlacer has no marker_file (the static trial)", su->file);
+      goto done;
+    }
+    if (!trc || strcmp(pf, su->marker_file ? su->marker_file : "") != 0) {
+      data_table_free(trc);
+      trc = NULL;
+      if (data_table_read(pf, NULL, &trc, &e) != HL_OK) goto user;
+    }
+    ScalePlacement pl;
+    if (scale_place_markers(m, su, trc, su->output_motion_file, &pl, &e) != HL_OK) goto user;
+    printf("placed %d markers: static pose at %g s, marker error RMS %.2f mm, max %.2f mm (%s); largest move %.2f mm (%s)\n",
+           pl.nmoved, pl.time, 1e3 * pl.info.rms, 1e3 * pl.info.max,
+           pl.max_marker ? pl.max_marker : "-", 1e3 * pl.max_move,
+           pl.max_move_marker ? pl.max_move_marker : "-");
+    if (pl.info.status & IK_FRAME_UNDETERMINED)
+      fprintf(stderr, "hypoload scale: warning: the IKTaskSet's %d markers and coordinate tasks do not determine every coordinate of the static pose; the others stay at their defaults\n", pl.info.nmarkers);
+    if (pl.nskipped) fprintf(stderr, "hypoload scale: warning: %d marker task(s) name markers the model lacks; left out\n", pl.nskipped);
+    if (pl.nfrom_file) fprintf(stderr, "hypoload scale: warning: %d coordinate task(s) from_file left out (coordinate files are not read)\n", pl.nfrom_file);
+    scale_placement_clear(&pl);
+    if (su->output_motion_file) printf("wrote %s\n", su->output_motion_file);
+    if (su->placer_output_model_file) {
+      if (osim_write_file(m, text, len, &wo, su->placer_output_model_file, &e) != HL_OK) goto user;
+      printf("wrote %s\n", su->placer_output_model_file);
+    }
   }
   goto done;
 user:

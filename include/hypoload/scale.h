@@ -35,6 +35,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/error.h"
+#include "hypoload/ik.h"
 #include "hypoload/osim.h"
 #include "hypoload/osim_scale.h"
 
@@ -84,5 +85,35 @@ int scale_model(OsimModel *m, ScaleResult *r, const ScaleOptions *opt, HlError *
 /* The factors in OpenSim's ScaleSet layout (the ScaleTool's output_scale_file), ground first,
  * then the bodies in model order. */
 int scale_set_write(const OsimModel *m, const ScaleResult *r, const char *path, HlError *err);
+
+/* ---- marker placement (the ScaleTool's MarkerPlacer) -------------------------------------
+ * The static pose: the marker tasks of the setup's IKTaskSet (those the model has; coordinate
+ * tasks with their default or manual values) solved by inverse kinematics (ik.h) once, from the
+ * default pose, on the trial's markers averaged over the rows within placer_time_range (clamped
+ * to the trial, OpenSim's averageRow). Then every marker of the model that is not fixed and is in
+ * the trial moves to its experimental position averaged over OpenSim's findFrameRange of that
+ * range (gaps left out), expressed in its body at the static pose. max_marker_movement > 0: a
+ * marker moving more than that (any axis) within the range is an error, as in OpenSim.
+ * Coordinate tasks from_file (and a coordinate_file) are not supported: they are left out. A pose
+ * the tasks do not determine is solved all the same (its undetermined coordinates stay at their
+ * defaults, as OpenSim's assembler leaves them): info.status has IK_FRAME_UNDETERMINED. */
+typedef struct {
+  int ncoords;
+  double *q;              /* ncoords: the static pose, rad or m (hl_malloc: scale_placement_clear) */
+  double time;            /* s: the start of the time range, the pose's time */
+  IkFrameInfo info;       /* IK marker errors of the static pose, before the markers move */
+  const char *max_marker; /* the marker of info.max (a name of the model's), NULL when none */
+  int nmoved;             /* markers moved */
+  double max_move;        /* m: the largest move */
+  const char *max_move_marker;
+  int nskipped;           /* marker tasks naming markers the model lacks (left out) */
+  int nfrom_file;         /* coordinate tasks from_file left out */
+} ScalePlacement;
+
+/* Places m's markers (in place). mot_path non-NULL: the static pose written there as IK writes its
+ * coordinates (ik_write_mot: degrees). */
+int scale_place_markers(OsimModel *m, const OsimScaleSetup *su, const DataTable *trc,
+                        const char *mot_path, ScalePlacement *out, HlError *err);
+void scale_placement_clear(ScalePlacement *p);
 
 #endif

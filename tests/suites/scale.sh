@@ -42,6 +42,10 @@ if [ -d "$O/09_gait2354_scale_ik" ]; then
   expect "setup: pelvis factor" "pelvis  *1.024577" "$HYPOLOAD" scale --setup "$t/subject01_Setup_Scale.xml"
   [ -f "$t/subject01_scaledOnly.osim" ] && [ -f "$t/subject01_scaleSet_applied.xml" ] &&
     echo "ok: outputs beside the setup" || { echo "FAIL: outputs beside the setup"; fail=1; }
+  [ -f "$t/subject01_simbody.osim" ] && [ -f "$t/subject01_static_output.mot" ] &&
+    echo "ok: marker placement outputs" || { echo "FAIL: marker placement outputs"; fail=1; }
+  expect "placed model reads" "^markers (39)" "$HYPOLOAD" inspect "$t/subject01_simbody.osim"
+  expect "static pose in degrees" "inDegrees=yes" cat "$t/subject01_static_output.mot"
   expect "scaled model's mass" "total mass 72.6000 kg" "$HYPOLOAD" inspect "$t/subject01_scaledOnly.osim"
   expect "model named after the tool" "^model subject01 " "$HYPOLOAD" inspect "$t/subject01_scaledOnly.osim"
   # a marker of a measurement missing from the static trial

@@ -509,6 +509,71 @@ static void test_scaled_model_matches_opensim(void **state) {
   case_free(&c);
 }
 
+/* Marker placement on the scaled model: the moved markers sit on the averaged trial markers at
+ * the static pose (to rounding), fixed ones stay; the pose agrees with OpenSim's on the
+ * coordinates the markers fix (the setup's coordinate tasks hold the subtalar, mtp and lumbar
+ * angles, which the reference pose, written by an older OpenSim, does not follow: docs/SCALE.md). */
+static void test_marker_placement_case09(void **state) {
+  (void)state;
+  Case c = run_case();
+  HlError e;
+  ScaleOptions opt = {.preserve_mass_distribution = true, .mass = c.su->mass};
+  assert_int_equal(scale_model(c.m, c.r, &opt, &e), HL_OK);
+  DataTable *t = NULL;
+  if (data_table_read(oracle_file(CASE "input/subject01_static.trc"), NULL, &t, &e) != HL_OK) fail_msg("%s", e.msg);
+  ScalePlacement pl;
+  if (scale_place_markers(c.m, c.su, t, NULL, &pl, &e) != HL_OK) fail_msg("%s", e.msg);
+  assert_int_equal(pl.nmoved, 39);
+  near(pl.time, 1.0, 1e-12, "pose time", "");
+  /* the moved markers at the static pose: their averaged measured positions */
+  PathModelFk *fk = NULL;
+  assert_int_equal(path_model_fk_new(c.m, &fk, &e), HL_OK);
+  PathFrame fr[32];
+  assert_int_equal(path_model_fk(fk, pl.q, fr), 0);
+  int first = 0, last = 0;
+  while (t->time[first + 1] <= 1.0) first++;
+  last = first;
+  while (t->time[last] < 1.01) last++;
+  double worst = 0;
+  for (int k = 0; k < c.m->nmarkers; k++) {
+    const OsimMarker *mk = &c.m->markers[k];
+    char name[300];
+    double g[3];
+    for (int a = 0; a < 3; a++) {
+      snprintf(name, sizeof name, "%s_%c", mk->name, "xyz"[a]);
+      long col = data_table_find(t, name);
+      assert_true(col >= 0);
+      double s = 0;
+      for (int i = first; i <= last; i++) s += data_table_col(t, (size_t)col)[i];
+      g[a] = s / (last - first + 1);
+    }
+    const PathFrame *f = &fr[mk->body];
+    for (int a = 0; a < 3; a++) {
+      double x = f->p[a] + f->R[3 * a] * mk->location[0] + f->R[3 * a + 1] * mk->location[1] + f->R[3 * a + 2] * mk->location[2];
+      worst = fmax(worst, fabs(x - g[a]));
+    }
+  }
+  assert_true(worst < 1e-12);
+  /* the static pose against OpenSim's on the coordinates the markers fix */
+  DataTable *ref = NULL;
+  if (data_table_read(oracle_file(CASE "reference/subject01_static_output.mot"), NULL, &ref, &e) != HL_OK) fail_msg("%s", e.msg);
+  static const char *fixed_by_markers[] = {"pelvis_tx", "pelvis_ty", "pelvis_tz", "pelvis_tilt", "hip_flexion_r",
+                                           "hip_flexion_l", "knee_angle_r", "knee_angle_l", "hip_adduction_r"};
+  for (size_t i = 0; i < sizeof fixed_by_markers / sizeof *fixed_by_markers; i++) {
+    int q = osim_find_coord(c.m, fixed_by_markers[i]);
+    long col = data_table_find(ref, fixed_by_markers[i]);
+    assert_true(q >= 0 && col >= 0);
+    double d = fabs(pl.q[q] - data_table_col(ref, (size_t)col)[0]);
+    bool tr = c.m->coords[q].motion == OSIM_MOTION_TRANSLATIONAL;
+    if (d > (tr ? 1e-3 : 0.5 * M_PI / 180)) fail_msg("static pose %s: %.4g %s from OpenSim's", fixed_by_markers[i], tr ? d : d * 180 / M_PI, tr ? "m" : "deg");
+  }
+  data_table_free(ref);
+  path_model_fk_free(fk);
+  scale_placement_clear(&pl);
+  data_table_free(t);
+  case_free(&c);
+}
+
 /* Every oracle model (2.x, 3.x and 4.x layouts) written unchanged, and written after scaling
  * every body by non-uniform factors (uniform where a translational coupler needs them), reads
  * back as the model written. */
@@ -576,6 +641,7 @@ int main(void) {
       cmocka_unit_test(test_setup_of_case09),
       cmocka_unit_test(test_factors_match_opensim),
       cmocka_unit_test(test_scaled_model_matches_opensim),
+      cmocka_unit_test(test_marker_placement_case09),
       cmocka_unit_test(test_every_oracle_model_round_trips),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
