@@ -23,6 +23,9 @@ typedef struct {
 xmlDoc *osim_xml_parse(OsimRd *rd, const char *buf, size_t len);
 /* Read a whole file into memory (hl_malloc; caller hl_free); NULL and err on failure. */
 char *osim_slurp(OsimRd *rd, const char *path, size_t *len);
+/* The same for a reader's *_read(path) entry point: HL_OK and *buf (hl_free it), or the status
+ * with err filled ("path: why"). */
+int osim_slurp_file(const char *path, char **buf, size_t *len, HlError *err);
 
 /* Last component of an OpenSim component path ("/bodyset/femur_r" -> "femur_r"), trimmed. */
 void osim_path_leaf(const char *s, char *out, size_t len);

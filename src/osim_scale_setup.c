@@ -278,14 +278,11 @@ int osim_scale_setup_read_memory(const char *buf, size_t len, const char *name,
 int osim_scale_setup_read(const char *path, OsimScaleSetup **out, HlError *err) {
   *out = NULL;
   if (err) hl_error_clear(err);
-  Arena tmp;
-  arena_init(&tmp);
-  OsimRd rd = {.arena = &tmp, .file = path, .err = err};
-  size_t len = 0;
-  char *buf = osim_slurp(&rd, path, &len);
-  arena_free(&tmp);
-  if (!buf) return rd.status;
-  int st = osim_scale_setup_read_memory(buf, len, path, out, err);
+  char *buf;
+  size_t len;
+  int st = osim_slurp_file(path, &buf, &len, err);
+  if (st != HL_OK) return st;
+  st = osim_scale_setup_read_memory(buf, len, path, out, err);
   hl_free(buf);
   return st;
 }

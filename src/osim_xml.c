@@ -61,6 +61,16 @@ char *osim_slurp(OsimRd *rd, const char *path, size_t *len) {
   return buf;
 }
 
+int osim_slurp_file(const char *path, char **buf, size_t *len, HlError *err) {
+  Arena tmp;
+  arena_init(&tmp);
+  OsimRd rd = {.arena = &tmp, .file = path, .err = err};
+  *len = 0;
+  *buf = osim_slurp(&rd, path, len);
+  arena_free(&tmp);
+  return *buf ? HL_OK : rd.status;
+}
+
 int osim_line(const xmlNode *n) { return n ? (int)xmlGetLineNo(n) : 0; }
 
 const char *osim_name_attr(const xmlNode *n) {

@@ -377,6 +377,38 @@ static void test_setup_errors(void **state) {
   assert_int_equal(osim_scale_setup_read("/nonexistent/setup.xml", &s, &e), HL_ERR_IO);
 }
 
+/* Allocation k failing anywhere in the factors, the scaling and the writer: a clean
+ * HL_ERR_NOMEM (ASan's leak check runs on exit), and success once k passes them all. */
+static void test_allocation_failures_are_clean(void **state) {
+  (void)state;
+  size_t len;
+  char *text = slurp(HOPPER, &len);
+  OsimScale sc[1] = {{.segment = "tibia_r", .s = {1.1, 1.2, 0.9}, .apply = true}};
+  OsimScaleSetup *su = manual_setup(1, sc);
+  int ok = 0;
+  for (long k = 1; k < 20000 && !ok; k += k < 200 ? 1 : 37) {
+    OsimModel *m = parse(text, len, HOPPER);
+    ScaleResult *r = NULL;
+    char *out = NULL;
+    size_t olen;
+    HlError e;
+    ScaleOptions opt = {.preserve_mass_distribution = false, .mass = 70};
+    hl_alloc_fail_at(k);
+    int st = scale_compute(m, su, NULL, &r, &e);
+    if (st == HL_OK) st = scale_model(m, r, &opt, &e);
+    if (st == HL_OK) st = osim_write_memory(m, text, len, NULL, &out, &olen, &e);
+    hl_alloc_fail_at(0);
+    if (st == HL_OK) ok = 1;
+    else if (st != HL_ERR_NOMEM) fail_msg("allocation %ld: status %d (%s)", k, st, e.msg);
+    hl_free(out);
+    scale_result_free(r);
+    osim_free(m);
+  }
+  assert_true(ok);
+  manual_free(su);
+  hl_free(text);
+}
+
 /* ---- OpenSim's ScaleTool on gait2354 (oracle case 09) --------------------------------- */
 typedef struct {
   OsimScaleSetup *su;
@@ -638,6 +670,7 @@ int main(void) {
       cmocka_unit_test(test_measurement_from_a_trial),
       cmocka_unit_test(test_unknown_body_in_a_scale_set),
       cmocka_unit_test(test_setup_errors),
+      cmocka_unit_test(test_allocation_failures_are_clean),
       cmocka_unit_test(test_setup_of_case09),
       cmocka_unit_test(test_factors_match_opensim),
       cmocka_unit_test(test_scaled_model_matches_opensim),
