@@ -57,7 +57,9 @@ if [ -d "$O/09_gait2354_scale_ik" ]; then
   expect "measurement marker not in the trial" "marker 'R.ASIS' is not in the static trial" \
     "$HYPOLOAD" scale --setup "$t/subject01_Setup_Scale.xml" --static "$t/subject01_static_x.trc" -o "$t/x.osim"
 else
-  echo "skip: oracle case 09 absent ($O)"
+  skipped=1
+  echo "SKIP: OpenSim's ScaleTool case (oracle case 09 absent: $O; HYPOLOAD_ORACLE sets the place)"
 fi
 rm -rf "$t"
+[ "$fail" -eq 0 ] && [ "${skipped:-0}" -eq 1 ] && exit 77
 exit $fail
