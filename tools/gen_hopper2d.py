@@ -468,6 +468,26 @@ def transform_axis(w, name, axis, coord=None, fn=None):
     w.close("TransformAxis")
 
 
+def write_muscle_properties(w, fmax, lopt, lts, pen):
+    """A DeGrooteFregly2016Muscle's properties after its path (FORMULATION.md sections 1-2)."""
+    # no <optimal_force>: OpenSim's DeGrooteFregly2016Muscle rejects any value read from a
+    # file ("The optimal_force property is ignored for this Force")
+    w.leaf("max_isometric_force", num(fmax))
+    w.leaf("optimal_fiber_length", num(lopt))
+    w.leaf("tendon_slack_length", num(lts))
+    w.leaf("pennation_angle_at_optimal", num(pen))
+    w.leaf("max_contraction_velocity", "10")
+    w.leaf("activation_time_constant", "0.015")
+    w.leaf("deactivation_time_constant", "0.06")
+    w.leaf("default_activation", "0.05")
+    w.leaf("default_normalized_tendon_force", "0.5")
+    w.leaf("active_force_width_scale", "1")
+    w.leaf("fiber_damping", "0.01")
+    w.leaf("ignore_passive_fiber_force", "false")
+    w.leaf("passive_fiber_strain_at_one_norm_force", "0.6")
+    w.leaf("tendon_strain_at_one_norm_force", "0.049")
+
+
 def write_model(d):
     w = W()
     w.lines.append('<?xml version="1.0" encoding="UTF-8" ?>')
@@ -590,22 +610,7 @@ def write_model(d):
         w.close("objects")
         w.close("PathPointSet")
         w.close("GeometryPath")
-        # no <optimal_force>: OpenSim's DeGrooteFregly2016Muscle rejects any value read from a
-        # file ("The optimal_force property is ignored for this Force")
-        w.leaf("max_isometric_force", num(mu["fmax"]))
-        w.leaf("optimal_fiber_length", num(mu["lopt"]))
-        w.leaf("tendon_slack_length", num(mu["lts"]))
-        w.leaf("pennation_angle_at_optimal", num(mu["pen"]))
-        w.leaf("max_contraction_velocity", "10")
-        w.leaf("activation_time_constant", "0.015")
-        w.leaf("deactivation_time_constant", "0.06")
-        w.leaf("default_activation", "0.05")
-        w.leaf("default_normalized_tendon_force", "0.5")
-        w.leaf("active_force_width_scale", "1")
-        w.leaf("fiber_damping", "0.01")
-        w.leaf("ignore_passive_fiber_force", "false")
-        w.leaf("passive_fiber_strain_at_one_norm_force", "0.6")
-        w.leaf("tendon_strain_at_one_norm_force", "0.049")
+        write_muscle_properties(w, mu["fmax"], mu["lopt"], mu["lts"], mu["pen"])
         w.close("DeGrooteFregly2016Muscle")
     w.close("objects")
     w.close("ForceSet")
