@@ -461,7 +461,7 @@ def derive(src):
         share = src.mass[b + "_r"] / foot_src
         mb = mass["foot"] * share
         r = mb / src.mass[b + "_r"] * s["foot"] ** 2
-        bodies[b] = (mb, vscale(s["foot"], el[0]), tuple(r * v for v in el[1]))
+        bodies[b] = (mb, vscale(s["foot"], el[0]), strict_triangle(tuple(r * v for v in el[1])))
     # arms (de Leva upper arm, forearm, hand; the forearm's mass and inertia shared equally by
     # ulna and radius): frames at the proximal joint centre, long axis -y, hanging vertically
     for name, key in (("humerus", "upper_arm"), ("hand", "hand")):
@@ -504,6 +504,16 @@ def src_body_inertial(path, body):
                 raise SourceError("%s: body '%s' has products of inertia" % (path, body))
             return tuple(floats(b, "mass_center", 3, body)), tuple(I[:3])
     raise SourceError("%s: no body '%s'" % (path, body))
+
+
+def strict_triangle(I):
+    """Principal inertias with each at most 0.99 x the sum of the other two: gait2392's toes
+    (1e-4, 2e-4, 1e-4 kg m^2) lie on the triangle-inequality boundary, which rounding can cross."""
+    I = list(I)
+    for k in range(3):
+        others = sum(I) - I[k]
+        I[k] = min(I[k], 0.99 * others)
+    return tuple(I)
 
 
 def composite(parts):

@@ -20,6 +20,7 @@
 #include "hypoload/osim.h"
 #include "hypoload/path.h"
 #include "hypoload/sx.h"
+#include "muscle_isometric.h"
 
 #define MODEL_FILE "stdlib/models/hopper2d.osim"
 #define HEIGHT 1.82
@@ -455,16 +456,6 @@ static void test_path_length_continuity(void **state) {
 }
 
 /* ---- maximum isometric joint moments ---------------------------------------------------- */
-static double active_fl(double lm_norm) {
-  SxGraph *g = sx_graph_new();
-  assert_non_null(g);
-  Sx f = muscle_curve_active_length(sx_num(g, lm_norm));
-  double v = NAN;
-  assert_true(sx_is_const(f, &v));
-  sx_graph_free(g);
-  return v;
-}
-
 /* Sum over the muscles crossing joint j of F_max f_L(l~_M) cos(alpha) * moment arm, fully
  * active, rigid tendon at slack length (fibre length from the path length). sign selects the
  * moment direction (-1: extension / plantarflexion). */
@@ -488,28 +479,6 @@ static double joint_moment(Hopper *h, const double a[3], int j, int sign) {
     tot += p.f_max * active_fl(lm / p.l_opt) * cosa * r;
   }
   return tot * sign;
-}
-
-/* Normalised tendon force of a fully (a = 1) or not (a = 0) activated muscle held isometric
- * at path length lmt: the root of muscle_hill's Hill-equilibrium residual with zero velocities
- * (compliant tendon, k_T = 35), by bisection. */
-static double isometric_ft(const MuscleParams *p, double lmt, double a) {
-  double lo = 0, hi = 3;
-  for (int it = 0; it < 60; it++) {
-    double mid = 0.5 * (lo + hi);
-    SxGraph *g = sx_graph_new();
-    assert_non_null(g);
-    MuscleIn in = {sx_num(g, a), sx_num(g, mid), sx_num(g, 0), sx_num(g, lmt), sx_num(g, 0)};
-    MuscleOut out;
-    muscle_hill(p, &in, &out);
-    double r = NAN;
-    assert_true(sx_is_const(out.hill, &r));
-    sx_graph_free(g);
-    if (!isfinite(r)) r = -1; /* fibre shorter than its pennation width: too much tendon force */
-    if (r > 0) lo = mid;
-    else hi = mid;
-  }
-  return 0.5 * (lo + hi);
 }
 
 /* The same moment with the model's own compliant-tendon equilibrium (active part: a = 1 minus
