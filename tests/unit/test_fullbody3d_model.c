@@ -321,7 +321,11 @@ static void test_segment_lengths(void **state) {
   assert_true(fabs(thigh / HEIGHT - 0.245) < 0.015);
   assert_true(fabs(shank / HEIGHT - 0.246) < 0.015);
   assert_true(fabs(hip[1] / HEIGHT - 0.530) < 0.03);
-  print_message("elbow %.4f H, wrist %.4f H high\n", el[1] / HEIGHT, wr[1] / HEIGHT);
+  double com[3];
+  mass_centre(h, com);
+  print_message("elbow %.4f H, wrist %.4f H high; mass centre %.4f m high, %.4f m in front of the "
+                "ankle centre\n", el[1] / HEIGHT, wr[1] / HEIGHT, com[1], com[0] - ankle[0]);
+  assert_true(fabs(com[2]) < 1e-12);
   assert_true(fabs(el[1] / HEIGHT - 0.630) < 0.03);
   assert_true(fabs(wr[1] / HEIGHT - 0.485) < 0.03);
   assert_true(fabs(fa / HEIGHT - 0.146) < 0.015);
