@@ -28,7 +28,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 # shared with the planar model: subject, de Leva's table, shoulder width, contact layout, writer
 from gen_hopper2d import (DELEVA, DELEVA_STATURE, HEIGHT, MASS, SHOULDER_WIDTH_PER_H, SPHERES,  # noqa: E402
                           SPHERE_RADIUS, W, num, vadd, vec, vscale, write_coord, write_frame,
-                          write_muscle_properties, write_spline)
+                          write_function, write_muscle)
 
 # ---------------------------------------------------------------------------------------------
 # Published numbers used here besides de Leva's table (gen_hopper2d.DELEVA)
@@ -563,19 +563,6 @@ def derive_muscle(src, d, src_o, sd, src_name, name, fac):
 # ---------------------------------------------------------------------------------------------
 # writing (OpenSim 4.0 document layout)
 # ---------------------------------------------------------------------------------------------
-def write_function(w, fn, tag="function"):
-    if fn[0] == "constant":
-        w.open("Constant", name=tag)
-        w.leaf("value", num(fn[1]))
-        w.close("Constant")
-    elif fn[0] == "linear":
-        w.open("LinearFunction", name=tag)
-        w.leaf("coefficients", vec(fn[1:]))
-        w.close("LinearFunction")
-    else:
-        write_spline(w, tag, fn[1], fn[2])
-
-
 def write_custom_joint(w, name, parent, child, in_parent, in_child, coords, axes):
     """coords: [(name, default, range)]; axes: six (name, coordinate or '', axis, function)."""
     w.open("CustomJoint", name=name)
@@ -740,38 +727,6 @@ def write_model(src, d):
 
 def xml_text(t):
     return t.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-
-
-def write_muscle(w, mu, coord_joint):
-    w.open("DeGrooteFregly2016Muscle", name=mu["name"])
-    w.leaf("appliesForce", "true")
-    w.leaf("min_control", "0")
-    w.leaf("max_control", "1")
-    w.open("GeometryPath", name="path")
-    w.open("PathPointSet")
-    w.open("objects")
-    for i, p in enumerate(mu["path"]):
-        kind, body = p[0], p[1]
-        w.open(kind, name="%s-P%d" % (mu["name"], i + 1))
-        w.leaf("socket_parent_frame", "/bodyset/" + body)
-        if kind == "MovingPathPoint":
-            for ax, (c, fn) in zip("xyz", p[2]):
-                w.leaf("socket_%s_coordinate" % ax, "/jointset/%s/%s" % (coord_joint[c], c))
-            for ax, (c, fn) in zip("xyz", p[2]):
-                w.open("%s_location" % ax)
-                write_function(w, fn, tag="function")
-                w.close("%s_location" % ax)
-        else:
-            w.leaf("location", vec(p[2]))
-        if kind == "ConditionalPathPoint":
-            w.leaf("socket_coordinate", "/jointset/%s/%s" % (coord_joint[p[3]], p[3]))
-            w.leaf("range", vec(p[4]))
-        w.close(kind)
-    w.close("objects")
-    w.close("PathPointSet")
-    w.close("GeometryPath")
-    write_muscle_properties(w, mu["fmax"], mu["lopt"], mu["lts"], mu["pen"])
-    w.close("DeGrooteFregly2016Muscle")
 
 
 def summary(src, d):

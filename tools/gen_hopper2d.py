@@ -468,6 +468,60 @@ def transform_axis(w, name, axis, coord=None, fn=None):
     w.close("TransformAxis")
 
 
+def write_function(w, fn, name="function"):
+    """fn: ('constant', v) | ('linear', slope, intercept) | ('spline', knots, values); name None
+    writes no name attribute (a MovingPathPoint's x/y/z_location)."""
+    attrs = {"name": name} if name else {}
+    if fn[0] == "constant":
+        w.open("Constant", **attrs)
+        w.leaf("value", num(fn[1]))
+        w.close("Constant")
+    elif fn[0] == "linear":
+        w.open("LinearFunction", **attrs)
+        w.leaf("coefficients", vec(fn[1:]))
+        w.close("LinearFunction")
+    else:
+        w.open("SimmSpline", **attrs)
+        w.leaf("x", vec(fn[1]))
+        w.leaf("y", vec(fn[2]))
+        w.close("SimmSpline")
+
+
+def write_muscle(w, mu, coord_joint):
+    """A DeGrooteFregly2016Muscle: mu has name, fmax, lopt, lts, pen and path, a list of
+    ('PathPoint', body, xyz) | ('ConditionalPathPoint', body, xyz, coord, range) |
+    ('MovingPathPoint', body, [(coord, fn) for x, y, z]); coord_joint names each coordinate's joint."""
+    w.open("DeGrooteFregly2016Muscle", name=mu["name"])
+    w.leaf("appliesForce", "true")
+    w.leaf("min_control", "0")
+    w.leaf("max_control", "1")
+    w.open("GeometryPath", name="path")
+    w.open("PathPointSet")
+    w.open("objects")
+    for i, p in enumerate(mu["path"]):
+        kind, body = p[0], p[1]
+        w.open(kind, name="%s-P%d" % (mu["name"], i + 1))
+        w.leaf("socket_parent_frame", "/bodyset/" + body)
+        if kind == "MovingPathPoint":
+            for ax, (c, fn) in zip("xyz", p[2]):
+                w.leaf("socket_%s_coordinate" % ax, "/jointset/%s/%s" % (coord_joint[c], c))
+            for ax, (c, fn) in zip("xyz", p[2]):
+                w.open("%s_location" % ax)
+                write_function(w, fn, name=None)
+                w.close("%s_location" % ax)
+        else:
+            w.leaf("location", vec(p[2]))
+        if kind == "ConditionalPathPoint":
+            w.leaf("socket_coordinate", "/jointset/%s/%s" % (coord_joint[p[3]], p[3]))
+            w.leaf("range", vec(p[4]))
+        w.close(kind)
+    w.close("objects")
+    w.close("PathPointSet")
+    w.close("GeometryPath")
+    write_muscle_properties(w, mu["fmax"], mu["lopt"], mu["lts"], mu["pen"])
+    w.close("DeGrooteFregly2016Muscle")
+
+
 def write_muscle_properties(w, fmax, lopt, lts, pen):
     """A DeGrooteFregly2016Muscle's properties after its path (FORMULATION.md sections 1-2)."""
     # no <optimal_force>: OpenSim's DeGrooteFregly2016Muscle rejects any value read from a
@@ -578,40 +632,11 @@ def write_model(d):
     # ---- muscles ----
     w.open("ForceSet", name="forceset")
     w.open("objects")
+    coord_joint = {"knee_angle_r": "knee_r", "hip_flexion_r": "hip_r"}
     for mu in d.muscles:
-        w.open("DeGrooteFregly2016Muscle", name=mu["name"])
-        w.leaf("appliesForce", "true")
-        w.leaf("min_control", "0")
-        w.leaf("max_control", "1")
-        w.open("GeometryPath", name="path")
-        w.open("PathPointSet")
-        w.open("objects")
-        for i, p in enumerate(mu["path"]):
-            kind, body = p[0], p[1]
-            w.open(kind, name="%s-P%d" % (mu["name"], i + 1))
-            w.leaf("socket_parent_frame", "/bodyset/" + body)
-            if kind == "MovingPathPoint":
-                for ax, fn in zip("xyz", p[2]):
-                    w.leaf("socket_%s_coordinate" % ax, "/jointset/knee_r/knee_angle_r")
-                for ax, fn in zip("xyz", p[2]):
-                    w.open("%s_location" % ax)
-                    w.open("SimmSpline")
-                    w.leaf("x", vec(fn[0]))
-                    w.leaf("y", vec(fn[1]))
-                    w.close("SimmSpline")
-                    w.close("%s_location" % ax)
-            else:
-                w.leaf("location", vec(p[2]))
-            if kind == "ConditionalPathPoint":
-                joint = {"knee_angle_r": "knee_r", "hip_flexion_r": "hip_r"}[p[3]]
-                w.leaf("socket_coordinate", "/jointset/%s/%s" % (joint, p[3]))
-                w.leaf("range", vec(p[4]))
-            w.close(kind)
-        w.close("objects")
-        w.close("PathPointSet")
-        w.close("GeometryPath")
-        write_muscle_properties(w, mu["fmax"], mu["lopt"], mu["lts"], mu["pen"])
-        w.close("DeGrooteFregly2016Muscle")
+        path = [(p[0], p[1], [("knee_angle_r", ("spline",) + tuple(fn)) for fn in p[2]])
+                if p[0] == "MovingPathPoint" else p for p in mu["path"]]
+        write_muscle(w, dict(mu, path=path), coord_joint)
     w.close("objects")
     w.close("ForceSet")
 

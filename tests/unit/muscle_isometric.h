@@ -1,12 +1,14 @@
 /* muscle_isometric.h: test helper: a Hill muscle (muscle.h) held isometric, for the bundled
- * models' maximum joint moment checks: the normalised active fibre force-length value and the
- * normalised tendon force of the compliant-tendon equilibrium. Include after <cmocka.h>. */
+ * models' maximum joint moment checks: the normalised active fibre force-length value, the
+ * normalised tendon force of the compliant-tendon equilibrium and a muscle's active moment.
+ * Include after <cmocka.h>. */
 #ifndef MUSCLE_ISOMETRIC_H
 #define MUSCLE_ISOMETRIC_H
 
 #include <math.h>
 
 #include "hypoload/muscle.h"
+#include "hypoload/osim.h"
 #include "hypoload/sx.h"
 
 /* f_L of the active fibre at normalised length lm_norm (muscle_curve_active_length). */
@@ -40,6 +42,15 @@ static inline double isometric_ft(const MuscleParams *p, double lmt, double a) {
     else hi = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+/* Active isometric moment (N m) of model muscle mi at path length lmt with moment arm r: F_max
+ * times the active part (a = 1 minus a = 0) of the compliant-tendon equilibrium force times r. */
+static inline double isometric_active_moment(const OsimModel *m, int mi, double lmt, double r) {
+  MuscleParams p;
+  HlError he = {0};
+  if (muscle_params_from_osim(m, mi, &p, &he) != 0) fail_msg("%s", he.msg);
+  return p.f_max * (isometric_ft(&p, lmt, 1.0) - isometric_ft(&p, lmt, 0.0)) * r;
 }
 
 #endif

@@ -491,12 +491,7 @@ static double joint_moment_compliant(Hopper *h, const double a[3], int j, int si
   for (int k = 0; k < NMUS; k++) {
     int mi = h->mus[k];
     double r = h->arm[3 * mi + j];
-    if (r * sign <= 1e-6) continue;
-    MuscleParams p;
-    HlError he = {0};
-    if (muscle_params_from_osim(h->m, mi, &p, &he) != 0) fail_msg("%s", he.msg);
-    double f = isometric_ft(&p, h->len[mi], 1.0) - isometric_ft(&p, h->len[mi], 0.0);
-    tot += p.f_max * f * r;
+    if (r * sign > 1e-6) tot += isometric_active_moment(h->m, mi, h->len[mi], r);
   }
   return tot * sign;
 }
