@@ -36,6 +36,9 @@ struct IkSolver {
   double *rw, *tg;    /* nr: row weights and targets of the frame */
   double *x, *xt, *xb, *g, *H, *A, *d; /* nf, nf, nf, nf, nf^2, nf^2, nf */
   int *fixed;         /* nf: variable held at a bound in this iteration */
+  int *hold;          /* nf: variable not moved by this run (cold start's first phase) */
+  int nroot;          /* free coordinates of the joints on ground */
+  double *xs;         /* (restarts + 1) * nf: the cold start's first-phase poses */
   int yaw;            /* free index of the ground joint's rotation about the vertical, -1 */
   double accuracy;
   int max_iter, restarts;
@@ -192,7 +195,7 @@ int ik_new(const ModelTree *t, const IkTasks *tk, IkSolver **out, HlError *err) 
   s->t = t, s->m = m, s->n = t->ncoords;
   s->accuracy = tk->accuracy > 0 ? tk->accuracy : 1e-8;
   s->max_iter = tk->max_iter > 0 ? tk->max_iter : 200;
-  s->restarts = tk->restarts < 0 ? 0 : tk->restarts == 0 ? 3 : tk->restarts;
+  s->restarts = tk->restarts < 0 ? 0 : tk->restarts == 0 ? 7 : tk->restarts;
   int n = s->n, bad = 0, st = HL_ERR_NOMEM;
   int *mk = NULL;
   s->freeof = alloc(s, (size_t)n, sizeof(int), &bad);
@@ -276,10 +279,13 @@ int ik_new(const ModelTree *t, const IkTasks *tk, IkSolver **out, HlError *err) 
   s->x = alloc(s, nf, sizeof(double), &bad), s->xt = alloc(s, nf, sizeof(double), &bad);
   s->xb = alloc(s, nf, sizeof(double), &bad), s->g = alloc(s, nf, sizeof(double), &bad);
   s->d = alloc(s, nf, sizeof(double), &bad), s->fixed = alloc(s, nf, sizeof(int), &bad);
+  s->hold = alloc(s, nf, sizeof(int), &bad);
+  s->xs = alloc(s, nf * (size_t)(s->restarts + 1), sizeof(double), &bad);
   s->H = alloc(s, nf * nf, sizeof(double), &bad), s->A = alloc(s, nf * nf, sizeof(double), &bad);
   st = HL_ERR_NOMEM;
   if (bad) goto fail;
   s->yaw = find_yaw(s);
+  for (int k = 0; k < s->nf; k++) s->nroot += m->joints[m->coords[s->fidx[k]].joint].parent == 0;
   *out = s;
   return HL_OK;
 fail:
@@ -388,7 +394,7 @@ static double lm(IkSolver *s, int *iters, int *conv) {
     for (int k = 0; k < nf; k++) {
       double h = s->H[k * nf + k];
       if (h > hmax) hmax = h;
-      s->fixed[k] = (s->x[k] <= s->lo[k] && s->g[k] > 0) || (s->x[k] >= s->hi[k] && s->g[k] < 0);
+      s->fixed[k] = s->hold[k] || (s->x[k] <= s->lo[k] && s->g[k] > 0) || (s->x[k] >= s->hi[k] && s->g[k] < 0);
     }
     int accepted = 0;
     double step = 0;
@@ -426,6 +432,18 @@ static double lm(IkSolver *s, int *iters, int *conv) {
   }
   *iters += it;
   return cost;
+}
+
+/* Squared distance of x from the default pose, unbounded rotations taken modulo a turn. */
+static double default_distance(const IkSolver *s, const double *x) {
+  double d2 = 0;
+  for (int k = 0; k < s->nf; k++) {
+    const OsimCoordinate *C = &s->m->coords[s->fidx[k]];
+    double d = x[k] - C->default_value;
+    if (C->motion == OSIM_MOTION_ROTATIONAL && !isfinite(s->lo[k]) && !isfinite(s->hi[k])) d = remainder(d, 2 * M_PI);
+    d2 += d * d;
+  }
+  return d2;
 }
 
 void ik_default_pose(const IkSolver *s, double *q) {
@@ -504,22 +522,50 @@ int ik_solve_frame(IkSolver *s, const double *mk, const double *cref, double *q,
   if (!info) info = &dummy;
   int nf = s->nf, nm = s->nm, ntasks = 0;
   int present = frame_rows(s, mk, cref, info, &ntasks);
-  /* starts */
-  int nstart = cold ? 1 + (s->yaw >= 0 ? s->restarts : 0) : 1;
+  /* starts. Warm: from q. Cold: first the joints on ground alone (the other coordinates at their
+   * defaults) from each heading, then everything from the best of those poses. */
   double best = INFINITY;
   int best_conv = 0;
-  for (int st = 0; st < nstart; st++) {
-    if (cold) {
-      for (int k = 0; k < nf; k++) s->x[k] = s->m->coords[s->fidx[k]].default_value;
+  if (!cold) {
+    for (int k = 0; k < nf; k++) s->x[k] = q[s->fidx[k]], s->hold[k] = 0;
+    best = lm(s, &info->iterations, &best_conv);
+    memcpy(s->xb, s->x, (size_t)nf * sizeof *s->xb);
+  } else {
+    int nstart = 1 + (s->yaw >= 0 ? s->restarts : 0), conv, nuniq = 0;
+    int root_first = s->nroot > 0 && s->nroot < nf;
+    for (int st = 0; st < nstart; st++) {
+      for (int k = 0; k < nf; k++) {
+        s->x[k] = s->m->coords[s->fidx[k]].default_value;
+        s->hold[k] = root_first && s->m->joints[s->m->coords[s->fidx[k]].joint].parent != 0;
+      }
       if (st > 0) s->x[s->yaw] += st * (2 * M_PI / nstart); /* turned by st/nstart of a turn */
-    } else {
-      for (int k = 0; k < nf; k++) s->x[k] = q[s->fidx[k]];
+      double c = lm(s, &info->iterations, &conv);
+      if (!root_first) {
+        if (c < best) best = c, best_conv = conv, memcpy(s->xb, s->x, (size_t)nf * sizeof *s->xb);
+        continue;
+      }
+      /* keep the distinct root poses (two starts often end at the same one) */
+      int dup = 0;
+      for (int u = 0; u < nuniq && !dup; u++) {
+        double dmax = 0;
+        for (int k = 0; k < nf; k++) {
+          double d = fabs(remainder(s->xs[u * nf + k] - s->x[k], 2 * M_PI));
+          if (d > dmax) dmax = d;
+        }
+        dup = dmax < 1e-4;
+      }
+      if (!dup && isfinite(c)) memcpy(s->xs + (size_t)nuniq++ * nf, s->x, (size_t)nf * sizeof *s->x);
     }
-    int conv = 0;
-    double c = lm(s, &info->iterations, &conv);
-    if (c < best) {
-      best = c, best_conv = conv;
-      memcpy(s->xb, s->x, (size_t)nf * sizeof *s->xb);
+    /* second phase: every coordinate, from each distinct root pose; the lowest objective wins */
+    for (int k = 0; k < nf; k++) s->hold[k] = 0;
+    double best_dist = INFINITY;
+    for (int u = 0; u < nuniq; u++) {
+      memcpy(s->x, s->xs + (size_t)u * nf, (size_t)nf * sizeof *s->x);
+      double c = lm(s, &info->iterations, &conv), dist = default_distance(s, s->x);
+      /* equal objectives (one pose in two sets of angles): the one nearer the default pose */
+      double tie = 1e-9 * best + 1e-14;
+      if (c < best - tie || (c <= best + tie && dist < best_dist))
+        best = c, best_dist = dist, best_conv = conv, memcpy(s->xb, s->x, (size_t)nf * sizeof *s->xb);
     }
   }
   if (!isfinite(best))

@@ -55,7 +55,7 @@ typedef struct {
   const IkCoordTask *coords;
   double accuracy;    /* convergence: largest step of a coordinate, rad or m; <= 0: 1e-8 */
   int max_iter;       /* Levenberg-Marquardt iterations per start; <= 0: 200 */
-  int restarts;       /* extra starts of a cold frame (ik_solve_frame cold = 1); < 0: none, 0: 3 */
+  int restarts;       /* extra headings of a cold frame (ik_solve_frame cold = 1); < 0: none, 0: 7 */
 } IkTasks;
 
 typedef struct IkSolver IkSolver;
@@ -102,8 +102,10 @@ void ik_default_pose(const IkSolver *s, double *q);
 /* Solve one frame. markers: 3 per marker task (m, ground; NaN anywhere in a triple = missing).
  * coord_ref: ncoords values for IK_VALUE_FROM_FILE tasks (NaN or coord_ref NULL: that task is left
  * out this frame). q (ncoords): in, the start (cold = 0); out, the solution with locked and
- * coupled coordinates filled. cold = 1 starts from the default pose and from `restarts` other
- * poses (the ground joint's rotations turned by quarter turns), keeping the best. Returns HL_OK
+ * coupled coordinates filled. cold = 1 ignores q: the joints on ground alone are fitted first (the
+ * other coordinates at their defaults) from the default pose and from `restarts` other headings
+ * (the rotation about the vertical turned by equal parts of a turn), then every coordinate from
+ * the best of those. Returns HL_OK
  * (see info->status for undetermined or unconverged frames), HL_ERR_NUMERIC on NaN in the model's
  * values. info may be NULL. */
 int ik_solve_frame(IkSolver *s, const double *markers, const double *coord_ref, double *q, int cold,
