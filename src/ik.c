@@ -424,7 +424,9 @@ static double lm(IkSolver *s, int *iters, int *conv) {
         if (step < s->accuracy) break; /* no decrease even for a negligible step: at the minimum */
       }
     }
-    if (!accepted || step < s->accuracy) {
+    /* a small step counts only when the damping is light (a heavily damped step is small
+     * because of the damping, not because the minimum is near) */
+    if (!accepted || (step < s->accuracy && lambda < 1e-2)) {
       *conv = 1;
       it++;
       break;
