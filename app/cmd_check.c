@@ -48,6 +48,7 @@ static int print_trials(const HlPlan *p, int strict) {
       const char *mt = e->data->moments ? NULL : trials_moment_term(p, e->trial);
       printf("  [%s] %s%s%s", cond, line, e->support_column ? ", support from " : "",
              e->support_column ? e->support_column : "");
+      if (e->events_from) printf(", events from %s", e->events_from);
       if (mt) printf("; note: no inverse dynamics (the condition's inverse_dynamics), so cost.%s tracks no moments (0)", mt);
       putchar('\n');
     } else if (e->state == TRIALS_MISSING && !strict) {

@@ -392,6 +392,14 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
   Span ssp = r->decl;
   if (surr && surr->kind == V_REC) pb_field(surr->u.r, b->ev, "samples", &ssp);
   if (plan_read_samples(r->name, plan_field_path(c.fields, "surrogate.samples"), &samples, &e)) pb_error(b, ssp, "%s", e.msg);
+  PlanLabFields lab;
+  const char *bad;
+  if (plan_read_lab_fields(r->name, c.fields, &lab, &bad, &e)) { /* at the field, or its foot_forces.side */
+    Span fsp = r->decl;
+    Value *fv = pb_field(r, b->ev, strncmp(bad, "foot_forces", 11) ? bad : "foot_forces", &fsp);
+    if (fv && fv->kind == V_REC && bad[11] == '.') pb_field(fv->u.r, b->ev, bad + 12, &fsp);
+    pb_error(b, fsp, "%s", e.msg);
+  }
   HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
   if (slot) *slot = c;
 }

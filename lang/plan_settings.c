@@ -3,6 +3,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "hypoload/c3d.h"
 #include "hypoload/plan.h"
 
 int plan_check_mesh(const char *problem, int mesh, HlError *err) {
@@ -35,5 +36,58 @@ int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError
   if (ns->kind != HL_PV_NUM || !(ns->num >= PLAN_SAMPLES_MIN && ns->num <= PLAN_SAMPLES_MAX))
     return hl_error(err, HL_ERR_INPUT, "condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", condition);
   *out = (int)ns->num;
+  return 0;
+}
+
+/* a non-empty string, or a non-empty list of non-empty strings */
+static int names_value(const HlPVal *v) {
+  if (v->kind == HL_PV_STR) return v->str[0] != 0;
+  if (v->kind != HL_PV_LIST || !v->n) return 0;
+  for (size_t i = 0; i < v->n; i++)
+    if (v->items[i].kind != HL_PV_STR || !v->items[i].str[0]) return 0;
+  return 1;
+}
+
+int plan_read_lab_fields(const char *condition, const HlPVal *fields, PlanLabFields *out, const char **field,
+                         HlError *err) {
+  memset(out, 0, sizeof *out);
+  *field = NULL;
+  const HlPVal *ec = plan_field(fields, "event_column"), *ff = plan_field(fields, "foot_forces");
+  const HlPVal *rot = plan_field(fields, "lab_rotation");
+  if (ec && !names_value(ec)) {
+    *field = "event_column";
+    return hl_error(err, HL_ERR_INPUT, "condition '%s': event_column must be a column name of the force file, or a "
+                    "list of them (their sum gives the events)", condition);
+  }
+  out->event_column = ec;
+  if (ff) {
+    static const char *const side[2] = {"right", "left"};
+    int ok = ff->kind == HL_PV_REC && ff->n > 0;
+    for (size_t i = 0; ok && i < ff->n; i++) ok = !strcmp(ff->keys[i], "right") || !strcmp(ff->keys[i], "left");
+    if (!ok) {
+      *field = "foot_forces";
+      return hl_error(err, HL_ERR_INPUT, "condition '%s': foot_forces must be a record {right = ..., left = ...} of "
+                      "force identifiers", condition);
+    }
+    for (int k = 0; k < 2; k++) {
+      const HlPVal *v = plan_field(ff, side[k]);
+      if (v && !names_value(v)) {
+        *field = k ? "foot_forces.left" : "foot_forces.right";
+        return hl_error(err, HL_ERR_INPUT, "condition '%s': foot_forces.%s must be a force identifier (the columns "
+                        "ID + x, y, z, as in an ExternalLoads file) or a list of them", condition, side[k]);
+      }
+      out->foot_forces[k] = v;
+    }
+  }
+  if (rot) {
+    double R[9];
+    HlError re;
+    if (rot->kind != HL_PV_STR || data_c3d_rotation(rot->str, R, &re)) {
+      *field = "lab_rotation";
+      return hl_error(err, HL_ERR_INPUT, "condition '%s': lab_rotation must be axis rotations such as \"x-90\" or "
+                      "\"x-90,y180\" (axis x, y or z, angle in degrees; \"none\")", condition);
+    }
+    out->lab_rotation = rot->str;
+  }
   return 0;
 }

@@ -605,6 +605,8 @@ int data_c3d_parse(const char *name, const unsigned char *buf, size_t len, const
     return data_fail(err, HL_ERR_NOMEM, name, 0, 0, "out of memory");
   }
   d->arena = a;
+  memcpy(d->rot, o.rot, sizeof d->rot);
+  d->threshold = o.threshold;
   d->path = arena_strdup(&d->arena, name ? name : "");
   if (!d->path) {
     data_c3d_free(d);

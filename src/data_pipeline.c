@@ -621,7 +621,10 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
   }
   T->arena = a;
   T->name = spec->name ? arena_strdup(&T->arena, spec->name) : stem(&T->arena, spec->kinematics);
-  DataTable *kin = NULL, *grf = NULL, *mom = NULL, *sup = NULL;
+  DataTable *kin = NULL, *grf_read = NULL, *mom = NULL, *sup = NULL;
+  const DataTable *grf = spec->grf_table;
+  double *summed = NULL; /* the events' force: several columns summed */
+  const char *evname = NULL; /* what messages call it */
   int st = 0;
   double bw = spec->body_mass * GRAVITY_BW;
   T->body_weight = bw;
@@ -630,7 +633,10 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
     goto fail;
   }
   if ((st = data_table_read(spec->kinematics, NULL, &kin, err))) goto fail;
-  if (spec->grf && (st = data_table_read(spec->grf, NULL, &grf, err))) goto fail;
+  if (!grf && spec->grf) {
+    if ((st = data_table_read(spec->grf, NULL, &grf_read, err))) goto fail;
+    grf = grf_read;
+  }
   if (spec->moments && (st = data_table_read(spec->moments, NULL, &mom, err))) goto fail;
   if (spec->support && (st = data_table_read(spec->support, NULL, &sup, err))) goto fail;
   double tmin = kin->time[0], tmax = kin->time[kin->nrows - 1];
@@ -645,6 +651,35 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
                        spec->event_column);
         goto fail;
       }
+    } else if (spec->nevent_columns) {
+      summed = hl_calloc(grf->nrows, sizeof *summed);
+      if (!summed) {
+        st = data_fail(err, HL_ERR_NOMEM, spec->grf, 0, 0, "out of memory");
+        goto fail;
+      }
+      for (size_t k = 0; k < spec->nevent_columns; k++) {
+        long c = data_table_find(grf, spec->event_columns[k]);
+        if (c < 0) {
+          st = data_fail(err, HL_ERR_INPUT, spec->grf, 0, 0, "trial '%s': no column '%s' for gait events", T->name,
+                         spec->event_columns[k]);
+          goto fail;
+        }
+        if (k == 0) ec = c;
+        if (evname) { /* "a + b + ..." */
+          size_t l = strlen(evname) + strlen(grf->names[c]) + 4;
+          char *nm = arena_alloc(&T->arena, l);
+          if (nm) snprintf(nm, l, "%s + %s", evname, grf->names[c]);
+          evname = nm;
+        } else {
+          evname = grf->names[c];
+        }
+        if (!evname) {
+          st = data_fail(err, HL_ERR_NOMEM, spec->grf, 0, 0, "out of memory");
+          goto fail;
+        }
+        const double *x = data_table_col(grf, (size_t)c);
+        for (size_t r = 0; r < grf->nrows; r++) summed[r] += x[r];
+      }
     } else {
       ec = data_find_vertical_force(grf, spec->foot);
       if (ec < 0) {
@@ -654,12 +689,13 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
         goto fail;
       }
     }
-    if ((st = data_events_detect(grf->time, data_table_col(grf, (size_t)ec), grf->nrows, &spec->events,
+    if ((st = data_events_detect(grf->time, summed ? summed : data_table_col(grf, (size_t)ec), grf->nrows, &spec->events,
                                  &T->arena, &T->events))) {
       st = data_fail(err, st, spec->grf, 0, 0, "trial '%s': event detection failed", T->name);
       goto fail;
     }
     const DataEvents *ev = &T->events;
+    if (!evname) evname = grf->names[ec];
     T->summary.ntouchdowns = ev->ntd;
     T->summary.ntakeoffs = ev->nto;
     double sc = 0;
@@ -681,7 +717,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
     if (spec->crop.kind != DATA_CROP_NONE && ev->ntd == 0) {
       st = data_fail(err, HL_ERR_EVENTS, spec->grf, 0, 0,
                      "trial '%s': no touchdown found in '%s' (threshold %.4g N); cannot crop touchdown to touchdown",
-                     T->name, grf->names[ec], spec->events.threshold);
+                     T->name, evname, spec->events.threshold);
       goto fail;
     }
     double gmin = grf->time[0] > tmin ? grf->time[0] : tmin, gmax = grf->time[grf->nrows - 1] < tmax ? grf->time[grf->nrows - 1] : tmax;
@@ -697,7 +733,7 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
       st = data_fail(err, HL_ERR_EVENTS, spec->grf, 0, 0,
                      "trial '%s': %zu touchdowns in '%s' but no touchdown-to-touchdown cycle fits in %.4g..%.4g s "
                      "with %.3g s before and %.3g s after",
-                     T->name, ev->ntd, grf->names[ec], gmin, gmax, spec->crop.before, spec->crop.after);
+                     T->name, ev->ntd, evname, gmin, gmax, spec->crop.before, spec->crop.after);
       goto fail;
     }
   } else if (spec->crop.kind != DATA_CROP_NONE) {
@@ -730,14 +766,16 @@ int data_trial_load(const DataTrialSpec *spec, DataTrial **out, HlError *err) {
   set_window(T->moments, T->summary.window0, T->summary.window1);
   set_window(T->support, T->summary.window0, T->summary.window1);
   data_table_free(kin);
-  data_table_free(grf);
+  data_table_free(grf_read);
   data_table_free(mom);
   data_table_free(sup);
+  hl_free(summed);
   *out = T;
   return 0;
 fail:
+  hl_free(summed);
   data_table_free(kin);
-  data_table_free(grf);
+  data_table_free(grf_read);
   data_table_free(mom);
   data_table_free(sup);
   data_trial_free(T);

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "data_impl.h"
+#include "hypoload/c3d.h"
 #include "hypoload/fs.h"
 
 int data_fail(HlError *e, int status, const char *file, size_t line, size_t col,
@@ -171,7 +172,42 @@ static DataFormat format_from_name(const char *name) {
   if (strcasecmp(dot, ".trc") == 0) return DATA_FMT_TRC;
   if (strcasecmp(dot, ".csv") == 0) return DATA_FMT_CSV;
   if (strcasecmp(dot, ".mot") == 0 || strcasecmp(dot, ".sto") == 0) return DATA_FMT_STO;
+  if (strcasecmp(dot, ".c3d") == 0) return DATA_FMT_C3D;
   return DATA_FMT_AUTO;
+}
+
+/* A C3D file's table `part` (the forces with their undefined centres of pressure as 0), the
+ * reader's notes added to it; d is freed. */
+static int c3d_table(C3dData *d, DataC3dPart part, DataTable **out, HlError *err) {
+  DataTable **slot = part == DATA_C3D_FORCES ? &d->forces : part == DATA_C3D_ANALOG ? &d->analog : &d->markers;
+  static const char *const what[] = {"no markers", "no force platforms", "no analog channels"};
+  int st = HL_OK;
+  if (!*slot || !(*slot)->nrows || (part == DATA_C3D_MARKERS && !d->npoints))
+    st = data_fail(err, HL_ERR_INPUT, d->path, 0, 0, "this C3D file has %s", what[part]);
+  DataTable *t = st ? NULL : *slot;
+  if (t) *slot = NULL; /* the table keeps its own arena */
+  if (t && part == DATA_C3D_FORCES)
+    for (size_t k = 0; k < t->nrows * t->ncols; k++)
+      if (isnan(t->data[k])) t->data[k] = 0;
+  for (size_t i = 0; t && i < d->nnotes; i++)
+    if (data_table_note(t, "%s", d->notes[i])) {
+      t = data_table_free(t);
+      st = data_fail(err, HL_ERR_NOMEM, d->path, 0, 0, "out of memory");
+    }
+  data_c3d_free(d);
+  *out = t;
+  return st;
+}
+
+int data_table_read_c3d(const char *path, DataC3dPart part, const char *rotation, DataTable **out, HlError *err) {
+  *out = NULL;
+  C3dOptions co;
+  data_c3d_defaults(&co);
+  HlError re;
+  if (rotation && data_c3d_rotation(rotation, co.rot, &re)) return data_fail(err, HL_ERR_INPUT, path, 0, 0, "%s", re.msg);
+  C3dData *d;
+  int st = data_c3d_read(path, &co, &d, err);
+  return st ? st : c3d_table(d, part, out, err);
 }
 
 static DataTable *table_alloc(void) {
@@ -229,6 +265,11 @@ int data_table_parse(const char *name, const char *text, size_t len, const DataR
   R.dtmax = 0;
   if (opt) R.opt = *opt;
   if (R.opt.format == DATA_FMT_AUTO) R.opt.format = format_from_name(name);
+  if (R.opt.format == DATA_FMT_C3D) {
+    C3dData *d;
+    int st = data_c3d_parse(name, (const unsigned char *)text, len, NULL, &d, err);
+    return st ? st : c3d_table(d, DATA_C3D_MARKERS, out, err);
+  }
   if (R.opt.format == DATA_FMT_AUTO)
     R.opt.format = (len >= 12 && strncmp(text, "PathFileType", 12) == 0) ? DATA_FMT_TRC : DATA_FMT_STO;
   DataTable *t = table_alloc();
@@ -329,6 +370,8 @@ int data_table_read(const char *path, const DataReadOptions *opt, DataTable **ou
   *out = NULL;
   HlError fe;
   /* a device, FIFO or directory is refused before it is opened (a FIFO's open would block) */
+  if ((opt && opt->format == DATA_FMT_C3D) || ((!opt || opt->format == DATA_FMT_AUTO) && format_from_name(path) == DATA_FMT_C3D))
+    return data_table_read_c3d(path, DATA_C3D_MARKERS, NULL, out, err);
   int cst = fs_check_input(path, FS_MAX_TABLE_BYTES, &fe);
   if (cst != HL_OK && cst != HL_ERR_IO) return data_fail(err, cst, path, 0, 0, "%s", fe.msg);
   int fd = open(path, O_RDONLY | O_NONBLOCK);

@@ -1,5 +1,5 @@
 /* trials.c: plan trials -> DataTrialSpec -> data_trial_load (see trials.h). */
-#include "hypoload/trials.h"
+#include "trials_impl.h"
 
 #include <stdarg.h>
 #include <stdio.h>
@@ -8,19 +8,18 @@
 
 #include "hypoload/fs.h"
 
-/* A problem with trial t: "trial 'name' (condition 'c'): " + message, located at the trial's
- * declaration in the study. Returns code. */
-static int trial_error(HlError *e, int code, const HlTrial *t, const char *cond, const char *fmt, ...)
-    __attribute__((format(printf, 5, 6)));
-static int trial_error(HlError *e, int code, const HlTrial *t, const char *cond, const char *fmt, ...) {
+int trials_error(HlError *e, int code, const HlTrial *t, const char *cond, const HlLoc *loc, const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   hl_verror(e, code, fmt, ap);
   va_end(ap);
   hl_error_prefix(e, "trial '%s' (condition '%s'): ", t->name ? t->name : "?", cond ? cond : "?");
-  hl_error_locate(e, t->loc);
+  hl_error_locate(e, loc && loc->file && loc->line ? *loc : t->loc);
   return code;
 }
+
+/* A problem with trial t, at its declaration in the study. */
+#define trial_error(e, code, t, cond, ...) trials_error(e, code, t, cond, NULL, __VA_ARGS__)
 
 static const char *condition_name(const HlPlan *p, const HlTrial *t) {
   return t->condition >= 0 && (size_t)t->condition < p->nconditions ? p->conditions[t->condition].name : NULL;
@@ -109,31 +108,38 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
     trial_error(&e->err, HL_ERR_NOMEM, t, e->condition, "out of memory");
     return;
   }
+  char xl[4096];
+  const char *loads = trials_condition_file(p, i, "external_loads", xl, sizeof xl) > 0 ? xl : NULL;
   /* each input must be a regular file: say what it is otherwise (missing, a directory, a FIFO) */
   char why[300];
   const char *what = t->motion ? fs_describe(t->motion, why, sizeof why) : NULL;
   const char *missing = what ? t->motion : NULL;
   if (!missing && t->grf && (what = fs_describe(t->grf, why, sizeof why))) missing = t->grf;
   if (!missing && spec.moments && (what = fs_describe(spec.moments, why, sizeof why))) missing = spec.moments;
+  if (!missing && loads && t->grf && (what = fs_describe(loads, why, sizeof why))) missing = loads;
   if (missing) {
     e->state = TRIALS_MISSING;
     trial_error(&e->err, HL_ERR_IO, t, e->condition, "%s file '%s' %s",
                 missing == t->motion ? (t->matched ? "motion" : "no motion file matches; motion")
-                : missing == t->grf ? "ground reaction" : "inverse dynamics", missing, what);
+                : missing == t->grf ? "ground reaction" : missing == loads ? "external loads" : "inverse dynamics",
+                missing, what);
     return;
   }
-  if (spec.grf) { /* the BWSS column, when the force file has one */
-    DataTable *g = NULL;
-    if (data_table_read(spec.grf, NULL, &g, &de) == HL_OK) {
-      const char *c = support_column(g);
-      if (c && (e->support_column = arena_strdup(a, c))) {
-        spec.support = spec.grf;
-        spec.support_column = e->support_column;
-      }
+  /* the force file as the lab's files say: feet, event columns, C3D plates */
+  DataTable *g = NULL;
+  if (trials_grf_prepare(p, i, &spec, a, &g, &e->events_from, &e->err)) {
+    e->state = TRIALS_FAILED;
+    return;
+  }
+  if (g && g->format != DATA_FMT_C3D) { /* the BWSS column, when the force file has one */
+    const char *c = support_column(g);
+    if (c && (e->support_column = arena_strdup(a, c))) {
+      spec.support = spec.grf;
+      spec.support_column = e->support_column;
     }
-    data_table_free(g); /* a read failure is reported by data_trial_load below */
   }
   int st = data_trial_load(&spec, &e->data, &de);
+  data_table_free(g);
   if (st != HL_OK) {
     e->state = TRIALS_FAILED;
     /* the data module's message already names the trial and its file */

@@ -68,6 +68,8 @@ typedef struct C3dData {
   long first_frame, last_frame; /* 1-based frame numbers */
   size_t npoints, nanalog, nframes, nplates;
   const char *point_units;/* as written ("mm") */
+  double rot[9];          /* the lab -> output rotation applied (C3dOptions.rot) */
+  double threshold;       /* N, C3dOptions.threshold */
   C3dPlate *plates;       /* size nplates */
   DataTable *markers;     /* .trc layout: <label>_x/_y/_z in m, gaps NaN; time from the first frame */
   DataTable *analog;      /* scaled channels at the analog rate (NULL without channels) */
@@ -86,6 +88,41 @@ int data_c3d_read(const char *path, const C3dOptions *opt, C3dData **out, HlErro
 int data_c3d_parse(const char *name, const unsigned char *buf, size_t len, const C3dOptions *opt,
                    C3dData **out, HlError *err);
 C3dData *data_c3d_free(C3dData *d);
+
+/* ---- the load on each foot (src/data_c3d_feet.c) ----
+ * Without an ExternalLoads file to say which plate loads which foot, each plate's contact periods
+ * (the stance rule of data_events_detect with ev, default DATA_STANCE_N and its hysteresis, on
+ * the plate's vertical force) are given to the foot whose markers are nearest its mean centre of
+ * pressure over the period (horizontal distance to the mean of the foot's markers over the
+ * period). Foot markers are those whose label names a side and a part of the foot (data_c3d_foot_
+ * marker). The loads of the plates on one foot are summed into one force, applied at the point of
+ * the floor where the summed moment leaves only a vertical free moment: with h the vertical-force-
+ * weighted mean height of the plates' centres of pressure and M = sum(P_i x F_i + T_i),
+ * P = ((M_z + h F_x)/F_y, h, (h F_z - M_x)/F_y), T_y = M_y - (P_z F_x - P_x F_z) (one plate:
+ * its own centre of pressure and free moment). Where the foot's vertical force is below the
+ * threshold its centre of pressure and free moment are 0. The output is OpenSim's two-foot GRF
+ * layout at the analog rate: ground_force_v?, ground_force_p?, ground_torque_? for the right foot,
+ * the same prefixed "1_" for the left (the layout of OpenSim's example files, whose
+ * ExternalLoads apply the first to calcn_r and the second to calcn_l).
+ * Needs the output frame to be OpenSim's, y up (the plates' normal along y after d->rot; a Z-up
+ * lab needs the rotation x-90): HL_ERR_INPUT otherwise, and when the file has no plates or no
+ * foot marker of either side. */
+typedef struct {
+  size_t nmarkers[2];   /* foot markers found: right, left */
+  size_t ncontacts;     /* plate contact periods */
+  size_t nassigned[2];  /* of them, given to the right foot, the left foot */
+} C3dFeetInfo;
+/* 0 when every plate's normal lies along y in the output frame (OpenSim's vertical, after
+ * d->rot), else HL_ERR_INPUT naming the plate and suggesting the rotation. */
+int data_c3d_check_vertical(const C3dData *d, HlError *err);
+int data_c3d_feet(const C3dData *d, const DataEventOptions *ev, DataTable **out, C3dFeetInfo *info,
+                  HlError *err);
+/* The side of a foot marker from its label: 0 right, 1 left, -1 not a foot marker. A foot marker
+ * names a side (a leading R or L before the part, "R_"/"L_", "right"/"left", or a trailing
+ * "_R"/"_L"; a "Subject:" prefix is skipped) and a part of the foot: heel (HEE, HEEL), toe (TOE),
+ * ankle (ANK), malleolus (MAL), metatarsals (MT, MET, FM), calcaneus (CAL, FCC) or FOOT. Case is
+ * ignored: RHEE, LTOE, R_HEEL, heel_l, LeftToe are foot markers; RKNE, LASI are not. */
+int data_c3d_foot_marker(const char *label);
 
 /* Writes d->forces (which must exist) as an OpenSim GRF file (Storage version 1, .mot/.sto by
  * the path): the centres of pressure that are NaN below the threshold are written as 0, the

@@ -24,7 +24,7 @@
 /* Tables                                                                                   */
 /* ---------------------------------------------------------------------------------------- */
 
-typedef enum { DATA_FMT_AUTO, DATA_FMT_STO, DATA_FMT_TRC, DATA_FMT_CSV } DataFormat;
+typedef enum { DATA_FMT_AUTO, DATA_FMT_STO, DATA_FMT_TRC, DATA_FMT_CSV, DATA_FMT_C3D } DataFormat;
 typedef enum {
   DATA_HDR_NONE,    /* CSV: the first line holds the column labels */
   DATA_HDR_STORAGE, /* OpenSim Storage: title, version=, nRows=, nColumns=, inDegrees=, endheader */
@@ -58,9 +58,22 @@ typedef struct {
   int keep_degrees;   /* 1: do not convert degrees to radians */
 } DataReadOptions;
 
-/* Reads a .mot/.sto (either header dialect), .trc or .csv file. opt may be NULL. */
+/* Reads a .mot/.sto (either header dialect), .trc, .csv or .c3d file (format DATA_FMT_C3D or the
+ * extension .c3d: its markers, as data_table_read_c3d with DATA_C3D_MARKERS and no rotation).
+ * opt may be NULL. */
 int data_table_read(const char *path, const DataReadOptions *opt, DataTable **out,
                     HlError *err);
+/* Which table of a C3D file data_table_read_c3d returns (include/hypoload/c3d.h, docs/DATA.md). */
+typedef enum {
+  DATA_C3D_MARKERS, /* the markers in the .trc layout (<label>_x/_y/_z, m; gaps NaN) */
+  DATA_C3D_FORCES,  /* the force plates in OpenSim's GRF layout; a centre of pressure that is
+                       undefined (below the threshold) is 0, as in the .mot files OpenSim reads */
+  DATA_C3D_ANALOG   /* the scaled analog channels */
+} DataC3dPart;
+/* One table of a C3D file, its axes turned by rotation ("x-90", data_c3d_rotation; NULL: none);
+ * the C3D reader's notes become the table's. HL_ERR_INPUT when the file has no such table. */
+int data_table_read_c3d(const char *path, DataC3dPart part, const char *rotation, DataTable **out,
+                        HlError *err);
 /* Same, from memory (text need not be NUL-terminated); name is used in messages. */
 int data_table_parse(const char *name, const char *text, size_t len, const DataReadOptions *opt,
                      DataTable **out, HlError *err);
@@ -285,6 +298,13 @@ typedef struct {
   const char *support;     /* support-system load cell file, may be NULL */
   const char *support_column; /* its force column (NULL: first column with unit N) */
   const char *event_column;/* vertical GRF column for events (NULL: data_find_vertical_force) */
+  const char *const *event_columns; /* size nevent_columns: several vertical GRF columns whose
+                              sum gives the events (several plates under one foot); used when
+                              event_column is NULL and nevent_columns > 0 */
+  size_t nevent_columns;
+  const DataTable *grf_table; /* the GRF already read (a C3D's plates, the feet composed from
+                              them): used instead of reading grf, which then only names it in
+                              messages; not freed */
   const char *foot;        /* "right" (default when NULL) or "left": the foot whose touchdowns crop */
   DataPipeline pipeline;
   DataCrop crop;

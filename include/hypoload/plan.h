@@ -346,6 +346,20 @@ int plan_read_window(const char *condition, const HlPVal *win, PlanWindow *out, 
 #define PLAN_SAMPLES_MAX 1000000
 int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError *err);
 
+/* A condition's lab-file fields, for its trials' force files (docs/LANGUAGE.md "condition"):
+ * `event_column` (a column name, or a list of them whose sum gives the events), `foot_forces`
+ * (a record {right = ..., left = ...}, each a force identifier or a list of them: the columns
+ * ID + x/y/z, as an ExternalLoads file names them; several are summed for the foot's events)
+ * and `lab_rotation` (a C3D file's lab -> OpenSim axis rotation, "x-90"; data_c3d_rotation).
+ * 0, or HL_ERR_INPUT with *field the dotted path of the field at fault ("foot_forces.right"). */
+typedef struct {
+  const HlPVal *event_column;   /* a string or a list of strings; NULL when absent */
+  const HlPVal *foot_forces[2]; /* right, left: a string or a list of strings; NULL when absent */
+  const char *lab_rotation;     /* NULL when absent */
+} PlanLabFields;
+int plan_read_lab_fields(const char *condition, const HlPVal *fields, PlanLabFields *out, const char **field,
+                         HlError *err);
+
 /* Render the plan as JSON (stable key order, strings escaped) or as readable text. The result
  * is NUL-terminated, allocated with hl_malloc (free with hl_free); NULL when out of memory. */
 char *plan_json(const HlPlan *p, size_t *len);

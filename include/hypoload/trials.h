@@ -38,6 +38,8 @@ typedef struct {
   TrialsState state;
   DataTrial *data;        /* TRIALS_LOADED only */
   const char *support_column; /* GRF column used as the support force, or NULL */
+  const char *events_from;    /* what the events come from ("grforce1_fy + grforce3_fy (right
+                                 foot, external_loads)"), or NULL */
   HlError err;            /* unless loaded: the code (HL_ERR_IO for a missing file, else the data
                              module's), "trial 'x' (condition 'c'): ..." at the trial's place */
 } TrialsEntry;
