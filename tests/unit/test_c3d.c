@@ -16,6 +16,8 @@
 
 #include "hypoload/arena.h"
 #include "hypoload/c3d.h"
+#include "hypoload/lang.h"
+#include "hypoload/trials.h"
 
 /* ---- a minimal C3D writer -------------------------------------------------------------- */
 
@@ -783,6 +785,264 @@ static void test_c3d_ezc3d_files(void **state) {
   data_c3d_free(d);
 }
 
+/* ---- the load on each foot (data_c3d_feet) ------------------------------------------------- */
+
+/* Channels 6 p .. 6 p + 5 of a type-2 plate (corners_mm shifted by dx mm along lab x, transducer
+ * 40 mm below the surface) carrying the body load: lab force (fx, fy, fz up) N at lab CoP
+ * (cx, cy) mm, free moment tz N*m about lab z. The plate frame is (x, -y, -z) of the lab. */
+static void plate_load(double *ch, int p, double dx, double fx, double fy, double fz, double cx, double cy, double tz) {
+  double Fp[3] = {fx, -fy, -fz}, r[3] = {cx - (200 + dx), -(cy - 300), -40}, M[3];
+  cross3(r, Fp, M);
+  M[2] += -tz * 1000;
+  for (int k = 0; k < 3; k++) ch[6 * p + k] = Fp[k], ch[6 * p + 3 + k] = M[k];
+}
+
+/* One or two AMTI-like plates (the second 500 mm further along lab x), 8 frames at 100 Hz with
+ * 10 analog samples each (1 kHz), markers RHEE and LHEE. */
+static void feet_spec(Spec *S, int nplates) {
+  memset(S, 0, sizeof *S);
+  S->proc = 84, S->isf = 1, S->scale = 0.1, S->npoints = 2, S->nframes = 8, S->spf = 10, S->rate = 100;
+  S->nanalog = 6 * nplates, S->units = "mm", S->first = 1, S->gen = 1;
+  S->labels[0] = "RHEE", S->labels[1] = "LHEE";
+  S->nplates = nplates;
+  for (int i = 0; i < nplates; i++) {
+    S->ptype[i] = 2;
+    memcpy(S->corners[i], corners_mm, sizeof corners_mm);
+    for (int c = 0; c < 4; c++) S->corners[i][3 * c] += 500 * i;
+    S->origin[i][2] = -40;
+    for (int k = 0; k < 6; k++) S->pchan[i][k] = 6 * i + k + 1;
+  }
+  for (int c = 0; c < S->nanalog; c++) S->ascale[c] = 1, S->aunits[c] = c % 6 < 3 ? "N" : "Nmm";
+}
+
+/* A stance over analog samples [a, a + 24]: 600 N half sine, with the -8 N lobes a filter leaves
+ * over the 5 samples on each side. */
+static double stance(int s, int a) {
+  if (s >= a && s < a + 25) return 600 * sin(M_PI * (s - a) / 24.0);
+  if ((s >= a - 5 && s < a) || (s >= a + 25 && s < a + 30)) return -8;
+  return 0;
+}
+
+/* One plate stepped on by the right foot (samples 2-26) and then by the left (50-74): each
+ * contact goes to the foot whose heel marker is over it; negative lobes make no contact. */
+static void test_c3d_feet_plate_under_either_foot(void **state) {
+  (void)state;
+  Spec S;
+  feet_spec(&S, 1);
+  for (int sa = 0; sa < 80; sa++) {
+    double fz = stance(sa, 2) + stance(sa, 50);
+    plate_load(S.an[sa], 0, 0, 0.1 * fz, 0.05 * fz, fz, 250, 350, 2 * fz / 600);
+  }
+  for (int f = 0; f < 8; f++) {
+    double r[3] = {f < 4 ? 260 : 1500, 340, 40}, l[3] = {f < 4 ? -900 : 240, 360, 40};
+    memcpy(S.pts[f][0], r, sizeof r), memcpy(S.pts[f][1], l, sizeof l);
+  }
+  Buf B = write_c3d(&S);
+  C3dOptions o;
+  data_c3d_defaults(&o);
+  HlError err = {0};
+  C3dData *d = parse_ok(&B, &o);
+  DataTable *T = NULL;
+  C3dFeetInfo fi;
+  /* the lab's z is up: refused until rotated into OpenSim's frame */
+  assert_int_equal(data_c3d_feet(d, NULL, &T, &fi, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "not along y (OpenSim's vertical): give the lab-to-OpenSim rotation (x-90"));
+  data_c3d_free(d);
+  assert_int_equal(data_c3d_rotation("x-90", o.rot, NULL), 0);
+  d = parse_ok(&B, &o);
+  assert_int_equal(data_c3d_feet(d, NULL, &T, &fi, &err), HL_OK);
+  assert_int_equal(fi.nmarkers[0], 1);
+  assert_int_equal(fi.nmarkers[1], 1);
+  assert_int_equal(fi.ncontacts, 2);
+  assert_int_equal(fi.nassigned[0], 1);
+  assert_int_equal(fi.nassigned[1], 1);
+  assert_int_equal(T->ncols, 18);
+  assert_string_equal(T->names[1], "ground_force_vy");
+  assert_string_equal(T->names[10], "1_ground_force_vy");
+  double fz = 600;
+  const double *rv = data_table_col(T, 1), *lv = data_table_col(T, 10);
+  NEAR(rv[14], fz, 1e-3);
+  NEAR(lv[14], 0, 0);
+  NEAR(lv[62], fz, 1e-3);
+  NEAR(rv[62], 0, 0);
+  NEAR(rv[47], 0, 0); /* the lobe before the second contact is nobody's */
+  /* the right foot's centre of pressure and free moment in OpenSim's frame: (x, z, -y) of the lab */
+  NEAR(data_table_col(T, 3)[14], 0.25, 1e-6);
+  NEAR(data_table_col(T, 4)[14], 0, 1e-9);
+  NEAR(data_table_col(T, 5)[14], -0.35, 1e-6);
+  NEAR(data_table_col(T, 7)[14], 2 * fz / 600, 1e-4);
+  NEAR(data_table_col(T, 9 + 3)[62], 0.25, 1e-6);
+  /* the events of each foot: one stance each, as the plate shows */
+  Arena a;
+  arena_init(&a);
+  DataEvents ev;
+  assert_int_equal(data_events_detect(T->time, rv, T->nrows, NULL, &a, &ev), 0);
+  assert_int_equal(ev.ntd, 1);
+  assert_int_equal(ev.nto, 1);
+  assert_true(ev.td[0] > 0.002 && ev.td[0] < 0.004 && ev.to[0] > 0.025 && ev.to[0] < 0.027);
+  assert_int_equal(data_events_detect(T->time, lv, T->nrows, NULL, &a, &ev), 0);
+  assert_true(ev.ntd == 1 && ev.td[0] > 0.050 && ev.td[0] < 0.052);
+  arena_free(&a);
+  data_table_free(T);
+  data_c3d_free(d);
+  /* without foot markers nobody can say which foot is on the plate */
+  S.labels[0] = "RKNE", S.labels[1] = "LASI";
+  free(B.b);
+  B = write_c3d(&S);
+  d = parse_ok(&B, &o);
+  assert_int_equal(data_c3d_feet(d, NULL, &T, &fi, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "no foot markers"));
+  assert_true(fi.nmarkers[0] == 0 && fi.nmarkers[1] == 0);
+  data_c3d_free(d);
+  free(B.b);
+}
+
+/* The right foot on two plates at once: one force, at the point of the floor that leaves the
+ * summed moment of both plates with a vertical free moment only. */
+static void test_c3d_feet_two_plates_one_foot(void **state) {
+  (void)state;
+  Spec S;
+  feet_spec(&S, 2);
+  for (int sa = 0; sa < 80; sa++) {
+    double f1 = stance(sa, 10), f2 = 0.5 * stance(sa, 20);
+    plate_load(S.an[sa], 0, 0, 0.2 * f1, -0.1 * f1, f1, 300, 250, 1.5 * f1 / 600);
+    plate_load(S.an[sa], 1, 500, -0.1 * f2, 0.15 * f2, f2, 640, 330, -1 * f2 / 600);
+  }
+  for (int f = 0; f < 8; f++) {
+    double r[3] = {450, 300, 40}, l[3] = {-900, 300, 40};
+    memcpy(S.pts[f][0], r, sizeof r), memcpy(S.pts[f][1], l, sizeof l);
+  }
+  Buf B = write_c3d(&S);
+  C3dOptions o;
+  data_c3d_defaults(&o);
+  assert_int_equal(data_c3d_rotation("x-90", o.rot, NULL), 0);
+  C3dData *d = parse_ok(&B, &o);
+  DataTable *T = NULL;
+  C3dFeetInfo fi;
+  HlError err = {0};
+  assert_int_equal(data_c3d_feet(d, NULL, &T, &fi, &err), HL_OK);
+  assert_int_equal(fi.ncontacts, 2);
+  assert_int_equal(fi.nassigned[0], 2);
+  const DataTable *F = d->forces;
+  for (size_t r = 0; r < T->nrows; r++) {
+    double Fs[3] = {0, 0, 0}, Ms[3] = {0, 0, 0};
+    for (int i = 0; i < 2; i++) {
+      double w[9];
+      for (int k = 0; k < 9; k++) w[k] = data_table_col(F, (size_t)(9 * i + k))[r];
+      if (isnan(w[3]) || w[1] < 20) continue; /* outside a contact, or below the threshold */
+      double m[3];
+      cross3(w + 3, w, m);
+      for (int k = 0; k < 3; k++) Fs[k] += w[k], Ms[k] += m[k] + w[6 + k];
+    }
+    double o9[9];
+    for (int k = 0; k < 9; k++) o9[k] = data_table_col(T, (size_t)k)[r];
+    if (!(Fs[1] >= 20)) continue;
+    double m[3];
+    cross3(o9 + 3, o9, m);
+    for (int k = 0; k < 3; k++) {
+      NEAR(o9[k], Fs[k], 1e-6 * (1 + fabs(Fs[k])));
+      NEAR(m[k] + o9[6 + k], Ms[k], 1e-6 * (1 + fabs(Ms[k])));
+    }
+    NEAR(o9[4], 0, 1e-9);           /* on the floor */
+    NEAR(o9[6], 0, 0); /* a vertical free moment */
+    NEAR(o9[8], 0, 0);
+  }
+  /* both plates loaded: between the two centres of pressure */
+  double x = data_table_col(T, 3)[30];
+  assert_true(x > 0.3 && x < 0.64);
+  data_table_free(T);
+  data_c3d_free(d);
+  free(B.b);
+}
+
+/* foot markers by their labels */
+static void test_c3d_foot_marker_names(void **state) {
+  (void)state;
+  static const char *const right[] = {"RHEE", "RTOE", "R_HEEL", "heel_r", "RightToe", "Subj:RANK", "RMT5", "r.fcc"};
+  static const char *const left[] = {"LHEE", "LTOE", "L_Heel", "toe_l", "LeftFoot", "LMAL", "LCAL"};
+  static const char *const none[] = {"RKNE", "LASI", "RTHI", "LTIB", "HEEL", "C7", "radius", "lateral"};
+  for (size_t i = 0; i < sizeof right / sizeof *right; i++) assert_int_equal(data_c3d_foot_marker(right[i]), 0);
+  for (size_t i = 0; i < sizeof left / sizeof *left; i++) assert_int_equal(data_c3d_foot_marker(left[i]), 1);
+  for (size_t i = 0; i < sizeof none / sizeof *none; i++)
+    if (data_c3d_foot_marker(none[i]) != -1) fail_msg("'%s' taken for a foot marker", none[i]);
+}
+
+/* A study naming a C3D force file: lab_rotation turns the lab, the plate's contacts go to the
+ * feet by their markers, and the trial's events are the right foot's; the plate table as the
+ * C3D gives it, and the markers, through data_table_read_c3d / data_table_read. */
+static void test_c3d_in_a_study(void **state) {
+  (void)state;
+  Spec S;
+  feet_spec(&S, 1);
+  for (int sa = 0; sa < 80; sa++) {
+    double fz = stance(sa, 2) + stance(sa, 50);
+    plate_load(S.an[sa], 0, 0, 0.1 * fz, 0.05 * fz, fz, 250, 350, 0);
+  }
+  for (int f = 0; f < 8; f++) {
+    double r[3] = {f < 4 ? 260 : 1500, 340, 40}, l[3] = {f < 4 ? -900 : 240, 360, 40};
+    memcpy(S.pts[f][0], r, sizeof r), memcpy(S.pts[f][1], l, sizeof l);
+  }
+  Buf B = write_c3d(&S);
+  char dir[] = "/tmp/hl_c3d_study_XXXXXX", path[256], kin[256];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/walk.c3d", dir);
+  snprintf(kin, sizeof kin, "%s/walk.mot", dir);
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(B.b, 1, B.n, f), B.n);
+  fclose(f);
+  f = fopen(kin, "w");
+  assert_non_null(f);
+  fprintf(f, "walk\nversion=1\nnRows=8\nnColumns=2\ninDegrees=yes\nendheader\ntime\tknee_angle_r\n");
+  for (int r = 0; r < 8; r++) fprintf(f, "%.3f\t%.3f\n", 0.01 * r, 10.0 * r);
+  fclose(f);
+  char text[1024];
+  for (int rotated = 0; rotated < 2; rotated++) {
+    int n = snprintf(text, sizeof text,
+                     "condition \"c\" {\n  gravity = 1 g0\n%s  trials = motion_files(\"%s\", grf = \"%s\")\n}\n",
+                     rotated ? "  lab_rotation = \"x-90\"\n" : "", kin, path);
+    LangStudy *ls;
+    assert_int_equal(lang_load_buffer("mem.study", text, (size_t)n, NULL, &ls), LANG_OK);
+    TrialsSet *ts;
+    assert_int_equal(trials_load(lang_study_plan(ls), -1, &ts), HL_OK);
+    const TrialsEntry *e = &ts->e[0];
+    if (!rotated) { /* a Z-up lab is not OpenSim's frame */
+      assert_int_equal(e->state, TRIALS_FAILED);
+      assert_non_null(strstr(e->err.msg, "not along y (OpenSim's vertical)"));
+      assert_int_equal(e->err.line, 3);
+    } else {
+      if (e->state != TRIALS_LOADED) fail_msg("%s", e->err.msg);
+      assert_int_equal(e->data->summary.ntouchdowns, 1);
+      NEAR(e->data->events.td[0], 0.003, 1e-3);
+      assert_non_null(strstr(e->events_from, "ground_force_vy (right foot; the plates' 2 contacts given to the feet by "
+                                             "their markers (1 right, 1 left))"));
+      assert_true(data_reference_find(e->data->grf, "1_ground_force_vy") >= 0);
+    }
+    trials_free(ts);
+    lang_study_free(ls);
+  }
+  DataTable *t = NULL;
+  HlError err = {0};
+  assert_int_equal(data_table_read_c3d(path, DATA_C3D_FORCES, "x-90", &t, &err), HL_OK);
+  assert_int_equal(t->ncols, 9);
+  NEAR(data_table_col(t, 3)[0], 0, 0); /* undefined centre of pressure: 0 */
+  NEAR(data_table_col(t, 1)[14], 600, 1e-3);
+  data_table_free(t);
+  assert_int_equal(data_table_read(path, NULL, &t, &err), HL_OK); /* the markers */
+  assert_int_equal(t->ncols, 6);
+  assert_string_equal(t->names[0], "RHEE_x");
+  data_table_free(t);
+  assert_int_equal(data_table_read_c3d(path, DATA_C3D_ANALOG, NULL, &t, &err), HL_OK);
+  assert_int_equal(t->ncols, 6);
+  data_table_free(t);
+  assert_int_equal(data_table_read_c3d(path, DATA_C3D_FORCES, "q9", &t, &err), HL_ERR_INPUT);
+  assert_non_null(strstr(err.msg, "expected axis rotations"));
+  unlink(path);
+  unlink(kin);
+  rmdir(dir);
+  free(B.b);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_c3d_markers_every_processor),
@@ -796,6 +1056,10 @@ int main(void) {
       cmocka_unit_test(test_c3d_command_writes_opensim_files),
       cmocka_unit_test(test_c3d_write_seeds),
       cmocka_unit_test(test_c3d_ezc3d_files),
+      cmocka_unit_test(test_c3d_feet_plate_under_either_foot),
+      cmocka_unit_test(test_c3d_feet_two_plates_one_foot),
+      cmocka_unit_test(test_c3d_foot_marker_names),
+      cmocka_unit_test(test_c3d_in_a_study),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
