@@ -37,7 +37,8 @@ static void column_stats(const DataTable *t, size_t c, double *mn, double *mx, s
 }
 
 #define TABLE_USAGE "usage: hypoload table FILE [--summary] [--degrees] [--pipeline NAME [--cutoff HZ] [--mass KG]]\n" \
-  "       hypoload table FILE.c3d [--summary] [--rotate x-90[,y90...]] [--trc OUT.trc] [--mot OUT.mot]\n"
+  "       hypoload table FILE.c3d [--summary] [--rotate x-90[,y90...]] [--feet] [--trc OUT.trc] [--mot OUT.mot]\n" \
+  "                               [--pipeline NAME [--cutoff HZ] [--mass KG]]\n"
 
 /* --pipeline: apply a named pipeline to every column; report how far it moves each signal. */
 static int show_pipeline(const DataTable *t, const char *name, double cutoff, double mass) {
@@ -125,8 +126,16 @@ static int is_c3d(const char *path) {
   return n > 4 && strcasecmp(path + n - 4, ".c3d") == 0;
 }
 
-/* FILE.c3d: what the reader found; --trc/--mot write the markers and forces for OpenSim. */
-static int show_c3d(const char *path, int summary, const char *rotate, const char *trc, const char *mot) {
+typedef struct {
+  const char *pipeline;
+  double cutoff, mass;
+} TablePipe;
+
+/* FILE.c3d: what the reader found; --feet gives the plates to the feet; --pipeline runs on the
+ * forces (and the markers when they have no gaps); --trc/--mot write the markers and forces for
+ * OpenSim. */
+static int show_c3d(const char *path, int summary, const char *rotate, int feet, const TablePipe *pp, const char *trc,
+                    const char *mot) {
   C3dOptions o;
   data_c3d_defaults(&o);
   HlError err = {0};
@@ -154,10 +163,36 @@ static int show_c3d(const char *path, int summary, const char *rotate, const cha
   if (d->nplates)
     printf("forces:   lab frame%s; centre of pressure undefined below %g N\n", rotate ? " rotated" : "", o.threshold);
   for (size_t i = 0; i < d->nnotes; i++) printf("note:     %s\n", d->notes[i]);
+  int rc = CLI_OK;
+  if (feet) {
+    DataTable *T;
+    C3dFeetInfo fi;
+    if ((st = data_c3d_feet(d, NULL, &T, &fi, &err))) {
+      fprintf(stderr, "%s\n", err.msg);
+      data_c3d_free(d);
+      return st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    }
+    printf("feet:     %zu right and %zu left foot markers; %zu plate contacts: %zu to the right foot, %zu to the left "
+           "(nearest foot to the centre of pressure); columns ground_* right, 1_ground_* left\n",
+           fi.nmarkers[0], fi.nmarkers[1], fi.ncontacts, fi.nassigned[0], fi.nassigned[1]);
+    data_table_free(d->forces);
+    d->forces = T;
+  }
   if (d->npoints) show_events_columns(d->markers, summary);
   if (d->forces) show_events_columns(d->forces, summary);
   if (d->analog && summary) show_events_columns(d->analog, summary);
-  int rc = CLI_OK;
+  if (pp->pipeline && d->forces) { /* an undefined centre of pressure is 0, as in the .mot written */
+    DataTable *F = d->forces;
+    for (size_t k = 0; k < F->nrows * F->ncols; k++)
+      if (isnan(F->data[k])) F->data[k] = 0;
+    rc = show_pipeline(F, pp->pipeline, pp->cutoff, pp->mass);
+  }
+  if (pp->pipeline && !rc && d->npoints) {
+    if (d->markers->ngaps)
+      printf("pipeline: not run on the markers: %zu gaps (a pipeline needs complete columns; fill them first)\n",
+             d->markers->ngaps);
+    else rc = show_pipeline(d->markers, pp->pipeline, pp->cutoff, pp->mass);
+  }
   if (trc && (st = data_table_write(d->markers, trc, 0, &err)) == 0) printf("wrote:    %s\n", trc);
   if (trc && st) {
     fprintf(stderr, "%s\n", err.msg);
@@ -177,11 +212,12 @@ static int show_c3d(const char *path, int summary, const char *rotate, const cha
 
 int cli_table(int argc, char **argv) {
   const char *path = NULL, *pipeline = NULL, *rotate = NULL, *trc = NULL, *mot = NULL;
-  int summary = 0, degrees = 0;
+  int summary = 0, degrees = 0, feet = 0;
   double cutoff = -1, mass = 0;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--summary") == 0) summary = 1;
     else if (strcmp(argv[i], "--degrees") == 0) degrees = 1;
+    else if (strcmp(argv[i], "--feet") == 0) feet = 1;
     else if ((strcmp(argv[i], "--rotate") == 0 || strcmp(argv[i], "--trc") == 0 ||
               strcmp(argv[i], "--mot") == 0) && i + 1 < argc) {
       const char **dst = argv[i][2] == 'r' ? &rotate : argv[i][2] == 't' ? &trc : &mot;
@@ -214,9 +250,13 @@ int cli_table(int argc, char **argv) {
     fprintf(stderr, TABLE_USAGE);
     return CLI_USER_ERROR;
   }
-  if (is_c3d(path)) return show_c3d(path, summary, rotate, trc, mot);
-  if (rotate || trc || mot) {
-    fprintf(stderr, "hypoload table: --rotate, --trc and --mot apply to .c3d files\n");
+  if (is_c3d(path) && degrees) {
+    fprintf(stderr, "hypoload table: --degrees: a C3D file holds no angles (markers in m, forces in N, moments in N*m)\n");
+    return CLI_USER_ERROR;
+  }
+  if (is_c3d(path)) return show_c3d(path, summary, rotate, feet, &(TablePipe){pipeline, cutoff, mass}, trc, mot);
+  if (rotate || trc || mot || feet) {
+    fprintf(stderr, "hypoload table: --rotate, --feet, --trc and --mot apply to .c3d files\n");
     return CLI_USER_ERROR;
   }
   DataTable *t = NULL;

@@ -19,6 +19,8 @@
 #include "hypoload/lang.h"
 #include "hypoload/trials.h"
 
+int cli_table(int argc, char **argv); /* app/cmd_table.c, linked into every test */
+
 /* ---- a minimal C3D writer -------------------------------------------------------------- */
 
 typedef struct {
@@ -633,7 +635,6 @@ static void test_c3d_out_of_memory(void **state) {
   free(B.b);
 }
 
-int cli_table(int argc, char **argv); /* app/cmd_table.c, linked into every test */
 
 /* `hypoload table X.c3d --rotate x-90 --trc out.trc --mot out.mot` writes files the table reader
  * takes back; a bad rotation is a user error. */
@@ -1037,6 +1038,22 @@ static void test_c3d_in_a_study(void **state) {
   data_table_free(t);
   assert_int_equal(data_table_read_c3d(path, DATA_C3D_FORCES, "q9", &t, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "expected axis rotations"));
+  /* hypoload table: --feet writes OpenSim's two-foot layout; --degrees is refused; --pipeline runs */
+  char mot[300];
+  snprintf(mot, sizeof mot, "%s/feet.mot", dir);
+  char *feet[] = {"table", path, "--rotate", "x-90", "--feet", "--mot", mot, "--pipeline", "none", NULL};
+  assert_int_equal(cli_table(9, feet), 0);
+  assert_int_equal(data_table_read(mot, NULL, &t, &err), HL_OK);
+  assert_int_equal(t->ncols, 18);
+  NEAR(data_table_col(t, 1)[14], 600, 1e-2);  /* right foot, first contact */
+  NEAR(data_table_col(t, 10)[62], 600, 1e-2); /* left foot, second */
+  NEAR(data_table_col(t, 10)[14], 0, 0);
+  data_table_free(t);
+  char *deg[] = {"table", path, "--degrees", NULL};
+  assert_int_equal(cli_table(3, deg), 1);
+  char *up[] = {"table", path, "--feet", NULL}; /* the lab's z is up: --rotate is needed */
+  assert_int_equal(cli_table(3, up), 1);
+  unlink(mot);
   unlink(path);
   unlink(kin);
   rmdir(dir);
