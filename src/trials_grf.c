@@ -160,7 +160,8 @@ int trials_grf_prepare(const HlPlan *p, size_t i, DataTrialSpec *spec, Arena *a,
   OsimExternalLoads *L = NULL;
   if (hx > 0 && osim_loads_read_file(xp, &L, &de))
     return trials_error(err, de.code, t, cn, xloc, "external_loads: %s", de.msg);
-  int named = L || lab.foot_forces[0] || lab.foot_forces[1];
+  /* plates named by the ExternalLoads or the study: a C3D's plate columns are kept as read */
+  int named = L || lab.foot_forces[0] || lab.foot_forces[1] || lab.event_column;
   const char *note = NULL;
   DataTable *g = NULL;
   int st = is_c3d(t->grf) ? c3d_forces(t->grf, &lab, named, &spec->events, a, &g, &note, &de)

@@ -11,7 +11,7 @@ int trials_error(HlError *e, int code, const HlTrial *t, const char *cond, const
 
 /* The force file of plan trial i as the lab's files say (docs/DATA.md "Feet and events"): read
  * (a .c3d through the condition's lab_rotation; its plates given to the feet by their markers
- * when no ExternalLoads file says which plate loads which body), the event columns of the crop
+ * when neither an ExternalLoads file nor the study names the plates), the event columns of the crop
  * foot (the condition's event_column, else the force identifiers of that foot from foot_forces
  * or the external_loads file, summed, else OpenSim's column names) set in spec, and every force
  * identifier checked against the file. *grf is the table spec->grf_table points to (free it

@@ -1,4 +1,4 @@
-/* libFuzzer harness: the C3D reader on bytes in memory. The first byte picks the force-plate
+/* libFuzzer harness: the C3D reader on bytes in memory, and the feet from its plates. The first byte picks the force-plate
  * threshold (0 or 20 N) and whether the lab is rotated (x-90); the rest is the file. */
 #include <math.h>
 #include <stddef.h>
@@ -30,6 +30,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (d->markers->nrows != d->nframes || d->markers->ncols != 3 * d->npoints) __builtin_trap();
   if (d->nplates && (!d->forces || d->forces->ncols != 9 * d->nplates)) __builtin_trap();
   for (size_t k = 0; k < d->nnotes; k++) s += (double)d->notes[k][0];
+  /* the feet from the plates: a table of 18 columns at the forces' rows, or a clean error */
+  DataTable *feet = NULL;
+  C3dFeetInfo fi;
+  if (data_c3d_feet(d, NULL, &feet, &fi, &err) == 0) {
+    if (!d->forces || feet->nrows != d->forces->nrows || feet->ncols != 18) __builtin_trap();
+    for (size_t k = 0; k < feet->nrows * feet->ncols; k++) s += feet->data[k];
+    data_table_free(feet);
+  } else if (feet) {
+    __builtin_trap();
+  }
   (void)s;
   data_c3d_free(d);
   return 0;

@@ -900,19 +900,23 @@ static void test_c3d_feet_plate_under_either_foot(void **state) {
 
 /* The right foot on two plates at once: one force, at the point of the floor that leaves the
  * summed moment of both plates with a vertical free moment only. */
-static void test_c3d_feet_two_plates_one_foot(void **state) {
-  (void)state;
-  Spec S;
-  feet_spec(&S, 2);
+static void two_plates_one_foot(Spec *S) {
+  feet_spec(S, 2);
   for (int sa = 0; sa < 80; sa++) {
     double f1 = stance(sa, 10), f2 = 0.5 * stance(sa, 20);
-    plate_load(S.an[sa], 0, 0, 0.2 * f1, -0.1 * f1, f1, 300, 250, 1.5 * f1 / 600);
-    plate_load(S.an[sa], 1, 500, -0.1 * f2, 0.15 * f2, f2, 640, 330, -1 * f2 / 600);
+    plate_load(S->an[sa], 0, 0, 0.2 * f1, -0.1 * f1, f1, 300, 250, 1.5 * f1 / 600);
+    plate_load(S->an[sa], 1, 500, -0.1 * f2, 0.15 * f2, f2, 640, 330, -1 * f2 / 600);
   }
   for (int f = 0; f < 8; f++) {
     double r[3] = {450, 300, 40}, l[3] = {-900, 300, 40};
-    memcpy(S.pts[f][0], r, sizeof r), memcpy(S.pts[f][1], l, sizeof l);
+    memcpy(S->pts[f][0], r, sizeof r), memcpy(S->pts[f][1], l, sizeof l);
   }
+}
+
+static void test_c3d_feet_two_plates_one_foot(void **state) {
+  (void)state;
+  Spec S;
+  two_plates_one_foot(&S);
   Buf B = write_c3d(&S);
   C3dOptions o;
   data_c3d_defaults(&o);
@@ -953,6 +957,24 @@ static void test_c3d_feet_two_plates_one_foot(void **state) {
   assert_true(x > 0.3 && x < 0.64);
   data_table_free(T);
   data_c3d_free(d);
+  free(B.b);
+}
+
+/* The feet seed of fuzz_c3d (HYPOLOAD_C3D_SEEDS): two plates under the right foot, rotated. */
+static void test_c3d_write_feet_seed(void **state) {
+  (void)state;
+  const char *dir = getenv("HYPOLOAD_C3D_SEEDS");
+  if (!dir) skip();
+  Spec S;
+  two_plates_one_foot(&S);
+  Buf B = write_c3d(&S);
+  char path[512];
+  snprintf(path, sizeof path, "%s/feet_84.c3d", dir);
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  fputc(2, f); /* the x-90 rotation */
+  fwrite(B.b, 1, B.n, f);
+  fclose(f);
   free(B.b);
 }
 
@@ -1077,6 +1099,7 @@ int main(void) {
       cmocka_unit_test(test_c3d_feet_two_plates_one_foot),
       cmocka_unit_test(test_c3d_foot_marker_names),
       cmocka_unit_test(test_c3d_in_a_study),
+      cmocka_unit_test(test_c3d_write_feet_seed),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
