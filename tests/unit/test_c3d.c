@@ -673,6 +673,21 @@ static void test_c3d_command_writes_opensim_files(void **state) {
 
 /* The fuzz seeds under fuzz/io/seeds/c3d/ are made here: HYPOLOAD_C3D_SEEDS=<dir>. Each is the
  * harness's option byte (bit 0: threshold 0, bit 1: rotate x-90) followed by a C3D file. */
+/* A seed of fuzz_c3d: the first byte (threshold, rotation), then the file of S. */
+static void write_seed(const char *dir, const char *name, int first, const Spec *S) {
+  Buf B = write_c3d(S);
+  char path[512];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  fputc(first, f);
+  fwrite(B.b, 1, B.n, f);
+  fclose(f);
+  free(B.b);
+}
+
+static void two_plates_one_foot(Spec *S);
+
 static void test_c3d_write_seeds(void **state) {
   (void)state;
   const char *dir = getenv("HYPOLOAD_C3D_SEEDS");
@@ -683,16 +698,13 @@ static void test_c3d_write_seeds(void **state) {
       Spec S;
       if (kind) plate_spec(&S, procs[p], p == 0);
       else marker_spec(&S, procs[p], p != 0);
-      Buf B = write_c3d(&S);
-      char path[512];
-      snprintf(path, sizeof path, "%s/%s_%d.c3d", dir, kind ? "plates" : "markers", procs[p]);
-      FILE *f = fopen(path, "wb");
-      assert_non_null(f);
-      fputc(kind ? 2 + p % 2 : p % 2, f);
-      fwrite(B.b, 1, B.n, f);
-      fclose(f);
-      free(B.b);
+      char name[64];
+      snprintf(name, sizeof name, "%s_%d.c3d", kind ? "plates" : "markers", procs[p]);
+      write_seed(dir, name, kind ? 2 + p % 2 : p % 2, &S);
     }
+  Spec S; /* two plates under the right foot, rotated: the feet */
+  two_plates_one_foot(&S);
+  write_seed(dir, "feet_84.c3d", 2, &S);
 }
 
 /* ---- ezc3d's public test files (optional) -------------------------------------------------- */
@@ -960,24 +972,6 @@ static void test_c3d_feet_two_plates_one_foot(void **state) {
   free(B.b);
 }
 
-/* The feet seed of fuzz_c3d (HYPOLOAD_C3D_SEEDS): two plates under the right foot, rotated. */
-static void test_c3d_write_feet_seed(void **state) {
-  (void)state;
-  const char *dir = getenv("HYPOLOAD_C3D_SEEDS");
-  if (!dir) skip();
-  Spec S;
-  two_plates_one_foot(&S);
-  Buf B = write_c3d(&S);
-  char path[512];
-  snprintf(path, sizeof path, "%s/feet_84.c3d", dir);
-  FILE *f = fopen(path, "wb");
-  assert_non_null(f);
-  fputc(2, f); /* the x-90 rotation */
-  fwrite(B.b, 1, B.n, f);
-  fclose(f);
-  free(B.b);
-}
-
 /* foot markers by their labels */
 static void test_c3d_foot_marker_names(void **state) {
   (void)state;
@@ -1099,7 +1093,6 @@ int main(void) {
       cmocka_unit_test(test_c3d_feet_two_plates_one_foot),
       cmocka_unit_test(test_c3d_foot_marker_names),
       cmocka_unit_test(test_c3d_in_a_study),
-      cmocka_unit_test(test_c3d_write_feet_seed),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
