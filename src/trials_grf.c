@@ -147,8 +147,9 @@ int trials_grf_prepare(const HlPlan *p, size_t i, DataTrialSpec *spec, Arena *a,
   }
   if (is_c3d(t->motion))
     return trials_error(err, HL_ERR_INPUT, t, cn, NULL,
-                        "motion file '%s' is a C3D file: its markers are not the joint angles a trial tracks; run "
-                        "inverse kinematics on them and name the resulting .mot (a C3D file can be the grf file)",
+                        "motion file '%s' is a C3D file: its markers are not the joint angles a trial tracks; write "
+                        "them out (hypoload table FILE.c3d --rotate x-90 --trc FILE.trc), run inverse kinematics "
+                        "(hypoload ik) and name the resulting .mot (a C3D file can be the grf file)",
                         t->motion);
   if (!t->grf) return HL_OK;
   char xp[4096];
