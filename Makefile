@@ -21,6 +21,16 @@ CPPFLAGS += -Iinclude -Ilang -Isrc -Iapp -I/usr/include/coin -I/usr/include/suit
 LDLIBS  := -lipopt -lnlopt -lsundials_cvodes -lsundials_nvecserial \
            -lsundials_sunlinsoldense -lsundials_sunmatrixdense \
            -lcholmod -lxml2 -ldl -lpthread -lm
+# BLAS: MUMPS (inside IPOPT) does its dense kernels with whatever libblas.so.3 the loader finds.
+# The program names Debian's serial OpenBLAS (deps.txt) as a direct dependency found through
+# its RUNPATH, so MUMPS uses it whatever the system's libblas.so.3 alternative points to, and
+# one thread per solve. `ldd build/rel/hypoload | grep blas` shows which one a binary loads;
+# BLAS=reference builds without it (docs/PERFORMANCE.md "Tracking at 3-D scale").
+BLAS     ?= openblas
+BLAS_DIR := /usr/lib/$(shell $(CC) -print-multiarch 2>/dev/null)/openblas-serial
+ifeq ($(BLAS)$(wildcard $(BLAS_DIR)/libblas.so.3),openblas$(BLAS_DIR)/libblas.so.3)
+LDLIBS  += -L$(BLAS_DIR) -Wl,-rpath,$(BLAS_DIR) -Wl,--push-state,--no-as-needed -l:libblas.so.3 -Wl,--pop-state
+endif
 
 # V=1 shows the full compiler command lines.
 V ?= 0

@@ -1,11 +1,15 @@
 /* nlp_ipopt.c: the IPOPT backend (Ipopt 3.11 C interface), with progress, limits and timing. */
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <IpStdCInterface.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "hypoload/arena.h"
 #include "hypoload/nlp.h"
@@ -160,6 +164,28 @@ static int set_option(IpoptProblem ip, const char *key, const char *val, HlError
  * a value the user set is kept. */
 static void reproducible_ordering(void) { setenv("SCOTCH_PTHREAD_NUMBER", "1", 0); }
 
+/* MUMPS allocates the workspace of every factorization anew and frees it after. glibc serves
+ * blocks that large by mmap and unmaps them on free (and trims a heap top above 128 KiB), so
+ * every factorization wrote to fresh pages, which the kernel faults in and zeroes first: about
+ * a third of the CPU of a 3-D solve (docs/PERFORMANCE.md "Tracking at 3-D scale"). For the
+ * solve, large blocks come from the heap and freed memory stays there for the next
+ * factorization; after it glibc's defaults are back (M_MMAP_MAX 65536, M_TRIM_THRESHOLD 128 KiB)
+ * and the heap is trimmed. Only where the memory sits changes, not what is computed. */
+static void solve_memory(int during) {
+#ifdef __GLIBC__
+  if (during) {
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);
+  } else {
+    mallopt(M_MMAP_MAX, 65536);
+    mallopt(M_TRIM_THRESHOLD, 128 * 1024);
+    malloc_trim(0);
+  }
+#else
+  (void)during;
+#endif
+}
+
 static int map_status(enum ApplicationReturnStatus s, int stop) {
   switch (s) {
   case Solve_Succeeded: return NLP_CONVERGED;
@@ -228,9 +254,11 @@ int nlp_solve_ipopt(NlpProblem *P, const NlpSolveOptions *opt, NlpResult *res) {
   nlp_eval_reset(P);
   reproducible_ordering();
   double obj = NAN;
+  solve_memory(1);
   enum ApplicationReturnStatus s =
       IpoptSolve(ip, res->z, res->g, &obj, res->lambda, res->zl_mult, res->zu_mult, &c);
   FreeIpoptProblem(ip);
+  solve_memory(0);
   res->status = map_status(s, c.stop);
   if (c.fatal && res->status < 0) res->status = NLP_EVAL_ERROR;
   res->obj = obj;
