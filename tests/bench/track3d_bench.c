@@ -10,8 +10,8 @@
  *      case03    oracle case 03, gait2392 (23 coordinates, 92 muscles), GRF from
  *                foot_floor_loads.xml, no inverse dynamics file.
  * T0 T1: window in s; 0 0 = one gait cycle (right touchdown to the next). N mesh intervals (50);
- * SAMPLES surrogate fitting poses (2000). The oracle is read from $HYPOLOAD_ORACLE (default
- * ../shared/oracle); without it the program says so and exits 77 (skipped).
+ * SAMPLES surrogate fitting poses (5000, a study's default). The oracle is read from
+ * $HYPOLOAD_ORACLE (default ../shared/oracle); without it the program says so and exits 77.
  * Environment: TRACK_PRINT (IPOPT print level on stdout), TRACK_MAXITER, TRACK_IPOPT="k=v ...".
  * Output: readable lines, then one machine-readable line starting "track3d ". */
 #define _GNU_SOURCE
@@ -91,7 +91,7 @@ int main(int argc, char **argv) {
   }
   const char *cs = argv[1];
   double t0 = argc > 3 ? atof(argv[2]) : 0, t1 = argc > 3 ? atof(argv[3]) : 0;
-  int N = argc > 4 ? atoi(argv[4]) : 50, samples = argc > 5 ? atoi(argv[5]) : 2000;
+  int N = argc > 4 ? atoi(argv[4]) : 50, samples = argc > 5 ? atoi(argv[5]) : 5000;
   int hopper = strcmp(cs, "hopper2d") == 0;
   const char *model, *kin = NULL, *grf = NULL, *loads = NULL, *moments = NULL;
   if (hopper) {
