@@ -49,6 +49,12 @@ static int print_trials(const HlPlan *p, int strict) {
       printf("  [%s] %s%s%s", cond, line, e->support_column ? ", support from " : "",
              e->support_column ? e->support_column : "");
       if (e->events_from) printf(", events from %s", e->events_from);
+      if (e->ik.solved) {
+        printf("; IK of %zu frames (%d markers): marker error RMS %.2f mm, max %.2f mm (%s at %.3f s)", e->ik.nframes,
+               e->ik.nmarkers, 1e3 * e->ik.rms, 1e3 * e->ik.max, e->ik.max_marker, e->ik.max_time);
+        if (e->ik.nundetermined) printf(", %zu frames with too few markers", e->ik.nundetermined);
+        if (e->ik.nunconverged) printf(", %zu frames not converged", e->ik.nunconverged);
+      }
       if (mt) printf("; note: no inverse dynamics (the condition's inverse_dynamics), so cost.%s tracks no moments (0)", mt);
       putchar('\n');
     } else if (e->state == TRIALS_MISSING && !strict) {

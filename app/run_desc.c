@@ -208,6 +208,10 @@ char *run_job_describe(const HlPlan *p, size_t index, const RunExecutor *ex, cha
   if (!bad) bad |= put_file(&b, "motion", t->motion, err);
   runbuf_puts(&b, ",");
   if (!bad) bad |= put_file(&b, "grf", t->grf, err);
+  if (t->markers && !bad) { /* motion_capture: the motion is markers, solved with this IK setup */
+    runbuf_puts(&b, ",\"markers\":true,");
+    bad |= put_file(&b, "ik_setup", t->ik_setup, err);
+  }
   /* files named by condition fields (inverse dynamics, external loads): only when present,
    * so that the descriptions of studies without them stay as they were */
   static const char *const cfile[] = {"inverse_dynamics", "external_loads"};

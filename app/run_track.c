@@ -219,6 +219,7 @@ typedef struct {
   int converged;
   double mass;
   const char *side;
+  const TrialsIk *ik;     /* a marker trial's inverse kinematics (ik->solved = 0 otherwise) */
 } JobCtx;
 
 /* The job as a Results with one job (results.h), analyses filled. */
@@ -257,6 +258,12 @@ static int job_results(const JobCtx *x, Results **out, HlError *err) {
   for (size_t k = 0; k < x->tr->events.ntd && ntd < 64; k++)
     if (x->tr->events.td[k] >= ta && x->tr->events.td[k] <= tb) td[ntd++] = x->tr->events.td[k];
   if (!j->ipopt_message || !j->message || results_touchdowns_set(R, j, td, ntd) < 0) goto oom;
+  if (x->ik->solved) {
+    const TrialsIk *ik = x->ik;
+    j->marker_errors = (ResultsMarkerErrors){1, (long)ik->nframes, ik->nmarkers, ik->rms, ik->max,
+                                             results_strdup(R, ik->max_marker), ik->max_time};
+    if (!j->marker_errors.max_marker) goto oom;
+  }
   /* the cost's terms at the kept solution (they add up to cost) */
   ResultsTerm *terms = arena_calloc(a, (size_t)r->nterms + 1, sizeof *terms);
   if (!terms) goto oom;
@@ -429,7 +436,9 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
     hl_error(err, oe.code, "%s", oe.msg);
     goto done;
   }
-  int dst = trials_load_one(p, (size_t)hj->trial, hj->subject, &ts);
+  /* a marker trial's IK goes into the job's folder: cached with the job (its key hashes the
+   * .trc, the model and the IK setup) */
+  int dst = trials_load_one_in(p, (size_t)hj->trial, hj->subject, job->out_dir, &ts);
   if (dst || ts->e[0].state != TRIALS_LOADED) {
     if (ts) *err = ts->e[0].err;
     else hl_error(err, HL_ERR_NOMEM, "out of memory loading the trial");
@@ -521,7 +530,7 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   st->inf_pr = tap.last.inf_pr;
   snprintf(st->solver_status, sizeof st->solver_status, "%s", nlp_status_name(r.nlp_status[g]));
   const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
-  JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};
+  JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side, &ts->e[0].ik};
   if (job_results(&x, &R, err) || write_stos(m, &s, &r, job->out_dir, err)) {
     goto done;
   }
@@ -571,6 +580,9 @@ static int copy_job(Results *r, const ResultsJob *sj, const char *sto, HlError *
   j->body_mass = sj->body_mass;
   j->t0 = sj->t0, j->t1 = sj->t1;
   j->sto = results_strdup(r, sto);
+  j->marker_errors = sj->marker_errors;
+  if (sj->marker_errors.present && !(j->marker_errors.max_marker = results_strdup(r, sj->marker_errors.max_marker)))
+    goto oom;
   const ResultsSeries *s = &sj->series;
   if (!j->ipopt_message || !j->message || !j->sto || results_terms_set(r, j, sj->terms, sj->nterms) < 0 ||
       results_touchdowns_set(r, j, sj->touchdowns, sj->ntouchdowns) < 0 ||

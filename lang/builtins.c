@@ -507,20 +507,25 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     *out = rec_value(r);
     return true;
   }
-  case BI_motion_files: {
-    static const char *const p[] = {"pattern", "grf", "crop"};
-    if (!bind(ev, fname, csp, args, names, spans, n, p, 3, 1, &A)) return false;
+  case BI_motion_files:
+  case BI_motion_capture: {
+    /* motion_capture: the same trials, the pattern naming marker files (.trc) solved by IK;
+     * `ik` optionally names an OpenSim IK setup (its IKTaskSet and time range) */
+    static const char *const p[] = {"pattern", "grf", "crop", "ik"};
+    int np = id == BI_motion_capture ? 4 : 3;
+    if (!bind(ev, fname, csp, args, names, spans, n, p, np, 1, &A)) return false;
     if (!need_str(ev, fname, "pattern", A.v[0], A.sp[0])) return false;
     if (A.have[1] && !need_str(ev, fname, "grf", A.v[1], A.sp[1])) return false;
+    if (np == 4 && A.have[3] && !need_str(ev, fname, "ik", A.v[3], A.sp[3])) return false;
     if (A.have[2] && !(A.v[2].kind == V_REC && A.v[2].u.r->tag && !strcmp(A.v[2].u.r->tag, "touchdown_to_touchdown"))) {
       char x[96];
       return ev_error(ev, A.sp[2], "%s: 'crop' must be touchdown_to_touchdown(...), found %s", fname, v_describe(A.v[2], x, sizeof x));
     }
-    Rec *r = rec_new(ev, 3);
+    Rec *r = rec_new(ev, (uint32_t)np);
     if (!r) return ev_oom(ev);
     r->tag = fname;
     r->decl = csp;
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < np; k++)
       if (A.have[k] && !put(ev, r, p[k], A.v[k], A.sp[k])) return false;
     *out = rec_value(r);
     return true;

@@ -38,6 +38,7 @@
   X(bundled, "bundled", BI_ANY)                     \
   X(vertical_force, "vertical_force", BI_ANY)       \
   X(motion_files, "motion_files", BI_ANY)           \
+  X(motion_capture, "motion_capture", BI_ANY)       \
   X(touchdown_to_touchdown, "touchdown_to_touchdown", BI_ANY) \
   X(by_volume, "by_volume", BI_ANY)                 \
   /* model quantities (problem blocks) */           \

@@ -441,6 +441,12 @@ char *plan_json(const HlPlan *p, size_t *len) {
     }
     jkey(&o, "matched", false);
     puts_(&o, t->matched ? "true" : "false");
+    if (t->markers) { /* only for motion_capture trials: other plans stay as they were */
+      jkey(&o, "markers", false);
+      puts_(&o, "true");
+      jkey(&o, "ik_setup", false);
+      jstr(&o, t->ik_setup);
+    }
     puts_(&o, "}");
   }
   puts_(&o, "],\n \"problems\": [");
@@ -654,6 +660,7 @@ char *plan_text(const HlPlan *p, size_t *len) {
     for (size_t t = cd->first_trial; t < cd->first_trial + cd->ntrials; t++) {
       const HlTrial *tr = &p->trials[t];
       printf_(&o, "    trial %s: %s", tr->name, tr->motion);
+      if (tr->markers) printf_(&o, " (markers, IK %s)", tr->ik_setup ? tr->ik_setup : "with every model marker in it");
       if (tr->grf) printf_(&o, ", grf %s", tr->grf);
       if (tr->crop.kind == HL_CROP_TOUCHDOWN_TO_TOUCHDOWN) {
         lang_fmt_num(tr->crop.before, b, sizeof b);

@@ -1,5 +1,6 @@
-/* plan_trials.c: the trials of a condition from motion_files(...): the pattern expanded over
- * the directory (wildcards in the file name only), the grf pattern filled from each match. */
+/* plan_trials.c: the trials of a condition from motion_files(...) or motion_capture(...): the
+ * pattern expanded over the directory (wildcards in the file name only), the grf pattern filled
+ * from each match; motion_capture's trials are marker files with an optional IK setup. */
 #include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,6 +9,10 @@
 #include "hypoload/data.h"
 #include "hypoload/fs.h"
 #include "plan_impl.h"
+
+static bool is_trials(const Value *v) {
+  return v->kind == V_REC && v->u.r->tag && (!strcmp(v->u.r->tag, "motion_files") || !strcmp(v->u.r->tag, "motion_capture"));
+}
 
 static int cmp_str(const void *a, const void *b) { return strcmp(*(const char *const *)a, *(const char *const *)b); }
 
@@ -18,6 +23,20 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
   Value *gv = pb_field(mf, ev, "grf", NULL);
   const char *grf = gv ? gv->u.str.s : NULL;
   Value *cv = pb_field(mf, ev, "crop", NULL);
+  bool mocap = mf->tag && !strcmp(mf->tag, "motion_capture");
+  Span iksp = sp;
+  Value *ikv = mocap ? pb_field(mf, ev, "ik", &iksp) : NULL;
+  const char *ik = NULL;
+  if (ikv && !(ik = pb_path_rel(b, ikv->u.str.s))) {
+    ev_oom(ev);
+    return;
+  }
+  bool strict0 = ev->flags & LANG_STRICT;
+  if (ik && strict0) {
+    char why0[300];
+    const char *w0 = fs_describe(ik, why0, sizeof why0);
+    if (w0) pb_error(b, iksp, "IK setup '%s' %s", ik, w0);
+  }
   HlCrop crop = {HL_CROP_NONE, 0, 0, NULL};
   if (cv) {
     crop.kind = HL_CROP_TOUCHDOWN_TO_TOUCHDOWN;
@@ -87,6 +106,9 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
     t->condition = cond;
     t->matched = 0;
     t->loc = diag_hlloc(sp);
+    t->markers = mocap;
+    t->ik_setup = ik;
+    t->ik_loc = diag_hlloc(iksp);
     return;
   }
   for (size_t i = 0; i < nn; i++) {
@@ -108,6 +130,9 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
     t->condition = cond;
     t->matched = pb_file_exists(path);
     t->loc = diag_hlloc(sp);
+    t->markers = mocap;
+    t->ik_setup = ik;
+    t->ik_loc = diag_hlloc(iksp);
     char why[300];
     const char *what;
     if (strict && !t->matched && (what = fs_describe(path, why, sizeof why)))
@@ -135,16 +160,16 @@ static void add_trials_from(Pb *b, Rec *mf, Span sp, int cond, size_t *cap) {
 }
 
 void pb_add_trials(Pb *b, Value *v, Span sp, int cond, size_t *cap) {
-  if (v->kind == V_REC && v->u.r->tag && !strcmp(v->u.r->tag, "motion_files")) {
+  if (is_trials(v)) {
     add_trials_from(b, v->u.r, v->u.r->decl, cond, cap);
     return;
   }
   if (v->kind == V_LIST) {
     for (uint32_t i = 0; i < v->u.l->n; i++) {
       Value *x = &v->u.l->v[i];
-      if (!(x->kind == V_REC && x->u.r->tag && !strcmp(x->u.r->tag, "motion_files"))) {
+      if (!is_trials(x)) {
         char d[96];
-        pb_error(b, sp, "'trials' must be motion_files(...) or a list of them, but item %u is %s", i, v_describe(*x, d, sizeof d));
+        pb_error(b, sp, "'trials' must be motion_files(...), motion_capture(...) or a list of them, but item %u is %s", i, v_describe(*x, d, sizeof d));
         return;
       }
       add_trials_from(b, x->u.r, x->u.r->decl, cond, cap);
@@ -152,5 +177,5 @@ void pb_add_trials(Pb *b, Value *v, Span sp, int cond, size_t *cap) {
     return;
   }
   char d[96];
-  pb_error(b, sp, "'trials' must be motion_files(...) or a list of them, found %s", v_describe(*v, d, sizeof d));
+  pb_error(b, sp, "'trials' must be motion_files(...), motion_capture(...) or a list of them, found %s", v_describe(*v, d, sizeof d));
 }

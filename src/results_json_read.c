@@ -613,6 +613,16 @@ static int job(M *m, const JVal *o) {
     }
     j->ntracking = a->n;
   }
+  const JVal *me;
+  if (object(m, o, "marker_errors", &me) < 0) return -1;
+  if (me) {
+    ResultsMarkerErrors *x = &j->marker_errors;
+    x->present = 1;
+    if (integer(m, me, "frames", &x->frames, 0) < 0 || integer(m, me, "markers", &x->markers, 0) < 0 ||
+        number(m, me, "rms", &x->rms) < 0 || number(m, me, "max", &x->max) < 0 ||
+        string(m, me, "max_marker", &x->max_marker, 0) < 0 || number(m, me, "max_time", &x->max_time) < 0)
+      return -1;
+  }
   if (boolean(m, o, "tracking_pass", &j->tracking_pass) < 0 || array(m, o, "reserves", &a) < 0) return -1;
   if (a && a->n) {
     j->reserves = arena_calloc(&m->r->arena, a->n, sizeof *j->reserves);

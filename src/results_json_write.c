@@ -227,6 +227,17 @@ static void job(W *w, const Results *r, const ResultsJob *j) {
   }
   close_(w, ']');
   kbool(w, "tracking_pass", j->tracking_pass);
+  if (j->marker_errors.present) { /* only for trials from motion capture */
+    const ResultsMarkerErrors *me = &j->marker_errors;
+    open(w, "marker_errors", '{');
+    kint(w, "frames", me->frames);
+    kint(w, "markers", me->markers);
+    knum(w, "rms", me->rms);
+    knum(w, "max", me->max);
+    kstr(w, "max_marker", me->max_marker);
+    knum(w, "max_time", me->max_time);
+    close_(w, '}');
+  }
   open(w, "reserves", '[');
   for (size_t i = 0; i < j->nreserves; i++) {
     const ResultsReserve *v = &j->reserves[i];

@@ -3,6 +3,7 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
@@ -85,7 +86,48 @@ static const char *support_column(const DataTable *g) {
   return NULL;
 }
 
-static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEntry *e) {
+/* A marker trial: its IK solved into ik_dir (NULL: a temporary folder, *tmp set to it) and the
+ * .mot made the spec's kinematics. 0, or the entry failed. */
+static int marker_kinematics(const HlPlan *p, size_t i, int subject, const char *ik_dir, char *tmp, size_t ntmp,
+                             Arena *a, TrialsEntry *e, DataTrialSpec *spec) {
+  const HlTrial *t = &p->trials[i];
+  char why[300];
+  const char *what;
+  if (t->ik_setup && (what = fs_describe(t->ik_setup, why, sizeof why))) {
+    e->state = TRIALS_MISSING;
+    return trials_error(&e->err, HL_ERR_IO, t, e->condition, &t->ik_loc, "IK setup '%s' %s", t->ik_setup, what);
+  }
+  if (!ik_dir) {
+    const char *td = getenv("TMPDIR");
+    snprintf(tmp, ntmp, "%s/hypoload-ik-XXXXXX", td && *td ? td : "/tmp");
+    if (!mkdtemp(tmp)) {
+      tmp[0] = 0;
+      e->state = TRIALS_FAILED;
+      return trials_error(&e->err, HL_ERR_IO, t, e->condition, NULL, "cannot make a temporary folder for its IK");
+    }
+    ik_dir = tmp;
+  }
+  if (trials_ik(p, i, subject, ik_dir, a, &e->ik, &e->err)) {
+    e->state = TRIALS_FAILED; /* the files exist (checked before): they cannot be used */
+    return -1;
+  }
+  spec->kinematics = e->ik.mot;
+  return 0;
+}
+
+/* The temporary IK folder of a marker trial, removed with its files. */
+static void remove_tmp(char *tmp, TrialsEntry *e) {
+  if (!tmp[0]) return;
+  char f[4200];
+  snprintf(f, sizeof f, "%s/%s", tmp, TRIALS_IK_MOT);
+  remove(f);
+  snprintf(f, sizeof f, "%s/%s", tmp, TRIALS_IK_ERRORS);
+  remove(f);
+  remove(tmp);
+  e->ik.mot = e->ik.errors = NULL;
+}
+
+static void load_one(const HlPlan *p, size_t i, int subject, const char *ik_dir, Arena *a, TrialsEntry *e) {
   const HlTrial *t = &p->trials[i];
   e->trial = t;
   e->condition = condition_name(p, t);
@@ -131,6 +173,12 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
     e->state = TRIALS_FAILED;
     return;
   }
+  char tmp[4096] = "";
+  if (t->markers && marker_kinematics(p, i, subject, ik_dir, tmp, sizeof tmp, a, e, &spec)) {
+    data_table_free(g);
+    remove_tmp(tmp, e);
+    return;
+  }
   if (g && g->format != DATA_FMT_C3D) { /* the BWSS column, when the force file has one */
     const char *c = support_column(g);
     if (c && (e->support_column = arena_strdup(a, c))) {
@@ -140,6 +188,7 @@ static void load_one(const HlPlan *p, size_t i, int subject, Arena *a, TrialsEnt
   }
   int st = data_trial_load(&spec, &e->data, &de);
   data_table_free(g);
+  remove_tmp(tmp, e);
   if (st != HL_OK) {
     e->state = TRIALS_FAILED;
     /* the data module's message already names the trial and its file */
@@ -164,7 +213,7 @@ int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
   s->n = p->ntrials;
   s->e = e;
   for (size_t i = 0; i < s->n; i++) {
-    load_one(p, i, subject, &s->arena, &s->e[i]);
+    load_one(p, i, subject, NULL, &s->arena, &s->e[i]);
     s->nloaded += s->e[i].state == TRIALS_LOADED;
     s->nmissing += s->e[i].state == TRIALS_MISSING;
     s->nfailed += s->e[i].state == TRIALS_FAILED;
@@ -174,6 +223,10 @@ int trials_load(const HlPlan *p, int subject, TrialsSet **out) {
 }
 
 int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out) {
+  return trials_load_one_in(p, i, subject, NULL, out);
+}
+
+int trials_load_one_in(const HlPlan *p, size_t i, int subject, const char *ik_dir, TrialsSet **out) {
   *out = NULL;
   if (i >= p->ntrials) return HL_ERR_INPUT;
   Arena a;
@@ -187,7 +240,7 @@ int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out) {
   s->arena = a;
   s->n = 1;
   s->e = e;
-  load_one(p, i, subject, &s->arena, e);
+  load_one(p, i, subject, ik_dir, &s->arena, e);
   s->nloaded = e->state == TRIALS_LOADED;
   s->nmissing = e->state == TRIALS_MISSING;
   s->nfailed = e->state == TRIALS_FAILED;

@@ -200,6 +200,11 @@ typedef struct {
   int condition;          /* index in plan conditions */
   int matched;            /* 1: the file exists; 0: an unexpanded pattern or missing file */
   HlLoc loc;
+  int markers;            /* 1: from motion_capture(...): motion is a marker file (.trc) that
+                             inverse kinematics turns into the coordinates (trials.h) */
+  const char *ik_setup;   /* motion_capture's `ik`: an OpenSim IK setup (resolved like motion),
+                             or NULL: every model marker in the .trc, weight 1 */
+  HlLoc ik_loc;           /* where `ik` was written (the call's place when absent) */
 } HlTrial;
 
 typedef struct {

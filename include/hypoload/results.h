@@ -108,6 +108,15 @@ typedef struct {
   double value;
 } ResultsTerm;
 
+/* The marker errors of a trial that started from motion capture (its inverse kinematics). */
+typedef struct {
+  int present;            /* 1: the trial's coordinates came from IK of its markers */
+  long frames, markers;   /* frames solved, marker tasks */
+  double rms, max;        /* m: RMS over every marker of every frame; the largest error */
+  const char *max_marker; /* the marker of the largest error */
+  double max_time;        /* s: its frame */
+} ResultsMarkerErrors;
+
 typedef struct {
   const char *subject, *condition, *trial, *guess;
   ResultsJobStatus status;
@@ -136,6 +145,7 @@ typedef struct {
   ResultsPeakImpulse quads[RESULTS_MAX_MUSCLES + 1]; /* [m] per muscle, [nmuscles] their sum: N, N*s */
   ResultsSeries series;
   const char *sto;        /* .sto file of this trial, relative to the results file ("" if none) */
+  ResultsMarkerErrors marker_errors; /* "marker_errors" in the JSON, only when present */
 } ResultsJob;
 
 typedef struct {

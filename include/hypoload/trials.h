@@ -32,6 +32,33 @@ typedef enum {
   TRIALS_FAILED    /* the files exist but cannot be used (format, no events): an error */
 } TrialsState;
 
+/* ---- marker trials (motion_capture) ----
+ * A trial from motion_capture(...) names a marker file (.trc). Loading it first solves inverse
+ * kinematics (ik.h) with the subject's model: the tasks of the trial's IK setup (OpenSim's
+ * InverseKinematicsTool .xml: its IKTaskSet and time_range; marker tasks naming markers the model
+ * lacks are left out, as OpenSim does), else every model marker that the .trc has, weight 1. The
+ * coordinates are written as TRIALS_IK_MOT and the marker errors per frame as TRIALS_IK_ERRORS
+ * (ik_write_mot, ik_write_errors) into a folder, and the .mot is the trial's kinematics from then
+ * on (the pipeline, crop and events as for an IK .mot). */
+#define TRIALS_IK_MOT "ik.mot"
+#define TRIALS_IK_ERRORS "ik_marker_errors.sto"
+typedef struct {
+  int solved;             /* 1: IK was solved (a marker trial) */
+  size_t nframes, nundetermined, nunconverged;
+  int nmarkers;           /* marker tasks */
+  double rms;             /* m: sqrt(sum of squared marker errors / markers), over every frame */
+  double max;             /* m: the largest marker error of any frame */
+  const char *max_marker; /* its marker ("" when none) */
+  double max_time;        /* s: its frame */
+  const char *mot, *errors; /* the files written (in a temporary folder for trials_load: removed) */
+} TrialsIk;
+/* Solve plan trial i's IK for subject s (-1: the first subject) into dir; out's strings in a.
+ * Errors located at the trial (or its `ik` field): no model, unreadable setup / model / .trc, a
+ * task marker absent from the .trc (HL_ERR_REF), no marker at all, from_file coordinate tasks. */
+int trials_ik(const HlPlan *p, size_t i, int subject, const char *dir, Arena *a, TrialsIk *out, HlError *err);
+/* The .osim file of subject s's model (-1: the first subject), or NULL. */
+const char *trials_model_file(const HlPlan *p, int subject);
+
 typedef struct {
   const HlTrial *trial;   /* the plan's entry */
   const char *condition;  /* its condition's name */
@@ -40,6 +67,7 @@ typedef struct {
   const char *support_column; /* GRF column used as the support force, or NULL */
   const char *events_from;    /* what the events come from ("grforce1_fy + grforce3_fy (right
                                  foot, external_loads)"), or NULL */
+  TrialsIk ik;            /* a marker trial's inverse kinematics (ik.solved = 0 otherwise) */
   HlError err;            /* unless loaded: the code (HL_ERR_IO for a missing file, else the data
                              module's), "trial 'x' (condition 'c'): ..." at the trial's place */
 } TrialsEntry;
@@ -65,6 +93,9 @@ int trials_condition_file(const HlPlan *p, size_t i, const char *key, char *out,
 /* Loads plan trial i only (a set with n = 1: e[0] is trial i), as trials_load does for each
  * trial; for a job, which needs one trial. HL_ERR_INPUT when i is out of range. */
 int trials_load_one(const HlPlan *p, size_t i, int subject, TrialsSet **out);
+/* As trials_load_one, a marker trial's IK written into ik_dir (kept: the runner's job folder);
+ * trials_load and trials_load_one write it into a temporary folder and remove it. */
+int trials_load_one_in(const HlPlan *p, size_t i, int subject, const char *ik_dir, TrialsSet **out);
 TrialsSet *trials_free(TrialsSet *s);
 /* Writes each loaded trial's outputs (data_trial_write: <name>_references.sto and
  * <name>_summary.txt, sampled every dt s) into dir, and trials_summary.txt listing every trial
