@@ -363,11 +363,17 @@ void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
                                      "ipopt_status", "iterations", "cost", "tracking", "reserves", "message"};
   static const char *const head_md[] = {"subject", "condition", "trial", "guess", "status", "kept",
                                         "Ipopt status", "iterations", "cost", "tracking", "reserves", "message"};
+  /* trials from motion capture add their IK's marker errors (other studies' tables stay as they were) */
+  int mk = 0;
+  for (size_t i = 0; i < r->njobs; i++) mk |= r->jobs[i].marker_errors.present;
   row_begin(&e, 1);
   for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) cell(&e, fmt == REPORT_CSV ? head[i] : head_md[i]);
+  if (mk && fmt == REPORT_CSV) cell(&e, "ik_marker_rms_m"), cell(&e, "ik_marker_max_m"), cell(&e, "ik_marker_max_name");
+  else if (mk) cell(&e, "IK marker errors");
   row_end(&e);
   for (size_t i = 0; i < r->njobs; i++) {
     const ResultsJob *j = &r->jobs[i];
+    const ResultsMarkerErrors *me = &j->marker_errors;
     row_begin(&e, 0);
     cell(&e, j->subject);
     cell(&e, j->condition);
@@ -391,6 +397,16 @@ void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
       cell(&e, rp);
     }
     cell(&e, j->message);
+    if (mk && fmt == REPORT_CSV) {
+      if (me->present) num_cell(&e, me->rms, 6), num_cell(&e, me->max, 6), cell(&e, me->max_marker);
+      else cell(&e, ""), cell(&e, ""), cell(&e, "");
+    } else if (mk) {
+      char m[300] = "–";
+      if (me->present)
+        snprintf(m, sizeof m, "RMS %.2f mm, max %.2f mm (%s at %.3f s), %ld frames", 1e3 * me->rms, 1e3 * me->max,
+                 me->max_marker, me->max_time, me->frames);
+      cell(&e, m);
+    }
     row_end(&e);
   }
   table_close(&e);
