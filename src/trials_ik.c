@@ -99,7 +99,9 @@ int trials_ik(const HlPlan *p, size_t i, int subject, const char *dir, Arena *a,
     goto done;
   }
   if ((st = ik_new(tr, &tk, &s, &e)) || (st = ik_solve_table(s, trc, NULL, t0, t1, &r, &e))) {
-    st = sub_error(err, &e, t, cond, su ? &t->ik_loc : NULL, "inverse kinematics");
+    char what[4200];
+    snprintf(what, sizeof what, "inverse kinematics of '%s'", t->motion);
+    st = sub_error(err, &e, t, cond, su ? &t->ik_loc : NULL, what);
     goto done;
   }
   char mot[4096], ers[4096];
