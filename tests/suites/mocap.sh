@@ -118,4 +118,25 @@ mkdir -p "$T/g/tests/mocap" "$T/g/stdlib/models" "$T/g/studies/hopping_hypogravi
   H=$(cd "$(dirname "$HYPOLOAD")" && pwd)/$(basename "$HYPOLOAD") && (cd "$T/g" && sh tests/mocap/gen_mocap.sh "$H" >/dev/null) &&
   for f in hopper2d_markers.osim hop_1g_01.trc hop_1g_01_grf.mot; do cmp -s "$T/g/tests/mocap/$f" "$S/$f" || exit 1; done &&
   ok "tests/mocap = gen_mocap.sh output" || bad "tests/mocap differs from the generator"
+
+# oracle case 09 (gait2354, OpenSim's scaled subject01 model, the walking trial and its IK setup:
+# 31 marker tasks, coordinate tasks, 0.4-1.6 s): the study made here with the oracle's paths; its
+# IK (check's line) is `hypoload ik`'s on the same inputs (docs/IK.md has that against OpenSim)
+O=${HYPOLOAD_ORACLE:-../shared/oracle}/09_gait2354_scale_ik
+if [ -d "$O" ]; then
+  O=$(cd "$O" && pwd)
+  printf 'subject subject01 {\n  mass = 72.6 kg\n  model = osim("%s/reference/subject01_simbody.osim")\n}\ncondition "walk" {\n  gravity = 1 g0\n  trials = motion_capture("%s/input/subject01_walk1.trc", ik = "%s/setup/subject01_Setup_IK.xml")\n}\n' \
+    "$O" "$O" "$O" >"$T/g.study"
+  out=$("$HYPOLOAD" check "$T/g.study" 2>&1); rc=$?
+  cli=$("$HYPOLOAD" ik "$O/reference/subject01_simbody.osim" --markers "$O/input/subject01_walk1.trc" \
+    --setup "$O/setup/subject01_Setup_IK.xml" -o "$T/w.mot" 2>&1)
+  rms=$(echo "$out" | sed -n 's/.*IK of 73 frames (31 markers): marker error RMS \([0-9.]*\) mm, max \([0-9.]*\) mm.*/\1 \2/p')
+  ref=$(echo "$cli" | sed -n 's/.*marker RMS mean \([0-9.e-]*\) m, worst \([0-9.e-]*\) m; largest error \([0-9.e-]*\) m.*/\1 \2 \3/p')
+  [ $rc -eq 0 ] && [ -n "$rms" ] && [ -n "$ref" ] && awk -v a="$rms" -v b="$ref" 'BEGIN { split(a, x, " "); split(b, y, " ")
+      exit !(x[1] >= 1e3 * y[1] - 0.01 && x[1] <= 1e3 * y[2] + 0.01 && (x[2] - 1e3 * y[3])^2 < 1e-4) }' &&
+    ok "case 09: the study's IK (RMS $rms mm) is hypoload ik's ($ref m)" || bad "case 09: $rc $out / $cli"
+else
+  echo "SKIP: case 09 (the OpenSim oracle data are absent: $O)"
+  [ $fail -eq 0 ] && exit 77
+fi
 exit $fail
