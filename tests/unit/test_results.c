@@ -300,6 +300,7 @@ static void test_results_json_round_trip_is_exact(void **state) {
   r->jobs[2].message = results_strdup(r, "max violation 3.2e-2 in \"hill_equilibrium[17]\"\n\ttab");
   r->jobs[0].cost = INFINITY;
   r->conditions[1].rx.reps_sd = INFINITY;
+  r->jobs[4].marker_errors = (ResultsMarkerErrors){1, 95, 12, 0.00425, 0.0191, results_strdup(r, "R.Acromium"), 0.683};
   char p1[256], p2[256];
   tmpname(p1, sizeof p1, "a.json");
   tmpname(p2, sizeof p2, "b.json");
@@ -326,6 +327,13 @@ static void test_results_json_round_trip_is_exact(void **state) {
   assert_true(isinf(q->conditions[1].rx.reps_sd) && q->conditions[1].rx.sets_per_session == 7);
   assert_true(isnan(q->jobs[0].joints[0].jrf.peak));
   assert_string_equal(q->muscle_names[3], "VM");
+  /* the marker errors of a trial from motion capture; absent elsewhere */
+  assert_true(q->jobs[4].marker_errors.present && !q->jobs[3].marker_errors.present);
+  assert_true(q->jobs[4].marker_errors.frames == 95 && q->jobs[4].marker_errors.markers == 12);
+  assert_true(q->jobs[4].marker_errors.rms == 0.00425 && q->jobs[4].marker_errors.max == 0.0191);
+  assert_string_equal(q->jobs[4].marker_errors.max_marker, "R.Acromium");
+  assert_non_null(strstr(a, "\"marker_errors\""));
+  assert_null(strstr(strstr(a, "\"marker_errors\"") + 1, "\"marker_errors\""));
   assert_true(q->conditions[0].quad_peak[4].mean == r->conditions[0].quad_peak[4].mean);
   /* keys appear in the documented order */
   const char *order[] = {"\"format\"", "\"schema_version\"", "\"study\"", "\"hypoload_version\"",
