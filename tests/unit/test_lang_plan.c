@@ -254,7 +254,7 @@ static void test_plan_declaration_errors(void **state) {
   expect_first("report r { table nonsense(peak) }\n", "1:12: unknown table 'nonsense' (expected grf, moments, joint_reactions, muscle_forces, activations, reserves, angles or tracking_errors)");
   expect_first("report r { prescription nobody }\n", "1:12: prescription 'nobody' names no adaptation block of this study");
   expect_first("subject s { mass = 1 kg\n table grf(peak) }\n", "2:8: expected '=' after the field name 'table', found name 'grf'");
-  expect_first("condition c { gravity = 1 g0\n trials = 5 }\n", "2:11: 'trials' must be motion_files(...) or a list of them, found a plain number");
+  expect_first("condition c { gravity = 1 g0\n trials = 5 }\n", "2:11: 'trials' must be motion_files(...), motion_capture(...) or a list of them, found a plain number");
   expect_first("subject s { }\n", "1:9: subject 's' needs a field 'mass' (a mass (kg))");
 }
 
