@@ -221,6 +221,30 @@ typedef struct {
   const char *side;
 } JobCtx;
 
+/* The solve's credibility checks (TrackResult.check) into the job's (results.h); the light is
+ * results_analyse_job's. */
+static int copy_findings(Results *R, ResultsFinding **dst, size_t *n, const TrackFinding *f, int nf) {
+  ResultsFinding v[TRACK_CHECK_MAX];
+  for (int i = 0; i < nf && i < TRACK_CHECK_MAX; i++)
+    v[i] = (ResultsFinding){f[i].name, f[i].where, f[i].interval, f[i].count, f[i].t0, f[i].t1, f[i].value, f[i].warn};
+  return results_findings_set(R, dst, n, v, (size_t)(nf < TRACK_CHECK_MAX ? nf : TRACK_CHECK_MAX));
+}
+
+static int job_checks(Results *R, ResultsJob *j, const TrackResult *r) {
+  const TrackCheck *c = &r->check;
+  ResultsChecks *k = &j->check;
+  k->done = c->done;
+  if (!c->done) return 0;
+  k->bounds_total = c->bounds_total;
+  k->max_residual = r->max_residual;
+  k->residual_at = results_strdup(R, r->worst);
+  if (!k->residual_at || copy_findings(R, &k->bounds, &k->nbounds, c->bound, c->nbounds) < 0 ||
+      copy_findings(R, &k->rows, &k->nrows, c->row, c->nrows) < 0 ||
+      copy_findings(R, &k->integ, &k->ninteg, c->integ, c->ninteg) < 0)
+    return HL_ERR_NOMEM;
+  return 0;
+}
+
 /* The job as a Results with one job (results.h), analyses filled. */
 static int job_results(const JobCtx *x, Results **out, HlError *err) {
   const TrackResult *r = x->r;
@@ -367,6 +391,7 @@ static int job_results(const JobCtx *x, Results **out, HlError *err) {
   }
 #undef COL
   if (results_series_set(R, j, (size_t)nt, r->t, ncol, names, groups, units, data) < 0) goto oom;
+  if (job_checks(R, j, r) < 0) goto oom;
   if (results_analyse_job(R, j, err) < 0) {
     results_free(R);
     return hl_error_prefix(err, "analyses: ");
@@ -576,7 +601,8 @@ static int copy_job(Results *r, const ResultsJob *sj, const char *sto, HlError *
       results_touchdowns_set(r, j, sj->touchdowns, sj->ntouchdowns) < 0 ||
       results_tracking_set(r, j, sj->tracking, sj->ntracking) < 0 ||
       results_reserves_set(r, j, sj->reserves, sj->nreserves) < 0 ||
-      (s->nrows && results_series_set(r, j, s->nrows, s->time, s->ncols, s->names, s->groups, s->units, s->data) < 0))
+      (s->nrows && results_series_set(r, j, s->nrows, s->time, s->ncols, s->names, s->groups, s->units, s->data) < 0) ||
+      results_checks_copy(r, j, &sj->check) < 0)
     goto oom;
   if (j->series.nrows >= 2 && j->t0 < j->t1) {
     int st = results_analyse_job(r, j, err);

@@ -269,8 +269,8 @@ int data_storage_write(const DataTable *t, const char *path, int in_degrees, int
   const char *title = t->title && *t->title ? t->title : "hypoload";
   char sep = csv ? ',' : '\t';
   if (!csv)
-    fprintf(f, "%s\nversion=1\nnRows=%zu\nnColumns=%zu\ninDegrees=%s\nendheader\n", title, t->nrows,
-            t->ncols + 1, in_degrees ? "yes" : "no");
+    fprintf(f, "%s\nversion=1\nnRows=%zu\nnColumns=%zu\ninDegrees=%s\n%sendheader\n", title, t->nrows,
+            t->ncols + 1, in_degrees ? "yes" : "no", t->extra_header ? t->extra_header : "");
   fputs("time", f);
   for (size_t c = 0; c < t->ncols; c++) fprintf(f, "%c%s", sep, t->names[c]);
   fputc('\n', f);

@@ -35,8 +35,10 @@ static int sim_rhs(double t, const double *y, double *yd, void *ud) {
   return 0;
 }
 
-int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
-  *max_dev = NAN;
+/* The forward simulation of ocp_verify_explicit (restart = 0: one trajectory from X_00) and
+ * ocp_verify_local (restart = 1: every interval from its collocated X_k0): dev[i] the largest
+ * |x_sim,i - x_i| of state i over the collocation points, at[i] the state point where it is. */
+static int simulate(OcpProblem *O, const OcpSolution *s, int restart, double *dev, int *at) {
   if (!O->f_ode) return ocp_fail(O, HL_ERR_INPUT, "ocp: verification needs explicit dynamics");
   if (!s->x) return ocp_fail(O, HL_ERR_INPUT, "ocp: verification needs a solution");
   int nx = O->nx, d = O->deg;
@@ -49,6 +51,7 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
     rc = ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
     goto done;
   }
+  for (int i = 0; i < nx; i++) dev[i] = 0, at[i] = 0;
   c.pv = s->p;
   memcpy(y, s->x, sizeof(double) * (size_t)nx);
   OdeSpec sp = {.n = nx, .rhs = sim_rhs, .ud = &c, .rtol = 1e-10, .atol = 1e-10};
@@ -58,10 +61,11 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
     rc = ocp_fail(O, HL_ERR_NUMERIC, "ocp: %s", err.msg);
     goto done;
   }
-  double dev = 0, h = (s->tf - s->t0) / O->N;
+  double h = (s->tf - s->t0) / O->N;
   for (int k = 0; k < O->N; k++) {
     c.k = k;
     c.u = s->u + (size_t)k * O->nu;
+    if (restart) memcpy(y, s->x + (size_t)k * d * nx, sizeof(double) * (size_t)nx);
     ode_reinit(ode, s->t0 + k * h, y);
     for (int j = 1; j <= d; j++) {
       double t;
@@ -72,14 +76,31 @@ int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
         goto done;
       }
       const double *xr = s->x + ((size_t)k * d + j) * nx;
-      for (int i = 0; i < nx; i++) dev = fmax(dev, fabs(y[i] - xr[i]));
+      for (int i = 0; i < nx; i++)
+        if (fabs(y[i] - xr[i]) > dev[i]) dev[i] = fabs(y[i] - xr[i]), at[i] = k * d + j;
     }
   }
   ode_free(ode);
-  *max_dev = dev;
 done:
   hl_free(c.w);
   hl_free(c.dv);
   hl_free(y);
   return rc;
 }
+
+int ocp_verify_explicit(OcpProblem *O, const OcpSolution *s, double *max_dev) {
+  *max_dev = NAN;
+  int nx = O->nx > 0 ? O->nx : 1;
+  double *dev = hl_malloc(sizeof(double) * (size_t)nx);
+  int *at = hl_malloc(sizeof(int) * (size_t)nx);
+  int rc = dev && at ? simulate(O, s, 0, dev, at) : ocp_fail(O, HL_ERR_NOMEM, "ocp: out of memory");
+  if (rc == HL_OK) {
+    *max_dev = 0;
+    for (int i = 0; i < O->nx; i++) *max_dev = fmax(*max_dev, dev[i]);
+  }
+  hl_free(dev);
+  hl_free(at);
+  return rc;
+}
+
+int ocp_verify_local(OcpProblem *O, const OcpSolution *s, double *dev, int *at) { return simulate(O, s, 1, dev, at); }

@@ -356,15 +356,33 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
 
 void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
   E e = {f, fmt, 0, 0, 0};
-  table_begin(&e, "jobs",
-              "Jobs: solver status, tracking (RMSE within Hicks et al. 2015 thresholds) and reserve checks "
-              "(peak |reserve| ≤ max(5 N·m, 10 % of peak |NJM|)).");
+  size_t kept = 0, nwarn = 0, nfail = 0, nchecked = 0;
+  for (size_t i = 0; i < r->njobs; i++) {
+    const ResultsJob *j = &r->jobs[i];
+    if (!j->kept || j->status != RESULTS_JOB_CONVERGED) continue;
+    kept++;
+    nchecked += j->check.done != 0;
+    nwarn += j->check.light == RESULTS_LIGHT_WARNING;
+    nfail += j->check.light == RESULTS_LIGHT_FAILURE;
+  }
+  char cap[700];
+  snprintf(cap, sizeof cap,
+           "Jobs: solver status, tracking (RMSE within Hicks et al. 2015 thresholds) and reserve checks "
+           "(peak |reserve| ≤ max(5 N·m, 10 %% of peak |NJM|)), and the credibility check (bounds, constraint rows, "
+           "re-integration, residuals, mesh: pass / warning / failure with the reason). "
+           "Kept jobs: %zu, of which %zu checked: %zu carry warnings, %zu failures.",
+           kept, nchecked, nwarn, nfail);
+  table_begin(&e, "jobs", cap);
   static const char *const head[] = {"subject", "condition", "trial", "guess", "status", "kept",
-                                     "ipopt_status", "iterations", "cost", "tracking", "reserves", "message"};
+                                     "ipopt_status", "iterations", "cost", "tracking", "reserves", "message",
+                                     "check", "check_reason"};
   static const char *const head_md[] = {"subject", "condition", "trial", "guess", "status", "kept",
-                                        "Ipopt status", "iterations", "cost", "tracking", "reserves", "message"};
+                                        "Ipopt status", "iterations", "cost", "tracking", "reserves", "check", "message"};
   row_begin(&e, 1);
-  for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) cell(&e, fmt == REPORT_CSV ? head[i] : head_md[i]);
+  if (fmt == REPORT_CSV)
+    for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) cell(&e, head[i]);
+  else
+    for (size_t i = 0; i < sizeof head_md / sizeof head_md[0]; i++) cell(&e, head_md[i]);
   row_end(&e);
   for (size_t i = 0; i < r->njobs; i++) {
     const ResultsJob *j = &r->jobs[i];
@@ -390,7 +408,17 @@ void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
       cell(&e, tp);
       cell(&e, rp);
     }
+    char ck[1400];
+    if (!j->check.done) snprintf(ck, sizeof ck, "%s", fmt == REPORT_CSV ? "" : "–");
+    else if (fmt == REPORT_CSV) snprintf(ck, sizeof ck, "%s", results_light_name(j->check.light));
+    else snprintf(ck, sizeof ck, "%s: %s", j->check.light == RESULTS_LIGHT_PASS ? "pass" : j->check.light == RESULTS_LIGHT_WARNING ? "WARNING" : j->check.light == RESULTS_LIGHT_FAILURE ? "FAILURE" : "none",
+                  j->check.reason ? j->check.reason : "");
+    if (fmt != REPORT_CSV) cell(&e, ck);
     cell(&e, j->message);
+    if (fmt == REPORT_CSV) {
+      cell(&e, ck);
+      cell(&e, j->check.done && j->check.reason ? j->check.reason : "");
+    }
     row_end(&e);
   }
   table_close(&e);

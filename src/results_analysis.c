@@ -225,6 +225,7 @@ int results_analyse_job(Results *r, ResultsJob *j, HlError *err) {
     results_reserve_check(&j->reserves[i]);
     j->reserves_pass &= j->reserves[i].pass;
   }
+  if (results_check_light(r, j) < 0) return fail(err, HL_ERR_NOMEM, j, "out of memory");
   return HL_OK;
 }
 
@@ -274,10 +275,14 @@ int results_summarise(Results *r) {
     if (!results_condition_get(r, r->jobs[i].condition, NAN)) { hl_free(buf); return HL_ERR_NOMEM; }
   for (size_t c = 0; c < r->nconditions; c++) {
     ResultsCondition *cd = &r->conditions[c];
-    cd->njobs = 0;
-    for (size_t i = 0; i < r->njobs; i++)
-      cd->njobs += r->jobs[i].kept && r->jobs[i].status == RESULTS_JOB_CONVERGED &&
-                   strcmp(r->jobs[i].condition, cd->name) == 0;
+    cd->njobs = cd->nwarnings = cd->nfailures = 0;
+    for (size_t i = 0; i < r->njobs; i++) {
+      const ResultsJob *j = &r->jobs[i];
+      if (!j->kept || j->status != RESULTS_JOB_CONVERGED || strcmp(j->condition, cd->name) != 0) continue;
+      cd->njobs++;
+      cd->nwarnings += j->check.light == RESULTS_LIGHT_WARNING;
+      cd->nfailures += j->check.light == RESULTS_LIGHT_FAILURE;
+    }
     cd->grf_peak = stat_of(r, cd->name, p_grf_peak, 0, buf);
     cd->grf_impulse = stat_of(r, cd->name, p_grf_imp, 0, buf);
     for (size_t k = 0; k < r->njoints; k++) {

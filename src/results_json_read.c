@@ -458,6 +458,46 @@ static int prescription(M *m, const JVal *o, ResultsCondition *c) {
   return 0;
 }
 
+/* A list of check findings (ResultsFinding) into *dst. */
+static int findings(M *m, const JVal *o, const char *k, ResultsFinding **dst, size_t *n) {
+  const JVal *a;
+  *dst = NULL, *n = 0;
+  if (array(m, o, k, &a) < 0) return -1;
+  if (!a || !a->n) return 0;
+  ResultsFinding *f = arena_calloc(&m->r->arena, a->n, sizeof *f);
+  if (!f) return perr(m->p, 0, 0, "out of memory");
+  for (size_t i = 0; i < a->n; i++) {
+    const JVal *e = a->items[i];
+    if (item_obj(m, a, i, "checks findings[]") < 0 || string(m, e, "name", &f[i].name, 1) < 0 ||
+        string(m, e, "where", &f[i].where, 0) < 0 || integer(m, e, "interval", &f[i].interval, -1) < 0 ||
+        integer(m, e, "count", &f[i].count, 0) < 0 || number(m, e, "t0", &f[i].t0) < 0 || number(m, e, "t1", &f[i].t1) < 0 ||
+        number(m, e, "value", &f[i].value) < 0 || boolean(m, e, "warn", &f[i].warn) < 0)
+      return -1;
+  }
+  *n = a->n;
+  *dst = f;
+  return 0;
+}
+
+static int checks(M *m, const JVal *o, ResultsChecks *c) {
+  const JVal *k, *lv;
+  if (object(m, o, "checks", &k) < 0) return -1;
+  if (!k) return 0;
+  const char *light;
+  if (string(m, k, "light", &light, 1) < 0) return -1;
+  int l = results_light_parse(light);
+  lv = get(k, "light");
+  if (l < 0) return perr(m->p, lv->line, lv->col, "\"light\": expected \"pass\", \"warning\", \"failure\" or \"none\", found \"%s\"", light);
+  c->light = (ResultsLight)l;
+  c->done = 1;
+  if (string(m, k, "reason", &c->reason, 0) < 0 || integer(m, k, "bounds_total", &c->bounds_total, 0) < 0 ||
+      findings(m, k, "bounds", &c->bounds, &c->nbounds) < 0 || findings(m, k, "rows", &c->rows, &c->nrows) < 0 ||
+      findings(m, k, "integration", &c->integ, &c->ninteg) < 0 || number(m, k, "max_residual", &c->max_residual) < 0 ||
+      string(m, k, "residual_at", &c->residual_at, 0) < 0 || findings(m, k, "mesh", &c->mesh, &c->nmesh) < 0)
+    return -1;
+  return 0;
+}
+
 static int condition(M *m, const JVal *o) {
   const char *name;
   double g;
@@ -471,6 +511,9 @@ static int condition(M *m, const JVal *o) {
   ResultsCondition *c = results_condition_get(m->r, name, g);
   if (!c) return perr(m->p, o->line, o->col, "out of memory");
   c->njobs = n < 0 ? 0 : (size_t)n;
+  long nw, nf;
+  if (integer(m, o, "n_warnings", &nw, 0) < 0 || integer(m, o, "n_failures", &nf, 0) < 0) return -1;
+  c->nwarnings = nw < 0 ? 0 : (size_t)nw, c->nfailures = nf < 0 ? 0 : (size_t)nf;
   const JVal *grf, *a;
   if (object(m, o, "grf", &grf) < 0) return -1;
   if (grf && (stat(m, grf, "peak", &c->grf_peak) < 0 || stat(m, grf, "impulse", &c->grf_impulse) < 0)) return -1;
@@ -627,7 +670,9 @@ static int job(M *m, const JVal *o) {
     }
     j->nreserves = a->n;
   }
-  if (boolean(m, o, "reserves_pass", &j->reserves_pass) < 0 || array(m, o, "joints", &a) < 0) return -1;
+  if (boolean(m, o, "reserves_pass", &j->reserves_pass) < 0 || checks(m, o, &j->check) < 0 ||
+      array(m, o, "joints", &a) < 0)
+    return -1;
   for (size_t i = 0; a && i < a->n; i++) {
     const JVal *e = a->items[i];
     const char *jn;

@@ -155,6 +155,10 @@ static void condition(W *w, const Results *r, const ResultsCondition *c) {
   kstr(w, "name", c->name);
   knum(w, "gravity", c->gravity);
   kint(w, "n_jobs", (long)c->njobs);
+  if (c->nwarnings || c->nfailures) {
+    kint(w, "n_warnings", (long)c->nwarnings);
+    kint(w, "n_failures", (long)c->nfailures);
+  }
   open(w, "grf", '{');
   stat(w, "peak", c->grf_peak);
   stat(w, "impulse", c->grf_impulse);
@@ -179,6 +183,39 @@ static void condition(W *w, const Results *r, const ResultsCondition *c) {
   }
   close_(w, ']');
   prescription(w, c);
+  close_(w, '}');
+}
+
+static void findings(W *w, const char *k, const ResultsFinding *f, size_t n) {
+  open(w, k, '[');
+  for (size_t i = 0; i < n; i++) {
+    open(w, NULL, '{');
+    kstr(w, "name", f[i].name);
+    kstr(w, "where", f[i].where);
+    kint(w, "interval", f[i].interval);
+    kint(w, "count", f[i].count);
+    knum(w, "t0", f[i].t0);
+    knum(w, "t1", f[i].t1);
+    knum(w, "value", f[i].value);
+    kbool(w, "warn", f[i].warn);
+    close_(w, '}');
+  }
+  close_(w, ']');
+}
+
+/* The credibility checks (docs/RESULTS.md "Credibility checks"); nothing when not checked. */
+static void checks(W *w, const ResultsChecks *c) {
+  if (!c->done) return;
+  open(w, "checks", '{');
+  kstr(w, "light", results_light_name(c->light));
+  kstr(w, "reason", c->reason);
+  kint(w, "bounds_total", c->bounds_total);
+  findings(w, "bounds", c->bounds, c->nbounds);
+  findings(w, "rows", c->rows, c->nrows);
+  findings(w, "integration", c->integ, c->ninteg);
+  knum(w, "max_residual", c->max_residual);
+  kstr(w, "residual_at", c->residual_at);
+  findings(w, "mesh", c->mesh, c->nmesh);
   close_(w, '}');
 }
 
@@ -240,6 +277,7 @@ static void job(W *w, const Results *r, const ResultsJob *j) {
   }
   close_(w, ']');
   kbool(w, "reserves_pass", j->reserves_pass);
+  checks(w, &j->check);
   open(w, "joints", '[');
   for (size_t k = 0; k < r->njoints; k++) {
     const ResultsJoint *jt = &j->joints[k];

@@ -40,6 +40,16 @@ int results_write_sto(const ResultsJob *j, const char *path, HlError *err) {
   t->title = arena_strdup(&t->arena, title);
   HlError de;
   if (!t->title) goto nomem;
+  if (j->check.done) { /* the credibility check (docs/RESULTS.md), one line each, no newline inside */
+    const char *why = j->check.reason ? j->check.reason : "";
+    size_t n = strlen(why) + 64;
+    char *h = arena_alloc(&t->arena, n);
+    if (!h) goto nomem;
+    int w = snprintf(h, n, "hypoload_check=%s\nhypoload_check_reason=", results_light_name(j->check.light));
+    for (const char *p = why; w >= 0 && (size_t)w < n - 2 && *p; p++) h[w++] = *p == '\n' || *p == '\r' ? ' ' : *p;
+    h[w++] = '\n', h[w] = 0;
+    t->extra_header = h;
+  }
   /* inDegrees=no: OpenSim's readers would convert every non-coordinate column (muscle forces,
    * moments) from degrees too if the header said yes */
   if (data_table_write(t, path, 0, &de) < 0) {

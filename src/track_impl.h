@@ -119,4 +119,12 @@ int track_cost_terms(const Build *b, const OcpSyms *S, const OcpSolution *sol, T
 /* Post-processes the solution sol of b's problem into r (track_solve's result pass). */
 int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *err);
 
+/* track_check.c */
+/* The max worst constraint rows of the solution (largest violation first; bounds of inequality
+ * rows respected), named by block, coordinate, muscle or contact and interval; named = 0 labels
+ * collocation and continuity rows by state index as track_solve's message always has. */
+int track_check_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, int named, TrackFinding *out, int max);
+/* r->check: bounds, worst rows, re-integration (docs/RESULTS.md "Credibility checks"). */
+int track_check(const Build *b, OcpProblem *O, const OcpSolution *sol, TrackResult *r, HlError *err);
+
 #endif

@@ -8,62 +8,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The three largest constraint violations of the returned point, by name (rows as ocp.h lays
- * them out: per interval the path blocks dynamics, hill, activation, contact; then collocation j = 1..d
- * and continuity of every state). Values are those of the scaled NLP rows. */
+/* The three largest constraint violations of the returned point, by name (track_check_rows).
+ * Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
-  int n = b->n, nm = b->nm;
-  int nc = b->ncr + b->npc + b->nlock;
-  OcpLayout L; /* the path rows: dynamics n, hill nm, activation 2 nm, contact, constraints, stance */
-  ocp_layout_init(&L, sol->N, sol->d, ocp_nx(O), ocp_nu(O), ocp_np(O), 0, n + 3 * nm + nc);
-  int nrow = ocp_layout_n_interval_rows(&L) + b->nbnd;
-  buf[0] = 0;
-  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != nrow) return;
-  double lb1[2], ub1[2];
-  muscle_activation_constraint_bounds(lb1, ub1);
-  double top[3] = {0, 0, 0};
-  int row[3] = {-1, -1, -1};
-  for (int i = 0; i < nrow; i++) {
-    OcpPlace at;
-    ocp_layout_row(&L, i, b->nbnd, &at);
-    int r = at.i;
-    double g = sol->nlp.g[i], v;
-    if (at.kind != OCP_ROW_PATH) {
-      v = fabs(g); /* periodicity, collocation, continuity */
-    } else if (r >= n + nm && r < n + 3 * nm) {
-      int q = (r - n - nm) % 2;
-      v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
-    } else if (r >= n + 3 * nm + b->ncr && r < n + 3 * nm + nc) {
-      v = fmax(fmax(nlp_gl(ocp_nlp(O))[i] - g, g - nlp_gu(ocp_nlp(O))[i]), 0); /* a problem block's or stance row */
-    } else {
-      v = fabs(g);
-    }
-    for (int t = 0; t < 3; t++)
-      if (v > top[t]) {
-        for (int u = 2; u > t; u--) top[u] = top[u - 1], row[u] = row[u - 1];
-        top[t] = v, row[t] = i;
-        break;
-      }
-  }
+  TrackFinding f[3];
+  int nf = track_check_rows(b, O, sol, 0, f, 3);
   size_t off = 0;
-  for (int t = 0; t < 3 && row[t] >= 0; t++) {
-    OcpPlace at;
-    ocp_layout_row(&L, row[t], b->nbnd, &at);
-    int k = at.k, r = at.i;
-    char nm_[160];
-    if (at.kind == OCP_ROW_BOUNDARY) {
-      snprintf(nm_, sizeof nm_, "periodicity %s", b->xname[b->bnd_state[at.i]]);
-      k = sol->N - 1;
-    } else if (at.kind != OCP_ROW_PATH) {
-      snprintf(nm_, sizeof nm_, "%s state %d", at.kind == OCP_ROW_COLLOCATION ? "collocation" : "continuity", at.i);
-    } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
-    else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscles.index[r - n]].name);
-    else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscles.index[(r - n - nm) / 2]].name);
-    else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
-    else if (r < n + 3 * nm + b->ncr + b->npc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
-    else snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
-                  (const char *[]){"heel x", "heel y", "toe y"}[(r - n - 3 * nm - b->ncr - b->npc) % 3]);
-    int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", nm_, k, top[t]);
+  buf[0] = 0;
+  for (int t = 0; t < nf; t++) {
+    int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", f[t].name, f[t].interval, f[t].value);
     if (w < 0 || (size_t)w >= len - off) break;
     off += (size_t)w;
   }
@@ -307,6 +260,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
   res->status = best.nlp.status;
   rc = track_post(b, &best, res, err);
   if (rc == 0) rc = track_cost_terms(b, ocp_sym(O), &best, res, err);
+  if (rc == 0) rc = track_check(b, O, &best, res, err);
   if (rc == 0) {
     char worst[400];
     char dual[200];

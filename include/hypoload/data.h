@@ -51,6 +51,9 @@ typedef struct DataTable {
   size_t nnotes;      /* irregularities worth telling a user (not errors) */
   const char **notes;
   size_t ngaps;       /* missing values (.trc marker gaps), stored as NaN */
+  const char *extra_header; /* written by data_table_write before a Storage file's endheader
+                               (key=value lines, each ending in a newline); NULL none, and
+                               never set by a reader */
 } DataTable;
 
 typedef struct {

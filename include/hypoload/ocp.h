@@ -165,6 +165,11 @@ void ocp_solution_u(const OcpSolution *sol, double t, double *u);
  * interpolated controls (data interpolated along the collocation polynomial) and returns the
  * largest deviation max_i |x_sim,i - x_i| over the state points, or < 0 on failure. */
 int ocp_verify_explicit(OcpProblem *O, const OcpSolution *sol, double *max_dev);
+/* The same simulation restarted at every mesh point from the collocated state X_k0 (the local
+ * error of the transcription between mesh points): dev[i] (nx) the largest |x_sim,i - x_i| of
+ * state i over the collocation points, at[i] (nx) the state point (k*d + j) where it is. Returns
+ * HL_OK or < 0 (explicit dynamics and a solution are needed). */
+int ocp_verify_local(OcpProblem *O, const OcpSolution *sol, double *dev, int *at);
 
 /* ---- variable and row layout of the transcription (ocp_layout.c) ------------------------------ */
 /* Where ocp_transcribe puts each NLP variable and row. This is the one description of the

@@ -66,6 +66,81 @@ typedef struct {
 RESULTS_THRESHOLD_LIST(RESULTS_THRESHOLD_CONST)
 #undef RESULTS_THRESHOLD_CONST
 
+/* The per-job credibility checks' limits, one table (docs/RESULTS.md "Credibility checks").
+ * ORDER: name, value, unit, meaning.
+ * - A variable within BOUND_MARGIN of its bound range ((z - lb) / (ub - lb)) counts as on it.
+ * - Constraint rows are those of the scaled NLP; ROW_WARN is the solver's default tolerance
+ *   (IPOPT tol 1e-4, docs/TRACKING.md), ROW_FAIL a hundred times it.
+ * - Re-integration (each interval from its mesh-point state with CVODES under the solution's
+ *   controls): coordinate errors in deg or m, every other state relative to its bound scale.
+ * - DYN_RESIDUAL: max |tau - actuators| at the mesh points, N*m (or N).
+ * - MESH_CHANGE: relative change of a reported output on the 2N mesh (issue 22's 5 %). */
+#define RESULTS_CHECK_LIST(X)                                                                   \
+  X(RESULTS_CHECK_BOUND_MARGIN, 1e-3, "of range", "a variable this close to a bound is on it") \
+  X(RESULTS_CHECK_ROW_WARN, 1e-4, "scaled", "constraint violation: warning (solver tol)")      \
+  X(RESULTS_CHECK_ROW_FAIL, 1e-2, "scaled", "constraint violation: failure")                   \
+  X(RESULTS_CHECK_INTEG_ROT_WARN, 0.1, "deg", "re-integrated rotation error: warning")         \
+  X(RESULTS_CHECK_INTEG_ROT_FAIL, 1.0, "deg", "re-integrated rotation error: failure")         \
+  X(RESULTS_CHECK_INTEG_TR_WARN, 1e-3, "m", "re-integrated translation error: warning")        \
+  X(RESULTS_CHECK_INTEG_TR_FAIL, 1e-2, "m", "re-integrated translation error: failure")        \
+  X(RESULTS_CHECK_INTEG_REL_WARN, 0.01, "of scale", "re-integrated other state error: warning") \
+  X(RESULTS_CHECK_INTEG_REL_FAIL, 0.1, "of scale", "re-integrated other state error: failure") \
+  X(RESULTS_CHECK_DYN_RESIDUAL, 1.0, "N*m", "dynamics residual at the mesh points: warning")   \
+  X(RESULTS_CHECK_MESH_CHANGE, 0.05, "relative", "change of an output on the 2N mesh: warning")
+
+#define RESULTS_CHECK_CONST(name, value, unit, meaning) static const double name = value;
+RESULTS_CHECK_LIST(RESULTS_CHECK_CONST)
+#undef RESULTS_CHECK_CONST
+
+/* A job's traffic light (ORDER RESULTS_LIGHT: names are the JSON strings). */
+#define RESULTS_LIGHT_LIST(X)                                     \
+  X(RESULTS_LIGHT_NONE, "none")       /* no checks were run */   \
+  X(RESULTS_LIGHT_PASS, "pass")                                  \
+  X(RESULTS_LIGHT_WARNING, "warning")                            \
+  X(RESULTS_LIGHT_FAILURE, "failure")
+typedef enum {
+#define RESULTS_LIGHT_ENUM(name, text) name,
+  RESULTS_LIGHT_LIST(RESULTS_LIGHT_ENUM)
+#undef RESULTS_LIGHT_ENUM
+} ResultsLight;
+const char *results_light_name(ResultsLight l);
+int results_light_parse(const char *name); /* -1 if unknown */
+
+/* One finding of a check. Bounds: a variable on (or within the margin of) a bound: name, side
+ * "lower" | "upper", count of points, first and last time, the bound's value, warn = 1 when
+ * the bound is an assumption (a reserve, a data-derived kinematics bound, a contact parameter's
+ * range, a saturated actuator) and 0 when it is a physical limit (zero activation or tendon
+ * force, the activation dynamics' rates, a CoP at the heel or toe, no pulling on the ground).
+ * Rows: a constraint row: name ("hill vasmed_r"), where = "path" | "collocation" |
+ * "continuity" | "periodicity", interval, time t0 (= t1), value = violation (scaled NLP row).
+ * Integration: the worst state of a group: name, where = its unit ("rad", "m", "" relative),
+ * t0 = time, value = error (rad, m, or relative to the state's scale). */
+typedef struct {
+  const char *name, *where;
+  long interval, count;
+  double t0, t1, value;
+  int warn;
+} ResultsFinding;
+
+/* A job's credibility checks (results_check_light fills light and reason). */
+typedef struct {
+  int done;                  /* 0: not checked (an older file, a job that did not run) */
+  size_t nbounds;            /* variables on a bound, listed (at most RESULTS_CHECK_MAX listed) */
+  long bounds_total;         /* distinct (variable, side) pairs on a bound, listed or not */
+  ResultsFinding *bounds;
+  size_t nrows;              /* worst constraint rows, largest first */
+  ResultsFinding *rows;
+  size_t ninteg;             /* worst re-integration error per state group */
+  ResultsFinding *integ;
+  double max_residual;       /* N*m (or N): max |tau - actuators| at the mesh points */
+  const char *residual_at;   /* "knee_angle_r at t = 0.5100 s" */
+  size_t nmesh;              /* outputs compared on the 2N mesh (none when not run) */
+  ResultsFinding *mesh;      /* name = output, value = relative change, t0 = N value, t1 = 2N value, count = 2N */
+  ResultsLight light;
+  const char *reason;        /* in words: every reason for the light, "; "-separated */
+} ResultsChecks;
+#define RESULTS_CHECK_MAX 16
+
 /* Tracking error of one signal. kind: "rotation" (deg), "translation" (m), "grf" (BW),
  * "moment" (N*m/kg). threshold: RMSE limit (RESULTS_THRESHOLD_LIST above); pass = rmse <= threshold. */
 typedef struct {
@@ -135,6 +210,7 @@ typedef struct {
   ResultsJoint joints[RESULTS_MAX_JOINTS];
   ResultsPeakImpulse quads[RESULTS_MAX_MUSCLES + 1]; /* [m] per muscle, [nmuscles] their sum: N, N*s */
   ResultsSeries series;
+  ResultsChecks check;    /* credibility checks and the traffic light */
   const char *sto;        /* .sto file of this trial, relative to the results file ("" if none) */
 } ResultsJob;
 
@@ -148,6 +224,7 @@ typedef struct {
   ResultsStat quad_peak[RESULTS_MAX_MUSCLES + 1];
   int has_prescription;
   AdaptPrescription rx;
+  size_t nwarnings, nfailures; /* kept jobs whose light is warning / failure (results_summarise) */
 } ResultsCondition;
 
 typedef struct Results {
@@ -186,6 +263,10 @@ int results_terms_set(Results *r, ResultsJob *j, const ResultsTerm *terms, size_
 int results_touchdowns_set(Results *r, ResultsJob *j, const double *td, size_t n);
 int results_tracking_set(Results *r, ResultsJob *j, const ResultsTracking *t, size_t n);
 int results_reserves_set(Results *r, ResultsJob *j, const ResultsReserve *v, size_t n);
+/* Copies n findings (strings too) into one of the job's check lists (&j->check.bounds, ...). */
+int results_findings_set(Results *r, ResultsFinding **dst, size_t *ndst, const ResultsFinding *f, size_t n);
+/* Copies src's checks into j (of r). */
+int results_checks_copy(Results *r, ResultsJob *j, const ResultsChecks *src);
 /* Column index in the series with this group and name, or -1. */
 long results_series_find(const ResultsSeries *s, const char *group, const char *name);
 
@@ -219,6 +300,13 @@ int results_series_cycle(const ResultsSeries *s, size_t c, double a, double b, s
  * body_mass), JRF (group "jrf"), quadriceps (group "quad", names = muscle names) and their
  * sum, over [t0, t1]; and tracking_pass / reserves_pass from the job's tables. */
 int results_analyse_job(Results *r, ResultsJob *j, HlError *err);
+/* The job's traffic light and its reason in words, from its checks, its status, tracking_pass
+ * and reserves_pass (RESULTS_CHECK_LIST's limits): failure when the solve did not converge, a
+ * constraint row or a re-integration error is over its failure limit; warning when any limit
+ * is passed (an assumption's bound active, tracking or reserves failing, a row over the
+ * solver's tolerance, a dynamics residual, an output changing on the 2N mesh); pass otherwise.
+ * Does nothing when check.done is 0. results_analyse_job calls it. */
+int results_check_light(Results *r, ResultsJob *j);
 /* Marks, per trial (subject, condition, trial), the converged guess of lowest cost as kept
  * (docs/FORMULATION.md 6: both guesses solved, the lower-cost converged solution kept); clears kept
  * elsewhere. A trial with no converged guess keeps none. */

@@ -254,6 +254,29 @@ int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const 
  * s has, so call it after track_spec_foot_layout. The plan must outlive s. */
 int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, HlError *err);
 
+/* ---- credibility checks of the kept solution (track_check.c, docs/RESULTS.md) ------------- */
+enum { TRACK_CHECK_MAX = 16, TRACK_CHECK_ROWS = 5 };
+typedef struct {
+  char name[96];     /* variable or row ("reserve_hip_flexion_r", "hill vasmed_r") */
+  char where[16];    /* bounds: "lower" | "upper"; rows: "path" | "collocation" | "continuity" |
+                        "periodicity"; integration: the unit ("rad", "m", "" relative) */
+  int interval;      /* rows: mesh interval */
+  long count;        /* bounds: state or control points on the bound */
+  double t0, t1;     /* s: first and last time (rows, integration: the time) */
+  double value;      /* bounds: the bound; rows: violation (scaled); integration: the error */
+  int warn;          /* bounds: 1 an assumption's bound, 0 a physical limit */
+} TrackFinding;
+
+typedef struct {
+  int done;
+  int nbounds, bounds_total; /* listed (assumptions first, then by count) and distinct pairs */
+  TrackFinding bound[TRACK_CHECK_MAX];
+  int nrows;
+  TrackFinding row[TRACK_CHECK_ROWS];
+  int ninteg;                /* worst per group: rotations, translations, speeds, other states */
+  TrackFinding integ[4];
+} TrackCheck;
+
 /* ---- result ------------------------------------------------------------------------------ */
 typedef struct {
   int status;            /* NlpStatus of the kept solve */
@@ -310,6 +333,7 @@ typedef struct {
   int nterms;
   const char **term_name; /* nterms */
   double *term;          /* nterms */
+  TrackCheck check;      /* bounds, worst rows, re-integration of the kept solution */
   Arena arena;
 } TrackResult;
 

@@ -234,6 +234,21 @@ static void test_ocp_pendulum_swing_up_forward_simulation(void **state) {
   double dev;
   assert_int_equal(ocp_verify_explicit(r.O, &r.sol, &dev), 0);
   if (!(dev < 1e-3)) fail_msg("forward-simulation deviation %g rad", dev);
+  /* restarted at every mesh point: small too, and each state's worst is at a collocation
+   * point k*d + j, j = 1..d (never the start X_00) */
+  double ldev[2];
+  int at[2];
+  assert_int_equal(ocp_verify_local(r.O, &r.sol, ldev, at), 0);
+  for (int i = 0; i < 2; i++) {
+    assert_true(ldev[i] >= 0 && ldev[i] < 1e-3);
+    assert_true(at[i] >= 1 && at[i] <= 50 * 3);
+  }
+  assert_true(fmax(ldev[0], ldev[1]) > 0); /* a degree-3 polynomial is not the pendulum's solution */
+  /* a corrupted collocation state shows up at its point */
+  r.sol.x[(5 * 3 + 2) * 2 + 1] += 0.5;
+  assert_int_equal(ocp_verify_local(r.O, &r.sol, ldev, at), 0);
+  assert_int_equal(at[1], 5 * 3 + 2);
+  assert_true(fabs(ldev[1] - 0.5) < 1e-3);
   assert_true(r.sol.nlp.eval_s > 0 && r.sol.nlp.eval_s < r.sol.nlp.wall_s);
   run_free(&r);
 }

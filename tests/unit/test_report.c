@@ -134,11 +134,26 @@ static void test_report_jobs_table_shows_failures(void **state) {
   j->ipopt_message = results_strdup(r, "Maximum_Iterations_Exceeded");
   j->message = results_strdup(r, "max violation <3e-2> in hill[4]");
   char *md = render(report_jobs, r, REPORT_MD);
-  assert_non_null(strstr(md, "| s1 | earth | hop\\|1 | zero | failed | no | -1 (Maximum_Iterations_Exceeded) | 0 | – | – | – | max violation <3e-2> in hill[4] |"));
+  assert_non_null(strstr(md, "| s1 | earth | hop\\|1 | zero | failed | no | -1 (Maximum_Iterations_Exceeded) | 0 | – | – | – | – | max violation <3e-2> in hill[4] |"));
   char *html = render(report_jobs, r, REPORT_HTML);
   assert_non_null(strstr(html, "max violation &lt;3e-2&gt; in hill[4]"));
   free(md);
   free(html);
+  /* a checked job shows its light and reason; the caption counts the kept jobs' warnings */
+  j = results_job_add(r, "s1", "earth", "hop2", "data");
+  j->status = RESULTS_JOB_CONVERGED;
+  j->kept = 1;
+  j->check.done = 1;
+  j->check.light = RESULTS_LIGHT_WARNING;
+  j->check.reason = results_strdup(r, "res_knee_angle_r upper 50");
+  md = render(report_jobs, r, REPORT_MD);
+  assert_non_null(strstr(md, "| WARNING: res_knee_angle_r upper 50 |"));
+  assert_non_null(strstr(md, "Kept jobs: 1, of which 1 checked: 1 carry warnings, 0 failures."));
+  char *csv = render(report_jobs, r, REPORT_CSV);
+  assert_non_null(strstr(csv, ",message,check,check_reason\n"));
+  assert_non_null(strstr(csv, ",warning,res_knee_angle_r upper 50\n"));
+  free(md);
+  free(csv);
   results_free(r);
 }
 

@@ -551,6 +551,113 @@ static void test_results_sto_reads_back(void **state) {
   results_free(r);
 }
 
+/* The traffic light (results_check_light) from the checks, one reason at a time, and the checks
+ * through results.json (exact) and the .sto header. */
+static void test_results_check_light_and_its_reasons(void **state) {
+  (void)state;
+  Results *r = results_new("c");
+  ResultsJob *j = results_job_add(r, "s1", "1g", "hop1", "data");
+  j->status = RESULTS_JOB_CONVERGED;
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_int_equal(j->check.light, RESULTS_LIGHT_NONE); /* not checked: no light */
+  j->check.done = 1;
+  j->check.max_residual = 1e-3;
+  ResultsFinding integ[] = {{"knee_angle_r", "rad", 3, 1, 0.5, 0.5, 1e-9, 0}, {"a_vasmed_r", "", 3, 1, 0.5, 0.5, 1e-4, 0}};
+  ResultsFinding rows[] = {{"hill vasmed_r", "path", 4, 1, 0.52, 0.52, 5e-5, 0}};
+  ResultsFinding phys[] = {{"a_recfem_r", "lower", -1, 30, 0.1, 0.6, 0, 0}};
+  assert_int_equal(results_findings_set(r, &j->check.integ, &j->check.ninteg, integ, 2), 0);
+  assert_int_equal(results_findings_set(r, &j->check.rows, &j->check.nrows, rows, 1), 0);
+  assert_int_equal(results_findings_set(r, &j->check.bounds, &j->check.nbounds, phys, 1), 0);
+  j->check.bounds_total = 1;
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_int_equal(j->check.light, RESULTS_LIGHT_PASS); /* a muscle at rest is no warning */
+  assert_string_equal(j->check.reason, "all checks pass");
+  /* an assumption's bound: a warning naming it */
+  ResultsFinding res[] = {{"res_hip_flexion_r", "upper", -1, 4, 0.31, 0.36, 50, 1}, phys[0]};
+  assert_int_equal(results_findings_set(r, &j->check.bounds, &j->check.nbounds, res, 2), 0);
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_int_equal(j->check.light, RESULTS_LIGHT_WARNING);
+  assert_non_null(strstr(j->check.reason, "res_hip_flexion_r upper 50 (4 points, 0.310-0.360 s)"));
+  /* a mesh change over 5 %: a warning that says by how much */
+  ResultsFinding mesh[] = {{"knee JRF peak", "", -1, 100, 3.0, 3.2, 0.0667, 0}};
+  assert_int_equal(results_findings_set(r, &j->check.mesh, &j->check.nmesh, mesh, 1), 0);
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_non_null(strstr(j->check.reason, "knee JRF peak changes by 6.7 % on the 100-interval mesh (tolerance 5 %)"));
+  /* a row far over the solver's tolerance, or a re-integration off by degrees: failure */
+  j->check.rows[0].value = 0.05;
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_int_equal(j->check.light, RESULTS_LIGHT_FAILURE);
+  assert_true(strstr(j->check.reason, "constraint hill vasmed_r (interval 4) violated by 0.05 (limit 0.01)") == j->check.reason);
+  j->check.rows[0].value = 1e-6;
+  j->check.integ[0].value = 2 * M_PI / 180; /* 2 deg */
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_int_equal(j->check.light, RESULTS_LIGHT_FAILURE);
+  assert_non_null(strstr(j->check.reason, "re-integrated knee_angle_r off the collocated state by 2 (limit 1 deg)"));
+  j->check.integ[0].value = 1e-9;
+  j->status = RESULTS_JOB_FAILED;
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  assert_int_equal(j->check.light, RESULTS_LIGHT_FAILURE);
+  assert_non_null(strstr(j->check.reason, "the solver did not converge"));
+  j->status = RESULTS_JOB_CONVERGED;
+  assert_int_equal(results_check_light(r, j), HL_OK);
+  /* results.json: the checks come back and write back byte for byte */
+  double t[] = {0, 0.01, 0.02}, x[] = {0.1, 0.2, 0.3};
+  const char *nm[] = {"knee"}, *gr[] = {"angle"}, *un[] = {"rad"};
+  assert_int_equal(results_series_set(r, j, 3, t, 1, nm, gr, un, x), 0);
+  char p1[256], p2[256];
+  tmpname(p1, sizeof p1, "chk_a.json");
+  tmpname(p2, sizeof p2, "chk_b.json");
+  HlError err;
+  assert_int_equal(results_write_json(r, p1, &err), HL_OK);
+  Results *q = NULL;
+  assert_int_equal(results_read_json(p1, &q, &err), HL_OK);
+  assert_int_equal(results_write_json(q, p2, &err), HL_OK);
+  size_t n1, n2;
+  char *a = slurp(p1, &n1), *b = slurp(p2, &n2);
+  assert_int_equal(n1, n2);
+  assert_memory_equal(a, b, n1);
+  const ResultsChecks *qc = &q->jobs[0].check;
+  assert_true(qc->done && qc->light == RESULTS_LIGHT_WARNING);
+  assert_string_equal(qc->reason, j->check.reason);
+  assert_int_equal(qc->nbounds, 2);
+  assert_string_equal(qc->bounds[0].name, "res_hip_flexion_r");
+  assert_true(qc->bounds[0].warn && qc->bounds[0].count == 4 && qc->bounds[0].value == 50);
+  assert_true(qc->mesh[0].value == 0.0667 && qc->mesh[0].count == 100);
+  assert_true(qc->integ[1].value == 1e-4 && qc->rows[0].interval == 4);
+  free(a), free(b);
+  results_free(q);
+  /* a bad light is a located error */
+  const char *bad = "{\"format\": \"hypoload-results\", \"schema_version\": 1, \"jobs\": [{\"subject\": \"s\", "
+                    "\"condition\": \"c\", \"trial\": \"t\", \"guess\": \"g\", \"status\": \"converged\",\n"
+                    "\"checks\": {\"light\": \"amber\"}}]}";
+  assert_true(results_parse_json("bad.json", bad, strlen(bad), &q, &err) < 0);
+  assert_non_null(strstr(err.msg, "amber"));
+  assert_non_null(strstr(err.msg, "bad.json:2:"));
+  /* the .sto header says the light and the reason */
+  tmpname(p1, sizeof p1, "chk.sto");
+  assert_int_equal(results_write_sto(j, p1, &err), HL_OK);
+  DataTable *tab = NULL;
+  HlError de;
+  assert_int_equal(data_table_read(p1, NULL, &tab, &de), 0);
+  int found = 0;
+  for (size_t i = 0; i < tab->nkeys; i++) {
+    if (!strcmp(tab->keys[i], "hypoload_check")) found++, assert_string_equal(tab->values[i], "warning");
+    if (!strcmp(tab->keys[i], "hypoload_check_reason")) found++, assert_string_equal(tab->values[i], j->check.reason);
+  }
+  assert_int_equal(found, 2);
+  assert_int_equal(tab->nrows, 3);
+  data_table_free(tab);
+  remove(p1), remove(p2);
+  tmpname(p1, sizeof p1, "chk_a.json");
+  remove(p1);
+  /* the summary counts the kept jobs with warnings */
+  j->kept = 1;
+  assert_int_equal(results_summarise(r), 0);
+  assert_int_equal(r->conditions[0].nwarnings, 1);
+  assert_int_equal(r->conditions[0].nfailures, 0);
+  results_free(r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_results_peak_impulse_of_half_sine),
@@ -569,6 +676,7 @@ int main(void) {
       cmocka_unit_test(test_results_minimal_file_reads),
       cmocka_unit_test(test_results_parse_survives_allocation_failures),
       cmocka_unit_test(test_results_sto_reads_back),
+      cmocka_unit_test(test_results_check_light_and_its_reasons),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "hypoload/results.h"
 #include "oracle_dir.h"
 
 #include "hypoload/muscle.h"
@@ -413,11 +414,68 @@ static void test_from_plan(void **state) {
   track_spec_free(&s);
 }
 
+/* The credibility checks (track_check.c): a knee actuator too weak for walking saturates, and
+ * the check lists its activation and excitation on their bounds as assumptions, at the times
+ * the solution shows them there; the worst rows come largest first and name their block; the
+ * re-integration of a converged solution agrees with the collocated states. */
+static void test_checks(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
+  s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 6, s.solver.guesses = TRACK_GUESS_DATA;
+  int knee = coord(f->m, "knee_angle_r");
+  s.tmax[knee] = 5; /* N m: the walking knee needs tens */
+  TrackResult r;
+  int rc = track_solve(&s, &r, &err);
+  if (rc < 0) print_message("%s\n", err.msg);
+  assert_true(rc >= 0);
+  const TrackCheck *c = &r.check;
+  assert_true(c->done);
+  int seen = 0;
+  for (int i = 0; i < c->nbounds; i++) {
+    const TrackFinding *b = &c->bound[i];
+    assert_true(b->count >= 1 && b->t0 <= b->t1);
+    assert_true(!strcmp(b->where, "lower") || !strcmp(b->where, "upper"));
+    if (i) assert_true(b->warn <= c->bound[i - 1].warn); /* assumptions first */
+    if (!strcmp(b->name, "a_knee_angle_r")) {
+      seen = 1;
+      assert_true(b->warn && fabs(fabs(b->value) - 1) < 1e-9);
+      /* the actuator torque of the solution is at +-T_max at the listed first time */
+      for (int k = 0; k < r.nt; k++)
+        if (fabs(r.t[k] - b->t0) < 1e-9) assert_true(fabs(fabs(r.act[k * r.ncoords + knee]) - 5) < 5 * 2e-3);
+    }
+  }
+  assert_true(seen);
+  assert_true(c->bounds_total >= c->nbounds && c->nbounds > 0);
+  assert_true(c->nrows > 0);
+  for (int i = 1; i < c->nrows; i++) assert_true(c->row[i].value <= c->row[i - 1].value);
+  for (int i = 0; i < c->nrows; i++) assert_true(c->row[i].interval >= 0 && c->row[i].interval < 6 && c->row[i].name[0]);
+  assert_true(c->ninteg >= 3);
+  assert_string_equal(c->integ[0].where, "rad");
+  /* q and qdot integrate piecewise-constant accelerations, which the degree-3 polynomial holds
+   * exactly; the torque actuators' first-order lag (35 ms, h = 33 ms) it does not: measured
+   * 1e-3 of the activation's scale, below the warning limit */
+  for (int i = 0; i < c->ninteg; i++) {
+    double lim = c->integ[i].where[0] ? 1e-6 : RESULTS_CHECK_INTEG_REL_WARN;
+    if (!(c->integ[i].value < lim)) fail_msg("re-integrated %s off by %g", c->integ[i].name, c->integ[i].value);
+    assert_true(c->integ[i].t0 > 0.60 && c->integ[i].t0 <= 0.80 + 1e-12);
+  }
+  /* the message's three worst rows are the check's three */
+  char want[200];
+  snprintf(want, sizeof want, "%s at interval %d", c->row[0].name, c->row[0].interval);
+  if (strncmp(c->row[0].name, "collocation", 11) && strncmp(c->row[0].name, "continuity", 10))
+    assert_non_null(strstr(r.message, want));
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
       cmocka_unit_test(test_periodic), cmocka_unit_test(test_strength_by_volume), cmocka_unit_test(test_reference_id),
+      cmocka_unit_test(test_checks),
   };
   return oracle_run_group_tests(tests, setup, teardown);
 }
