@@ -236,6 +236,8 @@ static int job_checks(Results *R, ResultsJob *j, const TrackResult *r) {
   k->done = c->done;
   if (!c->done) return 0;
   k->bounds_total = c->bounds_total;
+  k->seconds = c->cpu_s;
+  k->mesh_seconds = NAN;
   k->max_residual = r->max_residual;
   k->residual_at = results_strdup(R, r->worst);
   if (!k->residual_at || copy_findings(R, &k->bounds, &k->nbounds, c->bound, c->nbounds) < 0 ||
@@ -405,6 +407,110 @@ oom:
 }
 
 /* ---- the executor ------------------------------------------------------------------------- */
+static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c);
+
+/* ---- the mesh check: the kept solution re-solved on 2N, warm-started (docs/RESULTS.md) ------ */
+/* Default of a condition's check.mesh: off (measured cost on the default study,
+ * docs/PERFORMANCE.md "Credibility checks"). */
+enum { TRACK_RUN_MESH_CHECK = 0 };
+
+static long joint_of(const Results *R, const char *name) {
+  for (size_t k = 0; k < R->njoints; k++)
+    if (!strcmp(R->joint_names[k], name)) return (long)k;
+  return -1;
+}
+
+/* The quadriceps stimulus S = integral (F - F0)+ over the job's analysis window (NaN: none). */
+static double job_stimulus(const ResultsJob *j, double f0) {
+  Arena a;
+  arena_init(&a);
+  AdaptCurve c;
+  int k = job_curve(j, &a, &c);
+  double S = k > 0 ? adapt_curve_stimulus(&c, f0) : NAN;
+  arena_free(&a);
+  return S;
+}
+
+/* F0 of the plan's first adaptation block (the default when it has none). */
+static double plan_threshold(const HlPlan *p) {
+  AdaptParams ap;
+  adapt_params_default(&ap);
+  if (p->nadaptations) {
+    Arena a;
+    arena_init(&a);
+    AdaptCalibSetup cs;
+    adapt_calib_default(&cs);
+    int cal;
+    HlError ae;
+    double f0 = ap.threshold;
+    if (adapt_study_params(&p->adaptations[0], &a, &ap, &cs, &cal, &ae) == 0) f0 = ap.threshold;
+    arena_free(&a);
+    return f0;
+  }
+  return ap.threshold;
+}
+
+/* Re-solves the spec on twice its mesh from r's solution and puts into R's job the relative
+ * change of the knee JRF peak and impulse, the quadriceps peak and the repetitions (under the
+ * anchored assumption the repetitions are sigma* / S, so their change is S_N / S_2N - 1). A 2N
+ * solve that does not converge is one finding with value NaN. */
+static int mesh_check(const JobCtx *x, const TrackSpec *s, const RunJob *job, Results *R, HlError *err) {
+  TrackSpec s2 = *s; /* borrowed arrays; s2 is not freed */
+  s2.solver.N = 2 * s->solver.N;
+  s2.solver.warm = x->r;
+  NlpOption extra[TRACK_RUN_MAX_OPTIONS];
+  int nextra = 0;
+  char path[4200];
+  snprintf(path, sizeof path, "%s/ipopt_2n.txt", job->out_dir);
+  for (int i = 0; i < s->solver.n_ipopt_options && nextra < TRACK_RUN_MAX_OPTIONS - 1; i++) {
+    extra[nextra] = s->solver.ipopt_options[i];
+    if (!strcmp(extra[nextra].key, "output_file")) extra[nextra].value = path;
+    nextra++;
+  }
+  s2.solver.ipopt_options = extra, s2.solver.n_ipopt_options = nextra;
+  TrackResult r2;
+  HlError e2 = {0};
+  int rc = track_solve(&s2, &r2, &e2);
+  ResultsJob *j = &R->jobs[0];
+  ResultsFinding f[4];
+  size_t nf = 0;
+  char what[200];
+  if (rc < 0) return hl_error(err, e2.code, "mesh check: %s", e2.msg);
+  if (rc != 0) {
+    snprintf(what, sizeof what, "the %d-interval re-solve (IPOPT status %d: %.100s)", s2.solver.N, r2.ipopt_status[r2.guess],
+             r2.ipopt_message[r2.guess]);
+    f[nf++] = (ResultsFinding){what, "", -1, s2.solver.N, NAN, NAN, NAN, 1};
+  } else {
+    JobCtx x2 = *x;
+    x2.r = &r2;
+    Results *R2 = NULL;
+    if ((rc = job_results(&x2, &R2, err)) < 0) {
+      track_result_free(&r2);
+      return rc;
+    }
+    const ResultsJob *j2 = &R2->jobs[0];
+    long kn = joint_of(R, "knee");
+    double f0 = plan_threshold(x->p);
+    double v1[4] = {kn >= 0 ? j->joints[kn].jrf.peak : NAN, kn >= 0 ? j->joints[kn].jrf.impulse : NAN,
+                    R->nmuscles ? j->quads[R->nmuscles].peak : NAN, job_stimulus(j, f0)};
+    double v2[4] = {kn >= 0 ? j2->joints[kn].jrf.peak : NAN, kn >= 0 ? j2->joints[kn].jrf.impulse : NAN,
+                    R->nmuscles ? j2->quads[R->nmuscles].peak : NAN, job_stimulus(j2, f0)};
+    static const char *const name[4] = {"knee JRF peak", "knee JRF impulse", "quadriceps peak", "repetitions"};
+    for (int i = 0; i < 4; i++) {
+      if (!isfinite(v1[i]) || !isfinite(v2[i])) continue;
+      /* no supra-threshold stimulus on either mesh: no repetitions count on either, nothing changes */
+      double ch = i == 3 ? (v2[i] > 0 ? v1[i] / v2[i] - 1 : v1[i] > 0 ? INFINITY : 0) : (v2[i] - v1[i]) / fmax(fabs(v1[i]), 1e-12);
+      /* t0, t1: the N and 2N values (repetitions: the stimuli S, s) */
+      f[nf++] = (ResultsFinding){name[i], i == 3 ? "stimulus" : "", -1, s2.solver.N, v1[i], v2[i], ch, 0};
+    }
+    results_free(R2);
+  }
+  j->check.mesh_seconds = r2.cpu_s[r2.guess]; /* IPOPT solve, CPU s (the 2N build not counted) */
+  track_result_free(&r2);
+  if (results_findings_set(R, &j->check.mesh, &j->check.nmesh, f, nf) < 0) return hl_error(err, HL_ERR_NOMEM, "out of memory");
+  return results_check_light(R, j) < 0 ? hl_error(err, HL_ERR_NOMEM, "out of memory") : 0;
+}
+
 /* The job's messages go to err: the runner keeps them as one line (run.h, RunJobFn), an error
  * located in the study as "file:line:col: message". */
 
@@ -547,7 +653,15 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   snprintf(st->solver_status, sizeof st->solver_status, "%s", nlp_status_name(r.nlp_status[g]));
   const char *side = trial->crop.foot && !strcmp(trial->crop.foot, "left") ? "_l" : "_r";
   JobCtx x = {p, hj, m, tr, &s, &r, trc == 0, sub->mass > 0 ? sub->mass : tr->body_weight / G_EARTH, side};
-  if (job_results(&x, &R, err) || write_stos(m, &s, &r, job->out_dir, err)) {
+  if (job_results(&x, &R, err) || write_stos(m, &s, &r, job->out_dir, err) || track_write_opensim(&s, &r, job->out_dir, err)) {
+    goto done;
+  }
+  int want_mesh;
+  if (plan_read_check_mesh(cond->name, plan_field_path(cond->fields, "check.mesh"), TRACK_RUN_MESH_CHECK, &want_mesh, err)) {
+    located_error(err, plan_field_loc(cond->fields, "check.mesh"), cond, p);
+    goto done;
+  }
+  if (want_mesh && trc == 0 && mesh_check(&x, &s, job, R, err) < 0) {
     goto done;
   }
   snprintf(path, sizeof path, "%s/series.sto", job->out_dir);

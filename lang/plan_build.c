@@ -392,6 +392,11 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
   Span ssp = r->decl;
   if (surr && surr->kind == V_REC) pb_field(surr->u.r, b->ev, "samples", &ssp);
   if (plan_read_samples(r->name, plan_field_path(c.fields, "surrogate.samples"), &samples, &e)) pb_error(b, ssp, "%s", e.msg);
+  int mesh_check;
+  Value *chk = pb_field(r, b->ev, "check", NULL);
+  Span csp = r->decl;
+  if (chk && chk->kind == V_REC) pb_field(chk->u.r, b->ev, "mesh", &csp);
+  if (plan_read_check_mesh(r->name, plan_field_path(c.fields, "check.mesh"), 0, &mesh_check, &e)) pb_error(b, csp, "%s", e.msg);
   HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
   if (slot) *slot = c;
 }

@@ -1,5 +1,5 @@
 /* plan_settings.c: the run settings `check` and the tracking executor both validate (mesh,
- * window, surrogate.samples), one rule each, so check refuses what a run would. */
+ * window, surrogate.samples, check.mesh), one rule each, so check refuses what a run would. */
 #include <math.h>
 #include <string.h>
 
@@ -35,5 +35,13 @@ int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError
   if (ns->kind != HL_PV_NUM || !(ns->num >= PLAN_SAMPLES_MIN && ns->num <= PLAN_SAMPLES_MAX))
     return hl_error(err, HL_ERR_INPUT, "condition '%s': surrogate.samples must be a number of poses (10 to 1e6)", condition);
   *out = (int)ns->num;
+  return 0;
+}
+
+int plan_read_check_mesh(const char *condition, const HlPVal *v, int dflt, int *out, HlError *err) {
+  *out = dflt;
+  if (!v) return 0;
+  if (v->kind != HL_PV_BOOL) return hl_error(err, HL_ERR_INPUT, "condition '%s': check.mesh must be true or false", condition);
+  *out = v->boolean != 0;
   return 0;
 }

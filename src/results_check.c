@@ -139,7 +139,9 @@ int results_check_light(Results *r, ResultsJob *j) {
       }
   }
   for (size_t i = 0; i < c->nmesh; i++)
-    if (!(fabs(c->mesh[i].value) <= RESULTS_CHECK_MESH_CHANGE)) {
+    if (isnan(c->mesh[i].value)) {
+      why_add(&warn, "%s did not converge: the mesh was not checked", c->mesh[i].name);
+    } else if (!(fabs(c->mesh[i].value) <= RESULTS_CHECK_MESH_CHANGE)) {
       why_add(&warn, "%s changes by %.1f %% on the %ld-interval mesh (tolerance %g %%)", c->mesh[i].name, 100 * c->mesh[i].value,
               c->mesh[i].count, 100 * RESULTS_CHECK_MESH_CHANGE);
     }

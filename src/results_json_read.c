@@ -493,7 +493,8 @@ static int checks(M *m, const JVal *o, ResultsChecks *c) {
   if (string(m, k, "reason", &c->reason, 0) < 0 || integer(m, k, "bounds_total", &c->bounds_total, 0) < 0 ||
       findings(m, k, "bounds", &c->bounds, &c->nbounds) < 0 || findings(m, k, "rows", &c->rows, &c->nrows) < 0 ||
       findings(m, k, "integration", &c->integ, &c->ninteg) < 0 || number(m, k, "max_residual", &c->max_residual) < 0 ||
-      string(m, k, "residual_at", &c->residual_at, 0) < 0 || findings(m, k, "mesh", &c->mesh, &c->nmesh) < 0)
+      string(m, k, "residual_at", &c->residual_at, 0) < 0 || findings(m, k, "mesh", &c->mesh, &c->nmesh) < 0 ||
+      number(m, k, "seconds", &c->seconds) < 0 || number(m, k, "mesh_seconds", &c->mesh_seconds) < 0)
     return -1;
   return 0;
 }

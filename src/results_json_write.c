@@ -216,6 +216,8 @@ static void checks(W *w, const ResultsChecks *c) {
   knum(w, "max_residual", c->max_residual);
   kstr(w, "residual_at", c->residual_at);
   findings(w, "mesh", c->mesh, c->nmesh);
+  knum(w, "seconds", c->seconds);
+  knum(w, "mesh_seconds", c->mesh_seconds);
   close_(w, '}');
 }
 

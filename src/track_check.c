@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* ---- constraint rows ------------------------------------------------------------------------ */
 
@@ -250,6 +251,7 @@ static int check_integration(const Build *b, OcpProblem *O, const OcpSolution *s
 int track_check(const Build *b, OcpProblem *O, const OcpSolution *sol, TrackResult *r, HlError *err) {
   TrackCheck *c = &r->check;
   memset(c, 0, sizeof *c);
+  clock_t c0 = clock();
   c->nrows = track_check_rows(b, O, sol, 1, c->row, TRACK_CHECK_ROWS);
   int rc = check_bounds(b, O, sol, c, err);
   if (!rc) {
@@ -263,5 +265,6 @@ int track_check(const Build *b, OcpProblem *O, const OcpSolution *sol, TrackResu
     }
   }
   c->done = rc == 0;
+  c->cpu_s = (double)(clock() - c0) / CLOCKS_PER_SEC;
   return rc;
 }

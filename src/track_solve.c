@@ -25,6 +25,25 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
 /* The variable with the largest stationarity residual |df/dz + J^T lambda| among those strictly
  * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
  * on dual infeasibility is stuck. Scaled NLP values. */
+/* The kept solution into r (TrackResult.sol_*), for a warm start on another mesh. */
+static int keep_solution(const OcpSolution *sol, TrackResult *r, HlError *err) {
+  int npts = sol->N * sol->d + 1;
+  Arena *A = &r->arena;
+  r->sol_npts = npts, r->sol_nu = sol->nu, r->sol_np = sol->np;
+  r->sol_t = arena_calloc(A, (size_t)npts, sizeof(double));
+  r->sol_x = arena_calloc(A, (size_t)npts * (size_t)sol->nx + 1, sizeof(double));
+  r->sol_tu = arena_calloc(A, (size_t)sol->N, sizeof(double));
+  r->sol_u = arena_calloc(A, (size_t)sol->N * (size_t)sol->nu + 1, sizeof(double));
+  r->sol_p = arena_calloc(A, (size_t)sol->np + 1, sizeof(double));
+  if (!r->sol_t || !r->sol_x || !r->sol_tu || !r->sol_u || !r->sol_p) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  memcpy(r->sol_t, sol->t, sizeof(double) * (size_t)npts);
+  memcpy(r->sol_x, sol->x, sizeof(double) * (size_t)npts * (size_t)sol->nx);
+  for (int k = 0; k < sol->N; k++) r->sol_tu[k] = sol->t[(size_t)k * sol->d];
+  memcpy(r->sol_u, sol->u, sizeof(double) * (size_t)sol->N * (size_t)sol->nu);
+  if (sol->np) memcpy(r->sol_p, sol->p, sizeof(double) * (size_t)sol->np);
+  return 0;
+}
+
 static void describe_var(const Build *b, const OcpSolution *sol, int i, char *buf, size_t len) {
   int nx = b->nx, nu = b->nu, d = sol->d;
   OcpLayout L;
@@ -107,6 +126,36 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
     for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
   }
   return ocp_guess(O, np, t, x, u, b->p0, z);
+}
+
+/* The NLP point from result W's solution: states at its state points, each interval's control
+ * given at the interval's start and again just before its end (piecewise constant, so the
+ * linear interpolation onto another mesh keeps each value inside its interval). */
+static int warm_guess(OcpProblem *O, const TrackResult *W, double *z) {
+  int n = W->sol_npts, N = W->N, nx = W->nx, nu = W->sol_nu;
+  size_t nt = (size_t)n > 2 * (size_t)N ? (size_t)n : 2 * (size_t)N;
+  double *t = hl_calloc(nt + 1, sizeof(double)), *x = hl_calloc(nt * (size_t)nx + 1, sizeof(double));
+  double *u = hl_calloc(nt * (size_t)nu + 1, sizeof(double));
+  int rc = HL_ERR_NOMEM;
+  if (t && x && u) {
+    /* the controls on their own grid: 2 samples per interval, states interpolated there */
+    double h = N > 1 ? W->sol_tu[1] - W->sol_tu[0] : W->sol_t[n - 1] - W->sol_t[0];
+    for (int k = 0; k < N; k++)
+      for (int e = 0; e < 2; e++) {
+        size_t i = 2 * (size_t)k + e;
+        t[i] = W->sol_tu[k] + (e ? (1 - 1e-9) * h : 0);
+        memcpy(u + i * nu, W->sol_u + (size_t)k * nu, sizeof(double) * (size_t)nu);
+        /* the state: linear between the stored state points around t */
+        int a = 0;
+        while (a + 1 < n - 1 && W->sol_t[a + 1] <= t[i]) a++;
+        double w = (t[i] - W->sol_t[a]) / (W->sol_t[a + 1] - W->sol_t[a]);
+        for (int j = 0; j < nx; j++)
+          x[i * nx + j] = (1 - w) * W->sol_x[(size_t)a * nx + j] + w * W->sol_x[(size_t)(a + 1) * nx + j];
+      }
+    rc = ocp_guess(O, 2 * N, t, x, u, W->sol_p, z);
+  }
+  hl_free(t), hl_free(x), hl_free(u);
+  return rc;
 }
 
 TrackProblem *track_problem_free(TrackProblem *P) {
@@ -219,9 +268,21 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
                        .progress = s->solver.progress, .progress_ud = s->solver.progress_ud};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
+  const TrackResult *W = s->solver.warm;
+  if (W && (!W->sol_x || W->nx != b->nx || W->sol_nu != b->nu || W->sol_np != b->np)) {
+    rc = hl_error(err, HL_ERR_INPUT, "track: warm start: the result does not belong to this problem");
+    goto done;
+  }
   for (int gi = 0; gi < 2 && z; gi++) {
-    if (!(s->solver.guesses & (gi ? TRACK_GUESS_ZERO : TRACK_GUESS_DATA))) continue;
-    if (track_problem_guess(TP, gi, z)) {
+    if (W) {
+      if (gi != W->guess) continue;
+      if (warm_guess(O, W, z)) {
+        rc = hl_error(err, HL_ERR_INPUT, "track: warm start: %s", ocp_error(O));
+        goto done;
+      }
+    } else if (!(s->solver.guesses & (gi ? TRACK_GUESS_ZERO : TRACK_GUESS_DATA))) {
+      continue;
+    } else if (track_problem_guess(TP, gi, z)) {
       rc = hl_error(err, HL_ERR_INPUT, "track: guess: %s", ocp_error(O));
       goto done;
     }
@@ -261,6 +322,7 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
   rc = track_post(b, &best, res, err);
   if (rc == 0) rc = track_cost_terms(b, ocp_sym(O), &best, res, err);
   if (rc == 0) rc = track_check(b, O, &best, res, err);
+  if (rc == 0) rc = keep_solution(&best, res, err);
   if (rc == 0) {
     char worst[400];
     char dual[200];

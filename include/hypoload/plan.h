@@ -345,6 +345,9 @@ int plan_read_window(const char *condition, const HlPVal *win, PlanWindow *out, 
 #define PLAN_SAMPLES_MIN 10
 #define PLAN_SAMPLES_MAX 1000000
 int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError *err);
+/* A condition's `check.mesh` (v may be NULL: *out = dflt): true re-solves each converged job on
+ * twice its mesh, warm-started, and reports how its outputs change (docs/RESULTS.md). */
+int plan_read_check_mesh(const char *condition, const HlPVal *v, int dflt, int *out, HlError *err);
 
 /* Render the plan as JSON (stable key order, strings escaped) or as readable text. The result
  * is NUL-terminated, allocated with hl_malloc (free with hl_free); NULL when out of memory. */

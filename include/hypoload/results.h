@@ -136,6 +136,8 @@ typedef struct {
   const char *residual_at;   /* "knee_angle_r at t = 0.5100 s" */
   size_t nmesh;              /* outputs compared on the 2N mesh (none when not run) */
   ResultsFinding *mesh;      /* name = output, value = relative change, t0 = N value, t1 = 2N value, count = 2N */
+  double seconds;            /* CPU s of the checks (NaN: unknown); the mesh check's 2N solve: mesh_seconds */
+  double mesh_seconds;
   ResultsLight light;
   const char *reason;        /* in words: every reason for the light, "; "-separated */
 } ResultsChecks;

@@ -102,6 +102,9 @@ typedef struct {
   int n_ipopt_options;
   NlpProgressFn progress;   /* called once per IPOPT iteration of every solve; may be NULL */
   void *progress_ud;
+  const struct TrackResult *warm; /* non-NULL: one solve from this result's solution (any mesh:
+                               states and controls interpolated linearly onto this mesh, its
+                               parameters), instead of the guesses; its guess is reported */
 } TrackSolver;
 
 /* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
@@ -275,10 +278,11 @@ typedef struct {
   TrackFinding row[TRACK_CHECK_ROWS];
   int ninteg;                /* worst per group: rotations, translations, speeds, other states */
   TrackFinding integ[4];
+  double cpu_s;              /* process CPU seconds the checks took */
 } TrackCheck;
 
 /* ---- result ------------------------------------------------------------------------------ */
-typedef struct {
+typedef struct TrackResult {
   int status;            /* NlpStatus of the kept solve */
   char message[1600];
   int guess;             /* 0 data-informed, 1 zero */
@@ -334,6 +338,10 @@ typedef struct {
   const char **term_name; /* nterms */
   double *term;          /* nterms */
   TrackCheck check;      /* bounds, worst rows, re-integration of the kept solution */
+  /* the kept solution itself, for a warm start (TrackSolver.warm): states at the N d + 1 state
+   * points, controls per interval (at its start time), parameters */
+  int sol_npts, sol_nu, sol_np;
+  double *sol_t, *sol_x, *sol_tu, *sol_u, *sol_p; /* npts, npts x nx, N, N x nu, np */
   Arena arena;
 } TrackResult;
 
@@ -366,6 +374,14 @@ int track_problem_guess(TrackProblem *P, int guess, double *z);
  * block "periodic" (after every interval's rows, k ignored); -1 when the problem has no such
  * block. */
 int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count);
+/* The solution in OpenSim's layouts, into folder dir (docs/RESULTS.md "OpenSim files"): motion.mot
+ * (time and every coordinate by its model name, rotations in degrees, inDegrees=yes),
+ * states_opensim.sto (OpenSim 4 state paths /jointset/<joint>/<coordinate>/value and /speed,
+ * /forceset/<muscle>/activation and /normalized_tendon_force; SI, inDegrees=no) and, with
+ * actuators, forces.sto (ForceReporter's "ModelForces": each muscle's tendon force by the
+ * muscle's name, then <coordinate>_reserve or <coordinate>_actuator). Mesh points k = 0..N-1.
+ * Returns 0 or < 0 (err: the file that could not be written). */
+int track_write_opensim(const TrackSpec *s, const TrackResult *r, const char *dir, HlError *err);
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
  * number of coordinates over their threshold. */
 int track_result_hicks(const TrackResult *r, const OsimModel *m);

@@ -11,6 +11,8 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include "hypoload/results.h"
 #include "oracle_dir.h"
 
@@ -466,6 +468,69 @@ static void test_checks(void **state) {
   snprintf(want, sizeof want, "%s at interval %d", c->row[0].name, c->row[0].interval);
   if (strncmp(c->row[0].name, "collocation", 11) && strncmp(c->row[0].name, "continuity", 10))
     assert_non_null(strstr(r.message, want));
+  /* the OpenSim files read back through our reader, with OpenSim's names and units */
+  char dir[128];
+  snprintf(dir, sizeof dir, "/tmp/test_track_%ld", (long)getpid());
+  assert_int_equal(mkdir(dir, 0700), 0);
+  assert_int_equal(track_write_opensim(&s, &r, dir, &err), 0);
+  char path[256];
+  DataTable *tab = NULL;
+  HlError de;
+  snprintf(path, sizeof path, "%s/motion.mot", dir);
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_int_equal(tab->in_degrees, 1);
+  assert_int_equal((int)tab->ncols, r.ncoords);
+  assert_string_equal(tab->names[knee], "knee_angle_r");
+  int ptx = coord(f->m, "pelvis_tx");
+  for (int k = 0; k < r.nt; k++) { /* the reader converts the degrees back; translations stay m */
+    assert_true(fabs(data_table_col(tab, (size_t)knee)[k] - r.q[k * r.ncoords + knee]) < 1e-9);
+    assert_true(fabs(data_table_col(tab, (size_t)ptx)[k] - r.q[k * r.ncoords + ptx]) < 1e-12);
+  }
+  data_table_free(tab);
+  snprintf(path, sizeof path, "%s/states_opensim.sto", dir);
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_int_equal(tab->in_degrees, 0);
+  char want_path[160];
+  snprintf(want_path, sizeof want_path, "/jointset/%s/knee_angle_r/value", f->m->joints[f->m->coords[knee].joint].name);
+  long kc = data_table_find(tab, want_path);
+  assert_true(kc >= 0);
+  snprintf(want_path, sizeof want_path, "/jointset/%s/knee_angle_r/speed", f->m->joints[f->m->coords[knee].joint].name);
+  assert_true(data_table_find(tab, want_path) == kc + 1);
+  assert_true(fabs(data_table_col(tab, (size_t)kc)[3] - r.q[3 * r.ncoords + knee]) < 1e-12);
+  data_table_free(tab);
+  snprintf(path, sizeof path, "%s/forces.sto", dir);
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_string_equal(tab->title, "ModelForces");
+  long kf = data_table_find(tab, "knee_angle_r_actuator");
+  assert_true(kf >= 0 && fabs(data_table_col(tab, (size_t)kf)[2] - r.act[2 * r.ncoords + knee]) < 1e-9);
+  data_table_free(tab);
+  for (const char *const *fn = (const char *const[]){"motion.mot", "states_opensim.sto", "forces.sto", NULL}; *fn; fn++) {
+    snprintf(path, sizeof path, "%s/%s", dir, *fn);
+    remove(path);
+  }
+  rmdir(dir);
+  /* the mesh check's re-solve: twice the mesh, warm-started from this solution */
+  assert_true(r.sol_npts == 6 * 3 + 1 && r.sol_x && r.sol_u);
+  TrackSpec s2 = s;
+  s2.solver.N = 12, s2.solver.warm = &r;
+  TrackResult r2;
+  rc = track_solve(&s2, &r2, &err);
+  if (rc) print_message("%s %s\n", err.msg, r2.message);
+  assert_int_equal(rc, 0);
+  assert_int_equal(r2.nt, 12);
+  assert_int_equal(r2.guess, r.guess);
+  double dq = 0; /* the two meshes share every other mesh point */
+  for (int k = 0; k < 6; k++) {
+    assert_true(fabs(r2.t[2 * k] - r.t[k]) < 1e-12);
+    for (int c2 = 0; c2 < r.ncoords; c2++) dq = fmax(dq, fabs(r2.q[2 * k * r.ncoords + c2] - r.q[k * r.ncoords + c2]));
+  }
+  if (!(dq < 2 * M_PI / 180)) fail_msg("2N solution %g rad from the N one", dq);
+  track_result_free(&r2);
+  /* a warm start from another problem is refused */
+  r.sol_nu += 1;
+  assert_true(track_solve(&s2, &r2, &err) < 0);
+  assert_non_null(strstr(err.msg, "does not belong"));
+  r.sol_nu -= 1;
   track_result_free(&r);
   track_spec_free(&s);
 }
