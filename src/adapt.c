@@ -177,6 +177,12 @@ double adapt_wisdom_sigma(double tau, double delta, double c_max, double target)
  * not 8); 1e-4 of a set is far below anything a prescription can resolve. */
 static long ceil_tol(double x) { return (long)ceil(x * (1 - 1e-4)); }
 
+long adapt_sets_for(const AdaptParams *p, long sessions, double reps) {
+  if (!isfinite(reps) || sessions < 1 || p->reps_per_set < 1) return -1;
+  long sets = ceil_tol(reps / ((double)p->reps_per_set * (double)sessions));
+  return sets < 1 ? 1 : sets;
+}
+
 /* Simulates `sets` sets per session over the horizon for every hop; mean of c at the end. */
 static int program_c_end(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops, long sets,
                          long sessions, double *c_end, HlError *err) {
@@ -244,8 +250,7 @@ int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
     return worst;
   }
 
-  long sets = ceil_tol(out->reps_mean / ((double)p->reps_per_set * (double)out->sessions));
-  if (sets < 1) sets = 1;
+  long sets = adapt_sets_for(p, out->sessions, out->reps_mean);
   st = program_c_end(p, hops, n_hops, sets, out->sessions, &out->c_end, err);
   if (st < 0) return st;
   /* A rest term (disuse) undoes part of each session's gain, so the paper's rule can fall

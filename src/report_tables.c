@@ -319,6 +319,8 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
   cell(&e, fmt == REPORT_CSV ? "c_end" : "CSA after (× baseline)");
   cell(&e, "feasible");
   if (fmt != REPORT_CSV) cell(&e, "feasibility");
+  if (fmt == REPORT_CSV) { cell(&e, "reps_low"); cell(&e, "reps_high"); cell(&e, "sets_low"); cell(&e, "sets_high"); }
+  else cell(&e, "band over hops (± 1 SD)");
   row_end(&e);
   FOR_CONDITIONS(r, c) {
     if (!c->has_prescription) continue;
@@ -348,6 +350,23 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
       char line[400];
       adapt_feasibility_line(&r->adapt, x, line, sizeof line);
       cell(&e, line);
+    }
+    /* the spread over hops carried through the rule: mean - SD and mean + SD repetitions and
+     * the sets per session each implies (docs/REPORT.md) */
+    double lo = x->reps_mean - x->reps_sd, hi = x->reps_mean + x->reps_sd;
+    if (lo < 0) lo = 0;
+    long slo = adapt_sets_for(&r->adapt, x->sessions, lo), shi = adapt_sets_for(&r->adapt, x->sessions, hi);
+    int ok = isfinite(lo) && isfinite(hi) && x->n_hops > 1 && slo > 0 && shi > 0;
+    if (fmt == REPORT_CSV) {
+      if (ok) { num_cell(&e, lo, 0); num_cell(&e, hi, 0); int_cell(&e, slo); int_cell(&e, shi); }
+      else for (int k = 0; k < 4; k++) cell(&e, "");
+    } else if (ok) {
+      char b[160];
+      if (slo == shi) snprintf(b, sizeof b, "%.0f–%.0f reps: %ld sets", lo, hi, slo);
+      else snprintf(b, sizeof b, "%.0f–%.0f reps: %ld–%ld sets", lo, hi, slo, shi);
+      cell(&e, b);
+    } else {
+      cell(&e, "–");
     }
     row_end(&e);
   }

@@ -184,6 +184,10 @@ typedef struct {
 } AdaptPrescription;
 
 /* reps_out (optional, size n_hops) receives each hop's repetitions. */
+/* The paper's rule, sets per session = ceil(reps / (reps_per_set x sessions)), at least 1
+ * (counts within 1e-4 of a set boundary are not rounded up); -1 for a non-finite count.
+ * adapt_prescribe uses it; the report applies it to the ends of the band over hops. */
+long adapt_sets_for(const AdaptParams *p, long sessions, double reps);
 int adapt_prescribe(const AdaptParams *p, const AdaptCurve *hops, size_t n_hops,
                     AdaptPrescription *out, double *reps_out, HlError *err);
 /* One plain-language line, e.g. "Feasible: 17 sets of 12 per session (3 sessions) take about

@@ -112,11 +112,20 @@ static void test_report_prescription_and_quadriceps(void **state) {
   char *csv = render(report_prescription, r, REPORT_CSV);
   assert_string_equal(csv,
                       "condition,gravity,hops,reps_mean,reps_sd,sets_per_session,sessions,weekly_sets,weekly_reps,"
-                      "session_time_s,c_end,feasible\n"
-                      "\"moon, \"\"low\"\"\",0.17,1,3000,0,84,3,252,3024,5484,1.02,no\n");
+                      "session_time_s,c_end,feasible,reps_low,reps_high,sets_low,sets_high\n"
+                      "\"moon, \"\"low\"\"\",0.17,1,3000,0,84,3,252,3024,5484,1.02,no,,,,\n"); /* one hop: no band */
   char *md = render(report_prescription, r, REPORT_MD);
   assert_non_null(strstr(md, "| 0.17 g | 1 | 3000 ± 0 | 84 | 3 | 252 | 3024 | 91.4 | 1.0200 | no |"));
   assert_non_null(strstr(md, "| no | Not feasible as one session: 84 sets of 12"));
+  /* five hops, 252 +- 30: 222-282 repetitions, 7-8 sets of 12 over 3 sessions */
+  ResultsCondition *c = results_condition_get(r, "moon, \"low\"", 0.17);
+  c->rx.n_hops = 5, c->rx.reps_mean = 252, c->rx.reps_sd = 30;
+  free(md);
+  md = render(report_prescription, r, REPORT_MD);
+  assert_non_null(strstr(md, "| 222–282 reps: 7–8 sets |"));
+  free(csv);
+  csv = render(report_prescription, r, REPORT_CSV);
+  assert_non_null(strstr(csv, ",222,282,7,8\n"));
   char *q = render(report_quadriceps, r, REPORT_CSV);
   assert_non_null(strstr(q, "condition,gravity,n,RF_peak_mean,RF_peak_sd,VL_peak_mean,VL_peak_sd,sum_peak_mean,sum_peak_sd\n"));
   free(csv);
