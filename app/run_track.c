@@ -458,6 +458,10 @@ static int mesh_check(const JobCtx *x, const TrackSpec *s, const RunJob *job, Re
   TrackSpec s2 = *s; /* borrowed arrays; s2 is not freed */
   s2.solver.N = 2 * s->solver.N;
   s2.solver.warm = x->r;
+  /* a bounded cost: twice the N solve's iterations, at least 300 (a warm start that needs
+   * more has found no nearby optimum; the finding then says the mesh was not checked) */
+  int cap = 2 * x->r->iters[x->r->guess];
+  s2.solver.max_iter = cap < 300 ? 300 : cap < s->solver.max_iter ? cap : s->solver.max_iter;
   NlpOption extra[TRACK_RUN_MAX_OPTIONS];
   int nextra = 0;
   char path[4200];

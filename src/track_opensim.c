@@ -80,6 +80,18 @@ int track_write_opensim(const TrackSpec *s, const TrackResult *r, const char *di
     snprintf(name, sizeof name, "%s_%s", m->coords[c].name, muscle ? "reserve" : "actuator");
     rc = tab_add(&fo, &a, nt, name, tr ? "N" : "N*m", muscle ? r->reserve : r->act, nc, c);
   }
+  /* JointReaction's layout: loads on the child in ground, then the point (known with muscles) */
+  Tab jr = {0};
+  int have_pt = nm > 0 && r->jrf_point && r->njoints > 0;
+  for (int jn = 0; jn < r->njoints && jn < m->njoints && have_pt && !rc; jn++) {
+    const OsimJoint *J = &m->joints[jn];
+    const char *child = J->child >= 0 && J->child < m->nbodies ? m->bodies[J->child].name : "?";
+    for (int k = 0; k < 9 && !rc; k++) {
+      snprintf(name, sizeof name, "%s_on_%s_in_ground_%c%c", J->name, child, "fmp"[k / 3], 'x' + k % 3);
+      rc = k < 6 ? tab_add(&jr, &a, nt, name, k < 3 ? "N" : "N*m", r->jrf, 6 * r->njoints, 6 * jn + k)
+                 : tab_add(&jr, &a, nt, name, "m", r->jrf_point, 3 * r->njoints, 3 * jn + k - 6);
+    }
+  }
   if (rc) rc = hl_error(err, HL_ERR_NOMEM, "out of memory writing the OpenSim files");
   /* .mot: the coordinates in degrees (translations in m), inDegrees=yes, as OpenSim's IK writes */
   if (!rc) rc = tab_write(&mot, r, "motion", NULL, 1, dir, "motion.mot", err);
@@ -89,6 +101,11 @@ int track_write_opensim(const TrackSpec *s, const TrackResult *r, const char *di
                    "\nThis file contains the forces exerted on a model during a simulation (tendon forces of the "
                    "muscles, N; reserve and torque actuators, N*m or N).\n\nUnits are S.I. units (second, meters, Newtons, ...)\n",
                    0, dir, "forces.sto", err);
+  if (!rc && jr.n)
+    rc = tab_write(&jr, r, "Joint Reaction Loads",
+                   "\nThis file contains the reaction forces and moments\napplied to the specified body of a joint pair and "
+                   "expressed  in the specified reference frame.\n\nUnits are S.I. units (seconds, meters, Newtons, ...)\n",
+                   0, dir, "joint_reaction_loads.sto", err);
   arena_free(&a);
   return rc;
 }

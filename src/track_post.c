@@ -14,7 +14,7 @@
  * about the M origin, ground) to jrf. */
 static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, PathFrame *frames, const double *x,
                             const double *u, const ModelLoadSpec *ls, const double *ld, int nl, const double *ft, double *jrf,
-                            HlError *err) {
+                            double *jrf_point, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, rc = 0;
@@ -75,6 +75,12 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
       double v = NAN;
       sx_is_const(e[i], &v);
       jrf[6 * jn + i] = v;
+    }
+    Sx pe[3] = {pt.x, pt.y, pt.z};
+    for (int i = 0; i < 3; i++) {
+      double v = NAN;
+      sx_is_const(pe[i], &v);
+      jrf_point[3 * jn + i] = v;
     }
   }
 out:
@@ -205,6 +211,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
   r->grf = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
   r->grf_ref = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
   r->jrf = arena_calloc(A, (size_t)N * 6 * (size_t)m->njoints + 1, sizeof(double));
+  r->jrf_point = arena_calloc(A, (size_t)N * 3 * (size_t)m->njoints + 1, sizeof(double));
   r->rmse = arena_calloc(A, (size_t)n + 1, sizeof(double));
   r->rmse_tau = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
@@ -226,7 +233,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
     return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   if (!r->t || !r->q || !r->qd || !r->qdd || !r->q_ref || !r->tau || !r->tau_ref || !r->act || !r->residual || !r->grf ||
-      !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv) {
+      !r->grf_ref || !r->jrf || !r->jrf_point || !r->rmse || !r->rmse_tau || !dv) {
     sx_func_free(MF);
     return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
@@ -301,6 +308,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
     }
   }
   int jrc = 0;
+  for (size_t i = 0; i < (size_t)N * 3 * (size_t)m->njoints; i++) r->jrf_point[i] = NAN; /* known with muscles only */
   r->max_residual = 0;
   r->worst[0] = 0;
   for (int k = 0; k < N; k++) {
@@ -349,7 +357,8 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
       double *mout[4] = {r->f_tendon + (size_t)k * nm, r->f_active + (size_t)k * nm, r->f_passive + (size_t)k * nm, mom};
       sx_func_eval(MF, min, mout, mw);
       for (int j = 0; j < nm; j++) r->a[(size_t)k * nm + j] = x[b->xa + j], r->ft[(size_t)k * nm + j] = x[b->xf + j];
-      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx, err);
+      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx,
+                                       r->jrf_point + (size_t)k * 3 * m->njoints, err);
     }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
     for (int c = 0; c < n; c++) {

@@ -308,6 +308,8 @@ typedef struct TrackResult {
   double *grf, *grf_ref; /* nt x 3 ngrf */
   int ngrf, njoints;
   double *jrf;           /* nt x 6 njoints: joint reaction on child at M origin, ground */
+  double *jrf_point;     /* nt x 3 njoints: that point (the child-side joint origin) in ground, m;
+                            NAN without muscles (the ID function gives no point) */
   double *rmse;          /* ncoords: tracking RMSE (rad / m) */
   double *rmse_tau;      /* ncoords: NJM RMSE vs experiment (N m) */
   int nmuscles;
@@ -379,7 +381,9 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
  * states_opensim.sto (OpenSim 4 state paths /jointset/<joint>/<coordinate>/value and /speed,
  * /forceset/<muscle>/activation and /normalized_tendon_force; SI, inDegrees=no) and, with
  * actuators, forces.sto (ForceReporter's "ModelForces": each muscle's tendon force by the
- * muscle's name, then <coordinate>_reserve or <coordinate>_actuator). Mesh points k = 0..N-1.
+ * muscle's name, then <coordinate>_reserve or <coordinate>_actuator) and, with muscles,
+ * joint_reaction_loads.sto (JointReaction's "Joint Reaction Loads": per joint
+ * <joint>_on_<child>_in_ground_fx, fy, fz, mx, my, mz, px, py, pz). Mesh points k = 0..N-1.
  * Returns 0 or < 0 (err: the file that could not be written). */
 int track_write_opensim(const TrackSpec *s, const TrackResult *r, const char *dir, HlError *err);
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the

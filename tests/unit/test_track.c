@@ -174,6 +174,35 @@ static void test_muscle_driven(void **state) {
   double mm = 0;
   for (int k = 0; k < r.nt; k++) mm = fmax(mm, fabs(r.muscle_moment[k * r.ncoords + knee]));
   assert_true(mm > 10);
+  /* the joint reactions in JointReaction's layout (oracle case 03's header: fx..mz, px..pz per
+   * joint, loads on the child in ground), with the point where the moment is taken */
+  char dir[128], path[256];
+  snprintf(dir, sizeof dir, "/tmp/test_track_jr_%ld", (long)getpid());
+  assert_int_equal(mkdir(dir, 0700), 0);
+  assert_int_equal(track_write_opensim(&s, &r, dir, &err), 0);
+  snprintf(path, sizeof path, "%s/joint_reaction_loads.sto", dir);
+  DataTable *tab = NULL;
+  HlError de;
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_string_equal(tab->title, "Joint Reaction Loads");
+  assert_int_equal((int)tab->ncols, 9 * f->m->njoints);
+  int kj = f->m->coords[knee].joint;
+  char col[200];
+  snprintf(col, sizeof col, "%s_on_%s_in_ground_fy", f->m->joints[kj].name, f->m->bodies[f->m->joints[kj].child].name);
+  long cy = data_table_find(tab, col);
+  assert_true(cy >= 0 && !strcmp(tab->names[cy + 6], (snprintf(col, sizeof col, "%s_on_%s_in_ground_py", f->m->joints[kj].name,
+                                                               f->m->bodies[f->m->joints[kj].child].name), col)));
+  for (int k = 0; k < r.nt; k++) {
+    assert_true(fabs(data_table_col(tab, (size_t)cy)[k] - r.jrf[(size_t)k * 6 * r.njoints + 6 * kj + 1]) < 1e-6);
+    assert_true(isfinite(data_table_col(tab, (size_t)cy + 6)[k]) && fabs(data_table_col(tab, (size_t)cy + 6)[k]) < 2);
+  }
+  data_table_free(tab);
+  for (const char *const *fn = (const char *const[]){"motion.mot", "states_opensim.sto", "forces.sto", "joint_reaction_loads.sto", NULL};
+       *fn; fn++) {
+    snprintf(path, sizeof path, "%s/%s", dir, *fn);
+    remove(path);
+  }
+  rmdir(dir);
   track_result_free(&r);
   track_spec_free(&s);
 }
