@@ -188,11 +188,18 @@ def main():
         head += [q + "_peak_mean", q + "_peak_sd"]
     write("quadriceps.csv", head,
           [[c["name"], c["gravity"], c["n_jobs"]] + sum((ms(q["peak"]) for q in c["quadriceps"]), []) for c in order])
+    # the band over hops: mean -+ SD repetitions and the sets each implies (adapt_sets_for)
+    def sets_for(reps, sessions):
+        return max(1, math.ceil(reps * (1 - 1e-4) / (12.0 * sessions)))
     write("prescription.csv", ["condition", "gravity", "hops", "reps_mean", "reps_sd", "sets_per_session", "sessions",
-                               "weekly_sets", "weekly_reps", "session_time_s", "c_end", "feasible"],
+                               "weekly_sets", "weekly_reps", "session_time_s", "c_end", "feasible",
+                               "reps_low", "reps_high", "sets_low", "sets_high"],
           [[c["name"], c["gravity"], p["n_hops"], "%.12g" % p["reps_mean"], "%.12g" % p["reps_sd"], p["sets_per_session"],
             p["sessions"], p["weekly_sets"], p["weekly_reps"], "%.12g" % p["session_time"], p["c_end"],
-            "yes" if p["feasible"] else "no"] for c in order for p in [c["prescription"]]])
+            "yes" if p["feasible"] else "no",
+            "%.12g" % max(0.0, p["reps_mean"] - p["reps_sd"]), "%.12g" % (p["reps_mean"] + p["reps_sd"]),
+            sets_for(max(0.0, p["reps_mean"] - p["reps_sd"]), p["sessions"]), sets_for(p["reps_mean"] + p["reps_sd"], p["sessions"])]
+           for c in order for p in [c["prescription"]]])
 
 
 main()
