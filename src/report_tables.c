@@ -319,6 +319,8 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
   cell(&e, fmt == REPORT_CSV ? "c_end" : "CSA after (× baseline)");
   cell(&e, "feasible");
   if (fmt != REPORT_CSV) cell(&e, "feasibility");
+  if (fmt == REPORT_CSV) { cell(&e, "reps_low"); cell(&e, "reps_high"); cell(&e, "sets_low"); cell(&e, "sets_high"); }
+  else cell(&e, "band over hops (± 1 SD)");
   row_end(&e);
   FOR_CONDITIONS(r, c) {
     if (!c->has_prescription) continue;
@@ -349,6 +351,23 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
       adapt_feasibility_line(&r->adapt, x, line, sizeof line);
       cell(&e, line);
     }
+    /* the spread over hops carried through the rule: mean - SD and mean + SD repetitions and
+     * the sets per session each implies (docs/REPORT.md) */
+    double lo = x->reps_mean - x->reps_sd, hi = x->reps_mean + x->reps_sd;
+    if (lo < 0) lo = 0;
+    long slo = adapt_sets_for(&r->adapt, x->sessions, lo), shi = adapt_sets_for(&r->adapt, x->sessions, hi);
+    int ok = isfinite(lo) && isfinite(hi) && x->n_hops > 1 && slo > 0 && shi > 0;
+    if (fmt == REPORT_CSV) {
+      if (ok) { num_cell(&e, lo, 0); num_cell(&e, hi, 0); int_cell(&e, slo); int_cell(&e, shi); }
+      else for (int k = 0; k < 4; k++) cell(&e, "");
+    } else if (ok) {
+      char b[160];
+      if (slo == shi) snprintf(b, sizeof b, "%.0f–%.0f reps: %ld sets", lo, hi, slo);
+      else snprintf(b, sizeof b, "%.0f–%.0f reps: %ld–%ld sets", lo, hi, slo, shi);
+      cell(&e, b);
+    } else {
+      cell(&e, "–");
+    }
     row_end(&e);
   }
   table_close(&e);
@@ -356,15 +375,33 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
 
 void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
   E e = {f, fmt, 0, 0, 0};
-  table_begin(&e, "jobs",
-              "Jobs: solver status, tracking (RMSE within Hicks et al. 2015 thresholds) and reserve checks "
-              "(peak |reserve| ≤ max(5 N·m, 10 % of peak |NJM|)).");
+  size_t kept = 0, nwarn = 0, nfail = 0, nchecked = 0;
+  for (size_t i = 0; i < r->njobs; i++) {
+    const ResultsJob *j = &r->jobs[i];
+    if (!j->kept || j->status != RESULTS_JOB_CONVERGED) continue;
+    kept++;
+    nchecked += j->check.done != 0;
+    nwarn += j->check.light == RESULTS_LIGHT_WARNING;
+    nfail += j->check.light == RESULTS_LIGHT_FAILURE;
+  }
+  char cap[700];
+  snprintf(cap, sizeof cap,
+           "Jobs: solver status, tracking (RMSE within Hicks et al. 2015 thresholds) and reserve checks "
+           "(peak |reserve| ≤ max(5 N·m, 10 %% of peak |NJM|)), and the credibility check (bounds, constraint rows, "
+           "re-integration, residuals, mesh: pass / warning / failure with the reason). "
+           "Kept jobs: %zu, of which %zu checked: %zu carry warnings, %zu failures.",
+           kept, nchecked, nwarn, nfail);
+  table_begin(&e, "jobs", cap);
   static const char *const head[] = {"subject", "condition", "trial", "guess", "status", "kept",
-                                     "ipopt_status", "iterations", "cost", "tracking", "reserves", "message"};
+                                     "ipopt_status", "iterations", "cost", "tracking", "reserves", "message",
+                                     "check", "check_reason"};
   static const char *const head_md[] = {"subject", "condition", "trial", "guess", "status", "kept",
-                                        "Ipopt status", "iterations", "cost", "tracking", "reserves", "message"};
+                                        "Ipopt status", "iterations", "cost", "tracking", "reserves", "check", "message"};
   row_begin(&e, 1);
-  for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) cell(&e, fmt == REPORT_CSV ? head[i] : head_md[i]);
+  if (fmt == REPORT_CSV)
+    for (size_t i = 0; i < sizeof head / sizeof head[0]; i++) cell(&e, head[i]);
+  else
+    for (size_t i = 0; i < sizeof head_md / sizeof head_md[0]; i++) cell(&e, head_md[i]);
   row_end(&e);
   for (size_t i = 0; i < r->njobs; i++) {
     const ResultsJob *j = &r->jobs[i];
@@ -390,7 +427,17 @@ void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
       cell(&e, tp);
       cell(&e, rp);
     }
+    char ck[1400];
+    if (!j->check.done) snprintf(ck, sizeof ck, "%s", fmt == REPORT_CSV ? "" : "–");
+    else if (fmt == REPORT_CSV) snprintf(ck, sizeof ck, "%s", results_light_name(j->check.light));
+    else snprintf(ck, sizeof ck, "%s: %s", j->check.light == RESULTS_LIGHT_PASS ? "pass" : j->check.light == RESULTS_LIGHT_WARNING ? "WARNING" : j->check.light == RESULTS_LIGHT_FAILURE ? "FAILURE" : "none",
+                  j->check.reason ? j->check.reason : "");
+    if (fmt != REPORT_CSV) cell(&e, ck);
     cell(&e, j->message);
+    if (fmt == REPORT_CSV) {
+      cell(&e, ck);
+      cell(&e, j->check.done && j->check.reason ? j->check.reason : "");
+    }
     row_end(&e);
   }
   table_close(&e);

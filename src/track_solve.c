@@ -8,62 +8,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The three largest constraint violations of the returned point, by name (rows as ocp.h lays
- * them out: per interval the path blocks dynamics, hill, activation, contact; then collocation j = 1..d
- * and continuity of every state). Values are those of the scaled NLP rows. */
+/* The three largest constraint violations of the returned point, by name (track_check_rows).
+ * Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
-  int n = b->n, nm = b->nm;
-  int nc = b->ncr + b->npc + b->nlock;
-  OcpLayout L; /* the path rows: dynamics n, hill nm, activation 2 nm, contact, constraints, stance */
-  ocp_layout_init(&L, sol->N, sol->d, ocp_nx(O), ocp_nu(O), ocp_np(O), 0, n + 3 * nm + nc);
-  int nrow = ocp_layout_n_interval_rows(&L) + b->nbnd;
-  buf[0] = 0;
-  if (!sol->nlp.g || nlp_m(ocp_nlp(O)) != nrow) return;
-  double lb1[2], ub1[2];
-  muscle_activation_constraint_bounds(lb1, ub1);
-  double top[3] = {0, 0, 0};
-  int row[3] = {-1, -1, -1};
-  for (int i = 0; i < nrow; i++) {
-    OcpPlace at;
-    ocp_layout_row(&L, i, b->nbnd, &at);
-    int r = at.i;
-    double g = sol->nlp.g[i], v;
-    if (at.kind != OCP_ROW_PATH) {
-      v = fabs(g); /* periodicity, collocation, continuity */
-    } else if (r >= n + nm && r < n + 3 * nm) {
-      int q = (r - n - nm) % 2;
-      v = fmax(fmax(lb1[q] - g, g - ub1[q]), 0);
-    } else if (r >= n + 3 * nm + b->ncr && r < n + 3 * nm + nc) {
-      v = fmax(fmax(nlp_gl(ocp_nlp(O))[i] - g, g - nlp_gu(ocp_nlp(O))[i]), 0); /* a problem block's or stance row */
-    } else {
-      v = fabs(g);
-    }
-    for (int t = 0; t < 3; t++)
-      if (v > top[t]) {
-        for (int u = 2; u > t; u--) top[u] = top[u - 1], row[u] = row[u - 1];
-        top[t] = v, row[t] = i;
-        break;
-      }
-  }
+  TrackFinding f[3];
+  int nf = track_check_rows(b, O, sol, 0, f, 3);
   size_t off = 0;
-  for (int t = 0; t < 3 && row[t] >= 0; t++) {
-    OcpPlace at;
-    ocp_layout_row(&L, row[t], b->nbnd, &at);
-    int k = at.k, r = at.i;
-    char nm_[160];
-    if (at.kind == OCP_ROW_BOUNDARY) {
-      snprintf(nm_, sizeof nm_, "periodicity %s", b->xname[b->bnd_state[at.i]]);
-      k = sol->N - 1;
-    } else if (at.kind != OCP_ROW_PATH) {
-      snprintf(nm_, sizeof nm_, "%s state %d", at.kind == OCP_ROW_COLLOCATION ? "collocation" : "continuity", at.i);
-    } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
-    else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscles.index[r - n]].name);
-    else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscles.index[(r - n - nm) / 2]].name);
-    else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
-    else if (r < n + 3 * nm + b->ncr + b->npc) snprintf(nm_, sizeof nm_, "problem constraint %d", r - n - 3 * nm - b->ncr);
-    else snprintf(nm_, sizeof nm_, "stance grf%d %s", (r - n - 3 * nm - b->ncr - b->npc) / 3,
-                  (const char *[]){"heel x", "heel y", "toe y"}[(r - n - 3 * nm - b->ncr - b->npc) % 3]);
-    int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", nm_, k, top[t]);
+  buf[0] = 0;
+  for (int t = 0; t < nf; t++) {
+    int w = snprintf(buf + off, len - off, "%s%s at interval %d: %.3g", t ? "; " : "", f[t].name, f[t].interval, f[t].value);
     if (w < 0 || (size_t)w >= len - off) break;
     off += (size_t)w;
   }
@@ -72,6 +25,25 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
 /* The variable with the largest stationarity residual |df/dz + J^T lambda| among those strictly
  * inside their bounds (where no bound multiplier can balance it): where a solve that stalls
  * on dual infeasibility is stuck. Scaled NLP values. */
+/* The kept solution into r (TrackResult.sol_*), for a warm start on another mesh. */
+static int keep_solution(const OcpSolution *sol, TrackResult *r, HlError *err) {
+  int npts = sol->N * sol->d + 1;
+  Arena *A = &r->arena;
+  r->sol_npts = npts, r->sol_nu = sol->nu, r->sol_np = sol->np;
+  r->sol_t = arena_calloc(A, (size_t)npts, sizeof(double));
+  r->sol_x = arena_calloc(A, (size_t)npts * (size_t)sol->nx + 1, sizeof(double));
+  r->sol_tu = arena_calloc(A, (size_t)sol->N, sizeof(double));
+  r->sol_u = arena_calloc(A, (size_t)sol->N * (size_t)sol->nu + 1, sizeof(double));
+  r->sol_p = arena_calloc(A, (size_t)sol->np + 1, sizeof(double));
+  if (!r->sol_t || !r->sol_x || !r->sol_tu || !r->sol_u || !r->sol_p) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  memcpy(r->sol_t, sol->t, sizeof(double) * (size_t)npts);
+  memcpy(r->sol_x, sol->x, sizeof(double) * (size_t)npts * (size_t)sol->nx);
+  for (int k = 0; k < sol->N; k++) r->sol_tu[k] = sol->t[(size_t)k * sol->d];
+  memcpy(r->sol_u, sol->u, sizeof(double) * (size_t)sol->N * (size_t)sol->nu);
+  if (sol->np) memcpy(r->sol_p, sol->p, sizeof(double) * (size_t)sol->np);
+  return 0;
+}
+
 static void describe_var(const Build *b, const OcpSolution *sol, int i, char *buf, size_t len) {
   int nx = b->nx, nu = b->nu, d = sol->d;
   OcpLayout L;
@@ -154,6 +126,36 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
     for (int j = 0; j < b->nm; j++) xi[b->xa + j] = 0.1, xi[b->xf + j] = 0.1, ui[b->uda + j] = 0.01, ui[b->udf + j] = 0.01;
   }
   return ocp_guess(O, np, t, x, u, b->p0, z);
+}
+
+/* The NLP point from result W's solution: states at its state points, each interval's control
+ * given at the interval's start and again just before its end (piecewise constant, so the
+ * linear interpolation onto another mesh keeps each value inside its interval). */
+static int warm_guess(OcpProblem *O, const TrackResult *W, double *z) {
+  int n = W->sol_npts, N = W->N, nx = W->nx, nu = W->sol_nu;
+  size_t nt = (size_t)n > 2 * (size_t)N ? (size_t)n : 2 * (size_t)N;
+  double *t = hl_calloc(nt + 1, sizeof(double)), *x = hl_calloc(nt * (size_t)nx + 1, sizeof(double));
+  double *u = hl_calloc(nt * (size_t)nu + 1, sizeof(double));
+  int rc = HL_ERR_NOMEM;
+  if (t && x && u) {
+    /* the controls on their own grid: 2 samples per interval, states interpolated there */
+    double h = N > 1 ? W->sol_tu[1] - W->sol_tu[0] : W->sol_t[n - 1] - W->sol_t[0];
+    for (int k = 0; k < N; k++)
+      for (int e = 0; e < 2; e++) {
+        size_t i = 2 * (size_t)k + e;
+        t[i] = W->sol_tu[k] + (e ? (1 - 1e-9) * h : 0);
+        memcpy(u + i * nu, W->sol_u + (size_t)k * nu, sizeof(double) * (size_t)nu);
+        /* the state: linear between the stored state points around t */
+        int a = 0;
+        while (a + 1 < n - 1 && W->sol_t[a + 1] <= t[i]) a++;
+        double w = (t[i] - W->sol_t[a]) / (W->sol_t[a + 1] - W->sol_t[a]);
+        for (int j = 0; j < nx; j++)
+          x[i * nx + j] = (1 - w) * W->sol_x[(size_t)a * nx + j] + w * W->sol_x[(size_t)(a + 1) * nx + j];
+      }
+    rc = ocp_guess(O, 2 * N, t, x, u, W->sol_p, z);
+  }
+  hl_free(t), hl_free(x), hl_free(u);
+  return rc;
 }
 
 TrackProblem *track_problem_free(TrackProblem *P) {
@@ -266,9 +268,21 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
                        .progress = s->solver.progress, .progress_ud = s->solver.progress_ud};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
+  const TrackResult *W = s->solver.warm;
+  if (W && (!W->sol_x || W->nx != b->nx || W->sol_nu != b->nu || W->sol_np != b->np)) {
+    rc = hl_error(err, HL_ERR_INPUT, "track: warm start: the result does not belong to this problem");
+    goto done;
+  }
   for (int gi = 0; gi < 2 && z; gi++) {
-    if (!(s->solver.guesses & (gi ? TRACK_GUESS_ZERO : TRACK_GUESS_DATA))) continue;
-    if (track_problem_guess(TP, gi, z)) {
+    if (W) {
+      if (gi != W->guess) continue;
+      if (warm_guess(O, W, z)) {
+        rc = hl_error(err, HL_ERR_INPUT, "track: warm start: %s", ocp_error(O));
+        goto done;
+      }
+    } else if (!(s->solver.guesses & (gi ? TRACK_GUESS_ZERO : TRACK_GUESS_DATA))) {
+      continue;
+    } else if (track_problem_guess(TP, gi, z)) {
       rc = hl_error(err, HL_ERR_INPUT, "track: guess: %s", ocp_error(O));
       goto done;
     }
@@ -307,6 +321,8 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
   res->status = best.nlp.status;
   rc = track_post(b, &best, res, err);
   if (rc == 0) rc = track_cost_terms(b, ocp_sym(O), &best, res, err);
+  if (rc == 0) rc = track_check(b, O, &best, res, err);
+  if (rc == 0) rc = keep_solution(&best, res, err);
   if (rc == 0) {
     char worst[400];
     char dual[200];

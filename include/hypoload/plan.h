@@ -345,6 +345,9 @@ int plan_read_window(const char *condition, const HlPVal *win, PlanWindow *out, 
 #define PLAN_SAMPLES_MIN 10
 #define PLAN_SAMPLES_MAX 1000000
 int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError *err);
+/* A condition's `check.mesh` (v may be NULL: *out = dflt): true re-solves each converged job on
+ * twice its mesh, warm-started, and reports how its outputs change (docs/RESULTS.md). */
+int plan_read_check_mesh(const char *condition, const HlPVal *v, int dflt, int *out, HlError *err);
 
 /* A condition's lab-file fields, for its trials' force files (docs/LANGUAGE.md "condition"):
  * `event_column` (a column name, or a list of them whose sum gives the events), `foot_forces`
