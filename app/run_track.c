@@ -157,7 +157,7 @@ static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult 
       snprintf(nm_buf, sizeof nm_buf, "%s_reserve", co->name);
       bad |= cols_add(&ct, &a, nm_buf, "N*m", strided(&a, r->reserve, nt, nc, c, 1));
       bad |= cols_add(&mf, &a, nm_buf, "N*m", strided(&a, r->reserve, nt, nc, c, 1));
-    } else if (s->role[c] != TRACK_UNACTUATED) {
+    } else if (s->role[c] != TRACK_UNACTUATED && s->role[c] != TRACK_COUPLED) {
       snprintf(nm_buf, sizeof nm_buf, "%s_actuator", co->name);
       bad |= cols_add(&mf, &a, nm_buf, co->motion == OSIM_MOTION_TRANSLATIONAL ? "N" : "N*m",
                       strided(&a, r->act, nt, nc, c, 1));
@@ -270,6 +270,7 @@ static int job_results(const JobCtx *x, Results **out, HlError *err) {
   if (!tk || !rv) goto oom;
   size_t ntk = 0, nrv = 0;
   for (int c = 0; c < nc; c++) {
+    if (x->s->role[c] == TRACK_COUPLED) continue; /* moved by its coupler, not tracked */
     int tr_ = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
     double sc = tr_ ? 1 : 180 / M_PI, mx = 0;
     for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->q[k * nc + c] - r->q_ref[k * nc + c]));
@@ -289,7 +290,7 @@ static int job_results(const JobCtx *x, Results **out, HlError *err) {
     tk[ntk++] = (ResultsTracking){results_strdup(R, nm), "grf", "BW", sqrt(e / nt), mx, NAN, 0};
   }
   for (int c = 0; c < nc; c++) {
-    if (isnan(r->rmse_tau[c]) || x->s->role[c] == TRACK_UNACTUATED) continue;
+    if (isnan(r->rmse_tau[c]) || x->s->role[c] == TRACK_UNACTUATED || x->s->role[c] == TRACK_COUPLED) continue;
     double mx = 0;
     for (int k = 0; k < nt; k++) mx = fmax(mx, fabs(r->tau[k * nc + c] - r->tau_ref[k * nc + c]));
     if (isnan(mx)) continue;
@@ -360,6 +361,7 @@ static int job_results(const JobCtx *x, Results **out, HlError *err) {
     (void)COL("quadriceps_normalised", "adapt", ""); /* F(t) of docs/FORMULATION.md 8.2, fraction of sum F_M0 */
   }
   for (int c = 0; c < nc; c++) {
+    if (x->s->role[c] == TRACK_COUPLED) continue; /* moved by its coupler, not tracked */
     int tr_ = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL;
     double *v = COL(m->coords[c].name, "coordinate", tr_ ? "m" : "rad");
     double *w = COL(m->coords[c].name, "coordinate_ref", tr_ ? "m" : "rad");

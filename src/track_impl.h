@@ -30,6 +30,8 @@ typedef struct {
   int xa, xf, uda, udf, ur; /* offsets: activations, tendon forces; their rates; reserves */
   int *act_of;           /* per coordinate: actuator index or -1 */
   int *act_coord;        /* per actuator: coordinate */
+  int ndyn;              /* "dynamics" rows: one per coordinate that is not TRACK_COUPLED */
+  int *dyn_coord;        /* ndyn: the coordinate of each row */
   long *qcol, *tcol;     /* reference columns (angles, moments) per coordinate, -1 absent */
   double *tscale;        /* moments column factor (BW -> N) */
   long gcol[TRACK_MAX_LOADS][9];
@@ -91,6 +93,9 @@ void track_support_load(const OsimBody *B, double f, double *L);
 void track_data_at(const Build *b, double t, double *d);
 void track_build_free(Build *b);
 int track_build_init(Build *b, const TrackSpec *s, HlError *err);
+/* q, qd, qdd (one per coordinate of m, numeric) with the dependent coordinate of every
+ * enforced coupler (TRACK_COUPLED) replaced by s f(q_indep) and its time derivatives. */
+void track_couple_values(const OsimModel *m, double *q, double *qd, double *qdd);
 OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err);
 /* track_contact.c */
 /* Spheres, their feet and the static parameters K, c, centres with bounds (OPEN 8) and the

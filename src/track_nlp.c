@@ -50,6 +50,16 @@ static long moment_col(const DataReference *r, const char *coord, int trans) {
   long c = data_reference_find(r, nm);
   return c >= 0 ? c : data_reference_find(r, coord);
 }
+void track_couple_values(const OsimModel *m, double *q, double *qd, double *qdd) {
+  for (int k = 0; k < m->ncouplers; k++) {
+    const OsimCoupler *cp = &m->couplers[k];
+    if (!cp->enforced || cp->dependent < 0 || cp->independent < 0) continue;
+    int i = cp->independent, d = cp->dependent;
+    double f1 = 0, f2 = 0, f = osim_function_eval(cp->fn, q[i], &f1, &f2), sc = cp->scale_factor;
+    q[d] = sc * f, qd[d] = sc * f1 * qd[i], qdd[d] = sc * (f2 * qd[i] * qd[i] + f1 * qdd[i]);
+  }
+}
+
 void track_build_free(Build *b) {
   sx_func_free(b->lockf);
   model_tree_free(b->tree);
@@ -78,8 +88,14 @@ int track_build_init(Build *b, const TrackSpec *s, HlError *err) {
       return hl_error(err, HL_ERR_INPUT, "track: coordinate '%s' is marked periodic_free but the problem is not periodic", m->coords[c].name);
   b->tree->fn_smooth = s->fn_smooth;
   int n = b->n = m->ncoords;
-  for (int c = 0; c < n; c++)
-    if (b->tree->coupled[c] >= 0) return hl_error(err, HL_ERR_INPUT, "%s: coordinate '%s' is coupled; coupled coordinates are not yet supported by track", m->file, m->coords[c].name);
+  b->dyn_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
+  if (!b->dyn_coord) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  for (int c = 0; c < n; c++) {
+    if ((s->role[c] == TRACK_COUPLED) != (b->tree->coupled[c] >= 0))
+      return hl_error(err, HL_ERR_INPUT, "%s: coordinate '%s' %s; its role must be %s", m->file, m->coords[c].name,
+                      b->tree->coupled[c] >= 0 ? "is coupled" : "is coupled to none", b->tree->coupled[c] >= 0 ? "coupled" : "another");
+    if (s->role[c] != TRACK_COUPLED) b->dyn_coord[b->ndyn++] = c;
+  }
   b->act_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->act_coord = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
   b->res_of = arena_calloc(&b->a, (size_t)n + 1, sizeof(int));
@@ -94,7 +110,7 @@ int track_build_init(Build *b, const TrackSpec *s, HlError *err) {
     b->act_of[c] = -1, b->res_of[c] = -1;
     if (s->role[c] == TRACK_MUSCLE && b->nm > 0) {
       b->res_of[c] = b->nr, b->res_coord[b->nr++] = c;
-    } else if (s->role[c] != TRACK_UNACTUATED) {
+    } else if (s->role[c] != TRACK_UNACTUATED && s->role[c] != TRACK_COUPLED) {
       if (!(s->tmax[c] > 0)) return hl_error(err, HL_ERR_INPUT, "track: coordinate '%s': T_max %g must be > 0", m->coords[c].name, s->tmax[c]);
       b->act_of[c] = b->na, b->act_coord[b->na++] = c;
     }
@@ -141,6 +157,8 @@ int track_build_init(Build *b, const TrackSpec *s, HlError *err) {
       if (range < s->bound_floor[r]) range = s->bound_floor[r] + fabs(hi[r]) * 0.1;
       lb[r] = lo[r] - range, ub[r] = hi[r] + range;
     }
+    if (s->role[c] == TRACK_COUPLED) /* the kinematics take s f(q_indep); these variables are unused */
+      for (int r = 0; r < 3; r++) lb[r] = ub[r] = 0;
     b->xlb[c] = lb[0], b->xub[c] = ub[0];
     b->xlb[n + c] = lb[1], b->xub[n + c] = ub[1];
     b->ulb[c] = lb[2], b->uub[c] = ub[2];
@@ -193,7 +211,11 @@ static int build_id(const Build *b, SxGraph *g, const OcpSyms *S, Arena *ar, Sx 
   const TrackSpec *s = b->s;
   int n = b->n;
   HlError me;
-  if (model_kin(b->tree, g, S->x, S->x + n, S->u, ar, kin, &me)) return hl_error(err, HL_ERR_INPUT, "track: kinematics: %s", me.msg);
+  Sx *q = arena_calloc(ar, 3 * (size_t)n + 1, sizeof(Sx));
+  if (!q) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  for (int c = 0; c < n; c++) q[c] = S->x[c], q[n + c] = S->x[n + c], q[2 * n + c] = S->u[c];
+  model_couple(b->tree, q, q + n, q + 2 * n); /* TRACK_COUPLED coordinates from their couplers */
+  if (model_kin(b->tree, g, q, q + n, q + 2 * n, ar, kin, &me)) return hl_error(err, HL_ERR_INPUT, "track: kinematics: %s", me.msg);
   int nl = 0;
   for (int k = 0; k < s->ngrf && !b->ns; k++) {
     const Sx *D = S->d + b->d_grf + 9 * k;
@@ -265,10 +287,16 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
   if (!cn || !mn || !rn || !tr || !pel || !qr || !qdr || !tr_ref || !terms || !paths || !*pg || !*pl || !*pu)
     return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   const Sx none = {NULL, SX_NONE};
+  Sx *qv = arena_calloc(&b->a, 3 * (size_t)n + 1, sizeof(Sx)), *mv = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
+  if (!qv || !mv) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   for (int c = 0; c < n; c++) {
+    /* a coupled coordinate has no quantities of its own: sums over coordinates drop it */
+    int cp = s->role[c] == TRACK_COUPLED;
     cn[c] = m->coords[c].name, tr[c] = is_trans(m, c), pel[c] = s->role[c] == TRACK_UNACTUATED;
-    qr[c] = b->qcol[c] >= 0 ? S->d[b->d_q + c] : none, qdr[c] = none;
-    tr_ref[c] = b->tcol[c] >= 0 ? S->d[b->d_tau + c] : none;
+    qr[c] = b->qcol[c] >= 0 && !cp ? S->d[b->d_q + c] : none, qdr[c] = none;
+    tr_ref[c] = b->tcol[c] >= 0 && !cp ? S->d[b->d_tau + c] : none;
+    qv[c] = cp ? none : S->x[c], qv[n + c] = cp ? none : S->x[n + c], qv[2 * n + c] = cp ? none : S->u[c];
+    mv[c] = cp ? none : tau[c];
   }
   for (int j = 0; j < nm; j++) mn[j] = m->muscles[s->muscles.index[j]].name;
   for (int r = 0; r < b->nr; r++) rn[r] = m->coords[b->res_coord[r]].name;
@@ -287,7 +315,7 @@ static int plan_terms(Build *b, SxGraph *g, const OcpSyms *S, const Sx *tau, con
   }
   const void *ud[2] = {b, S};
   TrackExprVars v = {.g = g, .ncoords = n, .coord_name = cn, .coord_translational = tr, .coord_pelvis = pel,
-                     .q = S->x, .qdot = S->x + n, .qddot = S->u, .q_ref = qr, .qdot_ref = qdr, .moment = tau, .moment_ref = tr_ref,
+                     .q = qv, .qdot = qv + n, .qddot = qv + 2 * n, .q_ref = qr, .qdot_ref = qdr, .moment = mv, .moment_ref = tr_ref,
                      .nmuscles = nm, .muscle_name = mn, .activation = S->x + b->xa, .activation_dot = S->u + b->uda,
                      .tendon_force = ftf, .tendon_force_norm = S->x + b->xf, .tendon_force_norm_dot = S->u + b->udf,
                      .volume_fraction = s->muscles.effort_w, .ngrf = nl > 2 ? 3 * nl : nl ? 3 + 3 * left : 0, .grf = gf, .grf_ref = gr,
@@ -420,11 +448,23 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err) {
   }
   /* path: residual generalized forces (unactuated: tau = 0; torque-actuated: tau - a T_max = 0;
    * muscle-driven: tau - sum d F_T - tau_res = 0) */
-  for (int c = 0; c < n; c++) {
-    int a = b->act_of[c], r = b->res_of[c];
-    if (a >= 0) res[c] = sx_sub(tau[c], sx_mulc(S->x[2 * n + a], s->tmax[c])), rs[c] = s->tmax[c];
-    else if (r >= 0) res[c] = sx_sub(sx_sub(tau[c], mom[c]), S->u[b->ur + r]), rs[c] = 1;
-    else res[c] = tau[c], rs[c] = 150;
+  /* a coupled coordinate's generalized force acts on its independent coordinate through the
+   * coupler: tau_i + s f'(q_i) tau_dep (virtual work), and the dependent has no row */
+  Sx *taue = arena_calloc(&b->a, (size_t)n + 1, sizeof(Sx));
+  if (!taue) return hl_error(err, HL_ERR_NOMEM, "track: out of memory"), ocp_free(O);
+  for (int c = 0; c < n; c++) taue[c] = tau[c];
+  for (int k = 0; k < m->ncouplers; k++) {
+    const OsimCoupler *cp = &m->couplers[k];
+    if (!cp->enforced || s->role[cp->dependent] != TRACK_COUPLED) continue;
+    Sx f, f1;
+    model_fn_smooth(cp->fn, b->tree->fn_smooth, S->x[cp->independent], &f, &f1, NULL);
+    taue[cp->independent] = sx_add(taue[cp->independent], sx_mul(sx_mulc(f1, cp->scale_factor), tau[cp->dependent]));
+  }
+  for (int i = 0; i < b->ndyn; i++) {
+    int c = b->dyn_coord[i], a = b->act_of[c], r = b->res_of[c];
+    if (a >= 0) res[i] = sx_sub(taue[c], sx_mulc(S->x[2 * n + a], s->tmax[c])), rs[i] = s->tmax[c];
+    else if (r >= 0) res[i] = sx_sub(sx_sub(taue[c], mom[c]), S->u[b->ur + r]), rs[i] = 1;
+    else res[i] = taue[c], rs[i] = 150;
   }
   /* cost at the mesh point (the code's convention, docs/FORMULATION.md 4); every component also goes
    * into its term (L's own sums are built exactly as before, so the NLP does not change) */
@@ -434,6 +474,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err) {
   b->nterms = TERM_BUILTIN, b->term_name = builtin_term_name, b->term_L = T;
   Sx L = sx_num(g, 0);
   for (int c = 0; c < n; c++) {
+    if (s->role[c] == TRACK_COUPLED) continue; /* held at 0; the couplers move it */
     if (b->qcol[c] >= 0) {
       double sc = is_trans(m, c) ? s->s_tr : s->s_rot, w = is_trans(m, c) ? s->w1 : s->w2;
       cost_add(&L, &T[is_trans(m, c) ? TERM_TRANSLATIONS : TERM_ROTATIONS], sx_mulc(sx_sq(sx_sub(S->x[c], S->d[b->d_q + c])), w / (sc * sc)));
@@ -461,7 +502,7 @@ OcpProblem *track_build_ocp(Build *b, SxGraph *g, HlError *err) {
   Sx *pg = NULL;
   double *pl = NULL, *pu = NULL;
   if (s->problem && plan_terms(b, g, S, tau, ftf, &L, &npc, &pg, &pl, &pu, err)) return ocp_free(O);
-  if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, n, res, rl, rl, rs, "dynamics") ||
+  if (ocp_set_dynamics_explicit(O, f) || ocp_add_path(O, b->ndyn, res, rl, rl, rs, "dynamics") ||
       (nm && (ocp_add_path(O, nm, hill, hl, hl, NULL, "hill") || ocp_add_path(O, 2 * nm, act, al, au, NULL, "activation"))) ||
       ocp_set_lagrange(O, L, b->quad) || ocp_set_time(O, s->t0, s->t1) || ocp_bound_x(O, b->xlb, b->xub) ||
       ocp_bound_u(O, b->ulb, b->uub)) {

@@ -277,11 +277,13 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
   double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
   double *ld = arena_calloc(A, 9 * (size_t)nl + 1, sizeof(double));
   double *rx = arena_calloc(A, 6 * (size_t)m->njoints + 1, sizeof(double));
+  double *xc = arena_calloc(A, (size_t)b->nx + 1, sizeof(double)), *uc = arena_calloc(A, (size_t)b->nu + 1, sizeof(double));
+  double *taue = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double grav[3] = {0, -s->gravity, 0};
   int iq = sx_func_in_index(F, "q"), iqd = sx_func_in_index(F, "qd"), iqdd = sx_func_in_index(F, "qdd");
   int igr = sx_func_in_index(F, "gravity"), il = sx_func_in_index(F, "loads");
   int otau = sx_func_out_index(F, "tau"), orx = sx_func_out_index(F, "reaction");
-  if (!w || !ld || !rx) {
+  if (!w || !ld || !rx || !xc || !uc || !taue) {
     sx_func_free(F);
     sx_func_free(MF);
     sx_func_free(CF);
@@ -304,7 +306,11 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
   r->max_residual = 0;
   r->worst[0] = 0;
   for (int k = 0; k < N; k++) {
-    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)k * (size_t)sol->nu;
+    /* the solution with its coupled coordinates moved by their couplers (held at 0 in the NLP) */
+    memcpy(xc, sol->x + (size_t)k * d * (size_t)sol->nx, sizeof(double) * (size_t)b->nx);
+    memcpy(uc, sol->u + (size_t)k * (size_t)sol->nu, sizeof(double) * (size_t)b->nu);
+    track_couple_values(m, xc, xc + n, uc);
+    const double *x = xc, *u = uc;
     double t = sol->t[(size_t)k * d];
     r->t[k] = t;
     track_data_at(b, t, dv);
@@ -352,6 +358,15 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
       if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx, err);
     }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
+    /* the dynamics rows' generalized forces: a coupled coordinate's acts on its independent one */
+    for (int c = 0; c < n; c++) taue[c] = tau[c];
+    for (int i = 0; i < m->ncouplers; i++) {
+      const OsimCoupler *cp = &m->couplers[i];
+      if (!cp->enforced || s->role[cp->dependent] != TRACK_COUPLED) continue;
+      double f1 = 0;
+      osim_function_eval(cp->fn, x[cp->independent], &f1, NULL);
+      taue[cp->independent] += cp->scale_factor * f1 * tau[cp->dependent], taue[cp->dependent] = 0;
+    }
     for (int c = 0; c < n; c++) {
       size_t ix = (size_t)k * n + c;
       r->q[ix] = x[c], r->qd[ix] = x[n + c], r->qdd[ix] = u[c];
@@ -362,7 +377,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
       r->muscle_moment[ix] = mom[c];
       r->reserve[ix] = rv >= 0 ? u[b->ur + rv] : 0;
       r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : mom[c] + r->reserve[ix];
-      r->residual[ix] = tau[c] - r->act[ix];
+      r->residual[ix] = taue[c] - r->act[ix];
       if (fabs(r->residual[ix]) > r->max_residual) {
         r->max_residual = fabs(r->residual[ix]);
         snprintf(r->worst, sizeof r->worst, "%s at t = %.4f s", m->coords[c].name, t);
@@ -373,6 +388,8 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
     }
   }
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
+  for (int c = 0; c < n; c++) /* not tracked: moved by its coupler */
+    if (s->role[c] == TRACK_COUPLED) r->rmse[c] = r->rmse_tau[c] = NAN;
   sx_func_free(F);
   sx_func_free(MF);
   sx_func_free(CF);

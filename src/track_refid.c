@@ -7,11 +7,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The trial's kinematics column of every coordinate (-1: none, allowed for a locked one). */
+/* The trial's kinematics column of every coordinate (-1: none, allowed for a locked one and for
+ * the dependent coordinate of an enforced coupler, which its coupler moves). */
 int track_coord_columns(const OsimModel *m, const DataTrial *tr, long *qcol, HlError *err) {
   for (int c = 0; c < m->ncoords; c++) {
     qcol[c] = data_reference_find(tr->angles, m->coords[c].name);
-    if (qcol[c] < 0 && !m->coords[c].locked)
+    int coupled = 0;
+    for (int k = 0; k < m->ncouplers; k++) coupled |= m->couplers[k].enforced && m->couplers[k].dependent == c;
+    if (qcol[c] < 0 && !m->coords[c].locked && !coupled)
       return hl_error(err, HL_ERR_INPUT, "%s: no kinematics column for coordinate '%s' of %s", tr->name ? tr->name : "trial", m->coords[c].name, m->file);
   }
   return 0;
@@ -84,6 +87,7 @@ int track_reference_id(const TrackSpec *s, size_t nt, const double *t, double *t
         if (qcol[c] >= 0) data_reference_eval(tr->angles, (size_t)qcol[c], t[r], 2, v);
         qr[c] = v[0], qdr[c] = v[1], qddr[c] = v[2];
       }
+      track_couple_values(m, qr, qdr, qddr);
       /* the columns are force, point, torque; model_id_func's loads point, force, torque */
       for (int k = 0; k < ng; k++)
         for (int i = 0; i < 9; i++) {

@@ -12,7 +12,7 @@
  * them out: per interval the path blocks dynamics, hill, activation, contact; then collocation j = 1..d
  * and continuity of every state). Values are those of the scaled NLP rows. */
 static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, char *buf, size_t len) {
-  int n = b->n, nm = b->nm;
+  int n = b->ndyn, nm = b->nm; /* dynamics rows: one per coordinate but the coupled ones */
   int nc = b->ncr + b->npc + b->nlock;
   OcpLayout L; /* the path rows: dynamics n, hill nm, activation 2 nm, contact, constraints, stance */
   ocp_layout_init(&L, sol->N, sol->d, ocp_nx(O), ocp_nu(O), ocp_np(O), 0, n + 3 * nm + nc);
@@ -56,7 +56,7 @@ static void worst_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, ch
       k = sol->N - 1;
     } else if (at.kind != OCP_ROW_PATH) {
       snprintf(nm_, sizeof nm_, "%s state %d", at.kind == OCP_ROW_COLLOCATION ? "collocation" : "continuity", at.i);
-    } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[r].name);
+    } else if (r < n) snprintf(nm_, sizeof nm_, "dynamics %s", b->m->coords[b->dyn_coord[r]].name);
     else if (r < n + nm) snprintf(nm_, sizeof nm_, "hill %s", b->m->muscles[b->s->muscles.index[r - n]].name);
     else if (r < n + 3 * nm) snprintf(nm_, sizeof nm_, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscles.index[(r - n - nm) / 2]].name);
     else if (r < n + 3 * nm + b->ncr) snprintf(nm_, sizeof nm_, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
@@ -135,6 +135,7 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
       double v[3] = {b->m->coords[c].default_value, 0, 0};
       if (b->qcol[c] >= 0) data_reference_eval(s->trial->angles, (size_t)b->qcol[c], t[i], 2, v);
       xi[c] = v[0], xi[n + c] = v[1], ui[c] = v[2];
+      if (s->role[c] == TRACK_COUPLED) xi[c] = xi[n + c] = ui[c] = 0; /* held there (track_build_init) */
       int a = b->act_of[c];
       if (a >= 0) {
         double av = b->tcol[c] >= 0 ? dv[b->d_tau + c] / s->tmax[c] : 0;
@@ -210,10 +211,10 @@ int track_problem_guess(TrackProblem *P, int guess, double *z) {
 
 int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count) {
   const Build *b = &P->b;
-  int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
+  int sizes[6] = {b->ndyn, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
   const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
   OcpLayout L;
-  ocp_layout_init(&L, b->s->solver.N, b->s->solver.degree, b->nx, b->nu, b->np, 0, b->n + 3 * b->nm + b->ncr + b->npc + b->nlock);
+  ocp_layout_init(&L, b->s->solver.N, b->s->solver.degree, b->nx, b->nu, b->np, 0, b->ndyn + 3 * b->nm + b->ncr + b->npc + b->nlock);
   int off = 0;
   if (strcmp(block, "periodic") == 0) { /* one block after every interval's rows; k is ignored */
     *count = b->nbnd;

@@ -59,6 +59,15 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, H
       if (in && out) s->role[c] = TRACK_MUSCLE;
     }
   }
+  /* a coupler's dependent coordinate moves with its independent one, which carries its
+   * generalized force (and the muscles spanning it: their moment arms about the independent
+   * coordinate include the coupled motion, path_eval_all) */
+  for (int k = 0; k < m->ncouplers; k++) {
+    const OsimCoupler *cp = &m->couplers[k];
+    if (!cp->enforced || cp->dependent < 0 || cp->independent < 0) continue;
+    if (s->role[cp->dependent] == TRACK_MUSCLE && s->role[cp->independent] == TRACK_TORQUE) s->role[cp->independent] = TRACK_MUSCLE;
+    s->role[cp->dependent] = TRACK_COUPLED;
+  }
   s->tau_act = 0.035;
   s->grf_mode = TRACK_GRF_CONTROL;
   s->support_body = tr->support ? osim_find_body(m, "pelvis") : -1;

@@ -46,7 +46,11 @@ enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
   TRACK_TORQUE = 1,     /* tau = a_tau * T_max */
-  TRACK_MUSCLE = 2      /* muscle moments + reserve (now: actuator, see above) */
+  TRACK_MUSCLE = 2,     /* muscle moments + reserve (now: actuator, see above) */
+  TRACK_COUPLED = 3     /* the dependent coordinate of an enforced CoordinateCouplerConstraint:
+                           q = s f(q_indep) in the kinematics, its generalized force carried by
+                           the independent coordinate's row (docs/TRACKING.md "Coupled
+                           coordinates"); its own variables are held at 0 */
 } TrackRole;
 
 typedef enum {
