@@ -18,7 +18,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from walking_compare import interp, pearson, read_sto  # noqa: E402
+from walking_compare import interp, ipopt_cpu, pearson, read_sto  # noqa: E402
 
 G = 9.81  # body weight = mass x 9.81 N, as results.json
 
@@ -71,17 +71,7 @@ def solver_table(res, out):
     print("| guess | N | status | iterations | cost | CPU in IPOPT / in evaluations (s) | kept |")
     print("|---|---|---|---|---|---|---|")
     for j in res["jobs"]:
-        cpu = "-"
-        log = os.path.join(out, os.path.dirname(j.get("sto") or ""), "ipopt.txt")
-        if j.get("sto") and os.path.exists(log):
-            ip = ev = None
-            for line in open(log):
-                if line.startswith("Total CPU secs in IPOPT"):
-                    ip = float(line.split("=")[1])
-                if line.startswith("Total CPU secs in NLP function evaluations"):
-                    ev = float(line.split("=")[1])
-            if ip is not None and ev is not None:
-                cpu = "%.1f / %.1f" % (ip, ev)
+        cpu = ipopt_cpu(out, j)
         n = len(j["series"]["time"]) if j.get("series") else 0
         print("| %s | %d | %s | %s | %.6g | %s | %s |" % (j["guess"], n, j["status"], j["ipopt"]["iterations"],
                                                         j["cost"], cpu, "yes" if j["kept"] else "no"))

@@ -49,6 +49,20 @@ def pearson(x, y):
     return sxy / math.sqrt(sxx * syy) if sxx > 0 and syy > 0 else float("nan")
 
 
+def ipopt_cpu(out, j):
+    """CPU seconds in IPOPT / in function evaluations of job j (its ipopt.txt), or "-"."""
+    log = os.path.join(out, os.path.dirname(j.get("sto") or ""), "ipopt.txt")
+    if not j.get("sto") or not os.path.exists(log):
+        return "-"
+    ip = ev = None
+    for line in open(log):
+        if line.startswith("Total CPU secs in IPOPT"):
+            ip = float(line.split("=")[1])
+        if line.startswith("Total CPU secs in NLP function evaluations"):
+            ev = float(line.split("=")[1])
+    return "%.1f / %.1f" % (ip, ev) if ip is not None and ev is not None else "-"
+
+
 def main():
     out, cmc_path = sys.argv[1], sys.argv[2]
     t_from = float(sys.argv[3]) if len(sys.argv) > 3 else 0.1
@@ -58,17 +72,7 @@ def main():
     print("| guess | status | IPOPT status | iterations | solve wall (s) | job wall (s) | CPU in IPOPT / in evaluations (s) | cost | kept |")
     print("|---|---|---|---|---|---|---|---|---|")
     for j in res["jobs"]:
-        cpu = "-"
-        log = os.path.join(out, os.path.dirname(j.get("sto") or ""), "ipopt.txt")
-        if j.get("sto") and os.path.exists(log):
-            ip = ev = None
-            for line in open(log):
-                if line.startswith("Total CPU secs in IPOPT"):
-                    ip = float(line.split("=")[1])
-                if line.startswith("Total CPU secs in NLP function evaluations"):
-                    ev = float(line.split("=")[1])
-            if ip is not None and ev is not None:
-                cpu = "%.1f / %.1f" % (ip, ev)
+        cpu = ipopt_cpu(out, j)
         print("| %s | %s | %s | %s | %.1f | %s | %s | %.6g | %s |" % (
             j["guess"], j["status"], j["ipopt"]["status"], j["ipopt"]["iterations"], j["solve_time"],
             "%.1f" % elapsed[j["guess"]] if elapsed.get(j["guess"]) is not None else "-", cpu, j["cost"],
