@@ -73,8 +73,9 @@ def solver_table(res, out):
     for j in res["jobs"]:
         cpu = ipopt_cpu(out, j)
         n = len(j["series"]["time"]) if j.get("series") else 0
-        print("| %s | %d | %s | %s | %.6g | %s | %s |" % (j["guess"], n, j["status"], j["ipopt"]["iterations"],
-                                                        j["cost"], cpu, "yes" if j["kept"] else "no"))
+        cost = "%.6g" % j["cost"] if j["cost"] is not None else "-"  # a job not run has none
+        print("| %s | %d | %s | %s | %s | %s | %s |" % (j["guess"], n, j["status"], j["ipopt"]["iterations"],
+                                                      cost, cpu, "yes" if j["kept"] else "no"))
 
 
 def report_job(j, out, oracle, hyp, model, full_table):
