@@ -12,21 +12,21 @@
 
 /* ---- constraint rows ------------------------------------------------------------------------ */
 
-/* The path rows of one interval: dynamics n, hill nm, activation 2 nm, contact, constraints, stance. */
+/* The path rows of one interval: dynamics ndyn, hill nm, activation 2 nm, contact, constraints, stance. */
 static void row_layout(const Build *b, const OcpSolution *sol, OcpProblem *O, OcpLayout *L) {
-  ocp_layout_init(L, sol->N, sol->d, ocp_nx(O), ocp_nu(O), ocp_np(O), 0, b->n + 3 * b->nm + b->ncr + b->npc + b->nlock);
+  ocp_layout_init(L, sol->N, sol->d, ocp_nx(O), ocp_nu(O), ocp_np(O), 0, b->ndyn + 3 * b->nm + b->ncr + b->npc + b->nlock);
 }
 
 /* Name of row `at` (OcpPlace of the layout). named = 0 keeps the message's historical labels
  * for collocation and continuity rows ("collocation state 12"); 1 names the state. */
 static void row_name(const Build *b, const OcpPlace *at, int named, char *buf, size_t len) {
-  int n = b->n, nm = b->nm, r = at->i;
+  int n = b->ndyn, nm = b->nm, r = at->i; /* dynamics rows: one per coordinate but the coupled ones */
   if (at->kind == OCP_ROW_BOUNDARY) snprintf(buf, len, "periodicity %s", b->xname[b->bnd_state[at->i]]);
   else if (at->kind != OCP_ROW_PATH) {
     const char *what = at->kind == OCP_ROW_COLLOCATION ? "collocation" : "continuity";
     if (named) snprintf(buf, len, "%s %s", what, b->xname[at->i]);
     else snprintf(buf, len, "%s state %d", what, at->i);
-  } else if (r < n) snprintf(buf, len, "dynamics %s", b->m->coords[r].name);
+  } else if (r < n) snprintf(buf, len, "dynamics %s", b->m->coords[b->dyn_coord[r]].name);
   else if (r < n + nm) snprintf(buf, len, "hill %s", b->m->muscles[b->s->muscles.index[r - n]].name);
   else if (r < n + 3 * nm) snprintf(buf, len, "activation%d %s", (r - n - nm) % 2 + 1, b->m->muscles[b->s->muscles.index[(r - n - nm) / 2]].name);
   else if (r < n + 3 * nm + b->ncr) snprintf(buf, len, "contact grf%d_%c", (r - n - 3 * nm) / 3, 'x' + (r - n - 3 * nm) % 3);
@@ -36,7 +36,7 @@ static void row_name(const Build *b, const OcpPlace *at, int named, char *buf, s
 }
 
 int track_check_rows(const Build *b, OcpProblem *O, const OcpSolution *sol, int named, TrackFinding *out, int max) {
-  int n = b->n, nm = b->nm, nc = b->ncr + b->npc + b->nlock;
+  int n = b->ndyn, nm = b->nm, nc = b->ncr + b->npc + b->nlock;
   OcpLayout L;
   row_layout(b, sol, O, &L);
   int nrow = ocp_layout_n_interval_rows(&L) + b->nbnd;

@@ -107,6 +107,7 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
       double v[3] = {b->m->coords[c].default_value, 0, 0};
       if (b->qcol[c] >= 0) data_reference_eval(s->trial->angles, (size_t)b->qcol[c], t[i], 2, v);
       xi[c] = v[0], xi[n + c] = v[1], ui[c] = v[2];
+      if (s->role[c] == TRACK_COUPLED) xi[c] = xi[n + c] = ui[c] = 0; /* held there (track_build_init) */
       int a = b->act_of[c];
       if (a >= 0) {
         double av = b->tcol[c] >= 0 ? dv[b->d_tau + c] / s->tmax[c] : 0;
@@ -212,10 +213,10 @@ int track_problem_guess(TrackProblem *P, int guess, double *z) {
 
 int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count) {
   const Build *b = &P->b;
-  int sizes[6] = {b->n, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
+  int sizes[6] = {b->ndyn, b->nm, 2 * b->nm, b->ncr, b->npc, b->nlock};
   const char *names[6] = {"dynamics", "hill", "activation", "contact", "constraints", "stance"};
   OcpLayout L;
-  ocp_layout_init(&L, b->s->solver.N, b->s->solver.degree, b->nx, b->nu, b->np, 0, b->n + 3 * b->nm + b->ncr + b->npc + b->nlock);
+  ocp_layout_init(&L, b->s->solver.N, b->s->solver.degree, b->nx, b->nu, b->np, 0, b->ndyn + 3 * b->nm + b->ncr + b->npc + b->nlock);
   int off = 0;
   if (strcmp(block, "periodic") == 0) { /* one block after every interval's rows; k is ignored */
     *count = b->nbnd;
