@@ -1181,15 +1181,11 @@ int osim_read_memory(const char *buf, size_t len, const char *name, OsimModel **
 
 int osim_read_file(const char *path, OsimModel **out, HlError *err) {
   *out = NULL;
-  if (err) err->code = 0, err->msg[0] = 0;
-  Arena tmp;
-  arena_init(&tmp);
-  OsimRd rd = {.arena = &tmp, .file = path, .err = err};
-  size_t len = 0;
-  char *buf = osim_slurp(&rd, path, &len);
-  arena_free(&tmp);
-  if (!buf) return rd.status;
-  int st = osim_read_memory(buf, len, path, out, err);
+  char *buf;
+  size_t len;
+  int st = osim_slurp_file(path, &buf, &len, err);
+  if (st) return st;
+  st = osim_read_memory(buf, len, path, out, err);
   hl_free(buf);
   return st;
 }
