@@ -400,6 +400,12 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
     if (fv && fv->kind == V_REC && bad[11] == '.') pb_field(fv->u.r, b->ev, bad + 12, &fsp);
     pb_error(b, fsp, "%s", e.msg);
   }
+
+  int mesh_check;
+  Value *chk = pb_field(r, b->ev, "check", NULL);
+  Span csp = r->decl;
+  if (chk && chk->kind == V_REC) pb_field(chk->u.r, b->ev, "mesh", &csp);
+  if (plan_read_check_mesh(r->name, plan_field_path(c.fields, "check.mesh"), 0, &mesh_check, &e)) pb_error(b, csp, "%s", e.msg);
   HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
   if (slot) *slot = c;
 }

@@ -1,5 +1,5 @@
 /* plan_settings.c: the run settings `check` and the tracking executor both validate (mesh,
- * window, surrogate.samples), one rule each, so check refuses what a run would. */
+ * window, surrogate.samples, check.mesh), one rule each, so check refuses what a run would. */
 #include <math.h>
 #include <string.h>
 
@@ -89,5 +89,13 @@ int plan_read_lab_fields(const char *condition, const HlPVal *fields, PlanLabFie
     }
     out->lab_rotation = rot->str;
   }
+  return 0;
+}
+
+int plan_read_check_mesh(const char *condition, const HlPVal *v, int dflt, int *out, HlError *err) {
+  *out = dflt;
+  if (!v) return 0;
+  if (v->kind != HL_PV_BOOL) return hl_error(err, HL_ERR_INPUT, "condition '%s': check.mesh must be true or false", condition);
+  *out = v->boolean != 0;
   return 0;
 }

@@ -14,7 +14,7 @@
  * about the M origin, ground) to jrf. */
 static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, PathFrame *frames, const double *x,
                             const double *u, const ModelLoadSpec *ls, const double *ld, int nl, const double *ft, double *jrf,
-                            HlError *err) {
+                            double *jrf_point, HlError *err) {
   const TrackSpec *s = b->s;
   const OsimModel *m = b->m;
   int n = b->n, rc = 0;
@@ -75,6 +75,12 @@ static int jrf_with_muscles(const Build *b, const PathSet *ps, PathModelFk *fk, 
       double v = NAN;
       sx_is_const(e[i], &v);
       jrf[6 * jn + i] = v;
+    }
+    Sx pe[3] = {pt.x, pt.y, pt.z};
+    for (int i = 0; i < 3; i++) {
+      double v = NAN;
+      sx_is_const(pe[i], &v);
+      jrf_point[3 * jn + i] = v;
     }
   }
 out:
@@ -205,6 +211,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
   r->grf = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
   r->grf_ref = arena_calloc(A, (size_t)N * 3 * (size_t)ng + 1, sizeof(double));
   r->jrf = arena_calloc(A, (size_t)N * 6 * (size_t)m->njoints + 1, sizeof(double));
+  r->jrf_point = arena_calloc(A, (size_t)N * 3 * (size_t)m->njoints + 1, sizeof(double));
   r->rmse = arena_calloc(A, (size_t)n + 1, sizeof(double));
   r->rmse_tau = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double *dv = arena_calloc(A, (size_t)b->nd + 1, sizeof(double));
@@ -226,7 +233,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
     return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
   if (!r->t || !r->q || !r->qd || !r->qdd || !r->q_ref || !r->tau || !r->tau_ref || !r->act || !r->residual || !r->grf ||
-      !r->grf_ref || !r->jrf || !r->rmse || !r->rmse_tau || !dv) {
+      !r->grf_ref || !r->jrf || !r->jrf_point || !r->rmse || !r->rmse_tau || !dv) {
     sx_func_free(MF);
     return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   }
@@ -277,11 +284,13 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
   double *w = arena_calloc(A, sx_func_work(F) + 1, sizeof(double));
   double *ld = arena_calloc(A, 9 * (size_t)nl + 1, sizeof(double));
   double *rx = arena_calloc(A, 6 * (size_t)m->njoints + 1, sizeof(double));
+  double *xc = arena_calloc(A, (size_t)b->nx + 1, sizeof(double)), *uc = arena_calloc(A, (size_t)b->nu + 1, sizeof(double));
+  double *taue = arena_calloc(A, (size_t)n + 1, sizeof(double));
   double grav[3] = {0, -s->gravity, 0};
   int iq = sx_func_in_index(F, "q"), iqd = sx_func_in_index(F, "qd"), iqdd = sx_func_in_index(F, "qdd");
   int igr = sx_func_in_index(F, "gravity"), il = sx_func_in_index(F, "loads");
   int otau = sx_func_out_index(F, "tau"), orx = sx_func_out_index(F, "reaction");
-  if (!w || !ld || !rx) {
+  if (!w || !ld || !rx || !xc || !uc || !taue) {
     sx_func_free(F);
     sx_func_free(MF);
     sx_func_free(CF);
@@ -301,10 +310,15 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
     }
   }
   int jrc = 0;
+  for (size_t i = 0; i < (size_t)N * 3 * (size_t)m->njoints; i++) r->jrf_point[i] = NAN; /* known with muscles only */
   r->max_residual = 0;
   r->worst[0] = 0;
   for (int k = 0; k < N; k++) {
-    const double *x = sol->x + (size_t)k * d * (size_t)sol->nx, *u = sol->u + (size_t)k * (size_t)sol->nu;
+    /* the solution with its coupled coordinates moved by their couplers (held at 0 in the NLP) */
+    memcpy(xc, sol->x + (size_t)k * d * (size_t)sol->nx, sizeof(double) * (size_t)b->nx);
+    memcpy(uc, sol->u + (size_t)k * (size_t)sol->nu, sizeof(double) * (size_t)b->nu);
+    track_couple_values(m, xc, xc + n, uc);
+    const double *x = xc, *u = uc;
     double t = sol->t[(size_t)k * d];
     r->t[k] = t;
     track_data_at(b, t, dv);
@@ -349,9 +363,19 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
       double *mout[4] = {r->f_tendon + (size_t)k * nm, r->f_active + (size_t)k * nm, r->f_passive + (size_t)k * nm, mom};
       sx_func_eval(MF, min, mout, mw);
       for (int j = 0; j < nm; j++) r->a[(size_t)k * nm + j] = x[b->xa + j], r->ft[(size_t)k * nm + j] = x[b->xf + j];
-      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx, err);
+      if (!jrc) jrc = jrf_with_muscles(b, ps, fk, frames, x, u, ls, ld, nl, r->f_tendon + (size_t)k * nm, rx,
+                                       r->jrf_point + (size_t)k * 3 * m->njoints, err);
     }
     for (int j = 0; j < 6 * m->njoints; j++) r->jrf[(size_t)k * 6 * m->njoints + j] = rx[j];
+    /* the dynamics rows' generalized forces: a coupled coordinate's acts on its independent one */
+    for (int c = 0; c < n; c++) taue[c] = tau[c];
+    for (int i = 0; i < m->ncouplers; i++) {
+      const OsimCoupler *cp = &m->couplers[i];
+      if (!cp->enforced || s->role[cp->dependent] != TRACK_COUPLED) continue;
+      double f1 = 0;
+      osim_function_eval(cp->fn, x[cp->independent], &f1, NULL);
+      taue[cp->independent] += cp->scale_factor * f1 * tau[cp->dependent], taue[cp->dependent] = 0;
+    }
     for (int c = 0; c < n; c++) {
       size_t ix = (size_t)k * n + c;
       r->q[ix] = x[c], r->qd[ix] = x[n + c], r->qdd[ix] = u[c];
@@ -362,7 +386,7 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
       r->muscle_moment[ix] = mom[c];
       r->reserve[ix] = rv >= 0 ? u[b->ur + rv] : 0;
       r->act[ix] = a >= 0 ? x[2 * n + a] * s->tmax[c] : mom[c] + r->reserve[ix];
-      r->residual[ix] = tau[c] - r->act[ix];
+      r->residual[ix] = taue[c] - r->act[ix];
       if (fabs(r->residual[ix]) > r->max_residual) {
         r->max_residual = fabs(r->residual[ix]);
         snprintf(r->worst, sizeof r->worst, "%s at t = %.4f s", m->coords[c].name, t);
@@ -373,6 +397,8 @@ int track_post(const Build *b, const OcpSolution *sol, TrackResult *r, HlError *
     }
   }
   for (int c = 0; c < n; c++) r->rmse[c] = sqrt(r->rmse[c]), r->rmse_tau[c] = b->tcol[c] >= 0 ? sqrt(r->rmse_tau[c]) : NAN;
+  for (int c = 0; c < n; c++) /* not tracked: moved by its coupler */
+    if (s->role[c] == TRACK_COUPLED) r->rmse[c] = r->rmse_tau[c] = NAN;
   sx_func_free(F);
   sx_func_free(MF);
   sx_func_free(CF);

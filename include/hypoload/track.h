@@ -46,7 +46,11 @@ enum { TRACK_MAX_LOADS = 8, TRACK_MAX_SPHERES = 32 };
 typedef enum {
   TRACK_UNACTUATED = 0, /* residual generalized force = 0 (pelvis) */
   TRACK_TORQUE = 1,     /* tau = a_tau * T_max */
-  TRACK_MUSCLE = 2      /* muscle moments + reserve (now: actuator, see above) */
+  TRACK_MUSCLE = 2,     /* muscle moments + reserve (now: actuator, see above) */
+  TRACK_COUPLED = 3     /* the dependent coordinate of an enforced CoordinateCouplerConstraint:
+                           q = s f(q_indep) in the kinematics, its generalized force carried by
+                           the independent coordinate's row (docs/TRACKING.md "Coupled
+                           coordinates"); its own variables are held at 0 */
 } TrackRole;
 
 typedef enum {
@@ -102,6 +106,9 @@ typedef struct {
   int n_ipopt_options;
   NlpProgressFn progress;   /* called once per IPOPT iteration of every solve; may be NULL */
   void *progress_ud;
+  const struct TrackResult *warm; /* non-NULL: one solve from this result's solution (any mesh:
+                               states and controls interpolated linearly onto this mesh, its
+                               parameters), instead of the guesses; its guess is reported */
 } TrackSolver;
 
 /* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
@@ -254,8 +261,32 @@ int track_id_eval(const ModelTree *tree, int nl, const ModelLoadSpec *ls, const 
  * s has, so call it after track_spec_foot_layout. The plan must outlive s. */
 int track_spec_from_plan(TrackSpec *s, const HlPlan *p, int problem, int cond, HlError *err);
 
-/* ---- result ------------------------------------------------------------------------------ */
+/* ---- credibility checks of the kept solution (track_check.c, docs/RESULTS.md) ------------- */
+enum { TRACK_CHECK_MAX = 16, TRACK_CHECK_ROWS = 5 };
 typedef struct {
+  char name[96];     /* variable or row ("reserve_hip_flexion_r", "hill vasmed_r") */
+  char where[16];    /* bounds: "lower" | "upper"; rows: "path" | "collocation" | "continuity" |
+                        "periodicity"; integration: the unit ("rad", "m", "" relative) */
+  int interval;      /* rows: mesh interval */
+  long count;        /* bounds: state or control points on the bound */
+  double t0, t1;     /* s: first and last time (rows, integration: the time) */
+  double value;      /* bounds: the bound; rows: violation (scaled); integration: the error */
+  int warn;          /* bounds: 1 an assumption's bound, 0 a physical limit */
+} TrackFinding;
+
+typedef struct {
+  int done;
+  int nbounds, bounds_total; /* listed (assumptions first, then by count) and distinct pairs */
+  TrackFinding bound[TRACK_CHECK_MAX];
+  int nrows;
+  TrackFinding row[TRACK_CHECK_ROWS];
+  int ninteg;                /* worst per group: rotations, translations, speeds, other states */
+  TrackFinding integ[4];
+  double cpu_s;              /* process CPU seconds the checks took */
+} TrackCheck;
+
+/* ---- result ------------------------------------------------------------------------------ */
+typedef struct TrackResult {
   int status;            /* NlpStatus of the kept solve */
   char message[1600];
   int guess;             /* 0 data-informed, 1 zero */
@@ -281,6 +312,8 @@ typedef struct {
   double *grf, *grf_ref; /* nt x 3 ngrf */
   int ngrf, njoints;
   double *jrf;           /* nt x 6 njoints: joint reaction on child at M origin, ground */
+  double *jrf_point;     /* nt x 3 njoints: that point (the child-side joint origin) in ground, m;
+                            NAN without muscles (the ID function gives no point) */
   double *rmse;          /* ncoords: tracking RMSE (rad / m) */
   double *rmse_tau;      /* ncoords: NJM RMSE vs experiment (N m) */
   int nmuscles;
@@ -310,6 +343,11 @@ typedef struct {
   int nterms;
   const char **term_name; /* nterms */
   double *term;          /* nterms */
+  TrackCheck check;      /* bounds, worst rows, re-integration of the kept solution */
+  /* the kept solution itself, for a warm start (TrackSolver.warm): states at the N d + 1 state
+   * points, controls per interval (at its start time), parameters */
+  int sol_npts, sol_nu, sol_np;
+  double *sol_t, *sol_x, *sol_tu, *sol_u, *sol_p; /* npts, npts x nx, N, N x nu, np */
   Arena arena;
 } TrackResult;
 
@@ -342,6 +380,16 @@ int track_problem_guess(TrackProblem *P, int guess, double *z);
  * block "periodic" (after every interval's rows, k ignored); -1 when the problem has no such
  * block. */
 int track_problem_rows(const TrackProblem *P, const char *block, int k, int *count);
+/* The solution in OpenSim's layouts, into folder dir (docs/RESULTS.md "OpenSim files"): motion.mot
+ * (time and every coordinate by its model name, rotations in degrees, inDegrees=yes),
+ * states_opensim.sto (OpenSim 4 state paths /jointset/<joint>/<coordinate>/value and /speed,
+ * /forceset/<muscle>/activation and /normalized_tendon_force; SI, inDegrees=no) and, with
+ * actuators, forces.sto (ForceReporter's "ModelForces": each muscle's tendon force by the
+ * muscle's name, then <coordinate>_reserve or <coordinate>_actuator) and, with muscles,
+ * joint_reaction_loads.sto (JointReaction's "Joint Reaction Loads": per joint
+ * <joint>_on_<child>_in_ground_fx, fy, fz, mx, my, mz, px, py, pz). Mesh points k = 0..N-1.
+ * Returns 0 or < 0 (err: the file that could not be written). */
+int track_write_opensim(const TrackSpec *s, const TrackResult *r, const char *dir, HlError *err);
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
  * number of coordinates over their threshold. */
 int track_result_hicks(const TrackResult *r, const OsimModel *m);

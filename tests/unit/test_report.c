@@ -112,11 +112,20 @@ static void test_report_prescription_and_quadriceps(void **state) {
   char *csv = render(report_prescription, r, REPORT_CSV);
   assert_string_equal(csv,
                       "condition,gravity,hops,reps_mean,reps_sd,sets_per_session,sessions,weekly_sets,weekly_reps,"
-                      "session_time_s,c_end,feasible\n"
-                      "\"moon, \"\"low\"\"\",0.17,1,3000,0,84,3,252,3024,5484,1.02,no\n");
+                      "session_time_s,c_end,feasible,reps_low,reps_high,sets_low,sets_high\n"
+                      "\"moon, \"\"low\"\"\",0.17,1,3000,0,84,3,252,3024,5484,1.02,no,,,,\n"); /* one hop: no band */
   char *md = render(report_prescription, r, REPORT_MD);
   assert_non_null(strstr(md, "| 0.17 g | 1 | 3000 ± 0 | 84 | 3 | 252 | 3024 | 91.4 | 1.0200 | no |"));
   assert_non_null(strstr(md, "| no | Not feasible as one session: 84 sets of 12"));
+  /* five hops, 252 +- 30: 222-282 repetitions, 7-8 sets of 12 over 3 sessions */
+  ResultsCondition *c = results_condition_get(r, "moon, \"low\"", 0.17);
+  c->rx.n_hops = 5, c->rx.reps_mean = 252, c->rx.reps_sd = 30;
+  free(md);
+  md = render(report_prescription, r, REPORT_MD);
+  assert_non_null(strstr(md, "| 222–282 reps: 7–8 sets |"));
+  free(csv);
+  csv = render(report_prescription, r, REPORT_CSV);
+  assert_non_null(strstr(csv, ",222,282,7,8\n"));
   char *q = render(report_quadriceps, r, REPORT_CSV);
   assert_non_null(strstr(q, "condition,gravity,n,RF_peak_mean,RF_peak_sd,VL_peak_mean,VL_peak_sd,sum_peak_mean,sum_peak_sd\n"));
   free(csv);
@@ -134,11 +143,26 @@ static void test_report_jobs_table_shows_failures(void **state) {
   j->ipopt_message = results_strdup(r, "Maximum_Iterations_Exceeded");
   j->message = results_strdup(r, "max violation <3e-2> in hill[4]");
   char *md = render(report_jobs, r, REPORT_MD);
-  assert_non_null(strstr(md, "| s1 | earth | hop\\|1 | zero | failed | no | -1 (Maximum_Iterations_Exceeded) | 0 | – | – | – | max violation <3e-2> in hill[4] |"));
+  assert_non_null(strstr(md, "| s1 | earth | hop\\|1 | zero | failed | no | -1 (Maximum_Iterations_Exceeded) | 0 | – | – | – | – | max violation <3e-2> in hill[4] |"));
   char *html = render(report_jobs, r, REPORT_HTML);
   assert_non_null(strstr(html, "max violation &lt;3e-2&gt; in hill[4]"));
   free(md);
   free(html);
+  /* a checked job shows its light and reason; the caption counts the kept jobs' warnings */
+  j = results_job_add(r, "s1", "earth", "hop2", "data");
+  j->status = RESULTS_JOB_CONVERGED;
+  j->kept = 1;
+  j->check.done = 1;
+  j->check.light = RESULTS_LIGHT_WARNING;
+  j->check.reason = results_strdup(r, "res_knee_angle_r upper 50");
+  md = render(report_jobs, r, REPORT_MD);
+  assert_non_null(strstr(md, "| WARNING: res_knee_angle_r upper 50 |"));
+  assert_non_null(strstr(md, "Kept jobs: 1, of which 1 checked: 1 carry warnings, 0 failures."));
+  char *csv = render(report_jobs, r, REPORT_CSV);
+  assert_non_null(strstr(csv, ",message,check,check_reason\n"));
+  assert_non_null(strstr(csv, ",warning,res_knee_angle_r upper 50\n"));
+  free(md);
+  free(csv);
   results_free(r);
 }
 

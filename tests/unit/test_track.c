@@ -11,6 +11,9 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "hypoload/results.h"
 #include "oracle_dir.h"
 
 #include "hypoload/muscle.h"
@@ -171,6 +174,35 @@ static void test_muscle_driven(void **state) {
   double mm = 0;
   for (int k = 0; k < r.nt; k++) mm = fmax(mm, fabs(r.muscle_moment[k * r.ncoords + knee]));
   assert_true(mm > 10);
+  /* the joint reactions in JointReaction's layout (oracle case 03's header: fx..mz, px..pz per
+   * joint, loads on the child in ground), with the point where the moment is taken */
+  char dir[128], path[256];
+  snprintf(dir, sizeof dir, "/tmp/test_track_jr_%ld", (long)getpid());
+  assert_int_equal(mkdir(dir, 0700), 0);
+  assert_int_equal(track_write_opensim(&s, &r, dir, &err), 0);
+  snprintf(path, sizeof path, "%s/joint_reaction_loads.sto", dir);
+  DataTable *tab = NULL;
+  HlError de;
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_string_equal(tab->title, "Joint Reaction Loads");
+  assert_int_equal((int)tab->ncols, 9 * f->m->njoints);
+  int kj = f->m->coords[knee].joint;
+  char col[200];
+  snprintf(col, sizeof col, "%s_on_%s_in_ground_fy", f->m->joints[kj].name, f->m->bodies[f->m->joints[kj].child].name);
+  long cy = data_table_find(tab, col);
+  assert_true(cy >= 0 && !strcmp(tab->names[cy + 6], (snprintf(col, sizeof col, "%s_on_%s_in_ground_py", f->m->joints[kj].name,
+                                                               f->m->bodies[f->m->joints[kj].child].name), col)));
+  for (int k = 0; k < r.nt; k++) {
+    assert_true(fabs(data_table_col(tab, (size_t)cy)[k] - r.jrf[(size_t)k * 6 * r.njoints + 6 * kj + 1]) < 1e-6);
+    assert_true(isfinite(data_table_col(tab, (size_t)cy + 6)[k]) && fabs(data_table_col(tab, (size_t)cy + 6)[k]) < 2);
+  }
+  data_table_free(tab);
+  for (const char *const *fn = (const char *const[]){"motion.mot", "states_opensim.sto", "forces.sto", "joint_reaction_loads.sto", NULL};
+       *fn; fn++) {
+    snprintf(path, sizeof path, "%s/%s", dir, *fn);
+    remove(path);
+  }
+  rmdir(dir);
   track_result_free(&r);
   track_spec_free(&s);
 }
@@ -413,11 +445,131 @@ static void test_from_plan(void **state) {
   track_spec_free(&s);
 }
 
+/* The credibility checks (track_check.c): a knee actuator too weak for walking saturates, and
+ * the check lists its activation and excitation on their bounds as assumptions, at the times
+ * the solution shows them there; the worst rows come largest first and name their block; the
+ * re-integration of a converged solution agrees with the collocated states. */
+static void test_checks(void **state) {
+  Fix *f = *state;
+  TrackSpec s;
+  HlError err = {0};
+  assert_int_equal(track_spec_defaults(&s, f->m, f->tr, &err), 0);
+  s.t0 = 0.60, s.t1 = 0.80, s.solver.N = 6, s.solver.guesses = TRACK_GUESS_DATA;
+  int knee = coord(f->m, "knee_angle_r");
+  s.tmax[knee] = 5; /* N m: the walking knee needs tens */
+  TrackResult r;
+  int rc = track_solve(&s, &r, &err);
+  if (rc < 0) print_message("%s\n", err.msg);
+  assert_true(rc >= 0);
+  const TrackCheck *c = &r.check;
+  assert_true(c->done);
+  int seen = 0;
+  for (int i = 0; i < c->nbounds; i++) {
+    const TrackFinding *b = &c->bound[i];
+    assert_true(b->count >= 1 && b->t0 <= b->t1);
+    assert_true(!strcmp(b->where, "lower") || !strcmp(b->where, "upper"));
+    if (i) assert_true(b->warn <= c->bound[i - 1].warn); /* assumptions first */
+    if (!strcmp(b->name, "a_knee_angle_r")) {
+      seen = 1;
+      assert_true(b->warn && fabs(fabs(b->value) - 1) < 1e-9);
+      /* the actuator torque of the solution is at +-T_max at the listed first time */
+      for (int k = 0; k < r.nt; k++)
+        if (fabs(r.t[k] - b->t0) < 1e-9) assert_true(fabs(fabs(r.act[k * r.ncoords + knee]) - 5) < 5 * 2e-3);
+    }
+  }
+  assert_true(seen);
+  assert_true(c->bounds_total >= c->nbounds && c->nbounds > 0);
+  assert_true(c->nrows > 0);
+  for (int i = 1; i < c->nrows; i++) assert_true(c->row[i].value <= c->row[i - 1].value);
+  for (int i = 0; i < c->nrows; i++) assert_true(c->row[i].interval >= 0 && c->row[i].interval < 6 && c->row[i].name[0]);
+  assert_true(c->ninteg >= 3);
+  assert_string_equal(c->integ[0].where, "rad");
+  /* q and qdot integrate piecewise-constant accelerations, which the degree-3 polynomial holds
+   * exactly; the torque actuators' first-order lag (35 ms, h = 33 ms) it does not: measured
+   * 1e-3 of the activation's scale, below the warning limit */
+  for (int i = 0; i < c->ninteg; i++) {
+    double lim = c->integ[i].where[0] ? 1e-6 : RESULTS_CHECK_INTEG_REL_WARN;
+    if (!(c->integ[i].value < lim)) fail_msg("re-integrated %s off by %g", c->integ[i].name, c->integ[i].value);
+    assert_true(c->integ[i].t0 > 0.60 && c->integ[i].t0 <= 0.80 + 1e-12);
+  }
+  /* the message's three worst rows are the check's three */
+  char want[200];
+  snprintf(want, sizeof want, "%s at interval %d", c->row[0].name, c->row[0].interval);
+  if (strncmp(c->row[0].name, "collocation", 11) && strncmp(c->row[0].name, "continuity", 10))
+    assert_non_null(strstr(r.message, want));
+  /* the OpenSim files read back through our reader, with OpenSim's names and units */
+  char dir[128];
+  snprintf(dir, sizeof dir, "/tmp/test_track_%ld", (long)getpid());
+  assert_int_equal(mkdir(dir, 0700), 0);
+  assert_int_equal(track_write_opensim(&s, &r, dir, &err), 0);
+  char path[256];
+  DataTable *tab = NULL;
+  HlError de;
+  snprintf(path, sizeof path, "%s/motion.mot", dir);
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_int_equal(tab->in_degrees, 1);
+  assert_int_equal((int)tab->ncols, r.ncoords);
+  assert_string_equal(tab->names[knee], "knee_angle_r");
+  int ptx = coord(f->m, "pelvis_tx");
+  for (int k = 0; k < r.nt; k++) { /* the reader converts the degrees back; translations stay m */
+    assert_true(fabs(data_table_col(tab, (size_t)knee)[k] - r.q[k * r.ncoords + knee]) < 1e-9);
+    assert_true(fabs(data_table_col(tab, (size_t)ptx)[k] - r.q[k * r.ncoords + ptx]) < 1e-12);
+  }
+  data_table_free(tab);
+  snprintf(path, sizeof path, "%s/states_opensim.sto", dir);
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_int_equal(tab->in_degrees, 0);
+  char want_path[160];
+  snprintf(want_path, sizeof want_path, "/jointset/%s/knee_angle_r/value", f->m->joints[f->m->coords[knee].joint].name);
+  long kc = data_table_find(tab, want_path);
+  assert_true(kc >= 0);
+  snprintf(want_path, sizeof want_path, "/jointset/%s/knee_angle_r/speed", f->m->joints[f->m->coords[knee].joint].name);
+  assert_true(data_table_find(tab, want_path) == kc + 1);
+  assert_true(fabs(data_table_col(tab, (size_t)kc)[3] - r.q[3 * r.ncoords + knee]) < 1e-12);
+  data_table_free(tab);
+  snprintf(path, sizeof path, "%s/forces.sto", dir);
+  assert_int_equal(data_table_read(path, NULL, &tab, &de), 0);
+  assert_string_equal(tab->title, "ModelForces");
+  long kf = data_table_find(tab, "knee_angle_r_actuator");
+  assert_true(kf >= 0 && fabs(data_table_col(tab, (size_t)kf)[2] - r.act[2 * r.ncoords + knee]) < 1e-9);
+  data_table_free(tab);
+  for (const char *const *fn = (const char *const[]){"motion.mot", "states_opensim.sto", "forces.sto", NULL}; *fn; fn++) {
+    snprintf(path, sizeof path, "%s/%s", dir, *fn);
+    remove(path);
+  }
+  rmdir(dir);
+  /* the mesh check's re-solve: twice the mesh, warm-started from this solution */
+  assert_true(r.sol_npts == 6 * 3 + 1 && r.sol_x && r.sol_u);
+  TrackSpec s2 = s;
+  s2.solver.N = 12, s2.solver.warm = &r;
+  TrackResult r2;
+  rc = track_solve(&s2, &r2, &err);
+  if (rc) print_message("%s %s\n", err.msg, r2.message);
+  assert_int_equal(rc, 0);
+  assert_int_equal(r2.nt, 12);
+  assert_int_equal(r2.guess, r.guess);
+  double dq = 0; /* the two meshes share every other mesh point */
+  for (int k = 0; k < 6; k++) {
+    assert_true(fabs(r2.t[2 * k] - r.t[k]) < 1e-12);
+    for (int c2 = 0; c2 < r.ncoords; c2++) dq = fmax(dq, fabs(r2.q[2 * k * r.ncoords + c2] - r.q[k * r.ncoords + c2]));
+  }
+  if (!(dq < 2 * M_PI / 180)) fail_msg("2N solution %g rad from the N one", dq);
+  track_result_free(&r2);
+  /* a warm start from another problem is refused */
+  r.sol_nu += 1;
+  assert_true(track_solve(&s2, &r2, &err) < 0);
+  assert_non_null(strstr(err.msg, "does not belong"));
+  r.sol_nu -= 1;
+  track_result_free(&r);
+  track_spec_free(&s);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults),   cmocka_unit_test(test_from_plan), cmocka_unit_test(test_bad_input), cmocka_unit_test(test_failure_reported),
       cmocka_unit_test(test_torque_driven), cmocka_unit_test(test_muscle_driven), cmocka_unit_test(test_radau_terms),
       cmocka_unit_test(test_periodic), cmocka_unit_test(test_strength_by_volume), cmocka_unit_test(test_reference_id),
+      cmocka_unit_test(test_checks),
   };
   return oracle_run_group_tests(tests, setup, teardown);
 }
