@@ -50,19 +50,6 @@ static char *errors_path(const char *out) {
 }
 
 /* Every model marker with x/y/z columns in the table, weight 1. */
-static int default_tasks(const OsimModel *m, const DataTable *trc, Arena *a, IkTasks *tk) {
-  IkMarkerTask *mt = arena_calloc(a, (size_t)m->nmarkers + 1, sizeof *mt);
-  if (!mt) return -1;
-  int k = 0;
-  for (int i = 0; i < m->nmarkers; i++) {
-    char b[512];
-    snprintf(b, sizeof b, "%s_x", m->markers[i].name);
-    if (data_table_find(trc, b) >= 0) mt[k].name = m->markers[i].name, mt[k].weight = 1, k++;
-  }
-  tk->markers = mt, tk->nmarkers = k;
-  return 0;
-}
-
 int cli_ik(int argc, char **argv) {
   const char *model = NULL, *markers = NULL, *setup = NULL, *times = NULL, *coordf = NULL, *outp = NULL;
   for (int i = 1; i < argc; i++) {
@@ -132,7 +119,7 @@ int cli_ik(int argc, char **argv) {
       }
     if (isfinite(su->constraint_weight) && m->ncouplers)
       fprintf(stderr, "hypoload ik: note: constraint_weight %g: hypoload enforces the coupler constraints exactly\n", su->constraint_weight);
-  } else if (default_tasks(m, trc, &a, &tk)) {
+  } else if (ik_tasks_every_marker(m, trc, &a, &tk)) {
     ERR("out of memory");
     rc = CLI_INTERNAL_ERROR;
     goto done;

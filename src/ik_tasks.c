@@ -1,4 +1,5 @@
-/* ik_tasks.c: IK tasks from an OpenSim IKTaskSet (the IK setup's or the MarkerPlacer's). */
+/* ik_tasks.c: IK tasks: from an OpenSim IKTaskSet (the IK setup's or the MarkerPlacer's), or every model marker of a table. */
+#include <stdio.h>
 #include <string.h>
 
 #include "hypoload/arena.h"
@@ -39,5 +40,18 @@ int ik_tasks_from_osim(const OsimModel *m, const char *file, const OsimIkTask *t
   out->nmarkers = nm, out->markers = mk, out->ncoords = nc, out->coords = ct;
   if (skipped) *skipped = sk;
   if (nskipped) *nskipped = ns;
+  return HL_OK;
+}
+
+int ik_tasks_every_marker(const OsimModel *m, const DataTable *markers, Arena *a, IkTasks *out) {
+  IkMarkerTask *mt = arena_calloc(a, (size_t)m->nmarkers + 1, sizeof *mt);
+  if (!mt) return HL_ERR_NOMEM;
+  int k = 0;
+  for (int i = 0; i < m->nmarkers; i++) {
+    char col[512];
+    snprintf(col, sizeof col, "%s_x", m->markers[i].name);
+    if (data_table_find(markers, col) >= 0) mt[k].name = m->markers[i].name, mt[k].weight = 1, k++;
+  }
+  out->markers = mt, out->nmarkers = k;
   return HL_OK;
 }

@@ -20,20 +20,6 @@ static int sub_error(HlError *err, const HlError *sub, const HlTrial *t, const c
 }
 
 /* Every model marker with x/y/z columns in the table, weight 1. */
-static int every_marker(const OsimModel *m, const DataTable *trc, Arena *a, IkTasks *tk) {
-  IkMarkerTask *mt = arena_calloc(a, (size_t)m->nmarkers + 1, sizeof *mt);
-  if (!mt) return HL_ERR_NOMEM;
-  int k = 0;
-  for (int i = 0; i < m->nmarkers; i++) {
-    char b[512];
-    snprintf(b, sizeof b, "%s_x", m->markers[i].name);
-    if (data_table_find(trc, b) >= 0) mt[k].name = m->markers[i].name, mt[k].weight = 1, k++;
-  }
-  tk->markers = mt;
-  tk->nmarkers = k;
-  return HL_OK;
-}
-
 const char *trials_model_file(const HlPlan *p, int subject) {
   if (subject < 0 && p->nsubjects) subject = 0;
   if (subject < 0 || (size_t)subject >= p->nsubjects) return NULL;
@@ -89,7 +75,7 @@ int trials_ik(const HlPlan *p, size_t i, int subject, const char *dir, Arena *a,
         goto done;
       }
     if (!isnan(su->time_range[0])) t0 = su->time_range[0], t1 = su->time_range[1];
-  } else if ((st = every_marker(m, trc, &ta, &tk))) {
+  } else if ((st = ik_tasks_every_marker(m, trc, &ta, &tk))) {
     st = trials_error(err, st, t, cond, NULL, "out of memory");
     goto done;
   }

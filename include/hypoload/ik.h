@@ -120,6 +120,10 @@ struct OsimIkTask;
 int ik_tasks_from_osim(const OsimModel *m, const char *file, const struct OsimIkTask *tasks, int ntasks, Arena *a,
                        IkTasks *out, const char ***skipped, int *nskipped, HlError *err);
 
+/* The default tasks when no IK setup is given: every model marker whose columns (NAME_x...) the
+ * marker table has, at weight 1, in model order. Arrays come from arena a; HL_ERR_NOMEM or HL_OK. */
+int ik_tasks_every_marker(const OsimModel *m, const DataTable *markers, Arena *a, IkTasks *out);
+
 /* The errors of one frame at given coordinates q (ncoords; the free ones are used, locked and
  * coupled ones taken as the solver would), without solving: info as ik_solve_frame fills it
  * (status 0, iterations 0). For comparing a pose found elsewhere (OpenSim's) on equal terms. */
