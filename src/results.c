@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "hypoload/results.h"
+#include "results_impl.h"
 #include "hypoload/version.h"
 
 static const char *const job_names[] = {
@@ -12,14 +13,11 @@ static const char *const job_names[] = {
 };
 
 const char *results_job_status_name(ResultsJobStatus s) {
-  if ((size_t)s >= sizeof job_names / sizeof job_names[0]) return "unknown";
-  return job_names[s];
+  return results_name_of(job_names, sizeof job_names / sizeof job_names[0], (size_t)s);
 }
 
 int results_job_status_parse(const char *name) {
-  for (size_t i = 0; i < sizeof job_names / sizeof job_names[0]; i++)
-    if (strcmp(job_names[i], name) == 0) return (int)i;
-  return -1;
+  return results_name_parse(job_names, sizeof job_names / sizeof job_names[0], name);
 }
 
 Results *results_new(const char *study) {

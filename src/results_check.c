@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "hypoload/results.h"
+#include "results_impl.h"
 
 static const char *const light_names[] = {
 #define RESULTS_LIGHT_NAME(name, text) text,
@@ -14,14 +15,11 @@ static const char *const light_names[] = {
 };
 
 const char *results_light_name(ResultsLight l) {
-  if ((size_t)l >= sizeof light_names / sizeof light_names[0]) return "unknown";
-  return light_names[l];
+  return results_name_of(light_names, sizeof light_names / sizeof light_names[0], (size_t)l);
 }
 
 int results_light_parse(const char *name) {
-  for (size_t i = 0; i < sizeof light_names / sizeof light_names[0]; i++)
-    if (strcmp(light_names[i], name) == 0) return (int)i;
-  return -1;
+  return results_name_parse(light_names, sizeof light_names / sizeof light_names[0], name);
 }
 
 int results_findings_set(Results *r, ResultsFinding **dst, size_t *ndst, const ResultsFinding *f, size_t n) {
