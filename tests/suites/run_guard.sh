@@ -147,8 +147,14 @@ prev=0
 for k in 1 2 3; do
   setsid sh -c 'echo $$ > pg.txt; exec "$@"' sh "$HYPOLOAD" run w.study --plain --executor=echo:delay=0.4 -j 2 >/dev/null 2>&1 &
   wait_s=$(awk -v s="$seed" -v k="$k" 'BEGIN { srand(s + k); printf "%.2f", 0.2 + rand() * 0.8 }')
+  runpid=$!
   sleep "$wait_s"
-  kill -9 -"$(cat pg.txt)" || fail "round $k: no process group to kill"
+  # The run may finish before the kill when earlier rounds left few jobs: that is a pass only
+  # when it exited cleanly.
+  if ! kill -9 -"$(cat pg.txt)" 2>/dev/null; then
+    wait $runpid || fail "round $k: the run ended before the kill, exit $?"
+    echo "  round $k: the run finished before the kill"
+  fi
   wait
   n=$(ls w.out/cache 2>/dev/null | grep -vc '^\.')
   echo "  SIGKILL after ${wait_s}s (seed $seed): $n entries"
