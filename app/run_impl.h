@@ -1,5 +1,5 @@
 /* run_impl.h: helpers shared by the runner's files (a growable text buffer for JSON, a JSON
- * syntax check, atomic writes). */
+ * syntax check, file primitives: atomic writes, flat directories). */
 #ifndef HYPOLOAD_RUN_IMPL_H
 #define HYPOLOAD_RUN_IMPL_H
 
@@ -27,9 +27,18 @@ void runbuf_free(RunBuf *b);
  * 256 deep), else 0. run_json.c. */
 int run_json_valid(const char *s, size_t n);
 
+/* ---- files (run_files.c) ---- */
+/* Write all n bytes to fd (retrying on EINTR): 0 or -1. */
+int run_write_all(int fd, const char *p, size_t n);
 /* Write bytes to path atomically: path.tmp, fsync, rename, fsync of the directory. */
 int run_write_atomic(const char *path, const char *data, size_t n);
 /* fsync a directory by path (0 or -1). */
 int run_fsync_dir(const char *dir);
+/* Remove the flat directory name (relative to at, or AT_FDCWD) and its entries, never following
+ * a symbolic link; 0 when it is gone. run_rm_flat_dir: the same by path, result ignored. */
+int run_rm_flat_dir_at(int at, const char *name);
+void run_rm_flat_dir(const char *dir);
+/* fsync every file of a flat directory and the directory itself (0 or -1). */
+int run_fsync_flat_dir(const char *dir);
 
 #endif
