@@ -46,8 +46,8 @@ void run_sha256_final(RunSha256 *s, uint8_t out[32]);
 void run_sha256_hex(const void *data, size_t n, char hex[65]);
 /* Hash of a file's bytes as 64 hex digits. Every input the runner hashes must be a regular
  * file of at most RUN_INPUT_MAX_BYTES: HL_OK, or err (msg starts with the path) HL_ERR_IO (missing,
- * unreadable), HL_ERR_INPUT ("is a FIFO, not a regular file", "is a device...", "is a
- * directory...") or HL_ERR_LIMIT (too large). */
+ * unreadable), HL_ERR_INPUT ("is a FIFO (named pipe), not a regular file", "is a character
+ * device, ...", "is a directory, ...": fs_check_input) or HL_ERR_LIMIT (too large). */
 #define RUN_INPUT_MAX_BYTES ((size_t)1 << 30)
 int run_sha256_file(const char *path, char hex[65], HlError *err);
 

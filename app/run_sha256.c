@@ -102,7 +102,7 @@ int run_sha256_file(const char *path, char hex[65], HlError *err) {
   HlError fe;
   /* A FIFO or a device would block or never end: refuse anything but a bounded regular file,
    * checked on the opened file (O_NONBLOCK: opening a FIFO does not wait for a writer). */
-  if (fs_check_regular(path, RUN_INPUT_MAX_BYTES, &fe) != HL_OK)
+  if (fs_check_input(path, RUN_INPUT_MAX_BYTES, &fe) != HL_OK)
     return hl_error(err, fe.code, "%s: %s", path, fe.msg);
   int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return hl_error(err, HL_ERR_IO, "%s: cannot read: %s", path, strerror(errno));
@@ -127,8 +127,8 @@ int run_sha256_file(const char *path, char hex[65], HlError *err) {
     total += (uint64_t)n;
     if (total > RUN_INPUT_MAX_BYTES) { /* grew while being read */
       close(fd);
-      return hl_error(err, HL_ERR_LIMIT, "%s: is larger than %llu bytes", path,
-                      (unsigned long long)RUN_INPUT_MAX_BYTES);
+      return hl_error(err, HL_ERR_LIMIT, "%s: larger than the %zu MiB limit for this kind of file", path,
+                      RUN_INPUT_MAX_BYTES >> 20);
     }
     run_sha256_update(&s, buf, (size_t)n);
   }

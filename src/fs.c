@@ -82,27 +82,6 @@ int fs_read_file(const char *path, const FsReadOpts *opt, char **data, size_t *l
   return HL_OK;
 }
 
-int fs_check_regular(const char *path, size_t max_bytes, HlError *e) {
-  struct stat st;
-  if (stat(path, &st) != 0) {
-    if (errno == ENOENT) return fail(e, HL_ERR_IO, path, errno, "%s", "does not exist");
-    return fail(e, HL_ERR_IO, path, errno, "cannot open: %s", strerror(errno));
-  }
-  const char *kind = NULL;
-  if (S_ISFIFO(st.st_mode)) kind = "is a FIFO, not a regular file";
-  else if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode)) kind = "is a device, not a regular file";
-  else if (S_ISDIR(st.st_mode)) kind = "is a directory, not a file";
-  else if (S_ISSOCK(st.st_mode)) kind = "is a socket, not a regular file";
-  else if (!S_ISREG(st.st_mode)) kind = "is not a regular file";
-  if (kind) return fail(e, HL_ERR_INPUT, path, EINVAL, "%s", kind);
-  if (max_bytes && (unsigned long long)st.st_size > (unsigned long long)max_bytes) {
-    hl_error_at(e, HL_ERR_LIMIT, (HlLoc){path, 0, 0}, "is larger than %zu bytes", max_bytes);
-    errno = EFBIG;
-    return HL_ERR_LIMIT;
-  }
-  return HL_OK;
-}
-
 /* ---- inputs: regular files of bounded size -------------------------------------------------- */
 
 const char *fs_describe(const char *path, char *buf, size_t n) {

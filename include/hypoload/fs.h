@@ -26,15 +26,7 @@ typedef struct {
  * HL_ERR_LIMIT "not a regular file or too large". errno is left as the failing call set it. */
 int fs_read_file(const char *path, const FsReadOpts *opt, char **data, size_t *len, HlError *e);
 
-/* Is path (symbolic links followed) a regular file of at most max_bytes bytes (0: any size)?
- * HL_OK, or e (may be NULL; e->file = path, the message without the path) says what it is:
- * HL_ERR_IO "does not exist" / "cannot open: <reason>", HL_ERR_INPUT "is a FIFO, not a regular
- * file" (likewise "is a device", "is a directory", "is a socket"), HL_ERR_LIMIT "is larger than
- * N bytes". Reading a FIFO or a device as an input would block or never end: check first. */
-int fs_check_regular(const char *path, size_t max_bytes, HlError *e);
-
 /* ---- inputs: regular files of bounded size (issue 23) --------------------------------------- */
-
 
 /* The largest inputs hypoload reads: a generous cap that stops a device or a runaway file from
  * filling memory. */
@@ -47,8 +39,9 @@ int fs_check_regular(const char *path, size_t max_bytes, HlError *e);
  * (a symlink to one included). The string is a literal or written into buf (size n). */
 const char *fs_describe(const char *path, char *buf, size_t n);
 
-/* Checks that path is a regular file of at most max bytes (0: no limit). Fails with e->file =
- * path and e->msg: HL_ERR_IO "does not exist" (or "cannot be read: <reason>"), HL_ERR_INPUT
+/* Checks that path (symbolic links followed) is a regular file of at most max bytes (0: no
+ * limit), the one check of every input: reading a FIFO or a device would block or never end,
+ * so check before opening. Fails with e->file = path and e->msg: HL_ERR_IO "does not exist" (or "cannot be read: <reason>"), HL_ERR_INPUT
  * "is a directory, not a regular file" (FIFO, device...), HL_ERR_LIMIT "larger than the N MiB
  * limit for this kind of file". */
 int fs_check_input(const char *path, size_t max, HlError *e);

@@ -72,16 +72,16 @@ rm -f w.out/cache/.tmp-x w.out/cache/.tmp-$H64-999999999
 mv loads.xml loads.keep
 mkfifo loads.xml
 timeout 20 "$HYPOLOAD" run w.study --executor=echo >out.txt 2>err.txt; r=$?
-check '[ $r = 1 ] && grep -q "loads.xml: is a FIFO, not a regular file" err.txt' "external_loads naming a FIFO: exit 1, 'is a FIFO' (no hang)"
+check '[ $r = 1 ] && grep -q "loads.xml: is a FIFO (named pipe), not a regular file" err.txt' "external_loads naming a FIFO: exit 1, 'is a FIFO' (no hang)"
 rm loads.xml; ln -s /dev/zero loads.xml
 timeout 20 "$HYPOLOAD" run w.study --executor=echo >out.txt 2>err.txt; r=$?
-check '[ $r = 1 ] && grep -q "loads.xml: is a device, not a regular file" err.txt' "external_loads naming a device: exit 1, 'is a device'"
+check '[ $r = 1 ] && grep -q "loads.xml: is a character device, not a regular file" err.txt' "external_loads naming a device: exit 1, 'is a device'"
 rm loads.xml; mkdir loads.xml
 timeout 20 "$HYPOLOAD" run w.study --executor=echo >out.txt 2>err.txt; r=$?
 check '[ $r = 1 ] && grep -q "loads.xml: is a directory" err.txt' "external_loads naming a directory: exit 1, 'is a directory'"
 rmdir loads.xml; truncate -s 2G loads.xml
 timeout 20 "$HYPOLOAD" run w.study --executor=echo >out.txt 2>err.txt; r=$?
-check '[ $r = 1 ] && grep -q "loads.xml: is larger than" err.txt' "a 2 GB external_loads: exit 1, too large"
+check '[ $r = 1 ] && grep -q "loads.xml: larger than the 1024 MiB limit" err.txt' "a 2 GB external_loads: exit 1, too large"
 rm loads.xml; mv loads.keep loads.xml
 
 # 3. Damaged entries: each is reported, moved aside and solved again; the manifest stays JSON.

@@ -84,7 +84,7 @@ static void test_run_sha256_file_not_regular(void **st) {
   assert_int_equal(run_sha256_file(fifo, h, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "loads.xml: is a FIFO"));
   assert_int_equal(run_sha256_file("/dev/null", h, &err), HL_ERR_INPUT);
-  assert_non_null(strstr(err.msg, "/dev/null: is a device"));
+  assert_non_null(strstr(err.msg, "/dev/null: is a character device, not a regular file"));
   assert_int_equal(run_sha256_file(dir, h, &err), HL_ERR_INPUT);
   assert_non_null(strstr(err.msg, "is a directory"));
   unlink(fifo);
