@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_fail.h"
 #include "cmd_id.h"
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
@@ -117,21 +118,12 @@ long model_cli_speed_column(const DataTable *t, const char *name) {
 }
 
 typedef struct {
-  int rc;
   OsimModel *m;
   ModelTree *t;
   DataTable *kin, *out;
   DataReference *kref;
   ModelCliLoads loads;
 } Job;
-
-static int fail(Job *j, int rc, const char *fmt, const char *a, const char *b) {
-  fprintf(stderr, "hypoload id: ");
-  fprintf(stderr, fmt, a, b);
-  fprintf(stderr, "\n");
-  j->rc = rc;
-  return rc;
-}
 
 static void job_free(Job *j) {
   data_reference_free(j->kref);
@@ -147,17 +139,17 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   HlError oe;
   HlError me;
   HlError de;
-  if (osim_read_file(model, &j->m, &oe)) return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
+  if (osim_read_file(model, &j->m, &oe)) return cli_fail("id", CLI_USER_ERROR, "%s", oe.msg);
   const OsimModel *m = j->m;
   for (int i = 0; i < m->nwarnings; i++) fprintf(stderr, "%s\n", m->warnings[i]);
-  if (model_tree_new(m, &j->t, &me)) return fail(j, CLI_USER_ERROR, "%s: %s", model, me.msg);
+  if (model_tree_new(m, &j->t, &me)) return cli_fail("id", CLI_USER_ERROR, "%s: %s", model, me.msg);
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
-  if (data_table_read(coords, &ro, &j->kin, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+  if (data_table_read(coords, &ro, &j->kin, &de)) return cli_fail("id", CLI_USER_ERROR, "%s", de.msg);
   const DataTable *k = j->kin;
   int n = m->ncoords;
   /* which model coordinate comes from which column */
   long *col = hl_calloc((size_t)(n ? n : 1), sizeof *col);
-  if (!col) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+  if (!col) return cli_fail("id", CLI_INTERNAL_ERROR, "out of memory");
   int missing = 0;
   for (int c = 0; c < n; c++) {
     col[c] = model_cli_coord_column(k, m->coords[c].name);
@@ -171,7 +163,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   }
   if (missing) {
     hl_free(col);
-    return fail(j, CLI_USER_ERROR, "%s: %s coordinate column(s) missing", coords, missing == 1 ? "1" : "several");
+    return cli_fail("id", CLI_USER_ERROR, "%s: %s coordinate column(s) missing", coords, missing == 1 ? "1" : "several");
   }
   int extra = 0;
   for (size_t i = 0; i < k->ncols; i++) {
@@ -182,7 +174,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   double *scale = hl_calloc((size_t)(n ? n : 1), sizeof *scale);
   if (!scale) {
     hl_free(col);
-    return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+    return cli_fail("id", CLI_INTERNAL_ERROR, "out of memory");
   }
   for (int c = 0; c < n; c++) {
     /* as OpenSim: only rotational coordinates are in degrees (a coupled one stays as written) */
@@ -209,7 +201,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   p.cutoff = filter > 0 ? filter : 0;
   if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &p, 0, &j->kref, &de)) {
     hl_free(col), hl_free(scale), hl_free(names);
-    return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+    return cli_fail("id", CLI_USER_ERROR, "%s", de.msg);
   }
   times = j->kref->grid;
   nt = j->kref->ngrid;
@@ -223,7 +215,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
                       "points and forces are taken as given in their frames\n", loads, j->loads.L->kinematics_file);
     if (rc) {
       hl_free(col), hl_free(scale);
-      return fail(j, CLI_USER_ERROR, "%s%s", le.msg, "");
+      return cli_fail("id", CLI_USER_ERROR, "%s", le.msg);
     }
   }
   const int nl = j->loads.n;
@@ -242,13 +234,13 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   while (r1 > r0 && times[r1 - 1] > to + 1e-9) r1--;
   if (r1 == r0) {
     hl_free(onames), hl_free(units), hl_free(buf), hl_free(col), hl_free(scale);
-    return fail(j, CLI_USER_ERROR, "%s: no rows inside the requested time range%s", coords, "");
+    return cli_fail("id", CLI_USER_ERROR, "%s: no rows inside the requested time range", coords);
   }
   j->out = data_table_new(r1 - r0, (size_t)n, onames, units);
   hl_free(onames), hl_free(units), hl_free(buf);
   if (!j->out) {
     hl_free(col), hl_free(scale);
-    return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
+    return cli_fail("id", CLI_INTERNAL_ERROR, "out of memory");
   }
   j->out->title = "Inverse Dynamics Generalized Forces";
   /* the samples of rows r0..r1-1, then their inverse dynamics (track_id_eval) */
@@ -286,9 +278,9 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
   for (size_t r = 0; !oom && !rc && r < nr; r++)
     for (int c = 0; c < n; c++) data_table_col(j->out, (size_t)c)[r] = tau[r * (size_t)n + c];
   hl_free(q), hl_free(ld), hl_free(tau), hl_free(col), hl_free(scale);
-  if (oom || rc == HL_ERR_NOMEM) return fail(j, CLI_INTERNAL_ERROR, "out of memory%s%s", "", "");
-  if (rc) return fail(j, CLI_INTERNAL_ERROR, "%s%s", ie.msg, "");
-  if (data_table_write(j->out, outp ? outp : "/dev/stdout", 0, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+  if (oom || rc == HL_ERR_NOMEM) return cli_fail("id", CLI_INTERNAL_ERROR, "out of memory");
+  if (rc) return cli_fail("id", CLI_INTERNAL_ERROR, "%s", ie.msg);
+  if (data_table_write(j->out, outp ? outp : "/dev/stdout", 0, &de)) return cli_fail("id", CLI_USER_ERROR, "%s", de.msg);
   return CLI_OK;
 }
 

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_fail.h"
 #include "cmd_id.h"
 #include "hypoload/arena.h"
 #include "hypoload/fs.h"
@@ -35,7 +36,6 @@ static const char *usage =
     "  --compare-forces REF_force.sto: the same from its forces (controls = F / F_opt).\n";
 
 typedef struct {
-  int rc;
   char *merged;
   OsimModel *m;
   ModelTree *t;
@@ -45,14 +45,6 @@ typedef struct {
   SoTrial *so;
   SoTrialResult res;
 } Job;
-
-static int fail(Job *j, int rc, const char *fmt, const char *a, const char *b) {
-  fprintf(stderr, "hypoload so: ");
-  fprintf(stderr, fmt, a, b);
-  fprintf(stderr, "\n");
-  j->rc = rc;
-  return rc;
-}
 
 static void job_free(Job *j) {
   so_trial_result_free(&j->res);
@@ -72,17 +64,17 @@ static char *slurp(const char *path, size_t *len) {
 }
 
 /* The model's text with the objects of a ForceSet file added (osim_merge_force_set). */
-static int merge_actuators(Job *j, const char *model, const char *acts, char **out, size_t *outlen) {
+static int merge_actuators(const char *model, const char *acts, char **out, size_t *outlen) {
   size_t ml = 0, al = 0;
   char *mt = slurp(model, &ml), *at = slurp(acts, &al);
   if (!mt || !at) {
     hl_free(mt), hl_free(at);
-    return fail(j, CLI_USER_ERROR, "cannot read '%s'%s", !mt ? model : acts, "");
+    return cli_fail("so", CLI_USER_ERROR, "cannot read '%s'", !mt ? model : acts);
   }
   HlError me;
   int st = osim_merge_force_set(mt, ml, at, acts, out, outlen, &me);
   hl_free(mt), hl_free(at);
-  if (st) return fail(j, st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR, "%s%s", me.msg, "");
+  if (st) return cli_fail("so", st == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR, "%s", me.msg);
   return 0;
 }
 
@@ -112,16 +104,17 @@ static int run(Job *j, const Args *A) {
   HlError he;
   if (A->acts) {
     size_t len = 0;
-    if (merge_actuators(j, A->model, A->acts, &j->merged, &len)) return j->rc;
-    if (osim_read_memory(j->merged, len, A->model, &j->m, &oe)) return fail(j, CLI_USER_ERROR, "%s (with the actuators of %s)", oe.msg, A->acts);
+    int mr = merge_actuators(A->model, A->acts, &j->merged, &len);
+    if (mr) return mr;
+    if (osim_read_memory(j->merged, len, A->model, &j->m, &oe)) return cli_fail("so", CLI_USER_ERROR, "%s (with the actuators of %s)", oe.msg, A->acts);
   } else if (osim_read_file(A->model, &j->m, &oe)) {
-    return fail(j, CLI_USER_ERROR, "%s%s", oe.msg, "");
+    return cli_fail("so", CLI_USER_ERROR, "%s", oe.msg);
   }
   const OsimModel *m = j->m;
-  if (model_tree_new(m, &j->t, &me)) return fail(j, CLI_USER_ERROR, "%s: %s", A->model, me.msg);
-  if (!(j->so = so_trial_new(m, j->t, A->mode, &he))) return fail(j, exit_code(he.code), "%s%s", he.msg, "");
+  if (model_tree_new(m, &j->t, &me)) return cli_fail("so", CLI_USER_ERROR, "%s: %s", A->model, me.msg);
+  if (!(j->so = so_trial_new(m, j->t, A->mode, &he))) return cli_fail("so", exit_code(he.code), "%s", he.msg);
   DataReadOptions ro = {DATA_FMT_AUTO, 1};
-  if (data_table_read(A->coords, &ro, &j->kin, &de)) return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+  if (data_table_read(A->coords, &ro, &j->kin, &de)) return cli_fail("so", CLI_USER_ERROR, "%s", de.msg);
   const DataTable *k = j->kin;
   const int n = m->ncoords;
   int has[n > 0 ? n : 1];
@@ -138,18 +131,18 @@ static int run(Job *j, const Args *A) {
     has[c] = col >= 0;
     if (col >= 0) names[nused++] = k->names[col];
   }
-  if (missing) return fail(j, CLI_USER_ERROR, "%s: coordinate column(s) missing%s", A->coords, "");
+  if (missing) return cli_fail("so", CLI_USER_ERROR, "%s: coordinate column(s) missing", A->coords);
   DataPipeline pl;
   data_pipeline_named("opensim", &pl);
   pl.cutoff = A->filter > 0 ? A->filter : 0;
   if (data_reference_build(k, names, (size_t)nused, DATA_ROLE_KINEMATICS, &pl, 0, &j->kref, &de))
-    return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+    return cli_fail("so", CLI_USER_ERROR, "%s", de.msg);
   if (A->loads) {
     int dropped;
     HlError le;
     if (model_cli_loads_read(m, A->loads, SO_TRIAL_MAX_LOADS / 2, &j->loads, &dropped, &le))
-      return fail(j, CLI_USER_ERROR, "%s%s", le.msg, "");
-    if (dropped) return fail(j, CLI_USER_ERROR, "%s: too many ExternalForces%s", A->loads, "");
+      return cli_fail("so", CLI_USER_ERROR, "%s", le.msg);
+    if (dropped) return cli_fail("so", CLI_USER_ERROR, "%s: too many ExternalForces", A->loads);
   }
   SoTrialInput in = {.kin_name = A->coords, .kin = j->kref, .kin_has = has, .kin_scale = scale,
                      .nloads = j->loads.n, .loads = j->loads.spec, .loads_eval = loads_at, .loads_ud = &j->loads,
@@ -160,7 +153,7 @@ static int run(Job *j, const Args *A) {
   if (R->ref_missing)
     for (int i = 0; i < R->nact; i++)
       if (R->ref_missing[i]) fprintf(stderr, "hypoload so: warning: %s has no column '%s' (taken as 0)\n", A->compare, R->names[i]);
-  if (st < 0) return fail(j, exit_code(st), "%s%s", he.msg, "");
+  if (st < 0) return cli_fail("so", exit_code(st), "%s", he.msg);
   for (int i = 0; i < R->nmus; i++)
     if (R->slack_frames[i]) {
       const OsimMuscle *mu = &m->muscles[R->muscle[i]];
@@ -190,7 +183,7 @@ static int run(Job *j, const Args *A) {
   const char *dot = ol > 4 && strcmp(A->outp + ol - 4, ".sto") == 0 ? A->outp + ol - 4 : A->outp + ol;
   snprintf(fpath, sizeof fpath, "%.*s_force.sto", (int)(dot - A->outp), A->outp);
   if (data_table_write(R->act, A->outp, 0, &de) || data_table_write(R->frc, fpath, 0, &de))
-    return fail(j, CLI_USER_ERROR, "%s%s", de.msg, "");
+    return cli_fail("so", CLI_USER_ERROR, "%s", de.msg);
   return CLI_OK;
 }
 
