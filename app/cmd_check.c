@@ -7,6 +7,7 @@
 #include "cli_stdlib.h"
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
+#include "hypoload/term.h"
 #include "run.h"
 #include "run_track.h"
 #include "hypoload/trials.h"
@@ -18,7 +19,7 @@ typedef struct {
 static void to_stderr(const LangDiag *d, void *ud) {
   SinkState *s = ud;
   if (d->level == LANG_DIAG_ERROR) s->errors++;
-  fputs(d->rendered, stderr);
+  term_fputs(d->rendered, stderr); /* quotes the study: its text cannot drive the terminal */
 }
 
 static int usage(const char *cmd, const char *args) {
@@ -37,21 +38,24 @@ static int print_trials(const HlPlan *p, int strict) {
     return 1;
   }
   int errors = 0;
+  TermNames tn = {0}, *T = &tn; /* names and paths from the study and its files: terminal-safe */
   printf("\ntrials data (%zu loaded, %zu missing, %zu failed; pipeline as each condition says, default cowburn2024)\n",
          s->nloaded, s->nmissing, s->nfailed);
   for (size_t i = 0; i < s->n; i++) {
     const TrialsEntry *e = &s->e[i];
-    const char *cond = e->condition ? e->condition : "";
+    tn.next = 0;
+    const char *cond = term_name(T, e->condition ? e->condition : "");
     if (e->state == TRIALS_LOADED) {
       char line[600];
       data_trial_summary_format(e->data, line, sizeof line);
       const char *mt = e->data->moments ? NULL : trials_moment_term(p, e->trial);
-      printf("  [%s] %s%s%s", cond, line, e->support_column ? ", support from " : "",
-             e->support_column ? e->support_column : "");
-      if (e->events_from) printf(", events from %s", e->events_from);
+      printf("  [%s] ", cond);
+      term_fputs(line, stdout);
+      printf("%s%s", e->support_column ? ", support from " : "", term_name(T, e->support_column));
+      if (e->events_from) printf(", events from %s", term_name(T, e->events_from));
       if (e->ik.solved) {
         printf("; IK of %zu frames (%d markers): marker error RMS %.2f mm, max %.2f mm (%s at %.3f s)", e->ik.nframes,
-               e->ik.nmarkers, 1e3 * e->ik.rms, 1e3 * e->ik.max, e->ik.max_marker, e->ik.max_time);
+               e->ik.nmarkers, 1e3 * e->ik.rms, 1e3 * e->ik.max, term_name(T, e->ik.max_marker), e->ik.max_time);
         if (e->ik.nundetermined) printf(", %zu frames with too few markers", e->ik.nundetermined);
         if (e->ik.nunconverged) printf(", %zu frames not converged", e->ik.nunconverged);
       }
@@ -60,14 +64,14 @@ static int print_trials(const HlPlan *p, int strict) {
     } else if (e->state == TRIALS_MISSING && !strict) {
       /* a note in the section, not a diagnostic: without --strict a missing file is expected */
       const HlError *m = &e->err;
-      printf("  [%s] %s: not loaded, note: ", cond, e->trial->name);
-      if (m->file[0]) printf("%s:%d:%d: ", m->file, m->line, m->col);
-      printf("file missing: %s (needed to run; 'check --strict' makes it an error)\n", m->msg);
+      printf("  [%s] %s: not loaded, note: ", cond, term_name(T, e->trial->name));
+      if (m->file[0]) printf("%s:%d:%d: ", term_name(T, m->file), m->line, m->col);
+      printf("file missing: %s (needed to run; 'check --strict' makes it an error)\n", term_name(T, m->msg));
     } else {
       char text[2 * HL_ERROR_MSG_MAX];
       hl_error_format(&e->err, text, sizeof text);
-      printf("  [%s] %s: %s\n", cond, e->trial->name, trials_state_word(e->state));
-      fputs(text, stderr);
+      printf("  [%s] %s: %s\n", cond, term_name(T, e->trial->name), trials_state_word(e->state));
+      term_fputs(text, stderr);
       errors++;
     }
   }
@@ -123,7 +127,8 @@ static int run(int argc, char **argv, int json_cmd) {
     if (jst == HL_ERR_NOMEM) return fprintf(stderr, "hypoload %s: out of memory\n", argv[0]), CLI_INTERNAL_ERROR;
     char text[2 * HL_ERROR_MSG_MAX];
     hl_error_format(&je, text, sizeof text);
-    fprintf(stderr, "%s1 error\n", text);
+    term_fputs(text, stderr);
+    fprintf(stderr, "1 error\n");
     return CLI_USER_ERROR;
   }
   size_t len;
@@ -134,7 +139,9 @@ static int run(int argc, char **argv, int json_cmd) {
     fprintf(stderr, "hypoload %s: out of memory\n", argv[0]);
     return CLI_INTERNAL_ERROR;
   }
-  fwrite(out, 1, len, stdout);
+  /* the plan names what the study and its files name: terminal-safe (JSON escapes its own) */
+  if (json) fwrite(out, 1, len, stdout);
+  else term_fputs(out, stdout);
   hl_free(out);
   int data_errors = json ? 0 : print_trials(&plan, strict);
   if (!json) track_run_check_subjects(&plan, stderr);

@@ -13,6 +13,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/error.h"
 #include "hypoload/fs.h"
+#include "hypoload/term.h"
 #include "run_state.h"
 
 /* An entry DIR/cache/<hash>/ is the executor's result files plus the runner's job.json, which
@@ -245,11 +246,13 @@ void run_heal_entries(Run *r) {
     char why[320], aside[4096];
     if (run_entry_check(r->cfg->out_dir, s->hash, 1, &st, why, sizeof why) != RUN_ENTRY_DAMAGED) continue;
     int mv = run_entry_move_aside(r->cfg->out_dir, s->hash, aside, sizeof aside);
+    char key[400]; /* the job key holds study names: no control characters on the terminal */
+    term_safe(r->p->jobs[s->index].key, key, sizeof key);
     if (mv == 0)
       fprintf(stderr, "hypoload run: damaged cache entry of %s (%s/cache/%s): %s; moved to %s, solving it again\n",
-              r->p->jobs[s->index].key, r->cfg->out_dir, s->hash, why, aside);
+              key, r->cfg->out_dir, s->hash, why, aside);
     else if (mv < 0)
       fprintf(stderr, "hypoload run: damaged cache entry of %s (%s/cache/%s): %s; cannot move it aside: %s\n",
-              r->p->jobs[s->index].key, r->cfg->out_dir, s->hash, why, strerror(errno));
+              key, r->cfg->out_dir, s->hash, why, strerror(errno));
   }
 }

@@ -199,6 +199,16 @@ static void jstr(Out *o, const char *s) {
   puts_(o, "\"");
   const char *run = s;
   for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+    if (*p == 0xc2 && p[1] >= 0x80 && p[1] <= 0x9f) { /* a C1 control: escaped, so the JSON shown
+                                                       * on a terminal cannot drive it */
+      put(o, run, (size_t)((const char *)p - run));
+      char b[8];
+      snprintf(b, sizeof b, "\\u%04x", p[1]);
+      puts_(o, b);
+      p++;
+      run = (const char *)p + 1;
+      continue;
+    }
     if (*p < 0x20 || *p == '"' || *p == '\\' || *p == 0x7f) {
       put(o, run, (size_t)((const char *)p - run));
       char b[8];
