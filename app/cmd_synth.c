@@ -175,6 +175,24 @@ int cli_synth(int argc, char **argv) {
     rc = CLI_USER_ERROR;
     goto done;
   }
+  /* The lab's way: a gravity level is a support force under the model's gravity, g = 1 - support /
+   * (m gravity) (docs/SYNTH.md). A condition at another gravity would be solved at the model's
+   * all the same, and at 0 g0 (microgravity) g is 0/0 and no hop comes down again: refused,
+   * before anything is solved. */
+  for (size_t ci = 0; ci < p->nconditions; ci++) {
+    const HlCondition *c = &p->conditions[ci];
+    if ((only && strcmp(only, c->name)) || c->problem < 0) continue;
+    double g0 = num_field(p->problems[c->problem].fields, "gravity", 9.81);
+    if (c->gravity > 0 && fabs(c->gravity - g0) <= 0.01 * g0) continue;
+    HlError e;
+    hl_error_at(&e, HL_ERR_INPUT, c->loc,
+                "condition '%s': gravity %g m/s^2%s: synth emulates a gravity level as the lab does, by a support force under "
+                "the model's gravity (the problem's gravity, %g m/s^2); write gravity = 1 g0 and support = "
+                "vertical_force(on = \"pelvis\", size = (1 g0 - LEVEL) * mass)",
+                c->name, c->gravity, c->gravity == 0 ? " (microgravity: a hop would never come down)" : "", g0);
+    rc = user_error(&e);
+    goto done;
+  }
   char path[1300];
   snprintf(path, sizeof path, "%s/synth_summary.csv", out);
   mkdir(out, 0777);

@@ -40,5 +40,15 @@ for k in 1 2 3 4; do
   if [ $rc -eq 1 ] && grep -q "$want" "$tmp/e" && [ $caret -eq 1 ]; then echo "ok: periodic with an inconsistent option ($k): exit 1 with file:line"
   else echo "FAIL: periodic with an inconsistent option ($k): exit $rc"; cat "$tmp/e"; exit 1; fi
 done
+# a condition at 0 g0 (microgravity) or at a gravity other than the model's: a clear error, no nan
+for g in "0 g0" "0.17 g0"; do
+  sed "/^condition \"1 g\"/,/^}/s/gravity = 1 g0/gravity = $g/" tests/golden/hopping_reduced.study >"$tmp/g.study"
+  "$HYPOLOAD" synth "$tmp/g.study" --out "$tmp/bad_g" >"$tmp/o" 2>"$tmp/e"
+  rc=$?
+  if [ $rc -eq 1 ] && grep -q "g.study:[0-9]*:[0-9]*: error: condition '1 g': gravity [0-9.]* m/s^2.*support force under the model's gravity" "$tmp/e" &&
+     ! grep -qi "nan" "$tmp/e" "$tmp/o" && { [ "$g" != "0 g0" ] || grep -q "microgravity" "$tmp/e"; }; then
+    echo "ok: condition gravity = $g: exit 1, says how synth emulates a level"
+  else echo "FAIL: condition gravity = $g: exit $rc"; cat "$tmp/o" "$tmp/e"; exit 1; fi
+done
 "$HYPOLOAD" synth >"$tmp/o" 2>"$tmp/e"
 [ $? -eq 1 ] && echo "ok: no arguments: usage, exit 1" || { echo "FAIL: no arguments"; exit 1; }
