@@ -18,9 +18,13 @@ CSTD    := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
 WARN    := -Wall -Wextra -Werror -Wno-unused-parameter
 CPPFLAGS += -Iinclude -Ilang -Isrc -Iapp -I/usr/include/coin -I/usr/include/suitesparse \
             $(shell pkg-config --cflags libxml-2.0 2>/dev/null)
-LDLIBS  := -lipopt -lnlopt -lsundials_cvodes -lsundials_nvecserial \
-           -lsundials_sunlinsoldense -lsundials_sunmatrixdense \
-           -lcholmod -lxml2 -ldl -lpthread -lm
+# ---- libraries: the one list, each with the modules that need it (packages: deps.txt) ----------
+# nlp_ipopt.c: IPOPT (MUMPS inside); nlp_nlopt.c, adapt_calib.c: NLopt
+LDLIBS  := -lipopt -lnlopt
+# ode.c, adapt_cvodes.c: CVODES with its dense linear solver
+LDLIBS  += -lsundials_cvodes -lsundials_nvecserial -lsundials_sunlinsoldense -lsundials_sunmatrixdense
+# osim*.c: libxml2; sx_codegen.c: dlopen of generated code; sx_func.c: threads; libm
+LDLIBS  += -lxml2 -ldl -lpthread -lm
 # BLAS: MUMPS (inside IPOPT) does its dense kernels with whatever libblas.so.3 the loader finds.
 # The program names Debian's serial OpenBLAS (deps.txt) as a direct dependency found through
 # its RUNPATH, so MUMPS uses it whatever the system's libblas.so.3 alternative points to, and
@@ -31,6 +35,12 @@ BLAS_DIR := /usr/lib/$(shell $(CC) -print-multiarch 2>/dev/null)/openblas-serial
 ifeq ($(BLAS)$(wildcard $(BLAS_DIR)/libblas.so.3),openblas$(BLAS_DIR)/libblas.so.3)
 LDLIBS  += -L$(BLAS_DIR) -Wl,-rpath,$(BLAS_DIR) -Wl,--push-state,--no-as-needed -l:libblas.so.3 -Wl,--pop-state
 endif
+# path_poly.c: LAPACK's dgels (the polynomial-surrogate least squares)
+LDLIBS  += -llapack -lblas
+# ode.c: CVODES' sparse direct solver KLU (ODE_KLU, from SuiteSparse)
+LDLIBS  += -lsundials_sunlinsolklu -lsundials_sunmatrixsparse -lklu
+# report_plot.c: cairo draws the report's figures
+LDLIBS  += -lcairo
 
 # V=1 shows the full compiler command lines.
 V ?= 0

@@ -1,6 +1,5 @@
-# mk/muscle.mk: LAPACK for the polynomial-surrogate least squares (path_poly.c, dgels), and the
-# muscle/path/contact benchmark (make bench-muscle; figures in docs/PERFORMANCE.md).
-LDLIBS += -llapack -lblas
+# mk/muscle.mk: the muscle/path/contact benchmark (make bench-muscle; figures in
+# docs/PERFORMANCE.md). LAPACK (path_poly.c) is linked from the Makefile's one list.
 
 .PHONY: bench-muscle
 bench-muscle: $(B)/rel/bench_muscle

@@ -17,7 +17,3 @@ bench-ocp: $(BENCH_OCP)
 	@$(BENCH_OCP) -n 37 -N 50 --gen --cache $(B)/rel/bench/cc-cache --label gen
 	@$(BENCH_OCP) -n 10 -N 200 --opt mumps_pivot_order=0 --label mumps_pivot_order=0
 	@$(BENCH_OCP) -n 37 -N 50 --opt mumps_pivot_order=0 --label mumps_pivot_order=0
-
-# CVODES' sparse direct solver (KLU, from SuiteSparse) for ode.h's ODE_KLU; the libraries come
-# with libsundials-dev and libsuitesparse-dev (deps.txt).
-LDLIBS += -lsundials_sunlinsolklu -lsundials_sunmatrixsparse -lklu
