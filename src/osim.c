@@ -556,10 +556,20 @@ static void parse_joint(Rd *r, xmlNode *n, int child_body) {
   j->type = astr(r, (const char *)n->name);
   j->line = osim_line(n);
   j->kind = joint_kind(n);
+  /* <reverse>: OpenSim 3.x's "whether the joint transform defines parent->child or child->parent".
+   * OpenSim 3.x builds the mobilizer of a reversed joint with Simbody's MobilizedBody::Reverse
+   * from the parent (inboard) to the child (outboard), so X(q) runs from the child's joint frame
+   * (<location>, <orientation>) to the parent's (<location_in_parent>, ...): the joint is the
+   * one written with parent and child swapped, and is read so (the tree then runs through it
+   * reversed, build_tree). OpenSim 4 builds its tree from the joint graph and has no such joint:
+   * a 4.x joint with the flag set is refused rather than guessed. */
   bool rev = false;
   osim_child_bool(&r->rd, n, "reverse", &rev);
-  if (rev) {
-    osim_fail(&r->rd, n, HL_ERR_UNSUPPORTED, "reversed joints (<reverse>true</reverse>) are not supported");
+  if (r->rd.status) return;
+  if (rev && child_body < 0) {
+    osim_fail(&r->rd, n, HL_ERR_UNSUPPORTED,
+              "<reverse>true</reverse> in an OpenSim 4 joint is not read: write the joint with its "
+              "socket_parent_frame and socket_child_frame the other way round instead");
     return;
   }
   if (child_body >= 0) { /* 2.x / 3.x */
@@ -571,6 +581,15 @@ static void parse_joint(Rd *r, xmlNode *n, int child_body) {
     osim_child_vec(&r->rd, n, "orientation_in_parent", j->in_parent.r, 3);
     osim_child_vec(&r->rd, n, "location", j->in_child.p, 3);
     osim_child_vec(&r->rd, n, "orientation", j->in_child.r, 3);
+    if (rev && !r->rd.status) { /* the transform runs child -> parent: the roles swapped (above) */
+      int b = j->parent;
+      OsimOffset o = j->in_parent;
+      j->parent = j->child, j->in_parent = j->in_child;
+      j->child = b, j->in_child = o;
+      osim_warn(&r->rd, n, "<reverse>true</reverse> (OpenSim 3.x): read as the joint from '%s' to '%s', "
+                "its transform running from the child's joint frame to the parent's",
+                r->m->bodies[j->parent].name, r->m->bodies[j->child].name);
+    }
   } else {
     j->parent = frame_ref(r, n, "socket_parent_frame", &j->in_parent);
     if (r->rd.status) return;

@@ -2,7 +2,8 @@
 # tree.sh: models whose joints are written either way round (tests/models): `hypoload id` gives
 # the same generalized forces for a knee written forwards and reversed, and for a knee-implant
 # model written as published (the femoral component the child of three joints) and written from
-# ground outwards; `inspect` shows the reversed joints; loops, bodies not connected to ground
+# ground outwards, and for an OpenSim 3.x knee with <reverse>true</reverse> (read with parent and
+# child swapped, as OpenSim 3.x builds it); `inspect` shows the reversed joints; loops, bodies not connected to ground
 # and unsupported constraints are refused by name and line. Needs no oracle data.
 set -u
 fail=0
@@ -42,6 +43,14 @@ same() { # description a.osim b.osim
 same "reversed knee: same ID as forward" $M/knee_forward.osim $M/knee_reversed.osim
 same "knee implant as published: same ID as written forwards" $M/knee_implant_forward.osim $M/knee_implant.osim
 grep -q "pf_angle.*coupler" "$t/b.err" && echo "ok: coupled pf_angle of a reversed joint from its coupler" || { echo "FAIL: coupler warning"; cat "$t/b.err"; fail=1; }
+same "OpenSim 3.x <reverse>true</reverse> knee (roles swapped): same ID as forward" $M/knee_forward.osim $M/knee3x_reverse.osim
+grep -q "knee3x_reverse.osim:23: warning: <CustomJoint name=\"knee\">: <reverse>true</reverse> (OpenSim 3.x): read as the joint from 'tibia' to 'femur'" "$t/b.err" &&
+  echo "ok: the 3.x reversed joint is named in a warning" || { echo "FAIL: 3.x reverse warning"; cat "$t/b.err"; fail=1; }
+# without the swap the 3.x file is another leg: the flag is really read
+sed 's|<reverse>true</reverse>|<reverse>false</reverse>|' $M/knee3x_reverse.osim > "$t/k3f.osim"
+if "$HYPOLOAD" id "$t/k3f.osim" --coordinates "$t/q.mot" --loads "$t/loads.xml" -o "$t/c.sto" 2>/dev/null &&
+   ! python3 tests/tools/sto_compare.py "$t/a.sto" "$t/c.sto" --tol 1e-3 >/dev/null; then echo "ok: the same file with <reverse>false</reverse> differs"
+else echo "FAIL: <reverse> changes nothing"; fail=1; fi
 
 expect() { # description pattern command...
   what=$1; shift; pat=$1; shift
@@ -51,6 +60,10 @@ expect() { # description pattern command...
 "$HYPOLOAD" inspect $M/knee_implant.osim > "$t/i.txt" 2>&1
 grep -q "knee  *CustomJoint  *tibial_tray -> femoral_component  \[knee_angle\]  reversed (the tree runs femoral_component -> tibial_tray)" "$t/i.txt" &&
   echo "ok: inspect shows the reversed knee" || { echo "FAIL: inspect"; cat "$t/i.txt"; fail=1; }
+# an OpenSim 4 joint with <reverse>true</reverse>: refused (OpenSim 4 has no such joint)
+sed 's|<socket_parent_frame>femur_knee</socket_parent_frame>|<reverse>true</reverse><socket_parent_frame>femur_knee</socket_parent_frame>|' $M/knee_forward.osim > "$t/rev4.osim"
+expect "a 4.x joint with <reverse>true</reverse> is refused by name and line" \
+  "rev4.osim:2[0-9]: <CustomJoint name=\"knee\">: <reverse>true</reverse> in an OpenSim 4 joint is not read" "$HYPOLOAD" inspect "$t/rev4.osim"
 # a loop: the patella also welded to the tibia
 sed -e 's|</objects></JointSet>|<WeldJoint name="patella_tibia"><socket_parent_frame>/bodyset/tibia</socket_parent_frame><socket_child_frame>/bodyset/patella</socket_child_frame></WeldJoint>\n</objects></JointSet>|' \
   $M/knee_forward.osim > "$t/loop.osim"
