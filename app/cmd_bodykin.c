@@ -55,7 +55,7 @@ static int load(const char *path, const OsimModel *m, const ModelTree *tr, size_
       missing++;
       continue;
     }
-    double s = (t->in_degrees == 1 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL) ? M_PI / 180 : 1.0;
+    double s = model_cli_coord_scale(t, &m->coords[c]);
     for (size_t r = 0; r < t->nrows; r++)
       x[r * n + c] = k >= 0 ? data_table_col(t, (size_t)k)[r] * s : nrows_want ? 0 : m->coords[c].default_value;
   }

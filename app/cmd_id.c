@@ -109,6 +109,10 @@ long model_cli_coord_column(const DataTable *t, const char *name) {
   return c >= 0 ? c : path_column(t, name, "/value", 1);
 }
 
+double model_cli_coord_scale(const DataTable *t, const OsimCoordinate *q) {
+  return t->in_degrees == 1 && q->motion == OSIM_MOTION_ROTATIONAL ? M_PI / 180 : 1.0;
+}
+
 long model_cli_speed_column(const DataTable *t, const char *name) {
   char b[300];
   snprintf(b, sizeof b, "%s_u", name);
@@ -177,8 +181,7 @@ static int run(Job *j, const char *model, const char *coords, const char *loads,
     return cli_fail("id", CLI_INTERNAL_ERROR, "out of memory");
   }
   for (int c = 0; c < n; c++) {
-    /* as OpenSim: only rotational coordinates are in degrees (a coupled one stays as written) */
-    scale[c] = (k->in_degrees == 1 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL) ? M_PI / 180 : 1.0;
+    scale[c] = model_cli_coord_scale(k, &m->coords[c]);
     if (k->in_degrees != 1 && col[c] >= 0 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL)
       for (size_t r = 0; r < k->nrows; r++)
         if (fabs(data_table_col(k, (size_t)col[c])[r]) > 2 * M_PI + 1e-9) {

@@ -9,6 +9,10 @@
 /* The one rule for finding a coordinate in a table's columns. Its value: the coordinate's name,
  * or a 4.x state path ending in "/<name>/value" or "/<name>"; -1 if none. */
 long model_cli_coord_column(const DataTable *t, const char *name);
+/* The factor to SI of coordinate q's column in table t, as OpenSim reads it: pi/180 for a
+ * rotational coordinate of an inDegrees=yes table, else 1 (a coupled coordinate, such as
+ * Rajagopal's knee_angle_r_beta, stays as written). */
+double model_cli_coord_scale(const DataTable *t, const OsimCoordinate *q);
 /* Its speed: "<name>_u" (3.x states), a 4.x state path ending in "/<name>/speed", else the value
  * rule (Kinematics_u files name speeds like coordinates); -1 if none. */
 long model_cli_speed_column(const DataTable *t, const char *name);

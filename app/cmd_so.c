@@ -127,7 +127,7 @@ static int run(Job *j, const Args *A) {
       fprintf(stderr, "hypoload so: %s: no column for coordinate '%s' of %s\n", A->coords, m->coords[c].name, A->model);
       missing++;
     }
-    scale[c] = (k->in_degrees == 1 && m->coords[c].motion == OSIM_MOTION_ROTATIONAL) ? M_PI / 180 : 1.0;
+    scale[c] = model_cli_coord_scale(k, &m->coords[c]);
     has[c] = col >= 0;
     if (col >= 0) names[nused++] = k->names[col];
   }

@@ -351,14 +351,15 @@ Sx sx_if_else(Sx c, Sx a, Sx b) {
   return sx_add(sx_if_else_zero(c, a), sx_if_else_zero(sx_not(c), b));
 }
 
-/* Pairwise sum by a binary counter: partial sums of 2^k terms on a small stack, no allocation. */
-Sx sx_sum(SxGraph *g, uint32_t n, const Sx *x) {
+/* Pairwise sum by a binary counter: partial sums of 2^k terms on a small stack, no allocation.
+ * The terms are x[k], or x[k] * y[k] when y is given (sx_dot). */
+static Sx pairwise_sum(SxGraph *g, uint32_t n, const Sx *x, const Sx *y) {
   Sx st[40];
   uint32_t lev[40];
   int top = 0;
   if (n == 0) return sx_num(g, 0.0);
   for (uint32_t k = 0; k < n; k++) {
-    st[top] = x[k];
+    st[top] = y ? sx_mul(x[k], y[k]) : x[k];
     lev[top++] = 0;
     while (top >= 2 && lev[top - 1] == lev[top - 2]) {
       st[top - 2] = sx_add(st[top - 2], st[top - 1]);
@@ -373,26 +374,9 @@ Sx sx_sum(SxGraph *g, uint32_t n, const Sx *x) {
   return st[0];
 }
 
-Sx sx_dot(SxGraph *g, uint32_t n, const Sx *x, const Sx *y) {
-  Sx st[40];
-  uint32_t lev[40];
-  int top = 0;
-  if (n == 0) return sx_num(g, 0.0);
-  for (uint32_t k = 0; k < n; k++) {
-    st[top] = sx_mul(x[k], y[k]);
-    lev[top++] = 0;
-    while (top >= 2 && lev[top - 1] == lev[top - 2]) {
-      st[top - 2] = sx_add(st[top - 2], st[top - 1]);
-      lev[top - 2]++;
-      top--;
-    }
-  }
-  while (top >= 2) {
-    st[top - 2] = sx_add(st[top - 2], st[top - 1]);
-    top--;
-  }
-  return st[0];
-}
+Sx sx_sum(SxGraph *g, uint32_t n, const Sx *x) { return pairwise_sum(g, n, x, NULL); }
+
+Sx sx_dot(SxGraph *g, uint32_t n, const Sx *x, const Sx *y) { return pairwise_sum(g, n, x, y); }
 
 int sx_depends(Sx e, Sx s) {
   if (!sx_valid(e) || !sx_is_sym(s) || e.g != s.g) return 0;

@@ -137,6 +137,7 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   uint32_t *roots = hl_malloc(((size_t)nout_tot + 1) * sizeof *roots);
   uint32_t *freest = NULL, *order = NULL;
   long norder = -1;
+  int ok = 0;
   if (!inpos || !uses || !slot || !ohead || !onext || !oflat || !roots || !user) goto oom2;
   memset(inpos, 0xff, (size_t)nn * sizeof *inpos);
   memset(ohead, 0xff, (size_t)nn * sizeof *ohead);
@@ -273,20 +274,12 @@ SxFunc *sx_func_new(const char *name, int n_in, const SxVec *in, int n_out, cons
   f->nw = nw;
   f->nops = nops;
   hash_tape(f);
-  hl_free(inpos);
-  hl_free(uses);
-  hl_free(slot);
-  hl_free(ohead);
-  hl_free(onext);
-  hl_free(oflat);
-  hl_free(roots);
-  hl_free(freest);
-  hl_free(order);
-  hl_free(user);
-  return f;
+  ok = 1;
+  goto done;
 oom2:
   hl_error(err, HL_ERR_NOMEM, "sx_func_new '%s': out of memory compiling the tape", f->name);
 fail:
+done: /* one exit: the workspace is freed on success and failure alike */
   hl_free(user);
   hl_free(inpos);
   hl_free(uses);
@@ -297,7 +290,7 @@ fail:
   hl_free(roots);
   hl_free(freest);
   hl_free(order);
-  return sx_func_free(f);
+  return ok ? f : sx_func_free(f);
 oom:
   hl_error(err, HL_ERR_NOMEM, "sx_func_new: out of memory");
   return sx_func_free(f);
