@@ -1,5 +1,6 @@
 /* cmd_check.c: `hypoload check STUDY` and `hypoload plan STUDY --json`. */
 #include <stdbool.h>
+#include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -8,6 +9,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/lang.h"
 #include "run.h"
+#include "run_impl.h"
 #include "run_track.h"
 #include "hypoload/trials.h"
 
@@ -75,6 +77,51 @@ static int print_trials(const HlPlan *p, int strict) {
   return errors;
 }
 
+/* The "scaling" section of check: each subject with a scaled(...) model scaled as run scales it,
+ * into a temporary folder (dirs[si], removed by the caller after the trials are loaded) whose
+ * scaled model the plan then points at (the trials' inverse kinematics use it). Returns the
+ * number of errors; a missing file is a note unless strict. */
+static int print_scaling(HlPlan *p, int strict, Arena *a, char **dirs) {
+  int errors = 0, any = 0;
+  HlModel *models = NULL;
+  for (size_t si = 0; si < p->nsubjects; si++) {
+    const HlSubject *s = &p->subjects[si];
+    if (s->model < 0 || !p->models[s->model].scaling) continue;
+    if (!any++) printf("\nscaling (a generic model fitted to each subject's static trial)\n");
+    if (!models && (models = arena_alloc(a, sizeof *models * p->nmodels)))
+      memcpy(models, p->models, sizeof *models * p->nmodels);
+    char tmpl[] = "/tmp/hypoload-check-XXXXXX";
+    HlError e;
+    ScaleSubject *sub = NULL;
+    int st = !models ? hl_error(&e, HL_ERR_NOMEM, "out of memory")
+           : !mkdtemp(tmpl) ? hl_error(&e, HL_ERR_IO, "cannot make a temporary folder")
+                            : trials_scale(p, (int)si, tmpl, &sub, &e);
+    if (models && tmpl[strlen(tmpl) - 1] != 'X') dirs[si] = arena_strdup(a, tmpl);
+    if (st == HL_OK) {
+      RunBuf b = {0};
+      run_scale_summary(p, (int)si, sub, &b);
+      if (b.s) fwrite(b.s, 1, b.n, stdout);
+      runbuf_free(&b);
+      char f[128];
+      snprintf(f, sizeof f, "%s/" TRIALS_SCALE_MODEL, tmpl);
+      models[s->model].resolved = arena_strdup(a, f);
+    } else if (st == HL_ERR_IO && !strict && strstr(e.msg, "No such file")) {
+      printf("  %s: not scaled, note: ", s->name);
+      if (e.file[0]) printf("%s:%d:%d: ", e.file, e.line, e.col);
+      printf("file missing: %s (needed to run; 'check --strict' makes it an error)\n", e.msg);
+    } else {
+      char text[2 * HL_ERROR_MSG_MAX];
+      hl_error_format(&e, text, sizeof text);
+      printf("  %s: not scaled\n", s->name);
+      fputs(text, stderr);
+      errors++;
+    }
+    scale_subject_free(sub);
+  }
+  if (models) p->models = models;
+  return errors;
+}
+
 /* check/plan: parse options, load, print. json selects the output form. */
 static int run(int argc, char **argv, int json_cmd) {
   const char *path = NULL;
@@ -136,7 +183,11 @@ static int run(int argc, char **argv, int json_cmd) {
   }
   fwrite(out, 1, len, stdout);
   hl_free(out);
-  int data_errors = json ? 0 : print_trials(&plan, strict);
+  char **dirs = arena_calloc(&jobs, plan.nsubjects + 1, sizeof *dirs);
+  int data_errors = json || !dirs ? 0 : print_scaling(&plan, strict, &jobs, dirs);
+  data_errors += json ? 0 : print_trials(&plan, strict);
+  for (size_t i = 0; dirs && i < plan.nsubjects; i++)
+    if (dirs[i]) run_rm_flat_dir(dirs[i]);
   if (!json) track_run_check_subjects(&plan, stderr);
   lang_study_free(s);
   arena_free(&jobs);

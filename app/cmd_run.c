@@ -175,6 +175,18 @@ int cli_run(int argc, char **argv) {
       goto done;
     }
   }
+  /* the stages the jobs share: each scaled subject's model (every rank, after rank 0's claim) */
+  if (backend) backend->barrier();
+  HlError se;
+  int sst = run_stage_scale(&plan, out, &jobs, rank == 0 ? stdout : NULL, &se);
+  if (sst != HL_OK) {
+    char text[2 * HL_ERROR_MSG_MAX];
+    hl_error_format(&se, text, sizeof text);
+    fprintf(stderr, "%s1 error; nothing was run\n", text);
+    rc = sst == HL_ERR_NOMEM ? CLI_INTERNAL_ERROR : CLI_USER_ERROR;
+    goto done;
+  }
+  fflush(stdout);
   RunConfig cfg = {
       .study = study, .out_dir = out, .workers = workers ? workers : (backend ? 1 : 0),
       .only = only, .nonly = nonly, .executor = ex, .rank = rank, .nranks = nranks,

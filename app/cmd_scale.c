@@ -6,11 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
-#include "hypoload/data.h"
-#include "hypoload/fs.h"
-#include "hypoload/osim.h"
 #include "hypoload/osim_scale.h"
-#include "hypoload/osim_write.h"
 #include "hypoload/scale.h"
 
 static void usage(void) {
@@ -110,24 +106,13 @@ int cli_scale(int argc, char **argv) {
 
   HlError e = {0};
   OsimScaleSetup *su = NULL;
-  OsimModel *m = NULL;
-  DataTable *trc = NULL;
-  ScaleResult *res = NULL;
-  char *text = NULL, *merged = NULL, *mtext = NULL;
-  size_t len = 0, mlen = 0;
+  ScaleSubject *sub = NULL;
   int rc = CLI_OK, cap = 0;
   if (setup_path) {
     if (osim_scale_setup_read(setup_path, &su, &e) != HL_OK) return user_error(&e);
   } else {
-    su = hl_calloc(1, sizeof *su);
+    su = scale_setup_new("command line");
     if (!su) return fail_msg("%s", "out of memory");
-    arena_init(&su->arena);
-    su->file = "command line";
-    su->mass = -1;
-    su->scaler_apply = true;
-    su->preserve_mass_distribution = true;
-    su->time_range[0] = -INFINITY;
-    su->time_range[1] = INFINITY;
   }
   cap = su->nscales;
   if (model_path) su->model_file = model_path;
@@ -156,32 +141,12 @@ int cli_scale(int argc, char **argv) {
     rc = fail_msg("%s: no generic model (GenericModelMaker model_file)", setup_path);
     goto done;
   }
-  if (fs_read_file(su->model_file, &(FsReadOpts){FS_MAX_MODEL_BYTES, false}, &text, &len, &e) != HL_OK) {
-    hl_error_prefix(&e, "generic model: ");
-    goto user;
-  }
-  if (su->marker_set_file) {
-    if (fs_read_file(su->marker_set_file, &(FsReadOpts){FS_MAX_MODEL_BYTES, false}, &mtext, &mlen, &e) != HL_OK) {
-      hl_error_prefix(&e, "marker set: ");
-      goto user;
-    }
-    if (osim_merge_marker_set(text, len, mtext, mlen, su->marker_set_file, &merged, &len, &e) != HL_OK) goto user;
-    hl_free(text);
-    text = merged;
-  }
-  if (osim_read_memory(text, len, su->model_file, &m, &e) != HL_OK) goto user;
-  if (su->marker_file && has_step(su, OSIM_SCALE_MEASUREMENTS) &&
-      data_table_read(su->marker_file, NULL, &trc, &e) != HL_OK)
-    goto user;
-  if (!su->scaler_apply) {
+  if (!su->scaler_apply)
     fprintf(stderr, "hypoload scale: the setup's ModelScaler has apply false: the model is written unscaled\n");
-    su->norder = 0;
-  }
-  if (scale_compute(m, su, trc, &res, &e) != HL_OK) goto user;
-  ScaleOptions opt = {.preserve_mass_distribution = su->preserve_mass_distribution,
-                      .mass = su->mass, .inertia_geometric = inertia_geometric};
-  if (su->scaler_apply && scale_model(m, res, &opt, &e) != HL_OK) goto user;
-
+  ScaleSubjectOptions so = {.inertia_geometric = inertia_geometric, .place = !no_place, .write_outputs = true};
+  if (scale_subject(su, &so, &sub, &e) != HL_OK) goto user;
+  const OsimModel *m = sub->model;
+  const ScaleResult *res = sub->res;
   printf("scaled %s: %d bodies, mass %.4f -> %.4f kg%s\n", su->model_file, m->nbodies - 1, res->mass_before,
          res->mass_after, su->preserve_mass_distribution ? " (mass distribution kept)" : "");
   for (int i = 0; i < res->nmeasured; i++) {
@@ -195,52 +160,26 @@ int cli_scale(int argc, char **argv) {
   if (res->skipped_wraps)
     fprintf(stderr, "hypoload scale: warning: %d wrap object(s) of kinds hypoload does not wrap over were left out of the muscle-length ratios\n",
             res->skipped_wraps);
-  OsimWriteOptions wo = {.name = su->name && *su->name ? su->name : NULL, .frame_scale = res->s};
-  if (su->output_model_file) {
-    if (osim_write_file(m, text, len, &wo, su->output_model_file, &e) != HL_OK) goto user;
-    printf("wrote %s\n", su->output_model_file);
-  }
-  if (su->output_scale_file) {
-    if (scale_set_write(m, res, su->output_scale_file, &e) != HL_OK) goto user;
-    printf("wrote %s\n", su->output_scale_file);
-  }
-  if (su->placer_apply && !no_place) {
-    const char *pf = su->placer_marker_file ? su->placer_marker_file : su->marker_file;
-    if (!pf) {
-      rc = fail_msg("%s: the MarkerPlacer has no marker_file (the static trial)", su->file);
-      goto done;
-    }
-    if (!trc || strcmp(pf, su->marker_file ? su->marker_file : "") != 0) {
-      data_table_free(trc);
-      trc = NULL;
-      if (data_table_read(pf, NULL, &trc, &e) != HL_OK) goto user;
-    }
-    ScalePlacement pl;
-    if (scale_place_markers(m, su, trc, su->output_motion_file, &pl, &e) != HL_OK) goto user;
+  if (su->output_model_file) printf("wrote %s\n", su->output_model_file);
+  if (su->output_scale_file) printf("wrote %s\n", su->output_scale_file);
+  if (sub->placed) {
+    const ScalePlacement *pl = &sub->placement;
     printf("placed %d markers: static pose at %g s, marker error RMS %.2f mm, max %.2f mm (%s); largest move %.2f mm (%s)\n",
-           pl.nmoved, pl.time, 1e3 * pl.info.rms, 1e3 * pl.info.max,
-           pl.max_marker ? pl.max_marker : "-", 1e3 * pl.max_move,
-           pl.max_move_marker ? pl.max_move_marker : "-");
-    if (pl.info.status & IK_FRAME_UNDETERMINED)
-      fprintf(stderr, "hypoload scale: warning: the IKTaskSet's %d markers and coordinate tasks do not determine every coordinate of the static pose; the others stay at their defaults\n", pl.info.nmarkers);
-    if (pl.nskipped) fprintf(stderr, "hypoload scale: warning: %d marker task(s) name markers the model lacks; left out\n", pl.nskipped);
-    if (pl.nfrom_file) fprintf(stderr, "hypoload scale: warning: %d coordinate task(s) from_file left out (coordinate files are not read)\n", pl.nfrom_file);
-    scale_placement_clear(&pl);
+           pl->nmoved, pl->time, 1e3 * pl->info.rms, 1e3 * pl->info.max,
+           pl->max_marker ? pl->max_marker : "-", 1e3 * pl->max_move,
+           pl->max_move_marker ? pl->max_move_marker : "-");
+    if (pl->info.status & IK_FRAME_UNDETERMINED)
+      fprintf(stderr, "hypoload scale: warning: the IKTaskSet's %d markers and coordinate tasks do not determine every coordinate of the static pose; the others stay at their defaults\n", pl->info.nmarkers);
+    if (pl->nskipped) fprintf(stderr, "hypoload scale: warning: %d marker task(s) name markers the model lacks; left out\n", pl->nskipped);
+    if (pl->nfrom_file) fprintf(stderr, "hypoload scale: warning: %d coordinate task(s) from_file left out (coordinate files are not read)\n", pl->nfrom_file);
     if (su->output_motion_file) printf("wrote %s\n", su->output_motion_file);
-    if (su->placer_output_model_file) {
-      if (osim_write_file(m, text, len, &wo, su->placer_output_model_file, &e) != HL_OK) goto user;
-      printf("wrote %s\n", su->placer_output_model_file);
-    }
+    if (su->placer_output_model_file) printf("wrote %s\n", su->placer_output_model_file);
   }
   goto done;
 user:
   rc = user_error(&e);
 done:
-  scale_result_free(res);
-  data_table_free(trc);
-  osim_free(m);
-  hl_free(text);
-  hl_free(mtext);
+  scale_subject_free(sub);
   osim_scale_setup_free(su);
   return rc;
 }

@@ -17,6 +17,7 @@
 #define HYPOLOAD_RUN_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 
 #include "hypoload/arena.h"
@@ -159,6 +160,18 @@ typedef struct {
   void (*abort_all)(int code);
 } RunMpi;
 const RunMpi *run_mpi_backend(void);
+
+/* ---- stages the jobs share (run_stage.c) -----------------------------------------------------
+ * Every subject whose model is scaled(...) (plan.h HlScaling) is scaled once (trials_scale) into
+ * the stage DIR/stages/scale-<hash>/ (scaled_model.osim, scale_factors.xml, static_pose.mot,
+ * scaling.txt), or found there: hash = SHA-256 of the stage version, hypoload's version, the
+ * subject's name and mass, the generic model's, static trial's, setup's and marker set's (and
+ * the setup's own trial and marker set when the study gives none) contents and the scaling as
+ * written. The stage's files are copied to DIR/scaled/<subject>/. p->models becomes a copy (in a)
+ * in which each scaled model's `resolved` is its stage's scaled_model.osim, so the jobs read the
+ * scaled model and their hashes follow its contents. log: the scaling of each subject (NULL:
+ * quiet). Errors: trials_scale's (located in the study), HL_ERR_IO. */
+int run_stage_scale(HlPlan *p, const char *dir, Arena *a, FILE *log, HlError *err);
 
 typedef struct {
   const char *study;       /* study file */

@@ -5,6 +5,9 @@
 
 #include <stddef.h>
 
+#include "hypoload/plan.h"
+#include "hypoload/scale.h"
+
 /* Paths and messages are cut to their buffers on purpose (snprintf), not by accident. */
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wformat-truncation"
@@ -29,7 +32,14 @@ int run_json_valid(const char *s, size_t n);
 
 /* Write bytes to path atomically: path.tmp, fsync, rename, fsync of the directory. */
 int run_write_atomic(const char *path, const char *data, size_t n);
+/* Remove a flat directory (its files, then itself), never following a symbolic link. */
+void run_rm_flat_dir(const char *dir);
 /* fsync a directory by path (0 or -1). */
 int run_fsync_dir(const char *dir);
+
+/* Subject si's scaling in words (run_stage.c): the factors of each measurement and body, the
+ * masses, the static pose's marker errors, the warnings; `hypoload check` prints it and each
+ * scaling stage keeps it as scaling.txt. */
+void run_scale_summary(const HlPlan *p, int si, const ScaleSubject *sub, RunBuf *b);
 
 #endif

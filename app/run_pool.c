@@ -95,6 +95,7 @@ static int rm_flat_dir_at(int at, const char *name) {
 }
 
 static void rm_flat_dir(const char *dir) { rm_flat_dir_at(AT_FDCWD, dir); }
+void run_rm_flat_dir(const char *dir) { rm_flat_dir_at(AT_FDCWD, dir); }
 
 /* fsync every file of a flat directory and the directory itself. */
 static int fsync_flat_dir(const char *dir) {

@@ -448,6 +448,145 @@ static bool math1(Ev *ev, int id, Value a, Span sp, Value *out) {
   }
 }
 
+/* ---- scaled(...) and measure(...): a generic model fitted to the subject (docs/LANGUAGE.md) ---- */
+static bool is_model_source(Value v) {
+  return v.kind == V_REC && (v.u.r->kind == HL_BLOCK_MODEL ||
+                             (v.u.r->tag && (!strcmp(v.u.r->tag, "osim") || !strcmp(v.u.r->tag, "bundled"))));
+}
+
+static bool is_str_list(Value v, uint32_t n) {
+  if (v.kind != V_LIST || (n && v.u.l->n != n)) return false;
+  for (uint32_t i = 0; i < v.u.l->n; i++)
+    if (v.u.l->v[i].kind != V_STR || !v.u.l->v[i].u.str.len) return false;
+  return true;
+}
+
+/* measure(pairs, bodies, axes = "XYZ"): pairs is ["A", "B"] or a list of such pairs (normalised
+ * to the list); bodies a name or a list of names. */
+static bool bi_measure(Ev *ev, Span csp, Value *args, Name **names, Span *spans, uint32_t n, Value *out) {
+  static const char *const p[] = {"pairs", "bodies", "axes"};
+  Args A;
+  if (!bind(ev, "measure", csp, args, names, spans, n, p, 3, 2, &A)) return false;
+  Value pairs = A.v[0];
+  if (is_str_list(pairs, 2)) { /* one pair */
+    bool ok = true;
+    Value l = new_list(ev, 1, &ok);
+    if (!ok) return false;
+    l.u.l->v[0] = pairs;
+    pairs = l;
+  }
+  bool good = pairs.kind == V_LIST && pairs.u.l->n > 0;
+  for (uint32_t i = 0; good && i < pairs.u.l->n; i++) good = is_str_list(pairs.u.l->v[i], 2);
+  if (!good) {
+    char x[96];
+    return ev_error(ev, A.sp[0], "measure: 'pairs' must be a pair of marker names [\"A\", \"B\"] or a list of pairs, found %s",
+                    v_describe(A.v[0], x, sizeof x));
+  }
+  for (uint32_t i = 0; i < pairs.u.l->n; i++) {
+    const List *pr = pairs.u.l->v[i].u.l;
+    if (!strcmp(pr->v[0].u.str.s, pr->v[1].u.str.s))
+      return ev_error(ev, A.sp[0], "measure: the markers of a pair coincide ('%s' twice): a distance needs two markers",
+                      pr->v[0].u.str.s);
+  }
+  Value bodies = A.v[1];
+  if (bodies.kind == V_STR) {
+    bool ok = true;
+    Value l = new_list(ev, 1, &ok);
+    if (!ok) return false;
+    l.u.l->v[0] = bodies;
+    bodies = l;
+  }
+  if (!is_str_list(bodies, 0) || bodies.u.l->n == 0) {
+    char x[96];
+    return ev_error(ev, A.sp[1], "measure: 'bodies' must be a body name or a list of them, found %s", v_describe(A.v[1], x, sizeof x));
+  }
+  Value axes = A.have[2] ? A.v[2] : v_str("XYZ", 3);
+  if (A.have[2]) {
+    if (!need_str(ev, "measure", "axes", axes, A.sp[2])) return false;
+    bool bad = axes.u.str.len == 0 || axes.u.str.len > 3;
+    for (uint32_t i = 0; !bad && i < axes.u.str.len; i++) {
+      char c = axes.u.str.s[i];
+      bad = (c != 'X' && c != 'Y' && c != 'Z') || memchr(axes.u.str.s, c, i);
+    }
+    if (bad) return ev_error(ev, A.sp[2], "measure: 'axes' must name axes among X, Y and Z once each (\"XYZ\", \"Y\", \"XZ\"), found \"%s\"", axes.u.str.s);
+  }
+  Rec *r = rec_new(ev, 3);
+  if (!r) return ev_oom(ev);
+  r->tag = "measure";
+  r->decl = csp;
+  if (!put(ev, r, "pairs", pairs, A.sp[0]) || !put(ev, r, "bodies", bodies, A.sp[1]) ||
+      !put(ev, r, "axes", axes, A.have[2] ? A.sp[2] : csp))
+    return false;
+  *out = rec_value(r);
+  return true;
+}
+
+/* A factor of scaled(factors = ...): a plain number > 0 or a list of three. */
+static bool good_factor(Value v) {
+  if (v.kind == V_NUM) return dim_zero(v.dim) && v.num > 0 && isfinite(v.num);
+  if (v.kind != V_LIST || v.u.l->n != 3) return false;
+  for (int k = 0; k < 3; k++)
+    if (!good_factor(v.u.l->v[k]) || v.u.l->v[k].kind != V_NUM) return false;
+  return true;
+}
+
+/* scaled(model, static, setup, markers, measurements, factors, time, place_markers) */
+static bool bi_scaled(Ev *ev, Span csp, Value *args, Name **names, Span *spans, uint32_t n, Value *out) {
+  static const char *const p[] = {"model", "static", "setup", "markers", "measurements", "factors", "time", "place_markers"};
+  Args A;
+  char x[96];
+  if (!bind(ev, "scaled", csp, args, names, spans, n, p, 8, 1, &A)) return false;
+  if (!is_model_source(A.v[0]))
+    return ev_error(ev, A.sp[0], "scaled: 'model' must be the generic model: a model block, osim(\"file.osim\") or bundled(\"name\"), found %s",
+                    v_describe(A.v[0], x, sizeof x));
+  for (int k = 1; k <= 3; k++)
+    if (A.have[k] && (!need_str(ev, "scaled", p[k], A.v[k], A.sp[k]))) return false;
+  if (A.have[4]) {
+    Value m = A.v[4];
+    if (m.kind != V_REC || m.u.r->tag || m.u.r->kind || m.u.r->n == 0)
+      return ev_error(ev, A.sp[4], "scaled: 'measurements' must be a record of measure(...) by name, e.g. {thigh = measure([\"hip\", \"knee\"], bodies = \"femur_r\")}, found %s",
+                      v_describe(m, x, sizeof x));
+    for (uint32_t i = 0; i < m.u.r->n; i++) {
+      Value e = m.u.r->vals[i];
+      if (!(e.kind == V_REC && e.u.r->tag && !strcmp(e.u.r->tag, "measure")))
+        return ev_error(ev, m.u.r->spans[i], "scaled: measurement '%s' must be measure(pairs, bodies = ...), found %s",
+                        m.u.r->keys[i]->s, v_describe(e, x, sizeof x));
+    }
+  }
+  if (A.have[5]) {
+    Value f = A.v[5];
+    if (f.kind != V_REC || f.u.r->tag || f.u.r->kind || f.u.r->n == 0)
+      return ev_error(ev, A.sp[5], "scaled: 'factors' must be a record of factors by body, e.g. {torso = 1.05, tibia_r = [1, 1.1, 1]}, found %s",
+                      v_describe(f, x, sizeof x));
+    for (uint32_t i = 0; i < f.u.r->n; i++)
+      if (!good_factor(f.u.r->vals[i]))
+        return ev_error(ev, f.u.r->spans[i], "scaled: the factor of '%s' must be a plain number > 0 or a list of three (X, Y, Z), found %s",
+                        f.u.r->keys[i]->s, v_describe(f.u.r->vals[i], x, sizeof x));
+  }
+  if (A.have[6]) {
+    Value t = A.v[6];
+    HlDim time = dim_make(0, 0, 1);
+    bool ok = t.kind == V_LIST && t.u.l->n == 2;
+    for (uint32_t k = 0; ok && k < 2; k++) ok = t.u.l->v[k].kind == V_NUM && dim_eq(t.u.l->v[k].dim, time) && isfinite(t.u.l->v[k].num);
+    if (!ok) return ev_error(ev, A.sp[6], "scaled: 'time' must be [start, end] in s (e.g. [0.5 s, 1.5 s]), found %s", v_describe(t, x, sizeof x));
+    if (!(t.u.l->v[0].num <= t.u.l->v[1].num)) return ev_error(ev, A.sp[6], "scaled: 'time' must have start <= end");
+  }
+  if (A.have[7] && A.v[7].kind != V_BOOL)
+    return ev_error(ev, A.sp[7], "scaled: 'place_markers' must be true or false, found %s", v_describe(A.v[7], x, sizeof x));
+  if (!A.have[2] && !A.have[4] && !A.have[5])
+    return ev_error(ev, csp, "scaled: give the ScaleTool 'setup', 'measurements' or 'factors' (nothing says how to scale)");
+  if (!A.have[2] && !A.have[1] && (A.have[4] || (A.have[7] && A.v[7].num)))
+    return ev_error(ev, csp, "scaled: %s the static trial: give 'static' (a .trc file)", A.have[4] ? "measurements need" : "placing markers needs");
+  Rec *r = rec_new(ev, 8);
+  if (!r) return ev_oom(ev);
+  r->tag = "scaled";
+  r->decl = csp;
+  for (int k = 0; k < 8; k++)
+    if (A.have[k] && !put(ev, r, p[k], A.v[k], A.sp[k])) return false;
+  *out = rec_value(r);
+  return true;
+}
+
 bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *spans, uint32_t n, Value *out) {
   Span csp = call ? call->span : (n ? spans[0] : (Span){NULL, 0, 0});
   const char *fname = bi_name(id);
@@ -530,6 +669,8 @@ bool bi_call(Ev *ev, int id, const Node *call, Value *args, Name **names, Span *
     *out = rec_value(r);
     return true;
   }
+  case BI_scaled: return bi_scaled(ev, csp, args, names, spans, n, out);
+  case BI_measure: return bi_measure(ev, csp, args, names, spans, n, out);
   case BI_by_volume: {
     static const char *const p[] = {"specific_tension"};
     if (!bind(ev, fname, csp, args, names, spans, n, p, 1, 1, &A)) return false;

@@ -41,6 +41,8 @@
   X(motion_capture, "motion_capture", BI_ANY)       \
   X(touchdown_to_touchdown, "touchdown_to_touchdown", BI_ANY) \
   X(by_volume, "by_volume", BI_ANY)                 \
+  X(scaled, "scaled", BI_ANY)                       \
+  X(measure, "measure", BI_ANY)                     \
   /* model quantities (problem blocks) */           \
   X(q, "q", BI_PROBLEM)                             \
   X(qdot, "qdot", BI_PROBLEM)                       \

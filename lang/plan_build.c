@@ -249,8 +249,106 @@ bool pb_grow(Pb *b, void **arr, size_t *cap, size_t size, size_t n) {
 }
 
 /* ---- models and subjects ------------------------------------------------------------------- */
+static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t *cap);
+
+/* A file field of scaled(...): resolved like an osim path; in run mode it must exist. */
+static const char *scaling_file(Pb *b, Rec *r, const char *key, HlLoc *loc, Span call) {
+  Span sp = call;
+  Value *v = pb_field(r, b->ev, key, &sp);
+  *loc = diag_hlloc(sp);
+  if (!v) return NULL;
+  char *f = pb_path_rel(b, v->u.str.s);
+  if (!f) return ev_oom(b->ev), NULL;
+  char why[300];
+  const char *what;
+  if ((b->ev->flags & LANG_STRICT) && (what = fs_describe(f, why, sizeof why)))
+    pb_error(b, sp, "scaled: the %s file '%s' %s", !strcmp(key, "static") ? "static trial" : !strcmp(key, "setup") ? "ScaleTool setup" : "marker set",
+             f, what);
+  return f;
+}
+
+static const char **str_array(Pb *b, const List *l, size_t *n) {
+  const char **a = arena_alloc(b->ev->a, sizeof *a * (l->n ? l->n : 1));
+  if (!a) return ev_oom(b->ev), NULL;
+  for (uint32_t i = 0; i < l->n; i++) a[i] = l->v[i].u.str.s;
+  *n = l->n;
+  return a;
+}
+
+/* The HlScaling of a scaled(...) record (checked by the builtin: types, pairs, factors). */
+static HlScaling *build_scaling(Pb *b, Rec *r) {
+  HlScaling *sc = arena_calloc(b->ev->a, 1, sizeof *sc);
+  if (!sc) return ev_oom(b->ev), NULL;
+  sc->loc = diag_hlloc(r->decl);
+  sc->static_trial = scaling_file(b, r, "static", &sc->static_loc, r->decl);
+  sc->setup = scaling_file(b, r, "setup", &sc->setup_loc, r->decl);
+  sc->marker_set = scaling_file(b, r, "markers", &sc->marker_set_loc, r->decl);
+  sc->time[0] = sc->time[1] = NAN;
+  Value *t = pb_field(r, b->ev, "time", NULL);
+  if (t) sc->time[0] = t->u.l->v[0].num, sc->time[1] = t->u.l->v[1].num;
+  Value *pm = pb_field(r, b->ev, "place_markers", NULL);
+  sc->place_markers = pm ? pm->num != 0 : -1;
+  Value *ms = pb_field(r, b->ev, "measurements", NULL);
+  if (ms) {
+    Rec *mr = ms->u.r;
+    sc->measurements = arena_calloc(b->ev->a, mr->n, sizeof *sc->measurements);
+    if (!sc->measurements) return ev_oom(b->ev), NULL;
+    for (uint32_t i = 0; i < mr->n; i++) {
+      HlMeasurement *m = &sc->measurements[sc->nmeasurements++];
+      Rec *me = mr->vals[i].u.r;
+      m->name = mr->keys[i]->s;
+      m->loc = diag_hlloc(mr->spans[i]);
+      const List *pairs = pb_field(me, b->ev, "pairs", NULL)->u.l;
+      m->markers = arena_alloc(b->ev->a, sizeof *m->markers * 2 * pairs->n);
+      if (!m->markers) return ev_oom(b->ev), NULL;
+      for (uint32_t k = 0; k < pairs->n; k++)
+        for (int j = 0; j < 2; j++) m->markers[2 * k + (uint32_t)j] = pairs->v[k].u.l->v[j].u.str.s;
+      m->npairs = pairs->n;
+      if (!(m->bodies = str_array(b, pb_field(me, b->ev, "bodies", NULL)->u.l, &m->nbodies))) return NULL;
+      const char *ax = pb_field(me, b->ev, "axes", NULL)->u.str.s;
+      for (int k = 0; k < 3; k++) m->axis[k] = strchr(ax, "XYZ"[k]) != NULL;
+    }
+  }
+  Value *fs = pb_field(r, b->ev, "factors", NULL);
+  if (fs) {
+    Rec *fr = fs->u.r;
+    sc->factors = arena_calloc(b->ev->a, fr->n, sizeof *sc->factors);
+    if (!sc->factors) return ev_oom(b->ev), NULL;
+    for (uint32_t i = 0; i < fr->n; i++) {
+      HlScaleFactor *f = &sc->factors[sc->nfactors++];
+      f->body = fr->keys[i]->s;
+      f->loc = diag_hlloc(fr->spans[i]);
+      Value v = fr->vals[i];
+      for (int k = 0; k < 3; k++) f->s[k] = v.kind == V_LIST ? v.u.l->v[k].num : v.num;
+    }
+  }
+  return sc;
+}
+
 static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t *cap) {
   HlPlan *p = b->p;
+  if (v->kind == V_REC && v->u.r->tag && !strcmp(v->u.r->tag, "scaled")) {
+    /* the generic model as its own entry, named after the subject, with the scaling on it */
+    Span gsp = sp;
+    Value *g = pb_field(v->u.r, b->ev, "model", &gsp);
+    int gi = model_from_value(b, g, gsp, owner, cap);
+    if (gi < 0) return -1;
+    if (g->u.r->kind == HL_BLOCK_MODEL) { /* a declared block: the subject's copy of it */
+      HlModel *m = PUSH(b, p->models, p->nmodels, *cap, HlModel);
+      if (!m) return -1;
+      *m = p->models[gi];
+      size_t n = strlen(owner) + 8;
+      char *nm = arena_alloc(b->ev->a, n);
+      if (!nm) return ev_oom(b->ev), -1;
+      snprintf(nm, n, "%s.model", owner);
+      m->name = nm;
+      gi = (int)(p->nmodels - 1);
+    }
+    HlScaling *sc = build_scaling(b, v->u.r);
+    if (!sc) return -1;
+    p->models[gi].scaling = sc;
+    return gi;
+  }
   if (v->kind == V_REC && v->u.r->kind == HL_BLOCK_MODEL) {
     int i = ix_find(b, HL_BLOCK_MODEL, v->u.r->name);
     if (i >= 0 && (size_t)i < p->nmodels && !strcmp(p->models[i].name, v->u.r->name)) return i;
@@ -282,7 +380,7 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
     return (int)(p->nmodels - 1);
   }
   char x[96];
-  pb_error(b, sp, "'model' must be a model block, osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*v, x, sizeof x));
+  pb_error(b, sp, "'model' must be a model block, osim(\"file.osim\"), bundled(\"name\") or scaled(...), found %s", v_describe(*v, x, sizeof x));
   return -1;
 }
 
@@ -301,7 +399,10 @@ static void build_model(Pb *b, Rec *r, size_t *cap) {
   }
   if (!(src->kind == V_REC && src->u.r->tag && (!strcmp(src->u.r->tag, "osim") || !strcmp(src->u.r->tag, "bundled")))) {
     char x[96];
-    pb_error(b, sp, "'source' must be osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*src, x, sizeof x));
+    if (src->kind == V_REC && src->u.r->tag && !strcmp(src->u.r->tag, "scaled"))
+      pb_error(b, sp, "'source' must be osim(\"file.osim\") or bundled(\"name\"): a scaled(...) model belongs to one subject, so write it in the subject's 'model' field");
+    else
+      pb_error(b, sp, "'source' must be osim(\"file.osim\") or bundled(\"name\"), found %s", v_describe(*src, x, sizeof x));
     return;
   }
   bool osim = !strcmp(src->u.r->tag, "osim");

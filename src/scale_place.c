@@ -57,9 +57,15 @@ int scale_place_markers(OsimModel *m, const OsimScaleSetup *su, const DataTable 
   PathModelFk *fk = NULL;
   PathFrame *frames = NULL;
   double *target = NULL;
-  IkTasks tasks;
+  IkTasks tasks = {0};
   const char **skipped = NULL;
-  int st = ik_tasks_from_osim(m, su->file, su->tasks, su->ntasks, &a, &tasks, &skipped, &out->nskipped, err);
+  /* no IKTaskSet: every model marker of the trial, weight 1 (as IK without a setup) */
+  int st = su->ntasks ? ik_tasks_from_osim(m, su->file, su->tasks, su->ntasks, &a, &tasks, &skipped, &out->nskipped, err)
+         : ik_tasks_every_marker(m, trc, &a, &tasks);
+  if (st == HL_ERR_NOMEM && !su->ntasks) st = hl_error(err, st, "out of memory");
+  if (st == HL_OK && !su->ntasks && tasks.nmarkers == 0)
+    st = hl_error(err, HL_ERR_INPUT, "%s: marker placement: no marker of the model '%s' is in the static trial %s", su->file,
+                  m->file, trc->path);
   if (st != HL_OK) goto done;
   for (int i = 0; i < tasks.ncoords; i++) out->nfrom_file += tasks.coords[i].kind == IK_VALUE_FROM_FILE;
   if ((st = model_tree_new(m, &tree, err)) != HL_OK || (st = ik_new(tree, &tasks, &ik, err)) != HL_OK) goto done;

@@ -157,6 +157,39 @@ typedef enum {
 } HlBlockKind;
 
 typedef enum { HL_MODEL_OSIM, HL_MODEL_BUNDLED } HlModelKind;
+
+/* scaled(...) (a subject's model): measure(pairs, bodies, axes) of `measurements` */
+typedef struct {
+  const char *name;       /* its key in the record */
+  const char **markers;   /* 2 per pair */
+  size_t npairs;
+  const char **bodies;    /* size nbodies */
+  size_t nbodies;
+  int axis[3];            /* 1: the measurement sets the bodies' X, Y, Z factor */
+  HlLoc loc;
+} HlMeasurement;
+
+typedef struct {          /* `factors`: a body's manual factors */
+  const char *body;
+  double s[3];            /* X Y Z */
+  HlLoc loc;
+} HlScaleFactor;
+
+/* The generic model (the HlModel's source) fitted to its subject from a static trial (issue 21;
+ * the subject's mass is the scaled model's mass). Files are resolved like a model's osim path;
+ * NULL when not given. */
+typedef struct {
+  const char *static_trial; HlLoc static_loc;  /* the static .trc */
+  const char *setup;        HlLoc setup_loc;   /* an OpenSim ScaleTool setup */
+  const char *marker_set;   HlLoc marker_set_loc; /* a MarkerSet put on the generic model */
+  HlMeasurement *measurements; size_t nmeasurements; /* replace the setup's when given */
+  HlScaleFactor *factors; size_t nfactors;     /* applied after the measurements */
+  double time[2];           /* s; NaN NaN: the setup's time ranges, else the whole trial */
+  int place_markers;        /* 1, 0; -1 not written (the setup's MarkerPlacer; without a setup:
+                               yes when there is a static trial) */
+  HlLoc loc;                /* the scaled(...) call */
+} HlScaling;
+
 typedef struct {
   const char *name;
   HlModelKind kind;
@@ -165,6 +198,8 @@ typedef struct {
                              HL_MODEL_BUNDLED <stdlib>/models/<name>.osim */
   const HlPVal *fields;
   HlLoc loc;
+  const HlScaling *scaling; /* scaled(...): this source is the generic model, to be scaled to its
+                               subject before use (trials.h trials_scale); NULL otherwise */
 } HlModel;
 
 typedef struct {

@@ -94,7 +94,8 @@ int scale_set_write(const OsimModel *m, const ScaleResult *r, const char *path, 
  * the trial moves to its experimental position averaged over OpenSim's findFrameRange of that
  * range (gaps left out), expressed in its body at the static pose. max_marker_movement > 0: a
  * marker moving more than that (any axis) within the range is an error, as in OpenSim.
- * Coordinate tasks from_file (and a coordinate_file) are not supported: they are left out. A pose
+ * An empty IKTaskSet stands for every model marker the trial has, weight 1 (as IK without a
+ * setup). Coordinate tasks from_file (and a coordinate_file) are not supported: they are left out. A pose
  * the tasks do not determine is solved all the same (its undetermined coordinates stay at their
  * defaults, as OpenSim's assembler leaves them): info.status has IK_FRAME_UNDETERMINED. */
 typedef struct {
@@ -115,5 +116,44 @@ typedef struct {
 int scale_place_markers(OsimModel *m, const OsimScaleSetup *su, const DataTable *trc,
                         const char *mot_path, ScalePlacement *out, HlError *err);
 void scale_placement_clear(ScalePlacement *p);
+
+/* ---- the whole ScaleTool run (scale_subject.c) --------------------------------------------
+ * The generic model (su->model_file) read with the marker set (su->marker_set_file) put on it;
+ * the factors (scale_compute, on su->marker_file when the order has measurements), the model
+ * scaled (scale_model; not when the ModelScaler has apply false: the factors stay 1 1 1), then
+ * the markers placed (scale_place_markers on the placer's marker_file, else the scaler's) when
+ * the MarkerPlacer applies and opt->place. With opt->write_outputs the setup's output files are
+ * written as OpenSim's ScaleTool writes them: output_model_file (the scaled model before the
+ * markers move), output_scale_file, output_motion_file (the static pose) and the placer's
+ * output_model_file. Errors name the file and what is wrong ("generic model: ...", "marker set:
+ * ..."); nothing is printed. */
+typedef struct {
+  bool inertia_geometric; /* ScaleOptions.inertia_geometric */
+  bool place;             /* run the MarkerPlacer when the setup applies it */
+  bool write_outputs;     /* write the setup's output files */
+} ScaleSubjectOptions;
+
+typedef struct {
+  OsimModel *model;       /* the scaled (and placed) model */
+  char *doc;              /* doc_len bytes: the generic model's document with the marker set on */
+  size_t doc_len;         /*   it, the source the writer edits (osim_write.h) */
+  ScaleResult *res;       /* the factors, measurements, masses, muscle ratios */
+  bool scaled;            /* false: the ModelScaler has apply false (the model stays unscaled) */
+  bool placed;            /* the markers were placed: placement holds the static pose */
+  ScalePlacement placement;
+  const char *name;       /* the scaled model's name (the setup's), or NULL: the generic one's */
+  OsimScaleSetup *setup;  /* NULL, or a setup the caller hands over: freed with the subject (the
+                             measurements' names are borrowed from the setup) */
+} ScaleSubject;
+
+/* An empty setup (no steps, no files, masses kept in their distribution, every time), for a
+ * caller that fills it; `label` names it in messages. NULL when out of memory. */
+OsimScaleSetup *scale_setup_new(const char *label);
+int scale_subject(const OsimScaleSetup *su, const ScaleSubjectOptions *opt, ScaleSubject **out,
+                  HlError *err);
+/* The scaled model written as an .osim (to a file, or into *out: hl_free). */
+int scale_subject_write(const ScaleSubject *s, const char *path, HlError *err);
+int scale_subject_write_memory(const ScaleSubject *s, char **out, size_t *len, HlError *err);
+ScaleSubject *scale_subject_free(ScaleSubject *s); /* takes NULL, returns NULL */
 
 #endif

@@ -25,6 +25,7 @@
 #include "hypoload/arena.h"
 #include "hypoload/data.h"
 #include "hypoload/plan.h"
+#include "hypoload/scale.h"
 
 typedef enum {
   TRIALS_LOADED,   /* data holds the references */
@@ -58,6 +59,24 @@ typedef struct {
 int trials_ik(const HlPlan *p, size_t i, int subject, const char *dir, Arena *a, TrialsIk *out, HlError *err);
 /* The .osim file of subject s's model (-1: the first subject), or NULL. */
 const char *trials_model_file(const HlPlan *p, int subject);
+
+/* ---- a scaled subject (scaled(...), plan.h HlScaling) ----
+ * Subject s's generic model fitted to it by the ScaleTool run (scale.h scale_subject): the
+ * scaling's setup when it names one (its generic model, static trial and outputs replaced by the
+ * study's), the study's measurements in place of the setup's, its factors after them (a body of
+ * the setup's ScaleSet replaced), its time range for both steps, the subject's mass (the mass
+ * distribution kept unless the setup says otherwise) and name; the markers placed as the setup's
+ * MarkerPlacer says, or, without a setup, whenever there is a static trial (every model marker
+ * of the trial, weight 1), unless place_markers says otherwise. *out: scale_subject_free.
+ * Errors are located in the study: a marker of a measurement absent from the trial or the model,
+ * coinciding markers, a body the model lacks at the measurement or factor; an unreadable static
+ * trial, setup or marker set at its field; anything else at the scaled(...) call. dir non-NULL:
+ * the scaled (placed) model, the factors (OpenSim's ScaleSet layout) and the static pose (when
+ * placed) are written there under the names below. */
+#define TRIALS_SCALE_MODEL "scaled_model.osim"
+#define TRIALS_SCALE_FACTORS "scale_factors.xml"
+#define TRIALS_SCALE_POSE "static_pose.mot"
+int trials_scale(const HlPlan *p, int subject, const char *dir, ScaleSubject **out, HlError *err);
 
 typedef struct {
   const HlTrial *trial;   /* the plan's entry */
