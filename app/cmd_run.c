@@ -178,7 +178,8 @@ int cli_run(int argc, char **argv) {
   /* the stages the jobs share: each scaled subject's model (every rank, after rank 0's claim) */
   if (backend) backend->barrier();
   HlError se;
-  int sst = run_stage_scale(&plan, out, &jobs, rank == 0 ? stdout : NULL, &se);
+  int sst = run_stage_scale(&plan, out, &jobs, rank == 0 && !quiet ? stdout : NULL, &se);
+  if (sst == HL_OK) sst = run_stage_ik(&plan, out, only, nonly, &jobs, rank == 0 && !quiet ? stdout : NULL, &se);
   if (sst != HL_OK) {
     char text[2 * HL_ERROR_MSG_MAX];
     hl_error_format(&se, text, sizeof text);

@@ -172,6 +172,17 @@ const RunMpi *run_mpi_backend(void);
  * scaled model and their hashes follow its contents. log: the scaling of each subject (NULL:
  * quiet). Errors: trials_scale's (located in the study), HL_ERR_IO. */
 int run_stage_scale(HlPlan *p, const char *dir, Arena *a, FILE *log, HlError *err);
+/* The figures of the scaling stage whose scaled model is `model` (a path run_stage_scale put in
+ * the plan) appended to r as subject's ResultsScaling. HL_ERR_IO (no such stage), HL_ERR_INPUT. */
+typedef struct Results Results;
+int run_stage_scaling_read(const char *model, const char *subject, Results *r, HlError *err);
+/* The IK of every marker trial (motion_capture) once per subject, for the jobs that match the
+ * filters only: solved (trials_ik) into DIR/stages/ik-<hash>/ (ik.mot, ik_marker_errors.sto,
+ * ik_summary.txt; hash = SHA-256 of the stage version, hypoload's version, the subject's model
+ * (after run_stage_scale: the scaled one), the .trc and the IK setup), or found there; p->ik_stages
+ * (in a) then names each, so that the trial's jobs (its guesses) copy it instead of solving it.
+ * A trial whose IK fails gets no stage (its jobs solve it and report the error). */
+int run_stage_ik(HlPlan *p, const char *dir, const char *const *only, size_t nonly, Arena *a, FILE *log, HlError *err);
 
 typedef struct {
   const char *study;       /* study file */

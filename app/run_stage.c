@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "hypoload/fs.h"
+#include "hypoload/results.h"
 #include "hypoload/trials.h"
 #include "hypoload/version.h"
 #include "run.h"
@@ -15,6 +16,7 @@
 
 /* bump when what a scaling stage computes or writes changes */
 #define RUN_SCALE_STAGE_VERSION "1"
+#define RUN_SCALE_FIGURES "scale_figures.txt"
 
 static void put_file_hash(RunBuf *b, const char *what, const char *path, int *bad, HlError *err) {
   char hex[65] = "-";
@@ -132,6 +134,21 @@ static int scale_stage(const HlPlan *p, int si, const char *dir, char *stage, si
     snprintf(f, sizeof f, "%s/scaling.txt", tmp);
     if (b.oom || run_write_atomic(f, b.s, b.n) != 0) st = hl_error(err, HL_ERR_IO, "%s: cannot write", f);
     runbuf_free(&b);
+    /* the figures the results and the report show (run_stage_scaling_read) */
+    RunBuf k = {0};
+    const ScalePlacement *pl = &sub->placement;
+    runbuf_printf(&k, "model %s\nmass_before %.17g\nmass_after %.17g\nplaced %d\nmarkers %d\nrms %.17g\nmax %.17g\nmax_marker %s\n",
+                  p->models[p->subjects[si].model].resolved, sub->res->mass_before, sub->res->mass_after, sub->placed,
+                  sub->placed ? pl->info.nmarkers : 0, sub->placed ? pl->info.rms : NAN, sub->placed ? pl->info.max : NAN,
+                  sub->placed && pl->max_marker ? pl->max_marker : "-");
+    for (int bi = 1; bi < sub->model->nbodies; bi++) {
+      const double *x = &sub->res->s[3 * bi];
+      if (x[0] != 1 || x[1] != 1 || x[2] != 1)
+        runbuf_printf(&k, "body %s %.17g %.17g %.17g\n", sub->model->bodies[bi].name, x[0], x[1], x[2]);
+    }
+    snprintf(f, sizeof f, "%s/" RUN_SCALE_FIGURES, tmp);
+    if (st == HL_OK && (k.oom || run_write_atomic(f, k.s, k.n) != 0)) st = hl_error(err, HL_ERR_IO, "%s: cannot write", f);
+    runbuf_free(&k);
   }
   scale_subject_free(sub);
   if (st == HL_OK && run_fsync_dir(tmp) != 0) st = hl_error(err, HL_ERR_IO, "%s: cannot sync", tmp);
@@ -141,6 +158,38 @@ static int scale_stage(const HlPlan *p, int si, const char *dir, char *stage, si
   run_rm_flat_dir(tmp); /* left only when another run put the same stage first */
   if (st == HL_OK) run_fsync_dir(stages);
   return st;
+}
+
+int run_stage_scaling_read(const char *model, const char *subject, Results *r, HlError *err) {
+  char f[4400], *text = NULL;
+  size_t n = 0;
+  const char *slash = strrchr(model, '/');
+  snprintf(f, sizeof f, "%.*s/" RUN_SCALE_FIGURES, slash ? (int)(slash - model) : 1, slash ? model : ".");
+  int st = fs_read_file(f, &(FsReadOpts){1 << 20, false}, &text, &n, err);
+  if (st != HL_OK) return st;
+  size_t nb = 0;
+  for (const char *c = text; (c = strstr(c, "\nbody ")); c++) nb++;
+  ResultsScaling *x = results_scaling_add(r, subject, nb);
+  char name[1024], path[4096];
+  int placed = 0, k = 0;
+  if (x) k = sscanf(text, "model %4095[^\n]\nmass_before %lg\nmass_after %lg\nplaced %d\nmarkers %ld\nrms %lg\nmax %lg\nmax_marker %1023[^\n]",
+                    path, &x->mass_before, &x->mass_after, &placed, &x->markers, &x->rms, &x->max, name);
+  if (x && k == 8) {
+    x->placed = placed;
+    x->model = results_strdup(r, path);
+    x->max_marker = results_strdup(r, name);
+    const char *c = text;
+    for (size_t b = 0; b < nb && x->model && x->max_marker; b++) {
+      c = strstr(c, "\nbody ") + 1;
+      double *v = &x->factors[3 * b];
+      if (sscanf(c, "body %1023s %lg %lg %lg", name, &v[0], &v[1], &v[2]) != 4 || !(x->bodies[b] = results_strdup(r, name)))
+        k = 0;
+    }
+  }
+  hl_free(text);
+  if (!x) return hl_error(err, HL_ERR_NOMEM, "out of memory");
+  if (k != 8) return hl_error(err, HL_ERR_INPUT, "%s: not a scaling summary of this hypoload", f);
+  return HL_OK;
 }
 
 int run_stage_scale(HlPlan *p, const char *dir, Arena *a, FILE *log, HlError *err) {
@@ -184,5 +233,69 @@ int run_stage_scale(HlPlan *p, const char *dir, Arena *a, FILE *log, HlError *er
     }
   }
   if (models) p->models = models;
+  return HL_OK;
+}
+
+/* ---- the IK of each marker trial, once per subject ------------------------------------------ */
+#define RUN_IK_STAGE_VERSION "1"
+
+static int ik_hash(const HlPlan *p, const HlJob *j, char hash[65], HlError *err) {
+  const HlTrial *t = &p->trials[j->trial];
+  const char *model = trials_model_file(p, j->subject);
+  RunBuf b = {0};
+  int bad = 0;
+  runbuf_printf(&b, "hypoload-ik-stage-%s %s\n", RUN_IK_STAGE_VERSION, HYPOLOAD_VERSION);
+  put_file_hash(&b, "model", model, &bad, err);
+  put_file_hash(&b, "markers", t->motion, &bad, err);
+  put_file_hash(&b, "setup", t->ik_setup, &bad, err);
+  int st = bad ? (err ? err->code : HL_ERR_IO) : b.oom ? hl_error(err, HL_ERR_NOMEM, "out of memory") : HL_OK;
+  if (st == HL_OK) run_sha256_hex(b.s, b.n, hash);
+  runbuf_free(&b);
+  return st;
+}
+
+int run_stage_ik(HlPlan *p, const char *dir, const char *const *only, size_t nonly, Arena *a, FILE *log, HlError *err) {
+  const char **stages = NULL;
+  for (size_t k = 0; k < p->njobs; k++) {
+    const HlJob *j = &p->jobs[k];
+    const HlTrial *t = &p->trials[j->trial];
+    if (!t->markers || !t->matched || j->subject < 0 || !trials_model_file(p, j->subject)) continue;
+    if (run_job_matches(p, j, only, nonly, NULL) != 1) continue;
+    if (!stages && !(stages = arena_calloc(a, p->nsubjects * p->ntrials, sizeof *stages)))
+      return hl_error(err, HL_ERR_NOMEM, "out of memory");
+    size_t at = (size_t)j->subject * p->ntrials + (size_t)j->trial;
+    if (stages[at]) continue; /* the trial's other guesses */
+    char hash[65], st_dir[4400], tmp[4400], f[4600];
+    HlError e = {0};
+    if (ik_hash(p, j, hash, &e) != HL_OK) continue; /* the job reports an unreadable input */
+    snprintf(st_dir, sizeof st_dir, "%s/stages/ik-%s", dir, hash);
+    snprintf(f, sizeof f, "%s/" TRIALS_IK_SUMMARY, st_dir);
+    struct stat sb;
+    int cached = stat(f, &sb) == 0 && S_ISREG(sb.st_mode), st = HL_OK;
+    TrialsIk ik = {0};
+    if (!cached) {
+      snprintf(tmp, sizeof tmp, "%s/stages", dir);
+      if ((st = fs_mkdir_p(tmp, 0777, err)) != HL_OK) return st;
+      snprintf(tmp, sizeof tmp, "%s/stages/.tmp-ik-%s-%ld", dir, hash, (long)getpid());
+      run_rm_flat_dir(tmp);
+      if (mkdir(tmp, 0777) != 0) return hl_error(err, HL_ERR_IO, "%s: cannot make the folder: %s", tmp, strerror(errno));
+      /* a trial whose IK fails gets no stage: its jobs solve it and report the error, as before */
+      st = trials_ik(p, (size_t)j->trial, j->subject, tmp, a, &ik, &e);
+      if (st == HL_OK) st = trials_ik_write_summary(&ik, tmp, &e);
+      if (st == HL_OK && run_fsync_dir(tmp) == 0 && rename(tmp, st_dir) != 0 && errno != EEXIST && errno != ENOTEMPTY)
+        st = HL_ERR_IO;
+      run_rm_flat_dir(tmp);
+      if (st != HL_OK) continue;
+    }
+    if (!(stages[at] = arena_strdup(a, st_dir))) return hl_error(err, HL_ERR_NOMEM, "out of memory");
+    if (log) {
+      if (cached) fprintf(log, "inverse kinematics %s %s: cached\n", p->subjects[j->subject].name, t->name);
+      else
+        fprintf(log, "inverse kinematics %s %s: %zu frames, %d markers, marker error RMS %.2f mm, max %.2f mm (%s at %.3f s)\n",
+                p->subjects[j->subject].name, t->name, ik.nframes, ik.nmarkers, 1e3 * ik.rms, 1e3 * ik.max, ik.max_marker,
+                ik.max_time);
+    }
+  }
+  if (stages) p->ik_stages = stages;
   return HL_OK;
 }

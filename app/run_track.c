@@ -962,6 +962,14 @@ int track_run_collect(const HlPlan *p, const char *out_dir, Results **out, HlErr
     results_free(r);
     return rc;
   }
+  /* each scaled subject's scaling, from its stage (run_stage_scale pointed the plan there) */
+  for (size_t si = 0; si < p->nsubjects; si++) {
+    int mi = p->subjects[si].model;
+    if (mi < 0 || !p->models[mi].scaling) continue;
+    HlError se;
+    int st = run_stage_scaling_read(p->models[mi].resolved, p->subjects[si].name, r, &se);
+    if (st == HL_ERR_NOMEM) goto oom;
+  }
   results_select_kept(r);
   if (results_summarise(r) < 0) goto oom;
   HlError note;

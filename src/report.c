@@ -142,6 +142,11 @@ static int write_html(const Page *pg, const char *dir, HlError *err) {
     if (pg->o->svg && pg->o->png) fprintf(f, " <a href=\"figures/%s.svg\">SVG</a>", fig->name);
     fputs("</figcaption>\n</figure>\n", f);
   }
+  if (r->nscalings) { /* studies that scale a subject */
+    fputs("<h2>Scaling</h2>\n<div class=\"scroll\">\n", f);
+    report_scaling(f, r, REPORT_HTML);
+    fputs("</div>\n<p><a href=\"scaling.csv\">CSV</a> · <a href=\"scaling.md\">Markdown</a></p>\n", f);
+  }
   fputs("<h2>Jobs</h2>\n", f);
   fputs("<div class=\"scroll\">\n", f);
   report_jobs(f, r, REPORT_HTML);
@@ -162,6 +167,9 @@ int report_write(const Results *r, const ReportOptions *o, const char *dir, HlEr
     if ((st = write_file(dir, tables[t].stem, "md", tables[t].fn, r, REPORT_MD, err)) < 0) return st;
     if ((st = write_file(dir, tables[t].stem, "csv", tables[t].fn, r, REPORT_CSV, err)) < 0) return st;
   }
+  if (r->nscalings && ((st = write_file(dir, "scaling", "md", report_scaling, r, REPORT_MD, err)) < 0 ||
+                        (st = write_file(dir, "scaling", "csv", report_scaling, r, REPORT_CSV, err)) < 0))
+    return st;
   ReportDrawn drawn[16];
   memset(drawn, 0, sizeof drawn);
   if (o->figures && (o->png || o->svg)) {

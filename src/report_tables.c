@@ -459,6 +459,54 @@ void report_jobs(FILE *f, const Results *r, ReportFormat fmt) {
   table_close(&e);
 }
 
+/* Scaling: one row per scaled subject (studies with scaled(...) subjects only). */
+void report_scaling(FILE *f, const Results *r, ReportFormat fmt) {
+  E e = {f, fmt, 0, 0, 0};
+  table_begin(&e, "scaling",
+              "Scaling: each subject's generic model fitted to the static trial (scale factors of the bodies that "
+              "changed, X Y Z when not uniform; masses to the subject's) and the static pose's marker errors "
+              "after inverse kinematics, before the markers were placed.");
+  row_begin(&e, 1);
+  if (fmt == REPORT_CSV) {
+    static const char *const h[] = {"subject", "model", "mass_before_kg", "mass_after_kg", "factors", "static_rms_m",
+                                    "static_max_m", "static_max_marker"};
+    for (size_t i = 0; i < sizeof h / sizeof *h; i++) cell(&e, h[i]);
+  } else {
+    static const char *const h[] = {"subject", "generic model", "mass", "scale factors", "static pose marker errors"};
+    for (size_t i = 0; i < sizeof h / sizeof *h; i++) cell(&e, h[i]);
+  }
+  row_end(&e);
+  for (size_t i = 0; i < r->nscalings; i++) {
+    const ResultsScaling *x = &r->scalings[i];
+    row_begin(&e, 0);
+    cell(&e, x->subject);
+    cell(&e, x->model);
+    char b[4096];
+    if (fmt == REPORT_CSV) num_cell(&e, x->mass_before, 6), num_cell(&e, x->mass_after, 6);
+    else snprintf(b, sizeof b, "%.4g -> %.4g kg", x->mass_before, x->mass_after), cell(&e, b);
+    size_t n = 0;
+    b[0] = 0;
+    for (size_t k = 0; k < x->nbodies && n + 200 < sizeof b; k++) {
+      const double *v = &x->factors[3 * k];
+      if (v[0] == v[1] && v[1] == v[2]) n += (size_t)snprintf(b + n, sizeof b - n, "%s%s %.4g", k ? ", " : "", x->bodies[k], v[0]);
+      else n += (size_t)snprintf(b + n, sizeof b - n, "%s%s %.4g %.4g %.4g", k ? ", " : "", x->bodies[k], v[0], v[1], v[2]);
+    }
+    cell(&e, x->nbodies ? b : (fmt == REPORT_CSV ? "" : "none (1 1 1)"));
+    if (fmt == REPORT_CSV) {
+      if (x->placed) num_cell(&e, x->rms, 6), num_cell(&e, x->max, 6), cell(&e, x->max_marker);
+      else cell(&e, ""), cell(&e, ""), cell(&e, "");
+    } else {
+      if (x->placed)
+        snprintf(b, sizeof b, "RMS %.2f mm, max %.2f mm (%s), %ld markers", 1e3 * x->rms, 1e3 * x->max, x->max_marker, x->markers);
+      else
+        snprintf(b, sizeof b, "–");
+      cell(&e, b);
+    }
+    row_end(&e);
+  }
+  table_close(&e);
+}
+
 /* A list of prescriptions (Markdown), one row per condition: see report.h. */
 void report_prescription_list(FILE *out, const AdaptParams *p, const char *const *names,
                               const AdaptPrescription *rx, size_t n) {

@@ -199,3 +199,20 @@ long results_series_find(const ResultsSeries *s, const char *group, const char *
       return (long)c;
   return -1;
 }
+
+ResultsScaling *results_scaling_add(Results *r, const char *subject, size_t nbodies) {
+  ResultsScaling *a = arena_alloc(&r->arena, sizeof *a * (r->nscalings + 1));
+  if (!a) return NULL;
+  if (r->nscalings) memcpy(a, r->scalings, sizeof *a * r->nscalings);
+  r->scalings = a; /* the old array stays in the arena: a few entries per study */
+  ResultsScaling *x = &a[r->nscalings];
+  memset(x, 0, sizeof *x);
+  x->subject = results_strdup(r, subject);
+  x->bodies = arena_calloc(&r->arena, nbodies ? nbodies : 1, sizeof *x->bodies);
+  x->factors = arena_calloc(&r->arena, 3 * (nbodies ? nbodies : 1), sizeof *x->factors);
+  if (!x->subject || !x->bodies || !x->factors) return NULL;
+  x->nbodies = nbodies;
+  x->max_marker = "";
+  r->nscalings++;
+  return x;
+}

@@ -711,6 +711,28 @@ static int job(M *m, const JVal *o) {
   return series(m, o, j);
 }
 
+/* One entry of "scaling" (results.h ResultsScaling). */
+static int scaling(M *m, const JVal *o) {
+  const char *subject;
+  const JVal *f;
+  if (string(m, o, "subject", &subject, 1) < 0 || array(m, o, "factors", &f) < 0) return -1;
+  ResultsScaling *x = results_scaling_add(m->r, subject, f ? f->n : 0);
+  if (!x) return perr(m->p, 0, 0, "out of memory");
+  if (string(m, o, "model", &x->model, 0) < 0 || number(m, o, "mass_before", &x->mass_before) < 0 ||
+      number(m, o, "mass_after", &x->mass_after) < 0 || boolean(m, o, "placed", &x->placed) < 0 ||
+      integer(m, o, "markers", &x->markers, 0) < 0 || number(m, o, "rms", &x->rms) < 0 ||
+      number(m, o, "max", &x->max) < 0 || string(m, o, "max_marker", &x->max_marker, 0) < 0)
+    return -1;
+  for (size_t b = 0; f && b < f->n; b++) {
+    const JVal *e = f->items[b];
+    if (item_obj(m, f, b, "scaling[].factors[]") < 0 || string(m, e, "body", &x->bodies[b], 1) < 0 ||
+        number(m, e, "x", &x->factors[3 * b]) < 0 || number(m, e, "y", &x->factors[3 * b + 1]) < 0 ||
+        number(m, e, "z", &x->factors[3 * b + 2]) < 0)
+      return -1;
+  }
+  return 0;
+}
+
 static int document(M *m, const JVal *root) {
   const char *fmt;
   long ver;
@@ -741,6 +763,9 @@ static int document(M *m, const JVal *root) {
   if (array(m, root, "jobs", &a) < 0) return -1;
   for (size_t i = 0; a && i < a->n; i++)
     if (item_obj(m, a, i, "jobs[]") < 0 || job(m, a->items[i]) < 0) return -1;
+  if (array(m, root, "scaling", &a) < 0) return -1;
+  for (size_t i = 0; a && i < a->n; i++)
+    if (item_obj(m, a, i, "scaling[]") < 0 || scaling(m, a->items[i]) < 0) return -1;
   return 0;
 }
 

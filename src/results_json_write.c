@@ -357,6 +357,32 @@ static void document(W *w, const Results *r) {
   open(w, "jobs", '[');
   for (size_t i = 0; i < r->njobs; i++) job(w, r, &r->jobs[i]);
   close_(w, ']');
+  if (r->nscalings) { /* only for studies that scale a subject */
+    open(w, "scaling", '[');
+    for (size_t i = 0; i < r->nscalings; i++) {
+      const ResultsScaling *x = &r->scalings[i];
+      open(w, NULL, '{');
+      kstr(w, "subject", x->subject);
+      kstr(w, "model", x->model);
+      knum(w, "mass_before", x->mass_before);
+      knum(w, "mass_after", x->mass_after);
+      open(w, "factors", '[');
+      for (size_t b = 0; b < x->nbodies; b++) {
+        open(w, NULL, '{');
+        kstr(w, "body", x->bodies[b]);
+        for (int k = 0; k < 3; k++) knum(w, (const char *[]){"x", "y", "z"}[k], x->factors[3 * b + (size_t)k]);
+        close_(w, '}');
+      }
+      close_(w, ']');
+      kbool(w, "placed", x->placed);
+      kint(w, "markers", x->markers);
+      knum(w, "rms", x->rms);
+      knum(w, "max", x->max);
+      kstr(w, "max_marker", x->max_marker);
+      close_(w, '}');
+    }
+    close_(w, ']');
+  }
   close_(w, '}');
   fputc('\n', w->f);
 }

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "hypoload/fs.h"
 #include "hypoload/ik.h"
 #include "hypoload/model.h"
 #include "hypoload/osim.h"
@@ -27,11 +28,75 @@ const char *trials_model_file(const HlPlan *p, int subject) {
   return mi >= 0 && (size_t)mi < p->nmodels ? p->models[mi].resolved : NULL;
 }
 
+int trials_ik_write_summary(const TrialsIk *ik, const char *dir, HlError *err) {
+  char f[4200];
+  snprintf(f, sizeof f, "%s/%s", dir, TRIALS_IK_SUMMARY);
+  FILE *o = fopen(f, "w");
+  if (!o) return hl_error(err, HL_ERR_IO, "%s: cannot write", f);
+  fprintf(o, "nframes %zu\nnundetermined %zu\nnunconverged %zu\nnmarkers %d\nrms %.17g\nmax %.17g\nmax_time %.17g\nmax_marker %s\n",
+          ik->nframes, ik->nundetermined, ik->nunconverged, ik->nmarkers, ik->rms, ik->max, ik->max_time, ik->max_marker);
+  return fclose(o) == 0 ? HL_OK : hl_error(err, HL_ERR_IO, "%s: cannot write", f);
+}
+
+/* from/name copied to to/name. */
+static int copy_into(const char *from, const char *to, const char *name, HlError *err) {
+  char a[4200], b[4200];
+  snprintf(a, sizeof a, "%s/%s", from, name);
+  snprintf(b, sizeof b, "%s/%s", to, name);
+  char *d = NULL;
+  size_t n = 0;
+  int st = fs_read_file(a, &(FsReadOpts){(size_t)1 << 30, false}, &d, &n, err);
+  if (st != HL_OK) return st;
+  FILE *o = fopen(b, "wb");
+  st = o && fwrite(d, 1, n, o) == n ? HL_OK : HL_ERR_IO;
+  if (o && fclose(o) != 0) st = HL_ERR_IO;
+  hl_free(d);
+  return st == HL_OK ? st : hl_error(err, st, "%s: cannot write", b);
+}
+
+/* The IK of a stage folder (trials_ik_write_summary's figures and the files) instead of solving. */
+static int ik_from_stage(const char *stage, const char *dir, Arena *a, TrialsIk *out, HlError *err) {
+  char f[4200], *text = NULL;
+  size_t n = 0;
+  snprintf(f, sizeof f, "%s/%s", stage, TRIALS_IK_SUMMARY);
+  int st = fs_read_file(f, &(FsReadOpts){1 << 16, false}, &text, &n, err);
+  if (st != HL_OK) return st;
+  char marker[1024] = "";
+  const char *mm = strstr(text, "\nmax_marker ");
+  int k = sscanf(text, "nframes %zu\nnundetermined %zu\nnunconverged %zu\nnmarkers %d\nrms %lg\nmax %lg\nmax_time %lg\n",
+                 &out->nframes, &out->nundetermined, &out->nunconverged, &out->nmarkers, &out->rms, &out->max,
+                 &out->max_time);
+  if (mm) sscanf(mm + 12, "%1023[^\n]", marker);
+  hl_free(text);
+  if (k != 7 || !mm) return hl_error(err, HL_ERR_INPUT, "%s: not an IK summary", f);
+  if (strcmp(stage, dir) && ((st = copy_into(stage, dir, TRIALS_IK_MOT, err)) || (st = copy_into(stage, dir, TRIALS_IK_ERRORS, err))))
+    return st;
+  snprintf(f, sizeof f, "%s/%s", dir, TRIALS_IK_MOT);
+  out->mot = arena_strdup(a, f);
+  snprintf(f, sizeof f, "%s/%s", dir, TRIALS_IK_ERRORS);
+  out->errors = arena_strdup(a, f);
+  out->max_marker = arena_strdup(a, marker);
+  if (!out->mot || !out->errors || !out->max_marker) return hl_error(err, HL_ERR_NOMEM, "out of memory");
+  out->solved = 1;
+  return HL_OK;
+}
+
 int trials_ik(const HlPlan *p, size_t i, int subject, const char *dir, Arena *a, TrialsIk *out, HlError *err) {
   const HlTrial *t = &p->trials[i];
   const char *cond = t->condition >= 0 && (size_t)t->condition < p->nconditions ? p->conditions[t->condition].name : NULL;
   memset(out, 0, sizeof *out);
   out->max_marker = "";
+  const char *stage = p->ik_stages && subject >= 0 ? p->ik_stages[(size_t)subject * p->ntrials + i] : NULL;
+  if (stage) {
+    HlError e = {0};
+    int st = ik_from_stage(stage, dir, a, out, &e);
+    if (st != HL_OK) {
+      memset(out, 0, sizeof *out);
+      out->max_marker = "";
+      return sub_error(err, &e, t, cond, NULL, "inverse kinematics (the run's stage)");
+    }
+    return HL_OK;
+  }
   const char *model = trials_model_file(p, subject);
   if (!model)
     return trials_error(err, HL_ERR_INPUT, t, cond, NULL,

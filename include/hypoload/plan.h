@@ -330,6 +330,9 @@ typedef struct {
   HlAdaptation *adaptations; size_t nadaptations;
   HlReport *reports;         size_t nreports;
   HlJob *jobs;               size_t njobs; /* none from lang: the runner expands them */
+  const char **ik_stages; /* none from lang: the runner's folders holding a marker trial's IK for a
+                             subject (index subject * ntrials + trial; NULL entries and a NULL
+                             array: none), which trials_ik reads instead of solving (trials.h) */
   const HlPVal *globals;  /* top-level `let` bindings of the study file (numbers, strings...) */
 } HlPlan;
 

@@ -47,6 +47,8 @@ void report_table2(FILE *f, const Results *r, ReportFormat fmt);
 void report_quadriceps(FILE *f, const Results *r, ReportFormat fmt);
 void report_prescription(FILE *f, const Results *r, ReportFormat fmt);
 void report_jobs(FILE *f, const Results *r, ReportFormat fmt);
+/* Scaling: one row per subject the run scaled (r->scalings): factors, masses, static marker errors. */
+void report_scaling(FILE *f, const Results *r, ReportFormat fmt);
 /* Prescriptions computed outside a Results (Markdown): condition, repetitions mean +- SD, sets
  * per session, weekly volume, feasibility line; names[i] labels rx[i], p gives the set size. */
 void report_prescription_list(FILE *out, const AdaptParams *p, const char *const *names,

@@ -239,6 +239,22 @@ typedef struct {
   size_t nwarnings, nfailures; /* kept jobs whose light is warning / failure (results_summarise) */
 } ResultsCondition;
 
+/* A subject scaled by the run (scaled(...) in the study: "scaling" in the JSON, only when a
+ * subject was scaled): the factors of the bodies that changed and the static pose's marker
+ * errors. */
+typedef struct {
+  const char *subject;
+  const char *model;          /* the generic model file */
+  double mass_before, mass_after; /* kg */
+  size_t nbodies;             /* bodies whose factors are not 1 1 1 */
+  const char **bodies;        /* size nbodies */
+  double *factors;            /* 3 per body: X Y Z */
+  int placed;                 /* the markers were placed: the static pose's figures follow */
+  long markers;
+  double rms, max;            /* m */
+  const char *max_marker;
+} ResultsScaling;
+
 typedef struct Results {
   Arena arena;
   const char *study;
@@ -252,6 +268,8 @@ typedef struct Results {
   ResultsJob *jobs;
   size_t nconditions, cap_conditions;
   ResultsCondition *conditions;
+  size_t nscalings;
+  ResultsScaling *scalings;   /* arena; see results_scaling_add */
 } Results;
 
 /* ---- building ------------------------------------------------------------------------- */
@@ -265,6 +283,9 @@ int results_set_muscles(Results *r, const char *const *names, size_t n);
  * valid until the next results_job_add. */
 ResultsJob *results_job_add(Results *r, const char *subject, const char *condition,
                             const char *trial, const char *guess);
+/* A zeroed scaling entry with room for nbodies bodies (strings copied by the caller with
+ * results_strdup); NULL when out of memory. Valid until the next results_scaling_add. */
+ResultsScaling *results_scaling_add(Results *r, const char *subject, size_t nbodies);
 /* Condition by name; created (gravity given) when absent. NULL when out of memory. */
 ResultsCondition *results_condition_get(Results *r, const char *name, double gravity);
 /* Copies the series table into the job. */

@@ -57,6 +57,13 @@ typedef struct {
  * Errors located at the trial (or its `ik` field): no model, unreadable setup / model / .trc, a
  * task marker absent from the .trc (HL_ERR_REF), no marker at all, from_file coordinate tasks. */
 int trials_ik(const HlPlan *p, size_t i, int subject, const char *dir, Arena *a, TrialsIk *out, HlError *err);
+/* A folder holding a marker trial's solved IK for reuse (the runner's IK stage, plan.h
+ * ik_stages): TRIALS_IK_MOT, TRIALS_IK_ERRORS and TRIALS_IK_SUMMARY (ik's figures, written by
+ * trials_ik_write_summary). With p->ik_stages[subject * ntrials + i] set, trials_ik copies the two
+ * files into dir and reads the figures instead of solving (a stage it cannot read is an error at
+ * the trial). */
+#define TRIALS_IK_SUMMARY "ik_summary.txt"
+int trials_ik_write_summary(const TrialsIk *ik, const char *dir, HlError *err);
 /* The .osim file of subject s's model (-1: the first subject), or NULL. */
 const char *trials_model_file(const HlPlan *p, int subject);
 

@@ -1,9 +1,10 @@
 #!/bin/sh
-# gen_static.sh: writes tests/mocap/static_S01.trc, the static trial of the scaling tests
-# (tests/suites/scale_study.sh), from a model of known size: hopper2d_markers.osim scaled by the
-# factors below (hypoload scale), held for 0.2 s at 100 Hz in the first pose of the synthetic hop
-# at 1 g; each marker is that model's forward kinematics (hypoload bodykin: centre + R (location -
-# mass centre), as gen_mocap.sh), in mm. Run from the project root with a built hypoload:
+# gen_static.sh: writes the marker data of the scaling tests (tests/suites/scale_study.sh) from a
+# model of known size, hopper2d_markers.osim scaled by the factors below (hypoload scale):
+# static_S01.trc, that model held for 0.2 s at 100 Hz in the first pose of the synthetic hop at
+# 1 g, and hopS01_1g_01.trc, the same model along the whole hop (its GRF is hop_1g_01_grf.mot);
+# each marker is the model's forward kinematics (hypoload bodykin: centre + R (location - mass
+# centre), as gen_mocap.sh), in mm. Run from the project root with a built hypoload:
 #   sh tests/mocap/gen_static.sh [build/rel/hypoload]
 # The truth the suite checks against: pelvis 1.06, femur_r 1.12, tibia_r 0.93 (uniform), mass 70 kg.
 set -eu
@@ -18,7 +19,8 @@ awk 'NR <= 6 { if ($1 ~ /^nRows/) print "nRows=20"; else print; next }
      NR == 8 { for (i = 0; i < 20; i++) { $1 = sprintf("%.2f", i / 100); OFS = "\t"; print } exit }' \
   studies/hopping_hypogravity/data/hop_1g_01.mot >"$t/static.mot"
 "$H" bodykin "$t/truth.osim" --coordinates "$t/static.mot" -o "$t/bk.sto" >/dev/null
-python3 - "$t/truth.osim" "$t/bk.sto" "$D/static_S01.trc" <<'PY'
+"$H" bodykin "$t/truth.osim" --coordinates studies/hopping_hypogravity/data/hop_1g_01.mot -o "$t/bkhop.sto" >/dev/null
+cat >"$t/trc.py" <<'PY'
 import math, re, sys
 osim, bk, out = sys.argv[1:]
 x = open(osim).read()
@@ -39,7 +41,7 @@ def rot(a, b, c):  # body-fixed X-Y-Z: R = Rx(a) Ry(b) Rz(c)
     return mm(mm(rx, ry), rz)
 with open(out, 'w') as f:
     n, nm = len(rows), len(marks)
-    f.write('PathFileType\t4\t(X/Y/Z)\tstatic_S01.trc\n')
+    f.write('PathFileType\t4\t(X/Y/Z)\t%s\n' % out.split('/')[-1])
     f.write('DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n')
     f.write('100\t100\t%d\t%d\tmm\t100\t1\t%d\n' % (n, nm, n))
     f.write('Frame#\tTime\t' + '\t\t\t'.join(m[0] for m in marks) + '\n')
@@ -54,3 +56,5 @@ with open(out, 'w') as f:
             vals.append('\t'.join('%.4f' % (1000 * v) for v in g))
         f.write('%d\t%.5f\t%s\n' % (i + 1, r[0], '\t'.join(vals)))
 PY
+python3 "$t/trc.py" "$t/truth.osim" "$t/bk.sto" "$D/static_S01.trc"
+python3 "$t/trc.py" "$t/truth.osim" "$t/bkhop.sto" "$D/hopS01_1g_01.trc"
