@@ -12,7 +12,7 @@ syn keyword studyOperatorWord in and or not
 syn keyword studyBoolean true false
 syn keyword studyDeclaration subject model condition trials problem adaptation report
 syn keyword studyContextWord table figure prescription by
-syn keyword studyBuiltin len map filter range str min max abs sqrt exp log sin cos round floor sum join keys has concat file_exists basename dirname path_join assert osim bundled vertical_force motion_files motion_capture touchdown_to_touchdown by_volume
+syn keyword studyBuiltin len map filter range str min max abs sqrt exp log sin cos round floor sum join keys has concat file_exists basename dirname path_join assert osim bundled vertical_force motion_files motion_capture touchdown_to_touchdown by_volume scaled measure
 syn keyword studyModelQuantity q qdot qddot q_ref qdot_ref activation activation_dot tendon_force tendon_force_norm tendon_force_norm_dot grf grf_ref moment moment_ref reserve volume_fraction integral bound_scale muscles coordinates rotations translations non_pelvis_coordinates grf_components reserves
 syn keyword studyBuiltin sum
 syn match studyNumber "\<\d\+\%(\.\d\+\)\=\%([eE][-+]\=\d\+\)\="

@@ -244,6 +244,54 @@ static void test_plan_motion_files_two_wildcards(void **state) {
   assert_int_equal(system(cmd), 0);
 }
 
+/* scaled(...): the generic model's entry named after the subject with its HlScaling; the
+ * builtins' argument errors at their place. */
+static void test_plan_scaled_subject(void **state) {
+  (void)state;
+  Diags g;
+  LangStudy *s = NULL;
+  const char *src =
+      "model gen { source = bundled(\"hopper2d\") }\n"
+      "subject S01 { mass = 72 kg\n model = scaled(gen, static = \"st.trc\", time = [0.5 s, 1 s],\n"
+      "  measurements = {thigh = measure([\"a\", \"b\"], bodies = \"femur_r\", axes = \"XZ\"),\n"
+      "                  shank = measure([[\"c\", \"d\"], [\"e\", \"f\"]], bodies = [\"tibia_r\", \"tibia_l\"])},\n"
+      "  factors = {torso = 1.05, calcn_r = [1, 1.1, 1]}, place_markers = false) }\n";
+  if (tl_load(src, &g, &s, 0) != LANG_OK) fail_msg("%s", g.text);
+  const HlPlan *p = lang_study_plan(s);
+  assert_int_equal(p->nmodels, 2);
+  assert_null(p->models[0].scaling);
+  const HlModel *m = &p->models[p->subjects[0].model];
+  assert_string_equal(m->name, "S01.model");
+  assert_int_equal(m->kind, HL_MODEL_BUNDLED);
+  const HlScaling *sc = m->scaling;
+  assert_non_null(sc);
+  assert_non_null(strstr(sc->static_trial, "st.trc"));
+  assert_null(sc->setup);
+  assert_true(sc->time[0] == 0.5 && sc->time[1] == 1 && sc->place_markers == 0);
+  assert_int_equal(sc->nmeasurements, 2);
+  assert_string_equal(sc->measurements[0].name, "thigh");
+  assert_true(sc->measurements[0].axis[0] && !sc->measurements[0].axis[1] && sc->measurements[0].axis[2]);
+  assert_int_equal(sc->measurements[1].npairs, 2);
+  assert_string_equal(sc->measurements[1].markers[3], "f");
+  assert_int_equal(sc->measurements[1].nbodies, 2);
+  assert_int_equal(sc->measurements[0].loc.line, 4);
+  assert_int_equal(sc->nfactors, 2);
+  assert_true(sc->factors[0].s[2] == 1.05 && sc->factors[1].s[1] == 1.1);
+  lang_study_free(s);
+  expect_first("subject s { mass = 1 kg\n model = scaled(bundled(\"x\")) }\n",
+               "2:10: scaled: give the ScaleTool 'setup', 'measurements' or 'factors' (nothing says how to scale)");
+  expect_first("subject s { mass = 1 kg\n model = scaled(\"x.osim\", factors = {a = 2}) }\n",
+               "2:17: scaled: 'model' must be the generic model: a model block, osim(\"file.osim\") or bundled(\"name\"), found a string");
+  expect_first("subject s { mass = 1 kg\n model = scaled(bundled(\"x\"), factors = {a = -2}) }\n",
+               "2:46: scaled: the factor of 'a' must be a plain number > 0 or a list of three (X, Y, Z), found a plain number");
+  expect_first("subject s { mass = 1 kg\n model = scaled(bundled(\"x\"), static = \"s.trc\", measurements = {t = measure([\"a\", \"b\"], bodies = \"f\", axes = \"XX\")}) }\n",
+               "2:103: measure: 'axes' must name axes among X, Y and Z once each (\"XYZ\", \"Y\", \"XZ\"), found \"XX\"");
+  expect_first("subject s { mass = 1 kg\n model = scaled(bundled(\"x\"), static = \"s.trc\", measurements = {t = 2}) }\n",
+               "2:69: scaled: measurement 't' must be measure(pairs, bodies = ...), found a plain number");
+  expect_first("subject s { mass = 1 kg\n model = scaled(bundled(\"x\"), static = \"s.trc\", measurements = {t = measure([\"a\"], bodies = \"f\")}) }\n",
+               "2:77: measure: 'pairs' must be a pair of marker names [\"A\", \"B\"] or a list of pairs, found a list");
+}
+
 static void test_plan_declaration_errors(void **state) {
   (void)state;
   expect_first("subject A { mass = 1 kg }\nsubject A { mass = 2 kg }\n", "2:9: 'A' is already defined (line 1); bindings cannot be changed");
@@ -307,6 +355,7 @@ int main(void) {
       cmocka_unit_test(test_plan_symbolic_errors),
       cmocka_unit_test(test_plan_blocks_trials_jobs),
       cmocka_unit_test(test_plan_motion_files_two_wildcards),
+      cmocka_unit_test(test_plan_scaled_subject),
       cmocka_unit_test(test_plan_declaration_errors),
       cmocka_unit_test(test_plan_failing_allocations),
   };

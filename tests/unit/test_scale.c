@@ -409,6 +409,62 @@ static void test_allocation_failures_are_clean(void **state) {
   hl_free(text);
 }
 
+/* The whole run in memory (scale_subject): an empty setup filled like hypoload scale's flags,
+ * manual factors, the subject's mass; the model written and read back; the static trial of the
+ * mocap tests placing the markers with every model marker (empty IKTaskSet); allocation k
+ * failing anywhere gives a clean HL_ERR_NOMEM. */
+static void test_scale_subject_in_memory(void **state) {
+  (void)state;
+  OsimScaleSetup *su = scale_setup_new("flags");
+  assert_non_null(su);
+  assert_true(su->preserve_mass_distribution && su->scaler_apply && !su->placer_apply);
+  su->model_file = "tests/mocap/hopper2d_markers.osim";
+  su->scales = hl_calloc(1, sizeof *su->scales);
+  su->scales[0] = (OsimScale){.segment = "femur_r", .s = {1.12, 1.12, 1.12}, .apply = true};
+  su->nscales = 1;
+  su->order[su->norder++] = OSIM_SCALE_MANUAL;
+  su->mass = 70;
+  ScaleSubject *sub = NULL;
+  HlError e;
+  assert_int_equal(scale_subject(su, &(ScaleSubjectOptions){.place = true}, &sub, &e), HL_OK);
+  int fb = osim_find_body(sub->model, "femur_r");
+  assert_true(fb > 0 && sub->res->s[3 * fb + 1] == 1.12 && sub->scaled && !sub->placed);
+  assert_true(fabs(sub->res->mass_after - 70) < 1e-9);
+  char *out = NULL;
+  size_t olen;
+  assert_int_equal(scale_subject_write_memory(sub, &out, &olen, &e), HL_OK);
+  OsimModel *back = parse(out, olen, "back.osim");
+  double total = 0;
+  for (int b = 0; b < back->nbodies; b++) total += back->bodies[b].mass;
+  assert_true(fabs(total - 70) < 1e-9);
+  osim_free(back);
+  hl_free(out);
+  sub = scale_subject_free(sub);
+  /* the markers placed on the static trial: every model marker, the truth's pose */
+  su->placer_apply = true;
+  su->marker_file = su->placer_marker_file = "tests/mocap/static_S01.trc";
+  assert_int_equal(scale_subject(su, &(ScaleSubjectOptions){.place = true}, &sub, &e), HL_OK);
+  assert_true(sub->placed && sub->placement.info.nmarkers == 12 && sub->placement.nmoved == 6);
+  sub = scale_subject_free(sub);
+  /* without the placement: the IK solver's own failures are test_ik's (some come back as
+   * HL_ERR_INTERNAL with an out-of-memory message) */
+  int ok = 0;
+  for (long k = 1; k < 20000 && !ok; k += k < 300 ? 1 : 53) {
+    hl_alloc_fail_at(k);
+    int st = scale_subject(su, &(ScaleSubjectOptions){.place = false}, &sub, &e);
+    hl_alloc_fail_at(0);
+    if (st == HL_OK) ok = 1;
+    else if (st != HL_ERR_NOMEM) fail_msg("allocation %ld: status %d (%s)", k, st, e.msg);
+    sub = scale_subject_free(sub);
+  }
+  assert_true(ok);
+  su->model_file = "/nonexistent/generic.osim";
+  assert_int_equal(scale_subject(su, NULL, &sub, &e), HL_ERR_IO);
+  assert_null(sub);
+  assert_non_null(strstr(e.msg, "generic model: "));
+  osim_scale_setup_free(su);
+}
+
 /* ---- OpenSim's ScaleTool on gait2354 (oracle case 09) --------------------------------- */
 typedef struct {
   OsimScaleSetup *su;
@@ -671,6 +727,7 @@ int main(void) {
       cmocka_unit_test(test_unknown_body_in_a_scale_set),
       cmocka_unit_test(test_setup_errors),
       cmocka_unit_test(test_allocation_failures_are_clean),
+      cmocka_unit_test(test_scale_subject_in_memory),
       cmocka_unit_test(test_setup_of_case09),
       cmocka_unit_test(test_factors_match_opensim),
       cmocka_unit_test(test_scaled_model_matches_opensim),
