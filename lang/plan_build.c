@@ -251,6 +251,15 @@ bool pb_grow(Pb *b, void **arr, size_t *cap, size_t size, size_t n) {
 /* ---- models and subjects ------------------------------------------------------------------- */
 static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t *cap);
 
+/* "<subject>.model": the name of a model written in a subject's field (NULL: out of memory). */
+static const char *owner_model_name(Pb *b, const char *owner) {
+  size_t n = strlen(owner) + 8;
+  char *nm = arena_alloc(b->ev->a, n);
+  if (!nm) return ev_oom(b->ev), NULL;
+  snprintf(nm, n, "%s.model", owner);
+  return nm;
+}
+
 /* A file field of scaled(...): resolved like an osim path; in run mode it must exist. */
 static const char *scaling_file(Pb *b, Rec *r, const char *key, HlLoc *loc, Span call) {
   Span sp = call;
@@ -337,11 +346,7 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
       HlModel *m = PUSH(b, p->models, p->nmodels, *cap, HlModel);
       if (!m) return -1;
       *m = p->models[gi];
-      size_t n = strlen(owner) + 8;
-      char *nm = arena_alloc(b->ev->a, n);
-      if (!nm) return ev_oom(b->ev), -1;
-      snprintf(nm, n, "%s.model", owner);
-      m->name = nm;
+      if (!(m->name = owner_model_name(b, owner))) return -1;
       gi = (int)(p->nmodels - 1);
     }
     HlScaling *sc = build_scaling(b, v->u.r);
@@ -359,11 +364,7 @@ static int model_from_value(Pb *b, Value *v, Span sp, const char *owner, size_t 
     HlModel *m = PUSH(b, p->models, p->nmodels, *cap, HlModel);
     if (!m) return -1;
     memset(m, 0, sizeof *m);
-    size_t n = strlen(owner) + 8;
-    char *nm = arena_alloc(b->ev->a, n);
-    if (!nm) return ev_oom(b->ev), -1;
-    snprintf(nm, n, "%s.model", owner);
-    m->name = nm;
+    if (!(m->name = owner_model_name(b, owner))) return -1;
     m->loc = diag_hlloc(sp);
     Rec *r = v->u.r;
     Value *pv = pb_field(r, b->ev, !strcmp(r->tag, "osim") ? "path" : "name", NULL);

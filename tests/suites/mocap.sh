@@ -113,7 +113,7 @@ grep -q "(1 from the cache)" "$T/l1" && grep -q "(0 from the cache)" "$T/l2" && 
 
 # the committed files are what the generator writes
 mkdir -p "$T/g/tests/mocap" "$T/g/stdlib/models" "$T/g/studies/hopping_hypogravity/data" &&
-  cp $S/gen_mocap.sh "$T/g/tests/mocap/" && cp stdlib/models/hopper2d.osim "$T/g/stdlib/models/" &&
+  cp $S/gen_mocap.sh $S/trc_markers.py "$T/g/tests/mocap/" && cp stdlib/models/hopper2d.osim "$T/g/stdlib/models/" &&
   cp studies/hopping_hypogravity/data/hop_1g_01.mot studies/hopping_hypogravity/data/hop_1g_01_grf.mot "$T/g/studies/hopping_hypogravity/data/" &&
   H=$(cd "$(dirname "$HYPOLOAD")" && pwd)/$(basename "$HYPOLOAD") && (cd "$T/g" && sh tests/mocap/gen_mocap.sh "$H" >/dev/null) &&
   for f in hopper2d_markers.osim hop_1g_01.trc hop_1g_01_grf.mot; do cmp -s "$T/g/tests/mocap/$f" "$S/$f" || exit 1; done &&

@@ -101,7 +101,7 @@ fi
 
 # the committed files are what the generator writes
 mkdir -p "$T/g/tests/mocap" "$T/g/studies/hopping_hypogravity/data" &&
-  cp $S/gen_static.sh $S/hopper2d_markers.osim "$T/g/tests/mocap/" &&
+  cp $S/gen_static.sh $S/trc_markers.py $S/hopper2d_markers.osim "$T/g/tests/mocap/" &&
   cp studies/hopping_hypogravity/data/hop_1g_01.mot "$T/g/studies/hopping_hypogravity/data/" &&
   H=$(cd "$(dirname "$HYPOLOAD")" && pwd)/$(basename "$HYPOLOAD") && (cd "$T/g" && sh tests/mocap/gen_static.sh "$H" >/dev/null) &&
   cmp -s "$T/g/tests/mocap/static_S01.trc" $S/static_S01.trc && cmp -s "$T/g/tests/mocap/hopS01_1g_01.trc" $S/hopS01_1g_01.trc &&
