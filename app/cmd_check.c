@@ -7,6 +7,7 @@
 #include "cli.h"
 #include "cli_stdlib.h"
 #include "hypoload/arena.h"
+#include "hypoload/fs.h"
 #include "hypoload/lang.h"
 #include "run.h"
 #include "run_impl.h"
@@ -80,8 +81,8 @@ static int print_trials(const HlPlan *p, int strict) {
 /* The "scaling" section of check: each subject with a scaled(...) model scaled as run scales it,
  * into a temporary folder (dirs[si], removed by the caller after the trials are loaded) whose
  * scaled model the plan then points at (the trials' inverse kinematics use it). Returns the
- * number of errors; a missing file is a note unless strict. */
-static int print_scaling(HlPlan *p, int strict, Arena *a, char **dirs) {
+ * number of errors; a missing file is a note (with --strict the language has made it an error). */
+static int print_scaling(HlPlan *p, Arena *a, char **dirs) {
   int errors = 0, any = 0;
   HlModel *models = NULL;
   for (size_t si = 0; si < p->nsubjects; si++) {
@@ -90,6 +91,20 @@ static int print_scaling(HlPlan *p, int strict, Arena *a, char **dirs) {
     if (!any++) printf("\nscaling (a generic model fitted to each subject's static trial)\n");
     if (!models && (models = arena_alloc(a, sizeof *models * p->nmodels)))
       memcpy(models, p->models, sizeof *models * p->nmodels);
+    /* a file of scaled(...) that is missing: a note (run mode: the language's error) */
+    const HlScaling *sc = p->models[s->model].scaling;
+    const char *const files[] = {sc->static_trial, sc->setup, sc->marker_set};
+    const HlLoc *locs[] = {&sc->static_loc, &sc->setup_loc, &sc->marker_set_loc};
+    char why[300];
+    const char *what = NULL;
+    size_t k = 0;
+    for (; k < 3 && !what; k++)
+      if (files[k]) what = fs_describe(files[k], why, sizeof why);
+    if (what) {
+      printf("  %s: not scaled, note: %s:%d:%d: file missing: '%s' %s (needed to run; 'check --strict' makes it an error)\n",
+             s->name, locs[k - 1]->file, locs[k - 1]->line, locs[k - 1]->col, files[k - 1], what);
+      continue;
+    }
     char tmpl[] = "/tmp/hypoload-check-XXXXXX";
     HlError e;
     ScaleSubject *sub = NULL;
@@ -105,10 +120,6 @@ static int print_scaling(HlPlan *p, int strict, Arena *a, char **dirs) {
       char f[128];
       snprintf(f, sizeof f, "%s/" TRIALS_SCALE_MODEL, tmpl);
       models[s->model].resolved = arena_strdup(a, f);
-    } else if (st == HL_ERR_IO && !strict && strstr(e.msg, "No such file")) {
-      printf("  %s: not scaled, note: ", s->name);
-      if (e.file[0]) printf("%s:%d:%d: ", e.file, e.line, e.col);
-      printf("file missing: %s (needed to run; 'check --strict' makes it an error)\n", e.msg);
     } else {
       char text[2 * HL_ERROR_MSG_MAX];
       hl_error_format(&e, text, sizeof text);
@@ -184,11 +195,11 @@ static int run(int argc, char **argv, int json_cmd) {
   fwrite(out, 1, len, stdout);
   hl_free(out);
   char **dirs = arena_calloc(&jobs, plan.nsubjects + 1, sizeof *dirs);
-  int data_errors = json || !dirs ? 0 : print_scaling(&plan, strict, &jobs, dirs);
+  int data_errors = json || !dirs ? 0 : print_scaling(&plan, &jobs, dirs);
   data_errors += json ? 0 : print_trials(&plan, strict);
+  if (!json) track_run_check_subjects(&plan, stderr); /* the scaled models: still in dirs */
   for (size_t i = 0; dirs && i < plan.nsubjects; i++)
     if (dirs[i]) run_rm_flat_dir(dirs[i]);
-  if (!json) track_run_check_subjects(&plan, stderr);
   lang_study_free(s);
   arena_free(&jobs);
   if (data_errors) return fprintf(stderr, "%d error%s\n", data_errors, data_errors == 1 ? "" : "s"), CLI_USER_ERROR;
