@@ -1,14 +1,17 @@
 /* cmd_check.c: `hypoload check STUDY` and `hypoload plan STUDY --json`. */
 #include <stdbool.h>
+#include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
 #include "cli_stdlib.h"
 #include "hypoload/arena.h"
+#include "hypoload/fs.h"
 #include "hypoload/lang.h"
 #include "hypoload/term.h"
 #include "run.h"
+#include "run_impl.h"
 #include "run_track.h"
 #include "hypoload/trials.h"
 
@@ -79,6 +82,63 @@ static int print_trials(const HlPlan *p, int strict) {
   return errors;
 }
 
+/* The "scaling" section of check: each subject with a scaled(...) model scaled as run scales it,
+ * into a temporary folder (dirs[si], removed by the caller after the trials are loaded) whose
+ * scaled model the plan then points at (the trials' inverse kinematics use it). Returns the
+ * number of errors; a missing file is a note (with --strict the language has made it an error). */
+static int print_scaling(HlPlan *p, Arena *a, char **dirs) {
+  int errors = 0, any = 0;
+  HlModel *models = NULL;
+  for (size_t si = 0; si < p->nsubjects; si++) {
+    const HlSubject *s = &p->subjects[si];
+    if (s->model < 0 || !p->models[s->model].scaling) continue;
+    if (!any++) printf("\nscaling (a generic model fitted to each subject's static trial)\n");
+    if (!models && (models = arena_alloc(a, sizeof *models * p->nmodels)))
+      memcpy(models, p->models, sizeof *models * p->nmodels);
+    /* a file of scaled(...) that is missing: a note (run mode: the language's error) */
+    const HlScaling *sc = p->models[s->model].scaling;
+    const char *const files[] = {sc->static_trial, sc->setup, sc->marker_set};
+    const HlLoc *locs[] = {&sc->static_loc, &sc->setup_loc, &sc->marker_set_loc};
+    char why[300];
+    const char *what = NULL;
+    size_t k = 0;
+    for (; k < 3 && !what; k++)
+      if (files[k]) what = fs_describe(files[k], why, sizeof why);
+    if (what) {
+      TermNames tn = {0};
+      printf("  %s: not scaled, note: %s:%d:%d: file missing: '%s' %s (needed to run; 'check --strict' makes it an error)\n",
+             s->name, term_name(&tn, locs[k - 1]->file), locs[k - 1]->line, locs[k - 1]->col,
+             term_name(&tn, files[k - 1]), what);
+      continue;
+    }
+    char tmpl[] = "/tmp/hypoload-check-XXXXXX";
+    HlError e;
+    ScaleSubject *sub = NULL;
+    int st = !models ? hl_error(&e, HL_ERR_NOMEM, "out of memory")
+           : !mkdtemp(tmpl) ? hl_error(&e, HL_ERR_IO, "cannot make a temporary folder")
+                            : trials_scale(p, (int)si, tmpl, &sub, &e);
+    if (models && tmpl[strlen(tmpl) - 1] != 'X') dirs[si] = arena_strdup(a, tmpl);
+    if (st == HL_OK) {
+      RunBuf b = {0};
+      run_scale_summary(p, (int)si, sub, &b);
+      if (b.s) term_fputs(b.s, stdout);
+      runbuf_free(&b);
+      char f[128];
+      snprintf(f, sizeof f, "%s/" TRIALS_SCALE_MODEL, tmpl);
+      models[s->model].resolved = arena_strdup(a, f);
+    } else {
+      char text[2 * HL_ERROR_MSG_MAX];
+      hl_error_format(&e, text, sizeof text);
+      printf("  %s: not scaled\n", s->name);
+      term_fputs(text, stderr);
+      errors++;
+    }
+    scale_subject_free(sub);
+  }
+  if (models) p->models = models;
+  return errors;
+}
+
 /* check/plan: parse options, load, print. json selects the output form. */
 static int run(int argc, char **argv, int json_cmd) {
   const char *path = NULL;
@@ -143,8 +203,12 @@ static int run(int argc, char **argv, int json_cmd) {
   if (json) fwrite(out, 1, len, stdout);
   else term_fputs(out, stdout);
   hl_free(out);
-  int data_errors = json ? 0 : print_trials(&plan, strict);
-  if (!json) track_run_check_subjects(&plan, stderr);
+  char **dirs = arena_calloc(&jobs, plan.nsubjects + 1, sizeof *dirs);
+  int data_errors = json || !dirs ? 0 : print_scaling(&plan, &jobs, dirs);
+  data_errors += json ? 0 : print_trials(&plan, strict);
+  if (!json) track_run_check_subjects(&plan, stderr); /* the scaled models: still in dirs */
+  for (size_t i = 0; dirs && i < plan.nsubjects; i++)
+    if (dirs[i]) run_rm_flat_dir(dirs[i]);
   lang_study_free(s);
   arena_free(&jobs);
   if (data_errors) return fprintf(stderr, "%d error%s\n", data_errors, data_errors == 1 ? "" : "s"), CLI_USER_ERROR;

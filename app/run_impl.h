@@ -5,6 +5,9 @@
 
 #include <stddef.h>
 
+#include "hypoload/plan.h"
+#include "hypoload/scale.h"
+
 /* Paths and messages are cut to their buffers on purpose (snprintf), not by accident. */
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wformat-truncation"
@@ -40,5 +43,10 @@ int run_rm_flat_dir_at(int at, const char *name);
 void run_rm_flat_dir(const char *dir);
 /* fsync every file of a flat directory and the directory itself (0 or -1). */
 int run_fsync_flat_dir(const char *dir);
+
+/* Subject si's scaling in words (run_stage.c): the factors of each measurement and body, the
+ * masses, the static pose's marker errors, the warnings; `hypoload check` prints it and each
+ * scaling stage keeps it as scaling.txt. */
+void run_scale_summary(const HlPlan *p, int si, const ScaleSubject *sub, RunBuf *b);
 
 #endif
