@@ -264,6 +264,16 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
   snprintf(hist, sizeof hist, "%d", s->solver.lbfgs_history);
   if (s->solver.lbfgs) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
   if (s->solver.lbfgs && s->solver.lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
+  /* MUMPS's permuting scaling (a maximum weighted matching that pairs the KKT system's rows for
+   * 2x2 pivots before the ordering): at 3-D scale the ordering without it gave factorizations of
+   * half the flops and 1.9 times less CPU, the same iterations and optimum (oracle case 03,
+   * docs/PERFORMANCE.md "Where a 3-D iteration goes"); on the planar models it saved nothing per
+   * factorization, so their solves keep IPOPT's default and stay as they were. */
+  char perm[16];
+  int ps = s->solver.permuting_scaling;
+  if (ps < 0) ps = s->model->ncoords >= TRACK_NO_MATCHING_COORDS ? 0 : -1;
+  snprintf(perm, sizeof perm, "%d", ps);
+  if (ps >= 0) opts[nopt++] = (NlpOption){"mumps_permuting_scaling", perm};
   for (int i = 0; i < s->solver.n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->solver.ipopt_options[i];
   NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->solver.max_wall_s,
                        .progress = s->solver.progress, .progress_ud = s->solver.progress_ud};

@@ -81,6 +81,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, H
   s->solver.tol = 1e-4, s->solver.max_iter = 10000;
   s->solver.guesses = TRACK_GUESS_BOTH;
   s->solver.codegen = 0;
+  s->solver.permuting_scaling = -1;
   s->contact.k = TRACK_CONTACT_K, s->contact.c = 2;
   s->contact.k_bounds[0] = 1e5, s->contact.k_bounds[1] = 1e7;
   s->contact.c_bounds[0] = 0.5, s->contact.c_bounds[1] = 5;

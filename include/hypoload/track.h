@@ -88,6 +88,7 @@ enum { TRACK_FREE_KC = 1 << 0,      /* the stiffness K and damping c (shared by 
        TRACK_FREE_ALL = TRACK_FREE_KC | TRACK_FREE_CENTRES };
 
 /* transcription and solver */
+enum { TRACK_NO_MATCHING_COORDS = 16 }; /* solver.permuting_scaling = -1: off from this size */
 typedef struct {
   int N, degree;            /* 50, 3 */
   int quadrature;           /* OcpQuadrature of the Lagrange cost: OCP_QUAD_MESH (mesh-point
@@ -99,6 +100,11 @@ typedef struct {
   int lbfgs_history;        /* L-BFGS: IPOPT's limited_memory_max_history (pairs kept); 0: IPOPT's
                                default, 6, which the cowburn2024 protocol keeps */
   int print_level;          /* IPOPT print level (0) */
+  int permuting_scaling;    /* MUMPS's permuting scaling (IPOPT's mumps_permuting_scaling, 0..7);
+                               -1 (default): 0 (off) for models of TRACK_NO_MATCHING_COORDS or
+                               more coordinates, where it made the factorizations 1.9 times
+                               cheaper, else IPOPT's 7 (docs/PERFORMANCE.md "Where a 3-D
+                               iteration goes") */
   double max_wall_s;        /* per solve; <= 0 none */
   int guesses;              /* TRACK_GUESS_* bits (TRACK_GUESS_BOTH) */
   int codegen;              /* 1: compile the point functions with the C compiler */

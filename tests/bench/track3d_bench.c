@@ -385,8 +385,6 @@ int main(int argc, char **argv) {
          "cost=%.10g cpu_s=%.3f s_per_iter=%.4f eval_cpu_s=%.3f linsolve_cpu_s=%.3f build_s=%.3f fit_s=%.3f maxrss_mb=%.0f\n",
          cs, blas_label(blas), s.solver.lbfgs ? "lbfgs" : "exact", moments != NULL, m->ncoords, s.muscles.n, N, nv, nc, jnz, hnz, it, r.nlp_status[0], r.obj[0], cpu, it ? cpu / it : 0, ev,
          lin, build_s, fit_s, rss_mb);
-  if (getenv("HOP3D_DEBUG") && r.grf_spheres)
-    for (int k = 0; k < r.nt; k += 2) printf("dbg t %.3f spheres %.0f %.0f %.0f grf %.0f %.0f %.0f\n", r.t[k], r.grf_spheres[3 * s.ngrf * k], r.grf_spheres[3 * s.ngrf * k + 1], r.grf_spheres[3 * s.ngrf * k + 2], r.grf[3 * s.ngrf * k], r.grf[3 * s.ngrf * k + 1], r.grf[3 * s.ngrf * k + 2]);
   track_result_free(&r);
   track_spec_free(&s);
   if (hopper || hop3d) hopper_trial_free(&htr);
