@@ -266,9 +266,9 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
   if (s->solver.lbfgs && s->solver.lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
   /* MUMPS's permuting scaling (a maximum weighted matching that pairs the KKT system's rows for
    * 2x2 pivots before the ordering): at 3-D scale the ordering without it gave factorizations of
-   * half the flops and 1.9 times less CPU, the same iterations and optimum (oracle case 03,
-   * docs/PERFORMANCE.md "Where a 3-D iteration goes"); on the planar models it saved nothing per
-   * factorization, so their solves keep IPOPT's default and stay as they were. */
+   * half the flops and 1.9 times less CPU, the same iterations and an optimum within the
+   * tolerance (case 03, docs/PERFORMANCE.md "Where a 3-D iteration goes"); on the planar models
+   * it saved nothing per factorization, so their solves keep IPOPT's default, as they were. */
   char perm[16];
   int ps = s->solver.permuting_scaling;
   if (ps < 0) ps = s->model->ncoords >= TRACK_NO_MATCHING_COORDS ? 0 : -1;
