@@ -21,6 +21,33 @@ static int find_body_prefix(const OsimModel *m, const char *name) { return osim_
 
 int track_is_sphere_marker(const char *marker_name) { return strncmp(marker_name, "contact_sphere", 14) == 0; }
 
+/* The paper's left foot mirrors the right (FORMULATION.md 3): a sphere marker NAME_l on BODY_l
+ * whose centre is that of NAME_r on BODY_r with z negated uses NAME_r's centre parameters
+ * (mirror), so 12 marked spheres carry 6 free centres, as track_spec_foot_layout's do. Spheres
+ * without such a twin (hopper2d's right foot alone) keep their own. */
+static void mirror_left_spheres(TrackSpec *s, const OsimModel *m) {
+  const OsimMarker *mk[TRACK_MAX_SPHERES];
+  int n = 0;
+  for (int i = 0; i < m->nmarkers && n < s->contact.nspheres; i++)
+    if (track_is_sphere_marker(m->markers[i].name)) mk[n++] = &m->markers[i];
+  for (int i = 0; i < n; i++) {
+    size_t len = strlen(mk[i]->name);
+    const char *bi = m->bodies[mk[i]->body].name;
+    size_t bl = strlen(bi);
+    if (len < 2 || strcmp(mk[i]->name + len - 2, "_l") || bl < 2 || strcmp(bi + bl - 2, "_l")) continue;
+    for (int j = 0; j < n; j++) {
+      const char *bj = m->bodies[mk[j]->body].name;
+      if (j == i || strlen(mk[j]->name) != len || strncmp(mk[j]->name, mk[i]->name, len - 2) || strcmp(mk[j]->name + len - 2, "_r"))
+        continue;
+      if (strlen(bj) != bl || strncmp(bj, bi, bl - 2) || strcmp(bj + bl - 2, "_r")) continue;
+      const double *a = mk[i]->location, *b = mk[j]->location;
+      if (fabs(a[0] - b[0]) > 1e-9 || fabs(a[1] - b[1]) > 1e-9 || fabs(a[2] + b[2]) > 1e-9) continue;
+      s->contact.sphere[i].mirror = j;
+      break;
+    }
+  }
+}
+
 int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, HlError *err) {
   memset(s, 0, sizeof *s);
   if (!m || !tr || !tr->angles) return hl_error(err, HL_ERR_INPUT, "track: a model and a trial with kinematics are needed");
@@ -101,6 +128,7 @@ int track_spec_defaults(TrackSpec *s, const OsimModel *m, const DataTrial *tr, H
     memcpy(sp->centre, mk->location, sizeof sp->centre);
   }
   if (s->contact.nspheres) s->grf_mode = TRACK_GRF_CONTACT;
+  mirror_left_spheres(s, m);
   /* OpenSim-named GRF columns */
   if (tr->grf) {
     static const char *ids[2][3] = {{"ground_force_v", "ground_force_p", "ground_torque_"},

@@ -4,7 +4,8 @@ study (tests/golden/hopping_tracked.study) against the committed expected values
 (tests/golden/tracked_expected.csv), within the tolerances stated there.
 
   golden_tracked.py OUT_DIR EXPECTED.csv            compare (exit 1 on any miss)
-  golden_tracked.py OUT_DIR EXPECTED.csv --write    regenerate the expected file
+  golden_tracked.py OUT_DIR EXPECTED.csv --write [--study STUDY]   regenerate the expected file
+                                                    (STUDY: the study its header names)
 
 Per condition (gravity level), from the report's CSV tables (docs/REPORT.md): the job count and
 how many converged (jobs.csv), vertical GRF peak and impulse (table1_grf.csv), NJM and vertical
@@ -50,10 +51,10 @@ TOL = [
 ]
 
 HEADER = """\
-# tests/golden/tracked_expected.csv: golden outputs of `hypoload run tests/golden/hopping_tracked.study`
-# (tests/suites/golden_tracked.sh). Regenerate after a deliberate change with the release binary:
-#   make -j2 build/rel/hypoload && build/rel/hypoload run tests/golden/hopping_tracked.study --out /tmp/gt -j 2 &&
-#   python3 tests/golden/golden_tracked.py /tmp/gt tests/golden/tracked_expected.csv --write
+# {expected}: golden outputs of `hypoload run {study}`
+# ({suite}). Regenerate after a deliberate change with the release binary:
+#   make -j2 build/rel/hypoload && build/rel/hypoload run {study} --out /tmp/gt -j 2 &&
+#   python3 tests/golden/golden_tracked.py /tmp/gt {expected} --write{study_opt}
 # tolerance_kind rel: |value - expected| <= max(tolerance * |expected|, floor); abs: <= tolerance.
 # inf (no stimulus above the threshold) must stay inf; an empty value (no sets) must stay empty.
 # Why these tolerances (solver output differs in the last digits across machines, and IPOPT may
@@ -194,8 +195,12 @@ def main():
     out, exp = sys.argv[1], sys.argv[2]
     got = metrics(out)
     if "--write" in sys.argv:
+        study = sys.argv[sys.argv.index("--study") + 1] if "--study" in sys.argv[:-1] else None
+        name = os.path.basename(study or "hopping_tracked.study")[:-len(".study")]
+        suite = "tests/suites/golden_tracked.sh" if not study else "tests/suites/golden_%s.sh" % name.replace("_reduced", "")
         with open(exp, "w") as f:
-            f.write(HEADER)
+            f.write(HEADER.format(expected=exp, study=study or "tests/golden/hopping_tracked.study", suite=suite,
+                                  study_opt=" --study " + study if study else ""))
             w = csv.writer(f, lineterminator="\n")
             w.writerow(["condition", "quantity", "value", "tolerance_kind", "tolerance", "floor"])
             for (c, k), v in sorted(got.items()):

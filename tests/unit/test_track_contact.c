@@ -68,6 +68,48 @@ static void test_spheres_from_markers(void **state) {
   track_spec_free(&s);
 }
 
+/* The bundled 3-D model marks 12 spheres: each left one (contact_sphereK_l on calcn_l/toes_l) is
+ * its right twin with z negated, so it mirrors that twin (the paper's 6 free centres); a left
+ * marker moved off the mirror image keeps its own centre. */
+static void test_spheres_mirrored_3d(void **state) {
+  (void)state;
+  OsimModel *m = NULL;
+  HlError oe, err = {0};
+  assert_int_equal(osim_read_file("stdlib/models/fullbody3d.osim", &m, &oe), 0);
+  DataTrial tr;
+  assert_int_equal(hopper_trial(m, 0.2, 21, 0, 0.01, 0, &tr), 0);
+  TrackSpec s;
+  assert_int_equal(track_spec_defaults(&s, m, &tr, &err), 0);
+  assert_int_equal(s.contact.nspheres, 12);
+  int nmirror = 0, moved = -1, moved_k = -1, other_k = -1;
+  for (int i = 0, k = 0; i < m->nmarkers; i++) {
+    if (!track_is_sphere_marker(m->markers[i].name)) continue;
+    const TrackSphere *sp = &s.contact.sphere[k];
+    const char *nm = m->markers[i].name;
+    if (nm[strlen(nm) - 1] == 'l') {
+      assert_true(sp->mirror >= 0);
+      const TrackSphere *tw = &s.contact.sphere[sp->mirror];
+      assert_int_equal(tw->mirror, -1);
+      assert_true(fabs(tw->centre[2] + sp->centre[2]) < 1e-12 && fabs(tw->centre[0] - sp->centre[0]) < 1e-12);
+      nmirror++;
+      other_k = moved_k;
+      moved = i, moved_k = k;
+    } else {
+      assert_int_equal(sp->mirror, -1);
+    }
+    k++;
+  }
+  assert_int_equal(nmirror, 6);
+  track_spec_free(&s);
+  m->markers[moved].location[2] += 0.001; /* 1 mm off the mirror image: its own centre */
+  assert_int_equal(track_spec_defaults(&s, m, &tr, &err), 0);
+  assert_int_equal(s.contact.sphere[moved_k].mirror, -1);
+  assert_true(s.contact.sphere[other_k].mirror >= 0);
+  track_spec_free(&s);
+  hopper_trial_free(&tr);
+  osim_free(m);
+}
+
 /* Standing still: the solution's GRF (u_GRF and the spheres' sum) carries body weight minus
  * the support force; the ankle reaction on the foot balances GRF and foot weight. */
 static void stand(const OsimModel *m, const DataTrial *tr, double support_bw) {
@@ -199,7 +241,7 @@ static void test_bad_contact_input(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_spheres_from_markers), cmocka_unit_test(test_bad_contact_input),
+      cmocka_unit_test(test_spheres_from_markers), cmocka_unit_test(test_spheres_mirrored_3d), cmocka_unit_test(test_bad_contact_input),
       cmocka_unit_test(test_contact_jacobian_fd),  cmocka_unit_test(test_stand_1g),
       cmocka_unit_test(test_stand_supported),
   };
