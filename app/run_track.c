@@ -17,6 +17,7 @@
 #include "hypoload/osim.h"
 #include "hypoload/report.h"
 #include "run.h"
+#include "run_track_impl.h"
 #include "hypoload/track.h"
 #include "hypoload/trials.h"
 #include "hypoload/version.h"
@@ -209,19 +210,6 @@ static int write_stos(const OsimModel *m, const TrackSpec *s, const TrackResult 
   return rc;
 }
 
-typedef struct {
-  const HlPlan *p;
-  const HlJob *hj;
-  const OsimModel *m;
-  const DataTrial *tr;
-  const TrackSpec *s;
-  const TrackResult *r;
-  int converged;
-  double mass;
-  const char *side;
-  const TrialsIk *ik;     /* a marker trial's inverse kinematics (ik->solved = 0 otherwise) */
-} JobCtx;
-
 /* The solve's credibility checks (TrackResult.check) into the job's (results.h); the light is
  * results_analyse_job's. */
 static int copy_findings(Results *R, ResultsFinding **dst, size_t *n, const TrackFinding *f, int nf) {
@@ -239,6 +227,7 @@ static int job_checks(Results *R, ResultsJob *j, const TrackResult *r) {
   k->bounds_total = c->bounds_total;
   k->seconds = c->cpu_s;
   k->mesh_seconds = NAN;
+  k->sens_seconds = NAN;
   k->max_residual = r->max_residual;
   k->residual_at = results_strdup(R, r->worst);
   if (!k->residual_at || copy_findings(R, &k->bounds, &k->nbounds, c->bound, c->nbounds) < 0 ||
@@ -415,8 +404,10 @@ oom:
   return hl_error(err, HL_ERR_NOMEM, "out of memory building the job's results");
 }
 
+int track_run_job_results(const JobCtx *x, Results **out, HlError *err) { return job_results(x, out, err); }
+
 /* ---- the executor ------------------------------------------------------------------------- */
-static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c);
+static int job_curve(const ResultsJob *j, const char *group, const char *name, Arena *a, AdaptCurve *c);
 
 /* ---- the mesh check: the kept solution re-solved on 2N, warm-started (docs/RESULTS.md) ------ */
 /* Default of a condition's check.mesh: off (measured cost on the default study,
@@ -430,18 +421,22 @@ static long joint_of(const Results *R, const char *name) {
 }
 
 /* The quadriceps stimulus S = integral (F - F0)+ over the job's analysis window (NaN: none). */
-static double job_stimulus(const ResultsJob *j, double f0) {
+double track_run_job_stimulus(const ResultsJob *j, const char *group, const char *name, double f0) {
   Arena a;
   arena_init(&a);
   AdaptCurve c;
-  int k = job_curve(j, &a, &c);
+  int k = job_curve(j, group, name, &a, &c);
   double S = k > 0 ? adapt_curve_stimulus(&c, f0) : NAN;
   arena_free(&a);
   return S;
 }
 
+static double job_stimulus(const ResultsJob *j, double f0) {
+  return track_run_job_stimulus(j, "adapt", "quadriceps_normalised", f0);
+}
+
 /* F0 of the plan's first adaptation block (the default when it has none). */
-static double plan_threshold(const HlPlan *p) {
+double track_run_plan_threshold(const HlPlan *p) {
   AdaptParams ap;
   adapt_params_default(&ap);
   if (p->nadaptations) {
@@ -503,7 +498,7 @@ static int mesh_check(const JobCtx *x, const TrackSpec *s, const RunJob *job, Re
     }
     const ResultsJob *j2 = &R2->jobs[0];
     long kn = joint_of(R, "knee");
-    double f0 = plan_threshold(x->p);
+    double f0 = track_run_plan_threshold(x->p);
     double v1[4] = {kn >= 0 ? j->joints[kn].jrf.peak : NAN, kn >= 0 ? j->joints[kn].jrf.impulse : NAN,
                     R->nmuscles ? j->quads[R->nmuscles].peak : NAN, job_stimulus(j, f0)};
     double v2[4] = {kn >= 0 ? j2->joints[kn].jrf.peak : NAN, kn >= 0 ? j2->joints[kn].jrf.impulse : NAN,
@@ -679,6 +674,15 @@ static RunStatus track_job(const RunJob *job, RunProgressFn progress, void *pud,
   if (want_mesh && trc == 0 && mesh_check(&x, &s, job, R, err) < 0) {
     goto done;
   }
+  PlanSensitivity sens; /* check.sensitivity: the re-solves with the assumptions changed (run_sens.c) */
+  const char *sfield;
+  if (plan_read_check_sensitivity(cond->name, plan_field_path(cond->fields, "check.sensitivity"), &sens, &sfield, err)) {
+    located_error(err, plan_field_loc(cond->fields, sfield), cond, p);
+    goto done;
+  }
+  if (sens.on && trc == 0 && track_sens_job(&x, &s, job, &sens, R, err) < 0) {
+    goto done;
+  }
   snprintf(path, sizeof path, "%s/series.sto", job->out_dir);
   R->jobs[0].sto = "series.sto";
   if (results_write_sto(&R->jobs[0], path, err) < 0) {
@@ -753,11 +757,12 @@ static double effective_gravity(const HlPlan *p, const HlCondition *c) {
   return g / 9.80665;
 }
 
-/* The normalised quadriceps force of job j over its analysis window as an AdaptCurve (ends
- * interpolated; arrays from a): 1; 0 when the job has no such column; HL_ERR_NOMEM. */
-static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c) {
+/* The normalised quadriceps force of job j over its analysis window (the series column group,
+ * name) as an AdaptCurve (ends interpolated; arrays from a): 1; 0 when the job has no such
+ * column; HL_ERR_NOMEM. */
+static int job_curve(const ResultsJob *j, const char *group, const char *name, Arena *a, AdaptCurve *c) {
   const ResultsSeries *s = &j->series;
-  long col = results_series_find(s, "adapt", "quadriceps_normalised");
+  long col = results_series_find(s, group, name);
   if (col < 0 || s->nrows < 2 || !(j->t0 < j->t1)) return 0;
   const double *f = s->data + (size_t)col * s->nrows;
   double *t = arena_calloc(a, s->nrows + 2, sizeof *t), *v = arena_calloc(a, s->nrows + 2, sizeof *v);
@@ -782,42 +787,50 @@ static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c) {
  * parameters (adapt_study_params), calibrated when the block asks for it (anchored on the
  * conditions at 1 g, docs/FORMULATION.md 8.4), then adapt_prescribe over the kept, converged jobs'
  * quadriceps curves (one repetition = one analysis window, TD to TD). A condition without
- * curves gets none. e receives why a step was skipped (a note: its code stays HL_OK; "" when
- * none); HL_ERR_NOMEM when out of memory. */
-static int prescribe(const HlPlan *p, Results *r, HlError *e) {
-  char *note = e->msg;
-  const size_t cap = sizeof e->msg;
-  hl_error_clear(e);
+ * curves gets none. With another column than the nominal one (the sensitivity re-solves'), a
+ * condition one of whose kept jobs lacks it gets none, and so does every condition when an
+ * anchor job lacks it. note receives why a step was skipped ("" when none). Returns 1 when the
+ * parameters were settled (*ap_out set), 0 when a step before was skipped, HL_ERR_NOMEM. */
+int track_run_prescribe_with(const HlPlan *p, const Results *r, const char *group, const char *name, double f0_factor,
+                             AdaptParams *ap_out, AdaptPrescription *rx, int *has, char *note, size_t cap) {
+  note[0] = 0;
+  size_t nc = r->nconditions;
+  for (size_t c = 0; c < nc; c++) has[c] = 0;
   if (!p->nadaptations) return 0;
   const HlAdaptation *blk = &p->adaptations[0];
   AdaptParams ap;
   adapt_params_default(&ap);
   AdaptCalibSetup cs;
   adapt_calib_default(&cs);
-  int calibrate = 1, rc = 0;
+  int calibrate = 1, rc = 0, anchor_missing = 0;
   Arena a;
   arena_init(&a);
-  size_t nc = r->nconditions;
   AdaptCurve *cv = arena_calloc(&a, r->njobs + 1, sizeof *cv), *anchor = arena_calloc(&a, r->njobs + 1, sizeof *anchor);
   size_t *first = arena_calloc(&a, nc + 1, sizeof *first), *count = arena_calloc(&a, nc + 1, sizeof *count);
-  if (!cv || !anchor || !first || !count) { rc = HL_ERR_NOMEM; goto done; }
+  int *missing = arena_calloc(&a, nc + 1, sizeof *missing);
+  if (!cv || !anchor || !first || !count || !missing) { rc = HL_ERR_NOMEM; goto done; }
   HlError ae = {0}; /* the adaptation library's reason, copied into the note */
   if (adapt_study_params(blk, &a, &ap, &cs, &calibrate, &ae) < 0) {
     if (ae.file[0]) snprintf(note, cap, "%.300s:%d:%d: %.639s", ae.file, ae.line, ae.col, ae.msg);
     else snprintf(note, cap, "%s", ae.msg);
     goto done;
   }
+  ap.threshold *= f0_factor;
   size_t ncv = 0, nanchor = 0;
   for (size_t c = 0; c < nc; c++) {
     first[c] = ncv;
+    int at_1g = fabs(r->conditions[c].gravity - 1) < 1e-3;
     for (size_t i = 0; i < r->njobs; i++) {
       const ResultsJob *j = &r->jobs[i];
       if (!j->kept || j->status != RESULTS_JOB_CONVERGED || strcmp(j->condition, r->conditions[c].name)) continue;
-      int k = job_curve(j, &a, &cv[ncv]);
+      int k = job_curve(j, group, name, &a, &cv[ncv]);
       if (k < 0) { rc = HL_ERR_NOMEM; goto done; }
       if (k) {
-        if (fabs(r->conditions[c].gravity - 1) < 1e-3) anchor[nanchor++] = cv[ncv];
+        if (at_1g) anchor[nanchor++] = cv[ncv];
         ncv++;
+      } else if (results_series_find(&j->series, "adapt", "quadriceps_normalised") >= 0) {
+        missing[c] = 1; /* a curve of the nominal solution, none of this one */
+        anchor_missing |= at_1g;
       }
     }
     count[c] = ncv - first[c];
@@ -828,9 +841,9 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
   }
   if (calibrate) {
     if (cs.stimulus == ADAPT_STIM_ANCHORED) {
-      if (!nanchor) {
+      if (!nanchor || anchor_missing) {
         snprintf(note, cap, "adaptation '%s': the calibration is anchored on 1 g hops, and no 1 g condition has a kept "
-                 "job; no prescription", blk->name);
+                 "job%s; no prescription", blk->name, anchor_missing ? " with this curve" : "");
         goto done;
       }
       cs.anchor_hops = anchor, cs.n_anchor_hops = nanchor;
@@ -845,21 +858,47 @@ static int prescribe(const HlPlan *p, Results *r, HlError *e) {
     ap = fitted;
   }
   for (size_t c = 0; c < nc; c++) {
-    if (!count[c]) continue;
-    AdaptPrescription rx;
-    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx, NULL, &ae);
+    if (!count[c] || missing[c]) continue;
+    int st = adapt_prescribe(&ap, cv + first[c], count[c], &rx[c], NULL, &ae);
     if (st < 0) {
       snprintf(note, cap, "adaptation '%s', condition '%s': %.639s", blk->name, r->conditions[c].name, ae.msg);
       continue;
     }
-    r->conditions[c].rx = rx;
-    r->conditions[c].has_prescription = 1;
+    has[c] = 1;
   }
-  r->adapt = ap;
-  r->adapt.law = results_strdup(r, ap.law ? ap.law : "wisdom2015");
-  if (!r->adapt.law) rc = HL_ERR_NOMEM;
+  *ap_out = ap;
+  rc = 1;
 done:
   arena_free(&a);
+  return rc;
+}
+
+/* The nominal prescription into r (track_run_prescribe_with on the solutions' own curves) and
+ * the band over the assumptions when the study ran the sensitivity. e receives why a step was
+ * skipped (a note: its code stays HL_OK; "" when none); HL_ERR_NOMEM when out of memory. */
+static int prescribe(const HlPlan *p, Results *r, HlError *e) {
+  hl_error_clear(e);
+  if (!p->nadaptations) return 0;
+  AdaptParams ap;
+  AdaptPrescription *rx = hl_calloc(r->nconditions + 1, sizeof *rx);
+  int *has = hl_calloc(r->nconditions + 1, sizeof *has);
+  int got = !rx || !has ? HL_ERR_NOMEM
+                        : track_run_prescribe_with(p, r, "adapt", "quadriceps_normalised", 1, &ap, rx, has, e->msg,
+                                                   sizeof e->msg);
+  int rc = got < 0 ? got : 0, any = 0;
+  for (size_t c = 0; got > 0 && c < r->nconditions; c++)
+    if (has[c]) r->conditions[c].rx = rx[c], r->conditions[c].has_prescription = 1, any = 1;
+  hl_free(rx), hl_free(has);
+  if (got > 0) {
+    r->adapt = ap;
+    r->adapt.law = results_strdup(r, ap.law ? ap.law : "wisdom2015");
+    if (!r->adapt.law) rc = HL_ERR_NOMEM;
+  }
+  if (rc == 0 && any) { /* the band's note only when the nominal had none */
+    char more[sizeof e->msg];
+    rc = track_sens_band(p, r, more, sizeof more);
+    if (!e->msg[0] && more[0]) snprintf(e->msg, sizeof e->msg, "%s", more);
+  }
   if (rc == HL_ERR_NOMEM) return hl_error(e, HL_ERR_NOMEM, "out of memory computing the prescription");
   return HL_OK;
 }

@@ -406,6 +406,14 @@ static void build_condition(Pb *b, Rec *r, size_t *cap) {
   Span csp = r->decl;
   if (chk && chk->kind == V_REC) pb_field(chk->u.r, b->ev, "mesh", &csp);
   if (plan_read_check_mesh(r->name, plan_field_path(c.fields, "check.mesh"), 0, &mesh_check, &e)) pb_error(b, csp, "%s", e.msg);
+  PlanSensitivity sens;
+  const char *sbad;
+  if (plan_read_check_sensitivity(r->name, plan_field_path(c.fields, "check.sensitivity"), &sens, &sbad, &e)) {
+    Span ssp = r->decl;
+    Value *sv = chk && chk->kind == V_REC ? pb_field(chk->u.r, b->ev, "sensitivity", &ssp) : NULL;
+    if (sv && sv->kind == V_REC && sbad[17] == '.') pb_field(sv->u.r, b->ev, sbad + 18, &ssp); /* at the assumption */
+    pb_error(b, ssp, "%s", e.msg);
+  }
   HlCondition *slot = PUSH(b, p->conditions, p->nconditions, *cap, HlCondition);
   if (slot) *slot = c;
 }

@@ -92,6 +92,54 @@ int plan_read_lab_fields(const char *condition, const HlPVal *fields, PlanLabFie
   return 0;
 }
 
+#define PLAN_SENS_ROW(id, name, dflt, what) {name, "check.sensitivity." name, dflt},
+static const struct {
+  const char *name, *field;
+  double dflt;
+} sens_table[] = {PLAN_SENS_LIST(PLAN_SENS_ROW)};
+#undef PLAN_SENS_ROW
+
+const char *plan_sens_name(int param) { return param >= 0 && param < PLAN_SENS_N ? sens_table[param].name : NULL; }
+
+int plan_read_check_sensitivity(const char *condition, const HlPVal *v, PlanSensitivity *out, const char **field,
+                                HlError *err) {
+  memset(out, 0, sizeof *out);
+  *field = "check.sensitivity";
+  if (!v) return 0;
+  if (v->kind == HL_PV_BOOL) {
+    out->on = v->boolean != 0;
+    for (int k = 0; k < PLAN_SENS_N && out->on; k++) out->change[k] = sens_table[k].dflt;
+    return 0;
+  }
+  if (v->kind != HL_PV_REC || v->n == 0)
+    return hl_error(err, HL_ERR_INPUT, "condition '%s': check.sensitivity must be true, false or a record such as "
+                    "{max_isometric_force = 10 %%, tendon_stiffness = 20 %%, contact_stiffness = 50 %%, threshold = 10 %%}",
+                    condition);
+  for (size_t i = 0; i < v->n; i++) {
+    int k = 0;
+    while (k < PLAN_SENS_N && strcmp(v->keys[i], sens_table[k].name)) k++;
+    if (k == PLAN_SENS_N)
+      return hl_error(err, HL_ERR_INPUT, "condition '%s': check.sensitivity: unknown assumption '%s' (expected "
+                      "max_isometric_force, tendon_stiffness, contact_stiffness, threshold)", condition, v->keys[i]);
+    const HlPVal *x = &v->items[i];
+    int plain = x->kind == HL_PV_NUM && (!x->unit || !strcmp(x->unit, "%"));
+    for (int d = 0; d < HL_NDIM && plain; d++) plain = x->dim.e[d] == 0;
+    if (!plain || !(x->num > 0 && x->num <= PLAN_SENS_MAX_CHANGE)) {
+      *field = sens_table[k].field;
+      if (!plain)
+        return hl_error(err, HL_ERR_INPUT, "condition '%s': check.sensitivity.%s must be a relative change such as "
+                        "%g %% (a plain fraction), not a quantity with a unit", condition, sens_table[k].name,
+                        100 * sens_table[k].dflt);
+      return hl_error(err, HL_ERR_INPUT, "condition '%s': check.sensitivity.%s must be a relative change in "
+                      "(0, %g %%], got %g %%", condition, sens_table[k].name, 100 * PLAN_SENS_MAX_CHANGE,
+                      100 * x->num);
+    }
+    out->change[k] = x->num;
+  }
+  out->on = 1;
+  return 0;
+}
+
 int plan_read_check_mesh(const char *condition, const HlPVal *v, int dflt, int *out, HlError *err) {
   *out = dflt;
   if (!v) return 0;

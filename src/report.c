@@ -72,6 +72,7 @@ typedef struct {
   const Results *r;
   const ReportOptions *o;
   const ReportDrawn *drawn; /* per figure */
+  const ReportDrawn *rx;    /* the prescription figure (drawn only with a band over the assumptions) */
 } Page;
 
 static const char css[] =
@@ -142,6 +143,16 @@ static int write_html(const Page *pg, const char *dir, HlError *err) {
     if (pg->o->svg && pg->o->png) fprintf(f, " <a href=\"figures/%s.svg\">SVG</a>", fig->name);
     fputs("</figcaption>\n</figure>\n", f);
   }
+  if (pg->rx->drawn) {
+    const char *ext = pg->o->png ? "png" : "svg";
+    fprintf(f, "<figure id=\"fig-prescription\">\n<img class=\"figure\" src=\"figures/prescription.%s\" "
+               "alt=\"Prescription\" width=\"%.0f\">\n<figcaption>", ext, pg->rx->width);
+    report_html_text(f, "Repetitions and sets per session per level: the prescription (dot), the band over hops "
+                        "(mean ± 1 SD, thick bar) and the band over the model assumptions tried (thin bar with caps; "
+                        "the prescription table names the assumption that dominates it).");
+    if (pg->o->svg && pg->o->png) fputs(" <a href=\"figures/prescription.svg\">SVG</a>", f);
+    fputs("</figcaption>\n</figure>\n", f);
+  }
   fputs("<h2>Jobs</h2>\n", f);
   fputs("<div class=\"scroll\">\n", f);
   report_jobs(f, r, REPORT_HTML);
@@ -162,7 +173,7 @@ int report_write(const Results *r, const ReportOptions *o, const char *dir, HlEr
     if ((st = write_file(dir, tables[t].stem, "md", tables[t].fn, r, REPORT_MD, err)) < 0) return st;
     if ((st = write_file(dir, tables[t].stem, "csv", tables[t].fn, r, REPORT_CSV, err)) < 0) return st;
   }
-  ReportDrawn drawn[16];
+  ReportDrawn drawn[16], rx = {0, 0, 0, 0};
   memset(drawn, 0, sizeof drawn);
   if (o->figures && (o->png || o->svg)) {
     char figdir[4096];
@@ -170,7 +181,8 @@ int report_write(const Results *r, const ReportOptions *o, const char *dir, HlEr
     if ((st = make_dir(figdir, err)) < 0) return st;
     for (size_t i = 0; i < report_figure_count() && i < 16; i++)
       if ((st = report_figure_write(r, o, report_figure_at(i), figdir, &drawn[i], err)) < 0) return st;
+    if ((st = report_prescription_figure(r, o, figdir, &rx, err)) < 0) return st;
   }
-  Page pg = {r, o, drawn};
+  Page pg = {r, o, drawn, &rx};
   return write_html(&pg, dir, err);
 }

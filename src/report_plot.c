@@ -157,13 +157,13 @@ static int collect(Fig *f, Arena *a) {
 /* ---- drawing ---------------------------------------------------------------------------------- */
 
 /* A "nice" tick step (1, 2, 2.5 or 5 x 10^k) giving about n intervals over span. */
-static double nice_step(double span, int n) {
+double report_nice_step(double span, int n) {
   double raw = span / n, p = pow(10, floor(log10(raw))), m = raw / p;
   double s = m < 1.5 ? 1 : m < 2.25 ? 2 : m < 3.5 ? 2.5 : m < 7.5 ? 5 : 10;
   return s * p;
 }
 
-static void text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) {
+void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) {
   cairo_text_extents_t e;
   cairo_text_extents(cr, s, &e);
   cairo_move_to(cr, x - ax * e.width - e.x_bearing, y + ay * e.height - (e.height + e.y_bearing));
@@ -171,7 +171,7 @@ static void text_at(cairo_t *cr, const char *s, double x, double y, double ax, d
 }
 
 /* Tick label with as many decimals as the step needs (2.5 -> "7.5", 0.025 -> "0.075"). */
-static void fmt_tick(char *b, size_t n, double v, double step) {
+void report_fmt_tick(char *b, size_t n, double v, double step) {
   int dec = 0;
   for (double k = step; dec < 8 && fabs(k - round(k)) > 1e-6 * fabs(k); k *= 10) dec++;
   if (fabs(v) < step * 1e-9) v = 0; /* no "-0.0" */
@@ -213,7 +213,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
   double px = x0 + ml, py = y0 + mt, pw = w - ml - mr, ph = h - mt - mb;
   double lo, hi;
   panel_range(f, p, &lo, &hi);
-  double step = nice_step(hi - lo, 5);
+  double step = report_nice_step(hi - lo, 5);
   lo = floor(lo / step) * step;
   hi = ceil(hi / step) * step;
 #define X(u) (px + (u) / 100.0 * pw)
@@ -231,8 +231,8 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
     cairo_line_to(cr, px + pw, Y(v));
     cairo_stroke(cr);
     cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-    fmt_tick(b, sizeof b, v, step);
-    text_at(cr, b, px - 4, Y(v), 1, 0.5);
+    report_fmt_tick(b, sizeof b, v, step);
+    report_text_at(cr, b, px - 4, Y(v), 1, 0.5);
   }
   for (int u = 0; u <= 100; u += 20) {
     cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
@@ -241,7 +241,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
     cairo_stroke(cr);
     cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
     snprintf(b, sizeof b, "%d", u);
-    text_at(cr, b, X(u), py + ph + 4, 0.5, 1);
+    report_text_at(cr, b, X(u), py + ph + 4, 0.5, 1);
   }
   if (lo < 0 && hi > 0) { /* the zero line */
     cairo_set_source_rgb(cr, 0.55, 0.55, 0.55);
@@ -283,15 +283,15 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
   cairo_rectangle(cr, px, py, pw, ph);
   cairo_stroke(cr);
   cairo_set_font_size(cr, 10);
-  text_at(cr, "hop cycle (%)", px + pw / 2, py + ph + 18, 0.5, 1);
+  report_text_at(cr, "hop cycle (%)", px + pw / 2, py + ph + 18, 0.5, 1);
   cairo_save(cr);
   cairo_translate(cr, x0 + 12, py + ph / 2);
   cairo_rotate(cr, -PI / 2);
-  text_at(cr, f->ylabel, 0, 0, 0.5, 0.5);
+  report_text_at(cr, f->ylabel, 0, 0, 0.5, 0.5);
   cairo_restore(cr);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
   cairo_set_font_size(cr, 11);
-  text_at(cr, p->name, px + pw / 2, y0 + 6, 0.5, 1);
+  report_text_at(cr, p->name, px + pw / 2, y0 + 6, 0.5, 1);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
 #undef X
 #undef Y
@@ -363,7 +363,7 @@ static void legend_entry(cairo_t *cr, const Fig *f, size_t c, double x, double y
   cairo_line_to(cr, x + 22, y);
   cairo_stroke(cr);
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  text_at(cr, lab, x + 27, y, 0, 0.5);
+  report_text_at(cr, lab, x + 27, y, 0, 0.5);
 }
 
 static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
@@ -374,7 +374,7 @@ static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
   char title[160];
   snprintf(title, sizeof title, "%s (mean ± SD over trials)", f->fig->title);
-  text_at(cr, title, 10, 8, 0, 1);
+  report_text_at(cr, title, 10, 8, 0, 1);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   legend_flow(cr, f, L->w, legend_entry, L->title_h);
   for (size_t p = 0; p < f->npanels; p++) {
@@ -383,7 +383,7 @@ static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
   }
 }
 
-static int surface_fail(HlError *err, cairo_status_t st, const char *path) {
+int report_surface_fail(HlError *err, cairo_status_t st, const char *path) {
   if (err) {
     err->code = st == CAIRO_STATUS_WRITE_ERROR ? HL_ERR_IO : st == CAIRO_STATUS_NO_MEMORY ? HL_ERR_NOMEM : HL_ERR_TOOL;
     snprintf(err->msg, sizeof err->msg, "%.500s: %s", path, cairo_status_to_string(st));
@@ -419,7 +419,7 @@ int report_figure_write(const Results *r, const ReportOptions *o, const ReportFi
     cairo_destroy(cr);
     if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_write_to_png(s, path);
     cairo_surface_destroy(s);
-    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return surface_fail(err, cs, path); }
+    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return report_surface_fail(err, cs, path); }
   }
   if (o->svg) {
     snprintf(path, sizeof path, "%s/%s.svg", dir, fig->name);
@@ -431,7 +431,7 @@ int report_figure_write(const Results *r, const ReportOptions *o, const ReportFi
     cairo_surface_finish(s);
     if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_status(s);
     cairo_surface_destroy(s);
-    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return surface_fail(err, cs, path); }
+    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return report_surface_fail(err, cs, path); }
   }
   arena_free(&a);
   *out = (ReportDrawn){1, f.npanels, L.w, L.h};

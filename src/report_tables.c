@@ -295,6 +295,39 @@ void report_quadriceps(FILE *f, const Results *r, ReportFormat fmt) {
   table_close(&e);
 }
 
+int report_has_sens_band(const Results *r) {
+  for (size_t c = 0; c < r->nconditions; c++)
+    if (r->conditions[c].has_prescription && r->conditions[c].band.present) return 1;
+  return 0;
+}
+
+/* The band over the assumptions (check.sensitivity): "210–300 reps: 6–9 sets; dominated by
+ * threshold (2 assumptions, 8 tried)". */
+static void sens_cells(E *e, const ResultsCondition *c) {
+  const ResultsSensBand *b = &c->band;
+  if (e->fmt == REPORT_CSV) {
+    if (!b->present) { for (int k = 0; k < 5; k++) cell(e, ""); return; }
+    num_cell(e, b->reps_low, 0); num_cell(e, b->reps_high, 0);
+    if (b->sets_low > 0) int_cell(e, b->sets_low); else cell(e, "");
+    if (b->sets_high > 0) int_cell(e, b->sets_high); else cell(e, "");
+    cell(e, b->dominant ? b->dominant : "");
+    return;
+  }
+  if (!b->present) { cell(e, "–"); return; }
+  char reps[96], sets[64], text[320];
+  if (!isfinite(b->reps_low)) snprintf(reps, sizeof reps, "no growth under every assumption");
+  else if (!isfinite(b->reps_high)) snprintf(reps, sizeof reps, "%.0f reps to no growth", b->reps_low);
+  else if (floor(b->reps_low + 0.5) == floor(b->reps_high + 0.5)) snprintf(reps, sizeof reps, "%.0f reps", b->reps_low);
+  else snprintf(reps, sizeof reps, "%.0f–%.0f reps", b->reps_low, b->reps_high);
+  if (b->sets_low > 0 && b->sets_low == b->sets_high) snprintf(sets, sizeof sets, ": %ld sets", b->sets_low);
+  else if (b->sets_low > 0) snprintf(sets, sizeof sets, ": %ld–%ld sets", b->sets_low, b->sets_high);
+  else sets[0] = 0;
+  int moved = b->dominant && !(floor(b->reps_low + 0.5) == floor(b->reps_high + 0.5));
+  snprintf(text, sizeof text, "%s%s over the %zu tried%s%s", reps, sets, b->ntried, moved ? "; dominated by " : "",
+           moved ? b->dominant : "");
+  cell(e, text);
+}
+
 void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
   E e = {f, fmt, 0, 0, 0};
   const ResultsCondition *c;
@@ -321,6 +354,13 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
   if (fmt != REPORT_CSV) cell(&e, "feasibility");
   if (fmt == REPORT_CSV) { cell(&e, "reps_low"); cell(&e, "reps_high"); cell(&e, "sets_low"); cell(&e, "sets_high"); }
   else cell(&e, "band over hops (± 1 SD)");
+  int bands = report_has_sens_band(r); /* the columns only when the study ran check.sensitivity */
+  if (bands && fmt == REPORT_CSV) {
+    cell(&e, "reps_assumed_low"); cell(&e, "reps_assumed_high"); cell(&e, "sets_assumed_low"); cell(&e, "sets_assumed_high");
+    cell(&e, "dominant");
+  } else if (bands) {
+    cell(&e, "band over the assumptions");
+  }
   row_end(&e);
   FOR_CONDITIONS(r, c) {
     if (!c->has_prescription) continue;
@@ -368,6 +408,7 @@ void report_prescription(FILE *f, const Results *r, ReportFormat fmt) {
     } else {
       cell(&e, "–");
     }
+    if (bands) sens_cells(&e, c);
     row_end(&e);
   }
   table_close(&e);

@@ -39,13 +39,14 @@ int results_findings_set(Results *r, ResultsFinding **dst, size_t *ndst, const R
 int results_checks_copy(Results *r, ResultsJob *j, const ResultsChecks *src) {
   ResultsChecks *c = &j->check;
   *c = *src;
-  c->bounds = c->rows = c->integ = c->mesh = NULL;
+  c->bounds = c->rows = c->integ = c->mesh = c->sens = NULL;
   c->residual_at = results_strdup(r, src->residual_at);
   c->reason = results_strdup(r, src->reason);
   if (!c->residual_at || !c->reason || results_findings_set(r, &c->bounds, &c->nbounds, src->bounds, src->nbounds) < 0 ||
       results_findings_set(r, &c->rows, &c->nrows, src->rows, src->nrows) < 0 ||
       results_findings_set(r, &c->integ, &c->ninteg, src->integ, src->ninteg) < 0 ||
-      results_findings_set(r, &c->mesh, &c->nmesh, src->mesh, src->nmesh) < 0)
+      results_findings_set(r, &c->mesh, &c->nmesh, src->mesh, src->nmesh) < 0 ||
+      results_findings_set(r, &c->sens, &c->nsens, src->sens, src->nsens) < 0)
     return HL_ERR_NOMEM;
   return HL_OK;
 }
@@ -143,6 +144,9 @@ int results_check_light(Results *r, ResultsJob *j) {
       why_add(&warn, "%s changes by %.1f %% on the %ld-interval mesh (tolerance %g %%)", c->mesh[i].name, 100 * c->mesh[i].value,
               c->mesh[i].count, 100 * RESULTS_CHECK_MESH_CHANGE);
     }
+  for (size_t i = 0; i < c->nsens; i++) /* the outputs' changes are findings, not faults */
+    if (isnan(c->sens[i].value))
+      why_add(&warn, "the sensitivity re-solve with %s did not converge: the band leaves it out", c->sens[i].where);
   char text[2200];
   if (fail.len) {
     c->light = RESULTS_LIGHT_FAILURE;

@@ -459,6 +459,33 @@ static int prescription(M *m, const JVal *o, ResultsCondition *c) {
 }
 
 /* A list of check findings (ResultsFinding) into *dst. */
+/* The condition's band over the assumptions ("sensitivity"; absent: none). */
+static int sens_band(M *m, const JVal *o, ResultsCondition *c) {
+  const JVal *v, *a;
+  ResultsSensBand *b = &c->band;
+  if (object(m, o, "sensitivity", &v) < 0) return -1;
+  if (!v) return 0;
+  if (number(m, v, "reps_low", &b->reps_low) < 0 || number(m, v, "reps_high", &b->reps_high) < 0 ||
+      integer(m, v, "sets_low", &b->sets_low, -1) < 0 || integer(m, v, "sets_high", &b->sets_high, -1) < 0 ||
+      string(m, v, "dominant", &b->dominant, 0) < 0 || array(m, v, "tried", &a) < 0)
+    return -1;
+  if (a && a->n) {
+    b->tried = arena_calloc(&m->r->arena, a->n, sizeof *b->tried);
+    if (!b->tried) return perr(m->p, 0, 0, "out of memory");
+    for (size_t i = 0; i < a->n; i++) {
+      const JVal *e = a->items[i];
+      ResultsSensTry *t = &b->tried[i];
+      if (item_obj(m, a, i, "sensitivity tried[]") < 0 || string(m, e, "assumption", &t->assumption, 1) < 0 ||
+          number(m, e, "change", &t->change) < 0 || number(m, e, "reps", &t->reps) < 0 ||
+          integer(m, e, "sets", &t->sets, -1) < 0)
+        return -1;
+    }
+    b->ntried = a->n;
+  }
+  b->present = 1;
+  return 0;
+}
+
 static int findings(M *m, const JVal *o, const char *k, ResultsFinding **dst, size_t *n) {
   const JVal *a;
   *dst = NULL, *n = 0;
@@ -494,7 +521,8 @@ static int checks(M *m, const JVal *o, ResultsChecks *c) {
       findings(m, k, "bounds", &c->bounds, &c->nbounds) < 0 || findings(m, k, "rows", &c->rows, &c->nrows) < 0 ||
       findings(m, k, "integration", &c->integ, &c->ninteg) < 0 || number(m, k, "max_residual", &c->max_residual) < 0 ||
       string(m, k, "residual_at", &c->residual_at, 0) < 0 || findings(m, k, "mesh", &c->mesh, &c->nmesh) < 0 ||
-      number(m, k, "seconds", &c->seconds) < 0 || number(m, k, "mesh_seconds", &c->mesh_seconds) < 0)
+      number(m, k, "seconds", &c->seconds) < 0 || number(m, k, "mesh_seconds", &c->mesh_seconds) < 0 ||
+      findings(m, k, "sensitivity", &c->sens, &c->nsens) < 0 || number(m, k, "sensitivity_seconds", &c->sens_seconds) < 0)
     return -1;
   return 0;
 }
@@ -538,7 +566,8 @@ static int condition(M *m, const JVal *o) {
         muscle_index(m, e, mn, &k) < 0 || stat(m, e, "peak", &c->quad_peak[k]) < 0)
       return -1;
   }
-  return prescription(m, o, c);
+  if (prescription(m, o, c) < 0) return -1;
+  return sens_band(m, o, c);
 }
 
 static int peak_impulse(M *m, const JVal *o, ResultsPeakImpulse *pi) {

@@ -150,6 +150,29 @@ static void prescription(W *w, const ResultsCondition *c) {
   close_(w, '}');
 }
 
+/* The band over the assumptions (written only when the sensitivity ran). */
+static void sens_band(W *w, const ResultsCondition *c) {
+  const ResultsSensBand *b = &c->band;
+  if (!c->has_prescription || !b->present) return;
+  open(w, "sensitivity", '{');
+  knum(w, "reps_low", b->reps_low);
+  knum(w, "reps_high", b->reps_high);
+  kint(w, "sets_low", b->sets_low);
+  kint(w, "sets_high", b->sets_high);
+  kstr(w, "dominant", b->dominant);
+  open(w, "tried", '[');
+  for (size_t i = 0; i < b->ntried; i++) {
+    open(w, NULL, '{');
+    kstr(w, "assumption", b->tried[i].assumption);
+    knum(w, "change", b->tried[i].change);
+    knum(w, "reps", b->tried[i].reps);
+    kint(w, "sets", b->tried[i].sets);
+    close_(w, '}');
+  }
+  close_(w, ']');
+  close_(w, '}');
+}
+
 static void condition(W *w, const Results *r, const ResultsCondition *c) {
   open(w, NULL, '{');
   kstr(w, "name", c->name);
@@ -183,6 +206,7 @@ static void condition(W *w, const Results *r, const ResultsCondition *c) {
   }
   close_(w, ']');
   prescription(w, c);
+  sens_band(w, c);
   close_(w, '}');
 }
 
@@ -218,6 +242,10 @@ static void checks(W *w, const ResultsChecks *c) {
   findings(w, "mesh", c->mesh, c->nmesh);
   knum(w, "seconds", c->seconds);
   knum(w, "mesh_seconds", c->mesh_seconds);
+  if (c->nsens) {
+    findings(w, "sensitivity", c->sens, c->nsens);
+    knum(w, "sensitivity_seconds", c->sens_seconds);
+  }
   close_(w, '}');
 }
 

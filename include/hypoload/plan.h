@@ -353,6 +353,28 @@ int plan_read_samples(const char *condition, const HlPVal *ns, int *out, HlError
 /* A condition's `check.mesh` (v may be NULL: *out = dflt): true re-solves each converged job on
  * twice its mesh, warm-started, and reports how its outputs change (docs/RESULTS.md). */
 int plan_read_check_mesh(const char *condition, const HlPVal *v, int dflt, int *out, HlError *err);
+/* A condition's `check.sensitivity` (v may be NULL: off): `false`, `true` (every assumption at
+ * its default change, PLAN_SENS_LIST) or a record naming the assumptions to try with their
+ * relative change (`tendon_stiffness = 20 %`; a fraction in (0, 0.9]). Each converged job is
+ * re-solved, warm-started, with each model parameter moved by -x and +x; the threshold needs no
+ * re-solve (docs/RESULTS.md "Sensitivity to the assumptions"). *field names the bad field
+ * ("check.sensitivity" or "check.sensitivity.NAME") on error. */
+#define PLAN_SENS_LIST(X)                                                                        \
+  X(PLAN_SENS_F_MAX, "max_isometric_force", 0.10, "every muscle's maximal isometric force")     \
+  X(PLAN_SENS_K_TENDON, "tendon_stiffness", 0.20, "every muscle's tendon stiffness k_T")         \
+  X(PLAN_SENS_K_CONTACT, "contact_stiffness", 0.50, "the contact spheres' stiffness K")          \
+  X(PLAN_SENS_THRESHOLD, "threshold", 0.10, "the adaptation threshold F0 (no re-solve)")
+#define PLAN_SENS_ENUM(id, name, dflt, what) id,
+typedef enum { PLAN_SENS_LIST(PLAN_SENS_ENUM) PLAN_SENS_N } PlanSensParam;
+#undef PLAN_SENS_ENUM
+#define PLAN_SENS_MAX_CHANGE 0.9
+typedef struct {
+  int on;
+  double change[PLAN_SENS_N]; /* relative change tried as -x and +x; 0: not tried */
+} PlanSensitivity;
+const char *plan_sens_name(int param); /* "max_isometric_force" ...; NULL out of range */
+int plan_read_check_sensitivity(const char *condition, const HlPVal *v, PlanSensitivity *out, const char **field,
+                                HlError *err);
 
 /* A condition's lab-file fields, for its trials' force files (docs/LANGUAGE.md "condition"):
  * `event_column` (a column name, or a list of them whose sum gives the events), `foot_forces`

@@ -138,6 +138,14 @@ typedef struct {
   ResultsFinding *mesh;      /* name = output, value = relative change, t0 = N value, t1 = 2N value, count = 2N */
   double seconds;            /* CPU s of the checks (NaN: unknown); the mesh check's 2N solve: mesh_seconds */
   double mesh_seconds;
+  size_t nsens;              /* outputs of the sensitivity re-solves (none when not run): name = output
+                                ("knee JRF peak", "knee JRF impulse", "quadriceps peak", "stimulus"),
+                                where = the assumption and its change ("tendon_stiffness +20%"),
+                                value = relative change, t0 = nominal, t1 = perturbed, count = the
+                                re-solve's iterations; a re-solve that failed: name "re-solve",
+                                value NaN (docs/RESULTS.md "Sensitivity to the assumptions") */
+  ResultsFinding *sens;
+  double sens_seconds;       /* CPU s of the sensitivity re-solves (NaN: none) */
   ResultsLight light;
   const char *reason;        /* in words: every reason for the light, "; "-separated */
 } ResultsChecks;
@@ -226,6 +234,25 @@ typedef struct {
   ResultsMarkerErrors marker_errors; /* "marker_errors" in the JSON, only when present */
 } ResultsJob;
 
+/* The prescription of one condition under one assumption changed (check.sensitivity). */
+typedef struct {
+  const char *assumption; /* "threshold +10%", "max_isometric_force -10%" */
+  double change;          /* signed relative change of the assumption (0.1, -0.1) */
+  double reps;            /* mean repetitions (INFINITY: the target is not reached) */
+  long sets;              /* sets per session (-1: none) */
+} ResultsSensTry;
+
+/* The band over the assumptions tried (the nominal included): the least and most repetitions
+ * and sets per session, and the assumption whose two changes move the repetitions most. */
+typedef struct {
+  int present;
+  double reps_low, reps_high;
+  long sets_low, sets_high;
+  const char *dominant;   /* "max_isometric_force" ... */
+  size_t ntried;
+  ResultsSensTry *tried;
+} ResultsSensBand;
+
 typedef struct {
   const char *name;       /* "0.17g" */
   double gravity;         /* fraction of Earth's gravity */
@@ -236,6 +263,7 @@ typedef struct {
   ResultsStat quad_peak[RESULTS_MAX_MUSCLES + 1];
   int has_prescription;
   AdaptPrescription rx;
+  ResultsSensBand band;   /* over the assumptions (check.sensitivity); present = 0 when not run */
   size_t nwarnings, nfailures; /* kept jobs whose light is warning / failure (results_summarise) */
 } ResultsCondition;
 

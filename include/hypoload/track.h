@@ -390,6 +390,28 @@ int track_problem_rows(const TrackProblem *P, const char *block, int k, int *cou
  * <joint>_on_<child>_in_ground_fx, fy, fz, mx, my, mz, px, py, pz). Mesh points k = 0..N-1.
  * Returns 0 or < 0 (err: the file that could not be written). */
 int track_write_opensim(const TrackSpec *s, const TrackResult *r, const char *dir, HlError *err);
+/* ---- sensitivity to the model's assumptions (track_sens.c, docs/RESULTS.md) --------------- */
+typedef enum {
+  TRACK_SENS_F_MAX,     /* every muscle's maximal isometric force F_M0 (= the specific tension) */
+  TRACK_SENS_K_TENDON,  /* every muscle's tendon stiffness k_T */
+  TRACK_SENS_K_CONTACT  /* the contact spheres' stiffness K (held, with c, at the solved values) */
+} TrackSensParam;
+/* track_sens_spec's information code: the job has no such assumption (no muscles, no spheres). */
+enum { TRACK_SENS_NOT_APPLICABLE = 1 };
+typedef struct {
+  TrackSpec spec;     /* s with the assumption changed, warm-started from `warm` (borrows s's arrays) */
+  TrackResult warm;   /* a view of r's solution (borrowed arrays; never track_result_free it) */
+  MuscleParams *mp;   /* owned copy of the muscles' parameters when they changed */
+} TrackSens;
+/* The spec of s (solved as r, a converged result of s) with one assumption multiplied by
+ * (1 + change), warm-started from r's solution on the same mesh: track_solve(&out->spec, ...).
+ * A change of 0 is the kept problem again (its re-solve returns the kept solution). Contact
+ * stiffness: K = (1 + change) K_solved and c = c_solved become constants. Returns 0,
+ * TRACK_SENS_NOT_APPLICABLE, or < 0 (err). s and r must outlive out; track_sens_free(out). */
+int track_sens_spec(const TrackSpec *s, const TrackResult *r, TrackSensParam param, double change, TrackSens *out,
+                    HlError *err);
+void track_sens_free(TrackSens *t);
+
 /* Hicks et al. 2015 thresholds: RMSE of rotations <= 2 deg, translations <= 2 cm; returns the
  * number of coordinates over their threshold. */
 int track_result_hicks(const TrackResult *r, const OsimModel *m);
