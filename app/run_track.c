@@ -867,6 +867,8 @@ int track_run_prescribe_with(const HlPlan *p, const Results *r, const char *grou
     has[c] = 1;
   }
   *ap_out = ap;
+  const AdaptLaw *law = adapt_law_find(ap.law); /* ap.law lives in the arena freed below */
+  ap_out->law = law ? law->name : "wisdom2015";
   rc = 1;
 done:
   arena_free(&a);

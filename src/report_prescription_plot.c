@@ -25,49 +25,77 @@ typedef struct {
 
 static double finite_or_nan(double x) { return isfinite(x) ? x : NAN; }
 
+
 static void bars_of(const Results *r, const ResultsCondition *c, Bar *reps, Bar *sets) {
   const AdaptPrescription *x = &c->rx;
   const ResultsSensBand *b = &c->band;
   double lo = fmax(0, x->reps_mean - x->reps_sd), hi = x->reps_mean + x->reps_sd;
   int hops = x->n_hops > 1 && isfinite(lo) && isfinite(hi);
-  *reps = (Bar){finite_or_nan(x->reps_mean), hops ? lo : NAN, hops ? hi : NAN, b->present ? finite_or_nan(b->reps_low) : NAN,
-                b->present ? finite_or_nan(b->reps_high) : NAN};
+  /* an end of the band at no growth stays +inf (drawn as an arrow to the top) */
+  int band = b->present && isfinite(b->reps_low);
+  *reps = (Bar){finite_or_nan(x->reps_mean), hops ? lo : NAN, hops ? hi : NAN, band ? b->reps_low : NAN,
+                band ? b->reps_high : NAN};
   long slo = hops ? adapt_sets_for(&r->adapt, x->sessions, lo) : -1, shi = hops ? adapt_sets_for(&r->adapt, x->sessions, hi) : -1;
   *sets = (Bar){x->sets_per_session > 0 ? (double)x->sets_per_session : NAN, slo > 0 ? (double)slo : NAN,
-                shi > 0 ? (double)shi : NAN, b->present && b->sets_low > 0 ? (double)b->sets_low : NAN,
-                b->present && b->sets_high > 0 ? (double)b->sets_high : NAN};
+                shi > 0 ? (double)shi : NAN, band && b->sets_low > 0 ? (double)b->sets_low : NAN,
+                band && b->sets_low > 0 ? (isinf(b->reps_high) ? INFINITY : (double)b->sets_high) : NAN};
 }
 
 static const double blue[3] = {0.000, 0.447, 0.698}, orange[3] = {0.835, 0.369, 0.000};
 
+/* The panel's value axis: linear from 0, or log10 when the values span more than a factor 20
+ * (repetitions near a threshold run to tens of thousands beside a few hundred). */
+typedef struct {
+  int log;
+  double lo, hi;   /* axis ends (log: exponents) */
+  double t, bot;   /* pt */
+} Axis;
+
+static double axis_y(const Axis *A, double v) {
+  if (isinf(v) && v > 0) return A->t;
+  double u = A->log ? (log10(fmax(v, pow(10, A->lo))) - A->lo) / (A->hi - A->lo) : v / A->hi;
+  return A->bot - fmin(fmax(u, 0), 1) * (A->bot - A->t);
+}
+
+/* An upward arrow at (x, y): the band goes on to no growth (infinitely many repetitions). */
+static void arrow_up(cairo_t *cr, double x, double y) {
+  cairo_move_to(cr, x - 4, y + 6), cairo_line_to(cr, x, y), cairo_line_to(cr, x + 4, y + 6);
+  cairo_stroke(cr);
+}
+
 static void draw_panel(cairo_t *cr, const Rx *x, int which, double px, double py, double pw, double ph) {
   const char *title = which ? "Sets per session" : "Repetitions to the target";
-  double hi = 0;
+  double vmin = INFINITY, vmax = 0;
   for (size_t i = 0; i < x->n; i++) {
     const Bar *b = &x->bar[which][i];
     double v[5] = {b->v, b->hop_lo, b->hop_hi, b->as_lo, b->as_hi};
     for (int k = 0; k < 5; k++)
-      if (isfinite(v[k])) hi = fmax(hi, v[k]);
+      if (isfinite(v[k]) && v[k] > 0) vmin = fmin(vmin, v[k]), vmax = fmax(vmax, v[k]);
   }
-  if (!(hi > 0)) hi = 1;
-  double step = report_nice_step(hi * 1.1, 5), top = ceil(hi * 1.1 / step) * step;
-  double l = px + 52, rgt = px + pw - 10, t = py + 26, bot = py + ph - 34;
-#define Y(v) (bot - (v) / top * (bot - t))
+  if (!(vmax > 0)) vmin = vmax = 1;
+  double l = px + 52, rgt = px + pw - 10;
+  Axis A = {vmax / vmin > 20, 0, 0, py + 34, py + ph - 34};
+  double step = 1;
+  if (A.log) A.lo = floor(log10(vmin)), A.hi = ceil(log10(vmax * 1.1));
+  else step = report_nice_step(vmax * 1.1, 5), A.hi = ceil(vmax * 1.1 / step) * step;
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_set_font_size(cr, 11);
   report_text_at(cr, title, (l + rgt) / 2, py + 6, 0.5, 1);
   cairo_set_font_size(cr, 9);
   cairo_set_line_width(cr, 0.5);
-  for (double v = 0; v <= top * (1 + 1e-9); v += step) {
+  for (double v = A.log ? A.lo : 0; v <= A.hi * (1 + 1e-9) + 1e-9; v += step) {
     char b[32];
+    double y = axis_y(&A, A.log ? pow(10, v) : v);
     cairo_set_source_rgb(cr, 0.85, 0.85, 0.85);
-    cairo_move_to(cr, l, Y(v)), cairo_line_to(cr, rgt, Y(v)), cairo_stroke(cr);
+    cairo_move_to(cr, l, y), cairo_line_to(cr, rgt, y), cairo_stroke(cr);
     cairo_set_source_rgb(cr, 0, 0, 0);
-    report_fmt_tick(b, sizeof b, v, step);
-    report_text_at(cr, b, l - 4, Y(v), 1, 0.5);
+    if (A.log) snprintf(b, sizeof b, "%.0f", pow(10, v));
+    else report_fmt_tick(b, sizeof b, v, step);
+    report_text_at(cr, b, l - 4, y, 1, 0.5);
   }
+  if (A.log) report_text_at(cr, "(log scale)", l, py + 20, 0, 1);
   cairo_set_line_width(cr, 1);
-  cairo_rectangle(cr, l, t, rgt - l, bot - t), cairo_stroke(cr);
+  cairo_rectangle(cr, l, A.t, rgt - l, A.bot - A.t), cairo_stroke(cr);
   double slot = (rgt - l) / (double)(x->n ? x->n : 1);
   for (size_t i = 0; i < x->n; i++) {
     const Bar *b = &x->bar[which][i];
@@ -75,30 +103,38 @@ static void draw_panel(cairo_t *cr, const Rx *x, int which, double px, double py
     char lab[96];
     report_condition_label(&x->r->conditions[x->cond[i]], lab, sizeof lab);
     cairo_set_source_rgb(cr, 0, 0, 0);
-    report_text_at(cr, lab, cx, bot + 5, 0.5, 1);
+    report_text_at(cr, lab, cx, A.bot + 5, 0.5, 1);
     if (isfinite(b->hop_lo) && isfinite(b->hop_hi)) { /* band over hops: a shaded box left of centre */
       cairo_set_source_rgba(cr, blue[0], blue[1], blue[2], 0.35);
-      cairo_rectangle(cr, cx - w - 2, Y(b->hop_hi), w, fmax(Y(b->hop_lo) - Y(b->hop_hi), 1));
+      double y0 = axis_y(&A, b->hop_hi), y1 = axis_y(&A, b->hop_lo);
+      cairo_rectangle(cr, cx - w - 2, y0, w, fmax(y1 - y0, 1));
       cairo_fill(cr);
     }
-    if (isfinite(b->as_lo) && isfinite(b->as_hi)) { /* band over the assumptions: a capped bar right of centre */
-      double ax = cx + 2 + w / 2;
+    if (!isnan(b->as_lo) && !isnan(b->as_hi)) { /* band over the assumptions: a capped bar right of centre */
+      double ax = cx + 2 + w / 2, y0 = axis_y(&A, b->as_lo), y1 = axis_y(&A, b->as_hi);
       cairo_set_source_rgb(cr, orange[0], orange[1], orange[2]);
       cairo_set_line_width(cr, 1.5);
-      cairo_move_to(cr, ax, Y(b->as_lo)), cairo_line_to(cr, ax, Y(b->as_hi));
-      cairo_move_to(cr, ax - w / 2, Y(b->as_lo)), cairo_line_to(cr, ax + w / 2, Y(b->as_lo));
-      cairo_move_to(cr, ax - w / 2, Y(b->as_hi)), cairo_line_to(cr, ax + w / 2, Y(b->as_hi));
+      cairo_move_to(cr, ax, y0), cairo_line_to(cr, ax, y1);
+      cairo_move_to(cr, ax - w / 2, y0), cairo_line_to(cr, ax + w / 2, y0);
+      if (isinf(b->as_hi)) {
+        cairo_stroke(cr);
+        arrow_up(cr, ax, y1);
+      } else {
+        cairo_move_to(cr, ax - w / 2, y1), cairo_line_to(cr, ax + w / 2, y1);
+      }
       cairo_stroke(cr);
     }
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 1);
     if (isfinite(b->v)) { /* the prescription: a dot across both bands */
-      cairo_set_source_rgb(cr, 0, 0, 0);
-      cairo_set_line_width(cr, 1);
-      cairo_move_to(cr, cx - w - 4, Y(b->v)), cairo_line_to(cr, cx + w + 4, Y(b->v)), cairo_stroke(cr);
-      cairo_arc(cr, cx, Y(b->v), 3, 0, 2 * 3.14159265358979323846);
+      double y = axis_y(&A, b->v);
+      cairo_move_to(cr, cx - w - 4, y), cairo_line_to(cr, cx + w + 4, y), cairo_stroke(cr);
+      cairo_arc(cr, cx, y, 3, 0, 2 * 3.14159265358979323846);
       cairo_fill(cr);
+    } else {
+      report_text_at(cr, "none", cx, A.t - 3, 0.5, 0);
     }
   }
-#undef Y
 }
 
 static void draw(cairo_t *cr, const Rx *x, double pw, double ph) {

@@ -319,7 +319,8 @@ static void sens_cells(E *e, const ResultsCondition *c) {
   else if (!isfinite(b->reps_high)) snprintf(reps, sizeof reps, "%.0f reps to no growth", b->reps_low);
   else if (floor(b->reps_low + 0.5) == floor(b->reps_high + 0.5)) snprintf(reps, sizeof reps, "%.0f reps", b->reps_low);
   else snprintf(reps, sizeof reps, "%.0f–%.0f reps", b->reps_low, b->reps_high);
-  if (b->sets_low > 0 && b->sets_low == b->sets_high) snprintf(sets, sizeof sets, ": %ld sets", b->sets_low);
+  if (b->sets_low > 0 && !isfinite(b->reps_high)) snprintf(sets, sizeof sets, ": %ld sets to none", b->sets_low);
+  else if (b->sets_low > 0 && b->sets_low == b->sets_high) snprintf(sets, sizeof sets, ": %ld sets", b->sets_low);
   else if (b->sets_low > 0) snprintf(sets, sizeof sets, ": %ld–%ld sets", b->sets_low, b->sets_high);
   else sets[0] = 0;
   int moved = b->dominant && !(floor(b->reps_low + 0.5) == floor(b->reps_high + 0.5));
