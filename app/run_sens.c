@@ -253,6 +253,7 @@ int track_sens_band(const HlPlan *p, Results *r, char *note, size_t cap) {
     }
     for (int k = 0; k < PLAN_SENS_N; k++)
       if (ask[c].change[k] > 0 && hi[k] - lo[k] > best) best = hi[k] - lo[k], b->dominant = plan_sens_name(k);
+    if (floor(b->reps_low + 0.5) == floor(b->reps_high + 0.5)) b->dominant = NULL; /* nothing moves the count */
   }
   hl_free(ask), hl_free(rx), hl_free(has), hl_free(tries);
   return rc;
