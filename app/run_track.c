@@ -419,9 +419,10 @@ oom:
 static int job_curve(const ResultsJob *j, Arena *a, AdaptCurve *c);
 
 /* ---- the mesh check: the kept solution re-solved on 2N, warm-started (docs/RESULTS.md) ------ */
-/* Default of a condition's check.mesh: off (measured cost on the default study,
- * docs/PERFORMANCE.md "Credibility checks"). */
-enum { TRACK_RUN_MESH_CHECK = 0 };
+/* Default of a condition's check.mesh: on (the warm-started 2N re-solve costs about half an N
+ * solve on the default study, docs/PERFORMANCE.md "Mesh check"); the least iteration cap of the
+ * re-solve. */
+enum { TRACK_RUN_MESH_CHECK = 1, TRACK_RUN_MESH_MIN_ITER = 100 };
 
 static long joint_of(const Results *R, const char *name) {
   for (size_t k = 0; k < R->njoints; k++)
@@ -467,10 +468,12 @@ static int mesh_check(const JobCtx *x, const TrackSpec *s, const RunJob *job, Re
   TrackSpec s2 = *s; /* borrowed arrays; s2 is not freed */
   s2.solver.N = 2 * s->solver.N;
   s2.solver.warm = x->r;
-  /* a bounded cost: twice the N solve's iterations, at least 300 (a warm start that needs
-   * more has found no nearby optimum; the finding then says the mesh was not checked) */
-  int cap = 2 * x->r->iters[x->r->guess];
-  s2.solver.max_iter = cap < 300 ? 300 : cap < s->solver.max_iter ? cap : s->solver.max_iter;
+  /* a bounded cost: the N solve's iterations, at least TRACK_RUN_MESH_MIN_ITER (the warm start
+   * with the exact Hessian took 20-80 on the default study, docs/PERFORMANCE.md "Mesh check";
+   * one that needs more has found no nearby optimum, and the finding says the mesh was not
+   * checked) */
+  int cap = x->r->iters[x->r->guess];
+  s2.solver.max_iter = cap < TRACK_RUN_MESH_MIN_ITER ? TRACK_RUN_MESH_MIN_ITER : cap < s->solver.max_iter ? cap : s->solver.max_iter;
   NlpOption extra[TRACK_RUN_MAX_OPTIONS];
   int nextra = 0;
   char path[4200];

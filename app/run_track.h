@@ -33,9 +33,10 @@
 #include "run.h"
 
 /* Goes into every job's cache key: bump it whenever what a job computes or writes changes. */
-#define TRACK_RUN_VERSION "5" /* 2: cost terms in the job record; 3: knot smoothing of the model
+#define TRACK_RUN_VERSION "6" /* 2: cost terms in the job record; 3: knot smoothing of the model
                                  functions (docs/TRACKING.md); 4: solver.hessian honoured;
-                                 5: the subject's muscle_strength = by_volume(...) honoured */
+                                 5: the subject's muscle_strength = by_volume(...) honoured;
+                                 6: the mesh check on by default (check.mesh) */
 #define TRACK_RUN_RECORD "job_result.json"
 
 /* The executor "track" (version TRACK_RUN_VERSION): `hypoload run` puts it in RunConfig.executor

@@ -72,6 +72,8 @@ typedef struct {
   const Results *r;
   const ReportOptions *o;
   const ReportDrawn *drawn; /* per figure */
+  ReportDrawn mesh;         /* the mesh-check figure (report_mesh.c) */
+  ReportMeshSummary mesh_sum;
 } Page;
 
 static const char css[] =
@@ -142,6 +144,16 @@ static int write_html(const Page *pg, const char *dir, HlError *err) {
     if (pg->o->svg && pg->o->png) fprintf(f, " <a href=\"figures/%s.svg\">SVG</a>", fig->name);
     fputs("</figcaption>\n</figure>\n", f);
   }
+  if (pg->mesh.drawn) {
+    const char *ext = pg->o->png ? "png" : "svg";
+    fprintf(f, "<figure id=\"fig-mesh\">\n<img class=\"figure\" src=\"figures/mesh.%s\" alt=\"Mesh check\" width=\"%.0f\">\n"
+               "<figcaption>Mesh check: each kept job re-solved on twice its mesh, warm-started from its solution; the "
+               "relative change of each output (one dot per job, red beyond the %g %% tolerance, grey band). %zu kept jobs "
+               "compared, %zu beyond the tolerance, %zu re-solves not converged (the mesh of those was not checked).",
+            ext, pg->mesh.width, 100 * RESULTS_CHECK_MESH_CHANGE, pg->mesh_sum.jobs, pg->mesh_sum.over, pg->mesh_sum.unconverged);
+    if (pg->o->svg && pg->o->png) fputs(" <a href=\"figures/mesh.svg\">SVG</a>", f);
+    fputs("</figcaption>\n</figure>\n", f);
+  }
   fputs("<h2>Jobs</h2>\n", f);
   fputs("<div class=\"scroll\">\n", f);
   report_jobs(f, r, REPORT_HTML);
@@ -164,13 +176,14 @@ int report_write(const Results *r, const ReportOptions *o, const char *dir, HlEr
   }
   ReportDrawn drawn[16];
   memset(drawn, 0, sizeof drawn);
+  Page pg = {r, o, drawn, {0, 0, 0, 0}, {0, 0, 0}};
   if (o->figures && (o->png || o->svg)) {
     char figdir[4096];
     snprintf(figdir, sizeof figdir, "%s/figures", dir);
     if ((st = make_dir(figdir, err)) < 0) return st;
     for (size_t i = 0; i < report_figure_count() && i < 16; i++)
       if ((st = report_figure_write(r, o, report_figure_at(i), figdir, &drawn[i], err)) < 0) return st;
+    if ((st = report_mesh_figure_write(r, o, figdir, &pg.mesh, &pg.mesh_sum, err)) < 0) return st;
   }
-  Page pg = {r, o, drawn};
   return write_html(&pg, dir, err);
 }

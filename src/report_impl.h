@@ -2,6 +2,8 @@
 #ifndef HYPOLOAD_REPORT_IMPL_H
 #define HYPOLOAD_REPORT_IMPL_H
 
+#include <cairo/cairo.h>
+
 #include "hypoload/error.h"
 #include "hypoload/report.h"
 
@@ -11,5 +13,29 @@ void report_condition_label(const ResultsCondition *c, char *buf, size_t n);
 int report_fail(HlError *err, int status, const char *path, const char *what);
 /* HTML-escaped text. */
 void report_html_text(FILE *f, const char *s);
+
+/* Drawing helpers of report_plot.c shared with report_mesh.c. A "nice" tick step (1, 2, 2.5 or
+ * 5 x 10^k) giving about n intervals over span: */
+double report_nice_step(double span, int n);
+/* The horizontal grid lines and tick labels of a panel's y axis [lo, hi] every step: */
+void report_y_grid(cairo_t *cr, double px, double py, double pw, double ph, double lo, double hi, double step);
+/* Text anchored at (x, y) by fractions (ax, ay) of its extents: */
+void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay);
+/* Paints a w x h pt drawing (paint(cr, ud)) into dir/name.png and/or .svg as o asks. */
+int report_render(const ReportOptions *o, const char *dir, const char *name, double w, double h,
+                  void (*paint)(cairo_t *, const void *), const void *ud, HlError *err);
+/* A panel's frame (px, py, pw, ph), its x label under it (NULL: none), its y label along the left
+ * of the panel's box (x0, y0) and its bold title above it. */
+void report_panel_frame(cairo_t *cr, double x0, double y0, double px, double py, double pw, double ph,
+                        const char *xlabel, const char *ylabel, const char *title);
+
+/* The mesh-check figure (report_mesh.c): kept jobs with a 2N re-solve, those with an output
+ * beyond RESULTS_CHECK_MESH_CHANGE, those whose re-solve did not converge. */
+typedef struct {
+  size_t jobs, over, unconverged;
+} ReportMeshSummary;
+/* Draws dir/mesh.png and/or .svg when a kept job has mesh findings (out->drawn = 0 otherwise). */
+int report_mesh_figure_write(const Results *r, const ReportOptions *o, const char *dir, ReportDrawn *out,
+                             ReportMeshSummary *sum, HlError *err);
 
 #endif

@@ -219,21 +219,8 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
 #define X(u) (px + (u) / 100.0 * pw)
 #define Y(v) clamp_y(py + ph - ((v) - lo) / (hi - lo) * ph)
   /* grid and ticks */
-  cairo_set_line_width(cr, 0.5);
-  cairo_set_font_size(cr, 9);
+  report_y_grid(cr, px, py, pw, ph, lo, hi, step);
   char b[32];
-  /* ticks by index: v += step could stand still where step is below the spacing of doubles */
-  double nt = round((hi - lo) / step);
-  for (int i = 0; i <= (nt < 50 ? (int)nt : 50); i++) {
-    double v = lo + i * step;
-    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
-    cairo_move_to(cr, px, Y(v));
-    cairo_line_to(cr, px + pw, Y(v));
-    cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-    fmt_tick(b, sizeof b, v, step);
-    text_at(cr, b, px - 4, Y(v), 1, 0.5);
-  }
   for (int u = 0; u <= 100; u += 20) {
     cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
     cairo_move_to(cr, X(u), py);
@@ -277,22 +264,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
       }
     }
   cairo_restore(cr);
-  /* frame, titles */
-  cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-  cairo_set_line_width(cr, 0.8);
-  cairo_rectangle(cr, px, py, pw, ph);
-  cairo_stroke(cr);
-  cairo_set_font_size(cr, 10);
-  text_at(cr, "hop cycle (%)", px + pw / 2, py + ph + 18, 0.5, 1);
-  cairo_save(cr);
-  cairo_translate(cr, x0 + 12, py + ph / 2);
-  cairo_rotate(cr, -PI / 2);
-  text_at(cr, f->ylabel, 0, 0, 0.5, 0.5);
-  cairo_restore(cr);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-  cairo_set_font_size(cr, 11);
-  text_at(cr, p->name, px + pw / 2, y0 + 6, 0.5, 1);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  report_panel_frame(cr, x0, y0, px, py, pw, ph, "hop cycle (%)", f->ylabel, p->name);
 #undef X
 #undef Y
 }
@@ -383,6 +355,11 @@ static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
   }
 }
 
+static void draw_fig(cairo_t *cr, const void *ud) {
+  const struct { const Fig *f; const Layout *L; } *u = ud;
+  draw(cr, u->f, u->L);
+}
+
 static int surface_fail(HlError *err, cairo_status_t st, const char *path) {
   if (err) {
     err->code = st == CAIRO_STATUS_WRITE_ERROR ? HL_ERR_IO : st == CAIRO_STATUS_NO_MEMORY ? HL_ERR_NOMEM : HL_ERR_TOOL;
@@ -407,33 +384,79 @@ int report_figure_write(const Results *r, const ReportOptions *o, const ReportFi
   if (st < 0) { arena_free(&a); return report_fail(err, st, fig->name, "out of memory"); }
   if (f.npanels == 0) { arena_free(&a); return HL_OK; }
   Layout L = layout(&f, o);
+  struct { const Fig *f; const Layout *L; } ud = {&f, &L};
+  st = report_render(o, dir, fig->name, L.w, L.h, draw_fig, &ud, err);
+  if (st < 0) { arena_free(&a); return st; }
+  arena_free(&a);
+  *out = (ReportDrawn){1, f.npanels, L.w, L.h};
+  return HL_OK;
+}
+
+void report_panel_frame(cairo_t *cr, double x0, double y0, double px, double py, double pw, double ph,
+                        const char *xlabel, const char *ylabel, const char *title) {
+  cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
+  cairo_set_line_width(cr, 0.8);
+  cairo_rectangle(cr, px, py, pw, ph);
+  cairo_stroke(cr);
+  cairo_set_font_size(cr, 10);
+  if (xlabel) text_at(cr, xlabel, px + pw / 2, py + ph + 18, 0.5, 1);
+  cairo_save(cr);
+  cairo_translate(cr, x0 + 12, py + ph / 2);
+  cairo_rotate(cr, -PI / 2);
+  text_at(cr, ylabel, 0, 0, 0.5, 0.5);
+  cairo_restore(cr);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_font_size(cr, 11);
+  text_at(cr, title, px + pw / 2, y0 + 6, 0.5, 1);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+}
+
+void report_y_grid(cairo_t *cr, double px, double py, double pw, double ph, double lo, double hi, double step) {
+  cairo_set_line_width(cr, 0.5);
+  cairo_set_font_size(cr, 9);
+  char b[32];
+  /* ticks by index: v += step could stand still where step is below the spacing of doubles */
+  double nt = round((hi - lo) / step);
+  for (int i = 0; i <= (nt < 50 ? (int)nt : 50); i++) {
+    double v = lo + i * step, y = clamp_y(py + ph - (v - lo) / (hi - lo) * ph);
+    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
+    cairo_move_to(cr, px, y);
+    cairo_line_to(cr, px + pw, y);
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
+    fmt_tick(b, sizeof b, v, step);
+    text_at(cr, b, px - 4, y, 1, 0.5);
+  }
+}
+
+double report_nice_step(double span, int n) { return nice_step(span, n); }
+void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) { text_at(cr, s, x, y, ax, ay); }
+int report_render(const ReportOptions *o, const char *dir, const char *name, double w, double h,
+                  void (*paint)(cairo_t *, const void *), const void *ud, HlError *err) {
   char path[4096];
   if (o->png) {
-    snprintf(path, sizeof path, "%s/%s.png", dir, fig->name);
-    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)ceil(L.w * o->png_scale),
-                                                    (int)ceil(L.h * o->png_scale));
+    snprintf(path, sizeof path, "%s/%s.png", dir, name);
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)ceil(w * o->png_scale), (int)ceil(h * o->png_scale));
     cairo_t *cr = cairo_create(s);
     cairo_scale(cr, o->png_scale, o->png_scale);
-    draw(cr, &f, &L);
+    paint(cr, ud);
     cairo_status_t cs = cairo_status(cr);
     cairo_destroy(cr);
     if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_write_to_png(s, path);
     cairo_surface_destroy(s);
-    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return surface_fail(err, cs, path); }
+    if (cs != CAIRO_STATUS_SUCCESS) return surface_fail(err, cs, path);
   }
   if (o->svg) {
-    snprintf(path, sizeof path, "%s/%s.svg", dir, fig->name);
-    cairo_surface_t *s = cairo_svg_surface_create(path, L.w, L.h);
+    snprintf(path, sizeof path, "%s/%s.svg", dir, name);
+    cairo_surface_t *s = cairo_svg_surface_create(path, w, h);
     cairo_t *cr = cairo_create(s);
-    draw(cr, &f, &L);
+    paint(cr, ud);
     cairo_status_t cs = cairo_status(cr);
     cairo_destroy(cr);
     cairo_surface_finish(s);
     if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_status(s);
     cairo_surface_destroy(s);
-    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return surface_fail(err, cs, path); }
+    if (cs != CAIRO_STATUS_SUCCESS) return surface_fail(err, cs, path);
   }
-  arena_free(&a);
-  *out = (ReportDrawn){1, f.npanels, L.w, L.h};
   return HL_OK;
 }

@@ -129,31 +129,36 @@ static int guess_data(Build *b, OcpProblem *O, double *z) {
   return ocp_guess(O, np, t, x, u, b->p0, z);
 }
 
-/* The NLP point from result W's solution: states at its state points, each interval's control
- * given at the interval's start and again just before its end (piecewise constant, so the
- * linear interpolation onto another mesh keeps each value inside its interval). */
+/* The NLP point from result W's solution, sampled at this problem's own state points: each
+ * state from the collocation polynomial of W's interval holding the point (the Lagrange
+ * polynomial through that interval's d + 1 stored state points, exact for a finer mesh that
+ * splits W's intervals), each control W's piecewise-constant control of that interval. The
+ * samples sit on the new state points, so ocp_guess's linear interpolation reproduces them. */
 static int warm_guess(OcpProblem *O, const TrackResult *W, double *z) {
-  int n = W->sol_npts, N = W->N, nx = W->nx, nu = W->sol_nu;
-  size_t nt = (size_t)n > 2 * (size_t)N ? (size_t)n : 2 * (size_t)N;
-  double *t = hl_calloc(nt + 1, sizeof(double)), *x = hl_calloc(nt * (size_t)nx + 1, sizeof(double));
-  double *u = hl_calloc(nt * (size_t)nu + 1, sizeof(double));
+  int n = W->sol_npts, N = W->N, nx = W->nx, nu = W->sol_nu, np = ocp_n_points(O);
+  int d = N > 0 ? (n - 1) / N : 0;
+  if (N < 1 || d < 1 || d * N + 1 != n) return HL_ERR_INPUT;
+  double *t = hl_calloc((size_t)np + 1, sizeof(double)), *x = hl_calloc((size_t)np * (size_t)nx + 1, sizeof(double));
+  double *u = hl_calloc((size_t)np * (size_t)nu + 1, sizeof(double));
   int rc = HL_ERR_NOMEM;
   if (t && x && u) {
-    /* the controls on their own grid: 2 samples per interval, states interpolated there */
-    double h = N > 1 ? W->sol_tu[1] - W->sol_tu[0] : W->sol_t[n - 1] - W->sol_t[0];
-    for (int k = 0; k < N; k++)
-      for (int e = 0; e < 2; e++) {
-        size_t i = 2 * (size_t)k + e;
-        t[i] = W->sol_tu[k] + (e ? (1 - 1e-9) * h : 0);
-        memcpy(u + i * nu, W->sol_u + (size_t)k * nu, sizeof(double) * (size_t)nu);
-        /* the state: linear between the stored state points around t */
-        int a = 0;
-        while (a + 1 < n - 1 && W->sol_t[a + 1] <= t[i]) a++;
-        double w = (t[i] - W->sol_t[a]) / (W->sol_t[a + 1] - W->sol_t[a]);
-        for (int j = 0; j < nx; j++)
-          x[i * nx + j] = (1 - w) * W->sol_x[(size_t)a * nx + j] + w * W->sol_x[(size_t)(a + 1) * nx + j];
+    double t0 = W->sol_t[0], tf = W->sol_t[n - 1], h = (tf - t0) / N;
+    for (int i = 0; i < np; i++) {
+      t[i] = ocp_point_time(O, i);
+      /* W's interval: the one starting at or before t (a point on W's mesh point starts the next) */
+      int k = (int)floor((t[i] - t0) / h + 1e-9);
+      k = k < 0 ? 0 : k >= N ? N - 1 : k;
+      const double *tk = W->sol_t + (size_t)k * d, *xk = W->sol_x + (size_t)k * d * nx;
+      double *xi = x + (size_t)i * nx;
+      for (int a = 0; a <= d; a++) {
+        double l = 1;
+        for (int b = 0; b <= d; b++)
+          if (b != a) l *= (t[i] - tk[b]) / (tk[a] - tk[b]);
+        for (int j = 0; j < nx; j++) xi[j] += l * xk[(size_t)a * nx + j];
       }
-    rc = ocp_guess(O, 2 * N, t, x, u, W->sol_p, z);
+      memcpy(u + (size_t)i * nu, W->sol_u + (size_t)k * nu, sizeof(double) * (size_t)nu);
+    }
+    rc = ocp_guess(O, np, t, x, u, W->sol_p, z);
   }
   hl_free(t), hl_free(x), hl_free(u);
   return rc;
@@ -261,15 +266,24 @@ int track_solve(const TrackSpec *s, TrackResult *res, HlError *err) {
                             {"mumps_mem_percent", "300"}, {"bound_mult_init_method", "mu-based"}};
   int nopt = NOPT;
   char hist[16];
+  const TrackResult *W = s->solver.warm;
   snprintf(hist, sizeof hist, "%d", s->solver.lbfgs_history);
-  if (s->solver.lbfgs) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
-  if (s->solver.lbfgs && s->solver.lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
+  if (s->solver.lbfgs && !W) opts[nopt++] = (NlpOption){"hessian_approximation", "limited-memory"};
+  if (s->solver.lbfgs && !W && s->solver.lbfgs_history > 0) opts[nopt++] = (NlpOption){"limited_memory_max_history", hist};
+  /* a warm start sits next to an optimum: the exact Hessian (Newton's local convergence; L-BFGS
+   * stalled there on the default study: 470 iterations without converging where these took 51),
+   * the barrier started small and the point pushed little into its bounds, so that IPOPT does
+   * not first walk away from it (docs/PERFORMANCE.md "Mesh check") */
+  if (W) {
+    opts[nopt++] = (NlpOption){"mu_init", TRACK_WARM_MU_INIT};
+    opts[nopt++] = (NlpOption){"bound_push", TRACK_WARM_BOUND_PUSH};
+    opts[nopt++] = (NlpOption){"bound_frac", TRACK_WARM_BOUND_PUSH};
+  }
   for (int i = 0; i < s->solver.n_ipopt_options && nopt < MAXOPT; i++) opts[nopt++] = s->solver.ipopt_options[i];
   NlpSolveOptions so = {.options = opts, .n_options = nopt, .max_wall_s = s->solver.max_wall_s,
                        .progress = s->solver.progress, .progress_ud = s->solver.progress_ud};
   OcpSolution best = {0};
   int have = 0, best_ok = 0;
-  const TrackResult *W = s->solver.warm;
   if (W && (!W->sol_x || W->nx != b->nx || W->sol_nu != b->nu || W->sol_np != b->np)) {
     rc = hl_error(err, HL_ERR_INPUT, "track: warm start: the result does not belong to this problem");
     goto done;

@@ -107,9 +107,15 @@ typedef struct {
   NlpProgressFn progress;   /* called once per IPOPT iteration of every solve; may be NULL */
   void *progress_ud;
   const struct TrackResult *warm; /* non-NULL: one solve from this result's solution (any mesh:
-                               states and controls interpolated linearly onto this mesh, its
-                               parameters), instead of the guesses; its guess is reported */
+                               each state from the collocation polynomial of the result's interval,
+                               each control its piecewise-constant value, its parameters), instead
+                               of the guesses; its guess is reported. That solve uses the exact
+                               Hessian whatever lbfgs says, and IPOPT's mu_init and bound_push,
+                               bound_frac TRACK_WARM_* (ipopt_options still override them) */
 } TrackSolver;
+/* IPOPT's barrier start and bound push of a warm-started solve (docs/PERFORMANCE.md "Mesh check") */
+#define TRACK_WARM_MU_INIT "1e-5"
+#define TRACK_WARM_BOUND_PUSH "1e-6"
 
 /* contact spheres (used when grf_mode = TRACK_GRF_CONTACT; track_spec_defaults takes them
  * from the model's markers named contact_sphere*, track_spec_foot_layout from the paper) */

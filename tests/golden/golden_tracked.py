@@ -101,6 +101,7 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+MESH = 20  # tests/golden/hopping_tracked.study's mesh (the mesh check re-solves on 2 x MESH)
 CHECKS = []  # (condition, what, passed): invariants that hold whatever the solver's last digits
 
 
@@ -121,6 +122,7 @@ def metrics(out):
     res = json.load(open(os.path.join(out, "results.json")))
     got = {}
     check("*", "report.html written", os.path.isfile(os.path.join(rep, "report.html")))
+    check("*", "mesh-check figure written", os.path.isfile(os.path.join(rep, "figures", "mesh.png")))
     for r in read_csv(os.path.join(rep, "jobs.csv")):
         c = r["condition"]
         got[(c, "jobs.n")] = got.get((c, "jobs.n"), 0) + 1
@@ -156,6 +158,10 @@ def metrics(out):
         check(j["condition"], "job %s converged (%s)" % (j["trial"], j["status"]), j["status"] == "converged")
         if not (j.get("kept") and j["status"] == "converged"):
             continue
+        # the mesh check (on by default): the 2N re-solve converged and compared the four outputs
+        mesh = (j.get("checks") or {}).get("mesh") or []
+        check(j["condition"], "mesh check of %s: 4 outputs on %s intervals" % (j["trial"], [m["count"] for m in mesh]),
+              len(mesh) == 4 and all(m["count"] == 2 * MESH and m["value"] is not None for m in mesh))
         s = read_sto(os.path.join(rep, "trials", "%s_%s_%s_%s.sto" % (
             j["subject"], j["condition"].replace(" ", "_"), j["trial"], j["guess"])))
         t, td = s["time"], j["window"][0]

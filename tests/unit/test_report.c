@@ -220,6 +220,49 @@ static void test_report_figures_skip_absent_groups_and_survive_odd_data(void **s
   results_free(r);
 }
 
+/* The mesh-check figure: drawn when kept jobs carry mesh findings (one beyond the tolerance, one
+ * whose re-solve did not converge), counted in the page's caption; absent without findings. */
+static void test_report_mesh_figure(void **state) {
+  (void)state;
+  Results *r = tiny();
+  char dir[256], path[400];
+  tmpdir(dir, sizeof dir, "mesh");
+  ReportOptions o;
+  report_options_default(&o);
+  o.svg = 0, o.png_scale = 0.5;
+  HlError err;
+  assert_int_equal(report_write(r, &o, dir, &err), HL_OK); /* no job: no mesh figure */
+  snprintf(path, sizeof path, "%s/figures/mesh.png", dir);
+  assert_int_not_equal(access(path, F_OK), 0);
+  const ResultsFinding small[2] = {{"knee JRF peak", "", -1, 100, 1.0, 1.01, 0.01, 0}, {"repetitions", "stimulus", -1, 100, 2, 2, 0, 0}};
+  const ResultsFinding big[2] = {{"knee JRF peak", "", -1, 100, 1.0, 1.2, 0.2, 0}, {"repetitions", "stimulus", -1, 100, 2, 2.1, -0.05, 0}};
+  const ResultsFinding none[1] = {{"the 100-interval re-solve (IPOPT status -1)", "", -1, 100, NAN, NAN, NAN, 1}};
+  const ResultsFinding *f[4] = {small, big, none, big};
+  size_t nf[4] = {2, 2, 1, 2};
+  const char *cond[4] = {"earth", "earth", "moon, \"low\"", "earth"};
+  for (int i = 0; i < 4; i++) {
+    char trial[16];
+    snprintf(trial, sizeof trial, "t%d", i);
+    ResultsJob *j = results_job_add(r, "s1", cond[i], trial, "data");
+    j->status = RESULTS_JOB_CONVERGED;
+    j->kept = i < 3; /* the fourth is not kept: not drawn, not counted */
+    assert_int_equal(results_findings_set(r, &j->check.mesh, &j->check.nmesh, f[i], nf[i]), 0);
+  }
+  assert_int_equal(report_write(r, &o, dir, &err), HL_OK);
+  assert_int_equal(access(path, F_OK), 0);
+  snprintf(path, sizeof path, "%s/report.html", dir);
+  FILE *fp = fopen(path, "r");
+  assert_non_null(fp);
+  static char html[1 << 16];
+  size_t n = fread(html, 1, sizeof html - 1, fp);
+  fclose(fp);
+  html[n] = 0;
+  assert_non_null(strstr(html, "id=\"fig-mesh\""));
+  assert_non_null(strstr(html, "3 kept jobs compared, 1 beyond the tolerance, 1 re-solves not converged"));
+  rm_rf(dir);
+  results_free(r);
+}
+
 static void test_report_write_creates_nested_dir_and_refuses_a_file(void **state) {
   (void)state;
   Results *r = tiny();
@@ -284,6 +327,7 @@ int main(void) {
       cmocka_unit_test(test_report_prescription_and_quadriceps),
       cmocka_unit_test(test_report_jobs_table_shows_failures),
       cmocka_unit_test(test_report_figures_skip_absent_groups_and_survive_odd_data),
+      cmocka_unit_test(test_report_mesh_figure),
       cmocka_unit_test(test_report_write_creates_nested_dir_and_refuses_a_file),
       cmocka_unit_test(test_report_write_survives_allocation_failures),
   };

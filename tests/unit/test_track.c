@@ -445,10 +445,15 @@ static void test_from_plan(void **state) {
   track_spec_free(&s);
 }
 
+/* Iteration bounds of the warm-started re-solves in test_checks: measured 9 (2N) and 3 (the same
+ * mesh) where the cold N solve takes 11 */
+enum { TEST_WARM_2N_ITERS = 12, TEST_WARM_SAME_ITERS = 5 };
+
 /* The credibility checks (track_check.c): a knee actuator too weak for walking saturates, and
  * the check lists its activation and excitation on their bounds as assumptions, at the times
  * the solution shows them there; the worst rows come largest first and name their block; the
- * re-integration of a converged solution agrees with the collocated states. */
+ * re-integration of a converged solution agrees with the collocated states; the
+ * mesh check's warm-started re-solves take few iterations. */
 static void test_checks(void **state) {
   Fix *f = *state;
   TrackSpec s;
@@ -554,6 +559,24 @@ static void test_checks(void **state) {
     for (int c2 = 0; c2 < r.ncoords; c2++) dq = fmax(dq, fabs(r2.q[2 * k * r.ncoords + c2] - r.q[k * r.ncoords + c2]));
   }
   if (!(dq < 2 * M_PI / 180)) fail_msg("2N solution %g rad from the N one", dq);
+  /* the warm start (collocation polynomials, exact Hessian, small barrier) starts next to the
+   * 2N optimum: few iterations, where a cold start took the N solve's */
+  print_message("N solve %d iterations; warm 2N re-solve %d\n", r.iters[r.guess], r2.iters[r2.guess]);
+  if (!(r2.iters[r2.guess] <= TEST_WARM_2N_ITERS))
+    fail_msg("warm-started 2N re-solve took %d iterations (at most %d expected)", r2.iters[r2.guess], TEST_WARM_2N_ITERS);
+  track_result_free(&r2);
+  /* warm-started on its own mesh, the solution is its own start: a handful of iterations, the
+   * same trajectory */
+  TrackSpec s3 = s;
+  s3.solver.warm = &r;
+  rc = track_solve(&s3, &r2, &err);
+  assert_int_equal(rc, 0);
+  print_message("warm N re-solve %d iterations\n", r2.iters[r2.guess]);
+  if (!(r2.iters[r2.guess] <= TEST_WARM_SAME_ITERS))
+    fail_msg("warm-started re-solve on the same mesh took %d iterations (at most %d expected)", r2.iters[r2.guess], TEST_WARM_SAME_ITERS);
+  dq = 0;
+  for (int k = 0; k < r.nt * r.ncoords; k++) dq = fmax(dq, fabs(r2.q[k] - r.q[k]));
+  if (!(dq < 1e-3)) fail_msg("same-mesh warm re-solve moved %g rad from its start", dq);
   track_result_free(&r2);
   /* a warm start from another problem is refused */
   r.sol_nu += 1;
