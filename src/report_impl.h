@@ -27,4 +27,25 @@ int report_surface_fail(HlError *err, cairo_status_t st, const char *path);
 /* HTML-escaped text. */
 void report_html_text(FILE *f, const char *s);
 
+/* More drawing helpers of report_plot.c, shared with report_mesh.c and
+ * report_prescription_plot.c. The horizontal grid lines and tick labels of a panel's y axis
+ * [lo, hi] every step: */
+void report_y_grid(cairo_t *cr, double px, double py, double pw, double ph, double lo, double hi, double step);
+/* Paints a w x h pt drawing (paint(cr, ud)) into dir/name.png and/or .svg as o asks. */
+int report_render(const ReportOptions *o, const char *dir, const char *name, double w, double h,
+                  void (*paint)(cairo_t *, const void *), const void *ud, HlError *err);
+/* A panel's frame (px, py, pw, ph), its x label under it (NULL: none), its y label along the left
+ * of the panel's box (x0, y0) and its bold title above it. */
+void report_panel_frame(cairo_t *cr, double x0, double y0, double px, double py, double pw, double ph,
+                        const char *xlabel, const char *ylabel, const char *title);
+
+/* The mesh-check figure (report_mesh.c): kept jobs with a 2N re-solve, those with an output
+ * beyond RESULTS_CHECK_MESH_CHANGE, those whose re-solve did not converge. */
+typedef struct {
+  size_t jobs, over, unconverged;
+} ReportMeshSummary;
+/* Draws dir/mesh.png and/or .svg when a kept job has mesh findings (out->drawn = 0 otherwise). */
+int report_mesh_figure_write(const Results *r, const ReportOptions *o, const char *dir, ReportDrawn *out,
+                             ReportMeshSummary *sum, HlError *err);
+
 #endif

@@ -157,13 +157,13 @@ static int collect(Fig *f, Arena *a) {
 /* ---- drawing ---------------------------------------------------------------------------------- */
 
 /* A "nice" tick step (1, 2, 2.5 or 5 x 10^k) giving about n intervals over span. */
-double report_nice_step(double span, int n) {
+static double nice_step(double span, int n) {
   double raw = span / n, p = pow(10, floor(log10(raw))), m = raw / p;
   double s = m < 1.5 ? 1 : m < 2.25 ? 2 : m < 3.5 ? 2.5 : m < 7.5 ? 5 : 10;
   return s * p;
 }
 
-void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) {
+static void text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) {
   cairo_text_extents_t e;
   cairo_text_extents(cr, s, &e);
   cairo_move_to(cr, x - ax * e.width - e.x_bearing, y + ay * e.height - (e.height + e.y_bearing));
@@ -213,27 +213,14 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
   double px = x0 + ml, py = y0 + mt, pw = w - ml - mr, ph = h - mt - mb;
   double lo, hi;
   panel_range(f, p, &lo, &hi);
-  double step = report_nice_step(hi - lo, 5);
+  double step = nice_step(hi - lo, 5);
   lo = floor(lo / step) * step;
   hi = ceil(hi / step) * step;
 #define X(u) (px + (u) / 100.0 * pw)
 #define Y(v) clamp_y(py + ph - ((v) - lo) / (hi - lo) * ph)
   /* grid and ticks */
-  cairo_set_line_width(cr, 0.5);
-  cairo_set_font_size(cr, 9);
+  report_y_grid(cr, px, py, pw, ph, lo, hi, step);
   char b[32];
-  /* ticks by index: v += step could stand still where step is below the spacing of doubles */
-  double nt = round((hi - lo) / step);
-  for (int i = 0; i <= (nt < 50 ? (int)nt : 50); i++) {
-    double v = lo + i * step;
-    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
-    cairo_move_to(cr, px, Y(v));
-    cairo_line_to(cr, px + pw, Y(v));
-    cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-    report_fmt_tick(b, sizeof b, v, step);
-    report_text_at(cr, b, px - 4, Y(v), 1, 0.5);
-  }
   for (int u = 0; u <= 100; u += 20) {
     cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
     cairo_move_to(cr, X(u), py);
@@ -241,7 +228,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
     cairo_stroke(cr);
     cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
     snprintf(b, sizeof b, "%d", u);
-    report_text_at(cr, b, X(u), py + ph + 4, 0.5, 1);
+    text_at(cr, b, X(u), py + ph + 4, 0.5, 1);
   }
   if (lo < 0 && hi > 0) { /* the zero line */
     cairo_set_source_rgb(cr, 0.55, 0.55, 0.55);
@@ -277,22 +264,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
       }
     }
   cairo_restore(cr);
-  /* frame, titles */
-  cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
-  cairo_set_line_width(cr, 0.8);
-  cairo_rectangle(cr, px, py, pw, ph);
-  cairo_stroke(cr);
-  cairo_set_font_size(cr, 10);
-  report_text_at(cr, "hop cycle (%)", px + pw / 2, py + ph + 18, 0.5, 1);
-  cairo_save(cr);
-  cairo_translate(cr, x0 + 12, py + ph / 2);
-  cairo_rotate(cr, -PI / 2);
-  report_text_at(cr, f->ylabel, 0, 0, 0.5, 0.5);
-  cairo_restore(cr);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-  cairo_set_font_size(cr, 11);
-  report_text_at(cr, p->name, px + pw / 2, y0 + 6, 0.5, 1);
-  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  report_panel_frame(cr, x0, y0, px, py, pw, ph, "hop cycle (%)", f->ylabel, p->name);
 #undef X
 #undef Y
 }
@@ -363,7 +335,7 @@ static void legend_entry(cairo_t *cr, const Fig *f, size_t c, double x, double y
   cairo_line_to(cr, x + 22, y);
   cairo_stroke(cr);
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  report_text_at(cr, lab, x + 27, y, 0, 0.5);
+  text_at(cr, lab, x + 27, y, 0, 0.5);
 }
 
 static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
@@ -374,13 +346,18 @@ static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
   char title[160];
   snprintf(title, sizeof title, "%s (mean ± SD over trials)", f->fig->title);
-  report_text_at(cr, title, 10, 8, 0, 1);
+  text_at(cr, title, 10, 8, 0, 1);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   legend_flow(cr, f, L->w, legend_entry, L->title_h);
   for (size_t p = 0; p < f->npanels; p++) {
     double px = (double)(p % L->cols) * L->pw, py = L->title_h + L->legend_h + (double)(p / L->cols) * L->ph;
     draw_panel(cr, f, &f->panels[p], px, py, L->pw, L->ph);
   }
+}
+
+static void draw_fig(cairo_t *cr, const void *ud) {
+  const struct { const Fig *f; const Layout *L; } *u = ud;
+  draw(cr, u->f, u->L);
 }
 
 int report_surface_fail(HlError *err, cairo_status_t st, const char *path) {
@@ -407,33 +384,79 @@ int report_figure_write(const Results *r, const ReportOptions *o, const ReportFi
   if (st < 0) { arena_free(&a); return report_fail(err, st, fig->name, "out of memory"); }
   if (f.npanels == 0) { arena_free(&a); return HL_OK; }
   Layout L = layout(&f, o);
+  struct { const Fig *f; const Layout *L; } ud = {&f, &L};
+  st = report_render(o, dir, fig->name, L.w, L.h, draw_fig, &ud, err);
+  if (st < 0) { arena_free(&a); return st; }
+  arena_free(&a);
+  *out = (ReportDrawn){1, f.npanels, L.w, L.h};
+  return HL_OK;
+}
+
+void report_panel_frame(cairo_t *cr, double x0, double y0, double px, double py, double pw, double ph,
+                        const char *xlabel, const char *ylabel, const char *title) {
+  cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
+  cairo_set_line_width(cr, 0.8);
+  cairo_rectangle(cr, px, py, pw, ph);
+  cairo_stroke(cr);
+  cairo_set_font_size(cr, 10);
+  if (xlabel) text_at(cr, xlabel, px + pw / 2, py + ph + 18, 0.5, 1);
+  cairo_save(cr);
+  cairo_translate(cr, x0 + 12, py + ph / 2);
+  cairo_rotate(cr, -PI / 2);
+  text_at(cr, ylabel, 0, 0, 0.5, 0.5);
+  cairo_restore(cr);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+  cairo_set_font_size(cr, 11);
+  text_at(cr, title, px + pw / 2, y0 + 6, 0.5, 1);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+}
+
+void report_y_grid(cairo_t *cr, double px, double py, double pw, double ph, double lo, double hi, double step) {
+  cairo_set_line_width(cr, 0.5);
+  cairo_set_font_size(cr, 9);
+  char b[32];
+  /* ticks by index: v += step could stand still where step is below the spacing of doubles */
+  double nt = round((hi - lo) / step);
+  for (int i = 0; i <= (nt < 50 ? (int)nt : 50); i++) {
+    double v = lo + i * step, y = clamp_y(py + ph - (v - lo) / (hi - lo) * ph);
+    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
+    cairo_move_to(cr, px, y);
+    cairo_line_to(cr, px + pw, y);
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
+    report_fmt_tick(b, sizeof b, v, step);
+    text_at(cr, b, px - 4, y, 1, 0.5);
+  }
+}
+
+double report_nice_step(double span, int n) { return nice_step(span, n); }
+void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) { text_at(cr, s, x, y, ax, ay); }
+int report_render(const ReportOptions *o, const char *dir, const char *name, double w, double h,
+                  void (*paint)(cairo_t *, const void *), const void *ud, HlError *err) {
   char path[4096];
   if (o->png) {
-    snprintf(path, sizeof path, "%s/%s.png", dir, fig->name);
-    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)ceil(L.w * o->png_scale),
-                                                    (int)ceil(L.h * o->png_scale));
+    snprintf(path, sizeof path, "%s/%s.png", dir, name);
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, (int)ceil(w * o->png_scale), (int)ceil(h * o->png_scale));
     cairo_t *cr = cairo_create(s);
     cairo_scale(cr, o->png_scale, o->png_scale);
-    draw(cr, &f, &L);
+    paint(cr, ud);
     cairo_status_t cs = cairo_status(cr);
     cairo_destroy(cr);
     if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_write_to_png(s, path);
     cairo_surface_destroy(s);
-    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return report_surface_fail(err, cs, path); }
+    if (cs != CAIRO_STATUS_SUCCESS) return report_surface_fail(err, cs, path);
   }
   if (o->svg) {
-    snprintf(path, sizeof path, "%s/%s.svg", dir, fig->name);
-    cairo_surface_t *s = cairo_svg_surface_create(path, L.w, L.h);
+    snprintf(path, sizeof path, "%s/%s.svg", dir, name);
+    cairo_surface_t *s = cairo_svg_surface_create(path, w, h);
     cairo_t *cr = cairo_create(s);
-    draw(cr, &f, &L);
+    paint(cr, ud);
     cairo_status_t cs = cairo_status(cr);
     cairo_destroy(cr);
     cairo_surface_finish(s);
     if (cs == CAIRO_STATUS_SUCCESS) cs = cairo_surface_status(s);
     cairo_surface_destroy(s);
-    if (cs != CAIRO_STATUS_SUCCESS) { arena_free(&a); return report_surface_fail(err, cs, path); }
+    if (cs != CAIRO_STATUS_SUCCESS) return report_surface_fail(err, cs, path);
   }
-  arena_free(&a);
-  *out = (ReportDrawn){1, f.npanels, L.w, L.h};
   return HL_OK;
 }
