@@ -220,6 +220,9 @@ int cli_synth(int argc, char **argv) {
     so.flight_margin = margin >= 0 && margin <= 1e6 ? (int)margin : -1;
     if ((rc = bool_field(pr, study, "periodic", &so.periodic))) goto done;
     so.contact = (int)num_field(pf, "contact_spheres", so.contact);
+    if ((rc = bool_field(pr, study, "lift", &so.lift))) goto done;
+    SynthStage stage1 = {0, NAN};
+    so.first_stage = &stage1;
     /* the periodic problem solves one cycle and tiles it over record.*; the template's record
      * fields of the non-periodic problem would be ignored: say so */
     static const char *const nonper[] = {"template.first_touchdown", "template.cycles", "template.after"};
@@ -262,10 +265,14 @@ int cli_synth(int argc, char **argv) {
     nz.force = num_field(pf, "noise.force", nz.force);
     nz.cop = num_field(pf, "noise.cop", nz.cop);
     nz.moment = num_field(pf, "noise.moment", nz.moment);
+    nz.marker = num_field(pf, "noise.marker", nz.marker);
     nz.dt = 1 / num_field(pf, "noise.rate", 100);
     if ((rc = bool_field(pr, study, "lab_inverse_dynamics", &nz.lab_id))) goto done;
     char stem[128];
     file_stem(c->name, stem, sizeof stem);
+    /* the level's GRF peak (body weights, Table 1 of the paper): the template's force is
+     * sin^k with k from the peak over the impulse (docs/SYNTH.md); absent: the half sine */
+    double peak_target = num_field(c->fields, "peak_grf", NAN);
     for (size_t hi = 0; hi < hops->n && (!max_hops || (int)hi < max_hops); hi++) {
       if (one_hop && (int)hi + 1 != one_hop) continue;
       const HlPVal *hv = &hops->items[hi];
@@ -277,6 +284,18 @@ int cli_synth(int argc, char **argv) {
       h.crouch = num_field(hv, "crouch", num_field(pf, "template.crouch", h.crouch));
       h.tilt = num_field(pf, "template.tilt", h.tilt);
       h.flight_knee = num_field(pf, "template.flight_knee", h.flight_knee);
+      if (!isnan(peak_target)) {
+        h.grf_k = synth_grf_shape_exponent(peak_target * h.contact / (level / h.freq));
+        if (isnan(h.grf_k)) {
+          HlError e;
+          hl_error_at(&e, HL_ERR_INPUT, c->loc, "condition '%s': peak_grf = %g BW cannot be a sin^k stance force of hop %zu: its impulse %g BW s over %g s needs a peak above %g BW",
+                      c->name, peak_target, hi + 1, level / h.freq, h.contact, level / h.freq / h.contact);
+          rc = user_error(&e);
+          goto done;
+        }
+      }
+      h.left_hip = num_field(pf, "template.left_hip", h.left_hip);
+      h.left_knee = num_field(pf, "template.left_knee", h.left_knee);
       h.td0 = num_field(pf, "template.first_touchdown", h.td0);
       double cycles = num_field(pf, "template.cycles", 2);
       h.duration = h.td0 + cycles / h.freq + num_field(pf, "template.after", 0.2);
@@ -287,6 +306,7 @@ int cli_synth(int argc, char **argv) {
       int muscle[256];
       HlError err = {0};
       double t = now_s();
+      stage1.iters = 0, stage1.cpu_s = NAN;
       int sr = m->nmuscles <= 256 ? synth_solve(m, &h, &so, out, name, &r, muscle, &err) : HL_ERR_LIMIT;
       t = now_s() - t;
       ntot++;
@@ -303,6 +323,21 @@ int cli_synth(int argc, char **argv) {
       printf("%s: %s, %d iterations, %.1f s; contact %.3f s, %.2f Hz, GRF peak %.2f BW, impulse %.3f BW s (%.4f of level BW T), "
              "hop height %.3f m, periodicity %.2g\n",
              name, sr == 0 ? "converged" : "NOT converged", r.iters[0], t, ct, fq, pk, imp, ratio, height, r.x0_periodic_err);
+      if (synth_model_is_3d(m)) { /* the stages, and the held foot's spheres: clear of the ground? */
+        double held = 0;
+        for (int i = 0, s = 0; i < m->nmarkers && r.sphere_force; i++) {
+          const char *mn = m->markers[i].name;
+          size_t L = strlen(mn);
+          if (strncmp(mn, "contact_sphere", 14)) continue;
+          if (L > 2 && !strcmp(mn + L - 2, "_l"))
+            for (int k = 0; k < r.nt; k++) held = fmax(held, fabs(r.sphere_force[(size_t)k * 3 * r.nspheres + 3 * s + 1]));
+          s++;
+        }
+        if (stage1.iters > 0) printf("%s: sagittal stage %d iterations, %.1f s CPU; ", name, stage1.iters, stage1.cpu_s);
+        else printf("%s: ", name);
+        printf("%s stage %d iterations, %.1f s CPU; held foot's largest sphere force %.2g N\n", so.lift ? "lifted" : "sagittal", r.iters[0], r.cpu_s[0],
+               held);
+      }
       fflush(stdout);
       fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g,%.5f,%.4f,%.3g\n", name, c->name, level, h.freq, h.contact,
               sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual, ratio, height, r.x0_periodic_err);

@@ -4,12 +4,19 @@
 #                      (docs/VALIDATION.md "Default study"; SYNTH_TWIN_ARGS = N SAMPLES MAX_TRIALS,
 #                      SYNTH_TWIN_GRF = contact | control)
 #   make run-default   the default study: expected duration first, then hypoload run
-.PHONY: synth-data synth-twin run-default
+#   make synth3d-data  regenerate studies/hopping3d/data/ (the 3-D participant, 25 staged solves)
+.PHONY: synth-data synth-twin run-default synth3d-data
 SYNTH_STUDY := studies/synthetic_participant/hopping.study
 SYNTH_DATA  := studies/hopping_hypogravity/data
 synth-data: $(B)/rel/hypoload
 	$(B)/rel/hypoload synth $(SYNTH_STUDY) --out $(SYNTH_DATA)
 	rm -rf $(SYNTH_DATA)/template
+
+SYNTH3D_STUDY := studies/synthetic_participant/hopping3d.study
+SYNTH3D_DATA  := studies/hopping3d/data
+synth3d-data: $(B)/rel/hypoload
+	$(B)/rel/hypoload synth $(SYNTH3D_STUDY) --out $(SYNTH3D_DATA)
+	rm -rf $(SYNTH3D_DATA)/template
 
 $(B)/rel/synth_twin: tests/validation/synth_twin.c $(REL_OBJS) $(HEADERS)
 	$(Q)$(call say,LD,$@)$(CC) $(REL_CFLAGS) $(CPPFLAGS) $< $(REL_OBJS) -o $@ $(LDLIBS)

@@ -622,6 +622,72 @@ def arm_joints(d, sd):
     ]
 
 
+# Marker set: a standard lower-body + trunk set (the Plug-in Gait / Helen Hayes landmarks: ASIS,
+# PSIS, lateral thigh, femoral epicondyles, lateral shank, malleoli, heel, second and fifth
+# metatarsal heads, hallux, C7, T10, clavicle, sternum, acromion) plus elbow, wrist and hand
+# markers so that every coordinate of the model is seen by inverse kinematics. Placed on the
+# model's own joint centres:
+# * ASIS: Bell AL, Pedersen DR, Brand RA (1990) A comparison of the accuracy of several hip
+#   center location prediction methods. J Biomech 23:617-621: the hip centre lies 19 % posterior,
+#   30 % distal and 36 % lateral of the inter-ASIS distance W from the ASIS midpoint, so
+#   W = |hip z| / 0.36 and each ASIS is at hip + (0.19 W, 0.30 W) forward and up, W/2 lateral.
+# * acromion: the glenohumeral centre lies 17 % of the biacromial distance below it (Rab et al.
+#   2002, as the shoulder placement above).
+# * the rest are this project's placement, not measured anatomy: skin markers at the published
+#   segment's surface distances below, chosen as round numbers for a 1.82 m man (PSIS 0.16 m
+#   behind the ASIS and 0.045 m from the midline; epicondyles and malleoli +-0.05 m and +-0.035 m
+#   about the knee and ankle centres, elbow +-0.035 m, wrist +-0.03 m; thigh and shank markers
+#   0.08 m and 0.05 m lateral at mid-segment; heel 0.02 m behind the calcaneal sphere 1 at the
+#   mtp height; trunk markers about the shoulder centres' midpoint).
+BELL_POSTERIOR, BELL_DISTAL, BELL_LATERAL = 0.19, 0.30, 0.36
+
+
+def marker_set(d):
+    """[(name, body, location)] of the right side and the trunk; the left mirrors z."""
+    hip = d.joints["hip_r"]["in_parent"]
+    w_asis = abs(hip[2]) / BELL_LATERAL
+    asis = (hip[0] + BELL_POSTERIOR * w_asis, hip[1] + BELL_DISTAL * w_asis, 0.5 * w_asis)
+    knee = joint_offset_zero(d.joints["knee_r"])
+    ankle = d.joints["ankle_r"]["in_parent"]
+    mtp = d.joints["mtp_r"]["in_parent"]
+    sh = d.shoulder
+    biacromial = SHOULDER_WIDTH_PER_H * HEIGHT
+    acromion = (sh[0], sh[1] + SJC_BELOW_ACROMION_PER_BIACROMIAL * biacromial, sh[2])
+    el, wr = d.elbow, d.wrist
+    hand = d.seg["hand"]
+    heel = SPHERES[0]
+    side = [
+        ("ASI", "pelvis", asis),
+        ("PSI", "pelvis", (asis[0] - 0.16, asis[1], 0.045)),
+        ("THI", "femur", (0.5 * knee[0], 0.5 * knee[1], 0.08)),
+        ("KNE", "femur", (knee[0], knee[1], 0.05)),
+        ("KNM", "femur", (knee[0], knee[1], -0.05)),
+        ("TIB", "tibia", (0.5 * ankle[0], 0.5 * ankle[1], 0.05)),
+        ("ANK", "tibia", (ankle[0], ankle[1], 0.035)),
+        ("MED", "tibia", (ankle[0], ankle[1], -0.035)),
+        ("HEE", "calcn", (heel[1] - 0.02, mtp[1] + 0.01, heel[3])),
+        ("TOE", "calcn", (mtp[0], mtp[1] + 0.02, mtp[2])),
+        ("5MT", "calcn", (mtp[0] - 0.02, mtp[1], mtp[2] + 0.04)),
+        ("HLX", "toes", (0.05, 0.005, -0.015)),
+        ("SHO", "torso", acromion),
+        ("UPA", "humerus", (0.0, 0.5 * el[1], 0.04)),
+        ("ELB", "humerus", (el[0], el[1], 0.035)),
+        ("ELM", "humerus", (el[0], el[1], -0.035)),
+        ("WRB", "ulna", (wr[0], wr[1], -0.03)),
+        ("FRA", "radius", (0.0, 0.5 * wr[1], 0.035)),
+        ("WRA", "radius", (wr[0], wr[1], 0.03)),
+        ("FIN", "hand", (0.0, -hand, 0.0)),
+        ("MC5", "hand", (0.0, -0.8 * hand, -0.03)),
+    ]
+    trunk = [
+        ("C7", "torso", (sh[0] - 0.07, sh[1] + 0.07, 0.0)),
+        ("T10", "torso", (sh[0] - 0.12, sh[1] - 0.20, 0.0)),
+        ("CLAV", "torso", (sh[0] + 0.06, sh[1] + 0.03, 0.0)),
+        ("STRN", "torso", (sh[0] + 0.11, sh[1] - 0.17, 0.0)),
+    ]
+    return side, trunk
+
+
 def body_inertial(d, name):
     key = name[:-2] if name.endswith(("_r", "_l")) else name
     m, c, I = d.bodies[key]
@@ -718,6 +784,20 @@ def write_model(src, d):
             w.leaf("location", " ".join(repr(v) for v in (x, y, z if sd == "r" else -z)))
             w.leaf("fixed", "true")
             w.close("Marker")
+    side, trunk = marker_set(d)
+    for sd in "rl":
+        for name, body, (x, y, z) in side:
+            w.open("Marker", name=sd.upper() + name)
+            w.leaf("socket_parent_frame", "/bodyset/%s" % (body if body in ("pelvis", "torso") else body + "_" + sd))
+            w.leaf("location", " ".join(repr(float(v)) for v in (x, y, z if sd == "r" else -z)))
+            w.leaf("fixed", "false")
+            w.close("Marker")
+    for name, body, loc in trunk:
+        w.open("Marker", name=name)
+        w.leaf("socket_parent_frame", "/bodyset/" + body)
+        w.leaf("location", " ".join(repr(float(v)) for v in loc))
+        w.leaf("fixed", "false")
+        w.close("Marker")
     w.close("objects")
     w.close("MarkerSet")
     w.close("Model")

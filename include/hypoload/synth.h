@@ -44,7 +44,20 @@ typedef struct {
   double ground_k;   /* N/m^1.5: in stance the template's foot sinks (F / ground_k)^(2/3) into the
                         ground, as contact spheres of that total Hertz coefficient would under the
                         template force F; 0 = rigid ground (the default) */
+  double grf_k;      /* shape of the template's vertical GRF, F = F_pk sin^k(pi t / t_c) with F_pk
+                        from the impulse m g_eff T; 0 or 1 = the half sine (0) */
+  double left_hip;   /* 3-D model: the held (non-hopping) leg's hip flexion, rad (30 deg) */
+  double left_knee;  /* and its knee flexion, rad (110 deg): its spheres clear of the ground */
 } SynthHop;
+
+/* The exponent k of a sin^k stance force whose peak F_pk and impulse J over the contact t_c
+ * have peak_ratio = F_pk t_c / J (pi/2 for the half sine, k = 1; larger is peakier), or NAN
+ * when no k in (0, 200] gives it (peak_ratio <= 1, or above 1/mean(sin^200)). */
+double synth_grf_shape_exponent(double peak_ratio);
+
+/* 1 when m is a 3-D model with both legs (coordinates hip_flexion_l, knee_angle_l,
+ * hip_adduction_r, subtalar_angle_r, pelvis_list): the 3-D participant of docs/SYNTH.md. */
+int synth_model_is_3d(const OsimModel *m);
 
 /* Defaults: 1 g, 2 Hz, 0.30 s, 79.9 kg, tilt 0, crouch 15 deg, 10 deg / 5 deg, first touchdown
  * 0.2 s, 2 cycles + 0.4 s, dt 0.005 s. */
@@ -56,6 +69,14 @@ void synth_hop_defaults(SynthHop *h);
  * negative HL_ERR_* code with err (HL_ERR_NUMERIC: no flat-foot pose for the template). */
 int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf,
                    HlError *err);
+
+enum { SYNTH_MAX_COORDS = 64 };
+
+/* the sagittal stage of a lifted 3-D solve */
+typedef struct {
+  int iters;
+  double cpu_s;
+} SynthStage;
 
 typedef struct {
   int N;               /* mesh intervals over the whole record (0: one per 10 ms) */
@@ -78,6 +99,11 @@ typedef struct {
                               Handsfield volumes (track_spec_strength_by_volume); NaN = the
                               model's own F_M0 (NaN) */
   double height;       /* m, the subject's, for by_volume (NaN) */
+  int lift;            /* 3-D model (synth_model_is_3d): 1 the sagittal stage, then the lifted
+                          one (pelvis list, rotation, tz, hip adduction and rotation, subtalar
+                          free too) on its solution; 0 the sagittal stage only (1) */
+  SynthStage *first_stage; /* 3-D, lifted: receives the sagittal stage's iterations and CPU
+                          seconds (may be NULL) */
 } SynthSolveOptions;
 /* s_grf_v = 0 drops the GRF template term (the predictive hop); the horizontal scale is then
  * dropped too. */
@@ -110,6 +136,7 @@ typedef struct {
                           GRF files through the paper's pipeline (6 Hz Butterworth, the support
                           force at the pelvis mass centre; track_reference_id); 0: the solution's
                           own generalized forces plus `moment` noise (1) */
+  double marker;       /* m, each coordinate of each marker of <name>.trc (1 mm) */
 } SynthNoise;
 void synth_noise_defaults(SynthNoise *n);
 

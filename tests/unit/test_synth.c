@@ -17,6 +17,7 @@
 
 #include "hypoload/model.h"
 #include "hypoload/synth.h"
+#include "hypoload/synth_model.h"
 
 #define MODEL_FILE "stdlib/models/hopper2d.osim"
 
@@ -393,6 +394,190 @@ static void test_contact_hop(void **st) {
   osim_free(m);
 }
 
+/* ---- the 3-D participant (stdlib/models/fullbody3d.osim) ----------------------------------- */
+#define MODEL3D_FILE "stdlib/models/fullbody3d.osim"
+
+/* positions (ground) of every contact-sphere marker at row r of K; names[i] their markers */
+static int spheres_at(const OsimModel *m, const DataTable *K, size_t r, double *pos, const char **names) {
+  ModelTree *tr = NULL;
+  HlError me;
+  assert_int_equal(model_tree_new(m, &tr, &me), 0);
+  int bodies[16], ns = 0;
+  double pts[48];
+  for (int i = 0; i < m->nmarkers && ns < 16; i++) {
+    if (strncmp(m->markers[i].name, "contact_sphere", 14)) continue;
+    bodies[ns] = m->markers[i].body, names[ns] = m->markers[i].name;
+    memcpy(pts + 3 * ns, m->markers[i].location, sizeof(double) * 3);
+    ns++;
+  }
+  SxFunc *f = model_station_func_new(tr, ns, bodies, pts, &me);
+  assert_non_null(f);
+  double q[64], *w = calloc(sx_func_work(f) + 1, sizeof *w);
+  assert_non_null(w);
+  for (int c = 0; c < m->ncoords; c++) q[c] = data_table_col(K, (size_t)data_table_find(K, m->coords[c].name))[r];
+  const double *in[4] = {0};
+  double *out[4] = {0};
+  out[sx_func_out_index(f, "pos")] = pos;
+  for (int i = 0; i < sx_func_n_in(f); i++) in[i] = strcmp(sx_func_in_name(f, i), "q") ? NULL : q;
+  sx_func_eval(f, in, out, w);
+  free(w);
+  sx_func_free(f);
+  model_tree_free(tr);
+  return ns;
+}
+
+/* The 3-D template: the stance foot flat (every right sphere at its standing height, i.e. no
+ * pitch or roll) and not moving (x, z of every sphere fixed) through stance, the left foot's
+ * six spheres at least 5 cm above the ground at every sample, the right foot's spheres centred
+ * under the whole-body mass centre, the arms and lumbar at 0, the template periodic; a sin^k
+ * force keeps the impulse and has the peak asked for. */
+static void test_template_3d(void **st) {
+  (void)st;
+  OsimModel *m = NULL;
+  HlError e;
+  assert_int_equal(osim_read_file(MODEL3D_FILE, &m, &e), 0);
+  assert_true(synth_model_is_3d(m));
+  OsimModel *m2 = load();
+  assert_false(synth_model_is_3d(m2));
+  osim_free(m2);
+  /* the shape exponent: pi / 2 is the half sine, 2 is sin^2 (mean 1/2) */
+  assert_true(fabs(synth_grf_shape_exponent(M_PI / 2) - 1) < 1e-9);
+  assert_true(fabs(synth_grf_shape_exponent(2) - 2) < 1e-9);
+  assert_true(isnan(synth_grf_shape_exponent(0.9)));
+  const double levels[2] = {0.17, 1}, freqs[2] = {1.88, 1.85}, tcs[2] = {0.29, 0.34}, peaks[2] = {0.67, 2.76};
+  for (int L = 0; L < 2; L++) {
+    SynthHop h;
+    synth_hop_defaults(&h);
+    h.level = levels[L], h.freq = freqs[L], h.contact = tcs[L], h.dt = 0.002;
+    h.td0 = 0.05, h.duration = 0.05 + 1 / h.freq;
+    double T = 1 / h.freq, bw = h.mass * h.g0;
+    h.grf_k = synth_grf_shape_exponent(peaks[L] * h.contact / (h.level * T));
+    DataTable *K = NULL, *G = NULL;
+    HlError err = {0};
+    assert_int_equal(synth_template(m, &h, &K, &G, &err), 0);
+    const double *fy = data_table_col(G, (size_t)col(G, "ground_force_vy"));
+    double imp = 0, pk = 0;
+    for (size_t r = 0; r + 1 < G->nrows; r++) {
+      if (G->time[r] < h.td0 - 1e-9 || G->time[r + 1] > h.td0 + T + 1e-9) continue;
+      imp += 0.5 * (fy[r] + fy[r + 1]) * (G->time[r + 1] - G->time[r]);
+      pk = fmax(pk, fy[r]);
+    }
+    print_message("%.2f g: k %.3f, impulse %.4f BW s (level T %.4f), peak %.3f BW (asked %.2f)\n", h.level, h.grf_k, imp / bw, h.level * T, pk / bw,
+                  peaks[L]);
+    assert_true(fabs(imp - h.level * bw * T) < 3e-3 * h.level * bw * T);
+    assert_true(fabs(pk / bw - peaks[L]) < 0.005 * peaks[L]);
+    /* the sin^k stance excursion: the template's pelvis height against a direct double
+     * integration of F/m - g_eff from the touchdown speed */
+    const double *ty = data_table_col(K, (size_t)col(K, "pelvis_ty"));
+    size_t r0 = (size_t)llround(h.td0 / h.dt), rm = (size_t)llround((h.td0 + h.contact / 2) / h.dt);
+    double ge = h.level * h.g0, v = -ge * (T - h.contact) / 2, y = 0, dtn = 1e-5;
+    for (double t = 0; t < G->time[rm] - h.td0 - 1e-12; t += dtn) {
+      double f0 = pk * pow(sin(M_PI * t / h.contact), h.grf_k), f1 = pk * pow(sin(M_PI * fmin(t + dtn, h.contact) / h.contact), h.grf_k);
+      double a0 = f0 / h.mass - ge, a1 = f1 / h.mass - ge;
+      y += v * dtn + (2 * a0 + a1) * dtn * dtn / 6, v += 0.5 * (a0 + a1) * dtn;
+    }
+    assert_true(fabs(ty[rm] - ty[r0] - y) < 2e-4);
+    /* stance: flat and fixed; flight: clear; left foot always clear; the foot under the mass centre */
+    double p0[48], p1[48];
+    const char *nm[16];
+    int ns = spheres_at(m, K, r0, p0, nm);
+    assert_int_equal(ns, 12);
+    double worst_flat = 0, worst_fix = 0, left_min = INFINITY;
+    for (size_t r = 0; r < K->nrows; r++) {
+      spheres_at(m, K, r, p1, nm);
+      double ph = fmod(K->time[r] - h.td0 + 10 * T, T);
+      for (int i = 0; i < ns; i++) {
+        size_t len = strlen(nm[i]);
+        if (nm[i][len - 1] == 'l') {
+          left_min = fmin(left_min, p1[3 * i + 1]);
+          continue;
+        }
+        if (ph < h.contact) {
+          worst_flat = fmax(worst_flat, fabs(p1[3 * i + 1] - p0[3 * i + 1]));
+          worst_fix = fmax(worst_fix, fmax(fabs(p1[3 * i] - p0[3 * i]), fabs(p1[3 * i + 2] - p0[3 * i + 2])));
+        }
+      }
+    }
+    print_message("stance: sphere heights within %.2g m, x/z within %.2g m; left spheres >= %.3f m\n", worst_flat, worst_fix, left_min);
+    assert_true(worst_flat < 1e-6 && worst_fix < 1e-6);
+    assert_true(left_min > 0.05);
+    /* the calcaneal spheres touch the ground at touchdown (standing height: 0.02 m centres) */
+    for (int i = 0; i < ns; i++)
+      if (strstr(nm[i], "_r") && strcmp(nm[i], "contact_sphere4_r") && strcmp(nm[i], "contact_sphere6_r")) assert_true(fabs(p0[3 * i + 1] - 0.02) < 1e-6);
+    static const char *const zero[] = {"lumbar_extension", "lumbar_bending", "arm_flex_r", "elbow_flex_l", "pelvis_list", "pelvis_rotation", "pelvis_tz"};
+    for (size_t z = 0; z < sizeof zero / sizeof zero[0]; z++) {
+      const double *x = data_table_col(K, (size_t)col(K, zero[z]));
+      for (size_t r = 0; r < K->nrows; r++) assert_true(x[r] == 0);
+    }
+    /* periodic: the sample one period after the first */
+    size_t rT = (size_t)llround(T / h.dt);
+    if (fabs(K->time[rT] - T) < 1e-9)
+      for (size_t c = 0; c < K->ncols; c++) assert_true(fabs(data_table_col(K, c)[rT] - data_table_col(K, c)[0]) < 1e-6);
+    data_table_free(K);
+    data_table_free(G);
+  }
+  osim_free(m);
+}
+
+/* A model with coordinates held (synth_model_freeze): its forward kinematics at any value of
+ * the free coordinates is the full model's with the held ones at their values; muscles, markers
+ * and bodies keep their indices; actuators of held coordinates are gone; a model with nothing
+ * free is refused. */
+static void test_freeze(void **st) {
+  (void)st;
+  OsimModel *m = NULL;
+  HlError e;
+  assert_int_equal(osim_read_file(MODEL3D_FILE, &m, &e), 0);
+  int n = m->ncoords;
+  unsigned char fr[64] = {0};
+  double qh[64], q[64], qr[64];
+  const char *freen[] = {"pelvis_tilt", "pelvis_ty", "hip_flexion_r", "knee_angle_r", "ankle_angle_r", "subtalar_angle_r"};
+  for (int c = 0; c < n; c++) qh[c] = 0.1 * sin(1.0 + c) * (m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? 0.1 : 1);
+  for (size_t i = 0; i < 6; i++) fr[osim_find_coord(m, freen[i])] = 1;
+  SynthFrozen fz;
+  assert_int_equal(synth_model_freeze(m, fr, qh, &fz, &e), 0);
+  assert_int_equal(fz.model.ncoords, 6);
+  assert_int_equal(fz.model.nmuscles, m->nmuscles);
+  assert_int_equal(fz.model.nmarkers, m->nmarkers);
+  assert_int_equal(fz.model.nactuators, 2); /* tau_pelvis_tilt and tau_pelvis_ty (pelvis residuals) */
+  ModelTree *t1 = NULL, *t2 = NULL;
+  assert_int_equal(model_tree_new(m, &t1, &e), 0);
+  assert_int_equal(model_tree_new(&fz.model, &t2, &e), 0);
+  int nmk = m->nmarkers, bodies[80];
+  double pts[240];
+  for (int i = 0; i < nmk; i++) bodies[i] = m->markers[i].body, memcpy(pts + 3 * i, m->markers[i].location, sizeof(double) * 3);
+  SxFunc *f1 = model_station_func_new(t1, nmk, bodies, pts, &e), *f2 = model_station_func_new(t2, nmk, bodies, pts, &e);
+  assert_non_null(f1);
+  assert_non_null(f2);
+  double *w1 = calloc(sx_func_work(f1) + 1, sizeof(double)), *w2 = calloc(sx_func_work(f2) + 1, sizeof(double));
+  double p1[240], p2[240];
+  for (int trial = 0; trial < 3; trial++) {
+    memcpy(q, qh, sizeof q);
+    for (int j = 0; j < fz.model.ncoords; j++) qr[j] = q[fz.full_of[j]] = 0.3 * cos(trial + 2.0 * j) + (j == 1 ? 1.0 : 0);
+    const double *in[4] = {0};
+    double *out[4] = {0};
+    for (int i = 0; i < sx_func_n_in(f1); i++) in[i] = strcmp(sx_func_in_name(f1, i), "q") ? NULL : q;
+    out[sx_func_out_index(f1, "pos")] = p1;
+    sx_func_eval(f1, in, out, w1);
+    for (int i = 0; i < sx_func_n_in(f2); i++) in[i] = strcmp(sx_func_in_name(f2, i), "q") ? NULL : qr;
+    out[sx_func_out_index(f2, "pos")] = p2;
+    sx_func_eval(f2, in, out, w2);
+    double d = 0;
+    for (int i = 0; i < 3 * nmk; i++) d = fmax(d, fabs(p1[i] - p2[i]));
+    print_message("held model: markers within %.2g m of the full model's\n", d);
+    assert_true(d < 1e-6); /* the full model smooths its spline knots by 5 mrad, the held constant is exact */
+  }
+  free(w1), free(w2);
+  sx_func_free(f1), sx_func_free(f2);
+  model_tree_free(t1), model_tree_free(t2);
+  synth_frozen_free(&fz);
+  memset(fr, 0, sizeof fr);
+  assert_true(synth_model_freeze(m, fr, qh, &fz, &e) < 0);
+  assert_non_null(strstr(e.msg, "every coordinate"));
+  synth_frozen_free(&fz);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_moon),
@@ -401,6 +586,8 @@ int main(void) {
       cmocka_unit_test(test_bad_inputs),
       cmocka_unit_test(test_periodic_hop),
       cmocka_unit_test(test_contact_hop),
+      cmocka_unit_test(test_template_3d),
+      cmocka_unit_test(test_freeze),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
