@@ -284,15 +284,17 @@ int cli_synth(int argc, char **argv) {
       h.crouch = num_field(hv, "crouch", num_field(pf, "template.crouch", h.crouch));
       h.tilt = num_field(pf, "template.tilt", h.tilt);
       h.flight_knee = num_field(pf, "template.flight_knee", h.flight_knee);
+      double target_contact = h.contact;
       if (!isnan(peak_target)) {
-        h.grf_k = synth_grf_shape_exponent(peak_target * h.contact / (level / h.freq));
-        if (isnan(h.grf_k)) {
+        double support = NAN;
+        if (synth_grf_template(peak_target, level / h.freq, h.contact, 1 / h.freq, TRACK_STANCE_N / (h.mass * g0), &h.grf_k, &support, NULL)) {
           HlError e;
-          hl_error_at(&e, HL_ERR_INPUT, c->loc, "condition '%s': peak_grf = %g BW cannot be a sin^k stance force of hop %zu: its impulse %g BW s over %g s needs a peak above %g BW",
-                      c->name, peak_target, hi + 1, level / h.freq, h.contact, level / h.freq / h.contact);
+          hl_error_at(&e, HL_ERR_INPUT, c->loc, "condition '%s': peak_grf = %g BW: no sin^k stance force of hop %zu carries its impulse %g BW s over about %g s with that peak",
+                      c->name, peak_target, hi + 1, level / h.freq, h.contact);
           rc = user_error(&e);
           goto done;
         }
+        h.contact = support;
       }
       h.left_hip = num_field(pf, "template.left_hip", h.left_hip);
       h.left_knee = num_field(pf, "template.left_knee", h.left_knee);
@@ -339,7 +341,7 @@ int cli_synth(int argc, char **argv) {
                held);
       }
       fflush(stdout);
-      fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g,%.5f,%.4f,%.3g\n", name, c->name, level, h.freq, h.contact,
+      fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g,%.5f,%.4f,%.3g\n", name, c->name, level, h.freq, target_contact,
               sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual, ratio, height, r.x0_periodic_err);
       if (sr == 0) {
         nz.seed = seed0 + hi + 1; /* per hop number: reproducible for a single hop (--hop) */

@@ -274,13 +274,14 @@ int data_storage_write(const DataTable *t, const char *path, int in_degrees, int
   fputs("time", f);
   for (size_t c = 0; c < t->ncols; c++) fprintf(f, "%c%s", sep, t->names[c]);
   fputc('\n', f);
+  int dg = t->digits > 0 && t->digits < 17 ? t->digits : 17;
   for (size_t r = 0; r < t->nrows; r++) {
     fprintf(f, "%.17g", t->time[r]);
     for (size_t c = 0; c < t->ncols; c++) {
       double v = t->data[c * t->nrows + r];
       const char *u = t->units[c] ? t->units[c] : "";
       if (in_degrees && strncmp(u, "rad", 3) == 0) v *= 180.0 / M_PI;
-      fprintf(f, "%c%.17g", sep, v);
+      fprintf(f, "%c%.*g", sep, dg, v);
     }
     fputc('\n', f);
   }

@@ -227,12 +227,13 @@ int data_trc_write(const DataTable *t, const char *path, HlError *err) {
   fprintf(f, "\n\t");
   for (size_t m = 0; m < nm; m++) fprintf(f, "\tX%zu\tY%zu\tZ%zu", m + 1, m + 1, m + 1);
   fprintf(f, "\n\n");
+  int dg = t->digits > 0 && t->digits < 17 ? t->digits : 17;
   for (size_t r = 0; r < t->nrows; r++) {
     fprintf(f, "%zu\t%.17g", r + 1, t->time[r]);
     for (size_t c = 0; c < t->ncols; c++) {
       double v = t->data[c * t->nrows + r];
       if (isnan(v)) fputc('\t', f); /* a gap */
-      else fprintf(f, "\t%.17g", v * 1000.0);
+      else fprintf(f, "\t%.*g", dg, v * 1000.0);
     }
     fputc('\n', f);
   }

@@ -203,7 +203,7 @@ static int fk_solve(Fk *k, double *q, int nr, const int *c, const int *cond, con
 }
 
 /* ---- the template ------------------------------------------------------------------------- */
-enum { SPRING_TAB = 2048 }; /* intervals of the stance integrals of a sin^k force */
+enum { SPRING_TAB = 2048, SYNTH_3D_DIGITS = 9 }; /* intervals of the stance integrals of a sin^k force */
 typedef struct {
   double T, tc, tf, ge, v0, fpk;
   double k;                      /* shape exponent: F = fpk sin^k(pi t / tc); 1 = half sine */
@@ -224,6 +224,37 @@ double synth_grf_shape_exponent(double peak_ratio) {
     else hi = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+/* peak and above-threshold duration of the sin^k force of support ts carrying `impulse` */
+static int sin_k_force(double impulse, double ts, double peak, double thr, double *k, double *above) {
+  *k = synth_grf_shape_exponent(peak * ts / impulse);
+  if (isnan(*k) || *k > 150) return -1;
+  *above = ts * (1 - 2 / M_PI * asin(pow(thr / peak, 1 / *k)));
+  return 0;
+}
+
+int synth_grf_template(double peak, double impulse, double contact, double period, double thr, double *k, double *support,
+                       double *peak_out) {
+  if (!(peak > 0) || !(impulse > 0) || !(contact > 0) || !(period > contact) || !(thr >= 0) || !(thr < peak)) return -1;
+  double best = INFINITY, bp = NAN, bs = NAN, bk = NAN;
+  double p0 = 0.85 * peak, p1 = 1.15 * peak, s0 = contact, s1 = fmin(1.4 * contact, 0.85 * period);
+  for (int level = 0; level < 3; level++) { /* a 41 x 41 grid, then twice around the best point */
+    for (int i = 0; i <= 40; i++)
+      for (int j = 0; j <= 40 && s1 >= s0; j++) {
+        double pk = p0 + (p1 - p0) * i / 40, ts = s0 + (s1 - s0) * j / 40, kk, above;
+        if (sin_k_force(impulse, ts, pk, thr, &kk, &above)) continue;
+        double e = fmax(fabs(pk / peak - 1), fabs(above / contact - 1));
+        if (e < best) best = e, bp = pk, bs = ts, bk = kk;
+      }
+    if (!isfinite(best)) return -1;
+    double dp = (p1 - p0) / 20, ds = (s1 - s0) / 20;
+    p0 = fmax(0.85 * peak, bp - dp), p1 = fmin(1.15 * peak, bp + dp);
+    s0 = fmax(contact, bs - ds), s1 = fmin(fmin(1.4 * contact, 0.85 * period), bs + ds);
+  }
+  *k = bk, *support = bs;
+  if (peak_out) *peak_out = bp;
+  return 0;
 }
 
 static void spring_of(const SynthHop *h, Spring *s) {
@@ -836,6 +867,7 @@ static int write_markers(const OsimModel *m, const Src *S, size_t nr, double t0,
     data_table_free(T);
     return rc;
   }
+  T->digits = SYNTH_3D_DIGITS;
   return write_table(T, dir, name, ".trc", 0, err);
 }
 
@@ -892,6 +924,9 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
     return rc;
   }
   double support = (1 - h->level) * h->mass * h->g0;
+  /* 3-D files print 9 significant digits (far below their noise; the planar set's 17 stay, so
+   * that its files do not change) */
+  int is3d = synth_model_is_3d(m), digits = is3d ? SYNTH_3D_DIGITS : 0;
   /* IK */
   for (int c = 0; c < n; c++) nmv[c] = m->coords[c].name, un[c] = m->coords[c].motion == OSIM_MOTION_TRANSLATIONAL ? "m" : "rad";
   DataTable *T = data_table_new(nr, (size_t)n, nmv, un);
@@ -906,6 +941,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
       }
     }
   }
+  if (T) T->digits = digits;
   rc = write_table(T, dir, name, ".mot", 1, err);
   /* GRF + support; a 3-D model: both feet's plates, the hopping foot's free moment */
   static const char *gn[19] = {"ground_force_vx", "ground_force_vy", "ground_force_vz", "ground_force_px", "ground_force_py",
@@ -913,7 +949,6 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
                                "1_ground_force_vx", "1_ground_force_vy", "1_ground_force_vz", "1_ground_force_px", "1_ground_force_py",
                                "1_ground_force_pz", "1_ground_torque_x", "1_ground_torque_y", "1_ground_torque_z"};
   static const char *gu[19] = {"N", "N", "N", "m", "m", "m", "N*m", "N*m", "N*m", "N", "N", "N", "N", "m", "m", "m", "N*m", "N*m", "N*m"};
-  int is3d = synth_model_is_3d(m);
   double *ty = NULL, *copl = NULL;
   if (!rc && is3d) {
     ty = arena_calloc(&a, (size_t)r->nt + 1, sizeof(double)), copl = arena_calloc(&a, 2 * (size_t)r->nt + 1, sizeof(double));
@@ -938,6 +973,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         for (int c = 0; c < 2; c++) T->data[(size_t)(13 + 2 * c) * nr + i] = lerp_at(&S, copl, 2, c, t) + nz->cop * rng_normal(&g);
       }
     }
+    if (T) T->digits = digits;
     rc = write_table(T, dir, name, "_grf.mot", 0, err);
   }
   if (!rc) {
@@ -950,6 +986,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         T->data[i] = support + nz->force * rng_normal(&g);
       }
     }
+    if (T) T->digits = digits;
     rc = write_table(T, dir, name, "_bwss.sto", 0, err);
   }
   /* ID: the solution's generalized forces */
@@ -971,6 +1008,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
         for (int c = 0; c < n; c++) T->data[(size_t)c * nr + i] = lerp_at(&S, r->tau, n, c, t) + nz->moment * rng_normal(&g);
       }
     }
+    if (!rc && T) T->digits = digits;
     if (!rc) rc = write_table(T, dir, name, "_id.sto", 0, err);
   }
   /* truth at the mesh points */
@@ -1033,6 +1071,7 @@ int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, con
           if (!isnan(r->tau[q])) T->data[cc++ * nt + i] = r->tau[k * (size_t)n + (size_t)q];
       }
     }
+    if (T) T->digits = digits;
     rc = write_table(T, dir, name, "_truth.sto", 0, err);
   }
   if (!rc) rc = write_markers(m, &S, nr, t0, nz->dt, nz->seed, nz->marker, dir, name, err);

@@ -54,6 +54,8 @@ typedef struct DataTable {
   const char *extra_header; /* written by data_table_write before a Storage file's endheader
                                (key=value lines, each ending in a newline); NULL none, and
                                never set by a reader */
+  int digits;         /* significant digits data_table_write prints (1..17); 0 = 17, which
+                         reads back exactly (never set by a reader) */
 } DataTable;
 
 typedef struct {

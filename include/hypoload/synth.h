@@ -55,6 +55,16 @@ typedef struct {
  * when no k in (0, 200] gives it (peak_ratio <= 1, or above 1/mean(sin^200)). */
 double synth_grf_shape_exponent(double peak_ratio);
 
+/* The template force of a hop with a peak target: the sin^k stance force carrying impulse (BW
+ * s; level T for a periodic hop) whose peak (BW) and duration above thr (BW: the contact
+ * threshold TRACK_STANCE_N / BW) are closest to peak and contact (s), the largest relative error
+ * of the two least (a grid search over peaks within +-15 % and supports from contact to
+ * min(1.4 contact, 0.85 period)): a sin^k force cannot in general meet both, its flanks lie
+ * below the threshold. *k its exponent, *support its length (SynthHop.contact), *peak_out its
+ * peak (may be NULL). Returns 0, or -1 when no sin^k force fits (bad arguments). */
+int synth_grf_template(double peak, double impulse, double contact, double period, double thr, double *k, double *support,
+                       double *peak_out);
+
 /* 1 when m is a 3-D model with both legs (coordinates hip_flexion_l, knee_angle_l,
  * hip_adduction_r, subtalar_angle_r, pelvis_list): the 3-D participant of docs/SYNTH.md. */
 int synth_model_is_3d(const OsimModel *m);
