@@ -249,6 +249,14 @@ int cli_synth(int argc, char **argv) {
       rc = field_error(pf, fl[i], study, pr, "'%s' %s", fl[i], why);
       goto done;
     }
+    /* the 3-D participant's fields on a planar model would be ignored: say so */
+    static const char *const f3d[] = {"lift", "template.left_hip", "template.left_knee"};
+    for (int i = 0; i < 3 && !synth_model_is_3d(m); i++)
+      if (plan_field_path(pf, f3d[i])) {
+        rc = field_error(pf, f3d[i], study, pr, "'%s' is used only by a 3-D model with two legs (docs/SYNTH.md \"The 3-D participant\"); %s is not one",
+                         f3d[i], hm->resolved);
+        goto done;
+      }
     SynthRecord rec;
     synth_record_defaults(&rec);
     rec.before = num_field(pf, "record.first_touchdown", rec.before);

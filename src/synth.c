@@ -121,13 +121,18 @@ static int fk_new(const OsimModel *m, Fk *k, HlError *err) {
   return 0;
 }
 
-static const double *fk_eval(Fk *k, const double *q) {
-  int n = sx_func_n_in(k->f);
+/* a station function (model_station_func_new) at q: the stations' positions into pos */
+static void stations_eval(const SxFunc *f, const double *q, double *pos, double *w) {
+  int n = sx_func_n_in(f);
   const double *in[8] = {0};
-  for (int i = 0; i < n && i < 8; i++) in[i] = strcmp(sx_func_in_name(k->f, i), "q") ? NULL : q;
+  for (int i = 0; i < n && i < 8; i++) in[i] = strcmp(sx_func_in_name(f, i), "q") ? NULL : q;
   double *out[8] = {0};
-  out[sx_func_out_index(k->f, "pos")] = k->pos;
-  sx_func_eval(k->f, in, out, k->w);
+  out[sx_func_out_index(f, "pos")] = pos;
+  sx_func_eval(f, in, out, w);
+}
+
+static const double *fk_eval(Fk *k, const double *q) {
+  stations_eval(k->f, q, k->pos, k->w);
   return k->pos;
 }
 
@@ -757,10 +762,7 @@ static int lab_id_table(const OsimModel *m, const SynthHop *h, const char *dir, 
 static int plate_extras(const OsimModel *m, const TrackResult *r, double *ty, double *cop_l, HlError *err) {
   int ns = 0;
   for (int i = 0; i < m->nmarkers; i++) ns += track_is_sphere_marker(m->markers[i].name);
-  if (ns != r->nspheres || !r->sphere_force || !r->cop) {
-    for (int k = 0; k < r->nt; k++) ty[k] = 0, cop_l[2 * k] = cop_l[2 * k + 1] = 0;
-    return 0;
-  }
+  int forces = ns == r->nspheres && r->sphere_force && r->cop; /* else no free moment (0) */
   Arena a;
   arena_init(&a);
   int *bodies = arena_calloc(&a, (size_t)ns + 1, sizeof(int)), *hop = arena_calloc(&a, (size_t)ns + 1, sizeof(int));
@@ -783,23 +785,21 @@ static int plate_extras(const OsimModel *m, const TrackResult *r, double *ty, do
   double *w = rc ? NULL : arena_calloc(&a, sx_func_work(f) + 1, sizeof(double));
   if (!rc && !w) rc = hl_error(err, HL_ERR_NOMEM, "synth: out of memory");
   for (int k = 0; !rc && k < r->nt; k++) {
-    const double *in[8] = {0};
-    for (int i = 0; i < sx_func_n_in(f) && i < 8; i++) in[i] = strcmp(sx_func_in_name(f, i), "q") ? NULL : r->q + (size_t)k * r->ncoords;
-    double *out[8] = {0};
-    out[sx_func_out_index(f, "pos")] = pos;
-    sx_func_eval(f, in, out, w);
+    stations_eval(f, r->q + (size_t)k * r->ncoords, pos, w);
     double F[3] = {0, 0, 0}, My = 0, lx = 0, lz = 0;
     int nl = 0;
     for (int s = 0; s < ns; s++) {
-      const double *fs = r->sphere_force + (size_t)k * 3 * ns + 3 * s, *p = pos + 3 * s;
+      const double *p = pos + 3 * s;
       if (!hop[s]) {
         lx += p[0], lz += p[2], nl++;
         continue;
       }
+      if (!forces) continue;
+      const double *fs = r->sphere_force + (size_t)k * 3 * ns + 3 * s;
       for (int c = 0; c < 3; c++) F[c] += fs[c];
       My += p[2] * fs[0] - p[0] * fs[2];
     }
-    double cx = r->cop[(size_t)k * 3 * r->ngrf], cz = r->cop[(size_t)k * 3 * r->ngrf + 2];
+    double cx = forces ? r->cop[(size_t)k * 3 * r->ngrf] : NAN, cz = forces ? r->cop[(size_t)k * 3 * r->ngrf + 2] : NAN;
     ty[k] = isfinite(cx) && isfinite(cz) ? My - (cz * F[0] - cx * F[2]) : 0;
     cop_l[2 * k] = nl ? lx / nl : 0, cop_l[2 * k + 1] = nl ? lz / nl : 0;
   }
@@ -852,11 +852,7 @@ static int write_markers(const OsimModel *m, const Src *S, size_t nr, double t0,
     double t = t0 + (double)i * dt;
     T->time[i] = t;
     for (int c = 0; c < n; c++) q[c] = hermite_at(S, c, t);
-    const double *in[8] = {0};
-    for (int k = 0; k < sx_func_n_in(f) && k < 8; k++) in[k] = strcmp(sx_func_in_name(f, k), "q") ? NULL : q;
-    double *out[8] = {0};
-    out[sx_func_out_index(f, "pos")] = pos;
-    sx_func_eval(f, in, out, w);
+    stations_eval(f, q, pos, w);
     for (int c = 0; c < 3 * nmk; c++) T->data[(size_t)c * nr + i] = pos[c] + sigma * rng_normal(&g);
   }
   if (T) T->title = "synthetic markers (hypoload synth)";

@@ -18,6 +18,10 @@
  *     and GRF over the template's record. Pelvis unactuated, muscles and reserves. The solution is written as lab files with seeded
  *     measurement noise (synth_write; a periodic cycle tiled over the record), its muscle
  *     forces, activations and joint reactions as the truth of the twin experiment.
+ * A 3-D model with two legs (synth_model_is_3d) is the 3-D participant (docs/SYNTH.md): the
+ * other leg, arms, lumbar and mtp held (synth_model.h), the stance foot held in every axis by the
+ * template, a sagittal stage and then a lifted one (SynthSolveOptions.lift); its lab files add
+ * the second force plate, the free moment and the markers (.trc).
  * Library code never prints; errors come back in err. */
 #ifndef HYPOLOAD_SYNTH_H
 #define HYPOLOAD_SYNTH_H
@@ -158,14 +162,17 @@ void synth_noise_defaults(SynthNoise *n);
 int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o,
                 const char *dir, const char *name, TrackResult *res, int *muscle, HlError *err);
 
-/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.sto
+/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy; a 3-D model: both
+ * plates, 1_ground_* the other foot's, and the free moment ground_torque_y), <name>_bwss.sto
  * (support force), <name>_id.sto (noise->lab_id: a lab's inverse dynamics of the files just
  * written; else the solution's generalized forces) with noise, sampled every noise->dt (cubic
  * Hermite in q, linear in forces), and <name>_truth.sto (mesh points, no noise: q, activations,
  * tendon forces, JRF per joint in ground, GRF, the solution's generalized forces). rec NULL: over the
  * solution's span; else r is one periodic cycle of a periodic solve (synth_solve with
  * periodic = 1, h as given to it) tiled over rec's record (truth at the tiled mesh points),
- * noise drawn after tiling. Returns 0 or a negative HL_ERR_* code with err. */
+ * noise drawn after tiling. A model with markers other than the contact spheres also gets
+ * <name>.trc (those markers at the noise-free kinematics plus noise->marker). A 3-D model's
+ * files print 9 significant digits. Returns 0 or a negative HL_ERR_* code with err. */
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
                 const SynthNoise *noise, const SynthRecord *rec, const char *dir, const char *name,
                 HlError *err);

@@ -27,13 +27,15 @@ sed 's/^  record.cycles = 1/  template.cycles = 1/' tests/golden/hopping_reduced
 sed 's/^  flight_margin = 1/  flight_margin = -1/' tests/golden/hopping_reduced.study >"$tmp/per2.study"
 sed 's/^  periodic = true/  periodic = 1/' tests/golden/hopping_reduced.study >"$tmp/per3.study"
 sed 's/^  periodic = true/  periodic = true\n  lab_inverse_dynamics = 1/' tests/golden/hopping_reduced.study >"$tmp/per4.study"
-for k in 1 2 3 4; do
+sed 's/^  periodic = true/  periodic = true\n  lift = true/' tests/golden/hopping_reduced.study >"$tmp/per5.study"
+for k in 1 2 3 4 5; do
   "$HYPOLOAD" synth "$tmp/per$k.study" --out "$tmp/bad$k" >"$tmp/o" 2>"$tmp/e"
   rc=$?
   case $k in 1) want="per1.study:[0-9]*:[0-9]*: error: problem 'synthetic_hop': 'template.cycles' is not used by the periodic problem";;
              2) want="per2.study:[0-9]*:[0-9]*: error: problem 'synthetic_hop': 'flight_margin' must be a whole number of mesh intervals >= 0";;
              3) want="per3.study:[0-9]*:[0-9]*: error: .*'periodic' must be true or false";;
-             4) want="per4.study:18:26: error: problem 'synthetic_hop': 'lab_inverse_dynamics' must be true or false";; esac
+             4) want="per4.study:18:26: error: problem 'synthetic_hop': 'lab_inverse_dynamics' must be true or false";;
+             5) want="per5.study:[0-9]*:[0-9]*: error: problem 'synthetic_hop': 'lift' is used only by a 3-D model with two legs";; esac
   # per4: the line quoted (4 spaces in front) and the caret under its column 26
   caret=1
   [ $k -eq 4 ] && { grep -q "^      lab_inverse_dynamics = 1\$" "$tmp/e" && grep -q "^                             ^\$" "$tmp/e" || caret=0; }

@@ -578,6 +578,115 @@ static void test_freeze(void **st) {
   osim_free(m);
 }
 
+/* The 3-D lab files (synth_write on a 3-D model), from a stand-in solution made of the template
+ * itself (no solve: cheap): the .trc holds the 46 anatomical markers where the model's forward
+ * kinematics puts them at the written IK (noise off), the GRF file both plates (the left one
+ * empty), the truth the generalized forces of the coordinates that have them only. */
+static void test_write_3d(void **st) {
+  (void)st;
+  OsimModel *m = NULL;
+  HlError e = {0};
+  assert_int_equal(osim_read_file(MODEL3D_FILE, &m, &e), 0);
+  SynthHop h;
+  synth_hop_defaults(&h);
+  h.level = 0.5, h.freq = 2.16, h.contact = 0.32;
+  int N = 24, n = m->ncoords;
+  double T = 1 / h.freq;
+  h.td0 = (T - h.contact) / 2, h.duration = T, h.dt = T / N;
+  DataTable *K = NULL, *G = NULL;
+  assert_int_equal(synth_template(m, &h, &K, &G, &e), 0);
+  assert_int_equal((int)K->nrows, N + 1);
+  TrackResult r;
+  memset(&r, 0, sizeof r);
+  arena_init(&r.arena);
+  r.nt = r.N = N, r.ncoords = n, r.ngrf = 1, r.njoints = m->njoints, r.nmuscles = 0, r.x0_periodic_err = 0;
+  r.t = arena_calloc(&r.arena, (size_t)N, sizeof(double));
+  r.q = arena_calloc(&r.arena, (size_t)N * n, sizeof(double));
+  r.qd = arena_calloc(&r.arena, (size_t)N * n, sizeof(double));
+  r.tau = arena_calloc(&r.arena, (size_t)N * n, sizeof(double));
+  r.grf = arena_calloc(&r.arena, (size_t)N * 3, sizeof(double));
+  r.jrf = arena_calloc(&r.arena, (size_t)N * 6 * m->njoints, sizeof(double));
+  for (int k = 0; k < N; k++) {
+    r.t[k] = K->time[k];
+    for (int c = 0; c < n; c++) {
+      const double *x = data_table_col(K, (size_t)c);
+      r.q[(size_t)k * n + c] = x[k];
+      r.qd[(size_t)k * n + c] = (x[(k + 1) % N] - x[(k + N - 1) % N]) / (2 * h.dt);
+      r.tau[(size_t)k * n + c] = c < 6 ? 1.0 + c : NAN; /* the pelvis "solved", the rest held */
+    }
+    r.grf[3 * k + 1] = data_table_col(G, 1)[k];
+  }
+  SynthNoise nz;
+  synth_noise_defaults(&nz);
+  nz.angle = nz.translation = nz.force = nz.cop = nz.moment = nz.marker = 0, nz.lab_id = 0;
+  SynthRecord rec = {0.1, 1, 0.1};
+  char dir[] = "/tmp/hl_synth3d_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  int muscle[1] = {0};
+  int rc = synth_write(m, &h, &r, muscle, &nz, &rec, dir, "hop", &e);
+  if (rc) print_message("%s\n", e.msg);
+  assert_int_equal(rc, 0);
+  char path[256];
+  DataTable *I = NULL, *M = NULL, *F = NULL, *Tr = NULL;
+  snprintf(path, sizeof path, "%s/hop.mot", dir);
+  assert_int_equal(data_table_read(path, NULL, &I, &e), 0);
+  snprintf(path, sizeof path, "%s/hop.trc", dir);
+  assert_int_equal(data_table_read(path, NULL, &M, &e), 0);
+  snprintf(path, sizeof path, "%s/hop_grf.mot", dir);
+  assert_int_equal(data_table_read(path, NULL, &F, &e), 0);
+  snprintf(path, sizeof path, "%s/hop_truth.sto", dir);
+  assert_int_equal(data_table_read(path, NULL, &Tr, &e), 0);
+  assert_int_equal((int)M->ncols, 3 * 46);
+  assert_int_equal((int)M->nrows, (int)I->nrows);
+  /* markers = forward kinematics of the IK file */
+  ModelTree *tree = NULL;
+  assert_int_equal(model_tree_new(m, &tree, &e), 0);
+  int bodies[46], nmk = 0;
+  double pts[3 * 46], pos[3 * 46], q[64];
+  long mcol[46];
+  for (int i = 0; i < m->nmarkers; i++) {
+    if (!strncmp(m->markers[i].name, "contact_sphere", 14)) continue;
+    char nm[96];
+    snprintf(nm, sizeof nm, "%s_x", m->markers[i].name);
+    mcol[nmk] = data_table_find(M, nm);
+    assert_true(mcol[nmk] >= 0);
+    bodies[nmk] = m->markers[i].body;
+    memcpy(pts + 3 * nmk, m->markers[i].location, sizeof(double) * 3);
+    nmk++;
+  }
+  SxFunc *f = model_station_func_new(tree, nmk, bodies, pts, &e);
+  assert_non_null(f);
+  double *w = calloc(sx_func_work(f) + 1, sizeof *w);
+  double worst = 0;
+  for (size_t row = 0; row < I->nrows; row += 7) {
+    for (int c = 0; c < n; c++) q[c] = data_table_col(I, (size_t)data_table_find(I, m->coords[c].name))[row];
+    const double *in[4] = {0};
+    double *out[4] = {0};
+    for (int i = 0; i < sx_func_n_in(f); i++) in[i] = strcmp(sx_func_in_name(f, i), "q") ? NULL : q;
+    out[sx_func_out_index(f, "pos")] = pos;
+    sx_func_eval(f, in, out, w);
+    for (int j = 0; j < nmk; j++)
+      for (int d = 0; d < 3; d++) worst = fmax(worst, fabs(data_table_col(M, (size_t)mcol[j] + (size_t)d)[row] - pos[3 * j + d]));
+  }
+  print_message(".trc against the IK's forward kinematics: within %.2g m\n", worst);
+  assert_true(worst < 1e-6);
+  free(w);
+  sx_func_free(f);
+  model_tree_free(tree);
+  /* both plates; the left empty, its CoP under the held foot; the truth's generalized forces */
+  static const char *const plate[] = {"ground_torque_y", "1_ground_force_vx", "1_ground_force_vy", "1_ground_force_vz", "1_ground_force_px",
+                                      "1_ground_force_pz", "1_ground_torque_y", "bwss_force_vy"};
+  for (size_t i = 0; i < sizeof plate / sizeof plate[0]; i++) assert_true(data_table_find(F, plate[i]) >= 0);
+  for (size_t row = 0; row < F->nrows; row++) assert_true(data_table_col(F, (size_t)data_table_find(F, "1_ground_force_vy"))[row] == 0);
+  assert_true(data_table_col(F, (size_t)data_table_find(F, "1_ground_force_pz"))[0] < -0.05); /* the left foot, z < 0 */
+  assert_true(data_table_find(Tr, "pelvis_tilt_moment") >= 0 && data_table_find(Tr, "knee_angle_r_moment") < 0);
+  data_table_free(I), data_table_free(M), data_table_free(F), data_table_free(Tr);
+  data_table_free(K), data_table_free(G);
+  track_result_free(&r);
+  remove_dir(dir);
+  osim_free(m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_moon),
@@ -588,6 +697,7 @@ int main(void) {
       cmocka_unit_test(test_contact_hop),
       cmocka_unit_test(test_template_3d),
       cmocka_unit_test(test_freeze),
+      cmocka_unit_test(test_write_3d),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
