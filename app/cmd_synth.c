@@ -351,6 +351,7 @@ int cli_synth(int argc, char **argv) {
       fflush(stdout);
       fprintf(sum, "%s,%s,%.4f,%.4f,%.4f,%s,%d,%.1f,%.4f,%.4f,%.4f,%.4f,%.3g,%.5f,%.4f,%.3g\n", name, c->name, level, h.freq, target_contact,
               sr == 0 ? "converged" : "failed", r.iters[0], t, ct, fq, pk, imp, r.max_residual, ratio, height, r.x0_periodic_err);
+      fflush(sum); /* a long run's finished hops are readable while it goes on */
       if (sr == 0) {
         nz.seed = seed0 + hi + 1; /* per hop number: reproducible for a single hop (--hop) */
         if (synth_write(m, &h, &r, muscle, &nz, so.periodic ? &rec : NULL, out, name, &err)) {
