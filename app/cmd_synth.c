@@ -326,6 +326,13 @@ int cli_synth(int argc, char **argv) {
         rc = CLI_USER_ERROR;
         goto done;
       }
+      /* a periodic contact-sphere cycle starts at mid-flight: a foot that carries weight there
+       * never left the ground (the flight holds only heel and toe clear; a rolled foot can rest
+       * on another sphere, docs/SYNTH.md): not a hop, like a failed solve */
+      if (sr == 0 && so.periodic && so.contact && r.nt > 0 && r.grf[1] > TRACK_STANCE_N) {
+        snprintf(r.message, sizeof r.message, "not a hop: the foot carries %.0f N at mid-flight (more than %g N)", r.grf[1], (double)TRACK_STANCE_N);
+        sr = TRACK_NOT_CONVERGED;
+      }
       double ct, fq, pk, imp;
       if (so.periodic) grf_stats_periodic(&r, 1 / h.freq, h.mass * g0, &ct, &pk, &imp), fq = h.freq;
       else grf_stats(&r, h.mass * g0, &ct, &fq, &pk, &imp);
