@@ -18,6 +18,10 @@
  *     and GRF over the template's record. Pelvis unactuated, muscles and reserves. The solution is written as lab files with seeded
  *     measurement noise (synth_write; a periodic cycle tiled over the record), its muscle
  *     forces, activations and joint reactions as the truth of the twin experiment.
+ * A 3-D model with two legs (synth_model_is_3d) is the 3-D participant (docs/SYNTH.md): the
+ * other leg, arms, lumbar and mtp held (synth_model.h), the stance foot held in every axis by the
+ * template, a sagittal stage and then a lifted one (SynthSolveOptions.lift); its lab files add
+ * the second force plate, the free moment and the markers (.trc).
  * Library code never prints; errors come back in err. */
 #ifndef HYPOLOAD_SYNTH_H
 #define HYPOLOAD_SYNTH_H
@@ -44,7 +48,30 @@ typedef struct {
   double ground_k;   /* N/m^1.5: in stance the template's foot sinks (F / ground_k)^(2/3) into the
                         ground, as contact spheres of that total Hertz coefficient would under the
                         template force F; 0 = rigid ground (the default) */
+  double grf_k;      /* shape of the template's vertical GRF, F = F_pk sin^k(pi t / t_c) with F_pk
+                        from the impulse m g_eff T; 0 or 1 = the half sine (0) */
+  double left_hip;   /* 3-D model: the held (non-hopping) leg's hip flexion, rad (30 deg) */
+  double left_knee;  /* and its knee flexion, rad (110 deg): its spheres clear of the ground */
 } SynthHop;
+
+/* The exponent k of a sin^k stance force whose peak F_pk and impulse J over the contact t_c
+ * have peak_ratio = F_pk t_c / J (pi/2 for the half sine, k = 1; larger is peakier), or NAN
+ * when no k in (0, 200] gives it (peak_ratio <= 1, or above 1/mean(sin^200)). */
+double synth_grf_shape_exponent(double peak_ratio);
+
+/* The template force of a hop with a peak target: the sin^k stance force carrying impulse (BW
+ * s; level T for a periodic hop) whose peak (BW) and duration above thr (BW: the contact
+ * threshold TRACK_STANCE_N / BW) are closest to peak and contact (s), the largest relative error
+ * of the two least (a grid search over peaks within +-15 % and supports from contact to
+ * min(1.4 contact, 0.85 period)): a sin^k force cannot in general meet both, its flanks lie
+ * below the threshold. *k its exponent, *support its length (SynthHop.contact), *peak_out its
+ * peak (may be NULL). Returns 0, or -1 when no sin^k force fits (bad arguments). */
+int synth_grf_template(double peak, double impulse, double contact, double period, double thr, double *k, double *support,
+                       double *peak_out);
+
+/* 1 when m is a 3-D model with both legs (coordinates hip_flexion_l, knee_angle_l,
+ * hip_adduction_r, subtalar_angle_r, pelvis_list): the 3-D participant of docs/SYNTH.md. */
+int synth_model_is_3d(const OsimModel *m);
 
 /* Defaults: 1 g, 2 Hz, 0.30 s, 79.9 kg, tilt 0, crouch 15 deg, 10 deg / 5 deg, first touchdown
  * 0.2 s, 2 cycles + 0.4 s, dt 0.005 s. */
@@ -56,6 +83,14 @@ void synth_hop_defaults(SynthHop *h);
  * negative HL_ERR_* code with err (HL_ERR_NUMERIC: no flat-foot pose for the template). */
 int synth_template(const OsimModel *m, const SynthHop *h, DataTable **kin, DataTable **grf,
                    HlError *err);
+
+enum { SYNTH_MAX_COORDS = 64 };
+
+/* the sagittal stage of a lifted 3-D solve */
+typedef struct {
+  int iters;
+  double cpu_s;
+} SynthStage;
 
 typedef struct {
   int N;               /* mesh intervals over the whole record (0: one per 10 ms) */
@@ -78,6 +113,11 @@ typedef struct {
                               Handsfield volumes (track_spec_strength_by_volume); NaN = the
                               model's own F_M0 (NaN) */
   double height;       /* m, the subject's, for by_volume (NaN) */
+  int lift;            /* 3-D model (synth_model_is_3d): 1 the sagittal stage, then the lifted
+                          one (pelvis list, rotation, tz, hip adduction and rotation, subtalar
+                          free too) on its solution; 0 the sagittal stage only (1) */
+  SynthStage *first_stage; /* 3-D, lifted: receives the sagittal stage's iterations and CPU
+                          seconds (may be NULL) */
 } SynthSolveOptions;
 /* s_grf_v = 0 drops the GRF template term (the predictive hop); the horizontal scale is then
  * dropped too. */
@@ -110,6 +150,7 @@ typedef struct {
                           GRF files through the paper's pipeline (6 Hz Butterworth, the support
                           force at the pelvis mass centre; track_reference_id); 0: the solution's
                           own generalized forces plus `moment` noise (1) */
+  double marker;       /* m, each coordinate of each marker of <name>.trc (1 mm) */
 } SynthNoise;
 void synth_noise_defaults(SynthNoise *n);
 
@@ -121,14 +162,17 @@ void synth_noise_defaults(SynthNoise *n);
 int synth_solve(const OsimModel *m, const SynthHop *h, const SynthSolveOptions *o,
                 const char *dir, const char *name, TrackResult *res, int *muscle, HlError *err);
 
-/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy), <name>_bwss.sto
+/* Writes dir/<name>.mot (IK, degrees), <name>_grf.mot (GRF + bwss_force_vy; a 3-D model: both
+ * plates, 1_ground_* the other foot's, and the free moment ground_torque_y), <name>_bwss.sto
  * (support force), <name>_id.sto (noise->lab_id: a lab's inverse dynamics of the files just
  * written; else the solution's generalized forces) with noise, sampled every noise->dt (cubic
  * Hermite in q, linear in forces), and <name>_truth.sto (mesh points, no noise: q, activations,
  * tendon forces, JRF per joint in ground, GRF, the solution's generalized forces). rec NULL: over the
  * solution's span; else r is one periodic cycle of a periodic solve (synth_solve with
  * periodic = 1, h as given to it) tiled over rec's record (truth at the tiled mesh points),
- * noise drawn after tiling. Returns 0 or a negative HL_ERR_* code with err. */
+ * noise drawn after tiling. A model with markers other than the contact spheres also gets
+ * <name>.trc (those markers at the noise-free kinematics plus noise->marker). A 3-D model's
+ * files print 9 significant digits. Returns 0 or a negative HL_ERR_* code with err. */
 int synth_write(const OsimModel *m, const SynthHop *h, const TrackResult *r, const int *muscle,
                 const SynthNoise *noise, const SynthRecord *rec, const char *dir, const char *name,
                 HlError *err);
