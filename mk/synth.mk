@@ -28,8 +28,9 @@ synth-twin: $(B)/rel/synth_twin
 run-default: $(B)/rel/hypoload
 	@echo "hypoload: the default study: 25 synthetic hops (5 gravity levels x 5) tracked with the"
 	@echo "cowburn2024 protocol (mesh 50, both guesses, contact spheres, 15 muscles)."
-	@echo "Expected duration on this 2-core machine: about 6 minutes with both cores free (5 min"
-	@echo "19 s measured 2026-12-14, 612 s of CPU; longer if other work shares the cores;"
-	@echo "docs/PERFORMANCE.md 'The default study'). A guess that stalls stops at the 3000-iteration"
+	@echo "Expected duration on this 2-core machine: about 9 minutes with both cores free (5 min"
+	@echo "19 s measured 2026-12-14, 612 s of CPU, before the mesh check; each job's 2N re-solve,"
+	@echo "on by default, adds about 0.64 of that CPU; longer if other work shares the cores;"
+	@echo "docs/PERFORMANCE.md 'The default study', 'Mesh check'). A guess that stalls stops at the 3000-iteration"
 	@echo "cap and its trial keeps the other guess. Ctrl-C: finished jobs are kept and a rerun resumes."
 	$(B)/rel/hypoload run studies/hopping_hypogravity.study -j 2
