@@ -157,13 +157,13 @@ static int collect(Fig *f, Arena *a) {
 /* ---- drawing ---------------------------------------------------------------------------------- */
 
 /* A "nice" tick step (1, 2, 2.5 or 5 x 10^k) giving about n intervals over span. */
-static double nice_step(double span, int n) {
+double report_nice_step(double span, int n) {
   double raw = span / n, p = pow(10, floor(log10(raw))), m = raw / p;
   double s = m < 1.5 ? 1 : m < 2.25 ? 2 : m < 3.5 ? 2.5 : m < 7.5 ? 5 : 10;
   return s * p;
 }
 
-static void text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) {
+void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) {
   cairo_text_extents_t e;
   cairo_text_extents(cr, s, &e);
   cairo_move_to(cr, x - ax * e.width - e.x_bearing, y + ay * e.height - (e.height + e.y_bearing));
@@ -213,7 +213,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
   double px = x0 + ml, py = y0 + mt, pw = w - ml - mr, ph = h - mt - mb;
   double lo, hi;
   panel_range(f, p, &lo, &hi);
-  double step = nice_step(hi - lo, 5);
+  double step = report_nice_step(hi - lo, 5);
   lo = floor(lo / step) * step;
   hi = ceil(hi / step) * step;
 #define X(u) (px + (u) / 100.0 * pw)
@@ -228,7 +228,7 @@ static void draw_panel(cairo_t *cr, const Fig *f, const Panel *p, double x0, dou
     cairo_stroke(cr);
     cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
     snprintf(b, sizeof b, "%d", u);
-    text_at(cr, b, X(u), py + ph + 4, 0.5, 1);
+    report_text_at(cr, b, X(u), py + ph + 4, 0.5, 1);
   }
   if (lo < 0 && hi > 0) { /* the zero line */
     cairo_set_source_rgb(cr, 0.55, 0.55, 0.55);
@@ -335,7 +335,7 @@ static void legend_entry(cairo_t *cr, const Fig *f, size_t c, double x, double y
   cairo_line_to(cr, x + 22, y);
   cairo_stroke(cr);
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  text_at(cr, lab, x + 27, y, 0, 0.5);
+  report_text_at(cr, lab, x + 27, y, 0, 0.5);
 }
 
 static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
@@ -346,7 +346,7 @@ static void draw(cairo_t *cr, const Fig *f, const Layout *L) {
   cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
   char title[160];
   snprintf(title, sizeof title, "%s (mean ± SD over trials)", f->fig->title);
-  text_at(cr, title, 10, 8, 0, 1);
+  report_text_at(cr, title, 10, 8, 0, 1);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   legend_flow(cr, f, L->w, legend_entry, L->title_h);
   for (size_t p = 0; p < f->npanels; p++) {
@@ -399,15 +399,15 @@ void report_panel_frame(cairo_t *cr, double x0, double y0, double px, double py,
   cairo_rectangle(cr, px, py, pw, ph);
   cairo_stroke(cr);
   cairo_set_font_size(cr, 10);
-  if (xlabel) text_at(cr, xlabel, px + pw / 2, py + ph + 18, 0.5, 1);
+  if (xlabel) report_text_at(cr, xlabel, px + pw / 2, py + ph + 18, 0.5, 1);
   cairo_save(cr);
   cairo_translate(cr, x0 + 12, py + ph / 2);
   cairo_rotate(cr, -PI / 2);
-  text_at(cr, ylabel, 0, 0, 0.5, 0.5);
+  report_text_at(cr, ylabel, 0, 0, 0.5, 0.5);
   cairo_restore(cr);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
   cairo_set_font_size(cr, 11);
-  text_at(cr, title, px + pw / 2, y0 + 6, 0.5, 1);
+  report_text_at(cr, title, px + pw / 2, y0 + 6, 0.5, 1);
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
 }
 
@@ -425,12 +425,10 @@ void report_y_grid(cairo_t *cr, double px, double py, double pw, double ph, doub
     cairo_stroke(cr);
     cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
     report_fmt_tick(b, sizeof b, v, step);
-    text_at(cr, b, px - 4, y, 1, 0.5);
+    report_text_at(cr, b, px - 4, y, 1, 0.5);
   }
 }
 
-double report_nice_step(double span, int n) { return nice_step(span, n); }
-void report_text_at(cairo_t *cr, const char *s, double x, double y, double ax, double ay) { text_at(cr, s, x, y, ax, ay); }
 int report_render(const ReportOptions *o, const char *dir, const char *name, double w, double h,
                   void (*paint)(cairo_t *, const void *), const void *ud, HlError *err) {
   char path[4096];

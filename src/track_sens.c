@@ -48,11 +48,9 @@ int track_sens_spec(const TrackSpec *s, const TrackResult *r, TrackSensParam par
   default:
     return hl_error(err, HL_ERR_INPUT, "sensitivity: unknown assumption %d", (int)param);
   }
+  /* a warm solve takes Newton's steps from the nearby optimum (track_solve: the exact Hessian
+   * whatever solver.lbfgs says; docs/PERFORMANCE.md "Sensitivity re-solves") */
   sp->solver.warm = &out->warm;
-  /* Newton's steps from a nearby optimum: the exact Hessian converges in a few iterations where
-   * a limited-memory one, which starts again without curvature, takes as many as a cold solve
-   * (measured: docs/PERFORMANCE.md "Sensitivity re-solves") */
-  sp->solver.lbfgs = 0;
   return 0;
 }
 

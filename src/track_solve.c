@@ -32,13 +32,11 @@ static int keep_solution(const OcpSolution *sol, TrackResult *r, HlError *err) {
   r->sol_npts = npts, r->sol_nu = sol->nu, r->sol_np = sol->np;
   r->sol_t = arena_calloc(A, (size_t)npts, sizeof(double));
   r->sol_x = arena_calloc(A, (size_t)npts * (size_t)sol->nx + 1, sizeof(double));
-  r->sol_tu = arena_calloc(A, (size_t)sol->N, sizeof(double));
   r->sol_u = arena_calloc(A, (size_t)sol->N * (size_t)sol->nu + 1, sizeof(double));
   r->sol_p = arena_calloc(A, (size_t)sol->np + 1, sizeof(double));
-  if (!r->sol_t || !r->sol_x || !r->sol_tu || !r->sol_u || !r->sol_p) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
+  if (!r->sol_t || !r->sol_x || !r->sol_u || !r->sol_p) return hl_error(err, HL_ERR_NOMEM, "track: out of memory");
   memcpy(r->sol_t, sol->t, sizeof(double) * (size_t)npts);
   memcpy(r->sol_x, sol->x, sizeof(double) * (size_t)npts * (size_t)sol->nx);
-  for (int k = 0; k < sol->N; k++) r->sol_tu[k] = sol->t[(size_t)k * sol->d];
   memcpy(r->sol_u, sol->u, sizeof(double) * (size_t)sol->N * (size_t)sol->nu);
   if (sol->np) memcpy(r->sol_p, sol->p, sizeof(double) * (size_t)sol->np);
   return 0;

@@ -359,7 +359,7 @@ typedef struct TrackResult {
   /* the kept solution itself, for a warm start (TrackSolver.warm): states at the N d + 1 state
    * points, controls per interval (at its start time), parameters */
   int sol_npts, sol_nu, sol_np;
-  double *sol_t, *sol_x, *sol_tu, *sol_u, *sol_p; /* npts, npts x nx, N, N x nu, np */
+  double *sol_t, *sol_x, *sol_u, *sol_p; /* npts, npts x nx, N x nu, np */
   Arena arena;
 } TrackResult;
 
